@@ -1,0 +1,43 @@
+"""Atomic file writes: a temporary file in the target folder, then ``os.replace``.
+
+A reader never sees a half-written file, and a failed write leaves the old file untouched.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["write_bytes_atomic", "write_text_atomic"]
+
+
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> bool:
+    """Write ``data`` to ``path`` atomically.
+
+    Returns
+    -------
+    bool
+        True when the file changed, False when it already held exactly these bytes (it is then left
+        untouched, so its modification time does not change).
+    """
+    target = Path(path)
+    if target.is_file() and target.read_bytes() == data:
+        return False
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return True
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> bool:
+    """Write UTF-8 ``text`` with ``\\n`` line ends to ``path`` atomically (see :func:`write_bytes_atomic`)."""
+    return write_bytes_atomic(path, text.encode("utf-8"))
