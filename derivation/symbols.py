@@ -20,12 +20,12 @@ from __future__ import annotations
 import sympy as sp
 
 __all__ = [
+    "ANGLES",
+    "ANGLE_RATES",
     "MASS",
     "NU",
     "NU_DOT",
     "POSITION",
-    "ANGLES",
-    "ANGLE_RATES",
     "STATE",
     "WRENCH",
     "inertia_tensor",
