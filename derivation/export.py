@@ -1,0 +1,250 @@
+"""Export of the model: CasADi Functions to ``generated/NAME.casadi``, the C library, and the manifest.
+
+``catapult derive`` calls :func:`export`. The functions and orders are those of DESIGN.md:
+
+* ``rigid_body_accel(nu[6], wrench[6], mass[10]) -> nu_dot[6]``: (6.3) solved for ``nu_dot``;
+* ``rigid_body_ode(x[12], wrench[6], mass[10]) -> xdot[12]``: (5.4), (5.6) with a level base (m = f);
+* ``cart_ode(x[12], u[2], p) -> xdot[12]``, ``u = [F_motor, T_uav]``: cart and UAV attached;
+* ``cart_alone_ode(x[12], u[1], p) -> xdot[12]``, ``u = [F_motor]``: the cart after release;
+* ``uav_ode(x[12], u[1], p) -> xdot[12]``, ``u = [T_uav]``: the UAV in free flight (its own pole and axes);
+* ``cart_outputs(x[12], u[2], p)`` and ``cart_alone_outputs(x[12], u[1], p)``: gaps, attachment wrench,
+  accelerations, load breakdown (names in :func:`build_functions`);
+* ``release_state(x[12], p) -> x_uav[12]``: the UAV's initial state at release;
+* ``cart_ode_jac_x``, ``cart_ode_jac_u``: Jacobians of ``cart_ode``.
+
+Everything written is a pure function of the sources (byte-identical between runs) and is written
+atomically; ``MANIFEST.json`` records the hash of every source file and of every artifact, and
+:func:`check_generated` reports a stale or edited ``generated/``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from catapult._atomic import write_bytes_atomic, write_text_atomic
+from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+
+from . import kinematics, model, newton_euler
+from .codegen_c import write_c_library
+from .frames import PHI_MF, THETA_MF
+from .loads import param
+from .symbols import MASS, NU, NU_DOT, STATE, WRENCH
+from .to_casadi import translate
+
+__all__ = ["GENERATED_DIR", "SOURCES", "ExportResult", "build_functions", "check_generated", "export",
+           "source_stamp"]
+
+ROOT = Path(__file__).resolve().parents[1]
+GENERATED_DIR = ROOT / "generated"
+#: The files whose content determines generated/ (relative to the repository root).
+SOURCES: tuple[str, ...] = (
+    "derivation/codegen_c.py", "derivation/export.py", "derivation/frames.py", "derivation/kinematics.py",
+    "derivation/levitation.py", "derivation/loads.py", "derivation/model.py", "derivation/newton_euler.py",
+    "derivation/symbols.py", "derivation/to_casadi.py", "catapult/parameters.py", "catapult/equilibrium.py",
+)
+X_NAMES = [str(s) for s in STATE]
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def source_hashes(root: Path = ROOT) -> dict[str, str]:
+    """SHA-256 of every file of :data:`SOURCES` (line ends normalised)."""
+    return {rel: _sha256((root / rel).read_bytes().replace(b"\r\n", b"\n")) for rel in SOURCES}
+
+
+def source_stamp(hashes: dict[str, str] | None = None) -> str:
+    """One hash over all sources and the CasADi version: the stamp of every generated file."""
+    hashes = source_hashes() if hashes is None else hashes
+    text = "\n".join(f"{k} {v}" for k, v in sorted(hashes.items())) + f"\ncasadi {ca.__version__}\n"
+    return _sha256(text.encode())
+
+
+def _p_symbols() -> list[sp.Symbol]:
+    return [param(n) for n in P_NAMES]
+
+
+def _check_symbols(name: str, exprs: list[sp.Matrix], allowed: set[sp.Symbol]) -> None:
+    free: set[sp.Basic] = set()
+    for e in exprs:
+        free |= e.free_symbols
+    unknown = sorted(str(s) for s in free - allowed)
+    if unknown:
+        raise ValueError(f"{name}: symbols {unknown} are neither inputs nor parameters (catapult.parameters.P_NAMES)")
+
+
+def _rigid_body(nu_sx: ca.SX, wrench_sx: ca.SX, mass_sx: ca.SX) -> ca.SX:
+    """``nu_dot`` of (6.3) composed from SX values of nu, the wrench and the mass properties."""
+    mapping = {**dict(zip(NU, ca.vertsplit(nu_sx), strict=True)),
+               **dict(zip(WRENCH, ca.vertsplit(wrench_sx), strict=True)),
+               **dict(zip(MASS, ca.vertsplit(mass_sx), strict=True))}
+    return ca.vertcat(*translate(newton_euler.derive().nu_dot, mapping))
+
+
+def _body_function(name: str, body: model.BodyModel, p_sx: ca.SX, p_syms: list[sp.Symbol],
+                   outputs_name: str | None) -> list[ca.Function]:
+    ins = [ca.SX.sym(n, len(syms)) for n, syms in body.inputs]
+    mapping = dict(zip(p_syms, ca.vertsplit(p_sx), strict=True))
+    for sx, (_, syms) in zip(ins, body.inputs, strict=True):
+        mapping.update(zip(syms, ca.vertsplit(sx), strict=True))
+    allowed = set(mapping)
+    _check_symbols(name, [body.mass, body.wrench, body.kinematics], allowed)
+    mass_sx = ca.vertcat(*translate(body.mass, mapping))
+    wrench_sx = ca.vertcat(*translate(body.wrench, mapping))
+    kin_sx = ca.vertcat(*translate(body.kinematics, mapping))
+    x_sx = ins[0]
+    nu_dot_sx = _rigid_body(x_sx[6:12], wrench_sx, mass_sx)
+    xdot = ca.vertcat(kin_sx, nu_dot_sx)
+    in_names = [n for n, _ in body.inputs] + ["p"]
+    out = [ca.Function(name, [*ins, p_sx], [xdot], in_names, ["xdot"])]
+    if outputs_name is not None:
+        mapping.update(zip(NU_DOT, ca.vertsplit(nu_dot_sx), strict=True))
+        _check_symbols(outputs_name, list(body.outputs.values()), allowed | set(NU_DOT))
+        names = list(body.outputs)
+        flat = translate(sp.Matrix.vstack(*[body.outputs[k] for k in names]), mapping)
+        values, k = [], 0
+        for n in names:
+            size = body.outputs[n].rows
+            values.append(ca.vertcat(*flat[k:k + size]))
+            k += size
+        out.append(ca.Function(outputs_name, [*ins, p_sx], values, in_names, names))
+    return out
+
+
+def build_functions() -> dict[str, ca.Function]:
+    """Build every exported CasADi Function from the derivation (no files written)."""
+    p_syms = _p_symbols()
+    p_sx = ca.SX.sym("p", len(p_syms))
+    nu, wrench, mass = ca.SX.sym("nu", 6), ca.SX.sym("wrench", 6), ca.SX.sym("mass", 10)
+    nu_dot = _rigid_body(nu, wrench, mass)
+    fns = {"rigid_body_accel": ca.Function("rigid_body_accel", [nu, wrench, mass], [nu_dot],
+                                           ["nu", "wrench", "mass"], ["nu_dot"])}
+    x = ca.SX.sym("x", 12)
+    # No p here: the rigid body's angles are taken relative to a level base (m = f).
+    kin = kinematics.state_derivative_kinematics().xreplace({THETA_MF: 0, PHI_MF: 0})
+    kin_sx = ca.vertcat(*translate(kin, dict(zip(STATE, ca.vertsplit(x), strict=True))))
+    fns["rigid_body_ode"] = ca.Function("rigid_body_ode", [x, wrench, mass],
+                                        [ca.vertcat(kin_sx, _rigid_body(x[6:12], wrench, mass))],
+                                        ["x", "wrench", "mass"], ["xdot"])
+    cart_ode, cart_outputs = _body_function("cart_ode", model.cart_model(), p_sx, p_syms, "cart_outputs")
+    fns["cart_ode"], fns["cart_outputs"] = cart_ode, cart_outputs
+    alone, alone_out = _body_function("cart_alone_ode", model.cart_alone_model(), p_sx, p_syms,
+                                      "cart_alone_outputs")
+    fns["cart_alone_ode"], fns["cart_alone_outputs"] = alone, alone_out
+    (fns["uav_ode"], fns["uav_outputs"]) = _body_function("uav_ode", model.uav_model(), p_sx, p_syms, "uav_outputs")
+    mapping = {**dict(zip(p_syms, ca.vertsplit(p_sx), strict=True)), **dict(zip(STATE, ca.vertsplit(x), strict=True))}
+    rel = model.release_state()
+    _check_symbols("release_state", [rel], set(mapping))
+    fns["release_state"] = ca.Function("release_state", [x, p_sx], [ca.vertcat(*translate(rel, mapping))],
+                                       ["x", "p"], ["x_uav"])
+    xs, us = ca.SX.sym("x", 12), ca.SX.sym("u", 2)
+    xdot = cart_ode(xs, us, p_sx)
+    fns["cart_ode_jac_x"] = ca.Function("cart_ode_jac_x", [xs, us, p_sx], [ca.jacobian(xdot, xs)],
+                                        ["x", "u", "p"], ["dxdot_dx"])
+    fns["cart_ode_jac_u"] = ca.Function("cart_ode_jac_u", [xs, us, p_sx], [ca.jacobian(xdot, us)],
+                                        ["x", "u", "p"], ["dxdot_du"])
+    return fns
+
+
+def _signature(f: ca.Function) -> dict[str, list[list[object]]]:
+    return {"inputs": [[f.name_in(i), f.size1_in(i), f.size2_in(i)] for i in range(f.n_in())],
+            "outputs": [[f.name_out(i), f.size1_out(i), f.size2_out(i)] for i in range(f.n_out())]}
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What :func:`export` wrote.
+
+    Attributes
+    ----------
+    out_dir : pathlib.Path
+        The folder.
+    stamp : str
+        Hash of the sources.
+    files : dict of str to str
+        Relative path to SHA-256 of every artifact.
+    changed : list of str
+        Files whose content changed in this run.
+    """
+
+    out_dir: Path
+    stamp: str
+    files: dict[str, str]
+    changed: list[str]
+
+
+def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
+    """Build the functions and write ``out_dir``: ``NAME.casadi``, ``c/``, ``MANIFEST.json``."""
+    from catapult.equilibrium import static_equilibrium
+
+    hashes = source_hashes()
+    stamp = source_stamp(hashes)
+    fns = build_functions()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files: dict[str, str] = {}
+    changed: list[str] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in sorted(fns):
+            tmp_file = Path(tmp) / f"{name}.casadi"
+            fns[name].save(str(tmp_file))
+            data = tmp_file.read_bytes()
+            files[f"{name}.casadi"] = _sha256(data)
+            if write_bytes_atomic(out_dir / f"{name}.casadi", data):
+                changed.append(f"{name}.casadi")
+    p_default = model_vector(CatapultConfig())
+    x_init = static_equilibrium(fns["cart_ode"], p_default).state
+    c_dir = out_dir / "c"
+    written = write_c_library([fns[n] for n in sorted(fns)], c_dir, p_names=list(P_NAMES),
+                              p_default=list(p_default), x_names=X_NAMES, stamp=stamp,
+                              x_init={n: float(v) for n, v in zip(X_NAMES, x_init, strict=True) if v != 0.0},
+                              motor_thrust=float(np.round(6.0 * 19.6, 1)))
+    for path in written:
+        rel = path.relative_to(out_dir).as_posix()
+        files[rel] = _sha256(path.read_bytes())
+    manifest = {
+        "generator": "catapult derive",
+        "stamp": stamp,
+        "versions": {"casadi": ca.__version__, "sympy": sp.__version__},
+        "sources": hashes,
+        "p_names": list(P_NAMES),
+        "x_names": X_NAMES,
+        "functions": {n: _signature(fns[n]) for n in sorted(fns)},
+        "files": dict(sorted(files.items())),
+    }
+    if write_text_atomic(out_dir / "MANIFEST.json", json.dumps(manifest, indent=1, sort_keys=True) + "\n"):
+        changed.append("MANIFEST.json")
+    return ExportResult(out_dir, stamp, files, changed)
+
+
+def check_generated(out_dir: Path = GENERATED_DIR) -> list[str]:
+    """Problems that make ``out_dir`` stale: changed sources, edited or missing artifacts. Empty when fresh."""
+    manifest_path = Path(out_dir) / "MANIFEST.json"
+    if not manifest_path.is_file():
+        return [f"{manifest_path} is missing: run `catapult derive`"]
+    manifest = json.loads(manifest_path.read_text())
+    problems = []
+    now = source_hashes()
+    for rel, digest in sorted(now.items()):
+        if manifest.get("sources", {}).get(rel) != digest:
+            problems.append(f"{rel} changed since generated/ was written: run `catapult derive`")
+    if manifest.get("stamp") != source_stamp(now):
+        problems.append("the source stamp differs (sources or CasADi version): run `catapult derive`")
+    for rel, digest in sorted(manifest.get("files", {}).items()):
+        path = Path(out_dir) / rel
+        if not path.is_file():
+            problems.append(f"generated/{rel} is missing")
+        elif _sha256(path.read_bytes()) != digest:
+            problems.append(f"generated/{rel} was edited (its hash differs from MANIFEST.json)")
+    if manifest.get("p_names") != list(P_NAMES):
+        problems.append("the parameter layout in MANIFEST.json differs from catapult.parameters.P_NAMES")
+    return problems
