@@ -1,0 +1,172 @@
+"""Motor-thrust profiles: tables in time or position, read and written as ``catapult-profile/1`` JSON.
+
+A profile says what the linear motor does during the powered section (section 8 of the paper uses a
+constant horizontal acceleration; :mod:`catapult.simulate` builds that one from the model). A table is
+what users write by hand and what :mod:`catapult.optimal_control` exports; ``catapult simulate --profile
+FILE`` reads it.
+
+File format (JSON, one object)::
+
+    {
+      "format": "catapult-profile/1",
+      "quantity": "thrust_N" | "acceleration_mps2",   # what the values are
+      "axis": "time_s" | "position_m",                # the independent variable (time, or distance along x_m)
+      "knots": [0.0, 0.1, ...],                       # strictly increasing
+      "values": [120.0, 118.5, ...],                  # one per knot, linear in between, held beyond the ends
+      "uav_thrust_N": 8.0,                            # optional: the UAV's own thrust, constant
+      "meta": {...}                                   # optional: who wrote it, with what settings
+    }
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import Enum, StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._atomic import write_text_atomic
+
+__all__ = ["FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
+
+FORMAT = "catapult-profile/1"
+
+
+class ProfileError(ValueError):
+    """A profile file or table is malformed; the message names the field, its value and what was expected."""
+
+
+class Axis(StrEnum):
+    """Independent variable of a table."""
+
+    TIME = "time_s"
+    POSITION = "position_m"
+
+
+class Quantity(StrEnum):
+    """What a table prescribes."""
+
+    THRUST = "thrust_N"
+    ACCELERATION = "acceleration_mps2"
+
+
+@dataclass(frozen=True)
+class ProfileTable:
+    """A piecewise-linear profile, held constant beyond its first and last knots.
+
+    Attributes
+    ----------
+    axis : Axis
+        Time [s] from the start of the launch, or distance along the rails ``x_m`` [m].
+    quantity : Quantity
+        Motor thrust [N] or the commanded along-track acceleration of the cart [m/s^2].
+    knots : numpy.ndarray
+        Strictly increasing abscissae [s or m].
+    values : numpy.ndarray
+        Values at the knots [N or m/s^2].
+    uav_thrust_N : float or None
+        The UAV's own constant thrust [N], when the profile fixes it.
+    meta : dict
+        Free-form provenance.
+    """
+
+    axis: Axis
+    quantity: Quantity
+    knots: np.ndarray
+    values: np.ndarray
+    uav_thrust_N: float | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        knots = np.asarray(self.knots, dtype=float).ravel()
+        values = np.asarray(self.values, dtype=float).ravel()
+        object.__setattr__(self, "axis", _enum(Axis, self.axis, "axis"))
+        object.__setattr__(self, "quantity", _enum(Quantity, self.quantity, "quantity"))
+        if knots.size < 1:
+            raise ProfileError("profile knots = []: expected at least one knot")
+        if knots.size != values.size:
+            raise ProfileError(f"profile values has {values.size} entries: expected one per knot ({knots.size})")
+        for name, arr in (("knots", knots), ("values", values)):
+            bad = np.flatnonzero(~np.isfinite(arr))
+            if bad.size:
+                raise ProfileError(f"profile {name}[{bad[0]}] = {arr[bad[0]]!r}: expected a finite number")
+        steps = np.flatnonzero(np.diff(knots) <= 0)
+        if steps.size:
+            i = int(steps[0])
+            raise ProfileError(f"profile knots[{i + 1}] = {knots[i + 1]!r} after knots[{i}] = {knots[i]!r}: "
+                               "expected strictly increasing knots")
+        if self.uav_thrust_N is not None and not math.isfinite(float(self.uav_thrust_N)):
+            raise ProfileError(f"profile uav_thrust_N = {self.uav_thrust_N!r}: expected a finite number")
+        object.__setattr__(self, "knots", knots)
+        object.__setattr__(self, "values", values)
+
+    def __call__(self, s: float | np.ndarray) -> np.ndarray:
+        """Value at abscissa ``s`` (linear interpolation, constant extrapolation)."""
+        return np.interp(s, self.knots, self.values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``catapult-profile/1`` object."""
+        out: dict[str, Any] = {"format": FORMAT, "quantity": self.quantity.value, "axis": self.axis.value,
+                               "knots": [float(k) for k in self.knots], "values": [float(v) for v in self.values]}
+        if self.uav_thrust_N is not None:
+            out["uav_thrust_N"] = float(self.uav_thrust_N)
+        if self.meta:
+            out["meta"] = self.meta
+        return out
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the profile as JSON, atomically."""
+        path = Path(path)
+        write_text_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
+        return path
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], *, source: str = "profile") -> ProfileTable:
+        """Validate and build a table from a ``catapult-profile/1`` object."""
+        if not isinstance(data, dict):
+            raise ProfileError(f"{source}: expected a JSON object, got {type(data).__name__}")
+        if data.get("format") != FORMAT:
+            raise ProfileError(f"{source}: format = {data.get('format')!r}: expected {FORMAT!r}")
+        allowed = {"format", "quantity", "axis", "knots", "values", "uav_thrust_N", "meta"}
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            raise ProfileError(f"{source}: unknown key(s) {unknown}: expected only {sorted(allowed)}")
+        for key in ("quantity", "axis", "knots", "values"):
+            if key not in data:
+                raise ProfileError(f"{source}: missing key {key!r}")
+        for key in ("knots", "values"):
+            if not isinstance(data[key], Sequence) or isinstance(data[key], str):
+                raise ProfileError(f"{source}: {key} = {data[key]!r}: expected a list of numbers")
+        try:
+            return cls(data["axis"], data["quantity"], np.asarray(data["knots"], dtype=float),
+                       np.asarray(data["values"], dtype=float), data.get("uav_thrust_N"), data.get("meta", {}))
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, ProfileError):
+                raise ProfileError(f"{source}: {exc}") from None
+            raise ProfileError(f"{source}: {exc}: expected lists of numbers") from None
+
+
+def _enum(kind: type[Enum], value: object, name: str) -> Any:
+    try:
+        return kind(value)
+    except ValueError:
+        allowed = ", ".join(repr(m.value) for m in kind)
+        raise ProfileError(f"profile {name} = {value!r}: expected one of {allowed}") from None
+
+
+def load_profile(path: str | os.PathLike[str]) -> ProfileTable:
+    """Read a ``catapult-profile/1`` JSON file (errors name the file and the field)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ProfileError(f"profile file {path} does not exist") from None
+    except json.JSONDecodeError as exc:
+        raise ProfileError(f"profile file {path}: not valid JSON ({exc})") from None
+    return ProfileTable.from_dict(data, source=f"profile file {path}")
