@@ -27,6 +27,8 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> bool:
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
+        # mkstemp creates 0600; give the file the mode an ordinary write would (an existing file keeps its own).
+        os.chmod(tmp, target.stat().st_mode & 0o7777 if target.exists() else 0o644)
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()

@@ -4,5 +4,6 @@ Modules follow the paper: :mod:`derivation.frames` (section 4, (5.5)), :mod:`der
 (section 5), :mod:`derivation.newton_euler` (section 6), :mod:`derivation.loads` (section 7),
 :mod:`derivation.paper` (the equations exactly as printed, and the check against them) and
 :mod:`derivation.crosscheck` (an independent derivation with ``sympy.physics.mechanics``).
-Only :mod:`derivation.to_casadi` and :mod:`derivation.export` import CasADi.
+CasADi is imported only by the three modules that leave SymPy: :mod:`derivation.to_casadi` (the translator),
+:mod:`derivation.export` (the artifacts) and :mod:`derivation.codegen_c` (the C library).
 """

@@ -1,0 +1,827 @@
+"""C library writer for the exported CasADi functions.
+
+:func:`write_c_library` turns the model's CasADi Functions (``cart_ode``, its Jacobians, ``cart_outputs``,
+...) into a self-contained C99 folder::
+
+    {prefix}_model.c / {prefix}_model.h   every function, one CasADi CodeGenerator file (heap-free)
+    {prefix}_params.h                     NP, parameter and state index macros, default parameter vector
+    main.c                                example: fixed-step RK4 launch on cart_ode, CSV to stdout
+    Makefile, CMakeLists.txt              static library lib{prefix}.a and the example {prefix}_example
+
+Every file starts with a stamp line naming the hash of the sources it was derived from, and the output is
+a pure function of the inputs (no dates, no paths), so a re-export with unchanged sources rewrites nothing
+(:func:`catapult._atomic.write_text_atomic` leaves identical files untouched).
+
+The code compiles clean under ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``. CasADi 3.8 has no option
+that avoids ``-Wunused-parameter`` for the ``iw``, ``w`` and ``mem`` arguments of the functions that do not
+use them (and for ``mem`` of ``*_release``); instead of a pragma, the writer adds ``(void)name;`` statements
+for exactly the parameters that a function body never mentions (:func:`void_unused_parameters`). Nothing
+else in CasADi's output is changed, apart from the stamp line, an include guard around the header and a
+final newline.
+
+:func:`build_shared_library` and :func:`load_external` compile the folder into a shared object and load
+the functions back with :func:`casadi.external` (tests, and users who want the compiled speed in Python).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import subprocess
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import casadi
+
+from catapult._atomic import write_text_atomic
+
+__all__ = [
+    "CODEGEN_OPTIONS",
+    "STRICT_CFLAGS",
+    "build_shared_library",
+    "c_macro_name",
+    "load_external",
+    "void_unused_parameters",
+    "write_c_library",
+]
+
+#: Options of :class:`casadi.CodeGenerator`, all spelled out (most are CasADi 3.8's defaults) so that the
+#: generated code does not change if a default changes.
+CODEGEN_OPTIONS: dict[str, Any] = {
+    # One header declaring every function, its NAME_SZ_* work sizes and the sparsity/name queries.
+    "with_header": True,
+    "casadi_real": "double",
+    # CasADi's own integer type on 64-bit platforms; casadi.external checks that the sizes agree.
+    "casadi_int": "long long int",
+    # Plain C, no MATLAB entry point, no command-line main (main.c is ours), no Simulink S-function.
+    "cpp": False,
+    "mex": False,
+    "main": False,
+    "with_sfunction": False,
+    # True would include <casadi/mem.h> (not shipped with the generated folder) and heap-allocating
+    # memory objects; False keeps the plain (arg, res, iw, w, mem) interface with caller-owned arrays.
+    "with_mem": False,
+    # No printf at run time (and no <stdio.h>) in the model.
+    "verbose_runtime": False,
+    # Comments naming each function signature and MX instruction: readable, and deterministic.
+    "verbose": True,
+    # CASADI_SYMBOL_EXPORT on the public functions (dllexport on Windows; nothing on ELF).
+    "with_export": True,
+    "with_import": False,
+    "include_math": True,
+    # Scalars of SX functions are locals (stack, bounded at compile time), not part of the caller's w:
+    # smaller w, and the compiler can keep them in registers. The heap is never used either way.
+    "avoid_stack": False,
+    # Auxiliary routines (casadi_copy, casadi_sq, ...) keep external linkage with the file prefix
+    # (e.g. catapult_model_sq). Making them static would risk -Wunused-function for an unused routine.
+    "static_aux": False,
+    "inline_aux": False,
+    "thread_safe": False,
+}
+
+#: The warning flags everything here must compile clean under (plus -O2 for the builds).
+STRICT_CFLAGS: tuple[str, ...] = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+_IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_STAMP = re.compile(r"^[A-Za-z0-9:._+=-]+$")
+# Names go into C comments and string literals: printable ASCII, no backslash, no quote, no comment marks.
+_BAD_NAME = re.compile(r'[^\x20-\x7e]|["\\]|/\*|\*/')
+
+
+# ----------------------------------------------------------------------------------------------- helpers
+def c_macro_name(name: str) -> str:
+    """Upper-case ``name`` and replace every character that is not a letter or digit by ``_``.
+
+    Examples
+    --------
+    >>> c_macro_name("cart.mass_kg")
+    'CART_MASS_KG'
+    >>> c_macro_name("x_f")
+    'X_F'
+    """
+    return re.sub(r"[^A-Za-z0-9]", "_", name).upper()
+
+
+def _stamp_text(stamp: str) -> str:
+    if not _STAMP.match(stamp):
+        raise ValueError(f"stamp must be a non-empty hash string of [A-Za-z0-9:._+=-], got {stamp!r}")
+    digest = stamp.removeprefix("sha256:")
+    return f"Generated by catapult derive from sources sha256:{digest}. Do not edit."
+
+
+def _c_double(value: float) -> str:
+    """``%.17g`` of a finite double: a C literal that converts back to exactly ``value``."""
+    return f"{value:.17g}"  # the same text as C printf("%.17g")
+
+
+def _check_names(kind: str, names: Sequence[str], reserved: set[str]) -> list[str]:
+    """Validate names and return their macro suffixes (unique, not reserved)."""
+    macros: list[str] = []
+    seen: dict[str, str] = {}
+    for name in names:
+        if not isinstance(name, str) or not name or _BAD_NAME.search(name):
+            raise ValueError(
+                f"{kind} name {name!r} must be non-empty printable ASCII without quotes, backslashes or comment marks"
+            )
+        macro = c_macro_name(name)
+        if macro in reserved:
+            raise ValueError(f"{kind} name {name!r} gives the macro suffix {macro}, which is reserved")
+        if macro in seen:
+            raise ValueError(f"{kind} names {seen[macro]!r} and {name!r} both give the macro suffix {macro}")
+        seen[macro] = name
+        macros.append(macro)
+    return macros
+
+
+def _dense_numel(function: casadi.Function, index: int) -> int | None:
+    """Number of entries of input ``index`` if it is a dense column vector, else None."""
+    sp = function.sparsity_in(index)
+    if sp.size2() != 1 or not sp.is_dense():
+        return None
+    return sp.size1()
+
+
+def _check_contract(functions: Sequence[casadi.Function], n_x: int, n_p: int) -> None:
+    for f in functions:
+        if not isinstance(f, casadi.Function):
+            raise TypeError(f"expected casadi.Function, got {type(f).__name__}")
+    names = [f.name() for f in functions]
+    for name in names:
+        if not _IDENT.match(name) or "__" in name:
+            raise ValueError(f"function name {name!r} is not a plain C identifier")
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise ValueError(f"function names must be unique, repeated: {duplicates}")
+    if "cart_ode" not in names:
+        raise ValueError("the example main.c integrates cart_ode, which is not among the functions")
+    cart_ode = functions[names.index("cart_ode")]
+    sizes = [_dense_numel(cart_ode, i) for i in range(cart_ode.n_in())] if cart_ode.n_in() == 3 else []
+    out = cart_ode.sparsity_out(0) if cart_ode.n_out() >= 1 else None
+    if sizes != [n_x, 2, n_p] or out is None or out.size2() != 1 or not out.is_dense() or out.size1() != n_x:
+        raise ValueError(
+            f"cart_ode must be (x[{n_x}], u[2], p[{n_p}]) -> (xdot[{n_x}], ...) with dense column vectors, "
+            f"got {cart_ode}"
+        )
+    for f in functions:
+        for i in range(f.n_in()):
+            if f.name_in(i) == "p" and _dense_numel(f, i) != n_p:
+                raise ValueError(f"input p of {f.name()} must be a dense vector of {n_p} = len(p_names)")
+
+
+# ------------------------------------------------------------------------- CasADi output post-processing
+def _blank_comments_literals_directives(src: str) -> str:
+    """Same-length copy of C source with comments, string/char literals and preprocessor lines blanked.
+
+    Newlines are kept, so offsets and line numbers of the copy are those of ``src``.
+    """
+    out = list(src)
+    i, n = 0, len(src)
+    at_line_start = True
+    while i < n:
+        c = src[i]
+        if c == "\n":
+            at_line_start = True
+            i += 1
+            continue
+        if at_line_start and c in " \t":
+            i += 1
+            continue
+        if at_line_start and c == "#":
+            # A directive, with its backslash continuations.
+            while i < n and src[i] != "\n":
+                if src[i] == "\\" and i + 1 < n and src[i + 1] == "\n":
+                    out[i] = " "
+                    i += 2
+                    continue
+                out[i] = " "
+                i += 1
+            continue
+        at_line_start = False
+        if src.startswith("/*", i):
+            end = src.find("*/", i + 2)
+            end = n if end < 0 else end + 2
+            for k in range(i, end):
+                if out[k] != "\n":
+                    out[k] = " "
+            i = end
+        elif src.startswith("//", i):
+            while i < n and src[i] != "\n":
+                out[i] = " "
+                i += 1
+        elif c in "\"'":
+            k = i + 1
+            while k < n and src[k] != c and src[k] != "\n":
+                k += 2 if src[k] == "\\" else 1
+            for j in range(i, min(k + 1, n)):
+                if out[j] != "\n":
+                    out[j] = " "
+            i = k + 1
+        else:
+            i += 1
+    return "".join(out)
+
+
+_DEF_HEAD = re.compile(r"\b[A-Za-z_]\w*\s*\(([^()]*)\)\s*$")
+_PARAM_NAME = re.compile(r"([A-Za-z_]\w*)\s*(?:\[[^\]]*\]\s*)*$")
+
+
+def void_unused_parameters(src: str) -> str:
+    """Add ``(void)name;`` to every C function definition for each parameter its body never mentions.
+
+    This is the portable C idiom that marks a parameter as deliberately unused: it keeps
+    ``-Wunused-parameter`` (in ``-Wextra``) enabled for everything else, where a pragma or
+    ``-Wno-unused-parameter`` would silence it for the whole file. A parameter that is used is left alone,
+    so running this twice changes nothing the second time.
+
+    Parameters
+    ----------
+    src
+        C source as CasADi writes it: top-level function definitions, possibly inside
+        ``extern "C" { ... }``.
+
+    Returns
+    -------
+    str
+        The source with the statements inserted right after the opening brace of each function body.
+    """
+    blank = _blank_comments_literals_directives(src)
+    # Stack of open braces: "extern" (transparent linkage block), "func" (with its parameter names) or
+    # "block" (anything else: initialisers, statements).
+    stack: list[tuple[str, int, list[str]]] = []
+    head_start = 0
+    insertions: list[tuple[int, list[str], bool]] = []
+    for token in re.finditer(r"[{};]", blank):
+        pos, c = token.start(), token.group(0)
+        top_level = all(kind == "extern" for kind, _, _ in stack)
+        if c == "{":
+            kind, params = "block", []
+            if top_level:
+                head = blank[head_start:pos]
+                match = _DEF_HEAD.search(head)
+                if head.strip() == "extern":
+                    kind = "extern"
+                elif match:
+                    kind = "func"
+                    for param in match.group(1).split(","):
+                        param = param.strip()
+                        name_match = _PARAM_NAME.search(param)
+                        if param and param != "void" and param != "..." and name_match:
+                            params.append(name_match.group(1))
+            stack.append((kind, pos, params))
+            if kind == "extern":
+                head_start = pos + 1
+        elif c == "}":
+            if not stack:
+                raise ValueError(f"unbalanced '}}' at offset {pos} of the generated C source")
+            kind, start, params = stack.pop()
+            if kind == "func":
+                body = blank[start + 1 : pos]
+                unused = [p for p in params if not re.search(rf"\b{re.escape(p)}\b", body)]
+                if unused:
+                    insertions.append((start + 1, unused, "\n" in body))
+            if all(k == "extern" for k, _, _ in stack):
+                head_start = pos + 1
+        elif c == ";" and top_level:
+            head_start = pos + 1
+    if stack:
+        raise ValueError("unbalanced '{' in the generated C source")
+    text = src
+    for offset, unused, multiline in reversed(insertions):
+        casts = " ".join(f"(void){p};" for p in unused)
+        addition = f"\n  {casts} /* unused parameters */" if multiline else f" {casts}"
+        text = text[:offset] + addition + text[offset:]
+    return text
+
+
+def _finish(text: str) -> str:
+    """Unix line ends, no trailing blank lines, exactly one final newline."""
+    return text.replace("\r\n", "\n").rstrip("\n") + "\n"
+
+
+def _casadi_sources(functions: Sequence[casadi.Function], base: str, stamp_line: str) -> tuple[str, str]:
+    """Generate ``{base}.c`` and ``{base}.h`` in a temporary folder and return their post-processed text."""
+    with tempfile.TemporaryDirectory(prefix="catapult-codegen-") as tmp:
+        generator = casadi.CodeGenerator(f"{base}.c", dict(CODEGEN_OPTIONS))
+        for f in functions:
+            generator.add(f)
+        generator.generate(str(tmp) + os.sep)
+        c_text = (Path(tmp) / f"{base}.c").read_text(encoding="utf-8")
+        h_text = (Path(tmp) / f"{base}.h").read_text(encoding="utf-8")
+        for text in (c_text, h_text):
+            # CasADi 3.8 embeds no path, date or address; refuse rather than ship one if a version does.
+            if tmp in text or Path(tmp).name in text:
+                raise RuntimeError("CasADi embedded the temporary folder name in the generated code")
+    c_text = f"/* {stamp_line} */\n" + void_unused_parameters(c_text)
+    guard = f"{base.upper()}_H"
+    h_text = (
+        f"/* {stamp_line} */\n#ifndef {guard}\n#define {guard}\n\n"
+        + h_text.rstrip("\n")
+        + f"\n\n#endif /* {guard} */\n"
+    )
+    return _finish(c_text), _finish(h_text)
+
+
+# ------------------------------------------------------------------------------------------ other files
+def _params_header(
+    prefix: str,
+    stamp_line: str,
+    p_names: Sequence[str],
+    p_default: Sequence[float],
+    p_macros: Sequence[str],
+    x_names: Sequence[str],
+    x_macros: Sequence[str],
+) -> str:
+    up = prefix.upper()
+    guard = f"{up}_PARAMS_H"
+    width = len(str(max(len(p_names), len(x_names)) - 1))
+    lines = [
+        f"/* {stamp_line} */",
+        "/* Parameter vector p and state vector x of the exported functions.",
+        " *",
+        " * Parameters (index  name = default):",
+    ]
+    lines += [
+        f" *   {i:>{width}}  {name} = {_c_double(v)}"
+        for i, (name, v) in enumerate(zip(p_names, p_default, strict=True))
+    ]
+    lines += [" *", " * State x (index  name):"]
+    lines += [f" *   {i:>{width}}  {name}" for i, name in enumerate(x_names)]
+    lines += [
+        " */",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        "",
+        "/* Number of parameters (length of p). */",
+        f"#define {up}_NP {len(p_names)}",
+        "",
+        "/* Index of each parameter in p. */",
+    ]
+    lines += [f"#define {up}_P_{macro} {i}" for i, macro in enumerate(p_macros)]
+    lines += [
+        "",
+        "/* Default parameter vector, in index order; %.17g, so every value converts back exactly. */",
+        f"#define {up}_P_DEFAULT {{ \\",
+    ]
+    lines += [
+        f"    {_c_double(v)}{',' if i + 1 < len(p_default) else ''} /* [{i}] {name} */ \\"
+        for i, (name, v) in enumerate(zip(p_names, p_default, strict=True))
+    ]
+    lines += ["  }", "", "/* Parameter names, in index order. */", f"#define {up}_P_NAMES {{ \\"]
+    lines += [f'    "{name}"{"," if i + 1 < len(p_names) else ""} \\' for i, name in enumerate(p_names)]
+    lines += [
+        "  }",
+        "",
+        "/* Number of states (length of x). */",
+        f"#define {up}_NX {len(x_names)}",
+        "",
+        "/* Index of each state in x. */",
+    ]
+    lines += [f"#define {up}_X_{macro} {i}" for i, macro in enumerate(x_macros)]
+    lines += ["", "/* State names, in index order. */", f"#define {up}_X_NAMES {{ \\"]
+    lines += [f'    "{name}"{"," if i + 1 < len(x_names) else ""} \\' for i, name in enumerate(x_names)]
+    lines += ["  }", "", f"#endif /* {guard} */"]
+    return _finish("\n".join(lines))
+
+
+_MAIN_C = r"""/* @STAMP@ */
+/* Example: a launch integrated with fixed-step RK4 on cart_ode, printed as CSV.
+ *
+ * Usage: @PREFIX@_example [t_final_s] [dt_s] [motor_thrust_N] [uav_thrust_N] [print_every]
+ *   defaults: t_final_s = 1.0, dt_s = 1e-4, motor_thrust_N = @MOTOR@, uav_thrust_N = 0,
+ *             print_every = @EVERY@
+ *
+ * The number of steps is n = round(t_final_s / dt_s) (at least 1) and the step used is t_final_s / n, so
+ * that the last row is at t_final_s exactly. Rows: step 0, every print_every steps, and the last step.
+ * The inputs u = [motor thrust N, UAV thrust N] are held constant; p is the default parameter vector; the
+ * initial state is x_init below.
+ *
+ * Only the contract cart_ode(x[NX], u[2], p[NP]) -> xdot[NX] is assumed, and checked at start-up. All
+ * storage is static: the work arrays are sized by the cart_ode_SZ_* macros of @PREFIX@_model.h.
+ *
+ * Exit status: 0 success, 1 cart_ode failed or does not match the contract, 2 bad arguments,
+ * 3 the state became non-finite.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "@PREFIX@_model.h"
+#include "@PREFIX@_params.h"
+
+#define NX @UP@_NX
+#define NP @UP@_NP
+#define NU 2 /* u = [motor thrust N, UAV thrust N] */
+
+static const casadi_real p[NP] = @UP@_P_DEFAULT;
+static const char* const x_names[NX] = @UP@_X_NAMES;
+
+/* Initial state: all zeros except the entries set here. */
+static const casadi_real x_init[NX] = {
+@X_INIT@
+};
+
+/* Work arrays of cart_ode (+1: a C array cannot have length 0). */
+static const casadi_real* arg[cart_ode_SZ_ARG + 1];
+static casadi_real* res[cart_ode_SZ_RES + 1];
+static casadi_int iw[cart_ode_SZ_IW + 1];
+static casadi_real w[cart_ode_SZ_W + 1];
+static int mem;
+
+/* State, inputs and RK4 stages. */
+static casadi_real x[NX], xt[NX], k1[NX], k2[NX], k3[NX], k4[NX];
+static casadi_real u[NU];
+
+/* 1 when sp (CasADi compressed sparsity) is a dense column vector of n entries. */
+static int dense_column(const casadi_int* sp, casadi_int n) {
+  casadi_int i;
+  if (sp == 0 || sp[0] != n || sp[1] != 1) return 0;
+  if (sp[2] == 1) return 1; /* the compressed form of a dense pattern */
+  if (sp[2] != 0 || sp[3] != n) return 0;
+  for (i = 0; i < n; ++i) {
+    if (sp[4 + i] != i) return 0;
+  }
+  return 1;
+}
+
+/* xdot = cart_ode(xin, u, p); nonzero on failure. */
+static int ode(const casadi_real* xin, casadi_real* xdot) {
+  casadi_int i;
+  arg[0] = xin;
+  arg[1] = u;
+  arg[2] = p;
+  res[0] = xdot;
+  for (i = 1; i < cart_ode_n_out(); ++i) res[i] = 0; /* further outputs, if any, are not wanted */
+  return cart_ode(arg, res, iw, w, mem);
+}
+
+/* One classical Runge-Kutta step of length h on x. */
+static int rk4_step(casadi_real h) {
+  int i;
+  if (ode(x, k1)) return 1;
+  for (i = 0; i < NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+  if (ode(xt, k2)) return 1;
+  for (i = 0; i < NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+  if (ode(xt, k3)) return 1;
+  for (i = 0; i < NX; ++i) xt[i] = x[i] + h * k3[i];
+  if (ode(xt, k4)) return 1;
+  for (i = 0; i < NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  return 0;
+}
+
+static void print_row(double t) {
+  int i;
+  printf("%.17g", t);
+  for (i = 0; i < NX; ++i) printf(",%.17g", x[i]);
+  putchar('\n');
+}
+
+static int parse_double(const char* s, double* out) {
+  char* end;
+  double v = strtod(s, &end);
+  if (end == s || *end != '\0' || !isfinite(v)) return 0;
+  *out = v;
+  return 1;
+}
+
+static int parse_long(const char* s, long* out) {
+  char* end;
+  long v = strtol(s, &end, 10);
+  if (end == s || *end != '\0') return 0;
+  *out = v;
+  return 1;
+}
+
+static int usage(const char* program) {
+  fprintf(stderr,
+          "usage: %s [t_final_s=1.0] [dt_s=1e-4] [motor_thrust_N=@MOTOR@] [uav_thrust_N=0] "
+          "[print_every=@EVERY@]\n",
+          program);
+  return 2;
+}
+
+int main(int argc, char* argv[]) {
+  double t_final = 1.0, dt = 1e-4, motor_thrust = @MOTOR@, uav_thrust = 0.0, h;
+  long every = @EVERY@, n, k;
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  int i, status = 0;
+
+  if (argc > 6) return usage(argv[0]);
+  if (argc > 1 && !parse_double(argv[1], &t_final)) return usage(argv[0]);
+  if (argc > 2 && !parse_double(argv[2], &dt)) return usage(argv[0]);
+  if (argc > 3 && !parse_double(argv[3], &motor_thrust)) return usage(argv[0]);
+  if (argc > 4 && !parse_double(argv[4], &uav_thrust)) return usage(argv[0]);
+  if (argc > 5 && !parse_long(argv[5], &every)) return usage(argv[0]);
+  if (!(t_final > 0.0) || !(dt > 0.0) || !(t_final / dt < 1e9) || every < 1) return usage(argv[0]);
+  n = (long)floor(t_final / dt + 0.5);
+  if (n < 1) n = 1;
+  h = t_final / (double)n;
+
+  if (cart_ode_n_in() != 3 || cart_ode_n_out() < 1 || !dense_column(cart_ode_sparsity_in(0), NX)
+      || !dense_column(cart_ode_sparsity_in(1), NU) || !dense_column(cart_ode_sparsity_in(2), NP)
+      || !dense_column(cart_ode_sparsity_out(0), NX)) {
+    fprintf(stderr, "cart_ode is not (x[%d], u[%d], p[%d]) -> xdot[%d]\n", NX, NU, NP, NX);
+    return 1;
+  }
+  if (cart_ode_work(&sz_arg, &sz_res, &sz_iw, &sz_w) || sz_arg > cart_ode_SZ_ARG
+      || sz_res > cart_ode_SZ_RES || sz_iw > cart_ode_SZ_IW || sz_w > cart_ode_SZ_W) {
+    fprintf(stderr, "cart_ode needs more work space than cart_ode_SZ_* provide\n");
+    return 1;
+  }
+
+  cart_ode_incref();
+  mem = cart_ode_checkout();
+  if (mem < 0) {
+    fprintf(stderr, "cart_ode_checkout failed\n");
+    cart_ode_decref();
+    return 1;
+  }
+  u[0] = motor_thrust;
+  u[1] = uav_thrust;
+  for (i = 0; i < NX; ++i) x[i] = x_init[i];
+
+  printf("t");
+  for (i = 0; i < NX; ++i) printf(",%s", x_names[i]);
+  putchar('\n');
+  print_row(0.0);
+  for (k = 1; k <= n; ++k) {
+    if (rk4_step(h)) {
+      fprintf(stderr, "cart_ode failed at step %ld\n", k);
+      status = 1;
+      break;
+    }
+    if (k % every == 0 || k == n) print_row((double)k * h);
+    for (i = 0; i < NX; ++i) {
+      if (!isfinite(x[i])) {
+        fprintf(stderr, "state %s is not finite at step %ld\n", x_names[i], k);
+        status = 3;
+        break;
+      }
+    }
+    if (status) break;
+  }
+
+  cart_ode_release(mem);
+  cart_ode_decref();
+  return status;
+}
+"""
+
+_MAKEFILE = """# @STAMP@
+# Builds the static library lib@PREFIX@.a and the example @PREFIX@_example. `make clean` removes both.
+CFLAGS ?= -std=c99 -O2 -Wall -Wextra -Werror -pedantic
+LDLIBS ?= -lm
+ARFLAGS = rcs
+
+LIB = lib@PREFIX@.a
+EXAMPLE = @PREFIX@_example
+
+.PHONY: all clean
+
+all: $(LIB) $(EXAMPLE)
+
+@PREFIX@_model.o: @PREFIX@_model.c @PREFIX@_model.h
+\t$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ @PREFIX@_model.c
+
+$(LIB): @PREFIX@_model.o
+\t$(AR) $(ARFLAGS) $@ @PREFIX@_model.o
+
+main.o: main.c @PREFIX@_model.h @PREFIX@_params.h
+\t$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ main.c
+
+$(EXAMPLE): main.o $(LIB)
+\t$(CC) $(CFLAGS) $(LDFLAGS) -o $@ main.o $(LIB) $(LDLIBS)
+
+clean:
+\trm -f @PREFIX@_model.o main.o $(LIB) $(EXAMPLE)
+"""
+
+_CMAKELISTS = """# @STAMP@
+# Static library target @PREFIX@ and the example @PREFIX@_example (C99, strict warnings, libm).
+cmake_minimum_required(VERSION 3.13)
+project(@PREFIX@_model LANGUAGES C)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+add_library(@PREFIX@ STATIC @PREFIX@_model.c)
+target_include_directories(@PREFIX@ PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+set_target_properties(@PREFIX@ PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+
+add_executable(@PREFIX@_example main.c)
+target_link_libraries(@PREFIX@_example PRIVATE @PREFIX@)
+set_target_properties(@PREFIX@_example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(@PREFIX@ PRIVATE -Wall -Wextra -Werror -pedantic)
+  target_compile_options(@PREFIX@_example PRIVATE -Wall -Wextra -Werror -pedantic)
+endif()
+
+if(NOT WIN32)
+  target_link_libraries(@PREFIX@ PUBLIC m)
+endif()
+"""
+
+
+def _fill(template: str, **fields: str) -> str:
+    text = template
+    for key, value in fields.items():
+        text = text.replace(f"@{key}@", value)
+    leftover = re.search(r"@[A-Z_]+@", text)
+    if leftover:
+        raise AssertionError(f"template field {leftover.group(0)} not filled")
+    return _finish(text)
+
+
+# ------------------------------------------------------------------------------------------------ public
+def write_c_library(
+    functions: Sequence[casadi.Function],
+    out_dir: Path,
+    *,
+    p_names: Sequence[str],
+    p_default: Sequence[float],
+    x_names: Sequence[str],
+    stamp: str,
+    prefix: str = "catapult",
+    x_init: Mapping[str, float] | None = None,
+    motor_thrust: float = 100.0,
+    print_every: int = 100,
+) -> list[Path]:
+    """Write the C library of ``functions`` and its example into ``out_dir``.
+
+    Parameters
+    ----------
+    functions
+        The CasADi Functions to export, each under its own name; ``cart_ode(x[NX], u[2], p[NP]) ->
+        xdot[NX]`` must be among them (the example integrates it). Every input named ``p`` must have
+        ``len(p_names)`` entries.
+    out_dir
+        Folder to write into; created if missing. Other files in it are left alone.
+    p_names, p_default
+        Names (e.g. ``"cart.mass_kg"``) and default values of the flat parameter vector, in index order.
+        The defaults must be finite.
+    x_names
+        Names of the states, in index order (``x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R``).
+    stamp
+        Hash of the sources the functions were derived from; written into the first line of every file.
+    prefix
+        File and macro prefix: ``{prefix}_model.c``, ``lib{prefix}.a``, ``{PREFIX}_NP``, ...
+    x_init
+        Initial state of the example by state name; states not given start at 0.
+    motor_thrust
+        Default constant motor thrust of the example [N] (its third argument overrides it).
+    print_every
+        Default number of RK4 steps between two printed rows (its fifth argument overrides it).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, sorted: ``CMakeLists.txt``, ``Makefile``, ``main.c``, ``{prefix}_model.c``,
+        ``{prefix}_model.h``, ``{prefix}_params.h``. Each is written atomically and only if its content
+        changed; the content depends on the arguments only (byte-identical between runs).
+
+    Raises
+    ------
+    ValueError
+        Inconsistent or unusable arguments: lengths that differ, a non-finite default, names that give the
+        same C macro, a cart_ode that does not match the contract, an invalid prefix or stamp.
+    """
+    if not _IDENT.match(prefix):
+        raise ValueError(f"prefix must be a C identifier starting with a letter, got {prefix!r}")
+    stamp_line = _stamp_text(stamp)
+    p_names, x_names = list(p_names), list(x_names)
+    values = [float(v) for v in p_default]
+    if len(values) != len(p_names):
+        raise ValueError(f"{len(p_names)} parameter names but {len(values)} default values")
+    if not p_names:
+        raise ValueError("the parameter vector must not be empty")
+    if not x_names:
+        raise ValueError("the state vector must not be empty")
+    bad = [name for name, v in zip(p_names, values, strict=True) if not math.isfinite(v)]
+    if bad:
+        raise ValueError(f"default values must be finite; not finite: {bad}")
+    p_macros = _check_names("parameter", p_names, {"DEFAULT", "NAMES"})
+    x_macros = _check_names("state", x_names, {"NAMES"})
+    if print_every < 1 or int(print_every) != print_every:
+        raise ValueError(f"print_every must be a positive integer, got {print_every!r}")
+    if not math.isfinite(motor_thrust):
+        raise ValueError(f"motor_thrust must be finite, got {motor_thrust!r}")
+    init = dict(x_init or {})
+    unknown = sorted(set(init) - set(x_names))
+    if unknown:
+        raise ValueError(f"x_init names states that do not exist: {unknown}")
+    x0 = [float(init.get(name, 0.0)) for name in x_names]
+    if not all(math.isfinite(v) for v in x0):
+        raise ValueError("x_init values must be finite")
+    functions = list(functions)
+    _check_contract(functions, len(x_names), len(p_names))
+
+    base = f"{prefix}_model"
+    model_c, model_h = _casadi_sources(functions, base, stamp_line)
+    fields = {
+        "STAMP": stamp_line,
+        "PREFIX": prefix,
+        "UP": prefix.upper(),
+        "MOTOR": _c_double(float(motor_thrust)),
+        "EVERY": str(int(print_every)),
+        "X_INIT": "\n".join(
+            f"  {_c_double(v)}{',' if i + 1 < len(x0) else ''} /* {name} */"
+            for i, (name, v) in enumerate(zip(x_names, x0, strict=True))
+        ),
+    }
+    texts = {
+        f"{base}.c": model_c,
+        f"{base}.h": model_h,
+        f"{prefix}_params.h": _params_header(prefix, stamp_line, p_names, values, p_macros, x_names, x_macros),
+        "main.c": _fill(_MAIN_C, **fields),
+        "Makefile": _fill(_MAKEFILE, **fields),
+        "CMakeLists.txt": _fill(_CMAKELISTS, **fields),
+    }
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in texts.items():
+        path = out / name
+        write_text_atomic(path, text)
+        written.append(path)
+    return sorted(written)
+
+
+def build_shared_library(
+    c_dir: Path,
+    build_dir: Path,
+    *,
+    prefix: str = "catapult",
+    cc: str = "gcc",
+    timeout_s: float = 300.0,
+) -> Path:
+    """Compile ``{prefix}_model.c`` of ``c_dir`` into ``build_dir/lib{prefix}_model.so``.
+
+    Flags: ``-shared -fPIC -O2`` and :data:`STRICT_CFLAGS` (so any warning fails the build), ``-lm``. The
+    object is compiled under a temporary name and moved into place, so a library already loaded from the
+    same path keeps its (unlinked) file.
+
+    Parameters
+    ----------
+    c_dir
+        Folder written by :func:`write_c_library`.
+    build_dir
+        Folder for the shared object; created if missing.
+    prefix
+        The prefix given to :func:`write_c_library`.
+    cc
+        C compiler command.
+    timeout_s
+        Time limit of the compiler run [s].
+
+    Returns
+    -------
+    pathlib.Path
+        Path of the shared object.
+
+    Raises
+    ------
+    RuntimeError
+        The compiler failed (its stderr is in the message).
+    """
+    source = Path(c_dir) / f"{prefix}_model.c"
+    if not source.is_file():
+        raise FileNotFoundError(source)
+    out_dir = Path(build_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"lib{prefix}_model.so"
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=out_dir)
+    os.close(fd)
+    command = [cc, *STRICT_CFLAGS, "-O2", "-shared", "-fPIC", "-o", tmp_name, str(source), "-lm"]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, timeout=timeout_s, check=False)
+        if result.returncode != 0:
+            raise RuntimeError(f"{' '.join(command)} failed with status {result.returncode}:\n{result.stderr}")
+        os.replace(tmp_name, target)
+    finally:
+        Path(tmp_name).unlink(missing_ok=True)
+    return target
+
+
+def load_external(name: str, so_path: Path) -> casadi.Function:
+    """Load function ``name`` from the shared object ``so_path`` (see :func:`casadi.external`).
+
+    Parameters
+    ----------
+    name
+        Name of the exported function, e.g. ``"cart_ode"``.
+    so_path
+        Shared object from :func:`build_shared_library`.
+
+    Returns
+    -------
+    casadi.Function
+        The compiled function, with the names and sparsities of the original.
+    """
+    path = Path(so_path)
+    if not path.is_file():
+        raise FileNotFoundError(path)
+    return casadi.external(name, str(path.resolve()))

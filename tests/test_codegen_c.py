@@ -1,0 +1,494 @@
+"""Tests of :mod:`derivation.codegen_c`: the generated C library compiles clean, agrees with CasADi, runs.
+
+The functions exported here are stand-ins with exactly the contract signatures (``rigid_body_accel``,
+``rigid_body_ode``, ``cart_ode``, ``cart_alone_ode``, ``uav_ode``, ``cart_outputs`` and the two Jacobians),
+made of sin/cos/tan/exp/sqrt/atan2/if_else, SX functions called from MX ones, a linear solve and sparse
+Jacobians, so that the generated code uses work arrays, calls between functions and sparse outputs as the
+real model's does. The C folder is written and compiled once per module.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from derivation.codegen_c import (
+    STRICT_CFLAGS,
+    build_shared_library,
+    c_macro_name,
+    load_external,
+    void_unused_parameters,
+    write_c_library,
+)
+
+PREFIX = "catapult"
+STAMP = "3f9a6c0e1d2b4a5968778695a4b3c2d1e0f1a2b3c4d5e6f708192a3b4c5d6e7f"
+X_NAMES = ["x_f", "y_f", "z_f", "phi", "theta", "psi", "U", "V", "W", "P", "Q", "R"]
+#: ~30 named parameters; the last five are values whose decimal text is hard to round-trip.
+P_SPEC: tuple[tuple[str, float], ...] = (
+    ("cart.mass_kg", 12.5),
+    ("cart.S_x_kgm", 0.0),
+    ("cart.S_y_kgm", 0.0),
+    ("cart.S_z_kgm", 0.0),
+    ("cart.I_x_kgm2", 0.9),
+    ("cart.I_y_kgm2", 1.4),
+    ("cart.I_z_kgm2", 1.7),
+    ("cart.I_xy_kgm2", 0.01),
+    ("cart.I_xz_kgm2", -0.02),
+    ("cart.I_yz_kgm2", 0.005),
+    ("uav.mass_kg", 4.0),
+    ("uav.I_x_kgm2", 0.2),
+    ("uav.I_y_kgm2", 0.3),
+    ("uav.I_z_kgm2", 0.45),
+    ("levitation.force0_N", 300.0),
+    ("levitation.decay_length_m", 0.012),
+    ("levitation.gap0_m", 0.02),
+    ("levitation.damping_Ns_m", 60.0),
+    ("guidance.stiffness_N_m", 4000.0),
+    ("guidance.damping_Ns_m", 40.0),
+    ("attitude.damping_Nms_rad", 5.0),
+    ("attitude.yaw_stiffness_Nm_rad", 200.0),
+    ("drag.cd_area_m2", 0.05),
+    ("air.density_kg_m3", 1.225),
+    ("gravity.g_m_s2", 9.80665),
+    ("brake.start_m", 25.0),
+    ("brake.gain_Ns_m", 80.0),
+    ("hook.z_m", 0.15),
+    ("motor.efficiency", 0.1),
+    ("test.one_third", 1.0 / 3.0),
+    ("test.smallest_normal", 2.2250738585072014e-308),
+    ("test.avogadro", 6.02214076e23),
+    ("test.negative_zero", -0.0),
+)
+P_NAMES = [name for name, _ in P_SPEC]
+P_DEFAULT = [value for _, value in P_SPEC]
+NP = len(P_NAMES)
+X_INIT = {"z_f": 0.002, "phi": 0.01, "theta": -0.005, "U": 0.5}
+MOTOR_THRUST = 150.0
+TIMEOUT_S = 120.0
+FILES = ["CMakeLists.txt", "Makefile", "catapult_model.c", "catapult_model.h", "catapult_params.h", "main.c"]
+HEAP_CALL = re.compile(r"\b(malloc|calloc|realloc|free)\s*\(")
+
+
+# --------------------------------------------------------------------------------------- stand-in model
+def _p(p: ca.MX, name: str) -> ca.MX:
+    return p[P_NAMES.index(name)]
+
+
+def make_functions() -> list[ca.Function]:
+    """The stand-in functions, with the contract's names and signatures."""
+    nu, wrench, mass = ca.SX.sym("nu", 6), ca.SX.sym("wrench", 6), ca.SX.sym("mass", 10)
+    m, sx, sy, sz, ix, iy, iz, ixy, ixz, iyz = ca.vertsplit(mass)
+    inertia = ca.vertcat(ca.horzcat(ix, -ixy, -ixz), ca.horzcat(-ixy, iy, -iyz), ca.horzcat(-ixz, -iyz, iz))
+    v, w = nu[:3], nu[3:]
+    force = wrench[:3] - m * ca.cross(w, v) + ca.cross(w, ca.cross(w, ca.vertcat(sx, sy, sz)))
+    torque = wrench[3:] - ca.cross(w, ca.mtimes(inertia, w))
+    accel = ca.vertcat(force / m, ca.solve(inertia, torque))
+    rigid_body_accel = ca.Function(
+        "rigid_body_accel", [nu, wrench, mass], [accel], ["nu", "wrench", "mass"], ["nu_dot"]
+    )
+
+    x = ca.SX.sym("x", 12)
+    phi, theta, psi = x[3], x[4], x[5]
+    cph, sph, cth, sth, cps, sps = ca.cos(phi), ca.sin(phi), ca.cos(theta), ca.sin(theta), ca.cos(psi), ca.sin(psi)
+    rot = ca.vertcat(
+        ca.horzcat(cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps),
+        ca.horzcat(cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps),
+        ca.horzcat(-sth, sph * cth, cph * cth),
+    )
+    p_, q_, r_ = x[9], x[10], x[11]
+    angle_rates = ca.vertcat(
+        p_ + ca.tan(theta) * (q_ * sph + r_ * cph), q_ * cph - r_ * sph, (q_ * sph + r_ * cph) / cth
+    )
+    xdot = ca.vertcat(ca.mtimes(rot, x[6:9]), angle_rates, rigid_body_accel(x[6:], wrench, mass))
+    rigid_body_ode = ca.Function("rigid_body_ode", [x, wrench, mass], [xdot], ["x", "wrench", "mass"], ["xdot"])
+
+    X, P = ca.MX.sym("x", 12), ca.MX.sym("p", NP)
+    U2, U1 = ca.MX.sym("u", 2), ca.MX.sym("u", 1)
+    g = _p(P, "gravity.g_m_s2")
+    corner = ((0.2, 0.3), (-0.2, 0.3), (0.2, -0.3), (-0.2, -0.3))
+    gaps = ca.vertcat(*[_p(P, "levitation.gap0_m") - X[2] - a * X[3] + b * X[4] for a, b in corner])
+    lev = _p(P, "levitation.force0_N") * ca.exp(-gaps / _p(P, "levitation.decay_length_m"))
+    speed = ca.sqrt(X[6] ** 2 + X[7] ** 2 + X[8] ** 2 + 1e-6)
+    drag = 0.5 * _p(P, "air.density_kg_m3") * _p(P, "drag.cd_area_m2") * X[6] * speed
+    brake = ca.if_else(X[0] > _p(P, "brake.start_m"), -_p(P, "brake.gain_Ns_m") * X[6], 0)
+    m_cart = _p(P, "cart.mass_kg")
+    m_uav = _p(P, "uav.mass_kg")
+    cart_mass = P[0:10]
+    with_uav = ca.vertcat(m_cart + m_uav, P[1:4], P[4:7] + P[11:14], P[7:10])
+
+    def cart_wrench(thrust: ca.MX, uav_thrust: ca.MX, m_total: ca.MX) -> ca.MX:
+        side = _p(P, "test.one_third") * ca.atan2(X[7], 1 + X[6] ** 2 + _p(P, "test.avogadro") * 1e-24)
+        return ca.vertcat(
+            (1 + _p(P, "motor.efficiency")) * thrust + uav_thrust - drag + brake - m_total * g * ca.sin(X[4]),
+            -_p(P, "guidance.stiffness_N_m") * X[1] - _p(P, "guidance.damping_Ns_m") * X[7] + side,
+            m_total * g * ca.cos(X[4]) * ca.cos(X[3]) - ca.sum1(lev) - _p(P, "levitation.damping_Ns_m") * X[8],
+            -0.2 * (lev[0] - lev[1] + lev[2] - lev[3]) - _p(P, "attitude.damping_Nms_rad") * X[9],
+            0.3 * (lev[0] + lev[1] - lev[2] - lev[3])
+            - _p(P, "attitude.damping_Nms_rad") * X[10]
+            - _p(P, "hook.z_m") * uav_thrust,
+            -_p(P, "attitude.yaw_stiffness_Nm_rad") * X[5]
+            - _p(P, "attitude.damping_Nms_rad") * X[11]
+            + _p(P, "test.smallest_normal")
+            + _p(P, "test.negative_zero"),
+        )
+
+    wrench_attached = cart_wrench(U2[0], U2[1], m_cart + m_uav)
+    xdot_attached = rigid_body_ode(X, wrench_attached, with_uav)
+    io = (["x", "u", "p"], ["xdot"])
+    cart_ode = ca.Function("cart_ode", [X, U2, P], [xdot_attached], *io)
+    cart_alone_ode = ca.Function(
+        "cart_alone_ode", [X, U1, P], [rigid_body_ode(X, cart_wrench(U1[0], 0, m_cart), cart_mass)], *io
+    )
+    uav_mass = ca.vertcat(m_uav, 0, 0, 0, P[11:14], 0, 0, 0)
+    uav_wrench = ca.vertcat(U1[0] - m_uav * g * ca.sin(X[4]) - drag, 0, m_uav * g * ca.cos(X[4]), 0, 0, 0)
+    uav_ode = ca.Function("uav_ode", [X, U1, P], [rigid_body_ode(X, uav_wrench, uav_mass)], *io)
+    attachment = ca.vertcat(U2[1], 0, m_uav * g, 0, _p(P, "hook.z_m") * U2[1], 0)
+    cart_outputs = ca.Function(
+        "cart_outputs",
+        [X, U2, P],
+        [gaps, attachment, xdot_attached[6:], lev],
+        ["x", "u", "p"],
+        ["gaps", "attachment_wrench", "accel", "levitation_force"],
+    )
+    cart_ode_jac_x = ca.Function(
+        "cart_ode_jac_x", [X, U2, P], [ca.jacobian(xdot_attached, X)], ["x", "u", "p"], ["jac_xdot_x"]
+    )
+    cart_ode_jac_u = ca.Function(
+        "cart_ode_jac_u", [X, U2, P], [ca.jacobian(xdot_attached, U2)], ["x", "u", "p"], ["jac_xdot_u"]
+    )
+    return [
+        rigid_body_accel,
+        rigid_body_ode,
+        cart_ode,
+        cart_alone_ode,
+        uav_ode,
+        cart_outputs,
+        cart_ode_jac_x,
+        cart_ode_jac_u,
+    ]
+
+
+def write_library(out_dir: Path, functions: list[ca.Function] | None = None) -> list[Path]:
+    """Write the stand-in library into ``out_dir`` (also used by the cross-process determinism test)."""
+    return write_c_library(
+        make_functions() if functions is None else functions,
+        out_dir,
+        p_names=P_NAMES,
+        p_default=P_DEFAULT,
+        x_names=X_NAMES,
+        stamp=STAMP,
+        prefix=PREFIX,
+        x_init=X_INIT,
+        motor_thrust=MOTOR_THRUST,
+    )
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+def run(command: list[str], *, cwd: Path | None = None, timeout: float = TIMEOUT_S) -> subprocess.CompletedProcess:
+    return subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=timeout, check=False)
+
+
+def assert_ok(result: subprocess.CompletedProcess) -> None:
+    assert result.returncode == 0, (
+        f"{result.args} exited with {result.returncode}\n--- stderr:\n{result.stderr}\n"
+        f"--- stdout (start):\n{result.stdout[:2000]}"
+    )
+
+
+def parse_csv(text: str) -> tuple[list[str], np.ndarray]:
+    lines = text.strip().splitlines()
+    header = lines[0].split(",")
+    rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    return header, rows
+
+
+def python_rk4(f: ca.Function, x0: np.ndarray, u: np.ndarray, p: np.ndarray, t_final: float, dt: float) -> np.ndarray:
+    """RK4 with the in-memory Function, with main.c's step rule and operation order.
+
+    The step is written here from ``f``; ``mapaccum`` chains the n steps inside CasADi, which saves
+    4 n Python-level calls (seconds on a loaded machine) and does the same double arithmetic.
+    """
+    n = max(1, math.floor(t_final / dt + 0.5))
+    h = t_final / n
+    x, uu, pp = ca.MX.sym("x", x0.size), ca.MX.sym("u", u.size), ca.MX.sym("p", p.size)
+    k1 = f(x, uu, pp)
+    k2 = f(x + 0.5 * h * k1, uu, pp)
+    k3 = f(x + 0.5 * h * k2, uu, pp)
+    k4 = f(x + h * k3, uu, pp)
+    step = ca.Function("rk4_step", [x, uu, pp], [x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)])
+    chain = step.mapaccum("rk4_chain", n, [0], [0])
+    trajectory = np.asarray(chain(x0, np.tile(u[:, None], (1, n)), np.tile(p[:, None], (1, n))))
+    return trajectory[:, -1]
+
+
+def random_input(name: str, size: int, rng: np.random.Generator) -> np.ndarray:
+    """A random value of the named contract input, inside the region where the stand-ins are smooth."""
+    if name == "x":
+        scale = np.array([30.0, 0.01, 0.01, 0.3, 0.3, 0.3, 50.0, 1.0, 1.0, 2.0, 2.0, 2.0])
+        return rng.uniform(-1.0, 1.0, size) * scale
+    if name == "nu":
+        return rng.uniform(-5.0, 5.0, size)
+    if name == "wrench":
+        return rng.uniform(-1000.0, 1000.0, size)
+    if name == "mass":
+        return np.array(P_DEFAULT[:10]) * rng.uniform(0.8, 1.2, size)
+    if name == "p":
+        return np.array(P_DEFAULT) * rng.uniform(0.8, 1.2, size)
+    if name == "u":
+        return rng.uniform(-500.0, 500.0, size)
+    raise AssertionError(f"no sampler for input {name!r}")
+
+
+# --------------------------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def functions() -> list[ca.Function]:
+    return make_functions()
+
+
+@pytest.fixture(scope="module")
+def c_dir(tmp_path_factory: pytest.TempPathFactory, functions: list[ca.Function]) -> Path:
+    out = tmp_path_factory.mktemp("codegen") / "c"
+    paths = write_library(out, functions)
+    assert [p.name for p in paths] == FILES
+    return out
+
+
+@pytest.fixture(scope="module")
+def make_dir(tmp_path_factory: pytest.TempPathFactory, c_dir: Path) -> Path:
+    """A copy of the C folder built with its Makefile."""
+    build = tmp_path_factory.mktemp("make") / "c"
+    shutil.copytree(c_dir, build)
+    assert_ok(run(["make", "-C", str(build)]))
+    return build
+
+
+@pytest.fixture(scope="module")
+def shared_lib(tmp_path_factory: pytest.TempPathFactory, c_dir: Path) -> Path:
+    return build_shared_library(c_dir, tmp_path_factory.mktemp("so"), prefix=PREFIX)
+
+
+# ------------------------------------------------------------------------------------------------ tests
+@pytest.mark.parametrize("opt", ["-O0", "-O2"])
+def test_generated_c_compiles_under_strict_flags(c_dir: Path, tmp_path: Path, opt: str) -> None:
+    for source in ("catapult_model.c", "main.c"):
+        result = run(["gcc", *STRICT_CFLAGS, opt, "-c", str(c_dir / source), "-o", str(tmp_path / "a.o")])
+        assert_ok(result)
+        assert result.stderr == "", result.stderr
+
+
+def test_unused_parameters_are_voided_not_pragma_silenced(c_dir: Path) -> None:
+    model = (c_dir / "catapult_model.c").read_text()
+    assert "#pragma" not in model
+    assert "(void)mem; /* unused parameters */" in model
+    # Idempotent: every parameter that is still unused has its cast already.
+    assert void_unused_parameters(model) == model
+
+
+def test_external_functions_match_in_memory(functions: list[ca.Function], shared_lib: Path) -> None:
+    rng = np.random.default_rng(20240611)
+    for f in functions:
+        compiled = load_external(f.name(), shared_lib)
+        assert compiled.name_in() == f.name_in() and compiled.name_out() == f.name_out()
+        for _ in range(50):
+            args = [random_input(f.name_in(i), f.numel_in(i), rng) for i in range(f.n_in())]
+            expected, got = f.call(args), compiled.call(args)
+            for k, (e, c) in enumerate(zip(expected, got, strict=True)):
+                assert c.sparsity() == e.sparsity(), f"{f.name()} output {k}: sparsity differs"
+                e_nz, c_nz = np.array(e.nonzeros()), np.array(c.nonzeros())
+                assert np.all(np.isfinite(e_nz)), f"{f.name()} output {k} not finite at {args}"
+                # 1e-12 relative: the C code does the same double arithmetic in the same order as CasADi's
+                # virtual machine (no -ffast-math, no FP contraction under -std=c99), so only libm
+                # last-bit differences could show.
+                np.testing.assert_allclose(c_nz, e_nz, rtol=1e-12, atol=1e-12, err_msg=f"{f.name()}[{k}]")
+
+
+def test_makefile_builds_static_library_and_example(make_dir: Path, tmp_path: Path) -> None:
+    assert (make_dir / "libcatapult.a").is_file()
+    assert (make_dir / "catapult_example").is_file()
+    members = run(["ar", "t", str(make_dir / "libcatapult.a")])
+    assert_ok(members)
+    assert members.stdout.split() == ["catapult_model.o"]
+    cleaned = tmp_path / "c"
+    shutil.copytree(make_dir, cleaned)
+    assert_ok(run(["make", "-C", str(cleaned), "clean"]))
+    assert sorted(p.name for p in cleaned.iterdir()) == sorted(FILES)
+
+
+def test_cmake_configures_and_builds(c_dir: Path, tmp_path: Path) -> None:
+    build = tmp_path / "build"
+    assert_ok(run(["cmake", "-S", str(c_dir), "-B", str(build)]))
+    assert_ok(run(["cmake", "--build", str(build)]))
+    assert (build / "libcatapult.a").is_file()
+    result = run([str(build / "catapult_example"), "0.01", "1e-3"])
+    assert_ok(result)
+    header, rows = parse_csv(result.stdout)
+    assert header == ["t", *X_NAMES]
+    assert rows.shape == (2, 13)  # step 0 and the last step (10 steps < print_every = 100)
+
+
+def test_example_matches_python_rk4(make_dir: Path, functions: list[ca.Function]) -> None:
+    result = run([str(make_dir / "catapult_example")])  # defaults: 1.0 s, 1e-4 s, MOTOR_THRUST
+    assert_ok(result)
+    header, rows = parse_csv(result.stdout)
+    assert header == ["t", *X_NAMES]
+    assert rows.shape == (101, 13)  # 10_000 steps, a row every 100 steps and at step 0
+    np.testing.assert_allclose(rows[:, 0], np.arange(101) * 1e-2, rtol=0, atol=1e-15)
+    x0 = np.array([X_INIT.get(name, 0.0) for name in X_NAMES])
+    np.testing.assert_array_equal(rows[0, 1:], x0)
+    cart_ode = functions[[f.name() for f in functions].index("cart_ode")]
+    expected = python_rk4(cart_ode, x0, np.array([MOTOR_THRUST, 0.0]), np.array(P_DEFAULT), 1.0, 1e-4)
+    assert abs(expected[0]) > 1.0  # the motor did move the cart
+    # 1e-9: same RK4 formula and operation order in double on both sides; what is left is the rounding of
+    # 40_000 function evaluations (libm last bits), far below this; %.17g prints exactly.
+    np.testing.assert_allclose(rows[-1, 1:], expected, rtol=1e-9, atol=1e-9)
+
+
+def test_example_arguments_and_usage(make_dir: Path) -> None:
+    example = str(make_dir / "catapult_example")
+    result = run([example, "0.05", "1e-3", "200", "10", "7"])
+    assert_ok(result)
+    _, rows = parse_csv(result.stdout)
+    np.testing.assert_allclose(rows[:, 0], [0, 0.007, 0.014, 0.021, 0.028, 0.035, 0.042, 0.049, 0.05], atol=1e-15)
+    for bad in (["-1"], ["1", "0"], ["1", "x"], ["1", "1e-3", "1", "1", "0"], ["1", "2", "3", "4", "5", "6"]):
+        result = run([example, *bad])
+        assert result.returncode == 2, (bad, result.returncode, result.stderr)
+        assert "usage:" in result.stderr
+
+
+def test_example_is_valgrind_clean(make_dir: Path) -> None:
+    valgrind = shutil.which("valgrind") or ("/usr/bin/valgrind" if Path("/usr/bin/valgrind").exists() else None)
+    if valgrind is None:
+        pytest.fail("valgrind is required for this test and was not found (install it, e.g. apt-get install valgrind)")
+    result = run([valgrind, "--error-exitcode=1", "--leak-check=full", str(make_dir / "catapult_example")])
+    assert_ok(result)
+    assert "ERROR SUMMARY: 0 errors" in result.stderr
+
+
+def test_no_heap_allocation(c_dir: Path, make_dir: Path) -> None:
+    for name in ("catapult_model.c", "catapult_model.h", "main.c"):
+        text = (c_dir / name).read_text()
+        assert not HEAP_CALL.search(text), f"{name}: {HEAP_CALL.search(text)}"
+    for obj in ("catapult_model.o", "main.o"):
+        undefined = run(["nm", "-u", str(make_dir / obj)])
+        assert_ok(undefined)
+        symbols = {line.split()[-1] for line in undefined.stdout.splitlines() if line.strip()}
+        assert not symbols & {"malloc", "calloc", "realloc", "free"}, symbols
+
+
+def test_output_is_byte_identical_and_stamped(c_dir: Path, functions: list[ca.Function], tmp_path: Path) -> None:
+    first, second, other_process = tmp_path / "one", tmp_path / "two", tmp_path / "three"
+    assert write_library(first, functions) == [first / name for name in FILES]
+    write_library(second, make_functions())
+    script = (
+        "import importlib.util, sys\n"
+        f"spec = importlib.util.spec_from_file_location('codegen_test_copy', {str(Path(__file__))!r})\n"
+        "module = importlib.util.module_from_spec(spec)\n"
+        "spec.loader.exec_module(module)\n"
+        "module.write_library(__import__('pathlib').Path(sys.argv[1]))\n"
+    )
+    assert_ok(run([sys.executable, "-c", script, str(other_process)], cwd=Path(__file__).parents[1]))
+    for name in FILES:
+        data = (c_dir / name).read_bytes()
+        for folder in (first, second, other_process):
+            assert (folder / name).read_bytes() == data, f"{name} differs in {folder.name}"
+        first_line = data.decode().splitlines()[0]
+        assert STAMP in first_line and first_line.startswith(("/* ", "# ")), first_line
+        for variable in (str(tmp_path), str(c_dir), "/tmp", "catapult-codegen-"):
+            assert variable not in data.decode(), f"{name} contains {variable!r}"
+    # A rewrite with unchanged inputs leaves the files untouched.
+    mtimes = {name: (first / name).stat().st_mtime_ns for name in FILES}
+    write_library(first, functions)
+    assert {name: (first / name).stat().st_mtime_ns for name in FILES} == mtimes
+
+
+def test_params_header_indices_and_defaults(c_dir: Path) -> None:
+    text = (c_dir / "catapult_params.h").read_text()
+    assert re.search(r"^#define CATAPULT_NP (\d+)$", text, re.M).group(1) == str(NP)
+    assert re.search(r"^#define CATAPULT_NX (\d+)$", text, re.M).group(1) == "12"
+    p_macros = re.findall(r"^#define CATAPULT_P_(\w+) (\d+)$", text, re.M)
+    assert p_macros == [(c_macro_name(name), str(i)) for i, name in enumerate(P_NAMES)]
+    assert p_macros[0] == ("CART_MASS_KG", "0")
+    assert ("LEVITATION_DECAY_LENGTH_M", str(P_NAMES.index("levitation.decay_length_m"))) in p_macros
+    x_macros = re.findall(r"^#define CATAPULT_X_(\w+) (\d+)$", text, re.M)
+    assert x_macros == [(c_macro_name(name), str(i)) for i, name in enumerate(X_NAMES)]
+    assert x_macros[0] == ("X_F", "0")
+    body = re.search(r"^#define CATAPULT_P_DEFAULT \{(.*?)\}", text, re.M | re.S).group(1)
+    body = re.sub(r"/\*.*?\*/", "", body).replace("\\\n", " ")
+    values = [float(v) for v in body.split(",")]
+    assert len(values) == NP
+    for value, expected in zip(values, P_DEFAULT, strict=True):
+        assert value == expected and math.copysign(1.0, value) == math.copysign(1.0, expected)
+    names = re.findall(r'"([^"]*)"', re.search(r"CATAPULT_P_NAMES \{(.*?)\}", text, re.S).group(1))
+    assert names == P_NAMES
+    for i, name in enumerate(P_NAMES):  # the comment block lists every parameter with its index
+        assert re.search(rf"^ \*\s+{i}  {re.escape(name)} = ", text, re.M), name
+    assert text.count("#ifndef CATAPULT_PARAMS_H") == 1 and text.rstrip().endswith("#endif /* CATAPULT_PARAMS_H */")
+
+
+def test_params_header_compiles_and_round_trips_in_c(c_dir: Path, tmp_path: Path) -> None:
+    probe = tmp_path / "probe.c"
+    probe.write_text(
+        '#include <stdio.h>\n#include "catapult_params.h"\n'
+        "static const double p[CATAPULT_NP] = CATAPULT_P_DEFAULT;\n"
+        'int main(void) { int i; for (i = 0; i < CATAPULT_NP; ++i) printf("%a\\n", p[i]);\n'
+        "  return CATAPULT_P_CART_MASS_KG + CATAPULT_X_R - 11; }\n"
+    )
+    exe = tmp_path / "probe"
+    assert_ok(run(["gcc", *STRICT_CFLAGS, "-I", str(c_dir), str(probe), "-o", str(exe)]))
+    result = run([str(exe)])
+    assert_ok(result)
+    assert [float.fromhex(v) for v in result.stdout.split()] == P_DEFAULT
+
+
+def test_macro_names() -> None:
+    assert c_macro_name("cart.mass_kg") == "CART_MASS_KG"
+    assert c_macro_name("levitation.decay_length_m") == "LEVITATION_DECAY_LENGTH_M"
+    assert c_macro_name("rail[0]-y") == "RAIL_0__Y"
+
+
+def test_invalid_arguments_are_rejected(functions: list[ca.Function], tmp_path: Path) -> None:
+    good = {"p_names": P_NAMES, "p_default": P_DEFAULT, "x_names": X_NAMES, "stamp": STAMP}
+    cases = [
+        ({"p_names": ["a.b", "a_b", *P_NAMES[2:]]}, "both give"),
+        ({"p_default": [math.nan, *P_DEFAULT[1:]]}, "finite"),
+        ({"p_default": P_DEFAULT[:-1]}, "default values"),
+        ({"stamp": "abc */ x"}, "stamp"),
+        ({"p_names": ["default", *P_NAMES[1:]]}, "reserved"),
+        ({"x_names": X_NAMES[:-1]}, "cart_ode must be"),
+        ({"prefix": "9lives"}, "prefix"),
+        ({"x_init": {"nope": 1.0}}, "do not exist"),
+    ]
+    for change, message in cases:
+        with pytest.raises(ValueError, match=message):
+            write_c_library(functions, tmp_path / "bad", **{**good, **change})
+    without_cart_ode = [f for f in functions if f.name() != "cart_ode"]
+    with pytest.raises(ValueError, match="cart_ode"):
+        write_c_library(without_cart_ode, tmp_path / "bad", **good)
+    assert not (tmp_path / "bad").exists()
+
+
+def test_void_unused_parameters_on_hand_written_c() -> None:
+    src = (
+        '#ifdef __cplusplus\nextern "C" {\n#endif\n'
+        "#define F(x) ((x) + 1)\n"
+        "static const int s[3] = {1, 2, 3};\n"
+        "/* f(int a) { } */\n"
+        "int f(const double** arg, double* w, int mem) {\n  return arg[0] != 0;\n}\n"
+        "static double g(double x,\n    double y) { return x; }\n"
+        "void h(void) {\n  { int k = 0; (void)k; }\n}\n"
+        '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+    )
+    out = void_unused_parameters(src)
+    assert "int f(const double** arg, double* w, int mem) {\n  (void)w; (void)mem; /* unused parameters */\n" in out
+    assert "double y) { (void)y; return x; }" in out
+    assert out.count("(void)") == src.count("(void)") + 3
+    assert void_unused_parameters(out) == out
