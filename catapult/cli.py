@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 __all__ = ["main"]
 
@@ -16,18 +17,30 @@ EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
 
 def _cmd_derive(args: argparse.Namespace) -> int:
     # SymPy is imported only here: the rest of the CLI runs without it.
-    from derivation import paper
+    from derivation import export, paper
     from derivation.report import derivation_report
 
     print(derivation_report(latex=args.latex), end="")
     problems = paper.unexplained()
-    if args.check and problems:
-        print("derive --check FAILED:", file=sys.stderr)
+    out_dir = Path(args.out) if args.out else export.GENERATED_DIR
+    if args.check:
+        problems += export.check_generated(out_dir)
+        if problems:
+            print("derive --check FAILED:", file=sys.stderr)
+            for p in problems:
+                print(f"  {p}", file=sys.stderr)
+            return EXIT_PHYSICS
+        print("derive --check: every discrepancy with the paper is a documented erratum, "
+              f"and {out_dir} is up to date.")
+        return EXIT_OK
+    result = export.export(out_dir)
+    changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
+    print(f"Exported {len(result.files)} files to {out_dir} (stamp {result.stamp[:12]}); changed: {changed}")
+    if problems:
+        print("Unexplained discrepancies with the paper:", file=sys.stderr)
         for p in problems:
             print(f"  {p}", file=sys.stderr)
         return EXIT_PHYSICS
-    if args.check:
-        print("derive --check: every discrepancy with the paper is a documented erratum.")
     return EXIT_OK
 
 
@@ -41,7 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("derive", help="derive the equations with SymPy, check them against the paper")
     d.add_argument("--latex", action="store_true", help="print matrices and discrepancies as LaTeX")
     d.add_argument("--check", action="store_true",
-                   help="exit 1 when the derivation disagrees with the paper beyond the documented errata")
+                   help="write nothing; exit 1 when the derivation disagrees with the paper beyond the documented "
+                        "errata, or when generated/ is stale")
+    d.add_argument("--out", metavar="DIR", help="where to write the artifacts (default: the repository's generated/)")
     d.set_defaults(func=_cmd_derive)
     return parser
 

@@ -23,6 +23,7 @@ import hashlib
 import json
 import tempfile
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import casadi as ca
@@ -82,12 +83,20 @@ def _check_symbols(name: str, exprs: list[sp.Matrix], allowed: set[sp.Symbol]) -
         raise ValueError(f"{name}: symbols {unknown} are neither inputs nor parameters (catapult.parameters.P_NAMES)")
 
 
+@cache
+def _rigid_body_accel() -> ca.Function:
+    """``rigid_body_accel(nu, wrench, mass) -> nu_dot``: (6.3) solved for ``nu_dot``, translated once."""
+    nu, wrench, mass = ca.SX.sym("nu", 6), ca.SX.sym("wrench", 6), ca.SX.sym("mass", 10)
+    mapping = {**dict(zip(NU, ca.vertsplit(nu), strict=True)),
+               **dict(zip(WRENCH, ca.vertsplit(wrench), strict=True)),
+               **dict(zip(MASS, ca.vertsplit(mass), strict=True))}
+    nu_dot = ca.vertcat(*translate(newton_euler.derive().nu_dot, mapping))
+    return ca.Function("rigid_body_accel", [nu, wrench, mass], [nu_dot], ["nu", "wrench", "mass"], ["nu_dot"])
+
+
 def _rigid_body(nu_sx: ca.SX, wrench_sx: ca.SX, mass_sx: ca.SX) -> ca.SX:
-    """``nu_dot`` of (6.3) composed from SX values of nu, the wrench and the mass properties."""
-    mapping = {**dict(zip(NU, ca.vertsplit(nu_sx), strict=True)),
-               **dict(zip(WRENCH, ca.vertsplit(wrench_sx), strict=True)),
-               **dict(zip(MASS, ca.vertsplit(mass_sx), strict=True))}
-    return ca.vertcat(*translate(newton_euler.derive().nu_dot, mapping))
+    """``nu_dot`` of (6.3) composed (inlined) from SX values of nu, the wrench and the mass properties."""
+    return _rigid_body_accel()(nu_sx, wrench_sx, mass_sx)
 
 
 def _body_function(name: str, body: model.BodyModel, p_sx: ca.SX, p_syms: list[sp.Symbol],
@@ -124,10 +133,8 @@ def build_functions() -> dict[str, ca.Function]:
     """Build every exported CasADi Function from the derivation (no files written)."""
     p_syms = _p_symbols()
     p_sx = ca.SX.sym("p", len(p_syms))
-    nu, wrench, mass = ca.SX.sym("nu", 6), ca.SX.sym("wrench", 6), ca.SX.sym("mass", 10)
-    nu_dot = _rigid_body(nu, wrench, mass)
-    fns = {"rigid_body_accel": ca.Function("rigid_body_accel", [nu, wrench, mass], [nu_dot],
-                                           ["nu", "wrench", "mass"], ["nu_dot"])}
+    wrench, mass = ca.SX.sym("wrench", 6), ca.SX.sym("mass", 10)
+    fns = {"rigid_body_accel": _rigid_body_accel()}
     x = ca.SX.sym("x", 12)
     # No p here: the rigid body's angles are taken relative to a level base (m = f).
     kin = kinematics.state_derivative_kinematics().xreplace({THETA_MF: 0, PHI_MF: 0})

@@ -12,6 +12,7 @@ within :data:`PITCH_LIMIT_RAD` of it. A levitating cart pitches by a few degrees
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import sympy as sp
 
@@ -56,9 +57,14 @@ def euler_rates_matrix(roll: sp.Expr = phi, pitch: sp.Expr = theta) -> sp.Matrix
     return sp.Matrix.hstack(e[:, 0], r1 * e[:, 1], r1 * elementary(2, pitch) * e[:, 2])
 
 
+@cache
 def euler_rates_matrix_inverse(roll: sp.Expr = phi, pitch: sp.Expr = theta) -> sp.Matrix:
-    """Inverse of the matrix of (5.6): angle rates from ``[P, Q, R]``. Singular at ``cos(theta) = 0``."""
-    return sp.simplify(euler_rates_matrix(roll, pitch).inv())
+    """Inverse of the matrix of (5.6): angle rates from ``[P, Q, R]``. Singular at ``cos(theta) = 0``.
+
+    Taken as adjugate over determinant; the determinant simplifies to ``cos(theta)``.
+    """
+    e = euler_rates_matrix(roll, pitch)
+    return (e.adjugate() / sp.trigsimp(e.det())).applyfunc(sp.trigsimp)
 
 
 def euler_rates(omega: sp.Matrix | None = None) -> sp.Matrix:
