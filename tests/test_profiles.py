@@ -1,0 +1,68 @@
+"""Thrust profile tables and their catapult-profile/1 files (catapult/profiles.py)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from catapult.profiles import FORMAT, Axis, ProfileError, ProfileTable, Quantity, load_profile
+
+
+def test_interpolation_is_linear_and_held_beyond_the_ends() -> None:
+    table = ProfileTable("time_s", "thrust_N", [0.0, 1.0, 3.0], [100.0, 50.0, 50.0])
+    # Expected values by hand: linear between knots (np.interp semantics), constant outside.
+    assert table(0.5) == pytest.approx(75.0, abs=1e-12)
+    assert table(-1.0) == pytest.approx(100.0, abs=1e-12)
+    assert table(10.0) == pytest.approx(50.0, abs=1e-12)
+    assert table.axis is Axis.TIME and table.quantity is Quantity.THRUST
+
+
+def test_file_round_trip_is_exact(tmp_path) -> None:
+    table = ProfileTable("position_m", "acceleration_mps2", np.linspace(0, 8, 5), [1.0, 2.0, 3.0, 2.0, 1.0],
+                         uav_thrust_N=8.0, meta={"by": "test"})
+    path = table.save(tmp_path / "p.json")
+    back = load_profile(path)
+    assert json.loads(path.read_text())["format"] == FORMAT
+    np.testing.assert_array_equal(back.knots, table.knots)
+    np.testing.assert_array_equal(back.values, table.values)
+    assert back.uav_thrust_N == 8.0 and back.meta == {"by": "test"}
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"format": "other"}, "format = 'other'"),
+        ({"axis": "speed"}, "axis = 'speed'"),
+        ({"knots": [0.0, 0.0]}, "strictly increasing"),
+        ({"values": [1.0]}, "one per knot"),
+        ({"values": [1.0, float("nan")]}, "values[1]"),
+        ({"extra": 1}, "unknown key"),
+        ({"knots": "abc"}, "expected a list of numbers"),
+    ],
+)
+def test_bad_files_name_the_field(tmp_path, change, message) -> None:
+    data = {"format": FORMAT, "axis": "time_s", "quantity": "thrust_N", "knots": [0.0, 1.0], "values": [1.0, 2.0]}
+    data.update(change)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ProfileError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_profile(path)
+
+
+def test_missing_and_unparsable_files(tmp_path) -> None:
+    with pytest.raises(ProfileError, match="does not exist"):
+        load_profile(tmp_path / "none.json")
+    bad = tmp_path / "broken.json"
+    bad.write_text("{")
+    with pytest.raises(ProfileError, match="not valid JSON"):
+        load_profile(bad)
+
+
+def test_save_does_not_leave_partial_files(tmp_path) -> None:
+    path = tmp_path / "p.json"
+    ProfileTable("time_s", "thrust_N", [0.0], [1.0]).save(path)
+    ProfileTable("time_s", "thrust_N", [0.0], [2.0]).save(path)
+    assert [p.name for p in tmp_path.iterdir()] == ["p.json"]
+    assert load_profile(path).values[0] == 2.0
