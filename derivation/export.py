@@ -198,6 +198,8 @@ def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
     fns = build_functions()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    old_manifest = out_dir / "MANIFEST.json"
+    previous = json.loads(old_manifest.read_text()).get("files", {}) if old_manifest.is_file() else {}
     files: dict[str, str] = {}
     changed: list[str] = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -218,6 +220,8 @@ def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
     for path in written:
         rel = path.relative_to(out_dir).as_posix()
         files[rel] = _sha256(path.read_bytes())
+        if previous.get(rel) != files[rel]:
+            changed.append(rel)
     manifest = {
         "generator": "catapult derive",
         "stamp": stamp,

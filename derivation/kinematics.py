@@ -113,6 +113,6 @@ def check_pitch(pitch_rad: float, *, name: str = "theta") -> None:
     """
     if not math.isfinite(pitch_rad) or abs(pitch_rad) >= PITCH_LIMIT_RAD:
         raise ValueError(
-            f"{name} = {pitch_rad!r} rad: expected |{name}| < {PITCH_LIMIT_RAD:.6f} rad (89.9 deg); the "
+            f"{name} = {float(pitch_rad)!r} rad: expected |{name}| < {PITCH_LIMIT_RAD:.6f} rad (89.9 deg); the "
             "Euler-rate map (5.6) is singular at +-90 deg"
         )

@@ -114,9 +114,9 @@ def cart_model() -> BodyModel:
     wrench = parts["gravity"] + parts["motor"] + parts["levitation"] + parts["cart_drag"] + uav_air
     outputs = {
         "gaps": parts["gaps"],
+        "attachment_wrench": loads.attachment_wrench(uav_gravity + uav_air),
         "gap_rates": parts["gap_rates"],
         "lateral_offsets": parts["lateral_offsets"],
-        "attachment_wrench": loads.attachment_wrench(uav_gravity + uav_air),
         "nu_dot": NU_DOT,
         "uav_accel": loads.uav_acceleration_c(),
         "uav_position": POSITION + rotation_s_f().T * loads.uav_cg(),

@@ -217,16 +217,28 @@ def _compare_matrices(equation: str, quantity: str, printed: sp.Matrix, derived:
 
 
 def _compare_rows(equation: str, quantity: str, printed: sp.Matrix, with_derived_parts: sp.Matrix,
-                  derived: sp.Matrix, inherited_from: str) -> list[Discrepancy]:
+                  derived: sp.Matrix, parts: dict[str, list[Discrepancy]]) -> list[Discrepancy]:
+    """Row-by-row check of an equation built from matrices (``parts``: their labels and discrepancies).
+
+    A differing row is explained only when it agrees once the derived matrices replace the printed ones
+    and every misprint of those matrices is itself a documented erratum.
+    """
+    misprinted = [label for label, found in parts.items() if found]
+    parts_explained = all(d.explained for found in parts.values() for d in found)
     out = []
     for i in range(printed.rows):
         if _is_zero(printed[i] - derived[i]):
             continue
         own_error = not _is_zero(with_derived_parts[i] - derived[i])
-        note = ("UNEXPLAINED: differs even with the derived matrices" if own_error
-                else f"inherited from the misprint in {inherited_from}; the printed form of the equation is right")
+        if own_error:
+            note = "UNEXPLAINED: differs even with the derived matrices"
+        else:
+            note = (f"inherited from the misprint in {' and '.join(misprinted)}; "
+                    "the printed form of the equation is right")
+            if not parts_explained:
+                note += " (UNEXPLAINED: that misprint is not a documented erratum)"
         out.append(Discrepancy(equation, quantity, i + 1, None, sp.expand(printed[i]), sp.expand(derived[i]),
-                               note, not own_error))
+                               note, not own_error and parts_explained))
     return out
 
 
@@ -236,19 +248,20 @@ def _discrepancies() -> tuple[Discrepancy, ...]:
     r_s_m, r_m_f = frames.rotation_s_m(), frames.rotation_m_f()
     m6, k6 = newton_euler.mass_matrix(), newton_euler.kinematic_matrix()
     xdot = sp.Matrix(sp.symbols("xdot_f ydot_f zdot_f", real=True))
-    found: list[Discrepancy] = []
-    found += _compare_matrices("5.5", "R_s/m", printed_rotation_s_m(), r_s_m, errata)
-    found += _compare_matrices("5.5", "R_m/f", printed_rotation_m_f(), r_m_f, errata)
-    found += _compare_rows("5.4", "[U, V, W]", printed_velocity_map(printed_rotation_s_m(), printed_rotation_m_f()),
-                           printed_velocity_map(r_s_m, r_m_f), kinematics.body_velocity(xdot), "(5.5) R_m/f")
-    found += _compare_matrices("5.6", "E(phi, theta)", printed_euler_rates_matrix(),
-                               kinematics.euler_rates_matrix(), errata)
-    found += _compare_matrices("6.4", "M", printed_mass_matrix(), m6, errata)
-    found += _compare_matrices("6.5", "K", printed_kinematic_matrix(), k6, errata)
-    found += _compare_rows("6.3", "M Vdot + K M V - Q",
-                           printed_equations_of_motion(printed_mass_matrix(), printed_kinematic_matrix()),
-                           printed_equations_of_motion(m6, k6), newton_euler.body_frame_laws(), "(6.4) M")
-    return tuple(found)
+    rsm = _compare_matrices("5.5", "R_s/m", printed_rotation_s_m(), r_s_m, errata)
+    rmf = _compare_matrices("5.5", "R_m/f", printed_rotation_m_f(), r_m_f, errata)
+    v54 = _compare_rows("5.4", "[U, V, W]", printed_velocity_map(printed_rotation_s_m(), printed_rotation_m_f()),
+                        printed_velocity_map(r_s_m, r_m_f), kinematics.body_velocity(xdot),
+                        {"(5.5) R_s/m": rsm, "(5.5) R_m/f": rmf})
+    e56 = _compare_matrices("5.6", "E(phi, theta)", printed_euler_rates_matrix(), kinematics.euler_rates_matrix(),
+                            errata)
+    m64 = _compare_matrices("6.4", "M", printed_mass_matrix(), m6, errata)
+    k65 = _compare_matrices("6.5", "K", printed_kinematic_matrix(), k6, errata)
+    e63 = _compare_rows("6.3", "M Vdot + K M V - Q",
+                        printed_equations_of_motion(printed_mass_matrix(), printed_kinematic_matrix()),
+                        printed_equations_of_motion(m6, k6), newton_euler.body_frame_laws(),
+                        {"(6.4) M": m64, "(6.5) K": k65})
+    return (*rsm, *rmf, *v54, *e56, *m64, *k65, *e63)
 
 
 def discrepancies() -> list[Discrepancy]:

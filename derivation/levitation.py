@@ -1,0 +1,236 @@
+r"""Levitation law of one superconductor container over its rail (paper sections 2, 7 and 9).
+
+The paper models the levitation load of each of the four containers as a concentrated force at the centre
+of the container (section 7, (7.2)) and says only that "the smaller the gap, the greater the force"; it
+names the flux-pinning effect of type-II superconductors as the next step (section 9). This module fixes a
+smooth, differentiable law with that qualitative behaviour plus flux pinning, built from one measured
+curve. Every symbol below is a SymPy expression (symbolic or numeric), so the law differentiates for the
+Jacobians of ``cart_ode``; nothing is piecewise.
+
+Gap and offset
+--------------
+``h`` [m] is the levitation gap of a container: the height of the underside of the container (where the
+gap is measured) above the rail top surface, the plane ``z_m = 0`` of frame m, so ``h = -z_m`` of that point
+(z_m points down, section 4). ``dy`` [m] is the lateral offset of the container from the centre line of its
+rail, along y_m.
+
+1. Zero-field-cooled (ZFC) reference law
+-----------------------------------------
+One reference disc (30 mm x 17 mm YBCO over a 1.2 T NdFeB guideway; J. Wang and S. Wang, *High
+Temperature Superconducting Magnetic Levitation*, De Gruyter 2017, Table 6.1, packaged as
+``catapult/data/levitation_force_vs_gap.csv``) follows closely
+
+.. math:: F_{zfc}(h) = A \, e^{-h/\lambda},
+
+with ``A`` [N] and ``lambda`` [m] fitted by :func:`catapult.levitation_fit.fit_zfc` (A ~ 131.7 N,
+lambda ~ 15.0 mm, rms residual ~ 0.61 N on 6 points).
+
+2. Scaling to one container (modelling choice)
+----------------------------------------------
+Each container holds ``n_discs`` discs of diameter ``d`` and thickness ``t`` (paper section 2: four
+21 mm x 8 mm discs per container). The force is taken proportional to the disc's face area and, for discs
+thinner than the field's penetration depth, to its thickness, and to a guideway-field factor that accounts
+for the prototype's rails being weaker than the book's 1.2 T guideway:
+
+.. math:: A_c = n_{discs} \left(\frac{d}{d_{ref}}\right)^2 \frac{t}{t_{ref}} \, f_B \, A
+          = s_c \, A ,
+
+where ``s_c`` is :func:`container_force_scale`. (An upper bound to check ``f_B`` against is the
+ideal-expulsion pressure ``B^2 / (2 mu_0)`` times the disc's face area.)
+
+3. Field-cooled frozen-image law (flux pinning)
+-----------------------------------------------
+The discs are cooled at height ``h_fc`` [m] above the rail, so the flux present at cooling is pinned. In the
+frozen-image picture the superconductor behaves as a diamagnetic image of the rail (repulsive, decaying
+as ``exp(-h/lambda)``) plus a frozen image fixed at the cooling position whose attraction decays with the
+distance ``h + h_fc`` between the rail and that image, with half the rate:
+
+.. math:: F_z(h) = A_c \left[ e^{-h/\lambda} - e^{-(h + h_{fc})/(2\lambda)} \right] .
+
+Properties (checked in ``tests/test_levitation.py``):
+
+- ``F_z(h_fc) = 0``: no force at the cooling height;
+- ``F_z > 0`` (repulsive) for ``h < h_fc`` and ``F_z < 0`` (attractive) for ``h > h_fc``;
+- ``F_z`` decreases monotonically in ``h`` on ``0 <= h <= h_fc + 2 lambda ln 2``, where the attraction is
+  largest; beyond that the attraction fades to zero (``F_z -> 0^-`` as ``h -> oo``);
+- ``h_fc -> oo`` recovers the ZFC law ``A_c exp(-h/lambda)`` (no flux frozen in).
+
+Positive ``F_z`` pushes the container away from the rail: up, along ``-z_m``.
+
+4. Lateral guidance force
+-------------------------
+The pinned image also pulls the container back towards the rail centre line:
+
+.. math:: F_y = -c_{lat} A_c \, e^{-(h + h_{fc})/(2\lambda)} \frac{dy}{h + h_{fc}} ,
+
+restoring (sign opposite to ``dy``), zero at ``dy = 0``, linear for small offsets with stiffness
+``c_lat A_c exp(-(h + h_fc)/(2 lambda)) / (h + h_fc)``. ``c_lat`` [-] is calibrated so that at the static
+gap and a 5 mm offset ``F_y / F_z`` ~ 0.13, inside the 0.12 to 0.15 reported for field-cooled samples
+(same book). The lateral hysteresis reported there is not modelled.
+
+5. Damping
+----------
+Eddy-current and flux-creep losses are lumped into linear dampers per container: ``-c_z dh/dt`` on the
+vertical force (opposing the gap rate) and ``-c_y d(dy)/dt`` laterally (:func:`damping_force`).
+
+Load of one container in frame m
+--------------------------------
+:func:`levitation_wrench_m` returns the force ``[F_x, F_y, F_z]_m`` acting at the container's measuring
+point (the paper's concentrated force, section 7), with z_m down::
+
+    [0,  F_y(h, dy) - c_y d(dy)/dt,  -(F_z(h) - c_z dh/dt)]
+
+SymPy only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import sympy as sp
+
+__all__ = [
+    "LEVITATION_PARAMETERS",
+    "container_force",
+    "container_force_scale",
+    "damping_force",
+    "lateral_force",
+    "levitation_symbols",
+    "levitation_wrench_m",
+    "vertical_force",
+    "zfc_force",
+]
+
+#: Names of the levitation parameters, as the fields of ``catapult.parameters.Levitation`` (same order):
+#: ZFC fit ``A`` [N] and ``lambda`` [m]; reference disc diameter and thickness [m]; discs per container [-];
+#: disc diameter and thickness [m]; guideway field factor [-]; cooling height ``h_fc`` [m]; lateral
+#: coefficient ``c_lat`` [-]; vertical and lateral damping per container ``c_z``, ``c_y`` [N s/m].
+LEVITATION_PARAMETERS: tuple[str, ...] = (
+    "reference_force_N",
+    "decay_length_m",
+    "reference_disc_diameter_m",
+    "reference_disc_thickness_m",
+    "discs_per_container",
+    "disc_diameter_m",
+    "disc_thickness_m",
+    "field_factor",
+    "field_cooling_height_m",
+    "lateral_coefficient",
+    "vertical_damping_Nspm",
+    "lateral_damping_Nspm",
+)
+
+#: Parameters that may be zero (all others are strictly positive).
+_NONNEGATIVE = {"lateral_coefficient", "vertical_damping_Nspm", "lateral_damping_Nspm"}
+
+
+def levitation_symbols() -> dict[str, sp.Symbol]:
+    """Fresh SymPy symbols for :data:`LEVITATION_PARAMETERS`, named after them, with sign assumptions."""
+    return {
+        name: sp.Symbol(name, nonnegative=True) if name in _NONNEGATIVE else sp.Symbol(name, positive=True)
+        for name in LEVITATION_PARAMETERS
+    }
+
+
+def zfc_force(h: Any, A: Any, lam: Any) -> sp.Expr:
+    """Zero-field-cooled reference law ``A exp(-h / lam)`` [N] of one reference disc (section 1 above)."""
+    h, A, lam = sp.sympify(h), sp.sympify(A), sp.sympify(lam)
+    return A * sp.exp(-h / lam)
+
+
+def container_force_scale(n_discs: Any, d: Any, t: Any, d_ref: Any, t_ref: Any, field_factor: Any) -> sp.Expr:
+    """Dimensionless scale ``s_c = n (d / d_ref)^2 (t / t_ref) f_B`` so that ``A_c = s_c A``.
+
+    Parameters
+    ----------
+    n_discs : int or sympy.Expr
+        Discs per container [-].
+    d, t : float or sympy.Expr
+        Diameter and thickness of one disc [m].
+    d_ref, t_ref : float or sympy.Expr
+        Diameter and thickness of the reference disc of the ZFC data [m].
+    field_factor : float or sympy.Expr
+        Guideway-field factor ``f_B`` [-] (prototype rails relative to the reference guideway).
+    """
+    n, d, t = sp.sympify(n_discs), sp.sympify(d), sp.sympify(t)
+    d_ref, t_ref, f_b = sp.sympify(d_ref), sp.sympify(t_ref), sp.sympify(field_factor)
+    return n * (d / d_ref) ** 2 * (t / t_ref) * f_b
+
+
+def vertical_force(h: Any, A_c: Any, lam: Any, h_fc: Any) -> sp.Expr:
+    """Field-cooled levitation force of one container [N], positive away from the rail.
+
+    ``F_z = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` with gap ``h`` [m], container coefficient
+    ``A_c`` [N], decay length ``lam`` [m] and cooling height ``h_fc`` [m].
+    """
+    h, A_c, lam, h_fc = (sp.sympify(v) for v in (h, A_c, lam, h_fc))
+    return A_c * (sp.exp(-h / lam) - sp.exp(-(h + h_fc) / (2 * lam)))
+
+
+def lateral_force(h: Any, dy: Any, A_c: Any, lam: Any, h_fc: Any, c_lat: Any) -> sp.Expr:
+    """Lateral guidance force of one container [N] along y_m (restoring).
+
+    ``F_y = -c_lat A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)`` with offset ``dy`` [m] from the rail
+    centre line and lateral coefficient ``c_lat`` [-].
+    """
+    h, dy, A_c, lam, h_fc, c_lat = (sp.sympify(v) for v in (h, dy, A_c, lam, h_fc, c_lat))
+    return -c_lat * A_c * sp.exp(-(h + h_fc) / (2 * lam)) * dy / (h + h_fc)
+
+
+def damping_force(rate: Any, c: Any) -> sp.Expr:
+    """Linear damping force ``-c * rate`` [N] (``rate`` [m/s], ``c`` [N s/m]), opposing the rate."""
+    return -sp.sympify(c) * sp.sympify(rate)
+
+
+def _get(params: Mapping[str, Any] | Any, name: str) -> sp.Expr:
+    if isinstance(params, Mapping):
+        if name not in params:
+            raise KeyError(f"levitation parameter {name!r} missing; expected keys {LEVITATION_PARAMETERS}")
+        return sp.sympify(params[name])
+    if not hasattr(params, name):
+        raise KeyError(f"levitation parameter {name!r} missing from {type(params).__name__}")
+    return sp.sympify(getattr(params, name))
+
+
+def container_force(params: Mapping[str, Any] | Any) -> sp.Expr:
+    """Container coefficient ``A_c = s_c A`` [N] from the levitation parameters (names of
+    :data:`LEVITATION_PARAMETERS`, a mapping or an object with those attributes)."""
+    scale = container_force_scale(
+        _get(params, "discs_per_container"),
+        _get(params, "disc_diameter_m"),
+        _get(params, "disc_thickness_m"),
+        _get(params, "reference_disc_diameter_m"),
+        _get(params, "reference_disc_thickness_m"),
+        _get(params, "field_factor"),
+    )
+    return scale * _get(params, "reference_force_N")
+
+
+def levitation_wrench_m(h: Any, hdot: Any, dy: Any, dydot: Any, params: Mapping[str, Any] | Any) -> sp.Matrix:
+    """Levitation force of one container in frame m (z_m down), applied at the container's gap point.
+
+    Parameters
+    ----------
+    h, hdot : sympy.Expr or float
+        Gap [m] (height of the container underside above the rail top plane z_m = 0) and its rate [m/s].
+    dy, dydot : sympy.Expr or float
+        Lateral offset from the rail centre line along y_m [m] and its rate [m/s].
+    params : Mapping[str, Any] or object
+        The values or symbols of :data:`LEVITATION_PARAMETERS` (for example :func:`levitation_symbols`,
+        or a ``catapult.parameters.Levitation`` instance).
+
+    Returns
+    -------
+    sympy.Matrix, shape (3, 1)
+        ``[0, F_y - c_y dydot, -(F_z - c_z hdot)]`` [N]: the vertical component is negative (up) when the
+        force is repulsive.
+    """
+    a_c = container_force(params)
+    lam = _get(params, "decay_length_m")
+    h_fc = _get(params, "field_cooling_height_m")
+    f_y = lateral_force(h, dy, a_c, lam, h_fc, _get(params, "lateral_coefficient")) + damping_force(
+        dydot, _get(params, "lateral_damping_Nspm")
+    )
+    f_z = vertical_force(h, a_c, lam, h_fc) + damping_force(hdot, _get(params, "vertical_damping_Nspm"))
+    return sp.Matrix([sp.S.Zero, f_y, -f_z])

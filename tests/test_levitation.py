@@ -1,0 +1,274 @@
+"""Tests of the levitation law: the fit (:mod:`catapult.levitation_fit`) and the derivation
+(:mod:`derivation.levitation`).
+
+Reference values: ``scipy.optimize.curve_fit`` (an independent least-squares solver) for the fit; exact
+symbolic identities and limits for the law; the NumPy mirror against the SymPy expressions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+from scipy.optimize import brentq, curve_fit
+
+import catapult.levitation_fit as lf
+from catapult.parameters import Levitation
+from derivation import levitation as lev
+
+# -- the data and the fit ----------------------------------------------------------------------------------
+
+
+def test_reference_data_is_read_in_metres() -> None:
+    gaps, forces = lf.load_reference_data()
+    # The CSV (Wang & Wang 2017, Table 6.1): 5 to 30 mm in 5 mm steps, 94.0 N down to 18.1 N.
+    np.testing.assert_allclose(gaps, np.arange(1, 7) * 5e-3, rtol=1e-15)
+    np.testing.assert_array_equal(forces, [94.0, 68.9, 47.9, 34.4, 25.0, 18.1])
+
+
+def _curve_fit(gaps: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    popt, _ = curve_fit(
+        lambda h, a, lam: a * np.exp(-h / lam),
+        gaps,
+        forces,
+        p0=[100.0, 0.01],  # a rough start of its own, not the log-linear one of fit_zfc
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+        maxfev=10000,
+    )
+    return popt
+
+
+def test_fit_matches_scipy_curve_fit() -> None:
+    gaps, forces = lf.load_reference_data()
+    fit = lf.fit_zfc(gaps, forces)
+    a_ref, lam_ref = _curve_fit(gaps, forces)
+    # Both minimise the same sum of squares; 1e-8 relative is the brief's agreement (curve_fit's own
+    # stopping tolerances limit it, not fit_zfc's 1e-14 step criterion).
+    assert fit.reference_force_N == pytest.approx(a_ref, rel=1e-8)
+    assert fit.decay_length_m == pytest.approx(lam_ref, rel=1e-8)
+    assert fit.n_points == 6
+
+
+def test_fit_residuals_are_reported_and_small() -> None:
+    gaps, forces = lf.load_reference_data()
+    fit = lf.reference_fit()
+    residual = fit.reference_force_N * np.exp(-gaps / fit.decay_length_m) - forces
+    assert fit.rms_residual_N == pytest.approx(math.sqrt(np.mean(residual**2)), rel=1e-12)
+    assert fit.max_relative_residual == pytest.approx(np.max(np.abs(residual) / forces), rel=1e-12)
+    # Measured: rms 0.6105 N, largest relative residual 1.74 % (at 10 mm); the brief's bound is 3 N rms.
+    assert fit.rms_residual_N < 3.0
+    assert fit.rms_residual_N == pytest.approx(0.6105128, rel=1e-6)
+    assert fit.max_relative_residual < 0.02
+    # At the optimum the residual is orthogonal to the Jacobian columns (normal equations).
+    e = np.exp(-gaps / fit.decay_length_m)
+    jac = np.column_stack([e, fit.reference_force_N * e * gaps / fit.decay_length_m**2])
+    # Relative to the sum of the magnitudes of the terms, so only rounding (~1e-16 each) is left.
+    np.testing.assert_allclose((jac.T @ residual) / (np.abs(jac).T @ np.abs(residual)), 0.0, atol=1e-12)
+
+
+def test_reference_fit_is_cached_and_matches_defaults() -> None:
+    assert lf.reference_fit() is lf.reference_fit()
+    fit = lf.reference_fit()
+    defaults = Levitation()
+    # The defaults are the fit rounded to 10 significant digits: equal to 1e-8 relative (brief).
+    assert defaults.reference_force_N == pytest.approx(fit.reference_force_N, rel=1e-8)
+    assert defaults.decay_length_m == pytest.approx(fit.decay_length_m, rel=1e-8)
+    assert float(f"{fit.reference_force_N:.10g}") == defaults.reference_force_N
+    assert float(f"{fit.decay_length_m:.10g}") == defaults.decay_length_m
+
+
+@pytest.mark.parametrize(("a", "lam"), [(131.7, 0.015), (50.0, 0.011), (2.5e3, 0.004), (0.3, 0.08)])
+def test_exact_exponential_is_recovered(a: float, lam: float) -> None:
+    gaps = np.linspace(0.002, 0.04, 9)
+    fit = lf.fit_zfc(gaps, a * np.exp(-gaps / lam))
+    # Noise-free data: only rounding of the data (1e-16) remains; 1e-10 is the brief's bound.
+    assert fit.reference_force_N == pytest.approx(a, rel=1e-10)
+    assert fit.decay_length_m == pytest.approx(lam, rel=1e-10)
+    assert fit.rms_residual_N < 1e-10 * a
+
+
+def test_noisy_exponential_needs_the_nonlinear_step() -> None:
+    # A log-linear fit weights small forces more; the absolute-residual optimum differs and must match scipy.
+    gaps = np.linspace(0.002, 0.04, 12)
+    rng = np.random.default_rng(12345)
+    forces = 80.0 * np.exp(-gaps / 0.012) * (1.0 + 0.05 * rng.standard_normal(gaps.size))
+    fit = lf.fit_zfc(gaps, forces)
+    slope, _intercept = np.polyfit(gaps, np.log(forces), 1)
+    assert abs(fit.decay_length_m + 1.0 / slope) > 1e-6 * fit.decay_length_m  # not the starting value
+    a_ref, lam_ref = _curve_fit(gaps, forces)
+    assert fit.reference_force_N == pytest.approx(a_ref, rel=1e-8)
+    assert fit.decay_length_m == pytest.approx(lam_ref, rel=1e-8)
+    assert fit.iterations > 1
+
+
+def test_non_convergence_raises_with_iteration_count(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(lf, "MAX_ITERATIONS", 1)
+    with pytest.raises(RuntimeError, match="did not converge in 1 iterations"):
+        lf.fit_zfc(*lf.load_reference_data())
+
+
+@pytest.mark.parametrize(
+    ("gaps", "forces", "message"),
+    [
+        ([0.01, 0.02], [1.0], "equal length"),
+        ([0.01], [1.0], "at least two distinct gaps"),
+        ([0.01, 0.02], [1.0, -1.0], "positive"),
+        ([0.01, 0.02], [1.0, 2.0], "do not decrease"),
+        ([0.01, np.nan], [2.0, 1.0], "finite"),
+    ],
+)
+def test_fit_rejects_bad_data(gaps: list[float], forces: list[float], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        lf.fit_zfc(gaps, forces)
+
+
+# -- the law (SymPy) -----------------------------------------------------------------------------------------
+
+h, dy, hdot, dydot = sp.symbols("h dy hdot dydot", real=True)
+A_c, lam, h_fc, c_lat, c = sp.symbols("A_c lambda h_fc c_lat c", positive=True)
+
+
+def test_no_force_at_the_cooling_height() -> None:
+    assert sp.simplify(lev.vertical_force(h_fc, A_c, lam, h_fc)) == 0
+
+
+def test_repulsive_below_attractive_above() -> None:
+    f = lev.vertical_force(h, A_c, lam, h_fc)
+    # Exact factorisation: F_z = A_c exp(-(h + h_fc)/(2 lam)) (exp((h_fc - h)/(2 lam)) - 1).
+    factored = A_c * sp.exp(-(h + h_fc) / (2 * lam)) * (sp.exp((h_fc - h) / (2 * lam)) - 1)
+    assert sp.simplify(sp.expand(f - factored)) == 0
+    values = {A_c: 72.9, lam: 0.015, h_fc: 0.025}
+    fz = sp.lambdify(h, f.subs(values), "numpy")
+    below, above = np.linspace(0.0, 0.0249, 50), np.linspace(0.0251, 0.2, 50)
+    assert np.all(fz(below) > 0.0)
+    assert np.all(fz(above) < 0.0)
+
+
+def test_monotone_decreasing_up_to_the_largest_attraction() -> None:
+    f = lev.vertical_force(h, A_c, lam, h_fc)
+    df = sp.diff(f, h)
+    h_star = h_fc + 2 * lam * sp.log(2)
+    assert sp.simplify(df.subs(h, h_star)) == 0  # stationary point: largest attraction
+    # dF/dh = exp(-(h + h_fc)/(2 lam)) A_c / (2 lam) (1 - 2 exp((h_fc - h)/(2 lam))) < 0 for h < h_star.
+    factored = A_c / (2 * lam) * sp.exp(-(h + h_fc) / (2 * lam)) * (1 - 2 * sp.exp((h_fc - h) / (2 * lam)))
+    assert sp.simplify(sp.expand(df - factored)) == 0
+    values = {A_c: 72.9, lam: 0.015, h_fc: 0.025}
+    grid = np.linspace(0.0, float(h_star.subs(values)), 400)
+    fz = sp.lambdify(h, f.subs(values), "numpy")(grid)
+    assert np.all(np.diff(fz) < 0.0)
+
+
+def test_zero_field_cooled_limit() -> None:
+    f = lev.vertical_force(h, A_c, lam, h_fc)
+    assert sp.simplify(sp.limit(f, h_fc, sp.oo) - lev.zfc_force(h, A_c, lam)) == 0
+    assert sp.limit(f, h, sp.oo) == 0
+
+
+def test_lateral_force_is_restoring_and_zero_on_the_centre_line() -> None:
+    fy = lev.lateral_force(h, dy, A_c, lam, h_fc, c_lat)
+    assert fy.subs(dy, 0) == 0
+    h_pos = sp.Symbol("h_pos", nonnegative=True)
+    stiffness = sp.simplify(fy.subs(h, h_pos) / dy)
+    assert stiffness.is_negative  # F_y / dy < 0 for every admissible gap and positive parameters
+    grid = sp.lambdify((h, dy), fy.subs({A_c: 72.9, lam: 0.015, h_fc: 0.025, c_lat: 0.6}), "numpy")
+    offsets = np.linspace(-0.02, 0.02, 41)
+    values = grid(0.01, offsets)
+    assert np.all(np.sign(values) == -np.sign(offsets))
+
+
+def test_damping_opposes_the_rate() -> None:
+    assert lev.damping_force(hdot, c) == -c * hdot
+    assert lev.damping_force(sp.Float(0.1), 5).is_negative
+
+
+def _numeric_params(**overrides: float) -> dict[str, float]:
+    return dataclasses.asdict(dataclasses.replace(Levitation(), **overrides))
+
+
+def test_wrench_in_frame_m_signs_and_smoothness() -> None:
+    syms = lev.levitation_symbols()
+    w = lev.levitation_wrench_m(h, hdot, dy, dydot, syms)
+    assert w.shape == (3, 1)
+    assert w[0] == 0
+    assert not w.has(sp.Piecewise)
+    jac = w.jacobian([h, hdot, dy, dydot, *syms.values()])
+    assert not jac.has(sp.Piecewise) and not jac.has(sp.Derivative)
+    a_c = lev.container_force(syms)
+    fz = lev.vertical_force(h, a_c, syms["decay_length_m"], syms["field_cooling_height_m"])
+    fy = lev.lateral_force(
+        h, dy, a_c, syms["decay_length_m"], syms["field_cooling_height_m"], syms["lateral_coefficient"]
+    )
+    assert sp.simplify(w[2] + fz - syms["vertical_damping_Nspm"] * hdot) == 0  # z_m down: -(F_z - c_z hdot)
+    assert sp.simplify(w[1] - fy + syms["lateral_damping_Nspm"] * dydot) == 0
+    # Numerically: below the cooling height the force on the container points up (-z_m), and a gap
+    # opening (hdot > 0) reduces it.
+    params = _numeric_params()
+    at_rest = lev.levitation_wrench_m(0.01, 0.0, 0.0, 0.0, params)
+    opening = lev.levitation_wrench_m(0.01, 0.1, 0.0, 0.0, params)
+    assert float(at_rest[2]) < 0.0
+    assert float(opening[2]) > float(at_rest[2])
+    assert float(opening[2] - at_rest[2]) == pytest.approx(0.1 * params["vertical_damping_Nspm"], rel=1e-12)
+
+
+def test_wrench_accepts_a_levitation_instance_and_names_missing_keys() -> None:
+    params = Levitation()
+    by_obj = lev.levitation_wrench_m(0.012, 0.0, 0.003, 0.0, params)
+    by_map = lev.levitation_wrench_m(0.012, 0.0, 0.003, 0.0, dataclasses.asdict(params))
+    assert sp.simplify(by_obj - by_map) == sp.zeros(3, 1)
+    with pytest.raises(KeyError, match="field_cooling_height_m"):
+        lev.levitation_wrench_m(h, hdot, dy, dydot, {k: 1 for k in lev.LEVITATION_PARAMETERS[:8]})
+
+
+def test_parameter_names_match_the_levitation_group() -> None:
+    assert lev.LEVITATION_PARAMETERS == tuple(f.name for f in dataclasses.fields(Levitation))
+
+
+def test_container_scale_formula() -> None:
+    n, d, t, d_ref, t_ref, f_b = sp.symbols("n d t d_ref t_ref f_B", positive=True)
+    assert lev.container_force_scale(n, d, t, d_ref, t_ref, f_b) == n * d**2 * t * f_b / (d_ref**2 * t_ref)
+    defaults = Levitation()
+    numeric = lf.container_force_scale(
+        defaults.discs_per_container,
+        defaults.disc_diameter_m,
+        defaults.disc_thickness_m,
+        defaults.reference_disc_diameter_m,
+        defaults.reference_disc_thickness_m,
+        defaults.field_factor,
+    )
+    # 4 (21/30)^2 (8/17) 0.6 by hand.
+    assert numeric == pytest.approx(4 * 0.49 * 8 / 17 * 0.6, rel=1e-14)
+
+
+# -- NumPy mirror ----------------------------------------------------------------------------------------------
+
+
+def test_numpy_mirror_matches_sympy() -> None:
+    args = (h, A_c, lam, h_fc)
+    fz = sp.lambdify(args, lev.vertical_force(*args), "numpy")
+    fy = sp.lambdify((h, dy, A_c, lam, h_fc, c_lat), lev.lateral_force(h, dy, A_c, lam, h_fc, c_lat), "numpy")
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        gap, off = rng.uniform(0.0, 0.05), rng.uniform(-0.02, 0.02)
+        a, ell, hc, cl = rng.uniform(10, 200), rng.uniform(0.005, 0.03), rng.uniform(0.005, 0.05), rng.uniform(0, 2)
+        assert lf.vertical_force(gap, a, ell, hc) == pytest.approx(fz(gap, a, ell, hc), rel=1e-12, abs=1e-12)
+        assert lf.lateral_force(gap, off, a, ell, hc, cl) == pytest.approx(
+            fy(gap, off, a, ell, hc, cl), rel=1e-12, abs=1e-12
+        )
+
+
+def test_static_gap_closed_form_matches_brentq() -> None:
+    a_c, ell, hc = 72.9, 0.015, 0.025
+    for load in (1.0, 14.7, 30.0):
+        gap = lf.static_gap(load, a_c, ell, hc)
+        ref = brentq(lambda g, load=load: lf.vertical_force(g, a_c, ell, hc) - load, 0.0, hc, xtol=1e-15)
+        assert gap == pytest.approx(ref, rel=1e-10)
+    assert lf.static_gap(0.0, a_c, ell, hc) == pytest.approx(hc, rel=1e-14)
+    with pytest.raises(ValueError, match="touch the rail"):
+        lf.static_gap(1e3, a_c, ell, hc)
+    with pytest.raises(ValueError, match="negative"):
+        lf.static_gap(-1.0, a_c, ell, hc)
