@@ -238,24 +238,34 @@ def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
 
 
 def check_generated(out_dir: Path = GENERATED_DIR) -> list[str]:
-    """Problems that make ``out_dir`` stale: changed sources, edited or missing artifacts. Empty when fresh."""
-    manifest_path = Path(out_dir) / "MANIFEST.json"
+    """Problems that make ``out_dir`` stale: changed sources, edited, missing or unlisted artifacts.
+
+    Returns an empty list when ``out_dir`` is exactly what :func:`export` would write.
+    """
+    out_dir = Path(out_dir)
+    fix = "run `catapult derive`" + ("" if out_dir.resolve() == GENERATED_DIR.resolve() else f" --out {out_dir}")
+    manifest_path = out_dir / "MANIFEST.json"
     if not manifest_path.is_file():
-        return [f"{manifest_path} is missing: run `catapult derive`"]
+        return [f"{manifest_path} is missing: {fix}"]
     manifest = json.loads(manifest_path.read_text())
     problems = []
     now = source_hashes()
     for rel, digest in sorted(now.items()):
         if manifest.get("sources", {}).get(rel) != digest:
-            problems.append(f"{rel} changed since generated/ was written: run `catapult derive`")
+            problems.append(f"{rel} changed since {out_dir} was written: {fix}")
     if manifest.get("stamp") != source_stamp(now):
-        problems.append("the source stamp differs (sources or CasADi version): run `catapult derive`")
-    for rel, digest in sorted(manifest.get("files", {}).items()):
-        path = Path(out_dir) / rel
+        problems.append(f"the source stamp differs (sources or CasADi version): {fix}")
+    listed = manifest.get("files", {})
+    for rel, digest in sorted(listed.items()):
+        path = out_dir / rel
         if not path.is_file():
-            problems.append(f"generated/{rel} is missing")
+            problems.append(f"{path} is missing: {fix}")
         elif _sha256(path.read_bytes()) != digest:
-            problems.append(f"generated/{rel} was edited (its hash differs from MANIFEST.json)")
+            problems.append(f"{path} was edited (its hash differs from MANIFEST.json): {fix}")
+    artifacts = {p.relative_to(out_dir).as_posix() for p in out_dir.rglob("*")
+                 if p.is_file() and p.suffix in {".casadi", ".c", ".h"} | ({""} if p.name == "Makefile" else set())}
+    for rel in sorted(artifacts - set(listed)):
+        problems.append(f"{out_dir / rel} is not listed in MANIFEST.json (left over or added by hand): remove it")
     if manifest.get("p_names") != list(P_NAMES):
-        problems.append("the parameter layout in MANIFEST.json differs from catapult.parameters.P_NAMES")
+        problems.append(f"the parameter layout in MANIFEST.json differs from catapult.parameters.P_NAMES: {fix}")
     return problems

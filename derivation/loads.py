@@ -237,9 +237,10 @@ def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr) -> UavAero:
 
     Notes
     -----
-    ``alpha = atan2(w, sqrt(u^2 + eps^2))`` and ``V_a = sqrt(u^2 + v^2 + w^2 + eps^2)`` are regularised by
-    ``eps`` so that the forces (which scale with ``V_a^2``) and their Jacobians exist at rest; forward
-    flight (``u > 0``) is assumed. ``C_L = C_L0 + C_La alpha``, ``C_D = C_D0 + k C_L^2``,
+    ``alpha = atan2(w, sqrt(u^2 + eps^2))`` and ``V_a = sqrt(u^2 + v^2 + w^2 + eps^2)`` (in the pitch-damping
+    term) are regularised by ``eps`` so that the loads and their Jacobians exist at rest; the dynamic pressure
+    ``1/2 rho |v|^2`` uses the true speed, so the loads vanish at rest. Forward flight (``u > 0``) is assumed.
+    ``C_L = C_L0 + C_La alpha``, ``C_D = C_D0 + k C_L^2``,
     ``C_m = C_m0 + C_ma alpha + C_mq q c / (2 V_a)``. Lift is normal and drag opposite to the airspeed in the
     symmetry plane; side force, rolling and yawing moments are not modelled.
     """
@@ -251,7 +252,8 @@ def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr) -> UavAero:
                                            "cm0", "cm_alpha_per_rad", "cm_q_per_rad")
     airspeed = sp.sqrt(u**2 + v**2 + w**2 + eps**2)
     alpha = sp.atan2(w, sp.sqrt(u**2 + eps**2))
-    qbar = sp.Rational(1, 2) * rho * airspeed**2
+    # The dynamic pressure uses the true speed, so every aerodynamic load vanishes at rest.
+    qbar = sp.Rational(1, 2) * rho * (u**2 + v**2 + w**2)
     cl = cl0 + cla * alpha
     cd = cd0 + kind * cl**2
     cm = cm0 + cma * alpha + cmq * q_c * chord / (2 * airspeed)

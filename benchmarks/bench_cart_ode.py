@@ -1,0 +1,189 @@
+"""Speed of ``cart_ode``: the generated C in a C loop, and CasADi against NumPy ``lambdify`` on 100,000 states.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_cart_ode.py [--evaluations 1000000] [--states 100000] [--repeat 3]
+
+1. ``benchmarks/cart_ode_loop.c`` is compiled with ``-O2`` against a temporary copy of ``generated/c`` and
+   calls ``cart_ode`` on varying states; reported: ns per evaluation (min and median of the repeats).
+   Target: at most 1 us.
+2. ``cart_ode`` from ``generated/cart_ode.casadi`` evaluated at N random states with ``f.map(N, "serial")``
+   (and ``"openmp"`` and ``"thread"`` where CasADi supports them), against ``sympy.lambdify(..., cse=True)``
+   of ``derivation.model.compose(derivation.model.cart_model())`` vectorised over the same states. Reported:
+   times, the ratio (target: CasADi at least 10x faster), the largest relative difference (target 1e-12,
+   relative to each state derivative's largest magnitude over the sample), and the lambdify build time.
+   The CasADi rows are the serialised SX Function (CasADi's virtual machine) and, for comparison, the same
+   function compiled from ``generated/c`` into a shared object and loaded with ``casadi.external``.
+
+A script, not a test: it prints tables and exits 0 (1 when a step fails to run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import casadi as ca  # noqa: E402
+
+from catapult.functions import load  # noqa: E402
+from catapult.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
+
+HARNESS = ROOT / "benchmarks" / "cart_ode_loop.c"
+C_DIR = ROOT / "generated" / "c"
+CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+
+
+def table(rows: list[tuple[str, ...]]) -> str:
+    """Plain-text table; the first row is the header.
+
+    Parameters
+    ----------
+    rows : list of tuple of str
+        Cells, one tuple per row.
+
+    Returns
+    -------
+    str
+        The table, columns padded, a rule under the header.
+    """
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def best_of(fn: Callable[[], object], repeat: int) -> tuple[list[float], object]:
+    """Wall times [s] of ``repeat`` calls of ``fn`` and the last result."""
+    times, result = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return times, result
+
+
+# ------------------------------------------------------------------------------------------- 1. C loop
+def bench_c_loop(evaluations: int, repeat: int) -> list[float]:
+    """ns per evaluation of each run of the compiled harness."""
+    with tempfile.TemporaryDirectory(prefix="bench-cart-ode-") as tmp:
+        c_copy = Path(tmp) / "c"
+        shutil.copytree(C_DIR, c_copy)
+        exe = Path(tmp) / "cart_ode_loop"
+        subprocess.run(["gcc", *CFLAGS, "-I", str(c_copy), str(HARNESS), str(c_copy / "catapult_model.c"),
+                        "-lm", "-o", str(exe)], check=True, capture_output=True, text=True)
+        results = []
+        for _ in range(repeat):
+            out = subprocess.run([str(exe), str(evaluations)], check=True, capture_output=True, text=True).stdout
+            fields = dict(item.split("=") for item in out.split())
+            results.append(float(fields["ns_per_eval"]))
+        return results
+
+
+# ---------------------------------------------------------------------------- 2. CasADi vs lambdify
+def random_states(n: int, rng: np.random.Generator) -> np.ndarray:
+    """n plausible states (12, n) of the levitating cart on a level base: gaps 4-16 mm, 0-25 m/s."""
+    low = np.array([0, -0.005, -0.043, -0.02, -0.02, -0.05, 0, -0.5, -0.5, -1, -1, -1])
+    high = np.array([10, 0.005, -0.037, 0.02, 0.02, 0.05, 25, 0.5, 0.5, 1, 1, 1])
+    return rng.uniform(low, high, (n, 12)).T
+
+
+def openmp_available() -> bool:
+    """Whether this CasADi build evaluates ``map(..., "openmp")`` in parallel (it warns and falls back if not)."""
+    probe = ("import casadi as ca\nx = ca.SX.sym('x')\n"
+             "ca.Function('f', [x], [x]).map(2, 'openmp')\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=False)
+    return out.returncode == 0 and "WITH_OPENMP" not in out.stdout + out.stderr
+
+
+def bench_map_vs_lambdify(n: int, repeat: int) -> None:
+    import sympy as sp
+
+    from derivation import model
+    from derivation.codegen_c import build_shared_library, load_external
+    from derivation.loads import param
+    from derivation.symbols import STATE
+
+    rng = np.random.default_rng(20261213)
+    xs = random_states(n, rng)
+    us = np.vstack([rng.uniform(0, 400, n), rng.uniform(0, 12, n)])
+    p = model_vector(CatapultConfig())
+    f = load("cart_ode")
+
+    t0 = time.perf_counter()
+    expr = model.compose(model.cart_model())
+    t_compose = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    reference = sp.lambdify([list(STATE), [model.F_MOTOR, model.T_UAV], [param(name) for name in P_NAMES]],
+                            list(expr), modules="numpy", cse=True)
+    t_lambdify = time.perf_counter() - t0
+
+    def numpy_eval() -> np.ndarray:
+        return np.array([np.broadcast_to(v, (n,)) for v in reference(list(xs), list(us), list(p))])
+
+    times_np, expected = best_of(numpy_eval, repeat)
+    # CasADi's own input type, converted once outside the timings (reported separately below).
+    t0 = time.perf_counter()
+    dm_args = [ca.DM(np.asfortranarray(a)) for a in (xs, us, np.tile(p[:, None], (1, n)))]
+    t_to_dm = time.perf_counter() - t0
+    modes = ["serial", "thread"] + (["openmp"] if openmp_available() else [])
+    rows = [("evaluator", f"time for {n} states [ms]", "per state [ns]", "lambdify / this", "max rel diff")]
+    scale = np.max(np.abs(expected), axis=1, keepdims=True)
+    rows.append(("numpy lambdify(cse=True)", f"{1e3 * min(times_np):.1f}", f"{1e9 * min(times_np) / n:.0f}",
+                 "1.0", "reference"))
+    with tempfile.TemporaryDirectory(prefix="bench-cart-ode-so-") as tmp:
+        # The same function compiled: generated/c as a shared object, loaded with casadi.external.
+        c_copy = Path(tmp) / "c"
+        shutil.copytree(C_DIR, c_copy)
+        compiled = load_external("cart_ode", build_shared_library(c_copy, Path(tmp) / "so"))
+        for kind, function in (("SX virtual machine", f), ("generated C (.so)", compiled)):
+            for mode in modes:
+                mapped = function.map(n, mode, os.cpu_count() or 1) if mode == "thread" else function.map(n, mode)
+                times, got = best_of(lambda mapped=mapped: mapped(*dm_args), repeat)
+                rel = np.max(np.abs(np.array(got) - expected) / np.maximum(np.abs(expected), scale))
+                label = f"casadi {kind}, map {mode}" + (f" x{os.cpu_count()}" if mode == "thread" else "")
+                rows.append((label, f"{1e3 * min(times):.1f}", f"{1e9 * min(times) / n:.0f}",
+                             f"{min(times_np) / min(times):.2f}", f"{rel:.2e}"))
+    print(table(rows))
+    if "openmp" not in modes:
+        print('casadi map "openmp": not available (this CasADi was not compiled with WITH_OPENMP=ON; it falls '
+              'back to serial)')
+    print(f"SymPy compose: {t_compose:.2f} s; lambdify(cse=True) build: {t_lambdify:.2f} s; numpy -> casadi.DM "
+          f"conversion of the inputs: {1e3 * t_to_dm:.0f} ms (none of these is in the times above)")
+    print("max rel diff: |casadi - numpy| / max(|numpy|, largest |numpy| of that state derivative); target 1e-12")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--evaluations", type=int, default=1_000_000, help="C loop length (default 1e6)")
+    parser.add_argument("--states", type=int, default=100_000, help="states for the vectorised comparison")
+    parser.add_argument("--repeat", type=int, default=3, help="repetitions of each timing (min and median)")
+    args = parser.parse_args(argv)
+    load1, load5, _ = os.getloadavg()
+    print(f"cart_ode benchmark, casadi {ca.__version__}, numpy {np.__version__}, {os.cpu_count()} cores, "
+          f"load average {load1:.1f} (1 min) {load5:.1f} (5 min) at the start")
+    print()
+    print(f"1. generated C, {args.evaluations} calls in a C loop (-O2), {args.repeat} runs")
+    ns = bench_c_loop(args.evaluations, args.repeat)
+    print(table([("ns per evaluation", "min", "median", "target"),
+                 ("cart_ode (C)", f"{min(ns):.0f}", f"{statistics.median(ns):.0f}", "<= 1000")]))
+    print()
+    print(f"2. cart_ode at {args.states} states, best of {args.repeat}")
+    bench_map_vs_lambdify(args.states, args.repeat)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,210 @@
+"""Tests of the repository's generated C library (``generated/c``), built in temporary copies.
+
+* It builds with its own Makefile and compiles clean under ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``.
+* Every function of the shared library (:func:`derivation.codegen_c.build_shared_library`, loaded with
+  :func:`derivation.codegen_c.load_external`) equals the ``generated/NAME.casadi`` Function.
+* The example ``catapult_example`` runs clean under valgrind, and its last row equals a classical RK4
+  integration of ``catapult.functions.load("cart_ode")`` written here in Python with the same steps.
+
+Nothing is built inside ``generated/``: the folder is copied first.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from catapult import functions as generated_functions
+from catapult.equilibrium import static_equilibrium
+from catapult.parameters import P_NAMES
+from derivation.codegen_c import STRICT_CFLAGS, build_shared_library, load_external
+from derivation.export import GENERATED_DIR, X_NAMES
+
+C_DIR = GENERATED_DIR / "c"
+TIMEOUT_S = 300.0
+#: The example's run: t_final [s], dt [s], motor thrust [N], UAV thrust [N] (short: valgrind is ~50x slower).
+T_FINAL, DT, MOTOR_THRUST, UAV_THRUST = 0.05, 1e-4, 117.6, 0.0
+
+
+# ------------------------------------------------------------------------------------------------ helpers
+def run(command: list[str], *, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """Run ``command`` and capture its output (text)."""
+    return subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
+
+
+def assert_ok(result: subprocess.CompletedProcess) -> None:
+    """Fail with the command's stderr unless it exited with 0."""
+    assert result.returncode == 0, f"{result.args} exited with {result.returncode}:\n{result.stderr[-4000:]}"
+
+
+def default_p_from_header(header: Path) -> np.ndarray:
+    """The default parameter vector ``CATAPULT_P_DEFAULT`` of ``catapult_params.h`` (``%.17g`` literals)."""
+    text = header.read_text()
+    body = re.search(r"^#define CATAPULT_P_DEFAULT \{(.*?)\}", text, re.M | re.S)
+    assert body is not None, "CATAPULT_P_DEFAULT not found"
+    values = re.sub(r"/\*.*?\*/", "", body.group(1)).replace("\\\n", " ")
+    return np.array([float(v) for v in values.split(",")])
+
+
+def rk4(f: ca.Function, x0: np.ndarray, u: np.ndarray, p: np.ndarray, t_final: float, dt: float) -> np.ndarray:
+    """Classical fixed-step RK4 of ``xdot = f(x, u, p)`` with the step rule documented in ``main.c``.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        ``cart_ode(x, u, p) -> xdot``.
+    x0, u, p : numpy.ndarray
+        Initial state, constant inputs, parameters.
+    t_final, dt : float
+        Horizon and requested step [s]: ``n = round(t_final / dt)`` steps of ``t_final / n``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The state at ``t_final``.
+    """
+    n = max(1, math.floor(t_final / dt + 0.5))
+    h = t_final / n
+
+    def ode(x: np.ndarray) -> np.ndarray:
+        return np.array(f(x, u, p)).ravel()
+
+    x = x0.copy()
+    for _ in range(n):
+        k1 = ode(x)
+        k2 = ode(x + 0.5 * h * k1)
+        k3 = ode(x + 0.5 * h * k2)
+        k4 = ode(x + h * k3)
+        x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+def random_input(name: str, size: int, rng: np.random.Generator, p_default: np.ndarray) -> np.ndarray:
+    """A random value of a contract input in the region where the model is smooth and finite."""
+    if name == "x":  # level base: gaps of 4-16 mm, small angles, 0-25 m/s
+        low = [0, -0.005, -0.043, -0.02, -0.02, -0.05, 0, -0.5, -0.5, -1, -1, -1]
+        high = [10, 0.005, -0.037, 0.02, 0.02, 0.05, 25, 0.5, 0.5, 1, 1, 1]
+        return rng.uniform(low, high)
+    if name == "u":
+        return rng.uniform([-300.0, 0.0][:size], [400.0, 12.0][:size])
+    if name == "p":
+        return p_default * rng.uniform(0.95, 1.05, size)
+    if name == "nu":
+        return rng.uniform(-5, 5, size)
+    if name == "wrench":
+        return rng.uniform(-500, 500, size)
+    if name == "mass":  # cart + UAV about the cart's CoM: m, S, I, products (a positive definite body)
+        base = np.array([6.0, 0.0, 0.0, -0.3, 0.18, 0.2, 0.26, 0.0, 0.0, 0.0])
+        return base + rng.uniform(-0.01, 0.01, size) * np.array([50, 1, 1, 5, 1, 1, 1, 0.1, 0.1, 0.1])
+    raise AssertionError(f"no sampler for input {name!r}")
+
+
+# ----------------------------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def c_copy(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    copy = tmp_path_factory.mktemp("generated_c") / "c"
+    shutil.copytree(C_DIR, copy)
+    return copy
+
+
+@pytest.fixture(scope="module")
+def make_build(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A copy of generated/c built with its Makefile."""
+    build = tmp_path_factory.mktemp("make") / "c"
+    shutil.copytree(C_DIR, build)
+    assert_ok(run(["make", "-C", str(build)]))
+    return build
+
+
+@pytest.fixture(scope="module")
+def shared_lib(tmp_path_factory: pytest.TempPathFactory, c_copy: Path) -> Path:
+    return build_shared_library(c_copy, tmp_path_factory.mktemp("so"))
+
+
+@pytest.fixture(scope="module")
+def p_default(c_copy: Path) -> np.ndarray:
+    p = default_p_from_header(c_copy / "catapult_params.h")
+    assert p.size == len(P_NAMES)
+    return p
+
+
+# -------------------------------------------------------------------------------------------------- tests
+def test_makefile_builds_the_library_and_the_example(make_build: Path) -> None:
+    assert (make_build / "libcatapult.a").is_file()
+    assert (make_build / "catapult_example").is_file()
+    assert not (C_DIR / "catapult_model.o").exists(), "something was built inside generated/c"
+
+
+@pytest.mark.parametrize("source", ["catapult_model.c", "main.c"])
+def test_compiles_clean_under_strict_flags(source: str, c_copy: Path, tmp_path: Path) -> None:
+    # -O0 here; the Makefile and build_shared_library compile at -O2 with the same warning flags, and some
+    # warnings (-Wmaybe-uninitialized) only appear with optimisation, so both levels are covered.
+    result = run(["gcc", *STRICT_CFLAGS, "-O0", "-c", str(c_copy / source), "-o", str(tmp_path / "out.o")])
+    assert_ok(result)
+    assert result.stderr == ""
+
+
+def test_params_header_matches_the_parameter_layout(c_copy: Path) -> None:
+    text = (c_copy / "catapult_params.h").read_text()
+    assert re.search(r"^#define CATAPULT_NP (\d+)$", text, re.M).group(1) == str(len(P_NAMES))
+    names = re.findall(r'"([^"]*)"', re.search(r"CATAPULT_P_NAMES \{(.*?)\}", text, re.S).group(1))
+    assert names == list(P_NAMES)
+
+
+@pytest.mark.parametrize("name", generated_functions.FUNCTION_NAMES)
+def test_shared_library_equals_casadi_function(name: str, shared_lib: Path, p_default: np.ndarray) -> None:
+    reference, compiled = generated_functions.load(name), load_external(name, shared_lib)
+    assert compiled.name_in() == reference.name_in() and compiled.name_out() == reference.name_out()
+    rng = np.random.default_rng(sum(map(ord, name)))
+    for _ in range(30):
+        args = [random_input(reference.name_in(i), reference.numel_in(i), rng, p_default)
+                for i in range(reference.n_in())]
+        for k, (expected, got) in enumerate(zip(reference.call(args), compiled.call(args), strict=True)):
+            assert got.sparsity() == expected.sparsity(), f"{name} output {k}: sparsity differs"
+            e, c = np.array(expected.nonzeros()), np.array(got.nonzeros())
+            assert np.all(np.isfinite(e)), f"{name} output {k} not finite"
+            # 1e-12: the C code is CasADi's own instruction list in double precision (no -ffast-math), so
+            # only last-bit differences of libm could show.
+            np.testing.assert_allclose(c, e, rtol=1e-12, atol=1e-12 * max(1.0, np.max(np.abs(e), initial=0.0)),
+                                       err_msg=f"{name}.{reference.name_out(k)}")
+
+
+def test_example_is_valgrind_clean_and_matches_python_rk4(make_build: Path, p_default: np.ndarray) -> None:
+    valgrind = shutil.which("valgrind")
+    assert valgrind is not None, "valgrind is required (apt-get install valgrind)"
+    result = run([valgrind, "--error-exitcode=1", "--leak-check=full", str(make_build / "catapult_example"),
+                  str(T_FINAL), str(DT), repr(MOTOR_THRUST), repr(UAV_THRUST)])
+    assert_ok(result)
+    assert "ERROR SUMMARY: 0 errors" in result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert lines[0].split(",") == ["t", *X_NAMES]
+    rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    assert rows.shape == (6, 13)  # 500 steps: step 0, every 100 steps
+    np.testing.assert_allclose(rows[:, 0], np.linspace(0, T_FINAL, 6), rtol=0, atol=1e-15)
+    x0 = rows[0, 1:]
+    cart_ode = generated_functions.load("cart_ode")
+    u = np.array([MOTOR_THRUST, UAV_THRUST])
+    # The example starts from the static equilibrium of the default parameters (found here again).
+    np.testing.assert_allclose(x0, static_equilibrium(cart_ode, p_default).state, rtol=0, atol=1e-12)
+    expected = rk4(cart_ode, x0, u, p_default, T_FINAL, DT)
+    # 1e-9: the same RK4 formula and operation order in double precision on both sides; what is left is
+    # libm last bits over 2000 evaluations; %.17g prints the doubles exactly.
+    np.testing.assert_allclose(rows[-1, 1:], expected, rtol=1e-9, atol=1e-9)
+    # Physics: the thrust is the only force along x_f (levitation acts in the y_m z_m plane), so the centre
+    # of mass of cart + UAV moves F t^2 / (2 m) in 0.05 s (drag at ~1 m/s is ~1e-4 of the thrust). The pole
+    # (the cart's CoM) does not: the thrust below the CoM pitches the pair nose-up.
+    m_b = p_default[P_NAMES.index("uav.mass_kg")]
+    m = p_default[P_NAMES.index("cart.mass_kg")] + m_b
+    r_com = m_b / m * np.array([p_default[P_NAMES.index(f"uav.cg_{axis}_m")] for axis in "xyz"])
+    assert p_default[P_NAMES.index("track.base_inclination_rad")] == 0.0  # level base: x_m = x_f
+    phi, theta, psi = rows[-1, 4:7]
+    x_com = rows[-1, 1] + (Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix() @ r_com)[0]
+    assert x_com == pytest.approx(MOTOR_THRUST * T_FINAL**2 / (2 * m), rel=1e-3)

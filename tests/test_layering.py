@@ -1,0 +1,149 @@
+"""The numeric layer runs without SymPy (DESIGN.md: ``catapult/`` never imports SymPy at run time).
+
+Each check runs in a fresh interpreter whose import system refuses ``sympy`` (a meta-path finder installed
+before anything else is imported, which also records every attempt, so that a module that catches the
+ImportError and carries on is caught too). The modules checked are the base modules plus every module found
+under ``catapult/`` when the tests are collected (``catapult.simulate`` and ``catapult.optimal_control``
+are being written: they are included once they exist).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "catapult"
+#: Always checked, whether or not discovery finds them (so the list can never be empty).
+BASE_MODULES = ("catapult", "catapult.functions", "catapult.parameters", "catapult.equilibrium",
+                "catapult.profiles")
+
+BLOCKER = textwrap.dedent(
+    """
+    import sys
+
+    class BlockSympy:
+        \"\"\"Meta-path finder that refuses sympy and records who tried.\"\"\"
+
+        attempts = []
+
+        def find_spec(self, name, path=None, target=None):
+            if name == "sympy" or name.startswith("sympy."):
+                self.attempts.append(name)
+                raise ImportError(f"{name} is blocked: catapult must run without SymPy")
+            return None
+
+    BLOCKER = BlockSympy()
+    sys.meta_path.insert(0, BLOCKER)
+    assert "sympy" not in sys.modules
+    """
+)
+EPILOGUE = textwrap.dedent(
+    """
+    import json
+    print(json.dumps({"sympy_loaded": "sympy" in sys.modules, "attempts": BLOCKER.attempts, "result": RESULT}))
+    """
+)
+
+
+def discovered_modules() -> list[str]:
+    """Importable modules under ``catapult/``: ``*.py`` files in folders that are packages (``__init__.py``)."""
+    names = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(ROOT)
+        if "__pycache__" in rel.parts:
+            continue
+        folders = [ROOT.joinpath(*rel.parts[:k]) for k in range(1, len(rel.parts))]
+        if not all((folder / "__init__.py").is_file() for folder in folders):
+            continue  # a folder still being written, not yet a package
+        parts = list(rel.with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        names.append(".".join(parts))
+    return names
+
+
+MODULES = sorted(set(BASE_MODULES) | set(discovered_modules()))
+
+
+def run_without_sympy(body: str) -> dict:
+    """Run ``body`` (which sets ``RESULT``) in a fresh interpreter with SymPy blocked; return its report.
+
+    Parameters
+    ----------
+    body : str
+        Python source; it must assign a JSON-serialisable ``RESULT``.
+
+    Returns
+    -------
+    dict
+        ``sympy_loaded`` (bool), ``attempts`` (the refused imports) and ``result``.
+    """
+    script = BLOCKER + textwrap.dedent(body) + EPILOGUE
+    completed = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True,
+                               timeout=120, check=False)
+    assert completed.returncode == 0, f"exit {completed.returncode}:\n{completed.stderr[-4000:]}"
+    return json.loads(completed.stdout.strip().splitlines()[-1])
+
+
+def test_base_modules_are_discovered() -> None:
+    assert set(BASE_MODULES) <= set(MODULES)
+    assert all(name == "catapult" or name.startswith("catapult.") for name in MODULES)
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_module_imports_without_sympy(module: str) -> None:
+    report = run_without_sympy(f"""
+        import importlib
+        importlib.import_module({module!r})
+        RESULT = sorted(name for name in sys.modules if name.split(".")[0] == "derivation")
+    """)
+    assert report["attempts"] == [], f"{module} tried to import {report['attempts']}"
+    assert report["sympy_loaded"] is False
+    assert report["result"] == [], f"{module} imported the derivation layer: {report['result']}"
+
+
+def test_functions_load_and_evaluate_without_sympy() -> None:
+    report = run_without_sympy("""
+        import numpy as np
+        import catapult
+        import catapult.equilibrium
+        import catapult.parameters
+        import catapult.profiles
+        from catapult import functions
+        from catapult.equilibrium import static_equilibrium
+        from catapult.parameters import CatapultConfig, model_vector
+
+        loaded = {name: functions.load(name).name() for name in functions.FUNCTION_NAMES}
+        p = model_vector(CatapultConfig())
+        cart_ode = functions.load("cart_ode")
+        eq = static_equilibrium(cart_ode, p)
+        xdot = np.array(cart_ode(eq.state, np.zeros(2), p)).ravel()
+        RESULT = {"loaded": loaded, "xdot": xdot.tolist(), "z_f": float(eq.state[2])}
+    """)
+    assert report["attempts"] == [] and report["sympy_loaded"] is False
+    from catapult.functions import FUNCTION_NAMES
+
+    assert report["result"]["loaded"] == {name: name for name in FUNCTION_NAMES}
+    xdot = report["result"]["xdot"]
+    assert len(xdot) == 12 and all(abs(v) < 1e3 for v in xdot)
+    # At the static equilibrium the heave, roll and pitch accelerations vanish (the solver's 1e-12 tolerance).
+    assert max(abs(xdot[8]), abs(xdot[9]), abs(xdot[10])) < 1e-9
+    assert -0.1 < report["result"]["z_f"] < 0.0  # levitating above the rail plane (z down)
+
+
+def test_the_blocker_refuses_and_records_sympy() -> None:
+    # The harness itself: an import of SymPy that is caught and ignored is still recorded.
+    report = run_without_sympy("""
+        try:
+            import sympy  # noqa: F401
+        except ImportError as exc:
+            RESULT = str(exc)
+    """)
+    assert report["attempts"] == ["sympy"] and report["sympy_loaded"] is False
+    assert "blocked" in report["result"]
