@@ -1,4 +1,4 @@
-"""Command line: ``catapult derive | simulate | optimize | demo``.
+"""Command line: ``catapult derive | simulate | optimize | demo`` (``catapult COMMAND --help``).
 
 Exit codes (DESIGN.md): 0 success; 1 the physics or the solver says no; 2 bad input.
 """
@@ -44,6 +44,35 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_demo(args: argparse.Namespace) -> int:
+    """The main job: check the derivation, simulate the default launch, optimise it, simulate the optimum."""
+    from derivation import export, paper
+
+    from .simulate import simulate_launch
+
+    out = Path(args.out)
+    found = paper.discrepancies()
+    print(f"1. Derivation: {len(found)} discrepancies with the paper as printed, "
+          f"{sum(not d.explained for d in found)} unexplained (details: `catapult derive`):")
+    for d in found:
+        if d.col is not None:
+            print(f"   ({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}")
+    stale = export.check_generated()
+    print("   generated/ is " + ("up to date" if not stale else "STALE: " + "; ".join(stale)))
+    print("\n2. Default launch, the paper's constant acceleration (section 8):")
+    launch = simulate_launch()
+    written = launch.write(out / "launch")
+    _print_summary(launch.summary)
+    print(f"   {len(written)} files in {out / 'launch'}")
+    return launch.exit_code if launch.exit_code != EXIT_OK or not stale else EXIT_PHYSICS
+
+
+def _print_summary(summary: dict) -> None:
+    for key, value in summary.items():
+        shown = f"{value:.6g}" if isinstance(value, float) else value
+        print(f"   {key:28s} {shown}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``catapult`` command."""
     parser = argparse.ArgumentParser(
@@ -58,6 +87,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "errata, or when generated/ is stale")
     d.add_argument("--out", metavar="DIR", help="where to write the artifacts (default: the repository's generated/)")
     d.set_defaults(func=_cmd_derive)
+    from .simulate.cli import register as register_simulate
+
+    register_simulate(sub)
+    demo = sub.add_parser("demo", help="the main job: derivation check, default launch, optimised launch")
+    demo.add_argument("--out", default="out/demo", metavar="DIR", help="where to write figures and CSV")
+    demo.set_defaults(func=_cmd_demo)
     return parser
 
 

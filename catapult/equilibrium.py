@@ -1,21 +1,23 @@
 """Static levitation equilibrium: the state at rest where the levitation forces carry the weight.
 
 Solved with CasADi's Newton root finder on the exported ODE itself, so it holds for whatever model
-``generated/`` contains: the unknowns are height ``z_f``, roll and pitch; the residuals are the vertical,
-roll and pitch accelerations at zero velocity.
+``generated/`` contains: the unknowns are the lateral position ``y_f``, height ``z_f``, roll, pitch and yaw;
+the residuals are the lateral, vertical, roll, pitch and yaw accelerations at zero velocity. The along-track
+acceleration is not a residual: on an inclined base the motor must hold the cart (it is reported).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import casadi as ca
 import numpy as np
 
 __all__ = ["Equilibrium", "static_equilibrium"]
 
-_UNKNOWN = (2, 3, 4)  # z_f, phi, theta
-_RESIDUAL = (8, 9, 10)  # Wdot, Pdot, Qdot
+_UNKNOWN = (1, 2, 3, 4, 5)  # y_f, z_f, phi, theta, psi
+_RESIDUAL = (7, 8, 9, 10, 11)  # Vdot, Wdot, Pdot, Qdot, Rdot
 
 
 @dataclass(frozen=True)
@@ -27,11 +29,14 @@ class Equilibrium:
     state : numpy.ndarray
         The 12-state at rest in equilibrium.
     residual : float
-        Largest remaining acceleration [m/s^2 or rad/s^2].
+        Largest remaining acceleration of the residuals [m/s^2 or rad/s^2].
+    along_track_accel : float
+        ``Udot`` at rest [m/s^2]: zero on a level base, what the motor must hold on an inclined one.
     """
 
     state: np.ndarray
     residual: float
+    along_track_accel: float
 
 
 def static_equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray | None = None, *,
@@ -59,19 +64,30 @@ def static_equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray | None = N
     """
     n_u = ode.size1_in(1)
     u = np.zeros(n_u) if u is None else np.asarray(u, dtype=float)
-    y = ca.SX.sym("y", 3)
+    solver, residuals = _solver(ode, tol)
+    guess = np.zeros(len(_UNKNOWN))
+    guess[_UNKNOWN.index(2)] = z_guess
+    sol = np.array(solver(guess, ca.vertcat(u, p))).ravel()
+    state = np.zeros(12)
+    state[list(_UNKNOWN)] = sol
+    residual = float(np.max(np.abs(np.array(residuals(sol, ca.vertcat(u, p))).ravel())))
+    if not np.isfinite(residual) or residual > 1e3 * tol:
+        raise RuntimeError(f"static equilibrium not found: residual acceleration {residual:.3g} at z_f = "
+                           f"{state[2]:.6g} m (the levitation may not carry the weight)")
+    udot = float(np.array(ode(state, u, p)).ravel()[6])
+    return Equilibrium(state, residual, udot)
+
+
+@cache
+def _solver(ode: ca.Function, tol: float) -> tuple[ca.Function, ca.Function]:
+    """Newton root finder on the residual accelerations, built once per ODE."""
+    y = ca.SX.sym("y", len(_UNKNOWN))
+    up = ca.SX.sym("up", ode.size1_in(1) + ode.size1_in(2))
+    n_u = ode.size1_in(1)
     x = ca.SX.zeros(12)
     for k, i in enumerate(_UNKNOWN):
         x[i] = y[k]
-    xdot = ode(x, u, p)
-    res = ca.vertcat(*[xdot[i] for i in _RESIDUAL])
-    g = ca.Function("g", [y], [res])
-    solver = ca.rootfinder("equilibrium", "newton", g, {"abstol": tol, "max_iter": 100, "error_on_fail": False})
-    sol = np.array(solver(ca.DM([z_guess, 0.0, 0.0]))).ravel()
-    state = np.zeros(12)
-    state[list(_UNKNOWN)] = sol
-    residual = float(np.max(np.abs(np.array(g(sol)).ravel())))
-    if not np.isfinite(residual) or residual > 1e3 * tol:
-        raise RuntimeError(f"static equilibrium not found: residual acceleration {residual:.3g} at z_f = "
-                           f"{sol[0]:.6g} m (the levitation may not carry the weight)")
-    return Equilibrium(state, residual)
+    xdot = ode(x, up[:n_u], up[n_u:])
+    g = ca.Function("residuals", [y, up], [ca.vertcat(*[xdot[i] for i in _RESIDUAL])])
+    options = {"abstol": tol, "max_iter": 100, "error_on_fail": False}
+    return ca.rootfinder("equilibrium", "newton", g, options), g

@@ -1,0 +1,224 @@
+"""Speed of a default launch: ``catapult.simulate`` against ``scipy.integrate.solve_ivp`` on a NumPy model.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_simulate.py [--repeat 10] [--no-jit] [--no-baseline]
+
+What is timed: the default launch of the paper (section 8, constant acceleration ``launch.acceleration_mps2``,
+release at the end of the powered section) — the attached phase, then the cart alone braking until it stops
+and the UAV in free flight for 2 s (about 3 s of simulated time) — once the functions are loaded and the
+integrators built (both are set-up, reported separately). ``catapult.simulate.simulate_launch`` plus its
+``summary``, default options (CVODES, rtol 1e-8, atol 1e-10, 1 ms output grid, events to 1e-9 s), best and
+median of ``--repeat`` runs; and the same with ``SimulationOptions(jit=True)`` (the integrators compiled to
+C with the system compiler; the compilation is set-up too).
+
+The baseline is the same launch with ``scipy.integrate.solve_ivp`` (RK45, its default method, and DOP853,
+its best explicit method at tight tolerances; the same rtol 1e-8 and atol 1e-10) on the model lambdified
+with NumPy: ``sympy.lambdify(..., cse=True)`` of ``derivation.model.compose(...)`` for the pair, the cart
+alone and the UAV (the SymPy derivation and lambdify are set-up, reported). It runs the same launch logic:
+the thrust that holds the commanded along-track acceleration (the model is affine in the thrust: one
+lambdified function returns ``xdot0`` and ``d xdot / dF``, and ``F = (a - a0) / b``),
+the release by a terminal ``solve_ivp`` event at the end of the powered section, the UAV's initial state
+from ``release_state``, the cart braked by ``launch.brake_force_N`` until a terminal stop event, and
+rail-contact events on the four gaps in both cart phases.
+
+Targets (the brief): at most 50 ms per launch; at least 20x faster than the baseline (solve_ivp's default
+RK45; the DOP853 ratio is shown too); release speeds agreeing to 1e-6 relative. A script, not a test: it
+prints tables and exits 0 (1 when the release speeds disagree).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from catapult.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
+from catapult.simulate import SimulationOptions, initial_state, simulate_launch  # noqa: E402
+
+RTOL, ATOL = 1e-8, 1e-10
+UAV_FLIGHT_S = 2.0
+
+
+def table(rows: list[tuple[str, ...]]) -> str:
+    """Plain-text table; the first row is the header, a rule under it."""
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def timed(fn: Callable[[], object], repeat: int) -> tuple[list[float], object]:
+    """Wall times [s] of ``repeat`` calls of ``fn`` and the last result."""
+    times, result = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        result = fn()
+        times.append(time.perf_counter() - t0)
+    return times, result
+
+
+# ---------------------------------------------------------------------------------------- catapult.simulate
+def launch_with(options: SimulationOptions) -> dict:
+    result = simulate_launch(options=options)
+    return result.summary
+
+
+# ------------------------------------------------------------------------------------- NumPy + solve_ivp
+class NumpyLaunch:
+    """The default launch on lambdified SymPy expressions, integrated with ``solve_ivp``."""
+
+    def __init__(self) -> None:
+        import sympy as sp
+
+        from derivation import model
+        from derivation.loads import param
+        from derivation.symbols import STATE
+
+        t0 = time.perf_counter()
+        pair, cart, uav = model.cart_model(), model.cart_alone_model(), model.uav_model()
+        exprs = {"pair": model.compose(pair), "cart": model.compose(cart), "uav": model.compose(uav)}
+        f_motor, t_uav = model.F_MOTOR, model.T_UAV
+        # Affine in the thrust: xdot = xdot0 + F xdot_f, both from one lambdified function (shared CSE).
+        pair_split = [*exprs["pair"].subs(f_motor, 0), *exprs["pair"].diff(f_motor).subs(f_motor, 0)]
+        release = model.release_state()
+        self.t_derive = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        x, p = list(STATE), [param(name) for name in P_NAMES]
+        self.f_pair = sp.lambdify([x, [t_uav], p], pair_split, "numpy", cse=True)
+        self.f_cart = sp.lambdify([x, [f_motor], p], list(exprs["cart"]), "numpy", cse=True)
+        self.f_uav = sp.lambdify([x, [t_uav], p], list(exprs["uav"]), "numpy", cse=True)
+        speed = pair.outputs["track"][1]
+        self.track = sp.lambdify([x, p], list(pair.outputs["track"][0:2]), "numpy", cse=True)
+        self.speed_grad = sp.lambdify([x, p], list(sp.Matrix([speed]).jacobian(STATE)), "numpy", cse=True)
+        self.gaps = sp.lambdify([x, p], list(pair.outputs["gaps"]), "numpy", cse=True)
+        self.release = sp.lambdify([x, p], list(release), "numpy", cse=True)
+        self.t_lambdify = time.perf_counter() - t0
+
+    def run(self, config: CatapultConfig, x0: np.ndarray, method: str) -> dict:
+        from scipy.integrate import solve_ivp
+
+        p = model_vector(config)
+        a_cmd, limit = config.launch.acceleration_mps2, config.motor.max_force_N
+        thrust_uav, brake = config.launch.uav_thrust_N, config.launch.brake_force_N
+        powered = config.track.powered_length_m
+        end = powered + config.track.braking_length_m
+
+        def pair_rhs(_t: float, x: np.ndarray) -> np.ndarray:
+            split = np.array(self.f_pair(x, [thrust_uav], p))
+            f0, f1 = split[:12], split[12:]
+            grad = np.array(self.speed_grad(x, p))
+            force = min(max((a_cmd - grad @ f0) / (grad @ f1), -limit), limit)
+            return f0 + force * f1
+
+        def cart_rhs(_t: float, x: np.ndarray) -> np.ndarray:
+            return np.array(self.f_cart(x, [-brake], p))
+
+        def uav_rhs(_t: float, x: np.ndarray) -> np.ndarray:
+            return np.array(self.f_uav(x, [thrust_uav], p))
+
+        def terminal(fun: Callable[[float, np.ndarray], float], direction: int) -> Callable:
+            fun.terminal, fun.direction = True, direction  # type: ignore[attr-defined]
+            return fun
+
+        contacts = [terminal(lambda _t, x, i=i: self.gaps(x, p)[i], -1) for i in range(4)]
+        released = terminal(lambda _t, x: self.track(x, p)[0] - powered, 1)
+        attached = solve_ivp(pair_rhs, (0.0, 30.0), x0, method=method, rtol=RTOL, atol=ATOL,
+                             events=[released, *contacts])
+        if attached.status != 1 or attached.t_events[0].size == 0:
+            raise RuntimeError(f"baseline: no release ({attached.message})")
+        t_rel, x_rel = float(attached.t_events[0][0]), attached.y_events[0][0]
+        stopped = terminal(lambda _t, x: self.track(x, p)[1], -1)
+        overrun = terminal(lambda _t, x: self.track(x, p)[0] - end, 1)
+        cart = solve_ivp(cart_rhs, (t_rel, t_rel + 30.0), x_rel, method=method, rtol=RTOL, atol=ATOL,
+                         events=[stopped, overrun, *contacts])
+        x_uav = np.array(self.release(x_rel, p), dtype=float)
+        flight = solve_ivp(uav_rhs, (t_rel, t_rel + UAV_FLIGHT_S), x_uav, method=method, rtol=RTOL, atol=ATOL)
+        stop = cart.y_events[0][0] if cart.t_events[0].size else None
+        return {
+            "release_time_s": t_rel,
+            "release_speed_mps": float(self.track(x_rel, p)[1]),
+            "cart_stop_position_m": None if stop is None else float(self.track(stop, p)[0]),
+            "uav_height_after_flight_m": float(-flight.y[2, -1]),
+            "nfev": attached.nfev + cart.nfev + flight.nfev,
+        }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=10, help="runs of catapult.simulate per variant")
+    parser.add_argument("--baseline-repeat", type=int, default=2, help="runs of the solve_ivp baseline")
+    parser.add_argument("--no-jit", action="store_true", help="skip the jit=True variant")
+    parser.add_argument("--no-baseline", action="store_true", help="skip the solve_ivp baseline")
+    parser.add_argument("--methods", nargs="+", default=["RK45", "DOP853"],
+                        help="solve_ivp methods of the baseline (RK45 is solve_ivp's default)")
+    args = parser.parse_args(argv)
+
+    print(f"machine: {platform.machine()}, nproc {os.cpu_count()}, Python {platform.python_version()}, "
+          f"load average {os.getloadavg()[0]:.2f} (1 min)")
+    config = CatapultConfig()
+    variants = {"catapult.simulate (cvodes)": SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S)}
+    if not args.no_jit:
+        variants["catapult.simulate (cvodes, jit=True)"] = SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S, jit=True)
+
+    rows = [("run", "set-up [s]", "best [ms]", "median [ms]", "release speed [m/s]")]
+    results: dict[str, tuple[list[float], dict]] = {}
+    for name, options in variants.items():
+        t0 = time.perf_counter()
+        summary = launch_with(options)  # builds (and for jit compiles) the integrators, computes the rest state
+        setup = time.perf_counter() - t0
+        if summary["outcome"] != "stopped" or not summary["released"]:
+            print(f"{name}: the default launch did not end with a release and a stop: {summary['outcome']}")
+        times, summary = timed(lambda options=options: launch_with(options), args.repeat)
+        results[name] = (times, summary)
+        rows.append((name, f"{setup:.2f}", f"{1e3 * min(times):.1f}", f"{1e3 * statistics.median(times):.1f}",
+                     f"{summary['release_speed_mps']:.9f}"))
+    code = 0
+    baselines: dict[str, tuple[list[float], dict]] = {}
+    if not args.no_baseline:
+        numpy_launch = NumpyLaunch()
+        x0 = initial_state(config)
+        for method in args.methods:
+            times, base = timed(lambda method=method: numpy_launch.run(config, x0, method), args.baseline_repeat)
+            baselines[method] = (times, base)
+            rows.append((f"solve_ivp {method} on lambdify (nfev {base['nfev']})",
+                         f"{numpy_launch.t_derive:.1f} + {numpy_launch.t_lambdify:.1f}",
+                         f"{1e3 * min(times):.0f}", f"{1e3 * statistics.median(times):.0f}",
+                         f"{base['release_speed_mps']:.9f}"))
+    print()
+    print(table(rows))
+    print()
+    checks = [("check", "value", "target", "met")]
+    for name, (times, summary) in results.items():
+        best = min(times)
+        checks.append((f"{name}: best time", f"{1e3 * best:.1f} ms", "<= 50 ms", "yes" if best <= 0.05 else "no"))
+        for method, (base_times, base) in baselines.items():
+            ratio = min(base_times) / best
+            checks.append((f"{name}: solve_ivp {method} / this", f"{ratio:.0f}x", ">= 20x",
+                           "yes" if ratio >= 20 else "no"))
+            diff = abs(summary["release_speed_mps"] / base["release_speed_mps"] - 1.0)
+            checks.append((f"{name}: release speed vs {method}", f"{diff:.1e} relative", "<= 1e-6",
+                           "yes" if diff <= 1e-6 else "no"))
+            if diff > 1e-6:
+                code = 1
+    for method, (_, base) in baselines.items():
+        stop = results[next(iter(results))][1]["cart_stop_position_m"]
+        checks.append((f"cart stop position, simulate / {method}",
+                       f"{stop:.6f} / {base['cart_stop_position_m']:.6f} m", "", ""))
+    print(table(checks))
+    print(f"\nload average after the runs: {os.getloadavg()[0]:.2f} (1 min)")
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,41 @@
+"""Launch simulation of the catapult (paper section 8): integrators, events, the two bodies after release.
+
+Quick start::
+
+    from catapult.simulate import simulate_launch
+    result = simulate_launch()            # default catapult, the paper's constant acceleration
+    result.summary["release_speed_mps"]
+    result.write("out/simulate")          # CSV time series, events, summary and the figures
+
+Modules: :mod:`~catapult.simulate.thrust` (motor and UAV thrust as CasADi expressions),
+:mod:`~catapult.simulate.integrators` (time-scaled CasADi integrators), :mod:`~catapult.simulate.events`
+(event functions, root finding), :mod:`~catapult.simulate.segments` (bodies, motor laws, outputs),
+:mod:`~catapult.simulate.engine` (one segment on the output grid), :mod:`~catapult.simulate.launch` (the
+phases), :mod:`~catapult.simulate.checks` (rejections before integrating), :mod:`~catapult.simulate.result`
+(results, CSV), :mod:`~catapult.simulate.plots` (figures), :mod:`~catapult.simulate.cli` (``catapult
+simulate``).
+"""
+
+from .errors import InputRejected, SimulationError
+from .events import CONTAINER_NAMES, EventKind
+from .launch import initial_state, simulate_launch
+from .options import IntegratorKind, SimulationOptions
+from .result import SUMMARY_KEYS, Contact, Event, LaunchResult, TimeSeries
+from .thrust import ConstantAcceleration
+
+__all__ = [
+    "CONTAINER_NAMES",
+    "SUMMARY_KEYS",
+    "ConstantAcceleration",
+    "Contact",
+    "Event",
+    "EventKind",
+    "InputRejected",
+    "IntegratorKind",
+    "LaunchResult",
+    "SimulationError",
+    "SimulationOptions",
+    "TimeSeries",
+    "initial_state",
+    "simulate_launch",
+]

@@ -1,0 +1,287 @@
+"""Integration of one segment on a fixed output grid, with event location and failure reports.
+
+The state is integrated ``SimulationOptions.chunk_steps`` output steps per integrator call. After each
+call the event functions are evaluated at every step end; the first step where one changes sign (in its
+direction) is re-integrated from its start over a fraction ``tau`` of it until the crossing time is
+bracketed to ``event_time_tol_s`` (:func:`catapult.simulate.events.locate_crossing`). The segment then
+ends there: every event of a segment is terminal (the launch logic decides what follows).
+
+A call that fails (the solver gives up, typically because the state diverges) is redone one step at a
+time, so that an event before the failure is still found and the failure is reported for the exact step.
+A state that is not finite stops the run with a :class:`~catapult.simulate.errors.SimulationError` naming
+the phase, the step and the states.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .errors import SimulationError
+from .events import EventSpec, crossed, hermite_root, locate_crossing
+from .integrators import IntegratorFailure
+from .segments import SegmentModel
+
+__all__ = ["STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment"]
+
+#: Names and units of the 12 states (DESIGN.md order).
+STATE_NAMES: tuple[str, ...] = ("x_f_m", "y_f_m", "z_f_m", "phi_rad", "theta_rad", "psi_rad", "U_mps", "V_mps",
+                                "W_mps", "P_radps", "Q_radps", "R_radps")
+
+
+@dataclass(frozen=True)
+class LocatedEvent:
+    """The event that ended a segment.
+
+    Attributes
+    ----------
+    specs : tuple of EventSpec
+        The event functions that crossed at this time (more than one when they coincide to the tolerance,
+        e.g. the two rear containers of a symmetric cart).
+    time_s : float
+        Time [s]: the end of the final bracket, on the far side of the crossing.
+    bracket_s : float
+        Width of the final bracket [s].
+    state : numpy.ndarray
+        State at ``time_s``.
+    """
+
+    specs: tuple[EventSpec, ...]
+    time_s: float
+    bracket_s: float
+    state: np.ndarray
+
+    @property
+    def spec(self) -> EventSpec:
+        """The first of :attr:`specs`."""
+        return self.specs[0]
+
+
+@dataclass(frozen=True)
+class SegmentRun:
+    """The samples of one segment and how it ended.
+
+    Attributes
+    ----------
+    model : SegmentModel
+        The segment's functions.
+    q : numpy.ndarray
+        The launch vector it ran with.
+    t : numpy.ndarray
+        Times [s], shape ``(n,)``: the start, the output grid, and the event time (when one ended it).
+    x : numpy.ndarray
+        States, shape ``(n, 12)``.
+    monitor : numpy.ndarray
+        Monitor values at the samples, shape ``(n, len(model.monitor_names))`` (event functions first).
+    event : LocatedEvent or None
+        The event that ended it; ``None`` when it reached its time limit.
+    end_values : dict
+        Event function values at the end, by :attr:`EventSpec.label` (a following segment compares its
+        own values at its start with these, so a crossing at the junction is not missed).
+    """
+
+    model: SegmentModel
+    q: np.ndarray
+    t: np.ndarray
+    x: np.ndarray
+    monitor: np.ndarray
+    event: LocatedEvent | None
+    end_values: dict[str, float]
+
+    def monitored(self, name: str) -> np.ndarray:
+        """The monitor values named ``name`` at every sample."""
+        return self.monitor[:, self.model.monitor_names.index(name)]
+
+
+class _Runner:
+    """State of one :func:`run_segment` call."""
+
+    def __init__(self, model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, dt: float, xtol: float
+                 ) -> None:
+        self.model, self.dt, self.xtol = model, dt, xtol
+        self.q, self.q_dm = np.asarray(q, dtype=float), ca.DM(q)  # for the integrators, for Functions
+        self.t0 = t0
+        self.n_events = len(model.events)
+        self.directions = np.array([int(s.direction) for s in model.events])
+        x0 = np.asarray(x0, dtype=float)
+        v0 = model.monitor_at(t0, x0, self.q_dm)
+        # Samples in blocks (concatenated at the end) and the last one.
+        self.blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = [(np.array([t0]), x0[None, :], v0[None, :])]
+        self.t_last, self.x_last, self.v_last = t0, x0, v0
+        self.steps = 0  # output steps done since t0
+
+    def append(self, times: np.ndarray, states: np.ndarray, values: np.ndarray) -> None:
+        """Keep samples (in time order, after the last one)."""
+        if len(times):
+            self.blocks.append((times, states, values))
+            self.t_last, self.x_last, self.v_last = float(times[-1]), states[-1], values[-1]
+
+    def samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All samples kept: times, states, monitor values."""
+        return tuple(np.concatenate(parts) for parts in zip(*self.blocks, strict=True))  # type: ignore[return-value]
+
+    @property
+    def phase(self) -> str:
+        return self.model.kind.phase
+
+    def fail_non_finite(self, t_prev: float, x_prev: np.ndarray, t_bad: float, x_bad: np.ndarray) -> None:
+        bad = tuple(STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(x_bad)))
+        rhs = np.array(self.model.rhs(t_prev, x_prev, self.q_dm), dtype=float).ravel()
+        rhs_bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(rhs))]
+        hint = f"; the derivatives of {', '.join(rhs_bad)} are already not finite there" if rhs_bad else ""
+        raise SimulationError(
+            f"non-finite state in the {self.phase} phase ({self.model.kind.name}) in the step from t = "
+            f"{t_prev:.9g} s to t = {t_bad:.9g} s: {', '.join(bad)} not finite (last finite state at t = "
+            f"{t_prev:.9g} s: {_describe(x_prev)}{hint})",
+            phase=self.phase, time_s=t_prev, states=bad)
+
+    def fail_solver(self, t_prev: float, x_prev: np.ndarray, tau: float, exc: IntegratorFailure) -> None:
+        status = exc.status or "failure"
+        raise SimulationError(
+            f"{self.model.integrator.settings.kind.value} failed in the {self.phase} phase "
+            f"({self.model.kind.name}) in the step from t = {t_prev:.9g} s to t = {t_prev + tau:.9g} s: "
+            f"{status} ({exc}); state at the step start: {_describe(x_prev)}",
+            phase=self.phase, time_s=t_prev, status=exc.status)
+
+    def locate(self, t_a: float, x_a: np.ndarray, g_a: np.ndarray, t_b: float, x_b: np.ndarray,
+               g_b: np.ndarray, hits: np.ndarray) -> LocatedEvent:
+        """Locate the earliest crossing among ``hits`` inside the step ``[t_a, t_b]``."""
+        h = t_b - t_a
+        rate_a = np.array(self.model.event_rates(t_a, x_a, self.q_dm), dtype=float).ravel()
+        rate_b = np.array(self.model.event_rates(t_b, x_b, self.q_dm), dtype=float).ravel()
+        found: list[tuple[float, float, EventSpec, np.ndarray]] = []
+        for i in np.flatnonzero(hits):
+
+            def fun(tau: float, i: int = i) -> tuple[float, np.ndarray]:
+                try:
+                    x = self.model.integrator.step(t_a, x_a, self.q, tau)
+                except IntegratorFailure as exc:
+                    self.fail_solver(t_a, x_a, tau, exc)
+                if not np.all(np.isfinite(x)):
+                    self.fail_non_finite(t_a, x_a, t_a + tau, x)
+                return float(self.model.monitor_at(t_a + tau, x, self.q_dm)[i]), x
+
+            guess = hermite_root(h, g_a[i], g_b[i], rate_a[i], rate_b[i])
+            hit = locate_crossing(fun, h, g_a[i], g_b[i], x_b, xtol=self.xtol, guess=guess)
+            found.append((hit.after, hit.after - hit.before, self.model.events[i], hit.state))
+        found.sort(key=lambda item: item[0])
+        first = found[0]
+        specs = tuple(spec for after, _, spec, _ in found if after - first[0] <= self.xtol)
+        return LocatedEvent(specs, t_a + first[0], first[1], first[3])
+
+    def accept(self, times: np.ndarray, states: np.ndarray, values: np.ndarray) -> LocatedEvent | None:
+        """Take integrated samples and their monitor values; stop at the first crossing (returned) or at a
+        non-finite state."""
+        finite = np.all(np.isfinite(states), axis=1)
+        n_ok = int(np.argmin(finite)) if not np.all(finite) else len(times)
+        if n_ok:
+            values = values[:n_ok]
+            g = values[:, : self.n_events]
+            before = np.vstack([self.v_last[None, : self.n_events], g[:-1]])
+            hits = crossed(before, g, self.directions[None, :])
+            rows = np.flatnonzero(hits.any(axis=1))
+            if rows.size:
+                j = int(rows[0])
+                t_a, x_a = (self.t_last, self.x_last) if j == 0 else (float(times[j - 1]), states[j - 1])
+                event = self.locate(t_a, x_a, before[j], float(times[j]), states[j], g[j], hits[j])
+                self.append(times[:j], states[:j], values[:j])
+                return event
+            self.append(times[:n_ok], states[:n_ok], values)
+        if n_ok < len(times):
+            self.fail_non_finite(self.t_last, self.x_last, float(times[n_ok]), states[n_ok])
+        return None
+
+    def chunk(self, n: int) -> LocatedEvent | None:
+        """Integrate ``n <= chunk_steps`` output steps; redo them one by one when the call fails."""
+        t_c, x_c = self.t_last, self.x_last
+        times = self.t0 + (self.steps + np.arange(1, n + 1)) * self.dt
+        try:
+            states, values = self.model.integrator.grid(t_c, x_c, self.q, self.dt)
+        except IntegratorFailure:
+            for k in range(n):
+                event = self.single(float(times[k]))
+                if event is not None:
+                    return event
+            self.steps += n
+            return None
+        self.steps += n
+        return self.accept(times, states[:n], values[:n])
+
+    def single(self, t_next: float) -> LocatedEvent | None:
+        """One step from the last sample to ``t_next``."""
+        t_k, x_k = self.t_last, self.x_last
+        try:
+            x_next = self.model.integrator.step(t_k, x_k, self.q, t_next - t_k)
+        except IntegratorFailure as exc:
+            self.fail_solver(t_k, x_k, t_next - t_k, exc)
+        if np.all(np.isfinite(x_next)):
+            values = self.model.monitor_at(t_next, x_next, self.q_dm)[None, :]
+        else:
+            values = np.full((1, len(self.model.monitor_names)), np.nan)
+        return self.accept(np.array([t_next]), x_next[None, :], values)
+
+
+
+def _describe(x: np.ndarray) -> str:
+    return ", ".join(f"{name} = {value:.6g}" for name, value in zip(STATE_NAMES, x, strict=True))
+
+
+def run_segment(model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, *, t_limit: float, dt: float,
+                xtol: float, carried: Mapping[str, float] | None = None) -> SegmentRun:
+    """Integrate a segment from ``(t0, x0)`` until an event or ``t_limit`` [s].
+
+    Parameters
+    ----------
+    model : SegmentModel
+        The segment.
+    q : numpy.ndarray
+        Launch vector.
+    t0 : float
+        Start time [s].
+    x0 : numpy.ndarray
+        Start state (12).
+    t_limit : float
+        Time limit [s]; the last step is shortened to end there.
+    dt : float
+        Output step [s].
+    xtol : float
+        Width of the final bracket of a located event [s].
+    carried : mapping, optional
+        Event function values at the end of the previous segment, by label: a function that changes sign
+        between those and its value at ``t0`` (a jump of the thrust at the junction) fires at ``t0``.
+
+    Raises
+    ------
+    SimulationError
+        On an integrator failure or a non-finite state (the message says where).
+    """
+    runner = _Runner(model, q, t0, x0, dt, xtol)
+    if carried:
+        labels = [s.label for s in model.events]
+        before = np.array([carried.get(label, np.nan) for label in labels])
+        hits = crossed(before, runner.v_last[: runner.n_events], runner.directions)
+        if hits.any():
+            specs = tuple(s for s, hit in zip(model.events, hits, strict=True) if hit)
+            event = LocatedEvent(specs, t0, 0.0, runner.x_last)
+            return _finished(runner, event)
+    total = int(np.floor((t_limit - t0) / dt * (1 + 1e-12)))
+    while runner.steps < total:
+        event = runner.chunk(min(model.integrator.steps, total - runner.steps))
+        if event is not None:
+            return _finished(runner, event)
+    event = runner.single(t_limit) if t_limit - runner.t_last > 1e-12 * max(1.0, abs(t_limit)) else None
+    return _finished(runner, event)
+
+
+def _finished(runner: _Runner, event: LocatedEvent | None) -> SegmentRun:
+    model = runner.model
+    if event is not None and event.time_s > runner.t_last:
+        runner.append(np.array([event.time_s]), event.state[None, :],
+                      model.monitor_at(event.time_s, event.state, runner.q_dm)[None, :])
+    times, states, values = runner.samples()
+    labels = [s.label for s in model.events]
+    end = dict(zip(labels, (float(v) for v in values[-1][: runner.n_events]), strict=True))
+    return SegmentRun(model, runner.q, times, states, values, event, end)

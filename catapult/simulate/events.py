@@ -1,0 +1,189 @@
+"""Event functions and their location by bracketing root finding.
+
+An event is the zero crossing of a scalar function ``g(t, x)`` in a given direction (rising: ``g`` goes
+from below zero to zero or above; falling: from above to zero or below). The engine
+(:mod:`catapult.simulate.engine`) evaluates every event function at the end of each output step; on a
+sign change it locates the crossing inside the step by re-integrating from the step's start over a
+fraction ``tau`` of it, with :func:`locate_crossing` (Illinois' modified regula falsi, started from a cubic
+Hermite estimate, safeguarded so that the bracket always shrinks) until the bracket is no wider than the
+tolerance (1e-9 s by default). The reported time is the end of the final bracket on the far side of the
+crossing, so the located state satisfies the event condition.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import IntEnum, StrEnum
+
+import numpy as np
+
+__all__ = ["CONTAINER_NAMES", "Crossing", "Direction", "EventKind", "EventSpec", "crossed", "hermite_root",
+           "locate_crossing"]
+
+#: The four containers, in the order of ``gaps`` of ``cart_outputs`` (``derivation.loads.CONTAINERS``).
+CONTAINER_NAMES: tuple[str, ...] = ("front-left", "front-right", "rear-left", "rear-right")
+
+
+class EventKind(StrEnum):
+    """What happened.
+
+    Attributes
+    ----------
+    RELEASE
+        The cart releases the UAV (criterion ``launch.release``).
+    POWERED_END
+        The cart reaches the end of the powered section, ``x_m = track.powered_length_m``.
+    RAIL_CONTACT
+        A container's levitation gap reaches zero; stops the cart's run.
+    CART_STOPPED
+        The cart's speed along the rails falls to zero.
+    OVERRUN
+        The cart reaches the end of the track, ``x_m = powered + braking length``.
+    UAV_GROUND
+        The UAV's centre of mass comes down to ``z_f = 0``, the height of the rail top at the start.
+    TIME_LIMIT
+        A phase reached its time limit (:class:`~catapult.simulate.options.SimulationOptions`).
+    """
+
+    RELEASE = "release"
+    POWERED_END = "powered_end"
+    RAIL_CONTACT = "rail_contact"
+    CART_STOPPED = "cart_stopped"
+    OVERRUN = "overrun"
+    UAV_GROUND = "uav_ground"
+    TIME_LIMIT = "time_limit"
+
+
+class Direction(IntEnum):
+    """Direction of a zero crossing that counts."""
+
+    FALLING = -1
+    RISING = 1
+
+
+@dataclass(frozen=True)
+class EventSpec:
+    """One event function of a segment.
+
+    Attributes
+    ----------
+    kind : EventKind
+        What the crossing means.
+    direction : Direction
+        Which crossings count.
+    index : int or None
+        The container, for :attr:`EventKind.RAIL_CONTACT` (0-3, order of :data:`CONTAINER_NAMES`).
+    """
+
+    kind: EventKind
+    direction: Direction
+    index: int | None = None
+
+    @property
+    def label(self) -> str:
+        """``"rail_contact[rear-left]"``, ``"release"``, ..."""
+        return self.kind.value if self.index is None else f"{self.kind.value}[{CONTAINER_NAMES[self.index]}]"
+
+
+def crossed(before: np.ndarray, after: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Which event functions crossed zero between two evaluations (elementwise, boolean).
+
+    Rising: ``before < 0 <= after``; falling: ``before > 0 >= after``. A function that starts exactly at
+    zero has not crossed (it must leave zero first); NaN never crosses.
+    """
+    rising = (before < 0.0) & (after >= 0.0)
+    falling = (before > 0.0) & (after <= 0.0)
+    return np.where(directions > 0, rising, falling)
+
+
+def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float | None:
+    """Root in ``(0, h)`` of the cubic Hermite interpolant of ``g`` (values ``g0, g1``, slopes ``d0, d1``).
+
+    Returns ``None`` when the slopes are not finite or the cubic has no root inside (the caller falls back
+    to the secant).
+    """
+    if not all(math.isfinite(v) for v in (g0, g1, d0, d1)):
+        return None
+    # p(s) = g0 h00 + h d0 h10 + g1 h01 + h d1 h11, s in [0, 1]; coefficients of s^3, s^2, s, 1.
+    c3 = 2 * g0 + h * d0 - 2 * g1 + h * d1
+    c2 = -3 * g0 - 2 * h * d0 + 3 * g1 - h * d1
+    c1 = h * d0
+    roots = np.roots([c3, c2, c1, g0]) if abs(c3) + abs(c2) > 0 else np.roots([c1 + 0.0, g0])
+    inside = [r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and 0.0 < r.real < 1.0]
+    return min(inside) * h if inside else None
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """A located crossing: the final bracket ``[before, after]`` of its time and the state at ``after``."""
+
+    before: float
+    after: float
+    state: np.ndarray
+    value: float
+    evaluations: int
+
+
+def locate_crossing(fun: Callable[[float], tuple[float, np.ndarray]], h: float, g0: float, g1: float,
+                    x1: np.ndarray, *, xtol: float, guess: float | None = None, max_evaluations: int = 100
+                    ) -> Crossing:
+    """Locate the crossing of ``g`` in ``(0, h]`` to a bracket no wider than ``xtol``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``tau -> (g(tau), x(tau))``: the event function and the state after re-integrating ``tau`` from the
+        step's start.
+    h : float
+        Length of the step [s]; ``g0 = g(0)`` and ``g1 = g(h)`` have opposite signs (``g1`` may be zero).
+    x1 : numpy.ndarray
+        The state at ``h``.
+    xtol : float
+        Largest width of the final bracket [s].
+    guess : float, optional
+        First trial point (the cubic Hermite estimate); the secant point otherwise.
+
+    Returns
+    -------
+    Crossing
+        Times relative to the step's start.
+
+    Notes
+    -----
+    Illinois' method (Dowell and Jarratt 1971): regula falsi, halving the value kept at an end that stays
+    twice in a row. Each trial point is kept at least ``xtol / 2`` inside the bracket, so every evaluation
+    shrinks it by that much at least, and the iteration ends with a bracket of width <= ``xtol``.
+    """
+    if g1 == 0.0:
+        return Crossing(h, h, x1, g1, 0)
+    a, fa, b, fb, xb, gb = 0.0, g0, h, g1, x1, g1
+    kept = 0
+    evaluations = 0
+    trial = guess
+    while b - a > xtol:
+        if evaluations >= max_evaluations:
+            break
+        if trial is None or not (a < trial < b):
+            trial = b - fb * (b - a) / (fb - fa)
+        margin = 0.5 * xtol
+        trial = min(max(trial, a + margin), b - margin)
+        fc, xc = fun(trial)
+        evaluations += 1
+        if not math.isfinite(fc):
+            raise FloatingPointError(f"event function not finite at tau = {trial!r} s")
+        if fc == 0.0:  # an exact root: the bracket closes on it
+            return Crossing(trial, trial, xc, fc, evaluations)
+        if (fc > 0) == (fa > 0):
+            a, fa = trial, fc
+            if kept == -1:
+                fb *= 0.5
+            kept = -1
+        else:
+            b, fb, xb, gb = trial, fc, xc, fc
+            if kept == 1:
+                fa *= 0.5
+            kept = 1
+        trial = None
+    return Crossing(a, b, xb, gb, evaluations)

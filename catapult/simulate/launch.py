@@ -1,0 +1,271 @@
+"""The launch (paper section 8): the attached pair, then the cart and the UAV as two bodies.
+
+1. **Rest** (:func:`initial_state`): the pair levitates in static equilibrium at the start of the track,
+   the motor holding it against the along-track part of gravity, the UAV's propeller off.
+2. **Attached** (``cart_ode``): from ``t = 0`` the motor follows the launch profile over the powered
+   section and the UAV's propeller runs; beyond the powered section (``x_m >= track.powered_length_m``)
+   the brake acts. The phase ends at the release (``launch.release``: end of the powered section, a speed,
+   or the hook's longitudinal force falling to a threshold), or earlier at a rail contact or a stop.
+3. **After release**, two bodies from the state of the pair at release:
+
+   * the cart alone (``cart_alone_ode``): coasting while still in the powered section, then braked by
+     ``launch.brake_force_N`` opposing its motion, until it stops, overruns the end of the track or touches
+     a rail;
+   * the UAV in free flight (``uav_ode`` from ``release_state``) for ``SimulationOptions.uav_flight_time_s``
+     or until it comes down to ``z_f = 0``.
+
+Every transition is an event located to ``SimulationOptions.event_time_tol_s``
+(:mod:`catapult.simulate.engine`).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from functools import cache, lru_cache
+
+import casadi as ca
+import numpy as np
+
+from catapult.equilibrium import static_equilibrium
+from catapult.functions import load
+from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode, model_vector
+from catapult.profiles import ProfileTable
+
+from .checks import check_launch
+from .engine import LocatedEvent, SegmentRun, run_segment
+from .errors import InputRejected
+from .events import EventKind
+from .integrators import IntegratorSettings
+from .options import IntegratorKind, SimulationOptions
+from .result import Contact, Event, LaunchResult, TimeSeries
+from .segments import SegmentKind, segment_model
+from .thrust import (
+    ConstantAcceleration,
+    MotorProfile,
+    TableSpec,
+    affine_dynamics,
+    launch_vector,
+    resolve_profile,
+    table_spec,
+)
+
+__all__ = ["initial_state", "simulate_launch"]
+
+#: Largest number of fixed-point iterations for the motor's holding force at rest.
+_HOLD_ITERATIONS = 50
+
+
+@cache
+def _holding_force() -> ca.Function:
+    """``(x, p) -> F``: the motor thrust that gives zero along-track acceleration, UAV propeller off."""
+    x, p = ca.SX.sym("x", 12), ca.SX.sym("p", len(P_NAMES))
+    dyn = affine_dynamics(load("cart_ode"), load("cart_outputs"), x, ca.SX(0), p)
+    return ca.Function("holding_force", [x, p], [dyn.thrust_for(0)])
+
+
+def initial_state(config: CatapultConfig | None = None) -> np.ndarray:
+    """The pair at rest before the launch: levitating in static equilibrium, held by the motor.
+
+    The motor force ``F`` that cancels the along-track acceleration (zero on a level track) and the
+    equilibrium of heave, roll and pitch (:func:`catapult.equilibrium.static_equilibrium` of ``cart_ode``
+    with ``u = [F, 0]``, the UAV's propeller off) are solved together by fixed-point iteration on ``F``.
+    The state depends on ``p`` only and is computed once per parameter vector.
+
+    Returns
+    -------
+    numpy.ndarray
+        The 12-state (a fresh copy).
+
+    Raises
+    ------
+    InputRejected
+        When no equilibrium exists (the levitation cannot carry the cart).
+    """
+    config = CatapultConfig() if config is None else config
+    return np.array(_rest_state(tuple(model_vector(config))))
+
+
+@lru_cache(maxsize=64)
+def _rest_state(p_values: tuple[float, ...]) -> np.ndarray:
+    p = np.array(p_values)
+    ode, hold = load("cart_ode"), _holding_force()
+    force = 0.0
+    for _ in range(_HOLD_ITERATIONS):
+        try:
+            state = static_equilibrium(ode, p, np.array([force, 0.0])).state
+        except RuntimeError as exc:
+            raise InputRejected(f"no levitated rest state: {exc}", field="levitation.field_factor") from None
+        new = float(hold(state, p))
+        if abs(new - force) <= 1e-12 * max(1.0, abs(new)):
+            return state
+        force = new
+    raise InputRejected(f"no rest state: the motor's holding force did not settle ({force:.6g} N after "
+                        f"{_HOLD_ITERATIONS} iterations)", field="track.base_inclination_rad")
+
+
+def _describe_profile(motor: MotorProfile, acceleration: float) -> str:
+    if isinstance(motor, ConstantAcceleration):
+        return f"constant acceleration {acceleration:.6g} m/s^2"
+    return f"table {motor.quantity.value}({motor.axis.value}), {len(motor.knots)} knots"
+
+
+def _uav_thrust(uav_thrust: ProfileTable | float | None, table: ProfileTable | None, config: CatapultConfig
+                ) -> tuple[TableSpec | None, float]:
+    """The UAV thrust: a time table, or a constant (argument, then the motor table's, then the config's)."""
+    if isinstance(uav_thrust, ProfileTable):
+        return table_spec(uav_thrust), config.launch.uav_thrust_N
+    if uav_thrust is not None:
+        return None, float(uav_thrust)
+    if table is not None and table.uav_thrust_N is not None:
+        return None, float(table.uav_thrust_N)
+    return None, config.launch.uav_thrust_N
+
+
+class _Launch:
+    """One launch: the segment models, the launch vector and the numerical settings."""
+
+    def __init__(self, config: CatapultConfig, motor: MotorProfile, uav: TableSpec | None, q: np.ndarray,
+                 options: SimulationOptions) -> None:
+        self.config, self.motor, self.uav, self.q, self.options = config, motor, uav, q, options
+        self.settings = IntegratorSettings.from_options(options)
+        self.events: list[Event] = []
+        self.contact: Contact | None = None
+
+    def run(self, kind: SegmentKind, t0: float, x0: np.ndarray, t_limit: float,
+            carried: dict[str, float] | None = None) -> SegmentRun:
+        model = segment_model(kind, self.motor, self.uav, self.config.launch.release, self.settings)
+        run = run_segment(model, self.q, t0, x0, t_limit=t_limit, dt=self.options.output_step_s,
+                          xtol=self.options.event_time_tol_s, carried=carried)
+        if run.event is None:
+            if kind is not SegmentKind.UAV_FLIGHT:
+                self._record(run, EventKind.TIME_LIMIT, run.t[-1], 0.0)
+        else:
+            self._located(run, run.event)
+        return run
+
+    def _record(self, run: SegmentRun, kind: EventKind, time_s: float, bracket_s: float,
+                container: int | None = None) -> Event:
+        model = run.model
+        values = dict(zip(model.channel_names, model.channel_table(np.array([time_s]), run.x[-1:], self.q)[0],
+                          strict=True))
+        if model.kind is SegmentKind.UAV_FLIGHT:
+            position, speed = float(run.x[-1, 0]), float(values["speed_mps"])
+        else:
+            position, speed = float(values["x_track_m"]), float(values["v_track_mps"])
+        event = Event(kind, model.kind.phase, float(time_s), float(bracket_s), position, speed, container)
+        self.events.append(event)
+        return event
+
+    def _located(self, run: SegmentRun, located: LocatedEvent) -> None:
+        contacts = [s.index for s in located.specs if s.kind is EventKind.RAIL_CONTACT]
+        for spec in located.specs:
+            event = self._record(run, spec.kind, located.time_s, located.bracket_s, spec.index)
+            if spec.kind is EventKind.RAIL_CONTACT and self.contact is None:
+                self.contact = Contact(event.time_s, contacts[0], tuple(contacts), event.position_m,
+                                       event.speed_mps, event.phase)
+
+    def attached(self, x0: np.ndarray) -> list[SegmentRun]:
+        """The pair from rest until release or the end of the run."""
+        runs = [self.run(SegmentKind.PAIR_POWERED, 0.0, x0, self.options.max_attached_time_s)]
+        event = runs[-1].event
+        if event is not None and {s.kind for s in event.specs} == {EventKind.POWERED_END}:
+            runs.append(self.run(SegmentKind.PAIR_BRAKING, event.time_s, event.state,
+                                 self.options.max_attached_time_s, carried=runs[-1].end_values))
+        return runs
+
+    def cart(self, release: SegmentRun) -> list[SegmentRun]:
+        """The cart alone from the release until it stops, overruns or touches a rail."""
+        event = release.event
+        assert event is not None
+        kinds = {s.kind for s in event.specs}
+        t_limit = event.time_s + self.options.max_cart_time_s
+        in_braking = (release.model.kind is SegmentKind.PAIR_BRAKING or EventKind.POWERED_END in kinds
+                      or self.config.launch.release is ReleaseMode.END_OF_POWERED)
+        if in_braking:
+            return [self.run(SegmentKind.CART_BRAKING, event.time_s, event.state, t_limit)]
+        runs = [self.run(SegmentKind.CART_COASTING, event.time_s, event.state, t_limit)]
+        end = runs[-1].event
+        if end is not None and {s.kind for s in end.specs} == {EventKind.POWERED_END}:
+            runs.append(self.run(SegmentKind.CART_BRAKING, end.time_s, end.state, t_limit,
+                                 carried=runs[-1].end_values))
+        return runs
+
+    def uav_flight(self, release: LocatedEvent) -> SegmentRun:
+        """The UAV from the release, for the flight time or until it comes down to z_f = 0."""
+        p = self.q[: len(P_NAMES)]
+        x_uav = np.array(load("release_state")(release.state, p), dtype=float).ravel()
+        return self.run(SegmentKind.UAV_FLIGHT, release.time_s, x_uav,
+                        release.time_s + self.options.uav_flight_time_s)
+
+
+def simulate_launch(
+    config: CatapultConfig | None = None,
+    profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None,
+    *,
+    integrator: IntegratorKind | str | None = None,
+    options: SimulationOptions | None = None,
+    uav_thrust: ProfileTable | float | None = None,
+    initial: np.ndarray | None = None,
+) -> LaunchResult:
+    """Simulate a launch (paper section 8) and return its time series, events and summary.
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+    profile : ProfileTable, ConstantAcceleration, str or path, optional
+        The motor profile: ``None`` or ``"constant"`` for the constant acceleration
+        ``launch.acceleration_mps2`` of the paper, a :class:`~catapult.profiles.ProfileTable` (thrust or
+        acceleration against time or distance along the rails), or the path of a ``catapult-profile/1``
+        file (as written by the optimiser).
+    integrator : IntegratorKind or str, optional
+        ``cvodes`` (default), ``idas``, ``rk`` or ``collocation``; overrides ``options.integrator``.
+    options : SimulationOptions, optional
+        Tolerances, output step, horizons.
+    uav_thrust : ProfileTable or float, optional
+        The UAV's thrust [N]: a thrust table against time, or a constant; by default the profile file's
+        ``uav_thrust_N`` if it has one, else ``launch.uav_thrust_N``.
+    initial : numpy.ndarray, optional
+        Start state of the pair (12); the rest state of :func:`initial_state` by default.
+
+    Returns
+    -------
+    LaunchResult
+        With a ``contact`` when a container touched a rail (the run then stops).
+
+    Raises
+    ------
+    InputRejected
+        Before integrating: the cart cannot levitate, the track is too short to brake it, a thrust is
+        beyond its limit, a bad option.
+    catapult.profiles.ProfileError
+        An unreadable or invalid profile file (the message names the field).
+    SimulationError
+        The integrator failed or the state became non-finite (the message says where).
+    """
+    config = CatapultConfig() if config is None else config
+    options = SimulationOptions() if options is None else options
+    if integrator is not None:
+        options = replace(options, integrator=integrator)
+    motor, table = resolve_profile(profile)
+    uav_spec, uav_value = _uav_thrust(uav_thrust, table, config)
+    acceleration = (motor.acceleration_mps2 if isinstance(motor, ConstantAcceleration)
+                    and motor.acceleration_mps2 is not None else config.launch.acceleration_mps2)
+    check_launch(config, motor, acceleration_mps2=acceleration, uav_thrust_N=uav_value, uav=uav_spec,
+                 horizon_s=options.max_attached_time_s)
+    q = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
+    x0 = initial_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(12)
+
+    launch = _Launch(config, motor, uav_spec, q, options)
+    attached = launch.attached(x0)
+    last = attached[-1]
+    released = last.event is not None and any(s.kind is EventKind.RELEASE for s in last.event.specs)
+    cart = uav = None
+    if released and launch.contact is None:
+        assert last.event is not None
+        uav = TimeSeries.from_runs("uav", [launch.uav_flight(last.event)])
+        cart = TimeSeries.from_runs("cart", launch.cart(last))
+    events = tuple(sorted(launch.events, key=lambda e: e.time_s))
+    return LaunchResult(config, _describe_profile(motor, acceleration), options,
+                        TimeSeries.from_runs("attached", attached), cart, uav, events, launch.contact)

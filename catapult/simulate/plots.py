@@ -1,0 +1,182 @@
+"""Figures of a launch: the paper's Figs. 5 and 6 (heights and velocities around take-off), gaps, pitch.
+
+Every figure is a :class:`matplotlib.figure.Figure` built without pyplot (no global state, headless), with
+titles, axes in SI units (angles in degrees, the user's edge), legends and the events of the run marked
+by vertical lines. :func:`save_figures` writes each as PNG and SVG, atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from catapult._atomic import write_bytes_atomic
+
+from .events import CONTAINER_NAMES, EventKind
+from .result import LaunchResult, TimeSeries
+
+__all__ = ["FIGURES", "gaps_figure", "heights_figure", "pitch_figure", "save_figures", "velocities_figure"]
+
+_CART, _UAV = "tab:blue", "tab:orange"
+_EVENT_STYLE = {
+    EventKind.RELEASE: ("tab:green", "release"),
+    EventKind.POWERED_END: ("tab:gray", "end of powered section"),
+    EventKind.CART_STOPPED: ("tab:purple", "cart stops"),
+    EventKind.RAIL_CONTACT: ("tab:red", "rail contact"),
+    EventKind.OVERRUN: ("tab:red", "overrun"),
+    EventKind.UAV_GROUND: ("tab:brown", "UAV down"),
+    EventKind.TIME_LIMIT: ("black", "time limit"),
+}
+
+
+def _figure(rows: int = 1) -> tuple[Figure, list[Axes]]:
+    fig = Figure(figsize=(8.0, 3.2 + 2.4 * rows), layout="constrained")
+    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return fig, list(axes)
+
+
+def _mark_events(result: LaunchResult, axes: list[Axes]) -> None:
+    """Vertical lines at the events, labelled along the line at the top of the first axes."""
+    events: list[tuple[float, EventKind]] = []
+    for event in result.events:
+        if not any(kind is event.kind and abs(t - event.time_s) < 1e-6 for t, kind in events):
+            events.append((event.time_s, event.kind))
+    lo, hi = axes[0].get_xlim()
+    last_x, level = -math.inf, 0
+    for time_s, kind in events:
+        color, text = _EVENT_STYLE[kind]
+        if kind is EventKind.RAIL_CONTACT and result.contact is not None:
+            text += " (" + ", ".join(CONTAINER_NAMES[i] for i in result.contact.containers) + ")"
+        for ax in axes:
+            ax.axvline(time_s, color=color, linestyle="--", linewidth=1.0)
+        level = level + 1 if time_s - last_x < 0.03 * (hi - lo) else 0
+        last_x = time_s
+        right = time_s > lo + 0.9 * (hi - lo)
+        axes[0].annotate(f"{text}, t = {time_s:.3f} s", xy=(time_s, 1.0), xycoords=("data", "axes fraction"),
+                         xytext=((-3 if right else 3) - 12 * level, -4), textcoords="offset points",
+                         rotation=90, ha="right" if right else "left", va="top", fontsize=8, color=color,
+                         bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "edgecolor": "none", "alpha": 0.8})
+
+
+def _cart_series(result: LaunchResult) -> list[TimeSeries]:
+    return [s for s in (result.attached, result.cart) if s is not None]
+
+
+def _title(fig: Figure, title: str, result: LaunchResult) -> None:
+    fig.suptitle(f"{title}\n{result.profile}, release: {result.config.launch.release.value}, "
+                 f"integrator {result.options.integrator.value}", fontsize=11)
+
+
+def heights_figure(result: LaunchResult) -> Figure:
+    """Fig. 5 of the paper: height of the cart and of the UAV around take-off, against time."""
+    fig, (top, detail) = _figure(2)
+    for i, series in enumerate(_cart_series(result)):
+        top.plot(series.t, series.height_m, color=_CART, label="cart (centre of mass)" if i == 0 else None)
+        detail.plot(series.t, 1e3 * series.height_m, color=_CART)
+    top.plot(result.attached.t, result.attached["uav_height_m"], color=_UAV, label="UAV (centre of mass)")
+    if result.uav is not None:
+        top.plot(result.uav.t, result.uav.height_m, color=_UAV)
+    top.set_ylabel("height above the rail top [m]")
+    top.legend(loc="center left")
+    gain = result.summary["uav_height_gain_1s_m"]
+    climb = "" if gain is None else f"; the UAV gains {gain:.3f} m in the first second after release"
+    top.set_title(f"cart and UAV, attached until release, then two bodies{climb}", fontsize=10)
+    detail.set_ylabel("cart height [mm]")
+    detail.set_title("cart only, enlarged", fontsize=10)
+    detail.set_xlabel("time t [s]")
+    _mark_events(result, [top, detail])
+    _title(fig, "Height of the levitating cart and the UAV at take-off (paper Fig. 5)", result)
+    return fig
+
+
+def velocities_figure(result: LaunchResult) -> Figure:
+    """Fig. 6 of the paper: velocity of the cart and of the UAV around take-off, against time."""
+    fig, (speed, climb) = _figure(2)
+    for i, series in enumerate(_cart_series(result)):
+        speed.plot(series.t, series["speed_mps"], color=_CART, label="cart" if i == 0 else None)
+        climb.plot(series.t, series["climb_rate_mps"], color=_CART)
+    speed.plot(result.attached.t, result.attached["uav_speed_mps"], color=_UAV, linestyle=":",
+               label="UAV (attached)")
+    climb.plot(result.attached.t, result.attached["uav_climb_rate_mps"], color=_UAV, linestyle=":")
+    if result.uav is not None:
+        speed.plot(result.uav.t, result.uav["speed_mps"], color=_UAV, label="UAV (free flight)")
+        climb.plot(result.uav.t, result.uav["climb_rate_mps"], color=_UAV)
+    speed.set_ylabel("speed |v| [m/s]")
+    speed.legend(loc="center left")
+    climb.set_ylabel("vertical velocity, up [m/s]")
+    climb.set_xlabel("time t [s]")
+    _mark_events(result, [speed, climb])
+    _title(fig, "Velocity of the levitating cart and the UAV at take-off (paper Fig. 6)", result)
+    return fig
+
+
+def gaps_figure(result: LaunchResult) -> Figure:
+    """Levitation gap of each container over the cart's run (zero gap is rail contact)."""
+    fig, (ax,) = _figure(1)
+    colors = ("tab:blue", "tab:cyan", "tab:red", "tab:orange")
+    for i, series in enumerate(_cart_series(result)):
+        gaps = series.gaps
+        for k, name in enumerate(CONTAINER_NAMES):
+            ax.plot(series.t, 1e3 * gaps[:, k], color=colors[k], linestyle="-" if k % 2 == 0 else "--",
+                    label=name if i == 0 else None)
+    ax.axhline(0.0, color="black", linewidth=1.0)
+    ax.set_ylabel("levitation gap [mm]")
+    ax.set_xlabel("time t [s]")
+    ax.legend(title="container", loc="upper left", ncols=2, fontsize=8)
+    _mark_events(result, [ax])
+    minimum = result.summary["min_gap_m"]
+    ax.set_title(f"smallest gap {1e3 * minimum:.2f} mm ({result.summary['min_gap_container']}); "
+                 "left and right coincide on a symmetric launch", fontsize=10)
+    _title(fig, "Levitation gap of each container", result)
+    return fig
+
+
+def pitch_figure(result: LaunchResult) -> Figure:
+    """Pitch angle of the cart (and of the UAV after release) relative to the rails."""
+    fig, (ax,) = _figure(1)
+    for i, series in enumerate(_cart_series(result)):
+        ax.plot(series.t, np.degrees(series["theta_rad"]), color=_CART, label="cart" if i == 0 else None)
+    if result.uav is not None:
+        ax.plot(result.uav.t, np.degrees(result.uav["theta_rad"]), color=_UAV, label="UAV (free flight)")
+    ax.set_ylabel("pitch θ relative to the rails [deg]")
+    ax.set_xlabel("time t [s]")
+    ax.legend(loc="upper left")
+    pitch = result.summary["pitch_at_release_rad"]
+    if pitch is not None:
+        ax.set_title(f"cart pitch at release {math.degrees(pitch):.3f} deg (nose up positive)", fontsize=10)
+    _mark_events(result, [ax])
+    _title(fig, "Pitch angle over the run", result)
+    return fig
+
+
+#: File stem and builder of every figure :func:`save_figures` writes.
+FIGURES: dict[str, Callable[[LaunchResult], Figure]] = {
+    "fig5_heights": heights_figure,
+    "fig6_velocities": velocities_figure,
+    "gaps": gaps_figure,
+    "pitch": pitch_figure,
+}
+
+
+def save_figures(result: LaunchResult, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write every figure of :data:`FIGURES` as ``STEM.png`` (150 dpi) and ``STEM.svg`` into ``out_dir``."""
+    out = Path(out_dir)
+    written = []
+    for stem, build in FIGURES.items():
+        fig = build(result)
+        for fmt, extra in (("png", {"dpi": 150}), ("svg", {"metadata": {"Date": None}})):
+            buffer = io.BytesIO()
+            fig.savefig(buffer, format=fmt, **extra)
+            path = out / f"{stem}.{fmt}"
+            write_bytes_atomic(path, buffer.getvalue())
+            written.append(path)
+    return written

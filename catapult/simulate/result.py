@@ -1,0 +1,375 @@
+"""Result objects of a launch simulation: time series of each body, events, rail contact, summary, CSV.
+
+Three time series (paper section 8, Figs. 5 and 6):
+
+* ``attached``: cart and UAV as one body from the start until release (or until the run ends without one);
+* ``cart``: the cart alone after release, until it stops, overruns the track or touches a rail;
+* ``uav``: the UAV in free flight after release (``SimulationOptions.uav_flight_time_s``).
+
+Each holds the times, the 12 states and named output channels (units in the names: ``_m``, ``_mps``,
+``_N``, ...), computed from the exported functions when first asked for.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from catapult._atomic import write_text_atomic
+from catapult.parameters import CatapultConfig
+
+from .engine import STATE_NAMES, SegmentRun
+from .events import CONTAINER_NAMES, EventKind
+from .options import SimulationOptions
+
+__all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchResult", "TimeSeries"]
+
+#: Keys of :attr:`LaunchResult.summary` (and of ``catapult simulate --json``), in order.
+SUMMARY_KEYS: tuple[str, ...] = (
+    "release_time_s",
+    "release_speed_mps",
+    "release_position_m",
+    "peak_accel_g",
+    "min_gap_m",
+    "min_gap_container",
+    "pitch_at_release_rad",
+    "uav_pitch_at_release_rad",
+    "uav_airspeed_at_release_mps",
+    "uav_height_gain_1s_m",
+    "cart_stop_position_m",
+    "cart_stop_time_s",
+    "contact",
+    "overrun",
+    "released",
+    "outcome",
+    "max_thrust_N",
+    "thrust_saturated",
+    "integrator",
+)
+
+_GAP_COLUMNS = tuple(f"gap_{name.replace('-', '_')}_m" for name in CONTAINER_NAMES)
+_HOOK_COLUMNS = ("hook_X_N", "hook_Y_N", "hook_Z_N", "hook_L_Nm", "hook_M_Nm", "hook_N_Nm")
+
+
+@dataclass(frozen=True)
+class TimeSeries:
+    """Samples of one body over one phase.
+
+    Attributes
+    ----------
+    name : str
+        ``"attached"``, ``"cart"`` or ``"uav"``.
+    t : numpy.ndarray
+        Times [s], shape ``(n,)``: every output step, the phase's start and its end event. Where two
+        segments meet (the end of the powered section) the junction appears twice, once with each
+        segment's thrust.
+    x : numpy.ndarray
+        States, shape ``(n, 12)``, order :data:`~catapult.simulate.engine.STATE_NAMES`.
+    runs : tuple of SegmentRun
+        The segments the phase consisted of (for the channels).
+    """
+
+    name: str
+    t: np.ndarray
+    x: np.ndarray
+    runs: tuple[SegmentRun, ...] = field(repr=False)
+
+    @classmethod
+    def from_runs(cls, name: str, runs: list[SegmentRun]) -> TimeSeries:
+        return cls(name, np.concatenate([r.t for r in runs]), np.vstack([r.x for r in runs]), tuple(runs))
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        """Names of the output channels (the same for every segment of a phase)."""
+        return self.runs[0].model.channel_names
+
+    @cached_property
+    def channels(self) -> dict[str, np.ndarray]:
+        """Output channels by name, each of shape ``(n,)``."""
+        table = np.vstack([r.model.channel_table(r.t, r.x, r.q) for r in self.runs])
+        return {name: table[:, i] for i, name in enumerate(self.channel_names)}
+
+    def sample(self, i: int) -> dict[str, float]:
+        """The channels at sample ``i`` only (without computing the whole series)."""
+        i = i % len(self.t)
+        for run in self.runs:
+            if i < len(run.t):
+                row = run.model.channel_table(run.t[i:i + 1], run.x[i:i + 1], run.q)[0]
+                return dict(zip(self.channel_names, (float(v) for v in row), strict=True))
+            i -= len(run.t)
+        raise IndexError(i)
+
+    def monitored(self, name: str) -> np.ndarray:
+        """A channel recorded during the integration, without computing the others: the gaps (cart phases),
+        ``thrust_N`` and ``accel_track_mps2`` (attached phase)."""
+        return np.concatenate([r.monitored(name) for r in self.runs])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A state (``"theta_rad"``, ...) or a channel (``"gap_rear_left_m"``, ...) by name."""
+        if name in STATE_NAMES:
+            return self.x[:, STATE_NAMES.index(name)]
+        if name in self.channel_names:
+            return self.channels[name]
+        raise KeyError(f"{name!r} is neither a state ({', '.join(STATE_NAMES)}) nor a channel of the "
+                       f"{self.name} series ({', '.join(self.channel_names)})")
+
+    @property
+    def gaps(self) -> np.ndarray:
+        """Levitation gaps [m], shape ``(n, 4)`` (front-left, front-right, rear-left, rear-right)."""
+        return np.column_stack([self.monitored(c) for c in _GAP_COLUMNS])
+
+    @property
+    def attachment_wrench(self) -> np.ndarray:
+        """Wrench of the hook on the UAV [N, N m], UAV axes c about the hook, shape ``(n, 6)`` (attached)."""
+        return np.column_stack([self[c] for c in _HOOK_COLUMNS])
+
+    @property
+    def height_m(self) -> np.ndarray:
+        """Height of the body's pole above ``z_f = 0`` [m] (``-z_f``)."""
+        return -self.x[:, 2]
+
+    def to_csv(self) -> str:
+        """CSV text: ``t_s``, the states, then the channels; one row per sample."""
+        header = ["t_s", *STATE_NAMES, *self.channel_names]
+        data = np.column_stack([self.t, self.x, *[self.channels[c] for c in self.channel_names]])
+        buffer = io.StringIO()
+        np.savetxt(buffer, data, delimiter=",", fmt="%.12g", header=",".join(header), comments="")
+        return buffer.getvalue()
+
+
+@dataclass(frozen=True)
+class Event:
+    """One located event.
+
+    Attributes
+    ----------
+    kind : EventKind
+        What happened.
+    phase : str
+        Time series it ended (``"attached"``, ``"cart"``, ``"uav"``).
+    time_s : float
+        Time [s] (end of the final bracket, within ``bracket_s`` after the crossing).
+    bracket_s : float
+        Width of the final bracket [s].
+    position_m : float
+        Distance along the rails ``x_m`` of the cart's pole (``x_f`` of the UAV for UAV events) [m].
+    speed_mps : float
+        Speed along the rails of the cart (the UAV's speed for UAV events) [m/s].
+    container : int or None
+        Container index (0-3) of a rail contact.
+    """
+
+    kind: EventKind
+    phase: str
+    time_s: float
+    bracket_s: float
+    position_m: float
+    speed_mps: float
+    container: int | None = None
+
+    @property
+    def label(self) -> str:
+        """``"rail_contact (rear-left)"``, ``"release"``, ..."""
+        return self.kind.value if self.container is None else f"{self.kind.value} ({CONTAINER_NAMES[self.container]})"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind.value, "phase": self.phase, "time_s": self.time_s, "bracket_s": self.bracket_s,
+                "position_m": self.position_m, "speed_mps": self.speed_mps,
+                "container": None if self.container is None else CONTAINER_NAMES[self.container]}
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A rail contact: a container's gap reached zero, which stops the cart's run.
+
+    Attributes
+    ----------
+    time_s : float
+        Time [s].
+    container_index : int
+        The first container that touched (0-3).
+    containers : tuple of int
+        All containers that touched at that time (to the event tolerance).
+    position_m : float
+        Distance along the rails [m].
+    speed_mps : float
+        Speed along the rails [m/s].
+    phase : str
+        ``"attached"`` or ``"cart"``.
+    """
+
+    time_s: float
+    container_index: int
+    containers: tuple[int, ...]
+    position_m: float
+    speed_mps: float
+    phase: str
+
+    @property
+    def container(self) -> str:
+        """Name of the first container that touched (``"rear-left"``, ...)."""
+        return CONTAINER_NAMES[self.container_index]
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{time_s, container, container_index, containers, position_m, speed_mps, phase}``."""
+        return {"time_s": self.time_s, "container": self.container, "container_index": self.container_index,
+                "containers": [CONTAINER_NAMES[i] for i in self.containers], "position_m": self.position_m,
+                "speed_mps": self.speed_mps, "phase": self.phase}
+
+    def report(self) -> str:
+        """One line for a person: when, which container, where and how fast."""
+        names = ", ".join(f"{i} ({CONTAINER_NAMES[i]})" for i in self.containers)
+        return (f"rail contact at t = {self.time_s:.9f} s ({self.phase} phase): container {names} reached zero "
+                f"gap at x_m = {self.position_m:.6g} m, speed {self.speed_mps:.6g} m/s along the rails")
+
+
+@dataclass(frozen=True)
+class LaunchResult:
+    """A simulated launch (paper section 8).
+
+    Attributes
+    ----------
+    config : CatapultConfig
+        The configuration.
+    profile : str
+        What drove the motor (``"constant acceleration 19.6 m/s^2"``, ``"table thrust_N(time_s), 12 knots"``).
+    options : SimulationOptions
+        Numerical settings.
+    attached : TimeSeries
+        Cart and UAV together.
+    cart : TimeSeries or None
+        The cart after release (``None`` without a release).
+    uav : TimeSeries or None
+        The UAV in free flight after release.
+    events : tuple of Event
+        Every located event, in time order.
+    contact : Contact or None
+        The rail contact, when one stopped the run.
+    """
+
+    config: CatapultConfig
+    profile: str
+    options: SimulationOptions
+    attached: TimeSeries
+    cart: TimeSeries | None
+    uav: TimeSeries | None
+    events: tuple[Event, ...]
+    contact: Contact | None
+
+    def event(self, kind: EventKind) -> Event | None:
+        """The first event of ``kind``, if any."""
+        return next((e for e in self.events if e.kind is kind), None)
+
+    @property
+    def release(self) -> Event | None:
+        """The release event, if the UAV was released."""
+        return self.event(EventKind.RELEASE)
+
+    @property
+    def exit_code(self) -> int:
+        """0 when the UAV was released and the cart stopped on the track; 1 otherwise (rail contact, overrun,
+        no release, time limit): the physics says no (DESIGN.md)."""
+        return 0 if self.summary["released"] and self.summary["outcome"] == "stopped" else 1
+
+    @cached_property
+    def summary(self) -> dict[str, Any]:
+        """Scalar results, keys :data:`SUMMARY_KEYS` (``None`` where a quantity does not exist in this run).
+
+        ``peak_accel_g`` is the largest along-track acceleration magnitude of the attached pair over its
+        samples, in units of ``environment.gravity_mps2``; ``min_gap_m`` the smallest gap of any container
+        over the cart's whole run (attached and alone); ``pitch_at_release_rad`` the cart's pitch relative
+        to the rails at release, ``uav_pitch_at_release_rad`` the UAV's; ``uav_height_gain_1s_m`` the
+        UAV's height 1 s after release minus its height at release (linear interpolation between output
+        steps); ``outcome`` one of ``stopped``, ``rail_contact``, ``overrun``, ``time_limit``.
+        """
+        release = self.release
+        stop = self.event(EventKind.CART_STOPPED)
+        gravity = self.config.environment.gravity_mps2
+        cart_series = [s for s in (self.attached, self.cart) if s is not None]
+        gaps = np.vstack([s.gaps for s in cart_series])
+        flat = int(np.argmin(gaps))
+        thrust = self.attached.monitored("thrust_N")
+        limit = self.config.motor.max_force_N
+        height_gain = None
+        if release is not None and self.uav is not None and self.uav.t[-1] >= release.time_s + 1.0 - 1e-9:
+            height = self.uav.height_m
+            height_gain = float(np.interp(release.time_s + 1.0, self.uav.t, height) - height[0])
+        if self.contact is not None:
+            outcome = "rail_contact"
+        elif self.event(EventKind.OVERRUN) is not None:
+            outcome = "overrun"
+        elif stop is not None:
+            outcome = "stopped"
+        else:
+            outcome = "time_limit"
+        summary = {
+            "release_time_s": None if release is None else release.time_s,
+            "release_speed_mps": None if release is None else release.speed_mps,
+            "release_position_m": None if release is None else release.position_m,
+            "peak_accel_g": float(np.max(np.abs(self.attached.monitored("accel_track_mps2"))) / gravity),
+            "min_gap_m": float(gaps.ravel()[flat]),
+            "min_gap_container": CONTAINER_NAMES[flat % 4],
+            "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, 4]),
+            "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, 4]),
+            "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["airspeed_mps"],
+            "uav_height_gain_1s_m": height_gain,
+            "cart_stop_position_m": None if stop is None else stop.position_m,
+            "cart_stop_time_s": None if stop is None else stop.time_s,
+            "contact": None if self.contact is None else self.contact.to_dict(),
+            "overrun": self.event(EventKind.OVERRUN) is not None,
+            "released": release is not None,
+            "outcome": outcome,
+            "max_thrust_N": float(np.max(np.abs(thrust))),
+            "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
+            "integrator": self.options.integrator.value,
+        }
+        return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
+
+    def event_table(self) -> list[dict[str, Any]]:
+        """The events as rows (``kind``, ``phase``, ``time_s``, ``bracket_s``, ``position_m``, ...)."""
+        return [e.to_dict() for e in self.events]
+
+    def summary_json(self) -> str:
+        """The summary as one JSON object (one line)."""
+        return json.dumps(self.summary, allow_nan=False)
+
+    def write(self, out_dir: str | os.PathLike[str], *, figures: bool = True) -> list[Path]:
+        """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv``,
+        ``summary.json`` and, with ``figures``, the figures (PNG and SVG, :mod:`catapult.simulate.plots`)
+        into ``out_dir`` (created when missing); every file atomically. Returns the paths written."""
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        written = []
+        for series in (self.attached, self.cart, self.uav):
+            if series is not None:
+                path = out / f"{series.name}.csv"
+                write_text_atomic(path, series.to_csv())
+                written.append(path)
+        rows = ["kind,phase,time_s,bracket_s,position_m,speed_mps,container"]
+        for e in self.events:
+            d = e.to_dict()
+            rows.append(",".join("" if d[k] is None else (f"{d[k]:.12g}" if isinstance(d[k], float) else str(d[k]))
+                                 for k in ("kind", "phase", "time_s", "bracket_s", "position_m", "speed_mps",
+                                           "container")))
+        write_text_atomic(out / "events.csv", "\n".join(rows) + "\n")
+        write_text_atomic(out / "summary.json", json.dumps(self.summary, indent=1, allow_nan=False) + "\n")
+        written += [out / "events.csv", out / "summary.json"]
+        if figures:
+            from .plots import save_figures
+
+            written += save_figures(self, out)
+        return written
+
+
+def _plain(value: Any) -> Any:
+    """NumPy scalars to Python ones (for JSON)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    return value

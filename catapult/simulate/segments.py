@@ -1,0 +1,297 @@
+"""The segments of a launch: one body, one motor law, its event functions and its output channels.
+
+A launch (paper section 8) is a sequence of segments, each integrated by one
+:class:`~catapult.simulate.integrators.TimeScaledIntegrator`:
+
+=================  =================  ==============  ====================================================
+segment            body (function)    motor           events
+=================  =================  ==============  ====================================================
+``PAIR_POWERED``   cart + UAV         launch profile  rail contact, release, end of powered section
+                   (``cart_ode``)
+``PAIR_BRAKING``   cart + UAV         brake           rail contact, release, stop, overrun
+``CART_COASTING``  cart alone         none            rail contact, end of powered section
+                   (``cart_alone_ode``)
+``CART_BRAKING``   cart alone         brake           rail contact, stop, overrun
+``UAV_FLIGHT``     UAV (``uav_ode``)  --              UAV down to ``z_f = 0``
+=================  =================  ==============  ====================================================
+
+Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
+vector ``q`` (:data:`catapult.simulate.thrust.Q_NAMES`), built from the exported functions only: the
+distance and speed along the rails are ``track[0]`` and ``track[1]`` of the outputs, the velocity of a
+point in ``f`` is the time derivative of its position output. Segment models are cached by their
+(hashable) description, so repeated launches reuse the integrators.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from catapult.functions import load
+from catapult.parameters import P_NAMES, ReleaseMode
+
+from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
+from .integrators import JIT_OPTIONS, IntegratorSettings, TimeScaledIntegrator
+from .thrust import (
+    Q_NAMES,
+    ConstantAcceleration,
+    MotorLaw,
+    MotorProfile,
+    TableSpec,
+    affine_dynamics,
+    motor_thrust,
+    q_index,
+    uav_thrust,
+)
+
+__all__ = ["Body", "SegmentKind", "SegmentModel", "segment_model"]
+
+_CONTAINER_TAGS = tuple(name.replace("-", "_") for name in CONTAINER_NAMES)
+_GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
+#: Channels recorded at every sample during the integration, by body: what the summary needs.
+_MONITORED: dict[str, tuple[str, ...]] = {"PAIR": ("thrust_N", "accel_track_mps2", *_GAPS), "CART": _GAPS, "UAV": ()}
+
+
+class Body(Enum):
+    """Which rigid body a segment integrates, and with which exported functions."""
+
+    PAIR = ("cart_ode", "cart_outputs")
+    CART = ("cart_alone_ode", "cart_alone_outputs")
+    UAV = ("uav_ode", "uav_outputs")
+
+
+class SegmentKind(Enum):
+    """A segment of the launch: phase name, body and motor law (see the module docstring)."""
+
+    PAIR_POWERED = ("attached", Body.PAIR, MotorLaw.PROFILE)
+    PAIR_BRAKING = ("attached", Body.PAIR, MotorLaw.BRAKE)
+    CART_COASTING = ("cart", Body.CART, MotorLaw.COAST)
+    CART_BRAKING = ("cart", Body.CART, MotorLaw.BRAKE)
+    UAV_FLIGHT = ("uav", Body.UAV, None)
+
+    @property
+    def phase(self) -> str:
+        """``"attached"``, ``"cart"`` or ``"uav"``: the time series the segment belongs to."""
+        return self.value[0]
+
+    @property
+    def body(self) -> Body:
+        return self.value[1]
+
+    @property
+    def law(self) -> MotorLaw | None:
+        return self.value[2]
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentModel:
+    """Compiled functions and integrator of one segment.
+
+    Attributes
+    ----------
+    kind : SegmentKind
+        The segment.
+    integrator : TimeScaledIntegrator
+        ``dx/dt = f(t, x, q)`` over any step, with ``monitor`` evaluated at every output step.
+    events : tuple of EventSpec
+        The event functions: the first ``len(events)`` outputs of ``monitor``.
+    monitor : casadi.Function
+        ``(t, x, q) -> m``: the event functions, then the quantities the summary needs (named in
+        ``monitor_names``: the gaps of the cart, and the thrust and the along-track acceleration of the
+        attached pair), recorded at every sample during the integration.
+    monitor_names : tuple of str
+        Names of the outputs of ``monitor`` (event labels, then channel names).
+    event_rates : casadi.Function
+        ``(t, x, q) -> dg/dt`` of the event functions along the trajectory (for the cubic Hermite guess).
+    rhs : casadi.Function
+        ``(t, x, q) -> xdot``.
+    channels : casadi.Function
+        ``(t, x, q) -> values`` of every output channel named in ``channel_names`` (units in the names).
+    """
+
+    kind: SegmentKind
+    integrator: TimeScaledIntegrator
+    events: tuple[EventSpec, ...]
+    monitor: ca.Function
+    monitor_names: tuple[str, ...]
+    event_rates: ca.Function
+    rhs: ca.Function
+    channels: ca.Function
+    channel_names: tuple[str, ...]
+
+    def monitor_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
+        """Monitor values (events first) at one point."""
+        return np.array(self.monitor(t, x, q), dtype=float).ravel()
+
+    def channel_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+        """Output channels at every point, shape ``(len(times), len(channel_names))``."""
+        if len(times) == 0:
+            return np.zeros((0, len(self.channel_names)))
+        if len(times) == 1:
+            return np.array(self.channels(times[0], np.asarray(states)[0], q), dtype=float).T
+        mapped = self.channels.map(len(times))
+        return np.array(mapped(np.asarray(times)[None, :], np.asarray(states).T, q), dtype=float).T
+
+
+@dataclass(frozen=True)
+class _Expressions:
+    """Symbolic pieces of a segment before they become Functions."""
+
+    rhs: ca.SX
+    events: list[tuple[EventSpec, ca.SX]]
+    channels: list[tuple[str, ca.SX]]
+
+
+def _named(prefix: str, suffix: str, values: ca.SX, tags: tuple[str, ...]) -> list[tuple[str, ca.SX]]:
+    return [(f"{prefix}{tag}{suffix}", values[i]) for i, tag in enumerate(tags)]
+
+
+def _track_channels(track: ca.SX, xdot: ca.SX, x: ca.SX) -> list[tuple[str, ca.SX]]:
+    velocity = xdot[0:3]
+    return [
+        ("x_track_m", track[0]),
+        ("v_track_mps", track[1]),
+        ("z_track_m", track[2]),
+        ("zdot_track_mps", track[3]),
+        ("height_m", -x[2]),
+        ("vx_f_mps", velocity[0]),
+        ("vy_f_mps", velocity[1]),
+        ("vz_f_mps", velocity[2]),
+        ("climb_rate_mps", -velocity[2]),
+        ("speed_mps", ca.norm_2(velocity)),
+    ]
+
+
+def _container_channels(out: dict[str, ca.SX]) -> list[tuple[str, ca.SX]]:
+    return [
+        *_named("gap_", "_m", out["gaps"], _CONTAINER_TAGS),
+        *_named("gap_rate_", "_mps", out["gap_rates"], _CONTAINER_TAGS),
+        *_named("lateral_offset_", "_m", out["lateral_offsets"], _CONTAINER_TAGS),
+        *_named("levitation_force_", "_N", out["levitation_forces"], _CONTAINER_TAGS),
+    ]
+
+
+def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX], q: ca.SX
+                 ) -> list[tuple[EventSpec, ca.SX]]:
+    """Rail contact of each container, release, section ends, and the stop in the braking section."""
+    track = out["track"]
+    position, speed = track[0], track[1]
+    powered = q[q_index("track.powered_length_m")]
+    end = powered + q[q_index("track.braking_length_m")]
+    events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), out["gaps"][i]) for i in range(4)]
+    if kind.body is Body.PAIR:
+        if release is ReleaseMode.SPEED:
+            events.append((EventSpec(EventKind.RELEASE, Direction.RISING),
+                           speed - q[q_index("launch.release_speed_mps")]))
+        elif release is ReleaseMode.HOOK_FORCE:
+            events.append((EventSpec(EventKind.RELEASE, Direction.FALLING),
+                           out["attachment_wrench"][0] - q[q_index("launch.release_hook_force_N")]))
+        elif kind is SegmentKind.PAIR_POWERED:  # END_OF_POWERED
+            events.append((EventSpec(EventKind.RELEASE, Direction.RISING), position - powered))
+    if kind.law is not MotorLaw.BRAKE and not (kind is SegmentKind.PAIR_POWERED
+                                               and release is ReleaseMode.END_OF_POWERED):
+        events.append((EventSpec(EventKind.POWERED_END, Direction.RISING), position - powered))
+    if kind.law is MotorLaw.BRAKE:
+        events.append((EventSpec(EventKind.CART_STOPPED, Direction.FALLING), speed))
+        events.append((EventSpec(EventKind.OVERRUN, Direction.RISING), position - end))
+    return events
+
+
+def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
+                      release: ReleaseMode, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
+    """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
+    ode, outputs = (load(name) for name in kind.body.value)
+    p = q[: len(P_NAMES)]
+    attached = kind.body is Body.PAIR
+    u_rest = ca.vertcat(uav_thrust(uav, t, q)) if attached else ca.SX(0, 1)
+    dyn = affine_dynamics(ode, outputs, x, u_rest, p)
+    thrust = motor_thrust(kind.law, motor, t, q, dyn)
+    u = ca.vertcat(thrust, u_rest)
+    xdot = dyn.xdot0 + thrust * dyn.xdot_f
+    out = outputs.call({"x": x, "u": u, "p": p})
+    channels = [("thrust_N", thrust)]
+    if attached:
+        channels.append(("uav_thrust_N", u_rest[0]))
+    channels += [("accel_track_mps2", dyn.a0 + dyn.b * thrust), *_track_channels(dyn.track, xdot, x),
+                 *_container_channels(out)]
+    if attached:
+        uav_position = out["uav_position"]
+        uav_velocity = ca.jtimes(uav_position, x, xdot)
+        channels += [
+            *_named("hook_", "", out["attachment_wrench"], ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
+            *_named("uav_accel_", "_mps2", out["uav_accel"], ("x", "y", "z")),
+            *_named("uav_", "_f_m", uav_position, ("x", "y", "z")),
+            ("uav_height_m", -uav_position[2]),
+            *_named("uav_v", "_f_mps", uav_velocity, ("x", "y", "z")),
+            ("uav_climb_rate_mps", -uav_velocity[2]),
+            ("uav_speed_mps", ca.norm_2(uav_velocity)),
+        ]
+    return _Expressions(xdot, _cart_events(kind, release, out, q), channels)
+
+
+def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
+    """The UAV in free flight: pole at its centre of mass, its body axes, angles relative to m."""
+    ode, outputs = (load(name) for name in Body.UAV.value)
+    p = q[: len(P_NAMES)]
+    thrust = uav_thrust(uav, t, q)
+    xdot = ode(x, thrust, p)
+    alpha_airspeed = outputs(x, thrust, p)
+    velocity = xdot[0:3]
+    channels = [
+        ("thrust_N", thrust),
+        ("alpha_rad", alpha_airspeed[0]),
+        ("airspeed_mps", alpha_airspeed[1]),
+        ("height_m", -x[2]),
+        ("vx_f_mps", velocity[0]),
+        ("vy_f_mps", velocity[1]),
+        ("vz_f_mps", velocity[2]),
+        ("climb_rate_mps", -velocity[2]),
+        ("speed_mps", ca.norm_2(velocity)),
+    ]
+    return _Expressions(xdot, [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[2])], channels)
+
+
+@cache
+def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None, release: ReleaseMode,
+           settings: IntegratorSettings) -> SegmentModel:
+    t, x, q = ca.SX.sym("t"), ca.SX.sym("x", 12), ca.SX.sym("q", len(Q_NAMES))
+    if kind.body is Body.UAV:
+        expr = _uav_expressions(uav, t, x, q)
+    else:
+        expr = _cart_expressions(kind, motor, uav, release, t, x, q)
+    rhs = ca.cse(expr.rhs)
+    g = ca.vertcat(*[e for _, e in expr.events])
+    extras = [(n, e) for n, e in expr.channels if n in _MONITORED[kind.body.name]]
+    name = kind.name.lower()
+    opts = JIT_OPTIONS if settings.jit else {}
+    monitor = ca.Function(f"{name}_monitor", [t, x, q], [ca.cse(ca.vertcat(g, *[e for _, e in extras]))],
+                          ["t", "x", "q"], ["m"], opts)
+    channels = ca.Function(f"{name}_channels", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
+                           ["t", "x", "q"], ["values"], opts)
+    events = tuple(spec for spec, _ in expr.events)
+    return SegmentModel(
+        kind=kind,
+        integrator=TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings),
+        events=events,
+        monitor=monitor,
+        monitor_names=(*(spec.label for spec in events), *(n for n, _ in extras)),
+        event_rates=ca.Function(f"{name}_event_rates", [t, x, q], [ca.cse(ca.jtimes(g, x, rhs) + ca.jacobian(g, t))]),
+        rhs=ca.Function(f"{name}_rhs", [t, x, q], [rhs]),
+        channels=channels,
+        channel_names=tuple(n for n, _ in expr.channels),
+    )
+
+
+def segment_model(kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode,
+                  settings: IntegratorSettings) -> SegmentModel:
+    """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache."""
+    # The commanded acceleration is an entry of q, not part of the expression.
+    shape = ConstantAcceleration() if isinstance(motor, ConstantAcceleration) else motor
+    motor_key = shape if kind is SegmentKind.PAIR_POWERED else None
+    uav_key = uav if kind.body is not Body.CART else None
+    release_key = release if kind.body is Body.PAIR else ReleaseMode.END_OF_POWERED
+    return _build(kind, motor_key, uav_key, release_key, settings)

@@ -1,0 +1,249 @@
+"""Motor and UAV thrust as CasADi expressions of time, state and parameters (paper section 8).
+
+The launch vector ``q`` every phase integrates with is ``p`` (:data:`catapult.parameters.P_NAMES`)
+followed by :data:`LAUNCH_NAMES`, so one integrator serves every configuration. A motor profile is one of
+
+* :class:`ConstantAcceleration`, the paper's launch (section 8): the motor holds a commanded along-track
+  acceleration of the cart exactly. ``cart_ode`` is affine in the motor thrust ``F``, so the along-track
+  acceleration of the pole is ``a(x, F) = a0(x) + b(x) F`` and the thrust is ``F = (a_cmd - a0) / b``
+  (:func:`affine_dynamics` builds ``a0`` and ``b`` from the exported functions);
+* a :class:`catapult.profiles.ProfileTable` of thrust or acceleration against time or distance along the
+  rails ``x_m`` (``track[0]``), linear between knots and held beyond them (:func:`piecewise_linear`).
+
+Motor limit: every motor thrust is clipped to ``[-motor.max_force_N, motor.max_force_N]``; while the clip is
+active an acceleration command is not met (the result reports ``thrust_saturated``). A thrust table
+beyond the limit is rejected before integrating (:mod:`catapult.simulate.checks`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from enum import Enum
+
+import casadi as ca
+import numpy as np
+
+from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.profiles import Axis, ProfileTable, Quantity, load_profile
+
+from .errors import InputRejected
+
+__all__ = [
+    "LAUNCH_NAMES",
+    "Q_NAMES",
+    "AffineDynamics",
+    "ConstantAcceleration",
+    "MotorLaw",
+    "MotorProfile",
+    "TableSpec",
+    "affine_dynamics",
+    "launch_vector",
+    "motor_thrust",
+    "piecewise_linear",
+    "q_index",
+    "resolve_profile",
+    "table_spec",
+    "uav_thrust",
+]
+
+#: Entries of the launch vector ``q`` after ``p``, named as the configuration fields they come from.
+LAUNCH_NAMES: tuple[str, ...] = (
+    "launch.acceleration_mps2",
+    "motor.max_force_N",
+    "launch.brake_force_N",
+    "launch.uav_thrust_N",
+    "launch.release_speed_mps",
+    "launch.release_hook_force_N",
+)
+Q_NAMES: tuple[str, ...] = (*P_NAMES, *LAUNCH_NAMES)
+_Q_INDEX = {name: i for i, name in enumerate(Q_NAMES)}
+
+
+def q_index(name: str) -> int:
+    """Index of ``name`` (``"group.field"``) in the launch vector ``q``."""
+    return _Q_INDEX[name]
+
+
+def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = None,
+                  uav_thrust_N: float | None = None) -> np.ndarray:
+    """``q = [p, launch values]`` for ``config`` (overrides replace the configuration's values)."""
+    values = {
+        "launch.acceleration_mps2": config.launch.acceleration_mps2 if acceleration_mps2 is None
+        else acceleration_mps2,
+        "motor.max_force_N": config.motor.max_force_N,
+        "launch.brake_force_N": config.launch.brake_force_N,
+        "launch.uav_thrust_N": config.launch.uav_thrust_N if uav_thrust_N is None else uav_thrust_N,
+        "launch.release_speed_mps": config.launch.release_speed_mps,
+        "launch.release_hook_force_N": config.launch.release_hook_force_N,
+    }
+    return np.concatenate([model_vector(config), [float(values[n]) for n in LAUNCH_NAMES]])
+
+
+@dataclass(frozen=True)
+class ConstantAcceleration:
+    """The paper's constant horizontal acceleration (section 8), held exactly by the motor.
+
+    The acceleration is that of the cart's centre of mass along the rails ``x_m``: horizontal on a level
+    track (the default), along the base on an inclined one.
+
+    Attributes
+    ----------
+    acceleration_mps2 : float or None
+        Commanded along-track acceleration of the cart [m/s^2]; ``None`` takes ``launch.acceleration_mps2``.
+    """
+
+    acceleration_mps2: float | None = None
+
+    def __post_init__(self) -> None:
+        value = self.acceleration_mps2
+        if value is not None and not (isinstance(value, int | float) and math.isfinite(value)):
+            raise InputRejected(f"constant acceleration = {value!r} m/s^2: expected a finite number",
+                                field="launch.acceleration_mps2")
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """A :class:`~catapult.profiles.ProfileTable` as a hashable value (knots and values as tuples)."""
+
+    axis: Axis
+    quantity: Quantity
+    knots: tuple[float, ...]
+    values: tuple[float, ...]
+
+
+#: What drives the motor during the powered section.
+MotorProfile = ConstantAcceleration | TableSpec
+
+
+def table_spec(table: ProfileTable) -> TableSpec:
+    """The hashable form of ``table``."""
+    return TableSpec(table.axis, table.quantity, tuple(float(k) for k in table.knots),
+                     tuple(float(v) for v in table.values))
+
+
+def resolve_profile(profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None
+                    ) -> tuple[MotorProfile, ProfileTable | None]:
+    """Turn the ``profile`` argument of :func:`~catapult.simulate.simulate_launch` into a motor profile.
+
+    ``None`` and ``"constant"`` are the constant acceleration of the configuration; another string or a
+    path is a ``catapult-profile/1`` file (:func:`catapult.profiles.load_profile`, which raises
+    :class:`catapult.profiles.ProfileError` naming the field). Returns the profile and the table it came
+    from (``None`` for the constant acceleration).
+    """
+    if profile is None or (isinstance(profile, str) and profile == "constant"):
+        return ConstantAcceleration(), None
+    if isinstance(profile, ConstantAcceleration):
+        return profile, None
+    if isinstance(profile, ProfileTable):
+        return table_spec(profile), profile
+    table = load_profile(profile)
+    return table_spec(table), table
+
+
+def piecewise_linear(knots: tuple[float, ...], values: tuple[float, ...], s: ca.SX) -> ca.SX:
+    """Linear interpolation of ``values`` over ``knots`` at ``s``, constant beyond the ends.
+
+    Written as ``v_0 + sum_i slope_i (clip(s, k_i, k_{i+1}) - k_i)``, the same function as
+    :meth:`catapult.profiles.ProfileTable.__call__` (``numpy.interp``).
+    """
+    out = ca.SX(values[0])
+    for k0, k1, v0, v1 in zip(knots[:-1], knots[1:], values[:-1], values[1:], strict=True):
+        if v1 != v0:
+            out = out + (v1 - v0) / (k1 - k0) * (ca.fmin(ca.fmax(s, k0), k1) - k0)
+    return out
+
+
+@dataclass(frozen=True)
+class AffineDynamics:
+    """The dynamics of the cart split by the motor thrust ``F``, in which they are affine (exactly).
+
+    Attributes
+    ----------
+    xdot0, xdot_f : casadi.SX
+        ``xdot = xdot0 + F xdot_f`` (12 each).
+    track : casadi.SX
+        ``track`` output: distance and speed of the pole along ``x_m``, ``z_m`` and its rate.
+    a0, b : casadi.SX
+        Along-track acceleration of the pole ``a = a0 + b F`` [m/s^2, 1/kg]: ``a`` is the time derivative
+        of ``track[1]``, the first component of ``R_m/s (Vdot + Omega x V)``.
+    """
+
+    xdot0: ca.SX
+    xdot_f: ca.SX
+    track: ca.SX
+    a0: ca.SX
+    b: ca.SX
+
+    def thrust_for(self, acceleration: ca.SX) -> ca.SX:
+        """The thrust [N] that gives the along-track acceleration ``acceleration`` [m/s^2]."""
+        return (acceleration - self.a0) / self.b
+
+
+def affine_dynamics(ode: ca.Function, outputs: ca.Function, x: ca.SX, u_rest: ca.SX, p: ca.SX) -> AffineDynamics:
+    """Split ``ode(x, [F, *u_rest], p)`` (``cart_ode`` or ``cart_alone_ode``) by the motor thrust ``F``."""
+    force = ca.SX.sym("F")
+    xdot = ode(x, ca.vertcat(force, u_rest), p)
+    xdot0 = ca.substitute(xdot, force, 0)
+    xdot_f = ca.substitute(ca.jacobian(xdot, force), force, 0)
+    track = outputs.call({"x": x, "u": ca.vertcat(0, u_rest), "p": p})["track"]
+    return AffineDynamics(xdot0, xdot_f, track, ca.jtimes(track[1], x, xdot0), ca.jtimes(track[1], x, xdot_f))
+
+
+class MotorLaw(Enum):
+    """What the linear motor does in a segment of the track.
+
+    Attributes
+    ----------
+    PROFILE
+        The launch profile (powered section, cart and UAV attached).
+    COAST
+        No thrust (the cart alone in the powered section after an early release).
+    BRAKE
+        ``launch.brake_force_N`` opposing the forward motion (braking section, ``x_m >= track.powered_length_m``),
+        until the cart stops (an event that ends the run, so the force never has to change sign).
+    """
+
+    PROFILE = "profile"
+    COAST = "coast"
+    BRAKE = "brake"
+
+
+def motor_thrust(law: MotorLaw, profile: MotorProfile | None, t: ca.SX, q: ca.SX, dyn: AffineDynamics
+                 ) -> ca.SX:
+    """Motor thrust [N] along ``x_m`` in a segment, clipped to ``motor.max_force_N``.
+
+    Parameters
+    ----------
+    law : MotorLaw
+        The segment's law.
+    profile : MotorProfile or None
+        The launch profile (used by ``MotorLaw.PROFILE`` only).
+    t, q : casadi.SX
+        Time [s] and launch vector.
+    dyn : AffineDynamics
+        The cart's dynamics split by the thrust (along-track acceleration, position and speed).
+    """
+    limit = q[q_index("motor.max_force_N")]
+    if law is MotorLaw.COAST:
+        return ca.SX(0)
+    if law is MotorLaw.BRAKE:
+        # Opposes the forward motion; the cart's run ends when it stops (speed 0), so no sign switch.
+        return -q[q_index("launch.brake_force_N")]
+    if isinstance(profile, ConstantAcceleration):
+        command = dyn.thrust_for(q[q_index("launch.acceleration_mps2")])
+    elif isinstance(profile, TableSpec):
+        abscissa = t if profile.axis is Axis.TIME else dyn.track[0]
+        value = piecewise_linear(profile.knots, profile.values, abscissa)
+        command = value if profile.quantity is Quantity.THRUST else dyn.thrust_for(value)
+    else:
+        raise TypeError(f"motor profile = {profile!r}: expected a ConstantAcceleration or a TableSpec")
+    return ca.fmin(ca.fmax(command, -limit), limit)
+
+
+def uav_thrust(spec: TableSpec | None, t: ca.SX, q: ca.SX) -> ca.SX:
+    """UAV propeller thrust [N] along ``x_c``: ``launch.uav_thrust_N`` from ``q``, or a thrust table in time."""
+    if spec is None:
+        return q[q_index("launch.uav_thrust_N")]
+    return piecewise_linear(spec.knots, spec.values, t)

@@ -1,0 +1,206 @@
+"""Tests of event location, rail contact, release modes, overrun, rejections and failure reports of
+:mod:`catapult.simulate`.
+
+References: analytic roots for the root finder; the event conditions themselves (a located contact has a
+gap of zero to the gap rate times the bracket, a located overrun is at the end of the track); hand
+computations of the rejected configurations' numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from catapult.parameters import CatapultConfig, with_values
+from catapult.profiles import ProfileTable
+from catapult.simulate import (
+    CONTAINER_NAMES,
+    EventKind,
+    InputRejected,
+    SimulationError,
+    SimulationOptions,
+    initial_state,
+    simulate_launch,
+)
+from catapult.simulate.checks import zero_gap_capacity_N
+from catapult.simulate.events import crossed, hermite_root, locate_crossing
+
+#: An acceleration table that drives the default cart onto the rails (a hard start pitches it nose up
+#: until the rear containers touch), then lets it coast so that the braking check passes.
+HARD_START = ProfileTable("time_s", "acceleration_mps2", [0.0, 0.2, 0.25], [60.0, 60.0, 0.0])
+
+
+# -- root finding --------------------------------------------------------------------------------------------
+
+
+@settings(max_examples=50, deadline=None)
+@given(root=st.floats(1e-6, 1.0 - 1e-6), curvature=st.floats(-0.9, 0.9))
+def test_locate_crossing_brackets_the_root(root: float, curvature: float) -> None:
+    # Reference: g(tau) = (tau - root)(1 + curvature (tau - root)), root known analytically, on a 1 ms step.
+    h = 1e-3
+    r = root * h
+
+    def g(tau: float) -> float:
+        return (tau - r) * (1 + curvature * (tau - r) / h)
+
+    calls = []
+
+    def fun(tau: float) -> tuple[float, np.ndarray]:
+        calls.append(tau)
+        return g(tau), np.array([tau])
+
+    hit = locate_crossing(fun, h, g(0.0), g(h), np.array([h]), xtol=1e-9)
+    assert hit.after - hit.before <= 1e-9
+    assert hit.before <= r <= hit.after
+    assert g(hit.after) >= 0.0 and hit.state[0] == hit.after
+    assert len(calls) < 60
+
+
+def test_hermite_guess_is_exact_for_a_cubic() -> None:
+    # Reference: g(tau) = tau^3 - 0.5 tau (h = 1): the Hermite interpolant of a cubic is the cubic itself.
+    guess = hermite_root(1.0, 0.0 - 1e-300, 0.5, -0.5, 2.5)
+    assert guess == pytest.approx(math.sqrt(0.5), rel=1e-12)
+    assert hermite_root(1.0, 1.0, -1.0, float("nan"), 0.0) is None
+
+
+def test_crossed_counts_only_crossings_in_the_direction() -> None:
+    before = np.array([-1.0, 1.0, 0.0, -1.0, np.nan])
+    after = np.array([0.0, -0.5, 1.0, -0.5, 1.0])
+    assert crossed(before, after, np.array([1, -1, 1, 1, 1])).tolist() == [True, True, False, False, False]
+    assert crossed(before, after, np.array([-1, 1, -1, -1, -1])).tolist() == [False, False, False, False, False]
+
+
+# -- events of a launch --------------------------------------------------------------------------------------
+
+
+def test_rail_contact_stops_the_run_with_a_report() -> None:
+    result = simulate_launch(profile=HARD_START)
+    contact = result.contact
+    assert contact is not None and result.exit_code == 1
+    assert result.cart is None and result.uav is None and result.release is None
+    # The event condition holds at the reported time: the container's gap is zero to within its rate
+    # times the event bracket (1e-9 s), and every other gap is still open.
+    last = result.attached.sample(-1)
+    name = CONTAINER_NAMES[contact.container_index].replace("-", "_")
+    event = result.event(EventKind.RAIL_CONTACT)
+    assert event.bracket_s <= 1e-9
+    assert abs(last[f"gap_{name}_m"]) <= abs(last[f"gap_rate_{name}_mps"]) * 1e-9 + 1e-15
+    assert contact.time_s == result.attached.t[-1]
+    assert contact.container in CONTAINER_NAMES and "rear" in contact.container
+    assert contact.position_m == pytest.approx(last["x_track_m"]) and contact.speed_mps > 0.0
+    assert result.summary["contact"]["container"] == contact.container
+    assert result.summary["outcome"] == "rail_contact"
+    assert "rail contact at t = " in contact.report() and contact.container in contact.report()
+
+
+def test_release_on_hook_force_happens_when_the_motor_stops() -> None:
+    # Past the powered section the motor stops and the brake acts: the hook, which pushed the UAV, pulls it
+    # back, so the longitudinal hook force falls through 0 N at the end of the powered section.
+    config = with_values(CatapultConfig(), {"launch.release": "hook_force"})
+    result = simulate_launch(config, options=SimulationOptions(uav_flight_time_s=0.2))
+    powered_end, release = result.event(EventKind.POWERED_END), result.release
+    assert powered_end is not None and release is not None
+    assert release.time_s == powered_end.time_s
+    hook = result.attached["hook_X_N"]
+    assert hook[-2] > 0.0 >= hook[-1]
+
+
+def test_early_release_coasts_then_brakes() -> None:
+    config = with_values(CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 12.0})
+    result = simulate_launch(config, options=SimulationOptions(uav_flight_time_s=0.2))
+    kinds = [e.kind for e in result.events if e.phase == "cart"]
+    assert kinds[0] is EventKind.POWERED_END and kinds[-1] is EventKind.CART_STOPPED
+    stop = result.summary["cart_stop_position_m"]
+    length = config.track.powered_length_m
+    assert length < stop < length + config.track.braking_length_m
+    assert abs(result.cart["v_track_mps"][-1]) <= 1e-6
+
+
+def test_overrun_is_located_at_the_end_of_the_track() -> None:
+    # Started at 25 m/s without thrust, the cart needs 25^2 / (2 * 62.5) = 5 m of braking after release,
+    # more than the 4 m of track (the braking check estimates from rest, so it lets this start through).
+    start = initial_state()
+    start[6] = 25.0
+    idle = ProfileTable("time_s", "thrust_N", [0.0], [0.0])
+    result = simulate_launch(profile=idle, initial=start, options=SimulationOptions(uav_flight_time_s=0.1))
+    overrun = result.event(EventKind.OVERRUN)
+    config = CatapultConfig()
+    assert overrun is not None and result.exit_code == 1 and result.summary["outcome"] == "overrun"
+    end = config.track.powered_length_m + config.track.braking_length_m
+    assert 0.0 <= overrun.position_m - end <= overrun.speed_mps * 1e-9 + 1e-12
+
+
+def test_uav_flight_lasts_the_configured_time() -> None:
+    result = simulate_launch(options=SimulationOptions(uav_flight_time_s=1.25))
+    assert result.uav is not None
+    if result.event(EventKind.UAV_GROUND) is None:
+        assert result.uav.t[-1] - result.uav.t[0] == pytest.approx(1.25, abs=1e-12)
+        assert result.summary["uav_height_gain_1s_m"] is not None
+
+
+# -- rejections before integrating ---------------------------------------------------------------------------
+
+
+def test_a_cart_that_cannot_levitate_is_rejected_with_the_numbers() -> None:
+    config = with_values(CatapultConfig(), {"levitation.field_factor": 0.1})
+    capacity = zero_gap_capacity_N(config)
+    weight = 6.0 * 9.80665
+    assert 4 * capacity < weight  # the hand check of this test's premise
+    with pytest.raises(InputRejected, match="cannot levitate") as info:
+        simulate_launch(config)
+    message = str(info.value)
+    assert f"{4 * capacity:.6g} N" in message and f"{weight:.6g} N" in message
+    assert "levitation.field_factor = 0.1" in message and info.value.field == "levitation.field_factor"
+
+
+def test_a_track_too_short_for_braking_is_rejected_with_the_numbers() -> None:
+    config = with_values(CatapultConfig(), {"track.braking_length_m": 1.0})
+    a, length = config.launch.acceleration_mps2, config.track.powered_length_m
+    speed = math.sqrt(2 * a * length)  # the estimate for the constant acceleration, by hand
+    needed = speed**2 / (2 * config.launch.brake_force_N / config.cart.mass_kg)
+    with pytest.raises(InputRejected, match="too short") as info:
+        simulate_launch(config)
+    message = str(info.value)
+    assert f"{speed:.6g} m/s" in message and f"{needed:.6g} m" in message
+    assert "track.braking_length_m = 1.0 m" in message
+
+
+def test_a_thrust_table_beyond_the_motor_is_rejected() -> None:
+    table = ProfileTable("time_s", "thrust_N", [0.0, 1.0], [100.0, 500.0])
+    with pytest.raises(InputRejected, match=r"values\[1\] = 500.0 N: expected \|thrust\| <= motor.max_force_N"):
+        simulate_launch(profile=table)
+
+
+# -- failures ------------------------------------------------------------------------------------------------
+
+
+#: A UAV of 1e-30 kg (valid: the range is mass > 0) has free-flight accelerations of ~1e31 m/s^2 from its
+#: thrust and lift alone: its state overflows in the first step after release.
+FEATHER = {"uav.mass_kg": 1e-30}
+
+
+def test_a_non_finite_state_stops_the_run_and_says_where() -> None:
+    # The fixed-step integrator carries the overflow into the state: the engine reports the step and states.
+    config = with_values(CatapultConfig(), FEATHER)
+    with pytest.raises(SimulationError, match="non-finite state in the uav phase") as info:
+        simulate_launch(config, integrator="rk")
+    error = info.value
+    assert error.phase == "uav" and "U_mps" in error.states
+    # It happens in the first step after the release, at t = sqrt(2 L / a) (constant acceleration from rest
+    # on the level track; 1e-6 s covers the integration error of rk with 1 ms steps).
+    config = CatapultConfig()
+    release_s = math.sqrt(2 * config.track.powered_length_m / config.launch.acceleration_mps2)
+    assert error.time_s == pytest.approx(release_s, abs=1e-6)
+    assert f"from t = {error.time_s:.9g} s to t = {error.time_s + 1e-3:.9g} s" in str(error)
+
+
+def test_an_integrator_failure_reports_the_solver_status() -> None:
+    config = with_values(CatapultConfig(), FEATHER)
+    with pytest.raises(SimulationError, match="cvodes failed in the uav phase") as info:
+        simulate_launch(config)
+    assert info.value.status is not None and info.value.status.startswith("CV_")
+    assert info.value.status in str(info.value)
