@@ -35,7 +35,7 @@ def _cmd_derive(args: argparse.Namespace) -> int:
         return EXIT_OK
     result = export.export(out_dir)
     changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
-    print(f"Exported {len(result.files)} files to {out_dir} (stamp {result.stamp[:12]}); changed: {changed}")
+    print(f"Exported {len(result.files) + 1} files to {out_dir} (stamp {result.stamp[:12]}); changed: {changed}")
     if problems:
         print("Unexplained discrepancies with the paper:", file=sys.stderr)
         for p in problems:

@@ -95,11 +95,12 @@ class ProfileTable:
         for name, arr in (("knots", knots), ("values", values)):
             bad = np.flatnonzero(~np.isfinite(arr))
             if bad.size:
-                raise ProfileError(f"profile {name}[{bad[0]}] = {arr[bad[0]]!r}: expected a finite number")
+                raise ProfileError(f"profile {name}[{bad[0]}] = {float(arr[bad[0]])!r}: expected a finite number")
         steps = np.flatnonzero(np.diff(knots) <= 0)
         if steps.size:
             i = int(steps[0])
-            raise ProfileError(f"profile knots[{i + 1}] = {knots[i + 1]!r} after knots[{i}] = {knots[i]!r}: "
+            after, before = float(knots[i + 1]), float(knots[i])
+            raise ProfileError(f"profile knots[{i + 1}] = {after!r} after knots[{i}] = {before!r}: "
                                "expected strictly increasing knots")
         if self.uav_thrust_N is not None and not math.isfinite(float(self.uav_thrust_N)):
             raise ProfileError(f"profile uav_thrust_N = {self.uav_thrust_N!r}: expected a finite number")

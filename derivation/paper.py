@@ -183,7 +183,12 @@ NOTATION: tuple[str, ...] = (
     "equations about an arbitrary pole with static moments S. Both hold for the cart with the UAV attached: "
     "the pole is the cart's centre of mass and S = m_UAV r_UAV is the UAV's offset from it.",
     "'Clockwise Cartesian frames' (section 4) are the right-handed frames of flight mechanics.",
-    "(6.3) holds because M is constant in the body frame (section 3: mass and centre of mass do not change).",
+    "(6.3) holds because M is constant in the body frame: section 3 keeps the cart's mass and centre of mass "
+    "fixed, and the toolkit also keeps the UAV fixed on the cart until release (section 3 allows its position "
+    "to change; a moving UAV would add a dM/dt nu term).",
+    "(7.1) adds the attachment load Q^SB to the wrench of the pair; for the pair as one rigid body (section 6) "
+    "it is internal and cancels. The toolkit uses Q = Q^S + Q^B for the pair and computes Q^SB separately, "
+    "from the UAV's own equations, as the wrench the hook carries.",
 )
 
 

@@ -22,6 +22,10 @@ import numpy as np
 __all__ = ["CONTAINER_NAMES", "Crossing", "Direction", "EventKind", "EventSpec", "crossed", "hermite_root",
            "locate_crossing"]
 
+#: Guard of the (5.6) singularity at pitch +-90 deg (the value of ``derivation.kinematics.PITCH_LIMIT_RAD``,
+#: repeated because catapult/ does not import the derivation; a test checks they agree) [rad].
+PITCH_LIMIT_RAD = math.radians(89.9)
+
 #: The four containers, in the order of ``gaps`` of ``cart_outputs`` (``derivation.loads.CONTAINERS``).
 CONTAINER_NAMES: tuple[str, ...] = ("front-left", "front-right", "rear-left", "rear-right")
 
@@ -43,6 +47,12 @@ class EventKind(StrEnum):
         The cart reaches the end of the track, ``x_m = powered + braking length``.
     UAV_GROUND
         The UAV's centre of mass comes down to ``z_f = 0``, the height of the rail top at the start.
+    UAV_PITCH_LIMIT
+        The UAV's pitch reaches the guard of the (5.6) singularity (``derivation.kinematics.PITCH_LIMIT_RAD``,
+        89.9 deg); its flight is not integrated further.
+    TRACK_START
+        The cart moves backwards past the start of the rails, taken a container spacing
+        (``cart.container_x_m``) behind its rest position; stops the cart's run.
     TIME_LIMIT
         A phase reached its time limit (:class:`~catapult.simulate.options.SimulationOptions`).
     """
@@ -53,6 +63,8 @@ class EventKind(StrEnum):
     CART_STOPPED = "cart_stopped"
     OVERRUN = "overrun"
     UAV_GROUND = "uav_ground"
+    UAV_PITCH_LIMIT = "uav_pitch_limit"
+    TRACK_START = "track_start"
     TIME_LIMIT = "time_limit"
 
 

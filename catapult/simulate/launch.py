@@ -98,6 +98,8 @@ def _rest_state(p_values: tuple[float, ...]) -> np.ndarray:
             raise InputRejected(f"no levitated rest state: {exc}", field="levitation.field_factor") from None
         new = float(hold(state, p))
         if abs(new - force) <= 1e-12 * max(1.0, abs(new)):
+            # Start at x_m = 0: on an inclined base x_m = cos(theta_mf) x_f - sin(theta_mf) z_f.
+            state[0] = np.tan(p[P_NAMES.index("track.base_inclination_rad")]) * state[2]
             return state
         force = new
     raise InputRejected(f"no rest state: the motor's holding force did not settle ({force:.6g} N after "

@@ -28,6 +28,7 @@ from catapult.parameters import CatapultConfig
 from .engine import STATE_NAMES, SegmentRun
 from .events import CONTAINER_NAMES, EventKind
 from .options import SimulationOptions
+from .thrust import MotorLaw
 
 __all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchResult", "TimeSeries"]
 
@@ -37,6 +38,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "release_speed_mps",
     "release_position_m",
     "peak_accel_g",
+    "uav_peak_accel_g",
     "min_gap_m",
     "min_gap_container",
     "pitch_at_release_rad",
@@ -49,6 +51,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "overrun",
     "released",
     "outcome",
+    "uav_outcome",
     "max_thrust_N",
     "thrust_saturated",
     "integrator",
@@ -276,18 +279,24 @@ class LaunchResult:
     def exit_code(self) -> int:
         """0 when the UAV was released and the cart stopped on the track; 1 otherwise (rail contact, overrun,
         no release, time limit): the physics says no (DESIGN.md)."""
-        return 0 if self.summary["released"] and self.summary["outcome"] == "stopped" else 1
+        s = self.summary
+        return 0 if s["released"] and s["outcome"] == "stopped" and s["uav_outcome"] == "flying" else 1
 
     @cached_property
     def summary(self) -> dict[str, Any]:
         """Scalar results, keys :data:`SUMMARY_KEYS` (``None`` where a quantity does not exist in this run).
 
-        ``peak_accel_g`` is the largest along-track acceleration magnitude of the attached pair over its
-        samples, in units of ``environment.gravity_mps2``; ``min_gap_m`` the smallest gap of any container
-        over the cart's whole run (attached and alone); ``pitch_at_release_rad`` the cart's pitch relative
-        to the rails at release, ``uav_pitch_at_release_rad`` the UAV's; ``uav_height_gain_1s_m`` the
-        UAV's height 1 s after release minus its height at release (linear interpolation between output
-        steps); ``outcome`` one of ``stopped``, ``rail_contact``, ``overrun``, ``time_limit``.
+        - ``peak_accel_g``: the largest along-track acceleration magnitude of the attached pair in the powered
+          section, in units of ``environment.gravity_mps2`` (``max_thrust_N`` likewise: braking is not launching);
+        - ``uav_peak_accel_g``: the largest longitudinal acceleration the UAV feels (its axes c) while attached,
+          the figure to compare with ``uav.max_longitudinal_accel_g``;
+        - ``min_gap_m``: the smallest gap of any container over the cart's whole run (attached and alone);
+        - ``pitch_at_release_rad``: the cart's pitch relative to the rails at release; ``uav_pitch_at_release_rad``
+          the UAV's (relative to frame m);
+        - ``uav_height_gain_1s_m``: the UAV's height 1 s after release minus its height at release (linear
+          interpolation between output steps); ``uav_airspeed_at_release_mps`` its true airspeed (no wind);
+        - ``outcome``: ``stopped``, ``rail_contact``, ``overrun``, ``left_track`` or ``time_limit``;
+          ``uav_outcome``: ``flying``, ``ground_contact`` or ``pitch_limit``.
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -295,7 +304,9 @@ class LaunchResult:
         cart_series = [s for s in (self.attached, self.cart) if s is not None]
         gaps = np.vstack([s.gaps for s in cart_series])
         flat = int(np.argmin(gaps))
-        thrust = self.attached.monitored("thrust_N")
+        powered = [r for r in self.attached.runs if r.model.kind.law is not MotorLaw.BRAKE] or self.attached.runs
+        thrust = np.concatenate([r.monitored("thrust_N") for r in powered])
+        accel = np.concatenate([r.monitored("accel_track_mps2") for r in powered])
         limit = self.config.motor.max_force_N
         height_gain = None
         if release is not None and self.uav is not None and self.uav.t[-1] >= release.time_s + 1.0 - 1e-9:
@@ -305,6 +316,8 @@ class LaunchResult:
             outcome = "rail_contact"
         elif self.event(EventKind.OVERRUN) is not None:
             outcome = "overrun"
+        elif self.event(EventKind.TRACK_START) is not None:
+            outcome = "left_track"
         elif stop is not None:
             outcome = "stopped"
         else:
@@ -313,12 +326,13 @@ class LaunchResult:
             "release_time_s": None if release is None else release.time_s,
             "release_speed_mps": None if release is None else release.speed_mps,
             "release_position_m": None if release is None else release.position_m,
-            "peak_accel_g": float(np.max(np.abs(self.attached.monitored("accel_track_mps2"))) / gravity),
+            "peak_accel_g": float(np.max(np.abs(accel)) / gravity),
+            "uav_peak_accel_g": float(np.max(np.abs(self.attached["uav_accel_x_mps2"])) / gravity),
             "min_gap_m": float(gaps.ravel()[flat]),
             "min_gap_container": CONTAINER_NAMES[flat % 4],
             "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, 4]),
             "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, 4]),
-            "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["airspeed_mps"],
+            "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["speed_mps"],
             "uav_height_gain_1s_m": height_gain,
             "cart_stop_position_m": None if stop is None else stop.position_m,
             "cart_stop_time_s": None if stop is None else stop.time_s,
@@ -326,11 +340,21 @@ class LaunchResult:
             "overrun": self.event(EventKind.OVERRUN) is not None,
             "released": release is not None,
             "outcome": outcome,
+            "uav_outcome": self._uav_outcome(),
             "max_thrust_N": float(np.max(np.abs(thrust))),
             "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
             "integrator": self.options.integrator.value,
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
+
+    def _uav_outcome(self) -> str | None:
+        if self.uav is None:
+            return None
+        if self.event(EventKind.UAV_GROUND) is not None:
+            return "ground_contact"
+        if self.event(EventKind.UAV_PITCH_LIMIT) is not None:
+            return "pitch_limit"
+        return "flying"
 
     def event_table(self) -> list[dict[str, Any]]:
         """The events as rows (``kind``, ``phase``, ``time_s``, ``bracket_s``, ``position_m``, ...)."""

@@ -34,7 +34,7 @@ import numpy as np
 from catapult.functions import load
 from catapult.parameters import P_NAMES, ReleaseMode
 
-from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
+from .events import CONTAINER_NAMES, PITCH_LIMIT_RAD, Direction, EventKind, EventSpec
 from .integrators import JIT_OPTIONS, IntegratorSettings, TimeScaledIntegrator
 from .thrust import (
     Q_NAMES,
@@ -183,6 +183,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
     powered = q[q_index("track.powered_length_m")]
     end = powered + q[q_index("track.braking_length_m")]
     events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), out["gaps"][i]) for i in range(4)]
+    events.append((EventSpec(EventKind.TRACK_START, Direction.FALLING), position + q[q_index("cart.container_x_m")]))
     if kind.body is Body.PAIR:
         if release is ReleaseMode.SPEED:
             events.append((EventSpec(EventKind.RELEASE, Direction.RISING),
@@ -252,7 +253,9 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
         ("climb_rate_mps", -velocity[2]),
         ("speed_mps", ca.norm_2(velocity)),
     ]
-    return _Expressions(xdot, [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[2])], channels)
+    events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[2]),
+              (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[4]) - PITCH_LIMIT_RAD)]
+    return _Expressions(xdot, events, channels)
 
 
 @cache
