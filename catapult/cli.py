@@ -64,7 +64,27 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     written = launch.write(out / "launch")
     _print_summary(launch.summary)
     print(f"   {len(written)} files in {out / 'launch'}")
-    return launch.exit_code if launch.exit_code != EXIT_OK or not stale else EXIT_PHYSICS
+
+    from .optimal_control import optimize
+    from .optimal_control.plots import save_launch_figures
+
+    target = launch.config.launch.release_speed_mps
+    print(f"\n3. Optimal thrust profile for a {target:g} m/s release (minimal peak acceleration, IPOPT):")
+    best = optimize(target_speed=target)
+    _print_summary({k: v for k, v in best.summary().items() if not isinstance(v, list | dict)})
+    profile = best.save_profile(out / "optimal" / "profile.json")
+    figures = save_launch_figures(best, out / "optimal")
+    print(f"   profile {profile} and {len(figures)} figures in {out / 'optimal'}")
+    print("\n4. The optimal profile simulated with the variable-step integrator (catapult simulate --profile):")
+    check = best.verify()
+    verified = check.result
+    verified.write(out / "optimal_launch")
+    _print_summary({"release_speed_mps": check.release_speed_mps,
+                    "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
+                    "min_gap_m": check.min_gap_m, "outcome": check.outcome,
+                    "peak_accel_g": verified.summary["peak_accel_g"]})
+    codes = [launch.exit_code, verified.exit_code]
+    return max(codes) if max(codes) != EXIT_OK or not stale else EXIT_PHYSICS
 
 
 def _print_summary(summary: dict) -> None:
@@ -90,6 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .simulate.cli import register as register_simulate
 
     register_simulate(sub)
+    from .optimal_control.cli import register as register_optimize
+
+    register_optimize(sub)
     demo = sub.add_parser("demo", help="the main job: derivation check, default launch, optimised launch")
     demo.add_argument("--out", default="out/demo", metavar="DIR", help="where to write figures and CSV")
     demo.set_defaults(func=_cmd_demo)

@@ -1,0 +1,88 @@
+"""Optimal launch profiles of the catapult (issue 5): minimal peak acceleration, energy, jerk, time, length.
+
+Three separate steps, as in rockit:
+
+1. **declare** the problem, :class:`LaunchProblem` (:mod:`~.problem`): the powered phase of the attached
+   6-DOF model (``cart_ode``), thrust a state with its rate the control, free final time; the braking phase
+   of the cart alone (``cart_alone_ode``); the constraints and the weighted objective terms;
+2. **transcribe** it, :class:`MultipleShooting` or :class:`DirectCollocation` (:mod:`~.transcription`),
+   into one NLP (:class:`~.nlp.LaunchNLP`) whose numbers (target, lengths, limits, ``p``, weights) are
+   bounds and parameters, so it is built once;
+3. **solve** it with a :class:`Solver` (:mod:`~.solver`): IPOPT (exact Hessian) or fatrop.
+
+Quick start::
+
+    from catapult.optimal_control import optimize
+    result = optimize(target_speed=16.0)      # default catapult, Radau collocation, IPOPT
+    result.peak_accel_mps2, result.active_kinds
+    result.save_profile("out/profile.json")    # catapult simulate --profile out/profile.json
+    result.verify().release_speed_mismatch_mps
+
+Before solving, :func:`reachable_speed_bound` rejects a target no motor can reach (:class:`InfeasibleTarget`);
+a solver that gives up raises :class:`SolverFailed` with its status and last iterate. :func:`sweep` re-solves
+one NLP with warm starts over target speeds and track lengths. Nothing here imports SymPy.
+"""
+
+from .bounds import distance_to_reach, reachable_speed_bound
+from .errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
+from .nlp import LaunchNLP
+from .optimizer import DEFAULT_N, LaunchOptimizer, optimize
+from .problem import (
+    DEFAULT_MAX_GAP_M,
+    DEFAULT_MIN_GAP_M,
+    DEFAULT_OBJECTIVE,
+    OBJECTIVE_UNITS,
+    ConstraintKind,
+    LaunchProblem,
+    Objective,
+    ReleasePosition,
+)
+from .result import ActiveConstraint, BrakingProfile, LaunchProfile, OptimalLaunch, Verification
+from .solver import HessianApproximation, Solver, SolverChoice, SolverStats
+from .sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
+from .transcription import (
+    CollocationScheme,
+    DirectCollocation,
+    Integration,
+    MultipleShooting,
+    TranscriptionChoice,
+)
+
+__all__ = [
+    "DEFAULT_MAX_GAP_M",
+    "DEFAULT_MIN_GAP_M",
+    "DEFAULT_N",
+    "DEFAULT_OBJECTIVE",
+    "OBJECTIVE_UNITS",
+    "ActiveConstraint",
+    "BrakingProfile",
+    "CollocationScheme",
+    "ConstraintKind",
+    "DirectCollocation",
+    "HessianApproximation",
+    "InfeasibleTarget",
+    "Integration",
+    "LaunchNLP",
+    "LaunchOptimizer",
+    "LaunchProblem",
+    "LaunchProfile",
+    "MultipleShooting",
+    "Objective",
+    "OptimalControlError",
+    "OptimalLaunch",
+    "ProblemError",
+    "ReleasePosition",
+    "Solver",
+    "SolverChoice",
+    "SolverFailed",
+    "SolverStats",
+    "SweepPoint",
+    "SweepResult",
+    "TranscriptionChoice",
+    "Verification",
+    "distance_to_reach",
+    "optimize",
+    "parse_sweep_spec",
+    "reachable_speed_bound",
+    "sweep",
+]

@@ -1,0 +1,93 @@
+"""Initial guess of a cold start: the paper's constant acceleration (section 8) that just reaches the target.
+
+Powered phase: ``a0 = v^2 / (2 L)`` over the whole powered length ``L`` in ``T_p = v / a0``, thrust
+``F0 = m a0 - T_uav`` (point mass ``m``, drag ignored; ramped from 0 over the first interval when the thrust
+starts at zero), the cart's attitude the quasi-static one under that thrust (heave, roll and pitch
+accelerations zero, :func:`catapult.equilibrium.static_equilibrium`). Braking phase: the constant force that
+stops the cart in 80 % of the braking length (within ``motor.max_brake_force_N``), attitude likewise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from catapult.equilibrium import static_equilibrium
+from catapult.functions import load
+from catapult.parameters import model_vector
+from catapult.simulate import initial_state
+
+from .nlp import LaunchNLP, Unpacked
+from .problem import LaunchProblem
+
+__all__ = ["initial_guess"]
+
+_BRAKING_SHARE = 0.8
+
+
+def _attitude(name: str, p: np.ndarray, u: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    try:
+        return static_equilibrium(load(name), p, u).state
+    except RuntimeError:
+        return fallback.copy()
+
+
+def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
+    """The scaled decision vector of the constant-acceleration launch (see the module docstring).
+
+    Parameters
+    ----------
+    nlp : LaunchNLP
+        Gives the layout.
+    problem : LaunchProblem
+        Gives the target, the track, the masses and the limits.
+    """
+    c, lim = problem.config, problem.limits()
+    p = model_vector(c)
+    v, length = lim.target_speed_mps, lim.powered_length_m
+    accel = v * v / (2.0 * length)
+    duration = v / accel
+    thrust = float(np.clip((c.cart.mass_kg + c.uav.mass_kg) * accel - c.launch.uav_thrust_N, 0.0, lim.max_force_N))
+    rest = initial_state(c)
+    moving = _attitude("cart_ode", p, np.array([thrust, c.launch.uav_thrust_N]), rest)
+
+    def powered(t: np.ndarray, ramp: np.ndarray) -> np.ndarray:
+        z = np.tile(np.append(moving, thrust), (t.size, 1))
+        z[:, 0], z[:, 6], z[:, 12] = 0.5 * accel * t**2, accel * t, thrust * ramp
+        return z
+
+    n, h = nlp.N, duration / nlp.N
+    t = np.linspace(0.0, duration, n + 1)
+    first = np.ones(n + 1)
+    if problem.thrust_starts_at_zero:
+        first[0] = 0.0
+    z = powered(t, first)
+    z[0, :12] = rest
+    tau = np.array(nlp.helper_times("powered"))
+    helpers = np.zeros((n, tau.size, 13))
+    for k in range(n):
+        ramp = np.minimum(1.0, tau + (0.0 if k == 0 and problem.thrust_starts_at_zero else 1.0))
+        helpers[k] = powered(t[k] + tau * h, ramp)
+    rate = np.clip(np.diff(z[:, 12]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
+
+    nb = nlp.Nb
+    decel = v * v / (2.0 * _BRAKING_SHARE * lim.braking_length_m)
+    brake = min(c.cart.mass_kg * decel, lim.max_brake_force_N)
+    decel = max(brake / c.cart.mass_kg, 1e-3)
+    braking_duration = v / decel
+    alone = _attitude("cart_alone_ode", p, np.array([-brake]), rest)
+
+    def braking(t: np.ndarray) -> np.ndarray:
+        y = np.tile(alone, (t.size, 1))
+        y[:, 0], y[:, 6] = length + v * t - 0.5 * decel * t**2, v - decel * t
+        return y
+
+    tb = np.linspace(0.0, braking_duration, nb + 1)
+    taub = np.array(nlp.helper_times("braking"))
+    hb = braking_duration / max(nb, 1)
+    return nlp.pack(Unpacked(
+        powered_t=t, powered_z=z, thrust_rate=rate, powered_helpers=helpers, duration_s=duration,
+        peak_accel_mps2=accel, braking_t=tb, braking_z=braking(tb) if nlp.braking else np.zeros((0, 12)),
+        brake_force=np.full(nb, brake),
+        braking_helpers=np.array([braking(tb[j] + taub * hb) for j in range(nb)]).reshape(nb, taub.size, 12),
+        braking_duration_s=braking_duration if nlp.braking else 0.0,
+    ))

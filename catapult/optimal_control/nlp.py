@@ -1,0 +1,588 @@
+"""The transcribed launch NLP: decision vector, constraint rows, bounds, and unpacking a solution.
+
+:class:`LaunchNLP` spells out the order and the dimensions of the decision vector and of the constraints.
+
+Derivatives: the stage functions are SX functions mapped over the stages; their Jacobians and the Hessian of
+the Lagrangian are built from each stage function's own symbolic (sparse, pruned) Jacobian rather than from
+CasADi's default colour-by-colour directional derivatives through the map (``enable_forward`` False, the
+parameters not differentiated), several times cheaper for the 6-DOF model; ``casadi.cse`` merges the solve for
+``nu_dot`` that ``cart_ode`` and ``cart_outputs`` share at each point.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from catapult.simulate import initial_state
+
+from .phases import Phase, braking_phase, powered_phase
+from .problem import Q_NAMES, ConstraintKind, LaunchProblem, Objective, ReleasePosition
+from .transcription import Interval, Transcription, braking_count
+
+__all__ = ["LaunchNLP", "Scales", "Unpacked"]
+
+_ROW_SCALE: dict[ConstraintKind, float] = {
+    ConstraintKind.GAP: 1e-3,
+    ConstraintKind.UAV_ACCEL: 10.0,
+    ConstraintKind.HOOK_FORCE: 1e4,
+    ConstraintKind.POWER: 1e3,
+    ConstraintKind.PEAK_ACCEL: 1.0,
+    ConstraintKind.RELEASE_SPEED: 1.0,
+    ConstraintKind.RELEASE_POSITION: 1.0,
+    ConstraintKind.STOP_SPEED: 1.0,
+    ConstraintKind.STOP_POSITION: 1.0,
+}
+_DURATION_RANGE_S = (1e-3, 120.0)
+#: Boxes on y_f [m], phi, theta, psi [rad] that the gap bounds imply with a wide margin (a 30 mm gap spread
+#: over containers 0.1 m apart is 0.3 rad): never active at a solution, they keep early iterates away from
+#: attitudes where the levitation law turns attractive and the Lagrangian strongly indefinite.
+_STATE_BOX = {1: 0.1, 3: 0.5, 4: 0.5, 5: 0.5}
+_PEAK_RANGE_MPS2 = 1e3
+_NQ = len(Q_NAMES)
+
+
+@dataclass(frozen=True)
+class Scales:
+    """Typical magnitudes of the variables (fixed when the NLP is built, from the problem it is built for).
+
+    Attributes
+    ----------
+    powered_state : numpy.ndarray
+        Of ``X_k`` of the powered stages (15).
+    powered_control : numpy.ndarray
+        Of ``dF/dt`` (1).
+    braking_state : numpy.ndarray
+        Of ``X`` of the braking stages (13).
+    braking_control : numpy.ndarray
+        Of ``B`` (1).
+    """
+
+    powered_state: np.ndarray
+    powered_control: np.ndarray
+    braking_state: np.ndarray
+    braking_control: np.ndarray
+
+    @classmethod
+    def for_problem(cls, problem: LaunchProblem) -> Scales:
+        """Scales from the target speed, the track and the masses of ``problem``."""
+        c, lim = problem.config, problem.limits()
+        v = lim.target_speed_mps
+        accel = v * v / (2.0 * lim.powered_length_m)
+        force = max(10.0, (c.cart.mass_kg + c.uav.mass_kg) * accel)
+        duration = v / accel
+        decel = v * v / (2.0 * lim.braking_length_m)
+        x_scale = np.array([lim.powered_length_m, 0.01, 0.01, 0.01, 0.05, 0.01, v, 0.01, 0.1, 0.1, 1.0, 0.1])
+        xb_scale = x_scale.copy()
+        xb_scale[0] = lim.powered_length_m + lim.braking_length_m
+        return cls(
+            powered_state=np.concatenate([x_scale, [force, duration, accel]]),
+            powered_control=np.array([force / (0.1 * duration)]),
+            braking_state=np.concatenate([xb_scale, [v / decel]]),
+            braking_control=np.array([max(10.0, c.cart.mass_kg * decel)]),
+        )
+
+
+@dataclass(frozen=True)
+class Unpacked:
+    """A decision vector in physical units.
+
+    Attributes
+    ----------
+    powered_t : numpy.ndarray
+        Node times of the powered phase, ``k T_p / N`` [s] (N+1).
+    powered_z : numpy.ndarray
+        ``[x, F]`` at the powered nodes (N+1, 13).
+    thrust_rate : numpy.ndarray
+        ``dF/dt`` on each powered interval [N/s] (N).
+    powered_helpers : numpy.ndarray
+        Helper states (N, n_h, 13).
+    duration_s, peak_accel_mps2 : float
+        ``T_p`` and ``a_peak``.
+    braking_t : numpy.ndarray
+        Node times of the braking phase, from the release [s] (Nb+1; empty without braking).
+    braking_z : numpy.ndarray
+        ``x`` at the braking nodes (Nb+1, 12).
+    brake_force : numpy.ndarray
+        ``B`` on each braking interval [N] (Nb).
+    braking_helpers : numpy.ndarray
+        Helper states of the braking phase (Nb, n_hb, 12).
+    braking_duration_s : float
+        ``T_b`` (0 without braking).
+    """
+
+    powered_t: np.ndarray
+    powered_z: np.ndarray
+    thrust_rate: np.ndarray
+    powered_helpers: np.ndarray
+    duration_s: float
+    peak_accel_mps2: float
+    braking_t: np.ndarray
+    braking_z: np.ndarray
+    brake_force: np.ndarray
+    braking_helpers: np.ndarray
+    braking_duration_s: float
+
+
+class _Rows:
+    """Metadata of the constraint rows, appended in order."""
+
+    def __init__(self) -> None:
+        self.kind: list[ConstraintKind] = []
+        self.stage: list[int] = []
+        self.point: list[int] = []
+        self.phase: list[str] = []
+        self.tau: list[float] = []
+        self.scale: list[float] = []
+
+    def add(self, kinds: list[ConstraintKind], scales: np.ndarray, *, stage: int, point: int, phase: str,
+            tau: float) -> None:
+        self.kind += kinds
+        self.scale += [float(s) for s in scales]
+        self.stage += [stage] * len(kinds)
+        self.point += [point] * len(kinds)
+        self.phase += [phase] * len(kinds)
+        self.tau += [tau] * len(kinds)
+
+
+def _derivative_options(n_in: int, n_out: int, diff_in: list[bool]) -> dict:
+    """Options making CasADi build forward derivatives from the function's own sparse Jacobian (see module)."""
+    return {"enable_forward": False, "is_diff_in": diff_in,
+            "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * (2 * n_out)}}
+
+
+class LaunchNLP:
+    """The launch problem transcribed into one NLP, built once and re-solved with new bounds and parameters.
+
+    Decision vector ``w`` (scaled: physical value = ``scale`` times entry), stage by stage, the order
+    fatrop's Riccati recursion needs (states ``X_k`` then controls ``U_k`` of each stage)::
+
+        stage k = 0 .. N-1 (powered interval k)  X_k = [x (12), F, T_p, a_peak]   (15)
+                                                 U_k = [dF/dt, H_k]             (1 + 13 n_h)
+        stage N (the release node)               X_N = [x (12), F, T_p, a_peak] (15)
+                                                 U_N = [T_b]                    (1; none without braking)
+        stage N+1+j, j = 0 .. Nb-1 (braking j)   X   = [x (12), T_b]            (13)
+                                                 U   = [B, H]                   (1 + 12 n_hb)
+        stage N+Nb+1 (the stop)                  X   = [x (12), T_b]            (13), no control
+
+    ``x`` is the 12-state of DESIGN.md (``[x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]``), ``F`` the
+    thrust [N], ``T_p``/``T_b`` the phase durations [s] and ``a_peak`` [m/s^2] the epigraph slack (phase
+    globals, repeated on every stage so that each stage depends on its own variables only), ``H`` the
+    transcription's helper states (the ``n_h`` collocation states of the interval, each ``[x, F]`` in the
+    powered phase and ``x`` in the braking phase; none for multiple shooting), ``B`` the braking force [N].
+    So ``n_w = N (16 + 13 n_h) + 15 + 1 + Nb (14 + 12 n_hb) + 13`` (the ``+ 1`` and the braking terms vanish
+    without braking); ``n_h = degree`` for collocation, ``N`` and ``Nb`` the transcription's interval counts.
+
+    Constraint rows ``g`` (``n_g``), stage by stage: first the gap-closing rows ``X_{k+1} - Phi_k(X_k, U_k) = 0``
+    (:attr:`ConstraintKind.DYNAMICS`, ``nx`` of the next stage: the transcription's ``z_end`` and the globals
+    carried over; at the release node the cart's state is carried into the braking phase and ``T_b = U_N``),
+    then the stage's own rows: collocation equations (``13 n_h`` or ``12 n_hb``), the path constraints at the
+    node (4 gaps, UAV acceleration, hook force squared, power, then the node-only peak epigraph: 8 rows in the
+    powered phase, 4 gaps in the braking phase, none at the first braking node which is the release node), the
+    path constraints at the interval's interior collocation points (7 or 4 rows each) and at the release and
+    stop nodes the two terminal rows (speed, position). Every row has a :class:`ConstraintKind`, a stage, a
+    point (0 the node, ``j >= 1`` the j-th interior point, -1 a terminal row) and a scale (scaled row =
+    physical row / scale).
+
+    Parameters
+    ----------
+    problem : LaunchProblem
+        The problem it is built for: only its ``braking`` flag and the scales (:class:`Scales`) are fixed by
+        it; any problem with the same ``braking`` flag can be solved with the result (:meth:`bounds`,
+        :meth:`LaunchProblem.parameters`).
+    transcription : Transcription
+        :class:`~.transcription.MultipleShooting` or :class:`~.transcription.DirectCollocation`.
+    threads : int, optional
+        Threads evaluating the stage functions (``min(2, cpu count)`` by default).
+
+    Attributes
+    ----------
+    nlp : dict
+        ``{"x": w, "p": q, "f": J, "g": g}`` (CasADi MX) for ``casadi.nlpsol``.
+    structure : dict
+        ``{"N", "nx", "nu", "ng"}``: the stage structure for fatrop (``structure_detection = "manual"``).
+    scale : numpy.ndarray
+        Physical value of one unit of each entry of ``w``.
+    row_kind, row_stage, row_point, row_phase, row_tau, row_scale : numpy.ndarray
+        Per constraint row: its kind, stage, point, phase, normalised time in its phase and scale.
+    build_time_s : float
+        Wall time of the construction [s].
+    """
+
+    def __init__(self, problem: LaunchProblem, transcription: Transcription, *, threads: int | None = None) -> None:
+        start = time.perf_counter()
+        self.threads = min(2, os.cpu_count() or 1) if threads is None else int(threads)
+        self.transcription = transcription
+        self.braking = problem.braking
+        self.N = transcription.N
+        self.Nb = braking_count(transcription) if self.braking else 0
+        self.scales = Scales.for_problem(problem)
+        self.powered, self.braking_model = powered_phase(), braking_phase()
+        self._ip = transcription.interval(self.powered, self.N)
+        self._ib = transcription.interval(self.braking_model, self.Nb, braking=True) if self.braking else None
+        self._layout()
+        self._build()
+        self.build_time_s = time.perf_counter() - start
+
+    # -- layout -------------------------------------------------------------------------------------------
+
+    def _layout(self) -> None:
+        pw, br, s = self.powered, self.braking_model, self.scales
+        self.nxp, self.nxb = pw.nz + pw.ng, br.nz + br.ng
+        self.nhp = self._ip.n_helpers
+        self.nup = pw.nw + pw.nz * self.nhp
+        self.nhb = self._ib.n_helpers if self._ib is not None else 0
+        self.nub = br.nw + br.nz * self.nhb
+        self.nur = 1 if self.braking else 0
+        self.sup = np.concatenate([s.powered_control, np.tile(s.powered_state[: pw.nz], self.nhp)])
+        self.sub = np.concatenate([s.braking_control, np.tile(s.braking_state[: br.nz], self.nhb)])
+        scale = []
+        for _ in range(self.N):
+            scale += [s.powered_state, self.sup]
+        scale += [s.powered_state, s.braking_state[-1:][: self.nur]]
+        for _ in range(self.Nb):
+            scale += [s.braking_state, self.sub]
+        if self.braking:
+            scale.append(s.braking_state)
+        self.scale = np.concatenate(scale)
+        self.n_w = self.scale.size
+        stride_p, stride_b = self.nxp + self.nup, self.nxb + self.nub
+        self.off_release = self.N * stride_p
+        self.off_braking = self.off_release + self.nxp + self.nur
+        self.off_stop = self.off_braking + self.Nb * stride_b
+        k = np.arange(self.N + 1)[:, None] * stride_p
+        self.idx_pz = k + np.arange(pw.nz)
+        self.idx_pg = k + pw.nz + np.arange(pw.ng)
+        self.idx_dF = np.arange(self.N) * stride_p + self.nxp
+        self.idx_ph = (np.arange(self.N)[:, None, None] * stride_p + self.nxp + pw.nw
+                       + np.arange(self.nhp * pw.nz).reshape(self.nhp, pw.nz)[None])
+        if self.braking:
+            j = self.off_braking + np.arange(self.Nb + 1)[:, None] * stride_b
+            self.idx_bz = j + np.arange(br.nz)
+            self.idx_bg = j + br.nz + np.arange(br.ng)
+            self.idx_B = self.off_braking + np.arange(self.Nb) * stride_b + self.nxb
+            self.idx_bh = (self.off_braking + np.arange(self.Nb)[:, None, None] * stride_b + self.nxb + br.nw
+                           + np.arange(self.nhb * br.nz).reshape(self.nhb, br.nz)[None])
+            self.idx_Tb = np.array([self.off_release + self.nxp])
+        else:
+            empty = np.zeros((0, br.nz), dtype=int)
+            self.idx_bz, self.idx_bg, self.idx_B = empty, np.zeros((0, 1), dtype=int), np.zeros(0, dtype=int)
+            self.idx_bh, self.idx_Tb = np.zeros((0, 0, br.nz), dtype=int), np.zeros(0, dtype=int)
+
+    # -- stage functions ----------------------------------------------------------------------------------
+
+    @staticmethod
+    def _scale_of(kinds: tuple[ConstraintKind, ...]) -> np.ndarray:
+        return np.array([_ROW_SCALE[k] for k in kinds])
+
+    @staticmethod
+    def _node_kinds(phase: Phase) -> tuple[ConstraintKind, ...]:
+        return (*phase.path_kinds, *phase.node_kinds)
+
+    def _node_rows(self, phase: Phase, z: ca.SX, g: ca.SX, q: ca.SX) -> ca.SX:
+        """The scaled constraints of a node: the path constraints, then the node-only ones."""
+        scale = self._scale_of(self._node_kinds(phase))
+        return ca.vertcat(phase.path(z, g, q), phase.node_path(z, g, q)) / ca.DM(scale)
+
+    def _interval_stage(self, phase: Phase, interval: Interval, sx: np.ndarray,
+                        su: np.ndarray) -> tuple[ca.Function, ca.Function]:
+        """``(X, U, q) -> (pred, eq, c_node, c_int)`` and ``(X, U, q) -> quad`` of one interval, scaled."""
+        sym = ca.SX if interval.symbolic else ca.MX
+        xs, us, q = sym.sym("X", sx.size), sym.sym("U", su.size), sym.sym("q", _NQ)
+        x, u = xs * ca.DM(sx), us * ca.DM(su)
+        z, g, w, h = x[: phase.nz], x[phase.nz:], u[: phase.nw], u[phase.nw:]
+        z_end, eq, c_int = interval.fn(z, w, h, g, q)
+        path_scale = self._scale_of(phase.path_kinds)
+        outputs = [ca.vertcat(z_end, g) / ca.DM(sx), eq / ca.DM(np.tile(sx[: phase.nz], interval.n_helpers)),
+                   self._node_rows(phase, z, g, q), c_int / ca.DM(np.tile(path_scale, len(interval.interior_tau)))]
+        opts: dict = {}
+        if interval.symbolic:
+            outputs = ca.cse(outputs)  # cart_ode and cart_outputs share the solve for nu_dot: merge it
+            opts = _derivative_options(3, 4, [True, True, False])
+        names = ["X", "U", "q"]
+        stage = ca.Function(f"{phase.name}_stage", [xs, us, q], outputs, names, ["pred", "eq", "c_node", "c_int"], opts)
+        quad = ca.Function(f"{phase.name}_stage_quad", [xs, us, q], [interval.quad(z, w, h, g, q)], names, ["quad"],
+                           _derivative_options(3, 1, [True, True, False]) if interval.symbolic else {})
+        return stage, quad
+
+    def _terminal_stage(self, phase: Phase, sx: np.ndarray, carry: bool) -> ca.Function:
+        """``(X, U, q) -> (pred, c_node, c_term, term)`` of the release (``carry``: into braking) or stop node."""
+        xs, us, q = ca.SX.sym("X", sx.size), ca.SX.sym("U", self.nur if carry else 0), ca.SX.sym("q", _NQ)
+        x = xs * ca.DM(sx)
+        z, g = x[: phase.nz], x[phase.nz:]
+        term = phase.terminal(z, q)
+        term_scale = ca.DM([_ROW_SCALE[k] for k in phase.terminal_kinds])
+        pred = ca.SX(0, 1)
+        if carry:
+            sb = self.scales.braking_state
+            pred = ca.vertcat(z[: self.braking_model.nz] / ca.DM(sb[:-1]), us[0])
+        outputs = ca.cse([pred, self._node_rows(phase, z, g, q), term / term_scale, term])
+        return ca.Function(f"{phase.name}_end", [xs, us, q], outputs, ["X", "U", "q"],
+                           ["pred", "c_node", "c_term", "term"], _derivative_options(3, 4, [True, True, False]))
+
+    def _map(self, fn: ca.Function, n: int) -> ca.Function:
+        """``fn`` over ``n`` stages, evaluated on :attr:`threads` threads."""
+        if self.threads > 1:
+            return fn.map(n, "thread", self.threads)
+        return fn.map(n, "serial")
+
+    # -- assembly -----------------------------------------------------------------------------------------
+
+    def _build(self) -> None:
+        pw, br, s = self.powered, self.braking_model, self.scales
+        w, q = ca.MX.sym("w", self.n_w), ca.MX.sym("q", _NQ)
+        rows = _Rows()
+        nx, nu, ng = [], [], []
+        kinds_p, kinds_b = self._node_kinds(pw), self._node_kinds(br)
+        node_p, node_b = self._scale_of(kinds_p), self._scale_of(kinds_b)
+        path_p, path_b = self._scale_of(pw.path_kinds), self._scale_of(br.path_kinds)
+
+        # powered intervals
+        stride = self.nxp + self.nup
+        block = ca.reshape(w[: self.off_release], stride, self.N)
+        xp, up = block[: self.nxp, :], block[self.nxp:, :]
+        x_release = w[self.off_release: self.off_release + self.nxp]
+        u_release = w[self.off_release + self.nxp: self.off_braking]
+        fp, fq = self._interval_stage(pw, self._ip, s.powered_state, self.sup)
+        pred, eq, c_node, c_int = self._map(fp, self.N)(xp, up, q)
+        quad = self._map(fq, self.N)(xp, up, q)
+        gap = ca.horzcat(xp[:, 1:], x_release) - pred
+        parts = [ca.vec(ca.vertcat(gap, eq, c_node, c_int))]
+        n_int, n_eq = len(self._ip.interior_tau), pw.nz * self.nhp
+        for k in range(self.N):
+            rows.add([ConstraintKind.DYNAMICS] * self.nxp, s.powered_state, stage=k, point=0, phase=pw.name,
+                     tau=(k + 1) / self.N)
+            for j in range(self.nhp):
+                rows.add([ConstraintKind.COLLOCATION] * pw.nz, s.powered_state[: pw.nz], stage=k, point=j + 1,
+                         phase=pw.name, tau=(k + self._ip.helper_tau[j]) / self.N)
+            rows.add(list(kinds_p), node_p, stage=k, point=0, phase=pw.name, tau=k / self.N)
+            for j, t in enumerate(self._ip.interior_tau):
+                rows.add(list(pw.path_kinds), path_p, stage=k, point=j + 1, phase=pw.name, tau=(k + t) / self.N)
+            nx.append(self.nxp)
+            nu.append(self.nup)
+            ng.append(n_eq + len(kinds_p) + len(pw.path_kinds) * n_int)
+
+        # the release node
+        fr = self._terminal_stage(pw, s.powered_state, self.braking)
+        pred_r, c_node_r, c_term_r, term_r = fr(x_release, u_release, q)
+        if self.braking:
+            x_b0 = w[self.off_braking: self.off_braking + self.nxb]
+            parts.append(x_b0 - pred_r)
+            rows.add([ConstraintKind.DYNAMICS] * self.nxb, s.braking_state, stage=self.N, point=0, phase=br.name,
+                     tau=0.0)
+        parts += [c_node_r, c_term_r]
+        rows.add(list(kinds_p), node_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
+        rows.add(list(pw.terminal_kinds), np.ones(2), stage=self.N, point=-1, phase=pw.name, tau=1.0)
+        nx.append(self.nxp)
+        nu.append(self.nur)
+        ng.append(len(kinds_p) + 2)
+
+        # braking intervals and the stop
+        regularization = ca.MX(0)
+        if self.braking:
+            assert self._ib is not None
+            stride = self.nxb + self.nub
+            block = ca.reshape(w[self.off_braking: self.off_stop], stride, self.Nb)
+            xb, ub = block[: self.nxb, :], block[self.nxb:, :]
+            x_stop = w[self.off_stop: self.off_stop + self.nxb]
+            fb, fbq = self._interval_stage(br, self._ib, s.braking_state, self.sub)
+            pred, eq, c_node, c_int = self._map(fb, self.Nb)(xb, ub, q)
+            effort = self._map(fbq, self.Nb)(xb, ub, q)[2, :]
+            regularization = q[Q_NAMES.index("braking_regularization")] * (
+                u_release[0] * s.braking_state[-1] + ca.sum2(effort))  # T_b + int (2 B / B_max)^2 dt
+            gap = ca.horzcat(xb[:, 1:], x_stop) - pred
+            parts += [gap[:, 0], eq[:, 0], c_int[:, 0], ca.vec(ca.vertcat(gap, eq, c_node, c_int)[:, 1:])]
+            n_int, n_eq = len(self._ib.interior_tau), br.nz * self.nhb
+            for j in range(self.Nb):
+                stage = self.N + 1 + j
+                rows.add([ConstraintKind.DYNAMICS] * self.nxb, s.braking_state, stage=stage, point=0,
+                         phase=br.name, tau=(j + 1) / self.Nb)
+                for i in range(self.nhb):
+                    rows.add([ConstraintKind.COLLOCATION] * br.nz, s.braking_state[: br.nz], stage=stage,
+                             point=i + 1, phase=br.name, tau=(j + self._ib.helper_tau[i]) / self.Nb)
+                if j > 0:
+                    rows.add(list(kinds_b), node_b, stage=stage, point=0, phase=br.name, tau=j / self.Nb)
+                for i, t in enumerate(self._ib.interior_tau):
+                    rows.add(list(br.path_kinds), path_b, stage=stage, point=i + 1, phase=br.name,
+                             tau=(j + t) / self.Nb)
+                nx.append(self.nxb)
+                nu.append(self.nub)
+                ng.append(n_eq + len(kinds_b) * (1 if j > 0 else 0) + len(br.path_kinds) * n_int)
+            fs = self._terminal_stage(br, s.braking_state, False)
+            _, c_node_s, c_term_s, _ = fs(x_stop, ca.MX(0, 1), q)
+            parts += [c_node_s, c_term_s]
+            stage = self.N + 1 + self.Nb
+            rows.add(list(kinds_b), node_b, stage=stage, point=0, phase=br.name, tau=1.0)
+            rows.add(list(br.terminal_kinds), np.ones(2), stage=stage, point=-1, phase=br.name, tau=1.0)
+            nx.append(self.nxb)
+            nu.append(0)
+            ng.append(len(kinds_b) + 2)
+
+        g = ca.vertcat(*parts)
+        x0 = xp[:, 0] * ca.DM(s.powered_state)
+        terms = ca.vertcat(x0[pw.nz + 1], ca.sum2(quad[0, :]), ca.sum2(quad[1, :]), x0[pw.nz], term_r[1])
+        weights = q[_NQ - len(Objective):]
+        self.nlp = {"x": w, "p": q, "f": ca.dot(weights, terms) + regularization, "g": g}
+        self.terms = ca.Function("objective_terms", [w, q], [terms], ["w", "q"], ["terms"])
+        self.structure = {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
+        self.row_kind = np.array(rows.kind, dtype=object)
+        self.row_stage = np.array(rows.stage)
+        self.row_point = np.array(rows.point)
+        self.row_phase = np.array(rows.phase, dtype=object)
+        self.row_tau = np.array(rows.tau)
+        self.row_scale = np.array(rows.scale)
+        self.n_g = int(g.size1())
+        assert self.n_g == self.row_scale.size, (self.n_g, self.row_scale.size)
+        assert sum(nx) + sum(nu) == self.n_w
+        assert sum(ng) + sum(nx[1:]) == self.n_g
+
+    # -- numbers ------------------------------------------------------------------------------------------
+
+    def check_compatible(self, problem: LaunchProblem) -> None:
+        """Raise ``ValueError`` when ``problem`` needs another structure than this NLP's.
+
+        Parameters
+        ----------
+        problem : LaunchProblem
+            The problem to be solved with this NLP.
+        """
+        if problem.braking != self.braking:
+            raise ValueError(f"braking = {problem.braking!r}: this NLP was built with braking = {self.braking!r}")
+
+    def bounds(self, problem: LaunchProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Scaled ``(lbx, ubx, lbg, ubg)`` of ``problem``.
+
+        Parameters
+        ----------
+        problem : LaunchProblem
+            Gives the target, the lengths, the limits, the gap bounds, the rest state (from its configuration).
+        """
+        self.check_compatible(problem)
+        lim = problem.limits()
+        lbx, ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
+        rest = initial_state(problem.config)
+        states = np.concatenate([self.idx_pz[:, :12], self.idx_ph[..., :12].reshape(-1, 12), self.idx_bz,
+                                 self.idx_bh.reshape(-1, 12)])
+        for column, bound in _STATE_BOX.items():
+            lbx[states[:, column]], ubx[states[:, column]] = -bound, bound
+        lbx[self.idx_pz[0, :12]] = ubx[self.idx_pz[0, :12]] = rest
+        force = np.concatenate([self.idx_pz[:, 12], self.idx_ph[..., 12].ravel()])
+        lbx[force], ubx[force] = 0.0, lim.max_force_N
+        if problem.thrust_starts_at_zero:
+            ubx[self.idx_pz[0, 12]] = 0.0
+        durations = np.concatenate([self.idx_pg[:, 0], self.idx_bg[:, 0], self.idx_Tb])
+        lbx[durations], ubx[durations] = _DURATION_RANGE_S
+        lbx[self.idx_pg[:, 1]], ubx[self.idx_pg[:, 1]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
+        lbx[self.idx_dF], ubx[self.idx_dF] = -lim.max_slew_Nps, lim.max_slew_Nps
+        lbx[self.idx_B], ubx[self.idx_B] = 0.0, lim.max_brake_force_N
+
+        at_end = problem.release is ReleasePosition.AT_END
+        table = {
+            ConstraintKind.DYNAMICS: (0.0, 0.0),
+            ConstraintKind.COLLOCATION: (0.0, 0.0),
+            ConstraintKind.GAP: (lim.min_gap_m, lim.max_gap_m),
+            ConstraintKind.UAV_ACCEL: (-np.inf, lim.max_uav_accel_mps2),
+            ConstraintKind.HOOK_FORCE: (-np.inf, lim.max_hook_force_N**2),
+            ConstraintKind.POWER: (-np.inf, lim.max_power_W),
+            ConstraintKind.PEAK_ACCEL: (-np.inf, 0.0),
+            ConstraintKind.RELEASE_SPEED: (lim.target_speed_mps - lim.speed_tolerance_mps,
+                                           lim.target_speed_mps + lim.speed_tolerance_mps),
+            ConstraintKind.RELEASE_POSITION: (lim.powered_length_m if at_end else -np.inf, lim.powered_length_m),
+            ConstraintKind.STOP_SPEED: (0.0, 0.0),
+            ConstraintKind.STOP_POSITION: (-np.inf, lim.powered_length_m + lim.braking_length_m),
+        }
+        lbg = np.array([table[k][0] for k in self.row_kind]) / self.row_scale
+        ubg = np.array([table[k][1] for k in self.row_kind]) / self.row_scale
+        return lbx / self.scale, ubx / self.scale, lbg, ubg
+
+    def pack(self, u: Unpacked) -> np.ndarray:
+        """The scaled decision vector of physical trajectories.
+
+        Parameters
+        ----------
+        u : Unpacked
+            Same shapes as :meth:`unpack` gives (``powered_t`` and ``braking_t`` are not used).
+        """
+        w = np.zeros(self.n_w)
+        w[self.idx_pz] = u.powered_z
+        w[self.idx_pg[:, 0]] = u.duration_s
+        w[self.idx_pg[:, 1]] = u.peak_accel_mps2
+        w[self.idx_dF] = u.thrust_rate
+        w[self.idx_ph] = u.powered_helpers
+        if self.braking:
+            w[self.idx_bz] = u.braking_z
+            w[self.idx_bg[:, 0]] = u.braking_duration_s
+            w[self.idx_Tb] = u.braking_duration_s
+            w[self.idx_B] = u.brake_force
+            w[self.idx_bh] = u.braking_helpers
+        return w / self.scale
+
+    def unpack(self, w: np.ndarray) -> Unpacked:
+        """Physical trajectories of a scaled decision vector.
+
+        Parameters
+        ----------
+        w : numpy.ndarray
+            The decision vector (``n_w``).
+        """
+        x = np.asarray(w, dtype=float).ravel() * self.scale
+        duration = float(x[self.idx_pg[0, 0]])
+        braking_duration = float(x[self.idx_Tb[0]]) if self.braking else 0.0
+        return Unpacked(
+            powered_t=np.linspace(0.0, duration, self.N + 1),
+            powered_z=x[self.idx_pz],
+            thrust_rate=x[self.idx_dF],
+            powered_helpers=x[self.idx_ph],
+            duration_s=duration,
+            peak_accel_mps2=float(x[self.idx_pg[0, 1]]),
+            braking_t=np.linspace(0.0, braking_duration, self.Nb + 1) if self.braking else np.zeros(0),
+            braking_z=x[self.idx_bz],
+            brake_force=x[self.idx_B],
+            braking_helpers=x[self.idx_bh],
+            braking_duration_s=braking_duration,
+        )
+
+    def time_scaled(self, w: np.ndarray, factor: float) -> np.ndarray:
+        """``w`` with the launch run ``factor`` times faster: a predictor for a target speed ``factor`` times higher.
+
+        Distances and angles are kept; the velocities (``U .. R``) scale by ``factor``, the thrust, the braking
+        force and ``a_peak`` by ``factor^2``, the thrust rate by ``factor^3``, the durations by ``1 / factor``
+        (exact for a point mass under constant acceleration).
+
+        Parameters
+        ----------
+        w : numpy.ndarray
+            A scaled decision vector.
+        factor : float
+            Ratio of the new to the old target speed.
+        """
+        u = self.unpack(w)
+
+        def fast(z: np.ndarray) -> np.ndarray:
+            z = z.copy()
+            z[..., 6:12] *= factor
+            if z.shape[-1] > 12:
+                z[..., 12] *= factor**2
+            return z
+
+        return self.pack(Unpacked(
+            powered_t=u.powered_t / factor, powered_z=fast(u.powered_z), thrust_rate=u.thrust_rate * factor**3,
+            powered_helpers=fast(u.powered_helpers), duration_s=u.duration_s / factor,
+            peak_accel_mps2=u.peak_accel_mps2 * factor**2, braking_t=u.braking_t / factor,
+            braking_z=fast(u.braking_z), brake_force=u.brake_force * factor**2,
+            braking_helpers=fast(u.braking_helpers), braking_duration_s=u.braking_duration_s / factor))
+
+    def helper_times(self, phase: str) -> tuple[float, ...]:
+        """Normalised times of the helper states within an interval.
+
+        Parameters
+        ----------
+        phase : str
+            ``"powered"`` or ``"braking"``.
+        """
+        interval = self._ip if phase == "powered" else self._ib
+        return interval.helper_tau if interval is not None else ()

@@ -1,0 +1,234 @@
+"""Solving: a transcribed problem with its solver, built once and re-solved (warm-started) for new numbers.
+
+:class:`LaunchOptimizer` composes the three steps: the declared :class:`~.problem.LaunchProblem`, the
+transcription (:class:`~.nlp.LaunchNLP` built from it) and the :class:`~.solver.Solver`. Before every
+solve the target is checked against :func:`~.bounds.reachable_speed_bound` (:class:`~.errors.InfeasibleTarget`
+at once, with both numbers); a solver that does not converge raises :class:`~.errors.SolverFailed` with its
+status and the last iterate. :func:`optimize` is the one-call front.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import casadi as ca
+
+from catapult.parameters import CatapultConfig
+
+from .bounds import reachable_speed_bound
+from .errors import InfeasibleTarget, ProblemError, SolverFailed
+from .guess import initial_guess
+from .nlp import LaunchNLP
+from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
+from .result import ACTIVE_TOLERANCE, OptimalLaunch, build_result, raw_solution
+from .solver import Solver, SolverChoice, SolverStats
+from .transcription import DirectCollocation, MultipleShooting, Transcription, TranscriptionChoice
+
+__all__ = ["DEFAULT_N", "LaunchOptimizer", "check_target", "make_solver", "make_transcription", "optimize"]
+
+#: Powered intervals of :func:`optimize` when neither ``N`` nor a transcription is given.
+DEFAULT_N = 50
+
+_HINTS = {
+    "Infeasible_Problem_Detected": "the constraints cannot all hold: relax the gap bounds, lower the target speed "
+                                   "or raise the motor limits",
+    "Maximum_Iterations_Exceeded": "raise Solver.max_iterations, or start from a nearby solution",
+    "Restoration_Failed": "the solver could not regain feasibility: the target may be out of reach of the "
+                          "gap, hook or acceleration limits",
+}
+
+
+def check_target(problem: LaunchProblem) -> float:
+    """Raise :class:`InfeasibleTarget` when the target is above :func:`reachable_speed_bound`; return the bound.
+
+    Parameters
+    ----------
+    problem : LaunchProblem
+        Its target (less its tolerance) is compared with the bound of its configuration.
+    """
+    bound = reachable_speed_bound(problem.config)
+    if problem.target - problem.speed_tolerance_mps > bound:
+        raise InfeasibleTarget(problem.target, bound, problem.config.track.powered_length_m)
+    return bound
+
+
+def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None
+                       ) -> Transcription:
+    """A transcription from an instance, a :class:`TranscriptionChoice` (or its name) or None (Radau).
+
+    Parameters
+    ----------
+    transcription : Transcription, TranscriptionChoice, str or None
+        What to make.
+    N : int or None
+        Powered intervals (:data:`DEFAULT_N` when None); must match an instance's.
+    """
+    if isinstance(transcription, DirectCollocation | MultipleShooting):
+        if N is not None and N != transcription.N:
+            raise ProblemError(f"N = {N!r}: the transcription given has N = {transcription.N}", field="N")
+        return transcription
+    try:
+        choice = TranscriptionChoice(transcription or TranscriptionChoice.RADAU)
+    except ValueError:
+        allowed = ", ".join(c.value for c in TranscriptionChoice)
+        raise ProblemError(f"transcription = {transcription!r}: expected one of {allowed}",
+                           field="transcription") from None
+    return choice.make(DEFAULT_N if N is None else N)
+
+
+def make_solver(solver: Solver | SolverChoice | str | None) -> Solver:
+    """A :class:`Solver` from an instance, a :class:`SolverChoice` (or its name) or None (IPOPT).
+
+    Parameters
+    ----------
+    solver : Solver, SolverChoice, str or None
+        What to make.
+    """
+    if isinstance(solver, Solver):
+        return solver
+    return Solver(choice=SolverChoice.IPOPT if solver is None else solver)
+
+
+def _status(stats: dict[str, Any]) -> str:
+    status = stats.get("return_status", "unknown")
+    if isinstance(status, str):
+        return status
+    return f"{stats.get('unified_return_status', 'SOLVER_RET_UNKNOWN')} (return flag {status})"
+
+
+class LaunchOptimizer:
+    """A launch problem transcribed and handed to a solver, ready to be solved again and again.
+
+    Parameters
+    ----------
+    problem : LaunchProblem, optional
+        The problem the NLP is built for (defaults); later solves may pass any problem with the same
+        ``braking`` flag.
+    transcription : Transcription, optional
+        ``DirectCollocation(N=50)`` by default.
+    solver : Solver, optional
+        IPOPT with the exact Hessian by default.
+    threads : int, optional
+        Threads evaluating the stage functions (see :class:`~.nlp.LaunchNLP`).
+
+    Attributes
+    ----------
+    nlp : LaunchNLP
+        The transcribed NLP.
+    setup_time_s : float
+        Building the NLP and the cold-start solver [s].
+    """
+
+    def __init__(self, problem: LaunchProblem | None = None, transcription: Transcription | None = None,
+                 solver: Solver | None = None, *, threads: int | None = None) -> None:
+        start = time.perf_counter()
+        self.problem = LaunchProblem() if problem is None else problem
+        self.transcription = DirectCollocation(N=DEFAULT_N) if transcription is None else transcription
+        self.solver = Solver() if solver is None else solver
+        self.nlp = LaunchNLP(self.problem, self.transcription, threads=threads)
+        self._functions: dict[bool, ca.Function] = {False: self.solver.build(self.nlp)}
+        self.setup_time_s = time.perf_counter() - start
+        self._pending_setup = self.setup_time_s
+
+    def _function(self, warm: bool) -> ca.Function:
+        warm = warm and self.solver.warm_options
+        if warm not in self._functions:
+            start = time.perf_counter()
+            self._functions[warm] = self.solver.build(self.nlp, warm=True)
+            self._pending_setup += time.perf_counter() - start
+        return self._functions[warm]
+
+    def solve(self, problem: LaunchProblem | None = None, *, warm_start: OptimalLaunch | None = None,
+              raise_on_failure: bool = True, active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
+        """Solve ``problem`` (the one the NLP was built for by default).
+
+        Parameters
+        ----------
+        problem : LaunchProblem, optional
+            Any problem with the NLP's ``braking`` flag: other targets, lengths, limits, masses, weights.
+        warm_start : OptimalLaunch, optional
+            A solution of this optimizer: its primal and dual values start the solver, with the solver's
+            warm-start options (:class:`~.solver.Solver`). For another target speed the primal values are
+            first time-scaled by the ratio of the targets (:meth:`~.nlp.LaunchNLP.time_scaled`).
+        raise_on_failure : bool
+            Raise :class:`SolverFailed` when the solver does not converge (otherwise return the iterate).
+        active_tolerance : float
+            Tolerance of the active set on the scaled rows.
+
+        Raises
+        ------
+        InfeasibleTarget
+            Before solving, when the target is above the reachable bound.
+        SolverFailed
+            When the solver does not converge; ``iterate`` holds its last point.
+        """
+        problem = self.problem if problem is None else problem
+        self.nlp.check_compatible(problem)
+        check_target(problem)
+        lbx, ubx, lbg, ubg = self.nlp.bounds(problem)
+        args: dict[str, Any] = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": problem.parameters()}
+        warm = warm_start is not None
+        if warm_start is not None:
+            if warm_start.raw.w.size != self.nlp.n_w:
+                raise ProblemError(f"warm_start has {warm_start.raw.w.size} variables: expected {self.nlp.n_w} "
+                                   "(a solution of this optimizer)", field="warm_start")
+            factor = problem.target / warm_start.problem.target
+            x0 = warm_start.raw.w if factor == 1.0 else self.nlp.time_scaled(warm_start.raw.w, factor)
+            args.update(x0=x0, lam_g0=warm_start.raw.lam_g, lam_x0=warm_start.raw.lam_x)
+        else:
+            args["x0"] = initial_guess(self.nlp, problem)
+        fn = self._function(warm)
+        start = time.perf_counter()
+        solution = fn(**args)
+        solve_time = time.perf_counter() - start
+        raw_stats = fn.stats()
+        setup, self._pending_setup = self._pending_setup, 0.0
+        stats = SolverStats(self.solver.choice.value, setup, solve_time, int(raw_stats.get("iter_count", -1)),
+                            _status(raw_stats), bool(raw_stats.get("success", False)), warm)
+        result = build_result(self.nlp, problem, raw_solution(solution), stats,
+                              transcription=self.transcription.describe(), solver=self.solver.describe(),
+                              active_tolerance=active_tolerance)
+        if not stats.success and raise_on_failure:
+            raise SolverFailed(stats.return_status, result, _HINTS.get(stats.return_status, ""))
+        return result
+
+
+def optimize(config: CatapultConfig | None = None, *, target_speed: float | None = None,
+             objective: dict[Objective | str, float] | Objective | str | None = None,
+             transcription: Transcription | TranscriptionChoice | str | None = None,
+             solver: Solver | SolverChoice | str | None = None, N: int | None = None,
+             **problem_options: Any) -> OptimalLaunch:
+    """Optimise one launch.
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+    target_speed : float, optional
+        Release speed [m/s] (``launch.release_speed_mps`` when omitted).
+    objective : Objective, str or mapping, optional
+        Objective terms and weights (:data:`~.problem.DEFAULT_OBJECTIVE` when omitted).
+    transcription : Transcription, TranscriptionChoice or str, optional
+        Radau collocation of degree 3 by default.
+    solver : Solver, SolverChoice or str, optional
+        IPOPT by default.
+    N : int, optional
+        Powered intervals (:data:`DEFAULT_N` by default) when ``transcription`` is not an instance.
+    **problem_options
+        Further fields of :class:`~.problem.LaunchProblem` (``min_gap_m``, ``release``, ``braking``, ...).
+
+    Returns
+    -------
+    OptimalLaunch
+        The solution.
+
+    Raises
+    ------
+    InfeasibleTarget, SolverFailed, ProblemError
+        See :meth:`LaunchOptimizer.solve`; ``ProblemError`` for a bad option (naming it).
+    """
+    problem = LaunchProblem(CatapultConfig() if config is None else config, target_speed_mps=target_speed,
+                            objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
+    check_target(problem)
+    return LaunchOptimizer(problem, make_transcription(transcription, N), make_solver(solver)).solve()

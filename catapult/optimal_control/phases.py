@@ -1,0 +1,172 @@
+"""The two phases of the launch as CasADi functions of state, control, phase globals and ``q``.
+
+Each :class:`Phase` is what a transcription needs and nothing more: the right-hand side, the path
+constraints (evaluated at every node and collocation point), the integrands of the objective and the
+terminal quantities. Shapes (``q`` is the NLP parameter vector, :data:`~.problem.Q_NAMES`):
+
+========== ===================================== ==================== ================== ==============
+phase      state ``z``                           control ``w``        globals ``g``      model
+========== ===================================== ==================== ================== ==============
+powered    ``x`` (12) and thrust ``F`` [N] (13)  ``dF/dt`` [N/s] (1)  ``T_p``, ``a_peak`` ``cart_ode``
+braking    ``x`` (12)                            brake ``B`` [N] (1)  ``T_b``            ``cart_alone_ode``
+========== ===================================== ==================== ================== ==============
+
+``x = [x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]`` (DESIGN.md). The first global is the phase
+duration [s]; ``a_peak`` [m/s^2] is the epigraph slack of the peak acceleration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+
+from catapult.functions import load, manifest
+from catapult.parameters import P_NAMES
+
+from .problem import Q_NAMES, ConstraintKind
+
+__all__ = ["Phase", "braking_phase", "powered_phase"]
+
+_NP = len(P_NAMES)
+_Q_UAV_THRUST = Q_NAMES.index("launch.uav_thrust_N")
+_Q_COPPER = Q_NAMES.index("motor.copper_loss_WpN2")
+_Q_BRAKE = Q_NAMES.index("motor.max_brake_force_N")
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One phase of the launch.
+
+    Attributes
+    ----------
+    name : str
+        ``"powered"`` or ``"braking"``.
+    states, controls, globals : tuple of str
+        Names (and so sizes) of ``z``, ``w`` and ``g``; ``globals[0]`` is the duration.
+    rhs : casadi.Function
+        ``(z, w, q) -> dz/dt``.
+    path : casadi.Function
+        ``(z, g, q) -> c``, one row per entry of ``path_kinds``: the path constraints of every node and
+        collocation point.
+    path_kinds : tuple of ConstraintKind
+        What each row of ``path`` is.
+    node_path : casadi.Function
+        ``(z, g, q) -> c``, one row per entry of ``node_kinds``: the constraints of the nodes only (the
+        peak-acceleration epigraph).
+    node_kinds : tuple of ConstraintKind
+        What each row of ``node_path`` is.
+    integrand : casadi.Function
+        ``(z, w, q) -> [energy rate [kW], (dF/dt / 1000)^2 [(kN/s)^2], (2 B / B_max)^2 [-]]``, the last the
+        braking effort of the braking regularisation (:attr:`~.problem.LaunchProblem.braking_regularization`,
+        ``B_max = motor.max_brake_force_N``).
+    terminal : casadi.Function
+        ``(z, q) -> [speed along the rails [m/s], distance along the rails [m]]`` at the end of the phase.
+    terminal_kinds : tuple of ConstraintKind
+        What the two rows of ``terminal`` are.
+    report : casadi.Function
+        ``(z, w, q) -> named outputs`` for results and plots: ``track`` (4), ``gaps`` (4), ``accel`` (along-track
+        acceleration of the pole [m/s^2]), ``uav_accel`` (along ``x_c`` [m/s^2]), ``hook_force`` (norm [N]),
+        ``power`` (``F v`` [W]).
+    """
+
+    name: str
+    states: tuple[str, ...]
+    controls: tuple[str, ...]
+    globals: tuple[str, ...]
+    rhs: ca.Function
+    path: ca.Function
+    path_kinds: tuple[ConstraintKind, ...]
+    node_path: ca.Function
+    node_kinds: tuple[ConstraintKind, ...]
+    integrand: ca.Function
+    terminal: ca.Function
+    terminal_kinds: tuple[ConstraintKind, ...]
+    report: ca.Function
+
+    @property
+    def nz(self) -> int:
+        """Number of states."""
+        return len(self.states)
+
+    @property
+    def nw(self) -> int:
+        """Number of controls."""
+        return len(self.controls)
+
+    @property
+    def ng(self) -> int:
+        """Number of globals."""
+        return len(self.globals)
+
+
+def _x_names() -> tuple[str, ...]:
+    return tuple(manifest()["x_names"])
+
+
+_GAPS = (ConstraintKind.GAP,) * 4
+_REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
+
+
+@cache
+def powered_phase() -> Phase:
+    """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``)."""
+    ode, out = load("cart_ode"), load("cart_outputs")
+    z, w, g, q = ca.SX.sym("z", 13), ca.SX.sym("w", 1), ca.SX.sym("g", 2), ca.SX.sym("q", len(Q_NAMES))
+    x, thrust, p = z[:12], z[12], q[:_NP]
+    u = ca.vertcat(thrust, q[_Q_UAV_THRUST])
+    xdot = ode(x, u, p)
+    o = out.call({"x": x, "u": u, "p": p})
+    track = o["track"]
+    accel = ca.jtimes(track[1], x, xdot)  # along-track acceleration of the pole, d/dt of track[1]
+    path = ca.vertcat(o["gaps"], o["uav_accel"][0], ca.sumsqr(o["attachment_wrench"][:3]), thrust * track[1])
+    energy_rate = (thrust * track[1] + q[_Q_COPPER] * thrust**2) / 1e3
+    return Phase(
+        name="powered",
+        states=(*_x_names(), "thrust_N"),
+        controls=("thrust_rate_Nps",),
+        globals=("duration_s", "peak_accel_mps2"),
+        rhs=ca.Function("powered_rhs", [z, w, q], [ca.vertcat(xdot, w)], ["z", "w", "q"], ["zdot"]),
+        path=ca.Function("powered_path", [z, g, q], [ca.cse(path)], ["z", "g", "q"], ["c"]),
+        path_kinds=(*_GAPS, ConstraintKind.UAV_ACCEL, ConstraintKind.HOOK_FORCE, ConstraintKind.POWER),
+        node_path=ca.Function("powered_node_path", [z, g, q], [accel - g[1]], ["z", "g", "q"], ["c"]),
+        node_kinds=(ConstraintKind.PEAK_ACCEL,),
+        integrand=ca.Function("powered_integrand", [z, w, q], [ca.vertcat(energy_rate, (w[0] / 1e3) ** 2, 0)],
+                              ["z", "w", "q"], ["l"]),
+        terminal=ca.Function("release", [z, q], [ca.vertcat(track[1], track[0])], ["z", "q"], ["t"]),
+        terminal_kinds=(ConstraintKind.RELEASE_SPEED, ConstraintKind.RELEASE_POSITION),
+        report=ca.Function("powered_report", [z, w, q],
+                           [track, o["gaps"], accel, o["uav_accel"][0], ca.norm_2(o["attachment_wrench"][:3]),
+                            thrust * track[1]], ["z", "w", "q"], _REPORT),
+    )
+
+
+@cache
+def braking_phase() -> Phase:
+    """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``)."""
+    ode, out = load("cart_alone_ode"), load("cart_alone_outputs")
+    z, w, g, q = ca.SX.sym("z", 12), ca.SX.sym("w", 1), ca.SX.sym("g", 1), ca.SX.sym("q", len(Q_NAMES))
+    p = q[:_NP]
+    u = -w[0]
+    o = out.call({"x": z, "u": u, "p": p})
+    xdot = ode(z, u, p)
+    track = o["track"]
+    return Phase(
+        name="braking",
+        states=_x_names(),
+        controls=("brake_force_N",),
+        globals=("duration_s",),
+        rhs=ca.Function("braking_rhs", [z, w, q], [xdot], ["z", "w", "q"], ["zdot"]),
+        path=ca.Function("braking_path", [z, g, q], [o["gaps"]], ["z", "g", "q"], ["c"]),
+        path_kinds=_GAPS,
+        node_path=ca.Function("braking_node_path", [z, g, q], [ca.SX(0, 1)], ["z", "g", "q"], ["c"]),
+        node_kinds=(),
+        integrand=ca.Function("braking_integrand", [z, w, q], [ca.vertcat(0, 0, (2 * w[0] / q[_Q_BRAKE]) ** 2)],
+                              ["z", "w", "q"], ["l"]),
+        terminal=ca.Function("stop", [z, q], [ca.vertcat(track[1], track[0])], ["z", "q"], ["t"]),
+        terminal_kinds=(ConstraintKind.STOP_SPEED, ConstraintKind.STOP_POSITION),
+        report=ca.Function("braking_report", [z, w, q],
+                           [track, o["gaps"], ca.jtimes(track[1], z, xdot), 0, 0, -w[0] * track[1]],
+                           ["z", "w", "q"], _REPORT),
+    )

@@ -1,0 +1,325 @@
+"""Declaring the launch problem: what is optimised and subject to what (no transcription, no solver).
+
+The launch has two phases (paper section 8):
+
+1. **powered**, the cart with the UAV attached (``cart_ode``, one rigid body, 6 degrees of freedom) pushed by
+   the linear motor from rest to the release, free final time ``T_p``. The motor thrust ``F`` [N] is a state
+   and its rate ``dF/dt`` [N/s] the control, so the slew-rate bound is a bound on the control;
+2. **braking**, the cart alone after the release (``cart_alone_ode``), free final time ``T_b``, the braking
+   force ``B >= 0`` [N] the control (motor force ``-B``).
+
+Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set):
+
+* at the start: the rest state of :func:`catapult.simulate.initial_state`, ``F(0) = 0`` unless
+  ``thrust_starts_at_zero`` is False;
+* along the powered phase, at every node and collocation point: ``0 <= F <= motor.max_force_N``,
+  ``|dF/dt| <= motor.max_slew_Nps``, mechanical power ``F v <= motor.max_power_W`` (``v`` the speed along
+  the rails), the four gaps in ``[min_gap_m, max_gap_m]``, the UAV's longitudinal acceleration (``uav_accel``
+  along ``x_c``) ``<= uav.max_longitudinal_accel_g`` g, the hook force (norm of the force part of
+  ``attachment_wrench``) ``<= uav.max_hook_force_N``, and ``a <= a_peak`` (``a`` the along-track
+  acceleration of the pole, the time derivative of ``track[1]``; ``a_peak`` the epigraph slack);
+* at the release: speed along the rails ``= target +- speed_tolerance_mps``, position ``<= powered length``
+  (``ReleasePosition.WITHIN``) or ``=`` it (``ReleasePosition.AT_END``);
+* along the braking phase: the four gaps, ``0 <= B <= motor.max_brake_force_N``; at its end the cart stopped
+  (speed 0) within ``powered + braking`` length.
+
+Objectives (:class:`Objective`), combined as ``J = sum_i w_i J_i`` with the weights ``objective``, each term in
+the unit listed there. Electrical energy uses the loss model of :class:`catapult.parameters.Motor`:
+``P_el = F v + k F^2`` (``k = motor.copper_loss_WpN2``), integrated over the powered phase; its positive
+part is the identity there because ``F >= 0`` and ``v >= 0`` (no regeneration is credited, and the brake is a
+passive eddy-current brake that draws nothing).
+
+Everything numeric (target, lengths, limits, gap bounds, the model parameter vector ``p``, the UAV thrust,
+the weights) enters the transcribed NLP as bounds or NLP parameters, so one transcription re-solves any
+problem with the same ``braking`` flag without being rebuilt.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+
+from .errors import ProblemError
+
+__all__ = [
+    "DEFAULT_MAX_GAP_M",
+    "DEFAULT_MIN_GAP_M",
+    "DEFAULT_OBJECTIVE",
+    "OBJECTIVE_UNITS",
+    "Q_NAMES",
+    "ConstraintKind",
+    "LaunchProblem",
+    "Limits",
+    "Objective",
+    "ReleasePosition",
+]
+
+#: Default smallest gap [m]: 2 mm keeps a margin of a fifth of the ~10 mm static gap above contact.
+DEFAULT_MIN_GAP_M = 0.002
+#: Default largest gap [m]: 30 mm, beyond the 25 mm field-cooling height where flux pinning turns the
+#: levitation force into attraction (the cart would be lifting off its guidance).
+DEFAULT_MAX_GAP_M = 0.030
+
+
+class Objective(StrEnum):
+    """Terms of the objective; the unit of each is :data:`OBJECTIVE_UNITS`.
+
+    Attributes
+    ----------
+    PEAK_ACCELERATION
+        The epigraph slack ``a_peak >= a`` at every node and collocation point [m/s^2].
+    ENERGY
+        Electrical energy ``int (F v + k F^2) dt`` over the powered phase [kJ].
+    JERK
+        ``int (dF/dt)^2 dt`` over the powered phase [(kN/s)^2 s].
+    TIME
+        Time to the release ``T_p`` [s].
+    POWERED_LENGTH
+        Distance along the rails at the release [m].
+    """
+
+    PEAK_ACCELERATION = "peak_acceleration"
+    ENERGY = "energy"
+    JERK = "jerk"
+    TIME = "time"
+    POWERED_LENGTH = "powered_length"
+
+
+#: Unit of each objective term.
+OBJECTIVE_UNITS: dict[Objective, str] = {
+    Objective.PEAK_ACCELERATION: "m/s^2",
+    Objective.ENERGY: "kJ",
+    Objective.JERK: "(kN/s)^2 s",
+    Objective.TIME: "s",
+    Objective.POWERED_LENGTH: "m",
+}
+
+
+#: The default objective: the lowest peak acceleration, with a small weight on the jerk that picks the
+#: smoothest of the profiles with that peak (the peak alone leaves the thrust free wherever the acceleration
+#: is below it). 1e-3 (kN/s)^2 s of jerk weigh as much as 1e-3 m/s^2 of peak.
+DEFAULT_OBJECTIVE: dict[Objective, float] = {Objective.PEAK_ACCELERATION: 1.0, Objective.JERK: 1e-3}
+
+
+class ReleasePosition(StrEnum):
+    """Where the release may happen.
+
+    Attributes
+    ----------
+    WITHIN
+        Anywhere in the powered section: position ``<= track.powered_length_m``.
+    AT_END
+        Exactly at its end: position ``= track.powered_length_m``.
+    """
+
+    WITHIN = "within"
+    AT_END = "at_end"
+
+
+class ConstraintKind(StrEnum):
+    """Names of the constraints (rows of the NLP and bounds on its variables), as reported in the active set."""
+
+    DYNAMICS = "dynamics"
+    COLLOCATION = "collocation"
+    GAP = "gap"
+    UAV_ACCEL = "uav_accel"
+    HOOK_FORCE = "hook_force"
+    POWER = "power"
+    PEAK_ACCEL = "peak_accel"
+    RELEASE_SPEED = "release_speed"
+    RELEASE_POSITION = "release_position"
+    STOP_SPEED = "stop_speed"
+    STOP_POSITION = "stop_position"
+    MAX_FORCE = "max_force"
+    MIN_FORCE = "min_force"
+    SLEW = "slew"
+    MAX_BRAKE = "max_brake"
+
+
+#: Names of the NLP parameter vector ``q``: the model vector ``p``, the UAV thrust, the copper-loss
+#: coefficient, the objective weights.
+Q_NAMES: tuple[str, ...] = (*P_NAMES, "launch.uav_thrust_N", "motor.copper_loss_WpN2", "motor.max_brake_force_N",
+                            "braking_regularization", *(f"weight.{o.value}" for o in Objective))
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The numbers a problem's bounds are made of, resolved from the configuration and the options.
+
+    Attributes
+    ----------
+    target_speed_mps, speed_tolerance_mps : float
+        Release speed along the rails and its tolerance [m/s].
+    powered_length_m, braking_length_m : float
+        Track sections [m].
+    max_force_N, max_power_W, max_slew_Nps, max_brake_force_N : float
+        Motor and brake limits [N, W, N/s, N].
+    max_hook_force_N : float
+        Hook force limit [N].
+    max_uav_accel_mps2 : float
+        ``uav.max_longitudinal_accel_g`` times standard gravity [m/s^2].
+    min_gap_m, max_gap_m : float
+        Gap bounds [m].
+    """
+
+    target_speed_mps: float
+    speed_tolerance_mps: float
+    powered_length_m: float
+    braking_length_m: float
+    max_force_N: float
+    max_power_W: float
+    max_slew_Nps: float
+    max_brake_force_N: float
+    max_hook_force_N: float
+    max_uav_accel_mps2: float
+    min_gap_m: float
+    max_gap_m: float
+
+
+_STANDARD_GRAVITY = 9.80665
+
+
+def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
+            field: str | None = None) -> float:
+    field = name if field is None else field
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ProblemError(f"{name} = {value!r}: expected a finite number", field=field)
+    if positive and value <= 0:
+        raise ProblemError(f"{name} = {value!r}: expected a number > 0", field=field)
+    if nonnegative and value < 0:
+        raise ProblemError(f"{name} = {value!r}: expected a number >= 0", field=field)
+    return float(value)
+
+
+def _objective(value: Mapping[Objective | str, float] | Objective | str) -> dict[Objective, float]:
+    if isinstance(value, Objective | str):
+        value = {value: 1.0}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"objective = {value!r}: expected an Objective or a mapping Objective -> weight",
+                           field="objective")
+    allowed = ", ".join(o.value for o in Objective)
+    weights: dict[Objective, float] = {}
+    for key, weight in value.items():
+        try:
+            term = Objective(key)
+        except ValueError:
+            raise ProblemError(f"objective term {key!r}: expected one of {allowed}", field="objective") from None
+        weights[term] = _finite(f"objective[{term.value}]", weight, nonnegative=True, field="objective")
+    if not any(w > 0 for w in weights.values()):
+        raise ProblemError(f"objective = {value!r}: expected at least one weight > 0 (terms: {allowed})",
+                           field="objective")
+    return weights
+
+
+@dataclass(frozen=True)
+class LaunchProblem:
+    """The declared launch problem (see the module docstring for the constraints and objectives).
+
+    A declaration only: the decision vector (its order and every dimension) is that of the transcription,
+    :class:`~.nlp.LaunchNLP`.
+
+    Attributes
+    ----------
+    config : CatapultConfig
+        The catapult: model parameters, motor limits, UAV limits, track, launch (UAV thrust, target).
+    target_speed_mps : float or None
+        Release speed along the rails [m/s]; ``launch.release_speed_mps`` when None.
+    speed_tolerance_mps : float
+        Release speed may differ from the target by this much [m/s] (0: equality).
+    objective : mapping of Objective to float
+        Weights of the objective terms (an Objective or its name alone means weight 1);
+        :data:`DEFAULT_OBJECTIVE` by default.
+    min_gap_m, max_gap_m : float
+        Bounds on the four gaps at every node and collocation point [m] (:data:`DEFAULT_MIN_GAP_M`,
+        :data:`DEFAULT_MAX_GAP_M`).
+    release : ReleasePosition
+        Release anywhere in the powered section, or exactly at its end.
+    thrust_starts_at_zero : bool
+        ``F(0) = 0`` (the motor is off at rest and ramps up within its slew rate); otherwise ``F(0)`` is free.
+    braking : bool
+        Include the braking phase of the cart alone (changes the NLP's structure).
+    braking_regularization : float
+        Weight [1/s] of ``T_b + int (2 B / B_max)^2 dt`` (``B_max = motor.max_brake_force_N``) added to the
+        objective. No declared term depends on the braking, whose solutions would otherwise form a continuum (a
+        singular problem that IPOPT crawls through); with it the braking settles near a constant half of the
+        brake's limit (for a constant force ``B`` the term is ``(m v / B)(1 + (2 B / B_max)^2)``, least at
+        ``B = B_max / 2``) unless the braking section or the gaps ask for more. Not part of the reported
+        objective.
+    """
+
+    config: CatapultConfig = field(default_factory=CatapultConfig)
+    target_speed_mps: float | None = None
+    speed_tolerance_mps: float = 0.0
+    objective: Mapping[Objective, float] = field(default_factory=lambda: dict(DEFAULT_OBJECTIVE))
+    min_gap_m: float = DEFAULT_MIN_GAP_M
+    max_gap_m: float = DEFAULT_MAX_GAP_M
+    release: ReleasePosition = ReleasePosition.WITHIN
+    thrust_starts_at_zero: bool = True
+    braking: bool = True
+    braking_regularization: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.config, CatapultConfig):
+            raise ProblemError(f"config = {self.config!r}: expected a CatapultConfig", field="config")
+        if self.target_speed_mps is not None:
+            _finite("target_speed_mps", self.target_speed_mps, positive=True)
+        _finite("speed_tolerance_mps", self.speed_tolerance_mps, nonnegative=True)
+        _finite("braking_regularization", self.braking_regularization, nonnegative=True)
+        lo = _finite("min_gap_m", self.min_gap_m)
+        hi = _finite("max_gap_m", self.max_gap_m)
+        if not lo < hi:
+            raise ProblemError(f"max_gap_m = {hi!r}: expected a value above min_gap_m = {lo!r} m", field="max_gap_m")
+        object.__setattr__(self, "objective", _objective(self.objective))
+        try:
+            object.__setattr__(self, "release", ReleasePosition(self.release))
+        except ValueError:
+            allowed = ", ".join(r.value for r in ReleasePosition)
+            raise ProblemError(f"release = {self.release!r}: expected one of {allowed}", field="release") from None
+        for name in ("thrust_starts_at_zero", "braking"):
+            if not isinstance(getattr(self, name), bool):
+                raise ProblemError(f"{name} = {getattr(self, name)!r}: expected True or False", field=name)
+
+    @property
+    def target(self) -> float:
+        """The release speed target [m/s]."""
+        return float(self.config.launch.release_speed_mps if self.target_speed_mps is None else self.target_speed_mps)
+
+    def replace(self, **changes: Any) -> LaunchProblem:
+        """A copy with ``changes`` (validated again)."""
+        return replace(self, **changes)
+
+    def limits(self) -> Limits:
+        """The resolved numbers of the bounds."""
+        c = self.config
+        return Limits(
+            target_speed_mps=self.target,
+            speed_tolerance_mps=float(self.speed_tolerance_mps),
+            powered_length_m=c.track.powered_length_m,
+            braking_length_m=c.track.braking_length_m,
+            max_force_N=c.motor.max_force_N,
+            max_power_W=c.motor.max_power_W,
+            max_slew_Nps=c.motor.max_slew_Nps,
+            max_brake_force_N=c.motor.max_brake_force_N,
+            max_hook_force_N=c.uav.max_hook_force_N,
+            max_uav_accel_mps2=c.uav.max_longitudinal_accel_g * _STANDARD_GRAVITY,
+            min_gap_m=float(self.min_gap_m),
+            max_gap_m=float(self.max_gap_m),
+        )
+
+    def weights(self) -> np.ndarray:
+        """Objective weights in :class:`Objective` order (0 for a term not in ``objective``)."""
+        return np.array([self.objective.get(o, 0.0) for o in Objective], dtype=float)
+
+    def parameters(self) -> np.ndarray:
+        """The NLP parameter vector ``q`` (:data:`Q_NAMES`)."""
+        c = self.config
+        return np.concatenate([model_vector(c), [c.launch.uav_thrust_N, c.motor.copper_loss_WpN2,
+                                                 c.motor.max_brake_force_N, self.braking_regularization],
+                               self.weights()])

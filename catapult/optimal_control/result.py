@@ -1,0 +1,492 @@
+"""The result of an optimisation: the profile, the active constraints, the solver's statistics.
+
+:class:`OptimalLaunch` holds the solution in physical units sampled at the nodes (:class:`LaunchProfile` for
+the powered phase, :class:`BrakingProfile` for the cart alone), the constraints that are active
+(:class:`ActiveConstraint`, within a tolerance on the scaled rows), the objective and its terms, the
+:class:`~.solver.SolverStats` and the raw primal-dual solution for warm starts. The thrust profile exports as
+a ``catapult-profile/1`` table (thrust against time, exactly the piecewise-linear thrust of the solution, which
+``catapult simulate --profile`` reads) and :meth:`OptimalLaunch.verify` simulates it with the variable-step
+integrator of :mod:`catapult.simulate`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from catapult.parameters import ReleaseMode, with_values
+from catapult.profiles import Axis, ProfileTable, Quantity
+
+from .nlp import LaunchNLP, Unpacked
+from .problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
+from .solver import SolverStats
+
+__all__ = ["ActiveConstraint", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "RawSolution", "Verification",
+           "build_result"]
+
+#: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
+#: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
+ACTIVE_TOLERANCE = 1e-4
+_STANDARD_GRAVITY = 9.80665
+_SKIPPED = (ConstraintKind.DYNAMICS, ConstraintKind.COLLOCATION)
+
+
+@dataclass(frozen=True)
+class ActiveConstraint:
+    """One constraint at its bound.
+
+    Attributes
+    ----------
+    kind : ConstraintKind
+        What it is.
+    phase : str
+        ``"powered"`` or ``"braking"``.
+    stage : int
+        Stage of the NLP (the interval or node index, see :mod:`~.nlp`).
+    point : int
+        0 a node, ``j >= 1`` the j-th interior point of the interval, -1 a terminal condition.
+    time_s : float
+        Time from the start of the launch [s].
+    value, bound : float
+        The constrained quantity and its bound (physical units).
+    side : str
+        ``"lower"``, ``"upper"`` or ``"equality"``.
+    """
+
+    kind: ConstraintKind
+    phase: str
+    stage: int
+    point: int
+    time_s: float
+    value: float
+    bound: float
+    side: str
+
+
+@dataclass(frozen=True)
+class LaunchProfile:
+    """The powered phase at its nodes.
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        Time [s] (N+1).
+    thrust_N : numpy.ndarray
+        Motor thrust (linear between nodes) [N].
+    thrust_rate_Nps : numpy.ndarray
+        Its rate on the interval starting at each node [N/s] (the last repeats the one before).
+    accel_mps2 : numpy.ndarray
+        Along-track acceleration of the pole [m/s^2].
+    speed_mps, position_m : numpy.ndarray
+        Speed and distance along the rails [m/s, m].
+    gaps_m : numpy.ndarray
+        The four gaps (N+1, 4) [m].
+    pitch_rad : numpy.ndarray
+        Pitch of the cart relative to the rails [rad].
+    uav_accel_mps2 : numpy.ndarray
+        UAV acceleration along ``x_c`` [m/s^2].
+    hook_force_N : numpy.ndarray
+        Norm of the hook force [N].
+    power_W : numpy.ndarray
+        Mechanical motor power ``F v`` [W].
+    state : numpy.ndarray
+        The 12-state (N+1, 12).
+    """
+
+    t_s: np.ndarray
+    thrust_N: np.ndarray
+    thrust_rate_Nps: np.ndarray
+    accel_mps2: np.ndarray
+    speed_mps: np.ndarray
+    position_m: np.ndarray
+    gaps_m: np.ndarray
+    pitch_rad: np.ndarray
+    uav_accel_mps2: np.ndarray
+    hook_force_N: np.ndarray
+    power_W: np.ndarray
+    state: np.ndarray
+
+
+@dataclass(frozen=True)
+class BrakingProfile:
+    """The braking phase of the cart alone at its nodes.
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        Time from the start of the launch [s] (Nb+1).
+    brake_force_N : numpy.ndarray
+        Braking force on the interval starting at each node [N] (the last repeats the one before).
+    accel_mps2, speed_mps, position_m : numpy.ndarray
+        Along the rails [m/s^2, m/s, m].
+    gaps_m : numpy.ndarray
+        (Nb+1, 4) [m].
+    pitch_rad : numpy.ndarray
+        [rad].
+    state : numpy.ndarray
+        (Nb+1, 12).
+    """
+
+    t_s: np.ndarray
+    brake_force_N: np.ndarray
+    accel_mps2: np.ndarray
+    speed_mps: np.ndarray
+    position_m: np.ndarray
+    gaps_m: np.ndarray
+    pitch_rad: np.ndarray
+    state: np.ndarray
+
+
+@dataclass(frozen=True)
+class RawSolution:
+    """The scaled primal-dual point, for a warm start of the same NLP.
+
+    Attributes
+    ----------
+    w, lam_g, lam_x : numpy.ndarray
+        Primal variables, constraint and bound multipliers (scaled NLP).
+    g : numpy.ndarray
+        Scaled constraint values.
+    """
+
+    w: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+    g: np.ndarray
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The optimised profile simulated with :func:`catapult.simulate.simulate_launch`.
+
+    Attributes
+    ----------
+    release_speed_mps : float or None
+        Simulated release speed [m/s] (None when the simulated launch did not release).
+    release_speed_mismatch_mps : float or None
+        Simulated minus optimised release speed [m/s].
+    release_time_s : float or None
+        Simulated release time [s].
+    min_gap_m : float
+        Smallest simulated gap [m].
+    outcome : str
+        The simulation's outcome (``stopped``, ``rail_contact``, ...).
+    integrator : str
+        The simulation's integrator.
+    result : Any
+        The :class:`catapult.simulate.LaunchResult`.
+    """
+
+    release_speed_mps: float | None
+    release_speed_mismatch_mps: float | None
+    release_time_s: float | None
+    min_gap_m: float
+    outcome: str
+    integrator: str
+    result: Any = field(repr=False)
+
+
+@dataclass(frozen=True)
+class OptimalLaunch:
+    """An optimised launch (or, on a :class:`~.errors.SolverFailed`, the solver's last iterate).
+
+    Attributes
+    ----------
+    problem : LaunchProblem
+        What was solved.
+    transcription, solver : str
+        Descriptions of the transcription and the solver.
+    status : str
+        The solver's return status.
+    success : bool
+        The solver converged.
+    objective : float
+        ``sum_i w_i J_i`` of the declared objective (without the braking regularisation).
+    terms : dict of Objective to float
+        Every term ``J_i`` in its unit (:data:`~.problem.OBJECTIVE_UNITS`), whatever its weight; the peak
+        acceleration is the largest along-track acceleration at the powered nodes (the epigraph slack equals it
+        when its weight is positive).
+    profile : LaunchProfile
+        The powered phase.
+    braking : BrakingProfile or None
+        The braking phase (None without braking).
+    active : tuple of ActiveConstraint
+        Constraints at their bounds (inequalities, variable bounds and the release conditions).
+    stats : SolverStats
+        Timing, iterations, status.
+    raw : RawSolution
+        For warm starts of the same NLP.
+    min_gap_m : float
+        Smallest gap over every node and collocation point of both phases [m].
+    """
+
+    problem: LaunchProblem
+    transcription: str
+    solver: str
+    status: str
+    success: bool
+    objective: float
+    terms: dict[Objective, float]
+    profile: LaunchProfile
+    braking: BrakingProfile | None
+    active: tuple[ActiveConstraint, ...]
+    stats: SolverStats
+    raw: RawSolution = field(repr=False)
+    min_gap_m: float = math.nan
+
+    # -- headline numbers ---------------------------------------------------------------------------------
+
+    @property
+    def release_time_s(self) -> float:
+        """Time of the release [s]."""
+        return float(self.profile.t_s[-1])
+
+    @property
+    def release_speed_mps(self) -> float:
+        """Speed along the rails at the release [m/s]."""
+        return float(self.profile.speed_mps[-1])
+
+    @property
+    def release_position_m(self) -> float:
+        """Distance along the rails at the release [m]."""
+        return float(self.profile.position_m[-1])
+
+    @property
+    def peak_accel_mps2(self) -> float:
+        """Largest along-track acceleration at the powered nodes [m/s^2]."""
+        return float(np.max(self.profile.accel_mps2))
+
+    @property
+    def energy_J(self) -> float:
+        """Electrical energy of the powered phase ``int (F v + k F^2) dt`` [J]."""
+        return 1e3 * self.terms[Objective.ENERGY]
+
+    @property
+    def stop_position_m(self) -> float | None:
+        """Where the cart stops [m] (None without braking)."""
+        return None if self.braking is None else float(self.braking.position_m[-1])
+
+    @property
+    def active_kinds(self) -> frozenset[ConstraintKind]:
+        """The kinds of the active constraints."""
+        return frozenset(a.kind for a in self.active)
+
+    def active_of(self, kind: ConstraintKind | str) -> tuple[ActiveConstraint, ...]:
+        """The active constraints of one kind.
+
+        Parameters
+        ----------
+        kind : ConstraintKind or str
+            The kind.
+        """
+        kind = ConstraintKind(kind)
+        return tuple(a for a in self.active if a.kind is kind)
+
+    # -- export -------------------------------------------------------------------------------------------
+
+    def profile_table(self) -> ProfileTable:
+        """The thrust against time as a ``catapult-profile/1`` table (exact: the thrust is linear between nodes)."""
+        meta = {
+            "generator": "catapult.optimal_control",
+            "status": self.status,
+            "objective": {o.value: w for o, w in self.problem.objective.items()},
+            "transcription": self.transcription,
+            "target_speed_mps": self.problem.target,
+            "release_time_s": self.release_time_s,
+            "release_speed_mps": self.release_speed_mps,
+            "release_position_m": self.release_position_m,
+        }
+        return ProfileTable(Axis.TIME, Quantity.THRUST, self.profile.t_s.copy(), self.profile.thrust_N.copy(),
+                            self.problem.config.launch.uav_thrust_N, meta)
+
+    def save_profile(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`profile_table` as JSON, atomically.
+
+        Parameters
+        ----------
+        path : str or path
+            The ``catapult-profile/1`` file to write.
+        """
+        return self.profile_table().save(path)
+
+    def verification_config(self) -> Any:
+        """The configuration the profile is simulated with: released at the optimised release position.
+
+        ``launch.release`` is ``end_of_powered`` and, when the optimum releases before the end of the powered
+        section, the powered section is shortened to the release position (the braking section lengthened by
+        as much), so that the simulation releases where the optimum does.
+        """
+        config = self.problem.config
+        length = config.track.powered_length_m
+        values: dict[str, Any] = {"launch.release": ReleaseMode.END_OF_POWERED.value}
+        if self.release_position_m < length - 1e-9:
+            values["track.powered_length_m"] = self.release_position_m
+            values["track.braking_length_m"] = config.track.braking_length_m + length - self.release_position_m
+        return with_values(config, values)
+
+    def verify(self, integrator: str | None = None) -> Verification:
+        """Simulate the optimised thrust profile (variable-step CVODES by default) and compare the release speed.
+
+        Parameters
+        ----------
+        integrator : str, optional
+            ``catapult.simulate`` integrator name (``cvodes`` by default).
+        """
+        from catapult.simulate import simulate_launch
+
+        result = simulate_launch(self.verification_config(), self.profile_table(), integrator=integrator)
+        summary = result.summary
+        speed = summary.get("release_speed_mps")
+        return Verification(
+            release_speed_mps=None if speed is None else float(speed),
+            release_speed_mismatch_mps=None if speed is None else float(speed) - self.release_speed_mps,
+            release_time_s=summary.get("release_time_s"),
+            min_gap_m=float(summary["min_gap_m"]),
+            outcome=str(summary["outcome"]),
+            integrator=str(summary["integrator"]),
+            result=result,
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """The numbers of ``catapult optimize --json`` (plain Python types)."""
+        g = self.problem.config.environment.gravity_mps2
+        return {
+            "status": self.status,
+            "success": self.success,
+            "objective": self.objective,
+            "objective_terms": {o.value: v for o, v in self.terms.items()},
+            "objective_units": {o.value: u for o, u in OBJECTIVE_UNITS.items()},
+            "target_speed_mps": self.problem.target,
+            "release_speed_mps": self.release_speed_mps,
+            "release_time_s": self.release_time_s,
+            "release_position_m": self.release_position_m,
+            "peak_accel_mps2": self.peak_accel_mps2,
+            "peak_accel_g": self.peak_accel_mps2 / g,
+            "min_gap_m": self.min_gap_m,
+            "energy_J": self.energy_J,
+            "stop_position_m": self.stop_position_m,
+            "active": sorted({a.kind.value for a in self.active}),
+            "setup_time_s": self.stats.setup_time_s,
+            "solve_time_s": self.stats.solve_time_s,
+            "iterations": self.stats.iterations,
+            "return_status": self.stats.return_status,
+            "solver": self.solver,
+            "transcription": self.transcription,
+            "warm_start": self.stats.warm_start,
+        }
+
+
+# -- construction ---------------------------------------------------------------------------------------------
+
+
+def _report(nlp: LaunchNLP, phase: str, z: np.ndarray, w: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
+    model = nlp.powered if phase == "powered" else nlp.braking_model
+    fn = model.report.map(z.shape[0])
+    controls = np.vstack([w.reshape(-1, 1), w[-1:].reshape(-1, 1)]) if w.size else np.zeros((z.shape[0], 1))
+    out = fn(z.T, controls.T, q)
+    return {name: np.array(out[i]).T.squeeze() for i, name in enumerate(model.report.name_out())}
+
+
+def _active(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacked, tol: float
+            ) -> tuple[ActiveConstraint, ...]:
+    lbx, ubx, lbg, ubg = nlp.bounds(problem)
+    found: list[ActiveConstraint] = []
+    offset = {"powered": 0.0, "braking": u.duration_s}
+    duration = {"powered": u.duration_s, "braking": u.braking_duration_s}
+    for i in np.flatnonzero([k not in _SKIPPED for k in nlp.row_kind]):
+        g, lo, hi = raw.g[i], lbg[i], ubg[i]
+        if lo == hi:
+            side, bound = "equality", hi
+        elif hi - g <= tol:
+            side, bound = "upper", hi
+        elif g - lo <= tol:
+            side, bound = "lower", lo
+        else:
+            continue
+        scale = nlp.row_scale[i]
+        phase = str(nlp.row_phase[i])
+        found.append(ActiveConstraint(nlp.row_kind[i], phase, int(nlp.row_stage[i]), int(nlp.row_point[i]),
+                                      offset[phase] + nlp.row_tau[i] * duration[phase], float(g * scale),
+                                      float(bound * scale), side))
+    w = raw.w
+    n = nlp.N
+    checks = [
+        (ConstraintKind.MAX_FORCE, "powered", nlp.idx_pz[1:, 12], "upper", np.arange(1, n + 1) / n),
+        (ConstraintKind.MIN_FORCE, "powered", nlp.idx_pz[1:, 12], "lower", np.arange(1, n + 1) / n),
+        (ConstraintKind.SLEW, "powered", nlp.idx_dF, "both", np.arange(n) / n),
+        (ConstraintKind.MAX_BRAKE, "braking", nlp.idx_B, "upper", np.arange(nlp.Nb) / max(nlp.Nb, 1)),
+    ]
+    for kind, phase, idx, which, tau in checks:
+        for j, i in enumerate(idx):
+            sides = []
+            if which in ("upper", "both") and ubx[i] - w[i] <= tol:
+                sides.append(("upper", ubx[i]))
+            if which in ("lower", "both") and w[i] - lbx[i] <= tol:
+                sides.append(("lower", lbx[i]))
+            for side, bound in sides:
+                found.append(ActiveConstraint(kind, phase, int(j), 0, offset[phase] + tau[j] * duration[phase],
+                                              float(w[i] * nlp.scale[i]), float(bound * nlp.scale[i]), side))
+    return tuple(found)
+
+
+def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats: SolverStats, *,
+                 transcription: str, solver: str, active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
+    """Unpack a solution of ``nlp`` for ``problem`` into an :class:`OptimalLaunch`.
+
+    Parameters
+    ----------
+    nlp : LaunchNLP
+        The NLP solved.
+    problem : LaunchProblem
+        The problem solved.
+    raw : RawSolution
+        The solver's primal-dual point.
+    stats : SolverStats
+        The solve's statistics.
+    transcription, solver : str
+        Descriptions for the result.
+    active_tolerance : float
+        Tolerance of the active set on the scaled rows.
+    """
+    q = problem.parameters()
+    u = nlp.unpack(raw.w)
+    z = u.powered_z
+    rep = _report(nlp, "powered", z, u.thrust_rate, q)
+    rate = np.append(u.thrust_rate, u.thrust_rate[-1:])
+    profile = LaunchProfile(
+        t_s=u.powered_t, thrust_N=z[:, 12], thrust_rate_Nps=rate, accel_mps2=rep["accel"],
+        speed_mps=rep["track"][:, 1], position_m=rep["track"][:, 0], gaps_m=rep["gaps"], pitch_rad=z[:, 4],
+        uav_accel_mps2=rep["uav_accel"], hook_force_N=rep["hook_force"], power_W=rep["power"], state=z[:, :12])
+    braking = None
+    if nlp.braking:
+        rb = _report(nlp, "braking", u.braking_z, u.brake_force, q)
+        braking = BrakingProfile(
+            t_s=u.duration_s + u.braking_t, brake_force_N=np.append(u.brake_force, u.brake_force[-1:]),
+            accel_mps2=rb["accel"], speed_mps=rb["track"][:, 1], position_m=rb["track"][:, 0], gaps_m=rb["gaps"],
+            pitch_rad=u.braking_z[:, 4], state=u.braking_z)
+    terms_values = np.array(nlp.terms(raw.w, q)).ravel()
+    # The epigraph slack is the peak only when its weight presses it down: report the peak itself.
+    terms_values[list(Objective).index(Objective.PEAK_ACCELERATION)] = float(np.max(profile.accel_mps2))
+    terms = {o: float(v) for o, v in zip(Objective, terms_values, strict=True)}
+    objective = float(np.dot(problem.weights(), terms_values))
+    gap_rows = nlp.row_kind == ConstraintKind.GAP
+    min_gap = float(np.min(raw.g[gap_rows] * nlp.row_scale[gap_rows])) if gap_rows.any() else math.nan
+    return OptimalLaunch(problem, transcription, solver, stats.return_status, stats.success, objective, terms,
+                         profile, braking, _active(nlp, problem, raw, u, active_tolerance), stats, raw, min_gap)
+
+
+def raw_solution(solution: dict[str, ca.DM]) -> RawSolution:
+    """The :class:`RawSolution` of a ``casadi.nlpsol`` result dictionary.
+
+    Parameters
+    ----------
+    solution : dict
+        ``x``, ``lam_g``, ``lam_x`` and ``g`` of the solver's output.
+    """
+    return RawSolution(*(np.array(solution[k], dtype=float).ravel() for k in ("x", "lam_g", "lam_x", "g")))

@@ -1,0 +1,204 @@
+"""Choosing the solver (rockit's third step): IPOPT or fatrop, exact or quasi-Newton Hessian, and their options.
+
+:class:`Solver` is a frozen description; :meth:`Solver.build` makes the ``casadi.nlpsol`` Function of a
+:class:`~.nlp.LaunchNLP`, in a cold-start and a warm-start flavour (the options of a CasADi solver are fixed
+when it is built, so the warm-start options of IPOPT need their own instance; the NLP's derivative functions
+are shared).
+
+* IPOPT (interior point, MUMPS): exact Hessian by default. Warm start: the previous primal and dual solution
+  with ``warm_start_init_point`` and a small initial barrier parameter ``mu_init``.
+* fatrop (interior point with a Riccati-based linear solver): the NLP's stage structure is given explicitly
+  (``structure_detection = "manual"``, :attr:`~.nlp.LaunchNLP.structure`). Warm start: the previous primal
+  solution, same options (building a second fatrop instance costs as much as the first, ~2 s at N = 100).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+import casadi as ca
+
+from .errors import ProblemError
+from .nlp import LaunchNLP
+
+__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats"]
+
+
+class SolverChoice(StrEnum):
+    """The NLP solver.
+
+    Attributes
+    ----------
+    IPOPT
+        COIN-OR IPOPT with MUMPS.
+    FATROP
+        fatrop, structure-exploiting interior point for optimal control.
+    """
+
+    IPOPT = "ipopt"
+    FATROP = "fatrop"
+
+
+class HessianApproximation(StrEnum):
+    """Second derivatives of the Lagrangian.
+
+    Attributes
+    ----------
+    EXACT
+        Exact, by CasADi's algorithmic differentiation.
+    LIMITED_MEMORY
+        L-BFGS quasi-Newton (IPOPT only).
+    """
+
+    EXACT = "exact"
+    LIMITED_MEMORY = "limited-memory"
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """How a solve went.
+
+    Attributes
+    ----------
+    solver : str
+        ``"ipopt"`` or ``"fatrop"``.
+    setup_time_s : float
+        Building the NLP and the solver (zero for a re-solve of an already built NLP) [s].
+    solve_time_s : float
+        Wall time of the solver call [s].
+    iterations : int
+        Solver iterations.
+    return_status : str
+        The solver's own status.
+    success : bool
+        The solver reports convergence.
+    warm_start : bool
+        Started from a previous solution.
+    """
+
+    solver: str
+    setup_time_s: float
+    solve_time_s: float
+    iterations: int
+    return_status: str
+    success: bool
+    warm_start: bool
+
+
+@dataclass(frozen=True)
+class Solver:
+    """An NLP solver and its settings.
+
+    Attributes
+    ----------
+    choice : SolverChoice
+        IPOPT or fatrop.
+    hessian : HessianApproximation
+        Exact (default) or limited-memory (IPOPT only).
+    tolerance : float
+        Convergence tolerance (IPOPT ``tol``, fatrop ``tol``) on the scaled NLP.
+    max_iterations : int
+        Iteration limit.
+    verbose : bool
+        Print the solver's iteration log.
+    mu_init : float
+        Initial barrier parameter of a cold start. 1e-3 rather than IPOPT's 0.1: from the constant-acceleration
+        guess a large barrier pushes the first iterates far away (into local optima where the motor waits at
+        rest), at no gain in robustness on this problem.
+    warm_mu_init : float
+        Initial barrier parameter of a warm start.
+    options : mapping
+        Further options of the solver itself (IPOPT's or fatrop's names), applied last.
+    """
+
+    choice: SolverChoice = SolverChoice.IPOPT
+    hessian: HessianApproximation = HessianApproximation.EXACT
+    tolerance: float = 1e-8
+    max_iterations: int = 500
+    verbose: bool = False
+    mu_init: float = 1e-3
+    warm_mu_init: float = 1e-5
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name, kind in (("choice", SolverChoice), ("hessian", HessianApproximation)):
+            try:
+                object.__setattr__(self, name, kind(getattr(self, name)))
+            except ValueError:
+                allowed = ", ".join(m.value for m in kind)
+                raise ProblemError(f"{name} = {getattr(self, name)!r}: expected one of {allowed}",
+                                   field=name) from None
+        for name in ("tolerance", "mu_init", "warm_mu_init"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value)
+                                                                                      and value > 0):
+                raise ProblemError(f"{name} = {value!r}: expected a finite number > 0", field=name)
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
+                or self.max_iterations < 1:
+            raise ProblemError(f"max_iterations = {self.max_iterations!r}: expected an integer >= 1",
+                               field="max_iterations")
+        if self.choice is SolverChoice.FATROP and self.hessian is not HessianApproximation.EXACT:
+            raise ProblemError(f"hessian = {self.hessian.value!r}: fatrop supports only 'exact'", field="hessian")
+
+    def plugin_options(self, nlp: LaunchNLP, *, warm: bool) -> dict[str, Any]:
+        """The ``casadi.nlpsol`` options for ``nlp``.
+
+        Parameters
+        ----------
+        nlp : LaunchNLP
+            The transcribed NLP (its stage structure, for fatrop).
+        warm : bool
+            With the warm-start options.
+        """
+        common: dict[str, Any] = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
+        if self.choice is SolverChoice.IPOPT:
+            ipopt: dict[str, Any] = {
+                "tol": self.tolerance,
+                "max_iter": self.max_iterations,
+                "print_level": 5 if self.verbose else 0,
+                "sb": "yes",
+                "hessian_approximation": self.hessian.value,
+                "mu_strategy": "monotone",
+                "mu_init": self.mu_init,
+                # MUMPS's default pivot tolerance (1e-6) misjudges the inertia of these KKT systems (stiff
+                # levitation, 6-DOF coupling): IPOPT then regularises the Hessian by up to 1e6 and crawls.
+                "mumps_pivtol": 1e-4,
+                "mumps_permuting_scaling": 0,  # 2x faster factorisations here, same iterates
+            }
+            if warm:
+                ipopt.update({"warm_start_init_point": "yes", "mu_init": self.warm_mu_init,
+                              "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+                              "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
+                              "warm_start_mult_bound_push": 1e-9})
+            ipopt.update(self.options)
+            return {**common, "ipopt": ipopt}
+        fatrop: dict[str, Any] = {"tol": self.tolerance, "max_iter": self.max_iterations,
+                                  "print_level": 5 if self.verbose else 0, "mu_init": self.mu_init}
+        fatrop.update(self.options)
+        return {**common, "structure_detection": "manual", **nlp.structure, "fatrop": fatrop}
+
+    @property
+    def warm_options(self) -> bool:
+        """Whether a warm start needs its own solver instance (IPOPT's warm-start options; fatrop has none)."""
+        return self.choice is SolverChoice.IPOPT
+
+    def build(self, nlp: LaunchNLP, *, warm: bool = False) -> ca.Function:
+        """The ``casadi.nlpsol`` Function of ``nlp``.
+
+        Parameters
+        ----------
+        nlp : LaunchNLP
+            The transcribed NLP.
+        warm : bool
+            With the warm-start options.
+        """
+        return ca.nlpsol(f"launch_{self.choice.value}{'_warm' if warm else ''}", self.choice.value, nlp.nlp,
+                         self.plugin_options(nlp, warm=warm))
+
+    def describe(self) -> str:
+        """One line for reports."""
+        return f"{self.choice.value} ({self.hessian.value} Hessian, tol {self.tolerance:g})"

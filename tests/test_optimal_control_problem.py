@@ -1,0 +1,101 @@
+"""Declaring the problem and building the NLP: validation, the decision vector's dimensions, the structure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from catapult.optimal_control import (
+    DEFAULT_OBJECTIVE,
+    DirectCollocation,
+    LaunchNLP,
+    LaunchProblem,
+    MultipleShooting,
+    Objective,
+    ProblemError,
+    Solver,
+    TranscriptionChoice,
+)
+from catapult.optimal_control.cli import parse_objective
+from catapult.optimal_control.problem import Q_NAMES
+from catapult.parameters import P_NAMES, with_values
+
+
+@pytest.mark.parametrize(("changes", "field"), [
+    ({"target_speed_mps": -1.0}, "target_speed_mps"),
+    ({"speed_tolerance_mps": -0.1}, "speed_tolerance_mps"),
+    ({"min_gap_m": 0.03, "max_gap_m": 0.02}, "max_gap_m"),
+    ({"objective": {"peak": 1.0}}, "objective"),
+    ({"objective": {Objective.TIME: 0.0}}, "objective"),
+    ({"objective": {Objective.TIME: -1.0}}, "objective"),
+    ({"release": "somewhere"}, "release"),
+    ({"braking": 1}, "braking"),
+])
+def test_bad_declarations_name_the_field(changes: dict, field: str) -> None:
+    with pytest.raises(ProblemError) as info:
+        LaunchProblem(**changes)
+    assert info.value.field == field
+    assert field.split("_")[0] in str(info.value) and "expected" in str(info.value)
+
+
+@pytest.mark.parametrize(("make", "field"), [
+    (lambda: DirectCollocation(N=1), "N"),
+    (lambda: DirectCollocation(degree=12), "degree"),
+    (lambda: DirectCollocation(scheme="gauss"), "scheme"),
+    (lambda: MultipleShooting(steps=0), "steps"),
+    (lambda: MultipleShooting(integration="euler"), "integration"),
+    (lambda: Solver(choice="snopt"), "choice"),
+    (lambda: Solver(choice="fatrop", hessian="limited-memory"), "hessian"),
+    (lambda: Solver(tolerance=0.0), "tolerance"),
+])
+def test_bad_options_name_the_field(make, field: str) -> None:
+    with pytest.raises(ProblemError) as info:
+        make()
+    assert info.value.field == field
+
+
+def test_defaults_and_parameter_vector() -> None:
+    problem = LaunchProblem()
+    assert problem.objective == DEFAULT_OBJECTIVE
+    assert problem.target == problem.config.launch.release_speed_mps
+    q = problem.parameters()
+    assert q.shape == (len(Q_NAMES),) and list(Q_NAMES[: len(P_NAMES)]) == list(P_NAMES)
+    assert q[Q_NAMES.index("weight.peak_acceleration")] == 1.0
+    heavier = LaunchProblem(with_values(problem.config, {"uav.mass_kg": 3.0}))
+    assert heavier.parameters()[P_NAMES.index("uav.mass_kg")] == 3.0  # the UAV mass is an NLP parameter
+
+
+@pytest.mark.parametrize("transcription", [DirectCollocation(N=6, degree=3), DirectCollocation(N=5, degree=2),
+                                           MultipleShooting(N=7)])
+@pytest.mark.parametrize("braking", [True, False])
+def test_decision_vector_dimensions(transcription, braking: bool) -> None:
+    nlp = LaunchNLP(LaunchProblem(braking=braking), transcription)
+    n, nb = transcription.N, transcription.braking_intervals if braking else 0
+    nh = getattr(transcription, "degree", 0)
+    # The documented order and sizes (LaunchNLP docstring): N (16 + 13 n_h) + 15 + 1 + Nb (14 + 12 n_h) + 13.
+    expected = n * (16 + 13 * nh) + 15 + (1 + nb * (14 + 12 * nh) + 13 if braking else 0)
+    assert nlp.n_w == expected == int(nlp.nlp["x"].numel())
+    assert nlp.structure["N"] == n + (nb + 1 if braking else 0)
+    assert sum(nlp.structure["nx"]) + sum(nlp.structure["nu"]) == nlp.n_w
+    assert sum(nlp.structure["ng"]) + sum(nlp.structure["nx"][1:]) == nlp.n_g
+    # Unpacking a packed vector gives it back (for a vector whose repeated phase globals agree).
+    w = nlp.pack(nlp.unpack(np.random.default_rng(1).normal(size=nlp.n_w)))
+    np.testing.assert_allclose(nlp.pack(nlp.unpack(w)), w)
+    assert np.count_nonzero(w) == nlp.n_w
+
+
+def test_incompatible_problem_is_refused() -> None:
+    nlp = LaunchNLP(LaunchProblem(), TranscriptionChoice.RADAU.make(4))
+    with pytest.raises(ValueError, match="braking"):
+        nlp.bounds(LaunchProblem(braking=False))
+
+
+def test_parse_objective() -> None:
+    assert parse_objective(None) == DEFAULT_OBJECTIVE
+    assert parse_objective("energy") == {Objective.ENERGY: 1.0}
+    assert parse_objective("peak_acceleration=1,jerk=0.01") == {Objective.PEAK_ACCELERATION: 1.0,
+                                                               Objective.JERK: 0.01}
+    with pytest.raises(ProblemError, match="NAME"):
+        parse_objective("speed=1")
+    with pytest.raises(ProblemError, match="number"):
+        parse_objective("energy=lots")

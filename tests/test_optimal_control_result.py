@@ -1,0 +1,97 @@
+"""Results: active set, export and simulation of the profile, warm starts, failures that keep the iterate."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from catapult.optimal_control import (
+    ConstraintKind,
+    LaunchOptimizer,
+    LaunchProblem,
+    Solver,
+    SolverFailed,
+    TranscriptionChoice,
+)
+from catapult.profiles import Axis, Quantity, load_profile
+from catapult.simulate import simulate_launch
+
+N = 20
+
+
+@pytest.fixture(scope="module")
+def optimizer() -> LaunchOptimizer:
+    return LaunchOptimizer(LaunchProblem(), TranscriptionChoice.RADAU.make(N))
+
+
+@pytest.fixture(scope="module")
+def default(optimizer: LaunchOptimizer):
+    return optimizer.solve()
+
+
+def test_gap_constraint_active_and_held(optimizer: LaunchOptimizer) -> None:
+    # Tight smallest gap: the thrust pitches the cart nose up (motor line below the centre of mass), so the rear
+    # gaps close under acceleration; at 8 mm (the unconstrained optimum dips to ~6.9 mm) they bind.
+    h_min = 0.008
+    result = optimizer.solve(LaunchProblem(min_gap_m=h_min))
+    assert ConstraintKind.GAP in result.active_kinds
+    gaps = result.active_of(ConstraintKind.GAP)
+    assert all(a.side == "lower" and a.bound == pytest.approx(h_min) for a in gaps)
+    # Rear containers (indices 2, 3 of cart_outputs.gaps) close first; the front ones stay well above.
+    assert np.all(result.profile.gaps_m >= h_min - 1e-8)
+    assert np.all(result.braking.gaps_m >= h_min - 1e-8)
+    assert result.min_gap_m >= h_min - 1e-8  # every node and collocation point, both phases
+    assert result.min_gap_m == pytest.approx(h_min, abs=1e-7)
+    assert result.peak_accel_mps2 >= optimizer.solve().peak_accel_mps2 - 1e-9  # a constraint only costs
+
+
+def test_profile_file_simulates_to_the_target(default, tmp_path) -> None:
+    path = default.save_profile(tmp_path / "profile.json")
+    table = load_profile(path)
+    assert table.axis is Axis.TIME and table.quantity is Quantity.THRUST
+    np.testing.assert_allclose(table.knots, default.profile.t_s)
+    np.testing.assert_allclose(table.values, default.profile.thrust_N)
+    # Independent check: CVODES (variable step, rtol 1e-8) on the exported table, released at the optimised
+    # release position. Tolerance 1e-3 m/s: the collocation error of the optimiser's own integration at
+    # N = 20 (h ~ 0.05 s, order 5); measured ~1e-7.
+    check = default.verify()
+    assert check.integrator == "cvodes" and check.outcome == "stopped"
+    assert abs(check.release_speed_mismatch_mps) < 1e-3
+    assert check.release_time_s == pytest.approx(default.release_time_s, abs=1e-3)
+    # The file itself, as `catapult simulate --profile FILE` reads it.
+    sim = simulate_launch(default.verification_config(), path)
+    assert sim.summary["release_speed_mps"] == pytest.approx(check.release_speed_mps, abs=1e-9)
+
+
+def test_warm_start_for_a_new_target_matches_a_cold_start(optimizer: LaunchOptimizer, default) -> None:
+    problem = LaunchProblem(target_speed_mps=default.problem.target + 1.0)
+    warm = optimizer.solve(problem, warm_start=default)
+    cold = optimizer.solve(problem)
+    assert warm.stats.warm_start and not cold.stats.warm_start
+    assert warm.release_speed_mps == pytest.approx(problem.target, abs=1e-6)
+    # The same local optimum from both starts (IPOPT tol 1e-8 on the scaled NLP).
+    assert warm.objective == pytest.approx(cold.objective, rel=1e-6)
+    assert warm.stats.iterations < cold.stats.iterations
+
+
+def test_solver_failure_raises_with_status_and_iterate() -> None:
+    optimizer = LaunchOptimizer(LaunchProblem(), TranscriptionChoice.RADAU.make(10), Solver(max_iterations=3))
+    with pytest.raises(SolverFailed) as info:
+        optimizer.solve()
+    assert info.value.status == "Maximum_Iterations_Exceeded"
+    assert "Maximum_Iterations_Exceeded" in str(info.value)
+    iterate = info.value.iterate
+    assert not iterate.success and iterate.stats.iterations == 3
+    assert iterate.profile.t_s.shape == (11,) and np.all(np.isfinite(iterate.profile.thrust_N))
+
+
+def test_summary_has_the_documented_keys(optimizer: LaunchOptimizer, default) -> None:
+    summary = default.summary()
+    for key in ("status", "objective", "release_speed_mps", "release_time_s", "release_position_m",
+                "peak_accel_mps2", "min_gap_m", "setup_time_s", "solve_time_s", "iterations"):
+        assert key in summary
+    assert summary["status"] == "Solve_Succeeded" and summary["iterations"] > 0
+    # The set-up is reported once, by the first solve of an optimizer (here possibly another test's).
+    assert optimizer.setup_time_s > 0 and summary["setup_time_s"] in (0.0, optimizer.setup_time_s)
+    assert summary["solve_time_s"] > 0
+    assert set(summary["active"]) <= {k.value for k in ConstraintKind}
