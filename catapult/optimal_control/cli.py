@@ -24,13 +24,13 @@ import argparse
 import contextlib
 import json
 import math
-import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from catapult._atomic import write_text_atomic
+from catapult._stdio import stdout_to_stderr
 from catapult.parameters import CatapultConfig, ConfigError, load_config
 
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
@@ -118,26 +118,6 @@ def parse_objective(spec: str | None) -> dict[Objective, float]:
             raise ProblemError(f"--objective item {item!r}: expected a number as WEIGHT", field="objective") from None
         weights[term] = weight
     return weights
-
-
-@contextlib.contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """Send everything written to stdout, from Python or from C libraries (the solvers), to stderr."""
-    sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:
-        saved = None
-    try:
-        if saved is not None:
-            os.dup2(2, 1)
-        with contextlib.redirect_stdout(sys.stderr):
-            yield
-    finally:
-        sys.stderr.flush()
-        if saved is not None:
-            os.dup2(saved, 1)
-            os.close(saved)
 
 
 def _plain(value: Any) -> Any:
@@ -234,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
     """
     reply: dict[str, Any] | None = None
     code = EXIT_OK
-    with _stdout_to_stderr() if args.json else contextlib.nullcontext():
+    with stdout_to_stderr() if args.json else contextlib.nullcontext():
         try:
             config = CatapultConfig() if args.config is None else load_config(args.config)
             problem = _problem(args, config)

@@ -20,12 +20,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import os
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 from typing import TextIO
 
+from catapult._stdio import stdout_to_stderr
 from catapult.parameters import CatapultConfig, ConfigError, load_config
 from catapult.profiles import ProfileError
 
@@ -61,26 +60,6 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return parser
 
 
-@contextlib.contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """Send everything written to stdout, from Python or from C libraries, to stderr."""
-    sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:
-        saved = None
-    try:
-        if saved is not None:
-            os.dup2(2, 1)
-        with contextlib.redirect_stdout(sys.stderr):
-            yield
-    finally:
-        sys.stderr.flush()
-        if saved is not None:
-            os.dup2(saved, 1)
-            os.close(saved)
-
-
 def _print_human(summary: dict, written: list[Path], out: TextIO) -> None:
     for key, value in summary.items():
         print(f"{key:28s} {value}", file=out)
@@ -92,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``catapult simulate`` with parsed ``args``; returns the exit code."""
     reply: dict | None = None
     code = EXIT_OK
-    with _stdout_to_stderr() if args.json else contextlib.nullcontext():
+    with stdout_to_stderr() if args.json else contextlib.nullcontext():
         try:
             config = CatapultConfig() if args.config is None else load_config(args.config)
             result = simulate_launch(config, args.profile, integrator=args.integrator)
