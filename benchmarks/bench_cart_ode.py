@@ -28,7 +28,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import casadi as ca  # noqa: E402
+from _common import best_of, table  # noqa: E402
 
 from catapult.functions import load  # noqa: E402
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
@@ -46,33 +46,6 @@ C_DIR = ROOT / "generated" / "c"
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
 
-def table(rows: list[tuple[str, ...]]) -> str:
-    """Plain-text table; the first row is the header.
-
-    Parameters
-    ----------
-    rows : list of tuple of str
-        Cells, one tuple per row.
-
-    Returns
-    -------
-    str
-        The table, columns padded, a rule under the header.
-    """
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
-
-
-def best_of(fn: Callable[[], object], repeat: int) -> tuple[list[float], object]:
-    """Wall times [s] of ``repeat`` calls of ``fn`` and the last result."""
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return times, result
 
 
 # ------------------------------------------------------------------------------------------- 1. C loop

@@ -22,27 +22,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from _common import table
+
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = 30.0
 
-
-def table(rows: list[tuple[str, ...]]) -> str:
-    """Plain-text table; the first row is the header, with a rule under it.
-
-    Parameters
-    ----------
-    rows : list of tuple of str
-        Cells, one tuple per row.
-
-    Returns
-    -------
-    str
-        The table.
-    """
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
 
 
 def run_derive(out_dir: Path) -> tuple[float, int, str]:

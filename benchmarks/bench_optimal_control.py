@@ -35,6 +35,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _common import table  # noqa: E402
+
 from catapult.optimal_control import (  # noqa: E402
     DirectCollocation,
     LaunchOptimizer,
@@ -50,13 +52,6 @@ from catapult.optimal_control import (  # noqa: E402
 Transcription = DirectCollocation | MultipleShooting
 TARGETS_S = {"setup": 0.5, "solve": 0.3, "warm": 0.1, "sweep": 3.0}
 
-
-def table(rows: list[tuple[str, ...]]) -> str:
-    """Plain-text table; the first row is the header."""
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
 
 
 def _row(step: str, solver: str, seconds: float, iterations: str, target: float | None) -> tuple[str, ...]:

@@ -43,6 +43,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+
+from _common import best_of as timed  # noqa: E402
+from _common import table  # noqa: E402
+
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
 from catapult.simulate import SimulationOptions, initial_state, simulate_launch  # noqa: E402
 
@@ -50,22 +54,6 @@ RTOL, ATOL = 1e-8, 1e-10
 UAV_FLIGHT_S = 2.0
 
 
-def table(rows: list[tuple[str, ...]]) -> str:
-    """Plain-text table; the first row is the header, a rule under it."""
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
-
-
-def timed(fn: Callable[[], object], repeat: int) -> tuple[list[float], object]:
-    """Wall times [s] of ``repeat`` calls of ``fn`` and the last result."""
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return times, result
 
 
 # ---------------------------------------------------------------------------------------- catapult.simulate

@@ -327,7 +327,7 @@ class LaunchResult:
             "release_speed_mps": None if release is None else release.speed_mps,
             "release_position_m": None if release is None else release.position_m,
             "peak_accel_g": float(np.max(np.abs(accel)) / gravity),
-            "uav_peak_accel_g": float(np.max(np.abs(self.attached["uav_accel_x_mps2"])) / gravity),
+            "uav_peak_accel_g": float(np.max(np.abs(self.attached.monitored("uav_accel_x_mps2"))) / gravity),
             "min_gap_m": float(gaps.ravel()[flat]),
             "min_gap_container": CONTAINER_NAMES[flat % 4],
             "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, 4]),

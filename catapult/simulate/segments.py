@@ -53,7 +53,8 @@ __all__ = ["Body", "SegmentKind", "SegmentModel", "segment_model"]
 _CONTAINER_TAGS = tuple(name.replace("-", "_") for name in CONTAINER_NAMES)
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 #: Channels recorded at every sample during the integration, by body: what the summary needs.
-_MONITORED: dict[str, tuple[str, ...]] = {"PAIR": ("thrust_N", "accel_track_mps2", *_GAPS), "CART": _GAPS, "UAV": ()}
+_MONITORED: dict[str, tuple[str, ...]] = {
+    "PAIR": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2", *_GAPS), "CART": _GAPS, "UAV": ()}
 
 
 class Body(Enum):
