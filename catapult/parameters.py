@@ -796,6 +796,16 @@ def _cross_check(config: CatapultConfig) -> None:
             f"{motor.max_brake_force_N!r} N",
             field="launch.brake_force_N",
         )
+    cart = config.cart
+    # z is down: the UAV rides on the cart, so its centre of mass and the hook lie above the containers'
+    # undersides (smaller z_s), which sit on the rails.
+    for name, value in (("uav.cg_z_m", config.uav.cg_z_m), ("uav.hook_z_m", config.uav.hook_z_m)):
+        if value >= cart.container_z_m:
+            raise ConfigError(
+                f"{name} = {value!r}: expected a value < cart.container_z_m = {cart.container_z_m!r} m "
+                "(z_s points down: the UAV rides above the containers, not below the rails)",
+                field=name,
+            )
 
 
 def _cart_inertia(cart: Cart) -> np.ndarray:

@@ -132,6 +132,8 @@ _SAFE_FIELDS = [
     if not isinstance(f.default, ReleaseMode)
     and "inertia" not in f.name
     and f.name not in ("uav_thrust_N", "max_thrust_N", "brake_force_N", "max_brake_force_N", "mass_kg")
+    # fields with a cross-field bound (the UAV rides above the containers): tested on their own
+    and f"{g}.{f.name}" not in ("uav.cg_z_m", "uav.hook_z_m", "cart.container_z_m")
 ]
 
 
@@ -367,3 +369,10 @@ def test_lateral_ratio_and_damping_at_the_static_gap() -> None:
     share = (config.cart.mass_kg + config.uav.mass_kg) / 4.0
     zeta = lev.vertical_damping_Nspm / (2.0 * math.sqrt(stiffness * share))
     assert 0.08 < zeta < 0.12
+
+
+def test_uav_below_the_rails_is_rejected() -> None:
+    # z_s is down (paper section 4): a UAV centre of mass below the containers' undersides would sit under
+    # the rails. The message names the field, the value and the bound.
+    with pytest.raises(ConfigError, match=re.escape("uav.cg_z_m = 0.5: expected a value < cart.container_z_m")):
+        pm.with_values(CatapultConfig(), {"uav.cg_z_m": 0.5})
