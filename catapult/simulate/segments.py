@@ -152,12 +152,19 @@ def _named(prefix: str, suffix: str, values: ca.SX, tags: tuple[str, ...]) -> li
 
 
 def _track_channels(track: ca.SX, xdot: ca.SX, x: ca.SX) -> list[tuple[str, ca.SX]]:
-    velocity = xdot[0:3]
     return [
         ("x_track_m", track[0]),
         ("v_track_mps", track[1]),
         ("z_track_m", track[2]),
         ("zdot_track_mps", track[3]),
+        *_motion_channels(x, xdot),
+    ]
+
+
+def _motion_channels(x: ca.SX, xdot: ca.SX) -> list[tuple[str, ca.SX]]:
+    """Height and velocity of a body's pole in frame f (z down, so height = -z_f)."""
+    velocity = xdot[0:3]
+    return [
         ("height_m", -x[2]),
         ("vx_f_mps", velocity[0]),
         ("vy_f_mps", velocity[1]),
@@ -242,17 +249,11 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
     thrust = uav_thrust(uav, t, q)
     xdot = ode(x, thrust, p)
     alpha_airspeed = outputs(x, thrust, p)
-    velocity = xdot[0:3]
     channels = [
         ("thrust_N", thrust),
         ("alpha_rad", alpha_airspeed[0]),
         ("airspeed_mps", alpha_airspeed[1]),
-        ("height_m", -x[2]),
-        ("vx_f_mps", velocity[0]),
-        ("vy_f_mps", velocity[1]),
-        ("vz_f_mps", velocity[2]),
-        ("climb_rate_mps", -velocity[2]),
-        ("speed_mps", ca.norm_2(velocity)),
+        *_motion_channels(x, xdot),
     ]
     events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[2]),
               (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[4]) - PITCH_LIMIT_RAD)]
