@@ -16,29 +16,23 @@ EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
 
 
 def _cmd_derive(args: argparse.Namespace) -> int:
-    # SymPy is imported only here: the rest of the CLI runs without it.
-    from derivation import export, paper
-    from derivation.report import derivation_report
+    # SymPy is imported only here, through the derivation's one entry point: the rest of the CLI runs without it.
+    from derivation.command import derive
 
-    print(derivation_report(latex=args.latex), end="")
-    problems = paper.unexplained()
-    out_dir = Path(args.out) if args.out else export.GENERATED_DIR
+    outcome = derive(latex=args.latex, check=args.check, out=Path(args.out) if args.out else None)
+    print(outcome.report, end="")
     if args.check:
-        problems += export.check_generated(out_dir)
-        if problems:
+        if outcome.problems:
             print("derive --check FAILED:", file=sys.stderr)
-            for p in problems:
+            for p in outcome.problems:
                 print(f"  {p}", file=sys.stderr)
             return EXIT_PHYSICS
-        print("derive --check: every discrepancy with the paper is a documented erratum, "
-              f"and {out_dir} is up to date.")
+        print(outcome.summary)
         return EXIT_OK
-    result = export.export(out_dir)
-    changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
-    print(f"Exported {len(result.files) + 1} files to {out_dir} (stamp {result.stamp[:12]}); changed: {changed}")
-    if problems:
+    print(outcome.summary)
+    if outcome.problems:
         print("Unexplained discrepancies with the paper:", file=sys.stderr)
-        for p in problems:
+        for p in outcome.problems:
             print(f"  {p}", file=sys.stderr)
         return EXIT_PHYSICS
     return EXIT_OK
@@ -46,18 +40,17 @@ def _cmd_derive(args: argparse.Namespace) -> int:
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     """The main job: check the derivation, simulate the default launch, optimise it, simulate the optimum."""
-    from derivation import export, paper
+    from derivation.command import paper_check
 
     from .simulate import simulate_launch
 
     out = Path(args.out)
-    found = paper.discrepancies()
-    print(f"1. Derivation: {len(found)} discrepancies with the paper as printed, "
-          f"{sum(not d.explained for d in found)} unexplained (details: `catapult derive`):")
-    for d in found:
-        if d.col is not None:
-            print(f"   ({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}")
-    stale = export.check_generated()
+    checked = paper_check()
+    print(f"1. Derivation: {checked.total} discrepancies with the paper as printed, "
+          f"{checked.unexplained} unexplained (details: `catapult derive`):")
+    for line in checked.lines:
+        print(f"   {line}")
+    stale = checked.stale
     print("   generated/ is " + ("up to date" if not stale else "STALE: " + "; ".join(stale)))
     print("\n2. Default launch, the paper's constant acceleration (section 8):")
     launch = simulate_launch()

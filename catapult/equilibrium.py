@@ -14,10 +14,15 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
+
 __all__ = ["Equilibrium", "static_equilibrium"]
 
-_UNKNOWN = (1, 2, 3, 4, 5)  # y_f, z_f, phi, theta, psi
-_RESIDUAL = (7, 8, 9, 10, 11)  # Vdot, Wdot, Pdot, Qdot, Rdot
+#: The states solved for and the states whose rates vanish at rest (:data:`contract.model.REST_UNKNOWNS`,
+#: :data:`contract.model.REST_RESIDUALS`), as positions in the state.
+_UNKNOWN = tuple(STATE.index(n) for n in REST_UNKNOWNS)
+_RESIDUAL = tuple(STATE.index(n) for n in REST_RESIDUALS)
+_Z, _U = STATE.index("z_f"), STATE.index("U")
 
 
 @dataclass(frozen=True)
@@ -66,15 +71,15 @@ def static_equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray | None = N
     u = np.zeros(n_u) if u is None else np.asarray(u, dtype=float)
     solver, residuals = _solver(ode, tol)
     guess = np.zeros(len(_UNKNOWN))
-    guess[_UNKNOWN.index(2)] = z_guess
+    guess[_UNKNOWN.index(_Z)] = z_guess
     sol = np.array(solver(guess, ca.vertcat(u, p))).ravel()
-    state = np.zeros(12)
+    state = np.zeros(STATE.size)
     state[list(_UNKNOWN)] = sol
     residual = float(np.max(np.abs(np.array(residuals(sol, ca.vertcat(u, p))).ravel())))
     if not np.isfinite(residual) or residual > 1e3 * tol:
         raise RuntimeError(f"static equilibrium not found: residual acceleration {residual:.3g} at z_f = "
-                           f"{state[2]:.6g} m (the levitation may not carry the weight)")
-    udot = float(np.array(ode(state, u, p)).ravel()[6])
+                           f"{state[_Z]:.6g} m (the levitation may not carry the weight)")
+    udot = float(np.array(ode(state, u, p)).ravel()[_U])
     return Equilibrium(state, residual, udot)
 
 
@@ -84,7 +89,7 @@ def _solver(ode: ca.Function, tol: float) -> tuple[ca.Function, ca.Function]:
     y = ca.SX.sym("y", len(_UNKNOWN))
     up = ca.SX.sym("up", ode.size1_in(1) + ode.size1_in(2))
     n_u = ode.size1_in(1)
-    x = ca.SX.zeros(12)
+    x = ca.SX.zeros(STATE.size)
     for k, i in enumerate(_UNKNOWN):
         x[i] = y[k]
     xdot = ode(x, up[:n_u], up[n_u:])

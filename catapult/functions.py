@@ -1,7 +1,8 @@
 """The exported CasADi Functions, loaded from ``generated/`` (written by ``catapult derive``).
 
-Function names, inputs and outputs are those of DESIGN.md; the layout of ``p`` is
-:data:`catapult.parameters.P_NAMES`. Nothing here imports SymPy.
+Function names, inputs and outputs are the contract's (:data:`contract.model.FUNCTIONS`); ``MANIFEST.json``
+records the layouts the artifacts were written for, :func:`layouts` reads them back, and :func:`load`
+refuses artifacts written for other layouts than the contract's. Nothing here imports SymPy.
 """
 
 from __future__ import annotations
@@ -13,13 +14,10 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["FUNCTION_NAMES", "generated_dir", "load", "manifest"]
+from contract.layout import Layout
+from contract.model import FUNCTION_NAMES
 
-#: Every function ``catapult derive`` exports.
-FUNCTION_NAMES: tuple[str, ...] = (
-    "cart_alone_ode", "cart_alone_outputs", "cart_ode", "cart_ode_jac_u", "cart_ode_jac_x", "cart_outputs",
-    "release_state", "rigid_body_accel", "rigid_body_ode", "uav_ode", "uav_outputs",
-)
+__all__ = ["FUNCTION_NAMES", "generated_dir", "layouts", "load", "manifest"]
 
 
 def generated_dir() -> Path:
@@ -36,32 +34,52 @@ def generated_dir() -> Path:
 
 @cache
 def manifest() -> dict:
-    """``generated/MANIFEST.json``: stamp, source hashes, parameter layout, signatures."""
+    """``generated/MANIFEST.json``: stamp, source hashes, layouts, signatures."""
     path = generated_dir() / "MANIFEST.json"
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing: run `catapult derive` to generate the model functions")
     return json.loads(path.read_text())
 
 
+def layouts() -> dict[str, Layout]:
+    """The layouts recorded in ``MANIFEST.json`` (``"x"``, ``"p"``, ``"wrench"``, ``"mass"``, ``"u.NAME"``)."""
+    return {name: Layout.from_dict(record) for name, record in manifest().get("layouts", {}).items()}
+
+
+def _check_layouts() -> None:
+    """Raise ``ValueError`` when ``generated/`` was written for other layouts than the contract's."""
+    from contract.model import FUNCTIONS, MASS, STATE, WRENCH
+    from contract.schema import P
+
+    expected = {"x": STATE, "p": P, "wrench": WRENCH, "mass": MASS}
+    expected |= {f"u.{n}": layout for n, sig in FUNCTIONS.items() for layout in sig.inputs if layout.name == "u"}
+    found = layouts()
+    stale = sorted(name for name, layout in expected.items() if found.get(name) != layout)
+    if stale or set(found) != set(expected):
+        raise ValueError(f"generated/ was written for other layouts than the contract's ({', '.join(stale) or 'names'})"
+                         ": run `catapult derive`")
+
+
 @cache
 def load(name: str) -> ca.Function:
     """Load the exported CasADi Function ``name`` from ``generated/``.
 
+    Parameters
+    ----------
+    name : str
+        One of :data:`FUNCTION_NAMES`.
+
     Raises
     ------
     ValueError
-        ``name`` is not an exported function, or the parameter layout of ``generated/`` differs from
-        :data:`catapult.parameters.P_NAMES` (a stale export).
+        ``name`` is not an exported function, or the layouts ``generated/`` was written for differ from
+        the contract's (a stale export).
     FileNotFoundError
         The artifact is missing.
     """
     if name not in FUNCTION_NAMES:
         raise ValueError(f"function name = {name!r}: expected one of {', '.join(FUNCTION_NAMES)}")
-    from .parameters import P_NAMES
-
-    if manifest().get("p_names") != list(P_NAMES):
-        raise ValueError("generated/ was written for another parameter layout than catapult.parameters.P_NAMES: "
-                         "run `catapult derive`")
+    _check_layouts()
     path = generated_dir() / f"{name}.casadi"
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing: run `catapult derive`")

@@ -1,10 +1,11 @@
 """Validated, named parameters of the catapult, read from and written to TOML.
 
-One frozen dataclass per group; every field carries ``metadata`` with its ``unit``, a one-line ``doc``, its
-allowed range (``min``, ``max``, ``min_inclusive``, ``max_inclusive``; ``None`` for no bound) and its
-``source`` (the paper, the reference data and book, or an assumption and why). The defaults describe a
-laboratory prototype consistent with the paper (sections 2 and 8): 16 YBCO discs of 21 mm x 8 mm in four
-containers over two NdFeB rails, a linear motor, a small UAV released at take-off speed.
+One frozen dataclass per group, built from the schema declared as data in :mod:`contract.schema` (names,
+defaults, units, ranges and sources, one record per field); every field carries ``metadata`` with its
+``unit``, a one-line ``doc``, its allowed range (``min``, ``max``, ``min_inclusive``, ``max_inclusive``;
+``None`` for no bound) and its ``source``. The defaults describe a laboratory prototype consistent with the
+paper (sections 2 and 8): 16 YBCO discs of 21 mm x 8 mm in four containers over two NdFeB rails, a linear
+motor, a small UAV released at take-off speed.
 
 Parameter vector ``p``
 ----------------------
@@ -33,15 +34,18 @@ import numbers
 import os
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 import tomli_w
 
-from catapult._atomic import write_text_atomic
 from catapult.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
+from contract import schema
+from contract.atomic import write_text_atomic
+from contract.enums import coerce
+from contract.schema import ReleaseMode
 
 __all__ = [
     "MODEL_GROUPS",
@@ -77,105 +81,13 @@ class ConfigError(ValueError):
         self.field = field
 
 
-class ReleaseMode(enum.StrEnum):
-    """When the cart releases the UAV (``launch.release``).
-
-    Attributes
-    ----------
-    END_OF_POWERED
-        At the end of the powered section of the track (``track.powered_length_m``).
-    SPEED
-        When the cart reaches ``launch.release_speed_mps``.
-    HOOK_FORCE
-        When the longitudinal hook force falls to ``launch.release_hook_force_N`` (the UAV no longer
-        needs pushing).
-    """
-
-    END_OF_POWERED = "end_of_powered"
-    SPEED = "speed"
-    HOOK_FORCE = "hook_force"
-
-
-# -- field declaration --------------------------------------------------------------------------------------
-
-
-def _meta(
-    *,
-    unit: str,
-    doc: str,
-    source: str,
-    min: float | None = None,
-    max: float | None = None,
-    min_inclusive: bool = True,
-    max_inclusive: bool = True,
-) -> dict[str, Any]:
-    """The ``metadata`` of a parameter field: unit, one-line doc, allowed range and source."""
-    return {
-        "unit": unit,
-        "doc": doc,
-        "min": min,
-        "max": max,
-        "min_inclusive": min_inclusive,
-        "max_inclusive": max_inclusive,
-        "source": source,
-    }
-
-
-def _parse_bound(text: str) -> float:
-    text = text.strip()
-    sign = -1.0 if text.startswith("-") else 1.0
-    body = text.lstrip("+-")
-    if body.startswith("pi"):
-        divisor = body[2:].lstrip("/") or "1"
-        return sign * math.pi / float(divisor)
-    return sign * float(body)
-
-
-def _param(default: float | int, unit: str, interval: str, doc: str, source: str) -> Any:
-    """A numeric dataclass field with its ``metadata`` (see :func:`_meta`).
-
-    ``interval`` is the allowed range in interval notation, ``"(0, 1000]"`` (bounds may be ``pi/2``, ``-pi/2``).
-    """
-    left, right = interval[0], interval[-1]
-    if left not in "[(" or right not in "])":
-        raise ValueError(f"bad interval {interval!r}")
-    lo, hi = (_parse_bound(b) for b in interval[1:-1].split(","))
-    meta = _meta(
-        unit=unit, doc=doc, source=source, min=lo, max=hi, min_inclusive=left == "[", max_inclusive=right == "]"
-    )
-    return field(default=default, metadata=meta)
-
-
-def _num(x: float) -> str:
-    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else f"{x:.6g}"
-
-
-def _range_text(meta: Mapping[str, Any]) -> str:
-    """``"> 0 kg"``, ``"in (0, 1000] kg"``, ... for an error message."""
-    lo, hi = meta["min"], meta["max"]
-    unit = "" if meta["unit"] in ("-", "") else " " + meta["unit"]
-    if lo is not None and hi is not None:
-        left = "[" if meta["min_inclusive"] else "("
-        right = "]" if meta["max_inclusive"] else ")"
-        return f"in {left}{_num(lo)}, {_num(hi)}{right}{unit}"
-    if lo is not None:
-        return f"{'>=' if meta['min_inclusive'] else '>'} {_num(lo)}{unit}"
-    if hi is not None:
-        return f"{'<=' if meta['max_inclusive'] else '<'} {_num(hi)}{unit}"
-    return f"finite{unit}"
-
-
-def _checked(name: str, default: Any, meta: Mapping[str, Any], value: Any) -> Any:
+def _checked(name: str, spec: schema.Param, value: Any) -> Any:
     """Validate and normalise one value (``name`` is ``group.key``); raise :class:`ConfigError`."""
-    if isinstance(default, ReleaseMode):
-        try:
-            return ReleaseMode(value)
-        except ValueError:
-            allowed = ", ".join(repr(m.value) for m in ReleaseMode)
-            raise ConfigError(f"{name} = {value!r}: expected one of {allowed}", field=name) from None
+    if not spec.numeric:
+        return coerce(type(spec.default), value, field=name, error=ConfigError)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ConfigError(f"{name} = {value!r}: expected a number", field=name)
-    if isinstance(default, int):
+    if isinstance(spec.default, int):
         if not isinstance(value, numbers.Integral):
             raise ConfigError(f"{name} = {value!r}: expected an integer", field=name)
         number: float | int = int(value)
@@ -183,556 +95,46 @@ def _checked(name: str, default: Any, meta: Mapping[str, Any], value: Any) -> An
         number = float(value)
         if not math.isfinite(number):
             raise ConfigError(f"{name} = {number!r}: expected a finite number", field=name)
-    lo, hi = meta["min"], meta["max"]
-    ok = True
-    if lo is not None:
-        ok = number >= lo if meta["min_inclusive"] else number > lo
-    if ok and hi is not None:
-        ok = number <= hi if meta["max_inclusive"] else number < hi
-    if not ok:
-        raise ConfigError(f"{name} = {number!r}: expected a value {_range_text(meta)}", field=name)
+    if not spec.admits(number):
+        raise ConfigError(f"{name} = {number!r}: expected a value {spec.range_text()}", field=name)
     return number
 
 
 class _Group:
     """Validation shared by the parameter groups (range and type of every field, in ``__post_init__``)."""
 
-    GROUP: ClassVar[str] = ""
+    GROUP: ClassVar[schema.Group]
 
     def __post_init__(self) -> None:
-        for f in fields(self):  # type: ignore[arg-type]
-            value = _checked(f"{self.GROUP}.{f.name}", f.default, f.metadata, getattr(self, f.name))
-            object.__setattr__(self, f.name, value)
+        for spec in self.GROUP.params:
+            value = _checked(f"{self.GROUP.name}.{spec.name}", spec, getattr(self, spec.name))
+            object.__setattr__(self, spec.name, value)
 
 
-_ASSUMED_PROTOTYPE = "assumed: laboratory prototype (paper section 2, Fig. 2 gives no dimensions)"
+def _group_class(group: schema.Group) -> type[_Group]:
+    """The frozen dataclass of one schema group: one field per :class:`contract.schema.Param`, in order.
 
-
-# -- groups ---------------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Environment(_Group):
-    """Environment of the launch (paper section 3: no wind).
-
-    Attributes
-    ----------
-    gravity_mps2 : float
-        Gravitational acceleration along +z_f [m/s^2].
-    air_density_kgpm3 : float
-        Air density [kg/m^3].
+    Each field's ``metadata`` holds the record's unit, doc, range and source
+    (:meth:`contract.schema.Param.metadata`).
     """
-
-    GROUP: ClassVar[str] = "environment"
-
-    gravity_mps2: float = _param(
-        9.80665, "m/s^2", "(0, 30]", "Gravitational acceleration, along +z_f (section 4)",
-        "standard gravity (3rd CGPM 1901, ISO 80000-3)",
-    )
-    air_density_kgpm3: float = _param(
-        1.225, "kg/m^3", "[0, 2]", "Air density (still air, section 3)",
-        "ISA sea level (ISO 2533)",
-    )
+    specs = [(p.name, type(p.default), field(default=p.default, metadata=p.metadata())) for p in group.params]
+    return make_dataclass(group.class_name, specs, bases=(_Group,), frozen=True,
+                          namespace={"GROUP": group, "__doc__": group.docstring(), "__module__": __name__})
 
 
-@dataclass(frozen=True)
-class Track(_Group):
-    """The catapult base and its two magnetic rails (paper sections 2 and 4).
+# -- groups (declared as data in contract.schema) ---------------------------------------------------------------
 
-    Attributes
-    ----------
-    base_inclination_rad : float
-        Inclination theta_m/f of the base relative to the horizontal [rad].
-    base_bank_rad : float
-        Bank phi_m/f of the base [rad].
-    rail_half_spacing_m : float
-        Rail centre lines at y_m = +-value [m]; the rail top surface is the plane z_m = 0.
-    powered_length_m : float
-        Length of the powered section, from x_m = 0 [m].
-    braking_length_m : float
-        Length of the braking section after the powered one [m].
-    """
-
-    GROUP: ClassVar[str] = "track"
-
-    base_inclination_rad: float = _param(
-        0.0, "rad", "(-pi/2, pi/2)",
-        "Inclination theta_m/f of the catapult base relative to the horizontal (section 4)",
-        "paper section 4 (deliberate inclination); level base assumed by default",
-    )
-    base_bank_rad: float = _param(
-        0.0, "rad", "(-pi/2, pi/2)", "Bank phi_m/f of the catapult base from ground imbalance (section 4)",
-        "paper section 4; level ground assumed by default",
-    )
-    rail_half_spacing_m: float = _param(
-        0.10, "m", "(0, 1]", "Rail centre lines at y_m = +-value; rail top surface is the plane z_m = 0",
-        _ASSUMED_PROTOTYPE + "; containers sit over the rails",
-    )
-    powered_length_m: float = _param(
-        8.0, "m", "(0, 1000]", "Length of the powered (linear-motor) section from x_m = 0",
-        "assumed: 14.7 m/s^2 over 8 m gives 15.3 m/s, above the UAV's ~9 m/s stall speed",
-    )
-    braking_length_m: float = _param(
-        4.0, "m", "(0, 1000]", "Length of the braking section after the powered section",
-        "assumed: 250 N on the 4 kg cart stops it from 17.7 m/s in 2.5 m",
-    )
-
-
-@dataclass(frozen=True)
-class Cart(_Group):
-    """The levitating cart without the UAV, in frame s with the pole at its own centre of mass (section 4).
-
-    Attributes
-    ----------
-    mass_kg : float
-        Mass of the cart [kg].
-    inertia_xx_kgm2, inertia_yy_kgm2, inertia_zz_kgm2 : float
-        Central moments of inertia I_x, I_y, I_z in frame s [kg m^2].
-    inertia_xy_kgm2, inertia_xz_kgm2, inertia_yz_kgm2 : float
-        Central products of inertia I_xy, I_xz, I_yz, sign convention of (6.4) [kg m^2].
-    container_x_m : float
-        Containers at x_s = +-value [m].
-    container_y_m : float
-        Containers at y_s = +-value [m].
-    container_z_m : float
-        z_s of the containers' undersides, where the gap is measured [m] (z_s down).
-    motor_x_m : float
-        x_s of the linear-motor line of action [m].
-    motor_z_m : float
-        z_s of the linear-motor line of action [m].
-    drag_area_m2 : float
-        Drag area C_D A of the cart [m^2].
-    """
-
-    GROUP: ClassVar[str] = "cart"
-
-    mass_kg: float = _param(
-        4.0, "kg", "(0, 1000]", "Mass of the cart: frame, 4 containers, 16 YBCO discs, liquid nitrogen (section 2)",
-        "assumed: duralumin frame and four insulated containers (the paper gives no mass)",
-    )
-    inertia_xx_kgm2: float = _param(
-        0.025, "kg m^2", "(0, 100]", "Central moment of inertia I_x in frame s",
-        "assumed: uniform 4 kg box 0.6 x 0.25 x 0.08 m, m(b^2+c^2)/12 = 0.023 rounded up",
-    )
-    inertia_yy_kgm2: float = _param(
-        0.125, "kg m^2", "(0, 100]", "Central moment of inertia I_y in frame s",
-        "assumed: uniform 4 kg box 0.6 x 0.25 x 0.08 m, m(a^2+c^2)/12 = 0.122 rounded up",
-    )
-    inertia_zz_kgm2: float = _param(
-        0.145, "kg m^2", "(0, 100]", "Central moment of inertia I_z in frame s",
-        "assumed: uniform 4 kg box 0.6 x 0.25 x 0.08 m, m(a^2+b^2)/12 = 0.141 rounded up",
-    )
-    inertia_xy_kgm2: float = _param(
-        0.0, "kg m^2", "[-100, 100]", "Central product of inertia I_xy (sign of (6.4))",
-        "assumed: cart symmetric about its x_s z_s and y_s z_s planes (section 3)",
-    )
-    inertia_xz_kgm2: float = _param(
-        0.0, "kg m^2", "[-100, 100]", "Central product of inertia I_xz (sign of (6.4))",
-        "assumed: cart symmetric about its x_s z_s and y_s z_s planes (section 3)",
-    )
-    inertia_yz_kgm2: float = _param(
-        0.0, "kg m^2", "[-100, 100]", "Central product of inertia I_yz (sign of (6.4))",
-        "assumed: cart symmetric about its x_s z_s and y_s z_s planes (section 3)",
-    )
-    container_x_m: float = _param(
-        0.25, "m", "(0, 1]", "Containers at x_s = +-value (front and rear pairs)",
-        _ASSUMED_PROTOTYPE + "; spread along a 0.6 m frame so the pitch stiffness holds the thrust moment",
-    )
-    container_y_m: float = _param(
-        0.10, "m", "(0, 1]", "Containers at y_s = +-value (over the rails)",
-        _ASSUMED_PROTOTYPE + "; equal to track.rail_half_spacing_m",
-    )
-    container_z_m: float = _param(
-        0.03, "m", "[-1, 1]",
-        "z_s of the containers' undersides, where the gap is measured (z_s down: below the centre of mass)",
-        _ASSUMED_PROTOTYPE,
-    )
-    motor_x_m: float = _param(
-        0.0, "m", "[-1, 1]", "x_s of the point where the linear-motor thrust acts",
-        _ASSUMED_PROTOTYPE,
-    )
-    motor_z_m: float = _param(
-        0.02, "m", "[-1, 1]",
-        "z_s of the linear-motor line of action (below the centre of mass, so thrust pitches the cart)",
-        _ASSUMED_PROTOTYPE + "; the motor sits between the rails, below the frame",
-    )
-    drag_area_m2: float = _param(
-        0.02, "m^2", "[0, 10]", "Drag area C_D * A of the cart (Q_A^S, section 7)",
-        "assumed: frontal area 0.25 x 0.08 m of a bluff box, C_D ~ 1",
-    )
-
-
-_LEV_SOURCE_FIT = (
-    "fit of catapult/data/levitation_force_vs_gap.csv (Wang & Wang 2017, Table 6.1) by "
-    "catapult.levitation_fit.fit_zfc, rounded to 10 significant digits"
-)
-
-
-@dataclass(frozen=True)
-class Levitation(_Group):
-    """Levitation law of one container (model and formulas in :mod:`derivation.levitation`).
-
-    ``A_c = discs_per_container (disc_diameter_m / reference_disc_diameter_m)^2 (disc_thickness_m /
-    reference_disc_thickness_m) field_factor reference_force_N`` [N];
-    ``F_z = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]``,
-    ``F_y = -lateral_coefficient A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)``.
-
-    Attributes
-    ----------
-    reference_force_N : float
-        A, zero-gap force of the ZFC fit of one reference disc [N].
-    decay_length_m : float
-        lam, decay length of the ZFC fit [m].
-    reference_disc_diameter_m : float
-        Diameter of the reference disc of the data [m].
-    reference_disc_thickness_m : float
-        Thickness of the reference disc of the data [m].
-    discs_per_container : int
-        YBCO discs in each container [-].
-    disc_diameter_m : float
-        Diameter of one YBCO disc of the cart [m].
-    disc_thickness_m : float
-        Thickness of one YBCO disc of the cart [m].
-    field_factor : float
-        Guideway-field factor of the prototype rails relative to the reference guideway [-].
-    field_cooling_height_m : float
-        h_fc, gap at which the discs were cooled [m].
-    lateral_coefficient : float
-        c_lat, lateral guidance coefficient [-].
-    vertical_damping_Nspm : float
-        c_z, vertical damping of one container [N s/m].
-    lateral_damping_Nspm : float
-        c_y, lateral damping of one container [N s/m].
-    """
-
-    GROUP: ClassVar[str] = "levitation"
-
-    reference_force_N: float = _param(
-        131.7082479, "N", "(0, 1e4]", "A of the ZFC fit F = A exp(-h/lam) of one reference disc",
-        _LEV_SOURCE_FIT,
-    )
-    decay_length_m: float = _param(
-        0.01502763267, "m", "(0, 1]", "lam of the ZFC fit F = A exp(-h/lam) of one reference disc",
-        _LEV_SOURCE_FIT,
-    )
-    reference_disc_diameter_m: float = _param(
-        0.030, "m", "(0, 1]", "Diameter of the reference disc of the ZFC data",
-        "data: levitation_force_vs_gap.csv header (30 mm x 17 mm sample)",
-    )
-    reference_disc_thickness_m: float = _param(
-        0.017, "m", "(0, 1]", "Thickness of the reference disc of the ZFC data",
-        "data: levitation_force_vs_gap.csv header (30 mm x 17 mm sample)",
-    )
-    discs_per_container: int = _param(
-        4, "-", "[1, 100]", "YBCO discs in each of the four containers",
-        "paper section 2 (four containers of four discs)",
-    )
-    disc_diameter_m: float = _param(
-        0.021, "m", "(0, 1]", "Diameter of one YBCO disc of the cart",
-        "paper section 2 (21 mm)",
-    )
-    disc_thickness_m: float = _param(
-        0.008, "m", "(0, 1]", "Thickness of one YBCO disc of the cart",
-        "paper section 2 (8 mm)",
-    )
-    field_factor: float = _param(
-        0.6, "-", "(0, 10]", "Guideway-field factor of the prototype rails relative to the book's 1.2 T guideway",
-        (
-            "assumed: weaker prototype rails; keeps the scaled zero-gap force of one disc (18.2 N) below the "
-            "ideal-expulsion bound B^2/(2 mu0) x area = 34 N at 0.5 T (data README)"
-        ),
-    )
-    field_cooling_height_m: float = _param(
-        0.025, "m", "(0, 1]", "Gap h_fc at which the discs were field-cooled (zero force there)",
-        "assumed: cooled on 25 mm spacers, above the static gap, so the loaded cart sits at ~10 mm",
-    )
-    lateral_coefficient: float = _param(
-        0.6, "-", "[0, 100]", "Lateral guidance coefficient c_lat of the pinned image",
-        (
-            "calibrated: F_y/F_z = 0.13 at a 5 mm offset and the static gap, within the 0.12-0.15 of "
-            "field-cooled samples (data README)"
-        ),
-    )
-    vertical_damping_Nspm: float = _param(
-        10.0, "N s/m", "[0, 1e4]", "Vertical damping c_z of one container (opposes the gap rate)",
-        "assumed: ~10 % of critical for one container (stiffness 1.7 kN/m, 1.5 kg share)",
-    )
-    lateral_damping_Nspm: float = _param(
-        5.0, "N s/m", "[0, 1e4]", "Lateral damping c_y of one container (opposes the lateral offset rate)",
-        "assumed: ~10 % of critical laterally (stiffness 0.39 kN/m, 1.5 kg share)",
-    )
-
-
-_UAV_SOURCE = "assumed: generic 2 kg fixed-wing UAV, 1.6 m span (the paper's micro Bell 540 is unidentified)"
-
-
-@dataclass(frozen=True)
-class UAV(_Group):
-    """The UAV carried by the cart until release (paper sections 7 and 8).
-
-    The paper's "UAV class micro Bell 540" (section 8) could not be identified, so the defaults describe a
-    generic small fixed-wing UAV (2 kg, 1.6 m span, 0.35 m^2 wing). Its axes c (section 4) have their
-    origin at the hook and are pitched nose-up by ``mount_pitch_rad`` relative to s: ``R_c/s`` is (5.5)
-    with theta = ``mount_pitch_rad`` and phi = psi = 0. Aerodynamics: ``C_L = cl0 + cl_alpha alpha``,
-    ``C_D = cd0 + k C_L^2``, ``C_m = cm0 + cm_alpha alpha + cm_q q c / (2 V)``, with the airspeed smoothed
-    as ``sqrt(V^2 + v_reg^2)``.
-
-    Attributes
-    ----------
-    mass_kg : float
-        Mass of the UAV [kg].
-    inertia_xx_kgm2, inertia_yy_kgm2, inertia_zz_kgm2 : float
-        Moments of inertia about its own centre of mass, in its body axes c [kg m^2].
-    inertia_xz_kgm2 : float
-        Product of inertia I_xz (sign of (6.4)) in axes c [kg m^2]; I_xy = I_yz = 0 (symmetric UAV).
-    cg_x_m, cg_y_m, cg_z_m : float
-        Centre of mass of the UAV in frame s, from the cart's centre of mass [m] (z_s down).
-    hook_x_m, hook_y_m, hook_z_m : float
-        Attachment point (origin of frame c) in frame s, from the cart's centre of mass [m].
-    mount_pitch_rad : float
-        Pitch of axes c relative to s, positive nose up [rad].
-    wing_area_m2 : float
-        Reference wing area S [m^2].
-    mean_chord_m : float
-        Mean aerodynamic chord c [m].
-    cl0 : float
-        Lift coefficient at zero angle of attack [-].
-    cl_alpha_per_rad : float
-        Lift-curve slope [1/rad].
-    cd0 : float
-        Zero-lift drag coefficient [-].
-    induced_drag_factor : float
-        k of C_D = cd0 + k C_L^2 [-].
-    cm0 : float
-        Pitching-moment coefficient at zero angle of attack [-].
-    cm_alpha_per_rad : float
-        Pitching-moment slope [1/rad].
-    cm_q_per_rad : float
-        Pitch-damping derivative with respect to q c / (2 V) [1/rad].
-    airspeed_regularisation_mps : float
-        v_reg of the smoothed airspeed sqrt(V^2 + v_reg^2) [m/s].
-    max_thrust_N : float
-        Largest propeller thrust [N].
-    max_hook_force_N : float
-        Largest force the hook may carry [N].
-    max_longitudinal_accel_g : float
-        Largest longitudinal acceleration the airframe tolerates [g, standard gravity].
-    """
-
-    GROUP: ClassVar[str] = "uav"
-
-    mass_kg: float = _param(
-        2.0, "kg", "(0, 1000]", "Mass of the UAV",
-        _UAV_SOURCE,
-    )
-    inertia_xx_kgm2: float = _param(
-        0.10, "kg m^2", "(0, 1000]", "Moment of inertia I_x about the UAV's centre of mass, axes c",
-        _UAV_SOURCE,
-    )
-    inertia_yy_kgm2: float = _param(
-        0.08, "kg m^2", "(0, 1000]", "Moment of inertia I_y about the UAV's centre of mass, axes c",
-        _UAV_SOURCE,
-    )
-    inertia_zz_kgm2: float = _param(
-        0.17, "kg m^2", "(0, 1000]", "Moment of inertia I_z about the UAV's centre of mass, axes c",
-        _UAV_SOURCE,
-    )
-    inertia_xz_kgm2: float = _param(
-        0.004, "kg m^2", "[-1000, 1000]",
-        "Product of inertia I_xz (sign of (6.4)) about the UAV's centre of mass, axes c",
-        _UAV_SOURCE,
-    )
-    cg_x_m: float = _param(
-        0.0, "m", "[-5, 5]", "x_s of the UAV's centre of mass",
-        _UAV_SOURCE,
-    )
-    cg_y_m: float = _param(
-        0.0, "m", "[-5, 5]", "y_s of the UAV's centre of mass",
-        _UAV_SOURCE,
-    )
-    cg_z_m: float = _param(
-        -0.10, "m", "[-5, 5]", "z_s of the UAV's centre of mass (negative: above the cart, z_s down)",
-        _UAV_SOURCE + "; carried on top of the cart",
-    )
-    hook_x_m: float = _param(
-        0.0, "m", "[-5, 5]", "x_s of the attachment point (origin of c)",
-        _UAV_SOURCE,
-    )
-    hook_y_m: float = _param(
-        0.0, "m", "[-5, 5]", "y_s of the attachment point (origin of c)",
-        _UAV_SOURCE,
-    )
-    hook_z_m: float = _param(
-        -0.05, "m", "[-5, 5]",
-        "z_s of the attachment point (origin of c; negative: above the cart's centre of mass)",
-        _UAV_SOURCE + "; hook on the cart's top deck",
-    )
-    mount_pitch_rad: float = _param(
-        0.0, "rad", "(-pi/2, pi/2)",
-        "Pitch of axes c relative to s, positive nose up (R_c/s = (5.5) with theta = value)",
-        "assumed: level mounting; a nose-up mount makes the wing lift the cart off its rails before release "
-        "(at 4 deg the lift exceeds the UAV's weight from about 12 m/s, more than flux pinning holds)",
-    )
-    wing_area_m2: float = _param(
-        0.35, "m^2", "(0, 100]", "Reference wing area S",
-        _UAV_SOURCE,
-    )
-    mean_chord_m: float = _param(
-        0.25, "m", "(0, 10]", "Mean aerodynamic chord",
-        _UAV_SOURCE,
-    )
-    cl0: float = _param(
-        0.25, "-", "[-2, 2]", "Lift coefficient at zero angle of attack",
-        _UAV_SOURCE,
-    )
-    cl_alpha_per_rad: float = _param(
-        4.8, "1/rad", "(0, 20]", "Lift-curve slope dC_L/dalpha",
-        _UAV_SOURCE + "; finite-wing slope for aspect ratio ~7",
-    )
-    cd0: float = _param(
-        0.035, "-", "[0, 2]", "Zero-lift drag coefficient",
-        _UAV_SOURCE,
-    )
-    induced_drag_factor: float = _param(
-        0.06, "-", "[0, 10]", "k of C_D = cd0 + k C_L^2",
-        _UAV_SOURCE + "; 1/(pi e AR) with e = 0.75, AR = 7.3",
-    )
-    cm0: float = _param(
-        0.02, "-", "[-2, 2]", "Pitching-moment coefficient at zero angle of attack",
-        _UAV_SOURCE,
-    )
-    cm_alpha_per_rad: float = _param(
-        -0.6, "1/rad", "[-20, 20]", "Pitching-moment slope dC_m/dalpha (negative: statically stable)",
-        _UAV_SOURCE,
-    )
-    cm_q_per_rad: float = _param(
-        -10.0, "1/rad", "[-100, 100]", "Pitch-damping derivative dC_m/d(q c / (2 V))",
-        _UAV_SOURCE,
-    )
-    airspeed_regularisation_mps: float = _param(
-        0.5, "m/s", "(0, 10]",
-        "v_reg of the smoothed airspeed sqrt(V^2 + v_reg^2), keeps the aerodynamics smooth at rest",
-        "assumed: numerical regularisation, well below the take-off speed",
-    )
-    max_thrust_N: float = _param(
-        12.0, "N", "[0, 1e4]", "Largest propeller thrust",
-        _UAV_SOURCE,
-    )
-    max_hook_force_N: float = _param(
-        250.0, "N", "(0, 1e5]", "Largest force the hook may carry",
-        _UAV_SOURCE,
-    )
-    max_longitudinal_accel_g: float = _param(
-        4.0, "g", "(0, 100]", "Largest longitudinal acceleration the airframe tolerates, in standard gravities",
-        _UAV_SOURCE,
-    )
-
-
-@dataclass(frozen=True)
-class Motor(_Group):
-    """Limits of the linear motor and the brake (actuator group, not in ``p``).
-
-    Electrical power is modelled as ``P_el = F v + k F^2`` (mechanical power plus resistive loss).
-
-    Attributes
-    ----------
-    max_force_N : float
-        Largest thrust [N].
-    max_power_W : float
-        Largest electrical power [W].
-    max_slew_Nps : float
-        Largest rate of change of thrust [N/s].
-    copper_loss_WpN2 : float
-        k of the resistive loss k F^2 [W/N^2].
-    max_brake_force_N : float
-        Largest braking force [N].
-    """
-
-    GROUP: ClassVar[str] = "motor"
-
-    max_force_N: float = _param(
-        400.0, "N", "(0, 1e5]", "Largest thrust of the linear motor",
-        "assumed: 3x the 118 N needed to accelerate cart and UAV at 2 g",
-    )
-    max_power_W: float = _param(
-        6000.0, "W", "(0, 1e7]", "Largest electrical power of the motor drive",
-        "assumed: 2.7x the 2.2 kW needed at the end of a 2 g, 8 m stroke",
-    )
-    max_slew_Nps: float = _param(
-        4000.0, "N/s", "(0, 1e7]", "Largest rate of change of the thrust",
-        "assumed: full thrust in 0.1 s",
-    )
-    copper_loss_WpN2: float = _param(
-        0.01, "W/N^2", "[0, 10]", "k of the resistive loss in P_el = F v + k F^2",
-        "assumed: about 140 W of loss at 118 N",
-    )
-    max_brake_force_N: float = _param(
-        300.0, "N", "[0, 1e5]", "Largest braking force on the cart after release",
-        "assumed: eddy-current brake of the braking section",
-    )
-
-
-@dataclass(frozen=True)
-class Launch(_Group):
-    """The launch procedure (paper section 8; procedure group, not in ``p``).
-
-    Attributes
-    ----------
-    acceleration_mps2 : float
-        Commanded constant horizontal acceleration of the cart [m/s^2].
-    uav_thrust_N : float
-        UAV propeller thrust during the launch [N].
-    release : ReleaseMode
-        When the UAV is released [-].
-    release_speed_mps : float
-        Release speed for ``release = "speed"`` [m/s].
-    release_hook_force_N : float
-        Hook-force threshold for ``release = "hook_force"`` [N].
-    brake_force_N : float
-        Braking force on the cart after release [N].
-    """
-
-    GROUP: ClassVar[str] = "launch"
-
-    acceleration_mps2: float = _param(
-        14.7, "m/s^2", "(0, 1000]", "Commanded constant horizontal acceleration of the cart",
-        "paper section 8 (constant horizontal acceleration); value assumed, 1.5 g: 15.3 m/s after the 8 m "
-        "powered section",
-    )
-    uav_thrust_N: float = _param(
-        8.0, "N", "[0, 1e4]", "UAV propeller thrust during the launch",
-        "assumed: two thirds of the UAV's maximum thrust",
-    )
-    release: ReleaseMode = field(
-        default=ReleaseMode.END_OF_POWERED,
-        metadata=_meta(
-            unit="-",
-            doc="When the UAV is released: end_of_powered, speed or hook_force",
-            source="assumed: release at the end of the powered section (paper section 8 does not say)",
-        ),
-    )
-    release_speed_mps: float = _param(
-        15.0, "m/s", "(0, 1000]", 'Release speed, used when release = "speed", and the optimiser\'s target',
-        "assumed: 1.7x the UAV's ~9 m/s stall speed",
-    )
-    release_hook_force_N: float = _param(
-        0.0, "N", "[-1e5, 1e5]", 'Longitudinal hook-force threshold, used when release = "hook_force"',
-        "assumed: release once the cart no longer pushes the UAV",
-    )
-    brake_force_N: float = _param(
-        250.0, "N", "[0, 1e5]", "Braking force on the cart after release",
-        "assumed: stops the cart within the braking section",
-    )
+Environment = _group_class(schema.ENVIRONMENT)
+Track = _group_class(schema.TRACK)
+Cart = _group_class(schema.CART)
+Levitation = _group_class(schema.LEVITATION)
+UAV = _group_class(schema.UAV)
+Motor = _group_class(schema.MOTOR)
+Launch = _group_class(schema.LAUNCH)
 
 
 _GROUP_TYPES: dict[str, type[_Group]] = {
-    "environment": Environment,
-    "track": Track,
-    "cart": Cart,
-    "levitation": Levitation,
-    "uav": UAV,
-    "motor": Motor,
-    "launch": Launch,
+    kind.GROUP.name: kind for kind in (Environment, Track, Cart, Levitation, UAV, Motor, Launch)
 }
 
 
@@ -845,18 +247,9 @@ def combined_mass_properties(config: CatapultConfig) -> MassProperties:
 # -- parameter vector -----------------------------------------------------------------------------------------
 
 #: Groups whose numeric fields make up the parameter vector ``p`` of the CasADi functions, in order.
-MODEL_GROUPS: tuple[str, ...] = ("environment", "track", "cart", "levitation", "uav")
-
-
-def _numeric_fields(kind: type[_Group]) -> list[str]:
-    return [f.name for f in fields(kind) if not isinstance(f.default, enum.Enum)]  # type: ignore[arg-type]
-
-
-#: Names ``"group.field"`` of the entries of ``p``, in order.
-P_NAMES: tuple[str, ...] = tuple(
-    f"{group}.{name}" for group in MODEL_GROUPS for name in _numeric_fields(_GROUP_TYPES[group])
-)
-_P_INDEX = {name: i for i, name in enumerate(P_NAMES)}
+MODEL_GROUPS: tuple[str, ...] = schema.MODEL_GROUPS
+#: Names ``"group.field"`` of the entries of ``p``, in order (the layout :data:`contract.schema.P`).
+P_NAMES: tuple[str, ...] = schema.P_NAMES
 
 
 def model_vector(config: CatapultConfig) -> np.ndarray:
@@ -869,13 +262,14 @@ def model_vector(config: CatapultConfig) -> np.ndarray:
 
 
 def p_index(name: str) -> int:
-    """Index of ``name`` (``"group.field"``) in ``p``; ``KeyError`` naming close matches when unknown."""
-    try:
-        return _P_INDEX[name]
-    except KeyError:
-        close = difflib.get_close_matches(name, P_NAMES, n=3)
-        hint = f"; did you mean {', '.join(close)}?" if close else ""
-        raise KeyError(f"{name!r} is not a model parameter{hint}") from None
+    """Index of ``name`` (``"group.field"``) in ``p``; ``KeyError`` naming close matches when unknown.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`P_NAMES`.
+    """
+    return schema.P.index(name)
 
 
 # -- dictionaries and TOML ------------------------------------------------------------------------------------

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ._atomic import write_text_atomic
+from contract.atomic import write_text_atomic
 
 __all__ = ["FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
 

@@ -12,6 +12,13 @@
 * ``release_state(x[12], p) -> x_uav[12]``: the UAV's initial state at release;
 * ``cart_ode_jac_x``, ``cart_ode_jac_u``: Jacobians of ``cart_ode``.
 
+Names, orders and signatures are the contract's (:mod:`contract.model`, :mod:`contract.schema`): the
+functions built here must match :data:`contract.model.FUNCTIONS` exactly, and ``MANIFEST.json`` records
+the layouts (``layouts``: ``x``, ``p``, ``wrench``, ``mass`` and the inputs ``u`` of each function) beside
+the signatures, so that the artifacts describe themselves. Nothing here imports the numeric layer
+``catapult``: the C example's start state (the static levitation equilibrium at the default parameters) is
+found here with CasADi's Newton root finder on the exported ``cart_ode``.
+
 Everything written is a pure function of the sources (byte-identical between runs) and is written
 atomically; ``MANIFEST.json`` records the hash of every source file and of every artifact, and
 :func:`check_generated` reports a stale or edited ``generated/``.
@@ -30,8 +37,9 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from catapult._atomic import write_bytes_atomic, write_text_atomic
-from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from contract import model as contract_model
+from contract.atomic import write_bytes_atomic, write_text_atomic
+from contract.schema import P_DEFAULTS, P_NAMES, P
 
 from . import kinematics, model, newton_euler
 from .codegen_c import write_c_library
@@ -40,8 +48,8 @@ from .loads import param
 from .symbols import MASS, NU, NU_DOT, STATE, WRENCH
 from .to_casadi import translate
 
-__all__ = ["GENERATED_DIR", "SOURCES", "ExportResult", "build_functions", "check_generated", "export",
-           "source_stamp"]
+__all__ = ["GENERATED_DIR", "SOURCES", "ExportResult", "build_functions", "check_generated", "check_signatures",
+           "export", "manifest_layouts", "rest_state", "source_stamp"]
 
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED_DIR = ROOT / "generated"
@@ -49,9 +57,12 @@ GENERATED_DIR = ROOT / "generated"
 SOURCES: tuple[str, ...] = (
     "derivation/codegen_c.py", "derivation/export.py", "derivation/frames.py", "derivation/kinematics.py",
     "derivation/levitation.py", "derivation/loads.py", "derivation/model.py", "derivation/newton_euler.py",
-    "derivation/symbols.py", "derivation/to_casadi.py", "catapult/parameters.py", "catapult/equilibrium.py",
+    "derivation/symbols.py", "derivation/to_casadi.py", "contract/__init__.py", "contract/layout.py",
+    "contract/model.py", "contract/schema.py",
 )
-X_NAMES = [str(s) for s in STATE]
+X_NAMES = list(contract_model.STATE.names)
+#: Thrust of the C example's launch [N]: the paper's 2 g (19.6 m/s^2) on a 6 kg pair, rounded to 0.1 N.
+_EXAMPLE_THRUST_N = float(np.round(6.0 * 19.6, 1))
 
 
 def _sha256(data: bytes) -> str:
@@ -80,7 +91,7 @@ def _check_symbols(name: str, exprs: list[sp.Matrix], allowed: set[sp.Symbol]) -
         free |= e.free_symbols
     unknown = sorted(str(s) for s in free - allowed)
     if unknown:
-        raise ValueError(f"{name}: symbols {unknown} are neither inputs nor parameters (catapult.parameters.P_NAMES)")
+        raise ValueError(f"{name}: symbols {unknown} are neither inputs nor parameters (contract.schema.P_NAMES)")
 
 
 @cache
@@ -167,6 +178,78 @@ def _signature(f: ca.Function) -> dict[str, list[list[object]]]:
             "outputs": [[f.name_out(i), f.size1_out(i), f.size2_out(i)] for i in range(f.n_out())]}
 
 
+def check_signatures(fns: dict[str, ca.Function]) -> None:
+    """Raise ``ValueError`` unless ``fns`` are exactly the contract's functions with its signatures.
+
+    Parameters
+    ----------
+    fns : dict of str to casadi.Function
+        What :func:`build_functions` returns.
+    """
+    if sorted(fns) != sorted(contract_model.FUNCTIONS):
+        raise ValueError(f"exported functions {sorted(fns)}: expected those of contract.model.FUNCTIONS, "
+                         f"{sorted(contract_model.FUNCTIONS)}")
+    for name, f in fns.items():
+        expected = contract_model.FUNCTIONS[name].record()
+        if _signature(f) != expected:
+            raise ValueError(f"{name}: signature {_signature(f)}: expected {expected} (contract.model.FUNCTIONS)")
+
+
+def manifest_layouts() -> dict[str, dict]:
+    """The layouts ``MANIFEST.json`` records: ``x``, ``p``, ``wrench``, ``mass`` and ``u`` of each function."""
+    layouts = {"x": contract_model.STATE, "p": P, "wrench": contract_model.WRENCH, "mass": contract_model.MASS}
+    for name, sig in contract_model.FUNCTIONS.items():
+        for layout in sig.inputs:
+            if layout.name == "u":
+                layouts[f"u.{name}"] = layout
+    return {k: v.to_dict() for k, v in sorted(layouts.items())}
+
+
+def rest_state(cart_ode: ca.Function, p: list[float], *, z_guess: float = -0.04, tol: float = 1e-12) -> list[float]:
+    """The static levitation equilibrium of ``cart_ode`` at rest with ``u = 0`` (the C example's start state).
+
+    The states :data:`contract.model.REST_UNKNOWNS` are solved for with CasADi's Newton root finder so that
+    the rates of :data:`contract.model.REST_RESIDUALS` vanish at zero velocity; the other states are zero.
+
+    Parameters
+    ----------
+    cart_ode : casadi.Function
+        ``cart_ode(x, u, p)`` as built by :func:`build_functions`.
+    p : list of float
+        Parameter vector (:data:`contract.schema.P` order).
+    z_guess : float
+        Starting height of the pole [m] (negative: above the rails, z is down).
+    tol : float
+        Tolerance on the residual accelerations [m/s^2, rad/s^2].
+
+    Raises
+    ------
+    RuntimeError
+        When the residual stays above ``1e3 tol`` (the levitation cannot carry the weight near the guess).
+    """
+    state = contract_model.STATE
+    unknowns = [state.index(n) for n in contract_model.REST_UNKNOWNS]
+    residuals = [state.index(n) for n in contract_model.REST_RESIDUALS]
+    n_u = cart_ode.size1_in(1)
+    y, up = ca.SX.sym("y", len(unknowns)), ca.SX.sym("up", n_u + cart_ode.size1_in(2))
+    x = ca.SX.zeros(state.size)
+    for k, i in enumerate(unknowns):
+        x[i] = y[k]
+    xdot = cart_ode(x, up[:n_u], up[n_u:])
+    g = ca.Function("residuals", [y, up], [ca.vertcat(*[xdot[i] for i in residuals])])
+    solver = ca.rootfinder("equilibrium", "newton", g, {"abstol": tol, "max_iter": 100, "error_on_fail": False})
+    guess = [z_guess if n == "z_f" else 0.0 for n in contract_model.REST_UNKNOWNS]
+    args = ca.vertcat(ca.DM.zeros(n_u), ca.DM(p))
+    sol = [float(v) for v in ca.vertsplit(solver(ca.DM(guess), args))]
+    residual = float(ca.mmax(ca.fabs(g(ca.DM(sol), args))))
+    if not residual <= 1e3 * tol:
+        raise RuntimeError(f"static equilibrium of the default cart not found: residual acceleration {residual:.3g}")
+    out = [0.0] * state.size
+    for k, i in enumerate(unknowns):
+        out[i] = sol[k]
+    return out
+
+
 @dataclass(frozen=True)
 class ExportResult:
     """What :func:`export` wrote.
@@ -190,12 +273,17 @@ class ExportResult:
 
 
 def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
-    """Build the functions and write ``out_dir``: ``NAME.casadi``, ``c/``, ``MANIFEST.json``."""
-    from catapult.equilibrium import static_equilibrium
+    """Build the functions and write ``out_dir``: ``NAME.casadi``, ``c/``, ``MANIFEST.json``.
 
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The folder (created when missing).
+    """
     hashes = source_hashes()
     stamp = source_stamp(hashes)
     fns = build_functions()
+    check_signatures(fns)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     old_manifest = out_dir / "MANIFEST.json"
@@ -210,13 +298,13 @@ def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
             files[f"{name}.casadi"] = _sha256(data)
             if write_bytes_atomic(out_dir / f"{name}.casadi", data):
                 changed.append(f"{name}.casadi")
-    p_default = model_vector(CatapultConfig())
-    x_init = static_equilibrium(fns["cart_ode"], p_default).state
+    p_default = list(P_DEFAULTS)
+    x_init = rest_state(fns["cart_ode"], p_default)
     c_dir = out_dir / "c"
     written = write_c_library([fns[n] for n in sorted(fns)], c_dir, p_names=list(P_NAMES),
-                              p_default=list(p_default), x_names=X_NAMES, stamp=stamp,
+                              p_default=p_default, x_names=X_NAMES, stamp=stamp,
                               x_init={n: float(v) for n, v in zip(X_NAMES, x_init, strict=True) if v != 0.0},
-                              motor_thrust=float(np.round(6.0 * 19.6, 1)))
+                              motor_thrust=_EXAMPLE_THRUST_N)
     for path in written:
         rel = path.relative_to(out_dir).as_posix()
         files[rel] = _sha256(path.read_bytes())
@@ -227,8 +315,7 @@ def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
         "stamp": stamp,
         "versions": {"casadi": ca.__version__, "sympy": sp.__version__},
         "sources": hashes,
-        "p_names": list(P_NAMES),
-        "x_names": X_NAMES,
+        "layouts": manifest_layouts(),
         "functions": {n: _signature(fns[n]) for n in sorted(fns)},
         "files": dict(sorted(files.items())),
     }
@@ -266,6 +353,7 @@ def check_generated(out_dir: Path = GENERATED_DIR) -> list[str]:
                  if p.is_file() and p.suffix in {".casadi", ".c", ".h"} | ({""} if p.name == "Makefile" else set())}
     for rel in sorted(artifacts - set(listed)):
         problems.append(f"{out_dir / rel} is not listed in MANIFEST.json (left over or added by hand): remove it")
-    if manifest.get("p_names") != list(P_NAMES):
-        problems.append(f"the parameter layout in MANIFEST.json differs from catapult.parameters.P_NAMES: {fix}")
+    if manifest.get("layouts") != manifest_layouts():
+        problems.append(f"the layouts in MANIFEST.json differ from the contract's (contract.model, contract.schema): "
+                        f"{fix}")
     return problems

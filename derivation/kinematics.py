@@ -16,6 +16,8 @@ from functools import cache
 
 import sympy as sp
 
+from contract.model import PITCH_LIMIT_RAD
+
 from .frames import elementary, rotation_s_f, rotation_s_m
 from .symbols import ANGLE_RATES, ANGLES, NU, phi, theta
 
@@ -31,8 +33,6 @@ __all__ = [
     "state_derivative_kinematics",
 ]
 
-#: Closest approach to the (5.6) singularity that a numeric caller may make [rad] (89.9 degrees).
-PITCH_LIMIT_RAD = math.radians(89.9)
 
 
 def body_velocity(position_rates: sp.Matrix) -> sp.Matrix:

@@ -90,6 +90,8 @@ from typing import Any
 
 import sympy as sp
 
+from contract.schema import LEVITATION
+
 __all__ = [
     "LEVITATION_PARAMETERS",
     "container_force",
@@ -102,24 +104,11 @@ __all__ = [
     "zfc_force",
 ]
 
-#: Names of the levitation parameters, as the fields of ``catapult.parameters.Levitation`` (same order):
-#: ZFC fit ``A`` [N] and ``lambda`` [m]; reference disc diameter and thickness [m]; discs per container [-];
-#: disc diameter and thickness [m]; guideway field factor [-]; cooling height ``h_fc`` [m]; lateral
-#: coefficient ``c_lat`` [-]; vertical and lateral damping per container ``c_z``, ``c_y`` [N s/m].
-LEVITATION_PARAMETERS: tuple[str, ...] = (
-    "reference_force_N",
-    "decay_length_m",
-    "reference_disc_diameter_m",
-    "reference_disc_thickness_m",
-    "discs_per_container",
-    "disc_diameter_m",
-    "disc_thickness_m",
-    "field_factor",
-    "field_cooling_height_m",
-    "lateral_coefficient",
-    "vertical_damping_Nspm",
-    "lateral_damping_Nspm",
-)
+#: Names of the levitation parameters: the fields of the schema group :data:`contract.schema.LEVITATION`
+#: (same order): ZFC fit ``A`` [N] and ``lambda`` [m]; reference disc diameter and thickness [m]; discs per
+#: container [-]; disc diameter and thickness [m]; guideway field factor [-]; cooling height ``h_fc`` [m];
+#: lateral coefficient ``c_lat`` [-]; vertical and lateral damping per container ``c_z``, ``c_y`` [N s/m].
+LEVITATION_PARAMETERS: tuple[str, ...] = tuple(p.name for p in LEVITATION.params)
 
 #: Parameters that may be zero (all others are strictly positive).
 _NONNEGATIVE = {"lateral_coefficient", "vertical_damping_Nspm", "lateral_damping_Nspm"}

@@ -13,7 +13,7 @@ equations need in addition to ``Q^B`` to follow the cart: :func:`attachment_wren
 
 Every wrench is ``[X, Y, Z, L, M, N]`` (forces [N] in s, torques [N m] about the pole in s). Parameters are
 SymPy symbols named as the entries of the flat parameter vector ``p`` (``"cart.mass_kg"``, ...; see
-:func:`param` and ``catapult.parameters.P_NAMES``).
+:func:`param` and :data:`contract.schema.P_NAMES`).
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ from dataclasses import dataclass
 from functools import cache
 
 import sympy as sp
+
+from contract.model import CONTAINERS as CONTAINER_RECORDS
 
 from . import levitation
 from .frames import elementary, rotation_m_f, rotation_s_f, rotation_s_m
@@ -50,8 +52,9 @@ __all__ = [
     "wrench_at",
 ]
 
-#: Signs of the four containers' body coordinates (x, y): front-left, front-right, rear-left, rear-right.
-CONTAINERS: tuple[tuple[int, int], ...] = ((1, -1), (1, 1), (-1, -1), (-1, 1))
+#: Signs of the four containers' body coordinates (x, y), in the order of :data:`contract.model.CONTAINERS`
+#: (front-left, front-right, rear-left, rear-right).
+CONTAINERS: tuple[tuple[int, int], ...] = tuple((c.sign_x, c.sign_y) for c in CONTAINER_RECORDS)
 
 #: The UAV's free-flight state uses its body axes c and its centre of mass as the pole.
 UAV_STATE_AXES = "c"

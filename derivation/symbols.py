@@ -1,4 +1,6 @@
-"""Symbols shared by the whole derivation, in the vector orders of DESIGN.md.
+"""Symbols shared by the whole derivation, named and ordered by the contract's layouts.
+
+The orders are :data:`contract.model.STATE`, :data:`contract.model.WRENCH` and :data:`contract.model.MASS`:
 
 State of a rigid body (12)::
 
@@ -19,6 +21,10 @@ from __future__ import annotations
 
 import sympy as sp
 
+from contract.model import MASS as MASS_LAYOUT
+from contract.model import STATE as STATE_LAYOUT
+from contract.model import WRENCH as WRENCH_LAYOUT
+
 __all__ = [
     "ANGLES",
     "ANGLE_RATES",
@@ -34,20 +40,17 @@ __all__ = [
     "static_moment",
 ]
 
-#: Position of the pole in frame f [m].
-x_f, y_f, z_f = sp.symbols("x_f y_f z_f", real=True)
-#: Quasi-Euler angles of s relative to m [rad]: roll, pitch, yaw.
-phi, theta, psi = sp.symbols("phi theta psi", real=True)
-#: Body-frame velocities (5.2), (5.3).
-U, V, W, P, Q, R = sp.symbols("U V W P Q R", real=True)
+#: Position of the pole in frame f [m]; quasi-Euler angles of s relative to m [rad] (roll, pitch, yaw);
+#: body-frame velocities (5.2), (5.3): one real symbol per entry of the contract's state layout.
+x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R = STATE_LAYOUT.sympy_symbols()
 
 POSITION = sp.Matrix([x_f, y_f, z_f])
 ANGLES = sp.Matrix([phi, theta, psi])
 ANGLE_RATES = sp.Matrix(sp.symbols("phidot thetadot psidot", real=True))
 NU = sp.Matrix([U, V, W, P, Q, R])
-NU_DOT = sp.Matrix(sp.symbols("Udot Vdot Wdot Pdot Qdot Rdot", real=True))
+NU_DOT = sp.Matrix([sp.Symbol(f"{s}dot", real=True) for s in NU])
 STATE = sp.Matrix([*POSITION, *ANGLES, *NU])
-WRENCH = sp.Matrix(sp.symbols("X Y Z L M N", real=True))
+WRENCH = sp.Matrix(WRENCH_LAYOUT.sympy_symbols())
 
 
 def mass_symbols(suffix: str = "") -> sp.Matrix:
@@ -58,8 +61,7 @@ def mass_symbols(suffix: str = "") -> sp.Matrix:
     suffix : str
         Appended to every name (for example ``"_B"`` for the UAV), so several bodies can coexist.
     """
-    names = ["m", "S_x", "S_y", "S_z", "I_x", "I_y", "I_z", "I_xy", "I_xz", "I_yz"]
-    syms = [sp.Symbol(n + suffix, real=True) for n in names]
+    syms = [sp.Symbol(n + suffix, real=True) for n in MASS_LAYOUT.flat_names]
     syms[0] = sp.Symbol("m" + suffix, positive=True)
     return sp.Matrix(syms)
 

@@ -147,3 +147,44 @@ def test_the_blocker_refuses_and_records_sympy() -> None:
     """)
     assert report["attempts"] == ["sympy"] and report["sympy_loaded"] is False
     assert "blocked" in report["result"]
+
+
+# --------------------------------------------------------------------------- contract <- derivation -> catapult
+DERIVATION_MODULES = sorted(f"derivation.{p.stem}" for p in (ROOT / "derivation").glob("*.py") if p.stem != "__init__")
+CONTRACT_MODULES = sorted(f"contract.{p.stem}" for p in (ROOT / "contract").glob("*.py") if p.stem != "__init__")
+
+
+def _loaded_after_import(module: str) -> list[str]:
+    """Top-level packages in ``sys.modules`` after importing ``module`` in a fresh interpreter."""
+    script = (f"import importlib, json, sys\nimportlib.import_module({module!r})\n"
+              "print(json.dumps(sorted({name.split('.')[0] for name in sys.modules})))")
+    completed = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True,
+                               timeout=120, check=False)
+    assert completed.returncode == 0, completed.stderr[-4000:]
+    return json.loads(completed.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("module", DERIVATION_MODULES)
+def test_derivation_does_not_import_the_numeric_layer(module: str) -> None:
+    assert "catapult" not in _loaded_after_import(module)
+
+
+@pytest.mark.parametrize("module", ["contract", *CONTRACT_MODULES])
+def test_contract_needs_only_the_standard_library(module: str) -> None:
+    loaded = set(_loaded_after_import(module))
+    third_party = {"numpy", "sympy", "casadi", "matplotlib", "tomli_w", "catapult", "derivation"}
+    assert loaded & third_party == set(), f"{module} imported {sorted(loaded & third_party)}"
+
+
+def test_catapult_reaches_the_derivation_only_through_its_entry_point() -> None:
+    # Static: every import of ``derivation`` anywhere in catapult/ names derivation.command (ast, not text).
+    import ast
+
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else [])
+            found += [(path.relative_to(ROOT).as_posix(), n) for n in names if n.split(".")[0] == "derivation"]
+    assert found, "catapult derive must reach the derivation somewhere"
+    assert {n for _, n in found} == {"derivation.command"}, found

@@ -224,10 +224,6 @@ def test_wrench_accepts_a_levitation_instance_and_names_missing_keys() -> None:
         lev.levitation_wrench_m(h, hdot, dy, dydot, {k: 1 for k in lev.LEVITATION_PARAMETERS[:8]})
 
 
-def test_parameter_names_match_the_levitation_group() -> None:
-    assert lev.LEVITATION_PARAMETERS == tuple(f.name for f in dataclasses.fields(Levitation))
-
-
 def test_container_scale_formula() -> None:
     n, d, t, d_ref, t_ref, f_b = sp.symbols("n d t d_ref t_ref f_B", positive=True)
     assert lev.container_force_scale(n, d, t, d_ref, t_ref, f_b) == n * d**2 * t * f_b / (d_ref**2 * t_ref)

@@ -244,11 +244,20 @@ def test_signature_follows_design(name: str) -> None:
         assert (f.size1_out(i), f.size2_out(i)) == shape, (name, f.name_out(i))
 
 
-def test_manifest_records_the_parameter_layout() -> None:
-    manifest = generated_functions.manifest()
-    assert manifest["p_names"] == list(P_NAMES)
-    assert len(manifest["x_names"]) == 12 and manifest["x_names"][0] == "x_f"
-    assert sorted(manifest["functions"]) == sorted(generated_functions.FUNCTION_NAMES)
+def test_manifest_records_the_layouts() -> None:
+    # What generated/ says of itself, read back without the contract: the 12 states of DESIGN.md in order,
+    # the parameter names of the configuration, and every loaded Function's inputs sized by those layouts.
+    layouts = generated_functions.layouts()
+    assert layouts["x"].names == ("x_f", "y_f", "z_f", "phi", "theta", "psi", "U", "V", "W", "P", "Q", "R")
+    assert layouts["p"].names == P_NAMES
+    assert layouts["p"].units[P_NAMES.index("cart.mass_kg")] == "kg"
+    assert sorted(generated_functions.manifest()["functions"]) == sorted(generated_functions.FUNCTION_NAMES)
+    for name in generated_functions.FUNCTION_NAMES:
+        f = generated_functions.load(name)
+        for i in range(f.n_in()):
+            recorded = layouts.get(f"u.{name}" if f.name_in(i) == "u" else f.name_in(i))
+            if recorded is not None:
+                assert f.size1_in(i) == recorded.size, (name, f.name_in(i))
 
 
 # --------------------------------------------------------------------------- cart_outputs: Newton-Euler

@@ -5,6 +5,7 @@ the physical plausibility of the defaults (ideal-expulsion bound, static gap, la
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 import re
 import subprocess
@@ -55,9 +56,9 @@ def test_every_field_has_unit_doc_range_and_source(item: tuple[str, dataclasses.
 @pytest.mark.parametrize("group", list(GROUP_TYPES))
 def test_docstring_lists_every_field_with_its_unit(group: str) -> None:
     kind = type(getattr(CatapultConfig(), group))
-    doc = kind.__doc__ or ""
-    assert "Attributes\n    ----------" in doc
-    attributes = doc.split("Attributes\n    ----------")[1]
+    doc = inspect.getdoc(kind) or ""
+    assert "Attributes\n----------" in doc
+    attributes = doc.split("Attributes\n----------")[1]
     for f in dataclasses.fields(kind):
         line = next((ln for ln in attributes.splitlines() if re.search(rf"\b{f.name}\b.* : ", ln)), None)
         assert line is not None, f"{group}.{f.name} missing from the Attributes section"

@@ -10,13 +10,6 @@ import pytest
 from catapult import parameters as pm
 from catapult.profiles import ProfileTable
 from catapult.simulate import EventKind, simulate_launch
-from catapult.simulate.events import PITCH_LIMIT_RAD
-
-
-def test_pitch_guard_is_the_derivations() -> None:
-    from derivation.kinematics import PITCH_LIMIT_RAD as DERIVED
-
-    assert PITCH_LIMIT_RAD == DERIVED
 
 
 def test_uav_released_too_slow_comes_down_and_the_launch_fails() -> None:

@@ -29,9 +29,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from catapult._atomic import write_text_atomic
 from catapult._stdio import stdout_to_stderr
 from catapult.parameters import CatapultConfig, ConfigError, load_config
+from contract.atomic import write_text_atomic
 
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
 from .optimizer import DEFAULT_N, check_target

@@ -22,7 +22,7 @@ from functools import cache
 
 import casadi as ca
 
-from catapult.functions import load, manifest
+from catapult.functions import layouts, load
 from catapult.parameters import P_NAMES
 
 from .problem import Q_NAMES, ConstraintKind
@@ -102,7 +102,7 @@ class Phase:
 
 
 def _x_names() -> tuple[str, ...]:
-    return tuple(manifest()["x_names"])
+    return layouts()["x"].names
 
 
 _GAPS = (ConstraintKind.GAP,) * 4

@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from catapult._atomic import write_bytes_atomic
+from contract.atomic import write_bytes_atomic
 
 from .result import OptimalLaunch
 from .sweep import SweepResult

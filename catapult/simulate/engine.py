@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from contract.model import STATE
+
 from .errors import SimulationError
 from .events import EventSpec, crossed, hermite_root, locate_crossing
 from .integrators import IntegratorFailure
@@ -27,9 +29,8 @@ from .segments import SegmentModel
 
 __all__ = ["STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment"]
 
-#: Names and units of the 12 states (DESIGN.md order).
-STATE_NAMES: tuple[str, ...] = ("x_f_m", "y_f_m", "z_f_m", "phi_rad", "theta_rad", "psi_rad", "U_mps", "V_mps",
-                                "W_mps", "P_radps", "Q_radps", "R_radps")
+#: Names and units of the 12 states (:data:`contract.model.STATE` order): ``"x_f_m"``, ..., ``"R_radps"``.
+STATE_NAMES: tuple[str, ...] = STATE.columns
 
 
 @dataclass(frozen=True)

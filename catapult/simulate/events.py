@@ -19,15 +19,13 @@ from enum import IntEnum, StrEnum
 
 import numpy as np
 
+from contract.model import CONTAINERS
+
 __all__ = ["CONTAINER_NAMES", "Crossing", "Direction", "EventKind", "EventSpec", "crossed", "hermite_root",
            "locate_crossing"]
 
-#: Guard of the (5.6) singularity at pitch +-90 deg (the value of ``derivation.kinematics.PITCH_LIMIT_RAD``,
-#: repeated because catapult/ does not import the derivation; a test checks they agree) [rad].
-PITCH_LIMIT_RAD = math.radians(89.9)
-
-#: The four containers, in the order of ``gaps`` of ``cart_outputs`` (``derivation.loads.CONTAINERS``).
-CONTAINER_NAMES: tuple[str, ...] = ("front-left", "front-right", "rear-left", "rear-right")
+#: The four containers, in the order of ``gaps`` of ``cart_outputs`` (:data:`contract.model.CONTAINERS`).
+CONTAINER_NAMES: tuple[str, ...] = tuple(c.name for c in CONTAINERS)
 
 
 class EventKind(StrEnum):
@@ -48,7 +46,7 @@ class EventKind(StrEnum):
     UAV_GROUND
         The UAV's centre of mass comes down to ``z_f = 0``, the height of the rail top at the start.
     UAV_PITCH_LIMIT
-        The UAV's pitch reaches the guard of the (5.6) singularity (``derivation.kinematics.PITCH_LIMIT_RAD``,
+        The UAV's pitch reaches the guard of the (5.6) singularity (:data:`contract.model.PITCH_LIMIT_RAD`,
         89.9 deg); its flight is not integrated further.
     TRACK_START
         The cart moves backwards past the start of the rails, taken a container spacing

@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from catapult._atomic import write_text_atomic
 from catapult.parameters import CatapultConfig
+from contract.atomic import write_text_atomic
 
 from .engine import STATE_NAMES, SegmentRun
 from .events import CONTAINER_NAMES, EventKind

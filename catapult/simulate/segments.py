@@ -17,7 +17,7 @@ segment            body (function)    motor           events
 
 Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
 vector ``q`` (:data:`catapult.simulate.thrust.Q_NAMES`), built from the exported functions only: the
-distance and speed along the rails are ``track[0]`` and ``track[1]`` of the outputs, the velocity of a
+distance and speed along the rails are ``x_m`` and ``u_m`` of the output ``track``, the velocity of a
 point in ``f`` is the time derivative of its position output. Segment models are cached by their
 (hashable) description, so repeated launches reuse the integrators.
 """
@@ -33,8 +33,9 @@ import numpy as np
 
 from catapult.functions import load
 from catapult.parameters import P_NAMES, ReleaseMode
+from contract.model import OUTPUTS, PITCH_LIMIT_RAD, STATE
 
-from .events import CONTAINER_NAMES, PITCH_LIMIT_RAD, Direction, EventKind, EventSpec
+from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
 from .integrators import JIT_OPTIONS, IntegratorSettings, TimeScaledIntegrator
 from .thrust import (
     Q_NAMES,
@@ -51,6 +52,8 @@ from .thrust import (
 __all__ = ["Body", "SegmentKind", "SegmentModel", "segment_model"]
 
 _CONTAINER_TAGS = tuple(name.replace("-", "_") for name in CONTAINER_NAMES)
+_POSITION, _Z, _THETA = STATE.span("x_f", "z_f"), STATE.index("z_f"), STATE.index("theta")
+_TRACK = OUTPUTS["track"]
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 #: Channels recorded at every sample during the integration, by body: what the summary needs.
 _MONITORED: dict[str, tuple[str, ...]] = {
@@ -152,20 +155,21 @@ def _named(prefix: str, suffix: str, values: ca.SX, tags: tuple[str, ...]) -> li
 
 
 def _track_channels(track: ca.SX, xdot: ca.SX, x: ca.SX) -> list[tuple[str, ca.SX]]:
+    along = _TRACK.unpack(track)
     return [
-        ("x_track_m", track[0]),
-        ("v_track_mps", track[1]),
-        ("z_track_m", track[2]),
-        ("zdot_track_mps", track[3]),
+        ("x_track_m", along["x_m"]),
+        ("v_track_mps", along["u_m"]),
+        ("z_track_m", along["z_m"]),
+        ("zdot_track_mps", along["w_m"]),
         *_motion_channels(x, xdot),
     ]
 
 
 def _motion_channels(x: ca.SX, xdot: ca.SX) -> list[tuple[str, ca.SX]]:
     """Height and velocity of a body's pole in frame f (z down, so height = -z_f)."""
-    velocity = xdot[0:3]
+    velocity = xdot[_POSITION]
     return [
-        ("height_m", -x[2]),
+        ("height_m", -x[_Z]),
         ("vx_f_mps", velocity[0]),
         ("vy_f_mps", velocity[1]),
         ("vz_f_mps", velocity[2]),
@@ -187,7 +191,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
                  ) -> list[tuple[EventSpec, ca.SX]]:
     """Rail contact of each container, release, section ends, and the stop in the braking section."""
     track = out["track"]
-    position, speed = track[0], track[1]
+    position, speed = track[_TRACK.index("x_m")], track[_TRACK.index("u_m")]
     powered = q[q_index("track.powered_length_m")]
     end = powered + q[q_index("track.braking_length_m")]
     events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), out["gaps"][i]) for i in range(4)]
@@ -255,15 +259,15 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
         ("airspeed_mps", alpha_airspeed[1]),
         *_motion_channels(x, xdot),
     ]
-    events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[2]),
-              (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[4]) - PITCH_LIMIT_RAD)]
+    events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[_Z]),
+              (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[_THETA]) - PITCH_LIMIT_RAD)]
     return _Expressions(xdot, events, channels)
 
 
 @cache
 def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None, release: ReleaseMode,
            settings: IntegratorSettings) -> SegmentModel:
-    t, x, q = ca.SX.sym("t"), ca.SX.sym("x", 12), ca.SX.sym("q", len(Q_NAMES))
+    t, x, q = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), ca.SX.sym("q", len(Q_NAMES))
     if kind.body is Body.UAV:
         expr = _uav_expressions(uav, t, x, q)
     else:
