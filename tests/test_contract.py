@@ -59,7 +59,7 @@ def test_nested_repeated_indices_count_by_hand() -> None:
 def test_unknown_names_are_named_with_close_matches() -> None:
     with pytest.raises(KeyError, match="did you mean theta"):
         STATE.index("thetta")
-    with pytest.raises(KeyError, match="cart.mas_kg.*did you mean cart.mass_kg"):
+    with pytest.raises(KeyError, match=r"cart\.mas_kg.*did you mean cart\.mass_kg"):
         schema.P.index("cart.mas_kg")
 
 
