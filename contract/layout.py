@@ -211,15 +211,45 @@ class Layout:
         return self._offset[name]
 
     def slice(self, name: str) -> slice:
-        """The numbers of item ``name`` as a slice of the vector.
+        """The numbers of item ``name`` as a slice of the vector (a dotted path reaches into single blocks).
 
         Parameters
         ----------
         name : str
-            Name of an item of this layout.
+            Name of an item of this layout, or a dotted path through blocks that are not repeated.
+
+        Raises
+        ------
+        TypeError
+            The path runs through a repeated block (its numbers are not contiguous; use :meth:`indices`).
         """
-        start = self.offset(name)
-        return slice(start, start + self._item[name].size)
+        head, rest = self._split(name)
+        item = self.item(head)
+        start = self._offset[head]
+        if not rest:
+            return slice(start, start + item.size)
+        if isinstance(item, Block) and item.count is None:
+            inner = item.layout.slice(rest)
+            return slice(start + inner.start, start + inner.stop)
+        raise TypeError(f"layout {self.name!r}: {name!r} runs through the repeated block {head!r}; use indices()")
+
+    def shape(self, path: str) -> tuple[int, ...]:
+        """Shape of :meth:`indices` of ``path``: one dimension per repeated block, then the size of the end.
+
+        A scalar entry ends in ``()``, an entry of size n in ``(n,)``, a block in ``(size,)`` (repeated:
+        ``(count, size)``).
+
+        Parameters
+        ----------
+        path : str
+            Dotted path from this layout.
+        """
+        head, rest = self._split(path)
+        item = self.item(head)
+        if isinstance(item, Entry):
+            return () if item.size == 1 else (item.size,)
+        lead = () if item.count is None else (item.count,)
+        return lead + (item.layout.shape(rest) if rest else (item.layout.size,))
 
     def span(self, first: str, last: str) -> slice:
         """The slice from item ``first`` to item ``last``, both included.

@@ -16,12 +16,16 @@ from catapult.functions import load
 from catapult.parameters import model_vector
 from catapult.simulate import initial_state
 
+from .layouts import BRAKING_Z, POWERED_Z
 from .nlp import LaunchNLP, Unpacked
 from .problem import LaunchProblem
 
 __all__ = ["initial_guess"]
 
 _BRAKING_SHARE = 0.8
+_PX, _PU, _PF = POWERED_Z.index("x_f"), POWERED_Z.index("U"), POWERED_Z.index("thrust_N")
+_PSTATE = POWERED_Z.span("x_f", "R")
+_BX, _BU = BRAKING_Z.index("x_f"), BRAKING_Z.index("U")
 
 
 def _attitude(name: str, p: np.ndarray, u: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -52,7 +56,7 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
 
     def powered(t: np.ndarray, ramp: np.ndarray) -> np.ndarray:
         z = np.tile(np.append(moving, thrust), (t.size, 1))
-        z[:, 0], z[:, 6], z[:, 12] = 0.5 * accel * t**2, accel * t, thrust * ramp
+        z[:, _PX], z[:, _PU], z[:, _PF] = 0.5 * accel * t**2, accel * t, thrust * ramp
         return z
 
     n, h = nlp.N, duration / nlp.N
@@ -61,13 +65,13 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
     if problem.thrust_starts_at_zero:
         first[0] = 0.0
     z = powered(t, first)
-    z[0, :12] = rest
+    z[0, _PSTATE] = rest
     tau = np.array(nlp.helper_times("powered"))
-    helpers = np.zeros((n, tau.size, 13))
+    helpers = np.zeros((n, tau.size, POWERED_Z.size))
     for k in range(n):
         ramp = np.minimum(1.0, tau + (0.0 if k == 0 and problem.thrust_starts_at_zero else 1.0))
         helpers[k] = powered(t[k] + tau * h, ramp)
-    rate = np.clip(np.diff(z[:, 12]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
+    rate = np.clip(np.diff(z[:, _PF]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
 
     nb = nlp.Nb
     decel = v * v / (2.0 * _BRAKING_SHARE * lim.braking_length_m)
@@ -78,7 +82,7 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
 
     def braking(t: np.ndarray) -> np.ndarray:
         y = np.tile(alone, (t.size, 1))
-        y[:, 0], y[:, 6] = length + v * t - 0.5 * decel * t**2, v - decel * t
+        y[:, _BX], y[:, _BU] = length + v * t - 0.5 * decel * t**2, v - decel * t
         return y
 
     tb = np.linspace(0.0, braking_duration, nb + 1)
@@ -86,8 +90,10 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
     hb = braking_duration / max(nb, 1)
     return nlp.pack(Unpacked(
         powered_t=t, powered_z=z, thrust_rate=rate, powered_helpers=helpers, duration_s=duration,
-        peak_accel_mps2=accel, braking_t=tb, braking_z=braking(tb) if nlp.braking else np.zeros((0, 12)),
+        peak_accel_mps2=accel, braking_t=tb,
+        braking_z=braking(tb) if nlp.braking else np.zeros((0, BRAKING_Z.size)),
         brake_force=np.full(nb, brake),
-        braking_helpers=np.array([braking(tb[j] + taub * hb) for j in range(nb)]).reshape(nb, taub.size, 12),
+        braking_helpers=np.array([braking(tb[j] + taub * hb) for j in range(nb)]).reshape(nb, taub.size,
+                                                                                         BRAKING_Z.size),
         braking_duration_s=braking_duration if nlp.braking else 0.0,
     ))

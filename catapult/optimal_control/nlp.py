@@ -19,7 +19,10 @@ import casadi as ca
 import numpy as np
 
 from catapult.simulate import initial_state
+from contract.layout import Layout
+from contract.model import STATE
 
+from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, decision_layout
 from .phases import Phase, braking_phase, powered_phase
 from .problem import Q_NAMES, ConstraintKind, LaunchProblem, Objective, ReleasePosition
 from .transcription import Interval, Transcription, braking_count
@@ -41,9 +44,15 @@ _DURATION_RANGE_S = (1e-3, 120.0)
 #: Boxes on y_f [m], phi, theta, psi [rad] that the gap bounds imply with a wide margin (a 30 mm gap spread
 #: over containers 0.1 m apart is 0.3 rad): never active at a solution, they keep early iterates away from
 #: attitudes where the levitation law turns attractive and the Lagrangian strongly indefinite.
-_STATE_BOX = {1: 0.1, 3: 0.5, 4: 0.5, 5: 0.5}
+_STATE_BOX = {"y_f": 0.1, "phi": 0.5, "theta": 0.5, "psi": 0.5}
 _PEAK_RANGE_MPS2 = 1e3
 _NQ = len(Q_NAMES)
+#: Positions within the phases' states and globals.
+_X = POWERED_Z.span("x_f", "R")
+_F = POWERED_Z.index("thrust_N")
+_VELOCITIES = STATE.span("U", "R")
+_B_DURATION = BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")
+_POWERED_X = Layout("X", [*POWERED_Z.items, *POWERED_GLOBALS.items])
 
 
 @dataclass(frozen=True)
@@ -76,13 +85,14 @@ class Scales:
         force = max(10.0, (c.cart.mass_kg + c.uav.mass_kg) * accel)
         duration = v / accel
         decel = v * v / (2.0 * lim.braking_length_m)
-        x_scale = np.array([lim.powered_length_m, 0.01, 0.01, 0.01, 0.05, 0.01, v, 0.01, 0.1, 0.1, 1.0, 0.1])
-        xb_scale = x_scale.copy()
-        xb_scale[0] = lim.powered_length_m + lim.braking_length_m
+        x_scale = {"x_f": lim.powered_length_m, "y_f": 0.01, "z_f": 0.01, "phi": 0.01, "theta": 0.05, "psi": 0.01,
+                   "U": v, "V": 0.01, "W": 0.1, "P": 0.1, "Q": 1.0, "R": 0.1}
+        xb_scale = {**x_scale, "x_f": lim.powered_length_m + lim.braking_length_m}
         return cls(
-            powered_state=np.concatenate([x_scale, [force, duration, accel]]),
+            powered_state=np.array(POWERED_Z.pack({**x_scale, "thrust_N": force})
+                                   + POWERED_GLOBALS.pack({"duration_s": duration, "peak_accel_mps2": accel})),
             powered_control=np.array([force / (0.1 * duration)]),
-            braking_state=np.concatenate([xb_scale, [v / decel]]),
+            braking_state=np.array(BRAKING_Z.pack(xb_scale) + BRAKING_GLOBALS.pack({"duration_s": v / decel})),
             braking_control=np.array([max(10.0, c.cart.mass_kg * decel)]),
         )
 
@@ -176,6 +186,8 @@ class LaunchNLP:
     powered phase and ``x`` in the braking phase; none for multiple shooting), ``B`` the braking force [N].
     So ``n_w = N (16 + 13 n_h) + 15 + 1 + Nb (14 + 12 n_hb) + 13`` (the ``+ 1`` and the braking terms vanish
     without braking); ``n_h = degree`` for collocation, ``N`` and ``Nb`` the transcription's interval counts.
+    This order is declared once, as the named layout :attr:`layout` (:func:`~.layouts.decision_layout`):
+    :meth:`indices` and :meth:`nodes` find any part by name (``"powered.U.H"``, ``"X.z.thrust_N"``).
 
     Constraint rows ``g`` (``n_g``), stage by stage: first the gap-closing rows ``X_{k+1} - Phi_k(X_k, U_k) = 0``
     (:attr:`ConstraintKind.DYNAMICS`, ``nx`` of the next stage: the transcription's ``z_end`` and the globals
@@ -205,6 +217,8 @@ class LaunchNLP:
         ``{"x": w, "p": q, "f": J, "g": g}`` (CasADi MX) for ``casadi.nlpsol``.
     structure : dict
         ``{"N", "nx", "nu", "ng"}``: the stage structure for fatrop (``structure_detection = "manual"``).
+    layout : contract.layout.Layout
+        The named layout of ``w``.
     scale : numpy.ndarray
         Physical value of one unit of each entry of ``w``.
     row_kind, row_stage, row_point, row_phase, row_tau, row_scale : numpy.ndarray
@@ -238,40 +252,64 @@ class LaunchNLP:
         self.nhb = self._ib.n_helpers if self._ib is not None else 0
         self.nub = br.nw + br.nz * self.nhb
         self.nur = 1 if self.braking else 0
+        self.layout = layout = decision_layout(self.N, self.Nb, self.nhp, self.nhb, self.braking)
+        self.n_w = layout.size
+        ix = self.indices
+        scale = np.empty(self.n_w)
+        scale[ix("powered.X")] = s.powered_state
+        scale[ix("powered.U.thrust_rate_Nps")] = s.powered_control[0]
+        scale[ix("powered.U.H")] = s.powered_state[: pw.nz]
+        scale[ix("release.X")] = s.powered_state
+        scale[ix("release.braking_duration_s")] = s.braking_state[_B_DURATION]
+        scale[ix("braking.X")] = s.braking_state
+        scale[ix("braking.U.brake_force_N")] = s.braking_control[0]
+        scale[ix("braking.U.H")] = s.braking_state[: br.nz]
+        scale[ix("stop")] = s.braking_state
+        self.scale = scale
         self.sup = np.concatenate([s.powered_control, np.tile(s.powered_state[: pw.nz], self.nhp)])
         self.sub = np.concatenate([s.braking_control, np.tile(s.braking_state[: br.nz], self.nhb)])
-        scale = []
-        for _ in range(self.N):
-            scale += [s.powered_state, self.sup]
-        scale += [s.powered_state, s.braking_state[-1:][: self.nur]]
-        for _ in range(self.Nb):
-            scale += [s.braking_state, self.sub]
-        if self.braking:
-            scale.append(s.braking_state)
-        self.scale = np.concatenate(scale)
-        self.n_w = self.scale.size
-        stride_p, stride_b = self.nxp + self.nup, self.nxb + self.nub
-        self.off_release = self.N * stride_p
-        self.off_braking = self.off_release + self.nxp + self.nur
-        self.off_stop = self.off_braking + self.Nb * stride_b
-        k = np.arange(self.N + 1)[:, None] * stride_p
-        self.idx_pz = k + np.arange(pw.nz)
-        self.idx_pg = k + pw.nz + np.arange(pw.ng)
-        self.idx_dF = np.arange(self.N) * stride_p + self.nxp
-        self.idx_ph = (np.arange(self.N)[:, None, None] * stride_p + self.nxp + pw.nw
-                       + np.arange(self.nhp * pw.nz).reshape(self.nhp, pw.nz)[None])
-        if self.braking:
-            j = self.off_braking + np.arange(self.Nb + 1)[:, None] * stride_b
-            self.idx_bz = j + np.arange(br.nz)
-            self.idx_bg = j + br.nz + np.arange(br.ng)
-            self.idx_B = self.off_braking + np.arange(self.Nb) * stride_b + self.nxb
-            self.idx_bh = (self.off_braking + np.arange(self.Nb)[:, None, None] * stride_b + self.nxb + br.nw
-                           + np.arange(self.nhb * br.nz).reshape(self.nhb, br.nz)[None])
-            self.idx_Tb = np.array([self.off_release + self.nxp])
-        else:
-            empty = np.zeros((0, br.nz), dtype=int)
-            self.idx_bz, self.idx_bg, self.idx_B = empty, np.zeros((0, 1), dtype=int), np.zeros(0, dtype=int)
-            self.idx_bh, self.idx_Tb = np.zeros((0, 0, br.nz), dtype=int), np.zeros(0, dtype=int)
+        self.off_release = layout.offset("release")
+        self.off_braking = layout.offset("braking")
+        self.off_stop = layout.offset("stop")
+        self.idx_pz = self.nodes("X.z")
+        self.idx_pg = np.stack([self.nodes(f"X.{g}") for g in POWERED_GLOBALS.names], axis=-1)
+        self.idx_dF = ix("powered.U.thrust_rate_Nps")
+        self.idx_ph = ix("powered.U.H")
+        self.idx_bz = self.nodes("X.z", braking=True)
+        self.idx_bg = np.stack([self.nodes(f"X.{g}", braking=True) for g in BRAKING_GLOBALS.names], axis=-1)
+        self.idx_B = ix("braking.U.brake_force_N")
+        self.idx_bh = ix("braking.U.H")
+        self.idx_Tb = ix("release.braking_duration_s").reshape(-1)
+
+    def indices(self, path: str) -> np.ndarray:
+        """Positions in ``w`` of a named part of :attr:`layout`, as an integer array.
+
+        Parameters
+        ----------
+        path : str
+            A dotted path of :func:`~.layouts.decision_layout`, e.g. ``"powered.X.z.thrust_N"`` (shape ``(N,)``)
+            or ``"braking.U.H"`` (shape ``(Nb, n_hb, 12)``).
+        """
+        return np.asarray(self.layout.indices(path), dtype=int).reshape(self.layout.shape(path))
+
+    def nodes(self, path: str, *, braking: bool = False) -> np.ndarray:
+        """Positions of ``path`` (within a stage's ``X``) at every node of a phase, the end node included.
+
+        Parameters
+        ----------
+        path : str
+            Within ``X``: ``"X.z"``, ``"X.z.theta"``, ``"X.duration_s"``, ...
+        braking : bool
+            The braking phase's nodes (``Nb + 1``; none without braking) instead of the powered phase's
+            (``N + 1``, the release node last).
+        """
+        stages, end = ("braking", "stop") if braking else ("powered", "release")
+        inner = path.removeprefix("X.")
+        tail = ("X." if not braking else "") + inner
+        end_ix = self.indices(f"{end}.{tail}")
+        if not braking:
+            end_ix = end_ix[None]
+        return np.concatenate([self.indices(f"{stages}.{path}"), end_ix])
 
     # -- stage functions ----------------------------------------------------------------------------------
 
@@ -342,11 +380,11 @@ class LaunchNLP:
         path_p, path_b = self._scale_of(pw.path_kinds), self._scale_of(br.path_kinds)
 
         # powered intervals
-        stride = self.nxp + self.nup
-        block = ca.reshape(w[: self.off_release], stride, self.N)
+        lay = self.layout
+        block = ca.reshape(w[lay.slice("powered")], lay.item("powered").layout.size, self.N)
         xp, up = block[: self.nxp, :], block[self.nxp:, :]
-        x_release = w[self.off_release: self.off_release + self.nxp]
-        u_release = w[self.off_release + self.nxp: self.off_braking]
+        x_release = w[lay.slice("release.X")]
+        u_release = w[lay.slice("release.braking_duration_s")]
         fp, fq = self._interval_stage(pw, self._ip, s.powered_state, self.sup)
         pred, eq, c_node, c_int = self._map(fp, self.N)(xp, up, q)
         quad = self._map(fq, self.N)(xp, up, q)
@@ -385,15 +423,14 @@ class LaunchNLP:
         regularization = ca.MX(0)
         if self.braking:
             assert self._ib is not None
-            stride = self.nxb + self.nub
-            block = ca.reshape(w[self.off_braking: self.off_stop], stride, self.Nb)
+            block = ca.reshape(w[lay.slice("braking")], lay.item("braking").layout.size, self.Nb)
             xb, ub = block[: self.nxb, :], block[self.nxb:, :]
-            x_stop = w[self.off_stop: self.off_stop + self.nxb]
+            x_stop = w[lay.slice("stop")]
             fb, fbq = self._interval_stage(br, self._ib, s.braking_state, self.sub)
             pred, eq, c_node, c_int = self._map(fb, self.Nb)(xb, ub, q)
             effort = self._map(fbq, self.Nb)(xb, ub, q)[2, :]
             regularization = q[Q_NAMES.index("braking_regularization")] * (
-                u_release[0] * s.braking_state[-1] + ca.sum2(effort))  # T_b + int (2 B / B_max)^2 dt
+                u_release[0] * s.braking_state[_B_DURATION] + ca.sum2(effort))  # T_b + int (2 B / B_max)^2 dt
             gap = ca.horzcat(xb[:, 1:], x_stop) - pred
             parts += [gap[:, 0], eq[:, 0], c_int[:, 0], ca.vec(ca.vertcat(gap, eq, c_node, c_int)[:, 1:])]
             n_int, n_eq = len(self._ib.interior_tau), br.nz * self.nhb
@@ -424,7 +461,9 @@ class LaunchNLP:
 
         g = ca.vertcat(*parts)
         x0 = xp[:, 0] * ca.DM(s.powered_state)
-        terms = ca.vertcat(x0[pw.nz + 1], ca.sum2(quad[0, :]), ca.sum2(quad[1, :]), x0[pw.nz], term_r[1])
+        first = _POWERED_X.unpack(x0)
+        terms = ca.vertcat(first["peak_accel_mps2"], ca.sum2(quad[0, :]), ca.sum2(quad[1, :]), first["duration_s"],
+                           term_r[1])
         weights = q[_NQ - len(Objective):]
         self.nlp = {"x": w, "p": q, "f": ca.dot(weights, terms) + regularization, "g": g}
         self.terms = ca.Function("objective_terms", [w, q], [terms], ["w", "q"], ["terms"])
@@ -465,15 +504,17 @@ class LaunchNLP:
         lim = problem.limits()
         lbx, ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
         rest = initial_state(problem.config)
-        states = np.concatenate([self.idx_pz[:, :12], self.idx_ph[..., :12].reshape(-1, 12), self.idx_bz,
-                                 self.idx_bh.reshape(-1, 12)])
-        for column, bound in _STATE_BOX.items():
+        n_x = STATE.size
+        states = np.concatenate([self.idx_pz[:, _X], self.idx_ph[..., _X].reshape(-1, n_x), self.idx_bz,
+                                 self.idx_bh.reshape(-1, n_x)])
+        for name, bound in _STATE_BOX.items():
+            column = STATE.index(name)
             lbx[states[:, column]], ubx[states[:, column]] = -bound, bound
-        lbx[self.idx_pz[0, :12]] = ubx[self.idx_pz[0, :12]] = rest
-        force = np.concatenate([self.idx_pz[:, 12], self.idx_ph[..., 12].ravel()])
+        lbx[self.idx_pz[0, _X]] = ubx[self.idx_pz[0, _X]] = rest
+        force = np.concatenate([self.idx_pz[:, _F], self.idx_ph[..., _F].ravel()])
         lbx[force], ubx[force] = 0.0, lim.max_force_N
         if problem.thrust_starts_at_zero:
-            ubx[self.idx_pz[0, 12]] = 0.0
+            ubx[self.idx_pz[0, _F]] = 0.0
         durations = np.concatenate([self.idx_pg[:, 0], self.idx_bg[:, 0], self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
         lbx[self.idx_pg[:, 1]], ubx[self.idx_pg[:, 1]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
@@ -564,9 +605,9 @@ class LaunchNLP:
 
         def fast(z: np.ndarray) -> np.ndarray:
             z = z.copy()
-            z[..., 6:12] *= factor
-            if z.shape[-1] > 12:
-                z[..., 12] *= factor**2
+            z[..., _VELOCITIES] *= factor
+            if z.shape[-1] == POWERED_Z.size:
+                z[..., _F] *= factor**2
             return z
 
         return self.pack(Unpacked(

@@ -22,17 +22,20 @@ from functools import cache
 
 import casadi as ca
 
-from catapult.functions import layouts, load
+from catapult.functions import load
 from catapult.parameters import P_NAMES
 
-from .problem import Q_NAMES, ConstraintKind
+from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z
+from .problem import NLP_Q, ConstraintKind
 
 __all__ = ["Phase", "braking_phase", "powered_phase"]
 
 _NP = len(P_NAMES)
-_Q_UAV_THRUST = Q_NAMES.index("launch.uav_thrust_N")
-_Q_COPPER = Q_NAMES.index("motor.copper_loss_WpN2")
-_Q_BRAKE = Q_NAMES.index("motor.max_brake_force_N")
+_Q_UAV_THRUST = NLP_Q.index("launch.uav_thrust_N")
+_Q_COPPER = NLP_Q.index("motor.copper_loss_WpN2")
+_Q_BRAKE = NLP_Q.index("motor.max_brake_force_N")
+_X, _F = POWERED_Z.span("x_f", "R"), POWERED_Z.index("thrust_N")
+_PEAK = POWERED_GLOBALS.index("peak_accel_mps2")
 
 
 @dataclass(frozen=True)
@@ -101,10 +104,6 @@ class Phase:
         return len(self.globals)
 
 
-def _x_names() -> tuple[str, ...]:
-    return layouts()["x"].names
-
-
 _GAPS = (ConstraintKind.GAP,) * 4
 _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 
@@ -113,8 +112,9 @@ _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 def powered_phase() -> Phase:
     """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``)."""
     ode, out = load("cart_ode"), load("cart_outputs")
-    z, w, g, q = ca.SX.sym("z", 13), ca.SX.sym("w", 1), ca.SX.sym("g", 2), ca.SX.sym("q", len(Q_NAMES))
-    x, thrust, p = z[:12], z[12], q[:_NP]
+    z, w, g, q = (POWERED_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), POWERED_GLOBALS.casadi_sym(ca.SX),
+                  NLP_Q.casadi_sym(ca.SX))
+    x, thrust, p = z[_X], z[_F], q[:_NP]
     u = ca.vertcat(thrust, q[_Q_UAV_THRUST])
     xdot = ode(x, u, p)
     o = out.call({"x": x, "u": u, "p": p})
@@ -124,13 +124,13 @@ def powered_phase() -> Phase:
     energy_rate = (thrust * track[1] + q[_Q_COPPER] * thrust**2) / 1e3
     return Phase(
         name="powered",
-        states=(*_x_names(), "thrust_N"),
+        states=POWERED_Z.names,
         controls=("thrust_rate_Nps",),
-        globals=("duration_s", "peak_accel_mps2"),
+        globals=POWERED_GLOBALS.names,
         rhs=ca.Function("powered_rhs", [z, w, q], [ca.vertcat(xdot, w)], ["z", "w", "q"], ["zdot"]),
         path=ca.Function("powered_path", [z, g, q], [ca.cse(path)], ["z", "g", "q"], ["c"]),
         path_kinds=(*_GAPS, ConstraintKind.UAV_ACCEL, ConstraintKind.HOOK_FORCE, ConstraintKind.POWER),
-        node_path=ca.Function("powered_node_path", [z, g, q], [accel - g[1]], ["z", "g", "q"], ["c"]),
+        node_path=ca.Function("powered_node_path", [z, g, q], [accel - g[_PEAK]], ["z", "g", "q"], ["c"]),
         node_kinds=(ConstraintKind.PEAK_ACCEL,),
         integrand=ca.Function("powered_integrand", [z, w, q], [ca.vertcat(energy_rate, (w[0] / 1e3) ** 2, 0)],
                               ["z", "w", "q"], ["l"]),
@@ -146,7 +146,8 @@ def powered_phase() -> Phase:
 def braking_phase() -> Phase:
     """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``)."""
     ode, out = load("cart_alone_ode"), load("cart_alone_outputs")
-    z, w, g, q = ca.SX.sym("z", 12), ca.SX.sym("w", 1), ca.SX.sym("g", 1), ca.SX.sym("q", len(Q_NAMES))
+    z, w, g, q = (BRAKING_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), BRAKING_GLOBALS.casadi_sym(ca.SX),
+                  NLP_Q.casadi_sym(ca.SX))
     p = q[:_NP]
     u = -w[0]
     o = out.call({"x": z, "u": u, "p": p})
@@ -154,9 +155,9 @@ def braking_phase() -> Phase:
     track = o["track"]
     return Phase(
         name="braking",
-        states=_x_names(),
+        states=BRAKING_Z.names,
         controls=("brake_force_N",),
-        globals=("duration_s",),
+        globals=BRAKING_GLOBALS.names,
         rhs=ca.Function("braking_rhs", [z, w, q], [xdot], ["z", "w", "q"], ["zdot"]),
         path=ca.Function("braking_path", [z, g, q], [o["gaps"]], ["z", "g", "q"], ["c"]),
         path_kinds=_GAPS,

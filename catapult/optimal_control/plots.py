@@ -17,6 +17,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from contract.atomic import write_bytes_atomic
+from contract.model import STANDARD_GRAVITY_MPS2
 
 from .result import OptimalLaunch
 from .sweep import SweepResult
@@ -96,8 +97,8 @@ def launch_figure(result: OptimalLaunch, axis: str = "time") -> Figure:
         ax.plot(xb, data["accel_mps2"][n - 1:] / g, color="tab:purple", linewidth=0.8, label="cart alone")
     ax.axhline(result.peak_accel_mps2 / g, color="tab:green", linestyle="-.", linewidth=1.0,
                label=f"peak {result.peak_accel_mps2 / g:.3f} g")
-    ax.axhline(lim.max_uav_accel_mps2 / 9.80665, label=f"UAV limit {problem.config.uav.max_longitudinal_accel_g:g} g",
-               **_LIMIT)
+    ax.axhline(lim.max_uav_accel_mps2 / STANDARD_GRAVITY_MPS2,
+               label=f"UAV limit {problem.config.uav.max_longitudinal_accel_g:g} g", **_LIMIT)
     ax.set_ylabel("acceleration [g]")
 
     ax = axes[2]

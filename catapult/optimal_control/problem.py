@@ -45,6 +45,9 @@ from typing import Any
 import numpy as np
 
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from contract.layout import Entry, Layout
+from contract.model import STANDARD_GRAVITY_MPS2
+from contract.schema import P
 
 from .errors import ProblemError
 
@@ -52,6 +55,7 @@ __all__ = [
     "DEFAULT_MAX_GAP_M",
     "DEFAULT_MIN_GAP_M",
     "DEFAULT_OBJECTIVE",
+    "NLP_Q",
     "OBJECTIVE_UNITS",
     "Q_NAMES",
     "ConstraintKind",
@@ -143,10 +147,17 @@ class ConstraintKind(StrEnum):
     MAX_BRAKE = "max_brake"
 
 
-#: Names of the NLP parameter vector ``q``: the model vector ``p``, the UAV thrust, the copper-loss
-#: coefficient, the objective weights.
-Q_NAMES: tuple[str, ...] = (*P_NAMES, "launch.uav_thrust_N", "motor.copper_loss_WpN2", "motor.max_brake_force_N",
-                            "braking_regularization", *(f"weight.{o.value}" for o in Objective))
+#: Layout and names of the NLP parameter vector ``q``: the model vector ``p``, the UAV thrust, the copper-loss
+#: coefficient, the largest braking force, the braking regularisation and the objective weights.
+NLP_Q = Layout("q", [
+    *P.items,
+    Entry("launch.uav_thrust_N", "N", doc="UAV propeller thrust during the launch"),
+    Entry("motor.copper_loss_WpN2", "W/N^2", doc="k of the resistive loss k F^2"),
+    Entry("motor.max_brake_force_N", "N", doc="largest braking force (scales the braking effort)"),
+    Entry("braking_regularization", "-", doc="weight of the braking regularisation"),
+    *(Entry(f"weight.{o.value}", "-", doc=f"weight of the objective term {o.value}") for o in Objective),
+])
+Q_NAMES: tuple[str, ...] = NLP_Q.names
 
 
 @dataclass(frozen=True)
@@ -183,7 +194,6 @@ class Limits:
     max_gap_m: float
 
 
-_STANDARD_GRAVITY = 9.80665
 
 
 def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
@@ -308,7 +318,7 @@ class LaunchProblem:
             max_slew_Nps=c.motor.max_slew_Nps,
             max_brake_force_N=c.motor.max_brake_force_N,
             max_hook_force_N=c.uav.max_hook_force_N,
-            max_uav_accel_mps2=c.uav.max_longitudinal_accel_g * _STANDARD_GRAVITY,
+            max_uav_accel_mps2=c.uav.max_longitudinal_accel_g * STANDARD_GRAVITY_MPS2,
             min_gap_m=float(self.min_gap_m),
             max_gap_m=float(self.max_gap_m),
         )
@@ -320,6 +330,10 @@ class LaunchProblem:
     def parameters(self) -> np.ndarray:
         """The NLP parameter vector ``q`` (:data:`Q_NAMES`)."""
         c = self.config
-        return np.concatenate([model_vector(c), [c.launch.uav_thrust_N, c.motor.copper_loss_WpN2,
-                                                 c.motor.max_brake_force_N, self.braking_regularization],
-                               self.weights()])
+        return np.array(NLP_Q.pack({
+            **dict(zip(P_NAMES, model_vector(c), strict=True)),
+            "launch.uav_thrust_N": c.launch.uav_thrust_N, "motor.copper_loss_WpN2": c.motor.copper_loss_WpN2,
+            "motor.max_brake_force_N": c.motor.max_brake_force_N,
+            "braking_regularization": self.braking_regularization,
+            **{f"weight.{o.value}": w for o, w in zip(Objective, self.weights(), strict=True)},
+        }))

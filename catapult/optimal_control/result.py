@@ -22,7 +22,9 @@ import numpy as np
 
 from catapult.parameters import ReleaseMode, with_values
 from catapult.profiles import Axis, ProfileTable, Quantity
+from contract.model import OUTPUTS
 
+from .layouts import POWERED_Z
 from .nlp import LaunchNLP, Unpacked
 from .problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
 from .solver import SolverStats
@@ -33,8 +35,9 @@ __all__ = ["ActiveConstraint", "BrakingProfile", "LaunchProfile", "OptimalLaunch
 #: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
 #: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
 ACTIVE_TOLERANCE = 1e-4
-_STANDARD_GRAVITY = 9.80665
 _SKIPPED = (ConstraintKind.DYNAMICS, ConstraintKind.COLLOCATION)
+_THRUST, _THETA, _X = POWERED_Z.index("thrust_N"), POWERED_Z.index("theta"), POWERED_Z.span("x_f", "R")
+_TRACK = OUTPUTS["track"]
 
 
 @dataclass(frozen=True)
@@ -417,8 +420,8 @@ def _active(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacke
     w = raw.w
     n = nlp.N
     checks = [
-        (ConstraintKind.MAX_FORCE, "powered", nlp.idx_pz[1:, 12], "upper", np.arange(1, n + 1) / n),
-        (ConstraintKind.MIN_FORCE, "powered", nlp.idx_pz[1:, 12], "lower", np.arange(1, n + 1) / n),
+        (ConstraintKind.MAX_FORCE, "powered", nlp.nodes("X.z.thrust_N")[1:], "upper", np.arange(1, n + 1) / n),
+        (ConstraintKind.MIN_FORCE, "powered", nlp.nodes("X.z.thrust_N")[1:], "lower", np.arange(1, n + 1) / n),
         (ConstraintKind.SLEW, "powered", nlp.idx_dF, "both", np.arange(n) / n),
         (ConstraintKind.MAX_BRAKE, "braking", nlp.idx_B, "upper", np.arange(nlp.Nb) / max(nlp.Nb, 1)),
     ]
@@ -458,18 +461,20 @@ def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats
     u = nlp.unpack(raw.w)
     z = u.powered_z
     rep = _report(nlp, "powered", z, u.thrust_rate, q)
+    track = _TRACK.unpack(rep["track"].T)
     rate = np.append(u.thrust_rate, u.thrust_rate[-1:])
     profile = LaunchProfile(
-        t_s=u.powered_t, thrust_N=z[:, 12], thrust_rate_Nps=rate, accel_mps2=rep["accel"],
-        speed_mps=rep["track"][:, 1], position_m=rep["track"][:, 0], gaps_m=rep["gaps"], pitch_rad=z[:, 4],
-        uav_accel_mps2=rep["uav_accel"], hook_force_N=rep["hook_force"], power_W=rep["power"], state=z[:, :12])
+        t_s=u.powered_t, thrust_N=z[:, _THRUST], thrust_rate_Nps=rate, accel_mps2=rep["accel"],
+        speed_mps=track["u_m"], position_m=track["x_m"], gaps_m=rep["gaps"], pitch_rad=z[:, _THETA],
+        uav_accel_mps2=rep["uav_accel"], hook_force_N=rep["hook_force"], power_W=rep["power"], state=z[:, _X])
     braking = None
     if nlp.braking:
         rb = _report(nlp, "braking", u.braking_z, u.brake_force, q)
+        track_b = _TRACK.unpack(rb["track"].T)
         braking = BrakingProfile(
             t_s=u.duration_s + u.braking_t, brake_force_N=np.append(u.brake_force, u.brake_force[-1:]),
-            accel_mps2=rb["accel"], speed_mps=rb["track"][:, 1], position_m=rb["track"][:, 0], gaps_m=rb["gaps"],
-            pitch_rad=u.braking_z[:, 4], state=u.braking_z)
+            accel_mps2=rb["accel"], speed_mps=track_b["u_m"], position_m=track_b["x_m"], gaps_m=rb["gaps"],
+            pitch_rad=u.braking_z[:, _THETA], state=u.braking_z)
     terms_values = np.array(nlp.terms(raw.w, q)).ravel()
     # The epigraph slack is the peak only when its weight presses it down: report the peak itself.
     terms_values[list(Objective).index(Objective.PEAK_ACCELERATION)] = float(np.max(profile.accel_mps2))

@@ -1,0 +1,66 @@
+"""Named layouts of the launch NLP: the phases' states and globals and the decision vector ``w``.
+
+Built with :class:`contract.layout.Layout` from the model's state layout :data:`contract.model.STATE`, so
+that :class:`~.nlp.LaunchNLP`, :mod:`~.guess` and :mod:`~.result` find every variable by name (the NLP
+parameter vector ``q`` is :data:`~.problem.NLP_Q`).
+
+========================== ============================================================================
+layout                     entries
+========================== ============================================================================
+:data:`POWERED_Z`          the 12 states, ``thrust_N`` [N]
+:data:`BRAKING_Z`          the 12 states
+:data:`POWERED_GLOBALS`    ``duration_s`` (``T_p`` [s]), ``peak_accel_mps2`` (``a_peak`` [m/s^2])
+:data:`BRAKING_GLOBALS`    ``duration_s`` (``T_b`` [s])
+:func:`decision_layout`    ``powered`` (N stages ``X = [z, globals]``, ``U = [thrust_rate_Nps, H]``),
+                           ``release`` (``X`` and ``braking_duration_s``), ``braking`` (Nb stages
+                           ``X = [z, duration_s]``, ``U = [brake_force_N, H]``), ``stop`` (``X``, once)
+========================== ============================================================================
+"""
+
+from __future__ import annotations
+
+from contract.layout import Block, Entry, Layout
+from contract.model import STATE
+
+__all__ = ["BRAKING_GLOBALS", "BRAKING_Z", "POWERED_GLOBALS", "POWERED_Z", "decision_layout"]
+
+#: State of the powered phase: the pair's 12 states and the motor thrust.
+POWERED_Z = Layout("z", [*STATE.items, Entry("thrust_N", "N", "$F$ [N]", "linear-motor thrust")])
+#: State of the braking phase: the cart's 12 states.
+BRAKING_Z = Layout("z", STATE.items)
+#: Globals of the powered phase (repeated on every stage so that each stage depends on its own variables).
+POWERED_GLOBALS = Layout("g", [Entry("duration_s", "s", "$T_p$ [s]", "duration of the powered phase"),
+                               Entry("peak_accel_mps2", "m/s^2", "$a_{peak}$ [m/s$^2$]",
+                                     "epigraph slack of the peak along-track acceleration")])
+#: Globals of the braking phase.
+BRAKING_GLOBALS = Layout("g", [Entry("duration_s", "s", "$T_b$ [s]", "duration of the braking phase")])
+
+
+def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, braking: bool) -> Layout:
+    """The layout of the decision vector ``w``, stage by stage (states ``X`` then controls ``U``).
+
+    Parameters
+    ----------
+    n, nb : int
+        Powered and braking intervals (``nb`` is 0 without braking).
+    n_helpers, n_helpers_braking : int
+        Helper states per interval of the transcription (collocation states; 0 for multiple shooting).
+    braking : bool
+        Whether the braking phase is part of the problem (then ``release`` carries ``braking_duration_s``
+        and ``stop`` is present).
+    """
+    powered_x = Layout("X", [Block("z", POWERED_Z), *POWERED_GLOBALS.items])
+    powered_u = Layout("U", [Entry("thrust_rate_Nps", "N/s", "$dF/dt$ [N/s]", "rate of the thrust"),
+                             Block("H", POWERED_Z, n_helpers)])
+    braking_x = Layout("X", [Block("z", BRAKING_Z), *BRAKING_GLOBALS.items])
+    braking_u = Layout("U", [Entry("brake_force_N", "N", "$B$ [N]", "braking force"),
+                             Block("H", BRAKING_Z, n_helpers_braking)])
+    release = Layout("release", [Block("X", powered_x),
+                                 Entry("braking_duration_s", "s", "$T_b$ [s]", "duration of the braking phase",
+                                       size=1 if braking else 0)])
+    return Layout("w", [
+        Block("powered", Layout("stage", [Block("X", powered_x), Block("U", powered_u)]), n),
+        Block("release", release),
+        Block("braking", Layout("stage", [Block("X", braking_x), Block("U", braking_u)]), nb),
+        Block("stop", braking_x, 1 if braking else 0),
+    ])
