@@ -29,8 +29,10 @@ import numpy as np
 
 from catapult.equilibrium import static_equilibrium
 from catapult.functions import load
-from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode, model_vector
+from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode, model_vector, p_index
 from catapult.profiles import ProfileTable
+from contract.model import STATE
+from contract.schema import P
 
 from .checks import check_launch
 from .engine import LocatedEvent, SegmentRun, run_segment
@@ -41,6 +43,7 @@ from .options import IntegratorKind, SimulationOptions
 from .result import Contact, Event, LaunchResult, TimeSeries
 from .segments import SegmentKind, segment_model
 from .thrust import (
+    LAUNCH_Q,
     ConstantAcceleration,
     MotorProfile,
     TableSpec,
@@ -54,12 +57,13 @@ __all__ = ["initial_state", "simulate_launch"]
 
 #: Largest number of fixed-point iterations for the motor's holding force at rest.
 _HOLD_ITERATIONS = 50
+_X, _Z = STATE.index("x_f"), STATE.index("z_f")
 
 
 @cache
 def _holding_force() -> ca.Function:
     """``(x, p) -> F``: the motor thrust that gives zero along-track acceleration, UAV propeller off."""
-    x, p = ca.SX.sym("x", 12), ca.SX.sym("p", len(P_NAMES))
+    x, p = STATE.casadi_sym(ca.SX), P.casadi_sym(ca.SX)
     dyn = affine_dynamics(load("cart_ode"), load("cart_outputs"), x, ca.SX(0), p)
     return ca.Function("holding_force", [x, p], [dyn.thrust_for(0)])
 
@@ -99,7 +103,7 @@ def _rest_state(p_values: tuple[float, ...]) -> np.ndarray:
         new = float(hold(state, p))
         if abs(new - force) <= 1e-12 * max(1.0, abs(new)):
             # Start at x_m = 0: on an inclined base x_m = cos(theta_mf) x_f - sin(theta_mf) z_f.
-            state[0] = np.tan(p[P_NAMES.index("track.base_inclination_rad")]) * state[2]
+            state[_X] = np.tan(p[p_index("track.base_inclination_rad")]) * state[_Z]
             return state
         force = new
     raise InputRejected(f"no rest state: the motor's holding force did not settle ({force:.6g} N after "
@@ -195,7 +199,7 @@ class _Launch:
 
     def uav_flight(self, release: LocatedEvent) -> SegmentRun:
         """The UAV from the release, for the flight time or until it comes down to z_f = 0."""
-        p = self.q[: len(P_NAMES)]
+        p = self.q[LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])]
         x_uav = np.array(load("release_state")(release.state, p), dtype=float).ravel()
         return self.run(SegmentKind.UAV_FLIGHT, release.time_s, x_uav,
                         release.time_s + self.options.uav_flight_time_s)

@@ -24,6 +24,7 @@ import numpy as np
 
 from catapult.parameters import CatapultConfig
 from contract.atomic import write_text_atomic
+from contract.model import STATE
 
 from .engine import STATE_NAMES, SegmentRun
 from .events import CONTAINER_NAMES, EventKind
@@ -136,7 +137,7 @@ class TimeSeries:
     @property
     def height_m(self) -> np.ndarray:
         """Height of the body's pole above ``z_f = 0`` [m] (``-z_f``)."""
-        return -self.x[:, 2]
+        return -self.x[:, STATE.index("z_f")]
 
     def to_csv(self) -> str:
         """CSV text: ``t_s``, the states, then the channels; one row per sample."""
@@ -329,9 +330,9 @@ class LaunchResult:
             "peak_accel_g": float(np.max(np.abs(accel)) / gravity),
             "uav_peak_accel_g": float(np.max(np.abs(self.attached.monitored("uav_accel_x_mps2"))) / gravity),
             "min_gap_m": float(gaps.ravel()[flat]),
-            "min_gap_container": CONTAINER_NAMES[flat % 4],
+            "min_gap_container": CONTAINER_NAMES[flat % len(CONTAINER_NAMES)],
             "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, 4]),
-            "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, 4]),
+            "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, STATE.index("theta")]),
             "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["speed_mps"],
             "uav_height_gain_1s_m": height_gain,
             "cart_stop_position_m": None if stop is None else stop.position_m,

@@ -16,7 +16,7 @@ segment            body (function)    motor           events
 =================  =================  ==============  ====================================================
 
 Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
-vector ``q`` (:data:`catapult.simulate.thrust.Q_NAMES`), built from the exported functions only: the
+vector ``q`` (:data:`catapult.simulate.thrust.LAUNCH_Q`), built from the exported functions only: the
 distance and speed along the rails are ``x_m`` and ``u_m`` of the output ``track``, the velocity of a
 point in ``f`` is the time derivative of its position output. Segment models are cached by their
 (hashable) description, so repeated launches reuse the integrators.
@@ -38,7 +38,7 @@ from contract.model import OUTPUTS, PITCH_LIMIT_RAD, STATE
 from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
 from .integrators import JIT_OPTIONS, IntegratorSettings, TimeScaledIntegrator
 from .thrust import (
-    Q_NAMES,
+    LAUNCH_Q,
     ConstantAcceleration,
     MotorLaw,
     MotorProfile,
@@ -267,7 +267,7 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
 @cache
 def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None, release: ReleaseMode,
            settings: IntegratorSettings) -> SegmentModel:
-    t, x, q = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), ca.SX.sym("q", len(Q_NAMES))
+    t, x, q = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), LAUNCH_Q.casadi_sym(ca.SX)
     if kind.body is Body.UAV:
         expr = _uav_expressions(uav, t, x, q)
     else:

@@ -27,11 +27,15 @@ import numpy as np
 
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector
 from catapult.profiles import Axis, ProfileTable, Quantity, load_profile
+from contract import schema
+from contract.layout import Entry, Layout
+from contract.schema import P
 
 from .errors import InputRejected
 
 __all__ = [
     "LAUNCH_NAMES",
+    "LAUNCH_Q",
     "Q_NAMES",
     "AffineDynamics",
     "ConstantAcceleration",
@@ -57,13 +61,20 @@ LAUNCH_NAMES: tuple[str, ...] = (
     "launch.release_speed_mps",
     "launch.release_hook_force_N",
 )
-Q_NAMES: tuple[str, ...] = (*P_NAMES, *LAUNCH_NAMES)
-_Q_INDEX = {name: i for i, name in enumerate(Q_NAMES)}
+#: Layout of the launch vector ``q = [p, launch values]`` of the simulator's segments.
+LAUNCH_Q = Layout("q", [*P.items, *(Entry(n, schema.param(n).unit, doc=schema.param(n).doc) for n in LAUNCH_NAMES)])
+Q_NAMES: tuple[str, ...] = LAUNCH_Q.names
 
 
 def q_index(name: str) -> int:
-    """Index of ``name`` (``"group.field"``) in the launch vector ``q``."""
-    return _Q_INDEX[name]
+    """Index of ``name`` (``"group.field"``) in the launch vector ``q``.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`Q_NAMES`.
+    """
+    return LAUNCH_Q.index(name)
 
 
 def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = None,
@@ -78,7 +89,7 @@ def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = N
         "launch.release_speed_mps": config.launch.release_speed_mps,
         "launch.release_hook_force_N": config.launch.release_hook_force_N,
     }
-    return np.concatenate([model_vector(config), [float(values[n]) for n in LAUNCH_NAMES]])
+    return np.array(LAUNCH_Q.pack({**dict(zip(P_NAMES, model_vector(config), strict=True)), **values}))
 
 
 @dataclass(frozen=True)
