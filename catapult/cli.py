@@ -20,9 +20,21 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     from derivation import export, paper
     from derivation.report import derivation_report
 
+    checkout = export.GENERATED_DIR if (export.ROOT / "pyproject.toml").is_file() else None
+    if args.out:
+        out_dir = Path(args.out)
+    elif checkout is not None:
+        out_dir = checkout
+    elif args.check:
+        from .functions import generated_dir
+
+        out_dir = generated_dir()
+    else:
+        print("catapult derive: this is an installed package, not a source checkout: it never writes into "
+              f"{export.ROOT}; pass --out DIR to write the artifacts into DIR", file=sys.stderr)
+        return EXIT_INPUT
     print(derivation_report(latex=args.latex), end="")
     problems = paper.unexplained()
-    out_dir = Path(args.out) if args.out else export.GENERATED_DIR
     if args.check:
         problems += export.check_generated(out_dir)
         if problems:

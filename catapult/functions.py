@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 from functools import cache
-from importlib import resources
 from pathlib import Path
 
 import casadi as ca
@@ -31,7 +30,8 @@ def generated_dir() -> Path:
     checkout = Path(__file__).resolve().parents[1] / "generated"
     if (checkout / "MANIFEST.json").is_file():
         return checkout
-    return Path(str(resources.files("catapult.generated")))
+    # catapult.generated has no __init__.py: resources.files() would give a MultiplexedPath, not a folder.
+    return Path(__file__).resolve().parent / "generated"
 
 
 @cache

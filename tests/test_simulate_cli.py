@@ -121,5 +121,5 @@ def test_register_mounts_the_sub_command_on_any_parser() -> None:
     parser = argparse.ArgumentParser(prog="catapult")
     simulate = register(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["simulate", "--integrator", "idas", "--profile", "constant"])
-    assert args.func is not None and args.integrator == "idas" and args.out == Path("out/simulate")
+    assert args.func is not None and args.integrator == "idas" and args.out is None  # out/simulate unless --json
     assert "--json" in simulate.format_help()

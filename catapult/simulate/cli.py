@@ -52,8 +52,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              "catapult-profile/1 JSON file (thrust or acceleration against time or position)")
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: cvodes)")
-    parser.add_argument("--out", type=Path, default=Path("out/simulate"), metavar="DIR",
-                        help="output folder (default: out/simulate)")
+    parser.add_argument("--out", type=Path, metavar="DIR",
+                        help="output folder (default: out/simulate; with --json, nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
     parser.add_argument("--no-figures", action="store_true", help="write the CSV files and the summary only")
     parser.set_defaults(func=run)
@@ -82,8 +82,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"catapult simulate: {exc}", file=sys.stderr)
             code, reply = EXIT_PHYSICS, {"error": str(exc), "exit_code": EXIT_PHYSICS}
         else:
+            out = args.out if args.out is not None or args.json else Path("out/simulate")
             try:
-                written = result.write(args.out, figures=not args.no_figures)
+                written = [] if out is None else result.write(out, figures=not args.no_figures)
             except OSError as exc:
                 print(f"catapult simulate: cannot write to --out {args.out}: {exc}", file=sys.stderr)
                 code, reply = EXIT_INPUT, {"error": str(exc), "exit_code": EXIT_INPUT}
