@@ -51,15 +51,18 @@ def test_default_launch_summary_has_the_keys(default_launch) -> None:
                 "pitch_at_release_rad", "uav_height_gain_1s_m", "cart_stop_position_m", "contact"}
     assert required <= set(summary) and tuple(summary) == SUMMARY_KEYS
     assert summary["integrator"] == "cvodes"
-    # The paper's launch (section 8): constant acceleration, so the peak is the command itself (to rounding).
+    # The paper's launch (section 8): constant acceleration a from rest over the powered length L, so the
+    # default launch (levitating, no rail contact by design of the defaults) must release at x = L after
+    # t = sqrt(2 L / a) (kinematics; 1e-6 relative covers the drag the motor compensates and event location
+    # at 1e-9 s), and its peak is the command itself (to rounding, 1e-12).
     config = CatapultConfig()
-    if summary["contact"] is None:
-        assert summary["peak_accel_g"] == pytest.approx(
-            config.launch.acceleration_mps2 / config.environment.gravity_mps2, rel=1e-12)
-        assert summary["released"] and summary["release_position_m"] == pytest.approx(
-            config.track.powered_length_m, abs=1e-6)
-    else:
-        assert summary["min_gap_m"] <= 1e-9
+    a, length = config.launch.acceleration_mps2, config.track.powered_length_m
+    assert summary["contact"] is None and summary["released"]
+    assert summary["min_gap_m"] > 0.0
+    assert summary["peak_accel_g"] == pytest.approx(a / config.environment.gravity_mps2, rel=1e-12)
+    assert summary["release_position_m"] == pytest.approx(length, abs=1e-6)
+    assert summary["release_time_s"] == pytest.approx(math.sqrt(2.0 * length / a), rel=1e-6)
+    assert summary["release_speed_mps"] == pytest.approx(math.sqrt(2.0 * a * length), rel=1e-6)
 
 
 def test_default_launch_series_are_consistent(default_launch) -> None:
@@ -69,16 +72,17 @@ def test_default_launch_series_are_consistent(default_launch) -> None:
     # The output grid is 1 ms (the default), apart from the last sample (the event).
     steps = np.diff(result.attached.t[:-1])
     np.testing.assert_allclose(steps, 1e-3, rtol=1e-9)
-    if result.cart is not None and result.uav is not None:
-        release = result.release
-        assert result.cart.t[0] == result.uav.t[0] == release.time_s
-        # The cart alone starts where the pair ended: the same pole, the same state.
-        np.testing.assert_array_equal(result.cart.x[0], result.attached.x[-1])
-        # The UAV starts where its centre of mass was while attached, with the same velocity in f.
-        at_release = result.attached.sample(-1)
-        uav = result.uav.sample(0)
-        assert uav["height_m"] == pytest.approx(at_release["uav_height_m"], abs=1e-12)
-        assert uav["speed_mps"] == pytest.approx(at_release["uav_speed_mps"], rel=1e-12)
+    # The default launch releases (asserted above), so both free-flight phases exist.
+    assert result.cart is not None and result.uav is not None
+    release = result.release
+    assert result.cart.t[0] == result.uav.t[0] == release.time_s
+    # The cart alone starts where the pair ended: the same pole, the same state.
+    np.testing.assert_array_equal(result.cart.x[0], result.attached.x[-1])
+    # The UAV starts where its centre of mass was while attached, with the same velocity in f.
+    at_release = result.attached.sample(-1)
+    uav = result.uav.sample(0)
+    assert uav["height_m"] == pytest.approx(at_release["uav_height_m"], abs=1e-12)
+    assert uav["speed_mps"] == pytest.approx(at_release["uav_speed_mps"], rel=1e-12)
 
 
 # -- analytic references -------------------------------------------------------------------------------------
@@ -301,15 +305,14 @@ def test_every_integrator_gives_the_same_release() -> None:
         assert np.all(np.abs(x - x_ref) <= 1e-5 * (np.abs(x_ref) + floor)), name
 
 
-def test_one_integrator_object_serves_every_configuration() -> None:
-    # The segment models depend on the profile's shape, not on p: two accelerations reuse one integrator.
-    from catapult.simulate.segments import _build
-
-    simulate_launch(options=SimulationOptions(**SHORT_AFTER))
-    before = _build.cache_info().currsize
-    result = simulate_launch(profile=ConstantAcceleration(12.0), options=SimulationOptions(**SHORT_AFTER))
-    assert _build.cache_info().currsize == before
-    assert result.summary["peak_accel_g"] == pytest.approx(12.0 / 9.80665, rel=1e-12)
+def test_successive_configurations_each_get_their_own_parameters() -> None:
+    # The segment integrators are shared between configurations of the same profile shape and take p as a
+    # parameter: a second launch after a first one must see its own acceleration, not the first one's.
+    # Reference: a constant-acceleration launch peaks at its command a, so peak_accel_g = a / g (to rounding).
+    gravity = CatapultConfig().environment.gravity_mps2
+    for acceleration in (14.7, 12.0, 9.0):
+        result = simulate_launch(profile=ConstantAcceleration(acceleration), options=SimulationOptions(**SHORT_AFTER))
+        assert result.summary["peak_accel_g"] == pytest.approx(acceleration / gravity, rel=1e-12)
 
 
 def test_bad_options_are_rejected_with_the_field() -> None:

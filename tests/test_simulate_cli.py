@@ -43,7 +43,10 @@ def test_json_prints_exactly_one_object_with_the_summary_keys(json_run: dict) ->
     assert len(lines) == 1, json_run["stdout"]
     summary = json.loads(lines[0])
     assert tuple(summary) == SUMMARY_KEYS
-    assert json_run["code"] == (0 if summary["released"] and summary["outcome"] == "stopped" else 1)
+    # The default launch releases and the cart stops on the braking section (the defaults are chosen so;
+    # DESIGN's exit codes: 0 is success), so the process must exit 0.
+    assert summary["released"] and summary["outcome"] == "stopped"
+    assert json_run["code"] == 0, json_run["stderr"]
     assert json.loads((json_run["out"] / "summary.json").read_text()) == summary
 
 
@@ -110,7 +113,8 @@ def test_bad_inputs_exit_2_naming_the_field(tmp_path: Path, capsys: pytest.Captu
 def test_human_output_without_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code = run_cli(["simulate", "--integrator", "rk", "--no-figures", "--out", str(tmp_path)])
     captured = capsys.readouterr()
-    assert code in (0, 1)
+    # The default launch succeeds whichever integrator runs it (see test_every_integrator_gives_the_same_release).
+    assert code == 0, captured.err
     assert "release_speed_mps" in captured.out and "integrator" in captured.out and "rk" in captured.out
     assert (tmp_path / "attached.csv").is_file() and not (tmp_path / "fig5_heights.png").exists()
 

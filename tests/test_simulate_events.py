@@ -136,10 +136,11 @@ def test_overrun_is_located_at_the_end_of_the_track() -> None:
 
 def test_uav_flight_lasts_the_configured_time() -> None:
     result = simulate_launch(options=SimulationOptions(uav_flight_time_s=1.25))
-    assert result.uav is not None
-    if result.event(EventKind.UAV_GROUND) is None:
-        assert result.uav.t[-1] - result.uav.t[0] == pytest.approx(1.25, abs=1e-12)
-        assert result.summary["uav_height_gain_1s_m"] is not None
+    # The default UAV is released above its wing's stall-free flying speed and climbs (it does not reach the
+    # ground within 1.25 s), so its free flight ends on the configured time, to the output rounding.
+    assert result.uav is not None and result.event(EventKind.UAV_GROUND) is None
+    assert result.uav.t[-1] - result.uav.t[0] == pytest.approx(1.25, abs=1e-12)
+    assert result.summary["uav_height_gain_1s_m"] is not None
 
 
 # -- rejections before integrating ---------------------------------------------------------------------------
