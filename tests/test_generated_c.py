@@ -208,3 +208,54 @@ def test_example_is_valgrind_clean_and_matches_python_rk4(make_build: Path, p_de
     phi, theta, psi = rows[-1, 4:7]
     x_com = rows[-1, 1] + (Rotation.from_euler("ZYX", [psi, theta, phi]).as_matrix() @ r_com)[0]
     assert x_com == pytest.approx(MOTOR_THRUST * T_FINAL**2 / (2 * m), rel=1e-3)
+
+
+#: A tilted, banked base with every offset that is zero by default made non-zero: the C library must agree with
+#: CasADi where the default parameters would hide a wrong sign (``p_default * U(0.95, 1.05)`` keeps zeros zero).
+OFF_DEFAULT = {"track.base_inclination_rad": 0.1, "track.base_bank_rad": 0.05, "cart.motor_x_m": 0.03,
+               "cart.inertia_xy_kgm2": 0.002, "cart.inertia_xz_kgm2": -0.003, "cart.inertia_yz_kgm2": 0.001,
+               "uav.cg_x_m": 0.02, "uav.cg_y_m": 0.01, "uav.hook_x_m": 0.01, "uav.hook_y_m": -0.005,
+               "uav.mount_pitch_rad": 0.07}
+
+
+def state_over_inclined_rails(rng: np.random.Generator, p: np.ndarray) -> np.ndarray:
+    """A random state of the pair a few millimetres above the rails of a tilted, banked base.
+
+    The pole is drawn in the magnetic frame (x_m along the rails, 4-9 mm above the rail plane z_m = 0 once
+    the container depth is added) and taken to f with ``R_m/f`` of (5.5) (roll-pitch-yaw ``ZYX`` with the m/f
+    angles, scipy's convention for the same rotation). Velocities and rates as in :func:`random_input`.
+    """
+    theta_mf = p[P_NAMES.index("track.base_inclination_rad")]
+    phi_mf = p[P_NAMES.index("track.base_bank_rad")]
+    depth = p[P_NAMES.index("cart.container_z_m")]
+    r_m = rng.uniform([0.0, -0.005, -depth - 0.009], [10.0, 0.005, -depth - 0.004])
+    r_f = Rotation.from_euler("ZYX", [0.0, theta_mf, phi_mf]).as_matrix() @ r_m
+    rest = rng.uniform([-0.005, -0.005, -0.05, 0, -0.5, -0.5, -1, -1, -1], [0.005, 0.005, 0.05, 25, 0.5, 0.5, 1, 1, 1])
+    return np.concatenate([r_f, rest])
+
+
+@pytest.mark.parametrize("name", ["cart_ode", "cart_outputs", "cart_alone_ode", "uav_ode", "release_state"])
+def test_shared_library_equals_casadi_on_an_inclined_base_with_offsets(name: str, shared_lib: Path,
+                                                                        p_default: np.ndarray) -> None:
+    reference, compiled = generated_functions.load(name), load_external(name, shared_lib)
+    outputs = generated_functions.load("cart_outputs")
+    rng = np.random.default_rng(sum(map(ord, name)) + 1)
+    base = p_default.copy()
+    for key, value in OFF_DEFAULT.items():
+        base[P_NAMES.index(key)] = value
+    for _ in range(20):
+        p = base * rng.uniform(0.95, 1.05, base.size)
+        x = state_over_inclined_rails(rng, p)
+        u_motor = np.array([rng.uniform(-300.0, 400.0), rng.uniform(0.0, 12.0)])
+        # The premise: the construction puts all four containers 4-9 mm (+/- 2 mm of the small roll and pitch) above
+        # their rails, where the levitation law is smooth.
+        gaps = np.array(outputs(x, u_motor, p)[0]).ravel()
+        assert np.all((gaps > 0.0) & (gaps < 0.03)), gaps
+        args = {"x": x, "u": u_motor, "p": p}
+        call = [args[reference.name_in(i)][: reference.numel_in(i)] for i in range(reference.n_in())]
+        for k, (expected, got) in enumerate(zip(reference.call(call), compiled.call(call), strict=True)):
+            e, c = np.array(expected.nonzeros()), np.array(got.nonzeros())
+            assert np.all(np.isfinite(e)), f"{name} output {k} not finite"
+            # 1e-12: the same instruction list in double precision (see the level-base test above).
+            np.testing.assert_allclose(c, e, rtol=1e-12, atol=1e-12 * max(1.0, np.max(np.abs(e), initial=0.0)),
+                                       err_msg=f"{name}.{reference.name_out(k)}")
