@@ -2,6 +2,10 @@
 
 A notebook passes when every cell runs without error (the notebooks assert what they show). An empty
 ``notebooks/`` folder is a failure, not a skip: the notebooks are part of the deliverable (DESIGN.md).
+
+Executing them takes ~20 s (a kernel each, notebook 03 solves a dozen NLPs), so it is marked ``slow``: it runs
+in ``make test-slow``, which CI (``.ci/run``) runs after the default suite. That they are saved clean is
+checked in the default suite.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 CELL_TIMEOUT_S = 600
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS or [None], ids=[p.name for p in NOTEBOOKS] or ["no-notebooks"])
 def test_notebook_executes(path: Path | None, monkeypatch: pytest.MonkeyPatch) -> None:
     assert path is not None, f"no notebook found in {NOTEBOOK_DIR}"
