@@ -1,10 +1,12 @@
 """The numeric layer runs without SymPy (DESIGN.md: ``catapult/`` never imports SymPy at run time).
 
-Each check runs in a fresh interpreter whose import system refuses ``sympy`` (a meta-path finder installed
-before anything else is imported, which also records every attempt, so that a module that catches the
-ImportError and carries on is caught too). The modules checked are the base modules plus every module found
-under ``catapult/`` when the tests are collected (``catapult.simulate`` and ``catapult.optimal_control``
-are being written: they are included once they exist).
+The checks run in a fresh interpreter whose import system refuses ``sympy`` and the derivation layer (a
+meta-path finder installed before anything else is imported, which also records every attempt, so that a
+module that catches the ImportError and carries on is caught too). A refused module never enters
+``sys.modules``, so every later attempt reaches the finder again: one interpreter that imports every module
+in turn attributes each attempt to the module whose code made it (the innermost ``catapult`` frame on the
+stack), as forty fresh interpreters would, in a fraction of the time. The modules checked are the base
+modules plus every module found under ``catapult/`` when the tests are collected.
 """
 
 from __future__ import annotations
@@ -27,26 +29,37 @@ BLOCKER = textwrap.dedent(
     """
     import sys
 
-    class BlockSympy:
-        \"\"\"Meta-path finder that refuses sympy and records who tried.\"\"\"
+    class BlockLayers:
+        \"\"\"Meta-path finder that refuses sympy and derivation and records who tried.\"\"\"
 
         attempts = []
+        importing = None
 
         def find_spec(self, name, path=None, target=None):
-            if name == "sympy" or name.startswith("sympy."):
-                self.attempts.append(name)
-                raise ImportError(f"{name} is blocked: catapult must run without SymPy")
+            top = name.split(".")[0]
+            if top in ("sympy", "derivation"):
+                # Attribute the attempt to the innermost catapult module executing (the one whose code has
+                # the import statement), else to the module being imported.
+                frame, by = sys._getframe(1), None
+                while frame is not None and by is None:
+                    caller = frame.f_globals.get("__name__", "")
+                    if caller == "catapult" or caller.startswith("catapult."):
+                        by = caller
+                    frame = frame.f_back
+                self.attempts.append({"module": by or self.importing, "name": name})
+                raise ImportError(f"{name} is blocked: catapult must run without SymPy and the derivation")
             return None
 
-    BLOCKER = BlockSympy()
+    BLOCKER = BlockLayers()
     sys.meta_path.insert(0, BLOCKER)
-    assert "sympy" not in sys.modules
+    assert "sympy" not in sys.modules and "derivation" not in sys.modules
     """
 )
 EPILOGUE = textwrap.dedent(
     """
     import json
-    print(json.dumps({"sympy_loaded": "sympy" in sys.modules, "attempts": BLOCKER.attempts, "result": RESULT}))
+    loaded = sorted(n for n in sys.modules if n.split(".")[0] in ("sympy", "derivation"))
+    print(json.dumps({"loaded": loaded, "attempts": BLOCKER.attempts, "result": RESULT}))
     """
 )
 
@@ -72,17 +85,19 @@ MODULES = sorted(set(BASE_MODULES) | set(discovered_modules()))
 
 
 def run_without_sympy(body: str) -> dict:
-    """Run ``body`` (which sets ``RESULT``) in a fresh interpreter with SymPy blocked; return its report.
+    """Run ``body`` (which sets ``RESULT``) in a fresh interpreter with SymPy and the derivation blocked.
 
     Parameters
     ----------
     body : str
-        Python source; it must assign a JSON-serialisable ``RESULT``.
+        Python source; it must assign a JSON-serialisable ``RESULT``; it may set ``BLOCKER.importing`` to the
+        name of the module it is importing, so that attempts are attributed to it.
 
     Returns
     -------
     dict
-        ``sympy_loaded`` (bool), ``attempts`` (the refused imports) and ``result``.
+        ``loaded`` (blocked modules that got into ``sys.modules`` anyway: must be empty), ``attempts`` (the
+        refused imports, each with the module being imported) and ``result``.
     """
     script = BLOCKER + textwrap.dedent(body) + EPILOGUE
     completed = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True,
@@ -91,30 +106,39 @@ def run_without_sympy(body: str) -> dict:
     return json.loads(completed.stdout.strip().splitlines()[-1])
 
 
+@pytest.fixture(scope="module")
+def every_module_imported() -> dict:
+    """One interpreter imports every module of ``catapult`` in turn, SymPy and the derivation blocked."""
+    return run_without_sympy(f"""
+        import importlib
+        errors = {{}}
+        for module in {MODULES!r}:
+            BLOCKER.importing = module
+            try:
+                importlib.import_module(module)
+            except ImportError as exc:
+                errors[module] = str(exc)
+        RESULT = errors
+    """)
+
+
 def test_base_modules_are_discovered() -> None:
     assert set(BASE_MODULES) <= set(MODULES)
     assert all(name == "catapult" or name.startswith("catapult.") for name in MODULES)
 
 
 @pytest.mark.parametrize("module", MODULES)
-def test_module_imports_without_sympy(module: str) -> None:
-    report = run_without_sympy(f"""
-        import importlib
-        importlib.import_module({module!r})
-        RESULT = sorted(name for name in sys.modules if name.split(".")[0] == "derivation")
-    """)
-    assert report["attempts"] == [], f"{module} tried to import {report['attempts']}"
-    assert report["sympy_loaded"] is False
-    assert report["result"] == [], f"{module} imported the derivation layer: {report['result']}"
+def test_module_imports_without_sympy(module: str, every_module_imported: dict) -> None:
+    report = every_module_imported
+    assert report["loaded"] == []
+    tried = [a["name"] for a in report["attempts"] if a["module"] == module]
+    assert tried == [], f"{module} tried to import {tried}"
+    assert module not in report["result"], f"{module} failed to import: {report['result'].get(module)}"
 
 
 def test_functions_load_and_evaluate_without_sympy() -> None:
     report = run_without_sympy("""
         import numpy as np
-        import catapult
-        import catapult.equilibrium
-        import catapult.parameters
-        import catapult.profiles
         from catapult import functions
         from catapult.equilibrium import static_equilibrium
         from catapult.parameters import CatapultConfig, model_vector
@@ -126,24 +150,26 @@ def test_functions_load_and_evaluate_without_sympy() -> None:
         xdot = np.array(cart_ode(eq.state, np.zeros(2), p)).ravel()
         RESULT = {"loaded": loaded, "xdot": xdot.tolist(), "z_f": float(eq.state[2])}
     """)
-    assert report["attempts"] == [] and report["sympy_loaded"] is False
+    assert report["attempts"] == [] and report["loaded"] == []
     from catapult.functions import FUNCTION_NAMES
 
     assert report["result"]["loaded"] == {name: name for name in FUNCTION_NAMES}
     xdot = report["result"]["xdot"]
-    assert len(xdot) == 12 and all(abs(v) < 1e3 for v in xdot)
-    # At the static equilibrium the heave, roll and pitch accelerations vanish (the solver's 1e-12 tolerance).
-    assert max(abs(xdot[8]), abs(xdot[9]), abs(xdot[10])) < 1e-9
+    # At rest in the static equilibrium of a level base with the motor off, nothing moves: every state
+    # derivative vanishes (velocities are zero; heave, roll and pitch accelerations to the solver's 1e-12
+    # tolerance; the surge, sway and yaw accelerations by the symmetry of the default cart).
+    assert len(xdot) == 12 and max(abs(v) for v in xdot) < 1e-9
     assert -0.1 < report["result"]["z_f"] < 0.0  # levitating above the rail plane (z down)
 
 
 def test_the_blocker_refuses_and_records_sympy() -> None:
-    # The harness itself: an import of SymPy that is caught and ignored is still recorded.
+    # The harness itself: an import of SymPy that is caught and ignored is still recorded, with its module.
     report = run_without_sympy("""
+        BLOCKER.importing = "probe"
         try:
             import sympy  # noqa: F401
         except ImportError as exc:
             RESULT = str(exc)
     """)
-    assert report["attempts"] == ["sympy"] and report["sympy_loaded"] is False
+    assert report["attempts"] == [{"module": "probe", "name": "sympy"}] and report["loaded"] == []
     assert "blocked" in report["result"]
