@@ -17,9 +17,22 @@ EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
 
 def _cmd_derive(args: argparse.Namespace) -> int:
     # SymPy is imported only here, through the derivation's one entry point: the rest of the CLI runs without it.
-    from derivation.command import derive
+    from derivation.command import checkout_generated_dir, derive
 
-    outcome = derive(latex=args.latex, check=args.check, out=Path(args.out) if args.out else None)
+    checkout = checkout_generated_dir()
+    if args.out:
+        out_dir = Path(args.out)
+    elif checkout is not None:
+        out_dir = checkout
+    elif args.check:
+        from .functions import generated_dir
+
+        out_dir = generated_dir()
+    else:
+        print("catapult derive: this is an installed package, not a source checkout: it never writes into "
+              "the installed package; pass --out DIR to write the artifacts into DIR", file=sys.stderr)
+        return EXIT_INPUT
+    outcome = derive(latex=args.latex, check=args.check, out=out_dir)
     print(outcome.report, end="")
     if args.check:
         if outcome.problems:

@@ -14,7 +14,7 @@ from pathlib import Path
 from . import export, paper
 from .report import derivation_report
 
-__all__ = ["DeriveOutcome", "PaperCheck", "derive", "paper_check"]
+__all__ = ["DeriveOutcome", "PaperCheck", "checkout_generated_dir", "derive", "paper_check"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +55,14 @@ class PaperCheck:
     total: int
     unexplained: int
     stale: list[str]
+
+
+def checkout_generated_dir() -> Path | None:
+    """The repository's ``generated/`` in a source checkout (where ``derive`` writes by default), else None.
+
+    An installed package is not a checkout: ``catapult derive`` never writes into it.
+    """
+    return export.GENERATED_DIR if (export.ROOT / "pyproject.toml").is_file() else None
 
 
 def derive(*, latex: bool = False, check: bool = False, out: Path | None = None) -> DeriveOutcome:
