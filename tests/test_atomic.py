@@ -1,4 +1,4 @@
-"""Tests of the atomic writer (:mod:`catapult._atomic`) that every exported and written file goes through.
+"""Tests of the atomic writer (:mod:`contract.atomic`) that every exported and written file goes through.
 
 The references are the guarantees a user relies on, checked on the file system itself: a failed write keeps
 the old bytes and leaves no temporary file; an existing file keeps its mode; two processes writing the same
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from catapult import _atomic
-from catapult._atomic import write_bytes_atomic, write_text_atomic
+from contract import atomic as _atomic
+from contract.atomic import write_bytes_atomic, write_text_atomic
 
 
 def leftovers(folder: Path) -> list[str]:
