@@ -85,7 +85,7 @@ def test_an_interrupt_during_the_write_keeps_the_old_file(tmp_path: Path, monkey
 #: done) many times; a reader checks every read is one writer's whole block.
 WRITER = """
 import sys
-from catapult._atomic import write_bytes_atomic
+from contract.atomic import write_bytes_atomic
 target, letter, count = sys.argv[1], sys.argv[2].encode(), int(sys.argv[3])
 for k in range(count):
     write_bytes_atomic(target, letter * 262144 + str(k % 2).encode())
