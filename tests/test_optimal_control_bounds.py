@@ -1,4 +1,4 @@
-"""The reachability bound of catapult.optimal_control.bounds, and the InfeasibleTarget pre-check.
+"""The reachability bound of catapult.point_mass, and the InfeasibleTarget pre-check.
 
 Independent answers: SciPy's adaptive integration of the point-mass law m v dv/dx = min(F_max, P_max/v) + T
 (a different method from the closed form), and the optimiser itself reaching a target just below the bound

@@ -23,7 +23,8 @@ a solver that gives up raises :class:`SolverFailed` with its status and last ite
 one NLP with warm starts over target speeds and track lengths. Nothing here imports SymPy.
 """
 
-from .bounds import distance_to_reach, reachable_speed_bound
+from catapult.point_mass import distance_to_reach, reachable_speed_bound
+
 from .errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
 from .nlp import LaunchNLP
 from .optimizer import DEFAULT_N, LaunchOptimizer, optimize

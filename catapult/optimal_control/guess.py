@@ -1,10 +1,11 @@
 """Initial guess of a cold start: the paper's constant acceleration (section 8) that just reaches the target.
 
 Powered phase: ``a0 = v^2 / (2 L)`` over the whole powered length ``L`` in ``T_p = v / a0``, thrust
-``F0 = m a0 - T_uav`` (point mass ``m``, drag ignored; ramped from 0 over the first interval when the thrust
-starts at zero), the cart's attitude the quasi-static one under that thrust (heave, roll and pitch
-accelerations zero, :func:`catapult.equilibrium.static_equilibrium`). Braking phase: the constant force that
-stops the cart in 80 % of the braking length (within ``motor.max_brake_force_N``), attitude likewise.
+``F0 = m a0 - T_uav`` (the point mass ``m`` of :mod:`catapult.point_mass`, drag ignored; ramped from 0 over
+the first interval when the thrust starts at zero), the cart's attitude the quasi-static one under that
+thrust (heave, roll and pitch accelerations zero, :func:`catapult.equilibrium.static_equilibrium`). Braking
+phase: the constant force that stops the cart in 80 % of the braking length (within
+``motor.max_brake_force_N``), attitude likewise.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 from catapult.equilibrium import static_equilibrium
 from catapult.functions import load
 from catapult.parameters import model_vector
+from catapult.point_mass import PointMassLaunch
 from catapult.simulate import initial_state
 
 from .layouts import BRAKING_Z, POWERED_Z
@@ -47,10 +49,11 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
     """
     c, lim = problem.config, problem.limits()
     p = model_vector(c)
+    pair = PointMassLaunch.from_config(c)
     v, length = lim.target_speed_mps, lim.powered_length_m
-    accel = v * v / (2.0 * length)
+    accel = pair.constant_acceleration(v, length)
     duration = v / accel
-    thrust = float(np.clip((c.cart.mass_kg + c.uav.mass_kg) * accel - c.launch.uav_thrust_N, 0.0, lim.max_force_N))
+    thrust = float(np.clip(pair.mass_kg * accel - pair.uav_thrust_N, 0.0, lim.max_force_N))
     rest = initial_state(c)
     moving = _attitude("cart_ode", p, np.array([thrust, c.launch.uav_thrust_N]), rest)
 
@@ -74,9 +77,9 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
     rate = np.clip(np.diff(z[:, _PF]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
 
     nb = nlp.Nb
-    decel = v * v / (2.0 * _BRAKING_SHARE * lim.braking_length_m)
-    brake = min(c.cart.mass_kg * decel, lim.max_brake_force_N)
-    decel = max(brake / c.cart.mass_kg, 1e-3)
+    decel = pair.constant_acceleration(v, _BRAKING_SHARE * lim.braking_length_m)
+    brake = min(pair.cart_mass_kg * decel, lim.max_brake_force_N)
+    decel = max(brake / pair.cart_mass_kg, 1e-3)
     braking_duration = v / decel
     alone = _attitude("cart_alone_ode", p, np.array([-brake]), rest)
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from catapult.point_mass import PointMassLaunch
 from catapult.simulate import initial_state
 from contract.layout import Layout
 from contract.model import STATE
@@ -78,13 +79,21 @@ class Scales:
 
     @classmethod
     def for_problem(cls, problem: LaunchProblem) -> Scales:
-        """Scales from the target speed, the track and the masses of ``problem``."""
+        """Scales from the target speed, the track and the masses of ``problem`` (the point-mass launch of
+        :mod:`catapult.point_mass`: the constant acceleration that reaches the target over the powered length).
+
+        Parameters
+        ----------
+        problem : LaunchProblem
+            Gives the target, the track lengths and the masses.
+        """
         c, lim = problem.config, problem.limits()
+        pair = PointMassLaunch.from_config(c)
         v = lim.target_speed_mps
-        accel = v * v / (2.0 * lim.powered_length_m)
-        force = max(10.0, (c.cart.mass_kg + c.uav.mass_kg) * accel)
+        accel = pair.constant_acceleration(v, lim.powered_length_m)
+        force = max(10.0, pair.mass_kg * accel)
         duration = v / accel
-        decel = v * v / (2.0 * lim.braking_length_m)
+        decel = pair.constant_acceleration(v, lim.braking_length_m)
         x_scale = {"x_f": lim.powered_length_m, "y_f": 0.01, "z_f": 0.01, "phi": 0.01, "theta": 0.05, "psi": 0.01,
                    "U": v, "V": 0.01, "W": 0.1, "P": 0.1, "Q": 1.0, "R": 0.1}
         xb_scale = {**x_scale, "x_f": lim.powered_length_m + lim.braking_length_m}
@@ -93,7 +102,7 @@ class Scales:
                                    + POWERED_GLOBALS.pack({"duration_s": duration, "peak_accel_mps2": accel})),
             powered_control=np.array([force / (0.1 * duration)]),
             braking_state=np.array(BRAKING_Z.pack(xb_scale) + BRAKING_GLOBALS.pack({"duration_s": v / decel})),
-            braking_control=np.array([max(10.0, c.cart.mass_kg * decel)]),
+            braking_control=np.array([max(10.0, pair.cart_mass_kg * decel)]),
         )
 
 

@@ -2,9 +2,9 @@
 
 :class:`LaunchOptimizer` composes the three steps: the declared :class:`~.problem.LaunchProblem`, the
 transcription (:class:`~.nlp.LaunchNLP` built from it) and the :class:`~.solver.Solver`. Before every
-solve the target is checked against :func:`~.bounds.reachable_speed_bound` (:class:`~.errors.InfeasibleTarget`
-at once, with both numbers); a solver that does not converge raises :class:`~.errors.SolverFailed` with its
-status and the last iterate. :func:`optimize` is the one-call front.
+solve the target is checked against :func:`catapult.point_mass.reachable_speed_bound`
+(:class:`~.errors.InfeasibleTarget` at once, with both numbers); a solver that does not converge raises
+:class:`~.errors.SolverFailed` with its status and the last iterate. :func:`optimize` is the one-call front.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import Any
 import casadi as ca
 
 from catapult.parameters import CatapultConfig
+from catapult.point_mass import reachable_speed_bound
 
-from .bounds import reachable_speed_bound
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
 from .guess import initial_guess
 from .nlp import LaunchNLP

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 
 from catapult.parameters import CatapultConfig, with_values
+from catapult.point_mass import reachable_speed_bound
 
-from .bounds import reachable_speed_bound
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
 from .optimizer import LaunchOptimizer, make_solver, make_transcription
 from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
@@ -67,7 +67,7 @@ class SweepPoint:
     warm_start : bool
         Started from the previous solution.
     reachable_bound_mps : float
-        :func:`~.bounds.reachable_speed_bound` for this length [m/s].
+        :func:`catapult.point_mass.reachable_speed_bound` for this length [m/s].
     """
 
     powered_length_m: float

@@ -5,9 +5,9 @@ Each raises :class:`~catapult.simulate.errors.InputRejected` with the numbers an
 * Levitation: the four containers' force at zero gap (the numeric levitation law of
   :mod:`catapult.levitation_fit`) must exceed the weight of cart and UAV normal to the rails,
   ``(m_cart + m_uav) g cos(theta_m/f) cos(phi_m/f)``.
-* Braking: the speed at which the cart enters the braking section is estimated with a point mass on the
-  rails (motor or commanded acceleration, UAV thrust, the along-track part of gravity; no drag, which only
-  lowers it), and the braking distance of the cart alone ``v^2 / (2 d)``, with the deceleration
+* Braking: the speed at which the cart enters the braking section is estimated with the point mass of
+  :mod:`catapult.point_mass` (motor or commanded acceleration, UAV thrust, the along-track part of gravity;
+  no drag, which only lowers it), and the braking distance of the cart alone ``v^2 / (2 d)``, with the deceleration
   ``d = launch.brake_force_N / cart.mass_kg + g sin(theta_m/f)``, must fit in ``track.braking_length_m``.
 * Tables: a thrust table within ``+-motor.max_force_N``; a UAV thrust within ``[0, uav.max_thrust_N]``,
   tabulated against time.
@@ -22,6 +22,7 @@ import numpy as np
 
 from catapult import levitation_fit
 from catapult.parameters import CatapultConfig, ReleaseMode
+from catapult.point_mass import PointMassLaunch
 from catapult.profiles import Axis, Quantity
 
 from .errors import InputRejected
@@ -112,21 +113,19 @@ def _point_mass_speed(config: CatapultConfig, motor: MotorProfile, acceleration_
     limit, or the commanded acceleration where the clipped motor can give it; semi-implicit Euler steps of
     1 ms (closed form for a constant acceleration and a constant UAV thrust).
     """
-    mass = config.cart.mass_kg + config.uav.mass_kg
-    g_along = -config.environment.gravity_mps2 * math.sin(config.track.base_inclination_rad)
-    limit = config.motor.max_force_N
+    pair = PointMassLaunch.from_config(config, uav_thrust_N=uav_thrust_N)
     length = config.track.powered_length_m
     release_speed = config.launch.release_speed_mps if config.launch.release is ReleaseMode.SPEED else math.inf
 
     def acceleration(t: float, s: float) -> float:
         thrust_uav = uav_thrust_N if uav is None else float(np.interp(t, uav.knots, uav.values))
-        saturated = (limit + thrust_uav) / mass + g_along
+        saturated = pair.saturated_acceleration(thrust_uav)
         if isinstance(motor, ConstantAcceleration):
             return min(acceleration_mps2, saturated)
         value = float(np.interp(t if motor.axis is Axis.TIME else s, motor.knots, motor.values))
         if motor.quantity is Quantity.ACCELERATION:
             return min(value, saturated)
-        return (max(-limit, min(limit, value)) + thrust_uav) / mass + g_along
+        return pair.acceleration_of(value, thrust_uav)
 
     if isinstance(motor, ConstantAcceleration) and uav is None:
         return min(math.sqrt(2.0 * max(acceleration(0.0, 0.0), 0.0) * length), release_speed)
@@ -143,8 +142,7 @@ def braking_estimate(config: CatapultConfig, motor: MotorProfile, *, acceleratio
                      uav_thrust_N: float, uav: TableSpec | None = None, horizon_s: float = 30.0) -> BrakingEstimate:
     """Estimate the speed entering the braking section and the distance the cart needs to stop."""
     speed = _point_mass_speed(config, motor, acceleration_mps2, uav_thrust_N, uav, horizon_s)
-    decel = (config.launch.brake_force_N / config.cart.mass_kg
-             + config.environment.gravity_mps2 * math.sin(config.track.base_inclination_rad))
+    decel = PointMassLaunch.from_config(config).cart_braking_deceleration(config.launch.brake_force_N)
     distance = speed**2 / (2.0 * decel) if decel > 0.0 else math.inf
     return BrakingEstimate(speed, decel, distance)
 
