@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from contract.atomic import write_text_atomic
+from contract.enums import coerce
 
 __all__ = ["FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
 
@@ -154,11 +155,7 @@ class ProfileTable:
 
 
 def _enum(kind: type[Enum], value: object, name: str) -> Any:
-    try:
-        return kind(value)
-    except ValueError:
-        allowed = ", ".join(repr(m.value) for m in kind)
-        raise ProfileError(f"profile {name} = {value!r}: expected one of {allowed}") from None
+    return coerce(kind, value, field=f"profile {name}", error=ProfileError)
 
 
 def load_profile(path: str | os.PathLike[str]) -> ProfileTable:

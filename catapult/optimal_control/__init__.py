@@ -26,6 +26,7 @@ one NLP with warm starts over target speeds and track lengths. Nothing here impo
 from catapult.point_mass import distance_to_reach, reachable_speed_bound
 
 from .errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
+from .layouts import PhaseName
 from .nlp import LaunchNLP
 from .optimizer import DEFAULT_N, LaunchOptimizer, optimize
 from .problem import (
@@ -38,7 +39,7 @@ from .problem import (
     Objective,
     ReleasePosition,
 )
-from .result import ActiveConstraint, BrakingProfile, LaunchProfile, OptimalLaunch, Verification
+from .result import ActiveConstraint, BoundSide, BrakingProfile, LaunchProfile, OptimalLaunch, Verification
 from .solver import HessianApproximation, Solver, SolverChoice, SolverStats
 from .sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
 from .transcription import (
@@ -56,6 +57,7 @@ __all__ = [
     "DEFAULT_OBJECTIVE",
     "OBJECTIVE_UNITS",
     "ActiveConstraint",
+    "BoundSide",
     "BrakingProfile",
     "CollocationScheme",
     "ConstraintKind",
@@ -71,6 +73,7 @@ __all__ = [
     "Objective",
     "OptimalControlError",
     "OptimalLaunch",
+    "PhaseName",
     "ProblemError",
     "ReleasePosition",
     "Solver",

@@ -19,10 +19,27 @@ layout                     entries
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 from contract.layout import Block, Entry, Layout
 from contract.model import STATE
 
-__all__ = ["BRAKING_GLOBALS", "BRAKING_Z", "POWERED_GLOBALS", "POWERED_Z", "decision_layout"]
+__all__ = ["BRAKING_GLOBALS", "BRAKING_Z", "POWERED_GLOBALS", "POWERED_Z", "PhaseName", "decision_layout"]
+
+
+class PhaseName(StrEnum):
+    """The two phases of the launch.
+
+    Attributes
+    ----------
+    POWERED
+        Cart and UAV attached, pushed by the motor, up to the release.
+    BRAKING
+        The cart alone after the release, braked to a stop.
+    """
+
+    POWERED = "powered"
+    BRAKING = "braking"
 
 #: State of the powered phase: the pair's 12 states and the motor thrust.
 POWERED_Z = Layout("z", [*STATE.items, Entry("thrust_N", "N", "$F$ [N]", "linear-motor thrust")])

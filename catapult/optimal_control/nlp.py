@@ -20,10 +20,11 @@ import numpy as np
 
 from catapult.point_mass import PointMassLaunch
 from catapult.simulate import initial_state
+from contract.enums import coerce
 from contract.layout import Layout
 from contract.model import STATE
 
-from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, decision_layout
+from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, PhaseName, decision_layout
 from .phases import Phase, braking_phase, powered_phase
 from .problem import Q_NAMES, ConstraintKind, LaunchProblem, Objective, ReleasePosition
 from .transcription import Interval, Transcription, braking_count
@@ -154,11 +155,11 @@ class _Rows:
         self.kind: list[ConstraintKind] = []
         self.stage: list[int] = []
         self.point: list[int] = []
-        self.phase: list[str] = []
+        self.phase: list[PhaseName] = []
         self.tau: list[float] = []
         self.scale: list[float] = []
 
-    def add(self, kinds: list[ConstraintKind], scales: np.ndarray, *, stage: int, point: int, phase: str,
+    def add(self, kinds: list[ConstraintKind], scales: np.ndarray, *, stage: int, point: int, phase: PhaseName,
             tau: float) -> None:
         self.kind += kinds
         self.scale += [float(s) for s in scales]
@@ -626,13 +627,14 @@ class LaunchNLP:
             braking_z=fast(u.braking_z), brake_force=u.brake_force * factor**2,
             braking_helpers=fast(u.braking_helpers), braking_duration_s=u.braking_duration_s / factor))
 
-    def helper_times(self, phase: str) -> tuple[float, ...]:
+    def helper_times(self, phase: PhaseName | str) -> tuple[float, ...]:
         """Normalised times of the helper states within an interval.
 
         Parameters
         ----------
-        phase : str
+        phase : PhaseName or str
             ``"powered"`` or ``"braking"``.
         """
-        interval = self._ip if phase == "powered" else self._ib
+        phase = coerce(PhaseName, phase, field="phase")
+        interval = self._ip if phase is PhaseName.POWERED else self._ib
         return interval.helper_tau if interval is not None else ()

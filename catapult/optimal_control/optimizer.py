@@ -16,6 +16,7 @@ import casadi as ca
 
 from catapult.parameters import CatapultConfig
 from catapult.point_mass import reachable_speed_bound
+from contract.enums import coerce
 
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
 from .guess import initial_guess
@@ -68,12 +69,8 @@ def make_transcription(transcription: Transcription | TranscriptionChoice | str 
         if N is not None and N != transcription.N:
             raise ProblemError(f"N = {N!r}: the transcription given has N = {transcription.N}", field="N")
         return transcription
-    try:
-        choice = TranscriptionChoice(transcription or TranscriptionChoice.RADAU)
-    except ValueError:
-        allowed = ", ".join(c.value for c in TranscriptionChoice)
-        raise ProblemError(f"transcription = {transcription!r}: expected one of {allowed}",
-                           field="transcription") from None
+    choice = coerce(TranscriptionChoice, transcription or TranscriptionChoice.RADAU, field="transcription",
+                    error=ProblemError)
     return choice.make(DEFAULT_N if N is None else N)
 
 

@@ -25,7 +25,7 @@ import casadi as ca
 from catapult.functions import load
 from catapult.parameters import P_NAMES
 
-from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z
+from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, PhaseName
 from .problem import NLP_Q, ConstraintKind
 
 __all__ = ["Phase", "braking_phase", "powered_phase"]
@@ -44,8 +44,8 @@ class Phase:
 
     Attributes
     ----------
-    name : str
-        ``"powered"`` or ``"braking"``.
+    name : PhaseName
+        :attr:`PhaseName.POWERED` or :attr:`PhaseName.BRAKING`.
     states, controls, globals : tuple of str
         Names (and so sizes) of ``z``, ``w`` and ``g``; ``globals[0]`` is the duration.
     rhs : casadi.Function
@@ -74,7 +74,7 @@ class Phase:
         ``power`` (``F v`` [W]).
     """
 
-    name: str
+    name: PhaseName
     states: tuple[str, ...]
     controls: tuple[str, ...]
     globals: tuple[str, ...]
@@ -123,7 +123,7 @@ def powered_phase() -> Phase:
     path = ca.vertcat(o["gaps"], o["uav_accel"][0], ca.sumsqr(o["attachment_wrench"][:3]), thrust * track[1])
     energy_rate = (thrust * track[1] + q[_Q_COPPER] * thrust**2) / 1e3
     return Phase(
-        name="powered",
+        name=PhaseName.POWERED,
         states=POWERED_Z.names,
         controls=("thrust_rate_Nps",),
         globals=POWERED_GLOBALS.names,
@@ -154,7 +154,7 @@ def braking_phase() -> Phase:
     xdot = ode(z, u, p)
     track = o["track"]
     return Phase(
-        name="braking",
+        name=PhaseName.BRAKING,
         states=BRAKING_Z.names,
         controls=("brake_force_N",),
         globals=BRAKING_GLOBALS.names,

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from contract.enums import coerce
 from contract.layout import Entry, Layout
 from contract.model import STANDARD_GRAVITY_MPS2
 from contract.schema import P
@@ -287,11 +288,8 @@ class LaunchProblem:
         if not lo < hi:
             raise ProblemError(f"max_gap_m = {hi!r}: expected a value above min_gap_m = {lo!r} m", field="max_gap_m")
         object.__setattr__(self, "objective", _objective(self.objective))
-        try:
-            object.__setattr__(self, "release", ReleasePosition(self.release))
-        except ValueError:
-            allowed = ", ".join(r.value for r in ReleasePosition)
-            raise ProblemError(f"release = {self.release!r}: expected one of {allowed}", field="release") from None
+        object.__setattr__(self, "release", coerce(ReleasePosition, self.release, field="release",
+                                                   error=ProblemError))
         for name in ("thrust_starts_at_zero", "braking"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"{name} = {getattr(self, name)!r}: expected True or False", field=name)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -22,20 +23,40 @@ import numpy as np
 
 from catapult.parameters import ReleaseMode, with_values
 from catapult.profiles import Axis, ProfileTable, Quantity
+from catapult.simulate.options import IntegratorKind
+from catapult.simulate.result import LaunchOutcome
 from contract.model import OUTPUTS
 
-from .layouts import POWERED_Z
+from .layouts import POWERED_Z, PhaseName
 from .nlp import LaunchNLP, Unpacked
 from .problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
 from .solver import SolverStats
 
-__all__ = ["ActiveConstraint", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "RawSolution", "Verification",
-           "build_result"]
+__all__ = ["ActiveConstraint", "BoundSide", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "RawSolution",
+           "Verification", "build_result"]
 
 #: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
 #: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
 ACTIVE_TOLERANCE = 1e-4
 _SKIPPED = (ConstraintKind.DYNAMICS, ConstraintKind.COLLOCATION)
+
+
+class BoundSide(StrEnum):
+    """Which bound of a constraint is active.
+
+    Attributes
+    ----------
+    LOWER, UPPER
+        The lower or the upper bound.
+    EQUALITY
+        An equality constraint (both bounds equal).
+    """
+
+    LOWER = "lower"
+    UPPER = "upper"
+    EQUALITY = "equality"
+
+
 _THRUST, _THETA, _X = POWERED_Z.index("thrust_N"), POWERED_Z.index("theta"), POWERED_Z.span("x_f", "R")
 _TRACK = OUTPUTS["track"]
 
@@ -48,7 +69,7 @@ class ActiveConstraint:
     ----------
     kind : ConstraintKind
         What it is.
-    phase : str
+    phase : PhaseName
         ``"powered"`` or ``"braking"``.
     stage : int
         Stage of the NLP (the interval or node index, see :mod:`~.nlp`).
@@ -58,18 +79,18 @@ class ActiveConstraint:
         Time from the start of the launch [s].
     value, bound : float
         The constrained quantity and its bound (physical units).
-    side : str
+    side : BoundSide
         ``"lower"``, ``"upper"`` or ``"equality"``.
     """
 
     kind: ConstraintKind
-    phase: str
+    phase: PhaseName
     stage: int
     point: int
     time_s: float
     value: float
     bound: float
-    side: str
+    side: BoundSide
 
 
 @dataclass(frozen=True)
@@ -178,9 +199,9 @@ class Verification:
         Simulated release time [s].
     min_gap_m : float
         Smallest simulated gap [m].
-    outcome : str
+    outcome : catapult.simulate.LaunchOutcome
         The simulation's outcome (``stopped``, ``rail_contact``, ...).
-    integrator : str
+    integrator : catapult.simulate.IntegratorKind
         The simulation's integrator.
     result : Any
         The :class:`catapult.simulate.LaunchResult`.
@@ -190,8 +211,8 @@ class Verification:
     release_speed_mismatch_mps: float | None
     release_time_s: float | None
     min_gap_m: float
-    outcome: str
-    integrator: str
+    outcome: LaunchOutcome
+    integrator: IntegratorKind
     result: Any = field(repr=False)
 
 
@@ -333,13 +354,13 @@ class OptimalLaunch:
             values["track.braking_length_m"] = config.track.braking_length_m + length - self.release_position_m
         return with_values(config, values)
 
-    def verify(self, integrator: str | None = None) -> Verification:
+    def verify(self, integrator: IntegratorKind | str | None = None) -> Verification:
         """Simulate the optimised thrust profile (variable-step CVODES by default) and compare the release speed.
 
         Parameters
         ----------
-        integrator : str, optional
-            ``catapult.simulate`` integrator name (``cvodes`` by default).
+        integrator : IntegratorKind or str, optional
+            ``catapult.simulate`` integrator (``cvodes`` by default).
         """
         from catapult.simulate import simulate_launch
 
@@ -351,8 +372,8 @@ class OptimalLaunch:
             release_speed_mismatch_mps=None if speed is None else float(speed) - self.release_speed_mps,
             release_time_s=summary.get("release_time_s"),
             min_gap_m=float(summary["min_gap_m"]),
-            outcome=str(summary["outcome"]),
-            integrator=str(summary["integrator"]),
+            outcome=LaunchOutcome(summary["outcome"]),
+            integrator=IntegratorKind(summary["integrator"]),
             result=result,
         )
 
@@ -400,38 +421,40 @@ def _active(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacke
             ) -> tuple[ActiveConstraint, ...]:
     lbx, ubx, lbg, ubg = nlp.bounds(problem)
     found: list[ActiveConstraint] = []
-    offset = {"powered": 0.0, "braking": u.duration_s}
-    duration = {"powered": u.duration_s, "braking": u.braking_duration_s}
+    offset = {PhaseName.POWERED: 0.0, PhaseName.BRAKING: u.duration_s}
+    duration = {PhaseName.POWERED: u.duration_s, PhaseName.BRAKING: u.braking_duration_s}
     for i in np.flatnonzero([k not in _SKIPPED for k in nlp.row_kind]):
         g, lo, hi = raw.g[i], lbg[i], ubg[i]
         if lo == hi:
-            side, bound = "equality", hi
+            side, bound = BoundSide.EQUALITY, hi
         elif hi - g <= tol:
-            side, bound = "upper", hi
+            side, bound = BoundSide.UPPER, hi
         elif g - lo <= tol:
-            side, bound = "lower", lo
+            side, bound = BoundSide.LOWER, lo
         else:
             continue
         scale = nlp.row_scale[i]
-        phase = str(nlp.row_phase[i])
+        phase = PhaseName(nlp.row_phase[i])
         found.append(ActiveConstraint(nlp.row_kind[i], phase, int(nlp.row_stage[i]), int(nlp.row_point[i]),
                                       offset[phase] + nlp.row_tau[i] * duration[phase], float(g * scale),
                                       float(bound * scale), side))
     w = raw.w
     n = nlp.N
+    upper, lower, both = (BoundSide.UPPER,), (BoundSide.LOWER,), (BoundSide.UPPER, BoundSide.LOWER)
+    thrust = nlp.nodes("X.z.thrust_N")[1:]
     checks = [
-        (ConstraintKind.MAX_FORCE, "powered", nlp.nodes("X.z.thrust_N")[1:], "upper", np.arange(1, n + 1) / n),
-        (ConstraintKind.MIN_FORCE, "powered", nlp.nodes("X.z.thrust_N")[1:], "lower", np.arange(1, n + 1) / n),
-        (ConstraintKind.SLEW, "powered", nlp.idx_dF, "both", np.arange(n) / n),
-        (ConstraintKind.MAX_BRAKE, "braking", nlp.idx_B, "upper", np.arange(nlp.Nb) / max(nlp.Nb, 1)),
+        (ConstraintKind.MAX_FORCE, PhaseName.POWERED, thrust, upper, np.arange(1, n + 1) / n),
+        (ConstraintKind.MIN_FORCE, PhaseName.POWERED, thrust, lower, np.arange(1, n + 1) / n),
+        (ConstraintKind.SLEW, PhaseName.POWERED, nlp.idx_dF, both, np.arange(n) / n),
+        (ConstraintKind.MAX_BRAKE, PhaseName.BRAKING, nlp.idx_B, upper, np.arange(nlp.Nb) / max(nlp.Nb, 1)),
     ]
     for kind, phase, idx, which, tau in checks:
         for j, i in enumerate(idx):
             sides = []
-            if which in ("upper", "both") and ubx[i] - w[i] <= tol:
-                sides.append(("upper", ubx[i]))
-            if which in ("lower", "both") and w[i] - lbx[i] <= tol:
-                sides.append(("lower", lbx[i]))
+            if BoundSide.UPPER in which and ubx[i] - w[i] <= tol:
+                sides.append((BoundSide.UPPER, ubx[i]))
+            if BoundSide.LOWER in which and w[i] - lbx[i] <= tol:
+                sides.append((BoundSide.LOWER, lbx[i]))
             for side, bound in sides:
                 found.append(ActiveConstraint(kind, phase, int(j), 0, offset[phase] + tau[j] * duration[phase],
                                               float(w[i] * nlp.scale[i]), float(bound * nlp.scale[i]), side))

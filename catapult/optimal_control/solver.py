@@ -22,6 +22,8 @@ from typing import Any
 
 import casadi as ca
 
+from contract.enums import coerce
+
 from .errors import ProblemError
 from .nlp import LaunchNLP
 
@@ -126,12 +128,7 @@ class Solver:
 
     def __post_init__(self) -> None:
         for name, kind in (("choice", SolverChoice), ("hessian", HessianApproximation)):
-            try:
-                object.__setattr__(self, name, kind(getattr(self, name)))
-            except ValueError:
-                allowed = ", ".join(m.value for m in kind)
-                raise ProblemError(f"{name} = {getattr(self, name)!r}: expected one of {allowed}",
-                                   field=name) from None
+            object.__setattr__(self, name, coerce(kind, getattr(self, name), field=name, error=ProblemError))
         for name in ("tolerance", "mu_init", "warm_mu_init"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value)

@@ -30,6 +30,8 @@ from typing import Protocol
 import casadi as ca
 import numpy as np
 
+from contract.enums import coerce
+
 from .errors import ProblemError
 from .phases import Phase
 from .problem import Q_NAMES
@@ -162,12 +164,8 @@ class MultipleShooting:
         _count("braking_intervals", self.braking_intervals, 2)
         _count("steps", self.steps, 1)
         _count("braking_steps", self.braking_steps, 1)
-        try:
-            object.__setattr__(self, "integration", Integration(self.integration))
-        except ValueError:
-            allowed = ", ".join(i.value for i in Integration)
-            raise ProblemError(f"integration = {self.integration!r}: expected one of {allowed}",
-                               field="integration") from None
+        object.__setattr__(self, "integration", coerce(Integration, self.integration, field="integration",
+                                                       error=ProblemError))
 
     def describe(self) -> str:
         """One line for reports."""
@@ -253,11 +251,7 @@ class DirectCollocation:
         _count("braking_intervals", self.braking_intervals, 2)
         if _count("degree", self.degree, 1) > 9:
             raise ProblemError(f"degree = {self.degree!r}: expected an integer in [1, 9]", field="degree")
-        try:
-            object.__setattr__(self, "scheme", CollocationScheme(self.scheme))
-        except ValueError:
-            allowed = ", ".join(s.value for s in CollocationScheme)
-            raise ProblemError(f"scheme = {self.scheme!r}: expected one of {allowed}", field="scheme") from None
+        object.__setattr__(self, "scheme", coerce(CollocationScheme, self.scheme, field="scheme", error=ProblemError))
 
     def describe(self) -> str:
         """One line for reports."""

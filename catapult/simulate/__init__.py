@@ -20,7 +20,7 @@ from .errors import InputRejected, SimulationError
 from .events import CONTAINER_NAMES, EventKind
 from .launch import initial_state, simulate_launch
 from .options import IntegratorKind, SimulationOptions
-from .result import SUMMARY_KEYS, Contact, Event, LaunchResult, TimeSeries
+from .result import SUMMARY_KEYS, Contact, Event, LaunchOutcome, LaunchResult, TimeSeries, UavOutcome
 from .thrust import ConstantAcceleration
 
 __all__ = [
@@ -32,10 +32,12 @@ __all__ = [
     "EventKind",
     "InputRejected",
     "IntegratorKind",
+    "LaunchOutcome",
     "LaunchResult",
     "SimulationError",
     "SimulationOptions",
     "TimeSeries",
+    "UavOutcome",
     "initial_state",
     "simulate_launch",
 ]

@@ -31,6 +31,7 @@ from catapult.profiles import ProfileError
 from .errors import InputRejected, SimulationError
 from .launch import simulate_launch
 from .options import IntegratorKind
+from .thrust import CONSTANT_PROFILE
 
 __all__ = ["register", "run"]
 
@@ -47,9 +48,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                     "figures (paper Figs. 5 and 6, gaps, pitch) into DIR.",
     )
     parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
-    parser.add_argument("--profile", default="constant", metavar="constant|FILE",
-                        help="'constant': the constant acceleration launch.acceleration_mps2 (default); or a "
-                             "catapult-profile/1 JSON file (thrust or acceleration against time or position)")
+    parser.add_argument("--profile", default=CONSTANT_PROFILE, metavar=f"{CONSTANT_PROFILE}|FILE",
+                        help=f"'{CONSTANT_PROFILE}': the constant acceleration launch.acceleration_mps2 (default); "
+                             "or a catapult-profile/1 JSON file (thrust or acceleration against time or position)")
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: cvodes)")
     parser.add_argument("--out", type=Path, metavar="DIR",

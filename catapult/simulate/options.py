@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass, fields
 from enum import StrEnum
 
+from contract.enums import coerce
+
 from .errors import InputRejected
 
 __all__ = ["IntegratorKind", "SimulationOptions"]
@@ -85,12 +87,8 @@ class SimulationOptions:
     jit: bool = False
 
     def __post_init__(self) -> None:
-        try:
-            object.__setattr__(self, "integrator", IntegratorKind(self.integrator))
-        except ValueError:
-            allowed = ", ".join(k.value for k in IntegratorKind)
-            raise InputRejected(f"integrator = {self.integrator!r}: expected one of {allowed}",
-                                field="integrator") from None
+        object.__setattr__(self, "integrator", coerce(IntegratorKind, self.integrator, field="integrator",
+                                                      error=InputRejected))
         positive = ("rtol", "atol", "output_step_s", "event_time_tol_s", "uav_flight_time_s",
                     "max_attached_time_s", "max_cart_time_s")
         for f in fields(self):

@@ -16,6 +16,7 @@ import io
 import json
 import os
 from dataclasses import dataclass, field
+from enum import StrEnum
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,49 @@ from .events import CONTAINER_NAMES, EventKind
 from .options import SimulationOptions
 from .thrust import MotorLaw
 
-__all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchResult", "TimeSeries"]
+__all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries", "UavOutcome"]
+
+
+class LaunchOutcome(StrEnum):
+    """How the cart's run ended (``summary["outcome"]``).
+
+    Attributes
+    ----------
+    STOPPED
+        The cart stopped on the track (the one good ending).
+    RAIL_CONTACT
+        A container touched its rail.
+    OVERRUN
+        The cart ran past the end of the braking section.
+    LEFT_TRACK
+        The cart left the track backwards (behind its start).
+    TIME_LIMIT
+        The simulated time ran out first.
+    """
+
+    STOPPED = "stopped"
+    RAIL_CONTACT = "rail_contact"
+    OVERRUN = "overrun"
+    LEFT_TRACK = "left_track"
+    TIME_LIMIT = "time_limit"
+
+
+class UavOutcome(StrEnum):
+    """How the UAV's free flight ended (``summary["uav_outcome"]``; None when it was never released).
+
+    Attributes
+    ----------
+    FLYING
+        Still flying at the end of the simulated flight (the good ending).
+    GROUND_CONTACT
+        It came down to the ground.
+    PITCH_LIMIT
+        Its pitch reached the guard of the (5.6) singularity.
+    """
+
+    FLYING = "flying"
+    GROUND_CONTACT = "ground_contact"
+    PITCH_LIMIT = "pitch_limit"
 
 #: Keys of :attr:`LaunchResult.summary` (and of ``catapult simulate --json``), in order.
 SUMMARY_KEYS: tuple[str, ...] = (
@@ -281,7 +324,8 @@ class LaunchResult:
         """0 when the UAV was released and the cart stopped on the track; 1 otherwise (rail contact, overrun,
         no release, time limit): the physics says no (DESIGN.md)."""
         s = self.summary
-        return 0 if s["released"] and s["outcome"] == "stopped" and s["uav_outcome"] == "flying" else 1
+        good = s["outcome"] == LaunchOutcome.STOPPED and s["uav_outcome"] == UavOutcome.FLYING
+        return 0 if s["released"] and good else 1
 
     @cached_property
     def summary(self) -> dict[str, Any]:
@@ -314,15 +358,15 @@ class LaunchResult:
             height = self.uav.height_m
             height_gain = float(np.interp(release.time_s + 1.0, self.uav.t, height) - height[0])
         if self.contact is not None:
-            outcome = "rail_contact"
+            outcome = LaunchOutcome.RAIL_CONTACT
         elif self.event(EventKind.OVERRUN) is not None:
-            outcome = "overrun"
+            outcome = LaunchOutcome.OVERRUN
         elif self.event(EventKind.TRACK_START) is not None:
-            outcome = "left_track"
+            outcome = LaunchOutcome.LEFT_TRACK
         elif stop is not None:
-            outcome = "stopped"
+            outcome = LaunchOutcome.STOPPED
         else:
-            outcome = "time_limit"
+            outcome = LaunchOutcome.TIME_LIMIT
         summary = {
             "release_time_s": None if release is None else release.time_s,
             "release_speed_mps": None if release is None else release.speed_mps,
@@ -331,7 +375,7 @@ class LaunchResult:
             "uav_peak_accel_g": float(np.max(np.abs(self.attached.monitored("uav_accel_x_mps2"))) / gravity),
             "min_gap_m": float(gaps.ravel()[flat]),
             "min_gap_container": CONTAINER_NAMES[flat % len(CONTAINER_NAMES)],
-            "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, 4]),
+            "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, STATE.index("theta")]),
             "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, STATE.index("theta")]),
             "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["speed_mps"],
             "uav_height_gain_1s_m": height_gain,
@@ -340,22 +384,22 @@ class LaunchResult:
             "contact": None if self.contact is None else self.contact.to_dict(),
             "overrun": self.event(EventKind.OVERRUN) is not None,
             "released": release is not None,
-            "outcome": outcome,
-            "uav_outcome": self._uav_outcome(),
+            "outcome": outcome.value,
+            "uav_outcome": None if (uav := self._uav_outcome()) is None else uav.value,
             "max_thrust_N": float(np.max(np.abs(thrust))),
             "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
             "integrator": self.options.integrator.value,
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
 
-    def _uav_outcome(self) -> str | None:
+    def _uav_outcome(self) -> UavOutcome | None:
         if self.uav is None:
             return None
         if self.event(EventKind.UAV_GROUND) is not None:
-            return "ground_contact"
+            return UavOutcome.GROUND_CONTACT
         if self.event(EventKind.UAV_PITCH_LIMIT) is not None:
-            return "pitch_limit"
-        return "flying"
+            return UavOutcome.PITCH_LIMIT
+        return UavOutcome.FLYING
 
     def event_table(self) -> list[dict[str, Any]]:
         """The events as rows (``kind``, ``phase``, ``time_s``, ``bracket_s``, ``position_m``, ...)."""

@@ -34,6 +34,7 @@ from contract.schema import P
 from .errors import InputRejected
 
 __all__ = [
+    "CONSTANT_PROFILE",
     "LAUNCH_NAMES",
     "LAUNCH_Q",
     "Q_NAMES",
@@ -51,6 +52,10 @@ __all__ = [
     "table_spec",
     "uav_thrust",
 ]
+
+#: The ``profile`` word (``--profile constant``) that names the constant acceleration of the configuration
+#: (:class:`ConstantAcceleration`) rather than a profile file.
+CONSTANT_PROFILE = "constant"
 
 #: Entries of the launch vector ``q`` after ``p``, named as the configuration fields they come from.
 LAUNCH_NAMES: tuple[str, ...] = (
@@ -143,7 +148,7 @@ def resolve_profile(profile: ProfileTable | ConstantAcceleration | str | os.Path
     :class:`catapult.profiles.ProfileError` naming the field). Returns the profile and the table it came
     from (``None`` for the constant acceleration).
     """
-    if profile is None or (isinstance(profile, str) and profile == "constant"):
+    if profile is None or (isinstance(profile, str) and profile == CONSTANT_PROFILE):
         return ConstantAcceleration(), None
     if isinstance(profile, ConstantAcceleration):
         return profile, None
