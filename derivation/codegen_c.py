@@ -15,9 +15,11 @@ a pure function of the inputs (no dates, no paths), so a re-export with unchange
 The code compiles clean under ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``. CasADi 3.8 has no option
 that avoids ``-Wunused-parameter`` for the ``iw``, ``w`` and ``mem`` arguments of the functions that do not
 use them (and for ``mem`` of ``*_release``); instead of a pragma, the writer adds ``(void)name;`` statements
-for exactly the parameters that a function body never mentions (:func:`void_unused_parameters`). Nothing
-else in CasADi's output is changed, apart from the stamp line, an include guard around the header and a
-final newline.
+for exactly the parameters that a function body never mentions (:func:`void_unused_parameters`, which reads
+CasADi's own layout of the generated file). Nothing else in CasADi's output is changed, apart from the stamp
+line, an include guard around the header and a final newline. ``main.c``, ``Makefile`` and
+``CMakeLists.txt`` are filled from the package's templates ``derivation/templates/*.in`` (``@{FIELD}``
+fields, :class:`string.Template`).
 
 :func:`build_shared_library` and :func:`load_external` compile the folder into a shared object and load
 the functions back with :func:`casadi.external` (tests, and users who want the compiled speed in Python).
@@ -28,9 +30,11 @@ from __future__ import annotations
 import math
 import os
 import re
+import string
 import subprocess
 import tempfile
 from collections.abc import Mapping, Sequence
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -172,128 +176,49 @@ def _check_contract(functions: Sequence[casadi.Function], n_x: int, n_p: int) ->
 
 
 # ------------------------------------------------------------------------- CasADi output post-processing
-def _blank_comments_literals_directives(src: str) -> str:
-    """Same-length copy of C source with comments, string/char literals and preprocessor lines blanked.
-
-    Newlines are kept, so offsets and line numbers of the copy are those of ``src``.
-    """
-    out = list(src)
-    i, n = 0, len(src)
-    at_line_start = True
-    while i < n:
-        c = src[i]
-        if c == "\n":
-            at_line_start = True
-            i += 1
-            continue
-        if at_line_start and c in " \t":
-            i += 1
-            continue
-        if at_line_start and c == "#":
-            # A directive, with its backslash continuations.
-            while i < n and src[i] != "\n":
-                if src[i] == "\\" and i + 1 < n and src[i + 1] == "\n":
-                    out[i] = " "
-                    i += 2
-                    continue
-                out[i] = " "
-                i += 1
-            continue
-        at_line_start = False
-        if src.startswith("/*", i):
-            end = src.find("*/", i + 2)
-            end = n if end < 0 else end + 2
-            for k in range(i, end):
-                if out[k] != "\n":
-                    out[k] = " "
-            i = end
-        elif src.startswith("//", i):
-            while i < n and src[i] != "\n":
-                out[i] = " "
-                i += 1
-        elif c in "\"'":
-            k = i + 1
-            while k < n and src[k] != c and src[k] != "\n":
-                k += 2 if src[k] == "\\" else 1
-            for j in range(i, min(k + 1, n)):
-                if out[j] != "\n":
-                    out[j] = " "
-            i = k + 1
-        else:
-            i += 1
-    return "".join(out)
-
-
-_DEF_HEAD = re.compile(r"\b[A-Za-z_]\w*\s*\(([^()]*)\)\s*$")
+#: A function definition as CasADi writes one: the whole head on one line at column 0, ending in ``{``
+#: (``static int casadi_f0(const casadi_real** arg, ..., int mem) {``); its body ends at a ``}`` at column 0.
+_DEF_HEAD = re.compile(r"^[A-Za-z_][\w \t*]*?\b[A-Za-z_]\w*\(([^()]*)\)\s*\{\s*$")
 _PARAM_NAME = re.compile(r"([A-Za-z_]\w*)\s*(?:\[[^\]]*\]\s*)*$")
+#: Comments and string literals of a body, removed before looking for a parameter's name.
+_NOT_CODE = re.compile(r'/\*.*?\*/|"(?:[^"\\\n]|\\.)*"', re.DOTALL)
 
 
 def void_unused_parameters(src: str) -> str:
-    """Add ``(void)name;`` to every C function definition for each parameter its body never mentions.
+    """Add ``(void)name;`` to every function CasADi generated for each parameter its body never mentions.
 
     This is the portable C idiom that marks a parameter as deliberately unused: it keeps
     ``-Wunused-parameter`` (in ``-Wextra``) enabled for everything else, where a pragma or
-    ``-Wno-unused-parameter`` would silence it for the whole file. A parameter that is used is left alone,
-    so running this twice changes nothing the second time.
+    ``-Wno-unused-parameter`` would silence it for the whole file. CasADi 3.8 leaves ``iw``, ``w`` and
+    ``mem`` unused in the bodies of SX functions and ``mem`` in ``*_release``. The source is read in
+    CasADi's own layout (a definition's head on one line at column 0 ending in ``{``, its body up to the
+    next ``}`` at column 0); a parameter that is used is left alone, so running this twice changes nothing.
 
     Parameters
     ----------
-    src
-        C source as CasADi writes it: top-level function definitions, possibly inside
-        ``extern "C" { ... }``.
+    src : str
+        C source as CasADi's ``CodeGenerator`` writes it.
 
     Returns
     -------
     str
-        The source with the statements inserted right after the opening brace of each function body.
+        The source with one line of casts inserted right after the head of each such function.
     """
-    blank = _blank_comments_literals_directives(src)
-    # Stack of open braces: "extern" (transparent linkage block), "func" (with its parameter names) or
-    # "block" (anything else: initialisers, statements).
-    stack: list[tuple[str, int, list[str]]] = []
-    head_start = 0
-    insertions: list[tuple[int, list[str], bool]] = []
-    for token in re.finditer(r"[{};]", blank):
-        pos, c = token.start(), token.group(0)
-        top_level = all(kind == "extern" for kind, _, _ in stack)
-        if c == "{":
-            kind, params = "block", []
-            if top_level:
-                head = blank[head_start:pos]
-                match = _DEF_HEAD.search(head)
-                if head.strip() == "extern":
-                    kind = "extern"
-                elif match:
-                    kind = "func"
-                    for param in match.group(1).split(","):
-                        param = param.strip()
-                        name_match = _PARAM_NAME.search(param)
-                        if param and param != "void" and param != "..." and name_match:
-                            params.append(name_match.group(1))
-            stack.append((kind, pos, params))
-            if kind == "extern":
-                head_start = pos + 1
-        elif c == "}":
-            if not stack:
-                raise ValueError(f"unbalanced '}}' at offset {pos} of the generated C source")
-            kind, start, params = stack.pop()
-            if kind == "func":
-                body = blank[start + 1 : pos]
-                unused = [p for p in params if not re.search(rf"\b{re.escape(p)}\b", body)]
-                if unused:
-                    insertions.append((start + 1, unused, "\n" in body))
-            if all(k == "extern" for k, _, _ in stack):
-                head_start = pos + 1
-        elif c == ";" and top_level:
-            head_start = pos + 1
-    if stack:
-        raise ValueError("unbalanced '{' in the generated C source")
-    text = src
-    for offset, unused, multiline in reversed(insertions):
-        casts = " ".join(f"(void){p};" for p in unused)
-        addition = f"\n  {casts} /* unused parameters */" if multiline else f" {casts}"
-        text = text[:offset] + addition + text[offset:]
-    return text
+    lines = src.split("\n")
+    out: list[str] = []
+    for i, line in enumerate(lines):
+        out.append(line)
+        head = _DEF_HEAD.match(line)
+        if head is None:
+            continue
+        declared = [d.strip() for d in head.group(1).split(",")]
+        params = [m.group(1) for d in declared if d not in ("", "void", "...") and (m := _PARAM_NAME.search(d))]
+        end = next((k for k in range(i + 1, len(lines)) if lines[k].startswith("}")), len(lines))
+        body = _NOT_CODE.sub(" ", "\n".join(lines[i + 1: end]))
+        unused = [p for p in params if not re.search(rf"\b{re.escape(p)}\b", body)]
+        if unused:
+            out.append("  " + " ".join(f"(void){p};" for p in unused) + " /* unused parameters */")
+    return "\n".join(out)
 
 
 def _finish(text: str) -> str:
@@ -386,254 +311,19 @@ def _params_header(
     return _finish("\n".join(lines))
 
 
-_MAIN_C = r"""/* @STAMP@ */
-/* Example: a launch integrated with fixed-step RK4 on cart_ode, printed as CSV.
- *
- * Usage: @PREFIX@_example [t_final_s] [dt_s] [motor_thrust_N] [uav_thrust_N] [print_every]
- *   defaults: t_final_s = 1.0, dt_s = 1e-4, motor_thrust_N = @MOTOR@, uav_thrust_N = 0,
- *             print_every = @EVERY@
- *
- * The number of steps is n = round(t_final_s / dt_s) (at least 1) and the step used is t_final_s / n, so
- * that the last row is at t_final_s exactly. Rows: step 0, every print_every steps, and the last step.
- * The inputs u = [motor thrust N, UAV thrust N] are held constant; p is the default parameter vector; the
- * initial state is x_init below.
- *
- * Only the contract cart_ode(x[NX], u[2], p[NP]) -> xdot[NX] is assumed, and checked at start-up. All
- * storage is static: the work arrays are sized by the cart_ode_SZ_* macros of @PREFIX@_model.h.
- *
- * Exit status: 0 success, 1 cart_ode failed or does not match the contract, 2 bad arguments,
- * 3 the state became non-finite.
- */
-#include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
+class _Template(string.Template):
+    """``string.Template`` with ``@{NAME}`` fields (``@@`` for a literal ``@``): C, Make and CMake all use ``$``."""
 
-#include "@PREFIX@_model.h"
-#include "@PREFIX@_params.h"
-
-#define NX @UP@_NX
-#define NP @UP@_NP
-#define NU 2 /* u = [motor thrust N, UAV thrust N] */
-
-static const casadi_real p[NP] = @UP@_P_DEFAULT;
-static const char* const x_names[NX] = @UP@_X_NAMES;
-
-/* Initial state: all zeros except the entries set here. */
-static const casadi_real x_init[NX] = {
-@X_INIT@
-};
-
-/* Work arrays of cart_ode (+1: a C array cannot have length 0). */
-static const casadi_real* arg[cart_ode_SZ_ARG + 1];
-static casadi_real* res[cart_ode_SZ_RES + 1];
-static casadi_int iw[cart_ode_SZ_IW + 1];
-static casadi_real w[cart_ode_SZ_W + 1];
-static int mem;
-
-/* State, inputs and RK4 stages. */
-static casadi_real x[NX], xt[NX], k1[NX], k2[NX], k3[NX], k4[NX];
-static casadi_real u[NU];
-
-/* 1 when sp (CasADi compressed sparsity) is a dense column vector of n entries. */
-static int dense_column(const casadi_int* sp, casadi_int n) {
-  casadi_int i;
-  if (sp == 0 || sp[0] != n || sp[1] != 1) return 0;
-  if (sp[2] == 1) return 1; /* the compressed form of a dense pattern */
-  if (sp[2] != 0 || sp[3] != n) return 0;
-  for (i = 0; i < n; ++i) {
-    if (sp[4 + i] != i) return 0;
-  }
-  return 1;
-}
-
-/* xdot = cart_ode(xin, u, p); nonzero on failure. */
-static int ode(const casadi_real* xin, casadi_real* xdot) {
-  casadi_int i;
-  arg[0] = xin;
-  arg[1] = u;
-  arg[2] = p;
-  res[0] = xdot;
-  for (i = 1; i < cart_ode_n_out(); ++i) res[i] = 0; /* further outputs, if any, are not wanted */
-  return cart_ode(arg, res, iw, w, mem);
-}
-
-/* One classical Runge-Kutta step of length h on x. */
-static int rk4_step(casadi_real h) {
-  int i;
-  if (ode(x, k1)) return 1;
-  for (i = 0; i < NX; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
-  if (ode(xt, k2)) return 1;
-  for (i = 0; i < NX; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
-  if (ode(xt, k3)) return 1;
-  for (i = 0; i < NX; ++i) xt[i] = x[i] + h * k3[i];
-  if (ode(xt, k4)) return 1;
-  for (i = 0; i < NX; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-  return 0;
-}
-
-static void print_row(double t) {
-  int i;
-  printf("%.17g", t);
-  for (i = 0; i < NX; ++i) printf(",%.17g", x[i]);
-  putchar('\n');
-}
-
-static int parse_double(const char* s, double* out) {
-  char* end;
-  double v = strtod(s, &end);
-  if (end == s || *end != '\0' || !isfinite(v)) return 0;
-  *out = v;
-  return 1;
-}
-
-static int parse_long(const char* s, long* out) {
-  char* end;
-  long v = strtol(s, &end, 10);
-  if (end == s || *end != '\0') return 0;
-  *out = v;
-  return 1;
-}
-
-static int usage(const char* program) {
-  fprintf(stderr,
-          "usage: %s [t_final_s=1.0] [dt_s=1e-4] [motor_thrust_N=@MOTOR@] [uav_thrust_N=0] "
-          "[print_every=@EVERY@]\n",
-          program);
-  return 2;
-}
-
-int main(int argc, char* argv[]) {
-  double t_final = 1.0, dt = 1e-4, motor_thrust = @MOTOR@, uav_thrust = 0.0, h;
-  long every = @EVERY@, n, k;
-  casadi_int sz_arg, sz_res, sz_iw, sz_w;
-  int i, status = 0;
-
-  if (argc > 6) return usage(argv[0]);
-  if (argc > 1 && !parse_double(argv[1], &t_final)) return usage(argv[0]);
-  if (argc > 2 && !parse_double(argv[2], &dt)) return usage(argv[0]);
-  if (argc > 3 && !parse_double(argv[3], &motor_thrust)) return usage(argv[0]);
-  if (argc > 4 && !parse_double(argv[4], &uav_thrust)) return usage(argv[0]);
-  if (argc > 5 && !parse_long(argv[5], &every)) return usage(argv[0]);
-  if (!(t_final > 0.0) || !(dt > 0.0) || !(t_final / dt < 1e9) || every < 1) return usage(argv[0]);
-  n = (long)floor(t_final / dt + 0.5);
-  if (n < 1) n = 1;
-  h = t_final / (double)n;
-
-  if (cart_ode_n_in() != 3 || cart_ode_n_out() < 1 || !dense_column(cart_ode_sparsity_in(0), NX)
-      || !dense_column(cart_ode_sparsity_in(1), NU) || !dense_column(cart_ode_sparsity_in(2), NP)
-      || !dense_column(cart_ode_sparsity_out(0), NX)) {
-    fprintf(stderr, "cart_ode is not (x[%d], u[%d], p[%d]) -> xdot[%d]\n", NX, NU, NP, NX);
-    return 1;
-  }
-  if (cart_ode_work(&sz_arg, &sz_res, &sz_iw, &sz_w) || sz_arg > cart_ode_SZ_ARG
-      || sz_res > cart_ode_SZ_RES || sz_iw > cart_ode_SZ_IW || sz_w > cart_ode_SZ_W) {
-    fprintf(stderr, "cart_ode needs more work space than cart_ode_SZ_* provide\n");
-    return 1;
-  }
-
-  cart_ode_incref();
-  mem = cart_ode_checkout();
-  if (mem < 0) {
-    fprintf(stderr, "cart_ode_checkout failed\n");
-    cart_ode_decref();
-    return 1;
-  }
-  u[0] = motor_thrust;
-  u[1] = uav_thrust;
-  for (i = 0; i < NX; ++i) x[i] = x_init[i];
-
-  printf("t");
-  for (i = 0; i < NX; ++i) printf(",%s", x_names[i]);
-  putchar('\n');
-  print_row(0.0);
-  for (k = 1; k <= n; ++k) {
-    if (rk4_step(h)) {
-      fprintf(stderr, "cart_ode failed at step %ld\n", k);
-      status = 1;
-      break;
-    }
-    if (k % every == 0 || k == n) print_row((double)k * h);
-    for (i = 0; i < NX; ++i) {
-      if (!isfinite(x[i])) {
-        fprintf(stderr, "state %s is not finite at step %ld\n", x_names[i], k);
-        status = 3;
-        break;
-      }
-    }
-    if (status) break;
-  }
-
-  cart_ode_release(mem);
-  cart_ode_decref();
-  return status;
-}
-"""
-
-_MAKEFILE = """# @STAMP@
-# Builds the static library lib@PREFIX@.a and the example @PREFIX@_example. `make clean` removes both.
-CFLAGS ?= -std=c99 -O2 -Wall -Wextra -Werror -pedantic
-LDLIBS ?= -lm
-ARFLAGS = rcs
-
-LIB = lib@PREFIX@.a
-EXAMPLE = @PREFIX@_example
-
-.PHONY: all clean
-
-all: $(LIB) $(EXAMPLE)
-
-@PREFIX@_model.o: @PREFIX@_model.c @PREFIX@_model.h
-\t$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ @PREFIX@_model.c
-
-$(LIB): @PREFIX@_model.o
-\t$(AR) $(ARFLAGS) $@ @PREFIX@_model.o
-
-main.o: main.c @PREFIX@_model.h @PREFIX@_params.h
-\t$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ main.c
-
-$(EXAMPLE): main.o $(LIB)
-\t$(CC) $(CFLAGS) $(LDFLAGS) -o $@ main.o $(LIB) $(LDLIBS)
-
-clean:
-\trm -f @PREFIX@_model.o main.o $(LIB) $(EXAMPLE)
-"""
-
-_CMAKELISTS = """# @STAMP@
-# Static library target @PREFIX@ and the example @PREFIX@_example (C99, strict warnings, libm).
-cmake_minimum_required(VERSION 3.13)
-project(@PREFIX@_model LANGUAGES C)
-
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
-endif()
-
-add_library(@PREFIX@ STATIC @PREFIX@_model.c)
-target_include_directories(@PREFIX@ PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-set_target_properties(@PREFIX@ PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
-
-add_executable(@PREFIX@_example main.c)
-target_link_libraries(@PREFIX@_example PRIVATE @PREFIX@)
-set_target_properties(@PREFIX@_example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
-
-if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(@PREFIX@ PRIVATE -Wall -Wextra -Werror -pedantic)
-  target_compile_options(@PREFIX@_example PRIVATE -Wall -Wextra -Werror -pedantic)
-endif()
-
-if(NOT WIN32)
-  target_link_libraries(@PREFIX@ PUBLIC m)
-endif()
-"""
+    delimiter = "@"
 
 
-def _fill(template: str, **fields: str) -> str:
-    text = template
-    for key, value in fields.items():
-        text = text.replace(f"@{key}@", value)
-    leftover = re.search(r"@[A-Z_]+@", text)
-    if leftover:
-        raise AssertionError(f"template field {leftover.group(0)} not filled")
-    return _finish(text)
+def _fill(template_name: str, **fields: str) -> str:
+    """The package template ``derivation/templates/TEMPLATE_NAME`` with every ``@{FIELD}`` filled.
+
+    Raises ``KeyError`` naming a field the template needs but ``fields`` lacks.
+    """
+    text = (resources.files("derivation") / "templates" / template_name).read_text(encoding="utf-8")
+    return _finish(_Template(text).substitute(fields))
 
 
 # ------------------------------------------------------------------------------------------------ public
@@ -736,9 +426,9 @@ def write_c_library(
         f"{base}.c": model_c,
         f"{base}.h": model_h,
         f"{prefix}_params.h": _params_header(prefix, stamp_line, p_names, values, p_macros, x_names, x_macros),
-        "main.c": _fill(_MAIN_C, **fields),
-        "Makefile": _fill(_MAKEFILE, **fields),
-        "CMakeLists.txt": _fill(_CMAKELISTS, **fields),
+        "main.c": _fill("main.c.in", **fields),
+        "Makefile": _fill("Makefile.in", **fields),
+        "CMakeLists.txt": _fill("CMakeLists.txt.in", **fields),
     }
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

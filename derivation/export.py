@@ -57,7 +57,8 @@ GENERATED_DIR = ROOT / "generated"
 SOURCES: tuple[str, ...] = (
     "derivation/codegen_c.py", "derivation/export.py", "derivation/frames.py", "derivation/kinematics.py",
     "derivation/levitation.py", "derivation/loads.py", "derivation/model.py", "derivation/newton_euler.py",
-    "derivation/symbols.py", "derivation/to_casadi.py", "contract/__init__.py", "contract/layout.py",
+    "derivation/symbols.py", "derivation/templates/CMakeLists.txt.in", "derivation/templates/Makefile.in",
+    "derivation/templates/main.c.in", "derivation/to_casadi.py", "contract/__init__.py", "contract/layout.py",
     "contract/model.py", "contract/schema.py",
 )
 X_NAMES = list(contract_model.STATE.names)

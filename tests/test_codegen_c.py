@@ -476,19 +476,21 @@ def test_invalid_arguments_are_rejected(functions: list[ca.Function], tmp_path: 
     assert not (tmp_path / "bad").exists()
 
 
-def test_void_unused_parameters_on_hand_written_c() -> None:
+def test_void_unused_parameters_on_casadi_shaped_c() -> None:
+    # CasADi's layout: heads on one line at column 0 ending in "{", bodies closed by "}" at column 0. A name
+    # that appears only in a comment or a string literal does not count as a use.
     src = (
-        '#ifdef __cplusplus\nextern "C" {\n#endif\n'
-        "#define F(x) ((x) + 1)\n"
-        "static const int s[3] = {1, 2, 3};\n"
-        "/* f(int a) { } */\n"
-        "int f(const double** arg, double* w, int mem) {\n  return arg[0] != 0;\n}\n"
-        "static double g(double x,\n    double y) { return x; }\n"
-        "void h(void) {\n  { int k = 0; (void)k; }\n}\n"
-        '#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+        "/* f:(x)->(y) */\n"
+        "static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {\n"
+        "  casadi_real a0;\n  /* #0: @0 = w[0] */\n  a0=arg[0] ? arg[0][0] : 0;\n  if (res[0]!=0) res[0][0]=a0;\n"
+        "  return 0;\n}\n\n"
+        "CASADI_SYMBOL_EXPORT void f_release(int mem) {\n}\n\n"
+        "CASADI_SYMBOL_EXPORT const char* f_name_in(casadi_int i) {\n  switch (i) {\n    case 0: return \"mem\";\n"
+        "    default: return 0;\n  }\n}\n"
+        "CASADI_SYMBOL_EXPORT casadi_int f_n_in(void) { return 1;}\n"
     )
     out = void_unused_parameters(src)
-    assert "int f(const double** arg, double* w, int mem) {\n  (void)w; (void)mem; /* unused parameters */\n" in out
-    assert "double y) { (void)y; return x; }" in out
-    assert out.count("(void)") == src.count("(void)") + 3
+    assert ("int mem) {\n  (void)iw; (void)w; (void)mem; /* unused parameters */\n  casadi_real a0;" in out)
+    assert "f_release(int mem) {\n  (void)mem; /* unused parameters */\n}" in out
+    assert out.count("(void)") == src.count("(void)") + 4  # i is used by f_name_in; f_n_in has none
     assert void_unused_parameters(out) == out
