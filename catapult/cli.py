@@ -126,7 +126,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``catapult`` console script; returns the exit code."""
+    """Entry point of the ``catapult`` console script; returns the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``catapult`` (``sys.argv[1:]`` by default).
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -83,7 +83,13 @@ class LevitationFit:
     iterations: int = 0
 
     def force(self, gap_m: ArrayLike) -> np.ndarray:
-        """The fitted ZFC force [N] at ``gap_m`` [m]."""
+        """The fitted ZFC force [N] at ``gap_m`` [m].
+
+        Parameters
+        ----------
+        gap_m : array_like
+            Gap [m].
+        """
         return zfc_force(gap_m, self.reference_force_N, self.decay_length_m)
 
 
@@ -209,7 +215,17 @@ def reference_fit() -> LevitationFit:
 
 
 def zfc_force(gap_m: ArrayLike, reference_force_N: float, decay_length_m: float) -> np.ndarray:
-    """ZFC reference law ``A exp(-h / lam)`` [N] at gap ``h`` [m]."""
+    """ZFC reference law ``A exp(-h / lam)`` [N] at gap ``h`` [m].
+
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m].
+    reference_force_N : float
+        A, the zero-gap force [N].
+    decay_length_m : float
+        Decay length lam [m].
+    """
     return reference_force_N * np.exp(-np.asarray(gap_m, dtype=float) / decay_length_m)
 
 
@@ -221,7 +237,19 @@ def container_force_scale(
     reference_thickness_m: float,
     field_factor: float,
 ) -> float:
-    """Dimensionless ``A_c / A = n (d / d_ref)^2 (t / t_ref) field_factor`` (see :mod:`derivation.levitation`)."""
+    """Dimensionless ``A_c / A = n (d / d_ref)^2 (t / t_ref) field_factor`` (see :mod:`derivation.levitation`).
+
+    Parameters
+    ----------
+    n_discs : float
+        Discs per container [-].
+    disc_diameter_m, disc_thickness_m : float
+        Diameter and thickness of one disc of the cart [m].
+    reference_diameter_m, reference_thickness_m : float
+        Diameter and thickness of the reference disc of the data [m].
+    field_factor : float
+        Guideway-field factor of the rails relative to the reference guideway [-].
+    """
     return (
         n_discs
         * (disc_diameter_m / reference_diameter_m) ** 2
@@ -236,6 +264,17 @@ def vertical_force(
     """Field-cooled levitation force of one container [N], positive away from the rail.
 
     ``F_z(h) = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]``.
+
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m].
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
     """
     h = np.asarray(gap_m, dtype=float)
     lam = decay_length_m
@@ -253,6 +292,21 @@ def lateral_force(
     """Lateral guidance force of one container [N] along y_m, restoring towards the rail centre line.
 
     ``F_y = -c_lat A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)``.
+
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m].
+    offset_m : array_like
+        Lateral offset dy from the rail centre line [m].
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
+    lateral_coefficient : float
+        c_lat [-].
     """
     h = np.asarray(gap_m, dtype=float)
     dy = np.asarray(offset_m, dtype=float)
@@ -269,6 +323,17 @@ def static_gap(
 
     With ``u = exp(-h / (2 lam))`` and ``b = exp(-h_fc / (2 lam))`` the law reads ``A_c (u^2 - b u)``, so
     ``u = (b + sqrt(b^2 + 4 load / A_c)) / 2`` and ``h = -2 lam ln u``.
+
+    Parameters
+    ----------
+    load_N : float
+        Load carried by the container [N].
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
 
     Raises
     ------

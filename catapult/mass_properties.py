@@ -38,13 +38,29 @@ RELATIVE_TOLERANCE = 1e-12
 
 
 def parallel_axis_term(mass: float, offset: ArrayLike) -> np.ndarray:
-    """Steiner term ``m (|r|^2 E - r r^T)`` [kg m^2] of a point mass ``m`` [kg] at ``offset`` r [m]."""
+    """Steiner term ``m (|r|^2 E - r r^T)`` [kg m^2] of a point mass ``m`` [kg] at ``offset`` r [m].
+
+    Parameters
+    ----------
+    mass : float
+        The point mass m [kg].
+    offset : array_like
+        Its position r [m] (3).
+    """
     r = np.asarray(offset, dtype=float)
     return mass * (float(r @ r) * np.eye(3) - np.outer(r, r))
 
 
 def inertia_from_vector(ix: float, iy: float, iz: float, ixy: float, ixz: float, iyz: float) -> np.ndarray:
-    """Inertia tensor [kg m^2] from moments and products of inertia, sign convention of (6.4)."""
+    """Inertia tensor [kg m^2] from moments and products of inertia, sign convention of (6.4).
+
+    Parameters
+    ----------
+    ix, iy, iz : float
+        Moments of inertia I_x, I_y, I_z [kg m^2].
+    ixy, ixz, iyz : float
+        Products of inertia I_xy, I_xz, I_yz, sign convention of (6.4) [kg m^2].
+    """
     return np.array([[ix, -ixy, -ixz], [-ixy, iy, -iyz], [-ixz, -iyz, iz]], dtype=float)
 
 
@@ -261,7 +277,17 @@ class MassProperties:
     __hash__ = None  # type: ignore[assignment]  # holds arrays; equality is by value
 
     def isclose(self, other: MassProperties, *, rtol: float = 1e-12, atol: float = 0.0) -> bool:
-        """Whether the 10-vectors agree to ``rtol`` relative to the largest inertia scale, plus ``atol``."""
+        """Whether the 10-vectors agree to ``rtol`` relative to the largest inertia scale, plus ``atol``.
+
+        Parameters
+        ----------
+        other : MassProperties
+            The body to compare with.
+        rtol : float
+            Relative tolerance, relative to the largest inertia scale.
+        atol : float
+            Absolute tolerance.
+        """
         a, b = self.to_vector(), other.to_vector()
         scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))))
         return bool(np.all(np.abs(a - b) <= atol + rtol * scale))

@@ -232,6 +232,11 @@ def combined_mass_properties(config: CatapultConfig) -> MassProperties:
 
     The UAV's central inertia is given in its axes c; it is expressed in s with ``R_s/c = R_c/s^T``,
     ``R_c/s`` the pitch rotation of (5.5) by ``uav.mount_pitch_rad``, and placed at ``uav.cg_*_m``.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
     """
     cart, uav = config.cart, config.uav
     body_cart = MassProperties.from_centroidal(cart.mass_kg, np.zeros(3), _cart_inertia(cart))
@@ -253,7 +258,13 @@ P_NAMES: tuple[str, ...] = schema.P_NAMES
 
 
 def model_vector(config: CatapultConfig) -> np.ndarray:
-    """The parameter vector ``p`` (float, shape ``(len(P_NAMES),)``) in :data:`P_NAMES` order."""
+    """The parameter vector ``p`` (float, shape ``(len(P_NAMES),)``) in :data:`P_NAMES` order.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    """
     values = []
     for name in P_NAMES:
         group, key = name.split(".")
@@ -276,7 +287,13 @@ def p_index(name: str) -> int:
 
 
 def config_to_dict(config: CatapultConfig) -> dict[str, dict[str, float | int | str]]:
-    """Nested plain dictionary ``{group: {key: value}}`` (enums as their string values)."""
+    """Nested plain dictionary ``{group: {key: value}}`` (enums as their string values).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    """
     out: dict[str, dict[str, float | int | str]] = {}
     for group in _GROUP_TYPES:
         obj = getattr(config, group)
@@ -298,6 +315,11 @@ def _unknown(kind: str, name: str, allowed: list[str], *, field_name: str | None
 
 def config_from_dict(data: Mapping[str, Any]) -> CatapultConfig:
     """Build and validate a configuration from ``{group: {key: value}}``; missing keys take defaults.
+
+    Parameters
+    ----------
+    data : mapping
+        ``{group: {key: value}}``, as read from TOML.
 
     Raises
     ------
@@ -325,6 +347,13 @@ def config_from_dict(data: Mapping[str, Any]) -> CatapultConfig:
 def with_values(config: CatapultConfig, values: Mapping[str, Any]) -> CatapultConfig:
     """A copy of ``config`` with ``{"group.key": value}`` replaced, validated like :func:`config_from_dict`.
 
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    values : mapping
+        ``{"group.key": value}``.
+
     Raises
     ------
     ConfigError
@@ -348,7 +377,13 @@ _TOML_HEADER = (
 
 
 def config_to_toml(config: CatapultConfig) -> str:
-    """TOML text of ``config``: one table per group, each key followed by ``# [unit] doc``."""
+    """TOML text of ``config``: one table per group, each key followed by ``# [unit] doc``.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    """
     lines = [_TOML_HEADER]
     for group, table in config_to_dict(config).items():
         lines.append(f"[{group}]")
@@ -362,12 +397,25 @@ def config_to_toml(config: CatapultConfig) -> str:
 
 
 def save_config(config: CatapultConfig, path: str | os.PathLike[str]) -> bool:
-    """Write ``config`` as TOML to ``path`` atomically; True when the file changed."""
+    """Write ``config`` as TOML to ``path`` atomically; True when the file changed.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    path : str or path-like
+        The TOML file to write.
+    """
     return write_text_atomic(path, config_to_toml(config))
 
 
 def load_config(path: str | os.PathLike[str]) -> CatapultConfig:
     """Read and validate a TOML configuration; missing keys take the defaults.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file.
 
     Raises
     ------
@@ -390,7 +438,13 @@ def load_config(path: str | os.PathLike[str]) -> CatapultConfig:
 
 
 def describe(config: CatapultConfig) -> str:
-    """Plain-text table of every parameter: name, value, unit and source."""
+    """Plain-text table of every parameter: name, value, unit and source.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    """
     rows = [("name", "value", "unit", "source")]
     for group in _GROUP_TYPES:
         obj = getattr(config, group)

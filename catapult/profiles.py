@@ -123,14 +123,28 @@ class ProfileTable:
         return out
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the profile as JSON, atomically."""
+        """Write the profile as JSON, atomically.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The JSON file to write.
+        """
         path = Path(path)
         write_text_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
         return path
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], *, source: str = "profile") -> ProfileTable:
-        """Validate and build a table from a ``catapult-profile/1`` object."""
+        """Validate and build a table from a ``catapult-profile/1`` object.
+
+        Parameters
+        ----------
+        data : dict
+            A ``catapult-profile/1`` object.
+        source : str
+            Where it came from, for messages.
+        """
         if not isinstance(data, dict):
             raise ProfileError(f"{source}: expected a JSON object, got {type(data).__name__}")
         if data.get("format") != FORMAT:
@@ -159,7 +173,13 @@ def _enum(kind: type[Enum], value: object, name: str) -> Any:
 
 
 def load_profile(path: str | os.PathLike[str]) -> ProfileTable:
-    """Read a ``catapult-profile/1`` JSON file (errors name the file and the field)."""
+    """Read a ``catapult-profile/1`` JSON file (errors name the file and the field).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The JSON file.
+    """
     path = Path(path)
     try:
         data = json.loads(path.read_text())

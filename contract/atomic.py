@@ -15,6 +15,13 @@ __all__ = ["write_bytes_atomic", "write_text_atomic"]
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> bool:
     """Write ``data`` to ``path`` atomically.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    data : bytes
+        Its new content.
+
     Returns
     -------
     bool
@@ -41,5 +48,13 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> bool:
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> bool:
-    """Write UTF-8 ``text`` with ``\\n`` line ends to ``path`` atomically (see :func:`write_bytes_atomic`)."""
+    """Write UTF-8 ``text`` with ``\\n`` line ends to ``path`` atomically (see :func:`write_bytes_atomic`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    text : str
+        Its new content.
+    """
     return write_bytes_atomic(path, text.encode("utf-8"))

@@ -99,6 +99,11 @@ _BAD_NAME = re.compile(r'[^\x20-\x7e]|["\\]|/\*|\*/')
 def c_macro_name(name: str) -> str:
     """Upper-case ``name`` and replace every character that is not a letter or digit by ``_``.
 
+    Parameters
+    ----------
+    name : str
+        A parameter or state name.
+
     Examples
     --------
     >>> c_macro_name("cart.mass_kg")

@@ -76,7 +76,13 @@ def source_hashes(root: Path = ROOT) -> dict[str, str]:
 
 
 def source_stamp(hashes: dict[str, str] | None = None) -> str:
-    """One hash over all sources and the CasADi version: the stamp of every generated file."""
+    """One hash over all sources and the CasADi version: the stamp of every generated file.
+
+    Parameters
+    ----------
+    hashes : dict of str to str, optional
+        Source hashes (:func:`source_hashes` when omitted).
+    """
     hashes = source_hashes() if hashes is None else hashes
     text = "\n".join(f"{k} {v}" for k, v in sorted(hashes.items())) + f"\ncasadi {ca.__version__}\n"
     return _sha256(text.encode())
@@ -329,6 +335,11 @@ def check_generated(out_dir: Path = GENERATED_DIR) -> list[str]:
     """Problems that make ``out_dir`` stale: changed sources, edited, missing or unlisted artifacts.
 
     Returns an empty list when ``out_dir`` is exactly what :func:`export` would write.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        The artifacts' folder.
     """
     out_dir = Path(out_dir)
     fix = "run `catapult derive`" + ("" if out_dir.resolve() == GENERATED_DIR.resolve() else f" --out {out_dir}")

@@ -48,7 +48,15 @@ THETA_MF, PHI_MF = sp.symbols("theta_mf phi_mf", real=True)
 
 @dataclass(frozen=True)
 class Frame:
-    """A reference frame of section 4: its one-letter name and what it is attached to."""
+    """A reference frame of section 4: its one-letter name and what it is attached to.
+
+    Attributes
+    ----------
+    name : str
+        One letter: f, m, s, g or c.
+    description : str
+        What it is attached to.
+    """
 
     name: str
     description: str
@@ -67,6 +75,13 @@ def elementary(axis: int, angle: sp.Expr) -> sp.Matrix:
     """Direction-cosine matrix of a frame rotated by ``angle`` about its ``axis`` (1, 2 or 3) [rad].
 
     These are the three building blocks of every rotation in the paper: ``R = R_1(phi) R_2(theta) R_3(psi)``.
+
+    Parameters
+    ----------
+    axis : int
+        1, 2 or 3 (x, y, z).
+    angle : sympy.Expr
+        The angle [rad].
     """
     c, s = sp.cos(angle), sp.sin(angle)
     if axis == 1:
@@ -79,12 +94,26 @@ def elementary(axis: int, angle: sp.Expr) -> sp.Matrix:
 
 
 def rotation_s_m(roll: sp.Expr = phi, pitch: sp.Expr = theta, yaw: sp.Expr = psi) -> sp.Matrix:
-    """``R_s/m`` of (5.5): yaw ``psi`` about z, then pitch ``theta`` about the new y, then roll ``phi`` about x."""
+    """``R_s/m`` of (5.5): yaw ``psi`` about z, then pitch ``theta`` about the new y, then roll ``phi`` about x.
+
+    Parameters
+    ----------
+    roll, pitch, yaw : sympy.Expr
+        phi, theta, psi of s relative to m [rad].
+    """
     return elementary(1, roll) * elementary(2, pitch) * elementary(3, yaw)
 
 
 def rotation_m_f(bank: sp.Expr = PHI_MF, inclination: sp.Expr = THETA_MF) -> sp.Matrix:
-    """``R_m/f`` of (5.5): the same sequence as ``R_s/m`` with zero yaw and the m/f angles."""
+    """``R_m/f`` of (5.5): the same sequence as ``R_s/m`` with zero yaw and the m/f angles.
+
+    Parameters
+    ----------
+    bank : sympy.Expr
+        phi_m/f [rad].
+    inclination : sympy.Expr
+        theta_m/f [rad].
+    """
     return rotation_s_m(bank, inclination, sp.Integer(0))
 
 
@@ -95,7 +124,15 @@ def rotation_s_f(
     bank: sp.Expr = PHI_MF,
     inclination: sp.Expr = THETA_MF,
 ) -> sp.Matrix:
-    """``R_s/f = R_s/m R_m/f``: ground components to cart components, as used in (5.4)."""
+    """``R_s/f = R_s/m R_m/f``: ground components to cart components, as used in (5.4).
+
+    Parameters
+    ----------
+    roll, pitch, yaw : sympy.Expr
+        phi, theta, psi of s relative to m [rad].
+    bank, inclination : sympy.Expr
+        phi_m/f and theta_m/f [rad].
+    """
     return rotation_s_m(roll, pitch, yaw) * rotation_m_f(bank, inclination)
 
 
@@ -105,5 +142,11 @@ def rotation_g_f() -> sp.Matrix:
 
 
 def rotation_c_s(mount_pitch: sp.Expr) -> sp.Matrix:
-    """``R_c/s``: the UAV body axes pitched nose-up by ``mount_pitch`` [rad] relative to the cart."""
+    """``R_c/s``: the UAV body axes pitched nose-up by ``mount_pitch`` [rad] relative to the cart.
+
+    Parameters
+    ----------
+    mount_pitch : sympy.Expr
+        Pitch of c relative to s, positive nose up [rad].
+    """
     return elementary(2, mount_pitch)

@@ -36,12 +36,24 @@ __all__ = [
 
 
 def body_velocity(position_rates: sp.Matrix) -> sp.Matrix:
-    """(5.4): ``[U, V, W] = R_s/m R_m/f [xdot_f, ydot_f, zdot_f]`` [m/s]."""
+    """(5.4): ``[U, V, W] = R_s/m R_m/f [xdot_f, ydot_f, zdot_f]`` [m/s].
+
+    Parameters
+    ----------
+    position_rates : sympy.Matrix
+        ``[xdot_f, ydot_f, zdot_f]`` [m/s].
+    """
     return rotation_s_f() * position_rates
 
 
 def position_rates(velocity_body: sp.Matrix | None = None) -> sp.Matrix:
-    """Inverse of (5.4): ``[xdot_f, ydot_f, zdot_f] = (R_s/m R_m/f)^T [U, V, W]`` [m/s]."""
+    """Inverse of (5.4): ``[xdot_f, ydot_f, zdot_f] = (R_s/m R_m/f)^T [U, V, W]`` [m/s].
+
+    Parameters
+    ----------
+    velocity_body : sympy.Matrix, optional
+        ``[U, V, W]`` [m/s] (the state's symbols by default).
+    """
     v = NU[:3, 0] if velocity_body is None else velocity_body
     return rotation_s_f().T * v
 
@@ -51,6 +63,11 @@ def euler_rates_matrix(roll: sp.Expr = phi, pitch: sp.Expr = theta) -> sp.Matrix
 
     ``Omega = phidot e_1 + R_1(phi) thetadot e_2 + R_1(phi) R_2(theta) psidot e_3`` in frame s: roll acts in
     s itself, pitch in the intermediate frame after roll is undone, yaw in the frame m.
+
+    Parameters
+    ----------
+    roll, pitch : sympy.Expr
+        phi and theta [rad].
     """
     e = sp.eye(3)
     r1 = elementary(1, roll)
@@ -68,7 +85,13 @@ def euler_rates_matrix_inverse(roll: sp.Expr = phi, pitch: sp.Expr = theta) -> s
 
 
 def euler_rates(omega: sp.Matrix | None = None) -> sp.Matrix:
-    """``[phidot, thetadot, psidot]`` from the body angular velocity ``[P, Q, R]`` [rad/s] (inverse (5.6))."""
+    """``[phidot, thetadot, psidot]`` from the body angular velocity ``[P, Q, R]`` [rad/s] (inverse (5.6)).
+
+    Parameters
+    ----------
+    omega : sympy.Matrix, optional
+        ``[P, Q, R]`` [rad/s] (the state's symbols by default).
+    """
     w = NU[3:, 0] if omega is None else omega
     return euler_rates_matrix_inverse() * w
 
@@ -78,6 +101,11 @@ def angular_velocity_from_rotation(t: sp.Symbol) -> tuple[sp.Matrix, sp.Matrix]:
 
     For a direction-cosine matrix ``R`` of a frame turning at ``Omega`` (components in that frame),
     ``dR/dt = -skew(Omega) R``, so ``skew(Omega) = -dR/dt R^T``.
+
+    Parameters
+    ----------
+    t : sympy.Symbol
+        Time, the variable the angles depend on.
 
     Returns
     -------

@@ -123,7 +123,17 @@ def levitation_symbols() -> dict[str, sp.Symbol]:
 
 
 def zfc_force(h: Any, A: Any, lam: Any) -> sp.Expr:
-    """Zero-field-cooled reference law ``A exp(-h / lam)`` [N] of one reference disc (section 1 above)."""
+    """Zero-field-cooled reference law ``A exp(-h / lam)`` [N] of one reference disc (section 1 above).
+
+    Parameters
+    ----------
+    h : sympy.Expr
+        Gap [m].
+    A : sympy.Expr
+        Zero-gap force [N].
+    lam : sympy.Expr
+        Decay length [m].
+    """
     h, A, lam = sp.sympify(h), sp.sympify(A), sp.sympify(lam)
     return A * sp.exp(-h / lam)
 
@@ -152,6 +162,17 @@ def vertical_force(h: Any, A_c: Any, lam: Any, h_fc: Any) -> sp.Expr:
 
     ``F_z = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` with gap ``h`` [m], container coefficient
     ``A_c`` [N], decay length ``lam`` [m] and cooling height ``h_fc`` [m].
+
+    Parameters
+    ----------
+    h : sympy.Expr
+        Gap [m].
+    A_c : sympy.Expr
+        Container coefficient [N].
+    lam : sympy.Expr
+        Decay length [m].
+    h_fc : sympy.Expr
+        Field-cooling height [m].
     """
     h, A_c, lam, h_fc = (sp.sympify(v) for v in (h, A_c, lam, h_fc))
     return A_c * (sp.exp(-h / lam) - sp.exp(-(h + h_fc) / (2 * lam)))
@@ -162,13 +183,36 @@ def lateral_force(h: Any, dy: Any, A_c: Any, lam: Any, h_fc: Any, c_lat: Any) ->
 
     ``F_y = -c_lat A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)`` with offset ``dy`` [m] from the rail
     centre line and lateral coefficient ``c_lat`` [-].
+
+    Parameters
+    ----------
+    h : sympy.Expr
+        Gap [m].
+    dy : sympy.Expr
+        Lateral offset [m].
+    A_c : sympy.Expr
+        Container coefficient [N].
+    lam : sympy.Expr
+        Decay length [m].
+    h_fc : sympy.Expr
+        Field-cooling height [m].
+    c_lat : sympy.Expr
+        Lateral coefficient [-].
     """
     h, dy, A_c, lam, h_fc, c_lat = (sp.sympify(v) for v in (h, dy, A_c, lam, h_fc, c_lat))
     return -c_lat * A_c * sp.exp(-(h + h_fc) / (2 * lam)) * dy / (h + h_fc)
 
 
 def damping_force(rate: Any, c: Any) -> sp.Expr:
-    """Linear damping force ``-c * rate`` [N] (``rate`` [m/s], ``c`` [N s/m]), opposing the rate."""
+    """Linear damping force ``-c * rate`` [N] (``rate`` [m/s], ``c`` [N s/m]), opposing the rate.
+
+    Parameters
+    ----------
+    rate : sympy.Expr
+        Gap or offset rate [m/s].
+    c : sympy.Expr
+        Damping coefficient [N s/m].
+    """
     return -sp.sympify(c) * sp.sympify(rate)
 
 
@@ -184,7 +228,13 @@ def _get(params: Mapping[str, Any] | Any, name: str) -> sp.Expr:
 
 def container_force(params: Mapping[str, Any] | Any) -> sp.Expr:
     """Container coefficient ``A_c = s_c A`` [N] from the levitation parameters (names of
-    :data:`LEVITATION_PARAMETERS`, a mapping or an object with those attributes)."""
+    :data:`LEVITATION_PARAMETERS`, a mapping or an object with those attributes).
+
+    Parameters
+    ----------
+    params : mapping or object
+        Values or symbols of :data:`LEVITATION_PARAMETERS` (a mapping or an object with those attributes).
+    """
     scale = container_force_scale(
         _get(params, "discs_per_container"),
         _get(params, "disc_diameter_m"),

@@ -131,7 +131,17 @@ def combined_mass() -> sp.Matrix:
 
 
 def wrench_at(force_s: sp.Matrix, point_s: sp.Matrix, torque_s: sp.Matrix | None = None) -> sp.Matrix:
-    """Wrench about the pole of a force applied at ``point_s`` (plus a pure torque), all in s."""
+    """Wrench about the pole of a force applied at ``point_s`` (plus a pure torque), all in s.
+
+    Parameters
+    ----------
+    force_s : sympy.Matrix
+        The force in s [N].
+    point_s : sympy.Matrix
+        Where it acts, from the pole, in s [m].
+    torque_s : sympy.Matrix, optional
+        A pure torque in s [N m].
+    """
     tau = point_s.cross(force_s)
     if torque_s is not None:
         tau = tau + torque_s
@@ -142,6 +152,11 @@ def gravity_wrench(mass: sp.Matrix) -> sp.Matrix:
     """``Q_g``: gravity ``[0, 0, m g]`` of frame g at the centre of mass, in s about the pole.
 
     The torque is ``r_c x m g = S x g_s``.
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
     """
     g_s = rotation_s_f() * sp.Matrix([0, 0, param("environment.gravity_mps2")])
     s = sp.Matrix(mass[1:4])
@@ -149,7 +164,13 @@ def gravity_wrench(mass: sp.Matrix) -> sp.Matrix:
 
 
 def motor_wrench(thrust: sp.Expr) -> sp.Matrix:
-    """``Q_T^S``: linear-motor thrust [N] along ``x_m`` at its line of action below the centre of mass."""
+    """``Q_T^S``: linear-motor thrust [N] along ``x_m`` at its line of action below the centre of mass.
+
+    Parameters
+    ----------
+    thrust : sympy.Expr
+        Motor thrust [N].
+    """
     force = rotation_s_m() * sp.Matrix([thrust, 0, 0])
     point = sp.Matrix([param("cart.motor_x_m"), 0, param("cart.motor_z_m")])
     return wrench_at(force, point)
@@ -184,6 +205,11 @@ def container_kinematics(i: int) -> dict[str, sp.Expr]:
     The measuring point is the container's underside, fixed in s at ``(+-cx, +-cy, cz)``; its position in
     m is ``R_m/f r_f + R_m/s r_i``, its velocity ``R_m/s (V + Omega x r_i)``. Gap ``h = -z_m`` (rail top at
     ``z_m = 0``), offset ``dy = y_m - (+-rail_half_spacing)``.
+
+    Parameters
+    ----------
+    i : int
+        The container, 0-3.
     """
     sx, sy = CONTAINERS[i]
     r_i = sp.Matrix([sx * param("cart.container_x_m"), sy * param("cart.container_y_m"),
@@ -201,7 +227,13 @@ def _levitation_params() -> dict[str, sp.Symbol]:
 
 
 def levitation_wrench(i: int) -> sp.Matrix:
-    """``Q_Li^S``: levitation load of container ``i``, a concentrated force at its measuring point (7.2)."""
+    """``Q_Li^S``: levitation load of container ``i``, a concentrated force at its measuring point (7.2).
+
+    Parameters
+    ----------
+    i : int
+        The container, 0-3.
+    """
     k = container_kinematics(i)
     force_m = levitation.levitation_wrench_m(k["gap"], k["gap_rate"], k["offset"], k["offset_rate"],
                                              _levitation_params())
@@ -267,7 +299,13 @@ def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr) -> UavAero:
 
 
 def uav_wrench(uav_thrust: sp.Expr) -> sp.Matrix:
-    """``Q^B`` without gravity: UAV aerodynamics and propeller thrust [N] along ``x_c``, in s about the pole."""
+    """``Q^B`` without gravity: UAV aerodynamics and propeller thrust [N] along ``x_c``, in s about the pole.
+
+    Parameters
+    ----------
+    uav_thrust : sympy.Expr
+        UAV propeller thrust [N].
+    """
     rcs, r = rotation_c_s(), uav_cg()
     v, omega = sp.Matrix(NU[0:3]), sp.Matrix(NU[3:6])
     v_c = rcs * (v + omega.cross(r))
@@ -282,6 +320,13 @@ def attachment_wrench(uav_loads_s: sp.Matrix, nu_dot: sp.Matrix = NU_DOT) -> sp.
     The UAV, treated as a body of its own about the cart's pole (mass matrix ``M_B``), moves with the cart;
     its equations (6.3) ``M_B nu_dot + K M_B nu = Q^B + Q^SB`` give ``Q^SB`` once the pair's ``nu_dot`` is
     known. ``uav_loads_s`` is ``Q^B`` in s about the pole (gravity included).
+
+    Parameters
+    ----------
+    uav_loads_s : sympy.Matrix
+        The UAV's own loads (gravity, air, thrust) in s about the pole [N, N m].
+    nu_dot : sympy.Matrix
+        Their rates ``[Udot, ..., Rdot]`` [m/s^2, rad/s^2].
     """
     mass_b = uav_mass_about_pole()
     about_pole = mass_matrix(mass_b) * nu_dot + bias(mass_b, NU) - uav_loads_s

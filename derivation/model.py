@@ -160,7 +160,13 @@ def uav_model() -> BodyModel:
 
 
 def euler_from_dcm(dcm: sp.Matrix) -> sp.Matrix:
-    """Roll, pitch, yaw [rad] of a direction-cosine matrix of the (5.5) sequence (pitch within +-90 deg)."""
+    """Roll, pitch, yaw [rad] of a direction-cosine matrix of the (5.5) sequence (pitch within +-90 deg).
+
+    Parameters
+    ----------
+    dcm : sympy.Matrix
+        A 3 x 3 direction-cosine matrix.
+    """
     return sp.Matrix([sp.atan2(dcm[1, 2], dcm[2, 2]), -sp.asin(dcm[0, 2]), sp.atan2(dcm[0, 1], dcm[0, 0])])
 
 
@@ -176,7 +182,13 @@ def release_state() -> sp.Matrix:
 
 
 def compose(body: BodyModel) -> sp.Matrix:
-    """The 12 state derivatives of ``body`` as one SymPy expression (for references and baselines)."""
+    """The 12 state derivatives of ``body`` as one SymPy expression (for references and baselines).
+
+    Parameters
+    ----------
+    body : BodyModel
+        The parts of one rigid-body function.
+    """
     subs = {**dict(zip(MASS, body.mass, strict=True)), **dict(zip(WRENCH, body.wrench, strict=True))}
     return sp.Matrix.vstack(body.kinematics, newton_euler.derive().nu_dot.xreplace(subs))
 

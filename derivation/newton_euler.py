@@ -50,19 +50,41 @@ def _split(nu: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
 
 
 def momentum(mass: sp.Matrix = MASS, nu: sp.Matrix = NU) -> sp.Matrix:
-    """Momentum ``Pi = m V + Omega x S`` [kg m/s] of a body whose pole moves at ``V`` (section 6)."""
+    """Momentum ``Pi = m V + Omega x S`` [kg m/s] of a body whose pole moves at ``V`` (section 6).
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    nu : sympy.Matrix
+        Body velocities ``[U, V, W, P, Q, R]`` [m/s, rad/s].
+    """
     v, w = _split(nu)
     return mass[0] * v + w.cross(static_moment(mass))
 
 
 def angular_momentum(mass: sp.Matrix = MASS, nu: sp.Matrix = NU) -> sp.Matrix:
-    """Angular momentum about the pole ``K = S x V + I Omega`` [kg m^2/s] (section 6)."""
+    """Angular momentum about the pole ``K = S x V + I Omega`` [kg m^2/s] (section 6).
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    nu : sympy.Matrix
+        Body velocities ``[U, V, W, P, Q, R]`` [m/s, rad/s].
+    """
     v, w = _split(nu)
     return static_moment(mass).cross(v) + inertia_tensor(mass) * w
 
 
 def mass_matrix(mass: sp.Matrix = MASS) -> sp.Matrix:
-    """Inertia matrix ``M`` of (6.4): the Jacobian of ``[Pi; K]`` with respect to ``nu``."""
+    """Inertia matrix ``M`` of (6.4): the Jacobian of ``[Pi; K]`` with respect to ``nu``.
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    """
     h = sp.Matrix.vstack(momentum(mass, NU), angular_momentum(mass, NU))
     return sp.expand(h.jacobian(NU))
 
@@ -73,12 +95,26 @@ def _gyroscopic(nu: sp.Matrix, pi: sp.Matrix, k: sp.Matrix) -> sp.Matrix:
 
 
 def kinematic_matrix(nu: sp.Matrix = NU) -> sp.Matrix:
-    """Matrix ``K`` of (6.5): the Jacobian of ``[Omega x Pi; Omega x K + V x Pi]`` with respect to ``[Pi; K]``."""
+    """Matrix ``K`` of (6.5): the Jacobian of ``[Omega x Pi; Omega x K + V x Pi]`` with respect to ``[Pi; K]``.
+
+    Parameters
+    ----------
+    nu : sympy.Matrix
+        Body velocities ``[U, V, W, P, Q, R]`` [m/s, rad/s].
+    """
     return _gyroscopic(nu, _PI, _K).jacobian(sp.Matrix.vstack(_PI, _K))
 
 
 def bias(mass: sp.Matrix = MASS, nu: sp.Matrix = NU) -> sp.Matrix:
-    """Gyroscopic terms ``K M nu = [Omega x Pi; Omega x K + V x Pi]`` of (6.3) [N; N m]."""
+    """Gyroscopic terms ``K M nu = [Omega x Pi; Omega x K + V x Pi]`` of (6.3) [N; N m].
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    nu : sympy.Matrix
+        Body velocities ``[U, V, W, P, Q, R]`` [m/s, rad/s].
+    """
     return sp.expand(kinematic_matrix(nu) * mass_matrix(mass) * nu)
 
 
@@ -87,6 +123,15 @@ def body_frame_laws(mass: sp.Matrix = MASS, nu: sp.Matrix = NU, nu_dot: sp.Matri
 
     The local derivatives are those of :func:`momentum` and :func:`angular_momentum` with the mass
     properties constant, i.e. ``Pi`` and ``K`` with ``nu`` replaced by ``nu_dot``.
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    nu : sympy.Matrix
+        Body velocities ``[U, V, W, P, Q, R]`` [m/s, rad/s].
+    nu_dot : sympy.Matrix
+        Their rates ``[Udot, ..., Rdot]`` [m/s^2, rad/s^2].
     """
     pi_dot = momentum(mass, nu_dot)
     k_dot = angular_momentum(mass, nu_dot)
@@ -96,7 +141,19 @@ def body_frame_laws(mass: sp.Matrix = MASS, nu: sp.Matrix = NU, nu_dot: sp.Matri
 
 def equations_of_motion(mass: sp.Matrix = MASS, nu: sp.Matrix = NU, nu_dot: sp.Matrix = NU_DOT,
                         wrench: sp.Matrix = WRENCH) -> sp.Matrix:
-    """(6.3) as a residual: ``M nu_dot + K M nu - Q``."""
+    """(6.3) as a residual: ``M nu_dot + K M nu - Q``.
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    nu : sympy.Matrix
+        Body velocities ``[U, V, W, P, Q, R]`` [m/s, rad/s].
+    nu_dot : sympy.Matrix
+        Their rates ``[Udot, ..., Rdot]`` [m/s^2, rad/s^2].
+    wrench : sympy.Matrix
+        Applied wrench ``[X, Y, Z, L, M, N]`` about the pole, in s [N, N m].
+    """
     m = mass_matrix(mass)
     return sp.expand(m * nu_dot + kinematic_matrix(nu) * m * nu - wrench)
 
@@ -106,6 +163,11 @@ def mass_matrix_inverse(mass: sp.Matrix = MASS) -> sp.Matrix:
 
     The Schur complement ``D - C A^-1 B`` is the inertia about the centre of mass, ``I + skew(S)^2 / m``,
     positive definite for every physical body.
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
     """
     m6 = mass_matrix(mass)
     a, b, c, d = m6[:3, :3], m6[:3, 3:], m6[3:, :3], m6[3:, 3:]
@@ -124,6 +186,15 @@ def nu_dot(mass: sp.Matrix = MASS, nu: sp.Matrix = NU, wrench: sp.Matrix = WRENC
     Solved by the same block elimination as :func:`mass_matrix_inverse`, applied to the right-hand side,
     which keeps the expression small: ``Omega_dot = I_c^-1 (M' - S x F' / m)``, ``V_dot = (F' + S x Omega_dot) / m``
     with ``[F'; M'] = Q - K M nu``.
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    nu : sympy.Matrix
+        Body velocities ``[U, V, W, P, Q, R]`` [m/s, rad/s].
+    wrench : sympy.Matrix
+        Applied wrench ``[X, Y, Z, L, M, N]`` about the pole, in s [N, N m].
     """
     m6 = mass_matrix(mass)
     rhs = wrench - bias(mass, nu)

@@ -71,7 +71,13 @@ def printed_rotation_m_f() -> sp.Matrix:
 
 
 def printed_velocity_map(r_s_m: sp.Matrix, r_m_f: sp.Matrix) -> sp.Matrix:
-    """(5.4) as printed, ``[U, V, W] = R_s/m R_m/f [xdot_f, ydot_f, zdot_f]``, for given matrices."""
+    """(5.4) as printed, ``[U, V, W] = R_s/m R_m/f [xdot_f, ydot_f, zdot_f]``, for given matrices.
+
+    Parameters
+    ----------
+    r_s_m, r_m_f : sympy.Matrix
+        ``R_s/m`` and ``R_m/f``.
+    """
     return r_s_m * r_m_f * sp.Matrix(sp.symbols("xdot_f ydot_f zdot_f", real=True))
 
 
@@ -109,13 +115,33 @@ def printed_kinematic_matrix() -> sp.Matrix:
 
 
 def printed_equations_of_motion(m6: sp.Matrix, k6: sp.Matrix) -> sp.Matrix:
-    """(6.3) as printed, ``M Vdot + K M V - Q``, for given ``M`` and ``K``."""
+    """(6.3) as printed, ``M Vdot + K M V - Q``, for given ``M`` and ``K``.
+
+    Parameters
+    ----------
+    m6 : sympy.Matrix
+        ``M`` (6 x 6).
+    k6 : sympy.Matrix
+        ``K`` (6 x 6).
+    """
     return m6 * NU_DOT + k6 * m6 * NU - WRENCH
 
 
 @dataclass(frozen=True)
 class Erratum:
-    """A documented misprint: where it is and why the printed entry is wrong."""
+    """A documented misprint: where it is and why the printed entry is wrong.
+
+    Attributes
+    ----------
+    equation : str
+        The paper's equation number (``"6.4"``).
+    quantity : str
+        The printed matrix.
+    row, col : int or None
+        1-based entry, as printed (None for a whole expression).
+    note : str
+        Why the printed entry is wrong.
+    """
 
     equation: str
     quantity: str

@@ -19,6 +19,11 @@ def derivation_report(*, latex: bool = False) -> str:
 
     Sections: the rotation matrices (5.5), the Euler-rate map (5.6), ``M`` (6.4) and ``K`` (6.5) as derived,
     then every discrepancy with the paper as printed, then the notation remarks.
+
+    Parameters
+    ----------
+    latex : bool
+        LaTeX matrices instead of text.
     """
     ne = newton_euler.derive()
     parts = [

@@ -71,16 +71,34 @@ MASS = mass_symbols()
 
 
 def skew(v: sp.Matrix) -> sp.Matrix:
-    """Cross-product matrix: ``skew(a) * b == a.cross(b)`` for 3-vectors."""
+    """Cross-product matrix: ``skew(a) * b == a.cross(b)`` for 3-vectors.
+
+    Parameters
+    ----------
+    v : sympy.Matrix
+        A 3-vector.
+    """
     return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
 def static_moment(mass: sp.Matrix) -> sp.Matrix:
-    """Static moments ``S = m r_c`` [kg m] from a 10-vector of mass properties."""
+    """Static moments ``S = m r_c`` [kg m] from a 10-vector of mass properties.
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    """
     return sp.Matrix(mass[1:4])
 
 
 def inertia_tensor(mass: sp.Matrix) -> sp.Matrix:
-    """Inertia tensor about the pole [kg m^2] from a 10-vector of mass properties (sign convention of (6.4))."""
+    """Inertia tensor about the pole [kg m^2] from a 10-vector of mass properties (sign convention of (6.4)).
+
+    Parameters
+    ----------
+    mass : sympy.Matrix
+        The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
+    """
     ix, iy, iz, ixy, ixz, iyz = mass[4:10]
     return sp.Matrix([[ix, -ixy, -ixz], [-ixy, iy, -iyz], [-ixz, -iyz, iz]])

@@ -300,7 +300,13 @@ class LaunchProblem:
         return float(self.config.launch.release_speed_mps if self.target_speed_mps is None else self.target_speed_mps)
 
     def replace(self, **changes: Any) -> LaunchProblem:
-        """A copy with ``changes`` (validated again)."""
+        """A copy with ``changes`` (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Fields to replace, by name.
+        """
         return replace(self, **changes)
 
     def limits(self) -> Limits:

@@ -106,7 +106,17 @@ class Transcription(Protocol):
     braking_intervals: int | None
 
     def interval(self, phase: Phase, n: int, *, braking: bool = False) -> Interval:
-        """The interval of ``phase`` split into ``n`` intervals (``braking``: the braking phase)."""
+        """The interval of ``phase`` split into ``n`` intervals (``braking``: the braking phase).
+
+        Parameters
+        ----------
+        phase : Phase
+            The phase to transcribe.
+        n : int
+            Number of intervals.
+        braking : bool
+            Whether it is the braking phase.
+        """
         ...
 
     def describe(self) -> str:
@@ -121,7 +131,13 @@ def _count(name: str, value: object, low: int) -> int:
 
 
 def braking_count(transcription: Transcription) -> int:
-    """Intervals of the braking phase of ``transcription``."""
+    """Intervals of the braking phase of ``transcription``.
+
+    Parameters
+    ----------
+    transcription : Transcription
+        The transcription.
+    """
     assert transcription.braking_intervals is not None
     return transcription.braking_intervals
 

@@ -36,7 +36,13 @@ _ESTIMATE_STEP_S = 1e-3
 
 
 def zero_gap_capacity_N(config: CatapultConfig) -> float:
-    """Levitation force of one container at zero gap [N]: ``A_c (1 - exp(-h_fc / (2 lam)))``."""
+    """Levitation force of one container at zero gap [N]: ``A_c (1 - exp(-h_fc / (2 lam)))``.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    """
     lev = config.levitation
     scale = levitation_fit.container_force_scale(lev.discs_per_container, lev.disc_diameter_m, lev.disc_thickness_m,
                                                  lev.reference_disc_diameter_m, lev.reference_disc_thickness_m,
@@ -46,7 +52,13 @@ def zero_gap_capacity_N(config: CatapultConfig) -> float:
 
 
 def check_levitation(config: CatapultConfig) -> None:
-    """Reject a configuration whose four containers cannot carry the weight even at zero gap."""
+    """Reject a configuration whose four containers cannot carry the weight even at zero gap.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    """
     capacity = zero_gap_capacity_N(config)
     env, track = config.environment, config.track
     mass = config.cart.mass_kg + config.uav.mass_kg
@@ -64,7 +76,19 @@ def check_levitation(config: CatapultConfig) -> None:
 
 
 def check_profiles(config: CatapultConfig, motor: MotorProfile, uav: TableSpec | None, uav_thrust_N: float) -> None:
-    """Reject a thrust table beyond the motor's limit and a UAV thrust beyond the UAV's."""
+    """Reject a thrust table beyond the motor's limit and a UAV thrust beyond the UAV's.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    motor : MotorProfile
+        What drives the motor in the powered section.
+    uav : TableSpec or None
+        A UAV thrust table in time, or None.
+    uav_thrust_N : float
+        Constant UAV thrust [N] (without a table).
+    """
     limit = config.motor.max_force_N
     if isinstance(motor, TableSpec) and motor.quantity is Quantity.THRUST:
         for i, value in enumerate(motor.values):
@@ -140,7 +164,23 @@ def _point_mass_speed(config: CatapultConfig, motor: MotorProfile, acceleration_
 
 def braking_estimate(config: CatapultConfig, motor: MotorProfile, *, acceleration_mps2: float,
                      uav_thrust_N: float, uav: TableSpec | None = None, horizon_s: float = 30.0) -> BrakingEstimate:
-    """Estimate the speed entering the braking section and the distance the cart needs to stop."""
+    """Estimate the speed entering the braking section and the distance the cart needs to stop.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    motor : MotorProfile
+        What drives the motor in the powered section.
+    acceleration_mps2 : float
+        Commanded constant acceleration [m/s^2].
+    uav_thrust_N : float
+        Constant UAV thrust [N].
+    uav : TableSpec, optional
+        A UAV thrust table in time instead.
+    horizon_s : float
+        Longest time of the estimate [s].
+    """
     speed = _point_mass_speed(config, motor, acceleration_mps2, uav_thrust_N, uav, horizon_s)
     decel = PointMassLaunch.from_config(config).cart_braking_deceleration(config.launch.brake_force_N)
     distance = speed**2 / (2.0 * decel) if decel > 0.0 else math.inf
@@ -149,7 +189,23 @@ def braking_estimate(config: CatapultConfig, motor: MotorProfile, *, acceleratio
 
 def check_launch(config: CatapultConfig, motor: MotorProfile, *, acceleration_mps2: float, uav_thrust_N: float,
                  uav: TableSpec | None = None, horizon_s: float = 30.0) -> BrakingEstimate:
-    """All checks before integrating; returns the braking estimate."""
+    """All checks before integrating; returns the braking estimate.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    motor : MotorProfile
+        What drives the motor in the powered section.
+    acceleration_mps2 : float
+        Commanded constant acceleration [m/s^2].
+    uav_thrust_N : float
+        Constant UAV thrust [N].
+    uav : TableSpec, optional
+        A UAV thrust table in time instead.
+    horizon_s : float
+        Longest time of the estimate [s].
+    """
     check_levitation(config)
     check_profiles(config, motor, uav, uav_thrust_N)
     estimate = braking_estimate(config, motor, acceleration_mps2=acceleration_mps2, uav_thrust_N=uav_thrust_N,

@@ -39,7 +39,13 @@ EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add the ``simulate`` sub-command to ``subparsers``; its ``func`` returns the exit code."""
+    """Add the ``simulate`` sub-command to ``subparsers``; its ``func`` returns the exit code.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-commands of ``catapult``.
+    """
     parser = subparsers.add_parser(
         "simulate",
         help="simulate a launch (paper section 8): CSV time series, figures, summary",
@@ -69,7 +75,13 @@ def _print_human(summary: dict, written: list[Path], out: TextIO) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``catapult simulate`` with parsed ``args``; returns the exit code."""
+    """Run ``catapult simulate`` with parsed ``args``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments.
+    """
     reply: dict | None = None
     code = EXIT_OK
     with stdout_to_stderr() if args.json else contextlib.nullcontext():

@@ -93,7 +93,13 @@ class SegmentRun:
     end_values: dict[str, float]
 
     def monitored(self, name: str) -> np.ndarray:
-        """The monitor values named ``name`` at every sample."""
+        """The monitor values named ``name`` at every sample.
+
+        Parameters
+        ----------
+        name : str
+            A name of the segment model's ``monitor_names``.
+        """
         return self.monitor[:, self.model.monitor_names.index(name)]
 
 

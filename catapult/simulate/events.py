@@ -102,6 +102,13 @@ def crossed(before: np.ndarray, after: np.ndarray, directions: np.ndarray) -> np
 
     Rising: ``before < 0 <= after``; falling: ``before > 0 >= after``. A function that starts exactly at
     zero has not crossed (it must leave zero first); NaN never crosses.
+
+    Parameters
+    ----------
+    before, after : numpy.ndarray
+        The event functions at the start and the end of a step.
+    directions : numpy.ndarray
+        The direction of each (``Direction`` values: rising, falling, either).
     """
     rising = (before < 0.0) & (after >= 0.0)
     falling = (before > 0.0) & (after <= 0.0)
@@ -113,6 +120,15 @@ def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float 
 
     Returns ``None`` when the slopes are not finite or the cubic has no root inside (the caller falls back
     to the secant).
+
+    Parameters
+    ----------
+    h : float
+        Length of the step [s].
+    g0, g1 : float
+        ``g`` at the start and the end.
+    d0, d1 : float
+        Its slopes there [1/s].
     """
     if not all(math.isfinite(v) for v in (g0, g1, d0, d1)):
         return None
@@ -127,7 +143,19 @@ def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float 
 
 @dataclass(frozen=True)
 class Crossing:
-    """A located crossing: the final bracket ``[before, after]`` of its time and the state at ``after``."""
+    """A located crossing: the final bracket ``[before, after]`` of its time and the state at ``after``.
+
+    Attributes
+    ----------
+    before, after : float
+        The final bracket of the crossing time, from the step's start [s].
+    state : numpy.ndarray
+        The state at ``after``.
+    value : float
+        The event function at ``after``.
+    evaluations : int
+        Evaluations of the event function spent.
+    """
 
     before: float
     after: float
@@ -154,6 +182,10 @@ def locate_crossing(fun: Callable[[float], tuple[float, np.ndarray]], h: float, 
         Largest width of the final bracket [s].
     guess : float, optional
         First trial point (the cubic Hermite estimate); the secant point otherwise.
+    g0, g1 : float
+        ``g(0)`` and ``g(h)``, of opposite signs (``g1`` may be zero).
+    max_evaluations : int
+        Largest number of evaluations of ``fun``.
 
     Returns
     -------

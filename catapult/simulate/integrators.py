@@ -35,7 +35,23 @@ class IntegratorFailure(RuntimeError):
 
 @dataclass(frozen=True)
 class IntegratorSettings:
-    """The parts of :class:`~catapult.simulate.options.SimulationOptions` that shape an integrator."""
+    """The parts of :class:`~catapult.simulate.options.SimulationOptions` that shape an integrator.
+
+    Attributes
+    ----------
+    kind : IntegratorKind
+        The CasADi integrator plugin.
+    rtol, atol : float
+        Tolerances of the adaptive integrators.
+    chunk_steps : int
+        Output steps per integrator call.
+    fixed_substeps : int
+        Steps per output step of the fixed-step integrators.
+    stiff : bool
+        BDF with Newton iterations for CVODES.
+    jit : bool
+        Compile the integrator's functions just in time.
+    """
 
     kind: IntegratorKind
     rtol: float
@@ -47,6 +63,13 @@ class IntegratorSettings:
 
     @classmethod
     def from_options(cls, options: SimulationOptions) -> IntegratorSettings:
+        """The settings of ``options``.
+
+        Parameters
+        ----------
+        options : SimulationOptions
+            The simulation's numerical settings.
+        """
         return cls(options.integrator, options.rtol, options.atol, options.chunk_steps,
                    options.fixed_substeps, options.stiff, options.jit)
 
@@ -117,6 +140,17 @@ class TimeScaledIntegrator:
         """States and monitor values after ``1 .. steps`` steps of ``dt`` [s] from ``x0`` at ``t0``.
 
         Returns arrays of shapes ``(steps, 12)`` and ``(steps, n_monitor)``; ``q`` is the launch vector.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time [s].
+        x0 : numpy.ndarray
+            State at ``t0``.
+        q : numpy.ndarray
+            The launch vector.
+        dt : float
+            Step [s].
         """
         try:
             states, values = self._chunk(t0, self.steps * dt, x0, q)
@@ -125,7 +159,19 @@ class TimeScaledIntegrator:
         return states, values
 
     def step(self, t0: float, x0: np.ndarray, q: np.ndarray, tau: float) -> np.ndarray:
-        """State after one step of ``tau`` [s] from ``x0`` at ``t0``, shape ``(12,)``."""
+        """State after one step of ``tau`` [s] from ``x0`` at ``t0``, shape ``(12,)``.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time [s].
+        x0 : numpy.ndarray
+            State at ``t0``.
+        q : numpy.ndarray
+            The launch vector.
+        tau : float
+            Step [s].
+        """
         try:
             (state,) = self._single(t0, tau, x0, q)
         except RuntimeError as exc:

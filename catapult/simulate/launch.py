@@ -76,6 +76,11 @@ def initial_state(config: CatapultConfig | None = None) -> np.ndarray:
     with ``u = [F, 0]``, the UAV's propeller off) are solved together by fixed-point iteration on ``F``.
     The state depends on ``p`` only and is computed once per parameter vector.
 
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+
     Returns
     -------
     numpy.ndarray

@@ -77,7 +77,13 @@ def _title(fig: Figure, title: str, result: LaunchResult) -> None:
 
 
 def heights_figure(result: LaunchResult) -> Figure:
-    """Fig. 5 of the paper: height of the cart and of the UAV around take-off, against time."""
+    """Fig. 5 of the paper: height of the cart and of the UAV around take-off, against time.
+
+    Parameters
+    ----------
+    result : LaunchResult
+        A finished launch simulation.
+    """
     fig, (top, detail) = _figure(2)
     for i, series in enumerate(_cart_series(result)):
         top.plot(series.t, series.height_m, color=_CART, label="cart (centre of mass)" if i == 0 else None)
@@ -99,7 +105,13 @@ def heights_figure(result: LaunchResult) -> Figure:
 
 
 def velocities_figure(result: LaunchResult) -> Figure:
-    """Fig. 6 of the paper: velocity of the cart and of the UAV around take-off, against time."""
+    """Fig. 6 of the paper: velocity of the cart and of the UAV around take-off, against time.
+
+    Parameters
+    ----------
+    result : LaunchResult
+        A finished launch simulation.
+    """
     fig, (speed, climb) = _figure(2)
     for i, series in enumerate(_cart_series(result)):
         speed.plot(series.t, series["speed_mps"], color=_CART, label="cart" if i == 0 else None)
@@ -120,7 +132,13 @@ def velocities_figure(result: LaunchResult) -> Figure:
 
 
 def gaps_figure(result: LaunchResult) -> Figure:
-    """Levitation gap of each container over the cart's run (zero gap is rail contact)."""
+    """Levitation gap of each container over the cart's run (zero gap is rail contact).
+
+    Parameters
+    ----------
+    result : LaunchResult
+        A finished launch simulation.
+    """
     fig, (ax,) = _figure(1)
     colors = ("tab:blue", "tab:cyan", "tab:red", "tab:orange")
     for i, series in enumerate(_cart_series(result)):
@@ -141,7 +159,13 @@ def gaps_figure(result: LaunchResult) -> Figure:
 
 
 def pitch_figure(result: LaunchResult) -> Figure:
-    """Pitch angle of the cart (and of the UAV after release) relative to the rails."""
+    """Pitch angle of the cart (and of the UAV after release) relative to the rails.
+
+    Parameters
+    ----------
+    result : LaunchResult
+        A finished launch simulation.
+    """
     fig, (ax,) = _figure(1)
     for i, series in enumerate(_cart_series(result)):
         ax.plot(series.t, np.degrees(series["theta_rad"]), color=_CART, label="cart" if i == 0 else None)
@@ -168,7 +192,15 @@ FIGURES: dict[str, Callable[[LaunchResult], Figure]] = {
 
 
 def save_figures(result: LaunchResult, out_dir: str | os.PathLike[str]) -> list[Path]:
-    """Write every figure of :data:`FIGURES` as ``STEM.png`` (150 dpi) and ``STEM.svg`` into ``out_dir``."""
+    """Write every figure of :data:`FIGURES` as ``STEM.png`` (150 dpi) and ``STEM.svg`` into ``out_dir``.
+
+    Parameters
+    ----------
+    result : LaunchResult
+        A finished launch simulation.
+    out_dir : str or path-like
+        The folder (created when missing).
+    """
     out = Path(out_dir)
     written = []
     for stem, build in FIGURES.items():

@@ -130,6 +130,15 @@ class TimeSeries:
 
     @classmethod
     def from_runs(cls, name: str, runs: list[SegmentRun]) -> TimeSeries:
+        """The series of one body from its segment runs, concatenated in time.
+
+        Parameters
+        ----------
+        name : str
+            Name of the series (``attached``, ``cart`` or ``uav``).
+        runs : list of SegmentRun
+            The runs, in time order.
+        """
         return cls(name, np.concatenate([r.t for r in runs]), np.vstack([r.x for r in runs]), tuple(runs))
 
     @property
@@ -144,7 +153,13 @@ class TimeSeries:
         return {name: table[:, i] for i, name in enumerate(self.channel_names)}
 
     def sample(self, i: int) -> dict[str, float]:
-        """The channels at sample ``i`` only (without computing the whole series)."""
+        """The channels at sample ``i`` only (without computing the whole series).
+
+        Parameters
+        ----------
+        i : int
+            Index of the sample.
+        """
         i = i % len(self.t)
         for run in self.runs:
             if i < len(run.t):
@@ -155,7 +170,13 @@ class TimeSeries:
 
     def monitored(self, name: str) -> np.ndarray:
         """A channel recorded during the integration, without computing the others: the gaps (cart phases),
-        ``thrust_N`` and ``accel_track_mps2`` (attached phase)."""
+        ``thrust_N`` and ``accel_track_mps2`` (attached phase).
+
+        Parameters
+        ----------
+        name : str
+            The channel's name.
+        """
         return np.concatenate([r.monitored(name) for r in self.runs])
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -227,6 +248,9 @@ class Event:
         return self.kind.value if self.container is None else f"{self.kind.value} ({CONTAINER_NAMES[self.container]})"
 
     def to_dict(self) -> dict[str, Any]:
+        """The event as a plain dictionary (for ``events.csv`` and ``--json``).
+
+        """
         return {"kind": self.kind.value, "phase": self.phase, "time_s": self.time_s, "bracket_s": self.bracket_s,
                 "position_m": self.position_m, "speed_mps": self.speed_mps,
                 "container": None if self.container is None else CONTAINER_NAMES[self.container]}
@@ -311,7 +335,13 @@ class LaunchResult:
     contact: Contact | None
 
     def event(self, kind: EventKind) -> Event | None:
-        """The first event of ``kind``, if any."""
+        """The first event of ``kind``, if any.
+
+        Parameters
+        ----------
+        kind : EventKind
+            The kind of event.
+        """
         return next((e for e in self.events if e.kind is kind), None)
 
     @property
@@ -412,7 +442,15 @@ class LaunchResult:
     def write(self, out_dir: str | os.PathLike[str], *, figures: bool = True) -> list[Path]:
         """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv``,
         ``summary.json`` and, with ``figures``, the figures (PNG and SVG, :mod:`catapult.simulate.plots`)
-        into ``out_dir`` (created when missing); every file atomically. Returns the paths written."""
+        into ``out_dir`` (created when missing); every file atomically. Returns the paths written.
+
+        Parameters
+        ----------
+        out_dir : str or path-like
+            The folder (created when missing).
+        figures : bool
+            Also write the figures.
+        """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         written = []

@@ -115,6 +115,8 @@ class SegmentModel:
         ``(t, x, q) -> xdot``.
     channels : casadi.Function
         ``(t, x, q) -> values`` of every output channel named in ``channel_names`` (units in the names).
+    channel_names : tuple of str
+        Names of the outputs of ``channels``, in order.
     """
 
     kind: SegmentKind
@@ -128,11 +130,31 @@ class SegmentModel:
     channel_names: tuple[str, ...]
 
     def monitor_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
-        """Monitor values (events first) at one point."""
+        """Monitor values (events first) at one point.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : numpy.ndarray
+            State.
+        q : casadi.DM
+            The launch vector.
+        """
         return np.array(self.monitor(t, x, q), dtype=float).ravel()
 
     def channel_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
-        """Output channels at every point, shape ``(len(times), len(channel_names))``."""
+        """Output channels at every point, shape ``(len(times), len(channel_names))``.
+
+        Parameters
+        ----------
+        times : numpy.ndarray
+            Times [s].
+        states : numpy.ndarray
+            States, one row per time.
+        q : numpy.ndarray or casadi.DM
+            The launch vector.
+        """
         if len(times) == 0:
             return np.zeros((0, len(self.channel_names)))
         if len(times) == 1:
@@ -297,7 +319,21 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
 
 def segment_model(kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode,
                   settings: IntegratorSettings) -> SegmentModel:
-    """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache."""
+    """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache.
+
+    Parameters
+    ----------
+    kind : SegmentKind
+        The segment.
+    motor : MotorProfile
+        What drives the motor.
+    uav : TableSpec or None
+        A UAV thrust table in time, or None.
+    release : ReleaseMode
+        When the UAV is released.
+    settings : IntegratorSettings
+        The integrator's settings.
+    """
     # The commanded acceleration is an entry of q, not part of the expression.
     shape = ConstantAcceleration() if isinstance(motor, ConstantAcceleration) else motor
     motor_key = shape if kind is SegmentKind.PAIR_POWERED else None

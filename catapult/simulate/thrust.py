@@ -84,7 +84,17 @@ def q_index(name: str) -> int:
 
 def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = None,
                   uav_thrust_N: float | None = None) -> np.ndarray:
-    """``q = [p, launch values]`` for ``config`` (overrides replace the configuration's values)."""
+    """``q = [p, launch values]`` for ``config`` (overrides replace the configuration's values).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    acceleration_mps2 : float, optional
+        Replaces ``launch.acceleration_mps2`` [m/s^2].
+    uav_thrust_N : float, optional
+        Replaces ``launch.uav_thrust_N`` [N].
+    """
     values = {
         "launch.acceleration_mps2": config.launch.acceleration_mps2 if acceleration_mps2 is None
         else acceleration_mps2,
@@ -121,7 +131,17 @@ class ConstantAcceleration:
 
 @dataclass(frozen=True)
 class TableSpec:
-    """A :class:`~catapult.profiles.ProfileTable` as a hashable value (knots and values as tuples)."""
+    """A :class:`~catapult.profiles.ProfileTable` as a hashable value (knots and values as tuples).
+
+    Attributes
+    ----------
+    axis : Axis
+        Time or position.
+    quantity : Quantity
+        Thrust or acceleration.
+    knots, values : tuple of float
+        The table.
+    """
 
     axis: Axis
     quantity: Quantity
@@ -134,7 +154,13 @@ MotorProfile = ConstantAcceleration | TableSpec
 
 
 def table_spec(table: ProfileTable) -> TableSpec:
-    """The hashable form of ``table``."""
+    """The hashable form of ``table``.
+
+    Parameters
+    ----------
+    table : ProfileTable
+        The table.
+    """
     return TableSpec(table.axis, table.quantity, tuple(float(k) for k in table.knots),
                      tuple(float(v) for v in table.values))
 
@@ -147,6 +173,11 @@ def resolve_profile(profile: ProfileTable | ConstantAcceleration | str | os.Path
     path is a ``catapult-profile/1`` file (:func:`catapult.profiles.load_profile`, which raises
     :class:`catapult.profiles.ProfileError` naming the field). Returns the profile and the table it came
     from (``None`` for the constant acceleration).
+
+    Parameters
+    ----------
+    profile : ProfileTable, ConstantAcceleration, str, path or None
+        As for ``simulate_launch``.
     """
     if profile is None or (isinstance(profile, str) and profile == CONSTANT_PROFILE):
         return ConstantAcceleration(), None
@@ -163,6 +194,13 @@ def piecewise_linear(knots: tuple[float, ...], values: tuple[float, ...], s: ca.
 
     Written as ``v_0 + sum_i slope_i (clip(s, k_i, k_{i+1}) - k_i)``, the same function as
     :meth:`catapult.profiles.ProfileTable.__call__` (``numpy.interp``).
+
+    Parameters
+    ----------
+    knots, values : tuple of float
+        The table, knots increasing.
+    s : casadi.SX
+        Where to interpolate.
     """
     out = ca.SX(values[0])
     for k0, k1, v0, v1 in zip(knots[:-1], knots[1:], values[:-1], values[1:], strict=True):
@@ -193,12 +231,32 @@ class AffineDynamics:
     b: ca.SX
 
     def thrust_for(self, acceleration: ca.SX) -> ca.SX:
-        """The thrust [N] that gives the along-track acceleration ``acceleration`` [m/s^2]."""
+        """The thrust [N] that gives the along-track acceleration ``acceleration`` [m/s^2].
+
+        Parameters
+        ----------
+        acceleration : casadi.SX
+            The along-track acceleration [m/s^2].
+        """
         return (acceleration - self.a0) / self.b
 
 
 def affine_dynamics(ode: ca.Function, outputs: ca.Function, x: ca.SX, u_rest: ca.SX, p: ca.SX) -> AffineDynamics:
-    """Split ``ode(x, [F, *u_rest], p)`` (``cart_ode`` or ``cart_alone_ode``) by the motor thrust ``F``."""
+    """Split ``ode(x, [F, *u_rest], p)`` (``cart_ode`` or ``cart_alone_ode``) by the motor thrust ``F``.
+
+    Parameters
+    ----------
+    ode : casadi.Function
+        ``cart_ode`` or ``cart_alone_ode``.
+    outputs : casadi.Function
+        The matching outputs function.
+    x : casadi.SX
+        The state.
+    u_rest : casadi.SX
+        The inputs after ``F`` (the UAV thrust; empty for the cart alone).
+    p : casadi.SX
+        The parameter vector.
+    """
     force = ca.SX.sym("F")
     xdot = ode(x, ca.vertcat(force, u_rest), p)
     xdot0 = ca.substitute(xdot, force, 0)
@@ -259,7 +317,17 @@ def motor_thrust(law: MotorLaw, profile: MotorProfile | None, t: ca.SX, q: ca.SX
 
 
 def uav_thrust(spec: TableSpec | None, t: ca.SX, q: ca.SX) -> ca.SX:
-    """UAV propeller thrust [N] along ``x_c``: ``launch.uav_thrust_N`` from ``q``, or a thrust table in time."""
+    """UAV propeller thrust [N] along ``x_c``: ``launch.uav_thrust_N`` from ``q``, or a thrust table in time.
+
+    Parameters
+    ----------
+    spec : TableSpec or None
+        A UAV thrust table in time, or None.
+    t : casadi.SX
+        Time [s].
+    q : casadi.SX
+        The launch vector.
+    """
     if spec is None:
         return q[q_index("launch.uav_thrust_N")]
     return piecewise_linear(spec.knots, spec.values, t)
