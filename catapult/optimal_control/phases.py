@@ -30,7 +30,7 @@ from .problem import NLP_Q, ConstraintKind
 
 __all__ = ["Phase", "braking_phase", "powered_phase"]
 
-_NP = len(P_NAMES)
+_P = NLP_Q.span(P_NAMES[0], P_NAMES[-1])
 _Q_UAV_THRUST = NLP_Q.index("launch.uav_thrust_N")
 _Q_COPPER = NLP_Q.index("motor.copper_loss_WpN2")
 _Q_BRAKE = NLP_Q.index("motor.max_brake_force_N")
@@ -114,7 +114,7 @@ def powered_phase() -> Phase:
     ode, out = load("cart_ode"), load("cart_outputs")
     z, w, g, q = (POWERED_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), POWERED_GLOBALS.casadi_sym(ca.SX),
                   NLP_Q.casadi_sym(ca.SX))
-    x, thrust, p = z[_X], z[_F], q[:_NP]
+    x, thrust, p = z[_X], z[_F], q[_P]
     u = ca.vertcat(thrust, q[_Q_UAV_THRUST])
     xdot = ode(x, u, p)
     o = out.call({"x": x, "u": u, "p": p})
@@ -148,7 +148,7 @@ def braking_phase() -> Phase:
     ode, out = load("cart_alone_ode"), load("cart_alone_outputs")
     z, w, g, q = (BRAKING_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), BRAKING_GLOBALS.casadi_sym(ca.SX),
                   NLP_Q.casadi_sym(ca.SX))
-    p = q[:_NP]
+    p = q[_P]
     u = -w[0]
     o = out.call({"x": z, "u": u, "p": p})
     xdot = ode(z, u, p)

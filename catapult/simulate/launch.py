@@ -161,7 +161,7 @@ class _Launch:
         values = dict(zip(model.channel_names, model.channel_table(np.array([time_s]), run.x[-1:], self.q)[0],
                           strict=True))
         if model.kind is SegmentKind.UAV_FLIGHT:
-            position, speed = float(run.x[-1, 0]), float(values["speed_mps"])
+            position, speed = float(run.x[-1, _X]), float(values["speed_mps"])
         else:
             position, speed = float(values["x_track_m"]), float(values["v_track_mps"])
         event = Event(kind, model.kind.phase, float(time_s), float(bracket_s), position, speed, container)

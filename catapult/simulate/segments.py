@@ -54,6 +54,7 @@ __all__ = ["Body", "SegmentKind", "SegmentModel", "segment_model"]
 _CONTAINER_TAGS = tuple(name.replace("-", "_") for name in CONTAINER_NAMES)
 _POSITION, _Z, _THETA = STATE.span("x_f", "z_f"), STATE.index("z_f"), STATE.index("theta")
 _TRACK = OUTPUTS["track"]
+_P = LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 #: Channels recorded at every sample during the integration, by body: what the summary needs.
 _MONITORED: dict[str, tuple[str, ...]] = {
@@ -240,7 +241,7 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
                       release: ReleaseMode, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
     ode, outputs = (load(name) for name in kind.body.value)
-    p = q[: len(P_NAMES)]
+    p = q[_P]
     attached = kind.body is Body.PAIR
     u_rest = ca.vertcat(uav_thrust(uav, t, q)) if attached else ca.SX(0, 1)
     dyn = affine_dynamics(ode, outputs, x, u_rest, p)
@@ -271,7 +272,7 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
 def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The UAV in free flight: pole at its centre of mass, its body axes, angles relative to m."""
     ode, outputs = (load(name) for name in Body.UAV.value)
-    p = q[: len(P_NAMES)]
+    p = q[_P]
     thrust = uav_thrust(uav, t, q)
     xdot = ode(x, thrust, p)
     alpha_airspeed = outputs(x, thrust, p)
