@@ -1,4 +1,4 @@
-"""Command line: ``catapult derive | simulate | optimize | demo`` (``catapult COMMAND --help``).
+"""Command line: ``catapult derive | simulate | optimize | montecarlo | demo`` (``catapult COMMAND --help``).
 
 Exit codes (DESIGN.md): 0 success; 1 the physics or the solver says no; 2 bad input.
 """
@@ -119,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .optimal_control.cli import register as register_optimize
 
     register_optimize(sub)
+    from .studies.cli import register as register_montecarlo
+
+    register_montecarlo(sub)
     demo = sub.add_parser("demo", help="the main job: derivation check, default launch, optimised launch")
     demo.add_argument("--out", default="out/demo", metavar="DIR", help="where to write figures and CSV")
     demo.set_defaults(func=_cmd_demo)

@@ -22,7 +22,8 @@ from contract.atomic import write_bytes_atomic
 from .events import CONTAINER_NAMES, EventKind
 from .result import LaunchResult, TimeSeries
 
-__all__ = ["FIGURES", "gaps_figure", "heights_figure", "pitch_figure", "save_figures", "velocities_figure"]
+__all__ = ["FIGURES", "gaps_figure", "heights_figure", "pitch_figure", "save_figures", "velocities_figure",
+           "write_figure"]
 
 _CART, _UAV = "tab:blue", "tab:orange"
 _EVENT_STYLE = {
@@ -201,14 +202,27 @@ def save_figures(result: LaunchResult, out_dir: str | os.PathLike[str]) -> list[
     out_dir : str or path-like
         The folder (created when missing).
     """
-    out = Path(out_dir)
     written = []
     for stem, build in FIGURES.items():
-        fig = build(result)
-        for fmt, extra in (("png", {"dpi": 150}), ("svg", {"metadata": {"Date": None}})):
-            buffer = io.BytesIO()
-            fig.savefig(buffer, format=fmt, **extra)
-            path = out / f"{stem}.{fmt}"
-            write_bytes_atomic(path, buffer.getvalue())
-            written.append(path)
+        written += write_figure(build(result), Path(out_dir) / stem)
+    return written
+
+
+def write_figure(fig: Figure, stem: str | os.PathLike[str]) -> list[Path]:
+    """Write ``fig`` atomically as ``STEM.png`` (150 dpi) and ``STEM.svg`` (no date stamp, so reproducible).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    stem : str or path-like
+        The path without its suffix; its folder is created when missing.
+    """
+    written = []
+    for fmt, extra in (("png", {"dpi": 150}), ("svg", {"metadata": {"Date": None}})):
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format=fmt, **extra)
+        path = Path(stem).with_name(f"{Path(stem).name}.{fmt}")
+        write_bytes_atomic(path, buffer.getvalue())
+        written.append(path)
     return written

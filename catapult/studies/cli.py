@@ -1,0 +1,125 @@
+"""``catapult montecarlo``: N launches over sampled parameters, on Dask or in-process.
+
+::
+
+    catapult montecarlo --samples N --seed S --uncertainty FILE [--config FILE] [--profile constant|FILE]
+                        [--sampling random|lhs|sobol] [--workers K | --scheduler tcp://HOST:PORT]
+                        [--chunk-size C] [--resume] [--parquet] [--no-figures] [--json] --out DIR
+
+Writes ``DIR/samples.csv`` (``sample``, the uncertain fields, the outputs), ``DIR/statistics.json``, the
+figures and ``DIR/chunks/`` (the rows of each finished chunk, read back by ``--resume``). Progress goes to
+stderr, silent under ``--json``, which prints one JSON object on stdout: ``samples``, ``computed``,
+``engine``, ``elapsed_s``, ``failure`` (the ``any`` failure's count, probability, Wilson interval), ``out``.
+
+Exit codes (DESIGN.md): 0 the study finished (its failing samples are results, not errors); 2 bad input
+(an invalid uncertainty table, configuration or profile, a bad option, an output folder holding another
+study, an unreachable scheduler) with a message naming the field or flag; 130 interrupted (finished chunks
+stay on disk: rerun with ``--resume``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+from pathlib import Path
+
+from catapult._stdio import stdout_to_stderr
+from catapult.parameters import ConfigError
+from catapult.profiles import ProfileError
+
+from .montecarlo import SCHEDULER_ENV, run_study
+from .sampling import Sampling
+from .uncertainty import load_study
+
+__all__ = ["register", "run"]
+
+EXIT_OK, EXIT_INPUT, EXIT_INTERRUPTED = 0, 2, 130
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add the ``montecarlo`` sub-command to ``subparsers``; its ``func`` returns the exit code.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-commands of ``catapult``.
+    """
+    parser = subparsers.add_parser(
+        "montecarlo",
+        help="Monte Carlo launches over uncertain parameters (Dask): table, statistics, sensitivities, figures",
+        description="Launch the catapult N times over parameters sampled from the [uncertainty] table; record "
+                    "each launch's summary and failure, then the statistics (quantiles, failure probabilities "
+                    "with Wilson intervals, Spearman sensitivities) and figures.",
+    )
+    parser.add_argument("--samples", type=int, required=True, metavar="N", help="number of launches")
+    parser.add_argument("--seed", type=int, required=True, metavar="S", help="seed of the design (>= 0)")
+    parser.add_argument("--uncertainty", type=Path, metavar="FILE",
+                        help="TOML file with the [uncertainty] table (and optionally [requirements] and "
+                             "configuration tables); default: the [uncertainty] table of --config")
+    parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
+    parser.add_argument("--profile", default="constant", metavar="constant|FILE",
+                        help="'constant' (launch.acceleration_mps2, default) or a catapult-profile/1 JSON file")
+    parser.add_argument("--sampling", choices=[s.value for s in Sampling], default=Sampling.RANDOM.value,
+                        help="design: plain random (default), Latin hypercube or Sobol'")
+    engine = parser.add_mutually_exclusive_group()
+    engine.add_argument("--workers", type=int, metavar="K",
+                        help="local worker processes (default: one per core; 1: in-process)")
+    engine.add_argument("--scheduler", metavar="ADDRESS",
+                        help=f"an existing Dask scheduler, tcp://HOST:PORT (default: ${SCHEDULER_ENV} when set)")
+    parser.add_argument("--chunk-size", type=int, metavar="C", help="launches per task (default: automatic)")
+    parser.add_argument("--resume", action="store_true",
+                        help="complete the study in --out, launching only the missing samples")
+    parser.add_argument("--parquet", action="store_true", help="also write samples.parquet (needs pyarrow)")
+    parser.add_argument("--no-figures", action="store_true", help="write the table and the statistics only")
+    parser.add_argument("--json", action="store_true", help="print one JSON object on stdout; no progress")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``catapult montecarlo`` with parsed ``args``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments.
+    """
+    reply: dict
+    code = EXIT_OK
+    with stdout_to_stderr() if args.json else contextlib.nullcontext():
+        try:
+            if args.uncertainty is None and args.config is None:
+                raise ConfigError("--uncertainty: give the uncertainty file (or a --config holding an "
+                                  "[uncertainty] table)", field="--uncertainty")
+            study = load_study(args.uncertainty, args.config)
+            result = run_study(study, args.samples, args.seed, args.out, sampling=args.sampling,
+                               profile=args.profile, workers=args.workers, scheduler=args.scheduler,
+                               resume=args.resume, chunk_size=args.chunk_size,
+                               progress=None if args.json else sys.stderr, figures=not args.no_figures,
+                               parquet=args.parquet)
+        except (ConfigError, ProfileError) as exc:
+            print(f"catapult montecarlo: {exc}", file=sys.stderr)
+            code, reply = EXIT_INPUT, {"error": str(exc), "exit_code": EXIT_INPUT}
+        except KeyboardInterrupt:
+            print(f"catapult montecarlo: interrupted; finished chunks are in {args.out / 'chunks'}: rerun with "
+                  "--resume", file=sys.stderr)
+            code, reply = EXIT_INTERRUPTED, {"error": "interrupted", "exit_code": EXIT_INTERRUPTED}
+        else:
+            stats = result.statistics
+            reply = {"samples": len(result.rows), "computed": result.computed, "engine": result.engine,
+                     "elapsed_s": result.elapsed_s, "failure": stats["failure"]["any"], "out": str(args.out)}
+            if not args.json:
+                anyf = stats["failure"]["any"]
+                lo, hi = anyf["wilson_ci95"]
+                print(f"{len(result.rows)} samples ({result.computed} launched, {result.engine}, "
+                      f"{result.elapsed_s:.1f} s); failure probability {anyf['probability']:.4g} "
+                      f"(95 % Wilson interval [{lo:.4g}, {hi:.4g}]); wrote {len(result.written)} files to {args.out}")
+                for mode, entry in stats["failure"].items():
+                    if mode != "any":
+                        print(f"  {mode:28s} {entry['count']} of {len(result.rows)}")
+    if args.json:
+        print(json.dumps(reply, allow_nan=False))
+    return code
