@@ -390,7 +390,8 @@ def run_study(
         The motor profile (a ``catapult-profile/1`` file, such as the optimiser writes); the constant
         acceleration ``launch.acceleration_mps2`` when None or ``"constant"``.
     workers : int, optional
-        Local worker processes (default: one per core; 1 runs in-process). Ignored with ``scheduler``.
+        Local worker processes (default: one per core, and in-process below :data:`SERIAL_BELOW` samples;
+        1 runs in-process). Ignored with ``scheduler``.
     scheduler : str, optional
         Address of an existing Dask scheduler; default ``$CATAPULT_DASK_SCHEDULER`` when set.
     resume : bool
@@ -454,7 +455,7 @@ def run_study(
     config_data = config_to_dict(study.config)
     requirements = study.requirements.describe()
     cores = workers or os.cpu_count() or 1
-    serial = scheduler is None and (cores == 1 or len(missing) < SERIAL_BELOW)
+    serial = scheduler is None and (cores == 1 or (workers is None and len(missing) < SERIAL_BELOW))
     size = chunk_size or max(1, min(MAX_CHUNK, math.ceil(len(missing) / (4 * (1 if serial else cores)))))
     chunks = list(_chunks(missing, size))
     report = _Progress(samples, len(done), progress)

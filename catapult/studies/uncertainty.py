@@ -202,8 +202,11 @@ def _entry(field: str, spec: Any, config: CatapultConfig) -> Uncertain:
     if "distribution" not in spec:
         raise UncertaintyError(f"uncertainty {field!r}: missing 'distribution' (one of "
                                f"{', '.join(d.value for d in Distribution)})", field=field)
-    dist = coerce(Distribution, spec["distribution"], field=f"uncertainty {field!r}: distribution",
-                  error=UncertaintyError)
+    try:
+        dist = coerce(Distribution, spec["distribution"], field=f"uncertainty {field!r}: distribution",
+                      error=ValueError)
+    except ValueError as exc:
+        raise UncertaintyError(str(exc), field=field) from None
     nominal = float(config_to_dict(config)[group][key])
     absolute, relative = _SPREAD_KEYS[dist]
     wrong = [k for k in ("sd", "relative_sd", "half_width", "relative_half_width")

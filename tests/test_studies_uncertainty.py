@@ -1,0 +1,158 @@
+"""The [uncertainty] table, the distributions, the sampling designs and the Wilson interval.
+
+References: the distributions against scipy's own truncated normal and log-normal moments; the designs
+against their defining properties (one stratum per sample for Latin hypercube, per-index streams for
+random); the Wilson interval against the roots of its defining quadratic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from catapult.parameters import CatapultConfig
+from catapult.studies import (
+    Distribution,
+    Sampling,
+    UncertaintyError,
+    load_study,
+    unit_design,
+    wilson_interval,
+)
+from catapult.studies.uncertainty import parse_requirements, parse_uncertainty
+
+NOMINAL = CatapultConfig()
+
+
+def _one(spec: dict, field: str = "cart.mass_kg"):
+    return parse_uncertainty({field: spec}, NOMINAL)[0]
+
+
+@pytest.mark.parametrize(("field", "spec", "named", "says"), [
+    ("cart.mas_kg", {"distribution": "normal", "sd": 0.1}, "cart.mas_kg", "did you mean 'cart.mass_kg'"),
+    ("wheels.count", {"distribution": "normal", "sd": 0.1}, "wheels.count", "unknown field"),
+    ("launch.release", {"distribution": "normal", "sd": 0.1}, "launch.release", "a choice"),
+    ("levitation.discs_per_container", {"distribution": "normal", "sd": 1.0}, "levitation.discs_per_container",
+     "an integer"),
+    ("cart.mass_kg", {"distribution": "gamma", "sd": 0.1}, "cart.mass_kg", "distribution"),
+    ("cart.mass_kg", {"sd": 0.1}, "cart.mass_kg", "missing 'distribution'"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": -0.1}, "cart.mass_kg", "spread > 0"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": 0.0}, "cart.mass_kg", "spread > 0"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": 0.1, "relative_sd": 0.1}, "cart.mass_kg", "exactly one"),
+    ("cart.mass_kg", {"distribution": "normal"}, "cart.mass_kg", "exactly one"),
+    ("cart.mass_kg", {"distribution": "uniform", "sd": 0.1}, "cart.mass_kg", "does not apply"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": "big"}, "cart.mass_kg", "finite number"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": 0.1, "width": 2}, "cart.mass_kg", "unknown key 'width'"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": 0.1, "lower": 4.5}, "cart.mass_kg", "exclude the nominal"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": 0.1, "upper": 3.0}, "cart.mass_kg", "exclude the nominal"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": 0.1, "lower": 5, "upper": 3}, "cart.mass_kg", "not below"),
+    ("cart.mass_kg", {"distribution": "truncated_normal", "sd": 0.1}, "cart.mass_kg", "needs 'lower' or 'upper'"),
+    ("cart.motor_x_m", {"distribution": "normal", "relative_sd": 0.1}, "cart.motor_x_m", "nominal value of 0"),
+    ("cart.motor_x_m", {"distribution": "lognormal", "sd": 0.01}, "cart.motor_x_m", "nominal value > 0"),
+    ("cart.mass_kg", 0.1, "cart.mass_kg", "inline table"),
+])
+def test_bad_entries_are_refused_naming_the_field(field, spec, named, says):
+    with pytest.raises(UncertaintyError) as info:
+        parse_uncertainty({field: spec}, NOMINAL)
+    assert info.value.field == named
+    assert named in str(info.value) and says in str(info.value)
+
+
+def test_bad_requirements_and_empty_tables_are_refused():
+    with pytest.raises(UncertaintyError, match="unknown key 'min_speed'") as info:
+        parse_requirements({"min_speed": 3.0})
+    assert info.value.field == "requirements.min_speed"
+    with pytest.raises(UncertaintyError, match="non-empty"):
+        parse_uncertainty({}, NOMINAL)
+
+
+def test_study_file_splits_uncertainty_requirements_and_configuration(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text('[uncertainty]\n"cart.mass_kg" = { distribution = "uniform", relative_half_width = 0.05 }\n'
+                    "[requirements]\nmin_gap_m = 0.002\n[cart]\nmass_kg = 5.0\n")
+    study = load_study(path)
+    assert study.config.cart.mass_kg == 5.0
+    (entry,) = study.uncertain
+    assert entry.nominal == 5.0 and entry.spread == pytest.approx(0.25, rel=1e-15)
+    assert study.requirements.min_gap_m == 0.002
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[uncertainty]\n"cart.mass_kg" = { distribution = "normal", sd = -1 }\n')
+    with pytest.raises(UncertaintyError, match=str(bad)):
+        load_study(bad)
+
+
+def test_truncated_normal_matches_scipy_truncnorm():
+    # Reference: scipy.stats.truncnorm, an independent implementation of the truncated normal (1e-12).
+    entry = _one({"distribution": "truncated_normal", "sd": 0.3, "lower": 3.8, "upper": 4.5})
+    u = np.linspace(0.001, 0.999, 57)
+    a, b = (3.8 - 4.0) / 0.3, (4.5 - 4.0) / 0.3
+    np.testing.assert_allclose(entry.ppf(u), stats.truncnorm(a, b, loc=4.0, scale=0.3).ppf(u), rtol=1e-12)
+
+
+def test_normal_is_cut_to_the_schema_range():
+    # cart.mass_kg > 0 in the schema: a normal of sd 4 kg about 4 kg must never give a non-positive mass.
+    entry = _one({"distribution": "normal", "sd": 4.0})
+    assert entry.lower == 0.0 and entry.upper == 1000.0
+    assert np.all(entry.ppf(np.linspace(1e-9, 1 - 1e-9, 101)) > 0)
+
+
+def test_lognormal_has_the_requested_mean_and_sd():
+    # Mean and standard deviation of X from the log-normal moment formulas, computed by scipy's quadrature.
+    entry = _one({"distribution": "lognormal", "relative_sd": 0.2})
+    dist = entry._frozen()
+    assert dist.mean() == pytest.approx(4.0, rel=1e-12)
+    assert dist.std() == pytest.approx(0.8, rel=1e-12)
+    assert entry.distribution is Distribution.LOGNORMAL
+
+
+def test_uniform_spans_the_half_width():
+    entry = _one({"distribution": "uniform", "half_width": 0.5})
+    np.testing.assert_allclose(entry.ppf(np.array([0.0, 0.25, 0.5, 1.0])), [3.5, 3.75, 4.0, 4.5], rtol=1e-15)
+
+
+def test_random_design_rows_do_not_depend_on_the_study_size():
+    # Each sample has its own stream (SeedSequence(seed, spawn_key=(i,))): the first 10 rows of a 25-sample
+    # design are the 10-sample design, and equal the i-th child of SeedSequence(seed).spawn.
+    small, big = unit_design(10, 3, 42), unit_design(25, 3, 42)
+    np.testing.assert_array_equal(small, big[:10])
+    child = np.random.SeedSequence(42).spawn(8)[7]
+    np.testing.assert_array_equal(big[7], np.random.default_rng(child).random(3))
+    assert not np.array_equal(unit_design(10, 3, 43), small)
+
+
+def test_latin_hypercube_hits_every_stratum_once():
+    n = 37
+    design = unit_design(n, 4, 5, Sampling.LHS)
+    for column in design.T:
+        assert sorted(np.floor(column * n).astype(int)) == list(range(n))
+    np.testing.assert_array_equal(design, unit_design(n, 4, 5, "lhs"))
+
+
+def test_sobol_design_is_balanced_at_a_power_of_two():
+    # A scrambled Sobol' net of 2^m points has exactly 2^(m-1) points in each half of every axis.
+    design = unit_design(64, 3, 9, Sampling.SOBOL)
+    assert np.all((design < 0.5).sum(axis=0) == 32)
+    np.testing.assert_array_equal(unit_design(40, 3, 9, "sobol"), design[:40])
+
+
+def _wilson_by_roots(k: int, n: int, z: float) -> tuple[float, float]:
+    # The Wilson interval is the set of p with (k/n - p)^2 <= z^2 p (1 - p) / n: the roots of
+    # (1 + z^2/n) p^2 - (2 k/n + z^2/n) p + (k/n)^2 = 0.
+    phat = k / n
+    roots = np.roots([1 + z * z / n, -(2 * phat + z * z / n), phat * phat])
+    return float(min(roots.real)), float(max(roots.real))
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 10), (1, 10), (5, 10), (10, 10), (3, 1000), (250, 400)])
+def test_wilson_interval_matches_its_quadratic(k, n):
+    z = stats.norm.ppf(0.975)
+    lo, hi = wilson_interval(k, n)
+    ref = _wilson_by_roots(k, n, z)
+    assert lo == pytest.approx(ref[0], abs=1e-12) and hi == pytest.approx(ref[1], abs=1e-12)
+    assert 0.0 <= lo <= k / n <= hi <= 1.0
+    with pytest.raises(ValueError, match="k = 11, n = 10"):
+        wilson_interval(11, 10)
+    assert math.isclose(z, 1.959963984540054, rel_tol=1e-15)
