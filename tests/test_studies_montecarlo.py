@@ -1,0 +1,263 @@
+"""Monte Carlo studies: analytic failure probability, identical tables on every engine, resume, failures kept.
+
+References: the release speed of a constant-acceleration launch over the powered length L is sqrt(2 a L)
+(the paper's section 8 launch), so with a ~ N(mu, sd) the probability of releasing below v_min is
+Phi((v_min^2 / (2 L) - mu) / sd) from the normal CDF; the serial in-process run is the reference of the
+distributed ones (bit-identical rows are required, not approximate ones).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from catapult.cli import main
+from catapult.studies import OUTPUT_COLUMNS, StudyError, load_study, run_study
+
+ACCEL_STUDY = {
+    "uncertainty": {"launch.acceleration_mps2": {"distribution": "normal", "sd": 1.0}},
+    "requirements": {"min_release_speed_mps": 15.0},
+}
+MIXED_STUDY = {
+    "uncertainty": {
+        "levitation.reference_force_N": {"distribution": "normal", "relative_sd": 0.1},
+        "cart.mass_kg": {"distribution": "uniform", "relative_half_width": 0.05},
+        "uav.cg_x_m": {"distribution": "truncated_normal", "sd": 0.005, "lower": -0.01, "upper": 0.01},
+    },
+    "requirements": {"min_gap_m": 0.006},
+}
+N_MIXED = 12
+
+
+def _toml(path: Path, study: dict) -> Path:
+    import tomli_w
+
+    path.write_text(tomli_w.dumps(study))
+    return path
+
+
+@pytest.fixture(scope="module")
+def serial_mixed(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    return run_study(load_study(MIXED_STUDY), N_MIXED, 11, out, workers=1, chunk_size=3, progress=None,
+                     figures=False), out
+
+
+def test_failure_probability_of_a_normal_acceleration_matches_the_normal_cdf(tmp_path):
+    n, length = 40, 8.0
+    result = run_study(load_study(ACCEL_STUDY), n, 3, tmp_path, sampling="lhs", workers=1, progress=None,
+                       figures=False)
+    a = result.column("launch.acceleration_mps2")
+    v = result.column("release_speed_mps")
+    # Each launch: v = sqrt(2 a L) to 1e-8 (the integrator's tolerance), so the failure set is a < v_min^2/(2L).
+    np.testing.assert_allclose(v, np.sqrt(2.0 * a * length), rtol=1e-8)
+    a_crit = 15.0**2 / (2.0 * length)
+    failed = result.column("status") != "ok"
+    np.testing.assert_array_equal(failed, a < a_crit)
+    p = stats.norm.cdf((a_crit - 14.7) / 1.0)
+    entry = result.statistics["failure"]["min_release_speed_mps"]
+    # A Latin hypercube puts one sample in each of n equal-probability strata: k is within 1 of n p.
+    assert abs(entry["count"] - n * p) <= 1.0
+    lo, hi = entry["wilson_ci95"]
+    assert lo < p < hi
+    assert result.statistics["failure"]["any"]["count"] == entry["count"]
+    # The release speed rises with the acceleration: rank correlation exactly 1.
+    assert result.statistics["spearman"]["release_speed_mps"]["launch.acceleration_mps2"] == pytest.approx(1.0)
+
+
+def test_a_failing_sample_is_an_outcome_not_a_crash(tmp_path):
+    # A 60 % weaker levitation law cannot carry the cart (rejected before integrating, exit 2 for one
+    # launch); in a study it is a recorded failure with its reason.
+    study = load_study({"uncertainty": {"levitation.reference_force_N": {
+        "distribution": "uniform", "relative_half_width": 0.9}}})
+    result = run_study(study, 8, 2, tmp_path, sampling="lhs", progress=None, figures=False)
+    statuses = {r["status"] for r in result.rows}
+    assert "input_rejected" in statuses and "ok" in statuses
+    rejected = [r for r in result.rows if r["status"] == "input_rejected"]
+    assert all("levitate" in r["reason"] for r in rejected)
+    assert all(r["release_speed_mps"] is None for r in rejected)
+    assert result.statistics["failure"]["input_rejected"]["count"] == len(rejected)
+
+
+def test_table_and_statistics_files(serial_mixed):
+    result, out = serial_mixed
+    with (out / "samples.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert [int(r["sample"]) for r in rows] == list(range(N_MIXED))
+    assert list(rows[0]) == ["sample", *MIXED_STUDY["uncertainty"], *OUTPUT_COLUMNS]
+    for r, kept in zip(rows, result.rows, strict=True):
+        assert float(r["cart.mass_kg"]) == kept["cart.mass_kg"]  # repr round trip: exact
+    stats_file = json.loads((out / "statistics.json").read_text())
+    assert stats_file["samples"] == N_MIXED
+    gaps = result.column("min_gap_m")
+    assert stats_file["outputs"]["min_gap_m"]["quantiles"]["0.5"] == pytest.approx(
+        float(np.nanmedian(gaps)), rel=1e-15)
+    assert stats_file["failure"]["min_gap_m"]["count"] == int(np.sum(gaps < 0.006))
+
+
+def test_two_local_workers_give_the_serial_table(serial_mixed, tmp_path):
+    reference, _ = serial_mixed
+    result = run_study(load_study(MIXED_STUDY), N_MIXED, 11, tmp_path, workers=2, chunk_size=2, progress=None,
+                       figures=False)
+    assert result.engine == "local:2"
+    assert result.rows == reference.rows
+
+
+def test_resume_after_an_interruption_launches_only_what_is_missing(serial_mixed, tmp_path):
+    reference, _ = serial_mixed
+    study = load_study(MIXED_STUDY)
+    seen = []
+
+    def interrupt(rows):
+        seen.append([r["sample"] for r in rows])
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study, N_MIXED, 11, tmp_path, workers=1, chunk_size=3, progress=None, figures=False,
+                  on_chunk=interrupt)
+    kept = sorted((tmp_path / "chunks").glob("*.json"))
+    assert len(kept) == 2
+    before = {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in kept}
+    with pytest.raises(StudyError, match="--resume"):
+        run_study(study, N_MIXED, 11, tmp_path, workers=1, progress=None, figures=False)
+    with pytest.raises(StudyError, match="seed"):
+        run_study(study, N_MIXED, 12, tmp_path, workers=1, resume=True, progress=None, figures=False)
+    launched = []
+    result = run_study(study, N_MIXED, 11, tmp_path, workers=1, chunk_size=3, resume=True, progress=None,
+                       figures=False, on_chunk=lambda rows: launched.extend(r["sample"] for r in rows))
+    assert sorted(launched) == list(range(6, N_MIXED)) and result.computed == 6
+    assert {p: (p.stat().st_mtime_ns, p.read_bytes()) for p in kept} == before
+    assert result.rows == reference.rows
+
+
+@pytest.mark.parametrize(("table", "field"), [
+    ('"cart.mass_kgg" = { distribution = "normal", sd = 0.1 }', "cart.mass_kgg"),
+    ('"cart.mass_kg" = { distribution = "normal", relative_sd = -0.1 }', "cart.mass_kg"),
+    ('"cart.mass_kg" = { distribution = "uniform", half_width = 0.1, lower = 4.2 }', "cart.mass_kg"),
+])
+def test_cli_refuses_bad_tables_with_exit_2_naming_the_field(tmp_path, capsys, table, field):
+    path = tmp_path / "u.toml"
+    path.write_text(f"[uncertainty]\n{table}\n")
+    code = main(["montecarlo", "--samples", "4", "--seed", "1", "--uncertainty", str(path), "--out",
+                 str(tmp_path / "out"), "--json"])
+    assert code == 2
+    reply = json.loads(capsys.readouterr().out)
+    assert reply["exit_code"] == 2 and field in reply["error"]
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_refuses_bad_options_with_exit_2(tmp_path, capsys):
+    path = _toml(tmp_path / "u.toml", ACCEL_STUDY)
+    assert main(["montecarlo", "--samples", "0", "--seed", "1", "--uncertainty", str(path),
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "--samples = 0" in capsys.readouterr().err
+    assert main(["montecarlo", "--samples", "3", "--seed", "1", "--uncertainty", str(path), "--workers", "1",
+                 "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "o")]) == 2
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_for_workers(address: str, count: int, timeout: float = 60.0) -> None:
+    from distributed import Client
+
+    with Client(address, timeout="30s") as client:
+        client.wait_for_workers(count, timeout=timeout)
+
+
+class _DaskCluster:
+    """A real ``dask scheduler`` and ``dask worker`` processes on 127.0.0.1 (a random free port)."""
+
+    def __init__(self, workers: int) -> None:
+        self.address = f"tcp://127.0.0.1:{_free_port()}"
+        env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+        dask = [sys.executable, "-m", "dask"]
+        self.scheduler = subprocess.Popen(
+            [*dask, "scheduler", "--host", "127.0.0.1", "--port", self.address.rsplit(":", 1)[1],
+             "--no-dashboard"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.workers = [subprocess.Popen(
+            [*dask, "worker", self.address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+             "--death-timeout", "60"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for _ in range(workers)]
+
+    def close(self) -> None:
+        for proc in [*self.workers, self.scheduler]:
+            if proc.poll() is None:
+                proc.terminate()
+        for proc in [*self.workers, self.scheduler]:
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+@pytest.fixture
+def dask_cluster(request):
+    cluster = _DaskCluster(getattr(request, "param", 1))
+    try:
+        _wait_for_workers(cluster.address, len(cluster.workers))
+        yield cluster
+    finally:
+        cluster.close()
+
+
+def test_cli_study_on_an_existing_scheduler(serial_mixed, dask_cluster, tmp_path, capsys):
+    _, reference_out = serial_mixed
+    path = _toml(tmp_path / "u.toml", MIXED_STUDY)
+    out = tmp_path / "out"
+    code = main(["montecarlo", "--samples", str(N_MIXED), "--seed", "11", "--uncertainty", str(path),
+                 "--scheduler", dask_cluster.address, "--chunk-size", "4", "--no-figures", "--json", "--out",
+                 str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    reply = json.loads(captured.out)
+    assert reply["engine"] == dask_cluster.address and reply["computed"] == N_MIXED
+    assert "montecarlo:" not in captured.err  # silent under --json
+    assert (out / "samples.csv").read_bytes() == (reference_out / "samples.csv").read_bytes()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("dask_cluster", [2], indirect=True)
+def test_a_killed_worker_still_gives_every_sample_once(serial_mixed, dask_cluster, tmp_path):
+    reference, _ = serial_mixed
+    study = load_study(MIXED_STUDY)
+    victim = dask_cluster.workers[0]
+    first = threading.Event()
+
+    def kill_after_first(rows):
+        if not first.is_set():
+            first.set()
+            os.kill(victim.pid, signal.SIGKILL)
+
+    result = run_study(study, N_MIXED, 11, tmp_path, scheduler=dask_cluster.address, chunk_size=1,
+                       progress=None, figures=False, on_chunk=kill_after_first)
+    assert victim.wait(timeout=10) == -signal.SIGKILL
+    assert [r["sample"] for r in result.rows] == list(range(N_MIXED))
+    assert result.rows == reference.rows
+    assert len(list((tmp_path / "chunks").glob("*.json"))) == N_MIXED
+
+
+def test_figures_are_written(tmp_path):
+    result = run_study(load_study(MIXED_STUDY), 6, 1, tmp_path, workers=1, progress=None)
+    names = {p.name for p in result.written}
+    assert {"distributions.png", "tornado.svg", "worst_inputs.png"} <= names
+    assert all(p.stat().st_size > 1000 for p in result.written)
+    assert math.isfinite(result.elapsed_s) and result.elapsed_s > 0
