@@ -3,8 +3,8 @@
 Independent answers: each method is the other's reference. The default catapult, minimal peak acceleration
 alone, N = 30: multiple shooting (RK4) and Radau and Legendre collocation discretise the dynamics
 differently (errors O(h^4) and O(h^5..6)) and impose the peak epigraph at the same nodes; the objectives
-agree to 1e-3 relative (the brief's tolerance; measured ~2e-4). IPOPT and fatrop solve the same NLP and
-reach the same optimum to 1e-3 relative (local optima of this nonconvex NLP may differ slightly).
+agree to 1e-3 relative (the brief's tolerance; measured ~2e-4). IPOPT and fatrop solve the same NLP from the
+same start and reach the same optimum to 1e-6 relative (measured 2e-15).
 """
 
 from __future__ import annotations
@@ -52,8 +52,10 @@ def test_ipopt_and_fatrop_agree(solutions: dict) -> None:
     fatrop = LaunchOptimizer(PROBLEM, TranscriptionChoice.RADAU.make(30), Solver(choice=SolverChoice.FATROP)).solve()
     ipopt = solutions[TranscriptionChoice.RADAU]
     assert fatrop.success and fatrop.stats.solver == "fatrop"
-    assert fatrop.objective == pytest.approx(ipopt.objective, rel=1e-3)
-    assert fatrop.release_time_s == pytest.approx(ipopt.release_time_s, rel=5e-2)
+    # The same NLP (same transcription, N, start) to the same tolerance: the same local optimum, the objective
+    # and the release time to 1e-6 relative (a margin on the solvers' 1e-8 stopping tolerance; measured 2e-15).
+    assert fatrop.objective == pytest.approx(ipopt.objective, rel=1e-6)
+    assert fatrop.release_time_s == pytest.approx(ipopt.release_time_s, rel=1e-6)
 
 
 def test_profile_of_the_solution_respects_its_bounds(solutions: dict) -> None:
