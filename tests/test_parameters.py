@@ -202,45 +202,49 @@ def test_unknown_group_and_key_are_named_with_the_allowed_ones(tmp_path: Path) -
         pm.with_values(CatapultConfig(), {"rotor.rpm": 1.0})
 
 
+def assert_refusal(error: pytest.ExceptionInfo, field: str, value: str, *expected: str) -> None:
+    """The refusal names the field and the value the user wrote and says what was expected (each part in
+    the message, whatever the wording around them), and carries the field for programmatic use."""
+    message = str(error.value)
+    assert f"{field} = {value}" in message, message
+    for part in expected:
+        assert part in message, f"{part!r} missing from {message!r}"
+    assert error.value.field == field
+
+
 @pytest.mark.parametrize(
-    ("name", "value", "message"),
+    ("name", "value", "shown", "expected"),
     [
-        ("cart.mass_kg", -1.0, "cart.mass_kg = -1.0: expected a value in (0, 1000] kg"),
-        ("cart.mass_kg", 0, "cart.mass_kg = 0.0: expected a value in (0, 1000] kg"),
-        ("environment.gravity_mps2", 31.0, "environment.gravity_mps2 = 31.0: expected a value in (0, 30] m/s^2"),
-        ("levitation.field_factor", 0.0, "levitation.field_factor = 0.0: expected a value in (0, 10]"),
-        ("levitation.discs_per_container", 0, "levitation.discs_per_container = 0: expected a value in [1, 100]"),
-        (
-            "track.base_inclination_rad",
-            2.0,
-            "track.base_inclination_rad = 2.0: expected a value in (-1.5708, 1.5708) rad",
-        ),
-        (
-            "levitation.vertical_damping_Nspm",
-            -5.0,
-            "levitation.vertical_damping_Nspm = -5.0: expected a value in [0, 10000] N s/m",
-        ),
+        ("cart.mass_kg", -1.0, "-1.0", ("(0, 1000]", "kg")),
+        ("cart.mass_kg", 0, "0", ("(0, 1000]", "kg")),
+        ("environment.gravity_mps2", 31.0, "31.0", ("(0, 30]", "m/s^2")),
+        ("levitation.field_factor", 0.0, "0.0", ("(0, 10]",)),
+        ("levitation.discs_per_container", 0, "0", ("[1, 100]",)),
+        ("track.base_inclination_rad", 2.0, "2.0", ("(-1.5708, 1.5708)", "rad")),
+        ("levitation.vertical_damping_Nspm", -5.0, "-5.0", ("[0, 10000]", "N s/m")),
     ],
 )
-def test_out_of_range_names_field_value_and_range(name: str, value: float, message: str) -> None:
-    with pytest.raises(ConfigError, match=re.escape(message)) as e:
+def test_out_of_range_names_field_value_and_range(name: str, value: float, shown: str,
+                                                  expected: tuple[str, ...]) -> None:
+    with pytest.raises(ConfigError) as e:
         pm.with_values(CatapultConfig(), {name: value})
-    assert e.value.field == name
+    assert_refusal(e, name, shown, *expected)
 
 
 @pytest.mark.parametrize(
-    ("value", "message"),
+    ("value", "shown", "expected"),
     [
-        ("heavy", "cart.mass_kg = 'heavy': expected a number"),
-        (True, "cart.mass_kg = True: expected a number"),
-        ([4.0], "cart.mass_kg = [4.0]: expected a number"),
-        (float("nan"), "cart.mass_kg = nan: expected a finite number"),
-        (float("inf"), "cart.mass_kg = inf: expected a finite number"),
+        ("heavy", "'heavy'", "a number"),
+        (True, "True", "a number"),
+        ([4.0], "[4.0]", "a number"),
+        (float("nan"), "nan", "a finite number"),
+        (float("inf"), "inf", "a finite number"),
     ],
 )
-def test_non_numbers_and_non_finite_are_rejected(value: object, message: str) -> None:
-    with pytest.raises(ConfigError, match=re.escape(message)):
+def test_non_numbers_and_non_finite_are_rejected(value: object, shown: str, expected: str) -> None:
+    with pytest.raises(ConfigError) as e:
         pm.config_from_dict({"cart": {"mass_kg": value}})
+    assert_refusal(e, "cart.mass_kg", shown, expected)
 
 
 def test_toml_type_errors_name_the_field(tmp_path: Path) -> None:
