@@ -147,12 +147,17 @@ def test_generated_function_equals_in_memory(name: str, exported: Exported) -> N
                                        err_msg=f"{name}.{built.name_out(k)}")
 
 
-# --------------------------------------------------------------------------------- SymPy as reference
+# ------------------------------------------------------------- the translator, with SymPy as reference
 BODIES = {"cart_ode": model.cart_model, "cart_alone_ode": model.cart_alone_model, "uav_ode": model.uav_model}
 
 
 @pytest.mark.parametrize("name", list(BODIES))
-def test_ode_equals_lambdified_sympy_model(name: str, exported: Exported) -> None:
+def test_translator_keeps_the_sympy_model(name: str, exported: Exported) -> None:
+    # What this checks is the SymPy -> CasADi translation (derivation.to_casadi) of the composed model, not
+    # its physics: both sides evaluate the same model.compose(). The physics references of the exported ODEs
+    # are elsewhere: the launch against kinematics and the work-energy theorem (test_simulate.py), free
+    # flight against the momentum and angular-momentum laws (test_free_flight.py), the rigid body against
+    # Kane's method (test_crosscheck.py).
     body = BODIES[name]()
     u_symbols = body.inputs[1][1]
     reference = sp.lambdify([list(STATE), list(u_symbols), [param(n) for n in P_NAMES]],
