@@ -127,3 +127,40 @@ def test_register_mounts_the_sub_command_on_any_parser() -> None:
     args = parser.parse_args(["simulate", "--integrator", "idas", "--profile", "constant"])
     assert args.func is not None and args.integrator == "idas" and args.out is None  # out/simulate unless --json
     assert "--json" in simulate.format_help()
+
+
+#: The documented type of each ``simulate --json`` key (the summary's docstring and README): a number where a
+#: quantity exists in the run (``None`` where it does not, e.g. no release), names as strings, flags as bools.
+SUMMARY_TYPES = {"min_gap_container": str, "contact": (dict, type(None)), "overrun": bool, "released": bool,
+                 "outcome": str, "uav_outcome": (str, type(None)), "thrust_saturated": bool, "integrator": str}
+OUTCOMES = {"stopped", "rail_contact", "overrun", "left_track", "time_limit"}
+
+
+def check_summary_schema(summary: dict) -> None:
+    assert tuple(summary) == SUMMARY_KEYS
+    for key, value in summary.items():
+        expected = SUMMARY_TYPES.get(key, (float, type(None)))
+        assert isinstance(value, expected) and not (expected == (float, type(None)) and isinstance(value, bool)), (
+            f"{key} = {value!r}: expected {expected}")
+    assert summary["outcome"] in OUTCOMES
+    if summary["contact"] is not None:
+        assert {"time_s", "container", "position_m"} <= set(summary["contact"])
+
+
+def test_json_schema_of_a_successful_launch(json_run: dict) -> None:
+    summary = json.loads(json_run["stdout"])
+    check_summary_schema(summary)
+    # A released, stopped launch has every scalar of the release and of the stop.
+    assert all(isinstance(summary[k], float) for k in ("release_time_s", "release_speed_mps", "cart_stop_time_s",
+                                                        "uav_height_gain_1s_m", "uav_airspeed_at_release_mps"))
+
+
+def test_json_schema_of_a_rail_contact(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    profile = ProfileTable("time_s", "acceleration_mps2", [0.0, 0.2, 0.25], [60.0, 60.0, 0.0],
+                           meta={"written_by": "test"})
+    path = profile.save(tmp_path / "hard_start.json")
+    assert run_cli(["simulate", "--profile", str(path), "--json", "--no-figures", "--out", str(tmp_path / "o")]) == 1
+    summary = json.loads(capsys.readouterr().out)
+    check_summary_schema(summary)
+    assert summary["released"] is False and summary["release_time_s"] is None
+    assert isinstance(summary["contact"]["time_s"], float)
