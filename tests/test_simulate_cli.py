@@ -164,3 +164,22 @@ def test_json_schema_of_a_rail_contact(tmp_path: Path, capsys: pytest.CaptureFix
     check_summary_schema(summary)
     assert summary["released"] is False and summary["release_time_s"] is None
     assert isinstance(summary["contact"]["time_s"], float)
+
+
+def test_an_integrator_failure_exits_1_with_its_status(monkeypatch: pytest.MonkeyPatch,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    # DESIGN's exit codes: a failure during the run (here the integrator's, as SimulationError) is exit 1 with
+    # the failure's own message on stderr and in the JSON reply, never a traceback nor exit 2.
+    from catapult.simulate import SimulationError
+    from catapult.simulate import cli as simulate_cli
+
+    def failing(*args: object, **kwargs: object) -> None:
+        raise SimulationError("cvodes failed in the attached phase: CV_CONV_FAILURE", phase="attached",
+                              time_s=0.5, states=())
+
+    monkeypatch.setattr(simulate_cli, "simulate_launch", failing)
+    assert run_cli(["simulate", "--json"]) == 1
+    captured = capsys.readouterr()
+    assert "CV_CONV_FAILURE" in captured.err and "Traceback" not in captured.err
+    reply = json.loads(captured.out)
+    assert reply["exit_code"] == 1 and "CV_CONV_FAILURE" in reply["error"]
