@@ -73,6 +73,10 @@ class LevitationFit:
         Number of measurements fitted.
     iterations : int
         Levenberg-Marquardt iterations used.
+    covariance : tuple of tuple of float
+        Asymptotic covariance of ``(A [N], lam [m])`` at the optimum, ``s^2 (J^T J)^-1`` with ``J`` the
+        Jacobian of the residuals in absolute units and ``s^2 = sum r^2 / (n - 2)`` the residual variance
+        (the estimate ``scipy.optimize.curve_fit`` reports as ``pcov``); zeros when ``n <= 2``.
     """
 
     reference_force_N: float
@@ -81,6 +85,18 @@ class LevitationFit:
     max_relative_residual: float
     n_points: int
     iterations: int = 0
+    covariance: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
+
+    @property
+    def standard_errors(self) -> tuple[float, float]:
+        """Standard errors of ``A`` [N] and ``lam`` [m]: square roots of the covariance's diagonal."""
+        return math.sqrt(self.covariance[0][0]), math.sqrt(self.covariance[1][1])
+
+    @property
+    def correlation(self) -> float:
+        """Correlation coefficient of the estimates of ``A`` and ``lam`` [-] (0 when undefined)."""
+        sa, sl = self.standard_errors
+        return self.covariance[0][1] / (sa * sl) if sa > 0 and sl > 0 else 0.0
 
     def force(self, gap_m: ArrayLike) -> np.ndarray:
         """The fitted ZFC force [N] at ``gap_m`` [m].
@@ -148,6 +164,8 @@ def fit_zfc(gaps_m: ArrayLike, forces_N: ArrayLike) -> LevitationFit:
         step_gn = np.linalg.lstsq(js, -r, rcond=None)[0]
         if float(np.max(np.abs(step_gn))) < STEP_TOLERANCE:
             rms = math.sqrt(cost / h.size)
+            jac = np.column_stack([e, x[0] * e * h / x[1] ** 2])
+            cov = (cost / (h.size - 2) * np.linalg.inv(jac.T @ jac)) if h.size > 2 else np.zeros((2, 2))
             return LevitationFit(
                 reference_force_N=float(x[0]),
                 decay_length_m=float(x[1]),
@@ -155,6 +173,7 @@ def fit_zfc(gaps_m: ArrayLike, forces_N: ArrayLike) -> LevitationFit:
                 max_relative_residual=float(np.max(np.abs(r) / np.abs(f))),
                 n_points=int(h.size),
                 iterations=iteration,
+                covariance=((float(cov[0, 0]), float(cov[0, 1])), (float(cov[1, 0]), float(cov[1, 1]))),
             )
         d = np.sqrt(np.sum(js * js, axis=0))
         while True:

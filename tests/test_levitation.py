@@ -54,6 +54,19 @@ def test_fit_matches_scipy_curve_fit() -> None:
     assert fit.n_points == 6
 
 
+def test_fit_covariance_matches_scipy_curve_fit_pcov() -> None:
+    # Reference: curve_fit's pcov, s^2 (J^T J)^-1 from its own Jacobian at its own optimum (1e-6: the two
+    # optima agree to 1e-8 and the Jacobians are evaluated there).
+    gaps, forces = lf.load_reference_data()
+    fit = lf.fit_zfc(gaps, forces)
+    _, pcov = curve_fit(lambda h, a, lam: a * np.exp(-h / lam), gaps, forces, p0=[100.0, 0.01],
+                        xtol=1e-15, ftol=1e-15, gtol=1e-15, maxfev=10000)
+    np.testing.assert_allclose(np.array(fit.covariance), pcov, rtol=1e-6)
+    sa, sl = fit.standard_errors
+    assert fit.correlation == pytest.approx(pcov[0, 1] / math.sqrt(pcov[0, 0] * pcov[1, 1]), rel=1e-6)
+    assert sa > 0 and sl > 0 and -1 < fit.correlation < 1
+
+
 def test_fit_residuals_are_reported_and_small() -> None:
     gaps, forces = lf.load_reference_data()
     fit = lf.reference_fit()
