@@ -8,6 +8,7 @@ random); the Wilson interval against the roots of its defining quadratic.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -156,3 +157,44 @@ def test_wilson_interval_matches_its_quadratic(k, n):
     with pytest.raises(ValueError, match="k = 11, n = 10"):
         wilson_interval(11, 10)
     assert math.isclose(z, 1.959963984540054, rel_tol=1e-15)
+
+
+def _correlated(rho, other="levitation.decay_length_m"):
+    return {"uncertainty": {
+        "levitation.reference_force_N": {"distribution": "normal", "sd": 1.4, "correlation": {other: rho}},
+        "levitation.decay_length_m": {"distribution": "normal", "sd": 2e-4}}}
+
+
+def test_correlated_normals_have_the_requested_correlation():
+    # Normal marginals through a Gaussian copula are bivariate normal with correlation rho; the sample
+    # correlation of n = 4000 has a standard error (1 - rho^2) / sqrt(n) = 0.0044, so 0.02 is 4.5 of them.
+    from catapult.studies import design_values
+
+    study = load_study(_correlated(-0.85))
+    values = design_values(study, 4000, 3, "random")
+    assert np.corrcoef(values.T)[0, 1] == pytest.approx(-0.85, abs=0.02)
+    assert np.std(values[:, 0]) == pytest.approx(1.4, rel=0.05)
+    independent = design_values(load_study({"uncertainty": {
+        k: {kk: vv for kk, vv in v.items() if kk != "correlation"} for k, v in _correlated(0.5)["uncertainty"].items()
+    }}), 4000, 3, "random")
+    assert abs(np.corrcoef(independent.T)[0, 1]) < 0.05
+
+
+@pytest.mark.parametrize(("rho", "other", "says"), [
+    (1.0, "levitation.decay_length_m", "in (-1, 1)"),
+    (0.3, "cart.mass_kg", "another field"),
+    (0.3, "levitation.reference_force_N", "another field"),
+])
+def test_bad_correlations_are_refused(rho, other, says):
+    with pytest.raises(UncertaintyError, match=re.escape(says)) as info:
+        load_study(_correlated(rho, other))
+    assert info.value.field == "levitation.reference_force_N"
+
+
+def test_correlations_must_form_a_positive_definite_matrix():
+    table = {f: {"distribution": "normal", "relative_sd": 0.1} for f in
+             ("cart.mass_kg", "uav.mass_kg", "levitation.reference_force_N")}
+    table["cart.mass_kg"]["correlation"] = {"uav.mass_kg": 0.9, "levitation.reference_force_N": 0.9}
+    table["uav.mass_kg"]["correlation"] = {"levitation.reference_force_N": -0.9}
+    with pytest.raises(UncertaintyError, match="positive definite"):
+        load_study({"uncertainty": table})

@@ -211,7 +211,7 @@ def design_values(study: Study, samples: int, seed: int, sampling: Sampling | st
     sampling : Sampling or str
         ``random``, ``lhs`` or ``sobol``.
     """
-    unit = unit_design(samples, len(study.uncertain), seed, sampling)
+    unit = study.correlate(unit_design(samples, len(study.uncertain), seed, sampling))
     return np.column_stack([u.ppf(unit[:, j]) for j, u in enumerate(study.uncertain)])
 
 
@@ -284,6 +284,7 @@ def _manifest(study: Study, samples: int, seed: int, sampling: Sampling, profile
               integrator: str | None) -> dict[str, Any]:
     return {"format": FORMAT, "samples": samples, "seed": seed, "sampling": sampling.value,
             "fields": list(study.fields), "uncertainty": [u.describe() for u in study.uncertain],
+            "correlation": None if study.correlation is None else [list(r) for r in study.correlation],
             "requirements": study.requirements.describe(), "config": config_to_dict(study.config),
             "profile": None if profile is None else repr(profile), "integrator": integrator}
 

@@ -23,6 +23,12 @@ Distributions (the nominal value is the configuration's value of the field):
 - ``lognormal``: ``ln X`` normal, with mean of X = nominal (> 0) and standard deviation ``sd`` or
   ``relative_sd`` x nominal (so ``sigma_ln = sqrt(ln(1 + cv^2))``, ``mu_ln = ln(nominal) - sigma_ln^2 / 2``).
 
+Correlated fields (for example a fit's parameters, from its covariance): ``correlation = { "other.field" =
+rho }`` in an entry sets the rank-normal correlation of the two fields, applied through a Gaussian copula
+(each design column mapped to a standard normal, multiplied by the Cholesky factor of the correlation matrix,
+and mapped back to [0, 1) before the inverse CDFs); the matrix must be positive definite. For normal
+marginals rho is their correlation coefficient exactly.
+
 Every distribution is also cut to its hard bounds ``lower`` / ``upper`` when given, and always to the
 field's allowed range from the schema: a sample is drawn by the inverse CDF of the distribution
 conditioned on ``[lo, hi]``, ``x = F^-1(F(lo) + u (F(hi) - F(lo)))``, from a point ``u`` of the unit
@@ -62,6 +68,7 @@ __all__ = [
     "Study",
     "Uncertain",
     "UncertaintyError",
+    "correlation_matrix",
     "load_study",
     "parse_requirements",
     "parse_uncertainty",
@@ -100,7 +107,8 @@ _SPREAD_KEYS: dict[Distribution, tuple[str, str]] = {
     Distribution.UNIFORM: ("half_width", "relative_half_width"),
     Distribution.LOGNORMAL: ("sd", "relative_sd"),
 }
-_ENTRY_KEYS = ("distribution", "sd", "relative_sd", "half_width", "relative_half_width", "lower", "upper")
+_ENTRY_KEYS = ("distribution", "sd", "relative_sd", "half_width", "relative_half_width", "lower", "upper",
+               "correlation")
 
 
 @dataclass(frozen=True)
@@ -275,6 +283,52 @@ def parse_uncertainty(table: Any, config: CatapultConfig) -> tuple[Uncertain, ..
     return tuple(_entry(str(field), spec, config) for field, spec in table.items())
 
 
+def correlation_matrix(table: Mapping[str, Any]) -> np.ndarray | None:
+    """The correlation matrix of an ``[uncertainty]`` table's fields (table order), or None when uncorrelated.
+
+    Parameters
+    ----------
+    table : mapping
+        The ``[uncertainty]`` table, already checked by :func:`parse_uncertainty`.
+
+    Raises
+    ------
+    UncertaintyError
+        On a correlation with a field not in the table or with itself, a coefficient outside (-1, 1), two
+        different values for one pair, or a matrix that is not positive definite.
+    """
+    fields = [str(f) for f in table]
+    corr = np.eye(len(fields))
+    given = False
+    for i, field in enumerate(fields):
+        pairs = table[field].get("correlation") if isinstance(table[field], Mapping) else None
+        if pairs is None:
+            continue
+        if not isinstance(pairs, Mapping):
+            raise UncertaintyError(f"uncertainty {field!r}: correlation: expected a table {{ \"group.key\" = rho }}, "
+                                   f"got {pairs!r}", field=field)
+        for other, rho in pairs.items():
+            if other not in fields or other == field:
+                raise UncertaintyError(f"uncertainty {field!r}: correlation with {other!r}: expected another field "
+                                       f"of the table ({', '.join(f for f in fields if f != field)})", field=field)
+            value = _number(field, f"correlation[{other!r}]", rho)
+            if not -1.0 < value < 1.0:
+                raise UncertaintyError(f"uncertainty {field!r}: correlation with {other!r} = {value:g}: expected a "
+                                       "value in (-1, 1)", field=field)
+            j = fields.index(other)
+            if corr[i, j] != 0.0 and corr[i, j] != value:
+                raise UncertaintyError(f"uncertainty {field!r}: correlation with {other!r} is given twice, "
+                                       f"{corr[i, j]:g} and {value:g}", field=field)
+            corr[i, j] = corr[j, i] = value
+            given = True
+    if not given:
+        return None
+    if np.min(np.linalg.eigvalsh(corr)) <= 1e-12:
+        raise UncertaintyError("uncertainty: the correlations do not form a positive definite matrix (eigenvalues "
+                               f"{np.round(np.linalg.eigvalsh(corr), 6).tolist()})", field="uncertainty")
+    return corr
+
+
 @dataclass(frozen=True)
 class Requirements:
     """What a launch must achieve; each violated one is a failure mode of the study (None: not required).
@@ -376,6 +430,27 @@ class Study:
     config: CatapultConfig
     uncertain: tuple[Uncertain, ...]
     requirements: Requirements
+    correlation: tuple[tuple[float, ...], ...] | None = None
+
+    def correlate(self, unit: np.ndarray) -> np.ndarray:
+        """Apply the fields' correlation to an ``(n, d)`` design on the unit cube (Gaussian copula).
+
+        Parameters
+        ----------
+        unit : numpy.ndarray
+            Independent design points in [0, 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            The design itself when the fields are uncorrelated; else ``Phi(Phi^-1(u) L^T)`` with ``L`` the
+            Cholesky factor of the correlation matrix.
+        """
+        if self.correlation is None:
+            return unit
+        factor = np.linalg.cholesky(np.array(self.correlation))
+        z = stats.norm.ppf(np.clip(unit, 1e-300, 1.0 - 2.0**-53))
+        return stats.norm.cdf(z @ factor.T)
 
     @property
     def fields(self) -> tuple[str, ...]:
@@ -442,6 +517,9 @@ def load_study(uncertainty: str | os.PathLike[str] | Mapping[str, Any] | None = 
             else:
                 merged[group] = values
         nominal = config_from_dict(merged)
-        return Study(nominal, parse_uncertainty(table, nominal), parse_requirements(req))
+        uncertain = parse_uncertainty(table, nominal)
+        corr = correlation_matrix(table)
+        return Study(nominal, uncertain, parse_requirements(req),
+                     None if corr is None else tuple(tuple(float(v) for v in row) for row in corr))
     except ConfigError as exc:
         raise type(exc)(f"{source}: {exc}", field=exc.field) from None
