@@ -127,7 +127,9 @@ def main(argv: list[str] | None = None) -> int:
                 client.close()
                 cluster.close()
     numpy_launch = NumpyLaunch()
-    values = design_values(study, n, SEED, "lhs")[: args.baseline_samples]
+    # The samples whose launch ran to a release (a rejected one, such as "cannot levitate", has no peer run).
+    ran = [r for r in serial.rows if r["release_speed_mps"] is not None][: args.baseline_samples]
+    values = np.array([[r[f] for f in study.fields] for r in ran])
     t0 = time.perf_counter()
     base_speeds = []
     for sample in values:
@@ -137,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
     rates["solve_ivp"] = len(values) / wall
     rows.append(("serial solve_ivp RK45 loop (lambdify)", f"{numpy_launch.t_derive + numpy_launch.t_lambdify:.1f}",
                  str(len(values)), f"{wall:.1f}", f"{rates['solve_ivp']:.2f}", ""))
-    ours = np.array([r["release_speed_mps"] for r in serial.rows[: len(values)]], dtype=float)
+    ours = np.array([r["release_speed_mps"] for r in ran], dtype=float)
     diff = float(np.max(np.abs(ours / np.array(base_speeds) - 1.0)))
     print()
     print(table(rows))

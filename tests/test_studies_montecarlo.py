@@ -260,3 +260,13 @@ def test_figures_are_written(tmp_path):
     assert {"distributions.png", "tornado.svg", "worst_inputs.png"} <= names
     assert all(p.stat().st_size > 1000 for p in result.written)
     assert math.isfinite(result.elapsed_s) and result.elapsed_s > 0
+
+
+def test_parquet_without_pyarrow_is_a_clear_error(tmp_path, monkeypatch):
+    # sys.modules[name] = None makes `import name` raise ImportError, as on a machine without pyarrow.
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    with pytest.raises(StudyError, match="pyarrow is not installed") as info:
+        run_study(load_study(ACCEL_STUDY), 2, 1, tmp_path, workers=1, progress=None, figures=False, parquet=True)
+    assert info.value.field == "--parquet"
+    assert (tmp_path / "samples.csv").is_file()  # the table itself is written first

@@ -7,7 +7,6 @@ alone is shaded after the release. :func:`save_figure` writes PNG (150 dpi) and 
 
 from __future__ import annotations
 
-import io
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -16,7 +15,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from contract.atomic import write_bytes_atomic
+from catapult.simulate.plots import save_figure
 from contract.model import STANDARD_GRAVITY_MPS2
 
 from .result import OptimalLaunch
@@ -184,27 +183,6 @@ def compare_figure(results: Mapping[str, OptimalLaunch]) -> Figure:
         ax.legend(fontsize=8)
     fig.suptitle("Optimised thrust profiles compared", fontsize=10)
     return fig
-
-
-def save_figure(fig: Figure, stem: str | os.PathLike[str]) -> list[Path]:
-    """Write ``fig`` as ``STEM.png`` (150 dpi) and ``STEM.svg``, atomically; return the paths.
-
-    Parameters
-    ----------
-    fig : matplotlib.figure.Figure
-        The figure.
-    stem : str or path
-        Path without the suffix.
-    """
-    stem = Path(stem)
-    written = []
-    for fmt, extra in (("png", {"dpi": 150}), ("svg", {"metadata": {"Date": None}})):
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format=fmt, **extra)
-        path = stem.with_name(f"{stem.name}.{fmt}")
-        write_bytes_atomic(path, buffer.getvalue())
-        written.append(path)
-    return written
 
 
 def save_launch_figures(result: OptimalLaunch, out_dir: str | os.PathLike[str]) -> list[Path]:

@@ -22,8 +22,15 @@ from contract.atomic import write_bytes_atomic
 from .events import CONTAINER_NAMES, EventKind
 from .result import LaunchResult, TimeSeries
 
-__all__ = ["FIGURES", "gaps_figure", "heights_figure", "pitch_figure", "save_figures", "velocities_figure",
-           "write_figure"]
+__all__ = [
+    "FIGURES",
+    "gaps_figure",
+    "heights_figure",
+    "pitch_figure",
+    "save_figure",
+    "save_figures",
+    "velocities_figure",
+]
 
 _CART, _UAV = "tab:blue", "tab:orange"
 _EVENT_STYLE = {
@@ -204,11 +211,11 @@ def save_figures(result: LaunchResult, out_dir: str | os.PathLike[str]) -> list[
     """
     written = []
     for stem, build in FIGURES.items():
-        written += write_figure(build(result), Path(out_dir) / stem)
+        written += save_figure(build(result), Path(out_dir) / stem)
     return written
 
 
-def write_figure(fig: Figure, stem: str | os.PathLike[str]) -> list[Path]:
+def save_figure(fig: Figure, stem: str | os.PathLike[str]) -> list[Path]:
     """Write ``fig`` atomically as ``STEM.png`` (150 dpi) and ``STEM.svg`` (no date stamp, so reproducible).
 
     Parameters

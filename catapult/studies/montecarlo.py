@@ -417,8 +417,8 @@ def run_study(
     Raises
     ------
     StudyError
-        Bad N, seed, workers or chunk size; an output folder that holds another study (or a study without
-        ``resume``); an unreachable scheduler; pyarrow missing with ``parquet``.
+        Bad N, seed, workers or chunk size; an output folder that holds results of another study (or any
+        results, without ``resume``); an unreachable scheduler; pyarrow missing with ``parquet``.
     catapult.profiles.ProfileError
         On an unreadable profile file.
     """
@@ -437,7 +437,7 @@ def run_study(
     chunk_dir = out_dir / "chunks"
     manifest = _manifest(study, samples, seed, kind, table_profile, integrator)
     manifest_path = out_dir / "study.json"
-    if manifest_path.exists():
+    if manifest_path.exists() and any(chunk_dir.glob("samples_*.json")):
         old = json.loads(manifest_path.read_text())
         if not resume:
             raise StudyError(f"--out {out_dir}: already holds a study; pass --resume to complete it, or choose "

@@ -7,7 +7,7 @@
 - ``worst_inputs``: the minimum gap against each of the two inputs that drive it most, failing samples
   marked.
 
-Each is written as PNG and SVG (:func:`catapult.simulate.plots.write_figure`).
+Each is written as PNG and SVG (:func:`catapult.simulate.plots.save_figure`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from catapult.simulate.plots import write_figure
+from catapult.simulate.plots import save_figure
 
 __all__ = ["distributions_figure", "save_figures", "tornado_figure", "worst_inputs_figure"]
 
@@ -137,8 +137,8 @@ def save_figures(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], stati
         The folder.
     """
     out = Path(out_dir)
-    written = write_figure(distributions_figure(rows, statistics), out / "distributions")
+    written = save_figure(distributions_figure(rows, statistics), out / "distributions")
     if fields:
-        written += write_figure(tornado_figure(statistics), out / "tornado")
-        written += write_figure(worst_inputs_figure(rows, statistics), out / "worst_inputs")
+        written += save_figure(tornado_figure(statistics), out / "tornado")
+        written += save_figure(worst_inputs_figure(rows, statistics), out / "worst_inputs")
     return written
