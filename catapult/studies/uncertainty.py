@@ -425,6 +425,9 @@ class Study:
         The uncertain fields.
     requirements : Requirements
         What a launch must achieve.
+    correlation : tuple of tuple of float or None
+        Correlation matrix of the fields (in ``uncertain`` order; :func:`correlation_matrix`), None when they
+        are independent.
     """
 
     config: CatapultConfig
