@@ -270,3 +270,24 @@ def test_parquet_without_pyarrow_is_a_clear_error(tmp_path, monkeypatch):
         run_study(load_study(ACCEL_STUDY), 2, 1, tmp_path, workers=1, progress=None, figures=False, parquet=True)
     assert info.value.field == "--parquet"
     assert (tmp_path / "samples.csv").is_file()  # the table itself is written first
+
+
+def test_sobol_indices_of_a_one_input_output(tmp_path):
+    # Saltelli design (SALib): the release speed sqrt(2 a L) depends on the acceleration alone (the commanded
+    # acceleration is exact to 1e-9), not on the UAV's zero-lift coefficient, so the acceleration's first-order
+    # and total Sobol' indices are exactly 1 and the other's 0. Tolerances: 0.1 for the estimates from N = 32
+    # base points (SALib's own 95 % bootstrap half-width is ~0.4 here, so also within that), 1e-6 for the index
+    # of an input that changes the output only by rounding.
+    pytest.importorskip("SALib", reason="Sobol' indices need SALib, an optional dependency")
+    study = load_study({"uncertainty": {
+        "launch.acceleration_mps2": {"distribution": "uniform", "half_width": 1.0},
+        "uav.cl0": {"distribution": "uniform", "half_width": 0.05}}})
+    result = run_study(study, 32 * 4, 5, tmp_path, sampling="saltelli", workers=1, progress=None, figures=False)
+    sobol = result.statistics["sobol"]["release_speed_mps"]
+    for index in ("S1", "ST"):
+        assert sobol[index]["launch.acceleration_mps2"] == pytest.approx(1.0, abs=0.1)
+        assert abs(sobol[index]["launch.acceleration_mps2"] - 1.0) <= sobol[f"{index}_conf"]["launch.acceleration_mps2"]
+        assert abs(sobol[index]["uav.cl0"]) < 1e-6
+    with pytest.raises(StudyError, match="N x 4") as info:
+        run_study(study, 30, 5, tmp_path / "b", sampling="saltelli", workers=1, progress=None, figures=False)
+    assert info.value.field == "--samples"

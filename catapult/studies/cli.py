@@ -3,7 +3,7 @@
 ::
 
     catapult montecarlo --samples N --seed S --uncertainty FILE [--config FILE] [--profile constant|FILE]
-                        [--sampling random|lhs|sobol] [--workers K | --scheduler tcp://HOST:PORT]
+                        [--sampling random|lhs|sobol|saltelli] [--workers K | --scheduler tcp://HOST:PORT]
                         [--chunk-size C] [--resume] [--parquet] [--no-figures] [--json] --out DIR
 
 Writes ``DIR/samples.csv`` (``sample``, the uncertain fields, the outputs), ``DIR/statistics.json``, the
@@ -62,7 +62,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--profile", default="constant", metavar="constant|FILE",
                         help="'constant' (launch.acceleration_mps2, default) or a catapult-profile/1 JSON file")
     parser.add_argument("--sampling", choices=[s.value for s in Sampling], default=Sampling.RANDOM.value,
-                        help="design: plain random (default), Latin hypercube or Sobol'")
+                        help="design: plain random (default), Latin hypercube, Sobol', or saltelli (Sobol' "
+                             "indices by SALib; N a multiple of fields + 2)")
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument("--workers", type=int, metavar="K",
                         help="local worker processes (default: one per core; 1: in-process)")

@@ -449,7 +449,16 @@ def run_study(
     write_text_atomic(manifest_path, json.dumps(manifest, indent=1, allow_nan=False) + "\n")
     chunk_dir.mkdir(parents=True, exist_ok=True)
 
-    values = design_values(study, samples, seed, kind)
+    if kind is Sampling.SALTELLI and study.correlation is not None:
+        raise StudyError("--sampling saltelli: Sobol' indices assume independent inputs; remove the correlations "
+                         "or choose another design", field="--sampling")
+    try:
+        values = design_values(study, samples, seed, kind)
+    except ValueError as exc:
+        raise StudyError(f"--samples = {samples}: {exc}", field="--samples") from None
+    except ImportError as exc:
+        raise StudyError("--sampling saltelli: SALib is not installed (pip install SALib)",
+                         field="--sampling") from exc
     fields = study.fields
     done = {i: r for i, r in _read_chunks(chunk_dir).items() if i < samples} if resume else {}
     missing = [i for i in range(samples) if i not in done]
@@ -500,7 +509,7 @@ def run_study(
     if parquet:
         written.append(out_dir / "samples.parquet")
         _write_parquet(written[-1], rows, columns)
-    stats = statistics.summarize(rows, fields, study)
+    stats = statistics.summarize(rows, fields, study, sampling=kind)
     stats["study"] = {"samples": samples, "seed": seed, "sampling": kind.value, "engine": engine,
                       "computed": len(missing), "elapsed_s": elapsed}
     written.append(out_dir / "statistics.json")

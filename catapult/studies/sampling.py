@@ -6,6 +6,9 @@ maps column ``j`` to the ``j``-th uncertain field. Reproducibility does not depe
 - ``random``: sample ``i`` draws its ``d`` coordinates from its own stream,
   ``numpy.random.SeedSequence(seed, spawn_key=(i,))`` (the ``i``-th child of ``SeedSequence(seed).spawn``),
   so any sample can be regenerated alone, in any process, in any order;
+- ``saltelli``: the design of Saltelli's estimators of Sobol' sensitivity indices (SALib, optional:
+  ``pip install SALib``): ``n = N (d + 2)`` points built from a scrambled Sobol' base of ``N`` points, so that
+  :func:`catapult.studies.statistics.summarize` can report first-order and total Sobol' indices;
 - ``lhs`` and ``sobol``: the design couples the samples (strata, digital nets), so it is generated whole
   from ``seed`` (``scipy.stats.qmc.LatinHypercube``, scrambled ``scipy.stats.qmc.Sobol``) and then indexed.
   Sobol' points are taken as the first ``n`` of the ``2^ceil(log2 n)`` points of the net.
@@ -22,7 +25,7 @@ from enum import StrEnum
 import numpy as np
 from scipy.stats import qmc
 
-__all__ = ["Sampling", "unit_design"]
+__all__ = ["Sampling", "saltelli_problem", "unit_design"]
 
 
 class Sampling(StrEnum):
@@ -36,11 +39,14 @@ class Sampling(StrEnum):
         Latin hypercube: each column's ``n`` strata hit once.
     SOBOL
         Scrambled Sobol' sequence (low discrepancy).
+    SALTELLI
+        Saltelli's design for Sobol' indices (needs SALib; ``n`` a multiple of ``d + 2``).
     """
 
     RANDOM = "random"
     LHS = "lhs"
     SOBOL = "sobol"
+    SALTELLI = "saltelli"
 
 
 def _random_point(seed: int, index: int, d: int) -> np.ndarray:
@@ -69,7 +75,9 @@ def unit_design(n: int, d: int, seed: int, sampling: Sampling | str = Sampling.R
     Raises
     ------
     ValueError
-        On ``n < 1``, ``d < 1`` or a negative seed.
+        On ``n < 1``, ``d < 1`` or a negative seed; for ``saltelli``, ``n`` not a multiple of ``d + 2``.
+    ImportError
+        For ``saltelli`` without SALib.
     """
     kind = Sampling(sampling)
     if n < 1 or d < 1:
@@ -78,7 +86,32 @@ def unit_design(n: int, d: int, seed: int, sampling: Sampling | str = Sampling.R
         raise ValueError(f"seed = {seed}: expected an integer >= 0")
     if kind is Sampling.RANDOM:
         return np.vstack([_random_point(seed, i, d) for i in range(n)])
+    if kind is Sampling.SALTELLI:
+        return _saltelli(n, d, seed)
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     if kind is Sampling.LHS:
         return qmc.LatinHypercube(d, rng=rng).random(n)
     return qmc.Sobol(d, scramble=True, rng=rng).random_base2(max(0, math.ceil(math.log2(n))))[:n]
+
+
+def saltelli_problem(d: int) -> dict:
+    """SALib's problem description of ``d`` inputs on the unit cube (``x0``, ``x1``, ...).
+
+    Parameters
+    ----------
+    d : int
+        Number of inputs.
+    """
+    return {"num_vars": d, "names": [f"x{j}" for j in range(d)], "bounds": [[0.0, 1.0]] * d}
+
+
+def _saltelli(n: int, d: int, seed: int) -> np.ndarray:
+    if n % (d + 2):
+        base = max(1, round(n / (d + 2)))
+        raise ValueError(f"a saltelli design of {d} fields needs N (d + 2) = N x {d + 2} samples, got {n}; "
+                         f"for example {base * (d + 2)}")
+    from SALib.sample import sobol as saltelli
+
+    unit = saltelli.sample(saltelli_problem(d), n // (d + 2), calc_second_order=False, scramble=True,
+                           seed=np.random.default_rng(np.random.SeedSequence(seed)))
+    return np.minimum(unit, 1.0 - 2.0**-53)

@@ -11,6 +11,8 @@
 - Sensitivities: Spearman's rank correlation (``scipy.stats.spearmanr``) of each numeric output, and of
   the failure indicator, with each uncertain input, over the samples that have the output; monotone
   effects of any shape show up, and the ranking of ``|rho|`` is the tornado chart.
+- With the ``saltelli`` design, Sobol' indices (SALib's ``analyze.sobol``: first-order ``S1`` and total
+  ``ST`` with their 95 % bootstrap half-widths) of each numeric output that every sample has.
 """
 
 from __future__ import annotations
@@ -88,7 +90,21 @@ def _spearman(x: np.ndarray, y: np.ndarray) -> float | None:
     return float(stats.spearmanr(x[ok], y[ok]).statistic)
 
 
-def summarize(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], study: Any | None = None) -> dict[str, Any]:
+def _sobol_indices(y: np.ndarray, d: int, seed: int = 0) -> dict[str, Any]:
+    if not np.all(np.isfinite(y)):
+        return {"error": f"{int(np.sum(~np.isfinite(y)))} samples lack this output (failed launches)"}
+    if np.ptp(y) == 0:
+        return {"error": "the output does not vary"}
+    from SALib.analyze import sobol
+
+    from .sampling import saltelli_problem
+
+    res = sobol.analyze(saltelli_problem(d), y, calc_second_order=False, seed=seed)
+    return {key: [float(v) for v in res[key]] for key in ("S1", "S1_conf", "ST", "ST_conf")}
+
+
+def summarize(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], study: Any | None = None,
+              sampling: str | None = None) -> dict[str, Any]:
     """The statistics of a study's rows (``statistics.json``).
 
     Parameters
@@ -99,13 +115,18 @@ def summarize(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], study: A
         The uncertain fields.
     study : Study, optional
         When given, its uncertain fields' distributions and requirements are recorded too.
+    sampling : str, optional
+        The design; with ``"saltelli"`` the rows must be the whole design in order, and Sobol' indices are
+        added.
 
     Returns
     -------
     dict
         ``samples``; ``outputs`` {output: description}; ``inputs`` {field: description of the sampled values};
         ``failure`` {``any`` and each mode: count, probability, wilson_ci95}; ``spearman`` {output or
-        ``failure``: {field: rho or None}}; and, with ``study``, ``uncertainty`` and ``requirements``.
+        ``failure``: {field: rho or None}}; with ``study``, ``uncertainty`` and ``requirements``; with the
+        ``saltelli`` design, ``sobol`` {output: {``S1``, ``S1_conf``, ``ST``, ``ST_conf``: {field: value}} or
+        {``error``: why not}}.
     """
     n = len(rows)
     if n == 0:
@@ -128,6 +149,12 @@ def summarize(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], study: A
         "failure": failure,
         "spearman": spearman,
     }
+    if sampling == "saltelli":
+        sobol = {}
+        for o, y in outputs.items():
+            res = _sobol_indices(y, len(fields))
+            sobol[o] = res if "error" in res else {k: dict(zip(fields, v, strict=True)) for k, v in res.items()}
+        out["sobol"] = sobol
     if study is not None:
         out["uncertainty"] = [u.describe() for u in study.uncertain]
         out["requirements"] = study.requirements.describe()

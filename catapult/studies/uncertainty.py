@@ -166,7 +166,9 @@ class Uncertain:
         """
         dist = self._frozen()
         lo, hi = dist.cdf(self.lower), dist.cdf(self.upper)
-        x = dist.ppf(lo + np.asarray(u, dtype=float) * (hi - lo))
+        # A design point exactly at 0 (possible in a digital net) would map an unbounded normal to -inf.
+        u = np.clip(np.asarray(u, dtype=float), 2.0**-53, 1.0 - 2.0**-53)
+        x = dist.ppf(lo + u * (hi - lo))
         return np.clip(x, self.lower, self.upper)
 
     def describe(self) -> dict[str, Any]:
