@@ -9,6 +9,7 @@ distributed ones (bit-identical rows are required, not approximate ones).
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -82,8 +83,12 @@ def test_a_failing_sample_is_an_outcome_not_a_crash(tmp_path):
     # launch); in a study it is a recorded failure with its reason.
     study = load_study({"uncertainty": {"levitation.reference_force_N": {
         "distribution": "uniform", "relative_half_width": 0.9}}})
-    result = run_study(study, 8, 2, tmp_path, sampling="lhs", progress=None, figures=False)
+    lines = io.StringIO()
+    result = run_study(study, 8, 2, tmp_path, sampling="lhs", progress=lines, figures=False)
     statuses = {r["status"] for r in result.rows}
+    failures = sum(r["status"] != "ok" for r in result.rows)
+    last = lines.getvalue().splitlines()[-1]
+    assert last.startswith("montecarlo: 8/8 samples, ") and last.endswith(f"ETA 0 s, {failures} failures so far")
     assert "input_rejected" in statuses and "ok" in statuses
     rejected = [r for r in result.rows if r["status"] == "input_rejected"]
     assert all("levitate" in r["reason"] for r in rejected)

@@ -368,7 +368,7 @@ def run_study(
     resume: bool = False,
     chunk_size: int | None = None,
     integrator: str | None = None,
-    progress: TextIO | None = sys.stderr,
+    progress: TextIO | bool | None = True,
     figures: bool = True,
     parquet: bool = False,
     on_chunk: Callable[[list[dict[str, Any]]], None] | None = None,
@@ -401,8 +401,9 @@ def run_study(
         Launches per task (default: about four tasks per worker, at most :data:`MAX_CHUNK`).
     integrator : str, optional
         Integrator of every launch (``cvodes`` by default).
-    progress : text stream or None
-        Where progress lines go (stderr by default; None: silent).
+    progress : text stream, bool or None
+        Where progress lines go: True (default) for the current ``sys.stderr``, a stream, or None/False for
+        silence.
     figures : bool
         Write the figures.
     parquet : bool
@@ -468,7 +469,8 @@ def run_study(
     serial = scheduler is None and (cores == 1 or (workers is None and len(missing) < SERIAL_BELOW))
     size = chunk_size or max(1, min(MAX_CHUNK, math.ceil(len(missing) / (4 * (1 if serial else cores)))))
     chunks = list(_chunks(missing, size))
-    report = _Progress(samples, len(done), progress)
+    stream = sys.stderr if progress is True else (progress or None)
+    report = _Progress(samples, len(done), stream)
 
     def finished(rows: list[dict[str, Any]]) -> None:
         _write_chunk(chunk_dir, rows)
