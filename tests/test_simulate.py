@@ -320,3 +320,12 @@ def test_bad_options_are_rejected_with_the_field() -> None:
         SimulationOptions(integrator="euler")
     with pytest.raises(InputRejected, match=r"output_step_s = -0\.001"):
         SimulationOptions(output_step_s=-1e-3)
+
+
+def test_peak_acceleration_is_in_standard_gravities() -> None:
+    # "g" is one unit everywhere (contract.model.STANDARD_GRAVITY_MPS2 = 9.80665 m/s^2, the unit of
+    # uav.max_longitudinal_accel_g), whatever gravity the configuration sets: a constant-acceleration launch
+    # peaks at its command a, so peak_accel_g = a / 9.80665 (to rounding) under a 9.5 m/s^2 gravity too.
+    config = with_values(CatapultConfig(), {"environment.gravity_mps2": 9.5})
+    result = simulate_launch(config, profile=ConstantAcceleration(12.0), options=SimulationOptions(**SHORT_AFTER))
+    assert result.summary["peak_accel_g"] == pytest.approx(12.0 / 9.80665, rel=1e-12)

@@ -67,7 +67,7 @@ def launch_figure(result: OptimalLaunch, axis: str = "time") -> Figure:
         raise ValueError(f"axis = {axis!r}: expected 'time' or 'position'")
     data = _series(result, axis)
     problem, lim = result.problem, result.problem.limits()
-    g = problem.config.environment.gravity_mps2
+    g = STANDARD_GRAVITY_MPS2
     fig = Figure(figsize=(8.5, 11.0), layout="constrained")
     axes = list(fig.subplots(5, 1, sharex=True))
     x, n = data["x"], int(data["n_powered"])
@@ -175,7 +175,7 @@ def compare_figure(results: Mapping[str, OptimalLaunch]) -> Figure:
     for name, result in results.items():
         p = result.profile
         ax_f.plot(p.t_s, p.thrust_N, label=name)
-        ax_a.plot(p.t_s, p.accel_mps2 / result.problem.config.environment.gravity_mps2, label=name)
+        ax_a.plot(p.t_s, p.accel_mps2 / STANDARD_GRAVITY_MPS2, label=name)
     ax_f.set_ylabel("motor thrust [N]")
     ax_a.set_ylabel("along-track acceleration [g]")
     ax_a.set_xlabel("time [s]")

@@ -25,7 +25,7 @@ from catapult.parameters import ReleaseMode, with_values
 from catapult.profiles import Axis, ProfileTable, Quantity
 from catapult.simulate.options import IntegratorKind
 from catapult.simulate.result import LaunchOutcome
-from contract.model import OUTPUTS
+from contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2
 
 from .layouts import POWERED_Z, PhaseName
 from .nlp import LaunchNLP, Unpacked
@@ -379,7 +379,7 @@ class OptimalLaunch:
 
     def summary(self) -> dict[str, Any]:
         """The numbers of ``catapult optimize --json`` (plain Python types)."""
-        g = self.problem.config.environment.gravity_mps2
+        g = STANDARD_GRAVITY_MPS2
         return {
             "status": self.status,
             "success": self.success,

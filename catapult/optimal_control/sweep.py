@@ -23,6 +23,7 @@ import numpy as np
 
 from catapult.parameters import CatapultConfig, with_values
 from catapult.point_mass import reachable_speed_bound
+from contract.model import STANDARD_GRAVITY_MPS2
 
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
 from .optimizer import LaunchOptimizer, make_solver, make_transcription
@@ -222,7 +223,7 @@ def _point(length: float, speed: float, bound: float, result: OptimalLaunch | No
         nan = math.nan
         return SweepPoint(length, speed, status, False, nan, nan, nan, nan, nan, nan, iterations, solve_time, warm,
                           bound)
-    g = result.problem.config.environment.gravity_mps2
+    g = STANDARD_GRAVITY_MPS2
     return SweepPoint(length, speed, status, True, result.peak_accel_mps2, result.peak_accel_mps2 / g,
                       result.release_time_s, result.release_position_m, result.energy_J, result.min_gap_m,
                       iterations, solve_time, warm, bound)

@@ -25,7 +25,7 @@ import numpy as np
 
 from catapult.parameters import CatapultConfig
 from contract.atomic import write_text_atomic
-from contract.model import STATE
+from contract.model import STANDARD_GRAVITY_MPS2, STATE
 
 from .engine import STATE_NAMES, SegmentRun
 from .events import CONTAINER_NAMES, EventKind
@@ -362,7 +362,8 @@ class LaunchResult:
         """Scalar results, keys :data:`SUMMARY_KEYS` (``None`` where a quantity does not exist in this run).
 
         - ``peak_accel_g``: the largest along-track acceleration magnitude of the attached pair in the powered
-          section, in units of ``environment.gravity_mps2`` (``max_thrust_N`` likewise: braking is not launching);
+          section, in standard gravities (:data:`contract.model.STANDARD_GRAVITY_MPS2`, the "g" of every limit;
+          ``max_thrust_N`` likewise: braking is not launching);
         - ``uav_peak_accel_g``: the largest longitudinal acceleration the UAV feels (its axes c) while attached,
           the figure to compare with ``uav.max_longitudinal_accel_g``;
         - ``min_gap_m``: the smallest gap of any container over the cart's whole run (attached and alone);
@@ -375,7 +376,7 @@ class LaunchResult:
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
-        gravity = self.config.environment.gravity_mps2
+        gravity = STANDARD_GRAVITY_MPS2
         cart_series = [s for s in (self.attached, self.cart) if s is not None]
         gaps = np.vstack([s.gaps for s in cart_series])
         flat = int(np.argmin(gaps))
