@@ -62,6 +62,7 @@ SOURCES: tuple[str, ...] = (
     "contract/model.py", "contract/schema.py",
 )
 X_NAMES = list(contract_model.STATE.names)
+_NU = contract_model.STATE.span("U", "R")
 #: Thrust of the C example's launch [N]: the paper's 2 g (19.6 m/s^2) on a 6 kg pair, rounded to 0.1 N.
 _EXAMPLE_THRUST_N = float(np.round(6.0 * 19.6, 1))
 
@@ -129,7 +130,7 @@ def _body_function(name: str, body: model.BodyModel, p_sx: ca.SX, p_syms: list[s
     wrench_sx = ca.vertcat(*translate(body.wrench, mapping))
     kin_sx = ca.vertcat(*translate(body.kinematics, mapping))
     x_sx = ins[0]
-    nu_dot_sx = _rigid_body(x_sx[6:12], wrench_sx, mass_sx)
+    nu_dot_sx = _rigid_body(x_sx[_NU], wrench_sx, mass_sx)
     xdot = ca.vertcat(kin_sx, nu_dot_sx)
     in_names = [n for n, _ in body.inputs] + ["p"]
     out = [ca.Function(name, [*ins, p_sx], [xdot], in_names, ["xdot"])]
@@ -158,7 +159,7 @@ def build_functions() -> dict[str, ca.Function]:
     kin = kinematics.state_derivative_kinematics().xreplace({THETA_MF: 0, PHI_MF: 0})
     kin_sx = ca.vertcat(*translate(kin, dict(zip(STATE, ca.vertsplit(x), strict=True))))
     fns["rigid_body_ode"] = ca.Function("rigid_body_ode", [x, wrench, mass],
-                                        [ca.vertcat(kin_sx, _rigid_body(x[6:12], wrench, mass))],
+                                        [ca.vertcat(kin_sx, _rigid_body(x[_NU], wrench, mass))],
                                         ["x", "wrench", "mass"], ["xdot"])
     cart_ode, cart_outputs = _body_function("cart_ode", model.cart_model(), p_sx, p_syms, "cart_outputs")
     fns["cart_ode"], fns["cart_outputs"] = cart_ode, cart_outputs

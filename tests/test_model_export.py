@@ -351,3 +351,15 @@ def test_derive_check_exits_nonzero_on_a_stale_copy(tmp_path: Path, capsys: pyte
     _flip_one_byte(copy / "cart_ode.casadi")
     assert cli_main(["derive", "--check", "--out", str(copy)]) == 1
     assert "cart_ode.casadi" in capsys.readouterr().err
+
+
+def test_load_refuses_artifacts_written_for_other_layouts(monkeypatch: pytest.MonkeyPatch) -> None:
+    # A manifest whose state layout lost an entry (as an export from another contract would have) is stale.
+    record = generated_functions.manifest()
+    layouts = dict(record["layouts"])
+    x = dict(layouts["x"])
+    x["items"], x["size"] = x["items"][:-1], x["size"] - 1
+    layouts["x"] = x
+    monkeypatch.setattr(generated_functions, "manifest", lambda: {**record, "layouts": layouts})
+    with pytest.raises(ValueError, match=r"other layouts than the contract's \(x\)"):
+        generated_functions._check_layouts()
