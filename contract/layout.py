@@ -329,8 +329,6 @@ class Layout:
         item = self.item(head)
         start = self._offset[head]
         if isinstance(item, Entry):
-            if rest:
-                raise KeyError(f"layout {self.name!r}: {head!r} is an entry, it has no {rest!r}")
             return start if item.size == 1 else list(range(start, start + item.size))
         inner = item.layout.indices(rest or None)
         if item.count is None:
