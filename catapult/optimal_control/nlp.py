@@ -26,7 +26,7 @@ from contract.model import STATE
 
 from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, PhaseName, decision_layout
 from .phases import Phase, braking_phase, powered_phase
-from .problem import Q_NAMES, ConstraintKind, LaunchProblem, Objective, ReleasePosition
+from .problem import NLP_Q, ConstraintKind, LaunchProblem, Objective, ReleasePosition
 from .transcription import Interval, Transcription, braking_count
 
 __all__ = ["LaunchNLP", "Scales", "Unpacked"]
@@ -48,7 +48,9 @@ _DURATION_RANGE_S = (1e-3, 120.0)
 #: attitudes where the levitation law turns attractive and the Lagrangian strongly indefinite.
 _STATE_BOX = {"y_f": 0.1, "phi": 0.5, "theta": 0.5, "psi": 0.5}
 _PEAK_RANGE_MPS2 = 1e3
-_NQ = len(Q_NAMES)
+_NQ = NLP_Q.size
+_OBJECTIVES = tuple(Objective)
+_WEIGHTS = NLP_Q.span(f"weight.{_OBJECTIVES[0].value}", f"weight.{_OBJECTIVES[-1].value}")
 #: Positions within the phases' states and globals.
 _X = POWERED_Z.span("x_f", "R")
 _F = POWERED_Z.index("thrust_N")
@@ -439,7 +441,7 @@ class LaunchNLP:
             fb, fbq = self._interval_stage(br, self._ib, s.braking_state, self.sub)
             pred, eq, c_node, c_int = self._map(fb, self.Nb)(xb, ub, q)
             effort = self._map(fbq, self.Nb)(xb, ub, q)[2, :]
-            regularization = q[Q_NAMES.index("braking_regularization")] * (
+            regularization = q[NLP_Q.index("braking_regularization")] * (
                 u_release[0] * s.braking_state[_B_DURATION] + ca.sum2(effort))  # T_b + int (2 B / B_max)^2 dt
             gap = ca.horzcat(xb[:, 1:], x_stop) - pred
             parts += [gap[:, 0], eq[:, 0], c_int[:, 0], ca.vec(ca.vertcat(gap, eq, c_node, c_int)[:, 1:])]
@@ -474,7 +476,7 @@ class LaunchNLP:
         first = _POWERED_X.unpack(x0)
         terms = ca.vertcat(first["peak_accel_mps2"], ca.sum2(quad[0, :]), ca.sum2(quad[1, :]), first["duration_s"],
                            term_r[1])
-        weights = q[_NQ - len(Objective):]
+        weights = q[_WEIGHTS]
         self.nlp = {"x": w, "p": q, "f": ca.dot(weights, terms) + regularization, "g": g}
         self.terms = ca.Function("objective_terms", [w, q], [terms], ["w", "q"], ["terms"])
         self.structure = {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}

@@ -2,7 +2,7 @@
 
 Each :class:`Phase` is what a transcription needs and nothing more: the right-hand side, the path
 constraints (evaluated at every node and collocation point), the integrands of the objective and the
-terminal quantities. Shapes (``q`` is the NLP parameter vector, :data:`~.problem.Q_NAMES`):
+terminal quantities. Shapes (``q`` is the NLP parameter vector, :data:`~.problem.NLP_Q`):
 
 ========== ===================================== ==================== ================== ==============
 phase      state ``z``                           control ``w``        globals ``g``      model

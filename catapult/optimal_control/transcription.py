@@ -34,7 +34,7 @@ from contract.enums import coerce
 
 from .errors import ProblemError
 from .phases import Phase
-from .problem import Q_NAMES
+from .problem import NLP_Q
 
 __all__ = ["CollocationScheme", "DirectCollocation", "Integration", "Interval", "MultipleShooting",
            "Transcription", "TranscriptionChoice", "braking_count"]
@@ -144,7 +144,7 @@ def braking_count(transcription: Transcription) -> int:
 
 def _symbols(phase: Phase, n_helpers: int) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
     return (ca.SX.sym("z", phase.nz), ca.SX.sym("w", phase.nw), ca.SX.sym("h", phase.nz * n_helpers),
-            ca.SX.sym("g", phase.ng), ca.SX.sym("q", len(Q_NAMES)))
+            ca.SX.sym("g", phase.ng), NLP_Q.casadi_sym(ca.SX))
 
 
 @dataclass(frozen=True)
