@@ -14,7 +14,7 @@ from pathlib import Path
 import casadi as ca
 
 from contract.layout import Layout
-from contract.model import FUNCTION_NAMES
+from contract.model import FUNCTION_NAMES, FUNCTIONS
 
 __all__ = ["FUNCTION_NAMES", "generated_dir", "layouts", "load", "manifest"]
 
@@ -72,8 +72,8 @@ def load(name: str) -> ca.Function:
     Raises
     ------
     ValueError
-        ``name`` is not an exported function, or the layouts ``generated/`` was written for differ from
-        the contract's (a stale export).
+        ``name`` is not an exported function, or the layouts ``generated/`` was written for or the
+        function's named inputs and outputs differ from the contract's (a stale export).
     FileNotFoundError
         The artifact is missing.
     """
@@ -83,4 +83,13 @@ def load(name: str) -> ca.Function:
     path = generated_dir() / f"{name}.casadi"
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing: run `catapult derive`")
-    return ca.Function.load(str(path))
+    function = ca.Function.load(str(path))
+    found = {"inputs": [[function.name_in(i), function.size1_in(i), function.size2_in(i)]
+                        for i in range(function.n_in())],
+             "outputs": [[function.name_out(i), function.size1_out(i), function.size2_out(i)]
+                         for i in range(function.n_out())]}
+    expected = FUNCTIONS[name].record()
+    if found != expected:
+        raise ValueError(f"{path}: signature {found}: expected {expected} (contract.model.FUNCTIONS): "
+                         "run `catapult derive`")
+    return function

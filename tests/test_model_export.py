@@ -363,3 +363,27 @@ def test_load_refuses_artifacts_written_for_other_layouts(monkeypatch: pytest.Mo
     monkeypatch.setattr(generated_functions, "manifest", lambda: {**record, "layouts": layouts})
     with pytest.raises(ValueError, match=r"other layouts than the contract's \(x\)"):
         generated_functions._check_layouts()
+
+
+def test_c_example_start_state_is_the_rest_state(exported: Exported) -> None:
+    # The derivation finds the C example's start state itself (export.rest_state). References: at rest the
+    # heave, roll and pitch accelerations vanish (1e-9, the root finder's 1e-12 with margin), and the four
+    # containers' field-cooled forces (levitation_fit's NumPy law, not the exported model) carry the weight of
+    # cart and UAV on the level default base (1e-9 relative).
+    from catapult import levitation_fit
+
+    config = CatapultConfig()
+    p = model_vector(config)
+    x = np.array(export.rest_state(exported.functions["cart_ode"], list(p)))
+    xdot = np.array(exported.functions["cart_ode"](x, np.zeros(2), p)).ravel()
+    assert np.max(np.abs(xdot[7:12])) < 1e-9
+    gaps = np.array(exported.functions["cart_outputs"](x, np.zeros(2), p)[0]).ravel()
+    lev = config.levitation
+    a_c = lev.reference_force_N * levitation_fit.container_force_scale(
+        lev.discs_per_container, lev.disc_diameter_m, lev.disc_thickness_m, lev.reference_disc_diameter_m,
+        lev.reference_disc_thickness_m, lev.field_factor)
+    lift = float(np.sum(levitation_fit.vertical_force(gaps, a_c, lev.decay_length_m, lev.field_cooling_height_m)))
+    weight = (config.cart.mass_kg + config.uav.mass_kg) * config.environment.gravity_mps2
+    assert lift == pytest.approx(weight, rel=1e-9)
+    main_c = (exported.out_dir / "c" / "main.c").read_text()
+    assert f"{x[2]:.17g}, /* z_f */" in main_c
