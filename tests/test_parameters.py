@@ -377,3 +377,13 @@ def test_uav_below_the_rails_is_rejected() -> None:
     # the rails. The message names the field, the value and the bound.
     with pytest.raises(ConfigError, match=re.escape("uav.cg_z_m = 0.5: expected a value < cart.container_z_m")):
         pm.with_values(CatapultConfig(), {"uav.cg_z_m": 0.5})
+
+
+def test_configuration_pickles_round_trip() -> None:
+    # The group classes are built from the schema (contract.schema) but live in catapult.parameters under
+    # their own names, so a configuration crosses process boundaries (studies on other processes).
+    import pickle
+
+    config = pm.with_values(CatapultConfig(), {"cart.mass_kg": 5.0, "launch.release": "speed"})
+    assert pickle.loads(pickle.dumps(config)) == config
+    assert type(config.cart).__module__ == "catapult.parameters" and type(config.cart).__qualname__ == "Cart"
