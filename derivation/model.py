@@ -12,7 +12,7 @@ Inputs, in the orders of DESIGN.md:
 * ``x`` (12): :data:`derivation.symbols.STATE`;
 * ``u``: ``[F_motor, T_uav]`` [N] for the attached pair, ``[F_motor]`` for the cart alone, ``[T_uav]``
   for the UAV alone;
-* ``p``: the flat parameter vector, one symbol per name of ``catapult.parameters.P_NAMES``.
+* ``p``: the flat parameter vector, one symbol per name of :data:`contract.schema.P_NAMES`.
 """
 
 from __future__ import annotations
