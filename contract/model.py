@@ -154,9 +154,9 @@ _OFFSETS = _per_container("lateral_offsets", "m", "lateral offset of the contain
 _LEV_FORCES = _per_container("levitation_forces", "N", "levitation force of the container, up along -z_m")
 _TRACK = Layout("track", [
     Entry("x_m", "m", "$x_m$ [m]", "position of the centre of mass along the rails"),
-    Entry("u_m", "m/s", "$\\dot x_m$ [m/s]", "velocity along the rails"),
+    Entry("xdot_m", "m/s", "$\\dot x_m$ [m/s]", "velocity along the rails"),
     Entry("z_m", "m", "$z_m$ [m]", "position of the centre of mass normal to the rails (down)"),
-    Entry("w_m", "m/s", "$\\dot z_m$ [m/s]", "velocity normal to the rails"),
+    Entry("zdot_m", "m/s", "$\\dot z_m$ [m/s]", "velocity normal to the rails"),
 ])
 _NU_DOT = Layout("nu_dot", [Entry(f"{e.name}dot", f"{e.unit}/s", f"$\\dot {e.name}$ [{e.unit}/s]",
                                   f"rate of {e.name}") for e in STATE.entries_of("U", "R")])

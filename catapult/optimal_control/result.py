@@ -488,7 +488,7 @@ def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats
     rate = np.append(u.thrust_rate, u.thrust_rate[-1:])
     profile = LaunchProfile(
         t_s=u.powered_t, thrust_N=z[:, _THRUST], thrust_rate_Nps=rate, accel_mps2=rep["accel"],
-        speed_mps=track["u_m"], position_m=track["x_m"], gaps_m=rep["gaps"], pitch_rad=z[:, _THETA],
+        speed_mps=track["xdot_m"], position_m=track["x_m"], gaps_m=rep["gaps"], pitch_rad=z[:, _THETA],
         uav_accel_mps2=rep["uav_accel"], hook_force_N=rep["hook_force"], power_W=rep["power"], state=z[:, _X])
     braking = None
     if nlp.braking:
@@ -496,7 +496,7 @@ def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats
         track_b = _TRACK.unpack(rb["track"].T)
         braking = BrakingProfile(
             t_s=u.duration_s + u.braking_t, brake_force_N=np.append(u.brake_force, u.brake_force[-1:]),
-            accel_mps2=rb["accel"], speed_mps=track_b["u_m"], position_m=track_b["x_m"], gaps_m=rb["gaps"],
+            accel_mps2=rb["accel"], speed_mps=track_b["xdot_m"], position_m=track_b["x_m"], gaps_m=rb["gaps"],
             pitch_rad=u.braking_z[:, _THETA], state=u.braking_z)
     terms_values = np.array(nlp.terms(raw.w, q)).ravel()
     # The epigraph slack is the peak only when its weight presses it down: report the peak itself.

@@ -181,9 +181,9 @@ def _track_channels(track: ca.SX, xdot: ca.SX, x: ca.SX) -> list[tuple[str, ca.S
     along = _TRACK.unpack(track)
     return [
         ("x_track_m", along["x_m"]),
-        ("v_track_mps", along["u_m"]),
+        ("v_track_mps", along["xdot_m"]),
         ("z_track_m", along["z_m"]),
-        ("zdot_track_mps", along["w_m"]),
+        ("zdot_track_mps", along["zdot_m"]),
         *_motion_channels(x, xdot),
     ]
 
@@ -214,7 +214,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
                  ) -> list[tuple[EventSpec, ca.SX]]:
     """Rail contact of each container, release, section ends, and the stop in the braking section."""
     track = out["track"]
-    position, speed = track[_TRACK.index("x_m")], track[_TRACK.index("u_m")]
+    position, speed = track[_TRACK.index("x_m")], track[_TRACK.index("xdot_m")]
     powered = q[q_index("track.powered_length_m")]
     end = powered + q[q_index("track.braking_length_m")]
     events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), out["gaps"][i]) for i in range(4)]
