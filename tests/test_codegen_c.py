@@ -287,8 +287,9 @@ def test_generated_c_compiles_under_strict_flags(c_dir: Path, tmp_path: Path, op
 
 def test_unused_parameters_are_voided_not_pragma_silenced(c_dir: Path) -> None:
     model = (c_dir / "catapult_model.c").read_text()
+    # That no parameter is left unused is what the strict-flags compile above proves (-Wextra includes
+    # -Wunused-parameter, -Werror makes it fail); here: without a pragma that would hide it.
     assert "#pragma" not in model
-    assert "(void)mem; /* unused parameters */" in model
     # Idempotent: every parameter that is still unused has its cast already.
     assert void_unused_parameters(model) == model
 
@@ -429,8 +430,11 @@ def test_params_header_indices_and_defaults(c_dir: Path) -> None:
         assert value == expected and math.copysign(1.0, value) == math.copysign(1.0, expected)
     names = re.findall(r'"([^"]*)"', re.search(r"CATAPULT_P_NAMES \{(.*?)\}", text, re.S).group(1))
     assert names == P_NAMES
-    for i, name in enumerate(P_NAMES):  # the comment block lists every parameter with its index
-        assert re.search(rf"^ \*\s+{i}  {re.escape(name)} = ", text, re.M), name
+    # The comment block lists every parameter with its index on one line (whatever the layout of the line).
+    comment_lines = [line for line in text.splitlines() if line.lstrip().startswith("*")]
+    for i, name in enumerate(P_NAMES):
+        assert any(re.search(rf"(?<![\w.]){i}(?![\w.]).*(?<![\w.]){re.escape(name)}(?![\w.])", line)
+                   for line in comment_lines), name
     assert text.count("#ifndef CATAPULT_PARAMS_H") == 1 and text.rstrip().endswith("#endif /* CATAPULT_PARAMS_H */")
 
 

@@ -71,10 +71,9 @@ def test_defaults_and_parameter_vector() -> None:
 def test_decision_vector_dimensions(transcription, braking: bool) -> None:
     nlp = LaunchNLP(LaunchProblem(braking=braking), transcription)
     n, nb = transcription.N, transcription.braking_intervals if braking else 0
-    nh = getattr(transcription, "degree", 0)
-    # The documented order and sizes (LaunchNLP docstring): N (16 + 13 n_h) + 15 + 1 + Nb (14 + 12 n_h) + 13.
-    expected = n * (16 + 13 * nh) + 15 + (1 + nb * (14 + 12 * nh) + 13 if braking else 0)
-    assert nlp.n_w == expected == int(nlp.nlp["x"].numel())
+    # The NLP's symbols are laid out as its named layout says (the layout's own count against the documented
+    # stage table is checked in test_optimal_control_layouts.py).
+    assert nlp.n_w == nlp.layout.size == int(nlp.nlp["x"].numel())
     assert nlp.structure["N"] == n + (nb + 1 if braking else 0)
     assert sum(nlp.structure["nx"]) + sum(nlp.structure["nu"]) == nlp.n_w
     assert sum(nlp.structure["ng"]) + sum(nlp.structure["nx"][1:]) == nlp.n_g
