@@ -11,7 +11,8 @@ Modules: :mod:`~catapult.studies.uncertainty` (the ``[uncertainty]`` and ``[requ
 :mod:`~catapult.studies.sampling` (random, Latin hypercube, Sobol' designs), :mod:`~catapult.studies.montecarlo`
 (the study, chunked over Dask, resumable), :mod:`~catapult.studies.statistics` (quantiles, Wilson intervals,
 rank correlations), :mod:`~catapult.studies.plots` (figures), :mod:`~catapult.studies.cli`
-(``catapult montecarlo``).
+(``catapult montecarlo``), :mod:`~catapult.studies.engine` (the Dask client: local cluster or existing
+scheduler), :mod:`~catapult.studies.sweeps` (sweeps of optimisations, one powered length per task).
 """
 
 from .montecarlo import OUTPUT_COLUMNS, SCHEDULER_ENV, StudyError, StudyResult, design_values, run_chunk, run_study

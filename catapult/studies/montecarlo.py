@@ -51,6 +51,7 @@ from catapult.parameters import ConfigError, config_from_dict, config_to_dict, w
 from catapult.profiles import ProfileError, ProfileTable, load_profile
 from contract.atomic import write_bytes_atomic, write_text_atomic
 
+from .engine import SCHEDULER_ENV, dask_client
 from .sampling import Sampling, unit_design
 from .uncertainty import Requirements, Study, UncertaintyError
 
@@ -67,8 +68,6 @@ __all__ = [
 
 #: Format tag of the study manifest ``DIR/study.json``.
 FORMAT = "catapult-montecarlo/1"
-#: Environment variable naming an existing Dask scheduler (``tcp://HOST:PORT``).
-SCHEDULER_ENV = "CATAPULT_DASK_SCHEDULER"
 #: Per-sample output columns, in order (after ``sample`` and the uncertain fields).
 OUTPUT_COLUMNS: tuple[str, ...] = (
     "status",                # "ok" or the first failure mode
@@ -95,7 +94,6 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
 SERIAL_BELOW = 16
 #: Largest number of launches per task.
 MAX_CHUNK = 50
-_WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 class StudyError(UncertaintyError):
@@ -337,24 +335,6 @@ def _write_parquet(path: Path, rows: Sequence[Mapping[str, Any]], columns: Seque
     write_bytes_atomic(path, sink.getvalue().to_pybytes())
 
 
-def _connect(workers: int, scheduler: str | None) -> tuple[Any, Any, str]:
-    import logging
-
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
-            raise StudyError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler there: {exc}",
-                             field="--scheduler") from exc
-        return client, None, scheduler
-    os.environ.update(_WORKER_ENV)  # inherited by the nannies' worker processes, before any import of BLAS there
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR, env=dict(_WORKER_ENV))
-    return Client(cluster), cluster, f"local:{workers}"
-
-
 def run_study(
     study: Study,
     samples: int,
@@ -491,17 +471,12 @@ def run_study(
     elif chunks:
         from distributed import as_completed
 
-        client, cluster, engine = _connect(cores, scheduler)
-        try:
+        with dask_client(cores, scheduler) as (client, engine):
             token = hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()[:12]
             futures = [client.submit(run_chunk, *args(c), key=f"catapult-montecarlo-{token}-{c[0]}-{c[-1]}",
                                      pure=False, retries=3) for c in chunks]
             for future in as_completed(futures):
                 finished(future.result())
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
     elapsed = time.perf_counter() - start
 
     rows = [done[i] for i in range(samples)]
