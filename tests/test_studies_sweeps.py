@@ -27,3 +27,25 @@ def test_columns_on_two_workers_match_the_serial_sweep_and_v2_over_2l():
         # Within 1e-3 of the analytic bound (the gaps' constraints and the node-only epigraph cost a little).
         assert a.peak_accel_mps2 == pytest.approx(a.target_speed_mps**2 / (2 * a.powered_length_m), rel=1e-3)
     assert [p.warm_start for p in spread.points] == [False, True, False, True]  # chained inside each column
+
+
+@pytest.mark.slow
+def test_cli_sweep_on_two_local_workers(tmp_path, capsys):
+    import json
+
+    from catapult.cli import main
+
+    code = main(["optimize", "--sweep", "target_speed=12:14:2,powered_length=8:10:2", "-N", "20", "--workers", "2",
+                 "--no-figures", "--json", "--out", str(tmp_path)])
+    assert code == 0
+    reply = json.loads(capsys.readouterr().out)
+    peaks = sorted(p["peak_accel_mps2"] for p in reply["points"])
+    # v^2 / (2 L) for (12, 14) m/s on (8, 10) m: 7.2, 9.0, 9.8, 12.25 m/s^2, within 1e-3 (see above).
+    assert peaks == pytest.approx([7.2, 9.0, 9.8, 12.25], rel=1e-3)
+
+
+def test_workers_without_a_sweep_are_refused(capsys):
+    from catapult.cli import main
+
+    assert main(["optimize", "--workers", "2", "--no-figures", "--no-verify"]) == 2
+    assert "--workers" in capsys.readouterr().err

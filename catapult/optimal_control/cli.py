@@ -4,11 +4,14 @@
 
     catapult optimize [--config FILE] [--target-speed V] [--objective SPEC] [--transcription NAME]
                       [--solver ipopt|fatrop] [-N N] [--degree D] [--min-gap-m H] [--max-gap-m H]
-                      [--release within|at_end] [--out DIR] [--json] [--sweep SPEC] [--no-figures] [--no-verify]
+                      [--release within|at_end] [--out DIR] [--json] [--sweep SPEC [--workers K | --scheduler ADDRESS]]
+                      [--no-figures] [--no-verify]
 
 ``--objective`` is ``NAME`` or ``NAME=WEIGHT,NAME=WEIGHT`` (names of :class:`~.problem.Objective`);
 ``--sweep`` is ``target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]`` (without lengths: 1, 1.5
-and 2 times ``track.powered_length_m``). Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
+and 2 times ``track.powered_length_m``); with ``--workers K`` or ``--scheduler ADDRESS`` its powered lengths are
+solved on Dask, one per task (:func:`catapult.studies.sweeps.sweep_on_dask`).
+Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
 ``catapult simulate --profile``), ``summary.json`` and the figures ``launch_time`` and ``launch_position``
 (PNG and SVG); a sweep writes ``sweep.json``, ``sweep.txt`` and the figure ``sweep``.
 
@@ -82,6 +85,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
     parser.add_argument("--sweep", metavar="SPEC",
                         help="target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]: trade-off table")
+    engine = parser.add_mutually_exclusive_group()
+    engine.add_argument("--workers", type=int, metavar="K",
+                        help="with --sweep: solve the powered lengths on K local Dask worker processes")
+    engine.add_argument("--scheduler", metavar="ADDRESS",
+                        help="with --sweep: solve the powered lengths on an existing Dask scheduler, tcp://HOST:PORT")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
     parser.add_argument("--no-verify", action="store_true", help="do not simulate the optimised profile")
     parser.set_defaults(func=run)
@@ -174,9 +182,18 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver) -> 
     if "target_speeds" not in spec:
         raise ProblemError(f"--sweep {args.sweep!r}: expected a target_speed=START:STOP:COUNT item", field="sweep")
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
-    result = sweep(problem.config, target_speeds=spec["target_speeds"], powered_lengths=spec.get("powered_lengths"),
-                   objective=dict(problem.objective), transcription=transcription, solver=solver,
-                   min_gap_m=problem.min_gap_m, max_gap_m=problem.max_gap_m, release=problem.release)
+    options = {"objective": dict(problem.objective), "transcription": transcription, "solver": solver,
+               "min_gap_m": problem.min_gap_m, "max_gap_m": problem.max_gap_m, "release": problem.release}
+    if getattr(args, "workers", None) is not None or getattr(args, "scheduler", None) is not None:
+        # One powered length per Dask task, warm starts chained along the speeds inside it (catapult.studies).
+        from catapult.studies.sweeps import sweep_on_dask
+
+        result = sweep_on_dask(problem.config, target_speeds=spec["target_speeds"],
+                               powered_lengths=spec.get("powered_lengths"), workers=args.workers,
+                               scheduler=args.scheduler, **options)
+    else:
+        result = sweep(problem.config, target_speeds=spec["target_speeds"],
+                       powered_lengths=spec.get("powered_lengths"), **options)
     out: Path = args.out
     table = result.table()
     print(table, end="", file=sys.stderr if args.json else sys.stdout)
@@ -216,6 +233,9 @@ def run(args: argparse.Namespace) -> int:
     code = EXIT_OK
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         try:
+            if not args.sweep and (args.workers is not None or args.scheduler is not None):
+                flag = "--workers" if args.workers is not None else "--scheduler"
+                raise ProblemError(f"{flag}: distributes a --sweep; a single optimisation runs in-process", field=flag)
             config = CatapultConfig() if args.config is None else load_config(args.config)
             problem = _problem(args, config)
             solver = Solver(choice=args.solver)

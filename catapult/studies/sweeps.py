@@ -32,7 +32,8 @@ def _column(config_data: Mapping[str, Any], length: float, speeds: Sequence[floa
 
 
 def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequence[float],
-                  powered_lengths: Sequence[float], workers: int | None = None, scheduler: str | None = None,
+                  powered_lengths: Sequence[float] | None = None, workers: int | None = None,
+                  scheduler: str | None = None,
                   **options: Any) -> Any:
     """Solve the launch over a grid of target speeds and powered lengths, one column per Dask task.
 
@@ -42,8 +43,9 @@ def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequen
         The catapult (defaults when omitted).
     target_speeds : sequence of float
         Release speeds [m/s].
-    powered_lengths : sequence of float
-        Powered lengths [m]; one task each.
+    powered_lengths : sequence of float, optional
+        Powered lengths [m], one task each; ``DEFAULT_LENGTH_FACTORS`` times ``track.powered_length_m`` of
+        :mod:`catapult.optimal_control.sweep` by default.
     workers : int, optional
         Local worker processes (default: one per core, at most one per length). Ignored with ``scheduler``.
     scheduler : str, optional
@@ -57,11 +59,13 @@ def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequen
         Points length-major as in the serial sweep; ``setup_time_s`` and ``solve_time_s`` summed over the
         tasks, ``wall_time_s`` the distributed run's, start-up included.
     """
-    from catapult.optimal_control.sweep import SweepResult
+    from catapult.optimal_control.sweep import DEFAULT_LENGTH_FACTORS, SweepResult
 
     start = time.perf_counter()
-    data = config_to_dict(config if config is not None else CatapultConfig())
-    lengths = [float(v) for v in powered_lengths]
+    config = config if config is not None else CatapultConfig()
+    data = config_to_dict(config)
+    lengths = [float(v) for v in (powered_lengths if powered_lengths is not None else
+                                  [f * config.track.powered_length_m for f in DEFAULT_LENGTH_FACTORS])]
     speeds = [float(v) for v in target_speeds]
     count = workers or min(os.cpu_count() or 1, len(lengths))
     with dask_client(count, scheduler or os.environ.get(SCHEDULER_ENV) or None) as (client, _):
