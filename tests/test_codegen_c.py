@@ -19,6 +19,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from memcheck import build_sanitized, run_sanitized, run_valgrind
 
 from derivation.codegen_c import (
     STRICT_CFLAGS,
@@ -324,9 +325,12 @@ def test_makefile_builds_static_library_and_example(make_dir: Path, tmp_path: Pa
 
 
 def test_cmake_configures_and_builds(c_dir: Path, tmp_path: Path) -> None:
+    # The test extra installs cmake into the test environment (the README asks only for gcc and make).
+    venv_cmake = Path(sys.executable).with_name("cmake")
+    cmake = str(venv_cmake) if venv_cmake.is_file() else "cmake"
     build = tmp_path / "build"
-    assert_ok(run(["cmake", "-S", str(c_dir), "-B", str(build)]))
-    assert_ok(run(["cmake", "--build", str(build)]))
+    assert_ok(run([cmake, "-S", str(c_dir), "-B", str(build)]))
+    assert_ok(run([cmake, "--build", str(build)]))
     assert (build / "libcatapult.a").is_file()
     result = run([str(build / "catapult_example"), "0.01", "1e-3"])
     assert_ok(result)
@@ -364,13 +368,17 @@ def test_example_arguments_and_usage(make_dir: Path) -> None:
         assert "usage:" in result.stderr
 
 
-def test_example_is_valgrind_clean(make_dir: Path) -> None:
-    valgrind = shutil.which("valgrind") or ("/usr/bin/valgrind" if Path("/usr/bin/valgrind").exists() else None)
-    if valgrind is None:
-        pytest.fail("valgrind is required for this test and was not found (install it, e.g. apt-get install valgrind)")
-    result = run([valgrind, "--error-exitcode=1", "--leak-check=full", str(make_dir / "catapult_example")])
-    assert_ok(result)
-    assert "ERROR SUMMARY: 0 errors" in result.stderr
+def test_example_is_sanitizer_clean(c_dir: Path, make_dir: Path, tmp_path: Path) -> None:
+    example = build_sanitized(c_dir, tmp_path / "sanitized")
+    sanitized = run_sanitized(example)
+    # Reference: the ordinary -O2 build of the same sources; the same double arithmetic gives the same digits.
+    plain = run([str(make_dir / "catapult_example")])
+    assert_ok(plain)
+    assert sanitized.stdout == plain.stdout
+
+
+def test_example_is_valgrind_clean_where_installed(make_dir: Path) -> None:
+    run_valgrind(make_dir / "catapult_example")
 
 
 def test_no_heap_allocation(c_dir: Path, make_dir: Path) -> None:
@@ -390,6 +398,7 @@ def test_output_is_byte_identical_and_stamped(c_dir: Path, functions: list[ca.Fu
     write_library(second, make_functions())
     script = (
         "import importlib.util, sys\n"
+        f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"  # the tests' helper modules (memcheck)
         f"spec = importlib.util.spec_from_file_location('codegen_test_copy', {str(Path(__file__))!r})\n"
         "module = importlib.util.module_from_spec(spec)\n"
         "spec.loader.exec_module(module)\n"

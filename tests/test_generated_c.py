@@ -3,7 +3,8 @@
 * It builds with its own Makefile and compiles clean under ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``.
 * Every function of the shared library (:func:`derivation.codegen_c.build_shared_library`, loaded with
   :func:`derivation.codegen_c.load_external`) equals the ``generated/NAME.casadi`` Function.
-* The example ``catapult_example`` runs clean under valgrind, and its last row equals a classical RK4
+* The example ``catapult_example`` runs clean under AddressSanitizer and UndefinedBehaviorSanitizer (and
+  under valgrind where it is installed, :mod:`memcheck`), and its last row equals a classical RK4
   integration of ``catapult.functions.load("cart_ode")`` written here in Python with the same steps.
 
 Nothing is built inside ``generated/``: the folder is copied first.
@@ -20,6 +21,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from memcheck import build_sanitized, run_sanitized, run_valgrind
 from scipy.spatial.transform import Rotation
 
 from catapult import functions as generated_functions
@@ -177,13 +179,27 @@ def test_shared_library_equals_casadi_function(name: str, shared_lib: Path, p_de
                                        err_msg=f"{name}.{reference.name_out(k)}")
 
 
-def test_example_is_valgrind_clean_and_matches_python_rk4(make_build: Path, p_default: np.ndarray) -> None:
-    valgrind = shutil.which("valgrind")
-    assert valgrind is not None, "valgrind is required (apt-get install valgrind)"
-    result = run([valgrind, "--error-exitcode=1", "--leak-check=full", str(make_build / "catapult_example"),
-                  str(T_FINAL), str(DT), repr(MOTOR_THRUST), repr(UAV_THRUST)])
-    assert_ok(result)
-    assert "ERROR SUMMARY: 0 errors" in result.stderr
+def _example_args() -> list[str]:
+    return [str(T_FINAL), str(DT), repr(MOTOR_THRUST), repr(UAV_THRUST)]
+
+
+@pytest.fixture(scope="module")
+def sanitized_run(tmp_path_factory: pytest.TempPathFactory) -> subprocess.CompletedProcess:
+    """The example built from a copy of generated/c under ASan/UBSan, run clean (any finding fails)."""
+    example = build_sanitized(C_DIR, tmp_path_factory.mktemp("sanitized") / "c")
+    return run_sanitized(example, *_example_args())
+
+
+def test_example_is_valgrind_clean_where_installed(make_build: Path,
+                                                   sanitized_run: subprocess.CompletedProcess) -> None:
+    result = run_valgrind(make_build / "catapult_example", *_example_args())
+    # The same arithmetic on the same inputs: the -O2 and the sanitised -O1 builds print the same digits.
+    assert result.stdout == sanitized_run.stdout
+
+
+def test_example_is_sanitizer_clean_and_matches_python_rk4(sanitized_run: subprocess.CompletedProcess,
+                                                           p_default: np.ndarray) -> None:
+    result = sanitized_run
     lines = result.stdout.strip().splitlines()
     assert lines[0].split(",") == ["t", *X_NAMES]
     rows = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
