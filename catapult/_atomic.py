@@ -9,7 +9,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["write_bytes_atomic", "write_text_atomic"]
+__all__ = ["stale_temporaries", "write_bytes_atomic", "write_text_atomic"]
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> bool:
@@ -38,6 +38,18 @@ def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> bool:
         Path(tmp).unlink(missing_ok=True)
         raise
     return True
+
+
+def stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
+    """Temporary files (``.NAME.XXXXXXXX.tmp``) that an interrupted write left in ``folder`` or below it.
+
+    :func:`write_bytes_atomic` removes its temporary file when it fails or is interrupted in Python; a process
+    killed between creating and renaming it leaves one behind. The files they were to replace are intact.
+    """
+    root = Path(folder)
+    if not root.is_dir():
+        return []
+    return sorted(p for p in root.rglob(".*.tmp") if p.is_file() and len(p.name.split(".")) >= 4)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> bool:

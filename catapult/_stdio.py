@@ -1,13 +1,17 @@
-"""Keeping stdout for the one JSON object of ``--json``: everything else goes to stderr."""
+"""What the command line prints: stdout kept for the one JSON object of ``--json`` (everything else goes to
+stderr), values with their units for people, and progress of long work on stderr."""
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
+import time
 from collections.abc import Iterator
+from typing import TextIO
 
-__all__ = ["stdout_to_stderr"]
+__all__ = ["Progress", "format_value", "print_summary", "stdout_to_stderr", "unit_of"]
 
 
 @contextlib.contextmanager
@@ -28,3 +32,68 @@ def stdout_to_stderr() -> Iterator[None]:
         if saved is not None:
             os.dup2(saved, 1)
             os.close(saved)
+
+
+#: Units of the key suffixes of summaries and results (``release_speed_mps`` is in m/s), longest first.
+_UNITS: tuple[tuple[str, str], ...] = (
+    ("_mps2", "m/s^2"), ("_kgm2", "kg m^2"), ("_Nm", "N m"), ("_mps", "m/s"), ("_rad", "rad"), ("_kg", "kg"),
+    ("_s", "s"), ("_m", "m"), ("_g", "g"), ("_N", "N"), ("_J", "J"), ("_W", "W"),
+)
+
+
+def unit_of(key: str) -> str:
+    """The unit a key's suffix names (``"m/s"`` for ``release_speed_mps``), or ``""``."""
+    return next((unit for suffix, unit in _UNITS if key.endswith(suffix)), "")
+
+
+def format_value(key: str, value: object) -> str:
+    """A value for a person: 6 significant digits and the unit of ``key``; ``yes``/``no``; ``-`` for none.
+
+    Angles in radians also show degrees. Lists are joined with commas, mappings shown as ``key=value``.
+    """
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int | float):
+        unit = unit_of(key)
+        text = f"{value:.6g}" + (f" {unit}" if unit else "")
+        if unit == "rad":
+            text += f" ({math.degrees(value):.4g} deg)"
+        return text
+    if isinstance(value, dict):
+        return ", ".join(f"{k}={format_value(str(k), v)}" for k, v in value.items())
+    if isinstance(value, list | tuple):
+        return ", ".join(format_value(key, v) for v in value)
+    return str(value)
+
+
+def print_summary(summary: dict, out: TextIO | None = None, indent: str = "   ") -> None:
+    """Print a summary as ``name  value unit`` lines (see :func:`format_value`)."""
+    stream = sys.stdout if out is None else out
+    width = max((len(k) for k in summary), default=0)
+    for key, value in summary.items():
+        print(f"{indent}{key:{width}s}  {format_value(key, value)}", file=stream)
+
+
+class Progress:
+    """Progress of long work, one line at a time on stderr, each with the elapsed time.
+
+    Parameters
+    ----------
+    enabled : bool
+        Print (False: silent, as under ``--json`` unless ``--progress`` is given).
+    stream : TextIO, optional
+        Where to print (``sys.stderr`` at call time by default).
+    """
+
+    def __init__(self, enabled: bool, stream: TextIO | None = None) -> None:
+        self.enabled = enabled
+        self.stream = stream
+        self.start = time.perf_counter()
+
+    def __call__(self, message: str) -> None:
+        """Print ``[  12.3 s] message`` (when enabled)."""
+        if self.enabled:
+            stream = sys.stderr if self.stream is None else self.stream
+            print(f"[{time.perf_counter() - self.start:7.1f} s] {message}", file=stream, flush=True)

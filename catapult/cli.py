@@ -1,18 +1,42 @@
 """Command line: ``catapult derive | simulate | optimize | demo`` (``catapult COMMAND --help``).
 
-Exit codes (DESIGN.md): 0 success; 1 the physics or the solver says no; 2 bad input.
+:func:`main` is the one place where errors become exit codes (:class:`catapult.errors.ExitCode`): a
+:class:`~catapult.errors.CatapultInputError` exits 2 and any other :class:`~catapult.errors.CatapultError`
+exits 1, each with one line on stderr (and, under ``--json``, ``{"error": MESSAGE, "exit_code": CODE, ...}``
+on stdout); Ctrl-C exits 130 with one line; anything else is a bug and exits 3 with its traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any, NoReturn
 
-__all__ = ["main"]
+from . import __version__
+from ._atomic import stale_temporaries
+from ._outputs import check_writable_folder, run_folder
+from ._stdio import Progress, format_value, print_summary
+from .errors import EXIT_CODE_HELP, CatapultError, ExitCode, UsageError
 
-EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
+__all__ = ["build_parser", "main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are :class:`UsageError` (so :func:`main` reports them like the rest)."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message} (see `{self.prog} --help`)")
+
+
+def _source_checkout() -> Path | None:
+    """``generated/`` of the source checkout this package runs from; None for an installed (non-editable) one."""
+    from derivation import export
+
+    return export.GENERATED_DIR if (export.ROOT / "pyproject.toml").is_file() else None
 
 
 def _cmd_derive(args: argparse.Namespace) -> int:
@@ -20,9 +44,9 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     from derivation import export, paper
     from derivation.report import derivation_report
 
-    checkout = export.GENERATED_DIR if (export.ROOT / "pyproject.toml").is_file() else None
-    if args.out:
-        out_dir = Path(args.out)
+    checkout = _source_checkout()
+    if args.out is not None:
+        out_dir = check_writable_folder(args.out, "--out")
     elif checkout is not None:
         out_dir = checkout
     elif args.check:
@@ -30,94 +54,118 @@ def _cmd_derive(args: argparse.Namespace) -> int:
 
         out_dir = generated_dir()
     else:
-        print("catapult derive: this is an installed package, not a source checkout: it never writes into "
-              f"{export.ROOT}; pass --out DIR to write the artifacts into DIR", file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError(f"this is an installed package, not a source checkout: derive never writes into "
+                         f"{export.ROOT}; pass --out DIR to write the artifacts into DIR", field="--out")
+    leftovers = stale_temporaries(out_dir)
+    if not args.check:
+        for path in leftovers:  # left by an interrupted derive: the files they were to replace are intact
+            path.unlink(missing_ok=True)
     print(derivation_report(latex=args.latex), end="")
     problems = paper.unexplained()
     if args.check:
         problems += export.check_generated(out_dir)
+        problems += [f"{p} is a temporary file left by an interrupted `catapult derive`: the next derive removes it"
+                     for p in leftovers]
         if problems:
             print("derive --check FAILED:", file=sys.stderr)
             for p in problems:
                 print(f"  {p}", file=sys.stderr)
-            return EXIT_PHYSICS
+            return ExitCode.REFUSED
         print("derive --check: every discrepancy with the paper is a documented erratum, "
               f"and {out_dir} is up to date.")
-        return EXIT_OK
+        return ExitCode.OK
     result = export.export(out_dir)
     changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
-    print(f"Exported {len(result.files) + 1} files to {out_dir} (stamp {result.stamp[:12]}); changed: {changed}")
+    print(f"Exported {len(result.files) + 1} files to {out_dir.resolve()} (stamp {result.stamp[:12]}); "
+          f"changed: {changed}")
+    if leftovers:
+        print(f"Removed {len(leftovers)} temporary file(s) left by an interrupted derive.")
     if problems:
         print("Unexplained discrepancies with the paper:", file=sys.stderr)
         for p in problems:
             print(f"  {p}", file=sys.stderr)
-        return EXIT_PHYSICS
-    return EXIT_OK
+        return ExitCode.REFUSED
+    return ExitCode.OK
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
     """The main job: check the derivation, simulate the default launch, optimise it, simulate the optimum."""
     from derivation import export, paper
 
-    from .simulate import simulate_launch
-
-    out = Path(args.out)
-    found = paper.discrepancies()
-    print(f"1. Derivation: {len(found)} discrepancies with the paper as printed, "
-          f"{sum(not d.explained for d in found)} unexplained (details: `catapult derive`):")
-    for d in found:
-        if d.col is not None:
-            print(f"   ({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}")
-    stale = export.check_generated()
-    print("   generated/ is " + ("up to date" if not stale else "STALE: " + "; ".join(stale)))
-    print("\n2. Default launch, the paper's constant acceleration (section 8):")
-    launch = simulate_launch()
-    written = launch.write(out / "launch")
-    _print_summary(launch.summary)
-    print(f"   {len(written)} files in {out / 'launch'}")
-
     from .optimal_control import optimize
     from .optimal_control.plots import save_launch_figures
+    from .simulate import simulate_launch
+    from .simulate.cli import outcome_message
 
-    target = launch.config.launch.release_speed_mps
-    print(f"\n3. Optimal thrust profile for a {target:g} m/s release (minimal peak acceleration, IPOPT):")
-    best = optimize(target_speed=target)
-    _print_summary({k: v for k, v in best.summary().items() if not isinstance(v, list | dict)})
-    profile = best.save_profile(out / "optimal" / "profile.json")
-    figures = save_launch_figures(best, out / "optimal")
-    print(f"   profile {profile} and {len(figures)} figures in {out / 'optimal'}")
-    print("\n4. The optimal profile simulated with the variable-step integrator (catapult simulate --profile):")
-    check = best.verify()
-    verified = check.result
-    verified.write(out / "optimal_launch")
-    _print_summary({"release_speed_mps": check.release_speed_mps,
-                    "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
-                    "min_gap_m": check.min_gap_m, "outcome": check.outcome,
-                    "peak_accel_g": verified.summary["peak_accel_g"]})
+    progress = Progress(enabled=True)
+    with run_folder(args.out, "catapult demo") as stage:
+        out = Path(args.out)
+        found = paper.discrepancies()
+        print(f"1. Derivation: {len(found)} discrepancies with the paper as printed, "
+              f"{sum(not d.explained for d in found)} unexplained (details: `catapult derive`):")
+        for d in found:
+            if d.col is not None:
+                print(f"   ({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}")
+            else:
+                print(f"   ({d.equation}) {d.quantity}, row {d.row}: {d.note}")
+        stale = export.check_generated()
+        print("   generated/ is " + ("up to date" if not stale else "STALE: " + "; ".join(stale)))
+        print("\n2. Default launch, the paper's constant acceleration (section 8):")
+        progress("simulating the default launch")
+        launch = simulate_launch()
+        written = launch.write(stage / "launch")
+        print_summary(launch.summary)
+        if launch.exit_code != ExitCode.OK:
+            print(f"   {outcome_message(launch)}")
+        print(f"   {len(written)} files in {out / 'launch'}")
+
+        target = launch.config.launch.release_speed_mps
+        print(f"\n3. Optimal thrust profile for a {format_value('release_speed_mps', target)} release "
+              "(minimal peak acceleration, IPOPT):")
+        progress("building and solving the optimal control problem")
+        best = optimize(target_speed=target)
+        print_summary({k: v for k, v in best.summary().items() if not isinstance(v, list | dict)})
+        best.save_profile(stage / "optimal" / "profile.json")
+        figures = save_launch_figures(best, stage / "optimal")
+        print(f"   profile {out / 'optimal' / 'profile.json'} and {len(figures)} figures in {out / 'optimal'}")
+        print("\n4. The optimal profile simulated with the variable-step integrator (catapult simulate --profile):")
+        progress("simulating the optimal profile")
+        check = best.verify()
+        verified = check.result
+        verified.write(stage / "optimal_launch")
+        print_summary({"release_speed_mps": check.release_speed_mps,
+                       "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
+                       "min_gap_m": check.min_gap_m, "outcome": check.outcome,
+                       "peak_accel_g": verified.summary["peak_accel_g"]})
+        if verified.exit_code != ExitCode.OK:
+            print(f"   {outcome_message(verified)}")
     codes = [launch.exit_code, verified.exit_code]
-    return max(codes) if max(codes) != EXIT_OK or not stale else EXIT_PHYSICS
-
-
-def _print_summary(summary: dict) -> None:
-    for key, value in summary.items():
-        shown = f"{value:.6g}" if isinstance(value, float) else value
-        print(f"   {key:28s} {shown}")
+    return max(codes) if max(codes) != ExitCode.OK or not stale else ExitCode.REFUSED
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``catapult`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="catapult",
-        description="Model of the levitating cart of a superconducting magnetic UAV catapult.",
+        description="Model of the levitating cart of a superconducting magnetic UAV catapult (the FP7 GABRIEL "
+                    "prototype): derivation, simulation and optimal control of the launch.",
+        epilog=EXIT_CODE_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    d = sub.add_parser("derive", help="derive the equations with SymPy, check them against the paper")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
+    d = sub.add_parser("derive", help="derive the equations with SymPy, check them against the paper, export them",
+                       description="Derive the equations of motion (paper sections 4-7) with SymPy, compare them "
+                                   "with the paper's printed matrices, and export the CasADi functions and the C "
+                                   "library.",
+                       epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--latex", action="store_true", help="print matrices and discrepancies as LaTeX")
     d.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 when the derivation disagrees with the paper beyond the documented "
-                        "errata, or when generated/ is stale")
-    d.add_argument("--out", metavar="DIR", help="where to write the artifacts (default: the repository's generated/)")
+                        "errata, or when the artifacts are stale")
+    d.add_argument("--out", metavar="DIR",
+                   help="where to write the artifacts (default: generated/ of the source checkout; an installed "
+                        "package needs --out)")
     d.set_defaults(func=_cmd_derive)
     from .simulate.cli import register as register_simulate
 
@@ -125,20 +173,50 @@ def build_parser() -> argparse.ArgumentParser:
     from .optimal_control.cli import register as register_optimize
 
     register_optimize(sub)
-    demo = sub.add_parser("demo", help="the main job: derivation check, default launch, optimised launch")
-    demo.add_argument("--out", default="out/demo", metavar="DIR", help="where to write figures and CSV")
+    demo = sub.add_parser("demo", help="the main job: derivation check, default launch, optimised launch",
+                          description="Check the derivation against the paper, simulate the default launch, "
+                                      "optimise the thrust profile for its release speed and simulate the optimum.",
+                          epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    demo.add_argument("--out", default="out/demo", metavar="DIR",
+                      help="where to write figures and CSV (replaced as a whole; default: out/demo)")
     demo.set_defaults(func=_cmd_demo)
     return parser
 
 
+def _report(command: str, message: str, code: ExitCode, json_reply: bool, details: dict[str, Any] | None = None
+            ) -> int:
+    print(f"{command}: {message}", file=sys.stderr)
+    if json_reply:
+        print(json.dumps({"error": message, "exit_code": int(code), **(details or {})}, allow_nan=False))
+    return int(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``catapult`` console script; returns the exit code."""
-    parser = build_parser()
+    """Entry point of the ``catapult`` console script; returns the exit code (:class:`~catapult.errors.ExitCode`).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (``sys.argv[1:]`` by default).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command, json_reply = "catapult", "--json" in argv
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse exits 2 on bad options, 0 on --help
-        return int(exc.code or 0)
-    return int(args.func(args))
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help, --version
+            return int(exc.code or 0)
+        command, json_reply = f"catapult {args.command}", bool(getattr(args, "json", False))
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)
+    except CatapultError as exc:
+        return _report(command, str(exc), exc.exit_code, json_reply, exc.details())
+    except Exception as exc:  # a bug: show where
+        traceback.print_exc()
+        return _report(command, f"internal error ({type(exc).__name__}: {exc}): this is a bug, please report it "
+                                "with the traceback above", ExitCode.INTERNAL, json_reply)
 
 
 if __name__ == "__main__":

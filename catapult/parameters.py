@@ -41,6 +41,7 @@ import numpy as np
 import tomli_w
 
 from catapult._atomic import write_text_atomic
+from catapult.errors import CatapultInputError
 from catapult.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
 
 __all__ = [
@@ -69,12 +70,8 @@ __all__ = [
 ]
 
 
-class ConfigError(ValueError):
-    """An invalid or unreadable configuration; ``field`` names the offending ``group.key`` when known."""
-
-    def __init__(self, message: str, *, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field
+class ConfigError(CatapultInputError):
+    """An invalid or unreadable configuration; ``field`` names the offending ``group.key`` when known (exit 2)."""
 
 
 class ReleaseMode(enum.StrEnum):

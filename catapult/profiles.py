@@ -32,14 +32,15 @@ from typing import Any
 import numpy as np
 
 from ._atomic import write_text_atomic
+from .errors import CatapultInputError
 
 __all__ = ["FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
 
 FORMAT = "catapult-profile/1"
 
 
-class ProfileError(ValueError):
-    """A profile file or table is malformed; the message names the field, its value and what was expected."""
+class ProfileError(CatapultInputError):
+    """A profile file or table is malformed; the message names the field, its value and what was expected (exit 2)."""
 
 
 class Axis(StrEnum):
@@ -96,6 +97,11 @@ class ProfileTable:
             bad = np.flatnonzero(~np.isfinite(arr))
             if bad.size:
                 raise ProfileError(f"profile {name}[{bad[0]}] = {float(arr[bad[0]])!r}: expected a finite number")
+        if knots[0] < 0:
+            unit = "s" if self.axis is Axis.TIME else "m"
+            where = "time" if self.axis is Axis.TIME else "position along the rails"
+            raise ProfileError(f"profile knots[0] = {float(knots[0]):g} {unit}: expected a {where} >= 0 (the launch "
+                               f"starts at 0 {unit})")
         steps = np.flatnonzero(np.diff(knots) <= 0)
         if steps.size:
             i = int(steps[0])
@@ -143,7 +149,15 @@ class ProfileTable:
                 raise ProfileError(f"{source}: missing key {key!r}")
         for key in ("knots", "values"):
             if not isinstance(data[key], Sequence) or isinstance(data[key], str):
-                raise ProfileError(f"{source}: {key} = {data[key]!r}: expected a list of numbers")
+                raise ProfileError(f"{source}: {key} = {json.dumps(data[key])}: expected a list of numbers")
+            for i, item in enumerate(data[key]):
+                if isinstance(item, bool) or not isinstance(item, int | float):
+                    raise ProfileError(f"{source}: {key}[{i}] = {json.dumps(item)}: expected a number, not "
+                                       f"{_json_kind(item)}")
+        thrust = data.get("uav_thrust_N")
+        if thrust is not None and (isinstance(thrust, bool) or not isinstance(thrust, int | float)):
+            raise ProfileError(f"{source}: uav_thrust_N = {json.dumps(thrust)}: expected a number, not "
+                               f"{_json_kind(thrust)}")
         try:
             return cls(data["axis"], data["quantity"], np.asarray(data["knots"], dtype=float),
                        np.asarray(data["values"], dtype=float), data.get("uav_thrust_N"), data.get("meta", {}))
@@ -151,6 +165,17 @@ class ProfileTable:
             if isinstance(exc, ProfileError):
                 raise ProfileError(f"{source}: {exc}") from None
             raise ProfileError(f"{source}: {exc}: expected lists of numbers") from None
+
+
+def _json_kind(value: object) -> str:
+    """What a JSON value is, in JSON's words."""
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, bool):
+        return "true/false"
+    if value is None:
+        return "null"
+    return "a list" if isinstance(value, list) else "an object" if isinstance(value, dict) else type(value).__name__
 
 
 def _enum(kind: type[Enum], value: object, name: str) -> Any:
@@ -165,9 +190,18 @@ def load_profile(path: str | os.PathLike[str]) -> ProfileTable:
     """Read a ``catapult-profile/1`` JSON file (errors name the file and the field)."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise ProfileError(f"profile file {path} does not exist") from None
+    except OSError as exc:
+        raise ProfileError(f"profile file {path}: cannot read it ({exc.strerror or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProfileError(f"profile file {path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}): "
+                           f"expected a {FORMAT} JSON file") from None
+    try:
+        data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ProfileError(f"profile file {path}: not valid JSON ({exc})") from None
     return ProfileTable.from_dict(data, source=f"profile file {path}")

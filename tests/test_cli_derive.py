@@ -49,7 +49,8 @@ def test_derive_check_fails_on_unexplained(monkeypatch: pytest.MonkeyPatch, caps
 @pytest.mark.parametrize("argv", [["derive", "--no-such-option"], ["no-such-command"], []])
 def test_bad_option_exits_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(argv) == 2
-    assert "usage: catapult" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and err.startswith("catapult") and "--help`)" in err
 
 
 def test_help_exits_0(capsys: pytest.CaptureFixture[str]) -> None:

@@ -97,13 +97,14 @@ def test_bad_inputs_exit_2_naming_the_field(tmp_path: Path, capsys: pytest.Captu
     captured = capsys.readouterr()
     assert "cart.mass_kg = -1.0" in captured.err
     reply = json.loads(captured.out)
-    assert set(reply) == {"error", "exit_code"} and reply["exit_code"] == 2 and "cart.mass_kg" in reply["error"]
+    assert set(reply) == {"error", "exit_code", "field"} and reply["exit_code"] == 2 and reply["field"] == "cart.mass_kg"
+    assert "cart.mass_kg" in reply["error"]
     profile = tmp_path / "bad.json"
     profile.write_text(json.dumps({"format": "catapult-profile/1", "quantity": "thrust_N", "axis": "distance",
                                    "knots": [0.0], "values": [1.0]}))
-    assert run_cli(["simulate", "--profile", str(profile)]) == 2
+    assert run_cli(["simulate", "--profile", str(profile), "--json"]) == 2
     assert "axis = 'distance'" in capsys.readouterr().err
-    assert run_cli(["simulate", "--profile", str(tmp_path / "missing.json")]) == 2
+    assert run_cli(["simulate", "--profile", str(tmp_path / "missing.json"), "--json"]) == 2
     assert "does not exist" in capsys.readouterr().err
 
 

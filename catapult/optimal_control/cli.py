@@ -5,17 +5,21 @@
     catapult optimize [--config FILE] [--target-speed V] [--objective SPEC] [--transcription NAME]
                       [--solver ipopt|fatrop] [-N N] [--degree D] [--min-gap-m H] [--max-gap-m H]
                       [--release within|at_end] [--out DIR] [--json] [--sweep SPEC] [--no-figures] [--no-verify]
+                      [--progress | --no-progress]
 
 ``--objective`` is ``NAME`` or ``NAME=WEIGHT,NAME=WEIGHT`` (names of :class:`~.problem.Objective`);
 ``--sweep`` is ``target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]`` (without lengths: 1, 1.5
 and 2 times ``track.powered_length_m``). Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
 ``catapult simulate --profile``), ``summary.json`` and the figures ``launch_time`` and ``launch_position``
-(PNG and SVG); a sweep writes ``sweep.json``, ``sweep.txt`` and the figure ``sweep``.
+(PNG and SVG); a sweep writes ``sweep.json``, ``sweep.txt`` and the figure ``sweep``. The folder holds exactly
+one run (staged, then moved into place, :mod:`catapult._outputs`); it is checked before anything is solved.
 
-Exit codes (DESIGN.md): 0 success; 1 the target is above the reachable bound, the solver failed (or, for a
-sweep, no point was solved); 2 bad input (configuration, option), the message naming the field, the value and
-what was expected. With ``--json`` stdout carries exactly one JSON object (on an error
-``{"error": MESSAGE, "exit_code": CODE}``); everything else goes to stderr.
+Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every point solved); 1 the target is
+above the reachable bound, the solver failed, or a point of a sweep was not solved (the table says why); 2 bad
+input (configuration, option, output folder), refused before solving, the message naming the flag or field,
+the value and what was expected. With ``--json`` stdout carries exactly one JSON object (on an error
+``{"error": MESSAGE, "exit_code": CODE, ...}``); everything else goes to stderr, progress only with
+``--progress``.
 """
 
 from __future__ import annotations
@@ -25,23 +29,48 @@ import contextlib
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from catapult._atomic import write_text_atomic
-from catapult._stdio import stdout_to_stderr
-from catapult.parameters import CatapultConfig, ConfigError, load_config
+from catapult._outputs import check_output_folder, run_folder
+from catapult._stdio import Progress, format_value, stdout_to_stderr
+from catapult.errors import EXIT_CODE_HELP, ExitCode, UsageError
+from catapult.parameters import CatapultConfig, load_config
 
-from .errors import InfeasibleTarget, ProblemError, SolverFailed
+from .errors import InfeasibleTarget, ProblemError
 from .optimizer import DEFAULT_N, check_target
 from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective, ReleasePosition
 from .solver import Solver, SolverChoice
 from .transcription import TranscriptionChoice
 
-__all__ = ["main", "parse_objective", "register", "run"]
+__all__ = ["MAX_N", "main", "parse_objective", "register", "run"]
 
-EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
+#: Largest ``-N`` accepted. At N = 400 (Radau, degree 3: 27,029 variables) a solve takes about 40 s and
+#: 0.43 GB on a 2-core machine (benchmarks/README.md); the cost grows faster than N.
+MAX_N = 2000
+#: Memory of one decision variable, measured with ``/usr/bin/time`` over N = 50, 200 and 400 (13.4 KB each,
+#: IPOPT with MUMPS, Radau degree 3); used only for the estimate in the message that refuses a huge ``-N``.
+_BYTES_PER_VARIABLE = 13.4e3
+
+
+def _number(kind: Callable[[str], Any], what: str, low: float | None = None, high: float | None = None,
+            low_open: bool = False) -> Callable[[str], Any]:
+    """An argparse ``type`` that refuses, naming the value, what is not a ``kind`` in the range."""
+    def convert(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+        if isinstance(value, float) and not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text} is not finite: expected {what}")
+        if low is not None and (value <= low if low_open else value < low):
+            raise argparse.ArgumentTypeError(f"{text}: expected {what} {'>' if low_open else '>='} {low:g}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"{text}: expected {what} <= {high:g}")
+        return value
+    return convert
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -58,10 +87,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Optimise the launch: the thrust profile of the powered phase (6-DOF cart and UAV) and the "
                     "braking of the cart alone, subject to the release speed, the track, the motor's force, "
                     "power and slew limits, the gaps, the hook and the UAV's acceleration limit.",
+        epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
-    parser.add_argument("--target-speed", type=float, metavar="V",
-                        help="release speed [m/s] (default: launch.release_speed_mps)")
+    parser.add_argument("--target-speed", type=_number(float, "a release speed in m/s", 0.0, low_open=True),
+                        metavar="V", help="release speed [m/s] (default: launch.release_speed_mps)")
     parser.add_argument("--objective", metavar="SPEC",
                         help="NAME or NAME=WEIGHT,... with NAME in " + ", ".join(o.value for o in Objective)
                              + " (default: " + ",".join(f"{o.value}={w:g}" for o, w in DEFAULT_OBJECTIVE.items())
@@ -70,20 +100,25 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         default=TranscriptionChoice.RADAU.value, help="transcription (default: radau)")
     parser.add_argument("--solver", choices=[s.value for s in SolverChoice], default=SolverChoice.IPOPT.value,
                         help="NLP solver (default: ipopt)")
-    parser.add_argument("-N", type=int, default=DEFAULT_N, metavar="N",
-                        help=f"intervals of the powered phase (default: {DEFAULT_N})")
-    parser.add_argument("--degree", type=int, default=3, metavar="D", help="collocation degree (default: 3)")
-    parser.add_argument("--min-gap-m", type=float, metavar="H", help="smallest gap [m] (default: 0.002)")
-    parser.add_argument("--max-gap-m", type=float, metavar="H", help="largest gap [m] (default: 0.030)")
+    parser.add_argument("-N", type=_number(int, "an integer number of intervals", 2), default=DEFAULT_N, metavar="N",
+                        help=f"intervals of the powered phase, 2 to {MAX_N} (default: {DEFAULT_N})")
+    parser.add_argument("--degree", type=_number(int, "an integer collocation degree", 1, 9), default=3,
+                        metavar="D", help="collocation degree, 1 to 9 (default: 3)")
+    parser.add_argument("--min-gap-m", type=_number(float, "a gap in metres", 0.0), metavar="H",
+                        help="smallest gap [m], >= 0 (default: 0.002)")
+    parser.add_argument("--max-gap-m", type=_number(float, "a gap in metres", 0.0, low_open=True), metavar="H",
+                        help="largest gap [m] (default: 0.030)")
     parser.add_argument("--release", choices=[r.value for r in ReleasePosition], default=ReleasePosition.WITHIN.value,
                         help="release anywhere in the powered section (default) or at its end")
     parser.add_argument("--out", type=Path, default=Path("out/optimize"), metavar="DIR",
-                        help="output folder (default: out/optimize)")
+                        help="output folder, replaced as a whole (default: out/optimize)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
     parser.add_argument("--sweep", metavar="SPEC",
                         help="target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]: trade-off table")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
     parser.add_argument("--no-verify", action="store_true", help="do not simulate the optimised profile")
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="progress lines on stderr (default: on, off under --json)")
     parser.set_defaults(func=run)
     return parser
 
@@ -99,7 +134,7 @@ def parse_objective(spec: str | None) -> dict[Objective, float]:
     Raises
     ------
     ProblemError
-        Naming the item, its value and what was expected.
+        Naming the flag, the item and what was expected.
     """
     if spec is None:
         return dict(DEFAULT_OBJECTIVE)
@@ -110,13 +145,22 @@ def parse_objective(spec: str | None) -> dict[Objective, float]:
         try:
             term = Objective(name.strip())
         except ValueError:
-            raise ProblemError(f"--objective item {item!r}: expected NAME[=WEIGHT] with NAME one of {allowed}",
-                               field="objective") from None
+            raise ProblemError(f"--objective item '{item}': expected NAME[=WEIGHT] with NAME one of {allowed}",
+                               field="--objective") from None
+        if term in weights:
+            raise ProblemError(f"--objective '{spec}' names {term.value} twice: expected each term once",
+                               field="--objective")
         try:
             weight = float(text) if sep else 1.0
         except ValueError:
-            raise ProblemError(f"--objective item {item!r}: expected a number as WEIGHT", field="objective") from None
+            weight = math.nan
+        if not (math.isfinite(weight) and weight >= 0):
+            raise ProblemError(f"--objective item '{item}': expected a finite number >= 0 as WEIGHT",
+                               field="--objective")
         weights[term] = weight
+    if not any(w > 0 for w in weights.values()):
+        raise ProblemError(f"--objective '{spec}': expected at least one weight > 0 (terms: {allowed})",
+                           field="--objective")
     return weights
 
 
@@ -138,68 +182,123 @@ def _problem(args: argparse.Namespace, config: CatapultConfig) -> LaunchProblem:
         options["min_gap_m"] = args.min_gap_m
     if args.max_gap_m is not None:
         options["max_gap_m"] = args.max_gap_m
-    return LaunchProblem(config, target_speed_mps=args.target_speed, **options)
+    try:
+        return LaunchProblem(config, target_speed_mps=args.target_speed, **options)
+    except ProblemError as exc:
+        flag = {"min_gap_m": "--min-gap-m", "max_gap_m": "--max-gap-m", "target_speed_mps": "--target-speed"}
+        if exc.field in flag:
+            raise ProblemError(f"{flag[exc.field]}: {exc}", field=flag[exc.field]) from None
+        raise
 
 
-def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver) -> tuple[int, dict[str, Any]]:
+def _check_size(args: argparse.Namespace) -> None:
+    """Refuse a ``-N`` above :data:`MAX_N`, with an estimate of the problem's size (before building anything)."""
+    if args.N <= MAX_N:
+        return
+    from .nlp import LaunchNLP
+
+    reference = min(100, MAX_N)
+    transcription = TranscriptionChoice(args.transcription).make(reference, degree=args.degree)
+    variables = LaunchNLP(LaunchProblem(), transcription).n_w * args.N / reference
+    raise UsageError(f"-N {args.N}: expected at most {MAX_N} intervals; this would be about {variables:.2g} "
+                     f"decision variables (N = {reference} has {variables * reference / args.N:.0f}) and about "
+                     f"{variables * _BYTES_PER_VARIABLE / 1e9:.2g} GB of memory", field="-N")
+
+
+def _relocated(paths: Sequence[Path], stage: Path, out: Path) -> list[str]:
+    return [str(out / Path(p).relative_to(stage)) for p in paths]
+
+
+def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, progress: Progress
+              ) -> tuple[int, dict[str, Any]]:
     from .optimizer import LaunchOptimizer
 
-    check_target(problem)
+    try:
+        check_target(problem)
+    except InfeasibleTarget as exc:
+        raise (exc.from_source("--target-speed") if args.target_speed is not None else exc) from None
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
-    result = LaunchOptimizer(problem, transcription, solver).solve()
+    progress(f"building the NLP: {transcription.describe()}")
+    optimizer = LaunchOptimizer(problem, transcription, solver)
+    progress(f"solving with {solver.describe()}")
+    result = optimizer.solve()
+    progress(f"{result.status} after {result.stats.iterations} iterations, {result.stats.solve_time_s:.1f} s")
     out: Path = args.out
-    written = [result.save_profile(out / "profile.json")]
-    reply: dict[str, Any] = result.summary()
-    if not args.no_verify:
-        check = result.verify()
-        reply["verification"] = {
-            "integrator": check.integrator, "release_speed_mps": check.release_speed_mps,
-            "release_speed_mismatch_mps": check.release_speed_mismatch_mps, "release_time_s": check.release_time_s,
-            "min_gap_m": check.min_gap_m, "outcome": check.outcome}
-    if not args.no_figures:
-        from .plots import save_launch_figures
+    with run_folder(out, "catapult optimize") as stage:
+        written = [result.save_profile(stage / "profile.json")]
+        reply: dict[str, Any] = result.summary()
+        if not args.no_verify:
+            progress("verifying: simulating the optimised profile")
+            check = result.verify()
+            reply["verification"] = {
+                "integrator": check.integrator, "release_speed_mps": check.release_speed_mps,
+                "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
+                "release_time_s": check.release_time_s, "min_gap_m": check.min_gap_m, "outcome": check.outcome}
+        if not args.no_figures:
+            from .plots import save_launch_figures
 
-        written += save_launch_figures(result, out)
-    reply["files"] = [str(p) for p in written]
-    summary_path = out / "summary.json"
-    reply["files"].append(str(summary_path))
-    write_text_atomic(summary_path, json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
-    return EXIT_OK, reply
+            progress("drawing the figures")
+            written += save_launch_figures(result, stage)
+        written.append(stage / "summary.json")
+        reply["files"] = _relocated(written, stage, out)
+        write_text_atomic(stage / "summary.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
+    return ExitCode.OK, reply
 
 
-def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver) -> tuple[int, dict[str, Any]]:
-    from .sweep import parse_sweep_spec, sweep
+def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, progress: Progress
+           ) -> tuple[int, dict[str, Any]]:
+    from .sweep import SweepPoint, parse_sweep_spec, sweep
 
     spec = parse_sweep_spec(args.sweep)
     if "target_speeds" not in spec:
-        raise ProblemError(f"--sweep {args.sweep!r}: expected a target_speed=START:STOP:COUNT item", field="sweep")
+        raise ProblemError(f"--sweep '{args.sweep}': expected a target_speed=START:STOP:COUNT item", field="--sweep")
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
+
+    def report(done: int, total: int, point: SweepPoint) -> None:
+        progress(f"sweep point {done}/{total}: L = {point.powered_length_m:g} m, {point.target_speed_mps:g} m/s: "
+                 f"{point.status}" + (f", peak {point.peak_accel_g:.3f} g" if point.success else "")
+                 + f" ({point.iterations} iterations, {point.solve_time_s:.1f} s)")
+
+    progress(f"building the NLP: {transcription.describe()}")
     result = sweep(problem.config, target_speeds=spec["target_speeds"], powered_lengths=spec.get("powered_lengths"),
                    objective=dict(problem.objective), transcription=transcription, solver=solver,
-                   min_gap_m=problem.min_gap_m, max_gap_m=problem.max_gap_m, release=problem.release)
+                   min_gap_m=problem.min_gap_m, max_gap_m=problem.max_gap_m, release=problem.release,
+                   on_point=report)
     out: Path = args.out
     table = result.table()
-    print(table, end="", file=sys.stderr if args.json else sys.stdout)
-    write_text_atomic(out / "sweep.txt", table)
-    reply = result.to_dict()
-    files = [out / "sweep.txt", out / "sweep.json"]
-    if not args.no_figures:
-        from .plots import save_figure, sweep_figure
+    with run_folder(out, "catapult optimize --sweep") as stage:
+        write_text_atomic(stage / "sweep.txt", table)
+        reply = result.to_dict()
+        files = [stage / "sweep.txt", stage / "sweep.json"]
+        if not args.no_figures:
+            from .plots import save_figure, sweep_figure
 
-        files += save_figure(sweep_figure(result, problem.config.uav.max_longitudinal_accel_g), out / "sweep")
-    reply["files"] = [str(p) for p in files]
-    write_text_atomic(out / "sweep.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
-    solved = sum(p.success for p in result.points)
-    if solved == 0:
-        print("catapult optimize: no point of the sweep was solved", file=sys.stderr)
-    return (EXIT_OK if solved else EXIT_PHYSICS), reply
+            files += save_figure(sweep_figure(result, problem.config.uav.max_longitudinal_accel_g), stage / "sweep")
+        reply["files"] = _relocated(files, stage, out)
+        write_text_atomic(stage / "sweep.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
+    print(table, end="", file=sys.stderr if args.json else sys.stdout)
+    unsolved = sum(not p.success for p in result.points)
+    if unsolved:
+        print(f"catapult optimize: {unsolved} of {len(result.points)} sweep points not solved (the table says why)",
+              file=sys.stderr)
+    return (ExitCode.REFUSED if unsolved else ExitCode.OK), reply
 
 
 def _print_human(reply: dict[str, Any]) -> None:
+    units = reply.get("objective_units", {})
+    width = 28
     for key, value in reply.items():
         if key in ("objective_units", "files"):
             continue
-        print(f"{key:28s} {value}")
+        if key == "objective_terms":
+            shown = ", ".join(f"{k} {v:.6g} {units.get(k, '')}".rstrip() for k, v in value.items())
+        elif key == "objective":
+            shown = f"{value:.6g} (weighted sum of the terms)"
+        elif key == "verification":
+            shown = ", ".join(f"{k} {format_value(k, v)}" for k, v in value.items())
+        else:
+            shown = format_value(key, value)
+        print(f"{key:{width}s} {shown}")
     for path in reply.get("files", []):
         print(f"wrote {path}")
 
@@ -207,37 +306,29 @@ def _print_human(reply: dict[str, Any]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``catapult optimize`` with parsed ``args``; returns the exit code.
 
+    Every input (options, configuration, output folder) is checked before the NLP is built; errors propagate
+    (:func:`catapult.cli.main` turns them into exit codes and messages).
+
     Parameters
     ----------
     args : argparse.Namespace
         The parsed arguments of :func:`register`'s parser.
     """
-    reply: dict[str, Any] | None = None
-    code = EXIT_OK
+    _check_size(args)
+    check_output_folder(args.out, "--out")
+    progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
-        try:
-            config = CatapultConfig() if args.config is None else load_config(args.config)
-            problem = _problem(args, config)
-            solver = Solver(choice=args.solver)
-            code, reply = (_sweep if args.sweep else _optimize)(args, problem, solver)
-        except (ConfigError, ProblemError, ValueError) as exc:
-            print(f"catapult optimize: {exc}", file=sys.stderr)
-            code, reply = EXIT_INPUT, {"error": str(exc), "exit_code": EXIT_INPUT}
-        except (InfeasibleTarget, SolverFailed) as exc:
-            print(f"catapult optimize: {exc}", file=sys.stderr)
-            code, reply = EXIT_PHYSICS, {"error": str(exc), "exit_code": EXIT_PHYSICS}
-            if isinstance(exc, InfeasibleTarget):
-                reply.update(target_speed_mps=exc.target_speed_mps, bound_mps=exc.bound_mps)
-            else:
-                reply["status"] = exc.status
-        except OSError as exc:
-            print(f"catapult optimize: cannot write to --out {args.out}: {exc}", file=sys.stderr)
-            code, reply = EXIT_INPUT, {"error": str(exc), "exit_code": EXIT_INPUT}
+        config = CatapultConfig() if args.config is None else load_config(args.config)
+        problem = _problem(args, config)
+        solver = Solver(choice=args.solver)
+        if args.sweep is not None:
+            code, reply = _sweep(args, problem, solver, progress)
         else:
-            if not args.json and not args.sweep:
-                _print_human(reply)
-    if args.json and reply is not None:
+            code, reply = _optimize(args, problem, solver, progress)
+    if args.json:
         print(json.dumps(_plain(reply), allow_nan=False))
+    elif args.sweep is None:
+        _print_human(reply)
     return code
 
 
@@ -249,13 +340,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv : sequence of str, optional
         The arguments after ``optimize`` (``sys.argv[1:]`` by default).
     """
-    parser = argparse.ArgumentParser(prog="catapult")
-    register(parser.add_subparsers(dest="command", required=True, metavar="COMMAND"))
-    try:
-        args = parser.parse_args(["optimize", *(argv if argv is not None else sys.argv[1:])])
-    except SystemExit as exc:  # argparse exits 2 on bad options, 0 on --help
-        return int(exc.code or 0)
-    return int(args.func(args))
+    from catapult.cli import main as catapult_main
+
+    return catapult_main(["optimize", *(argv if argv is not None else sys.argv[1:])])
 
 
 if __name__ == "__main__":

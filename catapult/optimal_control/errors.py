@@ -4,19 +4,18 @@ from __future__ import annotations
 
 from typing import Any
 
+from catapult.errors import CatapultError, CatapultInputError
+
 __all__ = ["InfeasibleTarget", "OptimalControlError", "ProblemError", "SolverFailed"]
 
 
-class OptimalControlError(Exception):
-    """Base class of the errors of :mod:`catapult.optimal_control`."""
+class OptimalControlError(CatapultError):
+    """Base class of the errors of :mod:`catapult.optimal_control` (exit 1 unless a subclass says otherwise)."""
 
 
-class ProblemError(OptimalControlError, ValueError):
-    """A badly declared problem or option; ``field`` names it, the message gives the value and what was expected."""
-
-    def __init__(self, message: str, *, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field
+class ProblemError(OptimalControlError, CatapultInputError):
+    """A badly declared problem or option (exit 2); ``field`` names it, the message gives the value and what was
+    expected."""
 
 
 class InfeasibleTarget(OptimalControlError):
@@ -30,17 +29,28 @@ class InfeasibleTarget(OptimalControlError):
         The upper bound of :func:`catapult.optimal_control.reachable_speed_bound` [m/s].
     powered_length_m : float
         The powered length the bound is for [m].
+    source : str
+        Where the target came from: the configuration key (default) or the command-line flag.
     """
 
-    def __init__(self, target_speed_mps: float, bound_mps: float, powered_length_m: float) -> None:
+    def __init__(self, target_speed_mps: float, bound_mps: float, powered_length_m: float, *,
+                 source: str = "launch.release_speed_mps") -> None:
         super().__init__(
-            f"target release speed {target_speed_mps:.6g} m/s is above the reachable bound {bound_mps:.6g} m/s "
+            f"{source} = {target_speed_mps:.6g} m/s is above the reachable release speed {bound_mps:.6g} m/s "
             f"(motor.max_force_N and motor.max_power_W over track.powered_length_m = {powered_length_m:.6g} m, "
-            "without losses): lower launch.release_speed_mps or raise the motor's limits or the powered length"
+            f"without losses): lower {source} or raise the motor's limits or the powered length"
         )
         self.target_speed_mps = float(target_speed_mps)
         self.bound_mps = float(bound_mps)
         self.powered_length_m = float(powered_length_m)
+        self.source = source
+
+    def from_source(self, source: str) -> InfeasibleTarget:
+        """The same error, its message naming ``source`` (a flag such as ``--target-speed``) as the target's."""
+        return InfeasibleTarget(self.target_speed_mps, self.bound_mps, self.powered_length_m, source=source)
+
+    def details(self) -> dict[str, Any]:
+        return {"target_speed_mps": self.target_speed_mps, "bound_mps": self.bound_mps}
 
 
 class SolverFailed(OptimalControlError):
@@ -61,3 +71,6 @@ class SolverFailed(OptimalControlError):
         super().__init__(message)
         self.status = status
         self.iterate = iterate
+
+    def details(self) -> dict[str, Any]:
+        return {"status": self.status}

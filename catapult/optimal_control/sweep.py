@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,7 +32,7 @@ from .solver import Solver, SolverChoice
 from .transcription import Transcription, TranscriptionChoice
 
 __all__ = ["DEFAULT_LENGTH_FACTORS", "INFEASIBLE_TARGET", "SKIPPED", "SweepPoint", "SweepResult", "parse_sweep_spec",
-           "sweep"]
+           "sweep", "why_not_solved"]
 
 #: Powered lengths of a sweep when none are given, as multiples of ``track.powered_length_m``.
 DEFAULT_LENGTH_FACTORS: tuple[float, ...] = (1.0, 1.5, 2.0)
@@ -136,7 +136,8 @@ class SweepResult:
         return np.array([p.peak_accel_g for p in self.column(powered_length_m)])
 
     def table(self) -> str:
-        """The trade-off table: peak acceleration [g] by target speed (rows) and powered length (columns)."""
+        """The trade-off table: peak acceleration [g] by target speed (rows) and powered length (columns), then
+        one line per point that was not solved, saying why."""
         head = ["target [m/s]"] + [f"L = {length:g} m" for length in self.powered_lengths]
         rows = [head]
         for i, speed in enumerate(self.target_speeds):
@@ -155,7 +156,10 @@ class SweepResult:
         widths = [max(len(r[j]) for r in rows) for j in range(len(head))]
         lines = ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
         lines.insert(1, "  ".join("-" * w for w in widths))
-        return "peak along-track acceleration [g]\n" + "\n".join(lines) + "\n"
+        why = [f"  L = {p.powered_length_m:g} m, {p.target_speed_mps:.2f} m/s: {why_not_solved(p)}"
+               for p in self.points if not p.success]
+        notes = ["not solved:", *why] if why else []
+        return "peak along-track acceleration [g]\n" + "\n".join(lines + notes) + "\n"
 
     def to_dict(self) -> dict[str, Any]:
         """Plain Python types (for JSON)."""
@@ -170,6 +174,25 @@ class SweepResult:
             "points": [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in vars(p).items()}
                        for p in self.points],
         }
+
+
+def why_not_solved(point: SweepPoint) -> str:
+    """Why a point of a sweep has no solution, in one phrase (``""`` for a solved point).
+
+    Parameters
+    ----------
+    point : SweepPoint
+        A point of :attr:`SweepResult.points`.
+    """
+    if point.success:
+        return ""
+    if point.status == INFEASIBLE_TARGET:
+        return (f"unreachable: above the reachable release speed {point.reachable_bound_mps:.4g} m/s of this "
+                "length (motor force and power limits)")
+    if point.status == SKIPPED:
+        return "skipped: a lower target on this length was locally infeasible"
+    detail = " (locally infeasible)" if point.status == _INFEASIBLE else ""
+    return f"failed: the solver stopped with {point.status}{detail} after {point.iterations} iterations"
 
 
 def parse_sweep_spec(spec: str) -> dict[str, tuple[float, ...]]:
@@ -192,10 +215,15 @@ def parse_sweep_spec(spec: str) -> dict[str, tuple[float, ...]]:
     """
     out: dict[str, tuple[float, ...]] = {}
     expected = "NAME=START:STOP:COUNT or NAME=VALUE with NAME one of " + ", ".join(_SPEC_NAMES)
+    if not spec.strip():
+        raise ProblemError(f"--sweep '{spec}': expected {expected}, items separated by commas", field="--sweep")
     for item in (s.strip() for s in spec.split(",")):
         name, sep, text = item.partition("=")
         if not sep or name.strip() not in _SPEC_NAMES:
-            raise ProblemError(f"--sweep item {item!r}: expected {expected}", field="sweep")
+            raise ProblemError(f"--sweep item '{item}': expected {expected}", field="--sweep")
+        if _SPEC_NAMES[name.strip()] in out:
+            raise ProblemError(f"--sweep '{spec}' names {name.strip()} twice: expected each name once",
+                               field="--sweep")
         parts = text.split(":")
         try:
             if len(parts) == 3:
@@ -208,10 +236,10 @@ def parse_sweep_spec(spec: str) -> dict[str, tuple[float, ...]]:
             else:
                 raise ValueError
         except ValueError:
-            raise ProblemError(f"--sweep item {item!r}: expected {expected} (COUNT an integer >= 1)",
-                               field="sweep") from None
+            raise ProblemError(f"--sweep item '{item}': expected {expected} (COUNT an integer >= 1)",
+                               field="--sweep") from None
         if any(not v > 0 for v in values):
-            raise ProblemError(f"--sweep item {item!r}: expected values > 0", field="sweep")
+            raise ProblemError(f"--sweep item '{item}': expected values > 0", field="--sweep")
         out[_SPEC_NAMES[name.strip()]] = values
     return out
 
@@ -233,7 +261,8 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
           objective: dict[Objective | str, float] | Objective | str | None = None,
           transcription: Transcription | TranscriptionChoice | str | None = None,
           solver: Solver | SolverChoice | str | None = None, N: int | None = None,
-          skip_above_infeasible: bool = True, **problem_options: Any) -> SweepResult:
+          skip_above_infeasible: bool = True, on_point: Callable[[int, int, SweepPoint], None] | None = None,
+          **problem_options: Any) -> SweepResult:
     """Solve the launch for every target speed and powered length, re-using one NLP (see the module docstring).
 
     Parameters
@@ -246,6 +275,8 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         Powered lengths [m]; :data:`DEFAULT_LENGTH_FACTORS` times ``track.powered_length_m`` by default.
     skip_above_infeasible : bool
         Record the targets above a locally infeasible one (same length) as ``skipped`` instead of solving them.
+    on_point : callable, optional
+        Called as ``on_point(done, total, point)`` after each point (solved, failed or skipped), for progress.
     objective, transcription, solver, N, **problem_options
         As for :func:`~.optimizer.optimize`.
     """
@@ -264,6 +295,12 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
     setup = optimizer.setup_time_s
     optimizer._pending_setup = 0.0  # reported once, as the sweep's set-up
     points: dict[tuple[float, float], SweepPoint] = {}
+
+    def record(length: float, speed: float, point: SweepPoint) -> None:
+        points[length, speed] = point
+        if on_point is not None:
+            on_point(len(points), len(lengths) * len(speeds), point)
+
     for length in lengths:
         cfg = with_values(config, {"track.powered_length_m": length})
         bound = reachable_speed_bound(cfg)
@@ -272,10 +309,10 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         for speed in sorted(speeds):
             problem = base.replace(config=cfg, target_speed_mps=speed)
             if infeasible and skip_above_infeasible:
-                points[length, speed] = _point(length, speed, bound, None, SKIPPED, 0, 0.0, False)
+                record(length, speed, _point(length, speed, bound, None, SKIPPED, 0, 0.0, False))
                 continue
             if speed - problem.speed_tolerance_mps > bound:
-                points[length, speed] = _point(length, speed, bound, None, INFEASIBLE_TARGET, 0, 0.0, False)
+                record(length, speed, _point(length, speed, bound, None, INFEASIBLE_TARGET, 0, 0.0, False))
                 continue
             attempts = [previous, None] if previous is not None else [None]
             result, status, iterations, solve_time, warm = None, "", 0, 0.0, False
@@ -296,7 +333,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                 solve_time += result.stats.solve_time_s
                 setup += result.stats.setup_time_s
                 break
-            points[length, speed] = _point(length, speed, bound, result, status, iterations, solve_time, warm)
+            record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm))
             previous = result
             infeasible = status == _INFEASIBLE
     ordered = tuple(points[length, speed] for length in lengths for speed in speeds)

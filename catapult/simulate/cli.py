@@ -3,16 +3,19 @@
 ::
 
     catapult simulate [--config FILE] [--profile constant|FILE] [--integrator cvodes|idas|rk|collocation]
-                      [--out DIR] [--json] [--no-figures]
+                      [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
 
-Exit codes (DESIGN.md): 0 the UAV was released and the cart stopped on the track; 1 the physics or the
-solver says no (rail contact, with the contact report on stderr; overrun; no release; integrator failure);
-2 bad input (unreadable or invalid configuration or profile, a configuration that cannot levitate or a
-track too short to brake), with a message naming the field, the value and the expectation.
+Exit codes (:class:`catapult.errors.ExitCode`): 0 the UAV was released and flies, and the cart stopped on the
+track; 1 the physics or the solver says no (rail contact, overrun, no release, the UAV down, integrator
+failure), with one line on stderr saying what happened, when and where; 2 bad input (unreadable or invalid
+configuration or profile, an output folder that cannot be written, a configuration that cannot levitate or a
+track too short to brake), refused before integrating, with a message naming the field or flag.
 
-With ``--json``, stdout carries exactly one JSON object: the summary (keys
-:data:`catapult.simulate.result.SUMMARY_KEYS`), also after a rail contact; after an error,
-``{"error": MESSAGE, "exit_code": CODE}``. Everything else goes to stderr.
+The output folder holds exactly one run: the files are written into a staging folder that replaces ``--out``
+as a whole (:mod:`catapult._outputs`). With ``--json``, stdout carries exactly one JSON object: the summary
+(keys :data:`catapult.simulate.result.SUMMARY_KEYS`), also after a rail contact; after an error,
+``{"error": MESSAGE, "exit_code": CODE}``. Everything else goes to stderr, and nothing is written to disk
+unless ``--out`` is given.
 """
 
 from __future__ import annotations
@@ -22,29 +25,38 @@ import contextlib
 import json
 import sys
 from pathlib import Path
-from typing import TextIO
 
-from catapult._stdio import stdout_to_stderr
-from catapult.parameters import CatapultConfig, ConfigError, load_config
-from catapult.profiles import ProfileError
+from catapult._outputs import check_output_folder, run_folder
+from catapult._stdio import Progress, print_summary, stdout_to_stderr
+from catapult.errors import EXIT_CODE_HELP, ExitCode
+from catapult.parameters import CatapultConfig, load_config
 
-from .errors import InputRejected, SimulationError
+from .events import EventKind
 from .launch import simulate_launch
 from .options import IntegratorKind
+from .result import LaunchResult
 
-__all__ = ["register", "run"]
+__all__ = ["DEFAULT_OUT", "outcome_message", "register", "run"]
 
-EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
+#: Output folder without ``--out`` (none under ``--json``).
+DEFAULT_OUT = Path("out/simulate")
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add the ``simulate`` sub-command to ``subparsers``; its ``func`` returns the exit code."""
+    """Add the ``simulate`` sub-command to ``subparsers``; its ``func`` returns the exit code.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``catapult`` command's sub-parsers.
+    """
     parser = subparsers.add_parser(
         "simulate",
         help="simulate a launch (paper section 8): CSV time series, figures, summary",
         description="Simulate a launch of the catapult: the cart and UAV attached, the release, then the cart "
                     "braking and the UAV in free flight. Writes CSV time series, events, the summary and the "
-                    "figures (paper Figs. 5 and 6, gaps, pitch) into DIR.",
+                    "figures (paper Figs. 5 and 6, gaps, pitch) into DIR, replacing what an earlier run left there.",
+        epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
     parser.add_argument("--profile", default="constant", metavar="constant|FILE",
@@ -53,50 +65,86 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: cvodes)")
     parser.add_argument("--out", type=Path, metavar="DIR",
-                        help="output folder (default: out/simulate; with --json, nothing is written without --out)")
+                        help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
     parser.add_argument("--no-figures", action="store_true", help="write the CSV files and the summary only")
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="progress lines on stderr (default: on, off under --json)")
     parser.set_defaults(func=run)
     return parser
 
 
-def _print_human(summary: dict, written: list[Path], out: TextIO) -> None:
-    for key, value in summary.items():
-        print(f"{key:28s} {value}", file=out)
-    if written:
-        print(f"wrote {len(written)} files to {written[0].parent}", file=out)
+def outcome_message(result: LaunchResult) -> str:
+    """One line saying how a launch that did not end well ended: what happened, when and where.
+
+    Parameters
+    ----------
+    result : LaunchResult
+        A launch whose :attr:`~LaunchResult.exit_code` is not 0 (for a good one the line says so).
+    """
+    s = result.summary
+    parts: list[str] = []
+    if result.contact is not None:
+        parts.append(result.contact.report())
+    for kind, what in ((EventKind.OVERRUN, "the cart overran the end of the track"),
+                       (EventKind.TRACK_START, "the cart ran backwards past the start of the rails")):
+        event = result.event(kind)
+        if event is not None:
+            parts.append(f"{what} at t = {event.time_s:.4f} s, x_m = {event.position_m:.4g} m, "
+                         f"speed {event.speed_mps:.4g} m/s")
+    if s["outcome"] == "time_limit":
+        end = result.cart if result.cart is not None else result.attached
+        parts.append(f"the cart had not stopped when its phase reached the time limit at t = {end.t[-1]:.4f} s")
+    if not s["released"] and result.contact is None:
+        parts.append("the UAV was never released (launch.release criterion not met)")
+    for kind, what in ((EventKind.UAV_GROUND, "the UAV hit the ground"),
+                       (EventKind.UAV_PITCH_LIMIT, "the UAV reached the pitch guard")):
+        event = result.event(kind)
+        if event is not None:
+            parts.append(f"{what} at t = {event.time_s:.4f} s, {event.position_m:.4g} m downrange, "
+                         f"speed {event.speed_mps:.4g} m/s")
+    if s["thrust_saturated"]:
+        parts.append(f"the motor thrust saturated at motor.max_force_N = {result.config.motor.max_force_N:.6g} N")
+    if not parts:
+        return "the launch ended well: the UAV was released and flies, and the cart stopped on the track"
+    return "; ".join(parts)
+
+
+def _human(result: LaunchResult, written: int, out: Path | None) -> None:
+    # The contact, a mapping, is reported on stderr by outcome_message().
+    print_summary({k: v for k, v in result.summary.items() if k != "contact"}, indent="")
+    if out is not None:
+        print(f"wrote {written} files to {out}")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``catapult simulate`` with parsed ``args``; returns the exit code."""
-    reply: dict | None = None
-    code = EXIT_OK
+    """Run ``catapult simulate`` with parsed ``args``; returns the exit code.
+
+    Errors propagate (:func:`catapult.cli.main` turns them into exit codes and messages).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments of :func:`register`'s parser.
+    """
+    out = args.out if args.out is not None else (None if args.json else DEFAULT_OUT)
+    if out is not None:
+        check_output_folder(out, "--out")  # before any work
+    progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
-        try:
-            config = CatapultConfig() if args.config is None else load_config(args.config)
-            result = simulate_launch(config, args.profile, integrator=args.integrator)
-        except (ConfigError, ProfileError, InputRejected) as exc:
-            print(f"catapult simulate: {exc}", file=sys.stderr)
-            code, reply = EXIT_INPUT, {"error": str(exc), "exit_code": EXIT_INPUT}
-        except SimulationError as exc:
-            print(f"catapult simulate: {exc}", file=sys.stderr)
-            code, reply = EXIT_PHYSICS, {"error": str(exc), "exit_code": EXIT_PHYSICS}
-        else:
-            out = args.out if args.out is not None or args.json else Path("out/simulate")
-            try:
-                written = [] if out is None else result.write(out, figures=not args.no_figures)
-            except OSError as exc:
-                print(f"catapult simulate: cannot write to --out {args.out}: {exc}", file=sys.stderr)
-                code, reply = EXIT_INPUT, {"error": str(exc), "exit_code": EXIT_INPUT}
-            else:
-                if result.contact is not None:
-                    print(f"catapult simulate: {result.contact.report()}", file=sys.stderr)
-                elif result.exit_code != EXIT_OK:
-                    print(f"catapult simulate: the launch did not end well: {result.summary['outcome']}, "
-                          f"released: {result.summary['released']}", file=sys.stderr)
-                code, reply = result.exit_code, result.summary
-                if not args.json:
-                    _print_human(result.summary, written, sys.stdout)
-    if args.json and reply is not None:
-        print(json.dumps(reply, allow_nan=False))
-    return code
+        config = CatapultConfig() if args.config is None else load_config(args.config)
+        progress(f"simulating the launch ({args.integrator}, profile {args.profile})")
+        result = simulate_launch(config, args.profile, integrator=args.integrator)
+        progress(f"simulated: {result.summary['outcome']}; writing" if out is not None
+                 else f"simulated: {result.summary['outcome']}")
+        written: list[Path] = []
+        if out is not None:
+            with run_folder(out, "catapult simulate") as stage:
+                written = result.write(stage, figures=not args.no_figures)
+        if result.exit_code != ExitCode.OK:
+            print(f"catapult simulate: {outcome_message(result)}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(result.summary, allow_nan=False))
+    else:
+        _human(result, len(written), out)
+    return result.exit_code

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from catapult.errors import CatapultError, CatapultInputError
+
 __all__ = ["InputRejected", "SimulationError"]
 
 
-class SimulationError(RuntimeError):
-    """The integrator failed, or the state stopped being finite.
+class SimulationError(CatapultError, RuntimeError):
+    """The integrator failed, or the state stopped being finite (exit 1).
 
     The message says where: the phase, the time interval [s] and, for a non-finite state, which states;
     for an integrator failure, the solver's own status (for example ``CV_TOO_MUCH_WORK``).
@@ -32,12 +34,8 @@ class SimulationError(RuntimeError):
         self.states = states
 
 
-class InputRejected(ValueError):
-    """A configuration or profile rejected before integrating (it cannot levitate, brake, ...).
+class InputRejected(CatapultInputError):
+    """A configuration or profile rejected before integrating (it cannot levitate, brake, ...; exit 2).
 
     The message gives the numbers and names the fields; ``field`` is the main one (``group.key``).
     """
-
-    def __init__(self, message: str, *, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field

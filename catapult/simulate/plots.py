@@ -1,8 +1,9 @@
 """Figures of a launch: the paper's Figs. 5 and 6 (heights and velocities around take-off), gaps, pitch.
 
 Every figure is a :class:`matplotlib.figure.Figure` built without pyplot (no global state, headless), with
-titles, axes in SI units (angles in degrees, the user's edge), legends and the events of the run marked
-by vertical lines. :func:`save_figures` writes each as PNG and SVG, atomically.
+titles wrapped to the figure's width, axes in SI units (angles in degrees, the user's edge), legends and
+the events of the run marked by vertical lines, named in a legend below the axes so that no label covers a
+curve. :func:`save_figures` writes each as PNG and SVG, atomically.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
@@ -45,26 +47,29 @@ def _figure(rows: int = 1) -> tuple[Figure, list[Axes]]:
 
 
 def _mark_events(result: LaunchResult, axes: list[Axes]) -> None:
-    """Vertical lines at the events, labelled along the line at the top of the first axes."""
+    """Vertical lines at the events, named with their times in a legend below the axes (never over a curve)."""
     events: list[tuple[float, EventKind]] = []
     for event in result.events:
         if not any(kind is event.kind and abs(t - event.time_s) < 1e-6 for t, kind in events):
             events.append((event.time_s, event.kind))
-    lo, hi = axes[0].get_xlim()
-    last_x, level = -math.inf, 0
+    handles = []
     for time_s, kind in events:
         color, text = _EVENT_STYLE[kind]
         if kind is EventKind.RAIL_CONTACT and result.contact is not None:
             text += " (" + ", ".join(CONTAINER_NAMES[i] for i in result.contact.containers) + ")"
-        for ax in axes:
-            ax.axvline(time_s, color=color, linestyle="--", linewidth=1.0)
-        level = level + 1 if time_s - last_x < 0.03 * (hi - lo) else 0
-        last_x = time_s
-        right = time_s > lo + 0.9 * (hi - lo)
-        axes[0].annotate(f"{text}, t = {time_s:.3f} s", xy=(time_s, 1.0), xycoords=("data", "axes fraction"),
-                         xytext=((-3 if right else 3) - 12 * level, -4), textcoords="offset points",
-                         rotation=90, ha="right" if right else "left", va="top", fontsize=8, color=color,
-                         bbox={"boxstyle": "square,pad=0.1", "facecolor": "white", "edgecolor": "none", "alpha": 0.8})
+        for i, ax in enumerate(axes):
+            line = ax.axvline(time_s, color=color, linestyle="--", linewidth=1.0,
+                              label=f"{text}, t = {time_s:.3f} s" if i == 0 else None)
+            if i == 0:
+                handles.append(line)
+    if handles:
+        axes[0].figure.legend(handles=handles, loc="outside lower center", ncols=min(3, len(handles)), fontsize=8,
+                              frameon=False, title="events", title_fontsize=8)
+
+
+def _wrapped(text: str, width: int = 90) -> str:
+    """``text`` broken into lines of at most ``width`` characters (titles must fit the figure's width)."""
+    return textwrap.fill(text, width, break_on_hyphens=False)
 
 
 def _cart_series(result: LaunchResult) -> list[TimeSeries]:
@@ -72,8 +77,8 @@ def _cart_series(result: LaunchResult) -> list[TimeSeries]:
 
 
 def _title(fig: Figure, title: str, result: LaunchResult) -> None:
-    fig.suptitle(f"{title}\n{result.profile}, release: {result.config.launch.release.value}, "
-                 f"integrator {result.options.integrator.value}", fontsize=11)
+    fig.suptitle(title + "\n" + _wrapped(f"{result.profile}, release: {result.config.launch.release.value}, "
+                                          f"integrator {result.options.integrator.value}"), fontsize=11)
 
 
 def heights_figure(result: LaunchResult) -> Figure:
@@ -89,7 +94,7 @@ def heights_figure(result: LaunchResult) -> Figure:
     top.legend(loc="center left")
     gain = result.summary["uav_height_gain_1s_m"]
     climb = "" if gain is None else f"; the UAV gains {gain:.3f} m in the first second after release"
-    top.set_title(f"cart and UAV, attached until release, then two bodies{climb}", fontsize=10)
+    top.set_title(_wrapped(f"cart and UAV, attached until release, then two bodies{climb}"), fontsize=10)
     detail.set_ylabel("cart height [mm]")
     detail.set_title("cart only, enlarged", fontsize=10)
     detail.set_xlabel("time t [s]")
@@ -134,8 +139,8 @@ def gaps_figure(result: LaunchResult) -> Figure:
     ax.legend(title="container", loc="upper left", ncols=2, fontsize=8)
     _mark_events(result, [ax])
     minimum = result.summary["min_gap_m"]
-    ax.set_title(f"smallest gap {1e3 * minimum:.2f} mm ({result.summary['min_gap_container']}); "
-                 "left and right coincide on a symmetric launch", fontsize=10)
+    ax.set_title(_wrapped(f"smallest gap {1e3 * minimum:.2f} mm ({result.summary['min_gap_container']}); "
+                          "left and right coincide on a symmetric launch"), fontsize=10)
     _title(fig, "Levitation gap of each container", result)
     return fig
 
