@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from catapult.optimal_control import reachable_speed_bound
 from catapult.errors import ExitCode
+from catapult.optimal_control import reachable_speed_bound
 from catapult.optimal_control.cli import main
 from catapult.profiles import load_profile
 

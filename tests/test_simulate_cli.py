@@ -97,7 +97,8 @@ def test_bad_inputs_exit_2_naming_the_field(tmp_path: Path, capsys: pytest.Captu
     captured = capsys.readouterr()
     assert "cart.mass_kg = -1.0" in captured.err
     reply = json.loads(captured.out)
-    assert set(reply) == {"error", "exit_code", "field"} and reply["exit_code"] == 2 and reply["field"] == "cart.mass_kg"
+    assert set(reply) == {"error", "exit_code", "field"} and reply["exit_code"] == 2
+    assert reply["field"] == "cart.mass_kg"
     assert "cart.mass_kg" in reply["error"]
     profile = tmp_path / "bad.json"
     profile.write_text(json.dumps({"format": "catapult-profile/1", "quantity": "thrust_N", "axis": "distance",
