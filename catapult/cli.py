@@ -22,7 +22,7 @@ from ._outputs import check_writable_folder, run_folder
 from ._stdio import Progress, format_value, print_summary
 from .errors import EXIT_CODE_HELP, CatapultError, ExitCode, UsageError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "discrepancy_lines", "main"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -88,6 +88,24 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
+def discrepancy_lines(found: Sequence[Any]) -> list[str]:
+    """The demo's derivation section: a count, then one line for every discrepancy it counts.
+
+    Parameters
+    ----------
+    found : sequence
+        The records of :func:`derivation.paper.discrepancies`.
+    """
+    lines = [f"1. Derivation: {len(found)} discrepancies with the paper as printed, "
+             f"{sum(not d.explained for d in found)} unexplained (details: `catapult derive`):"]
+    for d in found:
+        if d.col is not None:
+            lines.append(f"   ({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}")
+        else:
+            lines.append(f"   ({d.equation}) {d.quantity}, row {d.row}: {d.note}")
+    return lines
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     """The main job: check the derivation, simulate the default launch, optimise it, simulate the optimum."""
     from derivation import export, paper
@@ -100,14 +118,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     progress = Progress(enabled=True)
     with run_folder(args.out, "catapult demo") as stage:
         out = Path(args.out)
-        found = paper.discrepancies()
-        print(f"1. Derivation: {len(found)} discrepancies with the paper as printed, "
-              f"{sum(not d.explained for d in found)} unexplained (details: `catapult derive`):")
-        for d in found:
-            if d.col is not None:
-                print(f"   ({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}")
-            else:
-                print(f"   ({d.equation}) {d.quantity}, row {d.row}: {d.note}")
+        print("\n".join(discrepancy_lines(paper.discrepancies())))
         stale = export.check_generated()
         print("   generated/ is " + ("up to date" if not stale else "STALE: " + "; ".join(stale)))
         print("\n2. Default launch, the paper's constant acceleration (section 8):")

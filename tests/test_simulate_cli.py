@@ -8,6 +8,7 @@ import argparse
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -112,9 +113,73 @@ def test_bad_inputs_exit_2_naming_the_field(tmp_path: Path, capsys: pytest.Captu
 def test_human_output_without_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code = run_cli(["simulate", "--integrator", "rk", "--no-figures", "--out", str(tmp_path)])
     captured = capsys.readouterr()
-    assert code in (0, 1)
+    assert code == 0, captured.err  # the default launch releases the UAV and stops the cart (README)
     assert "release_speed_mps" in captured.out and "integrator" in captured.out and "rk" in captured.out
     assert (tmp_path / "attached.csv").is_file() and not (tmp_path / "fig5_heights.png").exists()
+    # For a person: no None, no 17-digit floats, a unit on every number of a quantity with one.
+    assert "None" not in captured.out
+    for number in re.findall(r"\d+\.\d+", captured.out):
+        assert len(number.replace(".", "").lstrip("0")) <= 6, number
+    for line in captured.out.splitlines():
+        key, _, value = line.partition(" ")
+        if key.endswith(("_s", "_mps", "_m", "_g", "_rad", "_N")) and value.strip() != "-":
+            assert value.split()[1] in {"s", "m/s", "m", "g", "rad", "N"}, line
+    assert "release_speed_mps            15.3362 m/s" in captured.out  # sqrt(2 * 8 m * 14.7 m/s^2) = 15.336 m/s
+
+
+def test_json_without_out_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert run_cli(["simulate", "--json", "--integrator", "rk"]) == 0
+    assert json.loads(capsys.readouterr().out)["released"] is True
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unusable_out_is_refused_before_integrating(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    import catapult.simulate.cli as simulate_cli
+
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("integrated before checking --out")
+
+    monkeypatch.setattr(simulate_cli, "simulate_launch", never)
+    target = tmp_path / "taken.txt"
+    target.write_text("x")
+    assert run_cli(["simulate", "--out", str(target / "run"), "--json"]) == 2
+    captured = capsys.readouterr()
+    expected = f"catapult simulate: --out {target / 'run'} lies below the file {target}: expected a folder\n"
+    assert captured.err == expected
+    assert json.loads(captured.out)["field"] == "--out"
+
+
+def test_an_output_folder_holds_one_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    assert run_cli(["simulate", "--integrator", "rk", "--out", str(out)]) == 0
+    assert {"cart.csv", "uav.csv", "fig5_heights.png"} <= {p.name for p in out.iterdir()}
+    # A run that ends in rail contact has no cart.csv or uav.csv, and --no-figures writes no figures: nothing of
+    # the first run may stay beside its summary.
+    profile = ProfileTable("time_s", "acceleration_mps2", [0.0, 0.2, 0.25], [60.0, 60.0, 0.0]).save(tmp_path / "p.json")
+    assert run_cli(["simulate", "--profile", str(profile), "--no-figures", "--out", str(out)]) == 1
+    assert "rail contact at t = " in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        [".catapult-run.json", "attached.csv", "events.csv", "summary.json"])
+    assert json.loads((out / "summary.json").read_text())["released"] is False
+
+
+def test_saturated_thrust_is_named_with_the_limit(tmp_path: Path) -> None:
+    from catapult.simulate import simulate_launch
+    from catapult.simulate.cli import outcome_message
+
+    config = CatapultConfig()
+    limit = config.motor.max_force_N
+    mass = config.cart.mass_kg + config.uav.mass_kg
+    accel = 1.5 * limit / mass  # Newton: 1.5 times what the motor's largest force gives the pair
+    profile = ProfileTable("time_s", "acceleration_mps2", [0.0, 0.1, 0.11], [accel, accel, 1.0])
+    result = simulate_launch(config, profile, integrator="rk")
+    assert result.summary["thrust_saturated"] is True and result.summary["max_thrust_N"] == limit
+    message = outcome_message(result)
+    assert f"the motor thrust saturated at motor.max_force_N = {limit:.6g} N" in message
+    assert message.startswith("rail contact at t = ")  # the pitch-up of a saturated start sets the rear down
 
 
 def test_register_mounts_the_sub_command_on_any_parser() -> None:

@@ -1,0 +1,148 @@
+"""The ``catapult`` command as a whole: --version, --help, exit codes, the error hierarchy, Ctrl-C, internal errors.
+
+Expected values come from DESIGN.md (exit codes 0, 1, 2, 130; an internal error never poses as 2), from
+``pyproject.toml`` (the version) and from ``derivation.paper.discrepancies()`` (the demo's count).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from catapult import cli
+from catapult.errors import CatapultError, CatapultInputError, ExitCode, UsageError
+from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
+from catapult.parameters import ConfigError
+from catapult.profiles import ProfileError
+from catapult.simulate.errors import InputRejected, SimulationError
+
+ROOT = Path(__file__).resolve().parents[1]
+SUBCOMMANDS = ("derive", "simulate", "optimize", "demo")
+
+
+def test_exit_codes_are_those_of_design() -> None:
+    assert {c.name: int(c) for c in ExitCode} == {"OK": 0, "REFUSED": 1, "BAD_INPUT": 2, "INTERNAL": 3,
+                                                  "INTERRUPTED": 130}
+
+
+def test_version_is_the_project_version(capsys: pytest.CaptureFixture[str]) -> None:
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"catapult {version}"
+
+
+def test_help_lists_each_subcommand_with_a_line_and_the_exit_codes(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for name in SUBCOMMANDS:
+        line = next(ln for ln in out.splitlines() if ln.strip().startswith(name + " "))
+        assert len(line.split(name, 1)[1].strip()) > 20, line  # a one-line description beside the name
+    for code in ExitCode:
+        assert any(ln.split()[:1] == [str(int(code))] for ln in out.splitlines()), code
+    for name in SUBCOMMANDS:
+        assert cli.main([name, "--help"]) == 0
+        assert "exit codes:" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("kind", [ConfigError, ProfileError, InputRejected, ProblemError, UsageError])
+def test_every_input_error_is_one_kind_mapped_to_2(kind: type) -> None:
+    assert issubclass(kind, CatapultInputError) and issubclass(kind, ValueError)
+    assert kind("x").exit_code is ExitCode.BAD_INPUT
+
+
+@pytest.mark.parametrize("kind", [SimulationError, InfeasibleTarget, SolverFailed])
+def test_run_errors_map_to_1(kind: type) -> None:
+    assert issubclass(kind, CatapultError) and not issubclass(kind, CatapultInputError)
+    assert kind.exit_code is ExitCode.REFUSED
+
+
+def _raising(exc: BaseException):
+    def fail(*args: object, **kwargs: object) -> None:
+        raise exc
+    return fail
+
+
+def test_ctrl_c_is_one_line_and_130(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    import catapult.simulate.cli as simulate_cli
+
+    monkeypatch.setattr(simulate_cli, "simulate_launch", _raising(KeyboardInterrupt()))
+    assert cli.main(["simulate", "--json"]) == 130
+    captured = capsys.readouterr()
+    assert captured.err == "catapult simulate: interrupted\n"
+    assert json.loads(captured.out) == {"error": "interrupted", "exit_code": 130}
+
+
+def test_internal_error_shows_the_traceback_and_exits_3(monkeypatch: pytest.MonkeyPatch,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    import catapult.simulate.cli as simulate_cli
+
+    # A bare ValueError from inside is a bug, not bad input: it must not pose as exit 2.
+    monkeypatch.setattr(simulate_cli, "simulate_launch", _raising(ValueError("boom")))
+    assert cli.main(["simulate", "--json"]) == 3
+    captured = capsys.readouterr()
+    assert "Traceback (most recent call last)" in captured.err and "ValueError: boom" in captured.err
+    assert "internal error" in captured.err.splitlines()[-1]
+    assert json.loads(captured.out)["exit_code"] == 3
+
+
+def test_interrupted_derive_leaves_no_temporary_files(tmp_path: Path) -> None:
+    out = tmp_path / "generated"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, "-m", "catapult.cli", "derive", "--out", str(out)], cwd=tmp_path,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / "cart_ode.casadi").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)  # interrupt while the artifacts are being written
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "catapult derive: interrupted" and "Traceback" not in err
+    assert [p.name for p in out.rglob("*.tmp")] == []
+
+
+def test_derive_reports_then_removes_leftover_temporaries(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    import shutil
+
+    from derivation import export
+
+    copy = tmp_path / "generated"
+    shutil.copytree(export.GENERATED_DIR, copy, ignore=shutil.ignore_patterns("build"))
+    leftover = copy / "c" / ".catapult_model.c.k2j3h4g5.tmp"  # as write_bytes_atomic names them
+    leftover.write_text("half written")
+    assert cli.main(["derive", "--check", "--out", str(copy)]) == ExitCode.REFUSED
+    assert f"{leftover} is a temporary file left by an interrupted" in capsys.readouterr().err
+    assert leftover.exists()  # --check writes nothing
+    monkeypatch.setattr(export, "export", lambda out_dir: export.ExportResult(out_dir, "0" * 12, {}, []))
+    assert cli.main(["derive", "--out", str(copy)]) == ExitCode.OK
+    assert not leftover.exists()
+    assert "Removed 1 temporary file(s)" in capsys.readouterr().out
+
+
+def test_derive_out_naming_a_file_exits_2_before_deriving(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    from derivation import report
+
+    monkeypatch.setattr(report, "derivation_report", _raising(AssertionError("derived before the check")))
+    target = tmp_path / "notes.txt"
+    target.write_text("mine")
+    assert cli.main(["derive", "--out", str(target)]) == ExitCode.BAD_INPUT
+    assert capsys.readouterr().err == f"catapult derive: --out {target} is a file: expected a folder\n"
+    assert target.read_text() == "mine"
+
+
+def test_demo_counts_what_it_lists() -> None:
+    from derivation import paper
+
+    found = paper.discrepancies()
+    lines = cli.discrepancy_lines(found)
+    assert lines[0].startswith(f"1. Derivation: {len(found)} discrepancies")
+    assert len(lines) - 1 == len(found)
