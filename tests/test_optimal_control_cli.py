@@ -88,3 +88,97 @@ def test_sweep_prints_the_table(tmp_path: Path, capfd) -> None:
     assert [p["target_speed_mps"] for p in data["points"]] == [12.0, 14.0]
     assert all(p["success"] for p in data["points"])
     assert data["points"][0]["peak_accel_g"] < data["points"][1]["peak_accel_g"]
+
+
+@pytest.mark.parametrize(("argv", "named"), [
+    (["--min-gap-m", "-0.01"], "argument --min-gap-m: -0.01: expected a gap in metres >= 0"),
+    (["--sweep", ""], "--sweep '': expected NAME=START:STOP:COUNT"),
+    (["--sweep", "target_speed=12:14:2,target_speed=15"], "names target_speed twice"),
+    (["--objective", "energy=0"], "--objective 'energy=0': expected at least one weight > 0"),
+    (["--objective", "energy,energy=2"], "names energy twice"),
+    (["--degree", "12"], "argument --degree: 12: expected an integer collocation degree <= 9"),
+])
+def test_more_bad_input_exits_2_naming_the_flag(argv: list[str], named: str, tmp_path: Path, capfd) -> None:
+    code = main([*argv, "--json", "--out", str(tmp_path)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.BAD_INPUT and reply["exit_code"] == ExitCode.BAD_INPUT
+    assert named in reply["error"] and named in err
+    assert "<Objective" not in err  # no Python repr
+    assert len(err.splitlines()) == 1
+
+
+def test_huge_n_is_refused_with_a_size_estimate(tmp_path: Path, capfd) -> None:
+    from catapult.optimal_control.nlp import LaunchNLP
+    from catapult.optimal_control.problem import LaunchProblem
+    from catapult.optimal_control.transcription import DirectCollocation
+
+    code = main(["-N", "1000000000", "--json", "--out", str(tmp_path)])
+    reply, _err = _json(capfd)
+    assert code == ExitCode.BAD_INPUT and reply["field"] == "-N"
+    assert reply["error"].startswith("-N 1000000000: expected at most 2000 intervals")
+    # The estimate scales the size of the same transcription at N = 100, built here independently.
+    per_interval = LaunchNLP(LaunchProblem(), DirectCollocation(N=100, degree=3)).n_w / 100
+    assert f"about {per_interval * 1e9:.2g} decision variables" in reply["error"]
+    assert " GB of memory" in reply["error"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unreachable_target_names_the_flag(tmp_path: Path, capfd) -> None:
+    code = main(["--target-speed", "500", "--json", "--out", str(tmp_path)])
+    reply, _err = _json(capfd)
+    assert code == ExitCode.REFUSED
+    assert reply["error"].startswith("--target-speed = 500 m/s is above the reachable release speed")
+    assert "lower --target-speed" in reply["error"] and "launch.release_speed_mps" not in reply["error"]
+
+
+@pytest.mark.parametrize("extra", [[], ["--sweep", "target_speed=12:14:2"]])
+def test_unusable_out_is_refused_before_solving(extra: list[str], tmp_path: Path, monkeypatch, capfd) -> None:
+    import catapult.optimal_control.optimizer as optimizer
+    import catapult.optimal_control.sweep as sweep
+
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the NLP was built before --out was checked")
+
+    monkeypatch.setattr(optimizer, "LaunchOptimizer", never)
+    monkeypatch.setattr(sweep, "LaunchOptimizer", never)
+    target = tmp_path / "file.json"
+    target.write_text("{}")
+    code = main([*extra, "--json", "--out", str(target)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.BAD_INPUT and reply["field"] == "--out"
+    assert err == f"catapult optimize: --out {target} is a file: expected a folder\n"
+
+
+def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd) -> None:
+    bound = reachable_speed_bound()  # the analytic force/power bound of the default motor on 8 m
+    code = main(["--sweep", f"target_speed=14:{bound + 5:.2f}:2,powered_length=8", "-N", "10", "--no-figures",
+                 "--json", "--progress", "--out", str(tmp_path)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.REFUSED
+    assert [p["success"] for p in reply["points"]] == [True, False]
+    table = (tmp_path / "sweep.txt").read_text()
+    assert f"L = 8 m, {bound + 5:.2f} m/s: unreachable: above the reachable release speed {bound:.4g} m/s" in table
+    assert "1 of 2 sweep points not solved" in err
+    assert "sweep point 1/2: L = 8 m, 14 m/s: Solve_Succeeded" in err  # --progress under --json
+    assert "sweep point 2/2" in err
+
+
+def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:
+    code = main(["-N", "8", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    _, err = _json(capfd)
+    assert code == ExitCode.OK
+    assert "building the NLP" not in err and "solving with" not in err
+
+
+def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:
+    import re
+
+    code = main(["-N", "8", "--no-figures", "--out", str(tmp_path)])
+    out, err = capfd.readouterr()
+    assert code == ExitCode.OK
+    assert "building the NLP" in err and "solving with" in err  # progress on stderr by default
+    assert "None" not in out
+    for number in re.findall(r"\d+\.\d+", out.split("\nwrote ")[0]):
+        assert len(number.replace(".", "").lstrip("0")) <= 6, number
+    assert re.search(r"^release_speed_mps +15 m/s$", out, re.M)
+    assert re.search(r"^energy_J +[0-9.]+ J$", out, re.M)

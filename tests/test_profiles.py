@@ -40,6 +40,11 @@ def test_file_round_trip_is_exact(tmp_path) -> None:
         ({"values": [1.0, float("nan")]}, "values[1]"),
         ({"extra": 1}, "unknown key"),
         ({"knots": "abc"}, "expected a list of numbers"),
+        ({"knots": [-0.1, 1.0]}, "knots[0] = -0.1 s: expected a time >= 0"),
+        ({"axis": "position_m", "knots": [-2.0, 1.0]}, "knots[0] = -2 m: expected a position along the rails >= 0"),
+        ({"values": ["80", 2.0]}, 'values[0] = "80": expected a number, not a string'),
+        ({"knots": [0.0, True]}, "knots[1] = true: expected a number, not true/false"),
+        ({"uav_thrust_N": "8"}, 'uav_thrust_N = "8": expected a number, not a string'),
     ],
 )
 def test_bad_files_name_the_field(tmp_path, change, message) -> None:
@@ -66,3 +71,24 @@ def test_save_does_not_leave_partial_files(tmp_path) -> None:
     ProfileTable("time_s", "thrust_N", [0.0], [2.0]).save(path)
     assert [p.name for p in tmp_path.iterdir()] == ["p.json"]
     assert load_profile(path).values[0] == 2.0
+
+
+def test_a_file_that_is_not_utf8_is_refused(tmp_path) -> None:
+    path = tmp_path / "latin1.json"
+    text = json.dumps({"format": FORMAT, "axis": "time_s", "quantity": "thrust_N", "knots": [0.0], "values": [1.0],
+                       "meta": {"by": "Müller"}}, ensure_ascii=False)
+    path.write_bytes(text.encode("latin-1"))  # ü is the single byte 0xfc in Latin-1, invalid as UTF-8
+    offset = text.encode("latin-1").index(b"\xfc")
+    with pytest.raises(ProfileError, match=f"not UTF-8 text \\(byte 0xfc at offset {offset}\\)"):
+        load_profile(path)
+
+
+def test_a_bad_profile_exits_2_through_the_cli(tmp_path, capsys) -> None:
+    from catapult.cli import main
+
+    path = tmp_path / "binary.json"
+    path.write_bytes(b"\xff\xfe{}")
+    assert main(["simulate", "--profile", str(path), "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"catapult simulate: profile file {path}: not UTF-8 text (byte 0xff at offset 0): expected a "
+                   "catapult-profile/1 JSON file\n")
