@@ -133,8 +133,10 @@ def test_unreachable_target_names_the_flag(tmp_path: Path, capfd) -> None:
 
 @pytest.mark.parametrize("extra", [[], ["--sweep", "target_speed=12:14:2"]])
 def test_unusable_out_is_refused_before_solving(extra: list[str], tmp_path: Path, monkeypatch, capfd) -> None:
-    import catapult.optimal_control.optimizer as optimizer
-    import catapult.optimal_control.sweep as sweep
+    import importlib
+
+    optimizer = importlib.import_module("catapult.optimal_control.optimizer")
+    sweep = importlib.import_module("catapult.optimal_control.sweep")  # the package's `sweep` is the function
 
     def never(*args: object, **kwargs: object) -> None:
         raise AssertionError("the NLP was built before --out was checked")
