@@ -109,6 +109,8 @@ def test_help_lists_every_subcommand(installed: dict[str, Path]) -> None:
     assert done.returncode == 0, done.stderr
     for command in ("derive", "simulate", "optimize", "demo"):
         assert command in done.stdout
+    version = _run([str(installed["catapult"]), "--version"], cwd=installed["work"])
+    assert version.returncode == 0 and version.stdout.startswith("catapult "), version.stderr
 
 
 def test_simulate_json_runs_from_the_wheel_and_writes_nothing(installed: dict[str, Path]) -> None:
