@@ -6,12 +6,15 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from typing import TextIO
 
-__all__ = ["Progress", "format_value", "print_summary", "stdout_to_stderr", "unit_of"]
+__all__ = ["InterruptWatch", "Progress", "format_value", "print_summary", "raise_if_interrupted", "stdout_to_stderr",
+           "unit_of"]
 
 
 @contextlib.contextmanager
@@ -97,3 +100,41 @@ class Progress:
         if self.enabled:
             stream = sys.stderr if self.stream is None else self.stream
             print(f"[{time.perf_counter() - self.start:7.1f} s] {message}", file=stream, flush=True)
+
+
+class InterruptWatch:
+    """Notice Ctrl-C even where a C library turns it into its own error (IPOPT's ``NonIpopt_Exception_Thrown``,
+    an integrator failure), so that the command line still reports an interruption (exit 130).
+
+    Use as a context manager around a command; SIGINT still raises :class:`KeyboardInterrupt` as usual, and
+    :attr:`happened` stays True afterwards. Outside the main thread, or when SIGINT is not Python's default
+    handler (ignored by the shell, or handled by the caller), it changes nothing.
+    """
+
+    active: InterruptWatch | None = None
+
+    def __init__(self) -> None:
+        self.happened = False
+        self._previous: object = None
+
+    def _handler(self, signum: int, frame: object) -> None:
+        self.happened = True
+        raise KeyboardInterrupt
+
+    def __enter__(self) -> InterruptWatch:
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        InterruptWatch.active = self
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)  # type: ignore[arg-type]
+        InterruptWatch.active = None
+
+
+def raise_if_interrupted() -> None:
+    """Raise :class:`KeyboardInterrupt` when Ctrl-C came during a step that swallowed it (a sweep point)."""
+    if InterruptWatch.active is not None and InterruptWatch.active.happened:
+        raise KeyboardInterrupt

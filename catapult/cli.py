@@ -19,7 +19,7 @@ from typing import Any, NoReturn
 from . import __version__
 from ._atomic import stale_temporaries
 from ._outputs import check_writable_folder, run_folder
-from ._stdio import Progress, format_value, print_summary
+from ._stdio import InterruptWatch, Progress, format_value, print_summary
 from .errors import EXIT_CODE_HELP, CatapultError, ExitCode, UsageError
 
 __all__ = ["build_parser", "discrepancy_lines", "main"]
@@ -212,22 +212,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     command, json_reply = "catapult", "--json" in argv
-    try:
-        parser = build_parser()
+    with InterruptWatch() as interrupt:
         try:
-            args = parser.parse_args(argv)
-        except SystemExit as exc:  # --help, --version
-            return int(exc.code or 0)
-        command, json_reply = f"catapult {args.command}", bool(getattr(args, "json", False))
-        return int(args.func(args))
-    except KeyboardInterrupt:
-        return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)
-    except CatapultError as exc:
-        return _report(command, str(exc), exc.exit_code, json_reply, exc.details())
-    except Exception as exc:  # a bug: show where
-        traceback.print_exc()
-        return _report(command, f"internal error ({type(exc).__name__}: {exc}): this is a bug, please report it "
-                                "with the traceback above", ExitCode.INTERNAL, json_reply)
+            parser = build_parser()
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help, --version
+                return int(exc.code or 0)
+            command, json_reply = f"catapult {args.command}", bool(getattr(args, "json", False))
+            return int(args.func(args))
+        except KeyboardInterrupt:
+            return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)
+        except Exception as exc:
+            if interrupt.happened:  # Ctrl-C that a solver or integrator turned into its own failure
+                return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)
+            if isinstance(exc, CatapultError):
+                return _report(command, str(exc), exc.exit_code, json_reply, exc.details())
+            traceback.print_exc()  # a bug: show where
+            return _report(command, f"internal error ({type(exc).__name__}: {exc}): this is a bug, please report "
+                                    "it with the traceback above", ExitCode.INTERNAL, json_reply)
 
 
 if __name__ == "__main__":

@@ -146,3 +146,24 @@ def test_demo_counts_what_it_lists() -> None:
     lines = cli.discrepancy_lines(found)
     assert lines[0].startswith(f"1. Derivation: {len(found)} discrepancies")
     assert len(lines) - 1 == len(found)
+
+
+def test_ctrl_c_during_a_solve_is_an_interruption_not_a_solver_failure(tmp_path: Path) -> None:
+    # IPOPT turns the KeyboardInterrupt into NonIpopt_Exception_Thrown; the command must still say "interrupted".
+    out = tmp_path / "optimize"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, "-m", "catapult.cli", "optimize", "-N", "100", "--json", "--progress",
+                             "--no-figures", "--out", str(out)], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    lines = []
+    for line in proc.stderr:
+        lines.append(line)
+        if "solving with" in line:
+            time.sleep(0.3)
+            proc.send_signal(signal.SIGINT)
+            break
+    rest, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, "".join(lines) + err
+    assert err.strip().splitlines()[-1] == "catapult optimize: interrupted"
+    assert json.loads(rest) == {"error": "interrupted", "exit_code": 130}
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no output folder, no staging folder

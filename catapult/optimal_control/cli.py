@@ -35,7 +35,7 @@ from typing import Any
 
 from catapult._atomic import write_text_atomic
 from catapult._outputs import check_output_folder, run_folder
-from catapult._stdio import Progress, format_value, stdout_to_stderr
+from catapult._stdio import Progress, format_value, raise_if_interrupted, stdout_to_stderr
 from catapult.errors import EXIT_CODE_HELP, ExitCode, UsageError
 from catapult.parameters import CatapultConfig, load_config
 
@@ -255,6 +255,7 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
 
     def report(done: int, total: int, point: SweepPoint) -> None:
+        raise_if_interrupted()  # the solver turns Ctrl-C into a failed point: stop the sweep there
         progress(f"sweep point {done}/{total}: L = {point.powered_length_m:g} m, {point.target_speed_mps:g} m/s: "
                  f"{point.status}" + (f", peak {point.peak_accel_g:.3f} g" if point.success else "")
                  + f" ({point.iterations} iterations, {point.solve_time_s:.1f} s)")
