@@ -194,3 +194,18 @@ def test_register_mounts_the_sub_command_on_any_parser() -> None:
     args = parser.parse_args(["simulate", "--integrator", "idas", "--profile", "constant"])
     assert args.func is not None and args.integrator == "idas" and args.out is None  # out/simulate unless --json
     assert "--json" in simulate.format_help()
+
+
+def test_a_uav_that_comes_down_is_reported_with_when_and_where(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                                               ) -> None:
+    # Released at 12 m/s the default UAV's lift is far below its weight (tests/test_simulate_outcomes.py): it
+    # sinks to the ground, and the one stderr line must say so with the time, not "released: True".
+    path = tmp_path / "slow.toml"
+    save_config(with_values(CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 12.0}), path)
+    assert run_cli(["simulate", "--config", str(path), "--json"]) == 1
+    captured = capsys.readouterr()
+    summary = json.loads(captured.out)
+    assert summary["uav_outcome"] == "ground_contact"
+    line = captured.err.strip().splitlines()[-1]
+    assert re.fullmatch(r"catapult simulate: the UAV hit the ground at t = \d+\.\d{4} s, [0-9.]+ m downrange, "
+                        r"speed [0-9.]+ m/s", line), line

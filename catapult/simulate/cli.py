@@ -74,6 +74,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return parser
 
 
+#: Events that end a launch badly: what happened and where (the cart's events along the rails, the UAV's downrange).
+_ENDINGS: tuple[tuple[EventKind, str, str], ...] = (
+    (EventKind.OVERRUN, "the cart overran the end of the track", "x_m = {:.4g} m"),
+    (EventKind.TRACK_START, "the cart ran backwards past the start of the rails", "x_m = {:.4g} m"),
+    (EventKind.UAV_GROUND, "the UAV hit the ground", "{:.4g} m downrange"),
+    (EventKind.UAV_PITCH_LIMIT, "the UAV reached the pitch guard", "{:.4g} m downrange"),
+)
+
+
 def outcome_message(result: LaunchResult) -> str:
     """One line saying how a launch that did not end well ended: what happened, when and where.
 
@@ -86,23 +95,16 @@ def outcome_message(result: LaunchResult) -> str:
     parts: list[str] = []
     if result.contact is not None:
         parts.append(result.contact.report())
-    for kind, what in ((EventKind.OVERRUN, "the cart overran the end of the track"),
-                       (EventKind.TRACK_START, "the cart ran backwards past the start of the rails")):
+    for kind, what, where in _ENDINGS:
         event = result.event(kind)
         if event is not None:
-            parts.append(f"{what} at t = {event.time_s:.4f} s, x_m = {event.position_m:.4g} m, "
+            parts.append(f"{what} at t = {event.time_s:.4f} s, {where.format(event.position_m)}, "
                          f"speed {event.speed_mps:.4g} m/s")
     if s["outcome"] == "time_limit":
         end = result.cart if result.cart is not None else result.attached
         parts.append(f"the cart had not stopped when its phase reached the time limit at t = {end.t[-1]:.4f} s")
     if not s["released"] and result.contact is None:
         parts.append("the UAV was never released (launch.release criterion not met)")
-    for kind, what in ((EventKind.UAV_GROUND, "the UAV hit the ground"),
-                       (EventKind.UAV_PITCH_LIMIT, "the UAV reached the pitch guard")):
-        event = result.event(kind)
-        if event is not None:
-            parts.append(f"{what} at t = {event.time_s:.4f} s, {event.position_m:.4g} m downrange, "
-                         f"speed {event.speed_mps:.4g} m/s")
     if s["thrust_saturated"]:
         parts.append(f"the motor thrust saturated at motor.max_force_N = {result.config.motor.max_force_N:.6g} N")
     if not parts:
