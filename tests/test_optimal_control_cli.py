@@ -64,13 +64,21 @@ def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
     (["--target-speed", "-3"], "argument --target-speed: -3: expected a release speed in m/s > 0"),
     (["--config", "/nonexistent/config.toml"], "/nonexistent/config.toml: cannot read configuration"),
     (["--sweep", "speed=1:2:3"], "--sweep item 'speed=1:2:3': expected"),
-    (["--min-gap-m", "0.04"], "max_gap_m = 0.03: expected a value above min_gap_m = 0.04"),
+    (["--min-gap-m", "0.04"], "--min-gap-m 0.04: expected a gap below --max-gap-m = 0.03 m (its default)"),
+    (["--min-gap-m", "-0.01"], "argument --min-gap-m: -0.01: expected a gap in metres >= 0"),
+    (["--sweep", ""], "--sweep '': expected NAME=START:STOP:COUNT"),
+    (["--sweep", "target_speed=12:14:2,target_speed=15"], "names target_speed twice"),
+    (["--objective", "energy=0"], "--objective 'energy=0': expected at least one weight > 0"),
+    (["--objective", "energy,energy=2"], "names energy twice"),
+    (["--degree", "12"], "argument --degree: 12: expected an integer collocation degree <= 9"),
 ])
 def test_bad_input_exits_2_naming_the_field(argv: list[str], named: str, tmp_path: Path, capfd) -> None:
     code = main([*argv, "--json", "--out", str(tmp_path)])
     reply, err = _json(capfd)
     assert code == ExitCode.BAD_INPUT and reply["exit_code"] == ExitCode.BAD_INPUT
     assert named in reply["error"] and named in err
+    assert "<Objective" not in err  # no Python repr
+    assert len(err.splitlines()) == 1  # one line, before any work
 
 
 def test_bad_option_exits_2(capfd) -> None:
@@ -88,23 +96,6 @@ def test_sweep_prints_the_table(tmp_path: Path, capfd) -> None:
     assert [p["target_speed_mps"] for p in data["points"]] == [12.0, 14.0]
     assert all(p["success"] for p in data["points"])
     assert data["points"][0]["peak_accel_g"] < data["points"][1]["peak_accel_g"]
-
-
-@pytest.mark.parametrize(("argv", "named"), [
-    (["--min-gap-m", "-0.01"], "argument --min-gap-m: -0.01: expected a gap in metres >= 0"),
-    (["--sweep", ""], "--sweep '': expected NAME=START:STOP:COUNT"),
-    (["--sweep", "target_speed=12:14:2,target_speed=15"], "names target_speed twice"),
-    (["--objective", "energy=0"], "--objective 'energy=0': expected at least one weight > 0"),
-    (["--objective", "energy,energy=2"], "names energy twice"),
-    (["--degree", "12"], "argument --degree: 12: expected an integer collocation degree <= 9"),
-])
-def test_more_bad_input_exits_2_naming_the_flag(argv: list[str], named: str, tmp_path: Path, capfd) -> None:
-    code = main([*argv, "--json", "--out", str(tmp_path)])
-    reply, err = _json(capfd)
-    assert code == ExitCode.BAD_INPUT and reply["exit_code"] == ExitCode.BAD_INPUT
-    assert named in reply["error"] and named in err
-    assert "<Objective" not in err  # no Python repr
-    assert len(err.splitlines()) == 1
 
 
 def test_huge_n_is_refused_with_a_size_estimate(tmp_path: Path, capfd) -> None:

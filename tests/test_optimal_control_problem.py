@@ -99,3 +99,10 @@ def test_parse_objective() -> None:
         parse_objective("speed=1")
     with pytest.raises(ProblemError, match="number"):
         parse_objective("energy=lots")
+
+
+def test_a_negative_smallest_gap_is_refused() -> None:
+    # A gap is a distance between a container and its rail: below zero the container would be inside the rail.
+    with pytest.raises(ProblemError, match=r"min_gap_m = -0.01: expected a number >= 0") as info:
+        LaunchProblem(min_gap_m=-0.01)
+    assert info.value.field == "min_gap_m"

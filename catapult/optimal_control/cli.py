@@ -41,7 +41,7 @@ from catapult.parameters import CatapultConfig, load_config
 
 from .errors import InfeasibleTarget, ProblemError
 from .optimizer import DEFAULT_N, check_target
-from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective, ReleasePosition
+from .problem import DEFAULT_MAX_GAP_M, DEFAULT_MIN_GAP_M, DEFAULT_OBJECTIVE, LaunchProblem, Objective, ReleasePosition
 from .solver import Solver, SolverChoice
 from .transcription import TranscriptionChoice
 
@@ -178,6 +178,14 @@ def _plain(value: Any) -> Any:
 
 def _problem(args: argparse.Namespace, config: CatapultConfig) -> LaunchProblem:
     options: dict[str, Any] = {"objective": parse_objective(args.objective), "release": args.release}
+    low = DEFAULT_MIN_GAP_M if args.min_gap_m is None else args.min_gap_m
+    high = DEFAULT_MAX_GAP_M if args.max_gap_m is None else args.max_gap_m
+    if not low < high:
+        if args.min_gap_m is not None:
+            other = f"--max-gap-m = {high:g} m" + (" (its default)" if args.max_gap_m is None else "")
+            raise UsageError(f"--min-gap-m {low:g}: expected a gap below {other}", field="--min-gap-m")
+        raise UsageError(f"--max-gap-m {high:g}: expected a gap above --min-gap-m = {low:g} m (its default)",
+                         field="--max-gap-m")
     if args.min_gap_m is not None:
         options["min_gap_m"] = args.min_gap_m
     if args.max_gap_m is not None:

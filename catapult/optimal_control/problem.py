@@ -272,7 +272,7 @@ class LaunchProblem:
             _finite("target_speed_mps", self.target_speed_mps, positive=True)
         _finite("speed_tolerance_mps", self.speed_tolerance_mps, nonnegative=True)
         _finite("braking_regularization", self.braking_regularization, nonnegative=True)
-        lo = _finite("min_gap_m", self.min_gap_m)
+        lo = _finite("min_gap_m", self.min_gap_m, nonnegative=True)  # a gap below zero is a container in the rail
         hi = _finite("max_gap_m", self.max_gap_m)
         if not lo < hi:
             raise ProblemError(f"max_gap_m = {hi!r}: expected a value above min_gap_m = {lo!r} m", field="max_gap_m")
