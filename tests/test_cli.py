@@ -167,3 +167,15 @@ def test_ctrl_c_during_a_solve_is_an_interruption_not_a_solver_failure(tmp_path:
     assert err.strip().splitlines()[-1] == "catapult optimize: interrupted"
     assert json.loads(rest) == {"error": "interrupted", "exit_code": 130}
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # no output folder, no staging folder
+
+
+def test_demo_out_that_cannot_be_used_exits_2_before_any_work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    from derivation import paper
+
+    monkeypatch.setattr(paper, "discrepancies", _raising(AssertionError("worked before checking --out")))
+    target = tmp_path / "plot.png"
+    target.write_bytes(b"png")
+    assert cli.main(["demo", "--out", str(target / "demo")]) == ExitCode.BAD_INPUT
+    assert capsys.readouterr().err == (f"catapult demo: --out {target / 'demo'} lies below the file {target}: "
+                                       "expected a folder\n")

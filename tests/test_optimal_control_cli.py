@@ -149,6 +149,8 @@ def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd
     reply, err = _json(capfd)
     assert code == ExitCode.REFUSED
     assert [p["success"] for p in reply["points"]] == [True, False]
+    assert reply["points"][0]["why_not_solved"] is None
+    assert reply["points"][1]["why_not_solved"].startswith("unreachable: above the reachable release speed")
     table = (tmp_path / "sweep.txt").read_text()
     assert f"L = 8 m, {bound + 5:.2f} m/s: unreachable: above the reachable release speed {bound:.4g} m/s" in table
     assert "1 of 2 sweep points not solved" in err

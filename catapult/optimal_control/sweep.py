@@ -171,8 +171,8 @@ class SweepResult:
             "wall_time_s": self.wall_time_s,
             "transcription": self.transcription,
             "solver": self.solver,
-            "points": [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in vars(p).items()}
-                       for p in self.points],
+            "points": [{**{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in vars(p).items()},
+                        "why_not_solved": why_not_solved(p) or None} for p in self.points],
         }
 
 
