@@ -60,6 +60,8 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     if not args.check:
         for path in leftovers:  # left by an interrupted derive: the files they were to replace are intact
             path.unlink(missing_ok=True)
+    progress = Progress(enabled=True)
+    progress("deriving the equations with SymPy and comparing them with the paper")
     print(derivation_report(latex=args.latex), end="")
     problems = paper.unexplained()
     if args.check:
@@ -74,6 +76,7 @@ def _cmd_derive(args: argparse.Namespace) -> int:
         print("derive --check: every discrepancy with the paper is a documented erratum, "
               f"and {out_dir} is up to date.")
         return ExitCode.OK
+    progress(f"exporting the CasADi functions and the C library to {out_dir}")
     result = export.export(out_dir)
     changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
     print(f"Exported {len(result.files) + 1} files to {out_dir.resolve()} (stamp {result.stamp[:12]}); "
