@@ -3,6 +3,7 @@ stderr), values with their units for people, and progress of long work on stderr
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import math
 import os
@@ -13,8 +14,8 @@ import time
 from collections.abc import Iterator
 from typing import TextIO
 
-__all__ = ["InterruptWatch", "Progress", "format_value", "print_summary", "raise_if_interrupted", "stdout_to_stderr",
-           "unit_of"]
+__all__ = ["HelpFormatter", "InterruptWatch", "Progress", "format_value", "print_summary", "raise_if_interrupted",
+           "stdout_to_stderr", "unit_of"]
 
 
 @contextlib.contextmanager
@@ -138,3 +139,13 @@ def raise_if_interrupted() -> None:
     """Raise :class:`KeyboardInterrupt` when Ctrl-C came during a step that swallowed it (a sweep point)."""
     if InterruptWatch.active is not None and InterruptWatch.active.happened:
         raise KeyboardInterrupt
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """``--help`` text: descriptions wrapped to the terminal, texts with their own line breaks (the exit-code
+    table of the epilog) kept as written."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if "\n" in text:
+            return "".join(indent + line for line in text.splitlines(keepends=True))
+        return super()._fill_text(text, width, indent)

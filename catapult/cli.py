@@ -19,7 +19,7 @@ from typing import Any, NoReturn
 from . import __version__
 from ._atomic import stale_temporaries
 from ._outputs import check_writable_folder, run_folder
-from ._stdio import InterruptWatch, Progress, format_value, print_summary
+from ._stdio import HelpFormatter, InterruptWatch, Progress, format_value, print_summary
 from .errors import EXIT_CODE_HELP, CatapultError, ExitCode, UsageError
 
 __all__ = ["build_parser", "discrepancy_lines", "main"]
@@ -164,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Model of the levitating cart of a superconducting magnetic UAV catapult (the FP7 GABRIEL "
                     "prototype): derivation, simulation and optimal control of the launch.",
         epilog=EXIT_CODE_HELP,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
@@ -172,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Derive the equations of motion (paper sections 4-7) with SymPy, compare them "
                                    "with the paper's printed matrices, and export the CasADi functions and the C "
                                    "library.",
-                       epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter)
     d.add_argument("--latex", action="store_true", help="print matrices and discrepancies as LaTeX")
     d.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 when the derivation disagrees with the paper beyond the documented "
@@ -190,7 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="the main job: derivation check, default launch, optimised launch",
                           description="Check the derivation against the paper, simulate the default launch, "
                                       "optimise the thrust profile for its release speed and simulate the optimum.",
-                          epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+                          epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter)
     demo.add_argument("--out", default="out/demo", metavar="DIR",
                       help="where to write figures and CSV (replaced as a whole; default: out/demo)")
     demo.set_defaults(func=_cmd_demo)

@@ -18,6 +18,7 @@ Anything else that escapes is a bug: the command line prints its traceback and e
 from __future__ import annotations
 
 import enum
+import textwrap
 from typing import Any, ClassVar
 
 __all__ = ["EXIT_CODE_HELP", "CatapultError", "CatapultInputError", "ExitCode", "UsageError"]
@@ -48,8 +49,9 @@ _MEANINGS = {
     ExitCode.INTERRUPTED: "interrupted (Ctrl-C)",
 }
 
-#: The exit codes as the epilog of ``--help``.
-EXIT_CODE_HELP = "exit codes:\n" + "\n".join(f"  {int(c):<4d} {c.meaning}" for c in ExitCode)
+#: The exit codes as the epilog of ``--help`` (wrapped to 79 columns).
+EXIT_CODE_HELP = "exit codes:\n" + "\n".join(
+    textwrap.fill(c.meaning, 79, initial_indent=f"  {int(c):<4d} ", subsequent_indent=" " * 7) for c in ExitCode)
 
 
 class CatapultError(Exception):

@@ -35,7 +35,7 @@ from typing import Any
 
 from catapult._atomic import write_text_atomic
 from catapult._outputs import check_output_folder, run_folder
-from catapult._stdio import Progress, format_value, raise_if_interrupted, stdout_to_stderr
+from catapult._stdio import HelpFormatter, Progress, format_value, raise_if_interrupted, stdout_to_stderr
 from catapult.errors import EXIT_CODE_HELP, ExitCode, UsageError
 from catapult.parameters import CatapultConfig, load_config
 
@@ -87,7 +87,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Optimise the launch: the thrust profile of the powered phase (6-DOF cart and UAV) and the "
                     "braking of the cart alone, subject to the release speed, the track, the motor's force, "
                     "power and slew limits, the gaps, the hook and the UAV's acceleration limit.",
-        epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter,
     )
     parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
     parser.add_argument("--target-speed", type=_number(float, "a release speed in m/s", 0.0, low_open=True),

@@ -27,7 +27,7 @@ import sys
 from pathlib import Path
 
 from catapult._outputs import check_output_folder, run_folder
-from catapult._stdio import Progress, print_summary, stdout_to_stderr
+from catapult._stdio import HelpFormatter, Progress, print_summary, stdout_to_stderr
 from catapult.errors import EXIT_CODE_HELP, ExitCode
 from catapult.parameters import CatapultConfig, load_config
 
@@ -56,7 +56,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Simulate a launch of the catapult: the cart and UAV attached, the release, then the cart "
                     "braking and the UAV in free flight. Writes CSV time series, events, the summary and the "
                     "figures (paper Figs. 5 and 6, gaps, pitch) into DIR, replacing what an earlier run left there.",
-        epilog=EXIT_CODE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter,
     )
     parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
     parser.add_argument("--profile", default="constant", metavar="constant|FILE",
