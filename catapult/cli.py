@@ -45,7 +45,11 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     from derivation.report import derivation_report
 
     checkout = _source_checkout()
-    if args.out is not None:
+    if args.out is not None and args.check:  # --check only reads: a read-only folder is fine
+        out_dir = Path(args.out)
+        if out_dir.exists() and not out_dir.is_dir():
+            raise UsageError(f"--out {out_dir} is a file: expected a folder", field="--out")
+    elif args.out is not None:
         out_dir = check_writable_folder(args.out, "--out")
     elif checkout is not None:
         out_dir = checkout

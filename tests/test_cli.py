@@ -127,14 +127,16 @@ def test_derive_reports_then_removes_leftover_temporaries(tmp_path: Path, monkey
     assert "Removed 1 temporary file(s)" in capsys.readouterr().out
 
 
-def test_derive_out_naming_a_file_exits_2_before_deriving(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+@pytest.mark.parametrize("check", [[], ["--check"]])
+def test_derive_out_naming_a_file_exits_2_before_deriving(check: list[str], tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch,
                                                           capsys: pytest.CaptureFixture[str]) -> None:
     from derivation import report
 
     monkeypatch.setattr(report, "derivation_report", _raising(AssertionError("derived before the check")))
     target = tmp_path / "notes.txt"
     target.write_text("mine")
-    assert cli.main(["derive", "--out", str(target)]) == ExitCode.BAD_INPUT
+    assert cli.main(["derive", *check, "--out", str(target)]) == ExitCode.BAD_INPUT
     assert capsys.readouterr().err == f"catapult derive: --out {target} is a file: expected a folder\n"
     assert target.read_text() == "mine"
 
