@@ -16,13 +16,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from contract.atomic import stale_temporaries
+
 from . import __version__
-from ._atomic import stale_temporaries
 from ._outputs import check_writable_folder, run_folder
 from ._stdio import HelpFormatter, InterruptWatch, Progress, format_value, print_summary
 from .errors import EXIT_CODE_HELP, CatapultError, ExitCode, UsageError
 
-__all__ = ["build_parser", "discrepancy_lines", "main"]
+__all__ = ["build_parser", "main"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -32,19 +33,11 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see `{self.prog} --help`)")
 
 
-def _source_checkout() -> Path | None:
-    """``generated/`` of the source checkout this package runs from; None for an installed (non-editable) one."""
-    from derivation import export
-
-    return export.GENERATED_DIR if (export.ROOT / "pyproject.toml").is_file() else None
-
-
 def _cmd_derive(args: argparse.Namespace) -> int:
-    # SymPy is imported only here: the rest of the CLI runs without it.
-    from derivation import export, paper
-    from derivation.report import derivation_report
+    # SymPy is imported only here, through the derivation's one entry point: the rest of the CLI runs without it.
+    from derivation.command import checkout_generated_dir, derive
 
-    checkout = _source_checkout()
+    checkout = checkout_generated_dir()
     if args.out is not None and args.check:  # --check only reads: a read-only folder is fine
         out_dir = Path(args.out)
         if out_dir.exists() and not out_dir.is_dir():
@@ -58,64 +51,39 @@ def _cmd_derive(args: argparse.Namespace) -> int:
 
         out_dir = generated_dir()
     else:
-        raise UsageError(f"this is an installed package, not a source checkout: derive never writes into "
-                         f"{export.ROOT}; pass --out DIR to write the artifacts into DIR", field="--out")
+        raise UsageError("this is an installed package, not a source checkout: derive never writes into the "
+                         "installed package; pass --out DIR to write the artifacts into DIR", field="--out")
     leftovers = stale_temporaries(out_dir)
     if not args.check:
         for path in leftovers:  # left by an interrupted derive: the files they were to replace are intact
             path.unlink(missing_ok=True)
-    progress = Progress(enabled=True)
-    progress("deriving the equations with SymPy and comparing them with the paper")
-    print(derivation_report(latex=args.latex), end="")
-    problems = paper.unexplained()
+    outcome = derive(latex=args.latex, check=args.check, out=out_dir, progress=Progress(enabled=True))
+    print(outcome.report, end="")
     if args.check:
-        problems += export.check_generated(out_dir)
-        problems += [f"{p} is a temporary file left by an interrupted `catapult derive`: the next derive removes it"
-                     for p in leftovers]
+        problems = outcome.problems + [
+            f"{p} is a temporary file left by an interrupted `catapult derive`: the next derive removes it"
+            for p in leftovers]
         if problems:
             print("derive --check FAILED:", file=sys.stderr)
             for p in problems:
                 print(f"  {p}", file=sys.stderr)
             return ExitCode.REFUSED
-        print("derive --check: every discrepancy with the paper is a documented erratum, "
-              f"and {out_dir} is up to date.")
+        print(outcome.summary)
         return ExitCode.OK
-    progress(f"exporting the CasADi functions and the C library to {out_dir}")
-    result = export.export(out_dir)
-    changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
-    print(f"Exported {len(result.files) + 1} files to {out_dir.resolve()} (stamp {result.stamp[:12]}); "
-          f"changed: {changed}")
+    print(outcome.summary)
     if leftovers:
         print(f"Removed {len(leftovers)} temporary file(s) left by an interrupted derive.")
-    if problems:
+    if outcome.problems:
         print("Unexplained discrepancies with the paper:", file=sys.stderr)
-        for p in problems:
+        for p in outcome.problems:
             print(f"  {p}", file=sys.stderr)
         return ExitCode.REFUSED
     return ExitCode.OK
 
 
-def discrepancy_lines(found: Sequence[Any]) -> list[str]:
-    """The demo's derivation section: a count, then one line for every discrepancy it counts.
-
-    Parameters
-    ----------
-    found : sequence
-        The records of :func:`derivation.paper.discrepancies`.
-    """
-    lines = [f"1. Derivation: {len(found)} discrepancies with the paper as printed, "
-             f"{sum(not d.explained for d in found)} unexplained (details: `catapult derive`):"]
-    for d in found:
-        if d.col is not None:
-            lines.append(f"   ({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}")
-        else:
-            lines.append(f"   ({d.equation}) {d.quantity}, row {d.row}: {d.note}")
-    return lines
-
-
 def _cmd_demo(args: argparse.Namespace) -> int:
     """The main job: check the derivation, simulate the default launch, optimise it, simulate the optimum."""
-    from derivation import export, paper
+    from derivation.command import paper_check
 
     from .optimal_control import optimize
     from .optimal_control.plots import save_launch_figures
@@ -125,8 +93,12 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     progress = Progress(enabled=True)
     with run_folder(args.out, "catapult demo") as stage:
         out = Path(args.out)
-        print("\n".join(discrepancy_lines(paper.discrepancies())))
-        stale = export.check_generated()
+        checked = paper_check()
+        print(f"1. Derivation: {checked.total} discrepancies with the paper as printed, "
+              f"{checked.unexplained} unexplained (details: `catapult derive`):")
+        for line in checked.lines:
+            print(f"   {line}")
+        stale = checked.stale
         print("   generated/ is " + ("up to date" if not stale else "STALE: " + "; ".join(stale)))
         print("\n2. Default launch, the paper's constant acceleration (section 8):")
         progress("simulating the default launch")

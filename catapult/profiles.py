@@ -31,7 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from ._atomic import write_text_atomic
+from contract.atomic import write_text_atomic
+from contract.enums import coerce
+
 from .errors import CatapultInputError
 
 __all__ = ["FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
@@ -128,14 +130,28 @@ class ProfileTable:
         return out
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the profile as JSON, atomically."""
+        """Write the profile as JSON, atomically.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The JSON file to write.
+        """
         path = Path(path)
         write_text_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n")
         return path
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], *, source: str = "profile") -> ProfileTable:
-        """Validate and build a table from a ``catapult-profile/1`` object."""
+        """Validate and build a table from a ``catapult-profile/1`` object.
+
+        Parameters
+        ----------
+        data : dict
+            A ``catapult-profile/1`` object.
+        source : str
+            Where it came from, for messages.
+        """
         if not isinstance(data, dict):
             raise ProfileError(f"{source}: expected a JSON object, got {type(data).__name__}")
         if data.get("format") != FORMAT:
@@ -179,15 +195,17 @@ def _json_kind(value: object) -> str:
 
 
 def _enum(kind: type[Enum], value: object, name: str) -> Any:
-    try:
-        return kind(value)
-    except ValueError:
-        allowed = ", ".join(repr(m.value) for m in kind)
-        raise ProfileError(f"profile {name} = {value!r}: expected one of {allowed}") from None
+    return coerce(kind, value, field=f"profile {name}", error=ProfileError)
 
 
 def load_profile(path: str | os.PathLike[str]) -> ProfileTable:
-    """Read a ``catapult-profile/1`` JSON file (errors name the file and the field)."""
+    """Read a ``catapult-profile/1`` JSON file (errors name the file and the field).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The JSON file.
+    """
     path = Path(path)
     try:
         raw = path.read_bytes()

@@ -143,11 +143,11 @@ def test_derive_out_naming_a_file_exits_2_before_deriving(check: list[str], tmp_
 
 def test_demo_counts_what_it_lists() -> None:
     from derivation import paper
+    from derivation.command import paper_check
 
-    found = paper.discrepancies()
-    lines = cli.discrepancy_lines(found)
-    assert lines[0].startswith(f"1. Derivation: {len(found)} discrepancies")
-    assert len(lines) - 1 == len(found)
+    checked = paper_check()
+    assert checked.total == len(paper.discrepancies())
+    assert len(checked.lines) == checked.total  # one line for every discrepancy counted
 
 
 def test_ctrl_c_during_a_solve_is_an_interruption_not_a_solver_failure(tmp_path: Path) -> None:

@@ -33,11 +33,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from catapult._atomic import write_text_atomic
 from catapult._outputs import check_output_folder, run_folder
 from catapult._stdio import HelpFormatter, Progress, format_value, raise_if_interrupted, stdout_to_stderr
 from catapult.errors import EXIT_CODE_HELP, ExitCode, UsageError
 from catapult.parameters import CatapultConfig, load_config
+from contract.atomic import write_text_atomic
 
 from .errors import InfeasibleTarget, ProblemError
 from .optimizer import DEFAULT_N, check_target
@@ -47,8 +47,9 @@ from .transcription import TranscriptionChoice
 
 __all__ = ["MAX_N", "main", "parse_objective", "register", "run"]
 
-#: Largest ``-N`` accepted. At N = 400 (Radau, degree 3: 27,029 variables) a solve takes about 40 s and
-#: 0.43 GB on a 2-core machine (benchmarks/README.md); the cost grows faster than N.
+#: Largest ``-N`` accepted. At N = 400 (Radau, degree 3: 27,029 variables) a solve took 38 s and 0.43 GB on a
+#: 2-core machine (``/usr/bin/time catapult optimize -N 400 --no-figures --no-verify``); the cost grows faster
+#: than N.
 MAX_N = 2000
 #: Memory of one decision variable, measured with ``/usr/bin/time`` over N = 50, 200 and 400 (13.4 KB each,
 #: IPOPT with MUMPS, Radau degree 3); used only for the estimate in the message that refuses a huge ``-N``.

@@ -22,17 +22,20 @@ from functools import cache
 
 import casadi as ca
 
-from catapult.functions import load, manifest
+from catapult.functions import load
 from catapult.parameters import P_NAMES
 
-from .problem import Q_NAMES, ConstraintKind
+from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, PhaseName
+from .problem import NLP_Q, ConstraintKind
 
 __all__ = ["Phase", "braking_phase", "powered_phase"]
 
-_NP = len(P_NAMES)
-_Q_UAV_THRUST = Q_NAMES.index("launch.uav_thrust_N")
-_Q_COPPER = Q_NAMES.index("motor.copper_loss_WpN2")
-_Q_BRAKE = Q_NAMES.index("motor.max_brake_force_N")
+_P = NLP_Q.span(P_NAMES[0], P_NAMES[-1])
+_Q_UAV_THRUST = NLP_Q.index("launch.uav_thrust_N")
+_Q_COPPER = NLP_Q.index("motor.copper_loss_WpN2")
+_Q_BRAKE = NLP_Q.index("motor.max_brake_force_N")
+_X, _F = POWERED_Z.span("x_f", "R"), POWERED_Z.index("thrust_N")
+_PEAK = POWERED_GLOBALS.index("peak_accel_mps2")
 
 
 @dataclass(frozen=True)
@@ -41,8 +44,8 @@ class Phase:
 
     Attributes
     ----------
-    name : str
-        ``"powered"`` or ``"braking"``.
+    name : PhaseName
+        :attr:`PhaseName.POWERED` or :attr:`PhaseName.BRAKING`.
     states, controls, globals : tuple of str
         Names (and so sizes) of ``z``, ``w`` and ``g``; ``globals[0]`` is the duration.
     rhs : casadi.Function
@@ -71,7 +74,7 @@ class Phase:
         ``power`` (``F v`` [W]).
     """
 
-    name: str
+    name: PhaseName
     states: tuple[str, ...]
     controls: tuple[str, ...]
     globals: tuple[str, ...]
@@ -101,10 +104,6 @@ class Phase:
         return len(self.globals)
 
 
-def _x_names() -> tuple[str, ...]:
-    return tuple(manifest()["x_names"])
-
-
 _GAPS = (ConstraintKind.GAP,) * 4
 _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 
@@ -113,8 +112,9 @@ _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 def powered_phase() -> Phase:
     """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``)."""
     ode, out = load("cart_ode"), load("cart_outputs")
-    z, w, g, q = ca.SX.sym("z", 13), ca.SX.sym("w", 1), ca.SX.sym("g", 2), ca.SX.sym("q", len(Q_NAMES))
-    x, thrust, p = z[:12], z[12], q[:_NP]
+    z, w, g, q = (POWERED_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), POWERED_GLOBALS.casadi_sym(ca.SX),
+                  NLP_Q.casadi_sym(ca.SX))
+    x, thrust, p = z[_X], z[_F], q[_P]
     u = ca.vertcat(thrust, q[_Q_UAV_THRUST])
     xdot = ode(x, u, p)
     o = out.call({"x": x, "u": u, "p": p})
@@ -123,14 +123,14 @@ def powered_phase() -> Phase:
     path = ca.vertcat(o["gaps"], o["uav_accel"][0], ca.sumsqr(o["attachment_wrench"][:3]), thrust * track[1])
     energy_rate = (thrust * track[1] + q[_Q_COPPER] * thrust**2) / 1e3
     return Phase(
-        name="powered",
-        states=(*_x_names(), "thrust_N"),
+        name=PhaseName.POWERED,
+        states=POWERED_Z.names,
         controls=("thrust_rate_Nps",),
-        globals=("duration_s", "peak_accel_mps2"),
+        globals=POWERED_GLOBALS.names,
         rhs=ca.Function("powered_rhs", [z, w, q], [ca.vertcat(xdot, w)], ["z", "w", "q"], ["zdot"]),
         path=ca.Function("powered_path", [z, g, q], [ca.cse(path)], ["z", "g", "q"], ["c"]),
         path_kinds=(*_GAPS, ConstraintKind.UAV_ACCEL, ConstraintKind.HOOK_FORCE, ConstraintKind.POWER),
-        node_path=ca.Function("powered_node_path", [z, g, q], [accel - g[1]], ["z", "g", "q"], ["c"]),
+        node_path=ca.Function("powered_node_path", [z, g, q], [accel - g[_PEAK]], ["z", "g", "q"], ["c"]),
         node_kinds=(ConstraintKind.PEAK_ACCEL,),
         integrand=ca.Function("powered_integrand", [z, w, q], [ca.vertcat(energy_rate, (w[0] / 1e3) ** 2, 0)],
                               ["z", "w", "q"], ["l"]),
@@ -146,17 +146,18 @@ def powered_phase() -> Phase:
 def braking_phase() -> Phase:
     """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``)."""
     ode, out = load("cart_alone_ode"), load("cart_alone_outputs")
-    z, w, g, q = ca.SX.sym("z", 12), ca.SX.sym("w", 1), ca.SX.sym("g", 1), ca.SX.sym("q", len(Q_NAMES))
-    p = q[:_NP]
+    z, w, g, q = (BRAKING_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), BRAKING_GLOBALS.casadi_sym(ca.SX),
+                  NLP_Q.casadi_sym(ca.SX))
+    p = q[_P]
     u = -w[0]
     o = out.call({"x": z, "u": u, "p": p})
     xdot = ode(z, u, p)
     track = o["track"]
     return Phase(
-        name="braking",
-        states=_x_names(),
+        name=PhaseName.BRAKING,
+        states=BRAKING_Z.names,
         controls=("brake_force_N",),
-        globals=("duration_s",),
+        globals=BRAKING_GLOBALS.names,
         rhs=ca.Function("braking_rhs", [z, w, q], [xdot], ["z", "w", "q"], ["zdot"]),
         path=ca.Function("braking_path", [z, g, q], [o["gaps"]], ["z", "g", "q"], ["c"]),
         path_kinds=_GAPS,

@@ -30,6 +30,8 @@ from typing import Protocol
 import casadi as ca
 import numpy as np
 
+from contract.enums import coerce
+
 from .errors import ProblemError
 from .phases import Phase
 from .problem import Q_NAMES
@@ -104,7 +106,17 @@ class Transcription(Protocol):
     braking_intervals: int | None
 
     def interval(self, phase: Phase, n: int, *, braking: bool = False) -> Interval:
-        """The interval of ``phase`` split into ``n`` intervals (``braking``: the braking phase)."""
+        """The interval of ``phase`` split into ``n`` intervals (``braking``: the braking phase).
+
+        Parameters
+        ----------
+        phase : Phase
+            The phase to transcribe.
+        n : int
+            Number of intervals.
+        braking : bool
+            Whether it is the braking phase.
+        """
         ...
 
     def describe(self) -> str:
@@ -119,7 +131,13 @@ def _count(name: str, value: object, low: int) -> int:
 
 
 def braking_count(transcription: Transcription) -> int:
-    """Intervals of the braking phase of ``transcription``."""
+    """Intervals of the braking phase of ``transcription``.
+
+    Parameters
+    ----------
+    transcription : Transcription
+        The transcription.
+    """
     assert transcription.braking_intervals is not None
     return transcription.braking_intervals
 
@@ -162,12 +180,8 @@ class MultipleShooting:
         _count("braking_intervals", self.braking_intervals, 2)
         _count("steps", self.steps, 1)
         _count("braking_steps", self.braking_steps, 1)
-        try:
-            object.__setattr__(self, "integration", Integration(self.integration))
-        except ValueError:
-            allowed = ", ".join(i.value for i in Integration)
-            raise ProblemError(f"integration = {self.integration!r}: expected one of {allowed}",
-                               field="integration") from None
+        object.__setattr__(self, "integration", coerce(Integration, self.integration, field="integration",
+                                                       error=ProblemError))
 
     def describe(self) -> str:
         """One line for reports."""
@@ -253,11 +267,7 @@ class DirectCollocation:
         _count("braking_intervals", self.braking_intervals, 2)
         if _count("degree", self.degree, 1) > 9:
             raise ProblemError(f"degree = {self.degree!r}: expected an integer in [1, 9]", field="degree")
-        try:
-            object.__setattr__(self, "scheme", CollocationScheme(self.scheme))
-        except ValueError:
-            allowed = ", ".join(s.value for s in CollocationScheme)
-            raise ProblemError(f"scheme = {self.scheme!r}: expected one of {allowed}", field="scheme") from None
+        object.__setattr__(self, "scheme", coerce(CollocationScheme, self.scheme, field="scheme", error=ProblemError))
 
     def describe(self) -> str:
         """One line for reports."""

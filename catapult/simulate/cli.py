@@ -34,7 +34,8 @@ from catapult.parameters import CatapultConfig, load_config
 from .events import EventKind
 from .launch import simulate_launch
 from .options import IntegratorKind
-from .result import LaunchResult
+from .result import LaunchOutcome, LaunchResult
+from .thrust import CONSTANT_PROFILE
 
 __all__ = ["DEFAULT_OUT", "outcome_message", "register", "run"]
 
@@ -48,7 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        The ``catapult`` command's sub-parsers.
+        The sub-commands of ``catapult``.
     """
     parser = subparsers.add_parser(
         "simulate",
@@ -59,9 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter,
     )
     parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
-    parser.add_argument("--profile", default="constant", metavar="constant|FILE",
-                        help="'constant': the constant acceleration launch.acceleration_mps2 (default); or a "
-                             "catapult-profile/1 JSON file (thrust or acceleration against time or position)")
+    parser.add_argument("--profile", default=CONSTANT_PROFILE, metavar=f"{CONSTANT_PROFILE}|FILE",
+                        help=f"'{CONSTANT_PROFILE}': the constant acceleration launch.acceleration_mps2 (default); "
+                             "or a catapult-profile/1 JSON file (thrust or acceleration against time or position)")
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: cvodes)")
     parser.add_argument("--out", type=Path, metavar="DIR",
@@ -100,7 +101,7 @@ def outcome_message(result: LaunchResult) -> str:
         if event is not None:
             parts.append(f"{what} at t = {event.time_s:.4f} s, {where.format(event.position_m)}, "
                          f"speed {event.speed_mps:.4g} m/s")
-    if s["outcome"] == "time_limit":
+    if s["outcome"] == LaunchOutcome.TIME_LIMIT:
         end = result.cart if result.cart is not None else result.attached
         parts.append(f"the cart had not stopped when its phase reached the time limit at t = {end.t[-1]:.4f} s")
     if not s["released"] and result.contact is None:
