@@ -72,6 +72,13 @@ def check_writable_folder(path: str | os.PathLike[str], flag: str) -> Path:
 def check_output_folder(path: str | os.PathLike[str], flag: str = "--out") -> Path:
     """:func:`check_writable_folder`, and the folder is new, empty, or holds an earlier run (:data:`MARKER`).
 
+    Parameters
+    ----------
+    path : path-like
+        The output folder (it need not exist yet).
+    flag : str
+        The option that named it, for the message.
+
     Raises
     ------
     UsageError

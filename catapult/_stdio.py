@@ -46,7 +46,13 @@ _UNITS: tuple[tuple[str, str], ...] = (
 
 
 def unit_of(key: str) -> str:
-    """The unit a key's suffix names (``"m/s"`` for ``release_speed_mps``), or ``""``."""
+    """The unit a key's suffix names (``"m/s"`` for ``release_speed_mps``), or ``""``.
+
+    Parameters
+    ----------
+    key : str
+        A summary key whose suffix names its unit (``_mps``, ``_m``, ``_s``, ...).
+    """
     return next((unit for suffix, unit in _UNITS if key.endswith(suffix)), "")
 
 
@@ -54,6 +60,13 @@ def format_value(key: str, value: object) -> str:
     """A value for a person: 6 significant digits and the unit of ``key``; ``yes``/``no``; ``-`` for none.
 
     Angles in radians also show degrees. Lists are joined with commas, mappings shown as ``key=value``.
+
+    Parameters
+    ----------
+    key : str
+        The value's name; its suffix gives the unit (:func:`unit_of`).
+    value : object
+        A number, bool, None, string, list or mapping.
     """
     if value is None:
         return "-"
@@ -73,7 +86,17 @@ def format_value(key: str, value: object) -> str:
 
 
 def print_summary(summary: dict, out: TextIO | None = None, indent: str = "   ") -> None:
-    """Print a summary as ``name  value unit`` lines (see :func:`format_value`)."""
+    """Print a summary as ``name  value unit`` lines (see :func:`format_value`).
+
+    Parameters
+    ----------
+    summary : dict
+        Names and values.
+    out : TextIO, optional
+        Where to print (stdout by default).
+    indent : str
+        Put before every line.
+    """
     stream = sys.stdout if out is None else out
     width = max((len(k) for k in summary), default=0)
     for key, value in summary.items():
@@ -143,7 +166,15 @@ def raise_if_interrupted() -> None:
 
 class HelpFormatter(argparse.HelpFormatter):
     """``--help`` text: descriptions wrapped to the terminal, texts with their own line breaks (the exit-code
-    table of the epilog) kept as written."""
+    table of the epilog) kept as written.
+
+    Parameters
+    ----------
+    prog : str
+        The program's name in the usage line.
+    indent_increment, max_help_position, width : int, optional
+        As for :class:`argparse.HelpFormatter`.
+    """
 
     def _fill_text(self, text: str, width: int, indent: str) -> str:
         if "\n" in text:

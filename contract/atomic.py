@@ -52,6 +52,11 @@ def stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
 
     :func:`write_bytes_atomic` removes its temporary file when it fails or is interrupted in Python; a process
     killed between creating and renaming it leaves one behind. The files they were to replace are intact.
+
+    Parameters
+    ----------
+    folder : path-like
+        Searched with its sub-folders; a missing folder has none.
     """
     root = Path(folder)
     if not root.is_dir():

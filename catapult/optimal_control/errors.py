@@ -46,7 +46,13 @@ class InfeasibleTarget(OptimalControlError):
         self.source = source
 
     def from_source(self, source: str) -> InfeasibleTarget:
-        """The same error, its message naming ``source`` (a flag such as ``--target-speed``) as the target's."""
+        """The same error, its message naming ``source`` as where the target came from.
+
+        Parameters
+        ----------
+        source : str
+            A command-line flag such as ``--target-speed``.
+        """
         return InfeasibleTarget(self.target_speed_mps, self.bound_mps, self.powered_length_m, source=source)
 
     def details(self) -> dict[str, Any]:
