@@ -104,47 +104,72 @@ def test_catapult_is_imported_from_the_wheel(installed: dict[str, Path]) -> None
     assert Path(generated).resolve() == purelib / "catapult" / "generated"
 
 
-def test_help_lists_every_subcommand(installed: dict[str, Path]) -> None:
-    done = _run([str(installed["catapult"]), "--help"], cwd=installed["work"])
-    assert done.returncode == 0, done.stderr
+#: The commands run from the wheel, all at once (2 cores; each mostly waits on its own import and solve).
+_COMMANDS: dict[str, list[str]] = {
+    "help": ["--help"],
+    "version": ["--version"],
+    "simulate": ["simulate", "--json"],
+    "optimize": ["optimize", "--json", "-N", "20", "--no-figures", "--out", "{work}/optimize-out"],
+    "check": ["derive", "--check"],
+    "derive": ["derive"],
+}
+
+
+@pytest.fixture(scope="module")
+def runs(installed: dict[str, Path]) -> dict[str, subprocess.CompletedProcess[str]]:
+    """Every command of :data:`_COMMANDS`, each from its own empty working directory; and what site-packages
+    held before (``"site-packages"``)."""
+    env = {k: v for k, v in os.environ.items() if k not in {"PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV"}}
+    env["MPLBACKEND"] = "Agg"
+    before = _files(installed["purelib"])
+    started = {}
+    for name, args in _COMMANDS.items():
+        work = installed["work"] / name
+        work.mkdir()
+        argv = [str(installed["catapult"]), *(a.format(work=work) for a in args)]
+        started[name] = (argv, subprocess.Popen(argv, cwd=work, env=env, stdout=subprocess.PIPE,
+                                                stderr=subprocess.PIPE, text=True))
+    done = {}
+    for name, (argv, proc) in started.items():
+        out, err = proc.communicate(timeout=300)
+        done[name] = subprocess.CompletedProcess(argv, proc.returncode, out, err)
+    done["site-packages"] = before  # type: ignore[assignment]
+    return done
+
+
+def test_help_lists_every_subcommand(runs: dict) -> None:
+    assert runs["help"].returncode == 0, runs["help"].stderr
     for command in ("derive", "simulate", "optimize", "demo"):
-        assert command in done.stdout
-    version = _run([str(installed["catapult"]), "--version"], cwd=installed["work"])
-    assert version.returncode == 0 and version.stdout.startswith("catapult "), version.stderr
+        assert command in runs["help"].stdout
+    assert runs["version"].returncode == 0 and runs["version"].stdout.startswith("catapult "), runs["version"].stderr
 
 
-def test_simulate_json_runs_from_the_wheel_and_writes_nothing(installed: dict[str, Path]) -> None:
-    work = installed["work"] / "simulate"
-    work.mkdir()
-    done = _run([str(installed["catapult"]), "simulate", "--json"], cwd=work)
+def test_simulate_json_runs_from_the_wheel_and_writes_nothing(installed: dict[str, Path], runs: dict) -> None:
+    done = runs["simulate"]
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
     assert summary["released"] is True
     # sqrt(2 L a) for the default 8 m powered section at 14.7 m/s^2 (section 8's constant acceleration).
     assert summary["release_speed_mps"] == pytest.approx((2 * 8.0 * 14.7) ** 0.5, rel=1e-6)
-    assert _files(work) == set(), "simulate --json without --out must write nothing"
+    assert _files(installed["work"] / "simulate") == set(), "simulate --json without --out must write nothing"
 
 
-def test_optimize_json_runs_from_the_wheel(installed: dict[str, Path]) -> None:
-    out = installed["work"] / "optimize"
-    done = _run([str(installed["catapult"]), "optimize", "--json", "-N", "20", "--no-figures", "--out", str(out)],
-                cwd=installed["work"])
+def test_optimize_json_runs_from_the_wheel(installed: dict[str, Path], runs: dict) -> None:
+    done = runs["optimize"]
     assert done.returncode == 0, done.stderr
     reply = json.loads(done.stdout)
     assert reply["success"] is True
-    assert (out / "profile.json").is_file()
+    assert (installed["work"] / "optimize" / "optimize-out" / "profile.json").is_file()
 
 
-def test_derive_check_passes_on_the_installed_artifacts(installed: dict[str, Path]) -> None:
-    done = _run([str(installed["catapult"]), "derive", "--check"], cwd=installed["work"])
+def test_derive_check_passes_on_the_installed_artifacts(installed: dict[str, Path], runs: dict) -> None:
+    done = runs["check"]
     assert done.returncode == 0, done.stdout + done.stderr
     assert str(installed["purelib"] / "catapult" / "generated") in done.stdout
 
 
-def test_derive_never_writes_into_site_packages(installed: dict[str, Path]) -> None:
-    purelib = installed["purelib"]
-    before = _files(purelib)
-    done = _run([str(installed["catapult"]), "derive"], cwd=installed["work"])
+def test_derive_never_writes_into_site_packages(installed: dict[str, Path], runs: dict) -> None:
+    done = runs["derive"]
     assert done.returncode == 2, done.stdout + done.stderr
     assert "--out" in done.stderr
-    assert _files(purelib) - before == set()
+    assert _files(installed["purelib"]) - runs["site-packages"] == set()
