@@ -106,3 +106,9 @@ def test_a_negative_smallest_gap_is_refused() -> None:
     with pytest.raises(ProblemError, match=r"min_gap_m = -0.01: expected a number >= 0") as info:
         LaunchProblem(min_gap_m=-0.01)
     assert info.value.field == "min_gap_m"
+
+
+def test_all_zero_weights_are_refused_without_a_python_repr() -> None:
+    with pytest.raises(ProblemError) as info:
+        LaunchProblem(objective={Objective.ENERGY: 0.0})
+    assert str(info.value).startswith("objective = {energy=0}: expected at least one weight > 0")

@@ -224,7 +224,8 @@ def _objective(value: Mapping[Objective | str, float] | Objective | str) -> dict
             raise ProblemError(f"objective term {key!r}: expected one of {allowed}", field="objective") from None
         weights[term] = _finite(f"objective[{term.value}]", weight, nonnegative=True, field="objective")
     if not any(w > 0 for w in weights.values()):
-        raise ProblemError(f"objective = {value!r}: expected at least one weight > 0 (terms: {allowed})",
+        given = ", ".join(f"{term.value}={weight:g}" for term, weight in weights.items())
+        raise ProblemError(f"objective = {{{given}}}: expected at least one weight > 0 (terms: {allowed})",
                            field="objective")
     return weights
 
