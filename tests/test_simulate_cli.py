@@ -209,3 +209,59 @@ def test_a_uav_that_comes_down_is_reported_with_when_and_where(tmp_path: Path, c
     line = captured.err.strip().splitlines()[-1]
     assert re.fullmatch(r"catapult simulate: the UAV hit the ground at t = \d+\.\d{4} s, [0-9.]+ m downrange, "
                         r"speed [0-9.]+ m/s", line), line
+
+
+#: The documented type of each ``simulate --json`` key (the summary's docstring and README): a number where a
+#: quantity exists in the run (``None`` where it does not, e.g. no release), names as strings, flags as bools.
+SUMMARY_TYPES = {"min_gap_container": str, "contact": (dict, type(None)), "overrun": bool, "released": bool,
+                 "outcome": str, "uav_outcome": (str, type(None)), "thrust_saturated": bool, "integrator": str}
+OUTCOMES = {"stopped", "rail_contact", "overrun", "left_track", "time_limit"}
+
+
+def check_summary_schema(summary: dict) -> None:
+    assert tuple(summary) == SUMMARY_KEYS
+    for key, value in summary.items():
+        expected = SUMMARY_TYPES.get(key, (float, type(None)))
+        assert isinstance(value, expected) and not (expected == (float, type(None)) and isinstance(value, bool)), (
+            f"{key} = {value!r}: expected {expected}")
+    assert summary["outcome"] in OUTCOMES
+    if summary["contact"] is not None:
+        assert {"time_s", "container", "position_m"} <= set(summary["contact"])
+
+
+def test_json_schema_of_a_successful_launch(json_run: dict) -> None:
+    summary = json.loads(json_run["stdout"])
+    check_summary_schema(summary)
+    # A released, stopped launch has every scalar of the release and of the stop.
+    assert all(isinstance(summary[k], float) for k in ("release_time_s", "release_speed_mps", "cart_stop_time_s",
+                                                        "uav_height_gain_1s_m", "uav_airspeed_at_release_mps"))
+
+
+def test_json_schema_of_a_rail_contact(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    profile = ProfileTable("time_s", "acceleration_mps2", [0.0, 0.2, 0.25], [60.0, 60.0, 0.0],
+                           meta={"written_by": "test"})
+    path = profile.save(tmp_path / "hard_start.json")
+    assert run_cli(["simulate", "--profile", str(path), "--json", "--no-figures", "--out", str(tmp_path / "o")]) == 1
+    summary = json.loads(capsys.readouterr().out)
+    check_summary_schema(summary)
+    assert summary["released"] is False and summary["release_time_s"] is None
+    assert isinstance(summary["contact"]["time_s"], float)
+
+
+def test_an_integrator_failure_exits_1_with_its_status(monkeypatch: pytest.MonkeyPatch,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    # DESIGN's exit codes: a failure during the run (here the integrator's, as SimulationError) is exit 1 with
+    # the failure's own message on stderr and in the JSON reply, never a traceback nor exit 2.
+    from catapult.simulate import SimulationError
+    from catapult.simulate import cli as simulate_cli
+
+    def failing(*args: object, **kwargs: object) -> None:
+        raise SimulationError("cvodes failed in the attached phase: CV_CONV_FAILURE", phase="attached",
+                              time_s=0.5, states=())
+
+    monkeypatch.setattr(simulate_cli, "simulate_launch", failing)
+    assert run_cli(["simulate", "--json"]) == 1
+    captured = capsys.readouterr()
+    assert "CV_CONV_FAILURE" in captured.err and "Traceback" not in captured.err
+    reply = json.loads(captured.out)
+    assert reply["exit_code"] == 1 and "CV_CONV_FAILURE" in reply["error"]
