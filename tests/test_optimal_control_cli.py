@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from catapult.errors import ExitCode
 from catapult.optimal_control import reachable_speed_bound
-from catapult.optimal_control.cli import EXIT_INPUT, EXIT_OK, EXIT_PHYSICS, main
+from catapult.optimal_control.cli import main
 from catapult.profiles import load_profile
 
 KEYS = ("status", "objective", "release_speed_mps", "release_time_s", "release_position_m", "peak_accel_mps2",
@@ -23,7 +24,7 @@ def _json(capfd: pytest.CaptureFixture[str]) -> tuple[dict, str]:
 def test_optimize_json_writes_profile_figures_and_verification(tmp_path: Path, capfd) -> None:
     code = main(["-N", "12", "--json", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
-    assert code == EXIT_OK
+    assert code == ExitCode.OK
     assert all(key in reply for key in KEYS)
     assert reply["status"] == "Solve_Succeeded" and reply["iterations"] > 0 and reply["setup_time_s"] > 0
     assert abs(reply["verification"]["release_speed_mismatch_mps"]) < 1e-3  # CVODES on the exported table
@@ -38,14 +39,14 @@ def test_optimize_json_writes_profile_figures_and_verification(tmp_path: Path, c
 def test_fatrop_keeps_stdout_to_the_json(tmp_path: Path, capfd) -> None:
     code = main(["-N", "8", "--solver", "fatrop", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
-    assert code == EXIT_OK and reply["solver"].startswith("fatrop")
+    assert code == ExitCode.OK and reply["solver"].startswith("fatrop")
 
 
 def test_unreachable_target_exits_1_with_both_numbers(tmp_path: Path, capfd) -> None:
     code = main(["--target-speed", "100", "--json", "--out", str(tmp_path)])
     reply, err = _json(capfd)
-    assert code == EXIT_PHYSICS
-    assert reply["exit_code"] == EXIT_PHYSICS and reply["target_speed_mps"] == 100.0
+    assert code == ExitCode.REFUSED
+    assert reply["exit_code"] == ExitCode.REFUSED and reply["target_speed_mps"] == 100.0
     assert reply["bound_mps"] == pytest.approx(reachable_speed_bound())
     assert "100" in err and f"{reply['bound_mps']:.6g}" in err
 
@@ -54,26 +55,34 @@ def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
     # A smallest gap above the static gap of ~10 mm: no launch can keep every container that high.
     code = main(["-N", "8", "--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
-    assert code == EXIT_PHYSICS and "status" in reply and "solver failed" in reply["error"]
+    assert code == ExitCode.REFUSED and "status" in reply and "solver failed" in reply["error"]
 
 
 @pytest.mark.parametrize(("argv", "named"), [
-    (["-N", "1"], "N = 1: expected an integer >= 2"),
-    (["--objective", "speed"], "'speed': expected NAME[=WEIGHT]"),
-    (["--target-speed", "-3"], "target_speed_mps = -3.0: expected a number > 0"),
+    (["-N", "1"], "argument -N: 1: expected an integer number of intervals >= 2"),
+    (["--objective", "speed"], "--objective item 'speed': expected NAME[=WEIGHT]"),
+    (["--target-speed", "-3"], "argument --target-speed: -3: expected a release speed in m/s > 0"),
     (["--config", "/nonexistent/config.toml"], "/nonexistent/config.toml: cannot read configuration"),
     (["--sweep", "speed=1:2:3"], "--sweep item 'speed=1:2:3': expected"),
-    (["--min-gap-m", "0.04"], "max_gap_m = 0.03: expected a value above min_gap_m = 0.04"),
+    (["--min-gap-m", "0.04"], "--min-gap-m 0.04: expected a gap below --max-gap-m = 0.03 m (its default)"),
+    (["--min-gap-m", "-0.01"], "argument --min-gap-m: -0.01: expected a gap in metres >= 0"),
+    (["--sweep", ""], "--sweep '': expected NAME=START:STOP:COUNT"),
+    (["--sweep", "target_speed=12:14:2,target_speed=15"], "names target_speed twice"),
+    (["--objective", "energy=0"], "--objective 'energy=0': expected at least one weight > 0"),
+    (["--objective", "energy,energy=2"], "names energy twice"),
+    (["--degree", "12"], "argument --degree: 12: expected an integer collocation degree <= 9"),
 ])
 def test_bad_input_exits_2_naming_the_field(argv: list[str], named: str, tmp_path: Path, capfd) -> None:
     code = main([*argv, "--json", "--out", str(tmp_path)])
     reply, err = _json(capfd)
-    assert code == EXIT_INPUT and reply["exit_code"] == EXIT_INPUT
+    assert code == ExitCode.BAD_INPUT and reply["exit_code"] == ExitCode.BAD_INPUT
     assert named in reply["error"] and named in err
+    assert "<Objective" not in err  # no Python repr
+    assert len(err.splitlines()) == 1  # one line, before any work
 
 
 def test_bad_option_exits_2(capfd) -> None:
-    assert main(["--solver", "snopt"]) == EXIT_INPUT
+    assert main(["--solver", "snopt"]) == ExitCode.BAD_INPUT
     assert "invalid choice" in capfd.readouterr().err
 
 
@@ -81,9 +90,90 @@ def test_sweep_prints_the_table(tmp_path: Path, capfd) -> None:
     code = main(["--sweep", "target_speed=12:14:2,powered_length=8", "-N", "10", "--no-figures",
                  "--out", str(tmp_path)])
     out, _ = capfd.readouterr()
-    assert code == EXIT_OK
+    assert code == ExitCode.OK
     assert "peak along-track acceleration [g]" in out and "L = 8 m" in out
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert [p["target_speed_mps"] for p in data["points"]] == [12.0, 14.0]
     assert all(p["success"] for p in data["points"])
     assert data["points"][0]["peak_accel_g"] < data["points"][1]["peak_accel_g"]
+
+
+def test_huge_n_is_refused_with_a_size_estimate(tmp_path: Path, capfd) -> None:
+    from catapult.optimal_control.nlp import LaunchNLP
+    from catapult.optimal_control.problem import LaunchProblem
+    from catapult.optimal_control.transcription import DirectCollocation
+
+    code = main(["-N", "1000000000", "--json", "--out", str(tmp_path)])
+    reply, _err = _json(capfd)
+    assert code == ExitCode.BAD_INPUT and reply["field"] == "-N"
+    assert reply["error"].startswith("-N 1000000000: expected at most 2000 intervals")
+    # The estimate scales the size of the same transcription at N = 100, built here independently.
+    per_interval = LaunchNLP(LaunchProblem(), DirectCollocation(N=100, degree=3)).n_w / 100
+    assert f"about {per_interval * 1e9:.2g} decision variables" in reply["error"]
+    assert " GB of memory" in reply["error"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unreachable_target_names_the_flag(tmp_path: Path, capfd) -> None:
+    code = main(["--target-speed", "500", "--json", "--out", str(tmp_path)])
+    reply, _err = _json(capfd)
+    assert code == ExitCode.REFUSED
+    assert reply["error"].startswith("--target-speed = 500 m/s is above the reachable release speed")
+    assert "lower --target-speed" in reply["error"] and "launch.release_speed_mps" not in reply["error"]
+
+
+@pytest.mark.parametrize("extra", [[], ["--sweep", "target_speed=12:14:2"]])
+def test_unusable_out_is_refused_before_solving(extra: list[str], tmp_path: Path, monkeypatch, capfd) -> None:
+    import importlib
+
+    optimizer = importlib.import_module("catapult.optimal_control.optimizer")
+    sweep = importlib.import_module("catapult.optimal_control.sweep")  # the package's `sweep` is the function
+
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the NLP was built before --out was checked")
+
+    monkeypatch.setattr(optimizer, "LaunchOptimizer", never)
+    monkeypatch.setattr(sweep, "LaunchOptimizer", never)
+    target = tmp_path / "file.json"
+    target.write_text("{}")
+    code = main([*extra, "--json", "--out", str(target)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.BAD_INPUT and reply["field"] == "--out"
+    assert err == f"catapult optimize: --out {target} is a file: expected a folder\n"
+
+
+def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd) -> None:
+    bound = reachable_speed_bound()  # the analytic force/power bound of the default motor on 8 m
+    code = main(["--sweep", f"target_speed=14:{bound + 5:.2f}:2,powered_length=8", "-N", "10", "--no-figures",
+                 "--json", "--progress", "--out", str(tmp_path)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.REFUSED
+    assert [p["success"] for p in reply["points"]] == [True, False]
+    assert reply["points"][0]["why_not_solved"] is None
+    assert reply["points"][1]["why_not_solved"].startswith("unreachable: above the reachable release speed")
+    table = (tmp_path / "sweep.txt").read_text()
+    assert f"L = 8 m, {bound + 5:.2f} m/s: unreachable: above the reachable release speed {bound:.4g} m/s" in table
+    assert "1 of 2 sweep points not solved" in err
+    assert "sweep point 1/2: L = 8 m, 14 m/s: Solve_Succeeded" in err  # --progress under --json
+    assert "sweep point 2/2" in err
+
+
+def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:
+    code = main(["-N", "8", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    _, err = _json(capfd)
+    assert code == ExitCode.OK
+    assert "building the NLP" not in err and "solving with" not in err
+
+
+def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:
+    import re
+
+    code = main(["-N", "8", "--no-figures", "--out", str(tmp_path)])
+    out, err = capfd.readouterr()
+    assert code == ExitCode.OK
+    assert "building the NLP" in err and "solving with" in err  # progress on stderr by default
+    assert "None" not in out
+    for number in re.findall(r"\d+\.\d+", out.split("\nwrote ")[0]):
+        assert len(number.replace(".", "").lstrip("0")) <= 6, number
+    assert re.search(r"^release_speed_mps +15 m/s$", out, re.M)
+    assert re.search(r"^energy_J +[0-9.]+ J$", out, re.M)

@@ -224,7 +224,8 @@ def _objective(value: Mapping[Objective | str, float] | Objective | str) -> dict
             raise ProblemError(f"objective term {key!r}: expected one of {allowed}", field="objective") from None
         weights[term] = _finite(f"objective[{term.value}]", weight, nonnegative=True, field="objective")
     if not any(w > 0 for w in weights.values()):
-        raise ProblemError(f"objective = {value!r}: expected at least one weight > 0 (terms: {allowed})",
+        given = ", ".join(f"{term.value}={weight:g}" for term, weight in weights.items())
+        raise ProblemError(f"objective = {{{given}}}: expected at least one weight > 0 (terms: {allowed})",
                            field="objective")
     return weights
 
@@ -283,7 +284,7 @@ class LaunchProblem:
             _finite("target_speed_mps", self.target_speed_mps, positive=True)
         _finite("speed_tolerance_mps", self.speed_tolerance_mps, nonnegative=True)
         _finite("braking_regularization", self.braking_regularization, nonnegative=True)
-        lo = _finite("min_gap_m", self.min_gap_m)
+        lo = _finite("min_gap_m", self.min_gap_m, nonnegative=True)  # a gap below zero is a container in the rail
         hi = _finite("max_gap_m", self.max_gap_m)
         if not lo < hi:
             raise ProblemError(f"max_gap_m = {hi!r}: expected a value above min_gap_m = {lo!r} m", field="max_gap_m")
