@@ -14,6 +14,8 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
+from .functions import symbolic
+
 __all__ = ["Equilibrium", "static_equilibrium"]
 
 _UNKNOWN = (1, 2, 3, 4, 5)  # y_f, z_f, phi, theta, psi
@@ -81,6 +83,7 @@ def static_equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray | None = N
 @cache
 def _solver(ode: ca.Function, tol: float) -> tuple[ca.Function, ca.Function]:
     """Newton root finder on the residual accelerations, built once per ODE."""
+    ode = symbolic(ode)
     y = ca.SX.sym("y", len(_UNKNOWN))
     up = ca.SX.sym("up", ode.size1_in(1) + ode.size1_in(2))
     n_u = ode.size1_in(1)

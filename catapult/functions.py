@@ -1,19 +1,34 @@
-"""The exported CasADi Functions, loaded from ``generated/`` (written by ``catapult derive``).
+"""The exported CasADi Functions, loaded from ``generated/`` (written by ``catapult derive``), compiled.
 
 Function names, inputs and outputs are those of DESIGN.md; the layout of ``p`` is
 :data:`catapult.parameters.P_NAMES`. Nothing here imports SymPy.
+
+:func:`load` returns the compiled Function by default: the shipped C library ``generated/c/catapult_model.c``
+built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
+:func:`casadi.external`; ``compiled=False`` returns the serialised SX Function, evaluated by CasADi's virtual
+machine, which can also be called with symbolic (SX or MX) arguments to build new expressions. Without a C
+compiler both are the SX Function (with one warning).
+
+:class:`Batch` (and :func:`evaluate_batch`) evaluate a Function at many points at once: the points are the
+rows of NumPy arrays, handed to CasADi without conversion through :meth:`casadi.Function.buffer`, and
+evaluated by ``map`` with one thread per core.
 """
 
 from __future__ import annotations
 
 import json
-from functools import cache
+import os
+from functools import cache, lru_cache
 from importlib import resources
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["FUNCTION_NAMES", "generated_dir", "load", "manifest"]
+from . import compiled as _compiled
+
+__all__ = ["FUNCTION_NAMES", "Batch", "evaluate_batch", "generated_dir", "load", "load_library", "manifest",
+           "symbolic"]
 
 #: Every function ``catapult derive`` exports.
 FUNCTION_NAMES: tuple[str, ...] = (
@@ -43,9 +58,23 @@ def manifest() -> dict:
     return json.loads(path.read_text())
 
 
-@cache
-def load(name: str) -> ca.Function:
-    """Load the exported CasADi Function ``name`` from ``generated/``.
+def load(name: str, *, compiled: bool | None = None) -> ca.Function:
+    """The exported CasADi Function ``name``, compiled unless ``compiled=False``.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`FUNCTION_NAMES`.
+    compiled : bool, optional
+        True (the default unless ``CATAPULT_COMPILE=0``): the Function from the shipped C library, built
+        on first use into the compiled-function cache (:mod:`catapult.compiled`); numeric arguments only.
+        False: the serialised SX Function from ``generated/NAME.casadi`` (CasADi's virtual machine), which
+        also takes symbolic arguments.
+
+    Returns
+    -------
+    casadi.Function
+        Same name, inputs and outputs either way; loaded once per process.
 
     Raises
     ------
@@ -55,14 +84,189 @@ def load(name: str) -> ca.Function:
     FileNotFoundError
         The artifact is missing.
     """
+    if _compiled.compilation_enabled(compiled):
+        return load_library()[_checked(name)]
+    return _load_symbolic(_checked(name))
+
+
+def symbolic(function: ca.Function) -> ca.Function:
+    """The SX Function behind a compiled exported Function (same name), for symbolic use; ``function``
+    itself when it is not a compiled exported Function.
+
+    A compiled Function (:func:`casadi.external`) evaluates numbers only; code that builds new expressions
+    from a Function it was given (root finders, integrators, NLPs) calls this first.
+    """
+    if function.class_name() == "External" and function.name() in FUNCTION_NAMES:
+        return _load_symbolic(function.name())
+    return function
+
+
+def _checked(name: str) -> str:
     if name not in FUNCTION_NAMES:
         raise ValueError(f"function name = {name!r}: expected one of {', '.join(FUNCTION_NAMES)}")
+    return name
+
+
+def _check_layout() -> None:
     from .parameters import P_NAMES
 
     if manifest().get("p_names") != list(P_NAMES):
         raise ValueError("generated/ was written for another parameter layout than catapult.parameters.P_NAMES: "
                          "run `catapult derive`")
+
+
+@cache
+def _load_symbolic(name: str) -> ca.Function:
+    _check_layout()
     path = generated_dir() / f"{name}.casadi"
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing: run `catapult derive`")
     return ca.Function.load(str(path))
+
+
+@cache
+def load_library(cache_dir: str | None = None) -> dict[str, ca.Function]:
+    """Every exported Function, compiled from the shipped C library (built once, then cached on disk).
+
+    The key of the cache entry is the hash of ``generated/c/catapult_model.c`` (with the compiler, its flags
+    and the CasADi version), so a new ``catapult derive`` gets a new entry. Without a compiler, or when the
+    C file is missing, the SX Functions (with one :class:`~catapult.compiled.CompileWarning`).
+
+    Parameters
+    ----------
+    cache_dir : str, optional
+        The cache folder (default: :func:`catapult.compiled.cache_folder`).
+
+    Returns
+    -------
+    dict
+        Function by name, for every name of :data:`FUNCTION_NAMES`.
+    """
+    def symbolic() -> list[ca.Function]:
+        return [_load_symbolic(name) for name in FUNCTION_NAMES]
+
+    _check_layout()
+    source = generated_dir() / "c" / "catapult_model.c"
+    if source.is_file():
+        loaded = _compiled.compile_c_source(source, FUNCTION_NAMES, symbolic, compiled=True, cache_dir=cache_dir,
+                                            label="the model library generated/c/catapult_model.c")
+    else:
+        loaded = _compiled.compile_functions(symbolic(), compiled=True, cache_dir=cache_dir,
+                                             label="the model functions")
+    return dict(zip(FUNCTION_NAMES, loaded, strict=True))
+
+
+class Batch:
+    """Evaluate a Function at ``n`` points at once, the points being the rows of NumPy arrays.
+
+    Built once for a Function and ``n``, then called as often as needed. Each call hands the arrays to
+    CasADi without conversion (:meth:`casadi.Function.buffer`) and evaluates ``function.map(n, "thread",
+    threads)``: the points are split between ``threads`` threads.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        The Function, e.g. ``load("cart_ode")`` (compiled: much faster than the virtual machine). Its
+        inputs and outputs must be dense column vectors.
+    n : int
+        Number of points.
+    threads : int, optional
+        Threads of the map (default: the number of cores).
+
+    Notes
+    -----
+    An input is given either per point, as an array of shape ``(n, size)`` (row ``k`` is point ``k``), or
+    once for all points, as a vector of shape ``(size,)`` (e.g. the parameter vector ``p``). A shared input is
+    repeated ``n`` times internally; the repetition is kept and redone only when its value changes, so a
+    fixed ``p`` costs nothing after the first call. The outputs are arrays of shape ``(n, size)``. One
+    instance is not thread-safe (it holds its buffers).
+
+    Examples
+    --------
+    >>> cart_ode = load("cart_ode")
+    >>> batch = Batch(cart_ode, 100_000)
+    >>> (xdot,) = batch(states, inputs, p)    # states (100000, 12), inputs (100000, 2), p (57,)
+    """
+
+    def __init__(self, function: ca.Function, n: int, *, threads: int | None = None) -> None:
+        if int(n) < 1:
+            raise ValueError(f"n = {n}: expected a positive number of points")
+        for i in range(function.n_in()):
+            if function.size2_in(i) != 1 or not function.sparsity_in(i).is_dense():
+                raise ValueError(f"input {function.name_in(i)} of {function.name()} is not a dense column vector")
+        for i in range(function.n_out()):
+            if function.size2_out(i) != 1 or not function.sparsity_out(i).is_dense():
+                raise ValueError(f"output {function.name_out(i)} of {function.name()} is not a dense column "
+                                 "vector")
+        self.function, self.n = function, int(n)
+        self.threads = max(1, int(threads or os.cpu_count() or 1))
+        mapped = function.map(self.n, "thread", self.threads) if self.threads > 1 else function.map(self.n)
+        self._buffer, self._eval = mapped.buffer()
+        self._sizes_in = [function.size1_in(i) for i in range(function.n_in())]
+        self._sizes_out = [function.size1_out(i) for i in range(function.n_out())]
+        self._tiled: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _argument(self, i: int, value: object) -> np.ndarray:
+        size, name = self._sizes_in[i], self.function.name_in(i)
+        arr = np.asarray(value, dtype=float)
+        if arr.shape == (self.n, size):
+            return np.ascontiguousarray(arr)
+        if arr.shape == (size,):
+            kept = self._tiled.get(i)
+            if kept is None or not np.array_equal(kept[0], arr):
+                kept = (arr.copy(), np.ascontiguousarray(np.tile(arr, (self.n, 1))))
+                self._tiled[i] = kept
+            return kept[1]
+        raise ValueError(f"input {name} of {self.function.name()}: shape {arr.shape}; expected ({self.n}, {size}) "
+                         f"(one row per point) or ({size},) (the same for every point)")
+
+    def __call__(self, *args: object) -> list[np.ndarray]:
+        """Outputs at every point, each of shape ``(n, size)``, for inputs given as described above."""
+        if len(args) != len(self._sizes_in):
+            raise ValueError(f"{self.function.name()} takes {len(self._sizes_in)} inputs "
+                             f"({', '.join(self.function.name_in())}); got {len(args)}")
+        arrays = [self._argument(i, a) for i, a in enumerate(args)]
+        results = [np.empty((self.n, size)) for size in self._sizes_out]
+        for i, arr in enumerate(arrays):
+            self._buffer.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(results):
+            self._buffer.set_res(i, memoryview(arr))
+        self._eval()
+        return results
+
+
+def evaluate_batch(name: str | ca.Function, *args: object, threads: int | None = None,
+                   compiled: bool | None = None) -> list[np.ndarray]:
+    """Evaluate an exported Function at many points at once (see :class:`Batch` for the shapes).
+
+    Parameters
+    ----------
+    name : str or casadi.Function
+        An exported function's name (loaded with :func:`load`) or a Function.
+    *args
+        Its inputs, each ``(n, size)`` (one row per point) or ``(size,)`` (shared by all points).
+    threads : int, optional
+        Threads (default: the number of cores).
+    compiled : bool, optional
+        Passed to :func:`load`.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        The outputs, each ``(n, size)``.
+
+    Examples
+    --------
+    >>> (xdot,) = evaluate_batch("cart_ode", states, inputs, p)   # states (n, 12), inputs (n, 2), p (57,)
+    """
+    function = load(name, compiled=compiled) if isinstance(name, str) else name
+    rows = {np.shape(a)[0] for a in args if np.ndim(a) == 2}
+    if len(rows) != 1:
+        raise ValueError(f"inputs of {function.name()}: expected at least one 2-D input (one row per point), all "
+                         f"with the same number of rows; got shapes {[np.shape(a) for a in args]}")
+    return _batch(function, rows.pop(), threads)(*args)
+
+
+@lru_cache(maxsize=8)
+def _batch(function: ca.Function, n: int, threads: int | None) -> Batch:
+    return Batch(function, n, threads=threads)

@@ -112,7 +112,7 @@ _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 @cache
 def powered_phase() -> Phase:
     """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``)."""
-    ode, out = load("cart_ode"), load("cart_outputs")
+    ode, out = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
     z, w, g, q = ca.SX.sym("z", 13), ca.SX.sym("w", 1), ca.SX.sym("g", 2), ca.SX.sym("q", len(Q_NAMES))
     x, thrust, p = z[:12], z[12], q[:_NP]
     u = ca.vertcat(thrust, q[_Q_UAV_THRUST])
@@ -145,7 +145,7 @@ def powered_phase() -> Phase:
 @cache
 def braking_phase() -> Phase:
     """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``)."""
-    ode, out = load("cart_alone_ode"), load("cart_alone_outputs")
+    ode, out = load("cart_alone_ode", compiled=False), load("cart_alone_outputs", compiled=False)
     z, w, g, q = ca.SX.sym("z", 12), ca.SX.sym("w", 1), ca.SX.sym("g", 1), ca.SX.sym("q", len(Q_NAMES))
     p = q[:_NP]
     u = -w[0]

@@ -60,7 +60,7 @@ _HOLD_ITERATIONS = 50
 def _holding_force() -> ca.Function:
     """``(x, p) -> F``: the motor thrust that gives zero along-track acceleration, UAV propeller off."""
     x, p = ca.SX.sym("x", 12), ca.SX.sym("p", len(P_NAMES))
-    dyn = affine_dynamics(load("cart_ode"), load("cart_outputs"), x, ca.SX(0), p)
+    dyn = affine_dynamics(load("cart_ode", compiled=False), load("cart_outputs", compiled=False), x, ca.SX(0), p)
     return ca.Function("holding_force", [x, p], [dyn.thrust_for(0)])
 
 

@@ -213,7 +213,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
 def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
                       release: ReleaseMode, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
-    ode, outputs = (load(name) for name in kind.body.value)
+    ode, outputs = (load(name, compiled=False) for name in kind.body.value)
     p = q[: len(P_NAMES)]
     attached = kind.body is Body.PAIR
     u_rest = ca.vertcat(uav_thrust(uav, t, q)) if attached else ca.SX(0, 1)
@@ -244,7 +244,7 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
 
 def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The UAV in free flight: pole at its centre of mass, its body axes, angles relative to m."""
-    ode, outputs = (load(name) for name in Body.UAV.value)
+    ode, outputs = (load(name, compiled=False) for name in Body.UAV.value)
     p = q[: len(P_NAMES)]
     thrust = uav_thrust(uav, t, q)
     xdot = ode(x, thrust, p)

@@ -1,0 +1,376 @@
+"""Compiled CasADi Functions, built once with the system C compiler and cached on disk by hash.
+
+Everything the toolkit evaluates many times (the exported model functions, the segment functions of the
+simulator, the derivative functions of an NLP) goes through :func:`compile_functions` or
+:func:`compile_c_source`: CasADi generates C, the compiler builds a shared object, and
+:func:`casadi.external` loads it back as a Function with the same name, inputs and outputs. Derivatives
+are compiled with it when asked (``jac_NAME`` in the same library, which :func:`casadi.external` picks up),
+so an integrator or an NLP solver built on the loaded Function runs compiled code throughout.
+
+The cache
+---------
+An entry is a shared object ``KEY.so`` and its record ``KEY.json`` (size and SHA-256 of the object, the
+function names, compiler, flags, CasADi version, build time). ``KEY`` is the SHA-256 of
+
+- the serialised Functions (:meth:`casadi.Function.serialize`), or of the C source for
+  :func:`compile_c_source`, and whether derivatives are included;
+- the compiler (its resolved path, size and modification time) and its flags;
+- the CasADi version.
+
+So a changed Function, compiler, flag or CasADi gets a new entry and nothing stale is ever loaded. The
+folder is, in this order: the ``cache_dir`` keyword; the ``CATAPULT_CACHE_DIR`` environment variable;
+``$XDG_CACHE_HOME/catapult/compiled``; ``~/.cache/catapult/compiled``.
+
+Writes are atomic (a temporary file in the folder, then :func:`os.replace`) and builders of the same entry
+take an exclusive lock on ``KEY.lock``, so two processes building the same entry at once both end with the
+same, complete entry. An entry whose object does not match its record (truncated, corrupted, edited) is
+rebuilt. The first use compiles and says so on stderr with the time it took; later uses verify and load
+the object in milliseconds.
+
+Falling back
+------------
+Nothing here raises because of the compiler. With no compiler (``CC`` pointing nowhere, no ``gcc`` on
+``PATH``) or a failed build, the Functions are returned as they are, evaluated by CasADi's virtual machine,
+with one :class:`CompileWarning` per process and reason. A read-only cache folder still loads the entries
+it holds; a missing entry is then built in a private temporary folder for this process only (one warning).
+``compiled=False``, or ``CATAPULT_COMPILE=0`` in the environment, turns compilation off (debugging).
+
+Environment
+-----------
+``CC``
+    The C compiler command (default ``gcc``; may carry arguments, e.g. ``"ccache gcc"``).
+``CATAPULT_CFLAGS``
+    Optimisation flags (default ``-O2``), part of the key.
+``CATAPULT_CACHE_DIR``
+    The cache folder.
+``CATAPULT_COMPILE``
+    ``0`` (or ``false``, ``no``, ``off``) disables compilation.
+"""
+
+from __future__ import annotations
+
+import atexit
+import hashlib
+import json
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import casadi as ca
+
+from ._atomic import write_text_atomic
+
+__all__ = [
+    "DEFAULT_FLAGS", "CompileWarning", "Compiler", "cache_folder", "compilation_enabled", "compile_c_source",
+    "compile_functions", "compiled", "entry_paths", "reset_warnings",
+]
+
+#: Optimisation flags used when neither the keyword nor ``CATAPULT_CFLAGS`` gives any.
+DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
+#: Flags every build gets (position-independent shared object, C99, the maths library).
+_BASE_FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-std=c99")
+_FALSE = {"0", "false", "no", "off"}
+
+
+class CompileWarning(RuntimeWarning):
+    """Compilation was not possible; the named Functions run on CasADi's virtual machine instead."""
+
+
+@dataclass(frozen=True)
+class Compiler:
+    """A C compiler command and its flags.
+
+    Attributes
+    ----------
+    command : tuple of str
+        The command, e.g. ``("gcc",)``; the first word is looked up on ``PATH``.
+    flags : tuple of str
+        Optimisation flags (part of the cache key).
+    """
+
+    command: tuple[str, ...]
+    flags: tuple[str, ...]
+
+    @classmethod
+    def from_environment(cls, flags: Sequence[str] | None = None) -> Compiler:
+        """``CC`` (default ``gcc``) and ``flags``, else ``CATAPULT_CFLAGS``, else :data:`DEFAULT_FLAGS`."""
+        command = tuple(shlex.split(os.environ.get("CC", "") or "gcc"))
+        if flags is None:
+            env = os.environ.get("CATAPULT_CFLAGS")
+            flags = tuple(shlex.split(env)) if env else DEFAULT_FLAGS
+        return cls(command, tuple(flags))
+
+    @property
+    def executable(self) -> str | None:
+        """Resolved path of the compiler, or None when it cannot be found."""
+        return shutil.which(self.command[0]) if self.command else None
+
+    def identity(self) -> str:
+        """What identifies the build tool chain in the key: path, size and modification time, flags."""
+        exe = self.executable
+        if exe is None:
+            raise FileNotFoundError(self.command[0] if self.command else "(empty CC)")
+        stat = Path(exe).stat()
+        return json.dumps([exe, stat.st_size, stat.st_mtime_ns, list(self.command[1:]), list(self.flags)])
+
+    def describe(self) -> str:
+        return " ".join((*self.command, *self.flags))
+
+
+def compilation_enabled(compiled: bool | None = None) -> bool:
+    """``compiled`` when given, else False when ``CATAPULT_COMPILE`` is ``0``/``false``/``no``/``off``."""
+    if compiled is not None:
+        return bool(compiled)
+    return os.environ.get("CATAPULT_COMPILE", "1").strip().lower() not in _FALSE
+
+
+def cache_folder(override: str | os.PathLike[str] | None = None) -> Path:
+    """The cache folder (see the module docstring for the order of precedence); not created here."""
+    if override is not None:
+        return Path(override).expanduser()
+    env = os.environ.get("CATAPULT_CACHE_DIR")
+    if env:
+        return Path(env).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
+    return base / "catapult" / "compiled"
+
+
+def entry_paths(folder: Path, key: str) -> tuple[Path, Path]:
+    """The shared object and the record of the entry ``key`` in ``folder``."""
+    return folder / f"{key}.so", folder / f"{key}.json"
+
+
+# ----------------------------------------------------------------------------------------- warnings
+_warned: set[str] = set()
+
+
+def _warn_once(reason: str, message: str) -> None:
+    if reason not in _warned:
+        _warned.add(reason)
+        warnings.warn(message, CompileWarning, stacklevel=4)
+
+
+def reset_warnings() -> None:
+    """Forget which warnings were given (each is given once per process); for tests."""
+    _warned.clear()
+
+
+# ------------------------------------------------------------------------------------------ the key
+def _key(payload: Sequence[str], compiler: Compiler, derivatives: bool) -> str:
+    digest = hashlib.sha256()
+    for part in (*payload, f"derivatives={derivatives}", compiler.identity(), f"casadi {ca.__version__}"):
+        digest.update(hashlib.sha256(part.encode()).digest())
+    return digest.hexdigest()
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _valid(so: Path, record: Path, names: Sequence[str]) -> bool:
+    """Whether the entry is complete and its object is the one recorded."""
+    try:
+        meta = json.loads(record.read_text())
+        return (meta.get("names") == list(names) and so.stat().st_size == meta.get("size")
+                and _sha256(so) == meta.get("sha256"))
+    except (OSError, ValueError):
+        return False
+
+
+@contextmanager
+def _locked(path: Path):
+    """An exclusive advisory lock on ``path`` (created); a no-op where ``fcntl`` is missing."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    with open(path, "a+b") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
+
+
+@cache
+def _private_dir() -> Path:
+    """A folder for this process only, removed at exit (used when the cache folder is not writable)."""
+    folder = Path(tempfile.mkdtemp(prefix="catapult-compiled-"))
+    atexit.register(shutil.rmtree, folder, True)
+    return folder
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
+            pass
+        return True
+    except OSError:
+        return False
+
+
+# ---------------------------------------------------------------------------------------- the build
+class _BuildError(RuntimeError):
+    pass
+
+
+def _build(source: str, so: Path, record: Path, names: Sequence[str], compiler: Compiler, label: str) -> None:
+    """Compile ``source`` to ``so`` and write ``record``, both atomically."""
+    exe = compiler.executable
+    if exe is None:
+        raise _BuildError(f"compiler {compiler.command[0]!r} not found")
+    print(f"catapult: compiling {label} ({compiler.describe()}) ...", file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix=".build-", dir=so.parent) as tmp:
+        # The same file name in every build, so that identical sources give identical objects.
+        c_file, out = Path(tmp) / f"{so.stem}.c", Path(tmp) / so.name
+        c_file.write_text(source)
+        cmd = [exe, *compiler.command[1:], *_BASE_FLAGS, *compiler.flags, str(c_file), "-o", str(out), "-lm"]
+        try:
+            done = subprocess.run(cmd, capture_output=True, text=True, check=False, timeout=1800)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise _BuildError(f"{compiler.describe()} could not run: {exc}") from None
+        if done.returncode != 0 or not out.is_file():
+            tail = "\n".join((done.stderr or done.stdout).strip().splitlines()[-5:])
+            raise _BuildError(f"{compiler.describe()} exited with status {done.returncode}: {tail}")
+        os.chmod(out, 0o644)
+        os.replace(out, so)
+    elapsed = time.perf_counter() - start
+    meta = {"names": list(names), "size": so.stat().st_size, "sha256": _sha256(so), "casadi": ca.__version__,
+            "compiler": compiler.describe(), "build_s": round(elapsed, 3), "label": label}
+    write_text_atomic(record, json.dumps(meta, indent=1, sort_keys=True) + "\n")
+    print(f"catapult: compiled {label} in {elapsed:.1f} s -> {so}", file=sys.stderr, flush=True)
+
+
+def _library(key: str, source: str | None, make_source, names: Sequence[str], compiler: Compiler,
+             folder: Path, label: str) -> Path:
+    """The verified shared object of entry ``key``: loaded from ``folder`` or built there (or privately)."""
+    so, record = entry_paths(folder, key)
+    if _valid(so, record, names):
+        return so
+    if not _writable(folder):
+        _warn_once(f"readonly:{folder}", f"the compiled-function cache {folder} is not writable: compiled "
+                   "functions are built for this process only (set CATAPULT_CACHE_DIR to a writable folder)")
+        folder = _private_dir()
+        so, record = entry_paths(folder, key)
+        if _valid(so, record, names):
+            return so
+    with _locked(folder / f"{key}.lock"):
+        if not _valid(so, record, names):  # another process may have built it meanwhile
+            so.unlink(missing_ok=True)
+            _build(source if source is not None else make_source(), so, record, names, compiler, label)
+    return so
+
+
+def _fallback(functions: Sequence[ca.Function], why: str, reason: str) -> list[ca.Function]:
+    names = ", ".join(f.name() for f in functions)
+    _warn_once(reason, f"{why}: {names} and any other compiled functions run on CasADi's virtual machine "
+               "(slower, same results); install a C compiler or set CC to one")
+    return list(functions)
+
+
+def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool = False,
+                      compiled: bool | None = None, cache_dir: str | os.PathLike[str] | None = None,
+                      flags: Sequence[str] | None = None, label: str | None = None) -> list[ca.Function]:
+    """Compile several Functions into one shared library (cached) and load each back.
+
+    Parameters
+    ----------
+    functions : sequence of casadi.Function
+        The Functions; their names must differ (each becomes a symbol of the library).
+    derivatives : bool
+        Also compile each Function's Jacobian (``jac_NAME``), so that solvers and integrators that
+        differentiate the loaded Function use compiled derivatives too.
+    compiled : bool, optional
+        False returns ``functions`` unchanged (CasADi's virtual machine); the default follows
+        ``CATAPULT_COMPILE``.
+    cache_dir : path, optional
+        The cache folder (default: see :func:`cache_folder`).
+    flags : sequence of str, optional
+        Compiler flags (default ``CATAPULT_CFLAGS`` or :data:`DEFAULT_FLAGS`).
+    label : str, optional
+        What the stderr messages call the build (default: the names).
+
+    Returns
+    -------
+    list of casadi.Function
+        The loaded Functions, in the given order, with the same names, inputs and outputs; the given ones
+        when compilation is off or impossible (then with one :class:`CompileWarning`).
+    """
+    functions = list(functions)
+    names = [f.name() for f in functions]
+    if len(set(names)) != len(names):
+        raise ValueError(f"functions = {names}: expected distinct Function names")
+    if not functions or not compilation_enabled(compiled):
+        return functions
+    compiler = Compiler.from_environment(flags)
+    if compiler.executable is None:
+        return _fallback(functions, f"no C compiler: {compiler.command[0] if compiler.command else 'CC'!r} is "
+                         "not on PATH", "no-compiler")
+    key = _key([f.serialize() for f in functions], compiler, derivatives)
+
+    def make_source() -> str:
+        return _generate(functions, derivatives)
+
+    try:
+        so = _library(key, None, make_source, names, compiler, cache_folder(cache_dir),
+                      label or ", ".join(names))
+        return [ca.external(name, str(so)) for name in names]
+    except (_BuildError, RuntimeError, OSError) as exc:
+        return _fallback(functions, f"compiling {label or ', '.join(names)} failed ({exc})", "build-failed")
+
+
+def compiled(function: ca.Function, **options) -> ca.Function:
+    """One Function through :func:`compile_functions` (same keywords)."""
+    return compile_functions([function], **options)[0]
+
+
+def compile_c_source(source: str | os.PathLike[str], names: Sequence[str],
+                     fallback: Callable[[], Sequence[ca.Function]], *,
+                     compiled: bool | None = None, cache_dir: str | os.PathLike[str] | None = None,
+                     flags: Sequence[str] | None = None, label: str | None = None) -> list[ca.Function]:
+    """Compile a C file written by CasADi's code generator (cached by the hash of its text) and load
+    ``names`` from it.
+
+    Used for the shipped model library ``generated/c/catapult_model.c``. ``fallback()`` returns the same
+    Functions for the virtual machine; it is called only when compilation is off or impossible.
+    """
+    if not compilation_enabled(compiled):
+        return list(fallback())
+    compiler = Compiler.from_environment(flags)
+    if compiler.executable is None:
+        return _fallback(fallback(), f"no C compiler: {compiler.command[0] if compiler.command else 'CC'!r} is "
+                         "not on PATH", "no-compiler")
+    try:
+        text = Path(source).read_text()
+        key = _key([text], compiler, False)
+        so = _library(key, text, None, list(names), compiler, cache_folder(cache_dir),
+                      label or Path(source).name)
+        return [ca.external(name, str(so)) for name in names]
+    except (_BuildError, RuntimeError, OSError) as exc:
+        return _fallback(fallback(), f"compiling {label or source} failed ({exc})", "build-failed")
+
+
+def _generate(functions: Sequence[ca.Function], derivatives: bool) -> str:
+    """C source of ``functions`` (and their Jacobians) from CasADi's code generator."""
+    with tempfile.TemporaryDirectory(prefix="catapult-codegen-") as tmp:
+        gen = ca.CodeGenerator("library.c", {"with_header": False, "with_mem": False})
+        for f in functions:
+            gen.add(f)
+            if derivatives:
+                gen.add(f.jacobian())
+        gen.generate(str(Path(tmp)) + os.sep)
+        return (Path(tmp) / "library.c").read_text()
