@@ -6,6 +6,7 @@ Exit codes (DESIGN.md): 0 success; 1 the physics or the solver says no; 2 bad in
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -36,12 +37,23 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     result = export.export(out_dir)
     changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
     print(f"Exported {len(result.files) + 1} files to {out_dir} (stamp {result.stamp[:12]}); changed: {changed}")
+    if out_dir.resolve() == export.GENERATED_DIR.resolve():
+        _prebuild_model_library()
     if problems:
         print("Unexplained discrepancies with the paper:", file=sys.stderr)
         for p in problems:
             print(f"  {p}", file=sys.stderr)
         return EXIT_PHYSICS
     return EXIT_OK
+
+
+def _prebuild_model_library() -> None:
+    """Build the compiled model library from the shipped C into the cache now, not on the first use."""
+    from . import compiled, functions
+
+    library = functions.load_library()
+    if compiled.compilation_enabled() and library["cart_ode"].class_name() == "External":
+        print(f"Compiled model library ready in {compiled.cache_folder()} (functions.load uses it)")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -99,6 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="catapult",
         description="Model of the levitating cart of a superconducting magnetic UAV catapult.",
     )
+    parser.add_argument("--no-compile", action="store_true",
+                        help="evaluate every CasADi Function on its virtual machine, compile nothing (debugging; "
+                             "accepted anywhere on the command line; same as CATAPULT_COMPILE=0)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     d = sub.add_parser("derive", help="derive the equations with SymPy, check them against the paper")
     d.add_argument("--latex", action="store_true", help="print matrices and discrepancies as LaTeX")
@@ -122,10 +137,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``catapult`` console script; returns the exit code."""
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--no-compile" in argv:  # a global flag, also after the command
+        argv = ["--no-compile", *(a for a in argv if a != "--no-compile")]
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad options, 0 on --help
         return int(exc.code or 0)
+    if args.no_compile:
+        os.environ["CATAPULT_COMPILE"] = "0"  # also for the worker processes this command starts
     return int(args.func(args))
 
 

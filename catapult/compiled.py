@@ -167,7 +167,7 @@ def reset_warnings() -> None:
 
 
 # ------------------------------------------------------------------------------------------ the key
-def _key(payload: Sequence[str], compiler: Compiler, derivatives: bool) -> str:
+def _key(payload: Sequence[str], compiler: Compiler, derivatives: str) -> str:
     digest = hashlib.sha256()
     for part in (*payload, f"derivatives={derivatives}", compiler.identity(), f"casadi {ca.__version__}"):
         digest.update(hashlib.sha256(part.encode()).digest())
@@ -275,25 +275,32 @@ def _library(key: str, source: str | None, make_source, names: Sequence[str], co
     return so
 
 
-def _fallback(functions: Sequence[ca.Function], why: str, reason: str) -> list[ca.Function]:
-    names = ", ".join(f.name() for f in functions)
-    _warn_once(reason, f"{why}: {names} and any other compiled functions run on CasADi's virtual machine "
-               "(slower, same results); install a C compiler or set CC to one")
+def _fallback(functions: Sequence[ca.Function], why: str, reason: str, label: str) -> list[ca.Function]:
+    _warn_once(reason, f"{why}: {label}, and everything else this process would compile, run on CasADi's "
+               "virtual machine (slower, same results); install a C compiler (gcc) or set CC to one")
     return list(functions)
 
 
-def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool = False,
+def _missing(compiler: Compiler) -> str:
+    if not compiler.command:
+        return "CC is empty"
+    where = "CC" if os.environ.get("CC") else "the default compiler"
+    return f"{where} {compiler.command[0]!r} is not on PATH"
+
+
+def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool | Sequence[str] = False,
                       compiled: bool | None = None, cache_dir: str | os.PathLike[str] | None = None,
-                      flags: Sequence[str] | None = None, label: str | None = None) -> list[ca.Function]:
+                      flags: Sequence[str] | None = None, label: str | None = None,
+                      external_options: dict | None = None) -> list[ca.Function]:
     """Compile several Functions into one shared library (cached) and load each back.
 
     Parameters
     ----------
     functions : sequence of casadi.Function
         The Functions; their names must differ (each becomes a symbol of the library).
-    derivatives : bool
-        Also compile each Function's Jacobian (``jac_NAME``), so that solvers and integrators that
-        differentiate the loaded Function use compiled derivatives too.
+    derivatives : bool or sequence of str
+        Also compile the Jacobian (``jac_NAME``) of every Function (True) or of the Functions named, so that
+        solvers and integrators that differentiate the loaded Function use compiled derivatives too.
     compiled : bool, optional
         False returns ``functions`` unchanged (CasADi's virtual machine); the default follows
         ``CATAPULT_COMPILE``.
@@ -303,6 +310,9 @@ def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool = F
         Compiler flags (default ``CATAPULT_CFLAGS`` or :data:`DEFAULT_FLAGS`).
     label : str, optional
         What the stderr messages call the build (default: the names).
+    external_options : dict, optional
+        Options of :func:`casadi.external` for the loaded Functions (e.g. ``{"enable_fd": True}``: finite
+        differences where no Jacobian was compiled).
 
     Returns
     -------
@@ -318,19 +328,23 @@ def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool = F
         return functions
     compiler = Compiler.from_environment(flags)
     if compiler.executable is None:
-        return _fallback(functions, f"no C compiler: {compiler.command[0] if compiler.command else 'CC'!r} is "
-                         "not on PATH", "no-compiler")
-    key = _key([f.serialize() for f in functions], compiler, derivatives)
+        return _fallback(functions, f"no C compiler ({_missing(compiler)})", "no-compiler",
+                         label or ", ".join(names))
+    with_jacobian = sorted(names if derivatives is True else [] if derivatives is False else derivatives)
+    unknown = set(with_jacobian) - set(names)
+    if unknown:
+        raise ValueError(f"derivatives = {sorted(unknown)}: expected names among {names}")
+    key = _key([f.serialize() for f in functions], compiler, ",".join(with_jacobian))
 
     def make_source() -> str:
-        return _generate(functions, derivatives)
+        return _generate(functions, with_jacobian)
 
     try:
         so = _library(key, None, make_source, names, compiler, cache_folder(cache_dir),
                       label or ", ".join(names))
-        return [ca.external(name, str(so)) for name in names]
+        return [ca.external(name, str(so), dict(external_options or {})) for name in names]
     except (_BuildError, RuntimeError, OSError) as exc:
-        return _fallback(functions, f"compiling {label or ', '.join(names)} failed ({exc})", "build-failed")
+        return _fallback(functions, f"compiling failed ({exc})", "build-failed", label or ", ".join(names))
 
 
 def compiled(function: ca.Function, **options) -> ca.Function:
@@ -352,25 +366,25 @@ def compile_c_source(source: str | os.PathLike[str], names: Sequence[str],
         return list(fallback())
     compiler = Compiler.from_environment(flags)
     if compiler.executable is None:
-        return _fallback(fallback(), f"no C compiler: {compiler.command[0] if compiler.command else 'CC'!r} is "
-                         "not on PATH", "no-compiler")
+        return _fallback(fallback(), f"no C compiler ({_missing(compiler)})", "no-compiler",
+                         label or Path(source).name)
     try:
         text = Path(source).read_text()
-        key = _key([text], compiler, False)
+        key = _key([text], compiler, "")
         so = _library(key, text, None, list(names), compiler, cache_folder(cache_dir),
                       label or Path(source).name)
         return [ca.external(name, str(so)) for name in names]
     except (_BuildError, RuntimeError, OSError) as exc:
-        return _fallback(fallback(), f"compiling {label or source} failed ({exc})", "build-failed")
+        return _fallback(fallback(), f"compiling failed ({exc})", "build-failed", label or Path(source).name)
 
 
-def _generate(functions: Sequence[ca.Function], derivatives: bool) -> str:
-    """C source of ``functions`` (and their Jacobians) from CasADi's code generator."""
+def _generate(functions: Sequence[ca.Function], with_jacobian: Sequence[str]) -> str:
+    """C source of ``functions`` (and the Jacobians of those named) from CasADi's code generator."""
     with tempfile.TemporaryDirectory(prefix="catapult-codegen-") as tmp:
         gen = ca.CodeGenerator("library.c", {"with_header": False, "with_mem": False})
         for f in functions:
             gen.add(f)
-            if derivatives:
+            if f.name() in with_jacobian:
                 gen.add(f.jacobian())
         gen.generate(str(Path(tmp)) + os.sep)
         return (Path(tmp) / "library.c").read_text()

@@ -15,6 +15,7 @@ once per session into the session's cache (``tests/conftest.py``).
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import warnings
@@ -297,3 +298,36 @@ def test_no_compiler_on_path_falls_back_with_one_warning(tmp_path: Path, monkeyp
 def test_failing_compiler_falls_back_with_one_warning(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("CC", "false")  # exists, exits 1
     _vm_with_one_warning(tmp_path)
+
+
+# ------------------------------------------------------------------------------------ the simulator
+def _launch(compiled_: bool):
+    from catapult.simulate import SimulationOptions, simulate_launch
+
+    return simulate_launch(options=SimulationOptions(compiled=compiled_))
+
+
+def test_simulated_launch_same_with_and_without_compilation() -> None:
+    """Reference: the same launch on CasADi's virtual machine. Same integrator, tolerances and steps; the
+    compiled C differs by floating-point rounding only, so the release (located to 1e-9 s) and every sample
+    agree far inside the integrator's own tolerance (rtol 1e-8)."""
+    fast, slow = _launch(True), _launch(False)
+    assert fast.attached.runs[0].model.integrator.compiled
+    assert not slow.attached.runs[0].model.integrator.compiled
+    for key in ("release_time_s", "release_speed_mps", "release_position_m", "peak_accel_g", "min_gap_m"):
+        assert fast.summary[key] == pytest.approx(slow.summary[key], rel=1e-9, abs=1e-12), key
+    np.testing.assert_array_equal(fast.attached.t, slow.attached.t)
+    np.testing.assert_allclose(fast.attached.x, slow.attached.x, rtol=1e-9, atol=1e-12)
+
+
+def test_launch_without_compiler_in_a_fresh_process(tmp_path: Path) -> None:
+    """``CC`` pointing nowhere, an empty cache: the CLI still simulates (exit 0) on the virtual machine,
+    with exactly one CompileWarning, and releases at the speed of the compiled in-process run."""
+    env = {**os.environ, "CC": str(tmp_path / "no-cc"), "CATAPULT_CACHE_DIR": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "-m", "catapult.cli", "simulate", "--json"], capture_output=True,
+                          text=True, env=env, timeout=300, cwd=ROOT, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("CompileWarning") == 1, done.stderr
+    assert "compiling" not in done.stderr
+    summary = json.loads(done.stdout)
+    assert summary["release_speed_mps"] == pytest.approx(_launch(True).summary["release_speed_mps"], rel=1e-9)

@@ -7,6 +7,12 @@ A phase integrates ``dx/dt = f(t, x, q)``. With ``t = t0 + s tau`` the integrato
 with ``t0`` and ``tau`` among its parameters, so the same object integrates a step of any length from any
 time: the output grid (``n`` steps of ``dt`` in one call, outputs at ``s = k / n``) and the re-integration
 over a fraction of a step that event location needs (:mod:`catapult.simulate.events`).
+
+Compiled by default: the time-scaled right-hand side (with its Jacobian, for the Newton iterations of
+BDF, IDAS and collocation), the event monitor and any companion Functions of the segment are generated as
+C, built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
+:func:`casadi.external`; the integrators are then built on an MX right-hand side that calls the compiled
+code. Without a compiler, or with ``compiled=False``, the same integrators run on CasADi's virtual machine.
 """
 
 from __future__ import annotations
@@ -16,6 +22,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+
+from catapult.compiled import compilation_enabled, compile_functions
 
 from .options import IntegratorKind, SimulationOptions
 
@@ -44,11 +52,13 @@ class IntegratorSettings:
     fixed_substeps: int
     stiff: bool
     jit: bool
+    compiled: bool = False
 
     @classmethod
     def from_options(cls, options: SimulationOptions) -> IntegratorSettings:
+        compiled = compilation_enabled(options.compiled) and not options.jit
         return cls(options.integrator, options.rtol, options.atol, options.chunk_steps,
-                   options.fixed_substeps, options.stiff, options.jit)
+                   options.fixed_substeps, options.stiff, options.jit, compiled)
 
 
 _STATUS = re.compile(r'returned "([A-Z_]+)"')
@@ -83,14 +93,44 @@ class TimeScaledIntegrator:
     monitor : casadi.Function
         ``(t, x, q) -> m``, evaluated at every output step inside the same call as the integration.
     settings : IntegratorSettings
-        Plugin, tolerances, grid size.
+        Plugin, tolerances, grid size, whether to compile.
+    companions : sequence of casadi.Function
+        Other Functions of the segment, compiled into the same library (see :attr:`companions`).
+    compile : bool
+        False keeps this integrator on the virtual machine even when ``settings.compiled`` is set.
+
+    Attributes
+    ----------
+    monitor : casadi.Function
+        ``monitor``, compiled when the integrator is.
+    companions : tuple of casadi.Function
+        ``companions``, compiled when the integrator is, in the given order.
+    compiled : bool
+        Whether the integrator runs compiled code.
     """
 
     def __init__(self, name: str, t: ca.SX, x: ca.SX, q: ca.SX, rhs: ca.SX, monitor: ca.Function,
-                 settings: IntegratorSettings) -> None:
+                 settings: IntegratorSettings, *, companions: tuple[ca.Function, ...] = (),
+                 compile: bool = True) -> None:
         s, t0, tau = ca.SX.sym("s"), ca.SX.sym("t0"), ca.SX.sym("tau")
         ode = tau * ca.substitute(rhs, t, t0 + s * tau)
-        dae = {"t": s, "x": x, "p": ca.vertcat(t0, tau, q), "ode": ode}
+        params = ca.vertcat(t0, tau, q)
+        dae = {"t": s, "x": x, "p": params, "ode": ode}
+        self.monitor, self.companions, self.compiled = monitor, tuple(companions), False
+        if settings.compiled and compile:
+            ode_fun = ca.Function(f"{name}_ode", [s, x, params], [ode], ["s", "x", "p"], ["ode"])
+            # The Jacobian is compiled only where the integrator iterates Newton on it: CVODES-Adams uses
+            # functional iteration and the explicit rk none, and the Jacobian is most of the compile time
+            # (7 s of 8 s for the attached pair at -O2). CVODES builds one at set-up all the same; there it
+            # is a finite difference that is never evaluated.
+            newton = settings.stiff or settings.kind in (IntegratorKind.IDAS, IntegratorKind.COLLOCATION)
+            built = compile_functions([ode_fun, monitor, *companions], derivatives=[ode_fun.name()] if newton else [],
+                                      label=f"the {name} segment", external_options={"enable_fd": not newton})
+            if built[0].class_name() == "External":
+                s_, x_, p_ = ca.MX.sym("s"), ca.MX.sym("x", x.numel()), ca.MX.sym("p", params.numel())
+                dae = {"t": s_, "x": x_, "p": p_, "ode": built[0](s_, x_, p_)}
+                self.monitor, self.companions, self.compiled = built[1], tuple(built[2:]), True
+        monitor = self.monitor
         n = settings.chunk_steps
         self.settings = settings
         self.steps = n

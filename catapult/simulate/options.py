@@ -68,7 +68,14 @@ class SimulationOptions:
         Time limits of the attached phase and of the cart's run after release [s].
     jit : bool
         Compile the integrators' functions to C with the system compiler (CasADi ``jit``, ``shell``
-        compiler): slower to build (seconds), faster to run. Needs a C compiler.
+        compiler) in every process, instead of the compiled-function cache.
+    compiled : bool, optional
+        Run the segments' functions compiled (:mod:`catapult.compiled`: built once per segment into the
+        cache, loaded in milliseconds afterwards): the integrators' right-hand side and its Jacobian, the
+        event monitor, the channels. Segments driven by a profile table run on CasADi's virtual machine
+        (the table is part of their expressions; compiling each table would cost more than it saves).
+        ``False`` runs everything on the virtual machine (debugging); the default follows
+        ``CATAPULT_COMPILE``.
     """
 
     integrator: IntegratorKind = IntegratorKind.CVODES
@@ -83,6 +90,7 @@ class SimulationOptions:
     max_attached_time_s: float = 30.0
     max_cart_time_s: float = 30.0
     jit: bool = False
+    compiled: bool | None = None
 
     def __post_init__(self) -> None:
         try:

@@ -278,14 +278,22 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     channels = ca.Function(f"{name}_channels", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
                            ["t", "x", "q"], ["values"], opts)
     events = tuple(spec for spec, _ in expr.events)
+    event_rates = ca.Function(f"{name}_event_rates", [t, x, q], [ca.cse(ca.jtimes(g, x, rhs) + ca.jacobian(g, t))])
+    rhs_fun = ca.Function(f"{name}_rhs", [t, x, q], [rhs])
+    # Compiled with the integrator (one cached library per segment); a profile table is part of the
+    # expressions, so a table-driven segment stays on the virtual machine.
+    integrator = TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings,
+                                      companions=(event_rates, rhs_fun, channels),
+                                      compile=not isinstance(motor, TableSpec) and uav is None)
+    event_rates, rhs_fun, channels = integrator.companions
     return SegmentModel(
         kind=kind,
-        integrator=TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings),
+        integrator=integrator,
         events=events,
-        monitor=monitor,
+        monitor=integrator.monitor,
         monitor_names=(*(spec.label for spec in events), *(n for n, _ in extras)),
-        event_rates=ca.Function(f"{name}_event_rates", [t, x, q], [ca.cse(ca.jtimes(g, x, rhs) + ca.jacobian(g, t))]),
-        rhs=ca.Function(f"{name}_rhs", [t, x, q], [rhs]),
+        event_rates=event_rates,
+        rhs=rhs_fun,
         channels=channels,
         channel_names=tuple(n for n, _ in expr.channels),
     )
