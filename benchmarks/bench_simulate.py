@@ -4,6 +4,12 @@ Run from the repository root::
 
     .venv/bin/python benchmarks/bench_simulate.py [--repeat 10] [--no-jit] [--no-baseline]
 
+The variants of ``catapult.simulate``: the default (the segments' functions compiled into the
+compiled-function cache, loaded from it), ``compiled=False`` (CasADi's virtual machine) and ``jit=True``
+(CasADi's own jit, recompiled in every process). Each variant's set-up is reported (first launch of the
+process: loading or compiling, rest state); the first build of the compiled segments is reported when the
+cache did not hold them.
+
 What is timed: the default launch of the paper (section 8, constant acceleration ``launch.acceleration_mps2``,
 release at the end of the powered section) — the attached phase, then the cart alone braking until it stops
 and the UAV in free flight for 2 s (about 3 s of simulated time) — once the functions are loaded and the
@@ -22,9 +28,14 @@ the release by a terminal ``solve_ivp`` event at the end of the powered section,
 from ``release_state``, the cart braked by ``launch.brake_force_N`` until a terminal stop event, and
 rail-contact events on the four gaps in both cart phases.
 
-Targets (the brief): at most 50 ms per launch; at least 20x faster than the baseline (solve_ivp's default
-RK45; the DOP853 ratio is shown too); release speeds agreeing to 1e-6 relative. A script, not a test: it
-prints tables and exits 0 (1 when the release speeds disagree).
+A second baseline calls the compiled functions themselves from ``solve_ivp`` DOP853: the right-hand sides
+and event functions of the same three segments (``SegmentModel.rhs`` and ``monitor``, compiled), through
+``casadi.Function.buffer`` (no NumPy -> CasADi conversion), with the same terminal events.
+
+Targets (issue 9): at most 5 ms per launch after loading; at least 3x faster than ``solve_ivp`` DOP853
+calling the compiled functions; at least 30x faster than ``solve_ivp`` RK45 on NumPy ``lambdify(cse=True)``;
+release speeds agreeing to 1e-6 relative. A script, not a test: it prints tables and exits 0 (1 when the
+release speeds disagree).
 """
 
 from __future__ import annotations
@@ -49,6 +60,7 @@ from _common import table  # noqa: E402
 
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
 from catapult.simulate import SimulationOptions, initial_state, simulate_launch  # noqa: E402
+from catapult.simulate.events import EventKind  # noqa: E402
 
 RTOL, ATOL = 1e-8, 1e-10
 UAV_FLIGHT_S = 2.0
@@ -60,6 +72,76 @@ UAV_FLIGHT_S = 2.0
 def launch_with(options: SimulationOptions) -> dict:
     result = simulate_launch(options=options)
     return result.summary
+
+
+# ------------------------------------------------------------------------ compiled functions + solve_ivp
+class BufferedCall:
+    """``fun(t, x, q) -> column`` called through its buffer: NumPy in and out without conversion."""
+
+    def __init__(self, fun) -> None:
+        self._buffer, self._eval = fun.buffer()
+        self._t, self._x, self._q = np.zeros(1), np.zeros(12), np.zeros(fun.nnz_in(2))
+        self.out = np.zeros(fun.nnz_out(0))
+        for i, arr in enumerate((self._t, self._x, self._q)):
+            self._buffer.set_arg(i, memoryview(arr))
+        self._buffer.set_res(0, memoryview(self.out))
+
+    def __call__(self, t: float, x: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        self._t[0] = t
+        self._x[:] = x
+        if q is not None:
+            self._q[:] = q
+        self._eval()
+        return self.out
+
+
+class CompiledScipyLaunch:
+    """The default launch with ``solve_ivp`` on the compiled segment functions of ``catapult.simulate``."""
+
+    def __init__(self, result) -> None:
+        from catapult.functions import load
+
+        self.q = result.attached.runs[0].q
+        self.models = {"pair": result.attached.runs[0].model, "cart": result.cart.runs[0].model,
+                       "uav": result.uav.runs[0].model}
+        self.rhs = {k: BufferedCall(m.rhs) for k, m in self.models.items()}
+        self.monitor = {k: BufferedCall(m.monitor) for k, m in self.models.items()}
+        for call in (*self.rhs.values(), *self.monitor.values()):
+            call(0.0, np.zeros(12), self.q)  # the launch vector stays in the buffers
+        self.release_state = load("release_state")
+        self.p = self.q[: len(P_NAMES)]
+        self.compiled = all(m.rhs.class_name() == "External" for m in self.models.values())
+
+    def _events(self, key: str) -> list[Callable]:
+        model, monitor = self.models[key], self.monitor[key]
+        events = []
+        for i, spec in enumerate(model.events):
+            def g(t: float, x: np.ndarray, i: int = i) -> float:
+                return float(monitor(t, x)[i])
+            g.terminal, g.direction = True, int(spec.direction)  # type: ignore[attr-defined]
+            events.append(g)
+        return events
+
+    def run(self, x0: np.ndarray, method: str = "DOP853") -> dict:
+        from scipy.integrate import solve_ivp
+
+        rhs = self.rhs
+        attached = solve_ivp(lambda t, x: rhs["pair"](t, x).copy(), (0.0, 30.0), x0, method=method, rtol=RTOL,
+                             atol=ATOL, events=self._events("pair"))
+        hit = [i for i, te in enumerate(attached.t_events) if te.size]
+        if attached.status != 1 or [self.models["pair"].events[i].kind for i in hit] != [EventKind.RELEASE]:
+            raise RuntimeError(f"compiled baseline: no release ({hit})")
+        t_rel, x_rel = float(attached.t_events[hit[0]][0]), attached.y_events[hit[0]][0]
+        cart = solve_ivp(lambda t, x: rhs["cart"](t, x).copy(), (t_rel, t_rel + 30.0), x_rel, method=method,
+                         rtol=RTOL, atol=ATOL, events=self._events("cart"))
+        x_uav = np.array(self.release_state(x_rel, self.p), dtype=float).ravel()
+        flight = solve_ivp(lambda t, x: rhs["uav"](t, x).copy(), (t_rel, t_rel + UAV_FLIGHT_S), x_uav,
+                           method=method, rtol=RTOL, atol=ATOL, events=self._events("uav"))
+        pair_out = self.models["pair"].channel_table(np.array([t_rel]), x_rel[None, :], self.q)[0]
+        v_index = self.models["pair"].channel_names.index("v_track_mps")
+        stop = [te.size for te in cart.t_events]
+        return {"release_time_s": t_rel, "release_speed_mps": float(pair_out[v_index]),
+                "nfev": attached.nfev + cart.nfev + flight.nfev, "cart_events": stop}
 
 
 # ------------------------------------------------------------------------------------- NumPy + solve_ivp
@@ -155,7 +237,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {platform.machine()}, nproc {os.cpu_count()}, Python {platform.python_version()}, "
           f"load average {os.getloadavg()[0]:.2f} (1 min)")
     config = CatapultConfig()
-    variants = {"catapult.simulate (cvodes)": SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S)}
+    variants = {"catapult.simulate (cvodes, compiled, cache warm)": SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S),
+                "catapult.simulate (cvodes, compiled=False)": SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S,
+                                                                                compiled=False)}
     if not args.no_jit:
         variants["catapult.simulate (cvodes, jit=True)"] = SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S, jit=True)
 
@@ -174,11 +258,18 @@ def main(argv: list[str] | None = None) -> int:
     code = 0
     baselines: dict[str, tuple[list[float], dict]] = {}
     if not args.no_baseline:
+        fast = CompiledScipyLaunch(simulate_launch(options=variants[next(iter(variants))]))
+        x0 = initial_state(config)
+        times, base = timed(lambda: fast.run(x0, "DOP853"), max(args.baseline_repeat, 5))
+        baselines["DOP853 on the compiled functions"] = (times, base)
+        rows.append((f"solve_ivp DOP853 on the compiled segment functions (nfev {base['nfev']})", "",
+                     f"{1e3 * min(times):.1f}", f"{1e3 * statistics.median(times):.1f}",
+                     f"{base['release_speed_mps']:.9f}"))
         numpy_launch = NumpyLaunch()
         x0 = initial_state(config)
         for method in args.methods:
             times, base = timed(lambda method=method: numpy_launch.run(config, x0, method), args.baseline_repeat)
-            baselines[method] = (times, base)
+            baselines[f"{method} on lambdify"] = (times, base)
             rows.append((f"solve_ivp {method} on lambdify (nfev {base['nfev']})",
                          f"{numpy_launch.t_derive:.1f} + {numpy_launch.t_lambdify:.1f}",
                          f"{1e3 * min(times):.0f}", f"{1e3 * statistics.median(times):.0f}",
@@ -187,19 +278,23 @@ def main(argv: list[str] | None = None) -> int:
     print(table(rows))
     print()
     checks = [("check", "value", "target", "met")]
+    targets = {"DOP853 on the compiled functions": 3.0, "RK45 on lambdify": 30.0}
     for name, (times, summary) in results.items():
         best = min(times)
-        checks.append((f"{name}: best time", f"{1e3 * best:.1f} ms", "<= 50 ms", "yes" if best <= 0.05 else "no"))
+        checks.append((f"{name}: best time", f"{1e3 * best:.1f} ms", "<= 5 ms", "yes" if best <= 0.005 else "no"))
         for method, (base_times, base) in baselines.items():
             ratio = min(base_times) / best
-            checks.append((f"{name}: solve_ivp {method} / this", f"{ratio:.0f}x", ">= 20x",
-                           "yes" if ratio >= 20 else "no"))
+            target = targets.get(method)
+            checks.append((f"{name}: solve_ivp {method} / this", f"{ratio:.1f}x",
+                           f">= {target:g}x" if target else "", ("yes" if ratio >= target else "no") if target else ""))
             diff = abs(summary["release_speed_mps"] / base["release_speed_mps"] - 1.0)
             checks.append((f"{name}: release speed vs {method}", f"{diff:.1e} relative", "<= 1e-6",
                            "yes" if diff <= 1e-6 else "no"))
             if diff > 1e-6:
                 code = 1
     for method, (_, base) in baselines.items():
+        if "cart_stop_position_m" not in base:
+            continue
         stop = results[next(iter(results))][1]["cart_stop_position_m"]
         checks.append((f"cart stop position, simulate / {method}",
                        f"{stop:.6f} / {base['cart_stop_position_m']:.6f} m", "", ""))
