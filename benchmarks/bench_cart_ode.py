@@ -14,6 +14,13 @@ Run from the repository root::
    relative to each state derivative's largest magnitude over the sample), and the lambdify build time.
    The CasADi rows are the serialised SX Function (CasADi's virtual machine) and, for comparison, the same
    function compiled from ``generated/c`` into a shared object and loaded with ``casadi.external``.
+3. ``catapult.functions.evaluate_batch("cart_ode", states, inputs, p)``: the compiled model library (loaded
+   from the compiled-function cache), states as rows of NumPy arrays handed over without conversion
+   (``Function.buffer``), ``map`` on one thread per core, ``p`` shared. Against the same lambdify on the same
+   100,000 states; target at least 2x on 2 cores, values equal to 1e-12 (relative, as above).
+4. The compiled model library in a fresh process: the first build (an empty cache folder: compile the
+   shipped ``generated/c/catapult_model.c``) and loading it from the cache (``functions.load("cart_ode")``
+   with the cache warm; target at most 50 ms), min and median of ``--repeat`` processes each.
 
 A script, not a test: it prints tables and exits 0 (1 when a step fails to run).
 """
@@ -93,7 +100,7 @@ def bench_map_vs_lambdify(n: int, repeat: int) -> None:
     xs = random_states(n, rng)
     us = np.vstack([rng.uniform(0, 400, n), rng.uniform(0, 12, n)])
     p = model_vector(CatapultConfig())
-    f = load("cart_ode")
+    f = load("cart_ode", compiled=False)
 
     t0 = time.perf_counter()
     expr = model.compose(model.cart_model())
@@ -138,11 +145,96 @@ def bench_map_vs_lambdify(n: int, repeat: int) -> None:
     print("max rel diff: |casadi - numpy| / max(|numpy|, largest |numpy| of that state derivative); target 1e-12")
 
 
+def bench_batch(n: int, repeat: int) -> None:
+    import sympy as sp
+
+    from catapult.functions import evaluate_batch
+    from derivation import model
+    from derivation.loads import param
+    from derivation.symbols import STATE
+
+    rng = np.random.default_rng(20261215)
+    xs = random_states(n, rng)
+    us = np.vstack([rng.uniform(0, 400, n), rng.uniform(0, 12, n)])
+    p = model_vector(CatapultConfig())
+    reference = sp.lambdify([list(STATE), [model.F_MOTOR, model.T_UAV], [param(name) for name in P_NAMES]],
+                            list(model.compose(model.cart_model())), modules="numpy", cse=True)
+
+    def numpy_eval() -> np.ndarray:
+        return np.array([np.broadcast_to(v, (n,)) for v in reference(list(xs), list(us), list(p))])
+
+    times_np, expected = best_of(numpy_eval, repeat)
+    states, inputs = np.ascontiguousarray(xs.T), np.ascontiguousarray(us.T)  # one row per state
+    t0 = time.perf_counter()
+    evaluate_batch("cart_ode", states, inputs, p)  # builds the mapped Function and its buffers (set-up)
+    t_setup = time.perf_counter() - t0
+    times, (got,) = best_of(lambda: evaluate_batch("cart_ode", states, inputs, p), repeat)
+    scale = np.max(np.abs(expected), axis=1, keepdims=True)
+    rel = np.max(np.abs(got.T - expected) / np.maximum(np.abs(expected), scale))
+    ratio = min(times_np) / min(times)
+    print(table([
+        ("evaluator", "min [ms]", "median [ms]", "lambdify / this (min)", "max rel diff", "target"),
+        ("numpy lambdify(cse=True)", f"{1e3 * min(times_np):.1f}", f"{1e3 * statistics.median(times_np):.1f}",
+         "1.0", "reference", ""),
+        (f"functions.evaluate_batch, compiled, {os.cpu_count()} threads", f"{1e3 * min(times):.1f}",
+         f"{1e3 * statistics.median(times):.1f}", f"{ratio:.2f}", f"{rel:.2e}",
+         f">= 2x: {'met' if ratio >= 2 else 'NOT met'}; 1e-12: {'met' if rel <= 1e-12 else 'NOT met'}"),
+    ]))
+    print(f"set-up of the batch (mapped Function and buffers, once per size): {1e3 * t_setup:.0f} ms")
+
+
+_LOAD = """
+import time
+t0 = time.perf_counter()
+from catapult import functions
+f = functions.load("cart_ode")
+print(time.perf_counter() - t0, f.class_name())
+"""
+# What a script that builds its parameter vector has imported already; then load() is the library alone.
+_LOAD_AFTER_PARAMETERS = """
+import time
+from catapult import functions, parameters
+t0 = time.perf_counter()
+f = functions.load("cart_ode")
+print(time.perf_counter() - t0, f.class_name())
+"""
+
+
+def bench_library_build(repeat: int) -> None:
+    """First build (empty cache) and load from the cache, each in a fresh process."""
+    rows = [("fresh process", "min [s]", "median [s]", "evaluator", "target")]
+    with tempfile.TemporaryDirectory(prefix="bench-cache-") as tmp:
+        env = {**os.environ, "CATAPULT_CACHE_DIR": tmp}
+        env.pop("CATAPULT_COMPILE", None)
+        import_only = "import time\nt0 = time.perf_counter()\nfrom catapult import functions\n" \
+                      "print(time.perf_counter() - t0, 'import')\n"
+        for label, script, clear, target in (
+                ("import catapult.functions (no load)", import_only, False, ""),
+                ("first build: import + compile + load", _LOAD, True, "report"),
+                ("cache warm: import + load", _LOAD, False, ""),
+                ("cache warm: load after importing catapult.parameters", _LOAD_AFTER_PARAMETERS, False,
+                 "<= 0.050")):
+            times, kind = [], ""
+            for _ in range(repeat):
+                if clear:
+                    shutil.rmtree(tmp)
+                    os.mkdir(tmp)
+                out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True,
+                                     check=True, cwd=ROOT).stdout.split()
+                times.append(float(out[0]))
+                kind = out[1]
+            rows.append((label, f"{min(times):.3f}", f"{statistics.median(times):.3f}", kind, target))
+        rows.append(("load (cache warm minus import; includes importing catapult.parameters)",
+                     f"{float(rows[3][1]) - float(rows[1][1]):.3f}", f"{float(rows[3][2]) - float(rows[1][2]):.3f}",
+                     "External", ""))
+    print(table(rows))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--evaluations", type=int, default=1_000_000, help="C loop length (default 1e6)")
     parser.add_argument("--states", type=int, default=100_000, help="states for the vectorised comparison")
-    parser.add_argument("--repeat", type=int, default=3, help="repetitions of each timing (min and median)")
+    parser.add_argument("--repeat", type=int, default=5, help="repetitions of each timing (min and median)")
     args = parser.parse_args(argv)
     load1, load5, _ = os.getloadavg()
     print(f"cart_ode benchmark, casadi {ca.__version__}, numpy {np.__version__}, {os.cpu_count()} cores, "
@@ -155,6 +247,12 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(f"2. cart_ode at {args.states} states, best of {args.repeat}")
     bench_map_vs_lambdify(args.states, args.repeat)
+    print()
+    print(f"3. functions.evaluate_batch at {args.states} states, {args.repeat} runs")
+    bench_batch(args.states, args.repeat)
+    print()
+    print(f"4. the compiled model library, {args.repeat} fresh processes each")
+    bench_library_build(args.repeat)
     return 0
 
 
