@@ -25,7 +25,8 @@ from .result import ACTIVE_TOLERANCE, OptimalLaunch, build_result, raw_solution
 from .solver import Solver, SolverChoice, SolverStats
 from .transcription import DirectCollocation, MultipleShooting, Transcription, TranscriptionChoice
 
-__all__ = ["DEFAULT_N", "LaunchOptimizer", "check_target", "make_solver", "make_transcription", "optimize"]
+__all__ = ["DEFAULT_N", "LaunchOptimizer", "check_target", "make_solver", "make_transcription", "optimize",
+           "shared_optimizer"]
 
 #: Powered intervals of :func:`optimize` when neither ``N`` nor a transcription is given.
 DEFAULT_N = 50
@@ -231,4 +232,36 @@ def optimize(config: CatapultConfig | None = None, *, target_speed: float | None
     problem = LaunchProblem(CatapultConfig() if config is None else config, target_speed_mps=target_speed,
                             objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
     check_target(problem)
-    return LaunchOptimizer(problem, make_transcription(transcription, N), make_solver(solver)).solve()
+    return shared_optimizer(problem, make_transcription(transcription, N), make_solver(solver)).solve(problem)
+
+
+#: Optimizers built by :func:`shared_optimizer`, by shape (most recently used last).
+_SHARED: dict[tuple[bool, str, str], LaunchOptimizer] = {}
+_SHARED_MAX = 8
+
+
+def shared_optimizer(problem: LaunchProblem, transcription: Transcription, solver: Solver) -> LaunchOptimizer:
+    """The process's optimizer for the shape of ``problem`` (built on first use, then reused).
+
+    The NLP of a :class:`LaunchOptimizer` depends on the problem only through its ``braking`` flag (and the
+    variable scales of the first problem, see :class:`~.nlp.Scales`), so every problem with the same flag,
+    transcription and solver reuses one optimizer: a second :func:`optimize` in a process pays no set-up
+    (its ``stats.setup_time_s`` is 0). Up to eight shapes are kept. Not thread-safe (nor is IPOPT).
+
+    Parameters
+    ----------
+    problem : LaunchProblem
+        Its ``braking`` flag selects the NLP; the first problem of a shape also fixes its scales.
+    transcription : Transcription
+        The transcription (compared by value).
+    solver : Solver
+        The solver (compared by value).
+    """
+    key = (problem.braking, repr(transcription), repr(solver))
+    optimizer = _SHARED.pop(key, None)
+    if optimizer is None:
+        optimizer = LaunchOptimizer(problem, transcription, solver)
+        while len(_SHARED) >= _SHARED_MAX:
+            _SHARED.pop(next(iter(_SHARED)))
+    _SHARED[key] = optimizer
+    return optimizer

@@ -1,0 +1,39 @@
+"""A second :func:`~catapult.optimal_control.optimize` in a process reuses the optimizer of its shape.
+
+Reference for the optimum: a :class:`~catapult.optimal_control.optimizer.LaunchOptimizer` built afresh for the
+same problem (independent of the process-wide cache), to 1e-6 relative; and the analytic lower bound of the
+peak acceleration, ``v^2 / (2 L)`` (constant acceleration over the powered length), which the optimum meets
+to 1e-3 relative (the gap and hook limits are inactive at these targets).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from catapult.optimal_control import optimize
+from catapult.optimal_control import optimizer as opt
+from catapult.optimal_control.problem import LaunchProblem
+from catapult.parameters import CatapultConfig
+
+N = 20
+
+
+def test_second_optimize_pays_no_setup_and_finds_the_same_optimum() -> None:
+    opt._SHARED.clear()
+    first = optimize(target_speed=14.0, N=N)
+    second = optimize(target_speed=15.0, N=N)
+    assert first.stats.setup_time_s > 0.0
+    assert second.stats.setup_time_s == 0.0
+    assert len(opt._SHARED) == 1
+    problem = LaunchProblem(CatapultConfig(), target_speed_mps=15.0)
+    fresh = opt.LaunchOptimizer(problem, opt.make_transcription(None, N), opt.make_solver(None)).solve()
+    assert second.summary()["peak_accel_mps2"] == pytest.approx(fresh.summary()["peak_accel_mps2"], rel=1e-6)
+    length = CatapultConfig().track.powered_length_m
+    assert second.summary()["peak_accel_mps2"] == pytest.approx(15.0**2 / (2 * length), rel=1e-3)
+
+
+def test_other_shapes_get_their_own_optimizer() -> None:
+    opt._SHARED.clear()
+    optimize(target_speed=14.0, N=N)
+    optimize(target_speed=14.0, N=N + 2)
+    assert len(opt._SHARED) == 2
