@@ -331,3 +331,23 @@ def test_launch_without_compiler_in_a_fresh_process(tmp_path: Path) -> None:
     assert "compiling" not in done.stderr
     summary = json.loads(done.stdout)
     assert summary["release_speed_mps"] == pytest.approx(_launch(True).summary["release_speed_mps"], rel=1e-9)
+
+
+# ------------------------------------------------------------------------------------------- the CLI
+def test_no_compile_flag_compiles_nothing(tmp_path: Path) -> None:
+    """``--no-compile`` after the command: exit 0, no build, no warning, an empty cache folder."""
+    cache = tmp_path / "cache"
+    env = {**os.environ, "CATAPULT_CACHE_DIR": str(cache)}
+    done = subprocess.run([sys.executable, "-m", "catapult.cli", "simulate", "--json", "--no-compile"],
+                          capture_output=True, text=True, env=env, timeout=300, cwd=ROOT, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "compiling" not in done.stderr and "CompileWarning" not in done.stderr
+    assert not cache.exists() or list(cache.iterdir()) == []
+    assert json.loads(done.stdout)["released"] is True
+
+
+def test_derive_prebuild_reports_the_model_library(capsys: pytest.CaptureFixture) -> None:
+    from catapult.cli import _prebuild_model_library
+
+    _prebuild_model_library()
+    assert f"Compiled model library ready in {compiled.cache_folder()}" in capsys.readouterr().out
