@@ -115,10 +115,14 @@ class TimeScaledIntegrator:
         s, t0, tau = ca.SX.sym("s"), ca.SX.sym("t0"), ca.SX.sym("tau")
         ode = tau * ca.substitute(rhs, t, t0 + s * tau)
         params = ca.vertcat(t0, tau, q)
-        dae = {"t": s, "x": x, "p": params, "ode": ode}
+        dae: dict | ca.Function = {"t": s, "x": x, "p": params, "ode": ode}
         self.monitor, self.companions, self.compiled = monitor, tuple(companions), False
         if settings.compiled and compile:
-            ode_fun = ca.Function(f"{name}_ode", [s, x, params], [ode], ["s", "x", "p"], ["ode"])
+            # Named as CasADi's DAE inputs and outputs, so that the integrator takes the loaded Function itself
+            # (no MX wrapper between the solver and the compiled code).
+            none = ca.SX(0, 1)
+            ode_fun = ca.Function(f"{name}_ode", [s, x, ca.SX.sym("z", 0), params, ca.SX.sym("u", 0)],
+                                  [ode, none, none, none], ca.dyn_in(), ca.dyn_out())
             # The Jacobian is compiled only where the integrator iterates Newton on it: CVODES-Adams uses
             # functional iteration and the explicit rk none, and the Jacobian is most of the compile time
             # (7 s of 8 s for the attached pair at -O2). CVODES builds one at set-up all the same; there it
@@ -127,8 +131,7 @@ class TimeScaledIntegrator:
             built = compile_functions([ode_fun, monitor, *companions], derivatives=[ode_fun.name()] if newton else [],
                                       label=f"the {name} segment", external_options={"enable_fd": not newton})
             if built[0].class_name() == "External":
-                s_, x_, p_ = ca.MX.sym("s"), ca.MX.sym("x", x.numel()), ca.MX.sym("p", params.numel())
-                dae = {"t": s_, "x": x_, "p": p_, "ode": built[0](s_, x_, p_)}
+                dae = built[0]
                 self.monitor, self.companions, self.compiled = built[1], tuple(built[2:]), True
         monitor = self.monitor
         n = settings.chunk_steps
