@@ -150,8 +150,8 @@ class _Runner:
                g_b: np.ndarray, hits: np.ndarray) -> LocatedEvent:
         """Locate the earliest crossing among ``hits`` inside the step ``[t_a, t_b]``."""
         h = t_b - t_a
-        rate_a = np.array(self.model.event_rates(t_a, x_a, self.q_dm), dtype=float).ravel()
-        rate_b = np.array(self.model.event_rates(t_b, x_b, self.q_dm), dtype=float).ravel()
+        rate_a = self.model.event_rates_at(t_a, x_a, self.q_dm)
+        rate_b = self.model.event_rates_at(t_b, x_b, self.q_dm)
         found: list[tuple[float, float, EventSpec, np.ndarray]] = []
         for i in np.flatnonzero(hits):
 

@@ -27,7 +27,7 @@ from catapult.compiled import compilation_enabled, compile_functions
 
 from .options import IntegratorKind, SimulationOptions
 
-__all__ = ["JIT_OPTIONS", "IntegratorFailure", "IntegratorSettings", "TimeScaledIntegrator"]
+__all__ = ["JIT_OPTIONS", "IntegratorFailure", "IntegratorSettings", "PointCall", "TimeScaledIntegrator"]
 
 #: CasADi options that compile a Function to C with the system compiler (``SimulationOptions.jit``).
 JIT_OPTIONS: dict = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
@@ -199,3 +199,32 @@ class _Buffered:
         self._args[3][:] = q
         self._eval()
         return [arr.copy() for arr in self._results]
+
+
+class PointCall:
+    """``fun(t, x, q)`` at one point through the buffer interface, the launch vector ``q`` kept.
+
+    ``fun`` takes a time [s], a state (12) and the launch vector and returns one column. The launch vector
+    is copied into the buffer only when a different object is passed (a segment run passes the same one
+    every time), so a call costs the evaluation and two small copies. Not thread-safe (one buffer).
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        self.fun = fun
+        self._buffer, self._eval = fun.buffer()
+        self._t, self._x, self._q = np.zeros(1), np.zeros(fun.nnz_in(1)), np.zeros(fun.nnz_in(2))
+        self._out = np.zeros(fun.nnz_out(0))
+        for i, arr in enumerate((self._t, self._x, self._q)):
+            self._buffer.set_arg(i, memoryview(arr))
+        self._buffer.set_res(0, memoryview(self._out))
+        self._q_of: object = None
+
+    def __call__(self, t: float, x: np.ndarray, q: object) -> np.ndarray:
+        if q is not self._q_of:
+            self._q[:] = np.asarray(q, dtype=float).ravel()
+            self._q_of = q
+        self._t[0] = t
+        self._x[:] = x
+        self._eval()
+        return self._out.copy()
+

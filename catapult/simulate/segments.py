@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from functools import cache
+from functools import cache, cached_property
 
 import casadi as ca
 import numpy as np
@@ -35,7 +35,7 @@ from catapult.functions import load
 from catapult.parameters import P_NAMES, ReleaseMode
 
 from .events import CONTAINER_NAMES, PITCH_LIMIT_RAD, Direction, EventKind, EventSpec
-from .integrators import JIT_OPTIONS, IntegratorSettings, TimeScaledIntegrator
+from .integrators import JIT_OPTIONS, IntegratorSettings, PointCall, TimeScaledIntegrator
 from .thrust import (
     Q_NAMES,
     ConstantAcceleration,
@@ -126,7 +126,15 @@ class SegmentModel:
 
     def monitor_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
         """Monitor values (events first) at one point."""
-        return np.array(self.monitor(t, x, q), dtype=float).ravel()
+        return self._point_calls[0](t, x, q)
+
+    def event_rates_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
+        """``event_rates`` at one point."""
+        return self._point_calls[1](t, x, q)
+
+    @cached_property
+    def _point_calls(self) -> tuple[PointCall, PointCall]:
+        return PointCall(self.monitor), PointCall(self.event_rates)
 
     def channel_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
         """Output channels at every point, shape ``(len(times), len(channel_names))``."""
