@@ -160,8 +160,10 @@ class Batch:
     """Evaluate a Function at ``n`` points at once, the points being the rows of NumPy arrays.
 
     Built once for a Function and ``n``, then called as often as needed. Each call hands the arrays to
-    CasADi without conversion (:meth:`casadi.Function.buffer`) and evaluates ``function.map(n, "thread",
-    threads)``: the points are split between ``threads`` threads.
+    CasADi without conversion (:meth:`casadi.Function.buffer`) and evaluates them in blocks of up to
+    :attr:`BLOCK` points with ``function.map(block, "thread", threads)``: the points of a block are split
+    between ``threads`` threads. (A map's set-up grows with its size, about 8 us per point; blocks keep it
+    at tens of milliseconds for any ``n``.)
 
     Parameters
     ----------
@@ -177,7 +179,7 @@ class Batch:
     -----
     An input is given either per point, as an array of shape ``(n, size)`` (row ``k`` is point ``k``), or
     once for all points, as a vector of shape ``(size,)`` (e.g. the parameter vector ``p``). A shared input is
-    repeated ``n`` times internally; the repetition is kept and redone only when its value changes, so a
+    repeated for a block internally; the repetition is kept and redone only when its value changes, so a
     fixed ``p`` costs nothing after the first call. The outputs are arrays of shape ``(n, size)``. One
     instance is not thread-safe (it holds its buffers).
 
@@ -187,6 +189,9 @@ class Batch:
     >>> batch = Batch(cart_ode, 100_000)
     >>> (xdot,) = batch(states, inputs, p)    # states (100000, 12), inputs (100000, 2), p (57,)
     """
+
+    #: Largest number of points evaluated by one mapped call.
+    BLOCK = 8192
 
     def __init__(self, function: ca.Function, n: int, *, threads: int | None = None) -> None:
         if int(n) < 1:
@@ -200,23 +205,30 @@ class Batch:
                                  "vector")
         self.function, self.n = function, int(n)
         self.threads = max(1, int(threads or os.cpu_count() or 1))
-        mapped = function.map(self.n, "thread", self.threads) if self.threads > 1 else function.map(self.n)
-        self._buffer, self._eval = mapped.buffer()
+        self.block = min(self.n, self.BLOCK)
+        sizes = {self.block, self.n % self.block} - {0}
+        self._calls = {size: self._mapped(size) for size in sizes}
         self._sizes_in = [function.size1_in(i) for i in range(function.n_in())]
         self._sizes_out = [function.size1_out(i) for i in range(function.n_out())]
         self._tiled: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
-    def _argument(self, i: int, value: object) -> np.ndarray:
+    def _mapped(self, size: int) -> tuple:
+        mapped = (self.function.map(size, "thread", self.threads) if self.threads > 1 and size > 1
+                  else self.function.map(size))
+        return mapped.buffer()
+
+    def _argument(self, i: int, value: object) -> tuple[np.ndarray, bool]:
+        """The array of input ``i`` and whether it is shared (one block-sized repetition)."""
         size, name = self._sizes_in[i], self.function.name_in(i)
         arr = np.asarray(value, dtype=float)
         if arr.shape == (self.n, size):
-            return np.ascontiguousarray(arr)
+            return np.ascontiguousarray(arr), False
         if arr.shape == (size,):
             kept = self._tiled.get(i)
             if kept is None or not np.array_equal(kept[0], arr):
-                kept = (arr.copy(), np.ascontiguousarray(np.tile(arr, (self.n, 1))))
+                kept = (arr.copy(), np.ascontiguousarray(np.tile(arr, (self.block, 1))))
                 self._tiled[i] = kept
-            return kept[1]
+            return kept[1], True
         raise ValueError(f"input {name} of {self.function.name()}: shape {arr.shape}; expected ({self.n}, {size}) "
                          f"(one row per point) or ({size},) (the same for every point)")
 
@@ -227,11 +239,14 @@ class Batch:
                              f"({', '.join(self.function.name_in())}); got {len(args)}")
         arrays = [self._argument(i, a) for i, a in enumerate(args)]
         results = [np.empty((self.n, size)) for size in self._sizes_out]
-        for i, arr in enumerate(arrays):
-            self._buffer.set_arg(i, memoryview(arr))
-        for i, arr in enumerate(results):
-            self._buffer.set_res(i, memoryview(arr))
-        self._eval()
+        for start in range(0, self.n, self.block):
+            stop = min(start + self.block, self.n)
+            buffer, evaluate = self._calls[stop - start]
+            for i, (arr, shared) in enumerate(arrays):
+                buffer.set_arg(i, memoryview(arr[: stop - start] if shared else arr[start:stop]))
+            for i, arr in enumerate(results):
+                buffer.set_res(i, memoryview(arr[start:stop]))
+            evaluate()
         return results
 
 

@@ -121,6 +121,20 @@ def test_batch_equals_pointwise_calls() -> None:
     np.testing.assert_array_equal(again, xdot)
 
 
+def test_batch_in_blocks_with_a_tail(monkeypatch: pytest.MonkeyPatch) -> None:
+    """50 points in blocks of 16 (three full blocks and a tail of 2) give the single-block result exactly."""
+    rng = np.random.default_rng(11)
+    states = np.array([random_physical_inputs(functions.load("cart_ode", compiled=False), rng)[0] for _ in range(50)])
+    inputs = rng.uniform(0, 100, (50, 2))
+    p = model_vector(CatapultConfig())
+    (whole,) = functions.Batch(functions.load("cart_ode"), 50)(states, inputs, p)
+    monkeypatch.setattr(functions.Batch, "BLOCK", 16)
+    batch = functions.Batch(functions.load("cart_ode"), 50)
+    assert batch.block == 16 and sorted(batch._calls) == [2, 16]
+    (blocked,) = batch(states, inputs, p)
+    np.testing.assert_array_equal(blocked, whole)
+
+
 def test_batch_rejects_bad_shapes() -> None:
     batch = functions.Batch(functions.load("cart_ode"), 4)
     with pytest.raises(ValueError, match=r"input u of cart_ode: shape \(4, 3\); expected \(4, 2\)"):
