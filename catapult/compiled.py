@@ -289,9 +289,9 @@ def _missing(compiler: Compiler) -> str:
 
 
 def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool | Sequence[str] = False,
-                      compiled: bool | None = None, cache_dir: str | os.PathLike[str] | None = None,
-                      flags: Sequence[str] | None = None, label: str | None = None,
-                      external_options: dict | None = None) -> list[ca.Function]:
+                      second_order: Sequence[str] = (), compiled: bool | None = None,
+                      cache_dir: str | os.PathLike[str] | None = None, flags: Sequence[str] | None = None,
+                      label: str | None = None, external_options: dict | None = None) -> list[ca.Function]:
     """Compile several Functions into one shared library (cached) and load each back.
 
     Parameters
@@ -301,6 +301,10 @@ def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool | S
     derivatives : bool or sequence of str
         Also compile the Jacobian (``jac_NAME``) of every Function (True) or of the Functions named, so that
         solvers and integrators that differentiate the loaded Function use compiled derivatives too.
+    second_order : sequence of str
+        Functions compiled with their Jacobian, their reverse derivative ``adj1_NAME`` and its Jacobian
+        ``jac_adj1_NAME``: what CasADi asks of a Function inside an NLP for the constraint Jacobian, the
+        gradient and the Hessian of the Lagrangian (so all of them run compiled).
     compiled : bool, optional
         False returns ``functions`` unchanged (CasADi's virtual machine); the default follows
         ``CATAPULT_COMPILE``.
@@ -331,13 +335,15 @@ def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool | S
         return _fallback(functions, f"no C compiler ({_missing(compiler)})", "no-compiler",
                          label or ", ".join(names))
     with_jacobian = sorted(names if derivatives is True else [] if derivatives is False else derivatives)
-    unknown = set(with_jacobian) - set(names)
-    if unknown:
-        raise ValueError(f"derivatives = {sorted(unknown)}: expected names among {names}")
-    key = _key([f.serialize() for f in functions], compiler, ",".join(with_jacobian))
+    second = sorted(second_order)
+    for field, chosen in (("derivatives", with_jacobian), ("second_order", second)):
+        unknown = set(chosen) - set(names)
+        if unknown:
+            raise ValueError(f"{field} = {sorted(unknown)}: expected names among {names}")
+    key = _key([f.serialize() for f in functions], compiler, ",".join(with_jacobian) + ";" + ",".join(second))
 
     def make_source() -> str:
-        return _generate(functions, with_jacobian)
+        return _generate(functions, with_jacobian, second)
 
     try:
         so = _library(key, None, make_source, names, compiler, cache_folder(cache_dir),
@@ -378,13 +384,18 @@ def compile_c_source(source: str | os.PathLike[str], names: Sequence[str],
         return _fallback(fallback(), f"compiling failed ({exc})", "build-failed", label or Path(source).name)
 
 
-def _generate(functions: Sequence[ca.Function], with_jacobian: Sequence[str]) -> str:
-    """C source of ``functions`` (and the Jacobians of those named) from CasADi's code generator."""
+def _generate(functions: Sequence[ca.Function], with_jacobian: Sequence[str], second: Sequence[str] = ()) -> str:
+    """C source of ``functions`` (and the derivatives named, see :func:`compile_functions`) from CasADi's code
+    generator."""
     with tempfile.TemporaryDirectory(prefix="catapult-codegen-") as tmp:
         gen = ca.CodeGenerator("library.c", {"with_header": False, "with_mem": False})
         for f in functions:
             gen.add(f)
-            if f.name() in with_jacobian:
+            if f.name() in with_jacobian or f.name() in second:
                 gen.add(f.jacobian())
+            if f.name() in second:
+                adjoint = f.reverse(1)
+                gen.add(adjoint)
+                gen.add(adjoint.jacobian())
         gen.generate(str(Path(tmp)) + os.sep)
         return (Path(tmp) / "library.c").read_text()

@@ -4,12 +4,18 @@ Reference for the optimum: a :class:`~catapult.optimal_control.optimizer.LaunchO
 same problem (independent of the process-wide cache), to 1e-6 relative; and the analytic lower bound of the
 peak acceleration, ``v^2 / (2 L)`` (constant acceleration over the powered length), which the optimum meets
 to 1e-3 relative (the gap and hook limits are inactive at these targets).
+
+The slow case: ``Solver(compiled=True)`` (stage functions and their derivatives compiled) reaches the optimum
+of the virtual machine in the same iterations.
 """
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
+from catapult import compiled as compiled_module
 from catapult.optimal_control import optimize
 from catapult.optimal_control import optimizer as opt
 from catapult.optimal_control.problem import LaunchProblem
@@ -37,3 +43,24 @@ def test_other_shapes_get_their_own_optimizer() -> None:
     optimize(target_speed=14.0, N=N)
     optimize(target_speed=14.0, N=N + 2)
     assert len(opt._SHARED) == 2
+
+
+@pytest.mark.slow
+def test_compiled_stages_give_the_same_optimum() -> None:
+    """Reference: the same NLP on CasADi's virtual machine; the compiled stage functions and derivatives
+    differ by floating-point rounding only, so IPOPT takes the same iterations to the same optimum (1e-6
+    relative on the peak acceleration and the release time)."""
+    from catapult.optimal_control.solver import Solver
+
+    problem = LaunchProblem(CatapultConfig(), target_speed_mps=15.0)
+    results = {}
+    for compiled in (False, True):
+        optimizer = opt.LaunchOptimizer(problem, opt.make_transcription(None, 10), Solver(compiled=compiled))
+        assert optimizer.nlp.compiled is compiled
+        results[compiled] = optimizer.solve()
+    fast, slow = results[True], results[False]
+    labels = [json.loads(path.read_text())["label"] for path in compiled_module.cache_folder().glob("*.json")]
+    assert any("powered_stage" in label for label in labels)  # the stages were built into the cache
+    assert fast.stats.iterations == slow.stats.iterations
+    for key in ("peak_accel_mps2", "release_time_s"):
+        assert fast.summary()[key] == pytest.approx(slow.summary()[key], rel=1e-6), key

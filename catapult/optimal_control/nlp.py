@@ -197,7 +197,10 @@ class LaunchNLP:
     transcription : Transcription
         :class:`~.transcription.MultipleShooting` or :class:`~.transcription.DirectCollocation`.
     threads : int, optional
-        Threads evaluating the stage functions (``min(2, cpu count)`` by default).
+        Threads evaluating the stage functions (``min(2, cpu count)`` by default; 1 when ``compiled``).
+    compiled : bool
+        Run the stage functions and their first and second derivatives compiled
+        (:func:`catapult.optimal_control.solver.compiled_stage`); the NLP and its optimum are the same.
 
     Attributes
     ----------
@@ -213,9 +216,13 @@ class LaunchNLP:
         Wall time of the construction [s].
     """
 
-    def __init__(self, problem: LaunchProblem, transcription: Transcription, *, threads: int | None = None) -> None:
+    def __init__(self, problem: LaunchProblem, transcription: Transcription, *, threads: int | None = None,
+                 compiled: bool = False) -> None:
         start = time.perf_counter()
-        self.threads = min(2, os.cpu_count() or 1) if threads is None else int(threads)
+        self.compiled = compiled
+        # Compiled stage functions are evaluated serially by default: they take microseconds, less than
+        # handing them to threads costs (and far less when the cores are busy).
+        self.threads = (1 if compiled else min(2, os.cpu_count() or 1)) if threads is None else int(threads)
         self.transcription = transcription
         self.braking = problem.braking
         self.N = transcription.N
@@ -307,7 +314,15 @@ class LaunchNLP:
         stage = ca.Function(f"{phase.name}_stage", [xs, us, q], outputs, names, ["pred", "eq", "c_node", "c_int"], opts)
         quad = ca.Function(f"{phase.name}_stage_quad", [xs, us, q], [interval.quad(z, w, h, g, q)], names, ["quad"],
                            _derivative_options(3, 1, [True, True, False]) if interval.symbolic else {})
-        return stage, quad
+        return self._compiled(stage), self._compiled(quad)
+
+    def _compiled(self, fn: ca.Function) -> ca.Function:
+        """``fn`` compiled with its derivatives when :attr:`compiled` is set (SX stage functions only)."""
+        if not self.compiled or not fn.is_a("SXFunction"):
+            return fn
+        from .solver import compiled_stage
+
+        return compiled_stage(fn)
 
     def _terminal_stage(self, phase: Phase, sx: np.ndarray, carry: bool) -> ca.Function:
         """``(X, U, q) -> (pred, c_node, c_term, term)`` of the release (``carry``: into braking) or stop node."""
@@ -321,8 +336,9 @@ class LaunchNLP:
             sb = self.scales.braking_state
             pred = ca.vertcat(z[: self.braking_model.nz] / ca.DM(sb[:-1]), us[0])
         outputs = ca.cse([pred, self._node_rows(phase, z, g, q), term / term_scale, term])
-        return ca.Function(f"{phase.name}_end", [xs, us, q], outputs, ["X", "U", "q"],
-                           ["pred", "c_node", "c_term", "term"], _derivative_options(3, 4, [True, True, False]))
+        return self._compiled(ca.Function(f"{phase.name}_end", [xs, us, q], outputs, ["X", "U", "q"],
+                                          ["pred", "c_node", "c_term", "term"],
+                                          _derivative_options(3, 4, [True, True, False])))
 
     def _map(self, fn: ca.Function, n: int) -> ca.Function:
         """``fn`` over ``n`` stages, evaluated on :attr:`threads` threads."""

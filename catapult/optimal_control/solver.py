@@ -10,6 +10,12 @@ are shared).
 * fatrop (interior point with a Riccati-based linear solver): the NLP's stage structure is given explicitly
   (``structure_detection = "manual"``, :attr:`~.nlp.LaunchNLP.structure`). Warm start: the previous primal
   solution, same options (building a second fatrop instance costs as much as the first, ~2 s at N = 100).
+
+``Solver(compiled=True)`` runs the NLP's stage functions compiled (:func:`compiled_stage`): each stage
+function, its Jacobian, its reverse derivative and that one's Jacobian are generated as C, built once into the
+compiled-function cache (:mod:`catapult.compiled`) and loaded with :func:`casadi.external`, so the constraint
+Jacobian, the objective gradient and the Lagrangian Hessian CasADi assembles from them run compiled code.
+The first build for a transcription and ``N`` takes 10-30 s (``-O1``); the optimum is the same.
 """
 
 from __future__ import annotations
@@ -22,10 +28,27 @@ from typing import Any
 
 import casadi as ca
 
+from catapult.compiled import compile_functions
+
 from .errors import ProblemError
 from .nlp import LaunchNLP
 
-__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats"]
+__all__ = ["STAGE_FLAGS", "HessianApproximation", "Solver", "SolverChoice", "SolverStats", "compiled_stage"]
+
+#: Compiler flags of the stage functions: their second derivatives are large (a Radau stage's Hessian is
+#: about 56,000 instructions), and -O1 compiles them in about half the time of -O2 for most of the speed.
+STAGE_FLAGS: tuple[str, ...] = ("-O1",)
+
+
+def compiled_stage(fn: ca.Function) -> ca.Function:
+    """``fn`` (an SX stage function of the NLP) compiled with its first and second derivatives.
+
+    The library holds ``fn``, ``jac_fn``, ``adj1_fn`` and ``jac_adj1_fn`` (what CasADi asks of a Function
+    inside an NLP for the constraint Jacobian, the gradient and the Lagrangian Hessian); it is cached by the
+    hash of ``fn`` (:mod:`catapult.compiled`). Without a compiler, ``fn`` itself (one warning).
+    """
+    return compile_functions([fn], second_order=[fn.name()], flags=STAGE_FLAGS, compiled=True,
+                             label=f"the NLP stage {fn.name()} and its derivatives")[0]
 
 
 class SolverChoice(StrEnum):
@@ -113,6 +136,9 @@ class Solver:
         Initial barrier parameter of a warm start.
     options : mapping
         Further options of the solver itself (IPOPT's or fatrop's names), applied last.
+    compiled : bool
+        Evaluate the NLP's stage functions and their derivatives compiled (see the module docstring): the
+        same iterates, less time per iteration; the first build for a shape takes 10-30 s.
     """
 
     choice: SolverChoice = SolverChoice.IPOPT
@@ -123,6 +149,7 @@ class Solver:
     mu_init: float = 1e-3
     warm_mu_init: float = 1e-5
     options: Mapping[str, Any] = field(default_factory=dict)
+    compiled: bool = False
 
     def __post_init__(self) -> None:
         for name, kind in (("choice", SolverChoice), ("hessian", HessianApproximation)):
@@ -201,4 +228,5 @@ class Solver:
 
     def describe(self) -> str:
         """One line for reports."""
-        return f"{self.choice.value} ({self.hessian.value} Hessian, tol {self.tolerance:g})"
+        compiled = ", compiled stages" if self.compiled else ""
+        return f"{self.choice.value} ({self.hessian.value} Hessian, tol {self.tolerance:g}{compiled})"
