@@ -68,7 +68,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from ._atomic import write_text_atomic
+from contract.atomic import write_text_atomic
 
 __all__ = [
     "DEFAULT_FLAGS", "CompileWarning", "Compiler", "cache_folder", "compilation_enabled", "compile_c_source",
@@ -103,7 +103,13 @@ class Compiler:
 
     @classmethod
     def from_environment(cls, flags: Sequence[str] | None = None) -> Compiler:
-        """``CC`` (default ``gcc``) and ``flags``, else ``CATAPULT_CFLAGS``, else :data:`DEFAULT_FLAGS`."""
+        """The compiler of ``CC`` (default ``gcc``).
+
+        Parameters
+        ----------
+        flags : sequence of str, optional
+            Optimisation flags; default ``CATAPULT_CFLAGS``, else :data:`DEFAULT_FLAGS`.
+        """
         command = tuple(shlex.split(os.environ.get("CC", "") or "gcc"))
         if flags is None:
             env = os.environ.get("CATAPULT_CFLAGS")
@@ -124,18 +130,31 @@ class Compiler:
         return json.dumps([exe, stat.st_size, stat.st_mtime_ns, list(self.command[1:]), list(self.flags)])
 
     def describe(self) -> str:
+        """The command and flags, as one line for messages."""
         return " ".join((*self.command, *self.flags))
 
 
 def compilation_enabled(compiled: bool | None = None) -> bool:
-    """``compiled`` when given, else False when ``CATAPULT_COMPILE`` is ``0``/``false``/``no``/``off``."""
+    """Whether to compile.
+
+    Parameters
+    ----------
+    compiled : bool, optional
+        The caller's choice; when None, False if ``CATAPULT_COMPILE`` is ``0``, ``false``, ``no`` or ``off``.
+    """
     if compiled is not None:
         return bool(compiled)
     return os.environ.get("CATAPULT_COMPILE", "1").strip().lower() not in _FALSE
 
 
 def cache_folder(override: str | os.PathLike[str] | None = None) -> Path:
-    """The cache folder (see the module docstring for the order of precedence); not created here."""
+    """The cache folder (see the module docstring for the order of precedence); not created here.
+
+    Parameters
+    ----------
+    override : path, optional
+        A folder given by the caller (the ``cache_dir`` keyword), used as it is.
+    """
     if override is not None:
         return Path(override).expanduser()
     env = os.environ.get("CATAPULT_CACHE_DIR")
@@ -147,7 +166,15 @@ def cache_folder(override: str | os.PathLike[str] | None = None) -> Path:
 
 
 def entry_paths(folder: Path, key: str) -> tuple[Path, Path]:
-    """The shared object and the record of the entry ``key`` in ``folder``."""
+    """The shared object and the record of an entry.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        The cache folder.
+    key : str
+        The entry's key (hexadecimal SHA-256).
+    """
     return folder / f"{key}.so", folder / f"{key}.json"
 
 
@@ -354,7 +381,15 @@ def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool | S
 
 
 def compiled(function: ca.Function, **options) -> ca.Function:
-    """One Function through :func:`compile_functions` (same keywords)."""
+    """One Function through :func:`compile_functions`.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        The Function.
+    **options
+        Keywords of :func:`compile_functions`.
+    """
     return compile_functions([function], **options)[0]
 
 
@@ -365,8 +400,29 @@ def compile_c_source(source: str | os.PathLike[str], names: Sequence[str],
     """Compile a C file written by CasADi's code generator (cached by the hash of its text) and load
     ``names`` from it.
 
-    Used for the shipped model library ``generated/c/catapult_model.c``. ``fallback()`` returns the same
-    Functions for the virtual machine; it is called only when compilation is off or impossible.
+    Used for the shipped model library ``generated/c/catapult_model.c``.
+
+    Parameters
+    ----------
+    source : path
+        The C file.
+    names : sequence of str
+        The functions to load from it.
+    fallback : callable
+        Returns the same Functions for the virtual machine; called only when compilation is off or impossible.
+    compiled : bool, optional
+        False returns ``fallback()``; the default follows ``CATAPULT_COMPILE``.
+    cache_dir : path, optional
+        The cache folder (default: see :func:`cache_folder`).
+    flags : sequence of str, optional
+        Compiler flags (default ``CATAPULT_CFLAGS`` or :data:`DEFAULT_FLAGS`).
+    label : str, optional
+        What the stderr messages call the build (default: the file name).
+
+    Returns
+    -------
+    list of casadi.Function
+        The loaded Functions, in the order of ``names``.
     """
     if not compilation_enabled(compiled):
         return list(fallback())

@@ -1,7 +1,8 @@
 """The exported CasADi Functions, loaded from ``generated/`` (written by ``catapult derive``), compiled.
 
-Function names, inputs and outputs are those of DESIGN.md; the layout of ``p`` is
-:data:`catapult.parameters.P_NAMES`. Nothing here imports SymPy.
+Function names, inputs and outputs are the contract's (:data:`contract.model.FUNCTIONS`); ``MANIFEST.json``
+records the layouts the artifacts were written for, :func:`layouts` reads them back, and :func:`load`
+refuses artifacts written for other layouts than the contract's. Nothing here imports SymPy.
 
 :func:`load` returns the compiled Function by default: the shipped C library ``generated/c/catapult_model.c``
 built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
@@ -24,16 +25,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from contract.layout import Layout
+from contract.model import FUNCTION_NAMES
+
 from . import compiled as _compiled
 
-__all__ = ["FUNCTION_NAMES", "Batch", "evaluate_batch", "generated_dir", "load", "load_library", "manifest",
-           "symbolic"]
-
-#: Every function ``catapult derive`` exports.
-FUNCTION_NAMES: tuple[str, ...] = (
-    "cart_alone_ode", "cart_alone_outputs", "cart_ode", "cart_ode_jac_u", "cart_ode_jac_x", "cart_outputs",
-    "release_state", "rigid_body_accel", "rigid_body_ode", "uav_ode", "uav_outputs",
-)
+__all__ = ["FUNCTION_NAMES", "Batch", "evaluate_batch", "generated_dir", "layouts", "load", "load_library",
+           "manifest", "symbolic"]
 
 
 def generated_dir() -> Path:
@@ -51,7 +49,7 @@ def generated_dir() -> Path:
 
 @cache
 def manifest() -> dict:
-    """``generated/MANIFEST.json``: stamp, source hashes, parameter layout, signatures."""
+    """``generated/MANIFEST.json``: stamp, source hashes, layouts, signatures."""
     path = generated_dir() / "MANIFEST.json"
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing: run `catapult derive` to generate the model functions")
@@ -79,8 +77,8 @@ def load(name: str, *, compiled: bool | None = None) -> ca.Function:
     Raises
     ------
     ValueError
-        ``name`` is not an exported function, or the parameter layout of ``generated/`` differs from
-        :data:`catapult.parameters.P_NAMES` (a stale export).
+        ``name`` is not an exported function, or the layouts ``generated/`` was written for differ from
+        the contract's (a stale export).
     FileNotFoundError
         The artifact is missing.
     """
@@ -95,6 +93,11 @@ def symbolic(function: ca.Function) -> ca.Function:
 
     A compiled Function (:func:`casadi.external`) evaluates numbers only; code that builds new expressions
     from a Function it was given (root finders, integrators, NLPs) calls this first.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        Any Function.
     """
     if function.class_name() == "External" and function.name() in FUNCTION_NAMES:
         return _load_symbolic(function.name())
@@ -107,17 +110,28 @@ def _checked(name: str) -> str:
     return name
 
 
-def _check_layout() -> None:
-    from .parameters import P_NAMES
+def layouts() -> dict[str, Layout]:
+    """The layouts recorded in ``MANIFEST.json`` (``"x"``, ``"p"``, ``"wrench"``, ``"mass"``, ``"u.NAME"``)."""
+    return {name: Layout.from_dict(record) for name, record in manifest().get("layouts", {}).items()}
 
-    if manifest().get("p_names") != list(P_NAMES):
-        raise ValueError("generated/ was written for another parameter layout than catapult.parameters.P_NAMES: "
-                         "run `catapult derive`")
+
+def _check_layouts() -> None:
+    """Raise ``ValueError`` when ``generated/`` was written for other layouts than the contract's."""
+    from contract.model import FUNCTIONS, MASS, STATE, WRENCH
+    from contract.schema import P
+
+    expected = {"x": STATE, "p": P, "wrench": WRENCH, "mass": MASS}
+    expected |= {f"u.{n}": layout for n, sig in FUNCTIONS.items() for layout in sig.inputs if layout.name == "u"}
+    found = layouts()
+    stale = sorted(name for name, layout in expected.items() if found.get(name) != layout)
+    if stale or set(found) != set(expected):
+        raise ValueError(f"generated/ was written for other layouts than the contract's ({', '.join(stale) or 'names'})"
+                         ": run `catapult derive`")
 
 
 @cache
 def _load_symbolic(name: str) -> ca.Function:
-    _check_layout()
+    _check_layouts()
     path = generated_dir() / f"{name}.casadi"
     if not path.is_file():
         raise FileNotFoundError(f"{path} is missing: run `catapult derive`")
@@ -145,7 +159,7 @@ def load_library(cache_dir: str | None = None) -> dict[str, ca.Function]:
     def symbolic() -> list[ca.Function]:
         return [_load_symbolic(name) for name in FUNCTION_NAMES]
 
-    _check_layout()
+    _check_layouts()
     source = generated_dir() / "c" / "catapult_model.c"
     if source.is_file():
         loaded = _compiled.compile_c_source(source, FUNCTION_NAMES, symbolic, compiled=True, cache_dir=cache_dir,

@@ -2,9 +2,9 @@
 
 :class:`LaunchOptimizer` composes the three steps: the declared :class:`~.problem.LaunchProblem`, the
 transcription (:class:`~.nlp.LaunchNLP` built from it) and the :class:`~.solver.Solver`. Before every
-solve the target is checked against :func:`~.bounds.reachable_speed_bound` (:class:`~.errors.InfeasibleTarget`
-at once, with both numbers); a solver that does not converge raises :class:`~.errors.SolverFailed` with its
-status and the last iterate. :func:`optimize` is the one-call front.
+solve the target is checked against :func:`catapult.point_mass.reachable_speed_bound`
+(:class:`~.errors.InfeasibleTarget` at once, with both numbers); a solver that does not converge raises
+:class:`~.errors.SolverFailed` with its status and the last iterate. :func:`optimize` is the one-call front.
 """
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ from typing import Any
 import casadi as ca
 
 from catapult.parameters import CatapultConfig
+from catapult.point_mass import reachable_speed_bound
+from contract.enums import coerce
 
-from .bounds import reachable_speed_bound
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
 from .guess import initial_guess
 from .nlp import LaunchNLP
@@ -69,12 +70,8 @@ def make_transcription(transcription: Transcription | TranscriptionChoice | str 
         if N is not None and N != transcription.N:
             raise ProblemError(f"N = {N!r}: the transcription given has N = {transcription.N}", field="N")
         return transcription
-    try:
-        choice = TranscriptionChoice(transcription or TranscriptionChoice.RADAU)
-    except ValueError:
-        allowed = ", ".join(c.value for c in TranscriptionChoice)
-        raise ProblemError(f"transcription = {transcription!r}: expected one of {allowed}",
-                           field="transcription") from None
+    choice = coerce(TranscriptionChoice, transcription or TranscriptionChoice.RADAU, field="transcription",
+                    error=ProblemError)
     return choice.make(DEFAULT_N if N is None else N)
 
 

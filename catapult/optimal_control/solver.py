@@ -29,6 +29,7 @@ from typing import Any
 import casadi as ca
 
 from catapult.compiled import compile_functions
+from contract.enums import coerce
 
 from .errors import ProblemError
 from .nlp import LaunchNLP
@@ -46,6 +47,11 @@ def compiled_stage(fn: ca.Function) -> ca.Function:
     The library holds ``fn``, ``jac_fn``, ``adj1_fn`` and ``jac_adj1_fn`` (what CasADi asks of a Function
     inside an NLP for the constraint Jacobian, the gradient and the Lagrangian Hessian); it is cached by the
     hash of ``fn`` (:mod:`catapult.compiled`). Without a compiler, ``fn`` itself (one warning).
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        An SX stage function of :class:`~.nlp.LaunchNLP`.
     """
     return compile_functions([fn], second_order=[fn.name()], flags=STAGE_FLAGS, compiled=True,
                              label=f"the NLP stage {fn.name()} and its derivatives")[0]
@@ -153,12 +159,7 @@ class Solver:
 
     def __post_init__(self) -> None:
         for name, kind in (("choice", SolverChoice), ("hessian", HessianApproximation)):
-            try:
-                object.__setattr__(self, name, kind(getattr(self, name)))
-            except ValueError:
-                allowed = ", ".join(m.value for m in kind)
-                raise ProblemError(f"{name} = {getattr(self, name)!r}: expected one of {allowed}",
-                                   field=name) from None
+            object.__setattr__(self, name, coerce(kind, getattr(self, name), field=name, error=ProblemError))
         for name in ("tolerance", "mu_init", "warm_mu_init"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value)

@@ -43,7 +43,25 @@ class IntegratorFailure(RuntimeError):
 
 @dataclass(frozen=True)
 class IntegratorSettings:
-    """The parts of :class:`~catapult.simulate.options.SimulationOptions` that shape an integrator."""
+    """The parts of :class:`~catapult.simulate.options.SimulationOptions` that shape an integrator.
+
+    Attributes
+    ----------
+    kind : IntegratorKind
+        The CasADi integrator plugin.
+    rtol, atol : float
+        Tolerances of the adaptive integrators.
+    chunk_steps : int
+        Output steps per integrator call.
+    fixed_substeps : int
+        Steps per output step of the fixed-step integrators.
+    stiff : bool
+        BDF with Newton iterations for CVODES.
+    jit : bool
+        Compile the integrator's functions just in time.
+    compiled : bool
+        Run the segment's functions compiled through the compiled-function cache (:mod:`catapult.compiled`).
+    """
 
     kind: IntegratorKind
     rtol: float
@@ -56,6 +74,13 @@ class IntegratorSettings:
 
     @classmethod
     def from_options(cls, options: SimulationOptions) -> IntegratorSettings:
+        """The settings of ``options``.
+
+        Parameters
+        ----------
+        options : SimulationOptions
+            The simulation's numerical settings.
+        """
         compiled = compilation_enabled(options.compiled) and not options.jit
         return cls(options.integrator, options.rtol, options.atol, options.chunk_steps,
                    options.fixed_substeps, options.stiff, options.jit, compiled)
@@ -160,6 +185,17 @@ class TimeScaledIntegrator:
         """States and monitor values after ``1 .. steps`` steps of ``dt`` [s] from ``x0`` at ``t0``.
 
         Returns arrays of shapes ``(steps, 12)`` and ``(steps, n_monitor)``; ``q`` is the launch vector.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time [s].
+        x0 : numpy.ndarray
+            State at ``t0``.
+        q : numpy.ndarray
+            The launch vector.
+        dt : float
+            Step [s].
         """
         try:
             states, values = self._chunk(t0, self.steps * dt, x0, q)
@@ -168,7 +204,19 @@ class TimeScaledIntegrator:
         return states, values
 
     def step(self, t0: float, x0: np.ndarray, q: np.ndarray, tau: float) -> np.ndarray:
-        """State after one step of ``tau`` [s] from ``x0`` at ``t0``, shape ``(12,)``."""
+        """State after one step of ``tau`` [s] from ``x0`` at ``t0``, shape ``(12,)``.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time [s].
+        x0 : numpy.ndarray
+            State at ``t0``.
+        q : numpy.ndarray
+            The launch vector.
+        tau : float
+            Step [s].
+        """
         try:
             (state,) = self._single(t0, tau, x0, q)
         except RuntimeError as exc:
@@ -207,6 +255,11 @@ class PointCall:
     ``fun`` takes a time [s], a state (12) and the launch vector and returns one column. The launch vector
     is copied into the buffer only when a different object is passed (a segment run passes the same one
     every time), so a call costs the evaluation and two small copies. Not thread-safe (one buffer).
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        ``(t, x, q) -> column``, dense.
     """
 
     def __init__(self, fun: ca.Function) -> None:

@@ -16,21 +16,65 @@ import io
 import json
 import os
 from dataclasses import dataclass, field
+from enum import StrEnum
 from functools import cached_property
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from catapult._atomic import write_text_atomic
 from catapult.parameters import CatapultConfig
+from contract.atomic import write_text_atomic
+from contract.model import STATE
 
 from .engine import STATE_NAMES, SegmentRun
 from .events import CONTAINER_NAMES, EventKind
 from .options import SimulationOptions
 from .thrust import MotorLaw
 
-__all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchResult", "TimeSeries"]
+__all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries", "UavOutcome"]
+
+
+class LaunchOutcome(StrEnum):
+    """How the cart's run ended (``summary["outcome"]``).
+
+    Attributes
+    ----------
+    STOPPED
+        The cart stopped on the track (the one good ending).
+    RAIL_CONTACT
+        A container touched its rail.
+    OVERRUN
+        The cart ran past the end of the braking section.
+    LEFT_TRACK
+        The cart left the track backwards (behind its start).
+    TIME_LIMIT
+        The simulated time ran out first.
+    """
+
+    STOPPED = "stopped"
+    RAIL_CONTACT = "rail_contact"
+    OVERRUN = "overrun"
+    LEFT_TRACK = "left_track"
+    TIME_LIMIT = "time_limit"
+
+
+class UavOutcome(StrEnum):
+    """How the UAV's free flight ended (``summary["uav_outcome"]``; None when it was never released).
+
+    Attributes
+    ----------
+    FLYING
+        Still flying at the end of the simulated flight (the good ending).
+    GROUND_CONTACT
+        It came down to the ground.
+    PITCH_LIMIT
+        Its pitch reached the guard of the (5.6) singularity.
+    """
+
+    FLYING = "flying"
+    GROUND_CONTACT = "ground_contact"
+    PITCH_LIMIT = "pitch_limit"
 
 #: Keys of :attr:`LaunchResult.summary` (and of ``catapult simulate --json``), in order.
 SUMMARY_KEYS: tuple[str, ...] = (
@@ -86,6 +130,15 @@ class TimeSeries:
 
     @classmethod
     def from_runs(cls, name: str, runs: list[SegmentRun]) -> TimeSeries:
+        """The series of one body from its segment runs, concatenated in time.
+
+        Parameters
+        ----------
+        name : str
+            Name of the series (``attached``, ``cart`` or ``uav``).
+        runs : list of SegmentRun
+            The runs, in time order.
+        """
         return cls(name, np.concatenate([r.t for r in runs]), np.vstack([r.x for r in runs]), tuple(runs))
 
     @property
@@ -100,7 +153,13 @@ class TimeSeries:
         return {name: table[:, i] for i, name in enumerate(self.channel_names)}
 
     def sample(self, i: int) -> dict[str, float]:
-        """The channels at sample ``i`` only (without computing the whole series)."""
+        """The channels at sample ``i`` only (without computing the whole series).
+
+        Parameters
+        ----------
+        i : int
+            Index of the sample.
+        """
         i = i % len(self.t)
         for run in self.runs:
             if i < len(run.t):
@@ -111,7 +170,13 @@ class TimeSeries:
 
     def monitored(self, name: str) -> np.ndarray:
         """A channel recorded during the integration, without computing the others: the gaps (cart phases),
-        ``thrust_N`` and ``accel_track_mps2`` (attached phase)."""
+        ``thrust_N`` and ``accel_track_mps2`` (attached phase).
+
+        Parameters
+        ----------
+        name : str
+            The channel's name.
+        """
         return np.concatenate([r.monitored(name) for r in self.runs])
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -136,7 +201,7 @@ class TimeSeries:
     @property
     def height_m(self) -> np.ndarray:
         """Height of the body's pole above ``z_f = 0`` [m] (``-z_f``)."""
-        return -self.x[:, 2]
+        return -self.x[:, STATE.index("z_f")]
 
     def to_csv(self) -> str:
         """CSV text: ``t_s``, the states, then the channels; one row per sample."""
@@ -183,6 +248,9 @@ class Event:
         return self.kind.value if self.container is None else f"{self.kind.value} ({CONTAINER_NAMES[self.container]})"
 
     def to_dict(self) -> dict[str, Any]:
+        """The event as a plain dictionary (for ``events.csv`` and ``--json``).
+
+        """
         return {"kind": self.kind.value, "phase": self.phase, "time_s": self.time_s, "bracket_s": self.bracket_s,
                 "position_m": self.position_m, "speed_mps": self.speed_mps,
                 "container": None if self.container is None else CONTAINER_NAMES[self.container]}
@@ -267,7 +335,13 @@ class LaunchResult:
     contact: Contact | None
 
     def event(self, kind: EventKind) -> Event | None:
-        """The first event of ``kind``, if any."""
+        """The first event of ``kind``, if any.
+
+        Parameters
+        ----------
+        kind : EventKind
+            The kind of event.
+        """
         return next((e for e in self.events if e.kind is kind), None)
 
     @property
@@ -280,7 +354,8 @@ class LaunchResult:
         """0 when the UAV was released and the cart stopped on the track; 1 otherwise (rail contact, overrun,
         no release, time limit): the physics says no (DESIGN.md)."""
         s = self.summary
-        return 0 if s["released"] and s["outcome"] == "stopped" and s["uav_outcome"] == "flying" else 1
+        good = s["outcome"] == LaunchOutcome.STOPPED and s["uav_outcome"] == UavOutcome.FLYING
+        return 0 if s["released"] and good else 1
 
     @cached_property
     def summary(self) -> dict[str, Any]:
@@ -313,15 +388,15 @@ class LaunchResult:
             height = self.uav.height_m
             height_gain = float(np.interp(release.time_s + 1.0, self.uav.t, height) - height[0])
         if self.contact is not None:
-            outcome = "rail_contact"
+            outcome = LaunchOutcome.RAIL_CONTACT
         elif self.event(EventKind.OVERRUN) is not None:
-            outcome = "overrun"
+            outcome = LaunchOutcome.OVERRUN
         elif self.event(EventKind.TRACK_START) is not None:
-            outcome = "left_track"
+            outcome = LaunchOutcome.LEFT_TRACK
         elif stop is not None:
-            outcome = "stopped"
+            outcome = LaunchOutcome.STOPPED
         else:
-            outcome = "time_limit"
+            outcome = LaunchOutcome.TIME_LIMIT
         summary = {
             "release_time_s": None if release is None else release.time_s,
             "release_speed_mps": None if release is None else release.speed_mps,
@@ -329,9 +404,9 @@ class LaunchResult:
             "peak_accel_g": float(np.max(np.abs(accel)) / gravity),
             "uav_peak_accel_g": float(np.max(np.abs(self.attached.monitored("uav_accel_x_mps2"))) / gravity),
             "min_gap_m": float(gaps.ravel()[flat]),
-            "min_gap_container": CONTAINER_NAMES[flat % 4],
-            "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, 4]),
-            "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, 4]),
+            "min_gap_container": CONTAINER_NAMES[flat % len(CONTAINER_NAMES)],
+            "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, STATE.index("theta")]),
+            "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, STATE.index("theta")]),
             "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["speed_mps"],
             "uav_height_gain_1s_m": height_gain,
             "cart_stop_position_m": None if stop is None else stop.position_m,
@@ -339,22 +414,22 @@ class LaunchResult:
             "contact": None if self.contact is None else self.contact.to_dict(),
             "overrun": self.event(EventKind.OVERRUN) is not None,
             "released": release is not None,
-            "outcome": outcome,
-            "uav_outcome": self._uav_outcome(),
+            "outcome": outcome.value,
+            "uav_outcome": None if (uav := self._uav_outcome()) is None else uav.value,
             "max_thrust_N": float(np.max(np.abs(thrust))),
             "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
             "integrator": self.options.integrator.value,
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
 
-    def _uav_outcome(self) -> str | None:
+    def _uav_outcome(self) -> UavOutcome | None:
         if self.uav is None:
             return None
         if self.event(EventKind.UAV_GROUND) is not None:
-            return "ground_contact"
+            return UavOutcome.GROUND_CONTACT
         if self.event(EventKind.UAV_PITCH_LIMIT) is not None:
-            return "pitch_limit"
-        return "flying"
+            return UavOutcome.PITCH_LIMIT
+        return UavOutcome.FLYING
 
     def event_table(self) -> list[dict[str, Any]]:
         """The events as rows (``kind``, ``phase``, ``time_s``, ``bracket_s``, ``position_m``, ...)."""
@@ -367,7 +442,15 @@ class LaunchResult:
     def write(self, out_dir: str | os.PathLike[str], *, figures: bool = True) -> list[Path]:
         """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv``,
         ``summary.json`` and, with ``figures``, the figures (PNG and SVG, :mod:`catapult.simulate.plots`)
-        into ``out_dir`` (created when missing); every file atomically. Returns the paths written."""
+        into ``out_dir`` (created when missing); every file atomically. Returns the paths written.
+
+        Parameters
+        ----------
+        out_dir : str or path-like
+            The folder (created when missing).
+        figures : bool
+            Also write the figures.
+        """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         written = []

@@ -16,8 +16,8 @@ segment            body (function)    motor           events
 =================  =================  ==============  ====================================================
 
 Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
-vector ``q`` (:data:`catapult.simulate.thrust.Q_NAMES`), built from the exported functions only: the
-distance and speed along the rails are ``track[0]`` and ``track[1]`` of the outputs, the velocity of a
+vector ``q`` (:data:`catapult.simulate.thrust.LAUNCH_Q`), built from the exported functions only: the
+distance and speed along the rails are ``x_m`` and ``u_m`` of the output ``track``, the velocity of a
 point in ``f`` is the time derivative of its position output. Segment models are cached by their
 (hashable) description, so repeated launches reuse the integrators.
 """
@@ -33,11 +33,12 @@ import numpy as np
 
 from catapult.functions import load
 from catapult.parameters import P_NAMES, ReleaseMode
+from contract.model import OUTPUTS, PITCH_LIMIT_RAD, STATE
 
-from .events import CONTAINER_NAMES, PITCH_LIMIT_RAD, Direction, EventKind, EventSpec
+from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
 from .integrators import JIT_OPTIONS, IntegratorSettings, PointCall, TimeScaledIntegrator
 from .thrust import (
-    Q_NAMES,
+    LAUNCH_Q,
     ConstantAcceleration,
     MotorLaw,
     MotorProfile,
@@ -51,6 +52,9 @@ from .thrust import (
 __all__ = ["Body", "SegmentKind", "SegmentModel", "segment_model"]
 
 _CONTAINER_TAGS = tuple(name.replace("-", "_") for name in CONTAINER_NAMES)
+_POSITION, _Z, _THETA = STATE.span("x_f", "z_f"), STATE.index("z_f"), STATE.index("theta")
+_TRACK = OUTPUTS["track"]
+_P = LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 #: Channels recorded at every sample during the integration, by body: what the summary needs.
 _MONITORED: dict[str, tuple[str, ...]] = {
@@ -112,6 +116,8 @@ class SegmentModel:
         ``(t, x, q) -> xdot``.
     channels : casadi.Function
         ``(t, x, q) -> values`` of every output channel named in ``channel_names`` (units in the names).
+    channel_names : tuple of str
+        Names of the outputs of ``channels``, in order.
     """
 
     kind: SegmentKind
@@ -125,11 +131,31 @@ class SegmentModel:
     channel_names: tuple[str, ...]
 
     def monitor_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
-        """Monitor values (events first) at one point."""
+        """Monitor values (events first) at one point.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : numpy.ndarray
+            State.
+        q : casadi.DM
+            The launch vector.
+        """
         return self._point_calls[0](t, x, q)
 
     def event_rates_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
-        """``event_rates`` at one point."""
+        """``event_rates`` at one point.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : numpy.ndarray
+            State.
+        q : casadi.DM
+            The launch vector.
+        """
         return self._point_calls[1](t, x, q)
 
     @cached_property
@@ -137,7 +163,17 @@ class SegmentModel:
         return PointCall(self.monitor), PointCall(self.event_rates)
 
     def channel_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
-        """Output channels at every point, shape ``(len(times), len(channel_names))``."""
+        """Output channels at every point, shape ``(len(times), len(channel_names))``.
+
+        Parameters
+        ----------
+        times : numpy.ndarray
+            Times [s].
+        states : numpy.ndarray
+            States, one row per time.
+        q : numpy.ndarray or casadi.DM
+            The launch vector.
+        """
         if len(times) == 0:
             return np.zeros((0, len(self.channel_names)))
         if len(times) == 1:
@@ -160,20 +196,21 @@ def _named(prefix: str, suffix: str, values: ca.SX, tags: tuple[str, ...]) -> li
 
 
 def _track_channels(track: ca.SX, xdot: ca.SX, x: ca.SX) -> list[tuple[str, ca.SX]]:
+    along = _TRACK.unpack(track)
     return [
-        ("x_track_m", track[0]),
-        ("v_track_mps", track[1]),
-        ("z_track_m", track[2]),
-        ("zdot_track_mps", track[3]),
+        ("x_track_m", along["x_m"]),
+        ("v_track_mps", along["u_m"]),
+        ("z_track_m", along["z_m"]),
+        ("zdot_track_mps", along["w_m"]),
         *_motion_channels(x, xdot),
     ]
 
 
 def _motion_channels(x: ca.SX, xdot: ca.SX) -> list[tuple[str, ca.SX]]:
     """Height and velocity of a body's pole in frame f (z down, so height = -z_f)."""
-    velocity = xdot[0:3]
+    velocity = xdot[_POSITION]
     return [
-        ("height_m", -x[2]),
+        ("height_m", -x[_Z]),
         ("vx_f_mps", velocity[0]),
         ("vy_f_mps", velocity[1]),
         ("vz_f_mps", velocity[2]),
@@ -195,7 +232,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
                  ) -> list[tuple[EventSpec, ca.SX]]:
     """Rail contact of each container, release, section ends, and the stop in the braking section."""
     track = out["track"]
-    position, speed = track[0], track[1]
+    position, speed = track[_TRACK.index("x_m")], track[_TRACK.index("u_m")]
     powered = q[q_index("track.powered_length_m")]
     end = powered + q[q_index("track.braking_length_m")]
     events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), out["gaps"][i]) for i in range(4)]
@@ -222,7 +259,7 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
                       release: ReleaseMode, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
     ode, outputs = (load(name, compiled=False) for name in kind.body.value)
-    p = q[: len(P_NAMES)]
+    p = q[_P]
     attached = kind.body is Body.PAIR
     u_rest = ca.vertcat(uav_thrust(uav, t, q)) if attached else ca.SX(0, 1)
     dyn = affine_dynamics(ode, outputs, x, u_rest, p)
@@ -253,7 +290,7 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
 def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The UAV in free flight: pole at its centre of mass, its body axes, angles relative to m."""
     ode, outputs = (load(name, compiled=False) for name in Body.UAV.value)
-    p = q[: len(P_NAMES)]
+    p = q[_P]
     thrust = uav_thrust(uav, t, q)
     xdot = ode(x, thrust, p)
     alpha_airspeed = outputs(x, thrust, p)
@@ -263,15 +300,15 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
         ("airspeed_mps", alpha_airspeed[1]),
         *_motion_channels(x, xdot),
     ]
-    events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[2]),
-              (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[4]) - PITCH_LIMIT_RAD)]
+    events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[_Z]),
+              (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[_THETA]) - PITCH_LIMIT_RAD)]
     return _Expressions(xdot, events, channels)
 
 
 @cache
 def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None, release: ReleaseMode,
            settings: IntegratorSettings) -> SegmentModel:
-    t, x, q = ca.SX.sym("t"), ca.SX.sym("x", 12), ca.SX.sym("q", len(Q_NAMES))
+    t, x, q = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), LAUNCH_Q.casadi_sym(ca.SX)
     if kind.body is Body.UAV:
         expr = _uav_expressions(uav, t, x, q)
     else:
@@ -309,7 +346,21 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
 
 def segment_model(kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode,
                   settings: IntegratorSettings) -> SegmentModel:
-    """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache."""
+    """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache.
+
+    Parameters
+    ----------
+    kind : SegmentKind
+        The segment.
+    motor : MotorProfile
+        What drives the motor.
+    uav : TableSpec or None
+        A UAV thrust table in time, or None.
+    release : ReleaseMode
+        When the UAV is released.
+    settings : IntegratorSettings
+        The integrator's settings.
+    """
     # The commanded acceleration is an entry of q, not part of the expression.
     shape = ConstantAcceleration() if isinstance(motor, ConstantAcceleration) else motor
     motor_key = shape if kind is SegmentKind.PAIR_POWERED else None
