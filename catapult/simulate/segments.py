@@ -149,12 +149,8 @@ class SegmentModel:
 
         Parameters
         ----------
-        t : float
-            Time [s].
-        x : numpy.ndarray
-            State.
-        q : casadi.DM
-            The launch vector.
+        t, x, q : float, numpy.ndarray, casadi.DM
+            Time [s], state and launch vector, as for :meth:`monitor_at`.
         """
         return self._point_calls[1](t, x, q)
 
