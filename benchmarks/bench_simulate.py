@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {platform.machine()}, nproc {os.cpu_count()}, Python {platform.python_version()}, "
           f"load average {os.getloadavg()[0]:.2f} (1 min)")
     config = CatapultConfig()
-    variants = {"catapult.simulate (cvodes, compiled, cache warm)": SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S),
+    variants = {"catapult.simulate (cvodes, compiled)": SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S),
                 "catapult.simulate (cvodes, compiled=False)": SimulationOptions(uav_flight_time_s=UAV_FLIGHT_S,
                                                                                 compiled=False)}
     if not args.no_jit:
