@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from collections.abc import Sequence
@@ -73,12 +74,23 @@ def _cmd_derive(args: argparse.Namespace) -> int:
     print(outcome.summary)
     if leftovers:
         print(f"Removed {len(leftovers)} temporary file(s) left by an interrupted derive.")
+    if checkout is not None and out_dir.resolve() == checkout.resolve():
+        _prebuild_model_library()
     if outcome.problems:
         print("Unexplained discrepancies with the paper:", file=sys.stderr)
         for p in outcome.problems:
             print(f"  {p}", file=sys.stderr)
         return ExitCode.REFUSED
     return ExitCode.OK
+
+
+def _prebuild_model_library() -> None:
+    """Build the compiled model library from the shipped C into the cache now, not on the first use."""
+    from . import compiled, functions
+
+    library = functions.load_library()
+    if compiled.compilation_enabled() and library["cart_ode"].class_name() == "External":
+        print(f"Compiled model library ready in {compiled.cache_folder()} (functions.load uses it)")
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -143,6 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument("--no-compile", action="store_true",
+                        help="evaluate every CasADi Function on its virtual machine, compile nothing (debugging; "
+                             "accepted anywhere on the command line; same as CATAPULT_COMPILE=0)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     d = sub.add_parser("derive", help="derive the equations with SymPy, check them against the paper, export them",
                        description="Derive the equations of motion (paper sections 4-7) with SymPy, compare them "
@@ -190,6 +205,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         The arguments (``sys.argv[1:]`` by default).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
+    if "--no-compile" in argv:  # a global flag, also after the command
+        argv = ["--no-compile", *(a for a in argv if a != "--no-compile")]
     command, json_reply = "catapult", "--json" in argv
     with InterruptWatch() as interrupt:
         try:
@@ -199,6 +216,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             except SystemExit as exc:  # --help, --version
                 return int(exc.code or 0)
             command, json_reply = f"catapult {args.command}", bool(getattr(args, "json", False))
+            if args.no_compile:
+                os.environ["CATAPULT_COMPILE"] = "0"  # also for the worker processes this command starts
             return int(args.func(args))
         except KeyboardInterrupt:
             return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)

@@ -111,7 +111,7 @@ _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 @cache
 def powered_phase() -> Phase:
     """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``)."""
-    ode, out = load("cart_ode"), load("cart_outputs")
+    ode, out = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
     z, w, g, q = (POWERED_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), POWERED_GLOBALS.casadi_sym(ca.SX),
                   NLP_Q.casadi_sym(ca.SX))
     x, thrust, p = z[_X], z[_F], q[_P]
@@ -145,7 +145,7 @@ def powered_phase() -> Phase:
 @cache
 def braking_phase() -> Phase:
     """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``)."""
-    ode, out = load("cart_alone_ode"), load("cart_alone_outputs")
+    ode, out = load("cart_alone_ode", compiled=False), load("cart_alone_outputs", compiled=False)
     z, w, g, q = (BRAKING_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), BRAKING_GLOBALS.casadi_sym(ca.SX),
                   NLP_Q.casadi_sym(ca.SX))
     p = q[_P]

@@ -7,6 +7,12 @@ A phase integrates ``dx/dt = f(t, x, q)``. With ``t = t0 + s tau`` the integrato
 with ``t0`` and ``tau`` among its parameters, so the same object integrates a step of any length from any
 time: the output grid (``n`` steps of ``dt`` in one call, outputs at ``s = k / n``) and the re-integration
 over a fraction of a step that event location needs (:mod:`catapult.simulate.events`).
+
+Compiled by default: the time-scaled right-hand side (with its Jacobian, for the Newton iterations of
+BDF, IDAS and collocation), the event monitor and any companion Functions of the segment are generated as
+C, built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
+:func:`casadi.external`; the integrators are then built on an MX right-hand side that calls the compiled
+code. Without a compiler, or with ``compiled=False``, the same integrators run on CasADi's virtual machine.
 """
 
 from __future__ import annotations
@@ -17,9 +23,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from catapult.compiled import compilation_enabled, compile_functions
+
 from .options import IntegratorKind, SimulationOptions
 
-__all__ = ["JIT_OPTIONS", "IntegratorFailure", "IntegratorSettings", "TimeScaledIntegrator"]
+__all__ = ["JIT_OPTIONS", "IntegratorFailure", "IntegratorSettings", "PointCall", "TimeScaledIntegrator"]
 
 #: CasADi options that compile a Function to C with the system compiler (``SimulationOptions.jit``).
 JIT_OPTIONS: dict = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
@@ -51,6 +59,8 @@ class IntegratorSettings:
         BDF with Newton iterations for CVODES.
     jit : bool
         Compile the integrator's functions just in time.
+    compiled : bool
+        Run the segment's functions compiled through the compiled-function cache (:mod:`catapult.compiled`).
     """
 
     kind: IntegratorKind
@@ -60,6 +70,7 @@ class IntegratorSettings:
     fixed_substeps: int
     stiff: bool
     jit: bool
+    compiled: bool = False
 
     @classmethod
     def from_options(cls, options: SimulationOptions) -> IntegratorSettings:
@@ -70,8 +81,9 @@ class IntegratorSettings:
         options : SimulationOptions
             The simulation's numerical settings.
         """
+        compiled = compilation_enabled(options.compiled) and not options.jit
         return cls(options.integrator, options.rtol, options.atol, options.chunk_steps,
-                   options.fixed_substeps, options.stiff, options.jit)
+                   options.fixed_substeps, options.stiff, options.jit, compiled)
 
 
 _STATUS = re.compile(r'returned "([A-Z_]+)"')
@@ -106,14 +118,47 @@ class TimeScaledIntegrator:
     monitor : casadi.Function
         ``(t, x, q) -> m``, evaluated at every output step inside the same call as the integration.
     settings : IntegratorSettings
-        Plugin, tolerances, grid size.
+        Plugin, tolerances, grid size, whether to compile.
+    companions : sequence of casadi.Function
+        Other Functions of the segment, compiled into the same library (see :attr:`companions`).
+    compile : bool
+        False keeps this integrator on the virtual machine even when ``settings.compiled`` is set.
+
+    Attributes
+    ----------
+    monitor : casadi.Function
+        ``monitor``, compiled when the integrator is.
+    companions : tuple of casadi.Function
+        ``companions``, compiled when the integrator is, in the given order.
+    compiled : bool
+        Whether the integrator runs compiled code.
     """
 
     def __init__(self, name: str, t: ca.SX, x: ca.SX, q: ca.SX, rhs: ca.SX, monitor: ca.Function,
-                 settings: IntegratorSettings) -> None:
+                 settings: IntegratorSettings, *, companions: tuple[ca.Function, ...] = (),
+                 compile: bool = True) -> None:
         s, t0, tau = ca.SX.sym("s"), ca.SX.sym("t0"), ca.SX.sym("tau")
         ode = tau * ca.substitute(rhs, t, t0 + s * tau)
-        dae = {"t": s, "x": x, "p": ca.vertcat(t0, tau, q), "ode": ode}
+        params = ca.vertcat(t0, tau, q)
+        dae: dict | ca.Function = {"t": s, "x": x, "p": params, "ode": ode}
+        self.monitor, self.companions, self.compiled = monitor, tuple(companions), False
+        if settings.compiled and compile:
+            # Named as CasADi's DAE inputs and outputs, so that the integrator takes the loaded Function itself
+            # (no MX wrapper between the solver and the compiled code).
+            none = ca.SX(0, 1)
+            ode_fun = ca.Function(f"{name}_ode", [s, x, ca.SX.sym("z", 0), params, ca.SX.sym("u", 0)],
+                                  [ode, none, none, none], ca.dyn_in(), ca.dyn_out())
+            # The Jacobian is compiled only where the integrator iterates Newton on it: CVODES-Adams uses
+            # functional iteration and the explicit rk none, and the Jacobian is most of the compile time
+            # (7 s of 8 s for the attached pair at -O2). CVODES builds one at set-up all the same; there it
+            # is a finite difference that is never evaluated.
+            newton = settings.stiff or settings.kind in (IntegratorKind.IDAS, IntegratorKind.COLLOCATION)
+            built = compile_functions([ode_fun, monitor, *companions], derivatives=[ode_fun.name()] if newton else [],
+                                      label=f"the {name} segment", external_options={"enable_fd": not newton})
+            if built[0].class_name() == "External":
+                dae = built[0]
+                self.monitor, self.companions, self.compiled = built[1], tuple(built[2:]), True
+        monitor = self.monitor
         n = settings.chunk_steps
         self.settings = settings
         self.steps = n
@@ -202,3 +247,37 @@ class _Buffered:
         self._args[3][:] = q
         self._eval()
         return [arr.copy() for arr in self._results]
+
+
+class PointCall:
+    """``fun(t, x, q)`` at one point through the buffer interface, the launch vector ``q`` kept.
+
+    ``fun`` takes a time [s], a state (12) and the launch vector and returns one column. The launch vector
+    is copied into the buffer only when a different object is passed (a segment run passes the same one
+    every time), so a call costs the evaluation and two small copies. Not thread-safe (one buffer).
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        ``(t, x, q) -> column``, dense.
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        self.fun = fun
+        self._buffer, self._eval = fun.buffer()
+        self._t, self._x, self._q = np.zeros(1), np.zeros(fun.nnz_in(1)), np.zeros(fun.nnz_in(2))
+        self._out = np.zeros(fun.nnz_out(0))
+        for i, arr in enumerate((self._t, self._x, self._q)):
+            self._buffer.set_arg(i, memoryview(arr))
+        self._buffer.set_res(0, memoryview(self._out))
+        self._q_of: object = None
+
+    def __call__(self, t: float, x: np.ndarray, q: object) -> np.ndarray:
+        if q is not self._q_of:
+            self._q[:] = np.asarray(q, dtype=float).ravel()
+            self._q_of = q
+        self._t[0] = t
+        self._x[:] = x
+        self._eval()
+        return self._out.copy()
+

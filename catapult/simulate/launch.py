@@ -64,7 +64,7 @@ _X, _Z = STATE.index("x_f"), STATE.index("z_f")
 def _holding_force() -> ca.Function:
     """``(x, p) -> F``: the motor thrust that gives zero along-track acceleration, UAV propeller off."""
     x, p = STATE.casadi_sym(ca.SX), P.casadi_sym(ca.SX)
-    dyn = affine_dynamics(load("cart_ode"), load("cart_outputs"), x, ca.SX(0), p)
+    dyn = affine_dynamics(load("cart_ode", compiled=False), load("cart_outputs", compiled=False), x, ca.SX(0), p)
     return ca.Function("holding_force", [x, p], [dyn.thrust_for(0)])
 
 

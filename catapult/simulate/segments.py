@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from functools import cache
+from functools import cache, cached_property
 
 import casadi as ca
 import numpy as np
@@ -36,7 +36,7 @@ from catapult.parameters import P_NAMES, ReleaseMode
 from contract.model import OUTPUTS, PITCH_LIMIT_RAD, STATE
 
 from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
-from .integrators import JIT_OPTIONS, IntegratorSettings, TimeScaledIntegrator
+from .integrators import JIT_OPTIONS, IntegratorSettings, PointCall, TimeScaledIntegrator
 from .thrust import (
     LAUNCH_Q,
     ConstantAcceleration,
@@ -142,7 +142,21 @@ class SegmentModel:
         q : casadi.DM
             The launch vector.
         """
-        return np.array(self.monitor(t, x, q), dtype=float).ravel()
+        return self._point_calls[0](t, x, q)
+
+    def event_rates_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
+        """``event_rates`` at one point.
+
+        Parameters
+        ----------
+        t, x, q : float, numpy.ndarray, casadi.DM
+            Time [s], state and launch vector, as for :meth:`monitor_at`.
+        """
+        return self._point_calls[1](t, x, q)
+
+    @cached_property
+    def _point_calls(self) -> tuple[PointCall, PointCall]:
+        return PointCall(self.monitor), PointCall(self.event_rates)
 
     def channel_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
         """Output channels at every point, shape ``(len(times), len(channel_names))``.
@@ -240,7 +254,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
 def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
                       release: ReleaseMode, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
-    ode, outputs = (load(name) for name in kind.body.value)
+    ode, outputs = (load(name, compiled=False) for name in kind.body.value)
     p = q[_P]
     attached = kind.body is Body.PAIR
     u_rest = ca.vertcat(uav_thrust(uav, t, q)) if attached else ca.SX(0, 1)
@@ -271,7 +285,7 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
 
 def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
     """The UAV in free flight: pole at its centre of mass, its body axes, angles relative to m."""
-    ode, outputs = (load(name) for name in Body.UAV.value)
+    ode, outputs = (load(name, compiled=False) for name in Body.UAV.value)
     p = q[_P]
     thrust = uav_thrust(uav, t, q)
     xdot = ode(x, thrust, p)
@@ -305,14 +319,22 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     channels = ca.Function(f"{name}_channels", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
                            ["t", "x", "q"], ["values"], opts)
     events = tuple(spec for spec, _ in expr.events)
+    event_rates = ca.Function(f"{name}_event_rates", [t, x, q], [ca.cse(ca.jtimes(g, x, rhs) + ca.jacobian(g, t))])
+    rhs_fun = ca.Function(f"{name}_rhs", [t, x, q], [rhs])
+    # Compiled with the integrator (one cached library per segment); a profile table is part of the
+    # expressions, so a table-driven segment stays on the virtual machine.
+    integrator = TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings,
+                                      companions=(event_rates, rhs_fun, channels),
+                                      compile=not isinstance(motor, TableSpec) and uav is None)
+    event_rates, rhs_fun, channels = integrator.companions
     return SegmentModel(
         kind=kind,
-        integrator=TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings),
+        integrator=integrator,
         events=events,
-        monitor=monitor,
+        monitor=integrator.monitor,
         monitor_names=(*(spec.label for spec in events), *(n for n, _ in extras)),
-        event_rates=ca.Function(f"{name}_event_rates", [t, x, q], [ca.cse(ca.jtimes(g, x, rhs) + ca.jacobian(g, t))]),
-        rhs=ca.Function(f"{name}_rhs", [t, x, q], [rhs]),
+        event_rates=event_rates,
+        rhs=rhs_fun,
         channels=channels,
         channel_names=tuple(n for n, _ in expr.channels),
     )
