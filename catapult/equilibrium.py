@@ -16,6 +16,8 @@ import numpy as np
 
 from contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
 
+from .functions import symbolic
+
 __all__ = ["Equilibrium", "static_equilibrium"]
 
 #: The states solved for and the states whose rates vanish at rest (:data:`contract.model.REST_UNKNOWNS`,
@@ -86,6 +88,7 @@ def static_equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray | None = N
 @cache
 def _solver(ode: ca.Function, tol: float) -> tuple[ca.Function, ca.Function]:
     """Newton root finder on the residual accelerations, built once per ODE."""
+    ode = symbolic(ode)
     y = ca.SX.sym("y", len(_UNKNOWN))
     up = ca.SX.sym("up", ode.size1_in(1) + ode.size1_in(2))
     n_u = ode.size1_in(1)

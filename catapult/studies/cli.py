@@ -25,18 +25,14 @@ import json
 import sys
 from pathlib import Path
 
-from catapult._stdio import stdout_to_stderr
-from catapult.parameters import ConfigError
-from catapult.profiles import ProfileError
+from catapult._stdio import HelpFormatter, stdout_to_stderr
+from catapult.errors import EXIT_CODE_HELP, ExitCode, UsageError
 
 from .montecarlo import SCHEDULER_ENV, run_study
 from .sampling import Sampling
 from .uncertainty import load_study
 
 __all__ = ["register", "run"]
-
-EXIT_OK, EXIT_INPUT, EXIT_INTERRUPTED = 0, 2, 130
-
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``montecarlo`` sub-command to ``subparsers``; its ``func`` returns the exit code.
@@ -52,6 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         description="Launch the catapult N times over parameters sampled from the [uncertainty] table; record "
                     "each launch's summary and failure, then the statistics (quantiles, failure probabilities "
                     "with Wilson intervals, Spearman sensitivities) and figures.",
+        epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter,
     )
     parser.add_argument("--samples", type=int, required=True, metavar="N", help="number of launches")
     parser.add_argument("--seed", type=int, required=True, metavar="S", help="seed of the design (>= 0)")
@@ -83,44 +80,41 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``catapult montecarlo`` with parsed ``args``; returns the exit code.
 
+    Errors propagate (:func:`catapult.cli.main` turns them into exit codes and messages); an interruption
+    says how to resume.
+
     Parameters
     ----------
     args : argparse.Namespace
         The parsed arguments.
     """
-    reply: dict
-    code = EXIT_OK
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
+        if args.uncertainty is None and args.config is None:
+            raise UsageError("--uncertainty: give the uncertainty file (or a --config holding an [uncertainty] "
+                             "table)", field="--uncertainty")
+        study = load_study(args.uncertainty, args.config)
         try:
-            if args.uncertainty is None and args.config is None:
-                raise ConfigError("--uncertainty: give the uncertainty file (or a --config holding an "
-                                  "[uncertainty] table)", field="--uncertainty")
-            study = load_study(args.uncertainty, args.config)
             result = run_study(study, args.samples, args.seed, args.out, sampling=args.sampling,
                                profile=args.profile, workers=args.workers, scheduler=args.scheduler,
                                resume=args.resume, chunk_size=args.chunk_size,
                                progress=None if args.json else sys.stderr, figures=not args.no_figures,
                                parquet=args.parquet)
-        except (ConfigError, ProfileError) as exc:
-            print(f"catapult montecarlo: {exc}", file=sys.stderr)
-            code, reply = EXIT_INPUT, {"error": str(exc), "exit_code": EXIT_INPUT}
         except KeyboardInterrupt:
-            print(f"catapult montecarlo: interrupted; finished chunks are in {args.out / 'chunks'}: rerun with "
-                  "--resume", file=sys.stderr)
-            code, reply = EXIT_INTERRUPTED, {"error": "interrupted", "exit_code": EXIT_INTERRUPTED}
-        else:
-            stats = result.statistics
-            reply = {"samples": len(result.rows), "computed": result.computed, "engine": result.engine,
-                     "elapsed_s": result.elapsed_s, "failure": stats["failure"]["any"], "out": str(args.out)}
-            if not args.json:
-                anyf = stats["failure"]["any"]
-                lo, hi = anyf["wilson_ci95"]
-                print(f"{len(result.rows)} samples ({result.computed} launched, {result.engine}, "
-                      f"{result.elapsed_s:.1f} s); failure probability {anyf['probability']:.4g} "
-                      f"(95 % Wilson interval [{lo:.4g}, {hi:.4g}]); wrote {len(result.written)} files to {args.out}")
-                for mode, entry in stats["failure"].items():
-                    if mode != "any":
-                        print(f"  {mode:28s} {entry['count']} of {len(result.rows)}")
+            print(f"catapult montecarlo: interrupted; the finished chunks are in {args.out / 'chunks'}: run the "
+                  "same command with --resume to complete the study", file=sys.stderr)
+            raise
+        stats = result.statistics
+        reply = {"samples": len(result.rows), "computed": result.computed, "engine": result.engine,
+                 "elapsed_s": result.elapsed_s, "failure": stats["failure"]["any"], "out": str(args.out)}
+        if not args.json:
+            anyf = stats["failure"]["any"]
+            lo, hi = anyf["wilson_ci95"]
+            print(f"{len(result.rows)} samples ({result.computed} launched, {result.engine}, "
+                  f"{result.elapsed_s:.1f} s); failure probability {anyf['probability']:.4g} "
+                  f"(95 % Wilson interval [{lo:.4g}, {hi:.4g}]); wrote {len(result.written)} files to {args.out}")
+            for mode, entry in stats["failure"].items():
+                if mode != "any":
+                    print(f"  {mode:28s} {entry['count']} of {len(result.rows)}")
     if args.json:
         print(json.dumps(reply, allow_nan=False))
-    return code
+    return ExitCode.OK

@@ -24,7 +24,8 @@ How a study runs:
 4. A failing sample is an outcome, never a crash: parameters the schema refuses (``invalid_parameters``),
    a catapult rejected before integrating (``input_rejected``: cannot levitate, cannot brake), an
    integrator failure (``simulation_error``), a launch that ends badly (``rail_contact``, ``overrun``,
-   ``no_release``, ...) and each violated requirement are recorded with their reason.
+   ``no_release``, ...), any other refusal of the toolkit (``error``) and each violated requirement are
+   recorded with their reason.
 5. ``samples.csv`` (``sample``, the uncertain fields, then :data:`OUTPUT_COLUMNS`), ``statistics.json``
    (:mod:`catapult.studies.statistics`) and the figures (:mod:`catapult.studies.plots`) are assembled at
    the end.
@@ -47,6 +48,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from catapult.errors import CatapultError
 from catapult.parameters import ConfigError, config_from_dict, config_to_dict, with_values
 from catapult.profiles import ProfileError, ProfileTable, load_profile
 from contract.atomic import write_bytes_atomic, write_text_atomic
@@ -134,6 +136,8 @@ def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], pro
         return {**row, "status": "input_rejected", "failures": "input_rejected", "reason": str(exc)}
     except (SimulationError, ProfileError) as exc:
         return {**row, "status": "simulation_error", "failures": "simulation_error", "reason": str(exc)}
+    except CatapultError as exc:  # any other refusal of the toolkit is this sample's outcome too
+        return {**row, "status": "error", "failures": "error", "reason": f"{type(exc).__name__}: {exc}"}
     for key in OUTPUT_COLUMNS:
         if key in summary:
             row[key] = _finite(summary[key])
