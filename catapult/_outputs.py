@@ -14,6 +14,7 @@ replaced, so a mistyped ``--out ~`` never deletes anything.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import shutil
@@ -118,13 +119,37 @@ def run_folder(path: str | os.PathLike[str], command: str, flag: str = "--out") 
         files = sorted(p.relative_to(stage).as_posix() for p in stage.rglob("*") if p.is_file())
         (stage / MARKER).write_text(json.dumps({"command": command, "files": files}, indent=1) + "\n")
         os.chmod(stage, 0o755)  # mkdtemp makes it 0700
-        old = None
-        if target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old.tmp", dir=parent))
-            os.replace(target, old / "run")
-        os.replace(stage, target)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+        _commit(stage, target, parent, flag)
     finally:
         if stage.exists():
             shutil.rmtree(stage, ignore_errors=True)
+
+
+#: How often a commit retries when another run replaced the folder between its two renames.
+_COMMIT_ATTEMPTS = 100
+
+
+def _commit(stage: Path, target: Path, parent: Path, flag: str) -> None:
+    """Move the earlier run out of ``target`` and ``stage`` into its place.
+
+    Two commands writing the same folder at once both succeed and the folder holds the run that committed
+    last, whole: when another run lands in ``target`` between moving the old one aside and renaming
+    ``stage`` (``ENOTEMPTY``), that run is moved aside too and the rename is tried again.
+    """
+    graveyard = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old.tmp", dir=parent))
+    try:
+        for attempt in range(_COMMIT_ATTEMPTS):
+            if target.exists():
+                check_output_folder(target, flag)  # still an earlier run (or empty), never someone's files
+                with contextlib.suppress(FileNotFoundError):  # another run moved it aside first
+                    os.replace(target, graveyard / f"run{attempt}")
+            try:
+                os.replace(stage, target)
+                return
+            except OSError as exc:
+                if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                    raise
+        raise UsageError(f"{flag} {target}: other runs kept replacing it ({_COMMIT_ATTEMPTS} attempts): expected "
+                         "one command at a time to write it", field=flag)
+    finally:
+        shutil.rmtree(graveyard, ignore_errors=True)

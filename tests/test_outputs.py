@@ -77,3 +77,36 @@ def test_a_failed_or_interrupted_run_keeps_the_previous_one(tmp_path: Path) -> N
             raise exc
         assert sorted(p.name for p in out.iterdir()) == sorted([MARKER, "cart.csv"])
         assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def _racing_writer(out: str, tag: str, barrier, replies) -> None:  # a process of the test below
+    try:
+        with run_folder(out, "race") as stage:
+            (stage / "summary.json").write_text(json.dumps({"tag": tag}))
+            (stage / "data.csv").write_text(tag * 10_000)
+            barrier.wait(timeout=60)  # both commit at the same moment
+        replies.put((tag, "ok"))
+    except BaseException as exc:  # reported to the test, which fails on it
+        replies.put((tag, repr(exc)))
+
+
+def test_two_processes_committing_the_same_folder_at_once_both_succeed(tmp_path: Path) -> None:
+    # Two runs finishing together: both succeed and the folder holds one of them whole (its summary and its
+    # data from the same run), with no staging folder left. Before the retry in the commit, one of the two
+    # failed with "Directory not empty" in about one race out of six; 12 races make a miss unlikely.
+    import multiprocessing
+
+    context = multiprocessing.get_context("fork")
+    for k in range(12):
+        out = tmp_path / f"out{k}"
+        barrier, replies = context.Barrier(2), context.Queue()
+        writers = [context.Process(target=_racing_writer, args=(str(out), tag, barrier, replies)) for tag in "ab"]
+        for w in writers:
+            w.start()
+        for w in writers:
+            w.join(timeout=60)
+        assert sorted(replies.get(timeout=5) for _ in writers) == [("a", "ok"), ("b", "ok")]
+        tag = json.loads((out / "summary.json").read_text())["tag"]
+        assert (out / "data.csv").read_text() == tag * 10_000
+        assert json.loads((out / MARKER).read_text())["files"] == ["data.csv", "summary.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"out{k}" for k in sorted(range(12), key=str)]

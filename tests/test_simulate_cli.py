@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import os
 import re
 import subprocess
@@ -265,3 +266,27 @@ def test_an_integrator_failure_exits_1_with_its_status(monkeypatch: pytest.Monke
     assert "CV_CONV_FAILURE" in captured.err and "Traceback" not in captured.err
     reply = json.loads(captured.out)
     assert reply["exit_code"] == 1 and "CV_CONV_FAILURE" in reply["error"]
+
+
+def test_two_processes_writing_the_same_output_folder_leave_one_whole_run(tmp_path: Path) -> None:
+    # Two launches of different constant accelerations written to one --out at the same time: both commands
+    # succeed and the folder holds one of the two runs whole, its CSV agreeing with its own summary (the
+    # release time of a constant-acceleration launch from rest is sqrt(2 L / a), so the two runs differ).
+    out = tmp_path / "shared"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    runs = []
+    for acceleration in (14.7, 15.5):
+        profile = ProfileTable("time_s", "acceleration_mps2", [0.0], [acceleration], meta={"written_by": "test"})
+        path = profile.save(tmp_path / f"a{acceleration}.json")
+        runs.append(subprocess.Popen([sys.executable, "-m", "catapult.cli", "simulate", "--profile", str(path),
+                                      "--no-figures", "--out", str(out)], env=env, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True))
+    results = [(r.wait(timeout=300), r.stderr.read()) for r in runs]
+    assert [code for code, _ in results] == [0, 0], results
+    summary = json.loads((out / "summary.json").read_text())
+    with (out / "attached.csv").open() as handle:
+        last = list(csv.DictReader(handle))[-1]
+    assert float(last["t_s"]) == pytest.approx(summary["release_time_s"], abs=1e-9)
+    length = CatapultConfig().track.powered_length_m
+    assert any(summary["release_time_s"] == pytest.approx(math.sqrt(2 * length / a), rel=1e-6) for a in (14.7, 15.5))
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no staging folder left
