@@ -162,7 +162,21 @@ def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:
     code = main(["-N", "8", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     _, err = _json(capfd)
     assert code == ExitCode.OK
-    assert "building the NLP" not in err and "solving with" not in err
+    assert "building the NLP" not in err and "solving with" not in err and "IPOPT iteration" not in err
+
+
+def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> None:
+    # Progress of a long solve: IPOPT's iteration callback reports the iteration and objective (the first one
+    # always, then at most once a second), before the final status line.
+    import re
+
+    code = main(["-N", "8", "--json", "--progress", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.OK
+    iterations = [int(m) for m in re.findall(r"IPOPT iteration (\d+): objective [-+0-9.e]+", err)]
+    assert iterations and iterations[0] == 1 and iterations == sorted(iterations)
+    assert iterations[-1] <= reply["iterations"] + 1  # counted from the start of this solve
+    assert err.index("IPOPT iteration") < err.index("Solve_Succeeded after")
 
 
 def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:

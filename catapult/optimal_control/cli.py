@@ -42,6 +42,7 @@ from contract.atomic import write_text_atomic
 from .errors import InfeasibleTarget, ProblemError
 from .optimizer import DEFAULT_N, check_target
 from .problem import DEFAULT_MAX_GAP_M, DEFAULT_MIN_GAP_M, DEFAULT_OBJECTIVE, LaunchProblem, Objective, ReleasePosition
+from .progress import reporting_iterations
 from .solver import Solver, SolverChoice
 from .transcription import TranscriptionChoice
 
@@ -230,7 +231,8 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
     progress(f"building the NLP: {transcription.describe()}")
     optimizer = LaunchOptimizer(problem, transcription, solver)
     progress(f"solving with {solver.describe()}")
-    result = optimizer.solve()
+    with reporting_iterations(progress):
+        result = optimizer.solve()
     progress(f"{result.status} after {result.stats.iterations} iterations, {result.stats.solve_time_s:.1f} s")
     out: Path = args.out
     with run_folder(out, "catapult optimize") as stage:

@@ -33,6 +33,7 @@ from contract.enums import coerce
 
 from .errors import ProblemError
 from .nlp import LaunchNLP
+from .progress import IterationMonitor
 
 __all__ = ["STAGE_FLAGS", "HessianApproximation", "Solver", "SolverChoice", "SolverStats", "compiled_stage"]
 
@@ -203,7 +204,8 @@ class Solver:
                               "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
                               "warm_start_mult_bound_push": 1e-9})
             ipopt.update(self.options)
-            return {**common, "ipopt": ipopt}
+            monitor = IterationMonitor(nlp.n_w, nlp.n_g, int(nlp.nlp["p"].numel()))
+            return {**common, "ipopt": ipopt, "iteration_callback": monitor}
         fatrop: dict[str, Any] = {"tol": self.tolerance, "max_iter": self.max_iterations,
                                   "print_level": 5 if self.verbose else 0, "mu_init": self.mu_init}
         fatrop.update(self.options)
