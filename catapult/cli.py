@@ -9,6 +9,7 @@ on stdout); Ctrl-C exits 130 with one line; anything else is a bug and exits 3 w
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -196,6 +197,15 @@ def _report(command: str, message: str, code: ExitCode, json_reply: bool, detail
     return int(code)
 
 
+def _pipe_closed() -> int:
+    """The reader of stdout closed it (``catapult ... | head``): stop without a traceback, and keep Python from
+    complaining again when it flushes stdout at exit."""
+    with contextlib.suppress(OSError, ValueError):
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    return int(ExitCode.PIPE_CLOSED)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``catapult`` console script; returns the exit code (:class:`~catapult.errors.ExitCode`).
 
@@ -221,6 +231,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return int(args.func(args))
         except KeyboardInterrupt:
             return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)
+        except BrokenPipeError:
+            return _pipe_closed()
         except Exception as exc:
             if interrupt.happened:  # Ctrl-C that a solver or integrator turned into its own failure
                 return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)

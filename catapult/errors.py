@@ -7,7 +7,8 @@ two kinds to their exit codes in one place (:func:`catapult.cli.main`):
   subclasses are :class:`catapult.parameters.ConfigError` (configuration), :class:`catapult.profiles.ProfileError`
   (thrust profile), :class:`catapult.simulate.errors.InputRejected` (a cart that cannot levitate, a track
   too short to brake), :class:`catapult.optimal_control.errors.ProblemError` (problem or option) and
-  :class:`UsageError` (a bad command-line option or output folder);
+  :class:`UsageError` (a bad command-line option or output folder), :class:`ArtifactError` (``generated/``
+  missing or written for another contract: run ``catapult derive``);
 * any other :class:`CatapultError`: the physics or the solver says no during a run, exit 1
   (:class:`catapult.simulate.errors.SimulationError`, :class:`~catapult.optimal_control.errors.InfeasibleTarget`,
   :class:`~catapult.optimal_control.errors.SolverFailed`).
@@ -21,7 +22,7 @@ import enum
 import textwrap
 from typing import Any, ClassVar
 
-__all__ = ["EXIT_CODE_HELP", "CatapultError", "CatapultInputError", "ExitCode", "UsageError"]
+__all__ = ["EXIT_CODE_HELP", "ArtifactError", "CatapultError", "CatapultInputError", "ExitCode", "UsageError"]
 
 
 class ExitCode(enum.IntEnum):
@@ -32,6 +33,7 @@ class ExitCode(enum.IntEnum):
     BAD_INPUT = 2
     INTERNAL = 3
     INTERRUPTED = 130
+    PIPE_CLOSED = 141
 
     @property
     def meaning(self) -> str:
@@ -47,6 +49,8 @@ _MEANINGS = {
                         "message naming the flag or field",
     ExitCode.INTERNAL: "internal error: a bug, shown with its traceback",
     ExitCode.INTERRUPTED: "interrupted (Ctrl-C)",
+    ExitCode.PIPE_CLOSED: "the reader of the output went away (e.g. `| head`): stopped quietly, as a command killed "
+                          "by SIGPIPE",
 }
 
 #: The exit codes as the epilog of ``--help`` (wrapped to 79 columns).
@@ -94,3 +98,8 @@ class CatapultInputError(CatapultError, ValueError):
 
 class UsageError(CatapultInputError):
     """A bad command-line option, argument or output location (``field`` is the flag)."""
+
+
+class ArtifactError(CatapultInputError):
+    """``generated/`` is missing an artifact, or was written for other layouts or signatures than the
+    contract's (a stale export): refused before any work, with the remedy (``catapult derive``)."""

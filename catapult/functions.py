@@ -29,6 +29,7 @@ from contract.layout import Layout
 from contract.model import FUNCTION_NAMES, FUNCTIONS
 
 from . import compiled as _compiled
+from .errors import ArtifactError
 
 __all__ = ["FUNCTION_NAMES", "Batch", "evaluate_batch", "generated_dir", "layouts", "load", "load_library",
            "manifest", "symbolic"]
@@ -52,8 +53,11 @@ def manifest() -> dict:
     """``generated/MANIFEST.json``: stamp, source hashes, layouts, signatures."""
     path = generated_dir() / "MANIFEST.json"
     if not path.is_file():
-        raise FileNotFoundError(f"{path} is missing: run `catapult derive` to generate the model functions")
-    return json.loads(path.read_text())
+        raise ArtifactError(f"{path} is missing: run `catapult derive` to generate the model functions")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, OSError) as exc:
+        raise ArtifactError(f"{path} cannot be read ({exc}): run `catapult derive`") from exc
 
 
 def load(name: str, *, compiled: bool | None = None) -> ca.Function:
@@ -77,10 +81,11 @@ def load(name: str, *, compiled: bool | None = None) -> ca.Function:
     Raises
     ------
     ValueError
-        ``name`` is not an exported function, or the layouts ``generated/`` was written for or the
-        function's named inputs and outputs differ from the contract's (a stale export).
-    FileNotFoundError
-        The artifact is missing.
+        ``name`` is not an exported function.
+    catapult.errors.ArtifactError
+        The artifact is missing, or the layouts ``generated/`` was written for or the function's named inputs
+        and outputs differ from the contract's (a stale export): run ``catapult derive`` (exit 2 at the
+        command line).
     """
     if _compiled.compilation_enabled(compiled):
         return _check_signature(load_library()[_checked(name)], generated_dir() / "c" / "catapult_model.c")
@@ -112,7 +117,11 @@ def _checked(name: str) -> str:
 
 def layouts() -> dict[str, Layout]:
     """The layouts recorded in ``MANIFEST.json`` (``"x"``, ``"p"``, ``"wrench"``, ``"mass"``, ``"u.NAME"``)."""
-    return {name: Layout.from_dict(record) for name, record in manifest().get("layouts", {}).items()}
+    try:
+        return {name: Layout.from_dict(record) for name, record in manifest().get("layouts", {}).items()}
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ArtifactError(f"{generated_dir() / 'MANIFEST.json'}: unreadable layouts ({exc}): run `catapult derive`"
+                            ) from exc
 
 
 def _check_layouts() -> None:
@@ -125,8 +134,8 @@ def _check_layouts() -> None:
     found = layouts()
     stale = sorted(name for name, layout in expected.items() if found.get(name) != layout)
     if stale or set(found) != set(expected):
-        raise ValueError(f"generated/ was written for other layouts than the contract's ({', '.join(stale) or 'names'})"
-                         ": run `catapult derive`")
+        raise ArtifactError("generated/ was written for other layouts than the contract's "
+                            f"({', '.join(stale) or 'names'}): run `catapult derive`")
 
 
 def _check_signature(function: ca.Function, where: Path) -> ca.Function:
@@ -137,7 +146,7 @@ def _check_signature(function: ca.Function, where: Path) -> ca.Function:
                          for i in range(function.n_out())]}
     expected = FUNCTIONS[function.name()].record()
     if found != expected:
-        raise ValueError(f"{where}: signature {found}: expected {expected} (contract.model.FUNCTIONS): "
+        raise ArtifactError(f"{where}: signature {found}: expected {expected} (contract.model.FUNCTIONS): "
                          "run `catapult derive`")
     return function
 
@@ -147,7 +156,7 @@ def _load_symbolic(name: str) -> ca.Function:
     _check_layouts()
     path = generated_dir() / f"{name}.casadi"
     if not path.is_file():
-        raise FileNotFoundError(f"{path} is missing: run `catapult derive`")
+        raise ArtifactError(f"{path} is missing: run `catapult derive`")
     return _check_signature(ca.Function.load(str(path)), path)
 
 

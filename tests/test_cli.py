@@ -29,8 +29,9 @@ SUBCOMMANDS = ("derive", "simulate", "optimize", "demo")
 
 
 def test_exit_codes_are_those_of_design() -> None:
+    # DESIGN's 0, 1, 2 and 130; 3 for a bug (never posing as 2) and 141 for a closed pipe (the shells' SIGPIPE).
     assert {c.name: int(c) for c in ExitCode} == {"OK": 0, "REFUSED": 1, "BAD_INPUT": 2, "INTERNAL": 3,
-                                                  "INTERRUPTED": 130}
+                                                  "INTERRUPTED": 130, "PIPE_CLOSED": 141}
 
 
 def test_version_is_the_project_version(capsys: pytest.CaptureFixture[str]) -> None:
@@ -181,3 +182,15 @@ def test_demo_out_that_cannot_be_used_exits_2_before_any_work(tmp_path: Path, mo
     assert cli.main(["demo", "--out", str(target / "demo")]) == ExitCode.BAD_INPUT
     assert capsys.readouterr().err == (f"catapult demo: --out {target / 'demo'} lies below the file {target}: "
                                        "expected a folder\n")
+
+
+def test_a_reader_that_closes_the_pipe_stops_the_command_quietly(tmp_path: Path) -> None:
+    # `catapult simulate | head -1`: the reader goes away before the summary is printed; the command stops with
+    # the SIGPIPE convention (128 + 13) and no traceback, like a command killed by the signal.
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, "-m", "catapult.cli", "simulate", "--no-figures", "--out",
+                             str(tmp_path / "out")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=300) == ExitCode.PIPE_CLOSED == 141
+    assert "Traceback" not in err and "internal error" not in err

@@ -17,6 +17,7 @@ shared by the whole module, and the Functions it built are kept for the in-memor
 
 from __future__ import annotations
 
+import json
 import shutil
 import zlib
 from dataclasses import dataclass
@@ -392,3 +393,24 @@ def test_c_example_start_state_is_the_rest_state(exported: Exported) -> None:
     assert lift == pytest.approx(weight, rel=1e-9)
     main_c = (exported.out_dir / "c" / "main.c").read_text()
     assert f"{x[2]:.17g}, /* z_f */" in main_c
+
+
+def test_a_stale_generated_folder_is_bad_input_at_the_command_line(monkeypatch: pytest.MonkeyPatch,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    # DESIGN's exit codes: a stale or missing generated/ is refused before any work (exit 2) with the remedy,
+    # not an internal error (exit 3 with a traceback).
+    record = generated_functions.manifest()
+    layouts = {**record["layouts"], "x": {**record["layouts"]["x"], "size": 11}}  # a record that does not add up
+    monkeypatch.setattr(generated_functions, "manifest", lambda: {**record, "layouts": layouts})
+    loaded = (generated_functions.load_library, generated_functions._load_symbolic)
+    for cached in loaded:
+        cached.cache_clear()
+    try:
+        assert cli_main(["simulate", "--json"]) == 2
+        captured = capsys.readouterr()
+        assert "run `catapult derive`" in captured.err and "Traceback" not in captured.err
+        assert json.loads(captured.out)["exit_code"] == 2
+    finally:
+        monkeypatch.undo()
+        for cached in loaded:
+            cached.cache_clear()
