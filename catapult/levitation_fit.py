@@ -38,9 +38,11 @@ __all__ = [
     "fit_zfc",
     "lateral_force",
     "load_reference_data",
+    "potential",
     "reference_fit",
     "static_gap",
     "vertical_force",
+    "vertical_stiffness",
     "zfc_force",
 ]
 
@@ -230,16 +232,75 @@ def container_force_scale(
     )
 
 
-def vertical_force(
-    gap_m: ArrayLike, container_force_N: float, decay_length_m: float, cooling_height_m: float
-) -> np.ndarray:
-    """Field-cooled levitation force of one container [N], positive away from the rail.
-
-    ``F_z(h) = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]``.
-    """
+def _decay(gap_m: np.ndarray, length_m: float, order: int) -> np.ndarray:
+    """``d^order/dh^order`` of ``exp(-h / l)`` for ``h >= 0``, of its quadratic Taylor polynomial below."""
     h = np.asarray(gap_m, dtype=float)
+    x = h / length_m
+    above = np.exp(-np.maximum(x, 0.0)) * (-1.0 / length_m) ** order
+    below = (1.0 - x + 0.5 * x * x, (-1.0 + x) / length_m, np.full_like(x, 1.0 / length_m**2))[order]
+    return np.where(h >= 0.0, above, below)
+
+
+def _guidance(offset_m: ArrayLike, decay_length_m: float, lateral_coefficient: float) -> np.ndarray:
+    """``g(dy) = exp(-c_lat dy^2 / (8 lam^2))`` [-], the lateral weakening of the frozen image."""
+    dy = np.asarray(offset_m, dtype=float)
+    return np.exp(-lateral_coefficient * dy * dy / (8.0 * decay_length_m**2))
+
+
+def potential(
+    gap_m: ArrayLike,
+    offset_m: ArrayLike,
+    container_force_N: float,
+    decay_length_m: float,
+    cooling_height_m: float,
+    lateral_coefficient: float,
+) -> np.ndarray:
+    """Elastic potential energy ``U(h, dy)`` [J] of one container (see :mod:`derivation.levitation`).
+
+    ``U = A_c lam e^{-h/lam} - 2 lam A_c e^{-(h + h_fc)/(2 lam)} exp(-c_lat dy^2 / (8 lam^2))`` for
+    ``h >= 0``; below the rail top each exponential in ``h`` is its quadratic Taylor polynomial at 0.
+    """
     lam = decay_length_m
-    return container_force_N * (np.exp(-h / lam) - np.exp(-(h + cooling_height_m) / (2.0 * lam)))
+    frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
+    return container_force_N * lam * _decay(gap_m, lam, 0) - frozen * _decay(gap_m, 2.0 * lam, 0) * _guidance(
+        offset_m, lam, lateral_coefficient
+    )
+
+
+def vertical_force(
+    gap_m: ArrayLike,
+    container_force_N: float,
+    decay_length_m: float,
+    cooling_height_m: float,
+    offset_m: ArrayLike = 0.0,
+    lateral_coefficient: float = 0.0,
+) -> np.ndarray:
+    """Field-cooled levitation force of one container [N], positive away from the rail: ``-dU/dh``.
+
+    ``F_z(h) = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` on the centre line (``offset_m = 0``) for
+    ``h >= 0``; the frozen term is weighted by ``g(dy)`` off the centre line.
+    """
+    lam = decay_length_m
+    frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
+    return -container_force_N * lam * _decay(gap_m, lam, 1) + frozen * _decay(gap_m, 2.0 * lam, 1) * _guidance(
+        offset_m, lam, lateral_coefficient
+    )
+
+
+def vertical_stiffness(
+    gap_m: ArrayLike,
+    container_force_N: float,
+    decay_length_m: float,
+    cooling_height_m: float,
+    offset_m: ArrayLike = 0.0,
+    lateral_coefficient: float = 0.0,
+) -> np.ndarray:
+    """Vertical stiffness ``-dF_z/dh = d^2U/dh^2`` [N/m] of one container."""
+    lam = decay_length_m
+    frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
+    return container_force_N * lam * _decay(gap_m, lam, 2) - frozen * _decay(gap_m, 2.0 * lam, 2) * _guidance(
+        offset_m, lam, lateral_coefficient
+    )
 
 
 def lateral_force(
@@ -252,13 +313,14 @@ def lateral_force(
 ) -> np.ndarray:
     """Lateral guidance force of one container [N] along y_m, restoring towards the rail centre line.
 
-    ``F_y = -c_lat A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)``.
+    ``F_y = -dU/d(dy) = -(c_lat / (2 lam)) A_c e^{-(h + h_fc)/(2 lam)} g(dy) dy`` for ``h >= 0``.
     """
-    h = np.asarray(gap_m, dtype=float)
+    lam = decay_length_m
     dy = np.asarray(offset_m, dtype=float)
-    depth = h + cooling_height_m
+    frozen = container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
     return (
-        -lateral_coefficient * container_force_N * np.exp(-depth / (2.0 * decay_length_m)) * dy / depth
+        -lateral_coefficient / (2.0 * lam) * frozen * _decay(gap_m, 2.0 * lam, 0)
+        * _guidance(dy, lam, lateral_coefficient) * dy
     )
 
 

@@ -374,8 +374,10 @@ class Levitation(_Group):
 
     ``A_c = discs_per_container (disc_diameter_m / reference_disc_diameter_m)^2 (disc_thickness_m /
     reference_disc_thickness_m) field_factor reference_force_N`` [N];
-    ``F_z = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]``,
-    ``F_y = -lateral_coefficient A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)``.
+    both forces derive from the potential of one container (gap ``h >= 0``, offset ``dy``)
+    ``U = A_c lam exp(-h / lam) - 2 lam A_c exp(-(h + h_fc) / (2 lam)) exp(-lateral_coefficient dy^2 / (8 lam^2))``:
+    ``F_z = -dU/dh`` (``A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` on the centre line) and
+    ``F_y = -dU/d(dy)``; below the rail top (``h < 0``) the law continues quadratically.
 
     Attributes
     ----------
@@ -447,10 +449,10 @@ class Levitation(_Group):
         "assumed: cooled on 25 mm spacers, above the static gap, so the loaded cart sits at ~10 mm",
     )
     lateral_coefficient: float = _param(
-        0.6, "-", "[0, 100]", "Lateral guidance coefficient c_lat of the pinned image",
+        0.52, "-", "[0, 100]", "Lateral guidance coefficient c_lat of the pinned image",
         (
             "calibrated: F_y/F_z = 0.13 at a 5 mm offset and the static gap, within the 0.12-0.15 of "
-            "field-cooled samples (data README)"
+            "field-cooled samples (data README); lateral stiffness 0.39 kN/m per container there"
         ),
     )
     vertical_damping_Nspm: float = _param(

@@ -5,7 +5,7 @@ of the container (section 7, (7.2)) and says only that "the smaller the gap, the
 names the flux-pinning effect of type-II superconductors as the next step (section 9). This module fixes a
 smooth, differentiable law with that qualitative behaviour plus flux pinning, built from one measured
 curve. Every symbol below is a SymPy expression (symbolic or numeric), so the law differentiates for the
-Jacobians of ``cart_ode``; nothing is piecewise.
+Jacobians of ``cart_ode``; the only branch is the continuation below the rail top (section 5).
 
 Gap and offset
 --------------
@@ -38,18 +38,28 @@ for the prototype's rails being weaker than the book's 1.2 T guideway:
 where ``s_c`` is :func:`container_force_scale`. (An upper bound to check ``f_B`` against is the
 ideal-expulsion pressure ``B^2 / (2 mu_0)`` times the disc's face area.)
 
-3. Field-cooled frozen-image law (flux pinning)
------------------------------------------------
+3. Field-cooled frozen-image potential (flux pinning)
+---------------------------------------------------
 The discs are cooled at height ``h_fc`` [m] above the rail, so the flux present at cooling is pinned. In the
 frozen-image picture the superconductor behaves as a diamagnetic image of the rail (repulsive, decaying
 as ``exp(-h/lambda)``) plus a frozen image fixed at the cooling position whose attraction decays with the
-distance ``h + h_fc`` between the rail and that image, with half the rate:
+distance ``h + h_fc`` between the rail and that image, with half the rate, and weakens when the container
+moves sideways off the rail's centre line. Flux pinning away from hysteresis is conservative, so both
+forces of a container derive from one potential energy ``U(h, dy)`` [J]:
 
-.. math:: F_z(h) = A_c \left[ e^{-h/\lambda} - e^{-(h + h_{fc})/(2\lambda)} \right] .
+.. math:: U(h, dy) = A_c \lambda \, e^{-h/\lambda}
+          - 2 \lambda A_c \, e^{-(h + h_{fc})/(2\lambda)} \, g(dy),
+          \qquad g(dy) = \exp\left(-\frac{c_{lat} \, dy^2}{8 \lambda^2}\right),
 
-Properties (checked in ``tests/test_levitation.py``):
+.. math:: F_z = -\frac{\partial U}{\partial h}, \qquad F_y = -\frac{\partial U}{\partial dy} .
 
-- ``F_z(h_fc) = 0``: no force at the cooling height;
+On the centre line (``dy = 0``) this is the field-cooled law
+
+.. math:: F_z(h, 0) = A_c \left[ e^{-h/\lambda} - e^{-(h + h_{fc})/(2\lambda)} \right] ,
+
+with (checked in ``tests/test_levitation.py``):
+
+- ``F_z(h_fc, 0) = 0``: no force at the cooling height;
 - ``F_z > 0`` (repulsive) for ``h < h_fc`` and ``F_z < 0`` (attractive) for ``h > h_fc``;
 - ``F_z`` decreases monotonically in ``h`` on ``0 <= h <= h_fc + 2 lambda ln 2``, where the attraction is
   largest; beyond that the attraction fades to zero (``F_z -> 0^-`` as ``h -> oo``);
@@ -59,26 +69,44 @@ Positive ``F_z`` pushes the container away from the rail: up, along ``-z_m``.
 
 4. Lateral guidance force
 -------------------------
-The pinned image also pulls the container back towards the rail centre line:
+The pinned image pulls the container back towards the rail centre line:
 
-.. math:: F_y = -c_{lat} A_c \, e^{-(h + h_{fc})/(2\lambda)} \frac{dy}{h + h_{fc}} ,
+.. math:: F_y = -\frac{c_{lat}}{2 \lambda} A_c \, e^{-(h + h_{fc})/(2\lambda)} \, g(dy) \, dy ,
 
-restoring (sign opposite to ``dy``), zero at ``dy = 0``, linear for small offsets with stiffness
-``c_lat A_c exp(-(h + h_fc)/(2 lambda)) / (h + h_fc)``. ``c_lat`` [-] is calibrated so that at the static
-gap and a 5 mm offset ``F_y / F_z`` ~ 0.13, inside the 0.12 to 0.15 reported for field-cooled samples
-(same book). The lateral hysteresis reported there is not modelled.
+restoring (sign opposite to ``dy``), zero at ``dy = 0``, with small-offset stiffness
+``c_lat A_c exp(-(h + h_fc)/(2 lambda)) / (2 lambda)``; it is largest at ``|dy| = 2 lambda / sqrt(c_lat)``
+and fades beyond (the container loses its guidance far off the rail). ``c_lat = 1`` is the lateral
+curvature of a single-harmonic rail field, whose transverse wavenumber equals its vertical decay rate
+``1 / (2 lambda)`` (Laplace's equation); ``c_lat`` [-] is calibrated so that at the static gap and a 5 mm
+offset ``F_y / F_z`` ~ 0.13, inside the 0.12 to 0.15 reported for field-cooled samples (same book). The
+lateral offset also weakens the frozen image's attraction, so ``F_z`` rises by
+``-(c_lat dy^2 / (8 lambda^2))``-order terms: the vertical partner of the lateral force that makes the
+field curl-free (without it a free perturbation gains energy). The lateral hysteresis reported in the book
+is not modelled.
 
-5. Damping
+5. Validity range and continuation
+----------------------------------
+The fit covers 5 to 30 mm; the exponentials are used on every gap ``h >= 0`` (extrapolated between the
+rail top and 5 mm, and above 30 mm where all forces fade to zero). A gap ``h < 0`` means the container's
+underside is inside the rail: the simulation stops at ``h = 0`` (rail contact), but Newton and NLP
+iterates may go there. For ``h < 0`` each exponential of ``U`` is replaced by its second-order Taylor
+polynomial at ``h = 0`` (:func:`continued_decay`), so ``U`` is the quadratic continuation of itself:
+``U``, ``F_z``, ``F_y`` and the stiffness ``dF_z/dh`` are continuous at ``h = 0``, the force grows linearly
+with the penetration at the zero-gap stiffness (about 3.8 kN/m per container for the defaults), and every
+value stays finite for every finite gap. Nothing is singular; the law is still conservative there.
+
+6. Damping
 ----------
 Eddy-current and flux-creep losses are lumped into linear dampers per container: ``-c_z dh/dt`` on the
-vertical force (opposing the gap rate) and ``-c_y d(dy)/dt`` laterally (:func:`damping_force`).
+vertical force (opposing the gap rate) and ``-c_y d(dy)/dt`` laterally (:func:`damping_force`). They are
+the only dissipation of the levitation: with ``c_z = c_y = 0`` the field is conservative.
 
 Load of one container in frame m
 --------------------------------
 :func:`levitation_wrench_m` returns the force ``[F_x, F_y, F_z]_m`` acting at the container's measuring
 point (the paper's concentrated force, section 7), with z_m down::
 
-    [0,  F_y(h, dy) - c_y d(dy)/dt,  -(F_z(h) - c_z dh/dt)]
+    [0,  F_y(h, dy) - c_y d(dy)/dt,  -(F_z(h, dy) - c_z dh/dt)]
 
 SymPy only.
 """
@@ -94,10 +122,12 @@ __all__ = [
     "LEVITATION_PARAMETERS",
     "container_force",
     "container_force_scale",
+    "continued_decay",
     "damping_force",
     "lateral_force",
     "levitation_symbols",
     "levitation_wrench_m",
+    "potential",
     "vertical_force",
     "zfc_force",
 ]
@@ -158,24 +188,63 @@ def container_force_scale(n_discs: Any, d: Any, t: Any, d_ref: Any, t_ref: Any, 
     return n * (d / d_ref) ** 2 * (t / t_ref) * f_b
 
 
-def vertical_force(h: Any, A_c: Any, lam: Any, h_fc: Any) -> sp.Expr:
-    """Field-cooled levitation force of one container [N], positive away from the rail.
+def continued_decay(h: Any, length: Any) -> sp.Expr:
+    """``exp(-h / length)`` for ``h >= 0``, its second-order Taylor polynomial at ``h = 0`` below (section 5).
 
-    ``F_z = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` with gap ``h`` [m], container coefficient
-    ``A_c`` [N], decay length ``lam`` [m] and cooling height ``h_fc`` [m].
+    ``1 - h / length + h^2 / (2 length^2)`` for ``h < 0``: value, slope and curvature are continuous at the
+    rail top and the function stays finite (quadratic) for every finite gap ``h`` [m]; ``length`` [m] > 0.
     """
-    h, A_c, lam, h_fc = (sp.sympify(v) for v in (h, A_c, lam, h_fc))
-    return A_c * (sp.exp(-h / lam) - sp.exp(-(h + h_fc) / (2 * lam)))
+    h, length = sp.sympify(h), sp.sympify(length)
+    return sp.Piecewise((sp.exp(-h / length), h >= 0), (1 - h / length + h**2 / (2 * length**2), True))
+
+
+def potential(h: Any, dy: Any, A_c: Any, lam: Any, h_fc: Any, c_lat: Any) -> sp.Expr:
+    """Elastic potential energy ``U(h, dy)`` [J] of one container (sections 3 to 5 above).
+
+    ``U = A_c lam D(h, lam) - 2 lam A_c exp(-h_fc / (2 lam)) D(h, 2 lam) exp(-c_lat dy^2 / (8 lam^2))``,
+    where ``D(h, l)`` is ``exp(-h / l)`` continued quadratically below the rail top (:func:`continued_decay`).
+
+    Parameters
+    ----------
+    h : sympy.Expr or float
+        Gap [m] (underside of the container above the rail top).
+    dy : sympy.Expr or float
+        Lateral offset from the rail centre line [m].
+    A_c : sympy.Expr or float
+        Container coefficient [N] (:func:`container_force`).
+    lam : sympy.Expr or float
+        Decay length [m].
+    h_fc : sympy.Expr or float
+        Field-cooling height [m].
+    c_lat : sympy.Expr or float
+        Lateral coefficient [-].
+    """
+    h, dy, A_c, lam, h_fc, c_lat = (sp.sympify(v) for v in (h, dy, A_c, lam, h_fc, c_lat))
+    diamagnetic = A_c * lam * continued_decay(h, lam)
+    frozen = 2 * lam * A_c * sp.exp(-h_fc / (2 * lam)) * continued_decay(h, 2 * lam)
+    return diamagnetic - frozen * sp.exp(-c_lat * dy**2 / (8 * lam**2))
+
+
+def vertical_force(h: Any, A_c: Any, lam: Any, h_fc: Any, dy: Any = 0, c_lat: Any = 0) -> sp.Expr:
+    """Field-cooled levitation force of one container [N], positive away from the rail: ``-dU/dh``.
+
+    On the centre line (``dy = 0``, the default) and for ``h >= 0``:
+    ``F_z = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` with gap ``h`` [m], container coefficient
+    ``A_c`` [N], decay length ``lam`` [m] and cooling height ``h_fc`` [m]. ``dy`` [m] and ``c_lat`` [-]
+    are the lateral offset and coefficient (:func:`potential`).
+    """
+    g = sp.Dummy("h", real=True)
+    return -sp.diff(potential(g, dy, A_c, lam, h_fc, c_lat), g).subs(g, sp.sympify(h))
 
 
 def lateral_force(h: Any, dy: Any, A_c: Any, lam: Any, h_fc: Any, c_lat: Any) -> sp.Expr:
-    """Lateral guidance force of one container [N] along y_m (restoring).
+    """Lateral guidance force of one container [N] along y_m (restoring): ``-dU/d(dy)``.
 
-    ``F_y = -c_lat A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)`` with offset ``dy`` [m] from the rail
-    centre line and lateral coefficient ``c_lat`` [-].
+    For ``h >= 0``: ``F_y = -(c_lat / (2 lam)) A_c exp(-(h + h_fc) / (2 lam)) exp(-c_lat dy^2 / (8 lam^2)) dy``
+    with offset ``dy`` [m] from the rail centre line and lateral coefficient ``c_lat`` [-].
     """
-    h, dy, A_c, lam, h_fc, c_lat = (sp.sympify(v) for v in (h, dy, A_c, lam, h_fc, c_lat))
-    return -c_lat * A_c * sp.exp(-(h + h_fc) / (2 * lam)) * dy / (h + h_fc)
+    y = sp.Dummy("dy", real=True)
+    return -sp.diff(potential(h, y, A_c, lam, h_fc, c_lat), y).subs(y, sp.sympify(dy))
 
 
 def damping_force(rate: Any, c: Any) -> sp.Expr:
@@ -229,8 +298,7 @@ def levitation_wrench_m(h: Any, hdot: Any, dy: Any, dydot: Any, params: Mapping[
     a_c = container_force(params)
     lam = _get(params, "decay_length_m")
     h_fc = _get(params, "field_cooling_height_m")
-    f_y = lateral_force(h, dy, a_c, lam, h_fc, _get(params, "lateral_coefficient")) + damping_force(
-        dydot, _get(params, "lateral_damping_Nspm")
-    )
-    f_z = vertical_force(h, a_c, lam, h_fc) + damping_force(hdot, _get(params, "vertical_damping_Nspm"))
+    c_lat = _get(params, "lateral_coefficient")
+    f_y = lateral_force(h, dy, a_c, lam, h_fc, c_lat) + damping_force(dydot, _get(params, "lateral_damping_Nspm"))
+    f_z = vertical_force(h, a_c, lam, h_fc, dy, c_lat) + damping_force(hdot, _get(params, "vertical_damping_Nspm"))
     return sp.Matrix([sp.S.Zero, f_y, -f_z])

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 import sympy as sp
+from scipy.integrate import quad
 from scipy.optimize import brentq, curve_fit
 
 import catapult.levitation_fit as lf
@@ -131,6 +132,8 @@ def test_fit_rejects_bad_data(gaps: list[float], forces: list[float], message: s
 
 h, dy, hdot, dydot = sp.symbols("h dy hdot dydot", real=True)
 A_c, lam, h_fc, c_lat, c = sp.symbols("A_c lambda h_fc c_lat c", positive=True)
+#: A gap above the rail top (h >= 0), where the law is the exponential one and not its continuation.
+h_top = sp.Symbol("h", nonnegative=True)
 
 
 def test_no_force_at_the_cooling_height() -> None:
@@ -138,47 +141,124 @@ def test_no_force_at_the_cooling_height() -> None:
 
 
 def test_repulsive_below_attractive_above() -> None:
-    f = lev.vertical_force(h, A_c, lam, h_fc)
+    f = lev.vertical_force(h_top, A_c, lam, h_fc)
     # Exact factorisation: F_z = A_c exp(-(h + h_fc)/(2 lam)) (exp((h_fc - h)/(2 lam)) - 1).
-    factored = A_c * sp.exp(-(h + h_fc) / (2 * lam)) * (sp.exp((h_fc - h) / (2 * lam)) - 1)
+    factored = A_c * sp.exp(-(h_top + h_fc) / (2 * lam)) * (sp.exp((h_fc - h_top) / (2 * lam)) - 1)
     assert sp.simplify(sp.expand(f - factored)) == 0
     values = {A_c: 72.9, lam: 0.015, h_fc: 0.025}
-    fz = sp.lambdify(h, f.subs(values), "numpy")
+    fz = sp.lambdify(h_top, f.subs(values), "numpy")
     below, above = np.linspace(0.0, 0.0249, 50), np.linspace(0.0251, 0.2, 50)
     assert np.all(fz(below) > 0.0)
     assert np.all(fz(above) < 0.0)
 
 
 def test_monotone_decreasing_up_to_the_largest_attraction() -> None:
-    f = lev.vertical_force(h, A_c, lam, h_fc)
-    df = sp.diff(f, h)
+    f = lev.vertical_force(h_top, A_c, lam, h_fc)
+    df = sp.diff(f, h_top)
     h_star = h_fc + 2 * lam * sp.log(2)
-    assert sp.simplify(df.subs(h, h_star)) == 0  # stationary point: largest attraction
+    assert sp.simplify(df.subs(h_top, h_star)) == 0  # stationary point: largest attraction
     # dF/dh = exp(-(h + h_fc)/(2 lam)) A_c / (2 lam) (1 - 2 exp((h_fc - h)/(2 lam))) < 0 for h < h_star.
-    factored = A_c / (2 * lam) * sp.exp(-(h + h_fc) / (2 * lam)) * (1 - 2 * sp.exp((h_fc - h) / (2 * lam)))
+    factored = A_c / (2 * lam) * sp.exp(-(h_top + h_fc) / (2 * lam)) * (1 - 2 * sp.exp((h_fc - h_top) / (2 * lam)))
     assert sp.simplify(sp.expand(df - factored)) == 0
     values = {A_c: 72.9, lam: 0.015, h_fc: 0.025}
     grid = np.linspace(0.0, float(h_star.subs(values)), 400)
-    fz = sp.lambdify(h, f.subs(values), "numpy")(grid)
+    fz = sp.lambdify(h_top, f.subs(values), "numpy")(grid)
     assert np.all(np.diff(fz) < 0.0)
 
 
 def test_zero_field_cooled_limit() -> None:
-    f = lev.vertical_force(h, A_c, lam, h_fc)
-    assert sp.simplify(sp.limit(f, h_fc, sp.oo) - lev.zfc_force(h, A_c, lam)) == 0
-    assert sp.limit(f, h, sp.oo) == 0
+    f = lev.vertical_force(h_top, A_c, lam, h_fc)
+    assert sp.simplify(sp.limit(f, h_fc, sp.oo) - lev.zfc_force(h_top, A_c, lam)) == 0
+    assert sp.limit(f, h_top, sp.oo) == 0
 
 
 def test_lateral_force_is_restoring_and_zero_on_the_centre_line() -> None:
-    fy = lev.lateral_force(h, dy, A_c, lam, h_fc, c_lat)
+    fy = lev.lateral_force(h_top, dy, A_c, lam, h_fc, c_lat)
     assert fy.subs(dy, 0) == 0
-    h_pos = sp.Symbol("h_pos", nonnegative=True)
-    stiffness = sp.simplify(fy.subs(h, h_pos) / dy)
+    stiffness = sp.simplify(fy / dy)
     assert stiffness.is_negative  # F_y / dy < 0 for every admissible gap and positive parameters
-    grid = sp.lambdify((h, dy), fy.subs({A_c: 72.9, lam: 0.015, h_fc: 0.025, c_lat: 0.6}), "numpy")
+    # Small-offset stiffness c_lat A_c exp(-(h + h_fc)/(2 lam)) / (2 lam) (module docstring, section 4).
+    expected = -c_lat * A_c * sp.exp(-(h_top + h_fc) / (2 * lam)) / (2 * lam)
+    assert sp.simplify(stiffness.subs(dy, 0) - expected) == 0
+    grid = sp.lambdify((h_top, dy), fy.subs({A_c: 72.9, lam: 0.015, h_fc: 0.025, c_lat: 0.52}), "numpy")
     offsets = np.linspace(-0.02, 0.02, 41)
     values = grid(0.01, offsets)
     assert np.all(np.sign(values) == -np.sign(offsets))
+
+
+def test_forces_are_the_negative_gradient_of_one_potential() -> None:
+    # Exact identity: F = -grad U, so the field is curl-free (dF_z/d(dy) = dF_y/dh, mixed partials of U).
+    u = lev.potential(h, dy, A_c, lam, h_fc, c_lat)
+    fz = lev.vertical_force(h, A_c, lam, h_fc, dy, c_lat)
+    fy = lev.lateral_force(h, dy, A_c, lam, h_fc, c_lat)
+    assert sp.simplify(fz + sp.diff(u, h)) == 0
+    assert sp.simplify(fy + sp.diff(u, dy)) == 0
+    assert sp.simplify(sp.diff(fz, dy) - sp.diff(fy, h)) == 0
+
+
+def test_work_around_a_closed_loop_vanishes() -> None:
+    # Reference: a conservative field does no work around a closed path. The loop (6 mm <= h <= 14 mm,
+    # 0 <= dy <= 8 mm) is integrated with scipy.integrate.quad on the NumPy mirror; the forces there are
+    # ~10 N, so the loop's work (~1e-3 N m scale per leg) must cancel to 1e-12 J. The former law
+    # (F_y ~ dy / (h + h_fc) with no F_z partner) left ~1e-4 J per loop.
+    a, ell, hc, cl = 72.9, 0.015, 0.025, 0.52
+    h0, h1, y1 = 0.006, 0.014, 0.008
+
+    def fz(g: float, y: float) -> float:
+        return float(lf.vertical_force(g, a, ell, hc, y, cl))
+
+    def fy(g: float, y: float) -> float:
+        return float(lf.lateral_force(g, y, a, ell, hc, cl))
+
+    legs = [
+        quad(lambda g: fz(g, 0.0), h0, h1, epsabs=1e-15, epsrel=1e-13)[0],
+        quad(lambda y: fy(h1, y), 0.0, y1, epsabs=1e-15, epsrel=1e-13)[0],
+        quad(lambda g: fz(g, y1), h1, h0, epsabs=1e-15, epsrel=1e-13)[0],
+        quad(lambda y: fy(h0, y), y1, 0.0, epsabs=1e-15, epsrel=1e-13)[0],
+    ]
+    assert abs(legs[1]) > 1e-3  # the lateral legs do work of their own
+    assert abs(sum(legs)) < 1e-12
+    # And the work along any path is the drop in U (here the straight leg at dy = y1).
+    drop = float(lf.potential(h1, y1, a, ell, hc, cl) - lf.potential(h0, y1, a, ell, hc, cl))
+    assert legs[2] == pytest.approx(drop, rel=1e-10)
+
+
+def test_continuation_below_the_rail_top_is_finite_stiff_and_smooth() -> None:
+    # Module docstring, section 5: below h = 0 the potential is its own second-order Taylor polynomial, so
+    # U, F_z and dF_z/dh are continuous at the rail top, the force grows linearly with the penetration at
+    # the zero-gap stiffness (hand value: A_c (1/lam - exp(-h_fc/(2 lam))/(2 lam))), and nothing is singular
+    # (the former law diverged at h = -h_fc).
+    a, ell, hc, cl = 72.9, 0.015, 0.025, 0.52
+    k0 = a * (1.0 / ell - math.exp(-hc / (2 * ell)) / (2 * ell))
+    assert float(lf.vertical_stiffness(0.0, a, ell, hc)) == pytest.approx(k0, rel=1e-14)
+    f0 = float(lf.vertical_force(0.0, a, ell, hc))
+    assert f0 == pytest.approx(a * (1.0 - math.exp(-hc / (2 * ell))), rel=1e-14)
+    for depth in (1e-6, 0.01, hc, 0.1, 1.0, 100.0):
+        assert float(lf.vertical_force(-depth, a, ell, hc)) == pytest.approx(f0 + k0 * depth, rel=1e-12)
+        for y in (0.0, 0.01, -0.05):
+            values = [lf.potential(-depth, y, a, ell, hc, cl), lf.lateral_force(-depth, y, a, ell, hc, cl),
+                      lf.vertical_force(-depth, a, ell, hc, y, cl)]
+            assert np.all(np.isfinite(values))
+    # Continuity at the rail top: the difference across h = 0 shrinks with the step (a jump would not):
+    # 100 times smaller steps give a difference at most 2 % of the larger one.
+    for fun in (lambda g: lf.potential(g, 0.004, a, ell, hc, cl),
+                lambda g: lf.vertical_force(g, a, ell, hc, 0.004, cl),
+                lambda g: lf.vertical_stiffness(g, a, ell, hc, 0.004, cl)):
+        wide, narrow = (abs(float(fun(e)) - float(fun(-e))) for e in (1e-6, 1e-8))
+        assert narrow <= 0.02 * wide + 1e-12
+    # And the SymPy law takes the same branch values as the mirror below the rail top.
+    fz = sp.lambdify((h, dy), lev.vertical_force(h, a, ell, hc, dy, cl), "numpy")
+    assert fz(-0.05, 0.003) == pytest.approx(float(lf.vertical_force(-0.05, a, ell, hc, 0.003, cl)), rel=1e-13)
+
+
+def test_lateral_offset_weakens_the_attraction() -> None:
+    # Module docstring, section 4: off the centre line the frozen image attracts less, so F_z rises by
+    # 2 lam A_c exp(-(h + h_fc)/(2 lam)) (1 - g(dy)) / (2 lam) (hand form of -dU/dh).
+    a, ell, hc, cl = 72.9, 0.015, 0.025, 0.52
+    for g_, y in ((0.01, 0.005), (0.02, 0.03)):
+        rise = a * math.exp(-(g_ + hc) / (2 * ell)) * (1.0 - math.exp(-cl * y * y / (8 * ell * ell)))
+        off = float(lf.vertical_force(g_, a, ell, hc, y, cl)) - float(lf.vertical_force(g_, a, ell, hc))
+        assert off == pytest.approx(rise, rel=1e-9)
 
 
 def test_damping_opposes_the_rate() -> None:
@@ -195,11 +275,18 @@ def test_wrench_in_frame_m_signs_and_smoothness() -> None:
     w = lev.levitation_wrench_m(h, hdot, dy, dydot, syms)
     assert w.shape == (3, 1)
     assert w[0] == 0
-    assert not w.has(sp.Piecewise)
     jac = w.jacobian([h, hdot, dy, dydot, *syms.values()])
-    assert not jac.has(sp.Piecewise) and not jac.has(sp.Derivative)
+    assert not jac.has(sp.Derivative)
+    # The only branch is the continuation below the rail top: the force and its Jacobian are continuous
+    # across h = 0 (one-sided values 1e-13 m apart agree to rounding).
+    numeric = {syms[k]: v for k, v in _numeric_params().items()}
+    for expr in (w, jac[:, 0]):
+        f = sp.lambdify((h, dy, hdot, dydot), expr.subs(numeric), "numpy")
+        above, below = np.array(f(1e-13, 0.004, 0.0, 0.0), float), np.array(f(-1e-13, 0.004, 0.0, 0.0), float)
+        np.testing.assert_allclose(above, below, rtol=1e-9, atol=1e-9)
     a_c = lev.container_force(syms)
-    fz = lev.vertical_force(h, a_c, syms["decay_length_m"], syms["field_cooling_height_m"])
+    c_lat_sym = syms["lateral_coefficient"]
+    fz = lev.vertical_force(h, a_c, syms["decay_length_m"], syms["field_cooling_height_m"], dy, c_lat_sym)
     fy = lev.lateral_force(
         h, dy, a_c, syms["decay_length_m"], syms["field_cooling_height_m"], syms["lateral_coefficient"]
     )
@@ -248,17 +335,20 @@ def test_container_scale_formula() -> None:
 
 
 def test_numpy_mirror_matches_sympy() -> None:
-    args = (h, A_c, lam, h_fc)
-    fz = sp.lambdify(args, lev.vertical_force(*args), "numpy")
-    fy = sp.lambdify((h, dy, A_c, lam, h_fc, c_lat), lev.lateral_force(h, dy, A_c, lam, h_fc, c_lat), "numpy")
+    args = (h, dy, A_c, lam, h_fc, c_lat)
+    u = sp.lambdify(args, lev.potential(*args), "numpy")
+    fz = sp.lambdify(args, lev.vertical_force(h, A_c, lam, h_fc, dy, c_lat), "numpy")
+    fy = sp.lambdify(args, lev.lateral_force(*args), "numpy")
+    kz = sp.lambdify(args, -sp.diff(lev.vertical_force(h, A_c, lam, h_fc, dy, c_lat), h), "numpy")
     rng = np.random.default_rng(7)
-    for _ in range(50):
-        gap, off = rng.uniform(0.0, 0.05), rng.uniform(-0.02, 0.02)
+    for _ in range(80):
+        gap, off = rng.uniform(-0.03, 0.05), rng.uniform(-0.04, 0.04)
         a, ell, hc, cl = rng.uniform(10, 200), rng.uniform(0.005, 0.03), rng.uniform(0.005, 0.05), rng.uniform(0, 2)
-        assert lf.vertical_force(gap, a, ell, hc) == pytest.approx(fz(gap, a, ell, hc), rel=1e-12, abs=1e-12)
-        assert lf.lateral_force(gap, off, a, ell, hc, cl) == pytest.approx(
-            fy(gap, off, a, ell, hc, cl), rel=1e-12, abs=1e-12
-        )
+        point = (gap, off, a, ell, hc, cl)
+        assert lf.potential(*point) == pytest.approx(u(*point), rel=1e-12, abs=1e-12)
+        assert lf.vertical_force(gap, a, ell, hc, off, cl) == pytest.approx(fz(*point), rel=1e-12, abs=1e-12)
+        assert lf.lateral_force(*point) == pytest.approx(fy(*point), rel=1e-12, abs=1e-12)
+        assert lf.vertical_stiffness(gap, a, ell, hc, off, cl) == pytest.approx(kz(*point), rel=1e-12, abs=1e-9)
 
 
 def test_static_gap_closed_form_matches_brentq() -> None:

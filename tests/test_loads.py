@@ -254,8 +254,9 @@ def test_levitation_force_equals_numeric_law(angles: tuple[float, float, float])
     for i in range(4):
         wrench = evaluate(loads.levitation_wrench(i), x, p)
         force_m = r_s_m(x).T @ wrench[:3]
-        expected_up = lf.vertical_force(gaps[i], a_c, lam, h_fc)
-        expected_y = lf.lateral_force(gaps[i], offsets[i], a_c, lam, h_fc, pv(p, "levitation.lateral_coefficient"))
+        c_lat = pv(p, "levitation.lateral_coefficient")
+        expected_up = lf.vertical_force(gaps[i], a_c, lam, h_fc, offsets[i], c_lat)
+        expected_y = lf.lateral_force(gaps[i], offsets[i], a_c, lam, h_fc, c_lat)
         # 1e-12 N: F ~ 10 N evaluated by two implementations of the same exponentials.
         assert force_m[0] == pytest.approx(0.0, abs=1e-12)
         assert -force_m[2] == pytest.approx(float(expected_up), abs=1e-12)

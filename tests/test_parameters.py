@@ -360,10 +360,17 @@ def test_lateral_ratio_and_damping_at_the_static_gap() -> None:
     lev = config.levitation
     h, a_c = _static_gap_brentq(config), _container_coefficient(lev)
     ell, hc = lev.decay_length_m, lev.field_cooling_height_m
-    fz = a_c * (math.exp(-h / ell) - math.exp(-(h + hc) / (2 * ell)))
-    fy = lev.lateral_coefficient * a_c * math.exp(-(h + hc) / (2 * ell)) * 0.005 / (h + hc)
-    # Data README: lateral / levitation force 0.12 to 0.15 for field-cooled samples (at 5 mm offset).
+    # -grad of the potential of derivation.levitation written out: g(dy) weakens the frozen image.
+    c_lat, dy = lev.lateral_coefficient, 0.005
+    guide = math.exp(-c_lat * dy**2 / (8 * ell**2))
+    fz = a_c * (math.exp(-h / ell) - math.exp(-(h + hc) / (2 * ell)) * guide)
+    fy = c_lat / (2 * ell) * a_c * math.exp(-(h + hc) / (2 * ell)) * guide * dy
+    # Data README: lateral / levitation force 0.12 to 0.15 for field-cooled samples (at 5 mm offset); the
+    # source field says 0.13 and a lateral stiffness of 0.39 kN/m.
     assert 0.12 <= fy / fz <= 0.15
+    assert fy / fz == pytest.approx(0.13, abs=0.005)
+    lateral_stiffness = c_lat / (2 * ell) * a_c * math.exp(-(h + hc) / (2 * ell))
+    assert lateral_stiffness == pytest.approx(390.0, rel=0.02)
     # Vertical damping ratio of one container carrying a quarter of the weight: ~10 % assumed.
     stiffness = a_c * (math.exp(-h / ell) / ell - math.exp(-(h + hc) / (2 * ell)) / (2 * ell))
     share = (config.cart.mass_kg + config.uav.mass_kg) / 4.0

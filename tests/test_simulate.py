@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -182,7 +183,8 @@ def _energy(config: CatapultConfig, x: np.ndarray) -> dict[str, float]:
     z_cart = x[2]
     z_uav = x[2] + (r_sf.T @ r_u)[2]
     gravity = -g * (cart.mass_kg * z_cart + uav.mass_kg * z_uav)  # z down: height = -z
-    # Levitation potential of one container: -integral of F_z(h) dh, F_z the field-cooled law.
+    # Levitation potential U(h, dy) of one container (catapult.levitation_fit.potential, the NumPy mirror of
+    # derivation.levitation, checked there against the SymPy law); gaps and offsets are computed here.
     scale = levitation_fit.container_force_scale(lev.discs_per_container, lev.disc_diameter_m, lev.disc_thickness_m,
                                                  lev.reference_disc_diameter_m, lev.reference_disc_thickness_m,
                                                  lev.field_factor)
@@ -190,14 +192,16 @@ def _energy(config: CatapultConfig, x: np.ndarray) -> dict[str, float]:
     r_m = r_mf @ x[0:3]
     levitation = 0.0
     gaps = []
+    offsets = []
     for sx, sy in ((1, -1), (1, 1), (-1, -1), (-1, 1)):
         point = r_m + r_sm.T @ np.array([sx * cart.container_x_m, sy * cart.container_y_m, cart.container_z_m])
-        h = -point[2]
+        h, dy = -point[2], point[1] - sy * track.rail_half_spacing_m
         gaps.append(h)
-        levitation += a_c * (lam * math.exp(-h / lam) - 2 * lam * math.exp(-(h + h_fc) / (2 * lam)))
+        offsets.append(dy)
+        levitation += float(levitation_fit.potential(h, dy, a_c, lam, h_fc, lev.lateral_coefficient))
     motor_x = (r_m + r_sm.T @ np.array([cart.motor_x_m, 0.0, cart.motor_z_m]))[0]
     return {"kinetic": kinetic, "gravity": gravity, "levitation": levitation, "motor_x": motor_x,
-            "gaps": np.array(gaps)}
+            "gaps": np.array(gaps), "offsets": np.array(offsets)}
 
 
 def test_energy_balance_on_an_inclined_track() -> None:
@@ -219,6 +223,37 @@ def test_energy_balance_on_an_inclined_track() -> None:
     change = sum(end[k] - start[k] for k in ("kinetic", "gravity", "levitation"))
     assert work > 100.0
     assert change == pytest.approx(work, rel=1e-6)
+
+
+def test_undamped_unpowered_free_motion_conserves_energy() -> None:
+    # Reference: energy conservation. With the dampers and the aerodynamics off and no thrust, every load
+    # left (gravity and the levitation field) derives from a potential, so kinetic + gravitational +
+    # levitation energy (written out in _energy from the state alone) is constant. The perturbation moves
+    # the cart off its equilibrium in all six degrees of freedom (lateral offsets and gaps together, where
+    # a field with a curl gains energy: the former lateral law gained 0.107 J over 10 s). Integrated by
+    # CasADi's cvodes directly (rtol 1e-12, atol 1e-14), not by the simulator; the energy may wander by
+    # 1e-7 of the perturbation's energy.
+    config = with_values(CatapultConfig(), {
+        **NO_AIR, "launch.uav_thrust_N": 0.0,
+        "levitation.vertical_damping_Nspm": 0.0, "levitation.lateral_damping_Nspm": 0.0})
+    p = model_vector(config)
+    rest = initial_state(config)
+    start = rest + np.array([0.0, 0.004, -0.002, 0.02, -0.01, 0.03, 0.0, 0.05, 0.02, 0.1, -0.2, 0.3])
+    x = ca.SX.sym("x", 12)
+    ode = load("cart_ode")(x, ca.DM.zeros(2), p)
+    times = np.linspace(0.0, 10.0, 201)
+    run = ca.integrator("free", "cvodes", {"x": x, "ode": ode}, 0.0, times,
+                        {"abstol": 1e-14, "reltol": 1e-12, "max_num_steps": 10**6})
+    states = np.array(run(x0=start)["xf"]).T
+    energy = [sum(_energy(config, state)[k] for k in ("kinetic", "gravity", "levitation")) for state in states]
+    perturbation = energy[0] - sum(_energy(config, rest)[k] for k in ("kinetic", "gravity", "levitation"))
+    # The hand-written gaps and offsets agree with the model's at the end (a check of the reference itself).
+    out = load("cart_outputs").call({"x": states[-1], "u": [0.0, 0.0], "p": p})
+    np.testing.assert_allclose(_energy(config, states[-1])["gaps"], np.array(out["gaps"]).ravel(), atol=1e-12)
+    np.testing.assert_allclose(_energy(config, states[-1])["offsets"], np.array(out["lateral_offsets"]).ravel(), atol=1e-12)
+    assert np.ptp(states[:, 1]) > 0.005  # the cart does move sideways
+    assert perturbation > 0.01
+    assert np.max(np.abs(np.array(energy) - energy[0])) < 1e-7 * perturbation
 
 
 # -- levitation and linearisation ----------------------------------------------------------------------------
