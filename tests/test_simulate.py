@@ -249,8 +249,9 @@ def test_undamped_unpowered_free_motion_conserves_energy() -> None:
     perturbation = energy[0] - sum(_energy(config, rest)[k] for k in ("kinetic", "gravity", "levitation"))
     # The hand-written gaps and offsets agree with the model's at the end (a check of the reference itself).
     out = load("cart_outputs").call({"x": states[-1], "u": [0.0, 0.0], "p": p})
-    np.testing.assert_allclose(_energy(config, states[-1])["gaps"], np.array(out["gaps"]).ravel(), atol=1e-12)
-    np.testing.assert_allclose(_energy(config, states[-1])["offsets"], np.array(out["lateral_offsets"]).ravel(), atol=1e-12)
+    final = _energy(config, states[-1])
+    np.testing.assert_allclose(final["gaps"], np.array(out["gaps"]).ravel(), atol=1e-12)
+    np.testing.assert_allclose(final["offsets"], np.array(out["lateral_offsets"]).ravel(), atol=1e-12)
     assert np.ptp(states[:, 1]) > 0.005  # the cart does move sideways
     assert perturbation > 0.01
     assert np.max(np.abs(np.array(energy) - energy[0])) < 1e-7 * perturbation
