@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from catapult.equilibrium import static_equilibrium
+from catapult.equilibrium import initial_state, static_equilibrium
 from catapult.functions import load
 from catapult.parameters import model_vector
-from catapult.simulate import initial_state
 
 from .nlp import LaunchNLP, Unpacked
 from .problem import LaunchProblem

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from catapult.simulate import initial_state
+from catapult.equilibrium import initial_state
 
 from .phases import Phase, braking_phase, powered_phase
 from .problem import Q_NAMES, ConstraintKind, LaunchProblem, Objective, ReleasePosition

@@ -10,7 +10,7 @@ The launch has two phases (paper section 8):
 
 Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set):
 
-* at the start: the rest state of :func:`catapult.simulate.initial_state`, ``F(0) = 0`` unless
+* at the start: the rest state of :func:`catapult.equilibrium.initial_state`, ``F(0) = 0`` unless
   ``thrust_starts_at_zero`` is False;
 * along the powered phase, at every node and collocation point: ``0 <= F <= motor.max_force_N``,
   ``|dF/dt| <= motor.max_slew_Nps``, mechanical power ``F v <= motor.max_power_W`` (``v`` the speed along

@@ -1,7 +1,8 @@
 """The launch (paper section 8): the attached pair, then the cart and the UAV as two bodies.
 
-1. **Rest** (:func:`initial_state`): the pair levitates in static equilibrium at the start of the track,
-   the motor holding it against the along-track part of gravity, the UAV's propeller off.
+1. **Rest** (:func:`catapult.equilibrium.initial_state`): the pair levitates in static equilibrium at the
+   start of the track (``x_m = 0``), the motor holding it against the along-track part of gravity, the
+   UAV's propeller off.
 2. **Attached** (``cart_ode``): from ``t = 0`` the motor follows the launch profile over the powered
    section and the UAV's propeller runs; beyond the powered section (``x_m >= track.powered_length_m``)
    the brake acts. The phase ends at the release (``launch.release``: end of the powered section, a speed,
@@ -22,14 +23,12 @@ from __future__ import annotations
 
 import os
 from dataclasses import replace
-from functools import cache, lru_cache
 
-import casadi as ca
 import numpy as np
 
-from catapult.equilibrium import static_equilibrium
+from catapult.equilibrium import LevitationImpossible, initial_state
 from catapult.functions import load
-from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode, model_vector
+from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode
 from catapult.profiles import ProfileTable
 
 from .checks import check_launch
@@ -44,7 +43,6 @@ from .thrust import (
     ConstantAcceleration,
     MotorProfile,
     TableSpec,
-    affine_dynamics,
     launch_vector,
     resolve_profile,
     table_spec,
@@ -52,58 +50,12 @@ from .thrust import (
 
 __all__ = ["initial_state", "simulate_launch"]
 
-#: Largest number of fixed-point iterations for the motor's holding force at rest.
-_HOLD_ITERATIONS = 50
-
-
-@cache
-def _holding_force() -> ca.Function:
-    """``(x, p) -> F``: the motor thrust that gives zero along-track acceleration, UAV propeller off."""
-    x, p = ca.SX.sym("x", 12), ca.SX.sym("p", len(P_NAMES))
-    dyn = affine_dynamics(load("cart_ode"), load("cart_outputs"), x, ca.SX(0), p)
-    return ca.Function("holding_force", [x, p], [dyn.thrust_for(0)])
-
-
-def initial_state(config: CatapultConfig | None = None) -> np.ndarray:
-    """The pair at rest before the launch: levitating in static equilibrium, held by the motor.
-
-    The motor force ``F`` that cancels the along-track acceleration (zero on a level track) and the
-    equilibrium of heave, roll and pitch (:func:`catapult.equilibrium.static_equilibrium` of ``cart_ode``
-    with ``u = [F, 0]``, the UAV's propeller off) are solved together by fixed-point iteration on ``F``.
-    The state depends on ``p`` only and is computed once per parameter vector.
-
-    Returns
-    -------
-    numpy.ndarray
-        The 12-state (a fresh copy).
-
-    Raises
-    ------
-    InputRejected
-        When no equilibrium exists (the levitation cannot carry the cart).
-    """
-    config = CatapultConfig() if config is None else config
-    return np.array(_rest_state(tuple(model_vector(config))))
-
-
-@lru_cache(maxsize=64)
-def _rest_state(p_values: tuple[float, ...]) -> np.ndarray:
-    p = np.array(p_values)
-    ode, hold = load("cart_ode"), _holding_force()
-    force = 0.0
-    for _ in range(_HOLD_ITERATIONS):
-        try:
-            state = static_equilibrium(ode, p, np.array([force, 0.0])).state
-        except RuntimeError as exc:
-            raise InputRejected(f"no levitated rest state: {exc}", field="levitation.field_factor") from None
-        new = float(hold(state, p))
-        if abs(new - force) <= 1e-12 * max(1.0, abs(new)):
-            # Start at x_m = 0: on an inclined base x_m = cos(theta_mf) x_f - sin(theta_mf) z_f.
-            state[0] = np.tan(p[P_NAMES.index("track.base_inclination_rad")]) * state[2]
-            return state
-        force = new
-    raise InputRejected(f"no rest state: the motor's holding force did not settle ({force:.6g} N after "
-                        f"{_HOLD_ITERATIONS} iterations)", field="track.base_inclination_rad")
+def _rest_state(config: CatapultConfig) -> np.ndarray:
+    """:func:`catapult.equilibrium.initial_state`, a missing rest state rejected as bad input (exit 2)."""
+    try:
+        return initial_state(config)
+    except LevitationImpossible as exc:
+        raise InputRejected(f"no levitated rest state: {exc}", field=exc.field) from None
 
 
 def _describe_profile(motor: MotorProfile, acceleration: float) -> str:
@@ -229,7 +181,7 @@ def simulate_launch(
         The UAV's thrust [N]: a thrust table against time, or a constant; by default the profile file's
         ``uav_thrust_N`` if it has one, else ``launch.uav_thrust_N``.
     initial : numpy.ndarray, optional
-        Start state of the pair (12); the rest state of :func:`initial_state` by default.
+        Start state of the pair (12); the rest state of :func:`catapult.equilibrium.initial_state` by default.
 
     Returns
     -------
@@ -257,7 +209,7 @@ def simulate_launch(
     check_launch(config, motor, acceleration_mps2=acceleration, uav_thrust_N=uav_value, uav=uav_spec,
                  horizon_s=options.max_attached_time_s)
     q = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
-    x0 = initial_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(12)
+    x0 = _rest_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(12)
 
     launch = _Launch(config, motor, uav_spec, q, options)
     attached = launch.attached(x0)
