@@ -120,7 +120,8 @@ def powered_phase() -> Phase:
     o = out.call({"x": x, "u": u, "p": p})
     track = o["track"]
     accel = ca.jtimes(track[1], x, xdot)  # along-track acceleration of the pole, d/dt of track[1]
-    path = ca.vertcat(o["gaps"], o["uav_accel"][0], ca.sumsqr(o["attachment_wrench"][:3]), thrust * track[1])
+    path = ca.vertcat(o["gaps"], o["uav_accel"][0], ca.sumsqr(o["attachment_wrench"][:3]), thrust * track[1],
+                      accel - g[1])
     energy_rate = (thrust * track[1] + q[_Q_COPPER] * thrust**2) / 1e3
     return Phase(
         name="powered",
@@ -129,9 +130,10 @@ def powered_phase() -> Phase:
         globals=("duration_s", "peak_accel_mps2"),
         rhs=ca.Function("powered_rhs", [z, w, q], [ca.vertcat(xdot, w)], ["z", "w", "q"], ["zdot"]),
         path=ca.Function("powered_path", [z, g, q], [ca.cse(path)], ["z", "g", "q"], ["c"]),
-        path_kinds=(*_GAPS, ConstraintKind.UAV_ACCEL, ConstraintKind.HOOK_FORCE, ConstraintKind.POWER),
-        node_path=ca.Function("powered_node_path", [z, g, q], [accel - g[1]], ["z", "g", "q"], ["c"]),
-        node_kinds=(ConstraintKind.PEAK_ACCEL,),
+        path_kinds=(*_GAPS, ConstraintKind.UAV_ACCEL, ConstraintKind.HOOK_FORCE, ConstraintKind.POWER,
+                    ConstraintKind.PEAK_ACCEL),
+        node_path=ca.Function("powered_node_path", [z, g, q], [ca.SX(0, 1)], ["z", "g", "q"], ["c"]),
+        node_kinds=(),
         integrand=ca.Function("powered_integrand", [z, w, q], [ca.vertcat(energy_rate, (w[0] / 1e3) ** 2, 0)],
                               ["z", "w", "q"], ["l"]),
         terminal=ca.Function("release", [z, q], [ca.vertcat(track[1], track[0])], ["z", "q"], ["t"]),

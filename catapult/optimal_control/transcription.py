@@ -15,7 +15,10 @@ intervals (``z_{k+1} = z_end``) and adds the path constraints at the nodes.
 
 * :class:`MultipleShooting`: ``z_end`` from ``steps`` classical Runge-Kutta steps of the exported function
   (:attr:`Integration.RK4`), or from CVODES (:attr:`Integration.CVODES`, variable step, sensitivities by
-  SUNDIALS: accurate but slow with an exact Hessian); no helpers, path constraints at the nodes only.
+  SUNDIALS: accurate but slow with an exact Hessian); no helpers. The path constraints hold at the nodes
+  and between them: for RK4 at the midpoint of every step (on the step's cubic Hermite interpolant, its
+  dense output) and at the ends of the inner steps; for CVODES at a third and two thirds of every interval
+  (integrator outputs).
 * :class:`DirectCollocation`: Lagrange polynomials of degree ``degree`` through the start and the collocation
   points of :class:`CollocationScheme` (Radau IIA or Gauss-Legendre); the helpers are the states at the
   collocation points and the path constraints hold there too (Radau's last point is the next node).
@@ -36,6 +39,10 @@ from .problem import Q_NAMES
 
 __all__ = ["CollocationScheme", "DirectCollocation", "Integration", "Interval", "MultipleShooting",
            "Transcription", "TranscriptionChoice", "braking_count"]
+
+
+#: Normalised times inside a CVODES interval where the path constraints hold (besides the nodes).
+_CVODES_INTERIOR = (1.0 / 3.0, 2.0 / 3.0)
 
 
 class Integration(StrEnum):
@@ -196,17 +203,29 @@ class MultipleShooting:
             return ca.vertcat(phase.rhs(state[: phase.nz], w, q), phase.integrand(state[: phase.nz], w, q))
 
         s = ca.vertcat(z, ca.SX.zeros(3))
-        for _ in range(steps):
-            k1 = f(s)
+        k1 = f(s)
+        c_int, tau = [], []
+        for step in range(steps):
             k2 = f(s + dt / 2 * k1)
             k3 = f(s + dt / 2 * k2)
             k4 = f(s + dt * k3)
-            s = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            end = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            k_end = f(end)  # the next step's first stage
+            # Path constraints between the nodes: at the midpoint of every step, on the cubic Hermite
+            # interpolant of its end states and slopes (the dense output of the step, error O(dt^4)), and at
+            # the end of every step but the last (that one is the next node).
+            mid = (s + end) / 2 + dt / 8 * (k1 - k_end)
+            c_int.append(phase.path(mid[: phase.nz], g, q))
+            tau.append((step + 0.5) / steps)
+            if step < steps - 1:
+                c_int.append(phase.path(end[: phase.nz], g, q))
+                tau.append((step + 1.0) / steps)
+            s, k1 = end, k_end
         names = ["z", "w", "h", "g", "q"]
-        fn = ca.Function(f"{phase.name}_ms", [z, w, h, g, q], [s[: phase.nz], ca.SX(0, 1), ca.SX(0, 1)], names,
-                         ["z_end", "eq", "c_int"])
+        fn = ca.Function(f"{phase.name}_ms", [z, w, h, g, q], [s[: phase.nz], ca.SX(0, 1), ca.vertcat(*c_int)],
+                         names, ["z_end", "eq", "c_int"])
         quad = ca.Function(f"{phase.name}_ms_quad", [z, w, h, g, q], [s[phase.nz:]], names, ["quad"])
-        return Interval(fn, quad, 0, (), (), True)
+        return Interval(fn, quad, 0, (), tuple(tau), True)
 
     def _cvodes(self, phase: Phase, n: int) -> Interval:
         z, w, h, g, q = _symbols(phase, 0)
@@ -214,15 +233,20 @@ class MultipleShooting:
         par = ca.vertcat(w, duration, q)
         dae = {"x": z, "p": par, "ode": duration / n * phase.rhs(z, w, q),
                "quad": duration / n * phase.integrand(z, w, q)}
-        integrator = ca.integrator(f"{phase.name}_cvodes", "cvodes", dae, 0.0, 1.0,
+        # Output at the interior points too, where the path constraints hold between the nodes.
+        grid = [*_CVODES_INTERIOR, 1.0]
+        integrator = ca.integrator(f"{phase.name}_cvodes", "cvodes", dae, 0.0, grid,
                                    {"abstol": 1e-10, "reltol": 1e-8})
         zm, wm, hm, gm, qm = (ca.MX.sym(name, s.sparsity()) for name, s in zip("zwhgq", (z, w, h, g, q), strict=True))
         res = integrator(x0=zm, p=ca.vertcat(wm, gm[0], qm))
+        xf = res["xf"]
+        c_int = ca.vertcat(*[phase.path(xf[:, j], gm, qm) for j in range(len(_CVODES_INTERIOR))])
         names = ["z", "w", "h", "g", "q"]
-        fn = ca.Function(f"{phase.name}_ms_cvodes", [zm, wm, hm, gm, qm], [res["xf"], ca.MX(0, 1), ca.MX(0, 1)],
+        fn = ca.Function(f"{phase.name}_ms_cvodes", [zm, wm, hm, gm, qm], [xf[:, -1], ca.MX(0, 1), c_int],
                          names, ["z_end", "eq", "c_int"])
-        quad = ca.Function(f"{phase.name}_ms_cvodes_quad", [zm, wm, hm, gm, qm], [res["qf"]], names, ["quad"])
-        return Interval(fn, quad, 0, (), (), False)
+        quad = ca.Function(f"{phase.name}_ms_cvodes_quad", [zm, wm, hm, gm, qm], [res["qf"][:, -1]], names,
+                           ["quad"])
+        return Interval(fn, quad, 0, (), _CVODES_INTERIOR, False)
 
 
 @dataclass(frozen=True)
