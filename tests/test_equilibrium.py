@@ -46,8 +46,9 @@ def _container_forces(config: CatapultConfig, gaps: np.ndarray, offsets: np.ndar
         lev.discs_per_container, lev.disc_diameter_m, lev.disc_thickness_m, lev.reference_disc_diameter_m,
         lev.reference_disc_thickness_m, lev.field_factor)
     args = (a_c, lev.decay_length_m, lev.field_cooling_height_m)
-    normal = sum(float(lf.vertical_force(h, *args, dy, lev.lateral_coefficient)) for h, dy in zip(gaps, offsets, strict=True))
-    lateral = sum(float(lf.lateral_force(h, dy, *args, lev.lateral_coefficient)) for h, dy in zip(gaps, offsets, strict=True))
+    pairs = list(zip(gaps, offsets, strict=True))
+    normal = sum(float(lf.vertical_force(h, *args, dy, lev.lateral_coefficient)) for h, dy in pairs)
+    lateral = sum(float(lf.lateral_force(h, dy, *args, lev.lateral_coefficient)) for h, dy in pairs)
     return normal, lateral
 
 
