@@ -95,3 +95,65 @@ def test_summary_has_the_documented_keys(optimizer: LaunchOptimizer, default) ->
     assert optimizer.setup_time_s > 0 and summary["setup_time_s"] in (0.0, optimizer.setup_time_s)
     assert summary["solve_time_s"] > 0
     assert set(summary["active"]) <= {k.value for k in ConstraintKind}
+
+
+# -- path constraints between the nodes ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("choice", [TranscriptionChoice.RADAU, TranscriptionChoice.LEGENDRE,
+                                    TranscriptionChoice.MULTIPLE_SHOOTING])
+def test_every_path_constraint_holds_at_the_interior_points(choice: TranscriptionChoice) -> None:
+    # Counting rows (the layout, not the solver): every path kind of the powered phase, the peak-acceleration
+    # epigraph included, has one row per node (N + 1, the release node too) and per interior point of every
+    # interval (Radau 3 collocation points of which the last is the next node: 2; Legendre 3; RK4 with one
+    # step: its midpoint, 1).
+    interior = {TranscriptionChoice.RADAU: 2, TranscriptionChoice.LEGENDRE: 3,
+                TranscriptionChoice.MULTIPLE_SHOOTING: 1}[choice]
+    nlp = LaunchOptimizer(LaunchProblem(), choice.make(6)).nlp
+    for kind in (ConstraintKind.PEAK_ACCEL, ConstraintKind.HOOK_FORCE, ConstraintKind.UAV_ACCEL, ConstraintKind.POWER):
+        rows = (nlp.row_kind == kind) & (nlp.row_phase == "powered")
+        assert int(rows.sum()) == 6 * (1 + interior) + 1, (choice, kind)
+        assert int(((nlp.row_point > 0) & rows).sum()) == 6 * interior
+
+
+def test_reported_peak_is_the_largest_over_every_constrained_point(default) -> None:
+    # The peak is a_peak plus the largest epigraph row (a - a_peak): over nodes and collocation points, so at
+    # least the largest node value, and at the optimum it is the epigraph slack itself (weight positive).
+    u = default.raw.w
+    nlp = LaunchOptimizer(LaunchProblem(), TranscriptionChoice.RADAU.make(N)).nlp
+    slack = nlp.unpack(u).peak_accel_mps2
+    assert default.peak_accel_mps2 >= float(np.max(default.profile.accel_mps2))
+    assert default.peak_accel_mps2 == pytest.approx(slack, abs=1e-6)
+
+
+def test_resimulated_launch_stays_within_the_reported_bounds() -> None:
+    # Reference: CVODES (variable step, rtol 1e-8) on the exported thrust table, sampled every 1 ms
+    # (OptimalLaunch.verify). The case: the default optimum for 15 m/s (Radau, N = 50) peaked at
+    # 14.087 m/s^2 in re-simulation against 14.063 reported (+0.17 %) while the epigraph held at the nodes
+    # only; with it at every collocation point the re-simulated peak, and every other path constraint, stays
+    # within 0.05 % of the reported bound (measured +0.03 %). The rest is the collocation's discretisation
+    # error, which verify() reports.
+    result = LaunchOptimizer(LaunchProblem(target_speed_mps=15.0), TranscriptionChoice.RADAU.make(50)).solve()
+    check = result.verify()
+    assert set(check.path) == {ConstraintKind.GAP, ConstraintKind.UAV_ACCEL, ConstraintKind.HOOK_FORCE,
+                               ConstraintKind.POWER, ConstraintKind.MAX_FORCE, ConstraintKind.PEAK_ACCEL}
+    for kind, item in check.path.items():
+        assert item.relative <= 5e-4, (kind, item)
+    peak = check.path[ConstraintKind.PEAK_ACCEL]
+    # The check's numbers are the simulation's own: its largest along-track acceleration in the powered phase.
+    assert peak.value == pytest.approx(max(np.max(r.monitored("accel_track_mps2"))
+                                           for r in check.result.attached.runs), rel=1e-15)
+    assert check.worst is max(check.path.values(), key=lambda c: c.relative)
+
+
+@pytest.mark.slow
+def test_resimulated_gap_stays_within_an_active_bound() -> None:
+    # As above with the smallest gap bound active (8 mm, the rear containers bind): re-simulated, the gap
+    # stays within 0.05 % of it (measured 7.9964 mm, -0.045 %).
+    result = LaunchOptimizer(LaunchProblem(min_gap_m=0.008), TranscriptionChoice.RADAU.make(50)).solve()
+    assert ConstraintKind.GAP in result.active_kinds
+    check = result.verify()
+    gap = check.path[ConstraintKind.GAP]
+    assert gap.side == "lower" and gap.bound == 0.008
+    assert gap.relative <= 5e-4
+    assert check.worst.relative <= 5e-4

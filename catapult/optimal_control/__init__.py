@@ -37,7 +37,7 @@ from .problem import (
     Objective,
     ReleasePosition,
 )
-from .result import ActiveConstraint, BrakingProfile, LaunchProfile, OptimalLaunch, Verification
+from .result import ActiveConstraint, BrakingProfile, LaunchProfile, OptimalLaunch, PathCheck, Verification
 from .solver import HessianApproximation, Solver, SolverChoice, SolverStats
 from .sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
 from .transcription import (
@@ -70,6 +70,7 @@ __all__ = [
     "Objective",
     "OptimalControlError",
     "OptimalLaunch",
+    "PathCheck",
     "ProblemError",
     "ReleasePosition",
     "Solver",

@@ -27,8 +27,8 @@ from .nlp import LaunchNLP, Unpacked
 from .problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
 from .solver import SolverStats
 
-__all__ = ["ActiveConstraint", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "RawSolution", "Verification",
-           "build_result"]
+__all__ = ["ActiveConstraint", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "PathCheck", "RawSolution",
+           "Verification", "build_result"]
 
 #: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
 #: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
@@ -162,6 +162,37 @@ class RawSolution:
 
 
 @dataclass(frozen=True)
+class PathCheck:
+    """The worst simulated value of one path constraint of the powered phase against its bound.
+
+    Attributes
+    ----------
+    kind : ConstraintKind
+        The constraint.
+    value : float
+        The simulated value closest to (or furthest beyond) the bound, in the bound's unit.
+    bound : float
+        The bound the optimum reports (for ``PEAK_ACCEL``, the reported peak acceleration).
+    side : str
+        ``"upper"`` (value <= bound) or ``"lower"`` (value >= bound).
+    time_s : float
+        When the worst value occurs [s].
+    excess : float
+        How far the value is beyond the bound (negative: inside, by that margin).
+    relative : float
+        ``excess / |bound|`` [-].
+    """
+
+    kind: ConstraintKind
+    value: float
+    bound: float
+    side: str
+    time_s: float
+    excess: float
+    relative: float
+
+
+@dataclass(frozen=True)
 class Verification:
     """The optimised profile simulated with :func:`catapult.simulate.simulate_launch`.
 
@@ -179,6 +210,10 @@ class Verification:
         The simulation's outcome (``stopped``, ``rail_contact``, ...).
     integrator : str
         The simulation's integrator.
+    path : dict of ConstraintKind to PathCheck
+        The worst simulated value of every path constraint of the powered phase (gaps against both bounds,
+        UAV acceleration, hook force, power, thrust, peak acceleration) over the simulated samples up to the
+        release, against the bound the optimum reports.
     result : Any
         The :class:`catapult.simulate.LaunchResult`.
     """
@@ -189,7 +224,13 @@ class Verification:
     min_gap_m: float
     outcome: str
     integrator: str
-    result: Any = field(repr=False)
+    path: dict[ConstraintKind, PathCheck] = field(default_factory=dict)
+    result: Any = field(default=None, repr=False)
+
+    @property
+    def worst(self) -> PathCheck | None:
+        """The path check with the largest relative excess (None when nothing was checked)."""
+        return max(self.path.values(), key=lambda c: c.relative, default=None)
 
 
 @dataclass(frozen=True)
@@ -210,8 +251,8 @@ class OptimalLaunch:
         ``sum_i w_i J_i`` of the declared objective (without the braking regularisation).
     terms : dict of Objective to float
         Every term ``J_i`` in its unit (:data:`~.problem.OBJECTIVE_UNITS`), whatever its weight; the peak
-        acceleration is the largest along-track acceleration at the powered nodes (the epigraph slack equals it
-        when its weight is positive).
+        acceleration is the largest along-track acceleration at the powered nodes and interior points (the
+        epigraph slack equals it when its weight is positive).
     profile : LaunchProfile
         The powered phase.
     braking : BrakingProfile or None
@@ -259,8 +300,10 @@ class OptimalLaunch:
 
     @property
     def peak_accel_mps2(self) -> float:
-        """Largest along-track acceleration at the powered nodes [m/s^2]."""
-        return float(np.max(self.profile.accel_mps2))
+        """Largest along-track acceleration of the powered phase [m/s^2], over every node and every interior
+        point where the path constraints hold (collocation points, or the integrator points of multiple
+        shooting)."""
+        return self.terms[Objective.PEAK_ACCELERATION]
 
     @property
     def energy_J(self) -> float:
@@ -350,8 +393,36 @@ class OptimalLaunch:
             min_gap_m=float(summary["min_gap_m"]),
             outcome=str(summary["outcome"]),
             integrator=str(summary["integrator"]),
+            path=self._path_checks(result),
             result=result,
         )
+
+    def _path_checks(self, result: Any) -> dict[ConstraintKind, PathCheck]:
+        """The worst simulated value of each powered path constraint (see :attr:`Verification.path`)."""
+        lim = self.problem.limits()
+        attached = result.attached
+        t = attached.t
+        gaps = attached.gaps
+        thrust, speed = attached.monitored("thrust_N"), attached["v_track_mps"]
+        hook = np.sqrt(attached["hook_X_N"] ** 2 + attached["hook_Y_N"] ** 2 + attached["hook_Z_N"] ** 2)
+        series = [
+            (ConstraintKind.GAP, np.min(gaps, axis=1), lim.min_gap_m, "lower"),
+            (ConstraintKind.GAP, np.max(gaps, axis=1), lim.max_gap_m, "upper"),
+            (ConstraintKind.UAV_ACCEL, attached["uav_accel_x_mps2"], lim.max_uav_accel_mps2, "upper"),
+            (ConstraintKind.HOOK_FORCE, hook, lim.max_hook_force_N, "upper"),
+            (ConstraintKind.POWER, thrust * speed, lim.max_power_W, "upper"),
+            (ConstraintKind.MAX_FORCE, thrust, lim.max_force_N, "upper"),
+            (ConstraintKind.PEAK_ACCEL, attached.monitored("accel_track_mps2"), self.peak_accel_mps2, "upper"),
+        ]
+        checks: dict[ConstraintKind, PathCheck] = {}
+        for kind, values, bound, side in series:
+            excess = values - bound if side == "upper" else bound - values
+            k = int(np.argmax(excess))
+            check = PathCheck(kind, float(values[k]), float(bound), side, float(t[k]), float(excess[k]),
+                              float(excess[k] / abs(bound)) if bound != 0.0 else math.inf * np.sign(excess[k]))
+            if kind not in checks or check.relative > checks[kind].relative:
+                checks[kind] = check
+        return checks
 
     def summary(self) -> dict[str, Any]:
         """The numbers of ``catapult optimize --json`` (plain Python types)."""
@@ -471,8 +542,11 @@ def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats
             accel_mps2=rb["accel"], speed_mps=rb["track"][:, 1], position_m=rb["track"][:, 0], gaps_m=rb["gaps"],
             pitch_rad=u.braking_z[:, 4], state=u.braking_z)
     terms_values = np.array(nlp.terms(raw.w, q)).ravel()
-    # The epigraph slack is the peak only when its weight presses it down: report the peak itself.
-    terms_values[list(Objective).index(Objective.PEAK_ACCELERATION)] = float(np.max(profile.accel_mps2))
+    # The epigraph slack is the peak only when its weight presses it down: report the peak itself, the largest
+    # acceleration over every point where the epigraph holds (nodes and interior points: row = a - a_peak).
+    peak_rows = nlp.row_kind == ConstraintKind.PEAK_ACCEL
+    peak = u.peak_accel_mps2 + float(np.max(raw.g[peak_rows] * nlp.row_scale[peak_rows]))
+    terms_values[list(Objective).index(Objective.PEAK_ACCELERATION)] = max(peak, float(np.max(profile.accel_mps2)))
     terms = {o: float(v) for o, v in zip(Objective, terms_values, strict=True)}
     objective = float(np.dot(problem.weights(), terms_values))
     gap_rows = nlp.row_kind == ConstraintKind.GAP
