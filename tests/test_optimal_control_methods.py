@@ -3,8 +3,8 @@
 Independent answers: each method is the other's reference. The default catapult, minimal peak acceleration
 alone, N = 30: multiple shooting (RK4) and Radau and Legendre collocation discretise the dynamics
 differently (errors O(h^4) and O(h^5..6)) and impose the peak epigraph at their own nodes and interior
-points; the objectives agree to 1e-3 relative (the brief's tolerance; measured ~2e-4). IPOPT and fatrop solve the same NLP and
-reach the same optimum to 1e-3 relative (local optima of this nonconvex NLP may differ slightly).
+points; the objectives agree to 1e-3 relative (the brief's tolerance; measured ~2e-4). IPOPT and fatrop
+solve the same NLP and reach the same optimum to 1e-3 relative (local optima of this nonconvex NLP may differ slightly).
 """
 
 from __future__ import annotations
