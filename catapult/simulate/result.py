@@ -288,8 +288,9 @@ class LaunchResult:
 
         - ``peak_accel_g``: the largest along-track acceleration magnitude of the attached pair in the powered
           section, in units of ``environment.gravity_mps2`` (``max_thrust_N`` likewise: braking is not launching);
-        - ``uav_peak_accel_g``: the largest longitudinal acceleration the UAV feels (its axes c) while attached,
-          the figure to compare with ``uav.max_longitudinal_accel_g``;
+        - ``uav_peak_accel_g``: the largest longitudinal acceleration the UAV feels (its axes c) while attached
+          (powered and, if it is released late, braked), the figure to compare with
+          ``uav.max_longitudinal_accel_g``; both peaks come from segments of non-zero duration only;
         - ``min_gap_m``: the smallest gap of any container over the cart's whole run (attached and alone);
         - ``pitch_at_release_rad``: the cart's pitch relative to the rails at release; ``uav_pitch_at_release_rad``
           the UAV's (relative to frame m);
@@ -304,9 +305,14 @@ class LaunchResult:
         cart_series = [s for s in (self.attached, self.cart) if s is not None]
         gaps = np.vstack([s.gaps for s in cart_series])
         flat = int(np.argmin(gaps))
-        powered = [r for r in self.attached.runs if r.model.kind.law is not MotorLaw.BRAKE] or self.attached.runs
+        # Peaks come from samples of non-zero duration: a segment that starts and ends at the same instant (the
+        # braking segment of a release at the end of the powered section) lasts no time, and its one sample is
+        # no acceleration the pair or the UAV ever feels.
+        lasting = [r for r in self.attached.runs if r.t[-1] > r.t[0]] or self.attached.runs
+        powered = [r for r in lasting if r.model.kind.law is not MotorLaw.BRAKE] or lasting
         thrust = np.concatenate([r.monitored("thrust_N") for r in powered])
         accel = np.concatenate([r.monitored("accel_track_mps2") for r in powered])
+        uav_accel = np.concatenate([r.monitored("uav_accel_x_mps2") for r in lasting])
         limit = self.config.motor.max_force_N
         height_gain = None
         if release is not None and self.uav is not None and self.uav.t[-1] >= release.time_s + 1.0 - 1e-9:
@@ -327,7 +333,7 @@ class LaunchResult:
             "release_speed_mps": None if release is None else release.speed_mps,
             "release_position_m": None if release is None else release.position_m,
             "peak_accel_g": float(np.max(np.abs(accel)) / gravity),
-            "uav_peak_accel_g": float(np.max(np.abs(self.attached.monitored("uav_accel_x_mps2"))) / gravity),
+            "uav_peak_accel_g": float(np.max(np.abs(uav_accel)) / gravity),
             "min_gap_m": float(gaps.ravel()[flat]),
             "min_gap_container": CONTAINER_NAMES[flat % 4],
             "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, 4]),

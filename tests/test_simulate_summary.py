@@ -1,0 +1,84 @@
+"""The launch summary recomputed from the files it is written with, and peaks from the phases they describe.
+
+References: the written CSV files themselves (``attached.csv``, ``cart.csv``, ``uav.csv``, 12 significant
+digits, read back with ``numpy.genfromtxt``), recomputed here by hand, and a second launch that follows the
+same trajectory up to the release.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from catapult.parameters import CatapultConfig, with_values
+from catapult.simulate import SimulationOptions, simulate_launch
+
+#: The CSV's 12 significant digits.
+CSV_REL = 1e-11
+
+
+def _read(path: Path) -> np.ndarray:
+    return np.genfromtxt(path, delimiter=",", names=True)
+
+
+def _lasting(table: np.ndarray) -> np.ndarray:
+    """The rows of samples of non-zero duration: a trailing row at the time of the row before it is a segment
+    that starts and ends at the same instant."""
+    t = table["t_s"]
+    keep = np.ones(t.size, dtype=bool)
+    keep[1:] = t[1:] > t[:-1]
+    return table[keep]
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, dict[str, np.ndarray], CatapultConfig]:
+    config = CatapultConfig()
+    result = simulate_launch(config)
+    out = tmp_path_factory.mktemp("launch")
+    result.write(out, figures=False)
+    tables = {name: _read(out / f"{name}.csv") for name in ("attached", "cart", "uav")}
+    return result.summary, tables, config
+
+
+def test_summary_agrees_with_the_written_csv(written) -> None:
+    summary, tables, config = written
+    attached, cart, uav = tables["attached"], tables["cart"], tables["uav"]
+    g = config.environment.gravity_mps2
+    gap_columns = [c for c in attached.dtype.names if c.startswith("gap_") and c.endswith("_m")]
+    assert len(gap_columns) == 4
+    expected = {
+        "release_time_s": attached["t_s"][-1],
+        "release_speed_mps": attached["v_track_mps"][-1],
+        "release_position_m": attached["x_track_m"][-1],
+        "peak_accel_g": np.max(np.abs(_lasting(attached)["accel_track_mps2"])) / g,
+        "uav_peak_accel_g": np.max(np.abs(_lasting(attached)["uav_accel_x_mps2"])) / g,
+        "min_gap_m": min(np.min([t[c] for c in gap_columns]) for t in (attached, cart)),
+        "pitch_at_release_rad": attached["theta_rad"][-1],
+        "uav_pitch_at_release_rad": uav["theta_rad"][0],
+        "uav_airspeed_at_release_mps": uav["speed_mps"][0],
+        "uav_height_gain_1s_m": np.interp(uav["t_s"][0] + 1.0, uav["t_s"], uav["height_m"]) - uav["height_m"][0],
+        "cart_stop_position_m": cart["x_track_m"][-1],
+        "cart_stop_time_s": cart["t_s"][-1],
+        "max_thrust_N": np.max(np.abs(attached["thrust_N"])),
+    }
+    for key, value in expected.items():
+        assert summary[key] == pytest.approx(float(value), rel=CSV_REL, abs=1e-12), key
+    # The smallest gap's container is the column where it occurs.
+    where = min(((np.min(t[c]), c) for t in (attached, cart) for c in gap_columns))[1]
+    assert where == f"gap_{summary['min_gap_container'].replace('-', '_')}_m"
+
+
+def test_uav_peak_in_hook_force_release_mode_ignores_the_zero_length_braking_sample() -> None:
+    # Released by the hook force at the end of the powered section, the pair's braking segment starts and ends
+    # at the release instant (the issue: 3.64 g reported from that one sample, 1.61 g reached). Reference: the
+    # same launch released at the end of the powered section follows the same trajectory up to the release,
+    # so both peaks agree (to the event location, 1e-9 s).
+    short = SimulationOptions(uav_flight_time_s=0.2)
+    hook = simulate_launch(with_values(CatapultConfig(), {"launch.release": "hook_force"}), options=short)
+    end = simulate_launch(CatapultConfig(), options=short)
+    assert any(r.t[-1] == r.t[0] for r in hook.attached.runs)  # the zero-length segment is there
+    for key in ("uav_peak_accel_g", "peak_accel_g"):
+        assert hook.summary[key] == pytest.approx(end.summary[key], rel=1e-6), key
+    assert hook.summary["uav_peak_accel_g"] < 2.0
