@@ -66,7 +66,7 @@ def test_summary_agrees_with_the_written_csv(written) -> None:
     for key, value in expected.items():
         assert summary[key] == pytest.approx(float(value), rel=CSV_REL, abs=1e-12), key
     # The smallest gap's container is the column where it occurs.
-    where = min(((np.min(t[c]), c) for t in (attached, cart) for c in gap_columns))[1]
+    where = min((np.min(t[c]), c) for t in (attached, cart) for c in gap_columns)[1]
     assert where == f"gap_{summary['min_gap_container'].replace('-', '_')}_m"
 
 
