@@ -270,7 +270,7 @@ class Track(_Group):
     )
     powered_length_m: float = _param(
         8.0, "m", "(0, 1000]", "Length of the powered (linear-motor) section from x_m = 0",
-        "assumed: 14.7 m/s^2 over 8 m gives 15.3 m/s, above the UAV's ~9 m/s stall speed",
+        "assumed: 14.7 m/s^2 over 8 m gives a 15.3 m/s release (sqrt(2 a L); simulated 15.34 m/s)",
     )
     braking_length_m: float = _param(
         4.0, "m", "(0, 1000]", "Length of the braking section after the powered section",
@@ -572,8 +572,9 @@ class UAV(_Group):
     mount_pitch_rad: float = _param(
         0.0, "rad", "(-pi/2, pi/2)",
         "Pitch of axes c relative to s, positive nose up (R_c/s = (5.5) with theta = value)",
-        "assumed: level mounting; a nose-up mount makes the wing lift the cart off its rails before release "
-        "(at 4 deg the lift exceeds the UAV's weight from about 12 m/s, more than flux pinning holds)",
+        "assumed: level mounting; at a 4 deg nose-up mount the wing lifts 1.7 times the UAV's weight at the "
+        "15.3 m/s release, and the pair rises on its rails (largest gap 20 mm, still below the 25 mm cooling "
+        "height: the flux pinning holds it, no lift-off)",
     )
     wing_area_m2: float = _param(
         0.35, "m^2", "(0, 100]", "Reference wing area S",
@@ -658,7 +659,7 @@ class Motor(_Group):
     )
     max_power_W: float = _param(
         6000.0, "W", "(0, 1e7]", "Largest electrical power of the motor drive",
-        "assumed: 2.7x the 2.2 kW needed at the end of a 2 g, 8 m stroke",
+        "assumed: 2.9x the 2.1 kW (F v) needed at the end of a 2 g, 8 m stroke",
     )
     max_slew_Nps: float = _param(
         4000.0, "N/s", "(0, 1e7]", "Largest rate of change of the thrust",
@@ -715,7 +716,9 @@ class Launch(_Group):
     )
     release_speed_mps: float = _param(
         15.0, "m/s", "(0, 1000]", 'Release speed, used when release = "speed", and the optimiser\'s target',
-        "assumed: 1.7x the UAV's ~9 m/s stall speed",
+        "assumed: 15 m/s. At the mounted angle of attack (level mount) the wing then carries only ~78 % of "
+        "the UAV's weight: released there the UAV sinks ~17 mm before its nose-up moment (cm0 > 0) makes it "
+        "climb; released at 12 m/s it reaches the ground within 0.4 s",
     )
     release_hook_force_N: float = _param(
         0.0, "N", "[-1e5, 1e5]", 'Longitudinal hook-force threshold, used when release = "hook_force"',

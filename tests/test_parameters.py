@@ -376,6 +376,10 @@ def test_lateral_ratio_and_damping_at_the_static_gap() -> None:
     share = (config.cart.mass_kg + config.uav.mass_kg) / 4.0
     zeta = lev.vertical_damping_Nspm / (2.0 * math.sqrt(stiffness * share))
     assert 0.08 < zeta < 0.12
+    assert stiffness == pytest.approx(1700.0, rel=0.03)  # the source's "stiffness 1.7 kN/m"
+    # Lateral: "~10 % of critical laterally (stiffness 0.39 kN/m, 1.5 kg share)".
+    zeta_lateral = lev.lateral_damping_Nspm / (2.0 * math.sqrt(lateral_stiffness * share))
+    assert 0.08 < zeta_lateral < 0.12
 
 
 def test_uav_below_the_rails_is_rejected() -> None:

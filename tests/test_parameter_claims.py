@@ -1,0 +1,118 @@
+"""Every claim a default parameter's ``source`` makes about the simulated behaviour, checked on the simulation.
+
+Each test quotes the claim (``catapult.parameters``, the field's ``source``) and checks it against a launch
+simulated with the exported model; the arithmetic of a claim is redone here by hand (standard gravity,
+``1/2 rho V^2 S C_L`` for the lift, ``v^2 = 2 a s``). Claims about the static levitation (the ~10 mm static
+gap, ``F_y / F_z`` and the damping ratios) are checked in ``tests/test_parameters.py``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import numpy as np
+import pytest
+
+from catapult.parameters import UAV, CatapultConfig, Launch, Motor, Track, with_values
+from catapult.simulate import EventKind, SimulationOptions, simulate_launch
+
+
+def _source(group: type, name: str) -> str:
+    return next(f.metadata["source"] for f in fields(group) if f.name == name)
+
+
+@pytest.fixture(scope="module")
+def default():
+    return simulate_launch(CatapultConfig())
+
+
+@pytest.fixture(scope="module")
+def two_g():
+    # The 2 g, 8 m stroke the motor's sources size against (19.6 m/s^2).
+    return simulate_launch(with_values(CatapultConfig(), {"launch.acceleration_mps2": 19.6}))
+
+
+def test_acceleration_and_powered_length_give_15_3_mps(default) -> None:
+    # launch.acceleration_mps2 and track.powered_length_m: "15.3 m/s after the 8 m powered section",
+    # sqrt(2 a L) = sqrt(2 * 14.7 * 8) = 15.336 m/s; the simulated pair follows the commanded acceleration.
+    assert "15.3 m/s" in _source(Launch, "acceleration_mps2") and "15.3 m/s" in _source(Track, "powered_length_m")
+    assert default.summary["release_speed_mps"] == pytest.approx(math.sqrt(2 * 14.7 * 8.0), abs=1e-3)
+    assert round(default.summary["release_speed_mps"], 1) == 15.3
+    assert default.summary["peak_accel_g"] == pytest.approx(14.7 / 9.80665, rel=1e-3)  # "1.5 g"
+
+
+def test_brake_stops_the_cart_within_the_braking_section(default, two_g) -> None:
+    # launch.brake_force_N: "stops the cart within the braking section"; track.braking_length_m: "250 N on the
+    # 4 kg cart stops it from 17.7 m/s in 2.5 m" (17.7^2 / (2 * 62.5) = 2.51 m; drag only shortens it).
+    assert "within the braking section" in _source(Launch, "brake_force_N")
+    track = CatapultConfig().track
+    end = track.powered_length_m + track.braking_length_m
+    for run in (default, two_g):
+        assert run.summary["outcome"] == "stopped"
+        assert track.powered_length_m < run.summary["cart_stop_position_m"] < end
+    assert two_g.summary["release_speed_mps"] == pytest.approx(17.7, abs=0.05)
+    braked = two_g.summary["cart_stop_position_m"] - track.powered_length_m
+    assert braked <= 17.7**2 / (2 * 250.0 / 4.0) + 0.01
+
+
+def test_motor_limits_against_the_2_g_stroke(two_g) -> None:
+    # motor.max_force_N: "3x the 118 N needed to accelerate cart and UAV at 2 g" (6 kg x 19.6 m/s^2 = 117.6 N;
+    # the UAV's 8 N propeller and the drag shift the simulated thrust by a few newtons);
+    # motor.max_power_W: "2.9x the 2.1 kW (F v) needed at the end of a 2 g, 8 m stroke".
+    assert "118 N" in _source(Motor, "max_force_N") and "2.1 kW" in _source(Motor, "max_power_W")
+    attached = two_g.attached
+    thrust = attached.monitored("thrust_N")
+    power = thrust * attached["v_track_mps"]
+    assert np.max(thrust) == pytest.approx(118.0, rel=0.03)
+    assert 400.0 / np.max(thrust) == pytest.approx(3.0, abs=0.5)
+    assert np.max(power) == pytest.approx(2100.0, rel=0.05)
+    assert 6000.0 / np.max(power) == pytest.approx(2.9, abs=0.05)
+
+
+def test_containers_spread_so_the_pitch_stiffness_holds_the_thrust_moment(default) -> None:
+    # cart.container_x_m: "spread along a 0.6 m frame so the pitch stiffness holds the thrust moment": the
+    # default launch pitches the cart but no container comes near its rail.
+    assert default.contact is None
+    assert default.summary["min_gap_m"] > 0.005
+
+
+def test_a_4_degree_mount_lifts_the_uav_but_not_the_pair_off_its_rails() -> None:
+    # uav.mount_pitch_rad: "at a 4 deg nose-up mount the wing lifts 1.7 times the UAV's weight at the 15.3 m/s
+    # release, and the pair rises on its rails (largest gap 20 mm, still below the 25 mm cooling height: the
+    # flux pinning holds it, no lift-off)". Lift by hand from the simulated angle of attack and airspeed of the
+    # UAV at release: 1/2 rho V^2 S (C_L0 + C_L_alpha alpha).
+    source = _source(UAV, "mount_pitch_rad")
+    assert "1.7 times" in source and "20 mm" in source
+    config = with_values(CatapultConfig(), {"uav.mount_pitch_rad": math.radians(4.0)})
+    result = simulate_launch(config, options=SimulationOptions(uav_flight_time_s=0.5))
+    uav, env = config.uav, config.environment
+    start = result.uav.sample(0)
+    lift = 0.5 * env.air_density_kgpm3 * start["airspeed_mps"] ** 2 * uav.wing_area_m2 * (
+        uav.cl0 + uav.cl_alpha_per_rad * start["alpha_rad"])
+    assert lift / (uav.mass_kg * env.gravity_mps2) == pytest.approx(1.7, abs=0.05)
+    largest = float(np.max(result.attached.gaps))
+    assert largest == pytest.approx(0.020, abs=0.0005)
+    assert largest < config.levitation.field_cooling_height_m
+    assert result.contact is None and result.release is not None
+
+
+def test_release_speed_rationale_at_the_mounted_angle_of_attack(default) -> None:
+    # launch.release_speed_mps: "At the mounted angle of attack (level mount) the wing then carries only ~78 %
+    # of the UAV's weight: released there the UAV sinks ~17 mm before its nose-up moment (cm0 > 0) makes it
+    # climb; released at 12 m/s it reaches the ground within 0.4 s".
+    source = _source(Launch, "release_speed_mps")
+    assert "78 %" in source and "17 mm" in source and "0.4 s" in source
+    config = CatapultConfig()
+    uav, env = config.uav, config.environment
+    start = default.uav.sample(0)
+    lift = 0.5 * env.air_density_kgpm3 * start["airspeed_mps"] ** 2 * uav.wing_area_m2 * (
+        uav.cl0 + uav.cl_alpha_per_rad * start["alpha_rad"])
+    assert lift / (uav.mass_kg * env.gravity_mps2) == pytest.approx(0.78, abs=0.01)
+    height = default.uav.height_m - default.uav.height_m[0]
+    assert float(np.min(height)) == pytest.approx(-0.017, abs=0.001)
+    assert uav.cm0 > 0 and default.summary["uav_height_gain_1s_m"] > 0.0
+    slow = simulate_launch(with_values(config, {"launch.release": "speed", "launch.release_speed_mps": 12.0}))
+    ground = slow.event(EventKind.UAV_GROUND)
+    assert ground is not None and slow.summary["uav_outcome"] == "ground_contact"
+    assert ground.time_s - slow.release.time_s < 0.4
