@@ -157,3 +157,20 @@ def test_resimulated_gap_stays_within_an_active_bound() -> None:
     assert gap.side == "lower" and gap.bound == 0.008
     assert gap.relative <= 5e-4
     assert check.worst.relative <= 5e-4
+
+
+def test_an_inclined_launch_starts_at_rest_under_the_holding_thrust() -> None:
+    # On a 5 deg base the motor holds the pair at rest before the launch: F(0) is the rest state's holding
+    # thrust, (m_cart + m_uav) g sin(5 deg) by statics (formerly F(0) = 0, and the cart rolled back at t = 0),
+    # and the first node's along-track acceleration is zero (the UAV's propeller off, as in the rest state).
+    import math
+
+    from catapult.parameters import CatapultConfig, with_values
+
+    config = with_values(CatapultConfig(), {"track.base_inclination_rad": math.radians(5.0),
+                                            "launch.uav_thrust_N": 0.0})
+    result = LaunchOptimizer(LaunchProblem(config), TranscriptionChoice.RADAU.make(N)).solve()
+    weight = (config.cart.mass_kg + config.uav.mass_kg) * config.environment.gravity_mps2
+    assert result.profile.thrust_N[0] == pytest.approx(weight * math.sin(math.radians(5.0)), abs=1e-9)
+    assert result.profile.accel_mps2[0] == pytest.approx(0.0, abs=1e-9)
+    assert result.release_speed_mps == pytest.approx(result.problem.target, abs=1e-6)

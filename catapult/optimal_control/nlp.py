@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from catapult.equilibrium import initial_state
+from catapult.equilibrium import rest_equilibrium
 
 from .phases import Phase, braking_phase, powered_phase
 from .problem import Q_NAMES, ConstraintKind, LaunchProblem, Objective, ReleasePosition
@@ -464,7 +464,8 @@ class LaunchNLP:
         self.check_compatible(problem)
         lim = problem.limits()
         lbx, ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
-        rest = initial_state(problem.config)
+        rest_eq = rest_equilibrium(problem.config)
+        rest = rest_eq.state
         states = np.concatenate([self.idx_pz[:, :12], self.idx_ph[..., :12].reshape(-1, 12), self.idx_bz,
                                  self.idx_bh.reshape(-1, 12)])
         for column, bound in _STATE_BOX.items():
@@ -472,8 +473,8 @@ class LaunchNLP:
         lbx[self.idx_pz[0, :12]] = ubx[self.idx_pz[0, :12]] = rest
         force = np.concatenate([self.idx_pz[:, 12], self.idx_ph[..., 12].ravel()])
         lbx[force], ubx[force] = 0.0, lim.max_force_N
-        if problem.thrust_starts_at_zero:
-            ubx[self.idx_pz[0, 12]] = 0.0
+        if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (0 N on a level base)
+            lbx[self.idx_pz[0, 12]] = ubx[self.idx_pz[0, 12]] = rest_eq.u[0]
         durations = np.concatenate([self.idx_pg[:, 0], self.idx_bg[:, 0], self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
         lbx[self.idx_pg[:, 1]], ubx[self.idx_pg[:, 1]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2

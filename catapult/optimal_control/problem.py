@@ -10,8 +10,8 @@ The launch has two phases (paper section 8):
 
 Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set):
 
-* at the start: the rest state of :func:`catapult.equilibrium.initial_state`, ``F(0) = 0`` unless
-  ``thrust_starts_at_zero`` is False;
+* at the start: the rest state of :func:`catapult.equilibrium.initial_state` and, unless
+  ``thrust_starts_at_zero`` is False, ``F(0)`` its holding thrust (0 N on a level base);
 * along the powered phase, at every node and collocation point: ``0 <= F <= motor.max_force_N``,
   ``|dF/dt| <= motor.max_slew_Nps``, mechanical power ``F v <= motor.max_power_W`` (``v`` the speed along
   the rails), the four gaps in ``[min_gap_m, max_gap_m]``, the UAV's longitudinal acceleration (``uav_accel``
@@ -242,7 +242,9 @@ class LaunchProblem:
     release : ReleasePosition
         Release anywhere in the powered section, or exactly at its end.
     thrust_starts_at_zero : bool
-        ``F(0) = 0`` (the motor is off at rest and ramps up within its slew rate); otherwise ``F(0)`` is free.
+        ``F(0)`` is the thrust that holds the cart at rest (:func:`catapult.equilibrium.rest_equilibrium`:
+        0 N on a level base, the along-track weight on an inclined one), and the motor ramps up from it within
+        its slew rate; otherwise ``F(0)`` is free.
     braking : bool
         Include the braking phase of the cart alone (changes the NLP's structure).
     braking_regularization : float
