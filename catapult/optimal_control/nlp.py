@@ -473,8 +473,9 @@ class LaunchNLP:
         lbx[self.idx_pz[0, :12]] = ubx[self.idx_pz[0, :12]] = rest
         force = np.concatenate([self.idx_pz[:, 12], self.idx_ph[..., 12].ravel()])
         lbx[force], ubx[force] = 0.0, lim.max_force_N
-        if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (0 N on a level base)
-            lbx[self.idx_pz[0, 12]] = ubx[self.idx_pz[0, 12]] = rest_eq.u[0]
+        if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (0 N on a level base,
+            # where Newton leaves ~1e-21 N of rounding: clipped into the thrust's own bounds)
+            lbx[self.idx_pz[0, 12]] = ubx[self.idx_pz[0, 12]] = np.clip(rest_eq.u[0], 0.0, lim.max_force_N)
         durations = np.concatenate([self.idx_pg[:, 0], self.idx_bg[:, 0], self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
         lbx[self.idx_pg[:, 1]], ubx[self.idx_pg[:, 1]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
