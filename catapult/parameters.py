@@ -302,6 +302,10 @@ class Cart(_Group):
         z_s of the linear-motor line of action [m].
     drag_area_m2 : float
         Drag area C_D A of the cart [m^2].
+    deck_z_m : float
+        z_s of the top deck [m] (z_s down; the UAV rides above it).
+    deck_half_length_m, deck_half_width_m : float
+        The deck is the rectangle ``|x_s| <= deck_half_length_m``, ``|y_s| <= deck_half_width_m`` [m].
     """
 
     GROUP: ClassVar[str] = "cart"
@@ -359,6 +363,18 @@ class Cart(_Group):
     drag_area_m2: float = _param(
         0.02, "m^2", "[0, 10]", "Drag area C_D * A of the cart (Q_A^S, section 7)",
         "assumed: frontal area 0.25 x 0.08 m of a bluff box, C_D ~ 1",
+    )
+    deck_z_m: float = _param(
+        -0.04, "m", "[-1, 1]", "z_s of the cart's top deck, the rectangle the UAV must clear (z_s down)",
+        "assumed: top face of the uniform 0.6 x 0.25 x 0.08 m box of the inertia sources",
+    )
+    deck_half_length_m: float = _param(
+        0.30, "m", "(0, 5]", "The deck spans x_s = +-value",
+        "assumed: top face of the uniform 0.6 x 0.25 x 0.08 m box of the inertia sources",
+    )
+    deck_half_width_m: float = _param(
+        0.125, "m", "(0, 5]", "The deck spans y_s = +-value",
+        "assumed: top face of the uniform 0.6 x 0.25 x 0.08 m box of the inertia sources",
     )
 
 
@@ -519,6 +535,11 @@ class UAV(_Group):
         Largest force the hook may carry [N].
     max_longitudinal_accel_g : float
         Largest longitudinal acceleration the airframe tolerates [g, standard gravity].
+    underside_z_m : float
+        z_c of the UAV's keel line below its centre of mass [m] (axes c, z down).
+    underside_front_x_m, underside_rear_x_m : float
+        x_c of the keel line's front and rear ends from the centre of mass [m]: the UAV's underside, the
+        outline that must clear the cart's deck after the release (:mod:`catapult.simulate.separation`).
     """
 
     GROUP: ClassVar[str] = "uav"
@@ -629,6 +650,20 @@ class UAV(_Group):
         4.0, "g", "(0, 100]", "Largest longitudinal acceleration the airframe tolerates, in standard gravities",
         _UAV_SOURCE,
     )
+    underside_z_m: float = _param(
+        0.03, "m", "[0, 5]",
+        "z_c of the UAV's underside (its keel line, the outline that must clear the cart) below its centre of mass",
+        _UAV_SOURCE + "; carried on a cradle 30 mm above the deck, so the keel clears the braking cart by "
+        "~15 mm after the default release",
+    )
+    underside_front_x_m: float = _param(
+        0.25, "m", "[0, 5]", "x_c of the front end of the UAV's keel line, from its centre of mass",
+        _UAV_SOURCE + "; fuselage pod (the tail boom sits above the keel line)",
+    )
+    underside_rear_x_m: float = _param(
+        -0.30, "m", "[-5, 0]", "x_c of the rear end of the UAV's keel line, from its centre of mass",
+        _UAV_SOURCE + "; fuselage pod (the tail boom sits above the keel line)",
+    )
 
 
 @dataclass(frozen=True)
@@ -718,7 +753,8 @@ class Launch(_Group):
         15.0, "m/s", "(0, 1000]", 'Release speed, used when release = "speed", and the optimiser\'s target',
         "assumed: 15 m/s. At the mounted angle of attack (level mount) the wing then carries only ~78 % of "
         "the UAV's weight: released there the UAV sinks ~17 mm before its nose-up moment (cm0 > 0) makes it "
-        "climb; released at 12 m/s it reaches the ground within 0.4 s",
+        "climb; released at 12 m/s it falls onto the cart coasting beneath it and reaches the ground "
+        "within 0.4 s",
     )
     release_hook_force_N: float = _param(
         0.0, "N", "[-1e5, 1e5]", 'Longitudinal hook-force threshold, used when release = "hook_force"',
@@ -811,6 +847,15 @@ def _cross_check(config: CatapultConfig) -> None:
                 "(z_s points down: the UAV rides above the containers, not below the rails)",
                 field=name,
             )
+    # The UAV's keel line must start above the deck (axes c pitched by the mount angle about y_s).
+    c, s_ = math.cos(uav.mount_pitch_rad), math.sin(uav.mount_pitch_rad)
+    for end in (uav.underside_front_x_m, uav.underside_rear_x_m):
+        z_s = uav.cg_z_m - s_ * end + c * uav.underside_z_m
+        if z_s >= cart.deck_z_m:
+            raise ConfigError(
+                f"uav.underside_z_m = {uav.underside_z_m!r}: the UAV's keel line (x_c = {end!r} m) would sit at "
+                f"z_s = {z_s:.6g} m, expected a value < cart.deck_z_m = {cart.deck_z_m!r} m (above the deck, "
+                "z_s down)", field="uav.underside_z_m")
 
 
 def _cart_inertia(cart: Cart) -> np.ndarray:

@@ -114,5 +114,7 @@ def test_release_speed_rationale_at_the_mounted_angle_of_attack(default) -> None
     assert uav.cm0 > 0 and default.summary["uav_height_gain_1s_m"] > 0.0
     slow = simulate_launch(with_values(config, {"launch.release": "speed", "launch.release_speed_mps": 12.0}))
     ground = slow.event(EventKind.UAV_GROUND)
-    assert ground is not None and slow.summary["uav_outcome"] == "ground_contact"
-    assert ground.time_s - slow.release.time_s < 0.4
+    assert ground is not None and ground.time_s - slow.release.time_s < 0.4
+    # On its way down it first lands on the cart coasting beneath it (the first failure is the one reported).
+    assert slow.separation.touched and slow.separation.contact_time_s < ground.time_s
+    assert slow.summary["uav_outcome"] == "cart_contact" and slow.exit_code == 1

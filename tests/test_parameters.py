@@ -84,7 +84,7 @@ def test_p_names_match_model_vector() -> None:
         f"{group}.{f.name}" for group in pm.MODEL_GROUPS for f in dataclasses.fields(getattr(config, group))
     ]
     assert list(pm.P_NAMES) == expected
-    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 57
+    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 63  # 57 plus the deck (3) and the UAV keel line (3)
     assert p.dtype == np.float64
     for i, name in enumerate(pm.P_NAMES):
         group, key = name.split(".")
@@ -132,8 +132,11 @@ _SAFE_FIELDS = [
     if not isinstance(f.default, ReleaseMode)
     and "inertia" not in f.name
     and f.name not in ("uav_thrust_N", "max_thrust_N", "brake_force_N", "max_brake_force_N", "mass_kg")
-    # fields with a cross-field bound (the UAV rides above the containers): tested on their own
-    and f"{g}.{f.name}" not in ("uav.cg_z_m", "uav.hook_z_m", "cart.container_z_m")
+    # fields with a cross-field bound (the UAV rides above the containers, its keel above the deck): tested
+    # on their own
+    and f"{g}.{f.name}" not in ("uav.cg_z_m", "uav.hook_z_m", "cart.container_z_m", "cart.deck_z_m",
+                                "uav.underside_z_m", "uav.underside_front_x_m", "uav.underside_rear_x_m",
+                                "uav.mount_pitch_rad")
 ]
 
 

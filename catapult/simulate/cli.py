@@ -91,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
             else:
                 if result.contact is not None:
                     print(f"catapult simulate: {result.contact.report()}", file=sys.stderr)
+                elif result.separation is not None and result.separation.touched:
+                    print(f"catapult simulate: {result.separation.report()}", file=sys.stderr)
                 elif result.exit_code != EXIT_OK:
                     print(f"catapult simulate: the launch did not end well: {result.summary['outcome']}, "
                           f"released: {result.summary['released']}", file=sys.stderr)

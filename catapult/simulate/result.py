@@ -28,6 +28,7 @@ from catapult.parameters import CatapultConfig
 from .engine import STATE_NAMES, SegmentRun
 from .events import CONTAINER_NAMES, EventKind
 from .options import SimulationOptions
+from .separation import Separation, separation
 from .thrust import MotorLaw
 
 __all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchResult", "TimeSeries"]
@@ -45,6 +46,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "uav_pitch_at_release_rad",
     "uav_airspeed_at_release_mps",
     "uav_height_gain_1s_m",
+    "min_clearance_m",
     "cart_stop_position_m",
     "cart_stop_time_s",
     "contact",
@@ -296,8 +298,11 @@ class LaunchResult:
           the UAV's (relative to frame m);
         - ``uav_height_gain_1s_m``: the UAV's height 1 s after release minus its height at release (linear
           interpolation between output steps); ``uav_airspeed_at_release_mps`` its true airspeed (no wind);
+        - ``min_clearance_m``: the smallest clearance between the UAV's underside and the cart's deck after the
+          release (:mod:`catapult.simulate.separation`);
         - ``outcome``: ``stopped``, ``rail_contact``, ``overrun``, ``left_track`` or ``time_limit``;
-          ``uav_outcome``: ``flying``, ``ground_contact`` or ``pitch_limit``.
+          ``uav_outcome``: ``flying``, ``cart_contact`` (the UAV touched the cart after the release),
+          ``ground_contact`` or ``pitch_limit``.
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -340,6 +345,7 @@ class LaunchResult:
             "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, 4]),
             "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["speed_mps"],
             "uav_height_gain_1s_m": height_gain,
+            "min_clearance_m": None if self.separation is None else self.separation.min_clearance_m,
             "cart_stop_position_m": None if stop is None else stop.position_m,
             "cart_stop_time_s": None if stop is None else stop.time_s,
             "contact": None if self.contact is None else self.contact.to_dict(),
@@ -353,9 +359,18 @@ class LaunchResult:
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
 
+    @cached_property
+    def separation(self) -> Separation | None:
+        """Clearance between the UAV and the cart after the release (None without both bodies)."""
+        if self.uav is None or self.cart is None:
+            return None
+        return separation(self.config, self.cart.t, self.cart.x, self.uav.t, self.uav.x)
+
     def _uav_outcome(self) -> str | None:
         if self.uav is None:
             return None
+        if self.separation is not None and self.separation.touched:
+            return "cart_contact"
         if self.event(EventKind.UAV_GROUND) is not None:
             return "ground_contact"
         if self.event(EventKind.UAV_PITCH_LIMIT) is not None:

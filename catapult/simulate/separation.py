@@ -1,0 +1,156 @@
+"""Separation after the release: does the UAV clear the cart?
+
+After the release the cart and the UAV are integrated as two bodies (:mod:`catapult.simulate.launch`); the
+braking cart falls back under the UAV, which sinks while its wing builds up lift. This module measures, at
+every sample of the UAV's flight, the clearance between two documented outlines:
+
+* the UAV's underside: its keel line, the segment from ``x_c = uav.underside_rear_x_m`` to
+  ``uav.underside_front_x_m`` at ``z_c = uav.underside_z_m`` below its centre of mass (axes c), sampled at
+  :data:`KEEL_POINTS` evenly spaced points;
+* the cart's top: the deck rectangle ``|x_s| <= cart.deck_half_length_m``, ``|y_s| <= cart.deck_half_width_m``
+  in the plane ``z_s = cart.deck_z_m`` (frame s of the cart).
+
+The clearance of a keel point is its height above the deck plane (in s, z down) when it lies over the deck,
+and its distance to the deck's nearest edge otherwise; the clearance of the pair is the smallest over the
+keel. It is zero or negative when they touch: a physics failure of the launch (``uav_outcome``
+``"cart_contact"``, exit 1), reported with the time and the clearance. The first touch is located by
+bisection (to 1e-9 s) on the trajectories interpolated linearly between their samples (1 ms apart by
+default); after the cart stops it is held at its last state.
+
+Positions are in frame f, angles of both bodies relative to frame m (DESIGN.md): a body's rotation from f is
+``R(phi, theta, psi) R_m/f`` with ``R`` of (5.5) and ``R_m/f`` the same matrix of the base angles.
+
+NumPy only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from catapult.parameters import CatapultConfig
+
+__all__ = ["KEEL_POINTS", "Separation", "clearance", "separation"]
+
+#: Points of the keel line where the clearance is measured (2.3 cm apart for the default 0.55 m keel).
+KEEL_POINTS = 25
+#: Bisection tolerance of the first touch [s].
+_TIME_TOL_S = 1e-9
+
+
+def _rotation(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """(5.5): ``v_body = R v_reference``, stacked over the leading axis, shape ``(n, 3, 3)``."""
+    cf, sf, ct, st, cp, sp = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi))
+    return np.stack([
+        np.stack([ct * cp, ct * sp, -st], axis=-1),
+        np.stack([sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct], axis=-1),
+        np.stack([cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct], axis=-1),
+    ], axis=-2)
+
+
+def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> np.ndarray:
+    """Clearance [m] between the UAV's keel line and the cart's deck, at each pair of states.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        Gives the outlines and the base angles.
+    cart_x, uav_x : numpy.ndarray, shape (n, 12)
+        States of the cart alone (pole at its centre of mass) and of the UAV (pole at its centre of mass).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        Smallest clearance over the keel (zero or negative: touching).
+    """
+    cart_x, uav_x = np.atleast_2d(cart_x), np.atleast_2d(uav_x)
+    cart, uav, track = config.cart, config.uav, config.track
+    base = _rotation(np.array(track.base_bank_rad), np.array(track.base_inclination_rad), np.array(0.0))
+    r_cart = _rotation(cart_x[:, 3], cart_x[:, 4], cart_x[:, 5]) @ base  # R_s/f
+    r_uav = _rotation(uav_x[:, 3], uav_x[:, 4], uav_x[:, 5]) @ base  # R_c/f
+    xs = np.linspace(uav.underside_rear_x_m, uav.underside_front_x_m, KEEL_POINTS)
+    keel_c = np.stack([xs, np.zeros_like(xs), np.full_like(xs, uav.underside_z_m)])  # (3, k)
+    keel_f = uav_x[:, :3, None] + np.transpose(r_uav, (0, 2, 1)) @ keel_c  # (n, 3, k)
+    keel_s = r_cart @ (keel_f - cart_x[:, :3, None])
+    dx = np.maximum(np.abs(keel_s[:, 0]) - cart.deck_half_length_m, 0.0)
+    dy = np.maximum(np.abs(keel_s[:, 1]) - cart.deck_half_width_m, 0.0)
+    above = cart.deck_z_m - keel_s[:, 2]  # z_s down: positive above the deck plane
+    over = (dx == 0.0) & (dy == 0.0)
+    distance = np.where(over, above, np.sqrt(dx * dx + dy * dy + np.maximum(above, 0.0) ** 2))
+    return np.min(distance, axis=1)
+
+
+@dataclass(frozen=True)
+class Separation:
+    """Clearance between the UAV and the cart after the release.
+
+    Attributes
+    ----------
+    min_clearance_m : float
+        Smallest clearance over the UAV's flight [m] (negative: the outlines overlap).
+    min_time_s : float
+        When it occurs [s].
+    contact_time_s : float or None
+        The first touch (clearance 0), located to 1e-9 s; None when they never touch.
+    """
+
+    min_clearance_m: float
+    min_time_s: float
+    contact_time_s: float | None
+
+    @property
+    def touched(self) -> bool:
+        """The UAV touched the cart."""
+        return self.contact_time_s is not None
+
+    def report(self) -> str:
+        """One line for error reports."""
+        if self.contact_time_s is None:
+            return f"the UAV clears the cart by {self.min_clearance_m * 1e3:.4g} mm (at t = {self.min_time_s:.6f} s)"
+        return (f"the UAV touches the cart at t = {self.contact_time_s:.9f} s: its underside comes within "
+                f"{self.min_clearance_m * 1e3:.4g} mm of the deck (at t = {self.min_time_s:.6f} s)")
+
+
+def _interpolate(t: np.ndarray, x: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """Linear interpolation of every state, held at the ends."""
+    return np.column_stack([np.interp(times, t, x[:, k]) for k in range(x.shape[1])])
+
+
+def separation(config: CatapultConfig, cart_t: np.ndarray, cart_x: np.ndarray, uav_t: np.ndarray,
+               uav_x: np.ndarray) -> Separation:
+    """The :class:`Separation` of a launch from the cart's and the UAV's samples after the release.
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult.
+    cart_t, cart_x : numpy.ndarray
+        Times [s] (increasing, repeats allowed) and states (n, 12) of the cart alone.
+    uav_t, uav_x : numpy.ndarray
+        The same for the UAV.
+    """
+    cart_t, uav_t = np.asarray(cart_t, dtype=float), np.asarray(uav_t, dtype=float)
+    cart_x, uav_x = np.asarray(cart_x, dtype=float), np.asarray(uav_x, dtype=float)
+    values = clearance(config, _interpolate(cart_t, cart_x, uav_t), uav_x)
+    k = int(np.argmin(values))
+    touching = np.flatnonzero(values <= 0.0)
+    if touching.size == 0:
+        return Separation(float(values[k]), float(uav_t[k]), None)
+    first = int(touching[0])
+    if first == 0:
+        return Separation(float(values[k]), float(uav_t[k]), float(uav_t[0]))
+
+    def at(time: float) -> float:
+        return float(clearance(config, _interpolate(cart_t, cart_x, np.array([time])),
+                               _interpolate(uav_t, uav_x, np.array([time])))[0])
+
+    lo, hi = float(uav_t[first - 1]), float(uav_t[first])
+    while hi - lo > _TIME_TOL_S:
+        mid = 0.5 * (lo + hi)
+        if at(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return Separation(float(values[k]), float(uav_t[k]), hi if math.isfinite(hi) else None)
