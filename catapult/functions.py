@@ -17,7 +17,7 @@ __all__ = ["FUNCTION_NAMES", "generated_dir", "load", "manifest"]
 #: Every function ``catapult derive`` exports.
 FUNCTION_NAMES: tuple[str, ...] = (
     "cart_alone_ode", "cart_alone_outputs", "cart_ode", "cart_ode_jac_u", "cart_ode_jac_x", "cart_outputs",
-    "release_state", "rigid_body_accel", "rigid_body_ode", "uav_ode", "uav_outputs",
+    "release_state", "rigid_body_accel", "rigid_body_ode", "uav_ode", "uav_outputs", "uav_pitch_hold",
 )
 
 

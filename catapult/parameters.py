@@ -540,6 +540,17 @@ class UAV(_Group):
     underside_front_x_m, underside_rear_x_m : float
         x_c of the keel line's front and rear ends from the centre of mass [m]: the UAV's underside, the
         outline that must clear the cart's deck after the release (:mod:`catapult.simulate.separation`).
+    cl_delta_e_per_rad, cm_delta_e_per_rad : float
+        Elevator lift and pitching-moment derivatives [1/rad] (the control load ``Q_delta^B`` of (7.3)).
+    max_elevator_rad : float
+        Elevator travel [rad].
+    pitch_hold_attitude_rad : float
+        Pitch to the horizon held after the release [rad].
+    pitch_hold_kp : float
+        Attitude gain of the pitch hold [-]: ``delta_e = d_max tanh((kp (theta_h - theta_ref) + kq q) / d_max)``
+        (``catapult.uav_control``; zero gains: neutral controls).
+    pitch_hold_kq_s : float
+        Pitch-rate gain of the pitch hold [s].
     """
 
     GROUP: ClassVar[str] = "uav"
@@ -654,7 +665,8 @@ class UAV(_Group):
         0.03, "m", "[0, 5]",
         "z_c of the UAV's underside (its keel line, the outline that must clear the cart) below its centre of mass",
         _UAV_SOURCE + "; carried on a cradle 30 mm above the deck, so the keel clears the braking cart by "
-        "~15 mm after the default release",
+        "~6 mm after the default release (the pitch hold rotates the nose up, the tail down; ~15 mm with "
+        "neutral controls)",
     )
     underside_front_x_m: float = _param(
         0.25, "m", "[0, 5]", "x_c of the front end of the UAV's keel line, from its centre of mass",
@@ -663,6 +675,33 @@ class UAV(_Group):
     underside_rear_x_m: float = _param(
         -0.30, "m", "[-5, 0]", "x_c of the rear end of the UAV's keel line, from its centre of mass",
         _UAV_SOURCE + "; fuselage pod (the tail boom sits above the keel line)",
+    )
+    cl_delta_e_per_rad: float = _param(
+        0.35, "1/rad", "[-10, 10]", "Elevator lift derivative dC_L/d(delta_e) (delta_e > 0 trailing edge down)",
+        _UAV_SOURCE + "; with cm_delta_e_per_rad it puts the elevator's lift 0.71 m behind the centre of mass "
+        "(-c cm_de / cl_de), the tail arm of a 1.1 m fuselage",
+    )
+    cm_delta_e_per_rad: float = _param(
+        -1.0, "1/rad", "[-20, 20]", "Elevator pitching-moment derivative dC_m/d(delta_e) (negative: nose down)",
+        _UAV_SOURCE + "; tail volume ~0.5 with an elevator of ~30 % of the tail chord",
+    )
+    max_elevator_rad: float = _param(
+        0.35, "rad", "(0, 1.5]", "Elevator travel: the pitch hold's command saturates smoothly at +-value",
+        _UAV_SOURCE + "; +-20 deg",
+    )
+    pitch_hold_attitude_rad: float = _param(
+        0.15, "rad", "(-pi/2, pi/2)", "Pitch attitude to the horizon the pitch hold flies after the release",
+        "assumed: 8.6 deg nose up, a steady climb-out at the release speed with the launch thrust",
+    )
+    pitch_hold_kp: float = _param(
+        0.75, "-", "[0, 100]", "Pitch-hold gain: elevator [rad] per rad of pitch above the attitude",
+        "designed: catapult.uav_control.design_pitch_hold on the linearised uav_ode (level flight at the "
+        "release speed): attitude loop at 1.5x the short-period frequency, damping 0.7",
+    )
+    pitch_hold_kq_s: float = _param(
+        0.049, "s", "[0, 100]", "Pitch-hold gain: elevator [rad] per rad/s of pitch rate",
+        "designed: catapult.uav_control.design_pitch_hold on the linearised uav_ode (level flight at the "
+        "release speed): attitude loop at 1.5x the short-period frequency, damping 0.7",
     )
 
 
@@ -752,8 +791,9 @@ class Launch(_Group):
     release_speed_mps: float = _param(
         15.0, "m/s", "(0, 1000]", 'Release speed, used when release = "speed", and the optimiser\'s target',
         "assumed: 15 m/s. At the mounted angle of attack (level mount) the wing then carries only ~78 % of "
-        "the UAV's weight: released there the UAV sinks ~17 mm before its nose-up moment (cm0 > 0) makes it "
-        "climb; released at 12 m/s it falls onto the cart coasting beneath it and reaches the ground "
+        "the UAV's weight: with neutral controls the UAV sinks ~17 mm before its nose-up moment (cm0 > 0) "
+        "makes it climb, with the pitch hold ~4 mm before it climbs 1.4 m in the first second; released at "
+        "12 m/s with neutral controls it falls onto the cart coasting beneath it and reaches the ground "
         "within 0.4 s",
     )
     release_hook_force_N: float = _param(

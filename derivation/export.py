@@ -6,7 +6,9 @@
 * ``rigid_body_ode(x[12], wrench[6], mass[10]) -> xdot[12]``: (5.4), (5.6) with a level base (m = f);
 * ``cart_ode(x[12], u[2], p) -> xdot[12]``, ``u = [F_motor, T_uav]``: cart and UAV attached;
 * ``cart_alone_ode(x[12], u[1], p) -> xdot[12]``, ``u = [F_motor]``: the cart after release;
-* ``uav_ode(x[12], u[1], p) -> xdot[12]``, ``u = [T_uav]``: the UAV in free flight (its own pole and axes);
+* ``uav_ode(x[12], u[2], p) -> xdot[12]``, ``u = [T_uav, delta_e]``: the UAV in free flight (its own pole
+  and axes), propeller thrust [N] and elevator [rad];
+* ``uav_pitch_hold(x[12], p) -> delta_e``: the elevator command of the UAV's pitch-attitude hold;
 * ``cart_outputs(x[12], u[2], p)`` and ``cart_alone_outputs(x[12], u[1], p)``: gaps, attachment wrench,
   accelerations, load breakdown (names in :func:`build_functions`);
 * ``release_state(x[12], p) -> x_uav[12]``: the UAV's initial state at release;
@@ -153,6 +155,10 @@ def build_functions() -> dict[str, ca.Function]:
     _check_symbols("release_state", [rel], set(mapping))
     fns["release_state"] = ca.Function("release_state", [x, p_sx], [ca.vertcat(*translate(rel, mapping))],
                                        ["x", "p"], ["x_uav"])
+    hold = model.pitch_hold()
+    _check_symbols("uav_pitch_hold", [sp.Matrix([hold])], set(mapping))
+    delta_e = ca.vertcat(*translate(sp.Matrix([hold]), mapping))
+    fns["uav_pitch_hold"] = ca.Function("uav_pitch_hold", [x, p_sx], [delta_e], ["x", "p"], ["delta_e"])
     xs, us = ca.SX.sym("x", 12), ca.SX.sym("u", 2)
     xdot = cart_ode(xs, us, p_sx)
     fns["cart_ode_jac_x"] = ca.Function("cart_ode_jac_x", [xs, us, p_sx], [ca.jacobian(xdot, xs)],

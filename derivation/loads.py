@@ -225,8 +225,9 @@ class UavAero:
     airspeed: sp.Expr
 
 
-def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr) -> UavAero:
-    """``Q_A^B``: lift, drag and pitching moment of the UAV from its airspeed (no wind, section 3).
+def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr, delta_e: sp.Expr = sp.S.Zero) -> UavAero:
+    """``Q_A^B + Q_delta^B``: lift, drag and pitching moment of the UAV from its airspeed (no wind, section 3)
+    and its elevator (the control load of (7.3)).
 
     Parameters
     ----------
@@ -234,6 +235,8 @@ def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr) -> UavAero:
         Velocity of the UAV's centre of mass in its body axes ``[u, v, w]`` [m/s].
     q_c : sympy.Expr
         Pitch rate in body axes [rad/s].
+    delta_e : sympy.Expr
+        Elevator deflection [rad], positive trailing edge down (0, neutral, while attached to the cart).
 
     Notes
     -----
@@ -241,8 +244,10 @@ def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr) -> UavAero:
     term) are regularised by ``eps`` so that the loads and their Jacobians exist at rest; the dynamic pressure
     ``1/2 rho |v|^2`` uses the true speed, so the loads vanish at rest. Forward flight (``u > 0``) is assumed.
     ``C_L = C_L0 + C_La alpha``, ``C_D = C_D0 + k C_L^2``,
-    ``C_m = C_m0 + C_ma alpha + C_mq q c / (2 V_a)``. Lift is normal and drag opposite to the airspeed in the
-    symmetry plane; side force, rolling and yawing moments are not modelled.
+    ``C_m = C_m0 + C_ma alpha + C_mq q c / (2 V_a)``; the elevator adds ``C_Lde delta_e`` to ``C_L`` and
+    ``C_mde delta_e`` to ``C_m`` (``Q_delta^B``; its drag enters through ``k C_L^2``). Lift is normal and
+    drag opposite to the airspeed in the symmetry plane; side force, rolling and yawing moments are not
+    modelled.
     """
     u, v, w = v_c
     eps = param("uav.airspeed_regularisation_mps")
@@ -254,9 +259,10 @@ def uav_aero_forces(v_c: sp.Matrix, q_c: sp.Expr) -> UavAero:
     alpha = sp.atan2(w, sp.sqrt(u**2 + eps**2))
     # The dynamic pressure uses the true speed, so every aerodynamic load vanishes at rest.
     qbar = sp.Rational(1, 2) * rho * (u**2 + v**2 + w**2)
-    cl = cl0 + cla * alpha
+    cl_de, cm_de = _p("uav", "cl_delta_e_per_rad", "cm_delta_e_per_rad")
+    cl = cl0 + cla * alpha + cl_de * delta_e
     cd = cd0 + kind * cl**2
-    cm = cm0 + cma * alpha + cmq * q_c * chord / (2 * airspeed)
+    cm = cm0 + cma * alpha + cmq * q_c * chord / (2 * airspeed) + cm_de * delta_e
     ca, sa = sp.cos(alpha), sp.sin(alpha)
     force = qbar * area * sp.Matrix([-cd * ca + cl * sa, 0, -cd * sa - cl * ca])
     moment = sp.Matrix([0, qbar * area * chord * cm, 0])

@@ -10,8 +10,8 @@ composition in SymPy, for references and baselines.
 Inputs, in the orders of DESIGN.md:
 
 * ``x`` (12): :data:`derivation.symbols.STATE`;
-* ``u``: ``[F_motor, T_uav]`` [N] for the attached pair, ``[F_motor]`` for the cart alone, ``[T_uav]``
-  for the UAV alone;
+* ``u``: ``[F_motor, T_uav]`` [N] for the attached pair, ``[F_motor]`` for the cart alone,
+  ``[T_uav, delta_e]`` [N, rad] for the UAV alone (propeller thrust and elevator, the control loads);
 * ``p``: the flat parameter vector, one symbol per name of ``catapult.parameters.P_NAMES``.
 """
 
@@ -28,6 +28,7 @@ from .loads import param
 from .symbols import MASS, NU, NU_DOT, POSITION, STATE, WRENCH
 
 __all__ = [
+    "DELTA_E",
     "F_MOTOR",
     "T_UAV",
     "BodyModel",
@@ -36,12 +37,15 @@ __all__ = [
     "cart_model",
     "compose",
     "euler_from_dcm",
+    "pitch_hold",
     "release_state",
     "uav_model",
 ]
 
 #: Linear-motor thrust along x_m [N] (negative when braking) and UAV propeller thrust along x_c [N].
 F_MOTOR, T_UAV = sp.symbols("F_motor T_uav", real=True)
+#: Elevator deflection of the UAV in free flight [rad], positive trailing edge down.
+DELTA_E = sp.Symbol("delta_e", real=True)
 
 
 def base_angles() -> dict[sp.Symbol, sp.Symbol]:
@@ -151,12 +155,28 @@ def uav_model() -> BodyModel:
     """``uav_ode``: the UAV in free flight, pole at its centre of mass, axes c, angles relative to m."""
     mass = loads.uav_mass_about_own_cg()
     v, omega = sp.Matrix(NU[0:3]), sp.Matrix(NU[3:6])
-    aero = loads.uav_aero_forces(v, omega[1])
+    aero = loads.uav_aero_forces(v, omega[1], DELTA_E)
     wrench = loads.gravity_wrench(mass) + sp.Matrix.vstack(aero.force_c + sp.Matrix([T_UAV, 0, 0]),
                                                              aero.moment_c)
     outputs = {"alpha_airspeed": sp.Matrix([aero.alpha, aero.airspeed]).xreplace(base_angles())}
-    return BodyModel([("x", list(STATE)), ("u", [T_UAV])], mass, wrench.xreplace(base_angles()),
+    return BodyModel([("x", list(STATE)), ("u", [T_UAV, DELTA_E])], mass, wrench.xreplace(base_angles()),
                      _kinematics(), outputs)
+
+
+def pitch_hold() -> sp.Expr:
+    """``uav_pitch_hold``: the elevator command [rad] of the UAV's pitch-attitude hold after the release.
+
+    ``delta_e = d_max tanh((k_p (theta + theta_m/f - theta_ref) + k_q q) / d_max)``: proportional to the
+    pitch above the reference attitude to the horizon (``theta`` is relative to frame m, so the base
+    inclination is added; exact for zero roll and bank) and to the pitch rate ``q`` (``Q`` of the UAV's
+    state), saturated smoothly at the elevator travel ``d_max = uav.max_elevator_rad``. A positive
+    deflection pitches the nose down (``uav.cm_delta_e_per_rad < 0``), so positive gains restore the
+    attitude. The gains are designed on the linearised ``uav_ode`` (``catapult.uav_control``).
+    """
+    theta, q = STATE[4], STATE[10]
+    kp, kq, d_max = param("uav.pitch_hold_kp"), param("uav.pitch_hold_kq_s"), param("uav.max_elevator_rad")
+    error = theta + THETA_MF - param("uav.pitch_hold_attitude_rad")
+    return (d_max * sp.tanh((kp * error + kq * q) / d_max)).xreplace(base_angles())
 
 
 def euler_from_dcm(dcm: sp.Matrix) -> sp.Matrix:

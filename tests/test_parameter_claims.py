@@ -99,20 +99,29 @@ def test_a_4_degree_mount_lifts_the_uav_but_not_the_pair_off_its_rails() -> None
 
 def test_release_speed_rationale_at_the_mounted_angle_of_attack(default) -> None:
     # launch.release_speed_mps: "At the mounted angle of attack (level mount) the wing then carries only ~78 %
-    # of the UAV's weight: released there the UAV sinks ~17 mm before its nose-up moment (cm0 > 0) makes it
-    # climb; released at 12 m/s it reaches the ground within 0.4 s".
+    # of the UAV's weight: with neutral controls the UAV sinks ~17 mm before its nose-up moment (cm0 > 0)
+    # makes it climb, with the pitch hold ~4 mm before it climbs 1.4 m in the first second; released at
+    # 12 m/s with neutral controls it falls onto the cart coasting beneath it and reaches the ground within
+    # 0.4 s". The lift at release is the elevator-free one: the elevator's lift (cl_delta_e delta_e) is added.
     source = _source(Launch, "release_speed_mps")
-    assert "78 %" in source and "17 mm" in source and "0.4 s" in source
+    assert "78 %" in source and "17 mm" in source and "4 mm" in source and "1.4 m" in source
+    assert "0.4 s" in source
     config = CatapultConfig()
+    neutral_gains = {"uav.pitch_hold_kp": 0.0, "uav.pitch_hold_kq_s": 0.0}
+    neutral = simulate_launch(with_values(config, neutral_gains))
     uav, env = config.uav, config.environment
-    start = default.uav.sample(0)
+    start = neutral.uav.sample(0)
     lift = 0.5 * env.air_density_kgpm3 * start["airspeed_mps"] ** 2 * uav.wing_area_m2 * (
         uav.cl0 + uav.cl_alpha_per_rad * start["alpha_rad"])
     assert lift / (uav.mass_kg * env.gravity_mps2) == pytest.approx(0.78, abs=0.01)
-    height = default.uav.height_m - default.uav.height_m[0]
+    height = neutral.uav.height_m - neutral.uav.height_m[0]
     assert float(np.min(height)) == pytest.approx(-0.017, abs=0.001)
-    assert uav.cm0 > 0 and default.summary["uav_height_gain_1s_m"] > 0.0
-    slow = simulate_launch(with_values(config, {"launch.release": "speed", "launch.release_speed_mps": 12.0}))
+    assert uav.cm0 > 0 and neutral.summary["uav_height_gain_1s_m"] > 0.0
+    held = default.uav.height_m - default.uav.height_m[0]
+    assert float(np.min(held)) == pytest.approx(-0.004, abs=0.001)
+    assert default.summary["uav_height_gain_1s_m"] == pytest.approx(1.4, abs=0.05)
+    slow = simulate_launch(with_values(config, {"launch.release": "speed", "launch.release_speed_mps": 12.0,
+                                                **neutral_gains}))
     ground = slow.event(EventKind.UAV_GROUND)
     assert ground is not None and ground.time_s - slow.release.time_s < 0.4
     # On its way down it first lands on the cart coasting beneath it (the first failure is the one reported).

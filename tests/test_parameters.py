@@ -84,7 +84,7 @@ def test_p_names_match_model_vector() -> None:
         f"{group}.{f.name}" for group in pm.MODEL_GROUPS for f in dataclasses.fields(getattr(config, group))
     ]
     assert list(pm.P_NAMES) == expected
-    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 63  # 57 plus the deck (3) and the UAV keel line (3)
+    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 69  # 57, deck 3, keel 3, elevator and pitch hold 6
     assert p.dtype == np.float64
     for i, name in enumerate(pm.P_NAMES):
         group, key = name.split(".")

@@ -83,11 +83,14 @@ def test_first_touch_is_located_between_samples() -> None:
 
 
 def test_default_launch_clears_the_cart() -> None:
-    # uav.underside_z_m's source: "the keel clears the braking cart by ~15 mm after the default release".
+    # uav.underside_z_m's source: "the keel clears the braking cart by ~6 mm after the default release (the
+    # pitch hold rotates the nose up, the tail down; ~15 mm with neutral controls)".
     result = simulate_launch(CONFIG)
     assert result.separation is not None and not result.separation.touched
-    assert result.summary["min_clearance_m"] == pytest.approx(0.015, abs=0.001)
+    assert result.summary["min_clearance_m"] == pytest.approx(0.006, abs=0.001)
     assert result.summary["uav_outcome"] == "flying" and result.exit_code == 0
+    neutral = simulate_launch(with_values(CONFIG, {"uav.pitch_hold_kp": 0.0, "uav.pitch_hold_kq_s": 0.0}))
+    assert neutral.summary["min_clearance_m"] == pytest.approx(0.015, abs=0.001)
 
 
 def test_a_uav_carried_too_low_touches_the_braking_cart(tmp_path, capsys) -> None:

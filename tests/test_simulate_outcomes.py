@@ -21,9 +21,11 @@ def test_pitch_guard_is_the_derivations() -> None:
 
 def test_uav_released_too_slow_comes_down_and_the_launch_fails() -> None:
     # Released at 12 m/s the default UAV's lift (C_L0 = 0.25, level mount) is about 7.6 N, far below its
-    # 19.6 N weight (1/2 rho v^2 S C_L), so it must sink to the ground: exit 1, not a success. On its way down
-    # it first lands on the cart coasting beneath it, the failure reported (the earlier one).
-    config = pm.with_values(pm.CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 12.0})
+    # 19.6 N weight (1/2 rho v^2 S C_L), so with neutral controls (pitch-hold gains zero) it must sink to the
+    # ground: exit 1, not a success. On its way down it first lands on the cart coasting beneath it, the failure
+    # reported (the earlier one).
+    config = pm.with_values(pm.CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 12.0,
+                                                  "uav.pitch_hold_kp": 0.0, "uav.pitch_hold_kq_s": 0.0})
     result = simulate_launch(config)
     assert result.summary["uav_outcome"] == "cart_contact"
     assert result.event(EventKind.UAV_GROUND) is not None

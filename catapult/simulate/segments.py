@@ -12,7 +12,8 @@ segment            body (function)    motor           events
 ``CART_COASTING``  cart alone         none            rail contact, end of powered section
                    (``cart_alone_ode``)
 ``CART_BRAKING``   cart alone         brake           rail contact, stop, overrun
-``UAV_FLIGHT``     UAV (``uav_ode``)  --              UAV down to ``z_f = 0``
+``UAV_FLIGHT``     UAV (``uav_ode``,  --              UAV down to ``z_f = 0``
+                   ``uav_pitch_hold``)
 =================  =================  ==============  ====================================================
 
 Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
@@ -247,10 +248,14 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
     ode, outputs = (load(name) for name in Body.UAV.value)
     p = q[: len(P_NAMES)]
     thrust = uav_thrust(uav, t, q)
-    xdot = ode(x, thrust, p)
-    alpha_airspeed = outputs(x, thrust, p)
+    # The elevator of the pitch-attitude hold (uav_pitch_hold; zero gains give neutral controls).
+    elevator = load("uav_pitch_hold")(x, p)
+    u = ca.vertcat(thrust, elevator)
+    xdot = ode(x, u, p)
+    alpha_airspeed = outputs(x, u, p)
     channels = [
         ("thrust_N", thrust),
+        ("elevator_rad", elevator),
         ("alpha_rad", alpha_airspeed[0]),
         ("airspeed_mps", alpha_airspeed[1]),
         *_motion_channels(x, xdot),

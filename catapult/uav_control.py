@@ -1,0 +1,143 @@
+"""The UAV's pitch-attitude hold after the release: gains from the linearised UAV (paper section 7, Q_delta^B).
+
+The exported ``uav_pitch_hold(x, p)`` commands the elevator
+
+    delta_e = d_max tanh((k_p (theta_h - theta_ref) + k_q q) / d_max),
+
+``theta_h`` the pitch to the horizon, ``q`` the pitch rate (``derivation.model.pitch_hold``); ``uav_ode(x,
+[T_uav, delta_e], p)`` flies it. Zero gains give neutral controls.
+
+Design (:func:`design_pitch_hold`): ``uav_ode`` is linearised (CasADi's exact Jacobians of the exported
+function) in level flight at the release speed ``launch.release_speed_mps`` with the launch thrust, nose on
+the horizon, ``alpha = 0``. Its pitch row gives the short-period derivatives ``M_alpha = V dQdot/dW``,
+``M_q = dQdot/dQ`` and the elevator's ``M_delta = dQdot/d(delta_e)`` [1/s^2, 1/s, 1/s^2]. Over the
+short-period time scale the flight path barely turns, so ``alpha ~ theta`` and the loop closes as
+
+    theta'' = (M_alpha + M_delta k_p) theta + (M_q + M_delta k_q) theta',
+
+whose natural frequency and damping are placed at ``omega = frequency_ratio sqrt(-M_alpha)`` (a multiple of
+the open-loop short-period frequency) and ``zeta``:
+
+    k_p = -(omega^2 + M_alpha) / M_delta,    k_q = -(2 zeta omega + M_q) / M_delta.
+
+The pitch hold is a proportional-derivative loop: the nose-up moment ``C_m0`` leaves a small steady offset
+from ``theta_ref`` (about 1 deg for the defaults). NumPy and CasADi only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from catapult.functions import load
+from catapult.parameters import CatapultConfig, model_vector
+
+__all__ = ["PitchHoldDesign", "design_pitch_hold", "linearised_uav"]
+
+_W, _Q, _THETA = 8, 10, 4  # W, Q and theta in the state (DESIGN.md order)
+
+
+@dataclass(frozen=True)
+class PitchHoldDesign:
+    """Gains of the pitch hold and the derivatives they come from.
+
+    Attributes
+    ----------
+    kp : float
+        Elevator per pitch error [rad/rad].
+    kq_s : float
+        Elevator per pitch rate [rad/(rad/s)] = [s].
+    m_alpha, m_q, m_delta : float
+        ``M_alpha`` [1/s^2], ``M_q`` [1/s], ``M_delta`` [1/s^2] of the linearised UAV.
+    omega_radps, zeta : float
+        The placed natural frequency [rad/s] and damping ratio [-] of the attitude loop.
+    """
+
+    kp: float
+    kq_s: float
+    m_alpha: float
+    m_q: float
+    m_delta: float
+    omega_radps: float
+    zeta: float
+
+
+def _level_flight(config: CatapultConfig) -> tuple[np.ndarray, np.ndarray]:
+    speed = config.launch.release_speed_mps
+    x = np.zeros(12)
+    x[2], x[6] = -10.0, speed  # 10 m up, nose and velocity on the horizon (alpha = 0)
+    x[_THETA] = -config.track.base_inclination_rad  # angles are relative to frame m: pitch to the horizon 0
+    return x, np.array([config.launch.uav_thrust_N, 0.0])
+
+
+def linearised_uav(config: CatapultConfig | None = None, *, closed_loop: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of ``uav_ode`` in level flight at the release speed (see the module docstring).
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+    closed_loop : bool
+        With the pitch hold in the loop: ``A + B[:, 1] d(delta_e)/dx`` (its Jacobian at the same point).
+
+    Returns
+    -------
+    A : numpy.ndarray, shape (12, 12)
+        ``d xdot / d x``.
+    B : numpy.ndarray, shape (12, 2)
+        ``d xdot / d u``, ``u = [T_uav, delta_e]``.
+    """
+    config = CatapultConfig() if config is None else config
+    ode, hold = load("uav_ode"), load("uav_pitch_hold")
+    x, u, p = ca.SX.sym("x", 12), ca.SX.sym("u", 2), ca.SX.sym("p", ode.size1_in(2))
+    xdot = ode(x, u, p)
+    jac = ca.Function("uav_linear", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u),
+                                                ca.jacobian(hold(x, p), x)])
+    x0, u0 = _level_flight(config)
+    a, b, k = (np.array(m) for m in jac(x0, u0, model_vector(config)))
+    if closed_loop:
+        a = a + np.outer(b[:, 1], k.ravel())
+    return a, b
+
+
+def design_pitch_hold(config: CatapultConfig | None = None, *, frequency_ratio: float = 1.5,
+                      zeta: float = 0.7) -> PitchHoldDesign:
+    """Pitch-hold gains placing the attitude loop at ``frequency_ratio`` times the short-period frequency.
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+    frequency_ratio : float
+        Closed-loop natural frequency over ``sqrt(-M_alpha)`` [-], > 1.
+    zeta : float
+        Closed-loop damping ratio [-], > 0.
+
+    Raises
+    ------
+    ValueError
+        When the UAV is statically unstable (``M_alpha >= 0``), its elevator has no pitch authority
+        (``M_delta >= 0``), or the ratios are out of range.
+    """
+    if not (frequency_ratio > 1.0 and math.isfinite(frequency_ratio)):
+        raise ValueError(f"frequency_ratio = {frequency_ratio!r}: expected a finite number > 1")
+    if not (zeta > 0.0 and math.isfinite(zeta)):
+        raise ValueError(f"zeta = {zeta!r}: expected a finite number > 0")
+    config = CatapultConfig() if config is None else config
+    a, b = linearised_uav(config)
+    speed = config.launch.release_speed_mps
+    m_alpha, m_q, m_delta = speed * a[_Q, _W], a[_Q, _Q], b[_Q, 1]
+    if not m_alpha < 0.0:
+        raise ValueError(f"M_alpha = {m_alpha:.6g} 1/s^2 >= 0: the UAV is statically unstable "
+                         f"(uav.cm_alpha_per_rad = {config.uav.cm_alpha_per_rad!r}); a pitch hold needs more")
+    if not m_delta < 0.0:
+        raise ValueError(f"M_delta = {m_delta:.6g} 1/s^2: expected < 0, a nose-down moment for a positive elevator "
+                         f"(uav.cm_delta_e_per_rad = {config.uav.cm_delta_e_per_rad!r})")
+    omega = frequency_ratio * math.sqrt(-m_alpha)
+    kp = -(omega**2 + m_alpha) / m_delta
+    kq = -(2.0 * zeta * omega + m_q) / m_delta
+    return PitchHoldDesign(float(kp), float(kq), float(m_alpha), float(m_q), float(m_delta), float(omega), zeta)
