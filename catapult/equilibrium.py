@@ -38,6 +38,7 @@ import numpy as np
 from catapult import levitation_fit
 from catapult.functions import load
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
 
 __all__ = [
     "Equilibrium",
@@ -49,9 +50,13 @@ __all__ = [
     "static_equilibrium",
 ]
 
-_FREE = (1, 2, 3, 4, 5)  # y_f, z_f, phi, theta, psi
-_FREE_RESIDUAL = (7, 8, 9, 10, 11)  # Vdot, Wdot, Pdot, Qdot, Rdot
-_HELD_RESIDUAL = (6, 7, 8, 9, 10, 11)  # Udot too: the motor's thrust is the sixth unknown
+#: The states solved for and the states whose rates vanish at rest (:data:`contract.model.REST_UNKNOWNS`,
+#: :data:`contract.model.REST_RESIDUALS`), as positions in the state; held by the motor, ``Udot`` vanishes
+#: too and the motor's thrust is the sixth unknown.
+_FREE = tuple(STATE.index(n) for n in REST_UNKNOWNS)
+_FREE_RESIDUAL = tuple(STATE.index(n) for n in REST_RESIDUALS)
+_HELD_RESIDUAL = (STATE.index("U"), *_FREE_RESIDUAL)
+_X, _Z = STATE.index("x_f"), STATE.index("z_f")
 
 _INCLINATION = P_NAMES.index("track.base_inclination_rad")
 _BANK = P_NAMES.index("track.base_bank_rad")
@@ -122,7 +127,7 @@ def _residual_functions(ode: ca.Function, held: bool) -> ca.Function:
     x = ca.SX.zeros(12)
     for k, i in enumerate(_FREE):
         x[i] = y[k]
-    x[0] = ca.tan(p[_INCLINATION]) * x[2]  # x_m = 0
+    x[_X] = ca.tan(p[_INCLINATION]) * x[_Z]  # x_m = 0
     n_u = ode.size1_in(1)
     u_used = (ca.vertcat(y[n_y - 1], *[u[i] for i in range(1, n_u)]) if held else u)
     xdot = ode(x, u_used, p)
@@ -134,7 +139,7 @@ def _residual_functions(ode: ca.Function, held: bool) -> ca.Function:
 def _state(y: np.ndarray, p: np.ndarray) -> np.ndarray:
     x = np.zeros(12)
     x[list(_FREE)] = y[: len(_FREE)]
-    x[0] = math.tan(p[_INCLINATION]) * x[2]
+    x[_X] = math.tan(p[_INCLINATION]) * x[_Z]
     return x
 
 
@@ -259,7 +264,7 @@ def _equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray, held: bool, z_g
                  outputs: ca.Function | None, mass_kg: float | None) -> Equilibrium:
     p = np.asarray(p, dtype=float).ravel()
     y0 = np.zeros(len(_FREE) + int(held))
-    y0[_FREE.index(2)] = z_guess
+    y0[_FREE.index(_Z)] = z_guess
     if held:
         y0[-1] = u[0]
     newton, share, iterations = _solve(ode, p, u, y0, held, tol)
@@ -293,7 +298,7 @@ def _equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray, held: bool, z_g
         detail = _describe(p, state, gaps, mass_kg)
         raise LevitationImpossible(f"the cart cannot levitate: at equilibrium a container would sit in its rail: "
                                    f"{detail}")
-    udot = float(np.array(ode(state, u_eq, p)).ravel()[6])
+    udot = float(np.array(ode(state, u_eq, p)).ravel()[STATE.index("U")])
     return Equilibrium(state, newton.residual, udot, u_eq, iterations, gaps)
 
 

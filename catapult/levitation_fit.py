@@ -85,7 +85,13 @@ class LevitationFit:
     iterations: int = 0
 
     def force(self, gap_m: ArrayLike) -> np.ndarray:
-        """The fitted ZFC force [N] at ``gap_m`` [m]."""
+        """The fitted ZFC force [N] at ``gap_m`` [m].
+
+        Parameters
+        ----------
+        gap_m : array_like
+            Gap [m].
+        """
         return zfc_force(gap_m, self.reference_force_N, self.decay_length_m)
 
 
@@ -211,7 +217,17 @@ def reference_fit() -> LevitationFit:
 
 
 def zfc_force(gap_m: ArrayLike, reference_force_N: float, decay_length_m: float) -> np.ndarray:
-    """ZFC reference law ``A exp(-h / lam)`` [N] at gap ``h`` [m]."""
+    """ZFC reference law ``A exp(-h / lam)`` [N] at gap ``h`` [m].
+
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m].
+    reference_force_N : float
+        A, the zero-gap force [N].
+    decay_length_m : float
+        Decay length lam [m].
+    """
     return reference_force_N * np.exp(-np.asarray(gap_m, dtype=float) / decay_length_m)
 
 
@@ -223,7 +239,19 @@ def container_force_scale(
     reference_thickness_m: float,
     field_factor: float,
 ) -> float:
-    """Dimensionless ``A_c / A = n (d / d_ref)^2 (t / t_ref) field_factor`` (see :mod:`derivation.levitation`)."""
+    """Dimensionless ``A_c / A = n (d / d_ref)^2 (t / t_ref) field_factor`` (see :mod:`derivation.levitation`).
+
+    Parameters
+    ----------
+    n_discs : float
+        Discs per container [-].
+    disc_diameter_m, disc_thickness_m : float
+        Diameter and thickness of one disc of the cart [m].
+    reference_diameter_m, reference_thickness_m : float
+        Diameter and thickness of the reference disc of the data [m].
+    field_factor : float
+        Guideway-field factor of the rails relative to the reference guideway [-].
+    """
     return (
         n_discs
         * (disc_diameter_m / reference_diameter_m) ** 2
@@ -259,6 +287,21 @@ def potential(
 
     ``U = A_c lam e^{-h/lam} - 2 lam A_c e^{-(h + h_fc)/(2 lam)} exp(-c_lat dy^2 / (8 lam^2))`` for
     ``h >= 0``; below the rail top each exponential in ``h`` is its quadratic Taylor polynomial at 0.
+
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m] (negative: below the rail top, the continuation).
+    offset_m : array_like
+        Lateral offset dy from the rail centre line [m].
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
+    lateral_coefficient : float
+        Lateral coefficient c_lat [-].
     """
     lam = decay_length_m
     frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
@@ -279,6 +322,20 @@ def vertical_force(
 
     ``F_z(h) = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` on the centre line (``offset_m = 0``) for
     ``h >= 0``; the frozen term is weighted by ``g(dy)`` off the centre line.
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m] (negative: below the rail top, the continuation).
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
+    offset_m : array_like
+        Lateral offset dy from the rail centre line [m] (0 by default).
+    lateral_coefficient : float
+        Lateral coefficient c_lat [-] (0 by default).
     """
     lam = decay_length_m
     frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
@@ -295,7 +352,23 @@ def vertical_stiffness(
     offset_m: ArrayLike = 0.0,
     lateral_coefficient: float = 0.0,
 ) -> np.ndarray:
-    """Vertical stiffness ``-dF_z/dh = d^2U/dh^2`` [N/m] of one container."""
+    """Vertical stiffness ``-dF_z/dh = d^2U/dh^2`` [N/m] of one container.
+
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m] (negative: below the rail top, the continuation).
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
+    offset_m : array_like
+        Lateral offset dy from the rail centre line [m] (0 by default).
+    lateral_coefficient : float
+        Lateral coefficient c_lat [-] (0 by default).
+    """
     lam = decay_length_m
     frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
     return container_force_N * lam * _decay(gap_m, lam, 2) - frozen * _decay(gap_m, 2.0 * lam, 2) * _guidance(
@@ -314,6 +387,21 @@ def lateral_force(
     """Lateral guidance force of one container [N] along y_m, restoring towards the rail centre line.
 
     ``F_y = -dU/d(dy) = -(c_lat / (2 lam)) A_c e^{-(h + h_fc)/(2 lam)} g(dy) dy`` for ``h >= 0``.
+
+    Parameters
+    ----------
+    gap_m : array_like
+        Gap h [m].
+    offset_m : array_like
+        Lateral offset dy from the rail centre line [m].
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
+    lateral_coefficient : float
+        Lateral coefficient c_lat [-].
     """
     lam = decay_length_m
     dy = np.asarray(offset_m, dtype=float)
@@ -331,6 +419,17 @@ def static_gap(
 
     With ``u = exp(-h / (2 lam))`` and ``b = exp(-h_fc / (2 lam))`` the law reads ``A_c (u^2 - b u)``, so
     ``u = (b + sqrt(b^2 + 4 load / A_c)) / 2`` and ``h = -2 lam ln u``.
+
+    Parameters
+    ----------
+    load_N : float
+        Load carried by the container [N].
+    container_force_N : float
+        Container coefficient A_c [N].
+    decay_length_m : float
+        Decay length lam [m].
+    cooling_height_m : float
+        Field-cooling height h_fc [m].
 
     Raises
     ------

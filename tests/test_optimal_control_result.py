@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from catapult.optimal_control import (
+    BoundSide,
     ConstraintKind,
     LaunchOptimizer,
     LaunchProblem,
@@ -154,7 +155,7 @@ def test_resimulated_gap_stays_within_an_active_bound() -> None:
     assert ConstraintKind.GAP in result.active_kinds
     check = result.verify()
     gap = check.path[ConstraintKind.GAP]
-    assert gap.side == "lower" and gap.bound == 0.008
+    assert gap.side is BoundSide.LOWER and gap.bound == 0.008
     assert gap.relative <= 5e-4
     assert check.worst.relative <= 5e-4
 

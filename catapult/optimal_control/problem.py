@@ -45,6 +45,10 @@ from typing import Any
 import numpy as np
 
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from contract.enums import coerce
+from contract.layout import Entry, Layout
+from contract.model import STANDARD_GRAVITY_MPS2
+from contract.schema import P
 
 from .errors import ProblemError
 
@@ -52,6 +56,7 @@ __all__ = [
     "DEFAULT_MAX_GAP_M",
     "DEFAULT_MIN_GAP_M",
     "DEFAULT_OBJECTIVE",
+    "NLP_Q",
     "OBJECTIVE_UNITS",
     "Q_NAMES",
     "ConstraintKind",
@@ -143,10 +148,17 @@ class ConstraintKind(StrEnum):
     MAX_BRAKE = "max_brake"
 
 
-#: Names of the NLP parameter vector ``q``: the model vector ``p``, the UAV thrust, the copper-loss
-#: coefficient, the objective weights.
-Q_NAMES: tuple[str, ...] = (*P_NAMES, "launch.uav_thrust_N", "motor.copper_loss_WpN2", "motor.max_brake_force_N",
-                            "braking_regularization", *(f"weight.{o.value}" for o in Objective))
+#: Layout and names of the NLP parameter vector ``q``: the model vector ``p``, the UAV thrust, the copper-loss
+#: coefficient, the largest braking force, the braking regularisation and the objective weights.
+NLP_Q = Layout("q", [
+    *P.items,
+    Entry("launch.uav_thrust_N", "N", doc="UAV propeller thrust during the launch"),
+    Entry("motor.copper_loss_WpN2", "W/N^2", doc="k of the resistive loss k F^2"),
+    Entry("motor.max_brake_force_N", "N", doc="largest braking force (scales the braking effort)"),
+    Entry("braking_regularization", "-", doc="weight of the braking regularisation"),
+    *(Entry(f"weight.{o.value}", "-", doc=f"weight of the objective term {o.value}") for o in Objective),
+])
+Q_NAMES: tuple[str, ...] = NLP_Q.names
 
 
 @dataclass(frozen=True)
@@ -183,7 +195,6 @@ class Limits:
     max_gap_m: float
 
 
-_STANDARD_GRAVITY = 9.80665
 
 
 def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
@@ -279,11 +290,8 @@ class LaunchProblem:
         if not lo < hi:
             raise ProblemError(f"max_gap_m = {hi!r}: expected a value above min_gap_m = {lo!r} m", field="max_gap_m")
         object.__setattr__(self, "objective", _objective(self.objective))
-        try:
-            object.__setattr__(self, "release", ReleasePosition(self.release))
-        except ValueError:
-            allowed = ", ".join(r.value for r in ReleasePosition)
-            raise ProblemError(f"release = {self.release!r}: expected one of {allowed}", field="release") from None
+        object.__setattr__(self, "release", coerce(ReleasePosition, self.release, field="release",
+                                                   error=ProblemError))
         for name in ("thrust_starts_at_zero", "braking"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"{name} = {getattr(self, name)!r}: expected True or False", field=name)
@@ -294,7 +302,13 @@ class LaunchProblem:
         return float(self.config.launch.release_speed_mps if self.target_speed_mps is None else self.target_speed_mps)
 
     def replace(self, **changes: Any) -> LaunchProblem:
-        """A copy with ``changes`` (validated again)."""
+        """A copy with ``changes`` (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Fields to replace, by name.
+        """
         return replace(self, **changes)
 
     def limits(self) -> Limits:
@@ -310,7 +324,7 @@ class LaunchProblem:
             max_slew_Nps=c.motor.max_slew_Nps,
             max_brake_force_N=c.motor.max_brake_force_N,
             max_hook_force_N=c.uav.max_hook_force_N,
-            max_uav_accel_mps2=c.uav.max_longitudinal_accel_g * _STANDARD_GRAVITY,
+            max_uav_accel_mps2=c.uav.max_longitudinal_accel_g * STANDARD_GRAVITY_MPS2,
             min_gap_m=float(self.min_gap_m),
             max_gap_m=float(self.max_gap_m),
         )
@@ -322,6 +336,10 @@ class LaunchProblem:
     def parameters(self) -> np.ndarray:
         """The NLP parameter vector ``q`` (:data:`Q_NAMES`)."""
         c = self.config
-        return np.concatenate([model_vector(c), [c.launch.uav_thrust_N, c.motor.copper_loss_WpN2,
-                                                 c.motor.max_brake_force_N, self.braking_regularization],
-                               self.weights()])
+        return np.array(NLP_Q.pack({
+            **dict(zip(P_NAMES, model_vector(c), strict=True)),
+            "launch.uav_thrust_N": c.launch.uav_thrust_N, "motor.copper_loss_WpN2": c.motor.copper_loss_WpN2,
+            "motor.max_brake_force_N": c.motor.max_brake_force_N,
+            "braking_regularization": self.braking_regularization,
+            **{f"weight.{o.value}": w for o, w in zip(Objective, self.weights(), strict=True)},
+        }))

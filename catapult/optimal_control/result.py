@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -22,19 +23,42 @@ import numpy as np
 
 from catapult.parameters import ReleaseMode, with_values
 from catapult.profiles import Axis, ProfileTable, Quantity
+from catapult.simulate.options import IntegratorKind
+from catapult.simulate.result import LaunchOutcome
+from contract.model import OUTPUTS
 
+from .layouts import POWERED_Z, PhaseName
 from .nlp import LaunchNLP, Unpacked
 from .problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
 from .solver import SolverStats
 
-__all__ = ["ActiveConstraint", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "PathCheck", "RawSolution",
-           "Verification", "build_result"]
+__all__ = ["ActiveConstraint", "BoundSide", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "PathCheck",
+           "RawSolution", "Verification", "build_result"]
 
 #: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
 #: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
 ACTIVE_TOLERANCE = 1e-4
-_STANDARD_GRAVITY = 9.80665
 _SKIPPED = (ConstraintKind.DYNAMICS, ConstraintKind.COLLOCATION)
+
+
+class BoundSide(StrEnum):
+    """Which bound of a constraint is active.
+
+    Attributes
+    ----------
+    LOWER, UPPER
+        The lower or the upper bound.
+    EQUALITY
+        An equality constraint (both bounds equal).
+    """
+
+    LOWER = "lower"
+    UPPER = "upper"
+    EQUALITY = "equality"
+
+
+_THRUST, _THETA, _X = POWERED_Z.index("thrust_N"), POWERED_Z.index("theta"), POWERED_Z.span("x_f", "R")
+_TRACK = OUTPUTS["track"]
 
 
 @dataclass(frozen=True)
@@ -45,7 +69,7 @@ class ActiveConstraint:
     ----------
     kind : ConstraintKind
         What it is.
-    phase : str
+    phase : PhaseName
         ``"powered"`` or ``"braking"``.
     stage : int
         Stage of the NLP (the interval or node index, see :mod:`~.nlp`).
@@ -55,18 +79,18 @@ class ActiveConstraint:
         Time from the start of the launch [s].
     value, bound : float
         The constrained quantity and its bound (physical units).
-    side : str
+    side : BoundSide
         ``"lower"``, ``"upper"`` or ``"equality"``.
     """
 
     kind: ConstraintKind
-    phase: str
+    phase: PhaseName
     stage: int
     point: int
     time_s: float
     value: float
     bound: float
-    side: str
+    side: BoundSide
 
 
 @dataclass(frozen=True)
@@ -173,8 +197,8 @@ class PathCheck:
         The simulated value closest to (or furthest beyond) the bound, in the bound's unit.
     bound : float
         The bound the optimum reports (for ``PEAK_ACCEL``, the reported peak acceleration).
-    side : str
-        ``"upper"`` (value <= bound) or ``"lower"`` (value >= bound).
+    side : BoundSide
+        ``UPPER`` (value <= bound) or ``LOWER`` (value >= bound).
     time_s : float
         When the worst value occurs [s].
     excess : float
@@ -186,7 +210,7 @@ class PathCheck:
     kind: ConstraintKind
     value: float
     bound: float
-    side: str
+    side: BoundSide
     time_s: float
     excess: float
     relative: float
@@ -206,9 +230,9 @@ class Verification:
         Simulated release time [s].
     min_gap_m : float
         Smallest simulated gap [m].
-    outcome : str
+    outcome : catapult.simulate.LaunchOutcome
         The simulation's outcome (``stopped``, ``rail_contact``, ...).
-    integrator : str
+    integrator : catapult.simulate.IntegratorKind
         The simulation's integrator.
     path : dict of ConstraintKind to PathCheck
         The worst simulated value of every path constraint of the powered phase (gaps against both bounds,
@@ -222,8 +246,8 @@ class Verification:
     release_speed_mismatch_mps: float | None
     release_time_s: float | None
     min_gap_m: float
-    outcome: str
-    integrator: str
+    outcome: LaunchOutcome
+    integrator: IntegratorKind
     path: dict[ConstraintKind, PathCheck] = field(default_factory=dict)
     result: Any = field(default=None, repr=False)
 
@@ -373,13 +397,13 @@ class OptimalLaunch:
             values["track.braking_length_m"] = config.track.braking_length_m + length - self.release_position_m
         return with_values(config, values)
 
-    def verify(self, integrator: str | None = None) -> Verification:
+    def verify(self, integrator: IntegratorKind | str | None = None) -> Verification:
         """Simulate the optimised thrust profile (variable-step CVODES by default) and compare the release speed.
 
         Parameters
         ----------
-        integrator : str, optional
-            ``catapult.simulate`` integrator name (``cvodes`` by default).
+        integrator : IntegratorKind or str, optional
+            ``catapult.simulate`` integrator (``cvodes`` by default).
         """
         from catapult.simulate import simulate_launch
 
@@ -391,8 +415,8 @@ class OptimalLaunch:
             release_speed_mismatch_mps=None if speed is None else float(speed) - self.release_speed_mps,
             release_time_s=summary.get("release_time_s"),
             min_gap_m=float(summary["min_gap_m"]),
-            outcome=str(summary["outcome"]),
-            integrator=str(summary["integrator"]),
+            outcome=LaunchOutcome(summary["outcome"]),
+            integrator=IntegratorKind(summary["integrator"]),
             path=self._path_checks(result),
             result=result,
         )
@@ -406,17 +430,18 @@ class OptimalLaunch:
         thrust, speed = attached.monitored("thrust_N"), attached["v_track_mps"]
         hook = np.sqrt(attached["hook_X_N"] ** 2 + attached["hook_Y_N"] ** 2 + attached["hook_Z_N"] ** 2)
         series = [
-            (ConstraintKind.GAP, np.min(gaps, axis=1), lim.min_gap_m, "lower"),
-            (ConstraintKind.GAP, np.max(gaps, axis=1), lim.max_gap_m, "upper"),
-            (ConstraintKind.UAV_ACCEL, attached["uav_accel_x_mps2"], lim.max_uav_accel_mps2, "upper"),
-            (ConstraintKind.HOOK_FORCE, hook, lim.max_hook_force_N, "upper"),
-            (ConstraintKind.POWER, thrust * speed, lim.max_power_W, "upper"),
-            (ConstraintKind.MAX_FORCE, thrust, lim.max_force_N, "upper"),
-            (ConstraintKind.PEAK_ACCEL, attached.monitored("accel_track_mps2"), self.peak_accel_mps2, "upper"),
+            (ConstraintKind.GAP, np.min(gaps, axis=1), lim.min_gap_m, BoundSide.LOWER),
+            (ConstraintKind.GAP, np.max(gaps, axis=1), lim.max_gap_m, BoundSide.UPPER),
+            (ConstraintKind.UAV_ACCEL, attached["uav_accel_x_mps2"], lim.max_uav_accel_mps2, BoundSide.UPPER),
+            (ConstraintKind.HOOK_FORCE, hook, lim.max_hook_force_N, BoundSide.UPPER),
+            (ConstraintKind.POWER, thrust * speed, lim.max_power_W, BoundSide.UPPER),
+            (ConstraintKind.MAX_FORCE, thrust, lim.max_force_N, BoundSide.UPPER),
+            (ConstraintKind.PEAK_ACCEL, attached.monitored("accel_track_mps2"), self.peak_accel_mps2,
+             BoundSide.UPPER),
         ]
         checks: dict[ConstraintKind, PathCheck] = {}
         for kind, values, bound, side in series:
-            excess = values - bound if side == "upper" else bound - values
+            excess = values - bound if side is BoundSide.UPPER else bound - values
             k = int(np.argmax(excess))
             check = PathCheck(kind, float(values[k]), float(bound), side, float(t[k]), float(excess[k]),
                               float(excess[k] / abs(bound)) if bound != 0.0 else math.inf * np.sign(excess[k]))
@@ -468,38 +493,40 @@ def _active(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacke
             ) -> tuple[ActiveConstraint, ...]:
     lbx, ubx, lbg, ubg = nlp.bounds(problem)
     found: list[ActiveConstraint] = []
-    offset = {"powered": 0.0, "braking": u.duration_s}
-    duration = {"powered": u.duration_s, "braking": u.braking_duration_s}
+    offset = {PhaseName.POWERED: 0.0, PhaseName.BRAKING: u.duration_s}
+    duration = {PhaseName.POWERED: u.duration_s, PhaseName.BRAKING: u.braking_duration_s}
     for i in np.flatnonzero([k not in _SKIPPED for k in nlp.row_kind]):
         g, lo, hi = raw.g[i], lbg[i], ubg[i]
         if lo == hi:
-            side, bound = "equality", hi
+            side, bound = BoundSide.EQUALITY, hi
         elif hi - g <= tol:
-            side, bound = "upper", hi
+            side, bound = BoundSide.UPPER, hi
         elif g - lo <= tol:
-            side, bound = "lower", lo
+            side, bound = BoundSide.LOWER, lo
         else:
             continue
         scale = nlp.row_scale[i]
-        phase = str(nlp.row_phase[i])
+        phase = PhaseName(nlp.row_phase[i])
         found.append(ActiveConstraint(nlp.row_kind[i], phase, int(nlp.row_stage[i]), int(nlp.row_point[i]),
                                       offset[phase] + nlp.row_tau[i] * duration[phase], float(g * scale),
                                       float(bound * scale), side))
     w = raw.w
     n = nlp.N
+    upper, lower, both = (BoundSide.UPPER,), (BoundSide.LOWER,), (BoundSide.UPPER, BoundSide.LOWER)
+    thrust = nlp.nodes("X.z.thrust_N")[1:]
     checks = [
-        (ConstraintKind.MAX_FORCE, "powered", nlp.idx_pz[1:, 12], "upper", np.arange(1, n + 1) / n),
-        (ConstraintKind.MIN_FORCE, "powered", nlp.idx_pz[1:, 12], "lower", np.arange(1, n + 1) / n),
-        (ConstraintKind.SLEW, "powered", nlp.idx_dF, "both", np.arange(n) / n),
-        (ConstraintKind.MAX_BRAKE, "braking", nlp.idx_B, "upper", np.arange(nlp.Nb) / max(nlp.Nb, 1)),
+        (ConstraintKind.MAX_FORCE, PhaseName.POWERED, thrust, upper, np.arange(1, n + 1) / n),
+        (ConstraintKind.MIN_FORCE, PhaseName.POWERED, thrust, lower, np.arange(1, n + 1) / n),
+        (ConstraintKind.SLEW, PhaseName.POWERED, nlp.idx_dF, both, np.arange(n) / n),
+        (ConstraintKind.MAX_BRAKE, PhaseName.BRAKING, nlp.idx_B, upper, np.arange(nlp.Nb) / max(nlp.Nb, 1)),
     ]
     for kind, phase, idx, which, tau in checks:
         for j, i in enumerate(idx):
             sides = []
-            if which in ("upper", "both") and ubx[i] - w[i] <= tol:
-                sides.append(("upper", ubx[i]))
-            if which in ("lower", "both") and w[i] - lbx[i] <= tol:
-                sides.append(("lower", lbx[i]))
+            if BoundSide.UPPER in which and ubx[i] - w[i] <= tol:
+                sides.append((BoundSide.UPPER, ubx[i]))
+            if BoundSide.LOWER in which and w[i] - lbx[i] <= tol:
+                sides.append((BoundSide.LOWER, lbx[i]))
             for side, bound in sides:
                 found.append(ActiveConstraint(kind, phase, int(j), 0, offset[phase] + tau[j] * duration[phase],
                                               float(w[i] * nlp.scale[i]), float(bound * nlp.scale[i]), side))
@@ -529,18 +556,20 @@ def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats
     u = nlp.unpack(raw.w)
     z = u.powered_z
     rep = _report(nlp, "powered", z, u.thrust_rate, q)
+    track = _TRACK.unpack(rep["track"].T)
     rate = np.append(u.thrust_rate, u.thrust_rate[-1:])
     profile = LaunchProfile(
-        t_s=u.powered_t, thrust_N=z[:, 12], thrust_rate_Nps=rate, accel_mps2=rep["accel"],
-        speed_mps=rep["track"][:, 1], position_m=rep["track"][:, 0], gaps_m=rep["gaps"], pitch_rad=z[:, 4],
-        uav_accel_mps2=rep["uav_accel"], hook_force_N=rep["hook_force"], power_W=rep["power"], state=z[:, :12])
+        t_s=u.powered_t, thrust_N=z[:, _THRUST], thrust_rate_Nps=rate, accel_mps2=rep["accel"],
+        speed_mps=track["u_m"], position_m=track["x_m"], gaps_m=rep["gaps"], pitch_rad=z[:, _THETA],
+        uav_accel_mps2=rep["uav_accel"], hook_force_N=rep["hook_force"], power_W=rep["power"], state=z[:, _X])
     braking = None
     if nlp.braking:
         rb = _report(nlp, "braking", u.braking_z, u.brake_force, q)
+        track_b = _TRACK.unpack(rb["track"].T)
         braking = BrakingProfile(
             t_s=u.duration_s + u.braking_t, brake_force_N=np.append(u.brake_force, u.brake_force[-1:]),
-            accel_mps2=rb["accel"], speed_mps=rb["track"][:, 1], position_m=rb["track"][:, 0], gaps_m=rb["gaps"],
-            pitch_rad=u.braking_z[:, 4], state=u.braking_z)
+            accel_mps2=rb["accel"], speed_mps=track_b["u_m"], position_m=track_b["x_m"], gaps_m=rb["gaps"],
+            pitch_rad=u.braking_z[:, _THETA], state=u.braking_z)
     terms_values = np.array(nlp.terms(raw.w, q)).ravel()
     # The epigraph slack is the peak only when its weight presses it down: report the peak itself, the largest
     # acceleration over every point where the epigraph holds (nodes and interior points: row = a - a_peak).

@@ -31,6 +31,7 @@ from catapult.profiles import ProfileError
 from .errors import InputRejected, SimulationError
 from .launch import simulate_launch
 from .options import IntegratorKind
+from .thrust import CONSTANT_PROFILE
 
 __all__ = ["register", "run"]
 
@@ -38,7 +39,13 @@ EXIT_OK, EXIT_PHYSICS, EXIT_INPUT = 0, 1, 2
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add the ``simulate`` sub-command to ``subparsers``; its ``func`` returns the exit code."""
+    """Add the ``simulate`` sub-command to ``subparsers``; its ``func`` returns the exit code.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-commands of ``catapult``.
+    """
     parser = subparsers.add_parser(
         "simulate",
         help="simulate a launch (paper section 8): CSV time series, figures, summary",
@@ -47,9 +54,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                     "figures (paper Figs. 5 and 6, gaps, pitch) into DIR.",
     )
     parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
-    parser.add_argument("--profile", default="constant", metavar="constant|FILE",
-                        help="'constant': the constant acceleration launch.acceleration_mps2 (default); or a "
-                             "catapult-profile/1 JSON file (thrust or acceleration against time or position)")
+    parser.add_argument("--profile", default=CONSTANT_PROFILE, metavar=f"{CONSTANT_PROFILE}|FILE",
+                        help=f"'{CONSTANT_PROFILE}': the constant acceleration launch.acceleration_mps2 (default); "
+                             "or a catapult-profile/1 JSON file (thrust or acceleration against time or position)")
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: cvodes)")
     parser.add_argument("--out", type=Path, metavar="DIR",
@@ -68,7 +75,13 @@ def _print_human(summary: dict, written: list[Path], out: TextIO) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``catapult simulate`` with parsed ``args``; returns the exit code."""
+    """Run ``catapult simulate`` with parsed ``args``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments.
+    """
     reply: dict | None = None
     code = EXIT_OK
     with stdout_to_stderr() if args.json else contextlib.nullcontext():

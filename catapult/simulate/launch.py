@@ -30,6 +30,7 @@ from catapult.equilibrium import LevitationImpossible, initial_state
 from catapult.functions import load
 from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode
 from catapult.profiles import ProfileTable
+from contract.model import STATE
 
 from .checks import check_launch
 from .engine import LocatedEvent, SegmentRun, run_segment
@@ -40,6 +41,7 @@ from .options import IntegratorKind, SimulationOptions
 from .result import Contact, Event, LaunchResult, TimeSeries
 from .segments import SegmentKind, segment_model
 from .thrust import (
+    LAUNCH_Q,
     ConstantAcceleration,
     MotorProfile,
     TableSpec,
@@ -50,8 +52,17 @@ from .thrust import (
 
 __all__ = ["initial_state", "simulate_launch"]
 
+_X = STATE.index("x_f")
+
+
 def _rest_state(config: CatapultConfig) -> np.ndarray:
-    """:func:`catapult.equilibrium.initial_state`, a missing rest state rejected as bad input (exit 2)."""
+    """:func:`catapult.equilibrium.initial_state`, a missing rest state rejected as bad input (exit 2).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult.
+    """
     try:
         return initial_state(config)
     except LevitationImpossible as exc:
@@ -104,7 +115,7 @@ class _Launch:
         values = dict(zip(model.channel_names, model.channel_table(np.array([time_s]), run.x[-1:], self.q)[0],
                           strict=True))
         if model.kind is SegmentKind.UAV_FLIGHT:
-            position, speed = float(run.x[-1, 0]), float(values["speed_mps"])
+            position, speed = float(run.x[-1, _X]), float(values["speed_mps"])
         else:
             position, speed = float(values["x_track_m"]), float(values["v_track_mps"])
         event = Event(kind, model.kind.phase, float(time_s), float(bracket_s), position, speed, container)
@@ -147,7 +158,7 @@ class _Launch:
 
     def uav_flight(self, release: LocatedEvent) -> SegmentRun:
         """The UAV from the release, for the flight time or until it comes down to z_f = 0."""
-        p = self.q[: len(P_NAMES)]
+        p = self.q[LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])]
         x_uav = np.array(load("release_state")(release.state, p), dtype=float).ravel()
         return self.run(SegmentKind.UAV_FLIGHT, release.time_s, x_uav,
                         release.time_s + self.options.uav_flight_time_s)
