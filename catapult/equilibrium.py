@@ -377,6 +377,11 @@ def initial_state(config: CatapultConfig | None = None) -> np.ndarray:
     :func:`held_equilibrium` of ``cart_ode`` with the UAV's propeller off. Computed once per parameter
     vector.
 
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+
     Returns
     -------
     numpy.ndarray
@@ -391,7 +396,18 @@ def initial_state(config: CatapultConfig | None = None) -> np.ndarray:
 
 
 def rest_equilibrium(config: CatapultConfig | None = None) -> Equilibrium:
-    """The :class:`Equilibrium` of :func:`initial_state` (state, holding thrust ``u[0]`` [N], gaps)."""
+    """The :class:`Equilibrium` of :func:`initial_state` (state, holding thrust ``u[0]`` [N], gaps).
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+
+    Raises
+    ------
+    LevitationImpossible
+        When no levitated rest state exists (the message gives the numbers).
+    """
     config = CatapultConfig() if config is None else config
     return _rest(tuple(model_vector(config)), config.cart.mass_kg + config.uav.mass_kg)
 

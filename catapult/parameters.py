@@ -208,15 +208,6 @@ def _cross_check(config: CatapultConfig) -> None:
                 "(z_s points down: the UAV rides above the containers, not below the rails)",
                 field=name,
             )
-    # The UAV's keel line must start above the deck (axes c pitched by the mount angle about y_s).
-    c, s_ = math.cos(uav.mount_pitch_rad), math.sin(uav.mount_pitch_rad)
-    for end in (uav.underside_front_x_m, uav.underside_rear_x_m):
-        z_s = uav.cg_z_m - s_ * end + c * uav.underside_z_m
-        if z_s >= cart.deck_z_m:
-            raise ConfigError(
-                f"uav.underside_z_m = {uav.underside_z_m!r}: the UAV's keel line (x_c = {end!r} m) would sit at "
-                f"z_s = {z_s:.6g} m, expected a value < cart.deck_z_m = {cart.deck_z_m!r} m (above the deck, "
-                "z_s down)", field="uav.underside_z_m")
 
 
 def _cart_inertia(cart: Cart) -> np.ndarray:

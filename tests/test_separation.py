@@ -110,11 +110,12 @@ def test_a_uav_carried_too_low_touches_the_braking_cart(tmp_path, capsys) -> Non
     assert "touches the cart at t = " in capsys.readouterr().err
 
 
-def test_a_keel_below_the_deck_is_rejected() -> None:
-    # At rest the keel line must lie above the deck: 0.10 - 0.07 = 0.03 m above the cart's centre of mass is
-    # below the deck at 0.04 m (z_s down). The message names the field, the value and the bound.
-    from catapult.parameters import ConfigError
-
-    with pytest.raises(ConfigError, match=r"uav\.underside_z_m = 0\.07: .*expected a value < cart\.deck_z_m") as err:
-        with_values(CONFIG, {"uav.underside_z_m": 0.07})
-    assert err.value.field == "uav.underside_z_m"
+def test_a_keel_that_starts_in_the_deck_touches_at_the_release() -> None:
+    # The keel line 0.10 - 0.07 = 0.03 m above the cart's centre of mass, below its deck at 0.04 m (z_s down):
+    # the outlines overlap from the first sample, so the touch is the release itself (1 cm deep).
+    config = with_values(CONFIG, {"uav.underside_z_m": 0.07})
+    result = simulate_launch(config)
+    sep = result.separation
+    assert sep is not None and sep.touched
+    assert sep.contact_time_s == result.release.time_s
+    assert result.summary["uav_outcome"] == "cart_contact" and result.exit_code == 1
