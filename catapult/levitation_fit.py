@@ -275,6 +275,15 @@ def _guidance(offset_m: ArrayLike, decay_length_m: float, lateral_coefficient: f
     return np.exp(-lateral_coefficient * dy * dy / (8.0 * decay_length_m**2))
 
 
+def _u_derivative(order: int, gap_m: ArrayLike, offset_m: ArrayLike, container_force_N: float,
+                  decay_length_m: float, cooling_height_m: float, lateral_coefficient: float) -> np.ndarray:
+    """``d^order U / dh^order`` of the container potential (:func:`potential`), ``order`` 0 to 2."""
+    lam = decay_length_m
+    frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
+    return container_force_N * lam * _decay(gap_m, lam, order) - frozen * _decay(gap_m, 2.0 * lam, order) * (
+        _guidance(offset_m, lam, lateral_coefficient))
+
+
 def potential(
     gap_m: ArrayLike,
     offset_m: ArrayLike,
@@ -303,11 +312,8 @@ def potential(
     lateral_coefficient : float
         Lateral coefficient c_lat [-].
     """
-    lam = decay_length_m
-    frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
-    return container_force_N * lam * _decay(gap_m, lam, 0) - frozen * _decay(gap_m, 2.0 * lam, 0) * _guidance(
-        offset_m, lam, lateral_coefficient
-    )
+    return _u_derivative(0, gap_m, offset_m, container_force_N, decay_length_m, cooling_height_m,
+                         lateral_coefficient)
 
 
 def vertical_force(
@@ -322,6 +328,7 @@ def vertical_force(
 
     ``F_z(h) = A_c [exp(-h / lam) - exp(-(h + h_fc) / (2 lam))]`` on the centre line (``offset_m = 0``) for
     ``h >= 0``; the frozen term is weighted by ``g(dy)`` off the centre line.
+
     Parameters
     ----------
     gap_m : array_like
@@ -337,11 +344,8 @@ def vertical_force(
     lateral_coefficient : float
         Lateral coefficient c_lat [-] (0 by default).
     """
-    lam = decay_length_m
-    frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
-    return -container_force_N * lam * _decay(gap_m, lam, 1) + frozen * _decay(gap_m, 2.0 * lam, 1) * _guidance(
-        offset_m, lam, lateral_coefficient
-    )
+    return -_u_derivative(1, gap_m, offset_m, container_force_N, decay_length_m, cooling_height_m,
+                          lateral_coefficient)
 
 
 def vertical_stiffness(
@@ -369,11 +373,8 @@ def vertical_stiffness(
     lateral_coefficient : float
         Lateral coefficient c_lat [-] (0 by default).
     """
-    lam = decay_length_m
-    frozen = 2.0 * lam * container_force_N * math.exp(-cooling_height_m / (2.0 * lam))
-    return container_force_N * lam * _decay(gap_m, lam, 2) - frozen * _decay(gap_m, 2.0 * lam, 2) * _guidance(
-        offset_m, lam, lateral_coefficient
-    )
+    return _u_derivative(2, gap_m, offset_m, container_force_N, decay_length_m, cooling_height_m,
+                         lateral_coefficient)
 
 
 def lateral_force(
