@@ -40,6 +40,8 @@ from catapult.functions import load
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector
 from contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
 
+from .functions import symbolic
+
 __all__ = [
     "Equilibrium",
     "EquilibriumNotFound",
@@ -120,6 +122,7 @@ class Equilibrium:
 @cache
 def _residual_functions(ode: ca.Function, held: bool) -> ca.Function:
     """``(y, u, p) -> (r, dr/dy)`` of the equilibrium, built once per ODE and problem."""
+    ode = symbolic(ode)  # a compiled Function evaluates numbers only
     n_y = len(_FREE) + int(held)
     y = ca.SX.sym("y", n_y)
     u = ca.SX.sym("u", ode.size1_in(1))

@@ -41,6 +41,7 @@ from typing import Any, ClassVar
 import numpy as np
 import tomli_w
 
+from catapult.errors import CatapultInputError
 from catapult.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
 from contract import schema
 from contract.atomic import write_text_atomic
@@ -73,12 +74,8 @@ __all__ = [
 ]
 
 
-class ConfigError(ValueError):
-    """An invalid or unreadable configuration; ``field`` names the offending ``group.key`` when known."""
-
-    def __init__(self, message: str, *, field: str | None = None) -> None:
-        super().__init__(message)
-        self.field = field
+class ConfigError(CatapultInputError):
+    """An invalid or unreadable configuration; ``field`` names the offending ``group.key`` when known (exit 2)."""
 
 
 def _checked(name: str, spec: schema.Param, value: Any) -> Any:

@@ -92,7 +92,7 @@ def linearised_uav(config: CatapultConfig | None = None, *, closed_loop: bool = 
         ``d xdot / d u``, ``u = [T_uav, delta_e]``.
     """
     config = CatapultConfig() if config is None else config
-    ode, hold = load("uav_ode"), load("uav_pitch_hold")
+    ode, hold = load("uav_ode", compiled=False), load("uav_pitch_hold", compiled=False)
     x, u, p = ca.SX.sym("x", 12), ca.SX.sym("u", 2), ca.SX.sym("p", ode.size1_in(2))
     xdot = ode(x, u, p)
     jac = ca.Function("uav_linear", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u),

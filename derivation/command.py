@@ -8,6 +8,7 @@ command line decides what they mean as exit codes.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,7 +45,8 @@ class PaperCheck:
     Attributes
     ----------
     lines : list of str
-        One line per discrepancy with a matrix entry, ``"(6.4) M[2,6]: printed S_z, derived S_x"``.
+        One line per discrepancy (``total`` lines): a matrix entry, ``"(6.4) M[2,6]: printed S_z, derived S_x"``,
+        or a whole row that inherits a misprint, with its note.
     total, unexplained : int
         Number of discrepancies, and of those no documented erratum explains.
     stale : list of str
@@ -65,7 +67,8 @@ def checkout_generated_dir() -> Path | None:
     return export.GENERATED_DIR if (export.ROOT / "pyproject.toml").is_file() else None
 
 
-def derive(*, latex: bool = False, check: bool = False, out: Path | None = None) -> DeriveOutcome:
+def derive(*, latex: bool = False, check: bool = False, out: Path | None = None,
+           progress: Callable[[str], None] | None = None) -> DeriveOutcome:
     """Derive and compare with the paper; then export to ``out`` or, with ``check``, only check it.
 
     Parameters
@@ -76,7 +79,11 @@ def derive(*, latex: bool = False, check: bool = False, out: Path | None = None)
         Write nothing; report ``out`` as a problem when it is stale.
     out : pathlib.Path, optional
         The artifacts' folder (the repository's ``generated/`` by default).
+    progress : callable, optional
+        Called with one line before each long step (the derivation, the export).
     """
+    say = progress if progress is not None else (lambda message: None)
+    say("deriving the equations with SymPy and comparing them with the paper")
     report = derivation_report(latex=latex)
     problems = list(paper.unexplained())
     out_dir = Path(out) if out is not None else export.GENERATED_DIR
@@ -84,9 +91,10 @@ def derive(*, latex: bool = False, check: bool = False, out: Path | None = None)
         problems += export.check_generated(out_dir)
         return DeriveOutcome(report, problems, "derive --check: every discrepancy with the paper is a documented "
                                                f"erratum, and {out_dir} is up to date.")
+    say(f"exporting the CasADi functions and the C library to {out_dir}")
     result = export.export(out_dir)
     changed = ", ".join(result.changed) if result.changed else "nothing (already up to date)"
-    return DeriveOutcome(report, problems, f"Exported {len(result.files) + 1} files to {out_dir} "
+    return DeriveOutcome(report, problems, f"Exported {len(result.files) + 1} files to {out_dir.resolve()} "
                                            f"(stamp {result.stamp[:12]}); changed: {changed}")
 
 
@@ -94,5 +102,5 @@ def paper_check() -> PaperCheck:
     """The discrepancies with the paper as printed and the staleness of ``generated/`` (no files written)."""
     found = paper.discrepancies()
     lines = [f"({d.equation}) {d.quantity}[{d.row},{d.col}]: printed {d.printed}, derived {d.derived}"
-             for d in found if d.col is not None]
+             if d.col is not None else f"({d.equation}) {d.quantity}, row {d.row}: {d.note}" for d in found]
     return PaperCheck(lines, len(found), sum(not d.explained for d in found), export.check_generated())

@@ -244,7 +244,7 @@ def test_undamped_unpowered_free_motion_conserves_energy() -> None:
     rest = initial_state(config)
     start = rest + np.array([0.0, 0.004, -0.002, 0.02, -0.01, 0.03, 0.0, 0.05, 0.02, 0.1, -0.2, 0.3])
     x = ca.SX.sym("x", 12)
-    ode = load("cart_ode")(x, ca.DM.zeros(2), p)
+    ode = load("cart_ode", compiled=False)(x, ca.DM.zeros(2), p)
     times = np.linspace(0.0, 10.0, 201)
     run = ca.integrator("free", "cvodes", {"x": x, "ode": ode}, 0.0, times,
                         {"abstol": 1e-14, "reltol": 1e-12, "max_num_steps": 10**6})
