@@ -56,7 +56,8 @@ def random_physical_inputs(f: ca.Function, rng: np.random.Generator) -> list[np.
     a few degrees, speeds up to 25 m/s; thrusts up to 400 N (motor) and 12 N (UAV); the default
     parameters, each scaled by 0.95-1.05; wrenches and mass properties of a plausible rigid body.
     """
-    p = model_vector(CatapultConfig()) * rng.uniform(0.95, 1.05, 57)
+    p = model_vector(CatapultConfig())
+    p = p * rng.uniform(0.95, 1.05, p.size)
     state = np.concatenate([rng.uniform([0, -0.005, -0.043], [10, 0.005, -0.037]), rng.uniform(-0.05, 0.05, 3),
                             rng.uniform([0, -0.5, -0.5, -1, -1, -1], [25, 0.5, 0.5, 1, 1, 1])])
     by_name = {

@@ -199,16 +199,19 @@ def test_register_mounts_the_sub_command_on_any_parser() -> None:
 
 def test_a_uav_that_comes_down_is_reported_with_when_and_where(tmp_path: Path, capsys: pytest.CaptureFixture[str]
                                                                ) -> None:
-    # Released at 12 m/s the default UAV's lift is far below its weight (tests/test_simulate_outcomes.py): it
-    # sinks to the ground, and the one stderr line must say so with the time, not "released: True".
+    # Released at 12 m/s the default UAV's lift is far below its weight (tests/test_simulate_outcomes.py): with
+    # neutral controls it sinks onto the cart coasting beneath it and on to the ground, and the one stderr line
+    # must say both with the times, not "released: True".
     path = tmp_path / "slow.toml"
-    save_config(with_values(CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 12.0}), path)
+    save_config(with_values(CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 12.0,
+                                               "uav.pitch_hold_kp": 0.0, "uav.pitch_hold_kq_s": 0.0}), path)
     assert run_cli(["simulate", "--config", str(path), "--json"]) == 1
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
-    assert summary["uav_outcome"] == "ground_contact"
+    assert summary["uav_outcome"] == "cart_contact"
     line = captured.err.strip().splitlines()[-1]
-    assert re.fullmatch(r"catapult simulate: the UAV hit the ground at t = \d+\.\d{4} s, [0-9.]+ m downrange, "
+    assert re.fullmatch(r"catapult simulate: the UAV touches the cart at t = \d+\.\d{9} s: .*; "
+                        r"the UAV hit the ground at t = \d+\.\d{4} s, [0-9.]+ m downrange, "
                         r"speed [0-9.]+ m/s", line), line
 
 
