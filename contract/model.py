@@ -10,7 +10,8 @@ DESIGN.md:
 * :data:`MASS` (10): ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole, S = m r_c, the
   inertia tensor ``[[I_x, -I_xy, -I_xz], [-I_xy, I_y, -I_yz], [-I_xz, -I_yz, I_z]]`` of (6.4);
 * inputs: :data:`CART_INPUTS` ``u = [F_motor, T_uav]`` (attached pair), :data:`CART_ALONE_INPUTS`
-  ``[F_motor]``, :data:`UAV_INPUTS` ``[T_uav]``;
+  ``[F_motor]``, :data:`UAV_INPUTS` ``[T_uav, delta_e]`` (propeller thrust and elevator, the control
+  loads ``Q_delta^B`` of (7.3));
 * ``p``: :data:`contract.schema.P`.
 
 :data:`FUNCTIONS` lists every exported function with its named inputs and outputs; ``derivation.export``
@@ -92,8 +93,9 @@ _T_UAV = Entry("T_uav", "N", "$T_{UAV}$ [N]", "UAV propeller thrust along x_c")
 CART_INPUTS = Layout("u", [_F_MOTOR, _T_UAV])
 #: Inputs of the cart after release (``cart_alone_ode``, ``cart_alone_outputs``).
 CART_ALONE_INPUTS = Layout("u", [_F_MOTOR])
+_DELTA_E = Entry("delta_e", "rad", r"$\delta_e$ [rad]", "elevator deflection of the UAV, trailing edge down")
 #: Inputs of the UAV in free flight (``uav_ode``, ``uav_outputs``).
-UAV_INPUTS = Layout("u", [_T_UAV])
+UAV_INPUTS = Layout("u", [_T_UAV, _DELTA_E])
 
 #: The three Cartesian axes, in order (for 3-vectors such as ``uav_accel``).
 CARTESIAN_AXES: tuple[str, ...] = ("x", "y", "z")
@@ -242,6 +244,8 @@ FUNCTIONS: dict[str, Signature] = {s.name: s for s in sorted([
               "angle of attack [rad] and airspeed [m/s] of the UAV in free flight"),
     Signature("release_state", (STATE, P), (("x_uav", STATE.size, 1),),
               "the UAV's free-flight state at release from the pair's state"),
+    Signature("uav_pitch_hold", (STATE, P), (("delta_e", 1, 1),),
+              "elevator command [rad] of the UAV's pitch-attitude hold after release"),
     Signature("cart_ode_jac_x", (STATE, CART_INPUTS, P), (("dxdot_dx", STATE.size, STATE.size),),
               "Jacobian of cart_ode with respect to x"),
     Signature("cart_ode_jac_u", (STATE, CART_INPUTS, P), (("dxdot_du", STATE.size, CART_INPUTS.size),),

@@ -246,7 +246,7 @@ TRACK = Group(
               source=_ASSUMED_PROTOTYPE + "; containers sit over the rails"),
         Param("powered_length_m", 8.0, "m", gt=0, le=1000,
               doc="Length of the powered (linear-motor) section from x_m = 0",
-              source="assumed: 14.7 m/s^2 over 8 m gives 15.3 m/s, above the UAV's ~9 m/s stall speed"),
+              source="assumed: 14.7 m/s^2 over 8 m gives a 15.3 m/s release (sqrt(2 a L); simulated 15.34 m/s)"),
         Param("braking_length_m", 4.0, "m", gt=0, le=1000,
               doc="Length of the braking section after the powered section",
               source="assumed: 250 N on the 4 kg cart stops it from 17.7 m/s in 2.5 m"),
@@ -298,6 +298,15 @@ CART = Group(
         Param("drag_area_m2", 0.02, "m^2", ge=0, le=10,
               doc="Drag area C_D * A of the cart (Q_A^S, section 7)",
               source="assumed: frontal area 0.25 x 0.08 m of a bluff box, C_D ~ 1"),
+        Param("deck_z_m", -0.04, "m", ge=-1, le=1,
+              doc="z_s of the cart's top deck, the rectangle the UAV must clear (z_s down)",
+              source="assumed: top face of the uniform 0.6 x 0.25 x 0.08 m box of the inertia sources"),
+        Param("deck_half_length_m", 0.30, "m", gt=0, le=5,
+              doc="The deck spans x_s = +-value",
+              source="assumed: top face of the uniform 0.6 x 0.25 x 0.08 m box of the inertia sources"),
+        Param("deck_half_width_m", 0.125, "m", gt=0, le=5,
+              doc="The deck spans y_s = +-value",
+              source="assumed: top face of the uniform 0.6 x 0.25 x 0.08 m box of the inertia sources"),
     ),
 )
 
@@ -306,8 +315,11 @@ LEVITATION = Group(
     (
         "Levitation law of one container (model and formulas in :mod:`derivation.levitation`).\n\n``A_c = "
         "discs_per_container (disc_diameter_m / reference_disc_diameter_m)^2 (disc_thickness_m / "
-        "reference_disc_thickness_m) field_factor reference_force_N`` [N]; ``F_z = A_c [exp(-h / lam) - exp(-(h + "
-        "h_fc) / (2 lam))]``, ``F_y = -lateral_coefficient A_c exp(-(h + h_fc) / (2 lam)) dy / (h + h_fc)``."
+        "reference_disc_thickness_m) field_factor reference_force_N`` [N]; both forces derive from the potential of "
+        "one container (gap ``h >= 0``, offset ``dy``) ``U = A_c lam exp(-h / lam) - 2 lam A_c exp(-(h + h_fc) / "
+        "(2 lam)) exp(-lateral_coefficient dy^2 / (8 lam^2))``: ``F_z = -dU/dh`` (``A_c [exp(-h / lam) - "
+        "exp(-(h + h_fc) / (2 lam))]`` on the centre line) and ``F_y = -dU/d(dy)``; below the rail top "
+        "(``h < 0``) the law continues quadratically."
     ),
     (
         Param("reference_force_N", 131.7082479, "N", gt=0, le=1e4,
@@ -340,11 +352,11 @@ LEVITATION = Group(
         Param("field_cooling_height_m", 0.025, "m", gt=0, le=1,
               doc="Gap h_fc at which the discs were field-cooled (zero force there)",
               source="assumed: cooled on 25 mm spacers, above the static gap, so the loaded cart sits at ~10 mm"),
-        Param("lateral_coefficient", 0.6, "-", ge=0, le=100,
+        Param("lateral_coefficient", 0.52, "-", ge=0, le=100,
               doc="Lateral guidance coefficient c_lat of the pinned image",
               source=(
                   "calibrated: F_y/F_z = 0.13 at a 5 mm offset and the static gap, within the 0.12-0.15 of "
-                  "field-cooled samples (data README)"
+                  "field-cooled samples (data README); lateral stiffness 0.39 kN/m per container there"
               )),
         Param("vertical_damping_Nspm", 10.0, "N s/m", ge=0, le=1e4,
               doc="Vertical damping c_z of one container (opposes the gap rate)",
@@ -403,8 +415,9 @@ UAV = Group(
         Param("mount_pitch_rad", 0.0, "rad", gt=-math.pi / 2, lt=math.pi / 2,
               doc="Pitch of axes c relative to s, positive nose up (R_c/s = (5.5) with theta = value)",
               source=(
-                  "assumed: level mounting; a nose-up mount makes the wing lift the cart off its rails before release"
-                  " (at 4 deg the lift exceeds the UAV's weight from about 12 m/s, more than flux pinning holds)"
+                  "assumed: level mounting; at a 4 deg nose-up mount the wing lifts 1.7 times the UAV's weight at the "
+                  "15.3 m/s release, and the pair rises on its rails (largest gap 20 mm, still below the 25 mm cooling "
+                  "height: the flux pinning holds it, no lift-off)"
               )),
         Param("wing_area_m2", 0.35, "m^2", gt=0, le=100,
               doc="Reference wing area S",
@@ -445,6 +458,39 @@ UAV = Group(
         Param("max_longitudinal_accel_g", 4.0, "g", gt=0, le=100,
               doc="Largest longitudinal acceleration the airframe tolerates, in standard gravities",
               source=_UAV_SOURCE),
+        Param("underside_z_m", 0.03, "m", ge=0, le=5,
+              doc="z_c of the UAV's underside (its keel line, the outline that must clear the cart) below its centre "
+                  "of mass",
+              source=_UAV_SOURCE + "; carried on a cradle 30 mm above the deck, so the keel clears the braking cart "
+                     "by ~6 mm after the default release (the pitch hold rotates the nose up, the tail down; ~15 mm "
+                     "with neutral controls)"),
+        Param("underside_front_x_m", 0.25, "m", ge=0, le=5,
+              doc="x_c of the front end of the UAV's keel line, from its centre of mass",
+              source=_UAV_SOURCE + "; fuselage pod (the tail boom sits above the keel line)"),
+        Param("underside_rear_x_m", -0.30, "m", ge=-5, le=0,
+              doc="x_c of the rear end of the UAV's keel line, from its centre of mass",
+              source=_UAV_SOURCE + "; fuselage pod (the tail boom sits above the keel line)"),
+        Param("cl_delta_e_per_rad", 0.35, "1/rad", ge=-10, le=10,
+              doc="Elevator lift derivative dC_L/d(delta_e) (delta_e > 0 trailing edge down)",
+              source=_UAV_SOURCE + "; with cm_delta_e_per_rad it puts the elevator's lift 0.71 m behind the centre "
+                     "of mass (-c cm_de / cl_de), the tail arm of a 1.1 m fuselage"),
+        Param("cm_delta_e_per_rad", -1.0, "1/rad", ge=-20, le=20,
+              doc="Elevator pitching-moment derivative dC_m/d(delta_e) (negative: nose down)",
+              source=_UAV_SOURCE + "; tail volume ~0.5 with an elevator of ~30 % of the tail chord"),
+        Param("max_elevator_rad", 0.35, "rad", gt=0, le=1.5,
+              doc="Elevator travel: the pitch hold's command saturates smoothly at +-value",
+              source=_UAV_SOURCE + "; +-20 deg"),
+        Param("pitch_hold_attitude_rad", 0.15, "rad", gt=-math.pi / 2, lt=math.pi / 2,
+              doc="Pitch attitude to the horizon the pitch hold flies after the release",
+              source="assumed: 8.6 deg nose up, a steady climb-out at the release speed with the launch thrust"),
+        Param("pitch_hold_kp", 0.75, "-", ge=0, le=100,
+              doc="Pitch-hold gain: elevator [rad] per rad of pitch above the attitude (0 with kq: neutral controls)",
+              source="designed: catapult.uav_control.design_pitch_hold on the linearised uav_ode (level flight at "
+                     "the release speed): attitude loop at 1.5x the short-period frequency, damping 0.7"),
+        Param("pitch_hold_kq_s", 0.049, "s", ge=0, le=100,
+              doc="Pitch-hold gain: elevator [rad] per rad/s of pitch rate",
+              source="designed: catapult.uav_control.design_pitch_hold on the linearised uav_ode (level flight at "
+                     "the release speed): attitude loop at 1.5x the short-period frequency, damping 0.7"),
     ),
 )
 
@@ -460,7 +506,7 @@ MOTOR = Group(
               source="assumed: 3x the 118 N needed to accelerate cart and UAV at 2 g"),
         Param("max_power_W", 6000.0, "W", gt=0, le=1e7,
               doc="Largest electrical power of the motor drive",
-              source="assumed: 2.7x the 2.2 kW needed at the end of a 2 g, 8 m stroke"),
+              source="assumed: 2.9x the 2.1 kW (F v) needed at the end of a 2 g, 8 m stroke"),
         Param("max_slew_Nps", 4000.0, "N/s", gt=0, le=1e7,
               doc="Largest rate of change of the thrust",
               source="assumed: full thrust in 0.1 s"),
@@ -491,7 +537,13 @@ LAUNCH = Group(
               source="assumed: release at the end of the powered section (paper section 8 does not say)"),
         Param("release_speed_mps", 15.0, "m/s", gt=0, le=1000,
               doc='Release speed, used when release = "speed", and the optimiser\'s target',
-              source="assumed: 1.7x the UAV's ~9 m/s stall speed"),
+              source=(
+                  "assumed: 15 m/s. At the mounted angle of attack (level mount) the wing then carries only ~78 % of "
+                  "the UAV's weight: with neutral controls the UAV sinks ~17 mm before its nose-up moment (cm0 > 0) "
+                  "makes it climb, with the pitch hold ~4 mm before it climbs 1.4 m in the first second; released at "
+                  "12 m/s with neutral controls it falls onto the cart coasting beneath it and reaches the ground "
+                  "within 0.4 s"
+              )),
         Param("release_hook_force_N", 0.0, "N", ge=-1e5, le=1e5,
               doc='Longitudinal hook-force threshold, used when release = "hook_force"',
               source="assumed: release once the cart no longer pushes the UAV"),

@@ -2,9 +2,9 @@
 
 Independent answers: each method is the other's reference. The default catapult, minimal peak acceleration
 alone, N = 30: multiple shooting (RK4) and Radau and Legendre collocation discretise the dynamics
-differently (errors O(h^4) and O(h^5..6)) and impose the peak epigraph at the same nodes; the objectives
-agree to 1e-3 relative (the brief's tolerance; measured ~2e-4). IPOPT and fatrop solve the same NLP from the
-same start and reach the same optimum to 1e-6 relative (measured 2e-15).
+differently (errors O(h^4) and O(h^5..6)) and impose the peak epigraph at their own nodes and interior
+points; the objectives agree to 1e-3 relative (the brief's tolerance; measured ~2e-4). IPOPT and fatrop
+solve the same NLP from the same start and reach the same optimum to 1e-6 relative (measured 2e-15).
 """
 
 from __future__ import annotations

@@ -85,7 +85,7 @@ def test_p_names_match_model_vector() -> None:
         f"{group}.{f.name}" for group in pm.MODEL_GROUPS for f in dataclasses.fields(getattr(config, group))
     ]
     assert list(pm.P_NAMES) == expected
-    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 57
+    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 69  # 57, deck 3, keel 3, elevator and pitch hold 6
     assert p.dtype == np.float64
     for i, name in enumerate(pm.P_NAMES):
         group, key = name.split(".")
@@ -133,8 +133,11 @@ _SAFE_FIELDS = [
     if not isinstance(f.default, ReleaseMode)
     and "inertia" not in f.name
     and f.name not in ("uav_thrust_N", "max_thrust_N", "brake_force_N", "max_brake_force_N", "mass_kg")
-    # fields with a cross-field bound (the UAV rides above the containers): tested on their own
-    and f"{g}.{f.name}" not in ("uav.cg_z_m", "uav.hook_z_m", "cart.container_z_m")
+    # fields with a cross-field bound (the UAV rides above the containers, its keel above the deck): tested
+    # on their own
+    and f"{g}.{f.name}" not in ("uav.cg_z_m", "uav.hook_z_m", "cart.container_z_m", "cart.deck_z_m",
+                                "uav.underside_z_m", "uav.underside_front_x_m", "uav.underside_rear_x_m",
+                                "uav.mount_pitch_rad")
 ]
 
 
@@ -365,15 +368,26 @@ def test_lateral_ratio_and_damping_at_the_static_gap() -> None:
     lev = config.levitation
     h, a_c = _static_gap_brentq(config), _container_coefficient(lev)
     ell, hc = lev.decay_length_m, lev.field_cooling_height_m
-    fz = a_c * (math.exp(-h / ell) - math.exp(-(h + hc) / (2 * ell)))
-    fy = lev.lateral_coefficient * a_c * math.exp(-(h + hc) / (2 * ell)) * 0.005 / (h + hc)
-    # Data README: lateral / levitation force 0.12 to 0.15 for field-cooled samples (at 5 mm offset).
+    # -grad of the potential of derivation.levitation written out: g(dy) weakens the frozen image.
+    c_lat, dy = lev.lateral_coefficient, 0.005
+    guide = math.exp(-c_lat * dy**2 / (8 * ell**2))
+    fz = a_c * (math.exp(-h / ell) - math.exp(-(h + hc) / (2 * ell)) * guide)
+    fy = c_lat / (2 * ell) * a_c * math.exp(-(h + hc) / (2 * ell)) * guide * dy
+    # Data README: lateral / levitation force 0.12 to 0.15 for field-cooled samples (at 5 mm offset); the
+    # source field says 0.13 and a lateral stiffness of 0.39 kN/m.
     assert 0.12 <= fy / fz <= 0.15
+    assert fy / fz == pytest.approx(0.13, abs=0.005)
+    lateral_stiffness = c_lat / (2 * ell) * a_c * math.exp(-(h + hc) / (2 * ell))
+    assert lateral_stiffness == pytest.approx(390.0, rel=0.02)
     # Vertical damping ratio of one container carrying a quarter of the weight: ~10 % assumed.
     stiffness = a_c * (math.exp(-h / ell) / ell - math.exp(-(h + hc) / (2 * ell)) / (2 * ell))
     share = (config.cart.mass_kg + config.uav.mass_kg) / 4.0
     zeta = lev.vertical_damping_Nspm / (2.0 * math.sqrt(stiffness * share))
     assert 0.08 < zeta < 0.12
+    assert stiffness == pytest.approx(1700.0, rel=0.03)  # the source's "stiffness 1.7 kN/m"
+    # Lateral: "~10 % of critical laterally (stiffness 0.39 kN/m, 1.5 kg share)".
+    zeta_lateral = lev.lateral_damping_Nspm / (2.0 * math.sqrt(lateral_stiffness * share))
+    assert 0.08 < zeta_lateral < 0.12
 
 
 def test_uav_below_the_rails_is_rejected() -> None:

@@ -39,7 +39,7 @@ from .problem import (
     Objective,
     ReleasePosition,
 )
-from .result import ActiveConstraint, BoundSide, BrakingProfile, LaunchProfile, OptimalLaunch, Verification
+from .result import ActiveConstraint, BoundSide, BrakingProfile, LaunchProfile, OptimalLaunch, PathCheck, Verification
 from .solver import HessianApproximation, Solver, SolverChoice, SolverStats
 from .sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
 from .transcription import (
@@ -73,6 +73,7 @@ __all__ = [
     "Objective",
     "OptimalControlError",
     "OptimalLaunch",
+    "PathCheck",
     "PhaseName",
     "ProblemError",
     "ReleasePosition",

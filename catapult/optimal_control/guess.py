@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from catapult.equilibrium import static_equilibrium
+from catapult.equilibrium import initial_state, static_equilibrium
 from catapult.functions import load
 from catapult.parameters import model_vector
 from catapult.point_mass import PointMassLaunch
-from catapult.simulate import initial_state
 
 from .layouts import BRAKING_Z, POWERED_Z
 from .nlp import LaunchNLP, Unpacked

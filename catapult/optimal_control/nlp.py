@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from catapult.equilibrium import rest_equilibrium
 from catapult.point_mass import PointMassLaunch
-from catapult.simulate import initial_state
 from contract.enums import coerce
 from contract.layout import Layout
 from contract.model import STATE
@@ -531,7 +531,8 @@ class LaunchNLP:
         self.check_compatible(problem)
         lim = problem.limits()
         lbx, ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
-        rest = initial_state(problem.config)
+        rest_eq = rest_equilibrium(problem.config)
+        rest = rest_eq.state
         n_x = STATE.size
         states = np.concatenate([self.idx_pz[:, _X], self.idx_ph[..., _X].reshape(-1, n_x), self.idx_bz,
                                  self.idx_bh.reshape(-1, n_x)])
@@ -541,8 +542,9 @@ class LaunchNLP:
         lbx[self.idx_pz[0, _X]] = ubx[self.idx_pz[0, _X]] = rest
         force = np.concatenate([self.idx_pz[:, _F], self.idx_ph[..., _F].ravel()])
         lbx[force], ubx[force] = 0.0, lim.max_force_N
-        if problem.thrust_starts_at_zero:
-            ubx[self.idx_pz[0, _F]] = 0.0
+        if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (0 N on a level base,
+            # where Newton leaves ~1e-21 N of rounding: clipped into the thrust's own bounds)
+            lbx[self.idx_pz[0, _F]] = ubx[self.idx_pz[0, _F]] = np.clip(rest_eq.u[0], 0.0, lim.max_force_N)
         durations = np.concatenate([self.idx_pg[:, 0], self.idx_bg[:, 0], self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
         lbx[self.idx_pg[:, 1]], ubx[self.idx_pg[:, 1]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2

@@ -96,6 +96,8 @@ def outcome_message(result: LaunchResult) -> str:
     parts: list[str] = []
     if result.contact is not None:
         parts.append(result.contact.report())
+    if result.separation is not None and result.separation.touched:
+        parts.append(result.separation.report())
     for kind, what, where in _ENDINGS:
         event = result.event(kind)
         if event is not None:

@@ -30,6 +30,7 @@ from contract.model import STANDARD_GRAVITY_MPS2, STATE
 from .engine import STATE_NAMES, SegmentRun
 from .events import CONTAINER_NAMES, EventKind
 from .options import SimulationOptions
+from .separation import Separation, separation
 from .thrust import MotorLaw
 
 __all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries", "UavOutcome"]
@@ -66,6 +67,8 @@ class UavOutcome(StrEnum):
     ----------
     FLYING
         Still flying at the end of the simulated flight (the good ending).
+    CART_CONTACT
+        Its underside touched the cart's deck after the release (:mod:`catapult.simulate.separation`).
     GROUND_CONTACT
         It came down to the ground.
     PITCH_LIMIT
@@ -73,6 +76,7 @@ class UavOutcome(StrEnum):
     """
 
     FLYING = "flying"
+    CART_CONTACT = "cart_contact"
     GROUND_CONTACT = "ground_contact"
     PITCH_LIMIT = "pitch_limit"
 
@@ -89,6 +93,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "uav_pitch_at_release_rad",
     "uav_airspeed_at_release_mps",
     "uav_height_gain_1s_m",
+    "min_clearance_m",
     "cart_stop_position_m",
     "cart_stop_time_s",
     "contact",
@@ -364,15 +369,19 @@ class LaunchResult:
         - ``peak_accel_g``: the largest along-track acceleration magnitude of the attached pair in the powered
           section, in standard gravities (:data:`contract.model.STANDARD_GRAVITY_MPS2`, the "g" of every limit;
           ``max_thrust_N`` likewise: braking is not launching);
-        - ``uav_peak_accel_g``: the largest longitudinal acceleration the UAV feels (its axes c) while attached,
-          the figure to compare with ``uav.max_longitudinal_accel_g``;
+        - ``uav_peak_accel_g``: the largest longitudinal acceleration the UAV feels (its axes c) while attached
+          (powered and, if it is released late, braked), the figure to compare with
+          ``uav.max_longitudinal_accel_g``; both peaks come from segments of non-zero duration only;
         - ``min_gap_m``: the smallest gap of any container over the cart's whole run (attached and alone);
         - ``pitch_at_release_rad``: the cart's pitch relative to the rails at release; ``uav_pitch_at_release_rad``
           the UAV's (relative to frame m);
         - ``uav_height_gain_1s_m``: the UAV's height 1 s after release minus its height at release (linear
           interpolation between output steps); ``uav_airspeed_at_release_mps`` its true airspeed (no wind);
+        - ``min_clearance_m``: the smallest clearance between the UAV's underside and the cart's deck after the
+          release (:mod:`catapult.simulate.separation`);
         - ``outcome``: ``stopped``, ``rail_contact``, ``overrun``, ``left_track`` or ``time_limit``;
-          ``uav_outcome``: ``flying``, ``ground_contact`` or ``pitch_limit``.
+          ``uav_outcome``: ``flying``, ``cart_contact`` (the UAV touched the cart after the release),
+          ``ground_contact`` or ``pitch_limit``.
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -380,9 +389,14 @@ class LaunchResult:
         cart_series = [s for s in (self.attached, self.cart) if s is not None]
         gaps = np.vstack([s.gaps for s in cart_series])
         flat = int(np.argmin(gaps))
-        powered = [r for r in self.attached.runs if r.model.kind.law is not MotorLaw.BRAKE] or self.attached.runs
+        # Peaks come from samples of non-zero duration: a segment that starts and ends at the same instant (the
+        # braking segment of a release at the end of the powered section) lasts no time, and its one sample is
+        # no acceleration the pair or the UAV ever feels.
+        lasting = [r for r in self.attached.runs if r.t[-1] > r.t[0]] or self.attached.runs
+        powered = [r for r in lasting if r.model.kind.law is not MotorLaw.BRAKE] or lasting
         thrust = np.concatenate([r.monitored("thrust_N") for r in powered])
         accel = np.concatenate([r.monitored("accel_track_mps2") for r in powered])
+        uav_accel = np.concatenate([r.monitored("uav_accel_x_mps2") for r in lasting])
         limit = self.config.motor.max_force_N
         height_gain = None
         if release is not None and self.uav is not None and self.uav.t[-1] >= release.time_s + 1.0 - 1e-9:
@@ -403,13 +417,14 @@ class LaunchResult:
             "release_speed_mps": None if release is None else release.speed_mps,
             "release_position_m": None if release is None else release.position_m,
             "peak_accel_g": float(np.max(np.abs(accel)) / gravity),
-            "uav_peak_accel_g": float(np.max(np.abs(self.attached.monitored("uav_accel_x_mps2"))) / gravity),
+            "uav_peak_accel_g": float(np.max(np.abs(uav_accel)) / gravity),
             "min_gap_m": float(gaps.ravel()[flat]),
             "min_gap_container": CONTAINER_NAMES[flat % len(CONTAINER_NAMES)],
             "pitch_at_release_rad": None if release is None else float(self.attached.x[-1, STATE.index("theta")]),
             "uav_pitch_at_release_rad": None if self.uav is None else float(self.uav.x[0, STATE.index("theta")]),
             "uav_airspeed_at_release_mps": None if self.uav is None else self.uav.sample(0)["speed_mps"],
             "uav_height_gain_1s_m": height_gain,
+            "min_clearance_m": None if self.separation is None else self.separation.min_clearance_m,
             "cart_stop_position_m": None if stop is None else stop.position_m,
             "cart_stop_time_s": None if stop is None else stop.time_s,
             "contact": None if self.contact is None else self.contact.to_dict(),
@@ -423,9 +438,18 @@ class LaunchResult:
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
 
+    @cached_property
+    def separation(self) -> Separation | None:
+        """Clearance between the UAV and the cart after the release (None without both bodies)."""
+        if self.uav is None or self.cart is None:
+            return None
+        return separation(self.config, self.cart.t, self.cart.x, self.uav.t, self.uav.x)
+
     def _uav_outcome(self) -> UavOutcome | None:
         if self.uav is None:
             return None
+        if self.separation is not None and self.separation.touched:
+            return UavOutcome.CART_CONTACT
         if self.event(EventKind.UAV_GROUND) is not None:
             return UavOutcome.GROUND_CONTACT
         if self.event(EventKind.UAV_PITCH_LIMIT) is not None:
