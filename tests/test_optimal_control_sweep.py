@@ -1,4 +1,5 @@
-"""Parametric re-solves: one NLP, warm starts, a monotone trade-off, unreachable points recorded."""
+"""Parametric re-solves: one NLP, warm starts along the speeds, a monotone trade-off, unreachable and
+over-budget points recorded."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from catapult.optimal_control import ProblemError, parse_sweep_spec, reachable_speed_bound, sweep
-from catapult.optimal_control.sweep import INFEASIBLE_TARGET
+from catapult.optimal_control.sweep import INFEASIBLE_TARGET, OVER_BUDGET, SKIPPED, solve_order
 from catapult.parameters import CatapultConfig
 
 
@@ -31,10 +32,15 @@ def test_peak_acceleration_rises_with_the_target(result) -> None:
 
 
 def test_sweep_reuses_the_nlp_with_warm_starts(result) -> None:
-    solved = [p for p in result.points if p.success]
-    assert not solved[0].warm_start and all(p.warm_start for p in solved[1:])
-    # Warm starts from the neighbouring solution need fewer iterations than the cold first solve.
-    assert max(p.iterations for p in solved[1:]) < solved[0].iterations
+    solved = {p.target_speed_mps: p for p in result.points if p.success}
+    # Only the lowest target starts cold.
+    assert [v for v, p in solved.items() if not p.warm_start] == [12.0]
+    # Warm starts from the neighbouring solution need fewer iterations than the cold first solve, and each
+    # stays within its budget (3x the cold solve's iterations, at least 40).
+    cold = solved[12.0].iterations
+    warm = [p for p in solved.values() if p.warm_start]
+    assert max(p.iterations for p in warm) < cold
+    assert all(p.iteration_budget == max(40, 3 * cold) for p in warm)
     assert result.setup_time_s > 0 and result.solve_time_s == pytest.approx(sum(p.solve_time_s for p in result.points))
 
 
@@ -56,3 +62,38 @@ def test_parse_sweep_spec() -> None:
                 "target_speed=12:24:0"):
         with pytest.raises(ProblemError, match="--sweep item"):
             parse_sweep_spec(bad)
+
+
+def test_solve_order_walks_up_from_the_lowest() -> None:
+    # Expected by hand: increasing speed, the lowest cold, each next from its lower neighbour, duplicates once.
+    assert solve_order([16.0, 12.0, 14.0, 12.0]) == [(12.0, None), (14.0, 12.0), (16.0, 14.0)]
+    assert solve_order([13.0]) == [(13.0, None)]
+
+
+def test_sweep_axes_are_only_the_ones_named() -> None:
+    # Without powered lengths the sweep is over the speed alone, at the configured length; a target above the
+    # reachability bound is refused without a solver iteration.
+    config = CatapultConfig()
+    bound = reachable_speed_bound(config)
+    result = sweep(config, target_speeds=[bound + 1.0], N=5)
+    assert result.powered_lengths == (config.track.powered_length_m,)
+    (point,) = result.points
+    assert point.status == INFEASIBLE_TARGET and point.iterations == 0 and point.solve_time_s == 0.0
+
+
+def test_a_point_over_its_iteration_budget_stops_there() -> None:
+    # With a budget of 2 iterations the warm start 4 m/s up cannot converge (the cold solve takes tens): it
+    # stops at the budget, reported with its reason, and the higher target is skipped unsolved.
+    config = CatapultConfig()
+    result = sweep(config, target_speeds=[12.0, 16.0, 20.0], powered_lengths=[config.track.powered_length_m],
+                   N=10, iteration_budget=2)
+    low, middle, high = result.points
+    assert low.success and not low.warm_start and low.iteration_budget == 0
+    assert low.peak_accel_mps2 >= low.target_speed_mps**2 / (2 * low.powered_length_m) * (1 - 1e-3)
+    assert middle.status == OVER_BUDGET and not middle.success and middle.warm_start
+    assert middle.iterations <= 2 and middle.iteration_budget == 2
+    assert high.status == SKIPPED and high.iterations == 0
+    table = result.table()
+    assert "over budget" in table and "not solved within its budget of 2 iterations" in table
+    with pytest.raises(ProblemError, match="iteration_budget = 0: expected an integer >= 1"):
+        sweep(config, target_speeds=[12.0], iteration_budget=0)

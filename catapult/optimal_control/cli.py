@@ -8,8 +8,10 @@
                       [--no-figures] [--no-verify] [--progress | --no-progress]
 
 ``--objective`` is ``NAME`` or ``NAME=WEIGHT,NAME=WEIGHT`` (names of :class:`~.problem.Objective`);
-``--sweep`` is ``target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]`` (without lengths: 1, 1.5
-and 2 times ``track.powered_length_m``); with ``--workers K`` or ``--scheduler ADDRESS`` its powered lengths are
+``--sweep`` is ``target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]`` (without lengths: the
+configured ``track.powered_length_m`` alone), solved in increasing speed, each point warm-started from its lower
+neighbour, a point the solver cannot reach stopped at an iteration budget (:mod:`.sweep`); with ``--workers K``
+or ``--scheduler ADDRESS`` its powered lengths are
 solved on Dask, one per task (:func:`catapult.studies.sweeps.sweep_on_dask`).
 Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
 ``catapult simulate --profile``), ``summary.json`` and the figures ``launch_time`` and ``launch_position``
@@ -118,7 +120,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="output folder, replaced as a whole (default: out/optimize)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
     parser.add_argument("--sweep", metavar="SPEC",
-                        help="target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]: trade-off table")
+                        help="target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]: trade-off table "
+                             "(without powered_length: the configured length only)")
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument("--workers", type=int, metavar="K",
                         help="with --sweep: solve the powered lengths on K local Dask worker processes")

@@ -4,7 +4,9 @@
 ``iteration_callback`` option of :func:`casadi.nlpsol`, set by :meth:`~.solver.Solver.plugin_options`). It
 does nothing unless a sink is installed for the current thread of work with :func:`reporting_iterations`, so
 library calls stay silent and the solver instance built once per shape serves both. Reports are throttled to
-one per :data:`REPORT_INTERVAL_S` (the solver's own final status line follows the solve).
+one per :data:`REPORT_INTERVAL_S` (the solver's own final status line follows the solve). The same callback
+enforces an :func:`iteration_budget` (a sweep's bound on a point the solver cannot reach): past it, it asks
+IPOPT to stop.
 """
 
 from __future__ import annotations
@@ -15,12 +17,18 @@ from contextlib import contextmanager
 
 import casadi as ca
 
-__all__ = ["REPORT_INTERVAL_S", "reporting_iterations"]  # IterationMonitor: for Solver only
+from .errors import ProblemError
+
+__all__ = ["REPORT_INTERVAL_S", "USER_STOP", "iteration_budget", "reporting_iterations"]  # IterationMonitor: Solver
 
 #: Least time between two progress lines of one solve [s].
 REPORT_INTERVAL_S = 1.0
 
+#: IPOPT's return status when the iteration callback stops it (here: an :func:`iteration_budget` spent).
+USER_STOP = "User_Requested_Stop"
+
 _SINK: list[Callable[[str], None]] = []
+_BUDGET: list[int] = []
 #: Every monitor built in this process: CasADi holds only a reference, so the callback must outlive its solver.
 _LIVE: list[IterationMonitor] = []
 
@@ -44,6 +52,27 @@ def reporting_iterations(sink: Callable[[str], None]) -> Iterator[None]:
         _SINK.pop()
 
 
+@contextmanager
+def iteration_budget(iterations: int) -> Iterator[None]:
+    """Stop the IPOPT solves inside the block after ``iterations`` iterations, counted from the start of the
+    block (the solver then returns :data:`USER_STOP`); fatrop has no iteration callback and is not stopped.
+
+    Parameters
+    ----------
+    iterations : int
+        Iterations allowed, >= 1 (a bound below the solver's own ``max_iterations``, which still applies).
+    """
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
+        raise ProblemError(f"iteration_budget = {iterations!r}: expected an integer >= 1", field="iteration_budget")
+    for monitor in _LIVE:
+        monitor.restart_budget()
+    _BUDGET.append(iterations)
+    try:
+        yield
+    finally:
+        _BUDGET.pop()
+
+
 class IterationMonitor(ca.Callback):
     """The ``iteration_callback`` of an NLP solver with ``n_x`` variables and ``n_g`` constraints.
 
@@ -57,6 +86,7 @@ class IterationMonitor(ca.Callback):
         ca.Callback.__init__(self)
         self._sizes = {"x": n_x, "lam_x": n_x, "g": n_g, "lam_g": n_g, "lam_p": n_p, "f": 1}
         self._iteration, self._last = 0, -float("inf")
+        self._spent = 0
         self.construct("iteration_monitor", {})
         _LIVE.append(self)
 
@@ -78,6 +108,10 @@ class IterationMonitor(ca.Callback):
         return ca.Sparsity.dense(self._sizes.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg: list) -> list:
+        # IPOPT calls back after every iteration and once before the first: iteration k is call k + 1.
+        self._spent += 1
+        if _BUDGET and self._spent > _BUDGET[-1]:
+            return [1]  # non-zero: IPOPT stops with User_Requested_Stop
         if _SINK:
             now = time.perf_counter()
             self._iteration += 1
@@ -89,3 +123,7 @@ class IterationMonitor(ca.Callback):
     def restart(self) -> None:
         """Count the iterations of a new solve from zero."""
         self._iteration, self._last = 0, -float("inf")
+
+    def restart_budget(self) -> None:
+        """Count the iterations against a new :func:`iteration_budget` from zero."""
+        self._spent = 0

@@ -1,18 +1,28 @@
 """Parametric re-solves: one NLP, many target speeds and powered lengths, each solve warm-started.
 
-:func:`sweep` builds one :class:`~.optimizer.LaunchOptimizer` and walks the grid length by length, the target
-speeds in increasing order, each solve starting from the previous solution (IPOPT's warm-start options); a
-failed warm start is retried cold once, unless IPOPT reported the problem locally infeasible. A target above
-the reachable bound is recorded as ``infeasible_target`` without solving, a solver failure with the solver's
-status: the sweep itself does not raise. Once a target is locally infeasible for a length, the higher targets
-of that length are recorded as ``skipped`` (``skip_above_infeasible``): a faster launch on the same track only
-loads the cart more, and proving each infeasible costs hundreds of iterations. :meth:`SweepResult.table` is
-the trade-off table of ``catapult optimize --sweep``: peak acceleration in g against the target speed, one
-column per powered length.
+:func:`sweep` builds one :class:`~.optimizer.LaunchOptimizer` and walks the grid length by length. The axes
+are what the caller named: without ``powered_lengths`` the sweep is over the target speed alone, at the
+configured ``track.powered_length_m``. Along the speeds of one length the walk goes up from the lowest target
+(solved cold, from the constant-acceleration guess), each solve starting from its lower neighbour's solution
+(IPOPT's warm-start options, the time grid scaled by the ratio of the targets; :func:`solve_order` says why
+upward). A failed warm start is retried cold once, unless IPOPT reported the problem locally
+infeasible.
+
+What a point may cost is bounded. A target above the analytic reachable bound
+(:func:`catapult.point_mass.reachable_speed_bound`) is recorded as ``infeasible_target`` without solving. Every
+other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` times the first solve's iterations
+(at least :data:`BUDGET_MIN_ITERATIONS`, or ``iteration_budget``): a point the solver cannot reach stops there
+as ``iteration_budget`` (enforced through IPOPT's iteration callback, :func:`~.progress.iteration_budget`;
+fatrop runs to its own ``max_iterations``). Once a target is locally infeasible or over budget for a length,
+the higher targets of that length are recorded as ``skipped`` (``skip_above_infeasible``): a faster launch on
+the same track only loads the cart more. Nothing of this raises: every point carries its status and
+:func:`why_not_solved` its reason. :meth:`SweepResult.table` is the trade-off table of ``catapult optimize
+--sweep``: peak acceleration in g against the target speed, one column per powered length.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -25,18 +35,23 @@ from catapult.parameters import CatapultConfig, with_values
 from catapult.point_mass import reachable_speed_bound
 from contract.model import STANDARD_GRAVITY_MPS2
 
-from .errors import InfeasibleTarget, ProblemError, SolverFailed
+from . import progress
+from .errors import ProblemError, SolverFailed
 from .optimizer import LaunchOptimizer, make_solver, make_transcription
 from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
 from .result import OptimalLaunch
 from .solver import Solver, SolverChoice
 from .transcription import Transcription, TranscriptionChoice
 
-__all__ = ["DEFAULT_LENGTH_FACTORS", "INFEASIBLE_TARGET", "SKIPPED", "SweepPoint", "SweepResult", "parse_sweep_spec",
-           "sweep", "why_not_solved"]
+__all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET", "SKIPPED", "SweepPoint",
+           "SweepResult", "parse_sweep_spec", "solve_order", "sweep", "why_not_solved"]
 
-#: Powered lengths of a sweep when none are given, as multiples of ``track.powered_length_m``.
-DEFAULT_LENGTH_FACTORS: tuple[float, ...] = (1.0, 1.5, 2.0)
+#: The iteration budget of a point after the first: this many times the first (cold) solve's iterations.
+BUDGET_FACTOR = 3
+#: ... and at least this many iterations.
+BUDGET_MIN_ITERATIONS = 40
+#: Status of a point stopped at its iteration budget.
+OVER_BUDGET = "iteration_budget"
 #: Status of a point rejected by the reachability bound.
 INFEASIBLE_TARGET = "infeasible_target"
 #: Status of a point above a locally infeasible target of the same length (not solved).
@@ -54,7 +69,7 @@ class SweepPoint:
     powered_length_m, target_speed_mps : float
         The grid point [m, m/s].
     status : str
-        The solver's status, ``"infeasible_target"`` or ``"skipped"``.
+        The solver's status, ``"infeasible_target"``, ``"iteration_budget"`` or ``"skipped"``.
     success : bool
         Solved.
     peak_accel_mps2, peak_accel_g : float
@@ -62,13 +77,15 @@ class SweepPoint:
     release_time_s, release_position_m, energy_J, min_gap_m : float
         Of the solution.
     iterations : int
-        Solver iterations (0 when not solved).
+        Solver iterations, a cold retry included (0 when not solved).
     solve_time_s : float
         Solver wall time [s].
     warm_start : bool
-        Started from the previous solution.
+        Started from a neighbour's solution.
     reachable_bound_mps : float
         :func:`catapult.point_mass.reachable_speed_bound` for this length [m/s].
+    iteration_budget : int
+        The iterations this point was allowed (0: the solver's own ``max_iterations``, for the first solve).
     """
 
     powered_length_m: float
@@ -85,6 +102,7 @@ class SweepPoint:
     solve_time_s: float
     warm_start: bool
     reachable_bound_mps: float
+    iteration_budget: int = 0
 
 
 @dataclass(frozen=True)
@@ -94,7 +112,7 @@ class SweepResult:
     Attributes
     ----------
     points : tuple of SweepPoint
-        Length-major, speeds in the order given.
+        Length-major, speeds in the order given (not the order solved, :func:`solve_order`).
     target_speeds, powered_lengths : tuple of float
         The grid [m/s, m].
     setup_time_s : float
@@ -151,6 +169,8 @@ class SweepResult:
                     cells.append("unreachable")
                 elif p.status == SKIPPED:
                     cells.append("skipped")
+                elif p.status == OVER_BUDGET:
+                    cells.append("over budget")
                 else:
                     cells.append("failed")
             rows.append(cells)
@@ -191,7 +211,11 @@ def why_not_solved(point: SweepPoint) -> str:
         return (f"unreachable: above the reachable release speed {point.reachable_bound_mps:.4g} m/s of this "
                 "length (motor force and power limits)")
     if point.status == SKIPPED:
-        return "skipped: a lower target on this length was locally infeasible"
+        return "skipped: a lower target on this length was locally infeasible or over its iteration budget"
+    if point.status == OVER_BUDGET:
+        return (f"not solved within its budget of {point.iteration_budget} iterations ({BUDGET_FACTOR}x the "
+                "first solve's): the solver cannot reach this target from its neighbour, likely near the limit "
+                "of this length")
     detail = " (locally infeasible)" if point.status == _INFEASIBLE else ""
     return f"failed: the solver stopped with {point.status}{detail} after {point.iterations} iterations"
 
@@ -246,15 +270,38 @@ def parse_sweep_spec(spec: str) -> dict[str, tuple[float, ...]]:
 
 
 def _point(length: float, speed: float, bound: float, result: OptimalLaunch | None, status: str, iterations: int,
-           solve_time: float, warm: bool) -> SweepPoint:
+           solve_time: float, warm: bool, budget: int = 0) -> SweepPoint:
     if result is None or not result.success:
         nan = math.nan
         return SweepPoint(length, speed, status, False, nan, nan, nan, nan, nan, nan, iterations, solve_time, warm,
-                          bound)
+                          bound, budget)
     g = STANDARD_GRAVITY_MPS2
     return SweepPoint(length, speed, status, True, result.peak_accel_mps2, result.peak_accel_mps2 / g,
                       result.release_time_s, result.release_position_m, result.energy_J, result.min_gap_m,
-                      iterations, solve_time, warm, bound)
+                      iterations, solve_time, warm, bound, budget)
+
+
+def solve_order(speeds: Sequence[float]) -> list[tuple[float, float | None]]:
+    """The order a sweep solves the targets of one length in, each with the neighbour it starts from.
+
+    Increasing speed: the lowest target cold (from the constant-acceleration guess), each next one from its
+    lower neighbour's solution. Upward is the cheap direction: a warm start from the next lower target took
+    about half the iterations of a cold solve (14-22 against 33 at N = 20), one from the next higher target
+    about as many as a cold solve (19-32), so a sweep started in the middle and walked outward costs more.
+    Upward also meets the targets the track cannot reach last, where they can be skipped.
+
+    Parameters
+    ----------
+    speeds : sequence of float
+        Target speeds [m/s], any order (duplicates solved once).
+
+    Returns
+    -------
+    list of (float, float or None)
+        ``(target, start)``: ``start`` the target whose solution starts this one, ``None`` for a cold start.
+    """
+    ordered = sorted({float(v) for v in speeds})
+    return [(v, ordered[i - 1] if i else None) for i, v in enumerate(ordered)]
 
 
 def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float],
@@ -262,8 +309,8 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
           objective: dict[Objective | str, float] | Objective | str | None = None,
           transcription: Transcription | TranscriptionChoice | str | None = None,
           solver: Solver | SolverChoice | str | None = None, N: int | None = None,
-          skip_above_infeasible: bool = True, on_point: Callable[[int, int, SweepPoint], None] | None = None,
-          **problem_options: Any) -> SweepResult:
+          skip_above_infeasible: bool = True, iteration_budget: int | None = None,
+          on_point: Callable[[int, int, SweepPoint], None] | None = None, **problem_options: Any) -> SweepResult:
     """Solve the launch for every target speed and powered length, re-using one NLP (see the module docstring).
 
     Parameters
@@ -273,21 +320,35 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
     target_speeds : sequence of float
         Release speeds [m/s].
     powered_lengths : sequence of float, optional
-        Powered lengths [m]; :data:`DEFAULT_LENGTH_FACTORS` times ``track.powered_length_m`` by default.
+        Powered lengths [m]; only the configured ``track.powered_length_m`` when omitted.
     skip_above_infeasible : bool
-        Record the targets above a locally infeasible one (same length) as ``skipped`` instead of solving them.
+        Record the targets above a locally infeasible or over-budget one (same length) as ``skipped`` instead of
+        solving them.
+    iteration_budget : int, optional
+        Iterations allowed to each solve after a length's first; by default :data:`BUDGET_FACTOR` times the
+        first solve's iterations, at least :data:`BUDGET_MIN_ITERATIONS`.
     on_point : callable, optional
-        Called as ``on_point(done, total, point)`` after each point (solved, failed or skipped), for progress.
+        Called as ``on_point(done, total, point)`` after each point (solved, failed or skipped), in the order
+        solved (:func:`solve_order`), for progress.
     objective, transcription, solver, N, **problem_options
         As for :func:`~.optimizer.optimize`.
+
+    Raises
+    ------
+    ProblemError
+        No target speeds, a bad ``iteration_budget`` or a bad problem option (naming it).
     """
     start = time.perf_counter()
     config = CatapultConfig() if config is None else config
     speeds = tuple(float(v) for v in target_speeds)
     if not speeds:
         raise ProblemError("target_speeds = (): expected at least one speed", field="target_speeds")
+    if iteration_budget is not None and (isinstance(iteration_budget, bool) or not isinstance(iteration_budget, int)
+                                         or iteration_budget < 1):
+        raise ProblemError(f"iteration_budget = {iteration_budget!r}: expected an integer >= 1",
+                           field="iteration_budget")
     lengths = tuple(float(v) for v in (powered_lengths if powered_lengths is not None else
-                                       [f * config.track.powered_length_m for f in DEFAULT_LENGTH_FACTORS]))
+                                       [config.track.powered_length_m]))
     base = LaunchProblem(config, target_speed_mps=speeds[0],
                          objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
     nominal = base.replace(config=with_values(config, {"track.powered_length_m": lengths[0]}),
@@ -296,47 +357,57 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
     setup = optimizer.setup_time_s
     optimizer._pending_setup = 0.0  # reported once, as the sweep's set-up
     points: dict[tuple[float, float], SweepPoint] = {}
+    total = len(lengths) * len(set(speeds))
 
     def record(length: float, speed: float, point: SweepPoint) -> None:
         points[length, speed] = point
         if on_point is not None:
-            on_point(len(points), len(lengths) * len(speeds), point)
+            on_point(len(points), total, point)
+
+    def attempt(problem: LaunchProblem, warm_start: OptimalLaunch | None, budget: int
+                ) -> tuple[OptimalLaunch | None, str, int, float, float]:
+        """One solve: (result or None, status, iterations, solve time, set-up time)."""
+        try:
+            with contextlib.ExitStack() as stack:
+                if budget:
+                    stack.enter_context(progress.iteration_budget(budget))
+                result = optimizer.solve(problem, warm_start=warm_start)
+        except SolverFailed as exc:
+            status = OVER_BUDGET if budget and exc.status == progress.USER_STOP else exc.status
+            return None, status, exc.iterate.stats.iterations, exc.iterate.stats.solve_time_s, 0.0
+        return result, result.status, result.stats.iterations, result.stats.solve_time_s, result.stats.setup_time_s
 
     for length in lengths:
         cfg = with_values(config, {"track.powered_length_m": length})
         bound = reachable_speed_bound(cfg)
-        previous: OptimalLaunch | None = None
-        infeasible = False
-        for speed in sorted(speeds):
+        solved: dict[float, OptimalLaunch | None] = {}
+        stopped: set[float] = set()  # targets locally infeasible or over budget
+        budget = 0 if iteration_budget is None else iteration_budget
+        first = True
+        for speed, neighbour in solve_order(speeds):
             problem = base.replace(config=cfg, target_speed_mps=speed)
-            if infeasible and skip_above_infeasible:
-                record(length, speed, _point(length, speed, bound, None, SKIPPED, 0, 0.0, False))
-                continue
             if speed - problem.speed_tolerance_mps > bound:
                 record(length, speed, _point(length, speed, bound, None, INFEASIBLE_TARGET, 0, 0.0, False))
                 continue
-            attempts = [previous, None] if previous is not None else [None]
-            result, status, iterations, solve_time, warm = None, "", 0, 0.0, False
-            for warm_start in attempts:
-                try:
-                    result = optimizer.solve(problem, warm_start=warm_start)
-                except SolverFailed as exc:
-                    result, status = None, exc.status
-                    iterations += exc.iterate.stats.iterations
-                    solve_time += exc.iterate.stats.solve_time_s
-                    if exc.status == _INFEASIBLE:  # a local certificate: a cold start would say the same, slowly
-                        break
-                    continue
-                except InfeasibleTarget:  # pragma: no cover - the bound was checked above
-                    break
-                status, warm = result.status, warm_start is not None
-                iterations += result.stats.iterations
-                solve_time += result.stats.solve_time_s
-                setup += result.stats.setup_time_s
-                break
-            record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm))
-            previous = result
-            infeasible = status == _INFEASIBLE
+            if skip_above_infeasible and any(s < speed for s in stopped):
+                record(length, speed, _point(length, speed, bound, None, SKIPPED, 0, 0.0, False))
+                continue
+            previous = solved.get(neighbour) if neighbour is not None else None
+            allowed = 0 if first else budget
+            result, status, iterations, solve_time, spent_setup = attempt(problem, previous, allowed)
+            warm = previous is not None
+            if result is None and previous is not None and status not in (_INFEASIBLE, OVER_BUDGET):
+                # a failed warm start (not a certificate, not the budget): once more from the guess
+                result, status, more, more_time, spent_setup = attempt(problem, None, allowed)
+                iterations, solve_time, warm = iterations + more, solve_time + more_time, False
+            setup += spent_setup
+            if first and result is not None and iteration_budget is None:
+                budget = max(BUDGET_MIN_ITERATIONS, BUDGET_FACTOR * result.stats.iterations)
+            first = first and result is None
+            record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm, allowed))
+            solved[speed] = result
+            if status in (_INFEASIBLE, OVER_BUDGET):
+                stopped.add(speed)
     ordered = tuple(points[length, speed] for length in lengths for speed in speeds)
     return SweepResult(ordered, speeds, lengths, setup, sum(p.solve_time_s for p in ordered),
                        time.perf_counter() - start, optimizer.transcription.describe(), optimizer.solver.describe())

@@ -44,8 +44,7 @@ def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequen
     target_speeds : sequence of float
         Release speeds [m/s].
     powered_lengths : sequence of float, optional
-        Powered lengths [m], one task each; ``DEFAULT_LENGTH_FACTORS`` times ``track.powered_length_m`` of
-        :mod:`catapult.optimal_control.sweep` by default.
+        Powered lengths [m], one task each; only the configured ``track.powered_length_m`` by default.
     workers : int, optional
         Local worker processes (default: one per core, at most one per length). Ignored with ``scheduler``.
     scheduler : str, optional
@@ -59,13 +58,13 @@ def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequen
         Points length-major as in the serial sweep; ``setup_time_s`` and ``solve_time_s`` summed over the
         tasks, ``wall_time_s`` the distributed run's, start-up included.
     """
-    from catapult.optimal_control.sweep import DEFAULT_LENGTH_FACTORS, SweepResult
+    from catapult.optimal_control.sweep import SweepResult
 
     start = time.perf_counter()
     config = config if config is not None else CatapultConfig()
     data = config_to_dict(config)
     lengths = [float(v) for v in (powered_lengths if powered_lengths is not None else
-                                  [f * config.track.powered_length_m for f in DEFAULT_LENGTH_FACTORS])]
+                                  [config.track.powered_length_m])]
     speeds = [float(v) for v in target_speeds]
     count = workers or min(os.cpu_count() or 1, len(lengths))
     with dask_client(count, scheduler or os.environ.get(SCHEDULER_ENV) or None) as (client, _):
