@@ -99,6 +99,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from derivation.command import paper_check
 
     from .optimal_control import optimize
+    from .optimal_control.optimizer import make_solver, make_transcription, shared_optimizer
     from .optimal_control.plots import save_launch_figures
     from .simulate import simulate_launch
     from .simulate.cli import outcome_message
@@ -128,6 +129,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         progress("building and solving the optimal control problem")
         best = optimize(target_speed=target)
         print_summary({k: v for k, v in best.summary().items() if not isinstance(v, list | dict)})
+        # The same NLP re-solved for a 0.5 m/s faster release, from this solution: what a sweep pays per point.
+        optimizer = shared_optimizer(best.problem, make_transcription(None, None), make_solver(None))
+        again = optimizer.solve(best.problem.replace(target_speed_mps=target + 0.5), warm_start=best,
+                                raise_on_failure=False)
+        print(f"   set-up {best.stats.setup_time_s:.3f} s, cold solve {best.stats.solve_time_s:.3f} s "
+              f"({best.stats.iterations} iterations); warm re-solve at {target + 0.5:g} m/s "
+              f"{again.stats.solve_time_s:.3f} s ({again.stats.iterations} iterations, {again.status}; its solver "
+              f"instance built once in {again.stats.setup_time_s:.3f} s)")
         best.save_profile(stage / "optimal" / "profile.json")
         figures = save_launch_figures(best, stage / "optimal")
         print(f"   profile {out / 'optimal' / 'profile.json'} and {len(figures)} figures in {out / 'optimal'}")
