@@ -16,7 +16,11 @@ from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N
 4. the 13-point sweep ``target_speed = 12:24:13`` over the default powered length, each point warm-started
    from the previous one -- target 3 s (solver time; the wall time with set-up is reported too);
 5. steps 1-3 again with fatrop;
-6. steps 1-3 with IPOPT on the compiled stage functions (``Solver(compiled=True)``: the stage functions and
+6. the peer: a CasADi Opti script written here (:func:`opti_peer`, multiple shooting RK4 on the exported
+   ``cart_ode``, IPOPT), set-up, cold and warm (+0.5 m/s) against the toolkit on the same problem without the
+   braking phase (which the peer lacks), the optima compared (relative difference printed). rockit is not
+   compared: ``rockit-meco`` is not installable here (no network index carries it);
+7. steps 1-3 with IPOPT on the compiled stage functions (``Solver(compiled=True)``: the stage functions and
    their first and second derivatives built once into the compiled-function cache; set-up is then loading
    them; the first build is printed on stderr with its time).
 
@@ -48,6 +52,7 @@ from catapult.optimal_control import (  # noqa: E402
     LaunchOptimizer,
     LaunchProblem,
     MultipleShooting,
+    Objective,
     Solver,
     SolverChoice,
     SolverFailed,
@@ -118,6 +123,170 @@ def bench_sweep(transcription: Transcription) -> list[tuple[str, ...]]:
     ]
 
 
+# -- the peer: what a trajectory-optimisation user would write with CasADi Opti on the exported model --------
+
+def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int = 2) -> dict[str, object]:
+    """A competent CasADi Opti script on the exported ``cart_ode`` (interpreted, ``compiled=False``).
+
+    Multiple shooting with RK4 (``substeps`` steps per interval) over the powered phase alone (the peer has no
+    braking phase; the toolkit's optimum it is compared with is solved with ``braking=False``): states the 12
+    of ``cart_ode`` and the thrust ``F`` (scaled by ``motor.max_force_N``), control its rate (scaled by the
+    slew limit), free duration ``T`` and the peak epigraph ``a_peak``. The same bounds as far as they map: ``F``
+    in ``[0, F_max]`` from ``F(0) = 0``, ``|dF/dt| <= slew``, ``F v <= P_max``, the four gaps in ``[min, max]``,
+    the UAV's longitudinal acceleration, the hook force, ``a <= a_peak`` at every node; at the release speed =
+    target, position <= powered length. Objective ``a_peak + w_jerk int (dF/dt / 1 kN)^2 dt`` (the default
+    weights). IPOPT with MUMPS, tolerance 1e-8, started from the constant-acceleration launch at the rest
+    attitude, solved ``repeat + 1`` times (the first builds the solver); the warm re-solve (target +0.5 m/s,
+    an Opti parameter) from the previous primal and dual solution with IPOPT's warm-start options and
+    ``mu_init`` 1e-5 (a second solver instance, built at its first solve).
+    """
+    import casadi as ca
+
+    from catapult.equilibrium import initial_state
+    from catapult.functions import load
+    from catapult.optimal_control.layouts import POWERED_Z
+    from catapult.parameters import model_vector
+    from catapult.point_mass import PointMassLaunch
+
+    start = time.perf_counter()
+    c, lim = problem.config, problem.limits()
+    ode, outputs = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
+    p = ca.DM(model_vector(c))
+    uav_thrust = c.launch.uav_thrust_N
+    weight = dict(problem.objective).get(Objective.JERK, 0.0)
+    i_pos, i_speed = POWERED_Z.index("x_f"), POWERED_Z.index("U")
+    x_sym, f_sym = ca.SX.sym("x", 12), ca.SX.sym("F")
+    u = ca.vertcat(f_sym, uav_thrust)
+    xdot = ode(x_sym, u, p)
+    o = outputs.call({"x": x_sym, "u": u, "p": p})
+    speed = o["track"][1]
+    path = ca.Function("path", [x_sym, f_sym], [ca.vertcat(
+        o["gaps"], o["uav_accel"][0], ca.sumsqr(o["attachment_wrench"][:3]), f_sym * speed,
+        ca.jtimes(speed, x_sym, xdot))])
+    release = ca.Function("release", [x_sym], [ca.vertcat(o["track"][1], o["track"][0])])
+    rhs = ca.Function("rhs", [x_sym, f_sym], [xdot])
+
+    opti = ca.Opti()
+    X, Fs, Ws = opti.variable(12, N + 1), opti.variable(1, N + 1), opti.variable(1, N)
+    T, a_peak = opti.variable(), opti.variable()
+    target = opti.parameter()
+    F, W = Fs * lim.max_force_N, Ws * lim.max_slew_Nps
+    h = T / N / substeps
+    for k in range(N):
+        x, f = X[:, k], F[k]
+        for _ in range(substeps):  # RK4 on (x, F) with dF/dt = W[k] constant over the interval
+            k1 = rhs(x, f)
+            k2 = rhs(x + h / 2 * k1, f + h / 2 * W[k])
+            k3 = rhs(x + h / 2 * k2, f + h / 2 * W[k])
+            k4 = rhs(x + h * k3, f + h * W[k])
+            x, f = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), f + h * W[k]
+        opti.subject_to(X[:, k + 1] == x)
+        opti.subject_to(Fs[k + 1] == f / lim.max_force_N)
+    rest = initial_state(c)
+    opti.subject_to(X[:, 0] == rest)
+    opti.subject_to(Fs[0] == 0)
+    opti.subject_to(opti.bounded(0, Fs, 1))
+    opti.subject_to(opti.bounded(-1, Ws, 1))
+    opti.subject_to(opti.bounded(0.05, T, 10.0))
+    for k in range(N + 1):
+        g = path(X[:, k], F[k])
+        opti.subject_to(opti.bounded(lim.min_gap_m, g[:4], lim.max_gap_m))
+        opti.subject_to(g[4] <= lim.max_uav_accel_mps2)
+        opti.subject_to(g[5] <= lim.max_hook_force_N**2)
+        opti.subject_to(g[6] <= lim.max_power_W)
+        opti.subject_to(g[7] <= a_peak)
+    end = release(X[:, N])
+    opti.subject_to(end[0] == target)
+    opti.subject_to(end[1] <= lim.powered_length_m)
+    opti.minimize(a_peak + weight * ca.sum2(W**2 / 1e6) * (T / N))
+    options = {"print_time": False, "ipopt": {"tol": 1e-8, "print_level": 0, "sb": "yes", "max_iter": 500}}
+
+    def guess(v: float) -> None:
+        pair = PointMassLaunch.from_config(c)
+        accel = pair.constant_acceleration(v, lim.powered_length_m)
+        duration = v / accel
+        thrust = float(np.clip(pair.mass_kg * accel - pair.uav_thrust_N, 0.0, lim.max_force_N))
+        t = np.linspace(0.0, duration, N + 1)
+        x0 = np.tile(rest[:, None], (1, N + 1))
+        x0[i_pos], x0[i_speed] = 0.5 * accel * t**2, accel * t
+        opti.set_initial(X, x0)
+        opti.set_initial(Fs, np.r_[0.0, np.full(N, thrust / lim.max_force_N)])
+        opti.set_initial(Ws, 0.0)
+        opti.set_initial(T, duration)
+        opti.set_initial(a_peak, accel)
+
+    opti.solver("ipopt", options)
+    opti.set_value(target, lim.target_speed_mps)
+    setup = time.perf_counter() - start
+    colds = []  # the first includes Opti building its nlpsol (lazily, at the first solve)
+    for _ in range(repeat + 1):
+        guess(lim.target_speed_mps)
+        t0 = time.perf_counter()
+        sol = opti.solve()
+        colds.append(time.perf_counter() - t0)
+    cold_iterations = int(sol.stats()["iter_count"])
+    peak = float(sol.value(a_peak))
+    x_opt, lam_opt = sol.value(opti.x), sol.value(opti.lam_g)
+    t0 = time.perf_counter()
+    opti.solver("ipopt", {**options, "ipopt": {**options["ipopt"], "warm_start_init_point": "yes", "mu_init": 1e-5,
+                                               "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9}})
+    opti.set_value(target, lim.target_speed_mps + 0.5)
+    warm_setup = time.perf_counter() - t0
+    warms = []  # the first includes building the warm-start instance
+    for _ in range(repeat + 1):
+        opti.set_initial(opti.x, x_opt)
+        opti.set_initial(opti.lam_g, lam_opt)
+        t0 = time.perf_counter()
+        again = opti.solve()
+        warms.append(time.perf_counter() - t0)
+    return {"setup": setup, "cold": colds, "warm": warms, "warm_setup": warm_setup, "peak": peak,
+            "warm_peak": float(again.value(a_peak)), "cold_iterations": cold_iterations,
+            "warm_iterations": int(again.stats()["iter_count"])}
+
+
+def bench_peer(transcription: Transcription, N: int, repeat: int) -> list[tuple[str, ...]]:
+    """The toolkit (powered phase alone, ``braking=False``) against :func:`opti_peer`, same target and N."""
+    problem = LaunchProblem(braking=False)
+    start = time.perf_counter()
+    optimizer = LaunchOptimizer(problem, transcription, Solver())
+    setup = time.perf_counter() - start
+    colds = [optimizer.solve() for _ in range(repeat)]
+    new = problem.replace(target_speed_mps=problem.target + 0.5)
+    warms = [optimizer.solve(new, warm_start=colds[-1]) for _ in range(repeat)]
+    try:
+        peer = opti_peer(problem, N, repeat=repeat)
+    except RuntimeError as exc:  # Opti raises when IPOPT does not converge
+        print(f"  Opti peer failed: {exc}", flush=True)
+        raise SolverFailed("Opti peer", colds[-1], str(exc)) from None
+    ours, theirs = colds[-1].peak_accel_mps2, float(peer["peak"])
+    ours_w, theirs_w = warms[-1].peak_accel_mps2, float(peer["warm_peak"])
+    print(f"  powered phase alone: toolkit peak {ours:.6f} m/s^2, Opti RK4 peak {theirs:.6f} m/s^2, relative "
+          f"difference {abs(ours - theirs) / abs(ours):.2e}; at +0.5 m/s {ours_w:.6f} against {theirs_w:.6f} "
+          f"({abs(ours_w - theirs_w) / abs(ours_w):.2e})", flush=True)
+
+    def med(values: list[float]) -> str:
+        return f" (median {statistics.median(values):.3f})"
+
+    cold_t = [r.stats.solve_time_s for r in colds]
+    warm_t = [r.stats.solve_time_s for r in warms]
+    peer_cold, peer_warm = list(peer["cold"]), list(peer["warm"])
+    return [
+        _row("no braking: set-up", "toolkit", setup, "", None),
+        _row(f"no braking: cold solve, min of {repeat}{med(cold_t)}", "toolkit", min(cold_t),
+             str(colds[-1].stats.iterations), None),
+        _row(f"no braking: warm re-solve +0.5 m/s, min of {repeat}{med(warm_t)}", "toolkit", min(warm_t),
+             str(warms[-1].stats.iterations), None),
+        _row("no braking: set-up (Opti, RK4 x2 multiple shooting)", "opti", float(peer["setup"]), "", None),
+        _row("  first solve, building IPOPT's nlpsol", "opti", peer_cold[0], "", None),
+        _row(f"  cold solve, min of {repeat}{med(peer_cold[1:])}", "opti", min(peer_cold[1:]),
+             str(peer["cold_iterations"]), None),
+        _row("  first warm solve, building the warm instance", "opti", peer_warm[0] + float(peer["warm_setup"]), "",
+             None),
+        _row(f"  warm re-solve +0.5 m/s, min of {repeat}{med(peer_warm[1:])}", "opti", min(peer_warm[1:]),
+             str(peer["warm_iterations"]), None),
+    ]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-N", type=int, default=100, help="powered intervals (default 100)")
@@ -127,6 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-fatrop", action="store_true", help="skip fatrop")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep")
     parser.add_argument("--no-compiled", action="store_true", help="skip IPOPT on compiled stage functions")
+    parser.add_argument("--no-peer", action="store_true", help="skip the CasADi Opti peer")
     parser.add_argument("--repeat", type=int, default=5, help="cold and warm solves per solver (min, median)")
     args = parser.parse_args(argv)
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
@@ -138,6 +308,8 @@ def main(argv: list[str] | None = None) -> int:
     steps = [lambda: bench_solver(SolverChoice.IPOPT, transcription, repeat=args.repeat)]
     if not args.no_compiled:
         steps.append(lambda: bench_solver(SolverChoice.IPOPT, transcription, compiled=True, repeat=args.repeat))
+    if not args.no_peer:
+        steps.append(lambda: bench_peer(transcription, args.N, args.repeat))
     if not args.no_sweep:
         steps.append(lambda: bench_sweep(transcription))
     if not args.no_fatrop:
