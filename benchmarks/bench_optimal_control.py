@@ -18,8 +18,8 @@ from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N
 5. steps 1-3 again with fatrop;
 6. the peer: a CasADi Opti script written here (:func:`opti_peer`, multiple shooting RK4 on the exported
    ``cart_ode``, IPOPT), set-up, cold and warm (+0.5 m/s) against the toolkit on the same problem without the
-   braking phase (which the peer lacks), the optima compared (relative difference printed). rockit is not
-   compared: ``rockit-meco`` is not installable here (no network index carries it);
+   braking phase (which the peer lacks), the optima compared (relative difference printed); the same with
+   rockit (:func:`rockit_peer`) when it is installed (the ``bench`` extra);
 7. steps 1-3 with IPOPT on the compiled stage functions (``Solver(compiled=True)``: the stage functions and
    their first and second derivatives built once into the compiled-function cache; set-up is then loading
    them; the first build is printed on stderr with its time).
@@ -244,8 +244,100 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
             "warm_iterations": int(again.stats()["iter_count"])}
 
 
-def bench_peer(transcription: Transcription, N: int, repeat: int) -> list[tuple[str, ...]]:
-    """The toolkit (powered phase alone, ``braking=False``) against :func:`opti_peer`, same target and N."""
+def rockit_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int = 2) -> dict[str, object]:
+    """The same problem as :func:`opti_peer`, written with rockit (``pip install -e '.[bench]'``).
+
+    ``rockit.Ocp`` with a free final time, ``MultipleShooting(N, M=substeps, intg="rk")``, the same states,
+    scaling, constraints (path constraints on the control grid), objective, guess and IPOPT options. rockit's
+    public interface warm-starts the primal values only (``set_initial`` from the sampled solution); the
+    warm re-solve keeps IPOPT's cold-start options, since a warm-start point without multipliers would hurt.
+    """
+    import casadi as ca
+    from rockit import FreeTime, MultipleShooting, Ocp
+
+    from catapult.equilibrium import initial_state
+    from catapult.functions import load
+    from catapult.optimal_control.layouts import POWERED_Z
+    from catapult.parameters import model_vector
+    from catapult.point_mass import PointMassLaunch
+
+    start = time.perf_counter()
+    c, lim = problem.config, problem.limits()
+    ode, outputs = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
+    p = ca.DM(model_vector(c))
+    weight = dict(problem.objective).get(Objective.JERK, 0.0)
+    pair = PointMassLaunch.from_config(c)
+    accel = pair.constant_acceleration(lim.target_speed_mps, lim.powered_length_m)
+    duration = lim.target_speed_mps / accel
+    ocp = Ocp(T=FreeTime(duration))
+    x, fs, ws = ocp.state(12), ocp.state(), ocp.control()
+    a_peak, target = ocp.variable(), ocp.parameter()
+    f = fs * lim.max_force_N
+    u = ca.vertcat(f, c.launch.uav_thrust_N)
+    xdot = ode(x, u, p)
+    ocp.set_der(x, xdot)
+    ocp.set_der(fs, ws * lim.max_slew_Nps / lim.max_force_N)
+    o = outputs.call({"x": x, "u": u, "p": p})
+    speed = o["track"][1]
+    rest = initial_state(c)
+    ocp.subject_to(ocp.at_t0(x) == rest)
+    ocp.subject_to(ocp.at_t0(fs) == 0)
+    ocp.subject_to(0 <= (fs <= 1))
+    ocp.subject_to(-1 <= (ws <= 1))
+    ocp.subject_to(0.05 <= (ocp.T <= 10.0))
+    ocp.subject_to(lim.min_gap_m <= (o["gaps"] <= lim.max_gap_m))
+    ocp.subject_to(o["uav_accel"][0] <= lim.max_uav_accel_mps2)
+    ocp.subject_to(ca.sumsqr(o["attachment_wrench"][:3]) <= lim.max_hook_force_N**2)
+    ocp.subject_to(f * speed <= lim.max_power_W)
+    ocp.subject_to(ca.jtimes(speed, x, xdot) <= a_peak)
+    ocp.subject_to(ocp.at_tf(o["track"][1]) == target)
+    ocp.subject_to(ocp.at_tf(o["track"][0]) <= lim.powered_length_m)
+    ocp.add_objective(a_peak + weight * ocp.integral((ws * lim.max_slew_Nps / 1e3) ** 2))
+    ocp.solver("ipopt", {"print_time": False, "ipopt": {"tol": 1e-8, "print_level": 0, "sb": "yes",
+                                                        "max_iter": 500}})
+    ocp.method(MultipleShooting(N=N, M=substeps, intg="rk"))
+    i_pos, i_speed = POWERED_Z.index("x_f"), POWERED_Z.index("U")
+    thrust = float(np.clip(pair.mass_kg * accel - pair.uav_thrust_N, 0.0, lim.max_force_N))
+
+    def guess() -> None:
+        t = np.linspace(0.0, duration, N + 1)
+        x0 = np.tile(rest[:, None], (1, N + 1))
+        x0[i_pos], x0[i_speed] = 0.5 * accel * t**2, accel * t
+        ocp.set_initial(x, x0)
+        ocp.set_initial(fs, np.r_[0.0, np.full(N, thrust / lim.max_force_N)])
+        ocp.set_initial(ws, 0.0)
+        ocp.set_initial(ocp.T, duration)
+        ocp.set_initial(a_peak, accel)
+
+    ocp.set_value(target, lim.target_speed_mps)
+    setup = time.perf_counter() - start
+    colds = []
+    for _ in range(repeat + 1):
+        guess()
+        t0 = time.perf_counter()
+        sol = ocp.solve()
+        colds.append(time.perf_counter() - t0)
+    cold_iterations = int(sol.stats["iter_count"])
+    peak = float(sol.value(a_peak))
+    ocp.set_value(target, lim.target_speed_mps + 0.5)
+    warms = []
+    for _ in range(repeat + 1):
+        for var in (x, fs):
+            ocp.set_initial(var, sol.sample(var, grid="control")[1].T)
+        ocp.set_initial(ws, sol.sample(ws, grid="control")[1][:-1].T)
+        ocp.set_initial(ocp.T, sol.value(ocp.T))
+        ocp.set_initial(a_peak, peak)
+        t0 = time.perf_counter()
+        again = ocp.solve()
+        warms.append(time.perf_counter() - t0)
+    return {"setup": setup, "cold": colds, "warm": warms, "peak": peak, "warm_peak": float(again.value(a_peak)),
+            "cold_iterations": cold_iterations, "warm_iterations": int(again.stats["iter_count"])}
+
+
+def bench_peer(transcription: Transcription, N: int, repeat: int, *, with_rockit: bool = True
+               ) -> list[tuple[str, ...]]:
+    """The toolkit (powered phase alone, ``braking=False``) against :func:`opti_peer` and :func:`rockit_peer`,
+    same target and N."""
     problem = LaunchProblem(braking=False)
     start = time.perf_counter()
     optimizer = LaunchOptimizer(problem, transcription, Solver())
@@ -258,33 +350,48 @@ def bench_peer(transcription: Transcription, N: int, repeat: int) -> list[tuple[
     except RuntimeError as exc:  # Opti raises when IPOPT does not converge
         print(f"  Opti peer failed: {exc}", flush=True)
         raise SolverFailed("Opti peer", colds[-1], str(exc)) from None
-    ours, theirs = colds[-1].peak_accel_mps2, float(peer["peak"])
-    ours_w, theirs_w = warms[-1].peak_accel_mps2, float(peer["warm_peak"])
-    print(f"  powered phase alone: toolkit peak {ours:.6f} m/s^2, Opti RK4 peak {theirs:.6f} m/s^2, relative "
-          f"difference {abs(ours - theirs) / abs(ours):.2e}; at +0.5 m/s {ours_w:.6f} against {theirs_w:.6f} "
-          f"({abs(ours_w - theirs_w) / abs(ours_w):.2e})", flush=True)
+    ours, ours_w = colds[-1].peak_accel_mps2, warms[-1].peak_accel_mps2
+    peers = {"opti": peer}
+    try:
+        import rockit  # noqa: F401  (the bench extra)
+    except ImportError:
+        print("  rockit not installed (pip install -e '.[bench]'): not compared", flush=True)
+    if with_rockit and "rockit" in sys.modules:
+        try:
+            peers["rockit"] = rockit_peer(problem, N, repeat=repeat)
+        except RuntimeError as exc:
+            print(f"  rockit peer failed: {exc}", flush=True)
+    for name, result in peers.items():
+        theirs, theirs_w = float(result["peak"]), float(result["warm_peak"])
+        print(f"  powered phase alone: toolkit peak {ours:.6f} m/s^2, {name} peak {theirs:.6f} m/s^2, relative "
+              f"difference {abs(ours - theirs) / abs(ours):.2e}; at +0.5 m/s {ours_w:.6f} against {theirs_w:.6f} "
+              f"({abs(ours_w - theirs_w) / abs(ours_w):.2e})", flush=True)
 
     def med(values: list[float]) -> str:
         return f" (median {statistics.median(values):.3f})"
 
     cold_t = [r.stats.solve_time_s for r in colds]
     warm_t = [r.stats.solve_time_s for r in warms]
-    peer_cold, peer_warm = list(peer["cold"]), list(peer["warm"])
-    return [
+    rows = [
         _row("no braking: set-up", "toolkit", setup, "", None),
         _row(f"no braking: cold solve, min of {repeat}{med(cold_t)}", "toolkit", min(cold_t),
              str(colds[-1].stats.iterations), None),
         _row(f"no braking: warm re-solve +0.5 m/s, min of {repeat}{med(warm_t)}", "toolkit", min(warm_t),
              str(warms[-1].stats.iterations), None),
-        _row("no braking: set-up (Opti, RK4 x2 multiple shooting)", "opti", float(peer["setup"]), "", None),
-        _row("  first solve, building IPOPT's nlpsol", "opti", peer_cold[0], "", None),
-        _row(f"  cold solve, min of {repeat}{med(peer_cold[1:])}", "opti", min(peer_cold[1:]),
-             str(peer["cold_iterations"]), None),
-        _row("  first warm solve, building the warm instance", "opti", peer_warm[0] + float(peer["warm_setup"]), "",
-             None),
-        _row(f"  warm re-solve +0.5 m/s, min of {repeat}{med(peer_warm[1:])}", "opti", min(peer_warm[1:]),
-             str(peer["warm_iterations"]), None),
     ]
+    for name, result in peers.items():
+        cold_p, warm_p = list(result["cold"]), list(result["warm"])
+        rows += [
+            _row(f"no braking: set-up ({name}, RK4 x2 multiple shooting)", name, float(result["setup"]), "", None),
+            _row("  first solve, building IPOPT's nlpsol", name, cold_p[0], "", None),
+            _row(f"  cold solve, min of {repeat}{med(cold_p[1:])}", name, min(cold_p[1:]),
+                 str(result["cold_iterations"]), None),
+            _row("  first warm solve" + (", building the warm instance" if name == "opti" else ""), name,
+                 warm_p[0] + float(result.get("warm_setup", 0.0)), "", None),
+            _row(f"  warm re-solve +0.5 m/s, min of {repeat}{med(warm_p[1:])}", name, min(warm_p[1:]),
+                 str(result["warm_iterations"]), None),
+        ]
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -296,7 +403,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-fatrop", action="store_true", help="skip fatrop")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep")
     parser.add_argument("--no-compiled", action="store_true", help="skip IPOPT on compiled stage functions")
-    parser.add_argument("--no-peer", action="store_true", help="skip the CasADi Opti peer")
+    parser.add_argument("--no-peer", action="store_true", help="skip the peers (CasADi Opti, rockit)")
+    parser.add_argument("--no-rockit", action="store_true", help="skip the rockit peer (slow: ~10 s a solve)")
     parser.add_argument("--repeat", type=int, default=5, help="cold and warm solves per solver (min, median)")
     args = parser.parse_args(argv)
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
@@ -309,7 +417,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_compiled:
         steps.append(lambda: bench_solver(SolverChoice.IPOPT, transcription, compiled=True, repeat=args.repeat))
     if not args.no_peer:
-        steps.append(lambda: bench_peer(transcription, args.N, args.repeat))
+        steps.append(lambda: bench_peer(transcription, args.N, args.repeat, with_rockit=not args.no_rockit))
     if not args.no_sweep:
         steps.append(lambda: bench_sweep(transcription))
     if not args.no_fatrop:
