@@ -125,6 +125,30 @@ def bench_sweep(transcription: Transcription) -> list[tuple[str, ...]]:
 
 # -- the peer: what a trajectory-optimisation user would write with CasADi Opti on the exported model --------
 
+#: IPOPT's options of both peers (the toolkit's tolerance; otherwise IPOPT's defaults, MUMPS).
+PEER_IPOPT = {"print_time": False, "ipopt": {"tol": 1e-8, "print_level": 0, "sb": "yes", "max_iter": 500}}
+
+
+def peer_guess(problem: LaunchProblem, N: int, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """The peers' start: the constant-acceleration launch at the rest attitude.
+
+    Returns the states (12 x N+1), the scaled thrust (N+1, zero at the start), the duration [s] and the
+    acceleration [m/s^2].
+    """
+    from catapult.optimal_control.layouts import POWERED_Z
+    from catapult.point_mass import PointMassLaunch
+
+    c, lim = problem.config, problem.limits()
+    pair = PointMassLaunch.from_config(c)
+    accel = pair.constant_acceleration(lim.target_speed_mps, lim.powered_length_m)
+    duration = lim.target_speed_mps / accel
+    thrust = float(np.clip(pair.mass_kg * accel - pair.uav_thrust_N, 0.0, lim.max_force_N))
+    t = np.linspace(0.0, duration, N + 1)
+    x0 = np.tile(rest[:, None], (1, N + 1))
+    x0[POWERED_Z.index("x_f")], x0[POWERED_Z.index("U")] = 0.5 * accel * t**2, accel * t
+    return x0, np.r_[0.0, np.full(N, thrust / lim.max_force_N)], duration, accel
+
+
 def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int = 2) -> dict[str, object]:
     """A competent CasADi Opti script on the exported ``cart_ode`` (interpreted, ``compiled=False``).
 
@@ -144,9 +168,7 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
 
     from catapult.equilibrium import initial_state
     from catapult.functions import load
-    from catapult.optimal_control.layouts import POWERED_Z
     from catapult.parameters import model_vector
-    from catapult.point_mass import PointMassLaunch
 
     start = time.perf_counter()
     c, lim = problem.config, problem.limits()
@@ -154,7 +176,6 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
     p = ca.DM(model_vector(c))
     uav_thrust = c.launch.uav_thrust_N
     weight = dict(problem.objective).get(Objective.JERK, 0.0)
-    i_pos, i_speed = POWERED_Z.index("x_f"), POWERED_Z.index("U")
     x_sym, f_sym = ca.SX.sym("x", 12), ca.SX.sym("F")
     u = ca.vertcat(f_sym, uav_thrust)
     xdot = ode(x_sym, u, p)
@@ -199,18 +220,12 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
     opti.subject_to(end[0] == target)
     opti.subject_to(end[1] <= lim.powered_length_m)
     opti.minimize(a_peak + weight * ca.sum2(W**2 / 1e6) * (T / N))
-    options = {"print_time": False, "ipopt": {"tol": 1e-8, "print_level": 0, "sb": "yes", "max_iter": 500}}
+    options = PEER_IPOPT
 
-    def guess(v: float) -> None:
-        pair = PointMassLaunch.from_config(c)
-        accel = pair.constant_acceleration(v, lim.powered_length_m)
-        duration = v / accel
-        thrust = float(np.clip(pair.mass_kg * accel - pair.uav_thrust_N, 0.0, lim.max_force_N))
-        t = np.linspace(0.0, duration, N + 1)
-        x0 = np.tile(rest[:, None], (1, N + 1))
-        x0[i_pos], x0[i_speed] = 0.5 * accel * t**2, accel * t
+    def guess() -> None:
+        x0, f0, duration, accel = peer_guess(problem, N, rest)
         opti.set_initial(X, x0)
-        opti.set_initial(Fs, np.r_[0.0, np.full(N, thrust / lim.max_force_N)])
+        opti.set_initial(Fs, f0)
         opti.set_initial(Ws, 0.0)
         opti.set_initial(T, duration)
         opti.set_initial(a_peak, accel)
@@ -220,7 +235,7 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
     setup = time.perf_counter() - start
     colds = []  # the first includes Opti building its nlpsol (lazily, at the first solve)
     for _ in range(repeat + 1):
-        guess(lim.target_speed_mps)
+        guess()
         t0 = time.perf_counter()
         sol = opti.solve()
         colds.append(time.perf_counter() - t0)
@@ -257,18 +272,15 @@ def rockit_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: in
 
     from catapult.equilibrium import initial_state
     from catapult.functions import load
-    from catapult.optimal_control.layouts import POWERED_Z
     from catapult.parameters import model_vector
-    from catapult.point_mass import PointMassLaunch
 
     start = time.perf_counter()
     c, lim = problem.config, problem.limits()
     ode, outputs = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
     p = ca.DM(model_vector(c))
     weight = dict(problem.objective).get(Objective.JERK, 0.0)
-    pair = PointMassLaunch.from_config(c)
-    accel = pair.constant_acceleration(lim.target_speed_mps, lim.powered_length_m)
-    duration = lim.target_speed_mps / accel
+    rest = initial_state(c)
+    x0, f0, duration, accel = peer_guess(problem, N, rest)
     ocp = Ocp(T=FreeTime(duration))
     x, fs, ws = ocp.state(12), ocp.state(), ocp.control()
     a_peak, target = ocp.variable(), ocp.parameter()
@@ -279,7 +291,6 @@ def rockit_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: in
     ocp.set_der(fs, ws * lim.max_slew_Nps / lim.max_force_N)
     o = outputs.call({"x": x, "u": u, "p": p})
     speed = o["track"][1]
-    rest = initial_state(c)
     ocp.subject_to(ocp.at_t0(x) == rest)
     ocp.subject_to(ocp.at_t0(fs) == 0)
     ocp.subject_to(0 <= (fs <= 1))
@@ -293,18 +304,12 @@ def rockit_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: in
     ocp.subject_to(ocp.at_tf(o["track"][1]) == target)
     ocp.subject_to(ocp.at_tf(o["track"][0]) <= lim.powered_length_m)
     ocp.add_objective(a_peak + weight * ocp.integral((ws * lim.max_slew_Nps / 1e3) ** 2))
-    ocp.solver("ipopt", {"print_time": False, "ipopt": {"tol": 1e-8, "print_level": 0, "sb": "yes",
-                                                        "max_iter": 500}})
+    ocp.solver("ipopt", PEER_IPOPT)
     ocp.method(MultipleShooting(N=N, M=substeps, intg="rk"))
-    i_pos, i_speed = POWERED_Z.index("x_f"), POWERED_Z.index("U")
-    thrust = float(np.clip(pair.mass_kg * accel - pair.uav_thrust_N, 0.0, lim.max_force_N))
 
     def guess() -> None:
-        t = np.linspace(0.0, duration, N + 1)
-        x0 = np.tile(rest[:, None], (1, N + 1))
-        x0[i_pos], x0[i_speed] = 0.5 * accel * t**2, accel * t
         ocp.set_initial(x, x0)
-        ocp.set_initial(fs, np.r_[0.0, np.full(N, thrust / lim.max_force_N)])
+        ocp.set_initial(fs, f0)
         ocp.set_initial(ws, 0.0)
         ocp.set_initial(ocp.T, duration)
         ocp.set_initial(a_peak, accel)
