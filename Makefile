@@ -17,7 +17,7 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
-	MPLBACKEND=Agg $(PY) -m pytest -m "not slow" -q
+	MPLBACKEND=Agg $(PY) -m pytest -m "not slow" -q -n auto
 
 test-slow: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m pytest -m slow -q

@@ -94,6 +94,7 @@ def test_internal_error_shows_the_traceback_and_exits_3(monkeypatch: pytest.Monk
     assert json.loads(captured.out)["exit_code"] == 3
 
 
+@pytest.mark.slow
 def test_interrupted_derive_leaves_no_temporary_files(tmp_path: Path) -> None:
     out = tmp_path / "generated"
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -151,6 +152,7 @@ def test_demo_counts_what_it_lists() -> None:
     assert len(checked.lines) == checked.total  # one line for every discrepancy counted
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_a_solve_is_an_interruption_not_a_solver_failure(tmp_path: Path) -> None:
     # IPOPT turns the KeyboardInterrupt into NonIpopt_Exception_Thrown; the command must still say "interrupted".
     out = tmp_path / "optimize"
@@ -184,6 +186,7 @@ def test_demo_out_that_cannot_be_used_exits_2_before_any_work(tmp_path: Path, mo
                                        "expected a folder\n")
 
 
+@pytest.mark.slow
 def test_a_reader_that_closes_the_pipe_stops_the_command_quietly(tmp_path: Path) -> None:
     # `catapult simulate | head -1`: the reader goes away before the summary is printed; the command stops with
     # the SIGPIPE convention (128 + 13) and no traceback, like a command killed by the signal.

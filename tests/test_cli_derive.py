@@ -58,6 +58,7 @@ def test_help_exits_0(capsys: pytest.CaptureFixture[str]) -> None:
     assert "--check" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_console_script_in_fresh_process(tmp_path: Path) -> None:
     # A fresh interpreter, started from another directory: the installed entry point works on its own.
     script = Path(sys.executable).with_name("catapult")

@@ -325,6 +325,7 @@ def test_makefile_builds_static_library_and_example(make_dir: Path, tmp_path: Pa
     assert sorted(p.name for p in cleaned.iterdir()) == sorted(FILES)
 
 
+@pytest.mark.slow
 def test_cmake_configures_and_builds(c_dir: Path, tmp_path: Path) -> None:
     # The test extra installs cmake into the test environment (the README asks only for gcc and make).
     venv_cmake = Path(sys.executable).with_name("cmake")
@@ -369,6 +370,7 @@ def test_example_arguments_and_usage(make_dir: Path) -> None:
         assert "usage:" in result.stderr
 
 
+@pytest.mark.slow
 def test_example_is_sanitizer_clean(c_dir: Path, make_dir: Path, tmp_path: Path) -> None:
     example = build_sanitized(c_dir, tmp_path / "sanitized")
     sanitized = run_sanitized(example)
@@ -378,6 +380,7 @@ def test_example_is_sanitizer_clean(c_dir: Path, make_dir: Path, tmp_path: Path)
     assert sanitized.stdout == plain.stdout
 
 
+@pytest.mark.slow
 def test_example_is_valgrind_clean_where_installed(make_dir: Path) -> None:
     run_valgrind(make_dir / "catapult_example")
 

@@ -243,6 +243,7 @@ def test_pole_at_centre_of_mass_gives_euler_equations() -> None:
 # --------------------------------------------------------------------------------------------- vs newton_euler
 
 
+@pytest.mark.slow
 def test_newton_euler_nu_dot_solves_kane_symbolically() -> None:
     """``M_k nu_dot_NE = f_k`` as an identity in all 22 symbols.
 

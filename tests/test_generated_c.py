@@ -190,6 +190,7 @@ def sanitized_run(tmp_path_factory: pytest.TempPathFactory) -> subprocess.Comple
     return run_sanitized(example, *_example_args())
 
 
+@pytest.mark.slow
 def test_example_is_valgrind_clean_where_installed(make_build: Path,
                                                    sanitized_run: subprocess.CompletedProcess) -> None:
     result = run_valgrind(make_build / "catapult_example", *_example_args())

@@ -34,6 +34,7 @@ def e_inv() -> sp.Matrix:
     return kinematics.euler_rates_matrix_inverse()
 
 
+@pytest.mark.slow
 def test_euler_rate_matrix_matches_angular_velocity_from_rotation(omega_from_rotation) -> None:
     # Exact identity: (5.6) E(phi, theta) [phidot, thetadot, psidot] == Omega read off -dR/dt R^T.
     omega, rates = omega_from_rotation

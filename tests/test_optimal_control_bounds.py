@@ -72,6 +72,7 @@ def test_target_above_the_bound_is_rejected_with_both_numbers() -> None:
     assert f"{target:.6g}" in message and f"{bound:.6g}" in message
 
 
+@pytest.mark.slow
 def test_target_just_below_the_bound_is_solved() -> None:
     # Only the force and power limits bind: no drag, no UAV thrust (so the bound is exact), thrust through the
     # centre of mass (no pitch), every other limit loose. At 99.5 % of the bound the release must use nearly

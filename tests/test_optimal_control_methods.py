@@ -26,6 +26,9 @@ from catapult.optimal_control import (
     reachable_speed_bound,
 )
 
+#: The whole cross-method comparison solves a dozen full NLPs (~10 s): run by `make test-slow` and CI.
+pytestmark = pytest.mark.slow
+
 PROBLEM = LaunchProblem(objective={Objective.PEAK_ACCELERATION: 1.0})
 
 

@@ -38,6 +38,7 @@ def test_second_optimize_pays_no_setup_and_finds_the_same_optimum() -> None:
     assert second.summary()["peak_accel_mps2"] == pytest.approx(15.0**2 / (2 * length), rel=1e-3)
 
 
+@pytest.mark.slow
 def test_other_shapes_get_their_own_optimizer() -> None:
     opt._SHARED.clear()
     optimize(target_speed=14.0, N=N)

@@ -323,6 +323,7 @@ def test_small_oscillation_frequency_matches_the_linearisation(state: int, offse
 # -- integrators ---------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_every_integrator_gives_the_same_release() -> None:
     # Reference: the cvodes launch at rtol 1e-8. Tolerances: 1e-8 s on the release time; on the state,
     # 1e-5 relative with floors of 1 mm, 1 mrad, 1 mm/s and 1 mrad/s (cvodes (Adams, or BDF with stiff=True)
