@@ -198,6 +198,7 @@ def test_example_is_valgrind_clean_where_installed(make_build: Path,
     assert result.stdout == sanitized_run.stdout
 
 
+@pytest.mark.slow  # builds the library and the example with ASan/UBSan (~10 s)
 def test_example_is_sanitizer_clean_and_matches_python_rk4(sanitized_run: subprocess.CompletedProcess,
                                                            p_default: np.ndarray) -> None:
     result = sanitized_run
