@@ -154,6 +154,9 @@ def test_wilson_interval_matches_its_quadratic(k, n):
     ref = _wilson_by_roots(k, n, z)
     assert lo == pytest.approx(ref[0], abs=1e-12) and hi == pytest.approx(ref[1], abs=1e-12)
     assert 0.0 <= lo <= k / n <= hi <= 1.0
+    # The roots of the quadratic at k = 0 and k = n are exactly 0 and 1 (its constant term, resp. the sum
+    # of its coefficients, vanishes): no rounding residue in a reported interval.
+    assert (lo == 0.0) == (k == 0) and (hi == 1.0) == (k == n)
     with pytest.raises(ValueError, match="k = 11, n = 10"):
         wilson_interval(11, 10)
     assert math.isclose(z, 1.959963984540054, rel_tol=1e-15)
