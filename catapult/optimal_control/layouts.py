@@ -24,7 +24,8 @@ from enum import StrEnum
 from contract.layout import Block, Entry, Layout
 from contract.model import STATE
 
-__all__ = ["BRAKING_GLOBALS", "BRAKING_Z", "POWERED_GLOBALS", "POWERED_Z", "PhaseName", "decision_layout"]
+__all__ = ["BRAKING_GLOBALS", "BRAKING_W", "BRAKING_Z", "POWERED_GLOBALS", "POWERED_W", "POWERED_Z", "PhaseName",
+           "decision_layout"]
 
 
 class PhaseName(StrEnum):
@@ -51,6 +52,10 @@ POWERED_GLOBALS = Layout("g", [Entry("duration_s", "s", "$T_p$ [s]", "duration o
                                      "epigraph slack of the peak along-track acceleration")])
 #: Globals of the braking phase.
 BRAKING_GLOBALS = Layout("g", [Entry("duration_s", "s", "$T_b$ [s]", "duration of the braking phase")])
+#: Control of the powered phase.
+POWERED_W = Layout("w", [Entry("thrust_rate_Nps", "N/s", "$dF/dt$ [N/s]", "rate of the thrust")])
+#: Control of the braking phase.
+BRAKING_W = Layout("w", [Entry("brake_force_N", "N", "$B$ [N]", "braking force")])
 
 
 def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, braking: bool) -> Layout:
@@ -67,11 +72,9 @@ def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, bra
         and ``stop`` is present).
     """
     powered_x = Layout("X", [Block("z", POWERED_Z), *POWERED_GLOBALS.items])
-    powered_u = Layout("U", [Entry("thrust_rate_Nps", "N/s", "$dF/dt$ [N/s]", "rate of the thrust"),
-                             Block("H", POWERED_Z, n_helpers)])
+    powered_u = Layout("U", [*POWERED_W.items, Block("H", POWERED_Z, n_helpers)])
     braking_x = Layout("X", [Block("z", BRAKING_Z), *BRAKING_GLOBALS.items])
-    braking_u = Layout("U", [Entry("brake_force_N", "N", "$B$ [N]", "braking force"),
-                             Block("H", BRAKING_Z, n_helpers_braking)])
+    braking_u = Layout("U", [*BRAKING_W.items, Block("H", BRAKING_Z, n_helpers_braking)])
     release = Layout("release", [Block("X", powered_x),
                                  Entry("braking_duration_s", "s", "$T_b$ [s]", "duration of the braking phase",
                                        size=1 if braking else 0)])

@@ -24,8 +24,9 @@ import casadi as ca
 
 from catapult.functions import load
 from catapult.parameters import P_NAMES
+from contract.model import OUTPUTS
 
-from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, PhaseName
+from .layouts import BRAKING_GLOBALS, BRAKING_W, BRAKING_Z, POWERED_GLOBALS, POWERED_W, POWERED_Z, PhaseName
 from .problem import NLP_Q, ConstraintKind
 
 __all__ = ["Phase", "braking_phase", "powered_phase"]
@@ -36,6 +37,12 @@ _Q_COPPER = NLP_Q.index("motor.copper_loss_WpN2")
 _Q_BRAKE = NLP_Q.index("motor.max_brake_force_N")
 _X, _F = POWERED_Z.span("x_f", "R"), POWERED_Z.index("thrust_N")
 _PEAK = POWERED_GLOBALS.index("peak_accel_mps2")
+_HOOK_FORCE = OUTPUTS["attachment_wrench"].span("X", "Z")
+
+
+def _named(outputs: dict[str, ca.SX], name: str) -> dict[str, ca.SX]:
+    """The entries of the exported output ``name`` by their names (:data:`contract.model.OUTPUTS`)."""
+    return OUTPUTS[name].unpack(outputs[name])
 
 
 @dataclass(frozen=True)
@@ -112,21 +119,25 @@ _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 def powered_phase() -> Phase:
     """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``)."""
     ode, out = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
-    z, w, g, q = (POWERED_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), POWERED_GLOBALS.casadi_sym(ca.SX),
+    z, w, g, q = (POWERED_Z.casadi_sym(ca.SX), POWERED_W.casadi_sym(ca.SX), POWERED_GLOBALS.casadi_sym(ca.SX),
                   NLP_Q.casadi_sym(ca.SX))
     x, thrust, p = z[_X], z[_F], q[_P]
+    thrust_rate = POWERED_W.unpack(w)["thrust_rate_Nps"]
     u = ca.vertcat(thrust, q[_Q_UAV_THRUST])
     xdot = ode(x, u, p)
     o = out.call({"x": x, "u": u, "p": p})
     track = o["track"]
-    accel = ca.jtimes(track[1], x, xdot)  # along-track acceleration of the pole, d/dt of track[1]
-    path = ca.vertcat(o["gaps"], o["uav_accel"][0], ca.sumsqr(o["attachment_wrench"][:3]), thrust * track[1],
-                      accel - g[_PEAK])
-    energy_rate = (thrust * track[1] + q[_Q_COPPER] * thrust**2) / 1e3
+    along = _named(o, "track")
+    speed, distance = along["xdot_m"], along["x_m"]
+    accel = ca.jtimes(speed, x, xdot)  # along-track acceleration of the pole, d/dt of xdot_m
+    uav_accel = _named(o, "uav_accel")["x"]
+    hook = o["attachment_wrench"][_HOOK_FORCE]
+    path = ca.vertcat(o["gaps"], uav_accel, ca.sumsqr(hook), thrust * speed, accel - g[_PEAK])
+    energy_rate = (thrust * speed + q[_Q_COPPER] * thrust**2) / 1e3
     return Phase(
         name=PhaseName.POWERED,
         states=POWERED_Z.names,
-        controls=("thrust_rate_Nps",),
+        controls=POWERED_W.names,
         globals=POWERED_GLOBALS.names,
         rhs=ca.Function("powered_rhs", [z, w, q], [ca.vertcat(xdot, w)], ["z", "w", "q"], ["zdot"]),
         path=ca.Function("powered_path", [z, g, q], [ca.cse(path)], ["z", "g", "q"], ["c"]),
@@ -134,13 +145,13 @@ def powered_phase() -> Phase:
                     ConstraintKind.PEAK_ACCEL),
         node_path=ca.Function("powered_node_path", [z, g, q], [ca.SX(0, 1)], ["z", "g", "q"], ["c"]),
         node_kinds=(),
-        integrand=ca.Function("powered_integrand", [z, w, q], [ca.vertcat(energy_rate, (w[0] / 1e3) ** 2, 0)],
+        integrand=ca.Function("powered_integrand", [z, w, q], [ca.vertcat(energy_rate, (thrust_rate / 1e3) ** 2, 0)],
                               ["z", "w", "q"], ["l"]),
-        terminal=ca.Function("release", [z, q], [ca.vertcat(track[1], track[0])], ["z", "q"], ["t"]),
+        terminal=ca.Function("release", [z, q], [ca.vertcat(speed, distance)], ["z", "q"], ["t"]),
         terminal_kinds=(ConstraintKind.RELEASE_SPEED, ConstraintKind.RELEASE_POSITION),
         report=ca.Function("powered_report", [z, w, q],
-                           [track, o["gaps"], accel, o["uav_accel"][0], ca.norm_2(o["attachment_wrench"][:3]),
-                            thrust * track[1]], ["z", "w", "q"], _REPORT),
+                           [track, o["gaps"], accel, uav_accel, ca.norm_2(hook), thrust * speed],
+                           ["z", "w", "q"], _REPORT),
     )
 
 
@@ -148,28 +159,31 @@ def powered_phase() -> Phase:
 def braking_phase() -> Phase:
     """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``)."""
     ode, out = load("cart_alone_ode", compiled=False), load("cart_alone_outputs", compiled=False)
-    z, w, g, q = (BRAKING_Z.casadi_sym(ca.SX), ca.SX.sym("w", 1), BRAKING_GLOBALS.casadi_sym(ca.SX),
+    z, w, g, q = (BRAKING_Z.casadi_sym(ca.SX), BRAKING_W.casadi_sym(ca.SX), BRAKING_GLOBALS.casadi_sym(ca.SX),
                   NLP_Q.casadi_sym(ca.SX))
     p = q[_P]
-    u = -w[0]
+    brake = BRAKING_W.unpack(w)["brake_force_N"]
+    u = -brake
     o = out.call({"x": z, "u": u, "p": p})
     xdot = ode(z, u, p)
     track = o["track"]
+    along = _named(o, "track")
+    speed, distance = along["xdot_m"], along["x_m"]
     return Phase(
         name=PhaseName.BRAKING,
         states=BRAKING_Z.names,
-        controls=("brake_force_N",),
+        controls=BRAKING_W.names,
         globals=BRAKING_GLOBALS.names,
         rhs=ca.Function("braking_rhs", [z, w, q], [xdot], ["z", "w", "q"], ["zdot"]),
         path=ca.Function("braking_path", [z, g, q], [o["gaps"]], ["z", "g", "q"], ["c"]),
         path_kinds=_GAPS,
         node_path=ca.Function("braking_node_path", [z, g, q], [ca.SX(0, 1)], ["z", "g", "q"], ["c"]),
         node_kinds=(),
-        integrand=ca.Function("braking_integrand", [z, w, q], [ca.vertcat(0, 0, (2 * w[0] / q[_Q_BRAKE]) ** 2)],
+        integrand=ca.Function("braking_integrand", [z, w, q], [ca.vertcat(0, 0, (2 * brake / q[_Q_BRAKE]) ** 2)],
                               ["z", "w", "q"], ["l"]),
-        terminal=ca.Function("stop", [z, q], [ca.vertcat(track[1], track[0])], ["z", "q"], ["t"]),
+        terminal=ca.Function("stop", [z, q], [ca.vertcat(speed, distance)], ["z", "q"], ["t"]),
         terminal_kinds=(ConstraintKind.STOP_SPEED, ConstraintKind.STOP_POSITION),
         report=ca.Function("braking_report", [z, w, q],
-                           [track, o["gaps"], ca.jtimes(track[1], z, xdot), 0, 0, -w[0] * track[1]],
+                           [track, o["gaps"], ca.jtimes(speed, z, xdot), 0, 0, -brake * speed],
                            ["z", "w", "q"], _REPORT),
     )

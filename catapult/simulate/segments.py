@@ -34,7 +34,7 @@ import numpy as np
 
 from catapult.functions import load
 from catapult.parameters import P_NAMES, ReleaseMode
-from contract.model import OUTPUTS, PITCH_LIMIT_RAD, STATE
+from contract.model import CART_INPUTS, OUTPUTS, PITCH_LIMIT_RAD, STATE
 
 from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
 from .integrators import JIT_OPTIONS, IntegratorSettings, PointCall, TimeScaledIntegrator
@@ -192,6 +192,11 @@ def _named(prefix: str, suffix: str, values: ca.SX, tags: tuple[str, ...]) -> li
     return [(f"{prefix}{tag}{suffix}", values[i]) for i, tag in enumerate(tags)]
 
 
+def _output(out: dict[str, ca.SX], name: str) -> dict[str, ca.SX]:
+    """The entries of the exported output ``name`` by their names (:data:`contract.model.OUTPUTS`)."""
+    return OUTPUTS[name].unpack(out[name])
+
+
 def _track_channels(track: ca.SX, xdot: ca.SX, x: ca.SX) -> list[tuple[str, ca.SX]]:
     along = _TRACK.unpack(track)
     return [
@@ -206,12 +211,13 @@ def _track_channels(track: ca.SX, xdot: ca.SX, x: ca.SX) -> list[tuple[str, ca.S
 def _motion_channels(x: ca.SX, xdot: ca.SX) -> list[tuple[str, ca.SX]]:
     """Height and velocity of a body's pole in frame f (z down, so height = -z_f)."""
     velocity = xdot[_POSITION]
+    rates = STATE.unpack(xdot)
     return [
         ("height_m", -x[_Z]),
-        ("vx_f_mps", velocity[0]),
-        ("vy_f_mps", velocity[1]),
-        ("vz_f_mps", velocity[2]),
-        ("climb_rate_mps", -velocity[2]),
+        ("vx_f_mps", rates["x_f"]),
+        ("vy_f_mps", rates["y_f"]),
+        ("vz_f_mps", rates["z_f"]),
+        ("climb_rate_mps", -rates["z_f"]),
         ("speed_mps", ca.norm_2(velocity)),
     ]
 
@@ -228,11 +234,12 @@ def _container_channels(out: dict[str, ca.SX]) -> list[tuple[str, ca.SX]]:
 def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX], q: ca.SX
                  ) -> list[tuple[EventSpec, ca.SX]]:
     """Rail contact of each container, release, section ends, and the stop in the braking section."""
-    track = out["track"]
-    position, speed = track[_TRACK.index("x_m")], track[_TRACK.index("xdot_m")]
+    along = _output(out, "track")
+    position, speed = along["x_m"], along["xdot_m"]
     powered = q[q_index("track.powered_length_m")]
     end = powered + q[q_index("track.braking_length_m")]
-    events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), out["gaps"][i]) for i in range(4)]
+    events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), gap)
+              for i, gap in enumerate(_output(out, "gaps").values())]
     events.append((EventSpec(EventKind.TRACK_START, Direction.FALLING), position + q[q_index("cart.container_x_m")]))
     if kind.body is Body.PAIR:
         if release is ReleaseMode.SPEED:
@@ -240,7 +247,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
                            speed - q[q_index("launch.release_speed_mps")]))
         elif release is ReleaseMode.HOOK_FORCE:
             events.append((EventSpec(EventKind.RELEASE, Direction.FALLING),
-                           out["attachment_wrench"][0] - q[q_index("launch.release_hook_force_N")]))
+                           _output(out, "attachment_wrench")["X"] - q[q_index("launch.release_hook_force_N")]))
         elif kind is SegmentKind.PAIR_POWERED:  # END_OF_POWERED
             events.append((EventSpec(EventKind.RELEASE, Direction.RISING), position - powered))
     if kind.law is not MotorLaw.BRAKE and not (kind is SegmentKind.PAIR_POWERED
@@ -266,7 +273,7 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
     out = outputs.call({"x": x, "u": u, "p": p})
     channels = [("thrust_N", thrust)]
     if attached:
-        channels.append(("uav_thrust_N", u_rest[0]))
+        channels.append(("uav_thrust_N", CART_INPUTS.unpack(u)["T_uav"]))
     channels += [("accel_track_mps2", dyn.a0 + dyn.b * thrust), *_track_channels(dyn.track, xdot, x),
                  *_container_channels(out)]
     if attached:
@@ -276,9 +283,9 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
             *_named("hook_", "", out["attachment_wrench"], ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
             *_named("uav_accel_", "_mps2", out["uav_accel"], ("x", "y", "z")),
             *_named("uav_", "_f_m", uav_position, ("x", "y", "z")),
-            ("uav_height_m", -uav_position[2]),
+            ("uav_height_m", -_output(out, "uav_position")["z"]),
             *_named("uav_v", "_f_mps", uav_velocity, ("x", "y", "z")),
-            ("uav_climb_rate_mps", -uav_velocity[2]),
+            ("uav_climb_rate_mps", -OUTPUTS["uav_position"].unpack(uav_velocity)["z"]),
             ("uav_speed_mps", ca.norm_2(uav_velocity)),
         ]
     return _Expressions(xdot, _cart_events(kind, release, out, q), channels)
@@ -293,12 +300,12 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
     elevator = load("uav_pitch_hold", compiled=False)(x, p)
     u = ca.vertcat(thrust, elevator)
     xdot = ode(x, u, p)
-    alpha_airspeed = outputs(x, u, p)
+    alpha_airspeed = OUTPUTS["alpha_airspeed"].unpack(outputs(x, u, p))
     channels = [
         ("thrust_N", thrust),
         ("elevator_rad", elevator),
-        ("alpha_rad", alpha_airspeed[0]),
-        ("airspeed_mps", alpha_airspeed[1]),
+        ("alpha_rad", alpha_airspeed["alpha"]),
+        ("airspeed_mps", alpha_airspeed["airspeed"]),
         *_motion_channels(x, xdot),
     ]
     events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[_Z]),

@@ -8,7 +8,7 @@ followed by :data:`LAUNCH_NAMES`, so one integrator serves every configuration. 
   acceleration of the pole is ``a(x, F) = a0(x) + b(x) F`` and the thrust is ``F = (a_cmd - a0) / b``
   (:func:`affine_dynamics` builds ``a0`` and ``b`` from the exported functions);
 * a :class:`catapult.profiles.ProfileTable` of thrust or acceleration against time or distance along the
-  rails ``x_m`` (``track[0]``), linear between knots and held beyond them (:func:`piecewise_linear`).
+  rails ``x_m`` (``track.x_m``), linear between knots and held beyond them (:func:`piecewise_linear`).
 
 Motor limit: every motor thrust is clipped to ``[-motor.max_force_N, motor.max_force_N]``; while the clip is
 active an acceleration command is not met (the result reports ``thrust_saturated``). A thrust table
@@ -29,6 +29,7 @@ from catapult.parameters import P_NAMES, CatapultConfig, model_vector
 from catapult.profiles import Axis, ProfileTable, Quantity, load_profile
 from contract import schema
 from contract.layout import Entry, Layout
+from contract.model import OUTPUTS
 from contract.schema import P
 
 from .errors import InputRejected
@@ -221,7 +222,7 @@ class AffineDynamics:
         ``track`` output: distance and speed of the pole along ``x_m``, ``z_m`` and its rate.
     a0, b : casadi.SX
         Along-track acceleration of the pole ``a = a0 + b F`` [m/s^2, 1/kg]: ``a`` is the time derivative
-        of ``track[1]``, the first component of ``R_m/s (Vdot + Omega x V)``.
+        of ``track.xdot_m``, the first component of ``R_m/s (Vdot + Omega x V)``.
     """
 
     xdot0: ca.SX
@@ -262,7 +263,8 @@ def affine_dynamics(ode: ca.Function, outputs: ca.Function, x: ca.SX, u_rest: ca
     xdot0 = ca.substitute(xdot, force, 0)
     xdot_f = ca.substitute(ca.jacobian(xdot, force), force, 0)
     track = outputs.call({"x": x, "u": ca.vertcat(0, u_rest), "p": p})["track"]
-    return AffineDynamics(xdot0, xdot_f, track, ca.jtimes(track[1], x, xdot0), ca.jtimes(track[1], x, xdot_f))
+    speed = OUTPUTS["track"].unpack(track)["xdot_m"]
+    return AffineDynamics(xdot0, xdot_f, track, ca.jtimes(speed, x, xdot0), ca.jtimes(speed, x, xdot_f))
 
 
 class MotorLaw(Enum):
@@ -308,7 +310,7 @@ def motor_thrust(law: MotorLaw, profile: MotorProfile | None, t: ca.SX, q: ca.SX
     if isinstance(profile, ConstantAcceleration):
         command = dyn.thrust_for(q[q_index("launch.acceleration_mps2")])
     elif isinstance(profile, TableSpec):
-        abscissa = t if profile.axis is Axis.TIME else dyn.track[0]
+        abscissa = t if profile.axis is Axis.TIME else OUTPUTS["track"].unpack(dyn.track)["x_m"]
         value = piecewise_linear(profile.knots, profile.values, abscissa)
         command = value if profile.quantity is Quantity.THRUST else dyn.thrust_for(value)
     else:
