@@ -36,9 +36,13 @@ from contract.enums import coerce
 
 from .errors import CatapultInputError
 
-__all__ = ["FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
+__all__ = ["CONSTANT_PROFILE", "FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
 
 FORMAT = "catapult-profile/1"
+
+#: The ``profile`` word (``--profile constant``) that names the constant acceleration of the configuration
+#: (``launch.acceleration_mps2``) rather than a profile file.
+CONSTANT_PROFILE = "constant"
 
 
 class ProfileError(CatapultInputError):

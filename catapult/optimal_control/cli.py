@@ -35,9 +35,10 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from catapult._commands import add_command, add_config_option, add_progress_option
 from catapult._outputs import check_output_folder, run_folder
-from catapult._stdio import HelpFormatter, Progress, format_value, raise_if_interrupted, stdout_to_stderr
-from catapult.errors import EXIT_CODE_HELP, ExitCode, UsageError
+from catapult._stdio import Progress, format_value, raise_if_interrupted, stdout_to_stderr
+from catapult.errors import ExitCode, UsageError
 from catapult.parameters import CatapultConfig, load_config
 from contract.atomic import write_text_atomic
 
@@ -85,15 +86,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     subparsers : argparse._SubParsersAction
         The ``catapult`` command's sub-parsers.
     """
-    parser = subparsers.add_parser(
-        "optimize",
-        help="optimise the motor thrust profile of the launch (IPOPT or fatrop), export and verify it",
-        description="Optimise the launch: the thrust profile of the powered phase (6-DOF cart and UAV) and the "
-                    "braking of the cart alone, subject to the release speed, the track, the motor's force, "
-                    "power and slew limits, the gaps, the hook and the UAV's acceleration limit.",
-        epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter,
-    )
-    parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
+    parser = add_command(
+        subparsers, "optimize",
+        "optimise the motor thrust profile of the launch (IPOPT or fatrop), export and verify it",
+        "Optimise the launch: the thrust profile of the powered phase (6-DOF cart and UAV) and the braking of the "
+        "cart alone, subject to the release speed, the track, the motor's force, power and slew limits, the gaps, "
+        "the hook and the UAV's acceleration limit.", run)
+    add_config_option(parser)
     parser.add_argument("--target-speed", type=_number(float, "a release speed in m/s", 0.0, low_open=True),
                         metavar="V", help="release speed [m/s] (default: launch.release_speed_mps)")
     parser.add_argument("--objective", metavar="SPEC",
@@ -126,9 +125,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="with --sweep: solve the powered lengths on an existing Dask scheduler, tcp://HOST:PORT")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
     parser.add_argument("--no-verify", action="store_true", help="do not simulate the optimised profile")
-    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                        help="progress lines on stderr (default: on, off under --json)")
-    parser.set_defaults(func=run)
+    add_progress_option(parser)
     return parser
 
 

@@ -26,16 +26,16 @@ import json
 import sys
 from pathlib import Path
 
+from catapult._commands import add_command, add_config_option, add_profile_option, add_progress_option
 from catapult._outputs import check_output_folder, run_folder
-from catapult._stdio import HelpFormatter, Progress, print_summary, stdout_to_stderr
-from catapult.errors import EXIT_CODE_HELP, ExitCode
+from catapult._stdio import Progress, print_summary, stdout_to_stderr
+from catapult.errors import ExitCode
 from catapult.parameters import CatapultConfig, load_config
 
 from .events import EventKind
 from .launch import simulate_launch
 from .options import IntegratorKind
 from .result import LaunchOutcome, LaunchResult
-from .thrust import CONSTANT_PROFILE
 
 __all__ = ["DEFAULT_OUT", "outcome_message", "register", "run"]
 
@@ -51,27 +51,20 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     subparsers : argparse._SubParsersAction
         The sub-commands of ``catapult``.
     """
-    parser = subparsers.add_parser(
-        "simulate",
-        help="simulate a launch (paper section 8): CSV time series, figures, summary",
-        description="Simulate a launch of the catapult: the cart and UAV attached, the release, then the cart "
-                    "braking and the UAV in free flight. Writes CSV time series, events, the summary and the "
-                    "figures (paper Figs. 5 and 6, gaps, pitch) into DIR, replacing what an earlier run left there.",
-        epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter,
-    )
-    parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
-    parser.add_argument("--profile", default=CONSTANT_PROFILE, metavar=f"{CONSTANT_PROFILE}|FILE",
-                        help=f"'{CONSTANT_PROFILE}': the constant acceleration launch.acceleration_mps2 (default); "
-                             "or a catapult-profile/1 JSON file (thrust or acceleration against time or position)")
+    parser = add_command(
+        subparsers, "simulate", "simulate a launch (paper section 8): CSV time series, figures, summary",
+        "Simulate a launch of the catapult: the cart and UAV attached, the release, then the cart braking and the "
+        "UAV in free flight. Writes CSV time series, events, the summary and the figures (paper Figs. 5 and 6, "
+        "gaps, pitch) into DIR, replacing what an earlier run left there.", run)
+    add_config_option(parser)
+    add_profile_option(parser)
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: cvodes)")
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
     parser.add_argument("--no-figures", action="store_true", help="write the CSV files and the summary only")
-    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                        help="progress lines on stderr (default: on, off under --json)")
-    parser.set_defaults(func=run)
+    add_progress_option(parser)
     return parser
 
 

@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from catapult.parameters import P_NAMES, CatapultConfig, model_vector
-from catapult.profiles import Axis, ProfileTable, Quantity, load_profile
+from catapult.profiles import CONSTANT_PROFILE, Axis, ProfileTable, Quantity, load_profile
 from contract import schema
 from contract.layout import Entry, Layout
 from contract.model import OUTPUTS
@@ -35,7 +35,6 @@ from contract.schema import P
 from .errors import InputRejected
 
 __all__ = [
-    "CONSTANT_PROFILE",
     "LAUNCH_NAMES",
     "LAUNCH_Q",
     "Q_NAMES",
@@ -53,10 +52,6 @@ __all__ = [
     "table_spec",
     "uav_thrust",
 ]
-
-#: The ``profile`` word (``--profile constant``) that names the constant acceleration of the configuration
-#: (:class:`ConstantAcceleration`) rather than a profile file.
-CONSTANT_PROFILE = "constant"
 
 #: Entries of the launch vector ``q`` after ``p``, named as the configuration fields they come from.
 LAUNCH_NAMES: tuple[str, ...] = (

@@ -25,8 +25,9 @@ import json
 import sys
 from pathlib import Path
 
-from catapult._stdio import HelpFormatter, stdout_to_stderr
-from catapult.errors import EXIT_CODE_HELP, ExitCode, UsageError
+from catapult._commands import add_command, add_config_option, add_profile_option
+from catapult._stdio import stdout_to_stderr
+from catapult.errors import ExitCode, UsageError
 
 from .montecarlo import SCHEDULER_ENV, run_study
 from .sampling import Sampling
@@ -42,22 +43,19 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     subparsers : argparse._SubParsersAction
         The sub-commands of ``catapult``.
     """
-    parser = subparsers.add_parser(
-        "montecarlo",
-        help="Monte Carlo launches over uncertain parameters (Dask): table, statistics, sensitivities, figures",
-        description="Launch the catapult N times over parameters sampled from the [uncertainty] table; record "
-                    "each launch's summary and failure, then the statistics (quantiles, failure probabilities "
-                    "with Wilson intervals, Spearman sensitivities) and figures.",
-        epilog=EXIT_CODE_HELP, formatter_class=HelpFormatter,
-    )
+    parser = add_command(
+        subparsers, "montecarlo",
+        "Monte Carlo launches over uncertain parameters (Dask): table, statistics, sensitivities, figures",
+        "Launch the catapult N times over parameters sampled from the [uncertainty] table; record each launch's "
+        "summary and failure, then the statistics (quantiles, failure probabilities with Wilson intervals, "
+        "Spearman sensitivities) and figures.", run)
     parser.add_argument("--samples", type=int, required=True, metavar="N", help="number of launches")
     parser.add_argument("--seed", type=int, required=True, metavar="S", help="seed of the design (>= 0)")
     parser.add_argument("--uncertainty", type=Path, metavar="FILE",
                         help="TOML file with the [uncertainty] table (and optionally [requirements] and "
                              "configuration tables); default: the [uncertainty] table of --config")
-    parser.add_argument("--config", type=Path, metavar="FILE", help="TOML configuration (defaults when omitted)")
-    parser.add_argument("--profile", default="constant", metavar="constant|FILE",
-                        help="'constant' (launch.acceleration_mps2, default) or a catapult-profile/1 JSON file")
+    add_config_option(parser)
+    add_profile_option(parser)
     parser.add_argument("--sampling", choices=[s.value for s in Sampling], default=Sampling.RANDOM.value,
                         help="design: plain random (default), Latin hypercube, Sobol', or saltelli (Sobol' "
                              "indices by SALib; N a multiple of fields + 2)")
@@ -73,7 +71,6 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--no-figures", action="store_true", help="write the table and the statistics only")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout; no progress")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    parser.set_defaults(func=run)
     return parser
 
 

@@ -50,7 +50,7 @@ import numpy as np
 
 from catapult.errors import CatapultError
 from catapult.parameters import ConfigError, config_from_dict, config_to_dict, with_values
-from catapult.profiles import ProfileError, ProfileTable, load_profile
+from catapult.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
 from contract.atomic import write_bytes_atomic, write_text_atomic
 
 from .engine import SCHEDULER_ENV, dask_client
@@ -414,7 +414,7 @@ def run_study(
                                ("--chunk-size", chunk_size, 1)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
             raise StudyError(f"{name} = {value!r}: expected an integer >= {least}", field=name)
-    if isinstance(profile, str) and profile == "constant":
+    if isinstance(profile, str) and profile == CONSTANT_PROFILE:
         profile = None
     table_profile = load_profile(profile) if isinstance(profile, str | os.PathLike) else profile
     scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
