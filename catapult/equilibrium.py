@@ -260,7 +260,8 @@ def _describe(p: np.ndarray, state: np.ndarray, gaps: np.ndarray | None, mass_kg
                  "lateral")
     if gaps is not None:
         text += f"; smallest gap {1e3 * float(np.min(gaps)):.4g} mm (container {int(np.argmin(gaps))})"
-    return text + f"; z_f = {state[2]:.6g} m, roll {state[3]:.3g} rad, pitch {state[4]:.3g} rad"
+    named = STATE.unpack(state)
+    return text + f"; z_f = {named['z_f']:.6g} m, roll {named['phi']:.3g} rad, pitch {named['theta']:.3g} rad"
 
 
 def _equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray, held: bool, z_guess: float, tol: float,

@@ -34,10 +34,12 @@ import numpy as np
 
 from catapult.functions import load
 from catapult.parameters import CatapultConfig, model_vector
+from contract.model import STATE, UAV_INPUTS
 
 __all__ = ["PitchHoldDesign", "design_pitch_hold", "linearised_uav"]
 
-_W, _Q, _THETA = 8, 10, 4  # W, Q and theta in the state (DESIGN.md order)
+_W, _Q = STATE.index("W"), STATE.index("Q")
+_ELEVATOR = UAV_INPUTS.index("delta_e")
 
 
 @dataclass(frozen=True)
@@ -67,10 +69,10 @@ class PitchHoldDesign:
 
 def _level_flight(config: CatapultConfig) -> tuple[np.ndarray, np.ndarray]:
     speed = config.launch.release_speed_mps
-    x = np.zeros(12)
-    x[2], x[6] = -10.0, speed  # 10 m up, nose and velocity on the horizon (alpha = 0)
-    x[_THETA] = -config.track.base_inclination_rad  # angles are relative to frame m: pitch to the horizon 0
-    return x, np.array([config.launch.uav_thrust_N, 0.0])
+    # 10 m up, nose and velocity on the horizon (alpha = 0); angles are relative to frame m: pitch to the horizon 0
+    x = STATE.pack({**dict.fromkeys(STATE.names, 0.0), "z_f": -10.0, "U": speed,
+                    "theta": -config.track.base_inclination_rad})
+    return np.array(x), np.array(UAV_INPUTS.pack({"T_uav": config.launch.uav_thrust_N, "delta_e": 0.0}))
 
 
 def linearised_uav(config: CatapultConfig | None = None, *, closed_loop: bool = False
@@ -93,14 +95,14 @@ def linearised_uav(config: CatapultConfig | None = None, *, closed_loop: bool = 
     """
     config = CatapultConfig() if config is None else config
     ode, hold = load("uav_ode", compiled=False), load("uav_pitch_hold", compiled=False)
-    x, u, p = ca.SX.sym("x", 12), ca.SX.sym("u", 2), ca.SX.sym("p", ode.size1_in(2))
+    x, u, p = STATE.casadi_sym(ca.SX), UAV_INPUTS.casadi_sym(ca.SX), ca.SX.sym("p", ode.size1_in(2))
     xdot = ode(x, u, p)
     jac = ca.Function("uav_linear", [x, u, p], [ca.jacobian(xdot, x), ca.jacobian(xdot, u),
                                                 ca.jacobian(hold(x, p), x)])
     x0, u0 = _level_flight(config)
     a, b, k = (np.array(m) for m in jac(x0, u0, model_vector(config)))
     if closed_loop:
-        a = a + np.outer(b[:, 1], k.ravel())
+        a = a + np.outer(b[:, _ELEVATOR], k.ravel())
     return a, b
 
 
@@ -130,7 +132,7 @@ def design_pitch_hold(config: CatapultConfig | None = None, *, frequency_ratio: 
     config = CatapultConfig() if config is None else config
     a, b = linearised_uav(config)
     speed = config.launch.release_speed_mps
-    m_alpha, m_q, m_delta = speed * a[_Q, _W], a[_Q, _Q], b[_Q, 1]
+    m_alpha, m_q, m_delta = speed * a[_Q, _W], a[_Q, _Q], b[_Q, _ELEVATOR]
     if not m_alpha < 0.0:
         raise ValueError(f"M_alpha = {m_alpha:.6g} 1/s^2 >= 0: the UAV is statically unstable "
                          f"(uav.cm_alpha_per_rad = {config.uav.cm_alpha_per_rad!r}); a pitch hold needs more")

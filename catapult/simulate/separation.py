@@ -31,11 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from catapult.parameters import CatapultConfig
+from contract.model import STATE
 
 __all__ = ["KEEL_POINTS", "Separation", "clearance", "separation"]
 
 #: Points of the keel line where the clearance is measured (2.3 cm apart for the default 0.55 m keel).
 KEEL_POINTS = 25
+_ANGLES, _POSITION = STATE.span("phi", "psi"), STATE.span("x_f", "z_f")
 #: Bisection tolerance of the first touch [s].
 _TIME_TOL_S = 1e-9
 
@@ -68,12 +70,12 @@ def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> 
     cart_x, uav_x = np.atleast_2d(cart_x), np.atleast_2d(uav_x)
     cart, uav, track = config.cart, config.uav, config.track
     base = _rotation(np.array(track.base_bank_rad), np.array(track.base_inclination_rad), np.array(0.0))
-    r_cart = _rotation(cart_x[:, 3], cart_x[:, 4], cart_x[:, 5]) @ base  # R_s/f
-    r_uav = _rotation(uav_x[:, 3], uav_x[:, 4], uav_x[:, 5]) @ base  # R_c/f
+    r_cart = _rotation(*cart_x[:, _ANGLES].T) @ base  # R_s/f
+    r_uav = _rotation(*uav_x[:, _ANGLES].T) @ base  # R_c/f
     xs = np.linspace(uav.underside_rear_x_m, uav.underside_front_x_m, KEEL_POINTS)
     keel_c = np.stack([xs, np.zeros_like(xs), np.full_like(xs, uav.underside_z_m)])  # (3, k)
-    keel_f = uav_x[:, :3, None] + np.transpose(r_uav, (0, 2, 1)) @ keel_c  # (n, 3, k)
-    keel_s = r_cart @ (keel_f - cart_x[:, :3, None])
+    keel_f = uav_x[:, _POSITION, None] + np.transpose(r_uav, (0, 2, 1)) @ keel_c  # (n, 3, k)
+    keel_s = r_cart @ (keel_f - cart_x[:, _POSITION, None])
     dx = np.maximum(np.abs(keel_s[:, 0]) - cart.deck_half_length_m, 0.0)
     dy = np.maximum(np.abs(keel_s[:, 1]) - cart.deck_half_width_m, 0.0)
     above = cart.deck_z_m - keel_s[:, 2]  # z_s down: positive above the deck plane

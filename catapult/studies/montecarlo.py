@@ -52,6 +52,7 @@ from catapult.errors import CatapultError
 from catapult.parameters import ConfigError, config_from_dict, config_to_dict, with_values
 from catapult.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
 from contract.atomic import write_bytes_atomic, write_text_atomic
+from contract.model import STATE
 
 from .engine import SCHEDULER_ENV, dask_client
 from .sampling import Sampling, unit_design
@@ -113,7 +114,7 @@ def _finite(value: Any) -> Any:
 def _min_gap_where(result: Any) -> tuple[float | None, float | None]:
     series = [s for s in (result.attached, result.cart) if s is not None]
     t = np.concatenate([s.t for s in series])
-    x = np.concatenate([s.x[:, 0] for s in series])
+    x = np.concatenate([s.x[:, STATE.index("x_f")] for s in series])
     gaps = np.vstack([s.gaps for s in series])
     row = int(np.argmin(gaps)) // gaps.shape[1]
     return float(x[row]), float(t[row])
