@@ -24,8 +24,8 @@ from enum import StrEnum
 from contract.layout import Block, Entry, Layout
 from contract.model import STATE
 
-__all__ = ["BRAKING_GLOBALS", "BRAKING_W", "BRAKING_Z", "POWERED_GLOBALS", "POWERED_W", "POWERED_Z", "PhaseName",
-           "decision_layout"]
+__all__ = ["BRAKING_GLOBALS", "BRAKING_W", "BRAKING_Z", "INTEGRANDS", "POWERED_GLOBALS", "POWERED_W", "POWERED_Z",
+           "TERMINAL", "PhaseName", "decision_layout"]
 
 
 class PhaseName(StrEnum):
@@ -56,6 +56,15 @@ BRAKING_GLOBALS = Layout("g", [Entry("duration_s", "s", "$T_b$ [s]", "duration o
 POWERED_W = Layout("w", [Entry("thrust_rate_Nps", "N/s", "$dF/dt$ [N/s]", "rate of the thrust")])
 #: Control of the braking phase.
 BRAKING_W = Layout("w", [Entry("brake_force_N", "N", "$B$ [N]", "braking force")])
+#: Integrands of the objective, the same three rows in both phases (``Phase.integrand``).
+INTEGRANDS = Layout("l", [
+    Entry("energy_rate_kW", "kW", "$P_{el}$ [kW]", "electrical power of the motor, F v + c F^2"),
+    Entry("thrust_rate_sq", "(kN/s)^2", "$(\\dot F / 1000)^2$ [(kN/s)$^2$]", "square of the thrust rate"),
+    Entry("braking_effort", "-", "$(2 B / B_{max})^2$", "braking effort of the braking regularisation"),
+])
+#: What the end of each phase must meet (``Phase.terminal``): speed and distance along the rails.
+TERMINAL = Layout("t", [Entry("speed_mps", "m/s", "$\\dot x_m$ [m/s]", "speed along the rails"),
+                        Entry("distance_m", "m", "$x_m$ [m]", "distance along the rails")])
 
 
 def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, braking: bool) -> Layout:

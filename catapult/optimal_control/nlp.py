@@ -22,9 +22,20 @@ from catapult.equilibrium import rest_equilibrium
 from catapult.point_mass import PointMassLaunch
 from contract.enums import coerce
 from contract.layout import Layout
-from contract.model import STATE
+from contract.model import CART_INPUTS, STATE
 
-from .layouts import BRAKING_GLOBALS, BRAKING_Z, POWERED_GLOBALS, POWERED_Z, PhaseName, decision_layout
+from .layouts import (
+    BRAKING_GLOBALS,
+    BRAKING_W,
+    BRAKING_Z,
+    INTEGRANDS,
+    POWERED_GLOBALS,
+    POWERED_W,
+    POWERED_Z,
+    TERMINAL,
+    PhaseName,
+    decision_layout,
+)
 from .phases import Phase, braking_phase, powered_phase
 from .problem import NLP_Q, ConstraintKind, LaunchProblem, Objective, ReleasePosition
 from .transcription import Interval, Transcription, braking_count
@@ -56,6 +67,10 @@ _X = POWERED_Z.span("x_f", "R")
 _F = POWERED_Z.index("thrust_N")
 _VELOCITIES = STATE.span("U", "R")
 _B_DURATION = BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")
+_PG_DURATION, _PG_PEAK = POWERED_GLOBALS.index("duration_s"), POWERED_GLOBALS.index("peak_accel_mps2")
+_BG_DURATION = BRAKING_GLOBALS.index("duration_s")
+_ENERGY, _THRUST_RATE_SQ, _EFFORT = (INTEGRANDS.index(n)
+                                     for n in ("energy_rate_kW", "thrust_rate_sq", "braking_effort"))
 _POWERED_X = Layout("X", [*POWERED_Z.items, *POWERED_GLOBALS.items])
 
 
@@ -276,12 +291,12 @@ class LaunchNLP:
         ix = self.indices
         scale = np.empty(self.n_w)
         scale[ix("powered.X")] = s.powered_state
-        scale[ix("powered.U.thrust_rate_Nps")] = s.powered_control[0]
+        scale[ix("powered.U.thrust_rate_Nps")] = s.powered_control[POWERED_W.index("thrust_rate_Nps")]
         scale[ix("powered.U.H")] = s.powered_state[: pw.nz]
         scale[ix("release.X")] = s.powered_state
         scale[ix("release.braking_duration_s")] = s.braking_state[_B_DURATION]
         scale[ix("braking.X")] = s.braking_state
-        scale[ix("braking.U.brake_force_N")] = s.braking_control[0]
+        scale[ix("braking.U.brake_force_N")] = s.braking_control[BRAKING_W.index("brake_force_N")]
         scale[ix("braking.U.H")] = s.braking_state[: br.nz]
         scale[ix("stop")] = s.braking_state
         self.scale = scale
@@ -456,7 +471,7 @@ class LaunchNLP:
             x_stop = w[lay.slice("stop")]
             fb, fbq = self._interval_stage(br, self._ib, s.braking_state, self.sub)
             pred, eq, c_node, c_int = self._map(fb, self.Nb)(xb, ub, q)
-            effort = self._map(fbq, self.Nb)(xb, ub, q)[2, :]
+            effort = self._map(fbq, self.Nb)(xb, ub, q)[_EFFORT, :]
             regularization = q[NLP_Q.index("braking_regularization")] * (
                 u_release[0] * s.braking_state[_B_DURATION] + ca.sum2(effort))  # T_b + int (2 B / B_max)^2 dt
             gap = ca.horzcat(xb[:, 1:], x_stop) - pred
@@ -490,8 +505,8 @@ class LaunchNLP:
         g = ca.vertcat(*parts)
         x0 = xp[:, 0] * ca.DM(s.powered_state)
         first = _POWERED_X.unpack(x0)
-        terms = ca.vertcat(first["peak_accel_mps2"], ca.sum2(quad[0, :]), ca.sum2(quad[1, :]), first["duration_s"],
-                           term_r[1])
+        terms = ca.vertcat(first["peak_accel_mps2"], ca.sum2(quad[_ENERGY, :]), ca.sum2(quad[_THRUST_RATE_SQ, :]),
+                           first["duration_s"], term_r[TERMINAL.index("distance_m")])
         weights = q[_WEIGHTS]
         self.nlp = {"x": w, "p": q, "f": ca.dot(weights, terms) + regularization, "g": g}
         self.terms = ca.Function("objective_terms", [w, q], [terms], ["w", "q"], ["terms"])
@@ -544,10 +559,11 @@ class LaunchNLP:
         lbx[force], ubx[force] = 0.0, lim.max_force_N
         if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (0 N on a level base,
             # where Newton leaves ~1e-21 N of rounding: clipped into the thrust's own bounds)
-            lbx[self.idx_pz[0, _F]] = ubx[self.idx_pz[0, _F]] = np.clip(rest_eq.u[0], 0.0, lim.max_force_N)
-        durations = np.concatenate([self.idx_pg[:, 0], self.idx_bg[:, 0], self.idx_Tb])
+            lbx[self.idx_pz[0, _F]] = ubx[self.idx_pz[0, _F]] = np.clip(rest_eq.u[CART_INPUTS.index("F_motor")], 0.0,
+                                                                    lim.max_force_N)
+        durations = np.concatenate([self.idx_pg[:, _PG_DURATION], self.idx_bg[:, _BG_DURATION], self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
-        lbx[self.idx_pg[:, 1]], ubx[self.idx_pg[:, 1]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
+        lbx[self.idx_pg[:, _PG_PEAK]], ubx[self.idx_pg[:, _PG_PEAK]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
         lbx[self.idx_dF], ubx[self.idx_dF] = -lim.max_slew_Nps, lim.max_slew_Nps
         lbx[self.idx_B], ubx[self.idx_B] = 0.0, lim.max_brake_force_N
 
@@ -580,13 +596,13 @@ class LaunchNLP:
         """
         w = np.zeros(self.n_w)
         w[self.idx_pz] = u.powered_z
-        w[self.idx_pg[:, 0]] = u.duration_s
-        w[self.idx_pg[:, 1]] = u.peak_accel_mps2
+        w[self.idx_pg[:, _PG_DURATION]] = u.duration_s
+        w[self.idx_pg[:, _PG_PEAK]] = u.peak_accel_mps2
         w[self.idx_dF] = u.thrust_rate
         w[self.idx_ph] = u.powered_helpers
         if self.braking:
             w[self.idx_bz] = u.braking_z
-            w[self.idx_bg[:, 0]] = u.braking_duration_s
+            w[self.idx_bg[:, _BG_DURATION]] = u.braking_duration_s
             w[self.idx_Tb] = u.braking_duration_s
             w[self.idx_B] = u.brake_force
             w[self.idx_bh] = u.braking_helpers
@@ -601,7 +617,7 @@ class LaunchNLP:
             The decision vector (``n_w``).
         """
         x = np.asarray(w, dtype=float).ravel() * self.scale
-        duration = float(x[self.idx_pg[0, 0]])
+        duration = float(x[self.idx_pg[0, _PG_DURATION]])
         braking_duration = float(x[self.idx_Tb[0]]) if self.braking else 0.0
         return Unpacked(
             powered_t=np.linspace(0.0, duration, self.N + 1),
@@ -609,7 +625,7 @@ class LaunchNLP:
             thrust_rate=x[self.idx_dF],
             powered_helpers=x[self.idx_ph],
             duration_s=duration,
-            peak_accel_mps2=float(x[self.idx_pg[0, 1]]),
+            peak_accel_mps2=float(x[self.idx_pg[0, _PG_PEAK]]),
             braking_t=np.linspace(0.0, braking_duration, self.Nb + 1) if self.braking else np.zeros(0),
             braking_z=x[self.idx_bz],
             brake_force=x[self.idx_B],

@@ -24,9 +24,20 @@ import casadi as ca
 
 from catapult.functions import load
 from catapult.parameters import P_NAMES
+from contract.layout import Layout
 from contract.model import OUTPUTS
 
-from .layouts import BRAKING_GLOBALS, BRAKING_W, BRAKING_Z, POWERED_GLOBALS, POWERED_W, POWERED_Z, PhaseName
+from .layouts import (
+    BRAKING_GLOBALS,
+    BRAKING_W,
+    BRAKING_Z,
+    INTEGRANDS,
+    POWERED_GLOBALS,
+    POWERED_W,
+    POWERED_Z,
+    TERMINAL,
+    PhaseName,
+)
 from .problem import NLP_Q, ConstraintKind
 
 __all__ = ["Phase", "braking_phase", "powered_phase"]
@@ -38,6 +49,13 @@ _Q_BRAKE = NLP_Q.index("motor.max_brake_force_N")
 _X, _F = POWERED_Z.span("x_f", "R"), POWERED_Z.index("thrust_N")
 _PEAK = POWERED_GLOBALS.index("peak_accel_mps2")
 _HOOK_FORCE = OUTPUTS["attachment_wrench"].span("X", "Z")
+
+
+def _stack(layout: Layout, **rows: ca.SX | float) -> ca.SX:
+    """The column of ``rows`` (one scalar per name of ``layout``) in the layout's order."""
+    if set(rows) != set(layout.names):
+        raise ValueError(f"layout {layout.name!r}: rows {sorted(rows)}, expected {list(layout.names)}")
+    return ca.vertcat(*(rows[name] for name in layout.names))
 
 
 def _named(outputs: dict[str, ca.SX], name: str) -> dict[str, ca.SX]:
@@ -134,6 +152,8 @@ def powered_phase() -> Phase:
     hook = o["attachment_wrench"][_HOOK_FORCE]
     path = ca.vertcat(o["gaps"], uav_accel, ca.sumsqr(hook), thrust * speed, accel - g[_PEAK])
     energy_rate = (thrust * speed + q[_Q_COPPER] * thrust**2) / 1e3
+    integrand = _stack(INTEGRANDS, energy_rate_kW=energy_rate, thrust_rate_sq=(thrust_rate / 1e3) ** 2,
+                       braking_effort=0)
     return Phase(
         name=PhaseName.POWERED,
         states=POWERED_Z.names,
@@ -145,9 +165,9 @@ def powered_phase() -> Phase:
                     ConstraintKind.PEAK_ACCEL),
         node_path=ca.Function("powered_node_path", [z, g, q], [ca.SX(0, 1)], ["z", "g", "q"], ["c"]),
         node_kinds=(),
-        integrand=ca.Function("powered_integrand", [z, w, q], [ca.vertcat(energy_rate, (thrust_rate / 1e3) ** 2, 0)],
-                              ["z", "w", "q"], ["l"]),
-        terminal=ca.Function("release", [z, q], [ca.vertcat(speed, distance)], ["z", "q"], ["t"]),
+        integrand=ca.Function("powered_integrand", [z, w, q], [integrand], ["z", "w", "q"], ["l"]),
+        terminal=ca.Function("release", [z, q], [_stack(TERMINAL, speed_mps=speed, distance_m=distance)],
+                             ["z", "q"], ["t"]),
         terminal_kinds=(ConstraintKind.RELEASE_SPEED, ConstraintKind.RELEASE_POSITION),
         report=ca.Function("powered_report", [z, w, q],
                            [track, o["gaps"], accel, uav_accel, ca.norm_2(hook), thrust * speed],
@@ -169,6 +189,7 @@ def braking_phase() -> Phase:
     track = o["track"]
     along = _named(o, "track")
     speed, distance = along["xdot_m"], along["x_m"]
+    integrand = _stack(INTEGRANDS, energy_rate_kW=0, thrust_rate_sq=0, braking_effort=(2 * brake / q[_Q_BRAKE]) ** 2)
     return Phase(
         name=PhaseName.BRAKING,
         states=BRAKING_Z.names,
@@ -179,9 +200,9 @@ def braking_phase() -> Phase:
         path_kinds=_GAPS,
         node_path=ca.Function("braking_node_path", [z, g, q], [ca.SX(0, 1)], ["z", "g", "q"], ["c"]),
         node_kinds=(),
-        integrand=ca.Function("braking_integrand", [z, w, q], [ca.vertcat(0, 0, (2 * brake / q[_Q_BRAKE]) ** 2)],
-                              ["z", "w", "q"], ["l"]),
-        terminal=ca.Function("stop", [z, q], [ca.vertcat(speed, distance)], ["z", "q"], ["t"]),
+        integrand=ca.Function("braking_integrand", [z, w, q], [integrand], ["z", "w", "q"], ["l"]),
+        terminal=ca.Function("stop", [z, q], [_stack(TERMINAL, speed_mps=speed, distance_m=distance)],
+                             ["z", "q"], ["t"]),
         terminal_kinds=(ConstraintKind.STOP_SPEED, ConstraintKind.STOP_POSITION),
         report=ca.Function("braking_report", [z, w, q],
                            [track, o["gaps"], ca.jtimes(speed, z, xdot), 0, 0, -brake * speed],
