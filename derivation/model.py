@@ -22,6 +22,8 @@ from functools import cache
 
 import sympy as sp
 
+from contract import model as contract_model
+
 from . import kinematics, loads, newton_euler
 from .frames import PHI_MF, THETA_MF, rotation_s_f, rotation_s_m
 from .loads import param
@@ -173,7 +175,7 @@ def pitch_hold() -> sp.Expr:
     deflection pitches the nose down (``uav.cm_delta_e_per_rad < 0``), so positive gains restore the
     attitude. The gains are designed on the linearised ``uav_ode`` (``catapult.uav_control``).
     """
-    theta, q = STATE[4], STATE[10]
+    theta, q = (STATE[contract_model.STATE.index(name)] for name in ("theta", "Q"))
     kp, kq, d_max = param("uav.pitch_hold_kp"), param("uav.pitch_hold_kq_s"), param("uav.max_elevator_rad")
     error = theta + THETA_MF - param("uav.pitch_hold_attitude_rad")
     return (d_max * sp.tanh((kp * error + kq * q) / d_max)).xreplace(base_angles())

@@ -92,8 +92,9 @@ def _bound_vectors(scope: ast.AST, symbolic: bool) -> frozenset[str]:
                         value = values[k] if values is not None else (node.value if len(names) == 1 else None)
                         is_vector = value is not None and _is_vector(value, frozenset())
                         (vector if is_vector else other).add(name.id)
-        elif isinstance(node, ast.AnnAssign | ast.AugAssign | ast.For | ast.With | ast.NamedExpr):
-            for name in ast.walk(node.target if not isinstance(node, ast.With) else node):
+        elif isinstance(node, ast.AnnAssign | ast.AugAssign | ast.For | ast.NamedExpr | ast.withitem):
+            target = node.optional_vars if isinstance(node, ast.withitem) else node.target
+            for name in ast.walk(target) if target is not None else ():
                 if isinstance(name, ast.Name) and isinstance(name.ctx, ast.Store):
                     other.add(name.id)
     return frozenset(vector - other) if not symbolic else frozenset((vector - other) | SYMBOLIC_VECTORS)
