@@ -37,8 +37,9 @@ import numpy as np
 
 from catapult import levitation_fit
 from catapult.functions import load
-from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.parameters import CatapultConfig, model_vector
 from contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
+from contract.schema import P
 
 from .functions import symbolic
 
@@ -60,8 +61,8 @@ _FREE_RESIDUAL = tuple(STATE.index(n) for n in REST_RESIDUALS)
 _HELD_RESIDUAL = (STATE.index("U"), *_FREE_RESIDUAL)
 _X, _Z = STATE.index("x_f"), STATE.index("z_f")
 
-_INCLINATION = P_NAMES.index("track.base_inclination_rad")
-_BANK = P_NAMES.index("track.base_bank_rad")
+_INCLINATION = P.index("track.base_inclination_rad")
+_BANK = P.index("track.base_bank_rad")
 
 #: Newton iterations per solve; the line search halves the step at most this many times.
 _MAX_ITER = 100
@@ -233,7 +234,7 @@ def _zero_gap_capacity(p: np.ndarray) -> tuple[float, float]:
     of the law (:mod:`catapult.levitation_fit`) peaks.
     """
     def v(name: str) -> float:
-        return float(p[P_NAMES.index(f"levitation.{name}")])
+        return float(p[P.index(f"levitation.{name}")])
 
     scale = levitation_fit.container_force_scale(v("discs_per_container"), v("disc_diameter_m"),
                                                  v("disc_thickness_m"), v("reference_disc_diameter_m"),
@@ -254,7 +255,7 @@ def _describe(p: np.ndarray, state: np.ndarray, gaps: np.ndarray | None, mass_kg
             f"{phi:.6g} ({math.degrees(phi):.4g} deg); the four containers carry at most {vertical:.6g} N "
             f"normal and {lateral:.6g} N lateral to the rails (zero gap)")
     if mass_kg is not None:
-        g = float(p[P_NAMES.index("environment.gravity_mps2")])
+        g = float(p[P.index("environment.gravity_mps2")])
         weight = mass_kg * g * math.cos(theta)
         text += (f", against a weight of {weight * math.cos(phi):.6g} N normal and {weight * abs(math.sin(phi)):.6g} N "
                  "lateral")
@@ -285,7 +286,7 @@ def _equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray, held: bool, z_g
             reached = _level(p, share)
             field = "track.base_inclination_rad"
             if mass_kg is not None and p[_BANK] != 0.0:
-                g = float(p[P_NAMES.index("environment.gravity_mps2")])
+                g = float(p[P.index("environment.gravity_mps2")])
                 lateral = mass_kg * g * math.cos(p[_INCLINATION]) * abs(math.sin(p[_BANK]))
                 field = "track.base_bank_rad" if lateral >= _zero_gap_capacity(p)[1] else field
             raise LevitationImpossible(
