@@ -8,6 +8,7 @@ distributed ones (bit-identical rows are required, not approximate ones).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -202,12 +203,19 @@ class _DaskCluster:
             for _ in range(workers)]
 
     def close(self) -> None:
+        # The scheduler's own shutdown closes it at once; a worker that has run the study's tasks does not always
+        # exit on it nor on SIGTERM (it waited out a 20 s grace period), so what still runs after 2 s is killed.
+        from distributed import Client
+
+        with contextlib.suppress(Exception):
+            with Client(self.address, timeout="5s") as client:
+                client.shutdown()
         for proc in [*self.workers, self.scheduler]:
             if proc.poll() is None:
                 proc.terminate()
         for proc in [*self.workers, self.scheduler]:
             try:
-                proc.wait(timeout=20)
+                proc.wait(timeout=2)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
