@@ -11,6 +11,7 @@ modules plus every module found under ``catapult/`` when the tests are collected
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -180,26 +181,77 @@ DERIVATION_MODULES = sorted(f"derivation.{p.stem}" for p in (ROOT / "derivation"
 CONTRACT_MODULES = sorted(f"contract.{p.stem}" for p in (ROOT / "contract").glob("*.py") if p.stem != "__init__")
 
 
-def _loaded_after_import(module: str) -> list[str]:
-    """Top-level packages in ``sys.modules`` after importing ``module`` in a fresh interpreter."""
-    script = (f"import importlib, json, sys\nimportlib.import_module({module!r})\n"
-              "print(json.dumps(sorted({name.split('.')[0] for name in sys.modules})))")
-    completed = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True,
-                               timeout=120, check=False)
+_REFUSING = textwrap.dedent(
+    """
+    import importlib, json, sys
+
+    FAMILY, BLOCKED, MODULES = sys.argv[1], set(sys.argv[2].split(",")), sys.argv[3].split(",")
+
+    class Refuse:
+        attempts = []
+        importing = None
+
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] in BLOCKED:
+                frame, by = sys._getframe(1), None
+                while frame is not None and by is None:
+                    caller = frame.f_globals.get("__name__", "")
+                    if caller == FAMILY or caller.startswith(FAMILY + "."):
+                        by = caller
+                    frame = frame.f_back
+                self.attempts.append([by or self.importing, name])
+                raise ImportError(f"{name} is blocked")
+            return None
+
+    REFUSE = Refuse()
+    sys.meta_path.insert(0, REFUSE)
+    errors = {}
+    for module in MODULES:
+        REFUSE.importing = module
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            errors[module] = str(exc)
+    loaded = sorted(n for n in sys.modules if n.split(".")[0] in BLOCKED)
+    print(json.dumps({"attempts": REFUSE.attempts, "errors": errors, "loaded": loaded}))
+    """
+)
+
+
+@functools.cache
+def _imports_refused(family: str, blocked: tuple[str, ...], modules: tuple[str, ...]) -> dict:
+    """Import ``modules`` (of the package ``family``) in turn in one fresh interpreter that refuses ``blocked``.
+
+    The same technique as :func:`run_without_sympy`: a refused package never enters ``sys.modules``, so every
+    attempt reaches the finder and is attributed to the innermost ``family`` module on the stack.
+    """
+    completed = subprocess.run([sys.executable, "-c", _REFUSING, family, ",".join(blocked), ",".join(modules)],
+                               cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)
     assert completed.returncode == 0, completed.stderr[-4000:]
     return json.loads(completed.stdout.strip().splitlines()[-1])
 
 
+def _refused_for(module: str, report: dict) -> list[str]:
+    assert report["loaded"] == [], report["loaded"]
+    assert module not in report["errors"], report["errors"].get(module)
+    return [name for by, name in report["attempts"] if by == module]
+
+
 @pytest.mark.parametrize("module", DERIVATION_MODULES)
 def test_derivation_does_not_import_the_numeric_layer(module: str) -> None:
-    assert "catapult" not in _loaded_after_import(module)
+    report = _imports_refused("derivation", ("catapult",), tuple(DERIVATION_MODULES))
+    assert _refused_for(module, report) == [], f"{module} tried to import the numeric layer"
+
+
+#: What the contract must not import: third-party packages and either layer.
+_NOT_FOR_THE_CONTRACT = ("numpy", "sympy", "casadi", "matplotlib", "tomli_w", "catapult", "derivation")
 
 
 @pytest.mark.parametrize("module", ["contract", *CONTRACT_MODULES])
 def test_contract_needs_only_the_standard_library(module: str) -> None:
-    loaded = set(_loaded_after_import(module))
-    third_party = {"numpy", "sympy", "casadi", "matplotlib", "tomli_w", "catapult", "derivation"}
-    assert loaded & third_party == set(), f"{module} imported {sorted(loaded & third_party)}"
+    report = _imports_refused("contract", _NOT_FOR_THE_CONTRACT, ("contract", *CONTRACT_MODULES))
+    tried = _refused_for(module, report)
+    assert tried == [], f"{module} imported {sorted(set(tried))}"
 
 
 def test_catapult_reaches_the_derivation_only_through_its_entry_point() -> None:
