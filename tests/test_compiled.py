@@ -234,6 +234,7 @@ def big_function() -> ca.Function:
     return ca.Function("big", [x], [out])
 
 
+@pytest.mark.slow
 def test_two_processes_building_the_same_entry_both_succeed(tmp_path: Path) -> None:
     import time
 
@@ -335,6 +336,7 @@ def test_simulated_launch_same_with_and_without_compilation() -> None:
     np.testing.assert_allclose(fast.attached.x, slow.attached.x, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_launch_without_compiler_in_a_fresh_process(tmp_path: Path) -> None:
     """``CC`` pointing nowhere, an empty cache: the CLI still simulates (exit 0) on the virtual machine,
     with exactly one CompileWarning, and releases at the speed of the compiled in-process run."""
@@ -349,6 +351,7 @@ def test_launch_without_compiler_in_a_fresh_process(tmp_path: Path) -> None:
 
 
 # ------------------------------------------------------------------------------------------- the CLI
+@pytest.mark.slow
 def test_no_compile_flag_compiles_nothing(tmp_path: Path) -> None:
     """``--no-compile`` after the command: exit 0, no build, no warning, an empty cache folder."""
     cache = tmp_path / "cache"

@@ -16,7 +16,9 @@ from test_optimal_control_cases import decoupled
 from catapult.optimal_control import ConstraintKind, Objective, ReleasePosition, TranscriptionChoice, optimize
 
 TARGET = 15.0
-TRANSCRIPTIONS = [TranscriptionChoice.RADAU, TranscriptionChoice.LEGENDRE, TranscriptionChoice.MULTIPLE_SHOOTING]
+#: Multiple shooting (RK4 steps) costs ~3 s a solve here: a slow case (make test-slow, CI).
+_SHOOTING = pytest.param(TranscriptionChoice.MULTIPLE_SHOOTING, marks=pytest.mark.slow, id="multiple-shooting")
+TRANSCRIPTIONS = [TranscriptionChoice.RADAU, TranscriptionChoice.LEGENDRE, _SHOOTING]
 
 
 @pytest.mark.parametrize("transcription", TRANSCRIPTIONS)
@@ -38,7 +40,7 @@ def test_minimal_peak_acceleration_is_the_constant_profile(transcription: Transc
     assert ConstraintKind.PEAK_ACCEL in result.active_kinds
 
 
-@pytest.mark.parametrize("transcription", [TranscriptionChoice.RADAU, TranscriptionChoice.MULTIPLE_SHOOTING])
+@pytest.mark.parametrize("transcription", [TranscriptionChoice.RADAU, _SHOOTING])
 def test_minimal_time_is_bang_bang(transcription: TranscriptionChoice) -> None:
     config = decoupled()
     result = optimize(config, target_speed=TARGET, objective=Objective.TIME, transcription=transcription, N=20,

@@ -21,6 +21,7 @@ def _json(capfd: pytest.CaptureFixture[str]) -> tuple[dict, str]:
     return json.loads(out), err  # the whole of stdout is one JSON object
 
 
+@pytest.mark.slow
 def test_optimize_json_writes_profile_figures_and_verification(tmp_path: Path, capfd) -> None:
     code = main(["-N", "12", "--json", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
@@ -51,6 +52,7 @@ def test_unreachable_target_exits_1_with_both_numbers(tmp_path: Path, capfd) -> 
     assert "100" in err and f"{reply['bound_mps']:.6g}" in err
 
 
+@pytest.mark.slow
 def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
     # A smallest gap above the static gap of ~10 mm: no launch can keep every container that high.
     code = main(["-N", "8", "--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])

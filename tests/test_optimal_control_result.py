@@ -30,6 +30,7 @@ def default(optimizer: LaunchOptimizer):
     return optimizer.solve()
 
 
+@pytest.mark.slow
 def test_gap_constraint_active_and_held(optimizer: LaunchOptimizer) -> None:
     # Tight smallest gap: the thrust pitches the cart nose up (motor line below the centre of mass), so the rear
     # gaps close under acceleration; at 8 mm (the unconstrained optimum dips to ~6.9 mm) they bind.
@@ -127,6 +128,7 @@ def test_reported_peak_is_the_largest_over_every_constrained_point(default) -> N
     assert default.peak_accel_mps2 == pytest.approx(slack, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_resimulated_launch_stays_within_the_reported_bounds() -> None:
     # Reference: CVODES (variable step, rtol 1e-8) on the exported thrust table, sampled every 1 ms
     # (OptimalLaunch.verify). The case: the default optimum for 15 m/s (Radau, N = 50) peaked at
@@ -160,6 +162,7 @@ def test_resimulated_gap_stays_within_an_active_bound() -> None:
     assert check.worst.relative <= 5e-4
 
 
+@pytest.mark.slow
 def test_an_inclined_launch_starts_at_rest_under_the_holding_thrust() -> None:
     # On a 5 deg base the motor holds the pair at rest before the launch: F(0) is the rest state's holding
     # thrust, (m_cart + m_uav) g sin(5 deg) by statics (formerly F(0) = 0, and the cart rolled back at t = 0),

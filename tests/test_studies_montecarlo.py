@@ -285,6 +285,7 @@ def test_parquet_without_pyarrow_is_a_clear_error(tmp_path, monkeypatch):
     assert (tmp_path / "samples.csv").is_file()  # the table itself is written first
 
 
+@pytest.mark.slow
 def test_sobol_indices_of_a_one_input_output(tmp_path):
     # Saltelli design (SALib): the release speed sqrt(2 a L) depends on the acceleration alone (the commanded
     # acceleration is exact to 1e-9), not on the UAV's zero-lift coefficient, so the acceleration's first-order
