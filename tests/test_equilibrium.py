@@ -77,6 +77,7 @@ def test_rest_state_is_at_rest_at_the_start_of_the_track(inclination: float, ban
     assert np.all(gaps > 0.005)
 
 
+@pytest.mark.slow
 def test_simulation_starts_from_the_rest_state() -> None:
     config = _inclined(12.0, 0.0, **{"launch.acceleration_mps2": 12.0})
     result = simulate_launch(config)

@@ -65,6 +65,7 @@ def test_profile_file_simulates_to_the_target(default, tmp_path) -> None:
     assert sim.summary["release_speed_mps"] == pytest.approx(check.release_speed_mps, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_warm_start_for_a_new_target_matches_a_cold_start(optimizer: LaunchOptimizer, default) -> None:
     problem = LaunchProblem(target_speed_mps=default.problem.target + 1.0)
     warm = optimizer.solve(problem, warm_start=default)

@@ -24,6 +24,7 @@ from catapult.parameters import CatapultConfig
 N = 20
 
 
+@pytest.mark.slow
 def test_second_optimize_pays_no_setup_and_finds_the_same_optimum() -> None:
     opt._SHARED.clear()
     first = optimize(target_speed=14.0, N=N)

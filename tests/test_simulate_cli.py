@@ -157,6 +157,7 @@ def test_unusable_out_is_refused_before_integrating(tmp_path: Path, monkeypatch:
     assert json.loads(captured.out)["field"] == "--out"
 
 
+@pytest.mark.slow
 def test_an_output_folder_holds_one_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
     assert run_cli(["simulate", "--integrator", "rk", "--out", str(out)]) == 0
@@ -271,6 +272,7 @@ def test_an_integrator_failure_exits_1_with_its_status(monkeypatch: pytest.Monke
     assert reply["exit_code"] == 1 and "CV_CONV_FAILURE" in reply["error"]
 
 
+@pytest.mark.slow
 def test_two_processes_writing_the_same_output_folder_leave_one_whole_run(tmp_path: Path) -> None:
     # Two launches of different constant accelerations written to one --out at the same time: both commands
     # succeed and the folder holds one of the two runs whole, its CSV agreeing with its own summary (the

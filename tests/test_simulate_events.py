@@ -97,6 +97,7 @@ def test_rail_contact_stops_the_run_with_a_report() -> None:
     assert "rail contact at t = " in contact.report() and contact.container in contact.report()
 
 
+@pytest.mark.slow
 def test_release_on_hook_force_happens_when_the_motor_stops() -> None:
     # Past the powered section the motor stops and the brake acts: the hook, which pushed the UAV, pulls it
     # back, so the longitudinal hook force falls through 0 N at the end of the powered section.

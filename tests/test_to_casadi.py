@@ -410,6 +410,7 @@ def _model_function(cse: bool) -> ca.Function:
     return make_function("model", [("q", MODEL_SYMBOLS)], [("R", rotation), ("v", vector)], cse=cse)
 
 
+@pytest.mark.slow
 def test_larger_expression_matches_sympy_at_50_points() -> None:
     # Reference: SymPy evalf(30) of every entry at 50 random points; tolerance 1e-12.
     rotation, vector = _rotation_model()
