@@ -88,8 +88,13 @@ def load(name: str, *, compiled: bool | None = None) -> ca.Function:
         command line).
     """
     if _compiled.compilation_enabled(compiled):
-        return _check_signature(load_library()[_checked(name)], generated_dir() / "c" / "catapult_model.c")
+        return _load_compiled(_checked(name))
     return _load_symbolic(_checked(name))
+
+
+@cache
+def _load_compiled(name: str) -> ca.Function:
+    return _check_signature(load_library()[name], generated_dir() / "c" / "catapult_model.c")
 
 
 def symbolic(function: ca.Function) -> ca.Function:

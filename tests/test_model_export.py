@@ -403,7 +403,7 @@ def test_a_stale_generated_folder_is_bad_input_at_the_command_line(monkeypatch: 
     record = generated_functions.manifest()
     layouts = {**record["layouts"], "x": {**record["layouts"]["x"], "size": 11}}  # a record that does not add up
     monkeypatch.setattr(generated_functions, "manifest", lambda: {**record, "layouts": layouts})
-    loaded = (generated_functions.load_library, generated_functions._load_symbolic)
+    loaded = (generated_functions.load_library, generated_functions._load_symbolic, generated_functions._load_compiled)
     for cached in loaded:
         cached.cache_clear()
     try:

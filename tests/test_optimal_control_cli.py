@@ -176,8 +176,9 @@ def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> 
     reply, err = _json(capfd)
     assert code == ExitCode.OK
     iterations = [int(m) for m in re.findall(r"IPOPT iteration (\d+): objective [-+0-9.e]+", err)]
-    assert iterations and iterations[0] == 1 and iterations == sorted(iterations)
-    assert iterations[-1] <= reply["iterations"] + 1  # counted from the start of this solve
+    # IPOPT calls back once before its first iteration (iteration 0) and after each one.
+    assert iterations and iterations[0] == 0 and iterations == sorted(iterations)
+    assert iterations[-1] <= reply["iterations"]  # counted from the start of this solve
     assert err.index("IPOPT iteration") < err.index("Solve_Succeeded after")
 
 

@@ -114,10 +114,10 @@ class IterationMonitor(ca.Callback):
             return [1]  # non-zero: IPOPT stops with User_Requested_Stop
         if _SINK:
             now = time.perf_counter()
-            self._iteration += 1
+            iteration, self._iteration = self._iteration, self._iteration + 1  # the first call is iteration 0
             if now - self._last >= REPORT_INTERVAL_S:
                 self._last = now
-                _SINK[-1](f"IPOPT iteration {self._iteration}: objective {float(arg[ca.nlpsol_out().index('f')]):.6g}")
+                _SINK[-1](f"IPOPT iteration {iteration}: objective {float(arg[ca.nlpsol_out().index('f')]):.6g}")
         return [0]
 
     def restart(self) -> None:
