@@ -45,6 +45,9 @@ Environment
     The cache folder.
 ``CATAPULT_COMPILE``
     ``0`` (or ``false``, ``no``, ``off``) disables compilation.
+``CATAPULT_COMPILE_NLP``
+    ``0`` disables it for the stage functions of the optimiser only (whose first build takes 5-60 s per kind
+    of stage); the test suite sets it, and its slow cases check the compiled optimiser.
 """
 
 from __future__ import annotations
@@ -134,17 +137,21 @@ class Compiler:
         return " ".join((*self.command, *self.flags))
 
 
-def compilation_enabled(compiled: bool | None = None) -> bool:
+def compilation_enabled(compiled: bool | None = None, *, nlp: bool = False) -> bool:
     """Whether to compile.
 
     Parameters
     ----------
     compiled : bool, optional
         The caller's choice; when None, False if ``CATAPULT_COMPILE`` is ``0``, ``false``, ``no`` or ``off``.
+    nlp : bool
+        For the stage functions of an NLP (:mod:`catapult.optimal_control.derivatives`): then also False when
+        ``CATAPULT_COMPILE_NLP`` is one of those (the model and the simulator stay compiled).
     """
     if compiled is not None:
         return bool(compiled)
-    return os.environ.get("CATAPULT_COMPILE", "1").strip().lower() not in _FALSE
+    names = ("CATAPULT_COMPILE", "CATAPULT_COMPILE_NLP") if nlp else ("CATAPULT_COMPILE",)
+    return all(os.environ.get(name, "1").strip().lower() not in _FALSE for name in names)
 
 
 def cache_folder(override: str | os.PathLike[str] | None = None) -> Path:

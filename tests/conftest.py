@@ -4,7 +4,9 @@ The compiled-function cache (:mod:`catapult.compiled`) points at a temporary fol
 (also inherited by the CLI subprocesses the tests start and by pytest-xdist's workers), so the suite never
 reads or writes the user's cache, and each model library is compiled at most once per run. Builds use
 ``-O1``: the flags are part of the cache key, and ``-O1`` compiles the model in about half the time of the
-default ``-O2``.
+default ``-O2``. The optimiser's stage functions run on CasADi's virtual machine here
+(``CATAPULT_COMPILE_NLP=0``): their first builds take 5-60 s per kind of stage, more than the default suite's
+budget; the slow cases that check the compiled optimiser ask for it with ``Solver(compiled=True)``.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ os.environ["CATAPULT_TEST_CACHE"] = _CACHE
 os.environ["CATAPULT_CACHE_DIR"] = _CACHE
 os.environ.setdefault("CATAPULT_CFLAGS", "-O1")
 os.environ.pop("CATAPULT_COMPILE", None)
+os.environ["CATAPULT_COMPILE_NLP"] = "0"
 
 
 def pytest_sessionfinish(session, exitstatus) -> None:  # the hook's signature

@@ -2,11 +2,10 @@
 
 :class:`LaunchNLP` spells out the order and the dimensions of the decision vector and of the constraints.
 
-Derivatives: the stage functions are SX functions mapped over the stages; their Jacobians and the Hessian of
-the Lagrangian are built from each stage function's own symbolic (sparse, pruned) Jacobian rather than from
-CasADi's default colour-by-colour directional derivatives through the map (``enable_forward`` False, the
-parameters not differentiated), several times cheaper for the 6-DOF model; ``casadi.cse`` merges the solve for
-``nu_dot`` that ``cart_ode`` and ``cart_outputs`` share at each point.
+Derivatives: every stage depends on its own variables only, so the constraint Jacobian, the objective gradient
+and the Lagrangian Hessian are assembled from each kind of stage's own derivatives, mapped over the stages
+(:mod:`~.derivatives`), compiled by default; ``casadi.cse`` merges the solve for ``nu_dot`` that ``cart_ode``
+and ``cart_outputs`` share at each point.
 """
 
 from __future__ import annotations
@@ -18,12 +17,14 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from catapult.compiled import compilation_enabled
 from catapult.equilibrium import rest_equilibrium
 from catapult.point_mass import PointMassLaunch
 from contract.enums import coerce
 from contract.layout import Layout
 from contract.model import CART_INPUTS, STATE
 
+from .derivatives import Assembly, StageFamily, StageUse
 from .layouts import (
     BRAKING_GLOBALS,
     BRAKING_W,
@@ -69,6 +70,9 @@ _VELOCITIES = STATE.span("U", "R")
 _B_DURATION = BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")
 _PG_DURATION, _PG_PEAK = POWERED_GLOBALS.index("duration_s"), POWERED_GLOBALS.index("peak_accel_mps2")
 _BG_DURATION = BRAKING_GLOBALS.index("duration_s")
+_W_PEAK, _W_ENERGY, _W_JERK, _W_TIME, _W_LENGTH = (_OBJECTIVES.index(o) for o in (
+    Objective.PEAK_ACCELERATION, Objective.ENERGY, Objective.JERK, Objective.TIME, Objective.POWERED_LENGTH))
+_REGULARIZATION = NLP_Q.index("braking_regularization")
 _ENERGY, _THRUST_RATE_SQ, _EFFORT = (INTEGRANDS.index(n)
                                      for n in ("energy_rate_kW", "thrust_rate_sq", "braking_effort"))
 _POWERED_X = Layout("X", [*POWERED_Z.items, *POWERED_GLOBALS.items])
@@ -186,10 +190,9 @@ class _Rows:
         self.tau += [tau] * len(kinds)
 
 
-def _derivative_options(n_in: int, n_out: int, diff_in: list[bool]) -> dict:
-    """Options making CasADi build forward derivatives from the function's own sparse Jacobian (see module)."""
-    return {"enable_forward": False, "is_diff_in": diff_in,
-            "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * (2 * n_out)}}
+def _signs(n_rows: int, n_pred: int) -> np.ndarray:
+    """How a stage's rows enter ``g``: the first ``n_pred`` (``pred``, in ``X_{k+1} - pred``) negated."""
+    return np.concatenate([-np.ones(n_pred), np.ones(n_rows - n_pred)])
 
 
 class LaunchNLP:
@@ -237,9 +240,15 @@ class LaunchNLP:
         :class:`~.transcription.MultipleShooting` or :class:`~.transcription.DirectCollocation`.
     threads : int, optional
         Threads evaluating the stage functions (``min(2, cpu count)`` by default; 1 when ``compiled``).
-    compiled : bool
-        Run the stage functions and their first and second derivatives compiled
-        (:func:`catapult.optimal_control.solver.compiled_stage`); the NLP and its optimum are the same.
+    compiled : bool, optional
+        Run the stage functions and their derivatives compiled (:class:`~.derivatives.StageFamily`, one
+        library per kind of stage, the same for every ``N`` and every problem); None (the default) follows
+        ``CATAPULT_COMPILE`` (:func:`catapult.compiled.compilation_enabled`). The NLP and its optimum are the
+        same either way. ``CATAPULT_COMPILE_NLP=0`` turns the default off for the optimiser only.
+    assembled : bool
+        The solver takes the derivatives assembled from the stages (:meth:`derivative_options`: IPOPT); False
+        for a solver whose interface assembles them itself (fatrop), which then differentiates the stage
+        functions.
 
     Attributes
     ----------
@@ -258,9 +267,10 @@ class LaunchNLP:
     """
 
     def __init__(self, problem: LaunchProblem, transcription: Transcription, *, threads: int | None = None,
-                 compiled: bool = False) -> None:
+                 compiled: bool | None = None, assembled: bool = True) -> None:
         start = time.perf_counter()
-        self.compiled = compiled
+        self.compiled = compilation_enabled(compiled, nlp=True)
+        self.assembled = bool(assembled)
         # Compiled stage functions are evaluated serially by default: they take microseconds, less than
         # handing them to threads costs (and far less when the cores are busy).
         self.threads = (1 if compiled else min(2, os.cpu_count() or 1)) if threads is None else int(threads)
@@ -270,8 +280,8 @@ class LaunchNLP:
         self.Nb = braking_count(transcription) if self.braking else 0
         self.scales = Scales.for_problem(problem)
         self.powered, self.braking_model = powered_phase(), braking_phase()
-        self._ip = transcription.interval(self.powered, self.N)
-        self._ib = transcription.interval(self.braking_model, self.Nb, braking=True) if self.braking else None
+        self._ip = transcription.interval(self.powered)
+        self._ib = transcription.interval(self.braking_model, braking=True) if self.braking else None
         self._layout()
         self._build()
         self.build_time_s = time.perf_counter() - start
@@ -361,49 +371,65 @@ class LaunchNLP:
         return ca.vertcat(phase.path(z, g, q), phase.node_path(z, g, q)) / ca.DM(scale)
 
     def _interval_stage(self, phase: Phase, interval: Interval, sx: np.ndarray,
-                        su: np.ndarray) -> tuple[ca.Function, ca.Function]:
-        """``(X, U, q) -> (pred, eq, c_node, c_int)`` and ``(X, U, q) -> quad`` of one interval, scaled."""
+                        su: np.ndarray) -> tuple[StageFamily, ca.Function]:
+        """The family of one interval (rows ``R = [pred, eq, c_node, c_int]``, scaled) and its
+        ``(X, U, q, c) -> quad`` (the integrals, for :attr:`terms`).
+
+        ``c = [sx, su, r]`` (:meth:`_stage_constants`): the scales of ``X`` and ``U`` and the interval's share
+        of its phase, an input (not differentiated) rather than constants, so that the functions, and their
+        compiled library, are the same for every ``N`` and every problem.
+        """
         sym = ca.SX if interval.symbolic else ca.MX
         xs, us, q = sym.sym("X", sx.size), sym.sym("U", su.size), sym.sym("q", _NQ)
-        x, u = xs * ca.DM(sx), us * ca.DM(su)
+        c = sym.sym("c", sx.size + su.size + 1)
+        sxs, sus, r = c[: sx.size], c[sx.size: sx.size + su.size], c[-1]
+        x, u = xs * sxs, us * sus
         z, g, w, h = x[: phase.nz], x[phase.nz:], u[: phase.nw], u[phase.nw:]
-        z_end, eq, c_int = interval.fn(z, w, h, g, q)
+        z_end, eq, c_int = interval.fn(z, w, h, g, q, r)
         path_scale = self._scale_of(phase.path_kinds)
-        outputs = [ca.vertcat(z_end, g) / ca.DM(sx), eq / ca.DM(np.tile(sx[: phase.nz], interval.n_helpers)),
-                   self._node_rows(phase, z, g, q), c_int / ca.DM(np.tile(path_scale, len(interval.interior_tau)))]
-        opts: dict = {}
-        if interval.symbolic:
-            outputs = ca.cse(outputs)  # cart_ode and cart_outputs share the solve for nu_dot: merge it
-            opts = _derivative_options(3, 4, [True, True, False])
-        names = ["X", "U", "q"]
-        stage = ca.Function(f"{phase.name}_stage", [xs, us, q], outputs, names, ["pred", "eq", "c_node", "c_int"], opts)
-        quad = ca.Function(f"{phase.name}_stage_quad", [xs, us, q], [interval.quad(z, w, h, g, q)], names, ["quad"],
-                           _derivative_options(3, 1, [True, True, False]) if interval.symbolic else {})
-        return self._compiled(stage), self._compiled(quad)
+        rows = ca.vertcat(ca.vertcat(z_end, g) / sxs, eq / ca.repmat(sxs[: phase.nz], interval.n_helpers, 1),
+                          self._node_rows(phase, z, g, q),
+                          c_int / ca.DM(np.tile(path_scale, len(interval.interior_tau))))
+        quad = interval.quad(z, w, h, g, q, r)
+        if phase.name is PhaseName.POWERED:
+            weights = q[_WEIGHTS]
+            objective = weights[_W_ENERGY] * quad[_ENERGY] + weights[_W_JERK] * quad[_THRUST_RATE_SQ]
+        else:  # the braking regularisation: int (2 B / B_max)^2 dt
+            objective = q[_REGULARIZATION] * quad[_EFFORT]
+        family = StageFamily.build(f"{phase.name}_stage", xs, us, q, c, rows, objective, compiled=self.compiled,
+                                   differentiable=not self.assembled)
+        quad_fn = ca.Function(f"{phase.name}_stage_quad", [xs, us, q, c], [quad], ["X", "U", "q", "c"], ["quad"])
+        return family, quad_fn
 
-    def _compiled(self, fn: ca.Function) -> ca.Function:
-        """``fn`` compiled with its derivatives when :attr:`compiled` is set (SX stage functions only)."""
-        if not self.compiled or not fn.is_a("SXFunction"):
-            return fn
-        from .solver import compiled_stage
+    @staticmethod
+    def _stage_constants(*parts: np.ndarray | float) -> ca.DM:
+        """The constants input ``c`` of a stage function: the parts stacked."""
+        return ca.DM(np.concatenate([np.atleast_1d(np.asarray(part, dtype=float)) for part in parts]))
 
-        return compiled_stage(fn)
+    def _terminal_stage(self, phase: Phase, sx: np.ndarray, carry: bool) -> tuple[StageFamily, ca.Function]:
+        """The family of the release (``carry``: into braking) or stop node (rows ``[pred, c_node, c_term]``)
+        and its ``(X, U, q, c) -> term`` (unscaled terminal values, for :attr:`terms`).
 
-    def _terminal_stage(self, phase: Phase, sx: np.ndarray, carry: bool) -> ca.Function:
-        """``(X, U, q) -> (pred, c_node, c_term, term)`` of the release (``carry``: into braking) or stop node."""
+        ``c = [sx]``, and with ``carry`` the braking phase's state scales too (see :meth:`_interval_stage`).
+        """
+        nb = self.braking_model.nz + 1 if carry else 0
         xs, us, q = ca.SX.sym("X", sx.size), ca.SX.sym("U", self.nur if carry else 0), ca.SX.sym("q", _NQ)
-        x = xs * ca.DM(sx)
+        c = ca.SX.sym("c", sx.size + nb)
+        x = xs * c[: sx.size]
         z, g = x[: phase.nz], x[phase.nz:]
         term = phase.terminal(z, q)
         term_scale = ca.DM([_ROW_SCALE[k] for k in phase.terminal_kinds])
-        pred = ca.SX(0, 1)
-        if carry:
-            sb = self.scales.braking_state
-            pred = ca.vertcat(z[: self.braking_model.nz] / ca.DM(sb[:-1]), us[0])
-        outputs = ca.cse([pred, self._node_rows(phase, z, g, q), term / term_scale, term])
-        return self._compiled(ca.Function(f"{phase.name}_end", [xs, us, q], outputs, ["X", "U", "q"],
-                                          ["pred", "c_node", "c_term", "term"],
-                                          _derivative_options(3, 4, [True, True, False])))
+        pred, objective = ca.SX(0, 1), ca.SX(1, 1)
+        if phase.name is PhaseName.POWERED:
+            objective = q[_WEIGHTS][_W_LENGTH] * term[TERMINAL.index("distance_m")]
+        if carry:  # the cart's state and T_b (the release stage's control) start the braking phase
+            pred = ca.vertcat(z[: nb - 1] / c[sx.size: sx.size + nb - 1], us[0])
+            objective += q[_REGULARIZATION] * us[0] * c[-1]  # the braking regularisation's T_b
+        rows = ca.vertcat(pred, self._node_rows(phase, z, g, q), term / term_scale)
+        family = StageFamily.build(f"{phase.name}_end", xs, us, q, c, rows, objective, compiled=self.compiled,
+                                   differentiable=not self.assembled)
+        term_fn = ca.Function(f"{phase.name}_end_term", [xs, us, q, c], [term], ["X", "U", "q", "c"], ["term"])
+        return family, term_fn
 
     def _map(self, fn: ca.Function, n: int) -> ca.Function:
         """``fn`` over ``n`` stages, evaluated on :attr:`threads` threads."""
@@ -416,23 +442,36 @@ class LaunchNLP:
     def _build(self) -> None:
         pw, br, s = self.powered, self.braking_model, self.scales
         w, q = ca.MX.sym("w", self.n_w), ca.MX.sym("q", _NQ)
+        lay = self.layout
         rows = _Rows()
         nx, nu, ng = [], [], []
+        uses: list[StageUse] = []
+        gap_rows: list[np.ndarray] = []
+        gap_cols: list[np.ndarray] = []
         kinds_p, kinds_b = self._node_kinds(pw), self._node_kinds(br)
         node_p, node_b = self._scale_of(kinds_p), self._scale_of(kinds_b)
         path_p, path_b = self._scale_of(pw.path_kinds), self._scale_of(br.path_kinds)
+        n_rows = 0
 
-        # powered intervals
-        lay = self.layout
-        block = ca.reshape(w[lay.slice("powered")], lay.item("powered").layout.size, self.N)
-        xp, up = block[: self.nxp, :], block[self.nxp:, :]
-        x_release = w[lay.slice("release.X")]
-        u_release = w[lay.slice("release.braking_duration_s")]
+        def allocate(count: int) -> np.ndarray:
+            nonlocal n_rows
+            out = np.arange(n_rows, n_rows + count)
+            n_rows += count
+            return out
+
+        # powered intervals: rows [gap (to the next stage), eq, c_node, c_int] of each stage, stage by stage
+        size = lay.item("powered").layout.size
+        block = ca.reshape(w[lay.slice("powered")], size, self.N)
+        columns = lay.offset("powered") + np.arange(size * self.N).reshape(self.N, size).T
         fp, fq = self._interval_stage(pw, self._ip, s.powered_state, self.sup)
-        pred, eq, c_node, c_int = self._map(fp, self.N)(xp, up, q)
-        quad = self._map(fq, self.N)(xp, up, q)
-        gap = ca.horzcat(xp[:, 1:], x_release) - pred
-        parts = [ca.vec(ca.vertcat(gap, eq, c_node, c_int))]
+        cp = self._stage_constants(s.powered_state, self.sup, 1.0 / self.N)
+        row_map = allocate(fp.n_rows * self.N).reshape(self.N, fp.n_rows).T
+        next_x = np.concatenate([columns[: self.nxp, 1:], self.indices("release.X")[:, None]], axis=1)
+        gap_rows.append(row_map[: self.nxp].ravel(order="F"))
+        gap_cols.append(next_x.ravel(order="F"))
+        uses.append(StageUse(fp, block[: self.nxp, :], block[self.nxp:, :], cp, columns, row_map,
+                             _signs(fp.n_rows, self.nxp)))
+        quad = self._map(fq, self.N)(block[: self.nxp, :], block[self.nxp:, :], q, cp)
         n_int, n_eq = len(self._ip.interior_tau), pw.nz * self.nhp
         for k in range(self.N):
             rows.add([ConstraintKind.DYNAMICS] * self.nxp, s.powered_state, stage=k, point=0, phase=pw.name,
@@ -447,36 +486,45 @@ class LaunchNLP:
             nu.append(self.nup)
             ng.append(n_eq + len(kinds_p) + len(pw.path_kinds) * n_int)
 
-        # the release node
-        fr = self._terminal_stage(pw, s.powered_state, self.braking)
-        pred_r, c_node_r, c_term_r, term_r = fr(x_release, u_release, q)
+        # the release node: rows [gap into the braking phase, c_node, c_term]
+        x_release, u_release = w[lay.slice("release.X")], w[lay.slice("release.braking_duration_s")]
+        fr, fr_term = self._terminal_stage(pw, s.powered_state, self.braking)
+        cr = self._stage_constants(s.powered_state, s.braking_state if self.braking else [])
+        row_map = allocate(fr.n_rows)[:, None]
+        columns = np.concatenate([self.indices("release.X"), self.indices("release.braking_duration_s").reshape(-1)])
+        n_pred = self.nxb if self.braking else 0
+        uses.append(StageUse(fr, x_release, u_release, cr, columns[:, None], row_map, _signs(fr.n_rows, n_pred)))
         if self.braking:
-            x_b0 = w[self.off_braking: self.off_braking + self.nxb]
-            parts.append(x_b0 - pred_r)
+            gap_rows.append(row_map[:n_pred, 0])
+            gap_cols.append(self.off_braking + np.arange(self.nxb))
             rows.add([ConstraintKind.DYNAMICS] * self.nxb, s.braking_state, stage=self.N, point=0, phase=br.name,
                      tau=0.0)
-        parts += [c_node_r, c_term_r]
         rows.add(list(kinds_p), node_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
         rows.add(list(pw.terminal_kinds), np.ones(2), stage=self.N, point=-1, phase=pw.name, tau=1.0)
         nx.append(self.nxp)
         nu.append(self.nur)
         ng.append(len(kinds_p) + 2)
 
-        # braking intervals and the stop
-        regularization = ca.MX(0)
+        # braking intervals (the first one without node rows: its node is the release node) and the stop
         if self.braking:
             assert self._ib is not None
-            block = ca.reshape(w[lay.slice("braking")], lay.item("braking").layout.size, self.Nb)
-            xb, ub = block[: self.nxb, :], block[self.nxb:, :]
-            x_stop = w[lay.slice("stop")]
-            fb, fbq = self._interval_stage(br, self._ib, s.braking_state, self.sub)
-            pred, eq, c_node, c_int = self._map(fb, self.Nb)(xb, ub, q)
-            effort = self._map(fbq, self.Nb)(xb, ub, q)[_EFFORT, :]
-            regularization = q[NLP_Q.index("braking_regularization")] * (
-                u_release[0] * s.braking_state[_B_DURATION] + ca.sum2(effort))  # T_b + int (2 B / B_max)^2 dt
-            gap = ca.horzcat(xb[:, 1:], x_stop) - pred
-            parts += [gap[:, 0], eq[:, 0], c_int[:, 0], ca.vec(ca.vertcat(gap, eq, c_node, c_int)[:, 1:])]
-            n_int, n_eq = len(self._ib.interior_tau), br.nz * self.nhb
+            size = lay.item("braking").layout.size
+            block = ca.reshape(w[lay.slice("braking")], size, self.Nb)
+            columns = self.off_braking + np.arange(size * self.Nb).reshape(self.Nb, size).T
+            fb, _ = self._interval_stage(br, self._ib, s.braking_state, self.sub)
+            cb = self._stage_constants(s.braking_state, self.sub, 1.0 / self.Nb)
+            n_eq, n_node = br.nz * self.nhb, len(kinds_b)
+            row_map = np.empty((fb.n_rows, self.Nb), dtype=int)
+            first = np.r_[0: self.nxb + n_eq, self.nxb + n_eq + n_node: fb.n_rows]
+            row_map[:, 0] = -1
+            row_map[first, 0] = allocate(first.size)
+            row_map[:, 1:] = allocate(fb.n_rows * (self.Nb - 1)).reshape(self.Nb - 1, fb.n_rows).T
+            next_x = np.concatenate([columns[: self.nxb, 1:], self.indices("stop").reshape(-1, 1)], axis=1)
+            gap_rows.append(row_map[: self.nxb].ravel(order="F"))
+            gap_cols.append(next_x.ravel(order="F"))
+            uses.append(StageUse(fb, block[: self.nxb, :], block[self.nxb:, :], cb, columns, row_map,
+                                 _signs(fb.n_rows, self.nxb)))
+            n_int = len(self._ib.interior_tau)
             for j in range(self.Nb):
                 stage = self.N + 1 + j
                 rows.add([ConstraintKind.DYNAMICS] * self.nxb, s.braking_state, stage=stage, point=0,
@@ -491,10 +539,11 @@ class LaunchNLP:
                              tau=(j + t) / self.Nb)
                 nx.append(self.nxb)
                 nu.append(self.nub)
-                ng.append(n_eq + len(kinds_b) * (1 if j > 0 else 0) + len(br.path_kinds) * n_int)
-            fs = self._terminal_stage(br, s.braking_state, False)
-            _, c_node_s, c_term_s, _ = fs(x_stop, ca.MX(0, 1), q)
-            parts += [c_node_s, c_term_s]
+                ng.append(n_eq + n_node * (1 if j > 0 else 0) + len(br.path_kinds) * n_int)
+            fs, _ = self._terminal_stage(br, s.braking_state, False)
+            row_map = allocate(fs.n_rows)[:, None]
+            uses.append(StageUse(fs, w[lay.slice("stop")], ca.MX(0, 1), self._stage_constants(s.braking_state),
+                                 self.indices("stop").reshape(-1, 1), row_map, _signs(fs.n_rows, 0)))
             stage = self.N + 1 + self.Nb
             rows.add(list(kinds_b), node_b, stage=stage, point=0, phase=br.name, tau=1.0)
             rows.add(list(br.terminal_kinds), np.ones(2), stage=stage, point=-1, phase=br.name, tau=1.0)
@@ -502,13 +551,17 @@ class LaunchNLP:
             nu.append(0)
             ng.append(len(kinds_b) + 2)
 
-        g = ca.vertcat(*parts)
-        x0 = xp[:, 0] * ca.DM(s.powered_state)
-        first = _POWERED_X.unpack(x0)
+        first = _POWERED_X.unpack(uses[0].X[:, 0] * ca.DM(s.powered_state))
+        weights = q[_WEIGHTS]
+        linear = weights[_W_PEAK] * first["peak_accel_mps2"] + weights[_W_TIME] * first["duration_s"]
+        self.assembly = Assembly(uses, w, q, np.concatenate(gap_rows), np.concatenate(gap_cols), linear, n_rows,
+                                 threads=self.threads)
+        self._derivatives: dict[str, ca.Function | bool] | None = None
+        g = self.assembly.g()
+        self.nlp = {"x": w, "p": q, "f": self.assembly.f(), "g": g}
+        term_r = fr_term(x_release, u_release, q, cr)
         terms = ca.vertcat(first["peak_accel_mps2"], ca.sum2(quad[_ENERGY, :]), ca.sum2(quad[_THRUST_RATE_SQ, :]),
                            first["duration_s"], term_r[TERMINAL.index("distance_m")])
-        weights = q[_WEIGHTS]
-        self.nlp = {"x": w, "p": q, "f": ca.dot(weights, terms) + regularization, "g": g}
         self.terms = ca.Function("objective_terms", [w, q], [terms], ["w", "q"], ["terms"])
         self.structure = {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
         self.row_kind = np.array(rows.kind, dtype=object)
@@ -521,6 +574,13 @@ class LaunchNLP:
         assert self.n_g == self.row_scale.size, (self.n_g, self.row_scale.size)
         assert sum(nx) + sum(nu) == self.n_w
         assert sum(ng) + sum(nx[1:]) == self.n_g
+
+    def derivative_options(self) -> dict[str, ca.Function | bool]:
+        """``casadi.nlpsol`` options handing it the NLP's derivatives assembled from the stages
+        (:class:`~.derivatives.Assembly`): ``grad_f``, ``jac_g`` and ``hess_lag``."""
+        if self._derivatives is None:
+            self._derivatives = self.assembly.options()
+        return self._derivatives
 
     # -- numbers ------------------------------------------------------------------------------------------
 

@@ -124,7 +124,8 @@ class LaunchOptimizer:
         self.problem = LaunchProblem() if problem is None else problem
         self.transcription = DirectCollocation(N=DEFAULT_N) if transcription is None else transcription
         self.solver = Solver() if solver is None else solver
-        self.nlp = LaunchNLP(self.problem, self.transcription, threads=threads, compiled=self.solver.compiled)
+        self.nlp = LaunchNLP(self.problem, self.transcription, threads=threads, compiled=self.solver.compiled,
+                             assembled=self.solver.assembles_derivatives)
         self._functions: dict[bool, ca.Function] = {False: self.solver.build(self.nlp)}
         self.setup_time_s = time.perf_counter() - start
         self._pending_setup = self.setup_time_s

@@ -11,11 +11,13 @@ are shared).
   (``structure_detection = "manual"``, :attr:`~.nlp.LaunchNLP.structure`). Warm start: the previous primal
   solution, same options (building a second fatrop instance costs as much as the first, ~2 s at N = 100).
 
-``Solver(compiled=True)`` runs the NLP's stage functions compiled (:func:`compiled_stage`): each stage
-function, its Jacobian, its reverse derivative and that one's Jacobian are generated as C, built once into the
-compiled-function cache (:mod:`catapult.compiled`) and loaded with :func:`casadi.external`, so the constraint
-Jacobian, the objective gradient and the Lagrangian Hessian CasADi assembles from them run compiled code.
-The first build for a transcription and ``N`` takes 10-30 s (``-O1``); the optimum is the same.
+The NLP's stage functions and their derivatives run compiled by default (:mod:`~.derivatives`): generated
+as C, built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
+:func:`casadi.external`. One library per kind of stage serves every ``N`` and every problem; its first build
+takes 5-60 s (``-O1``, the multiple-shooting Hessians being the largest) and says so on stderr.
+``Solver(compiled=False)`` (or ``CATAPULT_COMPILE=0``, ``catapult --no-compile``) runs them on CasADi's
+virtual machine: the same iterates, more time per iteration. IPOPT takes the constraint Jacobian and the
+Lagrangian Hessian assembled from the stages' own derivatives; fatrop's interface assembles them itself.
 """
 
 from __future__ import annotations
@@ -28,35 +30,13 @@ from typing import Any
 
 import casadi as ca
 
-from catapult.compiled import compile_functions
 from contract.enums import coerce
 
 from .errors import ProblemError
 from .nlp import LaunchNLP
 from .progress import IterationMonitor
 
-__all__ = ["STAGE_FLAGS", "HessianApproximation", "Solver", "SolverChoice", "SolverStats", "compiled_stage"]
-
-#: Compiler flags of the stage functions: their second derivatives are large (a Radau stage's Hessian is
-#: about 56,000 instructions), and -O1 compiles them in about half the time of -O2 for most of the speed.
-STAGE_FLAGS: tuple[str, ...] = ("-O1",)
-
-
-def compiled_stage(fn: ca.Function) -> ca.Function:
-    """``fn`` (an SX stage function of the NLP) compiled with its first and second derivatives.
-
-    The library holds ``fn``, ``jac_fn``, ``adj1_fn`` and ``jac_adj1_fn`` (what CasADi asks of a Function
-    inside an NLP for the constraint Jacobian, the gradient and the Lagrangian Hessian); it is cached by the
-    hash of ``fn`` (:mod:`catapult.compiled`). Without a compiler, ``fn`` itself (one warning).
-
-    Parameters
-    ----------
-    fn : casadi.Function
-        An SX stage function of :class:`~.nlp.LaunchNLP`.
-    """
-    return compile_functions([fn], second_order=[fn.name()], flags=STAGE_FLAGS, compiled=True,
-                             label=f"the NLP stage {fn.name()} and its derivatives")[0]
-
+__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats"]
 
 class SolverChoice(StrEnum):
     """The NLP solver.
@@ -143,9 +123,10 @@ class Solver:
         Initial barrier parameter of a warm start.
     options : mapping
         Further options of the solver itself (IPOPT's or fatrop's names), applied last.
-    compiled : bool
+    compiled : bool or None
         Evaluate the NLP's stage functions and their derivatives compiled (see the module docstring): the
-        same iterates, less time per iteration; the first build for a shape takes 10-30 s.
+        same iterates, less time per iteration. None (the default) compiles unless ``CATAPULT_COMPILE`` is
+        ``0``; False runs CasADi's virtual machine.
     """
 
     choice: SolverChoice = SolverChoice.IPOPT
@@ -156,7 +137,7 @@ class Solver:
     mu_init: float = 1e-3
     warm_mu_init: float = 1e-5
     options: Mapping[str, Any] = field(default_factory=dict)
-    compiled: bool = False
+    compiled: bool | None = None
 
     def __post_init__(self) -> None:
         for name, kind in (("choice", SolverChoice), ("hessian", HessianApproximation)):
@@ -205,11 +186,17 @@ class Solver:
                               "warm_start_mult_bound_push": 1e-9})
             ipopt.update(self.options)
             monitor = IterationMonitor(nlp.n_w, nlp.n_g, int(nlp.nlp["p"].numel()))
-            return {**common, "ipopt": ipopt, "iteration_callback": monitor}
+            return {**common, **nlp.derivative_options(), "ipopt": ipopt, "iteration_callback": monitor}
         fatrop: dict[str, Any] = {"tol": self.tolerance, "max_iter": self.max_iterations,
                                   "print_level": 5 if self.verbose else 0, "mu_init": self.mu_init}
         fatrop.update(self.options)
         return {**common, "structure_detection": "manual", **nlp.structure, "fatrop": fatrop}
+
+    @property
+    def assembles_derivatives(self) -> bool:
+        """Whether the solver takes the NLP's derivatives assembled from its stages (IPOPT; fatrop's
+        interface assembles them itself)."""
+        return self.choice is SolverChoice.IPOPT
 
     @property
     def warm_options(self) -> bool:
@@ -231,5 +218,5 @@ class Solver:
 
     def describe(self) -> str:
         """One line for reports."""
-        compiled = ", compiled stages" if self.compiled else ""
+        compiled = ", virtual machine" if self.compiled is False else ""
         return f"{self.choice.value} ({self.hessian.value} Hessian, tol {self.tolerance:g}{compiled})"

@@ -3,15 +3,16 @@
 A transcription turns one interval of a :class:`~.phases.Phase` into an :class:`Interval`, two CasADi
 Functions of the state ``z`` at the start of the interval, the control ``w`` (constant over the interval),
 the helper states ``h`` (collocation states, ``n_helpers`` vectors of ``nz`` stacked), the phase globals
-``g`` (``g[0]`` the phase duration) and the NLP parameters ``q``:
+``g`` (``g[0]`` the phase duration), the NLP parameters ``q`` and the interval's share ``r`` of its phase:
 
-* ``fn(z, w, h, g, q) -> (z_end, eq, c_int)``: the state at the end of the interval, the equality residuals
-  the helpers must satisfy (``eq = 0``) and the path constraints at the interval's interior points;
-* ``quad(z, w, h, g, q) -> quad``: the integrals of the objective's integrands over the interval (a separate
-  function, so that evaluating the objective and its gradient does not evaluate the constraints).
+* ``fn(z, w, h, g, q, r) -> (z_end, eq, c_int)``: the state at the end of the interval, the equality
+  residuals the helpers must satisfy (``eq = 0``) and the path constraints at the interval's interior points;
+* ``quad(z, w, h, g, q, r) -> quad``: the integrals of the objective's integrands over the interval (a
+  separate function, so that evaluating the objective and its gradient does not evaluate the constraints).
 
-The interval length is ``g[0] / n`` for a phase of ``n`` intervals. :class:`~.nlp.LaunchNLP` chains the
-intervals (``z_{k+1} = z_end``) and adds the path constraints at the nodes.
+The interval length is ``r g[0]``, ``r = 1 / n`` for a phase of ``n`` equal intervals. ``r`` is an input
+rather than a constant so that one compiled stage function serves every ``N`` (:mod:`~.nlp`).
+:class:`~.nlp.LaunchNLP` chains the intervals (``z_{k+1} = z_end``) and adds the path constraints at the nodes.
 
 * :class:`MultipleShooting`: ``z_end`` from ``steps`` classical Runge-Kutta steps of the exported function
   (:attr:`Integration.RK4`), or from CVODES (:attr:`Integration.CVODES`, variable step, sensitivities by
@@ -84,9 +85,9 @@ class Interval:
     Attributes
     ----------
     fn : casadi.Function
-        ``(z, w, h, g, q) -> (z_end, eq, c_int)``.
+        ``(z, w, h, g, q, r) -> (z_end, eq, c_int)``.
     quad : casadi.Function
-        ``(z, w, h, g, q) -> quad``.
+        ``(z, w, h, g, q, r) -> quad``.
     n_helpers : int
         Helper state vectors per interval.
     helper_tau : tuple of float
@@ -112,15 +113,13 @@ class Transcription(Protocol):
     N: int
     braking_intervals: int | None
 
-    def interval(self, phase: Phase, n: int, *, braking: bool = False) -> Interval:
-        """The interval of ``phase`` split into ``n`` intervals (``braking``: the braking phase).
+    def interval(self, phase: Phase, *, braking: bool = False) -> Interval:
+        """One interval of ``phase`` (``braking``: the braking phase).
 
         Parameters
         ----------
         phase : Phase
             The phase to transcribe.
-        n : int
-            Number of intervals.
         braking : bool
             Whether it is the braking phase.
         """
@@ -149,9 +148,12 @@ def braking_count(transcription: Transcription) -> int:
     return transcription.braking_intervals
 
 
-def _symbols(phase: Phase, n_helpers: int) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+def _symbols(phase: Phase, n_helpers: int) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
     return (ca.SX.sym("z", phase.nz), ca.SX.sym("w", phase.nw), ca.SX.sym("h", phase.nz * n_helpers),
-            ca.SX.sym("g", phase.ng), NLP_Q.casadi_sym(ca.SX))
+            ca.SX.sym("g", phase.ng), NLP_Q.casadi_sym(ca.SX), ca.SX.sym("r"))
+
+
+_NAMES = ["z", "w", "h", "g", "q", "r"]
 
 
 @dataclass(frozen=True)
@@ -195,23 +197,21 @@ class MultipleShooting:
         detail = f"RK4 x {self.steps}" if self.integration is Integration.RK4 else "CVODES"
         return f"multiple shooting ({detail}), N = {self.N}"
 
-    def interval(self, phase: Phase, n: int, *, braking: bool = False) -> Interval:
-        """The interval of ``phase`` split into ``n`` intervals.
+    def interval(self, phase: Phase, *, braking: bool = False) -> Interval:
+        """One interval of ``phase``.
 
         Parameters
         ----------
         phase : Phase
             The phase.
-        n : int
-            Its number of intervals.
         braking : bool
             Whether it is the braking phase (``braking_steps`` Runge-Kutta steps instead of ``steps``).
         """
         if self.integration is Integration.CVODES:
-            return self._cvodes(phase, n)
+            return self._cvodes(phase)
         steps = self.braking_steps if braking else self.steps
-        z, w, h, g, q = _symbols(phase, 0)
-        dt = g[0] / (n * steps)
+        z, w, h, g, q, r = _symbols(phase, 0)
+        dt = r * g[0] / steps
 
         def f(state: ca.SX) -> ca.SX:
             return ca.vertcat(phase.rhs(state[: phase.nz], w, q), phase.integrand(state[: phase.nz], w, q))
@@ -235,30 +235,28 @@ class MultipleShooting:
                 c_int.append(phase.path(end[: phase.nz], g, q))
                 tau.append((step + 1.0) / steps)
             s, k1 = end, k_end
-        names = ["z", "w", "h", "g", "q"]
-        fn = ca.Function(f"{phase.name}_ms", [z, w, h, g, q], [s[: phase.nz], ca.SX(0, 1), ca.vertcat(*c_int)],
-                         names, ["z_end", "eq", "c_int"])
-        quad = ca.Function(f"{phase.name}_ms_quad", [z, w, h, g, q], [s[phase.nz:]], names, ["quad"])
+        fn = ca.Function(f"{phase.name}_ms", [z, w, h, g, q, r], [s[: phase.nz], ca.SX(0, 1), ca.vertcat(*c_int)],
+                         _NAMES, ["z_end", "eq", "c_int"])
+        quad = ca.Function(f"{phase.name}_ms_quad", [z, w, h, g, q, r], [s[phase.nz:]], _NAMES, ["quad"])
         return Interval(fn, quad, 0, (), tuple(tau), True)
 
-    def _cvodes(self, phase: Phase, n: int) -> Interval:
-        z, w, h, g, q = _symbols(phase, 0)
-        duration = ca.SX.sym("T")
-        par = ca.vertcat(w, duration, q)
-        dae = {"x": z, "p": par, "ode": duration / n * phase.rhs(z, w, q),
-               "quad": duration / n * phase.integrand(z, w, q)}
+    def _cvodes(self, phase: Phase) -> Interval:
+        z, w, h, g, q, r = _symbols(phase, 0)
+        dt = ca.SX.sym("dt")  # the interval length
+        par = ca.vertcat(w, dt, q)
+        dae = {"x": z, "p": par, "ode": dt * phase.rhs(z, w, q), "quad": dt * phase.integrand(z, w, q)}
         # Output at the interior points too, where the path constraints hold between the nodes.
         grid = [*_CVODES_INTERIOR, 1.0]
         integrator = ca.integrator(f"{phase.name}_cvodes", "cvodes", dae, 0.0, grid,
                                    {"abstol": 1e-10, "reltol": 1e-8})
-        zm, wm, hm, gm, qm = (ca.MX.sym(name, s.sparsity()) for name, s in zip("zwhgq", (z, w, h, g, q), strict=True))
-        res = integrator(x0=zm, p=ca.vertcat(wm, gm[0], qm))
+        zm, wm, hm, gm, qm, rm = (ca.MX.sym(name, s.sparsity())
+                                  for name, s in zip(_NAMES, (z, w, h, g, q, r), strict=True))
+        res = integrator(x0=zm, p=ca.vertcat(wm, rm * gm[0], qm))
         xf = res["xf"]
         c_int = ca.vertcat(*[phase.path(xf[:, j], gm, qm) for j in range(len(_CVODES_INTERIOR))])
-        names = ["z", "w", "h", "g", "q"]
-        fn = ca.Function(f"{phase.name}_ms_cvodes", [zm, wm, hm, gm, qm], [xf[:, -1], ca.MX(0, 1), c_int],
-                         names, ["z_end", "eq", "c_int"])
-        quad = ca.Function(f"{phase.name}_ms_cvodes_quad", [zm, wm, hm, gm, qm], [res["qf"][:, -1]], names,
+        fn = ca.Function(f"{phase.name}_ms_cvodes", [zm, wm, hm, gm, qm, rm], [xf[:, -1], ca.MX(0, 1), c_int],
+                         _NAMES, ["z_end", "eq", "c_int"])
+        quad = ca.Function(f"{phase.name}_ms_cvodes_quad", [zm, wm, hm, gm, qm, rm], [res["qf"][:, -1]], _NAMES,
                            ["quad"])
         return Interval(fn, quad, 0, (), _CVODES_INTERIOR, False)
 
@@ -297,25 +295,23 @@ class DirectCollocation:
         """One line for reports."""
         return f"direct collocation ({self.scheme.value}, degree {self.degree}), N = {self.N}"
 
-    def interval(self, phase: Phase, n: int, *, braking: bool = False) -> Interval:
-        """The interval of ``phase`` split into ``n`` intervals.
+    def interval(self, phase: Phase, *, braking: bool = False) -> Interval:
+        """One interval of ``phase``.
 
         Parameters
         ----------
         phase : Phase
             The phase.
-        n : int
-            Its number of intervals.
         braking : bool
             Whether it is the braking phase (no difference for collocation, which is A-stable).
         """
         d = self.degree
         tau = [float(t) for t in ca.collocation_points(d, self.scheme.value)]
         c, dvec, b = (np.array(m, dtype=float) for m in ca.collocation_coeff(tau))
-        z, w, h, g, q = _symbols(phase, d)
+        z, w, h, g, q, r = _symbols(phase, d)
         helpers = ca.reshape(h, phase.nz, d)
         points = ca.horzcat(z, helpers)
-        dt = g[0] / n
+        dt = r * g[0]
         slopes = ca.mtimes(points, ca.DM(c))  # d/dtau of the polynomial at the collocation points
         eq, quad, c_int = [], ca.SX.zeros(3), []
         interior = [j for j in range(d) if tau[j] < 1.0 - 1e-12]
@@ -326,10 +322,9 @@ class DirectCollocation:
             if j in interior:
                 c_int.append(phase.path(zj, g, q))
         z_end = ca.mtimes(points, ca.DM(dvec.ravel()))
-        names = ["z", "w", "h", "g", "q"]
-        fn = ca.Function(f"{phase.name}_dc", [z, w, h, g, q], [z_end, ca.vertcat(*eq), ca.vertcat(*c_int)], names,
-                         ["z_end", "eq", "c_int"])
-        quad_fn = ca.Function(f"{phase.name}_dc_quad", [z, w, h, g, q], [quad], names, ["quad"])
+        fn = ca.Function(f"{phase.name}_dc", [z, w, h, g, q, r], [z_end, ca.vertcat(*eq), ca.vertcat(*c_int)],
+                         _NAMES, ["z_end", "eq", "c_int"])
+        quad_fn = ca.Function(f"{phase.name}_dc_quad", [z, w, h, g, q, r], [quad], _NAMES, ["quad"])
         return Interval(fn, quad_fn, d, tuple(tau), tuple(tau[j] for j in interior), True)
 
 

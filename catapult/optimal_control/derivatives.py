@@ -1,0 +1,332 @@
+"""The NLP's derivatives assembled from its stages: constraint Jacobian, objective gradient, Lagrangian Hessian.
+
+Every stage of :class:`~.nlp.LaunchNLP` (a powered interval, the release node, a braking interval, the stop
+node) depends on its own variables ``v = [X, U]`` only, the parameters ``q`` and constants ``c`` (scales,
+the interval's share of its phase). Its constraint rows ``R(v)`` and its part ``o(v)`` of the objective
+therefore give the NLP's derivatives block by block:
+
+* the constraint Jacobian: ``dR/dv`` of each stage placed at the stage's rows and columns, and ``+1`` where a
+  gap-closing row ``X_{k+1} - pred_k`` meets the next stage's state;
+* the objective gradient: ``do/dv`` of each stage at its columns, plus the gradient of the terms linear in
+  ``w`` (the epigraph slack and the duration of the first stage);
+* the Hessian of the Lagrangian ``lam_f f + lam_g' g``: block diagonal, the upper triangle of
+  ``d^2 (lam_f o + mu' R) / dv^2`` of each stage with ``mu`` its rows' multipliers (negated on the ``pred``
+  rows, which enter ``g`` with a minus sign; zero on rows a stage computes but ``g`` leaves out).
+
+A :class:`StageFamily` holds, for all the stages of one kind, the functions ``(R, o)``, ``dR/dv``, ``do/dv``
+and the Hessian as SX functions (compiled together into one library of the compiled-function cache,
+:mod:`catapult.compiled`); :class:`Assembly` maps them over the stages and places the nonzeros with one
+precomputed permutation per matrix. Handed to ``casadi.nlpsol`` as its ``grad_f``, ``jac_g`` and ``hess_lag``
+Functions they replace CasADi's generic assembly of sparse derivatives through the mapped stage functions,
+whose sparse bookkeeping cost more than the stages' compiled derivatives themselves. The values are the same
+(``tests/test_optimal_control_derivatives.py`` compares them with CasADi's own to 1e-12).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from catapult.compiled import compile_functions
+
+__all__ = ["STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
+
+#: Compiler flags of the stage libraries: their Hessians are large (a Radau stage's is about 50,000
+#: instructions), and -O1 compiles them in about half the time of -O2 for most of the speed (-O0 compiles in
+#: a third of -O1's time and runs 9x slower).
+STAGE_FLAGS: tuple[str, ...] = ("-O1",)
+
+
+@dataclass(frozen=True)
+class StageFamily:
+    """The functions of one kind of stage (see the module docstring), all ``(X, U, q, c, ...)``.
+
+    Attributes
+    ----------
+    name : str
+        E.g. ``"powered_stage"``.
+    fn : casadi.Function
+        ``(X, U, q, c) -> (R, o)``: the stage's constraint rows and objective part.
+    jac : casadi.Function
+        ``(X, U, q, c) -> dR/dv`` (sparse).
+    grad : casadi.Function
+        ``(X, U, q, c) -> do/dv`` (dense column).
+    hess : casadi.Function
+        ``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)`` (sparse).
+    n_rows, n_vars : int
+        Sizes of ``R`` and ``v``.
+    """
+
+    name: str
+    fn: ca.Function
+    jac: ca.Function
+    grad: ca.Function
+    hess: ca.Function
+    n_rows: int
+    n_vars: int
+
+    @classmethod
+    def build(cls, name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, c: ca.SX | ca.MX,
+              rows: ca.SX | ca.MX, objective: ca.SX | ca.MX, *, compiled: bool | None,
+              differentiable: bool = False) -> StageFamily:
+        """The family of the stage whose rows and objective part are the expressions given.
+
+        Parameters
+        ----------
+        name : str
+            The family's name (its Functions are ``name``, ``name_jac``, ``name_grad``, ``name_hess``).
+        X, U, q, c : casadi.SX or casadi.MX
+            The stage's inputs: state, control (together ``v``, differentiated), parameters and constants.
+        rows : casadi.SX or casadi.MX
+            ``R(v)``, a column.
+        objective : casadi.SX or casadi.MX
+            ``o(v)``, a scalar.
+        compiled : bool or None
+            Compile the four SX functions into one library (:func:`catapult.compiled.compile_functions`, flags
+            :data:`STAGE_FLAGS`); None follows ``CATAPULT_COMPILE``. MX families (an integrator inside) are
+            never compiled.
+        differentiable : bool
+            ``fn`` is also differentiated by CasADi (a solver that assembles the NLP's derivatives itself, as
+            fatrop's interface does): its Jacobian, reverse derivative and that one's Jacobian are compiled
+            with it, and CasADi builds forward derivatives from its sparse Jacobian (``enable_forward``
+            False, ``q`` and ``c`` not differentiated: several times cheaper for the 6-DOF model).
+        """
+        sym = type(X)
+        if sym is ca.SX:  # cart_ode and cart_outputs share the solve for nu_dot: merge it. (Merging the
+            # derivatives too saves 8 % of their instructions and costs 4x the set-up.)
+            rows, objective = ca.cse([rows, objective])
+        v = ca.vertcat(X, U)
+        lam_f, mu = sym.sym("lam_f"), sym.sym("mu", rows.numel())
+        jac = ca.jacobian(rows, v)
+        grad = ca.gradient(objective, v) if objective.numel() else sym.zeros(v.numel())
+        hess = ca.triu(ca.hessian(lam_f * objective + ca.dot(mu, rows), v)[0])
+        names = ["X", "U", "q", "c"]
+        diff_in = [True, True, False, False]
+        opts = {"enable_forward": False, "is_diff_in": diff_in,
+                "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * 4}}
+        fns = [ca.Function(name, [X, U, q, c], [rows, objective], names, ["R", "o"],
+                           opts if differentiable and sym is ca.SX else {}),
+               ca.Function(f"{name}_jac", [X, U, q, c], [jac], names, ["jac"]),
+               ca.Function(f"{name}_grad", [X, U, q, c], [ca.densify(grad)], names, ["grad"]),
+               ca.Function(f"{name}_hess", [X, U, q, c, lam_f, mu], [hess], [*names, "lam_f", "mu"], ["hess"])]
+        if sym is ca.SX:
+            fns = compile_functions(fns, compiled=compiled, flags=STAGE_FLAGS, second_order=[name] if differentiable
+                                    else (), label=f"the NLP stage {name} and its derivatives")
+        return cls(name, *fns, n_rows=int(rows.numel()), n_vars=int(v.numel()))
+
+
+@dataclass
+class StageUse:
+    """The stages of one family in the NLP.
+
+    Attributes
+    ----------
+    family : StageFamily
+        Their functions.
+    X, U : casadi.MX
+        Their states and controls, one column per stage (parts of ``w``).
+    c : casadi.DM
+        Their constants (the same for every stage of the family).
+    columns : numpy.ndarray
+        ``(n_vars, n)``: the position in ``w`` of each entry of ``v`` of each stage.
+    rows : numpy.ndarray
+        ``(n_rows, n)``: the row of ``g`` of each entry of ``R`` of each stage, -1 where ``g`` leaves it out.
+    sign : numpy.ndarray
+        ``(n_rows,)``: how each entry of ``R`` enters ``g`` (-1 for the ``pred`` rows).
+    """
+
+    family: StageFamily
+    X: ca.MX
+    U: ca.MX
+    c: ca.DM
+    columns: np.ndarray
+    rows: np.ndarray
+    sign: np.ndarray
+    _out: tuple[ca.MX, ca.MX] | None = field(default=None, init=False, repr=False)
+
+    @property
+    def n(self) -> int:
+        """Stages of the family."""
+        return int(self.columns.shape[1])
+
+    def call(self, fn: ca.Function, q: ca.MX, *extra: ca.MX, threads: int = 1) -> list[ca.MX]:
+        """``fn`` over the stages (mapped when there are several).
+
+        Parameters
+        ----------
+        fn : casadi.Function
+            One of the family's functions.
+        q : casadi.MX
+            The NLP's parameters.
+        *extra : casadi.MX
+            Further inputs after ``c`` (``lam_f`` and ``mu`` of the Hessian).
+        threads : int
+            Threads of the map.
+        """
+        f = fn if self.n == 1 else fn.map(self.n, "thread", threads) if threads > 1 else fn.map(self.n, "serial")
+        out = f(self.X, self.U, q, self.c, *extra)
+        return list(out) if isinstance(out, tuple | list) else [out]
+
+    def outputs(self, q: ca.MX, threads: int = 1) -> tuple[ca.MX, ca.MX]:
+        """``R`` (``n_rows x n``) and ``o`` (``1 x n``) of the stages, built once.
+
+        Parameters
+        ----------
+        q : casadi.MX
+            The NLP's parameters.
+        threads : int
+            Threads of the map.
+        """
+        if self._out is None:
+            R, o = self.call(self.family.fn, q, threads=threads)
+            self._out = (R, o)
+        return self._out
+
+
+def _place(n_row: int, n_col: int, rows: np.ndarray, cols: np.ndarray, src: np.ndarray,
+           sign: np.ndarray) -> tuple[ca.Sparsity, np.ndarray, np.ndarray]:
+    """The sparsity of the entries ``(rows, cols)`` and, in its nonzero order, their sources and signs."""
+    order = np.lexsort((rows, cols))
+    rows, cols, src, sign = rows[order], cols[order], src[order], sign[order]
+    if rows.size > 1 and np.any((np.diff(cols) == 0) & (np.diff(rows) == 0)):
+        raise AssertionError("two stages place a derivative at the same entry")
+    colind = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=n_col))]).astype(int)
+    return ca.Sparsity(n_row, n_col, colind.tolist(), rows.astype(int).tolist()), src, sign
+
+
+class Assembly:
+    """``g``, ``f`` and their derivatives from the stages (see the module docstring).
+
+    Parameters
+    ----------
+    uses : list of StageUse
+        Every stage of the NLP, by family.
+    w, q : casadi.MX
+        The decision vector and the parameters.
+    gap_rows, gap_cols : numpy.ndarray
+        The ``+1`` entries of the Jacobian: each gap-closing row and the position in ``w`` of the next stage's
+        state it closes on.
+    linear : casadi.MX
+        The part of the objective outside the stages (linear in ``w``).
+    n_g : int
+        Rows of ``g``.
+    threads : int
+        Threads evaluating the mapped stage functions.
+    """
+
+    def __init__(self, uses: list[StageUse], w: ca.MX, q: ca.MX, gap_rows: np.ndarray, gap_cols: np.ndarray,
+                 linear: ca.MX, n_g: int, *, threads: int = 1) -> None:
+        self.uses, self.w, self.q, self.linear, self.threads = uses, w, q, linear, int(threads)
+        self.n_w, self.n_g = int(w.numel()), int(n_g)
+        self.gap_rows, self.gap_cols = np.asarray(gap_rows, dtype=int), np.asarray(gap_cols, dtype=int)
+        self._check_rows()
+
+    def _check_rows(self) -> None:
+        rows = np.concatenate([u.rows[u.rows >= 0] for u in self.uses])
+        if np.unique(rows).size != rows.size or rows.size != self.n_g or rows.min() != 0:
+            raise AssertionError("the stages' rows do not cover the constraints exactly once")
+
+    # -- values -----------------------------------------------------------------------------------------
+
+    def g(self) -> ca.MX:
+        """The constraints: ``sign R`` at each stage's rows plus the next state on the gap rows."""
+        parts, index, signs, offset = [], [], [], 0
+        for u in self.uses:
+            R, _ = u.outputs(self.q, self.threads)
+            keep = u.rows.ravel(order="F") >= 0
+            parts.append(ca.vec(R))
+            index.append(offset + np.flatnonzero(keep))
+            signs.append(np.tile(u.sign, u.n)[keep])
+            offset += u.rows.size
+        rows = np.concatenate([u.rows.ravel(order="F")[u.rows.ravel(order="F") >= 0] for u in self.uses])
+        src = np.concatenate(index)
+        sign = np.concatenate(signs)
+        values = ca.vertcat(*parts)
+        g_rows = np.empty(self.n_g, dtype=int)
+        g_sign = np.empty(self.n_g)
+        g_rows[rows], g_sign[rows] = src, sign
+        g = values[g_rows.tolist()] * ca.DM(g_sign)
+        # the +1 entries: the next stage's state on every gap row
+        lift = ca.DM(ca.Sparsity.triplet(self.n_g, self.n_w, self.gap_rows.tolist(), self.gap_cols.tolist()),
+                     1.0)
+        return g + ca.mtimes(lift, self.w)
+
+    def f(self) -> ca.MX:
+        """The objective: the linear part and every stage's part."""
+        return self.linear + sum(ca.sum2(u.outputs(self.q, self.threads)[1]) for u in self.uses)
+
+    # -- derivatives ------------------------------------------------------------------------------------
+
+    def jac_g(self) -> ca.Function:
+        """``(x, p) -> (g, jac)``: the constraint Jacobian (for ``nlpsol``'s ``jac_g``)."""
+        rows, cols, src, sign, parts, offset = [], [], [], [], [], 0
+        for u in self.uses:
+            sp = u.family.jac.sparsity_out(0)
+            r, c = np.array(sp.get_triplet())
+            e = sp.nnz()
+            keep_rows = u.rows[r, :]  # (e, n)
+            for i in range(u.n):
+                keep = keep_rows[:, i] >= 0
+                rows.append(keep_rows[keep, i])
+                cols.append(u.columns[c[keep], i])
+                src.append(offset + i * e + np.flatnonzero(keep))
+                sign.append(u.sign[r[keep]])
+            (J,) = u.call(u.family.jac, self.q, threads=self.threads)
+            parts.append(J.nz[:])
+            offset += e * u.n
+        one = offset
+        rows.append(self.gap_rows)
+        cols.append(self.gap_cols)
+        src.append(np.full(self.gap_rows.size, one))
+        sign.append(np.ones(self.gap_rows.size))
+        sp, src_, sign_ = _place(self.n_g, self.n_w, *(np.concatenate(a) for a in (rows, cols, src, sign)))
+        values = ca.vertcat(*parts, ca.MX(1.0))
+        nz = values[src_.tolist()] * ca.DM(sign_)
+        return ca.Function("nlp_jac_g", [self.w, self.q], [self.g(), ca.MX(sp, nz)], ["x", "p"], ["g", "jac"])
+
+    def grad_f(self) -> ca.Function:
+        """``(x, p) -> (f, grad)``: the objective gradient (for ``nlpsol``'s ``grad_f``)."""
+        grad = ca.densify(ca.gradient(self.linear, self.w))
+        for u in self.uses:
+            (G,) = u.call(u.family.grad, self.q, threads=self.threads)
+            scatter = ca.DM(ca.Sparsity.triplet(self.n_w, u.columns.size, u.columns.ravel(order="F").tolist(),
+                                                list(range(u.columns.size))), 1.0)
+            grad = grad + ca.mtimes(scatter, ca.vec(G))
+        return ca.Function("nlp_grad_f", [self.w, self.q], [self.f(), grad], ["x", "p"], ["f", "grad"])
+
+    def hess_lag(self) -> ca.Function:
+        """``(x, p, lam_f, lam_g) -> hess``: upper triangle of the Lagrangian's Hessian (``hess_lag``)."""
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.n_g)
+        padded = ca.vertcat(lam_g, ca.MX(0.0))
+        rows, cols, src, parts, offset = [], [], [], [], 0
+        for u in self.uses:
+            index = np.where(u.rows >= 0, u.rows, self.n_g)
+            mu = ca.reshape(padded[index.ravel(order="F").tolist()], u.family.n_rows, u.n)
+            mu = mu * ca.repmat(ca.DM(u.sign), 1, u.n)
+            (H,) = u.call(u.family.hess, self.q, lam_f, mu, threads=self.threads)
+            sp = u.family.hess.sparsity_out(0)
+            r, c = np.array(sp.get_triplet())
+            e = sp.nnz()
+            for i in range(u.n):
+                rows.append(u.columns[r, i])
+                cols.append(u.columns[c, i])
+                src.append(offset + i * e + np.arange(e))
+            parts.append(H.nz[:])
+            offset += e * u.n
+        rows_, cols_ = np.concatenate(rows), np.concatenate(cols)
+        upper = rows_ <= cols_  # a stage's upper triangle stays upper when its variables keep their order
+        if not np.all(upper):
+            rows_, cols_ = np.minimum(rows_, cols_), np.maximum(rows_, cols_)
+        src_all = np.concatenate(src)
+        sp, src_, _ = _place(self.n_w, self.n_w, rows_, cols_, src_all, np.ones(src_all.size))
+        nz = ca.vertcat(*parts)[src_.tolist()]
+        return ca.Function("nlp_hess_l", [self.w, self.q, lam_f, lam_g], [ca.MX(sp, nz)],
+                           ["x", "p", "lam_f", "lam_g"], ["hess"])
+
+    def options(self) -> dict[str, ca.Function | bool]:
+        """The ``casadi.nlpsol`` options that hand it these derivatives (and keep it from differentiating the
+        stage functions itself: ``no_nlp_grad``, the Lagrangian's gradient, which IPOPT does not need; its
+        bound multipliers come from IPOPT)."""
+        return {"grad_f": self.grad_f(), "jac_g": self.jac_g(), "hess_lag": self.hess_lag(), "no_nlp_grad": True}
