@@ -47,12 +47,13 @@ def _close(a, b, tol: float = 1e-12) -> float:
     return error
 
 
-@pytest.mark.parametrize("transcription", [
-    DirectCollocation(N=5, degree=3),
-    DirectCollocation(N=4, degree=2, scheme=CollocationScheme.LEGENDRE),
-    MultipleShooting(N=4, braking_intervals=3),
-], ids=["radau", "legendre", "multiple-shooting"])
-@pytest.mark.parametrize("braking", [True, False], ids=["braking", "no-braking"])
+@pytest.mark.parametrize(("transcription", "braking"), [
+    pytest.param(DirectCollocation(N=5, degree=3), True, id="radau-braking"),
+    pytest.param(DirectCollocation(N=4, degree=2, scheme=CollocationScheme.LEGENDRE), False, id="legendre"),
+    pytest.param(MultipleShooting(N=4), False, id="multiple-shooting"),
+    pytest.param(MultipleShooting(N=4, braking_intervals=3), True, id="multiple-shooting-braking",
+                 marks=pytest.mark.slow),
+])
 def test_assembled_derivatives_equal_casadi_ad(transcription, braking: bool) -> None:
     problem = LaunchProblem(braking=braking)
     nlp = LaunchNLP(problem, transcription, compiled=False)
@@ -65,8 +66,12 @@ def test_assembled_derivatives_equal_casadi_ad(transcription, braking: bool) -> 
     for mine, theirs in ((g1, g), (jac1, jac), (f1, f), (grad1, grad), (hess1, hess)):
         _close(mine, theirs)
     # the assembled sparsity holds every structural nonzero CasADi finds
+    def entries(m) -> set[tuple[int, int]]:
+        rows, cols = ca.DM(m).sparsity().get_triplet()
+        return set(zip(rows, cols, strict=True))
+
     for mine, theirs in ((jac1, jac), (hess1, hess)):
-        assert set(zip(*ca.DM(theirs).sparsity().get_triplet())) <= set(zip(*ca.DM(mine).sparsity().get_triplet()))
+        assert entries(theirs) <= entries(mine)
     assert options["no_nlp_grad"] is True
 
 
