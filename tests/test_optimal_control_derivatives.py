@@ -105,5 +105,6 @@ def test_compiled_stage_libraries_equal_the_virtual_machine() -> None:
     w, q, lam_f, lam_g = _point(vm, problem, seed=7)
     ref, mine = vm.derivative_options(), fast.derivative_options()
     for name, args in (("jac_g", (w, q)), ("grad_f", (w, q)), ("hess_lag", (w, q, lam_f, lam_g))):
-        for a, b in zip(np.atleast_1d(mine[name](*args)), np.atleast_1d(ref[name](*args)), strict=True):
-            _close(a, b)
+        a, b = mine[name](*args), ref[name](*args)
+        for x, y in zip(a if isinstance(a, tuple) else (a,), b if isinstance(b, tuple) else (b,), strict=True):
+            _close(x, y)
