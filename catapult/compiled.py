@@ -64,6 +64,7 @@ import tempfile
 import time
 import warnings
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cache
@@ -75,7 +76,7 @@ from contract.atomic import write_text_atomic
 
 __all__ = [
     "DEFAULT_FLAGS", "CompileWarning", "Compiler", "cache_folder", "compilation_enabled", "compile_c_source",
-    "compile_functions", "compiled", "entry_paths", "reset_warnings",
+    "compile_functions", "compile_many", "compiled", "entry_paths", "reset_warnings",
 ]
 
 #: Optimisation flags used when neither the keyword nor ``CATAPULT_CFLAGS`` gives any.
@@ -358,33 +359,120 @@ def compile_functions(functions: Sequence[ca.Function], *, derivatives: bool | S
         The loaded Functions, in the given order, with the same names, inputs and outputs; the given ones
         when compilation is off or impossible (then with one :class:`CompileWarning`).
     """
-    functions = list(functions)
-    names = [f.name() for f in functions]
+    return compile_many([dict(functions=functions, derivatives=derivatives, second_order=second_order,
+                              compiled=compiled, cache_dir=cache_dir, flags=flags, label=label,
+                              external_options=external_options)])[0]
+
+
+@dataclass
+class _Plan:
+    """One library to load or build (see :func:`compile_many`)."""
+
+    make: Callable[[], list[ca.Function]]
+    names: list[str]
+    key: str
+    compiler: Compiler
+    folder: Path
+    label: str
+    with_jacobian: list[str]
+    second: list[str]
+    external_options: dict
+    result: list[ca.Function] | None = None  # set when the build failed (the given Functions)
+    source: str | None = None
+
+    def generate(self) -> str:
+        return _generate(self.make(), self.with_jacobian, self.second)
+
+
+def _plan(functions: Sequence[ca.Function] | Callable[[], Sequence[ca.Function]], *,
+          names: Sequence[str] | None = None, key_payload: Sequence[str] | None = None,
+          derivatives: bool | Sequence[str] = False, second_order: Sequence[str] = (),
+          compiled: bool | None = None, cache_dir: str | os.PathLike[str] | None = None,
+          flags: Sequence[str] | None = None, label: str | None = None,
+          external_options: dict | None = None) -> _Plan | list[ca.Function]:
+    """The library of ``functions``, or the Functions themselves when compilation is off or impossible."""
+    if callable(functions):
+        if names is None or key_payload is None:
+            raise ValueError("functions given as a callable: expected names and key_payload too")
+        make = cache(lambda: list(functions()))
+    else:
+        given = list(functions)
+        make = cache(lambda: given)
+        names = [f.name() for f in given]
+    names = list(names)
     if len(set(names)) != len(names):
         raise ValueError(f"functions = {names}: expected distinct Function names")
-    if not functions or not compilation_enabled(compiled):
-        return functions
+    if not names or not compilation_enabled(compiled):
+        return make()
     compiler = Compiler.from_environment(flags)
+    label = label or ", ".join(names)
     if compiler.executable is None:
-        return _fallback(functions, f"no C compiler ({_missing(compiler)})", "no-compiler",
-                         label or ", ".join(names))
+        return _fallback(make(), f"no C compiler ({_missing(compiler)})", "no-compiler", label)
     with_jacobian = sorted(names if derivatives is True else [] if derivatives is False else derivatives)
     second = sorted(second_order)
     for field, chosen in (("derivatives", with_jacobian), ("second_order", second)):
         unknown = set(chosen) - set(names)
         if unknown:
             raise ValueError(f"{field} = {sorted(unknown)}: expected names among {names}")
-    key = _key([f.serialize() for f in functions], compiler, ",".join(with_jacobian) + ";" + ",".join(second))
+    payload = list(key_payload) if key_payload is not None else [f.serialize() for f in make()]
+    if key_payload is not None:
+        payload.append("names=" + ",".join(names))
+    key = _key(payload, compiler, ",".join(with_jacobian) + ";" + ",".join(second))
+    return _Plan(make, names, key, compiler, cache_folder(cache_dir), label, with_jacobian, second,
+                 dict(external_options or {}))
 
-    def make_source() -> str:
-        return _generate(functions, with_jacobian, second)
 
-    try:
-        so = _library(key, None, make_source, names, compiler, cache_folder(cache_dir),
-                      label or ", ".join(names))
-        return [ca.external(name, str(so), dict(external_options or {})) for name in names]
-    except (_BuildError, RuntimeError, OSError) as exc:
-        return _fallback(functions, f"compiling failed ({exc})", "build-failed", label or ", ".join(names))
+def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
+    """Several :func:`compile_functions` calls at once: the libraries missing from the cache are built
+    concurrently, one compiler process per core (their C is generated first, one after the other).
+
+    Parameters
+    ----------
+    jobs : sequence of dict
+        The keywords of one :func:`compile_functions` call each (``functions`` included). ``functions`` may
+        also be a callable returning them, with ``names`` (theirs) and ``key_payload`` (strings that determine
+        them, hashed into the key in place of the serialised Functions): the callable is then called only when
+        the library must be built (or cannot be), which saves building large Functions whose library is
+        already in the cache.
+
+    Returns
+    -------
+    list of list of casadi.Function
+        What each call would return, in order.
+    """
+    plans = [_plan(**job) for job in jobs]
+    todo = [p for p in plans if isinstance(p, _Plan) and not _valid(*entry_paths(p.folder, p.key), p.names)]
+    for plan in todo:
+        plan.source = plan.generate()
+
+    def library(plan: _Plan) -> Path | None:
+        try:
+            return _library(plan.key, plan.source, plan.generate, plan.names, plan.compiler, plan.folder,
+                            plan.label)
+        except (_BuildError, RuntimeError, OSError) as exc:
+            plan.result = _fallback(plan.make(), f"compiling failed ({exc})", "build-failed", plan.label)
+            return None
+
+    built = [p for p in plans if isinstance(p, _Plan)]
+    workers = max(1, min(len(todo), os.cpu_count() or 1))
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:  # each thread waits on its compiler process
+            paths = dict(zip(map(id, built), pool.map(library, built), strict=True))
+    else:
+        paths = {id(p): library(p) for p in built}
+    out: list[list[ca.Function]] = []
+    for plan in plans:
+        if not isinstance(plan, _Plan):
+            out.append(plan)
+        elif plan.result is not None:
+            out.append(plan.result)
+        else:
+            so = paths[id(plan)]
+            try:
+                out.append([ca.external(name, str(so), plan.external_options) for name in plan.names])
+            except RuntimeError as exc:
+                out.append(_fallback(plan.make(), f"loading failed ({exc})", "build-failed", plan.label))
+    return out
 
 
 def compiled(function: ca.Function, **options) -> ca.Function:

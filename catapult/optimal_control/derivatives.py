@@ -24,12 +24,15 @@ whose sparse bookkeeping cost more than the stages' compiled derivatives themsel
 
 from __future__ import annotations
 
+import hashlib
+import inspect
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
-from catapult.compiled import compile_functions
+from catapult.compiled import compile_many
 
 __all__ = ["STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
 
@@ -39,39 +42,64 @@ __all__ = ["STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
 STAGE_FLAGS: tuple[str, ...] = ("-O1",)
 
 
-@dataclass(frozen=True)
 class StageFamily:
     """The functions of one kind of stage (see the module docstring), all ``(X, U, q, c, ...)``.
 
-    Attributes
+    Made by :meth:`build`; the derivatives are built on first use (or never, when :meth:`compile_all` finds
+    their library in the cache).
+
+    Parameters
     ----------
     name : str
         E.g. ``"powered_stage"``.
     fn : casadi.Function
         ``(X, U, q, c) -> (R, o)``: the stage's constraint rows and objective part.
-    jac : casadi.Function
-        ``(X, U, q, c) -> dR/dv`` (sparse).
-    grad : casadi.Function
-        ``(X, U, q, c) -> do/dv`` (dense column).
-    hess : casadi.Function
-        ``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)`` (sparse).
+    derivatives : callable
+        Returns ``(jac, grad, hess)``: ``(X, U, q, c) -> dR/dv`` (sparse), ``(X, U, q, c) -> do/dv`` (dense
+        column) and ``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)`` (sparse).
     n_rows, n_vars : int
         Sizes of ``R`` and ``v``.
+    differentiable : bool
+        ``fn`` is also differentiated by CasADi (see :meth:`build`).
     """
 
-    name: str
-    fn: ca.Function
-    jac: ca.Function
-    grad: ca.Function
-    hess: ca.Function
-    n_rows: int
-    n_vars: int
+    def __init__(self, name: str, fn: ca.Function, derivatives: Callable[[], tuple[ca.Function, ...]],
+                 n_rows: int, n_vars: int, differentiable: bool = False) -> None:
+        self.name, self.fn, self.n_rows, self.n_vars = name, fn, int(n_rows), int(n_vars)
+        self.differentiable = bool(differentiable)
+        self._derivatives = derivatives
+        self._derived: tuple[ca.Function, ...] | None = None
+
+    def _get(self, i: int) -> ca.Function:
+        if self._derived is None:
+            self._derived = tuple(self._derivatives())
+        return self._derived[i]
+
+    @property
+    def jac(self) -> ca.Function:
+        """``(X, U, q, c) -> dR/dv``."""
+        return self._get(0)
+
+    @property
+    def grad(self) -> ca.Function:
+        """``(X, U, q, c) -> do/dv``."""
+        return self._get(1)
+
+    @property
+    def hess(self) -> ca.Function:
+        """``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)``."""
+        return self._get(2)
+
+    @property
+    def names(self) -> list[str]:
+        """The names of ``fn`` and of its derivative Functions."""
+        return [self.name, f"{self.name}_jac", f"{self.name}_grad", f"{self.name}_hess"]
 
     @classmethod
     def build(cls, name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, c: ca.SX | ca.MX,
-              rows: ca.SX | ca.MX, objective: ca.SX | ca.MX, *, compiled: bool | None,
-              differentiable: bool = False) -> StageFamily:
-        """The family of the stage whose rows and objective part are the expressions given.
+              rows: ca.SX | ca.MX, objective: ca.SX | ca.MX, *, differentiable: bool = False) -> StageFamily:
+        """The family of the stage whose rows and objective part are the expressions given (on CasADi's
+        virtual machine; :meth:`compile_all` compiles families).
 
         Parameters
         ----------
@@ -83,10 +111,6 @@ class StageFamily:
             ``R(v)``, a column.
         objective : casadi.SX or casadi.MX
             ``o(v)``, a scalar.
-        compiled : bool or None
-            Compile the four SX functions into one library (:func:`catapult.compiled.compile_functions`, flags
-            :data:`STAGE_FLAGS`); None follows ``CATAPULT_COMPILE``. MX families (an integrator inside) are
-            never compiled.
         differentiable : bool
             ``fn`` is also differentiated by CasADi (a solver that assembles the NLP's derivatives itself, as
             fatrop's interface does): its Jacobian, reverse derivative and that one's Jacobian are compiled
@@ -97,24 +121,65 @@ class StageFamily:
         if sym is ca.SX:  # cart_ode and cart_outputs share the solve for nu_dot: merge it. (Merging the
             # derivatives too saves 8 % of their instructions and costs 4x the set-up.)
             rows, objective = ca.cse([rows, objective])
-        v = ca.vertcat(X, U)
-        lam_f, mu = sym.sym("lam_f"), sym.sym("mu", rows.numel())
-        jac = ca.jacobian(rows, v)
-        grad = ca.gradient(objective, v) if objective.numel() else sym.zeros(v.numel())
-        hess = ca.triu(ca.hessian(lam_f * objective + ca.dot(mu, rows), v)[0])
         names = ["X", "U", "q", "c"]
         diff_in = [True, True, False, False]
         opts = {"enable_forward": False, "is_diff_in": diff_in,
                 "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * 4}}
-        fns = [ca.Function(name, [X, U, q, c], [rows, objective], names, ["R", "o"],
-                           opts if differentiable and sym is ca.SX else {}),
-               ca.Function(f"{name}_jac", [X, U, q, c], [jac], names, ["jac"]),
-               ca.Function(f"{name}_grad", [X, U, q, c], [ca.densify(grad)], names, ["grad"]),
-               ca.Function(f"{name}_hess", [X, U, q, c, lam_f, mu], [hess], [*names, "lam_f", "mu"], ["hess"])]
-        if sym is ca.SX:
-            fns = compile_functions(fns, compiled=compiled, flags=STAGE_FLAGS, second_order=[name] if differentiable
-                                    else (), label=f"the NLP stage {name} and its derivatives")
-        return cls(name, *fns, n_rows=int(rows.numel()), n_vars=int(v.numel()))
+        fn = ca.Function(name, [X, U, q, c], [rows, objective], names, ["R", "o"],
+                         opts if differentiable and sym is ca.SX else {})
+        v = ca.vertcat(X, U)
+        return cls(name, fn, lambda: _derivatives(name, X, U, q, c, rows, objective), int(rows.numel()),
+                   int(v.numel()), differentiable)
+
+    @staticmethod
+    def compile_all(families: list[StageFamily]) -> list[StageFamily]:
+        """The SX families compiled, one library each (:func:`catapult.compiled.compile_many`: the missing
+        ones built concurrently, flags :data:`STAGE_FLAGS`); MX families (an integrator inside) as they are.
+
+        A library's key is the hash of the serialised ``fn`` and of the source of the code that derives the
+        other three from it (:func:`_derivatives`), so the large derivative Functions are built only when their
+        library is not in the cache yet.
+
+        Parameters
+        ----------
+        families : list of StageFamily
+            Families made by :meth:`build`.
+        """
+        todo = [f for f in families if f.fn.is_a("SXFunction")]
+        # the default argument binds each family (a closure would see the last one)
+        jobs = [dict(functions=(lambda f=f: [f.fn, f.jac, f.grad, f.hess]), names=f.names,
+                     key_payload=[f.fn.serialize(), _RECIPE], compiled=True, flags=STAGE_FLAGS,
+                     second_order=[f.name] if f.differentiable else (),
+                     label=f"the NLP stage {f.name} and its derivatives") for f in todo]
+        loaded = compile_many(jobs)
+        result = []
+        for family in families:
+            if family in todo:
+                fns = loaded[todo.index(family)]
+                result.append(StageFamily(family.name, fns[0], lambda fns=fns: tuple(fns[1:]), family.n_rows,
+                                          family.n_vars, family.differentiable))
+            else:
+                result.append(family)
+        return result
+
+
+def _derivatives(name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, c: ca.SX | ca.MX,
+                 rows: ca.SX | ca.MX, objective: ca.SX | ca.MX) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """``(jac, grad, hess)`` of a stage (see :class:`StageFamily`)."""
+    sym = type(X)
+    v = ca.vertcat(X, U)
+    lam_f, mu = sym.sym("lam_f"), sym.sym("mu", rows.numel())
+    jac = ca.jacobian(rows, v)
+    grad = ca.densify(ca.gradient(objective, v)) if objective.numel() else sym.zeros(v.numel())
+    hess = ca.triu(ca.hessian(lam_f * objective + ca.dot(mu, rows), v)[0])
+    names = ["X", "U", "q", "c"]
+    return (ca.Function(f"{name}_jac", [X, U, q, c], [jac], names, ["jac"]),
+            ca.Function(f"{name}_grad", [X, U, q, c], [grad], names, ["grad"]),
+            ca.Function(f"{name}_hess", [X, U, q, c, lam_f, mu], [hess], [*names, "lam_f", "mu"], ["hess"]))
+
+
+#: What derives a stage's derivative Functions from its ``fn``: part of the key of its library.
+_RECIPE = hashlib.sha256(inspect.getsource(_derivatives).encode()).hexdigest()
 
 
 @dataclass

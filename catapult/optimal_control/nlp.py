@@ -396,7 +396,7 @@ class LaunchNLP:
             objective = weights[_W_ENERGY] * quad[_ENERGY] + weights[_W_JERK] * quad[_THRUST_RATE_SQ]
         else:  # the braking regularisation: int (2 B / B_max)^2 dt
             objective = q[_REGULARIZATION] * quad[_EFFORT]
-        family = StageFamily.build(f"{phase.name}_stage", xs, us, q, c, rows, objective, compiled=self.compiled,
+        family = StageFamily.build(f"{phase.name}_stage", xs, us, q, c, rows, objective,
                                    differentiable=not self.assembled)
         quad_fn = ca.Function(f"{phase.name}_stage_quad", [xs, us, q, c], [quad], ["X", "U", "q", "c"], ["quad"])
         return family, quad_fn
@@ -426,7 +426,7 @@ class LaunchNLP:
             pred = ca.vertcat(z[: nb - 1] / c[sx.size: sx.size + nb - 1], us[0])
             objective += q[_REGULARIZATION] * us[0] * c[-1]  # the braking regularisation's T_b
         rows = ca.vertcat(pred, self._node_rows(phase, z, g, q), term / term_scale)
-        family = StageFamily.build(f"{phase.name}_end", xs, us, q, c, rows, objective, compiled=self.compiled,
+        family = StageFamily.build(f"{phase.name}_end", xs, us, q, c, rows, objective,
                                    differentiable=not self.assembled)
         term_fn = ca.Function(f"{phase.name}_end_term", [xs, us, q, c], [term], ["X", "U", "q", "c"], ["term"])
         return family, term_fn
@@ -452,6 +452,17 @@ class LaunchNLP:
         node_p, node_b = self._scale_of(kinds_p), self._scale_of(kinds_b)
         path_p, path_b = self._scale_of(pw.path_kinds), self._scale_of(br.path_kinds)
         n_rows = 0
+        # the kinds of stage, compiled together (their libraries built concurrently when missing)
+        fp, fq = self._interval_stage(pw, self._ip, s.powered_state, self.sup)
+        fr, fr_term = self._terminal_stage(pw, s.powered_state, self.braking)
+        families = [fp, fr]
+        if self.braking:
+            assert self._ib is not None
+            families += [self._interval_stage(br, self._ib, s.braking_state, self.sub)[0],
+                         self._terminal_stage(br, s.braking_state, False)[0]]
+        if self.compiled:
+            families = StageFamily.compile_all(families)
+        fp, fr, fb, fs = (*families, None, None)[:4]
 
         def allocate(count: int) -> np.ndarray:
             nonlocal n_rows
@@ -463,7 +474,6 @@ class LaunchNLP:
         size = lay.item("powered").layout.size
         block = ca.reshape(w[lay.slice("powered")], size, self.N)
         columns = lay.offset("powered") + np.arange(size * self.N).reshape(self.N, size).T
-        fp, fq = self._interval_stage(pw, self._ip, s.powered_state, self.sup)
         cp = self._stage_constants(s.powered_state, self.sup, 1.0 / self.N)
         row_map = allocate(fp.n_rows * self.N).reshape(self.N, fp.n_rows).T
         next_x = np.concatenate([columns[: self.nxp, 1:], self.indices("release.X")[:, None]], axis=1)
@@ -488,7 +498,6 @@ class LaunchNLP:
 
         # the release node: rows [gap into the braking phase, c_node, c_term]
         x_release, u_release = w[lay.slice("release.X")], w[lay.slice("release.braking_duration_s")]
-        fr, fr_term = self._terminal_stage(pw, s.powered_state, self.braking)
         cr = self._stage_constants(s.powered_state, s.braking_state if self.braking else [])
         row_map = allocate(fr.n_rows)[:, None]
         columns = np.concatenate([self.indices("release.X"), self.indices("release.braking_duration_s").reshape(-1)])
@@ -511,7 +520,7 @@ class LaunchNLP:
             size = lay.item("braking").layout.size
             block = ca.reshape(w[lay.slice("braking")], size, self.Nb)
             columns = self.off_braking + np.arange(size * self.Nb).reshape(self.Nb, size).T
-            fb, _ = self._interval_stage(br, self._ib, s.braking_state, self.sub)
+            assert fb is not None and fs is not None
             cb = self._stage_constants(s.braking_state, self.sub, 1.0 / self.Nb)
             n_eq, n_node = br.nz * self.nhb, len(kinds_b)
             row_map = np.empty((fb.n_rows, self.Nb), dtype=int)
@@ -540,7 +549,6 @@ class LaunchNLP:
                 nx.append(self.nxb)
                 nu.append(self.nub)
                 ng.append(n_eq + n_node * (1 if j > 0 else 0) + len(br.path_kinds) * n_int)
-            fs, _ = self._terminal_stage(br, s.braking_state, False)
             row_map = allocate(fs.n_rows)[:, None]
             uses.append(StageUse(fs, w[lay.slice("stop")], ca.MX(0, 1), self._stage_constants(s.braking_state),
                                  self.indices("stop").reshape(-1, 1), row_map, _signs(fs.n_rows, 0)))
