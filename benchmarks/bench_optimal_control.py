@@ -8,21 +8,25 @@ Run from the repository root::
 On the default catapult and the default problem (minimal peak acceleration with a small jerk weight, thrust
 from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N`` powered intervals:
 
-1. set-up: building the NLP (:class:`~catapult.optimal_control.nlp.LaunchNLP`) and the solver (CasADi's
-   derivative functions, sparsity patterns) -- target 0.5 s;
-2. the cold solve from the constant-acceleration guess -- target 0.3 s (IPOPT);
-3. a warm-started re-solve of the same NLP for a new target speed (+1 m/s; the previous solution, time-scaled,
-   with IPOPT's warm-start options) -- target 0.1 s; building the warm-start solver instance is reported apart;
+1. set-up: building the NLP (:class:`~catapult.optimal_control.nlp.LaunchNLP`, its stage functions loaded
+   compiled from the cache) and the solver -- target 0.15 s;
+2. the cold solve from the constant-acceleration guess -- target 0.25 s (IPOPT);
+3. a warm-started re-solve of the same NLP for a new target speed (+0.5 m/s; the previous solution,
+   time-scaled, with IPOPT's warm-start options) -- target 0.06 s; building the warm-start solver instance is
+   reported apart;
 4. the 13-point sweep ``target_speed = 12:24:13`` over the default powered length, each point warm-started
-   from the previous one -- target 3 s (solver time; the wall time with set-up is reported too);
+   from the previous one -- target 2 s (solver time; the wall time with set-up is reported too);
 5. steps 1-3 again with fatrop;
 6. the peer: a CasADi Opti script written here (:func:`opti_peer`, multiple shooting RK4 on the exported
    ``cart_ode``, IPOPT), set-up, cold and warm (+0.5 m/s) against the toolkit on the same problem without the
    braking phase (which the peer lacks), the optima compared (relative difference printed); the same with
    rockit (:func:`rockit_peer`) when it is installed (the ``bench`` extra);
-7. steps 1-3 with IPOPT on the compiled stage functions (``Solver(compiled=True)``: the stage functions and
-   their first and second derivatives built once into the compiled-function cache; set-up is then loading
-   them; the first build is printed on stderr with its time).
+7. with ``--vm``: steps 1-3 with the stage functions on CasADi's virtual machine (``Solver(compiled=False)``);
+8. with ``--growth``: the cold solve at N = 50, 100, 200, 400 and the exponent ``p`` of ``time ~ N^p`` fitted
+   by least squares on the logarithms (1 is linear in N).
+
+The stage libraries are built on the first run into the compiled-function cache (printed on stderr with
+their build time); run once to warm the cache before reading the figures.
 
 Cold and warm solves are repeated ``--repeat`` times (default 5): min and median.
 
@@ -61,7 +65,9 @@ from catapult.optimal_control import (  # noqa: E402
 )
 
 Transcription = DirectCollocation | MultipleShooting
-TARGETS_S = {"setup": 0.5, "solve": 0.3, "warm": 0.1, "sweep": 3.0}
+TARGETS_S = {"setup": 0.15, "solve": 0.25, "warm": 0.06, "sweep": 2.0}
+#: Increase of the target speed for the warm re-solve [m/s].
+WARM_STEP_MPS = 0.5
 
 
 
@@ -70,17 +76,17 @@ def _row(step: str, solver: str, seconds: float, iterations: str, target: float 
     return (step, solver, f"{seconds:.3f}", iterations, "" if target is None else f"{target:g}", met)
 
 
-def bench_solver(choice: SolverChoice, transcription: Transcription, *, compiled: bool = False,
+def bench_solver(choice: SolverChoice, transcription: Transcription, *, compiled: bool | None = None,
                  repeat: int = 1) -> list[tuple[str, ...]]:
     """Set-up, cold solve and warm re-solve with one solver (cold and warm ``repeat`` times: min, median)."""
     problem = LaunchProblem()
-    label = choice.value + (", compiled" if compiled else "")
+    label = choice.value + (", virtual machine" if compiled is False else "")
     start = time.perf_counter()
     optimizer = LaunchOptimizer(problem, transcription, Solver(choice=choice, compiled=compiled))
     setup = time.perf_counter() - start
     colds = [optimizer.solve() for _ in range(repeat)]
     cold = colds[-1]
-    new = problem.replace(target_speed_mps=problem.target + 1.0)
+    new = problem.replace(target_speed_mps=problem.target + WARM_STEP_MPS)
     warms = [optimizer.solve(new, warm_start=cold) for _ in range(repeat)]
     warm = warms[-1]
     print(f"  {label}: peak {cold.peak_accel_mps2:.6f} m/s^2 ({cold.status}); re-solve at {new.target:g} m/s: "
@@ -94,11 +100,10 @@ def bench_solver(choice: SolverChoice, transcription: Transcription, *, compiled
     cold_s, cold_note = spread(colds)
     warm_s, warm_note = spread(warms)
     rows = [
-        _row("set-up (NLP + solver)" + (" incl. loading the compiled stages" if compiled else ""), label, setup, "",
-             TARGETS_S["setup"]),
+        _row("set-up (NLP + solver)", label, setup, "", TARGETS_S["setup"]),
         _row(f"cold solve, min of {repeat}{cold_note}", label, cold_s, str(cold.stats.iterations), TARGETS_S["solve"]),
-        _row(f"warm re-solve, target +1 m/s, min of {repeat}{warm_note}", label, warm_s, str(warm.stats.iterations),
-             TARGETS_S["warm"]),
+        _row(f"warm re-solve, target +{WARM_STEP_MPS:g} m/s, min of {repeat}{warm_note}", label, warm_s,
+             str(warm.stats.iterations), TARGETS_S["warm"]),
     ]
     if warms[0].stats.setup_time_s > 0:
         rows.append(_row("  building the warm-start instance", label, warms[0].stats.setup_time_s, "", None))
@@ -121,6 +126,25 @@ def bench_sweep(transcription: Transcription) -> list[tuple[str, ...]]:
              TARGETS_S["sweep"]),
         _row("sweep, wall time with set-up", "ipopt", result.wall_time_s, "", None),
     ]
+
+
+def bench_growth(make, sizes: tuple[int, ...] = (50, 100, 200, 400), repeat: int = 3) -> list[tuple[str, ...]]:
+    """Cold solves at several N and the fitted exponent of ``time ~ N^p``."""
+    problem = LaunchProblem()
+    rows, times = [], []
+    for n in sizes:
+        optimizer = LaunchOptimizer(problem, make(n), Solver())
+        results = [optimizer.solve() for _ in range(repeat)]
+        best = min(r.stats.solve_time_s for r in results)
+        per_it = best / max(1, results[-1].stats.iterations)
+        times.append(best)
+        rows.append(_row(f"growth: cold solve at N = {n} ({1e3 * per_it:.1f} ms per iteration)", "ipopt", best,
+                         str(results[-1].stats.iterations), None))
+        print(f"  N = {n}: cold {best:.3f} s, {results[-1].stats.iterations} iterations", flush=True)
+    exponent = float(np.polyfit(np.log(sizes), np.log(times), 1)[0])
+    print(f"  fitted exponent of the cold solve time in N: {exponent:.2f}", flush=True)
+    rows.append(_row(f"growth: fitted exponent p of time ~ N^p = {exponent:.2f}", "ipopt", 0.0, "", None))
+    return rows
 
 
 # -- the peer: what a trajectory-optimisation user would write with CasADi Opti on the exported model --------
@@ -396,6 +420,13 @@ def bench_peer(transcription: Transcription, N: int, repeat: int, *, with_rockit
             _row(f"  warm re-solve +0.5 m/s, min of {repeat}{med(warm_p[1:])}", name, min(warm_p[1:]),
                  str(result["warm_iterations"]), None),
         ]
+        cold_ratio, warm_ratio = min(cold_p[1:]) / min(cold_t), min(warm_p[1:]) / min(warm_t)
+        print(f"  {name} / toolkit (min against min): cold {cold_ratio:.2f}x, warm {warm_ratio:.2f}x "
+              "(target >= 5x)", flush=True)
+        rows += [(f"  {name} time / toolkit time, cold (target >= 5)", name, f"{cold_ratio:.2f}", "", "5",
+                  "yes" if cold_ratio >= 5 else "NO"),
+                 (f"  {name} time / toolkit time, warm (target >= 5)", name, f"{warm_ratio:.2f}", "", "5",
+                  "yes" if warm_ratio >= 5 else "NO")]
     return rows
 
 
@@ -407,7 +438,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--degree", type=int, default=3, help="collocation degree (default 3)")
     parser.add_argument("--no-fatrop", action="store_true", help="skip fatrop")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep")
-    parser.add_argument("--no-compiled", action="store_true", help="skip IPOPT on compiled stage functions")
+    parser.add_argument("--vm", action="store_true", help="also IPOPT on the virtual machine (compiled=False)")
+    parser.add_argument("--growth", action="store_true", help="cold solves at N = 50, 100, 200, 400")
     parser.add_argument("--no-peer", action="store_true", help="skip the peers (CasADi Opti, rockit)")
     parser.add_argument("--no-rockit", action="store_true", help="skip the rockit peer (slow: ~10 s a solve)")
     parser.add_argument("--repeat", type=int, default=5, help="cold and warm solves per solver (min, median)")
@@ -419,8 +451,11 @@ def main(argv: list[str] | None = None) -> int:
     rows = [("step", "solver", "measured [s]", "iterations", "target [s]", "met")]
     code = 0
     steps = [lambda: bench_solver(SolverChoice.IPOPT, transcription, repeat=args.repeat)]
-    if not args.no_compiled:
-        steps.append(lambda: bench_solver(SolverChoice.IPOPT, transcription, compiled=True, repeat=args.repeat))
+    if args.vm:
+        steps.append(lambda: bench_solver(SolverChoice.IPOPT, transcription, compiled=False, repeat=args.repeat))
+    if args.growth:
+        choice = TranscriptionChoice(args.transcription)
+        steps.append(lambda: bench_growth(lambda n: choice.make(n, degree=args.degree)))
     if not args.no_peer:
         steps.append(lambda: bench_peer(transcription, args.N, args.repeat, with_rockit=not args.no_rockit))
     if not args.no_sweep:

@@ -49,7 +49,8 @@ def _close(a, b, tol: float = 1e-12) -> float:
 
 @pytest.mark.parametrize(("transcription", "braking"), [
     pytest.param(DirectCollocation(N=5, degree=3), True, id="radau-braking"),
-    pytest.param(DirectCollocation(N=4, degree=2, scheme=CollocationScheme.LEGENDRE), False, id="legendre"),
+    pytest.param(DirectCollocation(N=4, degree=2, scheme=CollocationScheme.LEGENDRE), False, id="legendre",
+                 marks=pytest.mark.slow),
     pytest.param(MultipleShooting(N=4), False, id="multiple-shooting"),
     pytest.param(MultipleShooting(N=4, braking_intervals=3), True, id="multiple-shooting-braking",
                  marks=pytest.mark.slow),
