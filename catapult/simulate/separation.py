@@ -70,12 +70,15 @@ def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> 
     cart_x, uav_x = np.atleast_2d(cart_x), np.atleast_2d(uav_x)
     cart, uav, track = config.cart, config.uav, config.track
     base = _rotation(np.array(track.base_bank_rad), np.array(track.base_inclination_rad), np.array(0.0))
-    r_cart = _rotation(*cart_x[:, _ANGLES].T) @ base  # R_s/f
-    r_uav = _rotation(*uav_x[:, _ANGLES].T) @ base  # R_c/f
+    r_cart = np.einsum("nij,jk->nik", _rotation(*cart_x[:, _ANGLES].T), base)  # R_s/f
+    r_uav = np.einsum("nij,jk->nik", _rotation(*uav_x[:, _ANGLES].T), base)  # R_c/f
     xs = np.linspace(uav.underside_rear_x_m, uav.underside_front_x_m, KEEL_POINTS)
-    keel_c = np.stack([xs, np.zeros_like(xs), np.full_like(xs, uav.underside_z_m)])  # (3, k)
-    keel_f = uav_x[:, _POSITION, None] + np.transpose(r_uav, (0, 2, 1)) @ keel_c  # (n, 3, k)
-    keel_s = r_cart @ (keel_f - cart_x[:, _POSITION, None])
+    # A keel point (x, 0, z_keel) in c is, in f, p_uav + x e_x + z_keel e_z with e_x, e_z the first and third
+    # rows of R_c/f; in s, relative to the cart's centre: R_s/f (p_uav - p_cart + z_keel e_z) + x R_s/f e_x.
+    offset = uav_x[:, _POSITION] - cart_x[:, _POSITION] + uav.underside_z_m * r_uav[:, 2, :]
+    start = np.einsum("nij,nj->ni", r_cart, offset)  # (n, 3)
+    along = np.einsum("nij,nj->ni", r_cart, r_uav[:, 0, :])  # (n, 3)
+    keel_s = start[:, :, None] + along[:, :, None] * xs  # (n, 3, k)
     dx = np.maximum(np.abs(keel_s[:, 0]) - cart.deck_half_length_m, 0.0)
     dy = np.maximum(np.abs(keel_s[:, 1]) - cart.deck_half_width_m, 0.0)
     above = cart.deck_z_m - keel_s[:, 2]  # z_s down: positive above the deck plane
