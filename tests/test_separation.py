@@ -119,3 +119,25 @@ def test_a_keel_that_starts_in_the_deck_touches_at_the_release() -> None:
     assert sep is not None and sep.touched
     assert sep.contact_time_s == result.release.time_s
     assert result.summary["uav_outcome"] == "cart_contact" and result.exit_code == 1
+
+
+def test_separation_skips_only_samples_that_cannot_be_the_closest() -> None:
+    """Reference: the clearance at every sample (:func:`clearance`); :func:`separation` evaluates it only
+    where the keel lies over the deck lengthwise or its lower bound is below the smallest value found, so
+    its minimum, the time of the minimum and the first touch must be those of the full evaluation."""
+    rng = np.random.default_rng(4)
+    n = 400
+    t = np.linspace(0.0, 0.4, n)
+    for case in range(20):
+        cart = rng.standard_normal((n, 12)) * 0.02
+        uav = rng.standard_normal((n, 12)) * 0.02
+        uav[:, 0] += np.linspace(-0.5, 3.0, n) * rng.uniform(0.2, 1.5)  # the UAV pulls ahead of the cart
+        uav[:, 2] -= rng.uniform(0.04, 0.2)  # and above it (z down), sometimes low enough to touch
+        if case % 2:  # low once ahead of the deck: the closest sample may lie beyond the deck's edge
+            uav[:, 2] += np.where(uav[:, 0] > 0.62, 0.15, 0.0)
+        full = clearance(CONFIG, cart, uav)
+        result = separation(CONFIG, t, cart, t, uav)
+        k = int(np.argmin(full))
+        assert result.min_clearance_m == full[k], case
+        assert result.min_time_s == t[k], case
+        assert result.touched == bool(np.any(full <= 0.0)), case

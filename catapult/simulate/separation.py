@@ -67,8 +67,15 @@ def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> 
     numpy.ndarray, shape (n,)
         Smallest clearance over the keel (zero or negative: touching).
     """
-    cart_x, uav_x = np.atleast_2d(cart_x), np.atleast_2d(uav_x)
-    cart, uav, track = config.cart, config.uav, config.track
+    start, along, xs = _keel_line(config, np.atleast_2d(cart_x), np.atleast_2d(uav_x))
+    return _distances(config, start, along, xs)
+
+
+def _keel_line(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The keel line in the cart's frame s, relative to its centre of mass: ``start + x along`` at the keel
+    points ``x`` (``start``, ``along`` of shape (n, 3); ``x`` of shape (k,))."""
+    uav, track = config.uav, config.track
     base = _rotation(np.array(track.base_bank_rad), np.array(track.base_inclination_rad), np.array(0.0))
     r_cart = np.einsum("nij,jk->nik", _rotation(*cart_x[:, _ANGLES].T), base)  # R_s/f
     r_uav = np.einsum("nij,jk->nik", _rotation(*uav_x[:, _ANGLES].T), base)  # R_c/f
@@ -76,8 +83,12 @@ def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> 
     # A keel point (x, 0, z_keel) in c is, in f, p_uav + x e_x + z_keel e_z with e_x, e_z the first and third
     # rows of R_c/f; in s, relative to the cart's centre: R_s/f (p_uav - p_cart + z_keel e_z) + x R_s/f e_x.
     offset = uav_x[:, _POSITION] - cart_x[:, _POSITION] + uav.underside_z_m * r_uav[:, 2, :]
-    start = np.einsum("nij,nj->ni", r_cart, offset)  # (n, 3)
-    along = np.einsum("nij,nj->ni", r_cart, r_uav[:, 0, :])  # (n, 3)
+    return np.einsum("nij,nj->ni", r_cart, offset), np.einsum("nij,nj->ni", r_cart, r_uav[:, 0, :]), xs
+
+
+def _distances(config: CatapultConfig, start: np.ndarray, along: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """The clearance of each keel line (see :func:`clearance`)."""
+    cart = config.cart
     keel_s = start[:, :, None] + along[:, :, None] * xs  # (n, 3, k)
     dx = np.maximum(np.abs(keel_s[:, 0]) - cart.deck_half_length_m, 0.0)
     dy = np.maximum(np.abs(keel_s[:, 1]) - cart.deck_half_width_m, 0.0)
@@ -85,6 +96,32 @@ def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> 
     over = (dx == 0.0) & (dy == 0.0)
     distance = np.where(over, above, np.sqrt(dx * dx + dy * dy + np.maximum(above, 0.0) ** 2))
     return np.min(distance, axis=1)
+
+
+def _lower_bound(config: CatapultConfig, start: np.ndarray, along: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """A lower bound of the clearance of each keel line: how far its keel points lie beyond the deck's ends
+    along x_s (a point beyond them is at least that far from the deck; the bound is 0 over the deck)."""
+    ends = start[:, 0, None] + along[:, 0, None] * xs[[0, -1]]  # x_s of the keel's two end points, (n, 2)
+    nearest = np.where(ends[:, 0] * ends[:, 1] <= 0.0, 0.0, np.min(np.abs(ends), axis=1))
+    return np.maximum(nearest - config.cart.deck_half_length_m, 0.0)
+
+
+def _clearance_where_it_matters(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> np.ndarray:
+    """:func:`clearance` at every sample where it can be the smallest or non-positive; elsewhere a lower bound
+    that is larger than the smallest clearance (so the minimum, its time and every touch are exact)."""
+    start, along, xs = _keel_line(config, cart_x, uav_x)
+    bound = _lower_bound(config, start, along, xs)
+    values = bound.copy()
+    exact = np.zeros(bound.size, dtype=bool)
+    todo = bound == 0.0  # over the deck lengthwise: touching is possible there
+    while True:
+        if todo.any():
+            values[todo] = _distances(config, start[todo], along[todo], xs)
+            exact |= todo
+        best = float(values[exact].min()) if exact.any() else np.inf
+        todo = ~exact & (bound < best)  # could still be smaller than the smallest so far
+        if not todo.any():
+            return values
 
 
 @dataclass(frozen=True)
@@ -138,7 +175,7 @@ def separation(config: CatapultConfig, cart_t: np.ndarray, cart_x: np.ndarray, u
     """
     cart_t, uav_t = np.asarray(cart_t, dtype=float), np.asarray(uav_t, dtype=float)
     cart_x, uav_x = np.asarray(cart_x, dtype=float), np.asarray(uav_x, dtype=float)
-    values = clearance(config, _interpolate(cart_t, cart_x, uav_t), uav_x)
+    values = _clearance_where_it_matters(config, _interpolate(cart_t, cart_x, uav_t), uav_x)
     k = int(np.argmin(values))
     touching = np.flatnonzero(values <= 0.0)
     if touching.size == 0:
