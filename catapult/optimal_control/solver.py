@@ -179,6 +179,8 @@ class Solver:
                 "mumps_pivtol": 1e-4,
                 "mumps_permuting_scaling": 0,  # 2x faster factorisations here, same iterates
                 "mumps_pivot_order": 6,  # QAMD: 15-20 % faster than MUMPS's automatic choice at N = 100
+                # no iterative refinement unless the residual asks for it: 5-8 % faster, same iterates here
+                "min_refinement_steps": 0,
             }
             if warm:
                 ipopt.update({"warm_start_init_point": "yes", "mu_init": self.warm_mu_init,
