@@ -37,6 +37,7 @@ def test_optimize_json_writes_profile_figures_and_verification(tmp_path: Path, c
     assert json.loads((tmp_path / "summary.json").read_text())["objective"] == pytest.approx(reply["objective"])
 
 
+@pytest.mark.slow
 def test_fatrop_keeps_stdout_to_the_json(tmp_path: Path, capfd) -> None:
     code = main(["-N", "8", "--solver", "fatrop", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     reply, _ = _json(capfd)

@@ -43,6 +43,7 @@ def test_inclined_launch_starts_at_the_start_of_the_rails() -> None:
     assert result.summary["release_time_s"] == pytest.approx(expected, abs=1e-8)
 
 
+@pytest.mark.slow
 def test_peak_accelerations_are_those_of_the_launch_not_the_brake() -> None:
     # Released on the hook force, the pair brakes attached only at the instant of release; the launch
     # peak is the commanded constant acceleration (to the integrator's tolerance) and the thrust stays

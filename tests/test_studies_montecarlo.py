@@ -113,6 +113,7 @@ def test_table_and_statistics_files(serial_mixed):
     assert stats_file["failure"]["min_gap_m"]["count"] == int(np.sum(gaps < 0.006))
 
 
+@pytest.mark.slow
 def test_two_local_workers_give_the_serial_table(serial_mixed, tmp_path):
     reference, _ = serial_mixed
     result = run_study(load_study(MIXED_STUDY), N_MIXED, 11, tmp_path, workers=2, chunk_size=2, progress=None,
