@@ -369,3 +369,43 @@ def test_derive_prebuild_reports_the_model_library(capsys: pytest.CaptureFixture
 
     _prebuild_model_library()
     assert f"Compiled model library ready in {compiled.cache_folder()}" in capsys.readouterr().out
+
+
+def test_lazy_functions_are_built_only_when_their_library_is_missing(tmp_path: Path) -> None:
+    """``compile_many`` with ``functions`` a callable and a ``key_payload`` (how the optimiser's stage
+    libraries are keyed): the first call builds (calling it once), a second call with the same payload loads the
+    entry without calling it, another payload gets another entry. Reference values: the SX Function itself."""
+    calls = []
+
+    def make(scale: float):
+        def build():
+            calls.append(scale)
+            return [small_function(scale)]
+        return build
+
+    job = {"names": ["small"], "cache_dir": tmp_path, "compiled": True}
+    (first,) = compiled.compile_many([dict(job, functions=make(2.0), key_payload=["two"])])
+    (again,) = compiled.compile_many([dict(job, functions=make(2.0), key_payload=["two"])])
+    (other,) = compiled.compile_many([dict(job, functions=make(3.0), key_payload=["three"])])
+    assert calls == [2.0, 3.0]
+    assert len(entries(tmp_path)) == 2
+    x, y = [0.3, -0.2, 0.5], [0.7, 1.1]
+    for loaded, scale in ((first[0], 2.0), (again[0], 2.0), (other[0], 3.0)):
+        assert loaded.class_name() == "External"
+        for a, b in zip(loaded(x, y), small_function(scale)(x, y), strict=True):
+            assert np.allclose(np.array(a), np.array(b), rtol=1e-14, atol=0.0)
+    with pytest.raises(ValueError, match="names and key_payload"):
+        compiled.compile_many([{"functions": make(2.0), "cache_dir": tmp_path}])
+
+
+def test_several_libraries_are_built_concurrently_and_all_load(tmp_path: Path) -> None:
+    """Three missing entries at once (two compiler processes on this machine): each loads and equals its SX
+    Function (reference) to 1e-14."""
+    jobs = [{"functions": [small_function(s, name=f"small{i}")], "cache_dir": tmp_path}
+            for i, s in enumerate((1.0, 2.0, 3.0))]
+    loaded = compiled.compile_many(jobs)
+    assert len(entries(tmp_path)) == 3
+    x, y = [0.3, -0.2, 0.5], [0.7, 1.1]
+    for (fn,), s in zip(loaded, (1.0, 2.0, 3.0), strict=True):
+        assert fn.class_name() == "External"
+        assert np.allclose(np.array(fn(x, y)[0]), np.array(small_function(s)(x, y)[0]), rtol=1e-14, atol=0.0)

@@ -89,12 +89,13 @@ def test_objective_is_the_weighted_sum_of_its_terms() -> None:
 
 
 def test_stage_functions_do_not_depend_on_N_or_the_problem() -> None:
-    a = LaunchNLP(LaunchProblem(target_speed_mps=14.0), DirectCollocation(N=4), compiled=False)
-    b = LaunchNLP(LaunchProblem(target_speed_mps=19.0, min_gap_m=0.004), DirectCollocation(N=9), compiled=False)
+    a = LaunchNLP(LaunchProblem(target_speed_mps=14.0), DirectCollocation(N=3), compiled=False)
+    b = LaunchNLP(LaunchProblem(target_speed_mps=19.0, min_gap_m=0.004), DirectCollocation(N=7), compiled=False)
     assert a.scale.tolist() != b.scale.tolist()  # other scales, other N ...
     for ua, ub in zip(a.assembly.uses, b.assembly.uses, strict=True):
-        for name in ("fn", "jac", "grad", "hess"):  # ... the same functions, hence the same cache entries
-            assert getattr(ua.family, name).serialize() == getattr(ub.family, name).serialize(), name
+        # ... the same stage functions; a library's key is this function's and the derivation recipe's hash
+        # (StageFamily.compile_all), so they share their cache entries
+        assert ua.family.fn.serialize() == ub.family.fn.serialize(), ua.family.name
 
 
 @pytest.mark.slow
