@@ -167,7 +167,9 @@ class NumpyLaunch:
         x, p = list(STATE), [param(name) for name in P_NAMES]
         self.f_pair = sp.lambdify([x, [t_uav], p], pair_split, "numpy", cse=True)
         self.f_cart = sp.lambdify([x, [f_motor], p], list(exprs["cart"]), "numpy", cse=True)
-        self.f_uav = sp.lambdify([x, [t_uav], p], list(exprs["uav"]), "numpy", cse=True)
+        # the UAV flies with its pitch hold in the loop, as in catapult.simulate (delta_e a function of x)
+        uav_closed = exprs["uav"].xreplace({model.DELTA_E: model.pitch_hold()})
+        self.f_uav = sp.lambdify([x, [t_uav], p], list(uav_closed), "numpy", cse=True)
         speed = pair.outputs["track"][1]
         self.track = sp.lambdify([x, p], list(pair.outputs["track"][0:2]), "numpy", cse=True)
         self.speed_grad = sp.lambdify([x, p], list(sp.Matrix([speed]).jacobian(STATE)), "numpy", cse=True)

@@ -93,9 +93,9 @@ def test_stage_functions_do_not_depend_on_N_or_the_problem() -> None:
     b = LaunchNLP(LaunchProblem(target_speed_mps=19.0, min_gap_m=0.004), DirectCollocation(N=7), compiled=False)
     assert a.scale.tolist() != b.scale.tolist()  # other scales, other N ...
     for ua, ub in zip(a.assembly.uses, b.assembly.uses, strict=True):
-        # ... the same stage functions; a library's key is this function's and the derivation recipe's hash
+        # ... the same stage expressions; a library's key is their hash and the recipe's
         # (StageFamily.compile_all), so they share their cache entries
-        assert ua.family.fn.serialize() == ub.family.fn.serialize(), ua.family.name
+        assert ua.family.key == ub.family.key, ua.family.name
 
 
 @pytest.mark.slow

@@ -45,50 +45,58 @@ STAGE_FLAGS: tuple[str, ...] = ("-O1",)
 class StageFamily:
     """The functions of one kind of stage (see the module docstring), all ``(X, U, q, c, ...)``.
 
-    Made by :meth:`build`; the derivatives are built on first use (or never, when :meth:`compile_all` finds
+    Made by :meth:`build`; the functions are built on first use (or never, when :meth:`compile_all` finds
     their library in the cache).
 
     Parameters
     ----------
     name : str
         E.g. ``"powered_stage"``.
-    fn : casadi.Function
-        ``(X, U, q, c) -> (R, o)``: the stage's constraint rows and objective part.
-    derivatives : callable
-        Returns ``(jac, grad, hess)``: ``(X, U, q, c) -> dR/dv`` (sparse), ``(X, U, q, c) -> do/dv`` (dense
-        column) and ``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)`` (sparse).
+    functions : callable
+        Returns ``(fn, jac, grad, hess)``: ``(X, U, q, c) -> (R, o)`` the stage's constraint rows and objective
+        part, ``(X, U, q, c) -> dR/dv`` (sparse), ``(X, U, q, c) -> do/dv`` (dense column) and
+        ``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)`` (sparse).
     n_rows, n_vars : int
         Sizes of ``R`` and ``v``.
+    key : str
+        What determines the functions (the serialised stage expressions; empty when they are loaded).
+    symbolic : bool
+        SX functions that can be compiled (False: MX, an integrator inside, or already compiled).
     differentiable : bool
         ``fn`` is also differentiated by CasADi (see :meth:`build`).
     """
 
-    def __init__(self, name: str, fn: ca.Function, derivatives: Callable[[], tuple[ca.Function, ...]],
-                 n_rows: int, n_vars: int, differentiable: bool = False) -> None:
-        self.name, self.fn, self.n_rows, self.n_vars = name, fn, int(n_rows), int(n_vars)
-        self.differentiable = bool(differentiable)
-        self._derivatives = derivatives
-        self._derived: tuple[ca.Function, ...] | None = None
+    def __init__(self, name: str, functions: Callable[[], tuple[ca.Function, ...]], n_rows: int, n_vars: int,
+                 key: str = "", symbolic: bool = False, differentiable: bool = False) -> None:
+        self.name, self.n_rows, self.n_vars, self.key = name, int(n_rows), int(n_vars), key
+        self.symbolic, self.differentiable = bool(symbolic), bool(differentiable)
+        self._functions = functions
+        self._built: tuple[ca.Function, ...] | None = None
 
     def _get(self, i: int) -> ca.Function:
-        if self._derived is None:
-            self._derived = tuple(self._derivatives())
-        return self._derived[i]
+        if self._built is None:
+            self._built = tuple(self._functions())
+        return self._built[i]
+
+    @property
+    def fn(self) -> ca.Function:
+        """``(X, U, q, c) -> (R, o)``."""
+        return self._get(0)
 
     @property
     def jac(self) -> ca.Function:
         """``(X, U, q, c) -> dR/dv``."""
-        return self._get(0)
+        return self._get(1)
 
     @property
     def grad(self) -> ca.Function:
         """``(X, U, q, c) -> do/dv``."""
-        return self._get(1)
+        return self._get(2)
 
     @property
     def hess(self) -> ca.Function:
         """``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)``."""
-        return self._get(2)
+        return self._get(3)
 
     @property
     def names(self) -> list[str]:
@@ -117,27 +125,18 @@ class StageFamily:
             with it, and CasADi builds forward derivatives from its sparse Jacobian (``enable_forward``
             False, ``q`` and ``c`` not differentiated: several times cheaper for the 6-DOF model).
         """
-        sym = type(X)
-        if sym is ca.SX:  # cart_ode and cart_outputs share the solve for nu_dot: merge it. (Merging the
-            # derivatives too saves 8 % of their instructions and costs 4x the set-up.)
-            rows, objective = ca.cse([rows, objective])
-        names = ["X", "U", "q", "c"]
-        diff_in = [True, True, False, False]
-        opts = {"enable_forward": False, "is_diff_in": diff_in,
-                "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * 4}}
-        fn = ca.Function(name, [X, U, q, c], [rows, objective], names, ["R", "o"],
-                         opts if differentiable and sym is ca.SX else {})
-        v = ca.vertcat(X, U)
-        return cls(name, fn, lambda: _derivatives(name, X, U, q, c, rows, objective), int(rows.numel()),
-                   int(v.numel()), differentiable)
+        symbolic = type(X) is ca.SX
+        key = ca.Function(name, [X, U, q, c], [rows, objective]).serialize() if symbolic else ""
+        return cls(name, lambda: _functions(name, X, U, q, c, rows, objective, differentiable), int(rows.numel()),
+                   int(X.numel() + U.numel()), key, symbolic, differentiable)
 
     @staticmethod
     def compile_all(families: list[StageFamily]) -> list[StageFamily]:
         """The SX families compiled, one library each (:func:`catapult.compiled.compile_many`: the missing
         ones built concurrently, flags :data:`STAGE_FLAGS`); MX families (an integrator inside) as they are.
 
-        A library's key is the hash of the serialised ``fn`` and of the source of the code that derives the
-        other three from it (:func:`_derivatives`), so the large derivative Functions are built only when their
+        A library's key is the hash of the stage's expressions and of the source of the code that makes the
+        four functions from them (:func:`_functions`), so those (large) functions are built only when their
         library is not in the cache yet.
 
         Parameters
@@ -145,41 +144,50 @@ class StageFamily:
         families : list of StageFamily
             Families made by :meth:`build`.
         """
-        todo = [f for f in families if f.fn.is_a("SXFunction")]
+        todo = [f for f in families if f.symbolic]
         # the default argument binds each family (a closure would see the last one)
         jobs = [dict(functions=(lambda f=f: [f.fn, f.jac, f.grad, f.hess]), names=f.names,
-                     key_payload=[f.fn.serialize(), _RECIPE], compiled=True, flags=STAGE_FLAGS,
+                     key_payload=[f.key, _RECIPE], compiled=True, flags=STAGE_FLAGS,
                      second_order=[f.name] if f.differentiable else (),
                      label=f"the NLP stage {f.name} and its derivatives") for f in todo]
         loaded = compile_many(jobs)
         result = []
         for family in families:
             if family in todo:
-                fns = loaded[todo.index(family)]
-                result.append(StageFamily(family.name, fns[0], lambda fns=fns: tuple(fns[1:]), family.n_rows,
-                                          family.n_vars, family.differentiable))
+                fns = tuple(loaded[todo.index(family)])
+                result.append(StageFamily(family.name, lambda fns=fns: fns, family.n_rows, family.n_vars,
+                                          differentiable=family.differentiable))
             else:
                 result.append(family)
         return result
 
 
-def _derivatives(name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, c: ca.SX | ca.MX,
-                 rows: ca.SX | ca.MX, objective: ca.SX | ca.MX) -> tuple[ca.Function, ca.Function, ca.Function]:
-    """``(jac, grad, hess)`` of a stage (see :class:`StageFamily`)."""
+def _functions(name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, c: ca.SX | ca.MX,
+               rows: ca.SX | ca.MX, objective: ca.SX | ca.MX, differentiable: bool
+               ) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function]:
+    """``(fn, jac, grad, hess)`` of a stage (see :class:`StageFamily`)."""
     sym = type(X)
+    if sym is ca.SX:  # cart_ode and cart_outputs share the solve for nu_dot: merge it. (Merging the
+        # derivatives too saves 8 % of their instructions and costs 4x the set-up.)
+        rows, objective = ca.cse([rows, objective])
+    names = ["X", "U", "q", "c"]
+    diff_in = [True, True, False, False]
+    opts = {"enable_forward": False, "is_diff_in": diff_in,
+            "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * 4}}
     v = ca.vertcat(X, U)
     lam_f, mu = sym.sym("lam_f"), sym.sym("mu", rows.numel())
     jac = ca.jacobian(rows, v)
     grad = ca.densify(ca.gradient(objective, v)) if objective.numel() else sym.zeros(v.numel())
     hess = ca.triu(ca.hessian(lam_f * objective + ca.dot(mu, rows), v)[0])
-    names = ["X", "U", "q", "c"]
-    return (ca.Function(f"{name}_jac", [X, U, q, c], [jac], names, ["jac"]),
+    return (ca.Function(name, [X, U, q, c], [rows, objective], names, ["R", "o"],
+                        opts if differentiable and sym is ca.SX else {}),
+            ca.Function(f"{name}_jac", [X, U, q, c], [jac], names, ["jac"]),
             ca.Function(f"{name}_grad", [X, U, q, c], [grad], names, ["grad"]),
             ca.Function(f"{name}_hess", [X, U, q, c, lam_f, mu], [hess], [*names, "lam_f", "mu"], ["hess"]))
 
 
-#: What derives a stage's derivative Functions from its ``fn``: part of the key of its library.
-_RECIPE = hashlib.sha256(inspect.getsource(_derivatives).encode()).hexdigest()
+#: What makes a stage's Functions from its expressions: part of the key of its library.
+_RECIPE = hashlib.sha256(inspect.getsource(_functions).encode()).hexdigest()
 
 
 @dataclass
