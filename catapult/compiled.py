@@ -442,18 +442,24 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
     """
     plans = [_plan(**job) for job in jobs]
     todo = [p for p in plans if isinstance(p, _Plan) and not _valid(*entry_paths(p.folder, p.key), p.names)]
-    for plan in todo:
-        plan.source = plan.generate()
-
-    def library(plan: _Plan) -> Path | None:
+    for plan in todo:  # CasADi's symbolic layer is not thread-safe: the C is generated here, serially
         try:
-            return _library(plan.key, plan.source, plan.generate, plan.names, plan.compiler, plan.folder,
-                            plan.label)
-        except (_BuildError, RuntimeError, OSError) as exc:
-            plan.result = _fallback(plan.make(), f"compiling failed ({exc})", "build-failed", plan.label)
-            return None
+            plan.source = plan.generate()
+        except (RuntimeError, OSError) as exc:
+            plan.result = _fallback(plan.make(), f"generating C failed ({exc})", "build-failed", plan.label)
 
-    built = [p for p in plans if isinstance(p, _Plan)]
+    def stale() -> str:
+        # an entry that was valid when checked and is not any more (removed meanwhile): never generate C in
+        # a worker thread
+        raise _BuildError("a cache entry changed while it was being loaded; run again")
+
+    def library(plan: _Plan) -> Path | str:
+        try:
+            return _library(plan.key, plan.source, stale, plan.names, plan.compiler, plan.folder, plan.label)
+        except (_BuildError, RuntimeError, OSError) as exc:
+            return f"compiling failed ({exc})"  # the fallback is made below, in this thread
+
+    built = [p for p in plans if isinstance(p, _Plan) and p.result is None]
     workers = max(1, min(len(todo), os.cpu_count() or 1))
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers) as pool:  # each thread waits on its compiler process
@@ -466,6 +472,8 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
             out.append(plan)
         elif plan.result is not None:
             out.append(plan.result)
+        elif isinstance(paths[id(plan)], str):
+            out.append(_fallback(plan.make(), str(paths[id(plan)]), "build-failed", plan.label))
         else:
             so = paths[id(plan)]
             try:

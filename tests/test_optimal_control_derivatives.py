@@ -110,3 +110,72 @@ def test_compiled_stage_libraries_equal_the_virtual_machine() -> None:
         a, b = mine[name](*args), ref[name](*args)
         for x, y in zip(a if isinstance(a, tuple) else (a,), b if isinstance(b, tuple) else (b,), strict=True):
             _close(x, y)
+
+
+def test_constraint_rows_are_what_their_metadata_says() -> None:
+    """``g`` itself, row by row, against quantities computed without the NLP's assembly: the gaps of the
+    exported ``cart_outputs`` / ``cart_alone_outputs`` at every node state (the node rows, which the first
+    braking interval leaves to the release node) and every interior collocation state, and Radau's end-point
+    identity on the gap-closing rows
+    (``z_end`` is the last collocation state: row = ``X_{k+1} - [H_k, last; globals_k]``). To 1e-12."""
+    from catapult.functions import load
+    from catapult.optimal_control.problem import ConstraintKind
+    from catapult.parameters import model_vector
+
+    problem = LaunchProblem()
+    nlp = LaunchNLP(problem, DirectCollocation(N=4), compiled=False)
+    w, q, _, _ = _point(nlp, problem, seed=11)
+    g = np.array(ca.Function("g", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["g"]])(w, q)).ravel() * nlp.row_scale
+    u = nlp.unpack(w)
+    p = model_vector(problem.config)
+    pair, cart = load("cart_outputs", compiled=False), load("cart_alone_outputs", compiled=False)
+    uav_thrust = problem.config.launch.uav_thrust_N
+
+    def rows(kind: ConstraintKind, phase: str, stage: int, point: int = 0) -> np.ndarray:
+        mask = ((nlp.row_kind == kind) & (nlp.row_phase == phase) & (nlp.row_stage == stage)
+                & (nlp.row_point == point))
+        return g[mask]
+
+    for k in range(nlp.N + 1):  # the powered nodes, the release node last (the gaps do not depend on u)
+        z = u.powered_z[k]
+        gaps = np.array(pair.call({"x": z[:12], "u": [z[12], uav_thrust], "p": p})["gaps"]).ravel()
+        assert np.allclose(rows(ConstraintKind.GAP, "powered", k), gaps, rtol=0.0, atol=1e-12), k
+    assert rows(ConstraintKind.GAP, "braking", nlp.N + 1).size == 0  # the first braking node is the release
+    for j in range(1, nlp.Nb + 1):  # the braking nodes after it, the stop node last
+        gaps = np.array(cart.call({"x": u.braking_z[j], "u": 0.0, "p": p})["gaps"]).ravel()
+        assert np.allclose(rows(ConstraintKind.GAP, "braking", nlp.N + 1 + j), gaps, rtol=0.0, atol=1e-12), j
+    n_interior = len(nlp.helper_times("powered")) - 1  # Radau: the last collocation point is the next node
+    for k in range(nlp.N):  # the interior collocation points
+        for i in range(1, n_interior + 1):
+            h = u.powered_helpers[k, i - 1]
+            gaps = np.array(pair.call({"x": h[:12], "u": [h[12], uav_thrust], "p": p})["gaps"]).ravel()
+            assert np.allclose(rows(ConstraintKind.GAP, "powered", k, i), gaps, rtol=0.0, atol=1e-12), (k, i)
+    for j in range(nlp.Nb):
+        for i in range(1, n_interior + 1):
+            gaps = np.array(cart.call({"x": u.braking_helpers[j, i - 1], "u": 0.0, "p": p})["gaps"]).ravel()
+            assert np.allclose(rows(ConstraintKind.GAP, "braking", nlp.N + 1 + j, i), gaps, rtol=0.0,
+                               atol=1e-12), (j, i)
+    x = w * nlp.scale
+    for k in range(nlp.N):  # X_{k+1} - [last collocation state of interval k; the globals stage k holds]
+        following = np.concatenate([u.powered_z[k + 1], x[nlp.idx_pg[k + 1]]])
+        end = np.concatenate([u.powered_helpers[k, -1], x[nlp.idx_pg[k]]])
+        assert np.allclose(rows(ConstraintKind.DYNAMICS, "powered", k), following - end, rtol=0.0, atol=1e-12), k
+
+
+@pytest.mark.slow
+def test_fatrop_on_compiled_stages_reaches_the_virtual_machines_optimum() -> None:
+    """fatrop's interface differentiates the stage functions itself (their libraries then carry CasADi's
+    second-order derivatives instead of the assembled ones). Reference: the same solve on the virtual
+    machine; the same iterations and the peak acceleration to 1e-6 relative."""
+    from catapult.optimal_control import LaunchOptimizer, Solver
+
+    problem = LaunchProblem()
+    results = {}
+    for compiled in (False, True):
+        optimizer = LaunchOptimizer(problem, DirectCollocation(N=6, degree=2),
+                                    Solver(choice="fatrop", compiled=compiled))
+        if compiled:
+            assert all(u.family.fn.class_name() == "External" for u in optimizer.nlp.assembly.uses)
+        results[compiled] = optimizer.solve()
+    assert results[True].stats.iterations == results[False].stats.iterations
+    assert results[True].peak_accel_mps2 == pytest.approx(results[False].peak_accel_mps2, rel=1e-6)

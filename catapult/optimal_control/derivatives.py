@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from catapult import compiled as compiled_module
 from catapult.compiled import compile_many
 
 __all__ = ["STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
@@ -145,18 +146,22 @@ class StageFamily:
             Families made by :meth:`build`.
         """
         todo = [f for f in families if f.symbolic]
-        # the default argument binds each family (a closure would see the last one)
-        jobs = [dict(functions=(lambda f=f: [f.fn, f.jac, f.grad, f.hess]), names=f.names,
-                     key_payload=[f.key, _RECIPE], compiled=True, flags=STAGE_FLAGS,
-                     second_order=[f.name] if f.differentiable else (),
+        # A family CasADi differentiates itself (fatrop) needs fn with its second-order derivatives only. The
+        # default arguments bind each family (a closure would see the last one).
+        jobs = [dict(functions=(lambda f=f: [f.fn] if f.differentiable else [f.fn, f.jac, f.grad, f.hess]),
+                     names=f.names[:1] if f.differentiable else f.names, key_payload=[f.key, _RECIPE],
+                     compiled=True, flags=STAGE_FLAGS, second_order=[f.name] if f.differentiable else (),
                      label=f"the NLP stage {f.name} and its derivatives") for f in todo]
         loaded = compile_many(jobs)
         result = []
         for family in families:
             if family in todo:
                 fns = tuple(loaded[todo.index(family)])
-                result.append(StageFamily(family.name, lambda fns=fns: fns, family.n_rows, family.n_vars,
-                                          differentiable=family.differentiable))
+                if family.differentiable:  # jac, grad and hess are not used: built on demand, uncompiled
+                    result.append(StageFamily(family.name, lambda fn=fns[0], f=family: (fn, f.jac, f.grad, f.hess),
+                                              family.n_rows, family.n_vars, differentiable=True))
+                else:
+                    result.append(StageFamily(family.name, lambda fns=fns: fns, family.n_rows, family.n_vars))
             else:
                 result.append(family)
         return result
@@ -186,8 +191,21 @@ def _functions(name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, 
             ca.Function(f"{name}_hess", [X, U, q, c, lam_f, mu], [hess], [*names, "lam_f", "mu"], ["hess"]))
 
 
-#: What makes a stage's Functions from its expressions: part of the key of its library.
-_RECIPE = hashlib.sha256(inspect.getsource(_functions).encode()).hexdigest()
+#: Bump when the way the stage libraries are made changes outside :func:`_functions` and the C generator.
+_RECIPE_VERSION = "1"
+
+
+def _source(fn: Callable) -> bytes:
+    """The source of ``fn``, or its bytecode where the sources are not installed."""
+    try:
+        return inspect.getsource(fn).encode()
+    except (OSError, TypeError):
+        return fn.__code__.co_code
+
+
+#: What makes a stage's Functions from its expressions and their C: part of the key of its library.
+_RECIPE = hashlib.sha256(b"".join([_RECIPE_VERSION.encode(), _source(_functions),
+                                   _source(compiled_module._generate)])).hexdigest()
 
 
 @dataclass

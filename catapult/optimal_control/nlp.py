@@ -273,7 +273,7 @@ class LaunchNLP:
         self.assembled = bool(assembled)
         # Compiled stage functions are evaluated serially by default: they take microseconds, less than
         # handing them to threads costs (and far less when the cores are busy).
-        self.threads = (1 if compiled else min(2, os.cpu_count() or 1)) if threads is None else int(threads)
+        self.threads = (1 if self.compiled else min(2, os.cpu_count() or 1)) if threads is None else int(threads)
         self.transcription = transcription
         self.braking = problem.braking
         self.N = transcription.N

@@ -15,7 +15,8 @@ The NLP's stage functions and their derivatives run compiled by default (:mod:`~
 as C, built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
 :func:`casadi.external`. One library per kind of stage serves every ``N`` and every problem; its first build
 takes 5-60 s (``-O1``, the multiple-shooting Hessians being the largest) and says so on stderr.
-``Solver(compiled=False)`` (or ``CATAPULT_COMPILE=0``, ``catapult --no-compile``) runs them on CasADi's
+``Solver(compiled=False)`` (or ``CATAPULT_COMPILE=0``, ``CATAPULT_COMPILE_NLP=0``, ``catapult --no-compile``)
+runs them on CasADi's
 virtual machine: the same iterates, more time per iteration. IPOPT takes the constraint Jacobian and the
 Lagrangian Hessian assembled from the stages' own derivatives; fatrop's interface assembles them itself.
 """
@@ -30,6 +31,7 @@ from typing import Any
 
 import casadi as ca
 
+from catapult.compiled import compilation_enabled
 from contract.enums import coerce
 
 from .errors import ProblemError
@@ -125,8 +127,8 @@ class Solver:
         Further options of the solver itself (IPOPT's or fatrop's names), applied last.
     compiled : bool or None
         Evaluate the NLP's stage functions and their derivatives compiled (see the module docstring): the
-        same iterates, less time per iteration. None (the default) compiles unless ``CATAPULT_COMPILE`` is
-        ``0``; False runs CasADi's virtual machine.
+        same iterates, less time per iteration. None (the default) compiles unless ``CATAPULT_COMPILE`` or
+        ``CATAPULT_COMPILE_NLP`` is ``0``; False runs CasADi's virtual machine.
     """
 
     choice: SolverChoice = SolverChoice.IPOPT
@@ -221,5 +223,5 @@ class Solver:
 
     def describe(self) -> str:
         """One line for reports."""
-        compiled = ", virtual machine" if self.compiled is False else ""
+        compiled = "" if compilation_enabled(self.compiled, nlp=True) else ", virtual machine"
         return f"{self.choice.value} ({self.hessian.value} Hessian, tol {self.tolerance:g}{compiled})"

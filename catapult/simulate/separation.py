@@ -99,8 +99,9 @@ def _distances(config: CatapultConfig, start: np.ndarray, along: np.ndarray, xs:
 
 
 def _lower_bound(config: CatapultConfig, start: np.ndarray, along: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    """A lower bound of the clearance of each keel line: how far its keel points lie beyond the deck's ends
-    along x_s (a point beyond them is at least that far from the deck; the bound is 0 over the deck)."""
+    """How far each keel line's points lie beyond the deck's ends along x_s: where positive, a lower bound of
+    its clearance (no point is over the deck, and each is at least that far from it); 0 where some point may
+    be over the deck (the clearance must then be evaluated; it may be negative)."""
     ends = start[:, 0, None] + along[:, 0, None] * xs[[0, -1]]  # x_s of the keel's two end points, (n, 2)
     nearest = np.where(ends[:, 0] * ends[:, 1] <= 0.0, 0.0, np.min(np.abs(ends), axis=1))
     return np.maximum(nearest - config.cart.deck_half_length_m, 0.0)
@@ -119,7 +120,7 @@ def _clearance_where_it_matters(config: CatapultConfig, cart_x: np.ndarray, uav_
             values[todo] = _distances(config, start[todo], along[todo], xs)
             exact |= todo
         best = float(values[exact].min()) if exact.any() else np.inf
-        todo = ~exact & (bound < best)  # could still be smaller than the smallest so far
+        todo = ~exact & (bound <= best)  # could still be as small as the smallest so far
         if not todo.any():
             return values
 
