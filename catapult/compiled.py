@@ -441,7 +441,10 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
         What each call would return, in order.
     """
     plans = [_plan(**job) for job in jobs]
-    todo = [p for p in plans if isinstance(p, _Plan) and not _valid(*entry_paths(p.folder, p.key), p.names)]
+    # entries already in the cache, verified once here (hashing a large library costs milliseconds)
+    cached = {id(p): entry_paths(p.folder, p.key)[0] for p in plans
+              if isinstance(p, _Plan) and _valid(*entry_paths(p.folder, p.key), p.names)}
+    todo = [p for p in plans if isinstance(p, _Plan) and id(p) not in cached]
     for plan in todo:  # CasADi's symbolic layer is not thread-safe: the C is generated here, serially
         try:
             plan.source = plan.generate()
@@ -449,9 +452,8 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
             plan.result = _fallback(plan.make(), f"generating C failed ({exc})", "build-failed", plan.label)
 
     def stale() -> str:
-        # an entry that was valid when checked and is not any more (removed meanwhile): never generate C in
-        # a worker thread
-        raise _BuildError("a cache entry changed while it was being loaded; run again")
+        # the C of every library built here was generated above: never generate it in a worker thread
+        raise _BuildError("no C source for this library; run again")
 
     def library(plan: _Plan) -> Path | str:
         try:
@@ -459,13 +461,14 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
         except (_BuildError, RuntimeError, OSError) as exc:
             return f"compiling failed ({exc})"  # the fallback is made below, in this thread
 
-    built = [p for p in plans if isinstance(p, _Plan) and p.result is None]
-    workers = max(1, min(len(todo), os.cpu_count() or 1))
+    built = [p for p in todo if p.result is None]
+    workers = max(1, min(len(built), os.cpu_count() or 1))
+    paths: dict[int, Path | str] = dict(cached)
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers) as pool:  # each thread waits on its compiler process
-            paths = dict(zip(map(id, built), pool.map(library, built), strict=True))
+            paths.update(zip(map(id, built), pool.map(library, built), strict=True))
     else:
-        paths = {id(p): library(p) for p in built}
+        paths.update((id(p), library(p)) for p in built)
     out: list[list[ca.Function]] = []
     for plan in plans:
         if not isinstance(plan, _Plan):

@@ -6,6 +6,8 @@ References:
   ``casadi.hessian`` of the MX objective and constraints, through the mapped stage functions): the assembled
   constraint Jacobian, objective gradient and upper triangle of the Lagrangian's Hessian equal them to 1e-12
   relative to the largest entry, at a perturbed guess with random multipliers;
+* the exported model's gaps at the node and collocation states and Radau's end-point identity, for ``g``
+  itself, row by row;
 * the objective as the weighted sum of its reported terms (``LaunchNLP.terms``): with the braking
   regularisation weighed zero, the stage-wise objective equals it to 1e-12 (exact re-association);
 * identity of the serialised stage functions: the stage libraries do not depend on ``N`` nor on the problem
@@ -59,12 +61,14 @@ def test_assembled_derivatives_equal_casadi_ad(transcription, braking: bool) -> 
     problem = LaunchProblem(braking=braking)
     nlp = LaunchNLP(problem, transcription, compiled=False)
     w, q, lam_f, lam_g = _point(nlp, problem, seed=3)
-    g, jac, f, grad, hess = _reference(nlp)(w, q, lam_f, lam_g)
+    _, jac, _, grad, hess = _reference(nlp)(w, q, lam_f, lam_g)
     options = nlp.derivative_options()
-    g1, jac1 = options["jac_g"](w, q)
-    f1, grad1 = options["grad_f"](w, q)
+    # (the g and f these Functions also return are nlp["g"] and nlp["f"] themselves: g is checked against
+    # independent values in test_constraint_rows_are_what_their_metadata_says)
+    _, jac1 = options["jac_g"](w, q)
+    _, grad1 = options["grad_f"](w, q)
     hess1 = options["hess_lag"](w, q, lam_f, lam_g)
-    for mine, theirs in ((g1, g), (jac1, jac), (f1, f), (grad1, grad), (hess1, hess)):
+    for mine, theirs in ((jac1, jac), (grad1, grad), (hess1, hess)):
         _close(mine, theirs)
     # the assembled sparsity holds every structural nonzero CasADi finds
     def entries(m) -> set[tuple[int, int]]:

@@ -28,6 +28,7 @@ import hashlib
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -321,32 +322,37 @@ class Assembly:
 
     # -- values -----------------------------------------------------------------------------------------
 
-    def g(self) -> ca.MX:
-        """The constraints: ``sign R`` at each stage's rows plus the next state on the gap rows."""
-        parts, index, signs, offset = [], [], [], 0
+    @cached_property
+    def _g(self) -> ca.MX:
+        parts, index, signs, rows, offset = [], [], [], [], 0
         for u in self.uses:
             R, _ = u.outputs(self.q, self.threads)
-            keep = u.rows.ravel(order="F") >= 0
+            row = u.rows.ravel(order="F")
+            keep = row >= 0
             parts.append(ca.vec(R))
             index.append(offset + np.flatnonzero(keep))
             signs.append(np.tile(u.sign, u.n)[keep])
-            offset += u.rows.size
-        rows = np.concatenate([u.rows.ravel(order="F")[u.rows.ravel(order="F") >= 0] for u in self.uses])
-        src = np.concatenate(index)
-        sign = np.concatenate(signs)
-        values = ca.vertcat(*parts)
-        g_rows = np.empty(self.n_g, dtype=int)
-        g_sign = np.empty(self.n_g)
-        g_rows[rows], g_sign[rows] = src, sign
-        g = values[g_rows.tolist()] * ca.DM(g_sign)
+            rows.append(row[keep])
+            offset += row.size
+        g_rows, g_sign = np.empty(self.n_g, dtype=int), np.empty(self.n_g)
+        g_rows[np.concatenate(rows)], g_sign[np.concatenate(rows)] = np.concatenate(index), np.concatenate(signs)
+        g = ca.vertcat(*parts)[g_rows.tolist()] * ca.DM(g_sign)
         # the +1 entries: the next stage's state on every gap row
         lift = ca.DM(ca.Sparsity.triplet(self.n_g, self.n_w, self.gap_rows.tolist(), self.gap_cols.tolist()),
                      1.0)
         return g + ca.mtimes(lift, self.w)
 
-    def f(self) -> ca.MX:
-        """The objective: the linear part and every stage's part."""
+    def g(self) -> ca.MX:
+        """The constraints: ``sign R`` at each stage's rows plus the next state on the gap rows (built once)."""
+        return self._g
+
+    @cached_property
+    def _f(self) -> ca.MX:
         return self.linear + sum(ca.sum2(u.outputs(self.q, self.threads)[1]) for u in self.uses)
+
+    def f(self) -> ca.MX:
+        """The objective: the linear part and every stage's part (built once)."""
+        return self._f
 
     # -- derivatives ------------------------------------------------------------------------------------
 
