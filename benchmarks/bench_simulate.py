@@ -32,6 +32,9 @@ A second baseline calls the compiled functions themselves from ``solve_ivp`` DOP
 and event functions of the same three segments (``SegmentModel.rhs`` and ``monitor``, compiled), through
 ``casadi.Function.buffer`` (no NumPy -> CasADi conversion), with the same terminal events.
 
+Each variant is timed twice: with its summary (the separation clearance, the peaks) and the launch alone,
+which is what the baselines do and what the targets compare.
+
 Targets (issue 9): at most 5 ms per launch after loading; at least 3x faster than ``solve_ivp`` DOP853
 calling the compiled functions; at least 30x faster than ``solve_ivp`` RK45 on NumPy ``lambdify(cse=True)``;
 release speeds agreeing to 1e-6 relative. A script, not a test: it prints tables and exits 0 (1 when the
@@ -72,6 +75,12 @@ UAV_FLIGHT_S = 2.0
 def launch_with(options: SimulationOptions) -> dict:
     result = simulate_launch(options=options)
     return result.summary
+
+
+def launch_alone(options: SimulationOptions) -> dict:
+    """The launch without its summary (what the baselines do: they compute no separation clearance)."""
+    result = simulate_launch(options=options)
+    return {"release_speed_mps": result.release.speed_mps}
 
 
 # ------------------------------------------------------------------------ compiled functions + solve_ivp
@@ -247,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = [("run", "set-up [s]", "best [ms]", "median [ms]", "release speed [m/s]")]
     results: dict[str, tuple[list[float], dict]] = {}
+    alone: dict[str, list[float]] = {}
     for name, options in variants.items():
         t0 = time.perf_counter()
         summary = launch_with(options)  # builds (and for jit compiles) the integrators, computes the rest state
@@ -255,8 +265,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name}: the default launch did not end with a release and a stop: {summary['outcome']}")
         times, summary = timed(lambda options=options: launch_with(options), args.repeat)
         results[name] = (times, summary)
-        rows.append((name, f"{setup:.2f}", f"{1e3 * min(times):.1f}", f"{1e3 * statistics.median(times):.1f}",
-                     f"{summary['release_speed_mps']:.9f}"))
+        rows.append((f"{name} + summary", f"{setup:.2f}", f"{1e3 * min(times):.1f}",
+                     f"{1e3 * statistics.median(times):.1f}", f"{summary['release_speed_mps']:.9f}"))
+        alone[name], _ = timed(lambda options=options: launch_alone(options), args.repeat)
+        rows.append((f"{name}, launch alone", "", f"{1e3 * min(alone[name]):.1f}",
+                     f"{1e3 * statistics.median(alone[name]):.1f}", ""))
     code = 0
     baselines: dict[str, tuple[list[float], dict]] = {}
     if not args.no_baseline:
@@ -282,10 +295,12 @@ def main(argv: list[str] | None = None) -> int:
     checks = [("check", "value", "target", "met")]
     targets = {"DOP853 on the compiled functions": 3.0, "RK45 on lambdify": 30.0}
     for name, (times, summary) in results.items():
-        best = min(times)
-        checks.append((f"{name}: best time", f"{1e3 * best:.1f} ms", "<= 5 ms", "yes" if best <= 0.005 else "no"))
+        best = min(alone[name])
+        checks.append((f"{name}: best time, launch alone", f"{1e3 * best:.1f} ms", "<= 5 ms",
+                       "yes" if best <= 0.005 else "no"))
+        checks.append((f"{name}: best time with the summary", f"{1e3 * min(times):.1f} ms", "", ""))
         for method, (base_times, base) in baselines.items():
-            ratio = min(base_times) / best
+            ratio = min(base_times) / best  # the baselines compute no summary
             target = targets.get(method)
             checks.append((f"{name}: solve_ivp {method} / this", f"{ratio:.1f}x",
                            f">= {target:g}x" if target else "", ("yes" if ratio >= target else "no") if target else ""))

@@ -254,6 +254,9 @@ MODEL_GROUPS: tuple[str, ...] = schema.MODEL_GROUPS
 P_NAMES: tuple[str, ...] = schema.P_NAMES
 
 
+_P_PATHS: tuple[tuple[str, str], ...] = tuple(tuple(name.split(".")) for name in P_NAMES)  # type: ignore[misc]
+
+
 def model_vector(config: CatapultConfig) -> np.ndarray:
     """The parameter vector ``p`` (float, shape ``(len(P_NAMES),)``) in :data:`P_NAMES` order.
 
@@ -262,11 +265,7 @@ def model_vector(config: CatapultConfig) -> np.ndarray:
     config : CatapultConfig
         The catapult configuration.
     """
-    values = []
-    for name in P_NAMES:
-        group, key = name.split(".")
-        values.append(float(getattr(getattr(config, group), key)))
-    return np.array(values, dtype=float)
+    return np.array([float(getattr(getattr(config, group), key)) for group, key in _P_PATHS], dtype=float)
 
 
 def p_index(name: str) -> int:

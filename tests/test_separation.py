@@ -16,7 +16,7 @@ import pytest
 from catapult.cli import main
 from catapult.parameters import CatapultConfig, save_config, with_values
 from catapult.simulate import simulate_launch
-from catapult.simulate.separation import clearance, separation
+from catapult.simulate.separation import _far_bound, clearance, separation
 
 CONFIG = CatapultConfig()
 
@@ -123,8 +123,9 @@ def test_a_keel_that_starts_in_the_deck_touches_at_the_release() -> None:
 
 def test_separation_skips_only_samples_that_cannot_be_the_closest() -> None:
     """Reference: the clearance at every sample (:func:`clearance`); :func:`separation` evaluates it only
-    where the keel lies over the deck lengthwise or its lower bound is below the smallest value found, so
-    its minimum, the time of the minimum and the first touch must be those of the full evaluation."""
+    where the keel lies over the deck lengthwise or its lower bounds (from the centres of mass, then from the
+    keel's end points) are below the smallest value found, so its minimum, the time of the minimum and the
+    first touch must be those of the full evaluation; the centres-of-mass bound is never above the clearance."""
     rng = np.random.default_rng(4)
     n = 400
     t = np.linspace(0.0, 0.4, n)
@@ -135,7 +136,11 @@ def test_separation_skips_only_samples_that_cannot_be_the_closest() -> None:
         uav[:, 2] -= rng.uniform(0.04, 0.2)  # and above it (z down), sometimes low enough to touch
         if case % 2:  # low once ahead of the deck: the closest sample may lie beyond the deck's edge
             uav[:, 2] += np.where(uav[:, 0] > 0.62, 0.15, 0.0)
+        if case % 5 == 0:  # pitched and yawed bodies: the far bound must hold for any attitude
+            cart[:, 3:6] *= 15.0
+            uav[:, 3:6] *= 15.0
         full = clearance(CONFIG, cart, uav)
+        assert np.all(_far_bound(CONFIG, cart, uav) <= np.maximum(full, 0.0)), case
         result = separation(CONFIG, t, cart, t, uav)
         k = int(np.argmin(full))
         assert result.min_clearance_m == full[k], case

@@ -357,6 +357,11 @@ def test_bad_options_are_rejected_with_the_field() -> None:
         SimulationOptions(integrator="euler")
     with pytest.raises(InputRejected, match=r"output_step_s = -0\.001"):
         SimulationOptions(output_step_s=-1e-3)
+    with pytest.raises(InputRejected, match="max_chunk_steps = 100: expected at least chunk_steps = 200") as info:
+        SimulationOptions(chunk_steps=200, max_chunk_steps=100)
+    assert info.value.field == "max_chunk_steps"
+    with pytest.raises(InputRejected, match="chunk_steps = True: expected an integer >= 1"):
+        SimulationOptions(chunk_steps=True)
 
 
 def test_peak_acceleration_is_in_standard_gravities() -> None:

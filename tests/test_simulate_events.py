@@ -24,10 +24,11 @@ from catapult.simulate import (
     SimulationError,
     SimulationOptions,
     initial_state,
+    integrators,
     simulate_launch,
 )
 from catapult.simulate.checks import zero_gap_capacity_N
-from catapult.simulate.events import crossed, hermite_root, locate_crossing
+from catapult.simulate.events import crossed, hermite_root, locate_crossing, predicted_crossing
 
 #: An acceleration table that drives the default cart onto the rails (a hard start pitches it nose up
 #: until the rear containers touch), then lets it coast so that the braking check passes.
@@ -74,7 +75,80 @@ def test_crossed_counts_only_crossings_in_the_direction() -> None:
     assert crossed(before, after, np.array([-1, 1, -1, -1, -1])).tolist() == [False, False, False, False, False]
 
 
+def test_predicted_crossing_is_exact_for_quadratics() -> None:
+    # References: closed forms. A position 10 m short of its mark, from rest at 2 m/s^2, gets there after
+    # sqrt(2 * 10 / 2) s; a speed of 5 m/s braked at 2 m/s^2 stops after 2.5 s; g = -1 + s + s^2 (rising)
+    # crosses at the golden ratio's conjugate; g = -1 - s + s^2 / 2 (rising, first moving away) at 1 + sqrt(3).
+    falling, rising = np.array([-1]), np.array([1])
+    assert predicted_crossing(np.array([10.0]), np.array([0.0]), np.array([-2.0]), falling) == pytest.approx(
+        math.sqrt(10.0), rel=1e-15)
+    assert predicted_crossing(np.array([5.0]), np.array([-2.0]), np.array([0.0]), falling) == 2.5
+    assert predicted_crossing(np.array([-1.0]), np.array([1.0]), np.array([2.0]), rising) == pytest.approx(
+        (math.sqrt(5.0) - 1.0) / 2.0, rel=1e-15)
+    assert predicted_crossing(np.array([-1.0]), np.array([-1.0]), np.array([1.0]), rising) == pytest.approx(
+        1.0 + math.sqrt(3.0), rel=1e-15)
+
+
+def test_predicted_crossing_takes_the_earliest_on_the_near_side() -> None:
+    # Moving away and curving away never crosses; a function already past its crossing (above zero for a
+    # rising one) does not count; a non-finite derivative is no prediction; of two, the earlier wins.
+    assert predicted_crossing(np.array([-1.0]), np.array([-1.0]), np.array([-1.0]), np.array([1])) == math.inf
+    assert predicted_crossing(np.array([1.0]), np.array([1.0]), np.array([0.0]), np.array([1])) == math.inf
+    assert predicted_crossing(np.array([-1.0]), np.array([np.nan]), np.array([0.0]), np.array([1])) == math.inf
+    two = predicted_crossing(np.array([3.0, -1.0]), np.array([-1.0, 0.5]), np.array([0.0, 0.0]),
+                             np.array([-1, 1]))
+    assert two == 2.0
+
+
+@settings(max_examples=100, deadline=None)
+@given(a=st.floats(-5.0, 5.0), b=st.floats(-5.0, 5.0), g0=st.floats(0.01, 5.0))
+def test_predicted_crossing_is_the_smallest_positive_root(a: float, b: float, g0: float) -> None:
+    # Reference: numpy.roots of the falling function g0 + b s + a s^2 / 2 (its smallest positive real root).
+    roots = [r.real for r in np.atleast_1d(np.roots([a / 2.0, b, g0] if a else [b, g0]))
+             if abs(r.imag) < 1e-12 * max(1.0, abs(r)) and r.real > 0.0] if (a or b) else []
+    expected = min(roots, default=math.inf)
+    got = predicted_crossing(np.array([g0]), np.array([b]), np.array([a]), np.array([-1]))
+    if math.isinf(expected):
+        assert math.isinf(got) or got > 1e6  # a double root that rounding split
+    else:
+        assert got == pytest.approx(expected, rel=1e-9)
+
+
 # -- events of a launch --------------------------------------------------------------------------------------
+
+
+def test_default_launch_integrates_each_segment_in_one_call(monkeypatch) -> None:
+    # The calls are sized on the predicted release and stop (exact for a constant acceleration and a constant
+    # brake force) and on the flight time: one integrator call per segment (each call restarts the solver),
+    # plus the re-integrations that locate the two events.
+    calls: list[tuple[str, int]] = []
+    grid = integrators.TimeScaledIntegrator.grid
+
+    def counted(self, t0, x0, q, dt, n):
+        calls.append((self.name, self.call_steps(n)))
+        return grid(self, t0, x0, q, dt, n)
+
+    monkeypatch.setattr(integrators.TimeScaledIntegrator, "grid", counted)
+    result = simulate_launch()
+    assert [name for name, _ in calls] == ["pair_powered", "uav_flight", "cart_braking"]
+    release, stop = result.release, result.event(EventKind.CART_STOPPED)
+    assert release is not None and stop is not None
+    # and no call integrates more than one chunk_steps (50 output steps of 1 ms) past the event it foresaw
+    assert calls[0][1] * 1e-3 - release.time_s < (50 + 0.06 * 1045) * 1e-3
+    assert calls[2][1] * 1e-3 - (stop.time_s - release.time_s) < (50 + 0.06 * 245) * 1e-3
+
+
+def test_call_lengths_do_not_change_the_launch() -> None:
+    # Reference: the same launch in fixed calls of 250 output steps (14 calls instead of 3). Both integrate
+    # the same equations at rtol 1e-8; the restarts differ, so they agree to the tolerance, not to rounding.
+    fixed = simulate_launch(options=SimulationOptions(chunk_steps=250, max_chunk_steps=250)).summary
+    sized = simulate_launch().summary
+    for key in ("release_time_s", "release_speed_mps", "cart_stop_time_s", "cart_stop_position_m",
+                "peak_accel_g", "min_gap_m", "min_clearance_m", "uav_height_gain_1s_m"):
+        assert sized[key] == pytest.approx(fixed[key], rel=1e-7, abs=1e-10), key
+    assert sized["outcome"] == fixed["outcome"] and sized["min_gap_container"] == fixed["min_gap_container"]
+
+
 
 
 def test_rail_contact_stops_the_run_with_a_report() -> None:

@@ -1,7 +1,11 @@
 """Integration of one segment on a fixed output grid, with event location and failure reports.
 
-The state is integrated ``SimulationOptions.chunk_steps`` output steps per integrator call. After each
-call the event functions are evaluated at every step end; the first step where one changes sign (in its
+Each integrator call integrates the output steps up to the earliest crossing that the foreseen event functions'
+second-order Taylor expansions predict (:func:`catapult.simulate.events.predicted_crossing`, with a margin),
+or up to the time limit, in multiples of ``SimulationOptions.chunk_steps`` and at most
+``SimulationOptions.max_chunk_steps`` (every call restarts the solver, so few long calls are cheapest; the
+prediction only sizes the calls and never decides an event). After each call the event functions are
+evaluated at every step end; the first step where one changes sign (in its
 direction) is re-integrated from its start over a fraction ``tau`` of it until the crossing time is
 bracketed to ``event_time_tol_s`` (:func:`catapult.simulate.events.locate_crossing`). The segment then
 ends there: every event of a segment is terminal (the launch logic decides what follows).
@@ -17,17 +21,20 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
 from contract.model import STATE
 
 from .errors import SimulationError
-from .events import EventSpec, crossed, hermite_root, locate_crossing
+from .events import EventSpec, crossed, hermite_root, locate_crossing, predicted_crossing
 from .integrators import IntegratorFailure
 from .segments import SegmentModel
 
-__all__ = ["STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment"]
+__all__ = ["PREDICTION_MARGIN", "STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment"]
+
+#: Relative margin on a predicted crossing time when sizing an integrator call: a call that ends just short
+#: of the crossing costs a second call (a solver restart), one a little past it only the discarded steps.
+PREDICTION_MARGIN = 0.05
 
 #: Names and units of the 12 states (:data:`contract.model.STATE` order): ``"x_f_m"``, ..., ``"R_radps"``.
 STATE_NAMES: tuple[str, ...] = STATE.columns
@@ -109,12 +116,13 @@ class _Runner:
     def __init__(self, model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, dt: float, xtol: float
                  ) -> None:
         self.model, self.dt, self.xtol = model, dt, xtol
-        self.q, self.q_dm = np.asarray(q, dtype=float), ca.DM(q)  # for the integrators, for Functions
+        self.q = np.asarray(q, dtype=float)  # the launch vector of the integrators and the point calls
         self.t0 = t0
         self.n_events = len(model.events)
         self.directions = np.array([int(s.direction) for s in model.events])
+        self.foreseen = np.flatnonzero([s.kind.foreseen for s in model.events])
         x0 = np.asarray(x0, dtype=float)
-        v0 = model.monitor_at(t0, x0, self.q_dm)
+        v0 = model.monitor_at(t0, x0, self.q)
         # Samples in blocks (concatenated at the end) and the last one.
         self.blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = [(np.array([t0]), x0[None, :], v0[None, :])]
         self.t_last, self.x_last, self.v_last = t0, x0, v0
@@ -136,7 +144,7 @@ class _Runner:
 
     def fail_non_finite(self, t_prev: float, x_prev: np.ndarray, t_bad: float, x_bad: np.ndarray) -> None:
         bad = tuple(STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(x_bad)))
-        rhs = np.array(self.model.rhs(t_prev, x_prev, self.q_dm), dtype=float).ravel()
+        rhs = np.array(self.model.rhs(t_prev, x_prev, self.q), dtype=float).ravel()
         rhs_bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(rhs))]
         hint = f"; the derivatives of {', '.join(rhs_bad)} are already not finite there" if rhs_bad else ""
         raise SimulationError(
@@ -157,8 +165,8 @@ class _Runner:
                g_b: np.ndarray, hits: np.ndarray) -> LocatedEvent:
         """Locate the earliest crossing among ``hits`` inside the step ``[t_a, t_b]``."""
         h = t_b - t_a
-        rate_a = self.model.event_rates_at(t_a, x_a, self.q_dm)
-        rate_b = self.model.event_rates_at(t_b, x_b, self.q_dm)
+        rate_a = self.model.event_rates_at(t_a, x_a, self.q)
+        rate_b = self.model.event_rates_at(t_b, x_b, self.q)
         found: list[tuple[float, float, EventSpec, np.ndarray]] = []
         for i in np.flatnonzero(hits):
 
@@ -169,7 +177,7 @@ class _Runner:
                     self.fail_solver(t_a, x_a, tau, exc)
                 if not np.all(np.isfinite(x)):
                     self.fail_non_finite(t_a, x_a, t_a + tau, x)
-                return float(self.model.monitor_at(t_a + tau, x, self.q_dm)[i]), x
+                return float(self.model.monitor_at(t_a + tau, x, self.q)[i]), x
 
             guess = hermite_root(h, g_a[i], g_b[i], rate_a[i], rate_b[i])
             hit = locate_crossing(fun, h, g_a[i], g_b[i], x_b, xtol=self.xtol, guess=guess)
@@ -201,19 +209,38 @@ class _Runner:
             self.fail_non_finite(self.t_last, self.x_last, float(times[n_ok]), states[n_ok])
         return None
 
-    def chunk(self, n: int) -> LocatedEvent | None:
-        """Integrate ``n <= chunk_steps`` output steps; redo them one by one when the call fails."""
+    def horizon(self, remaining: int) -> int:
+        """Output steps of the next call: to the predicted crossing of the events that end a segment in the
+        normal course of a launch (:attr:`~catapult.simulate.events.EventKind.foreseen`), with
+        :data:`PREDICTION_MARGIN` and one step more; at most ``remaining`` and the integrator's longest call,
+        at least one."""
+        longest = min(remaining, self.model.integrator.max_steps)
+        if not self.foreseen.size:
+            return longest
+        trend = self.model.event_rates_at(self.t_last, self.x_last, self.q)
+        i = self.foreseen
+        ahead = predicted_crossing(self.v_last[i], trend[i], trend[self.n_events + i], self.directions[i])
+        if not ahead < longest * self.dt:
+            return longest
+        return max(1, min(longest, int(np.ceil(ahead * (1.0 + PREDICTION_MARGIN) / self.dt)) + 1))
+
+    def chunk(self, n: int, remaining: int) -> LocatedEvent | None:
+        """Integrate at least ``n <= remaining`` output steps and keep those of the call
+        (:meth:`~catapult.simulate.integrators.TimeScaledIntegrator.call_steps`) up to ``remaining``; redo
+        ``n`` steps one by one when the call fails."""
         t_c, x_c = self.t_last, self.x_last
-        times = self.t0 + (self.steps + np.arange(1, n + 1)) * self.dt
         try:
-            states, values = self.model.integrator.grid(t_c, x_c, self.q, self.dt)
+            states, values = self.model.integrator.grid(t_c, x_c, self.q, self.dt, n)
         except IntegratorFailure:
+            times = self.t0 + (self.steps + np.arange(1, n + 1)) * self.dt
             for k in range(n):
                 event = self.single(float(times[k]))
                 if event is not None:
                     return event
             self.steps += n
             return None
+        n = min(len(states), remaining)
+        times = self.t0 + (self.steps + np.arange(1, n + 1)) * self.dt
         self.steps += n
         return self.accept(times, states[:n], values[:n])
 
@@ -225,7 +252,7 @@ class _Runner:
         except IntegratorFailure as exc:
             self.fail_solver(t_k, x_k, t_next - t_k, exc)
         if np.all(np.isfinite(x_next)):
-            values = self.model.monitor_at(t_next, x_next, self.q_dm)[None, :]
+            values = self.model.monitor_at(t_next, x_next, self.q)[None, :]
         else:
             values = np.full((1, len(self.model.monitor_names)), np.nan)
         return self.accept(np.array([t_next]), x_next[None, :], values)
@@ -276,7 +303,8 @@ def run_segment(model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, *
             return _finished(runner, event)
     total = int(np.floor((t_limit - t0) / dt * (1 + 1e-12)))
     while runner.steps < total:
-        event = runner.chunk(min(model.integrator.steps, total - runner.steps))
+        remaining = total - runner.steps
+        event = runner.chunk(runner.horizon(remaining), remaining)
         if event is not None:
             return _finished(runner, event)
     event = runner.single(t_limit) if t_limit - runner.t_last > 1e-12 * max(1.0, abs(t_limit)) else None
@@ -287,7 +315,7 @@ def _finished(runner: _Runner, event: LocatedEvent | None) -> SegmentRun:
     model = runner.model
     if event is not None and event.time_s > runner.t_last:
         runner.append(np.array([event.time_s]), event.state[None, :],
-                      model.monitor_at(event.time_s, event.state, runner.q_dm)[None, :])
+                      model.monitor_at(event.time_s, event.state, runner.q)[None, :])
     times, states, values = runner.samples()
     labels = [s.label for s in model.events]
     end = dict(zip(labels, (float(v) for v in values[-1][: runner.n_events]), strict=True))

@@ -22,7 +22,7 @@ import numpy as np
 from contract.model import CONTAINERS
 
 __all__ = ["CONTAINER_NAMES", "Crossing", "Direction", "EventKind", "EventSpec", "crossed", "hermite_root",
-           "locate_crossing"]
+           "locate_crossing", "predicted_crossing"]
 
 #: The four containers, in the order of ``gaps`` of ``cart_outputs`` (:data:`contract.model.CONTAINERS`).
 CONTAINER_NAMES: tuple[str, ...] = tuple(c.name for c in CONTAINERS)
@@ -64,6 +64,17 @@ class EventKind(StrEnum):
     UAV_PITCH_LIMIT = "uav_pitch_limit"
     TRACK_START = "track_start"
     TIME_LIMIT = "time_limit"
+
+    @property
+    def foreseen(self) -> bool:
+        """Whether the engine sizes its integrator calls on this event's predicted crossing
+        (:func:`predicted_crossing`): the events that end a segment in the normal course of a launch (release,
+        end of the powered section, cart stopped, overrun), whose functions are smooth and monotone there.
+        The guards (rail contact, the UAV's ground and pitch limits, the start of the track) are not: a gap
+        oscillates with the levitation and the UAV's height and pitch dip after the release, so their
+        extrapolations would cut every call short (a rail contact predicted 0.07 s after the start of a
+        default launch); they are found from the samples like every event."""
+        return self in (EventKind.RELEASE, EventKind.POWERED_END, EventKind.CART_STOPPED, EventKind.OVERRUN)
 
 
 class Direction(IntEnum):
@@ -113,6 +124,45 @@ def crossed(before: np.ndarray, after: np.ndarray, directions: np.ndarray) -> np
     rising = (before < 0.0) & (after >= 0.0)
     falling = (before > 0.0) & (after <= 0.0)
     return np.where(directions > 0, rising, falling)
+
+
+def predicted_crossing(values: np.ndarray, rates: np.ndarray, accels: np.ndarray, directions: np.ndarray
+                       ) -> float:
+    """Time [s] to the earliest crossing of the event functions' second-order Taylor expansions (``inf``: none).
+
+    Each function is extrapolated as ``g + g' s + g'' s^2 / 2`` from its value and its first two time
+    derivatives along the trajectory; a function counts only when it is on the near side of its crossing
+    (below zero for a rising one, above for a falling one). The prediction sizes the next integrator call
+    (:mod:`catapult.simulate.engine`); it never decides an event, which is still found from the samples. For a
+    function that is exactly quadratic in time (a position under constant acceleration, a speed under a
+    constant braking force) it is the exact crossing time.
+
+    Parameters
+    ----------
+    values, rates, accels : numpy.ndarray
+        ``g``, ``dg/dt`` [1/s] and ``d2g/dt2`` [1/s^2] of every event function at the same instant.
+    directions : numpy.ndarray
+        The direction of each (:class:`Direction` values).
+    """
+    # h = direction * g goes from below zero to zero: the smallest s > 0 with h0 + h1 s + h2 s^2 / 2 = 0.
+    h0, h1, h2 = (directions * np.asarray(v, dtype=float) for v in (values, rates, accels))
+    earliest = math.inf
+    for c0, c1, c2 in zip(h0, h1, h2, strict=True):
+        if not (c0 < 0.0 and math.isfinite(c1) and math.isfinite(c2)):
+            continue
+        if c2 == 0.0:
+            root = -c0 / c1 if c1 > 0.0 else math.inf
+        else:
+            disc = c1 * c1 - 2.0 * c2 * c0
+            if disc < 0.0:
+                continue
+            # the smaller positive root of c2/2 s^2 + c1 s + c0 (c0 < 0), in the cancellation-free form
+            q = -(c1 + math.copysign(math.sqrt(disc), c1 if c1 != 0.0 else 1.0))
+            roots = [r for r in ((q / c2) if q != 0.0 else math.inf, (2.0 * c0 / q) if q != 0.0 else math.inf)
+                     if r > 0.0]
+            root = min(roots, default=math.inf)
+        earliest = min(earliest, root)
+    return earliest
 
 
 def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float | None:

@@ -8,6 +8,11 @@ with ``t0`` and ``tau`` among its parameters, so the same object integrates a st
 time: the output grid (``n`` steps of ``dt`` in one call, outputs at ``s = k / n``) and the re-integration
 over a fraction of a step that event location needs (:mod:`catapult.simulate.events`).
 
+A call of ``n`` output steps needs an integrator of its own (the output times are fixed when it is built):
+one is built, on first use, for every multiple of ``chunk_steps`` up to ``max_chunk_steps`` that the runs ask
+for. Every call restarts the solver (CVODES from order 1 with a small step, about 0.1-0.2 ms of the
+attached pair's integration), so the engine asks for calls as long as its events allow.
+
 Compiled by default: the time-scaled right-hand side (with its Jacobian, for the Newton iterations of
 BDF, IDAS and collocation), the event monitor and any companion Functions of the segment are generated as
 C, built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
@@ -52,7 +57,9 @@ class IntegratorSettings:
     rtol, atol : float
         Tolerances of the adaptive integrators.
     chunk_steps : int
-        Output steps per integrator call.
+        Output steps of the shortest integrator call; every call integrates a multiple of it.
+    max_chunk_steps : int
+        Most output steps of one integrator call.
     fixed_substeps : int
         Steps per output step of the fixed-step integrators.
     stiff : bool
@@ -67,6 +74,7 @@ class IntegratorSettings:
     rtol: float
     atol: float
     chunk_steps: int
+    max_chunk_steps: int
     fixed_substeps: int
     stiff: bool
     jit: bool
@@ -83,7 +91,7 @@ class IntegratorSettings:
         """
         compiled = compilation_enabled(options.compiled) and not options.jit
         return cls(options.integrator, options.rtol, options.atol, options.chunk_steps,
-                   options.fixed_substeps, options.stiff, options.jit, compiled)
+                   options.max_chunk_steps, options.fixed_substeps, options.stiff, options.jit, compiled)
 
 
 _STATUS = re.compile(r'returned "([A-Z_]+)"')
@@ -132,6 +140,9 @@ class TimeScaledIntegrator:
         ``companions``, compiled when the integrator is, in the given order.
     compiled : bool
         Whether the integrator runs compiled code.
+    granule, max_steps : int
+        ``settings.chunk_steps`` and ``settings.max_chunk_steps``: a call integrates a multiple of
+        ``granule`` output steps, at most ``max_steps``.
     """
 
     def __init__(self, name: str, t: ca.SX, x: ca.SX, q: ca.SX, rhs: ca.SX, monitor: ca.Function,
@@ -158,20 +169,38 @@ class TimeScaledIntegrator:
             if built[0].class_name() == "External":
                 dae = built[0]
                 self.monitor, self.companions, self.compiled = built[1], tuple(built[2:]), True
-        monitor = self.monitor
-        n = settings.chunk_steps
-        self.settings = settings
-        self.steps = n
-        fractions = [k / n for k in range(1, n + 1)]
-        grid = ca.integrator(f"{name}_grid", settings.kind.value, dae, 0.0, fractions, _plugin_options(settings, n))
+        self.settings, self.name, self._dae = settings, name, dae
+        self.granule, self.max_steps = settings.chunk_steps, max(settings.max_chunk_steps, settings.chunk_steps)
+        self._symbols = (ca.MX.sym("t0"), ca.MX.sym("tau"), ca.MX.sym("x0", x.numel()), ca.MX.sym("q", q.numel()))
+        self._chunks: dict[int, _Buffered] = {}
+        t0_, tau_, x0_, q_ = self._symbols
         single = ca.integrator(f"{name}_step", settings.kind.value, dae, 0.0, 1.0, _plugin_options(settings, 1))
-        t0_, tau_, x0_, q_ = ca.MX.sym("t0"), ca.MX.sym("tau"), ca.MX.sym("x0", x.numel()), ca.MX.sym("q", q.numel())
-        # One call integrates a chunk and evaluates the monitor at its output steps.
-        states = grid(x0=x0_, p=ca.vertcat(t0_, tau_, q_))["xf"]
-        values = monitor.map(n)(t0_ + tau_ * ca.DM(fractions).T, states, q_)
-        self._chunk = _Buffered(ca.Function(f"{name}_chunk", [t0_, tau_, x0_, q_], [states, values]))
         self._single = _Buffered(ca.Function(f"{name}_single", [t0_, tau_, x0_, q_],
                                              [single(x0=x0_, p=ca.vertcat(t0_, tau_, q_))["xf"]]))
+
+    def call_steps(self, n: int) -> int:
+        """Output steps of the call that integrates at least ``n`` (``1 <= n <= max_steps``): the next
+        multiple of :attr:`granule`, at most :attr:`max_steps`.
+
+        Parameters
+        ----------
+        n : int
+            Output steps wanted.
+        """
+        return min(-(-n // self.granule) * self.granule, self.max_steps)
+
+    def _chunk(self, m: int) -> _Buffered:
+        """The call of ``m`` output steps: integrate, and evaluate the monitor at every output step."""
+        if (chunk := self._chunks.get(m)) is None:
+            t0_, tau_, x0_, q_ = self._symbols
+            fractions = [k / m for k in range(1, m + 1)]
+            grid = ca.integrator(f"{self.name}_grid{m}", self.settings.kind.value, self._dae, 0.0, fractions,
+                                 _plugin_options(self.settings, m))
+            states = grid(x0=x0_, p=ca.vertcat(t0_, tau_, q_))["xf"]
+            values = self.monitor.map(m)(t0_ + tau_ * ca.DM(fractions).T, states, q_)
+            chunk = self._chunks[m] = _Buffered(ca.Function(f"{self.name}_chunk{m}", [t0_, tau_, x0_, q_],
+                                                            [states, values]))
+        return chunk
 
     @staticmethod
     def _failure(exc: RuntimeError) -> IntegratorFailure:
@@ -181,10 +210,11 @@ class TimeScaledIntegrator:
         last = _SOURCE.sub("", lines[-1]) if lines else text
         return IntegratorFailure(last, match.group(1) if match else None)
 
-    def grid(self, t0: float, x0: np.ndarray, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """States and monitor values after ``1 .. steps`` steps of ``dt`` [s] from ``x0`` at ``t0``.
+    def grid(self, t0: float, x0: np.ndarray, q: np.ndarray, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """States and monitor values after ``1 .. m`` steps of ``dt`` [s] from ``x0`` at ``t0``, where
+        ``m = call_steps(n) >= n``.
 
-        Returns arrays of shapes ``(steps, 12)`` and ``(steps, n_monitor)``; ``q`` is the launch vector.
+        Returns arrays of shapes ``(m, 12)`` and ``(m, n_monitor)``; ``q`` is the launch vector.
 
         Parameters
         ----------
@@ -196,9 +226,12 @@ class TimeScaledIntegrator:
             The launch vector.
         dt : float
             Step [s].
+        n : int
+            Output steps wanted, ``1 <= n <= max_steps``.
         """
+        m = self.call_steps(n)
         try:
-            states, values = self._chunk(t0, self.steps * dt, x0, q)
+            states, values = self._chunk(m)(t0, m * dt, x0, q)
         except RuntimeError as exc:
             raise self._failure(exc) from None
         return states, values

@@ -57,8 +57,13 @@ class SimulationOptions:
     fixed_substeps : int
         Integration steps per output step of the fixed-step integrators (``rk``, ``collocation``).
     chunk_steps : int
-        Output steps integrated per integrator call (a run longer than that makes several calls; the call
-        in which an event occurs integrates up to the end of its chunk).
+        Output steps of the shortest integrator call; every call integrates a multiple of it, one integrator
+        being built per length used (:mod:`catapult.simulate.integrators`).
+    max_chunk_steps : int
+        Most output steps of one integrator call. A call integrates to the earliest crossing the event
+        functions predict (:func:`~catapult.simulate.events.predicted_crossing`), or to the time limit,
+        rounded up to a multiple of ``chunk_steps`` and at most this; what it integrates past an event is
+        discarded.
     stiff : bool
         CVODES with BDF and Newton iterations instead of Adams (for stiff configurations, e.g. very large
         levitation damping).
@@ -85,7 +90,8 @@ class SimulationOptions:
     atol: float = 1e-10
     output_step_s: float = 1e-3
     fixed_substeps: int = 1
-    chunk_steps: int = 250
+    chunk_steps: int = 50
+    max_chunk_steps: int = 2000
     stiff: bool = False
     event_time_tol_s: float = 1e-9
     uav_flight_time_s: float = 2.0
@@ -103,8 +109,12 @@ class SimulationOptions:
             value = getattr(self, f.name)
             if f.name in positive and not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InputRejected(f"{f.name} = {value!r}: expected a finite number > 0", field=f.name)
-            if f.name in ("fixed_substeps", "chunk_steps") and not (isinstance(value, int) and value >= 1):
+            if f.name in ("fixed_substeps", "chunk_steps", "max_chunk_steps") and not (
+                    isinstance(value, int) and not isinstance(value, bool) and value >= 1):
                 raise InputRejected(f"{f.name} = {value!r}: expected an integer >= 1", field=f.name)
+        if self.max_chunk_steps < self.chunk_steps:
+            raise InputRejected(f"max_chunk_steps = {self.max_chunk_steps!r}: expected at least chunk_steps = "
+                                f"{self.chunk_steps!r}", field="max_chunk_steps")
         if self.event_time_tol_s >= self.output_step_s:
             raise InputRejected(f"event_time_tol_s = {self.event_time_tol_s!r}: expected a value below "
                                 f"output_step_s = {self.output_step_s!r} s", field="event_time_tol_s")

@@ -112,7 +112,9 @@ class SegmentModel:
     monitor_names : tuple of str
         Names of the outputs of ``monitor`` (event labels, then channel names).
     event_rates : casadi.Function
-        ``(t, x, q) -> dg/dt`` of the event functions along the trajectory (for the cubic Hermite guess).
+        ``(t, x, q) -> [dg/dt; d2g/dt2]`` of the event functions along the trajectory: the first derivatives
+        (for the cubic Hermite guess of a crossing), then the second (with them, the length of the next
+        integrator call, :func:`~catapult.simulate.events.predicted_crossing`).
     rhs : casadi.Function
         ``(t, x, q) -> xdot``.
     channels : casadi.Function
@@ -131,7 +133,7 @@ class SegmentModel:
     channels: ca.Function
     channel_names: tuple[str, ...]
 
-    def monitor_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
+    def monitor_at(self, t: float, x: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
         """Monitor values (events first) at one point.
 
         Parameters
@@ -140,24 +142,24 @@ class SegmentModel:
             Time [s].
         x : numpy.ndarray
             State.
-        q : casadi.DM
+        q : numpy.ndarray or casadi.DM
             The launch vector.
         """
         return self._point_calls[0](t, x, q)
 
-    def event_rates_at(self, t: float, x: np.ndarray, q: ca.DM) -> np.ndarray:
-        """``event_rates`` at one point.
+    def event_rates_at(self, t: float, x: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+        """``event_rates`` at one point: ``dg/dt`` of every event function, then ``d2g/dt2``.
 
         Parameters
         ----------
-        t, x, q : float, numpy.ndarray, casadi.DM
+        t, x, q : float, numpy.ndarray, numpy.ndarray or casadi.DM
             Time [s], state and launch vector, as for :meth:`monitor_at`.
         """
         return self._point_calls[1](t, x, q)
 
     @cached_property
-    def _point_calls(self) -> tuple[PointCall, PointCall]:
-        return PointCall(self.monitor), PointCall(self.event_rates)
+    def _point_calls(self) -> tuple[PointCall, PointCall, PointCall]:
+        return PointCall(self.monitor), PointCall(self.event_rates), PointCall(self.channels)
 
     def channel_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
         """Output channels at every point, shape ``(len(times), len(channel_names))``.
@@ -174,7 +176,7 @@ class SegmentModel:
         if len(times) == 0:
             return np.zeros((0, len(self.channel_names)))
         if len(times) == 1:
-            return np.array(self.channels(times[0], np.asarray(states)[0], q), dtype=float).T
+            return self._point_calls[2](float(times[0]), np.asarray(states, dtype=float)[0], q)[None, :]
         mapped = self.channels.map(len(times))
         return np.array(mapped(np.asarray(times)[None, :], np.asarray(states).T, q), dtype=float).T
 
@@ -331,7 +333,9 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     channels = ca.Function(f"{name}_channels", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
                            ["t", "x", "q"], ["values"], opts)
     events = tuple(spec for spec, _ in expr.events)
-    event_rates = ca.Function(f"{name}_event_rates", [t, x, q], [ca.cse(ca.jtimes(g, x, rhs) + ca.jacobian(g, t))])
+    rates = ca.jtimes(g, x, rhs) + ca.jacobian(g, t)  # dg/dt along the trajectory, then d2g/dt2
+    event_rates = ca.Function(f"{name}_event_rates", [t, x, q],
+                              [ca.cse(ca.vertcat(rates, ca.jtimes(rates, x, rhs) + ca.jacobian(rates, t)))])
     rhs_fun = ca.Function(f"{name}_rhs", [t, x, q], [rhs])
     # Compiled with the integrator (one cached library per segment); a profile table is part of the
     # expressions, so a table-driven segment stays on the virtual machine.

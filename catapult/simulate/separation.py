@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -50,6 +51,14 @@ def _rotation(phi: np.ndarray, theta: np.ndarray, psi: np.ndarray) -> np.ndarray
         np.stack([sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct], axis=-1),
         np.stack([cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct], axis=-1),
     ], axis=-2)
+
+
+@lru_cache(maxsize=16)
+def _base_rotation(bank_rad: float, inclination_rad: float) -> np.ndarray:
+    """``R_m/f``: (5.5) of the base angles (read-only)."""
+    base = _rotation(np.array(bank_rad), np.array(inclination_rad), np.array(0.0))
+    base.flags.writeable = False
+    return base
 
 
 def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> np.ndarray:
@@ -76,7 +85,7 @@ def _keel_line(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray
     """The keel line in the cart's frame s, relative to its centre of mass: ``start + x along`` at the keel
     points ``x`` (``start``, ``along`` of shape (n, 3); ``x`` of shape (k,))."""
     uav, track = config.uav, config.track
-    base = _rotation(np.array(track.base_bank_rad), np.array(track.base_inclination_rad), np.array(0.0))
+    base = _base_rotation(float(track.base_bank_rad), float(track.base_inclination_rad))
     r_cart = np.einsum("nij,jk->nik", _rotation(*cart_x[:, _ANGLES].T), base)  # R_s/f
     r_uav = np.einsum("nij,jk->nik", _rotation(*uav_x[:, _ANGLES].T), base)  # R_c/f
     xs = np.linspace(uav.underside_rear_x_m, uav.underside_front_x_m, KEEL_POINTS)
@@ -107,22 +116,50 @@ def _lower_bound(config: CatapultConfig, start: np.ndarray, along: np.ndarray, x
     return np.maximum(nearest - config.cart.deck_half_length_m, 0.0)
 
 
+def _far_bound(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> np.ndarray:
+    """A lower bound of each sample's clearance from the two centres of mass and the cart's axis ``x_s`` alone
+    (no keel line): where positive, every keel point lies beyond the same end of the deck by at least that.
+
+    A keel point is within ``r`` of the UAV's centre of mass (``r`` the largest of the keel's end points'
+    distances), so its ``x_s`` differs from that of the centre of mass by at most ``r``, and that of the centre
+    of mass is ``e_x . (p_uav - p_cart)`` with ``e_x`` the cart's axis ``x_s`` in f (the first row of
+    ``R_s/f``, which depends on ``theta`` and ``psi`` only).
+    """
+    uav, track = config.uav, config.track
+    base = _base_rotation(float(track.base_bank_rad), float(track.base_inclination_rad))
+    theta, psi = cart_x[:, STATE.index("theta")], cart_x[:, STATE.index("psi")]
+    e_x = np.column_stack([np.cos(theta) * np.cos(psi), np.cos(theta) * np.sin(psi), -np.sin(theta)]) @ base
+    along = np.einsum("ni,ni->n", e_x, uav_x[:, _POSITION] - cart_x[:, _POSITION])
+    reach = math.hypot(max(abs(uav.underside_rear_x_m), abs(uav.underside_front_x_m)), uav.underside_z_m)
+    return np.maximum(np.abs(along) - reach - config.cart.deck_half_length_m, 0.0)
+
+
 def _clearance_where_it_matters(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> np.ndarray:
     """:func:`clearance` at every sample where it can be the smallest or non-positive; elsewhere a lower bound
-    that is larger than the smallest clearance (so the minimum, its time and every touch are exact)."""
-    start, along, xs = _keel_line(config, cart_x, uav_x)
-    bound = _lower_bound(config, start, along, xs)
-    values = bound.copy()
-    exact = np.zeros(bound.size, dtype=bool)
-    todo = bound == 0.0  # over the deck lengthwise: touching is possible there
-    while True:
-        if todo.any():
-            values[todo] = _distances(config, start[todo], along[todo], xs)
-            exact |= todo
-        best = float(values[exact].min()) if exact.any() else np.inf
-        todo = ~exact & (bound <= best)  # could still be as small as the smallest so far
-        if not todo.any():
-            return values
+    that is larger than the smallest clearance (so the minimum, its time and every touch are exact).
+
+    Three levels, each evaluated only where the one before cannot settle it: :func:`_far_bound` (centres of
+    mass), :func:`_lower_bound` (the keel line's end points), :func:`_distances` (exact).
+    """
+    values = _far_bound(config, cart_x, uav_x)
+    refined = np.zeros(values.size, dtype=bool)  # the keel line's end points looked at
+    exact = np.zeros(values.size, dtype=bool)
+
+    def refine(rows: np.ndarray, best: float) -> None:
+        start, along, xs = _keel_line(config, cart_x[rows], uav_x[rows])
+        bound = np.maximum(values[rows], _lower_bound(config, start, along, xs))
+        pick = (bound <= best) | (bound <= 0.0)  # could be the smallest, or touching
+        values[rows], refined[rows] = bound, True
+        values[rows[pick]], exact[rows[pick]] = _distances(config, start[pick], along[pick], xs), True
+
+    # First every sample that may touch (and, if there is none, the likeliest minimum), all exact; then the
+    # samples whose bound is not above the smallest exact value so far (it only decreases, so a sample
+    # refined once and left inexact never needs another look).
+    rows = np.flatnonzero(values <= 0.0)
+    refine(rows if rows.size else np.array([int(np.argmin(values))]), np.inf)
+    while (todo := np.flatnonzero(~refined & (values <= values[exact].min()))).size:
+        refine(todo, float(values[exact].min()))
+    return values
 
 
 @dataclass(frozen=True)
