@@ -118,9 +118,13 @@ class Solver:
     verbose : bool
         Print the solver's iteration log.
     mu_init : float
-        Initial barrier parameter of a cold start. 1e-3 rather than IPOPT's 0.1: from the constant-acceleration
-        guess a large barrier pushes the first iterates far away (into local optima where the motor waits at
-        rest), at no gain in robustness on this problem.
+        Initial barrier parameter of a cold start. 1e-6 rather than IPOPT's 0.1: from the constant-acceleration
+        guess (interior to every bound) a large barrier pushes the first iterates far away, into local optima
+        where the motor waits at rest. Measured against 1e-3 (the default until December 2026) on targets of
+        10-22 m/s at N = 50, 21 m/s at N = 100, multiple shooting, fatrop and the limited-memory Hessian:
+        20-55 % fewer iterations in every case (33 -> 17 for the default problem), and at N = 50 an equal or
+        lower optimum in every case (the problem has nearby local optima; at N = 100, 21 m/s, 1e-3 found a
+        0.07 % lower one).
     warm_mu_init : float
         Initial barrier parameter of a warm start.
     options : mapping
@@ -136,7 +140,7 @@ class Solver:
     tolerance: float = 1e-8
     max_iterations: int = 500
     verbose: bool = False
-    mu_init: float = 1e-3
+    mu_init: float = 1e-6
     warm_mu_init: float = 1e-5
     options: Mapping[str, Any] = field(default_factory=dict)
     compiled: bool | None = None
