@@ -37,7 +37,7 @@ import numpy as np
 
 from catapult import levitation_fit
 from catapult.functions import load
-from catapult.parameters import CatapultConfig, model_vector
+from catapult.parameters import CatapultConfig, default_config, model_vector
 from contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
 from contract.schema import P
 
@@ -413,7 +413,7 @@ def rest_equilibrium(config: CatapultConfig | None = None) -> Equilibrium:
     LevitationImpossible
         When no levitated rest state exists (the message gives the numbers).
     """
-    config = CatapultConfig() if config is None else config
+    config = default_config() if config is None else config
     return _rest(tuple(model_vector(config)), config.cart.mass_kg + config.uav.mass_kg)
 
 

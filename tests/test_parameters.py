@@ -21,7 +21,7 @@ from scipy.optimize import brentq
 
 from catapult import parameters as pm
 from catapult.levitation_fit import static_gap
-from catapult.parameters import CatapultConfig, ConfigError, ReleaseMode
+from catapult.parameters import CatapultConfig, ConfigError, ReleaseMode, default_config
 
 GROUP_TYPES = {f.name: f.type for f in dataclasses.fields(CatapultConfig)}
 ALL_FIELDS = [
@@ -405,3 +405,11 @@ def test_configuration_pickles_round_trip() -> None:
     config = pm.with_values(CatapultConfig(), {"cart.mass_kg": 5.0, "launch.release": "speed"})
     assert pickle.loads(pickle.dumps(config)) == config
     assert type(config.cart).__module__ == "catapult.parameters" and type(config.cart).__qualname__ == "Cart"
+
+
+def test_default_config_is_one_frozen_instance_of_the_defaults() -> None:
+    # Reference: CatapultConfig() itself (dataclass equality, field by field); shared safely because frozen.
+    assert default_config() == CatapultConfig()
+    assert default_config() is default_config()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        default_config().cart.mass_kg = 1.0  # type: ignore[misc]

@@ -28,7 +28,7 @@ import numpy as np
 
 from catapult.equilibrium import LevitationImpossible, initial_state
 from catapult.functions import load
-from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode
+from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode, default_config
 from catapult.profiles import ProfileTable
 from contract.model import STATE
 
@@ -209,7 +209,7 @@ def simulate_launch(
     SimulationError
         The integrator failed or the state became non-finite (the message says where).
     """
-    config = CatapultConfig() if config is None else config
+    config = default_config() if config is None else config
     options = SimulationOptions() if options is None else options
     if integrator is not None:
         options = replace(options, integrator=integrator)
