@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from catapult.parameters import CatapultConfig, with_values
@@ -100,18 +100,22 @@ def test_predicted_crossing_takes_the_earliest_on_the_near_side() -> None:
     assert two == 2.0
 
 
+#: Coefficients for the reference: zero, or well away from it (numpy.roots is no reference for a leading
+#: coefficient of 1e-300, whose roots overflow).
+COEFFICIENT = st.one_of(st.just(0.0), st.floats(-5.0, 5.0).filter(lambda v: abs(v) >= 1e-3))
+
+
 @settings(max_examples=100, deadline=None)
-@given(a=st.floats(-5.0, 5.0), b=st.floats(-5.0, 5.0), g0=st.floats(0.01, 5.0))
+@given(a=COEFFICIENT, b=COEFFICIENT, g0=st.floats(0.01, 5.0))
 def test_predicted_crossing_is_the_smallest_positive_root(a: float, b: float, g0: float) -> None:
-    # Reference: numpy.roots of the falling function g0 + b s + a s^2 / 2 (its smallest positive real root).
+    # Reference: numpy.roots of the falling function g0 + b s + a s^2 / 2 (its smallest positive real root),
+    # away from double roots (whose location rounding moves by sqrt(eps)).
+    assume(abs(b * b - 2.0 * a * g0) > 1e-6)
     roots = [r.real for r in np.atleast_1d(np.roots([a / 2.0, b, g0] if a else [b, g0]))
-             if abs(r.imag) < 1e-12 * max(1.0, abs(r)) and r.real > 0.0] if (a or b) else []
+             if abs(r.imag) < 1e-9 * max(1.0, abs(r)) and r.real > 0.0] if (a or b) else []
     expected = min(roots, default=math.inf)
     got = predicted_crossing(np.array([g0]), np.array([b]), np.array([a]), np.array([-1]))
-    if math.isinf(expected):
-        assert math.isinf(got) or got > 1e6  # a double root that rounding split
-    else:
-        assert got == pytest.approx(expected, rel=1e-9)
+    assert got == pytest.approx(expected, rel=1e-9) if math.isfinite(expected) else math.isinf(got)
 
 
 # -- events of a launch --------------------------------------------------------------------------------------
