@@ -70,6 +70,7 @@ def test_summary_agrees_with_the_written_csv(written) -> None:
     assert where == f"gap_{summary['min_gap_container'].replace('-', '_')}_m"
 
 
+@pytest.mark.slow  # about 6 s: builds the hook-force release segments into a fresh cache
 def test_uav_peak_in_hook_force_release_mode_ignores_the_zero_length_braking_sample() -> None:
     # Released by the hook force at the end of the powered section, the pair's braking segment starts and ends
     # at the release instant (the issue: 3.64 g reported from that one sample, 1.61 g reached). Reference: the
