@@ -120,8 +120,9 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
     """``g`` itself, row by row, against quantities computed without the NLP's assembly: the gaps of the
     exported ``cart_outputs`` / ``cart_alone_outputs`` at every node state (the node rows, which the first
     braking interval leaves to the release node) and every interior collocation state, and Radau's end-point
-    identity on the gap-closing rows
-    (``z_end`` is the last collocation state: row = ``X_{k+1} - [H_k, last; globals_k]``). To 1e-12."""
+    identity: IPOPT's NLP makes each node the last collocation state before it (no row), fatrop's keeps the
+    gap-closing rows (``z_end`` is the last collocation state: row = ``X_{k+1} - [H_k, last; globals_k]``).
+    To 1e-12."""
     from catapult.functions import load
     from catapult.optimal_control.problem import ConstraintKind
     from catapult.parameters import model_vector
@@ -159,11 +160,27 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
             gaps = np.array(cart.call({"x": u.braking_helpers[j, i - 1], "u": 0.0, "p": p})["gaps"]).ravel()
             assert np.allclose(rows(ConstraintKind.GAP, "braking", nlp.N + 1 + j, i), gaps, rtol=0.0,
                                atol=1e-12), (j, i)
+    # IPOPT's NLP makes each node after the first the last collocation state before it (LaunchNLP.shared_nodes):
+    # the gap-closing rows of the powered phase hold only the globals, X_{k+1}.globals - globals_k.
+    assert nlp.shared_nodes
     x = w * nlp.scale
-    for k in range(nlp.N):  # X_{k+1} - [last collocation state of interval k; the globals stage k holds]
-        following = np.concatenate([u.powered_z[k + 1], x[nlp.idx_pg[k + 1]]])
-        end = np.concatenate([u.powered_helpers[k, -1], x[nlp.idx_pg[k]]])
-        assert np.allclose(rows(ConstraintKind.DYNAMICS, "powered", k), following - end, rtol=0.0, atol=1e-12), k
+    for k in range(nlp.N):
+        assert np.array_equal(u.powered_z[k + 1], u.powered_helpers[k, -1]), k
+        assert np.array_equal(nlp.idx_pz[k + 1], nlp.idx_ph[k, -1]), k
+        assert np.allclose(rows(ConstraintKind.DYNAMICS, "powered", k), x[nlp.idx_pg[k + 1]] - x[nlp.idx_pg[k]],
+                           rtol=0.0, atol=1e-12), k
+    # fatrop's keeps the stage-wise layout and the rows: X_{k+1} - [last collocation state; globals of stage k]
+    full = LaunchNLP(problem, DirectCollocation(N=4), compiled=False, assembled=False)
+    assert not full.shared_nodes
+    w, q, _, _ = _point(full, problem, seed=11)
+    g = np.array(ca.Function("g", [full.nlp["x"], full.nlp["p"]], [full.nlp["g"]])(w, q)).ravel() * full.row_scale
+    u, x = full.unpack(w), w * full.scale
+    for k in range(full.N):
+        mask = ((full.row_kind == ConstraintKind.DYNAMICS) & (full.row_phase == "powered")
+                & (full.row_stage == k))
+        following = np.concatenate([u.powered_z[k + 1], x[full.idx_pg[k + 1]]])
+        end = np.concatenate([u.powered_helpers[k, -1], x[full.idx_pg[k]]])
+        assert np.allclose(g[mask], following - end, rtol=0.0, atol=1e-12), k
 
 
 @pytest.mark.slow

@@ -69,18 +69,25 @@ def test_defaults_and_parameter_vector() -> None:
                                            MultipleShooting(N=7)])
 @pytest.mark.parametrize("braking", [True, False])
 def test_decision_vector_dimensions(transcription, braking: bool) -> None:
-    nlp = LaunchNLP(LaunchProblem(braking=braking), transcription)
+    full = LaunchNLP(LaunchProblem(braking=braking), transcription, assembled=False)  # fatrop's
     n, nb = transcription.N, transcription.braking_intervals if braking else 0
-    # The NLP's symbols are laid out as its named layout says (the layout's own count against the documented
-    # stage table is checked in test_optimal_control_layouts.py).
-    assert nlp.n_w == nlp.layout.size == int(nlp.nlp["x"].numel())
-    assert nlp.structure["N"] == n + (nb + 1 if braking else 0)
-    assert sum(nlp.structure["nx"]) + sum(nlp.structure["nu"]) == nlp.n_w
-    assert sum(nlp.structure["ng"]) + sum(nlp.structure["nx"][1:]) == nlp.n_g
-    # Unpacking a packed vector gives it back (for a vector whose repeated phase globals agree).
-    w = nlp.pack(nlp.unpack(np.random.default_rng(1).normal(size=nlp.n_w)))
-    np.testing.assert_allclose(nlp.pack(nlp.unpack(w)), w)
-    assert np.count_nonzero(w) == nlp.n_w
+    # fatrop's NLP is laid out as its named layout says, stage by stage (the layout's own count against the
+    # documented stage table is checked in test_optimal_control_layouts.py).
+    assert full.n_w == full.layout.size == int(full.nlp["x"].numel())
+    assert full.structure["N"] == n + (nb + 1 if braking else 0)
+    assert sum(full.structure["nx"]) + sum(full.structure["nu"]) == full.n_w
+    assert sum(full.structure["ng"]) + sum(full.structure["nx"][1:]) == full.n_g
+    # IPOPT's, for Radau, makes the state of every node after the first the last collocation state before it
+    # (13 powered, 12 braking entries) and drops their gap-closing rows.
+    nlp = LaunchNLP(LaunchProblem(braking=braking), transcription)
+    copies = 13 * n + 12 * nb if isinstance(transcription, DirectCollocation) else 0
+    assert nlp.n_w == full.n_w - copies == int(nlp.nlp["x"].numel())
+    assert nlp.n_g == full.n_g - copies
+    for each in (nlp, full):
+        # Unpacking a packed vector gives it back (for a vector whose repeated phase globals agree).
+        w = each.pack(each.unpack(np.random.default_rng(1).normal(size=each.n_w)))
+        np.testing.assert_allclose(each.pack(each.unpack(w)), w)
+        assert np.count_nonzero(w) == each.n_w
 
 
 def test_incompatible_problem_is_refused() -> None:

@@ -288,6 +288,18 @@ def _place(n_row: int, n_col: int, rows: np.ndarray, cols: np.ndarray, src: np.n
     return ca.Sparsity(n_row, n_col, colind.tolist(), rows.astype(int).tolist()), src, sign
 
 
+def _summed(n: int, rows: np.ndarray, cols: np.ndarray, src: np.ndarray
+            ) -> tuple[ca.Sparsity, np.ndarray, np.ndarray]:
+    """The ``n x n`` sparsity of the entries ``(rows, cols)`` (repeats merged) and, sorted by nonzero, the
+    nonzero each source entry adds to and the source."""
+    order = np.lexsort((rows, cols))
+    rows, cols, src = rows[order], cols[order], src[order]
+    first = np.r_[True, (np.diff(cols) != 0) | (np.diff(rows) != 0)]
+    slot = np.cumsum(first) - 1
+    colind = np.concatenate([[0], np.cumsum(np.bincount(cols[first], minlength=n))]).astype(int)
+    return ca.Sparsity(n, n, colind.tolist(), rows[first].astype(int).tolist()), slot, src
+
+
 class Assembly:
     """``g``, ``f`` and their derivatives from the stages (see the module docstring).
 
@@ -416,9 +428,12 @@ class Assembly:
         upper = rows_ <= cols_  # a stage's upper triangle stays upper when its variables keep their order
         if not np.all(upper):
             rows_, cols_ = np.minimum(rows_, cols_), np.maximum(rows_, cols_)
-        src_all = np.concatenate(src)
-        sp, src_, _ = _place(self.n_w, self.n_w, rows_, cols_, src_all, np.ones(src_all.size))
-        nz = ca.vertcat(*parts)[src_.tolist()]
+        sp, slot, src_ = _summed(self.n_w, rows_, cols_, np.concatenate(src))
+        values = ca.vertcat(*parts)
+        if slot.size == sp.nnz():  # every entry from one stage: a permutation
+            nz = values[src_.tolist()]
+        else:  # variables shared by neighbouring stages: their entries add up
+            nz = ca.mtimes(ca.DM(ca.Sparsity.triplet(sp.nnz(), offset, slot.tolist(), src_.tolist()), 1.0), values)
         return ca.Function("nlp_hess_l", [self.w, self.q, lam_f, lam_g], [ca.MX(sp, nz)],
                            ["x", "p", "lam_f", "lam_g"], ["hess"])
 

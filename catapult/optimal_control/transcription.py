@@ -97,6 +97,9 @@ class Interval:
     symbolic : bool
         True when ``fn`` is an SX function (its derivatives are then built per interval, see
         :mod:`~.nlp`).
+    ends_on_last_helper : bool
+        ``z_end`` is the last helper itself (Radau collocation: its last point is the interval's end), so the
+        next node can be that very variable (:class:`~.nlp.LaunchNLP` shares it).
     """
 
     fn: ca.Function
@@ -105,6 +108,7 @@ class Interval:
     helper_tau: tuple[float, ...]
     interior_tau: tuple[float, ...]
     symbolic: bool
+    ends_on_last_helper: bool = False
 
 
 class Transcription(Protocol):
@@ -325,7 +329,10 @@ class DirectCollocation:
         fn = ca.Function(f"{phase.name}_dc", [z, w, h, g, q, r], [z_end, ca.vertcat(*eq), ca.vertcat(*c_int)],
                          _NAMES, ["z_end", "eq", "c_int"])
         quad_fn = ca.Function(f"{phase.name}_dc_quad", [z, w, h, g, q, r], [quad], _NAMES, ["quad"])
-        return Interval(fn, quad_fn, d, tuple(tau), tuple(tau[j] for j in interior), True)
+        last = np.zeros(d + 1)
+        last[-1] = 1.0
+        return Interval(fn, quad_fn, d, tuple(tau), tuple(tau[j] for j in interior), True,
+                        ends_on_last_helper=bool(np.array_equal(dvec.ravel(), last)))
 
 
 class TranscriptionChoice(StrEnum):
