@@ -153,6 +153,17 @@ def test_call_lengths_do_not_change_the_launch() -> None:
     assert sized["outcome"] == fixed["outcome"] and sized["min_gap_container"] == fixed["min_gap_container"]
 
 
+@pytest.mark.slow  # builds the segments' libraries for another granule (the monitor's block is part of them)
+def test_calls_that_are_no_multiple_of_the_granule_give_the_same_launch() -> None:
+    # Calls capped at 1,010 steps, no multiple of the 40-step granule: the monitor is then mapped step by step
+    # instead of block by block. Reference: the default launch (same equations, rtol 1e-8).
+    odd = simulate_launch(options=SimulationOptions(chunk_steps=40, max_chunk_steps=1010)).summary
+    sized = simulate_launch().summary
+    for key in ("release_time_s", "release_speed_mps", "cart_stop_time_s", "peak_accel_g", "min_gap_m",
+                "min_clearance_m"):
+        assert odd[key] == pytest.approx(sized[key], rel=1e-7, abs=1e-10), key
+
+
 
 
 def test_rail_contact_stops_the_run_with_a_report() -> None:

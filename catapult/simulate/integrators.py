@@ -153,6 +153,7 @@ class TimeScaledIntegrator:
         params = ca.vertcat(t0, tau, q)
         dae: dict | ca.Function = {"t": s, "x": x, "p": params, "ode": ode}
         self.monitor, self.companions, self.compiled = monitor, tuple(companions), False
+        self._block: ca.Function | None = None
         if settings.compiled and compile:
             # Named as CasADi's DAE inputs and outputs, so that the integrator takes the loaded Function itself
             # (no MX wrapper between the solver and the compiled code).
@@ -164,11 +165,17 @@ class TimeScaledIntegrator:
             # (7 s of 8 s for the attached pair at -O2). CVODES builds one at set-up all the same; there it
             # is a finite difference that is never evaluated.
             newton = settings.stiff or settings.kind in (IntegratorKind.IDAS, IntegratorKind.COLLOCATION)
-            built = compile_functions([ode_fun, monitor, *companions], derivatives=[ode_fun.name()] if newton else [],
-                                      label=f"the {name} segment", external_options={"enable_fd": not newton})
+            # The monitor over a granule of output steps, a loop in the library: a call of the compiled
+            # monitor costs about 0.2 us more than its own work, which mapped over every output step was as
+            # much as the UAV's whole monitor.
+            block = monitor.map(f"{name}_monitor_block", "serial", settings.chunk_steps, [2], [])
+            built = compile_functions([ode_fun, monitor, block, *companions],
+                                      derivatives=[ode_fun.name()] if newton else [], label=f"the {name} segment",
+                                      external_options={"enable_fd": not newton})
             if built[0].class_name() == "External":
                 dae = built[0]
-                self.monitor, self.companions, self.compiled = built[1], tuple(built[2:]), True
+                self.monitor, self._block, self.compiled = built[1], built[2], True
+                self.companions = tuple(built[3:])
         self.settings, self.name, self._dae = settings, name, dae
         self.granule, self.max_steps = settings.chunk_steps, max(settings.max_chunk_steps, settings.chunk_steps)
         self._symbols = (ca.MX.sym("t0"), ca.MX.sym("tau"), ca.MX.sym("x0", x.numel()), ca.MX.sym("q", q.numel()))
@@ -197,7 +204,11 @@ class TimeScaledIntegrator:
             grid = ca.integrator(f"{self.name}_grid{m}", self.settings.kind.value, self._dae, 0.0, fractions,
                                  _plugin_options(self.settings, m))
             states = grid(x0=x0_, p=ca.vertcat(t0_, tau_, q_))["xf"]
-            values = self.monitor.map(m)(t0_ + tau_ * ca.DM(fractions).T, states, q_)
+            times = t0_ + tau_ * ca.DM(fractions).T
+            if self._block is not None and m % self.granule == 0:
+                values = self._block.map(m // self.granule)(times, states, q_)
+            else:
+                values = self.monitor.map(m)(times, states, q_)
             chunk = self._chunks[m] = _Buffered(ca.Function(f"{self.name}_chunk{m}", [t0_, tau_, x0_, q_],
                                                             [states, values]))
         return chunk
