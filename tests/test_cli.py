@@ -197,3 +197,13 @@ def test_a_reader_that_closes_the_pipe_stops_the_command_quietly(tmp_path: Path)
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=300) == ExitCode.PIPE_CLOSED == 141
     assert "Traceback" not in err and "internal error" not in err
+
+
+def test_the_command_line_starts_without_scipy() -> None:
+    # SciPy's statistics take about 0.9 s to import; the studies import them when a study samples or
+    # summarises, so `catapult simulate` or `optimize` (and --help) do not pay for them. Reference: the
+    # interpreter's own record of what was imported.
+    code = ("import sys\nfrom catapult.cli import build_parser\nbuild_parser()\nimport catapult.studies\n"
+            "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'scipy')\nassert not bad, bad[:5]\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr

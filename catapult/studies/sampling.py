@@ -23,7 +23,6 @@ import math
 from enum import StrEnum
 
 import numpy as np
-from scipy.stats import qmc
 
 __all__ = ["Sampling", "saltelli_problem", "unit_design"]
 
@@ -88,6 +87,8 @@ def unit_design(n: int, d: int, seed: int, sampling: Sampling | str = Sampling.R
         return np.vstack([_random_point(seed, i, d) for i in range(n)])
     if kind is Sampling.SALTELLI:
         return _saltelli(n, d, seed)
+    from scipy.stats import qmc  # imported when a design is drawn, not with the command line
+
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     if kind is Sampling.LHS:
         return qmc.LatinHypercube(d, rng=rng).random(n)

@@ -22,7 +22,6 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 __all__ = ["NUMERIC_OUTPUTS", "QUANTILES", "Z95", "summarize", "wilson_interval"]
 
@@ -90,6 +89,8 @@ def _spearman(x: np.ndarray, y: np.ndarray) -> float | None:
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 3 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
         return None
+    from scipy import stats  # imported when a study's statistics are computed, not with the command line
+
     return float(stats.spearmanr(x[ok], y[ok]).statistic)
 
 

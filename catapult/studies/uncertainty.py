@@ -55,7 +55,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from catapult.parameters import CatapultConfig, ConfigError, config_from_dict, config_to_dict
 from contract import schema
@@ -142,6 +141,8 @@ class Uncertain:
     unit: str
 
     def _frozen(self) -> Any:
+        from scipy import stats  # imported when a study samples, not with the command line
+
         d = self.distribution
         if d in (Distribution.NORMAL, Distribution.TRUNCATED_NORMAL):
             return stats.norm(loc=self.nominal, scale=self.spread)
@@ -453,6 +454,8 @@ class Study:
         """
         if self.correlation is None:
             return unit
+        from scipy import stats
+
         factor = np.linalg.cholesky(np.array(self.correlation))
         z = stats.norm.ppf(np.clip(unit, 1e-300, 1.0 - 2.0**-53))
         return stats.norm.cdf(z @ factor.T)
