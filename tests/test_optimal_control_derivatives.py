@@ -200,3 +200,30 @@ def test_fatrop_on_compiled_stages_reaches_the_virtual_machines_optimum() -> Non
         results[compiled] = optimizer.solve()
     assert results[True].stats.iterations == results[False].stats.iterations
     assert results[True].peak_accel_mps2 == pytest.approx(results[False].peak_accel_mps2, rel=1e-6)
+
+
+@pytest.mark.slow  # about 3.5 s: two NLPs built and solved on the virtual machine
+def test_shared_nodes_reach_the_optimum_of_the_stage_wise_nlp() -> None:
+    """Reference: the same problem in fatrop's stage-wise layout (every node its own variable, closed by its
+    gap rows), solved by plain IPOPT with CasADi's own derivatives from the same initial guess. The shared-node
+    NLP, solved as the toolkit solves it, reaches the same optimum: the objective to 1e-9 relative and every
+    node state to 1e-6 (scaled; both to IPOPT's tolerance of 1e-8)."""
+    from catapult.optimal_control import LaunchOptimizer, Solver
+
+    problem = LaunchProblem()
+    transcription = DirectCollocation(N=6)
+    shared = LaunchOptimizer(problem, transcription, Solver(compiled=False)).solve(problem)
+    full = LaunchNLP(problem, transcription, compiled=False, assembled=False)
+    assert not full.shared_nodes and shared.raw.w.size == full.n_w - 13 * 6 - 12 * full.Nb
+    lbx, ubx, lbg, ubg = full.bounds(problem)
+    solver = ca.nlpsol("stage_wise", "ipopt", full.nlp, {"print_time": False, "ipopt": {
+        "print_level": 0, "tol": 1e-8, "mu_init": 1e-6, "mumps_pivot_order": 6}})
+    out = solver(x0=initial_guess(full, problem), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=problem.parameters())
+    assert solver.stats()["success"], solver.stats()["return_status"]
+    nlp = LaunchNLP(problem, transcription, compiled=False)
+    f = float(ca.Function("f", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["f"]])(shared.raw.w, problem.parameters()))
+    assert f == pytest.approx(float(out["f"]), rel=1e-9)
+    reference = full.unpack(np.array(out["x"]).ravel())
+    got = nlp.unpack(shared.raw.w)
+    scale = full.scales.powered_state[:13]
+    np.testing.assert_allclose(got.powered_z / scale, reference.powered_z / scale, rtol=0.0, atol=1e-6)

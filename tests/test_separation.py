@@ -146,3 +146,12 @@ def test_separation_skips_only_samples_that_cannot_be_the_closest() -> None:
         assert result.min_clearance_m == full[k], case
         assert result.min_time_s == t[k], case
         assert result.touched == bool(np.any(full <= 0.0)), case
+
+
+def test_a_non_finite_sample_is_refused_with_its_index() -> None:
+    t = np.linspace(0.0, 0.1, 5)
+    cart, uav = np.zeros((5, 12)), np.zeros((5, 12))
+    uav[:, 2] = -0.3
+    uav[3, 4] = np.nan
+    with pytest.raises(ValueError, match=r"uav_x: 1 non-finite sample\(s\), the first at index 3"):
+        separation(CONFIG, t, cart, t, uav)

@@ -142,6 +142,7 @@ def test_default_launch_integrates_each_segment_in_one_call(monkeypatch) -> None
     assert calls[2][1] * 1e-3 - (stop.time_s - release.time_s) < (50 + 0.06 * 245) * 1e-3
 
 
+@pytest.mark.slow  # about 2.5 s: builds the 250-step integrators of every segment
 def test_call_lengths_do_not_change_the_launch() -> None:
     # Reference: the same launch in fixed calls of 250 output steps (14 calls instead of 3). Both integrate
     # the same equations at rtol 1e-8; the restarts differ, so they agree to the tolerance, not to rounding.
@@ -295,3 +296,24 @@ def test_an_integrator_failure_reports_the_solver_status() -> None:
         simulate_launch(config)
     assert info.value.status is not None and info.value.status.startswith("CV_")
     assert info.value.status in str(info.value)
+
+
+def test_a_launch_vector_changed_in_place_reaches_every_function() -> None:
+    # run_segment copies the launch vector: a caller who edits its array between two runs gets the new
+    # values in the monitor too, not those its point calls kept. Reference: the same run given a fresh copy.
+    from catapult.simulate.engine import run_segment
+    from catapult.simulate.integrators import IntegratorSettings
+    from catapult.simulate.segments import SegmentKind, segment_model
+    from catapult.simulate.thrust import LAUNCH_Q, ConstantAcceleration, launch_vector
+
+    config = CatapultConfig()
+    model = segment_model(SegmentKind.PAIR_POWERED, ConstantAcceleration(), None, config.launch.release,
+                          IntegratorSettings.from_options(SimulationOptions()))
+    q = launch_vector(config, acceleration_mps2=10.0, uav_thrust_N=0.0)
+    x0 = initial_state(config)
+    run_segment(model, q, 0.0, x0, t_limit=0.02, dt=1e-3, xtol=1e-9)
+    q[LAUNCH_Q.index("launch.acceleration_mps2")] = 15.0
+    edited = run_segment(model, q, 0.0, x0, t_limit=0.02, dt=1e-3, xtol=1e-9)
+    fresh = run_segment(model, q.copy(), 0.0, x0, t_limit=0.02, dt=1e-3, xtol=1e-9)
+    np.testing.assert_array_equal(edited.monitor, fresh.monitor)
+    np.testing.assert_array_equal(edited.x, fresh.x)

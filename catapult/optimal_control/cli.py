@@ -216,7 +216,8 @@ def _check_size(args: argparse.Namespace) -> None:
 
     reference = min(100, MAX_N)
     transcription = TranscriptionChoice(args.transcription).make(reference, degree=args.degree)
-    variables = LaunchNLP(LaunchProblem(), transcription).n_w * args.N / reference
+    assembled = SolverChoice(args.solver) is SolverChoice.IPOPT  # fatrop's NLP keeps every node's own state
+    variables = LaunchNLP(LaunchProblem(), transcription, assembled=assembled).n_w * args.N / reference
     raise UsageError(f"-N {args.N}: expected at most {MAX_N} intervals; this would be about {variables:.2g} "
                      f"decision variables (N = {reference} has {variables * reference / args.N:.0f}) and about "
                      f"{variables * _BYTES_PER_VARIABLE / 1e9:.2g} GB of memory", field="-N")

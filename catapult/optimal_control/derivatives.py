@@ -2,21 +2,24 @@
 
 Every stage of :class:`~.nlp.LaunchNLP` (a powered interval, the release node, a braking interval, the stop
 node) depends on its own variables ``v = [X, U]`` only, the parameters ``q`` and constants ``c`` (scales,
-the interval's share of its phase). Its constraint rows ``R(v)`` and its part ``o(v)`` of the objective
-therefore give the NLP's derivatives block by block:
+the interval's share of its phase); two neighbouring stages may hold one variable in common (a node's state
+that is the last collocation state before it, :attr:`~.nlp.LaunchNLP.shared_nodes`). Its constraint rows
+``R(v)`` and its part ``o(v)`` of the objective therefore give the NLP's derivatives block by block:
 
 * the constraint Jacobian: ``dR/dv`` of each stage placed at the stage's rows and columns, and ``+1`` where a
   gap-closing row ``X_{k+1} - pred_k`` meets the next stage's state;
 * the objective gradient: ``do/dv`` of each stage at its columns, plus the gradient of the terms linear in
   ``w`` (the epigraph slack and the duration of the first stage);
-* the Hessian of the Lagrangian ``lam_f f + lam_g' g``: block diagonal, the upper triangle of
+* the Hessian of the Lagrangian ``lam_f f + lam_g' g``: block diagonal in the stages' variables (the blocks
+  of two stages overlap, and add up, where they share a variable), the upper triangle of
   ``d^2 (lam_f o + mu' R) / dv^2`` of each stage with ``mu`` its rows' multipliers (negated on the ``pred``
   rows, which enter ``g`` with a minus sign; zero on rows a stage computes but ``g`` leaves out).
 
 A :class:`StageFamily` holds, for all the stages of one kind, the functions ``(R, o)``, ``dR/dv``, ``do/dv``
 and the Hessian as SX functions (compiled together into one library of the compiled-function cache,
 :mod:`catapult.compiled`); :class:`Assembly` maps them over the stages and places the nonzeros with one
-precomputed permutation per matrix. Handed to ``casadi.nlpsol`` as its ``grad_f``, ``jac_g`` and ``hess_lag``
+precomputed permutation per matrix (for the Hessian with shared variables, a constant sparse matrix that
+adds the overlapping entries). Handed to ``casadi.nlpsol`` as its ``grad_f``, ``jac_g`` and ``hess_lag``
 Functions they replace CasADi's generic assembly of sparse derivatives through the mapped stage functions,
 whose sparse bookkeeping cost more than the stages' compiled derivatives themselves. The values are the same
 (``tests/test_optimal_control_derivatives.py`` compares them with CasADi's own to 1e-12).

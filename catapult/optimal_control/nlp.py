@@ -219,8 +219,9 @@ class LaunchNLP:
     globals, repeated on every stage so that each stage depends on its own variables only), ``H`` the
     transcription's helper states (the ``n_h`` collocation states of the interval, each ``[x, F]`` in the
     powered phase and ``x`` in the braking phase; none for multiple shooting), ``B`` the braking force [N].
-    So ``n_w = N (16 + 13 n_h) + 15 + 1 + Nb (14 + 12 n_hb) + 13`` (the ``+ 1`` and the braking terms vanish
-    without braking); ``n_h = degree`` for collocation, ``N`` and ``Nb`` the transcription's interval counts.
+    So the layout has ``N (16 + 13 n_h) + 15 + 1 + Nb (14 + 12 n_hb) + 13`` entries (the ``+ 1`` and the braking
+    terms vanish without braking; ``n_w`` with :attr:`shared_nodes` is ``13 N + 12 Nb`` fewer); ``n_h = degree``
+    for collocation, ``N`` and ``Nb`` the transcription's interval counts.
     This order is declared once, as the named layout :attr:`layout` (:func:`~.layouts.decision_layout`):
     :meth:`indices` and :meth:`nodes` find any part by name (``"powered.U.H"``, ``"X.z.thrust_N"``).
 
@@ -270,11 +271,12 @@ class LaunchNLP:
         ``{"x": w, "p": q, "f": J, "g": g}`` (CasADi MX) for ``casadi.nlpsol``.
     shared_nodes : bool
         Each node after the first is the last collocation state before it (see above).
-    structure : dict
-        ``{"N", "nx", "nu", "ng"}``: the stage structure for fatrop (``structure_detection = "manual"``;
-        without :attr:`shared_nodes`).
+    structure : dict or None
+        ``{"N", "nx", "nu", "ng"}``: the stage structure for fatrop (``structure_detection = "manual"``);
+        None with :attr:`shared_nodes` (build the NLP with ``assembled=False`` for fatrop).
     layout : contract.layout.Layout
-        The named layout of ``w``.
+        The named layout of ``w`` (with :attr:`shared_nodes`, two of its names may share a position of ``w``:
+        :meth:`indices`).
     scale : numpy.ndarray
         Physical value of one unit of each entry of ``w``.
     row_kind, row_stage, row_point, row_phase, row_tau, row_scale : numpy.ndarray
@@ -332,6 +334,7 @@ class LaunchNLP:
         self.scale = scale
         self.sup = np.concatenate([s.powered_control, np.tile(s.powered_state[: pw.nz], self.nhp)])
         self.sub = np.concatenate([s.braking_control, np.tile(s.braking_state[: br.nz], self.nhb)])
+        # offsets in the layout (positions in w go through indices())
         self.off_release = layout.offset("release")
         self.off_braking = layout.offset("braking")
         self.off_stop = layout.offset("stop")
@@ -620,7 +623,8 @@ class LaunchNLP:
         terms = ca.vertcat(first["peak_accel_mps2"], ca.sum2(quad[_ENERGY, :]), ca.sum2(quad[_THRUST_RATE_SQ, :]),
                            first["duration_s"], term_r[TERMINAL.index("distance_m")])
         self.terms = ca.Function("objective_terms", [w, q], [terms], ["w", "q"], ["terms"])
-        self.structure = {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
+        # fatrop's stage structure: only the stage-wise layout has one (shared nodes belong to two stages)
+        self.structure = None if self.shared_nodes else {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
         self.row_kind = np.array(rows.kind, dtype=object)
         self.row_stage = np.array(rows.stage)
         self.row_point = np.array(rows.point)
@@ -705,7 +709,8 @@ class LaunchNLP:
         return lbx / self.scale, ubx / self.scale, lbg, ubg
 
     def pack(self, u: Unpacked) -> np.ndarray:
-        """The scaled decision vector of physical trajectories.
+        """The scaled decision vector of physical trajectories (with :attr:`shared_nodes`, a node's state is
+        the last collocation state before it: where the two given disagree, the collocation state is kept).
 
         Parameters
         ----------

@@ -116,7 +116,9 @@ class _Runner:
     def __init__(self, model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, dt: float, xtol: float
                  ) -> None:
         self.model, self.dt, self.xtol = model, dt, xtol
-        self.q = np.asarray(q, dtype=float)  # the launch vector of the integrators and the point calls
+        # A copy: the point calls keep a launch vector until they are given another object, so a caller's
+        # array changed in place between two runs must not reach them as the same object.
+        self.q = np.array(q, dtype=float)
         self.t0 = t0
         self.n_events = len(model.events)
         self.directions = np.array([int(s.direction) for s in model.events])

@@ -147,7 +147,7 @@ def predicted_crossing(values: np.ndarray, rates: np.ndarray, accels: np.ndarray
     # h = direction * g goes from below zero to zero: the smallest s > 0 with h0 + h1 s + h2 s^2 / 2 = 0.
     h0, h1, h2 = (directions * np.asarray(v, dtype=float) for v in (values, rates, accels))
     earliest = math.inf
-    for c0, c1, c2 in zip(h0, h1, h2, strict=True):
+    for c0, c1, c2 in zip(h0.tolist(), h1.tolist(), h2.tolist(), strict=True):  # Python floats: overflow is inf
         if not (c0 < 0.0 and math.isfinite(c1) and math.isfinite(c2)):
             continue
         if c2 == 0.0:

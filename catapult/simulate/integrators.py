@@ -57,7 +57,8 @@ class IntegratorSettings:
     rtol, atol : float
         Tolerances of the adaptive integrators.
     chunk_steps : int
-        Output steps of the shortest integrator call; every call integrates a multiple of it.
+        Output steps of the shortest integrator call; every call integrates a multiple of it, or
+        ``max_chunk_steps``.
     max_chunk_steps : int
         Most output steps of one integrator call.
     fixed_substeps : int

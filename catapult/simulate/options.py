@@ -57,8 +57,8 @@ class SimulationOptions:
     fixed_substeps : int
         Integration steps per output step of the fixed-step integrators (``rk``, ``collocation``).
     chunk_steps : int
-        Output steps of the shortest integrator call; every call integrates a multiple of it, one integrator
-        being built per length used (:mod:`catapult.simulate.integrators`).
+        Output steps of the shortest integrator call; every call integrates a multiple of it (or
+        ``max_chunk_steps``), one integrator being built per length used (:mod:`catapult.simulate.integrators`).
     max_chunk_steps : int
         Most output steps of one integrator call. A call integrates to the earliest crossing the event
         functions predict (:func:`~catapult.simulate.events.predicted_crossing`), or to the time limit,

@@ -210,9 +210,19 @@ def separation(config: CatapultConfig, cart_t: np.ndarray, cart_x: np.ndarray, u
         Times [s] (increasing, repeats allowed) and states (n, 12) of the cart alone.
     uav_t, uav_x : numpy.ndarray
         The same for the UAV.
+
+    Raises
+    ------
+    ValueError
+        A time or a state that is not finite (which sample).
     """
     cart_t, uav_t = np.asarray(cart_t, dtype=float), np.asarray(uav_t, dtype=float)
     cart_x, uav_x = np.asarray(cart_x, dtype=float), np.asarray(uav_x, dtype=float)
+    for name, t, x in (("cart", cart_t, cart_x), ("uav", uav_t, uav_x)):
+        bad = np.flatnonzero(~(np.isfinite(t) & np.all(np.isfinite(x), axis=1)))
+        if bad.size:
+            raise ValueError(f"{name}_x: {bad.size} non-finite sample(s), the first at index {bad[0]} "
+                             f"(t = {t[bad[0]]!r}): expected finite times and states")
     values = _clearance_where_it_matters(config, _interpolate(cart_t, cart_x, uav_t), uav_x)
     k = int(np.argmin(values))
     touching = np.flatnonzero(values <= 0.0)
