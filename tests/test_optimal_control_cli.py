@@ -89,6 +89,7 @@ def test_bad_option_exits_2(capfd) -> None:
     assert "invalid choice" in capfd.readouterr().err
 
 
+@pytest.mark.slow  # about 3 s: a CLI sweep of three solves
 def test_sweep_prints_the_table(tmp_path: Path, capfd) -> None:
     code = main(["--sweep", "target_speed=12:14:2,powered_length=8", "-N", "10", "--no-figures",
                  "--out", str(tmp_path)])

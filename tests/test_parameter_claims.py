@@ -97,6 +97,7 @@ def test_a_4_degree_mount_lifts_the_uav_but_not_the_pair_off_its_rails() -> None
     assert result.contact is None and result.release is not None
 
 
+@pytest.mark.slow  # about 2.5 s: three launches (neutral controls, pitch hold, 12 m/s)
 def test_release_speed_rationale_at_the_mounted_angle_of_attack(default) -> None:
     # launch.release_speed_mps: "At the mounted angle of attack (level mount) the wing then carries only ~78 %
     # of the UAV's weight: with neutral controls the UAV sinks ~17 mm before its nose-up moment (cm0 > 0)

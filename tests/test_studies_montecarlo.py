@@ -268,6 +268,7 @@ def test_a_killed_worker_still_gives_every_sample_once(serial_mixed, dask_cluste
     assert len(list((tmp_path / "chunks").glob("*.json"))) == N_MIXED
 
 
+@pytest.mark.slow  # about 2 s: a six-launch study with every figure rendered
 def test_figures_are_written(tmp_path):
     result = run_study(load_study(MIXED_STUDY), 6, 1, tmp_path, workers=1, progress=None)
     names = {p.name for p in result.written}
