@@ -15,9 +15,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/catapult demo --out out/demo
 
+# --dist loadscope: a module's tests on one worker, so its module fixtures (the wheel built and installed, the
+# generated C compiled) are built once, not once per worker.
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
-	MPLBACKEND=Agg $(PY) -m pytest -m "not slow" -q -n auto
+	MPLBACKEND=Agg $(PY) -m pytest -m "not slow" -q -n auto --dist loadscope
 
 test-slow: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m pytest -m slow -q
