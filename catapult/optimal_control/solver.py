@@ -16,9 +16,9 @@ as C, built once into the compiled-function cache (:mod:`catapult.compiled`) and
 :func:`casadi.external`. One library per kind of stage serves every ``N`` and every problem; its first build
 takes 5-60 s (``-O1``, the multiple-shooting Hessians being the largest) and says so on stderr.
 ``Solver(compiled=False)`` (or ``CATAPULT_COMPILE=0``, ``CATAPULT_COMPILE_NLP=0``, ``catapult --no-compile``)
-runs them on CasADi's
-virtual machine: the same iterates, more time per iteration. IPOPT takes the constraint Jacobian and the
-Lagrangian Hessian assembled from the stages' own derivatives; fatrop's interface assembles them itself.
+runs them on CasADi's virtual machine: the same iterates, more time per iteration. IPOPT takes the
+constraint Jacobian and the Lagrangian Hessian assembled from the stages' own derivatives; fatrop's interface
+assembles them itself.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from .nlp import LaunchNLP
 from .progress import IterationMonitor
 
 __all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats"]
+
 
 class SolverChoice(StrEnum):
     """The NLP solver.

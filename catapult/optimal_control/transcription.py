@@ -95,8 +95,8 @@ class Interval:
     interior_tau : tuple of float
         Normalised time of each interior point where the path constraints hold.
     symbolic : bool
-        True when ``fn`` is an SX function (its derivatives are then built per interval, see
-        :mod:`~.nlp`).
+        True when ``fn`` is an SX function (its stage's derivatives are then built symbolically and compiled,
+        :mod:`~.derivatives`; an MX one, with an integrator inside, stays on the virtual machine).
     ends_on_last_helper : bool
         ``z_end`` is the last helper itself (Radau collocation: its last point is the interval's end), so the
         next node can be that very variable (:class:`~.nlp.LaunchNLP` shares it).
