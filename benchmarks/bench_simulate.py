@@ -32,12 +32,17 @@ A second baseline calls the compiled functions themselves from ``solve_ivp`` DOP
 and event functions of the same three segments (``SegmentModel.rhs`` and ``monitor``, compiled), through
 ``casadi.Function.buffer`` (no NumPy -> CasADi conversion), with the same terminal events.
 
+A third comparison is no launch at all: the bare compiled CVODES integration of the same three segments
+(``TimeScaledIntegrator.bare``: the same compiled right-hand side and options, from each segment's start
+state over its duration, no events, no monitor, no Python between calls), once to the end of each segment
+and once with the same 1 ms output grid. Issue 9 asks for the whole launch with its events within 2x of it.
+
 Each variant is timed twice: with its summary (the separation clearance, the peaks) and the launch alone,
 which is what the baselines do and what the targets compare.
 
-Targets (issue 9): at most 5 ms per launch after loading; at least 3x faster than ``solve_ivp`` DOP853
-calling the compiled functions; at least 30x faster than ``solve_ivp`` RK45 on NumPy ``lambdify(cse=True)``;
-release speeds agreeing to 1e-6 relative. A script, not a test: it prints tables and exits 0 (1 when the
+Targets (issue 9): at most 5 ms per launch after loading; within 2x of the bare integration of its
+segments; at least 3x faster than ``solve_ivp`` DOP853 calling the compiled functions; at least 30x faster
+than ``solve_ivp`` RK45 on NumPy ``lambdify(cse=True)``; release speeds agreeing to 1e-6 relative. A script, not a test: it prints tables and exits 0 (1 when the
 release speeds disagree).
 """
 
@@ -81,6 +86,31 @@ def launch_alone(options: SimulationOptions) -> dict:
     """The launch without its summary (what the baselines do: they compute no separation clearance)."""
     result = simulate_launch(options=options)
     return {"release_speed_mps": result.release.speed_mps}
+
+
+# ------------------------------------------------------------------ bare compiled CVODES, same segments
+class BareSegments:
+    """The segments of a launch integrated by their plain compiled integrators, one call each (no events,
+    no monitor): ``grid=False`` to each segment's end, ``grid=True`` with the launch's output steps."""
+
+    def __init__(self, result, dt: float) -> None:
+        self.calls = []
+        for series in (result.attached, result.cart, result.uav):
+            for run in series.runs:
+                duration = float(run.t[-1] - run.t[0])
+                steps = max(1, round(duration / dt))
+                p = np.concatenate([[run.t[0], duration], run.q])
+                self.calls.append((run.model.integrator, steps, np.array(run.x[0]), p, np.array(run.x[-1])))
+        self.functions = {grid: [integrator.bare(steps if grid else 1) for integrator, steps, *_ in self.calls]
+                          for grid in (False, True)}
+
+    def run(self, grid: bool) -> float:
+        """Integrate every segment; returns the largest relative difference of the end states from the launch's."""
+        worst = 0.0
+        for fun, (_, _, x0, p, x_end) in zip(self.functions[grid], self.calls, strict=True):
+            xf = np.array(fun(x0=x0, p=p)["xf"])[:, -1]
+            worst = max(worst, float(np.max(np.abs(xf - x_end) / (1.0 + np.abs(x_end)))))
+        return worst
 
 
 # ------------------------------------------------------------------------ compiled functions + solve_ivp
@@ -271,6 +301,16 @@ def main(argv: list[str] | None = None) -> int:
         rows.append((f"{name}, launch alone", "", f"{1e3 * min(alone[name]):.1f}",
                      f"{1e3 * statistics.median(alone[name]):.1f}", ""))
     code = 0
+    default = next(iter(variants))
+    bare = BareSegments(simulate_launch(options=variants[default]), variants[default].output_step_s)
+    bare_best = {}
+    for grid in (False, True):
+        bare.run(grid)  # first call of each integrator (CVODES memory)
+        times, worst = timed(lambda grid=grid: bare.run(grid), args.repeat)
+        bare_best[grid] = min(times)
+        rows.append((f"bare compiled CVODES, the {len(bare.calls)} segments in one call each"
+                     f"{', 1 ms output grid' if grid else ', end only'} (end states {worst:.0e} from the launch's)",
+                     "", f"{1e3 * min(times):.2f}", f"{1e3 * statistics.median(times):.2f}", ""))
     baselines: dict[str, tuple[list[float], dict]] = {}
     if not args.no_baseline:
         fast = CompiledScipyLaunch(simulate_launch(options=variants[next(iter(variants))]))
@@ -299,6 +339,11 @@ def main(argv: list[str] | None = None) -> int:
         checks.append((f"{name}: best time, launch alone", f"{1e3 * best:.1f} ms", "<= 5 ms",
                        "yes" if best <= 0.005 else "no"))
         checks.append((f"{name}: best time with the summary", f"{1e3 * min(times):.1f} ms", "", ""))
+        if name == default:
+            for grid, label in ((False, "end only"), (True, "with the output grid")):
+                ratio = best / bare_best[grid]
+                checks.append((f"{name}: launch / bare CVODES ({label})", f"{ratio:.2f}x",
+                               "<= 2x" if not grid else "", ("yes" if ratio <= 2.0 else "no") if not grid else ""))
         for method, (base_times, base) in baselines.items():
             ratio = min(base_times) / best  # the baselines compute no summary
             target = targets.get(method)

@@ -68,6 +68,27 @@ def test_hermite_guess_is_exact_for_a_cubic() -> None:
     assert hermite_root(1.0, 1.0, -1.0, float("nan"), 0.0) is None
 
 
+@settings(max_examples=200, deadline=None)
+@given(h=st.floats(1e-4, 10.0), g0=st.floats(-5.0, 5.0), g1=st.floats(-5.0, 5.0), d0=st.floats(-50.0, 50.0),
+       d1=st.floats(-50.0, 50.0))
+def test_hermite_root_is_the_smallest_root_inside(h: float, g0: float, g1: float, d0: float, d1: float) -> None:
+    # Reference: numpy.roots (companion-matrix eigenvalues) of the same cubic in the step's unit time,
+    # p(s) = (2 g0 + h d0 - 2 g1 + h d1) s^3 + (-3 g0 - 2 h d0 + 3 g1 - h d1) s^2 + h d0 s + g0, its smallest
+    # real root in (0, 1) times h; away from double roots and the ends, where rounding decides.
+    c = [2 * g0 + h * d0 - 2 * g1 + h * d1, -3 * g0 - 2 * h * d0 + 3 * g1 - h * d1, h * d0, g0]
+    assume(abs(c[0]) + abs(c[1]) > 1e-6 and abs(g0) > 1e-6)
+    roots = np.roots(c)
+    slope = np.polyval(np.polyder(c), roots.real)
+    assume(all(abs(r.imag) > 1e-6 or abs(s) > 1e-3 * max(map(abs, c)) for r, s in zip(roots, slope, strict=True)))
+    inside = [r.real for r in roots if abs(r.imag) < 1e-9 and 1e-6 < r.real < 1.0 - 1e-6]
+    assume(all(not (abs(r.imag) < 1e-9 and (abs(r.real) <= 1e-6 or abs(r.real - 1.0) <= 1e-6)) for r in roots))
+    got = hermite_root(h, g0, g1, d0, d1)
+    if inside:
+        assert got == pytest.approx(min(inside) * h, rel=1e-9, abs=1e-12 * h)
+    else:
+        assert got is None
+
+
 def test_crossed_counts_only_crossings_in_the_direction() -> None:
     before = np.array([-1.0, 1.0, 0.0, -1.0, np.nan])
     after = np.array([0.0, -0.5, 1.0, -0.5, 1.0])

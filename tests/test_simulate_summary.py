@@ -83,3 +83,17 @@ def test_uav_peak_in_hook_force_release_mode_ignores_the_zero_length_braking_sam
     for key in ("uav_peak_accel_g", "peak_accel_g"):
         assert hook.summary[key] == pytest.approx(end.summary[key], rel=1e-6), key
     assert hook.summary["uav_peak_accel_g"] < 2.0
+
+
+def test_derived_channels_match_the_channel_table_and_unknown_names_are_named() -> None:
+    # Reference: the full channel table of the same samples (the `channels` Function, every channel at once);
+    # the derived channels are evaluated over the samples on request, not by the monitor during the run.
+    result = simulate_launch()
+    run = result.attached.runs[0]
+    table = run.model.channel_table(run.t, run.x, run.q)
+    for name in run.model.derived_names:
+        column = table[:, run.model.channel_names.index(name)]
+        np.testing.assert_allclose(run.monitored(name), column, rtol=1e-13, atol=1e-12, err_msg=name)
+    assert set(run.model.derived_names) == {"thrust_N", "accel_track_mps2", "uav_accel_x_mps2"}
+    with pytest.raises(KeyError, match="'hook_X_N' is not recorded by the PAIR_POWERED segment"):
+        run.monitored("hook_X_N")

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -100,14 +101,24 @@ class SegmentRun:
     end_values: dict[str, float]
 
     def monitored(self, name: str) -> np.ndarray:
-        """The monitor values named ``name`` at every sample.
+        """The monitor values named ``name`` at every sample, or a channel of the model's ``derived_names``
+        (evaluated over the samples at the first request, then kept).
 
         Parameters
         ----------
         name : str
-            A name of the segment model's ``monitor_names``.
+            A name of the segment model's ``monitor_names`` or ``derived_names``.
         """
-        return self.monitor[:, self.model.monitor_names.index(name)]
+        if name in self.model.monitor_names:
+            return self.monitor[:, self.model.monitor_names.index(name)]
+        if name in self.model.derived_names:
+            return self._derived[:, self.model.derived_names.index(name)]
+        raise KeyError(f"{name!r} is not recorded by the {self.model.kind.name} segment (monitored: "
+                       f"{', '.join(self.model.monitor_names + self.model.derived_names)})")
+
+    @cached_property
+    def _derived(self) -> np.ndarray:
+        return self.model.derived_table(self.t, self.x, self.q)
 
 
 class _Runner:
@@ -192,18 +203,26 @@ class _Runner:
     def accept(self, times: np.ndarray, states: np.ndarray, values: np.ndarray) -> LocatedEvent | None:
         """Take integrated samples and their monitor values; stop at the first crossing (returned) or at a
         non-finite state."""
-        finite = np.all(np.isfinite(states), axis=1)
-        n_ok = int(np.argmin(finite)) if not np.all(finite) else len(times)
+        if np.isfinite(states.sum()):  # one pass; a sum that overflows is checked row by row below
+            n_ok = len(times)
+        else:
+            finite = np.all(np.isfinite(states), axis=1)
+            n_ok = int(np.argmin(finite)) if not np.all(finite) else len(times)
         if n_ok:
             values = values[:n_ok]
             g = values[:, : self.n_events]
-            before = np.vstack([self.v_last[None, : self.n_events], g[:-1]])
-            hits = crossed(before, g, self.directions[None, :])
+            # Every event as a rising one (a falling g is a rising -g): a crossing is h < 0 <= h_next.
+            h = g * self.directions
+            below = h < 0.0
+            hits = np.empty_like(below)
+            hits[0] = (self.v_last[: self.n_events] * self.directions < 0.0) & (h[0] >= 0.0)
+            np.logical_and(below[:-1], h[1:] >= 0.0, out=hits[1:])
             rows = np.flatnonzero(hits.any(axis=1))
             if rows.size:
                 j = int(rows[0])
-                t_a, x_a = (self.t_last, self.x_last) if j == 0 else (float(times[j - 1]), states[j - 1])
-                event = self.locate(t_a, x_a, before[j], float(times[j]), states[j], g[j], hits[j])
+                t_a, x_a, g_a = ((self.t_last, self.x_last, self.v_last[: self.n_events]) if j == 0 else
+                                 (float(times[j - 1]), states[j - 1], g[j - 1]))
+                event = self.locate(t_a, x_a, g_a, float(times[j]), states[j], g[j], hits[j])
                 self.append(times[:j], states[:j], values[:j])
                 return event
             self.append(times[:n_ok], states[:n_ok], values)

@@ -12,6 +12,7 @@ crossing, so the located state satisfies the event condition.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -166,7 +167,7 @@ def predicted_crossing(values: np.ndarray, rates: np.ndarray, accels: np.ndarray
 
 
 def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float | None:
-    """Root in ``(0, h)`` of the cubic Hermite interpolant of ``g`` (values ``g0, g1``, slopes ``d0, d1``).
+    """Smallest root in ``(0, h)`` of the cubic Hermite interpolant of ``g`` (values ``g0, g1``, slopes ``d0, d1``).
 
     Returns ``None`` when the slopes are not finite or the cubic has no root inside (the caller falls back
     to the secant).
@@ -179,16 +180,68 @@ def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float 
         ``g`` at the start and the end.
     d0, d1 : float
         Its slopes there [1/s].
+
+    Notes
+    -----
+    In the step's unit time ``s``, ``p(s) = g0 h00 + h d0 h10 + g1 h01 + h d1 h11``. The roots of ``p'`` (in
+    closed form) cut ``[0, 1]`` into pieces on which ``p`` is monotone; the first piece whose ends differ in
+    sign holds the smallest root, found by Newton's method kept inside the piece's bracket (bisection when a
+    step leaves it), in Python floats: a companion-matrix eigenvalue problem (``numpy.roots``) cost 30 times
+    more for the one root wanted.
     """
     if not all(math.isfinite(v) for v in (g0, g1, d0, d1)):
         return None
-    # p(s) = g0 h00 + h d0 h10 + g1 h01 + h d1 h11, s in [0, 1]; coefficients of s^3, s^2, s, 1.
     c3 = 2 * g0 + h * d0 - 2 * g1 + h * d1
     c2 = -3 * g0 - 2 * h * d0 + 3 * g1 - h * d1
     c1 = h * d0
-    roots = np.roots([c3, c2, c1, g0]) if abs(c3) + abs(c2) > 0 else np.roots([c1 + 0.0, g0])
-    inside = [r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and 0.0 < r.real < 1.0]
-    return min(inside) * h if inside else None
+
+    def p(s: float) -> float:
+        return ((c3 * s + c2) * s + c1) * s + g0
+
+    def dp(s: float) -> float:
+        return (3 * c3 * s + 2 * c2) * s + c1
+
+    cuts = [0.0, *sorted(r for r in _quadratic_roots(3 * c3, 2 * c2, c1) if 0.0 < r < 1.0), 1.0]
+    for a, b in itertools.pairwise(cuts):
+        pa, pb = p(a), p(b)
+        if a > 0.0 and pa == 0.0:
+            return a * h
+        if pa == 0.0:  # g0 = 0: the root at s = 0 is not inside; p's sign just after it is its slope's
+            pa = c1 if c1 != 0.0 else c2
+        if pb == 0.0 and b < 1.0:
+            return b * h
+        if (pa < 0.0) == (pb < 0.0) or pb == 0.0:
+            continue
+        rising = pb > pa
+        s = a - pa / (pb - pa) * (b - a)  # regula falsi start
+        for _ in range(100):
+            value = p(s)
+            if value == 0.0:
+                break
+            if (value > 0.0) == rising:
+                b = s
+            else:
+                a = s
+            slope = dp(s)
+            step = s - value / slope if slope != 0.0 else math.nan
+            s_next = step if a < step < b else 0.5 * (a + b)
+            if abs(s_next - s) <= 4.0 * math.ulp(max(s, s_next)) or b - a <= 4.0 * math.ulp(b):
+                s = s_next
+                break
+            s = s_next
+        return s * h
+    return None
+
+
+def _quadratic_roots(a: float, b: float, c: float) -> tuple[float, ...]:
+    """Real roots of ``a s^2 + b s + c`` (cancellation-free form; a linear or constant one when ``a == 0``)."""
+    if a == 0.0:
+        return (-c / b,) if b != 0.0 else ()
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        return ()
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b if b != 0.0 else 1.0))
+    return (q / a, c / q) if q != 0.0 else (0.0,)
 
 
 @dataclass(frozen=True)

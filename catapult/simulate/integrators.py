@@ -214,6 +214,19 @@ class TimeScaledIntegrator:
                                                             [states, values]))
         return chunk
 
+    def bare(self, m: int) -> ca.Function:
+        """The plain CasADi integrator of ``m`` output steps, ``s = k / m``, without the monitor: the same
+        right-hand side (compiled when this integrator is) and plugin options as the engine's calls, for
+        comparisons (``benchmarks/bench_simulate.py``). Call it with ``x0`` and ``p = [t0, tau, q]``.
+
+        Parameters
+        ----------
+        m : int
+            Output steps, >= 1 (1: the end of the step only).
+        """
+        return ca.integrator(f"{self.name}_bare{m}", self.settings.kind.value, self._dae, 0.0,
+                             [k / m for k in range(1, m + 1)], _plugin_options(self.settings, m))
+
     @staticmethod
     def _failure(exc: RuntimeError) -> IntegratorFailure:
         text = str(exc)

@@ -58,8 +58,12 @@ _TRACK = OUTPUTS["track"]
 _P = LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 #: Channels recorded at every sample during the integration, by body: what the summary needs.
-_MONITORED: dict[str, tuple[str, ...]] = {
-    "PAIR": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2", *_GAPS), "CART": _GAPS, "UAV": ()}
+_MONITORED: dict[str, tuple[str, ...]] = {"PAIR": _GAPS, "CART": _GAPS, "UAV": ()}
+#: Channels the launch summary reads besides the gaps, evaluated over a run's samples when first asked for
+#: (:meth:`~catapult.simulate.engine.SegmentRun.monitored`), not at every output step of the integration: the
+#: thrust and the accelerations need the whole model (0.4-0.5 ms of a 4 ms launch as monitor outputs).
+_DERIVED: dict[str, tuple[str, ...]] = {"PAIR": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2"), "CART": (),
+                                        "UAV": ()}
 
 
 class Body(Enum):
@@ -106,11 +110,16 @@ class SegmentModel:
     events : tuple of EventSpec
         The event functions: the first ``len(events)`` outputs of ``monitor``.
     monitor : casadi.Function
-        ``(t, x, q) -> m``: the event functions, then the quantities the summary needs (named in
-        ``monitor_names``: the gaps of the cart, and the thrust and the along-track acceleration of the
-        attached pair), recorded at every sample during the integration.
+        ``(t, x, q) -> m``: the event functions, then the gaps of the cart (named in ``monitor_names``),
+        recorded at every sample during the integration.
     monitor_names : tuple of str
         Names of the outputs of ``monitor`` (event labels, then channel names).
+    derived : casadi.Function
+        ``(t, x, q) -> values`` of the other channels the summary reads (``derived_names``: the thrust, the
+        along-track and the UAV's accelerations of the attached pair), evaluated over a run's samples on
+        request.
+    derived_names : tuple of str
+        Names of the outputs of ``derived`` (empty for the cart alone and the UAV).
     event_rates : casadi.Function
         ``(t, x, q) -> [dg/dt; d2g/dt2]`` of the event functions along the trajectory: the first derivatives
         (for the cubic Hermite guess of a crossing), then the second (with them, the length of the next
@@ -128,6 +137,8 @@ class SegmentModel:
     events: tuple[EventSpec, ...]
     monitor: ca.Function
     monitor_names: tuple[str, ...]
+    derived: ca.Function
+    derived_names: tuple[str, ...]
     event_rates: ca.Function
     rhs: ca.Function
     channels: ca.Function
@@ -177,8 +188,26 @@ class SegmentModel:
             return np.zeros((0, len(self.channel_names)))
         if len(times) == 1:
             return self._point_calls[2](float(times[0]), np.asarray(states, dtype=float)[0], q)[None, :]
-        mapped = self.channels.map(len(times))
-        return np.array(mapped(np.asarray(times)[None, :], np.asarray(states).T, q), dtype=float).T
+        return _mapped(self.channels, times, states, q)
+
+    def derived_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+        """``derived`` at every point, shape ``(len(times), len(derived_names))``.
+
+        Parameters
+        ----------
+        times, states, q : numpy.ndarray, numpy.ndarray, numpy.ndarray or casadi.DM
+            As for :meth:`channel_table`.
+        """
+        if len(times) == 0 or not self.derived_names:
+            return np.zeros((len(times), len(self.derived_names)))
+        return _mapped(self.derived, times, states, q)
+
+
+def _mapped(fun: ca.Function, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+    """``fun(t, x, q)`` at every point in one mapped call, shape ``(len(times), fun's output size)``."""
+    mapped = fun.map(len(times))
+    return np.array(mapped(np.asarray(times)[None, :], np.asarray(states).T, q), dtype=float).reshape(
+        fun.nnz_out(0), len(times)).T
 
 
 @dataclass(frozen=True)
@@ -326,12 +355,15 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     rhs = ca.cse(expr.rhs)
     g = ca.vertcat(*[e for _, e in expr.events])
     extras = [(n, e) for n, e in expr.channels if n in _MONITORED[kind.body.name]]
+    derived = [(n, e) for n, e in expr.channels if n in _DERIVED[kind.body.name]]
     name = kind.name.lower()
     opts = JIT_OPTIONS if settings.jit else {}
     monitor = ca.Function(f"{name}_monitor", [t, x, q], [ca.cse(ca.vertcat(g, *[e for _, e in extras]))],
                           ["t", "x", "q"], ["m"], opts)
     channels = ca.Function(f"{name}_channels", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
                            ["t", "x", "q"], ["values"], opts)
+    derived_fun = ca.Function(f"{name}_derived", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in derived]))],
+                              ["t", "x", "q"], ["values"], opts)
     events = tuple(spec for spec, _ in expr.events)
     rates = ca.jtimes(g, x, rhs) + ca.jacobian(g, t)  # dg/dt along the trajectory, then d2g/dt2
     event_rates = ca.Function(f"{name}_event_rates", [t, x, q],
@@ -340,15 +372,17 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     # Compiled with the integrator (one cached library per segment); a profile table is part of the
     # expressions, so a table-driven segment stays on the virtual machine.
     integrator = TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings,
-                                      companions=(event_rates, rhs_fun, channels),
+                                      companions=(event_rates, rhs_fun, channels, derived_fun),
                                       compile=not isinstance(motor, TableSpec) and uav is None)
-    event_rates, rhs_fun, channels = integrator.companions
+    event_rates, rhs_fun, channels, derived_fun = integrator.companions
     return SegmentModel(
         kind=kind,
         integrator=integrator,
         events=events,
         monitor=integrator.monitor,
         monitor_names=(*(spec.label for spec in events), *(n for n, _ in extras)),
+        derived=derived_fun,
+        derived_names=tuple(n for n, _ in derived),
         event_rates=event_rates,
         rhs=rhs_fun,
         channels=channels,
