@@ -42,8 +42,8 @@ which is what the baselines do and what the targets compare.
 
 Targets (issue 9): at most 5 ms per launch after loading; within 2x of the bare integration of its
 segments; at least 3x faster than ``solve_ivp`` DOP853 calling the compiled functions; at least 30x faster
-than ``solve_ivp`` RK45 on NumPy ``lambdify(cse=True)``; release speeds agreeing to 1e-6 relative. A script, not a test: it prints tables and exits 0 (1 when the
-release speeds disagree).
+than ``solve_ivp`` RK45 on NumPy ``lambdify(cse=True)``; release speeds agreeing to 1e-6 relative. A script,
+not a test: it prints tables and exits 0 (1 when the release speeds disagree).
 """
 
 from __future__ import annotations

@@ -97,3 +97,16 @@ def test_derived_channels_match_the_channel_table_and_unknown_names_are_named() 
     assert set(run.model.derived_names) == {"thrust_N", "accel_track_mps2", "uav_accel_x_mps2"}
     with pytest.raises(KeyError, match="'hook_X_N' is not recorded by the PAIR_POWERED segment"):
         run.monitored("hook_X_N")
+
+
+@pytest.mark.parametrize("count", [2, 49, 50, 51, 123])
+def test_channel_table_by_blocks_matches_point_calls(count: int) -> None:
+    # Reference: the channels Function at each point on its own (CasADi's DM call, no block, no padding);
+    # the table goes through a compiled block of `chunk_steps` points, the last one padded.
+    run = simulate_launch().attached.runs[0]
+    times, states = run.t[:count], run.x[:count]
+    table = run.model.channel_table(times, states, run.q)
+    expected = np.vstack([np.array(run.model.channels(t, x, run.q)).ravel()
+                          for t, x in zip(times, states, strict=True)])
+    assert table.shape == (count, len(run.model.channel_names))
+    np.testing.assert_allclose(table, expected, rtol=1e-14, atol=1e-14)

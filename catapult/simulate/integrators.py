@@ -32,7 +32,8 @@ from catapult.compiled import compilation_enabled, compile_functions
 
 from .options import IntegratorKind, SimulationOptions
 
-__all__ = ["JIT_OPTIONS", "IntegratorFailure", "IntegratorSettings", "PointCall", "TimeScaledIntegrator"]
+__all__ = ["JIT_OPTIONS", "BlockCall", "IntegratorFailure", "IntegratorSettings", "PointCall",
+           "TimeScaledIntegrator"]
 
 #: CasADi options that compile a Function to C with the system compiler (``SimulationOptions.jit``).
 JIT_OPTIONS: dict = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
@@ -338,4 +339,54 @@ class PointCall:
         self._x[:] = x
         self._eval()
         return self._out.copy()
+
+
+class BlockCall:
+    """``fun(t, x, q)`` at any number of points through a block Function and the buffer interface.
+
+    The block evaluates ``fun`` at a fixed number of points in one call (``fun.map(size, "serial")`` with
+    ``q`` shared, compiled into the segment's library with the rest): the points go through it ``size`` at a
+    time, the last block padded with its first point. A mapped call per table through CasADi's ``DM`` inputs
+    cost about 1.5 us per point, the compiled block through its buffers 0.2 us. Not thread-safe (one buffer).
+
+    Parameters
+    ----------
+    block : casadi.Function
+        ``(t[1 x size], x[n_x x size], q) -> values[n_out x size]``, dense.
+    """
+
+    def __init__(self, block: ca.Function) -> None:
+        self.block = block
+        self.size = block.size2_in(0)
+        self._buffer, self._eval = block.buffer()
+        self._t, self._x = np.zeros(self.size), np.zeros((self.size, block.size1_in(1)))
+        self._q = np.zeros(block.nnz_in(2))
+        self._out = np.zeros((self.size, block.size1_out(0)))
+        for i, arr in enumerate((self._t, self._x, self._q)):
+            self._buffer.set_arg(i, memoryview(arr))
+        self._buffer.set_res(0, memoryview(self._out))
+
+    def __call__(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+        """Values at every point, shape ``(len(times), n_out)``.
+
+        Parameters
+        ----------
+        times : numpy.ndarray
+            Times [s], shape ``(n,)``.
+        states : numpy.ndarray
+            States, shape ``(n, n_x)``.
+        q : numpy.ndarray or casadi.DM
+            The launch vector.
+        """
+        times, states = np.asarray(times, dtype=float).ravel(), np.asarray(states, dtype=float)
+        self._q[:] = np.asarray(q, dtype=float).ravel()
+        result = np.empty((len(times), self._out.shape[1]))
+        for start in range(0, len(times), self.size):
+            count = min(self.size, len(times) - start)
+            self._t[:count], self._x[:count] = times[start:start + count], states[start:start + count]
+            if count < self.size:
+                self._t[count:], self._x[count:] = self._t[0], self._x[0]
+            self._eval()
+            result[start:start + count] = self._out[:count]
+        return result
 

@@ -37,7 +37,7 @@ from catapult.parameters import P_NAMES, ReleaseMode
 from contract.model import CART_INPUTS, OUTPUTS, PITCH_LIMIT_RAD, STATE
 
 from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
-from .integrators import JIT_OPTIONS, IntegratorSettings, PointCall, TimeScaledIntegrator
+from .integrators import JIT_OPTIONS, BlockCall, IntegratorSettings, PointCall, TimeScaledIntegrator
 from .thrust import (
     LAUNCH_Q,
     ConstantAcceleration,
@@ -120,6 +120,9 @@ class SegmentModel:
         request.
     derived_names : tuple of str
         Names of the outputs of ``derived`` (empty for the cart alone and the UAV).
+    channels_block, derived_block : casadi.Function
+        ``channels`` and ``derived`` at a block of points in one call (a serial map over
+        ``chunk_steps`` points, compiled with the rest): the tables over a run's samples.
     event_rates : casadi.Function
         ``(t, x, q) -> [dg/dt; d2g/dt2]`` of the event functions along the trajectory: the first derivatives
         (for the cubic Hermite guess of a crossing), then the second (with them, the length of the next
@@ -143,6 +146,8 @@ class SegmentModel:
     rhs: ca.Function
     channels: ca.Function
     channel_names: tuple[str, ...]
+    channels_block: ca.Function
+    derived_block: ca.Function
 
     def monitor_at(self, t: float, x: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
         """Monitor values (events first) at one point.
@@ -188,7 +193,7 @@ class SegmentModel:
             return np.zeros((0, len(self.channel_names)))
         if len(times) == 1:
             return self._point_calls[2](float(times[0]), np.asarray(states, dtype=float)[0], q)[None, :]
-        return _mapped(self.channels, times, states, q)
+        return self._block_calls[0](times, states, q)
 
     def derived_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
         """``derived`` at every point, shape ``(len(times), len(derived_names))``.
@@ -200,14 +205,11 @@ class SegmentModel:
         """
         if len(times) == 0 or not self.derived_names:
             return np.zeros((len(times), len(self.derived_names)))
-        return _mapped(self.derived, times, states, q)
+        return self._block_calls[1](times, states, q)
 
-
-def _mapped(fun: ca.Function, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
-    """``fun(t, x, q)`` at every point in one mapped call, shape ``(len(times), fun's output size)``."""
-    mapped = fun.map(len(times))
-    return np.array(mapped(np.asarray(times)[None, :], np.asarray(states).T, q), dtype=float).reshape(
-        fun.nnz_out(0), len(times)).T
+    @cached_property
+    def _block_calls(self) -> tuple[BlockCall, BlockCall]:
+        return BlockCall(self.channels_block), BlockCall(self.derived_block)
 
 
 @dataclass(frozen=True)
@@ -372,9 +374,11 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     # Compiled with the integrator (one cached library per segment); a profile table is part of the
     # expressions, so a table-driven segment stays on the virtual machine.
     integrator = TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings,
-                                      companions=(event_rates, rhs_fun, channels, derived_fun),
+                                      companions=(event_rates, rhs_fun, channels, derived_fun,
+                                                  *(f.map(f"{f.name()}_block", "serial", settings.chunk_steps, [2], [])
+                                                    for f in (channels, derived_fun))),
                                       compile=not isinstance(motor, TableSpec) and uav is None)
-    event_rates, rhs_fun, channels, derived_fun = integrator.companions
+    event_rates, rhs_fun, channels, derived_fun, channels_block, derived_block = integrator.companions
     return SegmentModel(
         kind=kind,
         integrator=integrator,
@@ -387,6 +391,8 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
         rhs=rhs_fun,
         channels=channels,
         channel_names=tuple(n for n, _ in expr.channels),
+        channels_block=channels_block,
+        derived_block=derived_block,
     )
 
 
