@@ -61,6 +61,7 @@ from catapult.optimal_control import (  # noqa: E402
     SolverChoice,
     SolverFailed,
     TranscriptionChoice,
+    Unpacked,
     sweep,
 )
 
@@ -173,20 +174,26 @@ def peer_guess(problem: LaunchProblem, N: int, rest: np.ndarray) -> tuple[np.nda
     return x0, np.r_[0.0, np.full(N, thrust / lim.max_force_N)], duration, accel
 
 
-def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int = 2) -> dict[str, object]:
+def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int = 2, between: bool = False,
+              initial: Unpacked | None = None) -> dict[str, object]:
     """A competent CasADi Opti script on the exported ``cart_ode`` (interpreted, ``compiled=False``).
 
     Multiple shooting with RK4 (``substeps`` steps per interval) over the powered phase alone (the peer has no
-    braking phase; the toolkit's optimum it is compared with is solved with ``braking=False``): states the 12
-    of ``cart_ode`` and the thrust ``F`` (scaled by ``motor.max_force_N``), control its rate (scaled by the
-    slew limit), free duration ``T`` and the peak epigraph ``a_peak``. The same bounds as far as they map: ``F``
-    in ``[0, F_max]`` from ``F(0) = 0``, ``|dF/dt| <= slew``, ``F v <= P_max``, the four gaps in ``[min, max]``,
-    the UAV's longitudinal acceleration, the hook force, ``a <= a_peak`` at every node; at the release speed =
-    target, position <= powered length. Objective ``a_peak + w_jerk int (dF/dt / 1 kN)^2 dt`` (the default
-    weights). IPOPT with MUMPS, tolerance 1e-8, started from the constant-acceleration launch at the rest
-    attitude, solved ``repeat + 1`` times (the first builds the solver); the warm re-solve (target +0.5 m/s,
-    an Opti parameter) from the previous primal and dual solution with IPOPT's warm-start options and
-    ``mu_init`` 1e-5 (a second solver instance, built at its first solve).
+    braking phase; the toolkit's optimum it is compared with is solved with ``braking=False``): states the 12 of
+    ``cart_ode`` and the thrust ``F`` (scaled by ``motor.max_force_N``), control its rate (scaled by the slew
+    limit), free duration ``T`` and the peak epigraph ``a_peak``. The same bounds as far as they map: ``F`` in ``[0,
+    F_max]`` from ``F(0) = 0``, ``|dF/dt| <= slew``, ``F v <= P_max``, the four gaps in ``[min, max]``, the UAV's
+    longitudinal acceleration, the hook force, ``a <= a_peak`` at every node; at the release speed = target,
+    position <= powered length. Objective ``a_peak + w_jerk int (dF/dt / 1 kN)^2 dt`` (the default weights). With
+    ``between``, the path constraints also hold between the nodes where the toolkit's
+    :class:`~catapult.optimal_control.MultipleShooting` puts them: at the midpoint of every RK4 step (on the cubic
+    Hermite interpolant of the step's end states and slopes) and at the ends of the steps inside an interval, so
+    that the script and ``MultipleShooting(N, steps=substeps)`` transcribe the same NLP; with ``initial`` (the
+    unpacked solution of that toolkit transcription, ``LaunchNLP.unpack``) the cold solves start from its nodes,
+    thrust rates, duration and peak. IPOPT with MUMPS, tolerance 1e-8, started (without ``initial``) from the
+    constant-acceleration launch at the rest attitude, solved ``repeat + 1`` times (the first builds the solver);
+    the warm re-solve (target +0.5 m/s, an Opti parameter) from the previous primal and dual solution with IPOPT's
+    warm-start options and ``mu_init`` 1e-5 (a second solver instance, built at its first solve).
     """
     import casadi as ca
 
@@ -217,14 +224,20 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
     target = opti.parameter()
     F, W = Fs * lim.max_force_N, Ws * lim.max_slew_Nps
     h = T / N / substeps
+    inside = []  # (x, F) between the nodes where the path constraints hold too (``between``)
     for k in range(N):
         x, f = X[:, k], F[k]
-        for _ in range(substeps):  # RK4 on (x, F) with dF/dt = W[k] constant over the interval
+        for step in range(substeps):  # RK4 on (x, F) with dF/dt = W[k] constant over the interval
             k1 = rhs(x, f)
             k2 = rhs(x + h / 2 * k1, f + h / 2 * W[k])
             k3 = rhs(x + h / 2 * k2, f + h / 2 * W[k])
             k4 = rhs(x + h * k3, f + h * W[k])
-            x, f = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), f + h * W[k]
+            x_end, f_end = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), f + h * W[k]
+            if between:
+                inside.append(((x + x_end) / 2 + h / 8 * (k1 - rhs(x_end, f_end)), (f + f_end) / 2))
+                if step < substeps - 1:
+                    inside.append((x_end, f_end))
+            x, f = x_end, f_end
         opti.subject_to(X[:, k + 1] == x)
         opti.subject_to(Fs[k + 1] == f / lim.max_force_N)
     rest = initial_state(c)
@@ -233,8 +246,8 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
     opti.subject_to(opti.bounded(0, Fs, 1))
     opti.subject_to(opti.bounded(-1, Ws, 1))
     opti.subject_to(opti.bounded(0.05, T, 10.0))
-    for k in range(N + 1):
-        g = path(X[:, k], F[k])
+    for x, f in [(X[:, k], F[k]) for k in range(N + 1)] + inside:
+        g = path(x, f)
         opti.subject_to(opti.bounded(lim.min_gap_m, g[:4], lim.max_gap_m))
         opti.subject_to(g[4] <= lim.max_uav_accel_mps2)
         opti.subject_to(g[5] <= lim.max_hook_force_N**2)
@@ -248,9 +261,13 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
 
     def guess() -> None:
         x0, f0, duration, accel = peer_guess(problem, N, rest)
+        rates = np.zeros(N)
+        if initial is not None:
+            x0, f0 = initial.powered_z[:, :12].T, initial.powered_z[:, 12] / lim.max_force_N
+            duration, accel, rates = initial.duration_s, initial.peak_accel_mps2, initial.thrust_rate / lim.max_slew_Nps
         opti.set_initial(X, x0)
         opti.set_initial(Fs, f0)
-        opti.set_initial(Ws, 0.0)
+        opti.set_initial(Ws, rates)
         opti.set_initial(T, duration)
         opti.set_initial(a_peak, accel)
 
@@ -265,6 +282,7 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
         colds.append(time.perf_counter() - t0)
     cold_iterations = int(sol.stats()["iter_count"])
     peak = float(sol.value(a_peak))
+    solution = {"X": sol.value(X), "F": sol.value(F), "W": sol.value(W), "T": float(sol.value(T)), "a_peak": peak}
     x_opt, lam_opt = sol.value(opti.x), sol.value(opti.lam_g)
     t0 = time.perf_counter()
     opti.solver("ipopt", {**options, "ipopt": {**options["ipopt"], "warm_start_init_point": "yes", "mu_init": 1e-5,
@@ -278,7 +296,7 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
         t0 = time.perf_counter()
         again = opti.solve()
         warms.append(time.perf_counter() - t0)
-    return {"setup": setup, "cold": colds, "warm": warms, "warm_setup": warm_setup, "peak": peak,
+    return {"setup": setup, "cold": colds, "warm": warms, "warm_setup": warm_setup, "peak": peak, "solution": solution,
             "warm_peak": float(again.value(a_peak)), "cold_iterations": cold_iterations,
             "warm_iterations": int(again.stats()["iter_count"])}
 
@@ -363,6 +381,39 @@ def rockit_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: in
             "cold_iterations": cold_iterations, "warm_iterations": int(again.stats["iter_count"])}
 
 
+def same_transcription(N: int, substeps: int = 2) -> list[tuple[str, ...]]:
+    """One NLP written twice: the toolkit's ``MultipleShooting(N, steps=substeps)`` and the Opti script with
+    ``between=True``. Each is solved cold from its constant-acceleration guess; then the toolkit starts from the
+    script's optimum (``LaunchOptimizer.solve(initial=...)``). Returns the rows of the table.
+
+    The launch problem has nearby local optima (measured: two at N = 20 that differ by 1.7e-3), so two solvers
+    started alike can stop at different ones. The same optimum is the check that the NLPs are the same: the
+    toolkit, started from the script's optimum, must end there (peaks to 1e-6 relative).
+    """
+    problem = LaunchProblem(braking=False)
+    optimizer = LaunchOptimizer(problem, MultipleShooting(N=N, steps=substeps), Solver(compiled=False))
+    ours = optimizer.solve()
+    peer = opti_peer(problem, N, repeat=0, substeps=substeps, between=True)
+    sol = peer["solution"]
+    start = optimizer.nlp.unpack(ours.raw.w)
+    start = Unpacked(**{**vars(start), "powered_z": np.column_stack([sol["X"].T, np.ravel(sol["F"])]),
+                        "thrust_rate": np.ravel(sol["W"]), "duration_s": sol["T"], "peak_accel_mps2": sol["a_peak"]})
+    again = optimizer.solve(initial=start)
+    mine, theirs, from_theirs = ours.peak_accel_mps2, float(peer["peak"]), again.peak_accel_mps2
+    same = abs(from_theirs - theirs) / abs(theirs)
+    print(f"  same NLP (RK4 x {substeps} multiple shooting, N = {N}): toolkit cold peak {mine:.9f}, Opti cold "
+          f"{theirs:.9f} ({abs(mine - theirs) / abs(theirs):.2e} apart: two local optima); the toolkit from the "
+          f"Opti optimum {from_theirs:.9f} ({same:.2e} from it, {again.stats.iterations} iterations)", flush=True)
+    label = f"same NLP (RK4 x {substeps} multiple shooting, N = {N}, path constraints between the nodes too)"
+    return [
+        (f"{label}: toolkit cold, peak [m/s^2]", "toolkit", f"{mine:.9f}", str(ours.stats.iterations), "", ""),
+        ("  Opti cold, peak [m/s^2] (relative to the toolkit's)", "opti",
+         f"{theirs:.9f} ({abs(mine - theirs) / abs(theirs):.1e})", str(peer["cold_iterations"]), "", ""),
+        ("  toolkit from the Opti optimum, peak [m/s^2] (relative to Opti's)", "toolkit",
+         f"{from_theirs:.9f} ({same:.1e})", str(again.stats.iterations), "1e-6", "yes" if same <= 1e-6 else "NO"),
+    ]
+
+
 def bench_peer(transcription: Transcription, N: int, repeat: int, *, with_rockit: bool = True
                ) -> list[tuple[str, ...]]:
     """The toolkit (powered phase alone, ``braking=False``) against :func:`opti_peer` and :func:`rockit_peer`,
@@ -442,6 +493,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--growth", action="store_true", help="cold solves at N = 50, 100, 200, 400")
     parser.add_argument("--no-peer", action="store_true", help="skip the peers (CasADi Opti, rockit)")
     parser.add_argument("--no-rockit", action="store_true", help="skip the rockit peer (slow: ~10 s a solve)")
+    parser.add_argument("--same-nlp", type=int, default=None, metavar="N",
+                        help="also solve one NLP written twice (the toolkit's RK4 multiple shooting and the Opti "
+                             "script with the same constraints) at N intervals and compare the optima")
     parser.add_argument("--repeat", type=int, default=5, help="cold and warm solves per solver (min, median)")
     args = parser.parse_args(argv)
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
@@ -458,6 +512,8 @@ def main(argv: list[str] | None = None) -> int:
         steps.append(lambda: bench_growth(lambda n: choice.make(n, degree=args.degree)))
     if not args.no_peer:
         steps.append(lambda: bench_peer(transcription, args.N, args.repeat, with_rockit=not args.no_rockit))
+    if args.same_nlp is not None:
+        steps.append(lambda: same_transcription(args.same_nlp))
     if not args.no_sweep:
         steps.append(lambda: bench_sweep(transcription))
     if not args.no_fatrop:

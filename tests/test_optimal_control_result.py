@@ -10,9 +10,11 @@ from catapult.optimal_control import (
     ConstraintKind,
     LaunchOptimizer,
     LaunchProblem,
+    ProblemError,
     Solver,
     SolverFailed,
     TranscriptionChoice,
+    Unpacked,
 )
 from catapult.profiles import Axis, Quantity, load_profile
 from catapult.simulate import simulate_launch
@@ -75,6 +77,31 @@ def test_warm_start_for_a_new_target_matches_a_cold_start(optimizer: LaunchOptim
     # The same local optimum from both starts (IPOPT tol 1e-8 on the scaled NLP).
     assert warm.objective == pytest.approx(cold.objective, rel=1e-6)
     assert warm.stats.iterations < cold.stats.iterations
+
+
+def test_a_cold_solve_from_an_optimum_stays_there(optimizer: LaunchOptimizer, default) -> None:
+    # Reference: the optimum itself, a KKT point of the same NLP: started from its trajectories (primal only,
+    # IPOPT's cold-start options), the solver returns to it (IPOPT tol 1e-8 on the scaled NLP).
+    again = optimizer.solve(initial=optimizer.nlp.unpack(default.raw.w))
+    assert not again.stats.warm_start
+    assert again.objective == pytest.approx(default.objective, rel=1e-7)
+    assert again.peak_accel_mps2 == pytest.approx(default.peak_accel_mps2, rel=1e-7)
+    # and it did start there: fewer iterations than from the constant-acceleration guess (11 against 17)
+    assert again.stats.iterations < default.stats.iterations
+
+
+def test_a_bad_initial_start_is_refused_with_its_field(optimizer: LaunchOptimizer, default) -> None:
+    start = optimizer.nlp.unpack(default.raw.w)
+    short = Unpacked(**{**vars(start), "powered_z": start.powered_z[:-1]})
+    with pytest.raises(ProblemError, match=r"initial.powered_z has shape \(20, 13\): expected \(21, 13\)"):
+        optimizer.solve(initial=short)
+    bad = Unpacked(**{**vars(start), "duration_s": float("nan")})
+    with pytest.raises(ProblemError, match="initial: not finite"):
+        optimizer.solve(initial=bad)
+    with pytest.raises(ProblemError, match="warm_start or from initial, not both"):
+        optimizer.solve(warm_start=default, initial=start)
+    with pytest.raises(ProblemError, match="initial = ndarray: expected an Unpacked"):
+        optimizer.solve(initial=default.raw.w)
 
 
 def test_solver_failure_raises_with_status_and_iterate() -> None:

@@ -29,7 +29,7 @@ from catapult.point_mass import distance_to_reach, reachable_speed_bound
 
 from .errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
 from .layouts import PhaseName
-from .nlp import LaunchNLP
+from .nlp import LaunchNLP, Unpacked
 from .optimizer import DEFAULT_N, LaunchOptimizer, optimize
 from .problem import (
     DEFAULT_MAX_GAP_M,
@@ -86,6 +86,7 @@ __all__ = [
     "SweepPoint",
     "SweepResult",
     "TranscriptionChoice",
+    "Unpacked",
     "Verification",
     "distance_to_reach",
     "optimize",

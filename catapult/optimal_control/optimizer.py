@@ -13,6 +13,7 @@ import time
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
 from catapult.parameters import CatapultConfig
 from catapult.point_mass import reachable_speed_bound
@@ -20,7 +21,7 @@ from contract.enums import coerce
 
 from .errors import InfeasibleTarget, ProblemError, SolverFailed
 from .guess import initial_guess
-from .nlp import LaunchNLP
+from .nlp import LaunchNLP, Unpacked
 from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
 from .result import ACTIVE_TOLERANCE, OptimalLaunch, build_result, raw_solution
 from .solver import Solver, SolverChoice, SolverStats
@@ -139,7 +140,8 @@ class LaunchOptimizer:
         return self._functions[warm]
 
     def solve(self, problem: LaunchProblem | None = None, *, warm_start: OptimalLaunch | None = None,
-              raise_on_failure: bool = True, active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
+              initial: Unpacked | None = None, raise_on_failure: bool = True,
+              active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
         """Solve ``problem`` (the one the NLP was built for by default).
 
         Parameters
@@ -150,6 +152,11 @@ class LaunchOptimizer:
             A solution of this optimizer: its primal and dual values start the solver, with the solver's
             warm-start options (:class:`~.solver.Solver`). For another target speed the primal values are
             first time-scaled by the ratio of the targets (:meth:`~.nlp.LaunchNLP.time_scaled`).
+        initial : Unpacked, optional
+            Trajectories in physical units to start a cold solve from instead of the constant-acceleration
+            guess (:func:`~.guess.initial_guess`): the shapes of :meth:`~.nlp.LaunchNLP.unpack` of this NLP
+            (for instance another solver's or another run's solution, or a simulated launch at the nodes).
+            Not together with ``warm_start``.
         raise_on_failure : bool
             Raise :class:`SolverFailed` when the solver does not converge (otherwise return the iterate).
         active_tolerance : float
@@ -168,6 +175,8 @@ class LaunchOptimizer:
         lbx, ubx, lbg, ubg = self.nlp.bounds(problem)
         args: dict[str, Any] = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": problem.parameters()}
         warm = warm_start is not None
+        if warm and initial is not None:
+            raise ProblemError("initial: a solve starts from warm_start or from initial, not both", field="initial")
         if warm_start is not None:
             if warm_start.raw.w.size != self.nlp.n_w:
                 raise ProblemError(f"warm_start has {warm_start.raw.w.size} variables: expected {self.nlp.n_w} "
@@ -175,6 +184,8 @@ class LaunchOptimizer:
             factor = problem.target / warm_start.problem.target
             x0 = warm_start.raw.w if factor == 1.0 else self.nlp.time_scaled(warm_start.raw.w, factor)
             args.update(x0=x0, lam_g0=warm_start.raw.lam_g, lam_x0=warm_start.raw.lam_x)
+        elif initial is not None:
+            args["x0"] = self._start_from(initial)
         else:
             args["x0"] = initial_guess(self.nlp, problem)
         fn = self._function(warm)
@@ -191,6 +202,24 @@ class LaunchOptimizer:
         if not stats.success and raise_on_failure:
             raise SolverFailed(stats.return_status, result, _HINTS.get(stats.return_status, ""))
         return result
+
+
+    def _start_from(self, initial: Unpacked) -> np.ndarray:
+        """The scaled decision vector of ``initial``, its shapes checked against this NLP's."""
+        if not isinstance(initial, Unpacked):
+            raise ProblemError(f"initial = {type(initial).__name__}: expected an Unpacked (LaunchNLP.unpack)",
+                               field="initial")
+        expected = self.nlp.unpack(np.zeros(self.nlp.n_w))
+        for name in ("powered_z", "thrust_rate", "powered_helpers", "braking_z", "brake_force", "braking_helpers"):
+            got, want = np.shape(getattr(initial, name)), np.shape(getattr(expected, name))
+            if got != want:
+                raise ProblemError(f"initial.{name} has shape {got}: expected {want} for this NLP "
+                                   f"({self.transcription.describe()}, braking = {self.nlp.braking})",
+                                   field=f"initial.{name}")
+        x0 = self.nlp.pack(initial)
+        if not np.all(np.isfinite(x0)):
+            raise ProblemError("initial: not finite (NaN or inf in the trajectories)", field="initial")
+        return x0
 
 
 def optimize(config: CatapultConfig | None = None, *, target_speed: float | None = None,
