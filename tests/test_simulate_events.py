@@ -319,6 +319,20 @@ def test_an_integrator_failure_reports_the_solver_status() -> None:
     assert info.value.status in str(info.value)
 
 
+def test_launch_vector_is_the_layout_packed_by_name() -> None:
+    # Reference: the launch-vector layout packing {name: value} (names checked one by one), against the
+    # concatenation of p and the launch values that launch_vector does without names.
+    from catapult.parameters import P_NAMES, model_vector
+    from catapult.simulate.thrust import LAUNCH_NAMES, LAUNCH_Q, launch_vector
+
+    config = with_values(CatapultConfig(), {"launch.brake_force_N": 123.0, "cart.mass_kg": 4.5})
+    q = launch_vector(config, acceleration_mps2=7.0, uav_thrust_N=3.0)
+    values = {name: float(getattr(getattr(config, name.split(".")[0]), name.split(".")[1])) for name in LAUNCH_NAMES}
+    values.update({"launch.acceleration_mps2": 7.0, "launch.uav_thrust_N": 3.0})
+    expected = LAUNCH_Q.pack({**dict(zip(P_NAMES, model_vector(config), strict=True)), **values})
+    assert q.tolist() == expected
+
+
 def test_a_launch_vector_changed_in_place_reaches_every_function() -> None:
     # run_segment copies the launch vector: a caller who edits its array between two runs gets the new
     # values in the monitor too, not those its point calls kept. Reference: the same run given a fresh copy.

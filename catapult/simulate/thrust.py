@@ -65,6 +65,8 @@ LAUNCH_NAMES: tuple[str, ...] = (
 #: Layout of the launch vector ``q = [p, launch values]`` of the simulator's segments.
 LAUNCH_Q = Layout("q", [*P.items, *(Entry(n, schema.param(n).unit, doc=schema.param(n).doc) for n in LAUNCH_NAMES)])
 Q_NAMES: tuple[str, ...] = LAUNCH_Q.names
+if Q_NAMES != (*P_NAMES, *LAUNCH_NAMES):  # launch_vector concatenates them in this order, without names
+    raise RuntimeError("LAUNCH_Q must be p followed by LAUNCH_NAMES")
 
 
 def q_index(name: str) -> int:
@@ -100,7 +102,7 @@ def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = N
         "launch.release_speed_mps": config.launch.release_speed_mps,
         "launch.release_hook_force_N": config.launch.release_hook_force_N,
     }
-    return np.array(LAUNCH_Q.pack({**dict(zip(P_NAMES, model_vector(config), strict=True)), **values}))
+    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES]])
 
 
 @dataclass(frozen=True)
