@@ -332,7 +332,7 @@ class Assembly:
 
     def _check_rows(self) -> None:
         rows = np.concatenate([u.rows[u.rows >= 0] for u in self.uses])
-        if np.unique(rows).size != rows.size or rows.size != self.n_g or rows.min() != 0:
+        if rows.size != self.n_g or not np.array_equal(np.bincount(rows, minlength=self.n_g), np.ones(self.n_g)):
             raise AssertionError("the stages' rows do not cover the constraints exactly once")
 
     # -- values -----------------------------------------------------------------------------------------

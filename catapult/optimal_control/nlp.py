@@ -356,7 +356,9 @@ class LaunchNLP:
             rep[self.nodes("X.z", full=True)[1:]] = self.indices("powered.U.H", full=True)[:, -1]
             if self.braking:
                 rep[self.nodes("X.z", braking=True, full=True)[1:]] = self.indices("braking.U.H", full=True)[:, -1]
-        return np.unique(rep, return_inverse=True)[1].astype(int)
+        kept = np.zeros(self.layout.size, dtype=bool)
+        kept[rep] = True  # the representatives, in the layout's order; each entry goes to its representative's rank
+        return (np.cumsum(kept) - 1)[rep].astype(int)
 
     def indices(self, path: str, *, full: bool = False) -> np.ndarray:
         """Positions in ``w`` of a named part of :attr:`layout`, as an integer array.
