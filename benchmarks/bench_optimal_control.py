@@ -384,7 +384,8 @@ def rockit_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: in
 def same_transcription(N: int, substeps: int = 2) -> list[tuple[str, ...]]:
     """One NLP written twice: the toolkit's ``MultipleShooting(N, steps=substeps)`` and the Opti script with
     ``between=True``. Each is solved cold from its constant-acceleration guess; then the toolkit starts from the
-    script's optimum (``LaunchOptimizer.solve(initial=...)``). Returns the rows of the table.
+    script's optimum (``LaunchOptimizer.solve(initial=...)``), and the script from the toolkit's (primal values
+    only). Returns the rows of the table.
 
     The launch problem has nearby local optima (measured: two at N = 20 that differ by 1.7e-3), so two solvers
     started alike can stop at different ones. The same optimum is the check that the NLPs are the same: the
@@ -399,8 +400,11 @@ def same_transcription(N: int, substeps: int = 2) -> list[tuple[str, ...]]:
     start = Unpacked(**{**vars(start), "powered_z": np.column_stack([sol["X"].T, np.ravel(sol["F"])]),
                         "thrust_rate": np.ravel(sol["W"]), "duration_s": sol["T"], "peak_accel_mps2": sol["a_peak"]})
     again = optimizer.solve(initial=start)
+    back = opti_peer(problem, N, repeat=0, substeps=substeps, between=True, initial=optimizer.nlp.unpack(ours.raw.w))
     mine, theirs, from_theirs = ours.peak_accel_mps2, float(peer["peak"]), again.peak_accel_mps2
     same = abs(from_theirs - theirs) / abs(theirs)
+    print(f"  same NLP: Opti from the toolkit's optimum (primal values only) {float(back['peak']):.9f} "
+          f"({back['cold_iterations']} iterations)", flush=True)
     print(f"  same NLP (RK4 x {substeps} multiple shooting, N = {N}): toolkit cold peak {mine:.9f}, Opti cold "
           f"{theirs:.9f} ({abs(mine - theirs) / abs(theirs):.2e} apart: two local optima); the toolkit from the "
           f"Opti optimum {from_theirs:.9f} ({same:.2e} from it, {again.stats.iterations} iterations)", flush=True)
@@ -411,6 +415,9 @@ def same_transcription(N: int, substeps: int = 2) -> list[tuple[str, ...]]:
          f"{theirs:.9f} ({abs(mine - theirs) / abs(theirs):.1e})", str(peer["cold_iterations"]), "", ""),
         ("  toolkit from the Opti optimum, peak [m/s^2] (relative to Opti's)", "toolkit",
          f"{from_theirs:.9f} ({same:.1e})", str(again.stats.iterations), "1e-6", "yes" if same <= 1e-6 else "NO"),
+        ("  Opti from the toolkit's optimum, primal values only, peak [m/s^2] (relative to the toolkit's)", "opti",
+         f"{float(back['peak']):.9f} ({abs(float(back['peak']) - mine) / abs(mine):.1e})",
+         str(back["cold_iterations"]), "", ""),
     ]
 
 

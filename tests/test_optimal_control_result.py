@@ -96,12 +96,31 @@ def test_a_bad_initial_start_is_refused_with_its_field(optimizer: LaunchOptimize
     with pytest.raises(ProblemError, match=r"initial.powered_z has shape \(20, 13\): expected \(21, 13\)"):
         optimizer.solve(initial=short)
     bad = Unpacked(**{**vars(start), "duration_s": float("nan")})
-    with pytest.raises(ProblemError, match="initial: not finite"):
+    with pytest.raises(ProblemError, match=r"initial\.duration_s = nan: expected a finite number"):
         optimizer.solve(initial=bad)
+    rates = start.thrust_rate.copy()
+    rates[3] = np.inf
+    with pytest.raises(ProblemError, match=r"initial.thrust_rate\[3\] = inf: expected a finite number"):
+        optimizer.solve(initial=Unpacked(**{**vars(start), "thrust_rate": rates}))
+    with pytest.raises(ProblemError, match=r"initial\.peak_accel_mps2 = '14': expected a finite number"):
+        optimizer.solve(initial=Unpacked(**{**vars(start), "peak_accel_mps2": "14"}))
+    # Radau's shared nodes: a node state that is not the last collocation state before it
+    nodes = start.powered_z.copy()
+    nodes[5, 0] += 0.01
+    with pytest.raises(ProblemError, match=r"initial.powered_z\[5\] and initial.powered_helpers\[4, -1\] differ"):
+        optimizer.solve(initial=Unpacked(**{**vars(start), "powered_z": nodes}))
     with pytest.raises(ProblemError, match="warm_start or from initial, not both"):
         optimizer.solve(warm_start=default, initial=start)
     with pytest.raises(ProblemError, match="initial = ndarray: expected an Unpacked"):
         optimizer.solve(initial=default.raw.w)
+
+
+def test_initial_without_braking_takes_any_empty_braking_arrays() -> None:
+    # Without a braking phase its arrays are empty: any empty array will do (np.zeros(0) as well as (0, 12)).
+    optimizer = LaunchOptimizer(LaunchProblem(braking=False), TranscriptionChoice.RADAU.make(10))
+    start = optimizer.nlp.unpack(np.ones(optimizer.nlp.n_w))
+    empty = Unpacked(**{**vars(start), "braking_z": np.zeros(0), "brake_force": [], "braking_helpers": np.zeros(0)})
+    np.testing.assert_array_equal(optimizer._start_from(empty), optimizer.nlp.pack(start))
 
 
 def test_solver_failure_raises_with_status_and_iterate() -> None:

@@ -66,6 +66,8 @@ def test_hermite_guess_is_exact_for_a_cubic() -> None:
     guess = hermite_root(1.0, 0.0 - 1e-300, 0.5, -0.5, 2.5)
     assert guess == pytest.approx(math.sqrt(0.5), rel=1e-12)
     assert hermite_root(1.0, 1.0, -1.0, float("nan"), 0.0) is None
+    # p(s) = -s^3 (g0 = 0, flat at 0): its only root is s = 0, not inside (0, 1) (a review found 0.0 returned)
+    assert hermite_root(0.5, 0.0, -1.0, 0.0, -6.0) is None
 
 
 @settings(max_examples=200, deadline=None)

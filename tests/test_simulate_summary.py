@@ -110,3 +110,44 @@ def test_channel_table_by_blocks_matches_point_calls(count: int) -> None:
                           for t, x in zip(times, states, strict=True)])
     assert table.shape == (count, len(run.model.channel_names))
     np.testing.assert_allclose(table, expected, rtol=1e-14, atol=1e-14)
+
+
+def test_channel_tables_read_from_two_threads_are_correct() -> None:
+    # Reference: the same tables read one after the other. Two results of one segment model share its compiled
+    # block and buffers (a review found concurrent reads wrong in 135-200 of 200 tables, and heap corruption).
+    import threading
+
+    from catapult.parameters import with_values
+
+    runs = [simulate_launch(config).attached.runs[0]
+            for config in (CatapultConfig(), with_values(CatapultConfig(), {"cart.mass_kg": 4.4}))]
+    assert runs[0].model is runs[1].model
+    expected = [r.model.channel_table(r.t, r.x, r.q) for r in runs]
+    wrong = []
+
+    def read(k: int) -> None:
+        for _ in range(40):
+            table = runs[k].model.channel_table(runs[k].t, runs[k].x, runs[k].q)
+            if not np.array_equal(table, expected[k]):
+                wrong.append(k)
+
+    threads = [threading.Thread(target=read, args=(k,)) for k in (0, 1)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert wrong == []
+
+
+def test_the_smallest_gap_of_a_symmetric_launch_goes_to_the_first_tied_container() -> None:
+    # Reference: the default launch is symmetric left-right (its rear-left and rear-right minima agree to
+    # rounding), so the label is the first of the tied pair in CONTAINER_NAMES order, whatever the last ulp.
+    from catapult.simulate.events import CONTAINER_NAMES
+
+    result = simulate_launch()
+    gaps = np.vstack([s.gaps for s in (result.attached, result.cart)])
+    lowest = gaps.min(axis=0)
+    tied = np.flatnonzero(lowest <= lowest.min() + 1e-12)
+    assert len(tied) == 2 and abs(lowest[tied[0]] - lowest[tied[1]]) < 1e-12
+    assert result.summary["min_gap_container"] == CONTAINER_NAMES[tied[0]] == "rear-left"
+    assert result.summary["min_gap_m"] == pytest.approx(lowest.min(), abs=1e-12)

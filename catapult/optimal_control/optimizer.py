@@ -9,6 +9,7 @@ solve the target is checked against :func:`catapult.point_mass.reachable_speed_b
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -203,23 +204,57 @@ class LaunchOptimizer:
             raise SolverFailed(stats.return_status, result, _HINTS.get(stats.return_status, ""))
         return result
 
-
     def _start_from(self, initial: Unpacked) -> np.ndarray:
-        """The scaled decision vector of ``initial``, its shapes checked against this NLP's."""
+        """The scaled decision vector of ``initial``, each field checked against this NLP's.
+
+        With :attr:`~.nlp.LaunchNLP.shared_nodes` (Radau collocation) a node's state after the first and the last
+        collocation state before it are one variable, so they must agree.
+        """
         if not isinstance(initial, Unpacked):
             raise ProblemError(f"initial = {type(initial).__name__}: expected an Unpacked (LaunchNLP.unpack)",
                                field="initial")
         expected = self.nlp.unpack(np.zeros(self.nlp.n_w))
+        where = f"for this NLP ({self.transcription.describe()}, braking = {self.nlp.braking})"
+        arrays: dict[str, np.ndarray] = {}
         for name in ("powered_z", "thrust_rate", "powered_helpers", "braking_z", "brake_force", "braking_helpers"):
-            got, want = np.shape(getattr(initial, name)), np.shape(getattr(expected, name))
-            if got != want:
-                raise ProblemError(f"initial.{name} has shape {got}: expected {want} for this NLP "
-                                   f"({self.transcription.describe()}, braking = {self.nlp.braking})",
+            want = np.shape(getattr(expected, name))
+            try:
+                value = np.asarray(getattr(initial, name), dtype=float)
+            except (TypeError, ValueError):
+                raise ProblemError(f"initial.{name} = {getattr(initial, name)!r}: expected an array of numbers of "
+                                   f"shape {want} {where}", field=f"initial.{name}") from None
+            if value.shape != want and not (value.size == 0 and math.prod(want) == 0):
+                raise ProblemError(f"initial.{name} has shape {value.shape}: expected {want} {where}",
                                    field=f"initial.{name}")
-        x0 = self.nlp.pack(initial)
-        if not np.all(np.isfinite(x0)):
-            raise ProblemError("initial: not finite (NaN or inf in the trajectories)", field="initial")
-        return x0
+            value = value.reshape(want)
+            bad = np.argwhere(~np.isfinite(value))
+            if bad.size:
+                index = tuple(int(k) for k in bad[0])
+                where_bad = f"initial.{name}[{', '.join(map(str, index))}]"
+                raise ProblemError(f"{where_bad} = {float(value[index])!r}: expected a finite number",
+                                   field=f"initial.{name}")
+            arrays[name] = value
+        scalars: dict[str, float] = {}
+        for name in ("duration_s", "peak_accel_mps2", "braking_duration_s"):
+            value = getattr(initial, name)
+            if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating) \
+                    or not math.isfinite(float(value)):
+                raise ProblemError(f"initial.{name} = {value!r}: expected a finite number", field=f"initial.{name}")
+            scalars[name] = float(value)
+        if self.nlp.shared_nodes:
+            for phase, nodes, helpers in (("powered", "powered_z", "powered_helpers"),
+                                          ("braking", "braking_z", "braking_helpers")):
+                node, last = arrays[nodes][1:], arrays[helpers][:, -1] if arrays[helpers].size else arrays[nodes][1:]
+                differ = np.abs(node - last) > 1e-9 * (1.0 + np.abs(node))
+                if differ.any():
+                    k = int(np.argwhere(differ)[0][0])
+                    raise ProblemError(
+                        f"initial.{nodes}[{k + 1}] and initial.{helpers}[{k}, -1] differ (largest difference "
+                        f"{np.max(np.abs(node[k] - last[k])):.3g}): with Radau collocation the last collocation "
+                        f"state of an interval is the next node's state, one variable; give the {phase} helpers "
+                        "too (the collocation states at LaunchNLP.helper_times of each interval)",
+                        field=f"initial.{helpers}")
+        return self.nlp.pack(Unpacked(**{**vars(initial), **arrays, **scalars}))
 
 
 def optimize(config: CatapultConfig | None = None, *, target_speed: float | None = None,

@@ -203,7 +203,7 @@ class _Runner:
     def accept(self, times: np.ndarray, states: np.ndarray, values: np.ndarray) -> LocatedEvent | None:
         """Take integrated samples and their monitor values; stop at the first crossing (returned) or at a
         non-finite state."""
-        if np.isfinite(states.sum()):  # one pass; a sum that overflows is checked row by row below
+        if np.isfinite(states).all():
             n_ok = len(times)
         else:
             finite = np.all(np.isfinite(states), axis=1)

@@ -186,9 +186,10 @@ def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float 
     In the step's unit time ``s``, ``p(s) = g0 h00 + h d0 h10 + g1 h01 + h d1 h11``. The roots of ``p'`` (in
     closed form) cut ``[0, 1]`` into pieces on which ``p`` is monotone; the first piece whose ends differ in
     sign holds the smallest root, found by Newton's method kept inside the piece's bracket (bisection when a
-    step leaves it), in Python floats: a companion-matrix eigenvalue problem (``numpy.roots``) cost 30 times
-    more for the one root wanted.
+    step leaves it), in Python floats: 4 us, against 26-30 us for the companion-matrix eigenvalue problem of
+    ``numpy.roots`` for the one root wanted.
     """
+    h, g0, g1, d0, d1 = float(h), float(g0), float(g1), float(d0), float(d1)  # NumPy scalars are 3x slower
     if not all(math.isfinite(v) for v in (g0, g1, d0, d1)):
         return None
     c3 = 2 * g0 + h * d0 - 2 * g1 + h * d1
@@ -206,8 +207,10 @@ def hermite_root(h: float, g0: float, g1: float, d0: float, d1: float) -> float 
         pa, pb = p(a), p(b)
         if a > 0.0 and pa == 0.0:
             return a * h
-        if pa == 0.0:  # g0 = 0: the root at s = 0 is not inside; p's sign just after it is its slope's
-            pa = c1 if c1 != 0.0 else c2
+        if pa == 0.0:  # g0 = 0: the root at s = 0 is not inside; p's sign just after it is its first non-zero
+            pa = next((c for c in (c1, c2, c3) if c != 0.0), 0.0)  # coefficient's (0: p is zero, no crossing)
+            if pa == 0.0:
+                return None
         if pb == 0.0 and b < 1.0:
             return b * h
         if (pa < 0.0) == (pb < 0.0) or pb == 0.0:

@@ -23,6 +23,7 @@ code. Without a compiler, or with ``compiled=False``, the same integrators run o
 from __future__ import annotations
 
 import re
+import threading
 from dataclasses import dataclass
 
 import casadi as ca
@@ -313,7 +314,7 @@ class PointCall:
 
     ``fun`` takes a time [s], a state (12) and the launch vector and returns one column. The launch vector
     is copied into the buffer only when a different object is passed (a segment run passes the same one
-    every time), so a call costs the evaluation and two small copies. Not thread-safe (one buffer).
+    every time), so a call costs the evaluation and two small copies. One buffer, behind a lock.
 
     Parameters
     ----------
@@ -330,15 +331,17 @@ class PointCall:
             self._buffer.set_arg(i, memoryview(arr))
         self._buffer.set_res(0, memoryview(self._out))
         self._q_of: object = None
+        self._lock = threading.Lock()
 
     def __call__(self, t: float, x: np.ndarray, q: object) -> np.ndarray:
-        if q is not self._q_of:
-            self._q[:] = np.asarray(q, dtype=float).ravel()
-            self._q_of = q
-        self._t[0] = t
-        self._x[:] = x
-        self._eval()
-        return self._out.copy()
+        with self._lock:
+            if q is not self._q_of:
+                self._q[:] = np.asarray(q, dtype=float).ravel()
+                self._q_of = q
+            self._t[0] = t
+            self._x[:] = x
+            self._eval()
+            return self._out.copy()
 
 
 class BlockCall:
@@ -347,7 +350,8 @@ class BlockCall:
     The block evaluates ``fun`` at a fixed number of points in one call (``fun.map(size, "serial")`` with
     ``q`` shared, compiled into the segment's library with the rest): the points go through it ``size`` at a
     time, the last block padded with its first point. A mapped call per table through CasADi's ``DM`` inputs
-    cost about 1.5 us per point, the compiled block through its buffers 0.2 us. Not thread-safe (one buffer).
+    cost about 1.5 us per point, the compiled block through its buffers 0.2 us. One buffer, so a lock: the
+    tables of results that share a segment model may be asked for from several threads at once.
 
     Parameters
     ----------
@@ -365,6 +369,7 @@ class BlockCall:
         for i, arr in enumerate((self._t, self._x, self._q)):
             self._buffer.set_arg(i, memoryview(arr))
         self._buffer.set_res(0, memoryview(self._out))
+        self._lock = threading.Lock()
 
     def __call__(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
         """Values at every point, shape ``(len(times), n_out)``.
@@ -379,14 +384,14 @@ class BlockCall:
             The launch vector.
         """
         times, states = np.asarray(times, dtype=float).ravel(), np.asarray(states, dtype=float)
-        self._q[:] = np.asarray(q, dtype=float).ravel()
         result = np.empty((len(times), self._out.shape[1]))
-        for start in range(0, len(times), self.size):
-            count = min(self.size, len(times) - start)
-            self._t[:count], self._x[:count] = times[start:start + count], states[start:start + count]
-            if count < self.size:
-                self._t[count:], self._x[count:] = self._t[0], self._x[0]
-            self._eval()
-            result[start:start + count] = self._out[:count]
+        with self._lock:
+            self._q[:] = np.asarray(q, dtype=float).ravel()
+            for start in range(0, len(times), self.size):
+                count = min(self.size, len(times) - start)
+                self._t[:count], self._x[:count] = times[start:start + count], states[start:start + count]
+                if count < self.size:
+                    self._t[count:], self._x[count:] = self._t[0], self._x[0]
+                self._eval()
+                result[start:start + count] = self._out[:count]
         return result
-

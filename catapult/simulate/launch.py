@@ -175,6 +175,11 @@ def simulate_launch(
 ) -> LaunchResult:
     """Simulate a launch (paper section 8) and return its time series, events and summary.
 
+    Not thread-safe: the integrators of a segment, built once per process, call compiled code through one
+    buffer each, so launches run one at a time in a process (studies run them in parallel in separate
+    processes, :mod:`catapult.studies`). The tables of a result (channels, summary) may be read from several
+    threads.
+
     Parameters
     ----------
     config : CatapultConfig, optional

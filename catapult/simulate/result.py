@@ -174,8 +174,9 @@ class TimeSeries:
         raise IndexError(i)
 
     def monitored(self, name: str) -> np.ndarray:
-        """A channel recorded during the integration, without computing the others: the gaps (cart phases),
-        ``thrust_N`` and ``accel_track_mps2`` (attached phase).
+        """A channel the summary reads, without computing the others: the gaps (cart phases, recorded during
+        the integration), ``thrust_N``, ``accel_track_mps2`` and ``uav_accel_x_mps2`` (attached phase,
+        evaluated over the samples at the first request).
 
         Parameters
         ----------
@@ -388,7 +389,11 @@ class LaunchResult:
         gravity = STANDARD_GRAVITY_MPS2
         cart_series = [s for s in (self.attached, self.cart) if s is not None]
         gaps = np.vstack([s.gaps for s in cart_series])
-        flat = int(np.argmin(gaps))
+        # The smallest gap and its container; containers whose minima tie to 1e-12 m (a symmetric launch) go
+        # to the first in CONTAINER_NAMES order, so the label does not depend on rounding.
+        lowest = gaps.min(axis=0)
+        container = int(np.flatnonzero(lowest <= lowest.min() + 1e-12)[0])
+        flat = int(np.argmin(gaps[:, container])) * gaps.shape[1] + container
         # Peaks come from samples of non-zero duration: a segment that starts and ends at the same instant (the
         # braking segment of a release at the end of the powered section) lasts no time, and its one sample is
         # no acceleration the pair or the UAV ever feels.

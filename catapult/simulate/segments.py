@@ -57,7 +57,8 @@ _POSITION, _Z, _THETA = STATE.span("x_f", "z_f"), STATE.index("z_f"), STATE.inde
 _TRACK = OUTPUTS["track"]
 _P = LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
-#: Channels recorded at every sample during the integration, by body: what the summary needs.
+#: Channels recorded at every sample during the integration, by body (with the event functions): the gaps
+#: the summary reads. The other channels it reads are in _DERIVED.
 _MONITORED: dict[str, tuple[str, ...]] = {"PAIR": _GAPS, "CART": _GAPS, "UAV": ()}
 #: Channels the launch summary reads besides the gaps, evaluated over a run's samples when first asked for
 #: (:meth:`~catapult.simulate.engine.SegmentRun.monitored`), not at every output step of the integration: the
