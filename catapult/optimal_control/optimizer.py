@@ -156,8 +156,10 @@ class LaunchOptimizer:
         initial : Unpacked, optional
             Trajectories in physical units to start a cold solve from instead of the constant-acceleration
             guess (:func:`~.guess.initial_guess`): the shapes of :meth:`~.nlp.LaunchNLP.unpack` of this NLP
-            (for instance another solver's or another run's solution, or a simulated launch at the nodes).
-            Not together with ``warm_start``.
+            (for instance another solver's or another run's solution, or a simulated launch sampled at the nodes
+            and the collocation times :meth:`~.nlp.LaunchNLP.helper_times`; with Radau points the last
+            collocation state of an interval is the next node's, and the two must agree). Every field is checked
+            (``ProblemError`` naming it). Not together with ``warm_start``.
         raise_on_failure : bool
             Raise :class:`SolverFailed` when the solver does not converge (otherwise return the iterate).
         active_tolerance : float
