@@ -123,6 +123,21 @@ def test_initial_without_braking_takes_any_empty_braking_arrays() -> None:
     np.testing.assert_array_equal(optimizer._start_from(empty), optimizer.nlp.pack(start))
 
 
+def test_a_warm_start_is_time_scaled_only_towards_a_higher_target(optimizer: LaunchOptimizer, default,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    # Going down, the optimum itself is the better start (measured: fewer iterations in every case; see
+    # LaunchOptimizer.solve); the reference for the result is a cold solve of the same problem.
+    scaled: list[float] = []
+    original = optimizer.nlp.time_scaled
+    monkeypatch.setattr(optimizer.nlp, "time_scaled", lambda w, factor: scaled.append(factor) or original(w, factor))
+    lower = LaunchProblem(target_speed_mps=default.problem.target - 0.5)
+    warm = optimizer.solve(lower, warm_start=default)
+    assert scaled == []
+    assert warm.objective == pytest.approx(optimizer.solve(lower).objective, rel=1e-6)
+    optimizer.solve(LaunchProblem(target_speed_mps=default.problem.target + 0.5), warm_start=default)
+    assert scaled == [pytest.approx((default.problem.target + 0.5) / default.problem.target)]
+
+
 def test_solver_failure_raises_with_status_and_iterate() -> None:
     optimizer = LaunchOptimizer(LaunchProblem(), TranscriptionChoice.RADAU.make(10), Solver(max_iterations=3))
     with pytest.raises(SolverFailed) as info:

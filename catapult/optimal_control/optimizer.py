@@ -151,8 +151,12 @@ class LaunchOptimizer:
             Any problem with the NLP's ``braking`` flag: other targets, lengths, limits, masses, weights.
         warm_start : OptimalLaunch, optional
             A solution of this optimizer: its primal and dual values start the solver, with the solver's
-            warm-start options (:class:`~.solver.Solver`). For another target speed the primal values are
-            first time-scaled by the ratio of the targets (:meth:`~.nlp.LaunchNLP.time_scaled`).
+            warm-start options (:class:`~.solver.Solver`). For a higher target speed the primal values are
+            first time-scaled by the ratio of the targets (:meth:`~.nlp.LaunchNLP.time_scaled`); for a lower
+            one they are taken as they are (measured on the default problem with and without braking, Radau-3,
+            N = 10 to 100, from 12, 15 and 20 m/s, steps of 0.2 to 2 m/s: going up the scaled start took fewer
+            iterations in 15 of 17 cases, 16 against 32 at N = 100 and +0.5 m/s, one tie, one 32 against 30;
+            going down more in all 16, 30 against 23 at N = 100 and -0.5 m/s, 41 against 18 at N = 50 from 12 m/s).
         initial : Unpacked, optional
             Trajectories in physical units to start a cold solve from instead of the constant-acceleration
             guess (:func:`~.guess.initial_guess`): the shapes of :meth:`~.nlp.LaunchNLP.unpack` of this NLP
@@ -185,7 +189,7 @@ class LaunchOptimizer:
                 raise ProblemError(f"warm_start has {warm_start.raw.w.size} variables: expected {self.nlp.n_w} "
                                    "(a solution of this optimizer)", field="warm_start")
             factor = problem.target / warm_start.problem.target
-            x0 = warm_start.raw.w if factor == 1.0 else self.nlp.time_scaled(warm_start.raw.w, factor)
+            x0 = self.nlp.time_scaled(warm_start.raw.w, factor) if factor > 1.0 else warm_start.raw.w
             args.update(x0=x0, lam_g0=warm_start.raw.lam_g, lam_x0=warm_start.raw.lam_x)
         elif initial is not None:
             args["x0"] = self._start_from(initial)
