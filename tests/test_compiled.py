@@ -323,6 +323,7 @@ def _launch(compiled_: bool):
     return simulate_launch(options=SimulationOptions(compiled=compiled_))
 
 
+@pytest.mark.slow  # about 3 s (every segment built twice, compiled and on the virtual machine); CI runs it
 def test_simulated_launch_same_with_and_without_compilation() -> None:
     """Reference: the same launch on CasADi's virtual machine. Same integrator, tolerances and steps; the
     compiled C differs by floating-point rounding only, so the release (located to 1e-9 s) and every sample

@@ -223,6 +223,7 @@ def test_release_on_hook_force_happens_when_the_motor_stops() -> None:
     assert hook[-2] > 0.0 >= hook[-1]
 
 
+@pytest.mark.slow  # about 2 s (its own segments: a coasting pair); CI runs it
 def test_early_release_coasts_then_brakes() -> None:
     config = with_values(CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 12.0})
     result = simulate_launch(config, options=SimulationOptions(uav_flight_time_s=0.2))
