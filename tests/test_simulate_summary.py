@@ -151,3 +151,30 @@ def test_the_smallest_gap_of_a_symmetric_launch_goes_to_the_first_tied_container
     assert len(tied) == 2 and abs(lowest[tied[0]] - lowest[tied[1]]) < 1e-12
     assert result.summary["min_gap_container"] == CONTAINER_NAMES[tied[0]] == "rear-left"
     assert result.summary["min_gap_m"] == pytest.approx(lowest.min(), abs=1e-12)
+
+
+def test_launches_from_two_threads_equal_the_same_launches_one_after_the_other() -> None:
+    # Reference: the same launches run sequentially. The segments' integrators share one buffer each, so
+    # simulate_launch holds a lock (a review found the summaries of concurrent launches wrong before; without
+    # the lock this test failed in about one run of three: a race, so it can only catch it sometimes).
+    import threading
+
+    from catapult.parameters import with_values
+
+    configs = (CatapultConfig(), with_values(CatapultConfig(), {"launch.acceleration_mps2": 12.0}))
+    expected = [simulate_launch(config, options=SimulationOptions(uav_flight_time_s=0.3)).summary_json()
+                for config in configs]
+    wrong = []
+
+    def run(k: int) -> None:
+        for _ in range(20):
+            got = simulate_launch(configs[k], options=SimulationOptions(uav_flight_time_s=0.3)).summary_json()
+            if got != expected[k]:
+                wrong.append(k)
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in (0, 1)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert wrong == []

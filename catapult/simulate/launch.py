@@ -22,6 +22,7 @@ Every transition is an event located to ``SimulationOptions.event_time_tol_s``
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import replace
 
 import numpy as np
@@ -164,6 +165,10 @@ class _Launch:
                         release.time_s + self.options.uav_flight_time_s)
 
 
+#: Held while a launch integrates: the segments' integrators and point calls share one buffer each.
+_ONE_AT_A_TIME = threading.RLock()
+
+
 def simulate_launch(
     config: CatapultConfig | None = None,
     profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None,
@@ -175,10 +180,10 @@ def simulate_launch(
 ) -> LaunchResult:
     """Simulate a launch (paper section 8) and return its time series, events and summary.
 
-    Not thread-safe: the integrators of a segment, built once per process, call compiled code through one
-    buffer each, so launches run one at a time in a process (studies run them in parallel in separate
-    processes, :mod:`catapult.studies`). The tables of a result (channels, summary) may be read from several
-    threads.
+    Launches run one at a time in a process: the integrators of a segment, built once per process, call
+    compiled code through one buffer each, so calls from several threads wait for each other (a lock) instead
+    of sharing those buffers. Studies run launches in parallel in separate processes
+    (:mod:`catapult.studies`). The tables of a result (channels, summary) may be read from several threads.
 
     Parameters
     ----------
@@ -227,15 +232,16 @@ def simulate_launch(
     q = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
     x0 = _rest_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(12)
 
-    launch = _Launch(config, motor, uav_spec, q, options)
-    attached = launch.attached(x0)
-    last = attached[-1]
-    released = last.event is not None and any(s.kind is EventKind.RELEASE for s in last.event.specs)
-    cart = uav = None
-    if released and launch.contact is None:
-        assert last.event is not None
-        uav = TimeSeries.from_runs("uav", [launch.uav_flight(last.event)])
-        cart = TimeSeries.from_runs("cart", launch.cart(last))
+    with _ONE_AT_A_TIME:
+        launch = _Launch(config, motor, uav_spec, q, options)
+        attached = launch.attached(x0)
+        last = attached[-1]
+        released = last.event is not None and any(s.kind is EventKind.RELEASE for s in last.event.specs)
+        cart = uav = None
+        if released and launch.contact is None:
+            assert last.event is not None
+            uav = TimeSeries.from_runs("uav", [launch.uav_flight(last.event)])
+            cart = TimeSeries.from_runs("cart", launch.cart(last))
     events = tuple(sorted(launch.events, key=lambda e: e.time_s))
     return LaunchResult(config, _describe_profile(motor, acceleration), options,
                         TimeSeries.from_runs("attached", attached), cart, uav, events, launch.contact)
