@@ -278,7 +278,8 @@ def shared_lib(tmp_path_factory: pytest.TempPathFactory, c_dir: Path) -> Path:
 
 
 # ------------------------------------------------------------------------------------------------ tests
-@pytest.mark.parametrize("opt", ["-O0", "-O2"])
+# -O2 (1.5 s) runs with the slow tests, which CI runs too
+@pytest.mark.parametrize("opt", ["-O0", pytest.param("-O2", marks=pytest.mark.slow)])
 def test_generated_c_compiles_under_strict_flags(c_dir: Path, tmp_path: Path, opt: str) -> None:
     for source in ("catapult_model.c", "main.c"):
         result = run(["gcc", *STRICT_CFLAGS, opt, "-c", str(c_dir / source), "-o", str(tmp_path / "a.o")])
