@@ -115,28 +115,17 @@ def test_channel_table_by_blocks_matches_point_calls(count: int) -> None:
 def test_channel_tables_read_from_two_threads_are_correct() -> None:
     # Reference: the same tables read one after the other. Two results of one segment model share its compiled
     # block and buffers (a review found concurrent reads wrong in 135-200 of 200 tables, and heap corruption).
-    import threading
-
     from catapult.parameters import with_values
 
     runs = [simulate_launch(config).attached.runs[0]
             for config in (CatapultConfig(), with_values(CatapultConfig(), {"cart.mass_kg": 4.4}))]
     assert runs[0].model is runs[1].model
-    expected = [r.model.channel_table(r.t, r.x, r.q) for r in runs]
-    wrong = []
 
-    def read(k: int) -> None:
-        for _ in range(40):
-            table = runs[k].model.channel_table(runs[k].t, runs[k].x, runs[k].q)
-            if not np.array_equal(table, expected[k]):
-                wrong.append(k)
+    def read(k: int) -> np.ndarray:
+        return runs[k].model.channel_table(runs[k].t, runs[k].x, runs[k].q)
 
-    threads = [threading.Thread(target=read, args=(k,)) for k in (0, 1)]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
-    assert wrong == []
+    expected = [read(k) for k in (0, 1)]
+    assert _wrong_in_two_threads(read, expected, 40, np.array_equal) == []
 
 
 def test_the_smallest_gap_of_a_symmetric_launch_goes_to_the_first_tied_container() -> None:
@@ -157,19 +146,27 @@ def test_launches_from_two_threads_equal_the_same_launches_one_after_the_other()
     # Reference: the same launches run sequentially. The segments' integrators share one buffer each, so
     # simulate_launch holds a lock (a review found the summaries of concurrent launches wrong before; without
     # the lock this test failed in about one run of three: a race, so it can only catch it sometimes).
-    import threading
-
     from catapult.parameters import with_values
 
     configs = (CatapultConfig(), with_values(CatapultConfig(), {"launch.acceleration_mps2": 12.0}))
-    expected = [simulate_launch(config, options=SimulationOptions(uav_flight_time_s=0.3)).summary_json()
-                for config in configs]
-    wrong = []
+
+    def launch(k: int) -> str:
+        return simulate_launch(configs[k], options=SimulationOptions(uav_flight_time_s=0.3)).summary_json()
+
+    expected = [launch(k) for k in (0, 1)]
+    assert _wrong_in_two_threads(launch, expected, 20, str.__eq__) == []
+
+
+def _wrong_in_two_threads(work, expected: list, times: int, same) -> list[int]:
+    """Run ``work(k)`` ``times`` times in each of two threads (k = 0, 1); the ks whose result was not ``same``
+    as ``expected[k]``."""
+    import threading
+
+    wrong: list[int] = []
 
     def run(k: int) -> None:
-        for _ in range(20):
-            got = simulate_launch(configs[k], options=SimulationOptions(uav_flight_time_s=0.3)).summary_json()
-            if got != expected[k]:
+        for _ in range(times):
+            if not same(work(k), expected[k]):
                 wrong.append(k)
 
     threads = [threading.Thread(target=run, args=(k,)) for k in (0, 1)]
@@ -177,4 +174,4 @@ def test_launches_from_two_threads_equal_the_same_launches_one_after_the_other()
         thread.start()
     for thread in threads:
         thread.join()
-    assert wrong == []
+    return wrong
