@@ -188,8 +188,6 @@ def test_calls_that_are_no_multiple_of_the_granule_give_the_same_launch() -> Non
         assert odd[key] == pytest.approx(sized[key], rel=1e-7, abs=1e-10), key
 
 
-
-
 def test_rail_contact_stops_the_run_with_a_report() -> None:
     result = simulate_launch(profile=HARD_START)
     contact = result.contact

@@ -635,9 +635,10 @@ class LaunchNLP:
         self.row_scale = np.array(rows.scale)
         self.n_g = int(g.size1())
         assert self.n_g == self.row_scale.size, (self.n_g, self.row_scale.size)
-        if not self.shared_nodes:  # the stage structure holds as it is (fatrop's layout)
-            assert sum(nx) + sum(nu) == self.n_w
-            assert sum(ng) + sum(nx[1:]) == self.n_g
+        # the stage structure (fatrop's layout), less one copy of each shared node state and its gap rows
+        merged = pw.nz * self.N + (br.nz * self.Nb if self.braking else 0) if self.shared_nodes else 0
+        assert sum(nx) + sum(nu) - merged == self.n_w, (sum(nx) + sum(nu), merged, self.n_w)
+        assert sum(ng) + sum(nx[1:]) - merged == self.n_g, (sum(ng) + sum(nx[1:]), merged, self.n_g)
 
     def derivative_options(self) -> dict[str, ca.Function | bool]:
         """``casadi.nlpsol`` options handing it the NLP's derivatives assembled from the stages

@@ -250,7 +250,9 @@ class LaunchOptimizer:
         if self.nlp.shared_nodes:
             for phase, nodes, helpers in (("powered", "powered_z", "powered_helpers"),
                                           ("braking", "braking_z", "braking_helpers")):
-                node, last = arrays[nodes][1:], arrays[helpers][:, -1] if arrays[helpers].size else arrays[nodes][1:]
+                if not arrays[nodes].size:  # no braking phase
+                    continue
+                node, last = arrays[nodes][1:], arrays[helpers][:, -1]
                 differ = np.abs(node - last) > 1e-9 * (1.0 + np.abs(node))
                 if differ.any():
                     k = int(np.argwhere(differ)[0][0])

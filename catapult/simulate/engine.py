@@ -203,20 +203,14 @@ class _Runner:
     def accept(self, times: np.ndarray, states: np.ndarray, values: np.ndarray) -> LocatedEvent | None:
         """Take integrated samples and their monitor values; stop at the first crossing (returned) or at a
         non-finite state."""
-        if np.isfinite(states).all():
-            n_ok = len(times)
-        else:
-            finite = np.all(np.isfinite(states), axis=1)
-            n_ok = int(np.argmin(finite)) if not np.all(finite) else len(times)
+        finite = np.isfinite(states).all(axis=1)
+        n_ok = len(times) if finite.all() else int(np.argmin(finite))
         if n_ok:
             values = values[:n_ok]
             g = values[:, : self.n_events]
-            # Every event as a rising one (a falling g is a rising -g): a crossing is h < 0 <= h_next.
-            h = g * self.directions
-            below = h < 0.0
-            hits = np.empty_like(below)
-            hits[0] = (self.v_last[: self.n_events] * self.directions < 0.0) & (h[0] >= 0.0)
-            np.logical_and(below[:-1], h[1:] >= 0.0, out=hits[1:])
+            hits = np.empty(g.shape, dtype=bool)
+            hits[0] = crossed(self.v_last[: self.n_events], g[0], self.directions)
+            hits[1:] = crossed(g[:-1], g[1:], self.directions)
             rows = np.flatnonzero(hits.any(axis=1))
             if rows.size:
                 j = int(rows[0])

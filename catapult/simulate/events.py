@@ -120,11 +120,10 @@ def crossed(before: np.ndarray, after: np.ndarray, directions: np.ndarray) -> np
     before, after : numpy.ndarray
         The event functions at the start and the end of a step.
     directions : numpy.ndarray
-        The direction of each (``Direction`` values: rising, falling, either).
+        The direction of each (``Direction`` values: 1 rising, -1 falling).
     """
-    rising = (before < 0.0) & (after >= 0.0)
-    falling = (before > 0.0) & (after <= 0.0)
-    return np.where(directions > 0, rising, falling)
+    # every event as a rising one: a falling g is a rising -g (NaN compares false either way)
+    return (before * directions < 0.0) & (after * directions >= 0.0)
 
 
 def predicted_crossing(values: np.ndarray, rates: np.ndarray, accels: np.ndarray, directions: np.ndarray

@@ -115,14 +115,12 @@ class SegmentModel:
         recorded at every sample during the integration.
     monitor_names : tuple of str
         Names of the outputs of ``monitor`` (event labels, then channel names).
-    derived : casadi.Function
-        ``(t, x, q) -> values`` of the other channels the summary reads (``derived_names``: the thrust, the
-        along-track and the UAV's accelerations of the attached pair), evaluated over a run's samples on
-        request.
     derived_names : tuple of str
-        Names of the outputs of ``derived`` (empty for the cart alone and the UAV).
+        The other channels the summary reads (the thrust, the along-track and the UAV's accelerations of the
+        attached pair; none for the cart alone and the UAV), evaluated over a run's samples on request
+        (``derived_block``).
     channels_block, derived_block : casadi.Function
-        ``channels`` and ``derived`` at a block of points in one call (a serial map over
+        ``channels``, and the channels of ``derived_names``, at a block of points in one call (a serial map over
         ``chunk_steps`` points, compiled with the rest): the tables over a run's samples.
     event_rates : casadi.Function
         ``(t, x, q) -> [dg/dt; d2g/dt2]`` of the event functions along the trajectory: the first derivatives
@@ -141,7 +139,6 @@ class SegmentModel:
     events: tuple[EventSpec, ...]
     monitor: ca.Function
     monitor_names: tuple[str, ...]
-    derived: ca.Function
     derived_names: tuple[str, ...]
     event_rates: ca.Function
     rhs: ca.Function
@@ -197,7 +194,7 @@ class SegmentModel:
         return self._block_calls[0](times, states, q)
 
     def derived_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
-        """``derived`` at every point, shape ``(len(times), len(derived_names))``.
+        """The channels of ``derived_names`` at every point, shape ``(len(times), len(derived_names))``.
 
         Parameters
         ----------
@@ -366,7 +363,7 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     channels = ca.Function(f"{name}_channels", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
                            ["t", "x", "q"], ["values"], opts)
     derived_fun = ca.Function(f"{name}_derived", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in derived]))],
-                              ["t", "x", "q"], ["values"], opts)
+                              ["t", "x", "q"], ["values"], opts)  # compiled as its block only
     events = tuple(spec for spec, _ in expr.events)
     rates = ca.jtimes(g, x, rhs) + ca.jacobian(g, t)  # dg/dt along the trajectory, then d2g/dt2
     event_rates = ca.Function(f"{name}_event_rates", [t, x, q],
@@ -375,18 +372,17 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     # Compiled with the integrator (one cached library per segment); a profile table is part of the
     # expressions, so a table-driven segment stays on the virtual machine.
     integrator = TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings,
-                                      companions=(event_rates, rhs_fun, channels, derived_fun,
+                                      companions=(event_rates, rhs_fun, channels,
                                                   *(f.map(f"{f.name()}_block", "serial", settings.chunk_steps, [2], [])
                                                     for f in (channels, derived_fun))),
                                       compile=not isinstance(motor, TableSpec) and uav is None)
-    event_rates, rhs_fun, channels, derived_fun, channels_block, derived_block = integrator.companions
+    event_rates, rhs_fun, channels, channels_block, derived_block = integrator.companions
     return SegmentModel(
         kind=kind,
         integrator=integrator,
         events=events,
         monitor=integrator.monitor,
         monitor_names=(*(spec.label for spec in events), *(n for n, _ in extras)),
-        derived=derived_fun,
         derived_names=tuple(n for n, _ in derived),
         event_rates=event_rates,
         rhs=rhs_fun,

@@ -25,7 +25,7 @@ from enum import Enum
 import casadi as ca
 import numpy as np
 
-from catapult.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.parameters import CatapultConfig, model_vector
 from catapult.profiles import CONSTANT_PROFILE, Axis, ProfileTable, Quantity, load_profile
 from contract import schema
 from contract.layout import Entry, Layout
@@ -65,8 +65,6 @@ LAUNCH_NAMES: tuple[str, ...] = (
 #: Layout of the launch vector ``q = [p, launch values]`` of the simulator's segments.
 LAUNCH_Q = Layout("q", [*P.items, *(Entry(n, schema.param(n).unit, doc=schema.param(n).doc) for n in LAUNCH_NAMES)])
 Q_NAMES: tuple[str, ...] = LAUNCH_Q.names
-if Q_NAMES != (*P_NAMES, *LAUNCH_NAMES):  # launch_vector concatenates them in this order, without names
-    raise RuntimeError("LAUNCH_Q must be p followed by LAUNCH_NAMES")
 
 
 def q_index(name: str) -> int:
@@ -102,7 +100,7 @@ def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = N
         "launch.release_speed_mps": config.launch.release_speed_mps,
         "launch.release_hook_force_N": config.launch.release_hook_force_N,
     }
-    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES]])
+    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES]])  # LAUNCH_Q's order
 
 
 @dataclass(frozen=True)
