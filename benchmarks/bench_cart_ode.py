@@ -14,7 +14,7 @@ Run from the repository root::
    relative to each state derivative's largest magnitude over the sample), and the lambdify build time.
    The CasADi rows are the serialised SX Function (CasADi's virtual machine) and, for comparison, the same
    function compiled from ``generated/c`` into a shared object and loaded with ``casadi.external``.
-3. ``catapult.functions.evaluate_batch("cart_ode", states, inputs, p)``: the compiled model library (loaded
+3. ``catapult.runtime.functions.evaluate_batch("cart_ode", states, inputs, p)``: the compiled model library (loaded
    from the compiled-function cache), states as rows of NumPy arrays handed over without conversion
    (``Function.buffer``), ``map`` on one thread per core, ``p`` shared. Against the same lambdify on the same
    100,000 states; target at least 2x on 2 cores, values equal to 1e-12 (relative, as above).
@@ -45,8 +45,8 @@ sys.path.insert(0, str(ROOT))
 import casadi as ca  # noqa: E402
 from _common import best_of, table  # noqa: E402
 
-from catapult.functions import load  # noqa: E402
-from catapult.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
+from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
+from catapult.runtime.functions import load  # noqa: E402
 
 HARNESS = ROOT / "benchmarks" / "cart_ode_loop.c"
 C_DIR = ROOT / "generated" / "c"
@@ -148,7 +148,7 @@ def bench_map_vs_lambdify(n: int, repeat: int) -> None:
 def bench_batch(n: int, repeat: int) -> None:
     import sympy as sp
 
-    from catapult.functions import evaluate_batch
+    from catapult.runtime.functions import evaluate_batch
     from derivation import model
     from derivation.loads import param
     from derivation.symbols import STATE
@@ -186,14 +186,15 @@ def bench_batch(n: int, repeat: int) -> None:
 _LOAD = """
 import time
 t0 = time.perf_counter()
-from catapult import functions
+from catapult.runtime import functions
 f = functions.load("cart_ode")
 print(time.perf_counter() - t0, f.class_name())
 """
 # What a script that builds its parameter vector has imported already; then load() is the library alone.
 _LOAD_AFTER_PARAMETERS = """
 import time
-from catapult import functions, parameters
+from catapult.runtime import functions
+from catapult.model import parameters
 t0 = time.perf_counter()
 f = functions.load("cart_ode")
 print(time.perf_counter() - t0, f.class_name())
@@ -209,10 +210,10 @@ def bench_library_build(repeat: int) -> None:
         import_only = "import time\nt0 = time.perf_counter()\nfrom catapult import functions\n" \
                       "print(time.perf_counter() - t0, 'import')\n"
         for label, script, clear, target in (
-                ("import catapult.functions (no load)", import_only, False, ""),
+                ("import catapult.runtime.functions (no load)", import_only, False, ""),
                 ("first build: import + compile + load", _LOAD, True, "report"),
                 ("cache warm: import + load", _LOAD, False, ""),
-                ("cache warm: load after importing catapult.parameters", _LOAD_AFTER_PARAMETERS, False,
+                ("cache warm: load after importing catapult.model.parameters", _LOAD_AFTER_PARAMETERS, False,
                  "<= 0.050")):
             times, kind = [], ""
             for _ in range(repeat):
@@ -224,7 +225,7 @@ def bench_library_build(repeat: int) -> None:
                 times.append(float(out[0]))
                 kind = out[1]
             rows.append((label, f"{min(times):.3f}", f"{statistics.median(times):.3f}", kind, target))
-        rows.append(("load (cache warm minus import; includes importing catapult.parameters)",
+        rows.append(("load (cache warm minus import; includes importing catapult.model.parameters)",
                      f"{float(rows[3][1]) - float(rows[1][1]):.3f}", f"{float(rows[3][2]) - float(rows[1][2]):.3f}",
                      "External", ""))
     print(table(rows))

@@ -46,7 +46,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import table  # noqa: E402
 from bench_simulate import NumpyLaunch  # noqa: E402
 
-from catapult.parameters import config_to_dict, with_values  # noqa: E402
+from catapult.model.parameters import config_to_dict, with_values  # noqa: E402
 from catapult.simulate import initial_state  # noqa: E402
 from catapult.studies import design_values, load_study, run_chunk, run_study  # noqa: E402
 from catapult.studies.montecarlo import MAX_CHUNK  # noqa: E402

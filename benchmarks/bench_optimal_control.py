@@ -160,8 +160,8 @@ def peer_guess(problem: LaunchProblem, N: int, rest: np.ndarray) -> tuple[np.nda
     Returns the states (12 x N+1), the scaled thrust (N+1, zero at the start), the duration [s] and the
     acceleration [m/s^2].
     """
+    from catapult.model.point_mass import PointMassLaunch
     from catapult.optimal_control.layouts import POWERED_Z
-    from catapult.point_mass import PointMassLaunch
 
     c, lim = problem.config, problem.limits()
     pair = PointMassLaunch.from_config(c)
@@ -197,9 +197,9 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
     """
     import casadi as ca
 
-    from catapult.equilibrium import initial_state
-    from catapult.functions import load
-    from catapult.parameters import model_vector
+    from catapult.model.equilibrium import initial_state
+    from catapult.model.parameters import model_vector
+    from catapult.runtime.functions import load
 
     start = time.perf_counter()
     c, lim = problem.config, problem.limits()
@@ -312,9 +312,9 @@ def rockit_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: in
     import casadi as ca
     from rockit import FreeTime, MultipleShooting, Ocp
 
-    from catapult.equilibrium import initial_state
-    from catapult.functions import load
-    from catapult.parameters import model_vector
+    from catapult.model.equilibrium import initial_state
+    from catapult.model.parameters import model_vector
+    from catapult.runtime.functions import load
 
     start = time.perf_counter()
     c, lim = problem.config, problem.limits()

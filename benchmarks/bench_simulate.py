@@ -66,7 +66,7 @@ sys.path.insert(0, str(ROOT))
 from _common import best_of as timed  # noqa: E402
 from _common import table  # noqa: E402
 
-from catapult.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
+from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector  # noqa: E402
 from catapult.simulate import SimulationOptions, initial_state, simulate_launch  # noqa: E402
 from catapult.simulate.events import EventKind  # noqa: E402
 
@@ -138,7 +138,7 @@ class CompiledScipyLaunch:
     """The default launch with ``solve_ivp`` on the compiled segment functions of ``catapult.simulate``."""
 
     def __init__(self, result) -> None:
-        from catapult.functions import load
+        from catapult.runtime.functions import load
 
         self.q = result.attached.runs[0].q
         self.models = {"pair": result.attached.runs[0].model, "cart": result.cart.runs[0].model,

@@ -4,11 +4,12 @@ Every error the toolkit raises on purpose derives from :class:`CatapultError`; t
 two kinds to their exit codes in one place (:func:`catapult.cli.main`):
 
 * :class:`CatapultInputError` (also a ``ValueError``): bad input, refused before any work, exit 2. Its
-  subclasses are :class:`catapult.parameters.ConfigError` (configuration), :class:`catapult.profiles.ProfileError`
-  (thrust profile), :class:`catapult.simulate.errors.InputRejected` (a cart that cannot levitate, a track
-  too short to brake), :class:`catapult.optimal_control.errors.ProblemError` (problem or option) and
-  :class:`UsageError` (a bad command-line option or output folder), :class:`ArtifactError` (``generated/``
-  missing or written for another contract: run ``catapult derive``);
+  subclasses are :class:`catapult.model.parameters.ConfigError` (configuration),
+  :class:`catapult.model.profiles.ProfileError` (thrust profile), :class:`catapult.simulate.errors.InputRejected`
+  (a cart that cannot levitate, a track too short to brake),
+  :class:`catapult.optimal_control.errors.ProblemError` (problem or option) and :class:`UsageError` (a bad
+  command-line option or output folder), :class:`ArtifactError` (``generated/`` missing or written for another
+  contract: run ``catapult derive``);
 * any other :class:`CatapultError`: the physics or the solver says no during a run, exit 1
   (:class:`catapult.simulate.errors.SimulationError`, :class:`~catapult.optimal_control.errors.InfeasibleTarget`,
   :class:`~catapult.optimal_control.errors.SolverFailed`).

@@ -10,7 +10,7 @@
 
 Every file starts with a stamp line naming the hash of the sources it was derived from, and the output is
 a pure function of the inputs (no dates, no paths), so a re-export with unchanged sources rewrites nothing
-(:func:`contract.atomic.write_text_atomic` leaves identical files untouched).
+(:func:`catapult.contract.atomic.write_text_atomic` leaves identical files untouched).
 
 The code compiles clean under ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``. CasADi 3.8 has no option
 that avoids ``-Wunused-parameter`` for the ``iw``, ``w`` and ``mem`` arguments of the functions that do not
@@ -40,7 +40,7 @@ from typing import Any
 
 import casadi
 
-from contract.atomic import write_text_atomic
+from catapult.contract.atomic import write_text_atomic
 
 __all__ = [
     "CODEGEN_OPTIONS",

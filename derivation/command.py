@@ -12,8 +12,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import export, paper
-from .report import derivation_report
+from derivation import export, paper
+from derivation.report import derivation_report
 
 __all__ = ["DeriveOutcome", "PaperCheck", "checkout_generated_dir", "derive", "paper_check"]
 

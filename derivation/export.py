@@ -14,8 +14,8 @@
 * ``release_state(x[12], p) -> x_uav[12]``: the UAV's initial state at release;
 * ``cart_ode_jac_x``, ``cart_ode_jac_u``: Jacobians of ``cart_ode``.
 
-Names, orders and signatures are the contract's (:mod:`contract.model`, :mod:`contract.schema`): the
-functions built here must match :data:`contract.model.FUNCTIONS` exactly, and ``MANIFEST.json`` records
+Names, orders and signatures are the contract's (:mod:`catapult.contract.model`, :mod:`catapult.contract.schema`): the
+functions built here must match :data:`catapult.contract.model.FUNCTIONS` exactly, and ``MANIFEST.json`` records
 the layouts (``layouts``: ``x``, ``p``, ``wrench``, ``mass`` and the inputs ``u`` of each function) beside
 the signatures, so that the artifacts describe themselves. Nothing here imports the numeric layer
 ``catapult``: the C example's start state (the static levitation equilibrium at the default parameters) is
@@ -39,16 +39,15 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from contract import model as contract_model
-from contract.atomic import write_bytes_atomic, write_text_atomic
-from contract.schema import P_DEFAULTS, P_NAMES, P
-
-from . import kinematics, model, newton_euler
-from .codegen_c import write_c_library
-from .frames import PHI_MF, THETA_MF
-from .loads import param
-from .symbols import MASS, NU, NU_DOT, STATE, WRENCH
-from .to_casadi import translate
+from catapult.contract import model as contract_model
+from catapult.contract.atomic import write_bytes_atomic, write_text_atomic
+from catapult.contract.schema import P_DEFAULTS, P_NAMES, P
+from derivation import kinematics, model, newton_euler
+from derivation.codegen_c import write_c_library
+from derivation.frames import PHI_MF, THETA_MF
+from derivation.loads import param
+from derivation.symbols import MASS, NU, NU_DOT, STATE, WRENCH
+from derivation.to_casadi import translate
 
 __all__ = ["GENERATED_DIR", "SOURCES", "ExportResult", "build_functions", "check_generated", "check_signatures",
            "export", "manifest_layouts", "rest_state", "source_stamp"]
@@ -60,8 +59,8 @@ SOURCES: tuple[str, ...] = (
     "derivation/codegen_c.py", "derivation/export.py", "derivation/frames.py", "derivation/kinematics.py",
     "derivation/levitation.py", "derivation/loads.py", "derivation/model.py", "derivation/newton_euler.py",
     "derivation/symbols.py", "derivation/templates/CMakeLists.txt.in", "derivation/templates/Makefile.in",
-    "derivation/templates/main.c.in", "derivation/to_casadi.py", "contract/__init__.py", "contract/layout.py",
-    "contract/model.py", "contract/schema.py",
+    "derivation/templates/main.c.in", "derivation/to_casadi.py", "catapult/contract/__init__.py",
+    "catapult/contract/layout.py", "catapult/contract/model.py", "catapult/contract/schema.py",
 )
 X_NAMES = list(contract_model.STATE.names)
 _NU = contract_model.STATE.span("U", "R")
@@ -101,7 +100,8 @@ def _check_symbols(name: str, exprs: list[sp.Matrix], allowed: set[sp.Symbol]) -
         free |= e.free_symbols
     unknown = sorted(str(s) for s in free - allowed)
     if unknown:
-        raise ValueError(f"{name}: symbols {unknown} are neither inputs nor parameters (contract.schema.P_NAMES)")
+        raise ValueError(f"{name}: symbols {unknown} are neither inputs nor parameters "
+                         "(catapult.contract.schema.P_NAMES)")
 
 
 @cache
@@ -201,12 +201,13 @@ def check_signatures(fns: dict[str, ca.Function]) -> None:
         What :func:`build_functions` returns.
     """
     if sorted(fns) != sorted(contract_model.FUNCTIONS):
-        raise ValueError(f"exported functions {sorted(fns)}: expected those of contract.model.FUNCTIONS, "
+        raise ValueError(f"exported functions {sorted(fns)}: expected those of catapult.contract.model.FUNCTIONS, "
                          f"{sorted(contract_model.FUNCTIONS)}")
     for name, f in fns.items():
         expected = contract_model.FUNCTIONS[name].record()
         if _signature(f) != expected:
-            raise ValueError(f"{name}: signature {_signature(f)}: expected {expected} (contract.model.FUNCTIONS)")
+            raise ValueError(f"{name}: signature {_signature(f)}: expected {expected} "
+                             "(catapult.contract.model.FUNCTIONS)")
 
 
 def manifest_layouts() -> dict[str, dict]:
@@ -222,15 +223,15 @@ def manifest_layouts() -> dict[str, dict]:
 def rest_state(cart_ode: ca.Function, p: list[float], *, z_guess: float = -0.04, tol: float = 1e-12) -> list[float]:
     """The static levitation equilibrium of ``cart_ode`` at rest with ``u = 0`` (the C example's start state).
 
-    The states :data:`contract.model.REST_UNKNOWNS` are solved for with CasADi's Newton root finder so that
-    the rates of :data:`contract.model.REST_RESIDUALS` vanish at zero velocity; the other states are zero.
+    The states :data:`catapult.contract.model.REST_UNKNOWNS` are solved for with CasADi's Newton root finder so that
+    the rates of :data:`catapult.contract.model.REST_RESIDUALS` vanish at zero velocity; the other states are zero.
 
     Parameters
     ----------
     cart_ode : casadi.Function
         ``cart_ode(x, u, p)`` as built by :func:`build_functions`.
     p : list of float
-        Parameter vector (:data:`contract.schema.P` order).
+        Parameter vector (:data:`catapult.contract.schema.P` order).
     z_guess : float
         Starting height of the pole [m] (negative: above the rails, z is down).
     tol : float
@@ -373,6 +374,6 @@ def check_generated(out_dir: Path = GENERATED_DIR) -> list[str]:
     for rel in sorted(artifacts - set(listed)):
         problems.append(f"{out_dir / rel} is not listed in MANIFEST.json (left over or added by hand): remove it")
     if manifest.get("layouts") != manifest_layouts():
-        problems.append(f"the layouts in MANIFEST.json differ from the contract's (contract.model, contract.schema): "
-                        f"{fix}")
+        problems.append("the layouts in MANIFEST.json differ from the contract's (catapult.contract.model, "
+                        f"catapult.contract.schema): {fix}")
     return problems

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .symbols import phi, psi, theta
+from derivation.symbols import phi, psi, theta
 
 __all__ = [
     "FRAMES",

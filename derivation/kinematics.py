@@ -16,10 +16,9 @@ from functools import cache
 
 import sympy as sp
 
-from contract.model import PITCH_LIMIT_RAD
-
-from .frames import elementary, rotation_s_f, rotation_s_m
-from .symbols import ANGLE_RATES, ANGLES, NU, phi, theta
+from catapult.contract.model import PITCH_LIMIT_RAD
+from derivation.frames import elementary, rotation_s_f, rotation_s_m
+from derivation.symbols import ANGLE_RATES, ANGLES, NU, phi, theta
 
 __all__ = [
     "PITCH_LIMIT_RAD",

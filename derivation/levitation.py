@@ -22,7 +22,7 @@ Temperature Superconducting Magnetic Levitation*, De Gruyter 2017, Table 6.1, pa
 
 .. math:: F_{zfc}(h) = A \, e^{-h/\lambda},
 
-with ``A`` [N] and ``lambda`` [m] fitted by :func:`catapult.levitation_fit.fit_zfc` (A ~ 131.7 N,
+with ``A`` [N] and ``lambda`` [m] fitted by :func:`catapult.model.levitation_fit.fit_zfc` (A ~ 131.7 N,
 lambda ~ 15.0 mm, rms residual ~ 0.61 N on 6 points).
 
 2. Scaling to one container (modelling choice)
@@ -118,7 +118,7 @@ from typing import Any
 
 import sympy as sp
 
-from contract.schema import LEVITATION
+from catapult.contract.schema import LEVITATION
 
 __all__ = [
     "LEVITATION_PARAMETERS",
@@ -134,7 +134,7 @@ __all__ = [
     "zfc_force",
 ]
 
-#: Names of the levitation parameters: the fields of the schema group :data:`contract.schema.LEVITATION`
+#: Names of the levitation parameters: the fields of the schema group :data:`catapult.contract.schema.LEVITATION`
 #: (same order): ZFC fit ``A`` [N] and ``lambda`` [m]; reference disc diameter and thickness [m]; discs per
 #: container [-]; disc diameter and thickness [m]; guideway field factor [-]; cooling height ``h_fc`` [m];
 #: lateral coefficient ``c_lat`` [-]; vertical and lateral damping per container ``c_z``, ``c_y`` [N s/m].
@@ -337,7 +337,7 @@ def levitation_wrench_m(h: Any, hdot: Any, dy: Any, dydot: Any, params: Mapping[
         Lateral offset from the rail centre line along y_m [m] and its rate [m/s].
     params : Mapping[str, Any] or object
         The values or symbols of :data:`LEVITATION_PARAMETERS` (for example :func:`levitation_symbols`,
-        or a ``catapult.parameters.Levitation`` instance).
+        or a ``catapult.model.parameters.Levitation`` instance).
 
     Returns
     -------

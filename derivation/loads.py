@@ -13,7 +13,7 @@ equations need in addition to ``Q^B`` to follow the cart: :func:`attachment_wren
 
 Every wrench is ``[X, Y, Z, L, M, N]`` (forces [N] in s, torques [N m] about the pole in s). Parameters are
 SymPy symbols named as the entries of the flat parameter vector ``p`` (``"cart.mass_kg"``, ...; see
-:func:`param` and :data:`contract.schema.P_NAMES`).
+:func:`param` and :data:`catapult.contract.schema.P_NAMES`).
 """
 
 from __future__ import annotations
@@ -23,12 +23,11 @@ from functools import cache
 
 import sympy as sp
 
-from contract.model import CONTAINERS as CONTAINER_RECORDS
-
-from . import levitation
-from .frames import elementary, rotation_m_f, rotation_s_f, rotation_s_m
-from .newton_euler import bias, mass_matrix
-from .symbols import NU, NU_DOT, POSITION, inertia_tensor
+from catapult.contract.model import CONTAINERS as CONTAINER_RECORDS
+from derivation import levitation
+from derivation.frames import elementary, rotation_m_f, rotation_s_f, rotation_s_m
+from derivation.newton_euler import bias, mass_matrix
+from derivation.symbols import NU, NU_DOT, POSITION, inertia_tensor
 
 __all__ = [
     "CONTAINERS",
@@ -52,7 +51,7 @@ __all__ = [
     "wrench_at",
 ]
 
-#: Signs of the four containers' body coordinates (x, y), in the order of :data:`contract.model.CONTAINERS`
+#: Signs of the four containers' body coordinates (x, y), in the order of :data:`catapult.contract.model.CONTAINERS`
 #: (front-left, front-right, rear-left, rear-right).
 CONTAINERS: tuple[tuple[int, int], ...] = tuple((c.sign_x, c.sign_y) for c in CONTAINER_RECORDS)
 

@@ -12,7 +12,7 @@ Inputs, in the orders of DESIGN.md:
 * ``x`` (12): :data:`derivation.symbols.STATE`;
 * ``u``: ``[F_motor, T_uav]`` [N] for the attached pair, ``[F_motor]`` for the cart alone,
   ``[T_uav, delta_e]`` [N, rad] for the UAV alone (propeller thrust and elevator, the control loads);
-* ``p``: the flat parameter vector, one symbol per name of :data:`contract.schema.P_NAMES`.
+* ``p``: the flat parameter vector, one symbol per name of :data:`catapult.contract.schema.P_NAMES`.
 """
 
 from __future__ import annotations
@@ -22,12 +22,11 @@ from functools import cache
 
 import sympy as sp
 
-from contract import model as contract_model
-
-from . import kinematics, loads, newton_euler
-from .frames import PHI_MF, THETA_MF, rotation_s_f, rotation_s_m
-from .loads import param
-from .symbols import MASS, NU, NU_DOT, POSITION, STATE, WRENCH
+from catapult.contract import model as contract_model
+from derivation import kinematics, loads, newton_euler
+from derivation.frames import PHI_MF, THETA_MF, rotation_s_f, rotation_s_m
+from derivation.loads import param
+from derivation.symbols import MASS, NU, NU_DOT, POSITION, STATE, WRENCH
 
 __all__ = [
     "DELTA_E",
@@ -173,7 +172,7 @@ def pitch_hold() -> sp.Expr:
     inclination is added; exact for zero roll and bank) and to the pitch rate ``q`` (``Q`` of the UAV's
     state), saturated smoothly at the elevator travel ``d_max = uav.max_elevator_rad``. A positive
     deflection pitches the nose down (``uav.cm_delta_e_per_rad < 0``), so positive gains restore the
-    attitude. The gains are designed on the linearised ``uav_ode`` (``catapult.uav_control``).
+    attitude. The gains are designed on the linearised ``uav_ode`` (``catapult.model.uav_control``).
     """
     theta, q = (STATE[contract_model.STATE.index(name)] for name in ("theta", "Q"))
     kp, kq, d_max = param("uav.pitch_hold_kp"), param("uav.pitch_hold_kq_s"), param("uav.max_elevator_rad")

@@ -24,7 +24,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from .symbols import MASS, NU, NU_DOT, WRENCH, inertia_tensor, static_moment
+from derivation.symbols import MASS, NU, NU_DOT, WRENCH, inertia_tensor, static_moment
 
 __all__ = [
     "NewtonEuler",

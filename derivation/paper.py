@@ -21,8 +21,8 @@ from functools import lru_cache
 
 import sympy as sp
 
-from . import frames, kinematics, newton_euler
-from .symbols import MASS, NU, NU_DOT, WRENCH, phi, psi, theta
+from derivation import frames, kinematics, newton_euler
+from derivation.symbols import MASS, NU, NU_DOT, WRENCH, phi, psi, theta
 
 __all__ = [
     "ERRATA",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from . import frames, kinematics, newton_euler, paper
+from derivation import frames, kinematics, newton_euler, paper
 
 __all__ = ["derivation_report"]
 

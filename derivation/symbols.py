@@ -1,6 +1,7 @@
 """Symbols shared by the whole derivation, named and ordered by the contract's layouts.
 
-The orders are :data:`contract.model.STATE`, :data:`contract.model.WRENCH` and :data:`contract.model.MASS`:
+The orders are :data:`catapult.contract.model.STATE`, :data:`catapult.contract.model.WRENCH` and
+:data:`catapult.contract.model.MASS`:
 
 State of a rigid body (12)::
 
@@ -21,9 +22,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from contract.model import MASS as MASS_LAYOUT
-from contract.model import STATE as STATE_LAYOUT
-from contract.model import WRENCH as WRENCH_LAYOUT
+from catapult.contract.model import MASS as MASS_LAYOUT
+from catapult.contract.model import STATE as STATE_LAYOUT
+from catapult.contract.model import WRENCH as WRENCH_LAYOUT
 
 __all__ = [
     "ANGLES",

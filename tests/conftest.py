@@ -1,6 +1,6 @@
 """Session-wide test settings.
 
-The compiled-function cache (:mod:`catapult.compiled`) points at a temporary folder for the whole session
+The compiled-function cache (:mod:`catapult.runtime.compiled`) points at a temporary folder for the whole session
 (also inherited by the CLI subprocesses the tests start and by pytest-xdist's workers), so the suite never
 reads or writes the user's cache, and each model library is compiled at most once per run. Builds use
 ``-O1``: the flags are part of the cache key, and ``-O1`` compiles the model in about half the time of the

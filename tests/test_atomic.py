@@ -1,4 +1,4 @@
-"""Tests of the atomic writer (:mod:`contract.atomic`) that every exported and written file goes through.
+"""Tests of the atomic writer (:mod:`catapult.contract.atomic`) that every exported and written file goes through.
 
 The references are the guarantees a user relies on, checked on the file system itself: a failed write keeps
 the old bytes and leaves no temporary file; an existing file keeps its mode; two processes writing the same
@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from contract import atomic as _atomic
-from contract.atomic import write_bytes_atomic, write_text_atomic
+from catapult.contract import atomic as _atomic
+from catapult.contract.atomic import write_bytes_atomic, write_text_atomic
 
 
 def leftovers(folder: Path) -> list[str]:
@@ -85,7 +85,7 @@ def test_an_interrupt_during_the_write_keeps_the_old_file(tmp_path: Path, monkey
 #: done) many times; a reader checks every read is one writer's whole block.
 WRITER = """
 import sys
-from contract.atomic import write_bytes_atomic
+from catapult.contract.atomic import write_bytes_atomic
 target, letter, count = sys.argv[1], sys.argv[2].encode(), int(sys.argv[3])
 for k in range(count):
     write_bytes_atomic(target, letter * 262144 + str(k % 2).encode())

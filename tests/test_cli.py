@@ -19,9 +19,9 @@ import pytest
 
 from catapult import cli
 from catapult.errors import CatapultError, CatapultInputError, ExitCode, UsageError
+from catapult.model.parameters import ConfigError
+from catapult.model.profiles import ProfileError
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
-from catapult.parameters import ConfigError
-from catapult.profiles import ProfileError
 from catapult.simulate.errors import InputRejected, SimulationError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,7 +72,7 @@ def _raising(exc: BaseException):
 
 
 def test_ctrl_c_is_one_line_and_130(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    import catapult.simulate.cli as simulate_cli
+    import catapult.cli.simulate as simulate_cli
 
     monkeypatch.setattr(simulate_cli, "simulate_launch", _raising(KeyboardInterrupt()))
     assert cli.main(["simulate", "--json"]) == 130
@@ -83,7 +83,7 @@ def test_ctrl_c_is_one_line_and_130(monkeypatch: pytest.MonkeyPatch, capsys: pyt
 
 def test_internal_error_shows_the_traceback_and_exits_3(monkeypatch: pytest.MonkeyPatch,
                                                         capsys: pytest.CaptureFixture[str]) -> None:
-    import catapult.simulate.cli as simulate_cli
+    import catapult.cli.simulate as simulate_cli
 
     # A bare ValueError from inside is a bug, not bad input: it must not pose as exit 2.
     monkeypatch.setattr(simulate_cli, "simulate_launch", _raising(ValueError("boom")))

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from catapult.parameters import CatapultConfig
+from catapult.model.parameters import CatapultConfig
 
 
 @pytest.mark.slow

@@ -1,4 +1,4 @@
-"""Tests of the compiled-function cache (:mod:`catapult.compiled`) and of the compiled model functions.
+"""Tests of the compiled-function cache (:mod:`catapult.runtime.compiled`) and of the compiled model functions.
 
 * Every exported function, compiled from the shipped C library, gives the outputs of its SX Function (the
   virtual machine) to 1e-12 relative at random physical states; compiled derivatives equal CasADi's own.
@@ -6,7 +6,7 @@
   truncated entry is rebuilt, two processes building one entry at once both succeed and leave one valid
   entry, a folder that cannot be written still gives correct (compiled) Functions with one warning.
 * No compiler on ``PATH``, ``CC`` pointing nowhere, or a failing compiler: the virtual machine, with exactly
-  one :class:`~catapult.compiled.CompileWarning`, and a whole launch simulated that way in a fresh process.
+  one :class:`~catapult.runtime.compiled.CompileWarning`, and a whole launch simulated that way in a fresh process.
 
 Builds for the cache tests use small Functions (a fraction of a second each); the model library is built
 once per session into the session's cache (``tests/conftest.py``).
@@ -25,8 +25,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from catapult import compiled, functions
-from catapult.parameters import CatapultConfig, model_vector
+from catapult.model.parameters import CatapultConfig, model_vector
+from catapult.runtime import compiled, functions
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -210,7 +210,7 @@ _CONCURRENT = """
 import sys, time
 import numpy as np
 import casadi as ca
-from catapult import compiled
+from catapult.runtime import compiled
 sys.path.insert(0, {tests!r})
 from test_compiled import big_function
 start = float(sys.argv[1])
@@ -366,9 +366,9 @@ def test_no_compile_flag_compiles_nothing(tmp_path: Path) -> None:
 
 
 def test_derive_prebuild_reports_the_model_library(capsys: pytest.CaptureFixture) -> None:
-    from catapult.cli import _prebuild_model_library
+    from catapult.cli.derive import prebuild_model_library
 
-    _prebuild_model_library()
+    prebuild_model_library()
     assert f"Compiled model library ready in {compiled.cache_folder()}" in capsys.readouterr().out
 
 

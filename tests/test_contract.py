@@ -13,10 +13,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from contract import schema
-from contract.enums import coerce
-from contract.layout import Block, Entry, Layout, unit_tag
-from contract.model import CONTAINERS, FUNCTIONS, STATE, WRENCH
+from catapult.contract import schema
+from catapult.contract.enums import coerce
+from catapult.contract.layout import Block, Entry, Layout, unit_tag
+from catapult.contract.model import CONTAINERS, FUNCTIONS, STATE, WRENCH
 
 # DESIGN.md, "Conventions": the state and wrench orders, typed in here as the independent reference.
 DESIGN_STATE = ("x_f", "y_f", "z_f", "phi", "theta", "psi", "U", "V", "W", "P", "Q", "R")

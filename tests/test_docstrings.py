@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("contract", "derivation", "catapult")
+PACKAGES = ("derivation", "catapult")
 _SECTION = re.compile(r"^(?P<title>[A-Z][A-Za-z ]+)\n-{3,}\n", re.MULTILINE)
 _ENTRY = re.compile(r"^(?P<names>\*{0,2}[A-Za-z_][\w]*(?:\s*,\s*\*{0,2}[A-Za-z_][\w]*)*)\s*(?::.*)?$")
 
@@ -32,7 +32,7 @@ def modules() -> Iterator[str]:
     for package in PACKAGES:
         yield package
         for info in pkgutil.walk_packages([str(ROOT / package)], prefix=f"{package}."):
-            if info.name.startswith("catapult.generated"):
+            if info.name.startswith("catapult.generated") or info.name.endswith(".__main__"):
                 continue
             yield info.name
 

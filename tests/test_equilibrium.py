@@ -1,4 +1,4 @@
-"""Tests of :mod:`catapult.equilibrium`: the rest state before a launch and the static equilibrium.
+"""Tests of :mod:`catapult.model.equilibrium`: the rest state before a launch and the static equilibrium.
 
 References, each independent of the solver:
 
@@ -6,7 +6,7 @@ References, each independent of the solver:
   the along-track weight ``m g sin(theta_m/f)``, the levitation carries the normal weight
   ``m g cos(theta_m/f) cos(phi_m/f)`` and the lateral guidance the lateral weight
   ``m g cos(theta_m/f) sin(phi_m/f)``; the container forces come from the NumPy mirror of the law
-  (:mod:`catapult.levitation_fit`) at the gaps and offsets of the model's outputs;
+  (:mod:`catapult.model.levitation_fit`) at the gaps and offsets of the model's outputs;
 * ``x_m = cos(theta_m/f) x_f - sin(theta_m/f) z_f`` (first row of ``R_m/f``, (5.5));
 * the exported ODE itself: every one of the 12 state derivatives vanishes at rest.
 """
@@ -18,8 +18,8 @@ import math
 import numpy as np
 import pytest
 
-from catapult import levitation_fit as lf
-from catapult.equilibrium import (
+from catapult.model import levitation_fit as lf
+from catapult.model.equilibrium import (
     EquilibriumNotFound,
     LevitationImpossible,
     held_equilibrium,
@@ -27,8 +27,8 @@ from catapult.equilibrium import (
     rest_equilibrium,
     static_equilibrium,
 )
-from catapult.functions import load
-from catapult.parameters import CatapultConfig, model_vector, with_values
+from catapult.model.parameters import CatapultConfig, model_vector, with_values
+from catapult.runtime.functions import load
 from catapult.simulate import InputRejected, simulate_launch
 
 #: The brief's tolerance on the residual accelerations [m/s^2, rad/s^2].

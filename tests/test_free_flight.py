@@ -22,8 +22,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-from catapult.functions import load
-from catapult.parameters import CatapultConfig, model_vector, with_values
+from catapult.model.parameters import CatapultConfig, model_vector, with_values
+from catapult.runtime.functions import load
 
 #: Air off (the range requires a wing area > 0: 1e-12 m^2 leaves < 1e-9 N at 20 m/s), damping off (the
 #: per-container damping law does not decay with the gap; see the module note), propeller and motor off.

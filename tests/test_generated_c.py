@@ -5,7 +5,7 @@
   :func:`derivation.codegen_c.load_external`) equals the ``generated/NAME.casadi`` Function.
 * The example ``catapult_example`` runs clean under AddressSanitizer and UndefinedBehaviorSanitizer (and
   under valgrind where it is installed, :mod:`memcheck`), and its last row equals a classical RK4
-  integration of ``catapult.functions.load("cart_ode")`` written here in Python with the same steps.
+  integration of ``catapult.runtime.functions.load("cart_ode")`` written here in Python with the same steps.
 
 Nothing is built inside ``generated/``: the folder is copied first.
 """
@@ -24,9 +24,9 @@ import pytest
 from memcheck import build_sanitized, run_sanitized, run_valgrind
 from scipy.spatial.transform import Rotation
 
-from catapult import functions as generated_functions
-from catapult.equilibrium import static_equilibrium
-from catapult.parameters import P_NAMES
+from catapult.model.equilibrium import static_equilibrium
+from catapult.model.parameters import P_NAMES
+from catapult.runtime import functions as generated_functions
 from derivation.codegen_c import STRICT_CFLAGS, build_shared_library, load_external
 from derivation.export import GENERATED_DIR, X_NAMES
 

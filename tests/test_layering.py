@@ -23,8 +23,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "catapult"
 #: Always checked, whether or not discovery finds them (so the list can never be empty).
-BASE_MODULES = ("catapult", "catapult.functions", "catapult.parameters", "catapult.equilibrium",
-                "catapult.profiles")
+BASE_MODULES = ("catapult", "catapult.runtime.functions", "catapult.model.parameters", "catapult.model.equilibrium",
+                "catapult.model.profiles")
 
 BLOCKER = textwrap.dedent(
     """
@@ -70,7 +70,7 @@ def discovered_modules() -> list[str]:
     names = []
     for path in sorted(PACKAGE.rglob("*.py")):
         rel = path.relative_to(ROOT)
-        if "__pycache__" in rel.parts:
+        if "__pycache__" in rel.parts or rel.stem == "__main__":
             continue
         folders = [ROOT.joinpath(*rel.parts[:k]) for k in range(1, len(rel.parts))]
         if not all((folder / "__init__.py").is_file() for folder in folders):
@@ -140,9 +140,9 @@ def test_module_imports_without_sympy(module: str, every_module_imported: dict) 
 def test_functions_load_and_evaluate_without_sympy() -> None:
     report = run_without_sympy("""
         import numpy as np
-        from catapult import functions
-        from catapult.equilibrium import static_equilibrium
-        from catapult.parameters import CatapultConfig, model_vector
+        from catapult.runtime import functions
+        from catapult.model.equilibrium import static_equilibrium
+        from catapult.model.parameters import CatapultConfig, model_vector
 
         loaded = {name: functions.load(name).name() for name in functions.FUNCTION_NAMES}
         p = model_vector(CatapultConfig())
@@ -152,7 +152,7 @@ def test_functions_load_and_evaluate_without_sympy() -> None:
         RESULT = {"loaded": loaded, "xdot": xdot.tolist(), "z_f": float(eq.state[2])}
     """)
     assert report["attempts"] == [] and report["loaded"] == []
-    from catapult.functions import FUNCTION_NAMES
+    from catapult.runtime.functions import FUNCTION_NAMES
 
     assert report["result"]["loaded"] == {name: name for name in FUNCTION_NAMES}
     xdot = report["result"]["xdot"]
@@ -178,21 +178,31 @@ def test_the_blocker_refuses_and_records_sympy() -> None:
 
 # --------------------------------------------------------------------------- contract <- derivation -> catapult
 DERIVATION_MODULES = sorted(f"derivation.{p.stem}" for p in (ROOT / "derivation").glob("*.py") if p.stem != "__init__")
-CONTRACT_MODULES = sorted(f"contract.{p.stem}" for p in (ROOT / "contract").glob("*.py") if p.stem != "__init__")
+CONTRACT_MODULES = sorted(f"catapult.contract.{p.stem}" for p in (PACKAGE / "contract").glob("*.py")
+                          if p.stem != "__init__")
+#: What the derivation and the contract may import of ``catapult``: the package itself (its ``__init__`` needs only
+#: the standard library) and the contract; a trailing ``.*`` allows the sub-modules too.
+_CONTRACT_ONLY = ("catapult", "catapult._moved", "catapult.contract.*")
 
 
 _REFUSING = textwrap.dedent(
     """
     import importlib, json, sys
 
-    FAMILY, BLOCKED, MODULES = sys.argv[1], set(sys.argv[2].split(",")), sys.argv[3].split(",")
+    FAMILY, BLOCKED, ALLOWED, MODULES = (sys.argv[1], sys.argv[2].split(","), sys.argv[3].split(","),
+                                         sys.argv[4].split(","))
+
+    def refused(name):
+        allowed = any(name == a[:-2] or name.startswith(a[:-1]) if a.endswith(".*") else name == a
+                      for a in ALLOWED if a)
+        return not allowed and any(name == b or name.startswith(b + ".") for b in BLOCKED)
 
     class Refuse:
         attempts = []
         importing = None
 
         def find_spec(self, name, path=None, target=None):
-            if name.split(".")[0] in BLOCKED:
+            if refused(name):
                 frame, by = sys._getframe(1), None
                 while frame is not None and by is None:
                     caller = frame.f_globals.get("__name__", "")
@@ -212,21 +222,25 @@ _REFUSING = textwrap.dedent(
             importlib.import_module(module)
         except ImportError as exc:
             errors[module] = str(exc)
-    loaded = sorted(n for n in sys.modules if n.split(".")[0] in BLOCKED)
+    loaded = sorted(n for n in sys.modules if refused(n))
     print(json.dumps({"attempts": REFUSE.attempts, "errors": errors, "loaded": loaded}))
     """
 )
 
 
 @functools.cache
-def _imports_refused(family: str, blocked: tuple[str, ...], modules: tuple[str, ...]) -> dict:
-    """Import ``modules`` (of the package ``family``) in turn in one fresh interpreter that refuses ``blocked``.
+def _imports_refused(family: str, blocked: tuple[str, ...], allowed: tuple[str, ...], modules: tuple[str, ...]
+                     ) -> dict:
+    """Import ``modules`` (of the package ``family``) in turn in one fresh interpreter that refuses ``blocked``
+    (packages, with their sub-modules) less ``allowed`` (exact names, or ``NAME.*`` for a package and its
+    sub-modules).
 
     The same technique as :func:`run_without_sympy`: a refused package never enters ``sys.modules``, so every
     attempt reaches the finder and is attributed to the innermost ``family`` module on the stack.
     """
-    completed = subprocess.run([sys.executable, "-c", _REFUSING, family, ",".join(blocked), ",".join(modules)],
-                               cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)
+    completed = subprocess.run([sys.executable, "-c", _REFUSING, family, ",".join(blocked), ",".join(allowed),
+                                ",".join(modules)], cwd=ROOT, capture_output=True, text=True, timeout=120,
+                               check=False)
     assert completed.returncode == 0, completed.stderr[-4000:]
     return json.loads(completed.stdout.strip().splitlines()[-1])
 
@@ -238,8 +252,8 @@ def _refused_for(module: str, report: dict) -> list[str]:
 
 
 @pytest.mark.parametrize("module", DERIVATION_MODULES)
-def test_derivation_does_not_import_the_numeric_layer(module: str) -> None:
-    report = _imports_refused("derivation", ("catapult",), tuple(DERIVATION_MODULES))
+def test_derivation_imports_only_the_contract_of_the_numeric_layer(module: str) -> None:
+    report = _imports_refused("derivation", ("catapult",), _CONTRACT_ONLY, tuple(DERIVATION_MODULES))
     assert _refused_for(module, report) == [], f"{module} tried to import the numeric layer"
 
 
@@ -247,22 +261,148 @@ def test_derivation_does_not_import_the_numeric_layer(module: str) -> None:
 _NOT_FOR_THE_CONTRACT = ("numpy", "sympy", "casadi", "matplotlib", "tomli_w", "catapult", "derivation")
 
 
-@pytest.mark.parametrize("module", ["contract", *CONTRACT_MODULES])
+@pytest.mark.parametrize("module", ["catapult.contract", *CONTRACT_MODULES])
 def test_contract_needs_only_the_standard_library(module: str) -> None:
-    report = _imports_refused("contract", _NOT_FOR_THE_CONTRACT, ("contract", *CONTRACT_MODULES))
+    report = _imports_refused("catapult.contract", _NOT_FOR_THE_CONTRACT, _CONTRACT_ONLY,
+                              ("catapult.contract", *CONTRACT_MODULES))
     tried = _refused_for(module, report)
     assert tried == [], f"{module} imported {sorted(set(tried))}"
 
 
-def test_catapult_reaches_the_derivation_only_through_its_entry_point() -> None:
-    # Static: every import of ``derivation`` anywhere in catapult/ names derivation.command (ast, not text).
+def test_the_refusing_interpreter_refuses() -> None:
+    # The harness itself, on the standard library's email package: the names allowed exactly import, a blocked
+    # one is refused, recorded and kept out of sys.modules.
+    report = _imports_refused("email", ("email",), ("email", "email.errors"), ("email.errors", "email.message"))
+    assert report == {"attempts": [["email.message", "email.message"]],
+                      "errors": {"email.message": "email.message is blocked"}, "loaded": []}
+
+
+def _imports(path: Path) -> list[tuple[str, list[str]]]:
+    """``(module, names)`` for every import statement of ``path`` (at any depth: lazy imports count), relative
+    imports resolved; ``names`` are what a ``from`` import takes (``[]`` for a plain import)."""
     import ast
 
+    rel = path.relative_to(ROOT).with_suffix("")
+    package = list(rel.parts[:-1])
     found = []
-    for path in sorted(PACKAGE.rglob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text())):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
-                     [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else [])
-            found += [(path.relative_to(ROOT).as_posix(), n) for n in names if n.split(".")[0] == "derivation"]
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found += [(a.name, []) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = package[:len(package) - node.level + 1] if node.level else []
+            module = ".".join(base + ([node.module] if node.module else []))
+            found.append((module, [a.name for a in node.names]))
+    return found
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Every module of ``catapult`` -> the ``catapult`` modules it imports (``from P import M`` counts as ``P.M``
+    when ``M`` is a module of the package ``P``)."""
+    paths = {_module_name(p): p for p in sorted(PACKAGE.rglob("*.py")) if "__pycache__" not in p.parts}
+    graph = {}
+    for name, path in paths.items():
+        targets = set()
+        for module, names in _imports(path):
+            if module.split(".")[0] != "catapult":
+                continue
+            subs = [f"{module}.{n}" for n in names if f"{module}.{n}" in paths]
+            targets |= set(subs) if subs and len(subs) == len(names) else {module, *subs}
+        graph[name] = targets - {name}
+    return graph
+
+
+#: The floors of ``catapult`` from the bottom (docs/architecture.md): a module imports only modules of its own
+#: floor or of the floors below. Floor 0 is the contract, the error hierarchy and the package itself.
+FLOORS: tuple[tuple[str, ...], ...] = (
+    ("catapult", "catapult._moved", "catapult.errors", "catapult.contract"),
+    ("catapult.runtime",),
+    ("catapult.model",),
+    ("catapult.simulate",),
+    ("catapult.optimal_control",),
+    ("catapult.studies",),
+    ("catapult.cli",),
+)
+
+
+def floor_of(module: str) -> int:
+    """The floor of ``module`` (its longest prefix among :data:`FLOORS`)."""
+    best = max((len(prefix), level) for level, prefixes in enumerate(FLOORS) for prefix in prefixes
+               if module == prefix or module.startswith(prefix + ".") and prefix != "catapult")
+    return best[1]
+
+
+def test_every_module_has_a_floor() -> None:
+    graph = import_graph()
+    assert len(graph) > 40
+    homeless = [m for m in graph if m != "catapult" and m not in FLOORS[0]
+                and not any(m == p or m.startswith(p + ".") for floor in FLOORS for p in floor if p != "catapult")]
+    assert homeless == [], f"modules on no floor of FLOORS: {homeless}"
+
+
+def test_modules_import_only_their_floor_and_below() -> None:
+    upward = sorted((m, t) for m, targets in import_graph().items() for t in targets if floor_of(t) > floor_of(m))
+    assert upward == [], "imports of a higher floor: " + ", ".join(f"{m} -> {t}" for m, t in upward)
+
+
+def test_floor_check_sees_an_upward_import() -> None:
+    # The rule itself on a made-up pair: the simulation importing the command line is refused, the reverse not.
+    assert floor_of("catapult.simulate.result") > floor_of("catapult.model.parameters")
+    assert floor_of("catapult.cli.simulate") > floor_of("catapult.simulate.launch")
+    assert floor_of("catapult.contract.schema") == floor_of("catapult.errors") == 0
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of ``graph`` with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_cycles() -> None:
+    # Lazy imports count: figures depend on results, the command line on the domain packages, never back.
+    assert _cycles(import_graph()) == []
+
+
+def test_cycle_finder_finds_a_cycle() -> None:
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_catapult_reaches_the_derivation_only_through_its_entry_point() -> None:
+    # Static: every import of ``derivation`` anywhere in catapult/ names derivation.command.
+    found = [(path.relative_to(ROOT).as_posix(), module) for path in sorted(PACKAGE.rglob("*.py"))
+             for module, _ in _imports(path) if module.split(".")[0] == "derivation"]
     assert found, "catapult derive must reach the derivation somewhere"
     assert {n for _, n in found} == {"derivation.command"}, found

@@ -1,4 +1,4 @@
-"""Tests of the levitation law: the fit (:mod:`catapult.levitation_fit`) and the derivation
+"""Tests of the levitation law: the fit (:mod:`catapult.model.levitation_fit`) and the derivation
 (:mod:`derivation.levitation`).
 
 Reference values: ``scipy.optimize.curve_fit`` (an independent least-squares solver) for the fit; exact
@@ -16,8 +16,8 @@ import sympy as sp
 from scipy.integrate import quad
 from scipy.optimize import brentq, curve_fit
 
-import catapult.levitation_fit as lf
-from catapult.parameters import Levitation
+import catapult.model.levitation_fit as lf
+from catapult.model.parameters import Levitation
 from derivation import levitation as lev
 
 # -- the data and the fit ----------------------------------------------------------------------------------

@@ -3,8 +3,8 @@
 The SymPy expressions are evaluated numerically with ``sympy.lambdify`` at chosen states and parameter
 vectors; the expected values are computed here from first principles with NumPy: rotations from
 ``scipy.spatial.transform.Rotation`` (the direction-cosine matrices of (5.5) are the transposes of its
-intrinsic ``"ZYX"`` active rotations), mass properties from :class:`catapult.mass_properties.MassProperties`,
-the levitation law from its NumPy mirror :mod:`catapult.levitation_fit`, and Newton's and Euler's laws
+intrinsic ``"ZYX"`` active rotations), mass properties from :class:`catapult.model.mass_properties.MassProperties`,
+the levitation law from its NumPy mirror :mod:`catapult.model.levitation_fit`, and Newton's and Euler's laws
 written out for the attached UAV.
 """
 
@@ -18,9 +18,9 @@ import pytest
 import sympy as sp
 from scipy.spatial.transform import Rotation
 
-import catapult.levitation_fit as lf
-from catapult.mass_properties import MassProperties, inertia_from_vector
-from catapult.parameters import P_NAMES, CatapultConfig, model_vector, p_index, with_values
+import catapult.model.levitation_fit as lf
+from catapult.model.mass_properties import MassProperties, inertia_from_vector
+from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector, p_index, with_values
 from derivation import loads, model
 from derivation.symbols import NU_DOT, STATE
 
@@ -45,7 +45,7 @@ def evaluate(expr: sp.Matrix, x: Sequence[float], p: np.ndarray, u: Sequence[flo
     x : sequence of float, length 12
         State.
     p : numpy.ndarray
-        Parameter vector in :data:`catapult.parameters.P_NAMES` order.
+        Parameter vector in :data:`catapult.model.parameters.P_NAMES` order.
     u : sequence of float, length 2
         ``[F_motor, T_uav]`` [N].
     nu_dot : sequence of float, length 6

@@ -1,4 +1,4 @@
-"""Tests of :mod:`catapult.mass_properties`: exact round trips, parallel-axis theorem, additivity, validation.
+"""Tests of :mod:`catapult.model.mass_properties`: exact round trips, parallel-axis theorem, additivity, validation.
 
 Reference values are independent of the code under test: rotations built from random quaternions,
 principal moments drawn to satisfy (or violate) the triangle inequalities, and clouds of point masses whose
@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from catapult.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
+from catapult.model.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
 
 # Rounding tolerance of the parallel-axis theorem relative to the largest entry of the *pole* inertia: the
 # Steiner term m |r|^2 is added and subtracted, so only ~1e-16 of that scale survives; 1e-12 leaves margin.

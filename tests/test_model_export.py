@@ -29,9 +29,16 @@ import pytest
 import sympy as sp
 from scipy.spatial.transform import Rotation
 
-from catapult import functions as generated_functions
 from catapult.cli import main as cli_main
-from catapult.parameters import P_NAMES, CatapultConfig, combined_mass_properties, model_vector, p_index, with_values
+from catapult.model.parameters import (
+    P_NAMES,
+    CatapultConfig,
+    combined_mass_properties,
+    model_vector,
+    p_index,
+    with_values,
+)
+from catapult.runtime import functions as generated_functions
 from derivation import export, model
 from derivation.loads import param
 from derivation.symbols import STATE
@@ -377,7 +384,7 @@ def test_c_example_start_state_is_the_rest_state(exported: Exported) -> None:
     # heave, roll and pitch accelerations vanish (1e-9, the root finder's 1e-12 with margin), and the four
     # containers' field-cooled forces (levitation_fit's NumPy law, not the exported model) carry the weight of
     # cart and UAV on the level default base (1e-9 relative).
-    from catapult import levitation_fit
+    from catapult.model import levitation_fit
 
     config = CatapultConfig()
     p = model_vector(config)

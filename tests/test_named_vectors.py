@@ -1,11 +1,11 @@
-"""No code outside ``contract/`` reads a vector of the model by an integer position.
+"""No code outside ``catapult/contract/`` reads a vector of the model by an integer position.
 
 A static check (``ast``, no imports of the checked modules, well under a second): it flags a subscript by an
 integer literal (``v[1]``, ``v[-1]``, ``v[:3]``) of an expression that is known to be a vector laid out by
 the contract:
 
 * an exported function's output taken by name, ``out["track"]`` (every output of
-  :data:`contract.model.FUNCTIONS` with more than one row), and a name bound to one in the same scope
+  :data:`catapult.contract.model.FUNCTIONS` with more than one row), and a name bound to one in the same scope
   (``track = out["track"]``; a name that is also bound to anything else there is left alone);
 * a symbolic or packed vector of a contract layout, ``STATE.casadi_sym(ca.SX)``, ``STATE.pack(...)``,
   ``OUTPUTS["track"].sympy_symbols()``, and a name bound to one;
@@ -25,10 +25,10 @@ from pathlib import Path
 
 import pytest
 
-from contract.model import FUNCTIONS
+from catapult.contract.model import FUNCTIONS
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Packages checked (``contract/`` defines the layouts; ``generated/`` is written by the derivation).
+#: Packages checked (``catapult/contract/`` defines the layouts; ``generated/`` is written by the derivation).
 CHECKED = ("catapult", "derivation")
 #: Outputs of the exported functions that hold several numbers (source: the contract's signatures).
 VECTOR_OUTPUTS = frozenset(name for s in FUNCTIONS.values() for name, rows, _ in s.outputs if rows > 1)

@@ -1,4 +1,4 @@
-"""The reachability bound of catapult.point_mass, and the InfeasibleTarget pre-check.
+"""The reachability bound of catapult.model.point_mass, and the InfeasibleTarget pre-check.
 
 Independent answers: SciPy's adaptive integration of the point-mass law m v dv/dx = min(F_max, P_max/v) + T
 (a different method from the closed form), and the optimiser itself reaching a target just below the bound
@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from catapult.model.parameters import CatapultConfig, with_values
 from catapult.optimal_control import (
     DirectCollocation,
     InfeasibleTarget,
@@ -23,7 +24,6 @@ from catapult.optimal_control import (
     optimize,
     reachable_speed_bound,
 )
-from catapult.parameters import CatapultConfig, with_values
 
 
 def _numeric_bound(config: CatapultConfig) -> float:

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from catapult.equilibrium import initial_state
+from catapult.model.equilibrium import initial_state
+from catapult.model.parameters import CatapultConfig, with_values
 from catapult.optimal_control.phases import powered_phase
 from catapult.optimal_control.problem import LaunchProblem
-from catapult.parameters import CatapultConfig, with_values
 
 #: The pitch coupling removed: thrust line and UAV centre of mass through the cart's centre of mass (the pole),
 #: no UAV thrust, no air (no drag, no lift). The along-track dynamics are then exactly m a = F (m = cart + UAV),

@@ -1,4 +1,4 @@
-"""``catapult optimize`` (catapult.optimal_control.cli): outputs, the one JSON object, exit codes 0, 1, 2."""
+"""``catapult optimize`` (catapult.cli.optimize): outputs, the one JSON object, exit codes 0, 1, 2."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from catapult.cli.optimize import main
 from catapult.errors import ExitCode
+from catapult.model.profiles import load_profile
 from catapult.optimal_control import reachable_speed_bound
-from catapult.optimal_control.cli import main
-from catapult.profiles import load_profile
 
 KEYS = ("status", "objective", "release_speed_mps", "release_time_s", "release_position_m", "peak_accel_mps2",
         "min_gap_m", "setup_time_s", "solve_time_s", "iterations")

@@ -123,9 +123,9 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
     identity: IPOPT's NLP makes each node the last collocation state before it (no row), fatrop's keeps the
     gap-closing rows (``z_end`` is the last collocation state: row = ``X_{k+1} - [H_k, last; globals_k]``).
     To 1e-12."""
-    from catapult.functions import load
+    from catapult.model.parameters import model_vector
     from catapult.optimal_control.problem import ConstraintKind
-    from catapult.parameters import model_vector
+    from catapult.runtime.functions import load
 
     problem = LaunchProblem()
     nlp = LaunchNLP(problem, DirectCollocation(N=4), compiled=False)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from catapult.cli.optimize import parse_objective
+from catapult.model.parameters import P_NAMES, with_values
 from catapult.optimal_control import (
     DEFAULT_OBJECTIVE,
     DirectCollocation,
@@ -16,9 +18,7 @@ from catapult.optimal_control import (
     Solver,
     TranscriptionChoice,
 )
-from catapult.optimal_control.cli import parse_objective
 from catapult.optimal_control.problem import Q_NAMES
-from catapult.parameters import P_NAMES, with_values
 
 
 @pytest.mark.parametrize(("changes", "field"), [

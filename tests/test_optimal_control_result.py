@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from catapult.model.profiles import Axis, Quantity, load_profile
 from catapult.optimal_control import (
     BoundSide,
     ConstraintKind,
@@ -16,7 +17,6 @@ from catapult.optimal_control import (
     TranscriptionChoice,
     Unpacked,
 )
-from catapult.profiles import Axis, Quantity, load_profile
 from catapult.simulate import simulate_launch
 
 N = 20
@@ -231,7 +231,7 @@ def test_an_inclined_launch_starts_at_rest_under_the_holding_thrust() -> None:
     # and the first node's along-track acceleration is zero (the UAV's propeller off, as in the rest state).
     import math
 
-    from catapult.parameters import CatapultConfig, with_values
+    from catapult.model.parameters import CatapultConfig, with_values
 
     config = with_values(CatapultConfig(), {"track.base_inclination_rad": math.radians(5.0),
                                             "launch.uav_thrust_N": 0.0})

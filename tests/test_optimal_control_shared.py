@@ -15,11 +15,11 @@ import json
 
 import pytest
 
-from catapult import compiled as compiled_module
+from catapult.model.parameters import CatapultConfig
 from catapult.optimal_control import optimize
 from catapult.optimal_control import optimizer as opt
 from catapult.optimal_control.problem import LaunchProblem
-from catapult.parameters import CatapultConfig
+from catapult.runtime import compiled as compiled_module
 
 N = 20
 

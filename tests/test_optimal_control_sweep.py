@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from catapult.model.parameters import CatapultConfig
 from catapult.optimal_control import ProblemError, parse_sweep_spec, reachable_speed_bound, sweep
 from catapult.optimal_control.sweep import INFEASIBLE_TARGET, OVER_BUDGET, SKIPPED, solve_order
-from catapult.parameters import CatapultConfig
 
 
 @pytest.fixture(scope="module")

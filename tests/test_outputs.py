@@ -1,4 +1,4 @@
-"""Output folders (:mod:`catapult._outputs`): refused before work when unusable; one run per folder."""
+"""Output folders (:mod:`catapult.cli.outputs`): refused before work when unusable; one run per folder."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from catapult._outputs import MARKER, check_output_folder, check_writable_folder, run_folder
+from catapult.cli.outputs import MARKER, check_output_folder, check_writable_folder, run_folder
 from catapult.errors import UsageError
 
 

@@ -95,7 +95,8 @@ def test_wheel_holds_every_package_and_data_file(installed: dict[str, Path]) -> 
 
 
 def test_catapult_is_imported_from_the_wheel(installed: dict[str, Path]) -> None:
-    code = "import catapult, derivation, catapult.functions as f; print(catapult.__file__); print(f.generated_dir())"
+    code = ("import catapult, derivation, catapult.runtime.functions as f; print(catapult.__file__); "
+            "print(f.generated_dir())")
     done = _run([str(installed["python"]), "-c", code], cwd=installed["work"])
     assert done.returncode == 0, done.stderr
     module, generated = done.stdout.split()

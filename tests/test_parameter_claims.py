@@ -1,6 +1,6 @@
 """Every claim a default parameter's ``source`` makes about the simulated behaviour, checked on the simulation.
 
-Each test quotes the claim (``catapult.parameters``, the field's ``source``) and checks it against a launch
+Each test quotes the claim (``catapult.model.parameters``, the field's ``source``) and checks it against a launch
 simulated with the exported model; the arithmetic of a claim is redone here by hand (standard gravity,
 ``1/2 rho V^2 S C_L`` for the lift, ``v^2 = 2 a s``). Claims about the static levitation (the ~10 mm static
 gap, ``F_y / F_z`` and the damping ratios) are checked in ``tests/test_parameters.py``.
@@ -14,7 +14,7 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
-from catapult.parameters import UAV, CatapultConfig, Launch, Motor, Track, with_values
+from catapult.model.parameters import UAV, CatapultConfig, Launch, Motor, Track, with_values
 from catapult.simulate import EventKind, SimulationOptions, simulate_launch
 
 

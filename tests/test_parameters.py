@@ -1,4 +1,4 @@
-"""Tests of :mod:`catapult.parameters`: metadata, the parameter vector, TOML round trips, validation, and
+"""Tests of :mod:`catapult.model.parameters`: metadata, the parameter vector, TOML round trips, validation, and
 the physical plausibility of the defaults (ideal-expulsion bound, static gap, lateral ratio, damping).
 """
 
@@ -19,9 +19,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from catapult import parameters as pm
-from catapult.levitation_fit import static_gap
-from catapult.parameters import CatapultConfig, ConfigError, ReleaseMode, default_config
+from catapult.model import parameters as pm
+from catapult.model.levitation_fit import static_gap
+from catapult.model.parameters import CatapultConfig, ConfigError, ReleaseMode, default_config
 
 GROUP_TYPES = {f.name: f.type for f in dataclasses.fields(CatapultConfig)}
 ALL_FIELDS = [
@@ -310,7 +310,7 @@ def test_combined_mass_properties() -> None:
 
 def test_numeric_layer_imports_neither_sympy_nor_casadi() -> None:
     code = (
-        "import sys, catapult.parameters, catapult.mass_properties, catapult.levitation_fit\n"
+        "import sys, catapult.model.parameters, catapult.model.mass_properties, catapult.model.levitation_fit\n"
         "bad = [m for m in ('sympy', 'casadi') if m in sys.modules]\n"
         "assert not bad, bad\n"
     )
@@ -398,13 +398,13 @@ def test_uav_below_the_rails_is_rejected() -> None:
 
 
 def test_configuration_pickles_round_trip() -> None:
-    # The group classes are built from the schema (contract.schema) but live in catapult.parameters under
+    # The group classes are built from the schema (catapult.contract.schema) but live in catapult.model.parameters under
     # their own names, so a configuration crosses process boundaries (studies on other processes).
     import pickle
 
     config = pm.with_values(CatapultConfig(), {"cart.mass_kg": 5.0, "launch.release": "speed"})
     assert pickle.loads(pickle.dumps(config)) == config
-    assert type(config.cart).__module__ == "catapult.parameters" and type(config.cart).__qualname__ == "Cart"
+    assert type(config.cart).__module__ == "catapult.model.parameters" and type(config.cart).__qualname__ == "Cart"
 
 
 def test_default_config_is_one_frozen_instance_of_the_defaults() -> None:

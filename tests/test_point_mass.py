@@ -1,4 +1,4 @@
-"""The point-mass launch model (:mod:`catapult.point_mass`) against hand-computed kinematics.
+"""The point-mass launch model (:mod:`catapult.model.point_mass`) against hand-computed kinematics.
 
 References: uniform acceleration from rest, ``v^2 = 2 a L``; Newton's second law along an incline,
 ``m a = F + T - m g sin(theta)``; the cart alone braking, ``a = -(B / m_cart + g sin(theta))``.
@@ -10,8 +10,8 @@ import math
 
 import pytest
 
-from catapult.parameters import CatapultConfig, with_values
-from catapult.point_mass import PointMassLaunch
+from catapult.model.parameters import CatapultConfig, with_values
+from catapult.model.point_mass import PointMassLaunch
 
 
 def test_constant_acceleration_reaches_the_speed_over_the_length() -> None:

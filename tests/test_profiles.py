@@ -1,4 +1,4 @@
-"""Thrust profile tables and their catapult-profile/1 files (catapult/profiles.py)."""
+"""Thrust profile tables and their catapult-profile/1 files (catapult/model/profiles.py)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from catapult.profiles import FORMAT, Axis, ProfileError, ProfileTable, Quantity, load_profile
+from catapult.model.profiles import FORMAT, Axis, ProfileError, ProfileTable, Quantity, load_profile
 
 
 def test_interpolation_is_linear_and_held_beyond_the_ends() -> None:

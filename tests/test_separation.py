@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from catapult.cli import main
-from catapult.parameters import CatapultConfig, save_config, with_values
+from catapult.model.parameters import CatapultConfig, save_config, with_values
 from catapult.simulate import simulate_launch
 from catapult.simulate.separation import _far_bound, clearance, separation
 

@@ -5,7 +5,7 @@ Each reference is independent of the code under test and cites its source and to
 
 * kinematics of constant acceleration (``v^2 = 2 a s``, ``t = sqrt(2 s / a)``, ``t = v / a``);
 * the work-energy theorem with the paper's rotation (5.5) and mass properties written out here;
-* ``scipy.optimize.brentq`` on the numeric levitation law of :mod:`catapult.levitation_fit`;
+* ``scipy.optimize.brentq`` on the numeric levitation law of :mod:`catapult.model.levitation_fit`;
 * the eigenvalues of ``cart_ode_jac_x`` (the exported Jacobian) for the small-oscillation frequencies;
 * the same launch through every integrator.
 """
@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from catapult import levitation_fit
-from catapult.functions import load
-from catapult.parameters import CatapultConfig, model_vector, with_values
-from catapult.profiles import ProfileTable
+from catapult.model import levitation_fit
+from catapult.model.parameters import CatapultConfig, model_vector, with_values
+from catapult.model.profiles import ProfileTable
+from catapult.runtime.functions import load
 from catapult.simulate import (
     SUMMARY_KEYS,
     ConstantAcceleration,
@@ -187,7 +187,7 @@ def _energy(config: CatapultConfig, x: np.ndarray) -> dict[str, float]:
     z_cart = x[2]
     z_uav = x[2] + (r_sf.T @ r_u)[2]
     gravity = -g * (cart.mass_kg * z_cart + uav.mass_kg * z_uav)  # z down: height = -z
-    # Levitation potential U(h, dy) of one container (catapult.levitation_fit.potential, the NumPy mirror of
+    # Levitation potential U(h, dy) of one container (catapult.model.levitation_fit.potential, the NumPy mirror of
     # derivation.levitation, checked there against the SymPy law); gaps and offsets are computed here.
     scale = levitation_fit.container_force_scale(lev.discs_per_container, lev.disc_diameter_m, lev.disc_thickness_m,
                                                  lev.reference_disc_diameter_m, lev.reference_disc_thickness_m,
@@ -266,7 +266,7 @@ def test_undamped_unpowered_free_motion_conserves_energy() -> None:
 
 def test_static_gap_is_the_root_of_the_levitation_law() -> None:
     # Reference: scipy.optimize.brentq on 4 F_z(h) = (m_cart + m_uav) g with the numeric law of
-    # catapult.levitation_fit (level track, no aerodynamics, symmetric cart: four equal gaps). 1e-9 m.
+    # catapult.model.levitation_fit (level track, no aerodynamics, symmetric cart: four equal gaps). 1e-9 m.
     config = with_values(CatapultConfig(), NO_AIR)
     lev = config.levitation
     a_c = lev.reference_force_N * levitation_fit.container_force_scale(
@@ -365,7 +365,7 @@ def test_bad_options_are_rejected_with_the_field() -> None:
 
 
 def test_peak_acceleration_is_in_standard_gravities() -> None:
-    # "g" is one unit everywhere (contract.model.STANDARD_GRAVITY_MPS2 = 9.80665 m/s^2, the unit of
+    # "g" is one unit everywhere (catapult.contract.model.STANDARD_GRAVITY_MPS2 = 9.80665 m/s^2, the unit of
     # uav.max_longitudinal_accel_g), whatever gravity the configuration sets: a constant-acceleration launch
     # peaks at its command a, so peak_accel_g = a / 9.80665 (to rounding) under a 9.5 m/s^2 gravity too.
     config = with_values(CatapultConfig(), {"environment.gravity_mps2": 9.5})

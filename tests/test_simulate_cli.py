@@ -1,4 +1,4 @@
-"""Tests of ``catapult simulate`` (:mod:`catapult.simulate.cli`, mounted by ``catapult.cli``) and of the
+"""Tests of ``catapult simulate`` (:mod:`catapult.cli.simulate`, mounted by ``catapult.cli``) and of the
 files a launch writes.
 """
 
@@ -17,8 +17,8 @@ from pathlib import Path
 import pytest
 
 from catapult.cli import main
-from catapult.parameters import CatapultConfig, save_config, with_values
-from catapult.profiles import ProfileTable
+from catapult.model.parameters import CatapultConfig, save_config, with_values
+from catapult.model.profiles import ProfileTable
 from catapult.simulate import SUMMARY_KEYS
 from catapult.simulate.plots import FIGURES
 
@@ -142,7 +142,7 @@ def test_json_without_out_writes_nothing(tmp_path: Path, monkeypatch: pytest.Mon
 
 def test_unusable_out_is_refused_before_integrating(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
-    import catapult.simulate.cli as simulate_cli
+    import catapult.cli.simulate as simulate_cli
 
     def never(*args: object, **kwargs: object) -> None:
         raise AssertionError("integrated before checking --out")
@@ -173,8 +173,8 @@ def test_an_output_folder_holds_one_run(tmp_path: Path, capsys: pytest.CaptureFi
 
 
 def test_saturated_thrust_is_named_with_the_limit(tmp_path: Path) -> None:
+    from catapult.cli.simulate import outcome_message
     from catapult.simulate import simulate_launch
-    from catapult.simulate.cli import outcome_message
 
     config = CatapultConfig()
     limit = config.motor.max_force_N
@@ -189,7 +189,7 @@ def test_saturated_thrust_is_named_with_the_limit(tmp_path: Path) -> None:
 
 
 def test_register_mounts_the_sub_command_on_any_parser() -> None:
-    from catapult.simulate.cli import register
+    from catapult.cli.simulate import register
 
     parser = argparse.ArgumentParser(prog="catapult")
     simulate = register(parser.add_subparsers(dest="command", required=True))

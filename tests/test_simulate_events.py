@@ -15,8 +15,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from catapult.parameters import CatapultConfig, with_values
-from catapult.profiles import ProfileTable
+from catapult.model.parameters import CatapultConfig, with_values
+from catapult.model.profiles import ProfileTable
 from catapult.simulate import (
     CONTAINER_NAMES,
     EventKind,
@@ -323,7 +323,7 @@ def test_an_integrator_failure_reports_the_solver_status() -> None:
 def test_launch_vector_is_the_layout_packed_by_name() -> None:
     # Reference: the launch-vector layout packing {name: value} (names checked one by one), against the
     # concatenation of p and the launch values that launch_vector does without names.
-    from catapult.parameters import P_NAMES, model_vector
+    from catapult.model.parameters import P_NAMES, model_vector
     from catapult.simulate.thrust import LAUNCH_NAMES, LAUNCH_Q, launch_vector
 
     config = with_values(CatapultConfig(), {"launch.brake_force_N": 123.0, "cart.mass_kg": 4.5})

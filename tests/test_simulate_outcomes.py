@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from catapult import parameters as pm
-from catapult.profiles import ProfileTable
+from catapult.model import parameters as pm
+from catapult.model.profiles import ProfileTable
 from catapult.simulate import EventKind, simulate_launch
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from catapult.parameters import CatapultConfig, with_values
+from catapult.model.parameters import CatapultConfig, with_values
 from catapult.simulate import SimulationOptions, simulate_launch
 
 #: The CSV's 12 significant digits.
@@ -37,7 +37,7 @@ def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, dict[str, n
     config = CatapultConfig()
     result = simulate_launch(config)
     out = tmp_path_factory.mktemp("launch")
-    result.write(out, figures=False)
+    result.write(out)
     tables = {name: _read(out / f"{name}.csv") for name in ("attached", "cart", "uav")}
     return result.summary, tables, config
 
@@ -115,7 +115,7 @@ def test_channel_table_by_blocks_matches_point_calls(count: int) -> None:
 def test_channel_tables_read_from_two_threads_are_correct() -> None:
     # Reference: the same tables read one after the other. Two results of one segment model share its compiled
     # block and buffers (a review found concurrent reads wrong in 135-200 of 200 tables, and heap corruption).
-    from catapult.parameters import with_values
+    from catapult.model.parameters import with_values
 
     runs = [simulate_launch(config).attached.runs[0]
             for config in (CatapultConfig(), with_values(CatapultConfig(), {"cart.mass_kg": 4.4}))]
@@ -146,7 +146,7 @@ def test_launches_from_two_threads_equal_the_same_launches_one_after_the_other()
     # Reference: the same launches run sequentially. The segments' integrators share one buffer each, so
     # simulate_launch holds a lock (a review found the summaries of concurrent launches wrong before; without
     # the lock this test failed in about one run of three: a race, so it can only catch it sometimes).
-    from catapult.parameters import with_values
+    from catapult.model.parameters import with_values
 
     configs = (CatapultConfig(), with_values(CatapultConfig(), {"launch.acceleration_mps2": 12.0}))
 

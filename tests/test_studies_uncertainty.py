@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from catapult.parameters import CatapultConfig
+from catapult.model.parameters import CatapultConfig
 from catapult.studies import (
     Distribution,
     Sampling,

@@ -1,4 +1,4 @@
-"""The UAV's control loads and pitch-attitude hold (:mod:`catapult.uav_control`, ``uav_pitch_hold``).
+"""The UAV's control loads and pitch-attitude hold (:mod:`catapult.model.uav_control`, ``uav_pitch_hold``).
 
 References: hand formulas of the aerodynamic derivatives (``1/2 rho V^2 S c C_m / I_y`` and friends, with the
 airspeed regularisation of ``derivation.loads``), the pitch hold's law written out in NumPy, the eigenvalues
@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from catapult.functions import load
-from catapult.parameters import CatapultConfig, model_vector, with_values
+from catapult.model.parameters import CatapultConfig, model_vector, with_values
+from catapult.model.uav_control import design_pitch_hold, linearised_uav
+from catapult.runtime.functions import load
 from catapult.simulate import simulate_launch
-from catapult.uav_control import design_pitch_hold, linearised_uav
 
 CONFIG = CatapultConfig()
 #: Longitudinal states: z_f, theta, U, W, Q.
@@ -80,7 +80,7 @@ def test_pitch_hold_is_the_documented_law() -> None:
 
 
 def test_default_gains_are_the_design() -> None:
-    # uav.pitch_hold_kp and _kq_s: "designed: catapult.uav_control.design_pitch_hold ... attitude loop at 1.5x
+    # uav.pitch_hold_kp and _kq_s: "designed: catapult.model.uav_control.design_pitch_hold ... attitude loop at 1.5x
     # the short-period frequency, damping 0.7"; the defaults are the design rounded to 2 significant digits.
     design = design_pitch_hold(CONFIG, frequency_ratio=1.5, zeta=0.7)
     assert float(f"{design.kp:.2g}") == CONFIG.uav.pitch_hold_kp

@@ -10,7 +10,7 @@ Three separate steps, as in rockit:
    bounds and parameters, so it is built once;
 3. **solve** it with a :class:`Solver` (:mod:`~.solver`): IPOPT (exact Hessian) or fatrop. IPOPT takes the
    NLP's derivatives assembled from the stages' own (:mod:`~.derivatives`), compiled into the
-   compiled-function cache on first use (:mod:`catapult.compiled`).
+   compiled-function cache on first use (:mod:`catapult.runtime.compiled`).
 
 Quick start::
 
@@ -25,13 +25,12 @@ a solver that gives up raises :class:`SolverFailed` with its status and last ite
 one NLP with warm starts over target speeds and track lengths. Nothing here imports SymPy.
 """
 
-from catapult.point_mass import distance_to_reach, reachable_speed_bound
-
-from .errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
-from .layouts import PhaseName
-from .nlp import LaunchNLP, Unpacked
-from .optimizer import DEFAULT_N, LaunchOptimizer, optimize
-from .problem import (
+from catapult.model.point_mass import distance_to_reach, reachable_speed_bound
+from catapult.optimal_control.errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
+from catapult.optimal_control.layouts import PhaseName
+from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.optimizer import DEFAULT_N, LaunchOptimizer, optimize
+from catapult.optimal_control.problem import (
     DEFAULT_MAX_GAP_M,
     DEFAULT_MIN_GAP_M,
     DEFAULT_OBJECTIVE,
@@ -41,10 +40,18 @@ from .problem import (
     Objective,
     ReleasePosition,
 )
-from .result import ActiveConstraint, BoundSide, BrakingProfile, LaunchProfile, OptimalLaunch, PathCheck, Verification
-from .solver import HessianApproximation, Solver, SolverChoice, SolverStats
-from .sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
-from .transcription import (
+from catapult.optimal_control.result import (
+    ActiveConstraint,
+    BoundSide,
+    BrakingProfile,
+    LaunchProfile,
+    OptimalLaunch,
+    PathCheck,
+    Verification,
+)
+from catapult.optimal_control.solver import HessianApproximation, Solver, SolverChoice, SolverStats
+from catapult.optimal_control.sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
+from catapult.optimal_control.transcription import (
     CollocationScheme,
     DirectCollocation,
     Integration,

@@ -17,7 +17,7 @@ that is the last collocation state before it, :attr:`~.nlp.LaunchNLP.shared_node
 
 A :class:`StageFamily` holds, for all the stages of one kind, the functions ``(R, o)``, ``dR/dv``, ``do/dv``
 and the Hessian as SX functions (compiled together into one library of the compiled-function cache,
-:mod:`catapult.compiled`); :class:`Assembly` maps them over the stages and places the nonzeros with one
+:mod:`catapult.runtime.compiled`); :class:`Assembly` maps them over the stages and places the nonzeros with one
 precomputed permutation per matrix (for the Hessian with shared variables, a constant sparse matrix that
 adds the overlapping entries). Handed to ``casadi.nlpsol`` as its ``grad_f``, ``jac_g`` and ``hess_lag``
 Functions they replace CasADi's generic assembly of sparse derivatives through the mapped stage functions,
@@ -36,8 +36,8 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from catapult import compiled as compiled_module
-from catapult.compiled import compile_many
+from catapult.runtime import compiled as compiled_module
+from catapult.runtime.compiled import compile_many
 
 __all__ = ["STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
 
@@ -137,7 +137,7 @@ class StageFamily:
 
     @staticmethod
     def compile_all(families: list[StageFamily]) -> list[StageFamily]:
-        """The SX families compiled, one library each (:func:`catapult.compiled.compile_many`: the missing
+        """The SX families compiled, one library each (:func:`catapult.runtime.compiled.compile_many`: the missing
         ones built concurrently, flags :data:`STAGE_FLAGS`); MX families (an integrator inside) as they are.
 
         A library's key is the hash of the stage's expressions and of the source of the code that makes the

@@ -1,9 +1,9 @@
 """Initial guess of a cold start: the paper's constant acceleration (section 8) that just reaches the target.
 
 Powered phase: ``a0 = v^2 / (2 L)`` over the whole powered length ``L`` in ``T_p = v / a0``, thrust
-``F0 = m a0 - T_uav`` (the point mass ``m`` of :mod:`catapult.point_mass`, drag ignored; ramped from 0 over
+``F0 = m a0 - T_uav`` (the point mass ``m`` of :mod:`catapult.model.point_mass`, drag ignored; ramped from 0 over
 the first interval when the thrust starts at zero), the cart's attitude the quasi-static one under that
-thrust (heave, roll and pitch accelerations zero, :func:`catapult.equilibrium.static_equilibrium`). Braking
+thrust (heave, roll and pitch accelerations zero, :func:`catapult.model.equilibrium.static_equilibrium`). Braking
 phase: the constant force that stops the cart in 80 % of the braking length (within
 ``motor.max_brake_force_N``), attitude likewise.
 """
@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from catapult.equilibrium import initial_state, static_equilibrium
-from catapult.functions import load
-from catapult.parameters import model_vector
-from catapult.point_mass import PointMassLaunch
-
-from .layouts import BRAKING_Z, POWERED_Z
-from .nlp import LaunchNLP, Unpacked
-from .problem import LaunchProblem
+from catapult.model.equilibrium import initial_state, static_equilibrium
+from catapult.model.parameters import model_vector
+from catapult.model.point_mass import PointMassLaunch
+from catapult.optimal_control.layouts import BRAKING_Z, POWERED_Z
+from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.problem import LaunchProblem
+from catapult.runtime.functions import load
 
 __all__ = ["initial_guess"]
 

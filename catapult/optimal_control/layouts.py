@@ -1,8 +1,8 @@
 """Named layouts of the launch NLP: the phases' states and globals and the decision vector ``w``.
 
-Built with :class:`contract.layout.Layout` from the model's state layout :data:`contract.model.STATE`, so
-that :class:`~.nlp.LaunchNLP`, :mod:`~.guess` and :mod:`~.result` find every variable by name (the NLP
-parameter vector ``q`` is :data:`~.problem.NLP_Q`).
+Built with :class:`catapult.contract.layout.Layout` from the model's state layout
+:data:`catapult.contract.model.STATE`, so that :class:`~.nlp.LaunchNLP`, :mod:`~.guess` and :mod:`~.result`
+find every variable by name (the NLP parameter vector ``q`` is :data:`~.problem.NLP_Q`).
 
 ========================== ============================================================================
 layout                     entries
@@ -21,8 +21,8 @@ from __future__ import annotations
 
 from enum import StrEnum
 
-from contract.layout import Block, Entry, Layout
-from contract.model import STATE
+from catapult.contract.layout import Block, Entry, Layout
+from catapult.contract.model import STATE
 
 __all__ = ["BRAKING_GLOBALS", "BRAKING_W", "BRAKING_Z", "INTEGRANDS", "POWERED_GLOBALS", "POWERED_W", "POWERED_Z",
            "TERMINAL", "PhaseName", "decision_layout"]

@@ -17,15 +17,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from catapult.compiled import compilation_enabled
-from catapult.equilibrium import rest_equilibrium
-from catapult.point_mass import PointMassLaunch
-from contract.enums import coerce
-from contract.layout import Layout
-from contract.model import CART_INPUTS, STATE
-
-from .derivatives import Assembly, StageFamily, StageUse
-from .layouts import (
+from catapult.contract.enums import coerce
+from catapult.contract.layout import Layout
+from catapult.contract.model import CART_INPUTS, STATE
+from catapult.model.equilibrium import rest_equilibrium
+from catapult.model.point_mass import PointMassLaunch
+from catapult.optimal_control.derivatives import Assembly, StageFamily, StageUse
+from catapult.optimal_control.layouts import (
     BRAKING_GLOBALS,
     BRAKING_W,
     BRAKING_Z,
@@ -37,9 +35,10 @@ from .layouts import (
     PhaseName,
     decision_layout,
 )
-from .phases import Phase, braking_phase, powered_phase
-from .problem import NLP_Q, ConstraintKind, LaunchProblem, Objective, ReleasePosition
-from .transcription import Interval, Transcription, braking_count
+from catapult.optimal_control.phases import Phase, braking_phase, powered_phase
+from catapult.optimal_control.problem import NLP_Q, ConstraintKind, LaunchProblem, Objective, ReleasePosition
+from catapult.optimal_control.transcription import Interval, Transcription, braking_count
+from catapult.runtime.compiled import compilation_enabled
 
 __all__ = ["LaunchNLP", "Scales", "Unpacked"]
 
@@ -102,7 +101,7 @@ class Scales:
     @classmethod
     def for_problem(cls, problem: LaunchProblem) -> Scales:
         """Scales from the target speed, the track and the masses of ``problem`` (the point-mass launch of
-        :mod:`catapult.point_mass`: the constant acceleration that reaches the target over the powered length).
+        :mod:`catapult.model.point_mass`: the constant acceleration that reaches the target over the powered length).
 
         Parameters
         ----------
@@ -258,7 +257,7 @@ class LaunchNLP:
     compiled : bool, optional
         Run the stage functions and their derivatives compiled (:class:`~.derivatives.StageFamily`, one
         library per kind of stage, the same for every ``N`` and every problem); None (the default) follows
-        ``CATAPULT_COMPILE`` (:func:`catapult.compiled.compilation_enabled`). The NLP and its optimum are the
+        ``CATAPULT_COMPILE`` (:func:`catapult.runtime.compiled.compilation_enabled`). The NLP and its optimum are the
         same either way. ``CATAPULT_COMPILE_NLP=0`` turns the default off for the optimiser only.
     assembled : bool
         The solver takes the derivatives assembled from the stages (:meth:`derivative_options`: IPOPT); False
@@ -274,7 +273,7 @@ class LaunchNLP:
     structure : dict or None
         ``{"N", "nx", "nu", "ng"}``: the stage structure for fatrop (``structure_detection = "manual"``);
         None with :attr:`shared_nodes` (build the NLP with ``assembled=False`` for fatrop).
-    layout : contract.layout.Layout
+    layout : catapult.contract.layout.Layout
         The named layout of ``w`` (with :attr:`shared_nodes`, two of its names may share a position of ``w``:
         :meth:`indices`).
     scale : numpy.ndarray

@@ -2,7 +2,7 @@
 
 :class:`LaunchOptimizer` composes the three steps: the declared :class:`~.problem.LaunchProblem`, the
 transcription (:class:`~.nlp.LaunchNLP` built from it) and the :class:`~.solver.Solver`. Before every
-solve the target is checked against :func:`catapult.point_mass.reachable_speed_bound`
+solve the target is checked against :func:`catapult.model.point_mass.reachable_speed_bound`
 (:class:`~.errors.InfeasibleTarget` at once, with both numbers); a solver that does not converge raises
 :class:`~.errors.SolverFailed` with its status and the last iterate. :func:`optimize` is the one-call front.
 """
@@ -16,17 +16,21 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from catapult.parameters import CatapultConfig
-from catapult.point_mass import reachable_speed_bound
-from contract.enums import coerce
-
-from .errors import InfeasibleTarget, ProblemError, SolverFailed
-from .guess import initial_guess
-from .nlp import LaunchNLP, Unpacked
-from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
-from .result import ACTIVE_TOLERANCE, OptimalLaunch, build_result, raw_solution
-from .solver import Solver, SolverChoice, SolverStats
-from .transcription import DirectCollocation, MultipleShooting, Transcription, TranscriptionChoice
+from catapult.contract.enums import coerce
+from catapult.model.parameters import CatapultConfig
+from catapult.model.point_mass import reachable_speed_bound
+from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
+from catapult.optimal_control.guess import initial_guess
+from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
+from catapult.optimal_control.result import ACTIVE_TOLERANCE, OptimalLaunch, build_result, raw_solution
+from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats
+from catapult.optimal_control.transcription import (
+    DirectCollocation,
+    MultipleShooting,
+    Transcription,
+    TranscriptionChoice,
+)
 
 __all__ = ["DEFAULT_N", "LaunchOptimizer", "check_target", "make_solver", "make_transcription", "optimize",
            "shared_optimizer"]

@@ -22,12 +22,10 @@ from functools import cache
 
 import casadi as ca
 
-from catapult.functions import load
-from catapult.parameters import P_NAMES
-from contract.layout import Layout
-from contract.model import OUTPUTS
-
-from .layouts import (
+from catapult.contract.layout import Layout
+from catapult.contract.model import OUTPUTS
+from catapult.model.parameters import P_NAMES
+from catapult.optimal_control.layouts import (
     BRAKING_GLOBALS,
     BRAKING_W,
     BRAKING_Z,
@@ -38,7 +36,8 @@ from .layouts import (
     TERMINAL,
     PhaseName,
 )
-from .problem import NLP_Q, ConstraintKind
+from catapult.optimal_control.problem import NLP_Q, ConstraintKind
+from catapult.runtime.functions import load
 
 __all__ = ["Phase", "braking_phase", "powered_phase"]
 
@@ -59,7 +58,7 @@ def _stack(layout: Layout, **rows: ca.SX | float) -> ca.SX:
 
 
 def _named(outputs: dict[str, ca.SX], name: str) -> dict[str, ca.SX]:
-    """The entries of the exported output ``name`` by their names (:data:`contract.model.OUTPUTS`)."""
+    """The entries of the exported output ``name`` by their names (:data:`catapult.contract.model.OUTPUTS`)."""
     return OUTPUTS[name].unpack(outputs[name])
 
 

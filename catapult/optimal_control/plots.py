@@ -15,11 +15,10 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from catapult.contract.model import STANDARD_GRAVITY_MPS2
+from catapult.optimal_control.result import OptimalLaunch
+from catapult.optimal_control.sweep import SweepResult
 from catapult.simulate.plots import save_figure
-from contract.model import STANDARD_GRAVITY_MPS2
-
-from .result import OptimalLaunch
-from .sweep import SweepResult
 
 __all__ = ["compare_figure", "launch_figure", "save_figure", "save_launch_figures", "sweep_figure"]
 

@@ -10,7 +10,7 @@ The launch has two phases (paper section 8):
 
 Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set):
 
-* at the start: the rest state of :func:`catapult.equilibrium.initial_state` and, unless
+* at the start: the rest state of :func:`catapult.model.equilibrium.initial_state` and, unless
   ``thrust_starts_at_zero`` is False, ``F(0)`` its holding thrust (0 N on a level base);
 * along the powered phase, at every node and collocation point: ``0 <= F <= motor.max_force_N``,
   ``|dF/dt| <= motor.max_slew_Nps``, mechanical power ``F v <= motor.max_power_W`` (``v`` the speed along
@@ -24,7 +24,7 @@ Constraints (every one named by a :class:`ConstraintKind`, the name reported in 
   (speed 0) within ``powered + braking`` length.
 
 Objectives (:class:`Objective`), combined as ``J = sum_i w_i J_i`` with the weights ``objective``, each term in
-the unit listed there. Electrical energy uses the loss model of :class:`catapult.parameters.Motor`:
+the unit listed there. Electrical energy uses the loss model of :class:`catapult.model.parameters.Motor`:
 ``P_el = F v + k F^2`` (``k = motor.copper_loss_WpN2``), integrated over the powered phase; its positive
 part is the identity there because ``F >= 0`` and ``v >= 0`` (no regeneration is credited, and the brake is a
 passive eddy-current brake that draws nothing).
@@ -44,13 +44,12 @@ from typing import Any
 
 import numpy as np
 
-from catapult.parameters import P_NAMES, CatapultConfig, model_vector
-from contract.enums import coerce
-from contract.layout import Entry, Layout
-from contract.model import STANDARD_GRAVITY_MPS2
-from contract.schema import P
-
-from .errors import ProblemError
+from catapult.contract.enums import coerce
+from catapult.contract.layout import Entry, Layout
+from catapult.contract.model import STANDARD_GRAVITY_MPS2
+from catapult.contract.schema import P
+from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.optimal_control.errors import ProblemError
 
 __all__ = [
     "DEFAULT_MAX_GAP_M",
@@ -254,7 +253,7 @@ class LaunchProblem:
     release : ReleasePosition
         Release anywhere in the powered section, or exactly at its end.
     thrust_starts_at_zero : bool
-        ``F(0)`` is the thrust that holds the cart at rest (:func:`catapult.equilibrium.rest_equilibrium`:
+        ``F(0)`` is the thrust that holds the cart at rest (:func:`catapult.model.equilibrium.rest_equilibrium`:
         0 N on a level base, the along-track weight on an inclined one), and the motor ramps up from it within
         its slew rate; otherwise ``F(0)`` is free.
     braking : bool

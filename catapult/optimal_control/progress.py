@@ -17,7 +17,7 @@ from contextlib import contextmanager
 
 import casadi as ca
 
-from .errors import ProblemError
+from catapult.optimal_control.errors import ProblemError
 
 __all__ = ["REPORT_INTERVAL_S", "USER_STOP", "iteration_budget", "reporting_iterations"]  # IterationMonitor: Solver
 

@@ -21,16 +21,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from catapult.parameters import ReleaseMode, with_values
-from catapult.profiles import Axis, ProfileTable, Quantity
+from catapult.contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2
+from catapult.model.parameters import ReleaseMode, with_values
+from catapult.model.profiles import Axis, ProfileTable, Quantity
+from catapult.optimal_control.layouts import POWERED_Z, PhaseName
+from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
+from catapult.optimal_control.solver import SolverStats
 from catapult.simulate.options import IntegratorKind
 from catapult.simulate.result import LaunchOutcome
-from contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2
-
-from .layouts import POWERED_Z, PhaseName
-from .nlp import LaunchNLP, Unpacked
-from .problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
-from .solver import SolverStats
 
 __all__ = ["ActiveConstraint", "BoundSide", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "PathCheck",
            "RawSolution", "Verification", "build_result"]

@@ -12,7 +12,7 @@ are shared).
   solution, same options (building a second fatrop instance costs as much as the first, ~2 s at N = 100).
 
 The NLP's stage functions and their derivatives run compiled by default (:mod:`~.derivatives`): generated
-as C, built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
+as C, built once into the compiled-function cache (:mod:`catapult.runtime.compiled`) and loaded with
 :func:`casadi.external`. One library per kind of stage serves every ``N`` and every problem; its first build
 takes 5-60 s (``-O1``, the multiple-shooting Hessians being the largest) and says so on stderr.
 ``Solver(compiled=False)`` (or ``CATAPULT_COMPILE=0``, ``CATAPULT_COMPILE_NLP=0``, ``catapult --no-compile``)
@@ -31,12 +31,11 @@ from typing import Any
 
 import casadi as ca
 
-from catapult.compiled import compilation_enabled
-from contract.enums import coerce
-
-from .errors import ProblemError
-from .nlp import LaunchNLP
-from .progress import IterationMonitor
+from catapult.contract.enums import coerce
+from catapult.optimal_control.errors import ProblemError
+from catapult.optimal_control.nlp import LaunchNLP
+from catapult.optimal_control.progress import IterationMonitor
+from catapult.runtime.compiled import compilation_enabled
 
 __all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats"]
 

@@ -9,7 +9,7 @@ upward). A failed warm start is retried cold once, unless IPOPT reported the pro
 infeasible.
 
 What a point may cost is bounded. A target above the analytic reachable bound
-(:func:`catapult.point_mass.reachable_speed_bound`) is recorded as ``infeasible_target`` without solving. Every
+(:func:`catapult.model.point_mass.reachable_speed_bound`) is recorded as ``infeasible_target`` without solving. Every
 other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` times the first solve's iterations
 (at least :data:`BUDGET_MIN_ITERATIONS`, or ``iteration_budget``): a point the solver cannot reach stops there
 as ``iteration_budget`` (enforced through IPOPT's iteration callback, :func:`~.progress.iteration_budget`;
@@ -31,17 +31,16 @@ from typing import Any
 
 import numpy as np
 
-from catapult.parameters import CatapultConfig, with_values
-from catapult.point_mass import reachable_speed_bound
-from contract.model import STANDARD_GRAVITY_MPS2
-
-from . import progress
-from .errors import ProblemError, SolverFailed
-from .optimizer import LaunchOptimizer, make_solver, make_transcription
-from .problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
-from .result import OptimalLaunch
-from .solver import Solver, SolverChoice
-from .transcription import Transcription, TranscriptionChoice
+from catapult.contract.model import STANDARD_GRAVITY_MPS2
+from catapult.model.parameters import CatapultConfig, with_values
+from catapult.model.point_mass import reachable_speed_bound
+from catapult.optimal_control import progress
+from catapult.optimal_control.errors import ProblemError, SolverFailed
+from catapult.optimal_control.optimizer import LaunchOptimizer, make_solver, make_transcription
+from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
+from catapult.optimal_control.result import OptimalLaunch
+from catapult.optimal_control.solver import Solver, SolverChoice
+from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
 
 __all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET", "SKIPPED", "SweepPoint",
            "SweepResult", "parse_sweep_spec", "solve_order", "sweep", "why_not_solved"]
@@ -83,7 +82,7 @@ class SweepPoint:
     warm_start : bool
         Started from a neighbour's solution.
     reachable_bound_mps : float
-        :func:`catapult.point_mass.reachable_speed_bound` for this length [m/s].
+        :func:`catapult.model.point_mass.reachable_speed_bound` for this length [m/s].
     iteration_budget : int
         The iterations this point was allowed (0: the solver's own ``max_iterations``, for the first solve).
     """

@@ -34,11 +34,10 @@ from typing import Protocol
 import casadi as ca
 import numpy as np
 
-from contract.enums import coerce
-
-from .errors import ProblemError
-from .phases import Phase
-from .problem import NLP_Q
+from catapult.contract.enums import coerce
+from catapult.optimal_control.errors import ProblemError
+from catapult.optimal_control.phases import Phase
+from catapult.optimal_control.problem import NLP_Q
 
 __all__ = ["CollocationScheme", "DirectCollocation", "Integration", "Interval", "MultipleShooting",
            "Transcription", "TranscriptionChoice", "braking_count"]

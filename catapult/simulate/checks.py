@@ -3,10 +3,10 @@
 Each raises :class:`~catapult.simulate.errors.InputRejected` with the numbers and the fields involved.
 
 * Levitation: the four containers' force at zero gap (the numeric levitation law of
-  :mod:`catapult.levitation_fit`) must exceed the weight of cart and UAV normal to the rails,
+  :mod:`catapult.model.levitation_fit`) must exceed the weight of cart and UAV normal to the rails,
   ``(m_cart + m_uav) g cos(theta_m/f) cos(phi_m/f)``.
 * Braking: the speed at which the cart enters the braking section is estimated with the point mass of
-  :mod:`catapult.point_mass` (motor or commanded acceleration, UAV thrust, the along-track part of gravity;
+  :mod:`catapult.model.point_mass` (motor or commanded acceleration, UAV thrust, the along-track part of gravity;
   no drag, which only lowers it), and the braking distance of the cart alone ``v^2 / (2 d)``, with the deceleration
   ``d = launch.brake_force_N / cart.mass_kg + g sin(theta_m/f)``, must fit in ``track.braking_length_m``.
 * Tables: a thrust table within ``+-motor.max_force_N``; a UAV thrust within ``[0, uav.max_thrust_N]``,
@@ -20,13 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from catapult import levitation_fit
-from catapult.parameters import CatapultConfig, ReleaseMode
-from catapult.point_mass import PointMassLaunch
-from catapult.profiles import Axis, Quantity
-
-from .errors import InputRejected
-from .thrust import ConstantAcceleration, MotorProfile, TableSpec
+from catapult.model import levitation_fit
+from catapult.model.parameters import CatapultConfig, ReleaseMode
+from catapult.model.point_mass import PointMassLaunch
+from catapult.model.profiles import Axis, Quantity
+from catapult.simulate.errors import InputRejected
+from catapult.simulate.thrust import ConstantAcceleration, MotorProfile, TableSpec
 
 __all__ = ["BrakingEstimate", "braking_estimate", "check_launch", "check_levitation", "check_profiles",
            "zero_gap_capacity_N"]

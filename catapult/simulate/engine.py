@@ -24,12 +24,11 @@ from functools import cached_property
 
 import numpy as np
 
-from contract.model import STATE
-
-from .errors import SimulationError
-from .events import EventSpec, crossed, hermite_root, locate_crossing, predicted_crossing
-from .integrators import IntegratorFailure
-from .segments import SegmentModel
+from catapult.contract.model import STATE
+from catapult.simulate.errors import SimulationError
+from catapult.simulate.events import EventSpec, crossed, hermite_root, locate_crossing, predicted_crossing
+from catapult.simulate.integrators import IntegratorFailure
+from catapult.simulate.segments import SegmentModel
 
 __all__ = ["PREDICTION_MARGIN", "STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment"]
 
@@ -37,7 +36,7 @@ __all__ = ["PREDICTION_MARGIN", "STATE_NAMES", "LocatedEvent", "SegmentRun", "ru
 #: of the crossing costs a second call (a solver restart), one a little past it only the discarded steps.
 PREDICTION_MARGIN = 0.05
 
-#: Names and units of the 12 states (:data:`contract.model.STATE` order): ``"x_f_m"``, ..., ``"R_radps"``.
+#: Names and units of the 12 states (:data:`catapult.contract.model.STATE` order): ``"x_f_m"``, ..., ``"R_radps"``.
 STATE_NAMES: tuple[str, ...] = STATE.columns
 
 

@@ -20,12 +20,12 @@ from enum import IntEnum, StrEnum
 
 import numpy as np
 
-from contract.model import CONTAINERS
+from catapult.contract.model import CONTAINERS
 
 __all__ = ["CONTAINER_NAMES", "Crossing", "Direction", "EventKind", "EventSpec", "crossed", "hermite_root",
            "locate_crossing", "predicted_crossing"]
 
-#: The four containers, in the order of ``gaps`` of ``cart_outputs`` (:data:`contract.model.CONTAINERS`).
+#: The four containers, in the order of ``gaps`` of ``cart_outputs`` (:data:`catapult.contract.model.CONTAINERS`).
 CONTAINER_NAMES: tuple[str, ...] = tuple(c.name for c in CONTAINERS)
 
 
@@ -47,7 +47,7 @@ class EventKind(StrEnum):
     UAV_GROUND
         The UAV's centre of mass comes down to ``z_f = 0``, the height of the rail top at the start.
     UAV_PITCH_LIMIT
-        The UAV's pitch reaches the guard of the (5.6) singularity (:data:`contract.model.PITCH_LIMIT_RAD`,
+        The UAV's pitch reaches the guard of the (5.6) singularity (:data:`catapult.contract.model.PITCH_LIMIT_RAD`,
         89.9 deg); its flight is not integrated further.
     TRACK_START
         The cart moves backwards past the start of the rails, taken a container spacing

@@ -15,7 +15,7 @@ attached pair's integration), so the engine asks for calls as long as its events
 
 Compiled by default: the time-scaled right-hand side (with its Jacobian, for the Newton iterations of
 BDF, IDAS and collocation), the event monitor and any companion Functions of the segment are generated as
-C, built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
+C, built once into the compiled-function cache (:mod:`catapult.runtime.compiled`) and loaded with
 :func:`casadi.external`; the integrators are then built on an MX right-hand side that calls the compiled
 code. Without a compiler, or with ``compiled=False``, the same integrators run on CasADi's virtual machine.
 """
@@ -29,9 +29,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from catapult.compiled import compilation_enabled, compile_functions
-
-from .options import IntegratorKind, SimulationOptions
+from catapult.runtime.compiled import compilation_enabled, compile_functions
+from catapult.simulate.options import IntegratorKind, SimulationOptions
 
 __all__ = ["JIT_OPTIONS", "BlockCall", "IntegratorFailure", "IntegratorSettings", "PointCall",
            "TimeScaledIntegrator"]
@@ -70,7 +69,7 @@ class IntegratorSettings:
     jit : bool
         Compile the integrator's functions just in time.
     compiled : bool
-        Run the segment's functions compiled through the compiled-function cache (:mod:`catapult.compiled`).
+        Run the segment's functions compiled through the compiled-function cache (:mod:`catapult.runtime.compiled`).
     """
 
     kind: IntegratorKind

@@ -1,6 +1,6 @@
 """The launch (paper section 8): the attached pair, then the cart and the UAV as two bodies.
 
-1. **Rest** (:func:`catapult.equilibrium.initial_state`): the pair levitates in static equilibrium at the
+1. **Rest** (:func:`catapult.model.equilibrium.initial_state`): the pair levitates in static equilibrium at the
    start of the track (``x_m = 0``), the motor holding it against the along-track part of gravity, the
    UAV's propeller off.
 2. **Attached** (``cart_ode``): from ``t = 0`` the motor follows the launch profile over the powered
@@ -27,21 +27,20 @@ from dataclasses import replace
 
 import numpy as np
 
-from catapult.equilibrium import LevitationImpossible, initial_state
-from catapult.functions import load
-from catapult.parameters import P_NAMES, CatapultConfig, ReleaseMode, default_config
-from catapult.profiles import ProfileTable
-from contract.model import STATE
-
-from .checks import check_launch
-from .engine import LocatedEvent, SegmentRun, run_segment
-from .errors import InputRejected
-from .events import EventKind
-from .integrators import IntegratorSettings
-from .options import IntegratorKind, SimulationOptions
-from .result import Contact, Event, LaunchResult, TimeSeries
-from .segments import SegmentKind, segment_model
-from .thrust import (
+from catapult.contract.model import STATE
+from catapult.model.equilibrium import LevitationImpossible, initial_state
+from catapult.model.parameters import P_NAMES, CatapultConfig, ReleaseMode, default_config
+from catapult.model.profiles import ProfileTable
+from catapult.runtime.functions import load
+from catapult.simulate.checks import check_launch
+from catapult.simulate.engine import LocatedEvent, SegmentRun, run_segment
+from catapult.simulate.errors import InputRejected
+from catapult.simulate.events import EventKind
+from catapult.simulate.integrators import IntegratorSettings
+from catapult.simulate.options import IntegratorKind, SimulationOptions
+from catapult.simulate.result import Contact, Event, LaunchResult, TimeSeries
+from catapult.simulate.segments import SegmentKind, segment_model
+from catapult.simulate.thrust import (
     LAUNCH_Q,
     ConstantAcceleration,
     MotorProfile,
@@ -57,7 +56,7 @@ _X = STATE.index("x_f")
 
 
 def _rest_state(config: CatapultConfig) -> np.ndarray:
-    """:func:`catapult.equilibrium.initial_state`, a missing rest state rejected as bad input (exit 2).
+    """:func:`catapult.model.equilibrium.initial_state`, a missing rest state rejected as bad input (exit 2).
 
     Parameters
     ----------
@@ -191,7 +190,7 @@ def simulate_launch(
         The catapult (defaults when omitted).
     profile : ProfileTable, ConstantAcceleration, str or path, optional
         The motor profile: ``None`` or ``"constant"`` for the constant acceleration
-        ``launch.acceleration_mps2`` of the paper, a :class:`~catapult.profiles.ProfileTable` (thrust or
+        ``launch.acceleration_mps2`` of the paper, a :class:`~catapult.model.profiles.ProfileTable` (thrust or
         acceleration against time or distance along the rails), or the path of a ``catapult-profile/1``
         file (as written by the optimiser).
     integrator : IntegratorKind or str, optional
@@ -202,7 +201,7 @@ def simulate_launch(
         The UAV's thrust [N]: a thrust table against time, or a constant; by default the profile file's
         ``uav_thrust_N`` if it has one, else ``launch.uav_thrust_N``.
     initial : numpy.ndarray, optional
-        Start state of the pair (12); the rest state of :func:`catapult.equilibrium.initial_state` by default.
+        Start state of the pair (12); the rest state of :func:`catapult.model.equilibrium.initial_state` by default.
 
     Returns
     -------
@@ -214,7 +213,7 @@ def simulate_launch(
     InputRejected
         Before integrating: the cart cannot levitate, the track is too short to brake it, a thrust is
         beyond its limit, a bad option.
-    catapult.profiles.ProfileError
+    catapult.model.profiles.ProfileError
         An unreadable or invalid profile file (the message names the field).
     SimulationError
         The integrator failed or the state became non-finite (the message says where).

@@ -6,9 +6,8 @@ import math
 from dataclasses import dataclass, fields
 from enum import StrEnum
 
-from contract.enums import coerce
-
-from .errors import InputRejected
+from catapult.contract.enums import coerce
+from catapult.simulate.errors import InputRejected
 
 __all__ = ["IntegratorKind", "SimulationOptions"]
 
@@ -77,7 +76,7 @@ class SimulationOptions:
         Compile the integrators' functions to C with the system compiler (CasADi ``jit``, ``shell``
         compiler) in every process, instead of the compiled-function cache.
     compiled : bool, optional
-        Run the segments' functions compiled (:mod:`catapult.compiled`: built once per segment into the
+        Run the segments' functions compiled (:mod:`catapult.runtime.compiled`: built once per segment into the
         cache, loaded in milliseconds afterwards): the integrators' right-hand side and its Jacobian, the
         event monitor, the channels. Segments driven by a profile table run on CasADi's virtual machine
         (the table is part of their expressions; compiling each table would cost more than it saves).

@@ -19,10 +19,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from contract.atomic import write_bytes_atomic
-
-from .events import CONTAINER_NAMES, EventKind
-from .result import LaunchResult, TimeSeries
+from catapult.contract.atomic import write_bytes_atomic
+from catapult.simulate.events import CONTAINER_NAMES, EventKind
+from catapult.simulate.result import LaunchResult, TimeSeries
 
 __all__ = [
     "FIGURES",

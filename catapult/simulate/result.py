@@ -23,15 +23,14 @@ from typing import Any
 
 import numpy as np
 
-from catapult.parameters import CatapultConfig
-from contract.atomic import write_text_atomic
-from contract.model import STANDARD_GRAVITY_MPS2, STATE
-
-from .engine import STATE_NAMES, SegmentRun
-from .events import CONTAINER_NAMES, EventKind
-from .options import SimulationOptions
-from .separation import Separation, separation
-from .thrust import MotorLaw
+from catapult.contract.atomic import write_text_atomic
+from catapult.contract.model import STANDARD_GRAVITY_MPS2, STATE
+from catapult.model.parameters import CatapultConfig
+from catapult.simulate.engine import STATE_NAMES, SegmentRun
+from catapult.simulate.events import CONTAINER_NAMES, EventKind
+from catapult.simulate.options import SimulationOptions
+from catapult.simulate.separation import Separation, separation
+from catapult.simulate.thrust import MotorLaw
 
 __all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries", "UavOutcome"]
 
@@ -368,7 +367,7 @@ class LaunchResult:
         """Scalar results, keys :data:`SUMMARY_KEYS` (``None`` where a quantity does not exist in this run).
 
         - ``peak_accel_g``: the largest along-track acceleration magnitude of the attached pair in the powered
-          section, in standard gravities (:data:`contract.model.STANDARD_GRAVITY_MPS2`, the "g" of every limit;
+          section, in standard gravities (:data:`catapult.contract.model.STANDARD_GRAVITY_MPS2`, the "g" of every limit;
           ``max_thrust_N`` likewise: braking is not launching);
         - ``uav_peak_accel_g``: the largest longitudinal acceleration the UAV feels (its axes c) while attached
           (powered and, if it is released late, braked), the figure to compare with
@@ -469,17 +468,16 @@ class LaunchResult:
         """The summary as one JSON object (one line)."""
         return json.dumps(self.summary, allow_nan=False)
 
-    def write(self, out_dir: str | os.PathLike[str], *, figures: bool = True) -> list[Path]:
-        """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv``,
-        ``summary.json`` and, with ``figures``, the figures (PNG and SVG, :mod:`catapult.simulate.plots`)
-        into ``out_dir`` (created when missing); every file atomically. Returns the paths written.
+    def write(self, out_dir: str | os.PathLike[str]) -> list[Path]:
+        """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv`` and
+        ``summary.json`` into ``out_dir`` (created when missing); every file atomically. Returns the paths
+        written. The figures are :func:`catapult.simulate.plots.save_figures`'s (figures depend on results,
+        not back).
 
         Parameters
         ----------
         out_dir : str or path-like
             The folder (created when missing).
-        figures : bool
-            Also write the figures.
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
@@ -498,10 +496,6 @@ class LaunchResult:
         write_text_atomic(out / "events.csv", "\n".join(rows) + "\n")
         write_text_atomic(out / "summary.json", json.dumps(self.summary, indent=1, allow_nan=False) + "\n")
         written += [out / "events.csv", out / "summary.json"]
-        if figures:
-            from .plots import save_figures
-
-            written += save_figures(self, out)
         return written
 
 

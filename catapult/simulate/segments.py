@@ -32,13 +32,12 @@ from functools import cache, cached_property
 import casadi as ca
 import numpy as np
 
-from catapult.functions import load
-from catapult.parameters import P_NAMES, ReleaseMode
-from contract.model import CART_INPUTS, OUTPUTS, PITCH_LIMIT_RAD, STATE
-
-from .events import CONTAINER_NAMES, Direction, EventKind, EventSpec
-from .integrators import JIT_OPTIONS, BlockCall, IntegratorSettings, PointCall, TimeScaledIntegrator
-from .thrust import (
+from catapult.contract.model import CART_INPUTS, OUTPUTS, PITCH_LIMIT_RAD, STATE
+from catapult.model.parameters import P_NAMES, ReleaseMode
+from catapult.runtime.functions import load
+from catapult.simulate.events import CONTAINER_NAMES, Direction, EventKind, EventSpec
+from catapult.simulate.integrators import JIT_OPTIONS, BlockCall, IntegratorSettings, PointCall, TimeScaledIntegrator
+from catapult.simulate.thrust import (
     LAUNCH_Q,
     ConstantAcceleration,
     MotorLaw,
@@ -224,7 +223,7 @@ def _named(prefix: str, suffix: str, values: ca.SX, tags: tuple[str, ...]) -> li
 
 
 def _output(out: dict[str, ca.SX], name: str) -> dict[str, ca.SX]:
-    """The entries of the exported output ``name`` by their names (:data:`contract.model.OUTPUTS`)."""
+    """The entries of the exported output ``name`` by their names (:data:`catapult.contract.model.OUTPUTS`)."""
     return OUTPUTS[name].unpack(out[name])
 
 

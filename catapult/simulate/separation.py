@@ -31,8 +31,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from catapult.parameters import CatapultConfig
-from contract.model import STATE
+from catapult.contract.model import STATE
+from catapult.model.parameters import CatapultConfig
 
 __all__ = ["KEEL_POINTS", "Separation", "clearance", "separation"]
 

@@ -1,13 +1,13 @@
 """Motor and UAV thrust as CasADi expressions of time, state and parameters (paper section 8).
 
-The launch vector ``q`` every phase integrates with is ``p`` (:data:`catapult.parameters.P_NAMES`)
+The launch vector ``q`` every phase integrates with is ``p`` (:data:`catapult.model.parameters.P_NAMES`)
 followed by :data:`LAUNCH_NAMES`, so one integrator serves every configuration. A motor profile is one of
 
 * :class:`ConstantAcceleration`, the paper's launch (section 8): the motor holds a commanded along-track
   acceleration of the cart exactly. ``cart_ode`` is affine in the motor thrust ``F``, so the along-track
   acceleration of the pole is ``a(x, F) = a0(x) + b(x) F`` and the thrust is ``F = (a_cmd - a0) / b``
   (:func:`affine_dynamics` builds ``a0`` and ``b`` from the exported functions);
-* a :class:`catapult.profiles.ProfileTable` of thrust or acceleration against time or distance along the
+* a :class:`catapult.model.profiles.ProfileTable` of thrust or acceleration against time or distance along the
   rails ``x_m`` (``track.x_m``), linear between knots and held beyond them (:func:`piecewise_linear`).
 
 Motor limit: every motor thrust is clipped to ``[-motor.max_force_N, motor.max_force_N]``; while the clip is
@@ -25,14 +25,13 @@ from enum import Enum
 import casadi as ca
 import numpy as np
 
-from catapult.parameters import CatapultConfig, model_vector
-from catapult.profiles import CONSTANT_PROFILE, Axis, ProfileTable, Quantity, load_profile
-from contract import schema
-from contract.layout import Entry, Layout
-from contract.model import OUTPUTS
-from contract.schema import P
-
-from .errors import InputRejected
+from catapult.contract import schema
+from catapult.contract.layout import Entry, Layout
+from catapult.contract.model import OUTPUTS
+from catapult.contract.schema import P
+from catapult.model.parameters import CatapultConfig, model_vector
+from catapult.model.profiles import CONSTANT_PROFILE, Axis, ProfileTable, Quantity, load_profile
+from catapult.simulate.errors import InputRejected
 
 __all__ = [
     "LAUNCH_NAMES",
@@ -127,7 +126,7 @@ class ConstantAcceleration:
 
 @dataclass(frozen=True)
 class TableSpec:
-    """A :class:`~catapult.profiles.ProfileTable` as a hashable value (knots and values as tuples).
+    """A :class:`~catapult.model.profiles.ProfileTable` as a hashable value (knots and values as tuples).
 
     Attributes
     ----------
@@ -166,8 +165,8 @@ def resolve_profile(profile: ProfileTable | ConstantAcceleration | str | os.Path
     """Turn the ``profile`` argument of :func:`~catapult.simulate.simulate_launch` into a motor profile.
 
     ``None`` and ``"constant"`` are the constant acceleration of the configuration; another string or a
-    path is a ``catapult-profile/1`` file (:func:`catapult.profiles.load_profile`, which raises
-    :class:`catapult.profiles.ProfileError` naming the field). Returns the profile and the table it came
+    path is a ``catapult-profile/1`` file (:func:`catapult.model.profiles.load_profile`, which raises
+    :class:`catapult.model.profiles.ProfileError` naming the field). Returns the profile and the table it came
     from (``None`` for the constant acceleration).
 
     Parameters
@@ -189,7 +188,7 @@ def piecewise_linear(knots: tuple[float, ...], values: tuple[float, ...], s: ca.
     """Linear interpolation of ``values`` over ``knots`` at ``s``, constant beyond the ends.
 
     Written as ``v_0 + sum_i slope_i (clip(s, k_i, k_{i+1}) - k_i)``, the same function as
-    :meth:`catapult.profiles.ProfileTable.__call__` (``numpy.interp``).
+    :meth:`catapult.model.profiles.ProfileTable.__call__` (``numpy.interp``).
 
     Parameters
     ----------

@@ -10,15 +10,23 @@ Quick start::
 Modules: :mod:`~catapult.studies.uncertainty` (the ``[uncertainty]`` and ``[requirements]`` tables),
 :mod:`~catapult.studies.sampling` (random, Latin hypercube, Sobol' designs), :mod:`~catapult.studies.montecarlo`
 (the study, chunked over Dask, resumable), :mod:`~catapult.studies.statistics` (quantiles, Wilson intervals,
-rank correlations), :mod:`~catapult.studies.plots` (figures), :mod:`~catapult.studies.cli`
+rank correlations), :mod:`~catapult.studies.plots` (figures), :mod:`~catapult.cli.montecarlo`
 (``catapult montecarlo``), :mod:`~catapult.studies.engine` (the Dask client: local cluster or existing
 scheduler), :mod:`~catapult.studies.sweeps` (sweeps of optimisations, one powered length per task).
 """
 
-from .montecarlo import OUTPUT_COLUMNS, SCHEDULER_ENV, StudyError, StudyResult, design_values, run_chunk, run_study
-from .sampling import Sampling, unit_design
-from .statistics import summarize, wilson_interval
-from .uncertainty import Distribution, Requirements, Study, Uncertain, UncertaintyError, load_study
+from catapult.studies.montecarlo import (
+    OUTPUT_COLUMNS,
+    SCHEDULER_ENV,
+    StudyError,
+    StudyResult,
+    design_values,
+    run_chunk,
+    run_study,
+)
+from catapult.studies.sampling import Sampling, unit_design
+from catapult.studies.statistics import summarize, wilson_interval
+from catapult.studies.uncertainty import Distribution, Requirements, Study, Uncertain, UncertaintyError, load_study
 
 __all__ = [
     "OUTPUT_COLUMNS",

@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator
 from typing import Any
 
-from .uncertainty import UncertaintyError
+from catapult.studies.uncertainty import UncertaintyError
 
 __all__ = ["SCHEDULER_ENV", "WORKER_ENV", "EngineError", "dask_client"]
 

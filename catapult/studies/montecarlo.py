@@ -48,15 +48,14 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from catapult.contract.atomic import write_bytes_atomic, write_text_atomic
+from catapult.contract.model import STATE
 from catapult.errors import CatapultError
-from catapult.parameters import ConfigError, config_from_dict, config_to_dict, with_values
-from catapult.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
-from contract.atomic import write_bytes_atomic, write_text_atomic
-from contract.model import STATE
-
-from .engine import SCHEDULER_ENV, dask_client
-from .sampling import Sampling, unit_design
-from .uncertainty import Requirements, Study, UncertaintyError
+from catapult.model.parameters import ConfigError, config_from_dict, config_to_dict, with_values
+from catapult.model.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
+from catapult.studies.engine import SCHEDULER_ENV, dask_client
+from catapult.studies.sampling import Sampling, unit_design
+from catapult.studies.uncertainty import Requirements, Study, UncertaintyError
 
 __all__ = [
     "FORMAT",
@@ -172,7 +171,7 @@ def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Se
     Parameters
     ----------
     config_data : mapping
-        The nominal configuration as ``{group: {key: value}}`` (:func:`catapult.parameters.config_to_dict`).
+        The nominal configuration as ``{group: {key: value}}`` (:func:`catapult.model.parameters.config_to_dict`).
     fields : sequence of str
         The uncertain fields ``"group.key"``.
     indices : sequence of int
@@ -405,10 +404,10 @@ def run_study(
     StudyError
         Bad N, seed, workers or chunk size; an output folder that holds results of another study (or any
         results, without ``resume``); an unreachable scheduler; pyarrow missing with ``parquet``.
-    catapult.profiles.ProfileError
+    catapult.model.profiles.ProfileError
         On an unreadable profile file.
     """
-    from . import plots, statistics
+    from catapult.studies import plots, statistics
 
     kind = Sampling(sampling)
     for name, value, least in (("--samples", samples, 1), ("--seed", seed, 0), ("--workers", workers, 1),

@@ -101,7 +101,7 @@ def _sobol_indices(y: np.ndarray, d: int, seed: int = 0) -> dict[str, Any]:
         return {"error": "the output does not vary"}
     from SALib.analyze import sobol
 
-    from .sampling import saltelli_problem
+    from catapult.studies.sampling import saltelli_problem
 
     res = sobol.analyze(saltelli_problem(d), y, calc_second_order=False, seed=seed)
     return {key: [float(v) for v in res[key]] for key in ("S1", "S1_conf", "ST", "ST_conf")}

@@ -17,9 +17,8 @@ import time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from catapult.parameters import CatapultConfig, config_from_dict, config_to_dict
-
-from .engine import SCHEDULER_ENV, dask_client
+from catapult.model.parameters import CatapultConfig, config_from_dict, config_to_dict
+from catapult.studies.engine import SCHEDULER_ENV, dask_client
 
 __all__ = ["sweep_on_dask"]
 

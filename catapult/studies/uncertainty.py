@@ -1,7 +1,7 @@
 """Uncertain parameters: the ``[uncertainty]`` table, its distributions, and the study file that holds it.
 
 A study file is TOML. Its ``[uncertainty]`` table maps any numeric field of the parameter schema
-(:mod:`contract.schema`, ``"group.key"``) to a distribution; an optional ``[requirements]`` table states
+(:mod:`catapult.contract.schema`, ``"group.key"``) to a distribution; an optional ``[requirements]`` table states
 what a launch must achieve (each violated requirement is a failure mode of the study); every other table
 is the catapult configuration itself, as in ``catapult simulate --config``::
 
@@ -37,7 +37,7 @@ cube. That one map serves plain random, Latin hypercube and Sobol' designs alike
 
 Everything is validated before any launch, like every other field: an unknown or non-numeric field, an
 unknown key or distribution, a missing, non-positive or doubly given spread, bounds that exclude the
-nominal value: :class:`UncertaintyError` (a :class:`~catapult.parameters.ConfigError`, exit 2 through the
+nominal value: :class:`UncertaintyError` (a :class:`~catapult.model.parameters.ConfigError`, exit 2 through the
 CLI) naming the field.
 """
 
@@ -56,9 +56,9 @@ from typing import Any
 
 import numpy as np
 
-from catapult.parameters import CatapultConfig, ConfigError, config_from_dict, config_to_dict
-from contract import schema
-from contract.enums import coerce
+from catapult.contract import schema
+from catapult.contract.enums import coerce
+from catapult.model.parameters import CatapultConfig, ConfigError, config_from_dict, config_to_dict
 
 __all__ = [
     "REQUIREMENTS",
@@ -492,7 +492,7 @@ def load_study(uncertainty: str | os.PathLike[str] | Mapping[str, Any] | None = 
 
     Raises
     ------
-    UncertaintyError, catapult.parameters.ConfigError
+    UncertaintyError, catapult.model.parameters.ConfigError
         On any invalid table; the message starts with the file and names the field.
     """
     data: dict[str, Any] = {}

@@ -8,9 +8,9 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
-from catapult._stdio import HelpFormatter
+from catapult.cli.terminal import HelpFormatter
 from catapult.errors import EXIT_CODE_HELP
-from catapult.profiles import CONSTANT_PROFILE
+from catapult.model.profiles import CONSTANT_PROFILE
 
 __all__ = ["add_command", "add_config_option", "add_profile_option", "add_progress_option"]
 
@@ -55,7 +55,7 @@ def add_config_option(parser: argparse.ArgumentParser) -> None:
 
 
 def add_profile_option(parser: argparse.ArgumentParser) -> None:
-    """``--profile constant|FILE``: the motor profile (:data:`catapult.profiles.CONSTANT_PROFILE` by default).
+    """``--profile constant|FILE``: the motor profile (:data:`catapult.model.profiles.CONSTANT_PROFILE` by default).
 
     Parameters
     ----------

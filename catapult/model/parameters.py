@@ -1,6 +1,6 @@
 """Validated, named parameters of the catapult, read from and written to TOML.
 
-One frozen dataclass per group, built from the schema declared as data in :mod:`contract.schema` (names,
+One frozen dataclass per group, built from the schema declared as data in :mod:`catapult.contract.schema` (names,
 defaults, units, ranges and sources, one record per field); every field carries ``metadata`` with its
 ``unit``, a one-line ``doc``, its allowed range (``min``, ``max``, ``min_inclusive``, ``max_inclusive``;
 ``None`` for no bound) and its ``source``. The defaults describe a laboratory prototype consistent with the
@@ -42,12 +42,12 @@ from typing import Any, ClassVar
 import numpy as np
 import tomli_w
 
+from catapult.contract import schema
+from catapult.contract.atomic import write_text_atomic
+from catapult.contract.enums import coerce
+from catapult.contract.schema import ReleaseMode
 from catapult.errors import CatapultInputError
-from catapult.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
-from contract import schema
-from contract.atomic import write_text_atomic
-from contract.enums import coerce
-from contract.schema import ReleaseMode
+from catapult.model.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
 
 __all__ = [
     "MODEL_GROUPS",
@@ -111,17 +111,17 @@ class _Group:
 
 
 def _group_class(group: schema.Group) -> type[_Group]:
-    """The frozen dataclass of one schema group: one field per :class:`contract.schema.Param`, in order.
+    """The frozen dataclass of one schema group: one field per :class:`catapult.contract.schema.Param`, in order.
 
     Each field's ``metadata`` holds the record's unit, doc, range and source
-    (:meth:`contract.schema.Param.metadata`).
+    (:meth:`catapult.contract.schema.Param.metadata`).
     """
     specs = [(p.name, type(p.default), field(default=p.default, metadata=p.metadata())) for p in group.params]
     return make_dataclass(group.class_name, specs, bases=(_Group,), frozen=True,
                           namespace={"GROUP": group, "__doc__": group.docstring(), "__module__": __name__})
 
 
-# -- groups (declared as data in contract.schema) ---------------------------------------------------------------
+# -- groups (declared as data in catapult.contract.schema) ------------------------------------------------------
 
 Environment = _group_class(schema.ENVIRONMENT)
 Track = _group_class(schema.TRACK)
@@ -259,7 +259,7 @@ def combined_mass_properties(config: CatapultConfig) -> MassProperties:
 
 #: Groups whose numeric fields make up the parameter vector ``p`` of the CasADi functions, in order.
 MODEL_GROUPS: tuple[str, ...] = schema.MODEL_GROUPS
-#: Names ``"group.field"`` of the entries of ``p``, in order (the layout :data:`contract.schema.P`).
+#: Names ``"group.field"`` of the entries of ``p``, in order (the layout :data:`catapult.contract.schema.P`).
 P_NAMES: tuple[str, ...] = schema.P_NAMES
 
 
@@ -377,7 +377,7 @@ def with_values(config: CatapultConfig, values: Mapping[str, Any]) -> CatapultCo
 
 _TOML_HEADER = (
     "# Catapult configuration, SI units (m, s, kg, N, rad). Missing keys take the defaults.\n"
-    "# Written by catapult.parameters.save_config; ranges and sources: catapult.parameters.describe().\n"
+    "# Written by catapult.model.parameters.save_config; ranges and sources: catapult.model.parameters.describe().\n"
 )
 
 

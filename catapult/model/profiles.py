@@ -31,10 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from contract.atomic import write_text_atomic
-from contract.enums import coerce
-
-from .errors import CatapultInputError
+from catapult.contract.atomic import write_text_atomic
+from catapult.contract.enums import coerce
+from catapult.errors import CatapultInputError
 
 __all__ = ["CONSTANT_PROFILE", "FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
 

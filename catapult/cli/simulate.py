@@ -12,7 +12,7 @@ configuration or profile, an output folder that cannot be written, a configurati
 track too short to brake), refused before integrating, with a message naming the field or flag.
 
 The output folder holds exactly one run: the files are written into a staging folder that replaces ``--out``
-as a whole (:mod:`catapult._outputs`). With ``--json``, stdout carries exactly one JSON object: the summary
+as a whole (:mod:`catapult.cli.outputs`). With ``--json``, stdout carries exactly one JSON object: the summary
 (keys :data:`catapult.simulate.result.SUMMARY_KEYS`), also after a rail contact; after an error,
 ``{"error": MESSAGE, "exit_code": CODE}``. Everything else goes to stderr, and nothing is written to disk
 unless ``--out`` is given.
@@ -26,16 +26,16 @@ import json
 import sys
 from pathlib import Path
 
-from catapult._commands import add_command, add_config_option, add_profile_option, add_progress_option
-from catapult._outputs import check_output_folder, run_folder
-from catapult._stdio import Progress, print_summary, stdout_to_stderr
+from catapult.cli.arguments import add_command, add_config_option, add_profile_option, add_progress_option
+from catapult.cli.outputs import check_output_folder, run_folder
+from catapult.cli.terminal import Progress, print_summary, stdout_to_stderr
 from catapult.errors import ExitCode
-from catapult.parameters import CatapultConfig, load_config
-
-from .events import EventKind
-from .launch import simulate_launch
-from .options import IntegratorKind
-from .result import LaunchOutcome, LaunchResult
+from catapult.model.parameters import CatapultConfig, load_config
+from catapult.simulate.events import EventKind
+from catapult.simulate.launch import simulate_launch
+from catapult.simulate.options import IntegratorKind
+from catapult.simulate.plots import save_figures
+from catapult.simulate.result import LaunchOutcome, LaunchResult
 
 __all__ = ["DEFAULT_OUT", "outcome_message", "register", "run"]
 
@@ -138,7 +138,9 @@ def run(args: argparse.Namespace) -> int:
         written: list[Path] = []
         if out is not None:
             with run_folder(out, "catapult simulate") as stage:
-                written = result.write(stage, figures=not args.no_figures)
+                written = result.write(stage)
+                if not args.no_figures:
+                    written += save_figures(result, stage)
         if result.exit_code != ExitCode.OK:
             print(f"catapult simulate: {outcome_message(result)}", file=sys.stderr)
     if args.json:

@@ -12,10 +12,10 @@ DESIGN.md:
 * inputs: :data:`CART_INPUTS` ``u = [F_motor, T_uav]`` (attached pair), :data:`CART_ALONE_INPUTS`
   ``[F_motor]``, :data:`UAV_INPUTS` ``[T_uav, delta_e]`` (propeller thrust and elevator, the control
   loads ``Q_delta^B`` of (7.3));
-* ``p``: :data:`contract.schema.P`.
+* ``p``: :data:`catapult.contract.schema.P`.
 
 :data:`FUNCTIONS` lists every exported function with its named inputs and outputs; ``derivation.export``
-builds exactly these, ``MANIFEST.json`` records them, and ``catapult.functions`` loads them. Standard
+builds exactly these, ``MANIFEST.json`` records them, and ``catapult.runtime.functions`` loads them. Standard
 library only.
 """
 
@@ -24,8 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .layout import Entry, Layout
-from .schema import P
+from catapult.contract.layout import Entry, Layout
+from catapult.contract.schema import P
 
 __all__ = [
     "CARTESIAN_AXES",

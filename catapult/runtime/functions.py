@@ -1,11 +1,11 @@
 """The exported CasADi Functions, loaded from ``generated/`` (written by ``catapult derive``), compiled.
 
-Function names, inputs and outputs are the contract's (:data:`contract.model.FUNCTIONS`); ``MANIFEST.json``
+Function names, inputs and outputs are the contract's (:data:`catapult.contract.model.FUNCTIONS`); ``MANIFEST.json``
 records the layouts the artifacts were written for, :func:`layouts` reads them back, and :func:`load`
 refuses artifacts written for other layouts than the contract's. Nothing here imports SymPy.
 
 :func:`load` returns the compiled Function by default: the shipped C library ``generated/c/catapult_model.c``
-built once into the compiled-function cache (:mod:`catapult.compiled`) and loaded with
+built once into the compiled-function cache (:mod:`catapult.runtime.compiled`) and loaded with
 :func:`casadi.external`; ``compiled=False`` returns the serialised SX Function, evaluated by CasADi's virtual
 machine, which can also be called with symbolic (SX or MX) arguments to build new expressions. Without a C
 compiler both are the SX Function (with one warning).
@@ -25,11 +25,10 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from contract.layout import Layout
-from contract.model import FUNCTION_NAMES, FUNCTIONS
-
-from . import compiled as _compiled
-from .errors import ArtifactError
+from catapult.contract.layout import Layout
+from catapult.contract.model import FUNCTION_NAMES, FUNCTIONS
+from catapult.errors import ArtifactError
+from catapult.runtime import compiled as _compiled
 
 __all__ = ["FUNCTION_NAMES", "Batch", "evaluate_batch", "generated_dir", "layouts", "load", "load_library",
            "manifest", "symbolic"]
@@ -41,11 +40,12 @@ def generated_dir() -> Path:
     In a source checkout (and an editable install) that is the repository's ``generated/``; in an installed
     wheel, the package data ``catapult.generated``.
     """
-    checkout = Path(__file__).resolve().parents[1] / "generated"
+    package = Path(__file__).resolve().parents[1]  # catapult/
+    checkout = package.parent / "generated"
     if (checkout / "MANIFEST.json").is_file():
         return checkout
     # catapult.generated has no __init__.py: resources.files() would give a MultiplexedPath, not a folder.
-    return Path(__file__).resolve().parent / "generated"
+    return package / "generated"
 
 
 @cache
@@ -69,7 +69,7 @@ def load(name: str, *, compiled: bool | None = None) -> ca.Function:
         One of :data:`FUNCTION_NAMES`.
     compiled : bool, optional
         True (the default unless ``CATAPULT_COMPILE=0``): the Function from the shipped C library, built
-        on first use into the compiled-function cache (:mod:`catapult.compiled`); numeric arguments only.
+        on first use into the compiled-function cache (:mod:`catapult.runtime.compiled`); numeric arguments only.
         False: the serialised SX Function from ``generated/NAME.casadi`` (CasADi's virtual machine), which
         also takes symbolic arguments.
 
@@ -131,8 +131,8 @@ def layouts() -> dict[str, Layout]:
 
 def _check_layouts() -> None:
     """Raise ``ValueError`` when ``generated/`` was written for other layouts than the contract's."""
-    from contract.model import FUNCTIONS, MASS, STATE, WRENCH
-    from contract.schema import P
+    from catapult.contract.model import FUNCTIONS, MASS, STATE, WRENCH
+    from catapult.contract.schema import P
 
     expected = {"x": STATE, "p": P, "wrench": WRENCH, "mass": MASS}
     expected |= {f"u.{n}": layout for n, sig in FUNCTIONS.items() for layout in sig.inputs if layout.name == "u"}
@@ -151,7 +151,7 @@ def _check_signature(function: ca.Function, where: Path) -> ca.Function:
                          for i in range(function.n_out())]}
     expected = FUNCTIONS[function.name()].record()
     if found != expected:
-        raise ArtifactError(f"{where}: signature {found}: expected {expected} (contract.model.FUNCTIONS): "
+        raise ArtifactError(f"{where}: signature {found}: expected {expected} (catapult.contract.model.FUNCTIONS): "
                          "run `catapult derive`")
     return function
 
@@ -171,12 +171,12 @@ def load_library(cache_dir: str | None = None) -> dict[str, ca.Function]:
 
     The key of the cache entry is the hash of ``generated/c/catapult_model.c`` (with the compiler, its flags
     and the CasADi version), so a new ``catapult derive`` gets a new entry. Without a compiler, or when the
-    C file is missing, the SX Functions (with one :class:`~catapult.compiled.CompileWarning`).
+    C file is missing, the SX Functions (with one :class:`~catapult.runtime.compiled.CompileWarning`).
 
     Parameters
     ----------
     cache_dir : str, optional
-        The cache folder (default: :func:`catapult.compiled.cache_folder`).
+        The cache folder (default: :func:`catapult.runtime.compiled.cache_folder`).
 
     Returns
     -------

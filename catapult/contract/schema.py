@@ -12,7 +12,7 @@ vector ``p`` of every exported function, flattened in that group order and in fi
 :data:`P` is its layout and :data:`P_NAMES` its names ``"group.field"``. The motor and launch groups describe
 the actuator limits and the launch procedure; they are not in ``p``.
 
-``catapult.parameters`` builds its validated dataclasses from these records; the derivation names its
+``catapult.model.parameters`` builds its validated dataclasses from these records; the derivation names its
 parameter symbols after :data:`P_NAMES`. Standard library only.
 """
 
@@ -24,7 +24,7 @@ import textwrap
 from dataclasses import dataclass
 from typing import Any
 
-from .layout import Entry, Layout
+from catapult.contract.layout import Entry, Layout
 
 __all__ = [
     "CART",
@@ -170,7 +170,7 @@ class Group:
     name : str
         The TOML table and the prefix of its names in ``p`` (``"cart"``).
     class_name : str
-        Name of the dataclass ``catapult.parameters`` builds for it (``"Cart"``).
+        Name of the dataclass ``catapult.model.parameters`` builds for it (``"Cart"``).
     description : str
         What the group describes (the first paragraph is its summary line).
     params : tuple of Param
@@ -214,7 +214,7 @@ class Group:
 _ASSUMED_PROTOTYPE = "assumed: laboratory prototype (paper section 2, Fig. 2 gives no dimensions)"
 _LEV_SOURCE_FIT = (
     "fit of catapult/data/levitation_force_vs_gap.csv (Wang & Wang 2017, Table 6.1) by "
-    "catapult.levitation_fit.fit_zfc, rounded to 10 significant digits"
+    "catapult.model.levitation_fit.fit_zfc, rounded to 10 significant digits"
 )
 _UAV_SOURCE = "assumed: generic 2 kg fixed-wing UAV, 1.6 m span (the paper's micro Bell 540 is unidentified)"
 
@@ -485,12 +485,12 @@ UAV = Group(
               source="assumed: 8.6 deg nose up, a steady climb-out at the release speed with the launch thrust"),
         Param("pitch_hold_kp", 0.75, "-", ge=0, le=100,
               doc="Pitch-hold gain: elevator [rad] per rad of pitch above the attitude (0 with kq: neutral controls)",
-              source="designed: catapult.uav_control.design_pitch_hold on the linearised uav_ode (level flight at "
-                     "the release speed): attitude loop at 1.5x the short-period frequency, damping 0.7"),
+              source="designed: catapult.model.uav_control.design_pitch_hold on the linearised uav_ode (level "
+                     "flight at the release speed): attitude loop at 1.5x the short-period frequency, damping 0.7"),
         Param("pitch_hold_kq_s", 0.049, "s", ge=0, le=100,
               doc="Pitch-hold gain: elevator [rad] per rad/s of pitch rate",
-              source="designed: catapult.uav_control.design_pitch_hold on the linearised uav_ode (level flight at "
-                     "the release speed): attitude loop at 1.5x the short-period frequency, damping 0.7"),
+              source="designed: catapult.model.uav_control.design_pitch_hold on the linearised uav_ode (level "
+                     "flight at the release speed): attitude loop at 1.5x the short-period frequency, damping 0.7"),
     ),
 )
 

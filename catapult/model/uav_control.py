@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from catapult.functions import load
-from catapult.parameters import CatapultConfig, model_vector
-from contract.model import STATE, UAV_INPUTS
+from catapult.contract.model import STATE, UAV_INPUTS
+from catapult.model.parameters import CatapultConfig, model_vector
+from catapult.runtime.functions import load
 
 __all__ = ["PitchHoldDesign", "design_pitch_hold", "linearised_uav"]
 

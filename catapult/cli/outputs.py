@@ -22,7 +22,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from .errors import UsageError
+from catapult.errors import UsageError
 
 __all__ = ["MARKER", "check_output_folder", "check_writable_folder", "run_folder"]
 

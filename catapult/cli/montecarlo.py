@@ -25,13 +25,12 @@ import json
 import sys
 from pathlib import Path
 
-from catapult._commands import add_command, add_config_option, add_profile_option
-from catapult._stdio import stdout_to_stderr
+from catapult.cli.arguments import add_command, add_config_option, add_profile_option
+from catapult.cli.terminal import stdout_to_stderr
 from catapult.errors import ExitCode, UsageError
-
-from .montecarlo import SCHEDULER_ENV, run_study
-from .sampling import Sampling
-from .uncertainty import load_study
+from catapult.studies.montecarlo import SCHEDULER_ENV, run_study
+from catapult.studies.sampling import Sampling
+from catapult.studies.uncertainty import load_study
 
 __all__ = ["register", "run"]
 

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from catapult.parameters import CatapultConfig
+from catapult.model.parameters import CatapultConfig
 
 __all__ = ["PointMassLaunch", "distance_to_reach", "reachable_speed_bound"]
 

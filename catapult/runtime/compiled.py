@@ -72,7 +72,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from contract.atomic import write_text_atomic
+from catapult.contract.atomic import write_text_atomic
 
 __all__ = [
     "DEFAULT_FLAGS", "CompileWarning", "Compiler", "cache_folder", "compilation_enabled", "compile_c_source",

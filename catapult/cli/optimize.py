@@ -16,7 +16,7 @@ solved on Dask, one per task (:func:`catapult.studies.sweeps.sweep_on_dask`).
 Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
 ``catapult simulate --profile``), ``summary.json`` and the figures ``launch_time`` and ``launch_position``
 (PNG and SVG); a sweep writes ``sweep.json``, ``sweep.txt`` and the figure ``sweep``. The folder holds exactly
-one run (staged, then moved into place, :mod:`catapult._outputs`); it is checked before anything is solved.
+one run (staged, then moved into place, :mod:`catapult.cli.outputs`); it is checked before anything is solved.
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every point solved); 1 the target is
 above the reachable bound, the solver failed, or a point of a sweep was not solved (the table says why); 2 bad
@@ -37,19 +37,25 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from catapult._commands import add_command, add_config_option, add_progress_option
-from catapult._outputs import check_output_folder, run_folder
-from catapult._stdio import Progress, format_value, raise_if_interrupted, stdout_to_stderr
+from catapult.cli.arguments import add_command, add_config_option, add_progress_option
+from catapult.cli.outputs import check_output_folder, run_folder
+from catapult.cli.terminal import Progress, format_value, raise_if_interrupted, stdout_to_stderr
+from catapult.contract.atomic import write_text_atomic
 from catapult.errors import ExitCode, UsageError
-from catapult.parameters import CatapultConfig, load_config
-from contract.atomic import write_text_atomic
-
-from .errors import InfeasibleTarget, ProblemError
-from .optimizer import DEFAULT_N, check_target
-from .problem import DEFAULT_MAX_GAP_M, DEFAULT_MIN_GAP_M, DEFAULT_OBJECTIVE, LaunchProblem, Objective, ReleasePosition
-from .progress import reporting_iterations
-from .solver import Solver, SolverChoice
-from .transcription import TranscriptionChoice
+from catapult.model.parameters import CatapultConfig, load_config
+from catapult.optimal_control.errors import InfeasibleTarget, ProblemError
+from catapult.optimal_control.optimizer import DEFAULT_N, check_target
+from catapult.optimal_control.problem import (
+    DEFAULT_MAX_GAP_M,
+    DEFAULT_MIN_GAP_M,
+    DEFAULT_OBJECTIVE,
+    LaunchProblem,
+    Objective,
+    ReleasePosition,
+)
+from catapult.optimal_control.progress import reporting_iterations
+from catapult.optimal_control.solver import Solver, SolverChoice
+from catapult.optimal_control.transcription import TranscriptionChoice
 
 __all__ = ["MAX_N", "main", "parse_objective", "register", "run"]
 
@@ -212,7 +218,7 @@ def _check_size(args: argparse.Namespace) -> None:
     """Refuse a ``-N`` above :data:`MAX_N`, with an estimate of the problem's size (before building anything)."""
     if args.N <= MAX_N:
         return
-    from .nlp import LaunchNLP
+    from catapult.optimal_control.nlp import LaunchNLP
 
     reference = min(100, MAX_N)
     transcription = TranscriptionChoice(args.transcription).make(reference, degree=args.degree)
@@ -229,7 +235,7 @@ def _relocated(paths: Sequence[Path], stage: Path, out: Path) -> list[str]:
 
 def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, progress: Progress
               ) -> tuple[int, dict[str, Any]]:
-    from .optimizer import LaunchOptimizer
+    from catapult.optimal_control.optimizer import LaunchOptimizer
 
     try:
         check_target(problem)
@@ -254,7 +260,7 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
                 "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
                 "release_time_s": check.release_time_s, "min_gap_m": check.min_gap_m, "outcome": check.outcome}
         if not args.no_figures:
-            from .plots import save_launch_figures
+            from catapult.optimal_control.plots import save_launch_figures
 
             progress("drawing the figures")
             written += save_launch_figures(result, stage)
@@ -266,7 +272,7 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
 
 def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, progress: Progress
            ) -> tuple[int, dict[str, Any]]:
-    from .sweep import SweepPoint, parse_sweep_spec, sweep
+    from catapult.optimal_control.sweep import SweepPoint, parse_sweep_spec, sweep
 
     spec = parse_sweep_spec(args.sweep)
     if "target_speeds" not in spec:
@@ -300,7 +306,7 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
         reply = result.to_dict()
         files = [stage / "sweep.txt", stage / "sweep.json"]
         if not args.no_figures:
-            from .plots import save_figure, sweep_figure
+            from catapult.optimal_control.plots import save_figure, sweep_figure
 
             files += save_figure(sweep_figure(result, problem.config.uav.max_longitudinal_accel_g), stage / "sweep")
         reply["files"] = _relocated(files, stage, out)
@@ -365,7 +371,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``catapult optimize`` on its own (``python -m catapult.optimal_control.cli ...``); returns the exit code.
+    """``catapult optimize`` on its own (``python -m catapult.cli.optimize ...``); returns the exit code.
 
     Parameters
     ----------

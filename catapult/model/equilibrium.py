@@ -35,13 +35,11 @@ from functools import cache, lru_cache
 import casadi as ca
 import numpy as np
 
-from catapult import levitation_fit
-from catapult.functions import load
-from catapult.parameters import CatapultConfig, default_config, model_vector
-from contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
-from contract.schema import P
-
-from .functions import symbolic
+from catapult.contract.model import REST_RESIDUALS, REST_UNKNOWNS, STATE
+from catapult.contract.schema import P
+from catapult.model import levitation_fit
+from catapult.model.parameters import CatapultConfig, default_config, model_vector
+from catapult.runtime.functions import load, symbolic
 
 __all__ = [
     "Equilibrium",
@@ -53,8 +51,8 @@ __all__ = [
     "static_equilibrium",
 ]
 
-#: The states solved for and the states whose rates vanish at rest (:data:`contract.model.REST_UNKNOWNS`,
-#: :data:`contract.model.REST_RESIDUALS`), as positions in the state; held by the motor, ``Udot`` vanishes
+#: The states solved for and the states whose rates vanish at rest (:data:`catapult.contract.model.REST_UNKNOWNS`,
+#: :data:`catapult.contract.model.REST_RESIDUALS`), as positions in the state; held by the motor, ``Udot`` vanishes
 #: too and the motor's thrust is the sixth unknown.
 _FREE = tuple(STATE.index(n) for n in REST_UNKNOWNS)
 _FREE_RESIDUAL = tuple(STATE.index(n) for n in REST_RESIDUALS)
@@ -231,7 +229,7 @@ def _zero_gap_capacity(p: np.ndarray) -> tuple[float, float]:
     """Largest vertical and lateral forces of the four containers together [N], both at zero gap.
 
     Vertical: on the centre line. Lateral: at the offset ``2 lam / sqrt(c_lat)`` where the guidance force
-    of the law (:mod:`catapult.levitation_fit`) peaks.
+    of the law (:mod:`catapult.model.levitation_fit`) peaks.
     """
     def v(name: str) -> float:
         return float(p[P.index(f"levitation.{name}")])
