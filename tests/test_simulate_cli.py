@@ -258,7 +258,7 @@ def test_an_integrator_failure_exits_1_with_its_status(monkeypatch: pytest.Monke
     # DESIGN's exit codes: a failure during the run (here the integrator's, as SimulationError) is exit 1 with
     # the failure's own message on stderr and in the JSON reply, never a traceback nor exit 2.
     from catapult.simulate import SimulationError
-    from catapult.simulate import cli as simulate_cli
+    from catapult.cli import simulate as simulate_cli
 
     def failing(*args: object, **kwargs: object) -> None:
         raise SimulationError("cvodes failed in the attached phase: CV_CONV_FAILURE", phase="attached",

@@ -23,7 +23,13 @@ __all__ = ["register", "run"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add ``catapult demo`` to ``subparsers``; returns its parser."""
+    """Add ``catapult demo`` to ``subparsers``; returns its parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-commands of ``catapult`` (:func:`catapult.cli.main.build_parser`).
+    """
     demo = add_command(subparsers, "demo", "the main job: derivation check, default launch, optimised launch",
                        "Check the derivation against the paper, simulate the default launch, optimise the thrust "
                        "profile for its release speed and simulate the optimum.", run)

@@ -26,7 +26,13 @@ __all__ = ["prebuild_model_library", "register", "run"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    """Add ``catapult derive`` to ``subparsers``; returns its parser."""
+    """Add ``catapult derive`` to ``subparsers``; returns its parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The sub-commands of ``catapult`` (:func:`catapult.cli.main.build_parser`).
+    """
     d = add_command(subparsers, "derive", "derive the equations with SymPy, check them against the paper, export them",
                     "Derive the equations of motion (paper sections 4-7) with SymPy, compare them with the paper's "
                     "printed matrices, and export the CasADi functions and the C library.", run)
