@@ -332,7 +332,7 @@ FLOORS: tuple[tuple[str, ...], ...] = (
 def floor_of(module: str) -> int:
     """The floor of ``module`` (its longest prefix among :data:`FLOORS`)."""
     best = max((len(prefix), level) for level, prefixes in enumerate(FLOORS) for prefix in prefixes
-               if module == prefix or module.startswith(prefix + ".") and prefix != "catapult")
+               if module == prefix or (module.startswith(prefix + ".") and prefix != "catapult"))
     return best[1]
 
 

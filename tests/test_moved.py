@@ -42,8 +42,8 @@ def test_every_old_path_is_the_new_module_with_a_deprecation_warning() -> None:
 
 def test_from_catapult_import_an_old_module_name() -> None:
     # ``from catapult import functions, parameters``: the form the README used; both are the new modules.
-    done = subprocess.run([sys.executable, "-W", "ignore::DeprecationWarning", "-c",
-                           "from catapult import functions, parameters; print(functions.__name__, parameters.__name__)"],
+    code = "from catapult import functions, parameters; print(functions.__name__, parameters.__name__)"
+    done = subprocess.run([sys.executable, "-W", "ignore::DeprecationWarning", "-c", code],
                           cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.split() == ["catapult.runtime.functions", "catapult.model.parameters"]

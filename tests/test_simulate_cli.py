@@ -257,8 +257,8 @@ def test_an_integrator_failure_exits_1_with_its_status(monkeypatch: pytest.Monke
                                                        capsys: pytest.CaptureFixture[str]) -> None:
     # DESIGN's exit codes: a failure during the run (here the integrator's, as SimulationError) is exit 1 with
     # the failure's own message on stderr and in the JSON reply, never a traceback nor exit 2.
-    from catapult.simulate import SimulationError
     from catapult.cli import simulate as simulate_cli
+    from catapult.simulate import SimulationError
 
     def failing(*args: object, **kwargs: object) -> None:
         raise SimulationError("cvodes failed in the attached phase: CV_CONV_FAILURE", phase="attached",
