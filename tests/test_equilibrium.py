@@ -142,3 +142,22 @@ def test_bank_without_lateral_guidance_is_reported_with_the_numbers() -> None:
     with pytest.raises(LevitationImpossible, match=r"0 N lateral.*5\.874\d* N lateral") as err:
         rest_equilibrium(config)
     assert err.value.field == "track.base_bank_rad"
+
+
+@pytest.mark.parametrize("bank", [0.0, 2.0])
+def test_holding_thrust_on_a_level_base_is_zero_exactly(bank: float) -> None:
+    # Along a level track no load has an along-track component at rest (statics above), so the holding thrust
+    # is 0; the model's rounding (about 1e-21 N before) is below the solve's resolution and reported as 0.0,
+    # the value an optimiser's "thrust starts at zero" bound fixes exactly.
+    eq = rest_equilibrium(_inclined(0.0, bank))
+    assert eq.u[0] == 0.0
+    assert abs(eq.along_track_accel) <= TOL
+
+
+@pytest.mark.parametrize("inclination", [-1.0, 0.001, 3.0])
+def test_holding_thrust_on_an_incline_is_the_along_track_weight(inclination: float) -> None:
+    # The resolution rule leaves a real holding thrust alone, down to the thousandth of a degree: m g sin.
+    config = _inclined(inclination, 0.0)
+    mass = config.cart.mass_kg + config.uav.mass_kg
+    expected = mass * config.environment.gravity_mps2 * math.sin(math.radians(inclination))
+    assert rest_equilibrium(config).u[0] == pytest.approx(expected, rel=1e-9)

@@ -274,7 +274,7 @@ def _equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray, held: bool, z_g
     state = _state(newton.y, p)
     u_eq = np.array(u, dtype=float)
     if held:
-        u_eq[0] = newton.y[-1]
+        u_eq[0] = _holding_thrust(ode, state, u_eq, p, float(newton.y[-1]), tol)
     gaps = None
     if outputs is not None:
         gaps = np.array(outputs.call({"x": state, "u": u_eq, "p": p})["gaps"]).ravel()
@@ -303,6 +303,22 @@ def _equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray, held: bool, z_g
                                    f"{detail}")
     udot = float(np.array(ode(state, u_eq, p)).ravel()[STATE.index("U")])
     return Equilibrium(state, newton.residual, udot, u_eq, iterations, gaps)
+
+
+def _holding_thrust(ode: ca.Function, state: np.ndarray, u: np.ndarray, p: np.ndarray, thrust_N: float,
+                    tol: float) -> float:
+    """Newton's holding thrust [N], or exactly 0 when it is below the solve's resolution.
+
+    The along-track acceleration is affine in the motor thrust, ``Udot = Udot(0) + F / m``; a thrust whose
+    acceleration ``|F| / m`` is within ``tol`` of zero is the model's rounding (about 1e-21 N on a level base,
+    where the holding thrust is 0 by the symmetry of the loads along the track), not a load, and is returned
+    as 0.0.
+    """
+    rate = np.array([1.0 if k == 0 else 0.0 for k in range(len(u))])
+    column = STATE.index("U")
+    per_newton = abs(float(np.array(ode(state, u + rate, p)).ravel()[column])
+                     - float(np.array(ode(state, u, p)).ravel()[column]))
+    return 0.0 if abs(thrust_N) * per_newton <= tol else thrust_N
 
 
 def static_equilibrium(ode: ca.Function, p: np.ndarray, u: np.ndarray | None = None, *,
@@ -362,7 +378,8 @@ def held_equilibrium(ode: ca.Function, p: np.ndarray, u_rest: np.ndarray | None 
     Returns
     -------
     Equilibrium
-        ``u[0]`` is the holding thrust; ``along_track_accel`` is within ``tol`` of zero.
+        ``u[0]`` is the holding thrust (exactly 0.0 when its along-track acceleration is within ``tol``: on a
+        level base); ``along_track_accel`` is within ``tol`` of zero.
 
     Raises
     ------

@@ -681,8 +681,8 @@ class LaunchNLP:
         lbx[self.idx_pz[0, _X]] = ubx[self.idx_pz[0, _X]] = rest
         force = np.concatenate([self.idx_pz[:, _F], self.idx_ph[..., _F].ravel()])
         lbx[force], ubx[force] = 0.0, lim.max_force_N
-        if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (0 N on a level base,
-            # where Newton leaves ~1e-21 N of rounding: clipped into the thrust's own bounds)
+        if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (exactly 0 N on a level
+            # base, rest_equilibrium; a negative one, downhill, clipped into the thrust's own bounds)
             lbx[self.idx_pz[0, _F]] = ubx[self.idx_pz[0, _F]] = np.clip(rest_eq.u[CART_INPUTS.index("F_motor")], 0.0,
                                                                     lim.max_force_N)
         durations = np.concatenate([self.idx_pg[:, _PG_DURATION], self.idx_bg[:, _BG_DURATION], self.idx_Tb])
