@@ -99,7 +99,7 @@ class BareSegments:
             for run in series.runs:
                 duration = float(run.t[-1] - run.t[0])
                 steps = max(1, round(duration / dt))
-                p = np.concatenate([[run.t[0], duration], run.q])
+                p = np.concatenate([[run.t[0], duration], run.launch_vector])
                 self.calls.append((run.model.integrator, steps, np.array(run.x[0]), p, np.array(run.x[-1])))
         self.functions = {grid: [integrator.bare(steps if grid else 1) for integrator, steps, *_ in self.calls]
                           for grid in (False, True)}
@@ -140,7 +140,7 @@ class CompiledScipyLaunch:
     def __init__(self, result) -> None:
         from catapult.runtime.functions import load
 
-        self.q = result.attached.runs[0].q
+        self.q = result.attached.runs[0].launch_vector
         self.models = {"pair": result.attached.runs[0].model, "cart": result.cart.runs[0].model,
                        "uav": result.uav.runs[0].model}
         self.rhs = {k: BufferedCall(m.rhs) for k, m in self.models.items()}

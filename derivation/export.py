@@ -154,9 +154,9 @@ def build_functions() -> dict[str, ca.Function]:
     """Build every exported CasADi Function from the derivation (no files written)."""
     p_syms = _p_symbols()
     p_sx = ca.SX.sym("p", len(p_syms))
-    wrench, mass = ca.SX.sym("wrench", 6), ca.SX.sym("mass", 10)
+    wrench, mass = ca.SX.sym("wrench", contract_model.WRENCH.size), ca.SX.sym("mass", contract_model.MASS.size)
     fns = {"rigid_body_accel": _rigid_body_accel()}
-    x = ca.SX.sym("x", 12)
+    x = ca.SX.sym("x", contract_model.STATE.size)
     # No p here: the rigid body's angles are taken relative to a level base (m = f).
     kin = kinematics.state_derivative_kinematics().xreplace({THETA_MF: 0, PHI_MF: 0})
     kin_sx = ca.vertcat(*translate(kin, dict(zip(STATE, ca.vertsplit(x), strict=True))))
@@ -178,7 +178,7 @@ def build_functions() -> dict[str, ca.Function]:
     _check_symbols("uav_pitch_hold", [sp.Matrix([hold])], set(mapping))
     delta_e = ca.vertcat(*translate(sp.Matrix([hold]), mapping))
     fns["uav_pitch_hold"] = ca.Function("uav_pitch_hold", [x, p_sx], [delta_e], ["x", "p"], ["delta_e"])
-    xs, us = ca.SX.sym("x", 12), ca.SX.sym("u", 2)
+    xs, us = ca.SX.sym("x", contract_model.STATE.size), ca.SX.sym("u", contract_model.CART_INPUTS.size)
     xdot = cart_ode(xs, us, p_sx)
     fns["cart_ode_jac_x"] = ca.Function("cart_ode_jac_x", [xs, us, p_sx], [ca.jacobian(xdot, xs)],
                                         ["x", "u", "p"], ["dxdot_dx"])

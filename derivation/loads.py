@@ -24,6 +24,7 @@ from functools import cache
 import sympy as sp
 
 from catapult.contract.model import CONTAINERS as CONTAINER_RECORDS
+from catapult.contract.model import MASS as MASS_LAYOUT
 from derivation import levitation
 from derivation.frames import elementary, rotation_m_f, rotation_s_f, rotation_s_m
 from derivation.newton_euler import bias, mass_matrix
@@ -70,13 +71,16 @@ def _p(group: str, *names: str) -> list[sp.Symbol]:
 
 
 def _mass_vector(m: sp.Expr, s: sp.Matrix, inertia: sp.Matrix) -> sp.Matrix:
-    """10-vector of mass properties (DESIGN order) from mass, static moments and the inertia tensor."""
-    return sp.Matrix([m, *s, inertia[0, 0], inertia[1, 1], inertia[2, 2], -inertia[0, 1], -inertia[0, 2],
-                      -inertia[1, 2]])
+    """10-vector of mass properties (order of :data:`catapult.contract.model.MASS`) from mass, static moments
+    and the inertia tensor (the products with the sign convention of (6.4))."""
+    values = {"m": m, "S_x": s[0], "S_y": s[1], "S_z": s[2], "I_x": inertia[0, 0], "I_y": inertia[1, 1],
+              "I_z": inertia[2, 2], "I_xy": -inertia[0, 1], "I_xz": -inertia[0, 2], "I_yz": -inertia[1, 2]}
+    return sp.Matrix([values[n] for n in MASS_LAYOUT.names])
 
 
 def _tensor(ixx: sp.Expr, iyy: sp.Expr, izz: sp.Expr, ixy: sp.Expr, ixz: sp.Expr, iyz: sp.Expr) -> sp.Matrix:
-    return inertia_tensor(sp.Matrix([0, 0, 0, 0, ixx, iyy, izz, ixy, ixz, iyz]))
+    moments = {"I_x": ixx, "I_y": iyy, "I_z": izz, "I_xy": ixy, "I_xz": ixz, "I_yz": iyz}
+    return inertia_tensor(sp.Matrix([moments.get(n, 0) for n in MASS_LAYOUT.names]))
 
 
 def _parallel_axis(m: sp.Expr, r: sp.Matrix) -> sp.Matrix:

@@ -43,7 +43,10 @@ __all__ = [
 
 #: Position of the pole in frame f [m]; quasi-Euler angles of s relative to m [rad] (roll, pitch, yaw);
 #: body-frame velocities (5.2), (5.3): one real symbol per entry of the contract's state layout.
-x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R = STATE_LAYOUT.sympy_symbols()
+_STATE_SYMBOLS = dict(zip(STATE_LAYOUT.names, STATE_LAYOUT.sympy_symbols(), strict=True))
+x_f, y_f, z_f = (_STATE_SYMBOLS[n] for n in ("x_f", "y_f", "z_f"))
+phi, theta, psi = (_STATE_SYMBOLS[n] for n in ("phi", "theta", "psi"))
+U, V, W, P, Q, R = (_STATE_SYMBOLS[n] for n in ("U", "V", "W", "P", "Q", "R"))
 
 POSITION = sp.Matrix([x_f, y_f, z_f])
 ANGLES = sp.Matrix([phi, theta, psi])
@@ -62,12 +65,12 @@ def mass_symbols(suffix: str = "") -> sp.Matrix:
     suffix : str
         Appended to every name (for example ``"_B"`` for the UAV), so several bodies can coexist.
     """
-    syms = [sp.Symbol(n + suffix, real=True) for n in MASS_LAYOUT.flat_names]
-    syms[0] = sp.Symbol("m" + suffix, positive=True)
-    return sp.Matrix(syms)
+    # The mass is positive, the moments and products real.
+    return sp.Matrix([sp.Symbol(n + suffix, positive=True) if n == "m" else sp.Symbol(n + suffix, real=True)
+                      for n in MASS_LAYOUT.flat_names])
 
 
-#: Mass properties of the body about its pole, order of DESIGN.md.
+#: Mass properties of the body about its pole, in the order of :data:`catapult.contract.model.MASS`.
 MASS = mass_symbols()
 
 
@@ -90,7 +93,7 @@ def static_moment(mass: sp.Matrix) -> sp.Matrix:
     mass : sympy.Matrix
         The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
     """
-    return sp.Matrix(mass[1:4])
+    return sp.Matrix(mass[MASS_LAYOUT.span("S_x", "S_z")])
 
 
 def inertia_tensor(mass: sp.Matrix) -> sp.Matrix:
@@ -101,5 +104,5 @@ def inertia_tensor(mass: sp.Matrix) -> sp.Matrix:
     mass : sympy.Matrix
         The 10 mass properties ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` about the pole.
     """
-    ix, iy, iz, ixy, ixz, iyz = mass[4:10]
+    ix, iy, iz, ixy, ixz, iyz = (mass[MASS_LAYOUT.index(n)] for n in ("I_x", "I_y", "I_z", "I_xy", "I_xz", "I_yz"))
     return sp.Matrix([[ix, -ixy, -ixz], [-ixy, iy, -iyz], [-ixz, -iyz, iz]])

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from catapult.optimal_control.layouts import POWERED_Z, decision_layout
-from catapult.optimal_control.problem import NLP_Q, Q_NAMES, LaunchProblem, Objective
+from catapult.optimal_control.problem import PROBLEM_VECTOR, LaunchProblem, Objective
 
 
 @pytest.mark.parametrize(("n", "nb", "nh", "nhb", "braking"), [(5, 3, 0, 0, True), (4, 2, 3, 2, True),
@@ -44,7 +44,7 @@ def test_positions_follow_the_stage_table() -> None:
 def test_parameters_are_packed_by_name() -> None:
     problem = LaunchProblem(objective={Objective.PEAK_ACCELERATION: 2.5})
     q = problem.parameters()
-    assert q.size == len(Q_NAMES) == NLP_Q.size
-    assert q[NLP_Q.index("cart.mass_kg")] == problem.config.cart.mass_kg
-    assert q[NLP_Q.index("motor.copper_loss_WpN2")] == problem.config.motor.copper_loss_WpN2
-    assert q[NLP_Q.index(f"weight.{Objective.PEAK_ACCELERATION.value}")] == 2.5
+    assert q.size == len(PROBLEM_VECTOR.names) == PROBLEM_VECTOR.size
+    assert q[PROBLEM_VECTOR.index("cart.mass_kg")] == problem.config.cart.mass_kg
+    assert q[PROBLEM_VECTOR.index("motor.copper_loss_WpN2")] == problem.config.motor.copper_loss_WpN2
+    assert q[PROBLEM_VECTOR.index(f"weight.{Objective.PEAK_ACCELERATION.value}")] == 2.5

@@ -18,7 +18,7 @@ from catapult.optimal_control import (
     Solver,
     TranscriptionChoice,
 )
-from catapult.optimal_control.problem import Q_NAMES
+from catapult.optimal_control.problem import PROBLEM_VECTOR
 
 
 @pytest.mark.parametrize(("changes", "field"), [
@@ -59,8 +59,8 @@ def test_defaults_and_parameter_vector() -> None:
     assert problem.objective == DEFAULT_OBJECTIVE
     assert problem.target == problem.config.launch.release_speed_mps
     q = problem.parameters()
-    assert q.shape == (len(Q_NAMES),) and list(Q_NAMES[: len(P_NAMES)]) == list(P_NAMES)
-    assert q[Q_NAMES.index("weight.peak_acceleration")] == 1.0
+    assert q.shape == (len(PROBLEM_VECTOR.names),) and list(PROBLEM_VECTOR.names[: len(P_NAMES)]) == list(P_NAMES)
+    assert q[PROBLEM_VECTOR.names.index("weight.peak_acceleration")] == 1.0
     heavier = LaunchProblem(with_values(problem.config, {"uav.mass_kg": 3.0}))
     assert heavier.parameters()[P_NAMES.index("uav.mass_kg")] == 3.0  # the UAV mass is an NLP parameter
 

@@ -324,13 +324,13 @@ def test_launch_vector_is_the_layout_packed_by_name() -> None:
     # Reference: the launch-vector layout packing {name: value} (names checked one by one), against the
     # concatenation of p and the launch values that launch_vector does without names.
     from catapult.model.parameters import P_NAMES, model_vector
-    from catapult.simulate.thrust import LAUNCH_NAMES, LAUNCH_Q, launch_vector
+    from catapult.simulate.thrust import LAUNCH_NAMES, LAUNCH_VECTOR, launch_vector
 
     config = with_values(CatapultConfig(), {"launch.brake_force_N": 123.0, "cart.mass_kg": 4.5})
     q = launch_vector(config, acceleration_mps2=7.0, uav_thrust_N=3.0)
     values = {name: float(getattr(getattr(config, name.split(".")[0]), name.split(".")[1])) for name in LAUNCH_NAMES}
     values.update({"launch.acceleration_mps2": 7.0, "launch.uav_thrust_N": 3.0})
-    expected = LAUNCH_Q.pack({**dict(zip(P_NAMES, model_vector(config), strict=True)), **values})
+    expected = LAUNCH_VECTOR.pack({**dict(zip(P_NAMES, model_vector(config), strict=True)), **values})
     assert q.tolist() == expected
 
 
@@ -340,7 +340,7 @@ def test_a_launch_vector_changed_in_place_reaches_every_function() -> None:
     from catapult.simulate.engine import run_segment
     from catapult.simulate.integrators import IntegratorSettings
     from catapult.simulate.segments import SegmentKind, segment_model
-    from catapult.simulate.thrust import LAUNCH_Q, ConstantAcceleration, launch_vector
+    from catapult.simulate.thrust import LAUNCH_VECTOR, ConstantAcceleration, launch_vector
 
     config = CatapultConfig()
     model = segment_model(SegmentKind.PAIR_POWERED, ConstantAcceleration(), None, config.launch.release,
@@ -348,7 +348,7 @@ def test_a_launch_vector_changed_in_place_reaches_every_function() -> None:
     q = launch_vector(config, acceleration_mps2=10.0, uav_thrust_N=0.0)
     x0 = initial_state(config)
     run_segment(model, q, 0.0, x0, t_limit=0.02, dt=1e-3, xtol=1e-9)
-    q[LAUNCH_Q.index("launch.acceleration_mps2")] = 15.0
+    q[LAUNCH_VECTOR.index("launch.acceleration_mps2")] = 15.0
     edited = run_segment(model, q, 0.0, x0, t_limit=0.02, dt=1e-3, xtol=1e-9)
     fresh = run_segment(model, q.copy(), 0.0, x0, t_limit=0.02, dt=1e-3, xtol=1e-9)
     np.testing.assert_array_equal(edited.monitor, fresh.monitor)

@@ -90,7 +90,7 @@ def test_derived_channels_match_the_channel_table_and_unknown_names_are_named() 
     # the derived channels are evaluated over the samples on request, not by the monitor during the run.
     result = simulate_launch()
     run = result.attached.runs[0]
-    table = run.model.channel_table(run.t, run.x, run.q)
+    table = run.model.channel_table(run.t, run.x, run.launch_vector)
     for name in run.model.derived_names:
         column = table[:, run.model.channel_names.index(name)]
         np.testing.assert_allclose(run.monitored(name), column, rtol=1e-13, atol=1e-12, err_msg=name)
@@ -105,8 +105,8 @@ def test_channel_table_by_blocks_matches_point_calls(count: int) -> None:
     # the table goes through a compiled block of `chunk_steps` points, the last one padded.
     run = simulate_launch().attached.runs[0]
     times, states = run.t[:count], run.x[:count]
-    table = run.model.channel_table(times, states, run.q)
-    expected = np.vstack([np.array(run.model.channels(t, x, run.q)).ravel()
+    table = run.model.channel_table(times, states, run.launch_vector)
+    expected = np.vstack([np.array(run.model.channels(t, x, run.launch_vector)).ravel()
                           for t, x in zip(times, states, strict=True)])
     assert table.shape == (count, len(run.model.channel_names))
     np.testing.assert_allclose(table, expected, rtol=1e-14, atol=1e-14)
@@ -122,7 +122,7 @@ def test_channel_tables_read_from_two_threads_are_correct() -> None:
     assert runs[0].model is runs[1].model
 
     def read(k: int) -> np.ndarray:
-        return runs[k].model.channel_table(runs[k].t, runs[k].x, runs[k].q)
+        return runs[k].model.channel_table(runs[k].t, runs[k].x, runs[k].launch_vector)
 
     expected = [read(k) for k in (0, 1)]
     assert _wrong_in_two_threads(read, expected, 40, np.array_equal) == []

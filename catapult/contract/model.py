@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 
 from catapult.contract.layout import Entry, Layout
-from catapult.contract.schema import P
+from catapult.contract.schema import STANDARD_GRAVITY_MPS2, P
 
 __all__ = [
     "CARTESIAN_AXES",
@@ -104,8 +104,6 @@ CARTESIAN_AXES: tuple[str, ...] = ("x", "y", "z")
 #: (89.9 deg): ``derivation.kinematics.check_pitch`` refuses it, the simulator stops a run that reaches it.
 PITCH_LIMIT_RAD = math.radians(89.9)
 
-#: Standard gravity [m/s^2] (3rd CGPM 1901, ISO 80000-3): the unit "g" of acceleration limits and peaks.
-STANDARD_GRAVITY_MPS2 = 9.80665
 
 
 @dataclass(frozen=True)

@@ -36,6 +36,7 @@ __all__ = [
     "MOTOR",
     "P_DEFAULTS",
     "P_NAMES",
+    "STANDARD_GRAVITY_MPS2",
     "TRACK",
     "UAV",
     "Group",
@@ -218,11 +219,16 @@ _LEV_SOURCE_FIT = (
 )
 _UAV_SOURCE = "assumed: generic 2 kg fixed-wing UAV, 1.6 m span (the paper's micro Bell 540 is unidentified)"
 
+#: Standard gravity [m/s^2] (3rd CGPM 1901, ISO 80000-3): the default of ``environment.gravity_mps2`` and the
+#: unit "g" of acceleration limits and peaks (:data:`catapult.contract.model.STANDARD_GRAVITY_MPS2`).
+STANDARD_GRAVITY_MPS2 = 9.80665
+
+
 ENVIRONMENT = Group(
     "environment", "Environment",
     "Environment of the launch (paper section 3: no wind).",
     (
-        Param("gravity_mps2", 9.80665, "m/s^2", gt=0, le=30,
+        Param("gravity_mps2", STANDARD_GRAVITY_MPS2, "m/s^2", gt=0, le=30,
               doc="Gravitational acceleration, along +z_f (section 4)",
               source="standard gravity (3rd CGPM 1901, ISO 80000-3)"),
         Param("air_density_kgpm3", 1.225, "kg/m^3", ge=0, le=2,

@@ -57,7 +57,7 @@ __all__ = [
 _FREE = tuple(STATE.index(n) for n in REST_UNKNOWNS)
 _FREE_RESIDUAL = tuple(STATE.index(n) for n in REST_RESIDUALS)
 _HELD_RESIDUAL = (STATE.index("U"), *_FREE_RESIDUAL)
-_X, _Z = STATE.index("x_f"), STATE.index("z_f")
+_X_F, _Z = STATE.index("x_f"), STATE.index("z_f")
 
 _INCLINATION = P.index("track.base_inclination_rad")
 _BANK = P.index("track.base_bank_rad")
@@ -126,10 +126,10 @@ def _residual_functions(ode: ca.Function, held: bool) -> ca.Function:
     y = ca.SX.sym("y", n_y)
     u = ca.SX.sym("u", ode.size1_in(1))
     p = ca.SX.sym("p", ode.size1_in(2))
-    x = ca.SX.zeros(12)
+    x = ca.SX.zeros(STATE.size)
     for k, i in enumerate(_FREE):
         x[i] = y[k]
-    x[_X] = ca.tan(p[_INCLINATION]) * x[_Z]  # x_m = 0
+    x[_X_F] = ca.tan(p[_INCLINATION]) * x[_Z]  # x_m = 0
     n_u = ode.size1_in(1)
     u_used = (ca.vertcat(y[n_y - 1], *[u[i] for i in range(1, n_u)]) if held else u)
     xdot = ode(x, u_used, p)
@@ -139,9 +139,9 @@ def _residual_functions(ode: ca.Function, held: bool) -> ca.Function:
 
 
 def _state(y: np.ndarray, p: np.ndarray) -> np.ndarray:
-    x = np.zeros(12)
+    x = np.zeros(STATE.size)
     x[list(_FREE)] = y[: len(_FREE)]
-    x[_X] = math.tan(p[_INCLINATION]) * x[_Z]
+    x[_X_F] = math.tan(p[_INCLINATION]) * x[_Z]
     return x
 
 

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from catapult.contract.model import MASS
+
 __all__ = ["MassProperties", "check_mass_properties", "inertia_from_vector", "parallel_axis_term"]
 
 #: Relative tolerance of the symmetry, definiteness and triangle-inequality checks (see the module docstring).
@@ -49,6 +51,11 @@ def parallel_axis_term(mass: float, offset: ArrayLike) -> np.ndarray:
     """
     r = np.asarray(offset, dtype=float)
     return mass * (float(r @ r) * np.eye(3) - np.outer(r, r))
+
+
+#: Positions in the mass-property vector (:data:`catapult.contract.model.MASS`): the mass, the static moments
+#: and the six moments and products of inertia.
+_MASS, _STATIC, _INERTIA = MASS.index("m"), MASS.span("S_x", "S_z"), MASS.span("I_x", "I_yz")
 
 
 def inertia_from_vector(ix: float, iy: float, iz: float, ixy: float, ixz: float, iyz: float) -> np.ndarray:
@@ -202,19 +209,19 @@ class MassProperties:
             Name of the body used in validation messages.
         """
         v = np.asarray(vector, dtype=float)
-        if v.shape != (10,):
-            raise ValueError(f"{name} mass-property vector has shape {v.shape}: expected (10,)")
-        inertia = inertia_from_vector(*v[4:10])
-        check_mass_properties(float(v[0]), v[1:4], inertia, name=name)
-        return cls(float(v[0]), v[1:4], inertia)
+        if v.shape != (MASS.size,):
+            raise ValueError(f"{name} mass-property vector has shape {v.shape}: expected ({MASS.size},)")
+        inertia = inertia_from_vector(*v[_INERTIA])
+        check_mass_properties(float(v[_MASS]), v[_STATIC], inertia, name=name)
+        return cls(float(v[_MASS]), v[_STATIC], inertia)
 
     def to_vector(self) -> np.ndarray:
         """The 10-vector ``[m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]`` (units in the module doc)."""
         i = self.inertia
-        return np.array(
-            [self.mass, *self.static_moment, i[0, 0], i[1, 1], i[2, 2], -i[0, 1], -i[0, 2], -i[1, 2]],
-            dtype=float,
-        )
+        return np.array(MASS.pack({
+            "m": self.mass, **dict(zip(MASS.names[_STATIC], self.static_moment, strict=True)),
+            "I_x": i[0, 0], "I_y": i[1, 1], "I_z": i[2, 2], "I_xy": -i[0, 1], "I_xz": -i[0, 2], "I_yz": -i[1, 2],
+        }), dtype=float)
 
     # -- derived quantities -----------------------------------------------------------------------------
     @property

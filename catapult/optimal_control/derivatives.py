@@ -1,7 +1,7 @@
 """The NLP's derivatives assembled from its stages: constraint Jacobian, objective gradient, Lagrangian Hessian.
 
 Every stage of :class:`~.nlp.LaunchNLP` (a powered interval, the release node, a braking interval, the stop
-node) depends on its own variables ``v = [X, U]`` only, the parameters ``q`` and constants ``c`` (scales,
+node) depends on its own variables ``v = [X, U]`` only, the parameters ``problem_vector`` and constants ``c`` (scales,
 the interval's share of its phase); two neighbouring stages may hold one variable in common (a node's state
 that is the last collocation state before it, :attr:`~.nlp.LaunchNLP.shared_nodes`). Its constraint rows
 ``R(v)`` and its part ``o(v)`` of the objective therefore give the NLP's derivatives block by block:
@@ -48,7 +48,7 @@ STAGE_FLAGS: tuple[str, ...] = ("-O1",)
 
 
 class StageFamily:
-    """The functions of one kind of stage (see the module docstring), all ``(X, U, q, c, ...)``.
+    """The functions of one kind of stage (see the module docstring), all ``(X, U, problem_vector, c, ...)``.
 
     Made by :meth:`build`; the functions are built on first use (or never, when :meth:`compile_all` finds
     their library in the cache).
@@ -58,9 +58,10 @@ class StageFamily:
     name : str
         E.g. ``"powered_stage"``.
     functions : callable
-        Returns ``(fn, jac, grad, hess)``: ``(X, U, q, c) -> (R, o)`` the stage's constraint rows and objective
-        part, ``(X, U, q, c) -> dR/dv`` (sparse), ``(X, U, q, c) -> do/dv`` (dense column) and
-        ``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)`` (sparse).
+        Returns ``(fn, jac, grad, hess)``: ``(X, U, problem_vector, c) -> (R, o)`` the stage's constraint rows and
+        objective part, ``(X, U, problem_vector, c) -> dR/dv`` (sparse), ``(X, U, problem_vector, c) -> do/dv``
+        (dense column) and
+        ``(X, U, problem_vector, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)`` (sparse).
     n_rows, n_vars : int
         Sizes of ``R`` and ``v``.
     key : str
@@ -85,22 +86,22 @@ class StageFamily:
 
     @property
     def fn(self) -> ca.Function:
-        """``(X, U, q, c) -> (R, o)``."""
+        """``(X, U, problem_vector, c) -> (R, o)``."""
         return self._get(0)
 
     @property
     def jac(self) -> ca.Function:
-        """``(X, U, q, c) -> dR/dv``."""
+        """``(X, U, problem_vector, c) -> dR/dv``."""
         return self._get(1)
 
     @property
     def grad(self) -> ca.Function:
-        """``(X, U, q, c) -> do/dv``."""
+        """``(X, U, problem_vector, c) -> do/dv``."""
         return self._get(2)
 
     @property
     def hess(self) -> ca.Function:
-        """``(X, U, q, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)``."""
+        """``(X, U, problem_vector, c, lam_f, mu) -> triu(d^2 (lam_f o + mu' R) / dv^2)``."""
         return self._get(3)
 
     @property
@@ -109,7 +110,7 @@ class StageFamily:
         return [self.name, f"{self.name}_jac", f"{self.name}_grad", f"{self.name}_hess"]
 
     @classmethod
-    def build(cls, name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, c: ca.SX | ca.MX,
+    def build(cls, name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, problem_vector: ca.SX | ca.MX, c: ca.SX | ca.MX,
               rows: ca.SX | ca.MX, objective: ca.SX | ca.MX, *, differentiable: bool = False) -> StageFamily:
         """The family of the stage whose rows and objective part are the expressions given (on CasADi's
         virtual machine; :meth:`compile_all` compiles families).
@@ -118,7 +119,7 @@ class StageFamily:
         ----------
         name : str
             The family's name (its Functions are ``name``, ``name_jac``, ``name_grad``, ``name_hess``).
-        X, U, q, c : casadi.SX or casadi.MX
+        X, U, problem_vector, c : casadi.SX or casadi.MX
             The stage's inputs: state, control (together ``v``, differentiated), parameters and constants.
         rows : casadi.SX or casadi.MX
             ``R(v)``, a column.
@@ -128,12 +129,19 @@ class StageFamily:
             ``fn`` is also differentiated by CasADi (a solver that assembles the NLP's derivatives itself, as
             fatrop's interface does): its Jacobian, reverse derivative and that one's Jacobian are compiled
             with it, and CasADi builds forward derivatives from its sparse Jacobian (``enable_forward``
-            False, ``q`` and ``c`` not differentiated: several times cheaper for the 6-DOF model).
+            False, ``problem_vector`` and ``c`` not differentiated: several times cheaper for the 6-DOF model).
         """
         symbolic = type(X) is ca.SX
-        key = ca.Function(name, [X, U, q, c], [rows, objective]).serialize() if symbolic else ""
-        return cls(name, lambda: _functions(name, X, U, q, c, rows, objective, differentiable), int(rows.numel()),
-                   int(X.numel() + U.numel()), key, symbolic, differentiable)
+        key = ca.Function(name, [X, U, problem_vector, c], [rows, objective]).serialize() if symbolic else ""
+        return cls(
+            name,
+            lambda: _functions(name, X, U, problem_vector, c, rows, objective, differentiable),
+            int(rows.numel()),
+            int(X.numel() + U.numel()),
+            key,
+            symbolic,
+            differentiable,
+        )
 
     @staticmethod
     def compile_all(families: list[StageFamily]) -> list[StageFamily]:
@@ -152,18 +160,33 @@ class StageFamily:
         todo = [f for f in families if f.symbolic]
         # A family CasADi differentiates itself (fatrop) needs fn with its second-order derivatives only. The
         # default arguments bind each family (a closure would see the last one).
-        jobs = [dict(functions=(lambda f=f: [f.fn] if f.differentiable else [f.fn, f.jac, f.grad, f.hess]),
-                     names=f.names[:1] if f.differentiable else f.names, key_payload=[f.key, _RECIPE],
-                     compiled=True, flags=STAGE_FLAGS, second_order=[f.name] if f.differentiable else (),
-                     label=f"the NLP stage {f.name} and its derivatives") for f in todo]
+        jobs = [
+            dict(
+                functions=(lambda f=f: [f.fn] if f.differentiable else [f.fn, f.jac, f.grad, f.hess]),
+                names=f.names[:1] if f.differentiable else f.names,
+                key_payload=[f.key, _RECIPE],
+                compiled=True,
+                flags=STAGE_FLAGS,
+                second_order=[f.name] if f.differentiable else (),
+                label=f"the NLP stage {f.name} and its derivatives",
+            )
+            for f in todo
+        ]
         loaded = compile_many(jobs)
         result = []
         for family in families:
             if family in todo:
                 fns = tuple(loaded[todo.index(family)])
                 if family.differentiable:  # jac, grad and hess are not used: built on demand, uncompiled
-                    result.append(StageFamily(family.name, lambda fn=fns[0], f=family: (fn, f.jac, f.grad, f.hess),
-                                              family.n_rows, family.n_vars, differentiable=True))
+                    result.append(
+                        StageFamily(
+                            family.name,
+                            lambda fn=fns[0], f=family: (fn, f.jac, f.grad, f.hess),
+                            family.n_rows,
+                            family.n_vars,
+                            differentiable=True,
+                        )
+                    )
                 else:
                     result.append(StageFamily(family.name, lambda fns=fns: fns, family.n_rows, family.n_vars))
             else:
@@ -171,28 +194,46 @@ class StageFamily:
         return result
 
 
-def _functions(name: str, X: ca.SX | ca.MX, U: ca.SX | ca.MX, q: ca.SX | ca.MX, c: ca.SX | ca.MX,
-               rows: ca.SX | ca.MX, objective: ca.SX | ca.MX, differentiable: bool
-               ) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function]:
+def _functions(
+    name: str,
+    X: ca.SX | ca.MX,
+    U: ca.SX | ca.MX,
+    problem_vector: ca.SX | ca.MX,
+    c: ca.SX | ca.MX,
+    rows: ca.SX | ca.MX,
+    objective: ca.SX | ca.MX,
+    differentiable: bool,
+) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function]:
     """``(fn, jac, grad, hess)`` of a stage (see :class:`StageFamily`)."""
     sym = type(X)
     if sym is ca.SX:  # cart_ode and cart_outputs share the solve for nu_dot: merge it. (Merging the
         # derivatives too saves 8 % of their instructions and costs 4x the set-up.)
         rows, objective = ca.cse([rows, objective])
-    names = ["X", "U", "q", "c"]
+    names = ["X", "U", "problem_vector", "c"]
     diff_in = [True, True, False, False]
-    opts = {"enable_forward": False, "is_diff_in": diff_in,
-            "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * 4}}
+    opts = {
+        "enable_forward": False,
+        "is_diff_in": diff_in,
+        "reverse_options": {"enable_forward": False, "is_diff_in": diff_in + [False] * 4},
+    }
     v = ca.vertcat(X, U)
     lam_f, mu = sym.sym("lam_f"), sym.sym("mu", rows.numel())
     jac = ca.jacobian(rows, v)
     grad = ca.densify(ca.gradient(objective, v)) if objective.numel() else sym.zeros(v.numel())
     hess = ca.triu(ca.hessian(lam_f * objective + ca.dot(mu, rows), v)[0])
-    return (ca.Function(name, [X, U, q, c], [rows, objective], names, ["R", "o"],
-                        opts if differentiable and sym is ca.SX else {}),
-            ca.Function(f"{name}_jac", [X, U, q, c], [jac], names, ["jac"]),
-            ca.Function(f"{name}_grad", [X, U, q, c], [grad], names, ["grad"]),
-            ca.Function(f"{name}_hess", [X, U, q, c, lam_f, mu], [hess], [*names, "lam_f", "mu"], ["hess"]))
+    return (
+        ca.Function(
+            name,
+            [X, U, problem_vector, c],
+            [rows, objective],
+            names,
+            ["R", "o"],
+            opts if differentiable and sym is ca.SX else {},
+        ),
+        ca.Function(f"{name}_jac", [X, U, problem_vector, c], [jac], names, ["jac"]),
+        ca.Function(f"{name}_grad", [X, U, problem_vector, c], [grad], names, ["grad"]),
+        ca.Function(f"{name}_hess", [X, U, problem_vector, c, lam_f, mu], [hess], [*names, "lam_f", "mu"], ["hess"]),
+    )
 
 
 #: Bump when the way the stage libraries are made changes outside :func:`_functions` and the C generator.
@@ -208,8 +249,9 @@ def _source(fn: Callable) -> bytes:
 
 
 #: What makes a stage's Functions from its expressions and their C: part of the key of its library.
-_RECIPE = hashlib.sha256(b"".join([_RECIPE_VERSION.encode(), _source(_functions),
-                                   _source(compiled_module._generate)])).hexdigest()
+_RECIPE = hashlib.sha256(
+    b"".join([_RECIPE_VERSION.encode(), _source(_functions), _source(compiled_module._generate)])
+).hexdigest()
 
 
 @dataclass
@@ -246,14 +288,14 @@ class StageUse:
         """Stages of the family."""
         return int(self.columns.shape[1])
 
-    def call(self, fn: ca.Function, q: ca.MX, *extra: ca.MX, threads: int = 1) -> list[ca.MX]:
+    def call(self, fn: ca.Function, problem_vector: ca.MX, *extra: ca.MX, threads: int = 1) -> list[ca.MX]:
         """``fn`` over the stages (mapped when there are several).
 
         Parameters
         ----------
         fn : casadi.Function
             One of the family's functions.
-        q : casadi.MX
+        problem_vector : casadi.MX
             The NLP's parameters.
         *extra : casadi.MX
             Further inputs after ``c`` (``lam_f`` and ``mu`` of the Hessian).
@@ -261,27 +303,28 @@ class StageUse:
             Threads of the map.
         """
         f = fn if self.n == 1 else fn.map(self.n, "thread", threads) if threads > 1 else fn.map(self.n, "serial")
-        out = f(self.X, self.U, q, self.c, *extra)
+        out = f(self.X, self.U, problem_vector, self.c, *extra)
         return list(out) if isinstance(out, tuple | list) else [out]
 
-    def outputs(self, q: ca.MX, threads: int = 1) -> tuple[ca.MX, ca.MX]:
+    def outputs(self, problem_vector: ca.MX, threads: int = 1) -> tuple[ca.MX, ca.MX]:
         """``R`` (``n_rows x n``) and ``o`` (``1 x n``) of the stages, built once.
 
         Parameters
         ----------
-        q : casadi.MX
+        problem_vector : casadi.MX
             The NLP's parameters.
         threads : int
             Threads of the map.
         """
         if self._out is None:
-            R, o = self.call(self.family.fn, q, threads=threads)
+            R, o = self.call(self.family.fn, problem_vector, threads=threads)
             self._out = (R, o)
         return self._out
 
 
-def _place(n_row: int, n_col: int, rows: np.ndarray, cols: np.ndarray, src: np.ndarray,
-           sign: np.ndarray) -> tuple[ca.Sparsity, np.ndarray, np.ndarray]:
+def _place(
+    n_row: int, n_col: int, rows: np.ndarray, cols: np.ndarray, src: np.ndarray, sign: np.ndarray
+) -> tuple[ca.Sparsity, np.ndarray, np.ndarray]:
     """The sparsity of the entries ``(rows, cols)`` and, in its nonzero order, their sources and signs."""
     order = np.lexsort((rows, cols))
     rows, cols, src, sign = rows[order], cols[order], src[order], sign[order]
@@ -291,8 +334,7 @@ def _place(n_row: int, n_col: int, rows: np.ndarray, cols: np.ndarray, src: np.n
     return ca.Sparsity(n_row, n_col, colind.tolist(), rows.astype(int).tolist()), src, sign
 
 
-def _summed(n: int, rows: np.ndarray, cols: np.ndarray, src: np.ndarray
-            ) -> tuple[ca.Sparsity, np.ndarray, np.ndarray]:
+def _summed(n: int, rows: np.ndarray, cols: np.ndarray, src: np.ndarray) -> tuple[ca.Sparsity, np.ndarray, np.ndarray]:
     """The ``n x n`` sparsity of the entries ``(rows, cols)`` (repeats merged) and, sorted by nonzero, the
     nonzero each source entry adds to and the source."""
     order = np.lexsort((rows, cols))
@@ -310,7 +352,7 @@ class Assembly:
     ----------
     uses : list of StageUse
         Every stage of the NLP, by family.
-    w, q : casadi.MX
+    w, problem_vector : casadi.MX
         The decision vector and the parameters.
     gap_rows, gap_cols : numpy.ndarray
         The ``+1`` entries of the Jacobian: each gap-closing row and the position in ``w`` of the next stage's
@@ -323,9 +365,25 @@ class Assembly:
         Threads evaluating the mapped stage functions.
     """
 
-    def __init__(self, uses: list[StageUse], w: ca.MX, q: ca.MX, gap_rows: np.ndarray, gap_cols: np.ndarray,
-                 linear: ca.MX, n_g: int, *, threads: int = 1) -> None:
-        self.uses, self.w, self.q, self.linear, self.threads = uses, w, q, linear, int(threads)
+    def __init__(
+        self,
+        uses: list[StageUse],
+        w: ca.MX,
+        problem_vector: ca.MX,
+        gap_rows: np.ndarray,
+        gap_cols: np.ndarray,
+        linear: ca.MX,
+        n_g: int,
+        *,
+        threads: int = 1,
+    ) -> None:
+        self.uses, self.w, self.problem_vector, self.linear, self.threads = (
+            uses,
+            w,
+            problem_vector,
+            linear,
+            int(threads),
+        )
         self.n_w, self.n_g = int(w.numel()), int(n_g)
         self.gap_rows, self.gap_cols = np.asarray(gap_rows, dtype=int), np.asarray(gap_cols, dtype=int)
         self._check_rows()
@@ -341,7 +399,7 @@ class Assembly:
     def _g(self) -> ca.MX:
         parts, index, signs, rows, offset = [], [], [], [], 0
         for u in self.uses:
-            R, _ = u.outputs(self.q, self.threads)
+            R, _ = u.outputs(self.problem_vector, self.threads)
             row = u.rows.ravel(order="F")
             keep = row >= 0
             parts.append(ca.vec(R))
@@ -353,8 +411,7 @@ class Assembly:
         g_rows[np.concatenate(rows)], g_sign[np.concatenate(rows)] = np.concatenate(index), np.concatenate(signs)
         g = ca.vertcat(*parts)[g_rows.tolist()] * ca.DM(g_sign)
         # the +1 entries: the next stage's state on every gap row
-        lift = ca.DM(ca.Sparsity.triplet(self.n_g, self.n_w, self.gap_rows.tolist(), self.gap_cols.tolist()),
-                     1.0)
+        lift = ca.DM(ca.Sparsity.triplet(self.n_g, self.n_w, self.gap_rows.tolist(), self.gap_cols.tolist()), 1.0)
         return g + ca.mtimes(lift, self.w)
 
     def g(self) -> ca.MX:
@@ -363,7 +420,7 @@ class Assembly:
 
     @cached_property
     def _f(self) -> ca.MX:
-        return self.linear + sum(ca.sum2(u.outputs(self.q, self.threads)[1]) for u in self.uses)
+        return self.linear + sum(ca.sum2(u.outputs(self.problem_vector, self.threads)[1]) for u in self.uses)
 
     def f(self) -> ca.MX:
         """The objective: the linear part and every stage's part (built once)."""
@@ -385,7 +442,7 @@ class Assembly:
                 cols.append(u.columns[c[keep], i])
                 src.append(offset + i * e + np.flatnonzero(keep))
                 sign.append(u.sign[r[keep]])
-            (J,) = u.call(u.family.jac, self.q, threads=self.threads)
+            (J,) = u.call(u.family.jac, self.problem_vector, threads=self.threads)
             parts.append(J.nz[:])
             offset += e * u.n
         one = offset
@@ -396,17 +453,23 @@ class Assembly:
         sp, src_, sign_ = _place(self.n_g, self.n_w, *(np.concatenate(a) for a in (rows, cols, src, sign)))
         values = ca.vertcat(*parts, ca.MX(1.0))
         nz = values[src_.tolist()] * ca.DM(sign_)
-        return ca.Function("nlp_jac_g", [self.w, self.q], [self.g(), ca.MX(sp, nz)], ["x", "p"], ["g", "jac"])
+        return ca.Function(
+            "nlp_jac_g", [self.w, self.problem_vector], [self.g(), ca.MX(sp, nz)], ["x", "p"], ["g", "jac"]
+        )
 
     def grad_f(self) -> ca.Function:
         """``(x, p) -> (f, grad)``: the objective gradient (for ``nlpsol``'s ``grad_f``)."""
         grad = ca.densify(ca.gradient(self.linear, self.w))
         for u in self.uses:
-            (G,) = u.call(u.family.grad, self.q, threads=self.threads)
-            scatter = ca.DM(ca.Sparsity.triplet(self.n_w, u.columns.size, u.columns.ravel(order="F").tolist(),
-                                                list(range(u.columns.size))), 1.0)
+            (G,) = u.call(u.family.grad, self.problem_vector, threads=self.threads)
+            scatter = ca.DM(
+                ca.Sparsity.triplet(
+                    self.n_w, u.columns.size, u.columns.ravel(order="F").tolist(), list(range(u.columns.size))
+                ),
+                1.0,
+            )
             grad = grad + ca.mtimes(scatter, ca.vec(G))
-        return ca.Function("nlp_grad_f", [self.w, self.q], [self.f(), grad], ["x", "p"], ["f", "grad"])
+        return ca.Function("nlp_grad_f", [self.w, self.problem_vector], [self.f(), grad], ["x", "p"], ["f", "grad"])
 
     def hess_lag(self) -> ca.Function:
         """``(x, p, lam_f, lam_g) -> hess``: upper triangle of the Lagrangian's Hessian (``hess_lag``)."""
@@ -417,7 +480,7 @@ class Assembly:
             index = np.where(u.rows >= 0, u.rows, self.n_g)
             mu = ca.reshape(padded[index.ravel(order="F").tolist()], u.family.n_rows, u.n)
             mu = mu * ca.repmat(ca.DM(u.sign), 1, u.n)
-            (H,) = u.call(u.family.hess, self.q, lam_f, mu, threads=self.threads)
+            (H,) = u.call(u.family.hess, self.problem_vector, lam_f, mu, threads=self.threads)
             sp = u.family.hess.sparsity_out(0)
             r, c = np.array(sp.get_triplet())
             e = sp.nnz()
@@ -437,8 +500,13 @@ class Assembly:
             nz = values[src_.tolist()]
         else:  # variables shared by neighbouring stages: their entries add up
             nz = ca.mtimes(ca.DM(ca.Sparsity.triplet(sp.nnz(), offset, slot.tolist(), src_.tolist()), 1.0), values)
-        return ca.Function("nlp_hess_l", [self.w, self.q, lam_f, lam_g], [ca.MX(sp, nz)],
-                           ["x", "p", "lam_f", "lam_g"], ["hess"])
+        return ca.Function(
+            "nlp_hess_l",
+            [self.w, self.problem_vector, lam_f, lam_g],
+            [ca.MX(sp, nz)],
+            ["x", "p", "lam_f", "lam_g"],
+            ["hess"],
+        )
 
     def options(self) -> dict[str, ca.Function | bool]:
         """The ``casadi.nlpsol`` options that hand it these derivatives (and keep it from differentiating the

@@ -2,7 +2,7 @@
 
 Built with :class:`catapult.contract.layout.Layout` from the model's state layout
 :data:`catapult.contract.model.STATE`, so that :class:`~.nlp.LaunchNLP`, :mod:`~.guess` and :mod:`~.result`
-find every variable by name (the NLP parameter vector ``q`` is :data:`~.problem.NLP_Q`).
+find every variable by name (the NLP parameter vector ``problem_vector`` is :data:`~.problem.PROBLEM_VECTOR`).
 
 ========================== ============================================================================
 layout                     entries
@@ -24,8 +24,18 @@ from enum import StrEnum
 from catapult.contract.layout import Block, Entry, Layout
 from catapult.contract.model import STATE
 
-__all__ = ["BRAKING_GLOBALS", "BRAKING_W", "BRAKING_Z", "INTEGRANDS", "POWERED_GLOBALS", "POWERED_W", "POWERED_Z",
-           "TERMINAL", "PhaseName", "decision_layout"]
+__all__ = [
+    "BRAKING_CONTROL",
+    "BRAKING_GLOBALS",
+    "BRAKING_Z",
+    "INTEGRANDS",
+    "POWERED_CONTROL",
+    "POWERED_GLOBALS",
+    "POWERED_Z",
+    "TERMINAL",
+    "PhaseName",
+    "decision_layout",
+]
 
 
 class PhaseName(StrEnum):
@@ -47,15 +57,15 @@ POWERED_Z = Layout("z", [*STATE.items, Entry("thrust_N", "N", "$F$ [N]", "linear
 #: State of the braking phase: the cart's 12 states.
 BRAKING_Z = Layout("z", STATE.items)
 #: Globals of the powered phase (repeated on every stage so that each stage depends on its own variables).
-POWERED_GLOBALS = Layout("g", [Entry("duration_s", "s", "$T_p$ [s]", "duration of the powered phase"),
+POWERED_GLOBALS = Layout("globals", [Entry("duration_s", "s", "$T_p$ [s]", "duration of the powered phase"),
                                Entry("peak_accel_mps2", "m/s^2", "$a_{peak}$ [m/s$^2$]",
                                      "epigraph slack of the peak along-track acceleration")])
 #: Globals of the braking phase.
-BRAKING_GLOBALS = Layout("g", [Entry("duration_s", "s", "$T_b$ [s]", "duration of the braking phase")])
+BRAKING_GLOBALS = Layout("globals", [Entry("duration_s", "s", "$T_b$ [s]", "duration of the braking phase")])
 #: Control of the powered phase.
-POWERED_W = Layout("w", [Entry("thrust_rate_Nps", "N/s", "$dF/dt$ [N/s]", "rate of the thrust")])
+POWERED_CONTROL = Layout("control", [Entry("thrust_rate_Nps", "N/s", "$dF/dt$ [N/s]", "rate of the thrust")])
 #: Control of the braking phase.
-BRAKING_W = Layout("w", [Entry("brake_force_N", "N", "$B$ [N]", "braking force")])
+BRAKING_CONTROL = Layout("control", [Entry("brake_force_N", "N", "$B$ [N]", "braking force")])
 #: Integrands of the objective, the same three rows in both phases (``Phase.integrand``).
 INTEGRANDS = Layout("l", [
     Entry("energy_rate_kW", "kW", "$P_{el}$ [kW]", "electrical power of the motor, F v + c F^2"),
@@ -81,9 +91,9 @@ def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, bra
         and ``stop`` is present).
     """
     powered_x = Layout("X", [Block("z", POWERED_Z), *POWERED_GLOBALS.items])
-    powered_u = Layout("U", [*POWERED_W.items, Block("H", POWERED_Z, n_helpers)])
+    powered_u = Layout("U", [*POWERED_CONTROL.items, Block("H", POWERED_Z, n_helpers)])
     braking_x = Layout("X", [Block("z", BRAKING_Z), *BRAKING_GLOBALS.items])
-    braking_u = Layout("U", [*BRAKING_W.items, Block("H", BRAKING_Z, n_helpers_braking)])
+    braking_u = Layout("U", [*BRAKING_CONTROL.items, Block("H", BRAKING_Z, n_helpers_braking)])
     release = Layout("release", [Block("X", powered_x),
                                  Entry("braking_duration_s", "s", "$T_b$ [s]", "duration of the braking phase",
                                        size=1 if braking else 0)])

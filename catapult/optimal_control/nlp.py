@@ -24,19 +24,19 @@ from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.point_mass import PointMassLaunch
 from catapult.optimal_control.derivatives import Assembly, StageFamily, StageUse
 from catapult.optimal_control.layouts import (
+    BRAKING_CONTROL,
     BRAKING_GLOBALS,
-    BRAKING_W,
     BRAKING_Z,
     INTEGRANDS,
+    POWERED_CONTROL,
     POWERED_GLOBALS,
-    POWERED_W,
     POWERED_Z,
     TERMINAL,
     PhaseName,
     decision_layout,
 )
 from catapult.optimal_control.phases import Phase, braking_phase, powered_phase
-from catapult.optimal_control.problem import NLP_Q, ConstraintKind, LaunchProblem, Objective, ReleasePosition
+from catapult.optimal_control.problem import PROBLEM_VECTOR, ConstraintKind, LaunchProblem, Objective, ReleasePosition
 from catapult.optimal_control.transcription import Interval, Transcription, braking_count
 from catapult.runtime.compiled import compilation_enabled
 
@@ -59,11 +59,11 @@ _DURATION_RANGE_S = (1e-3, 120.0)
 #: attitudes where the levitation law turns attractive and the Lagrangian strongly indefinite.
 _STATE_BOX = {"y_f": 0.1, "phi": 0.5, "theta": 0.5, "psi": 0.5}
 _PEAK_RANGE_MPS2 = 1e3
-_NQ = NLP_Q.size
+_N_PROBLEM = PROBLEM_VECTOR.size
 _OBJECTIVES = tuple(Objective)
-_WEIGHTS = NLP_Q.span(f"weight.{_OBJECTIVES[0].value}", f"weight.{_OBJECTIVES[-1].value}")
+_WEIGHTS = PROBLEM_VECTOR.span(f"weight.{_OBJECTIVES[0].value}", f"weight.{_OBJECTIVES[-1].value}")
 #: Positions within the phases' states and globals.
-_X = POWERED_Z.span("x_f", "R")
+_STATES = POWERED_Z.span("x_f", "R")
 _F = POWERED_Z.index("thrust_N")
 _VELOCITIES = STATE.span("U", "R")
 _B_DURATION = BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")
@@ -71,7 +71,7 @@ _PG_DURATION, _PG_PEAK = POWERED_GLOBALS.index("duration_s"), POWERED_GLOBALS.in
 _BG_DURATION = BRAKING_GLOBALS.index("duration_s")
 _W_PEAK, _W_ENERGY, _W_JERK, _W_TIME, _W_LENGTH = (_OBJECTIVES.index(o) for o in (
     Objective.PEAK_ACCELERATION, Objective.ENERGY, Objective.JERK, Objective.TIME, Objective.POWERED_LENGTH))
-_REGULARIZATION = NLP_Q.index("braking_regularization")
+_REGULARIZATION = PROBLEM_VECTOR.index("braking_regularization")
 _ENERGY, _THRUST_RATE_SQ, _EFFORT = (INTEGRANDS.index(n)
                                      for n in ("energy_rate_kW", "thrust_rate_sq", "braking_effort"))
 _POWERED_X = Layout("X", [*POWERED_Z.items, *POWERED_GLOBALS.items])
@@ -267,7 +267,7 @@ class LaunchNLP:
     Attributes
     ----------
     nlp : dict
-        ``{"x": w, "p": q, "f": J, "g": g}`` (CasADi MX) for ``casadi.nlpsol``.
+        ``{"x": w, "p": problem_vector, "f": J, "g": g}`` (CasADi MX) for ``casadi.nlpsol``.
     shared_nodes : bool
         Each node after the first is the last collocation state before it (see above).
     structure : dict or None
@@ -322,12 +322,12 @@ class LaunchNLP:
         ix = self.indices
         scale = np.empty(self.n_w)
         scale[ix("powered.X")] = s.powered_state
-        scale[ix("powered.U.thrust_rate_Nps")] = s.powered_control[POWERED_W.index("thrust_rate_Nps")]
+        scale[ix("powered.U.thrust_rate_Nps")] = s.powered_control[POWERED_CONTROL.index("thrust_rate_Nps")]
         scale[ix("powered.U.H")] = s.powered_state[: pw.nz]
         scale[ix("release.X")] = s.powered_state
         scale[ix("release.braking_duration_s")] = s.braking_state[_B_DURATION]
         scale[ix("braking.X")] = s.braking_state
-        scale[ix("braking.U.brake_force_N")] = s.braking_control[BRAKING_W.index("brake_force_N")]
+        scale[ix("braking.U.brake_force_N")] = s.braking_control[BRAKING_CONTROL.index("brake_force_N")]
         scale[ix("braking.U.H")] = s.braking_state[: br.nz]
         scale[ix("stop")] = s.braking_state
         self.scale = scale
@@ -404,40 +404,41 @@ class LaunchNLP:
     def _node_kinds(phase: Phase) -> tuple[ConstraintKind, ...]:
         return (*phase.path_kinds, *phase.node_kinds)
 
-    def _node_rows(self, phase: Phase, z: ca.SX, g: ca.SX, q: ca.SX) -> ca.SX:
+    def _node_rows(self, phase: Phase, z: ca.SX, g: ca.SX, problem_vector: ca.SX) -> ca.SX:
         """The scaled constraints of a node: the path constraints, then the node-only ones."""
         scale = self._scale_of(self._node_kinds(phase))
-        return ca.vertcat(phase.path(z, g, q), phase.node_path(z, g, q)) / ca.DM(scale)
+        return ca.vertcat(phase.path(z, g, problem_vector), phase.node_path(z, g, problem_vector)) / ca.DM(scale)
 
     def _interval_stage(self, phase: Phase, interval: Interval, sx: np.ndarray,
                         su: np.ndarray) -> tuple[StageFamily, ca.Function]:
         """The family of one interval (rows ``R = [pred, eq, c_node, c_int]``, scaled) and its
-        ``(X, U, q, c) -> quad`` (the integrals, for :attr:`terms`).
+        ``(X, U, problem_vector, c) -> quad`` (the integrals, for :attr:`terms`).
 
         ``c = [sx, su, r]`` (:meth:`_stage_constants`): the scales of ``X`` and ``U`` and the interval's share
         of its phase, an input (not differentiated) rather than constants, so that the functions, and their
         compiled library, are the same for every ``N`` and every problem.
         """
         sym = ca.SX if interval.symbolic else ca.MX
-        xs, us, q = sym.sym("X", sx.size), sym.sym("U", su.size), sym.sym("q", _NQ)
+        xs, us, problem_vector = sym.sym("X", sx.size), sym.sym("U", su.size), sym.sym("problem_vector", _N_PROBLEM)
         c = sym.sym("c", sx.size + su.size + 1)
         sxs, sus, r = c[: sx.size], c[sx.size: sx.size + su.size], c[-1]
         x, u = xs * sxs, us * sus
         z, g, w, h = x[: phase.nz], x[phase.nz:], u[: phase.nw], u[phase.nw:]
-        z_end, eq, c_int = interval.fn(z, w, h, g, q, r)
+        z_end, eq, c_int = interval.fn(z, w, h, g, problem_vector, r)
         path_scale = self._scale_of(phase.path_kinds)
         rows = ca.vertcat(ca.vertcat(z_end, g) / sxs, eq / ca.repmat(sxs[: phase.nz], interval.n_helpers, 1),
-                          self._node_rows(phase, z, g, q),
+                          self._node_rows(phase, z, g, problem_vector),
                           c_int / ca.DM(np.tile(path_scale, len(interval.interior_tau))))
-        quad = interval.quad(z, w, h, g, q, r)
+        quad = interval.quad(z, w, h, g, problem_vector, r)
         if phase.name is PhaseName.POWERED:
-            weights = q[_WEIGHTS]
+            weights = problem_vector[_WEIGHTS]
             objective = weights[_W_ENERGY] * quad[_ENERGY] + weights[_W_JERK] * quad[_THRUST_RATE_SQ]
         else:  # the braking regularisation: int (2 B / B_max)^2 dt
-            objective = q[_REGULARIZATION] * quad[_EFFORT]
-        family = StageFamily.build(f"{phase.name}_stage", xs, us, q, c, rows, objective,
+            objective = problem_vector[_REGULARIZATION] * quad[_EFFORT]
+        family = StageFamily.build(f"{phase.name}_stage", xs, us, problem_vector, c, rows, objective,
                                    differentiable=not self.assembled)
-        quad_fn = ca.Function(f"{phase.name}_stage_quad", [xs, us, q, c], [quad], ["X", "U", "q", "c"], ["quad"])
+        quad_fn = ca.Function(f"{phase.name}_stage_quad", [xs, us, problem_vector, c], [quad],
+                              ["X", "U", "problem_vector", "c"], ["quad"])
         return family, quad_fn
 
     def _kept_gaps(self, nx: int, nz: int) -> np.ndarray:
@@ -455,27 +456,34 @@ class LaunchNLP:
 
     def _terminal_stage(self, phase: Phase, sx: np.ndarray, carry: bool) -> tuple[StageFamily, ca.Function]:
         """The family of the release (``carry``: into braking) or stop node (rows ``[pred, c_node, c_term]``)
-        and its ``(X, U, q, c) -> term`` (unscaled terminal values, for :attr:`terms`).
+        and its ``(X, U, problem_vector, c) -> term`` (unscaled terminal values, for :attr:`terms`).
 
         ``c = [sx]``, and with ``carry`` the braking phase's state scales too (see :meth:`_interval_stage`).
         """
         nb = self.braking_model.nz + 1 if carry else 0
-        xs, us, q = ca.SX.sym("X", sx.size), ca.SX.sym("U", self.nur if carry else 0), ca.SX.sym("q", _NQ)
+        xs, us, problem_vector = (
+            ca.SX.sym("X", sx.size),
+            ca.SX.sym("U", self.nur if carry else 0),
+            ca.SX.sym("problem_vector", _N_PROBLEM),
+        )
         c = ca.SX.sym("c", sx.size + nb)
         x = xs * c[: sx.size]
-        z, g = x[: phase.nz], x[phase.nz:]
-        term = phase.terminal(z, q)
+        z, g = x[: phase.nz], x[phase.nz :]
+        term = phase.terminal(z, problem_vector)
         term_scale = ca.DM([_ROW_SCALE[k] for k in phase.terminal_kinds])
         pred, objective = ca.SX(0, 1), ca.SX(1, 1)
         if phase.name is PhaseName.POWERED:
-            objective = q[_WEIGHTS][_W_LENGTH] * term[TERMINAL.index("distance_m")]
+            objective = problem_vector[_WEIGHTS][_W_LENGTH] * term[TERMINAL.index("distance_m")]
         if carry:  # the cart's state and T_b (the release stage's control) start the braking phase
-            pred = ca.vertcat(z[: nb - 1] / c[sx.size: sx.size + nb - 1], us[0])
-            objective += q[_REGULARIZATION] * us[0] * c[-1]  # the braking regularisation's T_b
-        rows = ca.vertcat(pred, self._node_rows(phase, z, g, q), term / term_scale)
-        family = StageFamily.build(f"{phase.name}_end", xs, us, q, c, rows, objective,
-                                   differentiable=not self.assembled)
-        term_fn = ca.Function(f"{phase.name}_end_term", [xs, us, q, c], [term], ["X", "U", "q", "c"], ["term"])
+            pred = ca.vertcat(z[: nb - 1] / c[sx.size : sx.size + nb - 1], us[0])
+            objective += problem_vector[_REGULARIZATION] * us[0] * c[-1]  # the braking regularisation's T_b
+        rows = ca.vertcat(pred, self._node_rows(phase, z, g, problem_vector), term / term_scale)
+        family = StageFamily.build(
+            f"{phase.name}_end", xs, us, problem_vector, c, rows, objective, differentiable=not self.assembled
+        )
+        term_fn = ca.Function(
+            f"{phase.name}_end_term", [xs, us, problem_vector, c], [term], ["X", "U", "problem_vector", "c"], ["term"]
+        )
         return family, term_fn
 
     def _map(self, fn: ca.Function, n: int) -> ca.Function:
@@ -488,7 +496,7 @@ class LaunchNLP:
 
     def _build(self) -> None:
         pw, br, s = self.powered, self.braking_model, self.scales
-        w, q = ca.MX.sym("w", self.n_w), ca.MX.sym("q", _NQ)
+        w, problem_vector = ca.MX.sym("w", self.n_w), ca.MX.sym("problem_vector", _N_PROBLEM)
         lay = self.layout
         rows = _Rows()
         nx, nu, ng = [], [], []
@@ -505,8 +513,10 @@ class LaunchNLP:
         families = [fp, fr]
         if self.braking:
             assert self._ib is not None
-            families += [self._interval_stage(br, self._ib, s.braking_state, self.sub)[0],
-                         self._terminal_stage(br, s.braking_state, False)[0]]
+            families += [
+                self._interval_stage(br, self._ib, s.braking_state, self.sub)[0],
+                self._terminal_stage(br, s.braking_state, False)[0],
+            ]
         if self.compiled:
             families = StageFamily.compile_all(families)
         fp, fr, fb, fs = (*families, None, None)[:4]
@@ -523,22 +533,35 @@ class LaunchNLP:
         block = ca.reshape(_take(w, columns.ravel(order="F")), size, self.N)
         cp = self._stage_constants(s.powered_state, self.sup, 1.0 / self.N)
         keep_p = self._kept_gaps(self.nxp, pw.nz)
-        kept = np.r_[np.flatnonzero(keep_p), self.nxp: fp.n_rows]
+        kept = np.r_[np.flatnonzero(keep_p), self.nxp : fp.n_rows]
         row_map = np.full((fp.n_rows, self.N), -1)
         row_map[kept, :] = allocate(kept.size * self.N).reshape(self.N, kept.size).T
         next_x = np.concatenate([columns[: self.nxp, 1:], self.indices("release.X")[:, None]], axis=1)
         gap_rows.append(row_map[: self.nxp][keep_p].ravel(order="F"))
         gap_cols.append(next_x[keep_p].ravel(order="F"))
-        uses.append(StageUse(fp, block[: self.nxp, :], block[self.nxp:, :], cp, columns, row_map,
-                             _signs(fp.n_rows, self.nxp)))
-        quad = self._map(fq, self.N)(block[: self.nxp, :], block[self.nxp:, :], q, cp)
+        uses.append(
+            StageUse(fp, block[: self.nxp, :], block[self.nxp :, :], cp, columns, row_map, _signs(fp.n_rows, self.nxp))
+        )
+        quad = self._map(fq, self.N)(block[: self.nxp, :], block[self.nxp :, :], problem_vector, cp)
         n_int, n_eq = len(self._ip.interior_tau), pw.nz * self.nhp
         for k in range(self.N):
-            rows.add([ConstraintKind.DYNAMICS] * int(keep_p.sum()), s.powered_state[keep_p], stage=k, point=0,
-                     phase=pw.name, tau=(k + 1) / self.N)
+            rows.add(
+                [ConstraintKind.DYNAMICS] * int(keep_p.sum()),
+                s.powered_state[keep_p],
+                stage=k,
+                point=0,
+                phase=pw.name,
+                tau=(k + 1) / self.N,
+            )
             for j in range(self.nhp):
-                rows.add([ConstraintKind.COLLOCATION] * pw.nz, s.powered_state[: pw.nz], stage=k, point=j + 1,
-                         phase=pw.name, tau=(k + self._ip.helper_tau[j]) / self.N)
+                rows.add(
+                    [ConstraintKind.COLLOCATION] * pw.nz,
+                    s.powered_state[: pw.nz],
+                    stage=k,
+                    point=j + 1,
+                    phase=pw.name,
+                    tau=(k + self._ip.helper_tau[j]) / self.N,
+                )
             rows.add(list(kinds_p), node_p, stage=k, point=0, phase=pw.name, tau=k / self.N)
             for j, t in enumerate(self._ip.interior_tau):
                 rows.add(list(pw.path_kinds), path_p, stage=k, point=j + 1, phase=pw.name, tau=(k + t) / self.N)
@@ -557,8 +580,9 @@ class LaunchNLP:
         if self.braking:
             gap_rows.append(row_map[:n_pred, 0])
             gap_cols.append(self.indices("braking.X")[0])
-            rows.add([ConstraintKind.DYNAMICS] * self.nxb, s.braking_state, stage=self.N, point=0, phase=br.name,
-                     tau=0.0)
+            rows.add(
+                [ConstraintKind.DYNAMICS] * self.nxb, s.braking_state, stage=self.N, point=0, phase=br.name, tau=0.0
+            )
         rows.add(list(kinds_p), node_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
         rows.add(list(pw.terminal_kinds), np.ones(2), stage=self.N, point=-1, phase=pw.name, tau=1.0)
         nx.append(self.nxp)
@@ -575,7 +599,7 @@ class LaunchNLP:
             cb = self._stage_constants(s.braking_state, self.sub, 1.0 / self.Nb)
             n_eq, n_node = br.nz * self.nhb, len(kinds_b)
             keep_b = self._kept_gaps(self.nxb, br.nz)
-            kept = np.r_[np.flatnonzero(keep_b), self.nxb: fb.n_rows]
+            kept = np.r_[np.flatnonzero(keep_b), self.nxb : fb.n_rows]
             first = kept[(kept < self.nxb + n_eq) | (kept >= self.nxb + n_eq + n_node)]  # no node rows
             row_map = np.full((fb.n_rows, self.Nb), -1)
             row_map[first, 0] = allocate(first.size)
@@ -583,28 +607,52 @@ class LaunchNLP:
             next_x = np.concatenate([columns[: self.nxb, 1:], self.indices("stop").reshape(-1, 1)], axis=1)
             gap_rows.append(row_map[: self.nxb][keep_b].ravel(order="F"))
             gap_cols.append(next_x[keep_b].ravel(order="F"))
-            uses.append(StageUse(fb, block[: self.nxb, :], block[self.nxb:, :], cb, columns, row_map,
-                                 _signs(fb.n_rows, self.nxb)))
+            uses.append(
+                StageUse(
+                    fb, block[: self.nxb, :], block[self.nxb :, :], cb, columns, row_map, _signs(fb.n_rows, self.nxb)
+                )
+            )
             n_int = len(self._ib.interior_tau)
             for j in range(self.Nb):
                 stage = self.N + 1 + j
-                rows.add([ConstraintKind.DYNAMICS] * int(keep_b.sum()), s.braking_state[keep_b], stage=stage,
-                         point=0, phase=br.name, tau=(j + 1) / self.Nb)
+                rows.add(
+                    [ConstraintKind.DYNAMICS] * int(keep_b.sum()),
+                    s.braking_state[keep_b],
+                    stage=stage,
+                    point=0,
+                    phase=br.name,
+                    tau=(j + 1) / self.Nb,
+                )
                 for i in range(self.nhb):
-                    rows.add([ConstraintKind.COLLOCATION] * br.nz, s.braking_state[: br.nz], stage=stage,
-                             point=i + 1, phase=br.name, tau=(j + self._ib.helper_tau[i]) / self.Nb)
+                    rows.add(
+                        [ConstraintKind.COLLOCATION] * br.nz,
+                        s.braking_state[: br.nz],
+                        stage=stage,
+                        point=i + 1,
+                        phase=br.name,
+                        tau=(j + self._ib.helper_tau[i]) / self.Nb,
+                    )
                 if j > 0:
                     rows.add(list(kinds_b), node_b, stage=stage, point=0, phase=br.name, tau=j / self.Nb)
                 for i, t in enumerate(self._ib.interior_tau):
-                    rows.add(list(br.path_kinds), path_b, stage=stage, point=i + 1, phase=br.name,
-                             tau=(j + t) / self.Nb)
+                    rows.add(
+                        list(br.path_kinds), path_b, stage=stage, point=i + 1, phase=br.name, tau=(j + t) / self.Nb
+                    )
                 nx.append(self.nxb)
                 nu.append(self.nub)
                 ng.append(n_eq + n_node * (1 if j > 0 else 0) + len(br.path_kinds) * n_int)
             row_map = allocate(fs.n_rows)[:, None]
-            uses.append(StageUse(fs, _take(w, self.indices("stop").reshape(-1)), ca.MX(0, 1),
-                                 self._stage_constants(s.braking_state),
-                                 self.indices("stop").reshape(-1, 1), row_map, _signs(fs.n_rows, 0)))
+            uses.append(
+                StageUse(
+                    fs,
+                    _take(w, self.indices("stop").reshape(-1)),
+                    ca.MX(0, 1),
+                    self._stage_constants(s.braking_state),
+                    self.indices("stop").reshape(-1, 1),
+                    row_map,
+                    _signs(fs.n_rows, 0),
+                )
+            )
             stage = self.N + 1 + self.Nb
             rows.add(list(kinds_b), node_b, stage=stage, point=0, phase=br.name, tau=1.0)
             rows.add(list(br.terminal_kinds), np.ones(2), stage=stage, point=-1, phase=br.name, tau=1.0)
@@ -613,17 +661,30 @@ class LaunchNLP:
             ng.append(len(kinds_b) + 2)
 
         first = _POWERED_X.unpack(uses[0].X[:, 0] * ca.DM(s.powered_state))
-        weights = q[_WEIGHTS]
+        weights = problem_vector[_WEIGHTS]
         linear = weights[_W_PEAK] * first["peak_accel_mps2"] + weights[_W_TIME] * first["duration_s"]
-        self.assembly = Assembly(uses, w, q, np.concatenate(gap_rows), np.concatenate(gap_cols), linear, n_rows,
-                                 threads=self.threads)
+        self.assembly = Assembly(
+            uses,
+            w,
+            problem_vector,
+            np.concatenate(gap_rows),
+            np.concatenate(gap_cols),
+            linear,
+            n_rows,
+            threads=self.threads,
+        )
         self._derivatives: dict[str, ca.Function | bool] | None = None
         g = self.assembly.g()
-        self.nlp = {"x": w, "p": q, "f": self.assembly.f(), "g": g}
-        term_r = fr_term(x_release, u_release, q, cr)
-        terms = ca.vertcat(first["peak_accel_mps2"], ca.sum2(quad[_ENERGY, :]), ca.sum2(quad[_THRUST_RATE_SQ, :]),
-                           first["duration_s"], term_r[TERMINAL.index("distance_m")])
-        self.terms = ca.Function("objective_terms", [w, q], [terms], ["w", "q"], ["terms"])
+        self.nlp = {"x": w, "p": problem_vector, "f": self.assembly.f(), "g": g}
+        term_r = fr_term(x_release, u_release, problem_vector, cr)
+        terms = ca.vertcat(
+            first["peak_accel_mps2"],
+            ca.sum2(quad[_ENERGY, :]),
+            ca.sum2(quad[_THRUST_RATE_SQ, :]),
+            first["duration_s"],
+            term_r[TERMINAL.index("distance_m")],
+        )
+        self.terms = ca.Function("objective_terms", [w, problem_vector], [terms], ["w", "problem_vector"], ["terms"])
         # fatrop's stage structure: only the stage-wise layout has one (shared nodes belong to two stages)
         self.structure = None if self.shared_nodes else {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
         self.row_kind = np.array(rows.kind, dtype=object)
@@ -673,18 +734,25 @@ class LaunchNLP:
         rest_eq = rest_equilibrium(problem.config)
         rest = rest_eq.state
         n_x = STATE.size
-        states = np.concatenate([self.idx_pz[:, _X], self.idx_ph[..., _X].reshape(-1, n_x), self.idx_bz,
-                                 self.idx_bh.reshape(-1, n_x)])
+        states = np.concatenate(
+            [
+                self.idx_pz[:, _STATES],
+                self.idx_ph[..., _STATES].reshape(-1, n_x),
+                self.idx_bz,
+                self.idx_bh.reshape(-1, n_x),
+            ]
+        )
         for name, bound in _STATE_BOX.items():
             column = STATE.index(name)
             lbx[states[:, column]], ubx[states[:, column]] = -bound, bound
-        lbx[self.idx_pz[0, _X]] = ubx[self.idx_pz[0, _X]] = rest
+        lbx[self.idx_pz[0, _STATES]] = ubx[self.idx_pz[0, _STATES]] = rest
         force = np.concatenate([self.idx_pz[:, _F], self.idx_ph[..., _F].ravel()])
         lbx[force], ubx[force] = 0.0, lim.max_force_N
         if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (exactly 0 N on a level
             # base, rest_equilibrium; a negative one, downhill, clipped into the thrust's own bounds)
-            lbx[self.idx_pz[0, _F]] = ubx[self.idx_pz[0, _F]] = np.clip(rest_eq.u[CART_INPUTS.index("F_motor")], 0.0,
-                                                                    lim.max_force_N)
+            lbx[self.idx_pz[0, _F]] = ubx[self.idx_pz[0, _F]] = np.clip(
+                rest_eq.u[CART_INPUTS.index("F_motor")], 0.0, lim.max_force_N
+            )
         durations = np.concatenate([self.idx_pg[:, _PG_DURATION], self.idx_bg[:, _BG_DURATION], self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
         lbx[self.idx_pg[:, _PG_PEAK]], ubx[self.idx_pg[:, _PG_PEAK]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
@@ -700,8 +768,10 @@ class LaunchNLP:
             ConstraintKind.HOOK_FORCE: (-np.inf, lim.max_hook_force_N**2),
             ConstraintKind.POWER: (-np.inf, lim.max_power_W),
             ConstraintKind.PEAK_ACCEL: (-np.inf, 0.0),
-            ConstraintKind.RELEASE_SPEED: (lim.target_speed_mps - lim.speed_tolerance_mps,
-                                           lim.target_speed_mps + lim.speed_tolerance_mps),
+            ConstraintKind.RELEASE_SPEED: (
+                lim.target_speed_mps - lim.speed_tolerance_mps,
+                lim.target_speed_mps + lim.speed_tolerance_mps,
+            ),
             ConstraintKind.RELEASE_POSITION: (lim.powered_length_m if at_end else -np.inf, lim.powered_length_m),
             ConstraintKind.STOP_SPEED: (0.0, 0.0),
             ConstraintKind.STOP_POSITION: (-np.inf, lim.powered_length_m + lim.braking_length_m),
@@ -781,12 +851,21 @@ class LaunchNLP:
                 z[..., _F] *= factor**2
             return z
 
-        return self.pack(Unpacked(
-            powered_t=u.powered_t / factor, powered_z=fast(u.powered_z), thrust_rate=u.thrust_rate * factor**3,
-            powered_helpers=fast(u.powered_helpers), duration_s=u.duration_s / factor,
-            peak_accel_mps2=u.peak_accel_mps2 * factor**2, braking_t=u.braking_t / factor,
-            braking_z=fast(u.braking_z), brake_force=u.brake_force * factor**2,
-            braking_helpers=fast(u.braking_helpers), braking_duration_s=u.braking_duration_s / factor))
+        return self.pack(
+            Unpacked(
+                powered_t=u.powered_t / factor,
+                powered_z=fast(u.powered_z),
+                thrust_rate=u.thrust_rate * factor**3,
+                powered_helpers=fast(u.powered_helpers),
+                duration_s=u.duration_s / factor,
+                peak_accel_mps2=u.peak_accel_mps2 * factor**2,
+                braking_t=u.braking_t / factor,
+                braking_z=fast(u.braking_z),
+                brake_force=u.brake_force * factor**2,
+                braking_helpers=fast(u.braking_helpers),
+                braking_duration_s=u.braking_duration_s / factor,
+            )
+        )
 
     def helper_times(self, phase: PhaseName | str) -> tuple[float, ...]:
         """Normalised times of the helper states within an interval.

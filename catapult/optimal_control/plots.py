@@ -18,11 +18,11 @@ from matplotlib.figure import Figure
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
 from catapult.optimal_control.result import OptimalLaunch
 from catapult.optimal_control.sweep import SweepResult
+from catapult.simulate.events import CONTAINER_NAMES
 from catapult.simulate.plots import save_figure
 
 __all__ = ["compare_figure", "launch_figure", "save_figure", "save_launch_figures", "sweep_figure"]
 
-_CONTAINERS = ("front-left", "front-right", "rear-left", "rear-right")
 _GAP_STYLE = (("tab:blue", "-"), ("tab:cyan", "--"), ("tab:red", "-"), ("tab:orange", "--"))
 _LIMIT = {"color": "black", "linestyle": ":", "linewidth": 1.2}
 
@@ -106,7 +106,7 @@ def launch_figure(result: OptimalLaunch, axis: str = "time") -> Figure:
     ax.set_ylabel("speed [m/s]")
 
     ax = axes[3]
-    for i, (name, (color, style)) in enumerate(zip(_CONTAINERS, _GAP_STYLE, strict=True)):
+    for i, (name, (color, style)) in enumerate(zip(CONTAINER_NAMES, _GAP_STYLE, strict=True)):
         ax.plot(x, 1e3 * data["gaps_m"][:, i], color=color, linestyle=style, label=name)
     ax.axhline(1e3 * lim.min_gap_m, label=f"gap bounds {1e3 * lim.min_gap_m:g}, {1e3 * lim.max_gap_m:g} mm",
                **_LIMIT)

@@ -55,9 +55,8 @@ __all__ = [
     "DEFAULT_MAX_GAP_M",
     "DEFAULT_MIN_GAP_M",
     "DEFAULT_OBJECTIVE",
-    "NLP_Q",
     "OBJECTIVE_UNITS",
-    "Q_NAMES",
+    "PROBLEM_VECTOR",
     "ConstraintKind",
     "LaunchProblem",
     "Limits",
@@ -147,9 +146,9 @@ class ConstraintKind(StrEnum):
     MAX_BRAKE = "max_brake"
 
 
-#: Layout and names of the NLP parameter vector ``q``: the model vector ``p``, the UAV thrust, the copper-loss
+#: Layout of the NLP parameter vector ``problem_vector``: the model vector ``p``, the UAV thrust, the copper-loss
 #: coefficient, the largest braking force, the braking regularisation and the objective weights.
-NLP_Q = Layout("q", [
+PROBLEM_VECTOR = Layout("problem_vector", [
     *P.items,
     Entry("launch.uav_thrust_N", "N", doc="UAV propeller thrust during the launch"),
     Entry("motor.copper_loss_WpN2", "W/N^2", doc="k of the resistive loss k F^2"),
@@ -157,7 +156,6 @@ NLP_Q = Layout("q", [
     Entry("braking_regularization", "-", doc="weight of the braking regularisation"),
     *(Entry(f"weight.{o.value}", "-", doc=f"weight of the objective term {o.value}") for o in Objective),
 ])
-Q_NAMES: tuple[str, ...] = NLP_Q.names
 
 
 @dataclass(frozen=True)
@@ -334,9 +332,9 @@ class LaunchProblem:
         return np.array([self.objective.get(o, 0.0) for o in Objective], dtype=float)
 
     def parameters(self) -> np.ndarray:
-        """The NLP parameter vector ``q`` (:data:`Q_NAMES`)."""
+        """The NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`)."""
         c = self.config
-        return np.array(NLP_Q.pack({
+        return np.array(PROBLEM_VECTOR.pack({
             **dict(zip(P_NAMES, model_vector(c), strict=True)),
             "launch.uav_thrust_N": c.launch.uav_thrust_N, "motor.copper_loss_WpN2": c.motor.copper_loss_WpN2,
             "motor.max_brake_force_N": c.motor.max_brake_force_N,

@@ -56,7 +56,7 @@ class BoundSide(StrEnum):
     EQUALITY = "equality"
 
 
-_THRUST, _THETA, _X = POWERED_Z.index("thrust_N"), POWERED_Z.index("theta"), POWERED_Z.span("x_f", "R")
+_THRUST, _THETA, _STATES = POWERED_Z.index("thrust_N"), POWERED_Z.index("theta"), POWERED_Z.span("x_f", "R")
 _TRACK = OUTPUTS["track"]
 
 
@@ -480,16 +480,18 @@ class OptimalLaunch:
 # -- construction ---------------------------------------------------------------------------------------------
 
 
-def _report(nlp: LaunchNLP, phase: str, z: np.ndarray, w: np.ndarray, q: np.ndarray) -> dict[str, np.ndarray]:
+def _report(nlp: LaunchNLP, phase: str, z: np.ndarray, w: np.ndarray, problem_vector: np.ndarray
+            ) -> dict[str, np.ndarray]:
     model = nlp.powered if phase == "powered" else nlp.braking_model
     fn = model.report.map(z.shape[0])
     controls = np.vstack([w.reshape(-1, 1), w[-1:].reshape(-1, 1)]) if w.size else np.zeros((z.shape[0], 1))
-    out = fn(z.T, controls.T, q)
+    out = fn(z.T, controls.T, problem_vector)
     return {name: np.array(out[i]).T.squeeze() for i, name in enumerate(model.report.name_out())}
 
 
-def _active(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacked, tol: float
-            ) -> tuple[ActiveConstraint, ...]:
+def _active(
+    nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacked, tol: float
+) -> tuple[ActiveConstraint, ...]:
     lbx, ubx, lbg, ubg = nlp.bounds(problem)
     found: list[ActiveConstraint] = []
     offset = {PhaseName.POWERED: 0.0, PhaseName.BRAKING: u.duration_s}
@@ -506,9 +508,18 @@ def _active(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacke
             continue
         scale = nlp.row_scale[i]
         phase = PhaseName(nlp.row_phase[i])
-        found.append(ActiveConstraint(nlp.row_kind[i], phase, int(nlp.row_stage[i]), int(nlp.row_point[i]),
-                                      offset[phase] + nlp.row_tau[i] * duration[phase], float(g * scale),
-                                      float(bound * scale), side))
+        found.append(
+            ActiveConstraint(
+                nlp.row_kind[i],
+                phase,
+                int(nlp.row_stage[i]),
+                int(nlp.row_point[i]),
+                offset[phase] + nlp.row_tau[i] * duration[phase],
+                float(g * scale),
+                float(bound * scale),
+                side,
+            )
+        )
     w = raw.w
     n = nlp.N
     upper, lower, both = (BoundSide.UPPER,), (BoundSide.LOWER,), (BoundSide.UPPER, BoundSide.LOWER)
@@ -527,13 +538,31 @@ def _active(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacke
             if BoundSide.LOWER in which and w[i] - lbx[i] <= tol:
                 sides.append((BoundSide.LOWER, lbx[i]))
             for side, bound in sides:
-                found.append(ActiveConstraint(kind, phase, int(j), 0, offset[phase] + tau[j] * duration[phase],
-                                              float(w[i] * nlp.scale[i]), float(bound * nlp.scale[i]), side))
+                found.append(
+                    ActiveConstraint(
+                        kind,
+                        phase,
+                        int(j),
+                        0,
+                        offset[phase] + tau[j] * duration[phase],
+                        float(w[i] * nlp.scale[i]),
+                        float(bound * nlp.scale[i]),
+                        side,
+                    )
+                )
     return tuple(found)
 
 
-def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats: SolverStats, *,
-                 transcription: str, solver: str, active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
+def build_result(
+    nlp: LaunchNLP,
+    problem: LaunchProblem,
+    raw: RawSolution,
+    stats: SolverStats,
+    *,
+    transcription: str,
+    solver: str,
+    active_tolerance: float = ACTIVE_TOLERANCE,
+) -> OptimalLaunch:
     """Unpack a solution of ``nlp`` for ``problem`` into an :class:`OptimalLaunch`.
 
     Parameters
@@ -551,25 +580,41 @@ def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats
     active_tolerance : float
         Tolerance of the active set on the scaled rows.
     """
-    q = problem.parameters()
+    problem_vector = problem.parameters()
     u = nlp.unpack(raw.w)
     z = u.powered_z
-    rep = _report(nlp, "powered", z, u.thrust_rate, q)
+    rep = _report(nlp, "powered", z, u.thrust_rate, problem_vector)
     track = _TRACK.unpack(rep["track"].T)
     rate = np.append(u.thrust_rate, u.thrust_rate[-1:])
     profile = LaunchProfile(
-        t_s=u.powered_t, thrust_N=z[:, _THRUST], thrust_rate_Nps=rate, accel_mps2=rep["accel"],
-        speed_mps=track["xdot_m"], position_m=track["x_m"], gaps_m=rep["gaps"], pitch_rad=z[:, _THETA],
-        uav_accel_mps2=rep["uav_accel"], hook_force_N=rep["hook_force"], power_W=rep["power"], state=z[:, _X])
+        t_s=u.powered_t,
+        thrust_N=z[:, _THRUST],
+        thrust_rate_Nps=rate,
+        accel_mps2=rep["accel"],
+        speed_mps=track["xdot_m"],
+        position_m=track["x_m"],
+        gaps_m=rep["gaps"],
+        pitch_rad=z[:, _THETA],
+        uav_accel_mps2=rep["uav_accel"],
+        hook_force_N=rep["hook_force"],
+        power_W=rep["power"],
+        state=z[:, _STATES],
+    )
     braking = None
     if nlp.braking:
-        rb = _report(nlp, "braking", u.braking_z, u.brake_force, q)
+        rb = _report(nlp, "braking", u.braking_z, u.brake_force, problem_vector)
         track_b = _TRACK.unpack(rb["track"].T)
         braking = BrakingProfile(
-            t_s=u.duration_s + u.braking_t, brake_force_N=np.append(u.brake_force, u.brake_force[-1:]),
-            accel_mps2=rb["accel"], speed_mps=track_b["xdot_m"], position_m=track_b["x_m"], gaps_m=rb["gaps"],
-            pitch_rad=u.braking_z[:, _THETA], state=u.braking_z)
-    terms_values = np.array(nlp.terms(raw.w, q)).ravel()
+            t_s=u.duration_s + u.braking_t,
+            brake_force_N=np.append(u.brake_force, u.brake_force[-1:]),
+            accel_mps2=rb["accel"],
+            speed_mps=track_b["xdot_m"],
+            position_m=track_b["x_m"],
+            gaps_m=rb["gaps"],
+            pitch_rad=u.braking_z[:, _THETA],
+            state=u.braking_z,
+        )
+    terms_values = np.array(nlp.terms(raw.w, problem_vector)).ravel()
     # The epigraph slack is the peak only when its weight presses it down: report the peak itself, the largest
     # acceleration over every point where the epigraph holds (nodes and interior points: row = a - a_peak).
     peak_rows = nlp.row_kind == ConstraintKind.PEAK_ACCEL
@@ -579,8 +624,21 @@ def build_result(nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, stats
     objective = float(np.dot(problem.weights(), terms_values))
     gap_rows = nlp.row_kind == ConstraintKind.GAP
     min_gap = float(np.min(raw.g[gap_rows] * nlp.row_scale[gap_rows])) if gap_rows.any() else math.nan
-    return OptimalLaunch(problem, transcription, solver, stats.return_status, stats.success, objective, terms,
-                         profile, braking, _active(nlp, problem, raw, u, active_tolerance), stats, raw, min_gap)
+    return OptimalLaunch(
+        problem,
+        transcription,
+        solver,
+        stats.return_status,
+        stats.success,
+        objective,
+        terms,
+        profile,
+        braking,
+        _active(nlp, problem, raw, u, active_tolerance),
+        stats,
+        raw,
+        min_gap,
+    )
 
 
 def raw_solution(solution: dict[str, ca.DM]) -> RawSolution:

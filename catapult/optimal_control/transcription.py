@@ -3,11 +3,11 @@
 A transcription turns one interval of a :class:`~.phases.Phase` into an :class:`Interval`, two CasADi
 Functions of the state ``z`` at the start of the interval, the control ``w`` (constant over the interval),
 the helper states ``h`` (collocation states, ``n_helpers`` vectors of ``nz`` stacked), the phase globals
-``g`` (``g[0]`` the phase duration), the NLP parameters ``q`` and the interval's share ``r`` of its phase:
+``g`` (``g[0]`` the phase duration), the NLP parameters ``problem_vector`` and the interval's share ``r`` of its phase:
 
-* ``fn(z, w, h, g, q, r) -> (z_end, eq, c_int)``: the state at the end of the interval, the equality
+* ``fn(z, w, h, g, problem_vector, r) -> (z_end, eq, c_int)``: the state at the end of the interval, the equality
   residuals the helpers must satisfy (``eq = 0``) and the path constraints at the interval's interior points;
-* ``quad(z, w, h, g, q, r) -> quad``: the integrals of the objective's integrands over the interval (a
+* ``quad(z, w, h, g, problem_vector, r) -> quad``: the integrals of the objective's integrands over the interval (a
   separate function, so that evaluating the objective and its gradient does not evaluate the constraints).
 
 The interval length is ``r g[0]``, ``r = 1 / n`` for a phase of ``n`` equal intervals. ``r`` is an input
@@ -37,7 +37,7 @@ import numpy as np
 from catapult.contract.enums import coerce
 from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.phases import Phase
-from catapult.optimal_control.problem import NLP_Q
+from catapult.optimal_control.problem import PROBLEM_VECTOR
 
 __all__ = ["CollocationScheme", "DirectCollocation", "Integration", "Interval", "MultipleShooting",
            "Transcription", "TranscriptionChoice", "braking_count"]
@@ -84,9 +84,9 @@ class Interval:
     Attributes
     ----------
     fn : casadi.Function
-        ``(z, w, h, g, q, r) -> (z_end, eq, c_int)``.
+        ``(z, w, h, g, problem_vector, r) -> (z_end, eq, c_int)``.
     quad : casadi.Function
-        ``(z, w, h, g, q, r) -> quad``.
+        ``(z, w, h, g, problem_vector, r) -> quad``.
     n_helpers : int
         Helper state vectors per interval.
     helper_tau : tuple of float
@@ -153,10 +153,10 @@ def braking_count(transcription: Transcription) -> int:
 
 def _symbols(phase: Phase, n_helpers: int) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
     return (ca.SX.sym("z", phase.nz), ca.SX.sym("w", phase.nw), ca.SX.sym("h", phase.nz * n_helpers),
-            ca.SX.sym("g", phase.ng), NLP_Q.casadi_sym(ca.SX), ca.SX.sym("r"))
+            ca.SX.sym("g", phase.ng), PROBLEM_VECTOR.casadi_sym(ca.SX), ca.SX.sym("r"))
 
 
-_NAMES = ["z", "w", "h", "g", "q", "r"]
+_NAMES = ["z", "w", "h", "g", "problem_vector", "r"]
 
 
 @dataclass(frozen=True)
@@ -213,11 +213,12 @@ class MultipleShooting:
         if self.integration is Integration.CVODES:
             return self._cvodes(phase)
         steps = self.braking_steps if braking else self.steps
-        z, w, h, g, q, r = _symbols(phase, 0)
+        z, w, h, g, problem_vector, r = _symbols(phase, 0)
         dt = r * g[0] / steps
 
         def f(state: ca.SX) -> ca.SX:
-            return ca.vertcat(phase.rhs(state[: phase.nz], w, q), phase.integrand(state[: phase.nz], w, q))
+            z_part = state[: phase.nz]
+            return ca.vertcat(phase.rhs(z_part, w, problem_vector), phase.integrand(z_part, w, problem_vector))
 
         s = ca.vertcat(z, ca.SX.zeros(3))
         k1 = f(s)
@@ -232,35 +233,51 @@ class MultipleShooting:
             # interpolant of its end states and slopes (the dense output of the step, error O(dt^4)), and at
             # the end of every step but the last (that one is the next node).
             mid = (s + end) / 2 + dt / 8 * (k1 - k_end)
-            c_int.append(phase.path(mid[: phase.nz], g, q))
+            c_int.append(phase.path(mid[: phase.nz], g, problem_vector))
             tau.append((step + 0.5) / steps)
             if step < steps - 1:
-                c_int.append(phase.path(end[: phase.nz], g, q))
+                c_int.append(phase.path(end[: phase.nz], g, problem_vector))
                 tau.append((step + 1.0) / steps)
             s, k1 = end, k_end
-        fn = ca.Function(f"{phase.name}_ms", [z, w, h, g, q, r], [s[: phase.nz], ca.SX(0, 1), ca.vertcat(*c_int)],
-                         _NAMES, ["z_end", "eq", "c_int"])
-        quad = ca.Function(f"{phase.name}_ms_quad", [z, w, h, g, q, r], [s[phase.nz:]], _NAMES, ["quad"])
+        fn = ca.Function(
+            f"{phase.name}_ms",
+            [z, w, h, g, problem_vector, r],
+            [s[: phase.nz], ca.SX(0, 1), ca.vertcat(*c_int)],
+            _NAMES,
+            ["z_end", "eq", "c_int"],
+        )
+        quad = ca.Function(f"{phase.name}_ms_quad", [z, w, h, g, problem_vector, r], [s[phase.nz :]], _NAMES, ["quad"])
         return Interval(fn, quad, 0, (), tuple(tau), True)
 
     def _cvodes(self, phase: Phase) -> Interval:
-        z, w, h, g, q, r = _symbols(phase, 0)
+        z, w, h, g, problem_vector, r = _symbols(phase, 0)
         dt = ca.SX.sym("dt")  # the interval length
-        par = ca.vertcat(w, dt, q)
-        dae = {"x": z, "p": par, "ode": dt * phase.rhs(z, w, q), "quad": dt * phase.integrand(z, w, q)}
+        par = ca.vertcat(w, dt, problem_vector)
+        dae = {
+            "x": z,
+            "p": par,
+            "ode": dt * phase.rhs(z, w, problem_vector),
+            "quad": dt * phase.integrand(z, w, problem_vector),
+        }
         # Output at the interior points too, where the path constraints hold between the nodes.
         grid = [*_CVODES_INTERIOR, 1.0]
-        integrator = ca.integrator(f"{phase.name}_cvodes", "cvodes", dae, 0.0, grid,
-                                   {"abstol": 1e-10, "reltol": 1e-8})
-        zm, wm, hm, gm, qm, rm = (ca.MX.sym(name, s.sparsity())
-                                  for name, s in zip(_NAMES, (z, w, h, g, q, r), strict=True))
+        integrator = ca.integrator(f"{phase.name}_cvodes", "cvodes", dae, 0.0, grid, {"abstol": 1e-10, "reltol": 1e-8})
+        zm, wm, hm, gm, qm, rm = (
+            ca.MX.sym(name, s.sparsity()) for name, s in zip(_NAMES, (z, w, h, g, problem_vector, r), strict=True)
+        )
         res = integrator(x0=zm, p=ca.vertcat(wm, rm * gm[0], qm))
         xf = res["xf"]
         c_int = ca.vertcat(*[phase.path(xf[:, j], gm, qm) for j in range(len(_CVODES_INTERIOR))])
-        fn = ca.Function(f"{phase.name}_ms_cvodes", [zm, wm, hm, gm, qm, rm], [xf[:, -1], ca.MX(0, 1), c_int],
-                         _NAMES, ["z_end", "eq", "c_int"])
-        quad = ca.Function(f"{phase.name}_ms_cvodes_quad", [zm, wm, hm, gm, qm, rm], [res["qf"][:, -1]], _NAMES,
-                           ["quad"])
+        fn = ca.Function(
+            f"{phase.name}_ms_cvodes",
+            [zm, wm, hm, gm, qm, rm],
+            [xf[:, -1], ca.MX(0, 1), c_int],
+            _NAMES,
+            ["z_end", "eq", "c_int"],
+        )
+        quad = ca.Function(
+            f"{phase.name}_ms_cvodes_quad", [zm, wm, hm, gm, qm, rm], [res["qf"][:, -1]], _NAMES, ["quad"]
+        )
         return Interval(fn, quad, 0, (), _CVODES_INTERIOR, False)
 
 
@@ -311,7 +328,7 @@ class DirectCollocation:
         d = self.degree
         tau = [float(t) for t in ca.collocation_points(d, self.scheme.value)]
         c, dvec, b = (np.array(m, dtype=float) for m in ca.collocation_coeff(tau))
-        z, w, h, g, q, r = _symbols(phase, d)
+        z, w, h, g, problem_vector, r = _symbols(phase, d)
         helpers = ca.reshape(h, phase.nz, d)
         points = ca.horzcat(z, helpers)
         dt = r * g[0]
@@ -320,18 +337,30 @@ class DirectCollocation:
         interior = [j for j in range(d) if tau[j] < 1.0 - 1e-12]
         for j in range(d):
             zj = helpers[:, j]
-            eq.append(dt * phase.rhs(zj, w, q) - slopes[:, j])
-            quad += dt * float(b.ravel()[j]) * phase.integrand(zj, w, q)
+            eq.append(dt * phase.rhs(zj, w, problem_vector) - slopes[:, j])
+            quad += dt * float(b.ravel()[j]) * phase.integrand(zj, w, problem_vector)
             if j in interior:
-                c_int.append(phase.path(zj, g, q))
+                c_int.append(phase.path(zj, g, problem_vector))
         z_end = ca.mtimes(points, ca.DM(dvec.ravel()))
-        fn = ca.Function(f"{phase.name}_dc", [z, w, h, g, q, r], [z_end, ca.vertcat(*eq), ca.vertcat(*c_int)],
-                         _NAMES, ["z_end", "eq", "c_int"])
-        quad_fn = ca.Function(f"{phase.name}_dc_quad", [z, w, h, g, q, r], [quad], _NAMES, ["quad"])
+        fn = ca.Function(
+            f"{phase.name}_dc",
+            [z, w, h, g, problem_vector, r],
+            [z_end, ca.vertcat(*eq), ca.vertcat(*c_int)],
+            _NAMES,
+            ["z_end", "eq", "c_int"],
+        )
+        quad_fn = ca.Function(f"{phase.name}_dc_quad", [z, w, h, g, problem_vector, r], [quad], _NAMES, ["quad"])
         last = np.zeros(d + 1)
         last[-1] = 1.0
-        return Interval(fn, quad_fn, d, tuple(tau), tuple(tau[j] for j in interior), True,
-                        ends_on_last_helper=bool(np.array_equal(dvec.ravel(), last)))
+        return Interval(
+            fn,
+            quad_fn,
+            d,
+            tuple(tau),
+            tuple(tau[j] for j in interior),
+            True,
+            ends_on_last_helper=bool(np.array_equal(dvec.ravel(), last)),
+        )
 
 
 class TranscriptionChoice(StrEnum):

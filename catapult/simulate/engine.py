@@ -76,7 +76,7 @@ class SegmentRun:
     ----------
     model : SegmentModel
         The segment's functions.
-    q : numpy.ndarray
+    launch_vector : numpy.ndarray
         The launch vector it ran with.
     t : numpy.ndarray
         Times [s], shape ``(n,)``: the start, the output grid, and the event time (when one ended it).
@@ -92,7 +92,7 @@ class SegmentRun:
     """
 
     model: SegmentModel
-    q: np.ndarray
+    launch_vector: np.ndarray
     t: np.ndarray
     x: np.ndarray
     monitor: np.ndarray
@@ -117,24 +117,24 @@ class SegmentRun:
 
     @cached_property
     def _derived(self) -> np.ndarray:
-        return self.model.derived_table(self.t, self.x, self.q)
+        return self.model.derived_table(self.t, self.x, self.launch_vector)
 
 
 class _Runner:
     """State of one :func:`run_segment` call."""
 
-    def __init__(self, model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, dt: float, xtol: float
+    def __init__(self, model: SegmentModel, launch_vector: np.ndarray, t0: float, x0: np.ndarray, dt: float, xtol: float
                  ) -> None:
         self.model, self.dt, self.xtol = model, dt, xtol
         # A copy: the point calls keep a launch vector until they are given another object, so a caller's
         # array changed in place between two runs must not reach them as the same object.
-        self.q = np.array(q, dtype=float)
+        self.launch_vector = np.array(launch_vector, dtype=float)
         self.t0 = t0
         self.n_events = len(model.events)
         self.directions = np.array([int(s.direction) for s in model.events])
         self.foreseen = np.flatnonzero([s.kind.foreseen for s in model.events])
         x0 = np.asarray(x0, dtype=float)
-        v0 = model.monitor_at(t0, x0, self.q)
+        v0 = model.monitor_at(t0, x0, self.launch_vector)
         # Samples in blocks (concatenated at the end) and the last one.
         self.blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = [(np.array([t0]), x0[None, :], v0[None, :])]
         self.t_last, self.x_last, self.v_last = t0, x0, v0
@@ -156,7 +156,7 @@ class _Runner:
 
     def fail_non_finite(self, t_prev: float, x_prev: np.ndarray, t_bad: float, x_bad: np.ndarray) -> None:
         bad = tuple(STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(x_bad)))
-        rhs = np.array(self.model.rhs(t_prev, x_prev, self.q), dtype=float).ravel()
+        rhs = np.array(self.model.rhs(t_prev, x_prev, self.launch_vector), dtype=float).ravel()
         rhs_bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(rhs))]
         hint = f"; the derivatives of {', '.join(rhs_bad)} are already not finite there" if rhs_bad else ""
         raise SimulationError(
@@ -177,19 +177,19 @@ class _Runner:
                g_b: np.ndarray, hits: np.ndarray) -> LocatedEvent:
         """Locate the earliest crossing among ``hits`` inside the step ``[t_a, t_b]``."""
         h = t_b - t_a
-        rate_a = self.model.event_rates_at(t_a, x_a, self.q)
-        rate_b = self.model.event_rates_at(t_b, x_b, self.q)
+        rate_a = self.model.event_rates_at(t_a, x_a, self.launch_vector)
+        rate_b = self.model.event_rates_at(t_b, x_b, self.launch_vector)
         found: list[tuple[float, float, EventSpec, np.ndarray]] = []
         for i in np.flatnonzero(hits):
 
             def fun(tau: float, i: int = i) -> tuple[float, np.ndarray]:
                 try:
-                    x = self.model.integrator.step(t_a, x_a, self.q, tau)
+                    x = self.model.integrator.step(t_a, x_a, self.launch_vector, tau)
                 except IntegratorFailure as exc:
                     self.fail_solver(t_a, x_a, tau, exc)
                 if not np.all(np.isfinite(x)):
                     self.fail_non_finite(t_a, x_a, t_a + tau, x)
-                return float(self.model.monitor_at(t_a + tau, x, self.q)[i]), x
+                return float(self.model.monitor_at(t_a + tau, x, self.launch_vector)[i]), x
 
             guess = hermite_root(h, g_a[i], g_b[i], rate_a[i], rate_b[i])
             hit = locate_crossing(fun, h, g_a[i], g_b[i], x_b, xtol=self.xtol, guess=guess)
@@ -231,7 +231,7 @@ class _Runner:
         longest = min(remaining, self.model.integrator.max_steps)
         if not self.foreseen.size:
             return longest
-        trend = self.model.event_rates_at(self.t_last, self.x_last, self.q)
+        trend = self.model.event_rates_at(self.t_last, self.x_last, self.launch_vector)
         i = self.foreseen
         ahead = predicted_crossing(self.v_last[i], trend[i], trend[self.n_events + i], self.directions[i])
         if not ahead < longest * self.dt:
@@ -244,7 +244,7 @@ class _Runner:
         ``n`` steps one by one when the call fails."""
         t_c, x_c = self.t_last, self.x_last
         try:
-            states, values = self.model.integrator.grid(t_c, x_c, self.q, self.dt, n)
+            states, values = self.model.integrator.grid(t_c, x_c, self.launch_vector, self.dt, n)
         except IntegratorFailure:
             times = self.t0 + (self.steps + np.arange(1, n + 1)) * self.dt
             for k in range(n):
@@ -262,11 +262,11 @@ class _Runner:
         """One step from the last sample to ``t_next``."""
         t_k, x_k = self.t_last, self.x_last
         try:
-            x_next = self.model.integrator.step(t_k, x_k, self.q, t_next - t_k)
+            x_next = self.model.integrator.step(t_k, x_k, self.launch_vector, t_next - t_k)
         except IntegratorFailure as exc:
             self.fail_solver(t_k, x_k, t_next - t_k, exc)
         if np.all(np.isfinite(x_next)):
-            values = self.model.monitor_at(t_next, x_next, self.q)[None, :]
+            values = self.model.monitor_at(t_next, x_next, self.launch_vector)[None, :]
         else:
             values = np.full((1, len(self.model.monitor_names)), np.nan)
         return self.accept(np.array([t_next]), x_next[None, :], values)
@@ -277,7 +277,7 @@ def _describe(x: np.ndarray) -> str:
     return ", ".join(f"{name} = {value:.6g}" for name, value in zip(STATE_NAMES, x, strict=True))
 
 
-def run_segment(model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, *, t_limit: float, dt: float,
+def run_segment(model: SegmentModel, launch_vector: np.ndarray, t0: float, x0: np.ndarray, *, t_limit: float, dt: float,
                 xtol: float, carried: Mapping[str, float] | None = None) -> SegmentRun:
     """Integrate a segment from ``(t0, x0)`` until an event or ``t_limit`` [s].
 
@@ -285,7 +285,7 @@ def run_segment(model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, *
     ----------
     model : SegmentModel
         The segment.
-    q : numpy.ndarray
+    launch_vector : numpy.ndarray
         Launch vector.
     t0 : float
         Start time [s].
@@ -306,7 +306,7 @@ def run_segment(model: SegmentModel, q: np.ndarray, t0: float, x0: np.ndarray, *
     SimulationError
         On an integrator failure or a non-finite state (the message says where).
     """
-    runner = _Runner(model, q, t0, x0, dt, xtol)
+    runner = _Runner(model, launch_vector, t0, x0, dt, xtol)
     if carried:
         labels = [s.label for s in model.events]
         before = np.array([carried.get(label, np.nan) for label in labels])
@@ -329,8 +329,8 @@ def _finished(runner: _Runner, event: LocatedEvent | None) -> SegmentRun:
     model = runner.model
     if event is not None and event.time_s > runner.t_last:
         runner.append(np.array([event.time_s]), event.state[None, :],
-                      model.monitor_at(event.time_s, event.state, runner.q)[None, :])
+                      model.monitor_at(event.time_s, event.state, runner.launch_vector)[None, :])
     times, states, values = runner.samples()
     labels = [s.label for s in model.events]
     end = dict(zip(labels, (float(v) for v in values[-1][: runner.n_events]), strict=True))
-    return SegmentRun(model, runner.q, times, states, values, event, end)
+    return SegmentRun(model, runner.launch_vector, times, states, values, event, end)

@@ -1,8 +1,8 @@
 """Time-scaled CasADi integrators: one integrator object for any step length and start time.
 
-A phase integrates ``dx/dt = f(t, x, q)``. With ``t = t0 + s tau`` the integrator solves
+A phase integrates ``dx/dt = f(t, x, launch_vector)``. With ``t = t0 + s tau`` the integrator solves
 
-    dx/ds = tau f(t0 + s tau, x, q),   s in [0, 1],
+    dx/ds = tau f(t0 + s tau, x, launch_vector),   s in [0, 1],
 
 with ``t0`` and ``tau`` among its parameters, so the same object integrates a step of any length from any
 time: the output grid (``n`` steps of ``dt`` in one call, outputs at ``s = k / n``) and the re-integration
@@ -115,18 +115,18 @@ def _plugin_options(settings: IntegratorSettings, steps: int) -> dict:
 
 
 class TimeScaledIntegrator:
-    """Integrator of ``dx/dt = f(t, x, q)`` over steps of any length (see the module docstring).
+    """Integrator of ``dx/dt = f(t, x, launch_vector)`` over steps of any length (see the module docstring).
 
     Parameters
     ----------
     name : str
         Name of the CasADi integrators.
-    t, x, q : casadi.SX
+    t, x, launch_vector : casadi.SX
         Symbols of time [s], state (12) and launch vector.
     rhs : casadi.SX
-        ``f(t, x, q)``.
+        ``f(t, x, launch_vector)``.
     monitor : casadi.Function
-        ``(t, x, q) -> m``, evaluated at every output step inside the same call as the integration.
+        ``(t, x, launch_vector) -> m``, evaluated at every output step inside the same call as the integration.
     settings : IntegratorSettings
         Plugin, tolerances, grid size, whether to compile.
     companions : sequence of casadi.Function
@@ -147,12 +147,12 @@ class TimeScaledIntegrator:
         ``granule`` output steps, at most ``max_steps``.
     """
 
-    def __init__(self, name: str, t: ca.SX, x: ca.SX, q: ca.SX, rhs: ca.SX, monitor: ca.Function,
+    def __init__(self, name: str, t: ca.SX, x: ca.SX, launch_vector: ca.SX, rhs: ca.SX, monitor: ca.Function,
                  settings: IntegratorSettings, *, companions: tuple[ca.Function, ...] = (),
                  compile: bool = True) -> None:
         s, t0, tau = ca.SX.sym("s"), ca.SX.sym("t0"), ca.SX.sym("tau")
         ode = tau * ca.substitute(rhs, t, t0 + s * tau)
-        params = ca.vertcat(t0, tau, q)
+        params = ca.vertcat(t0, tau, launch_vector)
         dae: dict | ca.Function = {"t": s, "x": x, "p": params, "ode": ode}
         self.monitor, self.companions, self.compiled = monitor, tuple(companions), False
         self._block: ca.Function | None = None
@@ -180,12 +180,14 @@ class TimeScaledIntegrator:
                 self.companions = tuple(built[3:])
         self.settings, self.name, self._dae = settings, name, dae
         self.granule, self.max_steps = settings.chunk_steps, max(settings.max_chunk_steps, settings.chunk_steps)
-        self._symbols = (ca.MX.sym("t0"), ca.MX.sym("tau"), ca.MX.sym("x0", x.numel()), ca.MX.sym("q", q.numel()))
+        self._symbols = (ca.MX.sym("t0"), ca.MX.sym("tau"), ca.MX.sym("x0", x.numel()),
+                         ca.MX.sym("launch_vector", launch_vector.numel()))
         self._chunks: dict[int, _Buffered] = {}
         t0_, tau_, x0_, q_ = self._symbols
         single = ca.integrator(f"{name}_step", settings.kind.value, dae, 0.0, 1.0, _plugin_options(settings, 1))
-        self._single = _Buffered(ca.Function(f"{name}_single", [t0_, tau_, x0_, q_],
-                                             [single(x0=x0_, p=ca.vertcat(t0_, tau_, q_))["xf"]]))
+        self._single = _Buffered(
+            ca.Function(f"{name}_single", [t0_, tau_, x0_, q_], [single(x0=x0_, p=ca.vertcat(t0_, tau_, q_))["xf"]])
+        )
 
     def call_steps(self, n: int) -> int:
         """Output steps of the call that integrates at least ``n`` (``1 <= n <= max_steps``): the next
@@ -203,30 +205,43 @@ class TimeScaledIntegrator:
         if (chunk := self._chunks.get(m)) is None:
             t0_, tau_, x0_, q_ = self._symbols
             fractions = [k / m for k in range(1, m + 1)]
-            grid = ca.integrator(f"{self.name}_grid{m}", self.settings.kind.value, self._dae, 0.0, fractions,
-                                 _plugin_options(self.settings, m))
+            grid = ca.integrator(
+                f"{self.name}_grid{m}",
+                self.settings.kind.value,
+                self._dae,
+                0.0,
+                fractions,
+                _plugin_options(self.settings, m),
+            )
             states = grid(x0=x0_, p=ca.vertcat(t0_, tau_, q_))["xf"]
             times = t0_ + tau_ * ca.DM(fractions).T
             if self._block is not None and m % self.granule == 0:
                 values = self._block.map(m // self.granule)(times, states, q_)
             else:
                 values = self.monitor.map(m)(times, states, q_)
-            chunk = self._chunks[m] = _Buffered(ca.Function(f"{self.name}_chunk{m}", [t0_, tau_, x0_, q_],
-                                                            [states, values]))
+            chunk = self._chunks[m] = _Buffered(
+                ca.Function(f"{self.name}_chunk{m}", [t0_, tau_, x0_, q_], [states, values])
+            )
         return chunk
 
     def bare(self, m: int) -> ca.Function:
         """The plain CasADi integrator of ``m`` output steps, ``s = k / m``, without the monitor: the same
         right-hand side (compiled when this integrator is) and plugin options as the engine's calls, for
-        comparisons (``benchmarks/bench_simulate.py``). Call it with ``x0`` and ``p = [t0, tau, q]``.
+        comparisons (``benchmarks/bench_simulate.py``). Call it with ``x0`` and ``p = [t0, tau, launch_vector]``.
 
         Parameters
         ----------
         m : int
             Output steps, >= 1 (1: the end of the step only).
         """
-        return ca.integrator(f"{self.name}_bare{m}", self.settings.kind.value, self._dae, 0.0,
-                             [k / m for k in range(1, m + 1)], _plugin_options(self.settings, m))
+        return ca.integrator(
+            f"{self.name}_bare{m}",
+            self.settings.kind.value,
+            self._dae,
+            0.0,
+            [k / m for k in range(1, m + 1)],
+            _plugin_options(self.settings, m),
+        )
 
     @staticmethod
     def _failure(exc: RuntimeError) -> IntegratorFailure:
@@ -236,11 +251,13 @@ class TimeScaledIntegrator:
         last = _SOURCE.sub("", lines[-1]) if lines else text
         return IntegratorFailure(last, match.group(1) if match else None)
 
-    def grid(self, t0: float, x0: np.ndarray, q: np.ndarray, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    def grid(
+        self, t0: float, x0: np.ndarray, launch_vector: np.ndarray, dt: float, n: int
+    ) -> tuple[np.ndarray, np.ndarray]:
         """States and monitor values after ``1 .. m`` steps of ``dt`` [s] from ``x0`` at ``t0``, where
         ``m = call_steps(n) >= n``.
 
-        Returns arrays of shapes ``(m, 12)`` and ``(m, n_monitor)``; ``q`` is the launch vector.
+        Returns arrays of shapes ``(m, 12)`` and ``(m, n_monitor)``; ``launch_vector`` is the launch vector.
 
         Parameters
         ----------
@@ -248,7 +265,7 @@ class TimeScaledIntegrator:
             Start time [s].
         x0 : numpy.ndarray
             State at ``t0``.
-        q : numpy.ndarray
+        launch_vector : numpy.ndarray
             The launch vector.
         dt : float
             Step [s].
@@ -257,12 +274,12 @@ class TimeScaledIntegrator:
         """
         m = self.call_steps(n)
         try:
-            states, values = self._chunk(m)(t0, m * dt, x0, q)
+            states, values = self._chunk(m)(t0, m * dt, x0, launch_vector)
         except RuntimeError as exc:
             raise self._failure(exc) from None
         return states, values
 
-    def step(self, t0: float, x0: np.ndarray, q: np.ndarray, tau: float) -> np.ndarray:
+    def step(self, t0: float, x0: np.ndarray, launch_vector: np.ndarray, tau: float) -> np.ndarray:
         """State after one step of ``tau`` [s] from ``x0`` at ``t0``, shape ``(12,)``.
 
         Parameters
@@ -271,13 +288,13 @@ class TimeScaledIntegrator:
             Start time [s].
         x0 : numpy.ndarray
             State at ``t0``.
-        q : numpy.ndarray
+        launch_vector : numpy.ndarray
             The launch vector.
         tau : float
             Step [s].
         """
         try:
-            (state,) = self._single(t0, tau, x0, q)
+            (state,) = self._single(t0, tau, x0, launch_vector)
         except RuntimeError as exc:
             raise self._failure(exc) from None
         return state.ravel()
@@ -286,7 +303,7 @@ class TimeScaledIntegrator:
 class _Buffered:
     """A CasADi Function called through its buffer interface: NumPy arrays in and out without conversion.
 
-    The Function takes ``(t0, tau, x0, q)``; the outputs come back as fresh arrays in C order, each of the
+    The Function takes ``(t0, tau, x0, launch_vector)``; the outputs come back as fresh arrays in C order, each of the
     transposed shape of the CasADi output (``12 x n`` becomes ``(n, 12)``). Not thread-safe (one buffer).
     """
 
@@ -300,16 +317,16 @@ class _Buffered:
         for i, arr in enumerate(self._results):
             self._buffer.set_res(i, memoryview(arr))
 
-    def __call__(self, t0: float, tau: float, x0: np.ndarray, q: np.ndarray) -> list[np.ndarray]:
+    def __call__(self, t0: float, tau: float, x0: np.ndarray, launch_vector: np.ndarray) -> list[np.ndarray]:
         self._args[0][0], self._args[1][0] = t0, tau
         self._args[2][:] = x0
-        self._args[3][:] = q
+        self._args[3][:] = launch_vector
         self._eval()
         return [arr.copy() for arr in self._results]
 
 
 class PointCall:
-    """``fun(t, x, q)`` at one point through the buffer interface, the launch vector ``q`` kept.
+    """``fun(t, x, launch_vector)`` at one point through the buffer interface, the launch vector ``launch_vector`` kept.
 
     ``fun`` takes a time [s], a state (12) and the launch vector and returns one column. The launch vector
     is copied into the buffer only when a different object is passed (a segment run passes the same one
@@ -318,7 +335,7 @@ class PointCall:
     Parameters
     ----------
     fun : casadi.Function
-        ``(t, x, q) -> column``, dense.
+        ``(t, x, launch_vector) -> column``, dense.
     """
 
     def __init__(self, fun: ca.Function) -> None:
@@ -332,11 +349,11 @@ class PointCall:
         self._q_of: object = None
         self._lock = threading.Lock()
 
-    def __call__(self, t: float, x: np.ndarray, q: object) -> np.ndarray:
+    def __call__(self, t: float, x: np.ndarray, launch_vector: object) -> np.ndarray:
         with self._lock:
-            if q is not self._q_of:
-                self._q[:] = np.asarray(q, dtype=float).ravel()
-                self._q_of = q
+            if launch_vector is not self._q_of:
+                self._q[:] = np.asarray(launch_vector, dtype=float).ravel()
+                self._q_of = launch_vector
             self._t[0] = t
             self._x[:] = x
             self._eval()
@@ -344,10 +361,10 @@ class PointCall:
 
 
 class BlockCall:
-    """``fun(t, x, q)`` at any number of points through a block Function and the buffer interface.
+    """``fun(t, x, launch_vector)`` at any number of points through a block Function and the buffer interface.
 
     The block evaluates ``fun`` at a fixed number of points in one call (``fun.map(size, "serial")`` with
-    ``q`` shared, compiled into the segment's library with the rest): the points go through it ``size`` at a
+    ``launch_vector`` shared, compiled into the segment's library with the rest): the points go through it ``size`` at a
     time, the last block padded with its first point. A mapped call per table through CasADi's ``DM`` inputs
     cost about 1.5 us per point, the compiled block through its buffers 0.2 us. One buffer, so a lock: the
     tables of results that share a segment model may be asked for from several threads at once.
@@ -355,7 +372,7 @@ class BlockCall:
     Parameters
     ----------
     block : casadi.Function
-        ``(t[1 x size], x[n_x x size], q) -> values[n_out x size]``, dense.
+        ``(t[1 x size], x[n_x x size], launch_vector) -> values[n_out x size]``, dense.
     """
 
     def __init__(self, block: ca.Function) -> None:
@@ -370,7 +387,7 @@ class BlockCall:
         self._buffer.set_res(0, memoryview(self._out))
         self._lock = threading.Lock()
 
-    def __call__(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+    def __call__(self, times: np.ndarray, states: np.ndarray, launch_vector: np.ndarray | ca.DM) -> np.ndarray:
         """Values at every point, shape ``(len(times), n_out)``.
 
         Parameters
@@ -379,18 +396,18 @@ class BlockCall:
             Times [s], shape ``(n,)``.
         states : numpy.ndarray
             States, shape ``(n, n_x)``.
-        q : numpy.ndarray or casadi.DM
+        launch_vector : numpy.ndarray or casadi.DM
             The launch vector.
         """
         times, states = np.asarray(times, dtype=float).ravel(), np.asarray(states, dtype=float)
         result = np.empty((len(times), self._out.shape[1]))
         with self._lock:
-            self._q[:] = np.asarray(q, dtype=float).ravel()
+            self._q[:] = np.asarray(launch_vector, dtype=float).ravel()
             for start in range(0, len(times), self.size):
                 count = min(self.size, len(times) - start)
-                self._t[:count], self._x[:count] = times[start:start + count], states[start:start + count]
+                self._t[:count], self._x[:count] = times[start : start + count], states[start : start + count]
                 if count < self.size:
                     self._t[count:], self._x[count:] = self._t[0], self._x[0]
                 self._eval()
-                result[start:start + count] = self._out[:count]
+                result[start : start + count] = self._out[:count]
         return result

@@ -41,7 +41,7 @@ from catapult.simulate.options import IntegratorKind, SimulationOptions
 from catapult.simulate.result import Contact, Event, LaunchResult, TimeSeries
 from catapult.simulate.segments import SegmentKind, segment_model
 from catapult.simulate.thrust import (
-    LAUNCH_Q,
+    LAUNCH_VECTOR,
     ConstantAcceleration,
     MotorProfile,
     TableSpec,
@@ -52,7 +52,7 @@ from catapult.simulate.thrust import (
 
 __all__ = ["initial_state", "simulate_launch"]
 
-_X = STATE.index("x_f")
+_X_F = STATE.index("x_f")
 
 
 def _rest_state(config: CatapultConfig) -> np.ndarray:
@@ -90,9 +90,9 @@ def _uav_thrust(uav_thrust: ProfileTable | float | None, table: ProfileTable | N
 class _Launch:
     """One launch: the segment models, the launch vector and the numerical settings."""
 
-    def __init__(self, config: CatapultConfig, motor: MotorProfile, uav: TableSpec | None, q: np.ndarray,
+    def __init__(self, config: CatapultConfig, motor: MotorProfile, uav: TableSpec | None, vector: np.ndarray,
                  options: SimulationOptions) -> None:
-        self.config, self.motor, self.uav, self.q, self.options = config, motor, uav, q, options
+        self.config, self.motor, self.uav, self.vector, self.options = config, motor, uav, vector, options
         self.settings = IntegratorSettings.from_options(options)
         self.events: list[Event] = []
         self.contact: Contact | None = None
@@ -100,7 +100,7 @@ class _Launch:
     def run(self, kind: SegmentKind, t0: float, x0: np.ndarray, t_limit: float,
             carried: dict[str, float] | None = None) -> SegmentRun:
         model = segment_model(kind, self.motor, self.uav, self.config.launch.release, self.settings)
-        run = run_segment(model, self.q, t0, x0, t_limit=t_limit, dt=self.options.output_step_s,
+        run = run_segment(model, self.vector, t0, x0, t_limit=t_limit, dt=self.options.output_step_s,
                           xtol=self.options.event_time_tol_s, carried=carried)
         if run.event is None:
             if kind is not SegmentKind.UAV_FLIGHT:
@@ -112,10 +112,10 @@ class _Launch:
     def _record(self, run: SegmentRun, kind: EventKind, time_s: float, bracket_s: float,
                 container: int | None = None) -> Event:
         model = run.model
-        values = dict(zip(model.channel_names, model.channel_table(np.array([time_s]), run.x[-1:], self.q)[0],
+        values = dict(zip(model.channel_names, model.channel_table(np.array([time_s]), run.x[-1:], self.vector)[0],
                           strict=True))
         if model.kind is SegmentKind.UAV_FLIGHT:
-            position, speed = float(run.x[-1, _X]), float(values["speed_mps"])
+            position, speed = float(run.x[-1, _X_F]), float(values["speed_mps"])
         else:
             position, speed = float(values["x_track_m"]), float(values["v_track_mps"])
         event = Event(kind, model.kind.phase, float(time_s), float(bracket_s), position, speed, container)
@@ -158,7 +158,7 @@ class _Launch:
 
     def uav_flight(self, release: LocatedEvent) -> SegmentRun:
         """The UAV from the release, for the flight time or until it comes down to z_f = 0."""
-        p = self.q[LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])]
+        p = self.vector[LAUNCH_VECTOR.span(P_NAMES[0], P_NAMES[-1])]
         x_uav = np.array(load("release_state")(release.state, p), dtype=float).ravel()
         return self.run(SegmentKind.UAV_FLIGHT, release.time_s, x_uav,
                         release.time_s + self.options.uav_flight_time_s)
@@ -228,11 +228,11 @@ def simulate_launch(
                     and motor.acceleration_mps2 is not None else config.launch.acceleration_mps2)
     check_launch(config, motor, acceleration_mps2=acceleration, uav_thrust_N=uav_value, uav=uav_spec,
                  horizon_s=options.max_attached_time_s)
-    q = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
-    x0 = _rest_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(12)
+    vector = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
+    x0 = _rest_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(STATE.size)
 
     with _ONE_AT_A_TIME:
-        launch = _Launch(config, motor, uav_spec, q, options)
+        launch = _Launch(config, motor, uav_spec, vector, options)
         attached = launch.attached(x0)
         last = attached[-1]
         released = last.event is not None and any(s.kind is EventKind.RELEASE for s in last.event.specs)

@@ -25,6 +25,7 @@ import numpy as np
 
 from catapult.contract.atomic import write_text_atomic
 from catapult.contract.model import STANDARD_GRAVITY_MPS2, STATE
+from catapult.errors import ExitCode
 from catapult.model.parameters import CatapultConfig
 from catapult.simulate.engine import STATE_NAMES, SegmentRun
 from catapult.simulate.events import CONTAINER_NAMES, EventKind
@@ -153,7 +154,7 @@ class TimeSeries:
     @cached_property
     def channels(self) -> dict[str, np.ndarray]:
         """Output channels by name, each of shape ``(n,)``."""
-        table = np.vstack([r.model.channel_table(r.t, r.x, r.q) for r in self.runs])
+        table = np.vstack([r.model.channel_table(r.t, r.x, r.launch_vector) for r in self.runs])
         return {name: table[:, i] for i, name in enumerate(self.channel_names)}
 
     def sample(self, i: int) -> dict[str, float]:
@@ -167,7 +168,7 @@ class TimeSeries:
         i = i % len(self.t)
         for run in self.runs:
             if i < len(run.t):
-                row = run.model.channel_table(run.t[i:i + 1], run.x[i:i + 1], run.q)[0]
+                row = run.model.channel_table(run.t[i:i + 1], run.x[i:i + 1], run.launch_vector)[0]
                 return dict(zip(self.channel_names, (float(v) for v in row), strict=True))
             i -= len(run.t)
         raise IndexError(i)
@@ -356,11 +357,12 @@ class LaunchResult:
 
     @property
     def exit_code(self) -> int:
-        """0 when the UAV was released and the cart stopped on the track; 1 otherwise (rail contact, overrun,
-        no release, time limit): the physics says no (DESIGN.md)."""
+        """:attr:`~catapult.errors.ExitCode.OK` when the UAV was released and the cart stopped on the track;
+        :attr:`~catapult.errors.ExitCode.REFUSED` otherwise (rail contact, overrun, no release, time limit): the
+        physics says no."""
         s = self.summary
         good = s["outcome"] == LaunchOutcome.STOPPED and s["uav_outcome"] == UavOutcome.FLYING
-        return 0 if s["released"] and good else 1
+        return ExitCode.OK if s["released"] and good else ExitCode.REFUSED
 
     @cached_property
     def summary(self) -> dict[str, Any]:

@@ -17,7 +17,7 @@ segment            body (function)    motor           events
 =================  =================  ==============  ====================================================
 
 Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
-vector ``q`` (:data:`catapult.simulate.thrust.LAUNCH_Q`), built from the exported functions only: the
+vector ``launch_vector`` (:data:`catapult.simulate.thrust.LAUNCH_VECTOR`), built from the exported functions only: the
 distance and speed along the rails are ``x_m`` and ``u_m`` of the output ``track``, the velocity of a
 point in ``f`` is the time derivative of its position output. Segment models are cached by their
 (hashable) description, so repeated launches reuse the integrators.
@@ -32,29 +32,29 @@ from functools import cache, cached_property
 import casadi as ca
 import numpy as np
 
-from catapult.contract.model import CART_INPUTS, OUTPUTS, PITCH_LIMIT_RAD, STATE
+from catapult.contract.model import CART_INPUTS, CONTAINERS, OUTPUTS, PITCH_LIMIT_RAD, STATE
 from catapult.model.parameters import P_NAMES, ReleaseMode
 from catapult.runtime.functions import load
-from catapult.simulate.events import CONTAINER_NAMES, Direction, EventKind, EventSpec
+from catapult.simulate.events import Direction, EventKind, EventSpec
 from catapult.simulate.integrators import JIT_OPTIONS, BlockCall, IntegratorSettings, PointCall, TimeScaledIntegrator
 from catapult.simulate.thrust import (
-    LAUNCH_Q,
+    LAUNCH_VECTOR,
     ConstantAcceleration,
     MotorLaw,
     MotorProfile,
     TableSpec,
     affine_dynamics,
+    launch_index,
     motor_thrust,
-    q_index,
     uav_thrust,
 )
 
 __all__ = ["Body", "SegmentKind", "SegmentModel", "segment_model"]
 
-_CONTAINER_TAGS = tuple(name.replace("-", "_") for name in CONTAINER_NAMES)
+_CONTAINER_TAGS = tuple(c.tag for c in CONTAINERS)
 _POSITION, _Z, _THETA = STATE.span("x_f", "z_f"), STATE.index("z_f"), STATE.index("theta")
 _TRACK = OUTPUTS["track"]
-_P = LAUNCH_Q.span(P_NAMES[0], P_NAMES[-1])
+_P = LAUNCH_VECTOR.span(P_NAMES[0], P_NAMES[-1])
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 #: Channels recorded at every sample during the integration, by body (with the event functions): the gaps
 #: the summary reads. The other channels it reads are in _DERIVED.
@@ -106,11 +106,11 @@ class SegmentModel:
     kind : SegmentKind
         The segment.
     integrator : TimeScaledIntegrator
-        ``dx/dt = f(t, x, q)`` over any step, with ``monitor`` evaluated at every output step.
+        ``dx/dt = f(t, x, launch_vector)`` over any step, with ``monitor`` evaluated at every output step.
     events : tuple of EventSpec
         The event functions: the first ``len(events)`` outputs of ``monitor``.
     monitor : casadi.Function
-        ``(t, x, q) -> m``: the event functions, then the gaps of the cart (named in ``monitor_names``),
+        ``(t, x, launch_vector) -> m``: the event functions, then the gaps of the cart (named in ``monitor_names``),
         recorded at every sample during the integration.
     monitor_names : tuple of str
         Names of the outputs of ``monitor`` (event labels, then channel names).
@@ -122,13 +122,13 @@ class SegmentModel:
         ``channels``, and the channels of ``derived_names``, at a block of points in one call (a serial map over
         ``chunk_steps`` points, compiled with the rest): the tables over a run's samples.
     event_rates : casadi.Function
-        ``(t, x, q) -> [dg/dt; d2g/dt2]`` of the event functions along the trajectory: the first derivatives
+        ``(t, x, launch_vector) -> [dg/dt; d2g/dt2]`` of the event functions along the trajectory: the first derivatives
         (for the cubic Hermite guess of a crossing), then the second (with them, the length of the next
         integrator call, :func:`~catapult.simulate.events.predicted_crossing`).
     rhs : casadi.Function
-        ``(t, x, q) -> xdot``.
+        ``(t, x, launch_vector) -> xdot``.
     channels : casadi.Function
-        ``(t, x, q) -> values`` of every output channel named in ``channel_names`` (units in the names).
+        ``(t, x, launch_vector) -> values`` of every output channel named in ``channel_names`` (units in the names).
     channel_names : tuple of str
         Names of the outputs of ``channels``, in order.
     """
@@ -146,7 +146,7 @@ class SegmentModel:
     channels_block: ca.Function
     derived_block: ca.Function
 
-    def monitor_at(self, t: float, x: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+    def monitor_at(self, t: float, x: np.ndarray, launch_vector: np.ndarray | ca.DM) -> np.ndarray:
         """Monitor values (events first) at one point.
 
         Parameters
@@ -155,26 +155,26 @@ class SegmentModel:
             Time [s].
         x : numpy.ndarray
             State.
-        q : numpy.ndarray or casadi.DM
+        launch_vector : numpy.ndarray or casadi.DM
             The launch vector.
         """
-        return self._point_calls[0](t, x, q)
+        return self._point_calls[0](t, x, launch_vector)
 
-    def event_rates_at(self, t: float, x: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+    def event_rates_at(self, t: float, x: np.ndarray, launch_vector: np.ndarray | ca.DM) -> np.ndarray:
         """``event_rates`` at one point: ``dg/dt`` of every event function, then ``d2g/dt2``.
 
         Parameters
         ----------
-        t, x, q : float, numpy.ndarray, numpy.ndarray or casadi.DM
+        t, x, launch_vector : float, numpy.ndarray, numpy.ndarray or casadi.DM
             Time [s], state and launch vector, as for :meth:`monitor_at`.
         """
-        return self._point_calls[1](t, x, q)
+        return self._point_calls[1](t, x, launch_vector)
 
     @cached_property
     def _point_calls(self) -> tuple[PointCall, PointCall, PointCall]:
         return PointCall(self.monitor), PointCall(self.event_rates), PointCall(self.channels)
 
-    def channel_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+    def channel_table(self, times: np.ndarray, states: np.ndarray, launch_vector: np.ndarray | ca.DM) -> np.ndarray:
         """Output channels at every point, shape ``(len(times), len(channel_names))``.
 
         Parameters
@@ -183,26 +183,26 @@ class SegmentModel:
             Times [s].
         states : numpy.ndarray
             States, one row per time.
-        q : numpy.ndarray or casadi.DM
+        launch_vector : numpy.ndarray or casadi.DM
             The launch vector.
         """
         if len(times) == 0:
             return np.zeros((0, len(self.channel_names)))
         if len(times) == 1:
-            return self._point_calls[2](float(times[0]), np.asarray(states, dtype=float)[0], q)[None, :]
-        return self._block_calls[0](times, states, q)
+            return self._point_calls[2](float(times[0]), np.asarray(states, dtype=float)[0], launch_vector)[None, :]
+        return self._block_calls[0](times, states, launch_vector)
 
-    def derived_table(self, times: np.ndarray, states: np.ndarray, q: np.ndarray | ca.DM) -> np.ndarray:
+    def derived_table(self, times: np.ndarray, states: np.ndarray, launch_vector: np.ndarray | ca.DM) -> np.ndarray:
         """The channels of ``derived_names`` at every point, shape ``(len(times), len(derived_names))``.
 
         Parameters
         ----------
-        times, states, q : numpy.ndarray, numpy.ndarray, numpy.ndarray or casadi.DM
+        times, states, launch_vector : numpy.ndarray, numpy.ndarray, numpy.ndarray or casadi.DM
             As for :meth:`channel_table`.
         """
         if len(times) == 0 or not self.derived_names:
             return np.zeros((len(times), len(self.derived_names)))
-        return self._block_calls[1](times, states, q)
+        return self._block_calls[1](times, states, launch_vector)
 
     @cached_property
     def _block_calls(self) -> tuple[BlockCall, BlockCall]:
@@ -261,27 +261,37 @@ def _container_channels(out: dict[str, ca.SX]) -> list[tuple[str, ca.SX]]:
     ]
 
 
-def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX], q: ca.SX
+def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX], launch_vector: ca.SX
                  ) -> list[tuple[EventSpec, ca.SX]]:
     """Rail contact of each container, release, section ends, and the stop in the braking section."""
     along = _output(out, "track")
     position, speed = along["x_m"], along["xdot_m"]
-    powered = q[q_index("track.powered_length_m")]
-    end = powered + q[q_index("track.braking_length_m")]
+    powered = launch_vector[launch_index("track.powered_length_m")]
+    end = powered + launch_vector[launch_index("track.braking_length_m")]
     events = [(EventSpec(EventKind.RAIL_CONTACT, Direction.FALLING, i), gap)
               for i, gap in enumerate(_output(out, "gaps").values())]
-    events.append((EventSpec(EventKind.TRACK_START, Direction.FALLING), position + q[q_index("cart.container_x_m")]))
+    events.append((EventSpec(EventKind.TRACK_START, Direction.FALLING),
+                   position + launch_vector[launch_index("cart.container_x_m")]))
     if kind.body is Body.PAIR:
         if release is ReleaseMode.SPEED:
-            events.append((EventSpec(EventKind.RELEASE, Direction.RISING),
-                           speed - q[q_index("launch.release_speed_mps")]))
+            events.append(
+                (
+                    EventSpec(EventKind.RELEASE, Direction.RISING),
+                    speed - launch_vector[launch_index("launch.release_speed_mps")],
+                )
+            )
         elif release is ReleaseMode.HOOK_FORCE:
-            events.append((EventSpec(EventKind.RELEASE, Direction.FALLING),
-                           _output(out, "attachment_wrench")["X"] - q[q_index("launch.release_hook_force_N")]))
+            events.append(
+                (
+                    EventSpec(EventKind.RELEASE, Direction.FALLING),
+                    _output(out, "attachment_wrench")["X"] - launch_vector[launch_index("launch.release_hook_force_N")],
+                )
+            )
         elif kind is SegmentKind.PAIR_POWERED:  # END_OF_POWERED
             events.append((EventSpec(EventKind.RELEASE, Direction.RISING), position - powered))
-    if kind.law is not MotorLaw.BRAKE and not (kind is SegmentKind.PAIR_POWERED
-                                               and release is ReleaseMode.END_OF_POWERED):
+    if kind.law is not MotorLaw.BRAKE and not (
+        kind is SegmentKind.PAIR_POWERED and release is ReleaseMode.END_OF_POWERED
+    ):
         events.append((EventSpec(EventKind.POWERED_END, Direction.RISING), position - powered))
     if kind.law is MotorLaw.BRAKE:
         events.append((EventSpec(EventKind.CART_STOPPED, Direction.FALLING), speed))
@@ -289,23 +299,33 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
     return events
 
 
-def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
-                      release: ReleaseMode, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
+def _cart_expressions(
+    kind: SegmentKind,
+    motor: MotorProfile | None,
+    uav: TableSpec | None,
+    release: ReleaseMode,
+    t: ca.SX,
+    x: ca.SX,
+    launch_vector: ca.SX,
+) -> _Expressions:
     """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
     ode, outputs = (load(name, compiled=False) for name in kind.body.value)
-    p = q[_P]
+    p = launch_vector[_P]
     attached = kind.body is Body.PAIR
-    u_rest = ca.vertcat(uav_thrust(uav, t, q)) if attached else ca.SX(0, 1)
+    u_rest = ca.vertcat(uav_thrust(uav, t, launch_vector)) if attached else ca.SX(0, 1)
     dyn = affine_dynamics(ode, outputs, x, u_rest, p)
-    thrust = motor_thrust(kind.law, motor, t, q, dyn)
+    thrust = motor_thrust(kind.law, motor, t, launch_vector, dyn)
     u = ca.vertcat(thrust, u_rest)
     xdot = dyn.xdot0 + thrust * dyn.xdot_f
     out = outputs.call({"x": x, "u": u, "p": p})
     channels = [("thrust_N", thrust)]
     if attached:
         channels.append(("uav_thrust_N", CART_INPUTS.unpack(u)["T_uav"]))
-    channels += [("accel_track_mps2", dyn.a0 + dyn.b * thrust), *_track_channels(dyn.track, xdot, x),
-                 *_container_channels(out)]
+    channels += [
+        ("accel_track_mps2", dyn.a0 + dyn.b * thrust),
+        *_track_channels(dyn.track, xdot, x),
+        *_container_channels(out),
+    ]
     if attached:
         uav_position = out["uav_position"]
         uav_velocity = ca.jtimes(uav_position, x, xdot)
@@ -318,14 +338,14 @@ def _cart_expressions(kind: SegmentKind, motor: MotorProfile | None, uav: TableS
             ("uav_climb_rate_mps", -OUTPUTS["uav_position"].unpack(uav_velocity)["z"]),
             ("uav_speed_mps", ca.norm_2(uav_velocity)),
         ]
-    return _Expressions(xdot, _cart_events(kind, release, out, q), channels)
+    return _Expressions(xdot, _cart_events(kind, release, out, launch_vector), channels)
 
 
-def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Expressions:
+def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, launch_vector: ca.SX) -> _Expressions:
     """The UAV in free flight: pole at its centre of mass, its body axes, angles relative to m."""
     ode, outputs = (load(name, compiled=False) for name in Body.UAV.value)
-    p = q[_P]
-    thrust = uav_thrust(uav, t, q)
+    p = launch_vector[_P]
+    thrust = uav_thrust(uav, t, launch_vector)
     # The elevator of the pitch-attitude hold (uav_pitch_hold; zero gains give neutral controls).
     elevator = load("uav_pitch_hold", compiled=False)(x, p)
     u = ca.vertcat(thrust, elevator)
@@ -338,43 +358,82 @@ def _uav_expressions(uav: TableSpec | None, t: ca.SX, x: ca.SX, q: ca.SX) -> _Ex
         ("airspeed_mps", alpha_airspeed["airspeed"]),
         *_motion_channels(x, xdot),
     ]
-    events = [(EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[_Z]),
-              (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[_THETA]) - PITCH_LIMIT_RAD)]
+    events = [
+        (EventSpec(EventKind.UAV_GROUND, Direction.FALLING), -x[_Z]),
+        (EventSpec(EventKind.UAV_PITCH_LIMIT, Direction.RISING), ca.fabs(x[_THETA]) - PITCH_LIMIT_RAD),
+    ]
     return _Expressions(xdot, events, channels)
 
 
 @cache
-def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None, release: ReleaseMode,
-           settings: IntegratorSettings) -> SegmentModel:
-    t, x, q = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), LAUNCH_Q.casadi_sym(ca.SX)
+def _build(
+    kind: SegmentKind,
+    motor: MotorProfile | None,
+    uav: TableSpec | None,
+    release: ReleaseMode,
+    settings: IntegratorSettings,
+) -> SegmentModel:
+    t, x, launch_vector = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), LAUNCH_VECTOR.casadi_sym(ca.SX)
     if kind.body is Body.UAV:
-        expr = _uav_expressions(uav, t, x, q)
+        expr = _uav_expressions(uav, t, x, launch_vector)
     else:
-        expr = _cart_expressions(kind, motor, uav, release, t, x, q)
+        expr = _cart_expressions(kind, motor, uav, release, t, x, launch_vector)
     rhs = ca.cse(expr.rhs)
     g = ca.vertcat(*[e for _, e in expr.events])
     extras = [(n, e) for n, e in expr.channels if n in _MONITORED[kind.body.name]]
     derived = [(n, e) for n, e in expr.channels if n in _DERIVED[kind.body.name]]
     name = kind.name.lower()
     opts = JIT_OPTIONS if settings.jit else {}
-    monitor = ca.Function(f"{name}_monitor", [t, x, q], [ca.cse(ca.vertcat(g, *[e for _, e in extras]))],
-                          ["t", "x", "q"], ["m"], opts)
-    channels = ca.Function(f"{name}_channels", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
-                           ["t", "x", "q"], ["values"], opts)
-    derived_fun = ca.Function(f"{name}_derived", [t, x, q], [ca.cse(ca.vertcat(*[e for _, e in derived]))],
-                              ["t", "x", "q"], ["values"], opts)  # compiled as its block only
+    monitor = ca.Function(
+        f"{name}_monitor",
+        [t, x, launch_vector],
+        [ca.cse(ca.vertcat(g, *[e for _, e in extras]))],
+        ["t", "x", "launch_vector"],
+        ["m"],
+        opts,
+    )
+    channels = ca.Function(
+        f"{name}_channels",
+        [t, x, launch_vector],
+        [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
+        ["t", "x", "launch_vector"],
+        ["values"],
+        opts,
+    )
+    derived_fun = ca.Function(
+        f"{name}_derived",
+        [t, x, launch_vector],
+        [ca.cse(ca.vertcat(*[e for _, e in derived]))],
+        ["t", "x", "launch_vector"],
+        ["values"],
+        opts,
+    )  # compiled as its block only
     events = tuple(spec for spec, _ in expr.events)
     rates = ca.jtimes(g, x, rhs) + ca.jacobian(g, t)  # dg/dt along the trajectory, then d2g/dt2
-    event_rates = ca.Function(f"{name}_event_rates", [t, x, q],
-                              [ca.cse(ca.vertcat(rates, ca.jtimes(rates, x, rhs) + ca.jacobian(rates, t)))])
-    rhs_fun = ca.Function(f"{name}_rhs", [t, x, q], [rhs])
+    event_rates = ca.Function(
+        f"{name}_event_rates",
+        [t, x, launch_vector],
+        [ca.cse(ca.vertcat(rates, ca.jtimes(rates, x, rhs) + ca.jacobian(rates, t)))],
+    )
+    rhs_fun = ca.Function(f"{name}_rhs", [t, x, launch_vector], [rhs])
     # Compiled with the integrator (one cached library per segment); a profile table is part of the
     # expressions, so a table-driven segment stays on the virtual machine.
-    integrator = TimeScaledIntegrator(name, t, x, q, rhs, monitor, settings,
-                                      companions=(event_rates, rhs_fun, channels,
-                                                  *(f.map(f"{f.name()}_block", "serial", settings.chunk_steps, [2], [])
-                                                    for f in (channels, derived_fun))),
-                                      compile=not isinstance(motor, TableSpec) and uav is None)
+    integrator = TimeScaledIntegrator(
+        name,
+        t,
+        x,
+        launch_vector,
+        rhs,
+        monitor,
+        settings,
+        companions=(
+            event_rates,
+            rhs_fun,
+            channels,
+            *(f.map(f"{f.name()}_block", "serial", settings.chunk_steps, [2], []) for f in (channels, derived_fun)),
+        ),
+        compile=not isinstance(motor, TableSpec) and uav is None,
+    )
     event_rates, rhs_fun, channels, channels_block, derived_block = integrator.companions
     return SegmentModel(
         kind=kind,
@@ -392,8 +451,9 @@ def _build(kind: SegmentKind, motor: MotorProfile | None, uav: TableSpec | None,
     )
 
 
-def segment_model(kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode,
-                  settings: IntegratorSettings) -> SegmentModel:
+def segment_model(
+    kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode, settings: IntegratorSettings
+) -> SegmentModel:
     """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache.
 
     Parameters
@@ -409,7 +469,7 @@ def segment_model(kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None,
     settings : IntegratorSettings
         The integrator's settings.
     """
-    # The commanded acceleration is an entry of q, not part of the expression.
+    # The commanded acceleration is an entry of launch_vector, not part of the expression.
     shape = ConstantAcceleration() if isinstance(motor, ConstantAcceleration) else motor
     motor_key = shape if kind is SegmentKind.PAIR_POWERED else None
     uav_key = uav if kind.body is not Body.CART else None

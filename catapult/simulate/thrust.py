@@ -1,6 +1,6 @@
 """Motor and UAV thrust as CasADi expressions of time, state and parameters (paper section 8).
 
-The launch vector ``q`` every phase integrates with is ``p`` (:data:`catapult.model.parameters.P_NAMES`)
+The launch vector ``launch_vector`` every phase integrates with is ``p`` (:data:`catapult.model.parameters.P_NAMES`)
 followed by :data:`LAUNCH_NAMES`, so one integrator serves every configuration. A motor profile is one of
 
 * :class:`ConstantAcceleration`, the paper's launch (section 8): the motor holds a commanded along-track
@@ -35,24 +35,23 @@ from catapult.simulate.errors import InputRejected
 
 __all__ = [
     "LAUNCH_NAMES",
-    "LAUNCH_Q",
-    "Q_NAMES",
+    "LAUNCH_VECTOR",
     "AffineDynamics",
     "ConstantAcceleration",
     "MotorLaw",
     "MotorProfile",
     "TableSpec",
     "affine_dynamics",
+    "launch_index",
     "launch_vector",
     "motor_thrust",
     "piecewise_linear",
-    "q_index",
     "resolve_profile",
     "table_spec",
     "uav_thrust",
 ]
 
-#: Entries of the launch vector ``q`` after ``p``, named as the configuration fields they come from.
+#: Entries of the launch vector ``launch_vector`` after ``p``, named as the configuration fields they come from.
 LAUNCH_NAMES: tuple[str, ...] = (
     "launch.acceleration_mps2",
     "motor.max_force_N",
@@ -61,25 +60,27 @@ LAUNCH_NAMES: tuple[str, ...] = (
     "launch.release_speed_mps",
     "launch.release_hook_force_N",
 )
-#: Layout of the launch vector ``q = [p, launch values]`` of the simulator's segments.
-LAUNCH_Q = Layout("q", [*P.items, *(Entry(n, schema.param(n).unit, doc=schema.param(n).doc) for n in LAUNCH_NAMES)])
-Q_NAMES: tuple[str, ...] = LAUNCH_Q.names
+#: Layout of the launch vector ``launch_vector = [p, launch values]`` of the simulator's segments.
+LAUNCH_VECTOR = Layout(
+    "launch_vector", [*P.items, *(Entry(n, schema.param(n).unit, doc=schema.param(n).doc) for n in LAUNCH_NAMES)]
+)
 
 
-def q_index(name: str) -> int:
-    """Index of ``name`` (``"group.field"``) in the launch vector ``q``.
+def launch_index(name: str) -> int:
+    """Index of ``name`` (``"group.field"``) in the launch vector ``launch_vector``.
 
     Parameters
     ----------
     name : str
-        A name of :data:`Q_NAMES`.
+        A name of :data:`LAUNCH_VECTOR`.
     """
-    return LAUNCH_Q.index(name)
+    return LAUNCH_VECTOR.index(name)
 
 
-def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = None,
-                  uav_thrust_N: float | None = None) -> np.ndarray:
-    """``q = [p, launch values]`` for ``config`` (overrides replace the configuration's values).
+def launch_vector(
+    config: CatapultConfig, *, acceleration_mps2: float | None = None, uav_thrust_N: float | None = None
+) -> np.ndarray:
+    """``launch_vector = [p, launch values]`` for ``config`` (overrides replace the configuration's values).
 
     Parameters
     ----------
@@ -91,15 +92,14 @@ def launch_vector(config: CatapultConfig, *, acceleration_mps2: float | None = N
         Replaces ``launch.uav_thrust_N`` [N].
     """
     values = {
-        "launch.acceleration_mps2": config.launch.acceleration_mps2 if acceleration_mps2 is None
-        else acceleration_mps2,
+        "launch.acceleration_mps2": config.launch.acceleration_mps2 if acceleration_mps2 is None else acceleration_mps2,
         "motor.max_force_N": config.motor.max_force_N,
         "launch.brake_force_N": config.launch.brake_force_N,
         "launch.uav_thrust_N": config.launch.uav_thrust_N if uav_thrust_N is None else uav_thrust_N,
         "launch.release_speed_mps": config.launch.release_speed_mps,
         "launch.release_hook_force_N": config.launch.release_hook_force_N,
     }
-    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES]])  # LAUNCH_Q's order
+    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES]])  # LAUNCH_VECTOR's order
 
 
 @dataclass(frozen=True)
@@ -120,8 +120,9 @@ class ConstantAcceleration:
     def __post_init__(self) -> None:
         value = self.acceleration_mps2
         if value is not None and not (isinstance(value, int | float) and math.isfinite(value)):
-            raise InputRejected(f"constant acceleration = {value!r} m/s^2: expected a finite number",
-                                field="launch.acceleration_mps2")
+            raise InputRejected(
+                f"constant acceleration = {value!r} m/s^2: expected a finite number", field="launch.acceleration_mps2"
+            )
 
 
 @dataclass(frozen=True)
@@ -156,12 +157,14 @@ def table_spec(table: ProfileTable) -> TableSpec:
     table : ProfileTable
         The table.
     """
-    return TableSpec(table.axis, table.quantity, tuple(float(k) for k in table.knots),
-                     tuple(float(v) for v in table.values))
+    return TableSpec(
+        table.axis, table.quantity, tuple(float(k) for k in table.knots), tuple(float(v) for v in table.values)
+    )
 
 
-def resolve_profile(profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None
-                    ) -> tuple[MotorProfile, ProfileTable | None]:
+def resolve_profile(
+    profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None,
+) -> tuple[MotorProfile, ProfileTable | None]:
     """Turn the ``profile`` argument of :func:`~catapult.simulate.simulate_launch` into a motor profile.
 
     ``None`` and ``"constant"`` are the constant acceleration of the configuration; another string or a
@@ -280,8 +283,9 @@ class MotorLaw(Enum):
     BRAKE = "brake"
 
 
-def motor_thrust(law: MotorLaw, profile: MotorProfile | None, t: ca.SX, q: ca.SX, dyn: AffineDynamics
-                 ) -> ca.SX:
+def motor_thrust(
+    law: MotorLaw, profile: MotorProfile | None, t: ca.SX, launch_vector: ca.SX, dyn: AffineDynamics
+) -> ca.SX:
     """Motor thrust [N] along ``x_m`` in a segment, clipped to ``motor.max_force_N``.
 
     Parameters
@@ -290,19 +294,19 @@ def motor_thrust(law: MotorLaw, profile: MotorProfile | None, t: ca.SX, q: ca.SX
         The segment's law.
     profile : MotorProfile or None
         The launch profile (used by ``MotorLaw.PROFILE`` only).
-    t, q : casadi.SX
+    t, launch_vector : casadi.SX
         Time [s] and launch vector.
     dyn : AffineDynamics
         The cart's dynamics split by the thrust (along-track acceleration, position and speed).
     """
-    limit = q[q_index("motor.max_force_N")]
+    limit = launch_vector[launch_index("motor.max_force_N")]
     if law is MotorLaw.COAST:
         return ca.SX(0)
     if law is MotorLaw.BRAKE:
         # Opposes the forward motion; the cart's run ends when it stops (speed 0), so no sign switch.
-        return -q[q_index("launch.brake_force_N")]
+        return -launch_vector[launch_index("launch.brake_force_N")]
     if isinstance(profile, ConstantAcceleration):
-        command = dyn.thrust_for(q[q_index("launch.acceleration_mps2")])
+        command = dyn.thrust_for(launch_vector[launch_index("launch.acceleration_mps2")])
     elif isinstance(profile, TableSpec):
         abscissa = t if profile.axis is Axis.TIME else OUTPUTS["track"].unpack(dyn.track)["x_m"]
         value = piecewise_linear(profile.knots, profile.values, abscissa)
@@ -312,8 +316,9 @@ def motor_thrust(law: MotorLaw, profile: MotorProfile | None, t: ca.SX, q: ca.SX
     return ca.fmin(ca.fmax(command, -limit), limit)
 
 
-def uav_thrust(spec: TableSpec | None, t: ca.SX, q: ca.SX) -> ca.SX:
-    """UAV propeller thrust [N] along ``x_c``: ``launch.uav_thrust_N`` from ``q``, or a thrust table in time.
+def uav_thrust(spec: TableSpec | None, t: ca.SX, launch_vector: ca.SX) -> ca.SX:
+    """UAV propeller thrust [N] along ``x_c``: ``launch.uav_thrust_N`` from ``launch_vector``, or a thrust table
+    in time.
 
     Parameters
     ----------
@@ -321,9 +326,9 @@ def uav_thrust(spec: TableSpec | None, t: ca.SX, q: ca.SX) -> ca.SX:
         A UAV thrust table in time, or None.
     t : casadi.SX
         Time [s].
-    q : casadi.SX
+    launch_vector : casadi.SX
         The launch vector.
     """
     if spec is None:
-        return q[q_index("launch.uav_thrust_N")]
+        return launch_vector[launch_index("launch.uav_thrust_N")]
     return piecewise_linear(spec.knots, spec.values, t)
