@@ -63,7 +63,7 @@ def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
 
 @pytest.mark.parametrize(("argv", "named"), [
     (["-N", "1"], "argument -N: 1: expected an integer number of intervals >= 2"),
-    (["--objective", "speed"], "--objective item 'speed': expected NAME[=WEIGHT]"),
+    (["--objective", "speed"], "--objective: objective term 'speed': expected one of"),
     (["--target-speed", "-3"], "argument --target-speed: -3: expected a release speed in m/s > 0"),
     (["--config", "/nonexistent/config.toml"], "/nonexistent/config.toml: cannot read configuration"),
     (["--sweep", "speed=1:2:3"], "--sweep item 'speed=1:2:3': expected"),
@@ -71,7 +71,7 @@ def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
     (["--min-gap-m", "-0.01"], "argument --min-gap-m: -0.01: expected a gap in metres >= 0"),
     (["--sweep", ""], "--sweep '': expected NAME=START:STOP:COUNT"),
     (["--sweep", "target_speed=12:14:2,target_speed=15"], "names target_speed twice"),
-    (["--objective", "energy=0"], "--objective 'energy=0': expected at least one weight > 0"),
+    (["--objective", "energy=0"], "--objective: objective = {energy=0}: expected at least one weight > 0"),
     (["--objective", "energy,energy=2"], "names energy twice"),
     (["--degree", "12"], "argument --degree: 12: expected an integer collocation degree <= 9"),
 ])

@@ -97,14 +97,18 @@ def test_incompatible_problem_is_refused() -> None:
 
 
 def test_parse_objective() -> None:
-    assert parse_objective(None) == DEFAULT_OBJECTIVE
-    assert parse_objective("energy") == {Objective.ENERGY: 1.0}
-    assert parse_objective("peak_acceleration=1,jerk=0.01") == {Objective.PEAK_ACCELERATION: 1.0,
-                                                               Objective.JERK: 0.01}
-    with pytest.raises(ProblemError, match="NAME"):
-        parse_objective("speed=1")
-    with pytest.raises(ProblemError, match="number"):
+    # The syntax only; the problem validates what the names and weights mean (one place).
+    assert LaunchProblem(objective=parse_objective(None)).objective == DEFAULT_OBJECTIVE
+    assert parse_objective("energy") == {"energy": 1.0}
+    assert parse_objective("peak_acceleration=1, jerk=0.01") == {"peak_acceleration": 1.0, "jerk": 0.01}
+    assert LaunchProblem(objective=parse_objective("peak_acceleration=1,jerk=0.01")).objective == {
+        Objective.PEAK_ACCELERATION: 1.0, Objective.JERK: 0.01}
+    with pytest.raises(ProblemError, match="expected one of"):
+        LaunchProblem(objective=parse_objective("speed=1"))
+    with pytest.raises(ProblemError, match="WEIGHT a number"):
         parse_objective("energy=lots")
+    with pytest.raises(ProblemError, match="names energy twice"):
+        parse_objective("energy,energy=2")
 
 
 def test_a_negative_smallest_gap_is_refused() -> None:

@@ -108,17 +108,17 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              + " (default: " + ",".join(f"{o.value}={w:g}" for o, w in DEFAULT_OBJECTIVE.items())
                              + ")")
     parser.add_argument("--transcription", choices=[t.value for t in TranscriptionChoice],
-                        default=TranscriptionChoice.RADAU.value, help="transcription (default: radau)")
+                        default=TranscriptionChoice.RADAU.value, help="transcription (default: %(default)s)")
     parser.add_argument("--solver", choices=[s.value for s in SolverChoice], default=SolverChoice.IPOPT.value,
-                        help="NLP solver (default: ipopt)")
+                        help="NLP solver (default: %(default)s)")
     parser.add_argument("-N", type=_number(int, "an integer number of intervals", 2), default=DEFAULT_N, metavar="N",
                         help=f"intervals of the powered phase, 2 to {MAX_N} (default: {DEFAULT_N})")
     parser.add_argument("--degree", type=_number(int, "an integer collocation degree", 1, 9), default=3,
-                        metavar="D", help="collocation degree, 1 to 9 (default: 3)")
+                        metavar="D", help="collocation degree, 1 to 9 (default: %(default)s)")
     parser.add_argument("--min-gap-m", type=_number(float, "a gap in metres", 0.0), metavar="H",
-                        help="smallest gap [m], >= 0 (default: 0.002)")
+                        help=f"smallest gap [m], >= 0 (default: {DEFAULT_MIN_GAP_M:g})")
     parser.add_argument("--max-gap-m", type=_number(float, "a gap in metres", 0.0, low_open=True), metavar="H",
-                        help="largest gap [m] (default: 0.030)")
+                        help=f"largest gap [m] (default: {DEFAULT_MAX_GAP_M:g})")
     parser.add_argument("--release", choices=[r.value for r in ReleasePosition], default=ReleasePosition.WITHIN.value,
                         help="release anywhere in the powered section (default) or at its end")
     parser.add_argument("--out", type=Path, default=Path("out/optimize"), metavar="DIR",
@@ -138,8 +138,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return parser
 
 
-def parse_objective(spec: str | None) -> dict[Objective, float]:
-    """``"NAME"`` or ``"NAME=WEIGHT,..."`` as objective weights (:data:`DEFAULT_OBJECTIVE` for None).
+def parse_objective(spec: str | None) -> dict[str, float]:
+    """``"NAME"`` or ``"NAME=WEIGHT,..."`` as ``{NAME: WEIGHT}`` (:data:`DEFAULT_OBJECTIVE` for None).
+
+    Only the syntax is read here: the names and weights are validated once, by :class:`LaunchProblem`
+    (terms of :class:`Objective`, finite weights >= 0, at least one > 0).
 
     Parameters
     ----------
@@ -149,33 +152,21 @@ def parse_objective(spec: str | None) -> dict[Objective, float]:
     Raises
     ------
     ProblemError
-        Naming the flag, the item and what was expected.
+        A term given twice or a weight that is not a number, naming the flag and the item.
     """
     if spec is None:
-        return dict(DEFAULT_OBJECTIVE)
-    allowed = ", ".join(o.value for o in Objective)
-    weights: dict[Objective, float] = {}
+        return {term.value: weight for term, weight in DEFAULT_OBJECTIVE.items()}
+    weights: dict[str, float] = {}
     for item in (s.strip() for s in spec.split(",")):
-        name, sep, text = item.partition("=")
+        name, sep, text = (part.strip() for part in item.partition("="))
+        if name in weights:
+            raise ProblemError(f"--objective '{spec}' names {name} twice: expected each term once",
+                               field="--objective")
         try:
-            term = Objective(name.strip())
+            weights[name] = float(text) if sep else 1.0
         except ValueError:
-            raise ProblemError(f"--objective item '{item}': expected NAME[=WEIGHT] with NAME one of {allowed}",
+            raise ProblemError(f"--objective item '{item}': expected NAME[=WEIGHT] with WEIGHT a number",
                                field="--objective") from None
-        if term in weights:
-            raise ProblemError(f"--objective '{spec}' names {term.value} twice: expected each term once",
-                               field="--objective")
-        try:
-            weight = float(text) if sep else 1.0
-        except ValueError:
-            weight = math.nan
-        if not (math.isfinite(weight) and weight >= 0):
-            raise ProblemError(f"--objective item '{item}': expected a finite number >= 0 as WEIGHT",
-                               field="--objective")
-        weights[term] = weight
-    if not any(w > 0 for w in weights.values()):
-        raise ProblemError(f"--objective '{spec}': expected at least one weight > 0 (terms: {allowed})",
-                           field="--objective")
     return weights
 
 
@@ -208,7 +199,8 @@ def _problem(args: argparse.Namespace, config: CatapultConfig) -> LaunchProblem:
     try:
         return LaunchProblem(config, target_speed_mps=args.target_speed, **options)
     except ProblemError as exc:
-        flag = {"min_gap_m": "--min-gap-m", "max_gap_m": "--max-gap-m", "target_speed_mps": "--target-speed"}
+        flag = {"min_gap_m": "--min-gap-m", "max_gap_m": "--max-gap-m", "target_speed_mps": "--target-speed",
+                "objective": "--objective"}
         if exc.field in flag:
             raise ProblemError(f"{flag[exc.field]}: {exc}", field=flag[exc.field]) from None
         raise

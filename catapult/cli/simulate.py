@@ -59,7 +59,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_config_option(parser)
     add_profile_option(parser)
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
-                        help="CasADi integrator (default: cvodes)")
+                        help="CasADi integrator (default: %(default)s)")
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
