@@ -59,12 +59,11 @@ from catapult.optimal_control.transcription import TranscriptionChoice
 
 __all__ = ["MAX_N", "main", "parse_objective", "register", "run"]
 
-#: Largest ``-N`` accepted. At N = 400 (Radau, degree 3: 27,029 variables) a solve took 38 s and 0.43 GB on a
-#: 2-core machine (``/usr/bin/time catapult optimize -N 400 --no-figures --no-verify``); the cost grows faster
-#: than N.
+#: Largest ``-N`` accepted: the cost of a solve grows faster than N, and beyond this a solve takes many minutes
+#: and gigabytes on a small machine (figures in ``benchmarks/README.md``).
 MAX_N = 2000
-#: Memory of one decision variable, measured with ``/usr/bin/time`` over N = 50, 200 and 400 (13.4 KB each,
-#: IPOPT with MUMPS, Radau degree 3); used only for the estimate in the message that refuses a huge ``-N``.
+#: Memory of one decision variable [B] (IPOPT with MUMPS, Radau degree 3, from ``/usr/bin/time`` at N = 50, 200
+#: and 400): used only for the estimate in the message that refuses a huge ``-N``.
 _BYTES_PER_VARIABLE = 13.4e3
 
 

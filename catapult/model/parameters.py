@@ -176,8 +176,8 @@ class CatapultConfig:
 
 @cache
 def default_config() -> CatapultConfig:
-    """The defaults, ``CatapultConfig()``, built once (about 0.2 ms each time otherwise): every group is frozen,
-    so one instance serves every caller that is given no configuration."""
+    """The defaults, ``CatapultConfig()``, built once: every group is frozen, so one instance serves every
+    caller that is given no configuration."""
     return CatapultConfig()
 
 

@@ -1,4 +1,4 @@
-"""Optimal launch profiles of the catapult (issue 5): minimal peak acceleration, energy, jerk, time, length.
+"""Optimal launch profiles of the catapult: minimal peak acceleration, energy, jerk, time, length.
 
 Three separate steps, as in rockit:
 

@@ -228,10 +228,10 @@ class LaunchNLP:
     interval is its end, so the state of every node after the first *is* the last collocation state before
     it. IPOPT's ``w`` then holds it once (the layout above keeps both names, and :meth:`indices` gives both
     the same position) and ``g`` drops the ``13`` (``12`` braking) gap-closing rows that would say
-    ``z_{k+1} = H_k,last``: ``n_w`` and ``n_g`` are ``13 N + 12 Nb`` smaller (at N = 100: 5,179 variables
-    instead of 6,779, and 23-32 % less time per IPOPT iteration). The phase globals keep one copy per stage:
-    one variable for all couples every stage to it, which measured slower. fatrop's layout stays stage by stage
-    as above (:attr:`structure`).
+    ``z_{k+1} = H_k,last``: ``n_w`` and ``n_g`` are ``13 N + 12 Nb`` smaller, and each IPOPT iteration cheaper.
+    The phase globals keep one copy per stage, so that every stage depends only on its own variables (one copy
+    for all would couple every stage to it: a denser KKT system). fatrop's layout stays stage by stage as above
+    (:attr:`structure`). The figures are in ``benchmarks/README.md``.
 
     Constraint rows ``g`` (``n_g``), stage by stage: first the gap-closing rows ``X_{k+1} - Phi_k(X_k, U_k) = 0``
     (:attr:`ConstraintKind.DYNAMICS`, ``nx`` of the next stage: the transcription's ``z_end`` and the globals

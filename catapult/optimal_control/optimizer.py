@@ -156,11 +156,10 @@ class LaunchOptimizer:
         warm_start : OptimalLaunch, optional
             A solution of this optimizer: its primal and dual values start the solver, with the solver's
             warm-start options (:class:`~.solver.Solver`). For a higher target speed the primal values are
-            first time-scaled by the ratio of the targets (:meth:`~.nlp.LaunchNLP.time_scaled`); for a lower
-            one they are taken as they are (measured on the default problem with and without braking, Radau-3,
-            N = 10 to 100, from 12, 15 and 20 m/s, steps of 0.2 to 2 m/s: going up the scaled start took fewer
-            iterations in 15 of 17 cases, 16 against 32 at N = 100 and +0.5 m/s, one tie, one 32 against 30;
-            going down more in all 16, 30 against 23 at N = 100 and -0.5 m/s, 41 against 18 at N = 50 from 12 m/s).
+            first time-scaled by the ratio of the targets (:meth:`~.nlp.LaunchNLP.time_scaled`): a faster launch
+            is a shorter one, and the stretched optimum starts closer to it; for a lower one they are taken as they
+            are, since shrinking the speed stretches the launch past the bounds the old optimum already holds
+            (the iteration counts of both choices are in ``benchmarks/README.md``).
         initial : Unpacked, optional
             Trajectories in physical units to start a cold solve from instead of the constant-acceleration
             guess (:func:`~.guess.initial_guess`): the shapes of :meth:`~.nlp.LaunchNLP.unpack` of this NLP

@@ -120,12 +120,8 @@ class Solver:
     mu_init : float
         Initial barrier parameter of a cold start. 1e-6 rather than IPOPT's 0.1: from the constant-acceleration
         guess (interior to every bound) a large barrier pushes the first iterates far away, into local optima
-        where the motor waits at rest. Measured against 1e-3 (the default until December 2026, before
-        :attr:`~.nlp.LaunchNLP.shared_nodes`) on targets of 10-22 m/s at N = 50, 21 m/s at N = 100, multiple
-        shooting, fatrop and the limited-memory Hessian: 20-55 % fewer iterations in every case (33 -> 17 for
-        the default problem; 24 with the shared nodes, each iteration a quarter cheaper), and at N = 50 an
-        equal or lower optimum in every case (the problem has nearby local optima; at N = 100, 21 m/s, 1e-3
-        found a 0.07 % lower one).
+        where the motor waits at rest; a small one keeps them near the guess, so fewer iterations reach an equal
+        or lower optimum (the problem has nearby local optima; ``benchmarks/README.md`` has the comparison).
     warm_mu_init : float
         Initial barrier parameter of a warm start.
     options : mapping

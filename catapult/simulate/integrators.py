@@ -10,8 +10,8 @@ over a fraction of a step that event location needs (:mod:`catapult.simulate.eve
 
 A call of ``n`` output steps needs an integrator of its own (the output times are fixed when it is built):
 one is built, on first use, for every multiple of ``chunk_steps`` up to ``max_chunk_steps`` that the runs ask
-for. Every call restarts the solver (CVODES from order 1 with a small step, about 0.1-0.2 ms of the
-attached pair's integration), so the engine asks for calls as long as its events allow.
+for. Every call restarts the solver (CVODES from order 1 with a small step), so the engine asks for calls as
+long as its events allow.
 
 Compiled by default: the time-scaled right-hand side (with its Jacobian, for the Newton iterations of
 BDF, IDAS and collocation), the event monitor and any companion Functions of the segment are generated as

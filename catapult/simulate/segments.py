@@ -61,7 +61,7 @@ _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 _MONITORED: dict[str, tuple[str, ...]] = {"PAIR": _GAPS, "CART": _GAPS, "UAV": ()}
 #: Channels the launch summary reads besides the gaps, evaluated over a run's samples when first asked for
 #: (:meth:`~catapult.simulate.engine.SegmentRun.monitored`), not at every output step of the integration: the
-#: thrust and the accelerations need the whole model (0.4-0.5 ms of a 4 ms launch as monitor outputs).
+#: thrust and the accelerations need the whole model, a large part of a launch's cost if evaluated at every step.
 _DERIVED: dict[str, tuple[str, ...]] = {"PAIR": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2"), "CART": (),
                                         "UAV": ()}
 
