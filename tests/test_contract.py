@@ -129,3 +129,17 @@ def test_coerce_names_field_and_choices() -> None:
     with pytest.raises(FieldError) as caught:
         coerce(Side, 3, field="--side", error=FieldError)
     assert caught.value.field == "--side"
+
+
+def test_every_angle_is_bounded_in_radians_within_a_quarter_turn() -> None:
+    # Every angle of the schema is an attitude or a deflection: beyond +-90 deg the base would be a wall, the UAV
+    # mounted vertically, an elevator folded back, and (5.6) is singular at a pitch of +-90 deg. A range written
+    # in degrees by mistake (lt=90) would admit 90 rad; each bound must lie within +-pi/2 (a quarter turn is
+    # pi/2 rad exactly: math, not the schema).
+    angles = [(g.name, p) for g in schema.GROUPS for p in g.params if p.unit == "rad"]
+    assert {f"{g}.{p.name}" for g, p in angles} >= {"track.base_inclination_rad", "track.base_bank_rad",
+                                                    "uav.mount_pitch_rad", "uav.max_elevator_rad"}
+    for group_name, p in angles:
+        bounds = [b for b in (p.gt, p.ge, p.lt, p.le) if b is not None]
+        assert len(bounds) == 2, f"{group_name}.{p.name} is not bounded on both sides"
+        assert all(abs(b) <= math.pi / 2 for b in bounds), f"{group_name}.{p.name}: bounds {bounds} [rad]"

@@ -147,3 +147,26 @@ def test_errata_and_notation_documented() -> None:
     assert all(e.note for e in paper.ERRATA)
     assert {(e.equation, e.quantity) for e in paper.ERRATA} == {("5.5", "R_m/f"), ("6.4", "M")}
     assert paper.NOTATION and all(isinstance(n, str) for n in paper.NOTATION)
+
+
+@pytest.mark.parametrize(("equation", "builder", "row"), [("6.3", "printed_equations_of_motion", 5),
+                                                          ("5.4", "printed_velocity_map", 2)])
+def test_a_misprint_in_a_built_equation_itself_is_its_own_unexplained_error(
+        equation: str, builder: str, row: int, monkeypatch: pytest.MonkeyPatch, fresh_cache: None) -> None:
+    # Plant a term in one row of the equation as printed, whichever matrices it is built from: that row then
+    # differs from the derivation even with the derived matrices, so it is an error of its own (not inherited),
+    # and the check must say so and leave it unexplained. Row 5 of (6.3) and row 2 of (5.4) are chosen as rows
+    # whose printed form is right (test_inherited_rows_are_explained: 5 is not inherited; (5.4) row 2 is, so the
+    # planted term must also override the inheritance).
+    original = getattr(paper, builder)
+
+    def misprinted(*matrices: sp.Matrix) -> sp.Matrix:
+        built = sp.Matrix(original(*matrices))
+        built[row - 1] += S_x * P * Q
+        return built
+
+    monkeypatch.setattr(paper, builder, misprinted)
+    rows = [d for d in _where(equation) if d.row == row]
+    assert len(rows) == 1 and not rows[0].explained
+    assert rows[0].note == "UNEXPLAINED: differs even with the derived matrices"
+    assert any(f"({equation})" in problem for problem in paper.unexplained())

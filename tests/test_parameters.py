@@ -308,6 +308,46 @@ def test_combined_mass_properties() -> None:
     assert mp.inertia[1, 1] == pytest.approx(expected, rel=1e-14)
 
 
+def test_a_pitched_mount_turns_the_uav_inertia_like_its_mass_points() -> None:
+    # Independent of R_c/s: a cloud of point masses, mirror-symmetric in y_c (so I_xy = I_yz = 0, as the schema
+    # has it), whose inertia is computed by its definition J = sum m (|r|^2 1 - r r^T) twice: in axes c, which
+    # gives the UAV's fields, and in axes s after placing every point along the pitched axes, the nose x_c
+    # pointing up (z down) by the mount pitch: e_x = (cos a, 0, -sin a), e_z = (sin a, 0, cos a). The combined
+    # body must hold the second, moved to the UAV's centre of mass by the parallel-axis theorem.
+    rng = np.random.default_rng(7)
+    half = rng.uniform([-0.5, 0.05, -0.1], [0.5, 0.4, 0.1], size=(6, 3))
+    points = np.vstack([half, half * [1.0, -1.0, 1.0]])
+    masses = np.tile(rng.uniform(0.1, 0.3, size=6), 2)
+    points -= masses @ points / masses.sum()  # about the cloud's centre of mass
+
+    def tensor(r: np.ndarray) -> np.ndarray:
+        return sum(m * (v @ v * np.eye(3) - np.outer(v, v)) for m, v in zip(masses, r, strict=True))
+
+    j_c = tensor(points)
+    pitch = 0.3
+    c, s = math.cos(pitch), math.sin(pitch)
+    axes = np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+    j_s = tensor(points @ axes)  # row k: x e_x + y e_y + z e_z
+    config = pm.with_values(CatapultConfig(), {
+        "uav.mass_kg": float(masses.sum()), "uav.mount_pitch_rad": pitch, "uav.inertia_xx_kgm2": j_c[0, 0],
+        "uav.inertia_yy_kgm2": j_c[1, 1], "uav.inertia_zz_kgm2": j_c[2, 2], "uav.inertia_xz_kgm2": -j_c[0, 2]})
+    cart, uav = config.cart, config.uav
+    r = np.array([uav.cg_x_m, uav.cg_y_m, uav.cg_z_m])
+    j_cart = np.diag([cart.inertia_xx_kgm2, cart.inertia_yy_kgm2, cart.inertia_zz_kgm2])
+    expected = j_cart + j_s + masses.sum() * (r @ r * np.eye(3) - np.outer(r, r))
+    assert abs(j_c[0, 2]) > 1e-3 and abs(j_s[0, 2] - j_c[0, 2]) > 1e-3  # the pitch does change the products
+    np.testing.assert_allclose(pm.combined_mass_properties(config).inertia, expected, rtol=1e-12, atol=1e-14)
+
+
+def test_a_hook_below_the_containers_is_refused() -> None:
+    # z_s is down and the containers' undersides ride on the rails: a hook at or below them would be in the rails.
+    below = CatapultConfig().cart.container_z_m + 0.01
+    with pytest.raises(ConfigError, match=re.escape(f"uav.hook_z_m = {below!r}: expected a value < cart.container_z_m")
+                       ) as info:
+        pm.with_values(CatapultConfig(), {"uav.hook_z_m": below})
+    assert info.value.field == "uav.hook_z_m"
+
+
 def test_numeric_layer_imports_neither_sympy_nor_casadi() -> None:
     code = (
         "import sys, catapult.model.parameters, catapult.model.mass_properties, catapult.model.levitation_fit\n"
