@@ -175,3 +175,18 @@ def _wrong_in_two_threads(work, expected: list, times: int, same) -> list[int]:
     for thread in threads:
         thread.join()
     return wrong
+
+
+@pytest.mark.slow  # a launch of its own, with the attached-braking segment compiled: 2-5 s
+def test_the_peak_acceleration_is_the_launch_s_not_the_attached_braking_s() -> None:
+    # A release speed the powered section cannot reach (the paper's 1.5 g over 8 m gives 15.3 m/s): the pair
+    # is braked attached after the powered section, at B / m = about 4.5 g, beyond the launch's command. The
+    # summary's peak is the launch's, the constant-acceleration command a / g (to rounding), and the braking is
+    # really in the run (its along-track acceleration reaches more than twice the command).
+    config = with_values(CatapultConfig(), {"launch.release": "speed", "launch.release_speed_mps": 30.0})
+    result = simulate_launch(config)
+    command_g = config.launch.acceleration_mps2 / config.environment.gravity_mps2
+    assert not result.summary["released"]
+    braking = [r for r in result.attached.runs if r.t[-1] > r.t[0] and r.model.kind.law.value == "brake"]
+    assert braking and max(np.max(np.abs(r.monitored("accel_track_mps2"))) for r in braking) > 2 * 9.80665 * command_g
+    assert result.summary["peak_accel_g"] == pytest.approx(command_g, rel=1e-9)
