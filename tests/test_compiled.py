@@ -399,6 +399,21 @@ def test_lazy_functions_are_built_only_when_their_library_is_missing(tmp_path: P
         compiled.compile_many([{"functions": make(2.0), "cache_dir": tmp_path}])
 
 
+def test_lazy_functions_of_one_payload_but_other_names_get_their_own_library(tmp_path: Path) -> None:
+    """The key of a lazy job holds the Functions' names as well as its payload: the same payload (the same
+    expressions) under another name is another library, whose symbol is that name. Reference: the SX Function."""
+    job = {"cache_dir": tmp_path, "compiled": True, "key_payload": ["same expressions"]}
+    (first,) = compiled.compile_many([dict(job, names=["small"], functions=lambda: [small_function(2.0)])])
+    (renamed,) = compiled.compile_many([dict(job, names=["other"],
+                                             functions=lambda: [small_function(2.0, name="other")])])
+    assert len(entries(tmp_path)) == 2
+    assert [f.name() for f in first + renamed] == ["small", "other"]
+    x, y = [0.3, -0.2, 0.5], [0.7, 1.1]
+    for loaded in (first[0], renamed[0]):
+        assert loaded.class_name() == "External"
+        assert np.allclose(np.array(loaded(x, y)[0]), np.array(small_function(2.0)(x, y)[0]), rtol=1e-14, atol=0)
+
+
 def test_several_libraries_are_built_concurrently_and_all_load(tmp_path: Path) -> None:
     """Three missing entries at once (two compiler processes on this machine): each loads and equals its SX
     Function (reference) to 1e-14."""
