@@ -27,7 +27,7 @@ __all__ = ["EXIT_CODE_HELP", "ArtifactError", "CatapultError", "CatapultInputErr
 
 
 class ExitCode(enum.IntEnum):
-    """Exit codes of the ``catapult`` command (DESIGN.md), defined here only."""
+    """Exit codes of the ``catapult`` command, defined here only (``docs/architecture.md``, Conventions)."""
 
     OK = 0
     REFUSED = 1

@@ -13,12 +13,12 @@ KanesMethod` forms Kane's equations ``M_k(q) u' = f_k(q, u)`` for
   directly comparable with ``M`` of (6.4) and ``f_k`` with ``Q - K M nu`` of (6.3), (6.5), (6.8);
 - the mass centre ``G`` at ``r_c = S / m`` from ``O`` in ``B`` axes;
 - a :class:`~sympy.physics.mechanics.RigidBody` whose inertia is given **about the pole O** (the mass
-  properties of DESIGN.md are about the pole, so no hand-written transfer is needed); sympy itself computes
+  properties of the contract are about the pole, so no hand-written transfer is needed); sympy itself computes
   the central inertia ``I_G = I_O - m (|r_c|^2 E - r_c r_c^T)`` with
   :func:`~sympy.physics.mechanics.inertia_of_point_mass` (the parallel-axis theorem), which keeps that step
   independent of our own code;
 - the loads: the force ``X b1 + Y b2 + Z b3`` applied at ``O`` and the torque ``L b1 + M b2 + N b3`` on ``B``
-  (the wrench (6.8) of DESIGN.md's order), no gravity.
+  (the wrench (6.8) in the contract's order), no gravity.
 
 Vector orders and symbols are those of :mod:`derivation.symbols`: mass properties ``MASS`` (10), speeds ``NU``
 (6), accelerations ``NU_DOT`` (6), wrench ``WRENCH`` (6), coordinates ``STATE[:6]``.

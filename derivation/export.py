@@ -1,6 +1,6 @@
 """Export of the model: CasADi Functions to ``generated/NAME.casadi``, the C library, and the manifest.
 
-``catapult derive`` calls :func:`export`. The functions and orders are those of DESIGN.md:
+``catapult derive`` calls :func:`export`. The functions and orders are the contract's (``docs/architecture.md``):
 
 * ``rigid_body_accel(nu[6], wrench[6], mass[10]) -> nu_dot[6]``: (6.3) solved for ``nu_dot``;
 * ``rigid_body_ode(x[12], wrench[6], mass[10]) -> xdot[12]``: (5.4), (5.6) with a level base (m = f);

@@ -70,7 +70,7 @@ def _p(group: str, *names: str) -> list[sp.Symbol]:
 
 
 def _mass_vector(m: sp.Expr, s: sp.Matrix, inertia: sp.Matrix) -> sp.Matrix:
-    """10-vector of mass properties (DESIGN order) from mass, static moments and the inertia tensor."""
+    """10-vector of mass properties (order of ``MASS``) from mass, static moments and the inertia tensor."""
     return sp.Matrix([m, *s, inertia[0, 0], inertia[1, 1], inertia[2, 2], -inertia[0, 1], -inertia[0, 2],
                       -inertia[1, 2]])
 

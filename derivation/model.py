@@ -7,7 +7,7 @@ accelerations are not expanded here: the export composes ``nu_dot = M^-1 (Q - K 
 these parts inside CasADi, which keeps the expression graph small. :func:`compose` does the same
 composition in SymPy, for references and baselines.
 
-Inputs, in the orders of DESIGN.md:
+Inputs, in the orders of the contract (``docs/architecture.md``, Conventions):
 
 * ``x`` (12): :data:`derivation.symbols.STATE`;
 * ``u``: ``[F_motor, T_uav]`` [N] for the attached pair, ``[F_motor]`` for the cart alone,

@@ -152,7 +152,7 @@ class Erratum:
 
 @dataclass(frozen=True)
 class Discrepancy:
-    """One place where the paper as printed and the derivation disagree (contract of DESIGN.md).
+    """One place where the paper as printed and the derivation disagree (a record of :func:`discrepancies`).
 
     Attributes
     ----------

@@ -67,7 +67,7 @@ def mass_symbols(suffix: str = "") -> sp.Matrix:
     return sp.Matrix(syms)
 
 
-#: Mass properties of the body about its pole, order of DESIGN.md.
+#: Mass properties of the body about its pole, in the order of :data:`catapult.contract.model.MASS`.
 MASS = mass_symbols()
 
 

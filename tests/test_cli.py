@@ -1,6 +1,6 @@
 """The ``catapult`` command as a whole: --version, --help, exit codes, the error hierarchy, Ctrl-C, internal errors.
 
-Expected values come from DESIGN.md (exit codes 0, 1, 2, 130; an internal error never poses as 2), from
+Expected values come from ``docs/architecture.md`` (exit codes 0, 1, 2, 130; an internal error never poses as 2), from
 ``pyproject.toml`` (the version) and from ``derivation.paper.discrepancies()`` (the demo's count).
 """
 
@@ -29,7 +29,7 @@ SUBCOMMANDS = ("derive", "simulate", "optimize", "demo")
 
 
 def test_exit_codes_are_those_of_design() -> None:
-    # DESIGN's 0, 1, 2 and 130; 3 for a bug (never posing as 2) and 141 for a closed pipe (the shells' SIGPIPE).
+    # The documented 0, 1, 2 and 130; 3 for a bug (never posing as 2) and 141 for a closed pipe (the shells' SIGPIPE).
     assert {c.name: int(c) for c in ExitCode} == {"OK": 0, "REFUSED": 1, "BAD_INPUT": 2, "INTERNAL": 3,
                                                   "INTERRUPTED": 130, "PIPE_CLOSED": 141}
 

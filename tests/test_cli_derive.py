@@ -1,4 +1,4 @@
-"""Tests of ``catapult derive [--latex] [--check]`` (exit codes of DESIGN.md: 0 ok, 1 physics says no, 2 bad input)."""
+"""Tests of ``catapult derive [--latex] [--check]`` (exit codes: 0 ok, 1 physics says no, 2 bad input)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ CHECK_OK = "derive --check: every discrepancy with the paper is a documented err
 
 
 def test_derive_check_passes_and_lists_discrepancies(capsys: pytest.CaptureFixture[str]) -> None:
-    # Exit 0 needs both the paper check and an up-to-date generated/ (DESIGN.md): stderr says which failed.
+    # Exit 0 needs both the paper check and an up-to-date generated/: stderr says which failed.
     rc = cli.main(["derive", "--check"])
     out, err = capsys.readouterr()
     assert rc == 0, err

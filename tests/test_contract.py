@@ -1,6 +1,6 @@
 """Tests of :mod:`contract`: the named-layout helper, the model's layouts and the parameter schema.
 
-Expected values come from the declarations of DESIGN.md (the state order, the wrench order), from counting
+Expected values come from the conventions of ``docs/architecture.md`` (the state order, the wrench order), from counting
 by hand (offsets of a nested, repeated layout), and from CasADi and SymPy themselves (symbolic vectors).
 """
 
@@ -18,14 +18,14 @@ from catapult.contract.enums import coerce
 from catapult.contract.layout import Block, Entry, Layout, unit_tag
 from catapult.contract.model import CONTAINERS, FUNCTIONS, STATE, WRENCH
 
-# DESIGN.md, "Conventions": the state and wrench orders, typed in here as the independent reference.
-DESIGN_STATE = ("x_f", "y_f", "z_f", "phi", "theta", "psi", "U", "V", "W", "P", "Q", "R")
-DESIGN_WRENCH = ("X", "Y", "Z", "L", "M", "N")
+# docs/architecture.md, "Conventions": the state and wrench orders, typed in here as the independent reference.
+DOCUMENTED_STATE = ("x_f", "y_f", "z_f", "phi", "theta", "psi", "U", "V", "W", "P", "Q", "R")
+DOCUMENTED_WRENCH = ("X", "Y", "Z", "L", "M", "N")
 
 
 def test_model_layouts_follow_design() -> None:
-    assert STATE.names == DESIGN_STATE and STATE.size == 12
-    assert WRENCH.names == DESIGN_WRENCH
+    assert STATE.names == DOCUMENTED_STATE and STATE.size == 12
+    assert WRENCH.names == DOCUMENTED_WRENCH
     assert STATE.index("theta") == 4 and STATE.slice("U") == slice(6, 7) and STATE.span("U", "R") == slice(6, 12)
     assert STATE.columns[0] == "x_f_m" and STATE.columns[6] == "U_mps" and STATE.columns[9] == "P_radps"
 
@@ -81,7 +81,7 @@ def test_symbolic_vectors_for_casadi_and_sympy() -> None:
     f = ca.Function("f", [x], [parts["theta"] * 2])
     assert float(f(np.arange(12.0))) == 8.0
     symbols = STATE.sympy_symbols()
-    assert [str(s) for s in symbols] == list(DESIGN_STATE) and all(s.is_real for s in symbols)
+    assert [str(s) for s in symbols] == list(DOCUMENTED_STATE) and all(s.is_real for s in symbols)
 
 
 def test_record_round_trip() -> None:

@@ -92,7 +92,7 @@ def test_rotations_orthonormal_at_random_angles() -> None:
 
 
 def test_rotation_m_f_is_rotation_s_m_without_yaw() -> None:
-    # Section 4 / DESIGN.md: R_m/f is R_s/m with psi = 0 and the m/f angles (exact, structural identity).
+    # Section 4: R_m/f is R_s/m with psi = 0 and the m/f angles (exact, structural identity).
     expected = frames.rotation_s_m().subs({psi: 0, phi: frames.PHI_MF, theta: frames.THETA_MF}, simultaneous=True)
     assert (frames.rotation_m_f() - expected).applyfunc(sp.simplify) == sp.zeros(3)
     assert frames.rotation_m_f().free_symbols == {frames.PHI_MF, frames.THETA_MF}

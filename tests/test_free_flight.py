@@ -33,7 +33,7 @@ DURATION_S = 0.5
 
 
 def inertia_tensor(xx: float, yy: float, zz: float, xy: float, xz: float, yz: float) -> np.ndarray:
-    """The inertia tensor with DESIGN's sign convention (products enter with a minus sign, as in (6.4))."""
+    """The inertia tensor with the contract's sign convention (products enter with a minus sign, as in (6.4))."""
     return np.array([[xx, -xy, -xz], [-xy, yy, -yz], [-xz, -yz, zz]])
 
 

@@ -1,4 +1,4 @@
-"""The numeric layer runs without SymPy (DESIGN.md: ``catapult/`` never imports SymPy at run time).
+"""The numeric layer runs without SymPy (``catapult/`` never imports SymPy at run time).
 
 The checks run in a fresh interpreter whose import system refuses ``sympy`` and the derivation layer (a
 meta-path finder installed before anything else is imported, which also records every attempt, so that a

@@ -5,7 +5,7 @@
 * The translator's whole-model test: ``cart_ode``, ``cart_alone_ode`` and ``uav_ode`` equal a NumPy
   ``sympy.lambdify`` of :func:`derivation.model.compose` (SymPy is the independent reference).
 * The Jacobians equal central finite differences of ``cart_ode``.
-* Names and sizes follow the public contract of DESIGN.md.
+* Names and sizes follow the contract (:data:`catapult.contract.model.FUNCTIONS`).
 * ``cart_outputs``: the hook wrench obeys Newton's and Euler's laws for the UAV, given the model's own
   accelerations.
 * Reproducibility: the repository's ``generated/`` is fresh, an export into a temporary folder is
@@ -249,7 +249,7 @@ def test_signature_follows_design(name: str) -> None:
     inputs, outputs = CONTRACT[name]
     assert [(f.name_in(i), f.numel_in(i), f.size2_in(i)) for i in range(f.n_in())] == [
         (n, size, 1) for n, size in inputs]
-    # Outputs: the listed ones first, in order ("*" where DESIGN.md names none); cart_outputs has more.
+    # Outputs: the listed ones first, in order ("*" where the documented signatures name none); cart_outputs has more.
     assert f.n_out() >= len(outputs)
     if name != "cart_outputs":
         assert f.n_out() == len(outputs)
@@ -259,7 +259,7 @@ def test_signature_follows_design(name: str) -> None:
 
 
 def test_manifest_records_the_layouts() -> None:
-    # What generated/ says of itself, read back without the contract: the 12 states of DESIGN.md in order,
+    # What generated/ says of itself, read back without the contract: the 12 states in the documented order,
     # the parameter names of the configuration, and every loaded Function's inputs sized by those layouts.
     layouts = generated_functions.layouts()
     assert layouts["x"].names == ("x_f", "y_f", "z_f", "phi", "theta", "psi", "U", "V", "W", "P", "Q", "R")
@@ -405,7 +405,7 @@ def test_c_example_start_state_is_the_rest_state(exported: Exported) -> None:
 
 def test_a_stale_generated_folder_is_bad_input_at_the_command_line(monkeypatch: pytest.MonkeyPatch,
                                                                     capsys: pytest.CaptureFixture[str]) -> None:
-    # DESIGN's exit codes: a stale or missing generated/ is refused before any work (exit 2) with the remedy,
+    # The documented exit codes: a stale or missing generated/ is refused before any work (exit 2) with the remedy,
     # not an internal error (exit 3 with a traceback).
     record = generated_functions.manifest()
     layouts = {**record["layouts"], "x": {**record["layouts"]["x"], "size": 11}}  # a record that does not add up

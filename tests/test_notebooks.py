@@ -1,7 +1,7 @@
 """Execute every notebook in ``notebooks/`` headless (MPLBACKEND=Agg) with the venv's ``python3`` kernel.
 
 A notebook passes when every cell runs without error (the notebooks assert what they show). An empty
-``notebooks/`` folder is a failure, not a skip: the notebooks are part of the deliverable (DESIGN.md).
+``notebooks/`` folder is a failure, not a skip: the notebooks are part of the deliverable.
 
 Executing them takes ~20 s (a kernel each, notebook 03 solves a dozen NLPs), so it is marked ``slow``: it runs
 in ``make test-slow``, which CI (``.ci/run``) runs after the default suite. That they are saved clean is

@@ -8,7 +8,7 @@ activated and ``catapult`` is imported from the wheel only (checked below). The 
 working directory, so nothing can be imported from the checkout.
 
 Expected values come from the source tree (every module and data file must be in the wheel) and from the
-exit codes of DESIGN.md.
+exit codes of :class:`catapult.errors.ExitCode`.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Tests of :mod:`derivation.paper`: the equations as printed and the discrepancy contract of DESIGN.md.
+"""Tests of :mod:`derivation.paper`: the equations as printed and the records of ``discrepancies()``.
 
 The claims of the module are re-checked here independently: the correct row 2 of (6.4) is built by hand from
 ``Pi_y = m V + R S_x - P S_z``; the printed ``R_m/f`` is shown to be ``R_m/f`` evaluated at the s/m angles;

@@ -46,7 +46,7 @@ def test_json_prints_exactly_one_object_with_the_summary_keys(json_run: dict) ->
     summary = json.loads(lines[0])
     assert tuple(summary) == SUMMARY_KEYS
     # The default launch releases and the cart stops on the braking section (the defaults are chosen so;
-    # DESIGN's exit codes: 0 is success), so the process must exit 0.
+    # the documented exit codes: 0 is success), so the process must exit 0.
     assert summary["released"] and summary["outcome"] == "stopped"
     assert json_run["code"] == 0, json_run["stderr"]
     assert json.loads((json_run["out"] / "summary.json").read_text()) == summary
@@ -255,7 +255,7 @@ def test_json_schema_of_a_rail_contact(tmp_path: Path, capsys: pytest.CaptureFix
 
 def test_an_integrator_failure_exits_1_with_its_status(monkeypatch: pytest.MonkeyPatch,
                                                        capsys: pytest.CaptureFixture[str]) -> None:
-    # DESIGN's exit codes: a failure during the run (here the integrator's, as SimulationError) is exit 1 with
+    # The documented exit codes: a failure during the run (here the integrator's, as SimulationError) is exit 1 with
     # the failure's own message on stderr and in the JSON reply, never a traceback nor exit 2.
     from catapult.cli import simulate as simulate_cli
     from catapult.simulate import SimulationError

@@ -11,7 +11,7 @@ figures and ``DIR/chunks/`` (the rows of each finished chunk, read back by ``--r
 stderr, silent under ``--json``, which prints one JSON object on stdout: ``samples``, ``computed``,
 ``engine``, ``elapsed_s``, ``failure`` (the ``any`` failure's count, probability, Wilson interval), ``out``.
 
-Exit codes (DESIGN.md): 0 the study finished (its failing samples are results, not errors); 2 bad input
+Exit codes (``ExitCode``): 0 the study finished (its failing samples are results, not errors); 2 bad input
 (an invalid uncertainty table, configuration or profile, a bad option, an output folder holding another
 study, an unreachable scheduler) with a message naming the field or flag; 130 interrupted (finished chunks
 stay on disk: rerun with ``--resume``).

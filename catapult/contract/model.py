@@ -1,7 +1,7 @@
 """What every vector of the model holds, what every quantity is called, and the exported functions.
 
-Orders follow the paper "Mathematical model of levitating cart of magnetic UAV catapult" (section 4) and
-DESIGN.md:
+Orders follow the paper "Mathematical model of levitating cart of magnetic UAV catapult" (section 4); they are
+the conventions of ``docs/architecture.md``:
 
 * :data:`STATE` (12): ``x = [x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]``: position of the pole in
   frame f [m], quasi-Euler angles of s relative to m [rad] (roll, pitch, yaw; the rotation (5.5)), body
@@ -47,7 +47,7 @@ __all__ = [
     "Signature",
 ]
 
-#: The 12-state of a rigid body (DESIGN.md order).
+#: The 12-state of a rigid body.
 STATE = Layout("x", [
     Entry("x_f", "m", "$x_f$ [m]", "position of the pole along x_f"),
     Entry("y_f", "m", "$y_f$ [m]", "position of the pole along y_f"),

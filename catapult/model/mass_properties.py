@@ -1,6 +1,6 @@
 """Mass properties of a rigid body about a pole, in body axes (paper section 6, (6.4)).
 
-The 10-vector order is the one of DESIGN.md and of :mod:`derivation.symbols`::
+The 10-vector order is the contract's (:data:`catapult.contract.model.MASS`) and that of :mod:`derivation.symbols`::
 
     [m, S_x, S_y, S_z, I_x, I_y, I_z, I_xy, I_xz, I_yz]
 
@@ -131,7 +131,7 @@ def check_mass_properties(
 
 @dataclass(frozen=True, eq=False)
 class MassProperties:
-    """Mass properties of a rigid body about a pole, in body axes (order of DESIGN.md, (6.4)).
+    """Mass properties of a rigid body about a pole, in body axes (order of the contract, (6.4)).
 
     Attributes
     ----------

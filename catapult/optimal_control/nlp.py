@@ -213,7 +213,7 @@ class LaunchNLP:
                                                  U   = [B, H]                   (1 + 12 n_hb)
         stage N+Nb+1 (the stop)                  X   = [x (12), T_b]            (13), no control
 
-    ``x`` is the 12-state of DESIGN.md (``[x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]``), ``F`` the
+    ``x`` is the 12-state of the contract (``[x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]``), ``F`` the
     thrust [N], ``T_p``/``T_b`` the phase durations [s] and ``a_peak`` [m/s^2] the epigraph slack (phase
     globals, repeated on every stage so that each stage depends on its own variables only), ``H`` the
     transcription's helper states (the ``n_h`` collocation states of the interval, each ``[x, F]`` in the

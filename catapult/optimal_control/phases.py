@@ -11,7 +11,7 @@ powered    ``x`` (12) and thrust ``F`` [N] (13)  ``dF/dt`` [N/s] (1)  ``T_p``, `
 braking    ``x`` (12)                            brake ``B`` [N] (1)  ``T_b``            ``cart_alone_ode``
 ========== ===================================== ==================== ================== ==============
 
-``x = [x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]`` (DESIGN.md). The first global is the phase
+``x = [x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]`` (``STATE``). The first global is the phase
 duration [s]; ``a_peak`` [m/s^2] is the epigraph slack of the peak acceleration.
 """
 

@@ -357,7 +357,7 @@ class LaunchResult:
     @property
     def exit_code(self) -> int:
         """0 when the UAV was released and the cart stopped on the track; 1 otherwise (rail contact, overrun,
-        no release, time limit): the physics says no (DESIGN.md)."""
+        no release, time limit): the physics says no."""
         s = self.summary
         good = s["outcome"] == LaunchOutcome.STOPPED and s["uav_outcome"] == UavOutcome.FLYING
         return 0 if s["released"] and good else 1

@@ -16,7 +16,7 @@ segment            body (function)    motor           events
                    ``uav_pitch_hold``)
 =================  =================  ==============  ====================================================
 
-Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
+Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, ``STATE`` order) and the launch
 vector ``q`` (:data:`catapult.simulate.thrust.LAUNCH_Q`), built from the exported functions only: the
 distance and speed along the rails are ``x_m`` and ``u_m`` of the output ``track``, the velocity of a
 point in ``f`` is the time derivative of its position output. Segment models are cached by their

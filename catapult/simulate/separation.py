@@ -17,7 +17,7 @@ keel. It is zero or negative when they touch: a physics failure of the launch (`
 bisection (to 1e-9 s) on the trajectories interpolated linearly between their samples (1 ms apart by
 default); after the cart stops it is held at its last state.
 
-Positions are in frame f, angles of both bodies relative to frame m (DESIGN.md): a body's rotation from f is
+Positions are in frame f, angles of both bodies relative to frame m (the contract's state): a body's rotation from f is
 ``R(phi, theta, psi) R_m/f`` with ``R`` of (5.5) and ``R_m/f`` the same matrix of the base angles.
 
 NumPy only.
