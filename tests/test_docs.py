@@ -3,20 +3,25 @@
 The documents (``README.md``, ``docs/*.md``, ``benchmarks/README.md`` and the markdown cells of
 ``notebooks/*.ipynb``) are scanned for
 
-* **repository paths** in inline code or link targets (``catapult/model/parameters.py``, ``derivation/templates/``,
-  ``generated/NAME.casadi``, ``[text](docs/architecture.md#the-floors)``): a relative path whose first component is
-  an entry at the root of the repository that ``.gitignore`` does not ignore (``catapult``, ``tests``,
-  ``Makefile``, ...) or the name of a package folder (``contract``, ``simulate``, ...: a path that starts there
-  has lost its parent). Every other path is one a user creates (``out/launch``, ``DIR/samples.csv``,
-  ``my.toml``, ``/tmp/catapult_c``) and is not checked. Upper-case words (``NAME``, ``KEY``) and ``*`` are
-  placeholders: the path must then match at least one file;
+* **repository paths** in inline code (``catapult/model/parameters.py``, ``derivation/templates/``,
+  ``generated/NAME.casadi``): a word holding a ``/`` whose first component is an entry at the root of the
+  repository that ``.gitignore`` does not ignore (``catapult``, ``tests``, ``docs``, ...) or the name of a package
+  folder (``contract``, ``simulate``, ...: a path that starts there has lost its parent). Every other path is one
+  a user creates (``out/launch``, ``DIR/samples.csv``, ``.venv/bin/python``, ``/tmp/catapult_c``) and is not
+  checked. Upper-case words (``NAME``, ``KEY``) and ``*`` are placeholders: the path must then match at least one
+  file. Fenced code blocks are commands and are not scanned;
+* **links** ``[text](target#anchor)``: the target, resolved from the document's folder, is a file or folder of
+  the repository, and the anchor a heading of the markdown document it points to (GitHub's anchors);
 * **dotted names** ``catapult.x.y`` and ``derivation.x`` anywhere in the text: the longest prefix that is a
   module or package of the repository, then each further part an attribute defined at the top level of that
   module (or in the body of a class defined there), read from the source with :mod:`ast` (nothing is imported,
-  so the scan stays well under a second).
+  so the whole file runs in a fraction of a second).
 
-The expected values are the files on disk and the definitions in the sources; the scanner itself is checked on
-made-up text with paths and names that do not exist.
+A last test reads every text file of the repository for citations of files outside it (the shared folder
+beside the checkout, the old design document, absolute paths of the machine).
+
+The expected values are the files on disk, the headings and the definitions in the sources; the scanner itself
+is checked on made-up text with paths, links and names that do not exist.
 """
 
 from __future__ import annotations
@@ -31,11 +36,11 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-THIS = Path(__file__).resolve()
 
 # --------------------------------------------------------------------------------------------- the documents
 
 
+@cache
 def _ignore_patterns() -> tuple[str, ...]:
     lines = (ROOT / ".gitignore").read_text().splitlines()
     return tuple(line.strip().rstrip("/") for line in lines if line.strip() and not line.startswith("#"))
@@ -96,7 +101,7 @@ _FENCE = re.compile(r"^```.*?^```", re.M | re.S)
 _INLINE = re.compile(r"`([^`\n]+)`")
 _LINK = re.compile(r"\]\(([^)\s]+)\)")
 _PATH = re.compile(r"^[A-Za-z0-9_.*][A-Za-z0-9_.*/-]*$")
-_PLACEHOLDER = re.compile(r"\b[A-Z][A-Z0-9_]*\b")
+_PLACEHOLDER = re.compile(r"(?<![A-Za-z0-9])[A-Z][A-Z0-9]+(?![A-Za-z0-9])")
 
 
 def _inline_words(text: str) -> list[str]:
@@ -265,7 +270,8 @@ def test_every_link_of_the_docs_lands_in_the_repository(name: str) -> None:
 _MADE_UP = """
 The schema is in `catapult/contract/schema.py` and the floors in [the doc](docs/architecture.md#the-floors);
 the templates in `derivation/templates/`, one artifact per function `generated/NAME.casadi`, the benches
-`benchmarks/bench_*.py`. Not there: `catapult/model/no_such_module.py`, `derivation/templates/nothing.in`,
+`benchmarks/bench_*.py`, a test per command `tests/test_cli_NAME.py`. Not there:
+`catapult/model/no_such_module.py`, `derivation/templates/nothing.in`,
 `contract/schema.py` (the old flat layout), `generated/NAME.nothing` and [a link](docs/no_such_page.md).
 Outputs a user creates are not checked: `out/launch/summary.json`, `my.toml`, `DIR/samples.csv`,
 `/tmp/catapult_c`, `--out my_generated`.
