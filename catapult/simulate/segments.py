@@ -16,9 +16,9 @@ segment            body (function)    motor           events
                    ``uav_pitch_hold``)
 =================  =================  ==============  ====================================================
 
-Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, DESIGN.md order) and the launch
-vector ``launch_vector`` (:data:`catapult.simulate.thrust.LAUNCH_VECTOR`), built from the exported functions only: the
-distance and speed along the rails are ``x_m`` and ``u_m`` of the output ``track``, the velocity of a
+Everything is a CasADi expression of time ``t`` [s], the state ``x`` (12, ``STATE`` order) and the launch
+vector ``launch_vector`` (:data:`catapult.simulate.thrust.LAUNCH_VECTOR`), built from the exported functions
+only: the distance and speed along the rails are ``x_m`` and ``u_m`` of the output ``track``, the velocity of a
 point in ``f`` is the time derivative of its position output. Segment models are cached by their
 (hashable) description, so repeated launches reuse the integrators.
 """
