@@ -353,7 +353,7 @@ LEVITATION = Group(
               doc="Guideway-field factor of the prototype rails relative to the book's 1.2 T guideway",
               source=(
                   "assumed: weaker prototype rails; keeps the scaled zero-gap force of one disc (18.2 N) below the "
-                  "ideal-expulsion bound B^2/(2 mu0) x area = 34 N at 0.5 T (data README)"
+                  "ideal-expulsion bound B^2/(2 mu0) x area = 34 N at 0.5 T (magnetic pressure of full field expulsion)"
               )),
         Param("field_cooling_height_m", 0.025, "m", gt=0, le=1,
               doc="Gap h_fc at which the discs were field-cooled (zero force there)",
@@ -362,7 +362,7 @@ LEVITATION = Group(
               doc="Lateral guidance coefficient c_lat of the pinned image",
               source=(
                   "calibrated: F_y/F_z = 0.13 at a 5 mm offset and the static gap, within the 0.12-0.15 of "
-                  "field-cooled samples (data README); lateral stiffness 0.39 kN/m per container there"
+                  "field-cooled samples (Wang & Wang 2017); lateral stiffness 0.39 kN/m per container there"
               )),
         Param("vertical_damping_Nspm", 10.0, "N s/m", ge=0, le=1e4,
               doc="Vertical damping c_z of one container (opposes the gap rate)",
