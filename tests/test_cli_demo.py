@@ -40,3 +40,21 @@ def test_demo_runs_end_to_end_and_writes_every_result(tmp_path: Path) -> None:
     assert optimum["released"] and optimum["outcome"] == "stopped"
     assert optimum["release_speed_mps"] == pytest.approx(config.launch.release_speed_mps, abs=1e-3)
     assert any(p.suffix == ".png" for p in (out / "optimal").iterdir())
+
+
+@pytest.mark.slow
+def test_demo_on_a_stale_generated_folder_exits_1_and_says_so(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    # The artifacts the demo runs on must be those the derivation writes: when derive --check would call them
+    # stale, every other step may succeed, and still the demo refuses (exit 1) and prints why.
+    from catapult.cli import main
+    from catapult.errors import ExitCode
+    from derivation import export
+
+    reason = "generated/cart_ode.casadi differs from the derivation (planted by this test)"
+    monkeypatch.setattr(export, "check_generated", lambda *args, **kwargs: [reason])
+    code = main(["demo", "--out", str(tmp_path / "demo")])
+    out = capsys.readouterr().out
+    assert code == ExitCode.REFUSED
+    assert f"generated/ is STALE: {reason}" in out
+    assert (tmp_path / "demo" / "optimal" / "profile.json").is_file()  # the other steps did run
