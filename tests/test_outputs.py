@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
 import pytest
 
-from catapult.cli.outputs import MARKER, check_output_folder, check_writable_folder, run_folder
+from catapult.cli.outputs import (
+    MARKER,
+    check_output_folder,
+    check_writable_folder,
+    read_marker,
+    run_folder,
+    write_marker,
+)
 from catapult.errors import UsageError
 
 
@@ -57,22 +65,24 @@ def test_a_folder_of_someone_elses_files_is_refused(tmp_path: Path) -> None:
 
 def test_a_run_replaces_the_previous_one_as_a_whole(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    with run_folder(out, "first") as stage:
+    # Runs of one sub-command replace each other (optimize and optimize --sweep share out/optimize).
+    with run_folder(out, "catapult optimize") as stage:
         (stage / "cart.csv").write_text("1")
         (stage / "fig.png").write_text("2")
-    with run_folder(out, "second") as stage:
+    with run_folder(out, "catapult optimize --sweep") as stage:
         (stage / "summary.json").write_text("3")
     assert sorted(p.name for p in out.iterdir()) == sorted([MARKER, "summary.json"])
-    assert json.loads((out / MARKER).read_text()) == {"command": "second", "files": ["summary.json"]}
+    assert json.loads((out / MARKER).read_text()) == {"command": "catapult optimize --sweep",
+                                                      "files": ["summary.json"]}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no staging folder left
 
 
 def test_a_failed_or_interrupted_run_keeps_the_previous_one(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    with run_folder(out, "first") as stage:
+    with run_folder(out, "catapult simulate") as stage:
         (stage / "cart.csv").write_text("1")
     for exc in (RuntimeError("solver crashed"), KeyboardInterrupt()):
-        with pytest.raises(type(exc)), run_folder(out, "second") as stage:
+        with pytest.raises(type(exc)), run_folder(out, "catapult simulate") as stage:
             (stage / "half.csv").write_text("partial")
             raise exc
         assert sorted(p.name for p in out.iterdir()) == sorted([MARKER, "cart.csv"])
@@ -110,3 +120,67 @@ def test_two_processes_committing_the_same_folder_at_once_both_succeed(tmp_path:
         assert (out / "data.csv").read_text() == tag * 10_000
         assert json.loads((out / MARKER).read_text())["files"] == ["data.csv", "summary.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"out{k}" for k in sorted(range(12), key=str)]
+
+
+def test_a_reused_run_folder_holding_a_users_file_is_refused_and_the_file_kept(tmp_path: Path) -> None:
+    # The marker lists what the run wrote; a file it does not list is a user's, and replacing the folder
+    # would delete it (issue 21, item 3: `simulate --out runA` removed runA/notes.txt).
+    out = tmp_path / "runA"
+    with run_folder(out, "catapult simulate") as stage:
+        (stage / "cart.csv").write_text("1")
+        (stage / "figures").mkdir()
+        (stage / "figures" / "gaps.png").write_text("2")
+    assert json.loads((out / MARKER).read_text())["files"] == ["cart.csv", "figures/gaps.png"]
+    for added in (out / "notes.txt", out / "figures" / "mine.svg", out / "empty-folder-of-mine"):
+        if added.suffix:
+            added.write_text("mine")
+        else:
+            added.mkdir()
+        name = added.relative_to(out).as_posix()
+        with pytest.raises(UsageError, match=rf"^--out {out}: {name} was not written by the catapult run there") as info:
+            with run_folder(out, "catapult simulate"):
+                pytest.fail("the run started in a folder holding a user's file")
+        assert info.value.field == "--out"
+        assert added.exists() and (out / "cart.csv").read_text() == "1"
+        if added.is_dir():
+            added.rmdir()
+        else:
+            added.unlink()
+    with run_folder(out, "catapult simulate") as stage:  # once the user's files are out, it is replaced again
+        (stage / "summary.json").write_text("3")
+    assert sorted(p.name for p in out.iterdir()) == sorted([MARKER, "summary.json"])
+
+
+def test_a_folder_of_another_commands_run_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    with run_folder(out, "catapult simulate") as stage:
+        (stage / "cart.csv").write_text("1")
+    with pytest.raises(UsageError, match=r"holds a run of `catapult simulate`: expected .* `catapult montecarlo` run"):
+        check_output_folder(out, "--out", command="catapult montecarlo")
+    check_output_folder(out, "--out", command="catapult simulate")  # its own command: fine
+
+
+def test_an_owned_sub_folder_and_interrupted_atomic_writes_belong_to_the_run(tmp_path: Path) -> None:
+    # A study owns chunks/ wholly (its chunk files are written one by one while it runs), and the temporary
+    # file an atomic write of one of the run's files leaves when the process is killed is the run's too.
+    out = tmp_path / "study"
+    (out / "chunks").mkdir(parents=True)
+    (out / "chunks" / "samples_000000000-000000003.json").write_text("{}")
+    (out / "study.json").write_text("{}")
+    (out / ".samples.csv.k2j3h4g5.tmp").write_text("half")
+    write_marker(out, "catapult montecarlo", ["study.json", "samples.csv"], ["chunks"])
+    assert read_marker(out) == {"command": "catapult montecarlo", "files": ["samples.csv", "study.json"],
+                                "folders": ["chunks"]}
+    check_output_folder(out, "--out", command="catapult montecarlo")
+    (out / ".notes.txt.k2j3h4g5.tmp").write_text("a temporary of a file the run did not write")
+    with pytest.raises(UsageError, match=r"\.notes\.txt\.k2j3h4g5\.tmp was not written by the catapult run"):
+        check_output_folder(out, "--out", command="catapult montecarlo")
+
+
+@pytest.mark.parametrize("text", ["not json", "[1, 2]", '{"command": "catapult simulate", "files": "cart.csv"}'])
+def test_a_marker_that_is_not_a_run_marker_is_refused(tmp_path: Path, text: str) -> None:
+    (tmp_path / MARKER).write_text(text)
+    (tmp_path / "thesis.tex").write_text("mine")
+    with pytest.raises(UsageError, match=rf"^--out {tmp_path}: its {re.escape(MARKER)} is (unreadable|not a catapult run "
+                                         "marker)"):
+        check_output_folder(tmp_path)

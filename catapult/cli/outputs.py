@@ -7,8 +7,11 @@ staging folder replaces the target in one rename, so the target never mixes two 
 earlier run beside the summary of a later one, no figures left behind by ``--no-figures``). When the command
 fails or is interrupted the staging folder is removed and the target keeps the previous run.
 
-A run folder carries the marker file :data:`MARKER`; only an empty folder or a folder with the marker is
-replaced, so a mistyped ``--out ~`` never deletes anything.
+A run folder carries the marker file :data:`MARKER`: the command that wrote it and every file it wrote
+(``files``), and the sub-folders that are wholly its own (``folders``, such as a study's ``chunks/``). Only
+an empty folder, or the folder of an earlier run of the same sub-command holding nothing its marker does not
+list, is replaced or written into, so a mistyped ``--out ~`` never deletes anything, and neither does a run
+re-using a folder in which a user saved a file of their own (the run is refused, naming the file).
 """
 
 from __future__ import annotations
@@ -17,14 +20,17 @@ import contextlib
 import errno
 import json
 import os
+import re
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
+from typing import Any
 
+from catapult.contract.atomic import write_text_atomic
 from catapult.errors import UsageError
 
-__all__ = ["MARKER", "check_output_folder", "check_writable_folder", "run_folder"]
+__all__ = ["MARKER", "check_output_folder", "check_writable_folder", "read_marker", "run_folder", "write_marker"]
 
 #: Marks a folder written by a ``catapult`` run (and so replaceable by the next run).
 MARKER = ".catapult-run.json"
@@ -70,7 +76,86 @@ def check_writable_folder(path: str | os.PathLike[str], flag: str) -> Path:
     return folder
 
 
-def check_output_folder(path: str | os.PathLike[str], flag: str = "--out") -> Path:
+def _sub_command(command: str) -> str:
+    """``catapult optimize`` of ``catapult optimize --sweep``: runs of one sub-command replace each other."""
+    return " ".join(command.split()[:2])
+
+
+def read_marker(folder: str | os.PathLike[str], flag: str = "--out") -> dict[str, Any] | None:
+    """The :data:`MARKER` of ``folder`` (``command``, ``files``, ``folders``), or None when it has none.
+
+    Parameters
+    ----------
+    folder : path-like
+        A run folder.
+    flag : str
+        The option that named it, for the message.
+
+    Raises
+    ------
+    UsageError
+        The marker is not the JSON object a run writes.
+    """
+    path = Path(folder) / MARKER
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UsageError(f"{flag} {folder}: its {MARKER} is unreadable ({exc}): expected the marker a catapult run "
+                         "writes; choose another folder", field=flag) from None
+    lists = ("files", "folders")
+    if not (isinstance(data, dict) and isinstance(data.get("command"), str)
+            and all(isinstance(data.get(k, []), list) and all(isinstance(v, str) for v in data.get(k, []))
+                    for k in lists)):
+        raise UsageError(f"{flag} {folder}: its {MARKER} is not a catapult run marker (expected an object with "
+                         "'command' and the list of 'files'); choose another folder", field=flag)
+    return {"command": data["command"], "files": list(data.get("files", [])), "folders": list(data.get("folders", []))}
+
+
+def write_marker(folder: str | os.PathLike[str], command: str, files: Iterable[str],
+                 folders: Iterable[str] = ()) -> None:
+    """Write ``folder``'s :data:`MARKER` atomically: the command, the files it wrote and its own sub-folders.
+
+    Parameters
+    ----------
+    folder : path-like
+        The run folder (existing).
+    command : str
+        The command that writes it (``catapult montecarlo``).
+    files : iterable of str
+        The files the run wrote, relative to ``folder`` (POSIX form).
+    folders : iterable of str
+        Sub-folders whose whole content is the run's (relative, POSIX form); left out of the marker when empty.
+    """
+    data: dict[str, Any] = {"command": command, "files": sorted(set(files))}
+    if folders := sorted(set(folders)):
+        data["folders"] = folders
+    write_text_atomic(Path(folder) / MARKER, json.dumps(data, indent=1) + "\n")
+
+
+def _foreign(folder: Path, marker: dict[str, Any]) -> str | None:
+    """The first entry of ``folder`` that its marker does not list (a user's file), or None."""
+    files = set(marker["files"])
+    owned = {Path(f) for f in marker["folders"]}
+    parents = {parent for f in files for parent in Path(f).parents} | {p for f in owned for p in f.parents}
+    for entry in sorted(folder.rglob("*")):
+        rel = entry.relative_to(folder)
+        name = rel.as_posix()
+        if name == MARKER or name in files or rel in parents or rel in owned or any(o in rel.parents for o in owned):
+            continue
+        temporary = _ATOMIC_TEMPORARY.fullmatch(rel.name)
+        if temporary and (rel.parent / temporary.group(1)).as_posix() in files | {MARKER}:
+            continue  # the temporary of an atomic write of one of the run's files, left by a killed process
+        return name
+    return None
+
+
+#: The temporary file of an atomic write of NAME (:mod:`catapult.contract.atomic`): ``.NAME.XXXXXXXX.tmp``.
+_ATOMIC_TEMPORARY = re.compile(r"\.(.+)\.[^.]+\.tmp")
+
+
+def check_output_folder(path: str | os.PathLike[str], flag: str = "--out", command: str | None = None) -> Path:
     """:func:`check_writable_folder`, and the folder is new, empty, or holds an earlier run (:data:`MARKER`).
 
     Parameters
@@ -79,16 +164,29 @@ def check_output_folder(path: str | os.PathLike[str], flag: str = "--out") -> Pa
         The output folder (it need not exist yet).
     flag : str
         The option that named it, for the message.
+    command : str, optional
+        The command about to write it: a folder of another sub-command's run is refused.
 
     Raises
     ------
     UsageError
-        As :func:`check_writable_folder`, or the folder holds files that no ``catapult`` run wrote.
+        As :func:`check_writable_folder`; or the folder holds files that no ``catapult`` run wrote, the run of
+        another sub-command, or a file (or folder) that its run's marker does not list.
     """
     folder = check_writable_folder(path, flag)
-    if folder.is_dir() and any(folder.iterdir()) and not (folder / MARKER).is_file():
+    if not folder.is_dir() or not any(folder.iterdir()):
+        return folder
+    marker = read_marker(folder, flag)
+    if marker is None:
         raise UsageError(f"{flag} {folder} holds files that no catapult run wrote (no {MARKER}): expected a new "
                          "or empty folder, or the folder of an earlier run", field=flag)
+    if command is not None and _sub_command(marker["command"]) != _sub_command(command):
+        raise UsageError(f"{flag} {folder} holds a run of `{marker['command']}`: expected a new or empty folder, or "
+                         f"the folder of an earlier `{_sub_command(command)}` run", field=flag)
+    foreign = _foreign(folder, marker)
+    if foreign is not None:
+        raise UsageError(f"{flag} {folder}: {foreign} was not written by the catapult run there (its {MARKER} does "
+                         "not list it): move it out of the folder, or choose another folder", field=flag)
     return folder
 
 
@@ -110,16 +208,15 @@ def run_folder(path: str | os.PathLike[str], command: str, flag: str = "--out") 
     pathlib.Path
         An empty staging folder beside ``path`` to write into.
     """
-    target = check_output_folder(path, flag)
+    target = check_output_folder(path, flag, command)
     parent = target.absolute().parent
     parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent))
     try:
         yield stage
-        files = sorted(p.relative_to(stage).as_posix() for p in stage.rglob("*") if p.is_file())
-        (stage / MARKER).write_text(json.dumps({"command": command, "files": files}, indent=1) + "\n")
+        write_marker(stage, command, (p.relative_to(stage).as_posix() for p in stage.rglob("*") if p.is_file()))
         os.chmod(stage, 0o755)  # mkdtemp makes it 0700
-        _commit(stage, target, parent, flag)
+        _commit(stage, target, parent, flag, command)
     finally:
         if stage.exists():
             shutil.rmtree(stage, ignore_errors=True)
@@ -129,7 +226,7 @@ def run_folder(path: str | os.PathLike[str], command: str, flag: str = "--out") 
 _COMMIT_ATTEMPTS = 100
 
 
-def _commit(stage: Path, target: Path, parent: Path, flag: str) -> None:
+def _commit(stage: Path, target: Path, parent: Path, flag: str, command: str) -> None:
     """Move the earlier run out of ``target`` and ``stage`` into its place.
 
     Two commands writing the same folder at once both succeed and the folder holds the run that committed
@@ -140,7 +237,7 @@ def _commit(stage: Path, target: Path, parent: Path, flag: str) -> None:
     try:
         for attempt in range(_COMMIT_ATTEMPTS):
             if target.exists():
-                check_output_folder(target, flag)  # still an earlier run (or empty), never someone's files
+                check_output_folder(target, flag, command)  # still an earlier run (or empty), never someone's files
                 with contextlib.suppress(FileNotFoundError):  # another run moved it aside first
                     os.replace(target, graveyard / f"run{attempt}")
             try:
