@@ -96,35 +96,43 @@ def test_internal_error_shows_the_traceback_and_exits_3(monkeypatch: pytest.Monk
 
 @pytest.mark.slow
 def test_interrupted_derive_leaves_no_temporary_files(tmp_path: Path) -> None:
+    # --out is staged beside the target (.generated.XXXX.tmp) and moved into place whole: interrupted while the
+    # stage is being written, neither the target nor a staging folder nor a temporary file is left.
     out = tmp_path / "generated"
     env = {**os.environ, "MPLBACKEND": "Agg"}
     proc = subprocess.Popen([sys.executable, "-m", "catapult.cli", "derive", "--out", str(out)], cwd=tmp_path,
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while not (out / "cart_ode.casadi").exists() and proc.poll() is None and time.monotonic() < deadline:
+    while (not list(tmp_path.glob(".generated.*.tmp/cart_ode.casadi")) and proc.poll() is None
+           and time.monotonic() < deadline):
         time.sleep(0.02)  # interrupt while the artifacts are being written
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "catapult derive: interrupted" and "Traceback" not in err
-    assert [p.name for p in out.rglob("*.tmp")] == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
 def test_derive_reports_then_removes_leftover_temporaries(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    # Leftovers of an interrupted derive exist only in the checkout's generated/, written in place (any other
+    # --out is staged and replaced whole): a copy of it stands in for the checkout's folder here.
     import shutil
 
-    from derivation import export
+    from catapult.cli import derive as derive_command
+    from derivation import command, export
 
     copy = tmp_path / "generated"
     shutil.copytree(export.GENERATED_DIR, copy, ignore=shutil.ignore_patterns("build"))
+    monkeypatch.setattr(command, "checkout_generated_dir", lambda: copy)
+    monkeypatch.setattr(derive_command, "prebuild_model_library", lambda: None)
     leftover = copy / "c" / ".catapult_model.c.k2j3h4g5.tmp"  # as write_bytes_atomic names them
     leftover.write_text("half written")
-    assert cli.main(["derive", "--check", "--out", str(copy)]) == ExitCode.REFUSED
+    assert cli.main(["derive", "--check"]) == ExitCode.REFUSED
     assert f"{leftover} is a temporary file left by an interrupted" in capsys.readouterr().err
     assert leftover.exists()  # --check writes nothing
     monkeypatch.setattr(export, "export", lambda out_dir: export.ExportResult(out_dir, "0" * 12, {}, []))
-    assert cli.main(["derive", "--out", str(copy)]) == ExitCode.OK
+    assert cli.main(["derive"]) == ExitCode.OK
     assert not leftover.exists()
     assert "Removed 1 temporary file(s)" in capsys.readouterr().out
 

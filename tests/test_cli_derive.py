@@ -67,3 +67,98 @@ def test_console_script_in_fresh_process(tmp_path: Path) -> None:
                           env={**os.environ, "MPLBACKEND": "Agg"}, check=False)
     assert proc.returncode == 0, proc.stderr
     assert CHECK_OK in proc.stdout
+
+
+def _fake_derivation(monkeypatch: pytest.MonkeyPatch, artifacts: dict[str, str]) -> list[Path]:
+    """Replace the derivation and the export (seconds of SymPy and CasADi) by one writing ``artifacts`` and a
+    ``MANIFEST.json`` listing them, as export.export does; returns the folders it was asked to write."""
+    import json
+
+    from derivation import command, export, paper
+
+    asked: list[Path] = []
+
+    def fake_export(out_dir: Path) -> export.ExportResult:
+        asked.append(Path(out_dir))
+        for rel, text in artifacts.items():
+            (out_dir / rel).parent.mkdir(parents=True, exist_ok=True)
+            (out_dir / rel).write_text(text)
+        (out_dir / "MANIFEST.json").write_text(json.dumps({"files": dict.fromkeys(artifacts, "0")}))
+        return export.ExportResult(out_dir, "0" * 12, dict.fromkeys(artifacts, "0"), sorted(artifacts))
+
+    monkeypatch.setattr(command, "derivation_report", lambda latex=False: "report\n")
+    monkeypatch.setattr(paper, "unexplained", lambda: [])
+    monkeypatch.setattr(export, "export", fake_export)
+    return asked
+
+
+def test_derive_out_refuses_a_folder_of_user_files_before_deriving(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    # Issue 21, item 1: `derive --out DIR` overwrote a user's DIR/c/main.c and DIR/c/Makefile, and `--out /`
+    # wrote 19 files there. A folder holding files no catapult run wrote is refused, exit 2, before deriving.
+    from derivation import command
+
+    monkeypatch.setattr(command, "derivation_report", lambda latex=False: pytest.fail("derived before the check"))
+    user = tmp_path / "mine"
+    (user / "c").mkdir(parents=True)
+    (user / "c" / "main.c").write_text("int main(void) { return 0; }\n")
+    (user / "c" / "Makefile").write_text("all:\n")
+    for target in (user, Path("/")):
+        assert cli.main(["derive", "--out", str(target)]) == 2
+        err = capsys.readouterr().err
+        assert err == (f"catapult derive: --out {target} holds files that no catapult run wrote (no "
+                       ".catapult-run.json): expected a new or empty folder, or the folder of an earlier run\n")
+    assert (user / "c" / "main.c").read_text() == "int main(void) { return 0; }\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no staging folder either
+
+
+def test_derive_out_is_a_run_folder_replaced_whole(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from catapult.cli.outputs import MARKER
+
+    out = tmp_path / "artifacts"
+    _fake_derivation(monkeypatch, {"cart_ode.casadi": "new", "c/catapult_model.c": "/* C */"})
+    assert cli.main(["derive", "--out", str(out)]) == 0
+    stdout = capsys.readouterr().out
+    assert f"Exported 3 files to {out.resolve()} " in stdout and ".tmp" not in stdout  # the target, not the stage
+    assert json.loads((out / MARKER).read_text()) == {
+        "command": "catapult derive", "files": ["MANIFEST.json", "c/catapult_model.c", "cart_ode.casadi"]}
+    # An artifact the new export no longer writes goes (the folder is exactly the new run), the others stay.
+    _fake_derivation(monkeypatch, {"cart_ode.casadi": "newer"})
+    assert cli.main(["derive", "--out", str(out)]) == 0
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()) == [
+        MARKER, "MANIFEST.json", "cart_ode.casadi"]
+    assert (out / "cart_ode.casadi").read_text() == "newer"
+    (out / "c").mkdir()
+    (out / "c" / "main.c").write_text("mine")  # a user's file in the run folder: refused, kept
+    assert cli.main(["derive", "--out", str(out)]) == 2
+    assert "c/main.c was not written by the catapult run there" in capsys.readouterr().err
+    assert (out / "c" / "main.c").read_text() == "mine"
+    simulated = tmp_path / "simulated"  # another command's run folder
+    simulated.mkdir()
+    (simulated / MARKER).write_text(json.dumps({"command": "catapult simulate", "files": []}))
+    assert cli.main(["derive", "--out", str(simulated)]) == 2
+    assert "holds a run of `catapult simulate`" in capsys.readouterr().err
+
+
+def test_derive_into_the_checkouts_generated_folder_writes_in_place_without_a_marker(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    # generated/ of the checkout is the project's own artifact folder (tracked, compared by derive --check):
+    # the default target, written in place, with no run marker, also when named with --out.
+    from catapult.cli import derive as derive_command
+    from catapult.cli.outputs import MARKER
+    from derivation import command
+
+    generated = tmp_path / "generated"
+    generated.mkdir()
+    (generated / "README").write_text("the project's own file")
+    monkeypatch.setattr(command, "checkout_generated_dir", lambda: generated)
+    monkeypatch.setattr(derive_command, "prebuild_model_library", lambda: None)
+    asked = _fake_derivation(monkeypatch, {"cart_ode.casadi": "x"})
+    assert cli.main(["derive"]) == 0
+    assert cli.main(["derive", "--out", str(generated)]) == 0
+    assert asked == [generated, generated]
+    assert not (generated / MARKER).exists() and (generated / "README").is_file()
+    capsys.readouterr()

@@ -137,9 +137,9 @@ def test_a_reused_run_folder_holding_a_users_file_is_refused_and_the_file_kept(t
         else:
             added.mkdir()
         name = added.relative_to(out).as_posix()
-        with pytest.raises(UsageError, match=rf"^--out {out}: {name} was not written by the catapult run there") as info:
-            with run_folder(out, "catapult simulate"):
-                pytest.fail("the run started in a folder holding a user's file")
+        refusal = rf"^--out {out}: {name} was not written by the catapult run there"
+        with pytest.raises(UsageError, match=refusal) as info, run_folder(out, "catapult simulate"):
+            pytest.fail("the run started in a folder holding a user's file")
         assert info.value.field == "--out"
         assert added.exists() and (out / "cart.csv").read_text() == "1"
         if added.is_dir():
@@ -181,6 +181,6 @@ def test_an_owned_sub_folder_and_interrupted_atomic_writes_belong_to_the_run(tmp
 def test_a_marker_that_is_not_a_run_marker_is_refused(tmp_path: Path, text: str) -> None:
     (tmp_path / MARKER).write_text(text)
     (tmp_path / "thesis.tex").write_text("mine")
-    with pytest.raises(UsageError, match=rf"^--out {tmp_path}: its {re.escape(MARKER)} is (unreadable|not a catapult run "
-                                         "marker)"):
+    refusal = rf"^--out {tmp_path}: its {re.escape(MARKER)} is (unreadable|not a catapult run marker)"
+    with pytest.raises(UsageError, match=refusal):
         check_output_folder(tmp_path)

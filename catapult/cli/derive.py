@@ -6,18 +6,22 @@
 
 SymPy is imported only here, through the derivation's one entry point (:mod:`derivation.command`): the rest of
 the command line runs without it. Without ``--out`` the artifacts go to ``generated/`` of the source checkout
-(an installed package needs ``--out``); ``--check`` writes nothing and exits 1 when the derivation disagrees
-with the paper beyond the documented errata or the artifacts are stale.
+(an installed package needs ``--out``); any other ``--out`` is a run folder, guarded and replaced as a whole
+like those of the other commands (:mod:`catapult.cli.outputs`). ``--check`` writes nothing and exits 1 when
+the derivation disagrees with the paper beyond the documented errata or the artifacts are stale.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 from catapult.cli.arguments import add_command
-from catapult.cli.outputs import check_writable_folder
+from catapult.cli.outputs import read_marker, run_folder
 from catapult.cli.terminal import Progress
 from catapult.contract.atomic import stale_temporaries
 from catapult.errors import ExitCode, UsageError
@@ -49,6 +53,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``catapult derive`` with parsed ``args``; returns the exit code.
 
+    The checkout's ``generated/`` (the default) is the project's own artifact folder: its files are replaced
+    one by one, atomically, and only when they change. Any other ``--out`` is a run folder
+    (:mod:`catapult.cli.outputs`): refused before deriving when it holds files no ``catapult derive`` run
+    wrote, and replaced as a whole by the new artifacts and their run marker.
+
     Parameters
     ----------
     args : argparse.Namespace
@@ -57,49 +66,85 @@ def run(args: argparse.Namespace) -> int:
     from derivation.command import checkout_generated_dir, derive
 
     checkout = checkout_generated_dir()
-    if args.out is not None and args.check:  # --check only reads: a read-only folder is fine
-        out_dir = Path(args.out)
-        if out_dir.exists() and not out_dir.is_dir():
-            raise UsageError(f"--out {out_dir} is a file: expected a folder", field="--out")
-    elif args.out is not None:
-        out_dir = check_writable_folder(args.out, "--out")
-    elif checkout is not None:
-        out_dir = checkout
-    elif args.check:
-        from catapult.runtime.functions import generated_dir
+    in_checkout = checkout is not None and (args.out is None or Path(args.out).resolve() == checkout.resolve())
+    if args.check:  # only reads: a read-only folder is fine
+        if args.out is not None:
+            out_dir = Path(args.out)
+            if out_dir.exists() and not out_dir.is_dir():
+                raise UsageError(f"--out {out_dir} is a file: expected a folder", field="--out")
+        elif checkout is not None:
+            out_dir = checkout
+        else:
+            from catapult.runtime.functions import generated_dir
 
-        out_dir = generated_dir()
-    else:
-        raise UsageError("this is an installed package, not a source checkout: derive never writes into the "
-                         "installed package; pass --out DIR to write the artifacts into DIR", field="--out")
-    leftovers = stale_temporaries(out_dir)
-    if not args.check:
+            out_dir = generated_dir()
+        return _check(derive(latex=args.latex, check=True, out=out_dir, progress=Progress(enabled=True)),
+                      stale_temporaries(out_dir))
+    if in_checkout:
+        leftovers = stale_temporaries(checkout)
         for path in leftovers:  # left by an interrupted derive: the files they were to replace are intact
             path.unlink(missing_ok=True)
-    outcome = derive(latex=args.latex, check=args.check, out=out_dir, progress=Progress(enabled=True))
-    print(outcome.report, end="")
-    if args.check:
-        problems = outcome.problems + [
-            f"{p} is a temporary file left by an interrupted `catapult derive`: the next derive removes it"
-            for p in leftovers]
-        if problems:
-            print("derive --check FAILED:", file=sys.stderr)
-            for p in problems:
-                print(f"  {p}", file=sys.stderr)
-            return ExitCode.REFUSED
+        outcome = derive(latex=args.latex, out=checkout, progress=Progress(enabled=True))
+        print(outcome.report, end="")
         print(outcome.summary)
-        return ExitCode.OK
-    print(outcome.summary)
-    if leftovers:
-        print(f"Removed {len(leftovers)} temporary file(s) left by an interrupted derive.")
-    if checkout is not None and out_dir.resolve() == checkout.resolve():
+        if leftovers:
+            print(f"Removed {len(leftovers)} temporary file(s) left by an interrupted derive.")
         prebuild_model_library()
-    if outcome.problems:
+        return _problems(outcome.problems)
+    if args.out is None:
+        raise UsageError("this is an installed package, not a source checkout: derive never writes into the "
+                         "installed package; pass --out DIR to write the artifacts into DIR", field="--out")
+    with run_folder(args.out, "catapult derive") as stage:
+        _seed(Path(args.out), stage)
+        outcome = derive(latex=args.latex, out=stage, progress=Progress(enabled=True))
+        _drop_unlisted(stage)
+        summary = outcome.summary.replace(str(stage.resolve()), str(Path(args.out).resolve()))
+    print(outcome.report, end="")
+    print(summary)
+    return _problems(outcome.problems)
+
+
+def _check(outcome: Any, leftovers: list[Path]) -> int:
+    """Report ``derive --check``: exit 1 with the problems (and an interrupted derive's leftovers), else 0."""
+    print(outcome.report, end="")
+    problems = outcome.problems + [
+        f"{p} is a temporary file left by an interrupted `catapult derive`: the next derive removes it"
+        for p in leftovers]
+    if problems:
+        print("derive --check FAILED:", file=sys.stderr)
+        for p in problems:
+            print(f"  {p}", file=sys.stderr)
+        return ExitCode.REFUSED
+    print(outcome.summary)
+    return ExitCode.OK
+
+
+def _problems(problems: list[str]) -> int:
+    if problems:
         print("Unexplained discrepancies with the paper:", file=sys.stderr)
-        for p in outcome.problems:
+        for p in problems:
             print(f"  {p}", file=sys.stderr)
         return ExitCode.REFUSED
     return ExitCode.OK
+
+
+def _seed(target: Path, stage: Path) -> None:
+    """Copy the earlier run's artifacts into ``stage``, so that the export rewrites (and reports) only what changed."""
+    marker = read_marker(target) if target.is_dir() else None
+    for rel in marker["files"] if marker is not None else []:
+        (stage / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(target / rel, stage / rel)
+
+
+def _drop_unlisted(stage: Path) -> None:
+    """Remove the seeded artifacts that the new ``MANIFEST.json`` no longer lists (a function renamed away)."""
+    manifest = stage / "MANIFEST.json"
+    listed = set(json.loads(manifest.read_text())["files"]) | {"MANIFEST.json"} if manifest.is_file() else set()
+    for path in sorted(stage.rglob("*"), reverse=True):  # a folder after its content
+        if path.is_file() and path.relative_to(stage).as_posix() not in listed:
+            path.unlink()
+        elif path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
 
 
 def prebuild_model_library() -> None:

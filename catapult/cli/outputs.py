@@ -139,7 +139,7 @@ def _foreign(folder: Path, marker: dict[str, Any]) -> str | None:
     files = set(marker["files"])
     owned = {Path(f) for f in marker["folders"]}
     parents = {parent for f in files for parent in Path(f).parents} | {p for f in owned for p in f.parents}
-    for entry in sorted(folder.rglob("*")):
+    for entry in sorted(folder.rglob("*"), key=lambda p: (p.is_dir(), p)):  # a user's file before its folder
         rel = entry.relative_to(folder)
         name = rel.as_posix()
         if name == MARKER or name in files or rel in parents or rel in owned or any(o in rel.parents for o in owned):
