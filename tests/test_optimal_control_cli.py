@@ -169,6 +169,16 @@ def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:
     assert "building the NLP" not in err and "solving with" not in err and "IPOPT iteration" not in err
 
 
+def test_json_without_out_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capfd) -> None:
+    # Issue 21, item 5: like `simulate --json`, `optimize --json` writes nothing unless --out names a folder
+    # (it wrote out/optimize/ into the working folder).
+    monkeypatch.chdir(tmp_path)
+    code = main(["-N", "8", "--json", "--no-figures", "--no-verify"])
+    reply, _ = _json(capfd)
+    assert code == ExitCode.OK and reply["status"] == "Solve_Succeeded"
+    assert reply["files"] == [] and list(tmp_path.iterdir()) == []
+
+
 def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> None:
     # Progress of a long solve: IPOPT's iteration callback reports the iteration and objective (the first one
     # always, then at most once a second), before the final status line.

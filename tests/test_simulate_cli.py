@@ -157,6 +157,24 @@ def test_unusable_out_is_refused_before_integrating(tmp_path: Path, monkeypatch:
     assert json.loads(captured.out)["field"] == "--out"
 
 
+def test_a_run_folder_holding_a_users_file_is_refused_before_integrating(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    # Issue 21, item 3: `simulate --out runA` deleted runA/notes.txt when it replaced the earlier run.
+    import catapult.cli.simulate as simulate_cli
+    from catapult.cli.outputs import run_folder
+
+    out = tmp_path / "runA"
+    with run_folder(out, "catapult simulate") as stage:  # an earlier run of simulate
+        (stage / "summary.json").write_text("{}")
+    (out / "notes.txt").write_text("my notes")
+    monkeypatch.setattr(simulate_cli, "simulate_launch", lambda *a, **k: pytest.fail("integrated before the check"))
+    assert run_cli(["simulate", "--out", str(out)]) == 2
+    assert capsys.readouterr().err == (
+        f"catapult simulate: --out {out}: notes.txt was not written by the catapult run there (its .catapult-run.json "
+        "does not list it): move it out of the folder, or choose another folder\n")
+    assert (out / "notes.txt").read_text() == "my notes" and (out / "summary.json").is_file()
+
+
 @pytest.mark.slow
 def test_an_output_folder_holds_one_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"

@@ -17,6 +17,7 @@ Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
 ``catapult simulate --profile``), ``summary.json`` and the figures ``launch_time`` and ``launch_position``
 (PNG and SVG); a sweep writes ``sweep.json``, ``sweep.txt`` and the figure ``sweep``. The folder holds exactly
 one run (staged, then moved into place, :mod:`catapult.cli.outputs`); it is checked before anything is solved.
+Without ``--out`` it is :data:`DEFAULT_OUT`, except under ``--json``: then nothing is written to disk.
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every point solved); 1 the target is
 above the reachable bound, the solver failed, or a point of a sweep was not solved (the table says why); 2 bad
@@ -57,7 +58,10 @@ from catapult.optimal_control.progress import reporting_iterations
 from catapult.optimal_control.solver import Solver, SolverChoice
 from catapult.optimal_control.transcription import TranscriptionChoice
 
-__all__ = ["MAX_N", "main", "parse_objective", "register", "run"]
+__all__ = ["DEFAULT_OUT", "MAX_N", "main", "parse_objective", "register", "run"]
+
+#: Output folder without ``--out`` (none under ``--json``).
+DEFAULT_OUT = Path("out/optimize")
 
 #: Largest ``-N`` accepted. At N = 400 (Radau, degree 3: 27,029 variables) a solve took 38 s and 0.43 GB on a
 #: 2-core machine (``/usr/bin/time catapult optimize -N 400 --no-figures --no-verify``); the cost grows faster
@@ -121,8 +125,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="largest gap [m] (default: 0.030)")
     parser.add_argument("--release", choices=[r.value for r in ReleasePosition], default=ReleasePosition.WITHIN.value,
                         help="release anywhere in the powered section (default) or at its end")
-    parser.add_argument("--out", type=Path, default=Path("out/optimize"), metavar="DIR",
-                        help="output folder, replaced as a whole (default: out/optimize)")
+    parser.add_argument("--out", type=Path, metavar="DIR",
+                        help=f"output folder, replaced as a whole (default: {DEFAULT_OUT}; with --json nothing is "
+                             "written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the results on stdout")
     parser.add_argument("--sweep", metavar="SPEC",
                         help="target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]: trade-off table "
@@ -229,6 +234,11 @@ def _check_size(args: argparse.Namespace) -> None:
                      f"{variables * _BYTES_PER_VARIABLE / 1e9:.2g} GB of memory", field="-N")
 
 
+def _out(args: argparse.Namespace) -> Path | None:
+    """The output folder: ``--out``, else :data:`DEFAULT_OUT`, except under ``--json`` (nothing written)."""
+    return args.out if args.out is not None else (None if args.json else DEFAULT_OUT)
+
+
 def _relocated(paths: Sequence[Path], stage: Path, out: Path) -> list[str]:
     return [str(out / Path(p).relative_to(stage)) for p in paths]
 
@@ -248,17 +258,20 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
     with reporting_iterations(progress):
         result = optimizer.solve()
     progress(f"{result.status} after {result.stats.iterations} iterations, {result.stats.solve_time_s:.1f} s")
-    out: Path = args.out
+    reply: dict[str, Any] = result.summary()
+    if not args.no_verify:
+        progress("verifying: simulating the optimised profile")
+        check = result.verify()
+        reply["verification"] = {
+            "integrator": check.integrator, "release_speed_mps": check.release_speed_mps,
+            "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
+            "release_time_s": check.release_time_s, "min_gap_m": check.min_gap_m, "outcome": check.outcome}
+    reply["files"] = []
+    out = _out(args)
+    if out is None:
+        return ExitCode.OK, reply
     with run_folder(out, "catapult optimize") as stage:
         written = [result.save_profile(stage / "profile.json")]
-        reply: dict[str, Any] = result.summary()
-        if not args.no_verify:
-            progress("verifying: simulating the optimised profile")
-            check = result.verify()
-            reply["verification"] = {
-                "integrator": check.integrator, "release_speed_mps": check.release_speed_mps,
-                "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
-                "release_time_s": check.release_time_s, "min_gap_m": check.min_gap_m, "outcome": check.outcome}
         if not args.no_figures:
             from catapult.optimal_control.plots import save_launch_figures
 
@@ -299,18 +312,20 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
         progress(f"building the NLP: {transcription.describe()}")
         result = sweep(problem.config, target_speeds=spec["target_speeds"],
                        powered_lengths=spec.get("powered_lengths"), on_point=report, **options)
-    out: Path = args.out
     table = result.table()
-    with run_folder(out, "catapult optimize --sweep") as stage:
-        write_text_atomic(stage / "sweep.txt", table)
-        reply = result.to_dict()
-        files = [stage / "sweep.txt", stage / "sweep.json"]
-        if not args.no_figures:
-            from catapult.optimal_control.plots import save_figure, sweep_figure
+    reply = {**result.to_dict(), "files": []}
+    out = _out(args)
+    if out is not None:
+        with run_folder(out, "catapult optimize --sweep") as stage:
+            write_text_atomic(stage / "sweep.txt", table)
+            files = [stage / "sweep.txt", stage / "sweep.json"]
+            if not args.no_figures:
+                from catapult.optimal_control.plots import save_figure, sweep_figure
 
-            files += save_figure(sweep_figure(result, problem.config.uav.max_longitudinal_accel_g), stage / "sweep")
-        reply["files"] = _relocated(files, stage, out)
-        write_text_atomic(stage / "sweep.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
+                files += save_figure(sweep_figure(result, problem.config.uav.max_longitudinal_accel_g),
+                                     stage / "sweep")
+            reply["files"] = _relocated(files, stage, out)
+            write_text_atomic(stage / "sweep.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
     print(table, end="", file=sys.stderr if args.json else sys.stdout)
     unsolved = sum(not p.success for p in result.points)
     if unsolved:
@@ -350,7 +365,8 @@ def run(args: argparse.Namespace) -> int:
         The parsed arguments of :func:`register`'s parser.
     """
     _check_size(args)
-    check_output_folder(args.out, "--out")
+    if (out := _out(args)) is not None:
+        check_output_folder(out, "--out", "catapult optimize")
     progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         if args.sweep is None and (args.workers is not None or args.scheduler is not None):
