@@ -64,6 +64,20 @@ def test_parse_sweep_spec() -> None:
             parse_sweep_spec(bad)
 
 
+@pytest.mark.parametrize(("item", "says"), [
+    ("target_speed=24:12:5", "START 24 is above STOP 12: expected START < STOP (target_speed=12:24:5 gives"),
+    ("target_speed=12:12:3", "START = STOP = 12 gives 3 identical points: expected START < STOP, or the single "
+                             "value target_speed=12"),
+    ("powered_length=6:10:1", "COUNT 1 gives START 6 alone, not STOP 10: expected COUNT >= 2"),
+])
+def test_a_descending_or_degenerate_range_is_refused_saying_why(item: str, says: str) -> None:
+    # Issue 21, item 8: np.linspace(24, 12, 5) and np.linspace(12, 12, 3) were accepted as they came.
+    with pytest.raises(ProblemError, match=rf"^--sweep item '{item}': ") as info:
+        parse_sweep_spec(f"{item}")
+    assert says in str(info.value) and info.value.field == "--sweep"
+    assert parse_sweep_spec("target_speed=12:12:1") == {"target_speeds": (12.0,)}  # one point, as written
+
+
 def test_solve_order_walks_up_from_the_lowest() -> None:
     # Expected by hand: increasing speed, the lowest cold, each next from its lower neighbour, duplicates once.
     assert solve_order([16.0, 12.0, 14.0, 12.0]) == [(12.0, None), (14.0, 12.0), (16.0, 14.0)]

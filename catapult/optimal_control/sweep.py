@@ -219,8 +219,27 @@ def why_not_solved(point: SweepPoint) -> str:
     return f"failed: the solver stopped with {point.status}{detail} after {point.iterations} iterations"
 
 
+def _check_range(item: str, name: str, start: float, stop: float, count: int) -> None:
+    """Refuse a ``START:STOP:COUNT`` that does not give COUNT distinct values from START up to STOP."""
+    single = f"or the single value {name}={start:g}"
+    if start > stop:
+        raise ProblemError(f"--sweep item '{item}': START {start:g} is above STOP {stop:g}: expected START < STOP "
+                           f"({name}={stop:g}:{start:g}:{count} gives these values; a sweep is solved upwards)",
+                           field="--sweep")
+    if start == stop and count > 1:
+        raise ProblemError(f"--sweep item '{item}': START = STOP = {start:g} gives {count} identical points: "
+                           f"expected START < STOP, {single}", field="--sweep")
+    if start != stop and count == 1:
+        raise ProblemError(f"--sweep item '{item}': COUNT 1 gives START {start:g} alone, not STOP {stop:g}: expected "
+                           f"COUNT >= 2, {single}", field="--sweep")
+
+
 def parse_sweep_spec(spec: str) -> dict[str, tuple[float, ...]]:
     """Parse ``"target_speed=12:24:13[,powered_length=6:12:3]"`` (``start:stop:count`` or one value).
+
+    ``START:STOP:COUNT`` gives COUNT evenly spaced values from START to STOP, both included: START < STOP and
+    COUNT >= 2 (``START:START:1`` is START alone). A descending range, equal ends with COUNT > 1 (identical
+    points) and COUNT 1 between different ends (STOP silently dropped) are refused, naming the item.
 
     Parameters
     ----------
@@ -262,6 +281,8 @@ def parse_sweep_spec(spec: str) -> dict[str, tuple[float, ...]]:
         except ValueError:
             raise ProblemError(f"--sweep item '{item}': expected {expected} (COUNT an integer >= 1)",
                                field="--sweep") from None
+        if len(parts) == 3:
+            _check_range(item, name.strip(), float(parts[0]), float(parts[1]), len(values))
         if any(not v > 0 for v in values):
             raise ProblemError(f"--sweep item '{item}': expected values > 0", field="--sweep")
         out[_SPEC_NAMES[name.strip()]] = values
