@@ -92,3 +92,19 @@ def test_a_bad_profile_exits_2_through_the_cli(tmp_path, capsys) -> None:
     err = capsys.readouterr().err
     assert err == (f"catapult simulate: profile file {path}: not UTF-8 text (byte 0xff at offset 0): expected a "
                    "catapult-profile/1 JSON file\n")
+
+
+def test_a_key_given_twice_is_refused_naming_it(tmp_path) -> None:
+    # Issue 21, item 7: json.loads keeps the last of two equal keys, so a profile whose "values" were pasted twice
+    # ran with the second list silently; TOML refuses duplicates, and so does the profile reader.
+    path = ProfileTable("time_s", "thrust_N", [0.0, 1.0], [100.0, 50.0]).save(tmp_path / "p.json")
+    text = path.read_text()
+    assert text.count('"values"') == 1
+    path.write_text(text.replace('"values":', '"values": [1.0, 2.0], "values":'))
+    assert json.loads(path.read_text())["values"] == [100.0, 50.0]  # what the plain reader made of it
+    with pytest.raises(ProfileError, match=rf"^profile file {path}: the key 'values' is given twice") as info:
+        load_profile(path)
+    assert "expected each key once" in str(info.value)
+    path.write_text('{"format": "catapult-profile/1", "meta": {"by": "a", "by": "b"}}')  # also in a nested object
+    with pytest.raises(ProfileError, match="the key 'by' is given twice"):
+        load_profile(path)

@@ -202,7 +202,7 @@ def _enum(kind: type[Enum], value: object, name: str) -> Any:
 
 
 def load_profile(path: str | os.PathLike[str]) -> ProfileTable:
-    """Read a ``catapult-profile/1`` JSON file (errors name the file and the field).
+    """Read a ``catapult-profile/1`` JSON file (errors name the file and the field; a key given twice is refused).
 
     Parameters
     ----------
@@ -222,7 +222,26 @@ def load_profile(path: str | os.PathLike[str]) -> ProfileTable:
         raise ProfileError(f"profile file {path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}): "
                            f"expected a {FORMAT} JSON file") from None
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise ProfileError(f"profile file {path}: not valid JSON ({exc})") from None
+    except _DuplicateKey as exc:
+        raise ProfileError(f"profile file {path}: the key {exc.key!r} is given twice: expected each key once (JSON "
+                           "readers disagree on which of the two counts)") from None
     return ProfileTable.from_dict(data, source=f"profile file {path}")
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object as a dict, refusing a key given twice (``json.loads`` alone keeps the last one)."""
+    data: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in data:
+            raise _DuplicateKey(key)
+        data[key] = value
+    return data
