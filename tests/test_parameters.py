@@ -413,3 +413,37 @@ def test_default_config_is_one_frozen_instance_of_the_defaults() -> None:
     assert default_config() is default_config()
     with pytest.raises(dataclasses.FrozenInstanceError):
         default_config().cart.mass_kg = 1.0  # type: ignore[misc]
+
+
+def _readme_study_tables() -> str:
+    """The ``[uncertainty]`` / ``[requirements]`` example of README.md (the tables it suggests for ``--config``)."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    blocks = re.findall(r"```toml\n(.*?)```", readme, re.S)
+    study = [b for b in blocks if "[uncertainty]" in b]
+    assert study, "README.md has no [uncertainty] example"
+    return study[0]
+
+
+def test_a_configuration_holding_the_study_tables_serves_every_command(tmp_path: Path) -> None:
+    # Issue 21, item 7: the README puts [uncertainty] in the --config file; simulate and optimize (load_config)
+    # then failed with "unknown group 'uncertainty'". The study tables are recognised and left to the study.
+    path = tmp_path / "my.toml"
+    path.write_text("[launch]\nacceleration_mps2 = 12.5\n\n" + _readme_study_tables())
+    config = pm.load_config(path)
+    assert config.launch.acceleration_mps2 == 12.5
+    assert config == pm.config_from_dict({"launch": {"acceleration_mps2": 12.5}})
+    from catapult.studies.uncertainty import load_study
+
+    study = load_study(None, path)  # the same file read by montecarlo --config: its tables are the study's
+    assert study.config == config and "cart.mass_kg" in study.fields
+
+
+@pytest.mark.parametrize("text", ["uncertainty = 3\n", "requirements = [1, 2]\n"])
+def test_a_study_table_that_is_not_a_table_is_refused_naming_it(tmp_path: Path, text: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    name = text.split()[0]
+    refusal = rf"^{re.escape(str(path))}: {name} = .*: expected the \[{name}\] table"
+    with pytest.raises(ConfigError, match=refusal) as info:
+        pm.load_config(path)
+    assert info.value.field == name

@@ -175,6 +175,25 @@ def test_a_run_folder_holding_a_users_file_is_refused_before_integrating(
     assert (out / "notes.txt").read_text() == "my notes" and (out / "summary.json").is_file()
 
 
+def test_a_config_holding_a_study_reaches_the_launch(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Issue 21, item 7: `simulate --config` on the file holding the README's [uncertainty] table exited 2
+    # ("unknown group"); the configuration in it now reaches the launch (stopped there: the test is the loading).
+    import catapult.cli.simulate as simulate_cli
+
+    path = tmp_path / "study.toml"
+    path.write_text('[cart]\nmass_kg = 4.5\n\n[uncertainty]\n"cart.mass_kg" = { distribution = "normal", sd = 0.1 }\n'
+                    "\n[requirements]\nmin_gap_m = 0.002\n")
+    seen = []
+
+    def stop(config: object, *args: object, **kwargs: object) -> None:
+        seen.append(config)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(simulate_cli, "simulate_launch", stop)
+    assert run_cli(["simulate", "--json", "--config", str(path)]) == 130
+    assert [c.cart.mass_kg for c in seen] == [4.5]
+
+
 @pytest.mark.slow
 def test_an_output_folder_holds_one_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"

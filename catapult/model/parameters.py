@@ -21,6 +21,9 @@ One table per group, keys as the field names, SI units (``catapult/data/default.
 written by :func:`save_config` for the defaults). Missing keys take the defaults. An unknown group or key,
 a value that is not a number (or, for ``launch.release``, not one of :class:`ReleaseMode`), a non-finite
 value or a value out of range raises :class:`ConfigError` naming the field, the value and the allowed range.
+One file serves every command: the tables of :data:`STUDY_TABLES` (``[uncertainty]``, ``[requirements]``),
+which ``catapult montecarlo`` reads and validates (:func:`catapult.studies.uncertainty.load_study`), are
+recognised by :func:`load_config` (each must be a table) and left out of the configuration.
 
 NumPy, the standard library and ``tomli_w`` only (no CasADi, no SymPy).
 """
@@ -52,6 +55,7 @@ from catapult.model.mass_properties import MassProperties, check_mass_properties
 __all__ = [
     "MODEL_GROUPS",
     "P_NAMES",
+    "STUDY_TABLES",
     "UAV",
     "Cart",
     "CatapultConfig",
@@ -414,8 +418,16 @@ def save_config(config: CatapultConfig, path: str | os.PathLike[str]) -> bool:
     return write_text_atomic(path, config_to_toml(config))
 
 
+#: Tables a configuration file may hold for ``catapult montecarlo`` (the uncertain fields and the requirements of
+#: a study); :func:`load_config` recognises them and leaves them to the study.
+STUDY_TABLES: tuple[str, ...] = ("uncertainty", "requirements")
+
+
 def load_config(path: str | os.PathLike[str]) -> CatapultConfig:
     """Read and validate a TOML configuration; missing keys take the defaults.
+
+    The study tables :data:`STUDY_TABLES` are recognised (each must be a table) and skipped, so the file that
+    ``catapult montecarlo --config`` reads also serves ``simulate`` and ``optimize``.
 
     Parameters
     ----------
@@ -436,6 +448,11 @@ def load_config(path: str | os.PathLike[str]) -> CatapultConfig:
         data = tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from exc
+    for name in STUDY_TABLES:  # the study's tables: validated by catapult.studies when a study reads them
+        table = data.pop(name, {})
+        if not isinstance(table, Mapping):
+            raise ConfigError(f"{path}: {name} = {table!r}: expected the [{name}] table of a catapult montecarlo study",
+                              field=name)
     try:
         return config_from_dict(data)
     except ConfigError as exc:
