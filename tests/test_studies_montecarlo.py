@@ -284,7 +284,7 @@ def test_parquet_without_pyarrow_is_a_clear_error(tmp_path, monkeypatch):
     with pytest.raises(StudyError, match="pyarrow is not installed") as info:
         run_study(load_study(ACCEL_STUDY), 2, 1, tmp_path, workers=1, progress=None, figures=False, parquet=True)
     assert info.value.field == "--parquet"
-    assert (tmp_path / "samples.csv").is_file()  # the table itself is written first
+    assert list(tmp_path.iterdir()) == []  # refused before any launch or file
 
 
 @pytest.mark.slow

@@ -7,7 +7,12 @@
                         [--chunk-size C] [--resume] [--parquet] [--no-figures] [--json] --out DIR
 
 Writes ``DIR/samples.csv`` (``sample``, the uncertain fields, the outputs), ``DIR/statistics.json``, the
-figures and ``DIR/chunks/`` (the rows of each finished chunk, read back by ``--resume``). Progress goes to
+figures and ``DIR/chunks/`` (the rows of each finished chunk, read back by ``--resume``). ``DIR`` is a run
+folder (:mod:`catapult.cli.outputs`): new, empty, or a study's own (its run marker lists its files and owns
+``chunks/``); a folder of other files (``/``, the checkout's ``generated/``), of another command's run or
+holding a file the study did not write is refused before anything is written, as are a malformed or
+unreachable ``--scheduler``, ``--parquet`` without pyarrow and a ``--samples`` or ``--workers`` above its
+bound. Progress goes to
 stderr, silent under ``--json``, which prints one JSON object on stdout: ``samples``, ``computed``,
 ``engine``, ``elapsed_s``, ``failure`` (the ``any`` failure's count, probability, Wilson interval), ``out``.
 
@@ -26,13 +31,19 @@ import sys
 from pathlib import Path
 
 from catapult.cli.arguments import add_command, add_config_option, add_profile_option
+from catapult.cli.outputs import check_output_folder, read_marker, write_marker
 from catapult.cli.terminal import stdout_to_stderr
 from catapult.errors import ExitCode, UsageError
 from catapult.studies.montecarlo import SCHEDULER_ENV, run_study
 from catapult.studies.sampling import Sampling
 from catapult.studies.uncertainty import load_study
 
-__all__ = ["register", "run"]
+__all__ = ["COMMAND", "register", "run"]
+
+#: The command recorded in the study folder's run marker (:mod:`catapult.cli.outputs`).
+COMMAND = "catapult montecarlo"
+#: The files of a study known before it runs; its figures join the marker when they are written.
+_TABLES = ("study.json", "samples.csv", "statistics.json")
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``montecarlo`` sub-command to ``subparsers``; its ``func`` returns the exit code.
@@ -88,17 +99,28 @@ def run(args: argparse.Namespace) -> int:
         if args.uncertainty is None and args.config is None:
             raise UsageError("--uncertainty: give the uncertainty file (or a --config holding an [uncertainty] "
                              "table)", field="--uncertainty")
+        out = check_output_folder(args.out, "--out", COMMAND)
         study = load_study(args.uncertainty, args.config)
+        marker = read_marker(out) if out.is_dir() else None
+        owned = set(marker["files"] if marker is not None else [])
+        owned |= {*_TABLES, *(["samples.parquet"] if args.parquet else [])}
+
+        def prepare() -> None:  # every input checked: the folder becomes the study's before its first file
+            out.mkdir(parents=True, exist_ok=True)
+            write_marker(out, COMMAND, owned, ["chunks"])
+
         try:
-            result = run_study(study, args.samples, args.seed, args.out, sampling=args.sampling,
+            result = run_study(study, args.samples, args.seed, out, sampling=args.sampling,
                                profile=args.profile, workers=args.workers, scheduler=args.scheduler,
                                resume=args.resume, chunk_size=args.chunk_size,
                                progress=None if args.json else sys.stderr, figures=not args.no_figures,
-                               parquet=args.parquet)
+                               parquet=args.parquet, prepare=prepare)
         except KeyboardInterrupt:
             print(f"catapult montecarlo: interrupted; the finished chunks are in {args.out / 'chunks'}: run the "
                   "same command with --resume to complete the study", file=sys.stderr)
             raise
+        owned |= {p.relative_to(out).as_posix() for p in result.written}
+        write_marker(out, COMMAND, (f for f in owned if (out / f).is_file()), ["chunks"])
         stats = result.statistics
         reply = {"samples": len(result.rows), "computed": result.computed, "engine": result.engine,
                  "elapsed_s": result.elapsed_s, "failure": stats["failure"]["any"], "out": str(args.out)}

@@ -372,6 +372,12 @@ def run(args: argparse.Namespace) -> int:
         if args.sweep is None and (args.workers is not None or args.scheduler is not None):
             flag = "--workers" if args.workers is not None else "--scheduler"
             raise ProblemError(f"{flag}: distributes a --sweep; a single optimisation runs in-process", field=flag)
+        if args.workers is not None or args.scheduler is not None:
+            from catapult.studies.engine import check_scheduler, check_workers
+
+            check_workers(args.workers)
+            if args.scheduler is not None:
+                check_scheduler(args.scheduler)  # before the sweep's progress says it started
         config = CatapultConfig() if args.config is None else load_config(args.config)
         problem = _problem(args, config)
         solver = Solver(choice=args.solver)

@@ -11,12 +11,15 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import socket
+import urllib.parse
 from collections.abc import Iterator
 from typing import Any
 
 from catapult.studies.uncertainty import UncertaintyError
 
-__all__ = ["SCHEDULER_ENV", "WORKER_ENV", "EngineError", "dask_client"]
+__all__ = ["SCHEDULER_ENV", "WORKERS_PER_CORE", "WORKER_ENV", "EngineError", "check_scheduler", "check_workers",
+           "dask_client", "max_workers"]
 
 #: Environment variable naming an existing Dask scheduler (``tcp://HOST:PORT``).
 SCHEDULER_ENV = "CATAPULT_DASK_SCHEDULER"
@@ -70,3 +73,87 @@ def dask_client(workers: int, scheduler: str | None = None) -> Iterator[tuple[An
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+#: Local worker processes allowed per core. Each worker is one single-threaded process running CPU-bound
+#: launches, so more workers than cores only share the cores (and each costs a process, its memory and its
+#: semaphores: 500 workers on 2 cores hung the machine); a few per core leave room for workers waiting on I/O.
+WORKERS_PER_CORE = 4
+#: Address schemes of a Dask scheduler (``distributed.comm``); an address without one is ``tcp``.
+_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+#: Seconds to wait for the scheduler's port to answer before a study starts.
+_CONNECT_TIMEOUT_S = 5.0
+
+
+def max_workers() -> int:
+    """The most local worker processes a study may start here: :data:`WORKERS_PER_CORE` per core."""
+    return WORKERS_PER_CORE * (os.cpu_count() or 1)
+
+
+def check_workers(workers: int | None, flag: str = "--workers") -> None:
+    """Refuse a number of local workers below 1 or above :func:`max_workers` (``None``, the default, is fine).
+
+    Parameters
+    ----------
+    workers : int or None
+        The requested worker processes.
+    flag : str
+        The option that gave it, for the message.
+
+    Raises
+    ------
+    EngineError
+        Naming the flag, the value and the bound.
+    """
+    if workers is None:
+        return
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise EngineError(f"{flag} = {workers!r}: expected an integer >= 1", field=flag)
+    if workers > max_workers():
+        raise EngineError(f"{flag} = {workers}: expected at most {max_workers()} worker processes "
+                          f"({WORKERS_PER_CORE} per core, {os.cpu_count() or 1} cores here); a larger cluster is "
+                          "one of your own, given with --scheduler", field=flag)
+
+
+def check_scheduler(address: str, flag: str = "--scheduler", connect: bool = True) -> str:
+    """Refuse a scheduler address that is not ``[SCHEME://]HOST:PORT``, or (``connect``) whose port does not answer.
+
+    Run before a study writes anything, so that a mistyped or unreachable scheduler leaves no files behind.
+
+    Parameters
+    ----------
+    address : str
+        The address (``tcp://10.0.0.5:8786``).
+    flag : str
+        Where it came from (``--scheduler`` or ``$CATAPULT_DASK_SCHEDULER``), for the message.
+    connect : bool
+        Also open (and close) a TCP connection to it.
+
+    Returns
+    -------
+    str
+        ``address`` itself.
+
+    Raises
+    ------
+    EngineError
+        Naming the flag, the address and the expected form, or why the connection failed.
+    """
+    expected = f"expected [SCHEME://]HOST:PORT with SCHEME one of {', '.join(_SCHEMES)} (tcp://10.0.0.5:8786)"
+    text = address.strip()
+    parts = urllib.parse.urlsplit(text if "://" in text else f"tcp://{text}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if (parts.scheme not in _SCHEMES or not parts.hostname or port is None or port == 0
+            or parts.path not in ("", "/") or parts.query or parts.fragment or parts.username):
+        raise EngineError(f"{flag} {address!r}: {expected}", field=flag)
+    if connect:
+        try:
+            socket.create_connection((parts.hostname, port), timeout=_CONNECT_TIMEOUT_S).close()
+        except OSError as exc:
+            reason = exc.strerror or type(exc).__name__
+            raise EngineError(f"{flag} {address}: cannot connect to a Dask scheduler there ({reason}): expected the "
+                              "address of a running scheduler", field=flag) from None
+    return address

@@ -53,12 +53,13 @@ from catapult.contract.model import STATE
 from catapult.errors import CatapultError
 from catapult.model.parameters import ConfigError, config_from_dict, config_to_dict, with_values
 from catapult.model.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
-from catapult.studies.engine import SCHEDULER_ENV, dask_client
+from catapult.studies.engine import SCHEDULER_ENV, check_scheduler, check_workers, dask_client
 from catapult.studies.sampling import Sampling, unit_design
 from catapult.studies.uncertainty import Requirements, Study, UncertaintyError
 
 __all__ = [
     "FORMAT",
+    "MAX_SAMPLES",
     "OUTPUT_COLUMNS",
     "SCHEDULER_ENV",
     "StudyError",
@@ -96,6 +97,9 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
 SERIAL_BELOW = 16
 #: Largest number of launches per task.
 MAX_CHUNK = 50
+#: Largest study: every row is held in memory (about 1.3 kB a sample with three fields, measured with
+#: tracemalloc), so 10^6 samples take about 1.3 GB before the table and statistics are assembled.
+MAX_SAMPLES = 1_000_000
 
 
 class StudyError(UncertaintyError):
@@ -326,13 +330,19 @@ def _csv_text(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> str:
     return buffer.getvalue()
 
 
-def _write_parquet(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
+def _pyarrow() -> tuple[Any, Any]:
+    """``pyarrow`` and ``pyarrow.parquet``, or the refusal of ``--parquet`` when pyarrow is not installed."""
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError as exc:
-        raise StudyError("--parquet: pyarrow is not installed (pip install pyarrow); samples.csv holds the same "
-                         "table", field="--parquet") from exc
+        raise StudyError("--parquet: pyarrow is not installed (pip install pyarrow), or leave out --parquet: "
+                         "samples.csv holds the same table", field="--parquet") from exc
+    return pa, pq
+
+
+def _write_parquet(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
+    pa, pq = _pyarrow()
     table = pa.Table.from_pylist([{c: r[c] for c in columns} for r in rows])
     sink = pa.BufferOutputStream()
     pq.write_table(table, sink)
@@ -356,6 +366,7 @@ def run_study(
     figures: bool = True,
     parquet: bool = False,
     on_chunk: Callable[[list[dict[str, Any]]], None] | None = None,
+    prepare: Callable[[], None] | None = None,
 ) -> StudyResult:
     """Run a Monte Carlo study of launches and write its table, statistics and figures into ``out``.
 
@@ -394,6 +405,9 @@ def run_study(
         Also write ``samples.parquet`` (needs pyarrow).
     on_chunk : callable, optional
         Called with each finished chunk's rows after they are on disk.
+    prepare : callable, optional
+        Called once every input is validated (the scheduler reached), before the first file is written: the
+        command line writes its run marker there.
 
     Returns
     -------
@@ -402,8 +416,10 @@ def run_study(
     Raises
     ------
     StudyError
-        Bad N, seed, workers or chunk size; an output folder that holds results of another study (or any
-        results, without ``resume``); an unreachable scheduler; pyarrow missing with ``parquet``.
+        Bad N (or above :data:`MAX_SAMPLES`), seed, workers (above
+        :func:`~catapult.studies.engine.max_workers`) or chunk size; an output folder that holds results of
+        another study (or any results, without ``resume``); a malformed or unreachable scheduler; pyarrow
+        missing with ``parquet``. All of them before anything is written.
     catapult.model.profiles.ProfileError
         On an unreadable profile file.
     """
@@ -414,10 +430,30 @@ def run_study(
                                ("--chunk-size", chunk_size, 1)):
         if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
             raise StudyError(f"{name} = {value!r}: expected an integer >= {least}", field=name)
+    if samples > MAX_SAMPLES:
+        raise StudyError(f"--samples = {samples}: expected at most {MAX_SAMPLES} (the table is held in memory, "
+                         "about 1.3 kB a sample; split a larger study by seed)", field="--samples")
+    check_workers(workers)
+    if parquet:
+        _pyarrow()
     if isinstance(profile, str) and profile == CONSTANT_PROFILE:
         profile = None
     table_profile = load_profile(profile) if isinstance(profile, str | os.PathLike) else profile
-    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    scheduler = scheduler or None
+    if scheduler is not None:
+        check_scheduler(scheduler)  # reachable before anything is written
+    elif os.environ.get(SCHEDULER_ENV):
+        scheduler = check_scheduler(os.environ[SCHEDULER_ENV], f"${SCHEDULER_ENV}")
+    if kind is Sampling.SALTELLI and study.correlation is not None:
+        raise StudyError("--sampling saltelli: Sobol' indices assume independent inputs; remove the correlations "
+                         "or choose another design", field="--sampling")
+    try:
+        values = design_values(study, samples, seed, kind)
+    except ValueError as exc:
+        raise StudyError(f"--samples = {samples}: {exc}", field="--samples") from None
+    except ImportError as exc:
+        raise StudyError("--sampling saltelli: SALib is not installed (pip install SALib)",
+                         field="--sampling") from exc
     out_dir = Path(out)
     chunk_dir = out_dir / "chunks"
     manifest = _manifest(study, samples, seed, kind, table_profile, integrator)
@@ -431,19 +467,11 @@ def run_study(
             differ = sorted(k for k in manifest if old.get(k) != manifest[k])
             raise StudyError(f"--resume: the study in {out_dir} differs in {', '.join(differ)}; resume it with the "
                              "same options, or choose another folder", field="--resume")
+    if prepare is not None:
+        prepare()
     write_text_atomic(manifest_path, json.dumps(manifest, indent=1, allow_nan=False) + "\n")
     chunk_dir.mkdir(parents=True, exist_ok=True)
 
-    if kind is Sampling.SALTELLI and study.correlation is not None:
-        raise StudyError("--sampling saltelli: Sobol' indices assume independent inputs; remove the correlations "
-                         "or choose another design", field="--sampling")
-    try:
-        values = design_values(study, samples, seed, kind)
-    except ValueError as exc:
-        raise StudyError(f"--samples = {samples}: {exc}", field="--samples") from None
-    except ImportError as exc:
-        raise StudyError("--sampling saltelli: SALib is not installed (pip install SALib)",
-                         field="--sampling") from exc
     fields = study.fields
     done = {i: r for i, r in _read_chunks(chunk_dir).items() if i < samples} if resume else {}
     missing = [i for i in range(samples) if i not in done]

@@ -18,7 +18,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from catapult.model.parameters import CatapultConfig, config_from_dict, config_to_dict
-from catapult.studies.engine import SCHEDULER_ENV, dask_client
+from catapult.studies.engine import SCHEDULER_ENV, check_scheduler, check_workers, dask_client
 
 __all__ = ["sweep_on_dask"]
 
@@ -51,6 +51,12 @@ def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequen
     **options
         As for :func:`catapult.optimal_control.sweep.sweep` (objective, transcription, solver, N, ...).
 
+    Raises
+    ------
+    catapult.studies.engine.EngineError
+        ``workers`` below 1 or above :func:`~catapult.studies.engine.max_workers`, a malformed scheduler address
+        or one whose port does not answer, before any task is submitted.
+
     Returns
     -------
     catapult.optimal_control.sweep.SweepResult
@@ -59,6 +65,11 @@ def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequen
     """
     from catapult.optimal_control.sweep import SweepResult
 
+    check_workers(workers)
+    if scheduler:
+        check_scheduler(scheduler)
+    elif os.environ.get(SCHEDULER_ENV):
+        scheduler = check_scheduler(os.environ[SCHEDULER_ENV], f"${SCHEDULER_ENV}")
     start = time.perf_counter()
     config = config if config is not None else CatapultConfig()
     data = config_to_dict(config)
@@ -66,7 +77,7 @@ def sweep_on_dask(config: CatapultConfig | None = None, *, target_speeds: Sequen
                                   [config.track.powered_length_m])]
     speeds = [float(v) for v in target_speeds]
     count = workers or min(os.cpu_count() or 1, len(lengths))
-    with dask_client(count, scheduler or os.environ.get(SCHEDULER_ENV) or None) as (client, _):
+    with dask_client(count, scheduler or None) as (client, _):
         futures = [client.submit(_column, data, length, speeds, options, pure=False, retries=3) for length in lengths]
         columns = client.gather(futures)
     return SweepResult(tuple(p for c in columns for p in c.points), tuple(speeds), tuple(lengths),
