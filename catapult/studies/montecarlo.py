@@ -416,10 +416,12 @@ def run_study(
     Raises
     ------
     StudyError
-        Bad N (or above :data:`MAX_SAMPLES`), seed, workers (above
-        :func:`~catapult.studies.engine.max_workers`) or chunk size; an output folder that holds results of
-        another study (or any results, without ``resume``); a malformed or unreachable scheduler; pyarrow
-        missing with ``parquet``. All of them before anything is written.
+        Bad N (or above :data:`MAX_SAMPLES`), seed, workers or chunk size; an output folder that holds results
+        of another study (or any results, without ``resume``); pyarrow missing with ``parquet``. All of them
+        before anything is written.
+    catapult.studies.engine.EngineError
+        Workers above :func:`~catapult.studies.engine.max_workers`; a malformed scheduler address, or one whose
+        port does not answer (before anything is written).
     catapult.model.profiles.ProfileError
         On an unreadable profile file.
     """
