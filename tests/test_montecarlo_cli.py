@@ -125,6 +125,32 @@ def test_the_study_folder_is_marked_and_resumed_but_a_users_file_in_it_is_refuse
     assert (out / "notes.txt").read_text() == "mine" and (out / "samples.csv").read_bytes() == table
 
 
+def test_an_interrupted_study_resumes_in_its_own_folder(tmp_path: Path, study_file: Path,
+                                                        monkeypatch: pytest.MonkeyPatch,
+                                                        capsys: pytest.CaptureFixture[str]) -> None:
+    # The marker is written before the study's first file and owns chunks/: an interrupted study's folder is
+    # its own, and --resume launches only the samples of the chunk that did not finish.
+    real = montecarlo.run_chunk
+    calls: list[list[int]] = []
+
+    def interrupted_second(*args: object, **kwargs: object) -> object:
+        calls.append(list(args[2]))  # type: ignore[call-overload]
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(montecarlo, "run_chunk", interrupted_second)
+    out = tmp_path / "study"
+    argv = _montecarlo(study_file, out, "--chunk-size", "2", samples=4)
+    assert main(argv) == 130
+    assert "run the same command with --resume" in capsys.readouterr().err
+    assert sorted(p.name for p in (out / "chunks").iterdir()) == ["samples_000000000-000000001.json"]
+    monkeypatch.setattr(montecarlo, "run_chunk", real)
+    assert main([*argv, "--resume", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["computed"] == 2
+    assert len((out / "samples.csv").read_text().splitlines()) == 1 + 4
+
+
 def _closed_port() -> int:
     with socket.socket() as s:  # bound then closed: nothing listens there
         s.bind(("127.0.0.1", 0))
