@@ -42,6 +42,7 @@ import sympy as sp
 from catapult.contract import model as contract_model
 from catapult.contract.atomic import write_bytes_atomic, write_text_atomic
 from catapult.contract.schema import P_DEFAULTS, P_NAMES, P
+from catapult.contract.schema import param as schema_param
 from derivation import kinematics, model, newton_euler
 from derivation.codegen_c import write_c_library
 from derivation.frames import PHI_MF, THETA_MF
@@ -316,8 +317,11 @@ def export(out_dir: Path = GENERATED_DIR) -> ExportResult:
     p_default = list(P_DEFAULTS)
     x_init = rest_state(fns["cart_ode"], p_default)
     c_dir = out_dir / "c"
-    written = write_c_library([fns[n] for n in sorted(fns)], c_dir, p_names=list(P_NAMES),
-                              p_default=p_default, x_names=X_NAMES, stamp=stamp,
+    # The motor pushes and brakes up to motor.max_force_N (the simulator's clip, catapult.simulate.thrust).
+    max_force = float(schema_param("motor.max_force_N").default)
+    written = write_c_library([fns[n] for n in sorted(fns)], c_dir, signatures=contract_model.FUNCTIONS,
+                              output_layouts=contract_model.OUTPUTS, p_default=p_default, stamp=stamp,
+                              motor_force_range=(-max_force, max_force), uav_max_thrust="uav.max_thrust_N",
                               x_init={n: float(v) for n, v in zip(X_NAMES, x_init, strict=True) if v != 0.0},
                               motor_thrust=_EXAMPLE_THRUST_N)
     for path in written:

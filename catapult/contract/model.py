@@ -164,9 +164,19 @@ _NU_DOT = Layout("nu_dot", [Entry(f"{e.name}dot", f"{e.unit}/s", f"$\\dot {e.nam
                                   f"rate of {e.name}") for e in STATE.entries_of("U", "R")])
 
 
-#: The layouts of the named outputs that hold several quantities (``outputs["track"]``, ...), by output name.
+_XDOT_LAYOUT = Layout("xdot", [Entry(f"{e.name}dot", f"{e.unit}/s", f"$\\dot {e.name}$ [{e.unit}/s]",
+                                      f"rate of {e.name}") for e in STATE])
+_LOADS = tuple(_wrench(n, d) for n, d in (
+    ("gravity", "gravity on the pair"), ("motor", "linear-motor thrust"),
+    ("levitation", "sum of the four levitation wrenches"), ("cart_drag", "aerodynamic drag of the cart"),
+    ("uav_loads", "aerodynamic and propeller loads of the UAV")))
+
+
+#: The layouts of the named column outputs (``outputs["track"]``, ...; every output of :data:`FUNCTIONS` but
+#: the Jacobians), by output name.
 OUTPUTS: dict[str, Layout] = {layout.name: layout for layout in (
-    _GAPS, _GAP_RATES, _OFFSETS, _LEV_FORCES, _TRACK, _NU_DOT,
+    _GAPS, _GAP_RATES, _OFFSETS, _LEV_FORCES, _TRACK, _NU_DOT, _XDOT_LAYOUT, *_LOADS,
+    Layout("x_uav", list(STATE)), Layout("delta_e", [_DELTA_E]),
     _vector3("uav_accel", "m/s^2", "acceleration of the UAV's centre of mass, axes c"),
     _vector3("uav_position", "m", "position of the UAV's centre of mass in f"),
     _wrench("attachment_wrench", "wrench the cart exerts on the UAV at the hook"),
@@ -217,11 +227,8 @@ def _column(layout: Layout, name: str | None = None) -> tuple[str, int, int]:
 
 
 _NU_LAYOUT = Layout("nu", list(STATE.entries_of("U", "R")))
-_XDOT = ("xdot", STATE.size, 1)
-_LOAD_BREAKDOWN = tuple(_column(_wrench(n, d)) for n, d in (
-    ("gravity", "gravity on the pair"), ("motor", "linear-motor thrust"),
-    ("levitation", "sum of the four levitation wrenches"), ("cart_drag", "aerodynamic drag of the cart"),
-    ("uav_loads", "aerodynamic and propeller loads of the UAV")))
+_XDOT = _column(_XDOT_LAYOUT)
+_LOAD_BREAKDOWN = tuple(_column(layout) for layout in _LOADS)
 
 #: Every exported function, in alphabetical order.
 FUNCTIONS: dict[str, Signature] = {s.name: s for s in sorted([
@@ -242,9 +249,9 @@ FUNCTIONS: dict[str, Signature] = {s.name: s for s in sorted([
               "the UAV in free flight (pole at its centre of mass, axes c, angles relative to m)"),
     Signature("uav_outputs", (STATE, UAV_INPUTS, P), (_column(OUTPUTS["alpha_airspeed"]),),
               "angle of attack [rad] and airspeed [m/s] of the UAV in free flight"),
-    Signature("release_state", (STATE, P), (("x_uav", STATE.size, 1),),
+    Signature("release_state", (STATE, P), (_column(OUTPUTS["x_uav"]),),
               "the UAV's free-flight state at release from the pair's state"),
-    Signature("uav_pitch_hold", (STATE, P), (("delta_e", 1, 1),),
+    Signature("uav_pitch_hold", (STATE, P), (_column(OUTPUTS["delta_e"]),),
               "elevator command [rad] of the UAV's pitch-attitude hold after release"),
     Signature("cart_ode_jac_x", (STATE, CART_INPUTS, P), (("dxdot_dx", STATE.size, STATE.size),),
               "Jacobian of cart_ode with respect to x"),

@@ -56,6 +56,7 @@ import atexit
 import hashlib
 import json
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -63,7 +64,7 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -262,8 +263,10 @@ class _BuildError(RuntimeError):
     pass
 
 
-def _build(source: str, so: Path, record: Path, names: Sequence[str], compiler: Compiler, label: str) -> None:
-    """Compile ``source`` to ``so`` and write ``record``, both atomically."""
+def _build(source: str, so: Path, record: Path, names: Sequence[str], compiler: Compiler, label: str,
+           headers: Mapping[str, str] | None = None) -> None:
+    """Compile ``source`` to ``so`` and write ``record``, both atomically; ``headers`` (file name to text) are
+    written beside the source for its ``#include "..."`` lines."""
     exe = compiler.executable
     if exe is None:
         raise _BuildError(f"compiler {compiler.command[0]!r} not found")
@@ -273,6 +276,8 @@ def _build(source: str, so: Path, record: Path, names: Sequence[str], compiler: 
         # The same file name in every build, so that identical sources give identical objects.
         c_file, out = Path(tmp) / f"{so.stem}.c", Path(tmp) / so.name
         c_file.write_text(source)
+        for name, text in (headers or {}).items():
+            (Path(tmp) / name).write_text(text)
         cmd = [exe, *compiler.command[1:], *_BASE_FLAGS, *compiler.flags, str(c_file), "-o", str(out), "-lm"]
         try:
             done = subprocess.run(cmd, capture_output=True, text=True, check=False, timeout=1800)
@@ -291,7 +296,7 @@ def _build(source: str, so: Path, record: Path, names: Sequence[str], compiler: 
 
 
 def _library(key: str, source: str | None, make_source, names: Sequence[str], compiler: Compiler,
-             folder: Path, label: str) -> Path:
+             folder: Path, label: str, headers: Mapping[str, str] | None = None) -> Path:
     """The verified shared object of entry ``key``: loaded from ``folder`` or built there (or privately)."""
     so, record = entry_paths(folder, key)
     if _valid(so, record, names):
@@ -306,7 +311,7 @@ def _library(key: str, source: str | None, make_source, names: Sequence[str], co
     with _locked(folder / f"{key}.lock"):
         if not _valid(so, record, names):  # another process may have built it meanwhile
             so.unlink(missing_ok=True)
-            _build(source if source is not None else make_source(), so, record, names, compiler, label)
+            _build(source if source is not None else make_source(), so, record, names, compiler, label, headers)
     return so
 
 
@@ -499,23 +504,52 @@ def compiled(function: ca.Function, **options) -> ca.Function:
     return compile_functions([function], **options)[0]
 
 
+_LOCAL_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"/\\]+)"', re.M)
+
+
+def _local_headers(source: Path, text: str) -> dict[str, str]:
+    """The files that ``text`` includes with ``#include "NAME"`` from the folder of ``source``, and theirs."""
+    found: dict[str, str] = {}
+    todo = _LOCAL_INCLUDE.findall(text)
+    while todo:
+        name = todo.pop(0)
+        if name not in found:
+            found[name] = (source.parent / name).read_text()
+            todo += _LOCAL_INCLUDE.findall(found[name])
+    return dict(sorted(found.items()))
+
+
+def _unprefix(text: str, prefix: str, names: Sequence[str]) -> str:
+    """``text`` with ``prefix`` removed from the symbols of the functions ``names`` (``catapult_cart_ode``,
+    ``catapult_cart_ode_work``, ... become ``cart_ode``, ``cart_ode_work``, ...)."""
+    if not prefix:
+        return text
+    alternatives = "|".join(re.escape(n) for n in sorted(names, key=len, reverse=True))
+    return re.sub(rf"\b{re.escape(prefix)}(?=(?:{alternatives})(?:_\w*)?\b)", "", text)
+
+
 def compile_c_source(source: str | os.PathLike[str], names: Sequence[str],
-                     fallback: Callable[[], Sequence[ca.Function]], *,
+                     fallback: Callable[[], Sequence[ca.Function]], *, symbol_prefix: str = "",
                      compiled: bool | None = None, cache_dir: str | os.PathLike[str] | None = None,
                      flags: Sequence[str] | None = None, label: str | None = None) -> list[ca.Function]:
-    """Compile a C file written by CasADi's code generator (cached by the hash of its text) and load
-    ``names`` from it.
+    """Compile a C file written by CasADi's code generator (cached by the hash of its text and of the headers
+    it includes) and load ``names`` from it.
 
-    Used for the shipped model library ``generated/c/catapult_model.c``.
+    Used for the shipped model library ``generated/c/catapult_model.c``, whose public symbols carry the prefix
+    ``catapult_`` (so that they cannot collide in a C program): with ``symbol_prefix="catapult_"`` the same
+    source is built with that prefix removed from the symbols of ``names``, so that :func:`casadi.external`
+    loads each function under its own name (``cart_ode``), the name the Python side uses.
 
     Parameters
     ----------
     source : path
-        The C file.
+        The C file; the files it includes with ``#include "NAME"`` are read from its folder.
     names : sequence of str
-        The functions to load from it.
+        The functions to load from it, by their names without the prefix.
     fallback : callable
         Returns the same Functions for the virtual machine; called only when compilation is off or impossible.
+    symbol_prefix : str
+        What the C symbols of ``names`` start with (``"catapult_"``); empty when they are the names.
     compiled : bool, optional
         False returns ``fallback()``; the default follows ``CATAPULT_COMPILE``.
     cache_dir : path, optional
@@ -537,10 +571,14 @@ def compile_c_source(source: str | os.PathLike[str], names: Sequence[str],
         return _fallback(fallback(), f"no C compiler ({_missing(compiler)})", "no-compiler",
                          label or Path(source).name)
     try:
-        text = Path(source).read_text()
-        key = _key([text], compiler, "")
-        so = _library(key, text, None, list(names), compiler, cache_folder(cache_dir),
-                      label or Path(source).name)
+        path = Path(source)
+        text = path.read_text()
+        headers = _local_headers(path, text)
+        key = _key([text, *(f"{n}\n{t}" for n, t in headers.items()), f"prefix={symbol_prefix}"], compiler, "")
+        text = _unprefix(text, symbol_prefix, names)
+        headers = {n: _unprefix(t, symbol_prefix, names) for n, t in headers.items()}
+        so = _library(key, text, None, list(names), compiler, cache_folder(cache_dir), label or path.name,
+                      headers)
         return [ca.external(name, str(so)) for name in names]
     except (_BuildError, RuntimeError, OSError) as exc:
         return _fallback(fallback(), f"compiling failed ({exc})", "build-failed", label or Path(source).name)

@@ -30,8 +30,13 @@ from catapult.contract.model import FUNCTION_NAMES, FUNCTIONS
 from catapult.errors import ArtifactError
 from catapult.runtime import compiled as _compiled
 
-__all__ = ["FUNCTION_NAMES", "Batch", "evaluate_batch", "generated_dir", "layouts", "load", "load_library",
-           "manifest", "symbolic"]
+__all__ = ["C_SYMBOL_PREFIX", "FUNCTION_NAMES", "Batch", "evaluate_batch", "generated_dir", "layouts", "load",
+           "load_library", "manifest", "symbolic"]
+
+
+#: What the C symbols of the exported functions start with in ``generated/c`` (``catapult_cart_ode``); the
+#: Python names are the contract's (``cart_ode``): :func:`load_library` builds the C with the prefix removed.
+C_SYMBOL_PREFIX = "catapult_"
 
 
 def generated_dir() -> Path:
@@ -169,8 +174,10 @@ def _load_symbolic(name: str) -> ca.Function:
 def load_library(cache_dir: str | None = None) -> dict[str, ca.Function]:
     """Every exported Function, compiled from the shipped C library (built once, then cached on disk).
 
-    The key of the cache entry is the hash of ``generated/c/catapult_model.c`` (with the compiler, its flags
-    and the CasADi version), so a new ``catapult derive`` gets a new entry. Without a compiler, or when the
+    The key of the cache entry is the hash of ``generated/c/catapult_model.c`` and its headers (with the
+    compiler, its flags and the CasADi version), so a new ``catapult derive`` gets a new entry. The C symbols
+    ``catapult_NAME`` are built without their prefix (:data:`C_SYMBOL_PREFIX`), so every Function has its
+    contract name. Without a compiler, or when the
     C file is missing, the SX Functions (with one :class:`~catapult.runtime.compiled.CompileWarning`).
 
     Parameters
@@ -189,7 +196,8 @@ def load_library(cache_dir: str | None = None) -> dict[str, ca.Function]:
     _check_layouts()
     source = generated_dir() / "c" / "catapult_model.c"
     if source.is_file():
-        loaded = _compiled.compile_c_source(source, FUNCTION_NAMES, symbolic, compiled=True, cache_dir=cache_dir,
+        loaded = _compiled.compile_c_source(source, FUNCTION_NAMES, symbolic, symbol_prefix=C_SYMBOL_PREFIX,
+                                            compiled=True, cache_dir=cache_dir,
                                             label="the model library generated/c/catapult_model.c")
     else:
         loaded = _compiled.compile_functions(symbolic(), compiled=True, cache_dir=cache_dir,
