@@ -1,10 +1,11 @@
 """Tests of :mod:`derivation.codegen_c`: the generated C library compiles clean, agrees with CasADi, runs.
 
-The functions exported here are stand-ins with exactly the contract signatures (``rigid_body_accel``,
-``rigid_body_ode``, ``cart_ode``, ``cart_alone_ode``, ``uav_ode``, ``cart_outputs`` and the two Jacobians),
-made of sin/cos/tan/exp/sqrt/atan2/if_else, SX functions called from MX ones, a linear solve and sparse
-Jacobians, so that the generated code uses work arrays, calls between functions and sparse outputs as the
-real model's does. The C folder is written and compiled once per module.
+The functions exported here are stand-ins with the contract's names (``rigid_body_accel``,
+``rigid_body_ode``, ``cart_ode``, ``cart_alone_ode``, ``uav_ode``, ``cart_outputs`` and the two Jacobians) and
+signatures made here from the contract's layouts, built of sin/cos/tan/exp/sqrt/atan2/if_else, SX functions
+called from MX ones, a linear solve and sparse Jacobians, so that the generated code uses work arrays, calls
+between functions and sparse outputs as the real model's does. The C folder is written and compiled once per
+module.
 """
 
 from __future__ import annotations
@@ -21,8 +22,11 @@ import numpy as np
 import pytest
 from memcheck import build_sanitized, run_sanitized, run_valgrind
 
+from catapult.contract.layout import Entry, Layout
+from catapult.contract.model import CART_ALONE_INPUTS, CART_INPUTS, MASS, OUTPUTS, STATE, WRENCH, Signature
 from derivation.codegen_c import (
     STRICT_CFLAGS,
+    _renamed,
     build_shared_library,
     c_macro_name,
     load_external,
@@ -64,6 +68,7 @@ P_SPEC: tuple[tuple[str, float], ...] = (
     ("brake.gain_Ns_m", 80.0),
     ("hook.z_m", 0.15),
     ("motor.efficiency", 0.1),
+    ("uav.max_thrust_N", 12.0),
     ("test.one_third", 1.0 / 3.0),
     ("test.smallest_normal", 2.2250738585072014e-308),
     ("test.avogadro", 6.02214076e23),
@@ -74,6 +79,8 @@ P_DEFAULT = [value for _, value in P_SPEC]
 NP = len(P_NAMES)
 X_INIT = {"z_f": 0.002, "phi": 0.01, "theta": -0.005, "U": 0.5}
 MOTOR_THRUST = 150.0
+#: The stand-in motor's thrust range [N] (the example refuses a thrust outside it).
+MOTOR_RANGE = (-250.0, 300.0)
 TIMEOUT_S = 120.0
 FILES = ["CMakeLists.txt", "Makefile", "catapult_model.c", "catapult_model.h", "catapult_params.h", "main.c"]
 HEAP_CALL = re.compile(r"\b(malloc|calloc|realloc|free)\s*\(")
@@ -178,19 +185,38 @@ def make_functions() -> list[ca.Function]:
     ]
 
 
+#: Layouts of the stand-ins' inputs: the contract's, with a parameter vector of its own.
+P_LAYOUT = Layout("p", [Entry(name, "-", doc=f"stand-in parameter {name}") for name in P_NAMES])
+INPUT_LAYOUTS = {"x": STATE, "p": P_LAYOUT, "wrench": WRENCH, "mass": MASS,
+                 "nu": Layout("nu", STATE.entries_of("U", "R"))}
+U_LAYOUTS = {"cart_ode": CART_INPUTS, "cart_outputs": CART_INPUTS, "cart_ode_jac_x": CART_INPUTS,
+             "cart_ode_jac_u": CART_INPUTS, "cart_alone_ode": CART_ALONE_INPUTS,
+             "uav_ode": Layout("u", [CART_INPUTS.item("T_uav")])}
+#: Layouts of the stand-ins' column outputs: the contract's, two of them under the stand-ins' own names.
+OUTPUT_LAYOUTS = {**OUTPUTS, "accel": Layout("accel", OUTPUTS["nu_dot"].items),
+                  "levitation_force": Layout("levitation_force", OUTPUTS["levitation_forces"].items)}
+
+
+def signatures(functions: list[ca.Function], inputs: dict[str, Layout] | None = None) -> dict[str, Signature]:
+    """The stand-ins' signatures: their inputs' layouts (``inputs`` overrides some) and outputs."""
+    layouts = {**INPUT_LAYOUTS, **(inputs or {})}
+    return {f.name(): Signature(f.name(),
+                                tuple(U_LAYOUTS[f.name()] if n == "u" else layouts[n] for n in f.name_in()),
+                                tuple((f.name_out(i), f.size1_out(i), f.size2_out(i)) for i in range(f.n_out())),
+                                f"stand-in {f.name()}") for f in functions}
+
+
+def library_arguments(functions: list[ca.Function]) -> dict:
+    """The keywords of :func:`write_c_library` for the stand-ins."""
+    return {"signatures": signatures(functions), "output_layouts": OUTPUT_LAYOUTS, "p_default": P_DEFAULT,
+            "stamp": STAMP, "motor_force_range": MOTOR_RANGE, "uav_max_thrust": "uav.max_thrust_N"}
+
+
 def write_library(out_dir: Path, functions: list[ca.Function] | None = None) -> list[Path]:
     """Write the stand-in library into ``out_dir`` (also used by the cross-process determinism test)."""
-    return write_c_library(
-        make_functions() if functions is None else functions,
-        out_dir,
-        p_names=P_NAMES,
-        p_default=P_DEFAULT,
-        x_names=X_NAMES,
-        stamp=STAMP,
-        prefix=PREFIX,
-        x_init=X_INIT,
-        motor_thrust=MOTOR_THRUST,
-    )
+    functions = make_functions() if functions is None else functions
+    return write_c_library(functions, out_dir, **library_arguments(functions), prefix=PREFIX, x_init=X_INIT,
+                           motor_thrust=MOTOR_THRUST)
 
 
 # ---------------------------------------------------------------------------------------------- helpers
@@ -300,6 +326,7 @@ def test_external_functions_match_in_memory(functions: list[ca.Function], shared
     rng = np.random.default_rng(20240611)
     for f in functions:
         compiled = load_external(f.name(), shared_lib)
+        assert compiled.name() == f"{PREFIX}_{f.name()}"
         assert compiled.name_in() == f.name_in() and compiled.name_out() == f.name_out()
         for _ in range(50):
             args = [random_input(f.name_in(i), f.numel_in(i), rng) for i in range(f.n_in())]
@@ -315,9 +342,9 @@ def test_external_functions_match_in_memory(functions: list[ca.Function], shared
 
 
 def test_makefile_builds_static_library_and_example(make_dir: Path, tmp_path: Path) -> None:
-    assert (make_dir / "libcatapult.a").is_file()
+    assert (make_dir / "libcatapult_model.a").is_file()
     assert (make_dir / "catapult_example").is_file()
-    members = run(["ar", "t", str(make_dir / "libcatapult.a")])
+    members = run(["ar", "t", str(make_dir / "libcatapult_model.a")])
     assert_ok(members)
     assert members.stdout.split() == ["catapult_model.o"]
     cleaned = tmp_path / "c"
@@ -334,7 +361,7 @@ def test_cmake_configures_and_builds(c_dir: Path, tmp_path: Path) -> None:
     build = tmp_path / "build"
     assert_ok(run([cmake, "-S", str(c_dir), "-B", str(build)]))
     assert_ok(run([cmake, "--build", str(build)]))
-    assert (build / "libcatapult.a").is_file()
+    assert (build / "libcatapult_model.a").is_file()
     result = run([str(build / "catapult_example"), "0.01", "1e-3"])
     assert_ok(result)
     header, rows = parse_csv(result.stdout)
@@ -472,25 +499,164 @@ def test_macro_names() -> None:
     assert c_macro_name("rail[0]-y") == "RAIL_0__Y"
 
 
+def _with_p_names(names: list[str]) -> dict[str, Layout]:
+    return {"p": Layout("p", [Entry(n) for n in names])}
+
+
 def test_invalid_arguments_are_rejected(functions: list[ca.Function], tmp_path: Path) -> None:
-    good = {"p_names": P_NAMES, "p_default": P_DEFAULT, "x_names": X_NAMES, "stamp": STAMP}
+    good = library_arguments(functions)
+    x_short = {"x": Layout("x", STATE.items[:-1])}
+    x_sym = ca.SX.sym("x", 12)
+    extra = ca.Function("extra", [x_sym], [x_sym], ["x"], ["X"])
     cases = [
-        ({"p_names": ["a.b", "a_b", *P_NAMES[2:]]}, "both give"),
+        ({"signatures": signatures(functions, _with_p_names(["a.b", "a_b", *P_NAMES[2:]]))}, "both give"),
         ({"p_default": [math.nan, *P_DEFAULT[1:]]}, "finite"),
         ({"p_default": P_DEFAULT[:-1]}, "default values"),
         ({"stamp": "abc */ x"}, "stamp"),
-        ({"p_names": ["default", *P_NAMES[1:]]}, "reserved"),
-        ({"x_names": X_NAMES[:-1]}, "cart_ode must be"),
+        ({"signatures": signatures(functions, _with_p_names(["default", *P_NAMES[1:]]))}, "reserved"),
+        ({"signatures": signatures(functions, x_short)}, "expected those of its signature"),
         ({"prefix": "9lives"}, "prefix"),
         ({"x_init": {"nope": 1.0}}, "do not exist"),
+        ({"motor_force_range": (10.0, 300.0)}, "motor_force_range"),
+        ({"motor_force_range": (-250.0, math.inf)}, "motor_force_range"),
+        ({"motor_thrust": 301.0}, "motor_thrust"),
+        ({"uav_max_thrust": "uav.nope"}, "uav_max_thrust"),
+        ({"output_layouts": {k: v for k, v in OUTPUT_LAYOUTS.items() if k != "gaps"}}, "no layout"),
+        ({"signatures": {}}, "has no signature"),
     ]
     for change, message in cases:
         with pytest.raises(ValueError, match=message):
-            write_c_library(functions, tmp_path / "bad", **{**good, **change})
+            write_c_library(functions, tmp_path / "bad", **{**good, "prefix": PREFIX, "motor_thrust": MOTOR_THRUST,
+                                                            **change})
     without_cart_ode = [f for f in functions if f.name() != "cart_ode"]
     with pytest.raises(ValueError, match="cart_ode"):
         write_c_library(without_cart_ode, tmp_path / "bad", **good)
+    # An output X would define the entry macros CATAPULT_X_* of the state x again (and CATAPULT_EXTRA_X_INDEX).
+    with pytest.raises(ValueError, match="CATAPULT_X_X_F would be defined twice"):
+        write_c_library([*functions, extra], tmp_path / "bad",
+                        **{**good, "signatures": signatures([*functions, extra]),
+                           "output_layouts": {**OUTPUT_LAYOUTS, "X": Layout("X", STATE.items)}})
     assert not (tmp_path / "bad").exists()
+
+
+def test_renamed_function_generates_the_same_code(functions: list[ca.Function], tmp_path: Path) -> None:
+    # The prefix is given by renaming each Function; the C of the renamed one must be the original's, name aside.
+    def generate(f: ca.Function, folder: Path) -> str:
+        generator = ca.CodeGenerator("m.c", {"with_header": False, "verbose": True})
+        generator.add(f)
+        generator.generate(str(folder) + "/")
+        return (folder / "m.c").read_text()
+
+    for k, f in enumerate(functions):
+        (tmp_path / f"a{k}").mkdir()
+        (tmp_path / f"b{k}").mkdir()
+        renamed = _renamed(f, f"{PREFIX}_{f.name()}")
+        assert renamed.name() == f"{PREFIX}_{f.name()}" and renamed.name_in() == f.name_in()
+        original = generate(f, tmp_path / f"a{k}")
+        assert generate(renamed, tmp_path / f"b{k}").replace(f"{PREFIX}_{f.name()}", f.name()) == original, f.name()
+
+
+def test_every_global_symbol_is_prefixed(make_dir: Path, functions: list[ca.Function]) -> None:
+    # nm lists what the object exports: each must start with the prefix, and every function is there.
+    listing = run(["nm", "-g", "--defined-only", str(make_dir / "catapult_model.o")])
+    assert_ok(listing)
+    symbols = {line.split()[-1] for line in listing.stdout.splitlines() if line.strip()}
+    assert symbols and all(s.startswith(f"{PREFIX}_") for s in symbols), sorted(symbols)
+    for f in functions:
+        assert {f"{PREFIX}_{f.name()}", f"{PREFIX}_{f.name()}_work", f"{PREFIX}_{f.name()}_sparsity_out"} <= symbols
+        assert f.name() not in symbols
+
+
+def _header_blocks(text: str) -> dict[str, str]:
+    """The documentation block of each function in the model header, by function symbol."""
+    return {m.group(1): m.group(0) for m in re.finditer(r"^/\* (catapult_\w+): .*?\*/", text, re.M | re.S)}
+
+
+def test_header_documents_every_input_and_output(c_dir: Path, functions: list[ca.Function]) -> None:
+    text = (c_dir / "catapult_model.h").read_text()
+    blocks = _header_blocks(text)
+    sigs = signatures(functions)
+    for f in functions:
+        block = blocks[f"{PREFIX}_{f.name()}"]
+        assert f"stand-in {f.name()}." in block.splitlines()[0]
+        for i, layout in enumerate(sigs[f.name()].inputs):
+            assert f"arg[{i}] {layout.name}[{layout.size}]" in block
+            if layout.name != "p":  # p is listed once, in catapult_params.h
+                for k, entry in enumerate(layout.items):
+                    assert re.search(rf"^ \*\s+{k}  {re.escape(entry.name)} \[{re.escape(entry.unit)}\]", block, re.M)
+        for i in range(f.n_out()):
+            name = f.name_out(i)
+            if f.size2_out(i) == 1:
+                assert f"res[{i}] {name}[{f.size1_out(i)}]" in block
+                for k, entry in enumerate(OUTPUT_LAYOUTS[name].items):
+                    assert re.search(rf"^ \*\s+{k}  {re.escape(entry.name)} \[{re.escape(entry.unit)}\]", block, re.M)
+            else:
+                sp = f.sparsity_out(i)
+                assert f"res[{i}] {name}: {sp.size1()} x {sp.size2()} matrix, {sp.nnz()} nonzeros" in block
+                colind, row = sp.colind(), sp.row()
+                for j in range(sp.size2()):
+                    rows = " ".join(map(str, row[colind[j]:colind[j + 1]])) or "-"
+                    assert re.search(rf"column {j}: .*rows {rows}$", block, re.M), (f.name(), j)
+
+
+def test_header_macros_agree_with_the_compiled_functions(c_dir: Path, functions: list[ca.Function],
+                                                         tmp_path: Path) -> None:
+    # A C probe checks every INDEX/SIZE/OFFSET macro against the library's own queries (name_in/out, the
+    # sparsity's nonzero count) and the entry macros against the contract layouts' positions.
+    checks = []
+    sigs = signatures(functions)
+    for f in functions:
+        sym, up = f"{PREFIX}_{f.name()}", f"CATAPULT_{c_macro_name(f.name())}"
+        for kind, n, name_of, sparsity in (("in", f.n_in(), f.name_in, "sparsity_in"),
+                                           ("out", f.n_out(), f.name_out, "sparsity_out")):
+            offset = 0
+            for i in range(n):
+                port = f"{up}_{c_macro_name(name_of(i))}"
+                nnz = f.sparsity_in(i).nnz() if kind == "in" else f.sparsity_out(i).nnz()
+                checks += [f"CHECK({port}_INDEX == {i} && "
+                           f'strcmp({sym}_name_{kind}({port}_INDEX), "{name_of(i)}") == 0);',
+                           f"CHECK({port}_SIZE == nnz({sym}_{sparsity}({port}_INDEX)) && {port}_SIZE == {nnz});",
+                           f"CHECK({port}_OFFSET == {offset});"]
+                offset += nnz
+            checks.append(f"CHECK({up}_{kind.upper()}_SIZE == {offset});")
+        for layout in sigs[f.name()].inputs:
+            if layout.name == "u":
+                checks += [f"CHECK({up}_U_{c_macro_name(e)} == {layout.index(e)});" for e in layout.names]
+    checks += [f"CHECK(CATAPULT_X_{c_macro_name(e)} == {STATE.index(e)});" for e in STATE.names]
+    checks += [f"CHECK(CATAPULT_U_{c_macro_name(e)} == {CART_INPUTS.index(e)});" for e in CART_INPUTS.names]
+    checks += [f"CHECK(CATAPULT_NX == 12 && CATAPULT_NU == 2 && CATAPULT_NP == {NP});",
+               "CHECK(CATAPULT_GAPS_REAR_LEFT == 2 && CATAPULT_NU_DOT_QDOT == 4 && CATAPULT_XDOT_UDOT == 6);",
+               "CHECK(CATAPULT_MOTOR_MIN_FORCE_N == -250.0 && CATAPULT_MOTOR_MAX_FORCE_N == 300.0);"]
+    probe = tmp_path / "probe.c"
+    probe.write_text(
+        '#include <stdio.h>\n#include <string.h>\n#include "catapult_model.h"\n'
+        "static int failed = 0;\n"
+        '#define CHECK(c) do { if (!(c)) { printf("failed: %s\\n", #c); failed = 1; } } while (0)\n'
+        "static casadi_int nnz(const casadi_int* sp) { return sp[2] == 1 ? sp[0] * sp[1] : sp[2 + sp[1]]; }\n"
+        "int main(void) {\n" + "\n".join("  " + c for c in checks) + "\n  return failed;\n}\n")
+    exe = tmp_path / "probe"
+    assert_ok(run(["gcc", *STRICT_CFLAGS, "-I", str(c_dir), str(probe), str(c_dir / "catapult_model.c"), "-o",
+                   str(exe), "-lm"]))
+    result = run([str(exe)])
+    assert result.returncode == 0 and result.stdout == "", result.stdout
+    assert len(checks) > 100  # every port of every function was checked
+
+
+def test_example_refuses_thrust_outside_its_range(make_dir: Path) -> None:
+    example = str(make_dir / "catapult_example")
+    low, high = MOTOR_RANGE
+    for motor, uav, field in (("1e6", "0", "motor_thrust_N"), ("-1e6", "0", "motor_thrust_N"),
+                              (repr(high * (1 + 1e-15)), "0", "motor_thrust_N"), ("100", "-1", "uav_thrust_N"),
+                              ("100", "12.5", "uav_thrust_N")):
+        result = run([example, "0.01", "1e-3", motor, uav])
+        assert result.returncode == 2, (motor, uav, result.returncode)
+        assert result.stdout == ""  # refused before any row
+        assert result.stderr.startswith(f"{field} = "), result.stderr
+    assert "expected -250 <= motor_thrust_N <= 300" in run([example, "1", "1e-3", "1e6"]).stderr
+    assert "expected 0 <= uav_thrust_N <= 12 (uav.max_thrust_N)" in run([example, "1", "1e-3", "1", "13"]).stderr
+    # The limits themselves are admissible.
+    for motor, uav in ((repr(low), "0"), (repr(high), "12")):
+        assert_ok(run([example, "0.01", "1e-3", motor, uav]))
 
 
 def test_void_unused_parameters_on_casadi_shaped_c() -> None:
