@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 #: gcc flags of the sanitised build: strict C99 as the Makefile, every finding fatal, frames kept for reports.
-SANITIZE_FLAGS = ("-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fno-omit-frame-pointer",
-                  "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
+SANITIZE_FLAGS = ("-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Wmissing-prototypes", "-Werror", "-pedantic",
+                  "-fno-omit-frame-pointer", "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
 #: Runtime options: leaks reported, the first error ends the run with exit 1 (not the sanitizers' default 0).
 SANITIZE_ENV = {"ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:exitcode=1:abort_on_error=0",
                 "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1:exitcode=1"}

@@ -1,6 +1,9 @@
 """Tests of the repository's generated C library (``generated/c``), built in temporary copies.
 
-* It builds with its own Makefile and compiles clean under ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``.
+* It builds with its own Makefile and compiles clean under ``gcc -std=c99 -Wall -Wextra -Wmissing-prototypes
+  -Werror -pedantic``; its CMake project installs a package that a consumer's ``find_package`` finds.
+* The header documents every function of the contract, input by input and output by output, with the
+  contract's element names and units; the example refuses a thrust outside the motor's range.
 * Every function of the shared library (:func:`derivation.codegen_c.build_shared_library`, loaded with
   :func:`derivation.codegen_c.load_external`) equals the ``generated/NAME.casadi`` Function.
 * The example ``catapult_example`` runs clean under AddressSanitizer and UndefinedBehaviorSanitizer (and
@@ -16,6 +19,7 @@ import math
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import casadi as ca
@@ -24,6 +28,8 @@ import pytest
 from memcheck import build_sanitized, run_sanitized, run_valgrind
 from scipy.spatial.transform import Rotation
 
+from catapult.contract.model import FUNCTIONS, OUTPUTS
+from catapult.contract.schema import param
 from catapult.model.equilibrium import static_equilibrium
 from catapult.model.parameters import P_NAMES
 from catapult.runtime import functions as generated_functions
@@ -140,7 +146,7 @@ def p_default(c_copy: Path) -> np.ndarray:
 
 # -------------------------------------------------------------------------------------------------- tests
 def test_makefile_builds_the_library_and_the_example(make_build: Path) -> None:
-    assert (make_build / "libcatapult.a").is_file()
+    assert (make_build / "libcatapult_model.a").is_file()
     assert (make_build / "catapult_example").is_file()
     assert not (C_DIR / "catapult_model.o").exists(), "something was built inside generated/c"
 
@@ -277,3 +283,116 @@ def test_shared_library_equals_casadi_on_an_inclined_base_with_offsets(name: str
             # 1e-12: the same instruction list in double precision (see the level-base test above).
             np.testing.assert_allclose(c, e, rtol=1e-12, atol=1e-12 * max(1.0, np.max(np.abs(e), initial=0.0)),
                                        err_msg=f"{name}.{reference.name_out(k)}")
+
+
+def _block(header: str, symbol: str) -> str:
+    """The documentation block of the function ``symbol`` in the model header."""
+    found = re.search(rf"^/\* {symbol}: .*?\*/", header, re.M | re.S)
+    assert found is not None, f"{symbol} is not documented"
+    return found.group(0)
+
+
+@pytest.mark.parametrize("name", sorted(FUNCTIONS))
+def test_header_documents_the_contract_function(name: str, c_copy: Path) -> None:
+    # Expected text from the contract: its doc line, every input and column output with size and each element
+    # with its unit in order, and the matrix outputs' sizes.
+    sig = FUNCTIONS[name]
+    block = _block((c_copy / "catapult_model.h").read_text(), f"catapult_{name}")
+    assert block.splitlines()[0] == f"/* catapult_{name}: {sig.doc}."
+    ports = [(f"arg[{i}]", layout.name, layout.size, layout) for i, layout in enumerate(sig.inputs)]
+    ports += [(f"res[{i}]", n, rows, OUTPUTS[n] if cols == 1 else None)
+              for i, (n, rows, cols) in enumerate(sig.outputs)]
+    for where, port, size, layout in ports:
+        if layout is None:
+            assert re.search(rf"{re.escape(where)} {port}: {size} x \d+ matrix", block), (where, port)
+            continue
+        at = block.index(f"{where} {port}[{size}]")
+        if port == "p":  # listed once in catapult_params.h
+            continue
+        lines = block[at:].splitlines()[1:1 + layout.size]
+        for k, entry in enumerate(layout.items):
+            expected = rf" \*\s+{k}  {re.escape(entry.name)} \[{re.escape(entry.unit)}\]"
+            assert re.match(expected, lines[k]), (port, lines[k])
+
+
+def test_params_header_lists_units_and_the_motor_range(c_copy: Path) -> None:
+    text = (c_copy / "catapult_params.h").read_text()
+    assert " *    7  cart.mass_kg [kg] = " in text
+    limit = param("motor.max_force_N").default  # the schema's, 400 N
+    assert re.search(rf"^#define CATAPULT_MOTOR_MAX_FORCE_N {limit:.1f}$", text, re.M)
+    assert re.search(rf"^#define CATAPULT_MOTOR_MIN_FORCE_N \(-{limit:.1f}\)$", text, re.M)
+
+
+def test_example_refuses_a_thrust_beyond_the_motor(make_build: Path) -> None:
+    # The issue's case: 1e6 N, which the model would take and fly the cart 2.8 km. The range is the schema's
+    # motor.max_force_N either way; the UAV thrust is bounded by uav.max_thrust_N of p.
+    example = str(make_build / "catapult_example")
+    limit = param("motor.max_force_N").default
+    for motor, uav in (("1e6", "0"), ("-1e6", "0"), (repr(limit + 0.5), "0"), ("100", "-1"),
+                       ("100", repr(param("uav.max_thrust_N").default + 1))):
+        result = run([example, "0.01", "1e-3", motor, uav])
+        assert result.returncode == 2 and result.stdout == "", (motor, uav, result.returncode)
+        assert "expected" in result.stderr and len(result.stderr.splitlines()) == 1, result.stderr
+    assert f"expected -{limit:g} <= motor_thrust_N <= {limit:g}" in run([example, "1", "1e-3", "1e6"]).stderr
+    for motor in (repr(limit), repr(-limit)):
+        assert_ok(run([example, "0.01", "1e-3", motor, "0"]))
+
+
+_CONSUMER_CMAKE = """cmake_minimum_required(VERSION 3.13)
+project(consumer LANGUAGES C)
+find_package(catapult_model REQUIRED)
+add_executable(consumer consumer.c)
+target_link_libraries(consumer PRIVATE catapult_model::catapult_model)
+"""
+#: A program of the engineer's: xdot of the attached pair at rest with a thrust, by the header's macros only.
+_CONSUMER_C = """#include <stdio.h>
+#include "catapult_model.h"
+int main(void) {
+  static const casadi_real p[CATAPULT_NP] = CATAPULT_P_DEFAULT;
+  casadi_real x[CATAPULT_NX] = {0}, u[CATAPULT_NU] = {0}, xdot[CATAPULT_NX];
+  const casadi_real* arg[catapult_cart_ode_SZ_ARG + 1];
+  casadi_real* res[catapult_cart_ode_SZ_RES + 1];
+  casadi_int iw[catapult_cart_ode_SZ_IW + 1];
+  casadi_real w[catapult_cart_ode_SZ_W + 1];
+  int i;
+  u[CATAPULT_U_F_MOTOR] = 100.0;
+  arg[CATAPULT_CART_ODE_X_INDEX] = x;
+  arg[CATAPULT_CART_ODE_U_INDEX] = u;
+  arg[CATAPULT_CART_ODE_P_INDEX] = p;
+  res[CATAPULT_CART_ODE_XDOT_INDEX] = xdot;
+  if (catapult_cart_ode(arg, res, iw, w, 0)) return 1;
+  for (i = 0; i < CATAPULT_NX; ++i) printf("%.17g\\n", xdot[i]);
+  printf("%.17g\\n", xdot[CATAPULT_XDOT_UDOT]);
+  return 0;
+}
+"""
+
+
+@pytest.mark.slow  # configures, builds and installs the library, then configures and builds a consumer (~10 s)
+def test_cmake_installs_a_package_that_find_package_finds(c_copy: Path, tmp_path: Path, p_default: np.ndarray) -> None:
+    venv_cmake = Path(sys.executable).with_name("cmake")  # the test extra's cmake (PyPI package)
+    cmake = str(venv_cmake) if venv_cmake.is_file() else "cmake"
+    build, prefix = tmp_path / "build", tmp_path / "prefix"
+    assert_ok(run([cmake, "-S", str(c_copy), "-B", str(build), "-DCATAPULT_BUILD_EXAMPLE=OFF"]))
+    assert_ok(run([cmake, "--build", str(build)]))
+    assert_ok(run([cmake, "--install", str(build), "--prefix", str(prefix)]))
+    installed = {p.relative_to(prefix).as_posix() for p in prefix.rglob("*") if p.is_file()}
+    lib = next(p for p in installed if p.endswith("libcatapult_model.a"))
+    libdir = lib.rsplit("/", 1)[0]
+    assert {"include/catapult_model.h", "include/catapult_params.h",
+            f"{libdir}/cmake/catapult_model/catapult_modelConfig.cmake",
+            f"{libdir}/cmake/catapult_model/catapult_modelTargets.cmake"} <= installed, sorted(installed)
+    consumer = tmp_path / "consumer"
+    consumer.mkdir()
+    (consumer / "CMakeLists.txt").write_text(_CONSUMER_CMAKE)
+    (consumer / "consumer.c").write_text(_CONSUMER_C)
+    assert_ok(run([cmake, "-S", str(consumer), "-B", str(consumer / "build"), f"-DCMAKE_PREFIX_PATH={prefix}"]))
+    assert_ok(run([cmake, "--build", str(consumer / "build")]))
+    result = run([str(consumer / "build" / "consumer")])
+    assert_ok(result)
+    values = [float(v) for v in result.stdout.split()]
+    # Reference: the same function from generated/cart_ode.casadi on CasADi's virtual machine; 1e-12 as above.
+    expected = np.array(generated_functions.load("cart_ode", compiled=False)(np.zeros(12), [100.0, 0.0],
+                                                                               p_default)).ravel()
+    np.testing.assert_allclose(values[:-1], expected, rtol=1e-12, atol=1e-12)
+    assert values[-1] == values[6]  # CATAPULT_XDOT_UDOT is entry 6 of xdot, as in the contract's order
