@@ -50,7 +50,7 @@ from catapult.runtime.functions import load  # noqa: E402
 
 HARNESS = ROOT / "benchmarks" / "cart_ode_loop.c"
 C_DIR = ROOT / "generated" / "c"
-CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Wmissing-prototypes", "-Werror", "-pedantic")
 
 
 
