@@ -56,14 +56,16 @@ def _shipped_sources() -> set[str]:
 
 
 @pytest.fixture(scope="module")
-def installed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Build the wheel from a copy of the sources and install it into a fresh venv; returns the paths."""
+def installed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path | str]:
+    """Build the wheel from a copy of the sources and install it into a fresh venv; returns the paths (and the
+    build's output, ``"build_log"``)."""
     base = tmp_path_factory.mktemp("wheel")
     src = base / "src"
     shutil.copytree(ROOT, src, ignore=_IGNORE)
     dist = base / "dist"
+    # Not --quiet: the build backend's warnings are kept for test_the_build_prints_no_warning.
     build = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "--no-index",
-                  "--quiet", "--wheel-dir", str(dist), str(src)], cwd=base, timeout=300)
+                  "--wheel-dir", str(dist), str(src)], cwd=base, timeout=300)
     assert build.returncode == 0, build.stderr
     wheels = list(dist.glob("catapult_cart-*.whl"))
     assert len(wheels) == 1, wheels
@@ -80,7 +82,7 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     work = base / "work"
     work.mkdir()
     return {"wheel": wheels[0], "python": python, "catapult": venv / "bin" / "catapult", "purelib": purelib,
-            "work": work}
+            "work": work, "build_log": build.stdout + build.stderr}
 
 
 def _files(folder: Path) -> set[str]:
@@ -92,6 +94,24 @@ def test_wheel_holds_every_package_and_data_file(installed: dict[str, Path]) -> 
         names = set(wheel.namelist())
     missing = sorted(_shipped_sources() - names)
     assert not missing, f"not in the wheel: {missing}"
+
+
+def test_the_wheel_holds_exactly_the_two_top_level_packages(installed: dict[str, Path]) -> None:
+    # catapult (with catapult.contract, catapult.generated, ...) and the SymPy derivation; nothing else at the
+    # top level (the contract was a top-level package "contract" once; now it is catapult/contract).
+    with zipfile.ZipFile(installed["wheel"]) as wheel:
+        tops = {name.split("/")[0] for name in wheel.namelist() if not name.split("/")[0].endswith(".dist-info")}
+        names = set(wheel.namelist())
+    assert tops == {"catapult", "derivation"}, tops
+    assert "catapult/contract/__init__.py" in names and "derivation/templates/main.c.in" in names
+
+
+def test_the_build_prints_no_warning(installed: dict[str, Path]) -> None:
+    # setuptools warns (a BuildBackendWarning of some 40 lines) about a folder of data files that is importable
+    # but not listed as a package; derivation.templates is listed, with its *.in files as package data.
+    log = str(installed["build_log"])
+    assert "Successfully built catapult-cart" in log, log
+    assert "Warning" not in log and "warning:" not in log.lower(), log
 
 
 def test_catapult_is_imported_from_the_wheel(installed: dict[str, Path]) -> None:
