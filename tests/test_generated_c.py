@@ -396,3 +396,20 @@ def test_cmake_installs_a_package_that_find_package_finds(c_copy: Path, tmp_path
                                                                                p_default)).ravel()
     np.testing.assert_allclose(values[:-1], expected, rtol=1e-12, atol=1e-12)
     assert values[-1] == values[6]  # CATAPULT_XDOT_UDOT is entry 6 of xdot, as in the contract's order
+
+
+@pytest.mark.parametrize("name", generated_functions.FUNCTION_NAMES)
+def test_runtime_builds_the_shipped_c_under_the_contract_names(name: str, p_default: np.ndarray) -> None:
+    # The shipped symbols are catapult_NAME; the runtime builds the same source without the prefix, so the
+    # Function it loads is the External "NAME", equal to the serialised SX Function of generated/NAME.casadi.
+    compiled = generated_functions.load(name)
+    assert compiled.class_name() == "External" and compiled.name() == name
+    assert generated_functions.symbolic(compiled).class_name() == "SXFunction"
+    reference = generated_functions.load(name, compiled=False)
+    rng = np.random.default_rng(sum(map(ord, name)) + 7)
+    args = [random_input(reference.name_in(i), reference.numel_in(i), rng, p_default) for i in range(reference.n_in())]
+    for k, (expected, got) in enumerate(zip(reference.call(args), compiled.call(args), strict=True)):
+        e, c = np.array(expected.nonzeros()), np.array(got.nonzeros())
+        # 1e-12: the same instruction list in double precision (see test_shared_library_equals_casadi_function).
+        np.testing.assert_allclose(c, e, rtol=1e-12, atol=1e-12 * max(1.0, np.max(np.abs(e), initial=0.0)),
+                                   err_msg=f"{name}.{reference.name_out(k)}")
