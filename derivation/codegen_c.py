@@ -450,7 +450,7 @@ def _model_docs(functions: Sequence[casadi.Function], signatures: Mapping[str, S
         f" * are work arrays of {prefix}_NAME_SZ_IW and {prefix}_NAME_SZ_W entries, arg and res arrays of",
         f" * {prefix}_NAME_SZ_ARG and {prefix}_NAME_SZ_RES pointers (a C array of length 0 needs +1); mem is",
         f" * {prefix}_NAME_checkout() after {prefix}_NAME_incref(). It returns 0 on success. Nothing allocates",
-        " * memory; a function is reentrant with its own arrays.",
+        " * memory.",
         " *",
         f" * Sizes and positions are macros: {up}_<FUNCTION>_<PORT>_INDEX / _SIZE / _OFFSET for each input and",
         f" * output ({up}_CART_ODE_X_INDEX, {up}_CART_OUTPUTS_TRACK_SIZE, ...; _OFFSET is the start in one",
