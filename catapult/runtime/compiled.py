@@ -12,8 +12,8 @@ The cache
 An entry is a shared object ``KEY.so`` and its record ``KEY.json`` (size and SHA-256 of the object, the
 function names, compiler, flags, CasADi version, build time). ``KEY`` is the SHA-256 of
 
-- the serialised Functions (:meth:`casadi.Function.serialize`), or of the C source for
-  :func:`compile_c_source`, and whether derivatives are included;
+- the serialised Functions (:meth:`casadi.Function.serialize`), or of the C source, the headers it includes
+  and the symbol prefix removed for :func:`compile_c_source`, and whether derivatives are included;
 - the compiler (its resolved path, size and modification time) and its flags;
 - the CasADi version.
 
