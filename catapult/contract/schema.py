@@ -488,7 +488,10 @@ UAV = Group(
               source=_UAV_SOURCE + "; +-20 deg"),
         Param("pitch_hold_attitude_rad", 0.15, "rad", gt=-math.pi / 2, lt=math.pi / 2,
               doc="Pitch attitude to the horizon the pitch hold flies after the release",
-              source="assumed: 8.6 deg nose up, a steady climb-out at the release speed with the launch thrust"),
+              source="assumed: 8.6 deg nose up. Under the launch thrust the UAV accelerates from the release and "
+                     "settles in a steady climb at 22.4 m/s, rising 4.6 m/s; the proportional-derivative hold then "
+                     "flies 10.9 deg, 2.3 deg above this attitude: its +1.7 deg elevator, nose down, trims C_m0 at the "
+                     "-1.0 deg angle of attack"),
         Param("pitch_hold_kp", 0.75, "-", ge=0, le=100,
               doc="Pitch-hold gain: elevator [rad] per rad of pitch above the attitude (0 with kq: neutral controls)",
               source="designed: catapult.model.uav_control.design_pitch_hold on the linearised uav_ode (level "

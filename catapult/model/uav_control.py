@@ -20,8 +20,14 @@ the open-loop short-period frequency) and ``zeta``:
 
     k_p = -(omega^2 + M_alpha) / M_delta,    k_q = -(2 zeta omega + M_q) / M_delta.
 
-The pitch hold is a proportional-derivative loop: the nose-up moment ``C_m0`` leaves a small steady offset
-from ``theta_ref`` (about 1 deg for the defaults). NumPy and CasADi only.
+The pitch hold is a proportional-derivative loop, so it holds an attitude above ``theta_ref``: in a steady
+climb (``q = 0``) the elevator must trim the pitching moment, ``delta_e* = -(C_m0 + C_m_alpha alpha*) /
+C_m_delta``, and the loop commands it only from a steady error ``e* = (d_max / k_p) atanh(delta_e* / d_max)``.
+With the defaults the launch thrust accelerates the UAV from its release to a steady climb at 22.4 m/s
+(4.6 m/s up, angle of attack -0.96 deg) in which ``delta_e* = +1.72 deg`` and the pitch is 10.90 deg,
+``e* = +2.30 deg`` above the 8.6 deg reference. The closed loop linearised there has no oscillation left
+slower than the attitude pair; its slowest mode, mostly speed, decays as ``exp(-0.22 t)`` [1/s]. NumPy and
+CasADi only.
 """
 
 from __future__ import annotations
