@@ -128,3 +128,22 @@ def test_release_speed_rationale_at_the_mounted_angle_of_attack(default) -> None
     # On its way down it first lands on the cart coasting beneath it (the first failure is the one reported).
     assert slow.separation.touched and slow.separation.contact_time_s < ground.time_s
     assert slow.summary["uav_outcome"] == "cart_contact" and slow.exit_code == 1
+
+
+def test_tail_geometry_from_the_elevator_arm_and_the_tail_volume() -> None:
+    # uav.tail_rear_x_m: "the elevator's lift 0.714 m behind the centre of mass (cl_delta_e_per_rad) taken as
+    # the tail's quarter chord, tail volume 0.5 (0.061 m^2) at aspect ratio 4: chord 0.124 m, trailing edge
+    # 0.714 + 0.75 x 0.124 = 0.807 m behind"; uav.tail_z_m: "boom along the top of the 60 mm deep pod (keel
+    # 30 mm below the centre of mass)". Redone by hand: l_t = -c cm_de / cl_de, S_t = V_H S c / l_t, chord
+    # sqrt(S_t / AR). The clearances it gives are checked in tests/test_separation.py.
+    uav = UAV()
+    source = _source(UAV, "tail_rear_x_m")
+    arm = -uav.mean_chord_m * uav.cm_delta_e_per_rad / uav.cl_delta_e_per_rad
+    area = 0.5 * uav.wing_area_m2 * uav.mean_chord_m / arm
+    chord = math.sqrt(area / 4.0)
+    for quoted in (f"{arm:.3f} m behind", f"({area:.3f} m^2)", f"chord {chord:.3f} m",
+                   f"= {arm + 0.75 * chord:.3f} m behind"):
+        assert quoted in source, quoted
+    assert uav.tail_rear_x_m == -round(arm + 0.75 * chord, 2)
+    assert "60 mm deep pod (keel 30 mm below" in _source(UAV, "tail_z_m")
+    assert uav.tail_z_m == -uav.underside_z_m == -0.03

@@ -40,12 +40,28 @@ def test_clearance_over_the_deck_is_the_height_of_the_keel() -> None:
     assert float(clearance(CONFIG, _state(), _state(z=-0.10, theta=th))[0]) == pytest.approx(expected, abs=1e-15)
 
 
+def test_a_pitched_uav_clears_the_deck_by_its_tail() -> None:
+    # Pitched nose up 20 deg, 0.5 m ahead of the cart's centre and 0.35 m above it: the elevator's trailing
+    # edge (x_c, z_c) = (-0.81, -0.03) lies over the deck at x_s = 0.5 - 0.81 cos th - 0.03 sin th = -0.27 m,
+    # 0.81 sin th - 0.03 cos th below the UAV's centre of mass, the lowest outline point (the keel's rear end
+    # is 0.30 sin th + 0.03 cos th = 0.13 m below it); the deck is at z_s = -0.04.
+    th = math.radians(20.0)
+    value = float(clearance(CONFIG, _state(), _state(x=0.5, z=-0.35, theta=th))[0])
+    assert value == pytest.approx(0.35 - (0.81 * math.sin(th) - 0.03 * math.cos(th)) - 0.04, abs=1e-15)
+    # Without the tail (the boom lifted out of reach), the keel's rear end is the lowest: the outline is the
+    # smaller of the two.
+    keel_only = with_values(CONFIG, {"uav.tail_z_m": -5.0})
+    value = float(clearance(keel_only, _state(), _state(x=0.5, z=-0.35, theta=th))[0])
+    assert value == pytest.approx(0.35 - (0.30 * math.sin(th) + 0.03 * math.cos(th)) - 0.04, abs=1e-15)
+
+
 def test_clearance_beyond_the_deck_is_the_distance_to_its_edge() -> None:
-    # The UAV 1 m ahead and 0.2 m to the side, its keel 0.01 m above the deck plane: the nearest keel point is
-    # its rear end, (1 - 0.30) - 0.30 = 0.40 m ahead of the deck's front edge and 0.2 - 0.125 = 0.075 m beside
-    # it, so the clearance is the Pythagorean distance.
-    value = float(clearance(CONFIG, _state(), _state(x=1.0, y=0.2, z=-0.08))[0])
-    assert value == pytest.approx(math.sqrt(0.40**2 + 0.075**2 + 0.01**2), abs=1e-15)
+    # The UAV 1.5 m ahead and 0.2 m to the side, its keel 0.01 m and its tail boom (uav.tail_z_m = -0.03)
+    # 0.07 m above the deck plane: the nearest outline point is the elevator's trailing edge, (1.5 - 0.81) -
+    # 0.30 = 0.39 m ahead of the deck's front edge and 0.2 - 0.125 = 0.075 m beside it (the keel's rear end is
+    # 0.90 m ahead), so the clearance is the Pythagorean distance.
+    value = float(clearance(CONFIG, _state(), _state(x=1.5, y=0.2, z=-0.08))[0])
+    assert value == pytest.approx(math.sqrt(0.39**2 + 0.075**2 + 0.07**2), abs=1e-15)
     # Below the deck plane but beside the deck: the horizontal distance only.
     value = float(clearance(CONFIG, _state(), _state(x=0.0, y=0.5, z=0.05))[0])
     assert value == pytest.approx(0.5 - 0.125, abs=1e-15)
@@ -91,6 +107,55 @@ def test_default_launch_clears_the_cart() -> None:
     assert result.summary["uav_outcome"] == "flying" and result.exit_code == 0
     neutral = simulate_launch(with_values(CONFIG, {"uav.pitch_hold_kp": 0.0, "uav.pitch_hold_kq_s": 0.0}))
     assert neutral.summary["min_clearance_m"] == pytest.approx(0.015, abs=0.001)
+
+
+def _planar_clearance(config: CatapultConfig, result, x_c: np.ndarray, z_c: float) -> np.ndarray:
+    """Reference: the clearance of the UAV's points ``(x_c, z_c)`` (axes c) from the cart's deck at every UAV
+    sample, from the result's trajectories, written out for a launch in the vertical plane on a level base (no
+    roll, yaw or sideslip): a point of a body pitched by theta is at (x cos th + z sin th, -x sin th + z cos th)
+    from its centre of mass in f (z down); the cart's state is interpolated linearly between its samples and
+    held after it stops, as the trajectories are defined. Over the deck lengthwise the clearance is the
+    point's height above the deck plane; beyond its end, the distance to that edge (Pythagoras)."""
+    uav, t = result.uav.x, result.uav.t
+    cart = np.column_stack([np.interp(t, result.cart.t, result.cart.x[:, k]) for k in (0, 2, 4)])
+    th_u, th_c = uav[:, 4:5], cart[:, 2:3]
+    px = uav[:, 0:1] + x_c * np.cos(th_u) + z_c * np.sin(th_u) - cart[:, 0:1]
+    pz = uav[:, 2:3] - x_c * np.sin(th_u) + z_c * np.cos(th_u) - cart[:, 1:2]
+    x_s, z_s = px * np.cos(th_c) - pz * np.sin(th_c), px * np.sin(th_c) + pz * np.cos(th_c)
+    beyond = np.maximum(np.abs(x_s) - config.cart.deck_half_length_m, 0.0)
+    above = config.cart.deck_z_m - z_s
+    return np.where(beyond == 0.0, above, np.hypot(beyond, np.maximum(above, 0.0))).min(axis=1)
+
+
+def test_default_launch_clearance_is_the_smaller_of_keel_and_tail() -> None:
+    # The reported clearance is the smallest over the outline: the keel line and the tail boom's underside,
+    # each recomputed here by hand (_planar_clearance) at ~1 mm spacing from the launch's trajectories. Their
+    # closest approaches are over the deck, where a straight segment's lowest point is one of its ends, which
+    # both the outline and the reference sample, so they agree to rounding (1e-12 m). uav.underside_z_m's
+    # source: "the keel clears the braking cart by ~6 mm after the default release"; uav.tail_z_m's: "The tail
+    # clears the braking cart by ~25 mm after the default release; at the centre of mass's height it would
+    # touch it".
+    assert "~25 mm" in CONFIG.uav.__dataclass_fields__["tail_z_m"].metadata["source"]
+    result = simulate_launch(CONFIG)
+    assert np.max(np.abs(result.uav.x[:, [1, 3, 5]])) < 1e-12 and CONFIG.track.base_inclination_rad == 0.0
+
+    def keel_and_tail(config: CatapultConfig, run) -> tuple[float, float]:
+        u = config.uav
+        keel = _planar_clearance(config, run, np.linspace(u.underside_rear_x_m, u.underside_front_x_m, 551),
+                                 u.underside_z_m)
+        tail = _planar_clearance(config, run, np.linspace(u.tail_rear_x_m, u.underside_rear_x_m, 511), u.tail_z_m)
+        return float(keel.min()), float(tail.min())
+
+    keel, tail = keel_and_tail(CONFIG, result)
+    assert result.summary["min_clearance_m"] == pytest.approx(min(keel, tail), abs=1e-12)
+    assert keel == pytest.approx(0.006, abs=0.001) and tail == pytest.approx(0.025, abs=0.001)
+    # The tail at the centre of mass's height: it binds, and touches the cart (exit 1).
+    low = with_values(CONFIG, {"uav.tail_z_m": 0.0})
+    low_result = simulate_launch(low)
+    keel, tail = keel_and_tail(low, low_result)
+    assert tail < 0.0 < keel
+    assert low_result.summary["min_clearance_m"] == pytest.approx(tail, abs=1e-12)
+    assert low_result.summary["uav_outcome"] == "cart_contact" and low_result.exit_code == 1
 
 
 def test_a_uav_carried_too_low_touches_the_braking_cart(tmp_path, capsys) -> None:

@@ -476,6 +476,19 @@ UAV = Group(
         Param("underside_rear_x_m", -0.30, "m", ge=-5, le=0,
               doc="x_c of the rear end of the UAV's keel line, from its centre of mass",
               source=_UAV_SOURCE + "; fuselage pod (the tail boom sits above the keel line)"),
+        Param("tail_z_m", -0.03, "m", ge=-5, le=5,
+              doc="z_c of the underside of the tail boom and horizontal tail, the outline behind the keel line, "
+                  "below the UAV's centre of mass (negative: above it)",
+              source=_UAV_SOURCE + "; boom along the top of the 60 mm deep pod (keel 30 mm below the centre of "
+                     "mass), the tail on it; the high wing and a pusher propeller at its trailing edge are above "
+                     "the boom, so keel and boom are the whole underside. The tail clears the braking cart by "
+                     "~25 mm after the default release; at the centre of mass's height it would touch it"),
+        Param("tail_rear_x_m", -0.81, "m", ge=-5, le=0,
+              doc="x_c of the elevator's trailing edge, the rear end of the tail boom's underside, from the UAV's "
+                  "centre of mass",
+              source=_UAV_SOURCE + "; the elevator's lift 0.714 m behind the centre of mass (cl_delta_e_per_rad) "
+                     "taken as the tail's quarter chord, tail volume 0.5 (0.061 m^2) at aspect ratio 4: chord "
+                     "0.124 m, trailing edge 0.714 + 0.75 x 0.124 = 0.807 m behind"),
         Param("cl_delta_e_per_rad", 0.35, "1/rad", ge=-10, le=10,
               doc="Elevator lift derivative dC_L/d(delta_e) (delta_e > 0 trailing edge down)",
               source=_UAV_SOURCE + "; with cm_delta_e_per_rad it puts the elevator's lift 0.71 m behind the centre "

@@ -379,8 +379,8 @@ class LaunchResult:
           the UAV's (relative to frame m);
         - ``uav_height_gain_1s_m``: the UAV's height 1 s after release minus its height at release (linear
           interpolation between output steps); ``uav_airspeed_at_release_mps`` its true airspeed (no wind);
-        - ``min_clearance_m``: the smallest clearance between the UAV's underside and the cart's deck after the
-          release (:mod:`catapult.simulate.separation`);
+        - ``min_clearance_m``: the smallest clearance between the UAV's underside (keel line and tail) and the
+          cart's deck after the release (:mod:`catapult.simulate.separation`);
         - ``outcome``: ``stopped``, ``rail_contact``, ``overrun``, ``left_track`` or ``time_limit``;
           ``uav_outcome``: ``flying``, ``cart_contact`` (the UAV touched the cart after the release),
           ``ground_contact`` or ``pitch_limit``.

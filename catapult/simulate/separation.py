@@ -4,15 +4,21 @@ After the release the cart and the UAV are integrated as two bodies (:mod:`catap
 braking cart falls back under the UAV, which sinks while its wing builds up lift. This module measures, at
 every sample of the UAV's flight, the clearance between two documented outlines:
 
-* the UAV's underside: its keel line, the segment from ``x_c = uav.underside_rear_x_m`` to
-  ``uav.underside_front_x_m`` at ``z_c = uav.underside_z_m`` below its centre of mass (axes c), sampled at
-  :data:`KEEL_POINTS` evenly spaced points;
+* the UAV's lower outline (axes c, ``z_c`` down from its centre of mass), two segments:
+
+  - the keel line of its fuselage pod, from ``x_c = uav.underside_rear_x_m`` to ``uav.underside_front_x_m``
+    at ``z_c = uav.underside_z_m``, sampled at :data:`KEEL_POINTS` evenly spaced points;
+  - the underside of the tail boom and the horizontal tail on it, from the pod's rear end
+    (``uav.underside_rear_x_m``) back to the elevator's trailing edge ``uav.tail_rear_x_m`` at
+    ``z_c = uav.tail_z_m``, sampled at :data:`TAIL_POINTS` points (the tail is the point farthest behind the
+    centre of mass, so the nose-up pitch after the release lowers it the most);
+
 * the cart's top: the deck rectangle ``|x_s| <= cart.deck_half_length_m``, ``|y_s| <= cart.deck_half_width_m``
   in the plane ``z_s = cart.deck_z_m`` (frame s of the cart).
 
-The clearance of a keel point is its height above the deck plane (in s, z down) when it lies over the deck,
-and its distance to the deck's nearest edge otherwise; the clearance of the pair is the smallest over the
-keel. It is zero or negative when they touch: a physics failure of the launch (``uav_outcome``
+The clearance of an outline point is its height above the deck plane (in s, z down) when it lies over the
+deck, and its distance to the deck's nearest edge otherwise; the clearance of the pair is the smallest over the
+outline. It is zero or negative when they touch: a physics failure of the launch (``uav_outcome``
 ``"cart_contact"``, exit 1), reported with the time and the clearance. The first touch is located by
 bisection (to 1e-9 s) on the trajectories interpolated linearly between their samples (1 ms apart by
 default); after the cart stops it is held at its last state.
@@ -34,10 +40,14 @@ import numpy as np
 from catapult.contract.model import STATE
 from catapult.model.parameters import CatapultConfig
 
-__all__ = ["KEEL_POINTS", "Separation", "clearance", "separation"]
+__all__ = ["KEEL_POINTS", "TAIL_POINTS", "Separation", "clearance", "outline", "separation"]
 
 #: Points of the keel line where the clearance is measured (2.3 cm apart for the default 0.55 m keel).
 KEEL_POINTS = 25
+#: Points of the tail boom's underside where the clearance is measured (2.2 cm apart for the default 0.51 m).
+TAIL_POINTS = 24
+#: Rows of :func:`outline` that end its two segments: the extreme ``x_s`` of the outline lie among them.
+_ENDS = np.array([0, KEEL_POINTS - 1, KEEL_POINTS, KEEL_POINTS + TAIL_POINTS - 1])
 _ANGLES, _POSITION = STATE.span("phi", "psi"), STATE.span("x_f", "z_f")
 #: Bisection tolerance of the first touch [s].
 _TIME_TOL_S = 1e-9
@@ -61,8 +71,31 @@ def _base_rotation(bank_rad: float, inclination_rad: float) -> np.ndarray:
     return base
 
 
+def outline(config: CatapultConfig) -> np.ndarray:
+    """The UAV's lower outline: the points ``(x_c, z_c)`` [m] of its plane of symmetry where the clearance is
+    measured, relative to its centre of mass in axes c (z down; see the module docstring).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        Gives the keel line (``uav.underside_*``) and the tail (``uav.tail_*``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (KEEL_POINTS + TAIL_POINTS, 2)
+        The keel line from its rear to its front end, then the tail boom's underside from the pod's rear end
+        to the elevator's trailing edge.
+    """
+    uav = config.uav
+    keel = np.linspace(uav.underside_rear_x_m, uav.underside_front_x_m, KEEL_POINTS)
+    tail = np.linspace(uav.underside_rear_x_m, uav.tail_rear_x_m, TAIL_POINTS)
+    return np.vstack([np.column_stack([keel, np.full(KEEL_POINTS, uav.underside_z_m)]),
+                      np.column_stack([tail, np.full(TAIL_POINTS, uav.tail_z_m)])])
+
+
 def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> np.ndarray:
-    """Clearance [m] between the UAV's keel line and the cart's deck, at each pair of states.
+    """Clearance [m] between the UAV's lower outline (keel line and tail) and the cart's deck, at each pair
+    of states.
 
     Parameters
     ----------
@@ -74,63 +107,65 @@ def clearance(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> 
     Returns
     -------
     numpy.ndarray, shape (n,)
-        Smallest clearance over the keel (zero or negative: touching).
+        Smallest clearance over the outline (zero or negative: touching).
     """
-    start, along, xs = _keel_line(config, np.atleast_2d(cart_x), np.atleast_2d(uav_x))
-    return _distances(config, start, along, xs)
+    origin, axes = _uav_axes_in_s(config, np.atleast_2d(cart_x), np.atleast_2d(uav_x))
+    return _distances(config, origin, axes, outline(config))
 
 
-def _keel_line(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The keel line in the cart's frame s, relative to its centre of mass: ``start + x along`` at the keel
-    points ``x`` (``start``, ``along`` of shape (n, 3); ``x`` of shape (k,))."""
-    uav, track = config.uav, config.track
+def _uav_axes_in_s(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The UAV's centre of mass and its axes ``x_c``, ``z_c`` in the cart's frame s, relative to the cart's
+    centre of mass: an outline point ``(x, z)`` is at ``origin + axes @ (x, z)`` (``origin`` of shape (n, 3),
+    ``axes`` of shape (n, 3, 2))."""
+    track = config.track
     base = _base_rotation(float(track.base_bank_rad), float(track.base_inclination_rad))
     r_cart = np.einsum("nij,jk->nik", _rotation(*cart_x[:, _ANGLES].T), base)  # R_s/f
     r_uav = np.einsum("nij,jk->nik", _rotation(*uav_x[:, _ANGLES].T), base)  # R_c/f
-    xs = np.linspace(uav.underside_rear_x_m, uav.underside_front_x_m, KEEL_POINTS)
-    # A keel point (x, 0, z_keel) in c is, in f, p_uav + x e_x + z_keel e_z with e_x, e_z the first and third
-    # rows of R_c/f; in s, relative to the cart's centre: R_s/f (p_uav - p_cart + z_keel e_z) + x R_s/f e_x.
-    offset = uav_x[:, _POSITION] - cart_x[:, _POSITION] + uav.underside_z_m * r_uav[:, 2, :]
-    return np.einsum("nij,nj->ni", r_cart, offset), np.einsum("nij,nj->ni", r_cart, r_uav[:, 0, :]), xs
+    # A point (x, 0, z) in c is, in f, p_uav + x e_x + z e_z with e_x, e_z the first and third rows of R_c/f;
+    # in s, relative to the cart's centre: R_s/f (p_uav - p_cart) + x R_s/f e_x + z R_s/f e_z.
+    origin = np.einsum("nij,nj->ni", r_cart, uav_x[:, _POSITION] - cart_x[:, _POSITION])
+    return origin, np.einsum("nij,nkj->nik", r_cart, r_uav[:, [0, 2], :])
 
 
-def _distances(config: CatapultConfig, start: np.ndarray, along: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    """The clearance of each keel line (see :func:`clearance`)."""
+def _distances(config: CatapultConfig, origin: np.ndarray, axes: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The clearance of each placement of the outline ``points`` (see :func:`clearance`)."""
     cart = config.cart
-    keel_s = start[:, :, None] + along[:, :, None] * xs  # (n, 3, k)
-    dx = np.maximum(np.abs(keel_s[:, 0]) - cart.deck_half_length_m, 0.0)
-    dy = np.maximum(np.abs(keel_s[:, 1]) - cart.deck_half_width_m, 0.0)
-    above = cart.deck_z_m - keel_s[:, 2]  # z_s down: positive above the deck plane
+    outline_s = origin[:, :, None] + axes @ points.T  # (n, 3, k)
+    dx = np.maximum(np.abs(outline_s[:, 0]) - cart.deck_half_length_m, 0.0)
+    dy = np.maximum(np.abs(outline_s[:, 1]) - cart.deck_half_width_m, 0.0)
+    above = cart.deck_z_m - outline_s[:, 2]  # z_s down: positive above the deck plane
     over = (dx == 0.0) & (dy == 0.0)
     distance = np.where(over, above, np.sqrt(dx * dx + dy * dy + np.maximum(above, 0.0) ** 2))
     return np.min(distance, axis=1)
 
 
-def _lower_bound(config: CatapultConfig, start: np.ndarray, along: np.ndarray, xs: np.ndarray) -> np.ndarray:
-    """How far each keel line's points lie beyond the deck's ends along x_s: where positive, a lower bound of
-    its clearance (no point is over the deck, and each is at least that far from it); 0 where some point may
-    be over the deck (the clearance must then be evaluated; it may be negative)."""
-    ends = start[:, 0, None] + along[:, 0, None] * xs[[0, -1]]  # x_s of the keel's two end points, (n, 2)
-    nearest = np.where(ends[:, 0] * ends[:, 1] <= 0.0, 0.0, np.min(np.abs(ends), axis=1))
+def _lower_bound(config: CatapultConfig, origin: np.ndarray, axes: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """How far each placement of the outline lies beyond the deck's ends along x_s, from the end points
+    ``ends`` of its segments (``x_s`` is linear along a segment, so its extremes are among them): where
+    positive, a lower bound of its clearance (no point is over the deck, and each is at least that far from
+    it); 0 where some point may be over the deck (the clearance must then be evaluated; it may be negative)."""
+    x_s = origin[:, 0, None] + axes[:, 0, :] @ ends.T  # (n, len(ends))
+    lo, hi = np.min(x_s, axis=1), np.max(x_s, axis=1)
+    nearest = np.where(lo * hi <= 0.0, 0.0, np.minimum(np.abs(lo), np.abs(hi)))
     return np.maximum(nearest - config.cart.deck_half_length_m, 0.0)
 
 
 def _far_bound(config: CatapultConfig, cart_x: np.ndarray, uav_x: np.ndarray) -> np.ndarray:
     """A lower bound of each sample's clearance from the two centres of mass and the cart's axis ``x_s`` alone
-    (no keel line): where positive, every keel point lies beyond the same end of the deck by at least that.
+    (no outline): where positive, every outline point lies beyond the same end of the deck by at least that.
 
-    A keel point is within ``r`` of the UAV's centre of mass (``r`` the largest of the keel's end points'
-    distances), so its ``x_s`` differs from that of the centre of mass by at most ``r``, and that of the centre
-    of mass is ``e_x . (p_uav - p_cart)`` with ``e_x`` the cart's axis ``x_s`` in f (the first row of
-    ``R_s/f``, which depends on ``theta`` and ``psi`` only).
+    An outline point is within ``r`` of the UAV's centre of mass (``r`` the largest of its segments' end
+    points' distances: the distance is convex along a segment), so its ``x_s`` differs from that of the centre
+    of mass by at most ``r``, and that of the centre of mass is ``e_x . (p_uav - p_cart)`` with ``e_x`` the
+    cart's axis ``x_s`` in f (the first row of ``R_s/f``, which depends on ``theta`` and ``psi`` only).
     """
-    uav, track = config.uav, config.track
+    track = config.track
     base = _base_rotation(float(track.base_bank_rad), float(track.base_inclination_rad))
     theta, psi = cart_x[:, STATE.index("theta")], cart_x[:, STATE.index("psi")]
     e_x = np.column_stack([np.cos(theta) * np.cos(psi), np.cos(theta) * np.sin(psi), -np.sin(theta)]) @ base
     along = np.einsum("ni,ni->n", e_x, uav_x[:, _POSITION] - cart_x[:, _POSITION])
-    reach = math.hypot(max(abs(uav.underside_rear_x_m), abs(uav.underside_front_x_m)), uav.underside_z_m)
+    reach = float(np.max(np.hypot(*outline(config)[_ENDS].T)))
     return np.maximum(np.abs(along) - reach - config.cart.deck_half_length_m, 0.0)
 
 
@@ -139,18 +174,19 @@ def _clearance_where_it_matters(config: CatapultConfig, cart_x: np.ndarray, uav_
     that is larger than the smallest clearance (so the minimum, its time and every touch are exact).
 
     Three levels, each evaluated only where the one before cannot settle it: :func:`_far_bound` (centres of
-    mass), :func:`_lower_bound` (the keel line's end points), :func:`_distances` (exact).
+    mass), :func:`_lower_bound` (the outline's end points), :func:`_distances` (exact).
     """
+    points = outline(config)
     values = _far_bound(config, cart_x, uav_x)
-    refined = np.zeros(values.size, dtype=bool)  # the keel line's end points looked at
+    refined = np.zeros(values.size, dtype=bool)  # the outline's end points looked at
     exact = np.zeros(values.size, dtype=bool)
 
     def refine(rows: np.ndarray, best: float) -> None:
-        start, along, xs = _keel_line(config, cart_x[rows], uav_x[rows])
-        bound = np.maximum(values[rows], _lower_bound(config, start, along, xs))
+        origin, axes = _uav_axes_in_s(config, cart_x[rows], uav_x[rows])
+        bound = np.maximum(values[rows], _lower_bound(config, origin, axes, points[_ENDS]))
         pick = (bound <= best) | (bound <= 0.0)  # could be the smallest, or touching
         values[rows], refined[rows] = bound, True
-        values[rows[pick]], exact[rows[pick]] = _distances(config, start[pick], along[pick], xs), True
+        values[rows[pick]], exact[rows[pick]] = _distances(config, origin[pick], axes[pick], points), True
 
     # First every sample that may touch (and, if there is none, the likeliest minimum), all exact; then the
     # samples whose bound is not above the smallest exact value so far (it only decreases, so a sample
