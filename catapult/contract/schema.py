@@ -480,9 +480,10 @@ UAV = Group(
               doc="z_c of the underside of the tail boom and horizontal tail, the outline behind the keel line, "
                   "below the UAV's centre of mass (negative: above it)",
               source=_UAV_SOURCE + "; boom along the top of the 60 mm deep pod (keel 30 mm below the centre of "
-                     "mass), the tail on it; the high wing and a pusher propeller at its trailing edge are above "
-                     "the boom, so keel and boom are the whole underside. The tail clears the braking cart by "
-                     "~25 mm after the default release; at the centre of mass's height it would touch it"),
+                     "mass), the tail on it; assumed nothing else below keel and boom (a high wing; the propeller, "
+                     "whose thrust the model puts through the centre of mass, is not in the outline). The tail "
+                     "clears the braking cart by ~25 mm after the default release; at the centre of mass's height "
+                     "it would touch it"),
         Param("tail_rear_x_m", -0.81, "m", ge=-5, le=0,
               doc="x_c of the elevator's trailing edge, the rear end of the tail boom's underside, from the UAV's "
                   "centre of mass",

@@ -11,7 +11,8 @@ every sample of the UAV's flight, the clearance between two documented outlines:
   - the underside of the tail boom and the horizontal tail on it, from the pod's rear end
     (``uav.underside_rear_x_m``) back to the elevator's trailing edge ``uav.tail_rear_x_m`` at
     ``z_c = uav.tail_z_m``, sampled at :data:`TAIL_POINTS` points (the tail is the point farthest behind the
-    centre of mass, so the nose-up pitch after the release lowers it the most);
+    centre of mass, so the nose-up pitch after the release lowers it the most); nothing else of the UAV
+    (its wing, its propeller) is in the outline, assumed above these two (``uav.tail_z_m``'s source);
 
 * the cart's top: the deck rectangle ``|x_s| <= cart.deck_half_length_m``, ``|y_s| <= cart.deck_half_width_m``
   in the plane ``z_s = cart.deck_z_m`` (frame s of the cart).
