@@ -313,3 +313,12 @@ def test_outside_citations_are_recognised() -> None:
     assert _OUTSIDE.search("see " + "DES" + "IGN.md, section 3")
     assert _OUTSIDE.search("read ../sha" + "red/notes.txt") and _OUTSIDE.search("in /wor" + "k/main/README.md")
     assert not _OUTSIDE.search("docs/architecture.md#conventions and ../README.md")
+
+
+def test_the_readme_states_the_parameter_vector_s_length() -> None:
+    # The README quotes the shape of p where it shows the batch evaluation: the contract's P.size.
+    from catapult.contract.schema import P
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    stated = set(re.findall(r"\bp\b`? `?\((\d+),\)", text))
+    assert stated == {str(P.size)}, stated

@@ -476,6 +476,20 @@ UAV = Group(
         Param("underside_rear_x_m", -0.30, "m", ge=-5, le=0,
               doc="x_c of the rear end of the UAV's keel line, from its centre of mass",
               source=_UAV_SOURCE + "; fuselage pod (the tail boom sits above the keel line)"),
+        Param("tail_z_m", -0.03, "m", ge=-5, le=5,
+              doc="z_c of the underside of the tail boom and horizontal tail, the outline behind the keel line, "
+                  "below the UAV's centre of mass (negative: above it)",
+              source=_UAV_SOURCE + "; boom along the top of the 60 mm deep pod (keel 30 mm below the centre of "
+                     "mass), the tail on it; assumed nothing else below keel and boom (a high wing; the propeller, "
+                     "whose thrust the model puts through the centre of mass, is not in the outline). The tail "
+                     "clears the braking cart by ~25 mm after the default release; at the centre of mass's height "
+                     "it would touch it"),
+        Param("tail_rear_x_m", -0.81, "m", ge=-5, le=0,
+              doc="x_c of the elevator's trailing edge, the rear end of the tail boom's underside, from the UAV's "
+                  "centre of mass",
+              source=_UAV_SOURCE + "; the elevator's lift 0.714 m behind the centre of mass (cl_delta_e_per_rad) "
+                     "taken as the tail's quarter chord, tail volume 0.5 (0.061 m^2) at aspect ratio 4: chord "
+                     "0.124 m, trailing edge 0.714 + 0.75 x 0.124 = 0.807 m behind"),
         Param("cl_delta_e_per_rad", 0.35, "1/rad", ge=-10, le=10,
               doc="Elevator lift derivative dC_L/d(delta_e) (delta_e > 0 trailing edge down)",
               source=_UAV_SOURCE + "; with cm_delta_e_per_rad it puts the elevator's lift 0.71 m behind the centre "
@@ -488,7 +502,10 @@ UAV = Group(
               source=_UAV_SOURCE + "; +-20 deg"),
         Param("pitch_hold_attitude_rad", 0.15, "rad", gt=-math.pi / 2, lt=math.pi / 2,
               doc="Pitch attitude to the horizon the pitch hold flies after the release",
-              source="assumed: 8.6 deg nose up, a steady climb-out at the release speed with the launch thrust"),
+              source="assumed: 8.6 deg nose up. Under the launch thrust the UAV accelerates from the release and "
+                     "settles in a steady climb at 22.4 m/s, rising 4.6 m/s; the proportional-derivative hold then "
+                     "flies 10.9 deg, 2.3 deg above this attitude: its +1.7 deg elevator, nose down, trims C_m0 at the "
+                     "-1.0 deg angle of attack"),
         Param("pitch_hold_kp", 0.75, "-", ge=0, le=100,
               doc="Pitch-hold gain: elevator [rad] per rad of pitch above the attitude (0 with kq: neutral controls)",
               source="designed: catapult.model.uav_control.design_pitch_hold on the linearised uav_ode (level "
