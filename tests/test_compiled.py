@@ -316,6 +316,18 @@ def test_failing_compiler_falls_back_with_one_warning(tmp_path: Path, monkeypatc
     _vm_with_one_warning(tmp_path)
 
 
+def test_a_bad_flag_is_reported_as_the_flag_not_as_a_missing_compiler(tmp_path: Path,
+                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+    # gcc is there and works; the flag is what it refuses: the warning must point at CATAPULT_CFLAGS.
+    monkeypatch.setenv("CATAPULT_CFLAGS", "-fno-such-option-anywhere")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        (fn,) = compiled.compile_functions([small_function(2.0)], cache_dir=tmp_path)
+    found = [str(w.message) for w in caught if issubclass(w.category, compiled.CompileWarning)]
+    assert len(found) == 1 and "CATAPULT_CFLAGS" in found[0] and "install a C compiler" not in found[0], found
+    assert fn.class_name() == "SXFunction"
+
+
 # ------------------------------------------------------------------------------------ the simulator
 def _launch(compiled_: bool):
     from catapult.simulate import SimulationOptions, simulate_launch

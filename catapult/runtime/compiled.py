@@ -315,9 +315,16 @@ def _library(key: str, source: str | None, make_source, names: Sequence[str], co
     return so
 
 
+#: What to do about each reason for running on the virtual machine.
+_ADVICE = {
+    "no-compiler": "install a C compiler (gcc) or set CC to one",
+    "build-failed": "check the compiler (CC) and its flags (CATAPULT_CFLAGS) against what it said",
+}
+
+
 def _fallback(functions: Sequence[ca.Function], why: str, reason: str, label: str) -> list[ca.Function]:
     _warn_once(reason, f"{why}: {label}, and everything else this process would compile, run on CasADi's "
-               "virtual machine (slower, same results); install a C compiler (gcc) or set CC to one")
+               f"virtual machine (slower, same results); {_ADVICE[reason]}")
     return list(functions)
 
 
