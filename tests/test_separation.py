@@ -220,3 +220,13 @@ def test_a_non_finite_sample_is_refused_with_its_index() -> None:
     uav[3, 4] = np.nan
     with pytest.raises(ValueError, match=r"uav_x: 1 non-finite sample\(s\), the first at index 3"):
         separation(CONFIG, t, cart, t, uav)
+
+
+def test_a_report_of_an_overlap_says_how_deep_not_a_negative_distance() -> None:
+    # A clearance of -110.5 mm is an overlap of 110.5 mm: the line says so, with a positive depth.
+    from catapult.simulate.separation import Separation
+
+    line = Separation(min_clearance_m=-0.1105, min_time_s=0.25, contact_time_s=0.2).report()
+    assert "reaches 110.5 mm into the deck (at" in line and "-110" not in line
+    grazing = Separation(min_clearance_m=0.0, min_time_s=0.2, contact_time_s=0.2).report()
+    assert "comes within 0 mm of the deck (at" in grazing

@@ -226,8 +226,11 @@ class Separation:
         """One line for error reports."""
         if self.contact_time_s is None:
             return f"the UAV clears the cart by {self.min_clearance_m * 1e3:.4g} mm (at t = {self.min_time_s:.6f} s)"
-        return (f"the UAV touches the cart at t = {self.contact_time_s:.9f} s: its underside comes within "
-                f"{self.min_clearance_m * 1e3:.4g} mm of the deck (at t = {self.min_time_s:.6f} s)")
+        depth = -self.min_clearance_m
+        where = (f"its outline reaches {depth * 1e3:.4g} mm into the deck" if depth > 0
+                 else f"its outline comes within {self.min_clearance_m * 1e3:.4g} mm of the deck")
+        return (f"the UAV touches the cart at t = {self.contact_time_s:.9f} s: {where} (at t = "
+                f"{self.min_time_s:.6f} s)")
 
 
 def _interpolate(t: np.ndarray, x: np.ndarray, times: np.ndarray) -> np.ndarray:
