@@ -54,6 +54,8 @@ def _one(spec: dict, field: str = "cart.mass_kg"):
     ("cart.motor_x_m", {"distribution": "normal", "relative_sd": 0.1}, "cart.motor_x_m", "nominal value of 0"),
     ("cart.motor_x_m", {"distribution": "lognormal", "sd": 0.01}, "cart.motor_x_m", "nominal value > 0"),
     ("cart.mass_kg", 0.1, "cart.mass_kg", "inline table"),
+    ("cart.mass_kg", {"distribution": "normal", "sd": 0.1, "correlation": {"uav.mass_kg": 0.5}}, "cart.mass_kg",
+     "correlation with 'uav.mass_kg': expected another uncertain field, and this table has no other"),
 ])
 def test_bad_entries_are_refused_naming_the_field(field, spec, named, says):
     with pytest.raises(UncertaintyError) as info:

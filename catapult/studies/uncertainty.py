@@ -312,8 +312,11 @@ def correlation_matrix(table: Mapping[str, Any]) -> np.ndarray | None:
                                    f"got {pairs!r}", field=field)
         for other, rho in pairs.items():
             if other not in fields or other == field:
-                raise UncertaintyError(f"uncertainty {field!r}: correlation with {other!r}: expected another field "
-                                       f"of the table ({', '.join(f for f in fields if f != field)})", field=field)
+                others = [f for f in fields if f != field]
+                expected = (f"another field of the table ({', '.join(others)})" if others else
+                            "another uncertain field, and this table has no other")
+                raise UncertaintyError(f"uncertainty {field!r}: correlation with {other!r}: expected {expected}",
+                                       field=field)
             value = _number(field, f"correlation[{other!r}]", rho)
             if not -1.0 < value < 1.0:
                 raise UncertaintyError(f"uncertainty {field!r}: correlation with {other!r} = {value:g}: expected a "
