@@ -54,8 +54,6 @@ def _one(spec: dict, field: str = "cart.mass_kg"):
     ("cart.motor_x_m", {"distribution": "normal", "relative_sd": 0.1}, "cart.motor_x_m", "nominal value of 0"),
     ("cart.motor_x_m", {"distribution": "lognormal", "sd": 0.01}, "cart.motor_x_m", "nominal value > 0"),
     ("cart.mass_kg", 0.1, "cart.mass_kg", "inline table"),
-    ("cart.mass_kg", {"distribution": "normal", "sd": 0.1, "correlation": {"uav.mass_kg": 0.5}}, "cart.mass_kg",
-     "correlation with 'uav.mass_kg': expected another uncertain field, and this table has no other"),
 ])
 def test_bad_entries_are_refused_naming_the_field(field, spec, named, says):
     with pytest.raises(UncertaintyError) as info:
@@ -203,3 +201,13 @@ def test_correlations_must_form_a_positive_definite_matrix():
     table["uav.mass_kg"]["correlation"] = {"levitation.reference_force_N": -0.9}
     with pytest.raises(UncertaintyError, match="positive definite"):
         load_study({"uncertainty": table})
+
+
+def test_a_correlation_in_a_one_field_table_says_there_is_no_other_field():
+    from catapult.studies.uncertainty import correlation_matrix
+
+    table = {"cart.mass_kg": {"distribution": "normal", "sd": 0.1, "correlation": {"uav.mass_kg": 0.5}}}
+    with pytest.raises(UncertaintyError) as info:
+        correlation_matrix(table)
+    assert info.value.field == "cart.mass_kg"
+    assert str(info.value).endswith("expected another uncertain field, and this table has no other")
