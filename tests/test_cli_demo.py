@@ -40,6 +40,9 @@ def test_demo_runs_end_to_end_and_writes_every_result(tmp_path: Path) -> None:
     assert optimum["released"] and optimum["outcome"] == "stopped"
     assert optimum["release_speed_mps"] == pytest.approx(config.launch.release_speed_mps, abs=1e-3)
     assert any(p.suffix == ".png" for p in (out / "optimal").iterdir())
+    # The count it prints is of figures (each written as PNG and SVG), not of files.
+    stems = {p.stem for p in (out / "optimal").iterdir() if p.suffix in (".png", ".svg")}
+    assert f"and {len(stems)} figures (PNG/SVG) in" in proc.stdout
 
 
 @pytest.mark.slow

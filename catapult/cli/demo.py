@@ -90,7 +90,9 @@ def run(args: argparse.Namespace) -> int:
               f"instance built once in {again.stats.setup_time_s:.3f} s)")
         best.save_profile(stage / "optimal" / "profile.json")
         figures = save_launch_figures(best, stage / "optimal")
-        print(f"   profile {out / 'optimal' / 'profile.json'} and {len(figures)} figures in {out / 'optimal'}")
+        formats = "/".join(sorted({p.suffix.lstrip(".").upper() for p in figures}))
+        print(f"   profile {out / 'optimal' / 'profile.json'} and {len({p.stem for p in figures})} figures "
+              f"({formats}) in {out / 'optimal'}")
         print("\n4. The optimal profile simulated with the variable-step integrator (catapult simulate --profile):")
         progress("simulating the optimal profile")
         check = best.verify()
