@@ -14,6 +14,8 @@ File format (JSON, one object)::
       "knots": [0.0, 0.1, ...],                       # strictly increasing
       "values": [120.0, 118.5, ...],                  # one per knot, linear in between, held beyond the ends
       "uav_thrust_N": 8.0,                            # optional: the UAV's own thrust, constant
+      "braking": {"position_m": [8.0, 8.4, ...],      # optional: the cart's braking after the release, held
+                  "brake_force_N": [150.0, 148.2, ...]},  # from each position to the next (to the stop)
       "meta": {...}                                   # optional: who wrote it, with what settings
     }
 """
@@ -35,7 +37,8 @@ from catapult.contract.atomic import write_text_atomic
 from catapult.contract.enums import coerce
 from catapult.errors import CatapultInputError
 
-__all__ = ["CONSTANT_PROFILE", "FORMAT", "Axis", "ProfileError", "ProfileTable", "Quantity", "load_profile"]
+__all__ = ["CONSTANT_PROFILE", "FORMAT", "Axis", "BrakeSchedule", "ProfileError", "ProfileTable", "Quantity",
+           "load_profile"]
 
 FORMAT = "catapult-profile/1"
 
@@ -62,6 +65,93 @@ class Quantity(StrEnum):
     ACCELERATION = "acceleration_mps2"
 
 
+def _checked_axis(name: str, values: np.ndarray, *, increasing: bool, nonnegative: bool, unit: str) -> None:
+    """Refuse a non-finite entry, a negative one (``nonnegative``) or a step that does not increase."""
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise ProfileError(f"profile {name}[{bad[0]}] = {float(values[bad[0]])!r}: expected a finite number")
+    if nonnegative and values.size and values.min() < 0:
+        k = int(np.argmin(values))
+        raise ProfileError(f"profile {name}[{k}] = {float(values[k]):g} {unit}: expected a value >= 0")
+    if increasing:
+        steps = np.flatnonzero(np.diff(values) <= 0)
+        if steps.size:
+            k = int(steps[0])
+            raise ProfileError(f"profile {name}[{k + 1}] = {float(values[k + 1])!r} after {name}[{k}] = "
+                               f"{float(values[k])!r}: expected strictly increasing values")
+
+
+@dataclass(frozen=True)
+class BrakeSchedule:
+    """The motor's braking of the cart alone after the release, along the rails: from ``position_m[i]`` to
+    ``position_m[i + 1]`` the motor brakes with ``brake_force_N[i]`` (held, not interpolated: a plan's braking is
+    constant over each of its intervals), the last value to the stop, the first before its position.
+
+    Attributes
+    ----------
+    position_m : numpy.ndarray
+        Strictly increasing distances along the rails ``x_m`` [m], >= 0.
+    brake_force_N : numpy.ndarray
+        Braking force opposing the motion from each position on [N], >= 0.
+    """
+
+    position_m: np.ndarray
+    brake_force_N: np.ndarray
+
+    def __post_init__(self) -> None:
+        position = np.asarray(self.position_m, dtype=float).ravel()
+        force = np.asarray(self.brake_force_N, dtype=float).ravel()
+        if position.size < 1 or position.size != force.size:
+            raise ProfileError(f"profile braking: {position.size} positions and {force.size} brake forces: expected "
+                               "one force per position, at least one")
+        _checked_axis("braking.position_m", position, increasing=True, nonnegative=True, unit="m")
+        _checked_axis("braking.brake_force_N", force, increasing=False, nonnegative=True, unit="N")
+        object.__setattr__(self, "position_m", position)
+        object.__setattr__(self, "brake_force_N", force)
+
+    def __call__(self, x: float | np.ndarray) -> np.ndarray:
+        """The brake force [N] at positions ``x`` [m] (held from each position to the next)."""
+        k = np.searchsorted(self.position_m, np.asarray(x, dtype=float), side="right") - 1
+        return self.brake_force_N[np.clip(k, 0, self.position_m.size - 1)]
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """The ``braking`` object of ``catapult-profile/1``."""
+        return {"position_m": [float(x) for x in self.position_m],
+                "brake_force_N": [float(b) for b in self.brake_force_N]}
+
+    @classmethod
+    def from_dict(cls, data: object, *, source: str = "profile") -> BrakeSchedule:
+        """Validate and build from the ``braking`` object of ``catapult-profile/1``.
+
+        Parameters
+        ----------
+        data : object
+            The parsed JSON value of ``braking``.
+        source : str
+            Where it came from, for messages.
+        """
+        keys = {"position_m", "brake_force_N"}
+        if not isinstance(data, dict) or set(data) != keys:
+            got = sorted(data) if isinstance(data, dict) else _json_kind(data)
+            raise ProfileError(f"{source}: braking = {got}: expected an object with exactly the lists "
+                               f"{sorted(keys)}")
+        for key in sorted(keys):
+            _numbers(data[key], f"braking.{key}", source)
+        try:
+            return cls(np.asarray(data["position_m"], dtype=float), np.asarray(data["brake_force_N"], dtype=float))
+        except ProfileError as exc:
+            raise ProfileError(f"{source}: {exc}") from None
+
+
+def _numbers(value: object, name: str, source: str) -> None:
+    """Refuse anything but a JSON list of numbers."""
+    if not isinstance(value, Sequence) or isinstance(value, str):
+        raise ProfileError(f"{source}: {name} = {json.dumps(value)}: expected a list of numbers")
+    for i, item in enumerate(value):
+        if isinstance(item, bool) or not isinstance(item, int | float):
+            raise ProfileError(f"{source}: {name}[{i}] = {json.dumps(item)}: expected a number, not {_json_kind(item)}")
+
+
 @dataclass(frozen=True)
 class ProfileTable:
     """A piecewise-linear profile, held constant beyond its first and last knots.
@@ -80,6 +170,9 @@ class ProfileTable:
         The UAV's own constant thrust [N], when the profile fixes it.
     meta : dict
         Free-form provenance.
+    braking : BrakeSchedule or None
+        The cart's braking after the release, when the profile plans it (otherwise the configuration's constant
+        ``launch.brake_force_N``).
     """
 
     axis: Axis
@@ -88,6 +181,7 @@ class ProfileTable:
     values: np.ndarray
     uav_thrust_N: float | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    braking: BrakeSchedule | None = None
 
     def __post_init__(self) -> None:
         knots = np.asarray(self.knots, dtype=float).ravel()
@@ -128,6 +222,8 @@ class ProfileTable:
                                "knots": [float(k) for k in self.knots], "values": [float(v) for v in self.values]}
         if self.uav_thrust_N is not None:
             out["uav_thrust_N"] = float(self.uav_thrust_N)
+        if self.braking is not None:
+            out["braking"] = self.braking.to_dict()
         if self.meta:
             out["meta"] = self.meta
         return out
@@ -159,7 +255,7 @@ class ProfileTable:
             raise ProfileError(f"{source}: expected a JSON object, got {type(data).__name__}")
         if data.get("format") != FORMAT:
             raise ProfileError(f"{source}: format = {data.get('format')!r}: expected {FORMAT!r}")
-        allowed = {"format", "quantity", "axis", "knots", "values", "uav_thrust_N", "meta"}
+        allowed = {"format", "quantity", "axis", "knots", "values", "uav_thrust_N", "meta", "braking"}
         unknown = sorted(set(data) - allowed)
         if unknown:
             raise ProfileError(f"{source}: unknown key(s) {unknown}: expected only {sorted(allowed)}")
@@ -167,19 +263,16 @@ class ProfileTable:
             if key not in data:
                 raise ProfileError(f"{source}: missing key {key!r}")
         for key in ("knots", "values"):
-            if not isinstance(data[key], Sequence) or isinstance(data[key], str):
-                raise ProfileError(f"{source}: {key} = {json.dumps(data[key])}: expected a list of numbers")
-            for i, item in enumerate(data[key]):
-                if isinstance(item, bool) or not isinstance(item, int | float):
-                    raise ProfileError(f"{source}: {key}[{i}] = {json.dumps(item)}: expected a number, not "
-                                       f"{_json_kind(item)}")
+            _numbers(data[key], key, source)
         thrust = data.get("uav_thrust_N")
         if thrust is not None and (isinstance(thrust, bool) or not isinstance(thrust, int | float)):
             raise ProfileError(f"{source}: uav_thrust_N = {json.dumps(thrust)}: expected a number, not "
                                f"{_json_kind(thrust)}")
+        braking = None if data.get("braking") is None else BrakeSchedule.from_dict(data["braking"], source=source)
         try:
             return cls(data["axis"], data["quantity"], np.asarray(data["knots"], dtype=float),
-                       np.asarray(data["values"], dtype=float), data.get("uav_thrust_N"), data.get("meta", {}))
+                       np.asarray(data["values"], dtype=float), data.get("uav_thrust_N"), data.get("meta", {}),
+                       braking)
         except (TypeError, ValueError) as exc:
             if isinstance(exc, ProfileError):
                 raise ProfileError(f"{source}: {exc}") from None

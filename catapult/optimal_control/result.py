@@ -23,7 +23,7 @@ import numpy as np
 
 from catapult.contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2
 from catapult.model.parameters import ReleaseMode, with_values
-from catapult.model.profiles import Axis, ProfileTable, Quantity
+from catapult.model.profiles import Axis, BrakeSchedule, ProfileTable, Quantity
 from catapult.optimal_control.layouts import POWERED_Z, PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
 from catapult.optimal_control.problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
@@ -357,7 +357,9 @@ class OptimalLaunch:
     # -- export -------------------------------------------------------------------------------------------
 
     def profile_table(self) -> ProfileTable:
-        """The thrust against time as a ``catapult-profile/1`` table (exact: the thrust is linear between nodes)."""
+        """The plan as a ``catapult-profile/1`` table: the thrust against time (exact: the thrust is linear between
+        nodes) and, with a braking phase, the braking force along the rails (exact: constant over each interval,
+        which starts at its node's position)."""
         meta = {
             "generator": "catapult.optimal_control",
             "status": self.status,
@@ -368,8 +370,11 @@ class OptimalLaunch:
             "release_speed_mps": self.release_speed_mps,
             "release_position_m": self.release_position_m,
         }
+        braking = None
+        if self.braking is not None:
+            braking = BrakeSchedule(self.braking.position_m[:-1].copy(), self.braking.brake_force_N[:-1].copy())
         return ProfileTable(Axis.TIME, Quantity.THRUST, self.profile.t_s.copy(), self.profile.thrust_N.copy(),
-                            self.problem.config.launch.uav_thrust_N, meta)
+                            self.problem.config.launch.uav_thrust_N, meta, braking)
 
     def save_profile(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`profile_table` as JSON, atomically.

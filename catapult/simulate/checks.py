@@ -8,7 +8,9 @@ Each raises :class:`~catapult.simulate.errors.InputRejected` with the numbers an
 * Braking: the speed at which the cart enters the braking section is estimated with the point mass of
   :mod:`catapult.model.point_mass` (motor or commanded acceleration, UAV thrust, the along-track part of gravity;
   no drag, which only lowers it), and the braking distance of the cart alone ``v^2 / (2 d)``, with the deceleration
-  ``d = launch.brake_force_N / cart.mass_kg + g sin(theta_m/f)``, must fit in ``track.braking_length_m``.
+  ``d = launch.brake_force_N / cart.mass_kg + g sin(theta_m/f)``, must fit in ``track.braking_length_m``. A
+  profile's braking schedule replaces that constant force: its forces must lie within
+  ``[0, motor.max_brake_force_N]``, and whether it stops the cart in time is the simulation's to say (an overrun).
 * Tables: a thrust table within ``+-motor.max_force_N``; a UAV thrust within ``[0, uav.max_thrust_N]``,
   tabulated against time.
 """
@@ -25,7 +27,7 @@ from catapult.model.parameters import CatapultConfig, ReleaseMode
 from catapult.model.point_mass import PointMassLaunch
 from catapult.model.profiles import Axis, Quantity
 from catapult.simulate.errors import InputRejected
-from catapult.simulate.thrust import ConstantAcceleration, MotorProfile, TableSpec
+from catapult.simulate.thrust import BrakeSpec, ConstantAcceleration, MotorProfile, TableSpec
 
 __all__ = ["BrakingEstimate", "braking_estimate", "check_launch", "check_levitation", "check_profiles",
            "zero_gap_capacity_N"]
@@ -187,8 +189,9 @@ def braking_estimate(config: CatapultConfig, motor: MotorProfile, *, acceleratio
 
 
 def check_launch(config: CatapultConfig, motor: MotorProfile, *, acceleration_mps2: float, uav_thrust_N: float,
-                 uav: TableSpec | None = None, horizon_s: float = 30.0) -> BrakingEstimate:
-    """All checks before integrating; returns the braking estimate.
+                 uav: TableSpec | None = None, horizon_s: float = 30.0, brake: BrakeSpec | None = None
+                 ) -> BrakingEstimate | None:
+    """All checks before integrating; returns the braking estimate (None with a braking schedule).
 
     Parameters
     ----------
@@ -204,9 +207,18 @@ def check_launch(config: CatapultConfig, motor: MotorProfile, *, acceleration_mp
         A UAV thrust table in time instead.
     horizon_s : float
         Longest time of the estimate [s].
+    brake : BrakeSpec, optional
+        The profile's braking schedule, instead of ``launch.brake_force_N``.
     """
     check_levitation(config)
     check_profiles(config, motor, uav, uav_thrust_N)
+    if brake is not None:
+        top = config.motor.max_brake_force_N
+        for i, force in enumerate(brake.brake_force_N):
+            if force > top:
+                raise InputRejected(f"profile braking.brake_force_N[{i}] = {force!r} N: expected a braking force "
+                                    f"<= motor.max_brake_force_N = {top!r} N", field="motor.max_brake_force_N")
+        return None
     estimate = braking_estimate(config, motor, acceleration_mps2=acceleration_mps2, uav_thrust_N=uav_thrust_N,
                                 uav=uav, horizon_s=horizon_s)
     length = config.track.braking_length_m

@@ -10,7 +10,8 @@
 3. **After release**, two bodies from the state of the pair at release:
 
    * the cart alone (``cart_alone_ode``): coasting while still in the powered section, then braked by
-     ``launch.brake_force_N`` opposing its motion, until it stops, overruns the end of the track or touches
+     ``launch.brake_force_N`` opposing its motion (or by the profile's braking schedule along the rails,
+     :class:`catapult.model.profiles.BrakeSchedule`), until it stops, overruns the end of the track or touches
      a rail;
    * the UAV in free flight (``uav_ode`` from ``release_state``) for ``SimulationOptions.uav_flight_time_s``
      or until it comes down to ``z_f = 0``.
@@ -42,9 +43,11 @@ from catapult.simulate.result import Contact, Event, LaunchResult, TimeSeries
 from catapult.simulate.segments import SegmentKind, segment_model
 from catapult.simulate.thrust import (
     LAUNCH_VECTOR,
+    BrakeSpec,
     ConstantAcceleration,
     MotorProfile,
     TableSpec,
+    brake_spec,
     launch_vector,
     resolve_profile,
     table_spec,
@@ -91,15 +94,16 @@ class _Launch:
     """One launch: the segment models, the launch vector and the numerical settings."""
 
     def __init__(self, config: CatapultConfig, motor: MotorProfile, uav: TableSpec | None, vector: np.ndarray,
-                 options: SimulationOptions) -> None:
+                 options: SimulationOptions, brake: BrakeSpec | None = None) -> None:
         self.config, self.motor, self.uav, self.vector, self.options = config, motor, uav, vector, options
+        self.brake = brake
         self.settings = IntegratorSettings.from_options(options)
         self.events: list[Event] = []
         self.contact: Contact | None = None
 
     def run(self, kind: SegmentKind, t0: float, x0: np.ndarray, t_limit: float,
             carried: dict[str, float] | None = None) -> SegmentRun:
-        model = segment_model(kind, self.motor, self.uav, self.config.launch.release, self.settings)
+        model = segment_model(kind, self.motor, self.uav, self.config.launch.release, self.settings, self.brake)
         run = run_segment(model, self.vector, t0, x0, t_limit=t_limit, dt=self.options.output_step_s,
                           xtol=self.options.event_time_tol_s, carried=carried)
         if run.event is None:
@@ -226,13 +230,14 @@ def simulate_launch(
     uav_spec, uav_value = _uav_thrust(uav_thrust, table, config)
     acceleration = (motor.acceleration_mps2 if isinstance(motor, ConstantAcceleration)
                     and motor.acceleration_mps2 is not None else config.launch.acceleration_mps2)
+    brake = brake_spec(table.braking if table is not None else None)
     check_launch(config, motor, acceleration_mps2=acceleration, uav_thrust_N=uav_value, uav=uav_spec,
-                 horizon_s=options.max_attached_time_s)
+                 horizon_s=options.max_attached_time_s, brake=brake)
     vector = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
     x0 = _rest_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(STATE.size)
 
     with _ONE_AT_A_TIME:
-        launch = _Launch(config, motor, uav_spec, vector, options)
+        launch = _Launch(config, motor, uav_spec, vector, options, brake)
         attached = launch.attached(x0)
         last = attached[-1]
         released = last.event is not None and any(s.kind is EventKind.RELEASE for s in last.event.specs)

@@ -39,6 +39,7 @@ from catapult.simulate.events import Direction, EventKind, EventSpec
 from catapult.simulate.integrators import JIT_OPTIONS, BlockCall, IntegratorSettings, PointCall, TimeScaledIntegrator
 from catapult.simulate.thrust import (
     LAUNCH_VECTOR,
+    BrakeSpec,
     ConstantAcceleration,
     MotorLaw,
     MotorProfile,
@@ -307,6 +308,7 @@ def _cart_expressions(
     t: ca.SX,
     x: ca.SX,
     launch_vector: ca.SX,
+    brake: BrakeSpec | None = None,
 ) -> _Expressions:
     """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
     ode, outputs = (load(name, compiled=False) for name in kind.body.value)
@@ -314,7 +316,7 @@ def _cart_expressions(
     attached = kind.body is Body.PAIR
     u_rest = ca.vertcat(uav_thrust(uav, t, launch_vector)) if attached else ca.SX(0, 1)
     dyn = affine_dynamics(ode, outputs, x, u_rest, p)
-    thrust = motor_thrust(kind.law, motor, t, launch_vector, dyn)
+    thrust = motor_thrust(kind.law, motor, t, launch_vector, dyn, brake)
     u = ca.vertcat(thrust, u_rest)
     xdot = dyn.xdot0 + thrust * dyn.xdot_f
     out = outputs.call({"x": x, "u": u, "p": p})
@@ -372,12 +374,13 @@ def _build(
     uav: TableSpec | None,
     release: ReleaseMode,
     settings: IntegratorSettings,
+    brake: BrakeSpec | None = None,
 ) -> SegmentModel:
     t, x, launch_vector = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), LAUNCH_VECTOR.casadi_sym(ca.SX)
     if kind.body is Body.UAV:
         expr = _uav_expressions(uav, t, x, launch_vector)
     else:
-        expr = _cart_expressions(kind, motor, uav, release, t, x, launch_vector)
+        expr = _cart_expressions(kind, motor, uav, release, t, x, launch_vector, brake)
     rhs = ca.cse(expr.rhs)
     g = ca.vertcat(*[e for _, e in expr.events])
     extras = [(n, e) for n, e in expr.channels if n in _MONITORED[kind.body.name]]
@@ -416,8 +419,8 @@ def _build(
         [ca.cse(ca.vertcat(rates, ca.jtimes(rates, x, rhs) + ca.jacobian(rates, t)))],
     )
     rhs_fun = ca.Function(f"{name}_rhs", [t, x, launch_vector], [rhs])
-    # Compiled with the integrator (one cached library per segment); a profile table is part of the
-    # expressions, so a table-driven segment stays on the virtual machine.
+    # Compiled with the integrator (one cached library per segment); a profile table or a braking schedule is
+    # part of the expressions, so a segment driven by one stays on the virtual machine.
     integrator = TimeScaledIntegrator(
         name,
         t,
@@ -432,7 +435,7 @@ def _build(
             channels,
             *(f.map(f"{f.name()}_block", "serial", settings.chunk_steps, [2], []) for f in (channels, derived_fun)),
         ),
-        compile=not isinstance(motor, TableSpec) and uav is None,
+        compile=not isinstance(motor, TableSpec) and uav is None and brake is None,
     )
     event_rates, rhs_fun, channels, channels_block, derived_block = integrator.companions
     return SegmentModel(
@@ -452,7 +455,8 @@ def _build(
 
 
 def segment_model(
-    kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode, settings: IntegratorSettings
+    kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode, settings: IntegratorSettings,
+    brake: BrakeSpec | None = None,
 ) -> SegmentModel:
     """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache.
 
@@ -468,10 +472,13 @@ def segment_model(
         When the UAV is released.
     settings : IntegratorSettings
         The integrator's settings.
+    brake : BrakeSpec, optional
+        The cart's braking schedule after the release (``CART_BRAKING``; ``launch.brake_force_N`` when None).
     """
     # The commanded acceleration is an entry of launch_vector, not part of the expression.
     shape = ConstantAcceleration() if isinstance(motor, ConstantAcceleration) else motor
     motor_key = shape if kind is SegmentKind.PAIR_POWERED else None
     uav_key = uav if kind.body is not Body.CART else None
     release_key = release if kind.body is Body.PAIR else ReleaseMode.END_OF_POWERED
-    return _build(kind, motor_key, uav_key, release_key, settings)
+    brake_key = brake if kind is SegmentKind.CART_BRAKING else None
+    return _build(kind, motor_key, uav_key, release_key, settings, brake_key)

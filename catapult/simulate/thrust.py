@@ -30,18 +30,21 @@ from catapult.contract.layout import Entry, Layout
 from catapult.contract.model import OUTPUTS
 from catapult.contract.schema import P
 from catapult.model.parameters import CatapultConfig, model_vector
-from catapult.model.profiles import CONSTANT_PROFILE, Axis, ProfileTable, Quantity, load_profile
+from catapult.model.profiles import CONSTANT_PROFILE, Axis, BrakeSchedule, ProfileTable, Quantity, load_profile
 from catapult.simulate.errors import InputRejected
 
 __all__ = [
     "LAUNCH_NAMES",
     "LAUNCH_VECTOR",
     "AffineDynamics",
+    "BrakeSpec",
     "ConstantAcceleration",
     "MotorLaw",
     "MotorProfile",
     "TableSpec",
     "affine_dynamics",
+    "brake_spec",
+    "held",
     "launch_index",
     "launch_vector",
     "motor_thrust",
@@ -147,6 +150,52 @@ class TableSpec:
 
 #: What drives the motor during the powered section.
 MotorProfile = ConstantAcceleration | TableSpec
+
+
+@dataclass(frozen=True)
+class BrakeSpec:
+    """A :class:`~catapult.model.profiles.BrakeSchedule` as a hashable value: the cart's braking force [N] held
+    from each position along the rails [m] to the next.
+
+    Attributes
+    ----------
+    position_m, brake_force_N : tuple of float
+        The schedule.
+    """
+
+    position_m: tuple[float, ...]
+    brake_force_N: tuple[float, ...]
+
+
+def brake_spec(schedule: BrakeSchedule | None) -> BrakeSpec | None:
+    """The hashable form of ``schedule`` (None for None).
+
+    Parameters
+    ----------
+    schedule : BrakeSchedule or None
+        The schedule.
+    """
+    if schedule is None:
+        return None
+    return BrakeSpec(tuple(float(x) for x in schedule.position_m), tuple(float(b) for b in schedule.brake_force_N))
+
+
+def held(knots: tuple[float, ...], values: tuple[float, ...], s: ca.SX) -> ca.SX:
+    """``values[i]`` from ``knots[i]`` to ``knots[i + 1]`` at ``s`` (zero-order hold; ``values[0]`` before the
+    first knot), the same function as :meth:`catapult.model.profiles.BrakeSchedule.__call__`.
+
+    Parameters
+    ----------
+    knots, values : tuple of float
+        The schedule, knots increasing.
+    s : casadi.SX
+        Where to read it.
+    """
+    out = ca.SX(values[0])
+    for k, v0, v1 in zip(knots[1:], values[:-1], values[1:], strict=True):
+        if v1 != v0:
+            out = out + (v1 - v0) * (s >= k)
+    return out
 
 
 def table_spec(table: ProfileTable) -> TableSpec:
@@ -274,8 +323,9 @@ class MotorLaw(Enum):
     COAST
         No thrust (the cart alone in the powered section after an early release).
     BRAKE
-        ``launch.brake_force_N`` opposing the forward motion (braking section, ``x_m >= track.powered_length_m``),
-        until the cart stops (an event that ends the run, so the force never has to change sign).
+        ``launch.brake_force_N``, or the profile's :class:`BrakeSpec` at the cart's position, opposing the forward
+        motion (braking section, ``x_m >= track.powered_length_m``), until the cart stops (an event that ends the
+        run, so the force never has to change sign).
     """
 
     PROFILE = "profile"
@@ -284,7 +334,8 @@ class MotorLaw(Enum):
 
 
 def motor_thrust(
-    law: MotorLaw, profile: MotorProfile | None, t: ca.SX, launch_vector: ca.SX, dyn: AffineDynamics
+    law: MotorLaw, profile: MotorProfile | None, t: ca.SX, launch_vector: ca.SX, dyn: AffineDynamics,
+    brake: BrakeSpec | None = None,
 ) -> ca.SX:
     """Motor thrust [N] along ``x_m`` in a segment, clipped to ``motor.max_force_N``.
 
@@ -298,13 +349,18 @@ def motor_thrust(
         Time [s] and launch vector.
     dyn : AffineDynamics
         The cart's dynamics split by the thrust (along-track acceleration, position and speed).
+    brake : BrakeSpec, optional
+        The braking schedule along the rails (used by ``MotorLaw.BRAKE`` only; ``launch.brake_force_N`` when
+        None).
     """
     limit = launch_vector[launch_index("motor.max_force_N")]
     if law is MotorLaw.COAST:
         return ca.SX(0)
     if law is MotorLaw.BRAKE:
         # Opposes the forward motion; the cart's run ends when it stops (speed 0), so no sign switch.
-        return -launch_vector[launch_index("launch.brake_force_N")]
+        if brake is None:
+            return -launch_vector[launch_index("launch.brake_force_N")]
+        return -held(brake.position_m, brake.brake_force_N, OUTPUTS["track"].unpack(dyn.track)["x_m"])
     if isinstance(profile, ConstantAcceleration):
         command = dyn.thrust_for(launch_vector[launch_index("launch.acceleration_mps2")])
     elif isinstance(profile, TableSpec):
