@@ -89,3 +89,21 @@ def test_the_release_speed_mismatch_is_simulated_minus_planned(default_optimum: 
     assert check.release_speed_mps == simulated
     assert check.release_speed_mismatch_mps == pytest.approx(simulated - result.release_speed_mps, abs=1e-15)
     assert abs(check.release_speed_mismatch_mps) < 1e-3
+
+
+def test_verify_brakes_the_cart_as_planned() -> None:
+    # The plan brakes the cart alone at about half the motor's braking limit, not at the configuration's
+    # launch.brake_force_N: re-simulated with the plan's own braking (the profile's schedule), the cart stops
+    # where the plan says and its gaps hold the plan's bound (Radau's discretisation error aside: 1e-5 m, a
+    # thousandth of the gap), where the configured force overshoots that bound by about 1 mm.
+    problem = LaunchProblem(min_gap_m=0.008)
+    result = LaunchOptimizer(problem, DirectCollocation(N=20)).solve()
+    schedule = result.profile_table().braking
+    assert schedule is not None
+    np.testing.assert_array_equal(schedule.brake_force_N, result.braking.brake_force_N[:-1])
+    check = result.verify()
+    cart = check.result.cart
+    assert check.outcome.value == "stopped"
+    assert float(cart["x_track_m"][-1]) == pytest.approx(result.stop_position_m, abs=5e-3)
+    assert float(cart.gaps.min()) >= 0.008 - 1e-5
+    assert float(np.max(np.abs(cart["thrust_N"] + schedule(cart["x_track_m"])))) < 1e-9
