@@ -96,8 +96,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             if args.no_compile:
                 os.environ["CATAPULT_COMPILE"] = "0"  # also for the worker processes this command starts
             return int(args.func(args))
-        except KeyboardInterrupt:
-            return _report(command, "interrupted", ExitCode.INTERRUPTED, json_reply)
+        except KeyboardInterrupt as exc:  # a command may say what it leaves behind (montecarlo: --resume)
+            return _report(command, str(exc) or "interrupted", ExitCode.INTERRUPTED, json_reply)
         except BrokenPipeError:
             return _pipe_closed()
         except Exception as exc:

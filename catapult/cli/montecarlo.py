@@ -95,10 +95,9 @@ def run(args: argparse.Namespace) -> int:
                                resume=args.resume, chunk_size=args.chunk_size,
                                progress=None if args.json else sys.stderr, figures=not args.no_figures,
                                parquet=args.parquet)
-        except KeyboardInterrupt:
-            print(f"catapult montecarlo: interrupted; the finished chunks are in {args.out / 'chunks'}: run the "
-                  "same command with --resume to complete the study", file=sys.stderr)
-            raise
+        except KeyboardInterrupt:  # one line on stderr: the command line reports the message of this one
+            raise KeyboardInterrupt(f"interrupted; the finished chunks are in {args.out / 'chunks'}: run the same "
+                                    "command with --resume to complete the study") from None
         stats = result.statistics
         reply = {"samples": len(result.rows), "computed": result.computed, "engine": result.engine,
                  "elapsed_s": result.elapsed_s, "failure": stats["failure"]["any"], "out": str(args.out)}

@@ -53,7 +53,7 @@ from catapult.contract.model import STATE
 from catapult.errors import CatapultError
 from catapult.model.parameters import ConfigError, config_from_dict, config_to_dict, with_values
 from catapult.model.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
-from catapult.studies.engine import SCHEDULER_ENV, dask_client
+from catapult.studies.engine import SCHEDULER_ENV, DeferredInterrupt, dask_client
 from catapult.studies.sampling import Sampling, unit_design
 from catapult.studies.uncertainty import Requirements, Study, UncertaintyError
 
@@ -165,7 +165,8 @@ def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], pro
 
 def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Sequence[int],
               values: Sequence[Sequence[float]], profile: ProfileTable | None = None,
-              requirements: Mapping[str, float] | None = None, integrator: str | None = None) -> list[dict[str, Any]]:
+              requirements: Mapping[str, float] | None = None, integrator: str | None = None,
+              after_each: Callable[[], None] | None = None) -> list[dict[str, Any]]:
     """Launch a contiguous chunk of samples (the unit of work of a task); never raises for a bad sample.
 
     Parameters
@@ -184,6 +185,9 @@ def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Se
         :meth:`Requirements.describe` of the study.
     integrator : str, optional
         The integrator (``cvodes`` by default).
+    after_each : callable, optional
+        Called after every sample; an exception it raises (the in-process study's deferred Ctrl-C,
+        :meth:`catapult.studies.engine.DeferredInterrupt.check`) abandons the chunk, whose rows are then lost.
 
     Returns
     -------
@@ -196,6 +200,8 @@ def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Se
         given = {name: float(v) for name, v in zip(fields, sample, strict=True)}
         rows.append({"sample": int(index), **given,
                      **_launch_row(config_data, given, profile, req, integrator)})
+        if after_each is not None:
+            after_each()
     return rows
 
 
@@ -470,8 +476,12 @@ def run_study(
     start = time.perf_counter()
     engine = "serial"
     if chunks and serial:
-        for chunk in chunks:
-            finished(run_chunk(*args(chunk)))
+        # Ctrl-C waits for the sample in progress (inside CasADi it would become an integrator failure), then
+        # abandons its chunk: only whole chunks reach the disk.
+        with DeferredInterrupt() as interrupt:
+            for chunk in chunks:
+                finished(run_chunk(*args(chunk), after_each=interrupt.check))
+        interrupt.check()  # one that came while the last chunk was written
     elif chunks:
         from distributed import as_completed
 
