@@ -207,3 +207,60 @@ def test_the_command_line_starts_without_scipy() -> None:
             "bad = sorted(m for m in sys.modules if m.split('.')[0] == 'scipy')\nassert not bad, bad[:5]\n")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert result.returncode == 0, result.stderr
+
+
+_STUDY_TOML = """[uncertainty]
+"launch.acceleration_mps2" = { distribution = "normal", sd = 1.0 }
+"uav.cg_x_m" = { distribution = "truncated_normal", sd = 0.005, lower = -0.01, upper = 0.01 }
+
+[requirements]
+min_release_speed_mps = 15.0
+"""
+
+
+def _montecarlo(tmp_path: Path, out: Path, *extra: str) -> list[str]:
+    study = tmp_path / "study.toml"
+    study.write_text(_STUDY_TOML)
+    return [sys.executable, "-m", "catapult.cli", "montecarlo", "--samples", "60", "--seed", "1", "--uncertainty",
+            str(study), "--chunk-size", "3", "--no-figures", "--out", str(out), *extra]
+
+
+def _ctrl_c_after_first_chunk(command: list[str], out: Path, delay_s: float) -> tuple[int, str]:
+    """Run ``command``, and once its first chunk is on disk send SIGINT to its whole process group after
+    ``delay_s``, as Ctrl-C in a terminal does (the workers of a local cluster get it too)."""
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not any((out / "chunks").glob("samples_*.json")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    time.sleep(delay_s)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    return proc.returncode, err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("workers", "delays"), [("1", (0.0, 0.03, 0.1)), ("2", (0.2,))])
+def test_ctrl_c_stops_a_study_at_whole_samples_and_resume_gives_the_same_table(tmp_path: Path, workers: str,
+                                                                               delays: tuple[float, ...]) -> None:
+    # Reference: the same study run without interruption. Before the fix, in-process (--workers 1) the
+    # KeyboardInterrupt raised inside CasADi became an integrator failure ("rhs failed: KeyboardInterrupt"
+    # and an input dump on stderr) and the study went on to exit 0 about 3 times in 4; with local workers
+    # each worker printed its own traceback.
+    reference = tmp_path / "reference"
+    done = subprocess.run(_montecarlo(tmp_path, reference, "--workers", "1"), capture_output=True, text=True,
+                          env={**os.environ, "MPLBACKEND": "Agg"}, check=False)
+    assert done.returncode == 0, done.stderr
+    for k, delay in enumerate(delays):
+        out = tmp_path / f"interrupted{k}"
+        code, err = _ctrl_c_after_first_chunk(_montecarlo(tmp_path, out, "--workers", workers), out, delay)
+        lines = [line for line in err.splitlines() if not line.startswith("montecarlo: ")]  # progress lines
+        assert code == ExitCode.INTERRUPTED, err
+        assert lines == [f"catapult montecarlo: interrupted; the finished chunks are in {out / 'chunks'}: run the "
+                         "same command with --resume to complete the study"], err
+        assert not (out / "samples.csv").exists()
+        resumed = subprocess.run(_montecarlo(tmp_path, out, "--workers", "1", "--resume"), capture_output=True,
+                                 text=True, env={**os.environ, "MPLBACKEND": "Agg"}, check=False)
+        assert resumed.returncode == 0, resumed.stderr
+        assert (out / "samples.csv").read_bytes() == (reference / "samples.csv").read_bytes()

@@ -307,3 +307,68 @@ def test_sobol_indices_of_a_one_input_output(tmp_path):
     with pytest.raises(StudyError, match="N x 4") as info:
         run_study(study, 30, 5, tmp_path / "b", sampling="saltelli", workers=1, progress=None, figures=False)
     assert info.value.field == "--samples"
+
+
+def _sigint_later(delay_s: float) -> subprocess.Popen:
+    """SIGINT to this process from another one after ``delay_s``: a real signal, which arrives whatever this
+    process is doing (inside a CasADi integrator, as a Ctrl-C does), unlike one sent from a thread here."""
+    return subprocess.Popen(["sh", "-c", f"sleep {delay_s}; kill -INT {os.getpid()}"])
+
+
+def _interrupted_then_resumed(study, reference, out: Path, delay_s: float) -> None:
+    """Interrupt a study after its first chunk, check that only whole chunks of the reference stay on disk,
+    resume it and check that the table is the uninterrupted one."""
+    killers = []
+
+    def first_chunk_written(rows):
+        if not killers:
+            killers.append(_sigint_later(delay_s))
+
+    with pytest.raises(KeyboardInterrupt):
+        try:
+            run_study(study, N_MIXED, 11, out, workers=1, chunk_size=3, progress=None, figures=False,
+                      on_chunk=first_chunk_written)
+        finally:
+            killers[0].wait()
+    assert killers[0].returncode == 0
+    assert not (out / "samples.csv").exists()  # stopped by the signal, not after the study was complete
+    expected = {r["sample"]: r for r in reference.rows}
+    for path in sorted((out / "chunks").glob("*.json")):
+        rows = json.loads(path.read_text())["rows"]
+        samples = [r["sample"] for r in rows]
+        assert samples == list(range(samples[0], samples[0] + 3)) and samples[0] % 3 == 0  # a whole chunk
+        assert rows == [expected[s] for s in samples]  # as launched without the interruption, bit for bit
+    result = run_study(study, N_MIXED, 11, out, workers=1, chunk_size=3, resume=True, progress=None,
+                       figures=False)
+    assert result.rows == reference.rows
+
+
+def test_ctrl_c_in_process_stops_at_a_whole_chunk_and_resume_gives_the_same_table(serial_mixed, tmp_path):
+    # The signal lands inside a launch most of the time (the launches are where the time goes); before the
+    # fix the KeyboardInterrupt raised there became an integrator failure and the study carried on.
+    reference, _ = serial_mixed
+    _interrupted_then_resumed(load_study(MIXED_STUDY), reference, tmp_path, 0.02)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay_s", [0.0, 0.01, 0.03, 0.06, 0.1])
+def test_ctrl_c_in_process_at_any_moment(serial_mixed, tmp_path, delay_s):
+    reference, _ = serial_mixed
+    _interrupted_then_resumed(load_study(MIXED_STUDY), reference, tmp_path, delay_s)
+
+
+def test_deferred_interrupt_waits_for_check_and_a_second_one_is_immediate():
+    from catapult.studies.engine import DeferredInterrupt
+
+    # signal.raise_signal runs the installed Python handler before it returns (a synchronous reference).
+    with DeferredInterrupt() as held:
+        signal.raise_signal(signal.SIGINT)
+        assert held.pending
+        with pytest.raises(KeyboardInterrupt):
+            held.check()
+        assert not held.pending
+        held.check()  # nothing pending: nothing raised
+        signal.raise_signal(signal.SIGINT)
+        with pytest.raises(KeyboardInterrupt):
+            signal.raise_signal(signal.SIGINT)  # the second one goes to the previous handler at once
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
