@@ -304,6 +304,8 @@ def test_sobol_indices_of_a_one_input_output(tmp_path):
         assert sobol[index]["launch.acceleration_mps2"] == pytest.approx(1.0, abs=0.1)
         assert abs(sobol[index]["launch.acceleration_mps2"] - 1.0) <= sobol[f"{index}_conf"]["launch.acceleration_mps2"]
         assert abs(sobol[index]["uav.cl0"]) < 1e-6
+        # Flagged when the interval S +- conf reaches zero: never for the index near 1, always for the one near 0.
+        assert sobol[f"{index}_unresolved"] == {"launch.acceleration_mps2": False, "uav.cl0": True}
     with pytest.raises(StudyError, match="N x 4") as info:
         run_study(study, 30, 5, tmp_path / "b", sampling="saltelli", workers=1, progress=None, figures=False)
     assert info.value.field == "--samples"
@@ -372,3 +374,46 @@ def test_deferred_interrupt_waits_for_check_and_a_second_one_is_immediate():
         with pytest.raises(KeyboardInterrupt):
             signal.raise_signal(signal.SIGINT)  # the second one goes to the previous handler at once
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_outputs_constant_to_round_off_get_no_sensitivities_nor_figures(tmp_path):
+    # A commanded constant acceleration releases at sqrt(2 a L) and peaks at a / g whatever the UAV's centre of
+    # mass and the cart's mass (the paper's section 8 launch): those outputs vary by integration noise only,
+    # while the minimum gap depends on both inputs. Before, the noise got rank correlations (rho = -0.5) and
+    # an empty histogram panel.
+    from catapult.studies.plots import distributions_figure
+
+    study = load_study({"uncertainty": {
+        "uav.cg_x_m": {"distribution": "truncated_normal", "sd": 0.005, "lower": -0.01, "upper": 0.01},
+        "cart.mass_kg": {"distribution": "uniform", "relative_half_width": 0.05}}})
+    result = run_study(study, 8, 1, tmp_path, sampling="lhs", workers=1, progress=None, figures=False)
+    stats_ = json.loads((tmp_path / "statistics.json").read_text())
+    for name in ("release_speed_mps", "peak_accel_g"):
+        entry = stats_["outputs"][name]
+        assert entry["constant"] and name in stats_["constant_outputs"] and name not in stats_["spearman"]
+        assert entry["sd"] <= entry["round_off_sd"] == pytest.approx(1e-8 * abs(entry["mean"]) + 1e-10)
+    assert not stats_["outputs"]["min_gap_m"]["constant"] and "min_gap_m" in stats_["spearman"]
+    assert stats_["round_off"] == {"rule": "sd <= rtol |mean| + atol", "rtol": 1e-8, "atol": 1e-10}
+    figure = distributions_figure(result.rows, stats_)
+    assert [ax.get_xlabel() for ax in figure.axes] == ["smallest gap over the run [mm]"] * 2
+
+
+def test_every_margin_of_the_summary_is_a_study_output_and_can_be_required(tmp_path):
+    # Reference: simulate_launch of the same sampled configuration, run directly; the summary's keys
+    # (SUMMARY_KEYS) but the contact record, overrun (both in outcome) and the integrator's name are columns.
+    from catapult.model.parameters import with_values
+    from catapult.simulate import simulate_launch
+    from catapult.simulate.result import SUMMARY_KEYS
+    from catapult.studies.statistics import NUMERIC_OUTPUTS
+
+    assert set(SUMMARY_KEYS) - {"contact", "overrun", "integrator"} <= set(OUTPUT_COLUMNS)
+    study = load_study({"uncertainty": {"cart.mass_kg": {"distribution": "uniform", "relative_half_width": 0.05}},
+                        "requirements": {"min_clearance_m": 1.0, "max_uav_peak_accel_g": 100.0}})
+    result = run_study(study, 2, 4, tmp_path, workers=1, progress=None, figures=False)
+    for row in result.rows:
+        direct = simulate_launch(with_values(study.config, {"cart.mass_kg": row["cart.mass_kg"]})).summary
+        for key in set(SUMMARY_KEYS) & set(NUMERIC_OUTPUTS):
+            assert row[key] == direct[key], key
+        assert 0.0 < row["min_clearance_m"] < 1.0
+        assert row["failures"].split(";") == ["min_clearance_m"]  # 1 m is never met, 100 g never exceeded
+    assert result.statistics["outputs"]["min_clearance_m"]["n"] == 2

@@ -2,7 +2,9 @@
 
 References: the distributions against scipy's own truncated normal and log-normal moments; the designs
 against their defining properties (one stratum per sample for Latin hypercube, per-index streams for
-random); the Wilson interval against the roots of its defining quadratic.
+random); the Wilson interval against the roots of its defining quadratic and against scipy's; the interval of a
+Saltelli design by its coverage over simulated designs and against a block bootstrap; the round-off rule and
+the Sobol' flags on outputs whose indices are known exactly.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from catapult.studies import (
     unit_design,
     wilson_interval,
 )
+from catapult.studies.statistics import block_wilson_interval, is_round_off, summarize
 from catapult.studies.uncertainty import parse_requirements, parse_uncertainty
 
 NOMINAL = CatapultConfig()
@@ -160,6 +163,95 @@ def test_wilson_interval_matches_its_quadratic(k, n):
     with pytest.raises(ValueError, match="k = 11, n = 10"):
         wilson_interval(11, 10)
     assert math.isclose(z, 1.959963984540054, rel_tol=1e-15)
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 12), (1, 12), (7, 40), (40, 40), (96, 384)])
+def test_block_interval_of_independent_rows_is_scipys_wilson_interval(k, n):
+    # Blocks of one row are independent samples: the interval must be the plain Wilson score interval,
+    # computed here by scipy (binomtest's proportion_ci, method "wilson", no continuity correction).
+    failed = np.zeros(n)
+    failed[:k] = 1.0
+    (lo, hi), n_eff = block_wilson_interval(failed, 1)
+    ref = stats.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+    assert n_eff == n
+    assert lo == pytest.approx(ref.low, abs=1e-12) and hi == pytest.approx(ref.high, abs=1e-12)
+
+
+def _saltelli_like(rng, blocks, d):
+    """Saltelli's rows from independent uniform base matrices A and B: per base point j the block
+    A_j, AB_1j, ..., AB_dj, B_j (AB_i is A with column i from B), as SALib orders them."""
+    a, b = rng.random((blocks, d)), rng.random((blocks, d))
+    rows = [a]
+    for i in range(d):
+        ab = a.copy()
+        ab[:, i] = b[:, i]
+        rows.append(ab)
+    rows.append(b)
+    return np.stack(rows, axis=1).reshape(blocks * (d + 2), d)
+
+
+def _failed_in(x):
+    # P(x0 + x1 > 1.2) for independent uniforms = (2 - 1.2)^2 / 2 = 0.32 (the triangle above the line).
+    return (x[:, 0] + x[:, 1] > 1.2).astype(float)
+
+
+def test_interval_of_a_saltelli_design_covers_the_probability_95_percent_of_the_time():
+    # 1000 simulated designs of 48 blocks of 5 rows (d = 3) with the known p = 0.32: the design's interval
+    # covers p in 95 % +- 2 % of them (binomial sd of the coverage 0.007, so about 3 sd); the rows taken as
+    # independent cover it far less often (about 82 %: the interval is 1.5 times too narrow).
+    rng = np.random.default_rng(2)
+    p, d, reps = 0.32, 3, 1000
+    covered = naive = 0
+    for _ in range(reps):
+        failed = _failed_in(_saltelli_like(rng, 48, d))
+        (lo, hi), _ = block_wilson_interval(failed, d + 2)
+        covered += lo <= p <= hi
+        lo, hi = wilson_interval(int(failed.sum()), failed.size)
+        naive += lo <= p <= hi
+    assert 0.93 <= covered / reps <= 0.97
+    assert naive / reps < 0.9
+
+
+def test_interval_of_a_saltelli_design_agrees_with_a_block_bootstrap():
+    # Reference: the percentile interval of 5000 bootstrap resamples of the 48 blocks (fixed seed). Both
+    # estimate the spread of the mean of 48 block proportions; they may differ by the skew a percentile
+    # interval keeps, well below 1/48 = 0.021 (one block's worth), the tolerance.
+    d = 3
+    failed = _failed_in(_saltelli_like(np.random.default_rng(7), 48, d))
+    blocks = failed.reshape(48, d + 2).mean(axis=1)
+    boot = np.random.default_rng(0).choice(blocks, size=(5000, blocks.size)).mean(axis=1)
+    ref = np.quantile(boot, [0.025, 0.975])
+    (lo, hi), n_eff = block_wilson_interval(failed, d + 2)
+    assert lo == pytest.approx(ref[0], abs=1.0 / 48) and hi == pytest.approx(ref[1], abs=1.0 / 48)
+    assert 48 <= n_eff < failed.size
+    with pytest.raises(ValueError, match="do not form blocks of 5"):
+        block_wilson_interval(failed[:-1], d + 2)
+
+
+def test_round_off_rule():
+    # The rule's two terms, each by itself at its boundary (rtol |mean| for a large mean, atol near 0).
+    assert is_round_off(1e-7, 10.0, 1e-8, 1e-10) and not is_round_off(1.1e-7 + 1e-10, 10.0, 1e-8, 1e-10)
+    assert is_round_off(1e-10, 0.0, 1e-8, 1e-10) and not is_round_off(2e-10, 0.0, 1e-8, 1e-10)
+
+
+def test_constant_outputs_get_no_sensitivities_and_unresolved_sobol_indices_are_flagged():
+    # Synthetic rows of a Saltelli design with d = 2: min_gap_m = x0 exactly, so S1 = ST = 1 for x0 and 0 for
+    # x1 (analytic); the release speed is 15 m/s plus noise of 1e-12 relative, below rtol = 1e-8.
+    d, blocks = 2, 64
+    x = unit_design(blocks * (d + 2), d, 3, "saltelli")
+    noise = np.random.default_rng(1).standard_normal(len(x))
+    rows = [{"status": "ok", "failures": "", "a": float(u[0]), "b": float(u[1]), "min_gap_m": float(u[0]),
+             "release_speed_mps": 15.0 * (1.0 + 1e-12 * e)} for u, e in zip(x, noise, strict=True)]
+    out = summarize(rows, ["a", "b"], sampling="saltelli", rtol=1e-8, atol=1e-10)
+    assert out["constant_outputs"] == ["release_speed_mps"]
+    assert out["outputs"]["release_speed_mps"]["constant"] and not out["outputs"]["min_gap_m"]["constant"]
+    assert "release_speed_mps" not in out["spearman"] and "release_speed_mps" not in out["sobol"]
+    sobol = out["sobol"]["min_gap_m"]
+    for index in ("S1", "ST"):
+        assert sobol[index]["a"] == pytest.approx(1.0, abs=sobol[f"{index}_conf"]["a"])
+        assert sobol[f"{index}_unresolved"] == {"a": False, "b": True}
+    assert out["failure"]["any"]["effective_samples"] == blocks  # no failures: one sample per block
+    assert out["spearman"]["min_gap_m"]["a"] == pytest.approx(1.0)
 
 
 def _correlated(rho, other="levitation.decay_length_m"):

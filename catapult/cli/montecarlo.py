@@ -110,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
             for mode, entry in stats["failure"].items():
                 if mode != "any":
                     print(f"  {mode:28s} {entry['count']} of {len(result.rows)}")
+            if stats["constant_outputs"]:
+                print("  constant to the launches' accuracy (no sensitivities):", ", ".join(stats["constant_outputs"]))
     if args.json:
         print(json.dumps(reply, allow_nan=False))
     return ExitCode.OK

@@ -69,8 +69,11 @@ __all__ = [
 ]
 
 #: Format tag of the study manifest ``DIR/study.json``.
-FORMAT = "catapult-montecarlo/1"
-#: Per-sample output columns, in order (after ``sample`` and the uncertain fields).
+FORMAT = "catapult-montecarlo/2"
+#: Per-sample output columns, in order (after ``sample`` and the uncertain fields): the outcome, then every
+#: scalar of the launch's summary (:data:`catapult.simulate.result.SUMMARY_KEYS`: each margin it reports, gaps,
+#: clearance, loads, can be a requirement) but the contact record and ``overrun`` (both told by ``outcome``)
+#: and the integrator's name.
 OUTPUT_COLUMNS: tuple[str, ...] = (
     "status",                # "ok" or the first failure mode
     "failures",              # every failure mode, ";"-separated ("" when none)
@@ -80,15 +83,20 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
     "uav_outcome",
     "release_speed_mps",
     "release_time_s",
+    "release_position_m",
     "min_gap_m",
     "min_gap_container",
     "min_gap_position_m",    # x_f of the cart when its smallest gap occurred [m]
     "min_gap_time_s",
+    "min_clearance_m",       # the UAV's underside above the cart's deck after the release, smallest [m]
     "peak_accel_g",
     "uav_peak_accel_g",
     "pitch_at_release_rad",
+    "uav_pitch_at_release_rad",
+    "uav_airspeed_at_release_mps",
     "uav_height_gain_1s_m",
     "cart_stop_position_m",
+    "cart_stop_time_s",
     "max_thrust_N",
     "thrust_saturated",
 )

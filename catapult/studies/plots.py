@@ -7,6 +7,11 @@
 - ``worst_inputs``: the minimum gap against each of the two inputs that drive it most, failing samples
   marked.
 
+An output constant to the launches' accuracy (``statistics["constant_outputs"]``,
+:func:`catapult.studies.statistics.is_round_off`) is left out of every figure: its histogram would be one bar
+of integration noise and its correlations meaningless. Without a varying minimum gap there is no
+``worst_inputs`` figure.
+
 Each is written as PNG and SVG (:func:`catapult.simulate.plots.save_figure`).
 """
 
@@ -30,7 +35,8 @@ def _values(rows: Sequence[Mapping[str, Any]], name: str, scale: float = 1.0) ->
 
 
 def distributions_figure(rows: Sequence[Mapping[str, Any]], statistics: Mapping[str, Any]) -> Figure:
-    """Histograms (top) and empirical CDFs (bottom) of the release speed and the minimum gap.
+    """Histograms (top) and empirical CDFs (bottom) of the release speed and the minimum gap, each one that
+    varies more than round-off (one column each).
 
     Parameters
     ----------
@@ -39,13 +45,17 @@ def distributions_figure(rows: Sequence[Mapping[str, Any]], statistics: Mapping[
     statistics : mapping
         :func:`catapult.studies.statistics.summarize` of the rows (for the requirements).
     """
-    fig = Figure(figsize=(10.0, 6.5), layout="constrained")
-    axes = fig.subplots(2, 2)
     requirements = statistics.get("requirements", {})
-    for col, (name, scale, label, limit) in enumerate((
-            ("release_speed_mps", 1.0, "release speed [m/s]", requirements.get("min_release_speed_mps")),
-            ("min_gap_m", 1e3, "smallest gap over the run [mm]",
-             None if requirements.get("min_gap_m") is None else requirements["min_gap_m"] * 1e3))):
+    constant = set(statistics.get("constant_outputs", ()))
+    panels = [(name, scale, label, limit) for name, scale, label, limit in (
+        ("release_speed_mps", 1.0, "release speed [m/s]", requirements.get("min_release_speed_mps")),
+        ("min_gap_m", 1e3, "smallest gap over the run [mm]",
+         None if requirements.get("min_gap_m") is None else requirements["min_gap_m"] * 1e3)) if name not in constant]
+    fig = Figure(figsize=(5.0 * max(1, len(panels)), 6.5), layout="constrained")
+    if not panels:
+        fig.text(0.5, 0.5, "release speed and minimum gap constant to the launches' accuracy", ha="center")
+    axes = fig.subplots(2, len(panels), squeeze=False) if panels else np.empty((2, 0))
+    for col, (name, scale, label, limit) in enumerate(panels):
         x = _values(rows, name, scale)
         x = np.sort(x[np.isfinite(x)])
         hist, cdf = axes[0, col], axes[1, col]
@@ -74,8 +84,9 @@ def tornado_figure(statistics: Mapping[str, Any]) -> Figure:
         :func:`catapult.studies.statistics.summarize` of the study.
     """
     rho = statistics["spearman"]
-    outputs = [("min_gap_m", "minimum gap"), ("release_speed_mps", "release speed"), ("failure", "failure")]
-    fields = list(rho["min_gap_m"])
+    outputs = [(o, label) for o, label in (("min_gap_m", "minimum gap"), ("release_speed_mps", "release speed"),
+                                           ("failure", "failure")) if o in rho]  # constant outputs have none
+    fields = list(rho["failure"])
     strength = {f: max(abs(rho[o][f] or 0.0) for o, _ in outputs) for f in fields}
     order = sorted(fields, key=lambda f: strength[f])
     fig = Figure(figsize=(9.0, 1.6 + 0.5 * len(fields)), layout="constrained")
@@ -83,7 +94,8 @@ def tornado_figure(statistics: Mapping[str, Any]) -> Figure:
     y = np.arange(len(order))
     height = 0.8 / len(outputs)
     for k, (name, label) in enumerate(outputs):
-        ax.barh(y + (k - 1) * height, [rho[name][f] or 0.0 for f in order], height=height, label=label)
+        ax.barh(y + (k - (len(outputs) - 1) / 2) * height, [rho[name][f] or 0.0 for f in order], height=height,
+                label=label)
     ax.set_yticks(y, order)
     ax.axvline(0.0, color="black", linewidth=0.8)
     ax.set_xlim(-1.0, 1.0)
@@ -140,5 +152,6 @@ def save_figures(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], stati
     written = save_figure(distributions_figure(rows, statistics), out / "distributions")
     if fields:
         written += save_figure(tornado_figure(statistics), out / "tornado")
-        written += save_figure(worst_inputs_figure(rows, statistics), out / "worst_inputs")
+        if "min_gap_m" in statistics["spearman"]:
+            written += save_figure(worst_inputs_figure(rows, statistics), out / "worst_inputs")
     return written

@@ -342,8 +342,14 @@ class Requirements:
         The UAV must be released at least this fast [m/s].
     min_gap_m : float or None
         Every container must keep at least this gap over the whole run [m].
+    min_clearance_m : float or None
+        The UAV's underside must stay at least this far above the cart's deck after the release [m]
+        (``min_clearance_m`` of the summary, :mod:`catapult.simulate.separation`).
     max_peak_accel_g : float or None
         The pair's peak acceleration must stay below this [g].
+    max_uav_peak_accel_g : float or None
+        The UAV's peak longitudinal acceleration while attached must stay below this [g] (compare
+        ``uav.max_longitudinal_accel_g``).
     max_abs_pitch_at_release_rad : float or None
         The cart's |pitch| at release must stay below this [rad].
     min_uav_height_gain_1s_m : float or None
@@ -352,7 +358,9 @@ class Requirements:
 
     min_release_speed_mps: float | None = None
     min_gap_m: float | None = None
+    min_clearance_m: float | None = None
     max_peak_accel_g: float | None = None
+    max_uav_peak_accel_g: float | None = None
     max_abs_pitch_at_release_rad: float | None = None
     min_uav_height_gain_1s_m: float | None = None
 
@@ -367,7 +375,9 @@ class Requirements:
         checks = (
             ("min_release_speed_mps", "release_speed_mps", lambda v, r: v >= r),
             ("min_gap_m", "min_gap_m", lambda v, r: v >= r),
+            ("min_clearance_m", "min_clearance_m", lambda v, r: v >= r),
             ("max_peak_accel_g", "peak_accel_g", lambda v, r: v <= r),
+            ("max_uav_peak_accel_g", "uav_peak_accel_g", lambda v, r: v <= r),
             ("max_abs_pitch_at_release_rad", "pitch_at_release_rad", lambda v, r: abs(v) <= r),
             ("min_uav_height_gain_1s_m", "uav_height_gain_1s_m", lambda v, r: v >= r),
         )
