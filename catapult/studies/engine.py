@@ -12,7 +12,8 @@ integrated sample and then carry on. :class:`DeferredInterrupt` keeps the except
 sets a flag, and the study takes it between two samples (:meth:`DeferredInterrupt.check`), discarding the
 chunk in progress. The workers of a local cluster ignore SIGINT (:func:`dask_setup`, run by each worker at
 its start): Ctrl-C in a terminal reaches the whole process group, and the driving process alone stops the
-study and closes the cluster.
+study and closes the cluster. A Ctrl-C while the cluster starts is taken once it runs; a worker still
+importing then (before :func:`dask_setup`) may print its own traceback, and the study still ends interrupted.
 """
 
 from __future__ import annotations
