@@ -15,7 +15,8 @@ How a study runs:
 2. The samples not yet on disk are cut into contiguous chunks of sample indices, one task each
    (:func:`run_chunk`: many launches per task, so that scheduling costs little). A chunk's rows are written
    atomically to ``DIR/chunks/`` as soon as it finishes; ``resume=True`` reads them back and computes only
-   the missing samples.
+   the missing samples. Ctrl-C in-process waits for the launch in progress, then drops its unfinished chunk
+   (:class:`catapult.studies.engine.DeferredInterrupt`), so only whole chunks are ever on disk.
 3. Engine: in-process for ``workers=1`` or tiny studies; a local ``dask.distributed`` cluster (one
    single-threaded worker process per core, BLAS limited to one thread) started and stopped here; or an
    existing scheduler (``scheduler="tcp://HOST:PORT"``, or ``CATAPULT_DASK_SCHEDULER``). A worker that dies
