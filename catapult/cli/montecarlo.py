@@ -115,10 +115,9 @@ def run(args: argparse.Namespace) -> int:
                                resume=args.resume, chunk_size=args.chunk_size,
                                progress=None if args.json else sys.stderr, figures=not args.no_figures,
                                parquet=args.parquet, prepare=prepare)
-        except KeyboardInterrupt:
-            print(f"catapult montecarlo: interrupted; the finished chunks are in {args.out / 'chunks'}: run the "
-                  "same command with --resume to complete the study", file=sys.stderr)
-            raise
+        except KeyboardInterrupt:  # one line on stderr: the command line reports the message of this one
+            raise KeyboardInterrupt(f"interrupted; the finished chunks are in {args.out / 'chunks'}: run the same "
+                                    "command with --resume to complete the study") from None
         owned |= {p.relative_to(out).as_posix() for p in result.written}
         write_marker(out, COMMAND, (f for f in owned if (out / f).is_file()), ["chunks"])
         stats = result.statistics
@@ -133,6 +132,8 @@ def run(args: argparse.Namespace) -> int:
             for mode, entry in stats["failure"].items():
                 if mode != "any":
                     print(f"  {mode:28s} {entry['count']} of {len(result.rows)}")
+            if stats["constant_outputs"]:
+                print("  constant to the launches' accuracy (no sensitivities):", ", ".join(stats["constant_outputs"]))
     if args.json:
         print(json.dumps(reply, allow_nan=False))
     return ExitCode.OK

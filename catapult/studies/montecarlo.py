@@ -15,7 +15,8 @@ How a study runs:
 2. The samples not yet on disk are cut into contiguous chunks of sample indices, one task each
    (:func:`run_chunk`: many launches per task, so that scheduling costs little). A chunk's rows are written
    atomically to ``DIR/chunks/`` as soon as it finishes; ``resume=True`` reads them back and computes only
-   the missing samples.
+   the missing samples. Ctrl-C in-process waits for the launch in progress, then drops its unfinished chunk
+   (:class:`catapult.studies.engine.DeferredInterrupt`), so only whole chunks are ever on disk.
 3. Engine: in-process for ``workers=1`` or tiny studies; a local ``dask.distributed`` cluster (one
    single-threaded worker process per core, BLAS limited to one thread) started and stopped here; or an
    existing scheduler (``scheduler="tcp://HOST:PORT"``, or ``CATAPULT_DASK_SCHEDULER``). A worker that dies
@@ -53,7 +54,7 @@ from catapult.contract.model import STATE
 from catapult.errors import CatapultError
 from catapult.model.parameters import ConfigError, config_from_dict, config_to_dict, with_values
 from catapult.model.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
-from catapult.studies.engine import SCHEDULER_ENV, check_scheduler, check_workers, dask_client
+from catapult.studies.engine import SCHEDULER_ENV, DeferredInterrupt, check_scheduler, check_workers, dask_client
 from catapult.studies.sampling import Sampling, unit_design
 from catapult.studies.uncertainty import Requirements, Study, UncertaintyError
 
@@ -70,8 +71,11 @@ __all__ = [
 ]
 
 #: Format tag of the study manifest ``DIR/study.json``.
-FORMAT = "catapult-montecarlo/1"
-#: Per-sample output columns, in order (after ``sample`` and the uncertain fields).
+FORMAT = "catapult-montecarlo/2"
+#: Per-sample output columns, in order (after ``sample`` and the uncertain fields): the outcome, then every
+#: scalar of the launch's summary (:data:`catapult.simulate.result.SUMMARY_KEYS`: each margin it reports, gaps,
+#: clearance, loads, can be a requirement) but the contact record and ``overrun`` (both told by ``outcome``)
+#: and the integrator's name.
 OUTPUT_COLUMNS: tuple[str, ...] = (
     "status",                # "ok" or the first failure mode
     "failures",              # every failure mode, ";"-separated ("" when none)
@@ -81,15 +85,20 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
     "uav_outcome",
     "release_speed_mps",
     "release_time_s",
+    "release_position_m",
     "min_gap_m",
     "min_gap_container",
     "min_gap_position_m",    # x_f of the cart when its smallest gap occurred [m]
     "min_gap_time_s",
+    "min_clearance_m",       # the UAV's underside above the cart's deck after the release, smallest [m]
     "peak_accel_g",
     "uav_peak_accel_g",
     "pitch_at_release_rad",
+    "uav_pitch_at_release_rad",
+    "uav_airspeed_at_release_mps",
     "uav_height_gain_1s_m",
     "cart_stop_position_m",
+    "cart_stop_time_s",
     "max_thrust_N",
     "thrust_saturated",
 )
@@ -169,7 +178,8 @@ def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], pro
 
 def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Sequence[int],
               values: Sequence[Sequence[float]], profile: ProfileTable | None = None,
-              requirements: Mapping[str, float] | None = None, integrator: str | None = None) -> list[dict[str, Any]]:
+              requirements: Mapping[str, float] | None = None, integrator: str | None = None,
+              after_each: Callable[[], None] | None = None) -> list[dict[str, Any]]:
     """Launch a contiguous chunk of samples (the unit of work of a task); never raises for a bad sample.
 
     Parameters
@@ -188,6 +198,9 @@ def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Se
         :meth:`Requirements.describe` of the study.
     integrator : str, optional
         The integrator (``cvodes`` by default).
+    after_each : callable, optional
+        Called after every sample; an exception it raises (the in-process study's deferred Ctrl-C,
+        :meth:`catapult.studies.engine.DeferredInterrupt.check`) abandons the chunk, whose rows are then lost.
 
     Returns
     -------
@@ -200,6 +213,8 @@ def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Se
         given = {name: float(v) for name, v in zip(fields, sample, strict=True)}
         rows.append({"sample": int(index), **given,
                      **_launch_row(config_data, given, profile, req, integrator)})
+        if after_each is not None:
+            after_each()
     return rows
 
 
@@ -500,8 +515,12 @@ def run_study(
     start = time.perf_counter()
     engine = "serial"
     if chunks and serial:
-        for chunk in chunks:
-            finished(run_chunk(*args(chunk)))
+        # Ctrl-C waits for the sample in progress (inside CasADi it would become an integrator failure), then
+        # abandons its chunk: only whole chunks reach the disk.
+        with DeferredInterrupt() as interrupt:
+            for chunk in chunks:
+                finished(run_chunk(*args(chunk), after_each=interrupt.check))
+        interrupt.check()  # one that came while the last chunk was written
     elif chunks:
         from distributed import as_completed
 
