@@ -228,6 +228,21 @@ def test_interval_of_a_saltelli_design_agrees_with_a_block_bootstrap():
         block_wilson_interval(failed[:-1], d + 2)
 
 
+def test_the_description_of_an_output_is_that_of_the_sample() -> None:
+    # Five launches' gaps: the standard library's statistics module gives the sample mean and the sample
+    # standard deviation (n - 1 in the denominator), and the mean's 95 % interval is mean +- 1.96 sd / sqrt(n).
+    import statistics as stdlib
+
+    gaps = [0.0101, 0.0097, 0.0104, 0.0099, 0.0092]
+    rows = [{"status": "ok", "failures": "", "a": float(k), "min_gap_m": g} for k, g in enumerate(gaps)]
+    out = summarize(rows, ["a"], rtol=1e-8, atol=1e-10)["outputs"]["min_gap_m"]
+    sd, mean = stdlib.stdev(gaps), stdlib.fmean(gaps)
+    assert out["n"] == 5 and out["sd"] == pytest.approx(sd, rel=1e-12) and out["mean"] == pytest.approx(mean)
+    assert out["mean_ci95"] == pytest.approx([mean - 1.959963984540054 * sd / 5**0.5,
+                                              mean + 1.959963984540054 * sd / 5**0.5], rel=1e-9)
+    assert out["quantiles"]["0.5"] == pytest.approx(stdlib.median(gaps))
+
+
 def test_round_off_rule():
     # The rule's two terms, each by itself at its boundary (rtol |mean| for a large mean, atol near 0).
     assert is_round_off(1e-7, 10.0, 1e-8, 1e-10) and not is_round_off(1.1e-7 + 1e-10, 10.0, 1e-8, 1e-10)
