@@ -272,3 +272,14 @@ def test_ctrl_c_stops_a_study_at_whole_samples_and_resume_gives_the_same_table(t
                                  text=True, env={**os.environ, "MPLBACKEND": "Agg"}, check=False)
         assert resumed.returncode == 0, resumed.stderr
         assert (out / "samples.csv").read_bytes() == (reference / "samples.csv").read_bytes()
+
+
+def test_gaps_and_clearances_read_in_millimetres_other_lengths_in_metres() -> None:
+    # What a person reads: 6.61718 mm, not 0.00661718 m; a release position stays in metres; JSON is untouched
+    # (format_value is the human output only).
+    from catapult.cli.terminal import format_value
+
+    assert format_value("min_gap_m", 0.00661718) == "6.61718 mm"
+    assert format_value("min_clearance_m", -0.0049) == "-4.9 mm"
+    assert format_value("release_position_m", 7.95) == "7.95 m"
+    assert format_value("release_speed_mps", 15.0) == "15 m/s"

@@ -45,6 +45,11 @@ _UNITS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: Lengths a person reads in millimetres: the gaps (about 10 mm) and the UAV's clearance (a few mm), whose
+#: metres would read 0.00661718.
+_MILLIMETRE_WORDS: tuple[str, ...] = ("gap", "clearance")
+
+
 def unit_of(key: str) -> str:
     """The unit a key's suffix names (``"m/s"`` for ``release_speed_mps``), or ``""``.
 
@@ -59,7 +64,8 @@ def unit_of(key: str) -> str:
 def format_value(key: str, value: object) -> str:
     """A value for a person: 6 significant digits and the unit of ``key``; ``yes``/``no``; ``-`` for none.
 
-    Angles in radians also show degrees. Lists are joined with commas, mappings shown as ``key=value``.
+    Angles in radians also show degrees; gaps and clearances (lengths whose key names one) are shown in mm.
+    Lists are joined with commas, mappings shown as ``key=value``.
 
     Parameters
     ----------
@@ -74,6 +80,8 @@ def format_value(key: str, value: object) -> str:
         return "yes" if value else "no"
     if isinstance(value, int | float):
         unit = unit_of(key)
+        if unit == "m" and any(word in key for word in _MILLIMETRE_WORDS):
+            return f"{value * 1e3:.6g} mm"
         text = f"{value:.6g}" + (f" {unit}" if unit else "")
         if unit == "rad":
             text += f" ({math.degrees(value):.4g} deg)"
