@@ -111,7 +111,9 @@ def test_the_study_folder_is_marked_and_resumed_but_a_users_file_in_it_is_refuse
     assert marker == {"command": "catapult montecarlo", "files": ["samples.csv", "statistics.json", "study.json"],
                       "folders": ["chunks"]}
     assert {p.name for p in out.iterdir()} == {MARKER, "chunks", *marker["files"]}
-    capsys.readouterr()
+    # What it says it wrote is what the folder holds (less the marker), no file left unsaid.
+    said = capsys.readouterr().out
+    assert "wrote study.json, samples.csv, statistics.json and chunks/ to" in said
     table = (out / "samples.csv").read_bytes()
     assert main(_montecarlo(study_file, out, "--resume")) == 0  # its own folder: resumed, nothing to launch
     assert (out / "samples.csv").read_bytes() == table

@@ -84,6 +84,16 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return parser
 
 
+def _written(paths: list[Path]) -> str:
+    """What a study wrote, for a person: its tables by name, its figures counted (each as PNG and SVG), and the
+    chunks folder."""
+    figures = {p.stem for p in paths if p.suffix in (".png", ".svg")}
+    names = [p.name for p in paths if p.suffix not in (".png", ".svg")]
+    if figures:
+        names.append(f"{len(figures)} figures (PNG and SVG)")
+    return ", ".join(names) + " and chunks/"
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``catapult montecarlo`` with parsed ``args``; returns the exit code.
 
@@ -128,7 +138,7 @@ def run(args: argparse.Namespace) -> int:
             lo, hi = anyf["wilson_ci95"]
             print(f"{len(result.rows)} samples ({result.computed} launched, {result.engine}, "
                   f"{result.elapsed_s:.1f} s); failure probability {anyf['probability']:.4g} "
-                  f"(95 % Wilson interval [{lo:.4g}, {hi:.4g}]); wrote {len(result.written)} files to {args.out}")
+                  f"(95 % Wilson interval [{lo:.4g}, {hi:.4g}]); wrote {_written(result.written)} to {args.out}")
             for mode, entry in stats["failure"].items():
                 if mode != "any":
                     print(f"  {mode:28s} {entry['count']} of {len(result.rows)}")

@@ -534,8 +534,8 @@ def run_study(
 
     rows = [done[i] for i in range(samples)]
     columns = ["sample", *fields, *OUTPUT_COLUMNS]
-    written = [out_dir / "samples.csv"]
-    write_text_atomic(written[0], _csv_text(rows, columns))
+    written = [manifest_path, out_dir / "samples.csv"]
+    write_text_atomic(written[-1], _csv_text(rows, columns))
     if parquet:
         written.append(out_dir / "samples.parquet")
         _write_parquet(written[-1], rows, columns)
