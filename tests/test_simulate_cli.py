@@ -128,7 +128,8 @@ def test_human_output_without_json(tmp_path: Path, capsys: pytest.CaptureFixture
     for line in captured.out.splitlines():
         key, _, value = line.partition(" ")
         if key.endswith(("_s", "_mps", "_m", "_g", "_rad", "_N")) and value.strip() != "-":
-            assert value.split()[1] in {"s", "m/s", "m", "g", "rad", "N"}, line
+            assert value.split()[1] in {"s", "m/s", "m", "g", "rad", "N", "mm"}, line
+            assert (value.split()[1] == "mm") == ("gap" in key or "clearance" in key), line
     assert "release_speed_mps            15.3362 m/s" in captured.out  # sqrt(2 * 8 m * 14.7 m/s^2) = 15.336 m/s
 
 
