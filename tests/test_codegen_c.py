@@ -322,6 +322,7 @@ def test_unused_parameters_are_voided_not_pragma_silenced(c_dir: Path) -> None:
     assert void_unused_parameters(model) == model
 
 
+@pytest.mark.slow  # a shared-library build of the writer's output
 def test_external_functions_match_in_memory(functions: list[ca.Function], shared_lib: Path) -> None:
     rng = np.random.default_rng(20240611)
     for f in functions:
@@ -341,6 +342,7 @@ def test_external_functions_match_in_memory(functions: list[ca.Function], shared
                 np.testing.assert_allclose(c_nz, e_nz, rtol=1e-12, atol=1e-12, err_msg=f"{f.name()}[{k}]")
 
 
+@pytest.mark.slow  # a make build of the library and the example
 def test_makefile_builds_static_library_and_example(make_dir: Path, tmp_path: Path) -> None:
     assert (make_dir / "libcatapult_model.a").is_file()
     assert (make_dir / "catapult_example").is_file()

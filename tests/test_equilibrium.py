@@ -88,6 +88,7 @@ def test_simulation_starts_from_the_rest_state() -> None:
 _INCLINATIONS = sorted({*np.round(np.arange(0.0, 20.0001, 0.25), 10), 1.0, 10.0, 10.25, 10.5, 13.0})
 
 
+@pytest.mark.slow  # an equilibrium per base attitude
 def test_equilibrium_is_found_for_every_inclination_and_bank() -> None:
     p_fn, ode = model_vector, load("cart_ode")
     worst = 0.0

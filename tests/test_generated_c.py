@@ -151,6 +151,7 @@ def test_makefile_builds_the_library_and_the_example(make_build: Path) -> None:
     assert not (C_DIR / "catapult_model.o").exists(), "something was built inside generated/c"
 
 
+@pytest.mark.slow  # two strict-flag builds of the generated C
 @pytest.mark.parametrize("source", ["catapult_model.c", "main.c"])
 def test_compiles_clean_under_strict_flags(source: str, c_copy: Path, tmp_path: Path) -> None:
     # -O0 here; the Makefile and build_shared_library compile at -O2 with the same warning flags, and some
@@ -167,6 +168,7 @@ def test_params_header_matches_the_parameter_layout(c_copy: Path) -> None:
     assert names == list(P_NAMES)
 
 
+@pytest.mark.slow  # 12 shared-library comparisons against the CasADi Functions, a compile first
 @pytest.mark.parametrize("name", generated_functions.FUNCTION_NAMES)
 def test_shared_library_equals_casadi_function(name: str, shared_lib: Path, p_default: np.ndarray) -> None:
     reference, compiled = generated_functions.load(name), load_external(name, shared_lib)
@@ -258,6 +260,7 @@ def state_over_inclined_rails(rng: np.random.Generator, p: np.ndarray) -> np.nda
     return np.concatenate([r_f, rest])
 
 
+@pytest.mark.slow  # the shared library's build (2-3 s), shared with the comparison above
 @pytest.mark.parametrize("name", ["cart_ode", "cart_outputs", "cart_alone_ode", "uav_ode", "release_state"])
 def test_shared_library_equals_casadi_on_an_inclined_base_with_offsets(name: str, shared_lib: Path,
                                                                         p_default: np.ndarray) -> None:

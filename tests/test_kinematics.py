@@ -88,6 +88,7 @@ def test_euler_rate_matrix_by_finite_differences() -> None:
         np.testing.assert_allclose(omega_fd, omega, rtol=0, atol=1e-7)
 
 
+@pytest.mark.slow  # SymPy simplification of the velocity maps
 def test_velocity_map_round_trip() -> None:
     # Exact identity: (5.4) and its inverse, body_velocity(position_rates(v)) == v, and the other way round.
     v = sp.Matrix(NU[:3])

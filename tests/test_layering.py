@@ -137,6 +137,7 @@ def test_module_imports_without_sympy(module: str, every_module_imported: dict) 
     assert module not in report["result"], f"{module} failed to import: {report['result'].get(module)}"
 
 
+@pytest.mark.slow  # a fresh interpreter loading and evaluating the model
 def test_functions_load_and_evaluate_without_sympy() -> None:
     report = run_without_sympy("""
         import numpy as np

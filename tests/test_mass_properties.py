@@ -151,6 +151,7 @@ def clouds(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray]:
     return masses, size * (base + jitter) + offset
 
 
+@pytest.mark.slow  # a property test over many point clouds
 @settings(max_examples=200, deadline=None)
 @given(clouds(), clouds())
 def test_addition_matches_point_mass_sum(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> None:

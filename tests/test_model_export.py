@@ -159,6 +159,7 @@ def test_generated_function_equals_in_memory(name: str, exported: Exported) -> N
 BODIES = {"cart_ode": model.cart_model, "cart_alone_ode": model.cart_alone_model, "uav_ode": model.uav_model}
 
 
+@pytest.mark.slow  # SymPy's lambdified model over many states
 @pytest.mark.parametrize("name", list(BODIES))
 def test_translator_keeps_the_sympy_model(name: str, exported: Exported) -> None:
     # What this checks is the SymPy -> CasADi translation (derivation.to_casadi) of the composed model, not

@@ -53,7 +53,7 @@ def _close(a, b, tol: float = 1e-12) -> float:
     pytest.param(DirectCollocation(N=5, degree=3), True, id="radau-braking"),
     pytest.param(DirectCollocation(N=4, degree=2, scheme=CollocationScheme.LEGENDRE), False, id="legendre",
                  marks=pytest.mark.slow),
-    pytest.param(MultipleShooting(N=4), False, id="multiple-shooting"),
+    pytest.param(MultipleShooting(N=4), False, id="multiple-shooting", marks=pytest.mark.slow),
     pytest.param(MultipleShooting(N=4, braking_intervals=3), True, id="multiple-shooting-braking",
                  marks=pytest.mark.slow),
 ])
@@ -80,6 +80,7 @@ def test_assembled_derivatives_equal_casadi_ad(transcription, braking: bool) -> 
     assert options["no_nlp_grad"] is True
 
 
+@pytest.mark.slow  # NLPs built and evaluated
 def test_objective_is_the_weighted_sum_of_its_terms() -> None:
     problem = LaunchProblem(braking_regularization=0.0, objective={"peak_acceleration": 1.0, "energy": 0.3,
                                                                    "jerk": 1e-3, "time": 0.2,
@@ -92,6 +93,7 @@ def test_objective_is_the_weighted_sum_of_its_terms() -> None:
     assert f == pytest.approx(expected, rel=1e-12, abs=1e-12)
 
 
+@pytest.mark.slow  # several NLPs built
 def test_stage_functions_do_not_depend_on_N_or_the_problem() -> None:
     a = LaunchNLP(LaunchProblem(target_speed_mps=14.0), DirectCollocation(N=3), compiled=False)
     b = LaunchNLP(LaunchProblem(target_speed_mps=19.0, min_gap_m=0.004), DirectCollocation(N=7), compiled=False)
@@ -116,6 +118,7 @@ def test_compiled_stage_libraries_equal_the_virtual_machine() -> None:
             _close(x, y)
 
 
+@pytest.mark.slow  # an NLP built and evaluated
 def test_constraint_rows_are_what_their_metadata_says() -> None:
     """``g`` itself, row by row, against quantities computed without the NLP's assembly: the gaps of the
     exported ``cart_outputs`` / ``cart_alone_outputs`` at every node state (the node rows, which the first

@@ -65,6 +65,7 @@ def test_defaults_and_parameter_vector() -> None:
     assert heavier.parameters()[P_NAMES.index("uav.mass_kg")] == 3.0  # the UAV mass is an NLP parameter
 
 
+@pytest.mark.slow  # an NLP built per transcription
 @pytest.mark.parametrize("transcription", [DirectCollocation(N=6, degree=3), DirectCollocation(N=5, degree=2),
                                            MultipleShooting(N=7)])
 @pytest.mark.parametrize("braking", [True, False])

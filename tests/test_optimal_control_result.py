@@ -123,6 +123,7 @@ def test_initial_without_braking_takes_any_empty_braking_arrays() -> None:
     np.testing.assert_array_equal(optimizer._start_from(empty), optimizer.nlp.pack(start))
 
 
+@pytest.mark.slow  # six solves
 def test_a_warm_start_is_time_scaled_only_towards_a_higher_target(optimizer: LaunchOptimizer, default,
                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
     # Going down, the optimum itself is the better start (measured: fewer iterations in every case; see

@@ -14,12 +14,13 @@ from catapult.optimal_control.sweep import INFEASIBLE_TARGET, OVER_BUDGET, SKIPP
 
 
 @pytest.fixture(scope="module")
-def result():
+def result():  # a five-point sweep at N = 20 (3-4 s): its tests run with the slow ones
     config = CatapultConfig()
     speeds = [12.0, 14.0, 16.0, 18.0, reachable_speed_bound(config) + 0.5]
     return sweep(config, target_speeds=speeds, powered_lengths=[config.track.powered_length_m], N=20)
 
 
+@pytest.mark.slow
 def test_peak_acceleration_rises_with_the_target(result) -> None:
     solved = [p for p in result.points if p.success]
     assert len(solved) == 4
@@ -31,6 +32,7 @@ def test_peak_acceleration_rises_with_the_target(result) -> None:
         assert p.peak_accel_mps2 >= p.target_speed_mps**2 / (2 * p.powered_length_m) * (1 - 1e-3)
 
 
+@pytest.mark.slow
 def test_sweep_reuses_the_nlp_with_warm_starts(result) -> None:
     solved = {p.target_speed_mps: p for p in result.points if p.success}
     # Only the lowest target starts cold.
@@ -44,6 +46,7 @@ def test_sweep_reuses_the_nlp_with_warm_starts(result) -> None:
     assert result.setup_time_s > 0 and result.solve_time_s == pytest.approx(sum(p.solve_time_s for p in result.points))
 
 
+@pytest.mark.slow
 def test_unreachable_target_is_recorded_not_raised(result) -> None:
     last = result.points[-1]
     assert last.status == INFEASIBLE_TARGET and not last.success and math.isnan(last.peak_accel_g)
@@ -95,6 +98,7 @@ def test_sweep_axes_are_only_the_ones_named() -> None:
     assert point.status == INFEASIBLE_TARGET and point.iterations == 0 and point.solve_time_s == 0.0
 
 
+@pytest.mark.slow
 def test_a_point_over_its_iteration_budget_stops_there() -> None:
     # With a budget of 2 iterations the warm start 4 m/s up cannot converge (the cold solve takes tens): it
     # stops at the budget, reported with its reason, and the higher target is skipped unsolved.

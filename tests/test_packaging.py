@@ -31,6 +31,10 @@ _NOT_SHIPPED = {".venv", ".git", "out", "build", "tests", "benchmarks", "noteboo
 #: Folders that the build itself or a C build leaves beside the sources.
 _IGNORE = shutil.ignore_patterns(*_NOT_SHIPPED, "*.egg-info", "*.o", "*.a", "*.so")
 
+#: Every case here builds the wheel and installs it into a fresh virtual environment (about 12 s once):
+#: run with the slow tests (make test-slow, CI).
+pytestmark = pytest.mark.slow
+
 
 def _run(args: list[str], cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:
     env = {k: v for k, v in os.environ.items() if k not in {"PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV"}}

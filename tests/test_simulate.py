@@ -114,6 +114,7 @@ def test_release_time_at_end_of_powered_section_is_analytic() -> None:
     assert abs(release.time_s - math.sqrt(2 * (length - x0) / a)) <= 1e-9
 
 
+@pytest.mark.slow  # launches to several release speeds
 def test_release_on_speed_is_analytic() -> None:
     # Reference: v = a t, so the release speed v_r is reached at t = v_r / a. Tolerances: 1e-9 s on the
     # time (event bracket plus integration error at rtol 1e-10) and 1e-8 relative on the speed.

@@ -236,6 +236,7 @@ def test_register_mounts_the_sub_command_on_any_parser() -> None:
     assert "--json" in simulate.format_help()
 
 
+@pytest.mark.slow  # a long UAV flight in a subprocess
 def test_a_uav_that_comes_down_is_reported_with_when_and_where(tmp_path: Path, capsys: pytest.CaptureFixture[str]
                                                                ) -> None:
     # Released at 12 m/s the default UAV's lift is far below its weight (tests/test_simulate_outcomes.py): with

@@ -144,6 +144,7 @@ def test_predicted_crossing_is_the_smallest_positive_root(a: float, b: float, g0
 # -- events of a launch --------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # launches with a counting integrator
 def test_default_launch_integrates_each_segment_in_one_call(monkeypatch) -> None:
     # The calls are sized on the predicted release and stop (exact for a constant acceleration and a constant
     # brake force) and on the flight time: one integrator call per segment (each call restarts the solver),
@@ -233,6 +234,7 @@ def test_early_release_coasts_then_brakes() -> None:
     assert abs(result.cart["v_track_mps"][-1]) <= 1e-6
 
 
+@pytest.mark.slow  # a launch with a weak brake
 def test_overrun_is_located_at_the_end_of_the_track() -> None:
     # Started at 25 m/s without thrust, the cart needs 25^2 / (2 * 62.5) = 5 m of braking after release,
     # more than the 4 m of track (the braking check estimates from rest, so it lets this start through).
@@ -247,6 +249,7 @@ def test_overrun_is_located_at_the_end_of_the_track() -> None:
     assert 0.0 <= overrun.position_m - end <= overrun.speed_mps * 1e-9 + 1e-12
 
 
+@pytest.mark.slow  # a long UAV flight
 def test_uav_flight_lasts_the_configured_time() -> None:
     result = simulate_launch(options=SimulationOptions(uav_flight_time_s=1.25))
     # The default UAV is released above its wing's stall-free flying speed and climbs (it does not reach the

@@ -232,6 +232,7 @@ def dask_cluster(request):
         cluster.close()
 
 
+@pytest.mark.slow  # starts and stops a Dask scheduler: 5 s
 def test_cli_study_on_an_existing_scheduler(serial_mixed, dask_cluster, tmp_path, capsys):
     _, reference_out = serial_mixed
     path = _toml(tmp_path / "u.toml", MIXED_STUDY)
