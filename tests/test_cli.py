@@ -113,6 +113,7 @@ def test_interrupted_derive_leaves_no_temporary_files(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_derive_reports_then_removes_leftover_temporaries(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                           capsys: pytest.CaptureFixture[str]) -> None:
     # Leftovers of an interrupted derive exist only in the checkout's generated/, written in place (any other

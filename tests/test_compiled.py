@@ -75,6 +75,7 @@ def random_physical_inputs(f: ca.Function, rng: np.random.Generator) -> list[np.
 
 
 # ------------------------------------------------------------------------------- the model functions
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 @pytest.mark.parametrize("name", functions.FUNCTION_NAMES)
 def test_compiled_model_equals_virtual_machine(name: str) -> None:
     """Reference: the SX Function of ``generated/NAME.casadi`` on CasADi's virtual machine; 1e-12 relative
@@ -92,6 +93,7 @@ def test_compiled_model_equals_virtual_machine(name: str) -> None:
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * scale)
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_compiled_derivatives_equal_casadi_jacobian(tmp_path: Path) -> None:
     """Reference: CasADi's Jacobian of the SX Function on the virtual machine, 1e-12 relative."""
     reference = functions.load("rigid_body_accel", compiled=False)

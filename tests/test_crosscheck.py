@@ -221,6 +221,7 @@ def test_solved_accelerations_satisfy_kane_exactly() -> None:
 # --------------------------------------------------------------------------------------------- S = 0
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_pole_at_centre_of_mass_gives_euler_equations() -> None:
     """With ``S = 0``: ``m (Vdot + Omega x V) = F`` and ``I Omega_dot + Omega x I Omega = L`` (exact)."""
     result = mechanics()
@@ -270,6 +271,7 @@ def test_newton_euler_nu_dot_solves_kane_symbolically() -> None:
         assert (lhs - sp.Poly(result.forcing[i], *GENS) * common).is_zero
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_newton_euler_nu_dot_matches_mechanics_numerically() -> None:
     """60 random physical bodies and states: Newton–Euler, Kane (numeric solve), Kane (symbolic LU solve)."""
     newton = lambdified("newton_euler")

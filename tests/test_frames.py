@@ -33,6 +33,7 @@ ROTATIONS = {
 }
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 @pytest.mark.parametrize("name", list(ROTATIONS))
 def test_rotation_is_orthonormal_with_unit_determinant(name: str) -> None:
     # Exact identity: R R^T = E and det R = 1 (a proper rotation).

@@ -266,6 +266,7 @@ def test_levitation_force_equals_numeric_law(angles: tuple[float, float, float])
         np.testing.assert_allclose(wrench[3:], np.cross(container_point(p, i), wrench[:3]), rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_levitation_damping_opposes_the_motion() -> None:
     p = params()
     w, v = 0.2, -0.1  # sinking and moving left

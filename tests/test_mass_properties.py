@@ -102,6 +102,7 @@ def test_shift_there_and_back(body: tuple[float, np.ndarray, np.ndarray], pole: 
     assert back.isclose(mp, rtol=RTOL * max(1.0, _scale(moved) / _scale(mp)))
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 @settings(max_examples=200, deadline=None)
 @given(bodies(), rotations())
 def test_rotation_is_a_change_of_axes(body: tuple[float, np.ndarray, np.ndarray], r: np.ndarray) -> None:

@@ -221,6 +221,7 @@ def test_derive_bundles_the_model() -> None:
 # ----------------------------------------------------------------------------------------- M^-1, nu_dot
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_mass_matrix_inverse_numerically() -> None:
     # M^-1 M = E at 100 random physical bodies to 1e-10, and M^-1 against numpy.linalg.inv (another method) to
     # 1e-10 relative; the bodies have cond(M) < ~1e4, so rounding stays ~1e-12.

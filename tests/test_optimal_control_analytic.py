@@ -40,6 +40,7 @@ def test_minimal_peak_acceleration_is_the_constant_profile(transcription: Transc
     assert ConstraintKind.PEAK_ACCEL in result.active_kinds
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 @pytest.mark.parametrize("transcription", [TranscriptionChoice.RADAU, _SHOOTING])
 def test_minimal_time_is_bang_bang(transcription: TranscriptionChoice) -> None:
     config = decoupled()

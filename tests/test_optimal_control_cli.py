@@ -146,6 +146,7 @@ def test_unusable_out_is_refused_before_solving(extra: list[str], tmp_path: Path
     assert err == f"catapult optimize: --out {target} is a file: expected a folder\n"
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd) -> None:
     bound = reachable_speed_bound()  # the analytic force/power bound of the default motor on 8 m
     code = main(["--sweep", f"target_speed=14:{bound + 5:.2f}:2,powered_length=8", "-N", "10", "--no-figures",
@@ -179,6 +180,7 @@ def test_json_without_out_writes_nothing(tmp_path: Path, monkeypatch: pytest.Mon
     assert reply["files"] == [] and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> None:
     # Progress of a long solve: IPOPT's iteration callback reports the iteration and objective (the first one
     # always, then at most once a second), before the final status line.
@@ -194,6 +196,7 @@ def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> 
     assert err.index("IPOPT iteration") < err.index("Solve_Succeeded after")
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:
     import re
 

@@ -165,6 +165,7 @@ def test_summary_has_the_documented_keys(optimizer: LaunchOptimizer, default) ->
 # -- path constraints between the nodes ------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 @pytest.mark.parametrize("choice", [TranscriptionChoice.RADAU, TranscriptionChoice.LEGENDRE,
                                     TranscriptionChoice.MULTIPLE_SHOOTING])
 def test_every_path_constraint_holds_at_the_interior_points(choice: TranscriptionChoice) -> None:

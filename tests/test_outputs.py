@@ -100,6 +100,7 @@ def _racing_writer(out: str, tag: str, barrier, replies) -> None:  # a process o
         replies.put((tag, repr(exc)))
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_two_processes_committing_the_same_folder_at_once_both_succeed(tmp_path: Path) -> None:
     # Two runs finishing together: both succeed and the folder holds one of them whole (its summary and its
     # data from the same run), with no staging folder left. Before the retry in the commit, one of the two

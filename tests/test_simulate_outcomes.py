@@ -12,6 +12,7 @@ from catapult.model.profiles import ProfileTable
 from catapult.simulate import EventKind, simulate_launch
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_uav_released_too_slow_comes_down_and_the_launch_fails() -> None:
     # Released at 12 m/s the default UAV's lift (C_L0 = 0.25, level mount) is about 7.6 N, far below its
     # 19.6 N weight (1/2 rho v^2 S C_L), so with neutral controls (pitch-hold gains zero) it must sink to the

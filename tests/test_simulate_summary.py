@@ -142,6 +142,7 @@ def test_the_smallest_gap_of_a_symmetric_launch_goes_to_the_first_tied_container
     assert result.summary["min_gap_m"] == pytest.approx(lowest.min(), abs=1e-12)
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_launches_from_two_threads_equal_the_same_launches_one_after_the_other() -> None:
     # Reference: the same launches run sequentially. The segments' integrators share one buffer each, so
     # simulate_launch holds a lock (a review found the summaries of concurrent launches wrong before; without

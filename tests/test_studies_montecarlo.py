@@ -57,6 +57,7 @@ def serial_mixed(tmp_path_factory):
                      figures=False), out
 
 
+@pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_failure_probability_of_a_normal_acceleration_matches_the_normal_cdf(tmp_path):
     n, length = 40, 8.0
     result = run_study(load_study(ACCEL_STUDY), n, 3, tmp_path, sampling="lhs", workers=1, progress=None,
