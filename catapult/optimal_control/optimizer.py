@@ -39,8 +39,10 @@ __all__ = ["DEFAULT_N", "LaunchOptimizer", "check_target", "make_solver", "make_
 DEFAULT_N = 50
 
 _HINTS = {
-    "Infeasible_Problem_Detected": "the constraints cannot all hold: relax the gap bounds, lower the target speed "
-                                   "or raise the motor limits",
+    "Infeasible_Problem_Detected": "the constraints cannot all hold at this target: relax the gap bounds or the "
+                                   "motor limits, or choose a target speed the launch can reach (too high for "
+                                   "the limits, or too low to release at: the UAV's own thrust already moves the "
+                                   "pair)",
     "Maximum_Iterations_Exceeded": "raise Solver.max_iterations, or start from a nearby solution",
     "Restoration_Failed": "the solver could not regain feasibility: the target may be out of reach of the "
                           "gap, hook or acceleration limits",
