@@ -22,14 +22,16 @@ Quick start::
 
 Before solving, :func:`reachable_speed_bound` rejects a target no motor can reach (:class:`InfeasibleTarget`);
 a solver that gives up raises :class:`SolverFailed` with its status and last iterate. :func:`sweep` re-solves
-one NLP with warm starts over target speeds and track lengths. Nothing here imports SymPy.
+one NLP with warm starts over target speeds and track lengths. :meth:`LaunchOptimizer.solve_verified` re-solves
+until every path bound holds in simulation within :data:`VERIFIED_TOLERANCE` (:class:`VerifiedLaunch`).
+Nothing here imports SymPy.
 """
 
 from catapult.model.point_mass import distance_to_reach, reachable_speed_bound
 from catapult.optimal_control.errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
 from catapult.optimal_control.layouts import PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
-from catapult.optimal_control.optimizer import DEFAULT_N, LaunchOptimizer, optimize
+from catapult.optimal_control.optimizer import DEFAULT_MAX_ROUNDS, DEFAULT_N, LaunchOptimizer, optimize
 from catapult.optimal_control.problem import (
     DEFAULT_MAX_GAP_M,
     DEFAULT_MIN_GAP_M,
@@ -41,13 +43,17 @@ from catapult.optimal_control.problem import (
     ReleasePosition,
 )
 from catapult.optimal_control.result import (
+    VERIFIED_TOLERANCE,
     ActiveConstraint,
     BoundSide,
     BrakingProfile,
     LaunchProfile,
     OptimalLaunch,
     PathCheck,
+    RefinementAction,
+    RefinementRound,
     Verification,
+    VerifiedLaunch,
 )
 from catapult.optimal_control.solver import HessianApproximation, Solver, SolverChoice, SolverStats
 from catapult.optimal_control.sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
@@ -61,10 +67,12 @@ from catapult.optimal_control.transcription import (
 
 __all__ = [
     "DEFAULT_MAX_GAP_M",
+    "DEFAULT_MAX_ROUNDS",
     "DEFAULT_MIN_GAP_M",
     "DEFAULT_N",
     "DEFAULT_OBJECTIVE",
     "OBJECTIVE_UNITS",
+    "VERIFIED_TOLERANCE",
     "ActiveConstraint",
     "BoundSide",
     "BrakingProfile",
@@ -85,6 +93,8 @@ __all__ = [
     "PathCheck",
     "PhaseName",
     "ProblemError",
+    "RefinementAction",
+    "RefinementRound",
     "ReleasePosition",
     "Solver",
     "SolverChoice",
@@ -95,6 +105,7 @@ __all__ = [
     "TranscriptionChoice",
     "Unpacked",
     "Verification",
+    "VerifiedLaunch",
     "distance_to_reach",
     "optimize",
     "parse_sweep_spec",

@@ -5,12 +5,16 @@ transcription (:class:`~.nlp.LaunchNLP` built from it) and the :class:`~.solver.
 solve the target is checked against :func:`catapult.model.point_mass.reachable_speed_bound`
 (:class:`~.errors.InfeasibleTarget` at once, with both numbers); a solver that does not converge raises
 :class:`~.errors.SolverFailed` with its status and the last iterate. :func:`optimize` is the one-call front.
+:meth:`LaunchOptimizer.solve_verified` solves, simulates the optimum and re-solves until every path bound holds
+in simulation (tightening the violated gap bounds, or refining the mesh).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
@@ -21,9 +25,20 @@ from catapult.model.parameters import CatapultConfig
 from catapult.model.point_mass import reachable_speed_bound
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
 from catapult.optimal_control.guess import initial_guess
+from catapult.optimal_control.layouts import PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
-from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
-from catapult.optimal_control.result import ACTIVE_TOLERANCE, OptimalLaunch, build_result, raw_solution
+from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, ConstraintKind, LaunchProblem, Objective
+from catapult.optimal_control.result import (
+    ACTIVE_TOLERANCE,
+    VERIFIED_TOLERANCE,
+    BoundSide,
+    OptimalLaunch,
+    RefinementAction,
+    RefinementRound,
+    VerifiedLaunch,
+    build_result,
+    raw_solution,
+)
 from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats
 from catapult.optimal_control.transcription import (
     DirectCollocation,
@@ -32,11 +47,21 @@ from catapult.optimal_control.transcription import (
     TranscriptionChoice,
 )
 
-__all__ = ["DEFAULT_N", "LaunchOptimizer", "check_target", "make_solver", "make_transcription", "optimize",
-           "shared_optimizer"]
+__all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_target", "make_solver",
+           "make_transcription", "optimize", "shared_optimizer"]
 
 #: Powered intervals of :func:`optimize` when neither ``N`` nor a transcription is given.
 DEFAULT_N = 50
+
+#: Re-solves :meth:`LaunchOptimizer.solve_verified` makes at most by default: a tightening is one cheap warm
+#: re-solve, a refinement doubles N (16x the intervals after four), so a few rounds either converge or show
+#: that the mesh is far too coarse.
+DEFAULT_MAX_ROUNDS = 4
+#: A violated gap bound is moved inward by the simulated excess times ``1 + TIGHTENING_MARGIN`` [-]: the tenth
+#: more covers the change of the discretisation error itself when the optimum moves with the bound.
+TIGHTENING_MARGIN = 0.1
+#: The problem's own bound each side of a violated gap check tightens (a field of :class:`LaunchProblem`).
+_GAP_FIELDS = {BoundSide.LOWER: "min_gap_m", BoundSide.UPPER: "max_gap_m"}
 
 _HINTS = {
     "Infeasible_Problem_Detected": "the constraints cannot all hold at this target: relax the gap bounds or the "
@@ -215,6 +240,99 @@ class LaunchOptimizer:
             raise SolverFailed(stats.return_status, result, _HINTS.get(stats.return_status, ""))
         return result
 
+    def solve_verified(self, problem: LaunchProblem | None = None, *, tolerance: float = VERIFIED_TOLERANCE,
+                       max_rounds: int = DEFAULT_MAX_ROUNDS, integrator: Any = None,
+                       on_round: Callable[[RefinementRound], None] | None = None) -> VerifiedLaunch:
+        """Solve ``problem``, simulate the optimum, and re-solve until every path bound holds in simulation.
+
+        The optimum holds its path bounds at the transcription's points only; between them the discretisation
+        error can take the simulated plan beyond a bound (:meth:`~.result.OptimalLaunch.verify`). Each round
+        takes the violations beyond ``tolerance`` (:meth:`~.result.Verification.violations`, always against the
+        declared bounds) and
+
+        * **tightens** every violated gap bound (``min_gap_m``, ``max_gap_m``, either phase) by its simulated
+          excess times ``1 + TIGHTENING_MARGIN`` and re-solves this optimizer's NLP, warm-started from the
+          previous optimum. This comes first because it is cheap: the bounds are bounds of the same NLP, so
+          the solver instance is reused and a warm re-solve takes a few iterations; it is exact for a smooth
+          discretisation error that stays the same when the optimum moves with the bound, and conservative
+          (the simulated gap lands inside the declared bound) when the error shrinks as it moves. Only the gap
+          bounds are tightened: they are the problem's own numbers and do not enter the simulation, while the
+          motor's and the UAV's limits are the catapult's configuration, which the plan is simulated with;
+        * otherwise (the UAV acceleration, hook force, power, thrust or the reported peak acceleration beyond
+          its bound, none of them a bound of the problem to move) **refines** the mesh: doubles ``N`` and the
+          braking intervals, a new NLP and solver started from the previous optimum resampled onto it. The
+          tightenings made so far are kept: made for the coarser mesh's larger error, they keep the bound
+          with a margin on the finer one.
+
+        It stops when every bound holds or after ``max_rounds`` re-solves; the result says which
+        (:attr:`~.result.VerifiedLaunch.verified`).
+
+        A method of the optimizer rather than an option of :func:`optimize`: the tightening rounds re-solve this
+        optimizer's NLP with its solver, and what comes back (the rounds, the final verification) is not an
+        :class:`OptimalLaunch`.
+
+        Parameters
+        ----------
+        problem : LaunchProblem, optional
+            The declared problem (the one the NLP was built for by default).
+        tolerance : float
+            Relative tolerance of a verified bound [-] (:data:`~.result.VERIFIED_TOLERANCE`, 0.05 %).
+        max_rounds : int
+            Re-solves at most (>= 0; 0 only verifies).
+        integrator : IntegratorKind or str, optional
+            The simulation's integrator (``cvodes`` by default).
+        on_round : callable, optional
+            Called with each :class:`~.result.RefinementRound` as it completes (progress).
+
+        Raises
+        ------
+        ProblemError
+            A bad ``tolerance`` or ``max_rounds`` (naming it), or a tightening that leaves no gap between the
+            bounds.
+        InfeasibleTarget, SolverFailed
+            As :meth:`solve`, for any of the solves.
+        """
+        if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 0:
+            raise ProblemError(f"max_rounds = {max_rounds!r}: expected an integer >= 0", field="max_rounds")
+        declared = self.problem if problem is None else problem
+        result = self.solve(declared)
+        check = result.verify(integrator, against=declared)
+        violated = check.violations(tolerance)  # checks the tolerance before any re-solve
+        first, rounds, optimizer, current = check, [], self, declared
+        while violated and len(rounds) < max_rounds:
+            gaps = [c for c in violated if c.kind is ConstraintKind.GAP]
+            changes: dict[str, tuple[float, float]] = {}
+            if gaps:
+                action = RefinementAction.TIGHTEN
+                for c in gaps:  # both phases may violate one bound: the larger excess decides
+                    name = _GAP_FIELDS[c.side]
+                    old = getattr(current, name)
+                    step = c.excess * (1.0 + TIGHTENING_MARGIN) * (1.0 if c.side is BoundSide.LOWER else -1.0)
+                    if name not in changes or abs(step) > abs(changes[name][1] - old):
+                        changes[name] = (old, old + step)
+                try:
+                    current = current.replace(**{name: new for name, (_, new) in changes.items()})
+                except ProblemError as exc:
+                    raise ProblemError(f"tightening the violated gap bounds ({', '.join(c.describe() for c in gaps)}"
+                                       f") leaves no admissible gap: {exc}", field=exc.field) from None
+                result = optimizer.solve(current, warm_start=result)
+            else:
+                action = RefinementAction.REFINE
+                old_t = optimizer.transcription
+                finer = dataclasses.replace(old_t, N=2 * old_t.N, braking_intervals=2 * old_t.braking_intervals)
+                changes = {"N": (old_t.N, finer.N),
+                           "braking_intervals": (old_t.braking_intervals, finer.braking_intervals)}
+                coarse = optimizer.nlp
+                optimizer = LaunchOptimizer(current, finer, optimizer.solver)
+                start = _resampled(coarse.unpack(result.raw.w), optimizer.nlp, coarse)
+                result = optimizer.solve(current, initial=start)
+            check = result.verify(integrator, against=declared)
+            rounds.append(RefinementRound(len(rounds) + 1, violated, action, changes, result, check))
+            if on_round is not None:
+                on_round(rounds[-1])
+            violated = check.violations(tolerance)
+        return VerifiedLaunch(declared, result, check, first, tuple(rounds), float(tolerance))
+
     def _start_from(self, initial: Unpacked) -> np.ndarray:
         """The scaled decision vector of ``initial``, each field checked against this NLP's.
 
@@ -268,6 +386,45 @@ class LaunchOptimizer:
                         "too (the collocation states at LaunchNLP.helper_times of each interval)",
                         field=f"initial.{helpers}")
         return self.nlp.pack(Unpacked(**{**vars(initial), **arrays, **scalars}))
+
+
+def _resampled(u: Unpacked, new: LaunchNLP, old: LaunchNLP) -> Unpacked:
+    """The trajectories ``u`` of the NLP ``old`` resampled onto the mesh of ``new`` (a start for a refined mesh).
+
+    The states are interpolated linearly in normalised time through the nodes and helper states of each phase
+    (exact for the thrust, linear within an interval), so a node shared with the last collocation state of its
+    interval gets the same value twice; the thrust rate and the braking force (constant on each interval) are
+    the old interval's at each new interval's midpoint; the durations and the peak are kept.
+    """
+
+    def states(nodes: np.ndarray, helpers: np.ndarray, phase: PhaseName, n_new: int) -> tuple[np.ndarray, np.ndarray]:
+        n = nodes.shape[0] - 1
+        tau_old = np.asarray(old.helper_times(phase), dtype=float)
+        tau_new = np.asarray(new.helper_times(phase), dtype=float)
+        times = np.concatenate([np.arange(n + 1) / n, ((np.arange(n)[:, None] + tau_old[None, :]) / n).ravel()])
+        values = np.vstack([nodes, helpers.reshape(-1, nodes.shape[1])])
+        order = np.argsort(times, kind="stable")
+        times, values = times[order], values[order]
+
+        def at(t: np.ndarray) -> np.ndarray:
+            return np.column_stack([np.interp(t, times, values[:, j]) for j in range(values.shape[1])])
+
+        new_helpers = ((np.arange(n_new)[:, None] + tau_new[None, :]) / n_new).ravel()
+        return at(np.arange(n_new + 1) / n_new), at(new_helpers).reshape(n_new, tau_new.size, nodes.shape[1])
+
+    def piecewise(values: np.ndarray, n_new: int) -> np.ndarray:
+        middle = (np.arange(n_new) + 0.5) / n_new
+        return values[np.minimum((middle * values.size).astype(int), values.size - 1)]
+
+    powered_z, powered_helpers = states(u.powered_z, u.powered_helpers, PhaseName.POWERED, new.N)
+    braking = {}
+    if new.braking:
+        braking_z, braking_helpers = states(u.braking_z, u.braking_helpers, PhaseName.BRAKING, new.Nb)
+        braking = {"braking_z": braking_z, "braking_helpers": braking_helpers,
+                   "brake_force": piecewise(u.brake_force, new.Nb),
+                   "braking_t": np.linspace(0.0, u.braking_duration_s, new.Nb + 1)}
+    return dataclasses.replace(u, powered_t=np.linspace(0.0, u.duration_s, new.N + 1), powered_z=powered_z,
+                               thrust_rate=piecewise(u.thrust_rate, new.N), powered_helpers=powered_helpers, **braking)
 
 
 def optimize(config: CatapultConfig | None = None, *, target_speed: float | None = None,

@@ -5,8 +5,11 @@ the powered phase, :class:`BrakingProfile` for the cart alone), the constraints 
 (:class:`ActiveConstraint`, within a tolerance on the scaled rows), the objective and its terms, the
 :class:`~.solver.SolverStats` and the raw primal-dual solution for warm starts. The thrust profile exports as
 a ``catapult-profile/1`` table (thrust against time, exactly the piecewise-linear thrust of the solution, which
-``catapult simulate --profile`` reads) and :meth:`OptimalLaunch.verify` simulates it with the variable-step
-integrator of :mod:`catapult.simulate`.
+``catapult simulate --profile`` reads) and :meth:`OptimalLaunch.verify` simulates it, braking as planned, with
+the variable-step integrator of :mod:`catapult.simulate`: the :class:`Verification` holds the worst simulated
+value of every path bound of both phases (:class:`PathCheck`) and :meth:`Verification.violations` those beyond
+their bound by more than :data:`VERIFIED_TOLERANCE`. :class:`VerifiedLaunch` is the outcome of
+:meth:`~.optimizer.LaunchOptimizer.solve_verified`, which re-solves until they hold (:class:`RefinementRound`).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import numpy as np
 from catapult.contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2
 from catapult.model.parameters import ReleaseMode, with_values
 from catapult.model.profiles import Axis, BrakeSchedule, ProfileTable, Quantity
+from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.layouts import POWERED_Z, PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
 from catapult.optimal_control.problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
@@ -31,13 +35,22 @@ from catapult.optimal_control.solver import SolverStats
 from catapult.simulate.options import IntegratorKind
 from catapult.simulate.result import LaunchOutcome
 
-__all__ = ["ActiveConstraint", "BoundSide", "BrakingProfile", "LaunchProfile", "OptimalLaunch", "PathCheck",
-           "RawSolution", "Verification", "build_result"]
+__all__ = ["VERIFIED_TOLERANCE", "ActiveConstraint", "BoundSide", "BrakingProfile", "LaunchProfile", "OptimalLaunch",
+           "PathCheck", "RawSolution", "RefinementAction", "RefinementRound", "Verification", "VerifiedLaunch",
+           "build_result"]
 
 #: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
 #: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
 ACTIVE_TOLERANCE = 1e-4
 _SKIPPED = (ConstraintKind.DYNAMICS, ConstraintKind.COLLOCATION)
+
+#: Relative tolerance of a verified bound [-]: a path bound holds in simulation when the simulated value is beyond
+#: it by at most 0.05 % of the bound. The reference (CVODES, rtol 1e-8, sampled every 1 ms) is orders of magnitude
+#: more accurate than that, so what exceeds it is the transcription's discretisation error between its points: on
+#: the default mesh (Radau, N = 50) every path constraint of the default problem and of an active 8 mm gap bound
+#: stays within it (tests/test_optimal_control_result.py), while a coarse mesh's error (N = 20: 0.9 % on the gap)
+#: shows beyond it.
+VERIFIED_TOLERANCE = 5e-4
 
 
 class BoundSide(StrEnum):
@@ -184,9 +197,20 @@ class RawSolution:
     g: np.ndarray
 
 
+#: Unit of the value and bound of each path check, and how :meth:`PathCheck.describe` shows it (unit, factor).
+_CHECK_UNITS: dict[ConstraintKind, tuple[str, str, float]] = {
+    ConstraintKind.GAP: ("m", "mm", 1e3),
+    ConstraintKind.UAV_ACCEL: ("m/s^2", "m/s^2", 1.0),
+    ConstraintKind.HOOK_FORCE: ("N", "N", 1.0),
+    ConstraintKind.POWER: ("W", "W", 1.0),
+    ConstraintKind.MAX_FORCE: ("N", "N", 1.0),
+    ConstraintKind.PEAK_ACCEL: ("m/s^2", "m/s^2", 1.0),
+}
+
+
 @dataclass(frozen=True)
 class PathCheck:
-    """The worst simulated value of one path constraint of the powered phase against its bound.
+    """The worst simulated value of one bound of a path constraint in one phase.
 
     Attributes
     ----------
@@ -204,6 +228,9 @@ class PathCheck:
         How far the value is beyond the bound (negative: inside, by that margin).
     relative : float
         ``excess / |bound|`` [-].
+    phase : PhaseName
+        The phase whose samples were checked (``powered``: the attached pair up to the release; ``braking``: the
+        cart alone after it).
     """
 
     kind: ConstraintKind
@@ -213,6 +240,29 @@ class PathCheck:
     time_s: float
     excess: float
     relative: float
+    phase: PhaseName = PhaseName.POWERED
+
+    @property
+    def unit(self) -> str:
+        """The unit of :attr:`value` and :attr:`bound` (SI)."""
+        return _CHECK_UNITS[self.kind][0]
+
+    def describe(self) -> str:
+        """One line: the kind, the simulated value with its unit, the bound, when and in which phase, and how far
+        beyond (or inside) it in % of the bound (gaps in mm)."""
+        _, unit, factor = _CHECK_UNITS[self.kind]
+        where = "below its lower" if self.side is BoundSide.LOWER else "above its upper"
+        if self.excess <= 0:
+            where = "within its lower" if self.side is BoundSide.LOWER else "within its upper"
+        beyond = "beyond" if self.excess > 0 else "inside"
+        return (f"{self.kind.value} {self.value * factor:.6g} {unit} {where} bound {self.bound * factor:.6g} {unit} "
+                f"at t = {self.time_s:.4g} s ({self.phase.value} phase): {abs(self.relative) * 100:.3g} % {beyond}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The check as plain values (the ``violations`` of ``catapult optimize --json``)."""
+        return {"kind": self.kind.value, "phase": self.phase.value, "side": self.side.value, "value": self.value,
+                "bound": self.bound, "unit": self.unit, "time_s": self.time_s, "excess": self.excess,
+                "relative": self.relative, "message": self.describe()}
 
 
 @dataclass(frozen=True)
@@ -233,10 +283,11 @@ class Verification:
         The simulation's outcome (``stopped``, ``rail_contact``, ...).
     integrator : catapult.simulate.IntegratorKind
         The simulation's integrator.
-    path : dict of ConstraintKind to PathCheck
-        The worst simulated value of every path constraint of the powered phase (gaps against both bounds,
-        UAV acceleration, hook force, power, thrust, peak acceleration) over the simulated samples up to the
-        release, against the bound the optimum reports.
+    checks : tuple of PathCheck
+        The worst simulated value of every bound the plan holds along each phase, against that bound: in the
+        powered phase (the attached samples up to the release) the gaps against both bounds, the UAV
+        acceleration, hook force, power, thrust and the peak acceleration (against the peak the optimum
+        reports); in the braking phase (the cart alone, braked as planned) the gaps against both bounds.
     result : Any
         The :class:`catapult.simulate.LaunchResult`.
     """
@@ -247,13 +298,45 @@ class Verification:
     min_gap_m: float
     outcome: LaunchOutcome
     integrator: IntegratorKind
-    path: dict[ConstraintKind, PathCheck] = field(default_factory=dict)
+    checks: tuple[PathCheck, ...] = ()
     result: Any = field(default=None, repr=False)
+
+    @property
+    def path(self) -> dict[ConstraintKind, PathCheck]:
+        """The check with the largest relative excess of each kind, over both bounds and both phases."""
+        worst: dict[ConstraintKind, PathCheck] = {}
+        for check in self.checks:
+            if check.kind not in worst or check.relative > worst[check.kind].relative:
+                worst[check.kind] = check
+        return worst
 
     @property
     def worst(self) -> PathCheck | None:
         """The path check with the largest relative excess (None when nothing was checked)."""
-        return max(self.path.values(), key=lambda c: c.relative, default=None)
+        return max(self.checks, key=lambda c: c.relative, default=None)
+
+    def violations(self, tolerance: float = VERIFIED_TOLERANCE) -> tuple[PathCheck, ...]:
+        """The checks whose simulated value is beyond its bound by more than ``tolerance`` of the bound, worst first.
+
+        Every bound of :attr:`checks` counts, in every phase the plan bounds (the gaps of both phases against both
+        bounds, the powered phase's UAV acceleration, hook force, power, thrust and the reported peak).
+
+        Parameters
+        ----------
+        tolerance : float
+            Relative tolerance [-] (:data:`VERIFIED_TOLERANCE`, 0.05 %, by default), finite and >= 0.
+
+        Raises
+        ------
+        ProblemError
+            A tolerance that is not a finite number >= 0, naming it.
+        """
+        if isinstance(tolerance, bool) or not isinstance(tolerance, int | float) or not math.isfinite(tolerance) \
+                or tolerance < 0:
+            raise ProblemError(f"tolerance = {tolerance!r}: expected a finite relative tolerance >= 0 (such as "
+                               f"{VERIFIED_TOLERANCE:g})", field="tolerance")
+        beyond = [c for c in self.checks if c.relative > tolerance]
+        return tuple(sorted(beyond, key=lambda c: c.relative, reverse=True))
 
 
 @dataclass(frozen=True)
@@ -401,13 +484,18 @@ class OptimalLaunch:
             values["track.braking_length_m"] = config.track.braking_length_m + length - self.release_position_m
         return with_values(config, values)
 
-    def verify(self, integrator: IntegratorKind | str | None = None) -> Verification:
-        """Simulate the optimised thrust profile (variable-step CVODES by default) and compare the release speed.
+    def verify(self, integrator: IntegratorKind | str | None = None, *, against: LaunchProblem | None = None
+               ) -> Verification:
+        """Simulate the plan (thrust and braking; variable-step CVODES by default) and check it against its bounds.
 
         Parameters
         ----------
         integrator : IntegratorKind or str, optional
             ``catapult.simulate`` integrator (``cvodes`` by default).
+        against : LaunchProblem, optional
+            The problem whose bounds the simulation is checked against (the one solved by default): a problem
+            solved with tightened gap bounds is checked against the declared ones
+            (:meth:`~.optimizer.LaunchOptimizer.solve_verified`). Its configuration must be the solved one's.
         """
         from catapult.simulate import simulate_launch
 
@@ -421,37 +509,43 @@ class OptimalLaunch:
             min_gap_m=float(summary["min_gap_m"]),
             outcome=LaunchOutcome(summary["outcome"]),
             integrator=IntegratorKind(summary["integrator"]),
-            path=self._path_checks(result),
+            checks=self._path_checks(result, self.problem if against is None else against),
             result=result,
         )
 
-    def _path_checks(self, result: Any) -> dict[ConstraintKind, PathCheck]:
-        """The worst simulated value of each powered path constraint (see :attr:`Verification.path`)."""
-        lim = self.problem.limits()
+    def _path_checks(self, result: Any, problem: LaunchProblem) -> tuple[PathCheck, ...]:
+        """The worst simulated value of each bound of each phase (see :attr:`Verification.checks`)."""
+        lim = problem.limits()
         attached = result.attached
-        t = attached.t
         gaps = attached.gaps
         thrust, speed = attached.monitored("thrust_N"), attached["v_track_mps"]
         hook = np.sqrt(attached["hook_X_N"] ** 2 + attached["hook_Y_N"] ** 2 + attached["hook_Z_N"] ** 2)
+        powered, braking = PhaseName.POWERED, PhaseName.BRAKING
         series = [
-            (ConstraintKind.GAP, np.min(gaps, axis=1), lim.min_gap_m, BoundSide.LOWER),
-            (ConstraintKind.GAP, np.max(gaps, axis=1), lim.max_gap_m, BoundSide.UPPER),
-            (ConstraintKind.UAV_ACCEL, attached["uav_accel_x_mps2"], lim.max_uav_accel_mps2, BoundSide.UPPER),
-            (ConstraintKind.HOOK_FORCE, hook, lim.max_hook_force_N, BoundSide.UPPER),
-            (ConstraintKind.POWER, thrust * speed, lim.max_power_W, BoundSide.UPPER),
-            (ConstraintKind.MAX_FORCE, thrust, lim.max_force_N, BoundSide.UPPER),
-            (ConstraintKind.PEAK_ACCEL, attached.monitored("accel_track_mps2"), self.peak_accel_mps2,
+            (ConstraintKind.GAP, powered, attached.t, np.min(gaps, axis=1), lim.min_gap_m, BoundSide.LOWER),
+            (ConstraintKind.GAP, powered, attached.t, np.max(gaps, axis=1), lim.max_gap_m, BoundSide.UPPER),
+            (ConstraintKind.UAV_ACCEL, powered, attached.t, attached["uav_accel_x_mps2"], lim.max_uav_accel_mps2,
              BoundSide.UPPER),
+            (ConstraintKind.HOOK_FORCE, powered, attached.t, hook, lim.max_hook_force_N, BoundSide.UPPER),
+            (ConstraintKind.POWER, powered, attached.t, thrust * speed, lim.max_power_W, BoundSide.UPPER),
+            (ConstraintKind.MAX_FORCE, powered, attached.t, thrust, lim.max_force_N, BoundSide.UPPER),
+            (ConstraintKind.PEAK_ACCEL, powered, attached.t, attached.monitored("accel_track_mps2"),
+             self.peak_accel_mps2, BoundSide.UPPER),
         ]
-        checks: dict[ConstraintKind, PathCheck] = {}
-        for kind, values, bound, side in series:
+        if self.braking is not None and result.cart is not None:  # the plan bounds the cart's gaps after release
+            cart_gaps = result.cart.gaps
+            series += [
+                (ConstraintKind.GAP, braking, result.cart.t, np.min(cart_gaps, axis=1), lim.min_gap_m, BoundSide.LOWER),
+                (ConstraintKind.GAP, braking, result.cart.t, np.max(cart_gaps, axis=1), lim.max_gap_m, BoundSide.UPPER),
+            ]
+        checks = []
+        for kind, phase, t, values, bound, side in series:
             excess = values - bound if side is BoundSide.UPPER else bound - values
             k = int(np.argmax(excess))
-            check = PathCheck(kind, float(values[k]), float(bound), side, float(t[k]), float(excess[k]),
-                              float(excess[k] / abs(bound)) if bound != 0.0 else math.inf * np.sign(excess[k]))
-            if kind not in checks or check.relative > checks[kind].relative:
-                checks[kind] = check
-        return checks
+            relative = float(excess[k] / abs(bound)) if bound != 0.0 else math.inf * np.sign(excess[k])
+            checks.append(PathCheck(kind, float(values[k]), float(bound), side, float(t[k]), float(excess[k]),
+                                    relative, phase))
+        return tuple(checks)
 
     def summary(self) -> dict[str, Any]:
         """The numbers of ``catapult optimize --json`` (plain Python types)."""
@@ -480,6 +574,116 @@ class OptimalLaunch:
             "transcription": self.transcription,
             "warm_start": self.stats.warm_start,
         }
+
+
+class RefinementAction(StrEnum):
+    """What a round of :meth:`~.optimizer.LaunchOptimizer.solve_verified` changed before re-solving.
+
+    Attributes
+    ----------
+    TIGHTEN
+        The violated gap bounds of the problem moved inward by the simulated excess (plus a margin); the same
+        NLP re-solved, warm-started.
+    REFINE
+        The mesh refined (``N`` and the braking intervals doubled): a new NLP, started from the previous
+        optimum resampled onto it.
+    """
+
+    TIGHTEN = "tighten"
+    REFINE = "refine"
+
+
+@dataclass(frozen=True)
+class RefinementRound:
+    """One round of :meth:`~.optimizer.LaunchOptimizer.solve_verified`: what was violated, what changed, the result.
+
+    Attributes
+    ----------
+    index : int
+        1 for the first re-solve.
+    violated : tuple of PathCheck
+        The violations of the previous solve's verification (against the declared bounds) that led to this round.
+    action : RefinementAction
+        What was changed.
+    changes : dict of str to (float, float)
+        Each changed setting, old and new value: ``min_gap_m`` / ``max_gap_m`` [m] of the problem solved, or
+        ``N`` and ``braking_intervals`` of the transcription.
+    result : OptimalLaunch
+        The re-solved optimum.
+    verification : Verification
+        Its simulation, checked against the declared bounds.
+    """
+
+    index: int
+    violated: tuple[PathCheck, ...]
+    action: RefinementAction
+    changes: dict[str, tuple[float, float]]
+    result: OptimalLaunch = field(repr=False)
+    verification: Verification = field(repr=False)
+
+    def after(self) -> tuple[PathCheck, ...]:
+        """The new verified values of the bounds that were violated (same kind, side and phase), in their order."""
+        new = {(c.kind, c.side, c.phase): c for c in self.verification.checks}
+        return tuple(new[(c.kind, c.side, c.phase)] for c in self.violated)
+
+    def describe(self) -> str:
+        """One line: what was violated, what was changed and the new verified values."""
+        changed = ", ".join(f"{name} {old:.6g} -> {new:.6g}" for name, (old, new) in self.changes.items())
+        after = "; ".join(c.describe() for c in self.after())
+        return (f"refinement round {self.index}: {len(self.violated)} bound(s) violated, {self.action.value}: "
+                f"{changed}; now {after}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The round as plain values (an item of ``refinement`` in ``catapult optimize --json``)."""
+        return {
+            "round": self.index,
+            "violated": [c.to_dict() for c in self.violated],
+            "action": self.action.value,
+            "changes": {name: {"from": old, "to": new} for name, (old, new) in self.changes.items()},
+            "transcription": self.result.transcription,
+            "iterations": self.result.stats.iterations,
+            "warm_start": self.result.stats.warm_start,
+            "after": [c.to_dict() for c in self.after()],
+            "violations": [c.to_dict() for c in self.verification.violations()],
+        }
+
+
+@dataclass(frozen=True)
+class VerifiedLaunch:
+    """The outcome of :meth:`~.optimizer.LaunchOptimizer.solve_verified`: the last optimum and its verification.
+
+    Attributes
+    ----------
+    declared : LaunchProblem
+        The problem as declared: every verification is checked against its bounds.
+    result : OptimalLaunch
+        The last optimum (its ``problem`` is the one solved, with the tightened gap bounds if any).
+    verification : Verification
+        Its simulation, against the declared bounds.
+    initial : Verification
+        The first solve's verification (the same as ``verification`` when no round was needed).
+    rounds : tuple of RefinementRound
+        Every re-solve, in order.
+    tolerance : float
+        The relative tolerance of the verified bounds [-].
+    """
+
+    declared: LaunchProblem
+    result: OptimalLaunch
+    verification: Verification
+    initial: Verification
+    rounds: tuple[RefinementRound, ...]
+    tolerance: float
+
+    @property
+    def violations(self) -> tuple[PathCheck, ...]:
+        """The final verification's violations beyond :attr:`tolerance` (empty: every bound verified)."""
+        return self.verification.violations(self.tolerance)
+
+    @property
+    def verified(self) -> bool:
+        """Every path bound holds in simulation within :attr:`tolerance`."""
+        return not self.violations
 
 
 # -- construction ---------------------------------------------------------------------------------------------
