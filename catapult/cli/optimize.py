@@ -5,7 +5,7 @@
     catapult optimize [--config FILE] [--target-speed V] [--objective SPEC] [--transcription NAME]
                       [--solver ipopt|fatrop] [-N N] [--degree D] [--min-gap-m H] [--max-gap-m H]
                       [--release within|at_end] [--out DIR] [--json] [--sweep SPEC [--workers K | --scheduler ADDRESS]]
-                      [--no-figures] [--no-verify] [--progress | --no-progress]
+                      [--no-figures] [--no-verify | --verified-bounds [--refine [ROUNDS]]] [--progress | --no-progress]
 
 ``--objective`` is ``NAME`` or ``NAME=WEIGHT,NAME=WEIGHT`` (names of :class:`~.problem.Objective`);
 ``--sweep`` is ``target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]`` (without lengths: the
@@ -19,8 +19,18 @@ Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
 one run (staged, then moved into place, :mod:`catapult.cli.outputs`); it is checked before anything is solved.
 Without ``--out`` it is :data:`DEFAULT_OUT`, except under ``--json``: then nothing is written to disk.
 
+Unless ``--no-verify``, the optimum is simulated as planned (thrust and braking, CVODES) and every path bound of
+both phases checked in simulation (:meth:`~catapult.optimal_control.result.OptimalLaunch.verify`): the reply's
+``verification`` lists the ``violations``, the bounds the simulation exceeds by more than
+:data:`~catapult.optimal_control.result.VERIFIED_TOLERANCE` (0.05 %), and ``verified`` says whether there are
+none. Only ``--verified-bounds`` makes a violation an error: one line per violated bound on stderr and exit 1.
+``--refine [ROUNDS]`` (with ``--verified-bounds``) re-solves until the bounds hold, tightening the violated gap
+bounds or doubling ``N`` (:meth:`~catapult.optimal_control.optimizer.LaunchOptimizer.solve_verified`), each round
+reported on stderr (progress) and in ``refinement``; the exit code is that of the last round's verification.
+
 Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every point solved); 1 the target is
-above the reachable bound, the solver failed, or a point of a sweep was not solved (the table says why); 2 bad
+above the reachable bound, the solver failed, a point of a sweep was not solved (the table says why), or with
+``--verified-bounds`` a path bound is violated in simulation (the files are still written); 2 bad
 input (configuration, option, output folder), refused before solving, the message naming the flag or field,
 the value and what was expected. With ``--json`` stdout carries exactly one JSON object (on an error
 ``{"error": MESSAGE, "exit_code": CODE, ...}``); everything else goes to stderr, progress only with
@@ -45,7 +55,7 @@ from catapult.contract.atomic import write_text_atomic
 from catapult.errors import ExitCode, UsageError
 from catapult.model.parameters import CatapultConfig, load_config
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError
-from catapult.optimal_control.optimizer import DEFAULT_N, check_target
+from catapult.optimal_control.optimizer import DEFAULT_MAX_ROUNDS, DEFAULT_N, check_target
 from catapult.optimal_control.problem import (
     DEFAULT_MAX_GAP_M,
     DEFAULT_MIN_GAP_M,
@@ -55,6 +65,7 @@ from catapult.optimal_control.problem import (
     ReleasePosition,
 )
 from catapult.optimal_control.progress import reporting_iterations
+from catapult.optimal_control.result import VERIFIED_TOLERANCE
 from catapult.optimal_control.solver import Solver, SolverChoice
 from catapult.optimal_control.transcription import TranscriptionChoice
 
@@ -138,6 +149,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="with --sweep: solve the powered lengths on an existing Dask scheduler, tcp://HOST:PORT")
     parser.add_argument("--no-figures", action="store_true", help="write no figures")
     parser.add_argument("--no-verify", action="store_true", help="do not simulate the optimised profile")
+    parser.add_argument("--verified-bounds", action="store_true",
+                        help="exit 1 when a path bound is beyond its bound in simulation by more than "
+                             f"{VERIFIED_TOLERANCE * 100:g} %% (one line per bound on stderr); without it the "
+                             "violations are only reported")
+    parser.add_argument("--refine", type=_number(int, "an integer number of rounds", 1), nargs="?",
+                        const=DEFAULT_MAX_ROUNDS, metavar="ROUNDS",
+                        help="with --verified-bounds: re-solve until every path bound holds in simulation, "
+                             "tightening the violated gap bounds or doubling N, at most ROUNDS times "
+                             f"(default: {DEFAULT_MAX_ROUNDS})")
     add_progress_option(parser)
     return parser
 
@@ -246,21 +266,39 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
     progress(f"building the NLP: {transcription.describe()}")
     optimizer = LaunchOptimizer(problem, transcription, solver)
     progress(f"solving with {solver.describe()}")
+    refinement = None
     with reporting_iterations(progress):
-        result = optimizer.solve()
+        if args.refine is not None:
+            verified = optimizer.solve_verified(max_rounds=args.refine,
+                                                on_round=lambda r: progress(r.describe()))
+            result, check, refinement = verified.result, verified.verification, verified.rounds
+        else:
+            result = optimizer.solve()
     progress(f"{result.status} after {result.stats.iterations} iterations, {result.stats.solve_time_s:.1f} s")
     reply: dict[str, Any] = result.summary()
+    code = ExitCode.OK
     if not args.no_verify:
-        progress("verifying: simulating the optimised profile")
-        check = result.verify()
+        if refinement is None:
+            progress("verifying: simulating the optimised profile")
+            check = result.verify()
+        violations = check.violations(VERIFIED_TOLERANCE)
         reply["verification"] = {
             "integrator": check.integrator, "release_speed_mps": check.release_speed_mps,
             "release_speed_mismatch_mps": check.release_speed_mismatch_mps,
-            "release_time_s": check.release_time_s, "min_gap_m": check.min_gap_m, "outcome": check.outcome}
+            "release_time_s": check.release_time_s, "min_gap_m": check.min_gap_m, "outcome": check.outcome,
+            "tolerance": VERIFIED_TOLERANCE, "violations": [c.to_dict() for c in violations]}
+        reply["verified"] = not violations
+        if refinement is not None:
+            reply["refinement"] = [r.to_dict() for r in refinement]
+        if args.verified_bounds and violations:
+            for c in violations:
+                print(f"catapult optimize: verified bound violated: {c.describe()} (tolerance "
+                      f"{VERIFIED_TOLERANCE * 100:g} %)", file=sys.stderr)
+            code = ExitCode.REFUSED
     reply["files"] = []
     out = _out(args)
     if out is None:
-        return ExitCode.OK, reply
+        return code, reply
     with run_folder(out, "catapult optimize") as stage:
         written = [result.save_profile(stage / "profile.json")]
         if not args.no_figures:
@@ -271,7 +309,21 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
         written.append(stage / "summary.json")
         reply["files"] = _relocated(written, stage, out)
         write_text_atomic(stage / "summary.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
-    return ExitCode.OK, reply
+    return code, reply
+
+
+def _check_verification_flags(args: argparse.Namespace) -> None:
+    """Refuse ``--verified-bounds`` and ``--refine`` where they cannot apply (before any work)."""
+    if args.refine is not None and not args.verified_bounds:
+        raise UsageError(f"--refine {args.refine}: refines until the verified bounds hold; expected it together "
+                         "with --verified-bounds", field="--refine")
+    flag = "--refine" if args.refine is not None else "--verified-bounds"
+    if args.verified_bounds and args.no_verify:
+        raise UsageError(f"{flag}: checks the bounds by simulating the optimum; expected it without --no-verify",
+                         field=flag)
+    if args.verified_bounds and args.sweep is not None:
+        raise UsageError(f"{flag}: verifies a single optimisation; a --sweep does not simulate its points",
+                         field=flag)
 
 
 def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, progress: Progress
@@ -336,7 +388,10 @@ def _print_human(reply: dict[str, Any]) -> None:
         elif key == "objective":
             shown = f"{value:.6g} (weighted sum of the terms)"
         elif key == "verification":
-            shown = ", ".join(f"{k} {format_value(k, v)}" for k, v in value.items())
+            shown = ", ".join(f"{k} {format_value(k, v)}" for k, v in value.items() if k != "violations")
+            shown += "".join(f"\n{'violation':{width}s} {c['message']}" for c in value["violations"])
+        elif key == "refinement":
+            shown = f"\n{'':{width}s} ".join(r["message"] for r in value) or "none needed"
         else:
             shown = format_value(key, value)
         print(f"{key:{width}s} {shown}")
@@ -355,6 +410,7 @@ def run(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed arguments of :func:`register`'s parser.
     """
+    _check_verification_flags(args)
     _check_size(args)
     if (out := _out(args)) is not None:
         check_output_folder(out, "--out", "catapult optimize")

@@ -628,10 +628,10 @@ class RefinementRound:
 
     def describe(self) -> str:
         """One line: what was violated, what was changed and the new verified values."""
+        violated = "; ".join(c.describe() for c in self.violated)
         changed = ", ".join(f"{name} {old:.6g} -> {new:.6g}" for name, (old, new) in self.changes.items())
         after = "; ".join(c.describe() for c in self.after())
-        return (f"refinement round {self.index}: {len(self.violated)} bound(s) violated, {self.action.value}: "
-                f"{changed}; now {after}")
+        return f"refinement round {self.index}: violated {violated}; {self.action.value} {changed}; now {after}"
 
     def to_dict(self) -> dict[str, Any]:
         """The round as plain values (an item of ``refinement`` in ``catapult optimize --json``)."""
@@ -644,7 +644,7 @@ class RefinementRound:
             "iterations": self.result.stats.iterations,
             "warm_start": self.result.stats.warm_start,
             "after": [c.to_dict() for c in self.after()],
-            "violations": [c.to_dict() for c in self.verification.violations()],
+            "message": self.describe(),
         }
 
 
