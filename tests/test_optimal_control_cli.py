@@ -74,6 +74,13 @@ def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
     (["--objective", "energy=0"], "--objective: objective = {energy=0}: expected at least one weight > 0"),
     (["--objective", "energy,energy=2"], "names energy twice"),
     (["--degree", "12"], "argument --degree: 12: expected an integer collocation degree <= 9"),
+    (["--refine"], "--refine 4: refines until the verified bounds hold; expected it together with --verified-bounds"),
+    (["--refine", "2", "--no-verify"], "--refine 2: refines until the verified bounds hold; expected it together"),
+    (["--verified-bounds", "--no-verify"], "--verified-bounds: checks the bounds by simulating the optimum; expected "
+                                           "it without --no-verify"),
+    (["--verified-bounds", "--refine", "--no-verify"], "--refine: checks the bounds by simulating the optimum"),
+    (["--verified-bounds", "--sweep", "target_speed=12:14:2"], "--verified-bounds: verifies a single optimisation"),
+    (["--verified-bounds", "--refine", "0"], "argument --refine: 0: expected an integer number of rounds >= 1"),
 ])
 def test_bad_input_exits_2_naming_the_field(argv: list[str], named: str, tmp_path: Path, capfd) -> None:
     code = main([*argv, "--json", "--out", str(tmp_path)])
@@ -209,3 +216,49 @@ def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:
         assert len(number.replace(".", "").lstrip("0")) <= 6, number
     assert re.search(r"^release_speed_mps +15 m/s$", out, re.M)
     assert re.search(r"^energy_J +[0-9.]+ J$", out, re.M)
+
+
+# -- verified bounds (issue 20, item 4) -------------------------------------------------------------------------
+
+_COARSE = ["-N", "20", "--min-gap-m", "0.008", "--json", "--no-figures"]
+
+
+@pytest.mark.slow  # a solve and a simulation at N = 20
+@pytest.mark.parametrize("flag", [[], ["--verified-bounds"]])
+def test_a_violated_bound_is_reported_and_refused_only_when_asked(flag: list[str], capfd) -> None:
+    # The issue's case: the optimum holds 8 mm at its collocation points, the simulation dips to 7.93 mm between
+    # them (0.9 % beyond, the tolerance is 0.05 %; the same case through the API in
+    # tests/test_optimal_control_verified.py computes the dip from the simulated trajectories).
+    code = main([*_COARSE, *flag])
+    reply, err = _json(capfd)
+    assert reply["verified"] is False
+    violations = reply["verification"]["violations"]
+    gap = next(v for v in violations if v["kind"] == "gap")
+    assert (gap["side"], gap["phase"], gap["bound"], gap["unit"]) == ("lower", "powered", 0.008, "m")
+    assert gap["value"] == pytest.approx(reply["verification"]["min_gap_m"], rel=1e-12)  # the smallest gap
+    assert gap["relative"] == pytest.approx((0.008 - gap["value"]) / 0.008, rel=1e-9)
+    assert gap["relative"] > reply["verification"]["tolerance"] == 5e-4
+    lines = [line for line in err.splitlines() if "verified bound violated" in line]
+    if flag:
+        assert code == ExitCode.REFUSED
+        assert len(lines) == len(violations)  # one line per violated bound
+        assert lines[0].startswith("catapult optimize: verified bound violated: gap 7.929")
+        assert "mm below its lower bound 8 mm at t = " in lines[0] and "(powered phase)" in lines[0]
+        assert "% beyond (tolerance 0.05 %)" in lines[0]
+    else:
+        assert code == ExitCode.OK and lines == []
+
+
+@pytest.mark.slow  # two solves and two simulations at N = 20
+def test_refine_re_solves_until_the_bounds_hold_and_says_what_it_did(capfd) -> None:
+    code = main([*_COARSE, "--verified-bounds", "--refine", "--progress"])
+    reply, err = _json(capfd)
+    assert code == ExitCode.OK and reply["verified"] is True
+    assert reply["verification"]["violations"] == []
+    assert reply["verification"]["min_gap_m"] >= 0.008 * (1 - 5e-4)  # the final simulation's smallest gap
+    first = reply["refinement"][0]
+    assert first["action"] == "tighten" and first["changes"]["min_gap_m"]["from"] == 0.008
+    assert first["changes"]["min_gap_m"]["to"] > 0.008
+    assert any(v["kind"] == "gap" for v in first["violated"])
+    assert "refinement round 1: violated gap 7.929" in err  # the round on stderr (progress)
+    assert "tighten min_gap_m 0.008 -> " in err
