@@ -206,6 +206,7 @@ def test_resimulated_launch_stays_within_the_reported_bounds() -> None:
                                ConstraintKind.POWER, ConstraintKind.MAX_FORCE, ConstraintKind.PEAK_ACCEL}
     for kind, item in check.path.items():
         assert item.relative <= 5e-4, (kind, item)
+    assert check.violations() == ()  # the same, at the default tolerance, over both phases' checks
     peak = check.path[ConstraintKind.PEAK_ACCEL]
     # The check's numbers are the simulation's own: its largest along-track acceleration in the powered phase.
     assert peak.value == pytest.approx(max(np.max(r.monitored("accel_track_mps2"))

@@ -10,6 +10,7 @@ from catapult.optimal_control import (
     VERIFIED_TOLERANCE,
     BoundSide,
     ConstraintKind,
+    DirectCollocation,
     LaunchOptimizer,
     LaunchProblem,
     PathCheck,
@@ -156,6 +157,34 @@ def test_refinement_doubles_the_mesh_when_no_bound_of_the_problem_can_move() -> 
     assert verified.result.release_speed_mps == pytest.approx(15.0, abs=1e-6)
 
 
-def test_a_bad_round_limit_is_refused_before_solving(coarse: LaunchOptimizer) -> None:
+def test_bad_settings_are_refused_before_solving(coarse: LaunchOptimizer, monkeypatch: pytest.MonkeyPatch) -> None:
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("solved before the settings were checked")
+
+    monkeypatch.setattr(coarse, "solve", never)
     with pytest.raises(ProblemError, match=r"max_rounds = -1: expected an integer >= 0"):
         coarse.solve_verified(max_rounds=-1)
+    with pytest.raises(ProblemError, match=r"tolerance = -0.001: expected a finite relative tolerance >= 0"):
+        coarse.solve_verified(tolerance=-1e-3)
+
+
+def test_a_refined_mesh_starts_from_the_coarse_trajectories(coarse: LaunchOptimizer) -> None:
+    from catapult.optimal_control.optimizer import _resampled
+
+    # Exact identities, no solve: resampled onto its own mesh, a decision vector is itself (every node and
+    # collocation state is a sample of the interpolant); onto the doubled mesh, the old nodes are every other
+    # new node, and each old interval's thrust rate and braking force hold on both its halves.
+    nlp = coarse.nlp
+    u = nlp.unpack(np.random.default_rng(3).uniform(0.5, 2.0, nlp.n_w))
+    same = _resampled(u, nlp, nlp)
+    for name in ("powered_z", "powered_helpers", "thrust_rate", "braking_z", "braking_helpers", "brake_force"):
+        np.testing.assert_array_equal(getattr(same, name), getattr(u, name), err_msg=name)
+    fine = LaunchOptimizer(LaunchProblem(min_gap_m=H_MIN), DirectCollocation(N=40, braking_intervals=2 * nlp.Nb)).nlp
+    doubled = _resampled(u, fine, nlp)
+    np.testing.assert_array_equal(doubled.powered_z[::2], u.powered_z)
+    np.testing.assert_array_equal(doubled.braking_z[::2], u.braking_z)
+    np.testing.assert_array_equal(doubled.thrust_rate, np.repeat(u.thrust_rate, 2))
+    np.testing.assert_array_equal(doubled.brake_force, np.repeat(u.brake_force, 2))
+    # Radau's shared nodes agree, so the solver accepts it as a start (LaunchOptimizer._start_from checks).
+    np.testing.assert_array_equal(doubled.powered_z[1:], doubled.powered_helpers[:, -1])
+    assert doubled.duration_s == u.duration_s and doubled.braking_duration_s == u.braking_duration_s

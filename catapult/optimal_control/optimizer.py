@@ -37,6 +37,7 @@ from catapult.optimal_control.result import (
     RefinementRound,
     VerifiedLaunch,
     build_result,
+    check_tolerance,
     raw_solution,
 )
 from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats
@@ -294,10 +295,11 @@ class LaunchOptimizer:
         """
         if isinstance(max_rounds, bool) or not isinstance(max_rounds, int) or max_rounds < 0:
             raise ProblemError(f"max_rounds = {max_rounds!r}: expected an integer >= 0", field="max_rounds")
+        tolerance = check_tolerance(tolerance)
         declared = self.problem if problem is None else problem
         result = self.solve(declared)
         check = result.verify(integrator, against=declared)
-        violated = check.violations(tolerance)  # checks the tolerance before any re-solve
+        violated = check.violations(tolerance)
         first, rounds, optimizer, current = check, [], self, declared
         while violated and len(rounds) < max_rounds:
             gaps = [c for c in violated if c.kind is ConstraintKind.GAP]
@@ -331,7 +333,7 @@ class LaunchOptimizer:
             if on_round is not None:
                 on_round(rounds[-1])
             violated = check.violations(tolerance)
-        return VerifiedLaunch(declared, result, check, first, tuple(rounds), float(tolerance))
+        return VerifiedLaunch(declared, result, check, first, tuple(rounds), tolerance)
 
     def _start_from(self, initial: Unpacked) -> np.ndarray:
         """The scaled decision vector of ``initial``, each field checked against this NLP's.

@@ -37,7 +37,7 @@ from catapult.simulate.result import LaunchOutcome
 
 __all__ = ["VERIFIED_TOLERANCE", "ActiveConstraint", "BoundSide", "BrakingProfile", "LaunchProfile", "OptimalLaunch",
            "PathCheck", "RawSolution", "RefinementAction", "RefinementRound", "Verification", "VerifiedLaunch",
-           "build_result"]
+           "build_result", "check_tolerance"]
 
 #: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
 #: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
@@ -197,6 +197,21 @@ class RawSolution:
     g: np.ndarray
 
 
+def check_tolerance(tolerance: Any) -> float:
+    """``tolerance`` as a float, or :class:`~.errors.ProblemError` naming it unless a finite number >= 0.
+
+    Parameters
+    ----------
+    tolerance : float
+        A relative tolerance of the verified bounds [-].
+    """
+    if isinstance(tolerance, bool) or not isinstance(tolerance, int | float) or not math.isfinite(tolerance) \
+            or tolerance < 0:
+        raise ProblemError(f"tolerance = {tolerance!r}: expected a finite relative tolerance >= 0 (such as "
+                           f"{VERIFIED_TOLERANCE:g})", field="tolerance")
+    return float(tolerance)
+
+
 #: Unit of the value and bound of each path check, and how :meth:`PathCheck.describe` shows it (unit, factor).
 _CHECK_UNITS: dict[ConstraintKind, tuple[str, str, float]] = {
     ConstraintKind.GAP: ("m", "mm", 1e3),
@@ -331,10 +346,7 @@ class Verification:
         ProblemError
             A tolerance that is not a finite number >= 0, naming it.
         """
-        if isinstance(tolerance, bool) or not isinstance(tolerance, int | float) or not math.isfinite(tolerance) \
-                or tolerance < 0:
-            raise ProblemError(f"tolerance = {tolerance!r}: expected a finite relative tolerance >= 0 (such as "
-                               f"{VERIFIED_TOLERANCE:g})", field="tolerance")
+        tolerance = check_tolerance(tolerance)
         beyond = [c for c in self.checks if c.relative > tolerance]
         return tuple(sorted(beyond, key=lambda c: c.relative, reverse=True))
 
@@ -499,6 +511,9 @@ class OptimalLaunch:
         """
         from catapult.simulate import simulate_launch
 
+        if against is not None and against.config != self.problem.config:
+            raise ProblemError("against: a problem of another configuration than the one solved (the plan is "
+                               "simulated with the solved one's): expected the same config", field="against")
         result = simulate_launch(self.verification_config(), self.profile_table(), integrator=integrator)
         summary = result.summary
         speed = summary.get("release_speed_mps")
