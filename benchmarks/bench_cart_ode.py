@@ -207,7 +207,7 @@ def bench_library_build(repeat: int) -> None:
     with tempfile.TemporaryDirectory(prefix="bench-cache-") as tmp:
         env = {**os.environ, "CATAPULT_CACHE_DIR": tmp}
         env.pop("CATAPULT_COMPILE", None)
-        import_only = "import time\nt0 = time.perf_counter()\nfrom catapult import functions\n" \
+        import_only = "import time\nt0 = time.perf_counter()\nfrom catapult.runtime import functions\n" \
                       "print(time.perf_counter() - t0, 'import')\n"
         for label, script, clear, target in (
                 ("import catapult.runtime.functions (no load)", import_only, False, ""),

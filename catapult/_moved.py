@@ -34,28 +34,25 @@ MOVED: dict[str, str] = {
 }
 
 
-def _importer_level() -> int:
-    """The ``stacklevel`` of the frame whose import statement named the old path (past importlib's frames)."""
-    frame, level = sys._getframe(2), 3
-    while frame is not None and (frame.f_code.co_filename.startswith("<frozen importlib")
-                                 or frame.f_code.co_filename == __file__):
-        frame, level = frame.f_back, level + 1
-    return level
-
-
 class _Alias(importlib.abc.Loader):
     """Loads an old path as the module at its new path (the same object, not a copy)."""
 
     def __init__(self, new: str) -> None:
         self.new = new
+        self.spec: importlib.machinery.ModuleSpec | None = None
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
+        # stacklevel 2 is the importing statement: the warnings module skips importlib's own frames.
         warnings.warn(f"{spec.name} has moved to {self.new}: import it from there", DeprecationWarning,
-                      stacklevel=_importer_level())
-        return importlib.import_module(self.new)
+                      stacklevel=2)
+        module = importlib.import_module(self.new)
+        self.spec = module.__spec__
+        return module
 
     def exec_module(self, module: ModuleType) -> None:
-        """Nothing to run: the module at the new path is already executed."""
+        """Nothing to run (the module at the new path is already executed); the import machinery has set the
+        module's ``__spec__`` to the old path's, so give it back its own (``importlib.reload`` needs it)."""
+        module.__spec__ = self.spec
 
 
 class _Finder(importlib.abc.MetaPathFinder):
