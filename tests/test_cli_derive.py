@@ -131,6 +131,10 @@ def test_derive_out_is_a_run_folder_replaced_whole(tmp_path: Path, monkeypatch: 
     assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()) == [
         MARKER, "MANIFEST.json", "cart_ode.casadi"]
     assert (out / "cart_ode.casadi").read_text() == "newer"
+    (out / "cart_ode.casadi").unlink()  # an artifact removed by hand: the next derive writes it again
+    assert cli.main(["derive", "--out", str(out)]) == 0
+    assert (out / "cart_ode.casadi").read_text() == "newer"
+    capsys.readouterr()
     (out / "c").mkdir()
     (out / "c" / "main.c").write_text("mine")  # a user's file in the run folder: refused, kept
     assert cli.main(["derive", "--out", str(out)]) == 2

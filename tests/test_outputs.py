@@ -185,3 +185,34 @@ def test_a_marker_that_is_not_a_run_marker_is_refused(tmp_path: Path, text: str)
     refusal = rf"^--out {tmp_path}: its {re.escape(MARKER)} is (unreadable|not a catapult run marker)"
     with pytest.raises(UsageError, match=refusal):
         check_output_folder(tmp_path)
+
+
+@pytest.mark.parametrize("entry", ["../outside.txt", "/etc/passwd"])
+def test_a_marker_listing_a_path_outside_its_folder_is_refused(tmp_path: Path, entry: str) -> None:
+    # A crafted marker must not make a run copy or claim files outside its folder.
+    (tmp_path / MARKER).write_text(json.dumps({"command": "catapult derive", "files": [entry]}))
+    with pytest.raises(UsageError, match=rf"lists {re.escape(repr(entry))}: expected paths inside the folder"):
+        read_marker(tmp_path)
+
+
+def test_a_link_to_a_run_folder_stays_a_link_and_the_folder_it_names_gets_the_run(tmp_path: Path) -> None:
+    real, link = tmp_path / "real", tmp_path / "link"
+    real.mkdir()
+    link.symlink_to(real)
+    with run_folder(link, "catapult simulate") as stage:
+        (stage / "summary.json").write_text("{}")
+    assert link.is_symlink() and (real / "summary.json").is_file()
+    assert read_marker(real)["files"] == ["summary.json"]
+
+
+def test_the_current_folder_or_one_holding_it_is_refused_before_any_work(tmp_path: Path,
+                                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    # A run replaces its folder as a whole: the current folder (or a parent of it) cannot be replaced under the
+    # shell that stands in it.
+    inner = tmp_path / "d"
+    inner.mkdir()
+    monkeypatch.chdir(inner)
+    for path in (".", str(tmp_path)):
+        with pytest.raises(UsageError, match="holds the current folder: expected a folder inside it"):
+            check_output_folder(path, "--out", "catapult simulate")
+    assert check_output_folder(".", "--out", "catapult montecarlo", whole=False) == Path(".")  # a study writes into it

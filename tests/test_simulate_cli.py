@@ -334,3 +334,18 @@ def test_two_processes_writing_the_same_output_folder_leave_one_whole_run(tmp_pa
     length = CatapultConfig().track.powered_length_m
     assert any(summary["release_time_s"] == pytest.approx(math.sqrt(2 * length / a), rel=1e-6) for a in (14.7, 15.5))
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no staging folder left
+
+
+def test_a_folder_of_another_command_is_refused_before_the_launch(tmp_path: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    from catapult.cli import simulate as simulate_cli
+    from catapult.cli.outputs import write_marker
+
+    out = tmp_path / "o1"
+    out.mkdir()
+    (out / "profile.json").write_text("{}")
+    write_marker(out, "catapult optimize", ["profile.json"])
+    monkeypatch.setattr(simulate_cli, "simulate_launch", lambda *a, **k: pytest.fail("simulated before refusing"))
+    assert run_cli(["simulate", "--out", str(out)]) == 2
+    assert "holds a run of `catapult optimize`" in capsys.readouterr().err

@@ -132,6 +132,8 @@ def _seed(target: Path, stage: Path) -> None:
     """Copy the earlier run's artifacts into ``stage``, so that the export rewrites (and reports) only what changed."""
     marker = read_marker(target) if target.is_dir() else None
     for rel in marker["files"] if marker is not None else []:
+        if not (target / rel).is_file():  # removed by hand since: the export writes it again
+            continue
         (stage / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(target / rel, stage / rel)
 

@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
         if args.uncertainty is None and args.config is None:
             raise UsageError("--uncertainty: give the uncertainty file (or a --config holding an [uncertainty] "
                              "table)", field="--uncertainty")
-        out = check_output_folder(args.out, "--out", COMMAND)
+        out = check_output_folder(args.out, "--out", COMMAND, whole=False)  # a study writes into its folder
         study = load_study(args.uncertainty, args.config)
         marker = read_marker(out) if out.is_dir() else None
         owned = set(marker["files"] if marker is not None else [])

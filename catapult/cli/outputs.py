@@ -110,6 +110,11 @@ def read_marker(folder: str | os.PathLike[str], flag: str = "--out") -> dict[str
                     for k in lists)):
         raise UsageError(f"{flag} {folder}: its {MARKER} is not a catapult run marker (expected an object with "
                          "'command' and the list of 'files'); choose another folder", field=flag)
+    for entry in (*data.get("files", []), *data.get("folders", [])):
+        parts = Path(entry).parts
+        if not parts or Path(entry).is_absolute() or ".." in parts:
+            raise UsageError(f"{flag} {folder}: its {MARKER} lists {entry!r}: expected paths inside the folder; "
+                             "choose another folder", field=flag)
     return {"command": data["command"], "files": list(data.get("files", [])), "folders": list(data.get("folders", []))}
 
 
@@ -155,7 +160,8 @@ def _foreign(folder: Path, marker: dict[str, Any]) -> str | None:
 _ATOMIC_TEMPORARY = re.compile(r"\.(.+)\.[^.]+\.tmp")
 
 
-def check_output_folder(path: str | os.PathLike[str], flag: str = "--out", command: str | None = None) -> Path:
+def check_output_folder(path: str | os.PathLike[str], flag: str = "--out", command: str | None = None, *,
+                        whole: bool = True) -> Path:
     """:func:`check_writable_folder`, and the folder is new, empty, or holds an earlier run (:data:`MARKER`).
 
     Parameters
@@ -166,6 +172,8 @@ def check_output_folder(path: str | os.PathLike[str], flag: str = "--out", comma
         The option that named it, for the message.
     command : str, optional
         The command about to write it: a folder of another sub-command's run is refused.
+    whole : bool
+        The run replaces the folder as a whole (:func:`run_folder`): a folder holding the current one is refused.
 
     Raises
     ------
@@ -174,6 +182,10 @@ def check_output_folder(path: str | os.PathLike[str], flag: str = "--out", comma
         another sub-command, or a file (or folder) that its run's marker does not list.
     """
     folder = check_writable_folder(path, flag)
+    here = Path(os.path.realpath(os.getcwd()))
+    if whole and (Path(os.path.realpath(folder)) == here or Path(os.path.realpath(folder)) in here.parents):
+        raise UsageError(f"{flag} {folder}: the run replaces its folder as a whole, and this one holds the current "
+                         "folder: expected a folder inside it (such as out/run)", field=flag)
     if not folder.is_dir() or not any(folder.iterdir()):
         return folder
     marker = read_marker(folder, flag)
@@ -208,8 +220,9 @@ def run_folder(path: str | os.PathLike[str], command: str, flag: str = "--out") 
     pathlib.Path
         An empty staging folder beside ``path`` to write into.
     """
-    target = check_output_folder(path, flag, command)
-    parent = target.absolute().parent
+    # The folder itself, not a link to it (the link stays; the folder it names is replaced), as an absolute path.
+    target = Path(os.path.realpath(check_output_folder(path, flag, command)))
+    parent = target.parent
     parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent))
     try:
@@ -238,12 +251,22 @@ def _commit(stage: Path, target: Path, parent: Path, flag: str, command: str) ->
         for attempt in range(_COMMIT_ATTEMPTS):
             if target.exists():
                 check_output_folder(target, flag, command)  # still an earlier run (or empty), never someone's files
-                with contextlib.suppress(FileNotFoundError):  # another run moved it aside first
+                try:
                     os.replace(target, graveyard / f"run{attempt}")
+                except FileNotFoundError:  # another run moved it aside first
+                    pass
+                except OSError as exc:
+                    if exc.errno == errno.EBUSY:  # a mount point: it cannot be moved aside
+                        raise UsageError(f"{flag} {target}: it cannot be replaced ({exc.strerror}): expected a "
+                                         "folder that is not a mount point", field=flag) from None
+                    raise
             try:
                 os.replace(stage, target)
                 return
             except OSError as exc:
+                if exc.errno == errno.EBUSY:  # a mount point, or a folder in use that cannot be renamed
+                    raise UsageError(f"{flag} {target}: it cannot be replaced ({exc.strerror}): expected a folder "
+                                     "that is not a mount point", field=flag) from None
                 if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
                     raise
         raise UsageError(f"{flag} {target}: other runs kept replacing it ({_COMMIT_ATTEMPTS} attempts): expected "

@@ -127,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
     """
     out = args.out if args.out is not None else (None if args.json else DEFAULT_OUT)
     if out is not None:
-        check_output_folder(out, "--out")  # before any work
+        check_output_folder(out, "--out", "catapult simulate")  # before any work
     progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         config = CatapultConfig() if args.config is None else load_config(args.config)
