@@ -60,8 +60,9 @@ def test_a_bad_schedule_is_refused_naming_the_field(tmp_path, braking, message) 
     path = tmp_path / "profile.json"
     path.write_text(json.dumps({"format": FORMAT, "quantity": "thrust_N", "axis": "time_s", "knots": [0.0],
                                 "values": [0.0], "braking": braking}))
-    with pytest.raises(ProfileError, match="profile file .*" + message.replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(ProfileError, match="profile file .*" + message.replace("[", r"\[").replace("]", r"\]")) as info:
         load_profile(path)
+    assert ": profile " not in str(info.value)  # the file is named once, the field after it
 
 
 def _launch(braking: BrakeSchedule | None):

@@ -439,3 +439,24 @@ def test_several_libraries_are_built_concurrently_and_all_load(tmp_path: Path) -
     for (fn,), s in zip(loaded, (1.0, 2.0, 3.0), strict=True):
         assert fn.class_name() == "External"
         assert np.allclose(np.array(fn(x, y)[0]), np.array(small_function(s)(x, y)[0]), rtol=1e-14, atol=0.0)
+
+
+def test_an_edited_shipped_c_is_refused_not_compiled(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # The shipped C is the model: one changed byte must not become a silently different cart_ode. Reference: the
+    # SHA-256 that catapult derive recorded in MANIFEST.json.
+    import shutil
+
+    from catapult.errors import ArtifactError
+
+    copy = tmp_path / "generated"
+    shutil.copytree(functions.generated_dir(), copy)
+    monkeypatch.setattr(functions, "generated_dir", lambda: copy)
+    functions.manifest.cache_clear()
+    try:
+        source = copy / "c" / "catapult_model.c"
+        text = source.read_text()
+        source.write_text(text.replace("catapult_cart_ode(", "catapult_cart_ode (", 1))
+        with pytest.raises(ArtifactError, match=r"catapult_model\.c differs from what catapult derive wrote"):
+            functions.load_library(cache_dir=str(tmp_path / "cache"))
+    finally:
+        functions.manifest.cache_clear()

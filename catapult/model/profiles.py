@@ -140,7 +140,7 @@ class BrakeSchedule:
         try:
             return cls(np.asarray(data["position_m"], dtype=float), np.asarray(data["brake_force_N"], dtype=float))
         except ProfileError as exc:
-            raise ProfileError(f"{source}: {exc}") from None
+            raise ProfileError(f"{source}: {str(exc).removeprefix('profile ')}") from None
 
 
 def _numbers(value: object, name: str, source: str) -> None:
@@ -275,7 +275,7 @@ class ProfileTable:
                        braking)
         except (TypeError, ValueError) as exc:
             if isinstance(exc, ProfileError):
-                raise ProfileError(f"{source}: {exc}") from None
+                raise ProfileError(f"{source}: {str(exc).removeprefix('profile ')}") from None
             raise ProfileError(f"{source}: {exc}: expected lists of numbers") from None
 
 

@@ -17,6 +17,7 @@ evaluated by ``map`` with one thread per core.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from functools import cache, lru_cache
@@ -148,6 +149,22 @@ def _check_layouts() -> None:
                             f"({', '.join(stale) or 'names'}): run `catapult derive`")
 
 
+def _check_shipped_c(folder: Path) -> None:
+    """Raise :class:`ArtifactError` when a C file or header the manifest lists differs from its recorded hash.
+
+    The shipped C is compiled and loaded as the model: an edited ``catapult_model.c`` would silently change
+    every result, so it must be the bytes ``catapult derive`` wrote.
+    """
+    recorded = manifest().get("files", {})
+    for rel, digest in sorted(recorded.items()):
+        if not (rel.startswith("c/") and rel.endswith((".c", ".h"))):
+            continue
+        path = folder / rel
+        if path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() != digest:
+            raise ArtifactError(f"{path} differs from what catapult derive wrote (its SHA-256 in MANIFEST.json): "
+                                "an edited copy is not the model; run `catapult derive` to write it again")
+
+
 def _check_signature(function: ca.Function, where: Path) -> ca.Function:
     """``function`` when its named inputs and outputs are the contract's, else ``ValueError`` (stale export)."""
     found = {"inputs": [[function.name_in(i), function.size1_in(i), function.size2_in(i)]
@@ -196,6 +213,7 @@ def load_library(cache_dir: str | None = None) -> dict[str, ca.Function]:
     _check_layouts()
     source = generated_dir() / "c" / "catapult_model.c"
     if source.is_file():
+        _check_shipped_c(generated_dir())
         loaded = _compiled.compile_c_source(source, FUNCTION_NAMES, symbolic, symbol_prefix=C_SYMBOL_PREFIX,
                                             compiled=True, cache_dir=cache_dir,
                                             label="the model library generated/c/catapult_model.c")
