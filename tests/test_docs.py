@@ -297,7 +297,7 @@ def test_scanner_reports_missing_paths_and_only_those() -> None:
 
 def test_resolver_reports_missing_modules_and_attributes() -> None:
     text = ("`catapult.model.parameters.CatapultConfig`, catapult.contract.layout.Layout.pack, "
-            "`catapult.runtime.functions.load`, derivation.paper.discrepancies(), catapult.cli.main.COMMANDS; "
+            "`catapult.runtime.functions.load`, derivation.paper.discrepancies(), catapult.cli.app.COMMANDS; "
             "catapult.parameters_gone, `catapult.model.parameters.NoSuchConfig`, "
             "catapult.contract.layout.Layout.no_such_method and derivation.nothing.")
     assert unresolved_names(text) == [

@@ -1,5 +1,5 @@
 """``python -m catapult.cli``: the ``catapult`` command."""
 
-from catapult.cli.main import main
+from catapult.cli.app import main
 
 raise SystemExit(main())

@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        The sub-commands of ``catapult`` (:func:`catapult.cli.main.build_parser`).
+        The sub-commands of ``catapult`` (:func:`catapult.cli.app.build_parser`).
     """
     demo = add_command(subparsers, "demo", "the main job: derivation check, default launch, optimised launch",
                        "Check the derivation against the paper, simulate the default launch, optimise the thrust "

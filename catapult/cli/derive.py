@@ -35,7 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     Parameters
     ----------
     subparsers : argparse._SubParsersAction
-        The sub-commands of ``catapult`` (:func:`catapult.cli.main.build_parser`).
+        The sub-commands of ``catapult`` (:func:`catapult.cli.app.build_parser`).
     """
     d = add_command(subparsers, "derive", "derive the equations with SymPy, check them against the paper, export them",
                     "Derive the equations of motion (paper sections 4-7) with SymPy, compare them with the paper's "
