@@ -103,11 +103,12 @@ def test_derive_out_refuses_a_folder_of_user_files_before_deriving(tmp_path: Pat
     (user / "c").mkdir(parents=True)
     (user / "c" / "main.c").write_text("int main(void) { return 0; }\n")
     (user / "c" / "Makefile").write_text("all:\n")
-    for target in (user, Path("/")):
-        assert cli.main(["derive", "--out", str(target)]) == 2
-        err = capsys.readouterr().err
-        assert err == (f"catapult derive: --out {target} holds files that no catapult run wrote (no "
-                       ".catapult-run.json): expected a new or empty folder, or the folder of an earlier run\n")
+    assert cli.main(["derive", "--out", str(user)]) == 2
+    assert capsys.readouterr().err == (f"catapult derive: --out {user} holds files that no catapult run wrote (no "
+                                       ".catapult-run.json): expected a new or empty folder, or the folder of an "
+                                       "earlier run\n")
+    assert cli.main(["derive", "--out", "/"]) == 2  # it holds the current folder, and files of others
+    assert "--out /: the run replaces its folder as a whole" in capsys.readouterr().err
     assert (user / "c" / "main.c").read_text() == "int main(void) { return 0; }\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no staging folder either
 
