@@ -40,7 +40,7 @@ from catapult.optimal_control.result import (
     check_tolerance,
     raw_solution,
 )
-from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats
+from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, kkt_residual
 from catapult.optimal_control.transcription import (
     DirectCollocation,
     MultipleShooting,
@@ -158,6 +158,7 @@ class LaunchOptimizer:
         self.problem = LaunchProblem() if problem is None else problem
         self.transcription = DirectCollocation(N=DEFAULT_N) if transcription is None else transcription
         self.solver = Solver() if solver is None else solver
+        self.solver.check_transcription(self.transcription)
         self.nlp = LaunchNLP(self.problem, self.transcription, threads=threads, compiled=self.solver.compiled,
                              assembled=self.solver.assembles_derivatives)
         self._functions: dict[bool, ca.Function] = {False: self.solver.build(self.nlp)}
@@ -232,8 +233,9 @@ class LaunchOptimizer:
         solve_time = time.perf_counter() - start
         raw_stats = fn.stats()
         setup, self._pending_setup = self._pending_setup, 0.0
+        kkt = kkt_residual(self.nlp, solution, (lbx, ubx, lbg, ubg), args["p"]) if self.nlp.assembled else None
         stats = SolverStats(self.solver.choice.value, setup, solve_time, int(raw_stats.get("iter_count", -1)),
-                            _status(raw_stats), bool(raw_stats.get("success", False)), warm)
+                            _status(raw_stats), bool(raw_stats.get("success", False)), warm, kkt)
         result = build_result(self.nlp, problem, raw_solution(solution), stats,
                               transcription=self.transcription.describe(), solver=self.solver.describe(),
                               active_tolerance=active_tolerance)

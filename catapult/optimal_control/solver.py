@@ -1,4 +1,4 @@
-"""Choosing the solver (rockit's third step): IPOPT or fatrop, exact or quasi-Newton Hessian, and their options.
+"""Choosing the solver (rockit's third step): IPOPT, fatrop or an SQP, exact or quasi-Newton Hessian, and their options.
 
 :class:`Solver` is a frozen description; :meth:`Solver.build` makes the ``casadi.nlpsol`` Function of a
 :class:`~.nlp.LaunchNLP`, in a cold-start and a warm-start flavour (the options of a CasADi solver are fixed
@@ -10,6 +10,9 @@ are shared).
 * fatrop (interior point with a Riccati-based linear solver): the NLP's stage structure is given explicitly
   (``structure_detection = "manual"``, :attr:`~.nlp.LaunchNLP.structure`). Warm start: the previous primal
   solution, same options (building a second fatrop instance costs as much as the first, ~2 s at N = 100).
+* SQP (:mod:`~.sqp`: CasADi's ``sqpmethod`` with HPIPM's Riccati-structured QP solver), multiple shooting
+  only: the exact Lagrangian Hessian with each stage block's eigenvalues clipped, a line search on the l1
+  merit function. Warm start: the previous primal and dual solution, same options.
 
 The NLP's stage functions and their derivatives run compiled by default (:mod:`~.derivatives`): generated
 as C, built once into the compiled-function cache (:mod:`catapult.runtime.compiled`) and loaded with
@@ -17,8 +20,8 @@ as C, built once into the compiled-function cache (:mod:`catapult.runtime.compil
 takes 5-60 s (``-O1``, the multiple-shooting Hessians being the largest) and says so on stderr.
 ``Solver(compiled=False)`` (or ``CATAPULT_COMPILE=0``, ``CATAPULT_COMPILE_NLP=0``, ``catapult --no-compile``)
 runs them on CasADi's virtual machine: the same iterates, more time per iteration. IPOPT takes the
-constraint Jacobian and the Lagrangian Hessian assembled from the stages' own derivatives; fatrop's interface
-assembles them itself.
+constraint Jacobian and the Lagrangian Hessian assembled from the stages' own derivatives, and so does the
+SQP; fatrop's interface assembles them itself.
 """
 
 from __future__ import annotations
@@ -30,14 +33,17 @@ from enum import StrEnum
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
 from catapult.contract.enums import coerce
 from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.progress import IterationMonitor
+from catapult.optimal_control.sqp import check_transcription, sqp_options
+from catapult.optimal_control.transcription import Transcription
 from catapult.runtime.compiled import compilation_enabled
 
-__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats"]
+__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats", "kkt_residual"]
 
 
 class SolverChoice(StrEnum):
@@ -49,10 +55,13 @@ class SolverChoice(StrEnum):
         COIN-OR IPOPT with MUMPS.
     FATROP
         fatrop, structure-exploiting interior point for optimal control.
+    SQP
+        CasADi's ``sqpmethod`` with HPIPM (:mod:`~.sqp`), multiple shooting only.
     """
 
     IPOPT = "ipopt"
     FATROP = "fatrop"
+    SQP = "sqp"
 
 
 class HessianApproximation(StrEnum):
@@ -77,7 +86,7 @@ class SolverStats:
     Attributes
     ----------
     solver : str
-        ``"ipopt"`` or ``"fatrop"``.
+        ``"ipopt"``, ``"fatrop"`` or ``"sqp"``.
     setup_time_s : float
         Building the NLP and the solver (zero for a re-solve of an already built NLP) [s].
     solve_time_s : float
@@ -90,6 +99,9 @@ class SolverStats:
         The solver reports convergence.
     warm_start : bool
         Started from a previous solution.
+    kkt_residual : float or None
+        The largest violation of the first-order optimality conditions at the returned point, on the scaled NLP
+        (:func:`kkt_residual`); None when the NLP has no assembled derivatives (fatrop's).
     """
 
     solver: str
@@ -99,6 +111,46 @@ class SolverStats:
     return_status: str
     success: bool
     warm_start: bool
+    kkt_residual: float | None = None
+
+
+def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.ndarray, ...],
+                 problem_vector: np.ndarray) -> float:
+    """The largest violation of the KKT conditions of ``nlp`` at a solver's solution (scaled NLP).
+
+    The largest of: the bound and row violations; the stationarity ``|grad f + J' lam_g + lam_x|`` (CasADi's
+    sign convention: the Lagrangian is ``f + lam_g' g + lam_x' x``, a positive multiplier on an upper bound);
+    the complementarity ``|lam| * slack`` of each multiplier with the bound its sign points to (``|lam|`` when
+    that bound is infinite). The same measure for every solver, from the NLP's assembled derivatives.
+
+    Parameters
+    ----------
+    nlp : LaunchNLP
+        An NLP with assembled derivatives (:meth:`~.nlp.LaunchNLP.derivative_options`).
+    solution : mapping
+        ``x``, ``lam_g``, ``lam_x`` of the solver's output.
+    bounds : tuple of numpy.ndarray
+        ``(lbx, ubx, lbg, ubg)`` of the solve.
+    problem_vector : numpy.ndarray
+        The NLP's parameters of the solve.
+    """
+    x, lam_g, lam_x = (np.asarray(solution[k], dtype=float).ravel() for k in ("x", "lam_g", "lam_x"))
+    lbx, ubx, lbg, ubg = bounds
+    derivatives = nlp.derivative_options()
+    _, grad = derivatives["grad_f"](x, problem_vector)
+    g, jac = derivatives["jac_g"](x, problem_vector)
+    g = np.asarray(g, dtype=float).ravel()
+    stationarity = np.asarray(grad, dtype=float).ravel() + np.asarray(ca.mtimes(jac.T, lam_g)).ravel() + lam_x
+
+    def violation(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, lam: np.ndarray) -> float:
+        primal = np.maximum(np.maximum(lower - v, v - upper), 0.0)
+        bound = np.where(lam > 0, upper, lower)
+        with np.errstate(invalid="ignore"):
+            comp = np.where(np.isfinite(bound), np.abs(lam) * np.abs(bound - v), np.abs(lam))
+        return float(max(np.max(primal, initial=0.0), np.max(comp, initial=0.0)))
+
+    return max(violation(x, lbx, ubx, lam_x), violation(g, lbg, ubg, lam_g),
+               float(np.max(np.abs(stationarity), initial=0.0)))
 
 
 @dataclass(frozen=True)
@@ -108,24 +160,27 @@ class Solver:
     Attributes
     ----------
     choice : SolverChoice
-        IPOPT or fatrop.
+        IPOPT, fatrop or the SQP.
     hessian : HessianApproximation
         Exact (default) or limited-memory (IPOPT only).
     tolerance : float
-        Convergence tolerance (IPOPT ``tol``, fatrop ``tol``) on the scaled NLP.
+        Convergence tolerance (IPOPT ``tol``, fatrop ``tol``, the SQP's ``tol_pr``, its ``tol_du`` scaled by
+        :data:`~.sqp.DUAL_TOLERANCE_FACTOR`) on the scaled NLP.
     max_iterations : int
         Iteration limit.
     verbose : bool
         Print the solver's iteration log.
     mu_init : float
-        Initial barrier parameter of a cold start. 1e-6 rather than IPOPT's 0.1: from the constant-acceleration
-        guess (interior to every bound) a large barrier pushes the first iterates far away, into local optima
-        where the motor waits at rest; a small one keeps them near the guess, so fewer iterations reach an equal
-        or lower optimum (the problem has nearby local optima; ``benchmarks/README.md`` has the comparison).
+        Initial barrier parameter of a cold start (the interior-point solvers). 1e-6 rather than IPOPT's 0.1:
+        from the constant-acceleration guess (interior to every bound) a large barrier pushes the first iterates
+        far away, into local optima where the motor waits at rest; a small one keeps them near the guess, so
+        fewer iterations reach an equal or lower optimum (the problem has nearby local optima;
+        ``benchmarks/README.md`` has the comparison).
     warm_mu_init : float
         Initial barrier parameter of a warm start.
     options : mapping
-        Further options of the solver itself (IPOPT's or fatrop's names), applied last.
+        Further options of the solver itself (IPOPT's, fatrop's or ``sqpmethod``'s names; for the SQP also
+        ``"hpipm"`` and ``"hessian_margin"``, :func:`~.sqp.sqp_options`), applied last.
     compiled : bool or None
         Evaluate the NLP's stage functions and their derivatives compiled (see the module docstring): the
         same iterates, less time per iteration. None (the default) compiles unless ``CATAPULT_COMPILE`` or
@@ -154,8 +209,21 @@ class Solver:
                 or self.max_iterations < 1:
             raise ProblemError(f"max_iterations = {self.max_iterations!r}: expected an integer >= 1",
                                field="max_iterations")
-        if self.choice is SolverChoice.FATROP and self.hessian is not HessianApproximation.EXACT:
-            raise ProblemError(f"hessian = {self.hessian.value!r}: fatrop supports only 'exact'", field="hessian")
+        if self.choice is not SolverChoice.IPOPT and self.hessian is not HessianApproximation.EXACT:
+            raise ProblemError(f"hessian = {self.hessian.value!r}: {self.choice.value} supports only 'exact'",
+                               field="hessian")
+
+    def check_transcription(self, transcription: Transcription) -> None:
+        """Raise :class:`ProblemError` (field ``solver``) when this solver cannot solve ``transcription``'s NLP
+        (the SQP: anything but multiple shooting), before the NLP is built.
+
+        Parameters
+        ----------
+        transcription : Transcription
+            The transcription to be solved.
+        """
+        if self.choice is SolverChoice.SQP:
+            check_transcription(transcription)
 
     def plugin_options(self, nlp: LaunchNLP, *, warm: bool) -> dict[str, Any]:
         """The ``casadi.nlpsol`` options for ``nlp``.
@@ -163,10 +231,13 @@ class Solver:
         Parameters
         ----------
         nlp : LaunchNLP
-            The transcribed NLP (its stage structure, for fatrop).
+            The transcribed NLP (its stage structure, for fatrop and the SQP).
         warm : bool
             With the warm-start options.
         """
+        if self.choice is SolverChoice.SQP:
+            return sqp_options(nlp, tolerance=self.tolerance, max_iterations=self.max_iterations,
+                               verbose=self.verbose, options=self.options)
         common: dict[str, Any] = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
         if self.choice is SolverChoice.IPOPT:
             ipopt: dict[str, Any] = {
@@ -203,13 +274,14 @@ class Solver:
 
     @property
     def assembles_derivatives(self) -> bool:
-        """Whether the solver takes the NLP's derivatives assembled from its stages (IPOPT; fatrop's
-        interface assembles them itself)."""
-        return self.choice is SolverChoice.IPOPT
+        """Whether the solver takes the NLP's derivatives assembled from its stages (IPOPT and the SQP;
+        fatrop's interface assembles them itself)."""
+        return self.choice is not SolverChoice.FATROP
 
     @property
     def warm_options(self) -> bool:
-        """Whether a warm start needs its own solver instance (IPOPT's warm-start options; fatrop has none)."""
+        """Whether a warm start needs its own solver instance (IPOPT's warm-start options; fatrop and the SQP
+        have none)."""
         return self.choice is SolverChoice.IPOPT
 
     def build(self, nlp: LaunchNLP, *, warm: bool = False) -> ca.Function:
@@ -222,7 +294,8 @@ class Solver:
         warm : bool
             With the warm-start options.
         """
-        return ca.nlpsol(f"launch_{self.choice.value}{'_warm' if warm else ''}", self.choice.value, nlp.nlp,
+        plugin = "sqpmethod" if self.choice is SolverChoice.SQP else self.choice.value
+        return ca.nlpsol(f"launch_{self.choice.value}{'_warm' if warm else ''}", plugin, nlp.nlp,
                          self.plugin_options(nlp, warm=warm))
 
     def describe(self) -> str:

@@ -1,0 +1,215 @@
+"""A structure-exploiting SQP: CasADi's ``sqpmethod`` with HPIPM's Riccati-structured QP solver.
+
+The multiple-shooting NLP in its stage-wise layout (:attr:`~.nlp.LaunchNLP.structure`: stage ``k`` holds
+``v_k = [X_k, U_k]``, its rows are the gap-closing rows to ``X_{k+1}`` then its own rows) is an optimal
+control problem in the form HPIPM solves by a Riccati recursion, stage by stage, in time linear in the number
+of stages. Each SQP iteration builds one such QP from the NLP's derivatives assembled from its stages
+(:class:`~.derivatives.Assembly`: the constraint Jacobian, the objective gradient and the Lagrangian Hessian),
+and HPIPM is told the stage sizes ``N``, ``nx``, ``nu``, ``ng``.
+
+The QP needs a positive definite Hessian; the Lagrangian's is indefinite (the levitation law, the 6-DOF
+coupling). In multiple shooting it is block diagonal: a stage's rows and objective depend on ``v_k`` only and
+the gap-closing rows are linear in ``X_{k+1}``, so no second derivative couples two stages
+(:class:`BlockConvexifiedHessian` checks it on the sparsity). Each diagonal block is made positive definite
+on its own by clipping its eigenvalues from below at :data:`HESSIAN_MARGIN` (:class:`BlockConvexifiedHessian`),
+which keeps the block structure HPIPM needs. (``sqpmethod``'s own ``convexify_strategy`` works on the whole
+Hessian and stops with an internal error on this NLP.)
+
+Globalisation: ``sqpmethod``'s backtracking line search on the l1 merit function (``max_iter_ls`` steps,
+:data:`SQP_OPTIONS`), which takes the cold start from the constant-acceleration guess to the optimum, the
+braking phase included. Collocation is refused (:func:`check_transcription`): its helper states would be
+controls and its collocation equations general rows of every stage's QP, which this solver is not set up for.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from catapult.optimal_control.errors import ProblemError
+from catapult.optimal_control.nlp import LaunchNLP
+from catapult.optimal_control.transcription import MultipleShooting, Transcription
+
+__all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "SQP_OPTIONS", "BlockConvexifiedHessian",
+           "check_transcription", "sqp_options"]
+
+#: Smallest eigenvalue of every stage block of the QP's Hessian (scaled variables). Small against every
+#: curvature the Lagrangian has: the braking stages' blocks are nearly flat (their objective is the small
+#: braking regularisation), and a margin of the order of their curvature makes each step there a proximal
+#: step, which converges only linearly; large enough for HPIPM's factorisations.
+HESSIAN_MARGIN = 1e-8
+
+#: The SQP's dual tolerance (``tol_du``) is this times :attr:`~.solver.Solver.tolerance`: ``sqpmethod`` measures
+#: the unscaled largest entry of the Lagrangian's gradient, in which HPIPM's own residual tolerance (1e-8)
+#: leaves a floor of about 1e-8 (IPOPT scales its dual infeasibility by the size of the multipliers instead).
+DUAL_TOLERANCE_FACTOR = 100.0
+
+#: HPIPM's settings: ``robust`` mode, residual tolerances 1e-8 (tighter ones end at the iteration limit on
+#: this NLP, each QP then costing the full 50 iterations).
+HPIPM_OPTIONS: dict[str, Any] = {"mode": "robust", "iter_max": 50, "res_g_max": 1e-8, "res_b_max": 1e-8,
+                                 "res_d_max": 1e-8, "res_m_max": 1e-8}
+
+#: ``sqpmethod``'s globalisation: a backtracking line search on the l1 merit function, up to 3 halvings.
+SQP_OPTIONS: dict[str, Any] = {"max_iter_ls": 3}
+
+#: Every convexified Hessian built in this process: CasADi holds only a reference, so the callback must
+#: outlive the solvers built on it.
+_LIVE: list[BlockConvexifiedHessian] = []
+
+
+def check_transcription(transcription: Transcription) -> None:
+    """Raise :class:`ProblemError` (field ``solver``) unless ``transcription`` is multiple shooting.
+
+    Parameters
+    ----------
+    transcription : Transcription
+        The transcription of the NLP the SQP is to solve.
+    """
+    if not isinstance(transcription, MultipleShooting):
+        raise ProblemError(f"solver = 'sqp' with {transcription.describe()}: the SQP solves the multiple-shooting "
+                           "NLP only (transcription 'multiple-shooting'); use ipopt or fatrop for collocation",
+                           field="solver")
+
+
+class BlockConvexifiedHessian(ca.Callback):
+    """``(x, p, lam_f, lam_g) -> H``: the Lagrangian Hessian with each stage block made positive definite.
+
+    Every diagonal block ``B_k`` of the stages (sizes ``nx_k + nu_k`` in order) is replaced by
+    ``V max(Lambda, margin) V'`` from its eigendecomposition ``B_k = V Lambda V'``: positive definite, equal to
+    ``B_k`` where it already is (every eigenvalue at least ``margin``). The output is the full symmetric
+    matrix, dense blocks on the diagonal and zero elsewhere (HPIPM's stage-wise Hessian).
+
+    Parameters
+    ----------
+    hess_lag : casadi.Function
+        ``(x, p, lam_f, lam_g) -> hess``, the upper triangle of the Lagrangian's Hessian
+        (:meth:`~.derivatives.Assembly.hess_lag`).
+    block_sizes : sequence of int
+        The sizes of the stage blocks, in the order of ``x``; they add up to its size.
+    margin : float
+        Smallest eigenvalue of a block after clipping.
+
+    Raises
+    ------
+    ValueError
+        When a nonzero of the Hessian couples two stages (the NLP is not stage-wise).
+    """
+
+    def __init__(self, hess_lag: ca.Function, block_sizes: Sequence[int], margin: float = HESSIAN_MARGIN,
+                 name: str = "nlp_hess_l_convexified") -> None:
+        ca.Callback.__init__(self)
+        self.hess_lag, self.margin = hess_lag, float(margin)
+        sizes = np.asarray(block_sizes, dtype=int)
+        offsets = np.concatenate([[0], np.cumsum(sizes)])
+        n = int(hess_lag.sparsity_in(0).nnz())
+        if offsets[-1] != n:
+            raise ValueError(f"the stage blocks cover {offsets[-1]} variables: expected {n}")
+        sparsity = hess_lag.sparsity_out(0)
+        rows, cols = (np.asarray(a, dtype=int) for a in sparsity.get_triplet())
+        block = np.searchsorted(offsets, rows, side="right") - 1
+        if np.any(block != np.searchsorted(offsets, cols, side="right") - 1):
+            raise ValueError("the Lagrangian Hessian couples two stages: it is not block diagonal in the stages")
+        self._sizes, self._offsets = sizes, offsets
+        # the blocks grouped by size, so that each group's eigendecompositions are one batched call
+        self._groups = {int(s): np.flatnonzero(sizes == s) for s in np.unique(sizes) if s > 0}
+        self._entry = (block, rows - offsets[block], cols - offsets[block])
+        self._out = ca.diagcat(*[ca.DM.ones(int(s), int(s)) for s in sizes]).sparsity()
+        # the output's nonzeros, column by column: block by block, each block's columns in turn (column-major)
+        self._order = [(int(s), self._groups[int(s)]) for s in sizes if s > 0]
+        self.clipped = 0
+        self.construct(name, {})
+        _LIVE.append(self)
+
+    # -- the casadi.Callback protocol
+
+    def get_n_in(self) -> int:
+        return 4
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ("x", "p", "lam_f", "lam_g")[i]
+
+    def get_name_out(self, i: int) -> str:
+        return "hess"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return self.hess_lag.sparsity_in(i)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return self._out
+
+    def eval(self, arg: list) -> list:
+        values = np.asarray(ca.DM(self.hess_lag(*arg)).nonzeros(), dtype=float)
+        block, r, c = self._entry
+        full = {s: np.zeros((ix.size, s, s)) for s, ix in self._groups.items()}
+        slot = {s: np.full(self._sizes.size, -1) for s in self._groups}
+        for s, ix in self._groups.items():
+            slot[s][ix] = np.arange(ix.size)
+        for s in self._groups:
+            mine = self._sizes[block] == s
+            k = slot[s][block[mine]]
+            full[s][k, r[mine], c[mine]] = values[mine]
+            full[s][k, c[mine], r[mine]] = values[mine]  # the lower triangle (the diagonal twice, same value)
+        clipped, fixed = 0, {}
+        for s, B in full.items():
+            lam, V = np.linalg.eigh(B)
+            clipped += int(np.count_nonzero(lam < self.margin))
+            fixed[s] = (V * np.maximum(lam, self.margin)[:, None, :]) @ np.swapaxes(V, 1, 2)
+        self.clipped = clipped
+        parts = [fixed[s][slot[s][k]].ravel(order="F") for k, s in enumerate(self._sizes) if s > 0]
+        return [ca.DM(self._out, np.concatenate(parts) if parts else np.zeros(0))]
+
+
+def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbose: bool,
+                options: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``casadi.nlpsol`` options of ``sqpmethod`` with HPIPM on ``nlp``.
+
+    Parameters
+    ----------
+    nlp : LaunchNLP
+        A multiple-shooting NLP in the stage-wise layout with assembled derivatives.
+    tolerance : float
+        ``tol_pr`` (scaled NLP); ``tol_du`` is :data:`DUAL_TOLERANCE_FACTOR` times it.
+    max_iterations : int
+        SQP iterations at most.
+    verbose : bool
+        Print the SQP iterations.
+    options : mapping
+        Further ``sqpmethod`` options, applied last (``"hpipm"`` updates :data:`HPIPM_OPTIONS`,
+        ``"hessian_margin"`` replaces :data:`HESSIAN_MARGIN`).
+
+    Raises
+    ------
+    ProblemError
+        For a collocation NLP, or one without the stage-wise layout or assembled derivatives.
+    """
+    check_transcription(nlp.transcription)
+    if nlp.structure is None or not nlp.assembled:
+        raise ProblemError("solver = 'sqp': the NLP needs its stage-wise layout and its assembled derivatives "
+                           "(LaunchNLP(..., assembled=True) with multiple shooting)", field="solver")
+    options = dict(options)
+    hpipm = {**HPIPM_OPTIONS, **options.pop("hpipm", {})}
+    margin = float(options.pop("hessian_margin", HESSIAN_MARGIN))
+    structure = nlp.structure
+    derivatives = nlp.derivative_options()
+    w, p = nlp.nlp["x"], nlp.nlp["p"]
+    f, grad = derivatives["grad_f"](w, p)
+    g, jac = derivatives["jac_g"](w, p)
+    jac_fg = ca.Function("nlp_jac_fg", [w, p], [f, grad, g, jac], ["x", "p"], ["f", "grad", "g", "jac"])
+    hessian = BlockConvexifiedHessian(derivatives["hess_lag"],
+                                      [a + b for a, b in zip(structure["nx"], structure["nu"], strict=True)], margin)
+    return {
+        "print_time": False, "error_on_fail": False, "calc_lam_p": False, "no_nlp_grad": True,
+        "qpsol": "hpipm",
+        "qpsol_options": {"error_on_fail": False, "print_time": False, **structure, "hpipm": hpipm},
+        "jac_fg": jac_fg, "hess_lag": hessian,
+        "max_iter": max_iterations, "tol_pr": tolerance,
+        "tol_du": DUAL_TOLERANCE_FACTOR * tolerance,
+        "print_header": verbose, "print_iteration": verbose, "print_status": verbose,
+        **SQP_OPTIONS, **options,
+    }
