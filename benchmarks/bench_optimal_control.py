@@ -3,7 +3,7 @@
 Run from the repository root::
 
     .venv/bin/python benchmarks/bench_optimal_control.py [-N 100] [--transcription radau] [--degree 3]
-                                                         [--no-fatrop] [--no-sweep]
+                                                         [--no-fatrop] [--no-sweep] [--sqp N]
 
 On the default catapult and the default problem (minimal peak acceleration with a small jerk weight, thrust
 from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N`` powered intervals:
@@ -23,7 +23,10 @@ from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N
    rockit (:func:`rockit_peer`) when it is installed (the ``bench`` extra);
 7. with ``--vm``: steps 1-3 with the stage functions on CasADi's virtual machine (``Solver(compiled=False)``);
 8. with ``--growth``: the cold solve at N = 50, 100, 200, 400 and the exponent ``p`` of ``time ~ N^p`` fitted
-   by least squares on the logarithms (1 is linear in N).
+   by least squares on the logarithms (1 is linear in N);
+9. with ``--sqp N``: steps 1-3 with the SQP (``SolverChoice.SQP``: sqpmethod + HPIPM) and with IPOPT on the same
+   ``MultipleShooting(N)`` NLP, braking included, and their optima compared (on the virtual machine with
+   ``--vm``).
 
 The stage libraries are built on the first run into the compiled-function cache (printed on stderr with
 their build time); run once to warm the cache before reading the figures.
@@ -78,10 +81,11 @@ def _row(step: str, solver: str, seconds: float, iterations: str, target: float 
 
 
 def bench_solver(choice: SolverChoice, transcription: Transcription, *, compiled: bool | None = None,
-                 repeat: int = 1) -> list[tuple[str, ...]]:
-    """Set-up, cold solve and warm re-solve with one solver (cold and warm ``repeat`` times: min, median)."""
+                 repeat: int = 1, tag: str = "", results: list | None = None) -> list[tuple[str, ...]]:
+    """Set-up, cold solve and warm re-solve with one solver (cold and warm ``repeat`` times: min, median);
+    ``tag`` is appended to the solver's label, the last cold and warm results to ``results``."""
     problem = LaunchProblem()
-    label = choice.value + (", virtual machine" if compiled is False else "")
+    label = choice.value + (", virtual machine" if compiled is False else "") + tag
     start = time.perf_counter()
     optimizer = LaunchOptimizer(problem, transcription, Solver(choice=choice, compiled=compiled))
     setup = time.perf_counter() - start
@@ -90,6 +94,8 @@ def bench_solver(choice: SolverChoice, transcription: Transcription, *, compiled
     new = problem.replace(target_speed_mps=problem.target + WARM_STEP_MPS)
     warms = [optimizer.solve(new, warm_start=cold) for _ in range(repeat)]
     warm = warms[-1]
+    if results is not None:
+        results.append((cold, warm))
     print(f"  {label}: peak {cold.peak_accel_mps2:.6f} m/s^2 ({cold.status}); re-solve at {new.target:g} m/s: "
           f"peak {warm.peak_accel_mps2:.6f} m/s^2 ({warm.status})", flush=True)
 
@@ -108,6 +114,22 @@ def bench_solver(choice: SolverChoice, transcription: Transcription, *, compiled
     ]
     if warms[0].stats.setup_time_s > 0:
         rows.append(_row("  building the warm-start instance", label, warms[0].stats.setup_time_s, "", None))
+    return rows
+
+
+def bench_sqp(N: int, repeat: int, *, compiled: bool | None = None) -> list[tuple[str, ...]]:
+    """The SQP (sqpmethod + HPIPM) and IPOPT on one multiple-shooting NLP (RK4, braking included) at ``N``:
+    set-up, cold and warm with each, and the relative differences of their optima's peak accelerations."""
+    transcription = MultipleShooting(N=N)
+    rows, results = [], []
+    for choice in (SolverChoice.SQP, SolverChoice.IPOPT):
+        rows += bench_solver(choice, transcription, compiled=compiled, repeat=repeat, tag=f", MS N = {N}",
+                             results=results)
+    (sqp_cold, sqp_warm), (ipopt_cold, ipopt_warm) = results
+    for kind, a, b in (("cold", sqp_cold, ipopt_cold), ("warm", sqp_warm, ipopt_warm)):
+        print(f"  SQP vs IPOPT, {kind}: peak {a.peak_accel_mps2:.9f} vs {b.peak_accel_mps2:.9f} m/s^2, relative "
+              f"difference {(a.peak_accel_mps2 - b.peak_accel_mps2) / b.peak_accel_mps2:.1e}; KKT residual "
+              f"{a.stats.kkt_residual:.1e} vs {b.stats.kkt_residual:.1e}", flush=True)
     return rows
 
 
@@ -503,6 +525,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--same-nlp", type=int, default=None, metavar="N",
                         help="also solve one NLP written twice (the toolkit's RK4 multiple shooting and the Opti "
                              "script with the same constraints) at N intervals and compare the optima")
+    parser.add_argument("--sqp", type=int, default=None, metavar="N",
+                        help="also the SQP (sqpmethod + HPIPM) against IPOPT on one multiple-shooting NLP at N "
+                             "intervals, braking included")
     parser.add_argument("--repeat", type=int, default=5, help="cold and warm solves per solver (min, median)")
     args = parser.parse_args(argv)
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
@@ -521,6 +546,8 @@ def main(argv: list[str] | None = None) -> int:
         steps.append(lambda: bench_peer(transcription, args.N, args.repeat, with_rockit=not args.no_rockit))
     if args.same_nlp is not None:
         steps.append(lambda: same_transcription(args.same_nlp))
+    if args.sqp is not None:
+        steps.append(lambda: bench_sqp(args.sqp, args.repeat, compiled=False if args.vm else None))
     if not args.no_sweep:
         steps.append(lambda: bench_sweep(transcription))
     if not args.no_fatrop:
