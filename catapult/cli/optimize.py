@@ -3,7 +3,7 @@
 ::
 
     catapult optimize [--config FILE] [--target-speed V] [--objective SPEC] [--transcription NAME]
-                      [--solver ipopt|fatrop] [-N N] [--degree D] [--min-gap-m H] [--max-gap-m H]
+                      [--solver ipopt|fatrop|sqp] [-N N] [--degree D] [--min-gap-m H] [--max-gap-m H]
                       [--release within|at_end] [--out DIR] [--json] [--sweep SPEC [--workers K | --scheduler ADDRESS]]
                       [--no-figures] [--no-verify | --verified-bounds [--refine [ROUNDS]]] [--progress | --no-progress]
 
@@ -110,7 +110,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """
     parser = add_command(
         subparsers, "optimize",
-        "optimise the motor thrust profile of the launch (IPOPT or fatrop), export and verify it",
+        "optimise the motor thrust profile of the launch (IPOPT, fatrop or an SQP), export and verify it",
         "Optimise the launch: the thrust profile of the powered phase (6-DOF cart and UAV) and the braking of the "
         "cart alone, subject to the release speed, the track, the motor's force, power and slew limits, the gaps, "
         "the hook and the UAV's acceleration limit.", run)
@@ -238,7 +238,7 @@ def _check_size(args: argparse.Namespace) -> None:
 
     reference = min(100, MAX_N)
     transcription = TranscriptionChoice(args.transcription).make(reference, degree=args.degree)
-    assembled = SolverChoice(args.solver) is SolverChoice.IPOPT  # fatrop's NLP keeps every node's own state
+    assembled = Solver(choice=args.solver).assembles_derivatives  # fatrop's NLP keeps every node's own state
     variables = LaunchNLP(LaunchProblem(), transcription, assembled=assembled).n_w * args.N / reference
     raise UsageError(f"-N {args.N}: expected at most {MAX_N} intervals; this would be about {variables:.2g} "
                      f"decision variables (N = {reference} has {variables * reference / args.N:.0f}) and about "

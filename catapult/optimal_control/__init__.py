@@ -8,9 +8,10 @@ Three separate steps, as in rockit:
 2. **transcribe** it, :class:`MultipleShooting` or :class:`DirectCollocation` (:mod:`~.transcription`),
    into one NLP (:class:`~.nlp.LaunchNLP`) whose numbers (target, lengths, limits, ``p``, weights) are
    bounds and parameters, so it is built once;
-3. **solve** it with a :class:`Solver` (:mod:`~.solver`): IPOPT (exact Hessian) or fatrop. IPOPT takes the
-   NLP's derivatives assembled from the stages' own (:mod:`~.derivatives`), compiled into the
-   compiled-function cache on first use (:mod:`catapult.runtime.compiled`).
+3. **solve** it with a :class:`Solver` (:mod:`~.solver`): IPOPT (exact Hessian), fatrop, or for multiple
+   shooting an SQP with a Riccati-structured QP (:mod:`~.sqp`). IPOPT and the SQP take the NLP's derivatives
+   assembled from the stages' own (:mod:`~.derivatives`), compiled into the compiled-function cache on first
+   use (:mod:`catapult.runtime.compiled`).
 
 Quick start::
 

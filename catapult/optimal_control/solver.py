@@ -301,4 +301,6 @@ class Solver:
     def describe(self) -> str:
         """One line for reports."""
         compiled = "" if compilation_enabled(self.compiled, nlp=True) else ", virtual machine"
-        return f"{self.choice.value} ({self.hessian.value} Hessian, tol {self.tolerance:g}{compiled})"
+        hessian = "exact Hessian, stage blocks clipped, HPIPM QPs" if self.choice is SolverChoice.SQP \
+            else f"{self.hessian.value} Hessian"
+        return f"{self.choice.value} ({hessian}, tol {self.tolerance:g}{compiled})"
