@@ -91,6 +91,13 @@ class BlockConvexifiedHessian(ca.Callback):
         The sizes of the stage blocks, in the order of ``x``; they add up to its size.
     margin : float
         Smallest eigenvalue of a block after clipping.
+    name : str
+        The Function's name.
+
+    Attributes
+    ----------
+    clipped : int
+        Eigenvalues raised to ``margin`` at the last evaluation (all blocks).
 
     Raises
     ------
@@ -112,56 +119,94 @@ class BlockConvexifiedHessian(ca.Callback):
         block = np.searchsorted(offsets, rows, side="right") - 1
         if np.any(block != np.searchsorted(offsets, cols, side="right") - 1):
             raise ValueError("the Lagrangian Hessian couples two stages: it is not block diagonal in the stages")
-        self._sizes, self._offsets = sizes, offsets
-        # the blocks grouped by size, so that each group's eigendecompositions are one batched call
+        self._sizes = sizes
+        # the blocks grouped by size, so that each group's eigendecompositions are one batched call; a block's
+        # place within its group, and for each group the Hessian's nonzeros in it (index, block, row, column)
         self._groups = {int(s): np.flatnonzero(sizes == s) for s in np.unique(sizes) if s > 0}
-        self._entry = (block, rows - offsets[block], cols - offsets[block])
+        self._slot = np.zeros(sizes.size, dtype=int)
+        for ix in self._groups.values():
+            self._slot[ix] = np.arange(ix.size)
+        self._entries = {}
+        for s in self._groups:
+            mine = np.flatnonzero(sizes[block] == s)
+            self._entries[s] = (mine, self._slot[block[mine]], rows[mine] - offsets[block[mine]],
+                                cols[mine] - offsets[block[mine]])
         self._out = ca.diagcat(*[ca.DM.ones(int(s), int(s)) for s in sizes]).sparsity()
-        # the output's nonzeros, column by column: block by block, each block's columns in turn (column-major)
-        self._order = [(int(s), self._groups[int(s)]) for s in sizes if s > 0]
         self.clipped = 0
         self.construct(name, {})
         _LIVE.append(self)
 
-    # -- the casadi.Callback protocol
+    # -- the casadi.Callback protocol: the inputs of hess_lag, one output
 
     def get_n_in(self) -> int:
+        """Four inputs, those of ``hess_lag``."""
         return 4
 
     def get_n_out(self) -> int:
+        """One output, the Hessian."""
         return 1
 
     def get_name_in(self, i: int) -> str:
+        """``x``, ``p``, ``lam_f``, ``lam_g``.
+
+        Parameters
+        ----------
+        i : int
+            Input index.
+        """
         return ("x", "p", "lam_f", "lam_g")[i]
 
     def get_name_out(self, i: int) -> str:
+        """``hess``.
+
+        Parameters
+        ----------
+        i : int
+            Output index.
+        """
         return "hess"
 
     def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        """The sparsity of ``hess_lag``'s input ``i``.
+
+        Parameters
+        ----------
+        i : int
+            Input index.
+        """
         return self.hess_lag.sparsity_in(i)
 
     def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        """The dense stage blocks on the diagonal.
+
+        Parameters
+        ----------
+        i : int
+            Output index.
+        """
         return self._out
 
     def eval(self, arg: list) -> list:
+        """The convexified Hessian at ``arg``.
+
+        Parameters
+        ----------
+        arg : list
+            ``[x, p, lam_f, lam_g]`` (numbers).
+        """
         values = np.asarray(ca.DM(self.hess_lag(*arg)).nonzeros(), dtype=float)
-        block, r, c = self._entry
-        full = {s: np.zeros((ix.size, s, s)) for s, ix in self._groups.items()}
-        slot = {s: np.full(self._sizes.size, -1) for s in self._groups}
-        for s, ix in self._groups.items():
-            slot[s][ix] = np.arange(ix.size)
-        for s in self._groups:
-            mine = self._sizes[block] == s
-            k = slot[s][block[mine]]
-            full[s][k, r[mine], c[mine]] = values[mine]
-            full[s][k, c[mine], r[mine]] = values[mine]  # the lower triangle (the diagonal twice, same value)
         clipped, fixed = 0, {}
-        for s, B in full.items():
+        for s, ix in self._groups.items():
+            mine, k, r, c = self._entries[s]
+            B = np.zeros((ix.size, s, s))
+            B[k, r, c] = values[mine]
+            B[k, c, r] = values[mine]  # the lower triangle (the diagonal twice, the same value)
             lam, V = np.linalg.eigh(B)
             clipped += int(np.count_nonzero(lam < self.margin))
             fixed[s] = (V * np.maximum(lam, self.margin)[:, None, :]) @ np.swapaxes(V, 1, 2)
         self.clipped = clipped
-        parts = [fixed[s][slot[s][k]].ravel(order="F") for k, s in enumerate(self._sizes) if s > 0]
+        # the output's nonzeros block by block, each block column-major (the order of the diagonal blocks' sparsity)
+        parts = [fixed[int(s)][self._slot[k]].ravel(order="F") for k, s in enumerate(self._sizes) if s > 0]
         return [ca.DM(self._out, np.concatenate(parts) if parts else np.zeros(0))]
 
 
