@@ -19,6 +19,8 @@ Globalisation: ``sqpmethod``'s backtracking line search on the l1 merit function
 :data:`SQP_OPTIONS`), which takes the cold start from the constant-acceleration guess to the optimum, the
 braking phase included. Collocation is refused (:func:`check_transcription`): its helper states would be
 controls and its collocation equations general rows of every stage's QP, which this solver is not set up for.
+As with fatrop there is no iteration callback: the progress lines and the iteration budget of
+:mod:`~.progress` (a sweep's) do not reach it; ``Solver.max_iterations`` still applies.
 """
 
 from __future__ import annotations
