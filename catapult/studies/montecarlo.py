@@ -528,8 +528,15 @@ def run_study(
             token = hashlib.sha256(json.dumps(manifest, sort_keys=True).encode()).hexdigest()[:12]
             futures = [client.submit(run_chunk, *args(c), key=f"catapult-montecarlo-{token}-{c[0]}-{c[-1]}",
                                      pure=False, retries=3) for c in chunks]
-            for future in as_completed(futures):
-                finished(future.result())
+            # Ctrl-C waits for the next finished chunk (interrupting distributed's own waiting leaves its event
+            # loop half-cancelled, with tracebacks on stderr), which is written; the others are cancelled.
+            with DeferredInterrupt() as interrupt:
+                for future in as_completed(futures):
+                    finished(future.result())
+                    if interrupt.pending:
+                        client.cancel(futures)
+                        break
+            interrupt.check()
     elapsed = time.perf_counter() - start
 
     rows = [done[i] for i in range(samples)]
