@@ -327,6 +327,8 @@ def _interrupted_then_resumed(study, reference, out: Path, delay_s: float) -> No
     def first_chunk_written(rows):
         if not killers:
             killers.append(_sigint_later(delay_s))
+        else:  # the study must not finish before the signal comes (a fast machine runs the rest in 0.1 s)
+            killers[0].wait()
 
     with pytest.raises(KeyboardInterrupt):
         try:
