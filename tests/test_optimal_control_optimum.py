@@ -107,3 +107,14 @@ def test_verify_brakes_the_cart_as_planned() -> None:
     assert float(cart["x_track_m"][-1]) == pytest.approx(result.stop_position_m, abs=5e-3)
     assert float(cart.gaps.min()) >= 0.008 - 1e-5
     assert float(np.max(np.abs(cart["thrust_N"] + schedule(cart["x_track_m"])))) < 1e-9
+
+
+def test_an_infeasible_problem_is_reported_without_presuming_the_target_too_high() -> None:
+    # A smallest gap of 20 mm over a cart that rests at about 10 mm cannot hold at the start: IPOPT detects the
+    # infeasibility. The hint names the gap bounds and does not tell the user to lower the target speed.
+    from catapult.optimal_control import SolverFailed, optimize
+
+    with pytest.raises(SolverFailed) as info:
+        optimize(N=8, min_gap_m=0.02, max_gap_m=0.03)
+    assert info.value.status == "Infeasible_Problem_Detected"
+    assert "relax the gap bounds" in str(info.value) and "lower the target speed" not in str(info.value)
