@@ -182,8 +182,8 @@ def check_output_folder(path: str | os.PathLike[str], flag: str = "--out", comma
         another sub-command, or a file (or folder) that its run's marker does not list.
     """
     folder = check_writable_folder(path, flag)
-    here = Path(os.path.realpath(os.getcwd()))
-    if whole and (Path(os.path.realpath(folder)) == here or Path(os.path.realpath(folder)) in here.parents):
+    here, real = Path(os.path.realpath(os.getcwd())), Path(os.path.realpath(folder))
+    if whole and (real == here or real in here.parents):
         raise UsageError(f"{flag} {folder}: the run replaces its folder as a whole, and this one holds the current "
                          "folder: expected a folder inside it (such as out/run)", field=flag)
     if not folder.is_dir() or not any(folder.iterdir()):

@@ -78,7 +78,7 @@ def _checked_axis(name: str, values: np.ndarray, *, increasing: bool, nonnegativ
         if steps.size:
             k = int(steps[0])
             raise ProfileError(f"profile {name}[{k + 1}] = {float(values[k + 1])!r} after {name}[{k}] = "
-                               f"{float(values[k])!r}: expected strictly increasing values")
+                               f"{float(values[k])!r}: expected strictly increasing {name.rsplit('.', 1)[-1]}")
 
 
 @dataclass(frozen=True)
@@ -192,21 +192,14 @@ class ProfileTable:
             raise ProfileError("profile knots = []: expected at least one knot")
         if knots.size != values.size:
             raise ProfileError(f"profile values has {values.size} entries: expected one per knot ({knots.size})")
-        for name, arr in (("knots", knots), ("values", values)):
-            bad = np.flatnonzero(~np.isfinite(arr))
-            if bad.size:
-                raise ProfileError(f"profile {name}[{bad[0]}] = {float(arr[bad[0]])!r}: expected a finite number")
+        _checked_axis("knots", knots, increasing=False, nonnegative=False, unit="")
+        _checked_axis("values", values, increasing=False, nonnegative=False, unit="")
         if knots[0] < 0:
             unit = "s" if self.axis is Axis.TIME else "m"
             where = "time" if self.axis is Axis.TIME else "position along the rails"
             raise ProfileError(f"profile knots[0] = {float(knots[0]):g} {unit}: expected a {where} >= 0 (the launch "
                                f"starts at 0 {unit})")
-        steps = np.flatnonzero(np.diff(knots) <= 0)
-        if steps.size:
-            i = int(steps[0])
-            after, before = float(knots[i + 1]), float(knots[i])
-            raise ProfileError(f"profile knots[{i + 1}] = {after!r} after knots[{i}] = {before!r}: "
-                               "expected strictly increasing knots")
+        _checked_axis("knots", knots, increasing=True, nonnegative=False, unit="")
         if self.uav_thrust_N is not None and not math.isfinite(float(self.uav_thrust_N)):
             raise ProfileError(f"profile uav_thrust_N = {self.uav_thrust_N!r}: expected a finite number")
         object.__setattr__(self, "knots", knots)

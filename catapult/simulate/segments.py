@@ -387,30 +387,14 @@ def _build(
     derived = [(n, e) for n, e in expr.channels if n in _DERIVED[kind.body.name]]
     name = kind.name.lower()
     opts = JIT_OPTIONS if settings.jit else {}
-    monitor = ca.Function(
-        f"{name}_monitor",
-        [t, x, launch_vector],
-        [ca.cse(ca.vertcat(g, *[e for _, e in extras]))],
-        ["t", "x", "launch_vector"],
-        ["m"],
-        opts,
-    )
-    channels = ca.Function(
-        f"{name}_channels",
-        [t, x, launch_vector],
-        [ca.cse(ca.vertcat(*[e for _, e in expr.channels]))],
-        ["t", "x", "launch_vector"],
-        ["values"],
-        opts,
-    )
-    derived_fun = ca.Function(
-        f"{name}_derived",
-        [t, x, launch_vector],
-        [ca.cse(ca.vertcat(*[e for _, e in derived]))],
-        ["t", "x", "launch_vector"],
-        ["values"],
-        opts,
-    )  # compiled as its block only
+
+    def of_time_state_launch(suffix: str, exprs: list[ca.SX], out: str) -> ca.Function:
+        return ca.Function(f"{name}_{suffix}", [t, x, launch_vector], [ca.cse(ca.vertcat(*exprs))],
+                           ["t", "x", "launch_vector"], [out], opts)
+
+    monitor = of_time_state_launch("monitor", [g, *[e for _, e in extras]], "m")
+    channels = of_time_state_launch("channels", [e for _, e in expr.channels], "values")
+    derived_fun = of_time_state_launch("derived", [e for _, e in derived], "values")  # compiled as its block only
     events = tuple(spec for spec, _ in expr.events)
     rates = ca.jtimes(g, x, rhs) + ca.jacobian(g, t)  # dg/dt along the trajectory, then d2g/dt2
     event_rates = ca.Function(
