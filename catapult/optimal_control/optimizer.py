@@ -162,6 +162,7 @@ class LaunchOptimizer:
         self.nlp = LaunchNLP(self.problem, self.transcription, threads=threads, compiled=self.solver.compiled,
                              assembled=self.solver.assembles_derivatives)
         self._functions: dict[bool, ca.Function] = {False: self.solver.build(self.nlp)}
+        self._updates: dict[int, ca.Function] = {}  # the real-time update's solver, by its number of steps
         self.setup_time_s = time.perf_counter() - start
         self._pending_setup = self.setup_time_s
 
@@ -209,39 +210,105 @@ class LaunchOptimizer:
             When the solver does not converge; ``iterate`` holds its last point.
         """
         problem = self.problem if problem is None else problem
+        warm = warm_start is not None
+        if warm and initial is not None:
+            raise ProblemError("initial: a solve starts from warm_start or from initial, not both", field="initial")
+        args = self._arguments(problem, warm_start)
+        if initial is not None:
+            args["x0"] = self._start_from(initial)
+        elif not warm:
+            args["x0"] = initial_guess(self.nlp, problem)
+        result = self._run(self._function(warm), problem, args, warm, active_tolerance)
+        if not result.stats.success and raise_on_failure:
+            raise SolverFailed(result.stats.return_status, result, _HINTS.get(result.stats.return_status, ""))
+        return result
+
+    def update(self, problem: LaunchProblem | None = None, previous: OptimalLaunch | None = None, *,
+               steps: int = 1, active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
+        """A real-time update: ``steps`` full SQP steps on ``problem`` from the optimum ``previous``.
+
+        The real-time iteration of nonlinear model-predictive control: the QP of each step is built at the
+        previous primal-dual point (time-scaled by the ratio of the targets for a faster launch, as
+        :meth:`solve` does), taken whole (no line search: near an optimum the full step is what converges
+        quadratically), and the point it reaches is returned whatever its accuracy. That accuracy is in the
+        result's statistics: :attr:`~.solver.SolverStats.constraint_violation` (the largest bound or row
+        violation of the scaled NLP) and :attr:`~.solver.SolverStats.kkt_residual`; ``stats.success`` says
+        whether the steps reached the solver's tolerance (``return_status`` ``Solve_Succeeded``, otherwise
+        ``Maximum_Iterations_Exceeded``). The converged optimum is one call away:
+        ``optimizer.solve(problem, warm_start=updated)``. Updates chain: the result of one is the ``previous`` of
+        the next (a controller re-planning every sample, a sweep walking its points).
+
+        Parameters
+        ----------
+        problem : LaunchProblem, optional
+            The new problem (the one the NLP was built for by default): other targets, lengths, limits,
+            masses, weights, with the NLP's ``braking`` flag.
+        previous : OptimalLaunch
+            An optimum (or an update) of this optimizer: its primal and dual values are the starting point.
+        steps : int
+            SQP steps (>= 1); each one solves one structured QP.
+        active_tolerance : float
+            Tolerance of the active set on the scaled rows.
+
+        Raises
+        ------
+        ProblemError
+            When the optimizer's solver is not the SQP (field ``solver``), ``previous`` is missing or not a
+            solution of this optimizer, or ``steps`` is not an integer >= 1.
+        InfeasibleTarget
+            Before the step, when the target is above the reachable bound.
+        """
+        if self.solver.choice is not SolverChoice.SQP:
+            raise ProblemError(f"solver = {self.solver.choice.value!r}: a real-time update takes SQP steps; build "
+                               "the optimizer with Solver(choice='sqp') and multiple shooting", field="solver")
+        if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
+            raise ProblemError(f"steps = {steps!r}: expected an integer >= 1", field="steps")
+        if not isinstance(previous, OptimalLaunch):
+            raise ProblemError(f"previous = {type(previous).__name__}: expected an OptimalLaunch of this optimizer "
+                               "(from solve or update)", field="previous")
+        problem = self.problem if problem is None else problem
+        args = self._arguments(problem, previous, field="previous")
+        steps = int(steps)
+        if steps not in self._updates:
+            start = time.perf_counter()
+            self._updates[steps] = self.solver.build(self.nlp, real_time_steps=steps)
+            self._pending_setup += time.perf_counter() - start
+        return self._run(self._updates[steps], problem, args, True, active_tolerance)
+
+    def _arguments(self, problem: LaunchProblem, warm_start: OptimalLaunch | None, *,
+                   field: str = "warm_start") -> dict[str, Any]:
+        """The solver's arguments for ``problem``: bounds, parameters and, from ``warm_start`` (the argument
+        ``field``), the start."""
         self.nlp.check_compatible(problem)
         check_target(problem)
         lbx, ubx, lbg, ubg = self.nlp.bounds(problem)
         args: dict[str, Any] = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": problem.parameters()}
-        warm = warm_start is not None
-        if warm and initial is not None:
-            raise ProblemError("initial: a solve starts from warm_start or from initial, not both", field="initial")
         if warm_start is not None:
             if warm_start.raw.w.size != self.nlp.n_w:
-                raise ProblemError(f"warm_start has {warm_start.raw.w.size} variables: expected {self.nlp.n_w} "
-                                   "(a solution of this optimizer)", field="warm_start")
+                raise ProblemError(f"{field} has {warm_start.raw.w.size} variables: expected {self.nlp.n_w} "
+                                   "(a solution of this optimizer)", field=field)
             factor = problem.target / warm_start.problem.target
             x0 = self.nlp.time_scaled(warm_start.raw.w, factor) if factor > 1.0 else warm_start.raw.w
             args.update(x0=x0, lam_g0=warm_start.raw.lam_g, lam_x0=warm_start.raw.lam_x)
-        elif initial is not None:
-            args["x0"] = self._start_from(initial)
-        else:
-            args["x0"] = initial_guess(self.nlp, problem)
-        fn = self._function(warm)
+        return args
+
+    def _run(self, fn: ca.Function, problem: LaunchProblem, args: dict[str, Any], warm: bool,
+             active_tolerance: float) -> OptimalLaunch:
+        """Call the solver ``fn`` with ``args`` and make the result, with its statistics."""
         start = time.perf_counter()
         solution = fn(**args)
         solve_time = time.perf_counter() - start
         raw_stats = fn.stats()
         setup, self._pending_setup = self._pending_setup, 0.0
-        kkt = kkt_residual(self.nlp, solution, (lbx, ubx, lbg, ubg), args["p"]) if self.nlp.assembled else None
+        bounds = (args["lbx"], args["ubx"], args["lbg"], args["ubg"])
+        kkt = violation = None
+        if self.nlp.assembled:
+            kkt, violation = kkt_residual(self.nlp, solution, bounds, args["p"], with_violation=True)
         stats = SolverStats(self.solver.choice.value, setup, solve_time, int(raw_stats.get("iter_count", -1)),
-                            _status(raw_stats), bool(raw_stats.get("success", False)), warm, kkt)
-        result = build_result(self.nlp, problem, raw_solution(solution), stats,
-                              transcription=self.transcription.describe(), solver=self.solver.describe(),
-                              active_tolerance=active_tolerance)
-        if not stats.success and raise_on_failure:
-            raise SolverFailed(stats.return_status, result, _HINTS.get(stats.return_status, ""))
-        return result
+                            _status(raw_stats), bool(raw_stats.get("success", False)), warm, kkt, violation)
+        return build_result(self.nlp, problem, raw_solution(solution), stats,
+                            transcription=self.transcription.describe(), solver=self.solver.describe(),
+                            active_tolerance=active_tolerance)
 
     def solve_verified(self, problem: LaunchProblem | None = None, *, tolerance: float = VERIFIED_TOLERANCE,
                        max_rounds: int = DEFAULT_MAX_ROUNDS, integrator: Any = None,

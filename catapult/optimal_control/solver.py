@@ -102,6 +102,10 @@ class SolverStats:
     kkt_residual : float or None
         The largest violation of the first-order optimality conditions at the returned point, on the scaled NLP
         (:func:`kkt_residual`); None when the NLP has no assembled derivatives (fatrop's).
+    constraint_violation : float or None
+        The largest violation of a bound or a row at the returned point, on the scaled NLP (the primal part of
+        :func:`kkt_residual`; what a real-time update, :meth:`~.optimizer.LaunchOptimizer.update`, leaves);
+        None as ``kkt_residual``.
     """
 
     solver: str
@@ -112,10 +116,11 @@ class SolverStats:
     success: bool
     warm_start: bool
     kkt_residual: float | None = None
+    constraint_violation: float | None = None
 
 
 def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.ndarray, ...],
-                 problem_vector: np.ndarray) -> float:
+                 problem_vector: np.ndarray, *, with_violation: bool = False) -> float | tuple[float, float]:
     """The largest violation of the KKT conditions of ``nlp`` at a solver's solution (scaled NLP).
 
     The largest of: the bound and row violations; the stationarity ``|grad f + J' lam_g + lam_x|`` (CasADi's
@@ -133,6 +138,8 @@ def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.n
         ``(lbx, ubx, lbg, ubg)`` of the solve.
     problem_vector : numpy.ndarray
         The NLP's parameters of the solve.
+    with_violation : bool
+        Also return the largest bound or row violation alone: ``(kkt, violation)``.
     """
     x, lam_g, lam_x = (np.asarray(solution[k], dtype=float).ravel() for k in ("x", "lam_g", "lam_x"))
     lbx, ubx, lbg, ubg = bounds
@@ -142,15 +149,17 @@ def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.n
     g = np.asarray(g, dtype=float).ravel()
     stationarity = np.asarray(grad, dtype=float).ravel() + np.asarray(ca.mtimes(jac.T, lam_g)).ravel() + lam_x
 
-    def violation(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, lam: np.ndarray) -> float:
+    def violation(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, lam: np.ndarray) -> tuple[float, float]:
         primal = np.maximum(np.maximum(lower - v, v - upper), 0.0)
         bound = np.where(lam > 0, upper, lower)
         with np.errstate(invalid="ignore"):
             comp = np.where(np.isfinite(bound), np.abs(lam) * np.abs(bound - v), np.abs(lam))
-        return float(max(np.max(primal, initial=0.0), np.max(comp, initial=0.0)))
+        return float(np.max(primal, initial=0.0)), float(np.max(comp, initial=0.0))
 
-    return max(violation(x, lbx, ubx, lam_x), violation(g, lbg, ubg, lam_g),
-               float(np.max(np.abs(stationarity), initial=0.0)))
+    (primal_x, comp_x), (primal_g, comp_g) = violation(x, lbx, ubx, lam_x), violation(g, lbg, ubg, lam_g)
+    primal = max(primal_x, primal_g)
+    kkt = max(primal, comp_x, comp_g, float(np.max(np.abs(stationarity), initial=0.0)))
+    return (kkt, primal) if with_violation else kkt
 
 
 @dataclass(frozen=True)
@@ -225,7 +234,7 @@ class Solver:
         if self.choice is SolverChoice.SQP:
             check_transcription(transcription)
 
-    def plugin_options(self, nlp: LaunchNLP, *, warm: bool) -> dict[str, Any]:
+    def plugin_options(self, nlp: LaunchNLP, *, warm: bool, real_time_steps: int | None = None) -> dict[str, Any]:
         """The ``casadi.nlpsol`` options for ``nlp``.
 
         Parameters
@@ -234,10 +243,14 @@ class Solver:
             The transcribed NLP (its stage structure, for fatrop and the SQP).
         warm : bool
             With the warm-start options.
+        real_time_steps : int, optional
+            The SQP's real-time update (:data:`~.sqp.REAL_TIME_OPTIONS`): this many full steps.
         """
         if self.choice is SolverChoice.SQP:
             return sqp_options(nlp, tolerance=self.tolerance, max_iterations=self.max_iterations,
-                               verbose=self.verbose, options=self.options)
+                               verbose=self.verbose, options=self.options, real_time_steps=real_time_steps)
+        if real_time_steps is not None:
+            raise ProblemError(f"solver = {self.choice.value!r}: real-time steps are SQP steps", field="solver")
         common: dict[str, Any] = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
         if self.choice is SolverChoice.IPOPT:
             ipopt: dict[str, Any] = {
@@ -284,7 +297,7 @@ class Solver:
         have none)."""
         return self.choice is SolverChoice.IPOPT
 
-    def build(self, nlp: LaunchNLP, *, warm: bool = False) -> ca.Function:
+    def build(self, nlp: LaunchNLP, *, warm: bool = False, real_time_steps: int | None = None) -> ca.Function:
         """The ``casadi.nlpsol`` Function of ``nlp``.
 
         Parameters
@@ -293,10 +306,13 @@ class Solver:
             The transcribed NLP.
         warm : bool
             With the warm-start options.
+        real_time_steps : int, optional
+            The SQP's real-time update of this many steps (:meth:`~.optimizer.LaunchOptimizer.update`).
         """
         plugin = "sqpmethod" if self.choice is SolverChoice.SQP else self.choice.value
-        return ca.nlpsol(f"launch_{self.choice.value}{'_warm' if warm else ''}", plugin, nlp.nlp,
-                         self.plugin_options(nlp, warm=warm))
+        suffix = f"_rti{real_time_steps}" if real_time_steps is not None else "_warm" if warm else ""
+        return ca.nlpsol(f"launch_{self.choice.value}{suffix}", plugin, nlp.nlp,
+                         self.plugin_options(nlp, warm=warm, real_time_steps=real_time_steps))
 
     def describe(self) -> str:
         """One line for reports."""

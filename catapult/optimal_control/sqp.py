@@ -35,8 +35,8 @@ from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.transcription import MultipleShooting, Transcription
 
-__all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "SQP_OPTIONS", "BlockConvexifiedHessian",
-           "check_transcription", "sqp_options"]
+__all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "REAL_TIME_OPTIONS", "SQP_OPTIONS",
+           "BlockConvexifiedHessian", "check_transcription", "sqp_options"]
 
 #: Smallest eigenvalue of every stage block of the QP's Hessian (scaled variables). Small against every
 #: curvature the Lagrangian has: the braking stages' blocks are nearly flat (their objective is the small
@@ -56,6 +56,11 @@ HPIPM_OPTIONS: dict[str, Any] = {"mode": "robust", "iter_max": 50, "res_g_max": 
 
 #: ``sqpmethod``'s globalisation: a backtracking line search on the l1 merit function, up to 3 halvings.
 SQP_OPTIONS: dict[str, Any] = {"max_iter_ls": 3}
+
+#: The real-time update's settings (:meth:`~.optimizer.LaunchOptimizer.update`): every step taken whole, no line
+#: search (from a nearby optimum the full step is the one that converges quadratically, and a fixed number of
+#: steps has a fixed cost).
+REAL_TIME_OPTIONS: dict[str, Any] = {"max_iter_ls": 0}
 
 #: Every convexified Hessian built in this process: CasADi holds only a reference, so the callback must
 #: outlive the solvers built on it.
@@ -213,7 +218,7 @@ class BlockConvexifiedHessian(ca.Callback):
 
 
 def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbose: bool,
-                options: Mapping[str, Any]) -> dict[str, Any]:
+                options: Mapping[str, Any], real_time_steps: int | None = None) -> dict[str, Any]:
     """The ``casadi.nlpsol`` options of ``sqpmethod`` with HPIPM on ``nlp``.
 
     Parameters
@@ -229,6 +234,8 @@ def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbos
     options : mapping
         Further ``sqpmethod`` options, applied last (``"hpipm"`` updates :data:`HPIPM_OPTIONS`,
         ``"hessian_margin"`` replaces :data:`HESSIAN_MARGIN`).
+    real_time_steps : int, optional
+        A real-time update instead of a solve: this many steps (``max_iter``) with :data:`REAL_TIME_OPTIONS`.
 
     Raises
     ------
@@ -255,8 +262,8 @@ def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbos
         "qpsol": "hpipm",
         "qpsol_options": {"error_on_fail": False, "print_time": False, **structure, "hpipm": hpipm},
         "jac_fg": jac_fg, "hess_lag": hessian,
-        "max_iter": max_iterations, "tol_pr": tolerance,
+        "max_iter": max_iterations if real_time_steps is None else int(real_time_steps), "tol_pr": tolerance,
         "tol_du": DUAL_TOLERANCE_FACTOR * tolerance,
         "print_header": verbose, "print_iteration": verbose, "print_status": verbose,
-        **SQP_OPTIONS, **options,
+        **SQP_OPTIONS, **(REAL_TIME_OPTIONS if real_time_steps is not None else {}), **options,
     }

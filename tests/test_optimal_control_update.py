@@ -1,0 +1,92 @@
+"""The real-time update (LaunchOptimizer.update): a fixed number of full SQP steps from a previous optimum.
+
+References:
+
+* the converged optimum of the same NLP, solved by the SQP with its line search from the same warm start (another
+  path through the solver: globalised, run to its tolerance): three full steps reach it to 1e-6 relative in the
+  peak acceleration and the objective (measured 1e-9 at N = 20);
+* Newton's local convergence (the SQP with the exact Hessian is Newton's method on the KKT conditions): from a
+  nearby optimum each step squares the error up to a constant, so the constraint violation after two steps is
+  below the violation after one raised to the power 1.5 (a loose form of the quadratic rate that holds while
+  the clipped Hessian blocks are exact near the optimum);
+* the KKT conditions at the optimum itself: a zero-target change is already converged, so no step is taken and
+  the point is returned unchanged (exactly);
+* the refusals, each naming its field: an optimizer whose solver is not the SQP, steps < 1, no previous optimum,
+  an optimum of another NLP.
+
+The solves run on CasADi's virtual machine (``CATAPULT_COMPILE_NLP=0``, tests/conftest.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from catapult.optimal_control import LaunchOptimizer, LaunchProblem, MultipleShooting, ProblemError, Solver
+
+N = 20
+
+
+@pytest.fixture(scope="module")
+def sqp() -> LaunchOptimizer:
+    return LaunchOptimizer(LaunchProblem(), MultipleShooting(N=N), Solver(choice="sqp"))
+
+
+@pytest.fixture(scope="module")
+def optimum(sqp: LaunchOptimizer):
+    return sqp.solve()
+
+
+@pytest.fixture(scope="module")
+def faster(optimum) -> LaunchProblem:
+    return optimum.problem.replace(target_speed_mps=optimum.problem.target + 0.5)
+
+
+@pytest.mark.slow  # an SQP optimizer built, one cold and one warm solve, three updates (about 4 s, VM)
+def test_three_steps_reach_the_converged_optimum_and_each_step_squares_the_error(sqp, optimum, faster) -> None:
+    converged = sqp.solve(faster, warm_start=optimum)
+    updates = [sqp.update(faster, optimum, steps=k) for k in (1, 2, 3)]
+    assert [u.stats.iterations for u in updates] == [1, 2, 3]
+    assert not updates[0].stats.success and updates[0].stats.return_status == "Maximum_Iterations_Exceeded"
+    v1, v2, v3 = (u.stats.constraint_violation for u in updates)
+    assert v1 > 1e-6  # the first step starts away from the new optimum
+    assert v2 < v1 ** 1.5 and v3 < v2 ** 1.5
+    last = updates[-1]
+    assert last.stats.kkt_residual < 1e-6
+    np.testing.assert_allclose(last.peak_accel_mps2, converged.peak_accel_mps2, rtol=1e-6)
+    np.testing.assert_allclose(last.objective, converged.objective, rtol=1e-6)
+    # updates chain: a step from a one-step update is the second step
+    chained = sqp.update(faster, updates[0], steps=1)
+    np.testing.assert_allclose(chained.raw.w, updates[1].raw.w, rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow  # the fixtures' cold solve (about 2 s, VM)
+def test_an_update_at_the_optimum_takes_no_step(sqp, optimum) -> None:
+    same = sqp.update(optimum.problem, optimum, steps=2)
+    assert same.stats.success and same.stats.iterations == 0
+    np.testing.assert_array_equal(same.raw.w, optimum.raw.w)
+    assert same.stats.constraint_violation <= 1e-8
+    assert same.stats.warm_start
+
+
+@pytest.mark.slow  # builds the SQP's NLP (about 1 s, VM)
+def test_bad_updates_are_refused_naming_the_field(sqp, optimum) -> None:
+    for steps in (0, -1, 1.5, True):
+        with pytest.raises(ProblemError, match=f"steps = {steps!r}: expected an integer >= 1") as error:
+            sqp.update(optimum.problem, optimum, steps=steps)
+        assert error.value.field == "steps"
+    with pytest.raises(ProblemError, match="previous = NoneType: expected an OptimalLaunch") as error:
+        sqp.update(optimum.problem, None)
+    assert error.value.field == "previous"
+    other = LaunchOptimizer(LaunchProblem(), MultipleShooting(N=N + 1), Solver(choice="sqp"))
+    with pytest.raises(ProblemError, match=f"previous has {optimum.raw.w.size} variables: expected") as error:
+        other.update(optimum.problem, optimum)
+    assert error.value.field == "previous"
+
+
+@pytest.mark.slow  # builds an IPOPT NLP (about 1 s)
+def test_an_update_needs_the_sqp(optimum) -> None:
+    ipopt = LaunchOptimizer(LaunchProblem(), MultipleShooting(N=N), Solver(choice="ipopt"))
+    with pytest.raises(ProblemError, match="solver = 'ipopt': a real-time update takes SQP steps") as error:
+        ipopt.update(optimum.problem, optimum)
+    assert error.value.field == "solver"
