@@ -27,4 +27,5 @@ os.environ["CATAPULT_CACHE_DIR"] = _CACHE
 os.environ.setdefault("CATAPULT_CFLAGS", "-O1")
 os.environ.pop("CATAPULT_COMPILE", None)
 os.environ["CATAPULT_COMPILE_NLP"] = "0"
+os.environ.setdefault("CATAPULT_OPTIMISED_BUILD", "never")  # quick builds only: nothing left running in the background
 

@@ -39,12 +39,17 @@ import numpy as np
 from catapult.runtime import compiled as compiled_module
 from catapult.runtime.compiled import compile_many
 
-__all__ = ["STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
+__all__ = ["QUICK_STAGE_FLAGS", "STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
 
 #: Compiler flags of the stage libraries: their Hessians are large (a Radau stage's is about 50,000
-#: instructions), and -O1 compiles them in about half the time of -O2 for most of the speed (-O0 compiles in
-#: a third of -O1's time and runs 9x slower).
+#: instructions, a multiple-shooting stage's C about 330,000 lines), and -O1 compiles them in about half the time
+#: of -O2 for most of the speed.
 STAGE_FLAGS: tuple[str, ...] = ("-O1",)
+#: Flags of a stage library's quick first build, used while the :data:`STAGE_FLAGS` build runs in the background
+#: (:mod:`catapult.runtime.compiled`, "Quick first builds"). Measured on the multiple-shooting powered stage
+#: (2-core machine, loaded): gcc user time 16.4 s at -O0 against 75.7 s at -O1; its Hessian over 100 stages
+#: 58 ms against 28 ms, its Jacobian 25 ms against 11 ms.
+QUICK_STAGE_FLAGS: tuple[str, ...] = ("-O0",)
 
 
 class StageFamily:
@@ -167,6 +172,7 @@ class StageFamily:
                 key_payload=[f.key, _RECIPE],
                 compiled=True,
                 flags=STAGE_FLAGS,
+                quick_flags=QUICK_STAGE_FLAGS,
                 second_order=[f.name] if f.differentiable else (),
                 label=f"the NLP stage {f.name} and its derivatives",
             )

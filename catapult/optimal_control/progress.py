@@ -1,12 +1,13 @@
-"""Progress of a running solve: IPOPT's iterations reported while it works (``catapult optimize`` on stderr).
+"""Progress of a running solve: the solver's iterations reported while it works (``catapult optimize`` on stderr).
 
-:class:`IterationMonitor` is a :class:`casadi.Callback` that IPOPT calls after every iteration (the
-``iteration_callback`` option of :func:`casadi.nlpsol`, set by :meth:`~.solver.Solver.plugin_options`). It
+:class:`IterationMonitor` is a :class:`casadi.Callback` that IPOPT and the SQP (``sqpmethod``) call after every
+iteration (the ``iteration_callback`` option of :func:`casadi.nlpsol`, set by
+:meth:`~.solver.Solver.plugin_options`). It
 does nothing unless a sink is installed for the current thread of work with :func:`reporting_iterations`, so
 library calls stay silent and the solver instance built once per shape serves both. Reports are throttled to
 one per :data:`REPORT_INTERVAL_S` (the solver's own final status line follows the solve). The same callback
 enforces an :func:`iteration_budget` (a sweep's bound on a point the solver cannot reach): past it, it asks
-IPOPT to stop.
+the solver to stop. fatrop's interface takes no callback.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ __all__ = ["REPORT_INTERVAL_S", "USER_STOP", "iteration_budget", "reporting_iter
 #: Least time between two progress lines of one solve [s].
 REPORT_INTERVAL_S = 1.0
 
-#: IPOPT's return status when the iteration callback stops it (here: an :func:`iteration_budget` spent).
+#: The return status of IPOPT and of the SQP when the iteration callback stops them (here: an
+#: :func:`iteration_budget` spent).
 USER_STOP = "User_Requested_Stop"
 
 _SINK: list[Callable[[str], None]] = []
@@ -41,7 +43,7 @@ def reporting_iterations(sink: Callable[[str], None]) -> Iterator[None]:
     Parameters
     ----------
     sink : callable
-        Called with a line such as ``"IPOPT iteration 12: objective 14.0631"``.
+        Called with a line such as ``"IPOPT iteration 12: objective 14.0631"`` (``"SQP iteration 3: ..."``).
     """
     for monitor in _LIVE:
         monitor.restart()
@@ -54,8 +56,8 @@ def reporting_iterations(sink: Callable[[str], None]) -> Iterator[None]:
 
 @contextmanager
 def iteration_budget(iterations: int) -> Iterator[None]:
-    """Stop the IPOPT solves inside the block after ``iterations`` iterations, counted from the start of the
-    block (the solver then returns :data:`USER_STOP`); fatrop has no iteration callback and is not stopped.
+    """Stop the IPOPT and SQP solves inside the block after ``iterations`` iterations, counted from the start of
+    the block (the solver then returns :data:`USER_STOP`); fatrop has no iteration callback and is not stopped.
 
     Parameters
     ----------
@@ -80,10 +82,13 @@ class IterationMonitor(ca.Callback):
     ----------
     n_x, n_g, n_p : int
         Sizes of the decision vector, the constraints and the parameters of the NLP.
+    solver : str
+        The solver's name in the progress lines.
     """
 
-    def __init__(self, n_x: int, n_g: int, n_p: int) -> None:
+    def __init__(self, n_x: int, n_g: int, n_p: int, solver: str = "IPOPT") -> None:
         ca.Callback.__init__(self)
+        self.solver = solver
         self._sizes = {"x": n_x, "lam_x": n_x, "g": n_g, "lam_g": n_g, "lam_p": n_p, "f": 1}
         self._iteration, self._last = 0, -float("inf")
         self._spent = 0
@@ -108,16 +113,17 @@ class IterationMonitor(ca.Callback):
         return ca.Sparsity.dense(self._sizes.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg: list) -> list:
-        # IPOPT calls back after every iteration and once before the first: iteration k is call k + 1.
+        # IPOPT and sqpmethod call back after every iteration and once before the first: iteration k is call k + 1.
         self._spent += 1
         if _BUDGET and self._spent > _BUDGET[-1]:
-            return [1]  # non-zero: IPOPT stops with User_Requested_Stop
+            return [1]  # non-zero: the solver stops with User_Requested_Stop
         if _SINK:
             now = time.perf_counter()
             iteration, self._iteration = self._iteration, self._iteration + 1  # the first call is iteration 0
             if now - self._last >= REPORT_INTERVAL_S:
                 self._last = now
-                _SINK[-1](f"IPOPT iteration {iteration}: objective {float(arg[ca.nlpsol_out().index('f')]):.6g}")
+                objective = float(arg[ca.nlpsol_out().index("f")])
+                _SINK[-1](f"{self.solver} iteration {iteration}: objective {objective:.6g}")
         return [0]
 
     def restart(self) -> None:

@@ -19,8 +19,8 @@ Globalisation: ``sqpmethod``'s backtracking line search on the l1 merit function
 :data:`SQP_OPTIONS`), which takes the cold start from the constant-acceleration guess to the optimum, the
 braking phase included. Collocation is refused (:func:`check_transcription`): its helper states would be
 controls and its collocation equations general rows of every stage's QP, which this solver is not set up for.
-As with fatrop there is no iteration callback: the progress lines and the iteration budget of
-:mod:`~.progress` (a sweep's) do not reach it; ``Solver.max_iterations`` still applies.
+Its iterations call :class:`~.progress.IterationMonitor`, as IPOPT's do: the progress lines and a sweep's iteration
+budget (:mod:`~.progress`) reach it.
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ import numpy as np
 
 from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.nlp import LaunchNLP
+from catapult.optimal_control.progress import IterationMonitor
 from catapult.optimal_control.transcription import MultipleShooting, Transcription
 
 __all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "REAL_TIME_OPTIONS", "SQP_OPTIONS",
@@ -262,6 +263,7 @@ def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbos
         "qpsol": "hpipm",
         "qpsol_options": {"error_on_fail": False, "print_time": False, **structure, "hpipm": hpipm},
         "jac_fg": jac_fg, "hess_lag": hessian,
+        "iteration_callback": IterationMonitor(nlp.n_w, nlp.n_g, int(p.numel()), solver="SQP"),
         "max_iter": max_iterations if real_time_steps is None else int(real_time_steps), "tol_pr": tolerance,
         "tol_du": DUAL_TOLERANCE_FACTOR * tolerance,
         "print_header": verbose, "print_iteration": verbose, "print_status": verbose,

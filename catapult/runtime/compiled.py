@@ -24,8 +24,19 @@ folder is, in this order: the ``cache_dir`` keyword; the ``CATAPULT_CACHE_DIR`` 
 Writes are atomic (a temporary file in the folder, then :func:`os.replace`) and builders of the same entry
 take an exclusive lock on ``KEY.lock``, so two processes building the same entry at once both end with the
 same, complete entry. An entry whose object does not match its record (truncated, corrupted, edited) is
-rebuilt. The first use compiles and says so on stderr with the time it took; later uses verify and load
-the object in milliseconds.
+rebuilt. The first use compiles and says so on stderr with the time it took (``[k/n]``: the k-th of the n libraries
+this call builds); later uses verify and load the object in milliseconds.
+
+Quick first builds
+------------------
+The NLP's stage libraries are large (a multiple-shooting stage with its Hessian is about 330,000 lines of C):
+at the optimised level their first build takes minutes. A job may therefore name ``quick_flags`` (the stages:
+``-O0``, about a fifth of the compile time, about half the speed): when the optimised library is not in the
+cache yet, the quick one is built (or loaded) and used at once, and the optimised build runs in a background
+process (:mod:`catapult.runtime.background`, at a lower priority) into the same cache, where the next process
+finds it. ``CATAPULT_OPTIMISED_BUILD`` chooses: ``background`` (the default), ``now`` (build the optimised
+library before returning, the quick one never) or ``never`` (quick builds only, nothing in the background: the
+test suite).
 
 Falling back
 ------------
@@ -48,6 +59,9 @@ Environment
 ``CATAPULT_COMPILE_NLP``
     ``0`` disables it for the stage functions of the optimiser only (whose first build takes 5-60 s per kind
     of stage); the test suite sets it, and its slow cases check the compiled optimiser.
+``CATAPULT_OPTIMISED_BUILD``
+    ``background`` (default), ``now`` or ``never``: when the optimised build of a library with quick flags is
+    made (see above).
 """
 
 from __future__ import annotations
@@ -76,8 +90,20 @@ import casadi as ca
 from catapult.contract.atomic import write_text_atomic
 
 __all__ = [
-    "DEFAULT_FLAGS", "CompileWarning", "Compiler", "cache_folder", "compilation_enabled", "compile_c_source",
-    "compile_functions", "compile_many", "compiled", "entry_paths", "reset_warnings",
+    "DEFAULT_FLAGS",
+    "OPTIMISED_BUILD_MODES",
+    "CompileWarning",
+    "Compiler",
+    "build_entry",
+    "cache_folder",
+    "compilation_enabled",
+    "compile_c_source",
+    "compile_functions",
+    "compile_many",
+    "compiled",
+    "entry_paths",
+    "optimised_build_mode",
+    "reset_warnings",
 ]
 
 #: Optimisation flags used when neither the keyword nor ``CATAPULT_CFLAGS`` gives any.
@@ -85,6 +111,10 @@ DEFAULT_FLAGS: tuple[str, ...] = ("-O2",)
 #: Flags every build gets (position-independent shared object, C99, the maths library).
 _BASE_FLAGS: tuple[str, ...] = ("-shared", "-fPIC", "-std=c99")
 _FALSE = {"0", "false", "no", "off"}
+#: The values of ``CATAPULT_OPTIMISED_BUILD`` (see the module docstring).
+OPTIMISED_BUILD_MODES: tuple[str, ...] = ("background", "now", "never")
+#: A background build announced by its pending source younger than this is taken as running [s].
+_PENDING_AGE_S = 3600.0
 
 
 class CompileWarning(RuntimeWarning):
@@ -154,6 +184,20 @@ def compilation_enabled(compiled: bool | None = None, *, nlp: bool = False) -> b
         return bool(compiled)
     names = ("CATAPULT_COMPILE", "CATAPULT_COMPILE_NLP") if nlp else ("CATAPULT_COMPILE",)
     return all(os.environ.get(name, "1").strip().lower() not in _FALSE for name in names)
+
+
+def optimised_build_mode() -> str:
+    """``CATAPULT_OPTIMISED_BUILD`` (default ``background``), checked against :data:`OPTIMISED_BUILD_MODES`.
+
+    Raises
+    ------
+    ValueError
+        For another value, naming the variable and the values allowed.
+    """
+    mode = os.environ.get("CATAPULT_OPTIMISED_BUILD", "").strip().lower() or "background"
+    if mode not in OPTIMISED_BUILD_MODES:
+        raise ValueError(f"CATAPULT_OPTIMISED_BUILD = {mode!r}: expected one of {', '.join(OPTIMISED_BUILD_MODES)}")
+    return mode
 
 
 def cache_folder(override: str | os.PathLike[str] | None = None) -> Path:
@@ -315,6 +359,32 @@ def _library(key: str, source: str | None, make_source, names: Sequence[str], co
     return so
 
 
+def build_entry(key: str, source: str, names: Sequence[str], compiler: Compiler, folder: Path, label: str) -> Path:
+    """The cache entry ``key`` of ``folder``, built from the C ``source`` unless it is already there.
+
+    Parameters
+    ----------
+    key : str
+        The entry's key.
+    source : str
+        Its C source.
+    names : sequence of str
+        The Functions it holds.
+    compiler : Compiler
+        The compiler and flags (those the key was made with).
+    folder : Path
+        The cache folder.
+    label : str
+        What the messages call it.
+
+    Raises
+    ------
+    RuntimeError
+        When the compiler fails (its last lines of output in the message).
+    """
+    return _library(key, source, None, names, compiler, folder, label)
+
+
 #: What to do about each reason for running on the virtual machine.
 _ADVICE = {
     "no-compiler": "install a C compiler (gcc) or set CC to one",
@@ -391,6 +461,7 @@ class _Plan:
     external_options: dict
     result: list[ca.Function] | None = None  # set when the build failed (the given Functions)
     source: str | None = None
+    quick: _Plan | None = None  # the same library with the quick flags (see the module docstring)
 
     def generate(self) -> str:
         return _generate(self.make(), self.with_jacobian, self.second)
@@ -401,7 +472,8 @@ def _plan(functions: Sequence[ca.Function] | Callable[[], Sequence[ca.Function]]
           derivatives: bool | Sequence[str] = False, second_order: Sequence[str] = (),
           compiled: bool | None = None, cache_dir: str | os.PathLike[str] | None = None,
           flags: Sequence[str] | None = None, label: str | None = None,
-          external_options: dict | None = None) -> _Plan | list[ca.Function]:
+          external_options: dict | None = None, quick_flags: Sequence[str] | None = None
+          ) -> _Plan | list[ca.Function]:
     """The library of ``functions``, or the Functions themselves when compilation is off or impossible."""
     if callable(functions):
         if names is None or key_payload is None:
@@ -429,9 +501,57 @@ def _plan(functions: Sequence[ca.Function] | Callable[[], Sequence[ca.Function]]
     payload = list(key_payload) if key_payload is not None else [f.serialize() for f in make()]
     if key_payload is not None:
         payload.append("names=" + ",".join(names))
-    key = _key(payload, compiler, ",".join(with_jacobian) + ";" + ",".join(second))
-    return _Plan(make, names, key, compiler, cache_folder(cache_dir), label, with_jacobian, second,
+    derivatives_tag = ",".join(with_jacobian) + ";" + ",".join(second)
+    key = _key(payload, compiler, derivatives_tag)
+    plan = _Plan(make, names, key, compiler, cache_folder(cache_dir), label, with_jacobian, second,
                  dict(external_options or {}))
+    if quick_flags is not None and tuple(quick_flags) != compiler.flags:
+        fast = Compiler(compiler.command, tuple(quick_flags))
+        plan.quick = _Plan(make, names, _key(payload, fast, derivatives_tag), fast, plan.folder,
+                           f"{label} (quick build)", with_jacobian, second, plan.external_options)
+    return plan
+
+
+#: The optimised builds this process leaves to the background (see :func:`_start_background`).
+_BACKGROUND: list[dict] = []
+
+
+def _spawn_background(plan: _Plan) -> None:
+    """Leave ``plan``'s library to a background build, started when this process exits (so that it does not
+    compete with the work the quick build serves), unless another process is already at it (its pending source,
+    ``KEY.pending.c``, is recent)."""
+    pending = plan.folder / f"{plan.key}.pending.c"
+    try:
+        if pending.is_file() and time.time() - pending.stat().st_mtime < _PENDING_AGE_S:
+            return
+        write_text_atomic(pending, plan.source or plan.generate())
+    except (OSError, RuntimeError) as exc:  # the quick library serves; say why the optimised one will not come
+        _warn_once(f"background:{plan.folder}", f"the optimised build of {plan.label} cannot be left to the "
+                   f"background ({exc}); the quick build serves (CATAPULT_OPTIMISED_BUILD=now builds it at once)")
+        return
+    if not _BACKGROUND:
+        atexit.register(_start_background)
+    _BACKGROUND.append({"key": plan.key, "folder": str(plan.folder), "names": plan.names,
+                        "command": list(plan.compiler.command), "flags": list(plan.compiler.flags),
+                        "label": plan.label, "source": str(pending)})
+    print(f"catapult: the optimised build of {plan.label} ({plan.compiler.describe()}) follows in the background "
+          "when this run ends, for later runs", file=sys.stderr, flush=True)
+
+
+def _start_background() -> None:
+    """Start one process (:mod:`catapult.runtime.background`, a new session) building the libraries left to the
+    background, one after the other; its output goes to ``background.log`` in the first one's cache folder."""
+    jobs, _BACKGROUND[:] = list(_BACKGROUND), []
+    if not jobs:
+        return
+    try:
+        with open(Path(jobs[0]["folder"]) / "background.log", "ab") as log:
+            subprocess.Popen([sys.executable, "-m", "catapult.runtime.background", json.dumps(jobs)],
+                             stdin=subprocess.DEVNULL, stdout=log, stderr=log, start_new_session=True,
+                             cwd=jobs[0]["folder"])
+    except OSError as exc:
+        print(f"catapult: the optimised builds could not start in the background ({exc}); the quick builds "
+              "serve", file=sys.stderr, flush=True)
 
 
 def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
@@ -445,7 +565,8 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
         also be a callable returning them, with ``names`` (theirs) and ``key_payload`` (strings that determine
         them, hashed into the key in place of the serialised Functions): the callable is then called only when
         the library must be built (or cannot be), which saves building large Functions whose library is
-        already in the cache.
+        already in the cache. ``quick_flags`` (a job's keyword only) asks for a quick first build (see the
+        module docstring).
 
     Returns
     -------
@@ -453,15 +574,33 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
         What each call would return, in order.
     """
     plans = [_plan(**job) for job in jobs]
-    # entries already in the cache, verified once here (hashing a large library costs milliseconds)
-    cached = {id(p): entry_paths(p.folder, p.key)[0] for p in plans
-              if isinstance(p, _Plan) and _valid(*entry_paths(p.folder, p.key), p.names)}
-    todo = [p for p in plans if isinstance(p, _Plan) and id(p) not in cached]
+    mode = optimised_build_mode() if any(isinstance(p, _Plan) and p.quick for p in plans) else "now"
+
+    def valid(plan: _Plan) -> bool:  # verified once here (hashing a large library costs milliseconds)
+        return _valid(*entry_paths(plan.folder, plan.key), plan.names)
+
+    # the library each plan loads: its own, or, while its optimised build is not in the cache, its quick build
+    # (see the module docstring); `behind` are the optimised builds the quick ones stand in for
+    use: dict[int, _Plan] = {}
+    behind: list[tuple[_Plan, _Plan]] = []
+    for plan in plans:
+        if isinstance(plan, _Plan):
+            if plan.quick is not None and mode != "now" and not valid(plan):
+                use[id(plan)] = plan.quick
+                behind.append((plan, plan.quick))
+            else:
+                use[id(plan)] = plan
+    loads = list({id(u): u for u in use.values()}.values())
+    paths: dict[int, Path | str] = {id(u): entry_paths(u.folder, u.key)[0] for u in loads if valid(u)}
+    todo = [u for u in loads if id(u) not in paths]
     for plan in todo:  # CasADi's symbolic layer is not thread-safe: the C is generated here, serially
         try:
             plan.source = plan.generate()
         except (RuntimeError, OSError) as exc:
             plan.result = _fallback(plan.make(), f"generating C failed ({exc})", "build-failed", plan.label)
+    built = [p for p in todo if p.result is None]
+    for k, plan in enumerate(built):  # the labels say how far the builds are: [k/n]
+        plan.label = f"[{k + 1}/{len(built)}] {plan.label}" if len(built) > 1 else plan.label
 
     def stale() -> str:
         # the C of every library built here was generated above: never generate it in a worker thread
@@ -473,19 +612,24 @@ def compile_many(jobs: Sequence[dict]) -> list[list[ca.Function]]:
         except (_BuildError, RuntimeError, OSError) as exc:
             return f"compiling failed ({exc})"  # the fallback is made below, in this thread
 
-    built = [p for p in todo if p.result is None]
     workers = max(1, min(len(built), os.cpu_count() or 1))
-    paths: dict[int, Path | str] = dict(cached)
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers) as pool:  # each thread waits on its compiler process
             paths.update(zip(map(id, built), pool.map(library, built), strict=True))
     else:
         paths.update((id(p), library(p)) for p in built)
+    if mode == "background":
+        for plan, quick in behind:
+            if isinstance(paths.get(id(quick)), Path):  # the quick build works: the optimised one will too
+                plan.source = quick.source  # the same C (None when the quick library was in the cache)
+                _spawn_background(plan)
     out: list[list[ca.Function]] = []
     for plan in plans:
         if not isinstance(plan, _Plan):
             out.append(plan)
-        elif plan.result is not None:
+            continue
+        plan = use[id(plan)]
+        if plan.result is not None:
             out.append(plan.result)
         elif isinstance(paths[id(plan)], str):
             out.append(_fallback(plan.make(), str(paths[id(plan)]), "build-failed", plan.label))
