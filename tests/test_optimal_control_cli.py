@@ -39,7 +39,7 @@ def test_optimize_json_writes_profile_figures_and_verification(tmp_path: Path, c
 
 @pytest.mark.slow
 def test_fatrop_keeps_stdout_to_the_json(tmp_path: Path, capfd) -> None:
-    code = main(["-N", "8", "--solver", "fatrop", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    code = main(["-N", "8", "--transcription", "radau", "--solver", "fatrop", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
     assert code == ExitCode.OK and reply["solver"].startswith("fatrop")
 
@@ -56,7 +56,7 @@ def test_unreachable_target_exits_1_with_both_numbers(tmp_path: Path, capfd) -> 
 @pytest.mark.slow
 def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
     # A smallest gap above the static gap of ~10 mm: no launch can keep every container that high.
-    code = main(["-N", "8", "--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])
+    code = main(["-N", "8", "--transcription", "radau", "--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
     assert code == ExitCode.REFUSED and "status" in reply and "solver failed" in reply["error"]
 
@@ -112,14 +112,15 @@ def test_sweep_prints_the_table(tmp_path: Path, capfd) -> None:
 def test_huge_n_is_refused_with_a_size_estimate(tmp_path: Path, capfd) -> None:
     from catapult.optimal_control.nlp import LaunchNLP
     from catapult.optimal_control.problem import LaunchProblem
-    from catapult.optimal_control.transcription import DirectCollocation
+    from catapult.optimal_control.transcription import MultipleShooting
 
     code = main(["-N", "1000000000", "--json", "--out", str(tmp_path)])
     reply, _err = _json(capfd)
     assert code == ExitCode.BAD_INPUT and reply["field"] == "-N"
     assert reply["error"].startswith("-N 1000000000: expected at most 2000 intervals")
-    # The estimate scales the size of the same transcription at N = 100, built here independently.
-    per_interval = LaunchNLP(LaunchProblem(), DirectCollocation(N=100, degree=3)).n_w / 100
+    # The estimate scales the size of the default transcription (RK4 multiple shooting, the SQP's stage-wise layout)
+    # at N = 100, built here independently.
+    per_interval = LaunchNLP(LaunchProblem(), MultipleShooting(N=100), assembled=True).n_w / 100
     assert f"about {per_interval * 1e9:.2g} decision variables" in reply["error"]
     assert " GB of memory" in reply["error"]
     assert list(tmp_path.iterdir()) == []
@@ -171,7 +172,7 @@ def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd
 
 
 def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:
-    code = main(["-N", "8", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    code = main(["-N", "8", "--transcription", "radau", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     _, err = _json(capfd)
     assert code == ExitCode.OK
     assert "building the NLP" not in err and "solving with" not in err and "IPOPT iteration" not in err
@@ -181,7 +182,7 @@ def test_json_without_out_writes_nothing(tmp_path: Path, monkeypatch: pytest.Mon
     # Issue 21, item 5: like `simulate --json`, `optimize --json` writes nothing unless --out names a folder
     # (it wrote out/optimize/ into the working folder).
     monkeypatch.chdir(tmp_path)
-    code = main(["-N", "8", "--json", "--no-figures", "--no-verify"])
+    code = main(["-N", "8", "--transcription", "radau", "--json", "--no-figures", "--no-verify"])
     reply, _ = _json(capfd)
     assert code == ExitCode.OK and reply["status"] == "Solve_Succeeded"
     assert reply["files"] == [] and list(tmp_path.iterdir()) == []
@@ -193,7 +194,7 @@ def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> 
     # always, then at most once a second), before the final status line.
     import re
 
-    code = main(["-N", "8", "--json", "--progress", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    code = main(["-N", "8", "--transcription", "radau", "--json", "--progress", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     reply, err = _json(capfd)
     assert code == ExitCode.OK
     iterations = [int(m) for m in re.findall(r"IPOPT iteration (\d+): objective [-+0-9.e]+", err)]
@@ -207,7 +208,7 @@ def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> 
 def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:
     import re
 
-    code = main(["-N", "8", "--no-figures", "--out", str(tmp_path)])
+    code = main(["-N", "8", "--transcription", "radau", "--no-figures", "--out", str(tmp_path)])
     out, err = capfd.readouterr()
     assert code == ExitCode.OK
     assert "building the NLP" in err and "solving with" in err  # progress on stderr by default

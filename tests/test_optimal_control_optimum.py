@@ -115,6 +115,6 @@ def test_an_infeasible_problem_is_reported_without_presuming_the_target_too_high
     from catapult.optimal_control import SolverFailed, optimize
 
     with pytest.raises(SolverFailed) as info:
-        optimize(N=8, min_gap_m=0.02, max_gap_m=0.03)
+        optimize(N=8, transcription="radau", min_gap_m=0.02, max_gap_m=0.03)
     assert info.value.status == "Infeasible_Problem_Detected"
     assert "relax the gap bounds" in str(info.value) and "lower the target speed" not in str(info.value)

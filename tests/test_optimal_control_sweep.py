@@ -17,7 +17,8 @@ from catapult.optimal_control.sweep import INFEASIBLE_TARGET, OVER_BUDGET, SKIPP
 def result():  # a five-point sweep at N = 20 (3-4 s): its tests run with the slow ones
     config = CatapultConfig()
     speeds = [12.0, 14.0, 16.0, 18.0, reachable_speed_bound(config) + 0.5]
-    return sweep(config, target_speeds=speeds, powered_lengths=[config.track.powered_length_m], N=20)
+    return sweep(config, target_speeds=speeds, powered_lengths=[config.track.powered_length_m], N=20,
+                 transcription="radau")
 
 
 @pytest.mark.slow
@@ -92,7 +93,7 @@ def test_sweep_axes_are_only_the_ones_named() -> None:
     # reachability bound is refused without a solver iteration.
     config = CatapultConfig()
     bound = reachable_speed_bound(config)
-    result = sweep(config, target_speeds=[bound + 1.0], N=5)
+    result = sweep(config, target_speeds=[bound + 1.0], N=5, transcription="radau")
     assert result.powered_lengths == (config.track.powered_length_m,)
     (point,) = result.points
     assert point.status == INFEASIBLE_TARGET and point.iterations == 0 and point.solve_time_s == 0.0
@@ -104,7 +105,7 @@ def test_a_point_over_its_iteration_budget_stops_there() -> None:
     # stops at the budget, reported with its reason, and the higher target is skipped unsolved.
     config = CatapultConfig()
     result = sweep(config, target_speeds=[12.0, 16.0, 20.0], powered_lengths=[config.track.powered_length_m],
-                   N=10, iteration_budget=2)
+                   N=10, transcription="radau", iteration_budget=2)
     low, middle, high = result.points
     assert low.success and not low.warm_start and low.iteration_budget == 0
     assert low.peak_accel_mps2 >= low.target_speed_mps**2 / (2 * low.powered_length_m) * (1 - 1e-3)

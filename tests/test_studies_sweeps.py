@@ -16,8 +16,9 @@ from catapult.studies.sweeps import sweep_on_dask
 @pytest.mark.slow
 def test_columns_on_two_workers_match_the_serial_sweep_and_v2_over_2l():
     speeds, lengths = [12.0, 14.0], [8.0, 10.0]
-    serial = sweep(target_speeds=speeds, powered_lengths=lengths, N=20)
-    spread = sweep_on_dask(target_speeds=speeds, powered_lengths=lengths, workers=2, N=20)
+    serial = sweep(target_speeds=speeds, powered_lengths=lengths, N=20, transcription="radau")
+    spread = sweep_on_dask(target_speeds=speeds, powered_lengths=lengths, workers=2, N=20,
+                           transcription="radau")
     assert [(p.powered_length_m, p.target_speed_mps) for p in spread.points] == \
         [(p.powered_length_m, p.target_speed_mps) for p in serial.points]
     for a, b in zip(spread.points, serial.points, strict=True):

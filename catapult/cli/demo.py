@@ -76,12 +76,13 @@ def run(args: argparse.Namespace) -> int:
 
         target = launch.config.launch.release_speed_mps
         print(f"\n3. Optimal thrust profile for a {format_value('release_speed_mps', target)} release "
-              "(minimal peak acceleration, IPOPT):")
+              "(minimal peak acceleration, the default transcription and solver):")
         progress("building and solving the optimal control problem")
         best = optimize(target_speed=target)
         print_summary({k: v for k, v in best.summary().items() if not isinstance(v, list | dict)})
         # The same NLP re-solved for a 0.5 m/s faster release, from this solution: what a sweep pays per point.
-        optimizer = shared_optimizer(best.problem, make_transcription(None, None), make_solver(None))
+        transcription = make_transcription(None, None)
+        optimizer = shared_optimizer(best.problem, transcription, make_solver(None, transcription))
         again = optimizer.solve(best.problem.replace(target_speed_mps=target + 0.5), warm_start=best,
                                 raise_on_failure=False)
         print(f"   set-up {best.stats.setup_time_s:.3f} s, cold solve {best.stats.solve_time_s:.3f} s "

@@ -122,9 +122,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                              + " (default: " + ",".join(f"{o.value}={w:g}" for o, w in DEFAULT_OBJECTIVE.items())
                              + ")")
     parser.add_argument("--transcription", choices=[t.value for t in TranscriptionChoice],
-                        default=TranscriptionChoice.RADAU.value, help="transcription (default: %(default)s)")
-    parser.add_argument("--solver", choices=[s.value for s in SolverChoice], default=SolverChoice.IPOPT.value,
-                        help="NLP solver (default: %(default)s)")
+                        default=TranscriptionChoice.MULTIPLE_SHOOTING.value,
+                        help="transcription (default: %(default)s, RK4)")
+    parser.add_argument("--solver", choices=[s.value for s in SolverChoice], default=None,
+                        help="NLP solver (default: sqp for multiple-shooting, ipopt for the others)")
     parser.add_argument("-N", type=_number(int, "an integer number of intervals", 2), default=DEFAULT_N, metavar="N",
                         help=f"intervals of the powered phase, 2 to {MAX_N} (default: {DEFAULT_N})")
     parser.add_argument("--degree", type=_number(int, "an integer collocation degree", 1, 9), default=3,
@@ -230,6 +231,14 @@ def _problem(args: argparse.Namespace, config: CatapultConfig) -> LaunchProblem:
         raise
 
 
+def _solver(args: argparse.Namespace) -> Solver:
+    """``--solver``, or the default for ``--transcription``
+    (:func:`~catapult.optimal_control.optimizer.default_solver`)."""
+    from catapult.optimal_control.optimizer import make_solver
+
+    return make_solver(args.solver, TranscriptionChoice(args.transcription).make(2))
+
+
 def _check_size(args: argparse.Namespace) -> None:
     """Refuse a ``-N`` above :data:`MAX_N`, with an estimate of the problem's size (before building anything)."""
     if args.N <= MAX_N:
@@ -238,7 +247,7 @@ def _check_size(args: argparse.Namespace) -> None:
 
     reference = min(100, MAX_N)
     transcription = TranscriptionChoice(args.transcription).make(reference, degree=args.degree)
-    assembled = Solver(choice=args.solver).assembles_derivatives  # fatrop's NLP keeps every node's own state
+    assembled = _solver(args).assembles_derivatives  # fatrop's NLP keeps every node's own state
     variables = LaunchNLP(LaunchProblem(), transcription, assembled=assembled).n_w * args.N / reference
     raise UsageError(f"-N {args.N}: expected at most {MAX_N} intervals; this would be about {variables:.2g} "
                      f"decision variables (N = {reference} has {variables * reference / args.N:.0f}) and about "
@@ -427,7 +436,7 @@ def run(args: argparse.Namespace) -> int:
                 check_scheduler(args.scheduler)  # before the sweep's progress says it started
         config = CatapultConfig() if args.config is None else load_config(args.config)
         problem = _problem(args, config)
-        solver = Solver(choice=args.solver)
+        solver = _solver(args)
         if args.sweep is not None:
             code, reply = _sweep(args, problem, solver, progress)
         else:

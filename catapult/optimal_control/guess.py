@@ -20,7 +20,7 @@ from catapult.optimal_control.nlp import LaunchNLP, Unpacked
 from catapult.optimal_control.problem import LaunchProblem
 from catapult.runtime.functions import load
 
-__all__ = ["initial_guess"]
+__all__ = ["guess_durations", "initial_guess"]
 
 _BRAKING_SHARE = 0.8
 _PX, _PU, _PF = POWERED_Z.index("x_f"), POWERED_Z.index("U"), POWERED_Z.index("thrust_N")
@@ -33,6 +33,29 @@ def _attitude(name: str, p: np.ndarray, u: np.ndarray, fallback: np.ndarray) -> 
         return static_equilibrium(load(name), p, u).state
     except RuntimeError:
         return fallback.copy()
+
+
+def _braking(pair: PointMassLaunch, v: float, braking_length_m: float, max_brake_force_N: float
+             ) -> tuple[float, float]:
+    """The guess's braking: the constant deceleration [m/s^2] and force [N]."""
+    decel = pair.constant_acceleration(v, _BRAKING_SHARE * braking_length_m)
+    brake = min(pair.cart_mass_kg * decel, max_brake_force_N)
+    return max(brake / pair.cart_mass_kg, 1e-3), brake
+
+
+def guess_durations(problem: LaunchProblem) -> tuple[float, float]:
+    """The durations of the guess's powered and braking phases [s] (``T_p = v / a0``, ``T_b = v / a_b``).
+
+    Parameters
+    ----------
+    problem : LaunchProblem
+        Gives the target, the track, the masses and the limits.
+    """
+    lim = problem.limits()
+    pair = PointMassLaunch.from_config(problem.config)
+    v = lim.target_speed_mps
+    decel, _ = _braking(pair, v, lim.braking_length_m, lim.max_brake_force_N)
+    return v / pair.constant_acceleration(v, lim.powered_length_m), v / decel
 
 
 def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
@@ -75,9 +98,7 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
     rate = np.clip(np.diff(z[:, _PF]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
 
     nb = nlp.Nb
-    decel = pair.constant_acceleration(v, _BRAKING_SHARE * lim.braking_length_m)
-    brake = min(pair.cart_mass_kg * decel, lim.max_brake_force_N)
-    decel = max(brake / pair.cart_mass_kg, 1e-3)
+    decel, brake = _braking(pair, v, lim.braking_length_m, lim.max_brake_force_N)
     braking_duration = v / decel
     alone = _attitude("cart_alone_ode", p, np.array([-brake]), rest)
 

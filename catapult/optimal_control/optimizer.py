@@ -41,18 +41,23 @@ from catapult.optimal_control.result import (
     raw_solution,
 )
 from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, kkt_residual
+from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import (
     DirectCollocation,
+    Integration,
     MultipleShooting,
     Transcription,
     TranscriptionChoice,
 )
 
-__all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_target", "make_solver",
-           "make_transcription", "optimize", "shared_optimizer"]
+__all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_target",
+           "default_solver", "make_solver", "make_transcription", "optimize", "shared_optimizer"]
 
-#: Powered intervals of :func:`optimize` when neither ``N`` nor a transcription is given.
-DEFAULT_N = 50
+#: Powered intervals when neither ``N`` nor a transcription is given. The default transcription is RK4 multiple
+#: shooting, one step per interval, solved by the SQP (:func:`default_solver`): at N = 100 its simulated plan
+#: keeps the peak acceleration to 0.005 % of the planned one, against 0.03 % for Radau-3 collocation at N = 50
+#: (the previous default) and 0.07 % for multiple shooting at N = 50 (``benchmarks/README.md``).
+DEFAULT_N = 100
 
 #: Re-solves :meth:`LaunchOptimizer.solve_verified` makes at most by default: a tightening is one cheap warm
 #: re-solve, a refinement doubles N (16x the intervals after four), so a few rounds either converge or show
@@ -91,7 +96,8 @@ def check_target(problem: LaunchProblem) -> float:
 
 def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None
                        ) -> Transcription:
-    """A transcription from an instance, a :class:`TranscriptionChoice` (or its name) or None (Radau).
+    """A transcription from an instance, a :class:`TranscriptionChoice` (or its name) or None (RK4 multiple
+    shooting).
 
     Parameters
     ----------
@@ -104,22 +110,43 @@ def make_transcription(transcription: Transcription | TranscriptionChoice | str 
         if N is not None and N != transcription.N:
             raise ProblemError(f"N = {N!r}: the transcription given has N = {transcription.N}", field="N")
         return transcription
-    choice = coerce(TranscriptionChoice, transcription or TranscriptionChoice.RADAU, field="transcription",
-                    error=ProblemError)
+    choice = coerce(TranscriptionChoice, transcription or TranscriptionChoice.MULTIPLE_SHOOTING,
+                    field="transcription", error=ProblemError)
     return choice.make(DEFAULT_N if N is None else N)
 
 
-def make_solver(solver: Solver | SolverChoice | str | None) -> Solver:
-    """A :class:`Solver` from an instance, a :class:`SolverChoice` (or its name) or None (IPOPT).
+def default_solver(transcription: Transcription | None = None) -> SolverChoice:
+    """The solver used when none is named: the SQP for RK4 multiple shooting, IPOPT otherwise.
+
+    The SQP (:mod:`~.sqp`) exploits the stage structure of RK4 multiple shooting and converges in about 5
+    iterations where IPOPT takes 20-25 (``benchmarks/README.md``); it does not take collocation, and with CVODES
+    in the stages its exact Hessian is an integrator's second-order sensitivities, which IPOPT handles as well.
+
+    Parameters
+    ----------
+    transcription : Transcription, optional
+        The transcription to be solved (the default one, RK4 multiple shooting, when None).
+    """
+    if transcription is None or (isinstance(transcription, MultipleShooting)
+                                 and transcription.integration is Integration.RK4):
+        return SolverChoice.SQP
+    return SolverChoice.IPOPT
+
+
+def make_solver(solver: Solver | SolverChoice | str | None, transcription: Transcription | None = None) -> Solver:
+    """A :class:`Solver` from an instance, a :class:`SolverChoice` (or its name) or None
+    (:func:`default_solver` for ``transcription``).
 
     Parameters
     ----------
     solver : Solver, SolverChoice, str or None
         What to make.
+    transcription : Transcription, optional
+        What it will solve (chooses the default).
     """
     if isinstance(solver, Solver):
         return solver
-    return Solver(choice=SolverChoice.IPOPT if solver is None else solver)
+    return Solver(choice=default_solver(transcription) if solver is None else solver)
 
 
 def _status(stats: dict[str, Any]) -> str:
@@ -138,9 +165,9 @@ class LaunchOptimizer:
         The problem the NLP is built for (defaults); later solves may pass any problem with the same
         ``braking`` flag.
     transcription : Transcription, optional
-        ``DirectCollocation(N=50)`` by default.
+        ``MultipleShooting(N=DEFAULT_N)`` (RK4) by default.
     solver : Solver, optional
-        IPOPT with the exact Hessian by default.
+        :func:`default_solver` for the transcription by default (the SQP for RK4 multiple shooting).
     threads : int, optional
         Threads evaluating the stage functions (see :class:`~.nlp.LaunchNLP`).
 
@@ -156,9 +183,10 @@ class LaunchOptimizer:
                  solver: Solver | None = None, *, threads: int | None = None) -> None:
         start = time.perf_counter()
         self.problem = LaunchProblem() if problem is None else problem
-        self.transcription = DirectCollocation(N=DEFAULT_N) if transcription is None else transcription
-        self.solver = Solver() if solver is None else solver
+        self.transcription = MultipleShooting(N=DEFAULT_N) if transcription is None else transcription
+        self.solver = make_solver(solver, self.transcription)
         self.solver.check_transcription(self.transcription)
+        check_rk4_steps(self.problem, self.transcription)
         self.nlp = LaunchNLP(self.problem, self.transcription, threads=threads, compiled=self.solver.compiled,
                              assembled=self.solver.assembles_derivatives)
         self._functions: dict[bool, ca.Function] = {False: self.solver.build(self.nlp)}
@@ -281,6 +309,7 @@ class LaunchOptimizer:
         ``field``), the start."""
         self.nlp.check_compatible(problem)
         check_target(problem)
+        check_rk4_steps(problem, self.transcription)
         lbx, ubx, lbg, ubg = self.nlp.bounds(problem)
         args: dict[str, Any] = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": problem.parameters()}
         if warm_start is not None:
@@ -514,9 +543,9 @@ def optimize(config: CatapultConfig | None = None, *, target_speed: float | None
     objective : Objective, str or mapping, optional
         Objective terms and weights (:data:`~.problem.DEFAULT_OBJECTIVE` when omitted).
     transcription : Transcription, TranscriptionChoice or str, optional
-        Radau collocation of degree 3 by default.
+        RK4 multiple shooting by default.
     solver : Solver, SolverChoice or str, optional
-        IPOPT by default.
+        :func:`default_solver` for the transcription by default (the SQP for RK4 multiple shooting).
     N : int, optional
         Powered intervals (:data:`DEFAULT_N` by default) when ``transcription`` is not an instance.
     **problem_options
@@ -535,7 +564,8 @@ def optimize(config: CatapultConfig | None = None, *, target_speed: float | None
     problem = LaunchProblem(CatapultConfig() if config is None else config, target_speed_mps=target_speed,
                             objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
     check_target(problem)
-    return shared_optimizer(problem, make_transcription(transcription, N), make_solver(solver)).solve(problem)
+    transcription = make_transcription(transcription, N)
+    return shared_optimizer(problem, transcription, make_solver(solver, transcription)).solve(problem)
 
 
 #: Optimizers built by :func:`shared_optimizer`, by shape (most recently used last).

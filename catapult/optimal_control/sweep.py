@@ -40,6 +40,7 @@ from catapult.optimal_control.optimizer import LaunchOptimizer, make_solver, mak
 from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
 from catapult.optimal_control.result import OptimalLaunch
 from catapult.optimal_control.solver import Solver, SolverChoice
+from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
 
 __all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET", "SKIPPED", "SweepPoint",
@@ -373,7 +374,11 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                          objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
     nominal = base.replace(config=with_values(config, {"track.powered_length_m": lengths[0]}),
                            target_speed_mps=float(np.median(speeds)))
-    optimizer = LaunchOptimizer(nominal, make_transcription(transcription, N), make_solver(solver))
+    transcription = make_transcription(transcription, N)
+    for length in lengths:  # the longest launch of each length (the lowest target) has the longest RK4 steps
+        check_rk4_steps(base.replace(config=with_values(config, {"track.powered_length_m": length}),
+                                     target_speed_mps=min(speeds)), transcription)
+    optimizer = LaunchOptimizer(nominal, transcription, make_solver(solver, transcription))
     setup = optimizer.setup_time_s
     optimizer._pending_setup = 0.0  # reported once, as the sweep's set-up
     points: dict[tuple[float, float], SweepPoint] = {}
