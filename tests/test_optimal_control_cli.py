@@ -16,6 +16,9 @@ KEYS = ("status", "objective", "release_speed_mps", "release_time_s", "release_p
         "min_gap_m", "setup_time_s", "solve_time_s", "iterations")
 
 
+RADAU_8 = ["-N", "8", "--transcription", "radau"]  # small and quick: Radau is A-stable at any N
+
+
 def _json(capfd: pytest.CaptureFixture[str]) -> tuple[dict, str]:
     out, err = capfd.readouterr()
     return json.loads(out), err  # the whole of stdout is one JSON object
@@ -39,7 +42,7 @@ def test_optimize_json_writes_profile_figures_and_verification(tmp_path: Path, c
 
 @pytest.mark.slow
 def test_fatrop_keeps_stdout_to_the_json(tmp_path: Path, capfd) -> None:
-    code = main(["-N", "8", "--transcription", "radau", "--solver", "fatrop", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    code = main([*RADAU_8, "--solver", "fatrop", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
     assert code == ExitCode.OK and reply["solver"].startswith("fatrop")
 
@@ -56,7 +59,7 @@ def test_unreachable_target_exits_1_with_both_numbers(tmp_path: Path, capfd) -> 
 @pytest.mark.slow
 def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
     # A smallest gap above the static gap of ~10 mm: no launch can keep every container that high.
-    code = main(["-N", "8", "--transcription", "radau", "--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])
+    code = main([*RADAU_8, "--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
     assert code == ExitCode.REFUSED and "status" in reply and "solver failed" in reply["error"]
 
@@ -172,7 +175,7 @@ def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd
 
 
 def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:
-    code = main(["-N", "8", "--transcription", "radau", "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    code = main([*RADAU_8, "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     _, err = _json(capfd)
     assert code == ExitCode.OK
     assert "building the NLP" not in err and "solving with" not in err and "IPOPT iteration" not in err
@@ -182,7 +185,7 @@ def test_json_without_out_writes_nothing(tmp_path: Path, monkeypatch: pytest.Mon
     # Issue 21, item 5: like `simulate --json`, `optimize --json` writes nothing unless --out names a folder
     # (it wrote out/optimize/ into the working folder).
     monkeypatch.chdir(tmp_path)
-    code = main(["-N", "8", "--transcription", "radau", "--json", "--no-figures", "--no-verify"])
+    code = main([*RADAU_8, "--json", "--no-figures", "--no-verify"])
     reply, _ = _json(capfd)
     assert code == ExitCode.OK and reply["status"] == "Solve_Succeeded"
     assert reply["files"] == [] and list(tmp_path.iterdir()) == []
@@ -194,7 +197,7 @@ def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> 
     # always, then at most once a second), before the final status line.
     import re
 
-    code = main(["-N", "8", "--transcription", "radau", "--json", "--progress", "--no-figures", "--no-verify", "--out", str(tmp_path)])
+    code = main([*RADAU_8, "--json", "--progress", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     reply, err = _json(capfd)
     assert code == ExitCode.OK
     iterations = [int(m) for m in re.findall(r"IPOPT iteration (\d+): objective [-+0-9.e]+", err)]
@@ -208,7 +211,7 @@ def test_a_solve_reports_its_iterations_while_it_runs(tmp_path: Path, capfd) -> 
 def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:
     import re
 
-    code = main(["-N", "8", "--transcription", "radau", "--no-figures", "--out", str(tmp_path)])
+    code = main([*RADAU_8, "--no-figures", "--out", str(tmp_path)])
     out, err = capfd.readouterr()
     assert code == ExitCode.OK
     assert "building the NLP" in err and "solving with" in err  # progress on stderr by default
