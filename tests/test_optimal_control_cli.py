@@ -58,10 +58,20 @@ def test_unreachable_target_exits_1_with_both_numbers(tmp_path: Path, capfd) -> 
 
 @pytest.mark.slow
 def test_solver_failure_exits_1(tmp_path: Path, capfd) -> None:
-    # A smallest gap above the static gap of ~10 mm: no launch can keep every container that high.
-    code = main([*RADAU_8, "--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])
+    # 23 m/s is under the point-mass bound of the 8 m track (28.4 m/s, from the force and power limits alone),
+    # so it is not refused before solving, but above what the 6-DOF launch reaches: IPOPT proves it infeasible.
+    code = main([*RADAU_8, "--target-speed", "23", "--json", "--no-figures", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
-    assert code == ExitCode.REFUSED and "status" in reply and "solver failed" in reply["error"]
+    assert code == ExitCode.REFUSED and reply["status"] == "Infeasible_Problem_Detected"
+    assert "solver failed" in reply["error"]
+
+
+def test_gap_bounds_the_rest_state_violates_exit_2_naming_the_flag(tmp_path: Path, capfd) -> None:
+    # A smallest gap above the rest gap of ~10 mm: no launch can start with every container that high.
+    code = main(["--min-gap-m", "0.02", "--json", "--no-figures", "--out", str(tmp_path)])
+    reply, _ = _json(capfd)
+    assert code == ExitCode.BAD_INPUT and reply["field"] == "--min-gap-m"
+    assert reply["error"].startswith("--min-gap-m: min_gap_m = 0.02: the cart rests on gaps down to")
 
 
 @pytest.mark.parametrize(("argv", "named"), [

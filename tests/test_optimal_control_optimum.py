@@ -109,12 +109,20 @@ def test_verify_brakes_the_cart_as_planned() -> None:
     assert float(np.max(np.abs(cart["thrust_N"] + schedule(cart["x_track_m"])))) < 1e-9
 
 
-def test_an_infeasible_problem_is_reported_without_presuming_the_target_too_high() -> None:
-    # A smallest gap of 20 mm over a cart that rests at about 10 mm cannot hold at the start: IPOPT detects the
-    # infeasibility. The hint names the gap bounds and does not tell the user to lower the target speed.
-    from catapult.optimal_control import SolverFailed, optimize
+def test_gap_bounds_the_rest_state_violates_are_refused_before_solving() -> None:
+    # The cart rests at about 10 mm (the rest equilibrium, computed here independently of the check): a smallest gap
+    # of 20 mm cannot hold at the start of any launch. Refused at once, naming the bound and the rest gap, not
+    # left to the solver (the SQP's QPs are then all infeasible and its iterates crawl) and not presumed a too
+    # high target.
+    from catapult.model.equilibrium import rest_equilibrium
+    from catapult.optimal_control import ProblemError, optimize
 
-    with pytest.raises(SolverFailed) as info:
-        optimize(N=8, transcription="radau", min_gap_m=0.02, max_gap_m=0.03)
-    assert info.value.status == "Infeasible_Problem_Detected"
-    assert "relax the gap bounds" in str(info.value) and "lower the target speed" not in str(info.value)
+    rest = float(np.min(rest_equilibrium().gaps))
+    assert 0.009 < rest < 0.011
+    with pytest.raises(ProblemError, match=rf"min_gap_m = 0.02: the cart rests on gaps down to {rest * 1e3:.4g} mm") \
+            as info:
+        optimize(min_gap_m=0.02, max_gap_m=0.03)
+    assert info.value.field == "min_gap_m" and "target" not in str(info.value)
+    with pytest.raises(ProblemError, match=r"max_gap_m = 0\.005: the cart rests on gaps up to") as info:
+        optimize(min_gap_m=0.001, max_gap_m=0.005)
+    assert info.value.field == "max_gap_m"

@@ -55,7 +55,7 @@ from catapult.contract.atomic import write_text_atomic
 from catapult.errors import ExitCode, UsageError
 from catapult.model.parameters import CatapultConfig, load_config
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError
-from catapult.optimal_control.optimizer import DEFAULT_MAX_ROUNDS, DEFAULT_N, check_target
+from catapult.optimal_control.optimizer import DEFAULT_MAX_ROUNDS, DEFAULT_N, check_start, check_target
 from catapult.optimal_control.problem import (
     DEFAULT_MAX_GAP_M,
     DEFAULT_MIN_GAP_M,
@@ -271,6 +271,11 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
         check_target(problem)
     except InfeasibleTarget as exc:
         raise (exc.from_source("--target-speed") if args.target_speed is not None else exc) from None
+    try:
+        check_start(problem)
+    except ProblemError as exc:
+        flag = {"min_gap_m": "--min-gap-m", "max_gap_m": "--max-gap-m"}[exc.field]
+        raise ProblemError(f"{flag}: {exc}", field=flag) from None
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
     progress(f"building the NLP: {transcription.describe()}")
     optimizer = LaunchOptimizer(problem, transcription, solver)

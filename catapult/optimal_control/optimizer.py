@@ -21,6 +21,7 @@ import casadi as ca
 import numpy as np
 
 from catapult.contract.enums import coerce
+from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import CatapultConfig
 from catapult.model.point_mass import reachable_speed_bound
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
@@ -50,7 +51,7 @@ from catapult.optimal_control.transcription import (
     TranscriptionChoice,
 )
 
-__all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_target",
+__all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_start", "check_target",
            "default_solver", "make_solver", "make_transcription", "optimize", "shared_optimizer"]
 
 #: Powered intervals when neither ``N`` nor a transcription is given. The default transcription is RK4 multiple
@@ -92,6 +93,32 @@ def check_target(problem: LaunchProblem) -> float:
     if problem.target - problem.speed_tolerance_mps > bound:
         raise InfeasibleTarget(problem.target, bound, problem.config.track.powered_length_m)
     return bound
+
+
+def check_start(problem: LaunchProblem) -> None:
+    """Raise :class:`ProblemError` (field ``min_gap_m`` or ``max_gap_m``) when the cart's rest gaps are outside
+    the problem's gap bounds: every launch starts at rest (:func:`catapult.model.equilibrium.rest_equilibrium`),
+    so no launch can start within them. The solvers would only find it out slowly (IPOPT after tens of
+    iterations; the SQP's QPs are then infeasible from the first and its iterates crawl).
+
+    Parameters
+    ----------
+    problem : LaunchProblem
+        Its gap bounds are compared with the rest gaps of its configuration.
+    """
+    gaps = rest_equilibrium(problem.config).gaps
+    if gaps is None:  # pragma: no cover - rest_equilibrium always reports the gaps
+        return
+    low, high = float(np.min(gaps)), float(np.max(gaps))
+    bounds = f"[{problem.min_gap_m * 1e3:.4g}, {problem.max_gap_m * 1e3:.4g}] mm"
+    if low < problem.min_gap_m:
+        raise ProblemError(f"min_gap_m = {problem.min_gap_m!r}: the cart rests on gaps down to {low * 1e3:.4g} mm, "
+                           f"outside {bounds}, and every launch starts at rest; expected min_gap_m <= {low:.4g}",
+                           field="min_gap_m")
+    if high > problem.max_gap_m:
+        raise ProblemError(f"max_gap_m = {problem.max_gap_m!r}: the cart rests on gaps up to {high * 1e3:.4g} mm, "
+                           f"outside {bounds}, and every launch starts at rest; expected max_gap_m >= {high:.4g}",
+                           field="max_gap_m")
 
 
 def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None
@@ -309,6 +336,7 @@ class LaunchOptimizer:
         ``field``), the start."""
         self.nlp.check_compatible(problem)
         check_target(problem)
+        check_start(problem)
         check_rk4_steps(problem, self.transcription)
         lbx, ubx, lbg, ubg = self.nlp.bounds(problem)
         args: dict[str, Any] = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": problem.parameters()}

@@ -39,7 +39,7 @@ from catapult.contract.enums import coerce
 from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.progress import IterationMonitor
-from catapult.optimal_control.sqp import check_transcription, sqp_options
+from catapult.optimal_control.sqp import SQP_MAX_ITERATIONS, check_transcription, sqp_options
 from catapult.optimal_control.transcription import Transcription
 from catapult.runtime.compiled import compilation_enabled
 
@@ -175,8 +175,9 @@ class Solver:
     tolerance : float
         Convergence tolerance (IPOPT ``tol``, fatrop ``tol``, the SQP's ``tol_pr``, its ``tol_du`` scaled by
         :data:`~.sqp.DUAL_TOLERANCE_FACTOR`) on the scaled NLP.
-    max_iterations : int
-        Iteration limit.
+    max_iterations : int or None
+        Iteration limit; None (the default) is :attr:`iteration_limit`'s default for the solver: 500 for the
+        interior-point solvers, :data:`SQP_MAX_ITERATIONS` for the SQP.
     verbose : bool
         Print the solver's iteration log.
     mu_init : float
@@ -199,7 +200,7 @@ class Solver:
     choice: SolverChoice = SolverChoice.IPOPT
     hessian: HessianApproximation = HessianApproximation.EXACT
     tolerance: float = 1e-8
-    max_iterations: int = 500
+    max_iterations: int | None = None
     verbose: bool = False
     mu_init: float = 1e-6
     warm_mu_init: float = 1e-5
@@ -214,8 +215,8 @@ class Solver:
             if isinstance(value, bool) or not isinstance(value, int | float) or not (math.isfinite(value)
                                                                                       and value > 0):
                 raise ProblemError(f"{name} = {value!r}: expected a finite number > 0", field=name)
-        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
-                or self.max_iterations < 1:
+        if self.max_iterations is not None and (isinstance(self.max_iterations, bool)
+                                                or not isinstance(self.max_iterations, int) or self.max_iterations < 1):
             raise ProblemError(f"max_iterations = {self.max_iterations!r}: expected an integer >= 1",
                                field="max_iterations")
         if self.choice is not SolverChoice.IPOPT and self.hessian is not HessianApproximation.EXACT:
@@ -247,7 +248,7 @@ class Solver:
             The SQP's real-time update (:data:`~.sqp.REAL_TIME_OPTIONS`): this many full steps.
         """
         if self.choice is SolverChoice.SQP:
-            return sqp_options(nlp, tolerance=self.tolerance, max_iterations=self.max_iterations,
+            return sqp_options(nlp, tolerance=self.tolerance, max_iterations=self.iteration_limit,
                                verbose=self.verbose, options=self.options, real_time_steps=real_time_steps)
         if real_time_steps is not None:
             raise ProblemError(f"solver = {self.choice.value!r}: real-time steps are SQP steps", field="solver")
@@ -255,7 +256,7 @@ class Solver:
         if self.choice is SolverChoice.IPOPT:
             ipopt: dict[str, Any] = {
                 "tol": self.tolerance,
-                "max_iter": self.max_iterations,
+                "max_iter": self.iteration_limit,
                 "print_level": 5 if self.verbose else 0,
                 "sb": "yes",
                 "hessian_approximation": self.hessian.value,
@@ -277,13 +278,20 @@ class Solver:
             ipopt.update(self.options)
             monitor = IterationMonitor(nlp.n_w, nlp.n_g, int(nlp.nlp["p"].numel()))
             return {**common, **nlp.derivative_options(), "ipopt": ipopt, "iteration_callback": monitor}
-        fatrop: dict[str, Any] = {"tol": self.tolerance, "max_iter": self.max_iterations,
+        fatrop: dict[str, Any] = {"tol": self.tolerance, "max_iter": self.iteration_limit,
                                   "print_level": 5 if self.verbose else 0, "mu_init": self.mu_init}
         fatrop.update(self.options)
         if nlp.structure is None:
             raise ProblemError("solver = 'fatrop': the NLP shares its nodes between stages (IPOPT's layout); build "
                                "it with LaunchNLP(..., assembled=False)", field="solver")
         return {**common, "structure_detection": "manual", **nlp.structure, "fatrop": fatrop}
+
+    @property
+    def iteration_limit(self) -> int:
+        """``max_iterations``, or the solver's default: 500 (IPOPT, fatrop), :data:`SQP_MAX_ITERATIONS` (the SQP)."""
+        if self.max_iterations is not None:
+            return self.max_iterations
+        return SQP_MAX_ITERATIONS if self.choice is SolverChoice.SQP else 500
 
     @property
     def assembles_derivatives(self) -> bool:

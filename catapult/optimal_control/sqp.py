@@ -36,7 +36,8 @@ from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.progress import IterationMonitor
 from catapult.optimal_control.transcription import MultipleShooting, Transcription
 
-__all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "REAL_TIME_OPTIONS", "SQP_OPTIONS",
+__all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "REAL_TIME_OPTIONS", "SQP_MAX_ITERATIONS",
+           "SQP_OPTIONS",
            "BlockConvexifiedHessian", "check_transcription", "sqp_options"]
 
 #: Smallest eigenvalue of every stage block of the QP's Hessian (scaled variables). Small against every
@@ -57,6 +58,12 @@ HPIPM_OPTIONS: dict[str, Any] = {"mode": "robust", "iter_max": 50, "res_g_max": 
 
 #: ``sqpmethod``'s globalisation: a backtracking line search on the l1 merit function, up to 3 halvings.
 SQP_OPTIONS: dict[str, Any] = {"max_iter_ls": 3}
+
+#: The SQP's iteration limit unless ``Solver.max_iterations`` sets one: it converges in about 5 iterations from the
+#: constant-acceleration guess and in 2-4 from a neighbouring optimum, so a solve past this is not converging (a
+#: target or bound that cannot hold, where each QP is infeasible and the iterates crawl: 15 iterations reduced
+#: the violation of a 20 mm smallest gap from 12 to 11), and stopping sooner reports it sooner.
+SQP_MAX_ITERATIONS = 100
 
 #: The real-time update's settings (:meth:`~.optimizer.LaunchOptimizer.update`): every step taken whole, no line
 #: search (from a nearby optimum the full step is the one that converges quadratically, and a fixed number of
