@@ -26,7 +26,7 @@ def _json(capfd: pytest.CaptureFixture[str]) -> tuple[dict, str]:
 
 @pytest.mark.slow
 def test_optimize_json_writes_profile_figures_and_verification(tmp_path: Path, capfd) -> None:
-    code = main(["-N", "12", "--json", "--out", str(tmp_path)])
+    code = main(["-N", "12", "--transcription", "radau", "--json", "--out", str(tmp_path)])
     reply, _ = _json(capfd)
     assert code == ExitCode.OK
     assert all(key in reply for key in KEYS)
@@ -111,7 +111,8 @@ def test_bad_option_exits_2(capfd) -> None:
 
 @pytest.mark.slow  # about 3 s: a CLI sweep of three solves
 def test_sweep_prints_the_table(tmp_path: Path, capfd) -> None:
-    code = main(["--sweep", "target_speed=12:14:2,powered_length=8", "-N", "10", "--no-figures",
+    code = main(["--sweep", "target_speed=12:14:2,powered_length=8", "-N", "10", "--transcription", "radau",
+                 "--no-figures",
                  "--out", str(tmp_path)])
     out, _ = capfd.readouterr()
     assert code == ExitCode.OK
@@ -170,7 +171,8 @@ def test_unusable_out_is_refused_before_solving(extra: list[str], tmp_path: Path
 @pytest.mark.slow  # 0.5-2 s: default suite budget
 def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd) -> None:
     bound = reachable_speed_bound()  # the analytic force/power bound of the default motor on 8 m
-    code = main(["--sweep", f"target_speed=14:{bound + 5:.2f}:2,powered_length=8", "-N", "10", "--no-figures",
+    code = main(["--sweep", f"target_speed=14:{bound + 5:.2f}:2,powered_length=8", "-N", "10",
+                 "--transcription", "radau", "--no-figures",
                  "--json", "--progress", "--out", str(tmp_path)])
     reply, err = _json(capfd)
     assert code == ExitCode.REFUSED
@@ -234,7 +236,7 @@ def test_human_output_has_units_and_no_none(tmp_path: Path, capfd) -> None:
 
 # -- verified bounds (issue 20, item 4) -------------------------------------------------------------------------
 
-_COARSE = ["-N", "20", "--min-gap-m", "0.008", "--json", "--no-figures"]
+_COARSE = ["-N", "20", "--transcription", "radau", "--min-gap-m", "0.008", "--json", "--no-figures"]
 
 
 @pytest.mark.slow  # a solve and a simulation at N = 20

@@ -65,7 +65,7 @@ def test_profile_of_the_solution_respects_its_bounds(solutions: dict) -> None:
     config, limits = PROBLEM.config, PROBLEM.limits()
     for result in solutions.values():
         p = result.profile
-        assert p.thrust_N[0] == 0.0  # thrust_starts_at_zero
+        assert abs(p.thrust_N[0]) <= 1e-12  # thrust_starts_at_zero (an equality bound; the SQP's QP holds it to 3e-15)
         assert np.all(p.thrust_N >= -1e-6) and np.all(p.thrust_N <= config.motor.max_force_N + 1e-6)
         assert np.all(np.abs(p.thrust_rate_Nps) <= config.motor.max_slew_Nps * (1 + 1e-8) + 1e-6)
         assert np.all(p.power_W <= config.motor.max_power_W * (1 + 1e-8))

@@ -17,6 +17,7 @@ from catapult.optimal_control import (
     TranscriptionChoice,
     Unpacked,
 )
+from catapult.optimal_control.nlp import LaunchNLP
 from catapult.simulate import simulate_launch
 
 N = 20
@@ -175,7 +176,7 @@ def test_every_path_constraint_holds_at_the_interior_points(choice: Transcriptio
     # step: its midpoint, 1).
     interior = {TranscriptionChoice.RADAU: 2, TranscriptionChoice.LEGENDRE: 3,
                 TranscriptionChoice.MULTIPLE_SHOOTING: 1}[choice]
-    nlp = LaunchOptimizer(LaunchProblem(), choice.make(6)).nlp
+    nlp = LaunchNLP(LaunchProblem(), choice.make(6))  # the rows only: no solver (RK4 at N = 6 is refused)
     for kind in (ConstraintKind.PEAK_ACCEL, ConstraintKind.HOOK_FORCE, ConstraintKind.UAV_ACCEL, ConstraintKind.POWER):
         rows = (nlp.row_kind == kind) & (nlp.row_phase == "powered")
         assert int(rows.sum()) == 6 * (1 + interior) + 1, (choice, kind)

@@ -21,7 +21,7 @@ from catapult.optimal_control import optimizer as opt
 from catapult.optimal_control.problem import LaunchProblem
 from catapult.runtime import compiled as compiled_module
 
-N = 20
+N = 30  # RK4 multiple shooting (the default) is stable on the levitation's modes from N = 21 at 14 m/s
 
 
 @pytest.mark.slow
@@ -57,7 +57,7 @@ def test_compiled_stages_give_the_same_optimum() -> None:
     problem = LaunchProblem(CatapultConfig(), target_speed_mps=15.0)
     results = {}
     for compiled in (False, True):
-        optimizer = opt.LaunchOptimizer(problem, opt.make_transcription(None, 10), Solver(compiled=compiled))
+        optimizer = opt.LaunchOptimizer(problem, opt.make_transcription("radau", 10), Solver(compiled=compiled))
         assert optimizer.nlp.compiled is compiled
         results[compiled] = optimizer.solve()
     fast, slow = results[True], results[False]

@@ -36,8 +36,8 @@ def test_cli_sweep_on_two_local_workers(tmp_path, capsys):
 
     from catapult.cli import main
 
-    code = main(["optimize", "--sweep", "target_speed=12:14:2,powered_length=8:10:2", "-N", "20", "--workers", "2",
-                 "--no-figures", "--json", "--out", str(tmp_path)])
+    code = main(["optimize", "--sweep", "target_speed=12:14:2,powered_length=8:10:2", "-N", "20",
+                 "--transcription", "radau", "--workers", "2", "--no-figures", "--json", "--out", str(tmp_path)])
     assert code == 0
     reply = json.loads(capsys.readouterr().out)
     peaks = sorted(p["peak_accel_mps2"] for p in reply["points"])

@@ -11,10 +11,10 @@ infeasible.
 What a point may cost is bounded. A target above the analytic reachable bound
 (:func:`catapult.model.point_mass.reachable_speed_bound`) is recorded as ``infeasible_target`` without solving. Every
 other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` times the first solve's iterations
-(at least :data:`BUDGET_MIN_ITERATIONS`, or ``iteration_budget``): a point the solver cannot reach stops there
-as ``iteration_budget`` (enforced through IPOPT's iteration callback, :func:`~.progress.iteration_budget`;
-fatrop runs to its own ``max_iterations``). Once a target is locally infeasible or over budget for a length,
-the higher targets of that length are recorded as ``skipped`` (``skip_above_infeasible``): a faster launch on
+(at least :data:`BUDGET_MIN_ITERATIONS` for the solver, or ``iteration_budget``): a point the solver cannot
+reach stops there as ``iteration_budget`` (enforced through the iteration callback of IPOPT and of the SQP,
+:func:`~.progress.iteration_budget`; fatrop runs to its own ``max_iterations``). Once a target is locally
+infeasible or over budget for a length, the higher targets of that length are recorded as ``skipped`` (``skip_above_infeasible``): a faster launch on
 the same track only loads the cart more. Nothing of this raises: every point carries its status and
 :func:`why_not_solved` its reason. :meth:`SweepResult.table` is the trade-off table of ``catapult optimize
 --sweep``: peak acceleration in g against the target speed, one column per powered length.
@@ -48,8 +48,11 @@ __all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "INFEASIBLE_TARGET", "OVER_
 
 #: The iteration budget of a point after the first: this many times the first (cold) solve's iterations.
 BUDGET_FACTOR = 3
-#: ... and at least this many iterations.
-BUDGET_MIN_ITERATIONS = 40
+#: ... and at least this many iterations, by solver. The SQP's first solve takes about 5 iterations, three times
+#: that would stop points it reaches, and near the limits of the track its convergence turns linear (the clipped
+#: Hessian blocks): on the default catapult 22 m/s takes 48 iterations from the 21 m/s optimum.
+BUDGET_MIN_ITERATIONS: dict[SolverChoice, int] = {SolverChoice.IPOPT: 40, SolverChoice.FATROP: 40,
+                                                  SolverChoice.SQP: 60}
 #: Status of a point stopped at its iteration budget.
 OVER_BUDGET = "iteration_budget"
 #: Status of a point rejected by the reachability bound.
@@ -427,7 +430,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                 iterations, solve_time, warm = iterations + more, solve_time + more_time, False
             setup += spent_setup
             if first and result is not None and iteration_budget is None:
-                budget = max(BUDGET_MIN_ITERATIONS, BUDGET_FACTOR * result.stats.iterations)
+                budget = max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations)
             first = first and result is None
             record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm, allowed))
             solved[speed] = result
