@@ -14,10 +14,11 @@ other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` time
 (at least :data:`BUDGET_MIN_ITERATIONS` for the solver, or ``iteration_budget``): a point the solver cannot
 reach stops there as ``iteration_budget`` (enforced through the iteration callback of IPOPT and of the SQP,
 :func:`~.progress.iteration_budget`; fatrop runs to its own ``max_iterations``). Once a target is locally
-infeasible or over budget for a length, the higher targets of that length are recorded as ``skipped`` (``skip_above_infeasible``): a faster launch on
-the same track only loads the cart more. Nothing of this raises: every point carries its status and
-:func:`why_not_solved` its reason. :meth:`SweepResult.table` is the trade-off table of ``catapult optimize
---sweep``: peak acceleration in g against the target speed, one column per powered length.
+infeasible or over budget for a length, the higher targets of that length are recorded as ``skipped``
+(``skip_above_infeasible``): a faster launch on the same track only loads the cart more. Nothing of this
+raises: every point carries its status and :func:`why_not_solved` its reason. :meth:`SweepResult.table` is the
+trade-off table of ``catapult optimize --sweep``: peak acceleration in g against the target speed, one column per
+powered length.
 """
 
 from __future__ import annotations
@@ -217,8 +218,8 @@ def why_not_solved(point: SweepPoint) -> str:
         return "skipped: a lower target on this length was locally infeasible or over its iteration budget"
     if point.status == OVER_BUDGET:
         return (f"not solved within its budget of {point.iteration_budget} iterations ({BUDGET_FACTOR}x the "
-                "first solve's): the solver cannot reach this target from its neighbour, likely near the limit "
-                "of this length")
+                "first solve's, or the solver's least budget): the solver cannot reach this target from its "
+                "neighbour, likely near the limit of this length")
     detail = " (locally infeasible)" if point.status == _INFEASIBLE else ""
     return f"failed: the solver stopped with {point.status}{detail} after {point.iterations} iterations"
 
