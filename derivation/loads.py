@@ -222,7 +222,8 @@ def container_kinematics(i: int) -> dict[str, sp.Expr]:
     omega = sp.Matrix(NU[3:6])
     vel = r_m_s * (sp.Matrix(NU[0:3]) + omega.cross(r_i))
     rail_y = sy * param("track.rail_half_spacing_m")
-    return {"point": r_i, "gap": -pos[2], "gap_rate": -vel[2], "offset": pos[1] - rail_y, "offset_rate": vel[1]}
+    return {"point": r_i, "gap": -pos[2], "gap_rate": -vel[2], "offset": pos[1] - rail_y, "offset_rate": vel[1],
+            "along": pos[0]}
 
 
 def _levitation_params() -> dict[str, sp.Symbol]:
@@ -232,6 +233,9 @@ def _levitation_params() -> dict[str, sp.Symbol]:
 def levitation_wrench(i: int) -> sp.Matrix:
     """``Q_Li^S``: levitation load of container ``i``, a concentrated force at its measuring point (7.2).
 
+    The force follows the container's gap, offset and their rates, and its position ``x_m`` along the rails
+    (the ripple of the rails' field; its component along x_m is ``-dU/dx_m``).
+
     Parameters
     ----------
     i : int
@@ -239,7 +243,7 @@ def levitation_wrench(i: int) -> sp.Matrix:
     """
     k = container_kinematics(i)
     force_m = levitation.levitation_wrench_m(k["gap"], k["gap_rate"], k["offset"], k["offset_rate"],
-                                             _levitation_params())
+                                             _levitation_params(), k["along"])
     return wrench_at(rotation_s_m() * force_m, k["point"])
 
 

@@ -323,9 +323,11 @@ LEVITATION = Group(
         "discs_per_container (disc_diameter_m / reference_disc_diameter_m)^2 (disc_thickness_m / "
         "reference_disc_thickness_m) field_factor reference_force_N`` [N]; both forces derive from the potential of "
         "one container (gap ``h >= 0``, offset ``dy``) ``U = A_c lam exp(-h / lam) - 2 lam A_c exp(-(h + h_fc) / "
-        "(2 lam)) exp(-lateral_coefficient dy^2 / (8 lam^2))``: ``F_z = -dU/dh`` (``A_c [exp(-h / lam) - "
-        "exp(-(h + h_fc) / (2 lam))]`` on the centre line) and ``F_y = -dU/d(dy)``; below the rail top "
-        "(``h < 0``) the law continues quadratically."
+        "(2 lam)) exp(-lateral_coefficient dy^2 / (8 lam^2))``, times ``1 + eps(x_m, h)``, the rail's ripple along "
+        "x_m (magnet pitch and joints): ``F_x = -dU/dx_m``, ``F_z = -dU/dh`` (``A_c [exp(-h / lam) - "
+        "exp(-(h + h_fc) / (2 lam))]`` on the centre line of a uniform rail) and ``F_y = -dU/d(dy)``; below the "
+        "rail top (``h < 0``) the law continues quadratically. The dampers fade with the gap: ``c(h) = c_ref "
+        "exp(-damping_fade_exponent (h - damping_reference_gap_m) / lam)``."
     ),
     (
         Param("reference_force_N", 131.7082479, "N", gt=0, le=1e4,
@@ -370,6 +372,44 @@ LEVITATION = Group(
         Param("lateral_damping_Nspm", 5.0, "N s/m", ge=0, le=1e4,
               doc="Lateral damping c_y of one container (opposes the lateral offset rate)",
               source="assumed: ~10 % of critical laterally (stiffness 0.39 kN/m, 1.5 kg share)"),
+        Param("ripple_amplitude", 0.0, "-", ge=0, lt=0.5,
+              doc="Relative amplitude a_p of the potential's variation at the magnet pitch, at the rail top (h = 0)",
+              source=(
+                  "assumed: 0, a uniform rail (no field scan of the GABRIEL rails is published); a study sets it "
+                  "(0.1 = a 5 % surface-field ripple, the force going as B^2); kept below 0.5 so that with "
+                  "joint_depth the potential never changes sign"
+              )),
+        Param("ripple_pitch_m", 0.05, "m", gt=0, le=1,
+              doc="Magnet pitch p_m along x_m: the rail's field dips at every block boundary x_m = n p_m",
+              source=(
+                  "assumed: 50 mm rectangular NdFeB blocks, a common catalogue length (paper section 2: rails of "
+                  "rectangular magnets polarized top-down, three rows, no dimensions given)"
+              )),
+        Param("joint_depth", 0.0, "-", ge=0, lt=0.5,
+              doc="Relative depth d_j of the potential's dip at a joint between magnet modules, at the rail top",
+              source="assumed: 0, no joints (no field scan of the rails is published); a study sets it"),
+        Param("joint_spacing_m", 0.5, "m", gt=0, le=100,
+              doc="Spacing L_j of the joints between magnet modules along x_m (joints at x_m = n L_j)",
+              source="assumed: modules of ten 50 mm blocks, a length one person can assemble against the repulsion"),
+        Param("joint_width_m", 0.005, "m", gt=0, le=0.1,
+              doc="Width w_j (standard deviation) of a joint's dip at the rail top; it widens with the gap",
+              source=(
+                  "assumed: a 1-2 mm assembly gap under a rail top about one magnet height (10 mm) above the "
+                  "magnets' faces spreads over about half that height"
+              )),
+        Param("damping_reference_gap_m", 0.010, "m", gt=0, le=1,
+              doc="Gap h_ref at which the dampers have their coefficients vertical_ and lateral_damping_Nspm",
+              source=(
+                  "the default pair's rest gap, 10.0 mm (catapult.model.equilibrium.rest_equilibrium), where "
+                  "the ~10 % of critical of vertical_damping_Nspm and lateral_damping_Nspm were set"
+              )),
+        Param("damping_fade_exponent", 1.0, "-", ge=0, le=10,
+              doc="Exponent n of the damping's fade with the gap, c(h) = c_ref exp(-n (h - h_ref) / lam)",
+              source=(
+                  "assumed: eddy-current and flux-motion losses go as B^2 (eddy-current damping force sigma B^2 V v) "
+                  "and the rail field's B^2 decays as the ZFC force exp(-h / lam) (force = magnetic pressure "
+                  "B^2 / (2 mu0)): n = 1; n = 0 is a constant damping"
+              )),
     ),
 )
 
