@@ -120,10 +120,14 @@ positive semi-definite in the rates because ``c_z, c_y >= 0`` everywhere: the da
 The rails are rows of rectangular NdFeB blocks polarized top-down (paper section 2), assembled in modules; the
 paper's conclusion names the field's non-uniformness as the next step. The field dips over every block
 boundary ``x_m = n p_m`` (magnet pitch ``p_m``) and more deeply over every joint between modules ``x_m = n
-L_j``. The potential of a container at ``x_m`` (the along-rail coordinate of its measuring point) is the
-uniform rail's times a relative variation, so the field stays conservative, now in ``(x_m, h, dy)``:
+L_j``. ``eps(x_m, h)`` is the relative variation of the rail field's ``B^2`` (of the ZFC force, which goes
+as the magnetic pressure ``B^2 / (2 mu_0)``) at the container's along-rail coordinate ``x_m`` (of its
+measuring point). The diamagnetic image goes as ``B^2``, the frozen image's attraction as the rail's ``B``
+times the flux frozen at cooling (to first order ``B ~ 1 + eps / 2``), so with ``U_0 = U_d + U_f`` the two
+parts of section 3 the potential of a container is, conservative now in ``(x_m, h, dy)``,
 
-.. math:: U(x_m, h, dy) = \left[1 + \varepsilon(x_m, h)\right] U_0(h, dy), \qquad
+.. math:: U(x_m, h, dy) = \left[1 + \varepsilon\right] U_d(h) + \left[1 + \tfrac12 \varepsilon\right]
+          U_f(h, dy), \qquad
           F_x = -\frac{\partial U}{\partial x_m}, \quad F_z = -\frac{\partial U}{\partial h}, \quad
           F_y = -\frac{\partial U}{\partial dy},
 
@@ -131,8 +135,8 @@ uniform rail's times a relative variation, so the field stays conservative, now 
           - d_j \frac{w_j}{w(h)} \exp\left(\frac{\cos(2 \pi x_m / L_j) - 1}{(2 \pi w(h) / L_j)^2}\right),
           \qquad w(h) = \sqrt{w_j^2 + h^2}
 
-(:func:`field_ripple`), with ``k_p = 2 pi / p_m``. The amplitudes ``a_p`` and ``d_j`` are those of the
-potential at the rail top. Above the rail the field obeys Laplace's equation: a variation of wavenumber
+(:func:`field_ripple`), with ``k_p = 2 pi / p_m``. The amplitudes ``a_p`` and ``d_j`` are those of ``B^2``
+at the rail top. Above the rail the field obeys Laplace's equation: a variation of wavenumber
 ``k_p`` along x_m on a field whose transverse structure decays at ``k_0 = 1 / (2 lambda)`` (section 4) decays
 as ``exp(-sqrt(k_p^2 + k_0^2) h)``, so relative to the mean field at ``kappa_p = sqrt(k_p^2 + k_0^2) - k_0``
 (continued quadratically below the rail top, as in section 5). A joint's dip is a periodic Gaussian of width
@@ -263,11 +267,11 @@ class RailRipple:
     Attributes
     ----------
     amplitude : sympy.Expr
-        ``a_p`` [-]: relative amplitude of the potential's variation at the magnet pitch, at the rail top.
+        ``a_p`` [-]: relative amplitude of the field's ``B^2`` variation at the magnet pitch, at the rail top.
     pitch : sympy.Expr
         ``p_m`` [m]: the magnet pitch (the field dips at ``x_m = n p_m``).
     joint_depth : sympy.Expr
-        ``d_j`` [-]: relative depth of the dip at a joint between magnet modules, at the rail top.
+        ``d_j`` [-]: relative depth of ``B^2``'s dip at a joint between magnet modules, at the rail top.
     joint_spacing : sympy.Expr
         ``L_j`` [m]: spacing of the joints (at ``x_m = n L_j``).
     joint_width : sympy.Expr
@@ -282,7 +286,7 @@ class RailRipple:
 
 
 def field_ripple(x: Any, h: Any, lam: Any, ripple: RailRipple) -> sp.Expr:
-    """Relative variation ``eps(x_m, h)`` [-] of a container's potential along the rails (section 7 above).
+    """Relative variation ``eps(x_m, h)`` [-] of the rail field's ``B^2`` along the rails (section 7 above).
 
     ``eps = -a_p cos(2 pi x / p_m) E(h) - d_j (w_j / w(h)) exp((cos(2 pi x / L_j) - 1) / (2 pi w(h) / L_j)^2)``
     with ``w(h) = sqrt(w_j^2 + h^2)`` and ``E(h) = exp(-kappa_p h)`` (continued quadratically below the rail
@@ -311,10 +315,12 @@ def field_ripple(x: Any, h: Any, lam: Any, ripple: RailRipple) -> sp.Expr:
     return -harmonic - joint
 
 
-def _uniform_potential(h: sp.Expr, dy: sp.Expr, A_c: sp.Expr, lam: sp.Expr, h_fc: sp.Expr, c_lat: sp.Expr) -> sp.Expr:
+def _images(h: sp.Expr, dy: sp.Expr, A_c: sp.Expr, lam: sp.Expr, h_fc: sp.Expr, c_lat: sp.Expr
+            ) -> tuple[sp.Expr, sp.Expr]:
+    """The diamagnetic and the frozen image's parts of ``U_0`` [J] (the second negative: attraction)."""
     diamagnetic = A_c * lam * continued_decay(h, lam)
     frozen = 2 * lam * A_c * sp.exp(-h_fc / (2 * lam)) * continued_decay(h, 2 * lam)
-    return diamagnetic - frozen * sp.exp(-c_lat * dy**2 / (8 * lam**2))
+    return diamagnetic, -frozen * sp.exp(-c_lat * dy**2 / (8 * lam**2))
 
 
 def potential(h: Any, dy: Any, A_c: Any, lam: Any, h_fc: Any, c_lat: Any, x: Any = 0,
@@ -323,8 +329,9 @@ def potential(h: Any, dy: Any, A_c: Any, lam: Any, h_fc: Any, c_lat: Any, x: Any
 
     ``U_0 = A_c lam D(h, lam) - 2 lam A_c exp(-h_fc / (2 lam)) D(h, 2 lam) exp(-c_lat dy^2 / (8 lam^2))``,
     where ``D(h, l)`` is ``exp(-h / l)`` continued quadratically below the rail top (:func:`continued_decay`);
-    over a rippled rail ``U = (1 + eps(x_m, h)) U_0`` (:func:`field_ripple`), on a uniform one (``ripple`` None,
-    the default) ``U = U_0``.
+    over a rippled rail the diamagnetic part (first term) is scaled by ``1 + eps(x_m, h)`` and the frozen
+    image's (second) by ``1 + eps / 2`` (:func:`field_ripple`); on a uniform rail (``ripple`` None, the
+    default) ``U = U_0``.
 
     Parameters
     ----------
@@ -346,10 +353,11 @@ def potential(h: Any, dy: Any, A_c: Any, lam: Any, h_fc: Any, c_lat: Any, x: Any
         The rails' non-uniformity; None for a uniform rail.
     """
     h, dy, A_c, lam, h_fc, c_lat = (sp.sympify(v) for v in (h, dy, A_c, lam, h_fc, c_lat))
-    uniform = _uniform_potential(h, dy, A_c, lam, h_fc, c_lat)
+    diamagnetic, frozen = _images(h, dy, A_c, lam, h_fc, c_lat)
     if ripple is None:
-        return uniform
-    return (1 + field_ripple(x, h, lam, ripple)) * uniform
+        return diamagnetic + frozen
+    eps = field_ripple(x, h, lam, ripple)
+    return (1 + eps) * diamagnetic + (1 + eps / 2) * frozen
 
 
 def vertical_force(h: Any, A_c: Any, lam: Any, h_fc: Any, dy: Any = 0, c_lat: Any = 0, x: Any = 0,

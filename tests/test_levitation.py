@@ -287,7 +287,10 @@ def test_wrench_in_frame_m_signs_and_smoothness() -> None:
     syms = lev.levitation_symbols()
     w = lev.levitation_wrench_m(h, hdot, dy, dydot, syms)
     assert w.shape == (3, 1)
-    assert w[0] == 0
+    # A uniform rail (no ripple, no joints) with a constant damping (fade exponent 0) is the law of sections
+    # 1 to 6 that the symbolic identities below check; the ripple and the fade have tests of their own.
+    uniform = {syms["ripple_amplitude"]: 0, syms["joint_depth"]: 0, syms["damping_fade_exponent"]: 0}
+    assert w[0].subs(uniform) == 0
     jac = w.jacobian([h, hdot, dy, dydot, *syms.values()])
     assert not jac.has(sp.Derivative)
     # The only branch is the continuation below the rail top: the force and its Jacobian are continuous
@@ -303,11 +306,12 @@ def test_wrench_in_frame_m_signs_and_smoothness() -> None:
     fy = lev.lateral_force(
         h, dy, a_c, syms["decay_length_m"], syms["field_cooling_height_m"], syms["lateral_coefficient"]
     )
-    assert sp.simplify(w[2] + fz - syms["vertical_damping_Nspm"] * hdot) == 0  # z_m down: -(F_z - c_z hdot)
-    assert sp.simplify(w[1] - fy + syms["lateral_damping_Nspm"] * dydot) == 0
+    flat = w.subs(uniform)
+    assert sp.simplify(flat[2] + fz - syms["vertical_damping_Nspm"] * hdot) == 0  # z_m down: -(F_z - c_z hdot)
+    assert sp.simplify(flat[1] - fy + syms["lateral_damping_Nspm"] * dydot) == 0
     # Numerically: below the cooling height the force on the container points up (-z_m), and a gap
     # opening (hdot > 0) reduces it.
-    params = _numeric_params()
+    params = _numeric_params(damping_fade_exponent=0.0)
     at_rest = lev.levitation_wrench_m(0.01, 0.0, 0.0, 0.0, params)
     opening = lev.levitation_wrench_m(0.01, 0.1, 0.0, 0.0, params)
     assert float(at_rest[2]) < 0.0

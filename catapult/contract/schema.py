@@ -373,11 +373,11 @@ LEVITATION = Group(
               doc="Lateral damping c_y of one container (opposes the lateral offset rate)",
               source="assumed: ~10 % of critical laterally (stiffness 0.39 kN/m, 1.5 kg share)"),
         Param("ripple_amplitude", 0.0, "-", ge=0, lt=0.5,
-              doc="Relative amplitude a_p of the potential's variation at the magnet pitch, at the rail top (h = 0)",
+              doc="Relative amplitude a_p of the rail field's B^2 (ZFC force) variation at the magnet pitch, at h = 0",
               source=(
                   "assumed: 0, a uniform rail (no field scan of the GABRIEL rails is published); a study sets it "
-                  "(0.1 = a 5 % surface-field ripple, the force going as B^2); kept below 0.5 so that with "
-                  "joint_depth the potential never changes sign"
+                  "(0.1 = a 5 % surface-field ripple, B^2 going as 1 + 2 dB/B); below 0.5 so that with "
+                  "joint_depth the rail's B^2 stays positive"
               )),
         Param("ripple_pitch_m", 0.05, "m", gt=0, le=1,
               doc="Magnet pitch p_m along x_m: the rail's field dips at every block boundary x_m = n p_m",
@@ -386,7 +386,7 @@ LEVITATION = Group(
                   "rectangular magnets polarized top-down, three rows, no dimensions given)"
               )),
         Param("joint_depth", 0.0, "-", ge=0, lt=0.5,
-              doc="Relative depth d_j of the potential's dip at a joint between magnet modules, at the rail top",
+              doc="Relative depth d_j of the rail field's B^2 dip at a joint between magnet modules, at h = 0",
               source="assumed: 0, no joints (no field scan of the rails is published); a study sets it"),
         Param("joint_spacing_m", 0.5, "m", gt=0, le=100,
               doc="Spacing L_j of the joints between magnet modules along x_m (joints at x_m = n L_j)",

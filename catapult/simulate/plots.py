@@ -22,14 +22,17 @@ from matplotlib.figure import Figure
 from catapult.contract.atomic import write_bytes_atomic
 from catapult.simulate.events import CONTAINER_NAMES, EventKind
 from catapult.simulate.result import LaunchResult, TimeSeries
+from catapult.simulate.vibration import GapSpectrum, RippleResponse
 
 __all__ = [
     "FIGURES",
     "gaps_figure",
     "heights_figure",
     "pitch_figure",
+    "ripple_figure",
     "save_figure",
     "save_figures",
+    "spectrum_figure",
     "velocities_figure",
 ]
 
@@ -191,6 +194,92 @@ def pitch_figure(result: LaunchResult) -> Figure:
         ax.set_title(f"cart pitch at release {math.degrees(pitch):.3f} deg (nose up positive)", fontsize=10)
     _mark_events(result, [ax])
     _title(fig, "Pitch angle over the run", result)
+    return fig
+
+
+_GAP_COLORS = ("tab:blue", "tab:cyan", "tab:red", "tab:orange")
+_MODE_STYLE = {"heave": ("tab:purple", ":"), "pitch": ("tab:brown", "-.")}
+
+
+def _plot_spectrum(ax: Axes, spectrum: GapSpectrum, modes: tuple = ()) -> None:
+    frequencies = spectrum.frequencies_hz[1:]
+    for k, name in enumerate(CONTAINER_NAMES):
+        ax.loglog(frequencies, 1e3 * spectrum.amplitude_m[1:, k], color=_GAP_COLORS[k],
+                  linestyle="-" if k % 2 == 0 else "--", label=name)
+    for m in modes:
+        if m.name in _MODE_STYLE:
+            color, style = _MODE_STYLE[m.name]
+            ax.axvline(m.frequency_hz, color=color, linestyle=style, label=f"{m.name} {m.frequency_hz:.2f} Hz")
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("gap amplitude [mm]")
+    ax.legend(loc="lower left", ncols=2, fontsize=8)
+
+
+def spectrum_figure(spectrum: GapSpectrum, modes: tuple = (), title: str = "Amplitude spectrum of the gaps"
+                    ) -> Figure:
+    """Amplitude spectrum of the four gaps (log-log), with the heave and pitch modes' frequencies marked.
+
+    Parameters
+    ----------
+    spectrum : GapSpectrum
+        From :func:`catapult.simulate.vibration.gap_spectrum`.
+    modes : tuple of catapult.model.modes.Mode
+        Modes to mark (heave and pitch are drawn).
+    title : str
+        The figure's title.
+    """
+    fig, (ax,) = _figure(1)
+    _plot_spectrum(ax, spectrum, modes)
+    fig.suptitle(title)
+    return fig
+
+
+def ripple_figure(response: RippleResponse) -> Figure:
+    """What the rails' ripple does to the launch: the gaps' deviation from the uniform rail's over time, the
+    excitation frequencies ``v / p_m`` and ``v / L_j`` sweeping through the modes, and the deviation's spectrum.
+
+    Parameters
+    ----------
+    response : RippleResponse
+        From :func:`catapult.simulate.vibration.ripple_response`.
+    """
+    fig = Figure(figsize=(8.0, 10.0), layout="constrained")
+    deviation, sweep, spectrum = fig.subplots(3, 1)
+    for ax in (deviation, sweep, spectrum):
+        ax.grid(True, alpha=0.3)
+    for k, name in enumerate(CONTAINER_NAMES):
+        deviation.plot(response.time_s, 1e3 * response.gap_deviation_m[:, k], color=_GAP_COLORS[k],
+                       linestyle="-" if k % 2 == 0 else "--", label=name)
+    deviation.set_xlabel("time t [s]")
+    deviation.set_ylabel("gap - uniform rail's [mm]")
+    deviation.legend(title="container", loc="lower right", ncols=2, fontsize=8)
+    summary = response.summary()
+    deviation.set_title(_wrapped(
+        f"smallest gap {1e3 * summary['min_gap_m']:.3f} mm against {1e3 * summary['uniform_min_gap_m']:.3f} mm "
+        f"over a uniform rail; largest deviation {1e3 * summary['max_gap_deviation_m']:.3f} mm at t = "
+        f"{summary['max_gap_deviation_time_s']:.4f} s ({summary['max_gap_deviation_container']})"), fontsize=10)
+    lev = response.rippled.config.levitation
+    series = response.rippled.attached
+    for name, length, active in (("v / p_m (magnet pitch)", lev.ripple_pitch_m, lev.ripple_amplitude > 0),
+                                 ("v / L_j (joints)", lev.joint_spacing_m, lev.joint_depth > 0)):
+        if active:
+            sweep.semilogy(series.t, np.maximum(series["v_track_mps"], 1e-3) / length, label=name)
+    for m in response.modes:
+        if m.name in _MODE_STYLE:
+            color, style = _MODE_STYLE[m.name]
+            sweep.axhline(m.frequency_hz, color=color, linestyle=style, label=f"{m.name} {m.frequency_hz:.2f} Hz")
+    for c in response.crossings:
+        if c.time_s is not None:
+            color = _MODE_STYLE[c.mode.name][0]
+            for ax in (deviation, sweep):
+                ax.axvline(c.time_s, color=color, linewidth=0.8, alpha=0.6)
+    sweep.set_xlabel("time t [s]")
+    sweep.set_ylabel("excitation frequency [Hz]")
+    sweep.set_ylim(bottom=1.0)
+    sweep.legend(loc="lower right", fontsize=8)
+    _plot_spectrum(spectrum, response.spectrum, response.modes)
+    spectrum.set_title("amplitude spectrum of the deviation (Hann window, attached run)", fontsize=10)
+    _title(fig, "The rails' ripple: gap deviations, mode crossings, spectrum", response.rippled)
     return fig
 
 

@@ -1,0 +1,106 @@
+"""Small-oscillation modes of the levitating pair at its rest state (the linearised ``cart_ode``).
+
+The rest state of a launch (:func:`catapult.model.equilibrium.rest_equilibrium`, motor holding) is an
+equilibrium of ``cart_ode``; its Jacobian ``A = d(xdot)/dx`` (the exported ``cart_ode_jac_x``) has one pair of
+complex eigenvalues ``lambda = -zeta omega_n +- i omega_n sqrt(1 - zeta^2)`` per oscillatory mode of the
+levitation's stiffness and damping. Each mode is named after the position coordinate that dominates its
+eigenvector (``x_f`` surge, ``y_f`` sway, ``z_f`` heave, ``phi`` roll, ``theta`` pitch, ``psi`` yaw); the
+rails' ripple (:func:`derivation.levitation.field_ripple`) excites a mode where its frequency ``v / pitch``
+sweeps through the mode's frequency.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from catapult.contract.model import STATE
+from catapult.model.equilibrium import rest_equilibrium
+from catapult.model.parameters import CatapultConfig, model_vector
+from catapult.runtime.functions import load
+
+__all__ = ["COORDINATE_NAMES", "Mode", "levitation_modes", "mode"]
+
+#: Name of the mode dominated by each position coordinate of the state (its first six entries, in order).
+COORDINATE_NAMES: dict[str, str] = {
+    "x_f": "surge", "y_f": "sway", "z_f": "heave", "phi": "roll", "theta": "pitch", "psi": "yaw",
+}
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One oscillatory mode of the linearised pair.
+
+    Attributes
+    ----------
+    name : str
+        ``"heave"``, ``"pitch"``, ... (:data:`COORDINATE_NAMES`) of the dominant position coordinate.
+    frequency_hz : float
+        Damped frequency ``Im(lambda) / (2 pi)`` [Hz].
+    natural_frequency_hz : float
+        Undamped frequency ``|lambda| / (2 pi)`` [Hz].
+    damping_ratio : float
+        ``-Re(lambda) / |lambda|`` [-].
+    shares : dict of str to float
+        Magnitude of each position coordinate in the eigenvector relative to the largest [-] (mixed units:
+        metres and radians, as the state).
+    """
+
+    name: str
+    frequency_hz: float
+    natural_frequency_hz: float
+    damping_ratio: float
+    shares: dict[str, float]
+
+
+def levitation_modes(config: CatapultConfig | None = None) -> tuple[Mode, ...]:
+    """The oscillatory modes of the pair at its rest state, lowest frequency first.
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+
+    Returns
+    -------
+    tuple of Mode
+        One per complex eigenvalue pair of ``cart_ode_jac_x`` at the rest state (positive imaginary part).
+    """
+    config = CatapultConfig() if config is None else config
+    rest = rest_equilibrium(config)
+    jacobian = np.array(load("cart_ode_jac_x")(rest.state, rest.u, model_vector(config)), dtype=float)
+    values, vectors = np.linalg.eig(jacobian)
+    names = STATE.names[:6]
+    modes = []
+    for k in np.flatnonzero(values.imag > 1e-9):
+        magnitude = np.abs(vectors[:6, k])
+        magnitude = magnitude / magnitude.max()
+        omega = abs(values[k])
+        modes.append(Mode(COORDINATE_NAMES[names[int(np.argmax(magnitude))]], float(values[k].imag / (2 * math.pi)),
+                          float(omega / (2 * math.pi)), float(-values[k].real / omega),
+                          {n: float(s) for n, s in zip(names, magnitude, strict=True)}))
+    return tuple(sorted(modes, key=lambda m: m.frequency_hz))
+
+
+def mode(name: str, config: CatapultConfig | None = None) -> Mode:
+    """The mode called ``name`` (``"heave"``, ``"pitch"``, ...); the stiffest when several share the name.
+
+    Parameters
+    ----------
+    name : str
+        A value of :data:`COORDINATE_NAMES`.
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+
+    Raises
+    ------
+    KeyError
+        When no oscillatory mode is dominated by that coordinate (the message lists the modes found).
+    """
+    modes = levitation_modes(config)
+    found = [m for m in modes if m.name == name]
+    if not found:
+        raise KeyError(f"no oscillatory {name!r} mode; found {', '.join(m.name for m in modes)}")
+    return found[-1]
