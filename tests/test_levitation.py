@@ -15,6 +15,7 @@ import pytest
 import sympy as sp
 from scipy.integrate import quad
 from scipy.optimize import brentq, curve_fit
+from scipy.special import i0e
 
 import catapult.model.levitation_fit as lf
 from catapult.model.parameters import Levitation
@@ -283,6 +284,7 @@ def _numeric_params(**overrides: float) -> dict[str, float]:
     return dataclasses.asdict(dataclasses.replace(Levitation(), **overrides))
 
 
+@pytest.mark.slow  # 1.5-3 s: the Jacobian of the full law (ripple and fade included) in every parameter
 def test_wrench_in_frame_m_signs_and_smoothness() -> None:
     syms = lev.levitation_symbols()
     w = lev.levitation_wrench_m(h, hdot, dy, dydot, syms)
@@ -375,3 +377,205 @@ def test_static_gap_closed_form_matches_brentq() -> None:
         lf.static_gap(1e3, a_c, ell, hc)
     with pytest.raises(ValueError, match="negative"):
         lf.static_gap(-1.0, a_c, ell, hc)
+
+
+# -- the rails' ripple (section 7) ---------------------------------------------------------------------------
+
+x_m = sp.Symbol("x_m", real=True)
+#: A rippled rail for the numeric checks: strong ripple and joints so that every term carries weight.
+_RIPPLE = lev.RailRipple(0.2, 0.05, 0.3, 0.5, 0.005)
+_LAW = {"A_c": 72.9, "lam": 0.015, "h_fc": 0.025, "c_lat": 0.52}
+
+
+def _ripple_by_hand(x: float, g: float, r: lev.RailRipple = _RIPPLE, ell: float = _LAW["lam"]) -> float:
+    """eps(x, h) for h >= 0 written out from the module docstring, section 7 (independent of field_ripple)."""
+    k0, kp = 1.0 / (2 * ell), 2 * math.pi / r.pitch
+    kappa = math.sqrt(kp**2 + k0**2) - k0
+    spread = math.sqrt(r.joint_width**2 + g**2)
+    joint = r.joint_depth * r.joint_width / spread * math.exp(
+        (math.cos(2 * math.pi * x / r.joint_spacing) - 1) / (2 * math.pi * spread / r.joint_spacing) ** 2)
+    return -r.amplitude * math.cos(kp * x) * math.exp(-kappa * g) - joint
+
+
+def _rippled_potential_by_hand(x: float, g: float, y: float) -> float:
+    """U = (1 + eps) U_d + (1 + eps / 2) U_f (section 7) from the NumPy mirror's two images, h >= 0."""
+    a, ell, hc, cl = _LAW.values()
+    diamagnetic = a * ell * math.exp(-g / ell)
+    frozen = float(lf.potential(g, y, a, ell, hc, cl)) - diamagnetic
+    eps = _ripple_by_hand(x, g)
+    return (1 + eps) * diamagnetic + (1 + eps / 2) * frozen
+
+
+def _lambdified(expr: sp.Expr) -> object:
+    return sp.lambdify((x_m, h, dy), expr, "math")
+
+
+@pytest.fixture(scope="module")
+def laws() -> dict[str, object]:
+    """U, F_x, F_z, F_y and the stiffness K_z = -dF_z/dh of the law under test over _RIPPLE (numeric law)."""
+    values = _LAW.values()
+    forces = {"U": lev.potential(h, dy, *values, x_m, _RIPPLE),
+              "F_x": lev.longitudinal_force(x_m, h, dy, *values, _RIPPLE),
+              "F_z": lev.vertical_force(h, *list(values)[:3], dy, _LAW["c_lat"], x_m, _RIPPLE),
+              "F_y": lev.lateral_force(h, dy, *values, x_m, _RIPPLE)}
+    forces["K_z"] = -sp.diff(forces["F_z"], h)
+    return {k: _lambdified(v) for k, v in forces.items()}
+
+
+def test_ripple_matches_the_formula_of_the_docstring(laws: dict) -> None:
+    # Reference: eps(x, h) and the rippled potential written out by hand from section 7 (math, not SymPy), on
+    # the exponential branch (h >= 0) and at points near and far from joints and block boundaries. 1e-12.
+    eps = sp.lambdify((x_m, h), lev.field_ripple(x_m, h, _LAW["lam"], _RIPPLE), "math")
+    for x in (0.0, 0.004, 0.0125, 0.25, 0.4987, 1.013):
+        for g in (0.0, 0.003, 0.01, 0.02):
+            assert eps(x, g) == pytest.approx(_ripple_by_hand(x, g), rel=1e-12, abs=1e-15)
+            assert laws["U"](x, g, 0.004) == pytest.approx(_rippled_potential_by_hand(x, g, 0.004), rel=1e-12)
+    # At the rail top a joint's dip is the periodic Gaussian -d_j exp(-x^2 / (2 w_j^2)) near x = 0 and the
+    # pitch's dip is -a_p at every block boundary: eps(0, 0) = -(a_p + d_j) exactly.
+    assert eps(0.0, 0.0) == pytest.approx(-(_RIPPLE.amplitude + _RIPPLE.joint_depth), rel=1e-15)
+    near = 0.003  # 0.6 w_j from the joint, mid-way between cos(k_p x) = 1 and 0
+    gaussian = -_RIPPLE.joint_depth * math.exp(-near**2 / (2 * _RIPPLE.joint_width**2))
+    pitch_part = -_RIPPLE.amplitude * math.cos(2 * math.pi * near / _RIPPLE.pitch)
+    # The periodic Gaussian differs from the Gaussian by (2 pi x / L)^4 / 24 / sigma^2 terms: ~1e-5 here.
+    assert eps(near, 0.0) == pytest.approx(gaussian + pitch_part, abs=1e-4)
+
+
+def test_rippled_forces_are_the_negative_gradient_of_the_potential(laws: dict) -> None:
+    # Reference: central finite differences of U (an independent numeric derivative, step 1e-7 m, error
+    # ~ U''' s^2 ~ 1e-8 of the force) at points over a rippled rail; F_x = -dU/dx_m, F_z = -dU/dh,
+    # F_y = -dU/d(dy).
+    s = 1e-7
+    for x, g, y in ((0.011, 0.01, 0.003), (0.2493, 0.008, -0.002), (0.5012, 0.015, 0.0)):
+        u = laws["U"]
+        fx = -(u(x + s, g, y) - u(x - s, g, y)) / (2 * s)
+        fz = -(u(x, g + s, y) - u(x, g - s, y)) / (2 * s)
+        fy = -(u(x, g, y + s) - u(x, g, y - s)) / (2 * s)
+        scale = abs(laws["F_z"](x, g, y))
+        assert laws["F_x"](x, g, y) == pytest.approx(fx, abs=1e-6 * scale)
+        assert laws["F_z"](x, g, y) == pytest.approx(fz, abs=1e-6 * scale)
+        assert laws["F_y"](x, g, y) == pytest.approx(fy, abs=1e-6 * scale)
+
+
+def test_work_around_a_closed_path_in_x_and_gap_vanishes(laws: dict) -> None:
+    # Reference: a conservative field does no work around a closed path. The loop x_m in [0.49, 0.52] m
+    # (across a joint and a block boundary), h in [6, 14] mm at dy = 3 mm is integrated with
+    # scipy.integrate.quad; each leg does work of order 1e-3 to 1e-2 J, the sum cancels to 1e-12 J.
+    x0, x1, h0, h1, y = 0.49, 0.52, 0.006, 0.014, 0.003
+    opts = {"epsabs": 1e-15, "epsrel": 1e-13, "limit": 200}
+    legs = [
+        quad(lambda x: laws["F_x"](x, h0, y), x0, x1, **opts)[0],
+        quad(lambda g: laws["F_z"](x1, g, y), h0, h1, **opts)[0],
+        quad(lambda x: laws["F_x"](x, h1, y), x1, x0, **opts)[0],
+        quad(lambda g: laws["F_z"](x0, g, y), h1, h0, **opts)[0],
+    ]
+    assert min(abs(w) for w in legs) > 1e-5  # every leg does work of its own
+    assert abs(legs[0] + legs[2]) > 1e-5  # the along-rail legs do not cancel each other: F_x depends on h
+    assert abs(sum(legs)) < 1e-12
+    # And the work along a leg is the drop in U.
+    assert legs[0] == pytest.approx(laws["U"](x0, h0, y) - laws["U"](x1, h0, y), rel=1e-10)
+
+
+def test_zero_ripple_is_the_uniform_rail_exactly() -> None:
+    # Exact identity: with a_p = d_j = 0 the potential (and so every force) is the uniform rail's, and the
+    # along-rail force vanishes, for any pitch, spacing and width (symbols).
+    pitch, spacing, width = sp.symbols("p_m L_j w_j", positive=True)
+    flat = lev.RailRipple(0, pitch, 0, spacing, width)
+    args = (A_c, lam, h_fc, c_lat)
+    assert sp.simplify(lev.potential(h, dy, *args, x_m, flat) - lev.potential(h, dy, *args)) == 0
+    assert sp.simplify(lev.longitudinal_force(x_m, h, dy, *args, flat)) == 0
+    assert lev.longitudinal_force(x_m, h, dy, *args, None) == 0
+
+
+def test_ripple_decays_with_the_gap_as_laplace_says() -> None:
+    # Reference: a field varying as cos(k_p x) with transverse decay k_0 solves Laplace's equation only if it
+    # decays as exp(-sqrt(k_p^2 + k_0^2) h) (the separation constant); relative to the mean field, exp(-kappa h)
+    # with kappa = sqrt(k_p^2 + k_0^2) - k_0. The pitch term of eps at two gaps: ratio exp(-kappa dh). 1e-12.
+    pitch_only = lev.RailRipple(0.1, 0.05, 0, 0.5, 0.005)
+    eps = sp.lambdify(h, lev.field_ripple(0.0, h, 0.015, pitch_only), "math")
+    k0, kp = 1 / 0.03, 2 * math.pi / 0.05
+    assert eps(0.012) / eps(0.002) == pytest.approx(math.exp(-(math.hypot(kp, k0) - k0) * 0.01), rel=1e-12)
+    # The joint's dip keeps its area (the flux deficit under the half-plane's Poisson kernel) as it widens,
+    # up to the periodic Gaussian's own correction. Reference: the integral over one spacing by quad against
+    # the closed form of the periodic Gaussian exp((cos t - 1) / s^2), L exp(-1/s^2) I_0(1/s^2)
+    # (scipy.special.i0e), 1e-10; and the area at 10 mm within 0.3 % of the rail top's (the correction
+    # (2 pi h / L)^2 / 8 = 0.2 %).
+    joint_only = lev.RailRipple(0, 0.05, 0.3, 0.5, 0.005)
+    dip = sp.lambdify((x_m, h), lev.field_ripple(x_m, h, 0.015, joint_only), "math")
+    areas = []
+    for g in (0.0, 0.01):
+        spread = math.hypot(0.005, g)
+        closed = -0.3 * 0.005 / spread * 0.5 * i0e((0.5 / (2 * math.pi * spread)) ** 2)
+        area = quad(lambda x, g=g: dip(x, g), -0.25, 0.25, epsabs=1e-14, limit=200)[0]
+        assert area == pytest.approx(closed, rel=1e-10)
+        areas.append(area)
+    assert areas[1] == pytest.approx(areas[0], rel=3e-3)
+    assert areas[0] == pytest.approx(-0.3 * 0.005 * math.sqrt(2 * math.pi), rel=3e-3)  # the Gaussian's area
+
+
+def test_ripple_below_the_rail_top_is_finite_and_smooth(laws: dict) -> None:
+    # Section 7: the pitch term continues quadratically below the rail top (continued_decay), the joint's
+    # width sqrt(w_j^2 + h^2) is even in h: the potential, forces and stiffness are continuous at h = 0
+    # (one-sided values 1e-13 m apart agree to 1e-8: slopes up to ~1e4 per metre) and finite deep inside.
+    for x in (0.0, 0.013):
+        for fun in laws.values():
+            assert fun(x, 1e-13, 0.002) == pytest.approx(fun(x, -1e-13, 0.002), rel=1e-8, abs=1e-8)
+            assert math.isfinite(fun(x, -0.5, 0.002))
+
+
+# -- damping that fades with the gap (section 6) -------------------------------------------------------------
+
+c_ref, h_ref, fade = sp.symbols("c_ref h_ref n", positive=True)
+
+
+def test_faded_damping_is_the_constant_one_at_the_reference_gap() -> None:
+    # Exact identities: c(h_ref) = c_ref for every fade exponent and decay length, and n = 0 is constant.
+    assert sp.simplify(lev.damping_coefficient(h_ref, c_ref, h_ref, fade, lam) - c_ref) == 0
+    assert sp.simplify(lev.damping_coefficient(h, c_ref, h_ref, 0, lam) - c_ref) == 0
+    # Above the rail top it is c_ref exp(-n (h - h_ref) / lam) (section 6), exactly.
+    expected = c_ref * sp.exp(-fade * (h_top - h_ref) / lam)
+    assert sp.simplify(lev.damping_coefficient(h_top, c_ref, h_ref, fade, lam) - expected) == 0
+
+
+def test_faded_damping_is_positive_and_continuous_for_every_gap() -> None:
+    # The Taylor continuation below the rail top, 1 - r h + (r h)^2 / 2, has no real root (discriminant
+    # -1 < 0), so c(h) > 0 for every gap; value and slope are continuous at h = 0.
+    cz = sp.lambdify(h, lev.damping_coefficient(h, 10.0, 0.01, 1.0, 0.015), "math")
+    dcz = sp.lambdify(h, sp.diff(lev.damping_coefficient(h, 10.0, 0.01, 1.0, 0.015), h), "math")
+    for g in np.linspace(-2.0, 0.1, 211):
+        assert cz(g) > 0.0
+    assert cz(1e-13) == pytest.approx(cz(-1e-13), rel=1e-10)
+    assert dcz(1e-13) == pytest.approx(dcz(-1e-13), rel=1e-10)
+    assert cz(0.01) == pytest.approx(10.0, rel=1e-15)
+    assert cz(0.025) == pytest.approx(10.0 * math.exp(-1.0), rel=1e-13)  # one decay length up: 1/e
+
+
+def test_dissipation_function_is_positive_semidefinite_and_gives_the_dampers() -> None:
+    # Rayleigh: D is a quadratic form in the rates with Hessian diag(c_z(h), c_y(h)) >= 0, and the dampers
+    # of levitation_wrench_m are -dD/d(rate): exact identities on the symbolic law.
+    syms = lev.levitation_symbols()
+    d = lev.dissipation_function(h, hdot, dydot, syms)
+    hessian = sp.hessian(d, (hdot, dydot))
+    args = (syms["damping_reference_gap_m"], syms["damping_fade_exponent"], syms["decay_length_m"])
+    c_z = lev.damping_coefficient(h, syms["vertical_damping_Nspm"], *args)
+    c_y = lev.damping_coefficient(h, syms["lateral_damping_Nspm"], *args)
+    assert sp.simplify(hessian - sp.diag(c_z, c_y)) == sp.zeros(2, 2)
+    assert sp.simplify(d - (c_z * hdot**2 + c_y * dydot**2) / 2) == 0
+    # Numerically on a grid of gaps (both branches) and rates: D >= 0 and the power 2 D of the dampers.
+    values = {syms[k]: v for k, v in _numeric_params().items()}
+    power = sp.lambdify((h, hdot, dydot), (d).subs(values), "math")
+    rng = np.random.default_rng(3)
+    for g, r1, r2 in zip(rng.uniform(-0.05, 0.05, 50), rng.normal(0, 0.2, 50), rng.normal(0, 0.2, 50), strict=True):
+        assert power(g, r1, r2) >= 0.0
+
+
+@pytest.mark.slow  # 1-2 s: simplifying the full symbolic wrench
+def test_dampers_of_the_wrench_are_the_rayleigh_forces() -> None:
+    # Exact identity: the rate-dependent part of levitation_wrench_m is -dD/d(rate) = -c(h) rate.
+    syms = lev.levitation_symbols()
+    args = (syms["damping_reference_gap_m"], syms["damping_fade_exponent"], syms["decay_length_m"])
+    c_z = lev.damping_coefficient(h, syms["vertical_damping_Nspm"], *args)
+    c_y = lev.damping_coefficient(h, syms["lateral_damping_Nspm"], *args)
+    w = lev.levitation_wrench_m(h, hdot, dy, dydot, syms, x_m)
+    still = w.subs({hdot: 0, dydot: 0})
+    assert sp.simplify(w[2] - still[2] - c_z * hdot) == 0  # z_m down: -(F_z - c_z hdot)
+    assert sp.simplify(w[1] - still[1] + c_y * dydot) == 0
