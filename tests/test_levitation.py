@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+import ripple_reference
 import sympy as sp
 from scipy.integrate import quad
 from scipy.optimize import brentq, curve_fit
@@ -388,22 +389,15 @@ _LAW = {"A_c": 72.9, "lam": 0.015, "h_fc": 0.025, "c_lat": 0.52}
 
 
 def _ripple_by_hand(x: float, g: float, r: lev.RailRipple = _RIPPLE, ell: float = _LAW["lam"]) -> float:
-    """eps(x, h) for h >= 0 written out from the module docstring, section 7 (independent of field_ripple)."""
-    k0, kp = 1.0 / (2 * ell), 2 * math.pi / r.pitch
-    kappa = math.sqrt(kp**2 + k0**2) - k0
-    spread = math.sqrt(r.joint_width**2 + g**2)
-    joint = r.joint_depth * r.joint_width / spread * math.exp(
-        (math.cos(2 * math.pi * x / r.joint_spacing) - 1) / (2 * math.pi * spread / r.joint_spacing) ** 2)
-    return -r.amplitude * math.cos(kp * x) * math.exp(-kappa * g) - joint
+    return ripple_reference.ripple(x, g, r.amplitude, r.pitch, r.joint_depth, r.joint_spacing, r.joint_width, ell)
 
 
 def _rippled_potential_by_hand(x: float, g: float, y: float) -> float:
-    """U = (1 + eps) U_d + (1 + eps / 2) U_f (section 7) from the NumPy mirror's two images, h >= 0."""
+    """U of section 7 from the NumPy mirror's two images (catapult.model.levitation_fit), h >= 0."""
     a, ell, hc, cl = _LAW.values()
     diamagnetic = a * ell * math.exp(-g / ell)
     frozen = float(lf.potential(g, y, a, ell, hc, cl)) - diamagnetic
-    eps = _ripple_by_hand(x, g)
-    return (1 + eps) * diamagnetic + (1 + eps / 2) * frozen
+    return ripple_reference.rippled_potential(_ripple_by_hand(x, g), diamagnetic, frozen)
 
 
 def _lambdified(expr: sp.Expr) -> object:

@@ -17,6 +17,7 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
+import ripple_reference
 from scipy.optimize import brentq
 
 from catapult.model import levitation_fit
@@ -203,7 +204,12 @@ def _energy(config: CatapultConfig, x: np.ndarray) -> dict[str, float]:
         h, dy = -point[2], point[1] - sy * track.rail_half_spacing_m
         gaps.append(h)
         offsets.append(dy)
-        levitation += float(levitation_fit.potential(h, dy, a_c, lam, h_fc, lev.lateral_coefficient))
+        uniform = float(levitation_fit.potential(h, dy, a_c, lam, h_fc, lev.lateral_coefficient))
+        # Over a rippled rail (derivation.levitation, section 7) the diamagnetic image A_c lam exp(-h/lam)
+        # scales with 1 + eps and the frozen image (the rest of U) with 1 + eps / 2; eps at x_m of the point.
+        diamagnetic = a_c * lam * math.exp(-h / lam)
+        eps = ripple_reference.config_ripple(point[0], h, lev)
+        levitation += ripple_reference.rippled_potential(eps, diamagnetic, uniform - diamagnetic)
     motor_x = (r_m + r_sm.T @ np.array([cart.motor_x_m, 0.0, cart.motor_z_m]))[0]
     return {"kinetic": kinetic, "gravity": gravity, "levitation": levitation, "motor_x": motor_x,
             "gaps": np.array(gaps), "offsets": np.array(offsets)}
@@ -260,6 +266,51 @@ def test_undamped_unpowered_free_motion_conserves_energy() -> None:
     assert np.ptp(states[:, 1]) > 0.005  # the cart does move sideways
     assert perturbation > 0.01
     assert np.max(np.abs(np.array(energy) - energy[0])) < 1e-7 * perturbation
+
+
+@pytest.mark.slow  # about 1 s: a cvodes run with the model on CasADi's virtual machine
+def test_energy_bookkeeping_closes_over_a_rippled_rail_with_faded_damping() -> None:
+    # Reference: the work-energy theorem with dissipation. Over a rippled rail (strong pitch ripple and
+    # joints), with the dampers fading with the gap (default fade exponent 1) and no air, the motor's
+    # constant thrust F along x_m does the work F dx_motor; it goes into kinetic + gravitational + levitation
+    # energy (written out in _energy from the state, the ripple by tests/ripple_reference.py) plus what the
+    # dampers took out, the integral of 2 D = sum c_z(h_i) hdot_i^2 (Rayleigh, derivation.levitation section
+    # 6; c_z(h) by hand, the gaps and gap rates from cart_outputs; no lateral motion on this symmetric run,
+    # checked). Integrated by CasADi's cvodes with the dissipation as a quadrature (rtol 1e-11, atol 1e-13);
+    # the balance closes to 1e-7 of the work. The cart starts 1 mm low and pitched so the dampers work.
+    force = 60.0
+    config = with_values(CatapultConfig(), {
+        **NO_AIR, "launch.uav_thrust_N": 0.0, "levitation.ripple_amplitude": 0.2,
+        "levitation.joint_depth": 0.3})
+    lev = config.levitation
+    assert lev.damping_fade_exponent == 1.0
+    p = model_vector(config)
+    start = initial_state(config) + np.array([0.0, 0.0, 0.001, 0.0, 0.003, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    x = ca.SX.sym("x", 12)
+    u = ca.DM([force, 0.0])
+    out = load("cart_outputs", compiled=False).call({"x": x, "u": u, "p": p})
+    rate_scale = lev.damping_fade_exponent / lev.decay_length_m
+    c_z = lev.vertical_damping_Nspm * ca.exp(-rate_scale * (out["gaps"] - lev.damping_reference_gap_m))
+    power = ca.sum1(c_z * out["gap_rates"] ** 2)
+    ode = load("cart_ode", compiled=False)(x, u, p)
+    times = np.linspace(0.0, 0.6, 61)
+    run = ca.integrator("balance", "cvodes", {"x": x, "ode": ode, "quad": power}, 0.0, times,
+                        {"abstol": 1e-13, "reltol": 1e-11, "max_num_steps": 10**6})
+    solution = run(x0=start)
+    states, dissipated = np.array(solution["xf"]).T, np.array(solution["qf"]).ravel()
+    begin = _energy(config, start)
+    mechanical = ("kinetic", "gravity", "levitation")
+    gaps = np.array([_energy(config, state)["gaps"] for state in states])
+    offsets = np.array([_energy(config, state)["offsets"] for state in states])
+    assert gaps.min() > 0.0 and np.abs(offsets).max() < 1e-12
+    assert states[-1, 0] > 1.0  # past two joints (0.5 m apart) with both pairs of containers
+    for state, lost in zip(states[1:], dissipated[1:], strict=True):
+        end = _energy(config, state)
+        work = force * (end["motor_x"] - begin["motor_x"])
+        change = sum(end[k] - begin[k] for k in mechanical)
+        assert change + lost == pytest.approx(work, rel=1e-7, abs=1e-9)
+    assert dissipated[-1] > 1e-3  # the dampers did take energy out (J)
+    assert np.all(np.diff(dissipated) >= 0.0)  # and never gave any back (2 D >= 0)
 
 
 # -- levitation and linearisation ----------------------------------------------------------------------------
