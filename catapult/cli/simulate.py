@@ -3,7 +3,13 @@
 ::
 
     catapult simulate [--config FILE] [--profile constant|FILE] [--integrator cvodes|idas|rk|collocation]
-                      [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
+                      [--out DIR] [--json] [--no-figures] [--vibration] [--progress | --no-progress]
+
+``--vibration`` also simulates the launch over a uniform rail and reports what the rails' ripple
+(``levitation.ripple_amplitude``, ``levitation.joint_depth``) does: the gap dip, the gaps' deviation, its
+spectrum and when the excitations ``v / pitch`` and ``v / joint spacing`` cross the heave and pitch modes
+(:func:`catapult.simulate.vibration.ripple_response`): a ``"vibration"`` object in the JSON,
+``vibration.json``, ``gap_deviation.csv``, ``gap_spectrum.csv`` and the ``ripple`` figure in the folder.
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 the UAV was released and flies, and the cart stopped on the
 track; 1 the physics or the solver says no (rail contact, overrun, no release, the UAV down, integrator
@@ -33,9 +39,10 @@ from catapult.errors import ExitCode
 from catapult.model.parameters import CatapultConfig, load_config
 from catapult.simulate.events import EventKind
 from catapult.simulate.launch import simulate_launch
-from catapult.simulate.options import IntegratorKind
-from catapult.simulate.plots import save_figures
+from catapult.simulate.options import IntegratorKind, SimulationOptions
+from catapult.simulate.plots import ripple_figure, save_figure, save_figures
 from catapult.simulate.result import LaunchOutcome, LaunchResult
+from catapult.simulate.vibration import RippleResponse, ripple_response
 
 __all__ = ["DEFAULT_OUT", "outcome_message", "register", "run"]
 
@@ -64,6 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
     parser.add_argument("--no-figures", action="store_true", help="write the CSV files and the summary only")
+    parser.add_argument("--vibration", action="store_true",
+                        help="also simulate over a uniform rail and report the rails' ripple: gap dip, deviation, "
+                             "spectrum, mode crossings (needs levitation.ripple_amplitude or joint_depth > 0)")
     add_progress_option(parser)
     return parser
 
@@ -108,9 +118,17 @@ def outcome_message(result: LaunchResult) -> str:
     return "; ".join(parts)
 
 
-def _human(result: LaunchResult, written: int, out: Path | None) -> None:
+def _human(result: LaunchResult, written: int, out: Path | None, response: RippleResponse | None = None) -> None:
     # The contact, a mapping, is reported on stderr by outcome_message().
     print_summary({k: v for k, v in result.summary.items() if k != "contact"}, indent="")
+    if response is not None:
+        vibration = response.summary()
+        print("vibration over the rails' ripple (against a uniform rail):")
+        print_summary({k: v for k, v in vibration.items() if not isinstance(v, dict | list)})
+        for c in vibration["crossings"]:
+            when = "never" if c["time_s"] is None else f"at t = {c['time_s']:.4f} s, x_m = {c['position_m']:.4f} m"
+            print(f"   {c['excitation']} crosses {c['mode']} ({c['frequency_hz']:.3f} Hz) at "
+                  f"{c['speed_mps']:.4g} m/s: {when}")
     if out is not None:
         print(f"wrote {written} files to {out}")
 
@@ -131,20 +149,33 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         config = CatapultConfig() if args.config is None else load_config(args.config)
-        progress(f"simulating the launch ({args.integrator}, profile {args.profile})")
-        result = simulate_launch(config, args.profile, integrator=args.integrator)
+        response = None
+        if args.vibration:
+            progress(f"simulating the launch over the rippled and over a uniform rail ({args.integrator}, "
+                     f"profile {args.profile})")
+            options = SimulationOptions(integrator=args.integrator, output_step_s=2e-4)
+            response = ripple_response(config, args.profile, options=options)
+            result = response.rippled
+        else:
+            progress(f"simulating the launch ({args.integrator}, profile {args.profile})")
+            result = simulate_launch(config, args.profile, integrator=args.integrator)
         progress(f"simulated: {result.summary['outcome']}; writing" if out is not None
                  else f"simulated: {result.summary['outcome']}")
         written: list[Path] = []
         if out is not None:
             with run_folder(out, "catapult simulate") as stage:
                 written = result.write(stage)
+                if response is not None:
+                    written += response.write(stage)
                 if not args.no_figures:
                     written += save_figures(result, stage)
+                    if response is not None:
+                        written += save_figure(ripple_figure(response), stage / "ripple")
         if result.exit_code != ExitCode.OK:
             print(f"catapult simulate: {outcome_message(result)}", file=sys.stderr)
     if args.json:
-        print(json.dumps(result.summary, allow_nan=False))
+        document = result.summary if response is None else {**result.summary, "vibration": response.summary()}
+        print(json.dumps(document, allow_nan=False))
     else:
-        _human(result, len(written), out)
+        _human(result, len(written), out, response)
     return result.exit_code

@@ -13,12 +13,16 @@ the largest dip below the uniform rail's smallest gap and when each excitation c
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from catapult.contract.atomic import write_text_atomic
 from catapult.model.modes import Mode, levitation_modes
 from catapult.model.parameters import CatapultConfig, with_values
 from catapult.model.profiles import ProfileTable
@@ -29,7 +33,7 @@ from catapult.simulate.options import SimulationOptions
 from catapult.simulate.result import LaunchResult
 from catapult.simulate.thrust import ConstantAcceleration
 
-__all__ = ["GapSpectrum", "ModeCrossing", "RippleResponse", "gap_spectrum", "ripple_response"]
+__all__ = ["RIPPLE_FIELDS", "GapSpectrum", "ModeCrossing", "RippleResponse", "gap_spectrum", "ripple_response"]
 
 #: The fields that make the rails non-uniform; all zero is a uniform rail.
 RIPPLE_FIELDS = ("levitation.ripple_amplitude", "levitation.joint_depth")
@@ -193,6 +197,34 @@ class RippleResponse:
         }
 
 
+    def write(self, out_dir: str | os.PathLike[str]) -> list[Path]:
+        """Write ``vibration.json`` (:meth:`summary`), ``gap_deviation.csv`` (``time_s`` and the four
+        deviations [m]) and ``gap_spectrum.csv`` (``frequency_hz`` and the four amplitudes [m]) into ``out_dir``
+        (created when missing), each atomically; returns the paths.
+
+        Parameters
+        ----------
+        out_dir : str or path-like
+            The folder.
+        """
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        names = [n.replace("-", "_") for n in CONTAINER_NAMES]
+        tables = {
+            "gap_deviation.csv": (["time_s", *(f"gap_deviation_{n}_m" for n in names)],
+                                  np.column_stack([self.time_s, self.gap_deviation_m])),
+            "gap_spectrum.csv": (["frequency_hz", *(f"amplitude_{n}_m" for n in names)],
+                                 np.column_stack([self.spectrum.frequencies_hz, self.spectrum.amplitude_m])),
+        }
+        written = [out / "vibration.json"]
+        write_text_atomic(written[0], json.dumps(self.summary(), indent=1, allow_nan=False) + "\n")
+        for name, (header, rows) in tables.items():
+            lines = [",".join(header)] + [",".join(f"{v:.12g}" for v in row) for row in rows]
+            write_text_atomic(out / name, "\n".join(lines) + "\n")
+            written.append(out / name)
+        return written
+
+
 def _crossing(result: LaunchResult, excitation: str, length_m: float, m: Mode) -> ModeCrossing:
     series = result.attached
     speed, position, accel = series["v_track_mps"], series["x_track_m"], series["accel_track_mps2"]
@@ -208,7 +240,7 @@ def _crossing(result: LaunchResult, excitation: str, length_m: float, m: Mode) -
 
 
 def ripple_response(config: CatapultConfig | None = None,
-                    profile: ProfileTable | ConstantAcceleration | str | None = None, *,
+                    profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None, *,
                     options: SimulationOptions | None = None) -> RippleResponse:
     """Simulate the launch over the configured (rippled) rails and over uniform ones, and compare.
 
@@ -216,7 +248,7 @@ def ripple_response(config: CatapultConfig | None = None,
     ----------
     config : CatapultConfig, optional
         The catapult; its ``levitation.ripple_amplitude`` or ``levitation.joint_depth`` must be positive.
-    profile : ProfileTable, ConstantAcceleration or str, optional
+    profile : ProfileTable, ConstantAcceleration, str or path, optional
         The motor profile (:func:`catapult.simulate.simulate_launch`).
     options : SimulationOptions, optional
         Integrator options; by default an output step of 0.2 ms, so the spectrum reaches 2.5 kHz, above
