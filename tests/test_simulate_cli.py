@@ -349,3 +349,35 @@ def test_a_folder_of_another_command_is_refused_before_the_launch(tmp_path: Path
     monkeypatch.setattr(simulate_cli, "simulate_launch", lambda *a, **k: pytest.fail("simulated before refusing"))
     assert run_cli(["simulate", "--out", str(out)]) == 2
     assert "holds a run of `catapult optimize`" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # two launches and the figures
+def test_vibration_reports_the_ripple(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # --vibration: the JSON carries the summary plus a "vibration" object, which vibration.json repeats; the
+    # gap dip is the uniform rail's smallest gap minus the rippled one (identity), and the smallest gap is the
+    # launch's own summary's; the figure and both tables are written.
+    config = tmp_path / "ripple.toml"
+    save_config(with_values(CatapultConfig(), {"levitation.ripple_amplitude": 0.1, "levitation.joint_depth": 0.2}),
+                config)
+    out = tmp_path / "run"
+    code = run_cli(["simulate", "--config", str(config), "--vibration", "--json", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    document = json.loads(captured.out)
+    vibration = document.pop("vibration")
+    assert tuple(document) == SUMMARY_KEYS
+    assert json.loads((out / "vibration.json").read_text()) == vibration
+    assert vibration["min_gap_m"] == document["min_gap_m"]
+    assert vibration["gap_dip_m"] == pytest.approx(vibration["uniform_min_gap_m"] - vibration["min_gap_m"], rel=1e-12)
+    assert {c["excitation"] for c in vibration["crossings"]} == {"magnet pitch", "joints"}
+    assert (out / "ripple.png").read_bytes().startswith(PNG_SIGNATURE)
+    header = (out / "gap_spectrum.csv").read_text().splitlines()[0]
+    assert header == ("frequency_hz,amplitude_front_left_m,amplitude_front_right_m,amplitude_rear_left_m,"
+                      "amplitude_rear_right_m")
+    assert (out / "gap_deviation.csv").read_text().startswith("time_s,gap_deviation_front_left_m,")
+
+
+def test_vibration_over_a_uniform_rail_exits_2_naming_the_field(capsys: pytest.CaptureFixture[str]) -> None:
+    assert run_cli(["simulate", "--vibration", "--json"]) == 2
+    reply = json.loads(capsys.readouterr().out)
+    assert reply["exit_code"] == 2 and reply["field"] == "levitation.ripple_amplitude"

@@ -188,7 +188,7 @@ class RippleResponse:
             "max_gap_deviation_container": CONTAINER_NAMES[int(worst[1])],
             "rms_gap_deviation_m": float(np.sqrt(np.mean(self.gap_deviation_m**2))),
             "spectrum_peak_hz": peak_hz,
-            "spectrum_peak_m": peak_m,
+            "spectrum_peak_gap_m": peak_m,
             "modes_hz": {m.name: m.frequency_hz for m in self.modes if m.name in ("heave", "pitch")},
             "rest_modes_hz": {m.name: m.frequency_hz for m in self.rest_modes if m.name in ("heave", "pitch")},
             "crossings": [{"excitation": c.excitation, "mode": c.mode.name, "frequency_hz": c.mode.frequency_hz,
