@@ -138,7 +138,9 @@ def test_the_smallest_gap_of_a_symmetric_launch_goes_to_the_first_tied_container
     lowest = gaps.min(axis=0)
     tied = np.flatnonzero(lowest <= lowest.min() + 1e-12)
     assert len(tied) == 2 and abs(lowest[tied[0]] - lowest[tied[1]]) < 1e-12
-    assert result.summary["min_gap_container"] == CONTAINER_NAMES[tied[0]] == "rear-left"
+    # (Its smallest gap is the front pair's as the cart alone rebounds after the release: with the dampers
+    # fading with the gap the front pair dips to 6.49 mm there, below the rear pair's 6.66 mm while powered.)
+    assert result.summary["min_gap_container"] == CONTAINER_NAMES[tied[0]] == "front-left"
     assert result.summary["min_gap_m"] == pytest.approx(lowest.min(), abs=1e-12)
 
 
