@@ -4,7 +4,7 @@ the rails' ripple.
 References: a synthetic sinusoid (its frequency and amplitude known); NumPy's FFT applied directly to a
 simulated constant-speed crossing, whose excitation frequency is ``v / p_m`` by kinematics; constant-
 acceleration kinematics for when the excitation crosses a mode (``t = f p_m / a``); the uniform rail's own
-launch.
+launch; translation invariance of a uniform rail; the faded damping written out by hand.
 """
 
 from __future__ import annotations
@@ -13,8 +13,10 @@ import math
 
 import numpy as np
 import pytest
+import ripple_reference
 
-from catapult.model.parameters import CatapultConfig, with_values
+from catapult.model.parameters import CatapultConfig, model_vector, with_values
+from catapult.runtime.functions import load
 from catapult.simulate import (
     ConstantAcceleration,
     EventKind,
@@ -141,3 +143,49 @@ def test_ripple_response_is_the_difference_from_the_uniform_rail(response) -> No
 def test_a_uniform_rail_has_no_ripple_to_study() -> None:
     with pytest.raises(InputRejected, match=r"levitation\.ripple_amplitude = 0 and levitation\.joint_depth = 0"):
         ripple_response(CatapultConfig())
+
+
+# -- the exported model over a uniform and a rippled rail -------------------------------------------------------
+
+
+def test_a_uniform_rail_is_the_same_everywhere_along_the_track() -> None:
+    # Exact identity: with ripple_amplitude = joint_depth = 0 (the defaults) nothing in cart_ode depends on
+    # the position along the rails, so the derivative at x_f shifted by 0.3137 m and 2.71 m equals the one at
+    # 0 to rounding (1e-12 relative); over a rippled rail it does not (the levitation changes by ~1 %).
+    state = initial_state(CatapultConfig()) + np.array([0.0, 0.001, 0.0005, 0.01, 0.02, 0.0, 3.0, 0.1, 0.05,
+                                                        0.1, 0.2, 0.0])
+    ode = load("cart_ode")
+    for values, same in (({}, True), ({"levitation.ripple_amplitude": 0.1, "levitation.joint_depth": 0.2}, False)):
+        p = model_vector(with_values(CatapultConfig(), values))
+        here = np.array(ode(state, [90.0, 8.0], p)).ravel()
+        for shift in (0.3137, 2.71):
+            there = np.array(ode(state + shift * np.eye(12)[0], [90.0, 8.0], p)).ravel()
+            if same:
+                np.testing.assert_allclose(there, here, rtol=1e-12, atol=1e-12)
+            else:
+                assert np.max(np.abs(there - here)) > 1e-2
+
+
+@pytest.mark.parametrize("fade", [0.0, 1.0])
+def test_the_exported_dampers_fade_with_the_gap(fade: float) -> None:
+    # Reference: section 6 by hand. A level cart sinking at W with the pole at height 40 mm + dz has every
+    # gap g = 10 mm + dz and gap rate -W (exact kinematics of a translating body), so the dampers add
+    # -4 c(g) W to the levitation's Z (z down) with c(g) = c_z exp(-n (g - h_ref) / lam): 1e-9 relative.
+    config = with_values(CatapultConfig(), {"levitation.damping_fade_exponent": fade})
+    lev = config.levitation
+    p = model_vector(config)
+    outputs = load("cart_outputs")
+    for dz in (-0.004, 0.0, 0.006):
+        still = np.zeros(12)
+        still[2] = -(config.cart.container_z_m + 0.01 + dz)
+        moving = still.copy()
+        moving[8] = 0.2
+        a = outputs.call({"x": still, "u": [0.0, 0.0], "p": p})
+        b = outputs.call({"x": moving, "u": [0.0, 0.0], "p": p})
+        gap = float(np.array(a["gaps"]).ravel()[0])
+        assert gap == pytest.approx(0.01 + dz, abs=1e-15)
+        c = ripple_reference.damping(gap, lev.vertical_damping_Nspm, lev)
+        extra = float(np.array(b["levitation"]).ravel()[2] - np.array(a["levitation"]).ravel()[2])
+        assert extra == pytest.approx(-4 * c * 0.2, rel=1e-9)
+        if fade == 0.0 or dz == 0.0:
+            assert c == pytest.approx(lev.vertical_damping_Nspm, rel=1e-15)
