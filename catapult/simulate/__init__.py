@@ -13,8 +13,8 @@ Modules: :mod:`~catapult.simulate.thrust` (motor and UAV thrust as CasADi expres
 (event functions, root finding), :mod:`~catapult.simulate.segments` (bodies, motor laws, outputs),
 :mod:`~catapult.simulate.engine` (one segment on the output grid), :mod:`~catapult.simulate.launch` (the
 phases), :mod:`~catapult.simulate.checks` (rejections before integrating), :mod:`~catapult.simulate.result`
-(results, CSV), :mod:`~catapult.simulate.plots` (figures), :mod:`~catapult.cli.simulate` (``catapult
-simulate``).
+(results, CSV), :mod:`~catapult.simulate.vibration` (the rails' ripple: gap spectra, mode crossings),
+:mod:`~catapult.simulate.plots` (figures), :mod:`~catapult.cli.simulate` (``catapult simulate``).
 """
 
 from catapult.simulate.errors import InputRejected, SimulationError
