@@ -367,10 +367,10 @@ LEVITATION = Group(
                   "field-cooled samples (Wang & Wang 2017); lateral stiffness 0.39 kN/m per container there"
               )),
         Param("vertical_damping_Nspm", 10.0, "N s/m", ge=0, le=1e4,
-              doc="Vertical damping c_z of one container (opposes the gap rate)",
+              doc="Vertical damping c_z of one container at damping_reference_gap_m (opposes the gap rate)",
               source="assumed: ~10 % of critical for one container (stiffness 1.7 kN/m, 1.5 kg share)"),
         Param("lateral_damping_Nspm", 5.0, "N s/m", ge=0, le=1e4,
-              doc="Lateral damping c_y of one container (opposes the lateral offset rate)",
+              doc="Lateral damping c_y of one container at damping_reference_gap_m (opposes the offset rate)",
               source="assumed: ~10 % of critical laterally (stiffness 0.39 kN/m, 1.5 kg share)"),
         Param("ripple_amplitude", 0.0, "-", ge=0, lt=0.5,
               doc="Relative amplitude a_p of the rail field's B^2 (ZFC force) variation at the magnet pitch, at h = 0",
