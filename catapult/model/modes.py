@@ -14,14 +14,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
-from catapult.contract.model import STATE
+from catapult.contract.model import CART_ALONE_INPUTS, STATE
 from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import CatapultConfig, model_vector
 from catapult.runtime.functions import load
 
-__all__ = ["COORDINATE_NAMES", "Mode", "levitation_modes", "mode"]
+__all__ = ["COORDINATE_NAMES", "Mode", "jacobian_at_rest", "levitation_modes", "mode", "spectral_radius"]
 
 #: Name of the mode dominated by each position coordinate of the state (its first six entries, in order).
 COORDINATE_NAMES: dict[str, str] = {
@@ -55,6 +56,43 @@ class Mode:
     shares: dict[str, float]
 
 
+def jacobian_at_rest(config: CatapultConfig | None = None, *, alone: bool = False) -> np.ndarray:
+    """``A = d(xdot)/dx`` at the rest state [1/s, mixed units]: of the pair (``cart_ode_jac_x``, the motor holding
+    it as at the start of a launch) or, with ``alone``, of the cart after release (``cart_alone_ode``
+    differentiated here, motor off).
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+    alone : bool
+        The cart without the UAV.
+    """
+    config = CatapultConfig() if config is None else config
+    rest, p = rest_equilibrium(config), model_vector(config)
+    if not alone:
+        return np.array(load("cart_ode_jac_x")(rest.state, rest.u, p), dtype=float)
+    ode = load("cart_alone_ode", compiled=False)  # the SX Function, which takes symbols
+    x = ca.SX.sym("x", STATE.size)
+    u = CART_ALONE_INPUTS.pack({"F_motor": 0.0})
+    jacobian = ca.Function("cart_alone_ode_jac_x", [x], [ca.jacobian(ode(x, ca.DM(u), ca.DM(p)), x)])
+    return np.array(jacobian(rest.state), dtype=float)
+
+
+def spectral_radius(config: CatapultConfig | None = None, *, alone: bool = False) -> float:
+    """``max |lambda|`` of :func:`jacobian_at_rest` [rad/s]: the fastest mode, oscillatory or not (what bounds
+    the step of an explicit integrator).
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+    alone : bool
+        The cart without the UAV.
+    """
+    return float(np.max(np.abs(np.linalg.eigvals(jacobian_at_rest(config, alone=alone)))))
+
+
 def levitation_modes(config: CatapultConfig | None = None) -> tuple[Mode, ...]:
     """The oscillatory modes of the pair at its rest state, lowest frequency first.
 
@@ -68,10 +106,7 @@ def levitation_modes(config: CatapultConfig | None = None) -> tuple[Mode, ...]:
     tuple of Mode
         One per complex eigenvalue pair of ``cart_ode_jac_x`` at the rest state (positive imaginary part).
     """
-    config = CatapultConfig() if config is None else config
-    rest = rest_equilibrium(config)
-    jacobian = np.array(load("cart_ode_jac_x")(rest.state, rest.u, model_vector(config)), dtype=float)
-    values, vectors = np.linalg.eig(jacobian)
+    values, vectors = np.linalg.eig(jacobian_at_rest(config))
     names = STATE.names[:6]
     modes = []
     for k in np.flatnonzero(values.imag > 1e-9):

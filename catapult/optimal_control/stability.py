@@ -16,17 +16,12 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 
-import casadi as ca
-import numpy as np
-
-from catapult.contract.model import CART_ALONE_INPUTS, CART_INPUTS, STATE
-from catapult.model.equilibrium import initial_state
-from catapult.model.parameters import model_vector
+from catapult.model.modes import spectral_radius
+from catapult.model.parameters import CatapultConfig
 from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.guess import guess_durations
 from catapult.optimal_control.problem import LaunchProblem
 from catapult.optimal_control.transcription import Integration, MultipleShooting, Transcription
-from catapult.runtime.functions import load
 
 __all__ = ["RK4_STEP_LIMIT", "check_rk4_steps", "fastest_modes"]
 
@@ -36,29 +31,20 @@ RK4_STEP_LIMIT = 2.5
 
 
 @lru_cache(maxsize=32)
-def _modes(p: tuple[float, ...], rest: tuple[float, ...], uav_thrust_N: float) -> tuple[float, float]:
-    """``max |lambda|`` of ``cart_ode`` and ``cart_alone_ode`` linearised at ``rest``, motor off [rad/s]."""
-    out = []
-    for name, u in (("cart_ode", CART_INPUTS.pack({"F_motor": 0.0, "T_uav": uav_thrust_N})),
-                    ("cart_alone_ode", CART_ALONE_INPUTS.pack({"F_motor": 0.0}))):
-        ode = load(name, compiled=False)  # the SX Function: differentiated here, once per configuration
-        x = ca.SX.sym("x", STATE.size)
-        jac = ca.Function(f"{name}_at_rest", [x], [ca.jacobian(ode(x, ca.DM(u), ca.DM(p)), x)])
-        out.append(float(np.max(np.abs(np.linalg.eigvals(np.array(jac(ca.DM(rest))))))))
-    return out[0], out[1]
+def _modes(config: CatapultConfig) -> tuple[float, float]:
+    return spectral_radius(config), spectral_radius(config, alone=True)
 
 
 def fastest_modes(problem: LaunchProblem) -> tuple[float, float]:
-    """``max |lambda|`` of the linearised model at rest [rad/s]: the attached pair's and the cart alone's.
+    """``max |lambda|`` of the linearised model at rest [rad/s]: the attached pair's and the cart alone's
+    (:func:`catapult.model.modes.spectral_radius`).
 
     Parameters
     ----------
     problem : LaunchProblem
         Gives the configuration.
     """
-    c = problem.config
-    return _modes(tuple(float(v) for v in model_vector(c)), tuple(float(v) for v in initial_state(c)),
-                  float(c.launch.uav_thrust_N))
+    return _modes(problem.config)
 
 
 def check_rk4_steps(problem: LaunchProblem, transcription: Transcription) -> None:
