@@ -43,7 +43,7 @@ from catapult.contract import model as contract_model
 from catapult.contract.atomic import write_bytes_atomic, write_text_atomic
 from catapult.contract.schema import P_DEFAULTS, P_NAMES, P
 from catapult.contract.schema import param as schema_param
-from derivation import kinematics, model, newton_euler
+from derivation import kinematics, model, newton_euler, two_body
 from derivation.codegen_c import write_c_library
 from derivation.frames import PHI_MF, THETA_MF
 from derivation.loads import param
@@ -59,7 +59,7 @@ GENERATED_DIR = ROOT / "generated"
 SOURCES: tuple[str, ...] = (
     "derivation/codegen_c.py", "derivation/export.py", "derivation/frames.py", "derivation/kinematics.py",
     "derivation/levitation.py", "derivation/loads.py", "derivation/model.py", "derivation/newton_euler.py",
-    "derivation/symbols.py", "derivation/templates/CMakeLists.txt.in", "derivation/templates/Makefile.in",
+    "derivation/symbols.py", "derivation/templates/CMakeLists.txt.in", "derivation/two_body.py", "derivation/templates/Makefile.in",
     "derivation/templates/main.c.in", "derivation/to_casadi.py", "catapult/contract/__init__.py",
     "catapult/contract/layout.py", "catapult/contract/model.py", "catapult/contract/schema.py",
 )
@@ -151,6 +151,60 @@ def _body_function(name: str, body: model.BodyModel, p_sx: ca.SX, p_syms: list[s
     return out
 
 
+@cache
+def _hook_law() -> ca.Function:
+    """The hook's loads of :func:`derivation.two_body.hook_law` in its generic symbols, translated once."""
+    law = two_body.hook_law()
+    args = {"e": two_body.E_SYM, "j_cart": two_body.J_CART_SYM, "j_uav": two_body.J_UAV_SYM, "nu": NU,
+            "nu_b": sp.Matrix(two_body.STATE_B[_NU, 0]), "k": two_body.K_SYM, "c": two_body.C_SYM,
+            "lever": two_body.LEVER_SYM}
+    sx = {n: ca.SX.sym(n, len(v)) for n, v in args.items()}
+    mapping = {sym: value for n, v in args.items() for sym, value in zip(v, ca.vertsplit(sx[n]), strict=True)}
+    outs = {"deflection_rate": law.deflection_rate, "on_cart": law.on_cart, "on_uav": law.on_uav,
+            "hook_wrench": law.hook_wrench, "power": sp.Matrix([law.energy, law.dissipation])}
+    values = [ca.vertcat(*translate(v, mapping)) for v in outs.values()]
+    return ca.Function("hook_law", list(sx.values()), values, list(sx), list(outs))
+
+
+def _two_body_functions(p_sx: ca.SX, p_syms: list[sp.Symbol]) -> tuple[ca.Function, ca.Function]:
+    """``two_body_ode`` and ``two_body_outputs``: each body's (6.3) about its own pole, joined by the hook."""
+    tb = two_body.two_body_model()
+    x2 = ca.SX.sym("x2", contract_model.TWO_BODY_STATE.size)
+    u = ca.SX.sym("u", contract_model.CART_INPUTS.size)
+    n = contract_model.STATE.size
+    x_cart, x_uav = x2[:n], x2[n:]
+    mapping = {**dict(zip(p_syms, ca.vertsplit(p_sx), strict=True)),
+               **dict(zip(STATE, ca.vertsplit(x_cart), strict=True)),
+               **dict(zip(two_body.STATE_B, ca.vertsplit(x_uav), strict=True)),
+               **dict(zip([model.F_MOTOR, model.T_UAV], ca.vertsplit(u), strict=True))}
+    h = tb.hook
+    parts = [tb.cart.mass, tb.cart.wrench, tb.cart.kinematics, tb.uav.mass, tb.uav.wrench, tb.uav.kinematics,
+             h.deflection, h.jacobian_cart, h.jacobian_uav, h.stiffness, h.damping, h.lever]
+    _check_symbols("two_body_ode", parts, set(mapping))
+    sizes = [part.rows * part.cols for part in parts]
+    flat = translate(sp.Matrix.vstack(*[part.reshape(part.rows * part.cols, 1) for part in parts]), mapping)
+    values, k = [], 0
+    for size in sizes:
+        values.append(ca.vertcat(*flat[k:k + size]))
+        k += size
+    mass_c, loads_c, kin_c, mass_u, loads_u, kin_u, e, j_cart, j_uav, stiff, damp, lever = values
+    e_dot, on_cart, on_uav, hook_wrench, power = _hook_law()(e, j_cart, j_uav, x_cart[_NU], x_uav[_NU], stiff,
+                                                             damp, lever)
+    nu_dot_c = _rigid_body(x_cart[_NU], loads_c + on_cart, mass_c)
+    nu_dot_u = _rigid_body(x_uav[_NU], loads_u + on_uav, mass_u)
+    x2dot = ca.vertcat(kin_c, nu_dot_c, kin_u, nu_dot_u)
+    names = ["x2", "u", "p"]
+    ode = ca.Function("two_body_ode", [x2, u, p_sx], [x2dot], names, ["x2dot"])
+    extra = ["gaps", "track"]
+    _check_symbols("two_body_outputs", [tb.cart.outputs[k] for k in extra], set(mapping))
+    gaps, track = (ca.vertcat(*translate(tb.cart.outputs[k], mapping)) for k in extra)
+    outs = {"hook_wrench": hook_wrench, "hook_deflection": e, "hook_deflection_rate": e_dot, "hook_power": power,
+            "cart_nu_dot": nu_dot_c, "uav_nu_dot": nu_dot_u, "hook_on_cart": on_cart, "hook_on_uav": on_uav,
+            "cart_applied": loads_c, "uav_applied": loads_u, "gaps": gaps, "track": track}
+    outputs = ca.Function("two_body_outputs", [x2, u, p_sx], list(outs.values()), names, list(outs))
+    return ode, outputs
+
+
 def build_functions() -> dict[str, ca.Function]:
     """Build every exported CasADi Function from the derivation (no files written)."""
     p_syms = _p_symbols()
@@ -179,6 +233,7 @@ def build_functions() -> dict[str, ca.Function]:
     _check_symbols("uav_pitch_hold", [sp.Matrix([hold])], set(mapping))
     delta_e = ca.vertcat(*translate(sp.Matrix([hold]), mapping))
     fns["uav_pitch_hold"] = ca.Function("uav_pitch_hold", [x, p_sx], [delta_e], ["x", "p"], ["delta_e"])
+    fns["two_body_ode"], fns["two_body_outputs"] = _two_body_functions(p_sx, p_syms)
     xs, us = ca.SX.sym("x", contract_model.STATE.size), ca.SX.sym("u", contract_model.CART_INPUTS.size)
     xdot = cart_ode(xs, us, p_sx)
     fns["cart_ode_jac_x"] = ca.Function("cart_ode_jac_x", [xs, us, p_sx], [ca.jacobian(xdot, xs)],

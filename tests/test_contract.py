@@ -108,7 +108,7 @@ def test_schema_ranges() -> None:
     assert incline.max == pytest.approx(math.pi / 2, rel=1e-15) and not incline.admits(math.pi / 2)
     with pytest.raises(ValueError, match="at most one lower"):
         schema.Param("bad", 1.0, "m", gt=0, ge=0)
-    assert len(schema.P_DEFAULTS) == len(schema.P_NAMES) == 71  # 57, deck 3, keel 3, tail 2, elevator, hold 6
+    assert len(schema.P_DEFAULTS) == len(schema.P_NAMES) == 75  # 57, deck 3, keel 3, tail 2, elevator, hold 6, hook 4
 
 
 def test_coerce_names_field_and_choices() -> None:

@@ -101,6 +101,8 @@ def random_input(name: str, size: int, rng: np.random.Generator, p_default: np.n
         low = [0, -0.005, -0.043, -0.02, -0.02, -0.05, 0, -0.5, -0.5, -1, -1, -1]
         high = [10, 0.005, -0.037, 0.02, 0.02, 0.05, 25, 0.5, 0.5, 1, 1, 1]
         return rng.uniform(low, high)
+    if name == "x2":  # the two-body state: two such states
+        return np.concatenate([random_input("x", 12, rng, p_default) for _ in range(2)])
     if name == "u":
         return rng.uniform([-300.0, 0.0][:size], [400.0, 12.0][:size])
     if name == "p":

@@ -116,6 +116,8 @@ def random_input(name: str, size: int, rng: np.random.Generator, p: np.ndarray) 
     """A random value of the contract input ``name`` (``x``, ``u``, ``p``, ``nu``, ``wrench``, ``mass``)."""
     samplers = {
         "x": lambda: random_state(rng, p),
+        # The two-body state: two such states (any finite state is in the smooth region of the hook).
+        "x2": lambda: np.concatenate([random_state(rng, p), random_state(rng, p)]),
         "u": lambda: rng.uniform([-300.0, 0.0][:size], [400.0, 12.0][:size]),
         "p": lambda: p,
         "nu": lambda: rng.uniform(-5, 5, size),

@@ -41,6 +41,7 @@ __all__ = [
     "REST_UNKNOWNS",
     "STANDARD_GRAVITY_MPS2",
     "STATE",
+    "TWO_BODY_STATE",
     "UAV_INPUTS",
     "WRENCH",
     "Container",
@@ -96,6 +97,12 @@ CART_ALONE_INPUTS = Layout("u", [_F_MOTOR])
 _DELTA_E = Entry("delta_e", "rad", r"$\delta_e$ [rad]", "elevator deflection of the UAV, trailing edge down")
 #: Inputs of the UAV in free flight (``uav_ode``, ``uav_outputs``).
 UAV_INPUTS = Layout("u", [_T_UAV, _DELTA_E])
+
+#: The state of the two-body model (``two_body_ode``): the cart's state (pole at its centre of mass, axes s),
+#: then the UAV's in the free-flight convention of ``uav_ode`` (pole at its centre of mass, axes c, angles
+#: relative to m), each the 12 of :data:`STATE` with the prefix ``cart_`` or ``uav_``.
+TWO_BODY_STATE = Layout("x2", [Entry(f"{body}_{e.name}", e.unit, e.label, f"{body}: {e.doc}")
+                               for body in ("cart", "uav") for e in STATE])
 
 #: The three Cartesian axes, in order (for 3-vectors such as ``uav_accel``).
 CARTESIAN_AXES: tuple[str, ...] = ("x", "y", "z")
@@ -162,6 +169,18 @@ _NU_DOT = Layout("nu_dot", [Entry(f"{e.name}dot", f"{e.unit}/s", f"$\\dot {e.nam
                                   f"rate of {e.name}") for e in STATE.entries_of("U", "R")])
 
 
+_X2DOT_LAYOUT = Layout("x2dot", [Entry(f"{e.name}dot", f"{e.unit}/s", f"rate of {e.name}", f"rate of {e.name}")
+                                  for e in TWO_BODY_STATE])
+_HOOK_DEFLECTION = Layout("hook_deflection", [
+    *(Entry(f"d_{a}", "m", f"$d_{a}$ [m]", f"displacement of the UAV's hook from the cradle along {a}_c")
+      for a in ("x", "y", "z")),
+    *(Entry(f"theta_{a}", "rad", rf"$\theta_{a}$ [rad]", f"rotation of the UAV relative to the cradle about {a}_c")
+      for a in ("x", "y", "z"))])
+_HOOK_DEFLECTION_RATE = Layout("hook_deflection_rate", [
+    Entry(f"{e.name}dot", f"{e.unit}/s", f"rate of {e.name} [{e.unit}/s]", f"rate of {e.name}")
+    for e in _HOOK_DEFLECTION])
+_HOOK_POWER = Layout("hook_power", [Entry("energy", "J", "$V$ [J]", "elastic energy of the hook"),
+                                    Entry("dissipation", "W", "$D$ [W]", "power taken out by the hook's damping")])
 _XDOT_LAYOUT = Layout("xdot", [Entry(f"{e.name}dot", f"{e.unit}/s", f"$\\dot {e.name}$ [{e.unit}/s]",
                                       f"rate of {e.name}") for e in STATE])
 _LOADS = tuple(_wrench(n, d) for n, d in (
@@ -178,6 +197,13 @@ OUTPUTS: dict[str, Layout] = {layout.name: layout for layout in (
     _vector3("uav_accel", "m/s^2", "acceleration of the UAV's centre of mass, axes c"),
     _vector3("uav_position", "m", "position of the UAV's centre of mass in f"),
     _wrench("attachment_wrench", "wrench the cart exerts on the UAV at the hook"),
+    _X2DOT_LAYOUT, _HOOK_DEFLECTION, _HOOK_DEFLECTION_RATE, _HOOK_POWER,
+    _wrench("hook_wrench", "wrench the hook exerts on the UAV, axes c about the hook (two-body model)"),
+    _wrench("hook_on_cart", "wrench the hook exerts on the cart, axes s about its centre of mass"),
+    _wrench("hook_on_uav", "wrench the hook exerts on the UAV, axes c about its centre of mass"),
+    _wrench("cart_applied", "loads on the cart without the hook's, axes s about its centre of mass"),
+    _wrench("uav_applied", "loads on the UAV without the hook's (gravity included), axes c about its centre of mass"),
+    Layout("cart_nu_dot", list(_NU_DOT)), Layout("uav_nu_dot", list(_NU_DOT)),
     Layout("alpha_airspeed", [Entry("alpha", "rad", r"$\alpha$ [rad]", "angle of attack of the UAV"),
                               Entry("airspeed", "m/s", "$V_a$ [m/s]", "airspeed of the UAV")]),
 )}
@@ -251,6 +277,12 @@ FUNCTIONS: dict[str, Signature] = {s.name: s for s in sorted([
               "the UAV's free-flight state at release from the pair's state"),
     Signature("uav_pitch_hold", (STATE, P), (_column(OUTPUTS["delta_e"]),),
               "elevator command [rad] of the UAV's pitch-attitude hold after release"),
+    Signature("two_body_ode", (TWO_BODY_STATE, CART_INPUTS, P), (_column(_X2DOT_LAYOUT),),
+              "cart and UAV as two bodies joined by the compliant hook"),
+    Signature("two_body_outputs", (TWO_BODY_STATE, CART_INPUTS, P), tuple(_column(OUTPUTS[n]) for n in (
+        "hook_wrench", "hook_deflection", "hook_deflection_rate", "hook_power", "cart_nu_dot", "uav_nu_dot",
+        "hook_on_cart", "hook_on_uav", "cart_applied", "uav_applied", "gaps", "track")),
+              "hook wrench and deflection, accelerations, loads and gaps of the two-body model"),
     Signature("cart_ode_jac_x", (STATE, CART_INPUTS, P), (("dxdot_dx", STATE.size, STATE.size),),
               "Jacobian of cart_ode with respect to x"),
     Signature("cart_ode_jac_u", (STATE, CART_INPUTS, P), (("dxdot_du", STATE.size, CART_INPUTS.size),),

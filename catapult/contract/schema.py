@@ -514,6 +514,22 @@ UAV = Group(
               doc="Pitch-hold gain: elevator [rad] per rad/s of pitch rate",
               source="designed: catapult.model.uav_control.design_pitch_hold on the linearised uav_ode (level "
                      "flight at the release speed): attitude loop at 1.5x the short-period frequency, damping 0.7"),
+        Param("hook_stiffness_Npm", 2.0e5, "N/m", gt=0, le=1e9,
+              doc="Stiffness of the hook and cradle in each of the three translations (the two-body model)",
+              source="assumed: a 2 kg UAV on a hook and a cradle with stiff rubber pads, about 0.1 mm of deflection "
+                     "under its weight and a first attachment mode near 50 Hz (sqrt(k / m) / 2 pi), above the "
+                     "levitation's 5-7 Hz modes and below the release transients' time scale"),
+        Param("hook_damping_Nspm", 126.0, "N s/m", ge=0, le=1e7,
+              doc="Damping of the hook and cradle in each of the three translations (the two-body model)",
+              source="assumed: 10 % of critical, 2 zeta sqrt(k m) with k = hook_stiffness_Npm and m = 2 kg, "
+                     "the loss of elastomer pads"),
+        Param("hook_rotational_stiffness_Nmprad", 5.0e3, "N m/rad", gt=0, le=1e9,
+              doc="Stiffness of the hook and cradle in each of the three rotations (the two-body model)",
+              source="assumed: the pads' 2e5 N/m spread over a cradle of about 0.3 m (k d^2 / 2 with d = 0.22 m), "
+                     "a pitch mode of the UAV on its cradle near 40 Hz (I_y = 0.08 kg m^2)"),
+        Param("hook_rotational_damping_Nmsprad", 4.0, "N m s/rad", ge=0, le=1e6,
+              doc="Damping of the hook and cradle in each of the three rotations (the two-body model)",
+              source="assumed: 10 % of critical, 2 zeta sqrt(k I_y) with k = hook_rotational_stiffness_Nmprad"),
     ),
 )
 
