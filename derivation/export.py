@@ -59,8 +59,8 @@ GENERATED_DIR = ROOT / "generated"
 SOURCES: tuple[str, ...] = (
     "derivation/codegen_c.py", "derivation/export.py", "derivation/frames.py", "derivation/kinematics.py",
     "derivation/levitation.py", "derivation/loads.py", "derivation/model.py", "derivation/newton_euler.py",
-    "derivation/symbols.py", "derivation/templates/CMakeLists.txt.in", "derivation/two_body.py", "derivation/templates/Makefile.in",
-    "derivation/templates/main.c.in", "derivation/to_casadi.py", "catapult/contract/__init__.py",
+    "derivation/symbols.py", "derivation/templates/CMakeLists.txt.in", "derivation/templates/Makefile.in",
+    "derivation/templates/main.c.in", "derivation/to_casadi.py", "derivation/two_body.py", "catapult/contract/__init__.py",
     "catapult/contract/layout.py", "catapult/contract/model.py", "catapult/contract/schema.py",
 )
 X_NAMES = list(contract_model.STATE.names)
@@ -195,12 +195,18 @@ def _two_body_functions(p_sx: ca.SX, p_syms: list[sp.Symbol]) -> tuple[ca.Functi
     x2dot = ca.vertcat(kin_c, nu_dot_c, kin_u, nu_dot_u)
     names = ["x2", "u", "p"]
     ode = ca.Function("two_body_ode", [x2, u, p_sx], [x2dot], names, ["x2dot"])
-    extra = ["gaps", "track"]
-    _check_symbols("two_body_outputs", [tb.cart.outputs[k] for k in extra], set(mapping))
-    gaps, track = (ca.vertcat(*translate(tb.cart.outputs[k], mapping)) for k in extra)
     outs = {"hook_wrench": hook_wrench, "hook_deflection": e, "hook_deflection_rate": e_dot, "hook_power": power,
             "cart_nu_dot": nu_dot_c, "uav_nu_dot": nu_dot_u, "hook_on_cart": on_cart, "hook_on_uav": on_uav,
-            "cart_applied": loads_c, "uav_applied": loads_u, "gaps": gaps, "track": track}
+            "cart_applied": loads_c, "uav_applied": loads_u}
+    # The cart's gaps and track coordinates, as the cart alone has them.
+    extra = ["gaps", "gap_rates", "lateral_offsets", "track", "levitation_forces"]
+    _check_symbols("two_body_outputs", [tb.cart.outputs[k] for k in extra], set(mapping))
+    flat = translate(sp.Matrix.vstack(*[tb.cart.outputs[k] for k in extra]), mapping)
+    k = 0
+    for name in extra:
+        size = tb.cart.outputs[name].rows
+        outs[name] = ca.vertcat(*flat[k:k + size])
+        k += size
     outputs = ca.Function("two_body_outputs", [x2, u, p_sx], list(outs.values()), names, list(outs))
     return ode, outputs
 

@@ -49,14 +49,14 @@ from derivation.loads import param
 from derivation.symbols import NU, POSITION, STATE
 
 __all__ = [
-    "NU_DOT_B",
-    "STATE_B",
     "C_SYM",
     "E_SYM",
     "J_CART_SYM",
     "J_UAV_SYM",
     "K_SYM",
     "LEVER_SYM",
+    "NU_DOT_B",
+    "STATE_B",
     "HookLaw",
     "HookModel",
     "TwoBodyModel",

@@ -85,7 +85,8 @@ def test_p_names_match_model_vector() -> None:
         f"{group}.{f.name}" for group in pm.MODEL_GROUPS for f in dataclasses.fields(getattr(config, group))
     ]
     assert list(pm.P_NAMES) == expected
-    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 75  # 57, deck 3, keel 3, tail 2, elevator, hold 6, hook 4
+    # 57, deck 3, keel 3, tail 2, elevator, hold 6, hook 4
+    assert len(set(pm.P_NAMES)) == len(pm.P_NAMES) == p.shape[0] == 75
     assert p.dtype == np.float64
     for i, name in enumerate(pm.P_NAMES):
         group, key = name.split(".")

@@ -281,7 +281,8 @@ FUNCTIONS: dict[str, Signature] = {s.name: s for s in sorted([
               "cart and UAV as two bodies joined by the compliant hook"),
     Signature("two_body_outputs", (TWO_BODY_STATE, CART_INPUTS, P), tuple(_column(OUTPUTS[n]) for n in (
         "hook_wrench", "hook_deflection", "hook_deflection_rate", "hook_power", "cart_nu_dot", "uav_nu_dot",
-        "hook_on_cart", "hook_on_uav", "cart_applied", "uav_applied", "gaps", "track")),
+        "hook_on_cart", "hook_on_uav", "cart_applied", "uav_applied", "gaps", "gap_rates", "lateral_offsets",
+        "track", "levitation_forces")),
               "hook wrench and deflection, accelerations, loads and gaps of the two-body model"),
     Signature("cart_ode_jac_x", (STATE, CART_INPUTS, P), (("dxdot_dx", STATE.size, STATE.size),),
               "Jacobian of cart_ode with respect to x"),

@@ -24,13 +24,13 @@ from functools import cached_property
 
 import numpy as np
 
-from catapult.contract.model import STATE
+from catapult.contract.model import STATE, TWO_BODY_STATE
 from catapult.simulate.errors import SimulationError
 from catapult.simulate.events import EventSpec, crossed, hermite_root, locate_crossing, predicted_crossing
 from catapult.simulate.integrators import IntegratorFailure
 from catapult.simulate.segments import SegmentModel
 
-__all__ = ["PREDICTION_MARGIN", "STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment"]
+__all__ = ["PREDICTION_MARGIN", "STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment", "state_names"]
 
 #: Relative margin on a predicted crossing time when sizing an integrator call: a call that ends just short
 #: of the crossing costs a second call (a solver restart), one a little past it only the discarded steps.
@@ -38,6 +38,12 @@ PREDICTION_MARGIN = 0.05
 
 #: Names and units of the 12 states (:data:`catapult.contract.model.STATE` order): ``"x_f_m"``, ..., ``"R_radps"``.
 STATE_NAMES: tuple[str, ...] = STATE.columns
+
+
+def state_names(size: int) -> tuple[str, ...]:
+    """The column names of a state of ``size`` entries: :data:`STATE_NAMES`, or those of the two-body state
+    (:data:`catapult.contract.model.TWO_BODY_STATE`, ``"cart_x_f_m"``, ..., ``"uav_R_radps"``)."""
+    return TWO_BODY_STATE.columns if size == TWO_BODY_STATE.size else STATE_NAMES
 
 
 @dataclass(frozen=True)
@@ -81,7 +87,7 @@ class SegmentRun:
     t : numpy.ndarray
         Times [s], shape ``(n,)``: the start, the output grid, and the event time (when one ended it).
     x : numpy.ndarray
-        States, shape ``(n, 12)``.
+        States, shape ``(n, 12)`` (``(n, 24)`` for the two-body model).
     monitor : numpy.ndarray
         Monitor values at the samples, shape ``(n, len(model.monitor_names))`` (event functions first).
     event : LocatedEvent or None
@@ -155,9 +161,10 @@ class _Runner:
         return self.model.kind.phase
 
     def fail_non_finite(self, t_prev: float, x_prev: np.ndarray, t_bad: float, x_bad: np.ndarray) -> None:
-        bad = tuple(STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(x_bad)))
+        names = state_names(x_bad.size)
+        bad = tuple(names[i] for i in np.flatnonzero(~np.isfinite(x_bad)))
         rhs = np.array(self.model.rhs(t_prev, x_prev, self.launch_vector), dtype=float).ravel()
-        rhs_bad = [STATE_NAMES[i] for i in np.flatnonzero(~np.isfinite(rhs))]
+        rhs_bad = [names[i] for i in np.flatnonzero(~np.isfinite(rhs))]
         hint = f"; the derivatives of {', '.join(rhs_bad)} are already not finite there" if rhs_bad else ""
         raise SimulationError(
             f"non-finite state in the {self.phase} phase ({self.model.kind.name}) in the step from t = "
@@ -274,7 +281,7 @@ class _Runner:
 
 
 def _describe(x: np.ndarray) -> str:
-    return ", ".join(f"{name} = {value:.6g}" for name, value in zip(STATE_NAMES, x, strict=True))
+    return ", ".join(f"{name} = {value:.6g}" for name, value in zip(state_names(x.size), x, strict=True))
 
 
 def run_segment(model: SegmentModel, launch_vector: np.ndarray, t0: float, x0: np.ndarray, *, t_limit: float, dt: float,
@@ -290,7 +297,7 @@ def run_segment(model: SegmentModel, launch_vector: np.ndarray, t0: float, x0: n
     t0 : float
         Start time [s].
     x0 : numpy.ndarray
-        Start state (12).
+        Start state (12, or 24 for the two-body model).
     t_limit : float
         Time limit [s]; the last step is shortened to end there.
     dt : float

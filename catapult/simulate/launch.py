@@ -7,6 +7,10 @@
    section and the UAV's propeller runs; beyond the powered section (``x_m >= track.powered_length_m``)
    the brake acts. The phase ends at the release (``launch.release``: end of the powered section, a speed,
    or the hook's longitudinal force falling to a threshold), or earlier at a rail contact or a stop.
+   With ``model="two-body"`` the attached phase integrates ``two_body_ode`` instead: the cart and the UAV each
+   with their own state, joined by the compliant hook, from the rest state with the hook at its
+   quasi-static deflection (:func:`catapult.model.attachment.quasi_static_state`); the release opens the
+   hook, and each body continues from its own state.
 3. **After release**, two bodies from the state of the pair at release:
 
    * the cart alone (``cart_alone_ode``): coasting while still in the powered section, then braked by
@@ -28,7 +32,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from catapult.contract.model import STATE
+from catapult.contract.enums import coerce
+from catapult.contract.model import CART_INPUTS, STATE
+from catapult.model.attachment import quasi_static_state
 from catapult.model.equilibrium import LevitationImpossible, initial_state
 from catapult.model.parameters import P_NAMES, CatapultConfig, ReleaseMode, default_config
 from catapult.model.profiles import ProfileTable
@@ -38,7 +44,7 @@ from catapult.simulate.engine import LocatedEvent, SegmentRun, run_segment
 from catapult.simulate.errors import InputRejected
 from catapult.simulate.events import EventKind
 from catapult.simulate.integrators import IntegratorSettings
-from catapult.simulate.options import IntegratorKind, SimulationOptions
+from catapult.simulate.options import AttachmentModel, IntegratorKind, SimulationOptions
 from catapult.simulate.result import Contact, Event, LaunchResult, TimeSeries
 from catapult.simulate.segments import SegmentKind, segment_model
 from catapult.simulate.thrust import (
@@ -56,6 +62,7 @@ from catapult.simulate.thrust import (
 __all__ = ["initial_state", "simulate_launch"]
 
 _X_F = STATE.index("x_f")
+_P = LAUNCH_VECTOR.span(P_NAMES[0], P_NAMES[-1])
 
 
 def _rest_state(config: CatapultConfig) -> np.ndarray:
@@ -94,9 +101,13 @@ class _Launch:
     """One launch: the segment models, the launch vector and the numerical settings."""
 
     def __init__(self, config: CatapultConfig, motor: MotorProfile, uav: TableSpec | None, vector: np.ndarray,
-                 options: SimulationOptions, brake: BrakeSpec | None = None) -> None:
+                 options: SimulationOptions, brake: BrakeSpec | None = None,
+                 model: AttachmentModel = AttachmentModel.RIGID) -> None:
         self.config, self.motor, self.uav, self.vector, self.options = config, motor, uav, vector, options
-        self.brake = brake
+        self.brake, self.model = brake, model
+        two_body = model is AttachmentModel.TWO_BODY
+        self.powered = SegmentKind.TWO_BODY_POWERED if two_body else SegmentKind.PAIR_POWERED
+        self.braking = SegmentKind.TWO_BODY_BRAKING if two_body else SegmentKind.PAIR_BRAKING
         self.settings = IntegratorSettings.from_options(options)
         self.events: list[Event] = []
         self.contact: Contact | None = None
@@ -136,10 +147,10 @@ class _Launch:
 
     def attached(self, x0: np.ndarray) -> list[SegmentRun]:
         """The pair from rest until release or the end of the run."""
-        runs = [self.run(SegmentKind.PAIR_POWERED, 0.0, x0, self.options.max_attached_time_s)]
+        runs = [self.run(self.powered, 0.0, x0, self.options.max_attached_time_s)]
         event = runs[-1].event
         if event is not None and {s.kind for s in event.specs} == {EventKind.POWERED_END}:
-            runs.append(self.run(SegmentKind.PAIR_BRAKING, event.time_s, event.state,
+            runs.append(self.run(self.braking, event.time_s, event.state,
                                  self.options.max_attached_time_s, carried=runs[-1].end_values))
         return runs
 
@@ -149,11 +160,12 @@ class _Launch:
         assert event is not None
         kinds = {s.kind for s in event.specs}
         t_limit = event.time_s + self.options.max_cart_time_s
-        in_braking = (release.model.kind is SegmentKind.PAIR_BRAKING or EventKind.POWERED_END in kinds
+        in_braking = (release.model.kind is self.braking or EventKind.POWERED_END in kinds
                       or self.config.launch.release is ReleaseMode.END_OF_POWERED)
+        x_cart = event.state[: STATE.size]  # the cart's part of the two-body state
         if in_braking:
-            return [self.run(SegmentKind.CART_BRAKING, event.time_s, event.state, t_limit)]
-        runs = [self.run(SegmentKind.CART_COASTING, event.time_s, event.state, t_limit)]
+            return [self.run(SegmentKind.CART_BRAKING, event.time_s, x_cart, t_limit)]
+        runs = [self.run(SegmentKind.CART_COASTING, event.time_s, x_cart, t_limit)]
         end = runs[-1].event
         if end is not None and {s.kind for s in end.specs} == {EventKind.POWERED_END}:
             runs.append(self.run(SegmentKind.CART_BRAKING, end.time_s, end.state, t_limit,
@@ -162,10 +174,32 @@ class _Launch:
 
     def uav_flight(self, release: LocatedEvent) -> SegmentRun:
         """The UAV from the release, for the flight time or until it comes down to z_f = 0."""
-        p = self.vector[LAUNCH_VECTOR.span(P_NAMES[0], P_NAMES[-1])]
-        x_uav = np.array(load("release_state")(release.state, p), dtype=float).ravel()
+        if self.model is AttachmentModel.TWO_BODY:  # the hook opens: the UAV goes on from its own state
+            x_uav = release.state[STATE.size:]
+        else:
+            p = self.vector[_P]
+            x_uav = np.array(load("release_state")(release.state, p), dtype=float).ravel()
         return self.run(SegmentKind.UAV_FLIGHT, release.time_s, x_uav,
                         release.time_s + self.options.uav_flight_time_s)
+
+
+def _two_body_start(x0: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    """The two-body state at the start: the pair's state, the UAV on its hook at the quasi-static deflection
+    under the loads at rest (the motor's holding thrust is in the pair's rest state, the propeller off)."""
+    p = vector[_P]
+    rest_u = np.zeros(CART_INPUTS.size)
+    rest_u[CART_INPUTS.index("F_motor")] = _holding_thrust(x0, p)
+    return quasi_static_state(x0, rest_u, p).state
+
+
+def _holding_thrust(x0: np.ndarray, p: np.ndarray) -> float:
+    """The motor thrust [N] that holds the pair at rest in ``x0`` (zero along-track acceleration; 0 N on a level
+    base): the pair's model is affine in the thrust."""
+    ode = load("cart_ode")
+    u_idx = STATE.index("U")
+    a0 = float(np.asarray(ode(x0, [0.0, 0.0], p)).ravel()[u_idx])
+    b = float(np.asarray(ode(x0, [1.0, 0.0], p)).ravel()[u_idx]) - a0
+    return -a0 / b
 
 
 #: Held while a launch integrates: the segments' integrators and point calls share one buffer each.
@@ -180,6 +214,7 @@ def simulate_launch(
     options: SimulationOptions | None = None,
     uav_thrust: ProfileTable | float | None = None,
     initial: np.ndarray | None = None,
+    model: AttachmentModel | str = AttachmentModel.RIGID,
 ) -> LaunchResult:
     """Simulate a launch (paper section 8) and return its time series, events and summary.
 
@@ -206,6 +241,11 @@ def simulate_launch(
         ``uav_thrust_N`` if it has one, else ``launch.uav_thrust_N``.
     initial : numpy.ndarray, optional
         Start state of the pair (12); the rest state of :func:`catapult.model.equilibrium.initial_state` by default.
+        With ``model="two-body"`` the UAV starts on it with the hook at its quasi-static deflection.
+    model : AttachmentModel or str
+        ``"rigid"`` (default: cart and UAV as one rigid body, ``cart_ode``) or ``"two-body"`` (each with its
+        own momentum laws, joined by the compliant hook, ``two_body_ode``; stiff: the attachment's modes are
+        near 50 Hz, so the launch takes more integration steps, see ``benchmarks/README.md``).
 
     Returns
     -------
@@ -223,6 +263,7 @@ def simulate_launch(
         The integrator failed or the state became non-finite (the message says where).
     """
     config = default_config() if config is None else config
+    model = coerce(AttachmentModel, model, field="model", error=InputRejected)
     options = SimulationOptions() if options is None else options
     if integrator is not None:
         options = replace(options, integrator=integrator)
@@ -235,9 +276,11 @@ def simulate_launch(
                  horizon_s=options.max_attached_time_s, brake=brake)
     vector = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
     x0 = _rest_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(STATE.size)
+    if model is AttachmentModel.TWO_BODY:
+        x0 = _two_body_start(x0, vector)
 
     with _ONE_AT_A_TIME:
-        launch = _Launch(config, motor, uav_spec, vector, options, brake)
+        launch = _Launch(config, motor, uav_spec, vector, options, brake, model)
         attached = launch.attached(x0)
         last = attached[-1]
         released = last.event is not None and any(s.kind is EventKind.RELEASE for s in last.event.specs)
@@ -248,4 +291,4 @@ def simulate_launch(
             cart = TimeSeries.from_runs("cart", launch.cart(last))
     events = tuple(sorted(launch.events, key=lambda e: e.time_s))
     return LaunchResult(config, _describe_profile(motor, acceleration), options,
-                        TimeSeries.from_runs("attached", attached), cart, uav, events, launch.contact)
+                        TimeSeries.from_runs("attached", attached), cart, uav, events, launch.contact, model)

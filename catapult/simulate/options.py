@@ -9,7 +9,24 @@ from enum import StrEnum
 from catapult.contract.enums import coerce
 from catapult.simulate.errors import InputRejected
 
-__all__ = ["IntegratorKind", "SimulationOptions"]
+__all__ = ["AttachmentModel", "IntegratorKind", "SimulationOptions"]
+
+
+class AttachmentModel(StrEnum):
+    """How the attached phase models the UAV on the cart (``simulate_launch(model=...)``).
+
+    Attributes
+    ----------
+    RIGID
+        The paper's formulation: cart and UAV as one rigid body (``cart_ode``); the hook's wrench is computed
+        from the UAV's own equations (``attachment_wrench``).
+    TWO_BODY
+        The second formulation of section 6: each body with its own momentum laws, joined by the compliant
+        hook (``two_body_ode``); the hook's wrench is its spring-damper load, and the release opens it.
+    """
+
+    RIGID = "rigid"
+    TWO_BODY = "two-body"
 
 
 class IntegratorKind(StrEnum):

@@ -27,9 +27,9 @@ from catapult.contract.atomic import write_text_atomic
 from catapult.contract.model import STANDARD_GRAVITY_MPS2, STATE
 from catapult.errors import ExitCode
 from catapult.model.parameters import CatapultConfig
-from catapult.simulate.engine import STATE_NAMES, SegmentRun
+from catapult.simulate.engine import SegmentRun, state_names
 from catapult.simulate.events import CONTAINER_NAMES, EventKind
-from catapult.simulate.options import SimulationOptions
+from catapult.simulate.options import AttachmentModel, SimulationOptions
 from catapult.simulate.separation import Separation, separation
 from catapult.simulate.thrust import MotorLaw
 
@@ -104,7 +104,22 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "max_thrust_N",
     "thrust_saturated",
     "integrator",
+    "model",
+    "hook_peak_force_N",
+    "hook_force_oscillation_N",
+    "uav_max_deflection_m",
+    "uav_max_rotation_rad",
+    "hook_force_at_release_N",
+    "hook_energy_at_release_J",
+    "uav_relative_speed_at_release_mps",
 )
+#: The summary keys of the two-body model only (None for the rigid one): the hook's departure from the one-body
+#: model's load, the UAV's motion relative to the cradle, the release transient.
+_TWO_BODY_KEYS: dict[str, str] = {
+    "hook_force_oscillation_N": "hook_force_departure_N",
+    "uav_max_deflection_m": "hook_deflection_m",
+    "uav_max_rotation_rad": "hook_rotation_rad",
+}
 
 _GAP_COLUMNS = tuple(f"gap_{name.replace('-', '_')}_m" for name in CONTAINER_NAMES)
 _HOOK_COLUMNS = ("hook_X_N", "hook_Y_N", "hook_Z_N", "hook_L_Nm", "hook_M_Nm", "hook_N_Nm")
@@ -123,7 +138,9 @@ class TimeSeries:
         segments meet (the end of the powered section) the junction appears twice, once with each
         segment's thrust.
     x : numpy.ndarray
-        States, shape ``(n, 12)``, order :data:`~catapult.simulate.engine.STATE_NAMES`.
+        States, shape ``(n, 12)``, order :data:`~catapult.simulate.engine.STATE_NAMES`; the attached phase of
+        the two-body model ``(n, 24)``, the cart's state then the UAV's
+        (:data:`catapult.contract.model.TWO_BODY_STATE`, columns ``cart_x_f_m``, ..., ``uav_R_radps``).
     runs : tuple of SegmentRun
         The segments the phase consisted of (for the channels).
     """
@@ -145,6 +162,11 @@ class TimeSeries:
             The runs, in time order.
         """
         return cls(name, np.concatenate([r.t for r in runs]), np.vstack([r.x for r in runs]), tuple(runs))
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Column names of the states (units in the names)."""
+        return state_names(self.x.shape[1])
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -187,11 +209,11 @@ class TimeSeries:
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A state (``"theta_rad"``, ...) or a channel (``"gap_rear_left_m"``, ...) by name."""
-        if name in STATE_NAMES:
-            return self.x[:, STATE_NAMES.index(name)]
+        if name in self.state_names:
+            return self.x[:, self.state_names.index(name)]
         if name in self.channel_names:
             return self.channels[name]
-        raise KeyError(f"{name!r} is neither a state ({', '.join(STATE_NAMES)}) nor a channel of the "
+        raise KeyError(f"{name!r} is neither a state ({', '.join(self.state_names)}) nor a channel of the "
                        f"{self.name} series ({', '.join(self.channel_names)})")
 
     @property
@@ -211,7 +233,7 @@ class TimeSeries:
 
     def to_csv(self) -> str:
         """CSV text: ``t_s``, the states, then the channels; one row per sample."""
-        header = ["t_s", *STATE_NAMES, *self.channel_names]
+        header = ["t_s", *self.state_names, *self.channel_names]
         data = np.column_stack([self.t, self.x, *[self.channels[c] for c in self.channel_names]])
         buffer = io.StringIO()
         np.savetxt(buffer, data, delimiter=",", fmt="%.12g", header=",".join(header), comments="")
@@ -329,6 +351,8 @@ class LaunchResult:
         Every located event, in time order.
     contact : Contact or None
         The rail contact, when one stopped the run.
+    model : AttachmentModel
+        The attached phase's formulation (``rigid`` or ``two-body``).
     """
 
     config: CatapultConfig
@@ -339,6 +363,7 @@ class LaunchResult:
     uav: TimeSeries | None
     events: tuple[Event, ...]
     contact: Contact | None
+    model: AttachmentModel = AttachmentModel.RIGID
 
     def event(self, kind: EventKind) -> Event | None:
         """The first event of ``kind``, if any.
@@ -441,8 +466,27 @@ class LaunchResult:
             "max_thrust_N": float(np.max(np.abs(thrust))),
             "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
             "integrator": self.options.integrator.value,
+            "model": self.model.value,
+            "hook_peak_force_N": float(np.max(np.concatenate([r.monitored("hook_force_N") for r in lasting]))),
+            **self._two_body_summary(lasting),
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
+
+    def _two_body_summary(self, lasting: list[SegmentRun]) -> dict[str, float | None]:
+        """The two-body keys: the largest departures over the attached phase and the state at the release."""
+        keys = (*_TWO_BODY_KEYS, "hook_force_at_release_N", "hook_energy_at_release_J",
+                "uav_relative_speed_at_release_mps")
+        if self.model is not AttachmentModel.TWO_BODY:
+            return dict.fromkeys(keys)
+        out: dict[str, float | None] = {
+            key: float(np.max(np.concatenate([r.monitored(channel) for r in lasting])))
+            for key, channel in _TWO_BODY_KEYS.items()}
+        last = self.attached.runs[-1]
+        released = self.release is not None
+        for key, channel in (("hook_force_at_release_N", "hook_force_N"), ("hook_energy_at_release_J", "hook_energy_J"),
+                             ("uav_relative_speed_at_release_mps", "hook_relative_speed_mps")):
+            out[key] = float(last.monitored(channel)[-1]) if released else None
+        return out
 
     @cached_property
     def separation(self) -> Separation | None:

@@ -9,6 +9,9 @@ segment            body (function)    motor           events
 ``PAIR_POWERED``   cart + UAV         launch profile  rail contact, release, end of powered section
                    (``cart_ode``)
 ``PAIR_BRAKING``   cart + UAV         brake           rail contact, release, stop, overrun
+``TWO_BODY_*``     cart and UAV on    as ``PAIR_*``   as ``PAIR_*``
+                   the hook
+                   (``two_body_ode``)
 ``CART_COASTING``  cart alone         none            rail contact, end of powered section
                    (``cart_alone_ode``)
 ``CART_BRAKING``   cart alone         brake           rail contact, stop, overrun
@@ -32,7 +35,8 @@ from functools import cache, cached_property
 import casadi as ca
 import numpy as np
 
-from catapult.contract.model import CART_INPUTS, CONTAINERS, OUTPUTS, PITCH_LIMIT_RAD, STATE
+from catapult.contract.layout import Layout
+from catapult.contract.model import CART_INPUTS, CONTAINERS, OUTPUTS, PITCH_LIMIT_RAD, STATE, TWO_BODY_STATE
 from catapult.model.parameters import P_NAMES, ReleaseMode
 from catapult.runtime.functions import load
 from catapult.simulate.events import Direction, EventKind, EventSpec
@@ -59,20 +63,37 @@ _P = LAUNCH_VECTOR.span(P_NAMES[0], P_NAMES[-1])
 _GAPS = tuple(f"gap_{tag}_m" for tag in _CONTAINER_TAGS)
 #: Channels recorded at every sample during the integration, by body (with the event functions): the gaps
 #: the summary reads. The other channels it reads are in _DERIVED.
-_MONITORED: dict[str, tuple[str, ...]] = {"PAIR": _GAPS, "CART": _GAPS, "UAV": ()}
+_MONITORED: dict[str, tuple[str, ...]] = {"PAIR": _GAPS, "TWO_BODY": _GAPS, "CART": _GAPS, "UAV": ()}
 #: Channels the launch summary reads besides the gaps, evaluated over a run's samples when first asked for
 #: (:meth:`~catapult.simulate.engine.SegmentRun.monitored`), not at every output step of the integration: the
 #: thrust and the accelerations need the whole model, a large part of a launch's cost if evaluated at every step.
-_DERIVED: dict[str, tuple[str, ...]] = {"PAIR": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2"), "CART": (),
-                                        "UAV": ()}
+_DERIVED: dict[str, tuple[str, ...]] = {
+    "PAIR": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2", "hook_force_N"),
+    "TWO_BODY": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2", "hook_force_N", "hook_force_departure_N",
+                 "hook_deflection_m", "hook_rotation_rad", "hook_energy_J", "hook_relative_speed_mps"),
+    "CART": (), "UAV": ()}
+#: The UAV's part of the two-body state, and its velocities and angular velocities.
+_UAV_STATE = slice(STATE.size, TWO_BODY_STATE.size)
+_NU = STATE.span("U", "R")
 
 
 class Body(Enum):
     """Which rigid body a segment integrates, and with which exported functions."""
 
     PAIR = ("cart_ode", "cart_outputs")
+    TWO_BODY = ("two_body_ode", "two_body_outputs")
     CART = ("cart_alone_ode", "cart_alone_outputs")
     UAV = ("uav_ode", "uav_outputs")
+
+    @property
+    def attached(self) -> bool:
+        """True for the cart carrying the UAV (one rigid body, or two on the hook)."""
+        return self in (Body.PAIR, Body.TWO_BODY)
+
+    @property
+    def state(self) -> Layout:
+        """The layout of the body's state."""
+        return TWO_BODY_STATE if self is Body.TWO_BODY else STATE
 
 
 class SegmentKind(Enum):
@@ -80,6 +101,8 @@ class SegmentKind(Enum):
 
     PAIR_POWERED = ("attached", Body.PAIR, MotorLaw.PROFILE)
     PAIR_BRAKING = ("attached", Body.PAIR, MotorLaw.BRAKE)
+    TWO_BODY_POWERED = ("attached", Body.TWO_BODY, MotorLaw.PROFILE)
+    TWO_BODY_BRAKING = ("attached", Body.TWO_BODY, MotorLaw.BRAKE)
     CART_COASTING = ("cart", Body.CART, MotorLaw.COAST)
     CART_BRAKING = ("cart", Body.CART, MotorLaw.BRAKE)
     UAV_FLIGHT = ("uav", Body.UAV, None)
@@ -273,7 +296,7 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
               for i, gap in enumerate(_output(out, "gaps").values())]
     events.append((EventSpec(EventKind.TRACK_START, Direction.FALLING),
                    position + launch_vector[launch_index("cart.container_x_m")]))
-    if kind.body is Body.PAIR:
+    if kind.body.attached:
         if release is ReleaseMode.SPEED:
             events.append(
                 (
@@ -285,19 +308,56 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
             events.append(
                 (
                     EventSpec(EventKind.RELEASE, Direction.FALLING),
-                    _output(out, "attachment_wrench")["X"] - launch_vector[launch_index("launch.release_hook_force_N")],
+                    _output(out, _hook_output(kind.body))["X"]
+                    - launch_vector[launch_index("launch.release_hook_force_N")],
                 )
             )
-        elif kind is SegmentKind.PAIR_POWERED:  # END_OF_POWERED
+        elif kind.law is MotorLaw.PROFILE:  # END_OF_POWERED
             events.append((EventSpec(EventKind.RELEASE, Direction.RISING), position - powered))
     if kind.law is not MotorLaw.BRAKE and not (
-        kind is SegmentKind.PAIR_POWERED and release is ReleaseMode.END_OF_POWERED
+        kind.body.attached and kind.law is MotorLaw.PROFILE and release is ReleaseMode.END_OF_POWERED
     ):
         events.append((EventSpec(EventKind.POWERED_END, Direction.RISING), position - powered))
     if kind.law is MotorLaw.BRAKE:
         events.append((EventSpec(EventKind.CART_STOPPED, Direction.FALLING), speed))
         events.append((EventSpec(EventKind.OVERRUN, Direction.RISING), position - end))
     return events
+
+
+def _hook_output(body: Body) -> str:
+    """The output of the hook's wrench on the UAV (axes c about the hook): computed from the UAV's equations
+    in the one-body model, the hook's own load in the two-body model."""
+    return "hook_wrench" if body is Body.TWO_BODY else "attachment_wrench"
+
+
+def _two_body_channels(x: ca.SX, xdot: ca.SX, out: dict[str, ca.SX], u: ca.SX, p: ca.SX) -> list[tuple[str, ca.SX]]:
+    """The UAV on its hook: its own motion, the hook's deflection and energy, and the one-body model's hook
+    wrench at the cart's state and inputs (the quasi-static load the two-body hook oscillates about)."""
+    uav, uav_rate = x[_UAV_STATE], xdot[_UAV_STATE]
+    v, omega = uav[_NU][0:3], uav[_NU][3:6]
+    accel = uav_rate[_NU][0:3] + ca.cross(omega, v)  # its centre of mass, axes c
+    rigid = load("cart_outputs", compiled=False).call({"x": x[: STATE.size], "u": u, "p": p})["attachment_wrench"]
+    deflection, rate = out["hook_deflection"], out["hook_deflection_rate"]
+    power = _output(out, "hook_power")
+    return [
+        *_named("uav_accel_", "_mps2", accel, ("x", "y", "z")),
+        *_named("uav_", "_f_m", uav[_POSITION], ("x", "y", "z")),
+        ("uav_height_m", -uav[_Z]),
+        *_named("uav_v", "_f_mps", uav_rate[_POSITION], ("x", "y", "z")),
+        ("uav_climb_rate_mps", -uav_rate[_Z]),
+        ("uav_speed_mps", ca.norm_2(uav_rate[_POSITION])),
+        *_named("hook_d", "_m", deflection, ("x", "y", "z")),
+        *_named("hook_theta", "_rad", deflection[3:6], ("x", "y", "z")),
+        ("hook_deflection_m", ca.norm_2(deflection[0:3])),
+        ("hook_rotation_rad", ca.norm_2(deflection[3:6])),
+        ("hook_relative_speed_mps", ca.norm_2(rate[0:3])),
+        ("hook_energy_J", power["energy"]),
+        ("hook_dissipation_W", power["dissipation"]),
+        ("hook_force_N", ca.norm_2(out["hook_wrench"][0:3])),
+        *_named("hook_rigid_", "", rigid, ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
+        ("hook_rigid_force_N", ca.norm_2(rigid[0:3])),
+        ("hook_force_departure_N", ca.norm_2(out["hook_wrench"][0:3] - rigid[0:3])),
+    ]
 
 
 def _cart_expressions(
@@ -313,26 +373,30 @@ def _cart_expressions(
     """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
     ode, outputs = (load(name, compiled=False) for name in kind.body.value)
     p = launch_vector[_P]
-    attached = kind.body is Body.PAIR
+    attached = kind.body.attached
     u_rest = ca.vertcat(uav_thrust(uav, t, launch_vector)) if attached else ca.SX(0, 1)
     dyn = affine_dynamics(ode, outputs, x, u_rest, p)
     thrust = motor_thrust(kind.law, motor, t, launch_vector, dyn, brake)
     u = ca.vertcat(thrust, u_rest)
     xdot = dyn.xdot0 + thrust * dyn.xdot_f
-    out = outputs.call({"x": x, "u": u, "p": p})
+    out = dict(zip(outputs.name_out(), outputs(x, u, p), strict=True))  # positional: the state is x or x2
     channels = [("thrust_N", thrust)]
     if attached:
         channels.append(("uav_thrust_N", CART_INPUTS.unpack(u)["T_uav"]))
     channels += [
         ("accel_track_mps2", dyn.a0 + dyn.b * thrust),
-        *_track_channels(dyn.track, xdot, x),
+        *_track_channels(dyn.track, xdot[: STATE.size], x[: STATE.size]),  # the cart's
         *_container_channels(out),
     ]
-    if attached:
+    if kind.body is Body.TWO_BODY:
+        channels += [*_named("hook_", "", out["hook_wrench"], ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
+                     *_two_body_channels(x, xdot, out, u, p)]
+    elif attached:
         uav_position = out["uav_position"]
         uav_velocity = ca.jtimes(uav_position, x, xdot)
         channels += [
             *_named("hook_", "", out["attachment_wrench"], ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
+            ("hook_force_N", ca.norm_2(out["attachment_wrench"][0:3])),
             *_named("uav_accel_", "_mps2", out["uav_accel"], ("x", "y", "z")),
             *_named("uav_", "_f_m", uav_position, ("x", "y", "z")),
             ("uav_height_m", -_output(out, "uav_position")["z"]),
@@ -376,7 +440,7 @@ def _build(
     settings: IntegratorSettings,
     brake: BrakeSpec | None = None,
 ) -> SegmentModel:
-    t, x, launch_vector = ca.SX.sym("t"), STATE.casadi_sym(ca.SX), LAUNCH_VECTOR.casadi_sym(ca.SX)
+    t, x, launch_vector = ca.SX.sym("t"), kind.body.state.casadi_sym(ca.SX), LAUNCH_VECTOR.casadi_sym(ca.SX)
     if kind.body is Body.UAV:
         expr = _uav_expressions(uav, t, x, launch_vector)
     else:
@@ -461,8 +525,8 @@ def segment_model(
     """
     # The commanded acceleration is an entry of launch_vector, not part of the expression.
     shape = ConstantAcceleration() if isinstance(motor, ConstantAcceleration) else motor
-    motor_key = shape if kind is SegmentKind.PAIR_POWERED else None
+    motor_key = shape if kind.law is MotorLaw.PROFILE else None
     uav_key = uav if kind.body is not Body.CART else None
-    release_key = release if kind.body is Body.PAIR else ReleaseMode.END_OF_POWERED
+    release_key = release if kind.body.attached else ReleaseMode.END_OF_POWERED
     brake_key = brake if kind is SegmentKind.CART_BRAKING else None
     return _build(kind, motor_key, uav_key, release_key, settings, brake_key)

@@ -294,7 +294,7 @@ def affine_dynamics(ode: ca.Function, outputs: ca.Function, x: ca.SX, u_rest: ca
     Parameters
     ----------
     ode : casadi.Function
-        ``cart_ode`` or ``cart_alone_ode``.
+        ``cart_ode``, ``cart_alone_ode`` or ``two_body_ode``.
     outputs : casadi.Function
         The matching outputs function.
     x : casadi.SX
@@ -308,7 +308,7 @@ def affine_dynamics(ode: ca.Function, outputs: ca.Function, x: ca.SX, u_rest: ca
     xdot = ode(x, ca.vertcat(force, u_rest), p)
     xdot0 = ca.substitute(xdot, force, 0)
     xdot_f = ca.substitute(ca.jacobian(xdot, force), force, 0)
-    track = outputs.call({"x": x, "u": ca.vertcat(0, u_rest), "p": p})["track"]
+    track = outputs(x, ca.vertcat(0, u_rest), p)[outputs.index_out("track")]  # positional: x of any body
     speed = OUTPUTS["track"].unpack(track)["xdot_m"]
     return AffineDynamics(xdot0, xdot_f, track, ca.jtimes(speed, x, xdot0), ca.jtimes(speed, x, xdot_f))
 
