@@ -60,8 +60,9 @@ SOURCES: tuple[str, ...] = (
     "derivation/codegen_c.py", "derivation/export.py", "derivation/frames.py", "derivation/kinematics.py",
     "derivation/levitation.py", "derivation/loads.py", "derivation/model.py", "derivation/newton_euler.py",
     "derivation/symbols.py", "derivation/templates/CMakeLists.txt.in", "derivation/templates/Makefile.in",
-    "derivation/templates/main.c.in", "derivation/to_casadi.py", "derivation/two_body.py", "catapult/contract/__init__.py",
-    "catapult/contract/layout.py", "catapult/contract/model.py", "catapult/contract/schema.py",
+    "derivation/templates/main.c.in", "derivation/to_casadi.py", "derivation/two_body.py",
+    "catapult/contract/__init__.py", "catapult/contract/layout.py", "catapult/contract/model.py",
+    "catapult/contract/schema.py",
 )
 X_NAMES = list(contract_model.STATE.names)
 _NU = contract_model.STATE.span("U", "R")
