@@ -40,8 +40,13 @@ from derivation.symbols import ANGLES, MASS, NU, NU_DOT, POSITION, WRENCH
 __all__ = [
     "MechanicsResult",
     "central_inertia",
+    "TWO_BODY_GEOMETRY",
+    "TWO_BODY_HOOK",
+    "TWO_BODY_WRENCH_CART",
+    "TWO_BODY_WRENCH_UAV",
     "mechanics_equations",
     "mechanics_nu_dot_numeric",
+    "two_body_nu_dot_numeric",
 ]
 
 
@@ -229,4 +234,128 @@ def mechanics_nu_dot_numeric(
             raise ValueError(f"{name} must have shape ({size},), got {array.shape}")
         arrays.append(array)
     mass_matrix, forcing = _numeric_system()(*arrays)
+    return np.linalg.solve(np.asarray(mass_matrix, dtype=float), np.asarray(forcing, dtype=float).ravel())
+
+
+# ------------------------------------------------------------------------------------ two bodies on a hook
+#: Symbols of the two-body cross-derivation: each body's applied wrench in its own axes about its centre of
+#: mass (``_cart``, ``_uav``), the hook's geometry and its translational stiffness and damping.
+TWO_BODY_WRENCH_CART = sp.Matrix(sp.symbols("X_cart Y_cart Z_cart L_cart M_cart N_cart", real=True))
+TWO_BODY_WRENCH_UAV = sp.Matrix(sp.symbols("X_uav Y_uav Z_uav L_uav M_uav N_uav", real=True))
+TWO_BODY_GEOMETRY = sp.Matrix(sp.symbols("hook_x hook_y hook_z cg_x cg_y cg_z mount_pitch", real=True))
+TWO_BODY_HOOK = sp.Matrix([sp.Symbol("k_t", real=True)])
+
+
+@lru_cache(maxsize=1)
+def _two_bodies() -> tuple[me.KanesMethod, list[sp.Expr], list[sp.Expr]]:
+    """Kane's method for the cart and the UAV as two free bodies joined by a translational spring.
+
+    Frames: ``N`` (f on a level base), ``S`` (the cart) and ``C`` (the UAV), each oriented in ``N`` by its own
+    body-fixed 'ZYX' sequence; the generalized speeds are each body's ``nu`` (the contract's, so Kane's
+    accelerations compare with ``two_body_ode``'s). The cradle point is fixed in ``S`` at the hook
+    (``hook_*`` from the cart's centre of mass); the UAV's hook point is fixed in ``C``, at the hook seen from the
+    UAV's centre of mass (``hook - cg``, turned into ``C`` by the mount pitch). The hook's force on the UAV is
+    ``-k_t d`` at its hook point, with ``d`` the hook point's position from the cradle point, and the opposite
+    force acts at the cradle point on the cart (Newton's third law, written as two point loads); mechanics forms
+    the partial velocities, and so the moments about each centre of mass, itself.
+
+    Only the isotropic translational spring is modelled here: as a pair of point forces along ``d`` it is exactly
+    the potential ``1/2 k_t |d|^2`` of :mod:`derivation.two_body`. A damper written as such a pair,
+    ``-c d'``, is not along ``d`` and so would put a net moment ``d x F`` on the pair; the Rayleigh damping of
+    the derivation conserves angular momentum instead (its action and reaction are checked separately).
+    """
+    t = me.dynamicsymbols._t
+    q = me.dynamicsymbols("q1:13")
+    u = me.dynamicsymbols("u1:13")
+    frame_n = me.ReferenceFrame("N")
+    origin = me.Point("N_o")
+    origin.set_vel(frame_n, 0)
+    hx, hy, hz, gx, gy, gz, mount = TWO_BODY_GEOMETRY
+    (k_t,) = TWO_BODY_HOOK
+    bodies, loads, kd_eqs, centres, frames = [], [], [], [], []
+    for b, (name, wrench) in enumerate((("S", TWO_BODY_WRENCH_CART), ("C", TWO_BODY_WRENCH_UAV))):
+        qb, ub = q[6 * b:6 * b + 6], u[6 * b:6 * b + 6]
+        frame = me.ReferenceFrame(name)
+        frame.orient_body_fixed(frame_n, (qb[5], qb[4], qb[3]), "ZYX")
+        omega_of_qdot = frame.ang_vel_in(frame_n)
+        frame.set_ang_vel(frame_n, ub[3] * frame.x + ub[4] * frame.y + ub[5] * frame.z)
+        centre = origin.locatenew(f"G_{name}", qb[0] * frame_n.x + qb[1] * frame_n.y + qb[2] * frame_n.z)
+        centre.set_vel(frame_n, ub[0] * frame.x + ub[1] * frame.y + ub[2] * frame.z)
+        mass = sp.Symbol(f"m_{name}", positive=True)
+        ixx, iyy, izz, ixy, iyz, izx = sp.symbols(f"I_{name}_xx I_{name}_yy I_{name}_zz I_{name}_xy I_{name}_yz "
+                                                  f"I_{name}_zx", real=True)
+        body = me.RigidBody(f"body_{name}", centre, frame, mass,
+                            (me.inertia(frame, ixx, iyy, izz, ixy, iyz, izx), centre))
+        bodies.append(body)
+        loads += [(centre, wrench[0] * frame.x + wrench[1] * frame.y + wrench[2] * frame.z),
+                  (frame, wrench[3] * frame.x + wrench[4] * frame.y + wrench[5] * frame.z)]
+        qd = [qi.diff(t) for qi in qb]
+        vel_in_n = centre.vel(frame_n).to_matrix(frame_n)
+        rate_matrix, rate_rhs = sp.linear_eq_to_matrix(
+            [omega_of_qdot.dot(e) - ub[3 + i] for i, e in enumerate((frame.x, frame.y, frame.z))], qd[3:])
+        rates = rate_matrix.LUsolve(rate_rhs)
+        kd_eqs += [qd[i] - vel_in_n[i] for i in range(3)] + [qd[3 + i] - rates[i] for i in range(3)]
+        centres.append(centre)
+        frames.append(frame)
+    (cart_cg, uav_cg), (frame_s, frame_c) = centres, frames
+    cradle_frame = frame_s.orientnew("Cr", "Axis", (mount, frame_s.y))
+    cradle = cart_cg.locatenew("cradle", hx * frame_s.x + hy * frame_s.y + hz * frame_s.z)
+    cradle.v2pt_theory(cart_cg, frame_n, frame_s)
+    # The UAV's hook point from its centre of mass: hook - cg, given in the cart's axes, in the cradle's axes;
+    # fixed in C with those components (C is the cradle frame at zero deflection).
+    lever = (frame_s.x * (hx - gx) + frame_s.y * (hy - gy) + frame_s.z * (hz - gz)).to_matrix(cradle_frame)
+    hook_point = uav_cg.locatenew("hook", lever[0] * frame_c.x + lever[1] * frame_c.y + lever[2] * frame_c.z)
+    hook_point.v2pt_theory(uav_cg, frame_n, frame_c)
+    force = -k_t * hook_point.pos_from(cradle)
+    loads += [(hook_point, force), (cradle, -force)]
+    kane = me.KanesMethod(frame_n, q_ind=q, u_ind=u, kd_eqs=kd_eqs)
+    kane.kanes_equations(bodies, loads)
+    return kane, q, u
+
+
+@lru_cache(maxsize=1)
+def _two_body_numeric() -> tuple[Callable[..., tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]],
+                                 list[sp.Symbol]]:
+    """Lambdify ``(q, u, constants) -> (M_k, f_k)`` of :func:`_two_bodies` once; the constants' symbols."""
+    kane, q, u = _two_bodies()
+    qs, us = sp.symbols("q1:13", real=True), sp.symbols("u1:13", real=True)
+    names = {**dict(zip(q, qs, strict=True)), **dict(zip(u, us, strict=True))}
+    mass_matrix, forcing = (kane.mass_matrix.xreplace(names), kane.forcing.xreplace(names))
+    constants = sorted((mass_matrix.free_symbols | forcing.free_symbols) - set(qs) - set(us), key=str)
+    fun = sp.lambdify((list(qs), list(us), constants), (mass_matrix, forcing), modules="numpy", cse=True)
+    return fun, constants
+
+
+def two_body_nu_dot_numeric(x2: npt.ArrayLike, constants: dict[str, float]) -> npt.NDArray[np.float64]:
+    """Accelerations of the cart and the UAV on the hook from Kane's equations, evaluated numerically.
+
+    Parameters
+    ----------
+    x2 : array_like, shape (24,)
+        The two-body state (the contract's ``TWO_BODY_STATE``: each body's position in f, angles, ``nu``).
+    constants : dict of str to float
+        Every constant by its symbol's name: ``m_S``, ``I_S_xx``, ... (inertia dyadic components about each
+        centre of mass, products with sympy's sign), ``X_cart``, ..., ``N_uav`` (the applied wrenches),
+        ``hook_x``, ..., ``mount_pitch`` (:data:`TWO_BODY_GEOMETRY`), ``k_t``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (12,)
+        ``nu_dot`` of the cart, then of the UAV.
+
+    Raises
+    ------
+    ValueError
+        A missing constant or a state of the wrong shape.
+    """
+    x2 = np.asarray(x2, dtype=float)
+    if x2.shape != (24,):
+        raise ValueError(f"x2 must have shape (24,), got {x2.shape}")
+    fun, symbols = _two_body_numeric()
+    missing = sorted(str(s) for s in symbols if str(s) not in constants)
+    if missing:
+        raise ValueError(f"constants missing: {missing}")
+    q = np.concatenate([x2[0:6], x2[12:18]])
+    u = np.concatenate([x2[6:12], x2[18:24]])
+    mass_matrix, forcing = fun(q, u, [constants[str(s)] for s in symbols])
     return np.linalg.solve(np.asarray(mass_matrix, dtype=float), np.asarray(forcing, dtype=float).ravel())

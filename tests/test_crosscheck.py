@@ -318,3 +318,53 @@ def test_numeric_free_body_at_rest_accelerates_with_f_over_m() -> None:
     nu_dot = mechanics_nu_dot_numeric(props, np.zeros(6), np.concatenate([force, torque_about_pole]))
     # Tolerance: rounding of a well-conditioned 6x6 solve, entries O(1): 1e-12 absolute.
     np.testing.assert_allclose(nu_dot, np.concatenate([force / props[0], np.zeros(3)]), rtol=0, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_two_body_ode_matches_kane_for_two_bodies_on_a_spring() -> None:
+    """``two_body_ode`` against Kane's equations of two free bodies joined by point forces at the hook
+    (:func:`derivation.crosscheck.two_body_nu_dot_numeric`): with the hook's damping and rotational stiffness
+    set to zero the two are the same mechanics (the isotropic spring's potential), so they agree to 1e-9 at
+    deflected, moving, rotating states with an off-centre hook and a pitched mounting."""
+    from catapult.contract.schema import P
+    from catapult.model import parameters
+    from catapult.model.attachment import rigid_two_body_state
+    from catapult.model.equilibrium import rest_equilibrium
+    from catapult.runtime.functions import load
+    from derivation.crosscheck import two_body_nu_dot_numeric
+
+    config = parameters.CatapultConfig()
+    p = parameters.model_vector(config)
+    changes = {"uav.hook_damping_Nspm": 0.0, "uav.hook_rotational_stiffness_Nmprad": 0.0,
+               "uav.hook_rotational_damping_Nmsprad": 0.0, "uav.hook_x_m": 0.08, "uav.hook_y_m": 0.02,
+               "uav.cg_x_m": 0.03, "uav.cg_y_m": -0.01, "uav.mount_pitch_rad": 0.07}
+    for name, value in changes.items():
+        p[P.index(name)] = value
+    hook = [p[P.index(f"uav.hook_{a}_m")] for a in "xyz"]
+    cg = [p[P.index(f"uav.cg_{a}_m")] for a in "xyz"]
+    c, b = config.cart, config.uav
+    constants = {
+        "m_S": c.mass_kg, "I_S_xx": c.inertia_xx_kgm2, "I_S_yy": c.inertia_yy_kgm2, "I_S_zz": c.inertia_zz_kgm2,
+        # sympy's inertia() takes the tensor's components: the products of (6.4) with a minus sign.
+        "I_S_xy": -c.inertia_xy_kgm2, "I_S_yz": -c.inertia_yz_kgm2, "I_S_zx": -c.inertia_xz_kgm2,
+        "m_C": b.mass_kg, "I_C_xx": b.inertia_xx_kgm2, "I_C_yy": b.inertia_yy_kgm2, "I_C_zz": b.inertia_zz_kgm2,
+        "I_C_xy": 0.0, "I_C_yz": 0.0, "I_C_zx": -b.inertia_xz_kgm2,
+        "hook_x": hook[0], "hook_y": hook[1], "hook_z": hook[2], "cg_x": cg[0], "cg_y": cg[1], "cg_z": cg[2],
+        "mount_pitch": p[P.index("uav.mount_pitch_rad")], "k_t": p[P.index("uav.hook_stiffness_Npm")],
+    }
+    ode, outputs = load("two_body_ode"), load("two_body_outputs")
+    names = [outputs.name_out(i) for i in range(outputs.n_out())]
+    rng = np.random.default_rng(RNG_SEED)
+    x = rest_equilibrium(config).state.copy()
+    u = np.array([88.0, 8.0])
+    for _ in range(4):
+        x[6:12] = rng.normal(scale=[10.0, 0.3, 0.3, 0.5, 0.5, 0.5])
+        x2 = rigid_two_body_state(x, p) + rng.normal(scale=1e-3, size=24) * np.r_[np.ones(6), 1e3 * np.ones(6),
+                                                                                   np.ones(6), 1e3 * np.ones(6)]
+        out = dict(zip(names, (np.asarray(v, dtype=float).ravel() for v in outputs(x2, u, p)), strict=True))
+        for body, wrench in (("cart", out["cart_applied"]), ("uav", out["uav_applied"])):
+            constants.update(zip([f"{n}_{body}" for n in ("X", "Y", "Z", "L", "M", "N")], wrench, strict=True))
+        xdot = np.asarray(ode(x2, u, p), dtype=float).ravel()
+        expected = two_body_nu_dot_numeric(x2, constants)
+        got = np.concatenate([xdot[6:12], xdot[18:24]])
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
