@@ -38,12 +38,12 @@ import sympy.physics.mechanics as me
 from derivation.symbols import ANGLES, MASS, NU, NU_DOT, POSITION, WRENCH
 
 __all__ = [
-    "MechanicsResult",
-    "central_inertia",
     "TWO_BODY_GEOMETRY",
     "TWO_BODY_HOOK",
     "TWO_BODY_WRENCH_CART",
     "TWO_BODY_WRENCH_UAV",
+    "MechanicsResult",
+    "central_inertia",
     "mechanics_equations",
     "mechanics_nu_dot_numeric",
     "two_body_nu_dot_numeric",

@@ -102,8 +102,8 @@ def test_the_hook_wrenches_are_action_and_reaction() -> None:
     assert p[P.index("track.base_inclination_rad")] == p[P.index("track.base_bank_rad")] == 0.0
     x = rest_equilibrium(config).state
     for _ in range(5):
-        x2 = rigid_two_body_state(x, p)
-        x2 = x2 + rng.normal(scale=1e-3, size=x2.size) * np.r_[np.ones(6), 1e3 * np.ones(6), np.ones(6), 1e3 * np.ones(6)]
+        scale = np.r_[np.ones(6), 1e3 * np.ones(6), np.ones(6), 1e3 * np.ones(6)]
+        x2 = rigid_two_body_state(x, p) + rng.normal(scale=1e-3, size=24) * scale
         out = _outputs("two_body_outputs", x2, np.array([50.0, 5.0]), p)
         r_cart, r_uav = _r_f_body(x2[:_N]), _r_f_body(x2[_N:])
         f_cart, f_uav = r_cart @ out["hook_on_cart"][0:3], r_uav @ out["hook_on_uav"][0:3]

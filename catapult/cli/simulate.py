@@ -3,7 +3,7 @@
 ::
 
     catapult simulate [--config FILE] [--profile constant|FILE] [--integrator cvodes|idas|rk|collocation]
-                      [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
+                      [--model rigid|two-body] [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 the UAV was released and flies, and the cart stopped on the
 track; 1 the physics or the solver says no (rail contact, overrun, no release, the UAV down, integrator
@@ -33,7 +33,7 @@ from catapult.errors import ExitCode
 from catapult.model.parameters import CatapultConfig, load_config
 from catapult.simulate.events import EventKind
 from catapult.simulate.launch import simulate_launch
-from catapult.simulate.options import IntegratorKind
+from catapult.simulate.options import AttachmentModel, IntegratorKind
 from catapult.simulate.plots import save_figures
 from catapult.simulate.result import LaunchOutcome, LaunchResult
 
@@ -60,6 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_profile_option(parser)
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: %(default)s)")
+    parser.add_argument("--model", choices=[m.value for m in AttachmentModel], default=AttachmentModel.RIGID.value,
+                        help="the attached phase: cart and UAV as one rigid body, or two bodies on the compliant "
+                             "hook (default: %(default)s)")
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
@@ -131,8 +134,8 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         config = CatapultConfig() if args.config is None else load_config(args.config)
-        progress(f"simulating the launch ({args.integrator}, profile {args.profile})")
-        result = simulate_launch(config, args.profile, integrator=args.integrator)
+        progress(f"simulating the launch ({args.integrator}, {args.model} model, profile {args.profile})")
+        result = simulate_launch(config, args.profile, integrator=args.integrator, model=args.model)
         progress(f"simulated: {result.summary['outcome']}; writing" if out is not None
                  else f"simulated: {result.summary['outcome']}")
         written: list[Path] = []

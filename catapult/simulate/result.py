@@ -208,9 +208,13 @@ class TimeSeries:
         return np.concatenate([r.monitored(name) for r in self.runs])
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """A state (``"theta_rad"``, ...) or a channel (``"gap_rear_left_m"``, ...) by name."""
+        """A state (``"theta_rad"``, ...) or a channel (``"gap_rear_left_m"``, ...) by name; in the two-body
+        attached series a plain state name is the cart's (``"theta_rad"`` is ``"cart_theta_rad"``), as the cart's
+        is the pair's state in the rigid model."""
         if name in self.state_names:
             return self.x[:, self.state_names.index(name)]
+        if f"cart_{name}" in self.state_names:
+            return self.x[:, self.state_names.index(f"cart_{name}")]
         if name in self.channel_names:
             return self.channels[name]
         raise KeyError(f"{name!r} is neither a state ({', '.join(self.state_names)}) nor a channel of the "
