@@ -61,7 +61,7 @@ def test_the_hook_load_settles_to_the_one_body_models(two_body: LaunchResult) ->
         departure = np.abs(a[f"hook_{axis}"][late] - rigid).max()
         assert departure <= ratio / (1 - ratio) * swing + 1e-4 * 31.0, (axis, departure, swing)
     # Early on the hook rings: it departs from the quasi-static load by several newtons.
-    assert two_body.summary["hook_force_oscillation_N"] > 1.0
+    assert two_body.summary["hook_force_overshoot_N"] > 1.0
 
 
 @pytest.mark.slow
@@ -103,7 +103,7 @@ def test_rigid_summary_has_the_hook_peak_and_no_two_body_figures(rigid: LaunchRe
     assert tuple(summary) == SUMMARY_KEYS
     hook = rigid.attached.attachment_wrench[:, 0:3]
     assert summary["hook_peak_force_N"] == pytest.approx(float(np.linalg.norm(hook, axis=1).max()), rel=1e-12)
-    assert summary["hook_force_oscillation_N"] is None and summary["uav_max_deflection_m"] is None
+    assert summary["hook_force_overshoot_N"] is None and summary["uav_max_deflection_m"] is None
 
 
 def test_an_unknown_model_is_refused_naming_the_field() -> None:

@@ -106,17 +106,18 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "integrator",
     "model",
     "hook_peak_force_N",
-    "hook_force_oscillation_N",
+    "hook_force_overshoot_N",
     "uav_max_deflection_m",
     "uav_max_rotation_rad",
     "hook_force_at_release_N",
     "hook_energy_at_release_J",
     "uav_relative_speed_at_release_mps",
 )
-#: The summary keys of the two-body model only (None for the rigid one): the hook's departure from the one-body
-#: model's load, the UAV's motion relative to the cradle, the release transient.
+#: The summary keys of the two-body model only (None for the rigid one): the hook force's largest excess over the
+#: one-body model's at the same state and inputs (its overshoot when it rings), the UAV's motion relative to the
+#: cradle; with the release transient's keys (:meth:`LaunchResult._two_body_summary`).
 _TWO_BODY_KEYS: dict[str, str] = {
-    "hook_force_oscillation_N": "hook_force_departure_N",
+    "hook_force_overshoot_N": "hook_force_excess_N",
     "uav_max_deflection_m": "hook_deflection_m",
     "uav_max_rotation_rad": "hook_rotation_rad",
 }
@@ -412,7 +413,15 @@ class LaunchResult:
           cart's deck after the release (:mod:`catapult.simulate.separation`);
         - ``outcome``: ``stopped``, ``rail_contact``, ``overrun``, ``left_track`` or ``time_limit``;
           ``uav_outcome``: ``flying``, ``cart_contact`` (the UAV touched the cart after the release),
-          ``ground_contact`` or ``pitch_limit``.
+          ``ground_contact`` or ``pitch_limit``;
+        - ``model``: ``rigid`` or ``two-body``; ``hook_peak_force_N``: the largest force [N] the hook carries
+          while attached (segments of non-zero duration), either model;
+        - two-body model only (None for the rigid one): ``hook_force_overshoot_N``, the largest excess of the
+          hook's force over the one-body model's at the same state and inputs (the ringing of the hook's mode);
+          ``uav_max_deflection_m`` and ``uav_max_rotation_rad``, the UAV's largest displacement and rotation on
+          its cradle; the release transient: ``hook_force_at_release_N`` (the load the opening hook drops),
+          ``hook_energy_at_release_J`` (its elastic energy, given back to the two bodies) and
+          ``uav_relative_speed_at_release_mps`` (the hook point's speed relative to the cradle).
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -477,7 +486,7 @@ class LaunchResult:
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
 
     def _two_body_summary(self, lasting: list[SegmentRun]) -> dict[str, float | None]:
-        """The two-body keys: the largest departures over the attached phase and the state at the release."""
+        """The two-body keys: the largest values over the attached phase and the hook's state at the release."""
         keys = (*_TWO_BODY_KEYS, "hook_force_at_release_N", "hook_energy_at_release_J",
                 "uav_relative_speed_at_release_mps")
         if self.model is not AttachmentModel.TWO_BODY:

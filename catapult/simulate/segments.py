@@ -69,7 +69,7 @@ _MONITORED: dict[str, tuple[str, ...]] = {"PAIR": _GAPS, "TWO_BODY": _GAPS, "CAR
 #: thrust and the accelerations need the whole model, a large part of a launch's cost if evaluated at every step.
 _DERIVED: dict[str, tuple[str, ...]] = {
     "PAIR": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2", "hook_force_N"),
-    "TWO_BODY": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2", "hook_force_N", "hook_force_departure_N",
+    "TWO_BODY": ("thrust_N", "accel_track_mps2", "uav_accel_x_mps2", "hook_force_N", "hook_force_excess_N",
                  "hook_deflection_m", "hook_rotation_rad", "hook_energy_J", "hook_relative_speed_mps"),
     "CART": (), "UAV": ()}
 #: The UAV's part of the two-body state, and its velocities and angular velocities.
@@ -332,7 +332,8 @@ def _hook_output(body: Body) -> str:
 
 def _two_body_channels(x: ca.SX, xdot: ca.SX, out: dict[str, ca.SX], u: ca.SX, p: ca.SX) -> list[tuple[str, ca.SX]]:
     """The UAV on its hook: its own motion, the hook's deflection and energy, and the one-body model's hook
-    wrench at the cart's state and inputs (the quasi-static load the two-body hook oscillates about)."""
+    wrench at the cart's state and inputs (the quasi-static load the two-body hook oscillates about) with the
+    hook force's excess over it."""
     uav, uav_rate = x[_UAV_STATE], xdot[_UAV_STATE]
     v, omega = uav[_NU][0:3], uav[_NU][3:6]
     accel = uav_rate[_NU][0:3] + ca.cross(omega, v)  # its centre of mass, axes c
@@ -356,7 +357,8 @@ def _two_body_channels(x: ca.SX, xdot: ca.SX, out: dict[str, ca.SX], u: ca.SX, p
         ("hook_force_N", ca.norm_2(out["hook_wrench"][0:3])),
         *_named("hook_rigid_", "", rigid, ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
         ("hook_rigid_force_N", ca.norm_2(rigid[0:3])),
-        ("hook_force_departure_N", ca.norm_2(out["hook_wrench"][0:3] - rigid[0:3])),
+        # Signed: how much more force the hook carries than the one-body model's at the same state and inputs.
+        ("hook_force_excess_N", ca.norm_2(out["hook_wrench"][0:3]) - ca.norm_2(rigid[0:3])),
     ]
 
 
