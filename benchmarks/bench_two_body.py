@@ -11,8 +11,8 @@ reported separately). Variants: the rigid model (``cart_ode``, CVODES Adams, the
 (``two_body_ode``: the hook's modes near 50 Hz, 10 % damped) with the default CVODES Adams, with CVODES BDF
 (``SimulationOptions(stiff=True)``), and with IDAS. Every figure is also given as a ratio against the rigid
 launch of the same run, and the release speeds and the hook's peak force of each variant are printed (the
-two-body variants must agree with each other to 1e-6, the peaks, sampled on the 1 ms output grid, to 1e-5). A script, not a test: it prints tables and exits 0 (1
-when the two-body variants disagree).
+two-body variants must agree with each other to 1e-6, the peaks, sampled on the 1 ms output grid, to 1e-5).
+A script, not a test: it prints tables and exits 0 (1 when the two-body variants disagree).
 """
 
 from __future__ import annotations
