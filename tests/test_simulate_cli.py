@@ -258,7 +258,8 @@ def test_a_uav_that_comes_down_is_reported_with_when_and_where(tmp_path: Path, c
 #: The documented type of each ``simulate --json`` key (the summary's docstring and README): a number where a
 #: quantity exists in the run (``None`` where it does not, e.g. no release), names as strings, flags as bools.
 SUMMARY_TYPES = {"min_gap_container": str, "contact": (dict, type(None)), "overrun": bool, "released": bool,
-                 "outcome": str, "uav_outcome": (str, type(None)), "thrust_saturated": bool, "integrator": str}
+                 "outcome": str, "uav_outcome": (str, type(None)), "thrust_saturated": bool, "integrator": str,
+                 "model": str}
 OUTCOMES = {"stopped", "rail_contact", "overrun", "left_track", "time_limit"}
 
 

@@ -94,7 +94,7 @@ def test_derived_channels_match_the_channel_table_and_unknown_names_are_named() 
     for name in run.model.derived_names:
         column = table[:, run.model.channel_names.index(name)]
         np.testing.assert_allclose(run.monitored(name), column, rtol=1e-13, atol=1e-12, err_msg=name)
-    assert set(run.model.derived_names) == {"thrust_N", "accel_track_mps2", "uav_accel_x_mps2"}
+    assert set(run.model.derived_names) == {"thrust_N", "accel_track_mps2", "uav_accel_x_mps2", "hook_force_N"}
     with pytest.raises(KeyError, match="'hook_X_N' is not recorded by the PAIR_POWERED segment"):
         run.monitored("hook_X_N")
 

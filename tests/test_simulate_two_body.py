@@ -85,7 +85,7 @@ def test_the_uav_flies_on_from_its_own_state_at_the_hook_opening(two_body: Launc
     np.testing.assert_array_equal(two_body.uav.x[0], two_body.attached.x[-1, _N:])
     np.testing.assert_array_equal(two_body.cart.x[0], two_body.attached.x[-1, :_N])
     summary = two_body.summary
-    for key in ("hook_force_at_release_N", "hook_energy_at_release_J", "uav_relative_speed_at_release_mps",
+    for key in ("hook_force_at_release_N", "hook_energy_at_release_J", "hook_speed_at_release_mps",
                 "uav_max_deflection_m", "uav_max_rotation_rad"):
         assert isinstance(summary[key], float) and summary[key] >= 0.0, key
     # The hook's energy at release is 1/2 k |d|^2 + 1/2 k_r |theta|^2 of the deflection there (the summary

@@ -404,13 +404,14 @@ def test_outputs_constant_to_round_off_get_no_sensitivities_nor_figures(tmp_path
 
 def test_every_margin_of_the_summary_is_a_study_output_and_can_be_required(tmp_path):
     # Reference: simulate_launch of the same sampled configuration, run directly; the summary's keys
-    # (SUMMARY_KEYS) but the contact record, overrun (both in outcome) and the integrator's name are columns.
+    # (SUMMARY_KEYS) but the contact record, overrun (both in outcome), the integrator's name, and the model with
+    # the two-body model's own keys (None for the rigid model a study runs) are columns.
     from catapult.model.parameters import with_values
     from catapult.simulate import simulate_launch
-    from catapult.simulate.result import SUMMARY_KEYS
+    from catapult.simulate.result import SUMMARY_KEYS, TWO_BODY_KEYS
     from catapult.studies.statistics import NUMERIC_OUTPUTS
 
-    assert set(SUMMARY_KEYS) - {"contact", "overrun", "integrator"} <= set(OUTPUT_COLUMNS)
+    assert set(SUMMARY_KEYS) - {"contact", "overrun", "integrator", "model", *TWO_BODY_KEYS} <= set(OUTPUT_COLUMNS)
     study = load_study({"uncertainty": {"cart.mass_kg": {"distribution": "uniform", "relative_half_width": 0.05}},
                         "requirements": {"min_clearance_m": 1.0, "max_uav_peak_accel_g": 100.0}})
     result = run_study(study, 2, 4, tmp_path, workers=1, progress=None, figures=False)

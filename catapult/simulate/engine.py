@@ -41,8 +41,14 @@ STATE_NAMES: tuple[str, ...] = STATE.columns
 
 
 def state_names(size: int) -> tuple[str, ...]:
-    """The column names of a state of ``size`` entries: :data:`STATE_NAMES`, or those of the two-body state
-    (:data:`catapult.contract.model.TWO_BODY_STATE`, ``"cart_x_f_m"``, ..., ``"uav_R_radps"``)."""
+    """The column names of a state of ``size`` entries.
+
+    Parameters
+    ----------
+    size : int
+        12 for one body (:data:`STATE_NAMES`), 24 for the two-body state
+        (:data:`catapult.contract.model.TWO_BODY_STATE`: ``"cart_x_f_m"``, ..., ``"uav_R_radps"``).
+    """
     return TWO_BODY_STATE.columns if size == TWO_BODY_STATE.size else STATE_NAMES
 
 

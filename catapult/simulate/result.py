@@ -33,7 +33,8 @@ from catapult.simulate.options import AttachmentModel, SimulationOptions
 from catapult.simulate.separation import Separation, separation
 from catapult.simulate.thrust import MotorLaw
 
-__all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries", "UavOutcome"]
+__all__ = ["SUMMARY_KEYS", "TWO_BODY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries",
+           "UavOutcome"]
 
 
 class LaunchOutcome(StrEnum):
@@ -111,7 +112,7 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "uav_max_rotation_rad",
     "hook_force_at_release_N",
     "hook_energy_at_release_J",
-    "uav_relative_speed_at_release_mps",
+    "hook_speed_at_release_mps",
 )
 #: The summary keys of the two-body model only (None for the rigid one): the hook force's largest excess over the
 #: one-body model's at the same state and inputs (its overshoot when it rings), the UAV's motion relative to the
@@ -121,6 +122,9 @@ _TWO_BODY_KEYS: dict[str, str] = {
     "uav_max_deflection_m": "hook_deflection_m",
     "uav_max_rotation_rad": "hook_rotation_rad",
 }
+#: Every summary key of the two-body model only (None for the rigid model).
+TWO_BODY_KEYS: tuple[str, ...] = (*_TWO_BODY_KEYS, "hook_force_at_release_N", "hook_energy_at_release_J",
+                                  "hook_speed_at_release_mps")
 
 _GAP_COLUMNS = tuple(f"gap_{name.replace('-', '_')}_m" for name in CONTAINER_NAMES)
 _HOOK_COLUMNS = ("hook_X_N", "hook_Y_N", "hook_Z_N", "hook_L_Nm", "hook_M_Nm", "hook_N_Nm")
@@ -421,7 +425,7 @@ class LaunchResult:
           ``uav_max_deflection_m`` and ``uav_max_rotation_rad``, the UAV's largest displacement and rotation on
           its cradle; the release transient: ``hook_force_at_release_N`` (the load the opening hook drops),
           ``hook_energy_at_release_J`` (its elastic energy, given back to the two bodies) and
-          ``uav_relative_speed_at_release_mps`` (the hook point's speed relative to the cradle).
+          ``hook_speed_at_release_mps`` (the hook point's speed relative to the cradle).
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -487,17 +491,15 @@ class LaunchResult:
 
     def _two_body_summary(self, lasting: list[SegmentRun]) -> dict[str, float | None]:
         """The two-body keys: the largest values over the attached phase and the hook's state at the release."""
-        keys = (*_TWO_BODY_KEYS, "hook_force_at_release_N", "hook_energy_at_release_J",
-                "uav_relative_speed_at_release_mps")
         if self.model is not AttachmentModel.TWO_BODY:
-            return dict.fromkeys(keys)
+            return dict.fromkeys(TWO_BODY_KEYS)
         out: dict[str, float | None] = {
             key: float(np.max(np.concatenate([r.monitored(channel) for r in lasting])))
             for key, channel in _TWO_BODY_KEYS.items()}
         last = self.attached.runs[-1]
         released = self.release is not None
         for key, channel in (("hook_force_at_release_N", "hook_force_N"), ("hook_energy_at_release_J", "hook_energy_J"),
-                             ("uav_relative_speed_at_release_mps", "hook_relative_speed_mps")):
+                             ("hook_speed_at_release_mps", "hook_relative_speed_mps")):
             out[key] = float(last.monitored(channel)[-1]) if released else None
         return out
 

@@ -74,7 +74,8 @@ _DERIVED: dict[str, tuple[str, ...]] = {
     "CART": (), "UAV": ()}
 #: The UAV's part of the two-body state, and its velocities and angular velocities.
 _UAV_STATE = slice(STATE.size, TWO_BODY_STATE.size)
-_NU = STATE.span("U", "R")
+_VELOCITY, _OMEGA = STATE.span("U", "W"), STATE.span("P", "R")
+_AXES = ("x", "y", "z")
 
 
 class Body(Enum):
@@ -324,6 +325,11 @@ def _cart_events(kind: SegmentKind, release: ReleaseMode, out: dict[str, ca.SX],
     return events
 
 
+def _force(wrench: dict[str, ca.SX]) -> ca.SX:
+    """The force ``[X, Y, Z]`` of a wrench unpacked by name (:data:`catapult.contract.model.WRENCH`)."""
+    return ca.vertcat(*(wrench[n] for n in ("X", "Y", "Z")))
+
+
 def _hook_output(body: Body) -> str:
     """The output of the hook's wrench on the UAV (axes c about the hook): computed from the UAV's equations
     in the one-body model, the hook's own load in the two-body model."""
@@ -335,11 +341,15 @@ def _two_body_channels(x: ca.SX, xdot: ca.SX, out: dict[str, ca.SX], u: ca.SX, p
     wrench at the cart's state and inputs (the quasi-static load the two-body hook oscillates about) with the
     hook force's excess over it."""
     uav, uav_rate = x[_UAV_STATE], xdot[_UAV_STATE]
-    v, omega = uav[_NU][0:3], uav[_NU][3:6]
-    accel = uav_rate[_NU][0:3] + ca.cross(omega, v)  # its centre of mass, axes c
+    v, omega = uav[_VELOCITY], uav[_OMEGA]
+    accel = uav_rate[_VELOCITY] + ca.cross(omega, v)  # its centre of mass, axes c
     rigid = load("cart_outputs", compiled=False).call({"x": x[: STATE.size], "u": u, "p": p})["attachment_wrench"]
-    deflection, rate = out["hook_deflection"], out["hook_deflection_rate"]
+    deflection = _output(out, "hook_deflection")
+    d = ca.vertcat(*(deflection[f"d_{a}"] for a in _AXES))
+    theta = ca.vertcat(*(deflection[f"theta_{a}"] for a in _AXES))
+    rate = _output(out, "hook_deflection_rate")
     power = _output(out, "hook_power")
+    force, rigid_force = _force(_output(out, "hook_wrench")), _force(OUTPUTS["attachment_wrench"].unpack(rigid))
     return [
         *_named("uav_accel_", "_mps2", accel, ("x", "y", "z")),
         *_named("uav_", "_f_m", uav[_POSITION], ("x", "y", "z")),
@@ -347,18 +357,18 @@ def _two_body_channels(x: ca.SX, xdot: ca.SX, out: dict[str, ca.SX], u: ca.SX, p
         *_named("uav_v", "_f_mps", uav_rate[_POSITION], ("x", "y", "z")),
         ("uav_climb_rate_mps", -uav_rate[_Z]),
         ("uav_speed_mps", ca.norm_2(uav_rate[_POSITION])),
-        *_named("hook_d", "_m", deflection, ("x", "y", "z")),
-        *_named("hook_theta", "_rad", deflection[3:6], ("x", "y", "z")),
-        ("hook_deflection_m", ca.norm_2(deflection[0:3])),
-        ("hook_rotation_rad", ca.norm_2(deflection[3:6])),
-        ("hook_relative_speed_mps", ca.norm_2(rate[0:3])),
+        *_named("hook_d", "_m", d, _AXES),
+        *_named("hook_theta", "_rad", theta, _AXES),
+        ("hook_deflection_m", ca.norm_2(d)),
+        ("hook_rotation_rad", ca.norm_2(theta)),
+        ("hook_relative_speed_mps", ca.norm_2(ca.vertcat(*(rate[f"d_{a}dot"] for a in _AXES)))),
         ("hook_energy_J", power["energy"]),
         ("hook_dissipation_W", power["dissipation"]),
-        ("hook_force_N", ca.norm_2(out["hook_wrench"][0:3])),
+        ("hook_force_N", ca.norm_2(force)),
         *_named("hook_rigid_", "", rigid, ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
-        ("hook_rigid_force_N", ca.norm_2(rigid[0:3])),
+        ("hook_rigid_force_N", ca.norm_2(rigid_force)),
         # Signed: how much more force the hook carries than the one-body model's at the same state and inputs.
-        ("hook_force_excess_N", ca.norm_2(out["hook_wrench"][0:3]) - ca.norm_2(rigid[0:3])),
+        ("hook_force_excess_N", ca.norm_2(force) - ca.norm_2(rigid_force)),
     ]
 
 
@@ -398,7 +408,7 @@ def _cart_expressions(
         uav_velocity = ca.jtimes(uav_position, x, xdot)
         channels += [
             *_named("hook_", "", out["attachment_wrench"], ("X_N", "Y_N", "Z_N", "L_Nm", "M_Nm", "N_Nm")),
-            ("hook_force_N", ca.norm_2(out["attachment_wrench"][0:3])),
+            ("hook_force_N", ca.norm_2(_force(_output(out, "attachment_wrench")))),
             *_named("uav_accel_", "_mps2", out["uav_accel"], ("x", "y", "z")),
             *_named("uav_", "_f_m", uav_position, ("x", "y", "z")),
             ("uav_height_m", -_output(out, "uav_position")["z"]),

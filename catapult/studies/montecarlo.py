@@ -74,8 +74,9 @@ __all__ = [
 FORMAT = "catapult-montecarlo/2"
 #: Per-sample output columns, in order (after ``sample`` and the uncertain fields): the outcome, then every
 #: scalar of the launch's summary (:data:`catapult.simulate.result.SUMMARY_KEYS`: each margin it reports, gaps,
-#: clearance, loads, can be a requirement) but the contact record and ``overrun`` (both told by ``outcome``)
-#: and the integrator's name.
+#: clearance, loads, can be a requirement) but the contact record and ``overrun`` (both told by ``outcome``),
+#: the integrator's name, and the model with the two-body model's own keys (a study runs the rigid model, for
+#: which they are None: ``catapult.simulate.result.TWO_BODY_KEYS``).
 OUTPUT_COLUMNS: tuple[str, ...] = (
     "status",                # "ok" or the first failure mode
     "failures",              # every failure mode, ";"-separated ("" when none)
@@ -101,6 +102,7 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
     "cart_stop_time_s",
     "max_thrust_N",
     "thrust_saturated",
+    "hook_peak_force_N",     # the largest force the hook carries while attached [N]
 )
 #: Samples below which a local study runs in-process (a cluster's start-up costs about 2 s).
 SERIAL_BELOW = 16
