@@ -55,7 +55,6 @@ __all__ = [
     "J_UAV_SYM",
     "K_SYM",
     "LEVER_SYM",
-    "NU_DOT_B",
     "STATE_B",
     "HookLaw",
     "HookModel",
@@ -69,8 +68,6 @@ __all__ = [
 #: The UAV's state while attached, in the free-flight convention of ``uav_ode`` (suffix ``_B``).
 STATE_B = sp.Matrix([sp.Symbol(f"{s}_B", real=True) for s in STATE])
 _NU_B = sp.Matrix(STATE_B[contract_model.STATE.span("U", "R")])
-#: The UAV's accelerations ``[Udot_B, ..., Rdot_B]``.
-NU_DOT_B = sp.Matrix([sp.Symbol(f"{s}dot_B", real=True) for s in NU])
 _POSE = contract_model.STATE.span("x_f", "psi")
 
 
