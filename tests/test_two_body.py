@@ -15,6 +15,7 @@ References, none of them the code under test:
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -184,3 +185,36 @@ def test_the_undeflected_uav_is_where_the_release_puts_it() -> None:
     assert np.abs(out["hook_deflection"]).max() < 1e-15
     assert np.abs(out["hook_deflection_rate"]).max() < 1e-14
     assert np.abs(out["hook_wrench"]).max() < 1e-10
+
+
+def _modes(name: str, x: np.ndarray, p: np.ndarray) -> list[tuple[float, float]]:
+    """(frequency [Hz], damping ratio) of the oscillatory modes of ``name`` linearised at ``x`` (inputs zero)."""
+    f = load(name, compiled=False)
+    xs = ca.SX.sym("x", x.size)
+    jac = ca.Function("linearised", [xs], [ca.jacobian(f(xs, ca.DM.zeros(f.size1_in(1)), p), xs)])
+    eig = np.linalg.eigvals(np.asarray(jac(x), dtype=float))
+    return sorted((abs(e) / (2 * np.pi), -e.real / abs(e)) for e in eig if e.imag > 1.0)
+
+
+@pytest.mark.slow  # about 0.8 s: the symbolic Jacobians of both models
+def test_the_hook_modes_are_the_sources_and_the_levitation_modes_the_rigid_models() -> None:
+    """The claims of the hook parameters' sources, on the linearised two-body model at rest: a translational
+    mode near 50 Hz (``sqrt(k / m) / 2 pi`` = 50.3 Hz) and a pitch mode near 40 Hz (``sqrt(k_r / I_y) / 2 pi`` =
+    39.8 Hz), both damped near 10 % of critical (to 5 % in frequency and 0.08-0.15 in damping: the hook's lever
+    arm couples them); the pair's slow levitation modes are those of the rigid model (``cart_ode`` linearised the
+    same way) to 1 %, the stiff hook hardly changing them."""
+    config = parameters.CatapultConfig()
+    p = parameters.model_vector(config)
+    x = rest_equilibrium(config).state
+    two = _modes("two_body_ode", quasi_static_state(x, np.zeros(2), p).state, p)
+    rigid = _modes("cart_ode", x, p)
+    uav = config.uav
+    for expected in (np.sqrt(uav.hook_stiffness_Npm / uav.mass_kg) / (2 * np.pi),
+                     np.sqrt(uav.hook_rotational_stiffness_Nmprad / uav.inertia_yy_kgm2) / (2 * np.pi)):
+        freq, zeta = min(two, key=lambda mode: abs(mode[0] - expected))
+        assert freq == pytest.approx(expected, rel=0.05)
+        assert 0.08 <= zeta <= 0.15
+    slow = [mode for mode in two if mode[0] < 20.0]
+    assert len(slow) == len(rigid)
+    for (f_two, z_two), (f_rigid, z_rigid) in zip(slow, rigid, strict=True):
+        assert f_two == pytest.approx(f_rigid, rel=0.01) and z_two == pytest.approx(z_rigid, rel=0.05)
