@@ -55,7 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         subparsers, "simulate", "simulate a launch (paper section 8): CSV time series, figures, summary",
         "Simulate a launch of the catapult: the cart and UAV attached, the release, then the cart braking and the "
         "UAV in free flight. Writes CSV time series, events, the summary and the figures (paper Figs. 5 and 6, "
-        "gaps, pitch) into DIR, replacing what an earlier run left there.", run)
+        "gaps, pitch, hook force) into DIR, replacing what an earlier run left there.", run)
     add_config_option(parser)
     add_profile_option(parser)
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,

@@ -1,4 +1,5 @@
-"""Figures of a launch: the paper's Figs. 5 and 6 (heights and velocities around take-off), gaps, pitch.
+"""Figures of a launch: the paper's Figs. 5 and 6 (heights and velocities around take-off), gaps, pitch, and
+the hook's force while the UAV is attached.
 
 Every figure is a :class:`matplotlib.figure.Figure` built without pyplot (no global state, headless), with
 titles wrapped to the figure's width, axes in SI units (angles in degrees, the user's edge), legends and
@@ -27,6 +28,7 @@ __all__ = [
     "FIGURES",
     "gaps_figure",
     "heights_figure",
+    "hook_figure",
     "pitch_figure",
     "save_figure",
     "save_figures",
@@ -194,12 +196,42 @@ def pitch_figure(result: LaunchResult) -> Figure:
     return fig
 
 
+def hook_figure(result: LaunchResult) -> Figure:
+    """The force the hook exerts on the UAV while it is attached; for the two-body model also the one-body
+    model's at the same state and inputs, and the UAV's deflection on its cradle.
+
+    Parameters
+    ----------
+    result : LaunchResult
+        A finished launch simulation.
+    """
+    series = result.attached
+    two_body = "hook_rigid_force_N" in series.channel_names
+    fig, axes = _figure(2 if two_body else 1)
+    ax = axes[0]
+    ax.plot(series.t, series["hook_force_N"], color=_UAV, label=f"|force| ({result.model.value})")
+    ax.plot(series.t, series["hook_X_N"], color=_UAV, linewidth=0.8, alpha=0.6, label="X (along x_c)")
+    if two_body:
+        ax.plot(series.t, series["hook_rigid_force_N"], color=_CART, linestyle=":", label="|force|, one-body model")
+        axes[1].plot(series.t, 1e3 * series["hook_deflection_m"], color=_UAV, label="hook displacement")
+        axes[1].set_ylabel("UAV on its cradle [mm]")
+        axes[1].legend(loc="upper right")
+    ax.set_ylabel("hook force on the UAV [N]")
+    axes[-1].set_xlabel("time t [s]")
+    ax.legend(loc="upper right")
+    ax.set_title(f"peak {result.summary['hook_peak_force_N']:.2f} N", fontsize=10)
+    _mark_events(result, axes)
+    _title(fig, "Hook force while attached", result)
+    return fig
+
+
 #: File stem and builder of every figure :func:`save_figures` writes.
 FIGURES: dict[str, Callable[[LaunchResult], Figure]] = {
     "fig5_heights": heights_figure,
     "fig6_velocities": velocities_figure,
     "gaps": gaps_figure,
     "pitch": pitch_figure,
+    "hook": hook_figure,
 }
 
 
