@@ -35,7 +35,7 @@ import numpy as np
 from catapult.contract.enums import coerce
 from catapult.contract.model import CART_INPUTS, STATE
 from catapult.model.attachment import quasi_static_state
-from catapult.model.equilibrium import LevitationImpossible, initial_state
+from catapult.model.equilibrium import LevitationImpossible, initial_state, rest_equilibrium
 from catapult.model.parameters import P_NAMES, CatapultConfig, ReleaseMode, default_config
 from catapult.model.profiles import ProfileTable
 from catapult.runtime.functions import load
@@ -183,23 +183,10 @@ class _Launch:
                         release.time_s + self.options.uav_flight_time_s)
 
 
-def _two_body_start(x0: np.ndarray, vector: np.ndarray) -> np.ndarray:
-    """The two-body state at the start: the pair's state, the UAV on its hook at the quasi-static deflection
-    under the loads at rest (the motor's holding thrust is in the pair's rest state, the propeller off)."""
-    p = vector[_P]
-    rest_u = np.zeros(CART_INPUTS.size)
-    rest_u[CART_INPUTS.index("F_motor")] = _holding_thrust(x0, p)
-    return quasi_static_state(x0, rest_u, p).state
-
-
-def _holding_thrust(x0: np.ndarray, p: np.ndarray) -> float:
-    """The motor thrust [N] that holds the pair at rest in ``x0`` (zero along-track acceleration; 0 N on a level
-    base): the pair's model is affine in the thrust."""
-    ode = load("cart_ode")
-    u_idx = STATE.index("U")
-    a0 = float(np.asarray(ode(x0, [0.0, 0.0], p)).ravel()[u_idx])
-    b = float(np.asarray(ode(x0, [1.0, 0.0], p)).ravel()[u_idx]) - a0
-    return -a0 / b
+def _two_body_start(x0: np.ndarray, vector: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The two-body state at the start: the pair's state ``x0``, the UAV on its hook at the quasi-static
+    deflection under the loads with the inputs ``u`` (the rest state's holding thrust, the propeller off)."""
+    return quasi_static_state(x0, u, vector[_P]).state
 
 
 #: Held while a launch integrates: the segments' integrators and point calls share one buffer each.
@@ -241,7 +228,8 @@ def simulate_launch(
         ``uav_thrust_N`` if it has one, else ``launch.uav_thrust_N``.
     initial : numpy.ndarray, optional
         Start state of the pair (12); the rest state of :func:`catapult.model.equilibrium.initial_state` by default.
-        With ``model="two-body"`` the UAV starts on it with the hook at its quasi-static deflection.
+        With ``model="two-body"`` the UAV starts on it with the hook at its quasi-static deflection (under the
+        loads without thrust for a given state).
     model : AttachmentModel or str
         ``"rigid"`` (default: cart and UAV as one rigid body, ``cart_ode``) or ``"two-body"`` (each with its
         own momentum laws, joined by the compliant hook, ``two_body_ode``; stiff: the attachment's modes are
@@ -277,7 +265,10 @@ def simulate_launch(
     vector = launch_vector(config, acceleration_mps2=acceleration, uav_thrust_N=uav_value)
     x0 = _rest_state(config) if initial is None else np.asarray(initial, dtype=float).reshape(STATE.size)
     if model is AttachmentModel.TWO_BODY:
-        x0 = _two_body_start(x0, vector)
+        # At rest the motor holds the pair (the rest equilibrium's thrust); a given start state takes the hook's
+        # deflection under its loads without thrust.
+        rest_u = rest_equilibrium(config).u if initial is None else np.zeros(CART_INPUTS.size)
+        x0 = _two_body_start(x0, vector, rest_u)
 
     with _ONE_AT_A_TIME:
         launch = _Launch(config, motor, uav_spec, vector, options, brake, model)
