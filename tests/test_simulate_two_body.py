@@ -124,3 +124,20 @@ def test_cli_simulates_the_two_body_model(capsys: pytest.CaptureFixture[str]) ->
     summary = json.loads(capsys.readouterr().out)
     assert tuple(summary) == SUMMARY_KEYS
     assert summary["model"] == "two-body" and summary["hook_peak_force_N"] > summary["hook_force_at_release_N"]
+
+
+@pytest.mark.slow  # an optimisation and two launches
+def test_an_optimal_plan_is_verified_on_the_two_body_model() -> None:
+    """``OptimalLaunch.verify(model="two-body")``: the plan (optimised on the rigid model) flown with the hook's
+    dynamics; the release speed is the rigid verification's (the motor holds the cart's acceleration in both)
+    and the hook-force check reads the two-body hook's largest force."""
+    from catapult.optimal_control import optimize
+    from catapult.optimal_control.problem import ConstraintKind
+
+    best = optimize(target_speed=14.0, N=12)
+    rigid, two = best.verify(), best.verify(model="two-body")
+    assert two.result.model.value == "two-body" and rigid.result.model.value == "rigid"
+    assert two.release_speed_mps == pytest.approx(rigid.release_speed_mps, rel=1e-5)
+    hook = [c for c in two.checks if c.kind is ConstraintKind.HOOK_FORCE]
+    assert len(hook) == 1
+    assert hook[0].value == pytest.approx(two.result.summary["hook_peak_force_N"], rel=1e-9)

@@ -496,14 +496,18 @@ class OptimalLaunch:
             values["track.braking_length_m"] = config.track.braking_length_m + length - self.release_position_m
         return with_values(config, values)
 
-    def verify(self, integrator: IntegratorKind | str | None = None, *, against: LaunchProblem | None = None
-               ) -> Verification:
+    def verify(self, integrator: IntegratorKind | str | None = None, *, against: LaunchProblem | None = None,
+               model: str = "rigid") -> Verification:
         """Simulate the plan (thrust and braking; variable-step CVODES by default) and check it against its bounds.
 
         Parameters
         ----------
         integrator : IntegratorKind or str, optional
             ``catapult.simulate`` integrator (``cvodes`` by default).
+        model : str
+            The simulation's attached phase, ``"rigid"`` (the model the plan was optimised on) or
+            ``"two-body"`` (cart and UAV on the compliant hook: the hook-force bound is then checked on the
+            hook's dynamic force, its ringing included).
         against : LaunchProblem, optional
             The problem whose bounds the simulation is checked against (the one solved by default): a problem
             solved with tightened gap bounds is checked against the declared ones
@@ -514,7 +518,8 @@ class OptimalLaunch:
         if against is not None and against.config != self.problem.config:
             raise ProblemError("against: a problem of another configuration than the one solved (the plan is "
                                "simulated with the solved one's): expected the same config", field="against")
-        result = simulate_launch(self.verification_config(), self.profile_table(), integrator=integrator)
+        result = simulate_launch(self.verification_config(), self.profile_table(), integrator=integrator,
+                                 model=model)
         summary = result.summary
         speed = summary.get("release_speed_mps")
         return Verification(
