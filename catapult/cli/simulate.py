@@ -3,7 +3,8 @@
 ::
 
     catapult simulate [--config FILE] [--profile constant|FILE] [--integrator cvodes|idas|rk|collocation]
-                      [--out DIR] [--json] [--no-figures] [--vibration] [--progress | --no-progress]
+                      [--model rigid|two-body] [--vibration]
+                      [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
 
 ``--vibration`` also simulates the launch over a uniform rail and reports what the rails' ripple
 (``levitation.ripple_amplitude``, ``levitation.joint_depth``) does: the gap dip, the gaps' deviation, its
@@ -35,11 +36,11 @@ from pathlib import Path
 from catapult.cli.arguments import add_command, add_config_option, add_profile_option, add_progress_option
 from catapult.cli.outputs import check_output_folder, run_folder
 from catapult.cli.terminal import Progress, print_summary, stdout_to_stderr
-from catapult.errors import ExitCode
+from catapult.errors import ExitCode, UsageError
 from catapult.model.parameters import CatapultConfig, load_config
 from catapult.simulate.events import EventKind
 from catapult.simulate.launch import simulate_launch
-from catapult.simulate.options import IntegratorKind, SimulationOptions
+from catapult.simulate.options import AttachmentModel, IntegratorKind, SimulationOptions
 from catapult.simulate.plots import ripple_figure, save_figure, save_figures
 from catapult.simulate.result import LaunchOutcome, LaunchResult
 from catapult.simulate.vibration import RippleResponse, ripple_response
@@ -62,11 +63,14 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         subparsers, "simulate", "simulate a launch (paper section 8): CSV time series, figures, summary",
         "Simulate a launch of the catapult: the cart and UAV attached, the release, then the cart braking and the "
         "UAV in free flight. Writes CSV time series, events, the summary and the figures (paper Figs. 5 and 6, "
-        "gaps, pitch) into DIR, replacing what an earlier run left there.", run)
+        "gaps, pitch, hook force) into DIR, replacing what an earlier run left there.", run)
     add_config_option(parser)
     add_profile_option(parser)
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: %(default)s)")
+    parser.add_argument("--model", choices=[m.value for m in AttachmentModel], default=AttachmentModel.RIGID.value,
+                        help="the attached phase: cart and UAV as one rigid body, or two bodies on the compliant "
+                             "hook (default: %(default)s)")
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
@@ -143,6 +147,9 @@ def run(args: argparse.Namespace) -> int:
     args : argparse.Namespace
         The parsed arguments of :func:`register`'s parser.
     """
+    if args.vibration and args.model != AttachmentModel.RIGID.value:
+        raise UsageError(f"--vibration with --model {args.model}: the ripple study compares rigid launches over the "
+                         "rippled and a uniform rail; expected --model rigid", field="--vibration")
     out = args.out if args.out is not None else (None if args.json else DEFAULT_OUT)
     if out is not None:
         check_output_folder(out, "--out", "catapult simulate")  # before any work
@@ -157,8 +164,8 @@ def run(args: argparse.Namespace) -> int:
             response = ripple_response(config, args.profile, options=options)
             result = response.rippled
         else:
-            progress(f"simulating the launch ({args.integrator}, profile {args.profile})")
-            result = simulate_launch(config, args.profile, integrator=args.integrator)
+            progress(f"simulating the launch ({args.integrator}, {args.model} model, profile {args.profile})")
+            result = simulate_launch(config, args.profile, integrator=args.integrator, model=args.model)
         progress(f"simulated: {result.summary['outcome']}; writing" if out is not None
                  else f"simulated: {result.summary['outcome']}")
         written: list[Path] = []

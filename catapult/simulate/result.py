@@ -27,13 +27,14 @@ from catapult.contract.atomic import write_text_atomic
 from catapult.contract.model import STANDARD_GRAVITY_MPS2, STATE
 from catapult.errors import ExitCode
 from catapult.model.parameters import CatapultConfig
-from catapult.simulate.engine import STATE_NAMES, SegmentRun
+from catapult.simulate.engine import SegmentRun, state_names
 from catapult.simulate.events import CONTAINER_NAMES, EventKind
-from catapult.simulate.options import SimulationOptions
+from catapult.simulate.options import AttachmentModel, SimulationOptions
 from catapult.simulate.separation import Separation, separation
 from catapult.simulate.thrust import MotorLaw
 
-__all__ = ["SUMMARY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries", "UavOutcome"]
+__all__ = ["SUMMARY_KEYS", "TWO_BODY_KEYS", "Contact", "Event", "LaunchOutcome", "LaunchResult", "TimeSeries",
+           "UavOutcome"]
 
 
 class LaunchOutcome(StrEnum):
@@ -104,7 +105,26 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "max_thrust_N",
     "thrust_saturated",
     "integrator",
+    "model",
+    "hook_peak_force_N",
+    "hook_force_overshoot_N",
+    "uav_max_deflection_m",
+    "uav_max_rotation_rad",
+    "hook_force_at_release_N",
+    "hook_energy_at_release_J",
+    "hook_speed_at_release_mps",
 )
+#: The summary keys of the two-body model only (None for the rigid one): the hook force's largest excess over the
+#: one-body model's at the same state and inputs (its overshoot when it rings), the UAV's motion relative to the
+#: cradle; with the release transient's keys (:meth:`LaunchResult._two_body_summary`).
+_TWO_BODY_KEYS: dict[str, str] = {
+    "hook_force_overshoot_N": "hook_force_excess_N",
+    "uav_max_deflection_m": "hook_deflection_m",
+    "uav_max_rotation_rad": "hook_rotation_rad",
+}
+#: Every summary key of the two-body model only (None for the rigid model).
+TWO_BODY_KEYS: tuple[str, ...] = (*_TWO_BODY_KEYS, "hook_force_at_release_N", "hook_energy_at_release_J",
+                                  "hook_speed_at_release_mps")
 
 _GAP_COLUMNS = tuple(f"gap_{name.replace('-', '_')}_m" for name in CONTAINER_NAMES)
 _HOOK_COLUMNS = ("hook_X_N", "hook_Y_N", "hook_Z_N", "hook_L_Nm", "hook_M_Nm", "hook_N_Nm")
@@ -123,7 +143,9 @@ class TimeSeries:
         segments meet (the end of the powered section) the junction appears twice, once with each
         segment's thrust.
     x : numpy.ndarray
-        States, shape ``(n, 12)``, order :data:`~catapult.simulate.engine.STATE_NAMES`.
+        States, shape ``(n, 12)``, order :data:`~catapult.simulate.engine.STATE_NAMES`; the attached phase of
+        the two-body model ``(n, 24)``, the cart's state then the UAV's
+        (:data:`catapult.contract.model.TWO_BODY_STATE`, columns ``cart_x_f_m``, ..., ``uav_R_radps``).
     runs : tuple of SegmentRun
         The segments the phase consisted of (for the channels).
     """
@@ -145,6 +167,11 @@ class TimeSeries:
             The runs, in time order.
         """
         return cls(name, np.concatenate([r.t for r in runs]), np.vstack([r.x for r in runs]), tuple(runs))
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Column names of the states (units in the names)."""
+        return state_names(self.x.shape[1])
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -186,12 +213,16 @@ class TimeSeries:
         return np.concatenate([r.monitored(name) for r in self.runs])
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """A state (``"theta_rad"``, ...) or a channel (``"gap_rear_left_m"``, ...) by name."""
-        if name in STATE_NAMES:
-            return self.x[:, STATE_NAMES.index(name)]
+        """A state (``"theta_rad"``, ...) or a channel (``"gap_rear_left_m"``, ...) by name; in the two-body
+        attached series a plain state name is the cart's (``"theta_rad"`` is ``"cart_theta_rad"``), as the cart's
+        is the pair's state in the rigid model."""
+        if name in self.state_names:
+            return self.x[:, self.state_names.index(name)]
+        if f"cart_{name}" in self.state_names:
+            return self.x[:, self.state_names.index(f"cart_{name}")]
         if name in self.channel_names:
             return self.channels[name]
-        raise KeyError(f"{name!r} is neither a state ({', '.join(STATE_NAMES)}) nor a channel of the "
+        raise KeyError(f"{name!r} is neither a state ({', '.join(self.state_names)}) nor a channel of the "
                        f"{self.name} series ({', '.join(self.channel_names)})")
 
     @property
@@ -211,7 +242,7 @@ class TimeSeries:
 
     def to_csv(self) -> str:
         """CSV text: ``t_s``, the states, then the channels; one row per sample."""
-        header = ["t_s", *STATE_NAMES, *self.channel_names]
+        header = ["t_s", *self.state_names, *self.channel_names]
         data = np.column_stack([self.t, self.x, *[self.channels[c] for c in self.channel_names]])
         buffer = io.StringIO()
         np.savetxt(buffer, data, delimiter=",", fmt="%.12g", header=",".join(header), comments="")
@@ -329,6 +360,8 @@ class LaunchResult:
         Every located event, in time order.
     contact : Contact or None
         The rail contact, when one stopped the run.
+    model : AttachmentModel
+        The attached phase's formulation (``rigid`` or ``two-body``).
     """
 
     config: CatapultConfig
@@ -339,6 +372,7 @@ class LaunchResult:
     uav: TimeSeries | None
     events: tuple[Event, ...]
     contact: Contact | None
+    model: AttachmentModel = AttachmentModel.RIGID
 
     def event(self, kind: EventKind) -> Event | None:
         """The first event of ``kind``, if any.
@@ -383,7 +417,15 @@ class LaunchResult:
           cart's deck after the release (:mod:`catapult.simulate.separation`);
         - ``outcome``: ``stopped``, ``rail_contact``, ``overrun``, ``left_track`` or ``time_limit``;
           ``uav_outcome``: ``flying``, ``cart_contact`` (the UAV touched the cart after the release),
-          ``ground_contact`` or ``pitch_limit``.
+          ``ground_contact`` or ``pitch_limit``;
+        - ``model``: ``rigid`` or ``two-body``; ``hook_peak_force_N``: the largest force [N] the hook carries
+          while attached (segments of non-zero duration), either model;
+        - two-body model only (None for the rigid one): ``hook_force_overshoot_N``, the largest excess of the
+          hook's force over the one-body model's at the same state and inputs (the ringing of the hook's mode);
+          ``uav_max_deflection_m`` and ``uav_max_rotation_rad``, the UAV's largest displacement and rotation on
+          its cradle; the release transient: ``hook_force_at_release_N`` (the load the opening hook drops),
+          ``hook_energy_at_release_J`` (its elastic energy, given back to the two bodies) and
+          ``hook_speed_at_release_mps`` (the hook point's speed relative to the cradle).
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -441,8 +483,25 @@ class LaunchResult:
             "max_thrust_N": float(np.max(np.abs(thrust))),
             "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
             "integrator": self.options.integrator.value,
+            "model": self.model.value,
+            "hook_peak_force_N": float(np.max(np.concatenate([r.monitored("hook_force_N") for r in lasting]))),
+            **self._two_body_summary(lasting),
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}
+
+    def _two_body_summary(self, lasting: list[SegmentRun]) -> dict[str, float | None]:
+        """The two-body keys: the largest values over the attached phase and the hook's state at the release."""
+        if self.model is not AttachmentModel.TWO_BODY:
+            return dict.fromkeys(TWO_BODY_KEYS)
+        out: dict[str, float | None] = {
+            key: float(np.max(np.concatenate([r.monitored(channel) for r in lasting])))
+            for key, channel in _TWO_BODY_KEYS.items()}
+        last = self.attached.runs[-1]
+        released = self.release is not None
+        for key, channel in (("hook_force_at_release_N", "hook_force_N"), ("hook_energy_at_release_J", "hook_energy_J"),
+                             ("hook_speed_at_release_mps", "hook_relative_speed_mps")):
+            out[key] = float(last.monitored(channel)[-1]) if released else None
+        return out
 
     @cached_property
     def separation(self) -> Separation | None:
