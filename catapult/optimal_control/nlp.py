@@ -22,6 +22,7 @@ from catapult.contract.layout import Layout
 from catapult.contract.model import CART_INPUTS, STATE
 from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.point_mass import PointMassLaunch
+from catapult.optimal_control.constraints import Constraint
 from catapult.optimal_control.derivatives import Assembly, StageFamily, StageUse
 from catapult.optimal_control.layouts import (
     BRAKING_CONTROL,
@@ -35,24 +36,13 @@ from catapult.optimal_control.layouts import (
     PhaseName,
     decision_layout,
 )
-from catapult.optimal_control.phases import Phase, braking_phase, powered_phase
-from catapult.optimal_control.problem import PROBLEM_VECTOR, ConstraintKind, LaunchProblem, Objective, ReleasePosition
+from catapult.optimal_control.phases import Box, Phase, braking_phase, powered_phase
+from catapult.optimal_control.problem import PROBLEM_VECTOR, ConstraintKind, LaunchProblem, Objective
 from catapult.optimal_control.transcription import Interval, Transcription, braking_count
 from catapult.runtime.compiled import compilation_enabled
 
 __all__ = ["LaunchNLP", "Scales", "Unpacked"]
 
-_ROW_SCALE: dict[ConstraintKind, float] = {
-    ConstraintKind.GAP: 1e-3,
-    ConstraintKind.UAV_ACCEL: 10.0,
-    ConstraintKind.HOOK_FORCE: 1e4,
-    ConstraintKind.POWER: 1e3,
-    ConstraintKind.PEAK_ACCEL: 1.0,
-    ConstraintKind.RELEASE_SPEED: 1.0,
-    ConstraintKind.RELEASE_POSITION: 1.0,
-    ConstraintKind.STOP_SPEED: 1.0,
-    ConstraintKind.STOP_POSITION: 1.0,
-}
 _DURATION_RANGE_S = (1e-3, 120.0)
 #: Boxes on y_f [m], phi, theta, psi [rad] that the gap bounds imply with a wide margin (a 30 mm gap spread
 #: over containers 0.1 m apart is 0.3 rad): never active at a solution, they keep early iterates away from
@@ -169,9 +159,11 @@ class Unpacked:
 
 
 class _Rows:
-    """Metadata of the constraint rows, appended in order."""
+    """Metadata of the constraint rows, appended in order: each row's record (None for the transcription's own
+    dynamics and collocation rows), kind, scale, stage, point, phase and normalised time."""
 
     def __init__(self) -> None:
+        self.record: list[Constraint | None] = []
         self.kind: list[ConstraintKind] = []
         self.stage: list[int] = []
         self.point: list[int] = []
@@ -179,8 +171,18 @@ class _Rows:
         self.tau: list[float] = []
         self.scale: list[float] = []
 
-    def add(self, kinds: list[ConstraintKind], scales: np.ndarray, *, stage: int, point: int, phase: PhaseName,
-            tau: float) -> None:
+    def add(self, records: tuple[Constraint, ...], *, stage: int, point: int, phase: PhaseName, tau: float) -> None:
+        """Rows of constraint records (one entry per row), with the records' scales."""
+        self._extend([*records], [r.kind for r in records], [r.scale for r in records], stage, point, phase, tau)
+
+    def add_equations(self, kind: ConstraintKind, scales: np.ndarray, *, stage: int, point: int, phase: PhaseName,
+                      tau: float) -> None:
+        """Rows of the transcription's own equations (dynamics, collocation), scaled by their states' scales."""
+        self._extend([None] * len(scales), [kind] * len(scales), list(scales), stage, point, phase, tau)
+
+    def _extend(self, records: list[Constraint | None], kinds: list[ConstraintKind], scales: list[float],
+                stage: int, point: int, phase: PhaseName, tau: float) -> None:
+        self.record += records
         self.kind += kinds
         self.scale += [float(s) for s in scales]
         self.stage += [stage] * len(kinds)
@@ -294,10 +296,12 @@ class LaunchNLP:
         self.threads = (1 if self.compiled else min(2, os.cpu_count() or 1)) if threads is None else int(threads)
         self.transcription = transcription
         self.braking = problem.braking
+        self.structure_key = problem.structure
         self.N = transcription.N
         self.Nb = braking_count(transcription) if self.braking else 0
         self.scales = Scales.for_problem(problem)
-        self.powered, self.braking_model = powered_phase(), braking_phase()
+        self.powered = powered_phase(problem.records, problem.objective_terms)
+        self.braking_model = braking_phase(problem.records, problem.objective_terms)
         self._ip = transcription.interval(self.powered)
         self._ib = transcription.interval(self.braking_model, braking=True) if self.braking else None
         self._layout()
@@ -397,16 +401,16 @@ class LaunchNLP:
     # -- stage functions ----------------------------------------------------------------------------------
 
     @staticmethod
-    def _scale_of(kinds: tuple[ConstraintKind, ...]) -> np.ndarray:
-        return np.array([_ROW_SCALE[k] for k in kinds])
+    def _scale_of(records: tuple[Constraint, ...]) -> np.ndarray:
+        return np.array([r.scale for r in records], dtype=float).reshape(-1)
 
     @staticmethod
-    def _node_kinds(phase: Phase) -> tuple[ConstraintKind, ...]:
-        return (*phase.path_kinds, *phase.node_kinds)
+    def _node_records(phase: Phase) -> tuple[Constraint, ...]:
+        return (*phase.path_rows, *phase.node_rows)
 
     def _node_rows(self, phase: Phase, z: ca.SX, g: ca.SX, problem_vector: ca.SX) -> ca.SX:
         """The scaled constraints of a node: the path constraints, then the node-only ones."""
-        scale = self._scale_of(self._node_kinds(phase))
+        scale = self._scale_of(self._node_records(phase))
         return ca.vertcat(phase.path(z, g, problem_vector), phase.node_path(z, g, problem_vector)) / ca.DM(scale)
 
     def _interval_stage(self, phase: Phase, interval: Interval, sx: np.ndarray,
@@ -425,7 +429,7 @@ class LaunchNLP:
         x, u = xs * sxs, us * sus
         z, g, w, h = x[: phase.nz], x[phase.nz:], u[: phase.nw], u[phase.nw:]
         z_end, eq, c_int = interval.fn(z, w, h, g, problem_vector, r)
-        path_scale = self._scale_of(phase.path_kinds)
+        path_scale = self._scale_of(phase.path_rows)
         rows = ca.vertcat(ca.vertcat(z_end, g) / sxs, eq / ca.repmat(sxs[: phase.nz], interval.n_helpers, 1),
                           self._node_rows(phase, z, g, problem_vector),
                           c_int / ca.DM(np.tile(path_scale, len(interval.interior_tau))))
@@ -435,6 +439,8 @@ class LaunchNLP:
             objective = weights[_W_ENERGY] * quad[_ENERGY] + weights[_W_JERK] * quad[_THRUST_RATE_SQ]
         else:  # the braking regularisation: int (2 B / B_max)^2 dt
             objective = problem_vector[_REGULARIZATION] * quad[_EFFORT]
+        for i, term in enumerate(phase.terms):  # the user's terms, after the integrands of INTEGRANDS
+            objective += term.weight * quad[INTEGRANDS.size + i]
         family = StageFamily.build(f"{phase.name}_stage", xs, us, problem_vector, c, rows, objective,
                                    differentiable=not self.assembled)
         quad_fn = ca.Function(f"{phase.name}_stage_quad", [xs, us, problem_vector, c], [quad],
@@ -470,14 +476,15 @@ class LaunchNLP:
         x = xs * c[: sx.size]
         z, g = x[: phase.nz], x[phase.nz :]
         term = phase.terminal(z, problem_vector)
-        term_scale = ca.DM([_ROW_SCALE[k] for k in phase.terminal_kinds])
+        end_scale = ca.DM(self._scale_of(phase.end_rows))
         pred, objective = ca.SX(0, 1), ca.SX(1, 1)
         if phase.name is PhaseName.POWERED:
             objective = problem_vector[_WEIGHTS][_W_LENGTH] * term[TERMINAL.index("distance_m")]
         if carry:  # the cart's state and T_b (the release stage's control) start the braking phase
             pred = ca.vertcat(z[: nb - 1] / c[sx.size : sx.size + nb - 1], us[0])
             objective += problem_vector[_REGULARIZATION] * us[0] * c[-1]  # the braking regularisation's T_b
-        rows = ca.vertcat(pred, self._node_rows(phase, z, g, problem_vector), term / term_scale)
+        end = phase.end(z, g, problem_vector) / end_scale
+        rows = ca.vertcat(pred, self._node_rows(phase, z, g, problem_vector), end)
         family = StageFamily.build(
             f"{phase.name}_end", xs, us, problem_vector, c, rows, objective, differentiable=not self.assembled
         )
@@ -503,20 +510,17 @@ class LaunchNLP:
         uses: list[StageUse] = []
         gap_rows: list[np.ndarray] = []
         gap_cols: list[np.ndarray] = []
-        kinds_p, kinds_b = self._node_kinds(pw), self._node_kinds(br)
-        node_p, node_b = self._scale_of(kinds_p), self._scale_of(kinds_b)
-        path_p, path_b = self._scale_of(pw.path_kinds), self._scale_of(br.path_kinds)
+        kinds_p, kinds_b = self._node_records(pw), self._node_records(br)
         n_rows = 0
         # the kinds of stage, compiled together (their libraries built concurrently when missing)
         fp, fq = self._interval_stage(pw, self._ip, s.powered_state, self.sup)
         fr, fr_term = self._terminal_stage(pw, s.powered_state, self.braking)
         families = [fp, fr]
+        fbq = None
         if self.braking:
             assert self._ib is not None
-            families += [
-                self._interval_stage(br, self._ib, s.braking_state, self.sub)[0],
-                self._terminal_stage(br, s.braking_state, False)[0],
-            ]
+            fb_family, fbq = self._interval_stage(br, self._ib, s.braking_state, self.sub)
+            families += [fb_family, self._terminal_stage(br, s.braking_state, False)[0]]
         if self.compiled:
             families = StageFamily.compile_all(families)
         fp, fr, fb, fs = (*families, None, None)[:4]
@@ -545,8 +549,8 @@ class LaunchNLP:
         quad = self._map(fq, self.N)(block[: self.nxp, :], block[self.nxp :, :], problem_vector, cp)
         n_int, n_eq = len(self._ip.interior_tau), pw.nz * self.nhp
         for k in range(self.N):
-            rows.add(
-                [ConstraintKind.DYNAMICS] * int(keep_p.sum()),
+            rows.add_equations(
+                ConstraintKind.DYNAMICS,
                 s.powered_state[keep_p],
                 stage=k,
                 point=0,
@@ -554,20 +558,20 @@ class LaunchNLP:
                 tau=(k + 1) / self.N,
             )
             for j in range(self.nhp):
-                rows.add(
-                    [ConstraintKind.COLLOCATION] * pw.nz,
+                rows.add_equations(
+                    ConstraintKind.COLLOCATION,
                     s.powered_state[: pw.nz],
                     stage=k,
                     point=j + 1,
                     phase=pw.name,
                     tau=(k + self._ip.helper_tau[j]) / self.N,
                 )
-            rows.add(list(kinds_p), node_p, stage=k, point=0, phase=pw.name, tau=k / self.N)
+            rows.add(kinds_p, stage=k, point=0, phase=pw.name, tau=k / self.N)
             for j, t in enumerate(self._ip.interior_tau):
-                rows.add(list(pw.path_kinds), path_p, stage=k, point=j + 1, phase=pw.name, tau=(k + t) / self.N)
+                rows.add(pw.path_rows, stage=k, point=j + 1, phase=pw.name, tau=(k + t) / self.N)
             nx.append(self.nxp)
             nu.append(self.nup)
-            ng.append(n_eq + len(kinds_p) + len(pw.path_kinds) * n_int)
+            ng.append(n_eq + len(kinds_p) + len(pw.path_rows) * n_int)
 
         # the release node: rows [gap into the braking phase, c_node, c_term]
         x_release = _take(w, self.indices("release.X"))
@@ -580,14 +584,14 @@ class LaunchNLP:
         if self.braking:
             gap_rows.append(row_map[:n_pred, 0])
             gap_cols.append(self.indices("braking.X")[0])
-            rows.add(
-                [ConstraintKind.DYNAMICS] * self.nxb, s.braking_state, stage=self.N, point=0, phase=br.name, tau=0.0
+            rows.add_equations(
+                ConstraintKind.DYNAMICS, s.braking_state, stage=self.N, point=0, phase=br.name, tau=0.0
             )
-        rows.add(list(kinds_p), node_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
-        rows.add(list(pw.terminal_kinds), np.ones(2), stage=self.N, point=-1, phase=pw.name, tau=1.0)
+        rows.add(kinds_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
+        rows.add(pw.end_rows, stage=self.N, point=-1, phase=pw.name, tau=1.0)
         nx.append(self.nxp)
         nu.append(self.nur)
-        ng.append(len(kinds_p) + 2)
+        ng.append(len(kinds_p) + len(pw.end_rows))
 
         # braking intervals (the first one without node rows: its node is the release node) and the stop
         if self.braking:
@@ -597,6 +601,8 @@ class LaunchNLP:
             block = ca.reshape(_take(w, columns.ravel(order="F")), size, self.Nb)
             assert fb is not None and fs is not None
             cb = self._stage_constants(s.braking_state, self.sub, 1.0 / self.Nb)
+            assert fbq is not None
+            quad_b = self._map(fbq, self.Nb)(block[: self.nxb, :], block[self.nxb :, :], problem_vector, cb)
             n_eq, n_node = br.nz * self.nhb, len(kinds_b)
             keep_b = self._kept_gaps(self.nxb, br.nz)
             kept = np.r_[np.flatnonzero(keep_b), self.nxb : fb.n_rows]
@@ -615,8 +621,8 @@ class LaunchNLP:
             n_int = len(self._ib.interior_tau)
             for j in range(self.Nb):
                 stage = self.N + 1 + j
-                rows.add(
-                    [ConstraintKind.DYNAMICS] * int(keep_b.sum()),
+                rows.add_equations(
+                    ConstraintKind.DYNAMICS,
                     s.braking_state[keep_b],
                     stage=stage,
                     point=0,
@@ -624,8 +630,8 @@ class LaunchNLP:
                     tau=(j + 1) / self.Nb,
                 )
                 for i in range(self.nhb):
-                    rows.add(
-                        [ConstraintKind.COLLOCATION] * br.nz,
+                    rows.add_equations(
+                        ConstraintKind.COLLOCATION,
                         s.braking_state[: br.nz],
                         stage=stage,
                         point=i + 1,
@@ -633,14 +639,12 @@ class LaunchNLP:
                         tau=(j + self._ib.helper_tau[i]) / self.Nb,
                     )
                 if j > 0:
-                    rows.add(list(kinds_b), node_b, stage=stage, point=0, phase=br.name, tau=j / self.Nb)
+                    rows.add(kinds_b, stage=stage, point=0, phase=br.name, tau=j / self.Nb)
                 for i, t in enumerate(self._ib.interior_tau):
-                    rows.add(
-                        list(br.path_kinds), path_b, stage=stage, point=i + 1, phase=br.name, tau=(j + t) / self.Nb
-                    )
+                    rows.add(br.path_rows, stage=stage, point=i + 1, phase=br.name, tau=(j + t) / self.Nb)
                 nx.append(self.nxb)
                 nu.append(self.nub)
-                ng.append(n_eq + n_node * (1 if j > 0 else 0) + len(br.path_kinds) * n_int)
+                ng.append(n_eq + n_node * (1 if j > 0 else 0) + len(br.path_rows) * n_int)
             row_map = allocate(fs.n_rows)[:, None]
             uses.append(
                 StageUse(
@@ -654,11 +658,11 @@ class LaunchNLP:
                 )
             )
             stage = self.N + 1 + self.Nb
-            rows.add(list(kinds_b), node_b, stage=stage, point=0, phase=br.name, tau=1.0)
-            rows.add(list(br.terminal_kinds), np.ones(2), stage=stage, point=-1, phase=br.name, tau=1.0)
+            rows.add(kinds_b, stage=stage, point=0, phase=br.name, tau=1.0)
+            rows.add(br.end_rows, stage=stage, point=-1, phase=br.name, tau=1.0)
             nx.append(self.nxb)
             nu.append(0)
-            ng.append(len(kinds_b) + 2)
+            ng.append(len(kinds_b) + len(br.end_rows))
 
         first = _POWERED_X.unpack(uses[0].X[:, 0] * ca.DM(s.powered_state))
         weights = problem_vector[_WEIGHTS]
@@ -685,8 +689,17 @@ class LaunchNLP:
             term_r[TERMINAL.index("distance_m")],
         )
         self.terms = ca.Function("objective_terms", [w, problem_vector], [terms], ["w", "problem_vector"], ["terms"])
+        # the user's objective terms: their integrals over their phases (rows after INTEGRANDS' of the quads)
+        user = [ca.sum2(quad[INTEGRANDS.size + i, :]) for i in range(len(pw.terms))]
+        if self.braking:
+            user += [ca.sum2(quad_b[INTEGRANDS.size + i, :]) for i in range(len(br.terms))]
+        self.user_term_names = tuple(t.name for t in (*pw.terms, *(br.terms if self.braking else ())))
+        self.user_terms = ca.Function("user_terms", [w, problem_vector], [ca.vertcat(*user) if user else ca.MX(0, 1)],
+                                      ["w", "problem_vector"], ["terms"])
         # fatrop's stage structure: only the stage-wise layout has one (shared nodes belong to two stages)
         self.structure = None if self.shared_nodes else {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
+        self.row_record = np.empty(len(rows.record), dtype=object)  # the record of each row (None: an equation)
+        self.row_record[:] = rows.record
         self.row_kind = np.array(rows.kind, dtype=object)
         self.row_stage = np.array(rows.stage)
         self.row_point = np.array(rows.point)
@@ -719,6 +732,58 @@ class LaunchNLP:
         """
         if problem.braking != self.braking:
             raise ValueError(f"braking = {problem.braking!r}: this NLP was built with braking = {self.braking!r}")
+        if problem.structure != self.structure_key:
+            raise ValueError("constraints / objective_terms: this NLP was built with other user constraints or "
+                             "objective terms (build one for this problem)")
+
+    @property
+    def records(self) -> tuple[Constraint, ...]:
+        """The constraint records transcribed: the powered phase's, then (with braking) the braking phase's."""
+        return (*self.powered.records, *(self.braking_model.records if self.braking else ()))
+
+    @property
+    def boxes(self) -> tuple[Box, ...]:
+        """The records that bound one variable (:class:`~.phases.Box`), of the phases transcribed."""
+        return (*self.powered.boxes, *(self.braking_model.boxes if self.braking else ()))
+
+    def variable_positions(self, phase: PhaseName | str, variable: str, *, nodes: bool = False
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """Positions in ``w`` of every copy of one variable of a phase, and the normalised time of each.
+
+        Parameters
+        ----------
+        phase : PhaseName or str
+            ``"powered"`` or ``"braking"``.
+        variable : str
+            A state of ``z``, a global or the control of the phase.
+        nodes : bool
+            Only the node copies of a state (not the collocation helpers), and of a global the stages' own.
+
+        Returns
+        -------
+        positions, tau : numpy.ndarray
+            Integer positions and the times in ``[0, 1]`` of the phase (the helpers': their collocation times).
+        """
+        braking = coerce(PhaseName, phase, field="phase") is PhaseName.BRAKING
+        n = self.Nb if braking else self.N
+        z_layout, g_layout, control, helpers = ((BRAKING_Z, BRAKING_GLOBALS, BRAKING_CONTROL, self.idx_bh) if braking
+                                                else (POWERED_Z, POWERED_GLOBALS, POWERED_CONTROL, self.idx_ph))
+        interval = self._ib if braking else self._ip
+        node_tau = np.arange(n + 1) / max(n, 1)
+        if variable in control.names:
+            return (self.idx_B if braking else self.idx_dF).reshape(-1), np.arange(n) / max(n, 1)
+        if variable in g_layout.names:
+            column = g_layout.index(variable)
+            ix = (self.idx_bg if braking else self.idx_pg)[:, column]
+            if braking and not nodes and variable == "duration_s":
+                return np.concatenate([ix, self.idx_Tb]), np.concatenate([node_tau, np.zeros(self.idx_Tb.size)])
+            return ix, node_tau
+        column = z_layout.index(variable)
+        ix = (self.idx_bz if braking else self.idx_pz)[:, column]
+        if nodes or helpers.size == 0 or interval is None:
+            return ix, node_tau
+        h_tau = (np.arange(n)[:, None] + np.asarray(interval.helper_tau)[None, :]) / n
+        return np.concatenate([ix, helpers[..., column].ravel()]), np.concatenate([node_tau, h_tau.ravel()])
 
     def bounds(self, problem: LaunchProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Scaled ``(lbx, ubx, lbg, ubg)`` of ``problem``.
@@ -746,38 +811,26 @@ class LaunchNLP:
             column = STATE.index(name)
             lbx[states[:, column]], ubx[states[:, column]] = -bound, bound
         lbx[self.idx_pz[0, _STATES]] = ubx[self.idx_pz[0, _STATES]] = rest
-        force = np.concatenate([self.idx_pz[:, _F], self.idx_ph[..., _F].ravel()])
-        lbx[force], ubx[force] = 0.0, lim.max_force_N
+        for box in self.boxes:  # the records that bound one variable: intersected with the boxes above
+            lo, hi = box.record.bounds(lim)
+            where = self.variable_positions(box.record.phase, box.variable)[0]
+            lbx[where], ubx[where] = np.maximum(lbx[where], lo), np.minimum(ubx[where], hi)
+        lbx[self.idx_pz[0, _STATES]] = ubx[self.idx_pz[0, _STATES]] = rest
         if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (exactly 0 N on a level
             # base, rest_equilibrium; a negative one, downhill, clipped into the thrust's own bounds)
-            lbx[self.idx_pz[0, _F]] = ubx[self.idx_pz[0, _F]] = np.clip(
-                rest_eq.u[CART_INPUTS.index("F_motor")], 0.0, lim.max_force_N
-            )
+            first = self.idx_pz[0, _F]
+            lbx[first] = ubx[first] = np.clip(rest_eq.u[CART_INPUTS.index("F_motor")], lbx[first], ubx[first])
         durations = np.concatenate([self.idx_pg[:, _PG_DURATION], self.idx_bg[:, _BG_DURATION], self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
         lbx[self.idx_pg[:, _PG_PEAK]], ubx[self.idx_pg[:, _PG_PEAK]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
-        lbx[self.idx_dF], ubx[self.idx_dF] = -lim.max_slew_Nps, lim.max_slew_Nps
-        lbx[self.idx_B], ubx[self.idx_B] = 0.0, lim.max_brake_force_N
 
-        at_end = problem.release is ReleasePosition.AT_END
-        table = {
-            ConstraintKind.DYNAMICS: (0.0, 0.0),
-            ConstraintKind.COLLOCATION: (0.0, 0.0),
-            ConstraintKind.GAP: (lim.min_gap_m, lim.max_gap_m),
-            ConstraintKind.UAV_ACCEL: (-np.inf, lim.max_uav_accel_mps2),
-            ConstraintKind.HOOK_FORCE: (-np.inf, lim.max_hook_force_N**2),
-            ConstraintKind.POWER: (-np.inf, lim.max_power_W),
-            ConstraintKind.PEAK_ACCEL: (-np.inf, 0.0),
-            ConstraintKind.RELEASE_SPEED: (
-                lim.target_speed_mps - lim.speed_tolerance_mps,
-                lim.target_speed_mps + lim.speed_tolerance_mps,
-            ),
-            ConstraintKind.RELEASE_POSITION: (lim.powered_length_m if at_end else -np.inf, lim.powered_length_m),
-            ConstraintKind.STOP_SPEED: (0.0, 0.0),
-            ConstraintKind.STOP_POSITION: (-np.inf, lim.powered_length_m + lim.braking_length_m),
-        }
-        lbg = np.array([table[k][0] for k in self.row_kind]) / self.row_scale
-        ubg = np.array([table[k][1] for k in self.row_kind]) / self.row_scale
+        # every row's bounds from its record (the transcription's own equations: = 0)
+        resolved = {id(r): r.bounds(lim) for r in self.records}
+        lbg, ubg = np.zeros(self.n_g), np.zeros(self.n_g)
+        for i, record in enumerate(self.row_record):
+            if record is not None:
+                lbg[i], ubg[i] = resolved[id(record)]
+        lbg, ubg = lbg / self.row_scale, ubg / self.row_scale
         return lbx / self.scale, ubx / self.scale, lbg, ubg
 
     def pack(self, u: Unpacked) -> np.ndarray:

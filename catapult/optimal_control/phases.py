@@ -1,8 +1,10 @@
 """The two phases of the launch as CasADi functions of state, control, phase globals and ``problem_vector``.
 
-Each :class:`Phase` is what a transcription needs and nothing more: the right-hand side, the path
-constraints (evaluated at every node and collocation point), the integrands of the objective and the
-terminal quantities. Shapes (``problem_vector`` is the NLP parameter vector, :data:`~.problem.PROBLEM_VECTOR`):
+Each :class:`Phase` is what a transcription needs and nothing more: the right-hand side, the rows of its
+constraint records (:mod:`~.constraints`: the path rows evaluated at every node and interior point, the node
+rows, the end rows), the variables its records bound (:class:`Box`), the integrands of the objective (the
+user's terms included) and the terminal quantities. Every record's expression reads the phase's named signals
+(:func:`signal_names`). Shapes (``problem_vector`` is the NLP parameter vector, :data:`~.problem.PROBLEM_VECTOR`):
 
 ========== ===================================== ==================== ================== ==============
 phase      state ``z``                           control ``control``        globals ``phase_globals``      model
@@ -19,12 +21,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
+from typing import Any
 
 import casadi as ca
 
+from catapult.contract.enums import coerce
 from catapult.contract.layout import Layout
 from catapult.contract.model import OUTPUTS
 from catapult.model.parameters import P_NAMES
+from catapult.optimal_control.constraints import (
+    BUILTIN_CONSTRAINTS,
+    Constraint,
+    ObjectiveTerm,
+    Signals,
+    Where,
+)
+from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.layouts import (
     BRAKING_CONTROL,
     BRAKING_GLOBALS,
@@ -36,17 +48,16 @@ from catapult.optimal_control.layouts import (
     TERMINAL,
     PhaseName,
 )
-from catapult.optimal_control.problem import PROBLEM_VECTOR, ConstraintKind
+from catapult.optimal_control.problem import PROBLEM_VECTOR
 from catapult.runtime.functions import load
 
-__all__ = ["Phase", "braking_phase", "powered_phase"]
+__all__ = ["Box", "Phase", "braking_phase", "powered_phase", "signal_names"]
 
 _P = PROBLEM_VECTOR.span(P_NAMES[0], P_NAMES[-1])
 _Q_UAV_THRUST = PROBLEM_VECTOR.index("launch.uav_thrust_N")
 _Q_COPPER = PROBLEM_VECTOR.index("motor.copper_loss_WpN2")
 _Q_BRAKE = PROBLEM_VECTOR.index("motor.max_brake_force_N")
 _STATES, _F = POWERED_Z.span("x_f", "R"), POWERED_Z.index("thrust_N")
-_PEAK = POWERED_GLOBALS.index("peak_accel_mps2")
 _HOOK_FORCE = OUTPUTS["attachment_wrench"].span("X", "Z")
 
 
@@ -63,8 +74,24 @@ def _named(outputs: dict[str, ca.SX], name: str) -> dict[str, ca.SX]:
 
 
 @dataclass(frozen=True)
+class Box:
+    """A constraint record that bounds one decision variable of a phase (``lbx``/``ubx``).
+
+    Attributes
+    ----------
+    record : Constraint
+        The record.
+    variable : str
+        The variable's name: a state of ``z`` (``"thrust_N"``), a global or the control.
+    """
+
+    record: Constraint
+    variable: str
+
+
+@dataclass(frozen=True)
 class Phase:
-    """One phase of the launch.
+    """One phase of the launch, with its constraint records and objective terms transcribed into functions.
 
     Attributes
     ----------
@@ -75,27 +102,39 @@ class Phase:
     rhs : casadi.Function
         ``(z, control, problem_vector) -> dz/dt``.
     path : casadi.Function
-        ``(z, phase_globals, problem_vector) -> c``, one row per entry of ``path_kinds``: the path constraints of
-        every node and collocation point.
-    path_kinds : tuple of ConstraintKind
-        What each row of ``path`` is.
+        ``(z, phase_globals, problem_vector) -> c``, one row per entry of ``path_rows``: the rows of the
+        :attr:`Where.PATH` records, at every node and interior point.
+    path_rows : tuple of Constraint
+        The record of each row of ``path``.
     node_path : casadi.Function
-        ``(z, phase_globals, problem_vector) -> c``, one row per entry of ``node_kinds``: the constraints of the
-        nodes only (the peak-acceleration epigraph).
-    node_kinds : tuple of ConstraintKind
-        What each row of ``node_path`` is.
+        ``(z, phase_globals, problem_vector) -> c``: the rows of the :attr:`Where.NODES` records.
+    node_rows : tuple of Constraint
+        The record of each row of ``node_path``.
+    end : casadi.Function
+        ``(z, phase_globals, problem_vector) -> c``: the rows of the :attr:`Where.END` records.
+    end_rows : tuple of Constraint
+        The record of each row of ``end``.
+    boxes : tuple of Box
+        The records that bound a variable.
+    check : casadi.Function
+        ``(z, phase_globals, problem_vector) -> one output per record of checks``: the expressions that
+        :meth:`~.result.OptimalLaunch.verify` evaluates on the simulated states.
+    checks : tuple of Constraint
+        The records of ``check``'s outputs, in order: the path and node rows and the state boxes.
     integrand : casadi.Function
-        ``(z, control, problem_vector) -> [energy rate [kW], (dF/dt / 1000)^2 [(kN/s)^2], (2 B / B_max)^2 [-]]``,
-        the last the braking effort of the braking regularisation
-        (:attr:`~.problem.LaunchProblem.braking_regularization`, ``B_max = motor.max_brake_force_N``).
+        ``(z, control, problem_vector) -> l``: :data:`~.layouts.INTEGRANDS` (energy rate [kW],
+        ``(dF/dt / 1000)^2`` [(kN/s)^2], braking effort ``(2 B / B_max)^2`` [-], see
+        :attr:`~.problem.LaunchProblem.braking_regularization`), then one row per term of ``terms``.
+    terms : tuple of ObjectiveTerm
+        The user's objective terms of this phase (rows 3.. of ``integrand``).
     terminal : casadi.Function
         ``(z, problem_vector) -> [speed along the rails [m/s], distance along the rails [m]]`` at the end of the phase.
-    terminal_kinds : tuple of ConstraintKind
-        What the two rows of ``terminal`` are.
     report : casadi.Function
         ``(z, control, problem_vector) -> named outputs`` for results and plots: ``track`` (4), ``gaps`` (4),
         ``accel`` (along-track acceleration of the pole [m/s^2]), ``uav_accel`` (along ``x_c`` [m/s^2]),
         ``hook_force`` (norm [N]), ``power`` (``F v`` [W]).
+    signal_names : tuple of str
+        The names the records' expressions may read (:func:`signal_names`).
     """
 
     name: PhaseName
@@ -104,13 +143,19 @@ class Phase:
     globals: tuple[str, ...]
     rhs: ca.Function
     path: ca.Function
-    path_kinds: tuple[ConstraintKind, ...]
+    path_rows: tuple[Constraint, ...]
     node_path: ca.Function
-    node_kinds: tuple[ConstraintKind, ...]
+    node_rows: tuple[Constraint, ...]
+    end: ca.Function
+    end_rows: tuple[Constraint, ...]
+    boxes: tuple[Box, ...]
+    check: ca.Function
+    checks: tuple[Constraint, ...]
     integrand: ca.Function
+    terms: tuple[ObjectiveTerm, ...]
     terminal: ca.Function
-    terminal_kinds: tuple[ConstraintKind, ...]
     report: ca.Function
+    signal_names: tuple[str, ...]
 
     @property
     def nz(self) -> int:
@@ -127,14 +172,43 @@ class Phase:
         """Number of globals."""
         return len(self.globals)
 
+    @property
+    def n_integrands(self) -> int:
+        """Rows of :attr:`integrand`."""
+        return int(self.integrand.size1_out(0))
 
-_GAPS = (ConstraintKind.GAP,) * 4
+    @property
+    def records(self) -> tuple[Constraint, ...]:
+        """Every constraint record of the phase: its rows' (path, node, end) and its boxes', in that order."""
+        seen: dict[int, Constraint] = {}
+        for record in (*self.path_rows, *self.node_rows, *self.end_rows, *(b.record for b in self.boxes)):
+            seen.setdefault(id(record), record)
+        return tuple(seen.values())
+
+
 _REPORT = ["track", "gaps", "accel", "uav_accel", "hook_force", "power"]
 
 
-@cache
-def powered_phase() -> Phase:
-    """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``)."""
+@dataclass(frozen=True)
+class _Symbols:
+    """The symbols of a phase and its named signals."""
+
+    z: ca.SX
+    control: ca.SX
+    phase_globals: ca.SX
+    problem_vector: ca.SX
+    signals: Signals
+    variables: dict[str, ca.SX]
+
+
+def _signals(name: PhaseName, z: ca.SX, control: ca.SX, phase_globals: ca.SX, problem_vector: ca.SX,
+             z_layout: Layout, control_layout: Layout, globals_layout: Layout,
+             derived: dict[str, ca.SX]) -> _Symbols:
+    variables = {**z_layout.unpack(z), **globals_layout.unpack(phase_globals), **control_layout.unpack(control)}
+    return _Symbols(z, control, phase_globals, problem_vector, Signals(name, {**variables, **derived}), variables)
+
+
+def _powered_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
     ode, out = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
     z, control, phase_globals, problem_vector = (
         POWERED_Z.casadi_sym(ca.SX),
@@ -143,79 +217,25 @@ def powered_phase() -> Phase:
         PROBLEM_VECTOR.casadi_sym(ca.SX),
     )
     x, thrust, p = z[_STATES], z[_F], problem_vector[_P]
-    thrust_rate = POWERED_CONTROL.unpack(control)["thrust_rate_Nps"]
     u = ca.vertcat(thrust, problem_vector[_Q_UAV_THRUST])
     xdot = ode(x, u, p)
     o = out.call({"x": x, "u": u, "p": p})
-    track = o["track"]
     along = _named(o, "track")
     speed, distance = along["xdot_m"], along["x_m"]
     accel = ca.jtimes(speed, x, xdot)  # along-track acceleration of the pole, d/dt of xdot_m
     uav_accel = _named(o, "uav_accel")["x"]
     hook = o["attachment_wrench"][_HOOK_FORCE]
-    path = ca.vertcat(o["gaps"], uav_accel, ca.sumsqr(hook), thrust * speed, accel - phase_globals[_PEAK])
-    energy_rate = (thrust * speed + problem_vector[_Q_COPPER] * thrust**2) / 1e3
-    integrand = _stack(
-        INTEGRANDS, energy_rate_kW=energy_rate, thrust_rate_sq=(thrust_rate / 1e3) ** 2, braking_effort=0
-    )
-    return Phase(
-        name=PhaseName.POWERED,
-        states=POWERED_Z.names,
-        controls=POWERED_CONTROL.names,
-        globals=POWERED_GLOBALS.names,
-        rhs=ca.Function(
-            "powered_rhs",
-            [z, control, problem_vector],
-            [ca.vertcat(xdot, control)],
-            ["z", "control", "problem_vector"],
-            ["zdot"],
-        ),
-        path=ca.Function(
-            "powered_path",
-            [z, phase_globals, problem_vector],
-            [ca.cse(path)],
-            ["z", "phase_globals", "problem_vector"],
-            ["c"],
-        ),
-        path_kinds=(
-            *_GAPS,
-            ConstraintKind.UAV_ACCEL,
-            ConstraintKind.HOOK_FORCE,
-            ConstraintKind.POWER,
-            ConstraintKind.PEAK_ACCEL,
-        ),
-        node_path=ca.Function(
-            "powered_node_path",
-            [z, phase_globals, problem_vector],
-            [ca.SX(0, 1)],
-            ["z", "phase_globals", "problem_vector"],
-            ["c"],
-        ),
-        node_kinds=(),
-        integrand=ca.Function(
-            "powered_integrand", [z, control, problem_vector], [integrand], ["z", "control", "problem_vector"], ["l"]
-        ),
-        terminal=ca.Function(
-            "release",
-            [z, problem_vector],
-            [_stack(TERMINAL, speed_mps=speed, distance_m=distance)],
-            ["z", "problem_vector"],
-            ["t"],
-        ),
-        terminal_kinds=(ConstraintKind.RELEASE_SPEED, ConstraintKind.RELEASE_POSITION),
-        report=ca.Function(
-            "powered_report",
-            [z, control, problem_vector],
-            [track, o["gaps"], accel, uav_accel, ca.norm_2(hook), thrust * speed],
-            ["z", "control", "problem_vector"],
-            _REPORT,
-        ),
-    )
+    derived = {
+        "speed_mps": speed, "distance_m": distance, "accel_mps2": accel, "gaps_m": o["gaps"],
+        "gap_rates_mps": ca.jtimes(o["gaps"], x, xdot), "uav_accel_mps2": uav_accel,
+        "hook_force_sq_N2": ca.sumsqr(hook), "power_W": thrust * speed,
+    }
+    extra = {"xdot": xdot, "track": o["track"], "hook": hook}
+    return _signals(PhaseName.POWERED, z, control, phase_globals, problem_vector, POWERED_Z, POWERED_CONTROL,
+                    POWERED_GLOBALS, derived), extra
 
 
-@cache
-def braking_phase() -> Phase:
-    """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``)."""
+def _braking_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
     ode, out = load("cart_alone_ode", compiled=False), load("cart_alone_outputs", compiled=False)
     z, control, phase_globals, problem_vector = (
         BRAKING_Z.casadi_sym(ca.SX),
@@ -228,52 +248,183 @@ def braking_phase() -> Phase:
     u = -brake
     o = out.call({"x": z, "u": u, "p": p})
     xdot = ode(z, u, p)
-    track = o["track"]
     along = _named(o, "track")
     speed, distance = along["xdot_m"], along["x_m"]
-    integrand = _stack(
-        INTEGRANDS, energy_rate_kW=0, thrust_rate_sq=0, braking_effort=(2 * brake / problem_vector[_Q_BRAKE]) ** 2
+    derived = {"speed_mps": speed, "distance_m": distance, "accel_mps2": ca.jtimes(speed, z, xdot),
+               "gaps_m": o["gaps"], "gap_rates_mps": ca.jtimes(o["gaps"], z, xdot), "power_W": -brake * speed}
+    extra = {"xdot": xdot, "track": o["track"]}
+    return _signals(PhaseName.BRAKING, z, control, phase_globals, problem_vector, BRAKING_Z, BRAKING_CONTROL,
+                    BRAKING_GLOBALS, derived), extra
+
+
+@cache
+def signal_names(phase: PhaseName | str) -> tuple[str, ...]:
+    """The names of the signals a record's expression reads in ``phase``.
+
+    The states (``x_f`` ... ``R``; ``thrust_N`` in the powered phase), the globals (``duration_s``;
+    ``peak_accel_mps2``), the control (``thrust_rate_Nps`` or ``brake_force_N``: in a variable bound or an
+    objective term only), and derived signals: ``speed_mps``, ``distance_m`` and ``accel_mps2`` along the rails,
+    ``gaps_m`` (the four gaps, ``OUTPUTS["gaps"]`` order) and their rates ``gap_rates_mps``, ``power_W``
+    (``F v``; ``-B v`` braking) and in the powered phase ``uav_accel_mps2`` (along ``x_c``) and
+    ``hook_force_sq_N2`` (the squared norm of the hook force).
+
+    Parameters
+    ----------
+    phase : PhaseName or str
+        ``"powered"`` or ``"braking"``.
+    """
+    phase = coerce(PhaseName, phase, field="phase", error=ProblemError)
+    symbols, _ = _powered_symbols() if phase is PhaseName.POWERED else _braking_symbols()
+    return tuple(symbols.signals)
+
+
+def _variable_of(record: Constraint, expr: ca.SX, sym: _Symbols) -> str:
+    """The name of the decision variable ``expr`` is, or a ProblemError naming the record."""
+    if expr.numel() == 1 and expr.is_symbolic():
+        for name, variable in sym.variables.items():
+            if ca.is_equal(expr, variable):
+                return name
+    raise ProblemError(f"constraint {record.name!r}: a bound on a control or with box = True must be one decision "
+                       f"variable of the {record.phase.value} phase alone (one of {', '.join(sym.variables)})",
+                       field="expression")
+
+
+def _transcribe(name: PhaseName, sym: _Symbols, records: tuple[Constraint, ...]
+                ) -> tuple[dict[Where, tuple[ca.SX, tuple[Constraint, ...]]], tuple[Box, ...], tuple[Constraint, ...],
+                           list[ca.SX]]:
+    """The rows of the phase's records by where they hold, its boxes and the expressions verify() checks."""
+    rows: dict[Where, tuple[list[ca.SX], list[Constraint]]] = {w: ([], []) for w in Where}
+    boxes: list[Box] = []
+    checks, check_exprs = [], []
+    for record in records:
+        if record.phase is not name:
+            continue
+        expr = record.evaluate(sym.signals)
+        if record.box or ca.depends_on(expr, sym.control):
+            if record.signal_bound is not None:
+                raise ProblemError(f"constraint {record.name!r}: a variable bound takes numeric bounds, not "
+                                   f"{record.signal_bound!r}", field="expression")
+            box = Box(record, _variable_of(record, expr, sym))
+            boxes.append(box)
+            if box.variable in POWERED_Z.names or box.variable in BRAKING_Z.names:
+                checks.append(record)
+                check_exprs.append(expr)
+            continue
+        exprs, owners = rows[record.where]
+        row = record.row(sym.signals)
+        if ca.depends_on(row, sym.control):
+            raise ProblemError(f"constraint {record.name!r}: its bound depends on the control", field="upper")
+        exprs.append(row)
+        owners += [record] * int(expr.numel())
+        if record.where is not Where.END:
+            checks.append(record)
+            check_exprs.append(expr)
+    stacked = {w: (ca.vertcat(*e) if e else ca.SX(0, 1), tuple(o)) for w, (e, o) in rows.items()}
+    return stacked, tuple(boxes), tuple(checks), check_exprs
+
+
+def _functions(sym: _Symbols, name: PhaseName, records: tuple[Constraint, ...]) -> dict[str, Any]:
+    """The phase's constraint functions built from its records (``path``, ``node_path``, ``end``, ``check``)."""
+    rows, boxes, checks, check_exprs = _transcribe(name, sym, records)
+    args, names = [sym.z, sym.phase_globals, sym.problem_vector], ["z", "phase_globals", "problem_vector"]
+
+    def fn(label: str, expr: ca.SX) -> ca.Function:
+        return ca.Function(f"{name.value}_{label}", args, [ca.cse(expr) if expr.numel() else expr], names, ["c"])
+
+    check_names = [f"c{i}_{r.name}" for i, r in enumerate(checks)]
+    return {
+        "path": fn("path", rows[Where.PATH][0]), "path_rows": rows[Where.PATH][1],
+        "node_path": fn("node_path", rows[Where.NODES][0]), "node_rows": rows[Where.NODES][1],
+        "end": fn("end", rows[Where.END][0]), "end_rows": rows[Where.END][1],
+        "boxes": boxes, "checks": checks,
+        "check": ca.Function(f"{name.value}_check", args, check_exprs, names, check_names),
+    }
+
+
+def _integrand(sym: _Symbols, name: PhaseName, base: ca.SX, terms: tuple[ObjectiveTerm, ...]
+               ) -> tuple[ca.Function, tuple[ObjectiveTerm, ...]]:
+    own = tuple(t for t in terms if t.phase is name)
+    rows = ca.vertcat(base, *(t.evaluate(sym.signals) for t in own))
+    return ca.Function(f"{name.value}_integrand", [sym.z, sym.control, sym.problem_vector], [rows],
+                       ["z", "control", "problem_vector"], ["l"]), own
+
+
+@cache
+def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
+                  terms: tuple[ObjectiveTerm, ...] = ()) -> Phase:
+    """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``).
+
+    Parameters
+    ----------
+    records : tuple of Constraint
+        The constraint records (those of the powered phase are used): :data:`~.constraints.BUILTIN_CONSTRAINTS`
+        and the problem's own.
+    terms : tuple of ObjectiveTerm
+        The user's objective terms (those of the powered phase are used).
+    """
+    sym, extra = _powered_symbols()
+    s = sym.signals
+    thrust, speed, problem_vector = s["thrust_N"], s["speed_mps"], sym.problem_vector
+    thrust_rate = s["thrust_rate_Nps"]
+    energy_rate = (thrust * speed + problem_vector[_Q_COPPER] * thrust**2) / 1e3
+    base = _stack(INTEGRANDS, energy_rate_kW=energy_rate, thrust_rate_sq=(thrust_rate / 1e3) ** 2, braking_effort=0)
+    integrand, own = _integrand(sym, PhaseName.POWERED, base, terms)
+    z, control = sym.z, sym.control
+    return Phase(
+        name=PhaseName.POWERED,
+        states=POWERED_Z.names,
+        controls=POWERED_CONTROL.names,
+        globals=POWERED_GLOBALS.names,
+        rhs=ca.Function("powered_rhs", [z, control, problem_vector], [ca.vertcat(extra["xdot"], control)],
+                        ["z", "control", "problem_vector"], ["zdot"]),
+        **_functions(sym, PhaseName.POWERED, records),
+        integrand=integrand,
+        terms=own,
+        terminal=ca.Function("release", [z, problem_vector],
+                             [_stack(TERMINAL, speed_mps=speed, distance_m=s["distance_m"])],
+                             ["z", "problem_vector"], ["t"]),
+        report=ca.Function("powered_report", [z, control, problem_vector],
+                           [extra["track"], s["gaps_m"], s["accel_mps2"], s["uav_accel_mps2"],
+                            ca.norm_2(extra["hook"]), s["power_W"]],
+                           ["z", "control", "problem_vector"], _REPORT),
+        signal_names=tuple(s),
     )
+
+
+@cache
+def braking_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
+                  terms: tuple[ObjectiveTerm, ...] = ()) -> Phase:
+    """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``).
+
+    Parameters
+    ----------
+    records : tuple of Constraint
+        The constraint records (those of the braking phase are used).
+    terms : tuple of ObjectiveTerm
+        The user's objective terms (those of the braking phase are used).
+    """
+    sym, extra = _braking_symbols()
+    s = sym.signals
+    brake, speed, problem_vector = s["brake_force_N"], s["speed_mps"], sym.problem_vector
+    base = _stack(INTEGRANDS, energy_rate_kW=0, thrust_rate_sq=0,
+                  braking_effort=(2 * brake / problem_vector[_Q_BRAKE]) ** 2)
+    integrand, own = _integrand(sym, PhaseName.BRAKING, base, terms)
+    z, control = sym.z, sym.control
     return Phase(
         name=PhaseName.BRAKING,
         states=BRAKING_Z.names,
         controls=BRAKING_CONTROL.names,
         globals=BRAKING_GLOBALS.names,
-        rhs=ca.Function(
-            "braking_rhs", [z, control, problem_vector], [xdot], ["z", "control", "problem_vector"], ["zdot"]
-        ),
-        path=ca.Function(
-            "braking_path",
-            [z, phase_globals, problem_vector],
-            [o["gaps"]],
-            ["z", "phase_globals", "problem_vector"],
-            ["c"],
-        ),
-        path_kinds=_GAPS,
-        node_path=ca.Function(
-            "braking_node_path",
-            [z, phase_globals, problem_vector],
-            [ca.SX(0, 1)],
-            ["z", "phase_globals", "problem_vector"],
-            ["c"],
-        ),
-        node_kinds=(),
-        integrand=ca.Function(
-            "braking_integrand", [z, control, problem_vector], [integrand], ["z", "control", "problem_vector"], ["l"]
-        ),
-        terminal=ca.Function(
-            "stop",
-            [z, problem_vector],
-            [_stack(TERMINAL, speed_mps=speed, distance_m=distance)],
-            ["z", "problem_vector"],
-            ["t"],
-        ),
-        terminal_kinds=(ConstraintKind.STOP_SPEED, ConstraintKind.STOP_POSITION),
-        report=ca.Function(
-            "braking_report",
-            [z, control, problem_vector],
-            [track, o["gaps"], ca.jtimes(speed, z, xdot), 0, 0, -brake * speed],
-            ["z", "control", "problem_vector"],
-            _REPORT,
-        ),
+        rhs=ca.Function("braking_rhs", [z, control, problem_vector], [extra["xdot"]],
+                        ["z", "control", "problem_vector"], ["zdot"]),
+        **_functions(sym, PhaseName.BRAKING, records),
+        integrand=integrand,
+        terms=own,
+        terminal=ca.Function("stop", [z, problem_vector],
+                             [_stack(TERMINAL, speed_mps=speed, distance_m=s["distance_m"])],
+                             ["z", "problem_vector"], ["t"]),
+        report=ca.Function("braking_report", [z, control, problem_vector],
+                           [extra["track"], s["gaps_m"], s["accel_mps2"], 0, 0, s["power_W"]],
+                           ["z", "control", "problem_vector"], _REPORT),
+        signal_names=tuple(s),
     )

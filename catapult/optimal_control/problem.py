@@ -8,7 +8,9 @@ The launch has two phases (paper section 8):
 2. **braking**, the cart alone after the release (``cart_alone_ode``), free final time ``T_b``, the braking
    force ``B >= 0`` [N] the control (motor force ``-B``).
 
-Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set):
+Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set; each is one
+record of :data:`~.constraints.BUILTIN_CONSTRAINTS`, and :meth:`LaunchProblem.subject_to` adds a user's,
+:meth:`LaunchProblem.add_objective` a user's objective term):
 
 * at the start: the rest state of :func:`catapult.model.equilibrium.initial_state` and, unless
   ``thrust_starts_at_zero`` is False, ``F(0)`` its holding thrust (0 N on a level base);
@@ -49,6 +51,13 @@ from catapult.contract.layout import Entry, Layout
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
 from catapult.contract.schema import P
 from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.optimal_control.constraints import (
+    BUILTIN_CONSTRAINTS,
+    Constraint,
+    ConstraintKind,
+    Limits,
+    ObjectiveTerm,
+)
 from catapult.optimal_control.errors import ProblemError
 
 __all__ = [
@@ -126,26 +135,6 @@ class ReleasePosition(StrEnum):
     AT_END = "at_end"
 
 
-class ConstraintKind(StrEnum):
-    """Names of the constraints (rows of the NLP and bounds on its variables), as reported in the active set."""
-
-    DYNAMICS = "dynamics"
-    COLLOCATION = "collocation"
-    GAP = "gap"
-    UAV_ACCEL = "uav_accel"
-    HOOK_FORCE = "hook_force"
-    POWER = "power"
-    PEAK_ACCEL = "peak_accel"
-    RELEASE_SPEED = "release_speed"
-    RELEASE_POSITION = "release_position"
-    STOP_SPEED = "stop_speed"
-    STOP_POSITION = "stop_position"
-    MAX_FORCE = "max_force"
-    MIN_FORCE = "min_force"
-    SLEW = "slew"
-    MAX_BRAKE = "max_brake"
-
-
 #: Layout of the NLP parameter vector ``problem_vector``: the model vector ``p``, the UAV thrust, the copper-loss
 #: coefficient, the largest braking force, the braking regularisation and the objective weights.
 PROBLEM_VECTOR = Layout("problem_vector", [
@@ -158,42 +147,6 @@ PROBLEM_VECTOR = Layout("problem_vector", [
 ])
 
 
-@dataclass(frozen=True)
-class Limits:
-    """The numbers a problem's bounds are made of, resolved from the configuration and the options.
-
-    Attributes
-    ----------
-    target_speed_mps, speed_tolerance_mps : float
-        Release speed along the rails and its tolerance [m/s].
-    powered_length_m, braking_length_m : float
-        Track sections [m].
-    max_force_N, max_power_W, max_slew_Nps, max_brake_force_N : float
-        Motor and brake limits [N, W, N/s, N].
-    max_hook_force_N : float
-        Hook force limit [N].
-    max_uav_accel_mps2 : float
-        ``uav.max_longitudinal_accel_g`` times standard gravity [m/s^2].
-    min_gap_m, max_gap_m : float
-        Gap bounds [m].
-    """
-
-    target_speed_mps: float
-    speed_tolerance_mps: float
-    powered_length_m: float
-    braking_length_m: float
-    max_force_N: float
-    max_power_W: float
-    max_slew_Nps: float
-    max_brake_force_N: float
-    max_hook_force_N: float
-    max_uav_accel_mps2: float
-    min_gap_m: float
-    max_gap_m: float
-
-
-
-
 def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
             field: str | None = None) -> float:
     field = name if field is None else field
@@ -204,6 +157,14 @@ def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool 
     if nonnegative and value < 0:
         raise ProblemError(f"{name} = {value!r}: expected a number >= 0", field=field)
     return float(value)
+
+
+def _records(name: str, value: Any, kind: type) -> tuple[Any, ...]:
+    if isinstance(value, kind):
+        value = (value,)
+    if not isinstance(value, tuple | list) or not all(isinstance(v, kind) for v in value):
+        raise ProblemError(f"{name} = {value!r}: expected a tuple of {kind.__name__}", field=name)
+    return tuple(value)
 
 
 def _objective(value: Mapping[Objective | str, float] | Objective | str) -> dict[Objective, float]:
@@ -263,6 +224,10 @@ class LaunchProblem:
         brake's limit (for a constant force ``B`` the term is ``(m v / B)(1 + (2 B / B_max)^2)``, least at
         ``B = B_max / 2``) unless the braking section or the gaps ask for more. Not part of the reported
         objective.
+    constraints : tuple of Constraint
+        The user's constraint records (:meth:`subject_to`), after the built-in ones.
+    objective_terms : tuple of ObjectiveTerm
+        The user's objective terms (:meth:`add_objective`), added to the objective with their weights.
     """
 
     config: CatapultConfig = field(default_factory=CatapultConfig)
@@ -275,6 +240,8 @@ class LaunchProblem:
     thrust_starts_at_zero: bool = True
     braking: bool = True
     braking_regularization: float = 1e-3
+    constraints: tuple[Constraint, ...] = ()
+    objective_terms: tuple[ObjectiveTerm, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.config, CatapultConfig):
@@ -293,6 +260,68 @@ class LaunchProblem:
         for name in ("thrust_starts_at_zero", "braking"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"{name} = {getattr(self, name)!r}: expected True or False", field=name)
+        object.__setattr__(self, "constraints", _records("constraints", self.constraints, Constraint))
+        object.__setattr__(self, "objective_terms", _records("objective_terms", self.objective_terms, ObjectiveTerm))
+        names = [r.name for r in (*BUILTIN_CONSTRAINTS, *self.constraints)]
+        for record in self.constraints:
+            if names.count(record.name) > 1:
+                raise ProblemError(f"constraint {record.name!r}: the name is taken (built-in and user constraints: "
+                                   f"{', '.join(dict.fromkeys(names))}): expected a new one", field="name")
+        terms = [t.name for t in self.objective_terms]
+        for term in self.objective_terms:
+            if terms.count(term.name) > 1 or term.name in {o.value for o in Objective}:
+                raise ProblemError(f"objective term {term.name!r}: the name is taken: expected a new one",
+                                   field="name")
+        if not self.braking:
+            for record in (*self.constraints, *self.objective_terms):
+                if record.phase != "powered":
+                    raise ProblemError(f"{record.name!r}: phase = 'braking' in a problem without braking: expected "
+                                       "'powered' (or braking = True)", field="phase")
+
+    @property
+    def records(self) -> tuple[Constraint, ...]:
+        """Every constraint record of the problem: :data:`~.constraints.BUILTIN_CONSTRAINTS` then the user's."""
+        return (*BUILTIN_CONSTRAINTS, *self.constraints)
+
+    @property
+    def structure(self) -> tuple[bool, tuple[Constraint, ...], tuple[ObjectiveTerm, ...]]:
+        """What fixes the transcribed NLP's structure: ``braking``, the user's constraints and objective terms
+        (problems with the same structure share one NLP; its numbers are bounds and parameters)."""
+        return self.braking, self.constraints, self.objective_terms
+
+    def subject_to(self, *constraints: Constraint) -> LaunchProblem:
+        """A copy with ``constraints`` added (rockit's ``subject_to``); the problem itself is unchanged.
+
+        Each record's expression is evaluated at once on its phase's signals
+        (:func:`~.phases.signal_names`), so an unknown signal or a bad expression fails here, naming the record.
+
+        Parameters
+        ----------
+        *constraints : Constraint
+            :class:`~.constraints.PathConstraint` or :class:`~.constraints.EndConstraint` records.
+        """
+        problem = replace(self, constraints=(*self.constraints, *constraints))
+        problem._check_expressions()
+        return problem
+
+    def add_objective(self, *terms: ObjectiveTerm) -> LaunchProblem:
+        """A copy with the objective terms ``terms`` added (rockit's ``add_objective``).
+
+        Parameters
+        ----------
+        *terms : ObjectiveTerm
+            The terms, each ``weight * int integrand dt`` over its phase.
+        """
+        problem = replace(self, objective_terms=(*self.objective_terms, *terms))
+        problem._check_expressions()
+        return problem
+
+    def _check_expressions(self) -> None:
+        from catapult.optimal_control.phases import braking_phase, powered_phase
+
+        powered_phase(self.records, self.objective_terms)
+        if self.braking:
+            braking_phase(self.records, self.objective_terms)
 
     @property
     def target(self) -> float:
@@ -317,6 +346,8 @@ class LaunchProblem:
             speed_tolerance_mps=float(self.speed_tolerance_mps),
             powered_length_m=c.track.powered_length_m,
             braking_length_m=c.track.braking_length_m,
+            min_release_position_m=(c.track.powered_length_m if self.release is ReleasePosition.AT_END
+                                    else -math.inf),
             max_force_N=c.motor.max_force_N,
             max_power_W=c.motor.max_power_W,
             max_slew_Nps=c.motor.max_slew_Nps,

@@ -220,7 +220,7 @@ class MultipleShooting:
             z_part = state[: phase.nz]
             return ca.vertcat(phase.rhs(z_part, w, problem_vector), phase.integrand(z_part, w, problem_vector))
 
-        s = ca.vertcat(z, ca.SX.zeros(3))
+        s = ca.vertcat(z, ca.SX.zeros(phase.n_integrands))
         k1 = f(s)
         c_int, tau = [], []
         for step in range(steps):
@@ -333,7 +333,7 @@ class DirectCollocation:
         points = ca.horzcat(z, helpers)
         dt = r * g[0]
         slopes = ca.mtimes(points, ca.DM(c))  # d/dtau of the polynomial at the collocation points
-        eq, quad, c_int = [], ca.SX.zeros(3), []
+        eq, quad, c_int = [], ca.SX.zeros(phase.n_integrands), []
         interior = [j for j in range(d) if tau[j] < 1.0 - 1e-12]
         for j in range(d):
             zj = helpers[:, j]
