@@ -479,7 +479,8 @@ _SHARED_MAX = 8
 def shared_optimizer(problem: LaunchProblem, transcription: Transcription, solver: Solver) -> LaunchOptimizer:
     """The process's optimizer for the shape of ``problem`` (built on first use, then reused).
 
-    The NLP of a :class:`LaunchOptimizer` depends on the problem only through its ``braking`` flag (and the
+    The NLP of a :class:`LaunchOptimizer` depends on the problem only through its ``braking`` flag and its own
+    constraints and objective terms (:attr:`~.problem.LaunchProblem.structure`; and the
     variable scales of the first problem, see :class:`~.nlp.Scales`), so every problem with the same flag,
     transcription and solver reuses one optimizer: a second :func:`optimize` in a process pays no set-up
     (its ``stats.setup_time_s`` is 0). Up to eight shapes are kept. Not thread-safe (nor is IPOPT).
@@ -493,7 +494,7 @@ def shared_optimizer(problem: LaunchProblem, transcription: Transcription, solve
     solver : Solver
         The solver (compared by value).
     """
-    key = (problem.braking, repr(transcription), repr(solver))
+    key = (problem.structure, repr(transcription), repr(solver))
     optimizer = _SHARED.pop(key, None)
     if optimizer is None:
         optimizer = LaunchOptimizer(problem, transcription, solver)

@@ -27,6 +27,7 @@ import numpy as np
 from catapult.contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2
 from catapult.model.parameters import ReleaseMode, with_values
 from catapult.model.profiles import Axis, BrakeSchedule, ProfileTable, Quantity
+from catapult.optimal_control.constraints import BUILTIN_CONSTRAINTS, Constraint
 from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.layouts import POWERED_Z, PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
@@ -42,7 +43,6 @@ __all__ = ["VERIFIED_TOLERANCE", "ActiveConstraint", "BoundSide", "BrakingProfil
 #: Default tolerance of the active set, on the scaled rows (gaps in mm, forces in 100 N ... see nlp): an interior
 #: point solution keeps a weakly active constraint a little off its bound (slack = barrier / multiplier).
 ACTIVE_TOLERANCE = 1e-4
-_SKIPPED = (ConstraintKind.DYNAMICS, ConstraintKind.COLLOCATION)
 
 #: Relative tolerance of a verified bound [-]: a path bound holds in simulation when the simulated value is beyond
 #: it by at most 0.05 % of the bound. The reference (CVODES, rtol 1e-8, sampled every 1 ms) is orders of magnitude
@@ -93,6 +93,8 @@ class ActiveConstraint:
         The constrained quantity and its bound (physical units).
     side : BoundSide
         ``"lower"``, ``"upper"`` or ``"equality"``.
+    name : str
+        The constraint record's name (:mod:`~.constraints`; a built-in one's is its kind's value).
     """
 
     kind: ConstraintKind
@@ -103,6 +105,7 @@ class ActiveConstraint:
     value: float
     bound: float
     side: BoundSide
+    name: str = ""
 
 
 @dataclass(frozen=True)
@@ -212,15 +215,8 @@ def check_tolerance(tolerance: Any) -> float:
     return float(tolerance)
 
 
-#: Unit of the value and bound of each path check, and how :meth:`PathCheck.describe` shows it (unit, factor).
-_CHECK_UNITS: dict[ConstraintKind, tuple[str, str, float]] = {
-    ConstraintKind.GAP: ("m", "mm", 1e3),
-    ConstraintKind.UAV_ACCEL: ("m/s^2", "m/s^2", 1.0),
-    ConstraintKind.HOOK_FORCE: ("N", "N", 1.0),
-    ConstraintKind.POWER: ("W", "W", 1.0),
-    ConstraintKind.MAX_FORCE: ("N", "N", 1.0),
-    ConstraintKind.PEAK_ACCEL: ("m/s^2", "m/s^2", 1.0),
-}
+#: How :meth:`PathCheck.describe` shows a value of each unit (unit shown, factor): gaps in mm.
+_DISPLAY: dict[str, tuple[str, float]] = {"m": ("mm", 1e3)}
 
 
 @dataclass(frozen=True)
@@ -246,6 +242,10 @@ class PathCheck:
     phase : PhaseName
         The phase whose samples were checked (``powered``: the attached pair up to the release; ``braking``: the
         cart alone after it).
+    name : str
+        The constraint record's name (the kind's value for a built-in one).
+    unit : str
+        The unit of :attr:`value` and :attr:`bound` (SI; the record's).
     """
 
     kind: ConstraintKind
@@ -256,26 +256,33 @@ class PathCheck:
     excess: float
     relative: float
     phase: PhaseName = PhaseName.POWERED
+    name: str = ""
+    unit: str = ""
 
-    @property
-    def unit(self) -> str:
-        """The unit of :attr:`value` and :attr:`bound` (SI)."""
-        return _CHECK_UNITS[self.kind][0]
+    def __post_init__(self) -> None:
+        # a check made by hand names the built-in record of its kind (its name and unit)
+        builtin = next((r for r in BUILTIN_CONSTRAINTS if r.kind is self.kind), None)
+        if not self.name:
+            object.__setattr__(self, "name", builtin.name if builtin is not None else self.kind.value)
+        if not self.unit and builtin is not None:
+            object.__setattr__(self, "unit", builtin.unit)
 
     def describe(self) -> str:
-        """One line: the kind, the simulated value with its unit, the bound, when and in which phase, and how far
+        """One line: the name, the simulated value with its unit, the bound, when and in which phase, and how far
         beyond (or inside) it in % of the bound (gaps in mm)."""
-        _, unit, factor = _CHECK_UNITS[self.kind]
+        unit, factor = _DISPLAY.get(self.unit, (self.unit, 1.0))
+        unit = f" {unit}" if unit else ""
         where = "below its lower" if self.side is BoundSide.LOWER else "above its upper"
         if self.excess <= 0:
             where = "within its lower" if self.side is BoundSide.LOWER else "within its upper"
         beyond = "beyond" if self.excess > 0 else "inside"
-        return (f"{self.kind.value} {self.value * factor:.6g} {unit} {where} bound {self.bound * factor:.6g} {unit} "
-                f"at t = {self.time_s:.4g} s ({self.phase.value} phase): {abs(self.relative) * 100:.3g} % {beyond}")
+        return (f"{self.name} {self.value * factor:.6g}{unit} {where} bound {self.bound * factor:.6g}{unit} at "
+                f"t = {self.time_s:.4g} s ({self.phase.value} phase): {abs(self.relative) * 100:.3g} % {beyond}")
 
     def to_dict(self) -> dict[str, Any]:
         """The check as plain values (the ``violations`` of ``catapult optimize --json``)."""
-        return {"kind": self.kind.value, "phase": self.phase.value, "side": self.side.value, "value": self.value,
+        return {"kind": self.kind.value, "name": self.name, "phase": self.phase.value, "side": self.side.value,
+                "value": self.value,
                 "bound": self.bound, "unit": self.unit, "time_s": self.time_s, "excess": self.excess,
                 "relative": self.relative, "message": self.describe()}
 
@@ -323,6 +330,15 @@ class Verification:
         for check in self.checks:
             if check.kind not in worst or check.relative > worst[check.kind].relative:
                 worst[check.kind] = check
+        return worst
+
+    @property
+    def by_name(self) -> dict[str, PathCheck]:
+        """The check with the largest relative excess of each constraint record, by the record's name."""
+        worst: dict[str, PathCheck] = {}
+        for check in self.checks:
+            if check.name not in worst or check.relative > worst[check.name].relative:
+                worst[check.name] = check
         return worst
 
     @property
@@ -383,6 +399,13 @@ class OptimalLaunch:
         For warm starts of the same NLP.
     min_gap_m : float
         Smallest gap over every node and collocation point of both phases [m].
+    user_terms : dict of str to float
+        The integral of each of the problem's own objective terms (:meth:`~.problem.LaunchProblem.add_objective`),
+        by name; ``objective`` includes them with their weights.
+    planned : dict of (PhaseName, str) to numpy.ndarray
+        Every constraint record's planned values at its rows (nodes, interior points, ends), in the record's unit,
+        by phase and name (a record bounded by a :class:`~.constraints.Signal`: its expression, the signal added
+        back).
     """
 
     problem: LaunchProblem
@@ -398,6 +421,8 @@ class OptimalLaunch:
     stats: SolverStats
     raw: RawSolution = field(repr=False)
     min_gap_m: float = math.nan
+    user_terms: dict[str, float] = field(default_factory=dict)
+    planned: dict[tuple[PhaseName, str], np.ndarray] = field(default_factory=dict, repr=False)
 
     # -- headline numbers ---------------------------------------------------------------------------------
 
@@ -529,38 +554,56 @@ class OptimalLaunch:
         )
 
     def _path_checks(self, result: Any, problem: LaunchProblem) -> tuple[PathCheck, ...]:
-        """The worst simulated value of each bound of each phase (see :attr:`Verification.checks`)."""
+        """The worst simulated value of each bound of each constraint record along each phase (see
+        :attr:`Verification.checks`): each record's expression evaluated on the simulated states
+        (:attr:`~.phases.Phase.check`), against the bounds of ``problem``; a record bounded by a :class:`Signal`
+        (the peak epigraph) against the plan's largest value of its expression."""
+        from catapult.optimal_control.phases import braking_phase, powered_phase
+
         lim = problem.limits()
+        problem_vector = problem.parameters()
+        records, terms = self.problem.records, self.problem.objective_terms
         attached = result.attached
-        gaps = attached.gaps
-        thrust, speed = attached.monitored("thrust_N"), attached["v_track_mps"]
-        hook = np.sqrt(attached["hook_X_N"] ** 2 + attached["hook_Y_N"] ** 2 + attached["hook_Z_N"] ** 2)
-        powered, braking = PhaseName.POWERED, PhaseName.BRAKING
-        series = [
-            (ConstraintKind.GAP, powered, attached.t, np.min(gaps, axis=1), lim.min_gap_m, BoundSide.LOWER),
-            (ConstraintKind.GAP, powered, attached.t, np.max(gaps, axis=1), lim.max_gap_m, BoundSide.UPPER),
-            (ConstraintKind.UAV_ACCEL, powered, attached.t, attached["uav_accel_x_mps2"], lim.max_uav_accel_mps2,
-             BoundSide.UPPER),
-            (ConstraintKind.HOOK_FORCE, powered, attached.t, hook, lim.max_hook_force_N, BoundSide.UPPER),
-            (ConstraintKind.POWER, powered, attached.t, thrust * speed, lim.max_power_W, BoundSide.UPPER),
-            (ConstraintKind.MAX_FORCE, powered, attached.t, thrust, lim.max_force_N, BoundSide.UPPER),
-            (ConstraintKind.PEAK_ACCEL, powered, attached.t, attached.monitored("accel_track_mps2"),
-             self.peak_accel_mps2, BoundSide.UPPER),
-        ]
-        if self.braking is not None and result.cart is not None:  # the plan bounds the cart's gaps after release
-            cart_gaps = result.cart.gaps
-            series += [
-                (ConstraintKind.GAP, braking, result.cart.t, np.min(cart_gaps, axis=1), lim.min_gap_m, BoundSide.LOWER),
-                (ConstraintKind.GAP, braking, result.cart.t, np.max(cart_gaps, axis=1), lim.max_gap_m, BoundSide.UPPER),
-            ]
+        samples = [(powered_phase(records, terms), attached.t,
+                    np.column_stack([attached.x, attached.monitored("thrust_N")]),
+                    [self.release_time_s, self.peak_accel_mps2])]
+        if self.braking is not None and result.cart is not None:  # the plan bounds the cart after release
+            samples.append((braking_phase(records, terms), result.cart.t, result.cart.x,
+                            [float(self.braking.t_s[-1] - self.release_time_s)]))
         checks = []
-        for kind, phase, t, values, bound, side in series:
-            excess = values - bound if side is BoundSide.UPPER else bound - values
-            k = int(np.argmax(excess))
-            relative = float(excess[k] / abs(bound)) if bound != 0.0 else math.inf * np.sign(excess[k])
-            checks.append(PathCheck(kind, float(values[k]), float(bound), side, float(t[k]), float(excess[k]),
-                                    relative, phase))
+        for phase, t, z, phase_globals in samples:
+            out = phase.check.map(t.size)(z.T, np.array(phase_globals), problem_vector)
+            out = out if isinstance(out, tuple | list) else [out]
+            for record, values in zip(phase.checks, out, strict=True):
+                values = np.atleast_2d(np.array(values))
+                lo, hi = record.bounds(lim)
+                if record.signal_bound is not None:  # bounded by a variable of the plan: its planned extreme
+                    lo, hi = (-math.inf, self.planned_extreme(record)) if record.upper is not None else \
+                        (self.planned_extreme(record), math.inf)
+                for side, bound in ((BoundSide.LOWER, lo), (BoundSide.UPPER, hi)):
+                    if not math.isfinite(bound):
+                        continue
+                    excess = (values.max(axis=0) - bound if side is BoundSide.UPPER else bound - values.min(axis=0))
+                    k = int(np.argmax(excess))
+                    value = float(values[:, k].max() if side is BoundSide.UPPER else values[:, k].min())
+                    # relative to the bound, or to the record's scale for a bound at 0
+                    relative = float(excess[k] / (abs(bound) if bound != 0.0 else record.scale))
+                    checks.append(PathCheck(record.kind, value, float(bound), side, float(t[k]), float(excess[k]),
+                                            relative, phase.name, record.name, record.unit))
         return tuple(checks)
+
+    def planned_extreme(self, record: Constraint) -> float:
+        """The plan's largest (upper bound) or smallest (lower bound) value of a record's expression over its rows.
+
+        Parameters
+        ----------
+        record : Constraint
+            A constraint record of the solved problem.
+        """
+        values = np.asarray(self.planned.get((record.phase, record.name), ()), dtype=float)
+        if values.size == 0:
+            raise ProblemError(f"constraint {record.name!r}: no rows in this solution", field="record")
+        return float(values.max() if record.upper is not None else values.min())
 
     def summary(self) -> dict[str, Any]:
         """The numbers of ``catapult optimize --json`` (plain Python types)."""
@@ -580,7 +623,8 @@ class OptimalLaunch:
             "min_gap_m": self.min_gap_m,
             "energy_J": self.energy_J,
             "stop_position_m": self.stop_position_m,
-            "active": sorted({a.kind.value for a in self.active}),
+            "active": sorted({a.name or a.kind.value for a in self.active}),
+            "user_terms": dict(self.user_terms),
             "setup_time_s": self.stats.setup_time_s,
             "solve_time_s": self.stats.solve_time_s,
             "iterations": self.stats.iterations,
@@ -716,11 +760,14 @@ def _report(nlp: LaunchNLP, phase: str, z: np.ndarray, w: np.ndarray, problem_ve
 def _active(
     nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacked, tol: float
 ) -> tuple[ActiveConstraint, ...]:
+    """The constraints at their bounds, from the records: the rows (scaled, within ``tol``) and the variables
+    the records bound (at the nodes of a state, on every interval of a control; a variable fixed by its
+    bounds, such as the starting thrust, is not reported)."""
     lbx, ubx, lbg, ubg = nlp.bounds(problem)
     found: list[ActiveConstraint] = []
     offset = {PhaseName.POWERED: 0.0, PhaseName.BRAKING: u.duration_s}
     duration = {PhaseName.POWERED: u.duration_s, PhaseName.BRAKING: u.braking_duration_s}
-    for i in np.flatnonzero([k not in _SKIPPED for k in nlp.row_kind]):
+    for i in np.flatnonzero([r is not None for r in nlp.row_record]):
         g, lo, hi = raw.g[i], lbg[i], ubg[i]
         if lo == hi:
             side, bound = BoundSide.EQUALITY, hi
@@ -732,49 +779,39 @@ def _active(
             continue
         scale = nlp.row_scale[i]
         phase = PhaseName(nlp.row_phase[i])
-        found.append(
-            ActiveConstraint(
-                nlp.row_kind[i],
-                phase,
-                int(nlp.row_stage[i]),
-                int(nlp.row_point[i]),
-                offset[phase] + nlp.row_tau[i] * duration[phase],
-                float(g * scale),
-                float(bound * scale),
-                side,
-            )
-        )
-    w = raw.w
-    n = nlp.N
-    upper, lower, both = (BoundSide.UPPER,), (BoundSide.LOWER,), (BoundSide.UPPER, BoundSide.LOWER)
-    thrust = nlp.nodes("X.z.thrust_N")[1:]
-    checks = [
-        (ConstraintKind.MAX_FORCE, PhaseName.POWERED, thrust, upper, np.arange(1, n + 1) / n),
-        (ConstraintKind.MIN_FORCE, PhaseName.POWERED, thrust, lower, np.arange(1, n + 1) / n),
-        (ConstraintKind.SLEW, PhaseName.POWERED, nlp.idx_dF, both, np.arange(n) / n),
-        (ConstraintKind.MAX_BRAKE, PhaseName.BRAKING, nlp.idx_B, upper, np.arange(nlp.Nb) / max(nlp.Nb, 1)),
-    ]
-    for kind, phase, idx, which, tau in checks:
+        record = nlp.row_record[i]
+        found.append(ActiveConstraint(record.kind, phase, int(nlp.row_stage[i]), int(nlp.row_point[i]),
+                                      offset[phase] + nlp.row_tau[i] * duration[phase], float(g * scale),
+                                      float(bound * scale), side, record.name))
+    w, lim = raw.w, problem.limits()
+    for box in nlp.boxes:
+        record, phase = box.record, box.record.phase
+        lo, hi = record.bounds(lim)
+        idx, tau = nlp.variable_positions(phase, box.variable, nodes=True)
         for j, i in enumerate(idx):
-            sides = []
-            if BoundSide.UPPER in which and ubx[i] - w[i] <= tol:
-                sides.append((BoundSide.UPPER, ubx[i]))
-            if BoundSide.LOWER in which and w[i] - lbx[i] <= tol:
-                sides.append((BoundSide.LOWER, lbx[i]))
-            for side, bound in sides:
-                found.append(
-                    ActiveConstraint(
-                        kind,
-                        phase,
-                        int(j),
-                        0,
-                        offset[phase] + tau[j] * duration[phase],
-                        float(w[i] * nlp.scale[i]),
-                        float(bound * nlp.scale[i]),
-                        side,
-                    )
-                )
+            if lbx[i] == ubx[i]:  # fixed (the starting thrust): not this record's doing
+                continue
+            scale = nlp.scale[i]
+            for side, bound in ((BoundSide.UPPER, hi), (BoundSide.LOWER, lo)):
+                if not math.isfinite(bound) or abs(w[i] - bound / scale) > tol:
+                    continue
+                found.append(ActiveConstraint(record.kind, phase, int(j), 0, offset[phase] + tau[j] * duration[phase],
+                                              float(w[i] * scale), float(bound), side, record.name))
     return tuple(found)
+
+
+def _planned(nlp: LaunchNLP, raw: RawSolution, u: Unpacked) -> dict[tuple[PhaseName, str], np.ndarray]:
+    """Every record's planned values at its rows (see :attr:`OptimalLaunch.planned`)."""
+    values: dict[tuple[PhaseName, str], list[float]] = {}
+    physical = raw.w * nlp.scale
+    for i, record in enumerate(nlp.row_record):
+        if record is None:
+            continue
+        value = raw.g[i] * nlp.row_scale[i]
+        if record.signal_bound is not None:  # the row is expression - signal: add the signal back
+            value += float(physical[nlp.variable_positions(record.phase, record.signal_bound.name, nodes=True)[0][0]])
+        values.setdefault((PhaseName(nlp.row_phase[i]), record.name), []).append(float(value))
+    return {key: np.array(v) for key, v in values.items()}
 
 
 def build_result(
@@ -845,7 +882,10 @@ def build_result(
     peak = u.peak_accel_mps2 + float(np.max(raw.g[peak_rows] * nlp.row_scale[peak_rows]))
     terms_values[list(Objective).index(Objective.PEAK_ACCELERATION)] = max(peak, float(np.max(profile.accel_mps2)))
     terms = {o: float(v) for o, v in zip(Objective, terms_values, strict=True)}
-    objective = float(np.dot(problem.weights(), terms_values))
+    user_values = np.array(nlp.user_terms(raw.w, problem_vector)).ravel()
+    user_terms = {name: float(v) for name, v in zip(nlp.user_term_names, user_values, strict=True)}
+    weights = {t.name: t.weight for t in problem.objective_terms}
+    objective = float(np.dot(problem.weights(), terms_values)) + sum(weights[n] * v for n, v in user_terms.items())
     gap_rows = nlp.row_kind == ConstraintKind.GAP
     min_gap = float(np.min(raw.g[gap_rows] * nlp.row_scale[gap_rows])) if gap_rows.any() else math.nan
     return OptimalLaunch(
@@ -862,6 +902,8 @@ def build_result(
         stats,
         raw,
         min_gap,
+        user_terms,
+        _planned(nlp, raw, u),
     )
 
 
