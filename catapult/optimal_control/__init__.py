@@ -29,6 +29,16 @@ Nothing here imports SymPy.
 """
 
 from catapult.model.point_mass import distance_to_reach, reachable_speed_bound
+from catapult.optimal_control.constraints import (
+    BUILTIN_CONSTRAINTS,
+    Constraint,
+    EndConstraint,
+    Limits,
+    ObjectiveTerm,
+    PathConstraint,
+    Signal,
+    Where,
+)
 from catapult.optimal_control.errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
 from catapult.optimal_control.layouts import PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
@@ -67,6 +77,7 @@ from catapult.optimal_control.transcription import (
 )
 
 __all__ = [
+    "BUILTIN_CONSTRAINTS",
     "DEFAULT_MAX_GAP_M",
     "DEFAULT_MAX_ROUNDS",
     "DEFAULT_MIN_GAP_M",
@@ -78,8 +89,10 @@ __all__ = [
     "BoundSide",
     "BrakingProfile",
     "CollocationScheme",
+    "Constraint",
     "ConstraintKind",
     "DirectCollocation",
+    "EndConstraint",
     "HessianApproximation",
     "InfeasibleTarget",
     "Integration",
@@ -87,16 +100,20 @@ __all__ = [
     "LaunchOptimizer",
     "LaunchProblem",
     "LaunchProfile",
+    "Limits",
     "MultipleShooting",
     "Objective",
+    "ObjectiveTerm",
     "OptimalControlError",
     "OptimalLaunch",
     "PathCheck",
+    "PathConstraint",
     "PhaseName",
     "ProblemError",
     "RefinementAction",
     "RefinementRound",
     "ReleasePosition",
+    "Signal",
     "Solver",
     "SolverChoice",
     "SolverFailed",
@@ -107,6 +124,7 @@ __all__ = [
     "Unpacked",
     "Verification",
     "VerifiedLaunch",
+    "Where",
     "distance_to_reach",
     "optimize",
     "parse_sweep_spec",

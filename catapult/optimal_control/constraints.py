@@ -350,6 +350,17 @@ class EndConstraint(Constraint):
     where: Where = Where.END
 
 
+def _attributes(doc: str | None) -> str:
+    """The ``Attributes`` section of a numpydoc docstring (indented as a class docstring's)."""
+    text = doc or ""
+    return text[text.index("    Attributes"):] if "    Attributes" in text else ""
+
+
+# The two flavours take the fields of Constraint: their docstrings list the same attributes, from one place.
+for _flavour in (PathConstraint, EndConstraint):
+    _flavour.__doc__ = f"{(_flavour.__doc__ or '').rstrip()}\n\n{_attributes(Constraint.__doc__)}"
+
+
 @dataclass(frozen=True)
 class ObjectiveTerm:
     """A term ``weight * int integrand(signals) dt`` over one phase, added to the objective.

@@ -2,7 +2,7 @@
 
 Built with :class:`catapult.contract.layout.Layout` from the model's state layout
 :data:`catapult.contract.model.STATE`, so that :class:`~.nlp.LaunchNLP`, :mod:`~.guess` and :mod:`~.result`
-find every variable by name (the NLP parameter vector ``problem_vector`` is :data:`~.problem.PROBLEM_VECTOR`).
+find every variable by name, and the NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`).
 
 ========================== ============================================================================
 layout                     entries
@@ -23,6 +23,8 @@ from enum import StrEnum
 
 from catapult.contract.layout import Block, Entry, Layout
 from catapult.contract.model import STATE
+from catapult.contract.schema import P
+from catapult.optimal_control.objectives import Objective
 
 __all__ = [
     "BRAKING_CONTROL",
@@ -32,6 +34,7 @@ __all__ = [
     "POWERED_CONTROL",
     "POWERED_GLOBALS",
     "POWERED_Z",
+    "PROBLEM_VECTOR",
     "TERMINAL",
     "PhaseName",
     "decision_layout",
@@ -51,6 +54,18 @@ class PhaseName(StrEnum):
 
     POWERED = "powered"
     BRAKING = "braking"
+
+#: Layout of the NLP parameter vector ``problem_vector``: the model vector ``p``, the UAV thrust, the copper-loss
+#: coefficient, the largest braking force, the braking regularisation and the objective weights.
+PROBLEM_VECTOR = Layout("problem_vector", [
+    *P.items,
+    Entry("launch.uav_thrust_N", "N", doc="UAV propeller thrust during the launch"),
+    Entry("motor.copper_loss_WpN2", "W/N^2", doc="k of the resistive loss k F^2"),
+    Entry("motor.max_brake_force_N", "N", doc="largest braking force (scales the braking effort)"),
+    Entry("braking_regularization", "-", doc="weight of the braking regularisation"),
+    *(Entry(f"weight.{o.value}", "-", doc=f"weight of the objective term {o.value}") for o in Objective),
+])
+
 
 #: State of the powered phase: the pair's 12 states and the motor thrust.
 POWERED_Z = Layout("z", [*STATE.items, Entry("thrust_N", "N", "$F$ [N]", "linear-motor thrust")])

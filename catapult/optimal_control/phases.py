@@ -4,7 +4,7 @@ Each :class:`Phase` is what a transcription needs and nothing more: the right-ha
 constraint records (:mod:`~.constraints`: the path rows evaluated at every node and interior point, the node
 rows, the end rows), the variables its records bound (:class:`Box`), the integrands of the objective (the
 user's terms included) and the terminal quantities. Every record's expression reads the phase's named signals
-(:func:`signal_names`). Shapes (``problem_vector`` is the NLP parameter vector, :data:`~.problem.PROBLEM_VECTOR`):
+(:func:`signal_names`). Shapes (``problem_vector`` is the NLP parameter vector, :data:`~.layouts.PROBLEM_VECTOR`):
 
 ========== ===================================== ==================== ================== ==============
 phase      state ``z``                           control ``control``        globals ``phase_globals``      model
@@ -45,10 +45,10 @@ from catapult.optimal_control.layouts import (
     POWERED_CONTROL,
     POWERED_GLOBALS,
     POWERED_Z,
+    PROBLEM_VECTOR,
     TERMINAL,
     PhaseName,
 )
-from catapult.optimal_control.problem import PROBLEM_VECTOR
 from catapult.runtime.functions import load
 
 __all__ = ["Box", "Phase", "braking_phase", "powered_phase", "signal_names"]

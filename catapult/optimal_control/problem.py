@@ -47,9 +47,7 @@ from typing import Any
 import numpy as np
 
 from catapult.contract.enums import coerce
-from catapult.contract.layout import Entry, Layout
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
-from catapult.contract.schema import P
 from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector
 from catapult.optimal_control.constraints import (
     BUILTIN_CONSTRAINTS,
@@ -59,6 +57,9 @@ from catapult.optimal_control.constraints import (
     ObjectiveTerm,
 )
 from catapult.optimal_control.errors import ProblemError
+from catapult.optimal_control.layouts import PROBLEM_VECTOR
+from catapult.optimal_control.objectives import DEFAULT_OBJECTIVE, OBJECTIVE_UNITS, Objective
+from catapult.optimal_control.phases import braking_phase, powered_phase
 
 __all__ = [
     "DEFAULT_MAX_GAP_M",
@@ -80,46 +81,6 @@ DEFAULT_MIN_GAP_M = 0.002
 DEFAULT_MAX_GAP_M = 0.030
 
 
-class Objective(StrEnum):
-    """Terms of the objective; the unit of each is :data:`OBJECTIVE_UNITS`.
-
-    Attributes
-    ----------
-    PEAK_ACCELERATION
-        The epigraph slack ``a_peak >= a`` at every node and collocation point [m/s^2].
-    ENERGY
-        Electrical energy ``int (F v + k F^2) dt`` over the powered phase [kJ].
-    JERK
-        ``int (dF/dt)^2 dt`` over the powered phase [(kN/s)^2 s].
-    TIME
-        Time to the release ``T_p`` [s].
-    POWERED_LENGTH
-        Distance along the rails at the release [m].
-    """
-
-    PEAK_ACCELERATION = "peak_acceleration"
-    ENERGY = "energy"
-    JERK = "jerk"
-    TIME = "time"
-    POWERED_LENGTH = "powered_length"
-
-
-#: Unit of each objective term.
-OBJECTIVE_UNITS: dict[Objective, str] = {
-    Objective.PEAK_ACCELERATION: "m/s^2",
-    Objective.ENERGY: "kJ",
-    Objective.JERK: "(kN/s)^2 s",
-    Objective.TIME: "s",
-    Objective.POWERED_LENGTH: "m",
-}
-
-
-#: The default objective: the lowest peak acceleration, with a small weight on the jerk that picks the
-#: smoothest of the profiles with that peak (the peak alone leaves the thrust free wherever the acceleration
-#: is below it). 1e-3 (kN/s)^2 s of jerk weigh as much as 1e-3 m/s^2 of peak.
-DEFAULT_OBJECTIVE: dict[Objective, float] = {Objective.PEAK_ACCELERATION: 1.0, Objective.JERK: 1e-3}
-
-
 class ReleasePosition(StrEnum):
     """Where the release may happen.
 
@@ -133,18 +94,6 @@ class ReleasePosition(StrEnum):
 
     WITHIN = "within"
     AT_END = "at_end"
-
-
-#: Layout of the NLP parameter vector ``problem_vector``: the model vector ``p``, the UAV thrust, the copper-loss
-#: coefficient, the largest braking force, the braking regularisation and the objective weights.
-PROBLEM_VECTOR = Layout("problem_vector", [
-    *P.items,
-    Entry("launch.uav_thrust_N", "N", doc="UAV propeller thrust during the launch"),
-    Entry("motor.copper_loss_WpN2", "W/N^2", doc="k of the resistive loss k F^2"),
-    Entry("motor.max_brake_force_N", "N", doc="largest braking force (scales the braking effort)"),
-    Entry("braking_regularization", "-", doc="weight of the braking regularisation"),
-    *(Entry(f"weight.{o.value}", "-", doc=f"weight of the objective term {o.value}") for o in Objective),
-])
 
 
 def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
@@ -317,8 +266,6 @@ class LaunchProblem:
         return problem
 
     def _check_expressions(self) -> None:
-        from catapult.optimal_control.phases import braking_phase, powered_phase
-
         powered_phase(self.records, self.objective_terms)
         if self.braking:
             braking_phase(self.records, self.objective_terms)

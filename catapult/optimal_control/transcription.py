@@ -36,8 +36,8 @@ import numpy as np
 
 from catapult.contract.enums import coerce
 from catapult.optimal_control.errors import ProblemError
+from catapult.optimal_control.layouts import PROBLEM_VECTOR
 from catapult.optimal_control.phases import Phase
-from catapult.optimal_control.problem import PROBLEM_VECTOR
 
 __all__ = ["CollocationScheme", "DirectCollocation", "Integration", "Interval", "MultipleShooting",
            "Transcription", "TranscriptionChoice", "braking_count"]
