@@ -316,3 +316,15 @@ def test_the_thrust_lower_bound_binds_below_the_uav_own_speed() -> None:
     result = _solve(LaunchProblem(target_speed_mps=4.0))
     assert float(np.max(np.abs(result.profile.thrust_N))) < 1e-3
     assert ("min_force" in {a.name for a in result.active})
+
+
+@pytest.mark.slow
+def test_the_release_at_the_end_binds_the_release_position(min_time) -> None:
+    # The quickest launch reaches the target well before the end of the powered section (about v^2 / 2 a with
+    # the UAV's 4 g limit: 2.9 m of 8); released at the end (ReleasePosition.AT_END: lower = upper = 8 m), it
+    # must travel the whole section, and the release position row is active as an equality.
+    assert min_time.release_position_m < 0.5 * 8.0
+    result = _solve(LaunchProblem(objective=MIN_TIME, release="at_end"))
+    assert result.release_position_m == pytest.approx(8.0, abs=1e-6)
+    active = [a for a in result.active if a.name == "release_position"]
+    assert len(active) == 1 and active[0].side.value == "equality" and active[0].bound == pytest.approx(8.0)
