@@ -193,6 +193,17 @@ def _check_bound(owner: str, name: str, value: Any) -> None:
                            "of a limit or None", field=name)
 
 
+def _apply(owner: str, field: str, fn: Callable[[Signals], Any], signals: Signals, phase: PhaseName) -> Any:
+    """``fn`` of ``signals`` as read by ``owner``; a failure of a user's function says whose it is."""
+    try:
+        return fn(signals.reading(owner))
+    except ProblemError:
+        raise
+    except Exception as exc:
+        raise ProblemError(f"{owner}: its {field} failed on the {phase.value} phase's signals: {exc}",
+                           field=field) from exc
+
+
 def _resolve(value: Bound, limits: Limits, default: float) -> float:
     if value is None:
         return default
@@ -316,13 +327,7 @@ class Constraint:
             The phase's signals.
         """
         owner = f"constraint {self.name!r}"
-        try:
-            value = self.expression(signals.reading(owner))
-        except ProblemError:
-            raise
-        except Exception as exc:  # a user's expression: say whose it is
-            raise ProblemError(f"{owner}: its expression failed on the {self.phase.value} phase's signals: {exc}",
-                               field="expression") from exc
+        value = _apply(owner, "expression", self.expression, signals, self.phase)
         if isinstance(value, int | float) or isinstance(value, ca.DM):
             raise ProblemError(f"{owner}: expression gives the constant {value!r}: expected an expression of the "
                                "phase's signals", field="expression")
@@ -406,13 +411,7 @@ class ObjectiveTerm:
             The phase's signals.
         """
         owner = f"objective term {self.name!r}"
-        try:
-            value = self.integrand(signals.reading(owner))
-        except ProblemError:
-            raise
-        except Exception as exc:
-            raise ProblemError(f"{owner}: its integrand failed on the {self.phase.value} phase's signals: {exc}",
-                               field="integrand") from exc
+        value = _apply(owner, "integrand", self.integrand, signals, self.phase)
         if not isinstance(value, ca.SX) or value.numel() != 1:
             raise ProblemError(f"{owner}: integrand gives {value!r}: expected a scalar CasADi SX expression of the "
                                "signals", field="integrand")

@@ -349,6 +349,32 @@ def _integrand(sym: _Symbols, name: PhaseName, base: ca.SX, terms: tuple[Objecti
                        ["z", "control", "problem_vector"], ["l"]), own
 
 
+def _phase(name: PhaseName, sym: _Symbols, records: tuple[Constraint, ...], terms: tuple[ObjectiveTerm, ...],
+           base: ca.SX, zdot: ca.SX, terminal: str, report: list[Any], layouts: tuple[Layout, Layout, Layout]
+           ) -> Phase:
+    """A :class:`Phase` from its symbols: its records' functions, the integrands (``base`` then the user's terms),
+    ``zdot``, the terminal Function (named ``terminal``) and the report's outputs (:data:`_REPORT` order)."""
+    z, control, problem_vector, s = sym.z, sym.control, sym.problem_vector, sym.signals
+    integrand, own = _integrand(sym, name, base, terms)
+    z_layout, control_layout, globals_layout = layouts
+    args, arg_names = [z, control, problem_vector], ["z", "control", "problem_vector"]
+    return Phase(
+        name=name,
+        states=z_layout.names,
+        controls=control_layout.names,
+        globals=globals_layout.names,
+        rhs=ca.Function(f"{name.value}_rhs", args, [zdot], arg_names, ["zdot"]),
+        **_functions(sym, name, records),
+        integrand=integrand,
+        terms=own,
+        terminal=ca.Function(terminal, [z, problem_vector],
+                             [_stack(TERMINAL, speed_mps=s["speed_mps"], distance_m=s["distance_m"])],
+                             ["z", "problem_vector"], ["t"]),
+        report=ca.Function(f"{name.value}_report", args, report, arg_names, _REPORT),
+        signal_names=tuple(s),
+    )
+
+
 @cache
 def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
                   terms: tuple[ObjectiveTerm, ...] = ()) -> Phase:
@@ -368,27 +394,10 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
     thrust_rate = s["thrust_rate_Nps"]
     energy_rate = (thrust * speed + problem_vector[_Q_COPPER] * thrust**2) / 1e3
     base = _stack(INTEGRANDS, energy_rate_kW=energy_rate, thrust_rate_sq=(thrust_rate / 1e3) ** 2, braking_effort=0)
-    integrand, own = _integrand(sym, PhaseName.POWERED, base, terms)
-    z, control = sym.z, sym.control
-    return Phase(
-        name=PhaseName.POWERED,
-        states=POWERED_Z.names,
-        controls=POWERED_CONTROL.names,
-        globals=POWERED_GLOBALS.names,
-        rhs=ca.Function("powered_rhs", [z, control, problem_vector], [ca.vertcat(extra["xdot"], control)],
-                        ["z", "control", "problem_vector"], ["zdot"]),
-        **_functions(sym, PhaseName.POWERED, records),
-        integrand=integrand,
-        terms=own,
-        terminal=ca.Function("release", [z, problem_vector],
-                             [_stack(TERMINAL, speed_mps=speed, distance_m=s["distance_m"])],
-                             ["z", "problem_vector"], ["t"]),
-        report=ca.Function("powered_report", [z, control, problem_vector],
-                           [extra["track"], s["gaps_m"], s["accel_mps2"], s["uav_accel_mps2"],
-                            ca.norm_2(extra["hook"]), s["power_W"]],
-                           ["z", "control", "problem_vector"], _REPORT),
-        signal_names=tuple(s),
-    )
+    report = [extra["track"], s["gaps_m"], s["accel_mps2"], s["uav_accel_mps2"], ca.norm_2(extra["hook"]),
+              s["power_W"]]
+    return _phase(PhaseName.POWERED, sym, records, terms, base, ca.vertcat(extra["xdot"], sym.control), "release",
+                  report, (POWERED_Z, POWERED_CONTROL, POWERED_GLOBALS))
 
 
 @cache
@@ -405,26 +414,9 @@ def braking_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
     """
     sym, extra = _braking_symbols()
     s = sym.signals
-    brake, speed, problem_vector = s["brake_force_N"], s["speed_mps"], sym.problem_vector
+    brake, problem_vector = s["brake_force_N"], sym.problem_vector
     base = _stack(INTEGRANDS, energy_rate_kW=0, thrust_rate_sq=0,
                   braking_effort=(2 * brake / problem_vector[_Q_BRAKE]) ** 2)
-    integrand, own = _integrand(sym, PhaseName.BRAKING, base, terms)
-    z, control = sym.z, sym.control
-    return Phase(
-        name=PhaseName.BRAKING,
-        states=BRAKING_Z.names,
-        controls=BRAKING_CONTROL.names,
-        globals=BRAKING_GLOBALS.names,
-        rhs=ca.Function("braking_rhs", [z, control, problem_vector], [extra["xdot"]],
-                        ["z", "control", "problem_vector"], ["zdot"]),
-        **_functions(sym, PhaseName.BRAKING, records),
-        integrand=integrand,
-        terms=own,
-        terminal=ca.Function("stop", [z, problem_vector],
-                             [_stack(TERMINAL, speed_mps=speed, distance_m=s["distance_m"])],
-                             ["z", "problem_vector"], ["t"]),
-        report=ca.Function("braking_report", [z, control, problem_vector],
-                           [extra["track"], s["gaps_m"], s["accel_mps2"], 0, 0, s["power_W"]],
-                           ["z", "control", "problem_vector"], _REPORT),
-        signal_names=tuple(s),
-    )
+    report = [extra["track"], s["gaps_m"], s["accel_mps2"], 0, 0, s["power_W"]]
+    return _phase(PhaseName.BRAKING, sym, records, terms, base, extra["xdot"], "stop", report,
+                  (BRAKING_Z, BRAKING_CONTROL, BRAKING_GLOBALS))
