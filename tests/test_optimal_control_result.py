@@ -202,8 +202,10 @@ def test_resimulated_launch_stays_within_the_reported_bounds() -> None:
     # error, which verify() reports.
     result = LaunchOptimizer(LaunchProblem(target_speed_mps=15.0), TranscriptionChoice.RADAU.make(50)).solve()
     check = result.verify()
+    # every path record whose expression is a function of the state is checked (the thrust's both bounds too)
     assert set(check.path) == {ConstraintKind.GAP, ConstraintKind.UAV_ACCEL, ConstraintKind.HOOK_FORCE,
-                               ConstraintKind.POWER, ConstraintKind.MAX_FORCE, ConstraintKind.PEAK_ACCEL}
+                               ConstraintKind.POWER, ConstraintKind.MAX_FORCE, ConstraintKind.MIN_FORCE,
+                               ConstraintKind.PEAK_ACCEL}
     for kind, item in check.path.items():
         assert item.relative <= 5e-4, (kind, item)
     assert check.violations() == ()  # the same, at the default tolerance, over both phases' checks
