@@ -23,9 +23,6 @@ from catapult.runtime.functions import load
 __all__ = ["initial_guess"]
 
 _BRAKING_SHARE = 0.8
-_PX, _PU, _PF = POWERED_Z.index("x_f"), POWERED_Z.index("U"), POWERED_Z.index("thrust_N")
-_PSTATE = POWERED_Z.span("x_f", "R")
-_BX, _BU = BRAKING_Z.index("x_f"), BRAKING_Z.index("U")
 
 
 def _attitude(name: str, p: np.ndarray, u: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -57,7 +54,8 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
 
     def powered(t: np.ndarray, ramp: np.ndarray) -> np.ndarray:
         z = np.tile(np.append(moving, thrust), (t.size, 1))
-        z[:, _PX], z[:, _PU], z[:, _PF] = 0.5 * accel * t**2, accel * t, thrust * ramp
+        at = POWERED_Z.index
+        z[:, at("x_f")], z[:, at("U")], z[:, at("thrust_N")] = 0.5 * accel * t**2, accel * t, thrust * ramp
         return z
 
     n, h = nlp.N, duration / nlp.N
@@ -66,13 +64,13 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
     if problem.thrust_starts_at_zero:
         first[0] = 0.0
     z = powered(t, first)
-    z[0, _PSTATE] = rest
+    z[0, POWERED_Z.span("x_f", "R")] = rest
     tau = np.array(nlp.helper_times("powered"))
     helpers = np.zeros((n, tau.size, POWERED_Z.size))
     for k in range(n):
         ramp = np.minimum(1.0, tau + (0.0 if k == 0 and problem.thrust_starts_at_zero else 1.0))
         helpers[k] = powered(t[k] + tau * h, ramp)
-    rate = np.clip(np.diff(z[:, _PF]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
+    rate = np.clip(np.diff(z[:, POWERED_Z.index("thrust_N")]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
 
     nb = nlp.Nb
     decel = pair.constant_acceleration(v, _BRAKING_SHARE * lim.braking_length_m)
@@ -83,7 +81,7 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
 
     def braking(t: np.ndarray) -> np.ndarray:
         y = np.tile(alone, (t.size, 1))
-        y[:, _BX], y[:, _BU] = length + v * t - 0.5 * decel * t**2, v - decel * t
+        y[:, BRAKING_Z.index("x_f")], y[:, BRAKING_Z.index("U")] = length + v * t - 0.5 * decel * t**2, v - decel * t
         return y
 
     tb = np.linspace(0.0, braking_duration, nb + 1)

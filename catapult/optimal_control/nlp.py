@@ -49,21 +49,6 @@ _DURATION_RANGE_S = (1e-3, 120.0)
 #: attitudes where the levitation law turns attractive and the Lagrangian strongly indefinite.
 _STATE_BOX = {"y_f": 0.1, "phi": 0.5, "theta": 0.5, "psi": 0.5}
 _PEAK_RANGE_MPS2 = 1e3
-_N_PROBLEM = PROBLEM_VECTOR.size
-_OBJECTIVES = tuple(Objective)
-_WEIGHTS = PROBLEM_VECTOR.span(f"weight.{_OBJECTIVES[0].value}", f"weight.{_OBJECTIVES[-1].value}")
-#: Positions within the phases' states and globals.
-_STATES = POWERED_Z.span("x_f", "R")
-_F = POWERED_Z.index("thrust_N")
-_VELOCITIES = STATE.span("U", "R")
-_B_DURATION = BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")
-_PG_DURATION, _PG_PEAK = POWERED_GLOBALS.index("duration_s"), POWERED_GLOBALS.index("peak_accel_mps2")
-_BG_DURATION = BRAKING_GLOBALS.index("duration_s")
-_W_PEAK, _W_ENERGY, _W_JERK, _W_TIME, _W_LENGTH = (_OBJECTIVES.index(o) for o in (
-    Objective.PEAK_ACCELERATION, Objective.ENERGY, Objective.JERK, Objective.TIME, Objective.POWERED_LENGTH))
-_REGULARIZATION = PROBLEM_VECTOR.index("braking_regularization")
-_ENERGY, _THRUST_RATE_SQ, _EFFORT = (INTEGRANDS.index(n)
-                                     for n in ("energy_rate_kW", "thrust_rate_sq", "braking_effort"))
 _POWERED_X = Layout("X", [*POWERED_Z.items, *POWERED_GLOBALS.items])
 
 
@@ -156,6 +141,16 @@ class Unpacked:
     brake_force: np.ndarray
     braking_helpers: np.ndarray
     braking_duration_s: float
+
+
+def _weight(problem_vector: ca.SX | ca.MX, objective: Objective) -> ca.SX | ca.MX:
+    """The weight of the objective term ``objective`` in ``problem_vector`` (:data:`~.layouts.PROBLEM_VECTOR`)."""
+    return problem_vector[PROBLEM_VECTOR.index(f"weight.{objective.value}")]
+
+
+def _regularization(problem_vector: ca.SX | ca.MX) -> ca.SX | ca.MX:
+    """The weight of the braking regularisation in ``problem_vector``."""
+    return problem_vector[PROBLEM_VECTOR.index("braking_regularization")]
 
 
 class _Rows:
@@ -329,7 +324,7 @@ class LaunchNLP:
         scale[ix("powered.U.thrust_rate_Nps")] = s.powered_control[POWERED_CONTROL.index("thrust_rate_Nps")]
         scale[ix("powered.U.H")] = s.powered_state[: pw.nz]
         scale[ix("release.X")] = s.powered_state
-        scale[ix("release.braking_duration_s")] = s.braking_state[_B_DURATION]
+        scale[ix("release.braking_duration_s")] = s.braking_state[BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")]
         scale[ix("braking.X")] = s.braking_state
         scale[ix("braking.U.brake_force_N")] = s.braking_control[BRAKING_CONTROL.index("brake_force_N")]
         scale[ix("braking.U.H")] = s.braking_state[: br.nz]
@@ -343,10 +338,12 @@ class LaunchNLP:
         self.off_stop = layout.offset("stop")
         self.idx_pz = self.nodes("X.z")
         self.idx_pg = np.stack([self.nodes(f"X.{g}") for g in POWERED_GLOBALS.names], axis=-1)
+        self.idx_duration, self.idx_peak = self.nodes("X.duration_s"), self.nodes("X.peak_accel_mps2")
         self.idx_dF = ix("powered.U.thrust_rate_Nps")
         self.idx_ph = ix("powered.U.H")
         self.idx_bz = self.nodes("X.z", braking=True)
         self.idx_bg = np.stack([self.nodes(f"X.{g}", braking=True) for g in BRAKING_GLOBALS.names], axis=-1)
+        self.idx_braking_duration = self.nodes("X.duration_s", braking=True)
         self.idx_B = ix("braking.U.brake_force_N")
         self.idx_bh = ix("braking.U.H")
         self.idx_Tb = ix("release.braking_duration_s").reshape(-1)
@@ -423,7 +420,8 @@ class LaunchNLP:
         compiled library, are the same for every ``N`` and every problem.
         """
         sym = ca.SX if interval.symbolic else ca.MX
-        xs, us, problem_vector = sym.sym("X", sx.size), sym.sym("U", su.size), sym.sym("problem_vector", _N_PROBLEM)
+        xs, us = sym.sym("X", sx.size), sym.sym("U", su.size)
+        problem_vector = sym.sym("problem_vector", PROBLEM_VECTOR.size)
         c = sym.sym("c", sx.size + su.size + 1)
         sxs, sus, r = c[: sx.size], c[sx.size: sx.size + su.size], c[-1]
         x, u = xs * sxs, us * sus
@@ -435,10 +433,10 @@ class LaunchNLP:
                           c_int / ca.DM(np.tile(path_scale, len(interval.interior_tau))))
         quad = interval.quad(z, w, h, g, problem_vector, r)
         if phase.name is PhaseName.POWERED:
-            weights = problem_vector[_WEIGHTS]
-            objective = weights[_W_ENERGY] * quad[_ENERGY] + weights[_W_JERK] * quad[_THRUST_RATE_SQ]
+            objective = _weight(problem_vector, Objective.ENERGY) * quad[INTEGRANDS.index("energy_rate_kW")] \
+                + _weight(problem_vector, Objective.JERK) * quad[INTEGRANDS.index("thrust_rate_sq")]
         else:  # the braking regularisation: int (2 B / B_max)^2 dt
-            objective = problem_vector[_REGULARIZATION] * quad[_EFFORT]
+            objective = _regularization(problem_vector) * quad[INTEGRANDS.index("braking_effort")]
         for i, term in enumerate(phase.terms):  # the user's terms, after the integrands of INTEGRANDS
             objective += term.weight * quad[INTEGRANDS.size + i]
         family = StageFamily.build(f"{phase.name}_stage", xs, us, problem_vector, c, rows, objective,
@@ -470,7 +468,7 @@ class LaunchNLP:
         xs, us, problem_vector = (
             ca.SX.sym("X", sx.size),
             ca.SX.sym("U", self.nur if carry else 0),
-            ca.SX.sym("problem_vector", _N_PROBLEM),
+            ca.SX.sym("problem_vector", PROBLEM_VECTOR.size),
         )
         c = ca.SX.sym("c", sx.size + nb)
         x = xs * c[: sx.size]
@@ -479,10 +477,10 @@ class LaunchNLP:
         end_scale = ca.DM(self._scale_of(phase.end_rows))
         pred, objective = ca.SX(0, 1), ca.SX(1, 1)
         if phase.name is PhaseName.POWERED:
-            objective = problem_vector[_WEIGHTS][_W_LENGTH] * term[TERMINAL.index("distance_m")]
+            objective = _weight(problem_vector, Objective.POWERED_LENGTH) * term[TERMINAL.index("distance_m")]
         if carry:  # the cart's state and T_b (the release stage's control) start the braking phase
             pred = ca.vertcat(z[: nb - 1] / c[sx.size : sx.size + nb - 1], us[0])
-            objective += problem_vector[_REGULARIZATION] * us[0] * c[-1]  # the braking regularisation's T_b
+            objective += _regularization(problem_vector) * us[0] * c[-1]  # the braking regularisation's T_b
         end = phase.end(z, g, problem_vector) / end_scale
         rows = ca.vertcat(pred, self._node_rows(phase, z, g, problem_vector), end)
         family = StageFamily.build(
@@ -503,7 +501,7 @@ class LaunchNLP:
 
     def _build(self) -> None:
         pw, br, s = self.powered, self.braking_model, self.scales
-        w, problem_vector = ca.MX.sym("w", self.n_w), ca.MX.sym("problem_vector", _N_PROBLEM)
+        w, problem_vector = ca.MX.sym("w", self.n_w), ca.MX.sym("problem_vector", PROBLEM_VECTOR.size)
         lay = self.layout
         rows = _Rows()
         nx, nu, ng = [], [], []
@@ -665,8 +663,8 @@ class LaunchNLP:
             ng.append(len(kinds_b) + len(br.end_rows))
 
         first = _POWERED_X.unpack(uses[0].X[:, 0] * ca.DM(s.powered_state))
-        weights = problem_vector[_WEIGHTS]
-        linear = weights[_W_PEAK] * first["peak_accel_mps2"] + weights[_W_TIME] * first["duration_s"]
+        linear = _weight(problem_vector, Objective.PEAK_ACCELERATION) * first["peak_accel_mps2"] \
+            + _weight(problem_vector, Objective.TIME) * first["duration_s"]
         self.assembly = Assembly(
             uses,
             w,
@@ -683,8 +681,8 @@ class LaunchNLP:
         term_r = fr_term(x_release, u_release, problem_vector, cr)
         terms = ca.vertcat(
             first["peak_accel_mps2"],
-            ca.sum2(quad[_ENERGY, :]),
-            ca.sum2(quad[_THRUST_RATE_SQ, :]),
+            ca.sum2(quad[INTEGRANDS.index("energy_rate_kW"), :]),
+            ca.sum2(quad[INTEGRANDS.index("thrust_rate_sq"), :]),
             first["duration_s"],
             term_r[TERMINAL.index("distance_m")],
         )
@@ -801,8 +799,8 @@ class LaunchNLP:
         n_x = STATE.size
         states = np.concatenate(
             [
-                self.idx_pz[:, _STATES],
-                self.idx_ph[..., _STATES].reshape(-1, n_x),
+                self.idx_pz[:, POWERED_Z.span("x_f", "R")],
+                self.idx_ph[..., POWERED_Z.span("x_f", "R")].reshape(-1, n_x),
                 self.idx_bz,
                 self.idx_bh.reshape(-1, n_x),
             ]
@@ -810,19 +808,19 @@ class LaunchNLP:
         for name, bound in _STATE_BOX.items():
             column = STATE.index(name)
             lbx[states[:, column]], ubx[states[:, column]] = -bound, bound
-        lbx[self.idx_pz[0, _STATES]] = ubx[self.idx_pz[0, _STATES]] = rest
         for box in self.boxes:  # the records that bound one variable: intersected with the boxes above
             lo, hi = box.record.bounds(lim)
             where = self.variable_positions(box.record.phase, box.variable)[0]
             lbx[where], ubx[where] = np.maximum(lbx[where], lo), np.minimum(ubx[where], hi)
-        lbx[self.idx_pz[0, _STATES]] = ubx[self.idx_pz[0, _STATES]] = rest
+        start = self.idx_pz[0, POWERED_Z.span("x_f", "R")]
+        lbx[start] = ubx[start] = rest
         if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (exactly 0 N on a level
             # base, rest_equilibrium; a negative one, downhill, clipped into the thrust's own bounds)
-            first = self.idx_pz[0, _F]
+            first = self.idx_pz[0, POWERED_Z.index("thrust_N")]
             lbx[first] = ubx[first] = np.clip(rest_eq.u[CART_INPUTS.index("F_motor")], lbx[first], ubx[first])
-        durations = np.concatenate([self.idx_pg[:, _PG_DURATION], self.idx_bg[:, _BG_DURATION], self.idx_Tb])
+        durations = np.concatenate([self.idx_duration, self.idx_braking_duration, self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
-        lbx[self.idx_pg[:, _PG_PEAK]], ubx[self.idx_pg[:, _PG_PEAK]] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
+        lbx[self.idx_peak], ubx[self.idx_peak] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
 
         # every row's bounds from its record (the transcription's own equations: = 0)
         resolved = {id(r): r.bounds(lim) for r in self.records}
@@ -844,13 +842,13 @@ class LaunchNLP:
         """
         w = np.zeros(self.n_w)
         w[self.idx_pz] = u.powered_z
-        w[self.idx_pg[:, _PG_DURATION]] = u.duration_s
-        w[self.idx_pg[:, _PG_PEAK]] = u.peak_accel_mps2
+        w[self.idx_duration] = u.duration_s
+        w[self.idx_peak] = u.peak_accel_mps2
         w[self.idx_dF] = u.thrust_rate
         w[self.idx_ph] = u.powered_helpers
         if self.braking:
             w[self.idx_bz] = u.braking_z
-            w[self.idx_bg[:, _BG_DURATION]] = u.braking_duration_s
+            w[self.idx_braking_duration] = u.braking_duration_s
             w[self.idx_Tb] = u.braking_duration_s
             w[self.idx_B] = u.brake_force
             w[self.idx_bh] = u.braking_helpers
@@ -865,7 +863,7 @@ class LaunchNLP:
             The decision vector (``n_w``).
         """
         x = np.asarray(w, dtype=float).ravel() * self.scale
-        duration = float(x[self.idx_pg[0, _PG_DURATION]])
+        duration = float(x[self.idx_duration[0]])
         braking_duration = float(x[self.idx_Tb[0]]) if self.braking else 0.0
         return Unpacked(
             powered_t=np.linspace(0.0, duration, self.N + 1),
@@ -873,7 +871,7 @@ class LaunchNLP:
             thrust_rate=x[self.idx_dF],
             powered_helpers=x[self.idx_ph],
             duration_s=duration,
-            peak_accel_mps2=float(x[self.idx_pg[0, _PG_PEAK]]),
+            peak_accel_mps2=float(x[self.idx_peak[0]]),
             braking_t=np.linspace(0.0, braking_duration, self.Nb + 1) if self.braking else np.zeros(0),
             braking_z=x[self.idx_bz],
             brake_force=x[self.idx_B],
@@ -899,9 +897,9 @@ class LaunchNLP:
 
         def fast(z: np.ndarray) -> np.ndarray:
             z = z.copy()
-            z[..., _VELOCITIES] *= factor
+            z[..., STATE.span("U", "R")] *= factor
             if z.shape[-1] == POWERED_Z.size:
-                z[..., _F] *= factor**2
+                z[..., POWERED_Z.index("thrust_N")] *= factor**2
             return z
 
         return self.pack(

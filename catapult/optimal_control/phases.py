@@ -53,12 +53,16 @@ from catapult.runtime.functions import load
 
 __all__ = ["Box", "Phase", "braking_phase", "powered_phase", "signal_names"]
 
-_P = PROBLEM_VECTOR.span(P_NAMES[0], P_NAMES[-1])
-_Q_UAV_THRUST = PROBLEM_VECTOR.index("launch.uav_thrust_N")
-_Q_COPPER = PROBLEM_VECTOR.index("motor.copper_loss_WpN2")
-_Q_BRAKE = PROBLEM_VECTOR.index("motor.max_brake_force_N")
-_STATES, _F = POWERED_Z.span("x_f", "R"), POWERED_Z.index("thrust_N")
-_HOOK_FORCE = OUTPUTS["attachment_wrench"].span("X", "Z")
+
+
+def _model_vector(problem_vector: ca.SX) -> ca.SX:
+    """The model parameter vector ``p`` inside ``problem_vector`` (:data:`~.layouts.PROBLEM_VECTOR`)."""
+    return problem_vector[PROBLEM_VECTOR.span(P_NAMES[0], P_NAMES[-1])]
+
+
+def _parameter(problem_vector: ca.SX, name: str) -> ca.SX:
+    """The entry ``name`` of ``problem_vector``."""
+    return problem_vector[PROBLEM_VECTOR.index(name)]
 
 
 def _stack(layout: Layout, **rows: ca.SX | float) -> ca.SX:
@@ -216,15 +220,15 @@ def _powered_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
         POWERED_GLOBALS.casadi_sym(ca.SX),
         PROBLEM_VECTOR.casadi_sym(ca.SX),
     )
-    x, thrust, p = z[_STATES], z[_F], problem_vector[_P]
-    u = ca.vertcat(thrust, problem_vector[_Q_UAV_THRUST])
+    x, thrust, p = z[POWERED_Z.span("x_f", "R")], POWERED_Z.unpack(z)["thrust_N"], _model_vector(problem_vector)
+    u = ca.vertcat(thrust, _parameter(problem_vector, "launch.uav_thrust_N"))
     xdot = ode(x, u, p)
     o = out.call({"x": x, "u": u, "p": p})
     along = _named(o, "track")
     speed, distance = along["xdot_m"], along["x_m"]
     accel = ca.jtimes(speed, x, xdot)  # along-track acceleration of the pole, d/dt of xdot_m
     uav_accel = _named(o, "uav_accel")["x"]
-    hook = o["attachment_wrench"][_HOOK_FORCE]
+    hook = o["attachment_wrench"][OUTPUTS["attachment_wrench"].span("X", "Z")]  # its force part
     derived = {
         "speed_mps": speed, "distance_m": distance, "accel_mps2": accel, "gaps_m": o["gaps"],
         "gap_rates_mps": ca.jtimes(o["gaps"], x, xdot), "uav_accel_mps2": uav_accel,
@@ -243,7 +247,7 @@ def _braking_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
         BRAKING_GLOBALS.casadi_sym(ca.SX),
         PROBLEM_VECTOR.casadi_sym(ca.SX),
     )
-    p = problem_vector[_P]
+    p = _model_vector(problem_vector)
     brake = BRAKING_CONTROL.unpack(control)["brake_force_N"]
     u = -brake
     o = out.call({"x": z, "u": u, "p": p})
@@ -392,7 +396,7 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
     s = sym.signals
     thrust, speed, problem_vector = s["thrust_N"], s["speed_mps"], sym.problem_vector
     thrust_rate = s["thrust_rate_Nps"]
-    energy_rate = (thrust * speed + problem_vector[_Q_COPPER] * thrust**2) / 1e3
+    energy_rate = (thrust * speed + _parameter(problem_vector, "motor.copper_loss_WpN2") * thrust**2) / 1e3
     base = _stack(INTEGRANDS, energy_rate_kW=energy_rate, thrust_rate_sq=(thrust_rate / 1e3) ** 2, braking_effort=0)
     report = [extra["track"], s["gaps_m"], s["accel_mps2"], s["uav_accel_mps2"], ca.norm_2(extra["hook"]),
               s["power_W"]]
@@ -416,7 +420,7 @@ def braking_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
     s = sym.signals
     brake, problem_vector = s["brake_force_N"], sym.problem_vector
     base = _stack(INTEGRANDS, energy_rate_kW=0, thrust_rate_sq=0,
-                  braking_effort=(2 * brake / problem_vector[_Q_BRAKE]) ** 2)
+                  braking_effort=(2 * brake / _parameter(problem_vector, "motor.max_brake_force_N")) ** 2)
     report = [extra["track"], s["gaps_m"], s["accel_mps2"], 0, 0, s["power_W"]]
     return _phase(PhaseName.BRAKING, sym, records, terms, base, extra["xdot"], "stop", report,
                   (BRAKING_Z, BRAKING_CONTROL, BRAKING_GLOBALS))

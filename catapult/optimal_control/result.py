@@ -29,7 +29,7 @@ from catapult.model.parameters import ReleaseMode, with_values
 from catapult.model.profiles import Axis, BrakeSchedule, ProfileTable, Quantity
 from catapult.optimal_control.constraints import BUILTIN_CONSTRAINTS, Constraint
 from catapult.optimal_control.errors import ProblemError
-from catapult.optimal_control.layouts import POWERED_Z, PhaseName
+from catapult.optimal_control.layouts import BRAKING_Z, POWERED_Z, PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
 from catapult.optimal_control.problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
 from catapult.optimal_control.solver import SolverStats
@@ -69,7 +69,6 @@ class BoundSide(StrEnum):
     EQUALITY = "equality"
 
 
-_THRUST, _THETA, _STATES = POWERED_Z.index("thrust_N"), POWERED_Z.index("theta"), POWERED_Z.span("x_f", "R")
 _TRACK = OUTPUTS["track"]
 
 
@@ -849,17 +848,17 @@ def build_result(
     rate = np.append(u.thrust_rate, u.thrust_rate[-1:])
     profile = LaunchProfile(
         t_s=u.powered_t,
-        thrust_N=z[:, _THRUST],
+        thrust_N=z[:, POWERED_Z.index("thrust_N")],
         thrust_rate_Nps=rate,
         accel_mps2=rep["accel"],
         speed_mps=track["xdot_m"],
         position_m=track["x_m"],
         gaps_m=rep["gaps"],
-        pitch_rad=z[:, _THETA],
+        pitch_rad=z[:, POWERED_Z.index("theta")],
         uav_accel_mps2=rep["uav_accel"],
         hook_force_N=rep["hook_force"],
         power_W=rep["power"],
-        state=z[:, _STATES],
+        state=z[:, POWERED_Z.span("x_f", "R")],
     )
     braking = None
     if nlp.braking:
@@ -872,7 +871,7 @@ def build_result(
             speed_mps=track_b["xdot_m"],
             position_m=track_b["x_m"],
             gaps_m=rb["gaps"],
-            pitch_rad=u.braking_z[:, _THETA],
+            pitch_rad=u.braking_z[:, BRAKING_Z.index("theta")],
             state=u.braking_z,
         )
     terms_values = np.array(nlp.terms(raw.w, problem_vector)).ravel()
