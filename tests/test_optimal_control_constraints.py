@@ -45,6 +45,7 @@ from catapult.optimal_control.constraints import (
     Where,
 )
 from catapult.optimal_control.phases import signal_names
+from catapult.optimal_control.problem import Limits, configured
 
 N = 20
 PITCH_LIMIT_RAD = 0.01
@@ -328,3 +329,24 @@ def test_the_release_at_the_end_binds_the_release_position(min_time) -> None:
     assert result.release_position_m == pytest.approx(8.0, abs=1e-6)
     active = [a for a in result.active if a.name == "release_position"]
     assert len(active) == 1 and active[0].side.value == "equality" and active[0].bound == pytest.approx(8.0)
+
+
+def test_limits_and_problem_vector_read_the_configuration_by_name() -> None:
+    # Each configured limit names a field of the validated schema, and reads that field's value; each entry of
+    # the NLP parameter vector that names a schema field holds that field's value (the config read directly).
+    from catapult.contract import schema
+    from catapult.optimal_control.layouts import PROBLEM_VECTOR
+
+    config = with_values(CatapultConfig(), {"motor.max_slew_Nps": 3210.0, "motor.copper_loss_WpN2": 0.02})
+    problem = LaunchProblem(config)
+    lim = problem.limits()
+    for name, source in Limits.from_config().items():
+        group, _, key = source.partition(".")
+        assert schema.param(source) is not None
+        assert getattr(lim, name) == getattr(getattr(config, group), key)
+    assert lim.max_slew_Nps == 3210.0
+    vector = PROBLEM_VECTOR.unpack(problem.parameters())
+    assert float(vector["motor.copper_loss_WpN2"]) == 0.02
+    assert float(vector["launch.uav_thrust_N"]) == config.launch.uav_thrust_N
+    with pytest.raises(ProblemError, match=r"motor\.no_such_field"):
+        configured(config, "motor.no_such_field")

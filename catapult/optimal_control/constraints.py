@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from enum import StrEnum
 from typing import Any
 
@@ -99,17 +99,23 @@ class Limits:
 
     target_speed_mps: float
     speed_tolerance_mps: float
-    powered_length_m: float
-    braking_length_m: float
-    min_release_position_m: float
-    max_force_N: float
-    max_power_W: float
-    max_slew_Nps: float
-    max_brake_force_N: float
-    max_hook_force_N: float
-    max_uav_accel_mps2: float
-    min_gap_m: float
-    max_gap_m: float
+    powered_length_m: float = field(metadata={"config": "track.powered_length_m"})
+    braking_length_m: float = field(metadata={"config": "track.braking_length_m"})
+    min_release_position_m: float = field()
+    max_force_N: float = field(metadata={"config": "motor.max_force_N"})
+    max_power_W: float = field(metadata={"config": "motor.max_power_W"})
+    max_slew_Nps: float = field(metadata={"config": "motor.max_slew_Nps"})
+    max_brake_force_N: float = field(metadata={"config": "motor.max_brake_force_N"})
+    max_hook_force_N: float = field(metadata={"config": "uav.max_hook_force_N"})
+    max_uav_accel_mps2: float = field()
+    min_gap_m: float = field()
+    max_gap_m: float = field()
+
+    @staticmethod
+    def from_config() -> dict[str, str]:
+        """The fields that are a configuration value as they are, and the value's name (``"motor.max_force_N"``);
+        the others are resolved by :meth:`~.problem.LaunchProblem.limits` from the problem's own fields."""
+        return {f.name: f.metadata["config"] for f in fields(Limits) if "config" in f.metadata}
 
 
 _LIMIT_FIELDS = tuple(f.name for f in fields(Limits))

@@ -72,6 +72,7 @@ __all__ = [
     "Limits",
     "Objective",
     "ReleasePosition",
+    "configured",
 ]
 
 #: Default smallest gap [m]: 2 mm keeps a margin of a fifth of the ~10 mm static gap above contact.
@@ -286,20 +287,14 @@ class LaunchProblem:
         return replace(self, **changes)
 
     def limits(self) -> Limits:
-        """The resolved numbers of the bounds."""
+        """The resolved numbers of the bounds: the configuration's (:meth:`Limits.from_config`) and the problem's."""
         c = self.config
         return Limits(
+            **{name: configured(c, source) for name, source in Limits.from_config().items()},
             target_speed_mps=self.target,
             speed_tolerance_mps=float(self.speed_tolerance_mps),
-            powered_length_m=c.track.powered_length_m,
-            braking_length_m=c.track.braking_length_m,
             min_release_position_m=(c.track.powered_length_m if self.release is ReleasePosition.AT_END
                                     else -math.inf),
-            max_force_N=c.motor.max_force_N,
-            max_power_W=c.motor.max_power_W,
-            max_slew_Nps=c.motor.max_slew_Nps,
-            max_brake_force_N=c.motor.max_brake_force_N,
-            max_hook_force_N=c.uav.max_hook_force_N,
             max_uav_accel_mps2=c.uav.max_longitudinal_accel_g * STANDARD_GRAVITY_MPS2,
             min_gap_m=float(self.min_gap_m),
             max_gap_m=float(self.max_gap_m),
@@ -310,12 +305,31 @@ class LaunchProblem:
         return np.array([self.objective.get(o, 0.0) for o in Objective], dtype=float)
 
     def parameters(self) -> np.ndarray:
-        """The NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`)."""
+        """The NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`), each entry found by its name: the
+        model vector ``p``, configuration values (``"motor.copper_loss_WpN2"``), the problem's own fields and the
+        objective weights (``"weight.energy"``)."""
         c = self.config
-        return np.array(PROBLEM_VECTOR.pack({
-            **dict(zip(P_NAMES, model_vector(c), strict=True)),
-            "launch.uav_thrust_N": c.launch.uav_thrust_N, "motor.copper_loss_WpN2": c.motor.copper_loss_WpN2,
-            "motor.max_brake_force_N": c.motor.max_brake_force_N,
-            "braking_regularization": self.braking_regularization,
-            **{f"weight.{o.value}": w for o, w in zip(Objective, self.weights(), strict=True)},
-        }))
+        own = {"braking_regularization": self.braking_regularization,
+               **{f"weight.{o.value}": w for o, w in zip(Objective, self.weights(), strict=True)}}
+        values = dict(zip(P_NAMES, model_vector(c), strict=True))
+        for name in PROBLEM_VECTOR.names:
+            if name not in values:
+                values[name] = own[name] if name in own else configured(c, name)
+        return np.array(PROBLEM_VECTOR.pack(values))
+
+
+def configured(config: CatapultConfig, name: str) -> float:
+    """The configuration's value of the field ``name`` (``"group.key"``, :func:`catapult.contract.schema.param`).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The configuration.
+    name : str
+        A dotted field name of the schema.
+    """
+    group, _, key = name.partition(".")
+    section = getattr(config, group, None)
+    if section is None or not hasattr(section, key):
+        raise ProblemError(f"{name!r}: expected a configuration field 'group.key'", field=name)
+    return float(getattr(section, key))
