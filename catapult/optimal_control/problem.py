@@ -8,7 +8,9 @@ The launch has two phases (paper section 8):
 2. **braking**, the cart alone after the release (``cart_alone_ode``), free final time ``T_b``, the braking
    force ``B >= 0`` [N] the control (motor force ``-B``).
 
-Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set):
+Constraints (every one named by a :class:`ConstraintKind`, the name reported in the active set; each is one
+record of :data:`~.constraints.BUILTIN_CONSTRAINTS`, and :meth:`LaunchProblem.subject_to` adds a user's,
+:meth:`LaunchProblem.add_objective` a user's objective term):
 
 * at the start: the rest state of :func:`catapult.model.equilibrium.initial_state` and, unless
   ``thrust_starts_at_zero`` is False, ``F(0)`` its holding thrust (0 N on a level base);
@@ -45,11 +47,19 @@ from typing import Any
 import numpy as np
 
 from catapult.contract.enums import coerce
-from catapult.contract.layout import Entry, Layout
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
-from catapult.contract.schema import P
 from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.optimal_control.constraints import (
+    BUILTIN_CONSTRAINTS,
+    Constraint,
+    ConstraintKind,
+    Limits,
+    ObjectiveTerm,
+)
 from catapult.optimal_control.errors import ProblemError
+from catapult.optimal_control.layouts import PROBLEM_VECTOR
+from catapult.optimal_control.objectives import DEFAULT_OBJECTIVE, OBJECTIVE_UNITS, Objective
+from catapult.optimal_control.phases import braking_phase, powered_phase
 
 __all__ = [
     "DEFAULT_MAX_GAP_M",
@@ -62,6 +72,7 @@ __all__ = [
     "Limits",
     "Objective",
     "ReleasePosition",
+    "configured",
 ]
 
 #: Default smallest gap [m]: 2 mm keeps a margin of a fifth of the ~10 mm static gap above contact.
@@ -69,46 +80,6 @@ DEFAULT_MIN_GAP_M = 0.002
 #: Default largest gap [m]: 30 mm, beyond the 25 mm field-cooling height where flux pinning turns the
 #: levitation force into attraction (the cart would be lifting off its guidance).
 DEFAULT_MAX_GAP_M = 0.030
-
-
-class Objective(StrEnum):
-    """Terms of the objective; the unit of each is :data:`OBJECTIVE_UNITS`.
-
-    Attributes
-    ----------
-    PEAK_ACCELERATION
-        The epigraph slack ``a_peak >= a`` at every node and collocation point [m/s^2].
-    ENERGY
-        Electrical energy ``int (F v + k F^2) dt`` over the powered phase [kJ].
-    JERK
-        ``int (dF/dt)^2 dt`` over the powered phase [(kN/s)^2 s].
-    TIME
-        Time to the release ``T_p`` [s].
-    POWERED_LENGTH
-        Distance along the rails at the release [m].
-    """
-
-    PEAK_ACCELERATION = "peak_acceleration"
-    ENERGY = "energy"
-    JERK = "jerk"
-    TIME = "time"
-    POWERED_LENGTH = "powered_length"
-
-
-#: Unit of each objective term.
-OBJECTIVE_UNITS: dict[Objective, str] = {
-    Objective.PEAK_ACCELERATION: "m/s^2",
-    Objective.ENERGY: "kJ",
-    Objective.JERK: "(kN/s)^2 s",
-    Objective.TIME: "s",
-    Objective.POWERED_LENGTH: "m",
-}
-
-
-#: The default objective: the lowest peak acceleration, with a small weight on the jerk that picks the
-#: smoothest of the profiles with that peak (the peak alone leaves the thrust free wherever the acceleration
-#: is below it). 1e-3 (kN/s)^2 s of jerk weigh as much as 1e-3 m/s^2 of peak.
-DEFAULT_OBJECTIVE: dict[Objective, float] = {Objective.PEAK_ACCELERATION: 1.0, Objective.JERK: 1e-3}
 
 
 class ReleasePosition(StrEnum):
@@ -126,74 +97,6 @@ class ReleasePosition(StrEnum):
     AT_END = "at_end"
 
 
-class ConstraintKind(StrEnum):
-    """Names of the constraints (rows of the NLP and bounds on its variables), as reported in the active set."""
-
-    DYNAMICS = "dynamics"
-    COLLOCATION = "collocation"
-    GAP = "gap"
-    UAV_ACCEL = "uav_accel"
-    HOOK_FORCE = "hook_force"
-    POWER = "power"
-    PEAK_ACCEL = "peak_accel"
-    RELEASE_SPEED = "release_speed"
-    RELEASE_POSITION = "release_position"
-    STOP_SPEED = "stop_speed"
-    STOP_POSITION = "stop_position"
-    MAX_FORCE = "max_force"
-    MIN_FORCE = "min_force"
-    SLEW = "slew"
-    MAX_BRAKE = "max_brake"
-
-
-#: Layout of the NLP parameter vector ``problem_vector``: the model vector ``p``, the UAV thrust, the copper-loss
-#: coefficient, the largest braking force, the braking regularisation and the objective weights.
-PROBLEM_VECTOR = Layout("problem_vector", [
-    *P.items,
-    Entry("launch.uav_thrust_N", "N", doc="UAV propeller thrust during the launch"),
-    Entry("motor.copper_loss_WpN2", "W/N^2", doc="k of the resistive loss k F^2"),
-    Entry("motor.max_brake_force_N", "N", doc="largest braking force (scales the braking effort)"),
-    Entry("braking_regularization", "-", doc="weight of the braking regularisation"),
-    *(Entry(f"weight.{o.value}", "-", doc=f"weight of the objective term {o.value}") for o in Objective),
-])
-
-
-@dataclass(frozen=True)
-class Limits:
-    """The numbers a problem's bounds are made of, resolved from the configuration and the options.
-
-    Attributes
-    ----------
-    target_speed_mps, speed_tolerance_mps : float
-        Release speed along the rails and its tolerance [m/s].
-    powered_length_m, braking_length_m : float
-        Track sections [m].
-    max_force_N, max_power_W, max_slew_Nps, max_brake_force_N : float
-        Motor and brake limits [N, W, N/s, N].
-    max_hook_force_N : float
-        Hook force limit [N].
-    max_uav_accel_mps2 : float
-        ``uav.max_longitudinal_accel_g`` times standard gravity [m/s^2].
-    min_gap_m, max_gap_m : float
-        Gap bounds [m].
-    """
-
-    target_speed_mps: float
-    speed_tolerance_mps: float
-    powered_length_m: float
-    braking_length_m: float
-    max_force_N: float
-    max_power_W: float
-    max_slew_Nps: float
-    max_brake_force_N: float
-    max_hook_force_N: float
-    max_uav_accel_mps2: float
-    min_gap_m: float
-    max_gap_m: float
-
-
-
-
 def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False,
             field: str | None = None) -> float:
     field = name if field is None else field
@@ -204,6 +107,14 @@ def _finite(name: str, value: Any, *, positive: bool = False, nonnegative: bool 
     if nonnegative and value < 0:
         raise ProblemError(f"{name} = {value!r}: expected a number >= 0", field=field)
     return float(value)
+
+
+def _records(name: str, value: Any, kind: type) -> tuple[Any, ...]:
+    if isinstance(value, kind):
+        value = (value,)
+    if not isinstance(value, tuple | list) or not all(isinstance(v, kind) for v in value):
+        raise ProblemError(f"{name} = {value!r}: expected a tuple of {kind.__name__}", field=name)
+    return tuple(value)
 
 
 def _objective(value: Mapping[Objective | str, float] | Objective | str) -> dict[Objective, float]:
@@ -263,6 +174,10 @@ class LaunchProblem:
         brake's limit (for a constant force ``B`` the term is ``(m v / B)(1 + (2 B / B_max)^2)``, least at
         ``B = B_max / 2``) unless the braking section or the gaps ask for more. Not part of the reported
         objective.
+    constraints : tuple of Constraint
+        The user's constraint records (:meth:`subject_to`), after the built-in ones.
+    objective_terms : tuple of ObjectiveTerm
+        The user's objective terms (:meth:`add_objective`), added to the objective with their weights.
     """
 
     config: CatapultConfig = field(default_factory=CatapultConfig)
@@ -275,6 +190,8 @@ class LaunchProblem:
     thrust_starts_at_zero: bool = True
     braking: bool = True
     braking_regularization: float = 1e-3
+    constraints: tuple[Constraint, ...] = ()
+    objective_terms: tuple[ObjectiveTerm, ...] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.config, CatapultConfig):
@@ -293,6 +210,66 @@ class LaunchProblem:
         for name in ("thrust_starts_at_zero", "braking"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"{name} = {getattr(self, name)!r}: expected True or False", field=name)
+        object.__setattr__(self, "constraints", _records("constraints", self.constraints, Constraint))
+        object.__setattr__(self, "objective_terms", _records("objective_terms", self.objective_terms, ObjectiveTerm))
+        names = [r.name for r in (*BUILTIN_CONSTRAINTS, *self.constraints)]
+        for record in self.constraints:
+            if names.count(record.name) > 1:
+                raise ProblemError(f"constraint {record.name!r}: the name is taken (built-in and user constraints: "
+                                   f"{', '.join(dict.fromkeys(names))}): expected a new one", field="name")
+        terms = [t.name for t in self.objective_terms]
+        for term in self.objective_terms:
+            if terms.count(term.name) > 1 or term.name in {o.value for o in Objective}:
+                raise ProblemError(f"objective term {term.name!r}: the name is taken: expected a new one",
+                                   field="name")
+        if not self.braking:
+            for record in (*self.constraints, *self.objective_terms):
+                if record.phase != "powered":
+                    raise ProblemError(f"{record.name!r}: phase = 'braking' in a problem without braking: expected "
+                                       "'powered' (or braking = True)", field="phase")
+
+    @property
+    def records(self) -> tuple[Constraint, ...]:
+        """Every constraint record of the problem: :data:`~.constraints.BUILTIN_CONSTRAINTS` then the user's."""
+        return (*BUILTIN_CONSTRAINTS, *self.constraints)
+
+    @property
+    def structure(self) -> tuple[bool, tuple[Constraint, ...], tuple[ObjectiveTerm, ...]]:
+        """What fixes the transcribed NLP's structure: ``braking``, the user's constraints and objective terms
+        (problems with the same structure share one NLP; its numbers are bounds and parameters)."""
+        return self.braking, self.constraints, self.objective_terms
+
+    def subject_to(self, *constraints: Constraint) -> LaunchProblem:
+        """A copy with ``constraints`` added (rockit's ``subject_to``); the problem itself is unchanged.
+
+        Each record's expression is evaluated at once on its phase's signals
+        (:func:`~.phases.signal_names`), so an unknown signal or a bad expression fails here, naming the record.
+
+        Parameters
+        ----------
+        *constraints : Constraint
+            :class:`~.constraints.PathConstraint` or :class:`~.constraints.EndConstraint` records.
+        """
+        problem = replace(self, constraints=(*self.constraints, *constraints))
+        problem._check_expressions()
+        return problem
+
+    def add_objective(self, *terms: ObjectiveTerm) -> LaunchProblem:
+        """A copy with the objective terms ``terms`` added (rockit's ``add_objective``).
+
+        Parameters
+        ----------
+        *terms : ObjectiveTerm
+            The terms, each ``weight * int integrand dt`` over its phase.
+        """
+        problem = replace(self, objective_terms=(*self.objective_terms, *terms))
+        problem._check_expressions()
+        return problem
+
+    def _check_expressions(self) -> None:
+        powered_phase(self.records, self.objective_terms)
+        if self.braking:
+            braking_phase(self.records, self.objective_terms)
 
     @property
     def target(self) -> float:
@@ -310,18 +287,14 @@ class LaunchProblem:
         return replace(self, **changes)
 
     def limits(self) -> Limits:
-        """The resolved numbers of the bounds."""
+        """The resolved numbers of the bounds: the configuration's (:meth:`Limits.from_config`) and the problem's."""
         c = self.config
         return Limits(
+            **{name: configured(c, source) for name, source in Limits.from_config().items()},
             target_speed_mps=self.target,
             speed_tolerance_mps=float(self.speed_tolerance_mps),
-            powered_length_m=c.track.powered_length_m,
-            braking_length_m=c.track.braking_length_m,
-            max_force_N=c.motor.max_force_N,
-            max_power_W=c.motor.max_power_W,
-            max_slew_Nps=c.motor.max_slew_Nps,
-            max_brake_force_N=c.motor.max_brake_force_N,
-            max_hook_force_N=c.uav.max_hook_force_N,
+            min_release_position_m=(c.track.powered_length_m if self.release is ReleasePosition.AT_END
+                                    else -math.inf),
             max_uav_accel_mps2=c.uav.max_longitudinal_accel_g * STANDARD_GRAVITY_MPS2,
             min_gap_m=float(self.min_gap_m),
             max_gap_m=float(self.max_gap_m),
@@ -332,12 +305,31 @@ class LaunchProblem:
         return np.array([self.objective.get(o, 0.0) for o in Objective], dtype=float)
 
     def parameters(self) -> np.ndarray:
-        """The NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`)."""
+        """The NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`), each entry found by its name: the
+        model vector ``p``, configuration values (``"motor.copper_loss_WpN2"``), the problem's own fields and the
+        objective weights (``"weight.energy"``)."""
         c = self.config
-        return np.array(PROBLEM_VECTOR.pack({
-            **dict(zip(P_NAMES, model_vector(c), strict=True)),
-            "launch.uav_thrust_N": c.launch.uav_thrust_N, "motor.copper_loss_WpN2": c.motor.copper_loss_WpN2,
-            "motor.max_brake_force_N": c.motor.max_brake_force_N,
-            "braking_regularization": self.braking_regularization,
-            **{f"weight.{o.value}": w for o, w in zip(Objective, self.weights(), strict=True)},
-        }))
+        own = {"braking_regularization": self.braking_regularization,
+               **{f"weight.{o.value}": w for o, w in zip(Objective, self.weights(), strict=True)}}
+        values = dict(zip(P_NAMES, model_vector(c), strict=True))
+        for name in PROBLEM_VECTOR.names:
+            if name not in values:
+                values[name] = own[name] if name in own else configured(c, name)
+        return np.array(PROBLEM_VECTOR.pack(values))
+
+
+def configured(config: CatapultConfig, name: str) -> float:
+    """The configuration's value of the field ``name`` (``"group.key"``, :func:`catapult.contract.schema.param`).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The configuration.
+    name : str
+        A dotted field name of the schema.
+    """
+    group, _, key = name.partition(".")
+    section = getattr(config, group, None)
+    if section is None or not hasattr(section, key):
+        raise ProblemError(f"{name!r}: expected a configuration field 'group.key'", field=name)
+    return float(getattr(section, key))
