@@ -28,6 +28,7 @@ from catapult.contract.layout import Entry, Layout
 
 __all__ = [
     "CART",
+    "CONTROL",
     "ENVIRONMENT",
     "GROUPS",
     "LAUNCH",
@@ -539,6 +540,48 @@ MOTOR = Group(
         Param("max_brake_force_N", 300.0, "N", ge=0, le=1e5,
               doc="Largest braking force on the cart after release",
               source="assumed: eddy-current brake of the braking section"),
+        Param("force_factor", 1.0, "-", gt=0.5, le=1.5,
+              doc="Thrust the motor delivers over the thrust commanded (its force constant against the drive's "
+                  "nominal one)",
+              source="nominal 1 (the drive is calibrated); a linear motor's force constant drifts by a few per cent "
+                     "with the magnets' temperature and the airgap, the spread an uncertainty study samples"),
+    ),
+)
+
+CONTROL = Group(
+    "control", "Control",
+    (
+        "The launch controller (catapult.control; procedure group, not in ``p``).\n\nThe motor's drive samples the "
+        "encoder's track position and speed every ``1 / rate_Hz`` s, computes the thrust command and applies it "
+        "``latency_s`` later, held until the next one (zero-order hold), within ``motor.max_force_N`` and "
+        "``motor.max_slew_Nps``. The LQR weights are Bryson scales: the largest acceptable speed error along the "
+        "launch and at the release, and the largest acceptable thrust correction."
+    ),
+    (
+        Param("rate_Hz", 1000.0, "Hz", ge=10, le=1e5,
+              doc="Sample rate of the controller",
+              source="assumed: 1 kHz, the position loop of an industrial linear-motor drive"),
+        Param("latency_s", 1e-4, "s", ge=0, le=0.05,
+              doc="Delay from a sample to the application of its thrust command",
+              source="assumed: 0.1 ms for the computation and the drive's current loop"),
+        Param("position_noise_m", 1e-5, "m", ge=0, le=0.1,
+              doc="Standard deviation of the encoder's position measurement (white, per sample)",
+              source="assumed: 10 um, a magnetic linear encoder's accuracy"),
+        Param("speed_noise_mps", 0.01, "m/s", ge=0, le=10,
+              doc="Standard deviation of the measured speed (white, per sample)",
+              source="assumed: the 10 um position noise differenced over one 1 ms sample"),
+        Param("noise_seed", 0, "-", ge=0, le=2**63 - 1,
+              doc="Seed of the measurement noise (the same seed gives the same noise)",
+              source="assumed: 0"),
+        Param("lqr_speed_scale_mps", 0.05, "m/s", gt=0, le=100,
+              doc="LQR: acceptable speed error along the launch (Bryson scale of the running state weight)",
+              source="assumed: the 0.05 m/s release tolerance of the closed-loop requirement"),
+        Param("lqr_release_speed_scale_mps", 0.001, "m/s", gt=0, le=100,
+              doc="LQR: acceptable speed error at the release (Bryson scale of the terminal weight)",
+              source="assumed: 1 mm/s, a twentieth of the release tolerance, so the release speed dominates"),
+        Param("lqr_thrust_scale_N", 5.0, "N", gt=0, le=1e5,
+              doc="LQR: acceptable thrust correction per sample (Bryson scale of the input weight)",
+              source="assumed: about 5 % of the launch thrust of the default pair"),
     ),
 )
 
@@ -578,7 +621,7 @@ LAUNCH = Group(
 
 
 #: Every group, in the order of the TOML template.
-GROUPS: tuple[Group, ...] = (ENVIRONMENT, TRACK, CART, LEVITATION, UAV, MOTOR, LAUNCH)
+GROUPS: tuple[Group, ...] = (ENVIRONMENT, TRACK, CART, LEVITATION, UAV, MOTOR, LAUNCH, CONTROL)
 #: Groups whose numeric fields make up the parameter vector ``p`` of the exported functions, in order.
 MODEL_GROUPS: tuple[str, ...] = ("environment", "track", "cart", "levitation", "uav")
 
@@ -589,7 +632,8 @@ def group(name: str) -> Group:
     Parameters
     ----------
     name : str
-        ``"environment"``, ``"track"``, ``"cart"``, ``"levitation"``, ``"uav"``, ``"motor"`` or ``"launch"``.
+        ``"environment"``, ``"track"``, ``"cart"``, ``"levitation"``, ``"uav"``, ``"motor"``, ``"launch"`` or
+        ``"control"``.
     """
     for g in GROUPS:
         if g.name == name:

@@ -60,6 +60,7 @@ __all__ = [
     "Cart",
     "CatapultConfig",
     "ConfigError",
+    "Control",
     "Environment",
     "Launch",
     "Levitation",
@@ -134,10 +135,11 @@ Levitation = _group_class(schema.LEVITATION)
 UAV = _group_class(schema.UAV)
 Motor = _group_class(schema.MOTOR)
 Launch = _group_class(schema.LAUNCH)
+Control = _group_class(schema.CONTROL)
 
 
 _GROUP_TYPES: dict[str, type[_Group]] = {
-    kind.GROUP.name: kind for kind in (Environment, Track, Cart, Levitation, UAV, Motor, Launch)
+    kind.GROUP.name: kind for kind in (Environment, Track, Cart, Levitation, UAV, Motor, Launch, Control)
 }
 
 
@@ -161,6 +163,8 @@ class CatapultConfig:
         Linear-motor and brake limits.
     launch : Launch
         The launch procedure.
+    control : Control
+        The launch controller's sampling, measurement noise and weights (:mod:`catapult.control`).
     """
 
     environment: Environment = field(default_factory=Environment)
@@ -170,6 +174,7 @@ class CatapultConfig:
     uav: UAV = field(default_factory=UAV)
     motor: Motor = field(default_factory=Motor)
     launch: Launch = field(default_factory=Launch)
+    control: Control = field(default_factory=Control)
 
     def __post_init__(self) -> None:
         for name, kind in _GROUP_TYPES.items():

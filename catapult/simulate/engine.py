@@ -18,6 +18,7 @@ the phase, the step and the states.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -29,12 +30,15 @@ from catapult.simulate.errors import SimulationError
 from catapult.simulate.events import EventSpec, crossed, hermite_root, locate_crossing, predicted_crossing
 from catapult.simulate.integrators import IntegratorFailure
 from catapult.simulate.segments import SegmentModel
+from catapult.simulate.thrust import HELD_THRUST, LAUNCH_VECTOR
 
 __all__ = ["PREDICTION_MARGIN", "STATE_NAMES", "LocatedEvent", "SegmentRun", "run_segment"]
 
 #: Relative margin on a predicted crossing time when sizing an integrator call: a call that ends just short
 #: of the crossing costs a second call (a solver restart), one a little past it only the discarded steps.
 PREDICTION_MARGIN = 0.05
+
+_HELD = LAUNCH_VECTOR.index(HELD_THRUST)
 
 #: Names and units of the 12 states (:data:`catapult.contract.model.STATE` order): ``"x_f_m"``, ..., ``"R_radps"``.
 STATE_NAMES: tuple[str, ...] = STATE.columns
@@ -89,6 +93,10 @@ class SegmentRun:
     end_values : dict
         Event function values at the end, by :attr:`EventSpec.label` (a following segment compares its
         own values at its start with these, so a crossing at the junction is not missed).
+    held_N : numpy.ndarray or None
+        A closed loop's run only (:mod:`catapult.simulate.closed_loop`): the thrust command held over the
+        interval ending at each sample (the first sample: the command at the start), shape ``(n,)``; the
+        channels of a sample are evaluated with it in the launch vector.
     """
 
     model: SegmentModel
@@ -98,6 +106,31 @@ class SegmentRun:
     monitor: np.ndarray
     event: LocatedEvent | None
     end_values: dict[str, float]
+    held_N: np.ndarray | None = None
+
+    def channel_table(self, start: int = 0, stop: int | None = None, *, derived: bool = False) -> np.ndarray:
+        """The output channels (``derived``: those of ``model.derived_names``) at the samples ``start:stop``,
+        one row each; with :attr:`held_N`, each run of equal commands evaluated with its command.
+
+        Parameters
+        ----------
+        start, stop : int
+            The samples (a slice).
+        derived : bool
+            Only the channels of ``model.derived_names``.
+        """
+        table = self.model.derived_table if derived else self.model.channel_table
+        t, x = self.t[start:stop], self.x[start:stop]
+        if self.held_N is None:
+            return table(t, x, self.launch_vector)
+        held = self.held_N[start:stop]
+        edges = [0, *(np.flatnonzero(np.diff(held)) + 1).tolist(), len(held)]
+        parts = []
+        for a, b in itertools.pairwise(edges):
+            vector = self.launch_vector.copy()
+            vector[_HELD] = held[a]
+            parts.append(table(t[a:b], x[a:b], vector))
+        return np.vstack(parts) if parts else table(t, x, self.launch_vector)
 
     def monitored(self, name: str) -> np.ndarray:
         """The monitor values named ``name`` at every sample, or a channel of the model's ``derived_names``
@@ -117,7 +150,7 @@ class SegmentRun:
 
     @cached_property
     def _derived(self) -> np.ndarray:
-        return self.model.derived_table(self.t, self.x, self.launch_vector)
+        return self.channel_table(derived=True)
 
 
 class _Runner:

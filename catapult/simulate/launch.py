@@ -29,11 +29,12 @@ from dataclasses import replace
 import numpy as np
 
 from catapult.contract.model import STATE
-from catapult.model.equilibrium import LevitationImpossible, initial_state
+from catapult.model.equilibrium import LevitationImpossible, initial_state, rest_equilibrium
 from catapult.model.parameters import P_NAMES, CatapultConfig, ReleaseMode, default_config
 from catapult.model.profiles import ProfileTable
 from catapult.runtime.functions import load
 from catapult.simulate.checks import check_launch
+from catapult.simulate.closed_loop import ControlRecord, SampledController, check_controller, run_closed_loop
 from catapult.simulate.engine import LocatedEvent, SegmentRun, run_segment
 from catapult.simulate.errors import InputRejected
 from catapult.simulate.events import EventKind
@@ -45,6 +46,7 @@ from catapult.simulate.thrust import (
     LAUNCH_VECTOR,
     BrakeSpec,
     ConstantAcceleration,
+    HeldThrust,
     MotorProfile,
     TableSpec,
     brake_spec,
@@ -100,6 +102,7 @@ class _Launch:
         self.settings = IntegratorSettings.from_options(options)
         self.events: list[Event] = []
         self.contact: Contact | None = None
+        self.record: ControlRecord | None = None
 
     def run(self, kind: SegmentKind, t0: float, x0: np.ndarray, t_limit: float,
             carried: dict[str, float] | None = None) -> SegmentRun:
@@ -134,9 +137,30 @@ class _Launch:
                 self.contact = Contact(event.time_s, contacts[0], tuple(contacts), event.position_m,
                                        event.speed_mps, event.phase)
 
-    def attached(self, x0: np.ndarray) -> list[SegmentRun]:
-        """The pair from rest until release or the end of the run."""
-        runs = [self.run(SegmentKind.PAIR_POWERED, 0.0, x0, self.options.max_attached_time_s)]
+    def controlled(self, x0: np.ndarray, controller: SampledController) -> list[SegmentRun]:
+        """The powered pair from rest under ``controller`` (:func:`~catapult.simulate.closed_loop.run_closed_loop`)
+        until its first event or the time limit."""
+        model = segment_model(SegmentKind.PAIR_POWERED, HeldThrust(), self.uav, self.config.launch.release,
+                              self.settings, self.brake)
+        # Until the first command arrives the drive holds the cart at rest: the rest state's thrust, commanded
+        # through the motor's force factor.
+        holding = float(rest_equilibrium(self.config).u[0]) / self.config.motor.force_factor
+        run, self.record = run_closed_loop(model, self.vector, x0, controller, holding_thrust_N=holding,
+                                           t_limit=self.options.max_attached_time_s,
+                                           xtol=self.options.event_time_tol_s)
+        if run.event is None:
+            self._record(run, EventKind.TIME_LIMIT, run.t[-1], 0.0)
+        else:
+            self._located(run, run.event)
+        return [run]
+
+    def attached(self, x0: np.ndarray, controller: SampledController | None = None) -> list[SegmentRun]:
+        """The pair from rest until release or the end of the run (the powered part under ``controller`` when
+        given)."""
+        if controller is None:
+            runs = [self.run(SegmentKind.PAIR_POWERED, 0.0, x0, self.options.max_attached_time_s)]
+        else:
+            runs = self.controlled(x0, controller)
         event = runs[-1].event
         if event is not None and {s.kind for s in event.specs} == {EventKind.POWERED_END}:
             runs.append(self.run(SegmentKind.PAIR_BRAKING, event.time_s, event.state,
@@ -180,6 +204,7 @@ def simulate_launch(
     options: SimulationOptions | None = None,
     uav_thrust: ProfileTable | float | None = None,
     initial: np.ndarray | None = None,
+    controller: SampledController | None = None,
 ) -> LaunchResult:
     """Simulate a launch (paper section 8) and return its time series, events and summary.
 
@@ -206,6 +231,12 @@ def simulate_launch(
         ``uav_thrust_N`` if it has one, else ``launch.uav_thrust_N``.
     initial : numpy.ndarray, optional
         Start state of the pair (12); the rest state of :func:`catapult.model.equilibrium.initial_state` by default.
+    controller : SampledController, optional
+        A discrete launch controller (:class:`catapult.control.LqrController`, or any
+        :class:`~catapult.simulate.closed_loop.SampledController`) that flies the motor in the powered section
+        (:mod:`catapult.simulate.closed_loop`); ``profile`` then gives only the braking and the UAV's thrust (and
+        the rejections before integrating), the controller its own reference. The result's ``control`` holds
+        its samples.
 
     Returns
     -------
@@ -227,6 +258,8 @@ def simulate_launch(
     if integrator is not None:
         options = replace(options, integrator=integrator)
     motor, table = resolve_profile(profile)
+    if controller is not None:
+        controller = check_controller(controller)
     uav_spec, uav_value = _uav_thrust(uav_thrust, table, config)
     acceleration = (motor.acceleration_mps2 if isinstance(motor, ConstantAcceleration)
                     and motor.acceleration_mps2 is not None else config.launch.acceleration_mps2)
@@ -238,7 +271,7 @@ def simulate_launch(
 
     with _ONE_AT_A_TIME:
         launch = _Launch(config, motor, uav_spec, vector, options, brake)
-        attached = launch.attached(x0)
+        attached = launch.attached(x0, controller)
         last = attached[-1]
         released = last.event is not None and any(s.kind is EventKind.RELEASE for s in last.event.specs)
         cart = uav = None
@@ -247,5 +280,6 @@ def simulate_launch(
             uav = TimeSeries.from_runs("uav", [launch.uav_flight(last.event)])
             cart = TimeSeries.from_runs("cart", launch.cart(last))
     events = tuple(sorted(launch.events, key=lambda e: e.time_s))
-    return LaunchResult(config, _describe_profile(motor, acceleration), options,
-                        TimeSeries.from_runs("attached", attached), cart, uav, events, launch.contact)
+    described = _describe_profile(motor, acceleration) if controller is None else f"controller {controller!r}"
+    return LaunchResult(config, described, options, TimeSeries.from_runs("attached", attached), cart, uav,
+                        events, launch.contact, launch.record)

@@ -27,6 +27,7 @@ from catapult.contract.atomic import write_text_atomic
 from catapult.contract.model import STANDARD_GRAVITY_MPS2, STATE
 from catapult.errors import ExitCode
 from catapult.model.parameters import CatapultConfig
+from catapult.simulate.closed_loop import ControlRecord
 from catapult.simulate.engine import STATE_NAMES, SegmentRun
 from catapult.simulate.events import CONTAINER_NAMES, EventKind
 from catapult.simulate.options import SimulationOptions
@@ -103,6 +104,9 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "uav_outcome",
     "max_thrust_N",
     "thrust_saturated",
+    "release_speed_error_mps",
+    "thrust_margin_used",
+    "controller_max_compute_s",
     "integrator",
 )
 
@@ -154,7 +158,7 @@ class TimeSeries:
     @cached_property
     def channels(self) -> dict[str, np.ndarray]:
         """Output channels by name, each of shape ``(n,)``."""
-        table = np.vstack([r.model.channel_table(r.t, r.x, r.launch_vector) for r in self.runs])
+        table = np.vstack([r.channel_table() for r in self.runs])
         return {name: table[:, i] for i, name in enumerate(self.channel_names)}
 
     def sample(self, i: int) -> dict[str, float]:
@@ -168,7 +172,7 @@ class TimeSeries:
         i = i % len(self.t)
         for run in self.runs:
             if i < len(run.t):
-                row = run.model.channel_table(run.t[i:i + 1], run.x[i:i + 1], run.launch_vector)[0]
+                row = run.channel_table(i, i + 1)[0]
                 return dict(zip(self.channel_names, (float(v) for v in row), strict=True))
             i -= len(run.t)
         raise IndexError(i)
@@ -329,6 +333,8 @@ class LaunchResult:
         Every located event, in time order.
     contact : Contact or None
         The rail contact, when one stopped the run.
+    control : ControlRecord or None
+        The samples of the launch controller, when one flew the motor (:mod:`catapult.simulate.closed_loop`).
     """
 
     config: CatapultConfig
@@ -339,6 +345,7 @@ class LaunchResult:
     uav: TimeSeries | None
     events: tuple[Event, ...]
     contact: Contact | None
+    control: ControlRecord | None = None
 
     def event(self, kind: EventKind) -> Event | None:
         """The first event of ``kind``, if any.
@@ -383,7 +390,12 @@ class LaunchResult:
           cart's deck after the release (:mod:`catapult.simulate.separation`);
         - ``outcome``: ``stopped``, ``rail_contact``, ``overrun``, ``left_track`` or ``time_limit``;
           ``uav_outcome``: ``flying``, ``cart_contact`` (the UAV touched the cart after the release),
-          ``ground_contact`` or ``pitch_limit``.
+          ``ground_contact`` or ``pitch_limit``;
+        - ``release_speed_error_mps``: the release speed minus the target, the controller's
+          (``target_speed_mps``) when one flew the motor, else ``launch.release_speed_mps``;
+        - ``thrust_margin_used``: the largest thrust command's share of ``motor.max_force_N`` in the powered
+          section (the controller's commands, or the thrust of the profile);
+        - ``controller_max_compute_s``: the controller's worst computation time of one sample (None without one).
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -418,6 +430,9 @@ class LaunchResult:
             outcome = LaunchOutcome.STOPPED
         else:
             outcome = LaunchOutcome.TIME_LIMIT
+        target = self.config.launch.release_speed_mps if self.control is None else self.control.target_speed_mps
+        margin = (float(np.max(np.abs(thrust))) / (limit * self.config.motor.force_factor) if self.control is None
+                  else self.control.thrust_margin_used)
         summary = {
             "release_time_s": None if release is None else release.time_s,
             "release_speed_mps": None if release is None else release.speed_mps,
@@ -439,7 +454,10 @@ class LaunchResult:
             "outcome": outcome.value,
             "uav_outcome": None if (uav := self._uav_outcome()) is None else uav.value,
             "max_thrust_N": float(np.max(np.abs(thrust))),
-            "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
+            "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * self.config.motor.force_factor * (1 - 1e-12))),
+            "release_speed_error_mps": None if release is None else release.speed_mps - target,
+            "thrust_margin_used": margin,
+            "controller_max_compute_s": None if self.control is None else self.control.max_compute_s,
             "integrator": self.options.integrator.value,
         }
         return {key: _plain(summary[key]) for key in SUMMARY_KEYS}

@@ -41,6 +41,7 @@ from catapult.simulate.thrust import (
     LAUNCH_VECTOR,
     BrakeSpec,
     ConstantAcceleration,
+    HeldThrust,
     MotorLaw,
     MotorProfile,
     TableSpec,
@@ -50,7 +51,12 @@ from catapult.simulate.thrust import (
     uav_thrust,
 )
 
-__all__ = ["Body", "SegmentKind", "SegmentModel", "segment_model"]
+__all__ = ["HELD_RK4_STEPS", "Body", "SegmentKind", "SegmentModel", "segment_model"]
+
+#: Classical Runge-Kutta steps of one call of a held-thrust segment's ``held_step`` (one interval of constant
+#: command, at most one controller sample: 0.25 ms steps at 1 kHz, where the fastest levitation mode, about
+#: 35 rad/s, has ``omega h`` below 0.01 and the method's local error ``(omega h)^5 / 120`` is below 1e-12).
+HELD_RK4_STEPS = 4
 
 _CONTAINER_TAGS = tuple(c.tag for c in CONTAINERS)
 _POSITION, _Z, _THETA = STATE.span("x_f", "z_f"), STATE.index("z_f"), STATE.index("theta")
@@ -122,6 +128,11 @@ class SegmentModel:
     channels_block, derived_block : casadi.Function
         ``channels``, and the channels of ``derived_names``, at a block of points in one call (a serial map over
         ``chunk_steps`` points, compiled with the rest): the tables over a run's samples.
+    held_step : casadi.Function or None
+        Segments driven by :class:`~catapult.simulate.thrust.HeldThrust` only: ``(t, x, launch_vector, h) ->
+        [x(t + h); monitor(t + h)]``, :data:`HELD_RK4_STEPS` classical Runge-Kutta steps over ``h`` with the
+        held command, compiled with the rest (one call per interval of constant command of a closed loop,
+        :mod:`catapult.simulate.closed_loop`).
     event_rates : casadi.Function
         ``(t, x, launch_vector) -> [dg/dt; d2g/dt2]`` of the event functions along the trajectory: the first derivatives
         (for the cubic Hermite guess of a crossing), then the second (with them, the length of the next
@@ -146,6 +157,7 @@ class SegmentModel:
     channel_names: tuple[str, ...]
     channels_block: ca.Function
     derived_block: ca.Function
+    held_step: ca.Function | None = None
 
     def monitor_at(self, t: float, x: np.ndarray, launch_vector: np.ndarray | ca.DM) -> np.ndarray:
         """Monitor values (events first) at one point.
@@ -403,6 +415,8 @@ def _build(
         [ca.cse(ca.vertcat(rates, ca.jtimes(rates, x, rhs) + ca.jacobian(rates, t)))],
     )
     rhs_fun = ca.Function(f"{name}_rhs", [t, x, launch_vector], [rhs])
+    held = ((_held_step(f"{name}_held_step", rhs_fun, monitor, t, x, launch_vector),)
+            if isinstance(motor, HeldThrust) else ())
     # Compiled with the integrator (one cached library per segment); a profile table or a braking schedule is
     # part of the expressions, so a segment driven by one stays on the virtual machine.
     integrator = TimeScaledIntegrator(
@@ -418,10 +432,11 @@ def _build(
             rhs_fun,
             channels,
             *(f.map(f"{f.name()}_block", "serial", settings.chunk_steps, [2], []) for f in (channels, derived_fun)),
+            *held,
         ),
         compile=not isinstance(motor, TableSpec) and uav is None and brake is None,
     )
-    event_rates, rhs_fun, channels, channels_block, derived_block = integrator.companions
+    event_rates, rhs_fun, channels, channels_block, derived_block, *held_step = integrator.companions
     return SegmentModel(
         kind=kind,
         integrator=integrator,
@@ -435,7 +450,26 @@ def _build(
         channel_names=tuple(n for n, _ in expr.channels),
         channels_block=channels_block,
         derived_block=derived_block,
+        held_step=held_step[0] if held_step else None,
     )
+
+
+def _held_step(name: str, rhs: ca.Function, monitor: ca.Function, t: ca.SX, x: ca.SX, launch_vector: ca.SX
+               ) -> ca.Function:
+    """``(t, x, launch_vector, h) -> [x(t + h); monitor(t + h)]`` by :data:`HELD_RK4_STEPS` classical Runge-Kutta
+    steps of ``rhs`` (the segment's held command is in ``launch_vector``)."""
+    h = ca.SX.sym("h")
+    step = h / HELD_RK4_STEPS
+    time, state = t, x
+    for _ in range(HELD_RK4_STEPS):
+        k1 = rhs(time, state, launch_vector)
+        k2 = rhs(time + step / 2, state + step / 2 * k1, launch_vector)
+        k3 = rhs(time + step / 2, state + step / 2 * k2, launch_vector)
+        k4 = rhs(time + step, state + step * k3, launch_vector)
+        state = state + step / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        time = time + step
+    out = ca.vertcat(state, monitor(t + h, state, launch_vector))
+    return ca.Function(name, [t, x, launch_vector, h], [ca.cse(out)], ["t", "x", "launch_vector", "h"], ["out"])
 
 
 def segment_model(

@@ -10,9 +10,14 @@ followed by :data:`LAUNCH_NAMES`, so one integrator serves every configuration. 
 * a :class:`catapult.model.profiles.ProfileTable` of thrust or acceleration against time or distance along the
   rails ``x_m`` (``track.x_m``), linear between knots and held beyond them (:func:`piecewise_linear`).
 
-Motor limit: every motor thrust is clipped to ``[-motor.max_force_N, motor.max_force_N]``; while the clip is
-active an acceleration command is not met (the result reports ``thrust_saturated``). A thrust table
-beyond the limit is rejected before integrating (:mod:`catapult.simulate.checks`).
+* :class:`HeldThrust`, a sampled controller's command (:mod:`catapult.simulate.closed_loop`): the thrust is the
+  entry :data:`HELD_THRUST` of the launch vector, which the closed loop sets for every interval it is held.
+
+Motor limit: every motor thrust command is clipped to ``[-motor.max_force_N, motor.max_force_N]``; while the clip
+is active an acceleration command is not met (the result reports ``thrust_saturated``). A thrust table
+beyond the limit is rejected before integrating (:mod:`catapult.simulate.checks`). The motor delivers
+``motor.force_factor`` times the clipped command (1 for a calibrated drive): an acceleration command is met
+exactly only with the factor the inversion assumes, 1.
 """
 
 from __future__ import annotations
@@ -34,11 +39,13 @@ from catapult.model.profiles import CONSTANT_PROFILE, Axis, BrakeSchedule, Profi
 from catapult.simulate.errors import InputRejected
 
 __all__ = [
+    "HELD_THRUST",
     "LAUNCH_NAMES",
     "LAUNCH_VECTOR",
     "AffineDynamics",
     "BrakeSpec",
     "ConstantAcceleration",
+    "HeldThrust",
     "MotorLaw",
     "MotorProfile",
     "TableSpec",
@@ -62,10 +69,15 @@ LAUNCH_NAMES: tuple[str, ...] = (
     "launch.uav_thrust_N",
     "launch.release_speed_mps",
     "launch.release_hook_force_N",
+    "motor.force_factor",
 )
-#: Layout of the launch vector ``launch_vector = [p, launch values]`` of the simulator's segments.
+#: Name of the last entry of the launch vector: the thrust command [N] a sampled controller holds
+#: (:class:`HeldThrust`; 0 and unused for every other motor profile).
+HELD_THRUST = "held_thrust_N"
+#: Layout of the launch vector ``launch_vector = [p, launch values, held thrust]`` of the simulator's segments.
 LAUNCH_VECTOR = Layout(
-    "launch_vector", [*P.items, *(Entry(n, schema.param(n).unit, doc=schema.param(n).doc) for n in LAUNCH_NAMES)]
+    "launch_vector", [*P.items, *(Entry(n, schema.param(n).unit, doc=schema.param(n).doc) for n in LAUNCH_NAMES),
+                      Entry(HELD_THRUST, "N", doc="Thrust command held by a sampled controller")]
 )
 
 
@@ -101,8 +113,10 @@ def launch_vector(
         "launch.uav_thrust_N": config.launch.uav_thrust_N if uav_thrust_N is None else uav_thrust_N,
         "launch.release_speed_mps": config.launch.release_speed_mps,
         "launch.release_hook_force_N": config.launch.release_hook_force_N,
+        "motor.force_factor": config.motor.force_factor,
     }
-    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES]])  # LAUNCH_VECTOR's order
+    # LAUNCH_VECTOR's order; the held thrust is set by the closed loop (catapult.simulate.closed_loop).
+    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES], [0.0]])
 
 
 @dataclass(frozen=True)
@@ -148,8 +162,14 @@ class TableSpec:
     values: tuple[float, ...]
 
 
+@dataclass(frozen=True)
+class HeldThrust:
+    """The thrust command of a sampled controller, held between its samples: the launch vector's entry
+    :data:`HELD_THRUST`, set by :mod:`catapult.simulate.closed_loop` for every interval of the hold."""
+
+
 #: What drives the motor during the powered section.
-MotorProfile = ConstantAcceleration | TableSpec
+MotorProfile = ConstantAcceleration | TableSpec | HeldThrust
 
 
 @dataclass(frozen=True)
@@ -337,7 +357,8 @@ def motor_thrust(
     law: MotorLaw, profile: MotorProfile | None, t: ca.SX, launch_vector: ca.SX, dyn: AffineDynamics,
     brake: BrakeSpec | None = None,
 ) -> ca.SX:
-    """Motor thrust [N] along ``x_m`` in a segment, clipped to ``motor.max_force_N``.
+    """Motor thrust [N] along ``x_m`` in a segment: the command clipped to ``motor.max_force_N``, times
+    ``motor.force_factor`` in the powered section (the brake is another actuator).
 
     Parameters
     ----------
@@ -367,9 +388,11 @@ def motor_thrust(
         abscissa = t if profile.axis is Axis.TIME else OUTPUTS["track"].unpack(dyn.track)["x_m"]
         value = piecewise_linear(profile.knots, profile.values, abscissa)
         command = value if profile.quantity is Quantity.THRUST else dyn.thrust_for(value)
+    elif isinstance(profile, HeldThrust):
+        command = launch_vector[launch_index(HELD_THRUST)]
     else:
-        raise TypeError(f"motor profile = {profile!r}: expected a ConstantAcceleration or a TableSpec")
-    return ca.fmin(ca.fmax(command, -limit), limit)
+        raise TypeError(f"motor profile = {profile!r}: expected a ConstantAcceleration, a TableSpec or a HeldThrust")
+    return launch_vector[launch_index("motor.force_factor")] * ca.fmin(ca.fmax(command, -limit), limit)
 
 
 def uav_thrust(spec: TableSpec | None, t: ca.SX, launch_vector: ca.SX) -> ca.SX:
