@@ -325,6 +325,7 @@ FLOORS: tuple[tuple[str, ...], ...] = (
     ("catapult.model",),
     ("catapult.simulate",),
     ("catapult.optimal_control",),
+    ("catapult.control",),
     ("catapult.studies",),
     ("catapult.cli",),
 )

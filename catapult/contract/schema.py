@@ -576,9 +576,10 @@ CONTROL = Group(
         Param("lqr_speed_scale_mps", 0.05, "m/s", gt=0, le=100,
               doc="LQR: acceptable speed error along the launch (Bryson scale of the running state weight)",
               source="assumed: the 0.05 m/s release tolerance of the closed-loop requirement"),
-        Param("lqr_release_speed_scale_mps", 0.001, "m/s", gt=0, le=100,
+        Param("lqr_release_speed_scale_mps", 0.005, "m/s", gt=0, le=100,
               doc="LQR: acceptable speed error at the release (Bryson scale of the terminal weight)",
-              source="assumed: 1 mm/s, a twentieth of the release tolerance, so the release speed dominates"),
+              source="assumed: 5 mm/s, a tenth of the release tolerance, so the release speed dominates; a tighter "
+                     "scale raises the last samples' gains and with them the encoder's speed noise in the thrust"),
         Param("lqr_thrust_scale_N", 5.0, "N", gt=0, le=1e5,
               doc="LQR: acceptable thrust correction per sample (Bryson scale of the input weight)",
               source="assumed: about 5 % of the launch thrust of the default pair"),
