@@ -327,12 +327,13 @@ def test_launch_vector_is_the_layout_packed_by_name() -> None:
     # Reference: the launch-vector layout packing {name: value} (names checked one by one), against the
     # concatenation of p and the launch values that launch_vector does without names.
     from catapult.model.parameters import P_NAMES, model_vector
-    from catapult.simulate.thrust import LAUNCH_NAMES, LAUNCH_VECTOR, launch_vector
+    from catapult.simulate.thrust import HELD_THRUST, LAUNCH_NAMES, LAUNCH_VECTOR, launch_vector
 
     config = with_values(CatapultConfig(), {"launch.brake_force_N": 123.0, "cart.mass_kg": 4.5})
     q = launch_vector(config, acceleration_mps2=7.0, uav_thrust_N=3.0)
     values = {name: float(getattr(getattr(config, name.split(".")[0]), name.split(".")[1])) for name in LAUNCH_NAMES}
-    values.update({"launch.acceleration_mps2": 7.0, "launch.uav_thrust_N": 3.0})
+    # The held thrust of a sampled controller is 0 until the closed loop sets it.
+    values.update({"launch.acceleration_mps2": 7.0, "launch.uav_thrust_N": 3.0, HELD_THRUST: 0.0})
     expected = LAUNCH_VECTOR.pack({**dict(zip(P_NAMES, model_vector(config), strict=True)), **values})
     assert q.tolist() == expected
 

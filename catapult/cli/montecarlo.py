@@ -4,7 +4,8 @@
 
     catapult montecarlo --samples N --seed S --uncertainty FILE [--config FILE] [--profile constant|FILE]
                         [--sampling random|lhs|sobol|saltelli] [--workers K | --scheduler tcp://HOST:PORT]
-                        [--chunk-size C] [--resume] [--parquet] [--no-figures] [--json] --out DIR
+                        [--chunk-size C] [--resume] [--parquet] [--no-figures] [--json]
+                        [--controller none|lqr] --out DIR
 
 Writes ``DIR/samples.csv`` (``sample``, the uncertain fields, the outputs), ``DIR/statistics.json``, the
 figures and ``DIR/chunks/`` (the rows of each finished chunk, read back by ``--resume``). ``DIR`` is a run
@@ -14,7 +15,10 @@ holding a file the study did not write is refused before anything is written, as
 unreachable ``--scheduler``, ``--parquet`` without pyarrow and a ``--samples`` or ``--workers`` above its
 bound. Progress goes to
 stderr, silent under ``--json``, which prints one JSON object on stdout: ``samples``, ``computed``,
-``engine``, ``elapsed_s``, ``failure`` (the ``any`` failure's count, probability, Wilson interval), ``out``.
+``engine``, ``elapsed_s``, ``failure`` (the ``any`` failure's count, probability, Wilson interval), ``out``,
+and with ``--controller`` ``release_speed_error`` (the 99 % quantile of its magnitude with its interval, the
+share within 0.05 m/s). ``--controller none`` flies the nominal launch's thrust table open loop on every
+sample, ``lqr`` the LQR designed about it (:mod:`catapult.studies.controlled`).
 
 Exit codes (``ExitCode``): 0 the study finished (its failing samples are results, not errors); 2 bad input
 (an invalid uncertainty table, configuration or profile, a bad option, an output folder holding another
@@ -34,6 +38,7 @@ from catapult.cli.arguments import add_command, add_config_option, add_profile_o
 from catapult.cli.outputs import check_output_folder, read_marker, write_marker
 from catapult.cli.terminal import stdout_to_stderr
 from catapult.errors import ExitCode, UsageError
+from catapult.studies.controlled import ControllerChoice
 from catapult.studies.montecarlo import SCHEDULER_ENV, run_study
 from catapult.studies.sampling import Sampling
 from catapult.studies.uncertainty import load_study
@@ -80,6 +85,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--parquet", action="store_true", help="also write samples.parquet (needs pyarrow)")
     parser.add_argument("--no-figures", action="store_true", help="write the table and the statistics only")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout; no progress")
+    parser.add_argument("--controller", choices=[c.value for c in ControllerChoice],
+                        help="fly every launch by the nominal thrust table open loop (none) or by the LQR about "
+                             "the nominal launch (lqr); both report the release-speed error (default: the "
+                             "profile as given)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     return parser
 
@@ -124,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
                                profile=args.profile, workers=args.workers, scheduler=args.scheduler,
                                resume=args.resume, chunk_size=args.chunk_size,
                                progress=None if args.json else sys.stderr, figures=not args.no_figures,
-                               parquet=args.parquet, prepare=prepare)
+                               parquet=args.parquet, prepare=prepare, controller=args.controller)
         except KeyboardInterrupt:  # one line on stderr: the command line reports the message of this one
             raise KeyboardInterrupt(f"interrupted; the finished chunks are in {args.out / 'chunks'}: run the same "
                                     "command with --resume to complete the study") from None
@@ -133,6 +142,8 @@ def run(args: argparse.Namespace) -> int:
         stats = result.statistics
         reply = {"samples": len(result.rows), "computed": result.computed, "engine": result.engine,
                  "elapsed_s": result.elapsed_s, "failure": stats["failure"]["any"], "out": str(args.out)}
+        if "release_speed_error" in stats:
+            reply["release_speed_error"] = stats["release_speed_error"]
         if not args.json:
             anyf = stats["failure"]["any"]
             lo, hi = anyf["wilson_ci95"]
@@ -142,6 +153,12 @@ def run(args: argparse.Namespace) -> int:
             for mode, entry in stats["failure"].items():
                 if mode != "any":
                     print(f"  {mode:28s} {entry['count']} of {len(result.rows)}")
+            if "release_speed_error" in stats:
+                e = stats["release_speed_error"]
+                lo, hi = e["abs_quantile_0.99_ci95_mps"]
+                print(f"  release-speed error ({args.controller}): 99 % quantile of |error| "
+                      f"{e['abs_quantile_0.99_mps']:.4g} m/s (95 % interval [{lo}, {hi}]); within "
+                      f"{e['tolerance_mps']:g} m/s: {e['within_tolerance']} of {len(result.rows)}")
             if stats["constant_outputs"]:
                 print("  constant to the launches' accuracy (no sensitivities):", ", ".join(stats["constant_outputs"]))
     if args.json:

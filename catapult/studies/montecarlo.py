@@ -54,6 +54,7 @@ from catapult.contract.model import STATE
 from catapult.errors import CatapultError
 from catapult.model.parameters import ConfigError, config_from_dict, config_to_dict, with_values
 from catapult.model.profiles import CONSTANT_PROFILE, ProfileError, ProfileTable, load_profile
+from catapult.studies.controlled import ControllerChoice, StudyControl, prepare_control
 from catapult.studies.engine import SCHEDULER_ENV, DeferredInterrupt, check_scheduler, check_workers, dask_client
 from catapult.studies.sampling import Sampling, unit_design
 from catapult.studies.uncertainty import Requirements, Study, UncertaintyError
@@ -101,6 +102,9 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
     "cart_stop_time_s",
     "max_thrust_N",
     "thrust_saturated",
+    "release_speed_error_mps",   # against the nominal launch's release speed with a controller choice
+    "thrust_margin_used",
+    "controller_max_compute_s",
 )
 #: Samples below which a local study runs in-process (a cluster's start-up costs about 2 s).
 SERIAL_BELOW = 16
@@ -133,8 +137,10 @@ def _min_gap_where(result: Any) -> tuple[float | None, float | None]:
 
 
 def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], profile: Any,
-                requirements: Requirements, integrator: str | None) -> dict[str, Any]:
-    """One sample: build its configuration, simulate it, classify the outcome."""
+                requirements: Requirements, integrator: str | None, control: StudyControl | None = None,
+                index: int = 0) -> dict[str, Any]:
+    """One sample: build its configuration, simulate it (open loop or under the study's controller), classify
+    the outcome."""
     from catapult.simulate import InputRejected, SimulationError, simulate_launch
 
     row: dict[str, Any] = dict.fromkeys(OUTPUT_COLUMNS)
@@ -143,7 +149,11 @@ def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], pro
     except ConfigError as exc:
         return {**row, "status": "invalid_parameters", "failures": "invalid_parameters", "reason": str(exc)}
     try:
-        result = simulate_launch(config, profile, integrator=integrator)
+        if control is None:
+            result = simulate_launch(config, profile, integrator=integrator)
+        else:
+            controller = control.controller(index, int(config_from_dict(config_data).control.noise_seed))
+            result = simulate_launch(config, control.profile, integrator=integrator, controller=controller)
         summary = result.summary
     except InputRejected as exc:
         return {**row, "status": "input_rejected", "failures": "input_rejected", "reason": str(exc)}
@@ -155,6 +165,8 @@ def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], pro
         if key in summary:
             row[key] = _finite(summary[key])
     row["min_gap_position_m"], row["min_gap_time_s"] = _min_gap_where(result)
+    if control is not None and summary["release_speed_mps"] is not None:
+        row["release_speed_error_mps"] = summary["release_speed_mps"] - control.target_speed_mps
     failures: list[str] = []
     reasons: list[str] = []
     if summary["outcome"] != "stopped":
@@ -179,7 +191,8 @@ def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], pro
 def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Sequence[int],
               values: Sequence[Sequence[float]], profile: ProfileTable | None = None,
               requirements: Mapping[str, float] | None = None, integrator: str | None = None,
-              after_each: Callable[[], None] | None = None) -> list[dict[str, Any]]:
+              after_each: Callable[[], None] | None = None, control: StudyControl | None = None
+              ) -> list[dict[str, Any]]:
     """Launch a contiguous chunk of samples (the unit of work of a task); never raises for a bad sample.
 
     Parameters
@@ -201,6 +214,9 @@ def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Se
     after_each : callable, optional
         Called after every sample; an exception it raises (the in-process study's deferred Ctrl-C,
         :meth:`catapult.studies.engine.DeferredInterrupt.check`) abandons the chunk, whose rows are then lost.
+    control : StudyControl, optional
+        Open loop on the nominal thrust table or the LQR (:mod:`catapult.studies.controlled`); ``profile`` is
+        then unused.
 
     Returns
     -------
@@ -212,7 +228,7 @@ def run_chunk(config_data: Mapping[str, Any], fields: Sequence[str], indices: Se
     for index, sample in zip(indices, values, strict=True):
         given = {name: float(v) for name, v in zip(fields, sample, strict=True)}
         rows.append({"sample": int(index), **given,
-                     **_launch_row(config_data, given, profile, req, integrator)})
+                     **_launch_row(config_data, given, profile, req, integrator, control, int(index))})
         if after_each is not None:
             after_each()
     return rows
@@ -382,6 +398,7 @@ def run_study(
     parquet: bool = False,
     on_chunk: Callable[[list[dict[str, Any]]], None] | None = None,
     prepare: Callable[[], None] | None = None,
+    controller: ControllerChoice | str | None = None,
 ) -> StudyResult:
     """Run a Monte Carlo study of launches and write its table, statistics and figures into ``out``.
 
@@ -423,6 +440,11 @@ def run_study(
     prepare : callable, optional
         Called once every input is validated (the scheduler reached), before the first file is written: the
         command line writes its run marker there.
+    controller : ControllerChoice or str, optional
+        ``none``: every launch flies the nominal launch's thrust table open loop; ``lqr``: the LQR designed about
+        the nominal launch flies it (:mod:`catapult.studies.controlled`); both report
+        ``release_speed_error_mps`` against the nominal release speed. Default: the profile as given (an
+        acceleration command met by inverting each sample's own model).
 
     Returns
     -------
@@ -473,7 +495,9 @@ def run_study(
                          field="--sampling") from exc
     out_dir = Path(out)
     chunk_dir = out_dir / "chunks"
+    control = None if controller is None else prepare_control(controller, study.config, table_profile)
     manifest = _manifest(study, samples, seed, kind, table_profile, integrator)
+    manifest["controller"] = None if control is None else control.choice.value
     manifest_path = out_dir / "study.json"
     if manifest_path.exists() and any(chunk_dir.glob("samples_*.json")):
         old = json.loads(manifest_path.read_text())
@@ -510,7 +534,8 @@ def run_study(
             on_chunk(rows)
 
     def args(chunk: list[int]) -> tuple[Any, ...]:
-        return (config_data, fields, chunk, values[chunk].tolist(), table_profile, requirements, integrator)
+        return (config_data, fields, chunk, values[chunk].tolist(), table_profile, requirements, integrator, None,
+                control)
 
     start = time.perf_counter()
     engine = "serial"
@@ -519,7 +544,7 @@ def run_study(
         # abandons its chunk: only whole chunks reach the disk.
         with DeferredInterrupt() as interrupt:
             for chunk in chunks:
-                finished(run_chunk(*args(chunk), after_each=interrupt.check))
+                finished(run_chunk(*args(chunk)[:7], after_each=interrupt.check, control=control))
         interrupt.check()  # one that came while the last chunk was written
     elif chunks:
         from distributed import as_completed

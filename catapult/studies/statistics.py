@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["NUMERIC_OUTPUTS", "QUANTILES", "Z95", "block_wilson_interval", "is_round_off", "summarize",
-           "wilson_interval"]
+__all__ = ["NUMERIC_OUTPUTS", "QUANTILES", "RELEASE_SPEED_TOLERANCE_MPS", "Z95", "block_wilson_interval",
+           "is_round_off", "quantile_interval", "summarize", "wilson_interval"]
 
 #: Quantiles reported for every numeric output.
 QUANTILES: tuple[float, ...] = (0.01, 0.05, 0.25, 0.5, 0.75, 0.95, 0.99)
@@ -47,8 +47,10 @@ NUMERIC_OUTPUTS: tuple[str, ...] = (
     "release_speed_mps", "release_time_s", "release_position_m", "min_gap_m", "min_gap_position_m",
     "min_clearance_m", "peak_accel_g", "uav_peak_accel_g", "pitch_at_release_rad", "uav_pitch_at_release_rad",
     "uav_airspeed_at_release_mps", "uav_height_gain_1s_m", "cart_stop_position_m", "cart_stop_time_s",
-    "max_thrust_N",
+    "max_thrust_N", "release_speed_error_mps", "thrust_margin_used",
 )
+#: Tolerance of the release-speed requirement of a closed-loop study [m/s] (``release_speed_error``).
+RELEASE_SPEED_TOLERANCE_MPS = 0.05
 
 
 def wilson_interval(k: float, n: float, z: float = Z95) -> tuple[float, float]:
@@ -128,6 +130,56 @@ def block_wilson_interval(failed: np.ndarray, block: int, z: float = Z95) -> tup
         n_eff = float(n) if s2 == 0.0 else min(float(n), max(float(blocks), p * (1.0 - p) * blocks / s2))
     k = round(p * n) if n_eff == n else p * n_eff  # exact k at the plain-Wilson end (its k = 0, n ends)
     return wilson_interval(k, n_eff, z), n_eff
+
+
+def quantile_interval(x: np.ndarray, q: float, confidence: float = 0.95) -> tuple[float, float, float]:
+    """The ``q`` quantile of the sample ``x`` and its distribution-free confidence interval.
+
+    The interval is ``[x_(l), x_(u)]`` of the order statistics whose ranks bracket ``q n`` with binomial
+    probability at least ``confidence``: ``P(l <= B < u) >= confidence`` for ``B ~ Binomial(n, q)``
+    (e.g. Hahn and Meeker, "Statistical Intervals", section 5.2), ranks from
+    :func:`scipy.stats.binom.ppf`. A rank beyond the sample gives an infinite end.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The sample (finite values).
+    q : float
+        The quantile, in (0, 1).
+    confidence : float
+        The interval's coverage.
+
+    Returns
+    -------
+    tuple of float
+        ``(quantile, low, high)``: :func:`numpy.quantile` (linear), then the interval.
+    """
+    from scipy.stats import binom
+
+    x = np.sort(np.asarray(x, dtype=float))
+    n = len(x)
+    alpha = 1.0 - confidence
+    lo_rank = int(binom.ppf(alpha / 2, n, q))            # x_(l), 1-based l = lo_rank: P(B < l) <= alpha / 2
+    hi_rank = int(binom.ppf(1 - alpha / 2, n, q)) + 1    # x_(u): P(B >= u) <= alpha / 2
+    low = float(x[lo_rank - 1]) if lo_rank >= 1 else -math.inf
+    high = float(x[hi_rank - 1]) if hi_rank <= n else math.inf
+    return float(np.quantile(x, q)), low, high
+
+
+def _release_speed_error(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """The 99 % quantile of ``|release_speed_error_mps|`` with its 95 % interval, and the share of launches
+    within :data:`RELEASE_SPEED_TOLERANCE_MPS` (Wilson interval), over the launches that released."""
+    errors = np.abs(_numbers(rows, "release_speed_error_mps"))
+    errors = errors[np.isfinite(errors)]
+    if errors.size == 0:
+        return None
+    quantile, low, high = quantile_interval(errors, 0.99)
+    within = int(np.sum(errors <= RELEASE_SPEED_TOLERANCE_MPS))
+    return {"released": int(errors.size), "abs_quantile_0.99_mps": quantile,
+            "abs_quantile_0.99_ci95_mps": [low if math.isfinite(low) else None, high if math.isfinite(high) else None],
+            "tolerance_mps": RELEASE_SPEED_TOLERANCE_MPS, "within_tolerance": within,
+            "within_tolerance_probability": within / len(rows), "within_tolerance_wilson_ci95":
+            list(wilson_interval(within, len(rows)))}
 
 
 def is_round_off(sd: float, mean: float, rtol: float, atol: float) -> bool:
@@ -216,7 +268,10 @@ def summarize(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], study: A
         compared with}; ``constant_outputs`` (names) and ``round_off`` (the rule and tolerances); ``inputs``
         {field: description of the sampled values}; ``failure`` {``any`` and each mode: count, probability,
         wilson_ci95, effective_samples}; ``spearman`` {output or ``failure``: {field: rho or None}}, constant
-        outputs left out; with ``study``, ``uncertainty`` and ``requirements``; with the ``saltelli`` design,
+        outputs left out; ``release_speed_error`` when the rows have ``release_speed_error_mps`` (a study with a
+        controller choice): the 99 % quantile of its magnitude with a 95 % interval (:func:`quantile_interval`)
+        and the share within :data:`RELEASE_SPEED_TOLERANCE_MPS`; with ``study``, ``uncertainty`` and
+        ``requirements``; with the ``saltelli`` design,
         ``sobol`` {output: {``S1``, ``S1_conf``, ``S1_unresolved``, ``ST``, ``ST_conf``, ``ST_unresolved``:
         {field: value}} or {``error``: why not}}, constant outputs left out.
     """
@@ -273,6 +328,9 @@ def summarize(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], study: A
                 sobol[o][f"{index}_unresolved"] = {f: sobol[o][f"{index}_conf"][f] >= abs(sobol[o][index][f])
                                                    for f in fields}
         out["sobol"] = sobol
+    error = _release_speed_error(rows)
+    if error is not None:
+        out["release_speed_error"] = error
     if study is not None:
         out["uncertainty"] = [u.describe() for u in study.uncertain]
         out["requirements"] = study.requirements.describe()
