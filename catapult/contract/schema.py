@@ -573,13 +573,15 @@ CONTROL = Group(
         Param("noise_seed", 0, "-", ge=0, le=2**63 - 1,
               doc="Seed of the measurement noise (the same seed gives the same noise)",
               source="assumed: 0"),
-        Param("lqr_speed_scale_mps", 0.05, "m/s", gt=0, le=100,
+        Param("lqr_speed_scale_mps", 0.01, "m/s", gt=0, le=100,
               doc="LQR: acceptable speed error along the launch (Bryson scale of the running state weight)",
-              source="assumed: the 0.05 m/s release tolerance of the closed-loop requirement"),
+              source="assumed: a fifth of the 0.05 m/s release tolerance; on 20 samples of the closed-loop study "
+                     "(catapult/data/closed_loop_study.toml) 0.05 m/s left a 99 % release-speed error of 0.044 m/s, "
+                     "0.01 m/s 0.014 m/s and 0.003 m/s 0.012 m/s (the encoder's noise and the slew limit remain)"),
         Param("lqr_release_speed_scale_mps", 0.005, "m/s", gt=0, le=100,
               doc="LQR: acceptable speed error at the release (Bryson scale of the terminal weight)",
-              source="assumed: 5 mm/s, a tenth of the release tolerance, so the release speed dominates; a tighter "
-                     "scale raises the last samples' gains and with them the encoder's speed noise in the thrust"),
+              source="assumed: 5 mm/s, a tenth of the release tolerance; a tighter scale raises the last samples' "
+                     "gains and with them the encoder's speed noise in the thrust"),
         Param("lqr_thrust_scale_N", 5.0, "N", gt=0, le=1e5,
               doc="LQR: acceptable thrust correction per sample (Bryson scale of the input weight)",
               source="assumed: about 5 % of the launch thrust of the default pair"),

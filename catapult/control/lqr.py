@@ -24,8 +24,9 @@ The reduced model
 -----------------
 Along the reference (state ``x_k``, inputs ``u_k``), from the exported Jacobians ``A = cart_ode_jac_x``,
 ``B = cart_ode_jac_u`` and the gradient ``c`` of the track speed ``track.xdot_m`` with respect to the state:
-the along-track acceleration responds to a speed change along ``d = c' / (c c')`` (the smallest state change
-that changes the track speed by 1 m/s) with ``a_v = c A d`` [1/s], and to the thrust with ``b = c B_F`` times
+the along-track acceleration responds to a speed change along ``d`` (the smallest change of the body velocity
+``[U, V, W]`` that changes the track speed by 1 m/s: ``c`` restricted to them, over its squared norm; the pair
+moving faster along the rails, attitude unchanged) with ``a_v = c A d`` [1/s], and to the thrust with ``b = c B_F`` times
 the nominal ``motor.force_factor`` [1/kg] (the curvature of the output map, a product of the small angles and
 body rates, is neglected). Scheduled on the position, the speed error obeys
 ``de/dt = (a_v - a_ref / v_ref) e + b dF``: the reference speed itself grows along the track at
@@ -67,6 +68,7 @@ from catapult.simulate.thrust import ConstantAcceleration
 
 __all__ = ["LqrController", "LqrDesign", "design_lqr", "longitudinal_model", "lqr_law_function"]
 
+_VELOCITY = STATE.span("U", "W")
 #: Columns of the law's table at each reference position, in order (interleaved per knot).
 TABLE_COLUMNS = ("feedforward_N", "speed_mps", "gain_Nspm")
 
@@ -103,7 +105,8 @@ def _track_speed_gradient() -> ca.Function:
     outputs = load("cart_outputs", compiled=False)
     x, u, p = STATE.casadi_sym(ca.SX), CART_INPUTS.casadi_sym(ca.SX), P.casadi_sym(ca.SX)
     speed = OUTPUTS["track"].unpack(outputs.call({"x": x, "u": u, "p": p})["track"])["xdot_m"]
-    return ca.Function("track_speed_gradient", [x, u, p], [ca.jacobian(speed, x)])
+    gradient = ca.Function("track_speed_gradient", [x, u, p], [ca.jacobian(speed, x)], ["x", "u", "p"], ["c"])
+    return compiled(gradient, label="the track speed's gradient")
 
 
 def _mapped(name_or_fun: str | ca.Function, states: np.ndarray, inputs: np.ndarray, p: np.ndarray, rows: int
@@ -132,7 +135,8 @@ def longitudinal_model(reference: Reference) -> LongitudinalModel:
     A = _mapped("cart_ode_jac_x", states, inputs, p, STATE.size)
     B = _mapped("cart_ode_jac_u", states, inputs, p, STATE.size)
     c = _mapped(_track_speed_gradient(), states, inputs, p, 1)[:, 0, :]
-    d = c / np.sum(c * c, axis=1, keepdims=True)
+    d = np.zeros_like(c)
+    d[:, _VELOCITY] = c[:, _VELOCITY] / np.sum(c[:, _VELOCITY] ** 2, axis=1, keepdims=True)
     a_v = np.einsum("ki,kij,kj->k", c, A, d)
     b = np.einsum("ki,ki->k", c, B[:, :, CART_INPUTS.index("F_motor")]) * config.motor.force_factor
     dt = np.diff(reference.t_s)
