@@ -7,7 +7,6 @@ import pytest
 import scipy.linalg
 
 from catapult.control import LqrController, Reference, design_lqr, riccati_backward
-from catapult.control.lqr import longitudinal_model
 from catapult.control.riccati import zoh_scalar
 from catapult.model.parameters import CatapultConfig, ConfigError, combined_mass_properties, with_values
 from catapult.simulate import InputRejected, simulate_launch

@@ -3,7 +3,12 @@
 ::
 
     catapult simulate [--config FILE] [--profile constant|FILE] [--integrator cvodes|idas|rk|collocation]
+                      [--controller none|lqr [--controller-config FILE]]
                       [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
+
+``--controller lqr`` flies the powered section by the position-scheduled LQR (:mod:`catapult.control`)
+designed about the profile's open-loop launch on ``--controller-config`` (the nominal model the launcher knows;
+default ``--config``), the plant being ``--config``; ``control.csv`` then holds the controller's samples.
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 the UAV was released and flies, and the cart stopped on the
 track; 1 the physics or the solver says no (rail contact, overrun, no release, the UAV down, integrator
@@ -29,7 +34,7 @@ from pathlib import Path
 from catapult.cli.arguments import add_command, add_config_option, add_profile_option, add_progress_option
 from catapult.cli.outputs import check_output_folder, run_folder
 from catapult.cli.terminal import Progress, print_summary, stdout_to_stderr
-from catapult.errors import ExitCode
+from catapult.errors import ExitCode, UsageError
 from catapult.model.parameters import CatapultConfig, load_config
 from catapult.simulate.events import EventKind
 from catapult.simulate.launch import simulate_launch
@@ -60,6 +65,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_profile_option(parser)
     parser.add_argument("--integrator", choices=[k.value for k in IntegratorKind], default=IntegratorKind.CVODES.value,
                         help="CasADi integrator (default: %(default)s)")
+    parser.add_argument("--controller", choices=("none", "lqr"), default="none",
+                        help="fly the powered section open loop by the profile (none, the default) or by the LQR "
+                             "about the profile's nominal launch (lqr)")
+    parser.add_argument("--controller-config", type=Path, metavar="FILE",
+                        help="the nominal configuration the controller is designed on (default: --config)")
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
@@ -131,8 +141,17 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         config = CatapultConfig() if args.config is None else load_config(args.config)
-        progress(f"simulating the launch ({args.integrator}, profile {args.profile})")
-        result = simulate_launch(config, args.profile, integrator=args.integrator)
+        if args.controller_config is not None and args.controller == "none":
+            raise UsageError("--controller-config: only with --controller lqr", field="--controller-config")
+        controller = None
+        if args.controller == "lqr":
+            from catapult.control import LqrController
+
+            nominal = config if args.controller_config is None else load_config(args.controller_config)
+            progress(f"designing the LQR about the nominal launch of profile {args.profile}")
+            controller = LqrController.for_launch(nominal, args.profile)
+        progress(f"simulating the launch ({args.integrator}, profile {args.profile}, controller {args.controller})")
+        result = simulate_launch(config, args.profile, integrator=args.integrator, controller=controller)
         progress(f"simulated: {result.summary['outcome']}; writing" if out is not None
                  else f"simulated: {result.summary['outcome']}")
         written: list[Path] = []

@@ -26,9 +26,9 @@ Along the reference (state ``x_k``, inputs ``u_k``), from the exported Jacobians
 ``B = cart_ode_jac_u`` and the gradient ``c`` of the track speed ``track.xdot_m`` with respect to the state:
 the along-track acceleration responds to a speed change along ``d`` (the smallest change of the body velocity
 ``[U, V, W]`` that changes the track speed by 1 m/s: ``c`` restricted to them, over its squared norm; the pair
-moving faster along the rails, attitude unchanged) with ``a_v = c A d`` [1/s], and to the thrust with ``b = c B_F`` times
-the nominal ``motor.force_factor`` [1/kg] (the curvature of the output map, a product of the small angles and
-body rates, is neglected). Scheduled on the position, the speed error obeys
+moving faster along the rails, attitude unchanged) with ``a_v = c A d`` [1/s], and to the thrust with
+``b = c B_F`` times the nominal ``motor.force_factor`` [1/kg] (the curvature of the output map, a product
+of the small angles and body rates, is neglected). Scheduled on the position, the speed error obeys
 ``de/dt = (a_v - a_ref / v_ref) e + b dF``: the reference speed itself grows along the track at
 ``dv_ref/ds = a_ref / v_ref``. Over each interval ``dt_k`` (the samples, the last one ending at the release)
 this is discretised exactly for a held ``dF`` (:func:`~catapult.control.riccati.zoh_scalar`), with ``v_ref``

@@ -23,6 +23,7 @@ the four gaps); a controller adds its own sensor noise. Its computation time per
 
 from __future__ import annotations
 
+import io
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -150,6 +151,13 @@ class ControlRecord:
     def thrust_margin_used(self) -> float:
         """The largest command's share of the motor's limit, ``max |command| / motor.max_force_N`` [-]."""
         return float(np.max(np.abs(self.command_N)) / self.max_force_N) if len(self.command_N) else 0.0
+
+    def to_csv(self) -> str:
+        """CSV text: ``t_s``, ``position_m``, ``speed_mps``, ``command_N``, ``compute_s``; one row per sample."""
+        buffer = io.StringIO()
+        np.savetxt(buffer, np.column_stack([self.t, self.position_m, self.speed_mps, self.command_N, self.compute_s]),
+                   delimiter=",", fmt="%.12g", header="t_s,position_m,speed_mps,command_N,compute_s", comments="")
+        return buffer.getvalue()
 
     @property
     def max_compute_s(self) -> float:

@@ -489,10 +489,10 @@ class LaunchResult:
         return json.dumps(self.summary, allow_nan=False)
 
     def write(self, out_dir: str | os.PathLike[str]) -> list[Path]:
-        """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv`` and
-        ``summary.json`` into ``out_dir`` (created when missing); every file atomically. Returns the paths
-        written. The figures are :func:`catapult.simulate.plots.save_figures`'s (figures depend on results,
-        not back).
+        """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv``, the controller's
+        samples ``control.csv`` (with a controller) and ``summary.json`` into ``out_dir`` (created when missing);
+        every file atomically. Returns the paths written. The figures are
+        :func:`catapult.simulate.plots.save_figures`'s (figures depend on results, not back).
 
         Parameters
         ----------
@@ -514,6 +514,9 @@ class LaunchResult:
                                  for k in ("kind", "phase", "time_s", "bracket_s", "position_m", "speed_mps",
                                            "container")))
         write_text_atomic(out / "events.csv", "\n".join(rows) + "\n")
+        if self.control is not None:
+            write_text_atomic(out / "control.csv", self.control.to_csv())
+            written.append(out / "control.csv")
         write_text_atomic(out / "summary.json", json.dumps(self.summary, indent=1, allow_nan=False) + "\n")
         written += [out / "events.csv", out / "summary.json"]
         return written
