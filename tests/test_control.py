@@ -95,7 +95,7 @@ def test_reference_is_sampled_at_the_period(quiet_controller: LqrController) -> 
 
 def test_design_refuses_another_period(quiet_config: CatapultConfig) -> None:
     ref = Reference.of_launch(quiet_config, period_s=2e-3)
-    with pytest.raises(ValueError, match="control.rate_Hz"):
+    with pytest.raises(ValueError, match=r"control\.rate_Hz"):
         design_lqr(ref)
 
 
