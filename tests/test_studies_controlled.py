@@ -26,8 +26,8 @@ def test_quantile_interval_covers_like_the_binomial() -> None:
     rng = np.random.default_rng(0)
     covered = [lo <= 0.9 <= hi for lo, hi in (quantile_interval(rng.random(400), 0.9)[1:] for _ in range(300))]
     assert np.mean(covered) == pytest.approx(0.95, abs=0.04)
-    q, lo, hi = quantile_interval(np.arange(10.0), 0.99)
-    assert q == pytest.approx(8.91) and hi == np.inf  # too few samples for a finite upper end
+    q, low, hi = quantile_interval(np.arange(10.0), 0.99)
+    assert q == pytest.approx(8.91) and low == 8.0 and hi == np.inf  # too few samples for a finite upper end
 
 
 def test_an_unknown_controller_is_refused_naming_the_option() -> None:
@@ -37,7 +37,7 @@ def test_an_unknown_controller_is_refused_naming_the_option() -> None:
     assert info.value.field == "--controller"
 
 
-def _energy_balance_error(study, rows) -> np.ndarray:  # noqa: ANN001
+def _energy_balance_error(study, rows) -> np.ndarray:
     """The open-loop release-speed error of each sample from the point-mass energy balance at the release
     position: ``1/2 (m + dm)(v + dv)^2 = W_F (1 + dk) + (T + dT) L - W_D (1 + dC)``, to first order
     ``dv = (dk W_F + dT L - dC W_D - dm v^2 / 2) / (m v)`` with the nominal launch's motor work ``W_F``, cart drag
@@ -57,7 +57,7 @@ def _energy_balance_error(study, rows) -> np.ndarray:  # noqa: ANN001
 
 
 @pytest.mark.slow
-def test_the_lqr_shrinks_the_open_loop_release_speed_error(tmp_path) -> None:  # noqa: ANN001
+def test_the_lqr_shrinks_the_open_loop_release_speed_error(tmp_path) -> None:
     # Reference: the open loop's error predicted by the point-mass energy balance of each sample's parameters
     # (_energy_balance_error, independent of the 6-DOF model and its integrator): the simulated open-loop errors
     # follow it (correlation > 0.98, rms within 15 %); the LQR on the same samples keeps every release within
