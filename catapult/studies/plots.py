@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 
 from catapult.simulate.plots import save_figure
 
-__all__ = ["distributions_figure", "save_figures", "tornado_figure", "worst_inputs_figure"]
+__all__ = ["distributions_figure", "release_error_figure", "save_figures", "tornado_figure", "worst_inputs_figure"]
 
 
 def _values(rows: Sequence[Mapping[str, Any]], name: str, scale: float = 1.0) -> np.ndarray:
@@ -130,6 +130,41 @@ def worst_inputs_figure(rows: Sequence[Mapping[str, Any]], statistics: Mapping[s
         ax.set_title(f"rho = {rho[f]:.2f}" if rho[f] is not None else "rho undefined")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best")
+    return fig
+
+
+def release_error_figure(errors: Mapping[str, np.ndarray], tolerance_mps: float) -> Figure:
+    """The release-speed error of several studies on the same samples (``montecarlo --controller none`` and
+    ``lqr``): histograms on one axis (left) and the empirical CDFs of its magnitude on a log axis (right), the
+    tolerance drawn on both.
+
+    Parameters
+    ----------
+    errors : mapping
+        ``{label: release_speed_error_mps of every released launch}`` [m/s].
+    tolerance_mps : float
+        The requirement ``|error| <= tolerance`` [m/s].
+    """
+    fig = Figure(figsize=(11.0, 4.2), layout="constrained")
+    hist, cdf = fig.subplots(1, 2)
+    finite = {k: np.asarray(v, dtype=float)[np.isfinite(v)] for k, v in errors.items()}
+    every = np.concatenate([*finite.values(), [-tolerance_mps, tolerance_mps]])
+    bins = np.linspace(every.min(), every.max(), 80)
+    for label, x in finite.items():
+        hist.hist(x, bins=bins, alpha=0.6, label=f"{label} ({len(x)} launches)")
+        magnitude = np.sort(np.abs(x))
+        cdf.step(np.maximum(magnitude, 1e-6), np.arange(1, len(x) + 1) / len(x), where="post", label=label)
+    for ax in (hist,):
+        for edge in (-tolerance_mps, tolerance_mps):
+            ax.axvline(edge, color="k", ls="--", lw=1)
+    cdf.axvline(tolerance_mps, color="k", ls="--", lw=1, label=f"tolerance {tolerance_mps:g} m/s")
+    cdf.axhline(0.99, color="grey", ls=":", lw=1)
+    hist.set(xlabel="release speed - nominal release speed [m/s]", ylabel="launches",
+             title="release-speed error")
+    cdf.set(xscale="log", xlabel="|release-speed error| [m/s]", ylabel="share of launches", ylim=(0, 1.01),
+            title="empirical CDF of |error| (dotted: 99 %)")
+    hist.legend()
+    cdf.legend(loc="lower right")
     return fig
 
 
