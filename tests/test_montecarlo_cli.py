@@ -223,3 +223,25 @@ def test_samples_and_workers_are_bounded(tmp_path: Path, study_file: Path, no_la
                  str(out)]) == 2
     assert f"--workers = {bound + 1}: expected at most {bound}" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_an_unknown_controller_is_refused_before_any_launch(tmp_path: Path, study_file: Path, no_launch: None,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(_montecarlo(study_file, tmp_path / "mc", "--controller", "pid")) == 2
+    assert "--controller" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_controller_studies_report_the_release_speed_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                                            ) -> None:
+    # Reference: a study of the motor's force factor alone (sd 3 %): open loop the release speed moves with it
+    # (energy balance: dv / v = dk / 2, so some 0.2 m/s at 1 sd), under the LQR it stays within 0.05 m/s.
+    study = tmp_path / "study.toml"
+    study.write_text(tomli_w.dumps({"uncertainty": {"motor.force_factor": {"distribution": "normal",
+                                                                           "relative_sd": 0.03}}}))
+    replies = {}
+    for choice in ("none", "lqr"):
+        assert main(_montecarlo(study, tmp_path / choice, "--controller", choice, "--json", samples=4)) == 0
+        replies[choice] = json.loads(capsys.readouterr().out)["release_speed_error"]
+    assert replies["lqr"]["within_tolerance"] == 4
+    assert replies["none"]["abs_quantile_0.99_mps"] > 5 * replies["lqr"]["abs_quantile_0.99_mps"]
