@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from catapult.model.parameters import CatapultConfig, default_config
-from catapult.model.profiles import ProfileTable
+from catapult.model.profiles import CONSTANT_PROFILE, ProfileTable, load_profile
 from catapult.simulate import InputRejected, SimulationOptions, simulate_launch
 from catapult.simulate.thrust import ConstantAcceleration
 
@@ -88,9 +88,9 @@ class Reference:
         """
         config = default_config() if config is None else config
         period = 1.0 / config.control.rate_Hz if period_s is None else float(period_s)
-        if isinstance(profile, str | os.PathLike) and not (isinstance(profile, str) and profile == "constant"):
-            from catapult.model.profiles import load_profile
-
+        if isinstance(profile, str) and profile == CONSTANT_PROFILE:
+            profile = None
+        elif isinstance(profile, str | os.PathLike):
             profile = load_profile(profile)
         result = simulate_launch(config, profile, options=SimulationOptions(output_step_s=period))
         if result.release is None or result.contact is not None:
@@ -108,7 +108,7 @@ class Reference:
             return channels[keep, names.index(name)]
 
         force_factor = config.motor.force_factor
-        return cls(config, profile if profile != "constant" else None, t[keep], run.x[keep], column("x_track_m"),
+        return cls(config, profile, t[keep], run.x[keep], column("x_track_m"),
                    column("v_track_mps"), column("accel_track_mps2"), column("thrust_N") / force_factor,
                    column("uav_thrust_N"))
 

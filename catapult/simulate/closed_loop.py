@@ -86,10 +86,22 @@ class SampledController(Protocol):
     target_speed_mps: float
 
     def start(self, holding_thrust_N: float) -> None:
-        """Reset before a launch (noise stream, the slew limiter's memory) with the thrust held at rest [N]."""
+        """Reset before a launch (noise stream, the slew limiter's memory).
+
+        Parameters
+        ----------
+        holding_thrust_N : float
+            The thrust held at rest [N], the command before the first.
+        """
 
     def command(self, measurement: Measurement) -> float:
-        """The thrust command [N] for one sample, within the motor's force and slew limits."""
+        """The thrust command [N] for one sample, within the motor's force and slew limits.
+
+        Parameters
+        ----------
+        measurement : Measurement
+            The truth at the sample.
+        """
 
 
 def check_controller(controller: object) -> SampledController:
