@@ -72,7 +72,7 @@ void catapult_lqr_start(catapult_lqr_state *state, double holding_thrust_N) {{
 
 double catapult_lqr_command(catapult_lqr_state *state, double position_m, double speed_mps) {{
     int lo = 0, hi = CATAPULT_LQR_N - 1;
-    double s = position_m, f, a, wanted, previous = state->previous_N;
+    double s = position_m, f, g, v, a, wanted, previous = state->previous_N;
     if (s < catapult_lqr_knots_m[0]) s = catapult_lqr_knots_m[0];
     if (s > catapult_lqr_knots_m[CATAPULT_LQR_N - 1]) s = catapult_lqr_knots_m[CATAPULT_LQR_N - 1];
     while (hi - lo > 1) {{ /* the interval [knots[lo], knots[hi]] holding s */
@@ -81,8 +81,9 @@ double catapult_lqr_command(catapult_lqr_state *state, double position_m, double
     }}
     a = (s - catapult_lqr_knots_m[lo]) / (catapult_lqr_knots_m[hi] - catapult_lqr_knots_m[lo]);
     f = catapult_lqr_feedforward_N[lo] + a * (catapult_lqr_feedforward_N[hi] - catapult_lqr_feedforward_N[lo]);
-    wanted = f - (catapult_lqr_gain_Nspm[lo] + a * (catapult_lqr_gain_Nspm[hi] - catapult_lqr_gain_Nspm[lo]))
-                 * (speed_mps - (catapult_lqr_speed_mps[lo] + a * (catapult_lqr_speed_mps[hi] - catapult_lqr_speed_mps[lo])));
+    v = catapult_lqr_speed_mps[lo] + a * (catapult_lqr_speed_mps[hi] - catapult_lqr_speed_mps[lo]);
+    g = catapult_lqr_gain_Nspm[lo] + a * (catapult_lqr_gain_Nspm[hi] - catapult_lqr_gain_Nspm[lo]);
+    wanted = f - g * (speed_mps - v);
     if (wanted < previous - CATAPULT_LQR_MAX_STEP_N) wanted = previous - CATAPULT_LQR_MAX_STEP_N;
     if (wanted > previous + CATAPULT_LQR_MAX_STEP_N) wanted = previous + CATAPULT_LQR_MAX_STEP_N;
     if (wanted < -CATAPULT_LQR_MAX_FORCE_N) wanted = -CATAPULT_LQR_MAX_FORCE_N;
