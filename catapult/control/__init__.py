@@ -15,7 +15,8 @@ Modules: :mod:`~catapult.control.settings` (sampling, noise, limits and weights 
 ``[motor]`` tables), :mod:`~catapult.control.reference` (the nominal open-loop launch a law tracks),
 :mod:`~catapult.control.controller` (what every law shares: noise, force and slew limits),
 :mod:`~catapult.control.riccati` (the backward Riccati recursion), :mod:`~catapult.control.lqr` (the
-position-scheduled LQR, its gains from ``cart_ode_jac_x`` and ``cart_ode_jac_u``). A new law subclasses
+position-scheduled LQR, its gains from ``cart_ode_jac_x`` and ``cart_ode_jac_u``), :mod:`~catapult.control.codegen`
+(the LQR law as C99 for the drive). A new law subclasses
 :class:`LaunchController` and supplies ``law``; the simulator takes any
 :class:`~catapult.simulate.closed_loop.SampledController`.
 """
