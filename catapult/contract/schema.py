@@ -575,9 +575,9 @@ CONTROL = Group(
               source="assumed: 0"),
         Param("lqr_speed_scale_mps", 0.01, "m/s", gt=0, le=100,
               doc="LQR: acceptable speed error along the launch (Bryson scale of the running state weight)",
-              source="assumed: a fifth of the 0.05 m/s release tolerance; on 20 samples of the closed-loop study "
-                     "(catapult/data/closed_loop_study.toml) 0.05 m/s left a 99 % release-speed error of 0.044 m/s, "
-                     "0.01 m/s 0.014 m/s and 0.003 m/s 0.012 m/s (the encoder's noise and the slew limit remain)"),
+              source="assumed: a fifth of the 0.05 m/s release tolerance; on the 1,000 launches of the closed-loop "
+                     "study (catapult/data/closed_loop_study.toml, benchmarks/README.md) 99 % of the release-speed "
+                     "errors stay within 0.022 m/s (the encoder's noise and the slew limit set the floor)"),
         Param("lqr_release_speed_scale_mps", 0.005, "m/s", gt=0, le=100,
               doc="LQR: acceptable speed error at the release (Bryson scale of the terminal weight)",
               source="assumed: 5 mm/s, a tenth of the release tolerance; a tighter scale raises the last samples' "
