@@ -372,3 +372,16 @@ def test_peak_acceleration_is_in_standard_gravities() -> None:
     config = with_values(CatapultConfig(), {"environment.gravity_mps2": 9.5})
     result = simulate_launch(config, profile=ConstantAcceleration(12.0), options=SimulationOptions(**SHORT_AFTER))
     assert result.summary["peak_accel_g"] == pytest.approx(12.0 / 9.80665, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_the_motor_delivers_its_force_factor_times_the_command() -> None:
+    # Reference: the definition of motor.force_factor (delivered over commanded thrust): a constant 100 N
+    # command delivers 90 N at a factor of 0.9, at every sample of the powered section, and the pair reaches the
+    # end of the powered section slower than at a factor of 1 (less work over the same distance).
+    table = ProfileTable("time_s", "thrust_N", [0.0], [100.0])
+    weak = simulate_launch(with_values(CatapultConfig(), {"motor.force_factor": 0.9}), table)
+    full = simulate_launch(CatapultConfig(), table)
+    np.testing.assert_allclose(weak.attached.runs[0].monitored("thrust_N"), 90.0, rtol=1e-12)
+    np.testing.assert_allclose(full.attached.runs[0].monitored("thrust_N"), 100.0, rtol=1e-12)
+    assert weak.summary["release_speed_mps"] < full.summary["release_speed_mps"]
