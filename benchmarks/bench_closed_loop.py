@@ -15,7 +15,9 @@ interval), the rail contacts and failures, the wall time and launches per second
 Then the cost of one launch in one process (best of ``--repeat``): the default launch open loop on its
 thrust table against the same launch under the LQR (the peer in the same run: the ratio), and the LQR's
 computation per sample (median and worst of ``command``, noise and limits included) against the sample period.
-A script, not a test: exit 0.
+With ``gcc`` on the path, the same law as C (:func:`catapult.control.codegen.write_lqr_c`, ``-O2``) is timed
+too: ``catapult_lqr_command`` over the reference's own measurements, repeated, per call. A script, not a test:
+exit 0.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ import argparse
 import json
 import os
 import platform
+import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -38,6 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import best_of, table  # noqa: E402
 
 from catapult.control import LqrController, Reference  # noqa: E402
+from catapult.control.codegen import write_lqr_c  # noqa: E402
 from catapult.simulate import simulate_launch  # noqa: E402
 from catapult.simulate.plots import save_figure  # noqa: E402
 from catapult.studies import load_study, run_study  # noqa: E402
@@ -104,7 +109,56 @@ def main() -> int:
         ("noise + compiled law + limits", f"{np.median(compute) * 1e6:.1f}", f"{np.quantile(compute, 0.999) * 1e6:.1f}",
          f"{compute.max() * 1e6:.1f}", str(len(compute)), f"{controller.period_s * 1e6:.0f}"),
     ]))
+    c_law = _time_c_law(controller)
+    if c_law is not None:
+        print(table([
+            ("LQR law per call", "Python command (median) [us]", "C catapult_lqr_command [us]", "ratio"),
+            ("same design, same measurements", f"{np.median(compute) * 1e6:.2f}", f"{c_law * 1e6:.4f}",
+             f"{np.median(compute) / c_law:.0f}"),
+        ]))
     return 0
+
+
+_TIMING = r"""
+#include <stdio.h>
+#include <time.h>
+#include "catapult_lqr.h"
+#include "measurements.h"
+int main(void) {
+    catapult_lqr_state state;
+    struct timespec a, b;
+    double sink = 0.0;
+    long r, k;
+    clock_gettime(CLOCK_MONOTONIC, &a);
+    for (r = 0; r < REPEAT; r++) {
+        catapult_lqr_start(&state, 0.0);
+        for (k = 0; k < N_MEAS; k++) sink += catapult_lqr_command(&state, MEAS_S[k], MEAS_V[k]);
+    }
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    printf("%.9g %g\n", ((b.tv_sec - a.tv_sec) + 1e-9 * (b.tv_nsec - a.tv_nsec)) / (REPEAT * (double)N_MEAS), sink);
+    return 0;
+}
+"""
+
+
+def _time_c_law(controller: LqrController) -> float | None:
+    """Seconds per ``catapult_lqr_command`` call (gcc -O2), or None without gcc."""
+    if shutil.which("gcc") is None:
+        return None
+    ref = controller.design.reference
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        write_lqr_c(controller.design, folder)
+        n = len(ref.position_m)
+        (folder / "measurements.h").write_text(
+            f"#define N_MEAS {n}\n#define REPEAT 2000\n"
+            f"static const double MEAS_S[N_MEAS] = {{{', '.join(repr(float(v)) for v in ref.position_m)}}};\n"
+            f"static const double MEAS_V[N_MEAS] = {{{', '.join(repr(float(v) + 0.01) for v in ref.speed_mps)}}};\n")
+        (folder / "timing.c").write_text(_TIMING)
+        subprocess.run(["gcc", "-std=c99", "-O2", "-D_POSIX_C_SOURCE=199309L", "-I", tmp, str(folder / "timing.c"),
+                        str(folder / "catapult_lqr.c"), "-o", str(folder / "timing")], check=True)
+        out = subprocess.run([str(folder / "timing")], capture_output=True, text=True, check=True)
+        return float(out.stdout.split()[0])
 
 
 if __name__ == "__main__":
