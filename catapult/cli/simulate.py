@@ -3,7 +3,7 @@
 ::
 
     catapult simulate [--config FILE] [--profile constant|FILE] [--integrator cvodes|idas|rk|collocation]
-                      [--model rigid|two-body] [--vibration]
+                      [--model rigid|two-body] [--vibration] [--controller none|lqr [--controller-config FILE]]
                       [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
 
 ``--vibration`` also simulates the launch over a uniform rail and reports what the rails' ripple
@@ -11,6 +11,10 @@
 spectrum and when the excitations ``v / pitch`` and ``v / joint spacing`` cross the heave and pitch modes
 (:func:`catapult.simulate.vibration.ripple_response`): a ``"vibration"`` object in the JSON,
 ``vibration.json``, ``gap_deviation.csv``, ``gap_spectrum.csv`` and the ``ripple`` figure in the folder.
+
+``--controller lqr`` flies the powered section by the position-scheduled LQR (:mod:`catapult.control`)
+designed about the profile's open-loop launch on ``--controller-config`` (the nominal model the launcher knows;
+default ``--config``), the plant being ``--config``; ``control.csv`` then holds the controller's samples.
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 the UAV was released and flies, and the cart stopped on the
 track; 1 the physics or the solver says no (rail contact, overrun, no release, the UAV down, integrator
@@ -71,6 +75,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--model", choices=[m.value for m in AttachmentModel], default=AttachmentModel.RIGID.value,
                         help="the attached phase: cart and UAV as one rigid body, or two bodies on the compliant "
                              "hook (default: %(default)s)")
+    parser.add_argument("--controller", choices=("none", "lqr"), default="none",
+                        help="fly the powered section open loop by the profile (none, the default) or by the LQR "
+                             "about the profile's nominal launch (lqr)")
+    parser.add_argument("--controller-config", type=Path, metavar="FILE",
+                        help="the nominal configuration the controller is designed on (default: --config)")
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"output folder (default: {DEFAULT_OUT}; with --json nothing is written without --out)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the summary on stdout")
@@ -156,6 +165,19 @@ def run(args: argparse.Namespace) -> int:
     progress = Progress(args.progress if args.progress is not None else not args.json)
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         config = CatapultConfig() if args.config is None else load_config(args.config)
+        if args.controller_config is not None and args.controller == "none":
+            raise UsageError("--controller-config: only with --controller lqr", field="--controller-config")
+        if args.controller != "none" and (args.vibration or args.model != AttachmentModel.RIGID.value):
+            flag = "--vibration" if args.vibration else "--model"
+            raise UsageError(f"--controller {args.controller} with {flag}: the closed loop flies the rigid model over "
+                             "one rail; expected neither", field="--controller")
+        controller = None
+        if args.controller == "lqr":
+            from catapult.control import LqrController
+
+            nominal = config if args.controller_config is None else load_config(args.controller_config)
+            progress(f"designing the LQR about the nominal launch of profile {args.profile}")
+            controller = LqrController.for_launch(nominal, args.profile)
         response = None
         if args.vibration:
             progress(f"simulating the launch over the rippled and over a uniform rail ({args.integrator}, "
@@ -164,8 +186,10 @@ def run(args: argparse.Namespace) -> int:
             response = ripple_response(config, args.profile, options=options)
             result = response.rippled
         else:
-            progress(f"simulating the launch ({args.integrator}, {args.model} model, profile {args.profile})")
-            result = simulate_launch(config, args.profile, integrator=args.integrator, model=args.model)
+            progress(f"simulating the launch ({args.integrator}, {args.model} model, profile {args.profile}, "
+                     f"controller {args.controller})")
+            result = simulate_launch(config, args.profile, integrator=args.integrator, model=args.model,
+                                     controller=controller)
         progress(f"simulated: {result.summary['outcome']}; writing" if out is not None
                  else f"simulated: {result.summary['outcome']}")
         written: list[Path] = []

@@ -27,6 +27,7 @@ from catapult.contract.atomic import write_text_atomic
 from catapult.contract.model import STANDARD_GRAVITY_MPS2, STATE
 from catapult.errors import ExitCode
 from catapult.model.parameters import CatapultConfig
+from catapult.simulate.closed_loop import ControlRecord
 from catapult.simulate.engine import SegmentRun, state_names
 from catapult.simulate.events import CONTAINER_NAMES, EventKind
 from catapult.simulate.options import AttachmentModel, SimulationOptions
@@ -104,6 +105,9 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "uav_outcome",
     "max_thrust_N",
     "thrust_saturated",
+    "release_speed_error_mps",
+    "thrust_margin_used",
+    "controller_max_compute_s",
     "integrator",
     "model",
     "hook_peak_force_N",
@@ -181,7 +185,7 @@ class TimeSeries:
     @cached_property
     def channels(self) -> dict[str, np.ndarray]:
         """Output channels by name, each of shape ``(n,)``."""
-        table = np.vstack([r.model.channel_table(r.t, r.x, r.launch_vector) for r in self.runs])
+        table = np.vstack([r.channel_table() for r in self.runs])
         return {name: table[:, i] for i, name in enumerate(self.channel_names)}
 
     def sample(self, i: int) -> dict[str, float]:
@@ -195,7 +199,7 @@ class TimeSeries:
         i = i % len(self.t)
         for run in self.runs:
             if i < len(run.t):
-                row = run.model.channel_table(run.t[i:i + 1], run.x[i:i + 1], run.launch_vector)[0]
+                row = run.channel_table(i, i + 1)[0]
                 return dict(zip(self.channel_names, (float(v) for v in row), strict=True))
             i -= len(run.t)
         raise IndexError(i)
@@ -362,6 +366,8 @@ class LaunchResult:
         The rail contact, when one stopped the run.
     model : AttachmentModel
         The attached phase's formulation (``rigid`` or ``two-body``).
+    control : ControlRecord or None
+        The samples of the launch controller, when one flew the motor (:mod:`catapult.simulate.closed_loop`).
     """
 
     config: CatapultConfig
@@ -373,6 +379,7 @@ class LaunchResult:
     events: tuple[Event, ...]
     contact: Contact | None
     model: AttachmentModel = AttachmentModel.RIGID
+    control: ControlRecord | None = None
 
     def event(self, kind: EventKind) -> Event | None:
         """The first event of ``kind``, if any.
@@ -426,6 +433,11 @@ class LaunchResult:
           its cradle; the release transient: ``hook_force_at_release_N`` (the load the opening hook drops),
           ``hook_energy_at_release_J`` (its elastic energy, given back to the two bodies) and
           ``hook_speed_at_release_mps`` (the hook point's speed relative to the cradle).
+        - ``release_speed_error_mps``: the release speed minus the target, the controller's
+          (``target_speed_mps``) when one flew the motor, else ``launch.release_speed_mps``;
+        - ``thrust_margin_used``: the largest thrust command's share of ``motor.max_force_N`` in the powered
+          section (the controller's commands, or the thrust of the profile);
+        - ``controller_max_compute_s``: the controller's worst computation time of one sample (None without one).
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -460,6 +472,9 @@ class LaunchResult:
             outcome = LaunchOutcome.STOPPED
         else:
             outcome = LaunchOutcome.TIME_LIMIT
+        target = self.config.launch.release_speed_mps if self.control is None else self.control.target_speed_mps
+        margin = (float(np.max(np.abs(thrust))) / (limit * self.config.motor.force_factor) if self.control is None
+                  else self.control.thrust_margin_used)
         summary = {
             "release_time_s": None if release is None else release.time_s,
             "release_speed_mps": None if release is None else release.speed_mps,
@@ -481,7 +496,10 @@ class LaunchResult:
             "outcome": outcome.value,
             "uav_outcome": None if (uav := self._uav_outcome()) is None else uav.value,
             "max_thrust_N": float(np.max(np.abs(thrust))),
-            "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * (1 - 1e-12))),
+            "thrust_saturated": bool(np.any(np.abs(thrust) >= limit * self.config.motor.force_factor * (1 - 1e-12))),
+            "release_speed_error_mps": None if release is None else release.speed_mps - target,
+            "thrust_margin_used": margin,
+            "controller_max_compute_s": None if self.control is None else self.control.max_compute_s,
             "integrator": self.options.integrator.value,
             "model": self.model.value,
             "hook_peak_force_N": float(np.max(np.concatenate([r.monitored("hook_force_N") for r in lasting]))),
@@ -530,10 +548,10 @@ class LaunchResult:
         return json.dumps(self.summary, allow_nan=False)
 
     def write(self, out_dir: str | os.PathLike[str]) -> list[Path]:
-        """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv`` and
-        ``summary.json`` into ``out_dir`` (created when missing); every file atomically. Returns the paths
-        written. The figures are :func:`catapult.simulate.plots.save_figures`'s (figures depend on results,
-        not back).
+        """Write the time series (``attached.csv``, ``cart.csv``, ``uav.csv``), ``events.csv``, the controller's
+        samples ``control.csv`` (with a controller) and ``summary.json`` into ``out_dir`` (created when missing);
+        every file atomically. Returns the paths written. The figures are
+        :func:`catapult.simulate.plots.save_figures`'s (figures depend on results, not back).
 
         Parameters
         ----------
@@ -555,6 +573,9 @@ class LaunchResult:
                                  for k in ("kind", "phase", "time_s", "bracket_s", "position_m", "speed_mps",
                                            "container")))
         write_text_atomic(out / "events.csv", "\n".join(rows) + "\n")
+        if self.control is not None:
+            write_text_atomic(out / "control.csv", self.control.to_csv())
+            written.append(out / "control.csv")
         write_text_atomic(out / "summary.json", json.dumps(self.summary, indent=1, allow_nan=False) + "\n")
         written += [out / "events.csv", out / "summary.json"]
         return written
