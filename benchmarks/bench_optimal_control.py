@@ -67,9 +67,12 @@ from catapult.optimal_control import (  # noqa: E402
     Unpacked,
     sweep,
 )
+from catapult.optimal_control.optimizer import make_solver  # noqa: E402
 
 Transcription = DirectCollocation | MultipleShooting
-TARGETS_S = {"setup": 0.15, "solve": 0.25, "warm": 0.06, "sweep": 2.0}
+#: Issue targets at N = 100 (braking included): cold, converged warm re-solve (+0.5 m/s), one real-time step, the
+#: 13-point sweep (solver time; the issue bounds the whole warm command at 3 s).
+TARGETS_S = {"setup": 0.15, "solve": 0.25, "warm": 0.10, "update": 0.03, "sweep": 3.0}
 #: Increase of the target speed for the warm re-solve [m/s].
 WARM_STEP_MPS = 0.5
 
@@ -133,11 +136,41 @@ def bench_sqp(N: int, repeat: int, *, compiled: bool | None = None) -> list[tupl
     return rows
 
 
+def bench_update(transcription: Transcription, repeat: int) -> list[tuple[str, ...]]:
+    """The real-time update (:meth:`~catapult.optimal_control.LaunchOptimizer.update`): 1, 2 and 3 full SQP steps
+    from the cold optimum to the target +0.5 m/s, against the converged warm re-solve there: the solver's time
+    (min of ``repeat``), the whole call's, the constraint violation and the peak's distance to the converged one."""
+    problem = LaunchProblem()
+    optimizer = LaunchOptimizer(problem, transcription)
+    cold = optimizer.solve()
+    new = problem.replace(target_speed_mps=problem.target + WARM_STEP_MPS)
+    converged = optimizer.solve(new, warm_start=cold)
+    rows = []
+    for steps in (1, 2, 3):
+        optimizer.update(new, cold, steps=steps)  # builds this step count's solver once
+        calls, updates = [], []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            updates.append(optimizer.update(new, cold, steps=steps))
+            calls.append(time.perf_counter() - start)
+        last = updates[-1]
+        gap = abs(last.peak_accel_mps2 - converged.peak_accel_mps2)
+        print(f"  update, {steps} step(s): violation {last.stats.constraint_violation:.1e}, KKT residual "
+              f"{last.stats.kkt_residual:.1e}, peak {gap:.1e} m/s^2 from the converged one "
+              f"({last.stats.return_status})", flush=True)
+        rows += [_row(f"real-time update, {steps} SQP step(s): the solver, min of {repeat}", "sqp",
+                      min(u.stats.solve_time_s for u in updates), str(last.stats.iterations),
+                      TARGETS_S["update"] if steps == 1 else None),
+                 _row("  the whole update() call (result and its KKT check included)", "sqp", min(calls), "", None)]
+    return rows
+
+
 def bench_sweep(transcription: Transcription) -> list[tuple[str, ...]]:
     """The 13-point target-speed sweep over the default powered length."""
     problem = LaunchProblem()
     result = sweep(problem.config, target_speeds=np.linspace(12.0, 24.0, 13),
                    powered_lengths=[problem.config.track.powered_length_m], transcription=transcription)
+    solver = make_solver(None, transcription).choice.value
     print(result.table(), flush=True)
     solved = sum(p.success for p in result.points)
     iterations = sum(p.iterations for p in result.points)
@@ -145,9 +178,9 @@ def bench_sweep(transcription: Transcription) -> list[tuple[str, ...]]:
     if failed:
         print("  not solved: " + "; ".join(failed), flush=True)
     return [
-        _row(f"sweep 12:24:13 ({solved}/13 solved), solver time", "ipopt", result.solve_time_s, str(iterations),
+        _row(f"sweep 12:24:13 ({solved}/13 solved), solver time", solver, result.solve_time_s, str(iterations),
              TARGETS_S["sweep"]),
-        _row("sweep, wall time with set-up", "ipopt", result.wall_time_s, "", None),
+        _row("sweep, wall time with set-up", solver, result.wall_time_s, "", None),
     ]
 
 
@@ -156,17 +189,17 @@ def bench_growth(make, sizes: tuple[int, ...] = (50, 100, 200, 400), repeat: int
     problem = LaunchProblem()
     rows, times = [], []
     for n in sizes:
-        optimizer = LaunchOptimizer(problem, make(n), Solver())
+        optimizer = LaunchOptimizer(problem, make(n))  # the default solver of the transcription
         results = [optimizer.solve() for _ in range(repeat)]
         best = min(r.stats.solve_time_s for r in results)
         per_it = best / max(1, results[-1].stats.iterations)
         times.append(best)
-        rows.append(_row(f"growth: cold solve at N = {n} ({1e3 * per_it:.1f} ms per iteration)", "ipopt", best,
-                         str(results[-1].stats.iterations), None))
+        rows.append(_row(f"growth: cold solve at N = {n} ({1e3 * per_it:.1f} ms per iteration)",
+                         optimizer.solver.choice.value, best, str(results[-1].stats.iterations), None))
         print(f"  N = {n}: cold {best:.3f} s, {results[-1].stats.iterations} iterations", flush=True)
     exponent = float(np.polyfit(np.log(sizes), np.log(times), 1)[0])
     print(f"  fitted exponent of the cold solve time in N: {exponent:.2f}", flush=True)
-    rows.append(_row(f"growth: fitted exponent p of time ~ N^p = {exponent:.2f}", "ipopt", 0.0, "", None))
+    rows.append(_row(f"growth: fitted exponent p of time ~ N^p = {exponent:.2f}", "", 0.0, "", None))
     return rows
 
 
@@ -449,7 +482,7 @@ def bench_peer(transcription: Transcription, N: int, repeat: int, *, with_rockit
     same target and N."""
     problem = LaunchProblem(braking=False)
     start = time.perf_counter()
-    optimizer = LaunchOptimizer(problem, transcription, Solver())
+    optimizer = LaunchOptimizer(problem, transcription)  # the default solver of the transcription
     setup = time.perf_counter() - start
     colds = [optimizer.solve() for _ in range(repeat)]
     new = problem.replace(target_speed_mps=problem.target + 0.5)
@@ -514,7 +547,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-N", type=int, default=100, help="powered intervals (default 100)")
     parser.add_argument("--transcription", choices=[t.value for t in TranscriptionChoice],
-                        default=TranscriptionChoice.RADAU.value)
+                        default=TranscriptionChoice.MULTIPLE_SHOOTING.value)
+    parser.add_argument("--previous", action="store_true",
+                        help="also the previous default (Radau-3 collocation, N = 50, IPOPT), braking included")
     parser.add_argument("--degree", type=int, default=3, help="collocation degree (default 3)")
     parser.add_argument("--no-fatrop", action="store_true", help="skip fatrop")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep")
@@ -536,7 +571,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"default catapult and problem, {transcription.describe()}", flush=True)
     rows = [("step", "solver", "measured [s]", "iterations", "target [s]", "met")]
     code = 0
-    steps = [lambda: bench_solver(SolverChoice.IPOPT, transcription, repeat=args.repeat)]
+    default = make_solver(None, transcription).choice
+    steps = [lambda: bench_solver(default, transcription, repeat=args.repeat)]
+    if default is SolverChoice.SQP:
+        steps.append(lambda: bench_update(transcription, args.repeat))
+    if args.previous:
+        steps.append(lambda: bench_solver(SolverChoice.IPOPT, DirectCollocation(N=50), repeat=args.repeat,
+                                          tag=", Radau N = 50 (previous default)"))
     if args.vm:
         steps.append(lambda: bench_solver(SolverChoice.IPOPT, transcription, compiled=False, repeat=args.repeat))
     if args.growth:

@@ -295,8 +295,8 @@ class LaunchNLP:
         self.N = transcription.N
         self.Nb = braking_count(transcription) if self.braking else 0
         self.scales = Scales.for_problem(problem)
-        self.powered = powered_phase(problem.records, problem.objective_terms)
-        self.braking_model = braking_phase(problem.records, problem.objective_terms)
+        self.powered = powered_phase(problem.records, problem.objective_terms, problem.uniform_rail)
+        self.braking_model = braking_phase(problem.records, problem.objective_terms, problem.uniform_rail)
         self._ip = transcription.interval(self.powered)
         self._ib = transcription.interval(self.braking_model, braking=True) if self.braking else None
         self._layout()
@@ -730,6 +730,11 @@ class LaunchNLP:
         """
         if problem.braking != self.braking:
             raise ValueError(f"braking = {problem.braking!r}: this NLP was built with braking = {self.braking!r}")
+        if problem.uniform_rail != self.structure_key[3]:
+            rail = "a uniform" if self.structure_key[3] else "a rippled"
+            raise ValueError(f"uniform_rail = {problem.uniform_rail!r}: this NLP was built for {rail} rail "
+                             "(levitation.ripple_amplitude and levitation.joint_depth zero or not; build one for this "
+                             "problem)")
         if problem.structure != self.structure_key:
             raise ValueError("constraints / objective_terms: this NLP was built with other user constraints or "
                              "objective terms (build one for this problem)")

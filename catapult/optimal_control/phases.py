@@ -51,13 +51,24 @@ from catapult.optimal_control.layouts import (
 )
 from catapult.runtime.functions import load
 
-__all__ = ["Box", "Phase", "braking_phase", "powered_phase", "signal_names"]
+__all__ = ["RIPPLE_AMPLITUDES", "Box", "Phase", "braking_phase", "powered_phase", "signal_names"]
 
 
 
-def _model_vector(problem_vector: ca.SX) -> ca.SX:
-    """The model parameter vector ``p`` inside ``problem_vector`` (:data:`~.layouts.PROBLEM_VECTOR`)."""
-    return problem_vector[PROBLEM_VECTOR.span(P_NAMES[0], P_NAMES[-1])]
+#: The entries of ``p`` whose zero makes the rails uniform (no magnet-pitch ripple, no joints): the levitation
+#: law's ripple terms are products with them (:func:`derivation.levitation.field_ripple`).
+RIPPLE_AMPLITUDES: tuple[str, ...] = ("levitation.ripple_amplitude", "levitation.joint_depth")
+
+
+def _model_vector(problem_vector: ca.SX, uniform_rail: bool) -> ca.SX:
+    """The model parameter vector ``p`` inside ``problem_vector`` (:data:`~.layouts.PROBLEM_VECTOR`); over a uniform
+    rail with the ripple's amplitudes the constant 0, so that the ripple's terms vanish from the expressions
+    (CasADi drops products with a constant zero as it builds them): the multiple-shooting stage's Hessian has
+    8,347 instructions instead of 19,202, its C compiles in less than half the time and runs faster."""
+    p = problem_vector[PROBLEM_VECTOR.span(P_NAMES[0], P_NAMES[-1])]
+    if not uniform_rail:
+        return p
+    return ca.vertcat(*(0 if name in RIPPLE_AMPLITUDES else p[k] for k, name in enumerate(P_NAMES)))
 
 
 def _parameter(problem_vector: ca.SX, name: str) -> ca.SX:
@@ -212,7 +223,7 @@ def _signals(name: PhaseName, z: ca.SX, control: ca.SX, phase_globals: ca.SX, pr
     return _Symbols(z, control, phase_globals, problem_vector, Signals(name, {**variables, **derived}), variables)
 
 
-def _powered_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
+def _powered_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
     ode, out = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
     z, control, phase_globals, problem_vector = (
         POWERED_Z.casadi_sym(ca.SX),
@@ -220,7 +231,8 @@ def _powered_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
         POWERED_GLOBALS.casadi_sym(ca.SX),
         PROBLEM_VECTOR.casadi_sym(ca.SX),
     )
-    x, thrust, p = z[POWERED_Z.span("x_f", "R")], POWERED_Z.unpack(z)["thrust_N"], _model_vector(problem_vector)
+    x, thrust = z[POWERED_Z.span("x_f", "R")], POWERED_Z.unpack(z)["thrust_N"]
+    p = _model_vector(problem_vector, uniform_rail)
     u = ca.vertcat(thrust, _parameter(problem_vector, "launch.uav_thrust_N"))
     xdot = ode(x, u, p)
     o = out.call({"x": x, "u": u, "p": p})
@@ -239,7 +251,7 @@ def _powered_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
                     POWERED_GLOBALS, derived), extra
 
 
-def _braking_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
+def _braking_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
     ode, out = load("cart_alone_ode", compiled=False), load("cart_alone_outputs", compiled=False)
     z, control, phase_globals, problem_vector = (
         BRAKING_Z.casadi_sym(ca.SX),
@@ -247,7 +259,7 @@ def _braking_symbols() -> tuple[_Symbols, dict[str, ca.SX]]:
         BRAKING_GLOBALS.casadi_sym(ca.SX),
         PROBLEM_VECTOR.casadi_sym(ca.SX),
     )
-    p = _model_vector(problem_vector)
+    p = _model_vector(problem_vector, uniform_rail)
     brake = BRAKING_CONTROL.unpack(control)["brake_force_N"]
     u = -brake
     o = out.call({"x": z, "u": u, "p": p})
@@ -381,7 +393,7 @@ def _phase(name: PhaseName, sym: _Symbols, records: tuple[Constraint, ...], term
 
 @cache
 def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
-                  terms: tuple[ObjectiveTerm, ...] = ()) -> Phase:
+                  terms: tuple[ObjectiveTerm, ...] = (), uniform_rail: bool = True) -> Phase:
     """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``).
 
     Parameters
@@ -391,8 +403,10 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
         and the problem's own.
     terms : tuple of ObjectiveTerm
         The user's objective terms (those of the powered phase are used).
+    uniform_rail : bool
+        The rails without ripple (:data:`RIPPLE_AMPLITUDES` zero; :attr:`~.problem.LaunchProblem.uniform_rail`).
     """
-    sym, extra = _powered_symbols()
+    sym, extra = _powered_symbols(uniform_rail)
     s = sym.signals
     thrust, speed, problem_vector = s["thrust_N"], s["speed_mps"], sym.problem_vector
     thrust_rate = s["thrust_rate_Nps"]
@@ -406,7 +420,7 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
 
 @cache
 def braking_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
-                  terms: tuple[ObjectiveTerm, ...] = ()) -> Phase:
+                  terms: tuple[ObjectiveTerm, ...] = (), uniform_rail: bool = True) -> Phase:
     """The cart alone after the release, braked (``cart_alone_ode``, ``cart_alone_outputs``).
 
     Parameters
@@ -415,8 +429,10 @@ def braking_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
         The constraint records (those of the braking phase are used).
     terms : tuple of ObjectiveTerm
         The user's objective terms (those of the braking phase are used).
+    uniform_rail : bool
+        The rails without ripple (see :func:`powered_phase`).
     """
-    sym, extra = _braking_symbols()
+    sym, extra = _braking_symbols(uniform_rail)
     s = sym.signals
     brake, problem_vector = s["brake_force_N"], sym.problem_vector
     base = _stack(INTEGRANDS, energy_rate_kW=0, thrust_rate_sq=0,

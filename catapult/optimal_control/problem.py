@@ -234,10 +234,20 @@ class LaunchProblem:
         return (*BUILTIN_CONSTRAINTS, *self.constraints)
 
     @property
-    def structure(self) -> tuple[bool, tuple[Constraint, ...], tuple[ObjectiveTerm, ...]]:
-        """What fixes the transcribed NLP's structure: ``braking``, the user's constraints and objective terms
-        (problems with the same structure share one NLP; its numbers are bounds and parameters)."""
-        return self.braking, self.constraints, self.objective_terms
+    def uniform_rail(self) -> bool:
+        """Whether the configuration's rails are uniform (the ripple's amplitudes zero,
+        :data:`~.phases.RIPPLE_AMPLITUDES`): the NLP is then built without the ripple's terms."""
+        from catapult.optimal_control.phases import RIPPLE_AMPLITUDES
+
+        p = model_vector(self.config)
+        return all(float(p[P_NAMES.index(name)]) == 0.0 for name in RIPPLE_AMPLITUDES)
+
+    @property
+    def structure(self) -> tuple[bool, tuple[Constraint, ...], tuple[ObjectiveTerm, ...], bool]:
+        """What fixes the transcribed NLP's structure: ``braking``, the user's constraints and objective terms,
+        and whether the rails are uniform (problems with the same structure share one NLP; its numbers are
+        bounds and parameters)."""
+        return self.braking, self.constraints, self.objective_terms, self.uniform_rail
 
     def subject_to(self, *constraints: Constraint) -> LaunchProblem:
         """A copy with ``constraints`` added (rockit's ``subject_to``); the problem itself is unchanged.
@@ -267,9 +277,9 @@ class LaunchProblem:
         return problem
 
     def _check_expressions(self) -> None:
-        powered_phase(self.records, self.objective_terms)
+        powered_phase(self.records, self.objective_terms, self.uniform_rail)
         if self.braking:
-            braking_phase(self.records, self.objective_terms)
+            braking_phase(self.records, self.objective_terms, self.uniform_rail)
 
     @property
     def target(self) -> float:

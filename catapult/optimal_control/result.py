@@ -568,11 +568,12 @@ class OptimalLaunch:
         problem_vector = problem.parameters()
         records, terms = self.problem.records, self.problem.objective_terms
         attached = result.attached
-        samples = [(powered_phase(records, terms), attached.t,
+        uniform = self.problem.uniform_rail
+        samples = [(powered_phase(records, terms, uniform), attached.t,
                     np.column_stack([attached.x, attached.monitored("thrust_N")]),
                     [self.release_time_s, self.peak_accel_mps2])]
         if self.braking is not None and result.cart is not None:  # the plan bounds the cart after release
-            samples.append((braking_phase(records, terms), result.cart.t, result.cart.x,
+            samples.append((braking_phase(records, terms, uniform), result.cart.t, result.cart.x,
                             [float(self.braking.t_s[-1] - self.release_time_s)]))
         checks = []
         for phase, t, z, phase_globals in samples:
