@@ -60,8 +60,12 @@ def random_physical_inputs(f: ca.Function, rng: np.random.Generator) -> list[np.
     p = p * rng.uniform(0.95, 1.05, p.size)
     state = np.concatenate([rng.uniform([0, -0.005, -0.043], [10, 0.005, -0.037]), rng.uniform(-0.05, 0.05, 3),
                             rng.uniform([0, -0.5, -0.5, -1, -1, -1], [25, 0.5, 0.5, 1, 1, 1])])
+    # the two-body state: the cart's, then the UAV's where the release would put it (release_state), moved off its
+    # cradle by a fraction of a millimetre and a few milliradians so that the hook is deflected
+    uav = np.array(functions.load("release_state", compiled=False)(state, p)).ravel()
+    uav = uav + np.concatenate([rng.uniform(-3e-4, 3e-4, 3), rng.uniform(-3e-3, 3e-3, 3), rng.uniform(-0.05, 0.05, 6)])
     by_name = {
-        "x": state, "p": p, "nu": state[6:], "wrench": rng.uniform(-50, 50, 6),
+        "x": state, "x2": np.concatenate([state, uav]), "p": p, "nu": state[6:], "wrench": rng.uniform(-50, 50, 6),
         "mass": np.array([30.0, 0.3, -0.2, 0.5, 2.0, 3.0, 4.0, 0.1, -0.05, 0.02]),
     }
     values = []
