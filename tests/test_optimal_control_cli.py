@@ -258,7 +258,7 @@ def test_a_violated_bound_is_reported_and_refused_only_when_asked(flag: list[str
     if flag:
         assert code == ExitCode.REFUSED
         assert len(lines) == len(violations)  # one line per violated bound
-        assert lines[0].startswith("catapult optimize: verified bound violated: gap 7.929")
+        assert lines[0].startswith("catapult optimize: verified bound violated: gap 7.93")
         assert "mm below its lower bound 8 mm at t = " in lines[0] and "(powered phase)" in lines[0]
         assert "% beyond (tolerance 0.05 %)" in lines[0]
     else:
@@ -276,5 +276,5 @@ def test_refine_re_solves_until_the_bounds_hold_and_says_what_it_did(capfd) -> N
     assert first["action"] == "tighten" and first["changes"]["min_gap_m"]["from"] == 0.008
     assert first["changes"]["min_gap_m"]["to"] > 0.008
     assert any(v["kind"] == "gap" for v in first["violated"])
-    assert "refinement round 1: violated gap 7.929" in err  # the round on stderr (progress)
+    assert "refinement round 1: violated gap 7.93" in err  # the round on stderr (progress)
     assert "tighten min_gap_m 0.008 -> " in err

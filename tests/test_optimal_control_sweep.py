@@ -10,15 +10,21 @@ import pytest
 
 from catapult.model.parameters import CatapultConfig
 from catapult.optimal_control import ProblemError, parse_sweep_spec, reachable_speed_bound, sweep
-from catapult.optimal_control.sweep import INFEASIBLE_TARGET, OVER_BUDGET, SKIPPED, solve_order
+from catapult.optimal_control.solver import SolverChoice
+from catapult.optimal_control.sweep import (
+    BUDGET_MIN_ITERATIONS,
+    INFEASIBLE_TARGET,
+    OVER_BUDGET,
+    SKIPPED,
+    solve_order,
+)
 
 
 @pytest.fixture(scope="module")
-def result():  # a five-point sweep at N = 20 (3-4 s): its tests run with the slow ones
+def result():  # a five-point sweep at N = 30 with the default solver (the SQP): its tests run with the slow ones
     config = CatapultConfig()
     speeds = [12.0, 14.0, 16.0, 18.0, reachable_speed_bound(config) + 0.5]
-    return sweep(config, target_speeds=speeds, powered_lengths=[config.track.powered_length_m], N=20,
-                 transcription="radau")
+    return sweep(config, target_speeds=speeds, powered_lengths=[config.track.powered_length_m], N=30)
 
 
 @pytest.mark.slow
@@ -39,11 +45,11 @@ def test_sweep_reuses_the_nlp_with_warm_starts(result) -> None:
     # Only the lowest target starts cold.
     assert [v for v, p in solved.items() if not p.warm_start] == [12.0]
     # Warm starts from the neighbouring solution need fewer iterations than the cold first solve, and each
-    # stays within its budget (3x the cold solve's iterations, at least 40).
+    # stays within its budget (3x the cold solve's iterations, at least the solver's least budget).
     cold = solved[12.0].iterations
     warm = [p for p in solved.values() if p.warm_start]
     assert max(p.iterations for p in warm) < cold
-    assert all(p.iteration_budget == max(40, 3 * cold) for p in warm)
+    assert all(p.iteration_budget == max(BUDGET_MIN_ITERATIONS[SolverChoice.SQP], 3 * cold) for p in warm)
     assert result.setup_time_s > 0 and result.solve_time_s == pytest.approx(sum(p.solve_time_s for p in result.points))
 
 

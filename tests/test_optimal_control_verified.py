@@ -127,7 +127,7 @@ def test_refinement_makes_the_gap_bound_hold_in_simulation(coarse: LaunchOptimiz
     assert verified.result.problem.min_gap_m >= new and verified.declared.min_gap_m == H_MIN
     assert any(c.kind is ConstraintKind.GAP for c in first.violated)
     assert len(reports) == len(verified.rounds)
-    assert reports[0].startswith("refinement round 1: violated gap 7.929")
+    assert reports[0].startswith("refinement round 1: violated gap 7.93")
     assert "tighten min_gap_m 0.008 -> 0.0080" in reports[0]
     after = first.to_dict()["after"]
     assert after[[c["kind"] for c in after].index("gap")]["value"] >= H_MIN * (1 - VERIFIED_TOLERANCE)

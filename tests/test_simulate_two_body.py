@@ -134,10 +134,11 @@ def test_an_optimal_plan_is_verified_on_the_two_body_model() -> None:
     from catapult.optimal_control import optimize
     from catapult.optimal_control.problem import ConstraintKind
 
-    best = optimize(target_speed=14.0, N=12)
+    best = optimize(target_speed=14.0, N=12, transcription="radau")
     rigid, two = best.verify(), best.verify(model="two-body")
     assert two.result.model.value == "two-body" and rigid.result.model.value == "rigid"
     assert two.release_speed_mps == pytest.approx(rigid.release_speed_mps, rel=1e-5)
     hook = [c for c in two.checks if c.kind is ConstraintKind.HOOK_FORCE]
     assert len(hook) == 1
-    assert hook[0].value == pytest.approx(two.result.summary["hook_peak_force_N"], rel=1e-9)
+    # the hook-force record bounds the squared norm [N^2] (constraints.BUILTIN_CONSTRAINTS)
+    assert hook[0].value == pytest.approx(two.result.summary["hook_peak_force_N"] ** 2, rel=1e-9)

@@ -24,7 +24,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from catapult.contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2
+from catapult.contract.model import OUTPUTS, STANDARD_GRAVITY_MPS2, STATE
 from catapult.model.parameters import ReleaseMode, with_values
 from catapult.model.profiles import Axis, BrakeSchedule, ProfileTable, Quantity
 from catapult.optimal_control.constraints import BUILTIN_CONSTRAINTS, Constraint
@@ -569,8 +569,13 @@ class OptimalLaunch:
         records, terms = self.problem.records, self.problem.objective_terms
         attached = result.attached
         uniform = self.problem.uniform_rail
+        # the two-body model's state is the cart's then the UAV's: the records read the cart's (the pair's state),
+        # and the hook force is the hook's own dynamic force from the simulation's channels
+        two_body = attached.x.shape[1] > STATE.size
+        dynamic_hook_sq = (attached["hook_X_N"] ** 2 + attached["hook_Y_N"] ** 2 + attached["hook_Z_N"] ** 2
+                           if two_body else None)
         samples = [(powered_phase(records, terms, uniform), attached.t,
-                    np.column_stack([attached.x, attached.monitored("thrust_N")]),
+                    np.column_stack([attached.x[:, :STATE.size], attached.monitored("thrust_N")]),
                     [self.release_time_s, self.peak_accel_mps2])]
         if self.braking is not None and result.cart is not None:  # the plan bounds the cart after release
             samples.append((braking_phase(records, terms, uniform), result.cart.t, result.cart.x,
@@ -581,6 +586,8 @@ class OptimalLaunch:
             out = out if isinstance(out, tuple | list) else [out]
             for record, values in zip(phase.checks, out, strict=True):
                 values = np.atleast_2d(np.array(values))
+                if dynamic_hook_sq is not None and phase.name == "powered" and record.kind is ConstraintKind.HOOK_FORCE:
+                    values = np.atleast_2d(dynamic_hook_sq)
                 lo, hi = record.bounds(lim)
                 if record.signal_bound is not None:  # bounded by a variable of the plan: its planned extreme
                     lo, hi = (-math.inf, self.planned_extreme(record)) if record.upper is not None else \
