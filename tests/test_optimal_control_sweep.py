@@ -122,3 +122,18 @@ def test_a_point_over_its_iteration_budget_stops_there() -> None:
     assert "over budget" in table and "not solved within its budget of 2 iterations" in table
     with pytest.raises(ProblemError, match="iteration_budget = 0: expected an integer >= 1"):
         sweep(config, target_speeds=[12.0], iteration_budget=0)
+
+
+@pytest.mark.slow
+def test_ipopt_takes_over_a_point_the_sqp_does_not_solve_within_its_budget() -> None:
+    # With a budget of 2 iterations the SQP's warm start 6 m/s up cannot converge (it takes 4-5 a point from a
+    # neighbour 1 m/s away); IPOPT then takes over on the same NLP from the SQP's last iterate and solves it: the
+    # point is solved, with more iterations than the budget (the two solvers' together), and its peak is at
+    # least the point-mass minimum v^2 / (2 L) (an independent bound).
+    config = CatapultConfig()
+    result = sweep(config, target_speeds=[12.0, 18.0], powered_lengths=[config.track.powered_length_m], N=30,
+                   iteration_budget=2)
+    low, high = result.points
+    assert low.success and high.success and high.warm_start
+    assert high.iterations > 2
+    assert high.peak_accel_mps2 >= 18.0**2 / (2 * high.powered_length_m) * (1 - 1e-3)

@@ -90,3 +90,15 @@ def test_an_update_needs_the_sqp(optimum) -> None:
     with pytest.raises(ProblemError, match="solver = 'ipopt': a real-time update takes SQP steps") as error:
         ipopt.update(optimum.problem, optimum)
     assert error.value.field == "solver"
+
+
+@pytest.mark.slow  # an IPOPT solver on the SQP's NLP (about 3 s, VM)
+def test_another_solver_on_the_same_nlp_reaches_the_same_optimum(sqp, optimum) -> None:
+    # Reference: the SQP's own optimum of this NLP; IPOPT (interior point, another algorithm) on the same NLP,
+    # bounds and start ends at the same local optimum to 1e-6 relative (the solvers' tolerances are 1e-8).
+    ipopt = sqp.solve(optimum.problem, solver=Solver(choice="ipopt"))
+    assert ipopt.stats.solver == "ipopt" and ipopt.success
+    np.testing.assert_allclose(ipopt.peak_accel_mps2, optimum.peak_accel_mps2, rtol=1e-6)
+    with pytest.raises(ProblemError, match="solver = 'fatrop': this NLP was built for sqp") as error:
+        sqp.solve(optimum.problem, solver=Solver(choice="fatrop"))
+    assert error.value.field == "solver"

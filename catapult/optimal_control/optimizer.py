@@ -218,20 +218,34 @@ class LaunchOptimizer:
                              assembled=self.solver.assembles_derivatives)
         self._functions: dict[bool, ca.Function] = {False: self.solver.build(self.nlp)}
         self._updates: dict[int, ca.Function] = {}  # the real-time update's solver, by its number of steps
+        self._others: dict[tuple[str, bool], ca.Function] = {}  # other solvers on this NLP (solve(solver=...))
         self.setup_time_s = time.perf_counter() - start
         self._pending_setup = self.setup_time_s
 
-    def _function(self, warm: bool) -> ca.Function:
-        warm = warm and self.solver.warm_options
-        if warm not in self._functions:
+    def _function(self, warm: bool, solver: Solver | None = None) -> ca.Function:
+        solver = self.solver if solver is None else solver
+        warm = warm and solver.warm_options
+        if solver is self.solver:
+            if warm not in self._functions:
+                start = time.perf_counter()
+                self._functions[warm] = self.solver.build(self.nlp, warm=True)
+                self._pending_setup += time.perf_counter() - start
+            return self._functions[warm]
+        key = (repr(solver), warm)
+        if key not in self._others:
+            if solver.assembles_derivatives != self.nlp.assembled:
+                raise ProblemError(f"solver = {solver.choice.value!r}: this NLP was built for "
+                                   f"{self.solver.choice.value}, whose derivatives {solver.choice.value} cannot take "
+                                   "(fatrop assembles its own); build an optimizer for it", field="solver")
+            solver.check_transcription(self.transcription)
             start = time.perf_counter()
-            self._functions[warm] = self.solver.build(self.nlp, warm=True)
+            self._others[key] = solver.build(self.nlp, warm=warm)
             self._pending_setup += time.perf_counter() - start
-        return self._functions[warm]
+        return self._others[key]
 
     def solve(self, problem: LaunchProblem | None = None, *, warm_start: OptimalLaunch | None = None,
               initial: Unpacked | None = None, raise_on_failure: bool = True,
-              active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
+              active_tolerance: float = ACTIVE_TOLERANCE, solver: Solver | None = None) -> OptimalLaunch:
         """Solve ``problem`` (the one the NLP was built for by default).
 
         Parameters
@@ -256,6 +270,9 @@ class LaunchOptimizer:
             Raise :class:`SolverFailed` when the solver does not converge (otherwise return the iterate).
         active_tolerance : float
             Tolerance of the active set on the scaled rows.
+        solver : Solver, optional
+            Another solver on this optimizer's NLP (built once and kept): IPOPT on the SQP's multiple-shooting NLP
+            (a sweep's fallback, :func:`~.sweep.sweep`), or the SQP on IPOPT's; not fatrop, whose NLP differs.
 
         Raises
         ------
@@ -263,6 +280,8 @@ class LaunchOptimizer:
             Before solving, when the target is above the reachable bound.
         SolverFailed
             When the solver does not converge; ``iterate`` holds its last point.
+        ProblemError
+            A ``solver`` that cannot solve this NLP (field ``solver``).
         """
         problem = self.problem if problem is None else problem
         warm = warm_start is not None
@@ -273,7 +292,7 @@ class LaunchOptimizer:
             args["x0"] = self._start_from(initial)
         elif not warm:
             args["x0"] = initial_guess(self.nlp, problem)
-        result = self._run(self._function(warm), problem, args, warm, active_tolerance)
+        result = self._run(self._function(warm, solver), problem, args, warm, active_tolerance, solver)
         if not result.stats.success and raise_on_failure:
             raise SolverFailed(result.stats.return_status, result, _HINTS.get(result.stats.return_status, ""))
         return result
@@ -350,8 +369,10 @@ class LaunchOptimizer:
         return args
 
     def _run(self, fn: ca.Function, problem: LaunchProblem, args: dict[str, Any], warm: bool,
-             active_tolerance: float) -> OptimalLaunch:
-        """Call the solver ``fn`` with ``args`` and make the result, with its statistics."""
+             active_tolerance: float, solver: Solver | None = None) -> OptimalLaunch:
+        """Call the solver ``fn`` (of ``solver``, this optimizer's by default) with ``args`` and make the result,
+        with its statistics."""
+        solver = self.solver if solver is None else solver
         start = time.perf_counter()
         solution = fn(**args)
         solve_time = time.perf_counter() - start
@@ -361,10 +382,10 @@ class LaunchOptimizer:
         kkt = violation = None
         if self.nlp.assembled:
             kkt, violation = kkt_residual(self.nlp, solution, bounds, args["p"], with_violation=True)
-        stats = SolverStats(self.solver.choice.value, setup, solve_time, int(raw_stats.get("iter_count", -1)),
+        stats = SolverStats(solver.choice.value, setup, solve_time, int(raw_stats.get("iter_count", -1)),
                             _status(raw_stats), bool(raw_stats.get("success", False)), warm, kkt, violation)
         return build_result(self.nlp, problem, raw_solution(solution), stats,
-                            transcription=self.transcription.describe(), solver=self.solver.describe(),
+                            transcription=self.transcription.describe(), solver=solver.describe(),
                             active_tolerance=active_tolerance)
 
     def solve_verified(self, problem: LaunchProblem | None = None, *, tolerance: float = VERIFIED_TOLERANCE,

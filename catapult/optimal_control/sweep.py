@@ -44,16 +44,21 @@ from catapult.optimal_control.solver import Solver, SolverChoice
 from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
 
-__all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET", "SKIPPED", "SweepPoint",
-           "SweepResult", "parse_sweep_spec", "solve_order", "sweep", "why_not_solved"]
+__all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "FALLBACK_BUDGET_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET",
+           "SKIPPED", "SweepPoint", "SweepResult", "parse_sweep_spec", "solve_order", "sweep", "why_not_solved"]
 
 #: The iteration budget of a point after the first: this many times the first (cold) solve's iterations.
 BUDGET_FACTOR = 3
-#: ... and at least this many iterations, by solver. The SQP's first solve takes about 5 iterations, three times
-#: that would stop points it reaches, and near the limits of the track its convergence turns linear (the clipped
-#: Hessian blocks): on the default catapult 22 m/s takes 48 iterations from the 21 m/s optimum.
+#: ... and at least this many iterations, by solver. The SQP takes about 5 iterations a point; near the limits
+#: of the track its convergence turns linear (the clipped Hessian blocks: 48 iterations from 21 to 22 m/s on
+#: the default catapult), so past its budget IPOPT takes over on the same NLP from the SQP's last iterate
+#: (:data:`FALLBACK_BUDGET_ITERATIONS`).
 BUDGET_MIN_ITERATIONS: dict[SolverChoice, int] = {SolverChoice.IPOPT: 40, SolverChoice.FATROP: 40,
-                                                  SolverChoice.SQP: 60}
+                                                  SolverChoice.SQP: 20}
+#: IPOPT's budget when it takes over a point the SQP did not solve within its own (a sweep with the SQP): from
+#: the SQP's last iterate IPOPT finishes the hardest reachable targets of the default track (21 and 22 m/s) in
+#: 7-10 iterations, while proving the next one infeasible takes it hundreds (270 at 23 m/s, N = 100, cold).
+FALLBACK_BUDGET_ITERATIONS = 40
 #: Status of a point stopped at its iteration budget.
 OVER_BUDGET = "iteration_budget"
 #: Status of a point rejected by the reachability bound.
@@ -379,10 +384,12 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
     nominal = base.replace(config=with_values(config, {"track.powered_length_m": lengths[0]}),
                            target_speed_mps=float(np.median(speeds)))
     transcription = make_transcription(transcription, N)
+    chosen = make_solver(solver, transcription)
+    fallback = Solver(choice=SolverChoice.IPOPT) if chosen.choice is SolverChoice.SQP else None
     for length in lengths:  # the longest launch of each length (the lowest target) has the longest RK4 steps
         check_rk4_steps(base.replace(config=with_values(config, {"track.powered_length_m": length}),
                                      target_speed_mps=min(speeds)), transcription)
-    optimizer = LaunchOptimizer(nominal, transcription, make_solver(solver, transcription))
+    optimizer = LaunchOptimizer(nominal, transcription, chosen)
     setup = optimizer.setup_time_s
     optimizer._pending_setup = 0.0  # reported once, as the sweep's set-up
     points: dict[tuple[float, float], SweepPoint] = {}
@@ -393,15 +400,18 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         if on_point is not None:
             on_point(len(points), total, point)
 
-    def attempt(problem: LaunchProblem, warm_start: OptimalLaunch | None, budget: int
+    last: list[OptimalLaunch] = []  # the last iterate of the last failed solve
+
+    def attempt(problem: LaunchProblem, warm_start: OptimalLaunch | None, budget: int, solver: Solver | None = None
                 ) -> tuple[OptimalLaunch | None, str, int, float, float]:
         """One solve: (result or None, status, iterations, solve time, set-up time)."""
         try:
             with contextlib.ExitStack() as stack:
                 if budget:
                     stack.enter_context(progress.iteration_budget(budget))
-                result = optimizer.solve(problem, warm_start=warm_start)
+                result = optimizer.solve(problem, warm_start=warm_start, solver=solver)
         except SolverFailed as exc:
+            last[:] = [exc.iterate]
             status = OVER_BUDGET if budget and exc.status == progress.USER_STOP else exc.status
             return None, status, exc.iterate.stats.iterations, exc.iterate.stats.solve_time_s, 0.0
         return result, result.status, result.stats.iterations, result.stats.solve_time_s, result.stats.setup_time_s
@@ -429,6 +439,14 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                 # a failed warm start (not a certificate, not the budget): once more from the guess
                 result, status, more, more_time, spent_setup = attempt(problem, None, allowed)
                 iterations, solve_time, warm = iterations + more, solve_time + more_time, False
+            if result is None and fallback is not None and status != _INFEASIBLE:
+                # the SQP did not converge (near the limits its convergence turns linear): IPOPT on the same NLP,
+                # from the SQP's last iterate (primal and dual), within its own budget
+                setup += spent_setup
+                start_from = last[0] if last and np.all(np.isfinite(last[0].raw.w)) else previous
+                result, status, more, more_time, spent_setup = attempt(
+                    problem, start_from, 0 if first else FALLBACK_BUDGET_ITERATIONS, fallback)
+                iterations, solve_time = iterations + more, solve_time + more_time
             setup += spent_setup
             if first and result is not None and iteration_budget is None:
                 budget = max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations)
