@@ -290,7 +290,7 @@ def signal_names(phase: PhaseName | str) -> tuple[str, ...]:
         ``"powered"`` or ``"braking"``.
     """
     phase = coerce(PhaseName, phase, field="phase", error=ProblemError)
-    symbols, _ = _powered_symbols() if phase is PhaseName.POWERED else _braking_symbols()
+    symbols, _ = _powered_symbols(True) if phase is PhaseName.POWERED else _braking_symbols(True)  # any rail
     return tuple(symbols.signals)
 
 
