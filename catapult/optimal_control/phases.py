@@ -29,6 +29,7 @@ from catapult.contract.enums import coerce
 from catapult.contract.layout import Layout
 from catapult.contract.model import OUTPUTS
 from catapult.model.parameters import P_NAMES
+from catapult.model.rail import model_parameters
 from catapult.optimal_control.constraints import (
     BUILTIN_CONSTRAINTS,
     Constraint,
@@ -51,24 +52,15 @@ from catapult.optimal_control.layouts import (
 )
 from catapult.runtime.functions import load
 
-__all__ = ["RIPPLE_AMPLITUDES", "Box", "Phase", "braking_phase", "powered_phase", "signal_names"]
+__all__ = ["Box", "Phase", "braking_phase", "powered_phase", "signal_names"]
 
-
-
-#: The entries of ``p`` whose zero makes the rails uniform (no magnet-pitch ripple, no joints): the levitation
-#: law's ripple terms are products with them (:func:`derivation.levitation.field_ripple`).
-RIPPLE_AMPLITUDES: tuple[str, ...] = ("levitation.ripple_amplitude", "levitation.joint_depth")
 
 
 def _model_vector(problem_vector: ca.SX, uniform_rail: bool) -> ca.SX:
     """The model parameter vector ``p`` inside ``problem_vector`` (:data:`~.layouts.PROBLEM_VECTOR`); over a uniform
-    rail with the ripple's amplitudes the constant 0, so that the ripple's terms vanish from the expressions
-    (CasADi drops products with a constant zero as it builds them): the multiple-shooting stage's Hessian has
-    8,347 instructions instead of 19,202, its C compiles in less than half the time and runs faster."""
-    p = problem_vector[PROBLEM_VECTOR.span(P_NAMES[0], P_NAMES[-1])]
-    if not uniform_rail:
-        return p
-    return ca.vertcat(*(0 if name in RIPPLE_AMPLITUDES else p[k] for k, name in enumerate(P_NAMES)))
+    rail without the ripple's terms (:func:`catapult.model.rail.model_parameters`: the multiple-shooting stage's
+    Hessian 8,347 instructions instead of 19,202, its C less than half as long)."""
+    return model_parameters(problem_vector[PROBLEM_VECTOR.span(P_NAMES[0], P_NAMES[-1])], uniform_rail)
 
 
 def _parameter(problem_vector: ca.SX, name: str) -> ca.SX:
@@ -404,7 +396,7 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
     terms : tuple of ObjectiveTerm
         The user's objective terms (those of the powered phase are used).
     uniform_rail : bool
-        The rails without ripple (:data:`RIPPLE_AMPLITUDES` zero; :attr:`~.problem.LaunchProblem.uniform_rail`).
+        The rails without ripple (:func:`catapult.model.rail.is_uniform`; :attr:`~.problem.LaunchProblem.uniform_rail`).
     """
     sym, extra = _powered_symbols(uniform_rail)
     s = sym.signals

@@ -49,6 +49,7 @@ import numpy as np
 from catapult.contract.enums import coerce
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
 from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.model.rail import is_uniform
 from catapult.optimal_control.constraints import (
     BUILTIN_CONSTRAINTS,
     Constraint,
@@ -235,12 +236,9 @@ class LaunchProblem:
 
     @property
     def uniform_rail(self) -> bool:
-        """Whether the configuration's rails are uniform (the ripple's amplitudes zero,
-        :data:`~.phases.RIPPLE_AMPLITUDES`): the NLP is then built without the ripple's terms."""
-        from catapult.optimal_control.phases import RIPPLE_AMPLITUDES
-
-        p = model_vector(self.config)
-        return all(float(p[P_NAMES.index(name)]) == 0.0 for name in RIPPLE_AMPLITUDES)
+        """Whether the configuration's rails are uniform (:func:`catapult.model.rail.is_uniform`): the NLP is then
+        built without the ripple's terms."""
+        return is_uniform(self.config)
 
     @property
     def structure(self) -> tuple[bool, tuple[Constraint, ...], tuple[ObjectiveTerm, ...], bool]:

@@ -38,6 +38,7 @@ from catapult.model.attachment import quasi_static_state
 from catapult.model.equilibrium import LevitationImpossible, initial_state, rest_equilibrium
 from catapult.model.parameters import P_NAMES, CatapultConfig, ReleaseMode, default_config
 from catapult.model.profiles import ProfileTable
+from catapult.model.rail import is_uniform
 from catapult.runtime.functions import load
 from catapult.simulate.checks import check_launch
 from catapult.simulate.closed_loop import ControlRecord, SampledController, check_controller, run_closed_loop
@@ -107,6 +108,7 @@ class _Launch:
                  model: AttachmentModel = AttachmentModel.RIGID) -> None:
         self.config, self.motor, self.uav, self.vector, self.options = config, motor, uav, vector, options
         self.brake, self.model = brake, model
+        self.uniform_rail = is_uniform(config)  # the segments are then built without the ripple's terms
         two_body = model is AttachmentModel.TWO_BODY
         self.powered = SegmentKind.TWO_BODY_POWERED if two_body else SegmentKind.PAIR_POWERED
         self.braking = SegmentKind.TWO_BODY_BRAKING if two_body else SegmentKind.PAIR_BRAKING
@@ -117,7 +119,8 @@ class _Launch:
 
     def run(self, kind: SegmentKind, t0: float, x0: np.ndarray, t_limit: float,
             carried: dict[str, float] | None = None) -> SegmentRun:
-        model = segment_model(kind, self.motor, self.uav, self.config.launch.release, self.settings, self.brake)
+        model = segment_model(kind, self.motor, self.uav, self.config.launch.release, self.settings, self.brake,
+                              self.uniform_rail)
         run = run_segment(model, self.vector, t0, x0, t_limit=t_limit, dt=self.options.output_step_s,
                           xtol=self.options.event_time_tol_s, carried=carried)
         if run.event is None:
@@ -152,7 +155,7 @@ class _Launch:
         """The powered pair from rest under ``controller`` (:func:`~catapult.simulate.closed_loop.run_closed_loop`)
         until its first event or the time limit."""
         model = segment_model(SegmentKind.PAIR_POWERED, HeldThrust(), self.uav, self.config.launch.release,
-                              self.settings, self.brake)
+                              self.settings, self.brake, self.uniform_rail)
         # Until the first command arrives the drive holds the cart at rest: the rest state's thrust, commanded
         # through the motor's force factor.
         holding = float(rest_equilibrium(self.config).u[0]) / self.config.motor.force_factor

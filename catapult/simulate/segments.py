@@ -38,6 +38,7 @@ import numpy as np
 from catapult.contract.layout import Layout
 from catapult.contract.model import CART_INPUTS, CONTAINERS, OUTPUTS, PITCH_LIMIT_RAD, STATE, TWO_BODY_STATE
 from catapult.model.parameters import P_NAMES, ReleaseMode
+from catapult.model.rail import model_parameters
 from catapult.runtime.functions import load
 from catapult.simulate.events import Direction, EventKind, EventSpec
 from catapult.simulate.integrators import JIT_OPTIONS, BlockCall, IntegratorSettings, PointCall, TimeScaledIntegrator
@@ -393,10 +394,12 @@ def _cart_expressions(
     x: ca.SX,
     launch_vector: ca.SX,
     brake: BrakeSpec | None = None,
+    uniform_rail: bool = False,
 ) -> _Expressions:
-    """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs."""
+    """The cart (with or without the UAV): thrust law, affine along-track acceleration, outputs (without the
+    rails' ripple terms over a uniform rail, :func:`catapult.model.rail.model_parameters`)."""
     ode, outputs = (load(name, compiled=False) for name in kind.body.value)
-    p = launch_vector[_P]
+    p = model_parameters(launch_vector[_P], uniform_rail)
     attached = kind.body.attached
     u_rest = ca.vertcat(uav_thrust(uav, t, launch_vector)) if attached else ca.SX(0, 1)
     dyn = affine_dynamics(ode, outputs, x, u_rest, p)
@@ -463,12 +466,13 @@ def _build(
     release: ReleaseMode,
     settings: IntegratorSettings,
     brake: BrakeSpec | None = None,
+    uniform_rail: bool = False,
 ) -> SegmentModel:
     t, x, launch_vector = ca.SX.sym("t"), kind.body.state.casadi_sym(ca.SX), LAUNCH_VECTOR.casadi_sym(ca.SX)
     if kind.body is Body.UAV:
         expr = _uav_expressions(uav, t, x, launch_vector)
     else:
-        expr = _cart_expressions(kind, motor, uav, release, t, x, launch_vector, brake)
+        expr = _cart_expressions(kind, motor, uav, release, t, x, launch_vector, brake, uniform_rail)
     rhs = ca.cse(expr.rhs)
     g = ca.vertcat(*[e for _, e in expr.events])
     extras = [(n, e) for n, e in expr.channels if n in _MONITORED[kind.body.name]]
@@ -550,7 +554,7 @@ def _held_step(name: str, rhs: ca.Function, monitor: ca.Function, t: ca.SX, x: c
 
 def segment_model(
     kind: SegmentKind, motor: MotorProfile, uav: TableSpec | None, release: ReleaseMode, settings: IntegratorSettings,
-    brake: BrakeSpec | None = None,
+    brake: BrakeSpec | None = None, uniform_rail: bool = False,
 ) -> SegmentModel:
     """The (cached) model of segment ``kind``; arguments a segment does not use do not split the cache.
 
@@ -568,6 +572,9 @@ def segment_model(
         The integrator's settings.
     brake : BrakeSpec, optional
         The cart's braking schedule after the release (``CART_BRAKING``; ``launch.brake_force_N`` when None).
+    uniform_rail : bool
+        The rails are uniform (:func:`catapult.model.rail.is_uniform`): the cart's segments are built without the
+        ripple's terms (the UAV's flight does not touch the rails); then valid only for such configurations.
     """
     # The commanded acceleration is an entry of launch_vector, not part of the expression.
     shape = ConstantAcceleration() if isinstance(motor, ConstantAcceleration) else motor
@@ -575,4 +582,5 @@ def segment_model(
     uav_key = uav if kind.body is not Body.CART else None
     release_key = release if kind.body.attached else ReleaseMode.END_OF_POWERED
     brake_key = brake if kind is SegmentKind.CART_BRAKING else None
-    return _build(kind, motor_key, uav_key, release_key, settings, brake_key)
+    uniform_key = uniform_rail and kind.body is not Body.UAV
+    return _build(kind, motor_key, uav_key, release_key, settings, brake_key, uniform_key)
