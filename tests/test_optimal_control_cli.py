@@ -278,3 +278,13 @@ def test_refine_re_solves_until_the_bounds_hold_and_says_what_it_did(capfd) -> N
     assert any(v["kind"] == "gap" for v in first["violated"])
     assert "refinement round 1: violated gap 7.93" in err  # the round on stderr (progress)
     assert "tighten min_gap_m 0.008 -> " in err
+
+
+def test_an_rk4_mesh_too_coarse_exits_2_naming_the_flag(tmp_path: Path, capfd) -> None:
+    # RK4 at N = 10 on the default launch: steps of about 0.107 s against the pitch mode's 44 rad/s, beyond RK4's
+    # stability limit (catapult.optimal_control.stability; the limit itself is tested in
+    # tests/test_optimal_control_stability.py). Refused before the NLP is built, naming -N and the N that works.
+    code = main(["-N", "10", "--json", "--no-figures", "--out", str(tmp_path / "run")])
+    reply, _ = _json(capfd)
+    assert code == ExitCode.BAD_INPUT and reply["field"] == "-N"
+    assert reply["error"].startswith("-N: N = 10: an RK4 step of the powered phase") and "use N >= 19" in reply["error"]

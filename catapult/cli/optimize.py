@@ -44,7 +44,7 @@ import contextlib
 import json
 import math
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -278,7 +278,8 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
         raise ProblemError(f"{flag}: {exc}", field=flag) from None
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
     progress(f"building the NLP: {transcription.describe()}")
-    optimizer = LaunchOptimizer(problem, transcription, solver)
+    with _flag_of_n():
+        optimizer = LaunchOptimizer(problem, transcription, solver)
     progress(f"solving with {solver.describe()}")
     refinement = None
     with reporting_iterations(progress):
@@ -340,6 +341,17 @@ def _check_verification_flags(args: argparse.Namespace) -> None:
                          field=flag)
 
 
+@contextlib.contextmanager
+def _flag_of_n() -> Iterator[None]:
+    """A :class:`ProblemError` about ``N`` (an RK4 mesh too coarse for the levitation's modes) named by its flag."""
+    try:
+        yield
+    except ProblemError as exc:
+        if exc.field != "N":
+            raise
+        raise ProblemError(f"-N: {exc}", field="-N") from None
+
+
 def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, progress: Progress
            ) -> tuple[int, dict[str, Any]]:
     from catapult.optimal_control.sweep import SweepPoint, parse_sweep_spec, sweep
@@ -362,13 +374,15 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
         from catapult.studies.sweeps import sweep_on_dask
 
         progress(f"solving the sweep on Dask, one powered length per task: {transcription.describe()}")
-        result = sweep_on_dask(problem.config, target_speeds=spec["target_speeds"],
-                               powered_lengths=spec.get("powered_lengths"), workers=args.workers,
-                               scheduler=args.scheduler, **options)
+        with _flag_of_n():
+            result = sweep_on_dask(problem.config, target_speeds=spec["target_speeds"],
+                                   powered_lengths=spec.get("powered_lengths"), workers=args.workers,
+                                   scheduler=args.scheduler, **options)
     else:
         progress(f"building the NLP: {transcription.describe()}")
-        result = sweep(problem.config, target_speeds=spec["target_speeds"],
-                       powered_lengths=spec.get("powered_lengths"), on_point=report, **options)
+        with _flag_of_n():
+            result = sweep(problem.config, target_speeds=spec["target_speeds"],
+                           powered_lengths=spec.get("powered_lengths"), on_point=report, **options)
     table = result.table()
     reply = {**result.to_dict(), "files": []}
     out = _out(args)
