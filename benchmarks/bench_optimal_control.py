@@ -158,10 +158,16 @@ def bench_update(transcription: Transcription, repeat: int) -> list[tuple[str, .
         print(f"  update, {steps} step(s): violation {last.stats.constraint_violation:.1e}, KKT residual "
               f"{last.stats.kkt_residual:.1e}, peak {gap:.1e} m/s^2 from the converged one "
               f"({last.stats.return_status})", flush=True)
+        quick = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            optimizer.update(new, cold, steps=steps, assess=False)
+            quick.append(time.perf_counter() - start)
         rows += [_row(f"real-time update, {steps} SQP step(s): the solver, min of {repeat}", "sqp",
                       min(u.stats.solve_time_s for u in updates), str(last.stats.iterations),
                       TARGETS_S["update"] if steps == 1 else None),
-                 _row("  the whole update() call (result and its KKT check included)", "sqp", min(calls), "", None)]
+                 _row("  the whole update() call (result and its KKT check included)", "sqp", min(calls), "", None),
+                 _row("  the whole call with assess=False (no KKT check)", "sqp", min(quick), "", None)]
     return rows
 
 

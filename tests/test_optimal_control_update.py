@@ -102,3 +102,15 @@ def test_another_solver_on_the_same_nlp_reaches_the_same_optimum(sqp, optimum) -
     with pytest.raises(ProblemError, match="solver = 'fatrop': this NLP was built for sqp") as error:
         sqp.solve(optimum.problem, solver=Solver(choice="fatrop"))
     assert error.value.field == "solver"
+
+
+@pytest.mark.slow  # two one-step updates (about 1 s, VM)
+def test_an_update_without_the_kkt_check_is_the_same_step(sqp, optimum, faster) -> None:
+    # Reference: the same update with its KKT check; the check only reads the point, so the step, its violation
+    # (the solver's own rows and bounds against kkt_residual's re-evaluation) agree, and the residual is left out.
+    assessed = sqp.update(faster, optimum, steps=1)
+    quick = sqp.update(faster, optimum, steps=1, assess=False)
+    np.testing.assert_array_equal(quick.raw.w, assessed.raw.w)
+    assert quick.stats.kkt_residual is None and assessed.stats.kkt_residual is not None
+    assert quick.stats.constraint_violation == assessed.stats.constraint_violation
+    assert assessed.stats.kkt_residual >= assessed.stats.constraint_violation  # the violation is a part of it

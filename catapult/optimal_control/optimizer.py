@@ -41,7 +41,7 @@ from catapult.optimal_control.result import (
     check_tolerance,
     raw_solution,
 )
-from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, kkt_residual
+from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, constraint_violation, kkt_residual
 from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import (
     DirectCollocation,
@@ -298,7 +298,7 @@ class LaunchOptimizer:
         return result
 
     def update(self, problem: LaunchProblem | None = None, previous: OptimalLaunch | None = None, *,
-               steps: int = 1, active_tolerance: float = ACTIVE_TOLERANCE) -> OptimalLaunch:
+               steps: int = 1, active_tolerance: float = ACTIVE_TOLERANCE, assess: bool = True) -> OptimalLaunch:
         """A real-time update: ``steps`` full SQP steps on ``problem`` from the optimum ``previous``.
 
         The real-time iteration of nonlinear model-predictive control: the QP of each step is built at the
@@ -323,6 +323,10 @@ class LaunchOptimizer:
             SQP steps (>= 1); each one solves one structured QP.
         active_tolerance : float
             Tolerance of the active set on the scaled rows.
+        assess : bool
+            Evaluate the KKT residual at the point reached (the NLP's gradient and Jacobian once more, about 10 ms
+            at N = 100); False leaves ``stats.kkt_residual`` None in a loop that needs only the violation, which is
+            read from the solver's own output either way.
 
         Raises
         ------
@@ -347,7 +351,7 @@ class LaunchOptimizer:
             start = time.perf_counter()
             self._updates[steps] = self.solver.build(self.nlp, real_time_steps=steps)
             self._pending_setup += time.perf_counter() - start
-        return self._run(self._updates[steps], problem, args, True, active_tolerance)
+        return self._run(self._updates[steps], problem, args, True, active_tolerance, assess=assess)
 
     def _arguments(self, problem: LaunchProblem, warm_start: OptimalLaunch | None, *,
                    field: str = "warm_start") -> dict[str, Any]:
@@ -369,9 +373,9 @@ class LaunchOptimizer:
         return args
 
     def _run(self, fn: ca.Function, problem: LaunchProblem, args: dict[str, Any], warm: bool,
-             active_tolerance: float, solver: Solver | None = None) -> OptimalLaunch:
+             active_tolerance: float, solver: Solver | None = None, *, assess: bool = True) -> OptimalLaunch:
         """Call the solver ``fn`` (of ``solver``, this optimizer's by default) with ``args`` and make the result,
-        with its statistics."""
+        with its statistics (the KKT residual unless ``assess`` is False)."""
         solver = self.solver if solver is None else solver
         start = time.perf_counter()
         solution = fn(**args)
@@ -381,7 +385,9 @@ class LaunchOptimizer:
         bounds = (args["lbx"], args["ubx"], args["lbg"], args["ubg"])
         kkt = violation = None
         if self.nlp.assembled:
-            kkt, violation = kkt_residual(self.nlp, solution, bounds, args["p"], with_violation=True)
+            violation = constraint_violation(solution, bounds)
+            if assess:
+                kkt = kkt_residual(self.nlp, solution, bounds, args["p"])
         stats = SolverStats(solver.choice.value, setup, solve_time, int(raw_stats.get("iter_count", -1)),
                             _status(raw_stats), bool(raw_stats.get("success", False)), warm, kkt, violation)
         return build_result(self.nlp, problem, raw_solution(solution), stats,

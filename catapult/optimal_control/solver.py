@@ -43,7 +43,7 @@ from catapult.optimal_control.sqp import SQP_MAX_ITERATIONS, check_transcription
 from catapult.optimal_control.transcription import Transcription
 from catapult.runtime.compiled import compilation_enabled
 
-__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats", "kkt_residual"]
+__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats", "constraint_violation", "kkt_residual"]
 
 
 class SolverChoice(StrEnum):
@@ -119,6 +119,27 @@ class SolverStats:
     constraint_violation: float | None = None
 
 
+def _excess(v: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """How far each entry of ``v`` is outside ``[lower, upper]`` (0 inside)."""
+    return np.maximum(np.maximum(lower - v, v - upper), 0.0)
+
+
+def constraint_violation(solution: Mapping[str, Any], bounds: tuple[np.ndarray, ...]) -> float:
+    """The largest bound or row violation of a solver's solution (scaled NLP), from its own ``x`` and ``g``: the
+    primal part of :func:`kkt_residual` without evaluating the NLP's derivatives.
+
+    Parameters
+    ----------
+    solution : mapping
+        ``x`` and ``g`` of the solver's output.
+    bounds : tuple of numpy.ndarray
+        ``(lbx, ubx, lbg, ubg)`` of the solve.
+    """
+    x, g = (np.asarray(solution[k], dtype=float).ravel() for k in ("x", "g"))
+    lbx, ubx, lbg, ubg = bounds
+    return float(max(np.max(_excess(x, lbx, ubx), initial=0.0), np.max(_excess(g, lbg, ubg), initial=0.0)))
+
+
 def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.ndarray, ...],
                  problem_vector: np.ndarray, *, with_violation: bool = False) -> float | tuple[float, float]:
     """The largest violation of the KKT conditions of ``nlp`` at a solver's solution (scaled NLP).
@@ -150,7 +171,7 @@ def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.n
     stationarity = np.asarray(grad, dtype=float).ravel() + np.asarray(ca.mtimes(jac.T, lam_g)).ravel() + lam_x
 
     def violation(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, lam: np.ndarray) -> tuple[float, float]:
-        primal = np.maximum(np.maximum(lower - v, v - upper), 0.0)
+        primal = _excess(v, lower, upper)
         bound = np.where(lam > 0, upper, lower)
         with np.errstate(invalid="ignore"):
             comp = np.where(np.isfinite(bound), np.abs(lam) * np.abs(bound - v), np.abs(lam))
