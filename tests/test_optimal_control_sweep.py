@@ -136,4 +136,5 @@ def test_ipopt_takes_over_a_point_the_sqp_does_not_solve_within_its_budget() -> 
     low, high = result.points
     assert low.success and high.success and high.warm_start
     assert high.iterations > 2
+    assert low.solver == "sqp" and high.solver == "sqp, then ipopt"
     assert high.peak_accel_mps2 >= 18.0**2 / (2 * high.powered_length_m) * (1 - 1e-3)

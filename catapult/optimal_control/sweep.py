@@ -95,6 +95,9 @@ class SweepPoint:
         :func:`catapult.model.point_mass.reachable_speed_bound` for this length [m/s].
     iteration_budget : int
         The iterations this point was allowed (0: the solver's own ``max_iterations``, for the first solve).
+    solver : str
+        The solver that produced the point: the sweep's (``"sqp"``, ``"ipopt"``, ...), or ``"sqp, then ipopt"``
+        when IPOPT took over a point the SQP did not solve within its budget (``""`` when not solved at all).
     """
 
     powered_length_m: float
@@ -112,6 +115,7 @@ class SweepPoint:
     warm_start: bool
     reachable_bound_mps: float
     iteration_budget: int = 0
+    solver: str = ""
 
 
 @dataclass(frozen=True)
@@ -222,9 +226,11 @@ def why_not_solved(point: SweepPoint) -> str:
     if point.status == SKIPPED:
         return "skipped: a lower target on this length was locally infeasible or over its iteration budget"
     if point.status == OVER_BUDGET:
+        then = (f", then IPOPT's {FALLBACK_BUDGET_ITERATIONS} from the SQP's last iterate"
+                if point.solver.endswith("then ipopt") else "")
         return (f"not solved within its budget of {point.iteration_budget} iterations ({BUDGET_FACTOR}x the "
-                "first solve's, or the solver's least budget): the solver cannot reach this target from its "
-                "neighbour, likely near the limit of this length")
+                f"first solve's, or the solver's least budget{then}): the solver cannot reach this target from "
+                "its neighbour, likely near the limit of this length")
     detail = " (locally infeasible)" if point.status == _INFEASIBLE else ""
     return f"failed: the solver stopped with {point.status}{detail} after {point.iterations} iterations"
 
@@ -300,15 +306,15 @@ def parse_sweep_spec(spec: str) -> dict[str, tuple[float, ...]]:
 
 
 def _point(length: float, speed: float, bound: float, result: OptimalLaunch | None, status: str, iterations: int,
-           solve_time: float, warm: bool, budget: int = 0) -> SweepPoint:
+           solve_time: float, warm: bool, budget: int = 0, solver: str = "") -> SweepPoint:
     if result is None or not result.success:
         nan = math.nan
         return SweepPoint(length, speed, status, False, nan, nan, nan, nan, nan, nan, iterations, solve_time, warm,
-                          bound, budget)
+                          bound, budget, solver)
     g = STANDARD_GRAVITY_MPS2
     return SweepPoint(length, speed, status, True, result.peak_accel_mps2, result.peak_accel_mps2 / g,
                       result.release_time_s, result.release_position_m, result.energy_J, result.min_gap_m,
-                      iterations, solve_time, warm, bound, budget)
+                      iterations, solve_time, warm, bound, budget, solver)
 
 
 def solve_order(speeds: Sequence[float]) -> list[tuple[float, float | None]]:
@@ -433,6 +439,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                 continue
             previous = solved.get(neighbour) if neighbour is not None else None
             allowed = 0 if first else budget
+            used = chosen.choice.value
             result, status, iterations, solve_time, spent_setup = attempt(problem, previous, allowed)
             warm = previous is not None
             if result is None and previous is not None and status not in (_INFEASIBLE, OVER_BUDGET):
@@ -447,11 +454,13 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                 result, status, more, more_time, spent_setup = attempt(
                     problem, start_from, 0 if first else FALLBACK_BUDGET_ITERATIONS, fallback)
                 iterations, solve_time = iterations + more, solve_time + more_time
+                used = f"{chosen.choice.value}, then {fallback.choice.value}"
             setup += spent_setup
             if first and result is not None and iteration_budget is None:
                 budget = max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations)
             first = first and result is None
-            record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm, allowed))
+            record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm, allowed,
+                                         used))
             solved[speed] = result
             if status in (_INFEASIBLE, OVER_BUDGET):
                 stopped.add(speed)
