@@ -113,4 +113,5 @@ def test_an_update_without_the_kkt_check_is_the_same_step(sqp, optimum, faster) 
     np.testing.assert_array_equal(quick.raw.w, assessed.raw.w)
     assert quick.stats.kkt_residual is None and assessed.stats.kkt_residual is not None
     assert quick.stats.constraint_violation == assessed.stats.constraint_violation
-    assert assessed.stats.kkt_residual >= assessed.stats.constraint_violation  # the violation is a part of it
+    # the violation is a part of the residual (which re-evaluates the rows: equal to rounding)
+    assert assessed.stats.kkt_residual >= assessed.stats.constraint_violation * (1 - 1e-12)

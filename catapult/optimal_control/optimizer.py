@@ -216,32 +216,28 @@ class LaunchOptimizer:
         check_rk4_steps(self.problem, self.transcription)
         self.nlp = LaunchNLP(self.problem, self.transcription, threads=threads, compiled=self.solver.compiled,
                              assembled=self.solver.assembles_derivatives)
-        self._functions: dict[bool, ca.Function] = {False: self.solver.build(self.nlp)}
+        # the solver Functions on this NLP by (solver, warm-start options): this optimizer's cold one now, the
+        # others (its warm one, another solver's for solve(solver=...)) on first use
+        self._functions = {(repr(self.solver), False): self.solver.build(self.nlp)}
         self._updates: dict[int, ca.Function] = {}  # the real-time update's solver, by its number of steps
-        self._others: dict[tuple[str, bool], ca.Function] = {}  # other solvers on this NLP (solve(solver=...))
         self.setup_time_s = time.perf_counter() - start
         self._pending_setup = self.setup_time_s
 
     def _function(self, warm: bool, solver: Solver | None = None) -> ca.Function:
+        """The solver Function of ``solver`` (this optimizer's by default) on this NLP, built on first use."""
         solver = self.solver if solver is None else solver
         warm = warm and solver.warm_options
-        if solver is self.solver:
-            if warm not in self._functions:
-                start = time.perf_counter()
-                self._functions[warm] = self.solver.build(self.nlp, warm=True)
-                self._pending_setup += time.perf_counter() - start
-            return self._functions[warm]
         key = (repr(solver), warm)
-        if key not in self._others:
+        if key not in self._functions:
             if solver.assembles_derivatives != self.nlp.assembled:
                 raise ProblemError(f"solver = {solver.choice.value!r}: this NLP was built for "
                                    f"{self.solver.choice.value}, whose derivatives {solver.choice.value} cannot take "
                                    "(fatrop assembles its own); build an optimizer for it", field="solver")
             solver.check_transcription(self.transcription)
             start = time.perf_counter()
-            self._others[key] = solver.build(self.nlp, warm=warm)
+            self._functions[key] = solver.build(self.nlp, warm=warm)
             self._pending_setup += time.perf_counter() - start
-        return self._others[key]
+        return self._functions[key]
 
     def solve(self, problem: LaunchProblem | None = None, *, warm_start: OptimalLaunch | None = None,
               initial: Unpacked | None = None, raise_on_failure: bool = True,

@@ -101,11 +101,12 @@ class SolverStats:
         Started from a previous solution.
     kkt_residual : float or None
         The largest violation of the first-order optimality conditions at the returned point, on the scaled NLP
-        (:func:`kkt_residual`); None when the NLP has no assembled derivatives (fatrop's).
+        (:func:`kkt_residual`); None when the NLP has no assembled derivatives (fatrop's) or the residual was not
+        asked for (``LaunchOptimizer.update(..., assess=False)``).
     constraint_violation : float or None
         The largest violation of a bound or a row at the returned point, on the scaled NLP (the primal part of
-        :func:`kkt_residual`; what a real-time update, :meth:`~.optimizer.LaunchOptimizer.update`, leaves);
-        None as ``kkt_residual``.
+        :func:`kkt_residual`, :func:`constraint_violation`; what a real-time update,
+        :meth:`~.optimizer.LaunchOptimizer.update`, leaves); None when the NLP has no assembled derivatives.
     """
 
     solver: str
@@ -141,7 +142,7 @@ def constraint_violation(solution: Mapping[str, Any], bounds: tuple[np.ndarray, 
 
 
 def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.ndarray, ...],
-                 problem_vector: np.ndarray, *, with_violation: bool = False) -> float | tuple[float, float]:
+                 problem_vector: np.ndarray) -> float:
     """The largest violation of the KKT conditions of ``nlp`` at a solver's solution (scaled NLP).
 
     The largest of: the bound and row violations; the stationarity ``|grad f + J' lam_g + lam_x|`` (CasADi's
@@ -159,8 +160,6 @@ def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.n
         ``(lbx, ubx, lbg, ubg)`` of the solve.
     problem_vector : numpy.ndarray
         The NLP's parameters of the solve.
-    with_violation : bool
-        Also return the largest bound or row violation alone: ``(kkt, violation)``.
     """
     x, lam_g, lam_x = (np.asarray(solution[k], dtype=float).ravel() for k in ("x", "lam_g", "lam_x"))
     lbx, ubx, lbg, ubg = bounds
@@ -178,9 +177,7 @@ def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.n
         return float(np.max(primal, initial=0.0)), float(np.max(comp, initial=0.0))
 
     (primal_x, comp_x), (primal_g, comp_g) = violation(x, lbx, ubx, lam_x), violation(g, lbg, ubg, lam_g)
-    primal = max(primal_x, primal_g)
-    kkt = max(primal, comp_x, comp_g, float(np.max(np.abs(stationarity), initial=0.0)))
-    return (kkt, primal) if with_violation else kkt
+    return max(primal_x, primal_g, comp_x, comp_g, float(np.max(np.abs(stationarity), initial=0.0)))
 
 
 @dataclass(frozen=True)
