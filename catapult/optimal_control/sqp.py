@@ -51,10 +51,13 @@ HESSIAN_MARGIN = 1e-8
 #: leaves a floor of about 1e-8 (IPOPT scales its dual infeasibility by the size of the multipliers instead).
 DUAL_TOLERANCE_FACTOR = 100.0
 
-#: HPIPM's settings: ``robust`` mode, residual tolerances 1e-8 (tighter ones end at the iteration limit on
-#: this NLP, each QP then costing the full 50 iterations).
+#: HPIPM's settings: ``robust`` mode; residual tolerances 1e-8 on the stationarity, the equality and the
+#: inequality rows (tighter ones end at the iteration limit on this NLP, each QP then costing the full 50
+#: iterations) and 1e-7 on the complementarity: at 1e-8 the QP of the cold start's first iterates ran to the
+#: limit of 50 interior-point iterations (104 ms), at 1e-7 it converges in 17 (28 ms), and the SQP's optimum and
+#: its iteration counts are unchanged (``benchmarks/README.md``, "The QP's tolerances").
 HPIPM_OPTIONS: dict[str, Any] = {"mode": "robust", "iter_max": 50, "res_g_max": 1e-8, "res_b_max": 1e-8,
-                                 "res_d_max": 1e-8, "res_m_max": 1e-8}
+                                 "res_d_max": 1e-8, "res_m_max": 1e-7}
 
 #: ``sqpmethod``'s globalisation: a backtracking line search on the l1 merit function, up to 3 halvings.
 SQP_OPTIONS: dict[str, Any] = {"max_iter_ls": 3}
@@ -147,6 +150,13 @@ class BlockConvexifiedHessian(ca.Callback):
             self._entries[s] = (mine, self._slot[block[mine]], rows[mine] - offsets[block[mine]],
                                 cols[mine] - offsets[block[mine]])
         self._out = ca.diagcat(*[ca.DM.ones(int(s), int(s)) for s in sizes]).sparsity()
+        # where each group's blocks go in the output's nonzeros (block by block, each block column-major)
+        starts = np.concatenate([[0], np.cumsum(sizes**2)])
+        self._places = {s: starts[ix][:, None] + np.arange(s * s) for s, ix in self._groups.items()}
+        # hess_lag evaluated through its buffer interface into _values (no DM in between)
+        self._inner, self._inner_eval = hess_lag.buffer()
+        self._values = np.zeros(int(sparsity.nnz()))
+        self._inner.set_res(0, memoryview(self._values))
         self.clipped = 0
         self.construct(name, {})
         _LIVE.append(self)
@@ -201,28 +211,56 @@ class BlockConvexifiedHessian(ca.Callback):
         """
         return self._out
 
+    def has_eval_buffer(self) -> bool:
+        """Evaluate on the raw nonzero buffers (:meth:`eval_buffer`), without DM conversions."""
+        return True
+
+    def eval_buffer(self, arg: tuple, res: tuple) -> int:
+        """The convexified Hessian at ``arg`` into ``res``.
+
+        Parameters
+        ----------
+        arg : tuple of memoryview
+            The nonzeros of ``x``, ``p``, ``lam_f``, ``lam_g``.
+        res : tuple of memoryview
+            The nonzeros of the output (the stage blocks, each column-major), written here.
+        """
+        for i, view in enumerate(arg):
+            self._inner.set_arg(i, view)
+        self._inner_eval()
+        self.clipped = self._convexify(self._values, np.frombuffer(res[0], dtype=np.float64))
+        return 0
+
     def eval(self, arg: list) -> list:
-        """The convexified Hessian at ``arg``.
+        """The convexified Hessian at ``arg`` (the DM interface, for symbolic and debugging calls).
 
         Parameters
         ----------
         arg : list
             ``[x, p, lam_f, lam_g]`` (numbers).
         """
-        values = np.asarray(ca.DM(self.hess_lag(*arg)).nonzeros(), dtype=float)
-        clipped, fixed = 0, {}
+        out = np.zeros(self._out.nnz())
+        self.clipped = self._convexify(np.asarray(ca.DM(self.hess_lag(*arg)).nonzeros(), dtype=float), out)
+        return [ca.DM(self._out, out)]
+
+    def _convexify(self, values: np.ndarray, out: np.ndarray) -> int:
+        """Write the clipped stage blocks of the Hessian with upper-triangle nonzeros ``values`` into ``out``;
+        return how many eigenvalues were raised to the margin."""
+        clipped = 0
         for s, ix in self._groups.items():
             mine, k, r, c = self._entries[s]
             B = np.zeros((ix.size, s, s))
             B[k, r, c] = values[mine]
             B[k, c, r] = values[mine]  # the lower triangle (the diagonal twice, the same value)
             lam, V = np.linalg.eigh(B)
-            clipped += int(np.count_nonzero(lam < self.margin))
-            fixed[s] = (V * np.maximum(lam, self.margin)[:, None, :]) @ np.swapaxes(V, 1, 2)
-        self.clipped = clipped
-        # the output's nonzeros block by block, each block column-major (the order of the diagonal blocks' sparsity)
-        parts = [fixed[int(s)][self._slot[k]].ravel(order="F") for k, s in enumerate(self._sizes) if s > 0]
-        return [ca.DM(self._out, np.concatenate(parts) if parts else np.zeros(0))]
+            low = lam < self.margin
+            clipped += int(np.count_nonzero(low))
+            hit = np.flatnonzero(low.any(axis=1))  # only the blocks with an eigenvalue below the margin change
+            if hit.size:
+                Vh = V[hit]
+                B[hit] = (Vh * np.maximum(lam[hit], self.margin)[:, None, :]) @ np.swapaxes(Vh, 1, 2)
+            out[self._places[s]] = np.swapaxes(B, 1, 2).reshape(ix.size, s * s)  # each block column-major
+        return clipped
 
 
 def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbose: bool,
