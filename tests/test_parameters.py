@@ -488,3 +488,43 @@ def test_a_study_table_that_is_not_a_table_is_refused_naming_it(tmp_path: Path, 
     with pytest.raises(ConfigError, match=refusal) as info:
         pm.load_config(path)
     assert info.value.field == name
+
+
+def test_the_projection_reads_each_entry_from_the_field_it_is_named_after() -> None:
+    # One projection serves the simulator and the optimiser: every entry of their vectors that names a schema field
+    # holds that field's value read straight from the configuration (getattr, the reference), the model vector
+    # is the run of p's names, and an entry that is neither given nor a field is refused naming it.
+    from catapult.optimal_control import LaunchProblem
+    from catapult.optimal_control.layouts import PROBLEM_VECTOR
+    from catapult.simulate.thrust import HELD_THRUST, LAUNCH_VECTOR, launch_vector
+
+    config = pm.with_values(CatapultConfig(), {"motor.force_factor": 0.97, "cart.mass_kg": 41.5,
+                                               "motor.copper_loss_WpN2": 0.02})
+
+    def field(name: str) -> float:
+        group, _, key = name.partition(".")
+        return float(getattr(getattr(config, group), key))
+
+    from catapult.contract.schema import P
+
+    assert np.array_equal(pm.config_vector(config, P), pm.model_vector(config))
+    for layout, vector in ((LAUNCH_VECTOR, launch_vector(config, uav_thrust_N=12.0)),
+                           (PROBLEM_VECTOR, LaunchProblem(config).parameters())):
+        named = layout.unpack(vector)
+        for name in layout.names:
+            if name == "launch.uav_thrust_N" and layout is LAUNCH_VECTOR:
+                assert float(named[name]) == 12.0  # the override replaces the field
+            elif "." in name and not name.startswith("weight."):
+                assert float(named[name]) == field(name), name
+    assert float(LAUNCH_VECTOR.unpack(launch_vector(config))[HELD_THRUST]) == 0.0
+    with pytest.raises(ConfigError, match=r"'motor\.no_such_field': expected a numeric configuration field") as info:
+        pm.config_vector(config, _layout_with("motor.no_such_field"))
+    assert info.value.field == "motor.no_such_field"
+    with pytest.raises(ConfigError, match=r"'launch\.release'"):  # a field, but not a number
+        pm.config_value(config, "launch.release")
+
+
+def _layout_with(name: str):
+    from catapult.contract.layout import Entry, Layout
+
+    return Layout("v", [Entry(name, "-", doc="an entry no configuration field holds")])

@@ -13,7 +13,9 @@ The CasADi functions (``cart_ode(x, u, p)``, ``uav_ode(x, u, p)``, ...) take the
 *model* groups :data:`MODEL_GROUPS` = environment, track, cart, levitation, uav, flattened in that group
 order and in dataclass field order within each group; :data:`P_NAMES` lists them as ``"group.field"``,
 :func:`model_vector` builds ``p`` and :func:`p_index` finds a name. The motor and launch groups describe the
-actuator limits and the launch procedure; they are not in ``p``.
+actuator limits and the launch procedure; they are not in ``p``. :func:`config_vector` is the one projection
+of a configuration onto the other vectors whose entries are named after its fields: the simulator's
+``launch_vector`` and the optimiser's ``problem_vector``.
 
 TOML
 ----
@@ -48,6 +50,7 @@ import tomli_w
 from catapult.contract import schema
 from catapult.contract.atomic import write_text_atomic
 from catapult.contract.enums import coerce
+from catapult.contract.layout import Layout
 from catapult.contract.schema import ReleaseMode
 from catapult.errors import CatapultInputError
 from catapult.model.mass_properties import MassProperties, check_mass_properties, inertia_from_vector
@@ -71,6 +74,8 @@ __all__ = [
     "config_from_dict",
     "config_to_dict",
     "config_to_toml",
+    "config_value",
+    "config_vector",
     "default_config",
     "describe",
     "load_config",
@@ -284,6 +289,55 @@ def model_vector(config: CatapultConfig) -> np.ndarray:
         The catapult configuration.
     """
     return np.array([float(getattr(getattr(config, group), key)) for group, key in _P_PATHS], dtype=float)
+
+
+def config_value(config: CatapultConfig, name: str) -> float:
+    """The value of the configuration field ``name`` (``"group.key"`` of :mod:`catapult.contract.schema`).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    name : str
+        A dotted field name, e.g. ``"motor.max_force_N"``.
+
+    Raises
+    ------
+    ConfigError
+        When ``name`` is not a numeric field of the configuration (``field`` is ``name``).
+    """
+    group, _, key = name.partition(".")
+    section = getattr(config, group, None)
+    value = getattr(section, key, None) if section is not None and key else None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigError(f"{name!r}: expected a numeric configuration field 'group.key'", field=name)
+    return float(value)
+
+
+def config_vector(config: CatapultConfig, layout: Layout, values: Mapping[str, float] | None = None) -> np.ndarray:
+    """The vector of ``layout`` for ``config``: the one projection of a configuration onto the vectors the
+    simulator (its ``launch_vector``) and the optimiser (its ``problem_vector``) evaluate their functions on.
+
+    Each entry is found by its name: ``values[name]`` when given (what is not a configuration field: a
+    problem's weights, an override), otherwise the configuration field of that name (:func:`config_value`);
+    the model vector ``p`` is one such run of names (:data:`P_NAMES`).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult configuration.
+    layout : Layout
+        The vector's layout; its entries are scalars named ``"group.key"`` or in ``values``.
+    values : mapping of str to float, optional
+        Entries that are not read from the configuration, or that replace what it holds.
+
+    Raises
+    ------
+    ConfigError
+        For an entry that is neither in ``values`` nor a numeric configuration field (``field`` names it).
+    """
+    given = {} if values is None else values
+    return np.array([float(given[n]) if n in given else config_value(config, n) for n in layout.names], dtype=float)
 
 
 def p_index(name: str) -> int:

@@ -48,7 +48,7 @@ import numpy as np
 
 from catapult.contract.enums import coerce
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
-from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector
+from catapult.model.parameters import CatapultConfig, ConfigError, config_value, config_vector
 from catapult.model.rail import is_uniform
 from catapult.optimal_control.constraints import (
     BUILTIN_CONSTRAINTS,
@@ -313,21 +313,17 @@ class LaunchProblem:
         return np.array([self.objective.get(o, 0.0) for o in Objective], dtype=float)
 
     def parameters(self) -> np.ndarray:
-        """The NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`), each entry found by its name: the
-        model vector ``p``, configuration values (``"motor.copper_loss_WpN2"``), the problem's own fields and the
-        objective weights (``"weight.energy"``)."""
-        c = self.config
+        """The NLP parameter vector ``problem_vector`` (:data:`PROBLEM_VECTOR`), each entry found by its name
+        (:func:`catapult.model.parameters.config_vector`): the model vector ``p``, configuration values
+        (``"motor.copper_loss_WpN2"``), the problem's own fields and the objective weights (``"weight.energy"``)."""
         own = {"braking_regularization": self.braking_regularization,
                **{f"weight.{o.value}": w for o, w in zip(Objective, self.weights(), strict=True)}}
-        values = dict(zip(P_NAMES, model_vector(c), strict=True))
-        for name in PROBLEM_VECTOR.names:
-            if name not in values:
-                values[name] = own[name] if name in own else configured(c, name)
-        return np.array(PROBLEM_VECTOR.pack(values))
+        return config_vector(self.config, PROBLEM_VECTOR, own)
 
 
 def configured(config: CatapultConfig, name: str) -> float:
-    """The configuration's value of the field ``name`` (``"group.key"``, :func:`catapult.contract.schema.param`).
+    """The configuration's value of the field ``name`` (``"group.key"``, :func:`catapult.contract.schema.param`),
+    :func:`catapult.model.parameters.config_value` reported as a problem's error.
 
     Parameters
     ----------
@@ -336,8 +332,7 @@ def configured(config: CatapultConfig, name: str) -> float:
     name : str
         A dotted field name of the schema.
     """
-    group, _, key = name.partition(".")
-    section = getattr(config, group, None)
-    if section is None or not hasattr(section, key):
-        raise ProblemError(f"{name!r}: expected a configuration field 'group.key'", field=name)
-    return float(getattr(section, key))
+    try:
+        return config_value(config, name)
+    except ConfigError as error:
+        raise ProblemError(str(error), field=name) from None

@@ -34,7 +34,7 @@ from catapult.contract import schema
 from catapult.contract.layout import Entry, Layout
 from catapult.contract.model import OUTPUTS
 from catapult.contract.schema import P
-from catapult.model.parameters import CatapultConfig, model_vector
+from catapult.model.parameters import CatapultConfig, config_vector
 from catapult.model.profiles import CONSTANT_PROFILE, Axis, BrakeSchedule, ProfileTable, Quantity, load_profile
 from catapult.simulate.errors import InputRejected
 
@@ -106,17 +106,12 @@ def launch_vector(
     uav_thrust_N : float, optional
         Replaces ``launch.uav_thrust_N`` [N].
     """
-    values = {
-        "launch.acceleration_mps2": config.launch.acceleration_mps2 if acceleration_mps2 is None else acceleration_mps2,
-        "motor.max_force_N": config.motor.max_force_N,
-        "launch.brake_force_N": config.launch.brake_force_N,
-        "launch.uav_thrust_N": config.launch.uav_thrust_N if uav_thrust_N is None else uav_thrust_N,
-        "launch.release_speed_mps": config.launch.release_speed_mps,
-        "launch.release_hook_force_N": config.launch.release_hook_force_N,
-        "motor.force_factor": config.motor.force_factor,
-    }
-    # LAUNCH_VECTOR's order; the held thrust is set by the closed loop (catapult.simulate.closed_loop).
-    return np.concatenate([model_vector(config), [values[name] for name in LAUNCH_NAMES], [0.0]])
+    overrides = {HELD_THRUST: 0.0}  # set by the closed loop (catapult.simulate.closed_loop)
+    if acceleration_mps2 is not None:
+        overrides["launch.acceleration_mps2"] = acceleration_mps2
+    if uav_thrust_N is not None:
+        overrides["launch.uav_thrust_N"] = uav_thrust_N
+    return config_vector(config, LAUNCH_VECTOR, overrides)
 
 
 @dataclass(frozen=True)
