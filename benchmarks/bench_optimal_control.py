@@ -168,6 +168,23 @@ def bench_update(transcription: Transcription, repeat: int) -> list[tuple[str, .
                       TARGETS_S["update"] if steps == 1 else None),
                  _row("  the whole update() call (result and its KKT check included)", "sqp", min(calls), "", None),
                  _row("  the whole call with assess=False (no KKT check)", "sqp", min(quick), "", None)]
+    # the same one step split in its two phases (catapult.optimal_control.realtime): the preparation at the
+    # previous optimum (Jacobian, gradient, convexified Hessian), then the feedback once the new target is known
+    # (one structured QP, the new point's rows); its solver time is the latency a controller sees
+    prepared = [optimizer.prepare(cold, new) for _ in range(repeat)]
+    fed, calls = [], []
+    for p in prepared:
+        start = time.perf_counter()
+        fed.append(p.feedback(new, assess=False))
+        calls.append(time.perf_counter() - start)
+    rows += [_row(f"real-time step, preparation (prepare), min of {repeat}", "sqp",
+                  min(p.preparation_time_s for p in prepared), "", None),
+             _row("  its feedback (PreparedUpdate.feedback): the QP and the new point's rows", "sqp",
+                  min(f.stats.solve_time_s for f in fed), "1", TARGETS_S["update"]),
+             _row("  the whole feedback() call with assess=False (result included)", "sqp", min(calls), "", None)]
+    one = optimizer.update(new, cold)
+    print(f"  feedback: violation {fed[-1].stats.constraint_violation:.1e} (update's one step: "
+          f"{one.stats.constraint_violation:.1e})", flush=True)
     return rows
 
 

@@ -16,7 +16,7 @@ Three separate steps, as in rockit:
 Quick start::
 
     from catapult.optimal_control import optimize
-    result = optimize(target_speed=16.0)      # default catapult, Radau collocation, IPOPT
+    result = optimize(target_speed=16.0)      # default catapult, RK4 multiple shooting N = 100, the SQP
     result.peak_accel_mps2, result.active_kinds
     result.save_profile("out/profile.json")    # catapult simulate --profile out/profile.json
     result.verify().release_speed_mismatch_mps
@@ -25,6 +25,9 @@ Before solving, :func:`reachable_speed_bound` rejects a target no motor can reac
 a solver that gives up raises :class:`SolverFailed` with its status and last iterate. :func:`sweep` re-solves
 one NLP with warm starts over target speeds and track lengths. :meth:`LaunchOptimizer.solve_verified` re-solves
 until every path bound holds in simulation within :data:`VERIFIED_TOLERANCE` (:class:`VerifiedLaunch`).
+:meth:`LaunchOptimizer.update` takes a fixed number of full SQP steps from a previous optimum, and
+:meth:`LaunchOptimizer.prepare` splits one such step into its preparation (the linearisation, before the new
+numbers are known) and its feedback (:class:`PreparedUpdate`, one structured QP: :mod:`~.realtime`).
 Nothing here imports SymPy.
 """
 
@@ -53,6 +56,7 @@ from catapult.optimal_control.problem import (
     Objective,
     ReleasePosition,
 )
+from catapult.optimal_control.realtime import PreparedUpdate
 from catapult.optimal_control.result import (
     VERIFIED_TOLERANCE,
     ActiveConstraint,
@@ -109,6 +113,7 @@ __all__ = [
     "PathCheck",
     "PathConstraint",
     "PhaseName",
+    "PreparedUpdate",
     "ProblemError",
     "RefinementAction",
     "RefinementRound",

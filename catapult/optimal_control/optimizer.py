@@ -29,6 +29,7 @@ from catapult.optimal_control.guess import initial_guess
 from catapult.optimal_control.layouts import PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
 from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, ConstraintKind, LaunchProblem, Objective
+from catapult.optimal_control.realtime import PreparedUpdate, RealTimeIteration
 from catapult.optimal_control.result import (
     ACTIVE_TOLERANCE,
     VERIFIED_TOLERANCE,
@@ -42,6 +43,7 @@ from catapult.optimal_control.result import (
     raw_solution,
 )
 from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, constraint_violation, kkt_residual
+from catapult.optimal_control.sqp import DUAL_TOLERANCE_FACTOR
 from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import (
     DirectCollocation,
@@ -220,6 +222,7 @@ class LaunchOptimizer:
         # others (its warm one, another solver's for solve(solver=...)) on first use
         self._functions = {(repr(self.solver), False): self.solver.build(self.nlp)}
         self._updates: dict[int, ca.Function] = {}  # the real-time update's solver, by its number of steps
+        self._rti: RealTimeIteration | None = None  # prepare()'s functions, built on first use
         self.setup_time_s = time.perf_counter() - start
         self._pending_setup = self.setup_time_s
 
@@ -332,14 +335,10 @@ class LaunchOptimizer:
         InfeasibleTarget
             Before the step, when the target is above the reachable bound.
         """
-        if self.solver.choice is not SolverChoice.SQP:
-            raise ProblemError(f"solver = {self.solver.choice.value!r}: a real-time update takes SQP steps; build "
-                               "the optimizer with Solver(choice='sqp') and multiple shooting", field="solver")
+        self._check_sqp()
         if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
             raise ProblemError(f"steps = {steps!r}: expected an integer >= 1", field="steps")
-        if not isinstance(previous, OptimalLaunch):
-            raise ProblemError(f"previous = {type(previous).__name__}: expected an OptimalLaunch of this optimizer "
-                               "(from solve or update)", field="previous")
+        self._check_previous(previous)
         problem = self.problem if problem is None else problem
         args = self._arguments(problem, previous, field="previous")
         steps = int(steps)
@@ -377,6 +376,15 @@ class LaunchOptimizer:
         solution = fn(**args)
         solve_time = time.perf_counter() - start
         raw_stats = fn.stats()
+        return self._finish(problem, solution, args, solver, solve_time, int(raw_stats.get("iter_count", -1)),
+                            _status(raw_stats), bool(raw_stats.get("success", False)), warm, active_tolerance,
+                            assess)
+
+    def _finish(self, problem: LaunchProblem, solution: dict[str, Any], args: dict[str, Any], solver: Solver,
+                solve_time: float, iterations: int, status: str | None, success: bool | None, warm: bool,
+                active_tolerance: float, assess: bool) -> OptimalLaunch:
+        """The result of a solver's ``solution`` to ``problem`` with the arguments ``args``, and its statistics;
+        ``status`` and ``success`` None: a real-time step's, decided here from the tolerances it reached."""
         setup, self._pending_setup = self._pending_setup, 0.0
         bounds = (args["lbx"], args["ubx"], args["lbg"], args["ubg"])
         kkt = violation = None
@@ -384,11 +392,77 @@ class LaunchOptimizer:
             violation = constraint_violation(solution, bounds)
             if assess:
                 kkt = kkt_residual(self.nlp, solution, bounds, args["p"])
-        stats = SolverStats(solver.choice.value, setup, solve_time, int(raw_stats.get("iter_count", -1)),
-                            _status(raw_stats), bool(raw_stats.get("success", False)), warm, kkt, violation)
+        if success is None:
+            success = violation is not None and violation <= solver.tolerance \
+                and (kkt is None or kkt <= DUAL_TOLERANCE_FACTOR * solver.tolerance)
+            status = "Solve_Succeeded" if success else "Maximum_Iterations_Exceeded"
+        stats = SolverStats(solver.choice.value, setup, solve_time, iterations, str(status), bool(success), warm, kkt,
+                            violation)
         return build_result(self.nlp, problem, raw_solution(solution), stats,
                             transcription=self.transcription.describe(), solver=solver.describe(),
-                            active_tolerance=active_tolerance)
+                            active_tolerance=active_tolerance, bounds=bounds)
+
+    def prepare(self, previous: OptimalLaunch, problem: LaunchProblem | None = None) -> PreparedUpdate:
+        """The preparation phase of a real-time step from ``previous``: the QP's linearisation, before the new
+        numbers are known (:mod:`~.realtime`); ``prepare(previous, problem).feedback(problem)`` is
+        ``update(problem, previous)``'s step.
+
+        Parameters
+        ----------
+        previous : OptimalLaunch
+            An optimum (or an update, or a feedback) of this optimizer.
+        problem : LaunchProblem, optional
+            The problem expected next, when it is known in advance (a planned change of target): for a faster
+            target the point is first time-scaled by the ratio of the targets, as :meth:`update` does (the
+            stretched optimum is closer to the new one). Without it the linearisation is at ``previous`` as it
+            is. Either way :meth:`~.realtime.PreparedUpdate.feedback` takes any problem with the same model
+            parameters and weights.
+
+        Raises
+        ------
+        ProblemError
+            When the optimizer's solver is not the SQP (field ``solver``), or ``previous`` is missing or not a
+            solution of this optimizer (field ``previous``).
+        """
+        self._check_sqp()
+        self._check_previous(previous)
+        iteration = self._real_time()
+        start = time.perf_counter()
+        p = previous.problem.parameters()
+        raw = previous.raw
+        if problem is not None and problem.target > previous.problem.target:
+            raw = dataclasses.replace(raw, w=self.nlp.time_scaled(raw.w, problem.target / previous.problem.target))
+        data = iteration.linearise(raw, p)
+        return PreparedUpdate(previous, time.perf_counter() - start, self, raw, p, data)
+
+    def _check_sqp(self) -> None:
+        """Refuse a real-time step of another solver than the SQP."""
+        if self.solver.choice is not SolverChoice.SQP:
+            raise ProblemError(f"solver = {self.solver.choice.value!r}: a real-time update takes SQP steps; build "
+                               "the optimizer with Solver(choice='sqp') and multiple shooting", field="solver")
+
+    def _check_previous(self, previous: Any) -> None:
+        """Refuse a real-time step from something that is not a solution of this NLP."""
+        if not isinstance(previous, OptimalLaunch):
+            raise ProblemError(f"previous = {type(previous).__name__}: expected an OptimalLaunch of this optimizer "
+                               "(from solve or update)", field="previous")
+        if previous.raw.w.size != self.nlp.n_w:
+            raise ProblemError(f"previous has {previous.raw.w.size} variables: expected {self.nlp.n_w} "
+                               "(a solution of this optimizer)", field="previous")
+
+    def _real_time(self) -> RealTimeIteration:
+        """The real-time iteration's functions on this NLP, built on first use."""
+        if self._rti is None:
+            start = time.perf_counter()
+            self._rti = RealTimeIteration(self.nlp)
+            self._pending_setup += time.perf_counter() - start
+        return self._rti
+
+    def _real_time_result(self, problem: LaunchProblem, solution: dict[str, Any], args: dict[str, Any],
+                          solve_time: float, status: str | None, assess: bool) -> OptimalLaunch:
+        """The result of a feedback step (:meth:`~.realtime.PreparedUpdate.feedback`)."""
+        return self._finish(problem, solution, args, self.solver, solve_time, 1, status,
+                            None if status is None else False, True, ACTIVE_TOLERANCE, assess)
 
     def solve_verified(self, problem: LaunchProblem | None = None, *, tolerance: float = VERIFIED_TOLERANCE,
                        max_rounds: int = DEFAULT_MAX_ROUNDS, integrator: Any = None,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import os
+import weakref
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -770,60 +771,93 @@ def _report(nlp: LaunchNLP, phase: str, z: np.ndarray, w: np.ndarray, problem_ve
 
 
 def _active(
-    nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacked, tol: float
+    nlp: LaunchNLP, problem: LaunchProblem, raw: RawSolution, u: Unpacked, tol: float,
+    bounds: tuple[np.ndarray, ...] | None = None,
 ) -> tuple[ActiveConstraint, ...]:
     """The constraints at their bounds, from the records: the rows (scaled, within ``tol``) and the variables
     the records bound (at the nodes of a state, on every interval of a control; a variable fixed by its
     bounds, such as the starting thrust, is not reported)."""
-    lbx, ubx, lbg, ubg = nlp.bounds(problem)
+    lbx, ubx, lbg, ubg = nlp.bounds(problem) if bounds is None else bounds
     found: list[ActiveConstraint] = []
     offset = {PhaseName.POWERED: 0.0, PhaseName.BRAKING: u.duration_s}
     duration = {PhaseName.POWERED: u.duration_s, PhaseName.BRAKING: u.braking_duration_s}
-    for i in np.flatnonzero([r is not None for r in nlp.row_record]):
-        g, lo, hi = raw.g[i], lbg[i], ubg[i]
-        if lo == hi:
-            side, bound = BoundSide.EQUALITY, hi
-        elif hi - g <= tol:
-            side, bound = BoundSide.UPPER, hi
-        elif g - lo <= tol:
-            side, bound = BoundSide.LOWER, lo
-        else:
-            continue
+    rows = _rows_of(nlp).recorded
+    g, lo, hi = raw.g[rows], lbg[rows], ubg[rows]
+    equality, upper = lo == hi, hi - g <= tol
+    at_bound = equality | upper | (g - lo <= tol)
+    for i, eq, up in zip(rows[at_bound], equality[at_bound], upper[at_bound], strict=True):
+        g_i = raw.g[i]
+        side, bound = (BoundSide.EQUALITY, ubg[i]) if eq else (BoundSide.UPPER, ubg[i]) if up \
+            else (BoundSide.LOWER, lbg[i])
         scale = nlp.row_scale[i]
         phase = PhaseName(nlp.row_phase[i])
         record = nlp.row_record[i]
         found.append(ActiveConstraint(record.kind, phase, int(nlp.row_stage[i]), int(nlp.row_point[i]),
-                                      offset[phase] + nlp.row_tau[i] * duration[phase], float(g * scale),
+                                      offset[phase] + nlp.row_tau[i] * duration[phase], float(g_i * scale),
                                       float(bound * scale), side, record.name))
     w, lim = raw.w, problem.limits()
     for box in nlp.boxes:
         record, phase = box.record, box.record.phase
         lo, hi = record.bounds(lim)
         idx, tau = nlp.variable_positions(phase, box.variable, nodes=True)
-        for j, i in enumerate(idx):
-            if lbx[i] == ubx[i]:  # fixed (the starting thrust): not this record's doing
-                continue
-            scale = nlp.scale[i]
-            for side, bound in ((BoundSide.UPPER, hi), (BoundSide.LOWER, lo)):
-                if not math.isfinite(bound) or abs(w[i] - bound / scale) > tol:
-                    continue
-                found.append(ActiveConstraint(record.kind, phase, int(j), 0, offset[phase] + tau[j] * duration[phase],
-                                              float(w[i] * scale), float(bound), side, record.name))
+        idx = np.asarray(idx, dtype=int)
+        free = lbx[idx] != ubx[idx]  # a fixed one (the starting thrust) is not this record's doing
+        hits = sorted((int(j), order, side, bound)
+                      for order, (side, bound) in enumerate(((BoundSide.UPPER, hi), (BoundSide.LOWER, lo)))
+                      if math.isfinite(bound)
+                      for j in np.flatnonzero(free & (np.abs(w[idx] - bound / nlp.scale[idx]) <= tol)))
+        for j, _, side, bound in hits:  # node by node, the upper bound first
+            i = idx[j]
+            found.append(ActiveConstraint(record.kind, phase, j, 0, offset[phase] + tau[j] * duration[phase],
+                                          float(w[i] * nlp.scale[i]), float(bound), side, record.name))
     return tuple(found)
 
 
-def _planned(nlp: LaunchNLP, raw: RawSolution, u: Unpacked) -> dict[tuple[PhaseName, str], np.ndarray]:
-    """Every record's planned values at its rows (see :attr:`OptimalLaunch.planned`)."""
-    values: dict[tuple[PhaseName, str], list[float]] = {}
-    physical = raw.w * nlp.scale
-    for i, record in enumerate(nlp.row_record):
-        if record is None:
-            continue
-        value = raw.g[i] * nlp.row_scale[i]
-        if record.signal_bound is not None:  # the row is expression - signal: add the signal back
-            value += float(physical[nlp.variable_positions(record.phase, record.signal_bound.name, nodes=True)[0][0]])
-        values.setdefault((PhaseName(nlp.row_phase[i]), record.name), []).append(float(value))
-    return {key: np.array(v) for key, v in values.items()}
+@dataclass(frozen=True)
+class _RecordRows:
+    """Where the records' rows are in an NLP's constraint vector, found once per NLP (:func:`_rows_of`).
+
+    Attributes
+    ----------
+    recorded : numpy.ndarray
+        The rows that belong to a record (the others are the transcription's equations).
+    groups : tuple of tuple
+        For each (phase, record name): its rows and, for a record bounded by a signal, the position of that
+        signal in the decision vector (its first node: the signals bounding a row are phase globals), else -1.
+    """
+
+    recorded: np.ndarray
+    groups: tuple[tuple[tuple[PhaseName, str], np.ndarray, int], ...]
+
+
+_RECORD_ROWS: weakref.WeakKeyDictionary[LaunchNLP, _RecordRows] = weakref.WeakKeyDictionary()
+
+
+def _rows_of(nlp: LaunchNLP) -> _RecordRows:
+    """The :class:`_RecordRows` of ``nlp`` (built on first use, kept while the NLP lives)."""
+    if nlp not in _RECORD_ROWS:
+        recorded = np.flatnonzero([r is not None for r in nlp.row_record])
+        rows: dict[tuple[PhaseName, str], list[int]] = {}
+        signal: dict[tuple[PhaseName, str], int] = {}
+        for i in recorded:
+            record = nlp.row_record[i]
+            key = (PhaseName(nlp.row_phase[i]), record.name)
+            rows.setdefault(key, []).append(int(i))
+            if key not in signal:
+                signal[key] = -1 if record.signal_bound is None else int(
+                    nlp.variable_positions(record.phase, record.signal_bound.name, nodes=True)[0][0])
+        _RECORD_ROWS[nlp] = _RecordRows(recorded, tuple((k, np.array(v), signal[k]) for k, v in rows.items()))
+    return _RECORD_ROWS[nlp]
+
+
+def _planned(nlp: LaunchNLP, raw: RawSolution) -> dict[tuple[PhaseName, str], np.ndarray]:
+    """Every record's planned values at its rows (see :attr:`OptimalLaunch.planned`): the row's value, with the
+    signal added back where the row is ``expression - signal``."""
+    planned = {}
+    for key, rows, position in _rows_of(nlp).groups:
+        values = raw.g[rows] * nlp.row_scale[rows]
+        planned[key] = values + raw.w[position] * nlp.scale[position] if position >= 0 else values
+    return planned
 
 
 def build_result(
@@ -835,6 +869,7 @@ def build_result(
     transcription: str,
     solver: str,
     active_tolerance: float = ACTIVE_TOLERANCE,
+    bounds: tuple[np.ndarray, ...] | None = None,
 ) -> OptimalLaunch:
     """Unpack a solution of ``nlp`` for ``problem`` into an :class:`OptimalLaunch`.
 
@@ -852,6 +887,8 @@ def build_result(
         Descriptions for the result.
     active_tolerance : float
         Tolerance of the active set on the scaled rows.
+    bounds : tuple of numpy.ndarray, optional
+        ``nlp.bounds(problem)`` when the caller has them already.
     """
     problem_vector = problem.parameters()
     u = nlp.unpack(raw.w)
@@ -910,12 +947,12 @@ def build_result(
         terms,
         profile,
         braking,
-        _active(nlp, problem, raw, u, active_tolerance),
+        _active(nlp, problem, raw, u, active_tolerance, bounds),
         stats,
         raw,
         min_gap,
         user_terms,
-        _planned(nlp, raw, u),
+        _planned(nlp, raw),
     )
 
 

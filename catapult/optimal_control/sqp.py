@@ -38,7 +38,8 @@ from catapult.optimal_control.transcription import MultipleShooting, Transcripti
 
 __all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "REAL_TIME_OPTIONS", "SQP_MAX_ITERATIONS",
            "SQP_OPTIONS",
-           "BlockConvexifiedHessian", "check_transcription", "sqp_options"]
+           "BlockConvexifiedHessian", "check_structured", "check_transcription", "qp_options", "sqp_functions",
+           "sqp_options"]
 
 #: Smallest eigenvalue of every stage block of the QP's Hessian (scaled variables). Small against every
 #: curvature the Lagrangian has: the braking stages' blocks are nearly flat (their objective is the small
@@ -263,6 +264,56 @@ class BlockConvexifiedHessian(ca.Callback):
         return clipped
 
 
+def check_structured(nlp: LaunchNLP) -> None:
+    """Raise :class:`ProblemError` (field ``solver``) unless ``nlp`` is a multiple-shooting NLP in the stage-wise
+    layout with assembled derivatives (what the SQP and its QPs need).
+
+    Parameters
+    ----------
+    nlp : LaunchNLP
+        The NLP.
+    """
+    check_transcription(nlp.transcription)
+    if nlp.structure is None or not nlp.assembled:
+        raise ProblemError("solver = 'sqp': the NLP needs its stage-wise layout and its assembled derivatives "
+                           "(LaunchNLP(..., assembled=True) with multiple shooting)", field="solver")
+
+
+def sqp_functions(nlp: LaunchNLP, margin: float = HESSIAN_MARGIN) -> tuple[ca.Function, BlockConvexifiedHessian]:
+    """The SQP's derivatives of ``nlp``: ``(x, p) -> (f, grad_f, g, jac_g)`` and the convexified Hessian.
+
+    Parameters
+    ----------
+    nlp : LaunchNLP
+        A multiple-shooting NLP in the stage-wise layout with assembled derivatives.
+    margin : float
+        Smallest eigenvalue of a stage block of the Hessian (:data:`HESSIAN_MARGIN`).
+    """
+    check_structured(nlp)
+    structure, derivatives = nlp.structure, nlp.derivative_options()
+    w, p = nlp.nlp["x"], nlp.nlp["p"]
+    f, grad = derivatives["grad_f"](w, p)
+    g, jac = derivatives["jac_g"](w, p)
+    jac_fg = ca.Function("nlp_jac_fg", [w, p], [f, grad, g, jac], ["x", "p"], ["f", "grad", "g", "jac"])
+    hessian = BlockConvexifiedHessian(derivatives["hess_lag"],
+                                      [a + b for a, b in zip(structure["nx"], structure["nu"], strict=True)], margin)
+    return jac_fg, hessian
+
+
+def qp_options(nlp: LaunchNLP, hpipm: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The ``casadi.conic`` options of HPIPM on the QPs of ``nlp``: its stage sizes and :data:`HPIPM_OPTIONS`
+    (updated by ``hpipm``).
+
+    Parameters
+    ----------
+    nlp : LaunchNLP
+        A multiple-shooting NLP in the stage-wise layout.
+    hpipm : mapping, optional
+        HPIPM options that replace the defaults.
+    """
+    return {"error_on_fail": False, "print_time": False, **nlp.structure, "hpipm": {**HPIPM_OPTIONS, **(hpipm or {})}}
+
+
 def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbose: bool,
                 options: Mapping[str, Any], real_time_steps: int | None = None) -> dict[str, Any]:
     """The ``casadi.nlpsol`` options of ``sqpmethod`` with HPIPM on ``nlp``.
@@ -288,25 +339,14 @@ def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbos
     ProblemError
         For a collocation NLP, or one without the stage-wise layout or assembled derivatives.
     """
-    check_transcription(nlp.transcription)
-    if nlp.structure is None or not nlp.assembled:
-        raise ProblemError("solver = 'sqp': the NLP needs its stage-wise layout and its assembled derivatives "
-                           "(LaunchNLP(..., assembled=True) with multiple shooting)", field="solver")
+    check_structured(nlp)
     options = dict(options)
-    hpipm = {**HPIPM_OPTIONS, **options.pop("hpipm", {})}
-    margin = float(options.pop("hessian_margin", HESSIAN_MARGIN))
-    structure = nlp.structure
-    derivatives = nlp.derivative_options()
-    w, p = nlp.nlp["x"], nlp.nlp["p"]
-    f, grad = derivatives["grad_f"](w, p)
-    g, jac = derivatives["jac_g"](w, p)
-    jac_fg = ca.Function("nlp_jac_fg", [w, p], [f, grad, g, jac], ["x", "p"], ["f", "grad", "g", "jac"])
-    hessian = BlockConvexifiedHessian(derivatives["hess_lag"],
-                                      [a + b for a, b in zip(structure["nx"], structure["nu"], strict=True)], margin)
+    hpipm = options.pop("hpipm", {})
+    jac_fg, hessian = sqp_functions(nlp, float(options.pop("hessian_margin", HESSIAN_MARGIN)))
+    p = nlp.nlp["p"]
     return {
         "print_time": False, "error_on_fail": False, "calc_lam_p": False, "no_nlp_grad": True,
-        "qpsol": "hpipm",
-        "qpsol_options": {"error_on_fail": False, "print_time": False, **structure, "hpipm": hpipm},
+        "qpsol": "hpipm", "qpsol_options": qp_options(nlp, hpipm),
         "jac_fg": jac_fg, "hess_lag": hessian,
         "iteration_callback": IterationMonitor(nlp.n_w, nlp.n_g, int(p.numel()), solver="SQP"),
         "max_iter": max_iterations if real_time_steps is None else int(real_time_steps), "tol_pr": tolerance,
