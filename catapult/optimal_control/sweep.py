@@ -28,7 +28,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -340,6 +340,18 @@ def solve_order(speeds: Sequence[float]) -> list[tuple[float, float | None]]:
     return [(v, ordered[i - 1] if i else None) for i, v in enumerate(ordered)]
 
 
+class _Attempt(NamedTuple):
+    """One solve of a sweep point: its result (None when it failed), status, iterations, solve and set-up times
+    [s], and a failed solve's last iterate (the fallback solver's start)."""
+
+    result: OptimalLaunch | None
+    status: str
+    iterations: int
+    solve_time_s: float
+    setup_time_s: float
+    iterate: OptimalLaunch | None = None
+
+
 def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float],
           powered_lengths: Sequence[float] | None = None,
           objective: dict[Objective | str, float] | Objective | str | None = None,
@@ -406,21 +418,20 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         if on_point is not None:
             on_point(len(points), total, point)
 
-    last: list[OptimalLaunch] = []  # the last iterate of the last failed solve
-
     def attempt(problem: LaunchProblem, warm_start: OptimalLaunch | None, budget: int, solver: Solver | None = None
-                ) -> tuple[OptimalLaunch | None, str, int, float, float]:
-        """One solve: (result or None, status, iterations, solve time, set-up time)."""
+                ) -> _Attempt:
+        """One solve (a failed one keeps its last iterate)."""
         try:
             with contextlib.ExitStack() as stack:
                 if budget:
                     stack.enter_context(progress.iteration_budget(budget))
                 result = optimizer.solve(problem, warm_start=warm_start, solver=solver)
         except SolverFailed as exc:
-            last[:] = [exc.iterate]
             status = OVER_BUDGET if budget and exc.status == progress.USER_STOP else exc.status
-            return None, status, exc.iterate.stats.iterations, exc.iterate.stats.solve_time_s, 0.0
-        return result, result.status, result.stats.iterations, result.stats.solve_time_s, result.stats.setup_time_s
+            return _Attempt(None, status, exc.iterate.stats.iterations, exc.iterate.stats.solve_time_s, 0.0,
+                            exc.iterate)
+        return _Attempt(result, result.status, result.stats.iterations, result.stats.solve_time_s,
+                        result.stats.setup_time_s)
 
     for length in lengths:
         cfg = with_values(config, {"track.powered_length_m": length})
@@ -440,19 +451,22 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             previous = solved.get(neighbour) if neighbour is not None else None
             allowed = 0 if first else budget
             used = chosen.choice.value
-            result, status, iterations, solve_time, spent_setup = attempt(problem, previous, allowed)
+            tried = attempt(problem, previous, allowed)
+            result, status, iterations, solve_time, spent_setup = tried[:5]
             warm = previous is not None
             if result is None and previous is not None and status not in (_INFEASIBLE, OVER_BUDGET):
                 # a failed warm start (not a certificate, not the budget): once more from the guess
-                result, status, more, more_time, spent_setup = attempt(problem, None, allowed)
+                tried = attempt(problem, None, allowed)
+                result, status, more, more_time, spent_setup = tried[:5]
                 iterations, solve_time, warm = iterations + more, solve_time + more_time, False
             if result is None and fallback is not None and status != _INFEASIBLE:
                 # the SQP did not converge (near the limits its convergence turns linear): IPOPT on the same NLP,
                 # from the SQP's last iterate (primal and dual), within its own budget
                 setup += spent_setup
-                start_from = last[0] if last and np.all(np.isfinite(last[0].raw.w)) else previous
+                iterate = tried.iterate
+                start_from = iterate if iterate is not None and np.all(np.isfinite(iterate.raw.w)) else previous
                 result, status, more, more_time, spent_setup = attempt(
-                    problem, start_from, 0 if first else FALLBACK_BUDGET_ITERATIONS, fallback)
+                    problem, start_from, 0 if first else FALLBACK_BUDGET_ITERATIONS, fallback)[:5]
                 iterations, solve_time = iterations + more, solve_time + more_time
                 used = f"{chosen.choice.value}, then {fallback.choice.value}"
             setup += spent_setup
