@@ -12,6 +12,7 @@ in simulation (tightening the violated gap bounds, or refining the mesh).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -83,6 +84,13 @@ _HINTS = {
 }
 
 
+@functools.lru_cache(maxsize=64)
+def _reachable(config: CatapultConfig) -> float:
+    """:func:`reachable_speed_bound` of ``config``, kept for the configurations last used (every solve and
+    real-time step checks its target: a controller re-planning at a high rate need not redo the bisection)."""
+    return reachable_speed_bound(config)
+
+
 def check_target(problem: LaunchProblem) -> float:
     """Raise :class:`InfeasibleTarget` when the target is above :func:`reachable_speed_bound`; return the bound.
 
@@ -91,7 +99,7 @@ def check_target(problem: LaunchProblem) -> float:
     problem : LaunchProblem
         Its target (less its tolerance) is compared with the bound of its configuration.
     """
-    bound = reachable_speed_bound(problem.config)
+    bound = _reachable(problem.config)
     if problem.target - problem.speed_tolerance_mps > bound:
         raise InfeasibleTarget(problem.target, bound, problem.config.track.powered_length_m)
     return bound
