@@ -91,14 +91,20 @@ class PreparedUpdate:
         The solution the step starts from (an optimum, an update or a feedback of the optimizer).
     preparation_time_s : float
         The Jacobian, the gradient and the convexified Hessian at the point [s].
+    optimizer : LaunchOptimizer
+        The optimizer it belongs to (its NLP, its real-time functions, its results).
     point : RawSolution
         The primal-dual point of the linearisation: ``previous``'s, time-scaled when ``prepare`` was told of a
         faster target.
+    parameters : numpy.ndarray
+        The ``problem_vector`` of the linearisation (``previous``'s problem's).
+    qp_data : dict
+        The QP's matrices and vectors at the point (:meth:`RealTimeIteration.linearise`).
     """
 
     previous: OptimalLaunch
     preparation_time_s: float
-    optimizer: Any = field(repr=False)  # the LaunchOptimizer (its NLP, its RealTimeIteration, its results)
+    optimizer: Any = field(repr=False)
     point: RawSolution = field(repr=False)
     parameters: np.ndarray = field(repr=False)
     qp_data: dict[str, Any] = field(repr=False)
