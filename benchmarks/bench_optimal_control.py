@@ -3,7 +3,7 @@
 Run from the repository root::
 
     .venv/bin/python benchmarks/bench_optimal_control.py [-N 100] [--transcription radau] [--degree 3]
-                                                         [--no-fatrop] [--no-sweep] [--sqp N]
+                                                         [--no-fatrop] [--no-sweep] [--sqp N] [--qp]
 
 On the default catapult and the default problem (minimal peak acceleration with a small jerk weight, thrust
 from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N`` powered intervals:
@@ -26,7 +26,9 @@ from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N
    by least squares on the logarithms (1 is linear in N);
 9. with ``--sqp N``: steps 1-3 with the SQP (``SolverChoice.SQP``: sqpmethod + HPIPM) and with IPOPT on the same
    ``MultipleShooting(N)`` NLP, braking included, and their optima compared (on the virtual machine with
-   ``--vm``).
+   ``--vm``);
+10. with ``--qp``: HPIPM's iterations and process time on the SQP's QP at the guess and at the optimum under
+    three sets of residual tolerances (:func:`bench_qp_tolerances`).
 
 The stage libraries are built on the first run into the compiled-function cache (printed on stderr with
 their build time); run once to warm the cache before reading the figures.
@@ -185,6 +187,42 @@ def bench_update(transcription: Transcription, repeat: int) -> list[tuple[str, .
     one = optimizer.update(new, cold)
     print(f"  feedback: violation {fed[-1].stats.constraint_violation:.1e} (update's one step: "
           f"{one.stats.constraint_violation:.1e})", flush=True)
+    return rows
+
+
+def bench_qp_tolerances(N: int, repeat: int) -> list[tuple[str, ...]]:
+    """HPIPM's interior-point iterations and process time on two QPs of the default problem's SQP (at the
+    constant-acceleration guess and at the optimum), with every residual tolerance at 1e-8, with the
+    complementarity's at 1e-7 (:data:`~catapult.optimal_control.sqp.HPIPM_OPTIONS`) and with all at 1e-7."""
+    import casadi as ca
+
+    from catapult.optimal_control.guess import initial_guess
+    from catapult.optimal_control.realtime import RealTimeIteration
+    from catapult.optimal_control.result import RawSolution
+    from catapult.optimal_control.sqp import qp_options
+
+    problem = LaunchProblem()
+    optimizer = LaunchOptimizer(problem, MultipleShooting(N=N))
+    best = optimizer.solve()
+    nlp, p = optimizer.nlp, problem.parameters()
+    lbx, ubx, lbg, ubg = nlp.bounds(problem)
+    iteration = RealTimeIteration(nlp)
+    zeros = np.zeros(nlp.n_g)
+    points = {"guess": RawSolution(initial_guess(nlp, problem), zeros, np.zeros(nlp.n_w), zeros), "optimum": best.raw}
+    variants = {"all 1e-8": {"res_m_max": 1e-8}, "complementarity 1e-7 (default)": {},
+                "all 1e-7": {"res_g_max": 1e-7, "res_b_max": 1e-7, "res_d_max": 1e-7, "res_m_max": 1e-7}}
+    rows = []
+    for where, raw in points.items():
+        d = iteration.linearise(raw, p)
+        for name, hpipm in variants.items():
+            sparsity = {"h": iteration.hessian.sparsity_out(0), "a": iteration.jac_fg.sparsity_out(3)}
+            qp = ca.conic("qp", "hpipm", sparsity, qp_options(nlp, hpipm))
+            start = time.process_time()
+            for _ in range(repeat):
+                qp(h=d["h"], g=d["grad"], a=d["jac"], lbx=lbx - raw.w, ubx=ubx - raw.w, lba=lbg - d["rows"],
+                   uba=ubg - d["rows"])
+            rows.append(_row(f"QP at the {where}, HPIPM {name} (process time)", "sqp",
+                             (time.process_time() - start) / repeat, str(qp.stats()["iter_count"]), None))
     return rows
 
 
@@ -578,6 +616,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep")
     parser.add_argument("--vm", action="store_true", help="also IPOPT on the virtual machine (compiled=False)")
     parser.add_argument("--growth", action="store_true", help="cold solves at N = 50, 100, 200, 400")
+    parser.add_argument("--qp", action="store_true", help="HPIPM's iterations and time under three tolerance sets")
     parser.add_argument("--no-peer", action="store_true", help="skip the peers (CasADi Opti, rockit)")
     parser.add_argument("--no-rockit", action="store_true", help="skip the rockit peer (slow: ~10 s a solve)")
     parser.add_argument("--same-nlp", type=int, default=None, metavar="N",
@@ -603,6 +642,8 @@ def main(argv: list[str] | None = None) -> int:
                                           tag=", Radau N = 50 (previous default)"))
     if args.vm:
         steps.append(lambda: bench_solver(SolverChoice.IPOPT, transcription, compiled=False, repeat=args.repeat))
+    if args.qp:
+        steps.append(lambda: bench_qp_tolerances(args.N, args.repeat))
     if args.growth:
         choice = TranscriptionChoice(args.transcription)
         steps.append(lambda: bench_growth(lambda n: choice.make(n, degree=args.degree)))
