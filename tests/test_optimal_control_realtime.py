@@ -9,6 +9,7 @@ References:
 * Newton's local convergence, as in ``tests/test_optimal_control_update.py``: feedback steps chained (each
   prepared at the last) square the error up to a constant (``v2 < v1^1.5``), and reach the optimum of a
   converged solve from the same start (the SQP with its line search) to 1e-6 relative in the peak acceleration;
+* a QP that HPIPM reports failed: no step, the plan where it was, the QP's status in the result;
 * the refusals, each naming its field: another solver than the SQP, no previous solution, a problem whose model
   parameters differ from the prepared one's (the linearisation does not hold for it).
 
@@ -95,3 +96,24 @@ def test_bad_preparations_and_feedbacks_are_refused_naming_the_field(sqp, optimu
     with pytest.raises(ProblemError, match="solver = 'ipopt': a real-time update takes SQP steps") as error:
         ipopt.prepare(optimum)
     assert error.value.field == "solver"
+
+
+@pytest.mark.slow  # the fixtures (about 2 s, VM)
+def test_a_failed_qp_leaves_the_plan_where_it_was_and_says_so(sqp, optimum, monkeypatch) -> None:
+    # HPIPM reporting a failure (its status passed through): no step is taken from a QP that was not solved,
+    # the result is the linearisation point itself, and its status names the QP's.
+    prepared = sqp.prepare(optimum)
+    real = sqp._real_time().qp
+
+    class Failing:
+        def __call__(self, **args):
+            return real(**args)
+
+        def stats(self):
+            return {"success": False, "return_status": "MAX_ITER"}
+
+    monkeypatch.setattr(sqp._real_time(), "qp", Failing())
+    faster = optimum.problem.replace(target_speed_mps=optimum.problem.target + 0.5)
+    result = prepared.feedback(faster)
+    assert not result.stats.success and result.stats.return_status == "QP_failed: MAX_ITER"
+    np.testing.assert_array_equal(result.raw.w, optimum.raw.w)

@@ -129,7 +129,8 @@ class PreparedUpdate:
             The new point: ``stats.solve_time_s`` is the feedback's time, ``stats.iterations`` 1, and
             ``stats.success`` says whether it meets the solver's tolerances (``return_status``
             ``Solve_Succeeded``, otherwise ``Maximum_Iterations_Exceeded`` as for ``update``, or
-            ``QP_failed: <HPIPM's status>``).
+            ``QP_failed: <HPIPM's status>`` with the point of the linearisation unchanged: a controller keeps
+            its plan).
 
         Raises
         ------
@@ -154,9 +155,13 @@ class PreparedUpdate:
                           lba=args["lbg"] - d["rows"], uba=args["ubg"] - d["rows"], lam_x0=raw.lam_x,
                           lam_a0=raw.lam_g)
         qp_stats = iteration.qp.stats()
-        w = raw.w + np.asarray(qp["x"], dtype=float).ravel()
+        solved = bool(qp_stats.get("success", False))
+        if solved:
+            w, lam_g, lam_x = raw.w + np.asarray(qp["x"], dtype=float).ravel(), qp["lam_a"], qp["lam_x"]
+        else:  # no step from a failed QP: the plan stays where it was, and the result says why
+            w, lam_g, lam_x = raw.w, raw.lam_g, raw.lam_x
         f, g = iteration.fg(w, p)
         solve_time = time.perf_counter() - start
-        solution = {"x": w, "f": f, "g": g, "lam_g": qp["lam_a"], "lam_x": qp["lam_x"]}
-        status = None if qp_stats.get("success", False) else f"QP_failed: {qp_stats.get('return_status', 'unknown')}"
+        solution = {"x": w, "f": f, "g": g, "lam_g": lam_g, "lam_x": lam_x}
+        status = None if solved else f"QP_failed: {qp_stats.get('return_status', 'unknown')}"
         return optimizer._real_time_result(problem, solution, args, solve_time, status, assess)
