@@ -29,3 +29,23 @@ os.environ.pop("CATAPULT_COMPILE", None)
 os.environ["CATAPULT_COMPILE_NLP"] = "0"
 os.environ.setdefault("CATAPULT_OPTIMISED_BUILD", "never")  # quick builds only: nothing left running in the background
 
+
+
+# -- the SQP's real-time steps (tests/test_optimal_control_update.py, tests/test_optimal_control_realtime.py): one
+# optimizer and its cold optimum per module, RK4 multiple shooting at N = 20 on the virtual machine
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def sqp():
+    """An SQP optimizer of the default problem, ``MultipleShooting(N=20)``."""
+    from catapult.optimal_control import LaunchOptimizer, LaunchProblem, MultipleShooting, Solver
+
+    return LaunchOptimizer(LaunchProblem(), MultipleShooting(N=20), Solver(choice="sqp"))
+
+
+@pytest.fixture(scope="module")
+def optimum(sqp):
+    """The cold optimum of :func:`sqp`."""
+    return sqp.solve()

@@ -31,17 +31,7 @@ from catapult.optimal_control import (
     Solver,
 )
 
-N = 20
-
-
-@pytest.fixture(scope="module")
-def sqp() -> LaunchOptimizer:
-    return LaunchOptimizer(LaunchProblem(), MultipleShooting(N=N), Solver(choice="sqp"))
-
-
-@pytest.fixture(scope="module")
-def optimum(sqp: LaunchOptimizer):
-    return sqp.solve()
+N = 20  # the intervals of the shared fixtures ``sqp`` and ``optimum`` (tests/conftest.py)
 
 
 @pytest.mark.slow  # an SQP optimizer built, a cold solve, two updates and two feedbacks (about 4 s, VM)

@@ -24,17 +24,7 @@ import pytest
 
 from catapult.optimal_control import LaunchOptimizer, LaunchProblem, MultipleShooting, ProblemError, Solver
 
-N = 20
-
-
-@pytest.fixture(scope="module")
-def sqp() -> LaunchOptimizer:
-    return LaunchOptimizer(LaunchProblem(), MultipleShooting(N=N), Solver(choice="sqp"))
-
-
-@pytest.fixture(scope="module")
-def optimum(sqp: LaunchOptimizer):
-    return sqp.solve()
+N = 20  # the intervals of the shared fixtures ``sqp`` and ``optimum`` (tests/conftest.py)
 
 
 @pytest.fixture(scope="module")
