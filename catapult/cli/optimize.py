@@ -6,6 +6,7 @@
                       [--solver ipopt|fatrop|sqp] [-N N] [--degree D] [--min-gap-m H] [--max-gap-m H]
                       [--release within|at_end] [--out DIR] [--json] [--sweep SPEC [--workers K | --scheduler ADDRESS]]
                       [--no-figures] [--no-verify | --verified-bounds [--refine [ROUNDS]]] [--progress | --no-progress]
+                      [--robust K --uncertainty FILE [--seed S] [--robust-samples M] [--risk R]]
 
 ``--objective`` is ``NAME`` or ``NAME=WEIGHT,NAME=WEIGHT`` (names of :class:`~.problem.Objective`);
 ``--sweep`` is ``target_speed=START:STOP:COUNT[,powered_length=START:STOP:COUNT]`` (without lengths: the
@@ -27,6 +28,15 @@ none. Only ``--verified-bounds`` makes a violation an error: one line per violat
 ``--refine [ROUNDS]`` (with ``--verified-bounds``) re-solves until the bounds hold, tightening the violated gap
 bounds or doubling ``N`` (:meth:`~catapult.optimal_control.optimizer.LaunchOptimizer.solve_verified`), each round
 reported on stderr (progress) and in ``refinement``; the exit code is that of the last round's verification.
+
+``--robust K --uncertainty FILE`` optimises one thrust command for K scenarios, the nominal configuration and
+``K - 1`` samples of the file's ``[uncertainty]`` table drawn with ``--seed``
+(:func:`catapult.optimal_control.robust.solve_robust`, :func:`catapult.studies.robust.draw_scenarios`); the reply's
+``robust`` object holds every scenario's release, gaps and peak and ``price_of_robustness`` (the nominal peak
+acceleration and objective of the robust command against the nominal-only optimum's). Unless ``--no-verify``,
+the command is flown open loop on ``--robust-samples`` fresh samples (another seed) and the launches violating a
+bound counted against ``--risk`` (``robust_verification``, :func:`catapult.studies.robust.verify_robust`; with
+``--verified-bounds`` a count above the risk exits 1). ``profile.json`` is then the shared command.
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every point solved); 1 the target is
 above the reachable bound, the solver failed, a point of a sweep was not solved (the table says why), or with
@@ -66,8 +76,10 @@ from catapult.optimal_control.problem import (
 )
 from catapult.optimal_control.progress import reporting_iterations
 from catapult.optimal_control.result import VERIFIED_TOLERANCE
+from catapult.optimal_control.robust import DEFAULT_SCENARIOS
 from catapult.optimal_control.solver import Solver, SolverChoice
 from catapult.optimal_control.transcription import TranscriptionChoice
+from catapult.studies.robust import DEFAULT_RISK
 
 __all__ = ["DEFAULT_OUT", "MAX_N", "main", "parse_objective", "register", "run"]
 
@@ -159,6 +171,21 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="with --verified-bounds: re-solve until every path bound holds in simulation, "
                              "tightening the violated gap bounds or doubling N, at most ROUNDS times "
                              f"(default: {DEFAULT_MAX_ROUNDS})")
+    robust = parser.add_argument_group("robust profile (one command for K sampled scenarios)")
+    robust.add_argument("--robust", type=_number(int, "an integer number of scenarios", 1), metavar="K",
+                        help="optimise one thrust command for K scenarios: the nominal and K - 1 samples of "
+                             f"--uncertainty (suggested: {DEFAULT_SCENARIOS})")
+    robust.add_argument("--uncertainty", type=Path, metavar="FILE",
+                        help="with --robust: the study file whose [uncertainty] table the scenarios are drawn from")
+    robust.add_argument("--seed", type=_number(int, "an integer seed", 0), default=0, metavar="S",
+                        help="with --robust: the scenarios' seed (default: %(default)s; the verification uses S + 1)")
+    robust.add_argument("--robust-samples", type=_number(int, "an integer number of launches", 1), default=1000,
+                        metavar="M", help="with --robust: fresh launches the command is verified on (default: "
+                                          "%(default)s)")
+    robust.add_argument("--risk", type=_number(float, "a probability", 0.0, 1.0, low_open=True),
+                        default=DEFAULT_RISK, metavar="R",
+                        help="with --robust: accepted share of verification launches violating a bound (default: "
+                             "%(default).4g)")
     add_progress_option(parser)
     return parser
 
@@ -339,6 +366,21 @@ def _check_verification_flags(args: argparse.Namespace) -> None:
     if args.verified_bounds and args.sweep is not None:
         raise UsageError(f"{flag}: verifies a single optimisation; a --sweep does not simulate its points",
                          field=flag)
+    if args.robust is None:
+        if args.uncertainty is not None:
+            raise UsageError(f"--uncertainty {args.uncertainty}: draws the scenarios of a robust profile; expected it "
+                             "together with --robust K", field="--uncertainty")
+        return
+    if args.uncertainty is None:
+        raise UsageError(f"--robust {args.robust}: expected --uncertainty FILE, the [uncertainty] table the "
+                         "scenarios are drawn from", field="--uncertainty")
+    for given, name in ((args.sweep, "--sweep"), (args.refine, "--refine")):
+        if given is not None:
+            raise UsageError(f"{name}: not with --robust (one robust command is optimised and verified by Monte "
+                             "Carlo)", field=name)
+    if args.solver not in (None, SolverChoice.IPOPT.value):
+        raise UsageError(f"--solver {args.solver}: the robust problem's scenarios are coupled, which breaks the stage "
+                         "structure the SQP and fatrop need: expected ipopt", field="--solver")
 
 
 @contextlib.contextmanager
@@ -405,6 +447,58 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
     return (ExitCode.REFUSED if unsolved else ExitCode.OK), reply
 
 
+def _robust(args: argparse.Namespace, study: Any, problem: LaunchProblem, progress: Progress
+            ) -> tuple[int, dict[str, Any]]:
+    """``--robust K``: draw the scenarios, solve the robust problem, verify the command on fresh samples."""
+    from catapult.optimal_control.robust import solve_robust
+    from catapult.studies.robust import draw_scenarios, verify_robust
+
+    scenarios = draw_scenarios(study, args.robust, args.seed)
+    transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
+    progress(f"solving the robust problem: {args.robust} scenarios, {transcription.describe()}, ipopt")
+    with _flag_of_n(), reporting_iterations(progress):
+        robust = solve_robust(problem, scenarios, transcription=transcription)
+    progress(f"{robust.stats.return_status} after {robust.stats.iterations} iterations, "
+             f"{robust.stats.solve_time_s:.1f} s")
+    reply: dict[str, Any] = {"robust": robust.summary(), "nominal_only": robust.nominal.summary()}
+    code = ExitCode.OK
+    if not args.no_verify:
+        progress(f"verifying: the command open loop on {args.robust_samples} fresh samples (seed {args.seed + 1})")
+        check = verify_robust(robust, study, args.robust_samples, args.seed + 1, risk=args.risk,
+                              progress=args.progress is True)
+        reply["robust_verification"] = check.summary()
+        if args.verified_bounds and not check.passed:
+            print(f"catapult optimize: robust command violated a bound in {check.violations} of {check.samples} "
+                  f"launches, above the risk {check.risk:.4g}", file=sys.stderr)
+            code = ExitCode.REFUSED
+    reply["files"] = []
+    out = _out(args)
+    if out is not None:
+        with run_folder(out, "catapult optimize") as stage:
+            written = [robust.profile_table().save(stage / "profile.json"), stage / "summary.json"]
+            reply["files"] = _relocated(written, stage, out)
+            write_text_atomic(stage / "summary.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
+    return code, reply
+
+
+def _print_robust(reply: dict[str, Any]) -> None:
+    robust, width = reply["robust"], 28
+    for key in ("scenarios", "status", "iterations", "solve_time_s", "release_time_s", "release_speeds_mps",
+                "release_positions_m", "min_gaps_m", "peaks_accel_mps2", "force_factors"):
+        print(f"{key:{width}s} {format_value(key, robust[key])}")
+    for key, value in robust["price_of_robustness"].items():
+        print(f"{key:{width}s} {format_value(key, value)}")
+    if "robust_verification" in reply:
+        check = reply["robust_verification"]
+        print(f"{'robust_verification':{width}s} {check['violations']} of {check['samples']} launches violate a bound "
+              f"(rate {check['rate']:.4g}, Wilson 95 % {check['wilson_ci95'][0]:.4g} to {check['wilson_ci95'][1]:.4g}, "
+              f"risk {check['risk']:.4g}: {'passed' if check['passed'] else 'FAILED'}); by bound "
+              f"{format_value('by_bound', check['by_bound'])}; UAV free-flight failures after the release "
+              f"{format_value('uav_failures', check['uav_failures']) or 'none'}")
+    for path in reply.get("files", []):
+        print(f"wrote {path}")
+
+
 def _print_human(reply: dict[str, Any]) -> None:
     units = reply.get("objective_units", {})
     width = 28
@@ -453,15 +547,23 @@ def run(args: argparse.Namespace) -> int:
             check_workers(args.workers)
             if args.scheduler is not None:
                 check_scheduler(args.scheduler)  # before the sweep's progress says it started
-        config = CatapultConfig() if args.config is None else load_config(args.config)
-        problem = _problem(args, config)
-        solver = _solver(args)
-        if args.sweep is not None:
-            code, reply = _sweep(args, problem, solver, progress)
+        if args.robust is not None:
+            from catapult.studies import load_study
+
+            study = load_study(args.uncertainty, args.config)
+            code, reply = _robust(args, study, _problem(args, study.config), progress)
         else:
-            code, reply = _optimize(args, problem, solver, progress)
+            config = CatapultConfig() if args.config is None else load_config(args.config)
+            problem = _problem(args, config)
+            solver = _solver(args)
+            if args.sweep is not None:
+                code, reply = _sweep(args, problem, solver, progress)
+            else:
+                code, reply = _optimize(args, problem, solver, progress)
     if args.json:
         print(json.dumps(_plain(reply), allow_nan=False))
+    elif args.robust is not None:
+        _print_robust(reply)
     elif args.sweep is None:
         _print_human(reply)
     return code

@@ -296,7 +296,7 @@ class RobustLaunch:
     build_time_s: float
 
     @property
-    def K(self) -> int:  # noqa: N802 - the scenario count's name in the literature
+    def K(self) -> int:
         """Number of scenarios."""
         return len(self.scenarios)
 
@@ -311,7 +311,7 @@ class RobustLaunch:
         return self.launches[0].profile.t_s
 
     @property
-    def command_N(self) -> np.ndarray:  # noqa: N802 - the unit's symbol
+    def command_N(self) -> np.ndarray:
         """The shared command at the nodes [N] (the nominal scenario's delivered thrust over its force factor)."""
         return self.launches[0].profile.thrust_N / _force_factor(self.scenarios[0])
 
