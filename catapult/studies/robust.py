@@ -1,18 +1,18 @@
 """The robust profile's scenarios drawn from an ``[uncertainty]`` table, and its verification on fresh samples.
 
-:func:`draw_scenarios` draws the K scenarios of :func:`catapult.optimal_control.robust.solve_robust` with the
-Monte Carlo's own sampler (:func:`~catapult.studies.montecarlo.design_values`: the same design, the same
-inverse CDFs, the same correlations): the nominal configuration first, then the first ``K - 1`` samples of the
-study with that seed. :func:`verify_robust` flies the robust command open loop
-(:func:`catapult.simulate.simulate_launch` with the profile table, through
-:func:`~catapult.studies.montecarlo.run_study`) on fresh samples (another seed), each launch with its own
-sampled parameters (``motor.force_factor``, the UAV's thrust, ...) and the release when its speed reaches the target (the release the profile is planned for,
-:func:`catapult.optimal_control.robust.robust_verification_config`), and counts the launches that violate a
-bound of the problem beyond :data:`~catapult.optimal_control.result.VERIFIED_TOLERANCE`: rail contact or any
-failed outcome, no release within the powered section (the target not reached), the smallest gap below
-``min_gap_m``, the UAV's peak acceleration above its limit, the hook's peak force above its limit. The UAV's
-free flight after the release (``uav_outcome``: onto the cart's deck, down) is no bound of the problem, which
-ends at the release; those launches are counted apart (:attr:`RobustCheck.uav_failures`), never hidden.
+:func:`draw_scenarios` draws the K scenarios of :func:`catapult.optimal_control.robust.solve_robust` with the Monte
+Carlo's own sampler (:func:`~catapult.studies.montecarlo.design_values`: the same design, the same inverse CDFs,
+the same correlations): the nominal configuration first, then the first ``K - 1`` samples of the study with that
+seed. :func:`verify_robust` flies the robust command open loop (:func:`catapult.simulate.simulate_launch` with the
+profile table, through :func:`~catapult.studies.montecarlo.run_study`) on fresh samples (another seed), each launch
+with its own sampled parameters (``motor.force_factor``, the UAV's thrust, ...) and the release when its speed
+reaches the target (the release the profile is planned for,
+:func:`catapult.optimal_control.robust.robust_verification_config`), and counts the launches that violate a bound
+of the problem beyond :data:`~catapult.optimal_control.result.VERIFIED_TOLERANCE`: rail contact or any failed
+outcome, no release within the powered section (the target not reached), the smallest gap below ``min_gap_m``, the
+UAV's peak acceleration above its limit, the hook's peak force above its limit. The UAV's free flight after the
+release (``uav_outcome``: onto the cart's deck, down) is no bound of the problem, which ends at the release; those
+launches are counted apart (:attr:`RobustCheck.uav_failures`), never hidden.
 """
 
 from __future__ import annotations
