@@ -261,3 +261,19 @@ def test_optimize_robust_json_reports_the_price_and_the_verification(tmp_path: P
     table = load_profile(tmp_path / "profile.json")
     assert table.knots[-1] == pytest.approx(reply["robust"]["release_time_s"])
     assert json.loads((tmp_path / "summary.json").read_text())["robust"]["scenarios"] == 2
+
+
+@pytest.mark.slow
+def test_the_robust_command_has_lqr_gains_about_its_nominal_launch(robust3) -> None:
+    from catapult.studies.robust import robust_lqr
+
+    design = robust_lqr(robust3)
+    assert design.gain_Nspm.size == design.position_m.size > 10
+    assert np.all(design.gain_Nspm > 0)  # more thrust when slower than the reference: a stabilising sign
+    # its reference is the nominal scenario flying the command (the plan's nominal copy), released at the target
+    assert design.reference.release_speed_mps == pytest.approx(robust3.problem.target, abs=1e-6)
+    assert np.all(np.diff(design.position_m) > 0) and design.position_m[-1] <= robust3.launches[0].release_position_m
+    # the reference's thrust is the command delivered by the nominal force factor (the table, interpolated)
+    t = design.reference.t_s[: design.position_m.size]
+    planned = np.interp(t, robust3.command_t_s, robust3.command_N)
+    np.testing.assert_allclose(design.reference.thrust_N[: t.size], planned, rtol=1e-9, atol=1e-6)

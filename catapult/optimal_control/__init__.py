@@ -66,6 +66,7 @@ from catapult.optimal_control.result import (
     Verification,
     VerifiedLaunch,
 )
+from catapult.optimal_control.robust import DEFAULT_SCENARIOS, RobustLaunch, solve_robust
 from catapult.optimal_control.solver import HessianApproximation, Solver, SolverChoice, SolverStats
 from catapult.optimal_control.sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
 from catapult.optimal_control.transcription import (
@@ -83,6 +84,7 @@ __all__ = [
     "DEFAULT_MIN_GAP_M",
     "DEFAULT_N",
     "DEFAULT_OBJECTIVE",
+    "DEFAULT_SCENARIOS",
     "OBJECTIVE_UNITS",
     "VERIFIED_TOLERANCE",
     "ActiveConstraint",
@@ -112,6 +114,7 @@ __all__ = [
     "ProblemError",
     "RefinementAction",
     "RefinementRound",
+    "RobustLaunch",
     "ReleasePosition",
     "Signal",
     "Solver",
@@ -129,5 +132,6 @@ __all__ = [
     "optimize",
     "parse_sweep_spec",
     "reachable_speed_bound",
+    "solve_robust",
     "sweep",
 ]

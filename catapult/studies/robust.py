@@ -12,7 +12,8 @@ of the problem beyond :data:`~catapult.optimal_control.result.VERIFIED_TOLERANCE
 outcome, no release within the powered section (the target not reached), the smallest gap below ``min_gap_m``, the
 UAV's peak acceleration above its limit, the hook's peak force above its limit. The UAV's free flight after the
 release (``uav_outcome``: onto the cart's deck, down) is no bound of the problem, which ends at the release; those
-launches are counted apart (:attr:`RobustCheck.uav_failures`), never hidden.
+launches are counted apart (:attr:`RobustCheck.uav_failures`), never hidden. :func:`robust_lqr` designs the
+position-scheduled LQR (:func:`catapult.control.design_lqr`) about the robust command's nominal launch.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from catapult.studies.sampling import Sampling
 from catapult.studies.statistics import wilson_interval
 from catapult.studies.uncertainty import Study, UncertaintyError
 
-__all__ = ["DEFAULT_RISK", "RobustCheck", "draw_scenarios", "verify_robust"]
+__all__ = ["DEFAULT_RISK", "RobustCheck", "draw_scenarios", "robust_lqr", "verify_robust"]
 
 #: Default accepted share of launches violating a bound in the verification: 1/6, the scenario approach's
 #: estimate for the default K = 5 (:data:`catapult.optimal_control.robust.DEFAULT_SCENARIOS`).
@@ -196,3 +197,25 @@ def verify_robust(robust: RobustLaunch, study: Study, samples: int = 1000, seed:
     n = len(result.rows)
     return RobustCheck(n, int(seed), violations, counts, violations / n, wilson_interval(violations, n), float(risk),
                        uav, rows)
+
+
+def robust_lqr(robust: RobustLaunch, settings: Any | None = None) -> Any:
+    """The feedback gains of the robust command: the position-scheduled LQR (:func:`catapult.control.design_lqr`)
+    about the command flown on the nominal scenario, released when its speed reaches the target.
+
+    Parameters
+    ----------
+    robust : RobustLaunch
+        The robust profile.
+    settings : catapult.control.ControlSettings, optional
+        Weights and sampling (the nominal configuration's ``[control]`` when omitted).
+
+    Returns
+    -------
+    catapult.control.LqrDesign
+        The gains and tables of the law (``gain_Nspm`` at the knots ``position_m``).
+    """
+    from catapult.control import Reference, design_lqr
+
+    config = robust_verification_config(robust.scenarios[0], robust.problem.target)
+    return design_lqr(Reference.of_launch(config, robust.profile_table()), settings)
