@@ -159,7 +159,7 @@ def test_one_nominal_scenario_reproduces_the_nominal_optimum() -> None:
         assert robust.launches[0].peak_accel_mps2 == pytest.approx(reference.peak_accel_mps2, rel=1e-6)
         thrust = reference.profile.thrust_N
         assert np.max(np.abs(robust.command_N - thrust)) < 1e-5 * np.max(thrust)
-        assert robust.release_time_s == pytest.approx(reference.release_time_s, rel=1e-6)
+        assert robust.end_time_s == pytest.approx(reference.release_time_s, rel=1e-6)
     price = robust.price_of_robustness
     assert price["peak_ratio"] == pytest.approx(1.0, abs=1e-6)
 
@@ -180,7 +180,7 @@ def test_every_scenario_flown_with_the_command_holds_its_bounds(robust3, study) 
         assert s["release_speed_mps"] == pytest.approx(target, abs=1e-6)  # released when the speed reaches it
         # by the end of the command (the scenario whose speed bound binds reaches the target at T_p, within the
         # verified tolerance: RK4 at N = 20 against CVODES) and within the powered section
-        assert s["release_time_s"] <= robust3.release_time_s * (1 + VERIFIED_TOLERANCE)
+        assert s["release_time_s"] <= robust3.end_time_s * (1 + VERIFIED_TOLERANCE)
         assert s["release_position_m"] <= config.track.powered_length_m
         assert s["min_gap_m"] >= lim.min_gap_m * (1 - VERIFIED_TOLERANCE)
         assert s["uav_peak_accel_g"] * STANDARD_GRAVITY_MPS2 <= lim.max_uav_accel_mps2 * (1 + VERIFIED_TOLERANCE)
@@ -205,7 +205,7 @@ def test_the_robust_peak_is_not_below_the_nominal_one(robust3) -> None:
     for config, launch in zip(robust3.scenarios, robust3.launches, strict=True):
         command = launch.profile.thrust_N / config.motor.force_factor
         assert np.max(np.abs(command - robust3.command_N)) < 1e-6 * np.max(robust3.command_N)
-        assert launch.release_time_s == pytest.approx(robust3.release_time_s, rel=1e-9)
+        assert launch.release_time_s == pytest.approx(robust3.end_time_s, rel=1e-9)
 
 
 @pytest.mark.slow
@@ -259,7 +259,7 @@ def test_optimize_robust_json_reports_the_price_and_the_verification(tmp_path: P
     assert price["nominal_peak_accel_mps2"] >= price["nominal_only_peak_accel_mps2"] * (1 - 1e-8)
     assert reply["robust_verification"]["samples"] == 3
     table = load_profile(tmp_path / "profile.json")
-    assert table.knots[-1] == pytest.approx(reply["robust"]["release_time_s"])
+    assert table.knots[-1] == pytest.approx(reply["robust"]["end_time_s"])
     assert json.loads((tmp_path / "summary.json").read_text())["robust"]["scenarios"] == 2
 
 

@@ -483,8 +483,8 @@ def _robust(args: argparse.Namespace, study: Any, problem: LaunchProblem, progre
 
 def _print_robust(reply: dict[str, Any]) -> None:
     robust, width = reply["robust"], 28
-    for key in ("scenarios", "status", "iterations", "solve_time_s", "release_time_s", "release_speeds_mps",
-                "release_positions_m", "min_gaps_m", "peaks_accel_mps2", "force_factors"):
+    for key in ("scenarios", "status", "iterations", "solve_time_s", "end_time_s", "speeds_at_end_mps",
+                "positions_at_end_m", "min_gaps_m", "peaks_accel_mps2", "force_factors"):
         print(f"{key:{width}s} {format_value(key, robust[key])}")
     for key, value in robust["price_of_robustness"].items():
         print(f"{key:{width}s} {format_value(key, value)}")

@@ -301,8 +301,9 @@ class RobustLaunch:
         return len(self.scenarios)
 
     @property
-    def release_time_s(self) -> float:
-        """The shared ``T_p``: the end of the command [s]."""
+    def end_time_s(self) -> float:
+        """The shared ``T_p``: the end of the command [s] (every scenario is at the target speed or above by then
+        and releases when it reaches it)."""
         return self.launches[0].release_time_s
 
     @property
@@ -345,7 +346,7 @@ class RobustLaunch:
         meta = {"generator": "catapult.optimal_control.robust", "status": self.stats.return_status,
                 "scenarios": self.K, "target_speed_mps": self.problem.target,
                 "release": "when the speed reaches the target (launch.release = 'speed')",
-                "release_time_s": self.release_time_s, "transcription": self.nominal.transcription}
+                "end_time_s": self.end_time_s, "transcription": self.nominal.transcription}
         return ProfileTable(Axis.TIME, Quantity.THRUST, self.command_t_s.copy(), self.command_N.copy(), None, meta)
 
     def summary(self) -> dict[str, Any]:
@@ -357,9 +358,9 @@ class RobustLaunch:
             "iterations": self.stats.iterations,
             "solve_time_s": self.stats.solve_time_s,
             "build_time_s": self.build_time_s,
-            "release_time_s": self.release_time_s,
-            "release_speeds_mps": [launch.release_speed_mps for launch in self.launches],
-            "release_positions_m": [launch.release_position_m for launch in self.launches],
+            "end_time_s": self.end_time_s,
+            "speeds_at_end_mps": [launch.release_speed_mps for launch in self.launches],
+            "positions_at_end_m": [launch.release_position_m for launch in self.launches],
             "min_gaps_m": [launch.min_gap_m for launch in self.launches],
             "peaks_accel_mps2": [launch.peak_accel_mps2 for launch in self.launches],
             "force_factors": [_force_factor(c) for c in self.scenarios],

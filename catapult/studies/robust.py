@@ -7,7 +7,9 @@ seed. :func:`verify_robust` flies the robust command open loop (:func:`catapult.
 profile table, through :func:`~catapult.studies.montecarlo.run_study`) on fresh samples (another seed), each launch
 with its own sampled parameters (``motor.force_factor``, the UAV's thrust, ...) and the release when its speed
 reaches the target (the release the profile is planned for,
-:func:`catapult.optimal_control.robust.robust_verification_config`), and counts the launches that violate a bound
+:func:`catapult.optimal_control.robust.robust_verification_config`), each launch that released before the end of
+the powered section flown again with the section ending at its release, so that the cart brakes there (the same
+attached flight; as ``verify()`` flies a plan that releases early), and counts the launches that violate a bound
 of the problem beyond :data:`~catapult.optimal_control.result.VERIFIED_TOLERANCE`: rail contact or any failed
 outcome, no release within the powered section (the target not reached), the smallest gap below ``min_gap_m``, the
 UAV's peak acceleration above its limit, the hook's peak force above its limit. The UAV's free flight after the
@@ -18,6 +20,8 @@ position-scheduled LQR (:func:`catapult.control.design_lqr`) about the robust co
 
 from __future__ import annotations
 
+import math
+import os
 import tempfile
 from dataclasses import dataclass, replace
 from typing import Any
@@ -25,10 +29,12 @@ from typing import Any
 import numpy as np
 
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
-from catapult.model.parameters import CatapultConfig, with_values
+from catapult.contract.schema import ReleaseMode
+from catapult.model.parameters import CatapultConfig, config_to_dict, with_values
 from catapult.optimal_control.result import VERIFIED_TOLERANCE
 from catapult.optimal_control.robust import RobustLaunch, robust_verification_config
-from catapult.studies.montecarlo import design_values, run_study
+from catapult.studies.engine import dask_client
+from catapult.studies.montecarlo import MAX_CHUNK, SERIAL_BELOW, design_values, run_chunk, run_study
 from catapult.studies.sampling import Sampling
 from catapult.studies.statistics import wilson_interval
 from catapult.studies.uncertainty import Study, UncertaintyError
@@ -145,6 +151,37 @@ def _violated(row: dict[str, Any], robust: RobustLaunch, tolerance: float) -> li
     return out
 
 
+def _braked_at_release(first: list[dict[str, Any]], study: Study, table: Any, workers: int | None
+                       ) -> list[dict[str, Any]]:
+    """Every launch that released before the end of the powered section flown again with the section ending at
+    its release, so that the brake engages there (as :meth:`~catapult.optimal_control.result.OptimalLaunch.verify`
+    flies a plan that releases early); the attached phase is the same flight. The others keep their first row."""
+    length = study.config.track.powered_length_m
+    again = [r for r in first if r["released"] and r["release_position_m"] is not None
+             and r["release_position_m"] < length]
+    if not again:
+        return first
+    fields = (*study.fields, "track.powered_length_m", "track.braking_length_m")
+    braking = study.config.track.braking_length_m
+    values = [[*(r[f] for f in study.fields), r["release_position_m"], braking + length - r["release_position_m"]]
+              for r in again]
+    config = config_to_dict(with_values(study.config, {"launch.release": ReleaseMode.END_OF_POWERED.value}))
+    indices = [r["sample"] for r in again]
+    cores = workers or os.cpu_count() or 1
+    if cores == 1 or len(again) < SERIAL_BELOW:
+        rows = run_chunk(config, fields, indices, values, table)
+    else:
+        size = max(1, min(MAX_CHUNK, math.ceil(len(again) / (4 * cores))))
+        with dask_client(cores) as (client, _):
+            futures = [client.submit(run_chunk, config, fields, indices[i:i + size], values[i:i + size], table,
+                                     pure=False, retries=3) for i in range(0, len(again), size)]
+            rows = [row for future in futures for row in future.result()]
+    by_sample = {r["sample"]: r for r in first}
+    for row in rows:
+        by_sample[row["sample"]] = row
+    return [by_sample[r["sample"]] for r in first]
+
+
 def verify_robust(robust: RobustLaunch, study: Study, samples: int = 1000, seed: int = 1, *,
                   risk: float = DEFAULT_RISK, tolerance: float = VERIFIED_TOLERANCE, workers: int | None = None,
                   sampling: Sampling | str = Sampling.RANDOM, progress: Any = False) -> RobustCheck:
@@ -179,14 +216,16 @@ def verify_robust(robust: RobustLaunch, study: Study, samples: int = 1000, seed:
     if isinstance(risk, bool) or not isinstance(risk, int | float) or not 0.0 < risk < 1.0:
         raise UncertaintyError(f"risk = {risk!r}: expected a probability in (0, 1)", field="risk")
     flown = replace(study, config=robust_verification_config(study.config, robust.problem.target))
+    table = robust.profile_table()
     with tempfile.TemporaryDirectory(prefix="catapult-robust-") as folder:
-        result = run_study(flown, samples, seed, folder, sampling=sampling, profile=robust.profile_table(),
-                           workers=workers, progress=progress, figures=False)
+        first = run_study(flown, samples, seed, folder, sampling=sampling, profile=table, workers=workers,
+                          progress=progress, figures=False).rows
+    braked = _braked_at_release(first, study, table, workers)
     counts: dict[str, int] = {name: 0 for name in ("outcome", "release", "min_gap", "uav_accel", "hook_force")}
     violations = 0
     rows = []
     uav: dict[str, int] = {}
-    for row in result.rows:
+    for row in braked:
         if row["uav_outcome"] not in (None, "flying"):
             uav[str(row["uav_outcome"])] = uav.get(str(row["uav_outcome"]), 0) + 1
         broken = _violated(row, robust, tolerance)
@@ -194,7 +233,7 @@ def verify_robust(robust: RobustLaunch, study: Study, samples: int = 1000, seed:
             counts[name] += 1
         violations += bool(broken)
         rows.append({**row, "robust_violations": ";".join(broken)})
-    n = len(result.rows)
+    n = len(braked)
     return RobustCheck(n, int(seed), violations, counts, violations / n, wilson_interval(violations, n), float(risk),
                        uav, rows)
 
