@@ -277,3 +277,15 @@ def test_the_robust_command_has_lqr_gains_about_its_nominal_launch(robust3) -> N
     t = design.reference.t_s[: design.position_m.size]
     planned = np.interp(t, robust3.command_t_s, robust3.command_N)
     np.testing.assert_allclose(design.reference.thrust_N[: t.size], planned, rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_a_free_start_is_one_command_too() -> None:
+    problem = LaunchProblem(braking=False, thrust_starts_at_zero=False)
+    heavy = with_values(problem.config, {"uav.mass_kg": 2.2, "motor.force_factor": 0.97})
+    result = solve_robust(problem, [problem.config, heavy], transcription=MultipleShooting(N))
+    assert result.stats.success
+    nominal, other = result.launches
+    assert nominal.profile.thrust_N[0] > 1.0  # the start is free and used (an instant thrust is best for the peak)
+    # F(0) coupled with the rates: the delivered thrust over the force factor is one command at every node
+    np.testing.assert_allclose(other.profile.thrust_N / 0.97, nominal.profile.thrust_N, rtol=1e-7, atol=1e-6)
