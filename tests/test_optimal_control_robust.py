@@ -289,3 +289,13 @@ def test_a_free_start_is_one_command_too() -> None:
     assert nominal.profile.thrust_N[0] > 1.0  # the start is free and used (an instant thrust is best for the peak)
     # F(0) coupled with the rates: the delivered thrust over the force factor is one command at every node
     np.testing.assert_allclose(other.profile.thrust_N / 0.97, nominal.profile.thrust_N, rtol=1e-7, atol=1e-6)
+
+
+def test_a_scenario_that_cannot_reach_the_target_is_named() -> None:
+    from catapult.optimal_control.errors import InfeasibleTarget
+
+    problem = LaunchProblem(braking=False, target_speed_mps=16.0)
+    # a motor limited to 60 N: the point-mass bound sqrt(2 L F / m) is below 16 m/s (catapult.model.point_mass)
+    weak = with_values(problem.config, {"motor.max_force_N": 60.0})
+    with pytest.raises(InfeasibleTarget, match=r"scenarios\[1\]"):
+        solve_robust(problem, [problem.config, weak])

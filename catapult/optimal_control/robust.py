@@ -56,7 +56,7 @@ from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import CatapultConfig, config_to_dict, with_values
 from catapult.model.profiles import Axis, ProfileTable, Quantity
 from catapult.optimal_control.constraints import ConstraintKind
-from catapult.optimal_control.errors import ProblemError, SolverFailed
+from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
 from catapult.optimal_control.layouts import POWERED_Z
 from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.optimizer import LaunchOptimizer, _status, check_start, check_target
@@ -419,11 +419,17 @@ def solve_robust(problem: LaunchProblem, scenarios: Sequence[CatapultConfig], *,
         raise ProblemError(f"solver = {solver.choice.value!r}: the scenarios' coupling breaks the stage structure "
                            "the SQP and fatrop need; expected 'ipopt'", field="solver")
     problems = [scenario_problem(problem, c) for c in scenarios]
-    for p in problems:
-        check_target(p)
-        check_start(p)
-        check_rk4_steps(p, transcription)
     factors = [_force_factor(c) for c in scenarios]
+    for k, p in enumerate(problems):  # each scenario's own refusals, naming the scenario
+        try:
+            check_target(p)
+        except InfeasibleTarget as exc:
+            raise exc.from_source(f"the target speed in scenarios[{k}]") from None
+        try:
+            check_start(p)
+            check_rk4_steps(p, transcription)
+        except ProblemError as exc:
+            raise ProblemError(f"scenarios[{k}]: {exc}", field=exc.field) from None
     if problem.thrust_starts_at_zero:  # each copy fixes F(0) to its holding thrust: one command must hold all
         commands = [float(rest_equilibrium(c).u[0]) / f for c, f in zip(scenarios, factors, strict=True)]
         if max(commands) - min(commands) > 1e-9 * max(1.0, max(abs(c) for c in commands)):
