@@ -70,6 +70,7 @@ from catapult.optimal_control.result import (
     Verification,
     VerifiedLaunch,
 )
+from catapult.optimal_control.robust import DEFAULT_SCENARIOS, RobustLaunch, solve_robust
 from catapult.optimal_control.solver import HessianApproximation, Solver, SolverChoice, SolverStats
 from catapult.optimal_control.sweep import SweepPoint, SweepResult, parse_sweep_spec, sweep
 from catapult.optimal_control.transcription import (
@@ -87,6 +88,7 @@ __all__ = [
     "DEFAULT_MIN_GAP_M",
     "DEFAULT_N",
     "DEFAULT_OBJECTIVE",
+    "DEFAULT_SCENARIOS",
     "OBJECTIVE_UNITS",
     "VERIFIED_TOLERANCE",
     "ActiveConstraint",
@@ -118,6 +120,7 @@ __all__ = [
     "RefinementAction",
     "RefinementRound",
     "ReleasePosition",
+    "RobustLaunch",
     "Signal",
     "Solver",
     "SolverChoice",
@@ -134,5 +137,6 @@ __all__ = [
     "optimize",
     "parse_sweep_spec",
     "reachable_speed_bound",
+    "solve_robust",
     "sweep",
 ]
