@@ -611,7 +611,9 @@ CONTROL = Group(
         "encoder's track position and speed every ``1 / rate_Hz`` s, computes the thrust command and applies it "
         "``latency_s`` later, held until the next one (zero-order hold), within ``motor.max_force_N`` and "
         "``motor.max_slew_Nps``. The LQR weights are Bryson scales: the largest acceptable speed error along the "
-        "launch and at the release, and the largest acceptable thrust correction."
+        "launch and at the release, and the largest acceptable thrust correction. The ``mpc_`` fields set the "
+        "shrinking-horizon model-predictive law (catapult.control.mpc): its intervals, tracking scales, the "
+        "release condition's slack and the disturbance observer."
     ),
     (
         Param("rate_Hz", 1000.0, "Hz", ge=10, le=1e5,
@@ -641,6 +643,28 @@ CONTROL = Group(
         Param("lqr_thrust_scale_N", 5.0, "N", gt=0, le=1e5,
               doc="LQR: acceptable thrust correction per sample (Bryson scale of the input weight)",
               source="assumed: about 5 % of the launch thrust of the default pair"),
+        Param("mpc_nodes", 20, "-", ge=2, le=200,
+              doc="MPC: intervals of the shrinking horizon, equal lengths of the track left to the release",
+              source="assumption: 20 intervals (0.4 m each at the start of the 8 m powered section, shrinking to "
+                     "the release) resolve the smooth reference thrust and speed; the condensed QP then has 21 "
+                     "variables and solves in tens of microseconds (benchmarks/README.md, bench_mpc.py)"),
+        Param("mpc_speed_scale_mps", 0.05, "m/s", gt=0, le=100,
+              doc="MPC: acceptable speed departure from the reference along the horizon (Bryson scale)",
+              source="assumption: the 0.05 m/s release tolerance; the release speed itself is a hard condition, "
+                     "the running speed term only keeps the corrected launch near the planned one"),
+        Param("mpc_thrust_scale_N", 20.0, "N", gt=0, le=1e5,
+              doc="MPC: acceptable thrust departure from the reference (Bryson scale of the input cost)",
+              source="assumption: about a fifth of the launch thrust of the default pair, the correction a few "
+                     "per cent of mass, force factor and drag need"),
+        Param("mpc_release_slack_scale_mps", 1e-5, "m/s", gt=0, le=1,
+              doc="MPC: scale of the release-speed condition's slack (a tiny scale makes the condition hard)",
+              source="assumption: 10 um/s, three orders below the 0.05 m/s tolerance, so the slack is zero to "
+                     "round-off whenever the motor's limits can reach the target"),
+        Param("mpc_observer_time_constant_s", 0.05, "s", gt=0, le=10,
+              doc="MPC: time constant of the speed and disturbance observer (its double pole)",
+              source="assumption: 50 ms, a twentieth of the ~1 s launch: fast enough to learn a mass or force "
+                     "factor error in the first tenth of the launch, slow enough to average the encoder's "
+                     "0.01 m/s speed noise over 50 samples"),
     ),
 )
 

@@ -38,6 +38,12 @@ class ControlSettings:
     speed_scale_mps, release_speed_scale_mps, thrust_scale_N : float
         Bryson scales of the LQR weights: ``q = 1 / speed_scale^2`` per sample, ``q_N = 1 / release_speed_scale^2``
         at the release, ``r = 1 / thrust_scale^2`` [m/s, m/s, N].
+    mpc_nodes : int
+        Intervals of the MPC's shrinking horizon (``control.mpc_nodes``).
+    mpc_speed_scale_mps, mpc_thrust_scale_N, mpc_release_slack_scale_mps : float
+        Bryson scales of the MPC's tracking cost and of its release condition's slack [m/s, N, m/s].
+    mpc_observer_time_constant_s : float
+        Time constant of the MPC's speed and disturbance observer [s].
     """
 
     period_s: float
@@ -50,6 +56,11 @@ class ControlSettings:
     speed_scale_mps: float
     release_speed_scale_mps: float
     thrust_scale_N: float
+    mpc_nodes: int
+    mpc_speed_scale_mps: float
+    mpc_thrust_scale_N: float
+    mpc_release_slack_scale_mps: float
+    mpc_observer_time_constant_s: float
 
     @classmethod
     def from_config(cls, config: CatapultConfig) -> ControlSettings:
@@ -64,4 +75,8 @@ class ControlSettings:
         return cls(period_s=1.0 / c.rate_Hz, latency_s=c.latency_s, position_noise_m=c.position_noise_m,
                    speed_noise_mps=c.speed_noise_mps, noise_seed=int(c.noise_seed), max_force_N=m.max_force_N,
                    max_slew_Nps=m.max_slew_Nps, speed_scale_mps=c.lqr_speed_scale_mps,
-                   release_speed_scale_mps=c.lqr_release_speed_scale_mps, thrust_scale_N=c.lqr_thrust_scale_N)
+                   release_speed_scale_mps=c.lqr_release_speed_scale_mps, thrust_scale_N=c.lqr_thrust_scale_N,
+                   mpc_nodes=int(c.mpc_nodes), mpc_speed_scale_mps=c.mpc_speed_scale_mps,
+                   mpc_thrust_scale_N=c.mpc_thrust_scale_N,
+                   mpc_release_slack_scale_mps=c.mpc_release_slack_scale_mps,
+                   mpc_observer_time_constant_s=c.mpc_observer_time_constant_s)
