@@ -5,7 +5,7 @@
     catapult montecarlo --samples N --seed S --uncertainty FILE [--config FILE] [--profile constant|FILE]
                         [--sampling random|lhs|sobol|saltelli] [--workers K | --scheduler tcp://HOST:PORT]
                         [--chunk-size C] [--resume] [--parquet] [--no-figures] [--json]
-                        [--controller none|lqr] --out DIR
+                        [--controller none|lqr|mpc] --out DIR
 
 Writes ``DIR/samples.csv`` (``sample``, the uncertain fields, the outputs), ``DIR/statistics.json``, the
 figures and ``DIR/chunks/`` (the rows of each finished chunk, read back by ``--resume``). ``DIR`` is a run
@@ -18,7 +18,9 @@ stderr, silent under ``--json``, which prints one JSON object on stdout: ``sampl
 ``engine``, ``elapsed_s``, ``failure`` (the ``any`` failure's count, probability, Wilson interval), ``out``,
 and with ``--controller`` ``release_speed_error`` (the 99 % quantile of its magnitude with its interval, the
 share within 0.05 m/s). ``--controller none`` flies the nominal launch's thrust table open loop on every
-sample, ``lqr`` the LQR designed about it (:mod:`catapult.studies.controlled`).
+sample, ``lqr`` the LQR designed about it, ``mpc`` the shrinking-horizon MPC (:mod:`catapult.studies.controlled`);
+the printed summary adds the controllers' worst computation time per sample, their deadline misses and QP
+failures (the columns ``controller_max_compute_s``, ``controller_deadline_misses``, ``controller_failures``).
 
 Exit codes (``ExitCode``): 0 the study finished (its failing samples are results, not errors); 2 bad input
 (an invalid uncertainty table, configuration or profile, a bad option, an output folder holding another
@@ -86,9 +88,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--no-figures", action="store_true", help="write the table and the statistics only")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout; no progress")
     parser.add_argument("--controller", choices=[c.value for c in ControllerChoice],
-                        help="fly every launch by the nominal thrust table open loop (none) or by the LQR about "
-                             "the nominal launch (lqr); both report the release-speed error (default: the "
-                             "profile as given)")
+                        help="fly every launch by the nominal thrust table open loop (none), by the LQR about "
+                             "the nominal launch (lqr) or by the shrinking-horizon MPC (mpc); each reports the "
+                             "release-speed error (default: the profile as given)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     return parser
 
@@ -159,6 +161,10 @@ def run(args: argparse.Namespace) -> int:
                 print(f"  release-speed error ({args.controller}): 99 % quantile of |error| "
                       f"{e['abs_quantile_0.99_mps']:.4g} m/s (95 % interval [{lo}, {hi}]); within "
                       f"{e['tolerance_mps']:g} m/s: {e['within_tolerance']} of {len(result.rows)}")
+                if (cost := e.get("controller")) is not None:
+                    print(f"  controller: worst computation of one sample {1e6 * cost['max_compute_s']:.0f} us; "
+                          f"deadline misses {cost['deadline_misses']}, solver failures {cost['failures']} "
+                          "(samples, all launches)")
             if stats["constant_outputs"]:
                 print("  constant to the launches' accuracy (no sensitivities):", ", ".join(stats["constant_outputs"]))
     if args.json:

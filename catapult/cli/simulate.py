@@ -3,7 +3,7 @@
 ::
 
     catapult simulate [--config FILE] [--profile constant|FILE] [--integrator cvodes|idas|rk|collocation]
-                      [--model rigid|two-body] [--vibration] [--controller none|lqr [--controller-config FILE]]
+                      [--model rigid|two-body] [--vibration] [--controller none|lqr|mpc [--controller-config FILE]]
                       [--out DIR] [--json] [--no-figures] [--progress | --no-progress]
 
 ``--vibration`` also simulates the launch over a uniform rail and reports what the rails' ripple
@@ -15,6 +15,9 @@ spectrum and when the excitations ``v / pitch`` and ``v / joint spacing`` cross 
 ``--controller lqr`` flies the powered section by the position-scheduled LQR (:mod:`catapult.control`)
 designed about the profile's open-loop launch on ``--controller-config`` (the nominal model the launcher knows;
 default ``--config``), the plant being ``--config``; ``control.csv`` then holds the controller's samples.
+``--controller mpc`` flies it by the shrinking-horizon MPC (:mod:`catapult.control.mpc`) about the same launch;
+the summary's ``controller_max_compute_s``, ``controller_deadline_misses`` and ``controller_failures`` say what
+its real-time iteration cost and whether its QP ever failed.
 
 Exit codes (:class:`catapult.errors.ExitCode`): 0 the UAV was released and flies, and the cart stopped on the
 track; 1 the physics or the solver says no (rail contact, overrun, no release, the UAV down, integrator
@@ -75,9 +78,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     parser.add_argument("--model", choices=[m.value for m in AttachmentModel], default=AttachmentModel.RIGID.value,
                         help="the attached phase: cart and UAV as one rigid body, or two bodies on the compliant "
                              "hook (default: %(default)s)")
-    parser.add_argument("--controller", choices=("none", "lqr"), default="none",
-                        help="fly the powered section open loop by the profile (none, the default) or by the LQR "
-                             "about the profile's nominal launch (lqr)")
+    parser.add_argument("--controller", choices=("none", "lqr", "mpc"), default="none",
+                        help="fly the powered section open loop by the profile (none, the default), by the LQR "
+                             "about the profile's nominal launch (lqr) or by the shrinking-horizon MPC (mpc)")
     parser.add_argument("--controller-config", type=Path, metavar="FILE",
                         help="the nominal configuration the controller is designed on (default: --config)")
     parser.add_argument("--out", type=Path, metavar="DIR",
@@ -166,18 +169,19 @@ def run(args: argparse.Namespace) -> int:
     with stdout_to_stderr() if args.json else contextlib.nullcontext():
         config = CatapultConfig() if args.config is None else load_config(args.config)
         if args.controller_config is not None and args.controller == "none":
-            raise UsageError("--controller-config: only with --controller lqr", field="--controller-config")
+            raise UsageError("--controller-config: only with --controller lqr or mpc", field="--controller-config")
         if args.controller != "none" and (args.vibration or args.model != AttachmentModel.RIGID.value):
             flag = "--vibration" if args.vibration else "--model"
             raise UsageError(f"--controller {args.controller} with {flag}: the closed loop flies the rigid model over "
                              "one rail; expected neither", field="--controller")
         controller = None
-        if args.controller == "lqr":
-            from catapult.control import LqrController
+        if args.controller != "none":
+            from catapult.control import LqrController, MpcController
 
             nominal = config if args.controller_config is None else load_config(args.controller_config)
-            progress(f"designing the LQR about the nominal launch of profile {args.profile}")
-            controller = LqrController.for_launch(nominal, args.profile)
+            progress(f"designing the {args.controller.upper()} about the nominal launch of profile {args.profile}")
+            law = LqrController if args.controller == "lqr" else MpcController
+            controller = law.for_launch(nominal, args.profile)
         response = None
         if args.vibration:
             progress(f"simulating the launch over the rippled and over a uniform rail ({args.integrator}, "

@@ -87,7 +87,7 @@ from catapult.simulate.errors import InputRejected
 from catapult.simulate.thrust import ConstantAcceleration
 
 __all__ = ["MEMORY_LAYOUT", "QP_TOLERANCE", "SETTINGS_LAYOUT", "TABLE_COLUMNS", "MpcController", "MpcDesign",
-           "MpcStep", "design_mpc", "mpc_step_function"]
+           "MpcStep", "design_mpc", "mpc_qp_function", "mpc_step_function"]
 
 #: Columns of the prediction model's table at each reference position (interleaved per knot).
 TABLE_COLUMNS = ("speed_mps", "accel_mps2", "thrust_N", "accel_per_speed_1ps", "accel_per_thrust_1pkg")
@@ -194,24 +194,8 @@ def design_mpc(reference: Reference, settings: ControlSettings | None = None) ->
 
 
 @cache
-def mpc_step_function(knots: int, nodes: int, *, compile: bool = True) -> ca.Function:
-    """``mpc_step(y[2], previous, memory, knots[n], table[5 n], target[2], settings[8]) -> (F_wanted, memory_next,
-    info[5])``.
-
-    One sample of the law of the module docstring. ``y = [s, v]`` measured, ``previous`` the last command [N],
-    ``memory`` of :data:`MEMORY_LAYOUT`, the tables of :class:`MpcDesign`, ``target = [s_R, v_target]``,
-    ``settings`` of :data:`SETTINGS_LAYOUT` (inputs, so that one library serves every design of the same size).
-    ``info = [kkt, slack_mps, disturbance_mps2, stationarity, violation]``: the QP step's KKT residual (the step
-    failed when it is above :data:`QP_TOLERANCE` or not finite), the release row's slack, the disturbance
-    estimate, and the KKT residual's two parts.
-
-    Parameters
-    ----------
-    knots, nodes : int
-        Reference knots ``n`` (>= 2) and horizon intervals ``N`` (>= 2).
-    compile : bool
-        Through :func:`catapult.runtime.compiled` (False: the virtual machine, for the C generator).
-    """
+def _functions(knots: int, nodes: int) -> tuple[ca.Function, ca.Function]:
+    """The step and its QP's data (see :func:`mpc_step_function`), on the virtual machine."""
     N = int(nodes)
     parameters = ca.MX.sym("settings", len(SETTINGS_LAYOUT))
     (T, L, max_force_N, max_slew_Nps, speed_scale_mps, thrust_scale_N, release_slack_scale_mps,
@@ -310,12 +294,51 @@ def mpc_step_function(knots: int, nodes: int, *, compile: bool = True) -> ca.Fun
     wanted = new_plan[0]
     new_memory = ca.vertcat(v_now, d_now, y[0], previous, 0.0, new_plan, grid[:N])
     info = ca.vertcat(ca.if_else(kkt == kkt, kkt, ca.inf), ca.if_else(ok, step[N], 0.0), d_now, stationarity, violation)
-    fun = ca.Function("mpc_step", [y, previous, memory, knot, table, target, parameters],
-                      [wanted, new_memory, info], ["y", "previous", "memory", "knots", "table", "target", "settings"],
-                      ["F_wanted", "memory_next", "info"])
-    if not compile:
-        return fun
-    return compiled(fun, label=f"the MPC step ({N} nodes, {knots} knots)")
+    names = ["y", "previous", "memory", "knots", "table", "target", "settings"]
+    inputs = [y, previous, memory, knot, table, target, parameters]
+    step_fun = ca.Function("mpc_step", inputs, [wanted, new_memory, info], names,
+                           ["F_wanted", "memory_next", "info"])
+    qp_fun = ca.Function("mpc_qp_data", inputs,
+                         [hessian, gradient, rows, lower_rows, upper_rows, lower_x, upper_x, guess, scale], names,
+                         ["h", "g", "a", "lba", "uba", "lbx", "ubx", "guess_N", "scale"])
+    return step_fun, qp_fun
+
+
+@cache
+def mpc_step_function(knots: int, nodes: int, *, compile: bool = True) -> ca.Function:
+    """``mpc_step(y[2], previous, memory, knots[n], table[5 n], target[2], settings[8]) -> (F_wanted, memory_next,
+    info[5])``.
+
+    One sample of the law of the module docstring. ``y = [s, v]`` measured, ``previous`` the last command [N],
+    ``memory`` of :data:`MEMORY_LAYOUT`, the tables of :class:`MpcDesign`, ``target = [s_R, v_target]``,
+    ``settings`` of :data:`SETTINGS_LAYOUT` (inputs, so that one library serves every design of the same size).
+    ``info = [kkt, slack_mps, disturbance_mps2, stationarity, violation]``: the QP step's KKT residual (the step
+    failed when it is above :data:`QP_TOLERANCE` or not finite), the release row's slack, the disturbance
+    estimate, and the KKT residual's two parts.
+
+    Parameters
+    ----------
+    knots, nodes : int
+        Reference knots ``n`` (>= 2) and horizon intervals ``N`` (>= 2).
+    compile : bool
+        Through :func:`catapult.runtime.compiled` (False: the virtual machine, for the C generator).
+    """
+    fun = _functions(int(knots), int(nodes))[0]
+    return compiled(fun, label=f"the MPC step ({nodes} nodes, {knots} knots)") if compile else fun
+
+
+def mpc_qp_function(knots: int, nodes: int) -> ca.Function:
+    """``mpc_qp_data(...) -> (h, g, a, lba, uba, lbx, ubx, guess_N, scale)``: the QP one step of
+    :func:`mpc_step_function` solves at the same inputs (virtual machine; for checking the step against another
+    QP solver): ``min w' h w / 2 + g' w`` s.t. ``lba <= a w <= uba``, ``lbx <= w <= ubx``, the new plan
+    ``guess_N + (w * scale)[:N]``.
+
+    Parameters
+    ----------
+    knots, nodes : int
+        As for :func:`mpc_step_function`.
+    """
+    return _functions(int(knots), int(nodes))[1]
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,8 @@ release the launch goes on as without a controller (the cart alone, the UAV).
 
 The measurement handed to the controller is the truth at the sample (track position and speed of the encoder,
 the four gaps); a controller adds its own sensor noise. Its computation time per sample is measured around
-:meth:`SampledController.command` (``time.perf_counter``).
+:meth:`SampledController.command` (``time.perf_counter``); a controller with a solver counts the samples it
+failed in a ``failures`` attribute, which the record keeps (``summary["controller_failures"]``).
 """
 
 from __future__ import annotations
@@ -149,6 +150,11 @@ class ControlRecord:
         The motor's thrust limit ``motor.max_force_N`` [N].
     target_speed_mps : float
         The controller's target release speed [m/s].
+    period_s : float
+        The controller's sample period [s] (a computation longer than it missed its deadline).
+    failures : int
+        Samples whose solver failed, by the controller's own count (its ``failures`` attribute after the launch,
+        e.g. :attr:`catapult.control.MpcController.failures`; 0 for a law without a solver).
     """
 
     t: np.ndarray
@@ -158,6 +164,13 @@ class ControlRecord:
     compute_s: np.ndarray
     max_force_N: float
     target_speed_mps: float
+    period_s: float
+    failures: int
+
+    @property
+    def deadline_misses(self) -> int:
+        """Samples whose computation took longer than the sample period."""
+        return int(np.count_nonzero(self.compute_s > self.period_s))
 
     @property
     def thrust_margin_used(self) -> float:
@@ -321,4 +334,5 @@ def _record(rows: list[tuple[float, float, float, float, float]], launch_vector:
     table = np.array(rows, dtype=float).reshape(-1, 5)
     return ControlRecord(table[:, 0], table[:, 1], table[:, 2], table[:, 3], table[:, 4],
                          float(launch_vector[LAUNCH_VECTOR.index("motor.max_force_N")]),
-                         float(controller.target_speed_mps))
+                         float(controller.target_speed_mps), float(controller.period_s),
+                         int(getattr(controller, "failures", 0)))

@@ -108,6 +108,8 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "release_speed_error_mps",
     "thrust_margin_used",
     "controller_max_compute_s",
+    "controller_deadline_misses",
+    "controller_failures",
     "integrator",
     "model",
     "hook_peak_force_N",
@@ -437,7 +439,10 @@ class LaunchResult:
           (``target_speed_mps``) when one flew the motor, else ``launch.release_speed_mps``;
         - ``thrust_margin_used``: the largest thrust command's share of ``motor.max_force_N`` in the powered
           section (the controller's commands, or the thrust of the profile);
-        - ``controller_max_compute_s``: the controller's worst computation time of one sample (None without one).
+        - ``controller_max_compute_s``: the controller's worst computation time of one sample (None without one);
+          ``controller_deadline_misses``: the samples whose computation took longer than the sample period;
+          ``controller_failures``: the samples whose solver failed (the MPC's QP; 0 for the LQR; None without
+          a controller).
         """
         release = self.release
         stop = self.event(EventKind.CART_STOPPED)
@@ -500,6 +505,8 @@ class LaunchResult:
             "release_speed_error_mps": None if release is None else release.speed_mps - target,
             "thrust_margin_used": margin,
             "controller_max_compute_s": None if self.control is None else self.control.max_compute_s,
+            "controller_deadline_misses": None if self.control is None else self.control.deadline_misses,
+            "controller_failures": None if self.control is None else self.control.failures,
             "integrator": self.options.integrator.value,
             "model": self.model.value,
             "hook_peak_force_N": float(np.max(np.concatenate([r.monitored("hook_force_N") for r in lasting]))),

@@ -1,6 +1,6 @@
 """Studies with the motor flown open loop or by a launch controller, on the same samples.
 
-A launcher knows only the nominal model. For ``controller = none`` or ``lqr`` the study first flies its plan
+A launcher knows only the nominal model. For ``controller = none``, ``lqr`` or ``mpc`` the study first flies its plan
 (the profile, or the constant acceleration of the nominal configuration) open loop on the nominal model
 (:class:`catapult.control.Reference`); then every sample
 
@@ -8,16 +8,21 @@ A launcher knows only the nominal model. For ``controller = none`` or ``lqr`` th
   profile is flown as it is): what the sample's parameters change reaches the release speed unopposed;
 * ``lqr``: is flown by the position-scheduled LQR designed once about the nominal launch
   (:class:`catapult.control.LqrController`), its measurement noise seeded with ``control.noise_seed`` plus the
-  sample's index.
+  sample's index;
+* ``mpc``: is flown by the shrinking-horizon MPC (:class:`catapult.control.MpcController`), its tables from the
+  same nominal launch, its noise seeded the same way.
 
-Both report ``release_speed_error_mps`` against the same target, the nominal launch's release speed. Without a
-``controller`` a study keeps its old meaning: the profile (a commanded acceleration is then met by inverting the
-sample's own model, so its release speed does not vary).
+A sample's own ``[control]`` and ``[motor]`` limits reach its controller: the sampling, latency, noise, weights
+and limits of the launch are those of the sample's configuration (:meth:`StudyControl.controller`; the design is
+redone on the nominal launch when they differ from the nominal ones, the reference re-sampled when the rate
+does). All three report ``release_speed_error_mps`` against the same target, the nominal launch's release speed.
+Without a ``controller`` a study keeps its old meaning: the profile (a commanded acceleration is then met by
+inverting the sample's own model, so its release speed does not vary).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 
 import numpy as np
@@ -42,10 +47,13 @@ class ControllerChoice(StrEnum):
         The nominal thrust table, open loop.
     LQR
         The position-scheduled LQR of :mod:`catapult.control.lqr`.
+    MPC
+        The shrinking-horizon model-predictive law of :mod:`catapult.control.mpc`.
     """
 
     NONE = "none"
     LQR = "lqr"
+    MPC = "mpc"
 
 
 @dataclass(frozen=True)
@@ -55,12 +63,12 @@ class StudyControl:
     Attributes
     ----------
     choice : ControllerChoice
-        Open loop or the LQR.
+        Open loop, the LQR or the MPC.
     profile : ProfileTable or None
         What every launch is simulated with: the open-loop thrust table (``none``), or the plan for its braking
-        and UAV thrust (``lqr``; None for the constant acceleration).
-    design : LqrDesign or None
-        The LQR's gains (``lqr`` only), designed on the nominal configuration.
+        and UAV thrust (``lqr``, ``mpc``; None for the constant acceleration).
+    design : LqrDesign, MpcDesign or None
+        The law's gains or tables (``lqr``, ``mpc``), designed on the nominal configuration.
     target_speed_mps : float
         The nominal launch's release speed [m/s], the target of ``release_speed_error_mps``.
     """
@@ -70,21 +78,33 @@ class StudyControl:
     design: object | None
     target_speed_mps: float
 
-    def controller(self, sample: int, nominal_seed: int) -> object | None:
-        """The controller of one sample (None for ``none``): the LQR, its noise seeded ``nominal_seed + sample``.
+    def controller(self, sample: int, config: CatapultConfig) -> object | None:
+        """The controller of one sample (None for ``none``), with the settings of the sample's ``config``.
+
+        Its noise is seeded ``control.noise_seed + sample``; when the sample's other settings (rate, latency,
+        noise, weights, limits, the MPC's parameters) differ from the design's, the law is designed again about
+        the nominal launch with them (:func:`catapult.control.design_lqr`, :func:`catapult.control.design_mpc`).
 
         Parameters
         ----------
         sample : int
             The sample's index.
-        nominal_seed : int
-            ``control.noise_seed`` of the nominal configuration.
+        config : CatapultConfig
+            The sample's configuration (the plant; its ``[control]`` and ``[motor]`` limits are the launcher's).
         """
         if self.choice is ControllerChoice.NONE:
             return None
-        from catapult.control import LqrController
+        from catapult.control import ControlSettings, LqrController, MpcController, Reference, design_lqr, design_mpc
 
-        return LqrController(self.design).reseeded(nominal_seed + sample)  # type: ignore[arg-type]
+        design = self.design
+        wanted = replace(ControlSettings.from_config(config), noise_seed=design.settings.noise_seed)  # type: ignore[attr-defined]
+        if wanted != design.settings:  # type: ignore[attr-defined]
+            reference = design.reference  # type: ignore[attr-defined]
+            if wanted.period_s != design.settings.period_s:  # type: ignore[attr-defined]
+                reference = Reference.of_launch(reference.config, reference.profile, period_s=wanted.period_s)
+            design = (design_lqr if self.choice is ControllerChoice.LQR else design_mpc)(reference, wanted)
+        law = LqrController(design) if self.choice is ControllerChoice.LQR else MpcController(design)  # type: ignore[arg-type]
+        return law.reseeded(int(config.control.noise_seed) + sample)
 
 
 def _thrust_table(reference: object, plan: ProfileTable | None) -> ProfileTable:
@@ -106,7 +126,7 @@ def prepare_control(choice: ControllerChoice | str, config: CatapultConfig, plan
     Parameters
     ----------
     choice : ControllerChoice or str
-        ``none`` or ``lqr``.
+        ``none``, ``lqr`` or ``mpc``.
     config : CatapultConfig
         The nominal configuration.
     plan : ProfileTable or None
@@ -119,7 +139,7 @@ def prepare_control(choice: ControllerChoice | str, config: CatapultConfig, plan
     catapult.simulate.InputRejected
         A plan that does not release the UAV on the nominal model.
     """
-    from catapult.control import Reference, design_lqr
+    from catapult.control import Reference, design_lqr, design_mpc
     from catapult.studies.uncertainty import UncertaintyError
 
     choice = coerce(ControllerChoice, choice, field="--controller", error=UncertaintyError)
@@ -128,4 +148,5 @@ def prepare_control(choice: ControllerChoice | str, config: CatapultConfig, plan
         flown = plan if (plan is not None and plan.axis is Axis.TIME and plan.quantity is Quantity.THRUST) \
             else _thrust_table(reference, plan)
         return StudyControl(choice, flown, None, reference.release_speed_mps)
-    return StudyControl(choice, plan, design_lqr(reference), reference.release_speed_mps)
+    design = design_lqr(reference) if choice is ControllerChoice.LQR else design_mpc(reference)
+    return StudyControl(choice, plan, design, reference.release_speed_mps)

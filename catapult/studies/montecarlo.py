@@ -107,6 +107,8 @@ OUTPUT_COLUMNS: tuple[str, ...] = (
     "release_speed_error_mps",   # against the nominal launch's release speed with a controller choice
     "thrust_margin_used",
     "controller_max_compute_s",
+    "controller_deadline_misses",
+    "controller_failures",
 )
 #: Samples below which a local study runs in-process (a cluster's start-up costs about 2 s).
 SERIAL_BELOW = 16
@@ -154,7 +156,7 @@ def _launch_row(config_data: Mapping[str, Any], values: Mapping[str, float], pro
         if control is None:
             result = simulate_launch(config, profile, integrator=integrator)
         else:
-            controller = control.controller(index, int(config_from_dict(config_data).control.noise_seed))
+            controller = control.controller(index, config)
             result = simulate_launch(config, control.profile, integrator=integrator, controller=controller)
         summary = result.summary
     except InputRejected as exc:

@@ -179,7 +179,19 @@ def _release_speed_error(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | 
             "abs_quantile_0.99_ci95_mps": [low if math.isfinite(low) else None, high if math.isfinite(high) else None],
             "tolerance_mps": RELEASE_SPEED_TOLERANCE_MPS, "within_tolerance": within,
             "within_tolerance_probability": within / len(rows), "within_tolerance_wilson_ci95":
-            list(wilson_interval(within, len(rows)))}
+            list(wilson_interval(within, len(rows))), "controller": _controller_cost(rows)}
+
+
+def _controller_cost(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """The controller's worst computation time of one sample over the launches [s], its deadline misses and
+    solver failures (samples, summed over the launches); None when no controller flew."""
+    worst = _numbers(rows, "controller_max_compute_s")
+    worst = worst[np.isfinite(worst)]
+    if worst.size == 0:
+        return None
+    return {"max_compute_s": float(np.max(worst)),
+            "deadline_misses": int(np.nansum(_numbers(rows, "controller_deadline_misses"))),
+            "failures": int(np.nansum(_numbers(rows, "controller_failures")))}
 
 
 def is_round_off(sd: float, mean: float, rtol: float, atol: float) -> bool:
@@ -270,7 +282,8 @@ def summarize(rows: Sequence[Mapping[str, Any]], fields: Sequence[str], study: A
         wilson_ci95, effective_samples}; ``spearman`` {output or ``failure``: {field: rho or None}}, constant
         outputs left out; ``release_speed_error`` when the rows have ``release_speed_error_mps`` (a study with a
         controller choice): the 99 % quantile of its magnitude with a 95 % interval (:func:`quantile_interval`)
-        and the share within :data:`RELEASE_SPEED_TOLERANCE_MPS`; with ``study``, ``uncertainty`` and
+        and the share within :data:`RELEASE_SPEED_TOLERANCE_MPS`, and ``controller`` (the worst computation time
+        of one sample, the deadline misses and solver failures; None open loop); with ``study``, ``uncertainty`` and
         ``requirements``; with the ``saltelli`` design,
         ``sobol`` {output: {``S1``, ``S1_conf``, ``S1_unresolved``, ``ST``, ``ST_conf``, ``ST_unresolved``:
         {field: value}} or {``error``: why not}}, constant outputs left out.
