@@ -656,10 +656,11 @@ CONTROL = Group(
               doc="MPC: acceptable thrust departure from the reference (Bryson scale of the input cost)",
               source="assumption: about a fifth of the launch thrust of the default pair, the correction a few "
                      "per cent of mass, force factor and drag need"),
-        Param("mpc_release_slack_scale_mps", 1e-5, "m/s", gt=0, le=1,
+        Param("mpc_release_slack_scale_mps", 1e-4, "m/s", gt=0, le=1,
               doc="MPC: scale of the release-speed condition's slack (a tiny scale makes the condition hard)",
-              source="assumption: 10 um/s, three orders below the 0.05 m/s tolerance, so the slack is zero to "
-                     "round-off whenever the motor's limits can reach the target"),
+              source="assumption: 0.1 mm/s, 500 times below the 0.05 m/s tolerance, so the slack is negligible "
+                     "whenever the motor's limits can reach the target (about 1e-6 m/s with a 3 % weaker motor); "
+                     "a smaller scale makes the QP ill-conditioned when the target is out of reach"),
         Param("mpc_observer_time_constant_s", 0.05, "s", gt=0, le=10,
               doc="MPC: time constant of the speed and disturbance observer (its double pole)",
               source="assumption: 50 ms, a twentieth of the ~1 s launch: fast enough to learn a mass or force "

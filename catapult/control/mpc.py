@@ -63,7 +63,10 @@ fallback) and the same Function is generated as C for the drive (:func:`catapult
 Its QP's health is checked inside the step: the KKT residual of the returned step (stationarity with the
 returned multipliers, and the violation of the rows and bounds) is an output; above :data:`QP_TOLERANCE` (or
 not finite) the step is a failure: the command is then the warm start's first thrust (the previous plan,
-shifted) and the failure is counted (:attr:`MpcController.failures`, ``summary["controller_failures"]``).
+shifted) and the failure is counted (:attr:`MpcController.failures`, ``summary["controller_failures"]``). When
+the compiled solver gives up altogether (its evaluation returns an error: an ill-posed QP, e.g. a release speed
+far out of the motor's reach), the last plan's thrust at the measured position flies, counted the same way. The
+command then still passes the motor's limits of :class:`~catapult.control.controller.LaunchController`.
 """
 
 from __future__ import annotations
@@ -288,12 +291,14 @@ def _functions(knots: int, nodes: int) -> tuple[ca.Function, ca.Function]:
     stationarity = ca.mmax(ca.fabs(terms[0] + terms[1] + terms[2] + terms[3])) / size
     violation = ca.fmax(ca.fmax(ca.mmax(act - upper_rows), ca.mmax(lower_rows - act)),
                         ca.mmax(ca.fmax(w - upper_x, lower_x - w) * scale))
-    kkt = ca.fmax(stationarity, ca.fmax(violation, 0.0))
+    # fmax and mmax pass over a NaN: a NaN or infinite solution is caught by its sum (NaN < inf is false).
+    finite = ca.fabs(ca.sum1(w) + ca.sum1(lam_a) + ca.sum1(lam_x)) < ca.inf
+    kkt = ca.if_else(finite, ca.fmax(stationarity, ca.fmax(violation, 0.0)), ca.inf)
     ok = kkt <= QP_TOLERANCE
     new_plan = ca.if_else(ok, guess + step[:N], guess)
     wanted = new_plan[0]
     new_memory = ca.vertcat(v_now, d_now, y[0], previous, 0.0, new_plan, grid[:N])
-    info = ca.vertcat(ca.if_else(kkt == kkt, kkt, ca.inf), ca.if_else(ok, step[N], 0.0), d_now, stationarity, violation)
+    info = ca.vertcat(kkt, ca.if_else(ok, step[N], 0.0), d_now, stationarity, violation)
     names = ["y", "previous", "memory", "knots", "table", "target", "settings"]
     inputs = [y, previous, memory, knot, table, target, parameters]
     step_fun = ca.Function("mpc_step", inputs, [wanted, new_memory, info], names,
@@ -467,12 +472,25 @@ class MpcController(LaunchController):
         with self._lock:
             self._y[0], self._y[1], self._held[0] = position_m, speed_mps, previous_N
             self._eval()
+            if self._buffer.ret() != 0:  # the compiled QP solver gave up (an ill-posed QP): the last plan flies
+                return self._fall_back(position_m, speed_mps, previous_N)
             self._memory[:] = self._memory_out
             kkt = float(self._info[0])
             failed = not kkt <= QP_TOLERANCE
             self.failures += failed
             self.last = MpcStep(kkt, failed, float(self._info[1]), float(self._info[2]))
             return float(self._out[0])
+
+    def _fall_back(self, position_m: float, speed_mps: float, previous_N: float) -> float:
+        """A failed evaluation: count it, fly the last plan's thrust at ``position_m``, restart the observer's
+        speed from the measurement (its disturbance kept)."""
+        n, memory = self.design.nodes, self._memory
+        plan, nodes = memory[_HEAD:_HEAD + n], memory[_HEAD + n:]
+        command = float(np.interp(position_m, nodes, plan))
+        memory[:4] = speed_mps, memory[1], position_m, previous_N
+        self.failures += 1
+        self.last = MpcStep(float("inf"), True, 0.0, float(memory[1]))
+        return command
 
     def __copy__(self) -> MpcController:
         other = MpcController(self.design)
