@@ -75,7 +75,8 @@ def test_condensed_qp_solution_is_scipy_s(controller: MpcController) -> None:
     constraints = [{"type": "eq", "fun": lambda w: a[eq] @ w - lba[eq], "jac": lambda w: a[eq]},
                    {"type": "ineq", "fun": lambda w: a[~eq] @ w - lba[~eq], "jac": lambda w: a[~eq]},
                    {"type": "ineq", "fun": lambda w: uba[~eq] - a[~eq] @ w, "jac": lambda w: -a[~eq]}]
-    bounds = [(None if not np.isfinite(lo) else lo, None if not np.isfinite(hi) else hi) for lo, hi in zip(lbx, ubx)]
+    bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+              for lo, hi in zip(lbx, ubx, strict=True)]
     start = np.clip(np.zeros_like(g), np.nan_to_num(lbx, neginf=-1e9), np.nan_to_num(ubx, posinf=1e9))
     found = scipy.optimize.minimize(lambda w: 0.5 * w @ h @ w + g @ w, start, jac=lambda w: h @ w + g,
                                     method="SLSQP", bounds=bounds, constraints=constraints,
