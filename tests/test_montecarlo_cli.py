@@ -235,13 +235,16 @@ def test_an_unknown_controller_is_refused_before_any_launch(tmp_path: Path, stud
 def test_controller_studies_report_the_release_speed_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]
                                                             ) -> None:
     # Reference: a study of the motor's force factor alone (sd 3 %): open loop the release speed moves with it
-    # (energy balance: dv / v = dk / 2, so some 0.2 m/s at 1 sd), under the LQR it stays within 0.05 m/s.
+    # (energy balance: dv / v = dk / 2, so some 0.2 m/s at 1 sd), under the LQR and the MPC it stays within
+    # 0.05 m/s.
     study = tmp_path / "study.toml"
     study.write_text(tomli_w.dumps({"uncertainty": {"motor.force_factor": {"distribution": "normal",
                                                                            "relative_sd": 0.03}}}))
     replies = {}
-    for choice in ("none", "lqr"):
+    for choice in ("none", "lqr", "mpc"):
         assert main(_montecarlo(study, tmp_path / choice, "--controller", choice, "--json", samples=4)) == 0
         replies[choice] = json.loads(capsys.readouterr().out)["release_speed_error"]
-    assert replies["lqr"]["within_tolerance"] == 4
-    assert replies["none"]["abs_quantile_0.99_mps"] > 5 * replies["lqr"]["abs_quantile_0.99_mps"]
+    for law in ("lqr", "mpc"):
+        assert replies[law]["within_tolerance"] == 4
+        assert replies["none"]["abs_quantile_0.99_mps"] > 5 * replies[law]["abs_quantile_0.99_mps"]
+    assert replies["mpc"]["controller"]["failures"] == 0 and replies["mpc"]["controller"]["max_compute_s"] > 0

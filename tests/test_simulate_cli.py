@@ -389,19 +389,22 @@ def test_controller_config_without_a_controller_is_refused(tmp_path: Path, capsy
 
 
 @pytest.mark.slow
-def test_lqr_controller_flies_a_weaker_motor(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize("law", ["lqr", "mpc"])
+def test_controller_flies_a_weaker_motor(law: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     # Reference: the open loop with 4 % less thrust than commanded misses the release speed by about 2 %
     # (point-mass energy balance: v^2 proportional to the motor's work, 0.02 * 15.3 = 0.3 m/s); the LQR designed
-    # on the nominal model keeps it within 0.05 m/s; control.csv holds one row per sample, within the motor.
+    # on the nominal model keeps it within 0.05 m/s (the MPC too, without a QP failure); control.csv holds one row
+    # per sample, within the motor.
     plant = tmp_path / "plant.toml"
     save_config(with_values(CatapultConfig(), {"motor.force_factor": 0.96}), plant)
     nominal = tmp_path / "nominal.toml"
     save_config(CatapultConfig(), nominal)
     out = tmp_path / "run"
-    assert run_cli(["simulate", "--json", "--no-figures", "--config", str(plant), "--controller", "lqr",
+    assert run_cli(["simulate", "--json", "--no-figures", "--config", str(plant), "--controller", law,
                     "--controller-config", str(nominal), "--out", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert abs(summary["release_speed_error_mps"]) < 0.05
+    assert summary["controller_failures"] == 0 and summary["controller_deadline_misses"] >= 0
     assert 0 < summary["thrust_margin_used"] <= 1 and summary["controller_max_compute_s"] > 0
     with (out / "control.csv").open() as f:
         rows = list(csv.DictReader(f))

@@ -61,8 +61,8 @@ def test_the_lqr_shrinks_the_open_loop_release_speed_error(tmp_path) -> None:
     # Reference: the open loop's error predicted by the point-mass energy balance of each sample's parameters
     # (_energy_balance_error, independent of the 6-DOF model and its integrator): the simulated open-loop errors
     # follow it (correlation > 0.98, rms within 15 %); the LQR on the same samples keeps every release within
-    # 0.05 m/s and below a fifth of the open loop's largest predicted miss, with no failure at all (the slow
-    # UAVs of the open loop may land back on the cart: uav_cart_contact) and no rail contact in either.
+    # 0.05 m/s and below a fifth of the open loop's largest predicted miss (the MPC too), with no failure at all
+    # (the slow UAVs of the open loop may land back on the cart: uav_cart_contact) and no rail contact in either.
     study = load_study(STUDY)
     results = {c: run_study(study, samples=12, seed=5, out=tmp_path / c.value, workers=1, controller=c,
                             progress=None, figures=False) for c in ControllerChoice}
@@ -78,3 +78,9 @@ def test_the_lqr_shrinks_the_open_loop_release_speed_error(tmp_path) -> None:
         assert all(r["outcome"] == "stopped" for r in result.rows)
     stats = results[ControllerChoice.LQR].statistics["release_speed_error"]
     assert stats["within_tolerance"] == 12 and stats["abs_quantile_0.99_mps"] < 0.05
+    # The MPC on the same samples: every release within the tolerance, no QP failure, its cost reported.
+    mpc = np.array([r["release_speed_error_mps"] for r in results[ControllerChoice.MPC].rows])
+    assert np.max(np.abs(mpc)) < min(0.05, 0.2 * np.max(np.abs(predicted)))
+    cost = results[ControllerChoice.MPC].statistics["release_speed_error"]["controller"]
+    assert cost["failures"] == 0 and cost["max_compute_s"] > 0
+    assert results[ControllerChoice.NONE].statistics["release_speed_error"]["controller"] is None

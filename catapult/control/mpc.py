@@ -207,7 +207,7 @@ def _functions(knots: int, nodes: int) -> tuple[ca.Function, ca.Function]:
     y, previous = ca.MX.sym("y", 2), ca.MX.sym("previous")
     memory = ca.MX.sym("memory", _HEAD + 2 * N)
     knot, table, target = ca.MX.sym("knots", knots), ca.MX.sym("table", width * knots), ca.MX.sym("target", 2)
-    lookup = ca.interpolant("mpc_table", "linear", [knots], width)
+    lookup = ca.interpolant("mpc_table", "linear", [knots], width, {"lookup_mode": ["binary"]})
     shift = ca.interpolant("mpc_shift", "linear", [N], 1)
     s_release, v_target = target[0], target[1]
 
