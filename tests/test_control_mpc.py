@@ -178,3 +178,18 @@ def test_on_a_perturbed_plant_the_mpc_hits_the_target(quiet_config: CatapultConf
     # The observer has learned the missing acceleration: the plant lacks about 3 % of the thrust and 10 % of
     # the UAV's inertia, a few tenths of m/s^2 (its sign: the plant is slower than the model).
     assert controller.last is not None and controller.last.disturbance_mps2 < -0.1
+
+
+def test_deadline_misses_and_failures_are_counted() -> None:
+    # Reference: counted by hand: of the three samples one took longer than the 1 ms period.
+    from catapult.simulate.closed_loop import ControlRecord
+    from catapult.studies.statistics import summarize
+
+    record = ControlRecord(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.array([5e-4, 2e-3, 1e-3]),
+                           400.0, 15.0, 1e-3, 2)
+    assert record.deadline_misses == 1 and record.failures == 2 and record.max_compute_s == 2e-3
+    rows = [{"status": "ok", "failures": "", "release_speed_error_mps": e, "controller_max_compute_s": c,
+             "controller_deadline_misses": m, "controller_failures": f}
+            for e, c, m, f in ((0.01, 2e-4, 0, 0), (-0.02, 3e-3, 4, 1))]
+    cost = summarize(rows, [])["release_speed_error"]["controller"]
+    assert cost == {"max_compute_s": 3e-3, "deadline_misses": 4, "failures": 1}
