@@ -89,13 +89,22 @@ double catapult_lqr_command(catapult_lqr_state *state, double position_m, double
     v = catapult_lqr_speed_mps[lo] + a * (catapult_lqr_speed_mps[hi] - catapult_lqr_speed_mps[lo]);
     g = catapult_lqr_gain_Nspm[lo] + a * (catapult_lqr_gain_Nspm[hi] - catapult_lqr_gain_Nspm[lo]);
     wanted = f - g * (speed_mps - v);
-    if (wanted < previous - CATAPULT_LQR_MAX_STEP_N) wanted = previous - CATAPULT_LQR_MAX_STEP_N;
-    if (wanted > previous + CATAPULT_LQR_MAX_STEP_N) wanted = previous + CATAPULT_LQR_MAX_STEP_N;
-    if (wanted < -CATAPULT_LQR_MAX_FORCE_N) wanted = -CATAPULT_LQR_MAX_FORCE_N;
-    if (wanted > CATAPULT_LQR_MAX_FORCE_N) wanted = CATAPULT_LQR_MAX_FORCE_N;
+{limits}}}
+"""
+
+
+def _limits(prefix: str) -> str:
+    """The C of the motor's limits after a law's ``wanted`` (as :class:`~catapult.control.controller.LaunchController`):
+    the slew clip around ``previous``, the force clip, the command kept in ``state->previous_N`` and returned."""
+    return _CLIPS.replace("PREFIX", prefix)
+
+
+_CLIPS = """    if (wanted < previous - PREFIX_MAX_STEP_N) wanted = previous - PREFIX_MAX_STEP_N;
+    if (wanted > previous + PREFIX_MAX_STEP_N) wanted = previous + PREFIX_MAX_STEP_N;
+    if (wanted < -PREFIX_MAX_FORCE_N) wanted = -PREFIX_MAX_FORCE_N;
+    if (wanted > PREFIX_MAX_FORCE_N) wanted = PREFIX_MAX_FORCE_N;
     state->previous_N = wanted;
     return wanted;
-}}
 """
 
 
@@ -120,7 +129,8 @@ def write_lqr_c(design: LqrDesign, folder: str | os.PathLike[str]) -> list[Path]
     header = _HEADER.format(n=n, period=s.period_s, latency=s.latency_s, force=s.max_force_N,
                             step=s.max_slew_Nps * s.period_s, target=design.reference.release_speed_mps)
     source = _SOURCE.format(n=n, knots=_array(design.position_m), feedforward=_array(design.feedforward_N),
-                            speed=_array(design.speed_mps), gain=_array(design.gain_Nspm))
+                            speed=_array(design.speed_mps), gain=_array(design.gain_Nspm),
+                            limits=_limits("CATAPULT_LQR"))
     paths = [out / "catapult_lqr.h", out / "catapult_lqr.c"]
     write_text_atomic(paths[0], header)
     write_text_atomic(paths[1], source)
@@ -226,13 +236,7 @@ double catapult_mpc_command(catapult_mpc_state *state, double position_m, double
         for (i = 0; i < CATAPULT_MPC_MEMORY; i++) state->memory[i] = next[i];
         if (!(state->info[0] <= CATAPULT_MPC_QP_TOLERANCE)) state->failures++;
     }}
-    if (wanted < previous - CATAPULT_MPC_MAX_STEP_N) wanted = previous - CATAPULT_MPC_MAX_STEP_N;
-    if (wanted > previous + CATAPULT_MPC_MAX_STEP_N) wanted = previous + CATAPULT_MPC_MAX_STEP_N;
-    if (wanted < -CATAPULT_MPC_MAX_FORCE_N) wanted = -CATAPULT_MPC_MAX_FORCE_N;
-    if (wanted > CATAPULT_MPC_MAX_FORCE_N) wanted = CATAPULT_MPC_MAX_FORCE_N;
-    state->previous_N = wanted;
-    return wanted;
-}}
+{limits}}}
 """
 
 #: Flags ``catapult_mpc.c`` compiles clean under.
@@ -291,7 +295,7 @@ def write_mpc_c(design: MpcDesign, folder: str | os.PathLike[str]) -> list[Path]
     source = _MPC_SOURCE.format(knots=_array(design.knots_m), width=len(TABLE_COLUMNS), table=_array(design.table),
                                 target=_array([design.release_position_m, design.reference.release_speed_mps]),
                                 settings_n=len(design.settings_vector), settings=_array(design.settings_vector),
-                                initial=_array(memory), head=_HEAD)
+                                initial=_array(memory), head=_HEAD, limits=_limits("CATAPULT_MPC"))
     guard = "#ifndef CATAPULT_MPC_STEP_H\n#define CATAPULT_MPC_STEP_H\n"
     files = {"catapult_mpc_step.h": guard + step_h.rstrip("\n") + "\n#endif\n",
              "catapult_mpc_step.c": '#include "catapult_mpc_step.h"\n' + step_c,

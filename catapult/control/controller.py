@@ -17,13 +17,19 @@ noise). ``F_{-1}`` is the thrust held at rest.
 from __future__ import annotations
 
 import copy
+import os
 from abc import ABC, abstractmethod
 from dataclasses import replace
+from typing import Self
 
 import numpy as np
 
+from catapult.control.reference import Reference
 from catapult.control.settings import ControlSettings
+from catapult.model.parameters import CatapultConfig
+from catapult.model.profiles import ProfileTable
 from catapult.simulate.closed_loop import Measurement
+from catapult.simulate.thrust import ConstantAcceleration
 
 __all__ = ["LaunchController"]
 
@@ -47,6 +53,42 @@ class LaunchController(ABC):
         self._rng = np.random.default_rng(settings.noise_seed)
         self._previous = 0.0
         self._slew = settings.max_slew_Nps * settings.period_s
+
+    @classmethod
+    def about(cls, reference: Reference) -> Self:
+        """The law designed about ``reference`` with the settings of its configuration (each law supplies it).
+
+        Parameters
+        ----------
+        reference : Reference
+            The nominal launch.
+        """
+        raise NotImplementedError(f"{cls.__name__} does not say how it is designed about a reference")
+
+    @classmethod
+    def for_optimum(cls, optimum: object) -> Self:
+        """Design about an optimum (:meth:`Reference.of_optimum`, the settings of its configuration).
+
+        Parameters
+        ----------
+        optimum : OptimalLaunch
+            The optimiser's result (:func:`catapult.optimal_control.optimize`).
+        """
+        return cls.about(Reference.of_optimum(optimum))
+
+    @classmethod
+    def for_launch(cls, config: CatapultConfig | None = None,
+                   profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None) -> Self:
+        """Design about the nominal open-loop launch of ``profile`` on ``config`` (:meth:`Reference.of_launch`).
+
+        Parameters
+        ----------
+        config : CatapultConfig, optional
+            The nominal configuration (its ``[control]`` table gives the settings).
+        profile : ProfileTable, ConstantAcceleration, str or path, optional
+            The plan.
+        """
+        return cls.about(Reference.of_launch(config, profile))
 
     def reseeded(self, seed: int) -> LaunchController:
         """A copy whose measurement noise comes from ``seed`` (one per launch of a study).

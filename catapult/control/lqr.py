@@ -46,7 +46,6 @@ interpolant, so one library serves every design of the same length.
 
 from __future__ import annotations
 
-import os
 import threading
 from dataclasses import dataclass
 from functools import cache
@@ -60,11 +59,9 @@ from catapult.control.controller import LaunchController
 from catapult.control.reference import Reference
 from catapult.control.riccati import RiccatiSolution, riccati_backward, zoh_scalar
 from catapult.control.settings import ControlSettings
-from catapult.model.parameters import CatapultConfig, model_vector
-from catapult.model.profiles import ProfileTable
+from catapult.model.parameters import model_vector
 from catapult.runtime.compiled import compiled
 from catapult.runtime.functions import load
-from catapult.simulate.thrust import ConstantAcceleration
 
 __all__ = ["LqrController", "LqrDesign", "design_lqr", "longitudinal_model", "lqr_law_function"]
 
@@ -273,30 +270,15 @@ class LqrController(LaunchController):
         self._lock = threading.Lock()
 
     @classmethod
-    def for_optimum(cls, optimum: object) -> LqrController:
-        """Design about an optimum (:meth:`Reference.of_optimum`, the settings of its configuration).
+    def about(cls, reference: Reference) -> LqrController:
+        """Designed about ``reference`` (:func:`design_lqr`, the settings of its configuration).
 
         Parameters
         ----------
-        optimum : OptimalLaunch
-            The optimiser's result (:func:`catapult.optimal_control.optimize`).
+        reference : Reference
+            The nominal launch.
         """
-        return cls(design_lqr(Reference.of_optimum(optimum)))
-
-    @classmethod
-    def for_launch(cls, config: CatapultConfig | None = None,
-                   profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None
-                   ) -> LqrController:
-        """Design about the nominal open-loop launch of ``profile`` on ``config`` (:meth:`Reference.of_launch`).
-
-        Parameters
-        ----------
-        config : CatapultConfig, optional
-            The nominal configuration (its ``[control]`` table gives the settings).
-        profile : ProfileTable, ConstantAcceleration, str or path, optional
-            The plan.
-        """
-        return cls(design_lqr(Reference.of_launch(config, profile)))
+        return cls(design_lqr(reference))
 
     def __repr__(self) -> str:
         return (f"LqrController({len(self.design.position_m)} knots, {1 / self.period_s:g} Hz, target "

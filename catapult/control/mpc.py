@@ -71,7 +71,6 @@ command then still passes the motor's limits of :class:`~catapult.control.contro
 
 from __future__ import annotations
 
-import os
 import threading
 from dataclasses import dataclass
 from functools import cache
@@ -83,11 +82,8 @@ from catapult.control.controller import LaunchController
 from catapult.control.lqr import LongitudinalModel, longitudinal_model
 from catapult.control.reference import Reference
 from catapult.control.settings import ControlSettings
-from catapult.model.parameters import CatapultConfig
-from catapult.model.profiles import ProfileTable
 from catapult.runtime.compiled import compiled
 from catapult.simulate.errors import InputRejected
-from catapult.simulate.thrust import ConstantAcceleration
 
 __all__ = ["MEMORY_LAYOUT", "QP_TOLERANCE", "SETTINGS_LAYOUT", "TABLE_COLUMNS", "MpcController", "MpcDesign",
            "MpcStep", "design_mpc", "mpc_qp_function", "mpc_step_function"]
@@ -412,39 +408,19 @@ class MpcController(LaunchController):
         self.last: MpcStep | None = None
 
     @classmethod
-    def for_optimum(cls, optimum: object) -> MpcController:
-        """Design about an optimum (:meth:`Reference.of_optimum`, the settings of its configuration).
+    def about(cls, reference: Reference) -> MpcController:
+        """Designed about ``reference`` (:func:`design_mpc`, the settings of its configuration).
 
         Parameters
         ----------
-        optimum : OptimalLaunch
-            The optimiser's result (:func:`catapult.optimal_control.optimize`).
+        reference : Reference
+            The nominal launch.
         """
-        return cls(design_mpc(Reference.of_optimum(optimum)))
-
-    @classmethod
-    def for_launch(cls, config: CatapultConfig | None = None,
-                   profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None
-                   ) -> MpcController:
-        """Design about the nominal open-loop launch of ``profile`` on ``config`` (:meth:`Reference.of_launch`).
-
-        Parameters
-        ----------
-        config : CatapultConfig, optional
-            The nominal configuration (its ``[control]`` table gives the settings).
-        profile : ProfileTable, ConstantAcceleration, str or path, optional
-            The plan.
-        """
-        return cls(design_mpc(Reference.of_launch(config, profile)))
+        return cls(design_mpc(reference))
 
     def __repr__(self) -> str:
         return (f"MpcController({self.design.nodes} nodes, {1 / self.period_s:g} Hz, target "
                 f"{self.target_speed_mps:.6g} m/s)")
-
-    @property
-    def status(self) -> int:
-        """Samples of the current launch whose QP step failed (the simulator's ``controller_failures``)."""
-        return self.failures
 
     def start(self, holding_thrust_N: float) -> None:
         """Reset before a launch (noise, memory, failure count; see :meth:`LaunchController.start`).
