@@ -647,7 +647,7 @@ CONTROL = Group(
               doc="MPC: intervals of the shrinking horizon, equal lengths of the track left to the release",
               source="assumption: 20 intervals (0.4 m each at the start of the 8 m powered section, shrinking to "
                      "the release) resolve the smooth reference thrust and speed; the condensed QP then has 21 "
-                     "variables and solves in tens of microseconds (benchmarks/README.md, bench_mpc.py)"),
+                     "variables and one real-time iteration costs about 0.1 ms (benchmarks/README.md, bench_mpc.py)"),
         Param("mpc_speed_scale_mps", 0.05, "m/s", gt=0, le=100,
               doc="MPC: acceptable speed departure from the reference along the horizon (Bryson scale)",
               source="assumption: the 0.05 m/s release tolerance; the release speed itself is a hard condition, "

@@ -19,8 +19,9 @@ from __future__ import annotations
 import copy
 import os
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import replace
-from typing import Self
+from typing import Any, Self
 
 import numpy as np
 
@@ -54,16 +55,37 @@ class LaunchController(ABC):
         self._previous = 0.0
         self._slew = settings.max_slew_Nps * settings.period_s
 
+    #: The law's design function ``designer(reference) -> design`` (``design_lqr``, ``design_mpc``), whose
+    #: result the law's constructor takes; set by each law.
+    designer: Callable[[Reference], Any]
+
     @classmethod
     def about(cls, reference: Reference) -> Self:
-        """The law designed about ``reference`` with the settings of its configuration (each law supplies it).
+        """The law designed about ``reference`` with the settings of its configuration (``cls.designer``).
 
         Parameters
         ----------
         reference : Reference
             The nominal launch.
         """
-        raise NotImplementedError(f"{cls.__name__} does not say how it is designed about a reference")
+        return cls(cls.designer(reference))  # type: ignore[call-arg]
+
+    def __copy__(self) -> Self:
+        """A new law of the same design (its own compiled buffers and memory), with these settings."""
+        other = type(self)(self.design)  # type: ignore[attr-defined,call-arg]
+        other.settings = self.settings
+        return other
+
+    @staticmethod
+    def _bind(fun: Any, inputs: tuple[np.ndarray, ...], outputs: tuple[np.ndarray, ...]) -> tuple[Any, Any]:
+        """A compiled Function's buffer bound to ``inputs`` and ``outputs`` (float arrays, kept by the caller):
+        ``(buffer, evaluate)``, one call of ``evaluate()`` per sample without allocating."""
+        buffer, evaluate = fun.buffer()
+        for i, arr in enumerate(inputs):
+            buffer.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(outputs):
+            buffer.set_res(i, memoryview(arr))
+        return buffer, evaluate
 
     @classmethod
     def for_optimum(cls, optimum: object) -> Self:

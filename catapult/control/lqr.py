@@ -257,28 +257,16 @@ class LqrController(LaunchController):
     >>> simulate_launch(true_config, profile, controller=controller)          # doctest: +SKIP
     """
 
+    designer = staticmethod(design_lqr)
+
     def __init__(self, design: LqrDesign) -> None:
         super().__init__(design.settings, design.reference.release_speed_mps)
         self.design = design
         fun = lqr_law_function(len(design.position_m))
-        self._buffer, self._eval = fun.buffer()
         self._y, self._knots, self._table = np.zeros(2), np.array(design.position_m), np.array(design.table)
         self._out = np.zeros(1)
-        for i, arr in enumerate((self._y, self._knots, self._table)):
-            self._buffer.set_arg(i, memoryview(arr))
-        self._buffer.set_res(0, memoryview(self._out))
+        self._buffer, self._eval = self._bind(fun, (self._y, self._knots, self._table), (self._out,))
         self._lock = threading.Lock()
-
-    @classmethod
-    def about(cls, reference: Reference) -> LqrController:
-        """Designed about ``reference`` (:func:`design_lqr`, the settings of its configuration).
-
-        Parameters
-        ----------
-        reference : Reference
-            The nominal launch.
-        """
-        return cls(design_lqr(reference))
 
     def __repr__(self) -> str:
         return (f"LqrController({len(self.design.position_m)} knots, {1 / self.period_s:g} Hz, target "
@@ -298,8 +286,3 @@ class LqrController(LaunchController):
             self._y[0], self._y[1] = position_m, speed_mps
             self._eval()
             return float(self._out[0])
-
-    def __copy__(self) -> LqrController:
-        other = LqrController(self.design)
-        other.settings = self.settings
-        return other

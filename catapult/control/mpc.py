@@ -385,12 +385,13 @@ class MpcController(LaunchController):
     >>> simulate_launch(true_config, best.profile_table(), controller=controller).summary  # doctest: +SKIP
     """
 
+    designer = staticmethod(design_mpc)
+
     def __init__(self, design: MpcDesign) -> None:
         super().__init__(design.settings, design.reference.release_speed_mps)
         self.design = design
         s = design.settings
         fun = mpc_step_function(len(design.knots_m), s.mpc_nodes)
-        self._buffer, self._eval = fun.buffer()
         n = s.mpc_nodes
         self._y, self._held = np.zeros(2), np.zeros(1)
         self._memory, self._memory_out = design.initial_memory(0.0), np.zeros(_HEAD + 2 * n)
@@ -398,25 +399,12 @@ class MpcController(LaunchController):
         self._target = np.array([design.release_position_m, design.reference.release_speed_mps])
         self._settings = design.settings_vector
         self._out, self._info = np.zeros(1), np.zeros(5)
-        for i, arr in enumerate((self._y, self._held, self._memory, self._knots, self._table, self._target,
-                                 self._settings)):
-            self._buffer.set_arg(i, memoryview(arr))
-        for i, arr in enumerate((self._out, self._memory_out, self._info)):
-            self._buffer.set_res(i, memoryview(arr))
+        self._buffer, self._eval = self._bind(
+            fun, (self._y, self._held, self._memory, self._knots, self._table, self._target, self._settings),
+            (self._out, self._memory_out, self._info))
         self._lock = threading.Lock()
         self.failures = 0
         self.last: MpcStep | None = None
-
-    @classmethod
-    def about(cls, reference: Reference) -> MpcController:
-        """Designed about ``reference`` (:func:`design_mpc`, the settings of its configuration).
-
-        Parameters
-        ----------
-        reference : Reference
-            The nominal launch.
-        """
-        return cls(design_mpc(reference))
 
     def __repr__(self) -> str:
         return (f"MpcController({self.design.nodes} nodes, {1 / self.period_s:g} Hz, target "
@@ -467,8 +455,3 @@ class MpcController(LaunchController):
         self.failures += 1
         self.last = MpcStep(float("inf"), True, 0.0, float(memory[1]))
         return command
-
-    def __copy__(self) -> MpcController:
-        other = MpcController(self.design)
-        other.settings = self.settings
-        return other
