@@ -3,11 +3,13 @@
 Run from the repository root::
 
     .venv/bin/python benchmarks/bench_closed_loop.py [--samples 1000] [--workers 2] [--out out/closed_loop]
+        [--controllers none lqr mpc]
 
 The study ``catapult/data/closed_loop_study.toml`` (UAV mass +-10 %, cart drag area +-30 %, levitation
-reference force sd 10 %, motor force factor sd 3 %, UAV thrust sd 10 %), plain random design, seed 1, flown twice
-on the same samples: ``controller = none`` (the nominal launch's thrust table, open loop) and ``lqr`` (the
-position-scheduled LQR about it, encoder noise seeded per sample). It prints, for each, the 99 % quantile of the
+reference force sd 10 %, motor force factor sd 3 %, UAV thrust sd 10 %), plain random design, seed 1, flown
+on the same samples by each of ``--controllers``: ``none`` (the nominal launch's thrust table, open loop),
+``lqr`` (the position-scheduled LQR about it, encoder noise seeded per sample) and ``mpc`` (the shrinking-horizon
+MPC on the same reference; ``benchmarks/bench_mpc.py`` times its step). It prints, for each, the 99 % quantile of the
 release-speed error's magnitude with its distribution-free 95 % interval, the share within 0.05 m/s (Wilson
 interval), the rail contacts and failures, the wall time and launches per second; and writes the figure
 ``release_speed_error`` (PNG, SVG) with both distributions into ``--out``.
@@ -57,15 +59,17 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--out", type=Path, default=Path("out/closed_loop"))
+    parser.add_argument("--controllers", nargs="+", choices=("none", "lqr", "mpc"), default=["none", "lqr", "mpc"])
     args = parser.parse_args()
     print(f"machine: {platform.machine()}, nproc {os.cpu_count()}, Python {platform.python_version()}, "
           f"load average {os.getloadavg()[0]:.2f}")
     study = load_study(ROOT / "catapult" / "data" / "closed_loop_study.toml")
     rows, errors = [("controller", "99 % |error| [m/s]", "95 % interval", "within 0.05 m/s", "rail contacts",
-                     "failures", "wall [s]", "launches/s")], {}
+                     "failures", "wall [s]", "launches/s", "worst sample [ms]", "deadline misses",
+                     "solver failures")], {}
     summary = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for choice in ("none", "lqr"):
+        for choice in args.controllers:
             t0 = time.perf_counter()
             result = run_study(study, args.samples, 1, Path(tmp) / choice, workers=args.workers, controller=choice,
                                progress=None, figures=False)
@@ -78,13 +82,17 @@ def main() -> int:
             high = "inf" if hi is None else f"{hi:.4f}"
             rows.append((choice, f"{e['abs_quantile_0.99_mps']:.4f}", f"[{lo:.4f}, {high}]",
                          f"{e['within_tolerance']}/{args.samples} [{w_lo:.3f}, {w_hi:.3f}]", str(contacts),
-                         str(failures), f"{wall:.1f}", f"{args.samples / wall:.1f}"))
+                         str(failures), f"{wall:.1f}", f"{args.samples / wall:.1f}",
+                         *(("-", "-", "-") if (cost := e["controller"]) is None else
+                           (f"{cost['max_compute_s'] * 1e3:.1f}", str(cost["deadline_misses"]),
+                            str(cost["failures"])))))
             errors[choice] = np.array([np.nan if r["release_speed_error_mps"] is None else r["release_speed_error_mps"]
                                        for r in result.rows])
             summary[choice] = {"release_speed_error": e, "rail_contacts": contacts, "failures": failures,
                                "wall_s": wall, "engine": result.engine}
     print(table(rows))
-    written = save_figure(release_error_figure({"open loop (none)": errors["none"], "LQR": errors["lqr"]},
+    labels = {"none": "open loop (none)", "lqr": "LQR", "mpc": "MPC"}
+    written = save_figure(release_error_figure({labels[c]: errors[c] for c in args.controllers},
                                                RELEASE_SPEED_TOLERANCE_MPS), args.out / "release_speed_error")
     (args.out / "closed_loop.json").write_text(json.dumps(summary, indent=1) + "\n")
     print("wrote", ", ".join(str(p) for p in written), "and", args.out / "closed_loop.json")
