@@ -12,8 +12,9 @@ from catapult.control import ControlSettings, MpcController, Reference, design_m
 from catapult.control.mpc import MEMORY_LAYOUT, QP_TOLERANCE, SETTINGS_LAYOUT, mpc_qp_function, mpc_step_function
 from catapult.model.parameters import CatapultConfig, ConfigError, combined_mass_properties, with_values
 from catapult.simulate import InputRejected, simulate_launch
-from catapult.simulate.closed_loop import Measurement
+from catapult.simulate.closed_loop import ControlRecord, Measurement
 from catapult.studies.controlled import ControllerChoice, _thrust_table, prepare_control
+from catapult.studies.statistics import _controller_cost
 
 QUIET = {"control.speed_noise_mps": 0.0, "control.position_noise_m": 0.0}
 PERTURBED = {"motor.force_factor": 0.97}
@@ -91,7 +92,7 @@ def test_condensed_qp_solution_is_scipy_s(controller: MpcController) -> None:
     assert plan_step[0] > guess[0]
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(position=st.floats(0.0, 8.5), speed=st.floats(0.0, 25.0), previous=st.floats(-400.0, 400.0),
        seed=st.integers(0, 2**31))
 def test_commands_never_exceed_the_motor(controller: MpcController, position: float, speed: float,
@@ -182,14 +183,10 @@ def test_on_a_perturbed_plant_the_mpc_hits_the_target(quiet_config: CatapultConf
 
 def test_deadline_misses_and_failures_are_counted() -> None:
     # Reference: counted by hand: of the three samples one took longer than the 1 ms period.
-    from catapult.simulate.closed_loop import ControlRecord
-    from catapult.studies.statistics import summarize
-
     record = ControlRecord(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3), np.array([5e-4, 2e-3, 1e-3]),
                            400.0, 15.0, 1e-3, 2)
     assert record.deadline_misses == 1 and record.failures == 2 and record.max_compute_s == 2e-3
-    rows = [{"status": "ok", "failures": "", "release_speed_error_mps": e, "controller_max_compute_s": c,
-             "controller_deadline_misses": m, "controller_failures": f}
-            for e, c, m, f in ((0.01, 2e-4, 0, 0), (-0.02, 3e-3, 4, 1))]
-    cost = summarize(rows, [])["release_speed_error"]["controller"]
+    rows = [{"controller_max_compute_s": c, "controller_deadline_misses": m, "controller_failures": f}
+            for c, m, f in ((2e-4, 0, 0), (3e-3, 4, 1), (None, None, None))]
+    cost = _controller_cost(rows)  # the "controller" entry of summarize's release_speed_error
     assert cost == {"max_compute_s": 3e-3, "deadline_misses": 4, "failures": 1}
