@@ -63,6 +63,18 @@ def test_generated_c_reproduces_the_python_mpc(tmp_path: Path) -> None:
                    check=True, capture_output=True)
     subprocess.run(["gcc", *MPC_CFLAGS, "-O2", "main.c", "catapult_mpc.c", "step.o", "-lm", "-o", str(exe)],
                    cwd=tmp_path, check=True, capture_output=True)
+    # No heap and no I/O in the drive's code: the two objects call nothing but libm and memset/memcpy
+    # (nm lists the symbols an object leaves to the linker).
+    subprocess.run(["gcc", *MPC_CFLAGS, "-O2", "-c", "catapult_mpc.c", "-o", "law.o"], cwd=tmp_path, check=True,
+                   capture_output=True)
+    assert shutil.which("nm"), "nm (binutils) is needed to list the objects' symbols"
+    undefined = set()
+    for obj in ("step.o", "law.o"):
+        listed = subprocess.run(["nm", "-u", obj], cwd=tmp_path, check=True, capture_output=True, text=True).stdout
+        undefined |= {line.split()[-1] for line in listed.splitlines() if line.strip()}
+    allowed = {"exp", "fmax", "fmin", "fabs", "sqrt", "floor", "ceil", "log", "pow", "memset", "memcpy",
+               "catapult_mpc_step"}
+    assert undefined <= allowed, f"the MPC's C calls {sorted(undefined - allowed)}"
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split()
     c_commands = np.array([float(v) for v in out[:-1]])
     np.testing.assert_allclose(c_commands, python, rtol=0, atol=1e-9)
