@@ -36,13 +36,14 @@ scheduling on the position): the QP is its Gauss-Newton linearisation.
 One real-time iteration, condensed
 ----------------------------------
 The decision variables are the ``N`` thrusts and the slack (single shooting: the speeds are eliminated, the QP
-is dense in ``N + 1`` variables with ``N + 1`` constraint rows, which the active-set QP solver ``qrqp`` solves
-in a few dozen microseconds at ``N = 20``). The iteration is linearised at the previous sample's solution
-shifted onto the new grid (its thrusts linear between its nodes, at the new nodes); the Gauss-Newton Hessian
-``J'J`` of the residuals above and their gradient, the release row's Jacobian and the slew rows are CasADi
-derivatives of the prediction; one QP solve gives the step, and the solution is the warm start plus the step
-(one SQP iteration per sample, the real-time iteration of Diehl et al., "Real-time optimization for large
-scale nonlinear processes", 2001). The slew rows use the interval durations of the linearisation point.
+is dense in ``N + 1`` variables with ``N + 1`` constraint rows, which the active-set QP solver ``qrqp`` solves;
+at ``N = 20`` the whole step takes about 0.1 ms, ``benchmarks/bench_mpc.py``). The iteration is linearised at
+the previous sample's solution shifted onto the new grid (its thrusts linear between its nodes, at the new
+nodes); the Gauss-Newton Hessian ``J'J`` of the residuals above and their gradient, the release row's Jacobian
+and the slew rows are CasADi derivatives of the prediction; one QP solve gives the step, and the solution is
+the warm start plus the step (one SQP iteration per sample, the real-time iteration of Diehl et al.,
+"Real-time optimization for large scale nonlinear processes", 2001). The slew rows use the interval durations
+of the linearisation point.
 
 Offset-free: the disturbance estimate
 -------------------------------------
