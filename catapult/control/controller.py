@@ -17,13 +17,20 @@ noise). ``F_{-1}`` is the thrust held at rest.
 from __future__ import annotations
 
 import copy
+import os
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any, Self
 
 import numpy as np
 
+from catapult.control.reference import Reference
 from catapult.control.settings import ControlSettings
+from catapult.model.parameters import CatapultConfig
+from catapult.model.profiles import ProfileTable
 from catapult.simulate.closed_loop import Measurement
+from catapult.simulate.thrust import ConstantAcceleration
 
 __all__ = ["LaunchController"]
 
@@ -47,6 +54,63 @@ class LaunchController(ABC):
         self._rng = np.random.default_rng(settings.noise_seed)
         self._previous = 0.0
         self._slew = settings.max_slew_Nps * settings.period_s
+
+    #: The law's design function ``designer(reference) -> design`` (``design_lqr``, ``design_mpc``), whose
+    #: result the law's constructor takes; set by each law.
+    designer: Callable[[Reference], Any]
+
+    @classmethod
+    def about(cls, reference: Reference) -> Self:
+        """The law designed about ``reference`` with the settings of its configuration (``cls.designer``).
+
+        Parameters
+        ----------
+        reference : Reference
+            The nominal launch.
+        """
+        return cls(cls.designer(reference))  # type: ignore[call-arg]
+
+    def __copy__(self) -> Self:
+        """A new law of the same design (its own compiled buffers and memory), with these settings."""
+        other = type(self)(self.design)  # type: ignore[attr-defined,call-arg]
+        other.settings = self.settings
+        return other
+
+    @staticmethod
+    def _bind(fun: Any, inputs: tuple[np.ndarray, ...], outputs: tuple[np.ndarray, ...]) -> tuple[Any, Any]:
+        """A compiled Function's buffer bound to ``inputs`` and ``outputs`` (float arrays, kept by the caller):
+        ``(buffer, evaluate)``, one call of ``evaluate()`` per sample without allocating."""
+        buffer, evaluate = fun.buffer()
+        for i, arr in enumerate(inputs):
+            buffer.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(outputs):
+            buffer.set_res(i, memoryview(arr))
+        return buffer, evaluate
+
+    @classmethod
+    def for_optimum(cls, optimum: object) -> Self:
+        """Design about an optimum (:meth:`Reference.of_optimum`, the settings of its configuration).
+
+        Parameters
+        ----------
+        optimum : OptimalLaunch
+            The optimiser's result (:func:`catapult.optimal_control.optimize`).
+        """
+        return cls.about(Reference.of_optimum(optimum))
+
+    @classmethod
+    def for_launch(cls, config: CatapultConfig | None = None,
+                   profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None) -> Self:
+        """Design about the nominal open-loop launch of ``profile`` on ``config`` (:meth:`Reference.of_launch`).
+
+        Parameters
+        ----------
+        config : CatapultConfig, optional
+            The nominal configuration (its ``[control]`` table gives the settings).
+        profile : ProfileTable, ConstantAcceleration, str or path, optional
+            The plan.
+        """
+        return cls.about(Reference.of_launch(config, profile))
 
     def reseeded(self, seed: int) -> LaunchController:
         """A copy whose measurement noise comes from ``seed`` (one per launch of a study).

@@ -46,7 +46,6 @@ interpolant, so one library serves every design of the same length.
 
 from __future__ import annotations
 
-import os
 import threading
 from dataclasses import dataclass
 from functools import cache
@@ -60,11 +59,9 @@ from catapult.control.controller import LaunchController
 from catapult.control.reference import Reference
 from catapult.control.riccati import RiccatiSolution, riccati_backward, zoh_scalar
 from catapult.control.settings import ControlSettings
-from catapult.model.parameters import CatapultConfig, model_vector
-from catapult.model.profiles import ProfileTable
+from catapult.model.parameters import model_vector
 from catapult.runtime.compiled import compiled
 from catapult.runtime.functions import load
-from catapult.simulate.thrust import ConstantAcceleration
 
 __all__ = ["LqrController", "LqrDesign", "design_lqr", "longitudinal_model", "lqr_law_function"]
 
@@ -260,43 +257,16 @@ class LqrController(LaunchController):
     >>> simulate_launch(true_config, profile, controller=controller)          # doctest: +SKIP
     """
 
+    designer = staticmethod(design_lqr)
+
     def __init__(self, design: LqrDesign) -> None:
         super().__init__(design.settings, design.reference.release_speed_mps)
         self.design = design
         fun = lqr_law_function(len(design.position_m))
-        self._buffer, self._eval = fun.buffer()
         self._y, self._knots, self._table = np.zeros(2), np.array(design.position_m), np.array(design.table)
         self._out = np.zeros(1)
-        for i, arr in enumerate((self._y, self._knots, self._table)):
-            self._buffer.set_arg(i, memoryview(arr))
-        self._buffer.set_res(0, memoryview(self._out))
+        self._buffer, self._eval = self._bind(fun, (self._y, self._knots, self._table), (self._out,))
         self._lock = threading.Lock()
-
-    @classmethod
-    def for_optimum(cls, optimum: object) -> LqrController:
-        """Design about an optimum (:meth:`Reference.of_optimum`, the settings of its configuration).
-
-        Parameters
-        ----------
-        optimum : OptimalLaunch
-            The optimiser's result (:func:`catapult.optimal_control.optimize`).
-        """
-        return cls(design_lqr(Reference.of_optimum(optimum)))
-
-    @classmethod
-    def for_launch(cls, config: CatapultConfig | None = None,
-                   profile: ProfileTable | ConstantAcceleration | str | os.PathLike[str] | None = None
-                   ) -> LqrController:
-        """Design about the nominal open-loop launch of ``profile`` on ``config`` (:meth:`Reference.of_launch`).
-
-        Parameters
-        ----------
-        config : CatapultConfig, optional
-            The nominal configuration (its ``[control]`` table gives the settings).
-        profile : ProfileTable, ConstantAcceleration, str or path, optional
-            The plan.
-        """
-        return cls(design_lqr(Reference.of_launch(config, profile)))
 
     def __repr__(self) -> str:
         return (f"LqrController({len(self.design.position_m)} knots, {1 / self.period_s:g} Hz, target "
@@ -316,8 +286,3 @@ class LqrController(LaunchController):
             self._y[0], self._y[1] = position_m, speed_mps
             self._eval()
             return float(self._out[0])
-
-    def __copy__(self) -> LqrController:
-        other = LqrController(self.design)
-        other.settings = self.settings
-        return other
