@@ -4,7 +4,8 @@
 
     catapult optimize [--config FILE] [--target-speed V] [--objective SPEC] [--transcription NAME]
                       [--solver ipopt|fatrop|sqp] [-N N] [--degree D] [--min-gap-m H] [--max-gap-m H]
-                      [--release within|at_end] [--out DIR] [--json] [--sweep SPEC [--workers K | --scheduler ADDRESS]]
+                      [--release within|at_end] [--model rigid|two-body]
+                      [--out DIR] [--json] [--sweep SPEC [--workers K | --scheduler ADDRESS]]
                       [--no-figures] [--no-verify | --verified-bounds [--refine [ROUNDS]]] [--progress | --no-progress]
 
 ``--objective`` is ``NAME`` or ``NAME=WEIGHT,NAME=WEIGHT`` (names of :class:`~.problem.Objective`);
@@ -18,6 +19,11 @@ Into ``--out`` go ``profile.json`` (``catapult-profile/1``, read by
 (PNG and SVG); a sweep writes ``sweep.json``, ``sweep.txt`` and the figure ``sweep``. The folder holds exactly
 one run (staged, then moved into place, :mod:`catapult.cli.outputs`); it is checked before anything is solved.
 Without ``--out`` it is :data:`DEFAULT_OUT`, except under ``--json``: then nothing is written to disk.
+
+``--model two-body`` plans the powered phase on the two-body model (the UAV on its compliant hook,
+``two_body_ode``; :attr:`~catapult.optimal_control.problem.LaunchProblem.model`): the hook-force bound holds on
+the hook's dynamic force, RK4 multiple shooting takes the steps per interval the hook's 83 Hz mode needs
+(:func:`~catapult.optimal_control.stability.stable_steps`) and the verification flies the two-body model too.
 
 Unless ``--no-verify``, the optimum is simulated as planned (thrust and braking, CVODES) and every path bound of
 both phases checked in simulation (:meth:`~catapult.optimal_control.result.OptimalLaunch.verify`): the reply's
@@ -67,7 +73,8 @@ from catapult.optimal_control.problem import (
 from catapult.optimal_control.progress import reporting_iterations
 from catapult.optimal_control.result import VERIFIED_TOLERANCE
 from catapult.optimal_control.solver import Solver, SolverChoice
-from catapult.optimal_control.transcription import TranscriptionChoice
+from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
+from catapult.simulate.options import AttachmentModel
 
 __all__ = ["DEFAULT_OUT", "MAX_N", "main", "parse_objective", "register", "run"]
 
@@ -136,6 +143,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help=f"largest gap [m] (default: {DEFAULT_MAX_GAP_M:g})")
     parser.add_argument("--release", choices=[r.value for r in ReleasePosition], default=ReleasePosition.WITHIN.value,
                         help="release anywhere in the powered section (default) or at its end")
+    parser.add_argument("--model", choices=[m.value for m in AttachmentModel], default=AttachmentModel.RIGID.value,
+                        help="the powered phase's dynamics: cart and UAV as one rigid body, or two bodies on the "
+                             "compliant hook, the hook-force bound on its dynamic force (default: %(default)s)")
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"output folder, replaced as a whole (default: {DEFAULT_OUT}; with --json nothing is "
                              "written without --out)")
@@ -208,7 +218,8 @@ def _plain(value: Any) -> Any:
 
 
 def _problem(args: argparse.Namespace, config: CatapultConfig) -> LaunchProblem:
-    options: dict[str, Any] = {"objective": parse_objective(args.objective), "release": args.release}
+    options: dict[str, Any] = {"objective": parse_objective(args.objective), "release": args.release,
+                               "model": args.model}
     low = DEFAULT_MIN_GAP_M if args.min_gap_m is None else args.min_gap_m
     high = DEFAULT_MAX_GAP_M if args.max_gap_m is None else args.max_gap_m
     if not low < high:
@@ -237,6 +248,16 @@ def _solver(args: argparse.Namespace) -> Solver:
     from catapult.optimal_control.optimizer import make_solver
 
     return make_solver(args.solver, TranscriptionChoice(args.transcription).make(2))
+
+
+def _transcription(args: argparse.Namespace, problem: LaunchProblem) -> Transcription:
+    """``--transcription`` with ``-N`` and ``--degree``; RK4 multiple shooting on the two-body model with the
+    steps per interval its hook's mode needs (:func:`~catapult.optimal_control.optimizer.make_transcription`)."""
+    from catapult.optimal_control.optimizer import make_transcription
+
+    if args.transcription == TranscriptionChoice.MULTIPLE_SHOOTING.value:
+        return make_transcription(args.transcription, args.N, problem)
+    return TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
 
 
 def _check_size(args: argparse.Namespace) -> None:
@@ -276,7 +297,7 @@ def _optimize(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, 
     except ProblemError as exc:
         flag = {"min_gap_m": "--min-gap-m", "max_gap_m": "--max-gap-m"}[exc.field]
         raise ProblemError(f"{flag}: {exc}", field=flag) from None
-    transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
+    transcription = _transcription(args, problem)
     progress(f"building the NLP: {transcription.describe()}")
     with _flag_of_n():
         optimizer = LaunchOptimizer(problem, transcription, solver)
@@ -359,7 +380,7 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
     spec = parse_sweep_spec(args.sweep)
     if "target_speeds" not in spec:
         raise ProblemError(f"--sweep '{args.sweep}': expected a target_speed=START:STOP:COUNT item", field="--sweep")
-    transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
+    transcription = _transcription(args, problem)
 
     def report(done: int, total: int, point: SweepPoint) -> None:
         raise_if_interrupted()  # the solver turns Ctrl-C into a failed point: stop the sweep there
@@ -368,7 +389,8 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
                  + f" ({point.iterations} iterations, {point.solve_time_s:.1f} s)")
 
     options = {"objective": dict(problem.objective), "transcription": transcription, "solver": solver,
-               "min_gap_m": problem.min_gap_m, "max_gap_m": problem.max_gap_m, "release": problem.release}
+               "min_gap_m": problem.min_gap_m, "max_gap_m": problem.max_gap_m, "release": problem.release,
+               "model": problem.model}
     if args.workers is not None or args.scheduler is not None:
         # One powered length per Dask task, warm starts chained along the speeds inside it (catapult.studies).
         from catapult.studies.sweeps import sweep_on_dask

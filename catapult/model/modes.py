@@ -7,6 +7,12 @@ levitation's stiffness and damping. Each mode is named after the position coordi
 eigenvector (``x_f`` surge, ``y_f`` sway, ``z_f`` heave, ``phi`` roll, ``theta`` pitch, ``psi`` yaw); the
 rails' ripple (:func:`derivation.levitation.field_ripple`) excites a mode where its frequency ``v / pitch``
 sweeps through the mode's frequency.
+
+The two-body model (``two_body_ode``, the UAV on its compliant hook) adds the attachment's modes: its Jacobian
+at the rest state with the hook at its quasi-static deflection (:func:`catapult.model.attachment.quasi_static_state`)
+has, besides the levitation's, six stiff pairs near the hook's 50 Hz design mode (the default catapult's fastest
+``|lambda|`` is about 524 rad/s, 83 Hz, against the pair's 44 rad/s): what bounds an explicit integrator's step
+on that model (``jacobian_at_rest(two_body=True)``, ``spectral_radius(two_body=True)``).
 """
 
 from __future__ import annotations
@@ -17,10 +23,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from catapult.contract.model import CART_ALONE_INPUTS, STATE
+from catapult.contract.model import CART_ALONE_INPUTS, STATE, TWO_BODY_STATE
+from catapult.model.attachment import quasi_static_state
 from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import CatapultConfig, model_vector
-from catapult.runtime.functions import load
+from catapult.runtime.functions import load, symbolic
 
 __all__ = ["COORDINATE_NAMES", "Mode", "jacobian_at_rest", "levitation_modes", "mode", "spectral_radius"]
 
@@ -56,10 +63,12 @@ class Mode:
     shares: dict[str, float]
 
 
-def jacobian_at_rest(config: CatapultConfig | None = None, *, alone: bool = False) -> np.ndarray:
+def jacobian_at_rest(config: CatapultConfig | None = None, *, alone: bool = False,
+                     two_body: bool = False) -> np.ndarray:
     """``A = d(xdot)/dx`` at the rest state [1/s, mixed units]: of the pair (``cart_ode_jac_x``, the motor holding
-    it as at the start of a launch) or, with ``alone``, of the cart after release (``cart_alone_ode``
-    differentiated here, motor off).
+    it as at the start of a launch), with ``alone`` of the cart after release (``cart_alone_ode``
+    differentiated here, motor off), with ``two_body`` of the two-body model (``two_body_ode`` differentiated
+    here, 24 x 24, at the start of its launch: the hook at its quasi-static deflection, the motor holding).
 
     Parameters
     ----------
@@ -67,9 +76,18 @@ def jacobian_at_rest(config: CatapultConfig | None = None, *, alone: bool = Fals
         The catapult (defaults when omitted).
     alone : bool
         The cart without the UAV.
+    two_body : bool
+        The cart and the UAV on its compliant hook (not with ``alone``).
     """
+    if alone and two_body:
+        raise ValueError("alone = True with two_body = True: the cart alone carries no hook; expected one of them")
     config = CatapultConfig() if config is None else config
     rest, p = rest_equilibrium(config), model_vector(config)
+    if two_body:
+        ode = symbolic(load("two_body_ode"))
+        x2 = ca.SX.sym("x2", TWO_BODY_STATE.size)
+        jacobian = ca.Function("two_body_ode_jac_x", [x2], [ca.jacobian(ode(x2, ca.DM(rest.u), ca.DM(p)), x2)])
+        return np.array(jacobian(quasi_static_state(rest.state, rest.u, p).state), dtype=float)
     if not alone:
         return np.array(load("cart_ode_jac_x")(rest.state, rest.u, p), dtype=float)
     ode = load("cart_alone_ode", compiled=False)  # the SX Function, which takes symbols
@@ -79,7 +97,7 @@ def jacobian_at_rest(config: CatapultConfig | None = None, *, alone: bool = Fals
     return np.array(jacobian(rest.state), dtype=float)
 
 
-def spectral_radius(config: CatapultConfig | None = None, *, alone: bool = False) -> float:
+def spectral_radius(config: CatapultConfig | None = None, *, alone: bool = False, two_body: bool = False) -> float:
     """``max |lambda|`` of :func:`jacobian_at_rest` [rad/s]: the fastest mode, oscillatory or not (what bounds
     the step of an explicit integrator).
 
@@ -89,8 +107,10 @@ def spectral_radius(config: CatapultConfig | None = None, *, alone: bool = False
         The catapult (defaults when omitted).
     alone : bool
         The cart without the UAV.
+    two_body : bool
+        The two-body model (the UAV on its compliant hook).
     """
-    return float(np.max(np.abs(np.linalg.eigvals(jacobian_at_rest(config, alone=alone)))))
+    return float(np.max(np.abs(np.linalg.eigvals(jacobian_at_rest(config, alone=alone, two_body=two_body)))))
 
 
 def levitation_modes(config: CatapultConfig | None = None) -> tuple[Mode, ...]:

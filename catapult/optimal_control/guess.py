@@ -5,13 +5,17 @@ Powered phase: ``a0 = v^2 / (2 L)`` over the whole powered length ``L`` in ``T_p
 the first interval when the thrust starts at zero), the cart's attitude the quasi-static one under that
 thrust (heave, roll and pitch accelerations zero, :func:`catapult.model.equilibrium.static_equilibrium`). Braking
 phase: the constant force that stops the cart in 80 % of the braking length (within
-``motor.max_brake_force_N``), attitude likewise.
+``motor.max_brake_force_N``), attitude likewise. On the two-body model the UAV rides on the cart with its hook
+undeflected (:func:`catapult.model.attachment.rigid_two_body_state`), except at the start, which is the NLP's
+fixed start (the hook's quasi-static deflection, :meth:`~.nlp.LaunchNLP.start_state`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from catapult.contract.model import STATE
+from catapult.model.attachment import rigid_two_body_state
 from catapult.model.equilibrium import initial_state, static_equilibrium
 from catapult.model.parameters import model_vector
 from catapult.model.point_mass import PointMassLaunch
@@ -38,6 +42,14 @@ def _braking(pair: PointMassLaunch, v: float, braking_length_m: float, max_brake
     decel = pair.constant_acceleration(v, _BRAKING_SHARE * braking_length_m)
     brake = min(pair.cart_mass_kg * decel, max_brake_force_N)
     return max(brake / pair.cart_mass_kg, 1e-3), brake
+
+
+def _with_uav(z: np.ndarray, nlp: LaunchNLP, p: np.ndarray) -> np.ndarray:
+    """The rigid model's powered states ``z`` (``[x, F]`` rows) in the NLP's powered layout: on the two-body model
+    ``[x, x_uav, F]`` with the UAV on its undeflected hook."""
+    rows = z.reshape(-1, POWERED_Z.size)
+    x2 = np.array([rigid_two_body_state(row[:STATE.size], p) for row in rows])
+    return np.column_stack([x2, rows[:, -1]]).reshape(*z.shape[:-1], nlp.powered_z.size)
 
 
 def guess_durations(problem: LaunchProblem) -> tuple[float, float]:
@@ -94,6 +106,9 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
         ramp = np.minimum(1.0, tau + (0.0 if k == 0 and problem.thrust_starts_at_zero else 1.0))
         helpers[k] = powered(t[k] + tau * h, ramp)
     rate = np.clip(np.diff(z[:, POWERED_Z.index("thrust_N")]) / h, -lim.max_slew_Nps, lim.max_slew_Nps)
+    if nlp.powered_z is not POWERED_Z:  # the two-body model: the UAV's states, from the NLP's start
+        z, helpers = _with_uav(z, nlp, p), _with_uav(helpers, nlp, p)
+        z[0, :-1] = nlp.start_state(problem)
 
     nb = nlp.Nb
     decel, brake = _braking(pair, v, lim.braking_length_m, lim.max_brake_force_N)

@@ -8,6 +8,8 @@ find every variable by name, and the NLP parameter vector ``problem_vector`` (:d
 layout                     entries
 ========================== ============================================================================
 :data:`POWERED_Z`          the 12 states, ``thrust_N`` [N]
+:data:`TWO_BODY_POWERED_Z` the cart's 12 states (``x_f`` ... ``R``), the UAV's 12 (``uav_x_f`` ... ``uav_R``),
+                           ``thrust_N`` [N]: the powered phase on the two-body model
 :data:`BRAKING_Z`          the 12 states
 :data:`POWERED_GLOBALS`    ``duration_s`` (``T_p`` [s]), ``peak_accel_mps2`` (``a_peak`` [m/s^2])
 :data:`BRAKING_GLOBALS`    ``duration_s`` (``T_b`` [s])
@@ -22,9 +24,10 @@ from __future__ import annotations
 from enum import StrEnum
 
 from catapult.contract.layout import Block, Entry, Layout
-from catapult.contract.model import STATE
+from catapult.contract.model import STATE, TWO_BODY_STATE
 from catapult.contract.schema import P
 from catapult.optimal_control.objectives import Objective
+from catapult.simulate.options import AttachmentModel
 
 __all__ = [
     "BRAKING_CONTROL",
@@ -36,8 +39,10 @@ __all__ = [
     "POWERED_Z",
     "PROBLEM_VECTOR",
     "TERMINAL",
+    "TWO_BODY_POWERED_Z",
     "PhaseName",
     "decision_layout",
+    "powered_z",
 ]
 
 
@@ -69,6 +74,11 @@ PROBLEM_VECTOR = Layout("problem_vector", [
 
 #: State of the powered phase: the pair's 12 states and the motor thrust.
 POWERED_Z = Layout("z", [*STATE.items, Entry("thrust_N", "N", "$F$ [N]", "linear-motor thrust")])
+#: State of the powered phase on the two-body model (``two_body_ode``): the cart's 12 states under the names of
+#: :data:`POWERED_Z` (so that every record reads the cart's ``x_f``, ``theta``, ... in either model), the UAV's 12
+#: of :data:`catapult.contract.model.TWO_BODY_STATE` (``uav_x_f`` ... ``uav_R``, the convention of ``uav_ode``) and
+#: the motor thrust.
+TWO_BODY_POWERED_Z = Layout("z", [*STATE.items, *TWO_BODY_STATE.items[STATE.size:], POWERED_Z.items[-1]])
 #: State of the braking phase: the cart's 12 states.
 BRAKING_Z = Layout("z", STATE.items)
 #: Globals of the powered phase (repeated on every stage so that each stage depends on its own variables).
@@ -92,7 +102,20 @@ TERMINAL = Layout("t", [Entry("speed_mps", "m/s", "$\\dot x_m$ [m/s]", "speed al
                         Entry("distance_m", "m", "$x_m$ [m]", "distance along the rails")])
 
 
-def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, braking: bool) -> Layout:
+def powered_z(model: AttachmentModel | str = AttachmentModel.RIGID) -> Layout:
+    """The powered phase's state layout for the attached phase's ``model``: :data:`POWERED_Z` (``"rigid"``) or
+    :data:`TWO_BODY_POWERED_Z` (``"two-body"``).
+
+    Parameters
+    ----------
+    model : AttachmentModel or str
+        ``"rigid"`` or ``"two-body"``.
+    """
+    return TWO_BODY_POWERED_Z if AttachmentModel(model) is AttachmentModel.TWO_BODY else POWERED_Z
+
+
+def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, braking: bool,
+                    powered: Layout = POWERED_Z) -> Layout:
     """The layout of the decision vector ``w``, stage by stage (states ``X`` then controls ``U``).
 
     Parameters
@@ -104,9 +127,11 @@ def decision_layout(n: int, nb: int, n_helpers: int, n_helpers_braking: int, bra
     braking : bool
         Whether the braking phase is part of the problem (then ``release`` carries ``braking_duration_s``
         and ``stop`` is present).
+    powered : Layout
+        The powered phase's state ``z`` (:func:`powered_z`: :data:`POWERED_Z` by default).
     """
-    powered_x = Layout("X", [Block("z", POWERED_Z), *POWERED_GLOBALS.items])
-    powered_u = Layout("U", [*POWERED_CONTROL.items, Block("H", POWERED_Z, n_helpers)])
+    powered_x = Layout("X", [Block("z", powered), *POWERED_GLOBALS.items])
+    powered_u = Layout("U", [*POWERED_CONTROL.items, Block("H", powered, n_helpers)])
     braking_x = Layout("X", [Block("z", BRAKING_Z), *BRAKING_GLOBALS.items])
     braking_u = Layout("U", [*BRAKING_CONTROL.items, Block("H", BRAKING_Z, n_helpers_braking)])
     release = Layout("release", [Block("X", powered_x),

@@ -20,7 +20,9 @@ import numpy as np
 from catapult.contract.enums import coerce
 from catapult.contract.layout import Layout
 from catapult.contract.model import CART_INPUTS, STATE
+from catapult.model.attachment import quasi_static_state
 from catapult.model.equilibrium import rest_equilibrium
+from catapult.model.parameters import model_vector
 from catapult.model.point_mass import PointMassLaunch
 from catapult.optimal_control.constraints import Constraint
 from catapult.optimal_control.derivatives import Assembly, StageFamily, StageUse
@@ -31,15 +33,16 @@ from catapult.optimal_control.layouts import (
     INTEGRANDS,
     POWERED_CONTROL,
     POWERED_GLOBALS,
-    POWERED_Z,
     TERMINAL,
     PhaseName,
     decision_layout,
+    powered_z,
 )
 from catapult.optimal_control.phases import Box, Phase, braking_phase, powered_phase
 from catapult.optimal_control.problem import PROBLEM_VECTOR, ConstraintKind, LaunchProblem, Objective
 from catapult.optimal_control.transcription import Interval, Transcription, braking_count
 from catapult.runtime.compiled import compilation_enabled
+from catapult.simulate.options import AttachmentModel
 
 __all__ = ["LaunchNLP", "Scales", "Unpacked"]
 
@@ -49,7 +52,8 @@ _DURATION_RANGE_S = (1e-3, 120.0)
 #: attitudes where the levitation law turns attractive and the Lagrangian strongly indefinite.
 _STATE_BOX = {"y_f": 0.1, "phi": 0.5, "theta": 0.5, "psi": 0.5}
 _PEAK_RANGE_MPS2 = 1e3
-_POWERED_X = Layout("X", [*POWERED_Z.items, *POWERED_GLOBALS.items])
+#: The prefix of the UAV's states in the two-body model's powered state (:data:`~.layouts.TWO_BODY_POWERED_Z`).
+_UAV = "uav_"
 
 
 @dataclass(frozen=True)
@@ -59,7 +63,7 @@ class Scales:
     Attributes
     ----------
     powered_state : numpy.ndarray
-        Of ``X_k`` of the powered stages (15).
+        Of ``X_k`` of the powered stages (15; 27 on the two-body model, the UAV's states scaled as the cart's).
     powered_control : numpy.ndarray
         Of ``dF/dt`` (1).
     braking_state : numpy.ndarray
@@ -93,13 +97,20 @@ class Scales:
         x_scale = {"x_f": lim.powered_length_m, "y_f": 0.01, "z_f": 0.01, "phi": 0.01, "theta": 0.05, "psi": 0.01,
                    "U": v, "V": 0.01, "W": 0.1, "P": 0.1, "Q": 1.0, "R": 0.1}
         xb_scale = {**x_scale, "x_f": lim.powered_length_m + lim.braking_length_m}
+        z_layout = powered_z(problem.model)
         return cls(
-            powered_state=np.array(POWERED_Z.pack({**x_scale, "thrust_N": force})
+            powered_state=np.array(_pack_powered(z_layout, {**x_scale, "thrust_N": force})
                                    + POWERED_GLOBALS.pack({"duration_s": duration, "peak_accel_mps2": accel})),
             powered_control=np.array([force / (0.1 * duration)]),
             braking_state=np.array(BRAKING_Z.pack(xb_scale) + BRAKING_GLOBALS.pack({"duration_s": v / decel})),
             braking_control=np.array([max(10.0, pair.cart_mass_kg * decel)]),
         )
+
+
+def _pack_powered(layout: Layout, values: dict[str, float]) -> list[float]:
+    """``layout.pack`` of the cart's ``values`` (and ``thrust_N``), the two-body UAV's states given the values of
+    the cart's states of the same names."""
+    return layout.pack({name: values[name.removeprefix(_UAV)] for name in layout.names})
 
 
 @dataclass(frozen=True)
@@ -294,8 +305,10 @@ class LaunchNLP:
         self.structure_key = problem.structure
         self.N = transcription.N
         self.Nb = braking_count(transcription) if self.braking else 0
+        self.model = problem.model
+        self.powered_z = powered_z(problem.model)
         self.scales = Scales.for_problem(problem)
-        self.powered = powered_phase(problem.records, problem.objective_terms, problem.uniform_rail)
+        self.powered = powered_phase(problem.records, problem.objective_terms, problem.uniform_rail, problem.model)
         self.braking_model = braking_phase(problem.records, problem.objective_terms, problem.uniform_rail)
         self._ip = transcription.interval(self.powered)
         self._ib = transcription.interval(self.braking_model, braking=True) if self.braking else None
@@ -313,7 +326,7 @@ class LaunchNLP:
         self.nhb = self._ib.n_helpers if self._ib is not None else 0
         self.nub = br.nw + br.nz * self.nhb
         self.nur = 1 if self.braking else 0
-        self.layout = layout = decision_layout(self.N, self.Nb, self.nhp, self.nhb, self.braking)
+        self.layout = layout = decision_layout(self.N, self.Nb, self.nhp, self.nhb, self.braking, self.powered_z)
         self.shared_nodes = self.assembled and self._ip.ends_on_last_helper and (
             self._ib is None or self._ib.ends_on_last_helper)
         self._position = self._shared_positions()
@@ -662,7 +675,8 @@ class LaunchNLP:
             nu.append(0)
             ng.append(len(kinds_b) + len(br.end_rows))
 
-        first = _POWERED_X.unpack(uses[0].X[:, 0] * ca.DM(s.powered_state))
+        first = Layout("X", [*self.powered_z.items, *POWERED_GLOBALS.items]).unpack(uses[0].X[:, 0]
+                                                                                 * ca.DM(s.powered_state))
         linear = _weight(problem_vector, Objective.PEAK_ACCELERATION) * first["peak_accel_mps2"] \
             + _weight(problem_vector, Objective.TIME) * first["duration_s"]
         self.assembly = Assembly(
@@ -770,7 +784,7 @@ class LaunchNLP:
         braking = coerce(PhaseName, phase, field="phase") is PhaseName.BRAKING
         n = self.Nb if braking else self.N
         z_layout, g_layout, control, helpers = ((BRAKING_Z, BRAKING_GLOBALS, BRAKING_CONTROL, self.idx_bh) if braking
-                                                else (POWERED_Z, POWERED_GLOBALS, POWERED_CONTROL, self.idx_ph))
+                                                else (self.powered_z, POWERED_GLOBALS, POWERED_CONTROL, self.idx_ph))
         interval = self._ib if braking else self._ip
         node_tau = np.arange(n + 1) / max(n, 1)
         if variable in control.names:
@@ -800,12 +814,13 @@ class LaunchNLP:
         lim = problem.limits()
         lbx, ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
         rest_eq = rest_equilibrium(problem.config)
-        rest = rest_eq.state
         n_x = STATE.size
+        bodies = [""] if self.model is AttachmentModel.RIGID else ["", _UAV]  # the two-body UAV's states too
+        z = self.powered_z
         states = np.concatenate(
             [
-                self.idx_pz[:, POWERED_Z.span("x_f", "R")],
-                self.idx_ph[..., POWERED_Z.span("x_f", "R")].reshape(-1, n_x),
+                *(self.idx_pz[:, z.span(f"{b}x_f", f"{b}R")] for b in bodies),
+                *(self.idx_ph[..., z.span(f"{b}x_f", f"{b}R")].reshape(-1, n_x) for b in bodies),
                 self.idx_bz,
                 self.idx_bh.reshape(-1, n_x),
             ]
@@ -817,11 +832,11 @@ class LaunchNLP:
             lo, hi = box.record.bounds(lim)
             where = self.variable_positions(box.record.phase, box.variable)[0]
             lbx[where], ubx[where] = np.maximum(lbx[where], lo), np.minimum(ubx[where], hi)
-        start = self.idx_pz[0, POWERED_Z.span("x_f", "R")]
-        lbx[start] = ubx[start] = rest
+        start = self.idx_pz[0, z.span("x_f", bodies[-1] + "R")]
+        lbx[start] = ubx[start] = self.start_state(problem)
         if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (exactly 0 N on a level
             # base, rest_equilibrium; a negative one, downhill, clipped into the thrust's own bounds)
-            first = self.idx_pz[0, POWERED_Z.index("thrust_N")]
+            first = self.idx_pz[0, z.index("thrust_N")]
             lbx[first] = ubx[first] = np.clip(rest_eq.u[CART_INPUTS.index("F_motor")], lbx[first], ubx[first])
         durations = np.concatenate([self.idx_duration, self.idx_braking_duration, self.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
@@ -835,6 +850,22 @@ class LaunchNLP:
                 lbg[i], ubg[i] = resolved[id(record)]
         lbg, ubg = lbg / self.row_scale, ubg / self.row_scale
         return lbx / self.scale, ubx / self.scale, lbg, ubg
+
+    def start_state(self, problem: LaunchProblem) -> np.ndarray:
+        """The powered phase's fixed start (without the thrust): the rest state
+        (:func:`catapult.model.equilibrium.rest_equilibrium`, 12) or on the two-body model the rest state with the
+        UAV on its hook at its quasi-static deflection under the rest's loads
+        (:func:`catapult.model.attachment.quasi_static_state`, 24: the simulator's start).
+
+        Parameters
+        ----------
+        problem : LaunchProblem
+            Gives the configuration.
+        """
+        rest = rest_equilibrium(problem.config)
+        if self.model is AttachmentModel.RIGID:
+            return rest.state
+        return quasi_static_state(rest.state, rest.u, model_vector(problem.config)).state
 
     def pack(self, u: Unpacked) -> np.ndarray:
         """The scaled decision vector of physical trajectories (with :attr:`shared_nodes`, a node's state is
@@ -903,8 +934,10 @@ class LaunchNLP:
         def fast(z: np.ndarray) -> np.ndarray:
             z = z.copy()
             z[..., STATE.span("U", "R")] *= factor
-            if z.shape[-1] == POWERED_Z.size:
-                z[..., POWERED_Z.index("thrust_N")] *= factor**2
+            if z.shape[-1] == self.powered_z.size:
+                if self.model is AttachmentModel.TWO_BODY:
+                    z[..., self.powered_z.span(f"{_UAV}U", f"{_UAV}R")] *= factor
+                z[..., self.powered_z.index("thrust_N")] *= factor**2
             return z
 
         return self.pack(

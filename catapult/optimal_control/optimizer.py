@@ -42,7 +42,7 @@ from catapult.optimal_control.result import (
     raw_solution,
 )
 from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, constraint_violation, kkt_residual
-from catapult.optimal_control.stability import check_rk4_steps
+from catapult.optimal_control.stability import check_rk4_steps, stable_steps
 from catapult.optimal_control.transcription import (
     DirectCollocation,
     Integration,
@@ -50,6 +50,7 @@ from catapult.optimal_control.transcription import (
     Transcription,
     TranscriptionChoice,
 )
+from catapult.simulate.options import AttachmentModel
 
 __all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_start", "check_target",
            "default_solver", "make_solver", "make_transcription", "optimize", "shared_optimizer"]
@@ -121,8 +122,8 @@ def check_start(problem: LaunchProblem) -> None:
                            field="max_gap_m")
 
 
-def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None
-                       ) -> Transcription:
+def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None,
+                       problem: LaunchProblem | None = None) -> Transcription:
     """A transcription from an instance, a :class:`TranscriptionChoice` (or its name) or None (RK4 multiple
     shooting).
 
@@ -132,6 +133,11 @@ def make_transcription(transcription: Transcription | TranscriptionChoice | str 
         What to make.
     N : int or None
         Powered intervals (:data:`DEFAULT_N` when None); must match an instance's.
+    problem : LaunchProblem, optional
+        The problem to be solved: on the two-body model, RK4 multiple shooting made for it takes the RK4 steps
+        per powered interval that the hook's mode needs (:func:`~.stability.stable_steps`: 3 at N = 100, the
+        hook ringing at 83 Hz); on the rigid model one step, as without it (a mesh too coarse is refused by
+        :func:`~.stability.check_rk4_steps`, naming the N that would do).
     """
     if isinstance(transcription, DirectCollocation | MultipleShooting):
         if N is not None and N != transcription.N:
@@ -139,7 +145,11 @@ def make_transcription(transcription: Transcription | TranscriptionChoice | str 
         return transcription
     choice = coerce(TranscriptionChoice, transcription or TranscriptionChoice.MULTIPLE_SHOOTING,
                     field="transcription", error=ProblemError)
-    return choice.make(DEFAULT_N if N is None else N)
+    N = DEFAULT_N if N is None else N
+    if problem is not None and problem.model is AttachmentModel.TWO_BODY and \
+            choice is TranscriptionChoice.MULTIPLE_SHOOTING:
+        return choice.make(N, steps=stable_steps(problem, N))
+    return choice.make(N)
 
 
 def default_solver(transcription: Transcription | None = None) -> SolverChoice:
@@ -210,7 +220,8 @@ class LaunchOptimizer:
                  solver: Solver | None = None, *, threads: int | None = None) -> None:
         start = time.perf_counter()
         self.problem = LaunchProblem() if problem is None else problem
-        self.transcription = MultipleShooting(N=DEFAULT_N) if transcription is None else transcription
+        self.transcription = (make_transcription(None, None, self.problem) if transcription is None
+                              else transcription)
         self.solver = make_solver(solver, self.transcription)
         self.solver.check_transcription(self.transcription)
         check_rk4_steps(self.problem, self.transcription)
@@ -615,7 +626,7 @@ def optimize(config: CatapultConfig | None = None, *, target_speed: float | None
     problem = LaunchProblem(CatapultConfig() if config is None else config, target_speed_mps=target_speed,
                             objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
     check_target(problem)
-    transcription = make_transcription(transcription, N)
+    transcription = make_transcription(transcription, N, problem)
     return shared_optimizer(problem, transcription, make_solver(solver, transcription)).solve(problem)
 
 

@@ -10,15 +10,23 @@ user's terms included) and the terminal quantities. Every record's expression re
 phase      state ``z``                           control ``control``        globals ``phase_globals``      model
 ========== ===================================== ==================== ================== ==============
 powered    ``x`` (12) and thrust ``F`` [N] (13)  ``dF/dt`` [N/s] (1)  ``T_p``, ``a_peak`` ``cart_ode``
+(two-body) ``x``, the UAV's 12, ``F`` (25)           ``dF/dt`` [N/s] (1)  ``T_p``, ``a_peak`` ``two_body_ode``
 braking    ``x`` (12)                            brake ``B`` [N] (1)  ``T_b``            ``cart_alone_ode``
 ========== ===================================== ==================== ================== ==============
 
 ``x = [x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]`` (``STATE``). The first global is the phase
 duration [s]; ``a_peak`` [m/s^2] is the epigraph slack of the peak acceleration.
+
+On the two-body model (``model="two-body"``, :data:`~.layouts.TWO_BODY_POWERED_Z`) the powered phase's state
+holds the UAV's own state after the cart's, and the signals the records read are the same names with the
+hook's dynamics in them: ``uav_accel_mps2`` is the UAV's own acceleration along ``x_c`` (of its centre of mass,
+``dU/dt + Q W - R V`` of its state), ``hook_force_sq_N2`` the squared force of the hook's spring-damper load
+(``hook_wrench`` of ``two_body_outputs``), the gaps, speed and distance the cart's.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -27,7 +35,7 @@ import casadi as ca
 
 from catapult.contract.enums import coerce
 from catapult.contract.layout import Layout
-from catapult.contract.model import OUTPUTS
+from catapult.contract.model import OUTPUTS, STATE
 from catapult.model.parameters import P_NAMES
 from catapult.model.rail import model_parameters
 from catapult.optimal_control.constraints import (
@@ -48,9 +56,11 @@ from catapult.optimal_control.layouts import (
     POWERED_Z,
     PROBLEM_VECTOR,
     TERMINAL,
+    TWO_BODY_POWERED_Z,
     PhaseName,
 )
 from catapult.runtime.functions import load
+from catapult.simulate.options import AttachmentModel
 
 __all__ = ["Box", "Phase", "braking_phase", "powered_phase", "signal_names"]
 
@@ -243,6 +253,36 @@ def _powered_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
                     POWERED_GLOBALS, derived), extra
 
 
+def _two_body_powered_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
+    """The powered phase on ``two_body_ode``: the cart's and the UAV's states, the hook's dynamic load."""
+    ode, out = load("two_body_ode", compiled=False), load("two_body_outputs", compiled=False)
+    z, control, phase_globals, problem_vector = (
+        TWO_BODY_POWERED_Z.casadi_sym(ca.SX),
+        POWERED_CONTROL.casadi_sym(ca.SX),
+        POWERED_GLOBALS.casadi_sym(ca.SX),
+        PROBLEM_VECTOR.casadi_sym(ca.SX),
+    )
+    x2, thrust = z[TWO_BODY_POWERED_Z.span("x_f", "uav_R")], TWO_BODY_POWERED_Z.unpack(z)["thrust_N"]
+    p = _model_vector(problem_vector, uniform_rail)
+    u = ca.vertcat(thrust, _parameter(problem_vector, "launch.uav_thrust_N"))
+    x2dot = ode(x2, u, p)
+    o = out.call({"x2": x2, "u": u, "p": p})
+    along = _named(o, "track")
+    speed, distance = along["xdot_m"], along["x_m"]
+    uav, uav_rate = x2[STATE.size:], x2dot[STATE.size:]
+    velocity, omega = STATE.span("U", "W"), STATE.span("P", "R")
+    uav_accel = (uav_rate[velocity] + ca.cross(uav[omega], uav[velocity]))[0]  # its centre of mass along x_c
+    hook = o["hook_wrench"][OUTPUTS["hook_wrench"].span("X", "Z")]  # the spring-damper's force on the UAV
+    derived = {
+        "speed_mps": speed, "distance_m": distance, "accel_mps2": ca.jtimes(speed, x2, x2dot), "gaps_m": o["gaps"],
+        "gap_rates_mps": ca.jtimes(o["gaps"], x2, x2dot), "uav_accel_mps2": uav_accel,
+        "hook_force_sq_N2": ca.sumsqr(hook), "power_W": thrust * speed,
+    }
+    extra = {"xdot": x2dot, "track": o["track"], "hook": hook}
+    return _signals(PhaseName.POWERED, z, control, phase_globals, problem_vector, TWO_BODY_POWERED_Z,
+                    POWERED_CONTROL, POWERED_GLOBALS, derived), extra
+
+
 def _braking_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
     ode, out = load("cart_alone_ode", compiled=False), load("cart_alone_outputs", compiled=False)
     z, control, phase_globals, problem_vector = (
@@ -266,7 +306,7 @@ def _braking_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
 
 
 @cache
-def signal_names(phase: PhaseName | str) -> tuple[str, ...]:
+def signal_names(phase: PhaseName | str, model: AttachmentModel | str = AttachmentModel.RIGID) -> tuple[str, ...]:
     """The names of the signals a record's expression reads in ``phase``.
 
     The states (``x_f`` ... ``R``; ``thrust_N`` in the powered phase), the globals (``duration_s``;
@@ -274,15 +314,19 @@ def signal_names(phase: PhaseName | str) -> tuple[str, ...]:
     objective term only), and derived signals: ``speed_mps``, ``distance_m`` and ``accel_mps2`` along the rails,
     ``gaps_m`` (the four gaps, ``OUTPUTS["gaps"]`` order) and their rates ``gap_rates_mps``, ``power_W``
     (``F v``; ``-B v`` braking) and in the powered phase ``uav_accel_mps2`` (along ``x_c``) and
-    ``hook_force_sq_N2`` (the squared norm of the hook force).
+    ``hook_force_sq_N2`` (the squared norm of the hook force); on the two-body model the powered phase adds the
+    UAV's states (``uav_x_f`` ... ``uav_R``, :data:`~.layouts.TWO_BODY_POWERED_Z`).
 
     Parameters
     ----------
     phase : PhaseName or str
         ``"powered"`` or ``"braking"``.
+    model : AttachmentModel or str
+        The powered phase's model, ``"rigid"`` or ``"two-body"``.
     """
     phase = coerce(PhaseName, phase, field="phase", error=ProblemError)
-    symbols, _ = _powered_symbols(True) if phase is PhaseName.POWERED else _braking_symbols(True)  # any rail
+    model = coerce(AttachmentModel, model, field="model", error=ProblemError)
+    symbols, _ = _powered_symbols_of(model)(True) if phase is PhaseName.POWERED else _braking_symbols(True)
     return tuple(symbols.signals)
 
 
@@ -314,7 +358,7 @@ def _transcribe(name: PhaseName, sym: _Symbols, records: tuple[Constraint, ...]
                                    f"{record.signal_bound!r}", field="expression")
             box = Box(record, _variable_of(record, expr, sym))
             boxes.append(box)
-            if box.variable in POWERED_Z.names or box.variable in BRAKING_Z.names:
+            if box.variable in TWO_BODY_POWERED_Z.names or box.variable in BRAKING_Z.names:  # every state
                 checks.append(record)
                 check_exprs.append(expr)
             continue
@@ -383,10 +427,17 @@ def _phase(name: PhaseName, sym: _Symbols, records: tuple[Constraint, ...], term
     )
 
 
+def _powered_symbols_of(model: AttachmentModel) -> Callable[[bool], tuple[_Symbols, dict[str, ca.SX]]]:
+    """The powered phase's symbol builder for ``model``."""
+    return _two_body_powered_symbols if model is AttachmentModel.TWO_BODY else _powered_symbols
+
+
 @cache
 def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
-                  terms: tuple[ObjectiveTerm, ...] = (), uniform_rail: bool = True) -> Phase:
-    """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``).
+                  terms: tuple[ObjectiveTerm, ...] = (), uniform_rail: bool = True,
+                  model: AttachmentModel | str = AttachmentModel.RIGID) -> Phase:
+    """The cart with the UAV attached, pushed by the motor (``cart_ode``, ``cart_outputs``; on the two-body
+    model ``two_body_ode``, ``two_body_outputs``).
 
     Parameters
     ----------
@@ -397,8 +448,11 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
         The user's objective terms (those of the powered phase are used).
     uniform_rail : bool
         The rails without ripple (:func:`catapult.model.rail.is_uniform`; :attr:`~.problem.LaunchProblem.uniform_rail`).
+    model : AttachmentModel or str
+        ``"rigid"`` (one rigid body) or ``"two-body"`` (the UAV on the compliant hook; see the module docstring).
     """
-    sym, extra = _powered_symbols(uniform_rail)
+    model = coerce(AttachmentModel, model, field="model", error=ProblemError)
+    sym, extra = _powered_symbols_of(model)(uniform_rail)
     s = sym.signals
     thrust, speed, problem_vector = s["thrust_N"], s["speed_mps"], sym.problem_vector
     thrust_rate = s["thrust_rate_Nps"]
@@ -406,8 +460,9 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
     base = _stack(INTEGRANDS, energy_rate_kW=energy_rate, thrust_rate_sq=(thrust_rate / 1e3) ** 2, braking_effort=0)
     report = [extra["track"], s["gaps_m"], s["accel_mps2"], s["uav_accel_mps2"], ca.norm_2(extra["hook"]),
               s["power_W"]]
+    z_layout = TWO_BODY_POWERED_Z if model is AttachmentModel.TWO_BODY else POWERED_Z
     return _phase(PhaseName.POWERED, sym, records, terms, base, ca.vertcat(extra["xdot"], sym.control), "release",
-                  report, (POWERED_Z, POWERED_CONTROL, POWERED_GLOBALS))
+                  report, (z_layout, POWERED_CONTROL, POWERED_GLOBALS))
 
 
 @cache

@@ -61,6 +61,7 @@ from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.layouts import PROBLEM_VECTOR
 from catapult.optimal_control.objectives import DEFAULT_OBJECTIVE, OBJECTIVE_UNITS, Objective
 from catapult.optimal_control.phases import braking_phase, powered_phase
+from catapult.simulate.options import AttachmentModel
 
 __all__ = [
     "DEFAULT_MAX_GAP_M",
@@ -179,6 +180,12 @@ class LaunchProblem:
         The user's constraint records (:meth:`subject_to`), after the built-in ones.
     objective_terms : tuple of ObjectiveTerm
         The user's objective terms (:meth:`add_objective`), added to the objective with their weights.
+    model : AttachmentModel or str
+        The powered phase's dynamics (the simulator's ``model``): ``"rigid"`` (``cart_ode``, cart and UAV one
+        rigid body) or ``"two-body"`` (``two_body_ode``: the UAV on the compliant hook, 24 states; the hook-force
+        bound then holds on the hook's dynamic force, ``two_body_outputs``' ``hook_wrench``, and the start is
+        the hook's quasi-static deflection at rest, :func:`catapult.model.attachment.quasi_static_state`). The
+        braking phase is the cart alone in both. Changes the NLP's structure.
     """
 
     config: CatapultConfig = field(default_factory=CatapultConfig)
@@ -193,6 +200,7 @@ class LaunchProblem:
     braking_regularization: float = 1e-3
     constraints: tuple[Constraint, ...] = ()
     objective_terms: tuple[ObjectiveTerm, ...] = ()
+    model: AttachmentModel = AttachmentModel.RIGID
 
     def __post_init__(self) -> None:
         if not isinstance(self.config, CatapultConfig):
@@ -208,6 +216,7 @@ class LaunchProblem:
         object.__setattr__(self, "objective", _objective(self.objective))
         object.__setattr__(self, "release", coerce(ReleasePosition, self.release, field="release",
                                                    error=ProblemError))
+        object.__setattr__(self, "model", coerce(AttachmentModel, self.model, field="model", error=ProblemError))
         for name in ("thrust_starts_at_zero", "braking"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"{name} = {getattr(self, name)!r}: expected True or False", field=name)
@@ -241,11 +250,11 @@ class LaunchProblem:
         return is_uniform(self.config)
 
     @property
-    def structure(self) -> tuple[bool, tuple[Constraint, ...], tuple[ObjectiveTerm, ...], bool]:
+    def structure(self) -> tuple[bool, tuple[Constraint, ...], tuple[ObjectiveTerm, ...], bool, AttachmentModel]:
         """What fixes the transcribed NLP's structure: ``braking``, the user's constraints and objective terms,
-        and whether the rails are uniform (problems with the same structure share one NLP; its numbers are
-        bounds and parameters)."""
-        return self.braking, self.constraints, self.objective_terms, self.uniform_rail
+        whether the rails are uniform and the attached phase's :attr:`model` (problems with the same structure
+        share one NLP; its numbers are bounds and parameters)."""
+        return self.braking, self.constraints, self.objective_terms, self.uniform_rail, self.model
 
     def subject_to(self, *constraints: Constraint) -> LaunchProblem:
         """A copy with ``constraints`` added (rockit's ``subject_to``); the problem itself is unchanged.
@@ -275,7 +284,7 @@ class LaunchProblem:
         return problem
 
     def _check_expressions(self) -> None:
-        powered_phase(self.records, self.objective_terms, self.uniform_rail)
+        powered_phase(self.records, self.objective_terms, self.uniform_rail, self.model)
         if self.braking:
             braking_phase(self.records, self.objective_terms, self.uniform_rail)
 

@@ -29,11 +29,11 @@ from catapult.model.parameters import ReleaseMode, with_values
 from catapult.model.profiles import Axis, BrakeSchedule, ProfileTable, Quantity
 from catapult.optimal_control.constraints import BUILTIN_CONSTRAINTS, Constraint
 from catapult.optimal_control.errors import ProblemError
-from catapult.optimal_control.layouts import BRAKING_Z, POWERED_Z, PhaseName
+from catapult.optimal_control.layouts import BRAKING_Z, PhaseName
 from catapult.optimal_control.nlp import LaunchNLP, Unpacked
 from catapult.optimal_control.problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
 from catapult.optimal_control.solver import SolverStats
-from catapult.simulate.options import IntegratorKind
+from catapult.simulate.options import AttachmentModel, IntegratorKind
 from catapult.simulate.result import LaunchOutcome
 
 __all__ = ["VERIFIED_TOLERANCE", "ActiveConstraint", "BoundSide", "BrakingProfile", "LaunchProfile", "OptimalLaunch",
@@ -521,17 +521,18 @@ class OptimalLaunch:
         return with_values(config, values)
 
     def verify(self, integrator: IntegratorKind | str | None = None, *, against: LaunchProblem | None = None,
-               model: str = "rigid") -> Verification:
+               model: str | None = None) -> Verification:
         """Simulate the plan (thrust and braking; variable-step CVODES by default) and check it against its bounds.
 
         Parameters
         ----------
         integrator : IntegratorKind or str, optional
             ``catapult.simulate`` integrator (``cvodes`` by default).
-        model : str
-            The simulation's attached phase, ``"rigid"`` (the model the plan was optimised on) or
-            ``"two-body"`` (cart and UAV on the compliant hook: the hook-force bound is then checked on the
-            hook's dynamic force, its ringing included).
+        model : str, optional
+            The simulation's attached phase, ``"rigid"`` or ``"two-body"`` (cart and UAV on the compliant hook: the
+            records are then checked on the two-body phase's signals, the hook-force bound on the hook's dynamic
+            force, its ringing included, the UAV's acceleration on its own); by default the model the plan was
+            optimised on (:attr:`~.problem.LaunchProblem.model`).
         against : LaunchProblem, optional
             The problem whose bounds the simulation is checked against (the one solved by default): a problem
             solved with tightened gap bounds is checked against the declared ones
@@ -543,7 +544,7 @@ class OptimalLaunch:
             raise ProblemError("against: a problem of another configuration than the one solved (the plan is "
                                "simulated with the solved one's): expected the same config", field="against")
         result = simulate_launch(self.verification_config(), self.profile_table(), integrator=integrator,
-                                 model=model)
+                                 model=self.problem.model if model is None else model)
         summary = result.summary
         speed = summary.get("release_speed_mps")
         return Verification(
@@ -569,13 +570,11 @@ class OptimalLaunch:
         records, terms = self.problem.records, self.problem.objective_terms
         attached = result.attached
         uniform = self.problem.uniform_rail
-        # the two-body model's state is the cart's then the UAV's: the records read the cart's (the pair's state),
-        # and the hook force is the hook's own dynamic force from the simulation's channels
-        two_body = attached.x.shape[1] > STATE.size
-        dynamic_hook_sq = (attached["hook_X_N"] ** 2 + attached["hook_Y_N"] ** 2 + attached["hook_Z_N"] ** 2
-                           if two_body else None)
-        samples = [(powered_phase(records, terms, uniform), attached.t,
-                    np.column_stack([attached.x[:, :STATE.size], attached.monitored("thrust_N")]),
+        # the two-body model's state is the cart's then the UAV's: its records read the two-body phase's signals
+        # (the hook force the hook's own dynamic force), whichever model the plan was optimised on
+        model = AttachmentModel.TWO_BODY if attached.x.shape[1] > STATE.size else AttachmentModel.RIGID
+        samples = [(powered_phase(records, terms, uniform, model), attached.t,
+                    np.column_stack([attached.x, attached.monitored("thrust_N")]),
                     [self.release_time_s, self.peak_accel_mps2])]
         if self.braking is not None and result.cart is not None:  # the plan bounds the cart after release
             samples.append((braking_phase(records, terms, uniform), result.cart.t, result.cart.x,
@@ -586,8 +585,6 @@ class OptimalLaunch:
             out = out if isinstance(out, tuple | list) else [out]
             for record, values in zip(phase.checks, out, strict=True):
                 values = np.atleast_2d(np.array(values))
-                if dynamic_hook_sq is not None and phase.name == "powered" and record.kind is ConstraintKind.HOOK_FORCE:
-                    values = np.atleast_2d(dynamic_hook_sq)
                 lo, hi = record.bounds(lim)
                 if record.signal_bound is not None:  # bounded by a variable of the plan: its planned extreme
                     lo, hi = (-math.inf, self.planned_extreme(record)) if record.upper is not None else \
@@ -861,17 +858,17 @@ def build_result(
     rate = np.append(u.thrust_rate, u.thrust_rate[-1:])
     profile = LaunchProfile(
         t_s=u.powered_t,
-        thrust_N=z[:, POWERED_Z.index("thrust_N")],
+        thrust_N=z[:, nlp.powered_z.index("thrust_N")],
         thrust_rate_Nps=rate,
         accel_mps2=rep["accel"],
         speed_mps=track["xdot_m"],
         position_m=track["x_m"],
         gaps_m=rep["gaps"],
-        pitch_rad=z[:, POWERED_Z.index("theta")],
+        pitch_rad=z[:, nlp.powered_z.index("theta")],
         uav_accel_mps2=rep["uav_accel"],
         hook_force_N=rep["hook_force"],
         power_W=rep["power"],
-        state=z[:, POWERED_Z.span("x_f", "R")],
+        state=z[:, nlp.powered_z.span("x_f", "R")],
     )
     braking = None
     if nlp.braking:

@@ -389,7 +389,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                          objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
     nominal = base.replace(config=with_values(config, {"track.powered_length_m": lengths[0]}),
                            target_speed_mps=float(np.median(speeds)))
-    transcription = make_transcription(transcription, N)
+    transcription = make_transcription(transcription, N, nominal)
     chosen = make_solver(solver, transcription)
     fallback = Solver(choice=SolverChoice.IPOPT) if chosen.choice is SolverChoice.SQP else None
     for length in lengths:  # the longest launch of each length (the lowest target) has the longest RK4 steps
