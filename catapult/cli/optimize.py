@@ -22,8 +22,9 @@ Without ``--out`` it is :data:`DEFAULT_OUT`, except under ``--json``: then nothi
 
 ``--model two-body`` plans the powered phase on the two-body model (the UAV on its compliant hook,
 ``two_body_ode``; :attr:`~catapult.optimal_control.problem.LaunchProblem.model`): the hook-force bound holds on
-the hook's dynamic force, RK4 multiple shooting takes the steps per interval the hook's 83 Hz mode needs
-(:func:`~catapult.optimal_control.stability.stable_steps`) and the verification flies the two-body model too.
+the hook's dynamic force, the transcription is Radau collocation with IPOPT unless ``--transcription`` says
+otherwise (RK4 multiple shooting then takes the steps per interval the hook's 83 Hz mode needs,
+:func:`~catapult.optimal_control.stability.stable_steps`), and the verification flies the two-body model too.
 
 Unless ``--no-verify``, the optimum is simulated as planned (thrust and braking, CVODES) and every path bound of
 both phases checked in simulation (:meth:`~catapult.optimal_control.result.OptimalLaunch.verify`): the reply's
@@ -128,9 +129,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
                         help="NAME or NAME=WEIGHT,... with NAME in " + ", ".join(o.value for o in Objective)
                              + " (default: " + ",".join(f"{o.value}={w:g}" for o, w in DEFAULT_OBJECTIVE.items())
                              + ")")
-    parser.add_argument("--transcription", choices=[t.value for t in TranscriptionChoice],
-                        default=TranscriptionChoice.MULTIPLE_SHOOTING.value,
-                        help="transcription (default: %(default)s, RK4)")
+    parser.add_argument("--transcription", choices=[t.value for t in TranscriptionChoice], default=None,
+                        help=f"transcription (default: {TranscriptionChoice.MULTIPLE_SHOOTING.value}, RK4; with "
+                             f"--model two-body {TranscriptionChoice.RADAU.value})")
     parser.add_argument("--solver", choices=[s.value for s in SolverChoice], default=None,
                         help="NLP solver (default: sqp for multiple-shooting, ipopt for the others)")
     parser.add_argument("-N", type=_number(int, "an integer number of intervals", 2), default=DEFAULT_N, metavar="N",
@@ -461,6 +462,9 @@ def run(args: argparse.Namespace) -> int:
         The parsed arguments of :func:`register`'s parser.
     """
     _check_verification_flags(args)
+    if args.transcription is None:  # the model's default (optimizer.make_transcription)
+        args.transcription = (TranscriptionChoice.RADAU if args.model == AttachmentModel.TWO_BODY.value
+                              else TranscriptionChoice.MULTIPLE_SHOOTING).value
     _check_size(args)
     if (out := _out(args)) is not None:
         check_output_folder(out, "--out", "catapult optimize")

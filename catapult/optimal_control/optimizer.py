@@ -125,7 +125,7 @@ def check_start(problem: LaunchProblem) -> None:
 def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None,
                        problem: LaunchProblem | None = None) -> Transcription:
     """A transcription from an instance, a :class:`TranscriptionChoice` (or its name) or None (RK4 multiple
-    shooting).
+    shooting; Radau collocation for a ``problem`` on the two-body model, see below).
 
     Parameters
     ----------
@@ -134,20 +134,24 @@ def make_transcription(transcription: Transcription | TranscriptionChoice | str 
     N : int or None
         Powered intervals (:data:`DEFAULT_N` when None); must match an instance's.
     problem : LaunchProblem, optional
-        The problem to be solved: on the two-body model, RK4 multiple shooting made for it takes the RK4 steps
-        per powered interval that the hook's mode needs (:func:`~.stability.stable_steps`: 3 at N = 100, the
-        hook ringing at 83 Hz); on the rigid model one step, as without it (a mesh too coarse is refused by
-        :func:`~.stability.check_rk4_steps`, naming the N that would do).
+        The problem to be solved. On the two-body model (:attr:`~.problem.LaunchProblem.model`) None means
+        Radau collocation (degree 3, solved by IPOPT): A-stable and stiffly accurate, its stage is three
+        evaluations of ``two_body_ode`` whatever the hook's stiffness, while RK4 must take the steps per interval
+        that the hook's 83 Hz mode needs (:func:`~.stability.stable_steps`: 3 at N = 100, 8 at N = 30), nested
+        into one stage whose exact Hessian grows with them (``benchmarks/README.md``: the two-body RK4 NLP at
+        N = 100 did not build and solve in 15 min where Radau at N = 20 takes 10 s). RK4 multiple shooting asked
+        for on that model takes those steps. On the rigid model: RK4 with one step, as without ``problem``
+        (a mesh too coarse is refused by :func:`~.stability.check_rk4_steps`, naming the N that would do).
     """
     if isinstance(transcription, DirectCollocation | MultipleShooting):
         if N is not None and N != transcription.N:
             raise ProblemError(f"N = {N!r}: the transcription given has N = {transcription.N}", field="N")
         return transcription
-    choice = coerce(TranscriptionChoice, transcription or TranscriptionChoice.MULTIPLE_SHOOTING,
-                    field="transcription", error=ProblemError)
+    two_body = problem is not None and problem.model is AttachmentModel.TWO_BODY
+    default = TranscriptionChoice.RADAU if two_body else TranscriptionChoice.MULTIPLE_SHOOTING
+    choice = coerce(TranscriptionChoice, transcription or default, field="transcription", error=ProblemError)
     N = DEFAULT_N if N is None else N
-    if problem is not None and problem.model is AttachmentModel.TWO_BODY and \
-            choice is TranscriptionChoice.MULTIPLE_SHOOTING:
+    if two_body and choice is TranscriptionChoice.MULTIPLE_SHOOTING:
         return choice.make(N, steps=stable_steps(problem, N))
     return choice.make(N)
 
