@@ -122,3 +122,20 @@ def test_a_tight_hook_force_limit_binds_on_the_dynamic_force_and_holds_in_simula
     # The thrust's kinks between intervals ring the hook at 83 Hz, which N = 20 (24 ms intervals) does not
     # resolve: measured 60.86 N in simulation, 1.4 % over the limit.
     assert simulated <= limit * 1.02
+
+
+@pytest.mark.slow  # an optimisation and a two-body launch
+def test_cli_optimizes_on_the_two_body_model(capsys: pytest.CaptureFixture[str]) -> None:
+    """``catapult optimize --model two-body``: Radau with IPOPT by default, the plan verified on the two-body
+    model; its optimum is the rigid one's to 1e-4 (the models agree so at the default stiffness)."""
+    import json
+
+    from catapult.cli import main
+
+    assert main(["optimize", "--model", "two-body", "-N", str(N), "--json", "--no-progress"]) == 0
+    reply = json.loads(capsys.readouterr().out)
+    assert reply["model"] == "two-body" and reply["success"]
+    assert "radau" in reply["transcription"].lower() and "ipopt" in reply["solver"].lower()
+    rigid = optimize(CatapultConfig(), N=N, transcription="radau")
+    assert reply["peak_accel_mps2"] == pytest.approx(rigid.peak_accel_mps2, rel=1e-4)
+    assert reply["verification"]["outcome"] == "stopped"

@@ -640,6 +640,7 @@ class OptimalLaunch:
             "return_status": self.stats.return_status,
             "solver": self.solver,
             "transcription": self.transcription,
+            "model": self.problem.model.value,
             "warm_start": self.stats.warm_start,
         }
 
