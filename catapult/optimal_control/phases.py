@@ -26,7 +26,6 @@ hook's dynamics in them: ``uav_accel_mps2`` is the UAV's own acceleration along 
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -225,62 +224,44 @@ def _signals(name: PhaseName, z: ca.SX, control: ca.SX, phase_globals: ca.SX, pr
     return _Symbols(z, control, phase_globals, problem_vector, Signals(name, {**variables, **derived}), variables)
 
 
-def _powered_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
-    ode, out = load("cart_ode", compiled=False), load("cart_outputs", compiled=False)
+def _powered_symbols(uniform_rail: bool, model: AttachmentModel = AttachmentModel.RIGID
+                     ) -> tuple[_Symbols, dict[str, ca.SX]]:
+    """The powered phase's symbols on ``cart_ode`` or, on the two-body model, on ``two_body_ode`` (the cart's and
+    the UAV's states; the UAV's own acceleration and the hook's dynamic load)."""
+    two_body = model is AttachmentModel.TWO_BODY
+    layout = TWO_BODY_POWERED_Z if two_body else POWERED_Z
+    ode, out = (load(name, compiled=False) for name in (("two_body_ode", "two_body_outputs") if two_body
+                                                        else ("cart_ode", "cart_outputs")))
     z, control, phase_globals, problem_vector = (
-        POWERED_Z.casadi_sym(ca.SX),
+        layout.casadi_sym(ca.SX),
         POWERED_CONTROL.casadi_sym(ca.SX),
         POWERED_GLOBALS.casadi_sym(ca.SX),
         PROBLEM_VECTOR.casadi_sym(ca.SX),
     )
-    x, thrust = z[POWERED_Z.span("x_f", "R")], POWERED_Z.unpack(z)["thrust_N"]
+    x, thrust = z[layout.span("x_f", layout.names[-2])], layout.unpack(z)["thrust_N"]  # the state before F
     p = _model_vector(problem_vector, uniform_rail)
     u = ca.vertcat(thrust, _parameter(problem_vector, "launch.uav_thrust_N"))
     xdot = ode(x, u, p)
-    o = out.call({"x": x, "u": u, "p": p})
+    o = out.call({out.name_in(0): x, "u": u, "p": p})
     along = _named(o, "track")
     speed, distance = along["xdot_m"], along["x_m"]
     accel = ca.jtimes(speed, x, xdot)  # along-track acceleration of the pole, d/dt of xdot_m
-    uav_accel = _named(o, "uav_accel")["x"]
-    hook = o["attachment_wrench"][OUTPUTS["attachment_wrench"].span("X", "Z")]  # its force part
+    if two_body:
+        uav, uav_rate = x[STATE.size:], xdot[STATE.size:]
+        velocity, omega = STATE.span("U", "W"), STATE.span("P", "R")
+        uav_accel = (uav_rate[velocity] + ca.cross(uav[omega], uav[velocity]))[0]  # its centre of mass along x_c
+        hook = o["hook_wrench"][OUTPUTS["hook_wrench"].span("X", "Z")]  # the spring-damper's force on the UAV
+    else:
+        uav_accel = _named(o, "uav_accel")["x"]
+        hook = o["attachment_wrench"][OUTPUTS["attachment_wrench"].span("X", "Z")]  # its force part
     derived = {
         "speed_mps": speed, "distance_m": distance, "accel_mps2": accel, "gaps_m": o["gaps"],
         "gap_rates_mps": ca.jtimes(o["gaps"], x, xdot), "uav_accel_mps2": uav_accel,
         "hook_force_sq_N2": ca.sumsqr(hook), "power_W": thrust * speed,
     }
     extra = {"xdot": xdot, "track": o["track"], "hook": hook}
-    return _signals(PhaseName.POWERED, z, control, phase_globals, problem_vector, POWERED_Z, POWERED_CONTROL,
+    return _signals(PhaseName.POWERED, z, control, phase_globals, problem_vector, layout, POWERED_CONTROL,
                     POWERED_GLOBALS, derived), extra
-
-
-def _two_body_powered_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
-    """The powered phase on ``two_body_ode``: the cart's and the UAV's states, the hook's dynamic load."""
-    ode, out = load("two_body_ode", compiled=False), load("two_body_outputs", compiled=False)
-    z, control, phase_globals, problem_vector = (
-        TWO_BODY_POWERED_Z.casadi_sym(ca.SX),
-        POWERED_CONTROL.casadi_sym(ca.SX),
-        POWERED_GLOBALS.casadi_sym(ca.SX),
-        PROBLEM_VECTOR.casadi_sym(ca.SX),
-    )
-    x2, thrust = z[TWO_BODY_POWERED_Z.span("x_f", "uav_R")], TWO_BODY_POWERED_Z.unpack(z)["thrust_N"]
-    p = _model_vector(problem_vector, uniform_rail)
-    u = ca.vertcat(thrust, _parameter(problem_vector, "launch.uav_thrust_N"))
-    x2dot = ode(x2, u, p)
-    o = out.call({"x2": x2, "u": u, "p": p})
-    along = _named(o, "track")
-    speed, distance = along["xdot_m"], along["x_m"]
-    uav, uav_rate = x2[STATE.size:], x2dot[STATE.size:]
-    velocity, omega = STATE.span("U", "W"), STATE.span("P", "R")
-    uav_accel = (uav_rate[velocity] + ca.cross(uav[omega], uav[velocity]))[0]  # its centre of mass along x_c
-    hook = o["hook_wrench"][OUTPUTS["hook_wrench"].span("X", "Z")]  # the spring-damper's force on the UAV
-    derived = {
-        "speed_mps": speed, "distance_m": distance, "accel_mps2": ca.jtimes(speed, x2, x2dot), "gaps_m": o["gaps"],
-        "gap_rates_mps": ca.jtimes(o["gaps"], x2, x2dot), "uav_accel_mps2": uav_accel,
-        "hook_force_sq_N2": ca.sumsqr(hook), "power_W": thrust * speed,
-    }
-    extra = {"xdot": x2dot, "track": o["track"], "hook": hook}
-    return _signals(PhaseName.POWERED, z, control, phase_globals, problem_vector, TWO_BODY_POWERED_Z,
-                    POWERED_CONTROL, POWERED_GLOBALS, derived), extra
 
 
 def _braking_symbols(uniform_rail: bool) -> tuple[_Symbols, dict[str, ca.SX]]:
@@ -326,7 +307,7 @@ def signal_names(phase: PhaseName | str, model: AttachmentModel | str = Attachme
     """
     phase = coerce(PhaseName, phase, field="phase", error=ProblemError)
     model = coerce(AttachmentModel, model, field="model", error=ProblemError)
-    symbols, _ = _powered_symbols_of(model)(True) if phase is PhaseName.POWERED else _braking_symbols(True)
+    symbols, _ = _powered_symbols(True, model) if phase is PhaseName.POWERED else _braking_symbols(True)
     return tuple(symbols.signals)
 
 
@@ -427,11 +408,6 @@ def _phase(name: PhaseName, sym: _Symbols, records: tuple[Constraint, ...], term
     )
 
 
-def _powered_symbols_of(model: AttachmentModel) -> Callable[[bool], tuple[_Symbols, dict[str, ca.SX]]]:
-    """The powered phase's symbol builder for ``model``."""
-    return _two_body_powered_symbols if model is AttachmentModel.TWO_BODY else _powered_symbols
-
-
 @cache
 def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
                   terms: tuple[ObjectiveTerm, ...] = (), uniform_rail: bool = True,
@@ -452,7 +428,7 @@ def powered_phase(records: tuple[Constraint, ...] = BUILTIN_CONSTRAINTS,
         ``"rigid"`` (one rigid body) or ``"two-body"`` (the UAV on the compliant hook; see the module docstring).
     """
     model = coerce(AttachmentModel, model, field="model", error=ProblemError)
-    sym, extra = _powered_symbols_of(model)(uniform_rail)
+    sym, extra = _powered_symbols(uniform_rail, model)
     s = sym.signals
     thrust, speed, problem_vector = s["thrust_N"], s["speed_mps"], sym.problem_vector
     thrust_rate = s["thrust_rate_Nps"]
