@@ -4,6 +4,12 @@ References: the phase Functions with the ripple's amplitudes as symbols, evaluat
 give the same values as the uniform rail's (the same model, the terms multiplied by zero: equal to 1e-12), while
 the uniform rail's have fewer instructions; a problem over a rippled rail gets the NLP with the terms, and an NLP
 built for one rail refuses a problem over the other (naming the field).
+
+The gap margin over a rippled rail (the study rail of the README: ``ripple_amplitude = 0.1``, ``joint_depth =
+0.2``): the optimum planned over it with ``min_gap_m`` and :meth:`~.optimizer.LaunchOptimizer.solve_verified`,
+re-simulated over the same rail, keeps every gap of both phases at or above the bound within
+:data:`~.result.VERIFIED_TOLERANCE`, read from the simulation's own gap channels (not the phase's expressions);
+the uniform rail's optimum flown over the rippled rail dips below the same bound.
 """
 
 from __future__ import annotations
@@ -12,9 +18,27 @@ import numpy as np
 import pytest
 
 from catapult.model.parameters import CatapultConfig, with_values
-from catapult.optimal_control import LaunchProblem, MultipleShooting
+from catapult.optimal_control import LaunchOptimizer, LaunchProblem, MultipleShooting, TranscriptionChoice, optimize
 from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.phases import powered_phase
+from catapult.optimal_control.result import VERIFIED_TOLERANCE
+from catapult.simulate import simulate_launch
+
+#: The README's study rail: a 5 % surface-field ripple at the magnet pitch and a 20 % B^2 dip at the joints.
+STUDY_RAIL = {"levitation.ripple_amplitude": 0.1, "levitation.joint_depth": 0.2}
+#: The gap bound of the margin tests [m]: above the uniform rail's plan flown over the rippled rail (6.61 mm)
+#: and below what the uniform rail's optimum keeps (6.88 mm, where the bound is inactive).
+MIN_GAP_M = 0.0067
+#: Mesh of the margin tests: 20 ms intervals, fine enough to see the joints (at N = 20 a pair of containers
+#: crosses a joint between two collocation points).
+N_RIPPLE = 50
+_CONTAINERS = ("front_left", "front_right", "rear_left", "rear_right")
+
+
+def _smallest_gap(result) -> float:
+    """The smallest gap of a launch [m], from the simulation's own channels (attached and cart alone)."""
+    series = [s for s in (result.attached, result.cart) if s is not None]
+    return float(min(np.min(s[f"gap_{c}_m"]) for s in series for c in _CONTAINERS))
 
 
 def test_the_uniform_rails_phase_is_the_rippled_one_at_zero_amplitude() -> None:
@@ -39,3 +63,25 @@ def test_an_nlp_refuses_a_problem_over_the_other_rail() -> None:
     nlp = LaunchNLP(LaunchProblem(braking=False), MultipleShooting(N=20))
     with pytest.raises(ValueError, match="uniform_rail = False: this NLP was built for a uniform rail"):
         nlp.check_compatible(rippled.replace(braking=False))
+
+
+@pytest.mark.slow  # one optimisation, one launch
+def test_the_uniform_rails_plan_over_the_rippled_rail_dips_below_the_gap_bound() -> None:
+    """Why plan with the ripple: the uniform rail's optimum keeps the bound with room to spare on its own rail,
+    but over the rippled rail its gaps dip below it (measured 6.61 mm against the bound's 6.7)."""
+    flat = optimize(CatapultConfig(), target_speed=15.0, N=N_RIPPLE, transcription="radau", min_gap_m=MIN_GAP_M)
+    assert flat.success and flat.min_gap_m > MIN_GAP_M * 1.02  # inactive on the uniform rail (6.88 mm)
+    over = simulate_launch(with_values(flat.verification_config(), STUDY_RAIL), flat.profile_table())
+    assert _smallest_gap(over) < MIN_GAP_M * (1 - 10 * VERIFIED_TOLERANCE)
+
+
+@pytest.mark.slow  # two to three optimisations over the rippled rail and their launches (minutes)
+def test_the_optimum_over_the_rippled_rail_keeps_its_gap_margin() -> None:
+    config = with_values(CatapultConfig(), STUDY_RAIL)
+    problem = LaunchProblem(config, target_speed_mps=15.0, min_gap_m=MIN_GAP_M)
+    assert not problem.uniform_rail
+    verified = LaunchOptimizer(problem, TranscriptionChoice.RADAU.make(N_RIPPLE)).solve_verified()
+    assert verified.verified, [r.describe() for r in verified.rounds]
+    check = verified.verification
+    assert check.result.config.levitation.joint_depth == 0.2  # re-simulated over the rippled rail
+    assert _smallest_gap(check.result) >= MIN_GAP_M * (1 - VERIFIED_TOLERANCE)

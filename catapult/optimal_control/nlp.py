@@ -221,6 +221,11 @@ class LaunchNLP:
                                                  U   = [B, H]                   (1 + 12 n_hb)
         stage N+Nb+1 (the stop)                  X   = [x (12), T_b]            (13), no control
 
+    On the two-body model (:attr:`~.problem.LaunchProblem.model`) the powered stages' ``x`` is the cart's and the
+    UAV's 24 states (:data:`~.layouts.TWO_BODY_POWERED_Z`, :attr:`powered_z`: 27 entries in ``X_k``, 25 per
+    helper), the release carries the cart's 12 into the braking phase, and the start is
+    :meth:`start_state`.
+
     ``x`` is the 12-state of the contract (``[x_f, y_f, z_f, phi, theta, psi, U, V, W, P, Q, R]``), ``F`` the
     thrust [N], ``T_p``/``T_b`` the phase durations [s] and ``a_peak`` [m/s^2] the epigraph slack (phase
     globals, repeated on every stage so that each stage depends on its own variables only), ``H`` the
