@@ -20,6 +20,7 @@ import pytest
 from catapult.model.parameters import CatapultConfig, with_values
 from catapult.optimal_control import LaunchOptimizer, LaunchProblem, MultipleShooting, TranscriptionChoice, optimize
 from catapult.optimal_control.nlp import LaunchNLP
+from catapult.optimal_control.optimizer import TIGHTENING_MARGIN
 from catapult.optimal_control.phases import powered_phase
 from catapult.optimal_control.result import VERIFIED_TOLERANCE
 from catapult.simulate import simulate_launch
@@ -75,13 +76,25 @@ def test_the_uniform_rails_plan_over_the_rippled_rail_dips_below_the_gap_bound()
     assert _smallest_gap(over) < MIN_GAP_M * (1 - 10 * VERIFIED_TOLERANCE)
 
 
-@pytest.mark.slow  # two to three optimisations over the rippled rail and their launches (minutes)
+@pytest.mark.slow  # two optimisations over the rippled rail and their launches (minutes)
 def test_the_optimum_over_the_rippled_rail_keeps_its_gap_margin() -> None:
+    """Planned over the rippled rail with ``min_gap_m``, re-simulated over it: the gaps keep the bound, after at most
+    one tightening of the bound by the simulated excess (``solve_verified``'s gap round, done here alone: its
+    other rounds would double N for the peak acceleration, which the ripple's along-rail pulses of a few ms
+    lift above the plan's on any mesh coarser than them, README)."""
     config = with_values(CatapultConfig(), STUDY_RAIL)
     problem = LaunchProblem(config, target_speed_mps=15.0, min_gap_m=MIN_GAP_M)
     assert not problem.uniform_rail
-    verified = LaunchOptimizer(problem, TranscriptionChoice.RADAU.make(N_RIPPLE)).solve_verified()
-    assert verified.verified, [r.describe() for r in verified.rounds]
-    check = verified.verification
+    optimizer = LaunchOptimizer(problem, TranscriptionChoice.RADAU.make(N_RIPPLE))
+    plan = optimizer.solve()
+    check = plan.verify()
     assert check.result.config.levitation.joint_depth == 0.2  # re-simulated over the rippled rail
+    excess = MIN_GAP_M - _smallest_gap(check.result)
+    if excess > 0:  # between the collocation points the joints take the gap below the bound: tighten once
+        tightened = problem.replace(min_gap_m=MIN_GAP_M + (1 + TIGHTENING_MARGIN) * excess)
+        plan = optimizer.solve(tightened, warm_start=plan)
+        check = plan.verify(against=problem)
+    assert plan.success, plan.status
     assert _smallest_gap(check.result) >= MIN_GAP_M * (1 - VERIFIED_TOLERANCE)
+    gaps = [c for c in check.checks if c.name == "gap" and c.side.value == "lower"]
+    assert gaps and all(c.relative <= VERIFIED_TOLERANCE for c in gaps)  # verify() says so too
