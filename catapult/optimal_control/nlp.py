@@ -122,7 +122,7 @@ class Unpacked:
     powered_t : numpy.ndarray
         Node times of the powered phase, ``k T_p / N`` [s] (N+1).
     powered_z : numpy.ndarray
-        ``[x, F]`` at the powered nodes (N+1, 13).
+        ``[x, F]`` at the powered nodes (N+1, 13; ``[x, x_uav, F]``, 25, on the two-body model).
     thrust_rate : numpy.ndarray
         ``dF/dt`` on each powered interval [N/s] (N).
     powered_helpers : numpy.ndarray
