@@ -17,7 +17,9 @@ Run from the repository root::
 3. ``catapult.runtime.functions.evaluate_batch("cart_ode", states, inputs, p)``: the compiled model library (loaded
    from the compiled-function cache), states as rows of NumPy arrays handed over without conversion
    (``Function.buffer``), ``map`` on one thread per core, ``p`` shared. Against the same lambdify on the same
-   100,000 states; target at least 2x on 2 cores, values equal to 1e-12 (relative, as above).
+   100,000 states; target at least 2x on 2 cores, values equal to 1e-12 (relative, as above). The same with
+   ``cart_ode_uniform`` (``cart_ode`` without the rails' ripple terms, for a uniform rail), its ratio against
+   ``cart_ode``'s batch and its difference from it (0 at the default, uniform, parameters).
 4. The compiled model library in a fresh process: the first build (an empty cache folder: compile the
    shipped ``generated/c/catapult_model.c``) and loading it from the cache (``functions.load("cart_ode")``
    with the cache warm; target at most 50 ms), min and median of ``--repeat`` processes each.
@@ -169,8 +171,11 @@ def bench_batch(n: int, repeat: int) -> None:
     evaluate_batch("cart_ode", states, inputs, p)  # builds the mapped Function and its buffers (set-up)
     t_setup = time.perf_counter() - t0
     times, (got,) = best_of(lambda: evaluate_batch("cart_ode", states, inputs, p), repeat)
+    evaluate_batch("cart_ode_uniform", states, inputs, p)
+    times_u, (got_u,) = best_of(lambda: evaluate_batch("cart_ode_uniform", states, inputs, p), repeat)
     scale = np.max(np.abs(expected), axis=1, keepdims=True)
     rel = np.max(np.abs(got.T - expected) / np.maximum(np.abs(expected), scale))
+    rel_u = np.max(np.abs(got_u.T - expected) / np.maximum(np.abs(expected), scale))
     ratio = min(times_np) / min(times)
     print(table([
         ("evaluator", "min [ms]", "median [ms]", "lambdify / this (min)", "max rel diff", "target"),
@@ -179,6 +184,9 @@ def bench_batch(n: int, repeat: int) -> None:
         (f"functions.evaluate_batch, compiled, {os.cpu_count()} threads", f"{1e3 * min(times):.1f}",
          f"{1e3 * statistics.median(times):.1f}", f"{ratio:.2f}", f"{rel:.2e}",
          f">= 2x: {'met' if ratio >= 2 else 'NOT met'}; 1e-12: {'met' if rel <= 1e-12 else 'NOT met'}"),
+        ("functions.evaluate_batch of cart_ode_uniform", f"{1e3 * min(times_u):.1f}",
+         f"{1e3 * statistics.median(times_u):.1f}", f"{min(times_np) / min(times_u):.2f}", f"{rel_u:.2e}",
+         f"{min(times) / min(times_u):.2f}x cart_ode's batch"),
     ]))
     print(f"set-up of the batch (mapped Function and buffers, once per size): {1e3 * t_setup:.0f} ms")
 

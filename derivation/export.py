@@ -12,7 +12,10 @@
 * ``cart_outputs(x[12], u[2], p)`` and ``cart_alone_outputs(x[12], u[1], p)``: gaps, attachment wrench,
   accelerations, load breakdown (names in :func:`build_functions`);
 * ``release_state(x[12], p) -> x_uav[12]``: the UAV's initial state at release;
-* ``cart_ode_jac_x``, ``cart_ode_jac_u``: Jacobians of ``cart_ode``.
+* ``cart_ode_jac_x``, ``cart_ode_jac_u``: Jacobians of ``cart_ode``;
+* ``cart_ode_uniform(x[12], u[2], p) -> xdot[12]``: ``cart_ode`` over uniform rails, built with the ripple's
+  amplitudes (:data:`catapult.contract.schema.RIPPLE_AMPLITUDES`) the constant 0, so that its terms drop out
+  (1,279 instructions against 1,776; the value is ``cart_ode``'s with those entries of ``p`` zero).
 
 Names, orders and signatures are the contract's (:mod:`catapult.contract.model`, :mod:`catapult.contract.schema`): the
 functions built here must match :data:`catapult.contract.model.FUNCTIONS` exactly, and ``MANIFEST.json`` records
@@ -41,7 +44,7 @@ import sympy as sp
 
 from catapult.contract import model as contract_model
 from catapult.contract.atomic import write_bytes_atomic, write_text_atomic
-from catapult.contract.schema import P_DEFAULTS, P_NAMES, P
+from catapult.contract.schema import P_DEFAULTS, P_NAMES, RIPPLE_AMPLITUDES, P
 from catapult.contract.schema import param as schema_param
 from derivation import kinematics, model, newton_euler, two_body
 from derivation.codegen_c import write_c_library
@@ -247,6 +250,9 @@ def build_functions() -> dict[str, ca.Function]:
                                         ["x", "u", "p"], ["dxdot_dx"])
     fns["cart_ode_jac_u"] = ca.Function("cart_ode_jac_u", [xs, us, p_sx], [ca.jacobian(xdot, us)],
                                         ["x", "u", "p"], ["dxdot_du"])
+    p_uniform = ca.vertcat(*(0 if name in RIPPLE_AMPLITUDES else p_sx[k] for k, name in enumerate(P_NAMES)))
+    fns["cart_ode_uniform"] = ca.Function("cart_ode_uniform", [xs, us, p_sx], [cart_ode(xs, us, p_uniform)],
+                                          ["x", "u", "p"], ["xdot"])
     return fns
 
 

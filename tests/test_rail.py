@@ -12,7 +12,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from catapult.model.parameters import P_NAMES, CatapultConfig, with_values
+from catapult.model.equilibrium import rest_equilibrium
+from catapult.model.parameters import P_NAMES, CatapultConfig, model_vector, with_values
 from catapult.model.rail import RIPPLE_AMPLITUDES, is_uniform, model_parameters
 from catapult.runtime.functions import load
 
@@ -30,6 +31,29 @@ def test_a_uniform_rail_drops_the_ripples_terms() -> None:
     full = ca.Function("full", [x, u, p], [ode(x, u, model_parameters(p, False))])
     uniform = ca.Function("uniform", [x, u, p], [ode(x, u, model_parameters(p, True))])
     assert uniform.n_instructions() < 0.8 * full.n_instructions()
+
+
+def test_the_exported_uniform_variant_is_cart_ode_with_the_amplitudes_zero() -> None:
+    """``cart_ode_uniform`` (compiled, as the C library ships it) against ``cart_ode`` at states along a launch:
+    equal to 1e-12 with the amplitudes zero; with them non-zero it ignores them (the uniform rail's value), and
+    it has fewer instructions (the ripple's terms dropped)."""
+    ode, uniform = load("cart_ode"), load("cart_ode_uniform")
+    assert load("cart_ode_uniform", compiled=False).n_instructions() < 0.8 * load("cart_ode", compiled=False) \
+        .n_instructions()
+    config = CatapultConfig()
+    p = np.array(model_vector(config))
+    rippled = np.array(model_vector(with_values(config, {"levitation.ripple_amplitude": 0.1,
+                                                         "levitation.joint_depth": 0.2})))
+    rng = np.random.default_rng(5)
+    rest = rest_equilibrium(config).state
+    for _ in range(5):
+        x = rest + 1e-3 * rng.standard_normal(12)
+        x[0], x[6] = rng.uniform(0.0, 8.0), rng.uniform(0.0, 15.0)
+        u = np.array([rng.uniform(0.0, 300.0), 8.0])
+        expected = np.array(ode(x, u, p)).ravel()
+        np.testing.assert_allclose(np.array(uniform(x, u, p)).ravel(), expected, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(np.array(uniform(x, u, rippled)).ravel(), expected, rtol=1e-12, atol=1e-12)
+        assert not np.allclose(np.array(ode(x, u, rippled)).ravel(), expected, rtol=1e-9, atol=1e-9)
 
 
 @pytest.mark.slow  # two launches (with their segments' first builds)

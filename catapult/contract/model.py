@@ -261,6 +261,8 @@ FUNCTIONS: dict[str, Signature] = {s.name: s for s in sorted([
     Signature("rigid_body_ode", (STATE, WRENCH, MASS), (_XDOT,),
               "(5.4), (5.6) on a level base (m = f) and (6.3)"),
     Signature("cart_ode", (STATE, CART_INPUTS, P), (_XDOT,), "cart and UAV attached, one rigid body"),
+    Signature("cart_ode_uniform", (STATE, CART_INPUTS, P), (_XDOT,),
+              "cart_ode over uniform rails: the ripple's amplitudes of p taken as 0 and its terms left out"),
     Signature("cart_outputs", (STATE, CART_INPUTS, P), (
         *(_column(OUTPUTS[n]) for n in ("gaps", "attachment_wrench", "gap_rates", "lateral_offsets", "nu_dot",
                                         "uav_accel", "uav_position", "track", "levitation_forces")),

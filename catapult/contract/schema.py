@@ -37,6 +37,7 @@ __all__ = [
     "MOTOR",
     "P_DEFAULTS",
     "P_NAMES",
+    "RIPPLE_AMPLITUDES",
     "STANDARD_GRAVITY_MPS2",
     "TRACK",
     "UAV",
@@ -719,3 +720,6 @@ P = Layout("p", [Entry(f"{g.name}.{p.name}", p.unit, f"{g.name}.{p.name} [{p.uni
 P_NAMES: tuple[str, ...] = P.names
 #: Default value of every entry of ``p``, in order.
 P_DEFAULTS: tuple[float, ...] = tuple(float(param(n).default) for n in P_NAMES)
+#: The entries of ``p`` whose zero makes the rails uniform (no magnet-pitch harmonic, no joints): the exported
+#: ``cart_ode_uniform`` is ``cart_ode`` with them the constant 0.
+RIPPLE_AMPLITUDES: tuple[str, ...] = ("levitation.ripple_amplitude", "levitation.joint_depth")

@@ -14,12 +14,10 @@ from __future__ import annotations
 
 import casadi as ca
 
+from catapult.contract.schema import RIPPLE_AMPLITUDES
 from catapult.model.parameters import P_NAMES, CatapultConfig
 
 __all__ = ["RIPPLE_AMPLITUDES", "is_uniform", "model_parameters"]
-
-#: The entries of ``p`` whose zero makes the rails uniform (no magnet-pitch harmonic, no joints).
-RIPPLE_AMPLITUDES: tuple[str, ...] = ("levitation.ripple_amplitude", "levitation.joint_depth")
 
 
 def is_uniform(config: CatapultConfig) -> bool:
