@@ -45,7 +45,7 @@ from catapult.optimal_control.result import (
 )
 from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, constraint_violation, kkt_residual
 from catapult.optimal_control.sqp import DUAL_TOLERANCE_FACTOR
-from catapult.optimal_control.stability import check_rk4_steps
+from catapult.optimal_control.stability import check_rk4_steps, stable_steps
 from catapult.optimal_control.transcription import (
     DirectCollocation,
     Integration,
@@ -53,6 +53,7 @@ from catapult.optimal_control.transcription import (
     Transcription,
     TranscriptionChoice,
 )
+from catapult.simulate.options import AttachmentModel
 
 __all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_start", "check_target",
            "default_solver", "make_solver", "make_transcription", "optimize", "shared_optimizer"]
@@ -131,10 +132,10 @@ def check_start(problem: LaunchProblem) -> None:
                            field="max_gap_m")
 
 
-def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None
-                       ) -> Transcription:
+def make_transcription(transcription: Transcription | TranscriptionChoice | str | None, N: int | None,
+                       problem: LaunchProblem | None = None) -> Transcription:
     """A transcription from an instance, a :class:`TranscriptionChoice` (or its name) or None (RK4 multiple
-    shooting).
+    shooting; Radau collocation for a ``problem`` on the two-body model, see below).
 
     Parameters
     ----------
@@ -142,14 +143,27 @@ def make_transcription(transcription: Transcription | TranscriptionChoice | str 
         What to make.
     N : int or None
         Powered intervals (:data:`DEFAULT_N` when None); must match an instance's.
+    problem : LaunchProblem, optional
+        The problem to be solved. On the two-body model (:attr:`~.problem.LaunchProblem.model`) None means
+        Radau collocation (degree 3, solved by IPOPT): A-stable and stiffly accurate, its stage is three
+        evaluations of ``two_body_ode`` whatever the hook's stiffness, while RK4 must take the steps per interval
+        that the hook's 83 Hz mode needs (:func:`~.stability.stable_steps`: 3 at N = 100, 8 at N = 30), nested
+        into one stage whose exact Hessian grows with them (``benchmarks/README.md``: the two-body RK4 NLP at
+        N = 100 did not build and solve in 15 min where Radau at N = 20 takes 10 s). RK4 multiple shooting asked
+        for on that model takes those steps. On the rigid model: RK4 with one step, as without ``problem``
+        (a mesh too coarse is refused by :func:`~.stability.check_rk4_steps`, naming the N that would do).
     """
     if isinstance(transcription, DirectCollocation | MultipleShooting):
         if N is not None and N != transcription.N:
             raise ProblemError(f"N = {N!r}: the transcription given has N = {transcription.N}", field="N")
         return transcription
-    choice = coerce(TranscriptionChoice, transcription or TranscriptionChoice.MULTIPLE_SHOOTING,
-                    field="transcription", error=ProblemError)
-    return choice.make(DEFAULT_N if N is None else N)
+    two_body = problem is not None and problem.model is AttachmentModel.TWO_BODY
+    default = TranscriptionChoice.RADAU if two_body else TranscriptionChoice.MULTIPLE_SHOOTING
+    choice = coerce(TranscriptionChoice, transcription or default, field="transcription", error=ProblemError)
+    N = DEFAULT_N if N is None else N
+    if two_body and choice is TranscriptionChoice.MULTIPLE_SHOOTING:
+        return choice.make(N, steps=stable_steps(problem, N))
+    return choice.make(N)
 
 
 def default_solver(transcription: Transcription | None = None) -> SolverChoice:
@@ -220,7 +234,8 @@ class LaunchOptimizer:
                  solver: Solver | None = None, *, threads: int | None = None) -> None:
         start = time.perf_counter()
         self.problem = LaunchProblem() if problem is None else problem
-        self.transcription = MultipleShooting(N=DEFAULT_N) if transcription is None else transcription
+        self.transcription = (make_transcription(None, None, self.problem) if transcription is None
+                              else transcription)
         self.solver = make_solver(solver, self.transcription)
         self.solver.check_transcription(self.transcription)
         check_rk4_steps(self.problem, self.transcription)
@@ -697,7 +712,7 @@ def optimize(config: CatapultConfig | None = None, *, target_speed: float | None
     problem = LaunchProblem(CatapultConfig() if config is None else config, target_speed_mps=target_speed,
                             objective=dict(DEFAULT_OBJECTIVE) if objective is None else objective, **problem_options)
     check_target(problem)
-    transcription = make_transcription(transcription, N)
+    transcription = make_transcription(transcription, N, problem)
     return shared_optimizer(problem, transcription, make_solver(solver, transcription)).solve(problem)
 
 
