@@ -244,6 +244,7 @@ def test_pitch_and_roll_move_opposite_gaps() -> None:
     np.testing.assert_allclose(rolled[list(LEFT)] + rolled[list(RIGHT)], 2 * cz * (1 - np.cos(0.02)), rtol=1e-9)
 
 
+@pytest.mark.slow  # lambdified SymPy over the 16 discs (3 s level, 1.3 s tilted); tests/test_levitation.py: the law
 @pytest.mark.parametrize("angles", [(0.0, 0.0, 0.0), (0.01, -0.02, 0.03)], ids=["level", "tilted"])
 def test_levitation_force_equals_numeric_law(angles: tuple[float, float, float]) -> None:
     p = params(OFFSET_CASES[1])

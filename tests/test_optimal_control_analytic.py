@@ -18,7 +18,9 @@ from catapult.optimal_control import ConstraintKind, Objective, ReleasePosition,
 TARGET = 15.0
 #: Multiple shooting (RK4 steps) costs ~3 s a solve here: a slow case (make test-slow, CI).
 _SHOOTING = pytest.param(TranscriptionChoice.MULTIPLE_SHOOTING, marks=pytest.mark.slow, id="multiple-shooting")
-TRANSCRIPTIONS = [TranscriptionChoice.RADAU, TranscriptionChoice.LEGENDRE, _SHOOTING]
+TRANSCRIPTIONS = [TranscriptionChoice.RADAU,
+                  pytest.param(TranscriptionChoice.LEGENDRE, marks=pytest.mark.slow, id="legendre"),  # 0.9 s
+                  _SHOOTING]
 
 
 @pytest.mark.parametrize("transcription", TRANSCRIPTIONS)

@@ -123,6 +123,7 @@ def test_sweep_prints_the_table(tmp_path: Path, capfd) -> None:
     assert data["points"][0]["peak_accel_g"] < data["points"][1]["peak_accel_g"]
 
 
+@pytest.mark.slow  # a CLI process that builds the problem (1.1 s)
 def test_huge_n_is_refused_with_a_size_estimate(tmp_path: Path, capfd) -> None:
     from catapult.optimal_control.nlp import LaunchNLP
     from catapult.optimal_control.problem import LaunchProblem
