@@ -1,4 +1,4 @@
-"""The LQR launch law as C (catapult.control.codegen) closing the loop on the C model of generated/c/."""
+"""The launch laws as C (catapult.control.codegen: the LQR, the MPC) closing the loop on the C model of generated/c/."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from catapult.control import LqrController
-from catapult.control.codegen import write_lqr_c
+from catapult.control import LqrController, MpcController
+from catapult.control.codegen import MPC_CFLAGS, MPC_STEP_CFLAGS, write_lqr_c, write_mpc_c
 from catapult.model.equilibrium import initial_state, rest_equilibrium
 from catapult.model.parameters import CatapultConfig, model_vector, with_values
 from catapult.runtime.functions import generated_dir
@@ -23,8 +23,8 @@ from derivation.codegen_c import STRICT_CFLAGS
 DRIVER = r"""
 #include <stdio.h>
 #include "catapult_model.h"
-#include "catapult_lqr.h"
-#include "closed_loop_case.h"
+#include "closed_loop_case.h" /* the pair, and the law: LAW_HEADER, LAW_STATE, LAW_START, LAW_COMMAND, ... */
+#include LAW_HEADER
 
 static const casadi_real *ode_arg[catapult_cart_ode_SZ_ARG + 1];
 static casadi_real *ode_res[catapult_cart_ode_SZ_RES + 1];
@@ -99,14 +99,14 @@ static int piece(double *x, double thrust, double t, double h, double *t_rel, do
 
 int main(void) {
     double x[12] = CASE_X0, along[4], applied = CASE_HOLDING_THRUST_N, command, t_rel = 0, v_rel = 0;
-    catapult_lqr_state state;
+    static LAW_STATE state;
     long k;
-    catapult_lqr_start(&state, CASE_HOLDING_THRUST_N);
+    LAW_START(&state, CASE_HOLDING_THRUST_N);
     for (k = 0; k < 100000; k++) {
-        double t_k = k * CATAPULT_LQR_PERIOD_S, t_sw = t_k + CATAPULT_LQR_LATENCY_S;
-        double t_next = (k + 1) * CATAPULT_LQR_PERIOD_S;
+        double t_k = k * LAW_PERIOD_S, t_sw = t_k + LAW_LATENCY_S;
+        double t_next = (k + 1) * LAW_PERIOD_S;
         track(x, along);
-        command = catapult_lqr_command(&state, along[CATAPULT_TRACK_X_M], along[CATAPULT_TRACK_XDOT_M]);
+        command = LAW_COMMAND(&state, along[CATAPULT_TRACK_X_M], along[CATAPULT_TRACK_XDOT_M]);
         if (piece(x, applied, t_k, t_sw - t_k, &t_rel, &v_rel)) break;
         applied = command;
         if (piece(x, applied, t_sw, t_next - t_sw, &t_rel, &v_rel)) break;
@@ -117,36 +117,61 @@ int main(void) {
 """
 
 
-def _case_header(config: CatapultConfig) -> str:
+#: The two laws' C: header, state type, functions and timing macros (catapult.control.codegen).
+LAWS = {
+    "lqr": {"LAW_HEADER": '"catapult_lqr.h"', "LAW_STATE": "catapult_lqr_state", "LAW_START": "catapult_lqr_start",
+            "LAW_COMMAND": "catapult_lqr_command", "LAW_PERIOD_S": "CATAPULT_LQR_PERIOD_S",
+            "LAW_LATENCY_S": "CATAPULT_LQR_LATENCY_S"},
+    "mpc": {"LAW_HEADER": '"catapult_mpc.h"', "LAW_STATE": "catapult_mpc_state", "LAW_START": "catapult_mpc_start",
+            "LAW_COMMAND": "catapult_mpc_command", "LAW_PERIOD_S": "CATAPULT_MPC_PERIOD_S",
+            "LAW_LATENCY_S": "CATAPULT_MPC_LATENCY_S"},
+}
+
+
+def _case_header(config: CatapultConfig, law: str) -> str:
     def c_array(values: np.ndarray) -> str:
         return "{" + ", ".join(repr(float(v)) for v in values) + "}"
 
     holding = float(rest_equilibrium(config).u[0]) / config.motor.force_factor
+    macros = "".join(f"#define {name} {value}\n" for name, value in LAWS[law].items())
     return (f"#define CASE_X0 {c_array(initial_state(config))}\n#define CASE_P {c_array(model_vector(config))}\n"
             f"#define CASE_UAV_THRUST_N {config.launch.uav_thrust_N!r}\n"
             f"#define CASE_RELEASE_POSITION_M {config.track.powered_length_m!r}\n"
-            f"#define CASE_HOLDING_THRUST_N {holding!r}\n")
+            f"#define CASE_HOLDING_THRUST_N {holding!r}\n{macros}")
+
+
+def _build(folder: Path, law: str) -> Path:
+    """The closed loop's executable: the driver and the model under the strict flags, the law under its own."""
+    exe, objects = folder / "closed_loop", []
+    units = [("closed_loop.c", STRICT_CFLAGS), ("catapult_model.c", STRICT_CFLAGS)]
+    units += [("catapult_lqr.c", STRICT_CFLAGS)] if law == "lqr" else \
+        [("catapult_mpc.c", MPC_CFLAGS), ("catapult_mpc_step.c", MPC_STEP_CFLAGS)]
+    for source, flags in units:
+        obj = folder / (source[:-2] + ".o")
+        build = subprocess.run(["gcc", *flags, "-O2", "-I", str(folder), "-c", str(folder / source), "-o", str(obj)],
+                               capture_output=True, text=True, check=False)
+        assert build.returncode == 0, build.stderr
+        objects.append(str(obj))
+    subprocess.run(["gcc", *objects, "-o", str(exe), "-lm"], check=True, capture_output=True, text=True)
+    return exe
 
 
 @pytest.mark.slow
-def test_c_law_on_the_c_model_reproduces_the_python_closed_loop(tmp_path: Path) -> None:
+@pytest.mark.parametrize("law", ["lqr", "mpc"])
+def test_c_law_on_the_c_model_reproduces_the_python_closed_loop(tmp_path: Path, law: str) -> None:
     # Reference: the Python closed loop (catapult.simulate.closed_loop with the compiled CasADi law) on a perturbed
     # pair, without measurement noise: the same held-step arithmetic in C gives the same release speed to
     # 1e-6 m/s (what remains: rounding, and the event brackets, 1e-9 s in Python against 1e-13 s here).
     nominal = with_values(CatapultConfig(), {"control.speed_noise_mps": 0.0, "control.position_noise_m": 0.0})
     plant = with_values(nominal, {"motor.force_factor": 1.0, "uav.mass_kg": 2.1, "launch.uav_thrust_N": 7.0})
-    controller = LqrController.for_launch(nominal)
+    controller = (LqrController if law == "lqr" else MpcController).for_launch(nominal)
     python = simulate_launch(plant, controller=controller).summary
     folder = tmp_path / "c"
     shutil.copytree(generated_dir() / "c", folder)
-    write_lqr_c(controller.design, folder)
-    (folder / "closed_loop_case.h").write_text(_case_header(plant))
+    (write_lqr_c if law == "lqr" else write_mpc_c)(controller.design, folder)
+    (folder / "closed_loop_case.h").write_text(_case_header(plant, law))
     (folder / "closed_loop.c").write_text(DRIVER)
-    exe = folder / "closed_loop"
-    build = subprocess.run(["gcc", *STRICT_CFLAGS, "-O2", "-I", str(folder), str(folder / "closed_loop.c"),
-                            str(folder / "catapult_lqr.c"), str(folder / "catapult_model.c"), "-o", str(exe), "-lm"],
-                           capture_output=True, text=True, check=False)
-    assert build.returncode == 0, build.stderr
+    exe = _build(folder, law)
     run = subprocess.run([str(exe)], capture_output=True, text=True, check=True, timeout=120)
     t_rel, v_rel = (float(v) for v in run.stdout.split())
     assert v_rel == pytest.approx(python["release_speed_mps"], abs=1e-6)
