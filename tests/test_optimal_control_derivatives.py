@@ -230,3 +230,34 @@ def test_shared_nodes_reach_the_optimum_of_the_stage_wise_nlp() -> None:
     got = nlp.unpack(shared.raw.w)
     scale = full.scales.powered_state[:13]
     np.testing.assert_allclose(got.powered_z / scale, reference.powered_z / scale, rtol=0.0, atol=1e-6)
+
+
+@pytest.mark.parametrize(("compiled", "cores", "omp", "expected"), [
+    (True, 8, None, 1),   # compiled stages: serial
+    (False, 8, None, 2),  # the virtual machine: two threads
+    (False, 1, None, 1),  # no second core
+    (False, 8, "1", 1),   # a study's Dask worker (OMP_NUM_THREADS=1)
+])
+def test_default_threads_follow_the_compilation_and_the_cores(monkeypatch, compiled, cores, omp, expected) -> None:
+    # The rule of catapult.optimal_control.nlp.default_threads, case by case: two threads on the virtual machine
+    # when a second core is there, never more than OMP_NUM_THREADS, compiled stages serial.
+    from catapult.optimal_control.nlp import default_threads
+
+    monkeypatch.setattr("os.cpu_count", lambda: cores)
+    if omp is None:
+        monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    else:
+        monkeypatch.setenv("OMP_NUM_THREADS", omp)
+    assert default_threads(compiled) == expected
+
+
+@pytest.mark.slow  # two SQP solves at N = 20 on the virtual machine (about 3 s)
+def test_the_optimum_is_the_same_on_one_thread_and_on_two() -> None:
+    # The stages are independent: evaluating them on two threads changes no number (the same sums in the same
+    # order), so the SQP's iterates and its optimum are bitwise those of the serial evaluation.
+    from catapult.optimal_control import LaunchOptimizer, Solver
+
+    one, two = (LaunchOptimizer(LaunchProblem(), MultipleShooting(N=20), Solver(choice="sqp"), threads=t).solve()
+                for t in (1, 2))
+    assert one.stats.iterations == two.stats.iterations
+    np.testing.assert_array_equal(one.raw.w, two.raw.w)

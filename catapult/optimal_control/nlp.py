@@ -44,7 +44,7 @@ from catapult.optimal_control.transcription import Interval, Transcription, brak
 from catapult.runtime.compiled import compilation_enabled
 from catapult.simulate.options import AttachmentModel
 
-__all__ = ["LaunchNLP", "Scales", "Unpacked"]
+__all__ = ["LaunchNLP", "Scales", "Unpacked", "default_threads"]
 
 _DURATION_RANGE_S = (1e-3, 120.0)
 #: Boxes on y_f [m], phi, theta, psi [rad] that the gap bounds imply with a wide margin (a 30 mm gap spread
@@ -54,6 +54,29 @@ _STATE_BOX = {"y_f": 0.1, "phi": 0.5, "theta": 0.5, "psi": 0.5}
 _PEAK_RANGE_MPS2 = 1e3
 #: The prefix of the UAV's states in the two-body model's powered state (:data:`~.layouts.TWO_BODY_POWERED_Z`).
 _UAV = "uav_"
+
+
+def default_threads(compiled: bool) -> int:
+    """The threads that evaluate the stage functions of an NLP by default: one for compiled stages, two (when the
+    machine has them) on the virtual machine; never more than ``OMP_NUM_THREADS`` when it is set (a study's Dask
+    workers run one thread each: :data:`catapult.studies.engine.WORKER_ENV` sets it to 1, one worker per core).
+
+    Compiled stages stay serial although the RK4 multiple-shooting stage's exact Hessian is heavy (about 245,000
+    instructions, 255 us a stage): on this 2-core machine, idle, two threads shortened the real-time step (the
+    solver's part 0.051 s against 0.061 s, median of 12; the preparation 0.025 s against 0.034 s) and the warm
+    re-solve (0.210 s against 0.239 s) but not the cold solve (0.309 s against 0.291 s), and at a load of 4.4 the
+    cold solve took 0.78 s on two against 0.61 s on one. ``LaunchOptimizer(..., threads=2)`` asks for them.
+
+    Parameters
+    ----------
+    compiled : bool
+        Whether the stage functions run compiled.
+    """
+    cores = os.cpu_count() or 1
+    limit = os.environ.get("OMP_NUM_THREADS", "")
+    if limit.isdigit() and int(limit) >= 1:
+        cores = min(cores, int(limit))
+    return 1 if compiled else min(2, cores)
 
 
 @dataclass(frozen=True)
@@ -266,7 +289,7 @@ class LaunchNLP:
     transcription : Transcription
         :class:`~.transcription.MultipleShooting` or :class:`~.transcription.DirectCollocation`.
     threads : int, optional
-        Threads evaluating the stage functions (``min(2, cpu count)`` by default; 1 when ``compiled``).
+        Threads evaluating the stage functions (:func:`default_threads` by default).
     compiled : bool, optional
         Run the stage functions and their derivatives compiled (:class:`~.derivatives.StageFamily`, one
         library per kind of stage, the same for every ``N`` and every problem); None (the default) follows
@@ -302,9 +325,7 @@ class LaunchNLP:
         start = time.perf_counter()
         self.compiled = compilation_enabled(compiled, nlp=True)
         self.assembled = bool(assembled)
-        # Compiled stage functions are evaluated serially by default: they take microseconds, less than
-        # handing them to threads costs (and far less when the cores are busy).
-        self.threads = (1 if self.compiled else min(2, os.cpu_count() or 1)) if threads is None else int(threads)
+        self.threads = default_threads(self.compiled) if threads is None else int(threads)
         self.transcription = transcription
         self.braking = problem.braking
         self.structure_key = problem.structure
