@@ -43,7 +43,14 @@ from catapult.optimal_control.result import (
     check_tolerance,
     raw_solution,
 )
-from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, constraint_violation, kkt_residual
+from catapult.optimal_control.solver import (
+    Solver,
+    SolverChoice,
+    SolverStats,
+    constraint_violation,
+    kkt_residual,
+    solver_status,
+)
 from catapult.optimal_control.sqp import DUAL_TOLERANCE_FACTOR
 from catapult.optimal_control.stability import check_rk4_steps, stable_steps
 from catapult.optimal_control.transcription import (
@@ -198,13 +205,6 @@ def make_solver(solver: Solver | SolverChoice | str | None, transcription: Trans
     if isinstance(solver, Solver):
         return solver
     return Solver(choice=default_solver(transcription) if solver is None else solver)
-
-
-def _status(stats: dict[str, Any]) -> str:
-    status = stats.get("return_status", "unknown")
-    if isinstance(status, str):
-        return status
-    return f"{stats.get('unified_return_status', 'SOLVER_RET_UNKNOWN')} (return flag {status})"
 
 
 class LaunchOptimizer:
@@ -400,7 +400,7 @@ class LaunchOptimizer:
         solve_time = time.perf_counter() - start
         raw_stats = fn.stats()
         return self._finish(problem, solution, args, solver, solve_time, int(raw_stats.get("iter_count", -1)),
-                            _status(raw_stats), bool(raw_stats.get("success", False)), warm, active_tolerance,
+                            solver_status(raw_stats), bool(raw_stats.get("success", False)), warm, active_tolerance,
                             assess)
 
     def _finish(self, problem: LaunchProblem, solution: dict[str, Any], args: dict[str, Any], solver: Solver,

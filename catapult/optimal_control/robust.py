@@ -59,10 +59,10 @@ from catapult.optimal_control.constraints import ConstraintKind
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
 from catapult.optimal_control.layouts import POWERED_Z
 from catapult.optimal_control.nlp import LaunchNLP
-from catapult.optimal_control.optimizer import LaunchOptimizer, _status, check_start, check_target
+from catapult.optimal_control.optimizer import LaunchOptimizer, check_start, check_target
 from catapult.optimal_control.problem import LaunchProblem
 from catapult.optimal_control.result import OptimalLaunch, RawSolution, build_result
-from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, constraint_violation
+from catapult.optimal_control.solver import Solver, SolverChoice, SolverStats, constraint_violation, solver_status
 from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import MultipleShooting, Transcription
 
@@ -448,7 +448,7 @@ def solve_robust(problem: LaunchProblem, scenarios: Sequence[CatapultConfig], *,
     solve_time = time.perf_counter() - start
     raw_stats = fn.stats()
     stats = SolverStats("ipopt", robust.build_time_s, solve_time, int(raw_stats.get("iter_count", -1)),
-                        _status(raw_stats), bool(raw_stats.get("success", False)), False, None,
+                        solver_status(raw_stats), bool(raw_stats.get("success", False)), False, None,
                         constraint_violation(solution, (lbx, ubx, lbg, ubg)))
     x, lam_g, lam_x, g = (np.asarray(solution[k], dtype=float).ravel() for k in ("x", "lam_g", "lam_x", "g"))
     n_w, n_g = robust.base.n_w, robust.base.n_g

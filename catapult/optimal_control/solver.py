@@ -43,7 +43,8 @@ from catapult.optimal_control.sqp import SQP_MAX_ITERATIONS, check_transcription
 from catapult.optimal_control.transcription import Transcription
 from catapult.runtime.compiled import compilation_enabled
 
-__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats", "constraint_violation", "kkt_residual"]
+__all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats", "constraint_violation", "kkt_residual",
+           "solver_status"]
 
 
 class SolverChoice(StrEnum):
@@ -118,6 +119,22 @@ class SolverStats:
     warm_start: bool
     kkt_residual: float | None = None
     constraint_violation: float | None = None
+
+
+def solver_status(stats: Mapping[str, Any]) -> str:
+    """The solver's own status from a ``casadi.nlpsol`` Function's ``stats()``: its ``return_status`` string
+    (IPOPT's, ``sqpmethod``'s), or, where a plugin reports a number there instead, CasADi's unified status with
+    that number.
+
+    Parameters
+    ----------
+    stats : mapping
+        ``Function.stats()`` after a call.
+    """
+    status = stats.get("return_status", "unknown")
+    if isinstance(status, str):
+        return status
+    return f"{stats.get('unified_return_status', 'SOLVER_RET_UNKNOWN')} (return flag {status})"
 
 
 def _excess(v: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
