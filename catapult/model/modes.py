@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from catapult.contract.model import CART_ALONE_INPUTS, STATE, TWO_BODY_STATE
+from catapult.contract.model import CART_ALONE_INPUTS, STATE
 from catapult.model.attachment import quasi_static_state
 from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import CatapultConfig, model_vector
@@ -84,17 +85,20 @@ def jacobian_at_rest(config: CatapultConfig | None = None, *, alone: bool = Fals
     config = CatapultConfig() if config is None else config
     rest, p = rest_equilibrium(config), model_vector(config)
     if two_body:
-        ode = symbolic(load("two_body_ode"))
-        x2 = ca.SX.sym("x2", TWO_BODY_STATE.size)
-        jacobian = ca.Function("two_body_ode_jac_x", [x2], [ca.jacobian(ode(x2, ca.DM(rest.u), ca.DM(p)), x2)])
-        return np.array(jacobian(quasi_static_state(rest.state, rest.u, p).state), dtype=float)
+        return _state_jacobian(symbolic(load("two_body_ode")), quasi_static_state(rest.state, rest.u, p).state,
+                               rest.u, p)
     if not alone:
         return np.array(load("cart_ode_jac_x")(rest.state, rest.u, p), dtype=float)
-    ode = load("cart_alone_ode", compiled=False)  # the SX Function, which takes symbols
-    x = ca.SX.sym("x", STATE.size)
-    u = CART_ALONE_INPUTS.pack({"F_motor": 0.0})
-    jacobian = ca.Function("cart_alone_ode_jac_x", [x], [ca.jacobian(ode(x, ca.DM(u), ca.DM(p)), x)])
-    return np.array(jacobian(rest.state), dtype=float)
+    # the SX Function, which takes symbols; the motor off
+    return _state_jacobian(load("cart_alone_ode", compiled=False), rest.state,
+                           CART_ALONE_INPUTS.pack({"F_motor": 0.0}), p)
+
+
+def _state_jacobian(ode: ca.Function, x0: np.ndarray, u: Any, p: np.ndarray) -> np.ndarray:
+    """``d ode(x, u, p) / dx`` at ``x0``, by CasADi's differentiation of the SX Function ``ode``."""
+    x = ca.SX.sym("x", ode.sparsity_in(0).numel())
+    jacobian = ca.Function(f"{ode.name()}_jac_x", [x], [ca.jacobian(ode(x, ca.DM(u), ca.DM(p)), x)])
+    return np.array(jacobian(np.asarray(x0, dtype=float)), dtype=float)
 
 
 def spectral_radius(config: CatapultConfig | None = None, *, alone: bool = False, two_body: bool = False) -> float:

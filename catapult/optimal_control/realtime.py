@@ -140,14 +140,14 @@ class PreparedUpdate:
         """
         optimizer, previous = self.optimizer, self.previous
         problem = previous.problem if problem is None else problem
-        p = problem.parameters()
+        args = optimizer._arguments(problem, None)
+        p = args["p"]
         if not np.array_equal(p, self.parameters):
             changed = [n for n, a, b in zip(PROBLEM_VECTOR.names, p, self.parameters, strict=True) if a != b]
             raise ProblemError(f"problem: {', '.join(changed[:4])}{', ...' if len(changed) > 4 else ''} differ(s) from "
                                "the prepared problem's: the linearisation holds for its model parameters and "
                                "objective weights only; prepare() again from a solution of the new problem",
                                field="problem")
-        args = optimizer._arguments(problem, None)
         iteration: RealTimeIteration = optimizer._real_time()
         raw, d = self.point, self.qp_data
         start = time.perf_counter()

@@ -451,25 +451,23 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             previous = solved.get(neighbour) if neighbour is not None else None
             allowed = 0 if first else budget
             used = chosen.choice.value
-            tried = attempt(problem, previous, allowed)
-            result, status, iterations, solve_time, spent_setup = tried[:5]
+            tries = [attempt(problem, previous, allowed)]
             warm = previous is not None
-            if result is None and previous is not None and status not in (_INFEASIBLE, OVER_BUDGET):
+            if tries[-1].result is None and previous is not None and tries[-1].status not in (_INFEASIBLE, OVER_BUDGET):
                 # a failed warm start (not a certificate, not the budget): once more from the guess
-                tried = attempt(problem, None, allowed)
-                result, status, more, more_time, spent_setup = tried[:5]
-                iterations, solve_time, warm = iterations + more, solve_time + more_time, False
-            if result is None and fallback is not None and status != _INFEASIBLE:
+                tries.append(attempt(problem, None, allowed))
+                warm = False
+            if tries[-1].result is None and fallback is not None and tries[-1].status != _INFEASIBLE:
                 # the SQP did not converge (near the limits its convergence turns linear): IPOPT on the same NLP,
                 # from the SQP's last iterate (primal and dual), within its own budget
-                setup += spent_setup
-                iterate = tried.iterate
+                iterate = tries[-1].iterate
                 start_from = iterate if iterate is not None and np.all(np.isfinite(iterate.raw.w)) else previous
-                result, status, more, more_time, spent_setup = attempt(
-                    problem, start_from, 0 if first else FALLBACK_BUDGET_ITERATIONS, fallback)[:5]
-                iterations, solve_time = iterations + more, solve_time + more_time
+                tries.append(attempt(problem, start_from, 0 if first else FALLBACK_BUDGET_ITERATIONS, fallback))
                 used = f"{chosen.choice.value}, then {fallback.choice.value}"
-            setup += spent_setup
+            result, status = tries[-1].result, tries[-1].status
+            iterations = sum(t.iterations for t in tries)
+            solve_time = sum(t.solve_time_s for t in tries)
+            setup += sum(t.setup_time_s for t in tries)
             if first and result is not None and iteration_budget is None:
                 budget = max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations)
             first = first and result is None
