@@ -17,8 +17,8 @@ rather than a constant so that one compiled stage function serves every ``N`` (:
 * :class:`MultipleShooting`: ``z_end`` from ``steps`` classical Runge-Kutta steps of the exported function
   (:attr:`Integration.RK4`), or from CVODES (:attr:`Integration.CVODES`, variable step, sensitivities by
   SUNDIALS: accurate but slow with an exact Hessian); no helpers. The path constraints hold at the nodes
-  and between them: for RK4 at the midpoint of every step (on the step's cubic Hermite interpolant, its
-  dense output) and at the ends of the inner steps; for CVODES at a third and two thirds of every interval
+  and between them: for RK4 at the midpoint of every step (on the step's dense output, from its four
+  stages) and at the ends of the inner steps; for CVODES at a third and two thirds of every interval
   (integrator outputs).
 * :class:`DirectCollocation`: Lagrange polynomials of degree ``degree`` through the start and the collocation
   points of :class:`CollocationScheme` (Radau IIA or Gauss-Legendre); the helpers are the states at the
@@ -42,6 +42,13 @@ from catapult.optimal_control.phases import Phase
 __all__ = ["CollocationScheme", "DirectCollocation", "Integration", "Interval", "MultipleShooting",
            "Transcription", "TranscriptionChoice", "braking_count"]
 
+
+#: The weights ``b_i(1/2)`` of the classical Runge-Kutta method's continuous extension at the middle of a step,
+#: ``z(t + dt/2) ~ z + dt sum_i b_i k_i`` with ``b_1(s) = s - 3 s^2/2 + 2 s^3/3``, ``b_2(s) = b_3(s) = s^2 - 2 s^3/3``,
+#: ``b_4(s) = -s^2/2 + 2 s^3/3`` (Hairer, Norsett and Wanner, *Solving Ordinary Differential Equations I*, section
+#: II.6: the dense output of order 3, local error O(dt^4), the order of the cubic Hermite interpolant of the step's
+#: ends). At ``s = 1`` they are the method's own weights ``(1, 2, 2, 1) / 6``.
+RK4_MIDPOINT_WEIGHTS = (5.0 / 24.0, 1.0 / 6.0, 1.0 / 6.0, -1.0 / 24.0)
 
 #: Normalised times inside a CVODES interval where the path constraints hold (besides the nodes).
 _CVODES_INTERIOR = (1.0 / 3.0, 2.0 / 3.0)
@@ -221,24 +228,23 @@ class MultipleShooting:
             return ca.vertcat(phase.rhs(z_part, w, problem_vector), phase.integrand(z_part, w, problem_vector))
 
         s = ca.vertcat(z, ca.SX.zeros(phase.n_integrands))
-        k1 = f(s)
         c_int, tau = [], []
         for step in range(steps):
+            k1 = f(s)
             k2 = f(s + dt / 2 * k1)
             k3 = f(s + dt / 2 * k2)
             k4 = f(s + dt * k3)
             end = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            k_end = f(end)  # the next step's first stage
-            # Path constraints between the nodes: at the midpoint of every step, on the cubic Hermite
-            # interpolant of its end states and slopes (the dense output of the step, error O(dt^4)), and at
-            # the end of every step but the last (that one is the next node).
-            mid = (s + end) / 2 + dt / 8 * (k1 - k_end)
+            # Path constraints between the nodes: at the midpoint of every step, on the step's own dense output
+            # (:data:`RK4_MIDPOINT_WEIGHTS`, from its four stages: no fifth evaluation of the model), and at the
+            # end of every step but the last (that one is the next node).
+            mid = s + dt * sum(b * k for b, k in zip(RK4_MIDPOINT_WEIGHTS, (k1, k2, k3, k4), strict=True))
             c_int.append(phase.path(mid[: phase.nz], g, problem_vector))
             tau.append((step + 0.5) / steps)
             if step < steps - 1:
                 c_int.append(phase.path(end[: phase.nz], g, problem_vector))
                 tau.append((step + 1.0) / steps)
-            s, k1 = end, k_end
+            s = end
         fn = ca.Function(
             f"{phase.name}_ms",
             [z, w, h, g, problem_vector, r],
