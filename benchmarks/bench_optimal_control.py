@@ -226,6 +226,23 @@ def bench_qp_tolerances(N: int, repeat: int) -> list[tuple[str, ...]]:
     return rows
 
 
+def bench_stages(N: int) -> list[tuple[str, ...]]:  # printed only: no timed rows
+    """The size of each kind of stage at ``N`` (RK4 multiple shooting, braking included): its rows, variables, and
+    the SX instructions of its function, Jacobian and Lagrangian Hessian, and how many stages of it the NLP has.
+    Instructions times stages is what one evaluation of the NLP's derivatives costs, before compilation."""
+    from catapult.optimal_control.nlp import LaunchNLP
+
+    nlp = LaunchNLP(LaunchProblem(), MultipleShooting(N=N), compiled=False)
+    for use in nlp.assembly.uses:
+        family = use.family
+        counts = {name: getattr(family, name).n_instructions() for name in ("fn", "jac", "hess")}
+        n = int(use.columns.shape[1])
+        print(f"  {family.name}: {family.n_rows} rows, {family.n_vars} variables, x {n}; instructions fn "
+              f"{counts['fn']:,}, Jacobian {counts['jac']:,}, Hessian {counts['hess']:,} "
+              f"({counts['hess'] * n:,} over its stages)", flush=True)
+    return []
+
+
 def bench_sweep(transcription: Transcription) -> list[tuple[str, ...]]:
     """The 13-point target-speed sweep over the default powered length."""
     problem = LaunchProblem()
@@ -617,6 +634,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--vm", action="store_true", help="also IPOPT on the virtual machine (compiled=False)")
     parser.add_argument("--growth", action="store_true", help="cold solves at N = 50, 100, 200, 400")
     parser.add_argument("--qp", action="store_true", help="HPIPM's iterations and time under three tolerance sets")
+    parser.add_argument("--stages", action="store_true",
+                        help="the instructions of each kind of stage's function, Jacobian and Hessian")
     parser.add_argument("--no-peer", action="store_true", help="skip the peers (CasADi Opti, rockit)")
     parser.add_argument("--no-rockit", action="store_true", help="skip the rockit peer (slow: ~10 s a solve)")
     parser.add_argument("--same-nlp", type=int, default=None, metavar="N",
@@ -644,6 +663,8 @@ def main(argv: list[str] | None = None) -> int:
         steps.append(lambda: bench_solver(SolverChoice.IPOPT, transcription, compiled=False, repeat=args.repeat))
     if args.qp:
         steps.append(lambda: bench_qp_tolerances(args.N, args.repeat))
+    if args.stages:
+        steps.append(lambda: bench_stages(args.N))
     if args.growth:
         choice = TranscriptionChoice(args.transcription)
         steps.append(lambda: bench_growth(lambda n: choice.make(n, degree=args.degree)))
