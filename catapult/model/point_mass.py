@@ -27,6 +27,19 @@ The speed at ``x = track.powered_length_m`` is the bound: the cube law in closed
 ``x(v)`` inverted by bisection when ``T > 0``. Nothing is subtracted (drag, a climbing slope, the pitch
 dynamics, the gaps, the hook, the slew rate only lower the speed), so it is an upper bound: a target above it
 is infeasible for every transcription and solver.
+
+Stoppable speed (the launch with its braking phase, :func:`stoppable_speed_bound`): after the release at ``x_r``
+with speed ``v`` the cart alone (``m_c = cart.mass_kg``) must stop by the end of the braking section,
+``x_r + s_b(v) <= L_p + L_b`` (``track.powered_length_m + track.braking_length_m``), with ``x_r <= L_p``. The
+release is no earlier than the motor's limits allow, ``x_r >= x(v)`` above, and the braking distance is no
+shorter than under the brake's force limit ``B_max = motor.max_brake_force_N`` throughout,
+``s_b(v) >= m_c v^2 / (2 (B_max - m_c g_x))`` (the constant deceleration ``B_max / m_c - g_x``, gravity
+along the rails hindering the brake on a base sloping down). Assumptions: the brake and gravity are the only
+along-track forces on the cart after the release (the levitation forces are normal to uniform rails; no
+drag, which would only shorten the braking), and the brake acts along the rails (a pitched cart brakes with
+``B cos(theta) <= B``). Both distances grow with ``v``, so the largest ``v`` with ``x(v) + s_b(v) <= L_p + L_b``
+(bisection), capped by the reachable speed, is an upper bound. It leaves out the gaps: the brake's pitching
+of the cart, which binds on the default catapult above 20 m/s (``benchmarks/README.md``), only lowers it.
 """
 
 from __future__ import annotations
@@ -36,7 +49,7 @@ from dataclasses import dataclass
 
 from catapult.model.parameters import CatapultConfig
 
-__all__ = ["PointMassLaunch", "distance_to_reach", "reachable_speed_bound"]
+__all__ = ["PointMassLaunch", "distance_to_reach", "reachable_speed_bound", "stoppable_speed_bound"]
 
 _SERIES_BELOW = 0.1
 _SERIES_TERMS = 24
@@ -164,6 +177,55 @@ class PointMassLaunch:
         r = helping / power
         return distance + mass / (power * r**3) * (_phi(r * speed_mps) - _phi(r * v_star))
 
+    def braking_distance(self, speed_mps: float, brake_force_N: float) -> float:
+        """Shortest distance [m] in which ``brake_force_N`` [N] stops the cart alone from ``speed_mps`` [m/s]:
+        ``v^2 / (2 d)`` with ``d`` :meth:`cart_braking_deceleration` (infinite when ``d <= 0``: gravity along a
+        base sloping down beats the brake).
+
+        Parameters
+        ----------
+        speed_mps : float
+            Speed at the release [m/s].
+        brake_force_N : float
+            The largest braking force [N].
+        """
+        decel = self.cart_braking_deceleration(brake_force_N)
+        if decel <= 0.0:
+            return math.inf
+        return speed_mps * speed_mps / (2.0 * decel)
+
+    def stoppable_speed(self, powered_length_m: float, braking_length_m: float, brake_force_N: float) -> float:
+        """Upper bound on the release speed [m/s] of a launch that stops by the end of the braking section (module
+        docstring): the largest ``v`` with ``x(v) + s_b(v) <= L_p + L_b``, at most :meth:`reachable_speed`.
+
+        Parameters
+        ----------
+        powered_length_m, braking_length_m : float
+            The powered section and the braking section after it [m].
+        brake_force_N : float
+            The brake's force limit [N].
+        """
+        top = self.reachable_speed(powered_length_m)
+        track = powered_length_m + braking_length_m
+
+        def room(v: float) -> float:  # track left after the release and the braking (increasing in v)
+            return track - self.distance_to_reach(v) - self.braking_distance(v, brake_force_N)
+
+        if room(top) >= 0.0:
+            return top
+        if math.isinf(self.braking_distance(0.0, brake_force_N)):
+            return 0.0
+        lo, hi = 0.0, top
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if mid in (lo, hi):
+                break
+            if room(mid) >= 0.0:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+
     def reachable_speed(self, length_m: float) -> float:
         """Upper bound on the speed [m/s] after ``length_m`` with ``F_max`` and ``P_max`` (module docstring).
 
@@ -223,3 +285,27 @@ def reachable_speed_bound(config: CatapultConfig | None = None) -> float:
     """
     config = CatapultConfig() if config is None else config
     return PointMassLaunch.from_config(config).reachable_speed(config.track.powered_length_m)
+
+
+def stoppable_speed_bound(config: CatapultConfig | None = None) -> float:
+    """Upper bound on the release speed [m/s] of a launch with its braking phase: released within
+    ``track.powered_length_m`` under ``F_max`` and ``P_max``, then stopped by ``motor.max_brake_force_N`` within
+    the track left (``track.braking_length_m`` after the powered section).
+
+    See the module docstring for the model, its assumptions and why it is an upper bound; it is never above
+    :func:`reachable_speed_bound`.
+
+    Parameters
+    ----------
+    config : CatapultConfig, optional
+        The catapult (defaults when omitted).
+
+    Returns
+    -------
+    float
+        The bound [m/s] (0 when the brake cannot stop the cart at all).
+    """
+    config = CatapultConfig() if config is None else config
+    track = config.track
+    return PointMassLaunch.from_config(config).stoppable_speed(track.powered_length_m, track.braking_length_m,
+                                                                config.motor.max_brake_force_N)
