@@ -26,8 +26,8 @@ from catapult.optimal_control import (
     distance_to_reach,
     optimize,
     reachable_speed_bound,
+    stoppable_speed_bound,
 )
-from catapult.model.point_mass import stoppable_speed_bound
 
 
 def _numeric_bound(config: CatapultConfig) -> float:
@@ -86,7 +86,7 @@ def _numeric_stoppable(config: CatapultConfig) -> float:
 
 
 @pytest.mark.parametrize("values", [
-    {},                                                             # defaults: the powered length binds first
+    {},                                                             # defaults: the brake binds (27.2 < 28.4 m/s)
     {"track.braking_length_m": 1.5},                                # a short braking section: the brake binds
     {"motor.max_brake_force_N": 60.0, "launch.brake_force_N": 60.0,  # a weak brake, cube law while powered
      "launch.uav_thrust_N": 0.0},

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import pytest
 from catapult.cli.optimize import main
 from catapult.errors import ExitCode
 from catapult.model.profiles import load_profile
-from catapult.optimal_control import reachable_speed_bound
+from catapult.optimal_control import reachable_speed_bound, stoppable_speed_bound
 
 KEYS = ("status", "objective", "release_speed_mps", "release_time_s", "release_position_m", "peak_accel_mps2",
         "min_gap_m", "setup_time_s", "solve_time_s", "iterations")
@@ -151,8 +152,6 @@ def test_unreachable_target_names_the_flag(tmp_path: Path, capfd) -> None:
 
 @pytest.mark.parametrize("extra", [[], ["--sweep", "target_speed=12:14:2"]])
 def test_unusable_out_is_refused_before_solving(extra: list[str], tmp_path: Path, monkeypatch, capfd) -> None:
-    import importlib
-
     optimizer = importlib.import_module("catapult.optimal_control.optimizer")
     sweep = importlib.import_module("catapult.optimal_control.sweep")  # the package's `sweep` is the function
 
@@ -170,21 +169,37 @@ def test_unusable_out_is_refused_before_solving(extra: list[str], tmp_path: Path
 
 
 @pytest.mark.slow  # 0.5-2 s: default suite budget
-def test_sweep_with_an_unsolved_point_exits_1_and_says_why(tmp_path: Path, capfd) -> None:
-    bound = reachable_speed_bound()  # the analytic force/power bound of the default motor on 8 m
+def test_sweep_with_an_unreachable_point_exits_0_and_says_why(tmp_path: Path, capfd) -> None:
+    bound = stoppable_speed_bound()  # the analytic force/power/brake bound of the default catapult on 8 + 4 m
     code = main(["--sweep", f"target_speed=14:{bound + 5:.2f}:2,powered_length=8", "-N", "10",
                  "--transcription", "radau", "--no-figures",
                  "--json", "--progress", "--out", str(tmp_path)])
     reply, err = _json(capfd)
-    assert code == ExitCode.REFUSED
+    assert code == ExitCode.OK  # every reachable point solved
     assert [p["success"] for p in reply["points"]] == [True, False]
     assert reply["points"][0]["why_not_solved"] is None
-    assert reply["points"][1]["why_not_solved"].startswith("unreachable: above the reachable release speed")
+    assert reply["points"][1]["why_not_solved"].startswith("unreachable: above the release speed bound")
     table = (tmp_path / "sweep.txt").read_text()
-    assert f"L = 8 m, {bound + 5:.2f} m/s: unreachable: above the reachable release speed {bound:.4g} m/s" in table
-    assert "1 of 2 sweep points not solved" in err
+    assert f"L = 8 m, {bound + 5:.2f} m/s: unreachable: above the release speed bound {bound:.4g} m/s" in table
+    assert "1 of 2 sweep points above the release speed bound of their length, unreachable" in err
+    assert "sweep points not solved" not in err
     assert "sweep point 1/2: L = 8 m, 14 m/s: Solve_Succeeded" in err  # --progress under --json
     assert "sweep point 2/2" in err
+
+
+@pytest.mark.slow  # about 1 s: two solves
+def test_sweep_with_a_point_over_budget_exits_1_and_says_why(tmp_path: Path, capfd, monkeypatch) -> None:
+    # A budget of one iteration (every other point's least budget and factor forced down) cannot solve 16 m/s from
+    # 14 m/s's solution (IPOPT takes tens of iterations here): that point is below the bound and unsolved.
+    sweep = importlib.import_module("catapult.optimal_control.sweep")
+    monkeypatch.setattr(sweep, "BUDGET_FACTOR", 0)
+    monkeypatch.setattr(sweep, "BUDGET_MIN_ITERATIONS", {choice: 1 for choice in sweep.BUDGET_MIN_ITERATIONS})
+    code = main(["--sweep", "target_speed=14:16:2", "-N", "10", "--transcription", "radau", "--no-figures",
+                 "--json", "--out", str(tmp_path)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.REFUSED
+    assert [p["status"] for p in reply["points"]][1] == "iteration_budget"
+    assert "1 of 2 sweep points not solved (the table says why)" in err
 
 
 def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:

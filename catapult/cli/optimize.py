@@ -45,8 +45,10 @@ the command is flown open loop on ``--robust-samples`` fresh samples (another se
 bound counted against ``--risk`` (``robust_verification``, :func:`catapult.studies.robust.verify_robust`; with
 ``--verified-bounds`` a count above the risk exits 1). ``profile.json`` is then the shared command.
 
-Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every point solved); 1 the target is
-above the reachable bound, the solver failed, a point of a sweep was not solved (the table says why), or with
+Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every reachable point solved, the points
+above the release speed bound of their length recorded as unreachable, the table and a line on stderr saying so);
+1 the target is above the reachable bound, the solver failed, a point of a sweep below its bound was not solved
+(over its iteration budget, failed or skipped: the table says why), or with
 ``--verified-bounds`` a path bound is violated in simulation (the files are still written); 2 bad
 input (configuration, option, output folder), refused before solving, the message naming the flag or field,
 the value and what was expected. With ``--json`` stdout carries exactly one JSON object (on an error
@@ -418,7 +420,7 @@ def _flag_of_n() -> Iterator[None]:
 
 def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, progress: Progress
            ) -> tuple[int, dict[str, Any]]:
-    from catapult.optimal_control.sweep import SweepPoint, parse_sweep_spec, sweep
+    from catapult.optimal_control.sweep import INFEASIBLE_TARGET, SweepPoint, parse_sweep_spec, sweep
 
     spec = parse_sweep_spec(args.sweep)
     if "target_speeds" not in spec:
@@ -463,7 +465,11 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
             reply["files"] = _relocated(files, stage, out)
             write_text_atomic(stage / "sweep.json", json.dumps(_plain(reply), indent=1, allow_nan=False) + "\n")
     print(table, end="", file=sys.stderr if args.json else sys.stdout)
-    unsolved = sum(not p.success for p in result.points)
+    unreachable = sum(p.status == INFEASIBLE_TARGET for p in result.points)
+    unsolved = sum(not p.success for p in result.points) - unreachable
+    if unreachable:
+        print(f"catapult optimize: {unreachable} of {len(result.points)} sweep points above the release speed bound "
+              "of their length, unreachable (the table says why)", file=sys.stderr)
     if unsolved:
         print(f"catapult optimize: {unsolved} of {len(result.points)} sweep points not solved (the table says why)",
               file=sys.stderr)

@@ -31,7 +31,7 @@ numbers are known) and its feedback (:class:`PreparedUpdate`, one structured QP:
 Nothing here imports SymPy.
 """
 
-from catapult.model.point_mass import distance_to_reach, reachable_speed_bound
+from catapult.model.point_mass import distance_to_reach, reachable_speed_bound, stoppable_speed_bound
 from catapult.optimal_control.constraints import (
     BUILTIN_CONSTRAINTS,
     Constraint,
@@ -138,5 +138,6 @@ __all__ = [
     "parse_sweep_spec",
     "reachable_speed_bound",
     "solve_robust",
+    "stoppable_speed_bound",
     "sweep",
 ]

@@ -267,7 +267,8 @@ class LaunchOptimizer:
 
     def solve(self, problem: LaunchProblem | None = None, *, warm_start: OptimalLaunch | None = None,
               initial: Unpacked | None = None, raise_on_failure: bool = True,
-              active_tolerance: float = ACTIVE_TOLERANCE, solver: Solver | None = None) -> OptimalLaunch:
+              active_tolerance: float = ACTIVE_TOLERANCE, solver: Solver | None = None,
+              assess: bool = True) -> OptimalLaunch:
         """Solve ``problem`` (the one the NLP was built for by default).
 
         Parameters
@@ -295,6 +296,9 @@ class LaunchOptimizer:
         solver : Solver, optional
             Another solver on this optimizer's NLP (built once and kept): IPOPT on the SQP's multiple-shooting NLP
             (a sweep's fallback, :func:`~.sweep.sweep`), or the SQP on IPOPT's; not fatrop, whose NLP differs.
+        assess : bool
+            Compute the KKT residual of the result (:attr:`~.solver.SolverStats.kkt_residual`, on the assembled
+            NLP; a sweep, which does not report it, skips it).
 
         Raises
         ------
@@ -314,7 +318,7 @@ class LaunchOptimizer:
             args["x0"] = self._start_from(initial)
         elif not warm:
             args["x0"] = initial_guess(self.nlp, problem)
-        result = self._run(self._function(warm, solver), problem, args, warm, active_tolerance, solver)
+        result = self._run(self._function(warm, solver), problem, args, warm, active_tolerance, solver, assess=assess)
         if not result.stats.success and raise_on_failure:
             raise SolverFailed(result.stats.return_status, result, _HINTS.get(result.stats.return_status, ""))
         return result

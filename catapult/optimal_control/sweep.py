@@ -4,12 +4,17 @@
 are what the caller named: without ``powered_lengths`` the sweep is over the target speed alone, at the
 configured ``track.powered_length_m``. Along the speeds of one length the walk goes up from the lowest target
 (solved cold, from the constant-acceleration guess), each solve starting from its lower neighbour's solution
-(IPOPT's warm-start options, the time grid scaled by the ratio of the targets; :func:`solve_order` says why
-upward). A failed warm start is retried cold once, unless IPOPT reported the problem locally
+(the solver's warm-start options; :func:`solve_order` says why upward). The start is a continuation predictor
+(:func:`predicted_start`): the neighbour's solution with the time grid scaled by the ratio of the targets, and,
+once two lower targets are solved, corrected by the error that scaling made between them (a secant on the
+primal and dual values). A failed warm start is retried cold once, unless IPOPT reported the problem locally
 infeasible.
 
-What a point may cost is bounded. A target above the analytic reachable bound
-(:func:`catapult.model.point_mass.reachable_speed_bound`) is recorded as ``infeasible_target`` without solving. Every
+What a point may cost is bounded. A target above the analytic bound of the point mass is recorded as
+``infeasible_target`` without solving: with the braking phase the stoppable speed
+(:func:`catapult.model.point_mass.stoppable_speed_bound`: released under the motor's limits, then stopped by the
+brake's force limit in the track left), without it the reachable speed
+(:func:`catapult.model.point_mass.reachable_speed_bound`). Every
 other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` times the first solve's iterations
 (at least :data:`BUDGET_MIN_ITERATIONS` for the solver, or ``iteration_budget``): a point the solver cannot
 reach stops there as ``iteration_budget`` (enforced through the iteration callback of IPOPT and of the SQP,
@@ -24,6 +29,7 @@ powered length.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -34,18 +40,19 @@ import numpy as np
 
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
 from catapult.model.parameters import CatapultConfig, with_values
-from catapult.model.point_mass import reachable_speed_bound
+from catapult.model.point_mass import reachable_speed_bound, stoppable_speed_bound
 from catapult.optimal_control import progress
 from catapult.optimal_control.errors import ProblemError, SolverFailed
 from catapult.optimal_control.optimizer import LaunchOptimizer, make_solver, make_transcription
 from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
-from catapult.optimal_control.result import OptimalLaunch
+from catapult.optimal_control.result import OptimalLaunch, RawSolution
 from catapult.optimal_control.solver import Solver, SolverChoice
 from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
 
 __all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "FALLBACK_BUDGET_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET",
-           "SKIPPED", "SweepPoint", "SweepResult", "parse_sweep_spec", "solve_order", "sweep", "why_not_solved"]
+           "SKIPPED", "SweepPoint", "SweepResult", "parse_sweep_spec", "predicted_start", "solve_order", "sweep",
+           "why_not_solved"]
 
 #: The iteration budget of a point after the first: this many times the first (cold) solve's iterations.
 BUDGET_FACTOR = 3
@@ -92,7 +99,8 @@ class SweepPoint:
     warm_start : bool
         Started from a neighbour's solution.
     reachable_bound_mps : float
-        :func:`catapult.model.point_mass.reachable_speed_bound` for this length [m/s].
+        The point mass's bound for this length [m/s]: :func:`catapult.model.point_mass.stoppable_speed_bound` with
+        the braking phase, :func:`catapult.model.point_mass.reachable_speed_bound` without.
     iteration_budget : int
         The iterations this point was allowed (0: the solver's own ``max_iterations``, for the first solve).
     solver : str
@@ -221,8 +229,9 @@ def why_not_solved(point: SweepPoint) -> str:
     if point.success:
         return ""
     if point.status == INFEASIBLE_TARGET:
-        return (f"unreachable: above the reachable release speed {point.reachable_bound_mps:.4g} m/s of this "
-                "length (motor force and power limits)")
+        return (f"unreachable: above the release speed bound {point.reachable_bound_mps:.4g} m/s of this length "
+                "(the point mass under the motor's force and power limits, and with braking the brake's force limit "
+                "over the track left)")
     if point.status == SKIPPED:
         return "skipped: a lower target on this length was locally infeasible or over its iteration budget"
     if point.status == OVER_BUDGET:
@@ -340,6 +349,54 @@ def solve_order(speeds: Sequence[float]) -> list[tuple[float, float | None]]:
     return [(v, ordered[i - 1] if i else None) for i, v in enumerate(ordered)]
 
 
+def _extrapolated(newer: np.ndarray, older: np.ndarray, step: float) -> np.ndarray:
+    """Multipliers ``newer + step (newer - older)``, keeping ``newer``'s entry where that would change its sign (an
+    inequality's multiplier does not cross zero on a straight line; where it does the row changes activity)."""
+    out = newer + step * (newer - older)
+    flipped = np.sign(out) != np.sign(newer)
+    out[flipped] = newer[flipped]
+    return out
+
+
+def predicted_start(optimizer: LaunchOptimizer, problem: LaunchProblem, newer: OptimalLaunch,
+                    older: OptimalLaunch | None = None) -> OptimalLaunch:
+    """The continuation predictor of a sweep: a start for ``problem`` from the solutions of two lower targets.
+
+    With ``newer`` alone it is ``newer`` itself (the solve time-scales it by the ratio of the targets,
+    :meth:`~.nlp.LaunchNLP.time_scaled`). With ``older`` too (targets ``v0 < v1 < v``), the time-scaled ``newer``
+    is corrected by the error the same scaling made from ``older`` to ``newer``, extrapolated linearly in the
+    target: ``w = S(w1, v / v1) + (v - v1) / (v1 - v0) (w1 - S(w0, v1 / v0))`` (``S`` the time scaling, on the
+    scaled decision vector), the multipliers extrapolated on the same line (:func:`_extrapolated`). On the
+    default catapult this takes 3 SQP iterations instead of 4 from 14 to 17 m/s (``benchmarks/README.md``).
+
+    Parameters
+    ----------
+    optimizer : LaunchOptimizer
+        The sweep's optimizer (the solutions are of its NLP).
+    problem : LaunchProblem
+        The next point.
+    newer, older : OptimalLaunch
+        The solutions of the two targets below ``problem``'s, ``older`` the lower (optional).
+
+    Returns
+    -------
+    OptimalLaunch
+        ``newer``, or a copy of it holding the predicted point as its solution and ``problem`` as its problem
+        (a start for :meth:`~.optimizer.LaunchOptimizer.solve`'s ``warm_start``, not a solution).
+    """
+    v0 = None if older is None else older.problem.target
+    v1, v = newer.problem.target, problem.target
+    if older is None or not v0 < v1 < v:
+        return newer
+    step = (v - v1) / (v1 - v0)
+    nlp = optimizer.nlp
+    error = newer.raw.w - nlp.time_scaled(older.raw.w, v1 / v0)
+    raw = RawSolution(nlp.time_scaled(newer.raw.w, v / v1) + step * error,
+                      _extrapolated(newer.raw.lam_g, older.raw.lam_g, step),
+                      _extrapolated(newer.raw.lam_x, older.raw.lam_x, step), newer.raw.g)
+    return dataclasses.replace(newer, raw=raw, problem=problem)
+
+
 class _Attempt(NamedTuple):
     """One solve of a sweep point: its result (None when it failed), status, iterations, solve and set-up times
     [s], and a failed solve's last iterate (the fallback solver's start)."""
@@ -425,7 +482,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             with contextlib.ExitStack() as stack:
                 if budget:
                     stack.enter_context(progress.iteration_budget(budget))
-                result = optimizer.solve(problem, warm_start=warm_start, solver=solver)
+                result = optimizer.solve(problem, warm_start=warm_start, solver=solver, assess=False)
         except SolverFailed as exc:
             status = OVER_BUDGET if budget and exc.status == progress.USER_STOP else exc.status
             return _Attempt(None, status, exc.iterate.stats.iterations, exc.iterate.stats.solve_time_s, 0.0,
@@ -435,12 +492,14 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
 
     for length in lengths:
         cfg = with_values(config, {"track.powered_length_m": length})
-        bound = reachable_speed_bound(cfg)
+        bound = stoppable_speed_bound(cfg) if base.braking else reachable_speed_bound(cfg)
         solved: dict[float, OptimalLaunch | None] = {}
         stopped: set[float] = set()  # targets locally infeasible or over budget
         budget = 0 if iteration_budget is None else iteration_budget
         first = True
-        for speed, neighbour in solve_order(speeds):
+        order = solve_order(speeds)
+        below = dict(order)  # each target's lower neighbour
+        for speed, neighbour in order:
             problem = base.replace(config=cfg, target_speed_mps=speed)
             if speed - problem.speed_tolerance_mps > bound:
                 record(length, speed, _point(length, speed, bound, None, INFEASIBLE_TARGET, 0, 0.0, False))
@@ -451,7 +510,10 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             previous = solved.get(neighbour) if neighbour is not None else None
             allowed = 0 if first else budget
             used = chosen.choice.value
-            tries = [attempt(problem, previous, allowed)]
+            lower = below.get(neighbour) if neighbour is not None else None
+            before = solved.get(lower) if lower is not None else None
+            predicted = None if previous is None else predicted_start(optimizer, problem, previous, before)
+            tries = [attempt(problem, predicted, allowed)]
             warm = previous is not None
             if tries[-1].result is None and previous is not None and tries[-1].status not in (_INFEASIBLE, OVER_BUDGET):
                 # a failed warm start (not a certificate, not the budget): once more from the guess
