@@ -8,14 +8,24 @@ import math
 import numpy as np
 import pytest
 
-from catapult.model.parameters import CatapultConfig
-from catapult.optimal_control import ProblemError, parse_sweep_spec, reachable_speed_bound, sweep
+from catapult.model.parameters import CatapultConfig, with_values
+from catapult.optimal_control import (
+    LaunchOptimizer,
+    LaunchProblem,
+    MultipleShooting,
+    ProblemError,
+    parse_sweep_spec,
+    reachable_speed_bound,
+    stoppable_speed_bound,
+    sweep,
+)
 from catapult.optimal_control.solver import SolverChoice
 from catapult.optimal_control.sweep import (
     BUDGET_MIN_ITERATIONS,
     INFEASIBLE_TARGET,
     OVER_BUDGET,
     SKIPPED,
+    predicted_start,
     solve_order,
 )
 
@@ -103,6 +113,45 @@ def test_sweep_axes_are_only_the_ones_named() -> None:
     assert result.powered_lengths == (config.track.powered_length_m,)
     (point,) = result.points
     assert point.status == INFEASIBLE_TARGET and point.iterations == 0 and point.solve_time_s == 0.0
+
+
+@pytest.mark.slow  # 0.5 s: an NLP to build
+def test_the_braking_bound_rejects_a_target_the_brake_cannot_stop() -> None:
+    # On a 1.5 m braking section the brake's 300 N cannot stop the cart from 26 m/s after a release the motor can
+    # reach (the stoppable bound, 24.7 m/s), although the motor alone could reach 28.4 m/s over the 8 m: recorded
+    # unreachable with that bound, without a solver iteration.
+    config = with_values(CatapultConfig(), {"track.braking_length_m": 1.5})
+    assert stoppable_speed_bound(config) < 26.0 < reachable_speed_bound(config)  # the case's premise
+    (point,) = sweep(config, target_speeds=[26.0], N=5, transcription="radau").points
+    assert point.status == INFEASIBLE_TARGET and point.iterations == 0
+    assert point.reachable_bound_mps == stoppable_speed_bound(config)
+
+
+@pytest.mark.slow  # another NLP structure to build
+def test_without_braking_the_motor_bound_applies() -> None:
+    config = with_values(CatapultConfig(), {"track.braking_length_m": 1.5})
+    (point,) = sweep(config, target_speeds=[29.0], N=5, transcription="radau", braking=False).points
+    assert point.status == INFEASIBLE_TARGET and point.reachable_bound_mps == reachable_speed_bound(config)
+
+
+@pytest.mark.slow
+def test_the_predictor_starts_closer_than_the_neighbour() -> None:
+    # The continuation predictor from the solutions at 12 and 13 m/s lands nearer the solution at 14 m/s (the
+    # reference: that solve, converged) than the time-scaled 13 m/s solution alone, in the primal and the dual
+    # values; with one solution it is that solution.
+    problem = LaunchProblem(target_speed_mps=13.0)
+    optimizer = LaunchOptimizer(problem, MultipleShooting(30))
+    older = optimizer.solve(problem.replace(target_speed_mps=12.0))
+    newer = optimizer.solve(problem.replace(target_speed_mps=13.0), warm_start=older)
+    target = problem.replace(target_speed_mps=14.0)
+    solution = optimizer.solve(target, warm_start=newer)
+    assert predicted_start(optimizer, target, newer) is newer
+    guess = predicted_start(optimizer, target, newer, older)
+    assert guess.problem is target
+    scaled = optimizer.nlp.time_scaled(newer.raw.w, 14.0 / 13.0)
+    assert np.linalg.norm(guess.raw.w - solution.raw.w) < 0.5 * np.linalg.norm(scaled - solution.raw.w)
+    assert np.linalg.norm(guess.raw.lam_g - solution.raw.lam_g) < np.linalg.norm(newer.raw.lam_g - solution.raw.lam_g)
+    assert optimizer.solve(target, warm_start=guess).stats.iterations <= solution.stats.iterations
 
 
 @pytest.mark.slow
