@@ -12,11 +12,13 @@ the solver to stop. fatrop's interface takes no callback.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import casadi as ca
+import numpy as np
 
 from catapult.optimal_control.errors import ProblemError
 
@@ -30,7 +32,7 @@ REPORT_INTERVAL_S = 1.0
 USER_STOP = "User_Requested_Stop"
 
 _SINK: list[Callable[[str], None]] = []
-_BUDGET: list[int] = []
+_BUDGET: list[tuple[int, float]] = []  # (iterations, largest multiplier) of each iteration_budget
 #: Every monitor built in this process: CasADi holds only a reference, so the callback must outlive its solver.
 _LIVE: list[IterationMonitor] = []
 
@@ -55,20 +57,26 @@ def reporting_iterations(sink: Callable[[str], None]) -> Iterator[None]:
 
 
 @contextmanager
-def iteration_budget(iterations: int) -> Iterator[None]:
+def iteration_budget(iterations: int, *, max_multiplier: float = math.inf) -> Iterator[None]:
     """Stop the IPOPT and SQP solves inside the block after ``iterations`` iterations, counted from the start of
-    the block (the solver then returns :data:`USER_STOP`); fatrop has no iteration callback and is not stopped.
+    the block, or at the first iterate with a multiplier larger than ``max_multiplier`` in magnitude (the solver
+    then returns :data:`USER_STOP`); fatrop has no iteration callback and is not stopped.
 
     Parameters
     ----------
     iterations : int
         Iterations allowed, >= 1 (a bound below the solver's own ``max_iterations``, which still applies).
+    max_multiplier : float
+        Largest magnitude of a constraint or bound multiplier (of the scaled NLP) an iterate may have (a sweep's
+        sign of diverged multipliers, :data:`~.sweep.DIVERGED_MULTIPLIER`); no limit by default.
     """
     if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
         raise ProblemError(f"iteration_budget = {iterations!r}: expected an integer >= 1", field="iteration_budget")
+    if not max_multiplier > 0:
+        raise ProblemError(f"max_multiplier = {max_multiplier!r}: expected a number > 0", field="max_multiplier")
     for monitor in _LIVE:
         monitor.restart_budget()
-    _BUDGET.append(iterations)
+    _BUDGET.append((iterations, float(max_multiplier)))
     try:
         yield
     finally:
@@ -115,8 +123,10 @@ class IterationMonitor(ca.Callback):
     def eval(self, arg: list) -> list:
         # IPOPT and sqpmethod call back after every iteration and once before the first: iteration k is call k + 1.
         self._spent += 1
-        if _BUDGET and self._spent > _BUDGET[-1]:
-            return [1]  # non-zero: the solver stops with User_Requested_Stop
+        if _BUDGET:
+            iterations, largest = _BUDGET[-1]
+            if self._spent > iterations or (largest < math.inf and self._diverged(arg, largest)):
+                return [1]  # non-zero: the solver stops with User_Requested_Stop
         if _SINK:
             now = time.perf_counter()
             iteration, self._iteration = self._iteration, self._iteration + 1  # the first call is iteration 0
@@ -125,6 +135,16 @@ class IterationMonitor(ca.Callback):
                 objective = float(arg[ca.nlpsol_out().index("f")])
                 _SINK[-1](f"{self.solver} iteration {iteration}: objective {objective:.6g}")
         return [0]
+
+    @staticmethod
+    def _diverged(arg: list, largest: float) -> bool:
+        """Whether the iterate's multipliers (``lam_g``, ``lam_x``) reach beyond ``largest`` (or are not finite)."""
+        names = ca.nlpsol_out()
+        for name in ("lam_g", "lam_x"):
+            values = np.asarray(arg[names.index(name)]).ravel()
+            if values.size and not np.max(np.abs(values)) <= largest:
+                return True
+        return False
 
     def restart(self) -> None:
         """Count the iterations of a new solve from zero."""

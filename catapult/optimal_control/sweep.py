@@ -18,8 +18,11 @@ brake's force limit in the track left), without it the reachable speed
 other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` times the first solve's iterations
 (at least :data:`BUDGET_MIN_ITERATIONS` for the solver, or ``iteration_budget``): a point the solver cannot
 reach stops there as ``iteration_budget`` (enforced through the iteration callback of IPOPT and of the SQP,
-:func:`~.progress.iteration_budget`; fatrop runs to its own ``max_iterations``). Once a target is locally
-infeasible or over budget for a length, the higher targets of that length are recorded as ``skipped``
+:func:`~.progress.iteration_budget`; fatrop runs to its own ``max_iterations``). With the SQP, IPOPT takes over
+a point past its budget from the SQP's last iterate (:data:`FALLBACK_BUDGET_ITERATIONS`), unless that iterate's
+multipliers diverged (:data:`DIVERGED_MULTIPLIER`): the point is then ``likely_infeasible``. Once a target is
+locally infeasible, likely so or over budget for a length, the higher targets of that length are recorded as
+``skipped``
 (``skip_above_infeasible``): a faster launch on the same track only loads the cart more. Nothing of this
 raises: every point carries its status and :func:`why_not_solved` its reason. :meth:`SweepResult.table` is the
 trade-off table of ``catapult optimize --sweep``: peak acceleration in g against the target speed, one column per
@@ -50,9 +53,9 @@ from catapult.optimal_control.solver import Solver, SolverChoice
 from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
 
-__all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "FALLBACK_BUDGET_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET",
-           "SKIPPED", "SweepPoint", "SweepResult", "parse_sweep_spec", "predicted_start", "solve_order", "sweep",
-           "why_not_solved"]
+__all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "DIVERGED_MULTIPLIER", "FALLBACK_BUDGET_ITERATIONS",
+           "INFEASIBLE_TARGET", "LIKELY_INFEASIBLE", "OVER_BUDGET", "SKIPPED", "SweepPoint", "SweepResult",
+           "parse_sweep_spec", "predicted_start", "solve_order", "sweep", "why_not_solved"]
 
 #: The iteration budget of a point after the first: this many times the first (cold) solve's iterations.
 BUDGET_FACTOR = 3
@@ -72,6 +75,15 @@ OVER_BUDGET = "iteration_budget"
 INFEASIBLE_TARGET = "infeasible_target"
 #: Status of a point above a locally infeasible target of the same length (not solved).
 SKIPPED = "skipped"
+#: Status of a point whose SQP iterate's multipliers diverged within its budget (:data:`DIVERGED_MULTIPLIER`; the
+#: SQP is stopped there): its QPs' linearised constraints had turned inconsistent, the SQP's sign of a locally
+#: infeasible target. IPOPT does not take it over (from there it stopped at its own budget too: 23 m/s on the
+#: default track, N = 100).
+LIKELY_INFEASIBLE = "likely_infeasible"
+#: A multiplier of the scaled NLP larger than this in magnitude has diverged. At an optimum of the default
+#: catapult they stay below 100 (at 21 m/s, where the SQP crawls, 95); at 23 m/s, which IPOPT proves locally
+#: infeasible (204 iterations, N = 100, cold), the SQP's reach 1e13 within its budget.
+DIVERGED_MULTIPLIER = 1e6
 _SPEC_NAMES = {"target_speed": "target_speeds", "powered_length": "powered_lengths"}
 _INFEASIBLE = "Infeasible_Problem_Detected"
 
@@ -85,7 +97,8 @@ class SweepPoint:
     powered_length_m, target_speed_mps : float
         The grid point [m, m/s].
     status : str
-        The solver's status, ``"infeasible_target"``, ``"iteration_budget"`` or ``"skipped"``.
+        The solver's status, ``"infeasible_target"``, ``"iteration_budget"``, ``"likely_infeasible"`` or
+        ``"skipped"``.
     success : bool
         Solved.
     peak_accel_mps2, peak_accel_g : float
@@ -192,6 +205,8 @@ class SweepResult:
                     cells.append("skipped")
                 elif p.status == OVER_BUDGET:
                     cells.append("over budget")
+                elif p.status == LIKELY_INFEASIBLE:
+                    cells.append("infeasible?")
                 else:
                     cells.append("failed")
             rows.append(cells)
@@ -233,7 +248,13 @@ def why_not_solved(point: SweepPoint) -> str:
                 "(the point mass under the motor's force and power limits, and with braking the brake's force limit "
                 "over the track left)")
     if point.status == SKIPPED:
-        return "skipped: a lower target on this length was locally infeasible or over its iteration budget"
+        return ("skipped: a lower target on this length was locally infeasible (or likely so) or over its iteration "
+                "budget")
+    if point.status == LIKELY_INFEASIBLE:
+        return (f"likely infeasible: after {point.iterations} of its {point.iteration_budget} iterations the SQP's "
+                f"multipliers diverged (above {DIVERGED_MULTIPLIER:g}): its QPs' linearised constraints are "
+                "inconsistent, as near a target this length cannot reach under its limits (not a proof; IPOPT's "
+                "certificate costs hundreds of iterations)")
     if point.status == OVER_BUDGET:
         then = (f", then IPOPT's {FALLBACK_BUDGET_ITERATIONS} from the SQP's last iterate"
                 if point.solver.endswith("then ipopt") else "")
@@ -397,6 +418,14 @@ def predicted_start(optimizer: LaunchOptimizer, problem: LaunchProblem, newer: O
     return dataclasses.replace(newer, raw=raw, problem=problem)
 
 
+def _diverged(iterate: OptimalLaunch | None) -> bool:
+    """Whether a failed solve's last iterate has a multiplier beyond :data:`DIVERGED_MULTIPLIER` (or none finite)."""
+    if iterate is None:
+        return False
+    multipliers = np.concatenate([iterate.raw.lam_g, iterate.raw.lam_x])
+    return not np.all(np.isfinite(multipliers)) or float(np.max(np.abs(multipliers), initial=0.0)) > DIVERGED_MULTIPLIER
+
+
 class _Attempt(NamedTuple):
     """One solve of a sweep point: its result (None when it failed), status, iterations, solve and set-up times
     [s], and a failed solve's last iterate (the fallback solver's start)."""
@@ -480,8 +509,9 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         """One solve (a failed one keeps its last iterate)."""
         try:
             with contextlib.ExitStack() as stack:
-                if budget:
-                    stack.enter_context(progress.iteration_budget(budget))
+                if budget:  # the SQP's own attempts also stop at diverged multipliers (LIKELY_INFEASIBLE)
+                    guard = DIVERGED_MULTIPLIER if solver is None and chosen.choice is SolverChoice.SQP else math.inf
+                    stack.enter_context(progress.iteration_budget(budget, max_multiplier=guard))
                 result = optimizer.solve(problem, warm_start=warm_start, solver=solver, assess=False)
         except SolverFailed as exc:
             status = OVER_BUDGET if budget and exc.status == progress.USER_STOP else exc.status
@@ -519,7 +549,10 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
                 # a failed warm start (not a certificate, not the budget): once more from the guess
                 tries.append(attempt(problem, None, allowed))
                 warm = False
-            if tries[-1].result is None and fallback is not None and tries[-1].status != _INFEASIBLE:
+            if tries[-1].status == OVER_BUDGET and fallback is not None and _diverged(tries[-1].iterate):
+                tries[-1] = tries[-1]._replace(status=LIKELY_INFEASIBLE)
+            if tries[-1].result is None and fallback is not None and tries[-1].status not in (_INFEASIBLE,
+                                                                                          LIKELY_INFEASIBLE):
                 # the SQP did not converge (near the limits its convergence turns linear): IPOPT on the same NLP,
                 # from the SQP's last iterate (primal and dual), within its own budget
                 iterate = tries[-1].iterate
@@ -536,7 +569,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm, allowed,
                                          used))
             solved[speed] = result
-            if status in (_INFEASIBLE, OVER_BUDGET):
+            if status in (_INFEASIBLE, OVER_BUDGET, LIKELY_INFEASIBLE):
                 stopped.add(speed)
     ordered = tuple(points[length, speed] for length in lengths for speed in speeds)
     return SweepResult(ordered, speeds, lengths, setup, sum(p.solve_time_s for p in ordered),
