@@ -3,6 +3,7 @@ over-budget points recorded."""
 
 from __future__ import annotations
 
+import importlib
 import math
 
 import numpy as np
@@ -23,6 +24,7 @@ from catapult.optimal_control.solver import SolverChoice
 from catapult.optimal_control.sweep import (
     BUDGET_MIN_ITERATIONS,
     INFEASIBLE_TARGET,
+    LIKELY_INFEASIBLE,
     OVER_BUDGET,
     SKIPPED,
     predicted_start,
@@ -171,6 +173,24 @@ def test_a_point_over_its_iteration_budget_stops_there() -> None:
     assert "over budget" in table and "not solved within its budget of 2 iterations" in table
     with pytest.raises(ProblemError, match="iteration_budget = 0: expected an integer >= 1"):
         sweep(config, target_speeds=[12.0], iteration_budget=0)
+
+
+@pytest.mark.slow
+def test_diverged_multipliers_stop_the_sqp_and_mark_the_point(monkeypatch) -> None:
+    # With the divergence threshold below the multipliers of the 12 m/s optimum (tens on the scaled NLP), the
+    # SQP's warm start at 14 m/s is stopped at its first callback (before an iteration); the point is then likely
+    # infeasible, IPOPT does not take it over, and the higher target is skipped.
+    module = importlib.import_module("catapult.optimal_control.sweep")  # the package's `sweep` is the function
+    monkeypatch.setattr(module, "DIVERGED_MULTIPLIER", 1e-3)
+    config = CatapultConfig()
+    low, middle, high = sweep(config, target_speeds=[12.0, 14.0, 16.0], N=30).points
+    assert low.success and low.solver == "sqp"
+    assert middle.status == LIKELY_INFEASIBLE and not middle.success and middle.solver == "sqp"
+    assert middle.iterations <= 1 and middle.warm_start
+    assert high.status == SKIPPED
+    with pytest.raises(ProblemError, match=r"max_multiplier = 0\.0: expected a number > 0"):
+        with module.progress.iteration_budget(5, max_multiplier=0.0):
+            pass
 
 
 @pytest.mark.slow
