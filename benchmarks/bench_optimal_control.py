@@ -28,7 +28,12 @@ from zero within its slew rate, gaps in [2, 30] mm, braking phase included), ``N
    ``MultipleShooting(N)`` NLP, braking included, and their optima compared (on the virtual machine with
    ``--vm``);
 10. with ``--qp``: HPIPM's iterations and process time on the SQP's QP at the guess and at the optimum under
-    three sets of residual tolerances (:func:`bench_qp_tolerances`).
+    three sets of residual tolerances (:func:`bench_qp_tolerances`);
+11. with ``--sweep-command``: the README's sweep as a whole command, ``catapult optimize --sweep
+    target_speed=12:24:13 --out DIR`` in a fresh process (start-up, NLP, every point, table and figure), wall
+    and process time, its exit code and the sum of its points' iterations -- target 3 s warm; with
+    ``--against DIR`` the same command of another checkout of the toolkit (``DIR`` its root, imported first on
+    ``PYTHONPATH``) in the same run, alternating, and the ratio of the two (:func:`bench_sweep_command`).
 
 The stage libraries are built on the first run into the compiled-function cache (printed on stderr with
 their build time); run once to warm the cache before reading the figures.
@@ -243,6 +248,55 @@ def bench_sweep(transcription: Transcription) -> list[tuple[str, ...]]:
              TARGETS_S["sweep"]),
         _row("sweep, wall time with set-up", solver, result.wall_time_s, "", None),
     ]
+
+
+def _sweep_command(root: Path, out: Path) -> tuple[float, float, int, int]:
+    """One ``catapult optimize --sweep target_speed=12:24:13 --out out`` with the package of ``root``: wall time,
+    process time (the child's user + system) [s], exit code, and the iterations of its points (sweep.json)."""
+    import json
+    import resource
+    import shutil
+    import subprocess
+
+    shutil.rmtree(out, ignore_errors=True)
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "catapult.cli.optimize", "--sweep", "target_speed=12:24:13",
+                           "--out", str(out)], env=env, cwd=root, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    points = json.loads((out / "sweep.json").read_text())["points"] if (out / "sweep.json").exists() else []
+    return wall, cpu, done.returncode, sum(int(p["iterations"]) for p in points)
+
+
+def bench_sweep_command(against: Path | None, repeat: int) -> list[tuple[str, ...]]:
+    """The README's sweep as a whole command (this checkout, and ``against`` alternating with it): medians of
+    ``repeat`` runs after one warm-up run each (the compiled-function cache and the page cache warm)."""
+    import tempfile
+
+    roots = [("this checkout", ROOT)] + ([("--against", against.resolve())] if against is not None else [])
+    runs: dict[str, list[tuple[float, float, int, int]]] = {name: [] for name, _ in roots}
+    with tempfile.TemporaryDirectory() as folder:
+        for _ in range(repeat + 1):
+            for name, root in roots:
+                runs[name].append(_sweep_command(root, Path(folder) / "sweep"))
+    rows, medians = [], {}
+    for name, _ in roots:
+        kept = runs[name][1:]  # the first run of each warms up
+        wall, cpu = statistics.median(r[0] for r in kept), statistics.median(r[1] for r in kept)
+        medians[name] = (wall, cpu)
+        print(f"  sweep command, {name}: wall {[round(r[0], 2) for r in kept]} s, process "
+              f"{[round(r[1], 2) for r in kept]} s, exit {kept[-1][2]}, {kept[-1][3]} iterations", flush=True)
+        rows.append(_row(f"sweep 12:24:13, whole command ({name}), exit {kept[-1][2]}, wall", "sqp", wall,
+                         str(kept[-1][3]), TARGETS_S["sweep"]))
+        rows.append(_row(f"  the same, process time ({name})", "sqp", cpu, "", None))
+    if against is not None:
+        (wall, cpu), (wall0, cpu0) = medians["this checkout"], medians["--against"]
+        rows.append((f"  this checkout / --against: wall {wall / wall0:.2f}, process {cpu / cpu0:.2f}", "", "", "",
+                     "", ""))
+    return rows
 
 
 def bench_growth(make, sizes: tuple[int, ...] = (50, 100, 200, 400), repeat: int = 3) -> list[tuple[str, ...]]:
@@ -625,6 +679,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sqp", type=int, default=None, metavar="N",
                         help="also the SQP (sqpmethod + HPIPM) against IPOPT on one multiple-shooting NLP at N "
                              "intervals, braking included")
+    parser.add_argument("--sweep-command", action="store_true",
+                        help="the README's sweep as a whole command in a fresh process (see the docstring)")
+    parser.add_argument("--against", type=Path, default=None, metavar="DIR",
+                        help="with --sweep-command: also the command of the checkout at DIR, in the same run")
     parser.add_argument("--repeat", type=int, default=5, help="cold and warm solves per solver (min, median)")
     args = parser.parse_args(argv)
     transcription = TranscriptionChoice(args.transcription).make(args.N, degree=args.degree)
@@ -655,6 +713,8 @@ def main(argv: list[str] | None = None) -> int:
         steps.append(lambda: bench_sqp(args.sqp, args.repeat, compiled=False if args.vm else None))
     if not args.no_sweep:
         steps.append(lambda: bench_sweep(transcription))
+    if args.sweep_command:
+        steps.append(lambda: bench_sweep_command(args.against, args.repeat))
     if not args.no_fatrop:
         steps.append(lambda: bench_solver(SolverChoice.FATROP, transcription))
     for step in steps:

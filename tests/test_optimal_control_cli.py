@@ -202,6 +202,19 @@ def test_sweep_with_a_point_over_budget_exits_1_and_says_why(tmp_path: Path, cap
     assert "1 of 2 sweep points not solved (the table says why)" in err
 
 
+@pytest.mark.slow  # about 10 s: the README's own sweep, 11 points at N = 100
+def test_the_readme_sweep_exits_0_with_every_point_solved(tmp_path: Path, capfd) -> None:
+    # The usage block of README.md shows a sweep; every point of it is below the stoppable bound and reachable
+    # (solved), so the command must succeed.
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    (line,) = [text for text in readme.splitlines() if text.startswith(".venv/bin/catapult optimize --sweep")]
+    args = line.split("#")[0].split()[2:]
+    code = main([*args, "--no-figures", "--json", "--out", str(tmp_path)])
+    reply, _ = _json(capfd)
+    assert code == ExitCode.OK
+    assert reply["points"] and all(p["success"] for p in reply["points"])
+
+
 def test_json_is_silent_on_progress_unless_asked(tmp_path: Path, capfd) -> None:
     code = main([*RADAU_8, "--json", "--no-figures", "--no-verify", "--out", str(tmp_path)])
     _, err = _json(capfd)
