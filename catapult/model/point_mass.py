@@ -45,6 +45,7 @@ of the cart, which binds on the default catapult above 20 m/s (``benchmarks/READ
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from catapult.model.parameters import CatapultConfig
@@ -60,6 +61,19 @@ def _phi(u: float) -> float:
     if u >= _SERIES_BELOW:
         return 0.5 * u * u - u + math.log1p(u)
     return sum((-1.0) ** (n + 1) * u**n / n for n in range(3, 3 + _SERIES_TERMS))
+
+
+def _bisect(holds: Callable[[float], bool], lo: float, hi: float) -> tuple[float, float]:
+    """Bisection of ``[lo, hi]`` (``holds(lo)`` true, ``holds(hi)`` false, one change between) to adjacent floats."""
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        if holds(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -215,16 +229,7 @@ class PointMassLaunch:
             return top
         if math.isinf(self.braking_distance(0.0, brake_force_N)):
             return 0.0
-        lo, hi = 0.0, top
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if mid in (lo, hi):
-                break
-            if room(mid) >= 0.0:
-                lo = mid
-            else:
-                hi = mid
-        return lo
+        return _bisect(lambda v: room(v) >= 0.0, 0.0, top)[0]
 
     def reachable_speed(self, length_m: float) -> float:
         """Upper bound on the speed [m/s] after ``length_m`` with ``F_max`` and ``P_max`` (module docstring).
@@ -244,14 +249,7 @@ class PointMassLaunch:
         lo, hi = v_star, 2.0 * v_star
         while self.distance_to_reach(hi) < length_m:
             lo, hi = hi, 2.0 * hi
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if mid in (lo, hi):
-                break
-            if self.distance_to_reach(mid) < length_m:
-                lo = mid
-            else:
-                hi = mid
+        lo, hi = _bisect(lambda v: self.distance_to_reach(v) < length_m, lo, hi)
         return 0.5 * (lo + hi)
 
 
@@ -293,17 +291,12 @@ def stoppable_speed_bound(config: CatapultConfig | None = None) -> float:
     the track left (``track.braking_length_m`` after the powered section).
 
     See the module docstring for the model, its assumptions and why it is an upper bound; it is never above
-    :func:`reachable_speed_bound`.
+    :func:`reachable_speed_bound`, and 0 m/s when the brake cannot stop the cart at all.
 
     Parameters
     ----------
     config : CatapultConfig, optional
-        The catapult (defaults when omitted).
-
-    Returns
-    -------
-    float
-        The bound [m/s] (0 when the brake cannot stop the cart at all).
+        Masses, motor and brake limits, base inclination, the two track lengths (the defaults when omitted).
     """
     config = CatapultConfig() if config is None else config
     track = config.track
