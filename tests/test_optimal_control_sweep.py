@@ -20,13 +20,12 @@ from catapult.optimal_control import (
     stoppable_speed_bound,
     sweep,
 )
-from catapult.optimal_control.solver import SolverChoice
 from catapult.optimal_control.sweep import (
-    BUDGET_MIN_ITERATIONS,
     INFEASIBLE_TARGET,
     LIKELY_INFEASIBLE,
     OVER_BUDGET,
     SKIPPED,
+    SQP_HANDOVER_ITERATIONS,
     predicted_start,
     solve_order,
 )
@@ -57,11 +56,11 @@ def test_sweep_reuses_the_nlp_with_warm_starts(result) -> None:
     # Only the lowest target starts cold.
     assert [v for v, p in solved.items() if not p.warm_start] == [12.0]
     # Warm starts from the neighbouring solution need fewer iterations than the cold first solve, and each
-    # stays within its budget (3x the cold solve's iterations, at least the solver's least budget).
+    # stays within its budget (the SQP's handover budget, whatever the cold solve took).
     cold = solved[12.0].iterations
     warm = [p for p in solved.values() if p.warm_start]
     assert max(p.iterations for p in warm) < cold
-    assert all(p.iteration_budget == max(BUDGET_MIN_ITERATIONS[SolverChoice.SQP], 3 * cold) for p in warm)
+    assert all(p.iteration_budget == SQP_HANDOVER_ITERATIONS for p in warm)  # the SQP's, then IPOPT's
     assert result.setup_time_s > 0 and result.solve_time_s == pytest.approx(sum(p.solve_time_s for p in result.points))
 
 

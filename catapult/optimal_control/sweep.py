@@ -16,7 +16,8 @@ What a point may cost is bounded. A target above the analytic bound of the point
 brake's force limit in the track left), without it the reachable speed
 (:func:`catapult.model.point_mass.reachable_speed_bound`). Every
 other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` times the first solve's iterations
-(at least :data:`BUDGET_MIN_ITERATIONS` for the solver, or ``iteration_budget``): a point the solver cannot
+(at least :data:`BUDGET_MIN_ITERATIONS` for the solver; :data:`SQP_HANDOVER_ITERATIONS` for the SQP; or
+``iteration_budget``): a point the solver cannot
 reach stops there as ``iteration_budget`` (enforced through the iteration callback of IPOPT and of the SQP,
 :func:`~.progress.iteration_budget`; fatrop runs to its own ``max_iterations``). With the SQP, IPOPT takes over
 a point past its budget from the SQP's last iterate (:data:`FALLBACK_BUDGET_ITERATIONS`), unless that iterate's
@@ -54,17 +55,21 @@ from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
 
 __all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "DIVERGED_MULTIPLIER", "FALLBACK_BUDGET_ITERATIONS",
-           "INFEASIBLE_TARGET", "LIKELY_INFEASIBLE", "OVER_BUDGET", "SKIPPED", "SweepPoint", "SweepResult",
+           "INFEASIBLE_TARGET", "LIKELY_INFEASIBLE", "OVER_BUDGET", "SKIPPED", "SQP_HANDOVER_ITERATIONS", "SweepPoint",
+           "SweepResult",
            "parse_sweep_spec", "predicted_start", "solve_order", "sweep", "why_not_solved"]
 
-#: The iteration budget of a point after the first: this many times the first (cold) solve's iterations.
+#: The iteration budget of a point after the first: this many times the first (cold) solve's iterations ...
 BUDGET_FACTOR = 3
-#: ... and at least this many iterations, by solver. The SQP takes about 5 iterations a point; near the limits
-#: of the track its convergence turns linear (the clipped Hessian blocks: 48 iterations from 21 to 22 m/s on
-#: the default catapult), so past its budget IPOPT takes over on the same NLP from the SQP's last iterate
-#: (:data:`FALLBACK_BUDGET_ITERATIONS`).
-BUDGET_MIN_ITERATIONS: dict[SolverChoice, int] = {SolverChoice.IPOPT: 40, SolverChoice.FATROP: 40,
-                                                  SolverChoice.SQP: 20}
+#: ... and at least this many iterations, by solver (IPOPT, fatrop; the SQP's is :data:`SQP_HANDOVER_ITERATIONS`).
+BUDGET_MIN_ITERATIONS: dict[SolverChoice, int] = {SolverChoice.IPOPT: 40, SolverChoice.FATROP: 40}
+#: The SQP's budget of a point after the first, whatever the first took: past it IPOPT takes over on the same NLP
+#: from the SQP's last iterate (:data:`FALLBACK_BUDGET_ITERATIONS`). From a neighbour the SQP takes 3-4
+#: iterations; near the limits of the track its convergence turns linear (21 and 22 m/s on the default catapult,
+#: about 60 iterations: the objective converged by the 11th, the dual residual shrinking by 0.87 an iteration),
+#: and IPOPT then needs about 20 whether it starts after 8 SQP iterations or after 21: handing over after 8 took
+#: the two points 3.8-3.9 s of CPU against 4.6-5.3 s after 21 (``benchmarks/README.md``).
+SQP_HANDOVER_ITERATIONS = 8
 #: IPOPT's budget when it takes over a point the SQP did not solve within its own (a sweep with the SQP): from
 #: the SQP's last iterate IPOPT finishes the hardest reachable targets of the default track (21 and 22 m/s) in
 #: 7-10 iterations, while proving the next one infeasible takes it hundreds (270 at 23 m/s, N = 100, cold).
@@ -259,8 +264,8 @@ def why_not_solved(point: SweepPoint) -> str:
         then = (f", then IPOPT's {FALLBACK_BUDGET_ITERATIONS} from the SQP's last iterate"
                 if point.solver.endswith("then ipopt") else "")
         return (f"not solved within its budget of {point.iteration_budget} iterations ({BUDGET_FACTOR}x the "
-                f"first solve's, or the solver's least budget{then}): the solver cannot reach this target from "
-                "its neighbour, likely near the limit of this length")
+                f"first solve's, the solver's least budget or the SQP's handover{then}): the solver cannot reach "
+                "this target from its neighbour, likely near the limit of this length")
     detail = " (locally infeasible)" if point.status == _INFEASIBLE else ""
     return f"failed: the solver stopped with {point.status}{detail} after {point.iterations} iterations"
 
@@ -460,7 +465,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         solving them.
     iteration_budget : int, optional
         Iterations allowed to each solve after a length's first; by default :data:`BUDGET_FACTOR` times the
-        first solve's iterations, at least :data:`BUDGET_MIN_ITERATIONS`.
+        first solve's iterations, at least :data:`BUDGET_MIN_ITERATIONS` (the SQP: :data:`SQP_HANDOVER_ITERATIONS`).
     on_point : callable, optional
         Called as ``on_point(done, total, point)`` after each point (solved, failed or skipped), in the order
         solved (:func:`solve_order`), for progress.
@@ -564,7 +569,8 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             solve_time = sum(t.solve_time_s for t in tries)
             setup += sum(t.setup_time_s for t in tries)
             if first and result is not None and iteration_budget is None:
-                budget = max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations)
+                budget = (SQP_HANDOVER_ITERATIONS if fallback is not None else
+                          max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations))
             first = first and result is None
             record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm, allowed,
                                          used))
