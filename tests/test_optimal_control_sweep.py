@@ -3,19 +3,30 @@ over-budget points recorded."""
 
 from __future__ import annotations
 
+import importlib
 import math
 
 import numpy as np
 import pytest
 
-from catapult.model.parameters import CatapultConfig
-from catapult.optimal_control import ProblemError, parse_sweep_spec, reachable_speed_bound, sweep
-from catapult.optimal_control.solver import SolverChoice
+from catapult.model.parameters import CatapultConfig, with_values
+from catapult.optimal_control import (
+    LaunchOptimizer,
+    LaunchProblem,
+    MultipleShooting,
+    ProblemError,
+    parse_sweep_spec,
+    reachable_speed_bound,
+    stoppable_speed_bound,
+    sweep,
+)
 from catapult.optimal_control.sweep import (
-    BUDGET_MIN_ITERATIONS,
     INFEASIBLE_TARGET,
+    LIKELY_INFEASIBLE,
     OVER_BUDGET,
     SKIPPED,
+    SQP_HANDOVER_ITERATIONS,
+    predicted_start,
     solve_order,
 )
 
@@ -45,11 +56,11 @@ def test_sweep_reuses_the_nlp_with_warm_starts(result) -> None:
     # Only the lowest target starts cold.
     assert [v for v, p in solved.items() if not p.warm_start] == [12.0]
     # Warm starts from the neighbouring solution need fewer iterations than the cold first solve, and each
-    # stays within its budget (3x the cold solve's iterations, at least the solver's least budget).
+    # stays within its budget (the SQP's handover budget, whatever the cold solve took).
     cold = solved[12.0].iterations
     warm = [p for p in solved.values() if p.warm_start]
     assert max(p.iterations for p in warm) < cold
-    assert all(p.iteration_budget == max(BUDGET_MIN_ITERATIONS[SolverChoice.SQP], 3 * cold) for p in warm)
+    assert all(p.iteration_budget == SQP_HANDOVER_ITERATIONS for p in warm)  # the SQP's, then IPOPT's
     assert result.setup_time_s > 0 and result.solve_time_s == pytest.approx(sum(p.solve_time_s for p in result.points))
 
 
@@ -105,6 +116,45 @@ def test_sweep_axes_are_only_the_ones_named() -> None:
     assert point.status == INFEASIBLE_TARGET and point.iterations == 0 and point.solve_time_s == 0.0
 
 
+@pytest.mark.slow  # 0.5 s: an NLP to build
+def test_the_braking_bound_rejects_a_target_the_brake_cannot_stop() -> None:
+    # On a 1.5 m braking section the brake's 300 N cannot stop the cart from 26 m/s after a release the motor can
+    # reach (the stoppable bound, 24.7 m/s), although the motor alone could reach 28.4 m/s over the 8 m: recorded
+    # unreachable with that bound, without a solver iteration.
+    config = with_values(CatapultConfig(), {"track.braking_length_m": 1.5})
+    assert stoppable_speed_bound(config) < 26.0 < reachable_speed_bound(config)  # the case's premise
+    (point,) = sweep(config, target_speeds=[26.0], N=5, transcription="radau").points
+    assert point.status == INFEASIBLE_TARGET and point.iterations == 0
+    assert point.reachable_bound_mps == stoppable_speed_bound(config)
+
+
+@pytest.mark.slow  # another NLP structure to build
+def test_without_braking_the_motor_bound_applies() -> None:
+    config = with_values(CatapultConfig(), {"track.braking_length_m": 1.5})
+    (point,) = sweep(config, target_speeds=[29.0], N=5, transcription="radau", braking=False).points
+    assert point.status == INFEASIBLE_TARGET and point.reachable_bound_mps == reachable_speed_bound(config)
+
+
+@pytest.mark.slow
+def test_the_predictor_starts_closer_than_the_neighbour() -> None:
+    # The continuation predictor from the solutions at 12 and 13 m/s lands nearer the solution at 14 m/s (the
+    # reference: that solve, converged) than the time-scaled 13 m/s solution alone, in the primal and the dual
+    # values; with one solution it is that solution.
+    problem = LaunchProblem(target_speed_mps=13.0)
+    optimizer = LaunchOptimizer(problem, MultipleShooting(30))
+    older = optimizer.solve(problem.replace(target_speed_mps=12.0))
+    newer = optimizer.solve(problem.replace(target_speed_mps=13.0), warm_start=older)
+    target = problem.replace(target_speed_mps=14.0)
+    solution = optimizer.solve(target, warm_start=newer)
+    assert predicted_start(optimizer, target, newer) is newer
+    guess = predicted_start(optimizer, target, newer, older)
+    assert guess.problem is target
+    scaled = optimizer.nlp.time_scaled(newer.raw.w, 14.0 / 13.0)
+    assert np.linalg.norm(guess.raw.w - solution.raw.w) < 0.5 * np.linalg.norm(scaled - solution.raw.w)
+    assert np.linalg.norm(guess.raw.lam_g - solution.raw.lam_g) < np.linalg.norm(newer.raw.lam_g - solution.raw.lam_g)
+    assert optimizer.solve(target, warm_start=guess).stats.iterations <= solution.stats.iterations
+
+
 @pytest.mark.slow
 def test_a_point_over_its_iteration_budget_stops_there() -> None:
     # With a budget of 2 iterations the warm start 4 m/s up cannot converge (the cold solve takes tens): it
@@ -122,6 +172,24 @@ def test_a_point_over_its_iteration_budget_stops_there() -> None:
     assert "over budget" in table and "not solved within its budget of 2 iterations" in table
     with pytest.raises(ProblemError, match="iteration_budget = 0: expected an integer >= 1"):
         sweep(config, target_speeds=[12.0], iteration_budget=0)
+
+
+@pytest.mark.slow
+def test_diverged_multipliers_stop_the_sqp_and_mark_the_point(monkeypatch) -> None:
+    # With the divergence threshold below the multipliers of the 12 m/s optimum (tens on the scaled NLP), the
+    # SQP's warm start at 14 m/s is stopped at its first callback (before an iteration); the point is then likely
+    # infeasible, IPOPT does not take it over, and the higher target is skipped.
+    module = importlib.import_module("catapult.optimal_control.sweep")  # the package's `sweep` is the function
+    monkeypatch.setattr(module, "DIVERGED_MULTIPLIER", 1e-3)
+    config = CatapultConfig()
+    low, middle, high = sweep(config, target_speeds=[12.0, 14.0, 16.0], N=30).points
+    assert low.success and low.solver == "sqp"
+    assert middle.status == LIKELY_INFEASIBLE and not middle.success and middle.solver == "sqp"
+    assert middle.iterations <= 1 and middle.warm_start
+    assert high.status == SKIPPED
+    with pytest.raises(ProblemError, match=r"max_multiplier = 0\.0: expected a number > 0"):
+        with module.progress.iteration_budget(5, max_multiplier=0.0):
+            pass
 
 
 @pytest.mark.slow

@@ -4,17 +4,26 @@
 are what the caller named: without ``powered_lengths`` the sweep is over the target speed alone, at the
 configured ``track.powered_length_m``. Along the speeds of one length the walk goes up from the lowest target
 (solved cold, from the constant-acceleration guess), each solve starting from its lower neighbour's solution
-(IPOPT's warm-start options, the time grid scaled by the ratio of the targets; :func:`solve_order` says why
-upward). A failed warm start is retried cold once, unless IPOPT reported the problem locally
+(the solver's warm-start options; :func:`solve_order` says why upward). The start is a continuation predictor
+(:func:`predicted_start`): the neighbour's solution with the time grid scaled by the ratio of the targets, and,
+once two lower targets are solved, corrected by the error that scaling made between them (a secant on the
+primal and dual values). A failed warm start is retried cold once, unless IPOPT reported the problem locally
 infeasible.
 
-What a point may cost is bounded. A target above the analytic reachable bound
-(:func:`catapult.model.point_mass.reachable_speed_bound`) is recorded as ``infeasible_target`` without solving. Every
+What a point may cost is bounded. A target above the analytic bound of the point mass is recorded as
+``infeasible_target`` without solving: with the braking phase the stoppable speed
+(:func:`catapult.model.point_mass.stoppable_speed_bound`: released under the motor's limits, then stopped by the
+brake's force limit in the track left), without it the reachable speed
+(:func:`catapult.model.point_mass.reachable_speed_bound`). Every
 other solve after the first gets an iteration budget, :data:`BUDGET_FACTOR` times the first solve's iterations
-(at least :data:`BUDGET_MIN_ITERATIONS` for the solver, or ``iteration_budget``): a point the solver cannot
+(at least :data:`BUDGET_MIN_ITERATIONS` for the solver; :data:`SQP_HANDOVER_ITERATIONS` for the SQP; or
+``iteration_budget``): a point the solver cannot
 reach stops there as ``iteration_budget`` (enforced through the iteration callback of IPOPT and of the SQP,
-:func:`~.progress.iteration_budget`; fatrop runs to its own ``max_iterations``). Once a target is locally
-infeasible or over budget for a length, the higher targets of that length are recorded as ``skipped``
+:func:`~.progress.iteration_budget`; fatrop runs to its own ``max_iterations``). With the SQP, IPOPT takes over
+a point past its budget from the SQP's last iterate (:data:`FALLBACK_BUDGET_ITERATIONS`), unless that iterate's
+multipliers diverged (:data:`DIVERGED_MULTIPLIER`): the point is then ``likely_infeasible``. Once a target is
+locally infeasible, likely so or over budget for a length, the higher targets of that length are recorded as
+``skipped``
 (``skip_above_infeasible``): a faster launch on the same track only loads the cart more. Nothing of this
 raises: every point carries its status and :func:`why_not_solved` its reason. :meth:`SweepResult.table` is the
 trade-off table of ``catapult optimize --sweep``: peak acceleration in g against the target speed, one column per
@@ -24,6 +33,7 @@ powered length.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -34,27 +44,32 @@ import numpy as np
 
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
 from catapult.model.parameters import CatapultConfig, with_values
-from catapult.model.point_mass import reachable_speed_bound
+from catapult.model.point_mass import reachable_speed_bound, stoppable_speed_bound
 from catapult.optimal_control import progress
 from catapult.optimal_control.errors import ProblemError, SolverFailed
 from catapult.optimal_control.optimizer import LaunchOptimizer, make_solver, make_transcription
 from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
-from catapult.optimal_control.result import OptimalLaunch
+from catapult.optimal_control.result import OptimalLaunch, RawSolution
 from catapult.optimal_control.solver import Solver, SolverChoice
 from catapult.optimal_control.stability import check_rk4_steps
 from catapult.optimal_control.transcription import Transcription, TranscriptionChoice
 
-__all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "FALLBACK_BUDGET_ITERATIONS", "INFEASIBLE_TARGET", "OVER_BUDGET",
-           "SKIPPED", "SweepPoint", "SweepResult", "parse_sweep_spec", "solve_order", "sweep", "why_not_solved"]
+__all__ = ["BUDGET_FACTOR", "BUDGET_MIN_ITERATIONS", "DIVERGED_MULTIPLIER", "FALLBACK_BUDGET_ITERATIONS",
+           "INFEASIBLE_TARGET", "LIKELY_INFEASIBLE", "OVER_BUDGET", "SKIPPED", "SQP_HANDOVER_ITERATIONS", "SweepPoint",
+           "SweepResult",
+           "parse_sweep_spec", "predicted_start", "solve_order", "sweep", "why_not_solved"]
 
-#: The iteration budget of a point after the first: this many times the first (cold) solve's iterations.
+#: The iteration budget of a point after the first: this many times the first (cold) solve's iterations ...
 BUDGET_FACTOR = 3
-#: ... and at least this many iterations, by solver. The SQP takes about 5 iterations a point; near the limits
-#: of the track its convergence turns linear (the clipped Hessian blocks: 48 iterations from 21 to 22 m/s on
-#: the default catapult), so past its budget IPOPT takes over on the same NLP from the SQP's last iterate
-#: (:data:`FALLBACK_BUDGET_ITERATIONS`).
-BUDGET_MIN_ITERATIONS: dict[SolverChoice, int] = {SolverChoice.IPOPT: 40, SolverChoice.FATROP: 40,
-                                                  SolverChoice.SQP: 20}
+#: ... and at least this many iterations, by solver (IPOPT, fatrop; the SQP's is :data:`SQP_HANDOVER_ITERATIONS`).
+BUDGET_MIN_ITERATIONS: dict[SolverChoice, int] = {SolverChoice.IPOPT: 40, SolverChoice.FATROP: 40}
+#: The SQP's budget of a point after the first, whatever the first took: past it IPOPT takes over on the same NLP
+#: from the SQP's last iterate (:data:`FALLBACK_BUDGET_ITERATIONS`). From a neighbour the SQP takes 3-4
+#: iterations; near the limits of the track its convergence turns linear (21 and 22 m/s on the default catapult,
+#: about 60 iterations: the objective converged by the 11th, the dual residual shrinking by 0.87 an iteration),
+#: and IPOPT then needs about 20 whether it starts after 8 SQP iterations or after 21: handing over after 8 took
+#: the two points 3.8-3.9 s of CPU against 4.6-5.3 s after 21 (``benchmarks/README.md``).
+SQP_HANDOVER_ITERATIONS = 8
 #: IPOPT's budget when it takes over a point the SQP did not solve within its own (a sweep with the SQP): from
 #: the SQP's last iterate IPOPT finishes the hardest reachable targets of the default track (21 and 22 m/s) in
 #: 7-10 iterations, while proving the next one infeasible takes it hundreds (270 at 23 m/s, N = 100, cold).
@@ -65,6 +80,15 @@ OVER_BUDGET = "iteration_budget"
 INFEASIBLE_TARGET = "infeasible_target"
 #: Status of a point above a locally infeasible target of the same length (not solved).
 SKIPPED = "skipped"
+#: Status of a point whose SQP iterate's multipliers diverged within its budget (:data:`DIVERGED_MULTIPLIER`; the
+#: SQP is stopped there): its QPs' linearised constraints had turned inconsistent, the SQP's sign of a locally
+#: infeasible target. IPOPT does not take it over (from there it stopped at its own budget too: 23 m/s on the
+#: default track, N = 100).
+LIKELY_INFEASIBLE = "likely_infeasible"
+#: A multiplier of the scaled NLP larger than this in magnitude has diverged. At an optimum of the default
+#: catapult they stay below 100 (at 21 m/s, where the SQP crawls, 95); at 23 m/s, which IPOPT proves locally
+#: infeasible (204 iterations, N = 100, cold), the SQP's reach 1e13 within its budget.
+DIVERGED_MULTIPLIER = 1e6
 _SPEC_NAMES = {"target_speed": "target_speeds", "powered_length": "powered_lengths"}
 _INFEASIBLE = "Infeasible_Problem_Detected"
 
@@ -78,7 +102,8 @@ class SweepPoint:
     powered_length_m, target_speed_mps : float
         The grid point [m, m/s].
     status : str
-        The solver's status, ``"infeasible_target"``, ``"iteration_budget"`` or ``"skipped"``.
+        The solver's status, ``"infeasible_target"``, ``"iteration_budget"``, ``"likely_infeasible"`` or
+        ``"skipped"``.
     success : bool
         Solved.
     peak_accel_mps2, peak_accel_g : float
@@ -92,7 +117,8 @@ class SweepPoint:
     warm_start : bool
         Started from a neighbour's solution.
     reachable_bound_mps : float
-        :func:`catapult.model.point_mass.reachable_speed_bound` for this length [m/s].
+        The point mass's bound for this length [m/s]: :func:`catapult.model.point_mass.stoppable_speed_bound` with
+        the braking phase, :func:`catapult.model.point_mass.reachable_speed_bound` without.
     iteration_budget : int
         The iterations this point was allowed (0: the solver's own ``max_iterations``, for the first solve).
     solver : str
@@ -184,6 +210,8 @@ class SweepResult:
                     cells.append("skipped")
                 elif p.status == OVER_BUDGET:
                     cells.append("over budget")
+                elif p.status == LIKELY_INFEASIBLE:
+                    cells.append("infeasible?")
                 else:
                     cells.append("failed")
             rows.append(cells)
@@ -221,16 +249,23 @@ def why_not_solved(point: SweepPoint) -> str:
     if point.success:
         return ""
     if point.status == INFEASIBLE_TARGET:
-        return (f"unreachable: above the reachable release speed {point.reachable_bound_mps:.4g} m/s of this "
-                "length (motor force and power limits)")
+        return (f"unreachable: above the release speed bound {point.reachable_bound_mps:.4g} m/s of this length "
+                "(the point mass under the motor's force and power limits, and with braking the brake's force limit "
+                "over the track left)")
     if point.status == SKIPPED:
-        return "skipped: a lower target on this length was locally infeasible or over its iteration budget"
+        return ("skipped: a lower target on this length was locally infeasible (or likely so) or over its iteration "
+                "budget")
+    if point.status == LIKELY_INFEASIBLE:
+        return (f"likely infeasible: after {point.iterations} of its {point.iteration_budget} iterations the SQP's "
+                f"multipliers diverged (above {DIVERGED_MULTIPLIER:g}): its QPs' linearised constraints are "
+                "inconsistent, as near a target this length cannot reach under its limits (not a proof; IPOPT's "
+                "certificate costs hundreds of iterations)")
     if point.status == OVER_BUDGET:
         then = (f", then IPOPT's {FALLBACK_BUDGET_ITERATIONS} from the SQP's last iterate"
                 if point.solver.endswith("then ipopt") else "")
         return (f"not solved within its budget of {point.iteration_budget} iterations ({BUDGET_FACTOR}x the "
-                f"first solve's, or the solver's least budget{then}): the solver cannot reach this target from "
-                "its neighbour, likely near the limit of this length")
+                f"first solve's, the solver's least budget or the SQP's handover{then}): the solver cannot reach "
+                "this target from its neighbour, likely near the limit of this length")
     detail = " (locally infeasible)" if point.status == _INFEASIBLE else ""
     return f"failed: the solver stopped with {point.status}{detail} after {point.iterations} iterations"
 
@@ -340,6 +375,62 @@ def solve_order(speeds: Sequence[float]) -> list[tuple[float, float | None]]:
     return [(v, ordered[i - 1] if i else None) for i, v in enumerate(ordered)]
 
 
+def _extrapolated(newer: np.ndarray, older: np.ndarray, step: float) -> np.ndarray:
+    """Multipliers ``newer + step (newer - older)``, keeping ``newer``'s entry where that would change its sign (an
+    inequality's multiplier does not cross zero on a straight line; where it does the row changes activity)."""
+    out = newer + step * (newer - older)
+    flipped = np.sign(out) != np.sign(newer)
+    out[flipped] = newer[flipped]
+    return out
+
+
+def predicted_start(optimizer: LaunchOptimizer, problem: LaunchProblem, newer: OptimalLaunch,
+                    older: OptimalLaunch | None = None) -> OptimalLaunch:
+    """The continuation predictor of a sweep: a start for ``problem`` from the solutions of two lower targets.
+
+    With ``newer`` alone it is ``newer`` itself (the solve time-scales it by the ratio of the targets,
+    :meth:`~.nlp.LaunchNLP.time_scaled`). With ``older`` too (targets ``v0 < v1 < v``), the time-scaled ``newer``
+    is corrected by the error the same scaling made from ``older`` to ``newer``, extrapolated linearly in the
+    target: ``w = S(w1, v / v1) + (v - v1) / (v1 - v0) (w1 - S(w0, v1 / v0))`` (``S`` the time scaling, on the
+    scaled decision vector), the multipliers extrapolated on the same line (:func:`_extrapolated`). On the
+    default catapult this takes 3 SQP iterations instead of 4 from 14 to 17 m/s (``benchmarks/README.md``).
+
+    Parameters
+    ----------
+    optimizer : LaunchOptimizer
+        The sweep's optimizer (the solutions are of its NLP).
+    problem : LaunchProblem
+        The next point.
+    newer, older : OptimalLaunch
+        The solutions of the two targets below ``problem``'s, ``older`` the lower (optional).
+
+    Returns
+    -------
+    OptimalLaunch
+        ``newer``, or a copy of it holding the predicted point as its solution and ``problem`` as its problem
+        (a start for :meth:`~.optimizer.LaunchOptimizer.solve`'s ``warm_start``, not a solution).
+    """
+    v0 = None if older is None else older.problem.target
+    v1, v = newer.problem.target, problem.target
+    if older is None or not v0 < v1 < v:
+        return newer
+    step = (v - v1) / (v1 - v0)
+    nlp = optimizer.nlp
+    error = newer.raw.w - nlp.time_scaled(older.raw.w, v1 / v0)
+    raw = RawSolution(nlp.time_scaled(newer.raw.w, v / v1) + step * error,
+                      _extrapolated(newer.raw.lam_g, older.raw.lam_g, step),
+                      _extrapolated(newer.raw.lam_x, older.raw.lam_x, step), newer.raw.g)
+    return dataclasses.replace(newer, raw=raw, problem=problem)
+
+
+def _diverged(iterate: OptimalLaunch | None) -> bool:
+    """Whether a failed solve's last iterate has a multiplier beyond :data:`DIVERGED_MULTIPLIER` (or none finite)."""
+    if iterate is None:
+        return False
+    multipliers = np.concatenate([iterate.raw.lam_g, iterate.raw.lam_x])
+    return not np.all(np.isfinite(multipliers)) or float(np.max(np.abs(multipliers), initial=0.0)) > DIVERGED_MULTIPLIER
+
+
 class _Attempt(NamedTuple):
     """One solve of a sweep point: its result (None when it failed), status, iterations, solve and set-up times
     [s], and a failed solve's last iterate (the fallback solver's start)."""
@@ -374,7 +465,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         solving them.
     iteration_budget : int, optional
         Iterations allowed to each solve after a length's first; by default :data:`BUDGET_FACTOR` times the
-        first solve's iterations, at least :data:`BUDGET_MIN_ITERATIONS`.
+        first solve's iterations, at least :data:`BUDGET_MIN_ITERATIONS` (the SQP: :data:`SQP_HANDOVER_ITERATIONS`).
     on_point : callable, optional
         Called as ``on_point(done, total, point)`` after each point (solved, failed or skipped), in the order
         solved (:func:`solve_order`), for progress.
@@ -423,9 +514,10 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
         """One solve (a failed one keeps its last iterate)."""
         try:
             with contextlib.ExitStack() as stack:
-                if budget:
-                    stack.enter_context(progress.iteration_budget(budget))
-                result = optimizer.solve(problem, warm_start=warm_start, solver=solver)
+                if budget:  # the SQP's own attempts also stop at diverged multipliers (LIKELY_INFEASIBLE)
+                    guard = DIVERGED_MULTIPLIER if solver is None and chosen.choice is SolverChoice.SQP else math.inf
+                    stack.enter_context(progress.iteration_budget(budget, max_multiplier=guard))
+                result = optimizer.solve(problem, warm_start=warm_start, solver=solver, assess=False)
         except SolverFailed as exc:
             status = OVER_BUDGET if budget and exc.status == progress.USER_STOP else exc.status
             return _Attempt(None, status, exc.iterate.stats.iterations, exc.iterate.stats.solve_time_s, 0.0,
@@ -435,12 +527,14 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
 
     for length in lengths:
         cfg = with_values(config, {"track.powered_length_m": length})
-        bound = reachable_speed_bound(cfg)
+        bound = stoppable_speed_bound(cfg) if base.braking else reachable_speed_bound(cfg)
         solved: dict[float, OptimalLaunch | None] = {}
         stopped: set[float] = set()  # targets locally infeasible or over budget
         budget = 0 if iteration_budget is None else iteration_budget
         first = True
-        for speed, neighbour in solve_order(speeds):
+        order = solve_order(speeds)
+        below = dict(order)  # each target's lower neighbour
+        for speed, neighbour in order:
             problem = base.replace(config=cfg, target_speed_mps=speed)
             if speed - problem.speed_tolerance_mps > bound:
                 record(length, speed, _point(length, speed, bound, None, INFEASIBLE_TARGET, 0, 0.0, False))
@@ -451,13 +545,19 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             previous = solved.get(neighbour) if neighbour is not None else None
             allowed = 0 if first else budget
             used = chosen.choice.value
-            tries = [attempt(problem, previous, allowed)]
+            lower = below.get(neighbour) if neighbour is not None else None
+            before = solved.get(lower) if lower is not None else None
+            predicted = None if previous is None else predicted_start(optimizer, problem, previous, before)
+            tries = [attempt(problem, predicted, allowed)]
             warm = previous is not None
             if tries[-1].result is None and previous is not None and tries[-1].status not in (_INFEASIBLE, OVER_BUDGET):
                 # a failed warm start (not a certificate, not the budget): once more from the guess
                 tries.append(attempt(problem, None, allowed))
                 warm = False
-            if tries[-1].result is None and fallback is not None and tries[-1].status != _INFEASIBLE:
+            if tries[-1].status == OVER_BUDGET and fallback is not None and _diverged(tries[-1].iterate):
+                tries[-1] = tries[-1]._replace(status=LIKELY_INFEASIBLE)
+            if tries[-1].result is None and fallback is not None and tries[-1].status not in (_INFEASIBLE,
+                                                                                          LIKELY_INFEASIBLE):
                 # the SQP did not converge (near the limits its convergence turns linear): IPOPT on the same NLP,
                 # from the SQP's last iterate (primal and dual), within its own budget
                 iterate = tries[-1].iterate
@@ -469,12 +569,13 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
             solve_time = sum(t.solve_time_s for t in tries)
             setup += sum(t.setup_time_s for t in tries)
             if first and result is not None and iteration_budget is None:
-                budget = max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations)
+                budget = (SQP_HANDOVER_ITERATIONS if fallback is not None else
+                          max(BUDGET_MIN_ITERATIONS[optimizer.solver.choice], BUDGET_FACTOR * result.stats.iterations))
             first = first and result is None
             record(length, speed, _point(length, speed, bound, result, status, iterations, solve_time, warm, allowed,
                                          used))
             solved[speed] = result
-            if status in (_INFEASIBLE, OVER_BUDGET):
+            if status in (_INFEASIBLE, OVER_BUDGET, LIKELY_INFEASIBLE):
                 stopped.add(speed)
     ordered = tuple(points[length, speed] for length in lengths for speed in speeds)
     return SweepResult(ordered, speeds, lengths, setup, sum(p.solve_time_s for p in ordered),
