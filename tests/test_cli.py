@@ -53,6 +53,16 @@ def test_help_lists_each_subcommand_with_a_line_and_the_exit_codes(capsys: pytes
         assert "exit codes:" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # a fresh interpreter: about 1 s
+def test_the_parser_is_built_without_matplotlib() -> None:
+    # Every command builds every sub-command's parser; the figures' module (matplotlib, about 1 s of imports) is
+    # imported only where figures are drawn, so `catapult --help` and the commands under --no-figures skip it.
+    code = ("import sys; from catapult.cli.app import build_parser; build_parser(); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
 @pytest.mark.parametrize("kind", [ConfigError, ProfileError, InputRejected, ProblemError, UsageError])
 def test_every_input_error_is_one_kind_mapped_to_2(kind: type) -> None:
     assert issubclass(kind, CatapultInputError) and issubclass(kind, ValueError)

@@ -48,7 +48,6 @@ from catapult.model.parameters import CatapultConfig, load_config
 from catapult.simulate.events import EventKind
 from catapult.simulate.launch import simulate_launch
 from catapult.simulate.options import AttachmentModel, IntegratorKind, SimulationOptions
-from catapult.simulate.plots import ripple_figure, save_figure, save_figures
 from catapult.simulate.result import LaunchOutcome, LaunchResult
 from catapult.simulate.vibration import RippleResponse, ripple_response
 
@@ -203,6 +202,9 @@ def run(args: argparse.Namespace) -> int:
                 if response is not None:
                     written += response.write(stage)
                 if not args.no_figures:
+                    # matplotlib only when figures are drawn (about 1 s of imports every command would pay)
+                    from catapult.simulate.plots import ripple_figure, save_figure, save_figures
+
                     written += save_figures(result, stage)
                     if response is not None:
                         written += save_figure(ripple_figure(response), stage / "ripple")
