@@ -204,11 +204,12 @@ def bench_qp_tolerances(N: int, repeat: int) -> list[tuple[str, ...]]:
     problem = LaunchProblem()
     optimizer = LaunchOptimizer(problem, MultipleShooting(N=N))
     best = optimizer.solve()
-    nlp, p = optimizer.nlp, problem.parameters()
-    lbx, ubx, lbg, ubg = nlp.bounds(problem)
+    nlp, p, scales = optimizer.nlp, optimizer.nlp.parameters(problem), best.raw.scales
+    lbx, ubx, lbg, ubg = nlp.bounds(problem, scales)
     iteration = RealTimeIteration(nlp)
     zeros = np.zeros(nlp.n_g)
-    points = {"guess": RawSolution(initial_guess(nlp, problem), zeros, np.zeros(nlp.n_w), zeros), "optimum": best.raw}
+    points = {"guess": RawSolution(initial_guess(nlp, problem, scales), zeros, np.zeros(nlp.n_w), zeros, scales),
+              "optimum": best.raw}
     variants = {"all 1e-8": {"res_m_max": 1e-8}, "complementarity 1e-7 (default)": {},
                 "all 1e-7": {"res_g_max": 1e-7, "res_b_max": 1e-7, "res_d_max": 1e-7, "res_m_max": 1e-7}}
     rows = []
@@ -512,11 +513,12 @@ def same_transcription(N: int, substeps: int = 2) -> list[tuple[str, ...]]:
     ours = optimizer.solve()
     peer = opti_peer(problem, N, repeat=0, substeps=substeps, between=True)
     sol = peer["solution"]
-    start = optimizer.nlp.unpack(ours.raw.w)
+    start = optimizer.nlp.unpack(ours.raw.w, ours.raw.scales)
     start = Unpacked(**{**vars(start), "powered_z": np.column_stack([sol["X"].T, np.ravel(sol["F"])]),
                         "thrust_rate": np.ravel(sol["W"]), "duration_s": sol["T"], "peak_accel_mps2": sol["a_peak"]})
     again = optimizer.solve(initial=start)
-    back = opti_peer(problem, N, repeat=0, substeps=substeps, between=True, initial=optimizer.nlp.unpack(ours.raw.w))
+    back = opti_peer(problem, N, repeat=0, substeps=substeps, between=True,
+                     initial=optimizer.nlp.unpack(ours.raw.w, ours.raw.scales))
     mine, theirs, from_theirs = ours.peak_accel_mps2, float(peer["peak"]), again.peak_accel_mps2
     same = abs(from_theirs - theirs) / abs(theirs)
     print(f"  same NLP: Opti from the toolkit's optimum (primal values only) {float(back['peak']):.9f} "

@@ -84,7 +84,7 @@ def _solves(n: int, scenarios: list[int], repeat: int) -> None:
 def _stacked(n: int, counts: list[int], compile_max: int) -> None:
     problem = LaunchProblem(braking=False)
     nlp = LaunchNLP(problem, MultipleShooting(n), compiled=False)
-    family, _ = nlp._interval_stage(nlp.powered, nlp._ip, nlp.scales.powered_state, nlp.sup)
+    family, _ = nlp._interval_stage(nlp.powered, nlp._ip, nlp._s_px, nlp._s_pus)
     fn = family.fn
     nx, nu, nc = fn.size1_in(0), fn.size1_in(1), fn.size1_in(3)
     rows = [("K", "stage X", "rows", "C lines", "gcc -O1 [s]")]

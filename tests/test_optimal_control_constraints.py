@@ -33,6 +33,7 @@ from catapult.optimal_control import (
     Objective,
     PhaseName,
     ProblemError,
+    Scales,
     Solver,
     SolverChoice,
     TranscriptionChoice,
@@ -162,7 +163,7 @@ def test_a_user_record_is_rows_of_the_nlp_with_its_bounds_and_scale() -> None:
     assert rows.size == 4 * 3 + 1
     _, _, lbg, ubg = nlp.bounds(problem)
     assert np.all(ubg[rows] == 0.02 / 0.01) and np.all(lbg[rows] == -np.inf)
-    assert np.all(nlp.row_scale[rows] == 0.01)
+    assert np.all(nlp.row_scales(Scales.for_problem(problem))[rows] == 0.01)
     with pytest.raises(ValueError, match="constraints"):  # the NLP is not for a problem without the record
         nlp.bounds(LaunchProblem())
 

@@ -24,7 +24,7 @@ import pytest
 
 from catapult.optimal_control import DirectCollocation, LaunchProblem, MultipleShooting
 from catapult.optimal_control.guess import initial_guess
-from catapult.optimal_control.nlp import LaunchNLP
+from catapult.optimal_control.nlp import LaunchNLP, Scales
 from catapult.optimal_control.transcription import CollocationScheme
 
 
@@ -38,7 +38,7 @@ def _reference(nlp: LaunchNLP):
 def _point(nlp: LaunchNLP, problem: LaunchProblem, seed: int):
     rng = np.random.default_rng(seed)
     w = initial_guess(nlp, problem) * (1.0 + 0.02 * rng.standard_normal(nlp.n_w))
-    return w, problem.parameters(), 0.7, rng.standard_normal(nlp.n_g)
+    return w, nlp.parameters(problem), 0.7, rng.standard_normal(nlp.n_g)
 
 
 def _close(a, b, tol: float = 1e-12) -> float:
@@ -97,7 +97,9 @@ def test_objective_is_the_weighted_sum_of_its_terms() -> None:
 def test_stage_functions_do_not_depend_on_N_or_the_problem() -> None:
     a = LaunchNLP(LaunchProblem(target_speed_mps=14.0), DirectCollocation(N=3), compiled=False)
     b = LaunchNLP(LaunchProblem(target_speed_mps=19.0, min_gap_m=0.004), DirectCollocation(N=7), compiled=False)
-    assert a.scale.tolist() != b.scale.tolist()  # other scales, other N ...
+    assert a.n_w != b.n_w  # other N, and other scales for each problem ...
+    assert not Scales.for_problem(LaunchProblem(target_speed_mps=14.0)).same_as(
+        Scales.for_problem(LaunchProblem(target_speed_mps=19.0)))
     for ua, ub in zip(a.assembly.uses, b.assembly.uses, strict=True):
         # ... the same stage expressions; a library's key is their hash and the recipe's
         # (StageFamily.compile_all), so they share their cache entries
@@ -133,8 +135,10 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
     problem = LaunchProblem()
     nlp = LaunchNLP(problem, DirectCollocation(N=4), compiled=False)
     w, q, _, _ = _point(nlp, problem, seed=11)
-    g = np.array(ca.Function("g", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["g"]])(w, q)).ravel() * nlp.row_scale
-    u = nlp.unpack(w)
+    scales = Scales.for_problem(problem)
+    g = np.array(ca.Function("g", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["g"]])(w, q)).ravel() \
+        * nlp.row_scales(scales)
+    u = nlp.unpack(w, scales)
     p = model_vector(problem.config)
     pair, cart = load("cart_outputs", compiled=False), load("cart_alone_outputs", compiled=False)
     uav_thrust = problem.config.launch.uav_thrust_N
@@ -166,7 +170,7 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
     # IPOPT's NLP makes each node after the first the last collocation state before it (LaunchNLP.shared_nodes):
     # the gap-closing rows of the powered phase hold only the globals, X_{k+1}.globals - globals_k.
     assert nlp.shared_nodes
-    x = w * nlp.scale
+    x = w * nlp.variable_scales(scales)
     for k in range(nlp.N):
         assert np.array_equal(u.powered_z[k + 1], u.powered_helpers[k, -1]), k
         assert np.array_equal(nlp.idx_pz[k + 1], nlp.idx_ph[k, -1]), k
@@ -176,8 +180,9 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
     full = LaunchNLP(problem, DirectCollocation(N=4), compiled=False, assembled=False)
     assert not full.shared_nodes
     w, q, _, _ = _point(full, problem, seed=11)
-    g = np.array(ca.Function("g", [full.nlp["x"], full.nlp["p"]], [full.nlp["g"]])(w, q)).ravel() * full.row_scale
-    u, x = full.unpack(w), w * full.scale
+    g = np.array(ca.Function("g", [full.nlp["x"], full.nlp["p"]], [full.nlp["g"]])(w, q)).ravel() \
+        * full.row_scales(scales)
+    u, x = full.unpack(w, scales), w * full.variable_scales(scales)
     for k in range(full.N):
         mask = ((full.row_kind == ConstraintKind.DYNAMICS) & (full.row_phase == "powered")
                 & (full.row_stage == k))
@@ -221,14 +226,15 @@ def test_shared_nodes_reach_the_optimum_of_the_stage_wise_nlp() -> None:
     lbx, ubx, lbg, ubg = full.bounds(problem)
     solver = ca.nlpsol("stage_wise", "ipopt", full.nlp, {"print_time": False, "ipopt": {
         "print_level": 0, "tol": 1e-8, "mu_init": 1e-6, "mumps_pivot_order": 6}})
-    out = solver(x0=initial_guess(full, problem), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=problem.parameters())
+    out = solver(x0=initial_guess(full, problem), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=full.parameters(problem))
     assert solver.stats()["success"], solver.stats()["return_status"]
     nlp = LaunchNLP(problem, transcription, compiled=False)
-    f = float(ca.Function("f", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["f"]])(shared.raw.w, problem.parameters()))
+    f = float(ca.Function("f", [nlp.nlp["x"], nlp.nlp["p"]], [nlp.nlp["f"]])(shared.raw.w, nlp.parameters(problem)))
     assert f == pytest.approx(float(out["f"]), rel=1e-9)
-    reference = full.unpack(np.array(out["x"]).ravel())
-    got = nlp.unpack(shared.raw.w)
-    scale = full.scales.powered_state[:13]
+    scales = Scales.for_problem(problem)
+    reference = full.unpack(np.array(out["x"]).ravel(), scales)
+    got = nlp.unpack(shared.raw.w, shared.raw.scales)
+    scale = scales.powered_state[:13]
     np.testing.assert_allclose(got.powered_z / scale, reference.powered_z / scale, rtol=0.0, atol=1e-6)
 
 

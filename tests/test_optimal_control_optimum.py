@@ -71,13 +71,13 @@ def test_energy_is_mechanical_work_plus_copper_loss(default_optimum: tuple) -> N
 
 def test_the_time_scaled_predictor_keeps_the_thrust_linear_on_each_interval(default_optimum: tuple) -> None:
     optimizer, result = default_optimum
-    nlp = optimizer.nlp
+    nlp, scales = optimizer.nlp, result.raw.scales
     for factor in (1.0, 1.25):
-        u = nlp.unpack(nlp.time_scaled(result.raw.w, factor))
+        u = nlp.unpack(nlp.time_scaled(result.raw.w, factor, scales), scales)
         thrust, h = u.powered_z[:, _F], np.diff(u.powered_t)
         np.testing.assert_allclose(np.diff(thrust), u.thrust_rate * h, rtol=1e-9,
                                    atol=1e-9 * np.abs(thrust).max())
-    original, fast = nlp.unpack(result.raw.w), nlp.unpack(nlp.time_scaled(result.raw.w, 1.25))
+    original, fast = nlp.unpack(result.raw.w, scales), nlp.unpack(nlp.time_scaled(result.raw.w, 1.25, scales), scales)
     assert fast.duration_s == pytest.approx(original.duration_s / 1.25, rel=1e-12)
     np.testing.assert_allclose(fast.powered_z[:, _F], original.powered_z[:, _F] * 1.25**2, rtol=1e-12)
 

@@ -15,6 +15,7 @@ from catapult.optimal_control import (
     MultipleShooting,
     Objective,
     ProblemError,
+    Scales,
     Solver,
     TranscriptionChoice,
 )
@@ -86,8 +87,9 @@ def test_decision_vector_dimensions(transcription, braking: bool) -> None:
     assert nlp.n_g == full.n_g - copies
     for each in (nlp, full):
         # Unpacking a packed vector gives it back (for a vector whose repeated phase globals agree).
-        w = each.pack(each.unpack(np.random.default_rng(1).normal(size=each.n_w)))
-        np.testing.assert_allclose(each.pack(each.unpack(w)), w)
+        scales = Scales.for_problem(LaunchProblem(braking=braking))
+        w = each.pack(each.unpack(np.random.default_rng(1).normal(size=each.n_w), scales), scales)
+        np.testing.assert_allclose(each.pack(each.unpack(w, scales), scales), w)
         assert np.count_nonzero(w) == each.n_w
 
 

@@ -2,10 +2,10 @@
 
 References:
 
-* ``LaunchOptimizer.update`` (CasADi's ``sqpmethod`` taking one full step with the same QP solver): another
-  implementation of the same step, so ``prepare(previous, problem).feedback(problem)`` and ``update(problem,
-  previous)`` agree to round-off (measured: bitwise) for a slower target (neither time-scales) and a faster one
-  (both time-scale the point first);
+* ``LaunchOptimizer.update``, whose steps are checked against CasADi's ``sqpmethod`` taking the same full steps
+  (tests/test_optimal_control_update.py): ``prepare(previous, problem).feedback(problem)`` and ``update(problem,
+  previous)`` agree bitwise for a slower target (neither time-scales) and a faster one (both time-scale the point
+  first), both in the scales of ``previous`` (the new target's own scales differ);
 * Newton's local convergence, as in ``tests/test_optimal_control_update.py``: feedback steps chained (each
   prepared at the last) square the error up to a constant (``v2 < v1^1.5``), and reach the optimum of a
   converged solve from the same start (the SQP with its line search) to 1e-6 relative in the peak acceleration;
@@ -42,15 +42,16 @@ def test_prepare_then_feedback_is_the_update_step(sqp, optimum, change) -> None:
     prepared = sqp.prepare(optimum, problem)
     assert isinstance(prepared, PreparedUpdate) and prepared.preparation_time_s > 0.0
     fed = prepared.feedback(problem)
-    np.testing.assert_allclose(fed.raw.w, updated.raw.w, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(fed.raw.lam_g, updated.raw.lam_g, rtol=0, atol=1e-10)
+    np.testing.assert_array_equal(fed.raw.w, updated.raw.w)
+    np.testing.assert_array_equal(fed.raw.lam_g, updated.raw.lam_g)
+    assert fed.raw.scales.same_as(optimum.raw.scales) and updated.raw.scales.same_as(optimum.raw.scales)
     assert fed.stats.iterations == 1 and fed.stats.warm_start and fed.stats.solver == "sqp"
     assert fed.stats.constraint_violation == pytest.approx(updated.stats.constraint_violation, rel=1e-9)
     assert fed.stats.success is updated.stats.success is False  # one step from a changed target is not converged
     assert fed.stats.return_status == "Maximum_Iterations_Exceeded"
     if change < 0:  # neither time-scales: the linearisation at the previous point as it is serves both
         unscaled = sqp.prepare(optimum).feedback(problem)
-        np.testing.assert_allclose(unscaled.raw.w, updated.raw.w, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(unscaled.raw.w, updated.raw.w)
 
 
 @pytest.mark.slow  # the fixtures, four prepared steps and a warm solve (about 4 s, VM)

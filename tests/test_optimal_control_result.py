@@ -12,6 +12,7 @@ from catapult.optimal_control import (
     LaunchOptimizer,
     LaunchProblem,
     ProblemError,
+    Scales,
     Solver,
     SolverFailed,
     TranscriptionChoice,
@@ -83,7 +84,7 @@ def test_warm_start_for_a_new_target_matches_a_cold_start(optimizer: LaunchOptim
 def test_a_cold_solve_from_an_optimum_stays_there(optimizer: LaunchOptimizer, default) -> None:
     # Reference: the optimum itself, a KKT point of the same NLP: started from its trajectories (primal only,
     # IPOPT's cold-start options), the solver returns to it (IPOPT tol 1e-8 on the scaled NLP).
-    again = optimizer.solve(initial=optimizer.nlp.unpack(default.raw.w))
+    again = optimizer.solve(initial=optimizer.nlp.unpack(default.raw.w, default.raw.scales))
     assert not again.stats.warm_start
     assert again.objective == pytest.approx(default.objective, rel=1e-7)
     assert again.peak_accel_mps2 == pytest.approx(default.peak_accel_mps2, rel=1e-7)
@@ -92,7 +93,7 @@ def test_a_cold_solve_from_an_optimum_stays_there(optimizer: LaunchOptimizer, de
 
 
 def test_a_bad_initial_start_is_refused_with_its_field(optimizer: LaunchOptimizer, default) -> None:
-    start = optimizer.nlp.unpack(default.raw.w)
+    start = optimizer.nlp.unpack(default.raw.w, default.raw.scales)
     short = Unpacked(**{**vars(start), "powered_z": start.powered_z[:-1]})
     with pytest.raises(ProblemError, match=r"initial.powered_z has shape \(20, 13\): expected \(21, 13\)"):
         optimizer.solve(initial=short)
@@ -119,9 +120,10 @@ def test_a_bad_initial_start_is_refused_with_its_field(optimizer: LaunchOptimize
 def test_initial_without_braking_takes_any_empty_braking_arrays() -> None:
     # Without a braking phase its arrays are empty: any empty array will do (np.zeros(0) as well as (0, 12)).
     optimizer = LaunchOptimizer(LaunchProblem(braking=False), TranscriptionChoice.RADAU.make(10))
-    start = optimizer.nlp.unpack(np.ones(optimizer.nlp.n_w))
+    scales = Scales.for_problem(optimizer.problem)
+    start = optimizer.nlp.unpack(np.ones(optimizer.nlp.n_w), scales)
     empty = Unpacked(**{**vars(start), "braking_z": np.zeros(0), "brake_force": [], "braking_helpers": np.zeros(0)})
-    np.testing.assert_array_equal(optimizer._start_from(empty), optimizer.nlp.pack(start))
+    np.testing.assert_array_equal(optimizer._start_from(empty, scales), optimizer.nlp.pack(start, scales))
 
 
 @pytest.mark.slow  # six solves
@@ -131,7 +133,8 @@ def test_a_warm_start_is_time_scaled_only_towards_a_higher_target(optimizer: Lau
     # LaunchOptimizer.solve); the reference for the result is a cold solve of the same problem.
     scaled: list[float] = []
     original = optimizer.nlp.time_scaled
-    monkeypatch.setattr(optimizer.nlp, "time_scaled", lambda w, factor: scaled.append(factor) or original(w, factor))
+    monkeypatch.setattr(optimizer.nlp, "time_scaled",
+                        lambda w, factor, scales: scaled.append(factor) or original(w, factor, scales))
     lower = LaunchProblem(target_speed_mps=default.problem.target - 0.5)
     warm = optimizer.solve(lower, warm_start=default)
     assert scaled == []
@@ -188,7 +191,7 @@ def test_reported_peak_is_the_largest_over_every_constrained_point(default) -> N
     # least the largest node value, and at the optimum it is the epigraph slack itself (weight positive).
     u = default.raw.w
     nlp = LaunchOptimizer(LaunchProblem(), TranscriptionChoice.RADAU.make(N)).nlp
-    slack = nlp.unpack(u).peak_accel_mps2
+    slack = nlp.unpack(u, default.raw.scales).peak_accel_mps2
     assert default.peak_accel_mps2 >= float(np.max(default.profile.accel_mps2))
     assert default.peak_accel_mps2 == pytest.approx(slack, abs=1e-6)
 

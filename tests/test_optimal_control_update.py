@@ -2,6 +2,10 @@
 
 References:
 
+* CasADi's own ``sqpmethod`` (HPIPM, the same convexified Hessian, no line search, ``max_iter`` 1 and 2), built
+  here on the same NLP: another implementation of the same full SQP steps, which ``update`` takes as the
+  preparation and feedback phases of :mod:`catapult.optimal_control.realtime`; the points agree to 1e-12
+  (measured: bitwise);
 * the converged optimum of the same NLP, solved by the SQP with its line search from the same warm start (another
   path through the solver: globalised, run to its tolerance): three full steps reach it to 1e-6 relative in the
   peak acceleration and the objective (measured 1e-9 at N = 20);
@@ -19,10 +23,12 @@ The solves run on CasADi's virtual machine (``CATAPULT_COMPILE_NLP=0``, tests/co
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 
-from catapult.optimal_control import LaunchOptimizer, LaunchProblem, MultipleShooting, ProblemError, Solver
+from catapult.optimal_control import LaunchOptimizer, LaunchProblem, MultipleShooting, ProblemError, Scales, Solver
+from catapult.optimal_control.sqp import sqp_options
 
 N = 20  # the intervals of the shared fixtures ``sqp`` and ``optimum`` (tests/conftest.py)
 
@@ -48,6 +54,28 @@ def test_three_steps_reach_the_converged_optimum_and_each_step_squares_the_error
     # updates chain: a step from a one-step update is the second step
     chained = sqp.update(faster, updates[0], steps=1)
     np.testing.assert_allclose(chained.raw.w, updates[1].raw.w, rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow  # a sqpmethod built, two of its runs and two updates (about 3 s, VM)
+@pytest.mark.parametrize("steps", [1, 2])
+def test_the_update_takes_sqpmethods_full_steps(sqp, optimum, faster, steps) -> None:
+    nlp = sqp.nlp
+    reference = ca.nlpsol("reference", "sqpmethod", nlp.nlp, sqp_options(
+        nlp, tolerance=sqp.solver.tolerance, max_iterations=steps, verbose=False, options={"max_iter_ls": 0}))
+    # in the scales of the point it starts from (the faster target's own differ), time-scaled as update does
+    scales = optimum.raw.scales
+    assert not Scales.for_problem(faster).same_as(scales)
+    lbx, ubx, lbg, ubg = nlp.bounds(faster, scales)
+    x0 = nlp.time_scaled(optimum.raw.w, faster.target / optimum.problem.target, scales)
+    out = reference(x0=x0, lam_x0=optimum.raw.lam_x, lam_g0=optimum.raw.lam_g, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                    p=nlp.parameters(faster, scales))
+    assert reference.stats()["iter_count"] == steps
+    updated = sqp.update(faster, optimum, steps=steps)
+    assert updated.stats.iterations == steps and updated.raw.scales.same_as(scales)
+    for name, mine in (("x", updated.raw.w), ("lam_g", updated.raw.lam_g), ("lam_x", updated.raw.lam_x),
+                       ("g", updated.raw.g)):
+        theirs = np.asarray(out[name], dtype=float).ravel()
+        np.testing.assert_allclose(mine, theirs, rtol=0, atol=1e-12 * max(1.0, np.abs(theirs).max()), err_msg=name)
 
 
 @pytest.mark.slow  # the fixtures' cold solve (about 2 s, VM)

@@ -17,6 +17,7 @@ from catapult.optimal_control import (
     PhaseName,
     ProblemError,
     RefinementAction,
+    Scales,
     TranscriptionChoice,
     Verification,
 )
@@ -175,7 +176,8 @@ def test_a_refined_mesh_starts_from_the_coarse_trajectories(coarse: LaunchOptimi
     # collocation state is a sample of the interpolant); onto the doubled mesh, the old nodes are every other
     # new node, and each old interval's thrust rate and braking force hold on both its halves.
     nlp = coarse.nlp
-    u = nlp.unpack(np.random.default_rng(3).uniform(0.5, 2.0, nlp.n_w))
+    u = nlp.unpack(np.random.default_rng(3).uniform(0.5, 2.0, nlp.n_w),
+                   Scales.for_problem(LaunchProblem(min_gap_m=H_MIN)))
     same = _resampled(u, nlp, nlp)
     for name in ("powered_z", "powered_helpers", "thrust_rate", "braking_z", "braking_helpers", "brake_force"):
         np.testing.assert_array_equal(getattr(same, name), getattr(u, name), err_msg=name)

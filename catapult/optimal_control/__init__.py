@@ -44,7 +44,7 @@ from catapult.optimal_control.constraints import (
 )
 from catapult.optimal_control.errors import InfeasibleTarget, OptimalControlError, ProblemError, SolverFailed
 from catapult.optimal_control.layouts import PhaseName
-from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.nlp import LaunchNLP, Scales, Unpacked
 from catapult.optimal_control.optimizer import DEFAULT_MAX_ROUNDS, DEFAULT_N, LaunchOptimizer, optimize
 from catapult.optimal_control.problem import (
     DEFAULT_MAX_GAP_M,
@@ -121,6 +121,7 @@ __all__ = [
     "RefinementRound",
     "ReleasePosition",
     "RobustLaunch",
+    "Scales",
     "Signal",
     "Solver",
     "SolverChoice",

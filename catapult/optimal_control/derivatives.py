@@ -270,8 +270,9 @@ class StageUse:
         Their functions.
     X, U : casadi.MX
         Their states and controls, one column per stage (parts of ``w``).
-    c : casadi.DM
-        Their constants (the same for every stage of the family).
+    c : casadi.MX
+        Their constants (the same for every stage of the family): parts of the NLP's parameters (the solve's
+        scales) and numbers.
     columns : numpy.ndarray
         ``(n_vars, n)``: the position in ``w`` of each entry of ``v`` of each stage.
     rows : numpy.ndarray
@@ -283,7 +284,7 @@ class StageUse:
     family: StageFamily
     X: ca.MX
     U: ca.MX
-    c: ca.DM
+    c: ca.MX
     columns: np.ndarray
     rows: np.ndarray
     sign: np.ndarray
@@ -358,8 +359,10 @@ class Assembly:
     ----------
     uses : list of StageUse
         Every stage of the NLP, by family.
-    w, problem_vector : casadi.MX
-        The decision vector and the parameters.
+    w, p : casadi.MX
+        The decision vector and the NLP's parameters (symbols: the inputs of the Functions made here).
+    problem_vector : casadi.MX
+        The stages' ``problem_vector`` (a part of ``p``).
     gap_rows, gap_cols : numpy.ndarray
         The ``+1`` entries of the Jacobian: each gap-closing row and the position in ``w`` of the next stage's
         state it closes on.
@@ -375,6 +378,7 @@ class Assembly:
         self,
         uses: list[StageUse],
         w: ca.MX,
+        p: ca.MX,
         problem_vector: ca.MX,
         gap_rows: np.ndarray,
         gap_cols: np.ndarray,
@@ -383,9 +387,10 @@ class Assembly:
         *,
         threads: int = 1,
     ) -> None:
-        self.uses, self.w, self.problem_vector, self.linear, self.threads = (
+        self.uses, self.w, self.p, self.problem_vector, self.linear, self.threads = (
             uses,
             w,
+            p,
             problem_vector,
             linear,
             int(threads),
@@ -460,7 +465,7 @@ class Assembly:
         values = ca.vertcat(*parts, ca.MX(1.0))
         nz = values[src_.tolist()] * ca.DM(sign_)
         return ca.Function(
-            "nlp_jac_g", [self.w, self.problem_vector], [self.g(), ca.MX(sp, nz)], ["x", "p"], ["g", "jac"]
+            "nlp_jac_g", [self.w, self.p], [self.g(), ca.MX(sp, nz)], ["x", "p"], ["g", "jac"]
         )
 
     def grad_f(self) -> ca.Function:
@@ -475,7 +480,7 @@ class Assembly:
                 1.0,
             )
             grad = grad + ca.mtimes(scatter, ca.vec(G))
-        return ca.Function("nlp_grad_f", [self.w, self.problem_vector], [self.f(), grad], ["x", "p"], ["f", "grad"])
+        return ca.Function("nlp_grad_f", [self.w, self.p], [self.f(), grad], ["x", "p"], ["f", "grad"])
 
     def hess_lag(self) -> ca.Function:
         """``(x, p, lam_f, lam_g) -> hess``: upper triangle of the Lagrangian's Hessian (``hess_lag``)."""
@@ -508,7 +513,7 @@ class Assembly:
             nz = ca.mtimes(ca.DM(ca.Sparsity.triplet(sp.nnz(), offset, slot.tolist(), src_.tolist()), 1.0), values)
         return ca.Function(
             "nlp_hess_l",
-            [self.w, self.problem_vector, lam_f, lam_g],
+            [self.w, self.p, lam_f, lam_g],
             [ca.MX(sp, nz)],
             ["x", "p", "lam_f", "lam_g"],
             ["hess"],

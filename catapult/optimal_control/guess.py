@@ -20,7 +20,7 @@ from catapult.model.equilibrium import initial_state, static_equilibrium
 from catapult.model.parameters import model_vector
 from catapult.model.point_mass import PointMassLaunch
 from catapult.optimal_control.layouts import BRAKING_Z, POWERED_Z
-from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.nlp import LaunchNLP, Scales, Unpacked
 from catapult.optimal_control.problem import LaunchProblem
 from catapult.runtime.functions import load
 
@@ -67,7 +67,7 @@ def guess_durations(problem: LaunchProblem) -> tuple[float, float]:
     return v / pair.constant_acceleration(v, lim.powered_length_m), v / decel
 
 
-def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
+def initial_guess(nlp: LaunchNLP, problem: LaunchProblem, scales: Scales | None = None) -> np.ndarray:
     """The scaled decision vector of the constant-acceleration launch (see the module docstring).
 
     Parameters
@@ -76,6 +76,8 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
         Gives the layout.
     problem : LaunchProblem
         Gives the target, the track, the masses and the limits.
+    scales : Scales, optional
+        The scales of the solve it starts (``Scales.for_problem(problem)`` by default).
     """
     c, lim = problem.config, problem.limits()
     p = model_vector(c)
@@ -131,4 +133,4 @@ def initial_guess(nlp: LaunchNLP, problem: LaunchProblem) -> np.ndarray:
         braking_helpers=np.array([braking(tb[j] + taub * hb) for j in range(nb)]).reshape(nb, taub.size,
                                                                                          BRAKING_Z.size),
         braking_duration_s=braking_duration if nlp.braking else 0.0,
-    ))
+    ), Scales.for_problem(problem) if scales is None else scales)

@@ -10,6 +10,7 @@ and ``cart_outputs`` share at each point.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -81,7 +82,12 @@ def default_threads(compiled: bool) -> int:
 
 @dataclass(frozen=True)
 class Scales:
-    """Typical magnitudes of the variables (fixed when the NLP is built, from the problem it is built for).
+    """Typical magnitudes of the variables of one solve (:meth:`for_problem`: from the problem solved).
+
+    They are numbers of the solve, not of the NLP: :meth:`vector` is the tail of the NLP's parameter vector
+    (:meth:`LaunchNLP.parameters`), from which every stage builds its scale constants, so one NLP (and its compiled
+    stage libraries) solves every problem in that problem's own scales. A solution carries the scales it is
+    expressed in (:attr:`~.result.RawSolution.scales`).
 
     Attributes
     ----------
@@ -99,6 +105,20 @@ class Scales:
     powered_control: np.ndarray
     braking_state: np.ndarray
     braking_control: np.ndarray
+
+    def vector(self) -> np.ndarray:
+        """The four parts stacked, in the order of the attributes (the scales' part of the NLP's parameters)."""
+        return np.concatenate([self.powered_state, self.powered_control, self.braking_state, self.braking_control])
+
+    def same_as(self, other: Scales) -> bool:
+        """Whether ``other`` holds the same numbers (exactly).
+
+        Parameters
+        ----------
+        other : Scales
+            The scales to compare with.
+        """
+        return np.array_equal(self.vector(), other.vector())
 
     @classmethod
     def for_problem(cls, problem: LaunchProblem) -> Scales:
@@ -189,7 +209,9 @@ def _regularization(problem_vector: ca.SX | ca.MX) -> ca.SX | ca.MX:
 
 class _Rows:
     """Metadata of the constraint rows, appended in order: each row's record (None for the transcription's own
-    dynamics and collocation rows), kind, scale, stage, point, phase and normalised time."""
+    dynamics and collocation rows), kind, scale, stage, point, phase and normalised time. A record's row has the
+    record's scale; an equation's row the scale of its state, which is a solve's (:class:`Scales`): its position
+    in :meth:`Scales.vector` (-1 for a record's row)."""
 
     def __init__(self) -> None:
         self.record: list[Constraint | None] = []
@@ -199,21 +221,26 @@ class _Rows:
         self.phase: list[PhaseName] = []
         self.tau: list[float] = []
         self.scale: list[float] = []
+        self.scale_index: list[int] = []
 
     def add(self, records: tuple[Constraint, ...], *, stage: int, point: int, phase: PhaseName, tau: float) -> None:
         """Rows of constraint records (one entry per row), with the records' scales."""
-        self._extend([*records], [r.kind for r in records], [r.scale for r in records], stage, point, phase, tau)
+        self._extend([*records], [r.kind for r in records], [r.scale for r in records], [-1] * len(records), stage,
+                     point, phase, tau)
 
-    def add_equations(self, kind: ConstraintKind, scales: np.ndarray, *, stage: int, point: int, phase: PhaseName,
-                      tau: float) -> None:
-        """Rows of the transcription's own equations (dynamics, collocation), scaled by their states' scales."""
-        self._extend([None] * len(scales), [kind] * len(scales), list(scales), stage, point, phase, tau)
+    def add_equations(self, kind: ConstraintKind, scale_index: np.ndarray, *, stage: int, point: int,
+                      phase: PhaseName, tau: float) -> None:
+        """Rows of the transcription's own equations (dynamics, collocation), scaled by their states' scales (their
+        positions ``scale_index`` in :meth:`Scales.vector`)."""
+        n = len(scale_index)
+        self._extend([None] * n, [kind] * n, [math.nan] * n, [int(i) for i in scale_index], stage, point, phase, tau)
 
     def _extend(self, records: list[Constraint | None], kinds: list[ConstraintKind], scales: list[float],
-                stage: int, point: int, phase: PhaseName, tau: float) -> None:
+                scale_index: list[int], stage: int, point: int, phase: PhaseName, tau: float) -> None:
         self.record += records
         self.kind += kinds
         self.scale += [float(s) for s in scales]
+        self.scale_index += scale_index
         self.stage += [stage] * len(kinds)
         self.point += [point] * len(kinds)
         self.phase += [phase] * len(kinds)
@@ -233,7 +260,8 @@ def _signs(n_rows: int, n_pred: int) -> np.ndarray:
 class LaunchNLP:
     """The launch problem transcribed into one NLP, built once and re-solved with new bounds and parameters.
 
-    Decision vector ``w`` (scaled: physical value = ``scale`` times entry), stage by stage, the order
+    Decision vector ``w`` (scaled: physical value = scale times entry, the scales of the solve,
+    :meth:`variable_scales`), stage by stage, the order
     fatrop's Riccati recursion needs (states ``X_k`` then controls ``U_k`` of each stage)::
 
         stage k = 0 .. N-1 (powered interval k)  X_k = [x (12), F, T_p, a_peak]   (15)
@@ -283,9 +311,9 @@ class LaunchNLP:
     Parameters
     ----------
     problem : LaunchProblem
-        The problem it is built for: only its ``braking`` flag and the scales (:class:`Scales`) are fixed by
-        it; any problem with the same ``braking`` flag can be solved with the result (:meth:`bounds`,
-        :meth:`LaunchProblem.parameters`).
+        The problem it is built for: only its structure is fixed by it (its ``braking`` flag, model, rail, user
+        constraints and terms: :meth:`check_compatible`); any problem of that structure can be solved with the
+        result (:meth:`bounds`, :meth:`parameters`), each in its own scales.
     transcription : Transcription
         :class:`~.transcription.MultipleShooting` or :class:`~.transcription.DirectCollocation`.
     threads : int, optional
@@ -303,7 +331,9 @@ class LaunchNLP:
     Attributes
     ----------
     nlp : dict
-        ``{"x": w, "p": problem_vector, "f": J, "g": g}`` (CasADi MX) for ``casadi.nlpsol``.
+        ``{"x": w, "p": p, "f": J, "g": g}`` (CasADi MX) for ``casadi.nlpsol``; ``p`` is
+        ``[problem_vector, scales]`` (:meth:`parameters`: the problem's :data:`~.problem.PROBLEM_VECTOR`, then the
+        solve's :meth:`Scales.vector`).
     shared_nodes : bool
         Each node after the first is the last collocation state before it (see above).
     structure : dict or None
@@ -312,10 +342,11 @@ class LaunchNLP:
     layout : catapult.contract.layout.Layout
         The named layout of ``w`` (with :attr:`shared_nodes`, two of its names may share a position of ``w``:
         :meth:`indices`).
-    scale : numpy.ndarray
-        Physical value of one unit of each entry of ``w``.
-    row_kind, row_stage, row_point, row_phase, row_tau, row_scale : numpy.ndarray
-        Per constraint row: its kind, stage, point, phase, normalised time in its phase and scale.
+    n_scales : int
+        Entries of :meth:`Scales.vector`, the tail of ``p``.
+    row_kind, row_stage, row_point, row_phase, row_tau : numpy.ndarray
+        Per constraint row: its kind, stage, point, phase and normalised time in its phase (its scale:
+        :meth:`row_scales`).
     build_time_s : float
         Wall time of the construction [s].
     """
@@ -333,7 +364,6 @@ class LaunchNLP:
         self.Nb = braking_count(transcription) if self.braking else 0
         self.model = problem.model
         self.powered_z = powered_z(problem.model)
-        self.scales = Scales.for_problem(problem)
         self.powered = powered_phase(problem.records, problem.objective_terms, problem.uniform_rail, problem.model)
         self.braking_model = braking_phase(problem.records, problem.objective_terms, problem.uniform_rail)
         self._ip = transcription.interval(self.powered)
@@ -345,8 +375,14 @@ class LaunchNLP:
     # -- layout -------------------------------------------------------------------------------------------
 
     def _layout(self) -> None:
-        pw, br, s = self.powered, self.braking_model, self.scales
+        pw, br = self.powered, self.braking_model
         self.nxp, self.nxb = pw.nz + pw.ng, br.nz + br.ng
+        # the positions of the parts of Scales.vector() (the scales' part of the parameters)
+        self._s_px = np.arange(self.nxp)
+        self._s_pu = np.array([self.nxp])
+        self._s_bx = self.nxp + 1 + np.arange(self.nxb)
+        self._s_bu = np.array([self.nxp + 1 + self.nxb])
+        self.n_scales = self.nxp + self.nxb + 2
         self.nhp = self._ip.n_helpers
         self.nup = pw.nw + pw.nz * self.nhp
         self.nhb = self._ib.n_helpers if self._ib is not None else 0
@@ -358,19 +394,21 @@ class LaunchNLP:
         self._position = self._shared_positions()
         self.n_w = int(self._position.max()) + 1
         ix = self.indices
-        scale = np.empty(self.n_w)
-        scale[ix("powered.X")] = s.powered_state
-        scale[ix("powered.U.thrust_rate_Nps")] = s.powered_control[POWERED_CONTROL.index("thrust_rate_Nps")]
-        scale[ix("powered.U.H")] = s.powered_state[: pw.nz]
-        scale[ix("release.X")] = s.powered_state
-        scale[ix("release.braking_duration_s")] = s.braking_state[BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")]
-        scale[ix("braking.X")] = s.braking_state
-        scale[ix("braking.U.brake_force_N")] = s.braking_control[BRAKING_CONTROL.index("brake_force_N")]
-        scale[ix("braking.U.H")] = s.braking_state[: br.nz]
-        scale[ix("stop")] = s.braking_state
-        self.scale = scale
-        self.sup = np.concatenate([s.powered_control, np.tile(s.powered_state[: pw.nz], self.nhp)])
-        self.sub = np.concatenate([s.braking_control, np.tile(s.braking_state[: br.nz], self.nhb)])
+        # the scale of every entry of w: its position in Scales.vector()
+        scale = np.empty(self.n_w, dtype=int)
+        scale[ix("powered.X")] = self._s_px
+        scale[ix("powered.U.thrust_rate_Nps")] = self._s_pu[POWERED_CONTROL.index("thrust_rate_Nps")]
+        scale[ix("powered.U.H")] = self._s_px[: pw.nz]
+        scale[ix("release.X")] = self._s_px
+        scale[ix("release.braking_duration_s")] = self._s_bx[BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")]
+        scale[ix("braking.X")] = self._s_bx
+        scale[ix("braking.U.brake_force_N")] = self._s_bu[BRAKING_CONTROL.index("brake_force_N")]
+        scale[ix("braking.U.H")] = self._s_bx[: br.nz]
+        scale[ix("stop")] = self._s_bx
+        self._w_scale = scale
+        # the scales of a stage's U (positions in Scales.vector()): the control's, then its helpers' states'
+        self._s_pus = np.concatenate([self._s_pu, np.tile(self._s_px[: pw.nz], self.nhp)])
+        self._s_bus = np.concatenate([self._s_bu, np.tile(self._s_bx[: br.nz], self.nhb)])
         # offsets in the layout (positions in w go through indices())
         self.off_release = layout.offset("release")
         self.off_braking = layout.offset("braking")
@@ -456,7 +494,8 @@ class LaunchNLP:
 
         ``c = [sx, su, r]`` (:meth:`_stage_constants`): the scales of ``X`` and ``U`` and the interval's share
         of its phase, an input (not differentiated) rather than constants, so that the functions, and their
-        compiled library, are the same for every ``N`` and every problem.
+        compiled library, are the same for every ``N`` and every problem; in the NLP the scales come from its
+        parameters (:meth:`parameters`), a solve's. ``sx`` and ``su`` give their sizes.
         """
         sym = ca.SX if interval.symbolic else ca.MX
         xs, us = sym.sym("X", sx.size), sym.sym("U", su.size)
@@ -493,9 +532,11 @@ class LaunchNLP:
         return keep
 
     @staticmethod
-    def _stage_constants(*parts: np.ndarray | float) -> ca.DM:
-        """The constants input ``c`` of a stage function: the parts stacked."""
-        return ca.DM(np.concatenate([np.atleast_1d(np.asarray(part, dtype=float)) for part in parts]))
+    def _stage_constants(scales: ca.MX, *parts: np.ndarray | float) -> ca.MX:
+        """The constants input ``c`` of a stage function: the parts stacked, an integer array the entries of the
+        NLP's ``scales`` (the scales' part of its parameters) at those positions, a float itself."""
+        return ca.vertcat(*(_take(scales, part) if isinstance(part, np.ndarray) else ca.MX(float(part))
+                            for part in parts))
 
     def _terminal_stage(self, phase: Phase, sx: np.ndarray, carry: bool) -> tuple[StageFamily, ca.Function]:
         """The family of the release (``carry``: into braking) or stop node (rows ``[pred, c_node, c_term]``)
@@ -539,8 +580,10 @@ class LaunchNLP:
     # -- assembly -----------------------------------------------------------------------------------------
 
     def _build(self) -> None:
-        pw, br, s = self.powered, self.braking_model, self.scales
-        w, problem_vector = ca.MX.sym("w", self.n_w), ca.MX.sym("problem_vector", PROBLEM_VECTOR.size)
+        pw, br = self.powered, self.braking_model
+        # the parameters: the problem's vector, then the solve's scales (parameters())
+        w, p = ca.MX.sym("w", self.n_w), ca.MX.sym("p", PROBLEM_VECTOR.size + self.n_scales)
+        problem_vector, scales = p[: PROBLEM_VECTOR.size], p[PROBLEM_VECTOR.size:]
         lay = self.layout
         rows = _Rows()
         nx, nu, ng = [], [], []
@@ -550,14 +593,14 @@ class LaunchNLP:
         kinds_p, kinds_b = self._node_records(pw), self._node_records(br)
         n_rows = 0
         # the kinds of stage, compiled together (their libraries built concurrently when missing)
-        fp, fq = self._interval_stage(pw, self._ip, s.powered_state, self.sup)
-        fr, fr_term = self._terminal_stage(pw, s.powered_state, self.braking)
+        fp, fq = self._interval_stage(pw, self._ip, self._s_px, self._s_pus)
+        fr, fr_term = self._terminal_stage(pw, self._s_px, self.braking)
         families = [fp, fr]
         fbq = None
         if self.braking:
             assert self._ib is not None
-            fb_family, fbq = self._interval_stage(br, self._ib, s.braking_state, self.sub)
-            families += [fb_family, self._terminal_stage(br, s.braking_state, False)[0]]
+            fb_family, fbq = self._interval_stage(br, self._ib, self._s_bx, self._s_bus)
+            families += [fb_family, self._terminal_stage(br, self._s_bx, False)[0]]
         if self.compiled:
             families = StageFamily.compile_all(families)
         fp, fr, fb, fs = (*families, None, None)[:4]
@@ -572,7 +615,7 @@ class LaunchNLP:
         size = lay.item("powered").layout.size
         columns = self._position[lay.offset("powered") + np.arange(size * self.N).reshape(self.N, size).T]
         block = ca.reshape(_take(w, columns.ravel(order="F")), size, self.N)
-        cp = self._stage_constants(s.powered_state, self.sup, 1.0 / self.N)
+        cp = self._stage_constants(scales, self._s_px, self._s_pus, 1.0 / self.N)
         keep_p = self._kept_gaps(self.nxp, pw.nz)
         kept = np.r_[np.flatnonzero(keep_p), self.nxp : fp.n_rows]
         row_map = np.full((fp.n_rows, self.N), -1)
@@ -588,7 +631,7 @@ class LaunchNLP:
         for k in range(self.N):
             rows.add_equations(
                 ConstraintKind.DYNAMICS,
-                s.powered_state[keep_p],
+                self._s_px[keep_p],
                 stage=k,
                 point=0,
                 phase=pw.name,
@@ -597,7 +640,7 @@ class LaunchNLP:
             for j in range(self.nhp):
                 rows.add_equations(
                     ConstraintKind.COLLOCATION,
-                    s.powered_state[: pw.nz],
+                    self._s_px[: pw.nz],
                     stage=k,
                     point=j + 1,
                     phase=pw.name,
@@ -613,7 +656,7 @@ class LaunchNLP:
         # the release node: rows [gap into the braking phase, c_node, c_term]
         x_release = _take(w, self.indices("release.X"))
         u_release = _take(w, self.indices("release.braking_duration_s").reshape(-1))
-        cr = self._stage_constants(s.powered_state, s.braking_state if self.braking else [])
+        cr = self._stage_constants(scales, self._s_px, *([self._s_bx] if self.braking else []))
         row_map = allocate(fr.n_rows)[:, None]
         columns = np.concatenate([self.indices("release.X"), self.indices("release.braking_duration_s").reshape(-1)])
         n_pred = self.nxb if self.braking else 0
@@ -622,7 +665,7 @@ class LaunchNLP:
             gap_rows.append(row_map[:n_pred, 0])
             gap_cols.append(self.indices("braking.X")[0])
             rows.add_equations(
-                ConstraintKind.DYNAMICS, s.braking_state, stage=self.N, point=0, phase=br.name, tau=0.0
+                ConstraintKind.DYNAMICS, self._s_bx, stage=self.N, point=0, phase=br.name, tau=0.0
             )
         rows.add(kinds_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
         rows.add(pw.end_rows, stage=self.N, point=-1, phase=pw.name, tau=1.0)
@@ -637,7 +680,7 @@ class LaunchNLP:
             columns = self._position[self.off_braking + np.arange(size * self.Nb).reshape(self.Nb, size).T]
             block = ca.reshape(_take(w, columns.ravel(order="F")), size, self.Nb)
             assert fb is not None and fs is not None
-            cb = self._stage_constants(s.braking_state, self.sub, 1.0 / self.Nb)
+            cb = self._stage_constants(scales, self._s_bx, self._s_bus, 1.0 / self.Nb)
             assert fbq is not None
             quad_b = self._map(fbq, self.Nb)(block[: self.nxb, :], block[self.nxb :, :], problem_vector, cb)
             n_eq, n_node = br.nz * self.nhb, len(kinds_b)
@@ -660,7 +703,7 @@ class LaunchNLP:
                 stage = self.N + 1 + j
                 rows.add_equations(
                     ConstraintKind.DYNAMICS,
-                    s.braking_state[keep_b],
+                    self._s_bx[keep_b],
                     stage=stage,
                     point=0,
                     phase=br.name,
@@ -669,7 +712,7 @@ class LaunchNLP:
                 for i in range(self.nhb):
                     rows.add_equations(
                         ConstraintKind.COLLOCATION,
-                        s.braking_state[: br.nz],
+                        self._s_bx[: br.nz],
                         stage=stage,
                         point=i + 1,
                         phase=br.name,
@@ -688,7 +731,7 @@ class LaunchNLP:
                     fs,
                     _take(w, self.indices("stop").reshape(-1)),
                     ca.MX(0, 1),
-                    self._stage_constants(s.braking_state),
+                    self._stage_constants(scales, self._s_bx),
                     self.indices("stop").reshape(-1, 1),
                     row_map,
                     _signs(fs.n_rows, 0),
@@ -702,12 +745,13 @@ class LaunchNLP:
             ng.append(len(kinds_b) + len(br.end_rows))
 
         first = Layout("X", [*self.powered_z.items, *POWERED_GLOBALS.items]).unpack(uses[0].X[:, 0]
-                                                                                 * ca.DM(s.powered_state))
+                                                                                 * _take(scales, self._s_px))
         linear = _weight(problem_vector, Objective.PEAK_ACCELERATION) * first["peak_accel_mps2"] \
             + _weight(problem_vector, Objective.TIME) * first["duration_s"]
         self.assembly = Assembly(
             uses,
             w,
+            p,
             problem_vector,
             np.concatenate(gap_rows),
             np.concatenate(gap_cols),
@@ -717,7 +761,7 @@ class LaunchNLP:
         )
         self._derivatives: dict[str, ca.Function | bool] | None = None
         g = self.assembly.g()
-        self.nlp = {"x": w, "p": problem_vector, "f": self.assembly.f(), "g": g}
+        self.nlp = {"x": w, "p": p, "f": self.assembly.f(), "g": g}
         term_r = fr_term(x_release, u_release, problem_vector, cr)
         terms = ca.vertcat(
             first["peak_accel_mps2"],
@@ -726,14 +770,14 @@ class LaunchNLP:
             first["duration_s"],
             term_r[TERMINAL.index("distance_m")],
         )
-        self.terms = ca.Function("objective_terms", [w, problem_vector], [terms], ["w", "problem_vector"], ["terms"])
+        self.terms = ca.Function("objective_terms", [w, p], [terms], ["w", "p"], ["terms"])
         # the user's objective terms: their integrals over their phases (rows after INTEGRANDS' of the quads)
         user = [ca.sum2(quad[INTEGRANDS.size + i, :]) for i in range(len(pw.terms))]
         if self.braking:
             user += [ca.sum2(quad_b[INTEGRANDS.size + i, :]) for i in range(len(br.terms))]
         self.user_term_names = tuple(t.name for t in (*pw.terms, *(br.terms if self.braking else ())))
-        self.user_terms = ca.Function("user_terms", [w, problem_vector], [ca.vertcat(*user) if user else ca.MX(0, 1)],
-                                      ["w", "problem_vector"], ["terms"])
+        self.user_terms = ca.Function("user_terms", [w, p], [ca.vertcat(*user) if user else ca.MX(0, 1)],
+                                      ["w", "p"], ["terms"])
         # fatrop's stage structure: only the stage-wise layout has one (shared nodes belong to two stages)
         self.structure = None if self.shared_nodes else {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
         self.row_record = np.empty(len(rows.record), dtype=object)  # the record of each row (None: an equation)
@@ -743,9 +787,11 @@ class LaunchNLP:
         self.row_point = np.array(rows.point)
         self.row_phase = np.array(rows.phase, dtype=object)
         self.row_tau = np.array(rows.tau)
-        self.row_scale = np.array(rows.scale)
+        self._row_scale = np.array(rows.scale)  # a record's row's scale (NaN: an equation's, from Scales)
+        self._row_scale_index = np.array(rows.scale_index, dtype=int)  # an equation's scale in Scales.vector()
+        self._equations = self._row_scale_index >= 0
         self.n_g = int(g.size1())
-        assert self.n_g == self.row_scale.size, (self.n_g, self.row_scale.size)
+        assert self.n_g == self._row_scale.size, (self.n_g, self._row_scale.size)
         # the stage structure (fatrop's layout), less one copy of each shared node state and its gap rows
         merged = pw.nz * self.N + (br.nz * self.Nb if self.braking else 0) if self.shared_nodes else 0
         assert sum(nx) + sum(nu) - merged == self.n_w, (sum(nx) + sum(nu), merged, self.n_w)
@@ -759,6 +805,71 @@ class LaunchNLP:
         return self._derivatives
 
     # -- numbers ------------------------------------------------------------------------------------------
+
+    def _checked(self, scales: Scales) -> np.ndarray:
+        """``scales.vector()``, refused (``ValueError``) unless it has this NLP's size."""
+        v = scales.vector()
+        if v.size != self.n_scales:
+            raise ValueError(f"scales: {v.size} entries, expected {self.n_scales} (the scales of a problem on the "
+                             f"{self.model.value} model)")
+        return v
+
+    def parameters(self, problem: LaunchProblem, scales: Scales | None = None) -> np.ndarray:
+        """The NLP's parameter vector ``p`` of a solve: ``problem.parameters()``
+        (:data:`~.problem.PROBLEM_VECTOR`) then ``scales.vector()`` (``Scales.for_problem(problem)`` by default).
+
+        Parameters
+        ----------
+        problem : LaunchProblem
+            The problem solved.
+        scales : Scales, optional
+            The solve's variable scales.
+        """
+        scales = Scales.for_problem(problem) if scales is None else scales
+        return np.concatenate([problem.parameters(), self._checked(scales)])
+
+    def variable_scales(self, scales: Scales) -> np.ndarray:
+        """The physical value of one unit of each entry of ``w`` under ``scales`` (``n_w``).
+
+        Parameters
+        ----------
+        scales : Scales
+            A solve's scales.
+        """
+        return self._checked(scales)[self._w_scale]
+
+    def row_scales(self, scales: Scales) -> np.ndarray:
+        """The scale of each row of ``g`` under ``scales`` (``n_g``; scaled row = physical row / scale): a record's
+        own scale, an equation's its state's.
+
+        Parameters
+        ----------
+        scales : Scales
+            A solve's scales.
+        """
+        out = self._row_scale.copy()
+        out[self._equations] = self._checked(scales)[self._row_scale_index[self._equations]]
+        return out
+
+    def rescaled(self, w: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray, old: Scales, new: Scales
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A primal-dual point of this NLP in the scales ``old`` expressed in ``new``: ``w s_old / s_new``, the bound
+        multipliers ``lam_x s_new / s_old`` and the row multipliers ``lam_g r_new / r_old`` (``r`` the
+        :meth:`row_scales`), so that the physical point and the Lagrangian are the same. The arrays themselves
+        when the scales are the same.
+
+        Parameters
+        ----------
+        w, lam_x, lam_g : numpy.ndarray
+            The point in ``old``.
+        old, new : Scales
+            Its scales and the scales wanted.
+        """
+        if old.same_as(new):
+            return w, lam_x, lam_g
+        s_old, s_new = self.variable_scales(old), self.variable_scales(new)
+        r_old, r_new = self.row_scales(old), self.row_scales(new)
+        return w * s_old / s_new, lam_x * s_new / s_old, lam_g * r_new / r_old
 
     def check_compatible(self, problem: LaunchProblem) -> None:
         """Raise ``ValueError`` when ``problem`` needs another structure than this NLP's.
@@ -828,14 +939,18 @@ class LaunchNLP:
         h_tau = (np.arange(n)[:, None] + np.asarray(interval.helper_tau)[None, :]) / n
         return np.concatenate([ix, helpers[..., column].ravel()]), np.concatenate([node_tau, h_tau.ravel()])
 
-    def bounds(self, problem: LaunchProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def bounds(self, problem: LaunchProblem, scales: Scales | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Scaled ``(lbx, ubx, lbg, ubg)`` of ``problem``.
 
         Parameters
         ----------
         problem : LaunchProblem
             Gives the target, the lengths, the limits, the gap bounds, the rest state (from its configuration).
+        scales : Scales, optional
+            The solve's scales (``Scales.for_problem(problem)`` by default).
         """
+        scales = Scales.for_problem(problem) if scales is None else scales
         self.check_compatible(problem)
         lim = problem.limits()
         lbx, ubx = np.full(self.n_w, -np.inf), np.full(self.n_w, np.inf)
@@ -874,8 +989,9 @@ class LaunchNLP:
         for i, record in enumerate(self.row_record):
             if record is not None:
                 lbg[i], ubg[i] = resolved[id(record)]
-        lbg, ubg = lbg / self.row_scale, ubg / self.row_scale
-        return lbx / self.scale, ubx / self.scale, lbg, ubg
+        row_scale, scale = self.row_scales(scales), self.variable_scales(scales)
+        lbg, ubg = lbg / row_scale, ubg / row_scale
+        return lbx / scale, ubx / scale, lbg, ubg
 
     def start_state(self, problem: LaunchProblem) -> np.ndarray:
         """The powered phase's fixed start (without the thrust): the rest state
@@ -893,7 +1009,7 @@ class LaunchNLP:
             return rest.state
         return quasi_static_state(rest.state, rest.u, model_vector(problem.config)).state
 
-    def pack(self, u: Unpacked) -> np.ndarray:
+    def pack(self, u: Unpacked, scales: Scales) -> np.ndarray:
         """The scaled decision vector of physical trajectories (with :attr:`shared_nodes`, a node's state is
         the last collocation state before it: where the two given disagree, the collocation state is kept).
 
@@ -901,6 +1017,8 @@ class LaunchNLP:
         ----------
         u : Unpacked
             Same shapes as :meth:`unpack` gives (``powered_t`` and ``braking_t`` are not used).
+        scales : Scales
+            The scales of the solve it is for.
         """
         w = np.zeros(self.n_w)
         w[self.idx_pz] = u.powered_z
@@ -914,17 +1032,19 @@ class LaunchNLP:
             w[self.idx_Tb] = u.braking_duration_s
             w[self.idx_B] = u.brake_force
             w[self.idx_bh] = u.braking_helpers
-        return w / self.scale
+        return w / self.variable_scales(scales)
 
-    def unpack(self, w: np.ndarray) -> Unpacked:
+    def unpack(self, w: np.ndarray, scales: Scales) -> Unpacked:
         """Physical trajectories of a scaled decision vector.
 
         Parameters
         ----------
         w : numpy.ndarray
             The decision vector (``n_w``).
+        scales : Scales
+            Its scales (a solution's :attr:`~.result.RawSolution.scales`).
         """
-        x = np.asarray(w, dtype=float).ravel() * self.scale
+        x = np.asarray(w, dtype=float).ravel() * self.variable_scales(scales)
         duration = float(x[self.idx_duration[0]])
         braking_duration = float(x[self.idx_Tb[0]]) if self.braking else 0.0
         return Unpacked(
@@ -941,7 +1061,7 @@ class LaunchNLP:
             braking_duration_s=braking_duration,
         )
 
-    def time_scaled(self, w: np.ndarray, factor: float) -> np.ndarray:
+    def time_scaled(self, w: np.ndarray, factor: float, scales: Scales) -> np.ndarray:
         """``w`` with the launch run ``factor`` times faster: a predictor for a target speed ``factor`` times higher.
 
         Distances and angles are kept; the velocities (``U .. R``) scale by ``factor``, the thrust, the braking
@@ -954,8 +1074,10 @@ class LaunchNLP:
             A scaled decision vector.
         factor : float
             Ratio of the new to the old target speed.
+        scales : Scales
+            The scales of ``w``, and of the result.
         """
-        u = self.unpack(w)
+        u = self.unpack(w, scales)
 
         def fast(z: np.ndarray) -> np.ndarray:
             z = z.copy()
@@ -979,7 +1101,8 @@ class LaunchNLP:
                 brake_force=u.brake_force * factor**2,
                 braking_helpers=fast(u.braking_helpers),
                 braking_duration_s=u.braking_duration_s / factor,
-            )
+            ),
+            scales,
         )
 
     def helper_times(self, phase: PhaseName | str) -> tuple[float, ...]:

@@ -28,7 +28,7 @@ from catapult.model.point_mass import reachable_speed_bound
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
 from catapult.optimal_control.guess import initial_guess
 from catapult.optimal_control.layouts import PhaseName
-from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.nlp import LaunchNLP, Scales, Unpacked
 from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, ConstraintKind, LaunchProblem, Objective
 from catapult.optimal_control.realtime import PreparedUpdate, RealTimeIteration
 from catapult.optimal_control.result import (
@@ -36,6 +36,7 @@ from catapult.optimal_control.result import (
     VERIFIED_TOLERANCE,
     BoundSide,
     OptimalLaunch,
+    RawSolution,
     RefinementAction,
     RefinementRound,
     VerifiedLaunch,
@@ -244,8 +245,7 @@ class LaunchOptimizer:
         # the solver Functions on this NLP by (solver, warm-start options): this optimizer's cold one now, the
         # others (its warm one, another solver's for solve(solver=...)) on first use
         self._functions = {(repr(self.solver), False): self.solver.build(self.nlp)}
-        self._updates: dict[int, ca.Function] = {}  # the real-time update's solver, by its number of steps
-        self._rti: RealTimeIteration | None = None  # prepare()'s functions, built on first use
+        self._rti: RealTimeIteration | None = None  # the real-time step's functions, built on first use
         self.setup_time_s = time.perf_counter() - start
         self._pending_setup = self.setup_time_s
 
@@ -267,8 +267,9 @@ class LaunchOptimizer:
 
     def solve(self, problem: LaunchProblem | None = None, *, warm_start: OptimalLaunch | None = None,
               initial: Unpacked | None = None, raise_on_failure: bool = True,
-              active_tolerance: float = ACTIVE_TOLERANCE, solver: Solver | None = None) -> OptimalLaunch:
-        """Solve ``problem`` (the one the NLP was built for by default).
+              active_tolerance: float = ACTIVE_TOLERANCE, solver: Solver | None = None,
+              scales: Scales | None = None) -> OptimalLaunch:
+        """Solve ``problem`` (the one the NLP was built for by default), in its own variable scales.
 
         Parameters
         ----------
@@ -295,6 +296,11 @@ class LaunchOptimizer:
         solver : Solver, optional
             Another solver on this optimizer's NLP (built once and kept): IPOPT on the SQP's multiple-shooting NLP
             (a sweep's fallback, :func:`~.sweep.sweep`), or the SQP on IPOPT's; not fatrop, whose NLP differs.
+        scales : Scales, optional
+            The variable scales of this solve: ``Scales.for_problem(problem)`` by default, whatever problem the
+            optimizer was built for (the scales are a part of the NLP's parameters, :meth:`~.nlp.LaunchNLP.parameters`).
+            A ``warm_start`` in other scales is rescaled to them (:meth:`~.nlp.LaunchNLP.rescaled`); the result
+            carries them (``result.raw.scales``).
 
         Raises
         ------
@@ -303,18 +309,20 @@ class LaunchOptimizer:
         SolverFailed
             When the solver does not converge; ``iterate`` holds its last point.
         ProblemError
-            A ``solver`` that cannot solve this NLP (field ``solver``).
+            A ``solver`` that cannot solve this NLP (field ``solver``), or ``scales`` that are not a
+            :class:`~.nlp.Scales` of this NLP's model (field ``scales``).
         """
         problem = self.problem if problem is None else problem
         warm = warm_start is not None
         if warm and initial is not None:
             raise ProblemError("initial: a solve starts from warm_start or from initial, not both", field="initial")
-        args = self._arguments(problem, warm_start)
+        scales = self._scales(problem, scales)
+        args = self._arguments(problem, scales, warm_start)
         if initial is not None:
-            args["x0"] = self._start_from(initial)
+            args["x0"] = self._start_from(initial, scales)
         elif not warm:
-            args["x0"] = initial_guess(self.nlp, problem)
-        result = self._run(self._function(warm, solver), problem, args, warm, active_tolerance, solver)
+            args["x0"] = initial_guess(self.nlp, problem, scales)
+        result = self._run(self._function(warm, solver), problem, args, scales, warm, active_tolerance, solver)
         if not result.stats.success and raise_on_failure:
             raise SolverFailed(result.stats.return_status, result, _HINTS.get(result.stats.return_status, ""))
         return result
@@ -326,11 +334,19 @@ class LaunchOptimizer:
         The real-time iteration of nonlinear model-predictive control: the QP of each step is built at the
         previous primal-dual point (time-scaled by the ratio of the targets for a faster launch, as
         :meth:`solve` does), taken whole (no line search: near an optimum the full step is what converges
-        quadratically), and the point it reaches is returned whatever its accuracy. That accuracy is in the
-        result's statistics: :attr:`~.solver.SolverStats.constraint_violation` (the largest bound or row
-        violation of the scaled NLP) and :attr:`~.solver.SolverStats.kkt_residual`; ``stats.success`` says
-        whether the steps reached the solver's tolerance (``return_status`` ``Solve_Succeeded``, otherwise
-        ``Maximum_Iterations_Exceeded``). The converged optimum is one call away:
+        quadratically), and the point it reaches is returned whatever its accuracy. Each step is the preparation
+        and the feedback of :mod:`~.realtime` (:meth:`prepare`, :meth:`~.realtime.PreparedUpdate.feedback`), and
+        before each step the point is checked as ``sqpmethod`` checks its iterates (the largest bound or row
+        violation below the solver's tolerance and the Lagrangian's gradient below the dual tolerance): an update
+        from a point that already solves ``problem`` takes no step (``stats.iterations`` 0). The steps stay in
+        the scales of ``previous`` (``previous.raw.scales``: a new target has other scales,
+        :meth:`~.nlp.Scales.for_problem`, but the linearisation holds in the point's own), and so does the result.
+
+        Its accuracy is in the result's statistics: :attr:`~.solver.SolverStats.constraint_violation` (the largest
+        bound or row violation of the scaled NLP) and :attr:`~.solver.SolverStats.kkt_residual`;
+        ``stats.success`` says whether the point reached meets the solver's tolerances (``return_status``
+        ``Solve_Succeeded``, otherwise ``Maximum_Iterations_Exceeded``, or ``QP_failed: <HPIPM's status>`` with the
+        point before the failed step). The converged optimum is one call away:
         ``optimizer.solve(problem, warm_start=updated)``. Updates chain: the result of one is the ``previous`` of
         the next (a controller re-planning every sample, a sweep walking its points).
 
@@ -342,13 +358,14 @@ class LaunchOptimizer:
         previous : OptimalLaunch
             An optimum (or an update) of this optimizer: its primal and dual values are the starting point.
         steps : int
-            SQP steps (>= 1); each one solves one structured QP.
+            SQP steps at most (>= 1); each one solves one structured QP.
         active_tolerance : float
             Tolerance of the active set on the scaled rows.
         assess : bool
             Evaluate the KKT residual at the point reached (the NLP's gradient and Jacobian once more, about 10 ms
             at N = 100); False leaves ``stats.kkt_residual`` None in a loop that needs only the violation, which is
-            read from the solver's own output either way.
+            read from the rows at the point either way (``stats.success`` then says only that the violation is
+            within the tolerance).
 
         Raises
         ------
@@ -363,51 +380,71 @@ class LaunchOptimizer:
             raise ProblemError(f"steps = {steps!r}: expected an integer >= 1", field="steps")
         self._check_previous(previous)
         problem = self.problem if problem is None else problem
-        args = self._arguments(problem, previous, field="previous")
-        steps = int(steps)
-        if steps not in self._updates:
-            start = time.perf_counter()
-            self._updates[steps] = self.solver.build(self.nlp, real_time_steps=steps)
-            self._pending_setup += time.perf_counter() - start
-        return self._run(self._updates[steps], problem, args, True, active_tolerance, assess=assess)
+        scales = previous.raw.scales
+        args = self._arguments(problem, scales, previous, field="previous")
+        iteration = self._real_time()
+        start = time.perf_counter()
+        point = RawSolution(args["x0"], args["lam_g0"], args["lam_x0"], previous.raw.g, scales)
+        run = iteration.run(point, args, int(steps))
+        solve_time = time.perf_counter() - start
+        return self._finish(problem, run.solution, args, scales, self.solver, solve_time, run.steps, run.status,
+                            run.success, True, active_tolerance, assess)
 
-    def _arguments(self, problem: LaunchProblem, warm_start: OptimalLaunch | None, *,
+    def _scales(self, problem: LaunchProblem, scales: Any) -> Scales:
+        """``scales``, or the problem's own (:meth:`~.nlp.Scales.for_problem`) when None; ProblemError (field
+        ``scales``) unless a :class:`~.nlp.Scales` of this NLP's size."""
+        if scales is None:
+            return Scales.for_problem(problem)
+        if not isinstance(scales, Scales):
+            raise ProblemError(f"scales = {type(scales).__name__}: expected a Scales (Scales.for_problem)",
+                               field="scales")
+        size = scales.vector().size
+        if size != self.nlp.n_scales:
+            raise ProblemError(f"scales has {size} entries: expected {self.nlp.n_scales} (the scales of a problem "
+                               f"on the {self.nlp.model.value} model)", field="scales")
+        return scales
+
+    def _arguments(self, problem: LaunchProblem, scales: Scales, warm_start: OptimalLaunch | None, *,
                    field: str = "warm_start") -> dict[str, Any]:
-        """The solver's arguments for ``problem``: bounds, parameters and, from ``warm_start`` (the argument
-        ``field``), the start."""
+        """The solver's arguments for ``problem`` in ``scales``: bounds, parameters and, from ``warm_start`` (the
+        argument ``field``), the start, rescaled from the warm start's scales."""
         self.nlp.check_compatible(problem)
         check_target(problem)
         check_start(problem)
         check_rk4_steps(problem, self.transcription)
-        lbx, ubx, lbg, ubg = self.nlp.bounds(problem)
-        args: dict[str, Any] = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg, "p": problem.parameters()}
+        lbx, ubx, lbg, ubg = self.nlp.bounds(problem, scales)
+        args: dict[str, Any] = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg,
+                                "p": self.nlp.parameters(problem, scales)}
         if warm_start is not None:
-            if warm_start.raw.w.size != self.nlp.n_w:
-                raise ProblemError(f"{field} has {warm_start.raw.w.size} variables: expected {self.nlp.n_w} "
+            raw = warm_start.raw
+            if raw.w.size != self.nlp.n_w:
+                raise ProblemError(f"{field} has {raw.w.size} variables: expected {self.nlp.n_w} "
                                    "(a solution of this optimizer)", field=field)
             factor = problem.target / warm_start.problem.target
-            x0 = self.nlp.time_scaled(warm_start.raw.w, factor) if factor > 1.0 else warm_start.raw.w
-            args.update(x0=x0, lam_g0=warm_start.raw.lam_g, lam_x0=warm_start.raw.lam_x)
+            w = self.nlp.time_scaled(raw.w, factor, raw.scales) if factor > 1.0 else raw.w
+            x0, lam_x0, lam_g0 = self.nlp.rescaled(w, raw.lam_x, raw.lam_g, raw.scales, scales)
+            args.update(x0=x0, lam_g0=lam_g0, lam_x0=lam_x0)
         return args
 
-    def _run(self, fn: ca.Function, problem: LaunchProblem, args: dict[str, Any], warm: bool,
-             active_tolerance: float, solver: Solver | None = None, *, assess: bool = True) -> OptimalLaunch:
-        """Call the solver ``fn`` (of ``solver``, this optimizer's by default) with ``args`` and make the result,
-        with its statistics (the KKT residual unless ``assess`` is False)."""
+    def _run(self, fn: ca.Function, problem: LaunchProblem, args: dict[str, Any], scales: Scales, warm: bool,
+             active_tolerance: float, solver: Solver | None = None) -> OptimalLaunch:
+        """Call the solver ``fn`` (of ``solver``, this optimizer's by default) with ``args`` (in ``scales``) and make
+        the result, with its statistics."""
         solver = self.solver if solver is None else solver
         start = time.perf_counter()
         solution = fn(**args)
         solve_time = time.perf_counter() - start
         raw_stats = fn.stats()
-        return self._finish(problem, solution, args, solver, solve_time, int(raw_stats.get("iter_count", -1)),
+        return self._finish(problem, solution, args, scales, solver, solve_time, int(raw_stats.get("iter_count", -1)),
                             solver_status(raw_stats), bool(raw_stats.get("success", False)), warm, active_tolerance,
-                            assess)
+                            True)
 
-    def _finish(self, problem: LaunchProblem, solution: dict[str, Any], args: dict[str, Any], solver: Solver,
-                solve_time: float, iterations: int, status: str | None, success: bool | None, warm: bool,
-                active_tolerance: float, assess: bool) -> OptimalLaunch:
-        """The result of a solver's ``solution`` to ``problem`` with the arguments ``args``, and its statistics;
-        ``status`` and ``success`` None: a real-time step's, decided here from the tolerances it reached."""
+    def _finish(self, problem: LaunchProblem, solution: dict[str, Any], args: dict[str, Any], scales: Scales,
+                solver: Solver, solve_time: float, iterations: int, status: str | None, success: bool | None,
+                warm: bool, active_tolerance: float, assess: bool) -> OptimalLaunch:
+        """The result of a solver's ``solution`` to ``problem`` with the arguments ``args`` (in ``scales``), and its
+        statistics; ``status`` and ``success`` None: a real-time step's, decided here from the tolerances it
+        reached."""
         setup, self._pending_setup = self._pending_setup, 0.0
         bounds = (args["lbx"], args["ubx"], args["lbg"], args["ubg"])
         kkt = violation = None
@@ -421,14 +458,15 @@ class LaunchOptimizer:
             status = "Solve_Succeeded" if success else "Maximum_Iterations_Exceeded"
         stats = SolverStats(solver.choice.value, setup, solve_time, iterations, str(status), bool(success), warm, kkt,
                             violation)
-        return build_result(self.nlp, problem, raw_solution(solution), stats,
+        return build_result(self.nlp, problem, raw_solution(solution, scales), stats,
                             transcription=self.transcription.describe(), solver=solver.describe(),
                             active_tolerance=active_tolerance, bounds=bounds)
 
     def prepare(self, previous: OptimalLaunch, problem: LaunchProblem | None = None) -> PreparedUpdate:
         """The preparation phase of a real-time step from ``previous``: the QP's linearisation, before the new
         numbers are known (:mod:`~.realtime`); ``prepare(previous, problem).feedback(problem)`` is
-        ``update(problem, previous)``'s step.
+        ``update(problem, previous)``'s step. It is in the scales of ``previous`` (``previous.raw.scales``), and so
+        is the feedback's result.
 
         Parameters
         ----------
@@ -451,10 +489,11 @@ class LaunchOptimizer:
         self._check_previous(previous)
         iteration = self._real_time()
         start = time.perf_counter()
-        p = previous.problem.parameters()
         raw = previous.raw
+        p = self.nlp.parameters(previous.problem, raw.scales)
         if problem is not None and problem.target > previous.problem.target:
-            raw = dataclasses.replace(raw, w=self.nlp.time_scaled(raw.w, problem.target / previous.problem.target))
+            raw = dataclasses.replace(raw, w=self.nlp.time_scaled(raw.w, problem.target / previous.problem.target,
+                                                                  raw.scales))
         data = iteration.linearise(raw, p)
         return PreparedUpdate(previous, time.perf_counter() - start, self, raw, p, data)
 
@@ -477,14 +516,14 @@ class LaunchOptimizer:
         """The real-time iteration's functions on this NLP, built on first use."""
         if self._rti is None:
             start = time.perf_counter()
-            self._rti = RealTimeIteration(self.nlp)
+            self._rti = RealTimeIteration(self.nlp, self.solver)
             self._pending_setup += time.perf_counter() - start
         return self._rti
 
     def _real_time_result(self, problem: LaunchProblem, solution: dict[str, Any], args: dict[str, Any],
-                          solve_time: float, status: str | None, assess: bool) -> OptimalLaunch:
+                          scales: Scales, solve_time: float, status: str | None, assess: bool) -> OptimalLaunch:
         """The result of a feedback step (:meth:`~.realtime.PreparedUpdate.feedback`)."""
-        return self._finish(problem, solution, args, self.solver, solve_time, 1, status,
+        return self._finish(problem, solution, args, scales, self.solver, solve_time, 1, status,
                             None if status is None else False, True, ACTIVE_TOLERANCE, assess)
 
     def solve_verified(self, problem: LaunchProblem | None = None, *, tolerance: float = VERIFIED_TOLERANCE,
@@ -572,7 +611,7 @@ class LaunchOptimizer:
                            "braking_intervals": (old_t.braking_intervals, finer.braking_intervals)}
                 coarse = optimizer.nlp
                 optimizer = LaunchOptimizer(current, finer, optimizer.solver)
-                start = _resampled(coarse.unpack(result.raw.w), optimizer.nlp, coarse)
+                start = _resampled(coarse.unpack(result.raw.w, result.raw.scales), optimizer.nlp, coarse)
                 result = optimizer.solve(current, initial=start)
             check = result.verify(integrator, against=declared)
             rounds.append(RefinementRound(len(rounds) + 1, violated, action, changes, result, check))
@@ -581,8 +620,8 @@ class LaunchOptimizer:
             violated = check.violations(tolerance)
         return VerifiedLaunch(declared, result, check, first, tuple(rounds), tolerance)
 
-    def _start_from(self, initial: Unpacked) -> np.ndarray:
-        """The scaled decision vector of ``initial``, each field checked against this NLP's.
+    def _start_from(self, initial: Unpacked, scales: Scales) -> np.ndarray:
+        """The decision vector of ``initial`` in ``scales``, each field checked against this NLP's.
 
         With :attr:`~.nlp.LaunchNLP.shared_nodes` (Radau collocation) a node's state after the first and the last
         collocation state before it are one variable, so they must agree.
@@ -590,7 +629,7 @@ class LaunchOptimizer:
         if not isinstance(initial, Unpacked):
             raise ProblemError(f"initial = {type(initial).__name__}: expected an Unpacked (LaunchNLP.unpack)",
                                field="initial")
-        expected = self.nlp.unpack(np.zeros(self.nlp.n_w))
+        expected = self.nlp.unpack(np.zeros(self.nlp.n_w), scales)
         where = f"for this NLP ({self.transcription.describe()}, braking = {self.nlp.braking})"
         arrays: dict[str, np.ndarray] = {}
         for name in ("powered_z", "thrust_rate", "powered_helpers", "braking_z", "brake_force", "braking_helpers"):
@@ -633,7 +672,7 @@ class LaunchOptimizer:
                         f"state of an interval is the next node's state, one variable; give the {phase} helpers "
                         "too (the collocation states at LaunchNLP.helper_times of each interval)",
                         field=f"initial.{helpers}")
-        return self.nlp.pack(Unpacked(**{**vars(initial), **arrays, **scalars}))
+        return self.nlp.pack(Unpacked(**{**vars(initial), **arrays, **scalars}), scales)
 
 
 def _resampled(u: Unpacked, new: LaunchNLP, old: LaunchNLP) -> Unpacked:
@@ -725,15 +764,15 @@ def shared_optimizer(problem: LaunchProblem, transcription: Transcription, solve
     """The process's optimizer for the shape of ``problem`` (built on first use, then reused).
 
     The NLP of a :class:`LaunchOptimizer` depends on the problem only through its ``braking`` flag and its own
-    constraints and objective terms (:attr:`~.problem.LaunchProblem.structure`; and the
-    variable scales of the first problem, see :class:`~.nlp.Scales`), so every problem with the same flag,
+    constraints and objective terms (:attr:`~.problem.LaunchProblem.structure`; the variable scales are each
+    solve's, :class:`~.nlp.Scales`), so every problem with the same flag,
     transcription and solver reuses one optimizer: a second :func:`optimize` in a process pays no set-up
     (its ``stats.setup_time_s`` is 0). Up to eight shapes are kept. Not thread-safe (nor is IPOPT).
 
     Parameters
     ----------
     problem : LaunchProblem
-        Its ``braking`` flag selects the NLP; the first problem of a shape also fixes its scales.
+        Its structure (the ``braking`` flag, its constraints and terms) selects the NLP.
     transcription : Transcription
         The transcription (compared by value).
     solver : Solver

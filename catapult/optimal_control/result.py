@@ -31,7 +31,7 @@ from catapult.model.profiles import Axis, BrakeSchedule, ProfileTable, Quantity
 from catapult.optimal_control.constraints import BUILTIN_CONSTRAINTS, Constraint
 from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.layouts import BRAKING_Z, PhaseName
-from catapult.optimal_control.nlp import LaunchNLP, Unpacked
+from catapult.optimal_control.nlp import LaunchNLP, Scales, Unpacked
 from catapult.optimal_control.problem import OBJECTIVE_UNITS, ConstraintKind, LaunchProblem, Objective
 from catapult.optimal_control.solver import SolverStats
 from catapult.simulate.options import AttachmentModel, IntegratorKind
@@ -192,12 +192,16 @@ class RawSolution:
         Primal variables, constraint and bound multipliers (scaled NLP).
     g : numpy.ndarray
         Scaled constraint values.
+    scales : Scales
+        The scales they are expressed in (the solve's: :meth:`~.nlp.LaunchNLP.unpack` and
+        :meth:`~.nlp.LaunchNLP.rescaled` take them).
     """
 
     w: np.ndarray
     lam_g: np.ndarray
     lam_x: np.ndarray
     g: np.ndarray
+    scales: Scales
 
 
 def check_tolerance(tolerance: Any) -> float:
@@ -775,7 +779,8 @@ def _active(
     """The constraints at their bounds, from the records: the rows (scaled, within ``tol``) and the variables
     the records bound (at the nodes of a state, on every interval of a control; a variable fixed by its
     bounds, such as the starting thrust, is not reported)."""
-    lbx, ubx, lbg, ubg = nlp.bounds(problem) if bounds is None else bounds
+    lbx, ubx, lbg, ubg = nlp.bounds(problem, raw.scales) if bounds is None else bounds
+    row_scale, scale = nlp.row_scales(raw.scales), nlp.variable_scales(raw.scales)
     found: list[ActiveConstraint] = []
     offset = {PhaseName.POWERED: 0.0, PhaseName.BRAKING: u.duration_s}
     duration = {PhaseName.POWERED: u.duration_s, PhaseName.BRAKING: u.braking_duration_s}
@@ -787,12 +792,11 @@ def _active(
         g_i = raw.g[i]
         side, bound = (BoundSide.EQUALITY, ubg[i]) if eq else (BoundSide.UPPER, ubg[i]) if up \
             else (BoundSide.LOWER, lbg[i])
-        scale = nlp.row_scale[i]
         phase = PhaseName(nlp.row_phase[i])
         record = nlp.row_record[i]
         found.append(ActiveConstraint(record.kind, phase, int(nlp.row_stage[i]), int(nlp.row_point[i]),
-                                      offset[phase] + nlp.row_tau[i] * duration[phase], float(g_i * scale),
-                                      float(bound * scale), side, record.name))
+                                      offset[phase] + nlp.row_tau[i] * duration[phase], float(g_i * row_scale[i]),
+                                      float(bound * row_scale[i]), side, record.name))
     w, lim = raw.w, problem.limits()
     for box in nlp.boxes:
         record, phase = box.record, box.record.phase
@@ -803,11 +807,11 @@ def _active(
         hits = sorted((int(j), order, side, bound)
                       for order, (side, bound) in enumerate(((BoundSide.UPPER, hi), (BoundSide.LOWER, lo)))
                       if math.isfinite(bound)
-                      for j in np.flatnonzero(free & (np.abs(w[idx] - bound / nlp.scale[idx]) <= tol)))
+                      for j in np.flatnonzero(free & (np.abs(w[idx] - bound / scale[idx]) <= tol)))
         for j, _, side, bound in hits:  # node by node, the upper bound first
             i = idx[j]
             found.append(ActiveConstraint(record.kind, phase, j, 0, offset[phase] + tau[j] * duration[phase],
-                                          float(w[i] * nlp.scale[i]), float(bound), side, record.name))
+                                          float(w[i] * scale[i]), float(bound), side, record.name))
     return tuple(found)
 
 
@@ -852,9 +856,10 @@ def _planned(nlp: LaunchNLP, raw: RawSolution) -> dict[tuple[PhaseName, str], np
     """Every record's planned values at its rows (see :attr:`OptimalLaunch.planned`): the row's value, with the
     signal added back where the row is ``expression - signal``."""
     planned = {}
+    row_scale, scale = nlp.row_scales(raw.scales), nlp.variable_scales(raw.scales)
     for key, rows, position in _rows_of(nlp).groups:
-        values = raw.g[rows] * nlp.row_scale[rows]
-        planned[key] = values + raw.w[position] * nlp.scale[position] if position >= 0 else values
+        values = raw.g[rows] * row_scale[rows]
+        planned[key] = values + raw.w[position] * scale[position] if position >= 0 else values
     return planned
 
 
@@ -889,7 +894,8 @@ def build_result(
         ``nlp.bounds(problem)`` when the caller has them already.
     """
     problem_vector = problem.parameters()
-    u = nlp.unpack(raw.w)
+    u = nlp.unpack(raw.w, raw.scales)
+    row_scale, p = nlp.row_scales(raw.scales), nlp.parameters(problem, raw.scales)
     z = u.powered_z
     rep = _report(nlp, "powered", z, u.thrust_rate, problem_vector)
     track = _TRACK.unpack(rep["track"].T)
@@ -922,19 +928,19 @@ def build_result(
             pitch_rad=u.braking_z[:, BRAKING_Z.index("theta")],
             state=u.braking_z,
         )
-    terms_values = np.array(nlp.terms(raw.w, problem_vector)).ravel()
+    terms_values = np.array(nlp.terms(raw.w, p)).ravel()
     # The epigraph slack is the peak only when its weight presses it down: report the peak itself, the largest
     # acceleration over every point where the epigraph holds (nodes and interior points: row = a - a_peak).
     peak_rows = nlp.row_kind == ConstraintKind.PEAK_ACCEL
-    peak = u.peak_accel_mps2 + float(np.max(raw.g[peak_rows] * nlp.row_scale[peak_rows]))
+    peak = u.peak_accel_mps2 + float(np.max(raw.g[peak_rows] * row_scale[peak_rows]))
     terms_values[list(Objective).index(Objective.PEAK_ACCELERATION)] = max(peak, float(np.max(profile.accel_mps2)))
     terms = {o: float(v) for o, v in zip(Objective, terms_values, strict=True)}
-    user_values = np.array(nlp.user_terms(raw.w, problem_vector)).ravel()
+    user_values = np.array(nlp.user_terms(raw.w, p)).ravel()
     user_terms = {name: float(v) for name, v in zip(nlp.user_term_names, user_values, strict=True)}
     weights = {t.name: t.weight for t in problem.objective_terms}
     objective = float(np.dot(problem.weights(), terms_values)) + sum(weights[n] * v for n, v in user_terms.items())
     gap_rows = nlp.row_kind == ConstraintKind.GAP
-    min_gap = float(np.min(raw.g[gap_rows] * nlp.row_scale[gap_rows])) if gap_rows.any() else math.nan
+    min_gap = float(np.min(raw.g[gap_rows] * row_scale[gap_rows])) if gap_rows.any() else math.nan
     return OptimalLaunch(
         problem,
         transcription,
@@ -954,12 +960,14 @@ def build_result(
     )
 
 
-def raw_solution(solution: dict[str, ca.DM]) -> RawSolution:
+def raw_solution(solution: dict[str, ca.DM], scales: Scales) -> RawSolution:
     """The :class:`RawSolution` of a ``casadi.nlpsol`` result dictionary.
 
     Parameters
     ----------
     solution : dict
         ``x``, ``lam_g``, ``lam_x`` and ``g`` of the solver's output.
+    scales : Scales
+        The scales of the solve.
     """
-    return RawSolution(*(np.array(solution[k], dtype=float).ravel() for k in ("x", "lam_g", "lam_x", "g")))
+    return RawSolution(*(np.array(solution[k], dtype=float).ravel() for k in ("x", "lam_g", "lam_x", "g")), scales)

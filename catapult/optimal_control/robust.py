@@ -58,7 +58,7 @@ from catapult.model.profiles import Axis, ProfileTable, Quantity
 from catapult.optimal_control.constraints import ConstraintKind
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
 from catapult.optimal_control.layouts import POWERED_Z
-from catapult.optimal_control.nlp import LaunchNLP
+from catapult.optimal_control.nlp import LaunchNLP, Scales
 from catapult.optimal_control.optimizer import LaunchOptimizer, check_start, check_target
 from catapult.optimal_control.problem import LaunchProblem
 from catapult.optimal_control.result import OptimalLaunch, RawSolution, build_result
@@ -129,7 +129,8 @@ class RobustNLP:
     """K copies of the powered phase's :class:`~.nlp.LaunchNLP`, one command shared (module docstring).
 
     Decision vector ``W = [w_1; ...; w_K]`` (each ``w_k`` the layout of :attr:`base`, ``n_w`` entries),
-    parameters ``P = [p_1; ...; p_K]`` (each :data:`~.layouts.PROBLEM_VECTOR`), rows
+    parameters ``P = [p_1; ...; p_K]`` (each the base NLP's, :meth:`~.nlp.LaunchNLP.parameters`: the scenario's
+    :data:`~.layouts.PROBLEM_VECTOR` and the one :attr:`scales` of every copy), rows
     ``[g_1; ...; g_K; coupling]``: ``K n_g`` rows of the copies and ``(K - 1) (N + 2)`` coupling rows (``N + 3``
     when ``F(0)`` is free). The derivatives are block diagonal in the copies plus the coupling rows' constant
     Jacobian (:meth:`derivative_options`).
@@ -137,7 +138,8 @@ class RobustNLP:
     Parameters
     ----------
     problem : LaunchProblem
-        The nominal scenario's problem (:func:`scenario_problem`): it fixes the scales.
+        The nominal scenario's problem (:func:`scenario_problem`): its scales (:attr:`scales`) are every copy's,
+        so that the coupling rows compare the copies' scaled commands entry by entry.
     transcription : Transcription
         Multiple shooting (the default) or collocation.
     force_factors : sequence of float
@@ -151,6 +153,8 @@ class RobustNLP:
     ----------
     base : LaunchNLP
         The single-scenario NLP every copy evaluates.
+    scales : Scales
+        The variable scales of every copy (the nominal problem's).
     K, n_w, n_g : int
         Scenarios, and the sizes of ``W`` and of the rows.
     nlp : dict
@@ -161,6 +165,7 @@ class RobustNLP:
                  couple_start: bool = False, compiled: bool | None = None) -> None:
         start = time.perf_counter()
         self.base = base = LaunchNLP(problem, transcription, compiled=compiled)
+        self.scales = Scales.for_problem(problem)
         self.force_factors = np.asarray(force_factors, dtype=float)
         self.K = K = int(self.force_factors.size)
         n_w, n_g, n_p = base.n_w, base.n_g, int(base.nlp["p"].numel())
@@ -234,7 +239,7 @@ class RobustNLP:
         problems : sequence of LaunchProblem
             The K scenario problems (:func:`scenario_problem`).
         """
-        parts = [self.base.bounds(p) for p in problems]
+        parts = [self.base.bounds(p, self.scales) for p in problems]
         speed = self.base.row_kind == ConstraintKind.RELEASE_SPEED
         for part in parts:
             part[3][speed] = np.inf
@@ -243,9 +248,19 @@ class RobustNLP:
         lbg, ubg = (np.concatenate([*(p[i] for p in parts), np.zeros(n_c)]) for i in (2, 3))
         return lbx, ubx, lbg, ubg
 
+    def parameters(self, problems: Sequence[LaunchProblem]) -> np.ndarray:
+        """``P``: each scenario's NLP parameters in :attr:`scales`.
+
+        Parameters
+        ----------
+        problems : sequence of LaunchProblem
+            The K scenario problems.
+        """
+        return np.concatenate([self.base.parameters(p, self.scales) for p in problems])
+
     def start(self, nominal: OptimalLaunch) -> np.ndarray:
-        """The start ``W``: the nominal optimum in every copy, its thrust and rate scaled to the copy's delivered
-        thrust (the command shared).
+        """The start ``W``: the nominal optimum (in :attr:`scales`) in every copy, its thrust and rate scaled to the
+        copy's delivered thrust (the command shared).
 
         Parameters
         ----------
@@ -258,7 +273,8 @@ class RobustNLP:
             thrust = np.concatenate([thrust, base.idx_ph[..., POWERED_Z.index("thrust_N")].ravel()])
         copies = []
         for k in range(self.K):
-            w = nominal.raw.w.copy()
+            w = base.rescaled(nominal.raw.w, nominal.raw.lam_x, nominal.raw.lam_g, nominal.raw.scales,
+                              self.scales)[0].copy()
             w[thrust] *= self.force_factors[k] / self.force_factors[0]
             copies.append(w)
         return np.concatenate(copies)
@@ -442,7 +458,7 @@ def solve_robust(problem: LaunchProblem, scenarios: Sequence[CatapultConfig], *,
                        compiled=solver.compiled)
     fn = ca.nlpsol("launch_robust", "ipopt", robust.nlp, solver.plugin_options(robust, warm=False))  # type: ignore[arg-type]
     lbx, ubx, lbg, ubg = robust.bounds(problems)
-    parameters = np.concatenate([p.parameters() for p in problems])
+    parameters = robust.parameters(problems)
     start = time.perf_counter()
     solution = fn(x0=robust.start(nominal), lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=parameters)
     solve_time = time.perf_counter() - start
@@ -454,7 +470,7 @@ def solve_robust(problem: LaunchProblem, scenarios: Sequence[CatapultConfig], *,
     n_w, n_g = robust.base.n_w, robust.base.n_g
     launches = tuple(
         build_result(robust.base, p, RawSolution(x[k * n_w:(k + 1) * n_w], lam_g[k * n_g:(k + 1) * n_g],
-                                                 lam_x[k * n_w:(k + 1) * n_w], g[k * n_g:(k + 1) * n_g]),
+                                                 lam_x[k * n_w:(k + 1) * n_w], g[k * n_g:(k + 1) * n_g], robust.scales),
                      stats, transcription=transcription.describe(), solver=f"{solver.describe()}, {len(problems)} "
                      "scenarios")
         for k, p in enumerate(problems))

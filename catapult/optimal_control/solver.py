@@ -270,7 +270,7 @@ class Solver:
         if self.choice is SolverChoice.SQP:
             check_transcription(transcription)
 
-    def plugin_options(self, nlp: LaunchNLP, *, warm: bool, real_time_steps: int | None = None) -> dict[str, Any]:
+    def plugin_options(self, nlp: LaunchNLP, *, warm: bool) -> dict[str, Any]:
         """The ``casadi.nlpsol`` options for ``nlp``.
 
         Parameters
@@ -279,14 +279,10 @@ class Solver:
             The transcribed NLP (its stage structure, for fatrop and the SQP).
         warm : bool
             With the warm-start options.
-        real_time_steps : int, optional
-            The SQP's real-time update (:data:`~.sqp.REAL_TIME_OPTIONS`): this many full steps.
         """
         if self.choice is SolverChoice.SQP:
             return sqp_options(nlp, tolerance=self.tolerance, max_iterations=self.iteration_limit,
-                               verbose=self.verbose, options=self.options, real_time_steps=real_time_steps)
-        if real_time_steps is not None:
-            raise ProblemError(f"solver = {self.choice.value!r}: real-time steps are SQP steps", field="solver")
+                               verbose=self.verbose, options=self.options)
         common: dict[str, Any] = {"print_time": False, "error_on_fail": False, "calc_lam_p": False}
         if self.choice is SolverChoice.IPOPT:
             ipopt: dict[str, Any] = {
@@ -340,7 +336,7 @@ class Solver:
         have none)."""
         return self.choice is SolverChoice.IPOPT
 
-    def build(self, nlp: LaunchNLP, *, warm: bool = False, real_time_steps: int | None = None) -> ca.Function:
+    def build(self, nlp: LaunchNLP, *, warm: bool = False) -> ca.Function:
         """The ``casadi.nlpsol`` Function of ``nlp``.
 
         Parameters
@@ -349,13 +345,10 @@ class Solver:
             The transcribed NLP.
         warm : bool
             With the warm-start options.
-        real_time_steps : int, optional
-            The SQP's real-time update of this many steps (:meth:`~.optimizer.LaunchOptimizer.update`).
         """
         plugin = "sqpmethod" if self.choice is SolverChoice.SQP else self.choice.value
-        suffix = f"_rti{real_time_steps}" if real_time_steps is not None else "_warm" if warm else ""
-        return ca.nlpsol(f"launch_{self.choice.value}{suffix}", plugin, nlp.nlp,
-                         self.plugin_options(nlp, warm=warm, real_time_steps=real_time_steps))
+        suffix = "_warm" if warm else ""
+        return ca.nlpsol(f"launch_{self.choice.value}{suffix}", plugin, nlp.nlp, self.plugin_options(nlp, warm=warm))
 
     def describe(self) -> str:
         """One line for reports."""

@@ -36,8 +36,7 @@ from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.progress import IterationMonitor
 from catapult.optimal_control.transcription import MultipleShooting, Transcription
 
-__all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "REAL_TIME_OPTIONS", "SQP_MAX_ITERATIONS",
-           "SQP_OPTIONS",
+__all__ = ["DUAL_TOLERANCE_FACTOR", "HESSIAN_MARGIN", "HPIPM_OPTIONS", "SQP_MAX_ITERATIONS", "SQP_OPTIONS",
            "BlockConvexifiedHessian", "check_structured", "check_transcription", "qp_options", "sqp_functions",
            "sqp_options"]
 
@@ -68,11 +67,6 @@ SQP_OPTIONS: dict[str, Any] = {"max_iter_ls": 3}
 #: target or bound that cannot hold, where each QP is infeasible and the iterates crawl: 15 iterations reduced
 #: the violation of a 20 mm smallest gap from 12 to 11), and stopping sooner reports it sooner.
 SQP_MAX_ITERATIONS = 100
-
-#: The real-time update's settings (:meth:`~.optimizer.LaunchOptimizer.update`): every step taken whole, no line
-#: search (from a nearby optimum the full step is the one that converges quadratically, and a fixed number of
-#: steps has a fixed cost).
-REAL_TIME_OPTIONS: dict[str, Any] = {"max_iter_ls": 0}
 
 #: Every convexified Hessian built in this process: CasADi holds only a reference, so the callback must
 #: outlive the solvers built on it.
@@ -315,7 +309,7 @@ def qp_options(nlp: LaunchNLP, hpipm: Mapping[str, Any] | None = None) -> dict[s
 
 
 def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbose: bool,
-                options: Mapping[str, Any], real_time_steps: int | None = None) -> dict[str, Any]:
+                options: Mapping[str, Any]) -> dict[str, Any]:
     """The ``casadi.nlpsol`` options of ``sqpmethod`` with HPIPM on ``nlp``.
 
     Parameters
@@ -331,8 +325,6 @@ def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbos
     options : mapping
         Further ``sqpmethod`` options, applied last (``"hpipm"`` updates :data:`HPIPM_OPTIONS`,
         ``"hessian_margin"`` replaces :data:`HESSIAN_MARGIN`).
-    real_time_steps : int, optional
-        A real-time update instead of a solve: this many steps (``max_iter``) with :data:`REAL_TIME_OPTIONS`.
 
     Raises
     ------
@@ -349,8 +341,8 @@ def sqp_options(nlp: LaunchNLP, *, tolerance: float, max_iterations: int, verbos
         "qpsol": "hpipm", "qpsol_options": qp_options(nlp, hpipm),
         "jac_fg": jac_fg, "hess_lag": hessian,
         "iteration_callback": IterationMonitor(nlp.n_w, nlp.n_g, int(p.numel()), solver="SQP"),
-        "max_iter": max_iterations if real_time_steps is None else int(real_time_steps), "tol_pr": tolerance,
+        "max_iter": max_iterations, "tol_pr": tolerance,
         "tol_du": DUAL_TOLERANCE_FACTOR * tolerance,
         "print_header": verbose, "print_iteration": verbose, "print_status": verbose,
-        **SQP_OPTIONS, **(REAL_TIME_OPTIONS if real_time_steps is not None else {}), **options,
+        **SQP_OPTIONS, **options,
     }
