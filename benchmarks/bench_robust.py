@@ -44,6 +44,7 @@ from catapult.optimal_control.derivatives import StageFamily  # noqa: E402
 from catapult.optimal_control.layouts import PROBLEM_VECTOR  # noqa: E402
 from catapult.optimal_control.nlp import LaunchNLP  # noqa: E402
 from catapult.optimal_control.robust import solve_robust  # noqa: E402
+from catapult.optimal_control.stages import interval_stage  # noqa: E402
 from catapult.studies import load_study  # noqa: E402
 from catapult.studies.robust import draw_scenarios  # noqa: E402
 
@@ -84,7 +85,7 @@ def _solves(n: int, scenarios: list[int], repeat: int) -> None:
 def _stacked(n: int, counts: list[int], compile_max: int) -> None:
     problem = LaunchProblem(braking=False)
     nlp = LaunchNLP(problem, MultipleShooting(n), compiled=False)
-    family, _ = nlp._interval_stage(nlp.powered, nlp._ip, nlp._s_px, nlp._s_pus)
+    family, _ = interval_stage(nlp.powered, nlp._ip, nlp.decision.s_px, nlp.decision.s_pus, differentiable=False)
     fn = family.fn
     nx, nu, nc = fn.size1_in(0), fn.size1_in(1), fn.size1_in(3)
     rows = [("K", "stage X", "rows", "C lines", "gcc -O1 [s]")]

@@ -173,8 +173,9 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
     x = w * nlp.variable_scales(scales)
     for k in range(nlp.N):
         assert np.array_equal(u.powered_z[k + 1], u.powered_helpers[k, -1]), k
-        assert np.array_equal(nlp.idx_pz[k + 1], nlp.idx_ph[k, -1]), k
-        assert np.allclose(rows(ConstraintKind.DYNAMICS, "powered", k), x[nlp.idx_pg[k + 1]] - x[nlp.idx_pg[k]],
+        assert np.array_equal(nlp.decision.idx_pz[k + 1], nlp.decision.idx_ph[k, -1]), k
+        pg = nlp.decision.idx_pg
+        assert np.allclose(rows(ConstraintKind.DYNAMICS, "powered", k), x[pg[k + 1]] - x[pg[k]],
                            rtol=0.0, atol=1e-12), k
     # fatrop's keeps the stage-wise layout and the rows: X_{k+1} - [last collocation state; globals of stage k]
     full = LaunchNLP(problem, DirectCollocation(N=4), compiled=False, assembled=False)
@@ -186,8 +187,8 @@ def test_constraint_rows_are_what_their_metadata_says() -> None:
     for k in range(full.N):
         mask = ((full.row_kind == ConstraintKind.DYNAMICS) & (full.row_phase == "powered")
                 & (full.row_stage == k))
-        following = np.concatenate([u.powered_z[k + 1], x[full.idx_pg[k + 1]]])
-        end = np.concatenate([u.powered_helpers[k, -1], x[full.idx_pg[k]]])
+        following = np.concatenate([u.powered_z[k + 1], x[full.decision.idx_pg[k + 1]]])
+        end = np.concatenate([u.powered_helpers[k, -1], x[full.decision.idx_pg[k]]])
         assert np.allclose(g[mask], following - end, rtol=0.0, atol=1e-12), k
 
 

@@ -95,3 +95,4 @@ def test_bad_scales_are_refused_naming_the_field(sqp, optimum) -> None:
     with pytest.raises(ProblemError, match=r"scales has 29 entries: expected 30") as error:
         sqp.solve(scales=short)
     assert error.value.field == "scales"
+

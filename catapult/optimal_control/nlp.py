@@ -1,6 +1,9 @@
 """The transcribed launch NLP: decision vector, constraint rows, bounds, and unpacking a solution.
 
-:class:`LaunchNLP` spells out the order and the dimensions of the decision vector and of the constraints.
+:class:`LaunchNLP` spells out the order and the dimensions of the decision vector and of the constraints. It
+composes the decision-vector view (:class:`~.decision.DecisionVector`: the named layout, the positions of its
+parts, the scales, packing and unpacking) and the stages (:mod:`~.stages`: each kind of stage's functions), and
+assembles the rows: each stage's rows in ``g``, their metadata (kind, record, stage, point, scale) and the bounds.
 
 Derivatives: every stage depends on its own variables only, so the constraint Jacobian, the objective gradient
 and the Lagrangian Hessian are assembled from each kind of stage's own derivatives, mapped over the stages
@@ -13,35 +16,37 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from catapult.contract.enums import coerce
 from catapult.contract.layout import Layout
 from catapult.contract.model import CART_INPUTS, STATE
 from catapult.model.attachment import quasi_static_state
 from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import model_vector
-from catapult.model.point_mass import PointMassLaunch
 from catapult.optimal_control.constraints import Constraint
+from catapult.optimal_control.decision import DecisionVector, Scales, Unpacked
 from catapult.optimal_control.derivatives import Assembly, StageFamily, StageUse
 from catapult.optimal_control.layouts import (
-    BRAKING_CONTROL,
-    BRAKING_GLOBALS,
-    BRAKING_Z,
     INTEGRANDS,
-    POWERED_CONTROL,
     POWERED_GLOBALS,
     TERMINAL,
     PhaseName,
-    decision_layout,
     powered_z,
 )
-from catapult.optimal_control.phases import Box, Phase, braking_phase, powered_phase
+from catapult.optimal_control.phases import Box, braking_phase, powered_phase
 from catapult.optimal_control.problem import PROBLEM_VECTOR, ConstraintKind, LaunchProblem, Objective
-from catapult.optimal_control.transcription import Interval, Transcription, braking_count
+from catapult.optimal_control.stages import (
+    interval_stage,
+    node_records,
+    signs,
+    stage_constants,
+    take,
+    terminal_stage,
+    weight,
+)
+from catapult.optimal_control.transcription import Transcription, braking_count
 from catapult.runtime.compiled import compilation_enabled
 from catapult.simulate.options import AttachmentModel
 
@@ -78,133 +83,6 @@ def default_threads(compiled: bool) -> int:
     if limit.isdigit() and int(limit) >= 1:
         cores = min(cores, int(limit))
     return 1 if compiled else min(2, cores)
-
-
-@dataclass(frozen=True)
-class Scales:
-    """Typical magnitudes of the variables of one solve (:meth:`for_problem`: from the problem solved).
-
-    They are numbers of the solve, not of the NLP: :meth:`vector` is the tail of the NLP's parameter vector
-    (:meth:`LaunchNLP.parameters`), from which every stage builds its scale constants, so one NLP (and its compiled
-    stage libraries) solves every problem in that problem's own scales. A solution carries the scales it is
-    expressed in (:attr:`~.result.RawSolution.scales`).
-
-    Attributes
-    ----------
-    powered_state : numpy.ndarray
-        Of ``X_k`` of the powered stages (15; 27 on the two-body model, the UAV's states scaled as the cart's).
-    powered_control : numpy.ndarray
-        Of ``dF/dt`` (1).
-    braking_state : numpy.ndarray
-        Of ``X`` of the braking stages (13).
-    braking_control : numpy.ndarray
-        Of ``B`` (1).
-    """
-
-    powered_state: np.ndarray
-    powered_control: np.ndarray
-    braking_state: np.ndarray
-    braking_control: np.ndarray
-
-    def vector(self) -> np.ndarray:
-        """The four parts stacked, in the order of the attributes (the scales' part of the NLP's parameters)."""
-        return np.concatenate([self.powered_state, self.powered_control, self.braking_state, self.braking_control])
-
-    def same_as(self, other: Scales) -> bool:
-        """Whether ``other`` holds the same numbers (exactly).
-
-        Parameters
-        ----------
-        other : Scales
-            The scales to compare with.
-        """
-        return np.array_equal(self.vector(), other.vector())
-
-    @classmethod
-    def for_problem(cls, problem: LaunchProblem) -> Scales:
-        """Scales from the target speed, the track and the masses of ``problem`` (the point-mass launch of
-        :mod:`catapult.model.point_mass`: the constant acceleration that reaches the target over the powered length).
-
-        Parameters
-        ----------
-        problem : LaunchProblem
-            Gives the target, the track lengths and the masses.
-        """
-        c, lim = problem.config, problem.limits()
-        pair = PointMassLaunch.from_config(c)
-        v = lim.target_speed_mps
-        accel = pair.constant_acceleration(v, lim.powered_length_m)
-        force = max(10.0, pair.mass_kg * accel)
-        duration = v / accel
-        decel = pair.constant_acceleration(v, lim.braking_length_m)
-        x_scale = {"x_f": lim.powered_length_m, "y_f": 0.01, "z_f": 0.01, "phi": 0.01, "theta": 0.05, "psi": 0.01,
-                   "U": v, "V": 0.01, "W": 0.1, "P": 0.1, "Q": 1.0, "R": 0.1}
-        xb_scale = {**x_scale, "x_f": lim.powered_length_m + lim.braking_length_m}
-        z_layout = powered_z(problem.model)
-        return cls(
-            powered_state=np.array(_pack_powered(z_layout, {**x_scale, "thrust_N": force})
-                                   + POWERED_GLOBALS.pack({"duration_s": duration, "peak_accel_mps2": accel})),
-            powered_control=np.array([force / (0.1 * duration)]),
-            braking_state=np.array(BRAKING_Z.pack(xb_scale) + BRAKING_GLOBALS.pack({"duration_s": v / decel})),
-            braking_control=np.array([max(10.0, pair.cart_mass_kg * decel)]),
-        )
-
-
-def _pack_powered(layout: Layout, values: dict[str, float]) -> list[float]:
-    """``layout.pack`` of the cart's ``values`` (and ``thrust_N``), the two-body UAV's states given the values of
-    the cart's states of the same names."""
-    return layout.pack({name: values[name.removeprefix(_UAV)] for name in layout.names})
-
-
-@dataclass(frozen=True)
-class Unpacked:
-    """A decision vector in physical units.
-
-    Attributes
-    ----------
-    powered_t : numpy.ndarray
-        Node times of the powered phase, ``k T_p / N`` [s] (N+1).
-    powered_z : numpy.ndarray
-        ``[x, F]`` at the powered nodes (N+1, 13; ``[x, x_uav, F]``, 25, on the two-body model).
-    thrust_rate : numpy.ndarray
-        ``dF/dt`` on each powered interval [N/s] (N).
-    powered_helpers : numpy.ndarray
-        Helper states (N, n_h, 13).
-    duration_s, peak_accel_mps2 : float
-        ``T_p`` and ``a_peak``.
-    braking_t : numpy.ndarray
-        Node times of the braking phase, from the release [s] (Nb+1; empty without braking).
-    braking_z : numpy.ndarray
-        ``x`` at the braking nodes (Nb+1, 12).
-    brake_force : numpy.ndarray
-        ``B`` on each braking interval [N] (Nb).
-    braking_helpers : numpy.ndarray
-        Helper states of the braking phase (Nb, n_hb, 12).
-    braking_duration_s : float
-        ``T_b`` (0 without braking).
-    """
-
-    powered_t: np.ndarray
-    powered_z: np.ndarray
-    thrust_rate: np.ndarray
-    powered_helpers: np.ndarray
-    duration_s: float
-    peak_accel_mps2: float
-    braking_t: np.ndarray
-    braking_z: np.ndarray
-    brake_force: np.ndarray
-    braking_helpers: np.ndarray
-    braking_duration_s: float
-
-
-def _weight(problem_vector: ca.SX | ca.MX, objective: Objective) -> ca.SX | ca.MX:
-    """The weight of the objective term ``objective`` in ``problem_vector`` (:data:`~.layouts.PROBLEM_VECTOR`)."""
-    return problem_vector[PROBLEM_VECTOR.index(f"weight.{objective.value}")]
-
-
-def _regularization(problem_vector: ca.SX | ca.MX) -> ca.SX | ca.MX:
-    """The weight of the braking regularisation in ``problem_vector``."""
-    return problem_vector[PROBLEM_VECTOR.index("braking_regularization")]
 
 
 class _Rows:
@@ -247,16 +125,6 @@ class _Rows:
         self.tau += [tau] * len(kinds)
 
 
-def _take(w: ca.MX, index: np.ndarray) -> ca.MX:
-    """The entries ``index`` of ``w`` as a column (``0 x 1`` for none)."""
-    return w[np.asarray(index, dtype=int).tolist()] if np.size(index) else ca.MX(0, 1)
-
-
-def _signs(n_rows: int, n_pred: int) -> np.ndarray:
-    """How a stage's rows enter ``g``: the first ``n_pred`` (``pred``, in ``X_{k+1} - pred``) negated."""
-    return np.concatenate([-np.ones(n_pred), np.ones(n_rows - n_pred)])
-
-
 class LaunchNLP:
     """The launch problem transcribed into one NLP, built once and re-solved with new bounds and parameters.
 
@@ -285,7 +153,8 @@ class LaunchNLP:
     So the layout has ``N (16 + 13 n_h) + 15 + 1 + Nb (14 + 12 n_hb) + 13`` entries (the ``+ 1`` and the braking
     terms vanish without braking; ``n_w`` with :attr:`shared_nodes` is ``13 N + 12 Nb`` fewer); ``n_h = degree``
     for collocation, ``N`` and ``Nb`` the transcription's interval counts.
-    This order is declared once, as the named layout :attr:`layout` (:func:`~.layouts.decision_layout`):
+    This order is declared once, as the named layout :attr:`layout` (:func:`~.layouts.decision_layout`), held by
+    the view :attr:`decision` (:class:`~.decision.DecisionVector`, with the positions of every part, ``idx_*``):
     :meth:`indices` and :meth:`nodes` find any part by name (``"powered.U.H"``, ``"X.z.thrust_N"``).
 
     Shared nodes (:attr:`shared_nodes`, IPOPT with Radau collocation): the last collocation point of an
@@ -342,6 +211,8 @@ class LaunchNLP:
     layout : catapult.contract.layout.Layout
         The named layout of ``w`` (with :attr:`shared_nodes`, two of its names may share a position of ``w``:
         :meth:`indices`).
+    decision : DecisionVector
+        The decision vector's view (its layout, positions, scales, packing).
     n_scales : int
         Entries of :meth:`Scales.vector`, the tail of ``p``.
     row_kind, row_stage, row_point, row_phase, row_tau : numpy.ndarray
@@ -368,160 +239,16 @@ class LaunchNLP:
         self.braking_model = braking_phase(problem.records, problem.objective_terms, problem.uniform_rail)
         self._ip = transcription.interval(self.powered)
         self._ib = transcription.interval(self.braking_model, braking=True) if self.braking else None
-        self._layout()
+        self.decision = DecisionVector(self.powered, self.braking_model, self._ip, self._ib, N=self.N, Nb=self.Nb,
+                                       braking=self.braking, model=self.model, assembled=self.assembled)
+        self.layout, self.n_w = self.decision.layout, self.decision.n_w
+        self.shared_nodes, self.n_scales = self.decision.shared_nodes, self.decision.n_scales
         self._build()
         self.build_time_s = time.perf_counter() - start
 
     # -- layout -------------------------------------------------------------------------------------------
 
-    def _layout(self) -> None:
-        pw, br = self.powered, self.braking_model
-        self.nxp, self.nxb = pw.nz + pw.ng, br.nz + br.ng
-        # the positions of the parts of Scales.vector() (the scales' part of the parameters)
-        self._s_px = np.arange(self.nxp)
-        self._s_pu = np.array([self.nxp])
-        self._s_bx = self.nxp + 1 + np.arange(self.nxb)
-        self._s_bu = np.array([self.nxp + 1 + self.nxb])
-        self.n_scales = self.nxp + self.nxb + 2
-        self.nhp = self._ip.n_helpers
-        self.nup = pw.nw + pw.nz * self.nhp
-        self.nhb = self._ib.n_helpers if self._ib is not None else 0
-        self.nub = br.nw + br.nz * self.nhb
-        self.nur = 1 if self.braking else 0
-        self.layout = layout = decision_layout(self.N, self.Nb, self.nhp, self.nhb, self.braking, self.powered_z)
-        self.shared_nodes = self.assembled and self._ip.ends_on_last_helper and (
-            self._ib is None or self._ib.ends_on_last_helper)
-        self._position = self._shared_positions()
-        self.n_w = int(self._position.max()) + 1
-        ix = self.indices
-        # the scale of every entry of w: its position in Scales.vector()
-        scale = np.empty(self.n_w, dtype=int)
-        scale[ix("powered.X")] = self._s_px
-        scale[ix("powered.U.thrust_rate_Nps")] = self._s_pu[POWERED_CONTROL.index("thrust_rate_Nps")]
-        scale[ix("powered.U.H")] = self._s_px[: pw.nz]
-        scale[ix("release.X")] = self._s_px
-        scale[ix("release.braking_duration_s")] = self._s_bx[BRAKING_Z.size + BRAKING_GLOBALS.index("duration_s")]
-        scale[ix("braking.X")] = self._s_bx
-        scale[ix("braking.U.brake_force_N")] = self._s_bu[BRAKING_CONTROL.index("brake_force_N")]
-        scale[ix("braking.U.H")] = self._s_bx[: br.nz]
-        scale[ix("stop")] = self._s_bx
-        self._w_scale = scale
-        # the scales of a stage's U (positions in Scales.vector()): the control's, then its helpers' states'
-        self._s_pus = np.concatenate([self._s_pu, np.tile(self._s_px[: pw.nz], self.nhp)])
-        self._s_bus = np.concatenate([self._s_bu, np.tile(self._s_bx[: br.nz], self.nhb)])
-        # offsets in the layout (positions in w go through indices())
-        self.off_release = layout.offset("release")
-        self.off_braking = layout.offset("braking")
-        self.off_stop = layout.offset("stop")
-        self.idx_pz = self.nodes("X.z")
-        self.idx_pg = np.stack([self.nodes(f"X.{g}") for g in POWERED_GLOBALS.names], axis=-1)
-        self.idx_duration, self.idx_peak = self.nodes("X.duration_s"), self.nodes("X.peak_accel_mps2")
-        self.idx_dF = ix("powered.U.thrust_rate_Nps")
-        self.idx_ph = ix("powered.U.H")
-        self.idx_bz = self.nodes("X.z", braking=True)
-        self.idx_bg = np.stack([self.nodes(f"X.{g}", braking=True) for g in BRAKING_GLOBALS.names], axis=-1)
-        self.idx_braking_duration = self.nodes("X.duration_s", braking=True)
-        self.idx_B = ix("braking.U.brake_force_N")
-        self.idx_bh = ix("braking.U.H")
-        self.idx_Tb = ix("release.braking_duration_s").reshape(-1)
-
-    def _shared_positions(self) -> np.ndarray:
-        """The position in ``w`` of every entry of :attr:`layout`: one variable for a node's state and the
-        collocation state it equals when :attr:`shared_nodes`, in the layout's order otherwise."""
-        rep = np.arange(self.layout.size)
-        if self.shared_nodes:  # every node after the first is the last collocation state before it
-            rep[self.nodes("X.z", full=True)[1:]] = self.indices("powered.U.H", full=True)[:, -1]
-            if self.braking:
-                rep[self.nodes("X.z", braking=True, full=True)[1:]] = self.indices("braking.U.H", full=True)[:, -1]
-        kept = np.zeros(self.layout.size, dtype=bool)
-        kept[rep] = True  # the representatives, in the layout's order; each entry goes to its representative's rank
-        return (np.cumsum(kept) - 1)[rep].astype(int)
-
-    def indices(self, path: str, *, full: bool = False) -> np.ndarray:
-        """Positions in ``w`` of a named part of :attr:`layout`, as an integer array.
-
-        Parameters
-        ----------
-        path : str
-            A dotted path of :func:`~.layouts.decision_layout`, e.g. ``"powered.X.z.thrust_N"`` (shape ``(N,)``)
-            or ``"braking.U.H"`` (shape ``(Nb, n_hb, 12)``).
-        full : bool
-            Positions in the layout itself, before the shared copies are merged (:attr:`shared_nodes`).
-        """
-        ix = np.asarray(self.layout.indices(path), dtype=int).reshape(self.layout.shape(path))
-        return ix if full else self._position[ix]
-
-    def nodes(self, path: str, *, braking: bool = False, full: bool = False) -> np.ndarray:
-        """Positions of ``path`` (within a stage's ``X``) at every node of a phase, the end node included.
-
-        Parameters
-        ----------
-        path : str
-            Within ``X``: ``"X.z"``, ``"X.z.theta"``, ``"X.duration_s"``, ...
-        braking : bool
-            The braking phase's nodes (``Nb + 1``; none without braking) instead of the powered phase's
-            (``N + 1``, the release node last).
-        full : bool
-            Positions in the layout itself (see :meth:`indices`).
-        """
-        stages, end = ("braking", "stop") if braking else ("powered", "release")
-        inner = path.removeprefix("X.")
-        tail = ("X." if not braking else "") + inner
-        end_ix = self.indices(f"{end}.{tail}", full=full)
-        if not braking:
-            end_ix = end_ix[None]
-        return np.concatenate([self.indices(f"{stages}.{path}", full=full), end_ix])
-
-    # -- stage functions ----------------------------------------------------------------------------------
-
-    @staticmethod
-    def _scale_of(records: tuple[Constraint, ...]) -> np.ndarray:
-        return np.array([r.scale for r in records], dtype=float).reshape(-1)
-
-    @staticmethod
-    def _node_records(phase: Phase) -> tuple[Constraint, ...]:
-        return (*phase.path_rows, *phase.node_rows)
-
-    def _node_rows(self, phase: Phase, z: ca.SX, g: ca.SX, problem_vector: ca.SX) -> ca.SX:
-        """The scaled constraints of a node: the path constraints, then the node-only ones."""
-        scale = self._scale_of(self._node_records(phase))
-        return ca.vertcat(phase.path(z, g, problem_vector), phase.node_path(z, g, problem_vector)) / ca.DM(scale)
-
-    def _interval_stage(self, phase: Phase, interval: Interval, sx: np.ndarray,
-                        su: np.ndarray) -> tuple[StageFamily, ca.Function]:
-        """The family of one interval (rows ``R = [pred, eq, c_node, c_int]``, scaled) and its
-        ``(X, U, problem_vector, c) -> quad`` (the integrals, for :attr:`terms`).
-
-        ``c = [sx, su, r]`` (:meth:`_stage_constants`): the scales of ``X`` and ``U`` and the interval's share
-        of its phase, an input (not differentiated) rather than constants, so that the functions, and their
-        compiled library, are the same for every ``N`` and every problem; in the NLP the scales come from its
-        parameters (:meth:`parameters`), a solve's. ``sx`` and ``su`` give their sizes.
-        """
-        sym = ca.SX if interval.symbolic else ca.MX
-        xs, us = sym.sym("X", sx.size), sym.sym("U", su.size)
-        problem_vector = sym.sym("problem_vector", PROBLEM_VECTOR.size)
-        c = sym.sym("c", sx.size + su.size + 1)
-        sxs, sus, r = c[: sx.size], c[sx.size: sx.size + su.size], c[-1]
-        x, u = xs * sxs, us * sus
-        z, g, w, h = x[: phase.nz], x[phase.nz:], u[: phase.nw], u[phase.nw:]
-        z_end, eq, c_int = interval.fn(z, w, h, g, problem_vector, r)
-        path_scale = self._scale_of(phase.path_rows)
-        rows = ca.vertcat(ca.vertcat(z_end, g) / sxs, eq / ca.repmat(sxs[: phase.nz], interval.n_helpers, 1),
-                          self._node_rows(phase, z, g, problem_vector),
-                          c_int / ca.DM(np.tile(path_scale, len(interval.interior_tau))))
-        quad = interval.quad(z, w, h, g, problem_vector, r)
-        if phase.name is PhaseName.POWERED:
-            objective = _weight(problem_vector, Objective.ENERGY) * quad[INTEGRANDS.index("energy_rate_kW")] \
-                + _weight(problem_vector, Objective.JERK) * quad[INTEGRANDS.index("thrust_rate_sq")]
-        else:  # the braking regularisation: int (2 B / B_max)^2 dt
-            objective = _regularization(problem_vector) * quad[INTEGRANDS.index("braking_effort")]
-        for i, term in enumerate(phase.terms):  # the user's terms, after the integrands of INTEGRANDS
-            objective += term.weight * quad[INTEGRANDS.size + i]
-        family = StageFamily.build(f"{phase.name}_stage", xs, us, problem_vector, c, rows, objective,
-                                   differentiable=not self.assembled)
-        quad_fn = ca.Function(f"{phase.name}_stage_quad", [xs, us, problem_vector, c], [quad],
-                              ["X", "U", "problem_vector", "c"], ["quad"])
-        return family, quad_fn
+    # -- assembly -----------------------------------------------------------------------------------------
 
     def _kept_gaps(self, nx: int, nz: int) -> np.ndarray:
         """Which of a stage's ``nx`` gap-closing rows ``g`` keeps: with :attr:`shared_nodes` the ``nz`` rows of
@@ -531,58 +258,16 @@ class LaunchNLP:
         keep[:nz] = not self.shared_nodes
         return keep
 
-    @staticmethod
-    def _stage_constants(scales: ca.MX, *parts: np.ndarray | float) -> ca.MX:
-        """The constants input ``c`` of a stage function: the parts stacked, an integer array the entries of the
-        NLP's ``scales`` (the scales' part of its parameters) at those positions, a float itself."""
-        return ca.vertcat(*(_take(scales, part) if isinstance(part, np.ndarray) else ca.MX(float(part))
-                            for part in parts))
-
-    def _terminal_stage(self, phase: Phase, sx: np.ndarray, carry: bool) -> tuple[StageFamily, ca.Function]:
-        """The family of the release (``carry``: into braking) or stop node (rows ``[pred, c_node, c_term]``)
-        and its ``(X, U, problem_vector, c) -> term`` (unscaled terminal values, for :attr:`terms`).
-
-        ``c = [sx]``, and with ``carry`` the braking phase's state scales too (see :meth:`_interval_stage`).
-        """
-        nb = self.braking_model.nz + 1 if carry else 0
-        xs, us, problem_vector = (
-            ca.SX.sym("X", sx.size),
-            ca.SX.sym("U", self.nur if carry else 0),
-            ca.SX.sym("problem_vector", PROBLEM_VECTOR.size),
-        )
-        c = ca.SX.sym("c", sx.size + nb)
-        x = xs * c[: sx.size]
-        z, g = x[: phase.nz], x[phase.nz :]
-        term = phase.terminal(z, problem_vector)
-        end_scale = ca.DM(self._scale_of(phase.end_rows))
-        pred, objective = ca.SX(0, 1), ca.SX(1, 1)
-        if phase.name is PhaseName.POWERED:
-            objective = _weight(problem_vector, Objective.POWERED_LENGTH) * term[TERMINAL.index("distance_m")]
-        if carry:  # the cart's state and T_b (the release stage's control) start the braking phase
-            pred = ca.vertcat(z[: nb - 1] / c[sx.size : sx.size + nb - 1], us[0])
-            objective += _regularization(problem_vector) * us[0] * c[-1]  # the braking regularisation's T_b
-        end = phase.end(z, g, problem_vector) / end_scale
-        rows = ca.vertcat(pred, self._node_rows(phase, z, g, problem_vector), end)
-        family = StageFamily.build(
-            f"{phase.name}_end", xs, us, problem_vector, c, rows, objective, differentiable=not self.assembled
-        )
-        term_fn = ca.Function(
-            f"{phase.name}_end_term", [xs, us, problem_vector, c], [term], ["X", "U", "problem_vector", "c"], ["term"]
-        )
-        return family, term_fn
-
     def _map(self, fn: ca.Function, n: int) -> ca.Function:
         """``fn`` over ``n`` stages, evaluated on :attr:`threads` threads."""
         if self.threads > 1:
             return fn.map(n, "thread", self.threads)
         return fn.map(n, "serial")
 
-    # -- assembly -----------------------------------------------------------------------------------------
-
     def _build(self) -> None:
-        pw, br = self.powered, self.braking_model
+        pw, br, d = self.powered, self.braking_model, self.decision
         # the parameters: the problem's vector, then the solve's scales (parameters())
-        w, p = ca.MX.sym("w", self.n_w), ca.MX.sym("p", PROBLEM_VECTOR.size + self.n_scales)
+        w, p = ca.MX.sym("w", self.n_w), ca.MX.sym("p", PROBLEM_VECTOR.size + d.n_scales)
         problem_vector, scales = p[: PROBLEM_VECTOR.size], p[PROBLEM_VECTOR.size:]
         lay = self.layout
         rows = _Rows()
@@ -590,17 +275,18 @@ class LaunchNLP:
         uses: list[StageUse] = []
         gap_rows: list[np.ndarray] = []
         gap_cols: list[np.ndarray] = []
-        kinds_p, kinds_b = self._node_records(pw), self._node_records(br)
+        kinds_p, kinds_b = node_records(pw), node_records(br)
         n_rows = 0
         # the kinds of stage, compiled together (their libraries built concurrently when missing)
-        fp, fq = self._interval_stage(pw, self._ip, self._s_px, self._s_pus)
-        fr, fr_term = self._terminal_stage(pw, self._s_px, self.braking)
+        fp, fq = interval_stage(pw, self._ip, d.s_px, d.s_pus, differentiable=not self.assembled)
+        fr, fr_term = terminal_stage(pw, d.s_px, br.nz if self.braking else 0,
+                                     differentiable=not self.assembled)
         families = [fp, fr]
         fbq = None
         if self.braking:
             assert self._ib is not None
-            fb_family, fbq = self._interval_stage(br, self._ib, self._s_bx, self._s_bus)
-            families += [fb_family, self._terminal_stage(br, self._s_bx, False)[0]]
+            fb_family, fbq = interval_stage(br, self._ib, d.s_bx, d.s_bus, differentiable=not self.assembled)
+            families += [fb_family, terminal_stage(br, d.s_bx, 0, differentiable=not self.assembled)[0]]
         if self.compiled:
             families = StageFamily.compile_all(families)
         fp, fr, fb, fs = (*families, None, None)[:4]
@@ -613,34 +299,34 @@ class LaunchNLP:
 
         # powered intervals: rows [gap (to the next stage), eq, c_node, c_int] of each stage, stage by stage
         size = lay.item("powered").layout.size
-        columns = self._position[lay.offset("powered") + np.arange(size * self.N).reshape(self.N, size).T]
-        block = ca.reshape(_take(w, columns.ravel(order="F")), size, self.N)
-        cp = self._stage_constants(scales, self._s_px, self._s_pus, 1.0 / self.N)
-        keep_p = self._kept_gaps(self.nxp, pw.nz)
-        kept = np.r_[np.flatnonzero(keep_p), self.nxp : fp.n_rows]
+        columns = d.position[lay.offset("powered") + np.arange(size * self.N).reshape(self.N, size).T]
+        block = ca.reshape(take(w, columns.ravel(order="F")), size, self.N)
+        cp = stage_constants(scales, d.s_px, d.s_pus, 1.0 / self.N)
+        keep_p = self._kept_gaps(d.nxp, pw.nz)
+        kept = np.r_[np.flatnonzero(keep_p), d.nxp : fp.n_rows]
         row_map = np.full((fp.n_rows, self.N), -1)
         row_map[kept, :] = allocate(kept.size * self.N).reshape(self.N, kept.size).T
-        next_x = np.concatenate([columns[: self.nxp, 1:], self.indices("release.X")[:, None]], axis=1)
-        gap_rows.append(row_map[: self.nxp][keep_p].ravel(order="F"))
+        next_x = np.concatenate([columns[: d.nxp, 1:], d.indices("release.X")[:, None]], axis=1)
+        gap_rows.append(row_map[: d.nxp][keep_p].ravel(order="F"))
         gap_cols.append(next_x[keep_p].ravel(order="F"))
         uses.append(
-            StageUse(fp, block[: self.nxp, :], block[self.nxp :, :], cp, columns, row_map, _signs(fp.n_rows, self.nxp))
+            StageUse(fp, block[: d.nxp, :], block[d.nxp :, :], cp, columns, row_map, signs(fp.n_rows, d.nxp))
         )
-        quad = self._map(fq, self.N)(block[: self.nxp, :], block[self.nxp :, :], problem_vector, cp)
-        n_int, n_eq = len(self._ip.interior_tau), pw.nz * self.nhp
+        quad = self._map(fq, self.N)(block[: d.nxp, :], block[d.nxp :, :], problem_vector, cp)
+        n_int, n_eq = len(self._ip.interior_tau), pw.nz * d.nhp
         for k in range(self.N):
             rows.add_equations(
                 ConstraintKind.DYNAMICS,
-                self._s_px[keep_p],
+                d.s_px[keep_p],
                 stage=k,
                 point=0,
                 phase=pw.name,
                 tau=(k + 1) / self.N,
             )
-            for j in range(self.nhp):
+            for j in range(d.nhp):
                 rows.add_equations(
                     ConstraintKind.COLLOCATION,
-                    self._s_px[: pw.nz],
+                    d.s_px[: pw.nz],
                     stage=k,
                     point=j + 1,
                     phase=pw.name,
@@ -649,53 +335,53 @@ class LaunchNLP:
             rows.add(kinds_p, stage=k, point=0, phase=pw.name, tau=k / self.N)
             for j, t in enumerate(self._ip.interior_tau):
                 rows.add(pw.path_rows, stage=k, point=j + 1, phase=pw.name, tau=(k + t) / self.N)
-            nx.append(self.nxp)
-            nu.append(self.nup)
+            nx.append(d.nxp)
+            nu.append(d.nup)
             ng.append(n_eq + len(kinds_p) + len(pw.path_rows) * n_int)
 
         # the release node: rows [gap into the braking phase, c_node, c_term]
-        x_release = _take(w, self.indices("release.X"))
-        u_release = _take(w, self.indices("release.braking_duration_s").reshape(-1))
-        cr = self._stage_constants(scales, self._s_px, *([self._s_bx] if self.braking else []))
+        x_release = take(w, d.indices("release.X"))
+        u_release = take(w, d.indices("release.braking_duration_s").reshape(-1))
+        cr = stage_constants(scales, d.s_px, *([d.s_bx] if self.braking else []))
         row_map = allocate(fr.n_rows)[:, None]
-        columns = np.concatenate([self.indices("release.X"), self.indices("release.braking_duration_s").reshape(-1)])
-        n_pred = self.nxb if self.braking else 0
-        uses.append(StageUse(fr, x_release, u_release, cr, columns[:, None], row_map, _signs(fr.n_rows, n_pred)))
+        columns = np.concatenate([d.indices("release.X"), d.indices("release.braking_duration_s").reshape(-1)])
+        n_pred = d.nxb if self.braking else 0
+        uses.append(StageUse(fr, x_release, u_release, cr, columns[:, None], row_map, signs(fr.n_rows, n_pred)))
         if self.braking:
             gap_rows.append(row_map[:n_pred, 0])
-            gap_cols.append(self.indices("braking.X")[0])
+            gap_cols.append(d.indices("braking.X")[0])
             rows.add_equations(
-                ConstraintKind.DYNAMICS, self._s_bx, stage=self.N, point=0, phase=br.name, tau=0.0
+                ConstraintKind.DYNAMICS, d.s_bx, stage=self.N, point=0, phase=br.name, tau=0.0
             )
         rows.add(kinds_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
         rows.add(pw.end_rows, stage=self.N, point=-1, phase=pw.name, tau=1.0)
-        nx.append(self.nxp)
-        nu.append(self.nur)
+        nx.append(d.nxp)
+        nu.append(d.nur)
         ng.append(len(kinds_p) + len(pw.end_rows))
 
         # braking intervals (the first one without node rows: its node is the release node) and the stop
         if self.braking:
             assert self._ib is not None
             size = lay.item("braking").layout.size
-            columns = self._position[self.off_braking + np.arange(size * self.Nb).reshape(self.Nb, size).T]
-            block = ca.reshape(_take(w, columns.ravel(order="F")), size, self.Nb)
+            columns = d.position[d.off_braking + np.arange(size * self.Nb).reshape(self.Nb, size).T]
+            block = ca.reshape(take(w, columns.ravel(order="F")), size, self.Nb)
             assert fb is not None and fs is not None
-            cb = self._stage_constants(scales, self._s_bx, self._s_bus, 1.0 / self.Nb)
+            cb = stage_constants(scales, d.s_bx, d.s_bus, 1.0 / self.Nb)
             assert fbq is not None
-            quad_b = self._map(fbq, self.Nb)(block[: self.nxb, :], block[self.nxb :, :], problem_vector, cb)
-            n_eq, n_node = br.nz * self.nhb, len(kinds_b)
-            keep_b = self._kept_gaps(self.nxb, br.nz)
-            kept = np.r_[np.flatnonzero(keep_b), self.nxb : fb.n_rows]
-            first = kept[(kept < self.nxb + n_eq) | (kept >= self.nxb + n_eq + n_node)]  # no node rows
+            quad_b = self._map(fbq, self.Nb)(block[: d.nxb, :], block[d.nxb :, :], problem_vector, cb)
+            n_eq, n_node = br.nz * d.nhb, len(kinds_b)
+            keep_b = self._kept_gaps(d.nxb, br.nz)
+            kept = np.r_[np.flatnonzero(keep_b), d.nxb : fb.n_rows]
+            first = kept[(kept < d.nxb + n_eq) | (kept >= d.nxb + n_eq + n_node)]  # no node rows
             row_map = np.full((fb.n_rows, self.Nb), -1)
             row_map[first, 0] = allocate(first.size)
             row_map[kept, 1:] = allocate(kept.size * (self.Nb - 1)).reshape(self.Nb - 1, kept.size).T
-            next_x = np.concatenate([columns[: self.nxb, 1:], self.indices("stop").reshape(-1, 1)], axis=1)
-            gap_rows.append(row_map[: self.nxb][keep_b].ravel(order="F"))
+            next_x = np.concatenate([columns[: d.nxb, 1:], d.indices("stop").reshape(-1, 1)], axis=1)
+            gap_rows.append(row_map[: d.nxb][keep_b].ravel(order="F"))
             gap_cols.append(next_x[keep_b].ravel(order="F"))
             uses.append(
                 StageUse(
-                    fb, block[: self.nxb, :], block[self.nxb :, :], cb, columns, row_map, _signs(fb.n_rows, self.nxb)
+                    fb, block[: d.nxb, :], block[d.nxb :, :], cb, columns, row_map, signs(fb.n_rows, d.nxb)
                 )
             )
             n_int = len(self._ib.interior_tau)
@@ -703,16 +389,16 @@ class LaunchNLP:
                 stage = self.N + 1 + j
                 rows.add_equations(
                     ConstraintKind.DYNAMICS,
-                    self._s_bx[keep_b],
+                    d.s_bx[keep_b],
                     stage=stage,
                     point=0,
                     phase=br.name,
                     tau=(j + 1) / self.Nb,
                 )
-                for i in range(self.nhb):
+                for i in range(d.nhb):
                     rows.add_equations(
                         ConstraintKind.COLLOCATION,
-                        self._s_bx[: br.nz],
+                        d.s_bx[: br.nz],
                         stage=stage,
                         point=i + 1,
                         phase=br.name,
@@ -722,32 +408,32 @@ class LaunchNLP:
                     rows.add(kinds_b, stage=stage, point=0, phase=br.name, tau=j / self.Nb)
                 for i, t in enumerate(self._ib.interior_tau):
                     rows.add(br.path_rows, stage=stage, point=i + 1, phase=br.name, tau=(j + t) / self.Nb)
-                nx.append(self.nxb)
-                nu.append(self.nub)
+                nx.append(d.nxb)
+                nu.append(d.nub)
                 ng.append(n_eq + n_node * (1 if j > 0 else 0) + len(br.path_rows) * n_int)
             row_map = allocate(fs.n_rows)[:, None]
             uses.append(
                 StageUse(
                     fs,
-                    _take(w, self.indices("stop").reshape(-1)),
+                    take(w, d.indices("stop").reshape(-1)),
                     ca.MX(0, 1),
-                    self._stage_constants(scales, self._s_bx),
-                    self.indices("stop").reshape(-1, 1),
+                    stage_constants(scales, d.s_bx),
+                    d.indices("stop").reshape(-1, 1),
                     row_map,
-                    _signs(fs.n_rows, 0),
+                    signs(fs.n_rows, 0),
                 )
             )
             stage = self.N + 1 + self.Nb
             rows.add(kinds_b, stage=stage, point=0, phase=br.name, tau=1.0)
             rows.add(br.end_rows, stage=stage, point=-1, phase=br.name, tau=1.0)
-            nx.append(self.nxb)
+            nx.append(d.nxb)
             nu.append(0)
             ng.append(len(kinds_b) + len(br.end_rows))
 
         first = Layout("X", [*self.powered_z.items, *POWERED_GLOBALS.items]).unpack(uses[0].X[:, 0]
-                                                                                 * _take(scales, self._s_px))
-        linear = _weight(problem_vector, Objective.PEAK_ACCELERATION) * first["peak_accel_mps2"] \
-            + _weight(problem_vector, Objective.TIME) * first["duration_s"]
+                                                                                 * take(scales, d.s_px))
+        linear = weight(problem_vector, Objective.PEAK_ACCELERATION) * first["peak_accel_mps2"] \
+            + weight(problem_vector, Objective.TIME) * first["duration_s"]
         self.assembly = Assembly(
             uses,
             w,
@@ -806,14 +492,6 @@ class LaunchNLP:
 
     # -- numbers ------------------------------------------------------------------------------------------
 
-    def _checked(self, scales: Scales) -> np.ndarray:
-        """``scales.vector()``, refused (``ValueError``) unless it has this NLP's size."""
-        v = scales.vector()
-        if v.size != self.n_scales:
-            raise ValueError(f"scales: {v.size} entries, expected {self.n_scales} (the scales of a problem on the "
-                             f"{self.model.value} model)")
-        return v
-
     def parameters(self, problem: LaunchProblem, scales: Scales | None = None) -> np.ndarray:
         """The NLP's parameter vector ``p`` of a solve: ``problem.parameters()``
         (:data:`~.problem.PROBLEM_VECTOR`) then ``scales.vector()`` (``Scales.for_problem(problem)`` by default).
@@ -825,18 +503,9 @@ class LaunchNLP:
         scales : Scales, optional
             The solve's variable scales.
         """
+        d = self.decision
         scales = Scales.for_problem(problem) if scales is None else scales
-        return np.concatenate([problem.parameters(), self._checked(scales)])
-
-    def variable_scales(self, scales: Scales) -> np.ndarray:
-        """The physical value of one unit of each entry of ``w`` under ``scales`` (``n_w``).
-
-        Parameters
-        ----------
-        scales : Scales
-            A solve's scales.
-        """
-        return self._checked(scales)[self._w_scale]
+        return np.concatenate([problem.parameters(), d.scale_vector(scales)])
 
     def row_scales(self, scales: Scales) -> np.ndarray:
         """The scale of each row of ``g`` under ``scales`` (``n_g``; scaled row = physical row / scale): a record's
@@ -847,8 +516,9 @@ class LaunchNLP:
         scales : Scales
             A solve's scales.
         """
+        d = self.decision
         out = self._row_scale.copy()
-        out[self._equations] = self._checked(scales)[self._row_scale_index[self._equations]]
+        out[self._equations] = d.scale_vector(scales)[self._row_scale_index[self._equations]]
         return out
 
     def rescaled(self, w: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray, old: Scales, new: Scales
@@ -865,9 +535,10 @@ class LaunchNLP:
         old, new : Scales
             Its scales and the scales wanted.
         """
+        d = self.decision
         if old.same_as(new):
             return w, lam_x, lam_g
-        s_old, s_new = self.variable_scales(old), self.variable_scales(new)
+        s_old, s_new = d.variable_scales(old), d.variable_scales(new)
         r_old, r_new = self.row_scales(old), self.row_scales(new)
         return w * s_old / s_new, lam_x * s_new / s_old, lam_g * r_new / r_old
 
@@ -900,45 +571,6 @@ class LaunchNLP:
         """The records that bound one variable (:class:`~.phases.Box`), of the phases transcribed."""
         return (*self.powered.boxes, *(self.braking_model.boxes if self.braking else ()))
 
-    def variable_positions(self, phase: PhaseName | str, variable: str, *, nodes: bool = False
-                           ) -> tuple[np.ndarray, np.ndarray]:
-        """Positions in ``w`` of every copy of one variable of a phase, and the normalised time of each.
-
-        Parameters
-        ----------
-        phase : PhaseName or str
-            ``"powered"`` or ``"braking"``.
-        variable : str
-            A state of ``z``, a global or the control of the phase.
-        nodes : bool
-            Only the node copies of a state (not the collocation helpers), and of a global the stages' own.
-
-        Returns
-        -------
-        positions, tau : numpy.ndarray
-            Integer positions and the times in ``[0, 1]`` of the phase (the helpers': their collocation times).
-        """
-        braking = coerce(PhaseName, phase, field="phase") is PhaseName.BRAKING
-        n = self.Nb if braking else self.N
-        z_layout, g_layout, control, helpers = ((BRAKING_Z, BRAKING_GLOBALS, BRAKING_CONTROL, self.idx_bh) if braking
-                                                else (self.powered_z, POWERED_GLOBALS, POWERED_CONTROL, self.idx_ph))
-        interval = self._ib if braking else self._ip
-        node_tau = np.arange(n + 1) / max(n, 1)
-        if variable in control.names:
-            return (self.idx_B if braking else self.idx_dF).reshape(-1), np.arange(n) / max(n, 1)
-        if variable in g_layout.names:
-            column = g_layout.index(variable)
-            ix = (self.idx_bg if braking else self.idx_pg)[:, column]
-            if braking and not nodes and variable == "duration_s":
-                return np.concatenate([ix, self.idx_Tb]), np.concatenate([node_tau, np.zeros(self.idx_Tb.size)])
-            return ix, node_tau
-        column = z_layout.index(variable)
-        ix = (self.idx_bz if braking else self.idx_pz)[:, column]
-        if nodes or helpers.size == 0 or interval is None:
-            return ix, node_tau
-        h_tau = (np.arange(n)[:, None] + np.asarray(interval.helper_tau)[None, :]) / n
-        return np.concatenate([ix, helpers[..., column].ravel()]), np.concatenate([node_tau, h_tau.ravel()])
-
     def bounds(self, problem: LaunchProblem, scales: Scales | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Scaled ``(lbx, ubx, lbg, ubg)`` of ``problem``.
@@ -950,6 +582,7 @@ class LaunchNLP:
         scales : Scales, optional
             The solve's scales (``Scales.for_problem(problem)`` by default).
         """
+        d = self.decision
         scales = Scales.for_problem(problem) if scales is None else scales
         self.check_compatible(problem)
         lim = problem.limits()
@@ -960,10 +593,10 @@ class LaunchNLP:
         z = self.powered_z
         states = np.concatenate(
             [
-                *(self.idx_pz[:, z.span(f"{b}x_f", f"{b}R")] for b in bodies),
-                *(self.idx_ph[..., z.span(f"{b}x_f", f"{b}R")].reshape(-1, n_x) for b in bodies),
-                self.idx_bz,
-                self.idx_bh.reshape(-1, n_x),
+                *(d.idx_pz[:, z.span(f"{b}x_f", f"{b}R")] for b in bodies),
+                *(d.idx_ph[..., z.span(f"{b}x_f", f"{b}R")].reshape(-1, n_x) for b in bodies),
+                d.idx_bz,
+                d.idx_bh.reshape(-1, n_x),
             ]
         )
         for name, bound in _STATE_BOX.items():
@@ -971,17 +604,17 @@ class LaunchNLP:
             lbx[states[:, column]], ubx[states[:, column]] = -bound, bound
         for box in self.boxes:  # the records that bound one variable: intersected with the boxes above
             lo, hi = box.record.bounds(lim)
-            where = self.variable_positions(box.record.phase, box.variable)[0]
+            where = d.variable_positions(box.record.phase, box.variable)[0]
             lbx[where], ubx[where] = np.maximum(lbx[where], lo), np.minimum(ubx[where], hi)
-        start = self.idx_pz[0, z.span("x_f", bodies[-1] + "R")]
+        start = d.idx_pz[0, z.span("x_f", bodies[-1] + "R")]
         lbx[start] = ubx[start] = self.start_state(problem)
         if problem.thrust_starts_at_zero:  # from the holding thrust of the rest state (exactly 0 N on a level
             # base, rest_equilibrium; a negative one, downhill, clipped into the thrust's own bounds)
-            first = self.idx_pz[0, z.index("thrust_N")]
+            first = d.idx_pz[0, z.index("thrust_N")]
             lbx[first] = ubx[first] = np.clip(rest_eq.u[CART_INPUTS.index("F_motor")], lbx[first], ubx[first])
-        durations = np.concatenate([self.idx_duration, self.idx_braking_duration, self.idx_Tb])
+        durations = np.concatenate([d.idx_duration, d.idx_braking_duration, d.idx_Tb])
         lbx[durations], ubx[durations] = _DURATION_RANGE_S
-        lbx[self.idx_peak], ubx[self.idx_peak] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
+        lbx[d.idx_peak], ubx[d.idx_peak] = -_PEAK_RANGE_MPS2, _PEAK_RANGE_MPS2
 
         # every row's bounds from its record (the transcription's own equations: = 0)
         resolved = {id(r): r.bounds(lim) for r in self.records}
@@ -989,7 +622,7 @@ class LaunchNLP:
         for i, record in enumerate(self.row_record):
             if record is not None:
                 lbg[i], ubg[i] = resolved[id(record)]
-        row_scale, scale = self.row_scales(scales), self.variable_scales(scales)
+        row_scale, scale = self.row_scales(scales), d.variable_scales(scales)
         lbg, ubg = lbg / row_scale, ubg / row_scale
         return lbx / scale, ubx / scale, lbg, ubg
 
@@ -1009,110 +642,105 @@ class LaunchNLP:
             return rest.state
         return quasi_static_state(rest.state, rest.u, model_vector(problem.config)).state
 
+    # -- the decision vector (DecisionVector, composed) ---------------------------------------------------
+
+    def indices(self, path: str, *, full: bool = False) -> np.ndarray:
+        """Positions in ``w`` of a named part of :attr:`layout` (:meth:`~.decision.DecisionVector.indices`).
+
+        Parameters
+        ----------
+        path : str
+            A dotted path of :func:`~.layouts.decision_layout`.
+        full : bool
+            Positions in the layout itself, before the shared copies are merged.
+        """
+        return self.decision.indices(path, full=full)
+
+    def nodes(self, path: str, *, braking: bool = False, full: bool = False) -> np.ndarray:
+        """Positions of ``path`` at every node of a phase (:meth:`~.decision.DecisionVector.nodes`).
+
+        Parameters
+        ----------
+        path : str
+            Within ``X``: ``"X.z"``, ``"X.z.theta"``, ``"X.duration_s"``, ...
+        braking : bool
+            The braking phase's nodes instead of the powered phase's.
+        full : bool
+            Positions in the layout itself.
+        """
+        return self.decision.nodes(path, braking=braking, full=full)
+
+    def variable_positions(self, phase: PhaseName | str, variable: str, *, nodes: bool = False
+                           ) -> tuple[np.ndarray, np.ndarray]:
+        """Positions in ``w`` of every copy of one variable of a phase and their normalised times
+        (:meth:`~.decision.DecisionVector.variable_positions`).
+
+        Parameters
+        ----------
+        phase : PhaseName or str
+            ``"powered"`` or ``"braking"``.
+        variable : str
+            A state of ``z``, a global or the control of the phase.
+        nodes : bool
+            Only the node copies.
+        """
+        return self.decision.variable_positions(phase, variable, nodes=nodes)
+
+    def variable_scales(self, scales: Scales) -> np.ndarray:
+        """The physical value of one unit of each entry of ``w`` under ``scales``
+        (:meth:`~.decision.DecisionVector.variable_scales`).
+
+        Parameters
+        ----------
+        scales : Scales
+            A solve's scales.
+        """
+        return self.decision.variable_scales(scales)
+
     def pack(self, u: Unpacked, scales: Scales) -> np.ndarray:
-        """The scaled decision vector of physical trajectories (with :attr:`shared_nodes`, a node's state is
-        the last collocation state before it: where the two given disagree, the collocation state is kept).
+        """The decision vector of physical trajectories in ``scales`` (:meth:`~.decision.DecisionVector.pack`).
 
         Parameters
         ----------
         u : Unpacked
-            Same shapes as :meth:`unpack` gives (``powered_t`` and ``braking_t`` are not used).
+            The trajectories.
         scales : Scales
             The scales of the solve it is for.
         """
-        w = np.zeros(self.n_w)
-        w[self.idx_pz] = u.powered_z
-        w[self.idx_duration] = u.duration_s
-        w[self.idx_peak] = u.peak_accel_mps2
-        w[self.idx_dF] = u.thrust_rate
-        w[self.idx_ph] = u.powered_helpers
-        if self.braking:
-            w[self.idx_bz] = u.braking_z
-            w[self.idx_braking_duration] = u.braking_duration_s
-            w[self.idx_Tb] = u.braking_duration_s
-            w[self.idx_B] = u.brake_force
-            w[self.idx_bh] = u.braking_helpers
-        return w / self.variable_scales(scales)
+        return self.decision.pack(u, scales)
 
     def unpack(self, w: np.ndarray, scales: Scales) -> Unpacked:
-        """Physical trajectories of a scaled decision vector.
+        """Physical trajectories of a decision vector in ``scales`` (:meth:`~.decision.DecisionVector.unpack`).
 
         Parameters
         ----------
         w : numpy.ndarray
             The decision vector (``n_w``).
         scales : Scales
-            Its scales (a solution's :attr:`~.result.RawSolution.scales`).
+            Its scales.
         """
-        x = np.asarray(w, dtype=float).ravel() * self.variable_scales(scales)
-        duration = float(x[self.idx_duration[0]])
-        braking_duration = float(x[self.idx_Tb[0]]) if self.braking else 0.0
-        return Unpacked(
-            powered_t=np.linspace(0.0, duration, self.N + 1),
-            powered_z=x[self.idx_pz],
-            thrust_rate=x[self.idx_dF],
-            powered_helpers=x[self.idx_ph],
-            duration_s=duration,
-            peak_accel_mps2=float(x[self.idx_peak[0]]),
-            braking_t=np.linspace(0.0, braking_duration, self.Nb + 1) if self.braking else np.zeros(0),
-            braking_z=x[self.idx_bz],
-            brake_force=x[self.idx_B],
-            braking_helpers=x[self.idx_bh],
-            braking_duration_s=braking_duration,
-        )
+        return self.decision.unpack(w, scales)
 
     def time_scaled(self, w: np.ndarray, factor: float, scales: Scales) -> np.ndarray:
-        """``w`` with the launch run ``factor`` times faster: a predictor for a target speed ``factor`` times higher.
-
-        Distances and angles are kept; the velocities (``U .. R``) scale by ``factor``, the thrust, the braking
-        force and ``a_peak`` by ``factor^2``, the thrust rate by ``factor^3``, the durations by ``1 / factor``
-        (exact for a point mass under constant acceleration).
+        """``w`` with the launch run ``factor`` times faster (:meth:`~.decision.DecisionVector.time_scaled`).
 
         Parameters
         ----------
         w : numpy.ndarray
-            A scaled decision vector.
+            A decision vector.
         factor : float
             Ratio of the new to the old target speed.
         scales : Scales
             The scales of ``w``, and of the result.
         """
-        u = self.unpack(w, scales)
-
-        def fast(z: np.ndarray) -> np.ndarray:
-            z = z.copy()
-            z[..., STATE.span("U", "R")] *= factor
-            if z.shape[-1] == self.powered_z.size:
-                if self.model is AttachmentModel.TWO_BODY:
-                    z[..., self.powered_z.span(f"{_UAV}U", f"{_UAV}R")] *= factor
-                z[..., self.powered_z.index("thrust_N")] *= factor**2
-            return z
-
-        return self.pack(
-            Unpacked(
-                powered_t=u.powered_t / factor,
-                powered_z=fast(u.powered_z),
-                thrust_rate=u.thrust_rate * factor**3,
-                powered_helpers=fast(u.powered_helpers),
-                duration_s=u.duration_s / factor,
-                peak_accel_mps2=u.peak_accel_mps2 * factor**2,
-                braking_t=u.braking_t / factor,
-                braking_z=fast(u.braking_z),
-                brake_force=u.brake_force * factor**2,
-                braking_helpers=fast(u.braking_helpers),
-                braking_duration_s=u.braking_duration_s / factor,
-            ),
-            scales,
-        )
+        return self.decision.time_scaled(w, factor, scales)
 
     def helper_times(self, phase: PhaseName | str) -> tuple[float, ...]:
-        """Normalised times of the helper states within an interval.
+        """Normalised times of the helper states within an interval (:meth:`~.decision.DecisionVector.helper_times`).
 
         Parameters
         ----------
         phase : PhaseName or str
             ``"powered"`` or ``"braking"``.
         """
-        phase = coerce(PhaseName, phase, field="phase")
-        interval = self._ip if phase is PhaseName.POWERED else self._ib
-        return interval.helper_tau if interval is not None else ()
+        return self.decision.helper_times(phase)

@@ -204,11 +204,11 @@ class RobustNLP:
         """The constant coupling matrix (rows: one per coupled entry of every copy after the first)."""
         base, K, n_w = self.base, self.K, self.base.n_w
         f = self.force_factors
-        shared = [base.idx_dF.reshape(-1)]  # the command's rate on every interval, in the delivered thrust
+        shared = [base.decision.idx_dF.reshape(-1)]  # the command's rate on every interval, in the delivered thrust
         if couple_start:
-            shared.append(np.atleast_1d(base.idx_pz[0, POWERED_Z.index("thrust_N")]))
+            shared.append(np.atleast_1d(base.decision.idx_pz[0, POWERED_Z.index("thrust_N")]))
         commanded = np.concatenate(shared)
-        common = np.array([base.idx_duration[0], base.idx_peak[0]])
+        common = np.array([base.decision.idx_duration[0], base.decision.idx_peak[0]])
         rows, cols, vals = [], [], []
         r = 0
         for k in range(1, K):
@@ -267,10 +267,10 @@ class RobustNLP:
         nominal : OptimalLaunch
             The nominal scenario's optimum on :attr:`base`.
         """
-        base = self.base
-        thrust = np.concatenate([base.idx_pz[:, POWERED_Z.index("thrust_N")].ravel(), base.idx_dF.ravel()])
-        if base.idx_ph.size:
-            thrust = np.concatenate([thrust, base.idx_ph[..., POWERED_Z.index("thrust_N")].ravel()])
+        base, d = self.base, self.base.decision
+        thrust = np.concatenate([d.idx_pz[:, POWERED_Z.index("thrust_N")].ravel(), d.idx_dF.ravel()])
+        if d.idx_ph.size:
+            thrust = np.concatenate([thrust, d.idx_ph[..., POWERED_Z.index("thrust_N")].ravel()])
         copies = []
         for k in range(self.K):
             w = base.rescaled(nominal.raw.w, nominal.raw.lam_x, nominal.raw.lam_g, nominal.raw.scales,
