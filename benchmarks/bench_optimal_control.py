@@ -149,7 +149,7 @@ def bench_update(transcription: Transcription, repeat: int) -> list[tuple[str, .
     converged = optimizer.solve(new, warm_start=cold)
     rows = []
     for steps in (1, 2, 3):
-        optimizer.update(new, cold, steps=steps)  # builds this step count's solver once
+        optimizer.update(new, cold, steps=steps)  # a first call (the real-time functions built once)
         calls, updates = [], []
         for _ in range(repeat):
             start = time.perf_counter()
