@@ -427,9 +427,9 @@ class LaunchOptimizer:
         return args
 
     def _run(self, fn: ca.Function, problem: LaunchProblem, args: dict[str, Any], scales: Scales, warm: bool,
-             active_tolerance: float, solver: Solver | None = None) -> OptimalLaunch:
+             active_tolerance: float, solver: Solver | None = None, *, assess: bool = True) -> OptimalLaunch:
         """Call the solver ``fn`` (of ``solver``, this optimizer's by default) with ``args`` (in ``scales``) and make
-        the result, with its statistics."""
+        the result, with its statistics (the KKT residual unless ``assess`` is False)."""
         solver = self.solver if solver is None else solver
         start = time.perf_counter()
         solution = fn(**args)
@@ -437,7 +437,7 @@ class LaunchOptimizer:
         raw_stats = fn.stats()
         return self._finish(problem, solution, args, scales, solver, solve_time, int(raw_stats.get("iter_count", -1)),
                             solver_status(raw_stats), bool(raw_stats.get("success", False)), warm, active_tolerance,
-                            True)
+                            assess)
 
     def _finish(self, problem: LaunchProblem, solution: dict[str, Any], args: dict[str, Any], scales: Scales,
                 solver: Solver, solve_time: float, iterations: int, status: str | None, success: bool | None,
