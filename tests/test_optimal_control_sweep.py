@@ -149,9 +149,11 @@ def test_the_predictor_starts_closer_than_the_neighbour() -> None:
     assert predicted_start(optimizer, target, newer) is newer
     guess = predicted_start(optimizer, target, newer, older)
     assert guess.problem is target
-    scaled = optimizer.nlp.time_scaled(newer.raw.w, 14.0 / 13.0)
-    assert np.linalg.norm(guess.raw.w - solution.raw.w) < 0.5 * np.linalg.norm(scaled - solution.raw.w)
-    assert np.linalg.norm(guess.raw.lam_g - solution.raw.lam_g) < np.linalg.norm(newer.raw.lam_g - solution.raw.lam_g)
+    nlp, scales = optimizer.nlp, newer.raw.scales  # the predictor's scales; the reference expressed in them
+    w, _, lam_g = nlp.rescaled(solution.raw.w, solution.raw.lam_x, solution.raw.lam_g, solution.raw.scales, scales)
+    scaled = nlp.time_scaled(newer.raw.w, 14.0 / 13.0, scales)
+    assert np.linalg.norm(guess.raw.w - w) < 0.5 * np.linalg.norm(scaled - w)
+    assert np.linalg.norm(guess.raw.lam_g - lam_g) < np.linalg.norm(newer.raw.lam_g - lam_g)
     assert optimizer.solve(target, warm_start=guess).stats.iterations <= solution.stats.iterations
 
 

@@ -415,11 +415,13 @@ def predicted_start(optimizer: LaunchOptimizer, problem: LaunchProblem, newer: O
     if older is None or not v0 < v1 < v:
         return newer
     step = (v - v1) / (v1 - v0)
-    nlp = optimizer.nlp
-    error = newer.raw.w - nlp.time_scaled(older.raw.w, v1 / v0)
-    raw = RawSolution(nlp.time_scaled(newer.raw.w, v / v1) + step * error,
-                      _extrapolated(newer.raw.lam_g, older.raw.lam_g, step),
-                      _extrapolated(newer.raw.lam_x, older.raw.lam_x, step), newer.raw.g)
+    nlp, scales = optimizer.nlp, newer.raw.scales
+    # the two solutions in the same (the newer one's) scales before they are combined
+    w0, lam_x0, lam_g0 = nlp.rescaled(older.raw.w, older.raw.lam_x, older.raw.lam_g, older.raw.scales, scales)
+    error = newer.raw.w - nlp.time_scaled(w0, v1 / v0, scales)
+    raw = RawSolution(nlp.time_scaled(newer.raw.w, v / v1, scales) + step * error,
+                      _extrapolated(newer.raw.lam_g, lam_g0, step),
+                      _extrapolated(newer.raw.lam_x, lam_x0, step), newer.raw.g, scales)
     return dataclasses.replace(newer, raw=raw, problem=problem)
 
 
