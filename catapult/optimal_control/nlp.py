@@ -2,8 +2,9 @@
 
 :class:`LaunchNLP` spells out the order and the dimensions of the decision vector and of the constraints. It
 composes the decision-vector view (:class:`~.decision.DecisionVector`: the named layout, the positions of its
-parts, the scales, packing and unpacking) and the stages (:mod:`~.stages`: each kind of stage's functions), and
-assembles the rows: each stage's rows in ``g``, their metadata (kind, record, stage, point, scale) and the bounds.
+parts, the scales, packing and unpacking), the stages (:mod:`~.stages`: each kind of stage's functions) and the row
+assembly (:mod:`~.rows`: each stage's rows in ``g`` and their metadata: kind, record, stage, point, scale), and gives
+the bounds.
 
 Derivatives: every stage depends on its own variables only, so the constraint Jacobian, the objective gradient
 and the Lagrangian Hessian are assembled from each kind of stage's own derivatives, mapped over the stages
@@ -13,7 +14,6 @@ and ``cart_outputs`` share at each point.
 
 from __future__ import annotations
 
-import math
 import os
 import time
 
@@ -27,7 +27,7 @@ from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import model_vector
 from catapult.optimal_control.constraints import Constraint
 from catapult.optimal_control.decision import DecisionVector, Scales, Unpacked
-from catapult.optimal_control.derivatives import Assembly, StageFamily, StageUse
+from catapult.optimal_control.derivatives import Assembly, StageFamily
 from catapult.optimal_control.layouts import (
     INTEGRANDS,
     POWERED_GLOBALS,
@@ -36,11 +36,10 @@ from catapult.optimal_control.layouts import (
     powered_z,
 )
 from catapult.optimal_control.phases import Box, braking_phase, powered_phase
-from catapult.optimal_control.problem import PROBLEM_VECTOR, ConstraintKind, LaunchProblem, Objective
+from catapult.optimal_control.problem import PROBLEM_VECTOR, LaunchProblem, Objective
+from catapult.optimal_control.rows import RowAssembly
 from catapult.optimal_control.stages import (
     interval_stage,
-    node_records,
-    signs,
     stage_constants,
     take,
     terminal_stage,
@@ -83,46 +82,6 @@ def default_threads(compiled: bool) -> int:
     if limit.isdigit() and int(limit) >= 1:
         cores = min(cores, int(limit))
     return 1 if compiled else min(2, cores)
-
-
-class _Rows:
-    """Metadata of the constraint rows, appended in order: each row's record (None for the transcription's own
-    dynamics and collocation rows), kind, scale, stage, point, phase and normalised time. A record's row has the
-    record's scale; an equation's row the scale of its state, which is a solve's (:class:`Scales`): its position
-    in :meth:`Scales.vector` (-1 for a record's row)."""
-
-    def __init__(self) -> None:
-        self.record: list[Constraint | None] = []
-        self.kind: list[ConstraintKind] = []
-        self.stage: list[int] = []
-        self.point: list[int] = []
-        self.phase: list[PhaseName] = []
-        self.tau: list[float] = []
-        self.scale: list[float] = []
-        self.scale_index: list[int] = []
-
-    def add(self, records: tuple[Constraint, ...], *, stage: int, point: int, phase: PhaseName, tau: float) -> None:
-        """Rows of constraint records (one entry per row), with the records' scales."""
-        self._extend([*records], [r.kind for r in records], [r.scale for r in records], [-1] * len(records), stage,
-                     point, phase, tau)
-
-    def add_equations(self, kind: ConstraintKind, scale_index: np.ndarray, *, stage: int, point: int,
-                      phase: PhaseName, tau: float) -> None:
-        """Rows of the transcription's own equations (dynamics, collocation), scaled by their states' scales (their
-        positions ``scale_index`` in :meth:`Scales.vector`)."""
-        n = len(scale_index)
-        self._extend([None] * n, [kind] * n, [math.nan] * n, [int(i) for i in scale_index], stage, point, phase, tau)
-
-    def _extend(self, records: list[Constraint | None], kinds: list[ConstraintKind], scales: list[float],
-                scale_index: list[int], stage: int, point: int, phase: PhaseName, tau: float) -> None:
-        self.record += records
-        self.kind += kinds
-        self.scale += [float(s) for s in scales]
-        self.scale_index += scale_index
-        self.stage += [stage] * len(kinds)
-        self.point += [point] * len(kinds)
-        self.phase += [phase] * len(kinds)
-        self.tau += [tau] * len(kinds)
 
 
 class LaunchNLP:
@@ -250,14 +209,6 @@ class LaunchNLP:
 
     # -- assembly -----------------------------------------------------------------------------------------
 
-    def _kept_gaps(self, nx: int, nz: int) -> np.ndarray:
-        """Which of a stage's ``nx`` gap-closing rows ``g`` keeps: with :attr:`shared_nodes` the ``nz`` rows of
-        the next node's state are ``0 = 0`` (that state is the interval's last collocation state) and go; the
-        phase globals' rows stay."""
-        keep = np.ones(nx, dtype=bool)
-        keep[:nz] = not self.shared_nodes
-        return keep
-
     def _map(self, fn: ca.Function, n: int) -> ca.Function:
         """``fn`` over ``n`` stages, evaluated on :attr:`threads` threads."""
         if self.threads > 1:
@@ -270,13 +221,7 @@ class LaunchNLP:
         w, p = ca.MX.sym("w", self.n_w), ca.MX.sym("p", PROBLEM_VECTOR.size + d.n_scales)
         problem_vector, scales = p[: PROBLEM_VECTOR.size], p[PROBLEM_VECTOR.size:]
         lay = self.layout
-        rows = _Rows()
-        nx, nu, ng = [], [], []
-        uses: list[StageUse] = []
-        gap_rows: list[np.ndarray] = []
-        gap_cols: list[np.ndarray] = []
-        kinds_p, kinds_b = node_records(pw), node_records(br)
-        n_rows = 0
+        rows = RowAssembly(shared_nodes=self.shared_nodes)
         # the kinds of stage, compiled together (their libraries built concurrently when missing)
         fp, fq = interval_stage(pw, self._ip, d.s_px, d.s_pus, differentiable=not self.assembled)
         fr, fr_term = terminal_stage(pw, d.s_px, br.nz if self.braking else 0,
@@ -291,144 +236,40 @@ class LaunchNLP:
             families = StageFamily.compile_all(families)
         fp, fr, fb, fs = (*families, None, None)[:4]
 
-        def allocate(count: int) -> np.ndarray:
-            nonlocal n_rows
-            out = np.arange(n_rows, n_rows + count)
-            n_rows += count
-            return out
-
-        # powered intervals: rows [gap (to the next stage), eq, c_node, c_int] of each stage, stage by stage
+        # powered intervals, each closing the gap to the next one (the last to the release node)
         size = lay.item("powered").layout.size
         columns = d.position[lay.offset("powered") + np.arange(size * self.N).reshape(self.N, size).T]
         block = ca.reshape(take(w, columns.ravel(order="F")), size, self.N)
         cp = stage_constants(scales, d.s_px, d.s_pus, 1.0 / self.N)
-        keep_p = self._kept_gaps(d.nxp, pw.nz)
-        kept = np.r_[np.flatnonzero(keep_p), d.nxp : fp.n_rows]
-        row_map = np.full((fp.n_rows, self.N), -1)
-        row_map[kept, :] = allocate(kept.size * self.N).reshape(self.N, kept.size).T
         next_x = np.concatenate([columns[: d.nxp, 1:], d.indices("release.X")[:, None]], axis=1)
-        gap_rows.append(row_map[: d.nxp][keep_p].ravel(order="F"))
-        gap_cols.append(next_x[keep_p].ravel(order="F"))
-        uses.append(
-            StageUse(fp, block[: d.nxp, :], block[d.nxp :, :], cp, columns, row_map, signs(fp.n_rows, d.nxp))
-        )
+        rows.intervals(fp, block, cp, columns, next_x, phase=pw, interval=self._ip, first_stage=0, n_x=d.nxp,
+                       n_u=d.nup, state_scales=d.s_px)
         quad = self._map(fq, self.N)(block[: d.nxp, :], block[d.nxp :, :], problem_vector, cp)
-        n_int, n_eq = len(self._ip.interior_tau), pw.nz * d.nhp
-        for k in range(self.N):
-            rows.add_equations(
-                ConstraintKind.DYNAMICS,
-                d.s_px[keep_p],
-                stage=k,
-                point=0,
-                phase=pw.name,
-                tau=(k + 1) / self.N,
-            )
-            for j in range(d.nhp):
-                rows.add_equations(
-                    ConstraintKind.COLLOCATION,
-                    d.s_px[: pw.nz],
-                    stage=k,
-                    point=j + 1,
-                    phase=pw.name,
-                    tau=(k + self._ip.helper_tau[j]) / self.N,
-                )
-            rows.add(kinds_p, stage=k, point=0, phase=pw.name, tau=k / self.N)
-            for j, t in enumerate(self._ip.interior_tau):
-                rows.add(pw.path_rows, stage=k, point=j + 1, phase=pw.name, tau=(k + t) / self.N)
-            nx.append(d.nxp)
-            nu.append(d.nup)
-            ng.append(n_eq + len(kinds_p) + len(pw.path_rows) * n_int)
 
-        # the release node: rows [gap into the braking phase, c_node, c_term]
+        # the release node, carrying the cart's state into the braking phase
         x_release = take(w, d.indices("release.X"))
         u_release = take(w, d.indices("release.braking_duration_s").reshape(-1))
         cr = stage_constants(scales, d.s_px, *([d.s_bx] if self.braking else []))
-        row_map = allocate(fr.n_rows)[:, None]
-        columns = np.concatenate([d.indices("release.X"), d.indices("release.braking_duration_s").reshape(-1)])
-        n_pred = d.nxb if self.braking else 0
-        uses.append(StageUse(fr, x_release, u_release, cr, columns[:, None], row_map, signs(fr.n_rows, n_pred)))
-        if self.braking:
-            gap_rows.append(row_map[:n_pred, 0])
-            gap_cols.append(d.indices("braking.X")[0])
-            rows.add_equations(
-                ConstraintKind.DYNAMICS, d.s_bx, stage=self.N, point=0, phase=br.name, tau=0.0
-            )
-        rows.add(kinds_p, stage=self.N, point=0, phase=pw.name, tau=1.0)
-        rows.add(pw.end_rows, stage=self.N, point=-1, phase=pw.name, tau=1.0)
-        nx.append(d.nxp)
-        nu.append(d.nur)
-        ng.append(len(kinds_p) + len(pw.end_rows))
+        rows.end_node(fr, x_release, u_release, cr,
+                      np.concatenate([d.indices("release.X"), d.indices("release.braking_duration_s").reshape(-1)]),
+                      phase=pw, stage=self.N, n_x=d.nxp, n_u=d.nur,
+                      carry=(br, d.indices("braking.X")[0], d.s_bx) if self.braking else None)
 
         # braking intervals (the first one without node rows: its node is the release node) and the stop
         if self.braking:
-            assert self._ib is not None
+            assert self._ib is not None and fb is not None and fs is not None and fbq is not None
             size = lay.item("braking").layout.size
             columns = d.position[d.off_braking + np.arange(size * self.Nb).reshape(self.Nb, size).T]
             block = ca.reshape(take(w, columns.ravel(order="F")), size, self.Nb)
-            assert fb is not None and fs is not None
             cb = stage_constants(scales, d.s_bx, d.s_bus, 1.0 / self.Nb)
-            assert fbq is not None
-            quad_b = self._map(fbq, self.Nb)(block[: d.nxb, :], block[d.nxb :, :], problem_vector, cb)
-            n_eq, n_node = br.nz * d.nhb, len(kinds_b)
-            keep_b = self._kept_gaps(d.nxb, br.nz)
-            kept = np.r_[np.flatnonzero(keep_b), d.nxb : fb.n_rows]
-            first = kept[(kept < d.nxb + n_eq) | (kept >= d.nxb + n_eq + n_node)]  # no node rows
-            row_map = np.full((fb.n_rows, self.Nb), -1)
-            row_map[first, 0] = allocate(first.size)
-            row_map[kept, 1:] = allocate(kept.size * (self.Nb - 1)).reshape(self.Nb - 1, kept.size).T
             next_x = np.concatenate([columns[: d.nxb, 1:], d.indices("stop").reshape(-1, 1)], axis=1)
-            gap_rows.append(row_map[: d.nxb][keep_b].ravel(order="F"))
-            gap_cols.append(next_x[keep_b].ravel(order="F"))
-            uses.append(
-                StageUse(
-                    fb, block[: d.nxb, :], block[d.nxb :, :], cb, columns, row_map, signs(fb.n_rows, d.nxb)
-                )
-            )
-            n_int = len(self._ib.interior_tau)
-            for j in range(self.Nb):
-                stage = self.N + 1 + j
-                rows.add_equations(
-                    ConstraintKind.DYNAMICS,
-                    d.s_bx[keep_b],
-                    stage=stage,
-                    point=0,
-                    phase=br.name,
-                    tau=(j + 1) / self.Nb,
-                )
-                for i in range(d.nhb):
-                    rows.add_equations(
-                        ConstraintKind.COLLOCATION,
-                        d.s_bx[: br.nz],
-                        stage=stage,
-                        point=i + 1,
-                        phase=br.name,
-                        tau=(j + self._ib.helper_tau[i]) / self.Nb,
-                    )
-                if j > 0:
-                    rows.add(kinds_b, stage=stage, point=0, phase=br.name, tau=j / self.Nb)
-                for i, t in enumerate(self._ib.interior_tau):
-                    rows.add(br.path_rows, stage=stage, point=i + 1, phase=br.name, tau=(j + t) / self.Nb)
-                nx.append(d.nxb)
-                nu.append(d.nub)
-                ng.append(n_eq + n_node * (1 if j > 0 else 0) + len(br.path_rows) * n_int)
-            row_map = allocate(fs.n_rows)[:, None]
-            uses.append(
-                StageUse(
-                    fs,
-                    take(w, d.indices("stop").reshape(-1)),
-                    ca.MX(0, 1),
-                    stage_constants(scales, d.s_bx),
-                    d.indices("stop").reshape(-1, 1),
-                    row_map,
-                    signs(fs.n_rows, 0),
-                )
-            )
-            stage = self.N + 1 + self.Nb
-            rows.add(kinds_b, stage=stage, point=0, phase=br.name, tau=1.0)
-            rows.add(br.end_rows, stage=stage, point=-1, phase=br.name, tau=1.0)
-            nx.append(d.nxb)
-            nu.append(0)
-            ng.append(len(kinds_b) + len(br.end_rows))
+            rows.intervals(fb, block, cb, columns, next_x, phase=br, interval=self._ib, first_stage=self.N + 1,
+                           n_x=d.nxb, n_u=d.nub, state_scales=d.s_bx, first_node=False)
+            quad_b = self._map(fbq, self.Nb)(block[: d.nxb, :], block[d.nxb :, :], problem_vector, cb)
+            stop = d.indices("stop").reshape(-1)
+            rows.end_node(fs, take(w, stop), ca.MX(0, 1), stage_constants(scales, d.s_bx), stop, phase=br,
+                          stage=self.N + 1 + self.Nb, n_x=d.nxb, n_u=0)
+        uses, table = rows.uses, rows.table
 
         first = Layout("X", [*self.powered_z.items, *POWERED_GLOBALS.items]).unpack(uses[0].X[:, 0]
                                                                                  * take(scales, d.s_px))
@@ -439,10 +280,10 @@ class LaunchNLP:
             w,
             p,
             problem_vector,
-            np.concatenate(gap_rows),
-            np.concatenate(gap_cols),
+            np.concatenate(rows.gap_rows),
+            np.concatenate(rows.gap_cols),
             linear,
-            n_rows,
+            rows.n_rows,
             threads=self.threads,
         )
         self._derivatives: dict[str, ca.Function | bool] | None = None
@@ -465,16 +306,17 @@ class LaunchNLP:
         self.user_terms = ca.Function("user_terms", [w, p], [ca.vertcat(*user) if user else ca.MX(0, 1)],
                                       ["w", "p"], ["terms"])
         # fatrop's stage structure: only the stage-wise layout has one (shared nodes belong to two stages)
+        nx, nu, ng = rows.nx, rows.nu, rows.ng
         self.structure = None if self.shared_nodes else {"N": len(nx) - 1, "nx": nx, "nu": nu, "ng": ng}
-        self.row_record = np.empty(len(rows.record), dtype=object)  # the record of each row (None: an equation)
-        self.row_record[:] = rows.record
-        self.row_kind = np.array(rows.kind, dtype=object)
-        self.row_stage = np.array(rows.stage)
-        self.row_point = np.array(rows.point)
-        self.row_phase = np.array(rows.phase, dtype=object)
-        self.row_tau = np.array(rows.tau)
-        self._row_scale = np.array(rows.scale)  # a record's row's scale (NaN: an equation's, from Scales)
-        self._row_scale_index = np.array(rows.scale_index, dtype=int)  # an equation's scale in Scales.vector()
+        self.row_record = np.empty(len(table.record), dtype=object)  # the record of each row (None: an equation)
+        self.row_record[:] = table.record
+        self.row_kind = np.array(table.kind, dtype=object)
+        self.row_stage = np.array(table.stage)
+        self.row_point = np.array(table.point)
+        self.row_phase = np.array(table.phase, dtype=object)
+        self.row_tau = np.array(table.tau)
+        self._row_scale = np.array(table.scale)  # a record's row's scale (NaN: an equation's, from Scales)
+        self._row_scale_index = np.array(table.scale_index, dtype=int)  # an equation's scale in Scales.vector()
         self._equations = self._row_scale_index >= 0
         self.n_g = int(g.size1())
         assert self.n_g == self._row_scale.size, (self.n_g, self._row_scale.size)

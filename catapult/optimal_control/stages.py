@@ -6,7 +6,7 @@ the objective, built here from a phase (:mod:`~.phases`: its records' rows, its 
 transcription's :class:`~.transcription.Interval`. ``c`` holds the stage's constants (the scales of ``X`` and
 ``U`` and the interval's share of its phase) as an input, so the functions, and their compiled libraries, are the
 same for every ``N`` and every problem; the NLP feeds it from its parameters (:func:`stage_constants`: a solve's
-:class:`~.decision.Scales`). The assembly of the stages into the NLP's rows is :class:`~.nlp.LaunchNLP`'s.
+:class:`~.decision.Scales`). The assembly of the stages into the NLP's rows is :mod:`~.rows`'.
 """
 
 from __future__ import annotations
