@@ -55,9 +55,15 @@ DUAL_TOLERANCE_FACTOR = 100.0
 #: inequality rows (tighter ones end at the iteration limit on this NLP, each QP then costing the full 50
 #: iterations) and 1e-7 on the complementarity: at 1e-8 the QP of the cold start's first iterates ran to the
 #: limit of 50 interior-point iterations (104 ms), at 1e-7 it converges in 17 (28 ms), and the SQP's optimum and
-#: its iteration counts are unchanged (``benchmarks/README.md``, "The QP's tolerances").
+#: its iteration counts are unchanged (``benchmarks/README.md``, "The QP's tolerances"). The initial barrier
+#: parameter ``mu0`` is 1 (the mode's own is 100): the QPs near an optimum, which are most of a warm re-solve's and
+#: all but the first of a cold one's, take 9 interior-point iterations instead of 10-11 (the first, at the
+#: constant-acceleration guess, 18 instead of 17). On the quiet machine (min of 7, two alternating runs each) the
+#: warm re-solve took 0.190 s against 0.201 s and the real-time feedback 0.020 s against 0.022 s, the cold solve
+#: the same (0.238-0.250 s against 0.239-0.244 s); the optimum moved by 2e-9 relative (``benchmarks/README.md``,
+#: session 9).
 HPIPM_OPTIONS: dict[str, Any] = {"mode": "robust", "iter_max": 50, "res_g_max": 1e-8, "res_b_max": 1e-8,
-                                 "res_d_max": 1e-8, "res_m_max": 1e-7}
+                                 "res_d_max": 1e-8, "res_m_max": 1e-7, "mu0": 1.0}
 
 #: ``sqpmethod``'s globalisation: a backtracking line search on the l1 merit function, up to 3 halvings.
 SQP_OPTIONS: dict[str, Any] = {"max_iter_ls": 3}
