@@ -133,3 +133,19 @@ def test_an_update_without_the_kkt_check_is_the_same_step(sqp, optimum, faster) 
     assert quick.stats.constraint_violation == assessed.stats.constraint_violation
     # the violation is a part of the residual (which re-evaluates the rows: equal to rounding)
     assert assessed.stats.kkt_residual >= assessed.stats.constraint_violation * (1 - 1e-12)
+
+
+@pytest.mark.slow  # an SQP optimizer with loose tolerances, a cold solve and three updates (about 3 s, VM)
+def test_an_update_judges_the_point_it_reaches_with_the_solvers_tolerances(optimum) -> None:
+    # The same point gets the same verdict whether the steps ran out on it (judged after the last step) or the
+    # convergence test before the next step accepted it: both with the solver's own tol_pr and tol_du (here loose,
+    # set through Solver.options), so a one-step update that reaches them succeeds as a two-step one does.
+    loose = LaunchOptimizer(optimum.problem, MultipleShooting(N), Solver(choice="sqp", options={"tol_pr": 1e-3,
+                                                                                                "tol_du": 1e-1}))
+    start = loose.solve()
+    near = start.problem.replace(target_speed_mps=start.problem.target + 0.1)
+    one, two = loose.update(near, start, steps=1), loose.update(near, start, steps=2)
+    assert two.stats.iterations == 1 and two.stats.success  # the test before the second step accepted the first
+    assert np.array_equal(one.raw.w, two.raw.w)
+    assert one.stats.constraint_violation < 1e-3 and one.stats.kkt_residual < 1e-1
+    assert one.stats.success and one.stats.return_status == "Solve_Succeeded"

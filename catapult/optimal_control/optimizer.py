@@ -52,7 +52,6 @@ from catapult.optimal_control.solver import (
     kkt_residual,
     solver_status,
 )
-from catapult.optimal_control.sqp import DUAL_TOLERANCE_FACTOR
 from catapult.optimal_control.stability import check_rk4_steps, stable_steps
 from catapult.optimal_control.transcription import (
     DirectCollocation,
@@ -456,9 +455,9 @@ class LaunchOptimizer:
             violation = constraint_violation(solution, bounds)
             if assess:
                 kkt = kkt_residual(self.nlp, solution, bounds, args["p"])
-        if success is None:
-            success = violation is not None and violation <= solver.tolerance \
-                and (kkt is None or kkt <= DUAL_TOLERANCE_FACTOR * solver.tolerance)
+        if success is None:  # judged with the tolerances of the real-time iteration's own convergence test
+            rti = self._real_time()
+            success = violation is not None and violation < rti.tol_pr and (kkt is None or kkt < rti.tol_du)
             status = "Solve_Succeeded" if success else "Maximum_Iterations_Exceeded"
         stats = SolverStats(solver.choice.value, setup, solve_time, iterations, str(status), bool(success), warm, kkt,
                             violation)

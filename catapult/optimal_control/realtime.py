@@ -43,7 +43,7 @@ from catapult.optimal_control.layouts import PROBLEM_VECTOR
 from catapult.optimal_control.nlp import LaunchNLP
 from catapult.optimal_control.problem import LaunchProblem
 from catapult.optimal_control.result import OptimalLaunch, RawSolution
-from catapult.optimal_control.solver import Solver, constraint_violation
+from catapult.optimal_control.solver import Solver, constraint_violation, lagrangian_gradient
 from catapult.optimal_control.sqp import DUAL_TOLERANCE_FACTOR, HESSIAN_MARGIN, qp_options, sqp_functions
 
 __all__ = ["PreparedUpdate", "RealTimeIteration", "RealTimeRun"]
@@ -133,8 +133,7 @@ class RealTimeIteration:
         """
         bounds = (args["lbx"], args["ubx"], args["lbg"], args["ubg"])
         primal = constraint_violation({"x": raw.w, "g": data["rows"]}, bounds)
-        gradient = np.asarray(data["grad"], dtype=float).ravel() \
-            + np.asarray(ca.mtimes(data["jac"].T, ca.DM(raw.lam_g)), dtype=float).ravel() + raw.lam_x
+        gradient = lagrangian_gradient(data["grad"], data["jac"], raw.lam_g, raw.lam_x)
         return primal < self.tol_pr and float(np.max(np.abs(gradient), initial=0.0)) < self.tol_du
 
     def step(self, raw: RawSolution, data: dict[str, Any], args: dict[str, Any]) -> tuple[RawSolution, str | None]:

@@ -44,6 +44,7 @@ from catapult.optimal_control.transcription import Transcription
 from catapult.runtime.compiled import compilation_enabled
 
 __all__ = ["HessianApproximation", "Solver", "SolverChoice", "SolverStats", "constraint_violation", "kkt_residual",
+           "lagrangian_gradient",
            "solver_status"]
 
 
@@ -158,6 +159,22 @@ def constraint_violation(solution: Mapping[str, Any], bounds: tuple[np.ndarray, 
     return float(max(np.max(_excess(x, lbx, ubx), initial=0.0), np.max(_excess(g, lbg, ubg), initial=0.0)))
 
 
+def lagrangian_gradient(grad: Any, jac: Any, lam_g: np.ndarray, lam_x: np.ndarray) -> np.ndarray:
+    """The gradient of the Lagrangian ``grad f + J' lam_g + lam_x`` (the stationarity residual of a KKT point).
+
+    Parameters
+    ----------
+    grad : array_like or casadi.DM
+        The objective's gradient.
+    jac : casadi.DM
+        The constraints' Jacobian.
+    lam_g, lam_x : numpy.ndarray
+        The row and bound multipliers.
+    """
+    return np.asarray(grad, dtype=float).ravel() + np.asarray(ca.mtimes(ca.DM(jac).T, ca.DM(lam_g)),
+                                                              dtype=float).ravel() + np.asarray(lam_x).ravel()
+
+
 def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.ndarray, ...],
                  problem_vector: np.ndarray) -> float:
     """The largest violation of the KKT conditions of ``nlp`` at a solver's solution (scaled NLP).
@@ -184,7 +201,7 @@ def kkt_residual(nlp: LaunchNLP, solution: Mapping[str, Any], bounds: tuple[np.n
     _, grad = derivatives["grad_f"](x, problem_vector)
     g, jac = derivatives["jac_g"](x, problem_vector)
     g = np.asarray(g, dtype=float).ravel()
-    stationarity = np.asarray(grad, dtype=float).ravel() + np.asarray(ca.mtimes(jac.T, lam_g)).ravel() + lam_x
+    stationarity = lagrangian_gradient(grad, jac, lam_g, lam_x)
 
     def violation(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, lam: np.ndarray) -> tuple[float, float]:
         primal = _excess(v, lower, upper)
