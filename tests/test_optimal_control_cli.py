@@ -187,6 +187,19 @@ def test_sweep_with_an_unreachable_point_exits_0_and_says_why(tmp_path: Path, ca
     assert "sweep point 2/2" in err
 
 
+@pytest.mark.slow  # about 0.6 s: the NLP's build
+def test_a_sweep_with_no_reachable_point_exits_1(tmp_path: Path, capfd) -> None:
+    # Every target above the analytic bound of the default catapult: nothing is optimised, which is the single
+    # unreachable target's exit 1, not a success.
+    bound = stoppable_speed_bound()
+    code = main(["--sweep", f"target_speed={bound + 1:.2f}:{bound + 3:.2f}:2", "-N", "10", "--transcription", "radau",
+                 "--no-figures", "--json", "--out", str(tmp_path)])
+    reply, err = _json(capfd)
+    assert code == ExitCode.REFUSED
+    assert [p["success"] for p in reply["points"]] == [False, False]
+    assert "2 of 2 sweep points above the release speed bound" in err and "no sweep point was solved" in err
+
+
 @pytest.mark.slow  # about 1 s: two solves
 def test_sweep_with_a_point_over_budget_exits_1_and_says_why(tmp_path: Path, capfd, monkeypatch) -> None:
     # A budget of one iteration (every other point's least budget and factor forced down) cannot solve 16 m/s from

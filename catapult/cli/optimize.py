@@ -48,7 +48,7 @@ bound counted against ``--risk`` (``robust_verification``, :func:`catapult.studi
 Exit codes (:class:`catapult.errors.ExitCode`): 0 success (for a sweep: every reachable point solved, the points
 above the release speed bound of their length recorded as unreachable, the table and a line on stderr saying so);
 1 the target is above the reachable bound, the solver failed, a point of a sweep below its bound was not solved
-(over its iteration budget, failed or skipped: the table says why), or with
+(over its iteration budget, failed or skipped: the table says why) or no point of a sweep is reachable, or with
 ``--verified-bounds`` a path bound is violated in simulation (the files are still written); 2 bad
 input (configuration, option, output folder), refused before solving, the message naming the flag or field,
 the value and what was expected. With ``--json`` stdout carries exactly one JSON object (on an error
@@ -473,7 +473,10 @@ def _sweep(args: argparse.Namespace, problem: LaunchProblem, solver: Solver, pro
     if unsolved:
         print(f"catapult optimize: {unsolved} of {len(result.points)} sweep points not solved (the table says why)",
               file=sys.stderr)
-    return (ExitCode.REFUSED if unsolved else ExitCode.OK), reply
+    solved = sum(p.success for p in result.points)
+    if not solved:  # every point unreachable: nothing was optimised, as for one unreachable target
+        print("catapult optimize: no sweep point was solved", file=sys.stderr)
+    return (ExitCode.REFUSED if unsolved or not solved else ExitCode.OK), reply
 
 
 def _robust(args: argparse.Namespace, study: Any, problem: LaunchProblem, progress: Progress
