@@ -125,15 +125,22 @@ def test_stoppable_bound_is_zero_when_the_brake_cannot_hold_the_cart() -> None:
 
 
 def test_target_above_the_bound_is_rejected_with_both_numbers() -> None:
+    # With the braking phase (the default) the bound is the stoppable speed's, below the powered length's alone; a
+    # target between the two is refused before solving, as the sweep records it unreachable.
     config = CatapultConfig()
-    bound = reachable_speed_bound(config)
-    target = bound + 1.0
+    bound = stoppable_speed_bound(config)
+    assert bound < reachable_speed_bound(config)
+    target = 0.5 * (bound + reachable_speed_bound(config))
     with pytest.raises(InfeasibleTarget) as info:
         optimize(config, target_speed=target, N=10)
     assert info.value.target_speed_mps == pytest.approx(target)
-    assert info.value.bound_mps == pytest.approx(bound)
+    assert info.value.bound_mps == pytest.approx(bound) and info.value.braking
     message = str(info.value)
-    assert f"{target:.6g}" in message and f"{bound:.6g}" in message
+    assert f"{target:.6g}" in message and f"{bound:.6g}" in message and "motor.max_brake_force_N" in message
+    # without it, the powered length's bound
+    with pytest.raises(InfeasibleTarget) as info:
+        optimize(config, target_speed=reachable_speed_bound(config) + 1.0, N=10, braking=False)
+    assert info.value.bound_mps == pytest.approx(reachable_speed_bound(config)) and not info.value.braking
 
 
 @pytest.mark.slow

@@ -11,7 +11,7 @@ import pytest
 from catapult.cli.optimize import main
 from catapult.errors import ExitCode
 from catapult.model.profiles import load_profile
-from catapult.optimal_control import reachable_speed_bound, stoppable_speed_bound
+from catapult.optimal_control import stoppable_speed_bound
 
 KEYS = ("status", "objective", "release_speed_mps", "release_time_s", "release_position_m", "peak_accel_mps2",
         "min_gap_m", "setup_time_s", "solve_time_s", "iterations")
@@ -53,7 +53,7 @@ def test_unreachable_target_exits_1_with_both_numbers(tmp_path: Path, capfd) -> 
     reply, err = _json(capfd)
     assert code == ExitCode.REFUSED
     assert reply["exit_code"] == ExitCode.REFUSED and reply["target_speed_mps"] == 100.0
-    assert reply["bound_mps"] == pytest.approx(reachable_speed_bound())
+    assert reply["bound_mps"] == pytest.approx(stoppable_speed_bound())  # the default launch brakes
     assert "100" in err and f"{reply['bound_mps']:.6g}" in err
 
 

@@ -26,24 +26,29 @@ class InfeasibleTarget(OptimalControlError):
     target_speed_mps : float
         The requested release speed [m/s].
     bound_mps : float
-        The upper bound of :func:`catapult.optimal_control.reachable_speed_bound` [m/s].
+        The upper bound [m/s]: :func:`catapult.optimal_control.reachable_speed_bound`, or with the braking phase
+        :func:`catapult.optimal_control.stoppable_speed_bound`.
     powered_length_m : float
         The powered length the bound is for [m].
     source : str
         Where the target came from: the configuration key (default) or the command-line flag.
+    braking : bool
+        Whether the bound includes the braking phase (the cart stopped by the brake in the track left).
     """
 
     def __init__(self, target_speed_mps: float, bound_mps: float, powered_length_m: float, *,
-                 source: str = "launch.release_speed_mps") -> None:
+                 source: str = "launch.release_speed_mps", braking: bool = False) -> None:
+        stop = (", then stopped by motor.max_brake_force_N within the track left" if braking else "")
         super().__init__(
             f"{source} = {target_speed_mps:.6g} m/s is above the reachable release speed {bound_mps:.6g} m/s "
-            f"(motor.max_force_N and motor.max_power_W over track.powered_length_m = {powered_length_m:.6g} m, "
-            f"without losses): lower {source} or raise the motor's limits or the powered length"
+            f"(motor.max_force_N and motor.max_power_W over track.powered_length_m = {powered_length_m:.6g} m{stop}, "
+            f"without losses): lower {source} or raise the motor's limits or the track's lengths"
         )
         self.target_speed_mps = float(target_speed_mps)
         self.bound_mps = float(bound_mps)
         self.powered_length_m = float(powered_length_m)
         self.source = source
+        self.braking = bool(braking)
 
     def from_source(self, source: str) -> InfeasibleTarget:
         """The same error, its message naming ``source`` as where the target came from.
@@ -53,7 +58,8 @@ class InfeasibleTarget(OptimalControlError):
         source : str
             A command-line flag such as ``--target-speed``.
         """
-        return InfeasibleTarget(self.target_speed_mps, self.bound_mps, self.powered_length_m, source=source)
+        return InfeasibleTarget(self.target_speed_mps, self.bound_mps, self.powered_length_m, source=source,
+                                braking=self.braking)
 
     def details(self) -> dict[str, Any]:
         return {"target_speed_mps": self.target_speed_mps, "bound_mps": self.bound_mps}

@@ -24,7 +24,7 @@ import numpy as np
 from catapult.contract.enums import coerce
 from catapult.model.equilibrium import rest_equilibrium
 from catapult.model.parameters import CatapultConfig
-from catapult.model.point_mass import reachable_speed_bound
+from catapult.model.point_mass import reachable_speed_bound, stoppable_speed_bound
 from catapult.optimal_control.errors import InfeasibleTarget, ProblemError, SolverFailed
 from catapult.optimal_control.guess import initial_guess
 from catapult.optimal_control.layouts import PhaseName
@@ -63,7 +63,7 @@ from catapult.optimal_control.transcription import (
 from catapult.simulate.options import AttachmentModel
 
 __all__ = ["DEFAULT_MAX_ROUNDS", "DEFAULT_N", "TIGHTENING_MARGIN", "LaunchOptimizer", "check_start", "check_target",
-           "default_solver", "make_solver", "make_transcription", "optimize", "shared_optimizer"]
+           "default_solver", "make_solver", "make_transcription", "optimize", "shared_optimizer", "speed_bound"]
 
 #: Powered intervals when neither ``N`` nor a transcription is given. The default transcription is RK4 multiple
 #: shooting, one step per interval, solved by the SQP (:func:`default_solver`): at N = 100 its simulated plan
@@ -93,23 +93,33 @@ _HINTS = {
 
 
 @functools.lru_cache(maxsize=64)
-def _reachable(config: CatapultConfig) -> float:
-    """:func:`reachable_speed_bound` of ``config``, kept for the configurations last used (every solve and
-    real-time step checks its target: a controller re-planning at a high rate need not redo the bisection)."""
-    return reachable_speed_bound(config)
+def speed_bound(config: CatapultConfig, braking: bool) -> float:
+    """The point mass's bound of the release speed [m/s]: :func:`~catapult.model.point_mass.stoppable_speed_bound`
+    with the braking phase (the cart must also stop in the track left), else
+    :func:`~catapult.model.point_mass.reachable_speed_bound`. Kept for the configurations last used (every solve and
+    real-time step checks its target: a controller re-planning at a high rate need not redo the bisection).
+
+    Parameters
+    ----------
+    config : CatapultConfig
+        The catapult.
+    braking : bool
+        Whether the launch includes the braking phase.
+    """
+    return stoppable_speed_bound(config) if braking else reachable_speed_bound(config)
 
 
 def check_target(problem: LaunchProblem) -> float:
-    """Raise :class:`InfeasibleTarget` when the target is above :func:`reachable_speed_bound`; return the bound.
+    """Raise :class:`InfeasibleTarget` when the target is above :func:`speed_bound`; return the bound.
 
     Parameters
     ----------
     problem : LaunchProblem
-        Its target (less its tolerance) is compared with the bound of its configuration.
+        Its target (less its tolerance) is compared with the bound of its configuration (and its braking flag).
     """
-    bound = _reachable(problem.config)
+    bound = speed_bound(problem.config, problem.braking)
     if problem.target - problem.speed_tolerance_mps > bound:
-        raise InfeasibleTarget(problem.target, bound, problem.config.track.powered_length_m)
+        raise InfeasibleTarget(problem.target, bound, problem.config.track.powered_length_m, braking=problem.braking)
     return bound
 
 

@@ -44,10 +44,9 @@ import numpy as np
 
 from catapult.contract.model import STANDARD_GRAVITY_MPS2
 from catapult.model.parameters import CatapultConfig, with_values
-from catapult.model.point_mass import reachable_speed_bound, stoppable_speed_bound
 from catapult.optimal_control import progress
 from catapult.optimal_control.errors import ProblemError, SolverFailed
-from catapult.optimal_control.optimizer import LaunchOptimizer, make_solver, make_transcription
+from catapult.optimal_control.optimizer import LaunchOptimizer, make_solver, make_transcription, speed_bound
 from catapult.optimal_control.problem import DEFAULT_OBJECTIVE, LaunchProblem, Objective
 from catapult.optimal_control.result import OptimalLaunch, RawSolution
 from catapult.optimal_control.solver import Solver, SolverChoice
@@ -529,7 +528,7 @@ def sweep(config: CatapultConfig | None = None, *, target_speeds: Sequence[float
 
     for length in lengths:
         cfg = with_values(config, {"track.powered_length_m": length})
-        bound = stoppable_speed_bound(cfg) if base.braking else reachable_speed_bound(cfg)
+        bound = speed_bound(cfg, base.braking)
         solved: dict[float, OptimalLaunch | None] = {}
         stopped: set[float] = set()  # targets locally infeasible or over budget
         budget = 0 if iteration_budget is None else iteration_budget
