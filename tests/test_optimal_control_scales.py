@@ -19,6 +19,8 @@ The solves run on CasADi's virtual machine (``CATAPULT_COMPILE_NLP=0``, tests/co
 
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -96,3 +98,18 @@ def test_bad_scales_are_refused_naming_the_field(sqp, optimum) -> None:
         sqp.solve(scales=short)
     assert error.value.field == "scales"
 
+
+
+def test_scales_are_finite_positive_and_read_only() -> None:
+    # A scale of 0, a negative or a NaN one would divide the NLP's variables by nothing (NaN optima, or CasADi's
+    # own errors naming no field): refused, naming the part and the entry; the parts cannot be changed in place
+    # under a stored solution that is read in them.
+    good = Scales.for_problem(LaunchProblem())
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        control = good.powered_control.copy()
+        control[0] = bad
+        with pytest.raises(ProblemError, match=r"scales\.powered_control\[0\]") as info:
+            dataclasses.replace(good, powered_control=control)
+        assert info.value.field == "scales.powered_control"
+    with pytest.raises(ValueError, match="read-only"):
+        good.braking_state[0] = 99.0

@@ -18,6 +18,7 @@ from catapult.contract.enums import coerce
 from catapult.contract.layout import Layout
 from catapult.contract.model import STATE
 from catapult.model.point_mass import PointMassLaunch
+from catapult.optimal_control.errors import ProblemError
 from catapult.optimal_control.layouts import (
     BRAKING_CONTROL,
     BRAKING_GLOBALS,
@@ -64,6 +65,18 @@ class Scales:
     powered_control: np.ndarray
     braking_state: np.ndarray
     braking_control: np.ndarray
+
+    def __post_init__(self) -> None:
+        # each part a read-only array of finite, positive numbers: a stored solution is read in the scales it carries
+        for part in ("powered_state", "powered_control", "braking_state", "braking_control"):
+            values = np.array(getattr(self, part), dtype=float).reshape(-1)
+            bad = ~(np.isfinite(values) & (values > 0.0))
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise ProblemError(f"scales.{part}[{k}] = {values[k]!r}: expected a finite scale > 0",
+                                   field=f"scales.{part}")
+            values.setflags(write=False)
+            object.__setattr__(self, part, values)
 
     def vector(self) -> np.ndarray:
         """The four parts stacked, in the order of the attributes (the scales' part of the NLP's parameters)."""
@@ -307,7 +320,8 @@ idx_Tb : numpy.ndarray
         return np.concatenate([self.indices(f"{stages}.{path}", full=full), end_ix])
 
     def scale_vector(self, scales: Scales) -> np.ndarray:
-        """``scales.vector()``, refused (``ValueError``) unless it has this NLP's size.
+        """``scales.vector()``, refused (:class:`~.errors.ProblemError`, field ``scales``) unless it has this NLP's
+        size.
 
         Parameters
         ----------
@@ -316,8 +330,8 @@ idx_Tb : numpy.ndarray
         """
         v = scales.vector()
         if v.size != self.n_scales:
-            raise ValueError(f"scales: {v.size} entries, expected {self.n_scales} (the scales of a problem on the "
-                             f"{self.model.value} model)")
+            raise ProblemError(f"scales: {v.size} entries, expected {self.n_scales} (the scales of a problem on the "
+                               f"{self.model.value} model)", field="scales")
         return v
 
     def variable_scales(self, scales: Scales) -> np.ndarray:
