@@ -1,7 +1,8 @@
 """The RK4 step's dense output at its midpoint (:data:`~catapult.optimal_control.transcription.RK4_MIDPOINT_WEIGHTS`).
 
-Expected values come from the exact solutions of two linear test equations, not from the code: the midpoint of
-one step of ``z' = A z`` is ``expm(A dt / 2) z0`` (scipy's matrix exponential).
+Expected values come from exact solutions, not from the code: the midpoint of one step of ``z' = A z`` is
+``expm(A dt / 2) z0`` (scipy's matrix exponential); on the launch model, SciPy's DOP853 at a tolerance of 1e-12
+(the transcription's own midpoint rows, so that the weights are checked where they are used).
 """
 
 from __future__ import annotations
@@ -43,3 +44,34 @@ def test_the_midpoint_error_is_fourth_order_on_a_damped_oscillator() -> None:
     errors = [np.linalg.norm(_midpoint(a, z0, dt) - expm(a * dt / 2) @ z0) for dt in dts]
     slope = np.polyfit(np.log(dts), np.log(errors), 1)[0]
     assert slope == pytest.approx(4.0, abs=0.15)
+
+
+@pytest.mark.slow  # the powered phase's interval built and a guess (about 2 s)
+def test_the_transcriptions_midpoint_rows_are_fourth_order_on_the_launch_model() -> None:
+    # The multiple-shooting interval's path rows at the step's middle against the same rows on the model's state
+    # at dt/2 integrated by SciPy (DOP853, rtol 1e-12) from a node of the cold guess: the error falls as dt^4
+    # (slope 4 within 0.3 over dt = 1, 2, 4 ms); weights applied to the wrong stages would leave an O(dt^2) error.
+    import casadi as ca
+    from scipy.integrate import solve_ivp
+
+    from catapult.optimal_control import LaunchProblem, MultipleShooting, Scales
+    from catapult.optimal_control.guess import initial_guess
+    from catapult.optimal_control.nlp import LaunchNLP
+    from catapult.optimal_control.phases import powered_phase
+
+    problem = LaunchProblem()
+    phase = powered_phase(problem.records, problem.objective_terms, problem.uniform_rail, problem.model)
+    nlp = LaunchNLP(problem, MultipleShooting(N=20), compiled=False)
+    scales = Scales.for_problem(problem)
+    guess = nlp.unpack(initial_guess(nlp, problem, scales), scales)
+    z0, w, pv = guess.powered_z[8], np.array([guess.thrust_rate[8]]), problem.parameters()
+    interval, r = MultipleShooting(N=100).interval(phase), 0.01
+    dts, errors = np.array([1e-3, 2e-3, 4e-3]), []
+    for dt in dts:
+        g = np.array([dt / r, guess.peak_accel_mps2])
+        rows = np.array(interval.fn(z0, w, ca.DM(0, 1), g, pv, r)[2]).ravel()  # one RK4 step: its midpoint's rows
+        exact = solve_ivp(lambda _, z: np.array(phase.rhs(z, w, pv)).ravel(), (0.0, dt / 2), z0, method="DOP853",
+                          rtol=1e-12, atol=1e-14).y[:, -1]
+        errors.append(np.max(np.abs(rows - np.array(phase.path(exact, g, pv)).ravel())))
+    slope = np.polyfit(np.log(dts), np.log(errors), 1)[0]
+    assert slope == pytest.approx(4.0, abs=0.3)
