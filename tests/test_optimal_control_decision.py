@@ -46,5 +46,6 @@ def test_the_nlp_split_leaves_the_optimum_bitwise_unchanged() -> None:
     # (Re-store these when the NLP itself changes on purpose: a new row, another discretisation.)
     result = LaunchOptimizer(LaunchProblem(), DirectCollocation(N=6)).solve()
     assert result.stats.iterations == 18
-    assert result.peak_accel_mps2 == 14.110064660370453
-    assert result.objective == 14.110095226691573
+    # a regression check, not an independent reference: 1e-12 leaves room for another BLAS or MUMPS build
+    assert result.peak_accel_mps2 == pytest.approx(14.110064660370453, rel=1e-12)
+    assert result.objective == pytest.approx(14.110095226691573, rel=1e-12)

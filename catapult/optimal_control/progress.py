@@ -22,7 +22,8 @@ import numpy as np
 
 from catapult.optimal_control.errors import ProblemError
 
-__all__ = ["REPORT_INTERVAL_S", "USER_STOP", "iteration_budget", "reporting_iterations"]  # IterationMonitor: Solver
+# (IterationMonitor is for catapult.optimal_control.solver, not exported)
+__all__ = ["REPORT_INTERVAL_S", "USER_STOP", "iteration_budget", "multipliers_diverged", "reporting_iterations"]
 
 #: Least time between two progress lines of one solve [s].
 REPORT_INTERVAL_S = 1.0
@@ -83,6 +84,20 @@ def iteration_budget(iterations: int, *, max_multiplier: float = math.inf) -> It
         _BUDGET.pop()
 
 
+def multipliers_diverged(lam_g: object, lam_x: object, largest: float) -> bool:
+    """Whether a multiplier of ``lam_g`` or ``lam_x`` is beyond ``largest`` in magnitude, or not finite.
+
+    Parameters
+    ----------
+    lam_g, lam_x : array_like
+        The row and bound multipliers of an iterate.
+    largest : float
+        The largest magnitude accepted.
+    """
+    values = np.concatenate([np.asarray(lam_g, dtype=float).ravel(), np.asarray(lam_x, dtype=float).ravel()])
+    return bool(values.size) and not np.max(np.abs(values)) <= largest
+
+
 class IterationMonitor(ca.Callback):
     """The ``iteration_callback`` of an NLP solver with ``n_x`` variables and ``n_g`` constraints.
 
@@ -138,13 +153,9 @@ class IterationMonitor(ca.Callback):
 
     @staticmethod
     def _diverged(arg: list, largest: float) -> bool:
-        """Whether the iterate's multipliers (``lam_g``, ``lam_x``) reach beyond ``largest`` (or are not finite)."""
+        """Whether the iterate's multipliers reach beyond ``largest`` (:func:`multipliers_diverged`)."""
         names = ca.nlpsol_out()
-        for name in ("lam_g", "lam_x"):
-            values = np.asarray(arg[names.index(name)]).ravel()
-            if values.size and not np.max(np.abs(values)) <= largest:
-                return True
-        return False
+        return multipliers_diverged(arg[names.index("lam_g")], arg[names.index("lam_x")], largest)
 
     def restart(self) -> None:
         """Count the iterations of a new solve from zero."""

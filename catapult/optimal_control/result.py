@@ -891,7 +891,7 @@ def build_result(
     active_tolerance : float
         Tolerance of the active set on the scaled rows.
     bounds : tuple of numpy.ndarray, optional
-        ``nlp.bounds(problem)`` when the caller has them already.
+        ``nlp.bounds(problem, raw.scales)`` when the caller has them already (in the scales of ``raw``).
     """
     problem_vector = problem.parameters()
     u = nlp.unpack(raw.w, raw.scales)

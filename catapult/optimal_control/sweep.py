@@ -426,10 +426,8 @@ def predicted_start(optimizer: LaunchOptimizer, problem: LaunchProblem, newer: O
 
 def _diverged(iterate: OptimalLaunch | None) -> bool:
     """Whether a failed solve's last iterate has a multiplier beyond :data:`DIVERGED_MULTIPLIER` (or none finite)."""
-    if iterate is None:
-        return False
-    multipliers = np.concatenate([iterate.raw.lam_g, iterate.raw.lam_x])
-    return not np.all(np.isfinite(multipliers)) or float(np.max(np.abs(multipliers), initial=0.0)) > DIVERGED_MULTIPLIER
+    return iterate is not None and progress.multipliers_diverged(iterate.raw.lam_g, iterate.raw.lam_x,
+                                                                 DIVERGED_MULTIPLIER)
 
 
 class _Attempt(NamedTuple):
