@@ -75,6 +75,7 @@ from catapult.optimal_control import (  # noqa: E402
     sweep,
 )
 from catapult.optimal_control.optimizer import make_solver  # noqa: E402
+from catapult.optimal_control.transcription import RK4_MIDPOINT_WEIGHTS  # noqa: E402
 
 Transcription = DirectCollocation | MultipleShooting
 #: Issue targets at N = 100 (braking included): cold, converged warm re-solve (+0.5 m/s), one real-time step, the
@@ -374,8 +375,9 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
     longitudinal acceleration, the hook force, ``a <= a_peak`` at every node; at the release speed = target,
     position <= powered length. Objective ``a_peak + w_jerk int (dF/dt / 1 kN)^2 dt`` (the default weights). With
     ``between``, the path constraints also hold between the nodes where the toolkit's
-    :class:`~catapult.optimal_control.MultipleShooting` puts them: at the midpoint of every RK4 step (on the cubic
-    Hermite interpolant of the step's end states and slopes) and at the ends of the steps inside an interval, so
+    :class:`~catapult.optimal_control.MultipleShooting` puts them: at the midpoint of every RK4 step (on the step's
+    dense output, :data:`~catapult.optimal_control.transcription.RK4_MIDPOINT_WEIGHTS`) and at the ends of the steps
+    inside an interval, so
     that the script and ``MultipleShooting(N, steps=substeps)`` transcribe the same NLP; with ``initial`` (the
     unpacked solution of that toolkit transcription, ``LaunchNLP.unpack``) the cold solves start from its nodes,
     thrust rates, duration and peak. IPOPT with MUMPS, tolerance 1e-8, started (without ``initial``) from the
@@ -422,7 +424,9 @@ def opti_peer(problem: LaunchProblem, N: int, *, repeat: int = 1, substeps: int 
             k4 = rhs(x + h * k3, f + h * W[k])
             x_end, f_end = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), f + h * W[k]
             if between:
-                inside.append(((x + x_end) / 2 + h / 8 * (k1 - rhs(x_end, f_end)), (f + f_end) / 2))
+                # the step's dense output at its middle (RK4_MIDPOINT_WEIGHTS, as MultipleShooting has it)
+                b1, b2, b3, b4 = RK4_MIDPOINT_WEIGHTS
+                inside.append((x + h * (b1 * k1 + b2 * k2 + b3 * k3 + b4 * k4), (f + f_end) / 2))
                 if step < substeps - 1:
                     inside.append((x_end, f_end))
             x, f = x_end, f_end
