@@ -218,6 +218,7 @@ def test_a_reader_that_closes_the_pipe_stops_the_command_quietly(tmp_path: Path)
     assert "Traceback" not in err and "internal error" not in err
 
 
+@pytest.mark.slow  # a fresh interpreter: about 1 s
 def test_the_command_line_starts_without_scipy() -> None:
     # SciPy's statistics take about 0.9 s to import; the studies import them when a study samples or
     # summarises, so `catapult simulate` or `optimize` (and --help) do not pay for them. Reference: the
