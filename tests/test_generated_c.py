@@ -147,6 +147,7 @@ def p_default(c_copy: Path) -> np.ndarray:
 
 
 # -------------------------------------------------------------------------------------------------- tests
+@pytest.mark.slow  # the Makefile's build of the library and the example (about 11 s); CI runs the slow suite
 def test_makefile_builds_the_library_and_the_example(make_build: Path) -> None:
     assert (make_build / "libcatapult_model.a").is_file()
     assert (make_build / "catapult_example").is_file()
@@ -328,6 +329,7 @@ def test_params_header_lists_units_and_the_motor_range(c_copy: Path) -> None:
     assert re.search(rf"^#define CATAPULT_MOTOR_MIN_FORCE_N \(-{limit:.1f}\)$", text, re.M)
 
 
+@pytest.mark.slow  # the Makefile's build, shared with the test above
 def test_example_refuses_a_thrust_beyond_the_motor(make_build: Path) -> None:
     # The case: 1e6 N, which the model would take and fly the cart 2.8 km. The range is the schema's
     # motor.max_force_N either way; the UAV thrust is bounded by uav.max_thrust_N of p.
