@@ -108,3 +108,29 @@ def test_a_failed_qp_leaves_the_plan_where_it_was_and_says_so(sqp, optimum, monk
     result = prepared.feedback(faster)
     assert not result.stats.success and result.stats.return_status == "QP_failed: MAX_ITER"
     np.testing.assert_array_equal(result.raw.w, optimum.raw.w)
+
+
+@pytest.mark.slow  # the fixtures' cold solve and two updates (about 2 s, VM)
+def test_a_qp_failing_after_the_first_step_keeps_that_steps_point(sqp, optimum, monkeypatch) -> None:
+    # Reference: the one-step update itself. When the second QP of a two-step update fails, the update returns the
+    # point the first step reached (not a step from a failed QP), after one step, with the QP's status.
+    faster = optimum.problem.replace(target_speed_mps=optimum.problem.target + 0.5)
+    one = sqp.update(faster, optimum, steps=1)
+    real = sqp._real_time().qp
+
+    class FailingSecond:
+        calls = 0
+
+        def __call__(self, **args):
+            FailingSecond.calls += 1
+            return real(**args)
+
+        def stats(self):
+            return {"success": False, "return_status": "MAX_ITER"} if FailingSecond.calls >= 2 else real.stats()
+
+    monkeypatch.setattr(sqp._real_time(), "qp", FailingSecond())
+    two = sqp.update(faster, optimum, steps=2)
+    assert FailingSecond.calls == 2
+    assert not two.stats.success and two.stats.return_status == "QP_failed: MAX_ITER"
+    assert two.stats.iterations == 1
+    np.testing.assert_array_equal(two.raw.w, one.raw.w)
