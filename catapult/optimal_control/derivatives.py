@@ -42,7 +42,7 @@ from catapult.runtime.compiled import compile_many
 __all__ = ["QUICK_STAGE_FLAGS", "STAGE_FLAGS", "Assembly", "StageFamily", "StageUse"]
 
 #: Compiler flags of the stage libraries: their Hessians are large (a Radau stage's is about 50,000
-#: instructions, a multiple-shooting stage's C about 330,000 lines), and -O1 compiles them in about half the time
+#: instructions, a multiple-shooting stage's C 290,000-350,000 lines), and -O1 compiles them in about half the time
 #: of -O2 for most of the speed.
 STAGE_FLAGS: tuple[str, ...] = ("-O1",)
 #: Flags of a stage library's quick first build, used while the :data:`STAGE_FLAGS` build runs in the background

@@ -66,8 +66,9 @@ def default_threads(compiled: bool) -> int:
     machine has them) on the virtual machine; never more than ``OMP_NUM_THREADS`` when it is set (a study's Dask
     workers run one thread each: :data:`catapult.studies.engine.WORKER_ENV` sets it to 1, one worker per core).
 
-    Compiled stages stay serial although the RK4 multiple-shooting stage's exact Hessian is heavy (about 245,000
-    instructions, 255 us a stage): on this 2-core machine, idle, two threads shortened the real-time step (the
+    Compiled stages stay serial although the RK4 multiple-shooting stage's exact Hessian is heavy (201,759
+    instructions; the figures below were measured at 245,324, 255 us a stage, before the dense-output midpoint
+    rows): on this 2-core machine, idle, two threads shortened the real-time step (the
     solver's part 0.051 s against 0.061 s, median of 12; the preparation 0.025 s against 0.034 s) and the warm
     re-solve (0.210 s against 0.239 s) but not the cold solve (0.309 s against 0.291 s), and at a load of 4.4 the
     cold solve took 0.78 s on two against 0.61 s on one. ``LaunchOptimizer(..., threads=2)`` asks for them.

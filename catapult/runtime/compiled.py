@@ -29,7 +29,7 @@ this call builds); later uses verify and load the object in milliseconds.
 
 Quick first builds
 ------------------
-The NLP's stage libraries are large (a multiple-shooting stage with its Hessian is about 330,000 lines of C):
+The NLP's stage libraries are large (a multiple-shooting stage with its Hessian is about 290,000-350,000 lines of C):
 at the optimised level their first build takes minutes. A job may therefore name ``quick_flags`` (the stages:
 ``-O0``, about a fifth of the compile time, about half the speed): when the optimised library is not in the
 cache yet, the quick one is built (or loaded) and used at once, and the optimised build runs in a background
